@@ -1,0 +1,52 @@
+//! # limb-model
+//!
+//! The planar (d = 2) serial-chain limb model of Chow & Kemp, "Robotic
+//! Repositioning of Human Limbs via Model Predictive Control", Section III.
+//!
+//! Generalised coordinates are **absolute link angles from the horizontal**
+//! (the paper's convention): `q[k]` is the angle of link `k`, 0 pointing
+//! distally along the platform, positive lifting. The proximal joint of link
+//! 0 (the hip) is at the origin and is the fixed base of the chain.
+//!
+//! Contents:
+//! - [`params`]: [`LimbParams`] and [`LinkParams`], the leg preset, model-error
+//!   scaling, validation.
+//! - [`coords`]: conversion between absolute link angles and relative joint angles.
+//! - [`contact`]: [`Contact`] and [`ContactSet`], points on the links' underside.
+//! - [`stiffness`]: [`Stiffness`], the block-diagonal Cartesian stiffness `K`.
+//! - [`passive`]: passive joint torques `h(q)` ([`PassiveModel`]).
+//! - [`model`]: [`LimbModel`], kinematics, contact Jacobians and gravity.
+//! - [`linear`]: the linear model `dq/dx_eq` (Eq. 17) and `df/dx_eq` (Eq. 19).
+//! - [`equilibrium`]: the quasistatic equilibrium solver (Eq. 6) and the
+//!   normal-only support of a configuration.
+//! - [`error`]: the crate's error type, [`ModelError`].
+
+pub mod contact;
+pub mod coords;
+pub mod equilibrium;
+pub mod error;
+pub mod linear;
+pub mod model;
+pub mod params;
+pub mod passive;
+pub mod stiffness;
+
+pub use contact::{Contact, ContactSet};
+pub use equilibrium::{EquilibriumOptions, EquilibriumSolution, Support};
+pub use error::ModelError;
+pub use linear::{LinearModel, Linearization};
+pub use model::LimbModel;
+pub use params::{LimbParams, LinkParams};
+pub use passive::PassiveModel;
+pub use stiffness::Stiffness;
+
+/// Dynamic-size column vector of `f64` used throughout the crate.
+pub type Vector = nalgebra::DVector<f64>;
+/// Dynamic-size matrix of `f64` used throughout the crate.
+pub type Matrix = nalgebra::DMatrix<f64>;
+
+/// Planar dimension `d` of every contact point and force.
+pub const DIM: usize = 2;
+
+/// Standard gravitational acceleration, m/s^2.
+pub const STANDARD_GRAVITY_MPS2: f64 = 9.81;

@@ -1,0 +1,238 @@
+//! [`LimbModel`]: kinematics, contact Jacobians and statics of a planar
+//! serial chain in absolute link angles.
+//!
+//! Notation: `u(a) = [cos a, sin a]` points along a link, `u'(a) = [-sin a, cos a]`,
+//! and the outward normal of the underside surface is `n(a) = [sin a, -cos a]`
+//! (method-notes), with `n' = u` and `u' = -n`.
+
+use nalgebra::Vector2;
+
+use crate::contact::ContactSet;
+use crate::error::{ModelError, check_finite, check_len};
+use crate::params::LimbParams;
+use crate::{DIM, Matrix, Vector};
+
+/// A validated limb with its contacts. Every method that takes `q` checks its
+/// length and finiteness and returns [`ModelError`] rather than NaN.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimbModel {
+    params: LimbParams,
+    contacts: ContactSet,
+    /// `sum_{k > j} m_k` for each link `j`: the mass hanging beyond joint `j+1`.
+    distal_mass_kg: Vec<f64>,
+}
+
+fn along(a: f64) -> Vector2<f64> {
+    Vector2::new(a.cos(), a.sin())
+}
+
+fn along_deriv(a: f64) -> Vector2<f64> {
+    Vector2::new(-a.sin(), a.cos())
+}
+
+fn normal(a: f64) -> Vector2<f64> {
+    Vector2::new(a.sin(), -a.cos())
+}
+
+impl LimbModel {
+    /// Validate `params` and `contacts` and build the model.
+    pub fn new(params: LimbParams, contacts: ContactSet) -> Result<Self, ModelError> {
+        params.validate()?;
+        contacts.validate(&params)?;
+        Ok(Self::assemble(params, contacts))
+    }
+
+    /// Build from parameters already validated.
+    fn assemble(params: LimbParams, contacts: ContactSet) -> Self {
+        let m = params.links.len();
+        let distal_mass_kg = (0..m).map(|j| params.links[j + 1..].iter().map(|l| l.mass_kg).sum()).collect();
+        Self { params, contacts, distal_mass_kg }
+    }
+
+    /// The paper's leg: [`LimbParams::leg`] with [`ContactSet::leg`]. The
+    /// presets are valid by construction (a test validates them).
+    pub fn leg() -> Self {
+        Self::assemble(LimbParams::leg(), ContactSet::leg())
+    }
+
+    /// The limb's parameters.
+    pub fn params(&self) -> &LimbParams {
+        &self.params
+    }
+
+    /// The contacts.
+    pub fn contacts(&self) -> &ContactSet {
+        &self.contacts
+    }
+
+    /// A copy with the contacts moved (for example to where the effectors
+    /// actually touch the limb).
+    pub fn with_contacts(&self, contacts: ContactSet) -> Result<Self, ModelError> {
+        Self::new(self.params.clone(), contacts)
+    }
+
+    /// Number of links `m`.
+    pub fn num_links(&self) -> usize {
+        self.params.links.len()
+    }
+
+    /// Number of contacts `n`.
+    pub fn num_contacts(&self) -> usize {
+        self.contacts.len()
+    }
+
+    /// Check a configuration vector: length `m` and finite.
+    pub fn check_q(&self, q: &Vector) -> Result<(), ModelError> {
+        check_len("q", self.num_links(), q.len())?;
+        check_finite("q", q.iter())
+    }
+
+    /// Check a stacked contact-space vector (`x`, `f`, `x_eq`): length `nd`, finite.
+    pub fn check_contact_vector(&self, what: &'static str, v: &Vector) -> Result<(), ModelError> {
+        check_len(what, self.num_contacts() * DIM, v.len())?;
+        check_finite(what, v.iter())
+    }
+
+    /// Positions of the `m + 1` joints (the base at the origin, then each
+    /// link's distal end), m.
+    pub fn joint_positions(&self, q: &Vector) -> Result<Vec<Vector2<f64>>, ModelError> {
+        self.check_q(q)?;
+        let mut p = Vector2::zeros();
+        let mut out = Vec::with_capacity(self.num_links() + 1);
+        out.push(p);
+        for (link, &a) in self.params.links.iter().zip(q.iter()) {
+            p += link.length_m * along(a);
+            out.push(p);
+        }
+        Ok(out)
+    }
+
+    /// Contact positions `x(q)`, stacked `nd` (Eq. 21-22 generalised):
+    /// `x_i = sum_{j < l} L_j u(q_j) + d_i u(q_l) + r_l n(q_l)` for a contact
+    /// on link `l`.
+    pub fn contact_positions(&self, q: &Vector) -> Result<Vector, ModelError> {
+        let joints = self.joint_positions(q)?;
+        let mut x = Vector::zeros(self.num_contacts() * DIM);
+        for (i, c) in self.contacts.contacts.iter().enumerate() {
+            let a = q[c.link];
+            let r = self.params.links[c.link].radius_m;
+            let p = joints[c.link] + c.distance_m * along(a) + r * normal(a);
+            x.fixed_rows_mut::<2>(i * DIM).copy_from(&p);
+        }
+        Ok(x)
+    }
+
+    /// Outward surface normals `n_i = [sin q_l, -cos q_l]`, stacked `nd`.
+    pub fn normals(&self, q: &Vector) -> Result<Vector, ModelError> {
+        self.check_q(q)?;
+        Ok(self.stack_per_contact(|l| normal(q[l])))
+    }
+
+    /// Surface tangents `c_i = [cos q_l, sin q_l]` (distal direction), stacked `nd`.
+    pub fn tangents(&self, q: &Vector) -> Result<Vector, ModelError> {
+        self.check_q(q)?;
+        Ok(self.stack_per_contact(|l| along(q[l])))
+    }
+
+    fn stack_per_contact(&self, f: impl Fn(usize) -> Vector2<f64>) -> Vector {
+        let mut out = Vector::zeros(self.num_contacts() * DIM);
+        for (i, c) in self.contacts.contacts.iter().enumerate() {
+            out.fixed_rows_mut::<2>(i * DIM).copy_from(&f(c.link));
+        }
+        out
+    }
+
+    /// The stacked contact Jacobian `J = dx/dq`, `nd x m` (Eq. 2, 6).
+    /// Column `j` of contact `i` on link `l`: `L_j u'(q_j)` for `j < l`,
+    /// `d_i u'(q_l) + r_l u(q_l)` for `j = l`, zero beyond.
+    pub fn contact_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
+        self.check_q(q)?;
+        let mut jac = Matrix::zeros(self.num_contacts() * DIM, self.num_links());
+        for (i, c) in self.contacts.contacts.iter().enumerate() {
+            for j in 0..c.link {
+                let col = self.params.links[j].length_m * along_deriv(q[j]);
+                jac.fixed_view_mut::<2, 1>(i * DIM, j).copy_from(&col);
+            }
+            let a = q[c.link];
+            let col = c.distance_m * along_deriv(a) + self.params.links[c.link].radius_m * along(a);
+            jac.fixed_view_mut::<2, 1>(i * DIM, c.link).copy_from(&col);
+        }
+        Ok(jac)
+    }
+
+    /// `d(J(q)^T f)/dq` with `f` held fixed, `m x m`: the term the paper's
+    /// constant-Jacobian linearisation drops (method-notes item 3). Each
+    /// contact position depends on each `q_j` through one link direction
+    /// only, so the matrix is diagonal: `sum_i f_i^T d^2 x_i / dq_j^2`, with
+    /// `d^2 x_i/dq_j^2 = -L_j u(q_j)` for `j < l` and
+    /// `-d_i u(q_l) + r_l u'(q_l)` for `j = l`.
+    pub fn jacobian_transpose_derivative(&self, q: &Vector, forces_n: &Vector) -> Result<Matrix, ModelError> {
+        self.check_q(q)?;
+        self.check_contact_vector("forces_n", forces_n)?;
+        let mut out = Matrix::zeros(self.num_links(), self.num_links());
+        for (i, c) in self.contacts.contacts.iter().enumerate() {
+            let f = forces_n.fixed_rows::<2>(i * DIM);
+            for j in 0..c.link {
+                out[(j, j)] -= self.params.links[j].length_m * along(q[j]).dot(&f);
+            }
+            let a = q[c.link];
+            let second = -c.distance_m * along(a) + self.params.links[c.link].radius_m * along_deriv(a);
+            out[(c.link, c.link)] += second.dot(&f);
+        }
+        Ok(out)
+    }
+
+    /// Gravitational potential energy `V(q) = g_a sum_k m_k y_k`, J, where
+    /// `y_k` is the height of link `k`'s centre of mass above the base.
+    pub fn potential_energy(&self, q: &Vector) -> Result<f64, ModelError> {
+        self.check_q(q)?;
+        let mut base_y = 0.0;
+        let mut v = 0.0;
+        for (link, &a) in self.params.links.iter().zip(q.iter()) {
+            v += link.mass_kg * (base_y + link.com_m * a.sin());
+            base_y += link.length_m * a.sin();
+        }
+        Ok(self.params.gravity_mps2 * v)
+    }
+
+    /// The gravity vector `g(q) = dV/dq`, N m, in absolute link angles:
+    /// `g_j = g_a cos q_j (m_j c_j + L_j sum_{k > j} m_k)`. This replaces the
+    /// paper's Eq. 20, whose first row is written for relative joint angles
+    /// (method-notes item 1).
+    pub fn gravity(&self, q: &Vector) -> Result<Vector, ModelError> {
+        self.check_q(q)?;
+        Ok(Vector::from_fn(self.num_links(), |j, _| self.gravity_moment(j) * q[j].cos()))
+    }
+
+    /// `dg/dq`, N m/rad, `m x m` (diagonal in absolute angles).
+    pub fn gravity_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
+        self.check_q(q)?;
+        let d = Vector::from_fn(self.num_links(), |j, _| -self.gravity_moment(j) * q[j].sin());
+        Ok(Matrix::from_diagonal(&d))
+    }
+
+    /// `g_a (m_j c_j + L_j sum_{k>j} m_k)`, N m: the moment of link `j` and
+    /// everything distal to it when link `j` is horizontal.
+    fn gravity_moment(&self, j: usize) -> f64 {
+        let l = &self.params.links[j];
+        self.params.gravity_mps2 * (l.mass_kg * l.com_m + l.length_m * self.distal_mass_kg[j])
+    }
+
+    /// Passive torques `h(q)`, N m (Eq. 5); see [`crate::PassiveModel`].
+    pub fn passive_torque(&self, q: &Vector) -> Result<Vector, ModelError> {
+        self.check_q(q)?;
+        Ok(self.params.passive.torque(q))
+    }
+
+    /// `dh/dq`, N m/rad, `m x m`.
+    pub fn passive_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
+        self.check_q(q)?;
+        Ok(self.params.passive.jacobian(q))
+    }
+
+    /// `g(q) + h(q)`: the generalised force the contacts must supply in
+    /// static equilibrium (Eq. 5), N m.
+    pub fn static_load(&self, q: &Vector) -> Result<Vector, ModelError> {
+        Ok(self.gravity(q)? + self.passive_torque(q)?)
+    }
+}

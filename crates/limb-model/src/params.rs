@@ -1,0 +1,153 @@
+//! Physical parameters of the limb: one [`LinkParams`] per rigid link.
+
+use serde::{Deserialize, Serialize};
+
+use crate::STANDARD_GRAVITY_MPS2;
+use crate::error::ModelError;
+use crate::passive::PassiveModel;
+
+/// One rigid link of the serial chain (a cylinder-like segment in the paper,
+/// Section IV-A).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkParams {
+    /// Distance from the proximal joint to the distal joint, m.
+    pub length_m: f64,
+    /// Mass of the link, kg.
+    pub mass_kg: f64,
+    /// Distance of the centre of mass from the proximal joint along the link
+    /// axis, m. Must lie within `[0, length_m]`.
+    pub com_m: f64,
+    /// Offset from the link axis to the contact surface on its underside, m
+    /// (`r_t`, `r_s` in Eq. 21-22).
+    pub radius_m: f64,
+}
+
+/// Parameters of a planar serial-chain limb: its links from the base
+/// outwards, gravity and the passive joint-torque model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimbParams {
+    /// Links from the base (hip) outwards; `m = links.len()`.
+    pub links: Vec<LinkParams>,
+    /// Gravitational acceleration `g_a`, m/s^2, acting along `-y`.
+    #[serde(default = "default_gravity")]
+    pub gravity_mps2: f64,
+    /// Passive joint torques `h(q)` (none by default).
+    #[serde(default)]
+    pub passive: PassiveModel,
+}
+
+fn default_gravity() -> f64 {
+    STANDARD_GRAVITY_MPS2
+}
+
+/// Thigh length of the paper's leg model, m (Section IV-D, "≈ 0.43 m").
+pub const LEG_THIGH_LENGTH_M: f64 = 0.43;
+/// Thigh mass of the paper's leg model, kg (Section IV-D).
+pub const LEG_THIGH_MASS_KG: f64 = 12.3;
+/// Shank length of the paper's leg model, m (Section IV-D, "≈ 0.41 m").
+pub const LEG_SHANK_LENGTH_M: f64 = 0.41;
+/// Shank (shin plus foot) mass of the paper's leg model, kg (Section IV-D).
+pub const LEG_SHANK_MASS_KG: f64 = 4.95;
+/// Thigh surface radius, m: the value in the authors' published code
+/// (gt-ros-pkg/hrl-haptic-manip, branch `lmpc`); the paper gives none.
+pub const LEG_THIGH_RADIUS_M: f64 = 0.0619;
+/// Shank surface radius, m: the value in the authors' published code.
+pub const LEG_SHANK_RADIUS_M: f64 = 0.0476;
+
+impl LimbParams {
+    /// The controller's leg model of the paper (Section IV-A/D): thigh
+    /// 0.43 m / 12.3 kg, shank 0.41 m / 4.95 kg, centres of mass at mid-link,
+    /// surface radii 0.0619 m and 0.0476 m from the authors' code, no passive
+    /// torques, g = 9.81 m/s^2.
+    pub fn leg() -> Self {
+        Self {
+            links: vec![
+                LinkParams {
+                    length_m: LEG_THIGH_LENGTH_M,
+                    mass_kg: LEG_THIGH_MASS_KG,
+                    com_m: 0.5 * LEG_THIGH_LENGTH_M,
+                    radius_m: LEG_THIGH_RADIUS_M,
+                },
+                LinkParams {
+                    length_m: LEG_SHANK_LENGTH_M,
+                    mass_kg: LEG_SHANK_MASS_KG,
+                    com_m: 0.5 * LEG_SHANK_LENGTH_M,
+                    radius_m: LEG_SHANK_RADIUS_M,
+                },
+            ],
+            gravity_mps2: STANDARD_GRAVITY_MPS2,
+            passive: PassiveModel::None,
+        }
+    }
+
+    /// Number of links `m`.
+    pub fn num_links(&self) -> usize {
+        self.links.len()
+    }
+
+    /// A copy with every mass multiplied by `mass_factor` and every length and
+    /// centre-of-mass distance multiplied by `length_factor`: the paper's
+    /// model error (Section V-B, factors 0.85 and 1.15). Surface radii are
+    /// cross-section dimensions and are left unchanged.
+    pub fn scaled(&self, mass_factor: f64, length_factor: f64) -> Result<Self, ModelError> {
+        for (field, v) in [("mass_factor", mass_factor), ("length_factor", length_factor)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ModelError::InvalidParameter {
+                    field: field.into(),
+                    reason: format!("must be finite and positive, got {v}"),
+                });
+            }
+        }
+        let mut out = self.clone();
+        for link in &mut out.links {
+            link.mass_kg *= mass_factor;
+            link.length_m *= length_factor;
+            link.com_m *= length_factor;
+        }
+        out.validate()?;
+        Ok(out)
+    }
+
+    /// Check every field; the error names the first offending one.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let invalid = |field: String, reason: String| Err(ModelError::InvalidParameter { field, reason });
+        if self.links.is_empty() {
+            return invalid("links".into(), "at least one link is required".into());
+        }
+        for (k, l) in self.links.iter().enumerate() {
+            if !(l.length_m.is_finite() && l.length_m > 0.0) {
+                return invalid(
+                    format!("links[{k}].length_m"),
+                    format!("must be finite and positive, got {}", l.length_m),
+                );
+            }
+            if !(l.mass_kg.is_finite() && l.mass_kg > 0.0) {
+                return invalid(
+                    format!("links[{k}].mass_kg"),
+                    format!("must be finite and positive, got {}", l.mass_kg),
+                );
+            }
+            if !(l.com_m.is_finite() && (0.0..=l.length_m).contains(&l.com_m)) {
+                return invalid(
+                    format!("links[{k}].com_m"),
+                    format!("must lie within the link, [0, {}] m, got {}", l.length_m, l.com_m),
+                );
+            }
+            if !(l.radius_m.is_finite() && l.radius_m >= 0.0) {
+                return invalid(
+                    format!("links[{k}].radius_m"),
+                    format!("must be finite and non-negative, got {}", l.radius_m),
+                );
+            }
+        }
+        if !(self.gravity_mps2.is_finite() && self.gravity_mps2 >= 0.0) {
+            return invalid(
+                "gravity_mps2".into(),
+                format!("must be finite and non-negative, got {}", self.gravity_mps2),
+            );
+        }
+        self.passive.validate_for(self.links.len())
+    }
+}

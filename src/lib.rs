@@ -1,0 +1,11 @@
+//! # limb
+//!
+//! Facade of the limb-mpc workspace: compliant repositioning of a human limb
+//! with model predictive control (Chow & Kemp, "Robotic Repositioning of
+//! Human Limbs via Model Predictive Control").
+//!
+//! - [`model`]: the planar serial-chain limb and its linearised quasistatic
+//!   model ([`limb_model`]).
+
+pub use limb_model as model;
+pub use nalgebra;
