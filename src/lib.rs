@@ -6,6 +6,8 @@
 //!
 //! - [`model`]: the planar serial-chain limb and its linearised quasistatic
 //!   model ([`limb_model`]).
+//! - [`mpc`]: the controller's QP and the waypoint follower ([`limb_mpc`]).
 
 pub use limb_model as model;
+pub use limb_mpc as mpc;
 pub use nalgebra;

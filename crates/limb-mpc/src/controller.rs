@@ -1,0 +1,419 @@
+//! [`Controller::step`]: one MPC step (Section III-D) with its safe fallbacks.
+
+use limb_model::{ContactSet, LimbModel, Stiffness};
+use serde::{Deserialize, Serialize};
+
+use crate::error::MpcError;
+use crate::params::MpcParams;
+use crate::qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData, QpInputs};
+use crate::solver::{FixedPatternQp, SolveOutcome};
+use crate::{Matrix, Vector};
+use clarabel::solver::SolverStatus;
+
+/// What the controller measures at a control step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MpcState {
+    /// Joint angles (absolute link angles), rad, `m`.
+    pub q: Vector,
+    /// Contact positions, stacked `nd`, m.
+    pub x: Vector,
+    /// Contact forces the robot applies to the limb, stacked `nd`, N.
+    pub f: Vector,
+    /// Current equilibrium positions of the effectors, stacked `nd`, m.
+    pub x_eq: Vector,
+}
+
+/// How a step's command was obtained.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepStatus {
+    /// The QP of Fig. 2 was solved.
+    Solved,
+    /// The QP was infeasible or the solver failed; a relaxed QP with soft
+    /// joint-limit, friction and normal-force constraints was solved. The
+    /// families listed are those whose predicted values violate their limits.
+    Relaxed {
+        /// Families violated by the relaxed solution's prediction.
+        violated: Vec<ConstraintFamily>,
+        /// Largest predicted violation (N or rad).
+        max_violation: f64,
+        /// Clarabel's status on the hard problem.
+        hard_status: String,
+    },
+    /// Both problems failed: the command is `dx_eq = 0`.
+    ZeroStep {
+        /// What failed.
+        reason: String,
+    },
+}
+
+impl StepStatus {
+    /// True when the QP of Fig. 2 itself was solved.
+    pub fn is_solved(&self) -> bool {
+        matches!(self, StepStatus::Solved)
+    }
+}
+
+/// The result of [`Controller::step`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepResult {
+    /// The command, the change of the equilibrium positions, stacked `nd`, m.
+    pub dx_eq: Vector,
+    /// The new equilibrium positions `x_eq + dx_eq`, m.
+    pub x_eq: Vector,
+    /// Predicted joint angles `q + dq/dx_eq dx_eq`, rad.
+    pub predicted_q: Vector,
+    /// Predicted contact forces `f + df/dx_eq dx_eq`, N.
+    pub predicted_f: Vector,
+    /// How the command was obtained.
+    pub status: StepStatus,
+    /// Clarabel's status on the last problem solved (`"Solved"`, ...).
+    pub solver_status: String,
+    /// Interior-point iterations over all problems solved this step.
+    pub iterations: u32,
+    /// Constraints of Fig. 2 active (or violated) at the command.
+    pub active: Vec<ConstraintRow>,
+    /// The cost terms of Eq. 7-9 at the command.
+    pub cost: CostTerms,
+}
+
+impl StepResult {
+    /// True when a joint limit (Eq. 10) is active: the limb is being held at
+    /// a limit rather than following the desired change.
+    pub fn at_joint_limit(&self) -> bool {
+        self.active.iter().any(|r| r.family == ConstraintFamily::JointLimit)
+    }
+}
+
+/// Tolerance on a constraint's slack for reporting it active: 1e-6 of its
+/// scale (rad, m or N).
+const ACTIVE_TOL: f64 = 1e-6;
+
+/// The one-step MPC controller of Fig. 2. Holds the controller's limb model,
+/// the effectors' stiffness, the parameters and the two Clarabel problems
+/// (hard and relaxed), set up once and updated every step.
+#[derive(Debug)]
+pub struct Controller {
+    model: LimbModel,
+    stiffness: Stiffness,
+    params: MpcParams,
+    hard: FixedPatternQp,
+    relaxed: FixedPatternQp,
+    soft_rows: Vec<usize>,
+    last_qp: Option<QpData>,
+    last_z: Option<Vector>,
+}
+
+/// Default interior-point iteration limit per solve (Clarabel's default is
+/// 200; these QPs take 8-15).
+pub const DEFAULT_MAX_ITER: u32 = 100;
+
+impl Controller {
+    /// A controller for `model` with effector stiffness `stiffness`.
+    pub fn new(model: LimbModel, stiffness: Stiffness, params: MpcParams) -> Result<Self, MpcError> {
+        Self::with_max_iter(model, stiffness, params, DEFAULT_MAX_ITER)
+    }
+
+    /// As [`Controller::new`] with Clarabel's iteration limit set (a limit of
+    /// 1 forces solver failures, for testing the fallbacks).
+    pub fn with_max_iter(
+        model: LimbModel,
+        stiffness: Stiffness,
+        params: MpcParams,
+        max_iter: u32,
+    ) -> Result<Self, MpcError> {
+        params.validate_for(model.num_links(), model.num_contacts())?;
+        model.check_stiffness(&stiffness)?;
+        let n = model.num_contacts();
+        let nd = 2 * n;
+        let rows = QpData::num_rows(&params, n);
+        // The row layout is fixed by the parameters and sizes; assemble a
+        // QP from zeros to learn it.
+        let layout = Self::row_layout(&params, model.num_links(), n);
+        let soft_rows: Vec<usize> =
+            layout.iter().enumerate().filter(|(_, r)| r.family.is_softenable()).map(|(k, _)| k).collect();
+        let s = soft_rows.len();
+        Ok(Self {
+            hard: FixedPatternQp::new(nd, rows, max_iter),
+            relaxed: FixedPatternQp::new(nd + s, rows + s, max_iter),
+            model,
+            stiffness,
+            params,
+            soft_rows,
+            last_qp: None,
+            last_z: None,
+        })
+    }
+
+    fn row_layout(params: &MpcParams, m: usize, n: usize) -> Vec<ConstraintRow> {
+        let nd = 2 * n;
+        let z = Vector::zeros(nd);
+        let q = Vector::zeros(m);
+        let qm = Matrix::zeros(q.len(), nd);
+        let fm = Matrix::zeros(nd, nd);
+        let links = vec![0; n];
+        QpData::build(
+            QpInputs {
+                q: &q,
+                dq_des: &q,
+                f: &z,
+                q_map: &qm,
+                f_map: &fm,
+                normals: &z,
+                tangents: &z,
+                links: &links,
+            },
+            params,
+        )
+        .rows
+    }
+
+    /// The controller's limb model.
+    pub fn model(&self) -> &LimbModel {
+        &self.model
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &MpcParams {
+        &self.params
+    }
+
+    /// The effectors' stiffness.
+    pub fn stiffness(&self) -> &Stiffness {
+        &self.stiffness
+    }
+
+    /// The QP of the last step (for inspection, fixtures and tests).
+    pub fn last_qp(&self) -> Option<&QpData> {
+        self.last_qp.as_ref()
+    }
+
+    /// Clarabel's multipliers of `G u <= h` at the last step, when the hard
+    /// QP was solved (for checking the KKT conditions).
+    pub fn last_multipliers(&self) -> Option<Vector> {
+        self.last_z.clone()
+    }
+
+    fn check_state(&self, state: &MpcState, dq_des: &Vector) -> Result<(), MpcError> {
+        let m = self.model.num_links();
+        let nd = 2 * self.model.num_contacts();
+        for (what, v, len) in [
+            ("q", &state.q, m),
+            ("x", &state.x, nd),
+            ("f", &state.f, nd),
+            ("x_eq", &state.x_eq, nd),
+            ("dq_des", dq_des, m),
+        ] {
+            if v.len() != len {
+                return Err(MpcError::InvalidState {
+                    what,
+                    reason: format!("expected length {len}, got {}", v.len()),
+                });
+            }
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err(MpcError::InvalidState { what, reason: "contains NaN or an infinity".into() });
+            }
+        }
+        Ok(())
+    }
+
+    /// The model with each contact moved to where it is measured: the
+    /// projection of `x_i` on its link's axis, clamped to the link.
+    fn model_at_contacts(&self, state: &MpcState) -> Result<LimbModel, MpcError> {
+        let joints = self.model.joint_positions(&state.q)?;
+        let mut contacts: ContactSet = self.model.contacts().clone();
+        for (i, c) in contacts.contacts.iter_mut().enumerate() {
+            let a = state.q[c.link];
+            let rel = nalgebra::Vector2::new(state.x[2 * i], state.x[2 * i + 1]) - joints[c.link];
+            let d = rel.dot(&nalgebra::Vector2::new(a.cos(), a.sin()));
+            c.distance_m = d.clamp(0.0, self.model.params().links[c.link].length_m);
+        }
+        Ok(self.model.with_contacts(contacts)?)
+    }
+
+    /// Build the QP of Fig. 2 at `state` for the desired change `dq_des`
+    /// (rad) without solving it.
+    pub fn build_qp(&self, state: &MpcState, dq_des: &Vector) -> Result<QpData, MpcError> {
+        self.check_state(state, dq_des)?;
+        let estimated;
+        let model = if self.params.estimate_contacts {
+            estimated = self.model_at_contacts(state)?;
+            &estimated
+        } else {
+            &self.model
+        };
+        let lin = model.linearize(&state.q, &self.stiffness, &state.f, self.params.linearization)?;
+        let normals = model.normals(&state.q)?;
+        let tangents = model.tangents(&state.q)?;
+        let links: Vec<usize> = model.contacts().contacts.iter().map(|c| c.link).collect();
+        Ok(QpData::build(
+            QpInputs {
+                q: &state.q,
+                dq_des,
+                f: &state.f,
+                q_map: &lin.dq_dxeq,
+                f_map: &lin.df_dxeq,
+                normals: &normals,
+                tangents: &tangents,
+                links: &links,
+            },
+            &self.params,
+        ))
+    }
+
+    /// One control step: linearise the model at `state`, solve the QP of
+    /// Fig. 2 for the change of the equilibrium positions that best achieves
+    /// `dq_des` (rad), and fall back safely when it cannot be solved.
+    ///
+    /// Errors only on malformed input or a model that cannot be linearised;
+    /// an infeasible QP or a solver failure is reported in
+    /// [`StepResult::status`]. In every case the command satisfies the step
+    /// limits (Eq. 11) exactly.
+    pub fn step(&mut self, state: &MpcState, dq_des: &Vector) -> Result<StepResult, MpcError> {
+        let qp = self.build_qp(state, dq_des)?;
+        let mut iterations = 0;
+        // Variable scaling: the solver works in v = u / s with s the step
+        // limit, so that |v| <= 1, and with the objective multiplied by
+        // 1/s^2: 1/2 v'Pv + (c/s)'v subject to (s G) v <= h. The minimiser is
+        // unchanged (u = s v) and Clarabel's absolute tolerances act on O(1)
+        // numbers.
+        let s = if self.params.scale_cost { self.params.step_limit_m } else { 1.0 };
+        let c_v = &qp.c / s;
+        let g_v = &qp.g * s;
+        let hard = self.hard.solve(&qp.p, c_v.as_slice(), &g_v, qp.h.as_slice());
+        iterations += hard.as_ref().map_or(0, |o| o.iterations);
+        let hard_status = status_name(hard.as_ref());
+        self.last_z = None;
+        let (u, status, solver_status) = match hard {
+            Some(o) if o.status == SolverStatus::Solved && all_finite(&o.x) => {
+                // Multipliers of G u <= h: z_u = s^2 z_v.
+                self.last_z = Some(Vector::from_vec(o.z) * (s * s));
+                (Vector::from_vec(o.x) * s, StepStatus::Solved, hard_status)
+            }
+            _ if !self.params.relax_on_failure => (
+                Vector::zeros(qp.c.len()),
+                StepStatus::ZeroStep {
+                    reason: format!("QP not solved ({hard_status}); relaxation disabled"),
+                },
+                hard_status,
+            ),
+            _ => {
+                let relaxed = self.solve_relaxed(&qp, &c_v, &g_v, s);
+                iterations += relaxed.as_ref().map_or(0, |o| o.iterations);
+                let relaxed_status = status_name(relaxed.as_ref());
+                match relaxed {
+                    Some(o) if o.status == SolverStatus::Solved && all_finite(&o.x) => {
+                        let u = Vector::from_column_slice(&o.x[..qp.c.len()]) * s;
+                        let (violated, max_violation) = violated_families(&qp, &u);
+                        (u, StepStatus::Relaxed { violated, max_violation, hard_status }, relaxed_status)
+                    }
+                    _ => (
+                        Vector::zeros(qp.c.len()),
+                        StepStatus::ZeroStep {
+                            reason: format!(
+                                "QP not solved ({hard_status}); relaxed QP not solved ({relaxed_status})"
+                            ),
+                        },
+                        relaxed_status,
+                    ),
+                }
+            }
+        };
+        let u = self.enforce_step_limits(u);
+        let slack = qp.slack(&u);
+        let active = qp
+            .rows
+            .iter()
+            .zip(slack.iter().zip(qp.h.iter()))
+            .filter(|(_, (s, h))| **s <= ACTIVE_TOL * (1.0 + h.abs()))
+            .map(|(r, _)| *r)
+            .collect();
+        let result = StepResult {
+            x_eq: &state.x_eq + &u,
+            predicted_q: qp.predicted_q(&state.q, &u),
+            predicted_f: qp.predicted_f(&u),
+            cost: qp.cost_terms(&u),
+            dx_eq: u,
+            status,
+            solver_status,
+            iterations,
+            active,
+        };
+        self.last_qp = Some(qp);
+        Ok(result)
+    }
+
+    /// The relaxed problem: variables `[u; sigma]`, the softenable rows
+    /// become `G_s u - sigma <= h_s`, `sigma >= 0`, and the cost gains
+    /// `(penalty / scale) sum sigma`, an exact L1 penalty. Works in the
+    /// solver's scaled variable `v = u / s` (see [`Controller::step`]).
+    fn solve_relaxed(&mut self, qp: &QpData, c_v: &Vector, g_v: &Matrix, s: f64) -> Option<SolveOutcome> {
+        let nd = qp.c.len();
+        let m = qp.h.len();
+        let soft = self.soft_rows.len();
+        let mut p = Matrix::zeros(nd + soft, nd + soft);
+        p.view_mut((0, 0), (nd, nd)).copy_from(&qp.p);
+        let mut c = Vector::zeros(nd + soft);
+        c.rows_mut(0, nd).copy_from(c_v);
+        c.rows_mut(nd, soft).fill(self.params.relaxation_penalty / (qp.scale * s * s));
+        let mut a = Matrix::zeros(m + soft, nd + soft);
+        a.view_mut((0, 0), (m, nd)).copy_from(g_v);
+        let mut b = Vector::zeros(m + soft);
+        b.rows_mut(0, m).copy_from(&qp.h);
+        for (k, &row) in self.soft_rows.iter().enumerate() {
+            a[(row, nd + k)] = -1.0;
+            a[(m + k, nd + k)] = -1.0;
+        }
+        self.relaxed.solve(&p, c.as_slice(), &a, b.as_slice())
+    }
+
+    /// Make the command satisfy every step limit `|s_j^T u_i| <= step`
+    /// exactly: each effector's step is scaled down uniformly if a solver's
+    /// tolerance left it outside (scaling keeps every symmetric limit).
+    fn enforce_step_limits(&self, mut u: Vector) -> Vector {
+        let lim = self.params.step_limit_m;
+        for i in 0..u.len() / 2 {
+            let worst = self
+                .params
+                .step_directions
+                .iter()
+                .map(|s| (s[0] * u[2 * i] + s[1] * u[2 * i + 1]).abs())
+                .fold(0.0, f64::max);
+            if worst > lim {
+                let t = lim / worst;
+                u[2 * i] *= t;
+                u[2 * i + 1] *= t;
+                // Rounding of the product may leave it one ulp above.
+                for k in [2 * i, 2 * i + 1] {
+                    u[k] = u[k].clamp(-lim, lim);
+                }
+            }
+        }
+        u
+    }
+}
+
+fn all_finite(x: &[f64]) -> bool {
+    x.iter().all(|v| v.is_finite())
+}
+
+fn status_name(o: Option<&SolveOutcome>) -> String {
+    o.map_or_else(|| "SetupFailed".to_string(), |o| format!("{:?}", o.status))
+}
+
+/// Families whose predicted values violate their limits at `u`, and the
+/// largest violation.
+fn violated_families(qp: &QpData, u: &Vector) -> (Vec<ConstraintFamily>, f64) {
+    let slack = qp.slack(u);
+    let mut fams = Vec::new();
+    let mut worst = 0.0f64;
+    for (r, s) in qp.rows.iter().zip(slack.iter()) {
+        if *s < -ACTIVE_TOL {
+            worst = worst.max(-s);
+            if !fams.contains(&r.family) {
+                fams.push(r.family);
+            }
+        }
+    }
+    (fams, worst)
+}

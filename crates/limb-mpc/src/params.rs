@@ -1,0 +1,200 @@
+//! Controller parameters, with the paper's defaults (Section IV-A).
+
+use limb_model::Linearization;
+use serde::{Deserialize, Serialize};
+
+use crate::error::MpcError;
+
+/// A linear limit on the joint angles, `min_rad <= a^T q <= max_rad` (Eq. 10
+/// generalised: the knee limit of the evaluation is on `q_s - q_t`, a
+/// relative angle, method-notes item 2). Applied to the *predicted* angles
+/// `q + dq/dx_eq dx_eq`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointLimit {
+    /// A name for reports (`"hip"`, `"knee"`).
+    pub name: String,
+    /// `a`, one coefficient per link angle.
+    pub coefficients: Vec<f64>,
+    /// Lower bound, rad.
+    pub min_rad: f64,
+    /// Upper bound, rad.
+    pub max_rad: f64,
+}
+
+impl JointLimit {
+    /// The leg's hip limit: absolute thigh angle in [-0.785, 2.051] rad (the
+    /// authors' code).
+    pub fn leg_hip() -> Self {
+        Self { name: "hip".into(), coefficients: vec![1.0, 0.0], min_rad: -0.785, max_rad: 2.051 }
+    }
+
+    /// The leg's knee limit: `q_s - q_t` in [-1.824, -0.01] rad (the authors'
+    /// code; -0.01 rad keeps the knee from hyperextending).
+    pub fn leg_knee() -> Self {
+        Self { name: "knee".into(), coefficients: vec![-1.0, 1.0], min_rad: -1.824, max_rad: -0.01 }
+    }
+
+    /// `a^T q`.
+    pub fn value(&self, q: &[f64]) -> f64 {
+        self.coefficients.iter().zip(q).map(|(a, q)| a * q).sum()
+    }
+}
+
+/// Parameters of the QP of Fig. 2. Unknown keys are errors; missing keys
+/// take the paper's values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MpcParams {
+    /// `alpha`, weight of the joint-tracking term (Eq. 7), 1/rad^2.
+    pub alpha: f64,
+    /// `beta_i`, weight of each contact's force term (Eq. 8), 1/N^2; one per contact.
+    pub beta: Vec<f64>,
+    /// `gamma_ij`, weight of the normal-force balance term (Eq. 9) for every pair, 1/N^2.
+    pub gamma: f64,
+    /// `s_j`, the directions along which each effector's step is limited (Eq. 11).
+    pub step_directions: Vec<[f64; 2]>,
+    /// `dx_eq,step`, m (Eq. 11).
+    pub step_limit_m: f64,
+    /// `mu`, the controller's friction coefficient (Eq. 12).
+    pub mu: f64,
+    /// `f_break`, smallest allowed compressive normal force, N (Eq. 13).
+    pub f_break_n: f64,
+    /// `f_discomfort`, largest allowed compressive normal force, N (Eq. 13).
+    pub f_discomfort_n: f64,
+    /// Linear limits on the predicted joint angles (Eq. 10).
+    pub joint_limits: Vec<JointLimit>,
+    /// Which linearisation of the quasistatic model to use.
+    pub linearization: Linearization,
+    /// Divide the cost by a constant that brings its Hessian to order one
+    /// (method-notes item 5; it does not change the minimiser).
+    pub scale_cost: bool,
+    /// On an infeasible QP or a solver failure, solve a relaxed QP in which
+    /// the joint-limit, friction and normal-force constraints are soft.
+    pub relax_on_failure: bool,
+    /// Exact (L1) penalty on each unit of violation of a softened constraint
+    /// (N or rad), in the unscaled cost's units. It must exceed the largest
+    /// Lagrange multiplier of the hard problem: tracking costs
+    /// `2 alpha |dq| ~ 1e7` per rad and forces `2 beta |f| ~ 2e5` per N here,
+    /// so 1e10 leaves three orders of magnitude.
+    pub relaxation_penalty: f64,
+    /// Take the friction-cone and normal-force constraints (Eq. 12-13) in
+    /// the contact frames of the *predicted* pose, to first order in the
+    /// predicted joint change, instead of the current frames (the paper's
+    /// form, `false`). The links turn by up to ~0.03 rad per step, which
+    /// turns a 110 N normal force's frame enough to move ~3 N between the
+    /// normal and tangential components: with the paper's form the actual
+    /// forces leave the friction cone the QP kept them in.
+    pub rotate_contact_frames: bool,
+    /// Re-estimate each contact's distance along its link from the measured
+    /// contact positions before linearising (the effectors slip a little).
+    pub estimate_contacts: bool,
+}
+
+impl Default for MpcParams {
+    fn default() -> Self {
+        Self {
+            alpha: 5e8,
+            beta: vec![500.0, 500.0],
+            gamma: 1.0,
+            step_directions: vec![[1.0, 0.0], [0.0, 1.0]],
+            step_limit_m: 0.01,
+            mu: 0.15,
+            f_break_n: 5.0,
+            f_discomfort_n: 150.0,
+            joint_limits: vec![JointLimit::leg_hip(), JointLimit::leg_knee()],
+            linearization: Linearization::ConstantJacobian,
+            scale_cost: true,
+            relax_on_failure: true,
+            relaxation_penalty: 1e10,
+            rotate_contact_frames: true,
+            estimate_contacts: true,
+        }
+    }
+}
+
+fn invalid(field: impl Into<String>, reason: impl Into<String>) -> MpcError {
+    MpcError::InvalidParameter { field: field.into(), reason: reason.into() }
+}
+
+impl MpcParams {
+    /// Check every field on its own; [`MpcParams::validate_for`] also checks
+    /// the sizes against a limb.
+    pub fn validate(&self) -> Result<(), MpcError> {
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(field, format!("must be finite and positive, got {v}")))
+            }
+        };
+        let non_negative = |field: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(field, format!("must be finite and non-negative, got {v}")))
+            }
+        };
+        positive("alpha", self.alpha)?;
+        for (i, &b) in self.beta.iter().enumerate() {
+            non_negative(&format!("beta[{i}]"), b)?;
+        }
+        non_negative("gamma", self.gamma)?;
+        positive("step_limit_m", self.step_limit_m)?;
+        non_negative("mu", self.mu)?;
+        non_negative("f_break_n", self.f_break_n)?;
+        positive("f_discomfort_n", self.f_discomfort_n)?;
+        positive("relaxation_penalty", self.relaxation_penalty)?;
+        if self.f_break_n >= self.f_discomfort_n {
+            return Err(invalid("f_break_n", "must be below f_discomfort_n"));
+        }
+        if self.step_directions.is_empty() {
+            return Err(invalid("step_directions", "at least one direction is required"));
+        }
+        for (j, s) in self.step_directions.iter().enumerate() {
+            let norm = (s[0] * s[0] + s[1] * s[1]).sqrt();
+            if !(norm.is_finite() && (norm - 1.0).abs() < 1e-9) {
+                return Err(invalid(
+                    format!("step_directions[{j}]"),
+                    format!("must be a unit vector, got {s:?}"),
+                ));
+            }
+        }
+        for (k, lim) in self.joint_limits.iter().enumerate() {
+            if !lim.coefficients.iter().all(|a| a.is_finite()) || lim.coefficients.iter().all(|&a| a == 0.0) {
+                return Err(invalid(
+                    format!("joint_limits[{k}].coefficients"),
+                    "must be finite and not all zero",
+                ));
+            }
+            if lim.min_rad.is_nan() || lim.max_rad.is_nan() || lim.min_rad > lim.max_rad {
+                return Err(invalid(
+                    format!("joint_limits[{k}]"),
+                    format!("needs min_rad <= max_rad, got [{}, {}]", lim.min_rad, lim.max_rad),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// [`MpcParams::validate`] plus sizes for a limb of `num_links` links and
+    /// `num_contacts` contacts.
+    pub fn validate_for(&self, num_links: usize, num_contacts: usize) -> Result<(), MpcError> {
+        self.validate()?;
+        if self.beta.len() != num_contacts {
+            return Err(invalid(
+                "beta",
+                format!("needs one weight per contact ({num_contacts}), got {}", self.beta.len()),
+            ));
+        }
+        for (k, lim) in self.joint_limits.iter().enumerate() {
+            if lim.coefficients.len() != num_links {
+                return Err(invalid(
+                    format!("joint_limits[{k}].coefficients"),
+                    format!("needs one coefficient per link ({num_links}), got {}", lim.coefficients.len()),
+                ));
+            }
+        }
+        Ok(())
+    }
+}

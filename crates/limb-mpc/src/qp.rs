@@ -1,0 +1,313 @@
+//! The QP of the paper's Fig. 2 in standard form.
+//!
+//! The decision variable is `u = dx_eq` (stacked `nd`, m). With the linear
+//! model `Q = dq/dx_eq` (Eq. 17) and `F = df/dx_eq` (Eq. 19), the predicted
+//! joint angles are `q + Q u` and the predicted forces `f + F u`. The cost
+//!
+//! `alpha |dq_des - Q u|^2` (Eq. 7)
+//! `+ sum_i beta_i |f_i + F_i u|^2` (Eq. 8)
+//! `+ sum_{i<j} gamma (n_i^T (f_i + F_i u) - n_j^T (f_j + F_j u))^2` (Eq. 9)
+//!
+//! is written `scale * (1/2 u^T P u + c^T u) + const`, and the constraints
+//! (Eq. 10-13) as `G u <= h`, one row per [`ConstraintRow`].
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::params::MpcParams;
+use crate::{Matrix, Vector};
+
+/// The four constraint families of Fig. 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConstraintFamily {
+    /// Eq. 10: a linear limit on the predicted joint angles.
+    JointLimit,
+    /// Eq. 11: the step limit of one effector along one direction `s_j`.
+    StepLimit,
+    /// Eq. 12: one side of the (sampled) friction cone of a contact.
+    Friction,
+    /// Eq. 13: the lower (`f_break`) or upper (`f_discomfort`) normal-force bound.
+    NormalForce,
+}
+
+impl ConstraintFamily {
+    /// Families that the relaxed problem turns into soft constraints. Step
+    /// limits are never relaxed.
+    pub fn is_softenable(self) -> bool {
+        !matches!(self, ConstraintFamily::StepLimit)
+    }
+}
+
+/// What one row of `G u <= h` means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ConstraintRow {
+    /// The family.
+    pub family: ConstraintFamily,
+    /// The joint-limit index for [`ConstraintFamily::JointLimit`], else the contact index.
+    pub index: usize,
+    /// The step direction `j` for [`ConstraintFamily::StepLimit`], else 0.
+    pub direction: usize,
+    /// True for the upper side of a two-sided constraint (for friction: the
+    /// distal side of the cone; for normal force: `f_discomfort`).
+    pub upper: bool,
+}
+
+/// Values of the three cost terms at a solution, in the paper's (unscaled) units.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct CostTerms {
+    /// Eq. 7, `alpha |dq_des - Q u|^2`.
+    pub tracking: f64,
+    /// Eq. 8, `sum_i beta_i |f_i + F_i u|^2`.
+    pub force: f64,
+    /// Eq. 9, the normal-force balance term.
+    pub balance: f64,
+}
+
+impl CostTerms {
+    /// The total cost.
+    pub fn total(&self) -> f64 {
+        self.tracking + self.force + self.balance
+    }
+}
+
+/// The QP at one control step: `minimise 1/2 u^T P u + c^T u` subject to
+/// `G u <= h` (already divided by [`QpData::scale`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpData {
+    /// Hessian `P`, `nd x nd`, symmetric.
+    pub p: Matrix,
+    /// Linear cost `c`, `nd`.
+    pub c: Vector,
+    /// Constraint matrix `G`, one row per entry of `rows`.
+    pub g: Matrix,
+    /// Right-hand side `h`.
+    pub h: Vector,
+    /// Meaning of each row of `G`.
+    pub rows: Vec<ConstraintRow>,
+    /// The factor the paper's cost was divided by.
+    pub scale: f64,
+    /// Inputs kept to evaluate the cost terms.
+    terms: TermData,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct TermData {
+    alpha: f64,
+    beta: Vec<f64>,
+    gamma: f64,
+    dq_des: Vector,
+    q_map: Matrix,
+    f: Vector,
+    f_map: Matrix,
+    normals: Vector,
+}
+
+/// Inputs of [`QpData::build`], all at the current state.
+#[derive(Debug, Clone, Copy)]
+pub struct QpInputs<'a> {
+    /// Current joint angles, rad.
+    pub q: &'a Vector,
+    /// Desired change of the joint angles, rad.
+    pub dq_des: &'a Vector,
+    /// Measured contact forces on the limb, stacked `nd`, N.
+    pub f: &'a Vector,
+    /// `dq/dx_eq`, `m x nd`.
+    pub q_map: &'a Matrix,
+    /// `df/dx_eq`, `nd x nd`.
+    pub f_map: &'a Matrix,
+    /// Outward surface normals, stacked `nd`.
+    pub normals: &'a Vector,
+    /// Surface tangents, stacked `nd`.
+    pub tangents: &'a Vector,
+    /// The link each contact is on.
+    pub links: &'a [usize],
+}
+
+fn v2(v: &Vector, i: usize) -> Vector2<f64> {
+    Vector2::new(v[2 * i], v[2 * i + 1])
+}
+
+impl QpData {
+    /// Number of rows of `G` for a limb with `n` contacts under `params`.
+    pub fn num_rows(params: &MpcParams, n: usize) -> usize {
+        2 * params.joint_limits.len() + 2 * n * params.step_directions.len() + 4 * n
+    }
+
+    /// Assemble the QP (Fig. 2) from the linear model and the state.
+    pub fn build(inp: QpInputs<'_>, params: &MpcParams) -> Self {
+        let nd = inp.f.len();
+        let n = nd / 2;
+        let (q_map, f_map, f) = (inp.q_map, inp.f_map, inp.f);
+        // Hessian and gradient of the unscaled cost (the factor 2 of the
+        // squares is folded into P so that the cost is 1/2 u^T P u + c^T u).
+        let mut p = 2.0 * params.alpha * q_map.transpose() * q_map;
+        let mut c = -2.0 * params.alpha * q_map.transpose() * inp.dq_des;
+        for i in 0..n {
+            let fi_map = f_map.rows(2 * i, 2);
+            let fi = f.rows(2 * i, 2);
+            let b = params.beta[i];
+            p += 2.0 * b * fi_map.transpose() * fi_map;
+            c += 2.0 * b * fi_map.transpose() * fi;
+        }
+        // w_i = F_i^T n_i: the gradient of contact i's normal component.
+        let w: Vec<Vector> = (0..n).map(|i| f_map.rows(2 * i, 2).transpose() * v2(inp.normals, i)).collect();
+        let fn_: Vec<f64> = (0..n).map(|i| v2(inp.normals, i).dot(&v2(f, i))).collect();
+        for i in 0..n {
+            for j in i + 1..n {
+                let wij = &w[i] - &w[j];
+                let dij = fn_[i] - fn_[j];
+                p += 2.0 * params.gamma * &wij * wij.transpose();
+                c += 2.0 * params.gamma * dij * &wij;
+            }
+        }
+        // Scale so the largest diagonal entry of P is 1.
+        let scale = if params.scale_cost {
+            let d = p.diagonal().amax();
+            if d.is_finite() && d > 0.0 { d } else { 1.0 }
+        } else {
+            1.0
+        };
+        p /= scale;
+        c /= scale;
+        // Symmetrise against rounding.
+        let p = 0.5 * (&p + p.transpose());
+
+        let rows_n = Self::num_rows(params, n);
+        let mut g = Matrix::zeros(rows_n, nd);
+        let mut h = Vector::zeros(rows_n);
+        let mut rows = Vec::with_capacity(rows_n);
+        let mut r = 0;
+        let mut push = |g_row: &Vector, h_val: f64, row: ConstraintRow, g: &mut Matrix, h: &mut Vector| {
+            g.set_row(r, &g_row.transpose());
+            h[r] = h_val;
+            rows.push(row);
+            r += 1;
+        };
+        // Eq. 10: min <= a^T (q + Q u) <= max.
+        for (k, lim) in params.joint_limits.iter().enumerate() {
+            let a = Vector::from_column_slice(&lim.coefficients);
+            let aq = a.dot(inp.q);
+            let row = q_map.transpose() * &a;
+            let base =
+                ConstraintRow { family: ConstraintFamily::JointLimit, index: k, direction: 0, upper: true };
+            push(&row, lim.max_rad - aq, base, &mut g, &mut h);
+            push(&(-&row), aq - lim.min_rad, ConstraintRow { upper: false, ..base }, &mut g, &mut h);
+        }
+        // Eq. 11: -step <= s_j^T u_i <= step.
+        for i in 0..n {
+            for (j, s) in params.step_directions.iter().enumerate() {
+                let mut row = Vector::zeros(nd);
+                row[2 * i] = s[0];
+                row[2 * i + 1] = s[1];
+                let base = ConstraintRow {
+                    family: ConstraintFamily::StepLimit,
+                    index: i,
+                    direction: j,
+                    upper: true,
+                };
+                push(&row, params.step_limit_m, base, &mut g, &mut h);
+                push(&(-&row), params.step_limit_m, ConstraintRow { upper: false, ..base }, &mut g, &mut h);
+            }
+        }
+        // Normal and tangential components of the predicted force, each
+        // `value + grad^T u`. In the paper's form they are taken in the
+        // current contact frame: n^T (f + F u), c^T (f + F u). With
+        // `rotate_contact_frames` they are taken in the frame of the
+        // *predicted* pose, to first order: the frame turns with its link by
+        // dq_l = Q_l u, and dn/dq_l = c, dc/dq_l = -n, which adds
+        // (c^T f) Q_l u to the normal and -(n^T f) Q_l u to the tangential
+        // component.
+        let components: Vec<_> = (0..n)
+            .map(|i| {
+                let ni = v2(inp.normals, i);
+                let ci = v2(inp.tangents, i);
+                let fi = v2(f, i);
+                let fi_map = f_map.rows(2 * i, 2);
+                let mut grad_n = Vector::from_column_slice((fi_map.transpose() * ni).as_slice());
+                let mut grad_c = Vector::from_column_slice((fi_map.transpose() * ci).as_slice());
+                if params.rotate_contact_frames {
+                    let ql = q_map.row(inp.links[i]).transpose();
+                    grad_n += ci.dot(&fi) * &ql;
+                    grad_c -= ni.dot(&fi) * &ql;
+                }
+                (ni.dot(&fi), grad_n, ci.dot(&fi), grad_c)
+            })
+            .collect();
+        // Eq. 12 (d = 2, one tangent; c_i is orthogonal to n_i so
+        // c^T (I - n n^T) = c^T): mu N <= T <= -mu N with N, T the predicted
+        // normal and tangential components, i.e. T + mu N <= 0 and
+        // mu N - T <= 0.
+        for (i, (nv, ng, cv, cg)) in components.iter().enumerate() {
+            for (upper, sign) in [(true, 1.0), (false, -1.0)] {
+                let row = sign * cg + params.mu * ng;
+                let base =
+                    ConstraintRow { family: ConstraintFamily::Friction, index: i, direction: 0, upper };
+                push(&row, -(sign * cv + params.mu * nv), base, &mut g, &mut h);
+            }
+        }
+        // Eq. 13 (non-strict, method-notes item 6): f_break <= -N <= f_discomfort.
+        for (i, (nv, ng, _, _)) in components.iter().enumerate() {
+            let base =
+                ConstraintRow { family: ConstraintFamily::NormalForce, index: i, direction: 0, upper: true };
+            // -N <= f_disc:  -ng^T u <= f_disc + nv
+            push(&(-ng), params.f_discomfort_n + nv, base, &mut g, &mut h);
+            // -N >= f_break:  ng^T u <= -f_break - nv
+            push(ng, -params.f_break_n - nv, ConstraintRow { upper: false, ..base }, &mut g, &mut h);
+        }
+        debug_assert_eq!(r, rows_n);
+        let terms = TermData {
+            alpha: params.alpha,
+            beta: params.beta.clone(),
+            gamma: params.gamma,
+            dq_des: inp.dq_des.clone(),
+            q_map: q_map.clone(),
+            f: f.clone(),
+            f_map: f_map.clone(),
+            normals: inp.normals.clone(),
+        };
+        Self { p, c, g, h, rows, scale, terms }
+    }
+
+    /// The scaled objective `1/2 u^T P u + c^T u` (without its constant).
+    pub fn objective(&self, u: &Vector) -> f64 {
+        0.5 * u.dot(&(&self.p * u)) + self.c.dot(u)
+    }
+
+    /// Constraint slack `h - G u` (non-negative when feasible).
+    pub fn slack(&self, u: &Vector) -> Vector {
+        &self.h - &self.g * u
+    }
+
+    /// Largest constraint violation `max(0, max_k (G u - h)_k)`.
+    pub fn max_violation(&self, u: &Vector) -> f64 {
+        self.slack(u).iter().fold(0.0f64, |m, &s| m.max(-s))
+    }
+
+    /// The three cost terms at `u`, unscaled (Eq. 7-9).
+    pub fn cost_terms(&self, u: &Vector) -> CostTerms {
+        let t = &self.terms;
+        let tracking = t.alpha * (&t.dq_des - &t.q_map * u).norm_squared();
+        let f_pred = &t.f + &t.f_map * u;
+        let n = f_pred.len() / 2;
+        let force = (0..n).map(|i| t.beta[i] * v2(&f_pred, i).norm_squared()).sum();
+        let normal: Vec<f64> = (0..n).map(|i| v2(&t.normals, i).dot(&v2(&f_pred, i))).collect();
+        let mut balance = 0.0;
+        for i in 0..n {
+            for j in i + 1..n {
+                balance += t.gamma * (normal[i] - normal[j]).powi(2);
+            }
+        }
+        CostTerms { tracking, force, balance }
+    }
+
+    /// Predicted joint angles `q + Q u` for the state the QP was built at.
+    pub fn predicted_q(&self, q: &Vector, u: &Vector) -> Vector {
+        q + &self.terms.q_map * u
+    }
+
+    /// Predicted contact forces `f + F u`.
+    pub fn predicted_f(&self, u: &Vector) -> Vector {
+        &self.terms.f + &self.terms.f_map * u
+    }
+}

@@ -1,0 +1,159 @@
+//! Clarabel with a fixed sparsity pattern, built once and updated each step.
+//!
+//! Every problem here is small and dense, so the pattern is simply "every
+//! entry": the upper triangle of `P` and all of `A`, including entries that
+//! happen to be zero at a given step. Clarabel is set up on the first solve
+//! (so its equilibration sees real data) with presolve, chordal
+//! decomposition and dropping of structural zeros off, which is what allows
+//! `update_P/q/A/b` afterwards.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+
+use crate::Matrix;
+
+/// Result of one Clarabel solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveOutcome {
+    /// Clarabel's status.
+    pub status: SolverStatus,
+    /// Primal solution.
+    pub x: Vec<f64>,
+    /// Multipliers of `A x <= b` (non-negative).
+    pub z: Vec<f64>,
+    /// Interior-point iterations.
+    pub iterations: u32,
+}
+
+/// A dense QP `min 1/2 x^T P x + q^T x  s.t.  A x <= b` of fixed size whose
+/// Clarabel solver is reused across solves.
+pub struct FixedPatternQp {
+    n: usize,
+    m: usize,
+    max_iter: u32,
+    solver: Option<DefaultSolver<f64>>,
+    p_nz: Vec<f64>,
+    a_nz: Vec<f64>,
+    q_buf: Vec<f64>,
+    b_buf: Vec<f64>,
+}
+
+impl std::fmt::Debug for FixedPatternQp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FixedPatternQp")
+            .field("n", &self.n)
+            .field("m", &self.m)
+            .field("set_up", &self.solver.is_some())
+            .finish()
+    }
+}
+
+fn dense_upper_csc(n: usize) -> (Vec<usize>, Vec<usize>) {
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::with_capacity(n * (n + 1) / 2);
+    colptr.push(0);
+    for j in 0..n {
+        rowval.extend(0..=j);
+        colptr.push(rowval.len());
+    }
+    (colptr, rowval)
+}
+
+fn dense_csc(m: usize, n: usize) -> (Vec<usize>, Vec<usize>) {
+    let colptr = (0..=n).map(|j| j * m).collect();
+    let rowval = (0..n).flat_map(|_| 0..m).collect();
+    (colptr, rowval)
+}
+
+impl FixedPatternQp {
+    /// A problem with `n` variables and `m` inequality rows.
+    pub fn new(n: usize, m: usize, max_iter: u32) -> Self {
+        Self {
+            n,
+            m,
+            max_iter,
+            solver: None,
+            p_nz: Vec::new(),
+            a_nz: Vec::new(),
+            q_buf: Vec::new(),
+            b_buf: Vec::new(),
+        }
+    }
+
+    /// Number of variables.
+    pub fn num_vars(&self) -> usize {
+        self.n
+    }
+
+    /// Number of inequality rows.
+    pub fn num_rows(&self) -> usize {
+        self.m
+    }
+
+    fn settings(&self) -> Option<DefaultSettings<f64>> {
+        DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .input_sparse_dropzeros(false)
+            .max_iter(self.max_iter)
+            .build()
+            .ok()
+    }
+
+    /// Solve with new data of the fixed size (`p` is read from its upper
+    /// triangle). Returns `None` only if Clarabel rejects the problem's
+    /// set-up or update, which the callers treat as a solver failure.
+    pub fn solve(&mut self, p: &Matrix, q: &[f64], a: &Matrix, b: &[f64]) -> Option<SolveOutcome> {
+        if p.shape() != (self.n, self.n)
+            || a.shape() != (self.m, self.n)
+            || q.len() != self.n
+            || b.len() != self.m
+        {
+            return None;
+        }
+        self.p_nz.clear();
+        for j in 0..self.n {
+            for i in 0..=j {
+                self.p_nz.push(p[(i, j)]);
+            }
+        }
+        self.a_nz.clear();
+        // nalgebra is column-major, as is CSC with a dense pattern.
+        self.a_nz.extend_from_slice(a.as_slice());
+        match self.solver.as_mut() {
+            Some(solver) => {
+                self.q_buf.clear();
+                self.q_buf.extend_from_slice(q);
+                self.b_buf.clear();
+                self.b_buf.extend_from_slice(b);
+                solver.update_P(&self.p_nz).ok()?;
+                solver.update_q(&self.q_buf).ok()?;
+                solver.update_A(&self.a_nz).ok()?;
+                solver.update_b(&self.b_buf).ok()?;
+            }
+            None => {
+                let (pc, pr) = dense_upper_csc(self.n);
+                let (ac, ar) = dense_csc(self.m, self.n);
+                let pm = CscMatrix::new(self.n, self.n, pc, pr, self.p_nz.clone());
+                let am = CscMatrix::new(self.m, self.n, ac, ar, self.a_nz.clone());
+                let cones = [SupportedConeT::NonnegativeConeT(self.m)];
+                let solver = DefaultSolver::new(&pm, q, &am, b, &cones, self.settings()?).ok()?;
+                if !solver.is_data_update_allowed() {
+                    return None;
+                }
+                self.solver = Some(solver);
+            }
+        }
+        let solver = self.solver.as_mut()?;
+        solver.solve();
+        let sol = &solver.solution;
+        Some(SolveOutcome {
+            status: sol.status,
+            x: sol.x.clone(),
+            z: sol.z.clone(),
+            iterations: sol.iterations,
+        })
+    }
+}

@@ -1,0 +1,328 @@
+//! Trajectory generation and following (Section IV-B).
+
+use serde::{Deserialize, Serialize};
+
+use crate::Vector;
+use crate::error::MpcError;
+
+/// Waypoint spacing and arrival thresholds, with the paper's values.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FollowerParams {
+    /// Largest joint step between waypoints, rad (`q_step` = 0.01).
+    pub q_step_rad: f64,
+    /// A waypoint is passed when every joint is within this of it, rad (`q_thresh` = 0.05).
+    pub q_thresh_rad: f64,
+    /// The last waypoint is reached within this, rad (`q_thresh_goal` = 0.01).
+    pub q_thresh_goal_rad: f64,
+}
+
+impl Default for FollowerParams {
+    fn default() -> Self {
+        Self { q_step_rad: 0.01, q_thresh_rad: 0.05, q_thresh_goal_rad: 0.01 }
+    }
+}
+
+impl FollowerParams {
+    /// All three must be finite and positive.
+    pub fn validate(&self) -> Result<(), MpcError> {
+        for (field, v) in [
+            ("q_step_rad", self.q_step_rad),
+            ("q_thresh_rad", self.q_thresh_rad),
+            ("q_thresh_goal_rad", self.q_thresh_goal_rad),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(MpcError::InvalidParameter {
+                    field: field.into(),
+                    reason: format!("must be finite and positive, got {v}"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_vec(what: &'static str, v: &Vector, len: usize) -> Result<(), MpcError> {
+    if v.len() != len {
+        return Err(MpcError::InvalidState {
+            what,
+            reason: format!("expected length {len}, got {}", v.len()),
+        });
+    }
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(MpcError::InvalidState { what, reason: "contains NaN or an infinity".into() });
+    }
+    Ok(())
+}
+
+/// Waypoints `T = [q_1, ..., q_goal]` evenly spaced per joint from a start
+/// to a goal, the largest joint step at most `q_step`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    waypoints: Vec<Vector>,
+}
+
+impl Trajectory {
+    /// `N = max(1, ceil(max_j |q_goal,j - q_start,j| / q_step))` waypoints
+    /// `q_start + k/N (q_goal - q_start)`, `k = 1..N`.
+    pub fn new(q_start: &Vector, q_goal: &Vector, q_step_rad: f64) -> Result<Self, MpcError> {
+        check_vec("q_start", q_start, q_start.len())?;
+        check_vec("q_goal", q_goal, q_start.len())?;
+        if !(q_step_rad.is_finite() && q_step_rad > 0.0) {
+            return Err(MpcError::InvalidParameter {
+                field: "q_step_rad".into(),
+                reason: format!("must be finite and positive, got {q_step_rad}"),
+            });
+        }
+        let delta = q_goal - q_start;
+        let n = ((delta.amax() / q_step_rad).ceil() as usize).max(1);
+        let waypoints = (1..=n).map(|k| q_start + &delta * (k as f64 / n as f64)).collect();
+        Ok(Self { waypoints })
+    }
+
+    /// The waypoints, the last being the goal.
+    pub fn waypoints(&self) -> &[Vector] {
+        &self.waypoints
+    }
+
+    /// The goal.
+    pub fn goal(&self) -> &Vector {
+        // A trajectory has at least one waypoint by construction.
+        &self.waypoints[self.waypoints.len() - 1]
+    }
+}
+
+/// Follows a [`Trajectory`]: one waypoint is active; `dq_des = T_i - q`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaypointFollower {
+    trajectory: Trajectory,
+    active: usize,
+    params: FollowerParams,
+}
+
+/// What the follower asks for at one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FollowerOutput {
+    /// `T_i - q`, rad.
+    pub dq_des: Vector,
+    /// Index of the active waypoint.
+    pub active: usize,
+    /// True once every joint is within `q_thresh_goal` of the goal.
+    pub reached: bool,
+}
+
+fn within(a: &Vector, b: &Vector, tol: f64) -> bool {
+    a.iter().zip(b.iter()).all(|(x, y)| (x - y).abs() <= tol)
+}
+
+impl WaypointFollower {
+    /// Follow the trajectory from `q_start` to `q_goal`.
+    pub fn new(q_start: &Vector, q_goal: &Vector, params: FollowerParams) -> Result<Self, MpcError> {
+        params.validate()?;
+        Ok(Self { trajectory: Trajectory::new(q_start, q_goal, params.q_step_rad)?, active: 0, params })
+    }
+
+    /// The trajectory.
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+
+    /// Index of the active waypoint.
+    pub fn active(&self) -> usize {
+        self.active
+    }
+
+    /// Advance past every waypoint that `q` is within `q_thresh` of (never
+    /// past the last) and return `dq_des` for the active one.
+    pub fn update(&mut self, q: &Vector) -> Result<FollowerOutput, MpcError> {
+        check_vec("q", q, self.trajectory.goal().len())?;
+        let last = self.trajectory.waypoints.len() - 1;
+        while self.active < last
+            && within(&self.trajectory.waypoints[self.active], q, self.params.q_thresh_rad)
+        {
+            self.active += 1;
+        }
+        let target = &self.trajectory.waypoints[self.active];
+        let reached = self.active == last && within(target, q, self.params.q_thresh_goal_rad);
+        Ok(FollowerOutput { dq_des: target - q, active: self.active, reached })
+    }
+}
+
+/// One phase of a [`Task`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum TaskPhase {
+    /// Move to a configuration along waypoints generated from wherever the
+    /// limb is when the phase starts.
+    Move {
+        /// Goal joint angles, rad.
+        goal: Vec<f64>,
+    },
+    /// Hold the previous goal for a time.
+    Hold {
+        /// Duration, s.
+        duration_s: f64,
+    },
+}
+
+/// What a [`Task`] asks for at one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskCommand {
+    /// The desired change of the joint angles, rad.
+    pub dq_des: Vector,
+    /// Index of the current phase (the number of phases once done).
+    pub phase: usize,
+    /// Active waypoint within a move phase (0 while holding).
+    pub waypoint: usize,
+    /// True once every phase is complete.
+    pub done: bool,
+}
+
+/// A chain of phases, for example start -> lifted -> hold -> start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    phases: Vec<TaskPhase>,
+    params: FollowerParams,
+    current: usize,
+    follower: Option<WaypointFollower>,
+    phase_start_s: Option<f64>,
+    hold_target: Vector,
+    phase_end_s: Vec<f64>,
+}
+
+impl Task {
+    /// A task of `phases` for a limb that starts at `q_start`.
+    pub fn new(q_start: &Vector, phases: Vec<TaskPhase>, params: FollowerParams) -> Result<Self, MpcError> {
+        params.validate()?;
+        check_vec("q_start", q_start, q_start.len())?;
+        for (k, p) in phases.iter().enumerate() {
+            match p {
+                TaskPhase::Move { goal } => {
+                    check_vec("goal", &Vector::from_column_slice(goal), q_start.len()).map_err(|e| {
+                        MpcError::InvalidParameter {
+                            field: format!("phases[{k}].goal"),
+                            reason: e.to_string(),
+                        }
+                    })?
+                }
+                TaskPhase::Hold { duration_s } if !(duration_s.is_finite() && *duration_s >= 0.0) => {
+                    return Err(MpcError::InvalidParameter {
+                        field: format!("phases[{k}].duration_s"),
+                        reason: format!("must be finite and non-negative, got {duration_s}"),
+                    });
+                }
+                TaskPhase::Hold { .. } => {}
+            }
+        }
+        Ok(Self {
+            phases,
+            params,
+            current: 0,
+            follower: None,
+            phase_start_s: None,
+            hold_target: q_start.clone(),
+            phase_end_s: Vec::new(),
+        })
+    }
+
+    /// The paper's task (Section IV-B): start -> lifted, hold for `hold_s`,
+    /// lifted -> start.
+    pub fn lift_and_return(
+        q_start: &Vector,
+        q_lifted: &Vector,
+        hold_s: f64,
+        params: FollowerParams,
+    ) -> Result<Self, MpcError> {
+        let phases = vec![
+            TaskPhase::Move { goal: q_lifted.iter().copied().collect() },
+            TaskPhase::Hold { duration_s: hold_s },
+            TaskPhase::Move { goal: q_start.iter().copied().collect() },
+        ];
+        Self::new(q_start, phases, params)
+    }
+
+    /// The phases.
+    pub fn phases(&self) -> &[TaskPhase] {
+        &self.phases
+    }
+
+    /// Index of the current phase.
+    pub fn current_phase(&self) -> usize {
+        self.current
+    }
+
+    /// When each completed phase ended, s (task time).
+    pub fn phase_end_times_s(&self) -> &[f64] {
+        &self.phase_end_s
+    }
+
+    /// True once every phase is complete.
+    pub fn is_done(&self) -> bool {
+        self.current >= self.phases.len()
+    }
+
+    /// Fraction of the task complete, in [0, 1]: whole phases plus the
+    /// fraction of waypoints passed in the current move.
+    pub fn progress(&self) -> f64 {
+        if self.phases.is_empty() {
+            return 1.0;
+        }
+        let within = match &self.follower {
+            Some(f) => f.active() as f64 / f.trajectory().waypoints().len() as f64,
+            None => 0.0,
+        };
+        ((self.current as f64 + within) / self.phases.len() as f64).min(1.0)
+    }
+
+    /// The command at joint angles `q` and time `t_s`.
+    pub fn update(&mut self, q: &Vector, t_s: f64) -> Result<TaskCommand, MpcError> {
+        check_vec("q", q, self.hold_target.len())?;
+        if !t_s.is_finite() {
+            return Err(MpcError::InvalidState { what: "t_s", reason: "must be finite".into() });
+        }
+        loop {
+            let Some(phase) = self.phases.get(self.current) else {
+                return Ok(TaskCommand {
+                    dq_des: &self.hold_target - q,
+                    phase: self.current,
+                    waypoint: 0,
+                    done: true,
+                });
+            };
+            let start = *self.phase_start_s.get_or_insert(t_s);
+            match phase {
+                TaskPhase::Move { goal } => {
+                    let goal = Vector::from_column_slice(goal);
+                    if self.follower.is_none() {
+                        self.follower = Some(WaypointFollower::new(q, &goal, self.params)?);
+                    }
+                    let Some(follower) = self.follower.as_mut() else { continue };
+                    let out = follower.update(q)?;
+                    if !out.reached {
+                        return Ok(TaskCommand {
+                            dq_des: out.dq_des,
+                            phase: self.current,
+                            waypoint: out.active,
+                            done: false,
+                        });
+                    }
+                    self.hold_target = goal;
+                }
+                TaskPhase::Hold { duration_s } => {
+                    if t_s - start < *duration_s {
+                        return Ok(TaskCommand {
+                            dq_des: &self.hold_target - q,
+                            phase: self.current,
+                            waypoint: 0,
+                            done: false,
+                        });
+                    }
+                }
+            }
+            self.phase_end_s.push(t_s);
+            self.current += 1;
+            self.follower = None;
+            self.phase_start_s = None;
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! Closed loop on the quasistatic plant: the plant is the true (nominal)
+//! leg, the controller has the perturbed one (Section V-B's model error).
+//!
+//! The controller runs with the exact linearisation and the contact frames
+//! of the predicted pose (both options of `MpcParams`). Measured on this
+//! plant, the paper's form (constant Jacobian, current frames) lets the
+//! actual tangential force reach 0.17-0.27 of the normal force against the
+//! controller's mu = 0.15, because each step turns the links by up to 0.03
+//! rad and with them the contact frames.
+//!
+//! Known failures, not tested here (see docs/controller.md): Goal 1 with
+//! modelled length +15% and with K = 500 N/m, where the plant's equilibrium
+//! branch ends in a fold (the leg is no longer statically stable on its
+//! supports: the exact m x m matrix of Eq. 16 loses positive definiteness;
+//! the paper's Goal 1 also failed with low stiffness), and Goal 2, where the
+//! one-step QP stalls 0.015 rad short of the goal with both friction cones
+//! active.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_model::{ContactSet, LimbModel, LimbParams, Linearization, Stiffness, Vector};
+use limb_mpc::quasistatic::{QuasistaticPlant, lift_task, run_closed_loop};
+use limb_mpc::{Controller, MpcParams};
+
+const GOAL_1: [f64; 2] = [0.628, 0.385];
+const GOAL_2: [f64; 2] = [0.471, -0.443];
+
+/// Runs one lift-and-return with the rotated contact frames and checks every
+/// tick's actual forces against the controller's cone (with a 10% margin).
+fn lift(goal: [f64; 2], mass: f64, length: f64, k: f64) {
+    lift_with(goal, mass, length, k, true, 1.1)
+}
+
+/// Runs one lift-and-return and checks every tick's actual forces; the
+/// tangential force must stay within `cone_factor * mu` of the normal force.
+fn lift_with(goal: [f64; 2], mass: f64, length: f64, k: f64, rotate: bool, cone_factor: f64) {
+    let q_start = Vector::from_vec(vec![0.2, -0.1]);
+    let goal = Vector::from_column_slice(&goal);
+    let stiff = Stiffness::isotropic(2, k).unwrap();
+    let truth = LimbModel::leg();
+    let modelled =
+        LimbModel::new(LimbParams::leg().scaled(mass, length).unwrap(), ContactSet::leg()).unwrap();
+    let mut plant = QuasistaticPlant::at_rest(truth.clone(), stiff.clone(), &q_start).unwrap();
+    let params = MpcParams {
+        linearization: Linearization::Exact,
+        rotate_contact_frames: rotate,
+        ..MpcParams::default()
+    };
+    let mut ctl = Controller::new(modelled, stiff, params.clone()).unwrap();
+    let mut task = lift_task(&q_start, &goal, 5.0).unwrap();
+    let label = format!("goal {goal:?} mass {mass} length {length} k {k}");
+    let log = run_closed_loop(&mut ctl, &mut plant, &mut task, 3.0, 600, |_| {}).unwrap();
+    assert!(task.is_done(), "{label}: not done after {} ticks, q {}", log.len(), plant.state().q);
+    // The move phases ended when the follower saw every joint within
+    // q_thresh_goal = 0.01 rad of the goal, then of the start.
+    let final_q = &plant.state().q;
+    assert!((final_q - &q_start).amax() <= 0.01, "{label}: final q {final_q}");
+    let mut reached_goal = false;
+    for tick in &log {
+        let q = &tick.state.q;
+        reached_goal |= (q - &goal).amax() <= 0.01;
+        let n = truth.normals(q).unwrap();
+        let c = truth.tangents(q).unwrap();
+        for i in 0..2 {
+            let f = tick.state.f.fixed_rows::<2>(2 * i);
+            let normal = -n.fixed_rows::<2>(2 * i).dot(&f);
+            let tangential = c.fixed_rows::<2>(2 * i).dot(&f);
+            assert!(
+                normal >= params.f_break_n && normal <= params.f_discomfort_n,
+                "{label}: t {} contact {i} normal force {normal}",
+                tick.t_s
+            );
+            // The QP keeps the *predicted* force in the cone; the actual one
+            // differs by the second-order error of the linear model, measured
+            // here at up to 8% of mu (mass +15%).
+            assert!(
+                tangential.abs() <= cone_factor * params.mu * normal,
+                "{label}: t {} contact {i} outside the friction cone: |{tangential}| > {} * {normal}",
+                tick.t_s,
+                cone_factor * params.mu
+            );
+        }
+    }
+    assert!(reached_goal, "{label}: goal never reached");
+}
+
+#[test]
+fn goal_1_nominal() {
+    lift(GOAL_1, 1.0, 1.0, 1000.0);
+}
+
+#[test]
+fn goal_1_modelled_mass_error() {
+    lift(GOAL_1, 0.85, 1.0, 1000.0);
+    lift(GOAL_1, 1.15, 1.0, 1000.0);
+}
+
+#[test]
+fn goal_1_modelled_length_minus_15() {
+    lift(GOAL_1, 1.0, 0.85, 1000.0);
+}
+
+#[test]
+fn goal_1_high_stiffness() {
+    lift(GOAL_1, 1.0, 1.0, 2000.0);
+}
+
+/// Goal 2 with the paper's (current) contact frames: reached and returned
+/// for every configuration. The tangential force reaches up to 0.24 of the
+/// normal force, so the cone checked is the simulator's mu = 0.5
+/// (0.5 / 0.15 = 3.33 times the controller's), not the controller's own.
+#[test]
+fn goal_2_all_configurations_with_current_frames() {
+    let cone = 0.5 / 0.15;
+    for (m, l, k) in [
+        (1.0, 1.0, 1000.0),
+        (0.85, 1.0, 1000.0),
+        (1.15, 1.0, 1000.0),
+        (1.0, 0.85, 1000.0),
+        (1.0, 1.15, 1000.0),
+        (1.0, 1.0, 500.0),
+        (1.0, 1.0, 2000.0),
+    ] {
+        lift_with(GOAL_2, m, l, k, false, cone);
+    }
+}

@@ -1,0 +1,150 @@
+//! QP correctness without trusting Clarabel: feasibility, KKT conditions,
+//! the closed-form unconstrained minimiser and cost scaling.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_model::{LimbModel, Stiffness, Vector};
+use limb_mpc::{Controller, MpcParams, MpcState, QpData, StepStatus};
+use proptest::prelude::*;
+
+fn start_state(model: &LimbModel, k: &Stiffness, q: &Vector) -> MpcState {
+    let s = model.support(q, k).unwrap();
+    MpcState { q: q.clone(), x: model.contact_positions(q).unwrap(), f: s.forces_n, x_eq: s.x_eq }
+}
+
+/// Check the KKT conditions of `min 1/2 u'Pu + c'u s.t. Gu <= h` at `u` with
+/// multipliers `z`: primal feasibility, dual feasibility, complementarity and
+/// stationarity, each relative to the problem's scale.
+fn check_kkt(qp: &QpData, u: &Vector, z: &Vector) -> Result<(), String> {
+    let viol = qp.max_violation(u);
+    if viol > 1e-6 {
+        return Err(format!("primal violation {viol}"));
+    }
+    if z.iter().any(|&zi| zi < -1e-9) {
+        return Err(format!("negative multiplier {z}"));
+    }
+    let slack = qp.slack(u);
+    let comp = z.iter().zip(slack.iter()).map(|(a, b)| (a * b).abs()).fold(0.0, f64::max);
+    if comp > 1e-6 {
+        return Err(format!("complementarity {comp}"));
+    }
+    let grad = &qp.p * u + &qp.c + qp.g.transpose() * z;
+    let scale = 1.0 + qp.c.amax() + (&qp.p * u).amax();
+    if grad.amax() > 1e-6 * scale {
+        return Err(format!("stationarity residual {}", grad.amax()));
+    }
+    Ok(())
+}
+
+/// Objective decrease that counts as a descent, relative: Clarabel stops at
+/// a relative duality gap of 1e-8, so its solution may be improvable by
+/// about that much.
+const DESCENT_TOL: f64 = 1e-7;
+
+/// An independent optimality check that does not use the solver's
+/// multipliers: no small feasible move along random directions (projected
+/// to keep the active constraints) lowers the objective.
+fn no_feasible_descent(qp: &QpData, u: &Vector, seed: u64) -> Result<(), String> {
+    let f0 = qp.objective(u);
+    let mut state = seed;
+    let mut rnd = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    for _ in 0..200 {
+        let d = Vector::from_fn(u.len(), |_, _| rnd());
+        for t in [1e-4, 1e-5, 1e-6] {
+            let cand = u + &d * t;
+            let fc = qp.objective(&cand);
+            if qp.max_violation(&cand) <= 1e-12 && fc < f0 - DESCENT_TOL * (1.0 + f0.abs()) {
+                return Err(format!("descent {} at t {t}, f0 {f0}", f0 - fc));
+            }
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_feasible_states_satisfy_constraints_and_kkt(
+        qt in 0.1f64..0.9, knee in -1.2f64..-0.05,
+        dqt in -0.05f64..0.05, dqs in -0.05f64..0.05,
+        k in prop::sample::select(vec![500.0, 1000.0, 2000.0]),
+    ) {
+        let model = LimbModel::leg();
+        let stiff = Stiffness::isotropic(2, k).unwrap();
+        let q = Vector::from_vec(vec![qt, qt + knee]);
+        let Ok(state) = model.support(&q, &stiff).map(|_| start_state(&model, &stiff, &q)) else {
+            return Err(TestCaseError::reject("no support"));
+        };
+        // The start must be feasible for the QP (u = 0 satisfies every row).
+        let mut ctl = Controller::new(model.clone(), stiff, MpcParams::default()).unwrap();
+        let dq = Vector::from_vec(vec![dqt, dqs]);
+        let qp0 = ctl.build_qp(&state, &dq).unwrap();
+        prop_assume!(qp0.max_violation(&Vector::zeros(4)) == 0.0);
+        let res = ctl.step(&state, &dq).unwrap();
+        prop_assert_eq!(&res.status, &StepStatus::Solved);
+        let qp = ctl.last_qp().unwrap();
+        prop_assert!(qp.max_violation(&res.dx_eq) <= 1e-6, "violation {}", qp.max_violation(&res.dx_eq));
+        let z = ctl.last_multipliers().unwrap();
+        if let Err(e) = check_kkt(qp, &res.dx_eq, &z) { return Err(TestCaseError::fail(e)); }
+        if let Err(e) = no_feasible_descent(qp, &res.dx_eq, (qt * 1e6) as u64) { return Err(TestCaseError::fail(e)); }
+    }
+}
+
+#[test]
+fn unconstrained_solution_is_least_squares() {
+    // A small desired change from the start state: no constraint active, so
+    // the QP's minimiser is the closed-form least-squares solution -P^-1 c.
+    let model = LimbModel::leg();
+    let stiff = Stiffness::isotropic(2, 1000.0).unwrap();
+    let state = start_state(&model, &stiff, &Vector::from_vec(vec![0.2, -0.1]));
+    // Loosen every limit so that none binds (the paper's force term alone
+    // drives the step to its 0.01 m limit at the start state).
+    let params = MpcParams {
+        step_limit_m: 1.0,
+        mu: 10.0,
+        f_break_n: 0.0,
+        f_discomfort_n: 1e4,
+        joint_limits: vec![],
+        ..MpcParams::default()
+    };
+    let mut ctl = Controller::new(model, stiff, params).unwrap();
+    let dq = Vector::from_vec(vec![0.003, 0.002]);
+    let res = ctl.step(&state, &dq).unwrap();
+    assert!(res.active.is_empty(), "active: {:?}", res.active);
+    let qp = ctl.last_qp().unwrap();
+    let closed = -qp.p.clone().lu().solve(&qp.c).unwrap();
+    let err = (&res.dx_eq - &closed).amax();
+    assert!(err < 1e-7 * (1.0 + closed.amax()), "QP {} vs LS {closed}", res.dx_eq);
+}
+
+#[test]
+fn cost_scaling_leaves_minimiser_unchanged() {
+    let model = LimbModel::leg();
+    let stiff = Stiffness::isotropic(2, 1000.0).unwrap();
+    let state = start_state(&model, &stiff, &Vector::from_vec(vec![0.2, -0.1]));
+    for dq in [
+        Vector::from_vec(vec![0.01, 0.01]),
+        Vector::from_vec(vec![0.05, -0.04]),
+        Vector::from_vec(vec![0.002, 0.0]),
+    ] {
+        let mut scaled = Controller::new(model.clone(), stiff.clone(), MpcParams::default()).unwrap();
+        let mut raw = Controller::new(
+            model.clone(),
+            stiff.clone(),
+            MpcParams { scale_cost: false, ..MpcParams::default() },
+        )
+        .unwrap();
+        let a = scaled.step(&state, &dq).unwrap();
+        let b = raw.step(&state, &dq).unwrap();
+        assert!(scaled.last_qp().unwrap().scale > 1e6, "the paper's cost is of order alpha");
+        assert_eq!(raw.last_qp().unwrap().scale, 1.0);
+        // Both solved to Clarabel's tolerance; the minimisers agree.
+        let diff = (&a.dx_eq - &b.dx_eq).amax();
+        assert!(diff < 1e-7, "scaled {} vs raw {} ({diff})", a.dx_eq, b.dx_eq);
+        assert!((a.cost.total() - b.cost.total()).abs() <= 1e-6 * b.cost.total().abs().max(1.0));
+    }
+}

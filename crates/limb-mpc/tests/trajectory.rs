@@ -1,0 +1,80 @@
+//! Trajectory generation and following (Section IV-B).
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_model::Vector;
+use limb_mpc::{FollowerParams, Task, TaskPhase, Trajectory, WaypointFollower};
+
+fn v(a: f64, b: f64) -> Vector {
+    Vector::from_vec(vec![a, b])
+}
+
+#[test]
+fn waypoints_are_evenly_spaced_and_end_at_the_goal() {
+    let (start, goal) = (v(0.2, -0.1), v(0.628, 0.385));
+    let t = Trajectory::new(&start, &goal, 0.01).unwrap();
+    // max |delta| = 0.485 rad -> ceil(48.5) = 49 waypoints.
+    assert_eq!(t.waypoints().len(), 49);
+    assert!((t.goal() - &goal).amax() < 1e-15);
+    let mut prev = start.clone();
+    for w in t.waypoints() {
+        let step = w - &prev;
+        assert!(step.amax() <= 0.01 + 1e-15, "step {step}");
+        // Evenly spaced per joint: every step is the same.
+        assert!((step - (&goal - &start) / 49.0).amax() < 1e-12);
+        prev = w.clone();
+    }
+    // A zero move has one waypoint, the goal.
+    assert_eq!(Trajectory::new(&start, &start, 0.01).unwrap().waypoints().len(), 1);
+    assert!(Trajectory::new(&start, &v(f64::NAN, 0.0), 0.01).is_err());
+    assert!(Trajectory::new(&start, &goal, 0.0).is_err());
+}
+
+#[test]
+fn follower_advances_within_thresholds() {
+    let p = FollowerParams::default();
+    let mut f = WaypointFollower::new(&v(0.0, 0.0), &v(0.1, 0.0), p).unwrap();
+    // At the start every waypoint within 0.05 rad is passed at once: the
+    // active one is the first more than 0.05 away (0.06).
+    let out = f.update(&v(0.0, 0.0)).unwrap();
+    assert_eq!(out.active, 5);
+    assert!((out.dq_des[0] - 0.06).abs() < 1e-12 && !out.reached);
+    // Near the goal but not within 0.01: the last waypoint is active, not reached.
+    let out = f.update(&v(0.085, 0.0)).unwrap();
+    assert_eq!(out.active, 9);
+    assert!(!out.reached);
+    let out = f.update(&v(0.095, 0.005)).unwrap();
+    assert!(out.reached);
+    assert!(f.update(&v(f64::NAN, 0.0)).is_err());
+}
+
+#[test]
+fn task_chains_lift_hold_and_return() {
+    let (start, goal) = (v(0.2, -0.1), v(0.3, 0.0));
+    let mut task = Task::lift_and_return(&start, &goal, 2.0, FollowerParams::default()).unwrap();
+    assert_eq!(task.phases().len(), 3);
+    // Teleport the "limb" to each commanded target.
+    let mut q = start.clone();
+    let mut t = 0.0;
+    let mut saw_hold = false;
+    while !task.is_done() && t < 100.0 {
+        let cmd = task.update(&q, t).unwrap();
+        saw_hold |= cmd.phase == 1;
+        q += &cmd.dq_des;
+        t += 1.0 / 3.0;
+    }
+    assert!(task.is_done() && saw_hold);
+    let ends = task.phase_end_times_s();
+    assert_eq!(ends.len(), 3);
+    assert!(ends[1] - ends[0] >= 2.0 - 1e-9, "hold lasted {}", ends[1] - ends[0]);
+    assert!((q - &start).amax() <= 0.01);
+    assert_eq!(task.progress(), 1.0);
+    // After completion the task keeps holding the last goal.
+    let cmd = task.update(&(&start + v(0.02, 0.0)), t).unwrap();
+    assert!(cmd.done && (cmd.dq_des[0] + 0.02).abs() < 0.011);
+    // Bad phases are rejected.
+    assert!(
+        Task::new(&start, vec![TaskPhase::Hold { duration_s: -1.0 }], FollowerParams::default()).is_err()
+    );
+    assert!(Task::new(&start, vec![TaskPhase::Move { goal: vec![0.1] }], FollowerParams::default()).is_err());
+}
