@@ -31,6 +31,20 @@ fn bench(c: &mut Criterion) {
     });
     // The first step sets Clarabel up; every later one updates its data.
     ctl.step(&state, &dq).expect("step");
+    // Criterion reports batch means; for the tail, time single steps.
+    let mut times: Vec<f64> = (0..20_000)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            black_box(ctl.step(black_box(&state), black_box(&dq)).expect("step"));
+            t.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    eprintln!(
+        "controller step, 20000 single steps: median {:.1} us, p99 {:.1} us",
+        times[times.len() / 2],
+        times[times.len() * 99 / 100]
+    );
     c.bench_function("controller step (linearise + update + solve)", |b| {
         b.iter(|| ctl.step(black_box(&state), black_box(&dq)).expect("step"))
     });

@@ -2,6 +2,14 @@
 //! equilibrium solver), from the start state to Goal 1 and to Goal 2 and
 //! back, printing each step and a summary.
 //!
+//! The controller uses `MpcParams::recommended()`, whose exact linearisation
+//! matters here: on
+//! this plant, which has no damping, the paper's constant-Jacobian form
+//! under-predicts the shank's motion near the lifted poses of Goal 1 (the
+//! small eigenvalue of Eq. 16's matrix is 6.7 in the paper's form against
+//! 4.7 exact at K = 1000 N/m) and the loop overshoots and oscillates until
+//! the plant's equilibrium branch ends.
+//!
 //! `cargo run --release --example quasistatic_lift`
 
 use limb::model::{LimbModel, Stiffness, Vector};
@@ -15,7 +23,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let goal = Vector::from_column_slice(&goal);
         let k = Stiffness::isotropic(2, 1000.0)?;
         let mut plant = QuasistaticPlant::at_rest(LimbModel::leg(), k.clone(), &q_start)?;
-        let mut controller = Controller::new(LimbModel::leg(), k, MpcParams::default())?;
+        let params = MpcParams::recommended();
+        let mut controller = Controller::new(LimbModel::leg(), k, params)?;
         let mut task = lift_task(&q_start, &goal, 5.0)?;
         println!(
             "\n{name}: [{:.3}, {:.3}] -> [{:.3}, {:.3}] -> start",

@@ -133,9 +133,31 @@ impl Controller {
         let soft_rows: Vec<usize> =
             layout.iter().enumerate().filter(|(_, r)| r.family.is_softenable()).map(|(k, _)| k).collect();
         let s = soft_rows.len();
+        // Structural non-zeros of G: every entry except, in a step-limit row
+        // of effector i along s_j, the columns of other effectors and the
+        // zero components of s_j.
+        let entry = |r: &ConstraintRow, col: usize| match r.family {
+            ConstraintFamily::StepLimit => {
+                col / 2 == r.index && params.step_directions[r.direction][col % 2] != 0.0
+            }
+            _ => true,
+        };
+        let hard_mask: Vec<bool> =
+            (0..nd).flat_map(|c| layout.iter().map(move |r| (r, c))).map(|(r, c)| entry(r, c)).collect();
+        // Relaxed: [G 0; 0 0] plus -1 at (soft row k, slack k) and (rows + k, slack k).
+        let mut relaxed_mask = vec![false; (rows + s) * (nd + s)];
+        for c in 0..nd {
+            for (k, r) in layout.iter().enumerate() {
+                relaxed_mask[c * (rows + s) + k] = entry(r, c);
+            }
+        }
+        for (k, &row) in soft_rows.iter().enumerate() {
+            relaxed_mask[(nd + k) * (rows + s) + row] = true;
+            relaxed_mask[(nd + k) * (rows + s) + rows + k] = true;
+        }
         Ok(Self {
-            hard: FixedPatternQp::new(nd, rows, max_iter),
-            relaxed: FixedPatternQp::new(nd + s, rows + s, max_iter),
+            hard: FixedPatternQp::new(nd, rows, hard_mask, max_iter),
+            relaxed: FixedPatternQp::new(nd + s, rows + s, relaxed_mask, max_iter),
             model,
             stiffness,
             params,

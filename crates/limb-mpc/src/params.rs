@@ -113,6 +113,19 @@ impl Default for MpcParams {
     }
 }
 
+impl MpcParams {
+    /// The paper's parameters with this project's two measured improvements
+    /// switched on: the exact linearisation (`Linearization::Exact`) and the
+    /// contact frames of the predicted pose (`rotate_contact_frames`). On the
+    /// quasistatic plant they take the lift-and-return of Goals 1 and 2 from
+    /// 10 to 12 of 14 configurations of Section V-B completed, with actual
+    /// forces within 1.1 mu of the friction cone instead of up to 1.8 mu
+    /// (`crates/limb-mpc/tests/closed_loop.rs`).
+    pub fn recommended() -> Self {
+        Self { linearization: Linearization::Exact, rotate_contact_frames: true, ..Self::default() }
+    }
+}
+
 fn invalid(field: impl Into<String>, reason: impl Into<String>) -> MpcError {
     MpcError::InvalidParameter { field: field.into(), reason: reason.into() }
 }

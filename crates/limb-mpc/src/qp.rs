@@ -17,6 +17,13 @@ use serde::{Deserialize, Serialize};
 use crate::params::MpcParams;
 use crate::{Matrix, Vector};
 
+/// After cost scaling, the largest diagonal entry of `P`. Chosen by
+/// measurement: with 1 (or 1e-2), Clarabel's static regularisation (1e-8) is
+/// no longer negligible against `P`'s smallest eigenvalues and it stops at
+/// MaxIterations on some feasible states of the random-state test; 1e2 to
+/// 1e4 solve them all in ~10 iterations.
+pub const HESSIAN_SCALE: f64 = 1e3;
+
 /// The four constraint families of Fig. 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -161,10 +168,10 @@ impl QpData {
                 c += 2.0 * params.gamma * dij * &wij;
             }
         }
-        // Scale so the largest diagonal entry of P is 1.
+        // Scale so the largest diagonal entry of P is HESSIAN_SCALE.
         let scale = if params.scale_cost {
             let d = p.diagonal().amax();
-            if d.is_finite() && d > 0.0 { d } else { 1.0 }
+            if d.is_finite() && d > 0.0 { d / HESSIAN_SCALE } else { 1.0 }
         } else {
             1.0
         };

@@ -1,8 +1,9 @@
 //! Clarabel with a fixed sparsity pattern, built once and updated each step.
 //!
-//! Every problem here is small and dense, so the pattern is simply "every
-//! entry": the upper triangle of `P` and all of `A`, including entries that
-//! happen to be zero at a given step. Clarabel is set up on the first solve
+//! The problems are small; the pattern is the upper triangle of `P` (dense)
+//! and the entries of `A` that can ever be non-zero (a mask given once:
+//! the step-limit rows and the slack columns are structurally sparse), and
+//! it includes entries that happen to be zero at a given step. Clarabel is set up on the first solve
 //! (so its equilibration sees real data) with presolve, chordal
 //! decomposition and dropping of structural zeros off, which is what allows
 //! `update_P/q/A/b` afterwards.
@@ -32,6 +33,8 @@ pub struct SolveOutcome {
 pub struct FixedPatternQp {
     n: usize,
     m: usize,
+    /// Column-major mask of the structural non-zeros of `A`, `m x n`.
+    a_mask: Vec<bool>,
     max_iter: u32,
     solver: Option<DefaultSolver<f64>>,
     p_nz: Vec<f64>,
@@ -61,18 +64,27 @@ fn dense_upper_csc(n: usize) -> (Vec<usize>, Vec<usize>) {
     (colptr, rowval)
 }
 
-fn dense_csc(m: usize, n: usize) -> (Vec<usize>, Vec<usize>) {
-    let colptr = (0..=n).map(|j| j * m).collect();
-    let rowval = (0..n).flat_map(|_| 0..m).collect();
+fn masked_csc(m: usize, n: usize, mask: &[bool]) -> (Vec<usize>, Vec<usize>) {
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::new();
+    colptr.push(0);
+    for j in 0..n {
+        rowval.extend((0..m).filter(|&i| mask[j * m + i]));
+        colptr.push(rowval.len());
+    }
     (colptr, rowval)
 }
 
 impl FixedPatternQp {
-    /// A problem with `n` variables and `m` inequality rows.
-    pub fn new(n: usize, m: usize, max_iter: u32) -> Self {
+    /// A problem with `n` variables and `m` inequality rows whose `A` may
+    /// be non-zero only where `a_mask` (column-major, `m x n`) is true; a
+    /// mask of the wrong length means dense.
+    pub fn new(n: usize, m: usize, a_mask: Vec<bool>, max_iter: u32) -> Self {
+        let a_mask = if a_mask.len() == m * n { a_mask } else { vec![true; m * n] };
         Self {
             n,
             m,
+            a_mask,
             max_iter,
             solver: None,
             p_nz: Vec::new(),
@@ -120,8 +132,15 @@ impl FixedPatternQp {
             }
         }
         self.a_nz.clear();
-        // nalgebra is column-major, as is CSC with a dense pattern.
-        self.a_nz.extend_from_slice(a.as_slice());
+        // nalgebra is column-major, as is CSC. An entry outside the mask
+        // must be zero; otherwise the data does not fit the pattern.
+        for (&v, &keep) in a.as_slice().iter().zip(&self.a_mask) {
+            if keep {
+                self.a_nz.push(v);
+            } else if v != 0.0 {
+                return None;
+            }
+        }
         match self.solver.as_mut() {
             Some(solver) => {
                 self.q_buf.clear();
@@ -135,7 +154,7 @@ impl FixedPatternQp {
             }
             None => {
                 let (pc, pr) = dense_upper_csc(self.n);
-                let (ac, ar) = dense_csc(self.m, self.n);
+                let (ac, ar) = masked_csc(self.m, self.n, &self.a_mask);
                 let pm = CscMatrix::new(self.n, self.n, pc, pr, self.p_nz.clone());
                 let am = CscMatrix::new(self.m, self.n, ac, ar, self.a_nz.clone());
                 let cones = [SupportedConeT::NonnegativeConeT(self.m)];

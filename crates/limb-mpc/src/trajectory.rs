@@ -15,17 +15,32 @@ pub struct FollowerParams {
     pub q_thresh_rad: f64,
     /// The last waypoint is reached within this, rad (`q_thresh_goal` = 0.01).
     pub q_thresh_goal_rad: f64,
+    /// Integral action on the last waypoint, per control step (not in the
+    /// paper; 0 disables it). While the goal is active and not reached,
+    /// `dq_des = e + integral_gain * sum(e)` with `e = q_goal - q`, the sum
+    /// clamped to `q_thresh` per joint (anti-windup). It removes the
+    /// steady-state error of the one-step QP, whose force term (Eq. 8, beta =
+    /// 500) balances the tracking term (Eq. 7, alpha = 5e8) at an offset of
+    /// about `beta |F^T f| / (alpha |Q|^2) ~ 0.005-0.015 rad`: measured on the
+    /// quasistatic plant, Goal 2 stalls 0.012 rad short without it.
+    pub integral_gain: f64,
 }
 
 impl Default for FollowerParams {
     fn default() -> Self {
-        Self { q_step_rad: 0.01, q_thresh_rad: 0.05, q_thresh_goal_rad: 0.01 }
+        Self { q_step_rad: 0.01, q_thresh_rad: 0.05, q_thresh_goal_rad: 0.01, integral_gain: 0.2 }
     }
 }
 
 impl FollowerParams {
     /// All three must be finite and positive.
     pub fn validate(&self) -> Result<(), MpcError> {
+        if !(self.integral_gain.is_finite() && (0.0..=1.0).contains(&self.integral_gain)) {
+            return Err(MpcError::InvalidParameter {
+                field: "integral_gain".into(),
+                reason: format!("must lie in [0, 1], got {}", self.integral_gain),
+            });
+        }
         for (field, v) in [
             ("q_step_rad", self.q_step_rad),
             ("q_thresh_rad", self.q_thresh_rad),
@@ -98,6 +113,7 @@ pub struct WaypointFollower {
     trajectory: Trajectory,
     active: usize,
     params: FollowerParams,
+    integral: Vector,
 }
 
 /// What the follower asks for at one step.
@@ -119,7 +135,12 @@ impl WaypointFollower {
     /// Follow the trajectory from `q_start` to `q_goal`.
     pub fn new(q_start: &Vector, q_goal: &Vector, params: FollowerParams) -> Result<Self, MpcError> {
         params.validate()?;
-        Ok(Self { trajectory: Trajectory::new(q_start, q_goal, params.q_step_rad)?, active: 0, params })
+        Ok(Self {
+            trajectory: Trajectory::new(q_start, q_goal, params.q_step_rad)?,
+            active: 0,
+            params,
+            integral: Vector::zeros(q_start.len()),
+        })
     }
 
     /// The trajectory.
@@ -144,7 +165,15 @@ impl WaypointFollower {
         }
         let target = &self.trajectory.waypoints[self.active];
         let reached = self.active == last && within(target, q, self.params.q_thresh_goal_rad);
-        Ok(FollowerOutput { dq_des: target - q, active: self.active, reached })
+        let error = target - q;
+        let mut dq_des = error.clone();
+        if self.active == last && !reached && self.params.integral_gain > 0.0 {
+            let cap = self.params.q_thresh_rad;
+            self.integral += &error;
+            self.integral.apply(|v| *v = v.clamp(-cap, cap));
+            dq_des += self.params.integral_gain * &self.integral;
+        }
+        Ok(FollowerOutput { dq_des, active: self.active, reached })
     }
 }
 

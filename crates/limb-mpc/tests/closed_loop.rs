@@ -1,8 +1,8 @@
 //! Closed loop on the quasistatic plant: the plant is the true (nominal)
 //! leg, the controller has the perturbed one (Section V-B's model error).
 //!
-//! The controller runs with the exact linearisation and the contact frames
-//! of the predicted pose (both options of `MpcParams`). Measured on this
+//! The controller runs with `MpcParams::recommended()`: the exact
+//! linearisation and the contact frames of the predicted pose. Measured on this
 //! plant, the paper's form (constant Jacobian, current frames) lets the
 //! actual tangential force reach 0.17-0.27 of the normal force against the
 //! controller's mu = 0.15, because each step turns the links by up to 0.03
@@ -12,28 +12,27 @@
 //! modelled length +15% and with K = 500 N/m, where the plant's equilibrium
 //! branch ends in a fold (the leg is no longer statically stable on its
 //! supports: the exact m x m matrix of Eq. 16 loses positive definiteness;
-//! the paper's Goal 1 also failed with low stiffness), and Goal 2, where the
-//! one-step QP stalls 0.015 rad short of the goal with both friction cones
-//! active.
+//! the paper's Goal 1 also failed with low stiffness).
+//!
+//! The waypoint follower's integral action on the goal (not in the paper)
+//! is on (its default): without it Goal 2 stalls 0.012 rad short of the goal.
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use limb_model::{ContactSet, LimbModel, LimbParams, Linearization, Stiffness, Vector};
+use limb_model::{ContactSet, LimbModel, LimbParams, Stiffness, Vector};
 use limb_mpc::quasistatic::{QuasistaticPlant, lift_task, run_closed_loop};
 use limb_mpc::{Controller, MpcParams};
 
 const GOAL_1: [f64; 2] = [0.628, 0.385];
 const GOAL_2: [f64; 2] = [0.471, -0.443];
 
-/// Runs one lift-and-return with the rotated contact frames and checks every
-/// tick's actual forces against the controller's cone (with a 10% margin).
+/// Runs one lift-and-return and checks every tick's actual forces: normal
+/// force within [f_break, f_discomfort], tangential within 1.1 mu of it.
 fn lift(goal: [f64; 2], mass: f64, length: f64, k: f64) {
-    lift_with(goal, mass, length, k, true, 1.1)
-}
-
-/// Runs one lift-and-return and checks every tick's actual forces; the
-/// tangential force must stay within `cone_factor * mu` of the normal force.
-fn lift_with(goal: [f64; 2], mass: f64, length: f64, k: f64, rotate: bool, cone_factor: f64) {
+    // The QP keeps the *predicted* force in the cone; the actual one differs
+    // by the second-order error of the linear model, measured here at up to
+    // 8% of mu (Goal 1, modelled mass +15%).
+    let cone_factor = 1.1;
     let q_start = Vector::from_vec(vec![0.2, -0.1]);
     let goal = Vector::from_column_slice(&goal);
     let stiff = Stiffness::isotropic(2, k).unwrap();
@@ -41,11 +40,7 @@ fn lift_with(goal: [f64; 2], mass: f64, length: f64, k: f64, rotate: bool, cone_
     let modelled =
         LimbModel::new(LimbParams::leg().scaled(mass, length).unwrap(), ContactSet::leg()).unwrap();
     let mut plant = QuasistaticPlant::at_rest(truth.clone(), stiff.clone(), &q_start).unwrap();
-    let params = MpcParams {
-        linearization: Linearization::Exact,
-        rotate_contact_frames: rotate,
-        ..MpcParams::default()
-    };
+    let params = MpcParams::recommended();
     let mut ctl = Controller::new(modelled, stiff, params.clone()).unwrap();
     let mut task = lift_task(&q_start, &goal, 5.0).unwrap();
     let label = format!("goal {goal:?} mass {mass} length {length} k {k}");
@@ -70,9 +65,6 @@ fn lift_with(goal: [f64; 2], mass: f64, length: f64, k: f64, rotate: bool, cone_
                 "{label}: t {} contact {i} normal force {normal}",
                 tick.t_s
             );
-            // The QP keeps the *predicted* force in the cone; the actual one
-            // differs by the second-order error of the linear model, measured
-            // here at up to 8% of mu (mass +15%).
             assert!(
                 tangential.abs() <= cone_factor * params.mu * normal,
                 "{label}: t {} contact {i} outside the friction cone: |{tangential}| > {} * {normal}",
@@ -105,13 +97,8 @@ fn goal_1_high_stiffness() {
     lift(GOAL_1, 1.0, 1.0, 2000.0);
 }
 
-/// Goal 2 with the paper's (current) contact frames: reached and returned
-/// for every configuration. The tangential force reaches up to 0.24 of the
-/// normal force, so the cone checked is the simulator's mu = 0.5
-/// (0.5 / 0.15 = 3.33 times the controller's), not the controller's own.
 #[test]
-fn goal_2_all_configurations_with_current_frames() {
-    let cone = 0.5 / 0.15;
+fn goal_2_every_configuration() {
     for (m, l, k) in [
         (1.0, 1.0, 1000.0),
         (0.85, 1.0, 1000.0),
@@ -121,6 +108,6 @@ fn goal_2_all_configurations_with_current_frames() {
         (1.0, 1.0, 500.0),
         (1.0, 1.0, 2000.0),
     ] {
-        lift_with(GOAL_2, m, l, k, false, cone);
+        lift(GOAL_2, m, l, k);
     }
 }
