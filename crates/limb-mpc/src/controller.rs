@@ -265,14 +265,22 @@ impl Controller {
             &self.model
         };
         let lin = model.linearize(&state.q, &self.stiffness, &state.f, self.params.linearization)?;
-        let normals = model.normals(&state.q)?;
-        let tangents = model.tangents(&state.q)?;
+        let (q, f) = if self.params.predict_settling {
+            // Pending displacement p = x_eq - x - K^-1 f, and the state the
+            // limb settles to: q + Q p, f + F p.
+            let pending = &state.x_eq - &state.x - self.stiffness.compliance()? * &state.f;
+            (&state.q + &lin.dq_dxeq * &pending, &state.f + &lin.df_dxeq * &pending)
+        } else {
+            (state.q.clone(), state.f.clone())
+        };
+        let normals = model.normals(&q)?;
+        let tangents = model.tangents(&q)?;
         let links: Vec<usize> = model.contacts().contacts.iter().map(|c| c.link).collect();
         Ok(QpData::build(
             QpInputs {
-                q: &state.q,
-                dq_des,
-                f: &state.f,
+                q: &q,
+                dq_des: &(dq_des - (&q - &state.q)),
+                f: &f,
                 q_map: &lin.dq_dxeq,
                 f_map: &lin.df_dxeq,
                 normals: &normals,
@@ -352,7 +360,7 @@ impl Controller {
             .collect();
         let result = StepResult {
             x_eq: &state.x_eq + &u,
-            predicted_q: qp.predicted_q(&state.q, &u),
+            predicted_q: qp.predicted_q(&u),
             predicted_f: qp.predicted_f(&u),
             cost: qp.cost_terms(&u),
             dx_eq: u,

@@ -86,6 +86,16 @@ pub struct MpcParams {
     /// normal and tangential components: with the paper's form the actual
     /// forces leave the friction cone the QP kept them in.
     pub rotate_contact_frames: bool,
+    /// Build the QP around the state the limb will settle to under the
+    /// current `x_eq`, not the measured one (not in the paper). A real limb
+    /// on damped effectors lags the commanded equilibrium (`D / K = 0.6 s`
+    /// at the nominal setting, longer than the 0.33 s control period), so
+    /// at each tick part of the last command has not taken effect yet;
+    /// without this the controller commands it again and overshoots. The
+    /// pending displacement `p = x_eq - x - K^-1 f` (zero in static
+    /// equilibrium, Eq. 3) is applied through the linear model:
+    /// `q' = q + dq/dx_eq p`, `f' = f + df/dx_eq p`.
+    pub predict_settling: bool,
     /// Re-estimate each contact's distance along its link from the measured
     /// contact positions before linearising (the effectors slip a little).
     pub estimate_contacts: bool,
@@ -107,22 +117,30 @@ impl Default for MpcParams {
             scale_cost: true,
             relax_on_failure: true,
             relaxation_penalty: 1e10,
-            rotate_contact_frames: true,
+            rotate_contact_frames: false,
+            predict_settling: false,
             estimate_contacts: true,
         }
     }
 }
 
 impl MpcParams {
-    /// The paper's parameters with this project's two measured improvements
-    /// switched on: the exact linearisation (`Linearization::Exact`) and the
-    /// contact frames of the predicted pose (`rotate_contact_frames`). On the
+    /// The paper's parameters with this project's measured improvements
+    /// switched on: the exact linearisation (`Linearization::Exact`), the
+    /// contact frames of the predicted pose (`rotate_contact_frames`) and
+    /// the settling prediction (`predict_settling`, which changes nothing on
+    /// the quasistatic plant, where the limb is always settled). On the
     /// quasistatic plant they take the lift-and-return of Goals 1 and 2 from
     /// 10 to 12 of 14 configurations of Section V-B completed, with actual
     /// forces within 1.1 mu of the friction cone instead of up to 1.8 mu
     /// (`crates/limb-mpc/tests/closed_loop.rs`).
     pub fn recommended() -> Self {
-        Self { linearization: Linearization::Exact, rotate_contact_frames: true, ..Self::default() }
+        Self {
+            linearization: Linearization::Exact,
+            rotate_contact_frames: true,
+            predict_settling: true,
+            ..Self::default()
+        }
     }
 }
 

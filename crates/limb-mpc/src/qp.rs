@@ -100,6 +100,7 @@ pub struct QpData {
 
 #[derive(Debug, Clone, PartialEq)]
 struct TermData {
+    q: Vector,
     alpha: f64,
     beta: Vec<f64>,
     gamma: f64,
@@ -264,6 +265,7 @@ impl QpData {
         }
         debug_assert_eq!(r, rows_n);
         let terms = TermData {
+            q: inp.q.clone(),
             alpha: params.alpha,
             beta: params.beta.clone(),
             gamma: params.gamma,
@@ -308,9 +310,9 @@ impl QpData {
         CostTerms { tracking, force, balance }
     }
 
-    /// Predicted joint angles `q + Q u` for the state the QP was built at.
-    pub fn predicted_q(&self, q: &Vector, u: &Vector) -> Vector {
-        q + &self.terms.q_map * u
+    /// Predicted joint angles `q + Q u` from the state the QP was built at.
+    pub fn predicted_q(&self, u: &Vector) -> Vector {
+        &self.terms.q + &self.terms.q_map * u
     }
 
     /// Predicted contact forces `f + F u`.

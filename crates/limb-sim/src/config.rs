@@ -1,0 +1,238 @@
+//! Configuration of the simulated world, with the paper's values.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{SimError, config_err};
+
+/// Which Rapier joints hold the ragdoll together.
+///
+/// Measured by `tests/world.rs::joint_anchor_drift` (the leg held still on
+/// the effectors for 3 s, then lifted 0.1 m in 1 s): impulse joints open by
+/// up to ~1e-4 m at the hip under the leg's weight, multibody joints stay
+/// below 1e-9 m. Multibody is the default.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    /// Reduced-coordinate multibody joints (no drift by construction).
+    #[default]
+    Multibody,
+    /// Impulse-based joints (constraints solved with the contacts).
+    Impulse,
+}
+
+/// The ragdoll leg and the trunk it hangs from. The shapes are tapered
+/// convex polygons, not the model's rectangles; the centres of mass are
+/// off mid-link (de Leva 1996) and the masses are those of the authors'
+/// ragdoll, so the controller's model (`limb_model::LimbParams::leg`) is
+/// wrong the way the paper's was.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RagdollConfig {
+    /// Hip to knee, m (Section IV-D, "≈ 0.43 m").
+    pub thigh_length_m: f64,
+    /// Knee to ankle, m ("≈ 0.41 m").
+    pub shank_length_m: f64,
+    /// Thigh mass, kg (the authors' ragdoll).
+    pub thigh_mass_kg: f64,
+    /// Shin mass, kg (the authors' ragdoll: 3.76 kg shin + 1.19 kg foot = the model's 4.95 kg shank).
+    pub shank_mass_kg: f64,
+    /// Foot mass, kg.
+    pub foot_mass_kg: f64,
+    /// Thigh centre of mass from the hip, fraction of its length (de Leva 1996: 0.4095).
+    pub thigh_com_fraction: f64,
+    /// Shank centre of mass from the knee, fraction of its length (de Leva 1996: 0.4459).
+    pub shank_com_fraction: f64,
+    /// Thigh half-thickness at the hip and at the knee, m. At the thigh
+    /// effector (0.2 m) this gives 0.063 m against the model's 0.0619 m.
+    pub thigh_radius_m: [f64; 2],
+    /// Shank half-thickness at the knee and at the ankle, m. At the shank
+    /// effector (0.198 m) this gives 0.045 m against the model's 0.0476 m.
+    pub shank_radius_m: [f64; 2],
+    /// Damping of the hip, knee and ankle, N m s/rad (Section IV-D).
+    pub joint_damping_nms_per_rad: f64,
+    /// Hip limits on the thigh angle relative to the trunk, rad (anatomical).
+    pub hip_limits_rad: [f64; 2],
+    /// Knee limits on `q_s - q_t`, rad (anatomical: slight hyperextension allowed).
+    pub knee_limits_rad: [f64; 2],
+    /// Ankle limits on the foot relative to the shank, rad.
+    pub ankle_limits_rad: [f64; 2],
+    /// Trunk mass, kg (the body's upper half resting on the platform).
+    pub trunk_mass_kg: f64,
+}
+
+impl Default for RagdollConfig {
+    fn default() -> Self {
+        Self {
+            thigh_length_m: 0.43,
+            shank_length_m: 0.41,
+            thigh_mass_kg: 12.3,
+            shank_mass_kg: 3.76,
+            foot_mass_kg: 1.19,
+            thigh_com_fraction: 0.4095,
+            shank_com_fraction: 0.4459,
+            thigh_radius_m: [0.075, 0.05],
+            shank_radius_m: [0.055, 0.035],
+            joint_damping_nms_per_rad: 1.0,
+            hip_limits_rad: [-0.5, 2.3],
+            knee_limits_rad: [-2.4, 0.05],
+            ankle_limits_rad: [-0.5, 0.5],
+            trunk_mass_kg: 35.0,
+        }
+    }
+}
+
+/// The robot's end effectors (Section IV-C).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EffectorConfig {
+    /// Mass of each effector box, kg.
+    pub mass_kg: f64,
+    /// Width of the contact face, m.
+    pub face_width_m: f64,
+    /// Height of the box, m (its other dimension, 0.104 m).
+    pub height_m: f64,
+    /// Translational stiffness `K = k I`, N/m.
+    pub stiffness_n_per_m: f64,
+    /// Translational damping `D = d I`, N s/m.
+    pub damping_ns_per_m: f64,
+    /// Rotational damping `tau = -d theta_dot`, N m s/rad.
+    pub rotational_damping_nms_per_rad: f64,
+    /// Effector-leg friction coefficient (Section IV-C: 0.5).
+    pub friction: f64,
+}
+
+impl Default for EffectorConfig {
+    fn default() -> Self {
+        Self {
+            mass_kg: 1.0,
+            face_width_m: 0.15,
+            height_m: 0.104,
+            stiffness_n_per_m: 1000.0,
+            damping_ns_per_m: 600.0,
+            rotational_damping_nms_per_rad: 20.0,
+            friction: 0.5,
+        }
+    }
+}
+
+/// The whole world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorldConfig {
+    /// The ragdoll.
+    pub ragdoll: RagdollConfig,
+    /// The effectors.
+    pub effector: EffectorConfig,
+    /// Impulse or multibody joints.
+    pub joints: JointKind,
+    /// Gravity, m/s^2.
+    pub gravity_mps2: f64,
+    /// Physics (and impedance-law) time step, s (1 kHz).
+    pub dt_s: f64,
+    /// Rapier solver iterations per step.
+    pub solver_iterations: usize,
+    /// Height of the platform's top under the leg, m (the hip is at 0). It
+    /// blocks low shank goals, as in the paper (Section V-A).
+    pub leg_platform_top_m: f64,
+    /// Contact forces are averaged over this many physics steps before
+    /// each control tick (the authors' code smoothed over 20 samples).
+    pub force_smoothing_steps: usize,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        Self {
+            ragdoll: RagdollConfig::default(),
+            effector: EffectorConfig::default(),
+            joints: JointKind::Multibody,
+            gravity_mps2: 9.81,
+            dt_s: 0.001,
+            solver_iterations: 4,
+            leg_platform_top_m: -0.2,
+            force_smoothing_steps: 20,
+        }
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(config_err(field, format!("must be finite and positive, got {v}")))
+    }
+}
+
+fn limits(field: &str, l: [f64; 2]) -> Result<(), SimError> {
+    if l.iter().all(|v| v.is_finite()) && l[0] < l[1] {
+        Ok(())
+    } else {
+        Err(config_err(field, format!("needs finite [min, max] with min < max, got {l:?}")))
+    }
+}
+
+impl WorldConfig {
+    /// Check every field; the error names the first offending one.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let r = &self.ragdoll;
+        for (f, v) in [
+            ("ragdoll.thigh_length_m", r.thigh_length_m),
+            ("ragdoll.shank_length_m", r.shank_length_m),
+            ("ragdoll.thigh_mass_kg", r.thigh_mass_kg),
+            ("ragdoll.shank_mass_kg", r.shank_mass_kg),
+            ("ragdoll.foot_mass_kg", r.foot_mass_kg),
+            ("ragdoll.trunk_mass_kg", r.trunk_mass_kg),
+            ("ragdoll.thigh_radius_m[0]", r.thigh_radius_m[0]),
+            ("ragdoll.thigh_radius_m[1]", r.thigh_radius_m[1]),
+            ("ragdoll.shank_radius_m[0]", r.shank_radius_m[0]),
+            ("ragdoll.shank_radius_m[1]", r.shank_radius_m[1]),
+            ("effector.mass_kg", self.effector.mass_kg),
+            ("effector.face_width_m", self.effector.face_width_m),
+            ("effector.height_m", self.effector.height_m),
+            ("effector.stiffness_n_per_m", self.effector.stiffness_n_per_m),
+            ("dt_s", self.dt_s),
+        ] {
+            positive(f, v)?;
+        }
+        for (f, v) in [
+            ("ragdoll.joint_damping_nms_per_rad", r.joint_damping_nms_per_rad),
+            ("effector.damping_ns_per_m", self.effector.damping_ns_per_m),
+            ("effector.rotational_damping_nms_per_rad", self.effector.rotational_damping_nms_per_rad),
+            ("effector.friction", self.effector.friction),
+            ("gravity_mps2", self.gravity_mps2),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(config_err(f, format!("must be finite and non-negative, got {v}")));
+            }
+        }
+        for (f, v) in [
+            ("ragdoll.thigh_com_fraction", r.thigh_com_fraction),
+            ("ragdoll.shank_com_fraction", r.shank_com_fraction),
+        ] {
+            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                return Err(config_err(f, format!("must lie in [0, 1], got {v}")));
+            }
+        }
+        limits("ragdoll.hip_limits_rad", r.hip_limits_rad)?;
+        limits("ragdoll.knee_limits_rad", r.knee_limits_rad)?;
+        limits("ragdoll.ankle_limits_rad", r.ankle_limits_rad)?;
+        if self.dt_s > 0.01 {
+            return Err(config_err(
+                "dt_s",
+                format!("must be at most 0.01 s for the 1 kHz impedance law, got {}", self.dt_s),
+            ));
+        }
+        if self.solver_iterations == 0 || self.solver_iterations > 100 {
+            return Err(config_err(
+                "solver_iterations",
+                format!("must be in 1..=100, got {}", self.solver_iterations),
+            ));
+        }
+        if self.force_smoothing_steps == 0 {
+            return Err(config_err("force_smoothing_steps", "must be at least 1"));
+        }
+        if !self.leg_platform_top_m.is_finite() {
+            return Err(config_err("leg_platform_top_m", "must be finite"));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,39 @@
+//! # limb-sim
+//!
+//! The physics world of Chow & Kemp's evaluation (Section IV-C to IV-E) in
+//! Rapier 2D: a supine body on a platform, a ragdoll leg that is **not** the
+//! controller's model, two compliant effectors driven at 1 kHz by a
+//! Cartesian impedance law, the controller at 3 Hz, and the trial metrics.
+//!
+//! Contents:
+//! - [`config`]: [`WorldConfig`] (ragdoll, effectors, platform), validated.
+//! - [`world`]: [`SimWorld`], the Rapier world and its 1 kHz step; sensing.
+//! - [`trial`]: [`TrialConfig`], [`run_trial`], the time series and metrics.
+//! - [`error`]: the crate's error type, [`SimError`].
+//!
+//! Rapier's math types are glam; they are converted to nalgebra at this
+//! crate's boundary, so the rest of the workspace sees nalgebra only.
+//!
+//! ## Joints: multibody, chosen by measurement
+//!
+//! The ragdoll's hip, knee and ankle can be impulse joints or multibody
+//! (reduced-coordinate) joints ([`JointKind`]). Impulse joints hold the
+//! links together with constraint impulses and drift under load (Rapier
+//! issues #379 and #719); multibody joints cannot separate by construction.
+//! `tests/world.rs` measures the anchor error of both while the effectors
+//! hold the leg and while it is moved: see [`JointKind`] for the numbers and
+//! the default.
+
+pub mod config;
+pub mod error;
+pub mod trial;
+pub mod world;
+
+pub use config::{EffectorConfig, JointKind, RagdollConfig, WorldConfig};
+pub use error::SimError;
+
+pub use trial::{
+    Stiffness, TickRow, TrialConfig, TrialResult, TrialStatus, TrialSummary, run_trial,
+    run_trial_with_progress,
+};
+pub use world::{Sensed, SimWorld};
