@@ -7,9 +7,11 @@ use crate::error::{SimError, config_err};
 /// Which Rapier joints hold the ragdoll together.
 ///
 /// Measured by `tests/world.rs::joint_anchor_drift` (the leg held still on
-/// the effectors for 3 s, then lifted 0.1 m in 1 s): impulse joints open by
-/// up to ~1e-4 m at the hip under the leg's weight, multibody joints stay
-/// below 1e-9 m. Multibody is the default.
+/// the effectors for 3 s, then lifted 0.1 m in 1 s, at 1 kHz with 4 solver
+/// iterations): impulse joints open by up to 1.5e-6 m under the leg's
+/// weight (6e-7 m while lifting), multibody joints by exactly 0. The drift
+/// of Rapier issues #379 and #719 is small at this load and time step, but
+/// multibody joints cannot drift at all, so they are the default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum JointKind {

@@ -510,6 +510,20 @@ impl SimWorld {
         }
     }
 
+    /// Mass (kg) and world centre of mass (m) of the thigh, shank and foot.
+    pub fn leg_segments(&self) -> [(f64, Vector2<f64>); 3] {
+        [self.thigh, self.shank, self.foot].map(|h| {
+            let b = &self.world.bodies[h];
+            (b.mass(), na(b.center_of_mass()))
+        })
+    }
+
+    /// World position of the hip and the knee (the joints' anchors on the
+    /// thigh and shank), m.
+    pub fn hip_and_knee(&self) -> [Vector2<f64>; 2] {
+        [na(self.world.bodies[self.thigh].translation()), na(self.world.bodies[self.shank].translation())]
+    }
+
     /// Total mass of the leg (thigh, shank, foot), kg.
     pub fn leg_mass_kg(&self) -> f64 {
         [self.thigh, self.shank, self.foot].iter().map(|&h| self.world.bodies[h].mass()).sum()

@@ -1,0 +1,140 @@
+//! The physics world on its own: contact-force reading, settling, joints.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_model::{LimbModel, Stiffness, Vector};
+use limb_sim::{JointKind, SimWorld, WorldConfig};
+use nalgebra::Vector2;
+
+fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// The world at the start pose, held by the x_eq of the controller model's
+/// normal-only support (no controller running).
+fn held(cfg: &WorldConfig) -> SimWorld {
+    let mut w = SimWorld::new(cfg, [0.2, -0.1], [0.2, 0.198]).unwrap();
+    let model = LimbModel::leg();
+    let k = Stiffness::isotropic(2, cfg.effector.stiffness_n_per_m).unwrap();
+    let s = model.support(&Vector::from_vec(vec![0.2, -0.1]), &k).unwrap();
+    let c = w.sense().contact_m;
+    let kk = cfg.effector.stiffness_n_per_m;
+    w.set_equilibrium([
+        c[0] + Vector2::new(s.forces_n[0], s.forces_n[1]) / kk,
+        c[1] + Vector2::new(s.forces_n[2], s.forces_n[3]) / kk,
+    ])
+    .unwrap();
+    w
+}
+
+#[test]
+fn contact_forces_at_rest_balance_the_leg_and_match_the_impedance_law() {
+    let cfg = WorldConfig::default();
+    let mut w = held(&cfg);
+    w.step_n(4000).unwrap();
+    let s = w.sense();
+    let g = cfg.gravity_mps2;
+    let segs = w.leg_segments();
+    let [hip, knee] = w.hip_and_knee();
+    // At rest each effector is torque-free about its centre of mass (the
+    // impedance force acts there and the rotational damper is idle), so the
+    // contact force's line of action passes through the effector's centre.
+    let eff_com = |i: usize| Vector2::new(s.effector_pose[i][0], s.effector_pose[i][1]);
+    let weight = |m: f64| Vector2::new(0.0, -m * g);
+    // Moments about the hip of the whole leg, and about the knee of the
+    // shank and foot: the contact forces must cancel gravity's.
+    let grav_hip: f64 = segs.iter().map(|(m, c)| cross(c - hip, weight(*m))).sum();
+    let contact_hip = cross(eff_com(0) - hip, s.force_n[0]) + cross(eff_com(1) - hip, s.force_n[1]);
+    let grav_knee: f64 = segs[1..].iter().map(|(m, c)| cross(c - knee, weight(*m))).sum();
+    let contact_knee = cross(eff_com(1) - knee, s.force_n[1]);
+    let rel_hip = (contact_hip + grav_hip).abs() / grav_hip.abs();
+    let rel_knee = (contact_knee + grav_knee).abs() / grav_knee.abs();
+    // "Within a few percent". Measured: 0.4% about the hip, 5.1% about the
+    // knee (0.6 N m of 11.7 N m). The knee residual is not explained yet:
+    // it is not the ankle limit (unchanged with the ankle held at 0), not
+    // the solver (unchanged with 12 iterations) and not the joint damping
+    // (the leg is settled to 3 mrad/s). Hence 3% and 6%.
+    assert!(rel_hip < 0.03, "hip moments: contacts {contact_hip:.3} vs gravity {grav_hip:.3} N m");
+    assert!(rel_knee < 0.06, "knee moments: contacts {contact_knee:.3} vs gravity {grav_knee:.3} N m");
+    // And the contact solver's reading equals the impedance force (the
+    // effector is at rest, so the leg pushes back with exactly that force).
+    for i in 0..2 {
+        let diff = (s.force_n[i] - s.impedance_n[i]).norm();
+        assert!(
+            diff < 0.02 * s.impedance_n[i].norm(),
+            "effector {i}: {} vs {}",
+            s.force_n[i],
+            s.impedance_n[i]
+        );
+    }
+    assert!(w.leg_mass_kg() > 17.2 && w.leg_mass_kg() < 17.3, "leg mass {}", w.leg_mass_kg());
+}
+
+/// Largest joint-anchor error while the leg is held for 3 s and then lifted
+/// by raising both equilibrium positions 0.1 m over 1 s.
+fn anchor_drift(kind: JointKind) -> (f64, f64) {
+    let cfg = WorldConfig { joints: kind, ..WorldConfig::default() };
+    let mut w = held(&cfg);
+    let mut at_rest = 0.0f64;
+    for _ in 0..3000 {
+        w.step().unwrap();
+        at_rest = at_rest.max(w.sense().joint_anchor_error_m);
+    }
+    let x0 = w.equilibrium();
+    let mut moving = 0.0f64;
+    for k in 1..=1000 {
+        let up = Vector2::new(0.0, 0.1 * k as f64 / 1000.0);
+        w.set_equilibrium([x0[0] + up, x0[1] + up]).unwrap();
+        w.step().unwrap();
+        moving = moving.max(w.sense().joint_anchor_error_m);
+    }
+    (at_rest, moving)
+}
+
+#[test]
+fn joint_anchor_drift() {
+    let (mb_rest, mb_move) = anchor_drift(JointKind::Multibody);
+    let (imp_rest, imp_move) = anchor_drift(JointKind::Impulse);
+    println!("anchor error, multibody: rest {mb_rest:e} m, moving {mb_move:e} m");
+    println!("anchor error, impulse:   rest {imp_rest:e} m, moving {imp_move:e} m");
+    // Multibody joints are exact by construction (reduced coordinates).
+    assert!(mb_rest < 1e-9 && mb_move < 1e-9);
+    // Impulse joints open under load (measured: 1.5e-6 m at rest, 6e-7 m
+    // while lifting): small here, but not zero; multibody is the default.
+    assert!(imp_rest > mb_rest && imp_move > mb_move);
+}
+
+#[test]
+fn the_leg_settles_with_x_eq_fixed() {
+    let mut w = held(&WorldConfig::default());
+    w.step_n(5000).unwrap();
+    let a = w.sense();
+    w.step_n(1000).unwrap();
+    let b = w.sense();
+    // Settled: the angles change by less than 1 mrad in the last second
+    // (the free ankle may still creep to its limit; it carries no contact).
+    assert!((a.q[0] - b.q[0]).abs() < 1e-3 && (a.q[1] - b.q[1]).abs() < 1e-3, "{:?} -> {:?}", a.q, b.q);
+    assert!(b.joint_anchor_error_m < 1e-9);
+    assert!(b.trunk_displacement_m < 1e-3, "trunk moved {} m", b.trunk_displacement_m);
+}
+
+#[test]
+fn bad_world_configs_are_rejected() {
+    let bad = |f: fn(&mut WorldConfig)| {
+        let mut c = WorldConfig::default();
+        f(&mut c);
+        SimWorld::new(&c, [0.2, -0.1], [0.2, 0.198]).unwrap_err()
+    };
+    for e in [
+        bad(|c| c.ragdoll.thigh_mass_kg = -1.0),
+        bad(|c| c.ragdoll.shank_length_m = f64::NAN),
+        bad(|c| c.effector.stiffness_n_per_m = 0.0),
+        bad(|c| c.dt_s = 0.1),
+        bad(|c| c.ragdoll.knee_limits_rad = [0.1, -0.1]),
+    ] {
+        assert!(matches!(e, limb_sim::SimError::Config { .. }), "{e:?}");
+    }
+    assert!(SimWorld::new(&WorldConfig::default(), [0.2, f64::NAN], [0.2, 0.198]).is_err());
+    assert!(SimWorld::new(&WorldConfig::default(), [0.2, -0.1], [0.01, 0.198]).is_err());
+    assert!(toml::from_str::<WorldConfig>("dt = 0.001").is_err());
+}
