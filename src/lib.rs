@@ -7,7 +7,9 @@
 //! - [`model`]: the planar serial-chain limb and its linearised quasistatic
 //!   model ([`limb_model`]).
 //! - [`mpc`]: the controller's QP and the waypoint follower ([`limb_mpc`]).
+//! - [`sim`]: the Rapier world, trials and metrics ([`limb_sim`]).
 
 pub use limb_model as model;
 pub use limb_mpc as mpc;
+pub use limb_sim as sim;
 pub use nalgebra;

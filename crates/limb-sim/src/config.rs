@@ -4,21 +4,28 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{SimError, config_err};
 
-/// Which Rapier joints hold the ragdoll together.
+/// Which Rapier joints hold the ragdoll together, chosen by measurement
+/// (joint-anchor drift against speed).
 ///
-/// Measured by `tests/world.rs::joint_anchor_drift` (the leg held still on
-/// the effectors for 3 s, then lifted 0.1 m in 1 s, at 1 kHz with 4 solver
-/// iterations): impulse joints open by up to 1.5e-6 m under the leg's
-/// weight (6e-7 m while lifting), multibody joints by exactly 0. The drift
-/// of Rapier issues #379 and #719 is small at this load and time step, but
-/// multibody joints cannot drift at all, so they are the default.
+/// Drift, from `tests/world.rs::joint_anchor_drift` (the leg held on the
+/// effectors for 3 s, then lifted 0.1 m in 1 s; 1 kHz, 4 solver
+/// iterations): impulse joints open by at most 1.5e-6 m at rest and 6e-7 m
+/// while lifting, multibody joints by exactly 0. In whole Goal-1 trials the
+/// largest impulse-joint separation is below 1e-5 m. The drift reported in
+/// Rapier issues #379 and #719 does not appear at this load and time step.
+///
+/// Speed, from `cargo run --release --example lift_leg` (Goal 1, one core):
+/// 48x real time with impulse joints, 26x with multibody joints, whose
+/// mass-matrix update and LU factorisation take ~45% of a step (`perf`).
+/// Both reach Goals 1 and 2 by the paper's criteria. Impulse joints are the
+/// default; multibody remains available for exactness.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum JointKind {
     /// Reduced-coordinate multibody joints (no drift by construction).
-    #[default]
     Multibody,
     /// Impulse-based joints (constraints solved with the contacts).
+    #[default]
     Impulse,
 }
 
@@ -146,7 +153,7 @@ impl Default for WorldConfig {
         Self {
             ragdoll: RagdollConfig::default(),
             effector: EffectorConfig::default(),
-            joints: JointKind::Multibody,
+            joints: JointKind::Impulse,
             gravity_mps2: 9.81,
             dt_s: 0.001,
             solver_iterations: 4,

@@ -14,15 +14,15 @@
 //! Rapier's math types are glam; they are converted to nalgebra at this
 //! crate's boundary, so the rest of the workspace sees nalgebra only.
 //!
-//! ## Joints: multibody, chosen by measurement
+//! ## Joints: chosen by measurement
 //!
 //! The ragdoll's hip, knee and ankle can be impulse joints or multibody
 //! (reduced-coordinate) joints ([`JointKind`]). Impulse joints hold the
-//! links together with constraint impulses and drift under load (Rapier
-//! issues #379 and #719); multibody joints cannot separate by construction.
-//! `tests/world.rs` measures the anchor error of both while the effectors
-//! hold the leg and while it is moved: see [`JointKind`] for the numbers and
-//! the default.
+//! links together with constraint impulses and can drift under load (Rapier
+//! issues #379 and #719); multibody joints cannot separate by construction
+//! but cost twice as much per step here. `tests/world.rs` measures the
+//! anchor error of both; [`JointKind`] gives the numbers and the default
+//! (impulse: 1.5e-6 m of drift, 48x real time against 26x).
 
 pub mod config;
 pub mod error;

@@ -239,6 +239,8 @@ pub struct TickRow {
     pub phase: usize,
     /// Active waypoint.
     pub waypoint: usize,
+    /// The angles the controller was asked to reach, `q + dq_des`, rad.
+    pub target_rad: [f64; 2],
     /// Controller status (`solved`, `relaxed`, `zero_step`).
     pub status: String,
     /// Clarabel iterations.
@@ -459,6 +461,7 @@ pub fn run_trial_with_progress(
             slip_m: slip,
             phase: cmd.phase,
             waypoint: cmd.waypoint,
+            target_rad: [s.q[0] + cmd.dq_des[0], s.q[1] + cmd.dq_des[1]],
             status: String::new(),
             iterations: 0,
             trunk_displacement_m: s.trunk_displacement_m,

@@ -100,21 +100,24 @@ fn joint_anchor_drift() {
     // Multibody joints are exact by construction (reduced coordinates).
     assert!(mb_rest < 1e-9 && mb_move < 1e-9);
     // Impulse joints open under load (measured: 1.5e-6 m at rest, 6e-7 m
-    // while lifting): small here, but not zero; multibody is the default.
+    // while lifting): not zero, but far below the 1e-5 m bound that keeps
+    // the joint angles within 1e-4 rad on a 0.1 m lever.
     assert!(imp_rest > mb_rest && imp_move > mb_move);
+    assert!(imp_rest < 1e-5 && imp_move < 1e-5);
 }
 
 #[test]
 fn the_leg_settles_with_x_eq_fixed() {
     let mut w = held(&WorldConfig::default());
-    w.step_n(5000).unwrap();
+    w.step_n(9000).unwrap();
     let a = w.sense();
     w.step_n(1000).unwrap();
     let b = w.sense();
-    // Settled: the angles change by less than 1 mrad in the last second
-    // (the free ankle may still creep to its limit; it carries no contact).
+    // Settled: after 9 s the angles change by less than 1 mrad in a second
+    // (measured with impulse joints: 1.7 mrad/s still after 5 s).
     assert!((a.q[0] - b.q[0]).abs() < 1e-3 && (a.q[1] - b.q[1]).abs() < 1e-3, "{:?} -> {:?}", a.q, b.q);
-    assert!(b.joint_anchor_error_m < 1e-9);
+    // The default (impulse) joints: below the bound of `joint_anchor_drift`.
+    assert!(b.joint_anchor_error_m < 1e-5, "anchor error {}", b.joint_anchor_error_m);
     assert!(b.trunk_displacement_m < 1e-3, "trunk moved {} m", b.trunk_displacement_m);
 }
 

@@ -1,0 +1,267 @@
+//! Lift the ragdoll leg to a goal in the physics simulator, hold it, bring it
+//! back; print the metrics beside the paper's Table I; write the summary, the
+//! time series and plots.
+//!
+//! `cargo run --release --example lift_leg -- --help`
+
+use std::path::{Path, PathBuf};
+
+use clap::{Parser, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use limb::sim::trial::{GOAL_1, GOAL_2, run_trial_with_progress};
+use limb::sim::{Stiffness, TrialConfig, TrialResult};
+use plotters::prelude::*;
+
+/// The effector impedance settings of Section V-B.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum StiffnessArg {
+    /// K = 500 N/m, D = 424 N s/m.
+    Low,
+    /// K = 1000 N/m, D = 600 N s/m.
+    Medium,
+    /// K = 2000 N/m, D = 849 N s/m.
+    High,
+}
+
+/// Lift the simulated leg with the MPC controller.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Args {
+    /// Goal joint angles THIGH,SHANK in rad (absolute, from the horizontal).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_values_t = GOAL_1.to_vec())]
+    goal: Vec<f64>,
+    /// Effector stiffness setting.
+    #[arg(long, value_enum, default_value = "medium")]
+    stiffness: StiffnessArg,
+    /// Modelled mass error, as a fraction (-0.15 means the model is 15% light).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    mass_error: f64,
+    /// Modelled length error, as a fraction.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    length_error: f64,
+    /// Output directory.
+    #[arg(long, default_value = "out/lift_leg")]
+    out: PathBuf,
+}
+
+/// The paper's Table I rows: (goal, success, mean slip cm, R^2, mean max force N).
+const TABLE_I: [([f64; 2], &str, &str, &str, &str); 2] = [
+    (GOAL_1, "8/9", "0.51 +/- 0.098", "0.993 +/- 0.005", "91.996 +/- 10.891"),
+    (GOAL_2, "8/9", "0.374 +/- 0.120", "0.998 +/- 0.004", "102.927 +/- 2.121"),
+];
+
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(true) => std::process::ExitCode::SUCCESS,
+        Ok(false) => std::process::ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<bool, Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    if args.goal.len() != 2 {
+        return Err(format!("--goal needs two angles THIGH,SHANK, got {:?}", args.goal).into());
+    }
+    let stiffness = match args.stiffness {
+        StiffnessArg::Low => Stiffness::Low,
+        StiffnessArg::Medium => Stiffness::Medium,
+        StiffnessArg::High => Stiffness::High,
+    };
+    let mut cfg = TrialConfig::to_goal([args.goal[0], args.goal[1]]).with_stiffness(stiffness);
+    cfg.model_mass_factor = 1.0 + args.mass_error;
+    cfg.model_length_factor = 1.0 + args.length_error;
+    cfg.validate()?;
+
+    println!(
+        "Lifting the leg from {:?} to {:?} rad (K = {} N/m, mass error {:+}%, length error {:+}%)",
+        cfg.start_rad,
+        cfg.goal_rad,
+        cfg.stiffness_n_per_m,
+        100.0 * args.mass_error,
+        100.0 * args.length_error
+    );
+    let bar = ProgressBar::new(1000);
+    bar.set_style(ProgressStyle::with_template("{bar:40} {percent:>3}% {elapsed_precise} {msg}")?);
+    let wall = std::time::Instant::now();
+    let result = run_trial_with_progress(&cfg, |p| bar.set_position((p * 1000.0) as u64))?;
+    bar.finish_and_clear();
+    let wall_s = wall.elapsed().as_secs_f64();
+    let s = &result.summary;
+
+    println!("\n{:<26} {:>18} {:>22}", "metric", "this run", "paper, Table I");
+    let paper = TABLE_I.iter().find(|r| r.0 == cfg.goal_rad);
+    let p = |k: usize| paper.map_or("-", |r| [r.1, r.2, r.3, r.4][k]);
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+    println!("{:<26} {:>18} {:>22}", "success", s.success, p(0));
+    println!("{:<26} {:>18.3} {:>22}", "slip, mean (cm)", s.mean_slip_cm, p(1));
+    println!("{:<26} {:>18.4} {:>22}", "linear fit R^2", s.r2, p(2));
+    let max_force = s.max_force_n[0].max(s.max_force_n[1]);
+    println!("{:<26} {:>18.2} {:>22}", "max force (N)", max_force, p(3));
+    println!(
+        "{:<26} {:>18} {:>22}",
+        "lift time (s)",
+        opt(s.lift_time_s),
+        format!("< {:.2}", s.time_budget_s)
+    );
+    println!(
+        "{:<26} {:>18} {:>22}",
+        "return time (s)",
+        opt(s.return_time_s),
+        format!("< {:.2}", s.time_budget_s)
+    );
+    println!("{:<26} {:>18.2e} {:>22}", "trunk displacement (m)", s.max_trunk_displacement_m, "(fixed base)");
+    println!("{:<26} {:>18} {:>22}", "status", format!("{:?}", s.status), "");
+    if let Some(f) = &s.failure {
+        println!("failed: {f}");
+    }
+    println!(
+        "simulated {:.1} s in {:.2} s of wall time ({:.0}x real time)",
+        s.simulated_s,
+        wall_s,
+        s.simulated_s / wall_s
+    );
+
+    result.write(&args.out)?;
+    plot_all(&result, &args.out)?;
+    println!(
+        "wrote {}/summary.json, timeseries.csv, angles.png, forces.png, slip.png, poses.png",
+        args.out.display()
+    );
+    Ok(s.success)
+}
+
+/// The bundled font (DejaVu Sans, assets/fonts/DejaVu-LICENSE), registered
+/// for plotters' ab_glyph backend so that no system font library is needed.
+fn register_font() -> Result<(), Box<dyn std::error::Error>> {
+    static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| "cannot load the bundled font")?;
+    Ok(())
+}
+
+type PlotResult = Result<(), Box<dyn std::error::Error>>;
+
+/// One line of a plot: label, points, colour, dashed (thin).
+type Series = (String, Vec<(f64, f64)>, RGBColor, bool);
+
+fn line_plot(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    series: &[Series],
+) -> PlotResult {
+    let root = BitMapBackend::new(path, (900, 500)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let all = series.iter().flat_map(|s| s.1.iter());
+    let (mut x1, mut y0, mut y1) = (1e-9f64, f64::INFINITY, f64::NEG_INFINITY);
+    for &(x, y) in all {
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    let pad = 0.05 * (y1 - y0).max(1e-6);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x1, (y0 - pad)..(y1 + pad))?;
+    chart.configure_mesh().x_desc("time (s)").y_desc(y_label).label_style(("sans-serif", 14)).draw()?;
+    for (name, pts, color, dashed) in series {
+        let style =
+            ShapeStyle { color: color.to_rgba(), filled: false, stroke_width: if *dashed { 1 } else { 2 } };
+        let c = *color;
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), style))?
+            .label(name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn plot_all(r: &TrialResult, out: &Path) -> PlotResult {
+    register_font()?;
+    let ts = &r.timeseries;
+    let col = |f: &dyn Fn(&limb::sim::TickRow) -> f64| ts.iter().map(|t| (t.t_s, f(t))).collect::<Vec<_>>();
+    let goal = r.config.goal_rad;
+    let t_end = ts.last().map_or(1.0, |t| t.t_s);
+    let blue = RGBColor(31, 119, 180);
+    let orange = RGBColor(255, 127, 14);
+    line_plot(
+        &out.join("angles.png"),
+        "Joint angles",
+        "angle (rad)",
+        &[
+            ("thigh q_t".into(), col(&|t| t.q_rad[0]), blue, false),
+            ("shank q_s".into(), col(&|t| t.q_rad[1]), orange, false),
+            ("thigh target (waypoint)".into(), col(&|t| t.target_rad[0]), blue, true),
+            ("shank target (waypoint)".into(), col(&|t| t.target_rad[1]), orange, true),
+            ("thigh goal".into(), vec![(0.0, goal[0]), (t_end, goal[0])], RGBColor(120, 120, 120), true),
+            ("shank goal".into(), vec![(0.0, goal[1]), (t_end, goal[1])], RGBColor(60, 60, 60), true),
+        ],
+    )?;
+    let f_disc = r.config.mpc.f_discomfort_n;
+    line_plot(
+        &out.join("forces.png"),
+        "Contact forces on the leg",
+        "force (N)",
+        &[
+            ("thigh effector, normal".into(), col(&|t| t.normal_force_n[0]), blue, false),
+            ("shank effector, normal".into(), col(&|t| t.normal_force_n[1]), orange, false),
+            ("thigh effector, tangential".into(), col(&|t| t.tangential_force_n[0]), blue, true),
+            ("shank effector, tangential".into(), col(&|t| t.tangential_force_n[1]), orange, true),
+            ("f_discomfort".into(), vec![(0.0, f_disc), (t_end, f_disc)], RED, true),
+        ],
+    )?;
+    line_plot(
+        &out.join("slip.png"),
+        "Slip of each effector along the leg",
+        "slip (cm)",
+        &[
+            ("thigh effector".into(), col(&|t| 100.0 * t.slip_m[0]), blue, false),
+            ("shank effector".into(), col(&|t| 100.0 * t.slip_m[1]), orange, false),
+            ("limit 1.5 cm".into(), vec![(0.0, 1.5), (t_end, 1.5)], RED, true),
+        ],
+    )?;
+    plot_poses(r, &out.join("poses.png"))
+}
+
+/// A strip of leg-and-effector outlines through the trial, side by side.
+fn plot_poses(r: &TrialResult, path: &Path) -> PlotResult {
+    let n = r.snapshots.len().max(1);
+    let root = BitMapBackend::new(path, (220 * n as u32, 200)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((1, n));
+    for (panel, (t, outlines)) in panels.iter().zip(&r.snapshots) {
+        let mut chart = ChartBuilder::on(panel)
+            .caption(format!("t = {t:.0} s"), ("sans-serif", 14))
+            .margin(4)
+            .build_cartesian_2d(-0.1..1.1, -0.3..0.6)?;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(-0.1, -0.3), (1.1, -0.2)],
+            RGBColor(200, 80, 80).filled(),
+        )))?;
+        for (k, o) in outlines.iter().enumerate() {
+            let color = if k < 3 { RGBColor(60, 160, 90) } else { RGBColor(90, 90, 90) };
+            let mut pts: Vec<(f64, f64)> = o.iter().map(|p| (p[0], p[1])).collect();
+            if let Some(&first) = pts.first() {
+                pts.push(first);
+            }
+            chart.draw_series(std::iter::once(Polygon::new(pts.clone(), color.mix(0.5).filled())))?;
+            chart.draw_series(std::iter::once(PathElement::new(pts, color)))?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
