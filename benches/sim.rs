@@ -3,9 +3,9 @@
 //!
 //! `cargo bench --bench sim`
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, criterion_group, criterion_main};
 use limb::sim::trial::GOAL_1;
-use limb::sim::{run_trial, SimWorld, TrialConfig, WorldConfig};
+use limb::sim::{SimWorld, TrialConfig, WorldConfig, run_trial};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -30,7 +30,9 @@ fn bench(c: &mut Criterion) {
     );
     let mut g = c.benchmark_group("trial");
     g.sample_size(10);
-    g.bench_function("whole Goal-1 trial (nominal)", |b| b.iter(|| run_trial(black_box(&trial)).expect("trial")));
+    g.bench_function("whole Goal-1 trial (nominal)", |b| {
+        b.iter(|| run_trial(black_box(&trial)).expect("trial"))
+    });
     g.finish();
 }
 

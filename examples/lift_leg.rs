@@ -98,7 +98,8 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
     println!("{:<26} {:>18} {:>22}", "success", s.success, p(0));
     println!("{:<26} {:>18.3} {:>22}", "slip, mean (cm)", s.mean_slip_cm, p(1));
-    println!("{:<26} {:>18.4} {:>22}", "linear fit R^2", s.r2, p(2));
+    let r2 = s.r2.map_or("-".to_string(), |v| format!("{v:.4}"));
+    println!("{:<26} {:>18} {:>22}", "linear fit R^2", r2, p(2));
     let max_force = s.max_force_n[0].max(s.max_force_n[1]);
     println!("{:<26} {:>18.2} {:>22}", "max force (N)", max_force, p(3));
     println!(
@@ -148,12 +149,7 @@ type PlotResult = Result<(), Box<dyn std::error::Error>>;
 /// One line of a plot: label, points, colour, dashed (thin).
 type Series = (String, Vec<(f64, f64)>, RGBColor, bool);
 
-fn line_plot(
-    path: &Path,
-    title: &str,
-    y_label: &str,
-    series: &[Series],
-) -> PlotResult {
+fn line_plot(path: &Path, title: &str, y_label: &str, series: &[Series]) -> PlotResult {
     let root = BitMapBackend::new(path, (900, 500)).into_drawing_area();
     root.fill(&WHITE)?;
     let all = series.iter().flat_map(|s| s.1.iter());

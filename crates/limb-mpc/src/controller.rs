@@ -314,8 +314,16 @@ impl Controller {
         iterations += hard.as_ref().map_or(0, |o| o.iterations);
         let hard_status = status_name(hard.as_ref());
         self.last_z = None;
+        // Clarabel's AlmostSolved (reduced accuracy) is accepted when the
+        // solution, checked here, violates no constraint by more than 1e-6.
+        let hard_ok = |o: &SolveOutcome| {
+            all_finite(&o.x)
+                && (o.status == SolverStatus::Solved
+                    || (o.status == SolverStatus::AlmostSolved
+                        && qp.max_violation(&(Vector::from_column_slice(&o.x) * s)) <= 1e-6))
+        };
         let (u, status, solver_status) = match hard {
-            Some(o) if o.status == SolverStatus::Solved && all_finite(&o.x) => {
+            Some(o) if hard_ok(&o) => {
                 // Multipliers of G u <= h: z_u = s^2 z_v.
                 self.last_z = Some(Vector::from_vec(o.z) * (s * s));
                 (Vector::from_vec(o.x) * s, StepStatus::Solved, hard_status)
@@ -331,8 +339,14 @@ impl Controller {
                 let relaxed = self.solve_relaxed(&qp, &c_v, &g_v, s);
                 iterations += relaxed.as_ref().map_or(0, |o| o.iterations);
                 let relaxed_status = status_name(relaxed.as_ref());
+                // The relaxed problem is always feasible; a reduced-accuracy
+                // solution of it is still a safe command (the step limits are
+                // enforced below).
+                let relaxed_ok = |o: &SolveOutcome| {
+                    all_finite(&o.x) && matches!(o.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
+                };
                 match relaxed {
-                    Some(o) if o.status == SolverStatus::Solved && all_finite(&o.x) => {
+                    Some(o) if relaxed_ok(&o) => {
                         let u = Vector::from_column_slice(&o.x[..qp.c.len()]) * s;
                         let (violated, max_violation) = violated_families(&qp, &u);
                         (u, StepStatus::Relaxed { violated, max_violation, hard_status }, relaxed_status)

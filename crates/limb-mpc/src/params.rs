@@ -74,9 +74,11 @@ pub struct MpcParams {
     pub relax_on_failure: bool,
     /// Exact (L1) penalty on each unit of violation of a softened constraint
     /// (N or rad), in the unscaled cost's units. It must exceed the largest
-    /// Lagrange multiplier of the hard problem: tracking costs
-    /// `2 alpha |dq| ~ 1e7` per rad and forces `2 beta |f| ~ 2e5` per N here,
-    /// so 1e10 leaves three orders of magnitude.
+    /// Lagrange multiplier of the hard problem (tracking costs `2 alpha |dq|
+    /// ~ 1e7` per rad and forces `2 beta |f| ~ 2e5` per N here) but not by
+    /// so much that the relaxed QP becomes badly scaled: with 1e10 Clarabel
+    /// stopped short (InsufficientProgress) on relaxed problems in the
+    /// simulator; 1e9 leaves two orders of magnitude.
     pub relaxation_penalty: f64,
     /// Take the friction-cone and normal-force constraints (Eq. 12-13) in
     /// the contact frames of the *predicted* pose, to first order in the
@@ -116,7 +118,7 @@ impl Default for MpcParams {
             linearization: Linearization::ConstantJacobian,
             scale_cost: true,
             relax_on_failure: true,
-            relaxation_penalty: 1e10,
+            relaxation_penalty: 1e9,
             rotate_contact_frames: false,
             predict_settling: false,
             estimate_contacts: true,

@@ -17,8 +17,8 @@ pub struct FollowerParams {
     pub q_thresh_goal_rad: f64,
     /// Integral action on the last waypoint, per control step (not in the
     /// paper; 0 disables it). While the goal is active and not reached,
-    /// `dq_des = e + integral_gain * sum(e)` with `e = q_goal - q`, the sum
-    /// clamped to `q_thresh` per joint (anti-windup). It removes the
+    /// `dq_des = e + integral_gain * sum(e)` with `e = q_goal - q`, the
+    /// integral's contribution clamped to `q_thresh` per joint (anti-windup). It removes the
     /// steady-state error of the one-step QP, whose force term (Eq. 8, beta =
     /// 500) balances the tracking term (Eq. 7, alpha = 5e8) at an offset of
     /// about `beta |F^T f| / (alpha |Q|^2) ~ 0.005-0.015 rad`: measured on the
@@ -168,7 +168,9 @@ impl WaypointFollower {
         let error = target - q;
         let mut dq_des = error.clone();
         if self.active == last && !reached && self.params.integral_gain > 0.0 {
-            let cap = self.params.q_thresh_rad;
+            // Anti-windup: the integral's contribution is held within
+            // q_thresh per joint.
+            let cap = self.params.q_thresh_rad / self.params.integral_gain;
             self.integral += &error;
             self.integral.apply(|v| *v = v.clamp(-cap, cap));
             dq_des += self.params.integral_gain * &self.integral;

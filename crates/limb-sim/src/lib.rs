@@ -9,6 +9,8 @@
 //! - [`config`]: [`WorldConfig`] (ragdoll, effectors, platform), validated.
 //! - [`world`]: [`SimWorld`], the Rapier world and its 1 kHz step; sensing.
 //! - [`trial`]: [`TrialConfig`], [`run_trial`], the time series and metrics.
+//! - [`study`]: studies of many trials (the paper's evaluation), in
+//!   parallel and resumable.
 //! - [`error`]: the crate's error type, [`SimError`].
 //!
 //! Rapier's math types are glam; they are converted to nalgebra at this
@@ -26,6 +28,7 @@
 
 pub mod config;
 pub mod error;
+pub mod study;
 pub mod trial;
 pub mod world;
 

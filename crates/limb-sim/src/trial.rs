@@ -245,6 +245,9 @@ pub struct TickRow {
     pub status: String,
     /// Clarabel iterations.
     pub iterations: u32,
+    /// Active constraints of the step, e.g. `friction0+ step1y-` (family,
+    /// contact or limit index, side).
+    pub active: String,
     /// Trunk displacement, m.
     pub trunk_displacement_m: f64,
 }
@@ -271,10 +274,11 @@ pub struct TrialSummary {
     /// Largest slip of either effector, cm.
     pub max_slip_cm: f64,
     /// R^2 of a least-squares line through each joint angle against time,
-    /// averaged over both joints and both movements.
-    pub r2: f64,
+    /// averaged over both joints and both movements (None when no movement
+    /// was long enough to fit).
+    pub r2: Option<f64>,
     /// R^2 per movement (lift, return) and joint.
-    pub r2_detail: [[f64; 2]; 2],
+    pub r2_detail: [[Option<f64>; 2]; 2],
     /// Largest contact force of each effector, N.
     pub max_force_n: [f64; 2],
     /// Largest trunk displacement, m (the paper assumes a fixed base).
@@ -464,6 +468,7 @@ pub fn run_trial_with_progress(
             target_rad: [s.q[0] + cmd.dq_des[0], s.q[1] + cmd.dq_des[1]],
             status: String::new(),
             iterations: 0,
+            active: String::new(),
             trunk_displacement_m: s.trunk_displacement_m,
         };
         if cmd.done {
@@ -506,12 +511,26 @@ pub fn run_trial_with_progress(
                 relaxed += 1;
                 "relaxed".into()
             }
-            StepStatus::ZeroStep { .. } => {
+            StepStatus::ZeroStep { ref reason } => {
                 zero += 1;
-                "zero_step".into()
+                format!("zero_step ({reason})").replace(',', ";")
             }
         };
         row.iterations = r.iterations;
+        row.active = r
+            .active
+            .iter()
+            .map(|a| {
+                let side = if a.upper { '+' } else { '-' };
+                match a.family {
+                    limb_mpc::ConstraintFamily::JointLimit => format!("joint{}{side}", a.index),
+                    limb_mpc::ConstraintFamily::StepLimit => format!("step{}{}{side}", a.index, a.direction),
+                    limb_mpc::ConstraintFamily::Friction => format!("friction{}{side}", a.index),
+                    limb_mpc::ConstraintFamily::NormalForce => format!("normal{}{side}", a.index),
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(" ");
         rows.push(row);
         world.set_equilibrium([Vector2::new(r.x_eq[0], r.x_eq[1]), Vector2::new(r.x_eq[2], r.x_eq[3])])?;
         if let Err(e) = world.step_n(steps_per_tick) {
@@ -523,17 +542,18 @@ pub fn run_trial_with_progress(
     let lift_time_s = ends.first().copied();
     let return_time_s = if ends.len() >= 3 { Some(ends[2] - ends[1]) } else { None };
     // R^2 per movement and joint, over the ticks of each move phase.
-    let mut r2_detail = [[f64::NAN; 2]; 2];
+    let mut r2_detail = [[None; 2]; 2];
     for (m, phase) in [(0usize, 0usize), (1, 2)] {
         let pts: Vec<&TickRow> = rows.iter().filter(|r| r.phase == phase).collect();
         let t: Vec<f64> = pts.iter().map(|r| r.t_s).collect();
         for (j, out) in r2_detail[m].iter_mut().enumerate() {
             let y: Vec<f64> = pts.iter().map(|r| r.q_rad[j]).collect();
-            *out = r_squared(&t, &y);
+            let r2 = r_squared(&t, &y);
+            *out = r2.is_finite().then_some(r2);
         }
     }
-    let finite: Vec<f64> = r2_detail.iter().flatten().copied().filter(|x| x.is_finite()).collect();
-    let r2 = if finite.is_empty() { f64::NAN } else { finite.iter().sum::<f64>() / finite.len() as f64 };
+    let finite: Vec<f64> = r2_detail.iter().flatten().filter_map(|x| *x).collect();
+    let r2 = (!finite.is_empty()).then(|| finite.iter().sum::<f64>() / finite.len() as f64);
     let budget = cfg.time_budget_s();
     let max_slip_m = max_slip[0].max(max_slip[1]);
     let failure = if status != TrialStatus::Completed {
@@ -580,14 +600,14 @@ impl TrialResult {
         let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("timeseries.csv")).map_err(io)?);
         writeln!(
             f,
-            "t_s,q_thigh_rad,q_shank_rad,x_eq0_x_m,x_eq0_y_m,x_eq1_x_m,x_eq1_y_m,eff0_x_m,eff0_y_m,eff0_angle_rad,eff1_x_m,eff1_y_m,eff1_angle_rad,normal0_n,normal1_n,tangential0_n,tangential1_n,slip0_m,slip1_m,phase,waypoint,status,iterations,trunk_displacement_m"
+            "t_s,q_thigh_rad,q_shank_rad,x_eq0_x_m,x_eq0_y_m,x_eq1_x_m,x_eq1_y_m,eff0_x_m,eff0_y_m,eff0_angle_rad,eff1_x_m,eff1_y_m,eff1_angle_rad,normal0_n,normal1_n,tangential0_n,tangential1_n,slip0_m,slip1_m,phase,waypoint,status,iterations,trunk_displacement_m,active"
         )
         .map_err(io)?;
         for r in &self.timeseries {
             let e = r.effector_pose;
             writeln!(
                 f,
-                "{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.3},{:.3},{:.3},{:.6},{:.6},{},{},{},{},{:.6}",
+                "{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.3},{:.3},{:.3},{:.6},{:.6},{},{},{},{},{:.6},{}",
                 r.t_s,
                 r.q_rad[0],
                 r.q_rad[1],
@@ -611,7 +631,8 @@ impl TrialResult {
                 r.waypoint,
                 r.status,
                 r.iterations,
-                r.trunk_displacement_m
+                r.trunk_displacement_m,
+                r.active
             )
             .map_err(io)?;
         }

@@ -12,7 +12,7 @@ fn check_paper_criteria(goal: [f64; 2]) {
     assert!(s.success, "{s:?}");
     // Issue 4: slip <= 0.6 cm, R^2 >= 0.99, max force < 150 N.
     assert!(s.max_slip_cm <= 0.6, "slip {} cm", s.max_slip_cm);
-    assert!(s.r2 >= 0.99, "R^2 {} ({:?})", s.r2, s.r2_detail);
+    assert!(s.r2.is_some_and(|r2| r2 >= 0.99), "R^2 {:?} ({:?})", s.r2, s.r2_detail);
     assert!(s.max_force_n.iter().all(|&f| f < 150.0), "forces {:?}", s.max_force_n);
     assert!(s.lift_time_s.unwrap() < s.time_budget_s && s.return_time_s.unwrap() < s.time_budget_s);
     // The time series ends at the start pose.

@@ -1,0 +1,329 @@
+//! The paper's evaluation: the Fig. 4 goal study (25 goals) and the Table I
+//! robustness study (Goals 1 and 2, nine trials each), in parallel and
+//! resumable, with a report.
+//!
+//! `cargo run --release --example evaluate -- --study all --report`
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Parser, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use limb::sim::study::{StudyFile, StudyTrial, TrialRecord, read_records, run_missing};
+use plotters::prelude::*;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Which {
+    Goals,
+    Robustness,
+    All,
+}
+
+/// Run the paper's evaluation in the simulator.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Args {
+    /// Which built-in study (examples/studies/*.toml) to run.
+    #[arg(long, value_enum, default_value = "all")]
+    study: Which,
+    /// Run this study file instead (a copy of one in examples/studies/).
+    #[arg(long)]
+    study_file: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output directory: trials.jsonl (appended per trial) and run.json.
+    #[arg(long, default_value = "out/evaluate")]
+    out: PathBuf,
+    /// Regenerate docs/results.md and docs/fig4_goals.png from the records.
+    #[arg(long)]
+    report: bool,
+}
+
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn studies_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/studies")
+}
+
+fn load(path: &Path) -> Result<StudyFile, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(StudyFile::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))?)
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let files: Vec<PathBuf> = match (&args.study_file, args.study) {
+        (Some(f), _) => vec![f.clone()],
+        (None, Which::Goals) => vec![studies_dir().join("goals.toml")],
+        (None, Which::Robustness) => vec![studies_dir().join("robustness.toml")],
+        (None, Which::All) => vec![studies_dir().join("goals.toml"), studies_dir().join("robustness.toml")],
+    };
+    let mut trials: Vec<StudyTrial> = Vec::new();
+    for f in &files {
+        trials.extend(load(f)?.trials());
+    }
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let jsonl = args.out.join("trials.jsonl");
+    let before = read_records(&jsonl)?.len();
+    let bar = ProgressBar::new(trials.len() as u64);
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} trials {elapsed_precise} {msg}")?);
+    let done_already: std::collections::HashSet<(String, String)> =
+        read_records(&jsonl)?.into_iter().map(|r| (r.study, r.id)).collect();
+    bar.set_position(
+        trials.iter().filter(|t| done_already.contains(&(t.study.clone(), t.id.clone()))).count() as u64,
+    );
+    let start = Instant::now();
+    let ran = run_missing(&trials, &jsonl, threads, |r| {
+        bar.inc(1);
+        bar.set_message(format!(
+            "{} {}",
+            r.id,
+            if r.summary.as_ref().is_ok_and(|s| s.success) { "ok" } else { "FAILED" }
+        ));
+    })?;
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    println!(
+        "{} trials: {} were already in {} ({} records before), {} run now in {:.1} s on {} threads",
+        trials.len(),
+        trials.len() - ran.len(),
+        jsonl.display(),
+        before,
+        ran.len(),
+        wall,
+        threads
+    );
+    if ran.len() == trials.len() {
+        let run = serde_json::json!({ "trials": ran.len(), "wall_s": wall, "threads": threads });
+        std::fs::write(args.out.join("run.json"), serde_json::to_string_pretty(&run)?)?;
+    }
+    let records = read_records(&jsonl)?;
+    print_summary(&records);
+    if args.report {
+        report(&records, &args.out)?;
+        println!("wrote docs/results.md and docs/fig4_goals.png");
+    }
+    Ok(())
+}
+
+fn ok(r: &TrialRecord) -> bool {
+    r.summary.as_ref().is_ok_and(|s| s.success)
+}
+
+fn print_summary(records: &[TrialRecord]) {
+    for study in ["goals", "robustness"] {
+        let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.study == study).collect();
+        if !rs.is_empty() {
+            println!("{study}: {}/{} succeeded", rs.iter().filter(|r| ok(r)).count(), rs.len());
+        }
+    }
+}
+
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 { v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    (m, var.sqrt())
+}
+
+fn failure_text(r: &TrialRecord) -> String {
+    match &r.summary {
+        Ok(s) => s.failure.clone().unwrap_or_default(),
+        Err(e) => format!("error: {e}"),
+    }
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!("{n} cores (`nproc` = {n}), {cpu}")
+}
+
+fn report(records: &[TrialRecord], out: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    let mut md = String::new();
+    md.push_str("# Results: the paper's evaluation in this simulator\n\n");
+    md.push_str("Regenerated by `cargo run --release --example evaluate -- --study all --report` ");
+    md.push_str("from `out/evaluate/trials.jsonl`. Controller: `MpcParams::recommended()` (see `docs/controller.md`); ");
+    md.push_str("world: `WorldConfig::default()` (impulse joints, 1 kHz, controller at 3 Hz).\n\n");
+    if let Ok(text) = std::fs::read_to_string(out.join("run.json")) {
+        let v: serde_json::Value = serde_json::from_str(&text)?;
+        md.push_str(&format!(
+            "Wall time of the whole evaluation ({} trials, {} threads): **{:.1} s** on {}.\n\n",
+            v["trials"],
+            v["threads"],
+            v["wall_s"].as_f64().unwrap_or(f64::NAN),
+            machine()
+        ));
+    }
+    // Table I.
+    md.push_str("## Table I: robustness (Section V-B)\n\n");
+    md.push_str("Nine trials per goal: stiffness low/medium/high, modelled mass -15/0/+15%, modelled length -15/0/+15%, ");
+    md.push_str("one factor at a time (the nominal trial appears in each group). Slip, R^2 and force over all nine trials (mean +/- sd); ");
+    md.push_str("max force per trial is the larger of the two effectors'.\n\n");
+    md.push_str("| goal | | success | mean slip (cm) | R^2 | mean max force (N) | max max force (N) |\n| --- | --- | --- | --- | --- | --- | --- |\n");
+    let paper = [
+        ("goal1", "8/9", "0.51 +/- 0.098", "0.993 +/- 0.005", "91.996 +/- 10.891", "105.025"),
+        ("goal2", "8/9", "0.374 +/- 0.120", "0.998 +/- 0.004", "102.927 +/- 2.121", "105.240"),
+    ];
+    for (label, ps, pslip, pr2, pf, pmf) in paper {
+        let rs: Vec<&TrialRecord> = records
+            .iter()
+            .filter(|r| r.study == "robustness" && r.goal_label.as_deref() == Some(label))
+            .collect();
+        if rs.is_empty() {
+            continue;
+        }
+        let sums: Vec<_> = rs.iter().filter_map(|r| r.summary.as_ref().ok()).collect();
+        let slip: Vec<f64> = sums.iter().map(|s| s.mean_slip_cm).collect();
+        let r2: Vec<f64> = sums.iter().filter_map(|s| s.r2).collect();
+        let force: Vec<f64> = sums.iter().map(|s| s.max_force_n[0].max(s.max_force_n[1])).collect();
+        let (sm, ss) = mean_sd(&slip);
+        let (rm, rsd) = mean_sd(&r2);
+        let (fm, fsd) = mean_sd(&force);
+        let fmax = force.iter().copied().fold(0.0, f64::max);
+        let n_ok = rs.iter().filter(|r| ok(r)).count();
+        md.push_str(&format!(
+            "| {label} | ours | {n_ok}/{} | {sm:.3} +/- {ss:.3} | {rm:.4} +/- {rsd:.4} | {fm:.2} +/- {fsd:.2} | {fmax:.2} |\n",
+            rs.len()
+        ));
+        md.push_str(&format!("| {label} | paper | {ps} | {pslip} | {pr2} | {pf} | {pmf} |\n"));
+    }
+    md.push_str("\nPer trial:\n\n| trial | success | slip (cm) | R^2 | max force (N) | lift (s) | return (s) | budget (s) |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
+    for r in records.iter().filter(|r| r.study == "robustness") {
+        if let Ok(s) = &r.summary {
+            md.push_str(&format!(
+                "| {} | {} | {:.3} | {} | {:.1} | {} | {} | {:.1} |\n",
+                r.id,
+                s.success,
+                s.mean_slip_cm,
+                s.r2.map_or("-".to_string(), |v| format!("{v:.4}")),
+                s.max_force_n[0].max(s.max_force_n[1]),
+                opt(s.lift_time_s),
+                opt(s.return_time_s),
+                s.time_budget_s
+            ));
+        }
+    }
+    // Fig. 4.
+    let goals: Vec<&TrialRecord> = records.iter().filter(|r| r.study == "goals").collect();
+    if !goals.is_empty() {
+        plot_fig4(&goals, Path::new("docs/fig4_goals.png"))?;
+        md.push_str(&format!(
+            "\n## Fig. 4: goal study (Section V-A)\n\n{}/{} goals succeeded (the paper: 20/25, failing at thigh goals 0.157 rad, the platform blocking the shank, and three at 0.314 rad).\n\n![goal study](fig4_goals.png)\n\n",
+            goals.iter().filter(|r| ok(r)).count(),
+            goals.len()
+        ));
+    }
+    // Failures.
+    md.push_str("## Every failure: which criterion failed and when\n\n");
+    let fails: Vec<&TrialRecord> = records.iter().filter(|r| !ok(r)).collect();
+    if fails.is_empty() {
+        md.push_str("None.\n");
+    }
+    for r in fails {
+        md.push_str(&format!("- `{}/{}` goal {:?}: {}\n", r.study, r.id, r.config.goal_rad, failure_text(r)));
+    }
+    md.push_str(WHY);
+    std::fs::create_dir_all("docs")?;
+    std::fs::write("docs/results.md", md)?;
+    Ok(())
+}
+
+/// What is measured about the differences from the paper (kept with the
+/// generator so that the report says it every time it is regenerated).
+const WHY: &str = "
+## Where the results differ from the paper, as far as measured
+
+- **Goal 1, K = 500 N/m** (the paper's only Goal-1 failure too): the trial stalls short of the goal and times out.
+  With the ragdoll's masses and centres of mass in the limb model, the exact matrix of Eq. 16 at Goal 1 under
+  normal-only support has eigenvalues 108.0 and -2.4 N m/rad at K = 500 N/m (4.2 at K = 1000): the pose is not
+  statically stable on the two effectors at low stiffness.
+- **Goal 1, modelled length +15%**: the leg stalls about 0.03 rad short of the shank goal. The logged active
+  constraints (`timeseries.csv`, column `active`) are the friction cones of both contacts (`friction0+
+  friction1-`): with the controller's mu = 0.15 the tangential forces it may use are exhausted. Not yet tried: a
+  larger controller mu (the simulator's is 0.5) or a cost that rewards squeezing the leg to widen the cones.
+- **Goal 2** succeeds in all nine trials, where the paper failed with length +15%.
+- **Slip and forces** are lower than the paper's (slip below 0.5 cm in every trial against the paper's means of 0.37-0.51 cm; max
+  forces 73-100 N against 92-105 N). Not analysed further; the ragdoll, the contact model and the simulator differ
+  from the authors' Gazebo set-up.
+- **R^2** is at least 0.98 in every completed trial; the mean over Goal 1 includes the two failed trials' short
+  partial movements.
+- **Goal study**: the failures are listed above with the criterion and time; their causes are not analysed yet.
+  The paper's failures were at thigh goals near zero (the platform blocking the shank).
+- **Controller**: the trials use `MpcParams::recommended()`, not the paper's form: with the paper's form Goal 1
+  overshoots into the knee limit (`docs/controller.md`).
+";
+
+fn plot_fig4(goals: &[&TrialRecord], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| "cannot load the bundled font")?;
+    let root = BitMapBackend::new(path, (800, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Goal study: thigh goal against shank goal", ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d(-0.7..0.9, 0.05..0.9)?;
+    chart
+        .configure_mesh()
+        .x_desc("shank goal q_s (rad)")
+        .y_desc("thigh goal q_t (rad)")
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    // Hyperextension: q_s - q_t > -0.01, to the right of q_s = q_t - 0.01.
+    chart
+        .draw_series(LineSeries::new([(0.05 - 0.01, 0.05), (0.9 - 0.01, 0.9)], RED.stroke_width(2)))?
+        .label("hyperextension: q_s = q_t - 0.01")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED));
+    let pts = |f: bool| {
+        goals
+            .iter()
+            .filter(move |r| ok(r) == f)
+            .map(|r| (r.config.goal_rad[1], r.config.goal_rad[0]))
+            .collect::<Vec<_>>()
+    };
+    chart
+        .draw_series(pts(true).into_iter().map(|p| Circle::new(p, 7, BLUE.stroke_width(2))))?
+        .label("success")
+        .legend(|(x, y)| Circle::new((x + 9, y), 5, BLUE.stroke_width(2)));
+    chart
+        .draw_series(pts(false).into_iter().map(|p| Cross::new(p, 7, RED.stroke_width(2))))?
+        .label("failure")
+        .legend(|(x, y)| Cross::new((x + 9, y), 5, RED.stroke_width(2)));
+    for (name, g) in [("Goal 1", limb::sim::trial::GOAL_1), ("Goal 2", limb::sim::trial::GOAL_2)] {
+        let (x, y) = (g[1], g[0]);
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(x - 0.04, y - 0.03), (x + 0.04, y + 0.03)],
+            BLACK.stroke_width(1),
+        )))?;
+        chart.draw_series(std::iter::once(Text::new(name, (x + 0.05, y + 0.035), ("sans-serif", 14))))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
