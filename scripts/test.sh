@@ -2,9 +2,27 @@
 # The one test command of the README: every Rust test of the workspace, in
 # release (the simulator and solver tests are slow unoptimised, and the
 # release build is shared with `cargo run --release --example lift_leg`).
-# Later stages (the Python bindings) are appended here.
+# Then the Python bindings, built and installed into a fresh virtual
+# environment, tested with pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-echo "== Rust tests (cargo test --workspace --release) =="
-cargo test --workspace --release --locked
+echo "== Rust tests (cargo test --workspace --exclude limb-py --release) =="
+# limb-py is a cdylib for Python; it is tested through pytest below.
+cargo test --workspace --exclude limb-py --release --locked
+
+echo "== Python bindings: build into a fresh virtual environment, then pytest =="
+venv="$(mktemp -d)/venv"
+python3 -m venv "$venv"
+"$venv/bin/python" -m pip install --quiet --upgrade pip
+# Builds the wheel with maturin (pip fetches it as the build backend) and
+# installs it with its dependency numpy.
+"$venv/bin/python" -m pip install --quiet ./crates/limb-py pytest
+# Run from outside the source tree so that the installed package is tested.
+status=0
+(cd "$venv" && "$venv/bin/python" -m pytest -q "$OLDPWD/crates/limb-py/tests") || status=$?
+if [ "$status" -eq 5 ]; then
+  echo "pytest collected no tests: failing" >&2
+  exit 1
+fi
+exit "$status"

@@ -1,0 +1,263 @@
+//! `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
+
+use limb_model::{Stiffness, Vector};
+use limb_mpc::{Controller, FollowerParams, MpcParams, MpcState, StepStatus, WaypointFollower};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::convert::{config_err, from_dict, model_err, mpc_err, raise, to_py, vec_in, vec_out};
+use crate::model::PyLimbModel;
+
+/// The controller's parameters (Section IV-A defaults), from keyword
+/// arguments (`MpcParams(mu=0.2)`) or a dict (`MpcParams.from_dict(d)`).
+/// `MpcParams.recommended()` adds this project's measured improvements.
+#[pyclass(name = "MpcParams", module = "limb_mpc._core", frozen)]
+#[derive(Debug, Clone)]
+pub struct PyMpcParams {
+    pub(crate) inner: MpcParams,
+}
+
+#[pymethods]
+impl PyMpcParams {
+    #[new]
+    #[pyo3(signature = (**kwargs))]
+    fn new(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let inner: MpcParams = from_dict(py, kwargs.map(|k| k.as_any()))?;
+        inner.validate().map_err(|e| mpc_err(py, e))?;
+        Ok(Self { inner })
+    }
+
+    /// From a dict; unknown keys raise ConfigError.
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let inner: MpcParams = from_dict(py, Some(d))?;
+        inner.validate().map_err(|e| mpc_err(py, e))?;
+        Ok(Self { inner })
+    }
+
+    /// The paper's parameters with the exact linearisation, rotated contact
+    /// frames and settling prediction on (see docs/controller.md).
+    #[staticmethod]
+    fn recommended() -> Self {
+        Self { inner: MpcParams::recommended() }
+    }
+
+    /// As a dict.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner)
+    }
+
+    fn __repr__(&self) -> String {
+        let p = &self.inner;
+        format!(
+            "MpcParams(alpha={:e}, beta={:?}, gamma={}, step_limit_m={}, mu={}, f_break_n={}, f_discomfort_n={}, linearization={:?})",
+            p.alpha, p.beta, p.gamma, p.step_limit_m, p.mu, p.f_break_n, p.f_discomfort_n, p.linearization
+        )
+    }
+}
+
+/// The result of `Controller.step`.
+#[pyclass(name = "StepResult", module = "limb_mpc._core", frozen)]
+#[derive(Debug, Clone)]
+pub struct PyStepResult {
+    dx_eq: Vector,
+    x_eq: Vector,
+    predicted_q: Vector,
+    predicted_f: Vector,
+    /// `"solved"`, `"relaxed"` or `"zero_step"`.
+    #[pyo3(get)]
+    status: String,
+    /// Detail of a relaxed or zero step.
+    #[pyo3(get)]
+    detail: String,
+    /// Clarabel's status on the last problem solved.
+    #[pyo3(get)]
+    solver_status: String,
+    /// Interior-point iterations.
+    #[pyo3(get)]
+    iterations: u32,
+    /// Active constraints, e.g. `"friction0+"`.
+    #[pyo3(get)]
+    active: Vec<String>,
+    /// Cost terms of Eq. 7-9.
+    #[pyo3(get)]
+    tracking_cost: f64,
+    #[pyo3(get)]
+    force_cost: f64,
+    #[pyo3(get)]
+    balance_cost: f64,
+}
+
+#[pymethods]
+impl PyStepResult {
+    /// The command: change of the equilibrium positions, `(2n,)`, m.
+    #[getter]
+    fn dx_eq<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.dx_eq)
+    }
+    /// New equilibrium positions, `(2n,)`, m.
+    #[getter]
+    fn x_eq<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.x_eq)
+    }
+    /// Predicted joint angles, rad.
+    #[getter]
+    fn predicted_q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.predicted_q)
+    }
+    /// Predicted contact forces, N.
+    #[getter]
+    fn predicted_f<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.predicted_f)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "StepResult(status={:?}, dx_eq={:?}, iterations={}, active={:?})",
+            self.status,
+            self.dx_eq.as_slice(),
+            self.iterations,
+            self.active
+        )
+    }
+}
+
+/// The one-step MPC controller of Fig. 2.
+#[pyclass(name = "Controller", module = "limb_mpc._core", unsendable)]
+pub struct PyController {
+    inner: Controller,
+    raise_on_failure: bool,
+}
+
+#[pymethods]
+impl PyController {
+    /// `Controller(model, params=None, stiffness=1000.0, max_iter=100,
+    /// raise_on_failure=False)`: with `raise_on_failure`, a step whose QP
+    /// could not be solved at all raises SolverError instead of returning a
+    /// zero step.
+    #[new]
+    #[pyo3(signature = (model, params=None, stiffness=1000.0, max_iter=100, raise_on_failure=false))]
+    fn new(
+        py: Python<'_>,
+        model: &PyLimbModel,
+        params: Option<&PyMpcParams>,
+        stiffness: f64,
+        max_iter: u32,
+        raise_on_failure: bool,
+    ) -> PyResult<Self> {
+        let k = Stiffness::isotropic(model.inner.num_contacts(), stiffness).map_err(|e| model_err(py, e))?;
+        let p = params.map_or_else(MpcParams::default, |p| p.inner.clone());
+        let inner =
+            Controller::with_max_iter(model.inner.clone(), k, p, max_iter).map_err(|e| mpc_err(py, e))?;
+        Ok(Self { inner, raise_on_failure })
+    }
+
+    /// One step: joint angles `q`, contact positions `x`, contact forces on
+    /// the limb `f`, equilibrium positions `x_eq`, desired change `dq_des`.
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        q: &Bound<'_, PyAny>,
+        x: &Bound<'_, PyAny>,
+        f: &Bound<'_, PyAny>,
+        x_eq: &Bound<'_, PyAny>,
+        dq_des: &Bound<'_, PyAny>,
+    ) -> PyResult<PyStepResult> {
+        let m = self.inner.model().num_links();
+        let nd = 2 * self.inner.model().num_contacts();
+        let state = MpcState {
+            q: vec_in(py, "q", q, Some(m))?,
+            x: vec_in(py, "x", x, Some(nd))?,
+            f: vec_in(py, "f", f, Some(nd))?,
+            x_eq: vec_in(py, "x_eq", x_eq, Some(nd))?,
+        };
+        let dq = vec_in(py, "dq_des", dq_des, Some(m))?;
+        let r = self.inner.step(&state, &dq).map_err(|e| mpc_err(py, e))?;
+        let (status, detail) = match &r.status {
+            StepStatus::Solved => ("solved".to_string(), String::new()),
+            StepStatus::Relaxed { violated, max_violation, hard_status } => (
+                "relaxed".to_string(),
+                format!("violated {violated:?} by up to {max_violation:.3}; hard QP {hard_status}"),
+            ),
+            StepStatus::ZeroStep { reason } => ("zero_step".to_string(), reason.clone()),
+        };
+        if self.raise_on_failure && status == "zero_step" {
+            return Err(raise(py, "SolverError", detail));
+        }
+        Ok(PyStepResult {
+            active: r
+                .active
+                .iter()
+                .map(|a| format!("{:?}{}{}", a.family, a.index, if a.upper { '+' } else { '-' }))
+                .collect(),
+            dx_eq: r.dx_eq,
+            x_eq: r.x_eq,
+            predicted_q: r.predicted_q,
+            predicted_f: r.predicted_f,
+            status,
+            detail,
+            solver_status: r.solver_status,
+            iterations: r.iterations,
+            tracking_cost: r.cost.tracking,
+            force_cost: r.cost.force,
+            balance_cost: r.cost.balance,
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Controller(links={}, contacts={})",
+            self.inner.model().num_links(),
+            self.inner.model().num_contacts()
+        )
+    }
+}
+
+/// Waypoints from `q_start` to `q_goal` and the follower of Section IV-B.
+#[pyclass(name = "WaypointFollower", module = "limb_mpc._core", frozen)]
+pub struct PyWaypointFollower {
+    inner: std::sync::Mutex<WaypointFollower>,
+}
+
+#[pymethods]
+impl PyWaypointFollower {
+    #[new]
+    #[pyo3(signature = (q_start, q_goal, params=None))]
+    fn new(
+        py: Python<'_>,
+        q_start: &Bound<'_, PyAny>,
+        q_goal: &Bound<'_, PyAny>,
+        params: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let a = vec_in(py, "q_start", q_start, None)?;
+        let b = vec_in(py, "q_goal", q_goal, Some(a.len()))?;
+        let p: FollowerParams = from_dict(py, params)?;
+        let inner = WaypointFollower::new(&a, &b, p).map_err(|e| mpc_err(py, e))?;
+        Ok(Self { inner: std::sync::Mutex::new(inner) })
+    }
+
+    /// `(dq_des, active_waypoint, reached)` at joint angles `q`.
+    fn update<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+        let mut f = self.inner.lock().map_err(|_| config_err(py, "follower lock poisoned"))?;
+        let qv = vec_in(py, "q", q, Some(f.trajectory().goal().len()))?;
+        let out = f.update(&qv).map_err(|e| mpc_err(py, e))?;
+        let dq = vec_out(py, &out.dq_des).into_any();
+        PyTuple::new(
+            py,
+            [
+                dq,
+                out.active.into_pyobject(py)?.into_any(),
+                pyo3::types::PyBool::new(py, out.reached).to_owned().into_any(),
+            ],
+        )
+    }
+
+    /// The waypoints, `(N, m)`.
+    #[getter]
+    fn waypoints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let f = self.inner.lock().map_err(|_| config_err(py, "follower lock poisoned"))?;
+        let rows: Vec<Vec<f64>> =
+            f.trajectory().waypoints().iter().map(|w| w.iter().copied().collect()).collect();
+        numpy::PyArray2::from_vec2(py, &rows).map_err(|e| config_err(py, e.to_string()))
+    }
+}

@@ -1,0 +1,35 @@
+//! # limb-py
+//!
+//! PyO3 bindings of limb-mpc, the `limb_mpc._core` extension module. This
+//! crate only converts types and errors: numpy arrays to nalgebra and back,
+//! Python dicts to the Rust configuration structs (through JSON, so that
+//! unknown keys are rejected exactly as in Rust), Rust errors to the
+//! `limb_mpc` exception classes.
+//!
+//! - [`convert`]: arrays, dicts, errors.
+//! - [`model`]: `LimbModel` and `leg()`.
+//! - [`control`]: `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
+//! - [`sim`]: `Simulation`, `run_trial`, `evaluate`.
+
+use pyo3::prelude::*;
+
+pub mod control;
+pub mod convert;
+pub mod model;
+pub mod sim;
+
+/// The extension module `limb_mpc._core`.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<model::PyLimbModel>()?;
+    m.add_function(wrap_pyfunction!(model::leg, m)?)?;
+    m.add_class::<control::PyMpcParams>()?;
+    m.add_class::<control::PyController>()?;
+    m.add_class::<control::PyStepResult>()?;
+    m.add_class::<control::PyWaypointFollower>()?;
+    m.add_class::<sim::PySimulation>()?;
+    m.add_class::<sim::PyTrialResult>()?;
+    m.add_function(wrap_pyfunction!(sim::run_trial, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::evaluate, m)?)?;
+    Ok(())
+}

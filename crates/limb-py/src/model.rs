@@ -1,0 +1,217 @@
+//! `LimbModel` and `leg()`.
+
+use limb_model::{
+    ContactSet, EquilibriumOptions, LimbModel, LimbParams, Linearization, PassiveModel, Stiffness,
+};
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::convert::{config_err, mat_out, model_err, to_py, vec_in, vec_out};
+
+/// A planar serial-chain limb with its contacts (Chow & Kemp, Section III).
+/// Angles are absolute link angles from the horizontal, rad.
+#[pyclass(name = "LimbModel", module = "limb_mpc._core", frozen)]
+#[derive(Debug, Clone)]
+pub struct PyLimbModel {
+    pub(crate) inner: LimbModel,
+}
+
+fn stiffness(py: Python<'_>, model: &LimbModel, k: f64) -> PyResult<Stiffness> {
+    Stiffness::isotropic(model.num_contacts(), k).map_err(|e| model_err(py, e))
+}
+
+#[pymethods]
+impl PyLimbModel {
+    /// Build from a dict `{"params": {...LimbParams...}, "contacts": {...ContactSet...}}`;
+    /// missing parts are the paper's leg.
+    #[new]
+    #[pyo3(signature = (params=None, contacts=None))]
+    fn new(
+        py: Python<'_>,
+        params: Option<&Bound<'_, PyAny>>,
+        contacts: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let p: LimbParams = match params {
+            Some(d) if !d.is_none() => crate::convert::from_dict::<LimbParamsDefault>(py, Some(d))?.0,
+            _ => LimbParams::leg(),
+        };
+        let c: ContactSet = match contacts {
+            Some(d) if !d.is_none() => crate::convert::from_dict::<ContactsDefault>(py, Some(d))?.0,
+            _ => ContactSet::leg(),
+        };
+        Ok(Self { inner: LimbModel::new(p, c).map_err(|e| model_err(py, e))? })
+    }
+
+    /// Number of links `m`.
+    #[getter]
+    fn num_links(&self) -> usize {
+        self.inner.num_links()
+    }
+
+    /// Number of contacts `n`.
+    #[getter]
+    fn num_contacts(&self) -> usize {
+        self.inner.num_contacts()
+    }
+
+    /// The parameters as a dict.
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, self.inner.params())
+    }
+
+    /// Contact positions `x(q)`, stacked `(2n,)`, m.
+    fn contact_positions<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = vec_in(py, "q", q, Some(self.inner.num_links()))?;
+        Ok(vec_out(py, &self.inner.contact_positions(&q).map_err(|e| model_err(py, e))?))
+    }
+
+    /// The contact Jacobian `J = dx/dq`, `(2n, m)`.
+    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = vec_in(py, "q", q, Some(self.inner.num_links()))?;
+        mat_out(py, &self.inner.contact_jacobian(&q).map_err(|e| model_err(py, e))?)
+    }
+
+    /// The gravity vector `g(q) = dV/dq`, `(m,)`, N m.
+    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = vec_in(py, "q", q, Some(self.inner.num_links()))?;
+        Ok(vec_out(py, &self.inner.gravity(&q).map_err(|e| model_err(py, e))?))
+    }
+
+    /// `(dq_dxeq, df_dxeq)` (Eq. 17, 19) at `q` with isotropic stiffness
+    /// `stiffness` N/m. `exact=True` keeps the `(dJ^T/dq) f` term, with `forces`
+    /// (stacked `(2n,)`, N) or, if None, the normal-only support forces at `q`.
+    #[pyo3(signature = (q, stiffness=1000.0, exact=false, forces=None))]
+    fn linearize<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        stiffness: f64,
+        exact: bool,
+        forces: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let qv = vec_in(py, "q", q, Some(self.inner.num_links()))?;
+        let k = self::stiffness(py, &self.inner, stiffness)?;
+        let f = match forces {
+            Some(f) if !f.is_none() => vec_in(py, "forces", f, Some(2 * self.inner.num_contacts()))?,
+            _ if exact => self.inner.support(&qv, &k).map_err(|e| model_err(py, e))?.forces_n,
+            _ => limb_model::Vector::zeros(2 * self.inner.num_contacts()),
+        };
+        let form = if exact { Linearization::Exact } else { Linearization::ConstantJacobian };
+        let lin = self.inner.linearize(&qv, &k, &f, form).map_err(|e| model_err(py, e))?;
+        PyTuple::new(py, [mat_out(py, &lin.dq_dxeq)?.into_any(), mat_out(py, &lin.df_dxeq)?.into_any()])
+    }
+
+    /// Solve the quasistatic equilibrium (Eq. 6) for `q` from `q0`.
+    #[pyo3(signature = (x_eq, q0, stiffness=1000.0))]
+    fn equilibrium<'py>(
+        &self,
+        py: Python<'py>,
+        x_eq: &Bound<'py, PyAny>,
+        q0: &Bound<'py, PyAny>,
+        stiffness: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let x = vec_in(py, "x_eq", x_eq, Some(2 * self.inner.num_contacts()))?;
+        let q0 = vec_in(py, "q0", q0, Some(self.inner.num_links()))?;
+        let k = self::stiffness(py, &self.inner, stiffness)?;
+        let sol = self
+            .inner
+            .equilibrium(&x, &k, &q0, &EquilibriumOptions::default())
+            .map_err(|e| model_err(py, e))?;
+        Ok(vec_out(py, &sol.q))
+    }
+
+    /// Normal-only support at `q`: a dict with `normal_forces_n`, `forces_n`, `x_eq` arrays.
+    #[pyo3(signature = (q, stiffness=1000.0))]
+    fn support<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        stiffness: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let qv = vec_in(py, "q", q, Some(self.inner.num_links()))?;
+        let k = self::stiffness(py, &self.inner, stiffness)?;
+        let s = self.inner.support(&qv, &k).map_err(|e| model_err(py, e))?;
+        let d = PyDict::new(py);
+        d.set_item("normal_forces_n", vec_out(py, &s.normal_forces_n))?;
+        d.set_item("forces_n", vec_out(py, &s.forces_n))?;
+        d.set_item("x_eq", vec_out(py, &s.x_eq))?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        let p = self.inner.params();
+        let links: Vec<String> =
+            p.links.iter().map(|l| format!("({:.3} m, {:.2} kg)", l.length_m, l.mass_kg)).collect();
+        format!("LimbModel(links=[{}], contacts={})", links.join(", "), self.inner.num_contacts())
+    }
+}
+
+/// `LimbParams` with the leg as its default (for dict conversion).
+#[derive(serde::Deserialize)]
+#[serde(transparent)]
+struct LimbParamsDefault(LimbParams);
+impl Default for LimbParamsDefault {
+    fn default() -> Self {
+        Self(LimbParams::leg())
+    }
+}
+
+#[derive(serde::Deserialize)]
+#[serde(transparent)]
+struct ContactsDefault(ContactSet);
+impl Default for ContactsDefault {
+    fn default() -> Self {
+        Self(ContactSet::leg())
+    }
+}
+
+/// The paper's leg model, with optional overrides: `thigh_length_m`,
+/// `thigh_mass_kg`, `thigh_radius_m`, `shank_length_m`, `shank_mass_kg`,
+/// `shank_radius_m`, `mass_factor`, `length_factor`, `passive`
+/// (`"none"` or `"riener_edrich1999"`). Unknown keys raise ConfigError.
+#[pyfunction]
+#[pyo3(signature = (**overrides))]
+pub fn leg(py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyLimbModel> {
+    let mut p = LimbParams::leg();
+    let (mut mass, mut length) = (1.0, 1.0);
+    if let Some(o) = overrides {
+        for (k, v) in o.iter() {
+            let key: String = k.extract()?;
+            if key == "passive" {
+                let s: String = v.extract()?;
+                p.passive = match s.as_str() {
+                    "none" => PassiveModel::None,
+                    "riener_edrich1999" => PassiveModel::RienerEdrich1999,
+                    other => return Err(config_err(py, format!("unknown passive model `{other}`"))),
+                };
+                continue;
+            }
+            let x: f64 = v.extract().map_err(|_| config_err(py, format!("`{key}` must be a number")))?;
+            match key.as_str() {
+                "thigh_length_m" => {
+                    p.links[0].length_m = x;
+                    p.links[0].com_m = 0.5 * x;
+                }
+                "thigh_mass_kg" => p.links[0].mass_kg = x,
+                "thigh_radius_m" => p.links[0].radius_m = x,
+                "shank_length_m" => {
+                    p.links[1].length_m = x;
+                    p.links[1].com_m = 0.5 * x;
+                }
+                "shank_mass_kg" => p.links[1].mass_kg = x,
+                "shank_radius_m" => p.links[1].radius_m = x,
+                "mass_factor" => mass = x,
+                "length_factor" => length = x,
+                other => return Err(config_err(py, format!("unknown leg parameter `{other}`"))),
+            }
+        }
+    }
+    let p = p.scaled(mass, length).map_err(|e| model_err(py, e))?;
+    Ok(PyLimbModel { inner: LimbModel::new(p, ContactSet::leg()).map_err(|e| model_err(py, e))? })
+}

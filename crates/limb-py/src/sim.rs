@@ -1,0 +1,214 @@
+//! `Simulation`, `run_trial`, `evaluate`.
+
+use limb_sim::study::{StudyFile, run_missing};
+use limb_sim::{SimWorld, TrialConfig, TrialResult, WorldConfig};
+use nalgebra::Vector2;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{config_err, from_dict, sim_err, to_py, vec_in, vec_out};
+
+/// A trial configuration from None (the default), a dict or a TOML path.
+fn trial_config(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<TrialConfig> {
+    match config {
+        Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
+            let path: String = c.extract()?;
+            let text = std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
+            TrialConfig::from_toml(&text).map_err(|e| sim_err(py, e))
+        }
+        other => from_dict(py, other),
+    }
+}
+
+/// The physics world (Rapier 2D): platform, trunk, ragdoll leg, effectors.
+#[pyclass(name = "Simulation", module = "limb_mpc._core", unsendable)]
+pub struct PySimulation {
+    world: SimWorld,
+}
+
+#[pymethods]
+impl PySimulation {
+    /// `Simulation(config=None, q0=(0.2, -0.1), contact_distances_m=(0.2, 0.198))`;
+    /// `config` is a `WorldConfig` dict or a TOML path.
+    #[new]
+    #[pyo3(signature = (config=None, q0=(0.2, -0.1), contact_distances_m=(0.2, 0.198)))]
+    fn new(
+        py: Python<'_>,
+        config: Option<&Bound<'_, PyAny>>,
+        q0: (f64, f64),
+        contact_distances_m: (f64, f64),
+    ) -> PyResult<Self> {
+        let cfg: WorldConfig = match config {
+            Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
+                let path: String = c.extract()?;
+                let text =
+                    std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
+                toml::from_str(&text).map_err(|e| config_err(py, e.to_string()))?
+            }
+            other => from_dict(py, other)?,
+        };
+        let world = SimWorld::new(&cfg, [q0.0, q0.1], [contact_distances_m.0, contact_distances_m.1])
+            .map_err(|e| sim_err(py, e))?;
+        Ok(Self { world })
+    }
+
+    /// Advance `n` physics steps (1 ms each by default).
+    #[pyo3(signature = (n=1))]
+    fn step(&mut self, py: Python<'_>, n: usize) -> PyResult<()> {
+        self.world.step_n(n).map_err(|e| sim_err(py, e))
+    }
+
+    /// Set the equilibrium positions `[x0, y0, x1, y1]`, m.
+    fn set_equilibrium(&mut self, py: Python<'_>, x_eq: &Bound<'_, PyAny>) -> PyResult<()> {
+        let v = vec_in(py, "x_eq", x_eq, Some(4))?;
+        self.world
+            .set_equilibrium([Vector2::new(v[0], v[1]), Vector2::new(v[2], v[3])])
+            .map_err(|e| sim_err(py, e))
+    }
+
+    /// The sensed state: `t_s`, `q` (2,), `contact_m` (4,), `force_n` (4,),
+    /// `x_eq` (4,), `effector_pose` (2, 3), `trunk_displacement_m`.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.world.sense();
+        let flat = |p: &[Vector2<f64>; 2]| limb_model::Vector::from_vec(vec![p[0].x, p[0].y, p[1].x, p[1].y]);
+        let d = PyDict::new(py);
+        d.set_item("t_s", s.t_s)?;
+        d.set_item("q", PyArray1::from_slice(py, &s.q))?;
+        d.set_item("contact_m", vec_out(py, &flat(&s.contact_m)))?;
+        d.set_item("force_n", vec_out(py, &flat(&s.force_n)))?;
+        d.set_item("x_eq", vec_out(py, &flat(&s.x_eq)))?;
+        let poses: Vec<Vec<f64>> = s.effector_pose.iter().map(|p| p.to_vec()).collect();
+        d.set_item(
+            "effector_pose",
+            PyArray2::from_vec2(py, &poses).map_err(|e| config_err(py, e.to_string()))?,
+        )?;
+        d.set_item("trunk_displacement_m", s.trunk_displacement_m)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Simulation(t_s={:.3})", self.world.time_s())
+    }
+}
+
+/// A finished trial: `summary` (dict) and time series (arrays).
+#[pyclass(name = "TrialResult", module = "limb_mpc._core", frozen)]
+pub struct PyTrialResult {
+    inner: TrialResult,
+}
+
+#[pymethods]
+impl PyTrialResult {
+    /// The metrics (Section IV-E) as a dict.
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner.summary)
+    }
+    /// True if the trial succeeded by the paper's criteria.
+    #[getter]
+    fn success(&self) -> bool {
+        self.inner.summary.success
+    }
+    /// Time since the trial began, s, `(N,)`.
+    #[getter]
+    fn t_s<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self.inner.timeseries.iter().map(|r| r.t_s).collect();
+        PyArray1::from_vec(py, v)
+    }
+    /// Joint angles, rad, `(N, 2)`.
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.pairs(py, |r| r.q_rad)
+    }
+    /// Targets `q + dq_des`, rad, `(N, 2)`.
+    #[getter]
+    fn target<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.pairs(py, |r| r.target_rad)
+    }
+    /// Normal forces of the effectors on the leg, N, `(N, 2)`.
+    #[getter]
+    fn normal_force_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.pairs(py, |r| r.normal_force_n)
+    }
+    /// Tangential forces, N, `(N, 2)`.
+    #[getter]
+    fn tangential_force_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.pairs(py, |r| r.tangential_force_n)
+    }
+    /// Slip along the links, m, `(N, 2)`.
+    #[getter]
+    fn slip_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.pairs(py, |r| r.slip_m)
+    }
+    /// Task phase per tick, `(N,)`.
+    #[getter]
+    fn phase<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        PyArray1::from_vec(py, self.inner.timeseries.iter().map(|r| r.phase as i64).collect())
+    }
+    /// Write `summary.json` and `timeseries.csv` into `directory`.
+    fn write(&self, py: Python<'_>, directory: &str) -> PyResult<()> {
+        self.inner.write(std::path::Path::new(directory)).map_err(|e| sim_err(py, e))
+    }
+    fn __repr__(&self) -> String {
+        let s = &self.inner.summary;
+        format!(
+            "TrialResult(success={}, status={:?}, goal={:?}, ticks={})",
+            s.success,
+            s.status,
+            s.goal,
+            self.inner.timeseries.len()
+        )
+    }
+}
+
+impl PyTrialResult {
+    fn pairs<'py>(
+        &self,
+        py: Python<'py>,
+        f: impl Fn(&limb_sim::TickRow) -> [f64; 2],
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let rows: Vec<Vec<f64>> = self.inner.timeseries.iter().map(|r| f(r).to_vec()).collect();
+        if rows.is_empty() {
+            return Ok(PyArray2::zeros(py, [0, 2], false));
+        }
+        PyArray2::from_vec2(py, &rows).map_err(|e| config_err(py, e.to_string()))
+    }
+}
+
+/// Run one trial (place, settle, lift, hold, return) from a `TrialConfig`
+/// dict or TOML path (None: Goal 1, nominal). Releases the GIL.
+#[pyfunction]
+#[pyo3(signature = (config=None))]
+pub fn run_trial(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<PyTrialResult> {
+    let cfg = trial_config(py, config)?;
+    let r = py.detach(|| limb_sim::run_trial(&cfg));
+    Ok(PyTrialResult { inner: r.map_err(|e| sim_err(py, e))? })
+}
+
+/// Run a study (a study dict or TOML path, as in examples/studies/),
+/// resumable through `out/trials.jsonl`; returns the records run by this
+/// call as dicts. Releases the GIL.
+#[pyfunction]
+#[pyo3(signature = (study, out, threads=1))]
+pub fn evaluate<'py>(
+    py: Python<'py>,
+    study: &Bound<'py, PyAny>,
+    out: &str,
+    threads: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    let s: StudyFile = if study.is_instance_of::<pyo3::types::PyString>() {
+        let path: String = study.extract()?;
+        let text = std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
+        StudyFile::from_toml(&text).map_err(|e| sim_err(py, e))?
+    } else {
+        let json: String = py.import("json")?.call_method1("dumps", (study,))?.extract()?;
+        let s: StudyFile = serde_json::from_str(&json).map_err(|e| config_err(py, e.to_string()))?;
+        s.validate().map_err(|e| sim_err(py, e))?;
+        s
+    };
+    let trials = s.trials();
+    let jsonl = std::path::Path::new(out).join("trials.jsonl");
+    let records = py.detach(|| run_missing(&trials, &jsonl, threads, |_| {}));
+    to_py(py, &records.map_err(|e| sim_err(py, e))?)
+}

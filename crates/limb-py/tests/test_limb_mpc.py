@@ -1,0 +1,198 @@
+"""Tests of the limb_mpc Python package (the PyO3 bindings)."""
+
+import ast
+import pathlib
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import limb_mpc
+from limb_mpc import _core
+
+Q0 = np.array([0.2, -0.1])
+
+
+def test_shapes_and_dtypes():
+    m = limb_mpc.leg()
+    assert m.num_links == 2 and m.num_contacts == 2
+    for arr, shape in [
+        (m.contact_positions(Q0), (4,)),
+        (m.jacobian(Q0), (4, 2)),
+        (m.gravity(Q0), (2,)),
+        (m.linearize(Q0)[0], (2, 4)),
+        (m.linearize(Q0)[1], (4, 4)),
+        (m.support(Q0)["x_eq"], (4,)),
+    ]:
+        assert isinstance(arr, np.ndarray) and arr.dtype == np.float64 and arr.shape == shape
+    # Lists and tuples are accepted as well as arrays.
+    assert np.allclose(m.gravity([0.2, -0.1]), m.gravity(Q0))
+    assert "LimbModel" in repr(m)
+
+
+def central_jacobian(f, x, h):
+    cols = []
+    for k in range(len(x)):
+        e = np.zeros_like(x)
+        e[k] = h
+        cols.append((f(x + e) - f(x - e)) / (2 * h))
+    return np.stack(cols, axis=1)
+
+
+def test_jacobian_matches_finite_differences():
+    m = limb_mpc.leg()
+    q = np.array([0.4, -0.3])
+    fd = central_jacobian(m.contact_positions, q, 1e-6)
+    # Central differences of trig functions: error ~h^2 + eps/h ~ 1e-10.
+    assert np.allclose(m.jacobian(q), fd, atol=1e-8)
+
+
+def test_exact_linearization_matches_finite_differences_of_the_equilibrium():
+    m = limb_mpc.leg()
+    s = m.support(Q0)
+    dq_dxeq, df_dxeq = m.linearize(Q0, exact=True, forces=s["forces_n"])
+    fd = central_jacobian(lambda x: m.equilibrium(x, Q0), s["x_eq"], 1e-6)
+    assert np.linalg.norm(dq_dxeq - fd) / np.linalg.norm(fd) < 1e-5
+    # The paper's form differs by tens of percent (method-notes item 3).
+    paper, _ = m.linearize(Q0)
+    assert 0.05 < np.linalg.norm(paper - dq_dxeq) / np.linalg.norm(dq_dxeq) < 0.5
+    assert df_dxeq.shape == (4, 4)
+
+
+def start_state(m):
+    s = m.support(Q0)
+    return Q0, m.contact_positions(Q0), s["forces_n"], s["x_eq"]
+
+
+def test_controller_step():
+    m = limb_mpc.leg()
+    ctl = limb_mpc.Controller(m, limb_mpc.MpcParams())
+    q, x, f, x_eq = start_state(m)
+    r = ctl.step(q, x, f, x_eq, [0.01, 0.01])
+    assert r.status == "solved" and r.solver_status == "Solved"
+    assert np.all(np.abs(r.dx_eq) <= 0.01 + 1e-12)
+    assert np.allclose(r.x_eq, x_eq + r.dx_eq)
+    assert r.predicted_q.shape == (2,) and r.iterations > 0
+    # The same state gives the same step (the controller is deterministic).
+    r2 = limb_mpc.Controller(m, limb_mpc.MpcParams()).step(q, x, f, x_eq, [0.01, 0.01])
+    assert np.array_equal(r.dx_eq, r2.dx_eq)
+    # With every limit loosened the step is the unconstrained least-squares
+    # minimiser of the three cost terms, recomputed here in numpy.
+    loose = limb_mpc.MpcParams(step_limit_m=1.0, mu=10.0, f_break_n=0.0, f_discomfort_n=1e4, joint_limits=[])
+    r = limb_mpc.Controller(m, loose).step(q, x, f, x_eq, [0.003, 0.002])
+    assert r.active == []
+    Q, F = m.linearize(q)
+    p = loose.to_dict()
+    n = np.array([np.sin(q[0]), -np.cos(q[0]), np.sin(q[1]), -np.cos(q[1])])
+    w = F[0:2].T @ n[0:2] - F[2:4].T @ n[2:4]
+    d = n[0:2] @ f[0:2] - n[2:4] @ f[2:4]
+    P = 2 * p["alpha"] * Q.T @ Q + 2 * p["gamma"] * np.outer(w, w)
+    c = -2 * p["alpha"] * Q.T @ np.array([0.003, 0.002]) + 2 * p["gamma"] * d * w
+    for i in range(2):
+        Fi = F[2 * i : 2 * i + 2]
+        P += 2 * p["beta"][i] * Fi.T @ Fi
+        c += 2 * p["beta"][i] * Fi.T @ f[2 * i : 2 * i + 2]
+    u = -np.linalg.solve(P, c)
+    assert np.allclose(r.dx_eq, u, rtol=1e-5, atol=1e-9)
+
+
+def test_waypoint_follower():
+    fol = limb_mpc.WaypointFollower([0.0, 0.0], [0.1, 0.0])
+    dq, active, reached = fol.update([0.0, 0.0])
+    assert dq.shape == (2,) and active == 5 and not reached
+    assert fol.waypoints.shape == (10, 2)
+
+
+def test_full_trial_succeeds():
+    r = limb_mpc.run_trial({"goal_rad": [0.471, -0.443]})
+    assert r.success, r.summary
+    s = r.summary
+    assert s["max_slip_cm"] < 1.5 and s["r2"] > 0.98
+    assert r.q.shape == (len(r.t_s), 2) and r.normal_force_n.dtype == np.float64
+    assert np.all(r.normal_force_n < 150.0)
+
+
+def test_simulation_steps():
+    sim = limb_mpc.Simulation()
+    st = sim.state()
+    sim.set_equilibrium(st["contact_m"] + np.array([0.0, 0.08, 0.0, 0.05]))
+    sim.step(200)
+    st2 = sim.state()
+    assert st2["t_s"] == pytest.approx(0.2)
+    assert st2["force_n"].shape == (4,) and st2["effector_pose"].shape == (2, 3)
+    assert st2["force_n"][1] > 0  # the thigh effector pushes the leg up
+
+
+def test_exceptions():
+    assert issubclass(limb_mpc.ConfigError, ValueError)
+    for cls in [limb_mpc.ConfigError, limb_mpc.ModelError, limb_mpc.SolverError, limb_mpc.SimulationError]:
+        assert issubclass(cls, limb_mpc.LimbError)
+    m = limb_mpc.leg()
+    with pytest.raises(limb_mpc.ConfigError):
+        limb_mpc.leg(thigh_mas_kg=12.0)
+    with pytest.raises(limb_mpc.ConfigError):
+        limb_mpc.leg(thigh_mass_kg=-1.0)
+    with pytest.raises(limb_mpc.ConfigError):
+        m.gravity([0.2, float("nan")])
+    with pytest.raises(ValueError):
+        m.jacobian([0.2])
+    with pytest.raises(limb_mpc.ConfigError):
+        limb_mpc.MpcParams(alpah=1.0)
+    with pytest.raises(limb_mpc.ConfigError):
+        limb_mpc.MpcParams(mu=-1.0)
+    with pytest.raises(limb_mpc.ConfigError):
+        limb_mpc.run_trial({"goal_rad": [0.3, 0.5]})  # hyperextended knee
+    with pytest.raises(limb_mpc.ConfigError):
+        limb_mpc.run_trial({"stiffness_n_per_m": -5.0})
+    # The leg past vertical cannot be held by pushing only.
+    with pytest.raises(limb_mpc.ModelError):
+        m.support([2.0, 2.5])
+    # One contact at the hip of a horizontal link: the linear model is singular.
+    hip = limb_mpc.LimbModel(
+        {"links": [{"length_m": 0.43, "mass_kg": 12.3, "com_m": 0.215, "radius_m": 0.0}]},
+        {"contacts": [{"link": 0, "distance_m": 0.0}]},
+    )
+    with pytest.raises(limb_mpc.ModelError):
+        hip.linearize([0.0])
+    with pytest.raises(limb_mpc.ConfigError):
+        limb_mpc.LimbModel({"links": [], "colour": "red"})
+    # One interior-point iteration cannot solve the QP.
+    ctl = limb_mpc.Controller(m, max_iter=1, raise_on_failure=True)
+    with pytest.raises(limb_mpc.SolverError):
+        ctl.step(*start_state(m), [0.05, 0.05])
+    # An output directory that is a file.
+    with pytest.raises(limb_mpc.SimulationError):
+        limb_mpc.evaluate({"name": "x", "goals": [[0.3, -0.2]]}, out=__file__)
+
+
+def test_threads_run_trials_in_parallel():
+    cfg = {"goal_rad": [0.3, -0.2], "hold_s": 0.5, "settle_s": 0.5}
+    t = time.perf_counter()
+    limb_mpc.run_trial(cfg)
+    one = time.perf_counter() - t
+    threads = [threading.Thread(target=limb_mpc.run_trial, args=(cfg,)) for _ in range(2)]
+    t = time.perf_counter()
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    two = time.perf_counter() - t
+    # The GIL is released: two trials on two threads take clearly less than
+    # twice one (on a 2-core machine).
+    assert two < 1.6 * one, (one, two)
+
+
+def test_stubs_match_the_module():
+    stub = pathlib.Path(limb_mpc.__file__).with_name("_core.pyi")
+    tree = ast.parse(stub.read_text())
+    stubbed = {n.name for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    public = {n for n in dir(_core) if not n.startswith("_")}
+    assert stubbed == public, (stubbed ^ public)
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef):
+            cls = getattr(_core, node.name)
+            for item in node.body:
+                name = getattr(item, "name", None) or getattr(getattr(item, "target", None), "id", None)
+                if name and not name.startswith("__"):
+                    assert hasattr(cls, name), f"{node.name}.{name} in the stub but not in the module"
