@@ -255,10 +255,11 @@ const WHY: &str = "
   With the ragdoll's masses and centres of mass in the limb model, the exact matrix of Eq. 16 at Goal 1 under
   normal-only support has eigenvalues 108.0 and -2.4 N m/rad at K = 500 N/m (4.2 at K = 1000): the pose is not
   statically stable on the two effectors at low stiffness.
-- **Goal 1, modelled length +15%**: the leg stalls about 0.03 rad short of the shank goal. The logged active
-  constraints (`timeseries.csv`, column `active`) are the friction cones of both contacts (`friction0+
-  friction1-`): with the controller's mu = 0.15 the tangential forces it may use are exhausted. Not yet tried: a
-  larger controller mu (the simulator's is 0.5) or a cost that rewards squeezing the leg to widen the cones.
+- **Goal 1, modelled length +15%**: the leg stalls about 0.03 rad short of the shank goal and the trial times out.
+  The logged active constraints (`timeseries.csv`, column `active`) are the friction cones of both contacts, but
+  the cones are not the cause: with the controller's mu raised to 0.2 or 0.25 the leg stalls as well (shank at
+  0.33-0.36 rad). Not yet explained; a candidate, not tested: the contact positions are projected on the model's
+  (15% too long) links, which biases `dq/dx_eq`, and the follower's integral action is capped at q_thresh.
 - **Goal 2** succeeds in all nine trials, where the paper failed with length +15%.
 - **Slip and forces** are lower than the paper's (slip below 0.5 cm in every trial against the paper's means of 0.37-0.51 cm; max
   forces 73-100 N against 92-105 N). Not analysed further; the ragdoll, the contact model and the simulator differ

@@ -261,3 +261,64 @@ impl PyWaypointFollower {
         numpy::PyArray2::from_vec2(py, &rows).map_err(|e| config_err(py, e.to_string()))
     }
 }
+
+/// Our Clarabel QP wrapper on its own: `minimise 1/2 x'Px + c'x` subject to
+/// `G x <= h`, with a fixed dense pattern, set up on the first solve and
+/// updated on every later one (as the controller does).
+#[pyclass(name = "QpSolver", module = "limb_mpc._core", unsendable)]
+pub struct PyQpSolver {
+    inner: limb_mpc::solver::FixedPatternQp,
+}
+
+fn mat_in(
+    py: Python<'_>,
+    what: &str,
+    a: &Bound<'_, PyAny>,
+    shape: (usize, usize),
+) -> PyResult<limb_model::Matrix> {
+    let arr: numpy::PyReadonlyArray2<'_, f64> =
+        a.extract().map_err(|_| config_err(py, format!("`{what}` must be a 2-D float64 array")))?;
+    let view = arr.as_array();
+    if view.dim() != shape {
+        return Err(config_err(py, format!("`{what}` must have shape {shape:?}, got {:?}", view.dim())));
+    }
+    let m = limb_model::Matrix::from_fn(shape.0, shape.1, |i, j| view[[i, j]]);
+    if !m.iter().all(|v| v.is_finite()) {
+        return Err(config_err(py, format!("`{what}` contains NaN or an infinity")));
+    }
+    Ok(m)
+}
+
+#[pymethods]
+impl PyQpSolver {
+    /// A solver for `n` variables and `m` inequality rows.
+    #[new]
+    #[pyo3(signature = (n, m, max_iter=100))]
+    fn new(n: usize, m: usize, max_iter: u32) -> Self {
+        Self { inner: limb_mpc::solver::FixedPatternQp::new(n, m, Vec::new(), max_iter) }
+    }
+
+    /// Solve; returns `(x, status, iterations)`.
+    fn solve<'py>(
+        &mut self,
+        py: Python<'py>,
+        p: &Bound<'py, PyAny>,
+        c: &Bound<'py, PyAny>,
+        g: &Bound<'py, PyAny>,
+        h: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let (n, m) = (self.inner.num_vars(), self.inner.num_rows());
+        let p = mat_in(py, "P", p, (n, n))?;
+        let g = mat_in(py, "G", g, (m, n))?;
+        let c = vec_in(py, "c", c, Some(n))?;
+        let h = vec_in(py, "h", h, Some(m))?;
+        let out = self
+            .inner
+            .solve(&p, c.as_slice(), &g, h.as_slice())
+            .ok_or_else(|| raise(py, "SolverError", "Clarabel rejected the problem".into()))?;
+        let x = vec_out(py, &Vector::from_vec(out.x)).into_any();
+        let status = format!("{:?}", out.status).into_pyobject(py)?.into_any();
+        let it = out.iterations.into_pyobject(py)?.into_any();
+        PyTuple::new(py, [x, status, it])
+    }
+}

@@ -27,6 +27,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyController>()?;
     m.add_class::<control::PyStepResult>()?;
     m.add_class::<control::PyWaypointFollower>()?;
+    m.add_class::<control::PyQpSolver>()?;
     m.add_class::<sim::PySimulation>()?;
     m.add_class::<sim::PyTrialResult>()?;
     m.add_function(wrap_pyfunction!(sim::run_trial, m)?)?;

@@ -196,3 +196,32 @@ def test_stubs_match_the_module():
                 name = getattr(item, "name", None) or getattr(getattr(item, "target", None), "id", None)
                 if name and not name.startswith("__"):
                     assert hasattr(cls, name), f"{node.name}.{name} in the stub but not in the module"
+
+
+def test_step_equals_rust():
+    """The Python step equals the Rust step stored by limb-mpc's fixture test."""
+    import json
+
+    path = pathlib.Path(__file__).resolve().parents[2] / "limb-mpc/tests/fixtures/step_start.json"
+    fx = json.loads(path.read_text())
+    ctl = limb_mpc.Controller(limb_mpc.leg(), limb_mpc.MpcParams())
+    r = ctl.step(fx["q"], fx["x"], fx["f"], fx["x_eq"], fx["dq_des"])
+    assert np.allclose(r.dx_eq, fx["dx_eq"], rtol=0, atol=1e-12)
+    assert np.allclose(r.predicted_q, fx["predicted_q"], rtol=0, atol=1e-12)
+    assert r.iterations == fx["iterations"]
+
+
+def test_qp_solver_matches_a_recorded_controller_qp():
+    import json
+
+    path = pathlib.Path(__file__).resolve().parents[3] / "benches/fixtures/qp_trials.json"
+    qps = json.loads(path.read_text())[:10]
+    solver = limb_mpc.QpSolver(4, len(qps[0]["h"]))
+    for q in qps:
+        x, status, iterations = solver.solve(np.array(q["p"]), q["c"], np.array(q["g"]), q["h"])
+        assert status == "Solved" and iterations > 0
+        # The controller solved the same QP in scaled variables; both to
+        # Clarabel's tolerance.
+        assert np.max(np.abs(x - np.array(q["solution"]))) < 1e-5
+    with pytest.raises(limb_mpc.ConfigError):
+        solver.solve(np.eye(3), [0, 0, 0], np.zeros((20, 3)), np.zeros(20))

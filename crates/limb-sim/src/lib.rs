@@ -36,7 +36,7 @@ pub use config::{EffectorConfig, JointKind, RagdollConfig, WorldConfig};
 pub use error::SimError;
 
 pub use trial::{
-    Stiffness, TickRow, TrialConfig, TrialResult, TrialStatus, TrialSummary, run_trial,
-    run_trial_with_progress,
+    QpRecord, Stiffness, TickRow, TrialConfig, TrialResult, TrialStatus, TrialSummary, run_trial,
+    run_trial_recording_qps, run_trial_with_progress,
 };
 pub use world::{Sensed, SimWorld};

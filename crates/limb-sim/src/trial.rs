@@ -357,11 +357,50 @@ pub fn run_trial(cfg: &TrialConfig) -> Result<TrialResult, SimError> {
     run_trial_with_progress(cfg, |_| {})
 }
 
+/// The QP of one controller tick (in the controller's physical units:
+/// `minimise 1/2 u^T P u + c^T u` subject to `G u <= h`, `u = dx_eq` in m)
+/// and the command the controller took.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QpRecord {
+    /// Time since the trial began, s.
+    pub t_s: f64,
+    /// `P`, row by row.
+    pub p: Vec<Vec<f64>>,
+    /// `c`.
+    pub c: Vec<f64>,
+    /// `G`, row by row.
+    pub g: Vec<Vec<f64>>,
+    /// `h`.
+    pub h: Vec<f64>,
+    /// The controller's `dx_eq`.
+    pub solution: Vec<f64>,
+    /// The step's status (`solved`, `relaxed`, ...).
+    pub status: String,
+}
+
 /// As [`run_trial`], calling `progress` with the task's progress in [0, 1]
 /// at every controller tick.
 pub fn run_trial_with_progress(
     cfg: &TrialConfig,
+    progress: impl FnMut(f64),
+) -> Result<TrialResult, SimError> {
+    run_trial_inner(cfg, progress, None)
+}
+
+/// As [`run_trial`], also recording the QP of every controller tick of the
+/// trial proper (for benchmark fixtures).
+pub fn run_trial_recording_qps(cfg: &TrialConfig, qps: &mut Vec<QpRecord>) -> Result<TrialResult, SimError> {
+    run_trial_inner(cfg, |_| {}, Some(qps))
+}
+
+fn rows_of(m: &limb_model::Matrix) -> Vec<Vec<f64>> {
+    (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
+}
+
+fn run_trial_inner(
+    cfg: &TrialConfig,
     mut progress: impl FnMut(f64),
+    mut qps: Option<&mut Vec<QpRecord>>,
 ) -> Result<TrialResult, SimError> {
     cfg.validate()?;
     let mut wcfg = cfg.world.clone();
@@ -517,6 +556,17 @@ pub fn run_trial_with_progress(
             }
         };
         row.iterations = r.iterations;
+        if let (Some(qps), Some(qp)) = (qps.as_deref_mut(), controller.last_qp()) {
+            qps.push(QpRecord {
+                t_s: t,
+                p: rows_of(&qp.p),
+                c: qp.c.iter().copied().collect(),
+                g: rows_of(&qp.g),
+                h: qp.h.iter().copied().collect(),
+                solution: r.dx_eq.iter().copied().collect(),
+                status: row.status.clone(),
+            });
+        }
         row.active = r
             .active
             .iter()

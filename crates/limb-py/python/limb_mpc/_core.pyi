@@ -70,6 +70,10 @@ class WaypointFollower:
     @property
     def waypoints(self) -> Array: ...
 
+class QpSolver:
+    def __init__(self, n: int, m: int, max_iter: int = 100) -> None: ...
+    def solve(self, p: Array, c: ArrayLike, g: Array, h: ArrayLike) -> tuple[Array, str, int]: ...
+
 class Simulation:
     def __init__(
         self,
