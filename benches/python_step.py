@@ -23,6 +23,12 @@ ctl = limb_mpc.Controller(model, limb_mpc.MpcParams())
 ctl.step(q, x, f, x_eq, dq)  # sets Clarabel up
 
 n = 2000
-per_call = [t / n * 1e6 for t in timeit.repeat(lambda: ctl.step(q, x, f, x_eq, dq), number=n, repeat=15)]
-print(f"Controller.step from Python: median {statistics.median(per_call):.1f} us "
-      f"(min {min(per_call):.1f}, max {max(per_call):.1f}) over 15 x {n} calls")
+py_us, rust_us = [], []
+for _ in range(15):
+    # Interleaved, so that both see the same machine state.
+    py_us.append(timeit.timeit(lambda: ctl.step(q, x, f, x_eq, dq), number=n) / n * 1e6)
+    rust_us.append(ctl.time_rust_steps(q, x, f, x_eq, dq, n) * 1e6)
+over = [a - b for a, b in zip(py_us, rust_us)]
+print(f"Controller.step from Python: median {statistics.median(py_us):.1f} us; the same step inside Rust: "
+      f"median {statistics.median(rust_us):.1f} us; Python overhead: median {statistics.median(over):.1f} us "
+      f"(15 interleaved batches of {n} calls)")

@@ -33,6 +33,20 @@ fn bench(c: &mut Criterion) {
     g.bench_function("whole Goal-1 trial (nominal)", |b| {
         b.iter(|| run_trial(black_box(&trial)).expect("trial"))
     });
+    // The 18-trial robustness study of Section V-B on 2 threads.
+    let study_path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/studies/robustness.toml");
+    let text = std::fs::read_to_string(study_path).expect("study file");
+    let trials = limb::sim::study::StudyFile::from_toml(&text).expect("study").trials();
+    g.bench_function("robustness study (18 trials, 2 threads)", |b| {
+        b.iter(|| {
+            let dir = std::env::temp_dir().join(format!("limb-bench-{}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&dir);
+            let r =
+                limb::sim::study::run_missing(&trials, &dir.join("trials.jsonl"), 2, |_| {}).expect("study");
+            assert_eq!(r.len(), 18);
+        })
+    });
     g.finish();
 }
 

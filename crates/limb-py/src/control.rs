@@ -204,6 +204,37 @@ impl PyController {
         })
     }
 
+    /// Benchmarking helper: run the same step `n` times inside Rust (no
+    /// Python conversions) and return the mean wall time per step, s. The
+    /// difference to timing `step` from Python is the binding's overhead.
+    #[pyo3(signature = (q, x, f, x_eq, dq_des, n=1000))]
+    #[allow(clippy::too_many_arguments)]
+    fn time_rust_steps(
+        &mut self,
+        py: Python<'_>,
+        q: &Bound<'_, PyAny>,
+        x: &Bound<'_, PyAny>,
+        f: &Bound<'_, PyAny>,
+        x_eq: &Bound<'_, PyAny>,
+        dq_des: &Bound<'_, PyAny>,
+        n: usize,
+    ) -> PyResult<f64> {
+        let m = self.inner.model().num_links();
+        let nd = 2 * self.inner.model().num_contacts();
+        let state = MpcState {
+            q: vec_in(py, "q", q, Some(m))?,
+            x: vec_in(py, "x", x, Some(nd))?,
+            f: vec_in(py, "f", f, Some(nd))?,
+            x_eq: vec_in(py, "x_eq", x_eq, Some(nd))?,
+        };
+        let dq = vec_in(py, "dq_des", dq_des, Some(m))?;
+        let start = std::time::Instant::now();
+        for _ in 0..n.max(1) {
+            self.inner.step(&state, &dq).map_err(|e| mpc_err(py, e))?;
+        }
+        Ok(start.elapsed().as_secs_f64() / n.max(1) as f64)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Controller(links={}, contacts={})",
