@@ -12,6 +12,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use limb::sim::study::{StudyFile, StudyTrial, TrialRecord, read_records, run_missing};
 use plotters::prelude::*;
 
+#[path = "common/font.rs"]
+mod font;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Which {
     Goals,
@@ -273,9 +276,7 @@ const WHY: &str = "
 ";
 
 fn plot_fig4(goals: &[&TrialRecord], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
-    static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
-    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-        .map_err(|_| "cannot load the bundled font")?;
+    font::register_font()?;
     let root = BitMapBackend::new(path, (800, 560)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)

@@ -12,6 +12,10 @@ use limb::sim::trial::{GOAL_1, GOAL_2, run_trial_with_progress};
 use limb::sim::{Stiffness, TrialConfig, TrialResult};
 use plotters::prelude::*;
 
+#[path = "common/font.rs"]
+mod font;
+use font::register_font;
+
 /// The effector impedance settings of Section V-B.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum StiffnessArg {
@@ -133,15 +137,6 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
         args.out.display()
     );
     Ok(s.success)
-}
-
-/// The bundled font (DejaVu Sans, assets/fonts/DejaVu-LICENSE), registered
-/// for plotters' ab_glyph backend so that no system font library is needed.
-fn register_font() -> Result<(), Box<dyn std::error::Error>> {
-    static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
-    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-        .map_err(|_| "cannot load the bundled font")?;
-    Ok(())
 }
 
 type PlotResult = Result<(), Box<dyn std::error::Error>>;

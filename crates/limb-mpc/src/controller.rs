@@ -3,7 +3,7 @@
 use limb_model::{ContactSet, LimbModel, Stiffness};
 use serde::{Deserialize, Serialize};
 
-use crate::error::MpcError;
+use crate::error::{MpcError, check_vec};
 use crate::params::MpcParams;
 use crate::qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData, QpInputs};
 use crate::solver::{FixedPatternQp, SolveOutcome};
@@ -226,15 +226,7 @@ impl Controller {
             ("x_eq", &state.x_eq, nd),
             ("dq_des", dq_des, m),
         ] {
-            if v.len() != len {
-                return Err(MpcError::InvalidState {
-                    what,
-                    reason: format!("expected length {len}, got {}", v.len()),
-                });
-            }
-            if !v.iter().all(|x| x.is_finite()) {
-                return Err(MpcError::InvalidState { what, reason: "contains NaN or an infinity".into() });
-            }
+            check_vec(what, v, len)?;
         }
         Ok(())
     }

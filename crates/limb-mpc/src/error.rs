@@ -28,3 +28,17 @@ pub enum MpcError {
     #[error(transparent)]
     Model(#[from] ModelError),
 }
+
+/// Return an error unless `v` has length `len` and is finite.
+pub(crate) fn check_vec(what: &'static str, v: &crate::Vector, len: usize) -> Result<(), MpcError> {
+    if v.len() != len {
+        return Err(MpcError::InvalidState {
+            what,
+            reason: format!("expected length {len}, got {}", v.len()),
+        });
+    }
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(MpcError::InvalidState { what, reason: "contains NaN or an infinity".into() });
+    }
+    Ok(())
+}

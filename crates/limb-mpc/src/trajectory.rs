@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::Vector;
-use crate::error::MpcError;
+use crate::error::{MpcError, check_vec};
 
 /// Waypoint spacing and arrival thresholds, with the paper's values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -55,19 +55,6 @@ impl FollowerParams {
         }
         Ok(())
     }
-}
-
-fn check_vec(what: &'static str, v: &Vector, len: usize) -> Result<(), MpcError> {
-    if v.len() != len {
-        return Err(MpcError::InvalidState {
-            what,
-            reason: format!("expected length {len}, got {}", v.len()),
-        });
-    }
-    if !v.iter().all(|x| x.is_finite()) {
-        return Err(MpcError::InvalidState { what, reason: "contains NaN or an infinity".into() });
-    }
-    Ok(())
 }
 
 /// Waypoints `T = [q_1, ..., q_goal]` evenly spaced per joint from a start

@@ -163,15 +163,7 @@ impl PyController {
         x_eq: &Bound<'_, PyAny>,
         dq_des: &Bound<'_, PyAny>,
     ) -> PyResult<PyStepResult> {
-        let m = self.inner.model().num_links();
-        let nd = 2 * self.inner.model().num_contacts();
-        let state = MpcState {
-            q: vec_in(py, "q", q, Some(m))?,
-            x: vec_in(py, "x", x, Some(nd))?,
-            f: vec_in(py, "f", f, Some(nd))?,
-            x_eq: vec_in(py, "x_eq", x_eq, Some(nd))?,
-        };
-        let dq = vec_in(py, "dq_des", dq_des, Some(m))?;
+        let (state, dq) = self.state_in(py, [q, x, f, x_eq, dq_des])?;
         let r = self.inner.step(&state, &dq).map_err(|e| mpc_err(py, e))?;
         let (status, detail) = match &r.status {
             StepStatus::Solved => ("solved".to_string(), String::new()),
@@ -219,15 +211,7 @@ impl PyController {
         dq_des: &Bound<'_, PyAny>,
         n: usize,
     ) -> PyResult<f64> {
-        let m = self.inner.model().num_links();
-        let nd = 2 * self.inner.model().num_contacts();
-        let state = MpcState {
-            q: vec_in(py, "q", q, Some(m))?,
-            x: vec_in(py, "x", x, Some(nd))?,
-            f: vec_in(py, "f", f, Some(nd))?,
-            x_eq: vec_in(py, "x_eq", x_eq, Some(nd))?,
-        };
-        let dq = vec_in(py, "dq_des", dq_des, Some(m))?;
+        let (state, dq) = self.state_in(py, [q, x, f, x_eq, dq_des])?;
         let start = std::time::Instant::now();
         for _ in 0..n.max(1) {
             self.inner.step(&state, &dq).map_err(|e| mpc_err(py, e))?;
@@ -241,6 +225,21 @@ impl PyController {
             self.inner.model().num_links(),
             self.inner.model().num_contacts()
         )
+    }
+}
+
+impl PyController {
+    /// The state and desired change from the Python arguments of `step`.
+    fn state_in(&self, py: Python<'_>, a: [&Bound<'_, PyAny>; 5]) -> PyResult<(MpcState, Vector)> {
+        let m = self.inner.model().num_links();
+        let nd = 2 * self.inner.model().num_contacts();
+        let state = MpcState {
+            q: vec_in(py, "q", a[0], Some(m))?,
+            x: vec_in(py, "x", a[1], Some(nd))?,
+            f: vec_in(py, "f", a[2], Some(nd))?,
+            x_eq: vec_in(py, "x_eq", a[3], Some(nd))?,
+        };
+        Ok((state, vec_in(py, "dq_des", a[4], Some(m))?))
     }
 }
 
