@@ -225,3 +225,22 @@ def test_qp_solver_matches_a_recorded_controller_qp():
         assert np.max(np.abs(x - np.array(q["solution"]))) < 1e-5
     with pytest.raises(limb_mpc.ConfigError):
         solver.solve(np.eye(3), [0, 0, 0], np.zeros((20, 3)), np.zeros(20))
+
+
+def test_sweep_records_errors_and_matches_threads():
+    from concurrent.futures import ThreadPoolExecutor
+
+    cfgs = [
+        {"goal_rad": [0.3, -0.2], "hold_s": 0.5, "settle_s": 0.5},
+        {"goal_rad": [0.3, 0.5]},  # hyperextended: a ConfigError, recorded
+        {"goal_rad": [0.25, -0.15], "hold_s": 0.5, "settle_s": 0.5},
+    ]
+    seen = []
+    procs = limb_mpc.sweep(cfgs, on_result=lambda i, r: seen.append(i))
+    assert sorted(seen) == [0, 1, 2]
+    assert procs[1]["summary"] is None and procs[1]["error"].startswith("ConfigError")
+    assert procs[0]["summary"]["success"] and procs[2]["summary"]["success"]
+    with ThreadPoolExecutor(2) as ex:
+        threads = limb_mpc.sweep(cfgs, executor=ex)
+    # Deterministic trials: the same results on processes and threads.
+    assert [r["summary"] for r in threads] == [r["summary"] for r in procs]

@@ -24,6 +24,7 @@ from limb_mpc._core import (
     leg,
     run_trial,
 )
+from limb_mpc.sweep import sweep, to_dataframe
 from limb_mpc.errors import (
     ConfigError,
     LimbError,
@@ -44,6 +45,8 @@ __all__ = [
     "evaluate",
     "leg",
     "run_trial",
+    "sweep",
+    "to_dataframe",
     "ConfigError",
     "LimbError",
     "ModelError",
