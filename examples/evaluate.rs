@@ -269,8 +269,14 @@ const WHY: &str = "
   from the authors' Gazebo set-up.
 - **R^2** is at least 0.98 in every completed trial; the mean over Goal 1 includes the two failed trials' short
   partial movements.
-- **Goal study**: the failures are listed above with the criterion and time; their causes are not analysed yet.
-  The paper's failures were at thigh goals near zero (the platform blocking the shank).
+- **Goal study**, [0.157, -0.6]: the shank stops near -0.55 rad and its effector loses contact. With the thigh at
+  0.15 rad the ankle is at y = 0.43 sin 0.15 + 0.41 sin(-0.55) = -0.15 m and the foot's heel about 0.04 m lower,
+  on the platform (top at -0.20 m): the platform takes the shank's load, as in the paper's failures at low thigh
+  goals (computed from the logged angles and the world's geometry, not from a logged contact).
+- **Goal study**, [0.785, 0.6]: during the return the shank rises while the thigh descends until the knee
+  reaches the ragdoll's hyperextension limit (`q_s - q_t` = +0.05 rad at t = 26.6 s; the controller's own knee
+  limit on the prediction is -0.01 rad). The same runaway of the shank as Goal 1 without the settling
+  prediction; the controller has no stability constraint (see docs/controller.md).
 - **Controller**: the trials use `MpcParams::recommended()`, not the paper's form: with the paper's form Goal 1
   overshoots into the knee limit (`docs/controller.md`).
 ";
