@@ -270,7 +270,7 @@ const WHY: &str = "
 - **R^2** is at least 0.98 in every completed trial; the mean over Goal 1 includes the two failed trials' short
   partial movements.
 - **Goal study**, [0.157, -0.6]: the shank stops near -0.55 rad and its effector loses contact. With the thigh at
-  0.15 rad the ankle is at y = 0.43 sin 0.15 + 0.41 sin(-0.55) = -0.15 m and the foot's heel about 0.04 m lower,
+  0.15 rad the ankle is at y = 0.43 sin 0.15 + 0.41 sin(-0.55) = -0.15 m and the foot's heel about 0.05 m lower,
   on the platform (top at -0.20 m): the platform takes the shank's load, as in the paper's failures at low thigh
   goals (computed from the logged angles and the world's geometry, not from a logged contact).
 - **Goal study**, [0.785, 0.6]: during the return the shank rises while the thigh descends until the knee
