@@ -80,7 +80,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let bar = ProgressBar::new(trials.len() as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} trials {elapsed_precise} {msg}")?);
     let done_already: std::collections::HashSet<(String, String)> =
-        read_records(&jsonl)?.into_iter().map(|r| (r.study, r.id)).collect();
+        read_records(&jsonl)?.into_iter().map(|r| (r.trial.study, r.trial.id)).collect();
     bar.set_position(
         trials.iter().filter(|t| done_already.contains(&(t.study.clone(), t.id.clone()))).count() as u64,
     );
@@ -89,7 +89,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         bar.inc(1);
         bar.set_message(format!(
             "{} {}",
-            r.id,
+            r.trial.id,
             if r.summary.as_ref().is_ok_and(|s| s.success) { "ok" } else { "FAILED" }
         ));
     })?;
@@ -124,7 +124,7 @@ fn ok(r: &TrialRecord) -> bool {
 
 fn print_summary(records: &[TrialRecord]) {
     for study in ["goals", "robustness"] {
-        let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.study == study).collect();
+        let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
         if !rs.is_empty() {
             println!("{study}: {}/{} succeeded", rs.iter().filter(|r| ok(r)).count(), rs.len());
         }
@@ -187,7 +187,7 @@ fn report(records: &[TrialRecord], out: &Path) -> Result<(), Box<dyn std::error:
     for (label, ps, pslip, pr2, pf, pmf) in paper {
         let rs: Vec<&TrialRecord> = records
             .iter()
-            .filter(|r| r.study == "robustness" && r.goal_label.as_deref() == Some(label))
+            .filter(|r| r.trial.study == "robustness" && r.trial.goal_label.as_deref() == Some(label))
             .collect();
         if rs.is_empty() {
             continue;
@@ -209,11 +209,11 @@ fn report(records: &[TrialRecord], out: &Path) -> Result<(), Box<dyn std::error:
     }
     md.push_str("\nPer trial:\n\n| trial | success | slip (cm) | R^2 | max force (N) | lift (s) | return (s) | budget (s) |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
-    for r in records.iter().filter(|r| r.study == "robustness") {
+    for r in records.iter().filter(|r| r.trial.study == "robustness") {
         if let Ok(s) = &r.summary {
             md.push_str(&format!(
                 "| {} | {} | {:.3} | {} | {:.1} | {} | {} | {:.1} |\n",
-                r.id,
+                r.trial.id,
                 s.success,
                 s.mean_slip_cm,
                 s.r2.map_or("-".to_string(), |v| format!("{v:.4}")),
@@ -225,7 +225,7 @@ fn report(records: &[TrialRecord], out: &Path) -> Result<(), Box<dyn std::error:
         }
     }
     // Fig. 4.
-    let goals: Vec<&TrialRecord> = records.iter().filter(|r| r.study == "goals").collect();
+    let goals: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == "goals").collect();
     if !goals.is_empty() {
         plot_fig4(&goals, Path::new("docs/fig4_goals.png"))?;
         md.push_str(&format!(
@@ -241,7 +241,13 @@ fn report(records: &[TrialRecord], out: &Path) -> Result<(), Box<dyn std::error:
         md.push_str("None.\n");
     }
     for r in fails {
-        md.push_str(&format!("- `{}/{}` goal {:?}: {}\n", r.study, r.id, r.config.goal_rad, failure_text(r)));
+        md.push_str(&format!(
+            "- `{}/{}` goal {:?}: {}\n",
+            r.trial.study,
+            r.trial.id,
+            r.trial.config.goal_rad,
+            failure_text(r)
+        ));
     }
     md.push_str(WHY);
     std::fs::create_dir_all("docs")?;
@@ -306,7 +312,7 @@ fn plot_fig4(goals: &[&TrialRecord], path: &Path) -> Result<(), Box<dyn std::err
         goals
             .iter()
             .filter(move |r| ok(r) == f)
-            .map(|r| (r.config.goal_rad[1], r.config.goal_rad[0]))
+            .map(|r| (r.trial.config.goal_rad[1], r.trial.config.goal_rad[0]))
             .collect::<Vec<_>>()
     };
     chart

@@ -83,18 +83,9 @@ pub struct StudyTrial {
 /// One line of `trials.jsonl`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrialRecord {
-    /// The study's name.
-    pub study: String,
-    /// The trial's id.
-    pub id: String,
-    /// The goal's label, if any.
-    pub goal_label: Option<String>,
-    /// The factor that varies.
-    pub factor: Option<String>,
-    /// The stiffness setting.
-    pub stiffness: Stiffness,
-    /// The configuration.
-    pub config: TrialConfig,
+    /// The trial (its fields appear at the top level of the JSON line).
+    #[serde(flatten)]
+    pub trial: StudyTrial,
     /// The metrics (or the error).
     pub summary: Result<TrialSummary, String>,
     /// Wall time of the trial, s.
@@ -211,7 +202,8 @@ pub fn run_missing(
     threads: usize,
     on_done: impl Fn(&TrialRecord) + Sync,
 ) -> Result<Vec<TrialRecord>, SimError> {
-    let done: HashSet<(String, String)> = read_records(jsonl)?.into_iter().map(|r| (r.study, r.id)).collect();
+    let done: HashSet<(String, String)> =
+        read_records(jsonl)?.into_iter().map(|r| (r.trial.study, r.trial.id)).collect();
     let todo: Vec<&StudyTrial> =
         trials.iter().filter(|t| !done.contains(&(t.study.clone(), t.id.clone()))).collect();
     if let Some(dir) = jsonl.parent() {
@@ -239,16 +231,7 @@ pub fn run_missing(
             .map(|t| {
                 let start = std::time::Instant::now();
                 let summary = run_trial(&t.config).map(|r| r.summary).map_err(|e| e.to_string());
-                let rec = TrialRecord {
-                    study: t.study.clone(),
-                    id: t.id.clone(),
-                    goal_label: t.goal_label.clone(),
-                    factor: t.factor.clone(),
-                    stiffness: t.stiffness,
-                    config: t.config.clone(),
-                    summary,
-                    wall_s: start.elapsed().as_secs_f64(),
-                };
+                let rec = TrialRecord { trial: (*t).clone(), summary, wall_s: start.elapsed().as_secs_f64() };
                 let line = serde_json::to_string(&rec).map_err(|e| SimError::Io(e.to_string()))?;
                 {
                     let mut f = file.lock().map_err(|_| SimError::Io("poisoned lock".into()))?;

@@ -71,13 +71,13 @@ fn killed_run_resumes_without_repeating() {
     let ran = run_missing(&trials, &jsonl, 2, |_| {}).unwrap();
     assert_eq!(ran.len(), 6 - before.len());
     for r in &ran {
-        assert!(!before.iter().any(|b| b.id == r.id), "{} ran twice", r.id);
+        assert!(!before.iter().any(|b| b.trial.id == r.trial.id), "{} ran twice", r.trial.id);
     }
     // Every trial exactly once.
     let after = read_records(&jsonl).unwrap();
     let mut count: HashMap<String, usize> = HashMap::new();
     for r in &after {
-        *count.entry(r.id.clone()).or_default() += 1;
+        *count.entry(r.trial.id.clone()).or_default() += 1;
     }
     assert_eq!(after.len(), 6);
     assert!(trials.iter().all(|t| count.get(&t.id) == Some(&1)), "{count:?}");
