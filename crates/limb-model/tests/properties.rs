@@ -87,11 +87,16 @@ proptest! {
         let lin = model.linearize(&q, &k, &f, Linearization::Exact);
         prop_assume!(lin.is_ok());
         let lin = lin.unwrap();
-        // Skip states near a fold of the equilibrium map (seen: rcond 2e-3,
-        // where x_eq + 1e-4 already has no nearby equilibrium): there the FD
-        // truncation error, ~h^2 / sigma_min^3, swamps the comparison.
+        // Skip states near a fold of the equilibrium map (seen: a 2-link
+        // state with rcond 2e-3, where x_eq + 1e-4 already has no nearby
+        // equilibrium; a 1-link state whose 1x1 matrix was 0.0016 N m/rad
+        // against J^T K J = 9 N m/rad): there the FD truncation error,
+        // ~h^2 / sigma_min^3, swamps the comparison. The measure is the
+        // smallest singular value against the effectors' stiffness term,
+        // which also works for m = 1 (where sigma_min / sigma_max is 1).
         let sv = lin.system.singular_values();
-        prop_assume!(sv.min() / sv.max() > 2e-2);
+        let stiff_scale = (jac.transpose() * k.matrix() * &jac).norm();
+        prop_assume!(sv.min() / stiff_scale > 2e-2);
         let solve = |xe: &Vector| model.equilibrium(xe, &k, &q, &EquilibriumOptions::default()).map(|s| s.q);
         let h = 1e-6;
         let mut fd = limb_model::Matrix::zeros(q.len(), x_eq.len());
