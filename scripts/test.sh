@@ -16,8 +16,9 @@ venv="$(mktemp -d)/venv"
 python3 -m venv "$venv"
 "$venv/bin/python" -m pip install --quiet --upgrade pip
 # Builds the wheel with maturin (pip fetches it as the build backend) and
-# installs it with its dependency numpy.
-"$venv/bin/python" -m pip install --quiet ./crates/limb-py pytest
+# installs it with numpy and the test extra: pytest, and the optional
+# gymnasium, distributed (Dask) and pandas that limb_mpc.gym and sweep use.
+"$venv/bin/python" -m pip install --quiet "./crates/limb-py[test]"
 # Run from outside the source tree so that the installed package is tested.
 status=0
 (cd "$venv" && "$venv/bin/python" -m pytest -q "$OLDPWD/crates/limb-py/tests") || status=$?

@@ -10,11 +10,13 @@
 //! - [`model`]: `LimbModel` and `leg()`.
 //! - [`control`]: `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
 //! - [`sim`]: `Simulation`, `run_trial`, `evaluate`.
+//! - [`env`]: `LiftEnv` (the core of `limb_mpc.gym`), `study_trials`, `trial_config`.
 
 use pyo3::prelude::*;
 
 pub mod control;
 pub mod convert;
+pub mod env;
 pub mod model;
 pub mod sim;
 
@@ -32,5 +34,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyTrialResult>()?;
     m.add_function(wrap_pyfunction!(sim::run_trial, m)?)?;
     m.add_function(wrap_pyfunction!(sim::evaluate, m)?)?;
+    m.add_class::<env::PyLiftEnv>()?;
+    m.add_function(wrap_pyfunction!(env::study_trials, m)?)?;
+    m.add_function(wrap_pyfunction!(env::trial_config, m)?)?;
     Ok(())
 }

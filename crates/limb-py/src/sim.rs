@@ -186,6 +186,21 @@ pub fn run_trial(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<
     Ok(PyTrialResult { inner: r.map_err(|e| sim_err(py, e))? })
 }
 
+/// A study from a dict or a TOML path, validated.
+pub(crate) fn study_file(py: Python<'_>, study: &Bound<'_, PyAny>) -> PyResult<StudyFile> {
+    let s: StudyFile = if study.is_instance_of::<pyo3::types::PyString>() {
+        let path: String = study.extract()?;
+        let text = std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
+        StudyFile::from_toml(&text).map_err(|e| sim_err(py, e))?
+    } else {
+        let json: String = py.import("json")?.call_method1("dumps", (study,))?.extract()?;
+        let s: StudyFile = serde_json::from_str(&json).map_err(|e| config_err(py, e.to_string()))?;
+        s.validate().map_err(|e| sim_err(py, e))?;
+        s
+    };
+    Ok(s)
+}
+
 /// Run a study (a study dict or TOML path, as in examples/studies/),
 /// resumable through `out/trials.jsonl`; returns the records run by this
 /// call as dicts. Releases the GIL.
@@ -197,16 +212,7 @@ pub fn evaluate<'py>(
     out: &str,
     threads: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let s: StudyFile = if study.is_instance_of::<pyo3::types::PyString>() {
-        let path: String = study.extract()?;
-        let text = std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
-        StudyFile::from_toml(&text).map_err(|e| sim_err(py, e))?
-    } else {
-        let json: String = py.import("json")?.call_method1("dumps", (study,))?.extract()?;
-        let s: StudyFile = serde_json::from_str(&json).map_err(|e| config_err(py, e.to_string()))?;
-        s.validate().map_err(|e| sim_err(py, e))?;
-        s
-    };
+    let s = study_file(py, study)?;
     let trials = s.trials();
     let jsonl = std::path::Path::new(out).join("trials.jsonl");
     let records = py.detach(|| run_missing(&trials, &jsonl, threads, |_| {}));

@@ -9,6 +9,9 @@
 //! - [`config`]: [`WorldConfig`] (ragdoll, effectors, platform), validated.
 //! - [`world`]: [`SimWorld`], the Rapier world and its 1 kHz step; sensing.
 //! - [`trial`]: [`TrialConfig`], [`run_trial`], the time series and metrics.
+//! - [`env`]: [`LiftEnv`], a trial one controller tick at a time (for
+//!   Gymnasium and other step-by-step users).
+//! - [`render`]: an RGB picture of the world, without any system library.
 //! - [`study`]: studies of many trials (the paper's evaluation), in
 //!   parallel and resumable.
 //! - [`error`]: the crate's error type, [`SimError`].
@@ -27,12 +30,15 @@
 //! (impulse: 1.5e-6 m of drift, 48x real time against 26x).
 
 pub mod config;
+pub mod env;
 pub mod error;
+pub mod render;
 pub mod study;
 pub mod trial;
 pub mod world;
 
 pub use config::{EffectorConfig, JointKind, RagdollConfig, WorldConfig};
+pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, Safety};
 pub use error::SimError;
 
 pub use trial::{

@@ -306,17 +306,17 @@ pub struct TrialResult {
     pub snapshots: Vec<(f64, Vec<Vec<[f64; 2]>>)>,
 }
 
-fn v(a: [f64; 2]) -> Vector {
+pub(crate) fn v(a: [f64; 2]) -> Vector {
     Vector::from_column_slice(&a)
 }
 
-fn to_state(s: &Sensed) -> MpcState {
+pub(crate) fn to_state(s: &Sensed) -> MpcState {
     let flat = |p: &[Vector2<f64>; 2]| Vector::from_vec(vec![p[0].x, p[0].y, p[1].x, p[1].y]);
     MpcState { q: v(s.q), x: flat(&s.contact_m), f: flat(&s.force_n), x_eq: flat(&s.x_eq) }
 }
 
 /// Position of effector `i`'s contact along its link, m (link frame).
-fn along_link(s: &Sensed, i: usize, thigh_len: f64) -> f64 {
+pub(crate) fn along_link(s: &Sensed, i: usize, thigh_len: f64) -> f64 {
     let q = s.q[i];
     let origin = if i == 0 {
         Vector2::zeros()
@@ -326,9 +326,31 @@ fn along_link(s: &Sensed, i: usize, thigh_len: f64) -> f64 {
     (s.contact_m[i] - origin).dot(&Vector2::new(q.cos(), q.sin()))
 }
 
+/// The trial's safety monitors on the sensed state and its normal forces
+/// `n` (N): contact lost (below 0.5 N), force above discomfort, hip or knee
+/// within 1 mrad of the ragdoll's limit.
+pub(crate) fn monitor(cfg: &TrialConfig, s: &Sensed, n: [f64; 2]) -> Option<TrialStatus> {
+    let r = &cfg.world.ragdoll;
+    if let Some(i) = n.iter().position(|&f| f < 0.5) {
+        return Some(TrialStatus::ContactLost { effector: i });
+    }
+    if let Some(i) = n.iter().position(|&f| f > cfg.mpc.f_discomfort_n) {
+        return Some(TrialStatus::ForceAboveDiscomfort { effector: i, force_n: n[i] });
+    }
+    let [hip, knee, _] = s.joint_angles_rad;
+    let at = |x: f64, l: [f64; 2]| x <= l[0] + 1e-3 || x >= l[1] - 1e-3;
+    if at(hip, r.hip_limits_rad) {
+        Some(TrialStatus::JointAtLimit { joint: "hip".into() })
+    } else if at(knee, r.knee_limits_rad) {
+        Some(TrialStatus::JointAtLimit { joint: "knee".into() })
+    } else {
+        None
+    }
+}
+
 /// Normal (compressive, positive) and tangential (distal positive) force of
 /// effector `i` on the leg, N.
-fn components(s: &Sensed, i: usize) -> (f64, f64) {
+pub(crate) fn components(s: &Sensed, i: usize) -> (f64, f64) {
     let q = s.q[i];
     let n = Vector2::new(q.sin(), -q.cos());
     let c = Vector2::new(q.cos(), q.sin());
@@ -397,11 +419,16 @@ fn rows_of(m: &limb_model::Matrix) -> Vec<Vec<f64>> {
     (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
 }
 
-fn run_trial_inner(
-    cfg: &TrialConfig,
-    mut progress: impl FnMut(f64),
-    mut qps: Option<&mut Vec<QpRecord>>,
-) -> Result<TrialResult, SimError> {
+/// A world with the leg placed and settled at the start pose, and the
+/// controller (with the trial's modelled leg) that placed it.
+pub(crate) struct Placed {
+    pub(crate) world: SimWorld,
+    pub(crate) controller: Controller,
+    pub(crate) steps_per_tick: usize,
+}
+
+/// Build the world of `cfg` and place the leg at its start pose (trial step (a)).
+pub(crate) fn place_at_start(cfg: &TrialConfig) -> Result<Placed, SimError> {
     cfg.validate()?;
     let mut wcfg = cfg.world.clone();
     wcfg.effector.stiffness_n_per_m = cfg.stiffness_n_per_m;
@@ -447,11 +474,20 @@ fn run_trial_inner(
         world.set_equilibrium([Vector2::new(r.x_eq[0], r.x_eq[1]), Vector2::new(r.x_eq[2], r.x_eq[3])])?;
         world.step_n(steps_per_tick)?;
     }
+    Ok(Placed { world, controller, steps_per_tick })
+}
+
+fn run_trial_inner(
+    cfg: &TrialConfig,
+    mut progress: impl FnMut(f64),
+    mut qps: Option<&mut Vec<QpRecord>>,
+) -> Result<TrialResult, SimError> {
+    let Placed { mut world, mut controller, steps_per_tick } = place_at_start(cfg)?;
 
     // (b)-(d) The trial proper.
     let t0 = world.time_s();
     let s_start = world.sense();
-    let thigh_len = wcfg.ragdoll.thigh_length_m;
+    let thigh_len = cfg.world.ragdoll.thigh_length_m;
     let slip0 = [along_link(&s_start, 0, thigh_len), along_link(&s_start, 1, thigh_len)];
     // Lift from wherever the leg settled; return to the nominal start.
     let phases = vec![
@@ -469,7 +505,6 @@ fn run_trial_inner(
     let mut max_trunk = 0.0f64;
     let mut max_anchor = 0.0f64;
     let mut max_slip = [0.0f64; 2];
-    let [hip_lim, knee_lim] = [wcfg.ragdoll.hip_limits_rad, wcfg.ragdoll.knee_limits_rad];
     let mut next_snapshot = 0.0;
     loop {
         let s = world.sense();
@@ -516,21 +551,7 @@ fn run_trial_inner(
             rows.push(row);
             break;
         }
-        let monitor = if let Some(i) = [n0, n1].iter().position(|&f| f < 0.5) {
-            Some(TrialStatus::ContactLost { effector: i })
-        } else if let Some(i) = [n0, n1].iter().position(|&f| f > cfg.mpc.f_discomfort_n) {
-            Some(TrialStatus::ForceAboveDiscomfort { effector: i, force_n: [n0, n1][i] })
-        } else {
-            let [hip, knee, _] = s.joint_angles_rad;
-            let at = |x: f64, l: [f64; 2]| x <= l[0] + 1e-3 || x >= l[1] - 1e-3;
-            if at(hip, hip_lim) {
-                Some(TrialStatus::JointAtLimit { joint: "hip".into() })
-            } else if at(knee, knee_lim) {
-                Some(TrialStatus::JointAtLimit { joint: "knee".into() })
-            } else {
-                None
-            }
-        };
+        let monitor = monitor(cfg, &s, [n0, n1]);
         if let Some(m) = monitor {
             status = m;
             rows.push(row);

@@ -9,10 +9,16 @@ positions in m. Arrays are numpy float64.
 >>> result = limb_mpc.run_trial({"goal_rad": [0.628, 0.385]})
 >>> result.success
 True
+
+Optional parts: ``limb_mpc.gym`` (a Gymnasium environment and the MPC as a
+policy; extra ``limb_mpc[gym]``) and ``limb_mpc.sweep`` on any
+``concurrent.futures`` executor, Dask's and Ray's included (extra
+``limb_mpc[dask]``).
 """
 
 from limb_mpc._core import (
     Controller,
+    LiftEnv,
     LimbModel,
     MpcParams,
     QpSolver,
@@ -23,6 +29,8 @@ from limb_mpc._core import (
     evaluate,
     leg,
     run_trial,
+    study_trials,
+    trial_config,
 )
 from limb_mpc.sweep import sweep, to_dataframe
 from limb_mpc.errors import (
@@ -35,6 +43,7 @@ from limb_mpc.errors import (
 
 __all__ = [
     "Controller",
+    "LiftEnv",
     "LimbModel",
     "MpcParams",
     "QpSolver",
@@ -45,6 +54,8 @@ __all__ = [
     "evaluate",
     "leg",
     "run_trial",
+    "study_trials",
+    "trial_config",
     "sweep",
     "to_dataframe",
     "ConfigError",

@@ -1,0 +1,249 @@
+"""A Gymnasium environment of the leg lift, and the project's MPC as a policy.
+
+Needs the optional extra ``limb_mpc[gym]`` (Gymnasium 1.x). Importing this
+module registers the environment as ``limb_mpc/LegLift-v0``::
+
+    import gymnasium as gym
+    import limb_mpc.gym  # registers limb_mpc/LegLift-v0
+
+    env = gym.make("limb_mpc/LegLift-v0", render_mode="rgb_array")
+    policy = limb_mpc.gym.MpcPolicy(env)
+    obs, info = env.reset(seed=0, options={"goal": [0.628, 0.385]})
+    done = False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        done = terminated or truncated
+
+(``gym.make("limb_mpc.gym:limb_mpc/LegLift-v0")`` imports the module itself.)
+
+One step is one controller tick: 1/3 s of simulated time at 1 kHz inside
+Rust. The action is the change of both effectors' equilibrium positions
+``[dx0, dy0, dx1, dy1]`` in m, clipped to the step limits (Eq. 11). The
+observation (float32, 16 entries) is ``q`` (thigh and shank angles, rad),
+the goal (rad), the contact positions (m, 4), the equilibrium positions (m,
+4) and the contact forces on the leg (N, 4). The reward is minus the paper's
+cost (Eq. 7-9) on the measured state, divided by alpha:
+``-(|q_goal - q|^2 + sum_i beta_i |f_i|^2 / alpha + gamma (fn_0 - fn_1)^2 / alpha)``;
+``info`` carries its terms and the safety terms (friction-cone margin,
+normal-force margin, slip) so that a user can shape a reward of their own.
+
+An episode ends (``terminated``) when every joint is within 0.01 rad of the
+goal or a safety monitor of the trial trips (contact lost, force above
+f_discomfort, hip or knee at its limit; ``info["violation"]`` says which),
+and is truncated after the trial's ``timeout_s``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Optional
+
+import numpy as np
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError as e:  # pragma: no cover - exercised only without the extra
+    raise ImportError("limb_mpc.gym needs Gymnasium: pip install 'limb_mpc[gym]'") from e
+
+from limb_mpc._core import Controller, LiftEnv, MpcParams, WaypointFollower, leg, trial_config
+
+ENV_ID = "limb_mpc/LegLift-v0"
+
+#: The three effector settings of Section V-B: name -> (K in N/m, D in N s/m).
+STIFFNESS = {"low": (500.0, 424.0), "medium": (1000.0, 600.0), "high": (2000.0, 849.0)}
+
+#: The goal study's range (Fig. 4): thigh pi/20 to pi/4, shank within 0.6 rad
+#: of horizontal, the knee not hyperextended (q_s - q_t <= -0.01).
+GOAL_RANGE = {"thigh_rad": (math.pi / 20, math.pi / 4), "shank_rad": (-0.6, 0.6), "max_knee_rad": -0.01}
+
+#: The robustness study's model errors: modelled mass and length within 15%.
+MODEL_ERROR = 0.15
+
+_OPTION_KEYS = ("goal", "stiffness", "model_mass_factor", "model_length_factor", "randomize")
+
+
+def _stiffness(value: Any) -> tuple:
+    """(K, D) from a setting name or a stiffness in N/m (critically damped
+    as the paper's settings: D = 600 sqrt(K / 1000))."""
+    if isinstance(value, str):
+        if value not in STIFFNESS:
+            raise ValueError(f"stiffness must be one of {sorted(STIFFNESS)} or a number, got {value!r}")
+        return STIFFNESS[value]
+    k = float(value)
+    if not math.isfinite(k) or k <= 0.0:
+        raise ValueError(f"stiffness must be positive and finite, got {value!r}")
+    return k, 600.0 * math.sqrt(k / 1000.0)
+
+
+class LegLiftEnv(gymnasium.Env):
+    """Lift the ragdoll leg to a goal with two compliant effectors.
+
+    ``config`` is a trial-config dict (as for :func:`limb_mpc.run_trial`)
+    that every episode starts from; ``randomize=True`` draws goal,
+    stiffness and model error from ``self.np_random`` at each reset (so
+    ``reset(seed=...)`` is reproducible). ``reset(options=...)`` can set
+    ``goal`` ([q_t, q_s] rad), ``stiffness`` ("low", "medium", "high" or N/m),
+    ``model_mass_factor``, ``model_length_factor`` (the controller's model
+    error, used by :class:`MpcPolicy`) and ``randomize``; other keys are
+    errors.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 3}
+
+    def __init__(
+        self,
+        render_mode: Optional[str] = None,
+        config: Optional[dict] = None,
+        randomize: bool = False,
+        width: int = 480,
+        height: int = 360,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+        self.render_mode = render_mode
+        self.base_config = dict(config or {})
+        self.randomize = bool(randomize)
+        self.width, self.height = int(width), int(height)
+        # Validate the config now (a ConfigError here, not at the first reset),
+        # and read the step limit for the action space.
+        lim = float(trial_config(self.base_config)["mpc"]["step_limit_m"])
+        self.action_space = spaces.Box(-lim, lim, shape=(4,), dtype=np.float32)
+        # Angles within a turn; positions within 10 m and forces within 10 kN
+        # (the leg is 1 m long and a trial stops above f_discomfort = 150 N).
+        low = np.array([-math.pi] * 4 + [-10.0] * 8 + [-1e4] * 4, dtype=np.float32)
+        self.observation_space = spaces.Box(low, -low, dtype=np.float32)
+        self._core: Optional[LiftEnv] = None
+        #: Number of resets so far (a policy uses it to notice a new episode).
+        self.episode = 0
+
+    @property
+    def trial_config(self) -> dict:
+        """The current episode's full trial config (after options)."""
+        if self._core is None:
+            raise gymnasium.error.ResetNeeded("call reset() first")
+        return self._core.config
+
+    def _sample(self) -> dict:
+        rng = self.np_random
+        lo, hi = GOAL_RANGE["thigh_rad"]
+        while True:
+            qt = float(rng.uniform(lo, hi))
+            qs = float(rng.uniform(*GOAL_RANGE["shank_rad"]))
+            if qs - qt <= GOAL_RANGE["max_knee_rad"]:
+                break
+        name = sorted(STIFFNESS)[int(rng.integers(len(STIFFNESS)))]
+        k, d = STIFFNESS[name]
+        return {
+            "goal_rad": [qt, qs],
+            "stiffness_n_per_m": k,
+            "damping_ns_per_m": d,
+            "model_mass_factor": float(rng.uniform(1 - MODEL_ERROR, 1 + MODEL_ERROR)),
+            "model_length_factor": float(rng.uniform(1 - MODEL_ERROR, 1 + MODEL_ERROR)),
+        }
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        """Build the world and place the leg at the start pose (about 2 s of
+        simulated time, as a trial does). Returns ``(obs, info)``."""
+        super().reset(seed=seed)
+        opts = dict(options or {})
+        unknown = sorted(set(opts) - set(_OPTION_KEYS))
+        if unknown:
+            raise ValueError(f"unknown reset options {unknown}; known: {list(_OPTION_KEYS)}")
+        cfg = dict(self.base_config)
+        if opts.get("randomize", self.randomize):
+            cfg.update(self._sample())
+        if "goal" in opts:
+            goal = [float(x) for x in opts["goal"]]
+            if len(goal) != 2:
+                raise ValueError(f"goal must be [q_t, q_s] in rad, got {opts['goal']!r}")
+            cfg["goal_rad"] = goal
+        if "stiffness" in opts:
+            cfg["stiffness_n_per_m"], cfg["damping_ns_per_m"] = _stiffness(opts["stiffness"])
+        for key in ("model_mass_factor", "model_length_factor"):
+            if key in opts:
+                cfg[key] = float(opts[key])
+        self._core = LiftEnv(cfg)
+        self.episode += 1
+        info = {"safety": self._core.safety(), "config": self._core.config}
+        return self._core.observation().astype(np.float32), info
+
+    def step(self, action):
+        """One controller tick; returns ``(obs, reward, terminated, truncated, info)``."""
+        if self._core is None:
+            raise gymnasium.error.ResetNeeded("call reset() before step()")
+        r = self._core.step(np.asarray(action, dtype=np.float64))
+        info = {
+            "terms": r["terms"],
+            "safety": r["safety"],
+            "goal_reached": r["goal_reached"],
+            "violation": r["violation"],
+            "applied_action_m": r["applied_action_m"],
+        }
+        obs = r["observation"].astype(np.float32)
+        return obs, float(r["reward"]), bool(r["terminated"]), bool(r["truncated"]), info
+
+    def render(self):
+        """With ``render_mode="rgb_array"``: an ``(height, width, 3)`` uint8
+        image of platform, leg, effectors, equilibrium positions (red) and
+        the goal pose (green)."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
+            return None
+        if self._core is None:
+            raise gymnasium.error.ResetNeeded("call reset() before render()")
+        return self._core.render(self.width, self.height, True)
+
+    def close(self) -> None:
+        """Drop the world (closing twice is allowed)."""
+        self._core = None
+
+
+class MpcPolicy:
+    """The project's MPC controller (Section III-D) with the waypoint
+    follower (Section IV-B) as a policy: ``action = policy(obs)``.
+
+    At the first call of each episode it builds the controller from the
+    episode's trial config: the modelled leg with that episode's mass and
+    length errors, its stiffness, its MPC and follower parameters (the
+    ``run_trial`` defaults: :meth:`MpcParams.recommended`), and a waypoint
+    follower from the observed pose to the goal.
+    """
+
+    def __init__(self, env: gymnasium.Env) -> None:
+        self.env = env
+        self._episode = -1
+        self._controller: Optional[Controller] = None
+        self._follower: Optional[WaypointFollower] = None
+        #: The last controller step (a :class:`limb_mpc.StepResult`).
+        self.last_step = None
+
+    def _build(self, obs: np.ndarray) -> None:
+        base = self.env.unwrapped
+        cfg = base.trial_config
+        model = leg(mass_factor=cfg["model_mass_factor"], length_factor=cfg["model_length_factor"])
+        params = MpcParams.from_dict(cfg["mpc"])
+        self._controller = Controller(model, params, stiffness=cfg["stiffness_n_per_m"])
+        q = obs[0:2].astype(np.float64)
+        self._follower = WaypointFollower(q, obs[2:4].astype(np.float64), cfg["follower"])
+        self._episode = base.episode
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs)
+        if self._episode != self.env.unwrapped.episode:
+            self._build(obs)
+        if self._controller is None or self._follower is None:  # pragma: no cover - set by _build
+            raise RuntimeError("MpcPolicy was not built")
+        o = obs.astype(np.float64)
+        dq_des, _, _ = self._follower.update(o[0:2])
+        self.last_step = self._controller.step(o[0:2], o[4:8], o[12:16], o[8:12], dq_des)
+        return self.last_step.dx_eq.astype(np.float32)
+
+
+def register() -> None:
+    """Register ``limb_mpc/LegLift-v0`` with Gymnasium (done on import)."""
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=ENV_ID, entry_point="limb_mpc.gym:LegLiftEnv")
+
+
+register()

@@ -1,0 +1,116 @@
+//! `LiftEnv`: the step-by-step trial behind `limb_mpc.gym.LegLiftEnv`.
+
+use limb_sim::{LiftEnv, TrialConfig};
+use numpy::{PyArray1, PyArray3, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{from_dict, sim_err, to_py, vec_in};
+
+/// A trial one controller tick at a time (1/3 s of simulated time at 1 kHz
+/// per step). `LiftEnv(config=None)` takes a `TrialConfig` dict, builds the
+/// world and places the leg at the start pose (releasing the GIL).
+#[pyclass(name = "LiftEnv", module = "limb_mpc._core", unsendable)]
+pub struct PyLiftEnv {
+    inner: LiftEnv,
+}
+
+#[pymethods]
+impl PyLiftEnv {
+    #[new]
+    #[pyo3(signature = (config=None))]
+    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let cfg: TrialConfig = from_dict(py, config)?;
+        let inner = py.detach(|| LiftEnv::new(cfg)).map_err(|e| sim_err(py, e))?;
+        Ok(Self { inner })
+    }
+
+    /// The observation (16,): `q_rad` (2), `goal_rad` (2), `contact_m` (4),
+    /// `x_eq_m` (4), `force_n` (4).
+    fn observation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.observation().to_vec())
+    }
+
+    /// The safety terms of the current state (a dict of 2-lists).
+    fn safety<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner.safety())
+    }
+
+    /// Apply `action` (4,) (the change of both equilibrium positions, m,
+    /// clipped to the step limits) and advance one tick. Returns a dict:
+    /// `observation`, `reward`, `terms`, `safety`, `applied_action_m`,
+    /// `terminated`, `truncated`, `goal_reached`, `violation`.
+    fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+        let a = vec_in(py, "action", action, Some(4))?;
+        let r = self.inner.step([a[0], a[1], a[2], a[3]]).map_err(|e| sim_err(py, e))?;
+        let d = PyDict::new(py);
+        d.set_item("observation", PyArray1::from_vec(py, r.observation.to_vec()))?;
+        d.set_item("reward", r.reward)?;
+        d.set_item("terms", to_py(py, &r.terms)?)?;
+        d.set_item("safety", to_py(py, &r.safety)?)?;
+        d.set_item("applied_action_m", PyArray1::from_slice(py, &r.applied_action_m))?;
+        d.set_item("terminated", r.terminated)?;
+        d.set_item("truncated", r.truncated)?;
+        d.set_item("goal_reached", r.goal_reached)?;
+        d.set_item("violation", r.violation.map(|v| format!("{v:?}")))?;
+        Ok(d)
+    }
+
+    /// An RGB picture `(height, width, 3)` uint8 of platform, leg, effectors,
+    /// equilibrium positions (red) and, with `goal=True`, the goal pose (green).
+    #[pyo3(signature = (width=480, height=360, goal=true))]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        width: usize,
+        height: usize,
+        goal: bool,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let g = goal.then_some(self.inner.config().goal_rad);
+        let img =
+            limb_sim::render::render(self.inner.world(), width, height, g).map_err(|e| sim_err(py, e))?;
+        let flat = PyArray1::from_vec(py, img.rgb);
+        flat.reshape([img.height, img.width, 3])
+    }
+
+    /// The episode's `TrialConfig` as a dict.
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, self.inner.config())
+    }
+
+    /// Ticks since the reset.
+    #[getter]
+    fn ticks(&self) -> usize {
+        self.inner.ticks()
+    }
+
+    /// Ticks after which the episode is truncated (`timeout_s` x control rate).
+    #[getter]
+    fn max_ticks(&self) -> usize {
+        self.inner.max_ticks()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("LiftEnv(goal_rad={:?}, ticks={})", self.inner.config().goal_rad, self.inner.ticks())
+    }
+}
+
+/// The trials of a study (a study dict or TOML path, as in
+/// `examples/studies/`): a list of dicts with `study`, `id`, `goal_label`,
+/// `factor`, `stiffness` and `config` (a `TrialConfig` dict for `run_trial`).
+#[pyfunction]
+pub fn study_trials<'py>(py: Python<'py>, study: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let s = crate::sim::study_file(py, study)?;
+    to_py(py, &s.trials())
+}
+
+/// The full `TrialConfig` of a dict (None: the defaults), every default
+/// filled in, validated: ConfigError on unknown keys or bad values.
+#[pyfunction]
+#[pyo3(signature = (config=None))]
+pub fn trial_config<'py>(py: Python<'py>, config: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
+    let cfg: TrialConfig = from_dict(py, config)?;
+    cfg.validate().map_err(|e| sim_err(py, e))?;
+    to_py(py, &cfg)
+}

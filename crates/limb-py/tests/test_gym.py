@@ -1,0 +1,162 @@
+"""The Gymnasium environment and the MPC policy (limb_mpc.gym)."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+
+import limb_mpc  # noqa: E402
+import limb_mpc.gym as lg  # noqa: E402
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+GOAL_1 = [0.628, 0.385]
+
+
+def run_episode(env, policy, seed=None, options=None, max_steps=200):
+    obs, info = env.reset(seed=seed, options=options)
+    trace = [obs]
+    for _ in range(max_steps):
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        trace.append(obs)
+        if terminated or truncated:
+            break
+    return np.array(trace), reward, terminated, truncated, info
+
+
+def test_check_env_passes():
+    env = gymnasium.make(lg.ENV_ID, render_mode="rgb_array")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # every warning of the checker is a failure
+        check_env(env.unwrapped)
+    env.close()
+
+
+def test_spaces_and_registration():
+    env = gymnasium.make(lg.ENV_ID)
+    assert env.action_space.dtype == np.float32 and env.action_space.shape == (4,)
+    assert np.allclose(env.action_space.high, 0.01)  # the step limit (Section IV-A)
+    assert env.observation_space.dtype == np.float32 and env.observation_space.shape == (16,)
+    obs, info = env.reset(options={"goal": GOAL_1})
+    assert env.observation_space.contains(obs)
+    assert np.allclose(obs[2:4], GOAL_1)
+    # The leg was placed at the start pose [0.2, -0.1] within the follower's threshold.
+    assert np.all(np.abs(obs[0:2] - [0.2, -0.1]) < 0.05)
+    assert set(info["safety"]) >= {"friction_margin_n", "normal_margin_n", "slip_m"}
+
+
+def test_same_seed_same_episode_and_seeds_differ():
+    env = lg.LegLiftEnv(randomize=True)
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-0.01, 0.01, size=(6, 4)).astype(np.float32)
+
+    def episode(seed):
+        obs, info = env.reset(seed=seed)
+        out = [obs]
+        for a in actions:
+            obs, r, term, trunc, _ = env.step(a)
+            out.append(np.append(obs, r))
+            if term or trunc:
+                break
+        return info["config"], out
+
+    c1, e1 = episode(7)
+    c2, e2 = episode(7)
+    c3, _ = episode(8)
+    assert c1 == c2
+    assert len(e1) == len(e2) and all(np.array_equal(a, b) for a, b in zip(e1, e2))
+    assert c1["goal_rad"] != c3["goal_rad"]
+    # Randomised goals stay in the goal study's range, the knee not hyperextended.
+    for seed in range(5):
+        _, info = env.reset(seed=seed)
+        qt, qs = info["config"]["goal_rad"]
+        assert lg.GOAL_RANGE["thigh_rad"][0] <= qt <= lg.GOAL_RANGE["thigh_rad"][1]
+        assert qs - qt <= -0.01
+        assert 0.85 <= info["config"]["model_mass_factor"] <= 1.15
+
+
+def test_mpc_policy_reaches_goal_1():
+    env = gymnasium.make(lg.ENV_ID)
+    policy = lg.MpcPolicy(env)
+    trace, _, terminated, truncated, info = run_episode(env, policy, options={"goal": GOAL_1})
+    assert terminated and not truncated
+    assert info["goal_reached"] and info["violation"] is None
+    assert np.all(np.abs(trace[-1][0:2] - GOAL_1) <= 0.01)
+    # The paper's budget (Section IV-E): 1.5 x the time at 0.01 rad per tick.
+    budget_ticks = 1.5 * max(abs(GOAL_1[0] - 0.2), abs(GOAL_1[1] + 0.1)) / 0.01
+    assert len(trace) - 1 < budget_ticks
+    # Every commanded step within the step limits.
+    assert np.all(np.abs(info["applied_action_m"]) <= 0.01 + 1e-12)
+    assert min(info["safety"]["normal_margin_n"]) > 0.0
+
+
+def test_policy_with_model_error_and_stiffness_options():
+    env = lg.LegLiftEnv()
+    policy = lg.MpcPolicy(env)
+    opts = {"goal": [0.471, -0.443], "stiffness": "high", "model_mass_factor": 1.15}
+    _, _, terminated, _, info = run_episode(env, policy, options=opts)
+    assert env.trial_config["stiffness_n_per_m"] == 2000.0
+    assert env.trial_config["model_mass_factor"] == 1.15
+    assert terminated and info["goal_reached"], info
+
+
+def test_actions_are_clipped_and_bad_actions_rejected():
+    env = lg.LegLiftEnv()
+    env.reset()
+    _, _, _, _, info = env.step(np.array([1.0, -1.0, 0.005, 0.0], dtype=np.float32))
+    assert np.allclose(info["applied_action_m"], [0.01, -0.01, 0.005, 0.0], atol=1e-9)
+    with pytest.raises(limb_mpc.ConfigError, match="NaN"):
+        env.step(np.array([np.nan, 0, 0, 0]))
+    with pytest.raises(limb_mpc.ConfigError):
+        env.step(np.zeros(3))
+
+
+def test_bad_options_and_config_are_errors():
+    env = lg.LegLiftEnv()
+    with pytest.raises(ValueError, match="unknown reset options"):
+        env.reset(options={"goall": GOAL_1})
+    with pytest.raises(ValueError, match="stiffness"):
+        env.reset(options={"stiffness": "soft"})
+    with pytest.raises(ValueError):
+        env.reset(options={"stiffness": -5.0})
+    with pytest.raises(limb_mpc.ConfigError):
+        lg.LegLiftEnv(config={"no_such_key": 1})
+    with pytest.raises(ValueError):
+        lg.LegLiftEnv(render_mode="human")
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        lg.LegLiftEnv().step(np.zeros(4))
+
+
+def test_safety_violation_terminates():
+    # Lower both effectors at the step limit: the leg sinks onto its knee
+    # limit or loses contact, and the episode ends with the monitor named.
+    env = lg.LegLiftEnv()
+    env.reset()
+    for _ in range(50):
+        _, _, terminated, truncated, info = env.step(np.array([0, -0.01, 0, -0.01], dtype=np.float32))
+        if terminated or truncated:
+            break
+    assert terminated and not info["goal_reached"]
+    assert info["violation"].startswith(("ContactLost", "JointAtLimit"))
+    with pytest.raises(limb_mpc.SimulationError, match="reset"):
+        env.step(np.zeros(4, dtype=np.float32))
+
+
+def test_render_rgb_array():
+    env = lg.LegLiftEnv(render_mode="rgb_array", width=320, height=240)
+    env.reset(options={"goal": GOAL_1})
+    img = env.render()
+    assert img.shape == (240, 320, 3) and img.dtype == np.uint8
+    colours = {tuple(c) for c in img.reshape(-1, 3)}
+    # Leg, effectors, equilibrium markers, goal line, platform and background all drawn.
+    for c in [(222, 170, 135), (40, 90, 200), (220, 40, 40), (30, 160, 60), (150, 150, 150), (250, 250, 250)]:
+        assert c in colours, c
+    # The picture follows the state: lifting the leg changes it.
+    policy = lg.MpcPolicy(env)
+    obs = env.unwrapped._core.observation().astype(np.float32)
+    for _ in range(10):
+        obs, *_ = env.step(policy(obs))
+    assert not np.array_equal(img, env.render())
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert lg.LegLiftEnv().render() is None  # no render mode: a warning, no image

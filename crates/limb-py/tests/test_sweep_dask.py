@@ -1,0 +1,49 @@
+"""Sweeps on a local Dask cluster (distributed.LocalCluster)."""
+
+import pathlib
+
+import pytest
+
+distributed = pytest.importorskip("distributed")
+
+import limb_mpc  # noqa: E402
+
+ROBUSTNESS = pathlib.Path(__file__).resolve().parents[3] / "examples" / "studies" / "robustness.toml"
+
+
+@pytest.fixture(scope="module")
+def client():
+    # Two worker processes with one thread each: the 2-core machine of CI.
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster, distributed.Client(cluster) as c:
+        yield c
+
+
+def test_dask_sweep_matches_serial_and_records_bad_config(client):
+    configs = [
+        {"goal_rad": [0.628, 0.385]},
+        {"goal_rad": [0.471, -0.443], "stiffness_n_per_m": 2000.0, "damping_ns_per_m": 849.0},
+        {"goal_rad": [0.628, 0.385], "no_such_key": 1.0},  # a bad config
+        {"goal_rad": [0.5, 0.2], "model_length_factor": 0.85},
+    ]
+    seen = []
+    records = limb_mpc.sweep(configs, executor=client.get_executor(), on_result=lambda i, r: seen.append(i))
+    assert sorted(seen) == [0, 1, 2, 3]  # streamed back, one call per trial
+    assert records[2]["summary"] is None and "no_such_key" in records[2]["error"]
+    for i in (0, 1, 3):
+        assert records[i]["error"] is None
+        serial = limb_mpc.run_trial(configs[i]).summary  # the same trial in this process
+        assert records[i]["summary"] == serial
+
+
+def test_robustness_study_on_dask_matches_rust_evaluate(client, tmp_path):
+    # The 18 trials of Table I, by the Rust evaluation (its rayon pool) ...
+    rust = {r["id"]: r for r in limb_mpc.evaluate(str(ROBUSTNESS), str(tmp_path), threads=2)}
+    trials = limb_mpc.study_trials(str(ROBUSTNESS))
+    assert len(trials) == len(rust) == 18
+    # ... and on the Dask cluster through sweep(): the same summary, trial for trial.
+    records = limb_mpc.sweep([t["config"] for t in trials], executor=client.get_executor())
+    for t, r in zip(trials, records):
+        assert r["error"] is None, (t["id"], r["error"])
+        assert r["summary"] == rust[t["id"]]["summary"]["Ok"], t["id"]

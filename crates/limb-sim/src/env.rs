@@ -1,0 +1,254 @@
+//! [`LiftEnv`]: a trial as a step-by-step environment for learning and
+//! for comparing controllers (the core of the Python `LegLiftEnv`).
+//!
+//! [`LiftEnv::reset`] builds the world of a [`TrialConfig`] and places the
+//! leg at the start pose exactly as [`run_trial`](crate::run_trial) does
+//! (step (a) of Section IV-D). Each [`LiftEnv::step`] is then one controller
+//! tick: the action (the change of both equilibrium positions, clipped to the
+//! step limits of Eq. 11) is applied and the world advances 1 / control rate
+//! of simulated time at its 1 kHz physics rate.
+//!
+//! The reward is the negative of the paper's cost (Eq. 7-9) evaluated on
+//! the measured state, with the tracking term measured to the goal (the
+//! environment has no waypoints of its own) and every term divided by
+//! `alpha` so that the reward is of order one:
+//! `r = -(|q_goal - q|^2 + sum_i beta_i |f_i|^2 / alpha + gamma sum_{i<j} (fn_i - fn_j)^2 / alpha)`.
+
+use nalgebra::Vector2;
+use serde::Serialize;
+
+use crate::error::{SimError, config_err};
+use crate::trial::{
+    GOAL_THRESHOLD_RAD, Placed, TrialConfig, TrialStatus, along_link, components, monitor, place_at_start,
+};
+use crate::world::{Sensed, SimWorld};
+
+/// What the environment observes, in SI units.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Observation {
+    /// Absolute thigh and shank angles, rad.
+    pub q_rad: [f64; 2],
+    /// The goal, rad.
+    pub goal_rad: [f64; 2],
+    /// Contact positions (the centres of the effectors' contact faces),
+    /// `[x0, y0, x1, y1]`, m.
+    pub contact_m: [f64; 4],
+    /// Equilibrium positions of the effectors, `[x0, y0, x1, y1]`, m.
+    pub x_eq_m: [f64; 4],
+    /// Contact forces of the effectors on the leg, `[fx0, fy0, fx1, fy1]`, N.
+    pub force_n: [f64; 4],
+}
+
+impl Observation {
+    /// Number of entries of [`Observation::to_vec`].
+    pub const LEN: usize = 16;
+
+    /// Flattened: `q_rad, goal_rad, contact_m, x_eq_m, force_n`.
+    pub fn to_vec(&self) -> Vec<f64> {
+        let mut v = Vec::with_capacity(Self::LEN);
+        v.extend_from_slice(&self.q_rad);
+        v.extend_from_slice(&self.goal_rad);
+        v.extend_from_slice(&self.contact_m);
+        v.extend_from_slice(&self.x_eq_m);
+        v.extend_from_slice(&self.force_n);
+        v
+    }
+}
+
+/// The reward's terms (all >= 0; the reward is minus their sum).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RewardTerms {
+    /// `|q_goal - q|^2`, rad^2 (Eq. 7 against the goal).
+    pub tracking: f64,
+    /// `sum_i beta_i |f_i|^2 / alpha` (Eq. 8).
+    pub force: f64,
+    /// `gamma sum_{i<j} (fn_i - fn_j)^2 / alpha` (Eq. 9).
+    pub balance: f64,
+}
+
+/// Safety terms of the measured state, so that a user can shape their own reward.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Safety {
+    /// Friction-cone margin `mu fn_i - |ft_i|` per contact, N (>= 0 inside the cone, Eq. 12).
+    pub friction_margin_n: [f64; 2],
+    /// Normal-force margin `min(fn_i - f_break, f_discomfort - fn_i)` per contact, N (Eq. 13).
+    pub normal_margin_n: [f64; 2],
+    /// Normal forces, N (compressive positive).
+    pub normal_force_n: [f64; 2],
+    /// Tangential forces along the link, N (distal positive).
+    pub tangential_force_n: [f64; 2],
+    /// Slip of each contact along its link since the reset, m.
+    pub slip_m: [f64; 2],
+}
+
+/// The outcome of one [`LiftEnv::step`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EnvStep {
+    /// The observation after the step.
+    pub observation: Observation,
+    /// Minus the sum of `terms`.
+    pub reward: f64,
+    /// The reward's terms.
+    pub terms: RewardTerms,
+    /// Safety terms after the step.
+    pub safety: Safety,
+    /// The action actually applied (after clipping), m.
+    pub applied_action_m: [f64; 4],
+    /// The episode ended: the goal was reached or a safety monitor of the
+    /// trial tripped (see `status`).
+    pub terminated: bool,
+    /// The episode ran out of time (`timeout_s` of the config).
+    pub truncated: bool,
+    /// Every joint is within the success threshold (0.01 rad) of the goal.
+    pub goal_reached: bool,
+    /// The safety monitor that ended the episode, if any (as in a trial:
+    /// contact lost, force above discomfort, joint at its limit).
+    pub violation: Option<TrialStatus>,
+}
+
+/// A trial, one controller tick at a time.
+#[derive(Debug)]
+pub struct LiftEnv {
+    cfg: TrialConfig,
+    world: SimWorld,
+    steps_per_tick: usize,
+    ticks: usize,
+    max_ticks: usize,
+    slip0: [f64; 2],
+    done: bool,
+}
+
+impl LiftEnv {
+    /// Build the world of `cfg` and place the leg at its start pose.
+    pub fn new(cfg: TrialConfig) -> Result<Self, SimError> {
+        let Placed { world, steps_per_tick, .. } = place_at_start(&cfg)?;
+        let s = world.sense();
+        let thigh = cfg.world.ragdoll.thigh_length_m;
+        let slip0 = [along_link(&s, 0, thigh), along_link(&s, 1, thigh)];
+        let max_ticks = (cfg.timeout_s * cfg.control_rate_hz).ceil() as usize;
+        Ok(Self { cfg, world, steps_per_tick, ticks: 0, max_ticks, slip0, done: false })
+    }
+
+    /// The configuration of this episode.
+    pub fn config(&self) -> &TrialConfig {
+        &self.cfg
+    }
+
+    /// The world (for drawing and inspection).
+    pub fn world(&self) -> &SimWorld {
+        &self.world
+    }
+
+    /// Ticks taken since the reset.
+    pub fn ticks(&self) -> usize {
+        self.ticks
+    }
+
+    /// Ticks after which an episode is truncated.
+    pub fn max_ticks(&self) -> usize {
+        self.max_ticks
+    }
+
+    /// The current observation.
+    pub fn observation(&self) -> Observation {
+        observe(&self.world.sense(), self.cfg.goal_rad)
+    }
+
+    /// The current safety terms.
+    pub fn safety(&self) -> Safety {
+        let s = self.world.sense();
+        self.safety_of(&s)
+    }
+
+    /// Clip an action to the step limits (Eq. 11): first to the box
+    /// `[-step_limit, step_limit]^4`, then, for step directions other than the
+    /// axes, each effector's step is scaled down until every
+    /// `|s_j . dx_i| <= step_limit`. NaN or infinite actions are errors.
+    pub fn clip_action(&self, action: [f64; 4]) -> Result<[f64; 4], SimError> {
+        if action.iter().any(|a| !a.is_finite()) {
+            return Err(config_err("action", format!("must be finite, got {action:?}")));
+        }
+        let lim = self.cfg.mpc.step_limit_m;
+        let mut a = action.map(|x| x.clamp(-lim, lim));
+        for i in 0..2 {
+            let d = Vector2::new(a[2 * i], a[2 * i + 1]);
+            let worst = self
+                .cfg
+                .mpc
+                .step_directions
+                .iter()
+                .map(|s| (s[0] * d.x + s[1] * d.y).abs() / lim)
+                .fold(0.0f64, f64::max);
+            if worst > 1.0 {
+                a[2 * i] /= worst;
+                a[2 * i + 1] /= worst;
+            }
+        }
+        Ok(a)
+    }
+
+    /// Apply `action` (the change of `[x0, y0, x1, y1]` of the equilibrium
+    /// positions, m; clipped by [`LiftEnv::clip_action`]) and advance one
+    /// controller tick. Stepping a finished episode is an error.
+    pub fn step(&mut self, action: [f64; 4]) -> Result<EnvStep, SimError> {
+        if self.done {
+            return Err(SimError::Simulation("the episode has ended; reset the environment".into()));
+        }
+        let a = self.clip_action(action)?;
+        let x = self.world.equilibrium();
+        self.world.set_equilibrium([x[0] + Vector2::new(a[0], a[1]), x[1] + Vector2::new(a[2], a[3])])?;
+        self.world.step_n(self.steps_per_tick)?;
+        self.ticks += 1;
+        let s = self.world.sense();
+        let safety = self.safety_of(&s);
+        let p = &self.cfg.mpc;
+        let goal = self.cfg.goal_rad;
+        let tracking = (goal[0] - s.q[0]).powi(2) + (goal[1] - s.q[1]).powi(2);
+        let force = (0..2).map(|i| p.beta[i] * s.force_n[i].norm_squared()).sum::<f64>() / p.alpha;
+        let [n0, n1] = safety.normal_force_n;
+        let balance = p.gamma * (n0 - n1).powi(2) / p.alpha;
+        let terms = RewardTerms { tracking, force, balance };
+        let goal_reached = (0..2).all(|j| (goal[j] - s.q[j]).abs() <= GOAL_THRESHOLD_RAD);
+        let violation = monitor(&self.cfg, &s, safety.normal_force_n);
+        let terminated = goal_reached || violation.is_some();
+        let truncated = !terminated && self.ticks >= self.max_ticks;
+        self.done = terminated || truncated;
+        Ok(EnvStep {
+            observation: observe(&s, goal),
+            reward: -(tracking + force + balance),
+            terms,
+            safety,
+            applied_action_m: a,
+            terminated,
+            truncated,
+            goal_reached,
+            violation,
+        })
+    }
+
+    fn safety_of(&self, s: &Sensed) -> Safety {
+        let p = &self.cfg.mpc;
+        let (n0, t0) = components(s, 0);
+        let (n1, t1) = components(s, 1);
+        let thigh = self.cfg.world.ragdoll.thigh_length_m;
+        let margin = |n: f64| (n - p.f_break_n).min(p.f_discomfort_n - n);
+        Safety {
+            friction_margin_n: [p.mu * n0 - t0.abs(), p.mu * n1 - t1.abs()],
+            normal_margin_n: [margin(n0), margin(n1)],
+            normal_force_n: [n0, n1],
+            tangential_force_n: [t0, t1],
+            slip_m: [along_link(s, 0, thigh) - self.slip0[0], along_link(s, 1, thigh) - self.slip0[1]],
+        }
+    }
+}
+
+fn observe(s: &Sensed, goal_rad: [f64; 2]) -> Observation {
+    let flat = |p: &[Vector2<f64>; 2]| [p[0].x, p[0].y, p[1].x, p[1].y];
+    Observation {
+        q_rad: s.q,
+        goal_rad,
+        contact_m: flat(&s.contact_m),
+        x_eq_m: flat(&s.x_eq),
+        force_n: flat(&s.force_n),
+    }
+}

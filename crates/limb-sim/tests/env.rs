@@ -1,0 +1,98 @@
+//! The step-by-step environment (`LiftEnv`) and the renderer.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_sim::render::render;
+use limb_sim::trial::GOAL_1;
+use limb_sim::{LiftEnv, Observation, SimError, TrialConfig};
+
+#[test]
+fn reset_places_the_leg_and_observes_the_goal() {
+    let env = LiftEnv::new(TrialConfig::to_goal(GOAL_1)).unwrap();
+    let o = env.observation();
+    assert_eq!(o.to_vec().len(), Observation::LEN);
+    assert_eq!(o.goal_rad, GOAL_1);
+    // Within the follower's waypoint threshold of the start pose [0.2, -0.1].
+    assert!((o.q_rad[0] - 0.2).abs() < 0.05 && (o.q_rad[1] + 0.1).abs() < 0.05, "{:?}", o.q_rad);
+    // Both effectors press on the leg, inside the force bounds. The
+    // placing controller holds the tangential forces on the edge of its
+    // friction cone (mu = 0.15, the constraint is active at rest), so the
+    // measured margins are near zero: within 0.1 N (0.2% of the ~60 N
+    // normal forces).
+    let s = env.safety();
+    assert!(s.normal_margin_n.iter().all(|&m| m > 0.0), "{s:?}");
+    assert!(s.friction_margin_n.iter().all(|&m| m > -0.1), "{s:?}");
+    assert_eq!(env.ticks(), 0);
+    assert_eq!(env.max_ticks(), (env.config().timeout_s * 3.0).ceil() as usize);
+}
+
+#[test]
+fn actions_are_clipped_to_the_step_limits() {
+    let mut env = LiftEnv::new(TrialConfig::default()).unwrap();
+    assert_eq!(env.clip_action([0.5, -0.5, 0.004, -0.02]).unwrap(), [0.01, -0.01, 0.004, -0.01]);
+    assert!(matches!(env.clip_action([f64::NAN, 0.0, 0.0, 0.0]), Err(SimError::Config { .. })));
+    let x0 = env.observation().x_eq_m;
+    let r = env.step([1.0, 1.0, 0.0, 0.0]).unwrap();
+    assert_eq!(r.applied_action_m, [0.01, 0.01, 0.0, 0.0]);
+    for ((x1, x0), a) in r.observation.x_eq_m.iter().zip(x0).zip(r.applied_action_m) {
+        assert!((x1 - x0 - a).abs() < 1e-12);
+    }
+    // Oblique step directions: the effector's step is scaled until every
+    // projection is within the limit.
+    let mut cfg = TrialConfig::default();
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    cfg.mpc.step_directions = vec![[1.0, 0.0], [0.0, 1.0], [h, h]];
+    let env = LiftEnv::new(cfg).unwrap();
+    let a = env.clip_action([0.01, 0.01, 0.0, 0.0]).unwrap();
+    assert!((h * a[0] + h * a[1] - 0.01).abs() < 1e-12 && (a[0] - a[1]).abs() < 1e-15, "{a:?}");
+}
+
+#[test]
+fn same_actions_same_episode_and_reward_is_minus_the_cost() {
+    let run = || {
+        let mut env = LiftEnv::new(TrialConfig::to_goal(GOAL_1)).unwrap();
+        (0..5).map(|k| env.step([0.002 * k as f64, 0.01, -0.003, 0.01]).unwrap()).collect::<Vec<_>>()
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a, b);
+    for s in &a {
+        let t = s.terms;
+        assert!(t.tracking >= 0.0 && t.force >= 0.0 && t.balance >= 0.0);
+        assert_eq!(s.reward, -(t.tracking + t.force + t.balance));
+        let q = s.observation.q_rad;
+        assert!((t.tracking - ((GOAL_1[0] - q[0]).powi(2) + (GOAL_1[1] - q[1]).powi(2))).abs() < 1e-15);
+    }
+    // Lifting both effectors moves the leg towards Goal 1.
+    assert!(a[4].terms.tracking < a[0].terms.tracking);
+}
+
+#[test]
+fn episode_ends_on_a_safety_monitor_and_then_refuses_steps() {
+    let mut env = LiftEnv::new(TrialConfig::default()).unwrap();
+    let mut last = None;
+    for _ in 0..100 {
+        let r = env.step([0.0, -0.01, 0.0, -0.01]).unwrap();
+        let done = r.terminated || r.truncated;
+        last = Some(r);
+        if done {
+            break;
+        }
+    }
+    let r = last.unwrap();
+    assert!(r.terminated && !r.goal_reached && r.violation.is_some(), "{r:?}");
+    assert!(matches!(env.step([0.0; 4]), Err(SimError::Simulation(_))));
+}
+
+#[test]
+fn render_draws_the_world_and_rejects_bad_sizes() {
+    let env = LiftEnv::new(TrialConfig::default()).unwrap();
+    let img = render(env.world(), 200, 150, Some(GOAL_1)).unwrap();
+    assert_eq!((img.width, img.height, img.rgb.len()), (200, 150, 200 * 150 * 3));
+    let count = |c: [u8; 3]| img.rgb.chunks(3).filter(|p| *p == c).count();
+    // Leg, effectors, equilibrium markers and the goal line each cover some pixels.
+    for c in [[222, 170, 135], [40, 90, 200], [220, 40, 40], [30, 160, 60]] {
+        assert!(count(c) > 5, "colour {c:?}: {} pixels", count(c));
+    }
+    assert!(render(env.world(), 8, 150, None).is_err());
+    assert!(render(env.world(), 200, 100_000, None).is_err());
+}
