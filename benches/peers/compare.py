@@ -36,9 +36,9 @@ def load():
     ]
 
 
-def ours(qps):
+def ours(qps, method="warm_active_set"):
     n, m = qps[0][0].shape[0], qps[0][2].shape[0]
-    solver = limb_mpc.QpSolver(n, m)
+    solver = limb_mpc.QpSolver(n, m, method=method)
     out = []
     for p, c, g, h, _ in qps:
         t = time.perf_counter()
@@ -97,7 +97,8 @@ def main():
     warnings.filterwarnings("ignore", module="qpsolvers")
     qps = load()
     peers = [
-        ("limb_mpc.QpSolver (ours, Clarabel updated in place)", ours),
+        ("limb_mpc.QpSolver (ours: warm-started active set, Clarabel behind it; the controller's default)", ours),
+        ("limb_mpc.QpSolver (ours, Clarabel alone, updated in place)", lambda q: ours(q, "clarabel")),
         ("cvxpy, new problem per tick, default solver", cvxpy_paper_style),
         ("clarabel (Python), new solver per tick", clarabel_python),
         ("qpsolvers + OSQP (eps 1e-9)", qpsolvers_with("osqp", eps_abs=1e-9, eps_rel=1e-9, max_iter=100000)),

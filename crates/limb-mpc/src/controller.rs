@@ -3,8 +3,9 @@
 use limb_model::{ContactSet, LimbModel, Stiffness};
 use serde::{Deserialize, Serialize};
 
+use crate::active_set;
 use crate::error::{MpcError, check_vec};
-use crate::params::MpcParams;
+use crate::params::{MpcParams, QpMethod};
 use crate::qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData, QpInputs};
 use crate::solver::{FixedPatternQp, SolveOutcome};
 use crate::{Matrix, Vector};
@@ -67,14 +68,30 @@ pub struct StepResult {
     pub predicted_f: Vector,
     /// How the command was obtained.
     pub status: StepStatus,
-    /// Clarabel's status on the last problem solved (`"Solved"`, ...).
+    /// Which solver produced the command.
+    pub solver: QpSolverUsed,
+    /// Status of the last problem solved: Clarabel's (`"Solved"`, ...) or
+    /// `"Solved"` for a certified active-set solution.
     pub solver_status: String,
-    /// Interior-point iterations over all problems solved this step.
+    /// Iterations this step: Clarabel's interior-point iterations over all
+    /// problems it solved, plus the active-set corrections.
     pub iterations: u32,
     /// Constraints of Fig. 2 active (or violated) at the command.
     pub active: Vec<ConstraintRow>,
     /// The cost terms of Eq. 7-9 at the command.
     pub cost: CostTerms,
+}
+
+/// The solver that produced a step's command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QpSolverUsed {
+    /// The warm-started active-set solve, certified by the KKT conditions.
+    ActiveSet,
+    /// Clarabel, on the QP of Fig. 2 or on its relaxation.
+    Clarabel,
+    /// Nothing: the command is a zero step.
+    None,
 }
 
 impl StepResult {
@@ -102,7 +119,14 @@ pub struct Controller {
     soft_rows: Vec<usize>,
     last_qp: Option<QpData>,
     last_z: Option<Vector>,
+    /// The active set of the last solved hard QP: the warm start.
+    warm: Vec<usize>,
 }
+
+/// Corrections of the warm-start active set before falling back to
+/// Clarabel. The recorded trials needed at most 3 (docs/controller.md); a
+/// QP with 4 variables has at most 4 independent active rows.
+pub const ACTIVE_SET_MAX_CORRECTIONS: u32 = 30;
 
 /// Default interior-point iteration limit per solve (Clarabel's default is
 /// 200; these QPs take 8-15).
@@ -164,6 +188,7 @@ impl Controller {
             soft_rows,
             last_qp: None,
             last_z: None,
+            warm: Vec::new(),
         })
     }
 
@@ -302,10 +327,19 @@ impl Controller {
         let s = if self.params.scale_cost { self.params.step_limit_m } else { 1.0 };
         let c_v = &qp.c / s;
         let g_v = &qp.g * s;
-        let hard = self.hard.solve(&qp.p, c_v.as_slice(), &g_v, qp.h.as_slice());
+        self.last_z = None;
+        let certified = match self.params.qp_method {
+            QpMethod::WarmActiveSet => {
+                active_set::solve(&qp.p, &c_v, &g_v, &qp.h, &self.warm, ACTIVE_SET_MAX_CORRECTIONS)
+            }
+            QpMethod::Clarabel => None,
+        };
+        let hard = match certified {
+            Some(_) => None,
+            None => self.hard.solve(&qp.p, c_v.as_slice(), &g_v, qp.h.as_slice()),
+        };
         iterations += hard.as_ref().map_or(0, |o| o.iterations);
         let hard_status = status_name(hard.as_ref());
-        self.last_z = None;
         // Clarabel's AlmostSolved (reduced accuracy) is accepted when the
         // solution, checked here, violates no constraint by more than 1e-6.
         let hard_ok = |o: &SolveOutcome| {
@@ -314,8 +348,20 @@ impl Controller {
                     || (o.status == SolverStatus::AlmostSolved
                         && qp.max_violation(&(Vector::from_column_slice(&o.x) * s)) <= 1e-6))
         };
-        let (u, status, solver_status) = match hard {
-            Some(o) if hard_ok(&o) => {
+        let mut solver = QpSolverUsed::Clarabel;
+        let (u, status, solver_status) = match (certified, hard) {
+            (Some(sol), _) => {
+                iterations += sol.corrections;
+                solver = QpSolverUsed::ActiveSet;
+                self.last_z = Some(sol.z * (s * s));
+                self.warm = sol.active;
+                (sol.x * s, StepStatus::Solved, "Solved".to_string())
+            }
+            (None, Some(o)) if hard_ok(&o) => {
+                // The rows Clarabel found binding (positive multiplier) are
+                // the next step's warm start.
+                let zmax = o.z.iter().fold(0.0f64, |a, &b| a.max(b));
+                self.warm = (0..o.z.len()).filter(|&k| o.z[k] > 1e-6 * (1.0 + zmax)).collect();
                 // Multipliers of G u <= h: z_u = s^2 z_v.
                 self.last_z = Some(Vector::from_vec(o.z) * (s * s));
                 (Vector::from_vec(o.x) * s, StepStatus::Solved, hard_status)
@@ -328,6 +374,7 @@ impl Controller {
                 hard_status,
             ),
             _ => {
+                self.warm.clear();
                 let relaxed = self.solve_relaxed(&qp, &c_v, &g_v, s);
                 iterations += relaxed.as_ref().map_or(0, |o| o.iterations);
                 let relaxed_status = status_name(relaxed.as_ref());
@@ -370,6 +417,7 @@ impl Controller {
             predicted_f: qp.predicted_f(&u),
             cost: qp.cost_terms(&u),
             dx_eq: u,
+            solver: if matches!(status, StepStatus::ZeroStep { .. }) { QpSolverUsed::None } else { solver },
             status,
             solver_status,
             iterations,

@@ -8,6 +8,8 @@
 //! Contents:
 //! - [`params`]: [`MpcParams`], [`JointLimit`], the paper's defaults.
 //! - [`qp`]: assembly of the QP data ([`QpData`]) from the linear model.
+//! - [`active_set`]: the warm-started, KKT-certified active-set solve
+//!   tried before Clarabel ([`QpMethod::WarmActiveSet`]).
 //! - [`solver`]: the Clarabel problem with a fixed sparsity pattern, updated
 //!   each step.
 //! - [`controller`]: [`Controller::step`], its [`StepResult`] and the safe
@@ -17,6 +19,7 @@
 //! - [`trajectory`]: waypoints, the [`WaypointFollower`] and chained [`Task`]s.
 //! - [`error`]: the crate's error type, [`MpcError`].
 
+pub mod active_set;
 pub mod controller;
 pub mod error;
 pub mod params;
@@ -25,9 +28,9 @@ pub mod quasistatic;
 pub mod solver;
 pub mod trajectory;
 
-pub use controller::{Controller, MpcState, StepResult, StepStatus};
+pub use controller::{Controller, MpcState, QpSolverUsed, StepResult, StepStatus};
 pub use error::MpcError;
-pub use params::{JointLimit, MpcParams};
+pub use params::{JointLimit, MpcParams, QpMethod};
 pub use qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData};
 pub use trajectory::{
     FollowerOutput, FollowerParams, Task, TaskCommand, TaskPhase, Trajectory, WaypointFollower,

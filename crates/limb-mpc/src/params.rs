@@ -99,8 +99,34 @@ pub struct MpcParams {
     /// `q' = q + dq/dx_eq p`, `f' = f + df/dx_eq p`.
     pub predict_settling: bool,
     /// Re-estimate each contact's distance along its link from the measured
-    /// contact positions before linearising (the effectors slip a little).
+    /// contact positions before linearising (not in the paper, off by
+    /// default). The projection is onto the *model's* links, so a modelled
+    /// length error moves the estimate: with the model 15% too long, the
+    /// shank contact's distance from the model's knee comes out ~7 cm short
+    /// of the true 0.198 m, and the Goal-1 trial stalls 0.03 rad short of the
+    /// goal with both friction constraints active; with the nominal
+    /// distances it succeeds. The effectors slip less than 0.5 cm in the
+    /// trials, so there is little to re-estimate (docs/controller.md).
     pub estimate_contacts: bool,
+    /// How the QP of Fig. 2 is solved (see [`QpMethod`]).
+    pub qp_method: QpMethod,
+}
+
+/// How the controller solves the QP of Fig. 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QpMethod {
+    /// Clarabel (interior point) for every QP.
+    Clarabel,
+    /// First the previous step's active set, corrected at most
+    /// [`crate::active_set`]'s few times and accepted only when the result
+    /// satisfies the KKT conditions (so it is the QP's unique minimiser, to
+    /// a tolerance stricter than Clarabel's); Clarabel whenever it does not.
+    /// The relaxed problem of a failed step is always solved by Clarabel.
+    /// On the recorded Goal 1 and 2 trials the guess was right at 108 of 144
+    /// ticks and needed 1-3 corrections at the others; the step costs ~4x
+    /// less than with Clarabel (docs/benchmarks.md).
+    WarmActiveSet,
 }
 
 impl Default for MpcParams {
@@ -121,7 +147,8 @@ impl Default for MpcParams {
             relaxation_penalty: 1e9,
             rotate_contact_frames: false,
             predict_settling: false,
-            estimate_contacts: true,
+            estimate_contacts: false,
+            qp_method: QpMethod::WarmActiveSet,
         }
     }
 }

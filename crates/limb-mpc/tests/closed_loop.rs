@@ -9,10 +9,14 @@
 //! rad and with them the contact frames.
 //!
 //! Known failures, not tested here (see docs/controller.md): Goal 1 with
-//! modelled length +15% and with K = 500 N/m, where the plant's equilibrium
-//! branch ends in a fold (the leg is no longer statically stable on its
-//! supports: the exact m x m matrix of Eq. 16 loses positive definiteness;
-//! the paper's Goal 1 also failed with low stiffness).
+//! K = 500 N/m, where the plant's equilibrium branch ends in a fold (the
+//! leg is no longer statically stable on its supports: the exact m x m
+//! matrix of Eq. 16 loses positive definiteness; the paper's Goal 1 also
+//! failed with low stiffness); Goal 1 with modelled length +15%, which since
+//! contacts are no longer re-estimated on the model's links
+//! (`estimate_contacts` off) gets further but lets the shank contact's
+//! actual tangential force reach 0.175 of the normal force at t = 8.3 s,
+//! beyond the 1.1 mu = 0.165 this test allows.
 //!
 //! The waypoint follower's integral action on the goal (not in the paper)
 //! is on (its default): without it Goal 2 stalls 0.012 rad short of the goal.

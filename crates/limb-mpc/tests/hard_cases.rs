@@ -6,7 +6,8 @@
 use limb_model::{LimbModel, Stiffness, Vector};
 use limb_mpc::quasistatic::{QuasistaticPlant, run_closed_loop};
 use limb_mpc::{
-    ConstraintFamily, Controller, FollowerParams, MpcError, MpcParams, MpcState, StepResult, StepStatus, Task,
+    ConstraintFamily, Controller, FollowerParams, MpcError, MpcParams, MpcState, QpMethod, QpSolverUsed,
+    StepResult, StepStatus, Task,
 };
 
 fn setup() -> (Controller, MpcState) {
@@ -123,12 +124,27 @@ fn forced_solver_failure_gives_a_zero_step() {
     let model = LimbModel::leg();
     let k = Stiffness::isotropic(2, 1000.0).unwrap();
     // One interior-point iteration cannot converge: both problems fail.
-    let mut ctl = Controller::with_max_iter(model, k, MpcParams::default(), 1).unwrap();
+    let params = MpcParams { qp_method: QpMethod::Clarabel, ..MpcParams::default() };
+    let mut ctl = Controller::with_max_iter(model.clone(), k.clone(), params, 1).unwrap();
     let r = ctl.step(&state, &Vector::from_vec(vec![0.05, 0.05])).unwrap();
     assert!(matches!(r.status, StepStatus::ZeroStep { .. }), "{:?}", r.status);
+    assert_eq!(r.solver, QpSolverUsed::None);
     assert_eq!(r.dx_eq, Vector::zeros(4));
     assert_eq!(r.x_eq, state.x_eq);
     assert_eq!(r.solver_status, "MaxIterations");
+    // With the active-set solve first, the feasible QP is still solved and
+    // certified without Clarabel ...
+    let mut ctl = Controller::with_max_iter(model, k, MpcParams::default(), 1).unwrap();
+    let r = ctl.step(&state, &Vector::from_vec(vec![0.05, 0.05])).unwrap();
+    assert_eq!((&r.status, r.solver), (&StepStatus::Solved, QpSolverUsed::ActiveSet));
+    // ... but an infeasible one (a force far above f_discomfort) has no KKT
+    // point: it goes to Clarabel, which fails at one iteration, and the
+    // command is a zero step.
+    let mut hot = state.clone();
+    hot.f[1] += 400.0;
+    let r = ctl.step(&hot, &Vector::from_vec(vec![0.05, 0.05])).unwrap();
+    assert!(matches!(r.status, StepStatus::ZeroStep { .. }), "{:?}", r.status);
+    assert_eq!(r.dx_eq, Vector::zeros(4));
 }
 
 #[test]

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 use limb_model::{LimbModel, Stiffness, Vector};
-use limb_mpc::{Controller, MpcParams, MpcState, QpData, StepStatus};
+use limb_mpc::{Controller, MpcParams, MpcState, QpData, QpMethod, QpSolverUsed, StepStatus};
 use proptest::prelude::*;
 
 fn start_state(model: &LimbModel, k: &Stiffness, q: &Vector) -> MpcState {
@@ -80,17 +80,47 @@ proptest! {
             return Err(TestCaseError::reject("no support"));
         };
         // The start must be feasible for the QP (u = 0 satisfies every row).
-        let mut ctl = Controller::new(model.clone(), stiff, MpcParams::default()).unwrap();
         let dq = Vector::from_vec(vec![dqt, dqs]);
-        let qp0 = ctl.build_qp(&state, &dq).unwrap();
-        prop_assume!(qp0.max_violation(&Vector::zeros(4)) == 0.0);
-        let res = ctl.step(&state, &dq).unwrap();
-        prop_assert_eq!(&res.status, &StepStatus::Solved);
-        let qp = ctl.last_qp().unwrap();
-        prop_assert!(qp.max_violation(&res.dx_eq) <= 1e-6, "violation {}", qp.max_violation(&res.dx_eq));
-        let z = ctl.last_multipliers().unwrap();
-        if let Err(e) = check_kkt(qp, &res.dx_eq, &z) { return Err(TestCaseError::fail(e)); }
-        if let Err(e) = no_feasible_descent(qp, &res.dx_eq, (qt * 1e6) as u64) { return Err(TestCaseError::fail(e)); }
+        let mut commands = Vec::new();
+        let mut qp_h = limb_model::Matrix::zeros(4, 4);
+        // Both solvers: Clarabel, and the active-set solve (from no warm
+        // start) that must reach the same minimiser.
+        for method in [QpMethod::Clarabel, QpMethod::WarmActiveSet] {
+            let params = MpcParams { qp_method: method, ..MpcParams::default() };
+            let mut ctl = Controller::new(model.clone(), stiff.clone(), params).unwrap();
+            let qp0 = ctl.build_qp(&state, &dq).unwrap();
+            prop_assume!(qp0.max_violation(&Vector::zeros(4)) == 0.0);
+            let res = ctl.step(&state, &dq).unwrap();
+            prop_assert_eq!(&res.status, &StepStatus::Solved);
+            let expected = if method == QpMethod::Clarabel { QpSolverUsed::Clarabel } else { QpSolverUsed::ActiveSet };
+            prop_assert_eq!(res.solver, expected);
+            let qp = ctl.last_qp().unwrap();
+            prop_assert!(qp.max_violation(&res.dx_eq) <= 1e-6, "violation {}", qp.max_violation(&res.dx_eq));
+            let z = ctl.last_multipliers().unwrap();
+            if let Err(e) = check_kkt(qp, &res.dx_eq, &z) { return Err(TestCaseError::fail(e)); }
+            if let Err(e) = no_feasible_descent(qp, &res.dx_eq, (qt * 1e6) as u64) { return Err(TestCaseError::fail(e)); }
+            // The unscaled cost's Hessian: the solver's P times its scale.
+            qp_h = &qp.p * qp.scale;
+            commands.push((res.dx_eq, res.cost.total()));
+        }
+        // Two independent solvers agree. The active set's answer u* is an
+        // exact KKT point; Clarabel stops at a relative duality gap of 1e-8,
+        // which bounds its cost, not its point: for a feasible u,
+        // f(u) - f(u*) >= 1/2 (u - u*)' H (u - u*) (H the cost's Hessian), so
+        // the points agree in the metric of the cost, and can differ more
+        // along directions the cost hardly sees (1.1e-6 m seen with a nearly
+        // straight knee at K = 500).
+        let (clarabel, active_set) = (&commands[0], &commands[1]);
+        let d = &clarabel.0 - &active_set.0;
+        let hess = &qp_h * 1.0;
+        let dist2 = 0.5 * (d.transpose() * &hess * &d)[(0, 0)];
+        // The exact minimiser costs no more than Clarabel's point (which
+        // may cost up to ~2e-7 relative more, its stopping tolerance on the
+        // QP's variable part, seen 1.55 in 7.3e6).
+        let tol = 1e-9 * clarabel.1.abs().max(1.0);
+        prop_assert!(active_set.1 <= clarabel.1 + tol, "costs {} (AS) > {} (Clarabel)", active_set.1, clarabel.1);
+        prop_assert!(dist2 <= (clarabel.1 - active_set.1).max(0.0) + tol, "H-distance^2 {dist2}");
+        prop_assert!(d.amax() <= 1e-5, "Clarabel and active set differ by {} m", d.amax());
     }
 }
 

@@ -71,10 +71,13 @@ pub struct PyStepResult {
     /// Detail of a relaxed or zero step.
     #[pyo3(get)]
     detail: String,
-    /// Clarabel's status on the last problem solved.
+    /// Which solver produced the command: `"active_set"`, `"clarabel"` or `"none"`.
+    #[pyo3(get)]
+    solver: String,
+    /// Status of the last problem solved (Clarabel's, or `"Solved"`).
     #[pyo3(get)]
     solver_status: String,
-    /// Interior-point iterations.
+    /// Interior-point iterations plus active-set corrections.
     #[pyo3(get)]
     iterations: u32,
     /// Active constraints, e.g. `"friction0+"`.
@@ -188,6 +191,12 @@ impl PyController {
             predicted_f: r.predicted_f,
             status,
             detail,
+            solver: match r.solver {
+                limb_mpc::QpSolverUsed::ActiveSet => "active_set",
+                limb_mpc::QpSolverUsed::Clarabel => "clarabel",
+                limb_mpc::QpSolverUsed::None => "none",
+            }
+            .to_string(),
             solver_status: r.solver_status,
             iterations: r.iterations,
             tracking_cost: r.cost.tracking,
@@ -294,10 +303,16 @@ impl PyWaypointFollower {
 
 /// Our Clarabel QP wrapper on its own: `minimise 1/2 x'Px + c'x` subject to
 /// `G x <= h`, with a fixed dense pattern, set up on the first solve and
-/// updated on every later one (as the controller does).
+/// updated on every later one (as the controller does). With
+/// `method="warm_active_set"` each solve first tries the active-set solve
+/// warm-started from the previous solve's active set (certified by the KKT
+/// conditions), then Clarabel, as the controller's default does.
 #[pyclass(name = "QpSolver", module = "limb_mpc._core", unsendable)]
 pub struct PyQpSolver {
     inner: limb_mpc::solver::FixedPatternQp,
+    warm_active_set: bool,
+    warm: Vec<usize>,
+    last_solver: &'static str,
 }
 
 fn mat_in(
@@ -321,11 +336,33 @@ fn mat_in(
 
 #[pymethods]
 impl PyQpSolver {
-    /// A solver for `n` variables and `m` inequality rows.
+    /// A solver for `n` variables and `m` inequality rows; `method` is
+    /// `"clarabel"` or `"warm_active_set"`.
     #[new]
-    #[pyo3(signature = (n, m, max_iter=100))]
-    fn new(n: usize, m: usize, max_iter: u32) -> Self {
-        Self { inner: limb_mpc::solver::FixedPatternQp::new(n, m, Vec::new(), max_iter) }
+    #[pyo3(signature = (n, m, max_iter=100, method="clarabel"))]
+    fn new(py: Python<'_>, n: usize, m: usize, max_iter: u32, method: &str) -> PyResult<Self> {
+        let warm_active_set = match method {
+            "clarabel" => false,
+            "warm_active_set" => true,
+            other => {
+                return Err(config_err(
+                    py,
+                    format!("method must be \"clarabel\" or \"warm_active_set\", got {other:?}"),
+                ));
+            }
+        };
+        Ok(Self {
+            inner: limb_mpc::solver::FixedPatternQp::new(n, m, Vec::new(), max_iter),
+            warm_active_set,
+            warm: Vec::new(),
+            last_solver: "none",
+        })
+    }
+
+    /// Which solver produced the last solution: `"active_set"` or `"clarabel"`.
+    #[getter]
+    fn last_solver(&self) -> &'static str {
+        self.last_solver
     }
 
     /// Solve; returns `(x, status, iterations)`.
@@ -342,10 +379,24 @@ impl PyQpSolver {
         let g = mat_in(py, "G", g, (m, n))?;
         let c = vec_in(py, "c", c, Some(n))?;
         let h = vec_in(py, "h", h, Some(m))?;
+        if self.warm_active_set {
+            let max = limb_mpc::controller::ACTIVE_SET_MAX_CORRECTIONS;
+            if let Some(sol) = limb_mpc::active_set::solve(&p, &c, &g, &h, &self.warm, max) {
+                self.warm = sol.active;
+                self.last_solver = "active_set";
+                let x = vec_out(py, &sol.x).into_any();
+                let status = "Solved".into_pyobject(py)?.into_any();
+                let it = sol.corrections.into_pyobject(py)?.into_any();
+                return PyTuple::new(py, [x, status, it]);
+            }
+        }
+        self.last_solver = "clarabel";
         let out = self
             .inner
             .solve(&p, c.as_slice(), &g, h.as_slice())
             .ok_or_else(|| raise(py, "SolverError", "Clarabel rejected the problem".into()))?;
+        let zmax = out.z.iter().fold(0.0f64, |a, &b| a.max(b));
+        self.warm = (0..out.z.len()).filter(|&k| out.z[k] > 1e-6 * (1.0 + zmax)).collect();
         let x = vec_out(py, &Vector::from_vec(out.x)).into_any();
         let status = format!("{:?}", out.status).into_pyobject(py)?.into_any();
         let it = out.iterations.into_pyobject(py)?.into_any();

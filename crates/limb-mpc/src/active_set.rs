@@ -1,0 +1,238 @@
+//! A dense active-set solve of the small QP, warm-started from the previous
+//! control step's active set and accepted only when it is certified optimal.
+//!
+//! The QP of Fig. 2, `min 1/2 v^T P v + c^T v  s.t.  G v <= h`, has a
+//! positive definite `P` (the force terms of Eq. 8 make it so), so a point
+//! that satisfies the KKT conditions is its unique minimiser. Consecutive
+//! control steps change the QP little, and its active set (which step,
+//! friction and force limits bind) usually stays the same: given a guess
+//! `W` of the active set, the equality-constrained problem
+//! `min 1/2 v^T P v + c^T v  s.t.  G_W v = h_W` is solved in closed form
+//! (range-space method):
+//!
+//! `(G_W P^-1 G_W^T) lambda = -(h_W + G_W P^-1 c)`, `v = -P^-1 (c + G_W^T lambda)`.
+//!
+//! If `v` is feasible and `lambda >= 0`, `v` is the minimiser (stationarity
+//! holds by construction, complementarity because only rows of `W` carry
+//! multipliers). Otherwise the primal active-set method takes over from a
+//! feasible point, for a bounded number of iterations; if it does not end
+//! at a KKT point the caller solves the QP with Clarabel instead. An answer
+//! from here is therefore always a verified KKT point, never a guess.
+
+use nalgebra::{Cholesky, Dyn};
+
+use crate::{Matrix, Vector};
+
+/// A certified solution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActiveSetSolution {
+    /// The minimiser.
+    pub x: Vector,
+    /// Multipliers of every row of `G v <= h` (zero off the active set).
+    pub z: Vector,
+    /// The active set at the solution (row indices, ascending).
+    pub active: Vec<usize>,
+    /// Active-set iterations after the warm-start guess (0: the guess was right).
+    pub corrections: u32,
+}
+
+/// Feasibility tolerance: a row is satisfied if `(G v - h)_k <= FEAS_TOL (1 + |h_k|)`.
+/// Clarabel's default feasibility tolerance is 1e-8; this is stricter.
+pub const FEAS_TOL: f64 = 1e-9;
+
+/// Multiplier tolerance: `lambda_k >= -MULT_TOL (1 + max |lambda|)` counts as non-negative.
+pub const MULT_TOL: f64 = 1e-10;
+
+/// Solve `min 1/2 x^T P x + c^T x  s.t.  G x <= h`.
+///
+/// First the warm-start guess `warm` (row indices) alone: its
+/// equality-constrained minimiser, accepted if it satisfies the KKT
+/// conditions. Otherwise the primal active-set method (Nocedal & Wright,
+/// Algorithm 16.3) from a feasible point (the guess's minimiser if it is
+/// feasible, else the origin, the "no change" command), for at most
+/// `max_iter` iterations. `None` when `P` is not positive definite, no
+/// feasible start is known, a working set has dependent rows, or the
+/// iterations run out.
+pub fn solve(
+    p: &Matrix,
+    c: &Vector,
+    g: &Matrix,
+    h: &Vector,
+    warm: &[usize],
+    max_iter: u32,
+) -> Option<ActiveSetSolution> {
+    let (n, m) = (c.len(), h.len());
+    if p.shape() != (n, n) || g.shape() != (m, n) {
+        return None;
+    }
+    let chol = Cholesky::new(p.clone())?;
+    let pinv_c = chol.solve(c);
+    // Columns P^-1 g_k for every row (n x m): reused by every working set.
+    let pinv_gt = chol.solve(&g.transpose());
+    let mut guess: Vec<usize> = warm.iter().copied().filter(|&k| k < m).collect();
+    guess.sort_unstable();
+    guess.dedup();
+    let feasible = |x: &Vector| {
+        let slack = g * x - h;
+        (0..m).all(|k| slack[k] <= FEAS_TOL * (1.0 + h[k].abs()))
+    };
+    let mut start = None;
+    if let Some((x, lambda)) = equality_solve(g, h, &pinv_c, &pinv_gt, &guess)
+        && x.iter().all(|v| v.is_finite())
+        && feasible(&x)
+    {
+        if multipliers_ok(&lambda) {
+            return Some(finish(x, &lambda, guess, 0, m));
+        }
+        start = Some((x, guess));
+    }
+    let (mut x, mut work) = match start {
+        Some(s) => s,
+        None => {
+            let origin = Vector::zeros(n);
+            if !feasible(&origin) {
+                return None;
+            }
+            (origin, Vec::new())
+        }
+    };
+    for iter in 1..=max_iter {
+        let (xw, lambda) = equality_solve(g, h, &pinv_c, &pinv_gt, &work)?;
+        let step = &xw - &x;
+        if step.amax() <= 1e-12 * (1.0 + x.amax()) {
+            if multipliers_ok(&lambda) {
+                return feasible(&x).then(|| finish(x, &lambda, work, iter, m));
+            }
+            // Drop the row with the most negative multiplier.
+            let (k, _) = lambda.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1))?;
+            work.remove(k);
+            continue;
+        }
+        // Longest feasible step towards xw; the row that blocks it joins.
+        let mut alpha = 1.0;
+        let mut blocking = None;
+        for k in (0..m).filter(|k| !work.contains(k)) {
+            let gp = g.row(k).dot(&step.transpose());
+            if gp > 0.0 {
+                let t = ((h[k] - g.row(k).dot(&x.transpose())) / gp).max(0.0);
+                if t < alpha {
+                    alpha = t;
+                    blocking = Some(k);
+                }
+            }
+        }
+        x += step * alpha;
+        if let Some(k) = blocking {
+            work.push(k);
+            work.sort_unstable();
+        }
+    }
+    None
+}
+
+fn multipliers_ok(lambda: &Vector) -> bool {
+    let scale = 1.0 + lambda.amax();
+    lambda.iter().all(|&l| l >= -MULT_TOL * scale)
+}
+
+fn finish(x: Vector, lambda: &Vector, active: Vec<usize>, iterations: u32, m: usize) -> ActiveSetSolution {
+    let mut z = Vector::zeros(m);
+    for (i, &k) in active.iter().enumerate() {
+        z[k] = lambda[i].max(0.0);
+    }
+    ActiveSetSolution { x, z, active, corrections: iterations }
+}
+
+/// The minimiser subject to `G_W x = h_W` and its multipliers.
+fn equality_solve(
+    g: &Matrix,
+    h: &Vector,
+    pinv_c: &Vector,
+    pinv_gt: &Matrix,
+    active: &[usize],
+) -> Option<(Vector, Vector)> {
+    let n = pinv_c.len();
+    let w = active.len();
+    if w == 0 {
+        return Some((-pinv_c, Vector::zeros(0)));
+    }
+    if w > n {
+        return None;
+    }
+    // S = G_W P^-1 G_W^T (w x w), r = -(h_W + G_W P^-1 c).
+    let mut s = Matrix::zeros(w, w);
+    let mut r = Vector::zeros(w);
+    for (i, &ki) in active.iter().enumerate() {
+        for (j, &kj) in active.iter().enumerate() {
+            s[(i, j)] = g.row(ki).dot(&pinv_gt.column(kj).transpose());
+        }
+        r[i] = -(h[ki] + g.row(ki).dot(&pinv_c.transpose()));
+    }
+    // Dependent active rows make S singular: reject rather than guess.
+    let chol = Cholesky::<f64, Dyn>::new(s)?;
+    let diag_min = chol.l_dirty().diagonal().iter().fold(f64::INFINITY, |a, &b| a.min(b.abs()));
+    let diag_max = chol.l_dirty().diagonal().amax();
+    if diag_min.is_nan() || diag_min <= 1e-7 * diag_max {
+        return None;
+    }
+    let lambda = chol.solve(&r);
+    let mut x = -pinv_c.clone();
+    for (i, &k) in active.iter().enumerate() {
+        x -= pinv_gt.column(k) * lambda[i];
+    }
+    Some((x, lambda))
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+
+    /// min 1/2 |x - a|^2 subject to a box: the minimiser is a clamped.
+    #[test]
+    fn box_constrained_projection_is_a_clamp() {
+        let p = Matrix::identity(3, 3);
+        let a = Vector::from_vec(vec![2.0, -0.3, -5.0]);
+        let c = -&a;
+        // x_i <= 1 and -x_i <= 1.
+        let mut g = Matrix::zeros(6, 3);
+        for i in 0..3 {
+            g[(2 * i, i)] = 1.0;
+            g[(2 * i + 1, i)] = -1.0;
+        }
+        let h = Vector::from_element(6, 1.0);
+        for warm in [vec![], vec![0, 5], vec![1, 2, 3]] {
+            let s = solve(&p, &c, &g, &h, &warm, 10).unwrap_or_else(|| panic!("warm {warm:?}"));
+            assert!((s.x - Vector::from_vec(vec![1.0, -0.3, -1.0])).amax() < 1e-12);
+            assert_eq!(s.active, vec![0, 5]);
+            // Multipliers: the gradient of the cost at the clamp, 1 and 4.
+            assert!((s.z[0] - 1.0).abs() < 1e-12 && (s.z[5] - 4.0).abs() < 1e-12);
+        }
+        // A right guess needs no correction.
+        assert_eq!(solve(&p, &c, &g, &h, &[0, 5], 10).unwrap().corrections, 0);
+    }
+
+    #[test]
+    fn rejects_what_it_cannot_certify() {
+        let p = Matrix::identity(2, 2);
+        let c = Vector::from_vec(vec![-3.0, -3.0]);
+        // Two copies of x_0 <= 1 active together are dependent rows.
+        let g = Matrix::from_row_slice(3, 2, &[1.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
+        let h = Vector::from_vec(vec![1.0, 1.0, 1.0]);
+        assert!(equality_solve(&g, &h, &(-&c), &g.transpose(), &[0, 1]).is_none());
+        // No iterations allowed and a wrong guess: no answer.
+        assert!(solve(&p, &c, &g, &h, &[], 0).is_none());
+        // Dependent rows in the guess are not fatal: the method starts from
+        // the origin and reaches the clamp (1, 1).
+        let s = solve(&p, &c, &g, &h, &[0, 1], 10).unwrap();
+        assert!((s.x - Vector::from_vec(vec![1.0, 1.0])).amax() < 1e-12);
+        // An indefinite P.
+        let bad = Matrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
+        assert!(solve(&bad, &c, &g, &h, &[], 10).is_none());
+        // An infeasible problem (x_0 <= -1 and -x_0 <= -1): no feasible start.
+        let g2 = Matrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]);
+        let h2 = Vector::from_vec(vec![-1.0, -1.0]);
+        assert!(solve(&p, &c, &g2, &h2, &[], 10).is_none());
+    }
+}
