@@ -264,25 +264,26 @@ const WHY: &str = "
   With the ragdoll's masses and centres of mass in the limb model, the exact matrix of Eq. 16 at Goal 1 under
   normal-only support has eigenvalues 108.0 and -2.4 N m/rad at K = 500 N/m (4.2 at K = 1000): the pose is not
   statically stable on the two effectors at low stiffness.
-- **Goal 1, modelled length +15%**: the leg stalls about 0.03 rad short of the shank goal and the trial times out.
-  The logged active constraints (`timeseries.csv`, column `active`) are the friction cones of both contacts, but
-  the cones are not the cause: with the controller's mu raised to 0.2 or 0.25 the leg stalls as well (shank at
-  0.33-0.36 rad). Not yet explained; a candidate, not tested: the contact positions are projected on the model's
-  (15% too long) links, which biases `dq/dx_eq`, and the follower's integral action is capped at q_thresh.
+- **Goal 1, modelled length +15%** now succeeds. Until 2026-12-13 it stalled 0.03 rad short of the shank goal
+  with both friction constraints active: the controller re-estimated each contact's distance by projecting the
+  measured contact on the *model's* links, and with the thigh 15% too long the shank contact came out ~7 cm from
+  the model's knee instead of 0.198 m. With `estimate_contacts` off (now the default) the same trial reaches the
+  goal (R^2 0.995); raising mu to 0.25 with the estimate on had not helped.
 - **Goal 2** succeeds in all nine trials, where the paper failed with length +15%.
 - **Slip and forces** are lower than the paper's (slip below 0.5 cm in every trial against the paper's means of 0.37-0.51 cm; max
   forces 73-100 N against 92-105 N). Not analysed further; the ragdoll, the contact model and the simulator differ
   from the authors' Gazebo set-up.
-- **R^2** is at least 0.98 in every completed trial; the mean over Goal 1 includes the two failed trials' short
-  partial movements.
+- **R^2** is at least 0.98 in every completed trial; the mean over Goal 1 includes the failed K = 500 trial's
+  short partial movement.
 - **Goal study**, [0.157, -0.6]: the shank stops near -0.55 rad and its effector loses contact. With the thigh at
   0.15 rad the ankle is at y = 0.43 sin 0.15 + 0.41 sin(-0.55) = -0.15 m and the foot's heel about 0.05 m lower,
   on the platform (top at -0.20 m): the platform takes the shank's load, as in the paper's failures at low thigh
   goals (computed from the logged angles and the world's geometry, not from a logged contact).
-- **Goal study**, [0.785, 0.6]: during the return the shank rises while the thigh descends until the knee
-  reaches the ragdoll's hyperextension limit (`q_s - q_t` = +0.05 rad at t = 26.6 s; the controller's own knee
-  limit on the prediction is -0.01 rad). The same runaway of the shank as Goal 1 without the settling
-  prediction; the controller has no stability constraint (see docs/controller.md).
+- **Goal study**, [0.785, 0.6]: near the end of the lift the shank runs away upward (0.63 to 0.78 rad in the last
+  2.3 s) while the thigh descends, until the knee reaches the ragdoll's hyperextension limit (`q_s - q_t` =
+  +0.05 rad at t = 20.0 s; the controller's own knee limit on the prediction is -0.01 rad). The same runaway of
+  the shank as Goal 1 without the settling prediction; the controller has no stability constraint (see
+  docs/controller.md).
 - **Controller**: the trials use `MpcParams::recommended()`, not the paper's form: with the paper's form Goal 1
   overshoots into the knee limit (`docs/controller.md`).
 ";
