@@ -157,8 +157,9 @@ def test_exceptions():
         hip.linearize([0.0])
     with pytest.raises(limb_mpc.ConfigError):
         limb_mpc.LimbModel({"links": [], "colour": "red"})
-    # One interior-point iteration cannot solve the QP.
-    ctl = limb_mpc.Controller(m, max_iter=1, raise_on_failure=True)
+    # One interior-point iteration cannot solve the QP (Clarabel alone: the
+    # default active-set solve would certify this feasible QP without it).
+    ctl = limb_mpc.Controller(m, limb_mpc.MpcParams(qp_method="clarabel"), max_iter=1, raise_on_failure=True)
     with pytest.raises(limb_mpc.SolverError):
         ctl.step(*start_state(m), [0.05, 0.05])
     # An output directory that is a file.
