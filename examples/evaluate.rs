@@ -178,8 +178,9 @@ fn report(records: &[TrialRecord], out: &Path) -> Result<(), Box<dyn std::error:
     md.push_str("## Table I: robustness (Section V-B)\n\n");
     md.push_str("Nine trials per goal: stiffness low/medium/high, modelled mass -15/0/+15%, modelled length -15/0/+15%, ");
     md.push_str("one factor at a time (the nominal trial appears in each group). Slip, R^2 and force over all nine trials (mean +/- sd); ");
-    md.push_str("max force per trial is the larger of the two effectors'.\n\n");
-    md.push_str("| goal | | success | mean slip (cm) | R^2 | mean max force (N) | max max force (N) |\n| --- | --- | --- | --- | --- | --- | --- |\n");
+    md.push_str("max force per trial is the larger of the two effectors'. The paper does not say whether its R^2 is over all trials ");
+    md.push_str("or the successful ones (Section IV-E), so both are given; a failed trial's R^2 covers only its partial movement.\n\n");
+    md.push_str("| goal | | success | mean slip (cm) | R^2, all trials | R^2, successful trials | mean max force (N) | max max force (N) |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
     let paper = [
         ("goal1", "8/9", "0.51 +/- 0.098", "0.993 +/- 0.005", "91.996 +/- 10.891", "105.025"),
         ("goal2", "8/9", "0.374 +/- 0.120", "0.998 +/- 0.004", "102.927 +/- 2.121", "105.240"),
@@ -198,14 +199,19 @@ fn report(records: &[TrialRecord], out: &Path) -> Result<(), Box<dyn std::error:
         let force: Vec<f64> = sums.iter().map(|s| s.max_force_n[0].max(s.max_force_n[1])).collect();
         let (sm, ss) = mean_sd(&slip);
         let (rm, rsd) = mean_sd(&r2);
+        let r2_ok: Vec<f64> =
+            rs.iter().filter(|r| ok(r)).filter_map(|r| r.summary.as_ref().ok().and_then(|s| s.r2)).collect();
+        let (rom, rosd) = mean_sd(&r2_ok);
         let (fm, fsd) = mean_sd(&force);
         let fmax = force.iter().copied().fold(0.0, f64::max);
         let n_ok = rs.iter().filter(|r| ok(r)).count();
         md.push_str(&format!(
-            "| {label} | ours | {n_ok}/{} | {sm:.3} +/- {ss:.3} | {rm:.4} +/- {rsd:.4} | {fm:.2} +/- {fsd:.2} | {fmax:.2} |\n",
+            "| {label} | ours | {n_ok}/{} | {sm:.3} +/- {ss:.3} | {rm:.4} +/- {rsd:.4} | {rom:.4} +/- {rosd:.4} | {fm:.2} +/- {fsd:.2} | {fmax:.2} |\n",
             rs.len()
         ));
-        md.push_str(&format!("| {label} | paper | {ps} | {pslip} | {pr2} | {pf} | {pmf} |\n"));
+        md.push_str(&format!(
+            "| {label} | paper | {ps} | {pslip} | {pr2} (not stated which) | | {pf} | {pmf} |\n"
+        ));
     }
     md.push_str("\nPer trial:\n\n| trial | success | slip (cm) | R^2 | max force (N) | lift (s) | return (s) | budget (s) |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
@@ -273,8 +279,9 @@ const WHY: &str = "
 - **Slip and forces** are lower than the paper's (slip below 0.5 cm in every trial against the paper's means of 0.37-0.51 cm; max
   forces 73-100 N against 92-105 N). Not analysed further; the ragdoll, the contact model and the simulator differ
   from the authors' Gazebo set-up.
-- **R^2** is at least 0.98 in every completed trial; the mean over Goal 1 includes the failed K = 500 trial's
-  short partial movement.
+- **R^2** is at least 0.98 in every completed trial. Over all nine Goal-1 trials the mean is pulled down by the
+  failed K = 500 trial's short partial movement (R^2 0.28); over the successful trials it is within the
+  paper's range or above it for both goals.
 - **Goal study**, [0.157, -0.6]: the shank stops near -0.55 rad and its effector loses contact. With the thigh at
   0.15 rad the ankle is at y = 0.43 sin 0.15 + 0.41 sin(-0.55) = -0.15 m and the foot's heel about 0.05 m lower,
   on the platform (top at -0.20 m): the platform takes the shank's load, as in the paper's failures at low thigh
