@@ -8,14 +8,16 @@ use crate::error::{SimError, config_err};
 /// (joint-anchor drift against speed).
 ///
 /// Drift, from `tests/world.rs::joint_anchor_drift` (the leg held on the
-/// effectors for 3 s, then lifted 0.1 m in 1 s; 1 kHz, 4 solver
-/// iterations): impulse joints open by at most 1.5e-6 m at rest and 6e-7 m
-/// while lifting, multibody joints by exactly 0. In whole Goal-1 trials the
+/// effectors for 3 s, then lifted 0.1 m in 1 s; 1 kHz, 3 solver
+/// iterations): impulse joints open by at most 2.1e-6 m at rest and 1.1e-6 m
+/// while lifting (1.5e-6 m and 6e-7 m with 4 iterations), multibody joints
+/// by exactly 0. In whole Goal-1 trials the
 /// largest impulse-joint separation is below 1e-5 m. The drift reported in
 /// Rapier issues #379 and #719 does not appear at this load and time step.
 ///
-/// Speed, from `cargo run --release --example lift_leg` (Goal 1, one core):
-/// 48x real time with impulse joints, 26x with multibody joints, whose
+/// Speed, from `cargo run --release --example lift_leg` (Goal 1, one core,
+/// 4 solver iterations, 2026-12-12): 48x real time with impulse joints, 26x
+/// with multibody joints, whose
 /// mass-matrix update and LU factorisation take ~45% of a step (`perf`).
 /// Both reach Goals 1 and 2 by the paper's criteria. Impulse joints are the
 /// default; multibody remains available for exactness.
@@ -138,7 +140,16 @@ pub struct WorldConfig {
     pub gravity_mps2: f64,
     /// Physics (and impedance-law) time step, s (1 kHz).
     pub dt_s: f64,
-    /// Rapier solver iterations per step.
+    /// Rapier solver iterations per step. Default 3, chosen by measurement
+    /// (2026-12-13, `cargo bench --bench sim`): a physics step takes 9.5 us
+    /// against 11.4 us with Rapier's default of 4 (a Goal-1 trial 101-103x
+    /// real time against 86-88x); the contact forces at rest balance the
+    /// leg's weight exactly as with 4 (0.24% about the hip, 5.3% about the
+    /// knee), the joint anchors open by 2.1e-6 m instead of 7.6e-7 m, and
+    /// the 43 trials of the evaluation end as with 4 (goal study 23/25,
+    /// robustness 17/18). With 2 iterations (128x) one more goal-study
+    /// trial fails ([0.471, 0.3], knee limit), so 3 is the fewest that
+    /// leaves the results unchanged.
     pub solver_iterations: usize,
     /// Height of the platform's top under the leg, m (the hip is at 0). It
     /// blocks low shank goals, as in the paper (Section V-A).
@@ -156,7 +167,7 @@ impl Default for WorldConfig {
             joints: JointKind::Impulse,
             gravity_mps2: 9.81,
             dt_s: 0.001,
-            solver_iterations: 4,
+            solver_iterations: 3,
             leg_platform_top_m: -0.2,
             force_smoothing_steps: 20,
         }

@@ -27,7 +27,7 @@
 //! issues #379 and #719); multibody joints cannot separate by construction
 //! but cost twice as much per step here. `tests/world.rs` measures the
 //! anchor error of both; [`JointKind`] gives the numbers and the default
-//! (impulse: 1.5e-6 m of drift, 48x real time against 26x).
+//! (impulse: ~2e-6 m of drift, twice as fast as multibody).
 
 pub mod config;
 pub mod env;

@@ -49,8 +49,8 @@ fn contact_forces_at_rest_balance_the_leg_and_match_the_impedance_law() {
     let contact_knee = cross(eff_com(1) - knee, s.force_n[1]);
     let rel_hip = (contact_hip + grav_hip).abs() / grav_hip.abs();
     let rel_knee = (contact_knee + grav_knee).abs() / grav_knee.abs();
-    // "Within a few percent". Measured: 0.4% about the hip, 5.1% about the
-    // knee (0.6 N m of 11.7 N m). The knee residual is not explained yet:
+    // "Within a few percent". Measured: 0.24% about the hip, 5.3% about the
+    // knee (0.6 N m of 11.7 N m), alike with 2, 3 and 4 solver iterations. The knee residual is not explained yet:
     // it is not the ankle limit (unchanged with the ankle held at 0), not
     // the solver (unchanged with 12 iterations) and not the joint damping
     // (the leg is settled to 3 mrad/s). Hence 3% and 6%.
@@ -99,8 +99,8 @@ fn joint_anchor_drift() {
     println!("anchor error, impulse:   rest {imp_rest:e} m, moving {imp_move:e} m");
     // Multibody joints are exact by construction (reduced coordinates).
     assert!(mb_rest < 1e-9 && mb_move < 1e-9);
-    // Impulse joints open under load (measured: 1.5e-6 m at rest, 6e-7 m
-    // while lifting): not zero, but far below the 1e-5 m bound that keeps
+    // Impulse joints open under load (measured with 3 solver iterations:
+    // 2.1e-6 m at rest, 1.1e-6 m while lifting): not zero, but far below the 1e-5 m bound that keeps
     // the joint angles within 1e-4 rad on a 0.1 m lever.
     assert!(imp_rest > mb_rest && imp_move > mb_move);
     assert!(imp_rest < 1e-5 && imp_move < 1e-5);
