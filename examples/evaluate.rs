@@ -274,7 +274,7 @@ const WHY: &str = "
   with both friction constraints active: the controller re-estimated each contact's distance by projecting the
   measured contact on the *model's* links, and with the thigh 15% too long the shank contact came out ~7 cm from
   the model's knee instead of 0.198 m. With `estimate_contacts` off (now the default) the same trial reaches the
-  goal (R^2 0.995); raising mu to 0.25 with the estimate on had not helped.
+  goal (R^2 0.993); raising mu to 0.25 with the estimate on had not helped.
 - **Goal 2** succeeds in all nine trials, where the paper failed with length +15%.
 - **Slip and forces** are lower than the paper's (slip below 0.5 cm in every trial against the paper's means of 0.37-0.51 cm; max
   forces 73-100 N against 92-105 N). Not analysed further; the ragdoll, the contact model and the simulator differ
@@ -282,13 +282,13 @@ const WHY: &str = "
 - **R^2** is at least 0.98 in every completed trial. Over all nine Goal-1 trials the mean is pulled down by the
   failed K = 500 trial's short partial movement (R^2 0.28); over the successful trials it is within the
   paper's range or above it for both goals.
-- **Goal study**, [0.157, -0.6]: the shank stops near -0.55 rad and its effector loses contact. With the thigh at
-  0.15 rad the ankle is at y = 0.43 sin 0.15 + 0.41 sin(-0.55) = -0.15 m and the foot's heel about 0.05 m lower,
+- **Goal study**, [0.157, -0.6]: the shank stops near -0.58 rad and its effector loses contact. With the thigh at
+  0.17 rad the ankle is at y = 0.43 sin 0.17 + 0.41 sin(-0.58) = -0.15 m and the foot's heel about 0.05 m lower,
   on the platform (top at -0.20 m): the platform takes the shank's load, as in the paper's failures at low thigh
   goals (computed from the logged angles and the world's geometry, not from a logged contact).
 - **Goal study**, [0.785, 0.6]: near the end of the lift the shank runs away upward (0.63 to 0.78 rad in the last
-  2.3 s) while the thigh descends, until the knee reaches the ragdoll's hyperextension limit (`q_s - q_t` =
-  +0.05 rad at t = 20.0 s; the controller's own knee limit on the prediction is -0.01 rad). The same runaway of
+  2.0 s) while the thigh descends, until the knee reaches the ragdoll's hyperextension limit (`q_s - q_t` =
+  +0.05 rad at t = 19.6 s; the controller's own knee limit on the prediction is -0.01 rad). The same runaway of
   the shank as Goal 1 without the settling prediction; the controller has no stability constraint (see
   docs/controller.md).
 - **Controller**: the trials use `MpcParams::recommended()`, not the paper's form: with the paper's form Goal 1
