@@ -167,21 +167,27 @@ def test_exceptions():
         limb_mpc.evaluate({"name": "x", "goals": [[0.3, -0.2]]}, out=__file__)
 
 
-def test_threads_run_trials_in_parallel():
-    cfg = {"goal_rad": [0.3, -0.2], "hold_s": 0.5, "settle_s": 0.5}
-    t = time.perf_counter()
-    limb_mpc.run_trial(cfg)
-    one = time.perf_counter() - t
-    threads = [threading.Thread(target=limb_mpc.run_trial, args=(cfg,)) for _ in range(2)]
-    t = time.perf_counter()
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join()
-    two = time.perf_counter() - t
-    # The GIL is released: two trials on two threads take clearly less than
-    # twice one (on a 2-core machine).
-    assert two < 1.6 * one, (one, two)
+def test_long_calls_release_the_gil():
+    # While a trial runs in Rust on another thread, this thread keeps running
+    # Python: it records times inside the trial's interval, which it could not
+    # if the extension held the GIL (an ordering check, not a speed limit).
+    span = {}
+
+    def work():
+        span["start"] = time.perf_counter()
+        limb_mpc.run_trial({"goal_rad": [0.628, 0.385]})
+        span["end"] = time.perf_counter()
+
+    th = threading.Thread(target=work)
+    stamps = []
+    th.start()
+    while th.is_alive():
+        stamps.append(time.perf_counter())
+        time.sleep(0.001)
+    th.join()
+    start, end = span["start"], span["end"]
+    inside = [t for t in stamps if start + 0.1 * (end - start) < t < end - 0.1 * (end - start)]
+    assert len(inside) >= 10, (len(inside), end - start)
 
 
 def test_stubs_match_the_module():
