@@ -8,7 +8,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use limb::model::{LimbModel, Linearization, Stiffness, Vector};
 use limb::mpc::quasistatic::{QuasistaticPlant, lift_task};
-use limb::mpc::{Controller, MpcParams, MpcState, QpMethod, QpSolverUsed};
+use limb::mpc::solver::FixedPatternQp;
+use limb::mpc::{Controller, MpcParams, MpcState, QpMethod, QpSolverUsed, active_set};
 use std::hint::black_box;
 
 fn start() -> (LimbModel, Stiffness, MpcState) {
@@ -106,6 +107,28 @@ fn bench(c: &mut Criterion) {
                 Controller::new(model.clone(), k.clone(), MpcParams::default()).expect("controller");
             fresh.step(black_box(&state), black_box(&dq)).expect("step")
         })
+    });
+    // The QP alone (the start state's): a fresh Clarabel solver per solve
+    // against one set up once and updated, and the active-set solve.
+    let qp = ctl.build_qp(&state, &dq).expect("qp");
+    let (n, m) = (qp.c.len(), qp.h.len());
+    c.bench_function("QP: fresh Clarabel solver (set up + solve)", |b| {
+        b.iter(|| {
+            let mut s = FixedPatternQp::new(n, m, Vec::new(), 100);
+            s.solve(black_box(&qp.p), qp.c.as_slice(), &qp.g, qp.h.as_slice()).expect("solve")
+        })
+    });
+    let mut updated = FixedPatternQp::new(n, m, Vec::new(), 100);
+    updated.solve(&qp.p, qp.c.as_slice(), &qp.g, qp.h.as_slice()).expect("solve");
+    c.bench_function("QP: Clarabel solver updated in place", |b| {
+        b.iter(|| updated.solve(black_box(&qp.p), qp.c.as_slice(), &qp.g, qp.h.as_slice()).expect("solve"))
+    });
+    let warm = active_set::solve(&qp.p, &qp.c, &qp.g, &qp.h, &[], 30).expect("active set").active;
+    c.bench_function("QP: active set, warm-started", |b| {
+        b.iter(|| active_set::solve(black_box(&qp.p), &qp.c, &qp.g, &qp.h, &warm, 30).expect("active set"))
+    });
+    c.bench_function("QP: active set, cold (no warm start)", |b| {
+        b.iter(|| active_set::solve(black_box(&qp.p), &qp.c, &qp.g, &qp.h, &[], 30).expect("active set"))
     });
 }
 

@@ -130,6 +130,14 @@ pub fn solve(
     None
 }
 
+/// A warm start from another solver's multipliers `z` of `G x <= h`: the
+/// rows whose multiplier is positive beyond `1e-6 (1 + max z)` (binding rows;
+/// an interior-point solver leaves tiny positive values on the others).
+pub fn binding_rows(z: &[f64]) -> Vec<usize> {
+    let zmax = z.iter().fold(0.0f64, |a, &b| a.max(b));
+    (0..z.len()).filter(|&k| z[k] > 1e-6 * (1.0 + zmax)).collect()
+}
+
 fn multipliers_ok(lambda: &Vector) -> bool {
     let scale = 1.0 + lambda.amax();
     lambda.iter().all(|&l| l >= -MULT_TOL * scale)

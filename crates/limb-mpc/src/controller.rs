@@ -360,8 +360,7 @@ impl Controller {
             (None, Some(o)) if hard_ok(&o) => {
                 // The rows Clarabel found binding (positive multiplier) are
                 // the next step's warm start.
-                let zmax = o.z.iter().fold(0.0f64, |a, &b| a.max(b));
-                self.warm = (0..o.z.len()).filter(|&k| o.z[k] > 1e-6 * (1.0 + zmax)).collect();
+                self.warm = active_set::binding_rows(&o.z);
                 // Multipliers of G u <= h: z_u = s^2 z_v.
                 self.last_z = Some(Vector::from_vec(o.z) * (s * s));
                 (Vector::from_vec(o.x) * s, StepStatus::Solved, hard_status)

@@ -118,14 +118,15 @@ pub struct MpcParams {
 pub enum QpMethod {
     /// Clarabel (interior point) for every QP.
     Clarabel,
-    /// First the previous step's active set, corrected at most
-    /// [`crate::active_set`]'s few times and accepted only when the result
-    /// satisfies the KKT conditions (so it is the QP's unique minimiser, to
-    /// a tolerance stricter than Clarabel's); Clarabel whenever it does not.
-    /// The relaxed problem of a failed step is always solved by Clarabel.
-    /// On the recorded Goal 1 and 2 trials the guess was right at 108 of 144
-    /// ticks and needed 1-3 corrections at the others; the step costs ~4x
-    /// less than with Clarabel (docs/benchmarks.md).
+    /// First the previous step's active set, then the primal active-set
+    /// method from a feasible point ([`crate::active_set`]), accepted only
+    /// when the result satisfies the KKT conditions (so it is the QP's
+    /// unique minimiser, to a tolerance stricter than Clarabel's); Clarabel
+    /// whenever no such result is found. The relaxed problem of a failed
+    /// step is always solved by Clarabel. Of the 144 recorded QPs of the
+    /// simulated Goal 1 and 2 trials, 132 are solved this way and 12 go to
+    /// Clarabel (no feasible start); the controller step costs 7.7 us
+    /// against 80.7 us with Clarabel alone (docs/benchmarks.md).
     WarmActiveSet,
 }
 

@@ -395,8 +395,7 @@ impl PyQpSolver {
             .inner
             .solve(&p, c.as_slice(), &g, h.as_slice())
             .ok_or_else(|| raise(py, "SolverError", "Clarabel rejected the problem".into()))?;
-        let zmax = out.z.iter().fold(0.0f64, |a, &b| a.max(b));
-        self.warm = (0..out.z.len()).filter(|&k| out.z[k] > 1e-6 * (1.0 + zmax)).collect();
+        self.warm = limb_mpc::active_set::binding_rows(&out.z);
         let x = vec_out(py, &Vector::from_vec(out.x)).into_any();
         let status = format!("{:?}", out.status).into_pyobject(py)?.into_any();
         let it = out.iterations.into_pyobject(py)?.into_any();
