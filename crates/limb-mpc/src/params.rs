@@ -110,6 +110,17 @@ pub struct MpcParams {
     pub estimate_contacts: bool,
     /// How the QP of Fig. 2 is solved (see [`QpMethod`]).
     pub qp_method: QpMethod,
+    /// Fraction of the friction cone kept in reserve, in [0, 1): the QP's
+    /// friction rows (Eq. 12) use `(1 - friction_reserve) mu` (not in the
+    /// paper; default 0). The QP keeps the *predicted* forces in the cone;
+    /// under model error the actual ones land outside it. Measured on the
+    /// quasistatic plant over Section V-B's configurations (tests/closed_loop.rs),
+    /// the largest actual `|T| / (mu N)` is 1.27 with no reserve (modelled
+    /// length +15%), 1.10 with 0.1 and 0.96 with 0.2. In the simulator a
+    /// reserve of 0.2 costs one goal-study trial (22/25) and raises Goal 2's
+    /// largest forces from 99 to 104 N (its effectors have friction 0.5,
+    /// well above the controller's mu), so `recommended()` keeps 0.
+    pub friction_reserve: f64,
 }
 
 /// How the controller solves the QP of Fig. 2.
@@ -150,6 +161,7 @@ impl Default for MpcParams {
             predict_settling: false,
             estimate_contacts: false,
             qp_method: QpMethod::WarmActiveSet,
+            friction_reserve: 0.0,
         }
     }
 }
@@ -203,6 +215,12 @@ impl MpcParams {
         non_negative("gamma", self.gamma)?;
         positive("step_limit_m", self.step_limit_m)?;
         non_negative("mu", self.mu)?;
+        if !(self.friction_reserve.is_finite() && (0.0..1.0).contains(&self.friction_reserve)) {
+            return Err(invalid(
+                "friction_reserve",
+                format!("must lie in [0, 1), got {}", self.friction_reserve),
+            ));
+        }
         non_negative("f_break_n", self.f_break_n)?;
         positive("f_discomfort_n", self.f_discomfort_n)?;
         positive("relaxation_penalty", self.relaxation_penalty)?;

@@ -246,12 +246,13 @@ impl QpData {
         // c^T (I - n n^T) = c^T): mu N <= T <= -mu N with N, T the predicted
         // normal and tangential components, i.e. T + mu N <= 0 and
         // mu N - T <= 0.
+        let mu = (1.0 - params.friction_reserve) * params.mu;
         for (i, (nv, ng, cv, cg)) in components.iter().enumerate() {
             for (upper, sign) in [(true, 1.0), (false, -1.0)] {
-                let row = sign * cg + params.mu * ng;
+                let row = sign * cg + mu * ng;
                 let base =
                     ConstraintRow { family: ConstraintFamily::Friction, index: i, direction: 0, upper };
-                push(&row, -(sign * cv + params.mu * nv), base, &mut g, &mut h);
+                push(&row, -(sign * cv + mu * nv), base, &mut g, &mut h);
             }
         }
         // Eq. 13 (non-strict, method-notes item 6): f_break <= -N <= f_discomfort.

@@ -16,7 +16,10 @@
 //! contacts are no longer re-estimated on the model's links
 //! (`estimate_contacts` off) gets further but lets the shank contact's
 //! actual tangential force reach 0.175 of the normal force at t = 8.3 s,
-//! beyond the 1.1 mu = 0.165 this test allows.
+//! beyond the 1.1 mu = 0.165 this test allows. With 20% of the cone in
+//! reserve (`friction_reserve = 0.2`) that case completes too and every
+//! completed run keeps its actual forces strictly inside the cone (the last
+//! test).
 //!
 //! The waypoint follower's integral action on the goal (not in the paper)
 //! is on (its default): without it Goal 2 stalls 0.012 rad short of the goal.
@@ -36,7 +39,12 @@ fn lift(goal: [f64; 2], mass: f64, length: f64, k: f64) {
     // The QP keeps the *predicted* force in the cone; the actual one differs
     // by the second-order error of the linear model, measured here at up to
     // 8% of mu (Goal 1, modelled mass +15%).
-    let cone_factor = 1.1;
+    lift_with(goal, mass, length, k, MpcParams::recommended(), 1.1);
+}
+
+/// As [`lift`] with the controller's parameters and the allowed
+/// `|T| <= cone_factor mu N` given.
+fn lift_with(goal: [f64; 2], mass: f64, length: f64, k: f64, params: MpcParams, cone_factor: f64) {
     let q_start = Vector::from_vec(vec![0.2, -0.1]);
     let goal = Vector::from_column_slice(&goal);
     let stiff = Stiffness::isotropic(2, k).unwrap();
@@ -44,7 +52,6 @@ fn lift(goal: [f64; 2], mass: f64, length: f64, k: f64) {
     let modelled =
         LimbModel::new(LimbParams::leg().scaled(mass, length).unwrap(), ContactSet::leg()).unwrap();
     let mut plant = QuasistaticPlant::at_rest(truth.clone(), stiff.clone(), &q_start).unwrap();
-    let params = MpcParams::recommended();
     let mut ctl = Controller::new(modelled, stiff, params.clone()).unwrap();
     let mut task = lift_task(&q_start, &goal, 5.0).unwrap();
     let label = format!("goal {goal:?} mass {mass} length {length} k {k}");
@@ -113,5 +120,31 @@ fn goal_2_every_configuration() {
         (1.0, 1.0, 2000.0),
     ] {
         lift(GOAL_2, m, l, k);
+    }
+}
+
+/// With 20% of the friction cone in reserve the actual forces stay strictly
+/// inside the true cone (mu = 0.15) in every configuration of Section V-B
+/// that completes, Goal 1 with modelled length +15% included (largest actual
+/// |T| / (mu N) measured 0.96; 1.27 without the reserve). Goal 1 at K = 500
+/// still ends in the plant's fold (see the module comment).
+#[test]
+fn friction_reserve_keeps_actual_forces_inside_the_cone() {
+    let params = MpcParams { friction_reserve: 0.2, ..MpcParams::recommended() };
+    for goal in [GOAL_1, GOAL_2] {
+        for (m, l, k) in [
+            (1.0, 1.0, 1000.0),
+            (0.85, 1.0, 1000.0),
+            (1.15, 1.0, 1000.0),
+            (1.0, 0.85, 1000.0),
+            (1.0, 1.15, 1000.0),
+            (1.0, 1.0, 500.0),
+            (1.0, 1.0, 2000.0),
+        ] {
+            if goal == GOAL_1 && k == 500.0 {
+                continue;
+            }
+            lift_with(goal, m, l, k, params.clone(), 1.0);
+        }
     }
 }

@@ -181,6 +181,8 @@ fn params_reject_bad_values_and_unknown_keys() {
     assert_eq!(field(MpcParams { beta: vec![500.0, -1.0], ..d.clone() }), "beta[1]");
     assert_eq!(field(MpcParams { step_limit_m: 0.0, ..d.clone() }), "step_limit_m");
     assert_eq!(field(MpcParams { mu: -0.1, ..d.clone() }), "mu");
+    assert_eq!(field(MpcParams { friction_reserve: 1.0, ..d.clone() }), "friction_reserve");
+    assert_eq!(field(MpcParams { friction_reserve: -0.1, ..d.clone() }), "friction_reserve");
     assert_eq!(field(MpcParams { f_break_n: 200.0, ..d.clone() }), "f_break_n");
     assert_eq!(field(MpcParams { step_directions: vec![[1.0, 1.0]], ..d.clone() }), "step_directions[0]");
     let mut lim = d.clone();
