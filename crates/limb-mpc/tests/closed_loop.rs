@@ -33,6 +33,18 @@ use limb_mpc::{Controller, MpcParams};
 const GOAL_1: [f64; 2] = [0.628, 0.385];
 const GOAL_2: [f64; 2] = [0.471, -0.443];
 
+/// Section V-B's configurations: (modelled mass factor, modelled length
+/// factor, stiffness N/m), one factor varied at a time.
+const SECTION_V_B: [(f64, f64, f64); 7] = [
+    (1.0, 1.0, 1000.0),
+    (0.85, 1.0, 1000.0),
+    (1.15, 1.0, 1000.0),
+    (1.0, 0.85, 1000.0),
+    (1.0, 1.15, 1000.0),
+    (1.0, 1.0, 500.0),
+    (1.0, 1.0, 2000.0),
+];
+
 /// Runs one lift-and-return and checks every tick's actual forces: normal
 /// force within [f_break, f_discomfort], tangential within 1.1 mu of it.
 fn lift(goal: [f64; 2], mass: f64, length: f64, k: f64) {
@@ -110,15 +122,7 @@ fn goal_1_high_stiffness() {
 
 #[test]
 fn goal_2_every_configuration() {
-    for (m, l, k) in [
-        (1.0, 1.0, 1000.0),
-        (0.85, 1.0, 1000.0),
-        (1.15, 1.0, 1000.0),
-        (1.0, 0.85, 1000.0),
-        (1.0, 1.15, 1000.0),
-        (1.0, 1.0, 500.0),
-        (1.0, 1.0, 2000.0),
-    ] {
+    for (m, l, k) in SECTION_V_B {
         lift(GOAL_2, m, l, k);
     }
 }
@@ -132,15 +136,7 @@ fn goal_2_every_configuration() {
 fn friction_reserve_keeps_actual_forces_inside_the_cone() {
     let params = MpcParams { friction_reserve: 0.2, ..MpcParams::recommended() };
     for goal in [GOAL_1, GOAL_2] {
-        for (m, l, k) in [
-            (1.0, 1.0, 1000.0),
-            (0.85, 1.0, 1000.0),
-            (1.15, 1.0, 1000.0),
-            (1.0, 0.85, 1000.0),
-            (1.0, 1.15, 1000.0),
-            (1.0, 1.0, 500.0),
-            (1.0, 1.0, 2000.0),
-        ] {
+        for (m, l, k) in SECTION_V_B {
             if goal == GOAL_1 && k == 500.0 {
                 continue;
             }
