@@ -123,9 +123,10 @@ pub struct Controller {
     warm: Vec<usize>,
 }
 
-/// Corrections of the warm-start active set before falling back to
-/// Clarabel. The recorded trials needed at most 3 (docs/controller.md); a
-/// QP with 4 variables has at most 4 independent active rows.
+/// Primal active-set iterations after the warm-start guess before falling
+/// back to Clarabel. Each iteration adds or drops one row (20 rows for the
+/// leg), so 30 allows a cold start to reach any active set of the 4
+/// variables with room for drops; it is a safety bound, not a tuned value.
 pub const ACTIVE_SET_MAX_CORRECTIONS: u32 = 30;
 
 /// Default interior-point iteration limit per solve (Clarabel's default is
