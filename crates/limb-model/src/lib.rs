@@ -19,6 +19,8 @@
 //! - [`linear`]: the linear model `dq/dx_eq` (Eq. 17) and `df/dx_eq` (Eq. 19).
 //! - [`equilibrium`]: the quasistatic equilibrium solver (Eq. 6) and the
 //!   normal-only support of a configuration.
+//! - [`stability`]: static stability of an equilibrium, the smallest
+//!   eigenvalue of Eq. 16's exact matrix and its gradient ([`Stability`]).
 //! - [`error`]: the crate's error type, [`ModelError`].
 
 pub mod contact;
@@ -29,6 +31,7 @@ pub mod linear;
 pub mod model;
 pub mod params;
 pub mod passive;
+pub mod stability;
 pub mod stiffness;
 
 pub use contact::{Contact, ContactSet};
@@ -38,6 +41,7 @@ pub use linear::{LinearModel, Linearization};
 pub use model::LimbModel;
 pub use params::{LimbParams, LinkParams};
 pub use passive::PassiveModel;
+pub use stability::Stability;
 pub use stiffness::Stiffness;
 
 /// Dynamic-size column vector of `f64` used throughout the crate.

@@ -182,6 +182,32 @@ impl LimbModel {
         Ok(out)
     }
 
+    /// For each contact `i` (on link `l`) and link `j`, the second and third
+    /// derivatives of `x_i` with respect to `q_j` alone: `(d^2 x_i/dq_j^2,
+    /// d^3 x_i/dq_j^3)`, zero for `j > l`. `x_i` depends on `q_j` only
+    /// through `L_j u(q_j)` (`j < l`) or `d_i u(q_l) + r_l n(q_l)` (`j = l`),
+    /// so these are all its non-zero higher derivatives' building blocks.
+    /// `q` must be checked by the caller.
+    pub(crate) fn contact_curvature(&self, q: &Vector, i: usize, j: usize) -> (Vector2<f64>, Vector2<f64>) {
+        let c = self.contacts.contacts[i];
+        let a = q[j];
+        if j < c.link {
+            let l = self.params.links[j].length_m;
+            (-l * along(a), -l * along_deriv(a))
+        } else if j == c.link {
+            let r = self.params.links[j].radius_m;
+            (-c.distance_m * along(a) + r * along_deriv(a), -c.distance_m * along_deriv(a) - r * along(a))
+        } else {
+            (Vector2::zeros(), Vector2::zeros())
+        }
+    }
+
+    /// `g_a (m_j c_j + L_j sum_{k>j} m_k) cos q_j`: `d^2 g_j / dq_j^2 = -`
+    /// this, N m/rad^2 (the only non-zero second derivative of gravity).
+    pub(crate) fn gravity_curvature(&self, q: &Vector, j: usize) -> f64 {
+        self.gravity_moment(j) * q[j].cos()
+    }
+
     /// Gravitational potential energy `V(q) = g_a sum_k m_k y_k`, J, where
     /// `y_k` is the height of link `k`'s centre of mass above the base.
     pub fn potential_energy(&self, q: &Vector) -> Result<f64, ModelError> {
