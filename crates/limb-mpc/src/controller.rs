@@ -100,6 +100,13 @@ impl StepResult {
     pub fn at_joint_limit(&self) -> bool {
         self.active.iter().any(|r| r.family == ConstraintFamily::JointLimit)
     }
+
+    /// True when the stability constraint is active (or violated): the limb
+    /// is held at the edge of static stability (see
+    /// [`MpcParams::min_stability_nm_per_rad`]).
+    pub fn at_stability_limit(&self) -> bool {
+        self.active.iter().any(|r| r.family == ConstraintFamily::Stability)
+    }
 }
 
 /// Tolerance on a constraint's slack for reporting it active: 1e-6 of its
@@ -210,6 +217,7 @@ impl Controller {
                 normals: &z,
                 tangents: &z,
                 links: &links,
+                stability: None,
             },
             params,
         )
@@ -294,6 +302,10 @@ impl Controller {
         let normals = model.normals(&q)?;
         let tangents = model.tangents(&q)?;
         let links: Vec<usize> = model.contacts().contacts.iter().map(|c| c.link).collect();
+        let stability = match self.params.min_stability_nm_per_rad {
+            Some(_) => Some(model.stability(&q, &self.stiffness, &f)?),
+            None => None,
+        };
         Ok(QpData::build(
             QpInputs {
                 q: &q,
@@ -304,6 +316,7 @@ impl Controller {
                 normals: &normals,
                 tangents: &tangents,
                 links: &links,
+                stability: stability.as_ref(),
             },
             &self.params,
         ))

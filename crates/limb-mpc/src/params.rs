@@ -121,7 +121,38 @@ pub struct MpcParams {
     /// largest forces from 99 to 104 N (its effectors have friction 0.5,
     /// well above the controller's mu), so `recommended()` keeps 0.
     pub friction_reserve: f64,
+    /// Keep the predicted pose statically stable (not in the paper; `None`,
+    /// off, by default): the smallest eigenvalue of the Hessian of the
+    /// limb's potential on the effectors' springs (the exact matrix of
+    /// Eq. 16, [`limb_model::Stability`]) must stay at least this, N m/rad,
+    /// to first order in the step. Where it reaches zero the limb's
+    /// equilibrium branch folds and the limb falls off its supports or snaps
+    /// to another pose. With the constraint the controller stops at the edge
+    /// instead and [`crate::StepResult::at_stability_limit`] says so; the
+    /// row is soft in the relaxed problem. `recommended()` uses
+    /// [`RECOMMENDED_MIN_STABILITY_NM_PER_RAD`].
+    pub min_stability_nm_per_rad: Option<f64>,
 }
+
+/// The stability margin of [`MpcParams::recommended`], N m/rad, chosen by
+/// measurement (margins 0.5, 1, 1.5, 2, 3, 4 and 6 tried):
+///
+/// - on the quasistatic plant (tests/closed_loop.rs), 0.5 is too late: near
+///   the fold `dq/dx_eq` grows like `1 / lambda` and one step carries the
+///   leg from lambda = 0.7 across the fold; from 1 up the leg stops short of
+///   it. The margin also damps the model-error amplification near the fold:
+///   the largest actual `|T| / (mu N)` over the completed runs is 1.27
+///   without the constraint, 1.21 with 2 and 1.08 with 3 (modelled length
+///   +15%, Goal 1), so 3 is the smallest margin tried with which every
+///   completed run stays within 1.1 mu;
+/// - in the simulator's goal study, 2 and 3 take the goal [0.785, 0.6] from
+///   a shank runaway into the knee limit to success (24/25); from 4 up that
+///   goal's own lambda is below the margin and the trial stalls short of it.
+///
+/// No other outcome of the simulator's 43 trials changes. It is a property of
+/// this leg and these stiffnesses, not a universal constant: a lighter limb
+/// or stiffer effectors have more stability everywhere.
+pub const RECOMMENDED_MIN_STABILITY_NM_PER_RAD: f64 = 3.0;
 
 /// How the controller solves the QP of Fig. 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -162,6 +193,7 @@ impl Default for MpcParams {
             estimate_contacts: false,
             qp_method: QpMethod::WarmActiveSet,
             friction_reserve: 0.0,
+            min_stability_nm_per_rad: None,
         }
     }
 }
@@ -171,16 +203,21 @@ impl MpcParams {
     /// switched on: the exact linearisation (`Linearization::Exact`), the
     /// contact frames of the predicted pose (`rotate_contact_frames`) and
     /// the settling prediction (`predict_settling`, which changes nothing on
-    /// the quasistatic plant, where the limb is always settled). On the
-    /// quasistatic plant they take the lift-and-return of Goals 1 and 2 from
-    /// 10 to 12 of 14 configurations of Section V-B completed, with actual
-    /// forces within 1.1 mu of the friction cone instead of up to 1.8 mu
+    /// the quasistatic plant, where the limb is always settled) and the
+    /// stability constraint (`min_stability_nm_per_rad`,
+    /// [`RECOMMENDED_MIN_STABILITY_NM_PER_RAD`]). On the quasistatic plant
+    /// they take the lift-and-return of Goals 1 and 2 from 10 to 13 of 14
+    /// configurations of Section V-B completed, with actual forces within
+    /// 1.1 mu of the friction cone instead of up to 1.8 mu; the fourteenth,
+    /// Goal 1 at K = 500 N/m, cannot be held with forces inside the cone and
+    /// the leg stops, stable, short of it instead of falling
     /// (`crates/limb-mpc/tests/closed_loop.rs`).
     pub fn recommended() -> Self {
         Self {
             linearization: Linearization::Exact,
             rotate_contact_frames: true,
             predict_settling: true,
+            min_stability_nm_per_rad: Some(RECOMMENDED_MIN_STABILITY_NM_PER_RAD),
             ..Self::default()
         }
     }
@@ -220,6 +257,9 @@ impl MpcParams {
                 "friction_reserve",
                 format!("must lie in [0, 1), got {}", self.friction_reserve),
             ));
+        }
+        if let Some(v) = self.min_stability_nm_per_rad {
+            non_negative("min_stability_nm_per_rad", v)?;
         }
         non_negative("f_break_n", self.f_break_n)?;
         positive("f_discomfort_n", self.f_discomfort_n)?;

@@ -14,6 +14,8 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+use limb_model::Stability;
+
 use crate::params::MpcParams;
 use crate::{Matrix, Vector};
 
@@ -36,6 +38,11 @@ pub enum ConstraintFamily {
     Friction,
     /// Eq. 13: the lower (`f_break`) or upper (`f_discomfort`) normal-force bound.
     NormalForce,
+    /// Not in the paper: the predicted pose must stay statically stable, the
+    /// smallest eigenvalue of the potential's Hessian (the exact matrix of
+    /// Eq. 16) at least `min_stability_nm_per_rad`, to first order
+    /// ([`limb_model::Stability`]). One row, present only when enabled.
+    Stability,
 }
 
 impl ConstraintFamily {
@@ -130,6 +137,10 @@ pub struct QpInputs<'a> {
     pub tangents: &'a Vector,
     /// The link each contact is on.
     pub links: &'a [usize],
+    /// The stability of the state the QP is built at (needed when
+    /// `min_stability_nm_per_rad` is set; without it the row is `0 <= 0`,
+    /// which is how the fixed row layout is learnt).
+    pub stability: Option<&'a Stability>,
 }
 
 fn v2(v: &Vector, i: usize) -> Vector2<f64> {
@@ -139,7 +150,10 @@ fn v2(v: &Vector, i: usize) -> Vector2<f64> {
 impl QpData {
     /// Number of rows of `G` for a limb with `n` contacts under `params`.
     pub fn num_rows(params: &MpcParams, n: usize) -> usize {
-        2 * params.joint_limits.len() + 2 * n * params.step_directions.len() + 4 * n
+        2 * params.joint_limits.len()
+            + 2 * n * params.step_directions.len()
+            + 4 * n
+            + usize::from(params.min_stability_nm_per_rad.is_some())
     }
 
     /// Assemble the QP (Fig. 2) from the linear model and the state.
@@ -263,6 +277,19 @@ impl QpData {
             push(&(-ng), params.f_discomfort_n + nv, base, &mut g, &mut h);
             // -N >= f_break:  ng^T u <= -f_break - nv
             push(ng, -params.f_break_n - nv, ConstraintRow { upper: false, ..base }, &mut g, &mut h);
+        }
+        // Stability (not in the paper): lambda(q + Q u, f + F u) >= margin,
+        // linearised as lambda + (Q^T dl/dq + F^T dl/df)^T u >= margin.
+        if let Some(margin) = params.min_stability_nm_per_rad {
+            let row =
+                ConstraintRow { family: ConstraintFamily::Stability, index: 0, direction: 0, upper: false };
+            match inp.stability {
+                Some(st) => {
+                    let grad = q_map.transpose() * &st.grad_q + f_map.transpose() * &st.grad_f;
+                    push(&(-grad), st.min_eigenvalue_nm_per_rad - margin, row, &mut g, &mut h);
+                }
+                None => push(&Vector::zeros(nd), 0.0, row, &mut g, &mut h),
+            }
         }
         debug_assert_eq!(r, rows_n);
         let terms = TermData {

@@ -94,6 +94,57 @@ fn goal_beyond_joint_limits_stops_at_the_limit() {
     assert!((knee - -0.25).abs() < 0.01, "the leg stops at the knee limit, knee {knee}");
 }
 
+/// Predicted smallest eigenvalue of Eq. 16's exact matrix after the step,
+/// from the QP's (linearised) stability row.
+fn predicted_stability(ctl: &Controller, before: f64, r: &StepResult) -> f64 {
+    let qp = ctl.last_qp().unwrap();
+    let row = qp.rows.iter().position(|row| row.family == ConstraintFamily::Stability).unwrap();
+    before - (qp.g.row(row) * &r.dx_eq)[0]
+}
+
+/// A state below the stability margin. Goal 1 held by its normal support at
+/// K = 500 N/m is an unstable equilibrium (smallest eigenvalue -2.3 N m/rad):
+/// with the recommended margin of 3 N m/rad the controller either finds a
+/// step predicted to restore the margin (it does here: near the fold the
+/// linear model's response is large) or relaxes. With a margin of 50 N m/rad
+/// no step within the step limits can reach it: the controller relaxes, says
+/// the stability row is what it violates, and still steps towards
+/// stability. The step limits hold in both.
+#[test]
+fn state_below_the_stability_margin_is_relaxed_and_safe() {
+    let model = LimbModel::leg();
+    let k = Stiffness::isotropic(2, 500.0).unwrap();
+    let q = Vector::from_vec(vec![0.628, 0.385]);
+    let s = model.support(&q, &k).unwrap();
+    let before = model.stability(&q, &k, &s.forces_n).unwrap().min_eigenvalue_nm_per_rad;
+    assert!(before < 0.0);
+    let state =
+        MpcState { q: q.clone(), x: model.contact_positions(&q).unwrap(), f: s.forces_n, x_eq: s.x_eq };
+    let hold = Vector::from_vec(vec![0.0, 0.0]);
+    let mut ctl = Controller::new(model.clone(), k.clone(), MpcParams::recommended()).unwrap();
+    let r = ctl.step(&state, &hold).unwrap();
+    assert_step_limits(&r);
+    assert!(r.at_stability_limit());
+    let margin = ctl.params().min_stability_nm_per_rad.unwrap();
+    match &r.status {
+        StepStatus::Solved => assert!(predicted_stability(&ctl, before, &r) >= margin - 1e-6),
+        StepStatus::Relaxed { violated, .. } => assert!(violated.contains(&ConstraintFamily::Stability)),
+        other => panic!("unexpected {other:?}"),
+    }
+    let params = MpcParams { min_stability_nm_per_rad: Some(50.0), ..MpcParams::recommended() };
+    let mut ctl = Controller::new(model, k, params).unwrap();
+    let r = ctl.step(&state, &hold).unwrap();
+    assert_step_limits(&r);
+    match &r.status {
+        StepStatus::Relaxed { violated, .. } => {
+            assert!(violated.contains(&ConstraintFamily::Stability), "violated {violated:?}")
+        }
+        other => panic!("expected a relaxed step, got {other:?}"),
+    }
+    let predicted = predicted_stability(&ctl, before, &r);
+    assert!(predicted > before + 1.0 && predicted < 50.0, "predicted lambda {predicted} from {before}");
+}
+
 #[test]
 fn non_finite_or_misshapen_inputs_are_errors() {
     let (mut ctl, state) = setup();
@@ -184,6 +235,10 @@ fn params_reject_bad_values_and_unknown_keys() {
     assert_eq!(field(MpcParams { friction_reserve: 1.0, ..d.clone() }), "friction_reserve");
     assert_eq!(field(MpcParams { friction_reserve: -0.1, ..d.clone() }), "friction_reserve");
     assert_eq!(field(MpcParams { f_break_n: 200.0, ..d.clone() }), "f_break_n");
+    for bad in [-1.0, f64::NAN, f64::INFINITY] {
+        let p = MpcParams { min_stability_nm_per_rad: Some(bad), ..d.clone() };
+        assert_eq!(field(p), "min_stability_nm_per_rad");
+    }
     assert_eq!(field(MpcParams { step_directions: vec![[1.0, 1.0]], ..d.clone() }), "step_directions[0]");
     let mut lim = d.clone();
     lim.joint_limits[1].min_rad = 1.0;

@@ -72,6 +72,7 @@ proptest! {
         qt in 0.1f64..0.9, knee in -1.2f64..-0.05,
         dqt in -0.05f64..0.05, dqs in -0.05f64..0.05,
         k in prop::sample::select(vec![500.0, 1000.0, 2000.0]),
+        stability in prop::bool::ANY,
     ) {
         let model = LimbModel::leg();
         let stiff = Stiffness::isotropic(2, k).unwrap();
@@ -86,7 +87,10 @@ proptest! {
         // Both solvers: Clarabel, and the active-set solve (from no warm
         // start) that must reach the same minimiser.
         for method in [QpMethod::Clarabel, QpMethod::WarmActiveSet] {
-            let params = MpcParams { qp_method: method, ..MpcParams::default() };
+            // Half the cases carry the stability row (not in the paper),
+            // with a margin most of these states satisfy at u = 0.
+            let min_stability_nm_per_rad = stability.then_some(1.0);
+            let params = MpcParams { qp_method: method, min_stability_nm_per_rad, ..MpcParams::default() };
             let mut ctl = Controller::new(model.clone(), stiff.clone(), params).unwrap();
             let qp0 = ctl.build_qp(&state, &dq).unwrap();
             prop_assume!(qp0.max_violation(&Vector::zeros(4)) == 0.0);

@@ -598,6 +598,7 @@ fn run_trial_inner(
                     limb_mpc::ConstraintFamily::StepLimit => format!("step{}{}{side}", a.index, a.direction),
                     limb_mpc::ConstraintFamily::Friction => format!("friction{}{side}", a.index),
                     limb_mpc::ConstraintFamily::NormalForce => format!("normal{}{side}", a.index),
+                    limb_mpc::ConstraintFamily::Stability => "stability".to_string(),
                 }
             })
             .collect::<Vec<_>>()
