@@ -269,7 +269,11 @@ const WHY: &str = "
 - **Goal 1, K = 500 N/m** (the paper's only Goal-1 failure too): the trial stalls short of the goal and times out.
   With the ragdoll's masses and centres of mass in the limb model, the exact matrix of Eq. 16 at Goal 1 under
   normal-only support has eigenvalues 108.0 and -2.4 N m/rad at K = 500 N/m (4.2 at K = 1000): the pose is not
-  statically stable on the two effectors at low stiffness.
+  statically stable on the two effectors at low stiffness, and on the controller's own model no forces inside
+  the friction cone and the normal-force bounds make it stable (`crates/limb-mpc/tests/closed_loop.rs`,
+  `goal_1_at_low_stiffness_cannot_be_held_inside_the_cone`). The stability constraint of `recommended()`
+  (`min_stability_nm_per_rad` = 3) holds the leg near q = [0.637, 0.276] from about t = 30 s to the timeout, both
+  friction constraints and the stability row active, instead of letting it run away.
 - **Goal 1, modelled length +15%** now succeeds. Until 2026-12-13 it stalled 0.03 rad short of the shank goal
   with both friction constraints active: the controller re-estimated each contact's distance by projecting the
   measured contact on the *model's* links, and with the thigh 15% too long the shank contact came out ~7 cm from
@@ -280,17 +284,17 @@ const WHY: &str = "
   forces 73-100 N against 92-105 N). Not analysed further; the ragdoll, the contact model and the simulator differ
   from the authors' Gazebo set-up.
 - **R^2** is at least 0.98 in every completed trial. Over all nine Goal-1 trials the mean is pulled down by the
-  failed K = 500 trial's short partial movement (R^2 0.28); over the successful trials it is within the
+  failed K = 500 trial's partial movement (R^2 0.19); over the successful trials it is within the
   paper's range or above it for both goals.
 - **Goal study**, [0.157, -0.6]: the shank stops near -0.58 rad and its effector loses contact. With the thigh at
   0.17 rad the ankle is at y = 0.43 sin 0.17 + 0.41 sin(-0.58) = -0.15 m and the foot's heel about 0.05 m lower,
   on the platform (top at -0.20 m): the platform takes the shank's load, as in the paper's failures at low thigh
   goals (computed from the logged angles and the world's geometry, not from a logged contact).
-- **Goal study**, [0.785, 0.6]: near the end of the lift the shank runs away upward (0.63 to 0.78 rad in the last
-  2.0 s) while the thigh descends, until the knee reaches the ragdoll's hyperextension limit (`q_s - q_t` =
-  +0.05 rad at t = 19.6 s; the controller's own knee limit on the prediction is -0.01 rad). The same runaway of
-  the shank as Goal 1 without the settling prediction; the controller has no stability constraint (see
-  docs/controller.md).
+- **Goal study**, [0.785, 0.6] now succeeds. Without the stability constraint (before 2026-12-13) the shank ran
+  away upward near the end of the lift (0.63 to 0.78 rad in 2.0 s) while the thigh descended, until the knee
+  reached the ragdoll's hyperextension limit (`q_s - q_t` = +0.05 rad at t = 19.6 s). With the constraint
+  (active on 45 of the trial's 102 ticks) it reaches the goal; with a margin of 4 N m/rad or more that goal's
+  own stability is below the margin and the trial stalls short of it (`RECOMMENDED_MIN_STABILITY_NM_PER_RAD`).
 - **Controller**: the trials use `MpcParams::recommended()`, not the paper's form: with the paper's form Goal 1
   overshoots into the knee limit (`docs/controller.md`).
 ";

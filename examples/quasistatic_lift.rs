@@ -3,54 +3,105 @@
 //! back, printing each step and a summary.
 //!
 //! The controller uses `MpcParams::recommended()`, whose exact linearisation
-//! matters here: on
-//! this plant, which has no damping, the paper's constant-Jacobian form
-//! under-predicts the shank's motion near the lifted poses of Goal 1 (the
-//! small eigenvalue of Eq. 16's matrix is 6.7 in the paper's form against
-//! 4.7 exact at K = 1000 N/m) and the loop overshoots and oscillates until
-//! the plant's equilibrium branch ends.
+//! matters here: on this plant, which has no damping, the paper's
+//! constant-Jacobian form under-predicts the shank's motion near the lifted
+//! poses of Goal 1 (the small eigenvalue of Eq. 16's matrix is 6.7 in the
+//! paper's form against 4.7 exact at K = 1000 N/m) and the loop overshoots
+//! and oscillates until the plant's equilibrium branch ends.
 //!
-//! `cargo run --release --example quasistatic_lift`
+//! `cargo run --release --example quasistatic_lift [-- STIFFNESS_N_PER_M]`
+//!
+//! With a stiffness of 500 N/m Goal 1 cannot be held inside the friction
+//! cone (docs/controller.md, "Static stability"): the lift stops at the
+//! stability limit, and after the paper's 60 s timeout the leg is taken back
+//! to the start; the example then exits with an error.
 
 use limb::model::{LimbModel, Stiffness, Vector};
-use limb::mpc::quasistatic::{QuasistaticPlant, lift_task, run_closed_loop};
-use limb::mpc::{Controller, MpcParams};
+use limb::mpc::quasistatic::{LoopTick, QuasistaticPlant, lift_task, run_closed_loop};
+use limb::mpc::{Controller, FollowerParams, MpcParams, Task, TaskPhase};
+
+/// The paper's trial timeout for a lift, s (method-notes, the authors' code).
+const LIFT_TIMEOUT_S: f64 = 60.0;
+/// Control rate, Hz (Section IV-C).
+const RATE_HZ: f64 = 3.0;
+/// Safety cap on the ticks of one task.
+const MAX_TICKS: usize = 2000;
+
+fn print_tick(t: &LoopTick) {
+    let q = &t.state.q;
+    let n = LimbModel::leg().normals(q).unwrap_or_else(|_| Vector::zeros(4));
+    let fn_t = -(n[0] * t.state.f[0] + n[1] * t.state.f[1]);
+    let fn_s = -(n[2] * t.state.f[2] + n[3] * t.state.f[3]);
+    let limit = if t.step.at_stability_limit() { " at stability limit" } else { "" };
+    println!(
+        "{:6.2} {:5} {:8.4} {:8.4} {:8.2} {:8.2} {:5} {:?}{limit}",
+        t.t_s, t.phase, q[0], q[1], fn_t, fn_s, t.step.iterations, t.step.status
+    );
+}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let k_n_per_m: f64 = match std::env::args().nth(1) {
+        Some(a) => a.parse().map_err(|e| format!("stiffness {a:?}: {e}"))?,
+        None => 1000.0,
+    };
     let q_start = Vector::from_vec(vec![0.2, -0.1]);
     let mut all_ok = true;
     for (name, goal) in [("Goal 1", [0.628, 0.385]), ("Goal 2", [0.471, -0.443])] {
         let goal = Vector::from_column_slice(&goal);
-        let k = Stiffness::isotropic(2, 1000.0)?;
+        let k = Stiffness::isotropic(2, k_n_per_m)?;
         let mut plant = QuasistaticPlant::at_rest(LimbModel::leg(), k.clone(), &q_start)?;
-        let params = MpcParams::recommended();
-        let mut controller = Controller::new(LimbModel::leg(), k, params)?;
+        let mut controller = Controller::new(LimbModel::leg(), k, MpcParams::recommended())?;
         let mut task = lift_task(&q_start, &goal, 5.0)?;
         println!(
-            "\n{name}: [{:.3}, {:.3}] -> [{:.3}, {:.3}] -> start",
+            "\n{name}: [{:.3}, {:.3}] -> [{:.3}, {:.3}] -> start, K = {k_n_per_m} N/m",
             q_start[0], q_start[1], goal[0], goal[1]
         );
         println!(
             "{:>6} {:>5} {:>8} {:>8} {:>8} {:>8} {:>5} status",
             "t_s", "phase", "q_t", "q_s", "fn_t_N", "fn_s_N", "iter"
         );
-        let log = run_closed_loop(&mut controller, &mut plant, &mut task, 3.0, 2000, |t| {
-            let q = &t.state.q;
-            let n = LimbModel::leg().normals(q).unwrap_or_else(|_| Vector::zeros(4));
-            let fn_t = -(n[0] * t.state.f[0] + n[1] * t.state.f[1]);
-            let fn_s = -(n[2] * t.state.f[2] + n[3] * t.state.f[3]);
+        // The task, with the lift (phase 0) given the paper's timeout.
+        let mut log: Vec<LoopTick> = Vec::new();
+        let mut lifted = true;
+        for tick in 0..MAX_TICKS {
+            let t_s = tick as f64 / RATE_HZ;
+            let cmd = task.update(&plant.state().q, t_s)?;
+            if cmd.done {
+                break;
+            }
+            if cmd.phase == 0 && t_s >= LIFT_TIMEOUT_S {
+                lifted = false;
+                break;
+            }
+            let step = controller.step(plant.state(), &cmd.dq_des)?;
+            let state = plant.command(&step.x_eq)?.clone();
+            let t = LoopTick { t_s, phase: cmd.phase, step, state };
+            print_tick(&t);
+            log.push(t);
+        }
+        if !lifted {
+            let q = plant.state().q.clone();
+            let at_limit = log.last().is_some_and(|t| t.step.at_stability_limit());
             println!(
-                "{:6.2} {:5} {:8.4} {:8.4} {:8.2} {:8.2} {:5} {:?}",
-                t.t_s, t.phase, q[0], q[1], fn_t, fn_s, t.step.iterations, t.step.status
+                "{name}: not reached in {LIFT_TIMEOUT_S} s; stopped at [{:.4}, {:.4}]{}; returning to the start",
+                q[0],
+                q[1],
+                if at_limit { " at the stability limit" } else { "" }
             );
-        })?;
-        let done = task.is_done();
+            let phases = vec![TaskPhase::Move { goal: q_start.iter().copied().collect() }];
+            let mut back = Task::new(&q, phases, FollowerParams::default())?;
+            let ret =
+                run_closed_loop(&mut controller, &mut plant, &mut back, RATE_HZ, MAX_TICKS, print_tick)?;
+            println!("{name}: back at the start: {}", back.is_done());
+            log.extend(ret);
+        }
+        let done = lifted && task.is_done();
         let q_end = &plant.state().q;
         let solved = log.iter().filter(|t| t.step.status.is_solved()).count();
         println!(
             "{name}: {} ticks ({:.1} s), done {done}, final q [{:.4}, {:.4}], {solved}/{} steps solved, phase ends {:?} s",
             log.len(),
-            log.len() as f64 / 3.0,
+            log.len() as f64 / RATE_HZ,
             q_end[0],
             q_end[1],
             log.len(),

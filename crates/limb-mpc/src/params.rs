@@ -114,9 +114,10 @@ pub struct MpcParams {
     /// friction rows (Eq. 12) use `(1 - friction_reserve) mu` (not in the
     /// paper; default 0). The QP keeps the *predicted* forces in the cone;
     /// under model error the actual ones land outside it. Measured on the
-    /// quasistatic plant over Section V-B's configurations (tests/closed_loop.rs),
-    /// the largest actual `|T| / (mu N)` is 1.27 with no reserve (modelled
-    /// length +15%), 1.10 with 0.1 and 0.96 with 0.2. In the simulator a
+    /// quasistatic plant over Section V-B's configurations (tests/closed_loop.rs)
+    /// with `recommended()`, the largest actual `|T| / (mu N)` is 1.08 with
+    /// no reserve (modelled length +15%) and 0.88 with 0.2 (without the
+    /// stability constraint: 1.27, 1.10 with 0.1, 0.96 with 0.2). In the simulator a
     /// reserve of 0.2 costs one goal-study trial (22/25) and raises Goal 2's
     /// largest forces from 99 to 104 N (its effectors have friction 0.5,
     /// well above the controller's mu), so `recommended()` keeps 0.
@@ -167,8 +168,8 @@ pub enum QpMethod {
     /// whenever no such result is found. The relaxed problem of a failed
     /// step is always solved by Clarabel. Of the 144 recorded QPs of the
     /// simulated Goal 1 and 2 trials, 132 are solved this way and 12 go to
-    /// Clarabel (no feasible start); the controller step costs 7.7 us
-    /// against 80.7 us with Clarabel alone (docs/benchmarks.md).
+    /// Clarabel (no feasible start); the controller step costs 8-9 us
+    /// against 86-107 us with Clarabel alone (docs/benchmarks.md).
     WarmActiveSet,
 }
 

@@ -144,6 +144,34 @@ impl PyLimbModel {
         Ok(d)
     }
 
+    /// Static stability at `q` held by contact forces `forces` (on the limb,
+    /// stacked `nd`, N; default: the normal-only support): a dict with
+    /// `min_eigenvalue_nm_per_rad` (float; negative means unstable), `mode`,
+    /// `grad_q`, `grad_f` (arrays) and `hessian` (the exact Eq. 16 matrix).
+    #[pyo3(signature = (q, stiffness=1000.0, forces=None))]
+    fn stability<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        stiffness: f64,
+        forces: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let qv = vec_in(py, "q", q, Some(self.inner.num_links()))?;
+        let k = self::stiffness(py, &self.inner, stiffness)?;
+        let f = match forces {
+            Some(f) if !f.is_none() => vec_in(py, "forces", f, Some(2 * self.inner.num_contacts()))?,
+            _ => self.inner.support(&qv, &k).map_err(|e| model_err(py, e))?.forces_n,
+        };
+        let s = self.inner.stability(&qv, &k, &f).map_err(|e| model_err(py, e))?;
+        let d = PyDict::new(py);
+        d.set_item("min_eigenvalue_nm_per_rad", s.min_eigenvalue_nm_per_rad)?;
+        d.set_item("mode", vec_out(py, &s.mode))?;
+        d.set_item("grad_q", vec_out(py, &s.grad_q))?;
+        d.set_item("grad_f", vec_out(py, &s.grad_f))?;
+        d.set_item("hessian", mat_out(py, &s.hessian)?)?;
+        Ok(d)
+    }
+
     fn __repr__(&self) -> String {
         let p = self.inner.params();
         let links: Vec<String> =

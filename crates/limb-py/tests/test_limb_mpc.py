@@ -60,6 +60,25 @@ def test_exact_linearization_matches_finite_differences_of_the_equilibrium():
     assert df_dxeq.shape == (4, 4)
 
 
+def test_stability_is_the_smallest_eigenvalue_of_the_exact_linearisation_matrix():
+    m = limb_mpc.leg()
+    goal_1 = np.array([0.628, 0.385])
+    # Goal 1 on its normal support: stable at K = 1000 N/m, a saddle at 500.
+    assert m.stability(goal_1, stiffness=1000.0)["min_eigenvalue_nm_per_rad"] > 0.0
+    low = m.stability(goal_1, stiffness=500.0)
+    assert low["min_eigenvalue_nm_per_rad"] < 0.0
+    h = low["hessian"]
+    assert np.isclose(np.linalg.eigvalsh(h).min(), low["min_eigenvalue_nm_per_rad"])
+    assert np.allclose(h @ low["mode"], low["min_eigenvalue_nm_per_rad"] * low["mode"])
+    # Its gradient in q (forces held fixed) against central differences.
+    f = m.support(goal_1, stiffness=500.0)["forces_n"]
+    lam = lambda q: m.stability(q, stiffness=500.0, forces=f)["min_eigenvalue_nm_per_rad"]
+    fd = np.array([(lam(goal_1 + e) - lam(goal_1 - e)) / 2e-6 for e in np.eye(2) * 1e-6])
+    assert np.allclose(low["grad_q"], fd, atol=1e-5)
+    with pytest.raises(ValueError):
+        m.stability([np.nan, 0.0])
+
+
 def start_state(m):
     s = m.support(Q0)
     return Q0, m.contact_positions(Q0), s["forces_n"], s["x_eq"]
