@@ -272,7 +272,7 @@ const WHY: &str = "
   statically stable on the two effectors at low stiffness, and on the controller's own model no forces inside
   the friction cone and the normal-force bounds make it stable (`crates/limb-mpc/tests/closed_loop.rs`,
   `goal_1_at_low_stiffness_cannot_be_held_inside_the_cone`). The stability constraint of `recommended()`
-  (`min_stability_nm_per_rad` = 3) holds the leg near q = [0.637, 0.276] from about t = 30 s to the timeout, both
+  (`min_stability_nm_per_rad` = 3) holds the leg near q = [0.640, 0.271] from about t = 25 s to the timeout, both
   friction constraints and the stability row active, instead of letting it run away.
 - **Goal 1, modelled length +15%** now succeeds. Until 2026-12-13 it stalled 0.03 rad short of the shank goal
   with both friction constraints active: the controller re-estimated each contact's distance by projecting the
@@ -281,10 +281,10 @@ const WHY: &str = "
   goal (R^2 0.993); raising mu to 0.25 with the estimate on had not helped.
 - **Goal 2** succeeds in all nine trials, where the paper failed with length +15%.
 - **Slip and forces** are lower than the paper's (slip below 0.5 cm in every trial against the paper's means of 0.37-0.51 cm; max
-  forces 73-100 N against 92-105 N). Not analysed further; the ragdoll, the contact model and the simulator differ
+  forces 72-102 N against 92-105 N). Not analysed further; the ragdoll, the contact model and the simulator differ
   from the authors' Gazebo set-up.
-- **R^2** is at least 0.98 in every completed trial. Over all nine Goal-1 trials the mean is pulled down by the
-  failed K = 500 trial's partial movement (R^2 0.19); over the successful trials it is within the
+- **R^2** is at least 0.98 in every completed robustness trial (at least 0.979 in the goal study). Over all nine Goal-1 trials the mean is pulled down by the
+  failed K = 500 trial's partial movement (R^2 0.17); over the successful trials it is within the
   paper's range or above it for both goals.
 - **Goal study**, [0.157, -0.6]: the shank stops near -0.58 rad and its effector loses contact. With the thigh at
   0.17 rad the ankle is at y = 0.43 sin 0.17 + 0.41 sin(-0.58) = -0.15 m and the foot's heel about 0.05 m lower,
@@ -293,7 +293,7 @@ const WHY: &str = "
 - **Goal study**, [0.785, 0.6] now succeeds. Without the stability constraint (before 2026-12-13) the shank ran
   away upward near the end of the lift (0.63 to 0.78 rad in 2.0 s) while the thigh descended, until the knee
   reached the ragdoll's hyperextension limit (`q_s - q_t` = +0.05 rad at t = 19.6 s). With the constraint
-  (active on 45 of the trial's 102 ticks) it reaches the goal; with a margin of 4 N m/rad or more that goal's
+  (active on 42 of the trial's 101 ticks) it reaches the goal; with a margin of 4 N m/rad or more that goal's
   own stability is below the margin and the trial stalls short of it (`RECOMMENDED_MIN_STABILITY_NM_PER_RAD`).
 - **Controller**: the trials use `MpcParams::recommended()`, not the paper's form: with the paper's form Goal 1
   overshoots into the knee limit (`docs/controller.md`).

@@ -30,7 +30,9 @@ pub mod trajectory;
 
 pub use controller::{Controller, MpcState, QpSolverUsed, StepResult, StepStatus};
 pub use error::MpcError;
-pub use params::{JointLimit, MpcParams, QpMethod, RECOMMENDED_MIN_STABILITY_NM_PER_RAD};
+pub use params::{
+    JointLimit, MpcParams, QpMethod, RECOMMENDED_FRICTION_RESERVE, RECOMMENDED_MIN_STABILITY_NM_PER_RAD,
+};
 pub use qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData};
 pub use trajectory::{
     FollowerOutput, FollowerParams, Task, TaskCommand, TaskPhase, Trajectory, WaypointFollower,

@@ -112,15 +112,9 @@ pub struct MpcParams {
     pub qp_method: QpMethod,
     /// Fraction of the friction cone kept in reserve, in [0, 1): the QP's
     /// friction rows (Eq. 12) use `(1 - friction_reserve) mu` (not in the
-    /// paper; default 0). The QP keeps the *predicted* forces in the cone;
-    /// under model error the actual ones land outside it. Measured on the
-    /// quasistatic plant over Section V-B's configurations (tests/closed_loop.rs)
-    /// with `recommended()`, the largest actual `|T| / (mu N)` is 1.08 with
-    /// no reserve (modelled length +15%) and 0.88 with 0.2 (without the
-    /// stability constraint: 1.27, 1.10 with 0.1, 0.96 with 0.2). In the simulator a
-    /// reserve of 0.2 costs one goal-study trial (22/25) and raises Goal 2's
-    /// largest forces from 99 to 104 N (its effectors have friction 0.5,
-    /// well above the controller's mu), so `recommended()` keeps 0.
+    /// paper; 0 in `default()`, [`RECOMMENDED_FRICTION_RESERVE`] in
+    /// `recommended()`). The QP keeps the *predicted* forces in the cone;
+    /// under model error the actual ones land outside it.
     pub friction_reserve: f64,
     /// Keep the predicted pose statically stable (not in the paper; `None`,
     /// off, by default): the smallest eigenvalue of the Hessian of the
@@ -136,7 +130,7 @@ pub struct MpcParams {
 }
 
 /// The stability margin of [`MpcParams::recommended`], N m/rad, chosen by
-/// measurement (margins 0.5, 1, 1.5, 2, 3, 4 and 6 tried):
+/// measurement (margins 0.5, 1, 1.5, 2, 3, 4 and 6 tried, no friction reserve):
 ///
 /// - on the quasistatic plant (tests/closed_loop.rs), 0.5 is too late: near
 ///   the fold `dq/dx_eq` grows like `1 / lambda` and one step carries the
@@ -154,6 +148,17 @@ pub struct MpcParams {
 /// this leg and these stiffnesses, not a universal constant: a lighter limb
 /// or stiffer effectors have more stability everywhere.
 pub const RECOMMENDED_MIN_STABILITY_NM_PER_RAD: f64 = 3.0;
+
+/// The friction reserve of [`MpcParams::recommended`], chosen by measurement
+/// (reserves 0, 0.05, 0.1, 0.15 and 0.2 tried, with the stability
+/// constraint). On the quasistatic plant over Section V-B's configurations
+/// (tests/closed_loop.rs) the largest actual `|T| / (mu N)` is 1.08 with no
+/// reserve (modelled length +15%), 1.015 with 0.05, 0.96 with 0.1 and 0.88
+/// with 0.2: 0.1 is the smallest tried that keeps every completed run
+/// strictly inside the cone. In the simulator's 43 trials it changes no
+/// outcome and raises the largest forces by 1-2 N (Goal 2: 99.5 to 101.9 N;
+/// 104.6 N with 0.2).
+pub const RECOMMENDED_FRICTION_RESERVE: f64 = 0.1;
 
 /// How the controller solves the QP of Fig. 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -204,12 +209,13 @@ impl MpcParams {
     /// switched on: the exact linearisation (`Linearization::Exact`), the
     /// contact frames of the predicted pose (`rotate_contact_frames`) and
     /// the settling prediction (`predict_settling`, which changes nothing on
-    /// the quasistatic plant, where the limb is always settled) and the
+    /// the quasistatic plant, where the limb is always settled), the
     /// stability constraint (`min_stability_nm_per_rad`,
-    /// [`RECOMMENDED_MIN_STABILITY_NM_PER_RAD`]). On the quasistatic plant
-    /// they take the lift-and-return of Goals 1 and 2 from 10 to 13 of 14
-    /// configurations of Section V-B completed, with actual forces within
-    /// 1.1 mu of the friction cone instead of up to 1.8 mu; the fourteenth,
+    /// [`RECOMMENDED_MIN_STABILITY_NM_PER_RAD`]) and 10% of the friction cone
+    /// in reserve ([`RECOMMENDED_FRICTION_RESERVE`]). On the quasistatic
+    /// plant they take the lift-and-return of Goals 1 and 2 from 10 to 13 of
+    /// 14 configurations of Section V-B completed, with the actual forces
+    /// strictly inside the friction cone instead of up to 1.8 mu; the fourteenth,
     /// Goal 1 at K = 500 N/m, cannot be held with forces inside the cone and
     /// the leg stops, stable, short of it instead of falling
     /// (`crates/limb-mpc/tests/closed_loop.rs`).
@@ -219,6 +225,7 @@ impl MpcParams {
             rotate_contact_frames: true,
             predict_settling: true,
             min_stability_nm_per_rad: Some(RECOMMENDED_MIN_STABILITY_NM_PER_RAD),
+            friction_reserve: RECOMMENDED_FRICTION_RESERVE,
             ..Self::default()
         }
     }

@@ -2,11 +2,13 @@
 //! leg, the controller has the perturbed one (Section V-B's model error).
 //!
 //! The controller runs with `MpcParams::recommended()`: the exact
-//! linearisation and the contact frames of the predicted pose. Measured on this
+//! linearisation, the contact frames of the predicted pose, 10% of the
+//! friction cone in reserve and the stability constraint. Measured on this
 //! plant, the paper's form (constant Jacobian, current frames) lets the
 //! actual tangential force reach 0.17-0.27 of the normal force against the
 //! controller's mu = 0.15, because each step turns the links by up to 0.03
-//! rad and with them the contact frames.
+//! rad and with them the contact frames. With the recommended parameters
+//! every tick's actual forces stay strictly inside the cone.
 //!
 //! The stability constraint of `recommended()` (`min_stability_nm_per_rad`
 //! = 3 N m/rad) keeps the predicted pose away from the plant's fold. Goal 1
@@ -43,13 +45,15 @@ const SECTION_V_B: [(f64, f64, f64); 7] = [
     (1.0, 1.0, 2000.0),
 ];
 
-/// Runs one lift-and-return and checks every tick's actual forces: normal
-/// force within [f_break, f_discomfort], tangential within 1.1 mu of it.
+/// Runs one lift-and-return with `MpcParams::recommended()` and checks every
+/// tick's actual forces: normal force within [f_break, f_discomfort],
+/// tangential force strictly inside the friction cone `|T| <= mu N`.
 fn lift(goal: [f64; 2], mass: f64, length: f64, k: f64) {
-    // The QP keeps the *predicted* force in the cone; the actual one differs
-    // by the second-order error of the linear model, measured here at up to
-    // 8% of mu (Goal 1, modelled mass +15%, and length +15%).
-    lift_with(goal, mass, length, k, MpcParams::recommended(), 1.1);
+    // The QP keeps the *predicted* force inside (1 - friction_reserve) mu;
+    // the actual one differs by the second-order error of the linear model,
+    // measured at up to 0.96 mu with the recommended reserve of 0.1 (Goal 1,
+    // modelled length +15%).
+    lift_with(goal, mass, length, k, MpcParams::recommended(), 1.0);
 }
 
 /// As [`lift`] with the controller's parameters and the allowed
@@ -134,19 +138,19 @@ fn goal_2_every_configuration() {
     }
 }
 
-/// With 20% of the friction cone in reserve the actual forces stay strictly
-/// inside the true cone (mu = 0.15) in every configuration of Section V-B
-/// that can complete (largest actual |T| / (mu N) measured 0.88; 1.08
-/// without the reserve). Goal 1 at K = 500 is the next test.
+/// Without the friction reserve (the paper's cone, `friction_reserve` = 0)
+/// the actual forces of every configuration that can complete stay within
+/// 1.1 mu (largest measured 1.08 mu, Goal 1 with modelled length +15%): the
+/// reserve of `recommended()` is what keeps them strictly inside.
 #[test]
-fn friction_reserve_keeps_actual_forces_inside_the_cone() {
-    let params = MpcParams { friction_reserve: 0.2, ..MpcParams::recommended() };
+fn without_friction_reserve_forces_stay_within_1_1_mu() {
+    let params = MpcParams { friction_reserve: 0.0, ..MpcParams::recommended() };
     for goal in [GOAL_1, GOAL_2] {
         for (m, l, k) in SECTION_V_B {
             if goal == GOAL_1 && k == 500.0 {
                 continue;
             }
-            lift_with(goal, m, l, k, params.clone(), 1.0);
+            lift_with(goal, m, l, k, params.clone(), 1.1);
         }
     }
 }
@@ -170,7 +174,7 @@ fn goal_1_at_low_stiffness_stops_stable_and_returns() {
     let lift = run_closed_loop(&mut ctl, &mut plant, &mut task, 3.0, 180, |_| {}).unwrap();
     assert_eq!(lift.len(), 180, "the lift ended early");
     assert!(!task.is_done() && task.current_phase() == 0, "Goal 1 reached at K = 500?");
-    check_forces("K 500 lift", &truth, &lift, &params, 1.1);
+    check_forces("K 500 lift", &truth, &lift, &params, 1.0);
     for t in &lift {
         let lambda = truth.stability(&t.state.q, &stiff, &t.state.f).unwrap().min_eigenvalue_nm_per_rad;
         assert!(lambda > 0.0, "t {}: unstable equilibrium, lambda {lambda}", t.t_s);
@@ -189,7 +193,7 @@ fn goal_1_at_low_stiffness_stops_stable_and_returns() {
     let ret = run_closed_loop(&mut ctl, &mut plant, &mut back, 3.0, 300, |_| {}).unwrap();
     assert!(back.is_done(), "not back at the start after {} ticks: {}", ret.len(), plant.state().q);
     assert!((&plant.state().q - &q_start).amax() <= 0.01);
-    check_forces("K 500 return", &truth, &ret, &params, 1.1);
+    check_forces("K 500 return", &truth, &ret, &params, 1.0);
 }
 
 /// The contact forces that hold the leg at Goal 1 (`J^T f = g(q)`, Eq. 6)
