@@ -17,7 +17,7 @@
 //! to the start; the example then exits with an error.
 
 use limb::model::{LimbModel, Stiffness, Vector};
-use limb::mpc::quasistatic::{LoopTick, QuasistaticPlant, lift_task, run_closed_loop};
+use limb::mpc::quasistatic::{LoopTick, QuasistaticPlant, closed_loop_tick, lift_task, run_closed_loop};
 use limb::mpc::{Controller, FollowerParams, MpcParams, Task, TaskPhase};
 
 /// The paper's trial timeout for a lift, s (method-notes, the authors' code).
@@ -73,9 +73,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 lifted = false;
                 break;
             }
-            let step = controller.step(plant.state(), &cmd.dq_des)?;
-            let state = plant.command(&step.x_eq)?.clone();
-            let t = LoopTick { t_s, phase: cmd.phase, step, state };
+            let t = closed_loop_tick(&mut controller, &mut plant, &cmd, t_s)?;
             print_tick(&t);
             log.push(t);
         }

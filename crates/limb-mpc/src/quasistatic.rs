@@ -7,7 +7,7 @@ use limb_model::{EquilibriumOptions, LimbModel, Stiffness};
 use crate::Vector;
 use crate::controller::{Controller, MpcState, StepResult};
 use crate::error::MpcError;
-use crate::trajectory::{FollowerParams, Task};
+use crate::trajectory::{FollowerParams, Task, TaskCommand};
 
 /// A limb that is always in quasistatic equilibrium with the effectors
 /// (Eq. 6), its contacts fixed to the links (no slip).
@@ -97,6 +97,19 @@ pub struct LoopTick {
     pub state: MpcState,
 }
 
+/// One tick at time `t_s`: the controller's step towards `cmd` from the
+/// plant's state, and the plant settled under the command.
+pub fn closed_loop_tick(
+    controller: &mut Controller,
+    plant: &mut QuasistaticPlant,
+    cmd: &TaskCommand,
+    t_s: f64,
+) -> Result<LoopTick, MpcError> {
+    let step = controller.step(plant.state(), &cmd.dq_des)?;
+    let state = plant.command(&step.x_eq)?.clone();
+    Ok(LoopTick { t_s, phase: cmd.phase, step, state })
+}
+
 /// Run `task` in closed loop on `plant` with `controller` at `rate_hz`
 /// until the task is done or `max_ticks` ticks have passed.
 pub fn run_closed_loop(
@@ -114,9 +127,7 @@ pub fn run_closed_loop(
         if cmd.done {
             break;
         }
-        let step = controller.step(plant.state(), &cmd.dq_des)?;
-        let state = plant.command(&step.x_eq)?.clone();
-        let tick = LoopTick { t_s, phase: cmd.phase, step, state };
+        let tick = closed_loop_tick(controller, plant, &cmd, t_s)?;
         on_tick(&tick);
         log.push(tick);
     }

@@ -97,10 +97,11 @@ impl PyLimbModel {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let qv = vec_in(py, "q", q, Some(self.inner.num_links()))?;
         let k = self::stiffness(py, &self.inner, stiffness)?;
-        let f = match forces {
-            Some(f) if !f.is_none() => vec_in(py, "forces", f, Some(2 * self.inner.num_contacts()))?,
-            _ if exact => self.inner.support(&qv, &k).map_err(|e| model_err(py, e))?.forces_n,
-            _ => limb_model::Vector::zeros(2 * self.inner.num_contacts()),
+        // The paper's form does not use the forces.
+        let f = if exact {
+            self.forces_or_support(py, forces, &qv, &k)?
+        } else {
+            limb_model::Vector::zeros(2 * self.inner.num_contacts())
         };
         let form = if exact { Linearization::Exact } else { Linearization::ConstantJacobian };
         let lin = self.inner.linearize(&qv, &k, &f, form).map_err(|e| model_err(py, e))?;
@@ -158,10 +159,7 @@ impl PyLimbModel {
     ) -> PyResult<Bound<'py, PyDict>> {
         let qv = vec_in(py, "q", q, Some(self.inner.num_links()))?;
         let k = self::stiffness(py, &self.inner, stiffness)?;
-        let f = match forces {
-            Some(f) if !f.is_none() => vec_in(py, "forces", f, Some(2 * self.inner.num_contacts()))?,
-            _ => self.inner.support(&qv, &k).map_err(|e| model_err(py, e))?.forces_n,
-        };
+        let f = self.forces_or_support(py, forces, &qv, &k)?;
         let s = self.inner.stability(&qv, &k, &f).map_err(|e| model_err(py, e))?;
         let d = PyDict::new(py);
         d.set_item("min_eigenvalue_nm_per_rad", s.min_eigenvalue_nm_per_rad)?;
@@ -177,6 +175,23 @@ impl PyLimbModel {
         let links: Vec<String> =
             p.links.iter().map(|l| format!("({:.3} m, {:.2} kg)", l.length_m, l.mass_kg)).collect();
         format!("LimbModel(links=[{}], contacts={})", links.join(", "), self.inner.num_contacts())
+    }
+}
+
+impl PyLimbModel {
+    /// The `forces` argument (stacked `(2n,)`, N) or, when it is None, the
+    /// normal-only support forces at `q`.
+    fn forces_or_support(
+        &self,
+        py: Python<'_>,
+        forces: Option<&Bound<'_, PyAny>>,
+        q: &limb_model::Vector,
+        k: &Stiffness,
+    ) -> PyResult<limb_model::Vector> {
+        match forces {
+            Some(f) if !f.is_none() => vec_in(py, "forces", f, Some(2 * self.inner.num_contacts())),
+            _ => Ok(self.inner.support(q, k).map_err(|e| model_err(py, e))?.forces_n),
+        }
     }
 }
 
