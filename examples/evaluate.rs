@@ -140,6 +140,11 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
 
 fn failure_text(r: &TrialRecord) -> String {
     match &r.summary {
+        Ok(s) if s.stability_limited_steps > 0 => format!(
+            "{} ({} of its controller steps held at the stability limit)",
+            s.failure.clone().unwrap_or_default(),
+            s.stability_limited_steps
+        ),
         Ok(s) => s.failure.clone().unwrap_or_default(),
         Err(e) => format!("error: {e}"),
     }

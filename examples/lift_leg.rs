@@ -119,6 +119,7 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
         format!("< {:.2}", s.time_budget_s)
     );
     println!("{:<26} {:>18.2e} {:>22}", "trunk displacement (m)", s.max_trunk_displacement_m, "(fixed base)");
+    println!("{:<26} {:>18} {:>22}", "steps at stability limit", s.stability_limited_steps, "");
     println!("{:<26} {:>18} {:>22}", "status", format!("{:?}", s.status), "");
     if let Some(f) = &s.failure {
         println!("failed: {f}");

@@ -285,10 +285,16 @@ pub struct TrialSummary {
     pub max_trunk_displacement_m: f64,
     /// Largest joint-anchor separation seen, m.
     pub max_joint_anchor_error_m: f64,
-    /// Controller steps that were relaxed / zero.
+    /// Controller steps that were relaxed.
     pub relaxed_steps: usize,
     /// Controller steps that gave a zero command.
     pub zero_steps: usize,
+    /// Controller steps held at the stability limit (the stability row
+    /// active, `limb_mpc::StepResult::at_stability_limit`): the leg could not
+    /// go further without risking a fall. Missing in records written before
+    /// 2026-12-13 (read as 0).
+    #[serde(default)]
+    pub stability_limited_steps: usize,
     /// Simulated time, s.
     pub simulated_s: f64,
 }
@@ -501,6 +507,7 @@ fn run_trial_inner(
     let mut status = TrialStatus::TimedOut;
     let mut relaxed = 0;
     let mut zero = 0;
+    let mut stability_limited = 0;
     let mut max_force = [0.0f64; 2];
     let mut max_trunk = 0.0f64;
     let mut max_anchor = 0.0f64;
@@ -577,6 +584,7 @@ fn run_trial_inner(
             }
         };
         row.iterations = r.iterations;
+        stability_limited += usize::from(r.at_stability_limit());
         if let (Some(qps), Some(qp)) = (qps.as_deref_mut(), controller.last_qp()) {
             qps.push(QpRecord {
                 t_s: t,
@@ -657,6 +665,7 @@ fn run_trial_inner(
         max_joint_anchor_error_m: max_anchor,
         relaxed_steps: relaxed,
         zero_steps: zero,
+        stability_limited_steps: stability_limited,
         simulated_s: world.time_s(),
     };
     Ok(TrialResult { config: cfg.clone(), summary, timeseries: rows, snapshots })
