@@ -31,7 +31,7 @@ pub enum StepStatus {
     /// The QP of Fig. 2 was solved.
     Solved,
     /// The QP was infeasible or the solver failed; a relaxed QP with soft
-    /// joint-limit, friction and normal-force constraints was solved. The
+    /// joint-limit, friction, normal-force (and stability) constraints was solved. The
     /// families listed are those whose predicted values violate their limits.
     Relaxed {
         /// Families violated by the relaxed solution's prediction.

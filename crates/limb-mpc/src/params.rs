@@ -70,7 +70,8 @@ pub struct MpcParams {
     /// (method-notes item 5; it does not change the minimiser).
     pub scale_cost: bool,
     /// On an infeasible QP or a solver failure, solve a relaxed QP in which
-    /// the joint-limit, friction and normal-force constraints are soft.
+    /// the joint-limit, friction, normal-force and stability constraints are
+    /// soft (the step limits never are).
     pub relax_on_failure: bool,
     /// Exact (L1) penalty on each unit of violation of a softened constraint
     /// (N or rad), in the unscaled cost's units. It must exceed the largest

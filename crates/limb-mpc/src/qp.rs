@@ -9,7 +9,8 @@
 //! `+ sum_{i<j} gamma (n_i^T (f_i + F_i u) - n_j^T (f_j + F_j u))^2` (Eq. 9)
 //!
 //! is written `scale * (1/2 u^T P u + c^T u) + const`, and the constraints
-//! (Eq. 10-13) as `G u <= h`, one row per [`ConstraintRow`].
+//! (Eq. 10-13, and the optional stability row that is not in the paper) as
+//! `G u <= h`, one row per [`ConstraintRow`].
 
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
