@@ -17,8 +17,8 @@
 //! to the start; the example then exits with an error.
 
 use limb::model::{LimbModel, Stiffness, Vector};
-use limb::mpc::quasistatic::{LoopTick, QuasistaticPlant, closed_loop_tick, lift_task, run_closed_loop};
-use limb::mpc::{Controller, FollowerParams, MpcParams, Task, TaskPhase};
+use limb::mpc::quasistatic::{LoopTick, QuasistaticPlant, closed_loop_tick, lift_task};
+use limb::mpc::{Controller, MpcParams};
 
 /// The paper's trial timeout for a lift, s (method-notes, the authors' code).
 const LIFT_TIMEOUT_S: f64 = 60.0;
@@ -60,38 +60,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "{:>6} {:>5} {:>8} {:>8} {:>8} {:>8} {:>5} status",
             "t_s", "phase", "q_t", "q_s", "fn_t_N", "fn_s_N", "iter"
         );
-        // The task, with the lift (phase 0) given the paper's timeout.
+        // The task, each movement given the paper's timeout: a lift that
+        // times out is abandoned and the leg sent back to the start.
         let mut log: Vec<LoopTick> = Vec::new();
-        let mut lifted = true;
         for tick in 0..MAX_TICKS {
             let t_s = tick as f64 / RATE_HZ;
+            if task.current_phase() == 0 && task.phase_elapsed_s(t_s) >= LIFT_TIMEOUT_S {
+                let q = &plant.state().q;
+                let at_limit = log.last().is_some_and(|t| t.step.at_stability_limit());
+                println!(
+                    "{name}: not reached in {LIFT_TIMEOUT_S} s; stopped at [{:.4}, {:.4}]{}; returning to the start",
+                    q[0],
+                    q[1],
+                    if at_limit { " at the stability limit" } else { "" }
+                );
+                task.abort_to(&q_start, t_s)?;
+            }
             let cmd = task.update(&plant.state().q, t_s)?;
             if cmd.done {
-                break;
-            }
-            if cmd.phase == 0 && t_s >= LIFT_TIMEOUT_S {
-                lifted = false;
                 break;
             }
             let t = closed_loop_tick(&mut controller, &mut plant, &cmd, t_s)?;
             print_tick(&t);
             log.push(t);
         }
+        let lifted = task.aborted_phase().is_none();
         if !lifted {
-            let q = plant.state().q.clone();
-            let at_limit = log.last().is_some_and(|t| t.step.at_stability_limit());
-            println!(
-                "{name}: not reached in {LIFT_TIMEOUT_S} s; stopped at [{:.4}, {:.4}]{}; returning to the start",
-                q[0],
-                q[1],
-                if at_limit { " at the stability limit" } else { "" }
-            );
-            let phases = vec![TaskPhase::Move { goal: q_start.iter().copied().collect() }];
-            let mut back = Task::new(&q, phases, FollowerParams::default())?;
-            let ret =
-                run_closed_loop(&mut controller, &mut plant, &mut back, RATE_HZ, MAX_TICKS, print_tick)?;
-            println!("{name}: back at the start: {}", back.is_done());
-            log.extend(ret);
+            println!("{name}: lift abandoned; back at the start: {}", task.is_done());
         }
         let done = lifted && task.is_done();
         let q_end = &plant.state().q;

@@ -206,6 +206,7 @@ pub struct Task {
     phase_start_s: Option<f64>,
     hold_target: Vector,
     phase_end_s: Vec<f64>,
+    aborted: Option<usize>,
 }
 
 impl Task {
@@ -240,6 +241,7 @@ impl Task {
             phase_start_s: None,
             hold_target: q_start.clone(),
             phase_end_s: Vec::new(),
+            aborted: None,
         })
     }
 
@@ -274,9 +276,47 @@ impl Task {
         &self.phase_end_s
     }
 
-    /// True once every phase is complete.
+    /// True once every phase is complete (after [`Task::abort_to`], once the
+    /// limb is back where it was sent).
     pub fn is_done(&self) -> bool {
         self.current >= self.phases.len()
+    }
+
+    /// Time spent in the current phase at task time `t_s`, s (0 before the
+    /// phase's first update). A caller's timeout, for example the paper's
+    /// 60 s per movement, compares this with its limit.
+    pub fn phase_elapsed_s(&self, t_s: f64) -> f64 {
+        self.phase_start_s.map_or(0.0, |start| (t_s - start).max(0.0))
+    }
+
+    /// Abandon the rest of the task at task time `t_s` (a timeout, a stall
+    /// at a limit, an operator's stop) and move the limb to `goal` instead:
+    /// the current phase ends here, the remaining phases are dropped and a
+    /// single move to `goal` follows, along waypoints from wherever the limb
+    /// is at the next update. [`Task::aborted_phase`] then says which phase
+    /// was abandoned.
+    pub fn abort_to(&mut self, goal: &Vector, t_s: f64) -> Result<(), MpcError> {
+        check_vec("goal", goal, self.hold_target.len())?;
+        if !t_s.is_finite() {
+            return Err(MpcError::InvalidState { what: "t_s", reason: "must be finite".into() });
+        }
+        if self.aborted.is_none() {
+            self.aborted = Some(self.current.min(self.phases.len()));
+        }
+        if self.current < self.phases.len() {
+            self.phase_end_s.push(t_s);
+            self.current += 1;
+        }
+        self.phases.truncate(self.current);
+        self.phases.push(TaskPhase::Move { goal: goal.iter().copied().collect() });
+        self.follower = None;
+        self.phase_start_s = None;
+        Ok(())
+    }
+
+    /// The phase abandoned by [`Task::abort_to`], if any.
+    pub fn aborted_phase(&self) -> Option<usize> {
+        self.aborted
     }
 
     /// Fraction of the task complete, in [0, 1]: whole phases plus the

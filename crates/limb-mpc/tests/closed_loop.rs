@@ -28,7 +28,7 @@
 
 use limb_model::{ContactSet, LimbModel, LimbParams, Matrix, Stiffness, Vector};
 use limb_mpc::quasistatic::{LoopTick, QuasistaticPlant, lift_task, run_closed_loop};
-use limb_mpc::{Controller, FollowerParams, MpcParams, Task, TaskPhase};
+use limb_mpc::{Controller, MpcParams};
 
 const GOAL_1: [f64; 2] = [0.628, 0.385];
 const GOAL_2: [f64; 2] = [0.471, -0.443];
@@ -187,11 +187,11 @@ fn goal_1_at_low_stiffness_stops_stable_and_returns() {
     }
     let stopped = plant.state().q.clone();
     assert!((&stopped - &goal).amax() > 0.01, "stopped at {stopped}, within 0.01 of the goal");
-    // Back to the start.
-    let phases = vec![TaskPhase::Move { goal: q_start.iter().copied().collect() }];
-    let mut back = Task::new(&stopped, phases, FollowerParams::default()).unwrap();
-    let ret = run_closed_loop(&mut ctl, &mut plant, &mut back, 3.0, 300, |_| {}).unwrap();
-    assert!(back.is_done(), "not back at the start after {} ticks: {}", ret.len(), plant.state().q);
+    // Abandon the lift at its timeout and go back to the start.
+    task.abort_to(&q_start, lift.len() as f64 / 3.0).unwrap();
+    let ret = run_closed_loop(&mut ctl, &mut plant, &mut task, 3.0, 300, |_| {}).unwrap();
+    assert!(task.is_done(), "not back at the start after {} ticks: {}", ret.len(), plant.state().q);
+    assert_eq!(task.aborted_phase(), Some(0));
     assert!((&plant.state().q - &q_start).amax() <= 0.01);
     check_forces("K 500 return", &truth, &ret, &params, 1.0);
 }

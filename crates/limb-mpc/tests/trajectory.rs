@@ -78,3 +78,42 @@ fn task_chains_lift_hold_and_return() {
     );
     assert!(Task::new(&start, vec![TaskPhase::Move { goal: vec![0.1] }], FollowerParams::default()).is_err());
 }
+
+/// A lift that cannot finish is abandoned after a timeout and the limb sent
+/// back: the lift phase ends at the abort, the hold and the planned return
+/// are dropped, and the new move brings the limb to the start.
+#[test]
+fn task_abort_sends_the_limb_back() {
+    let (start, goal) = (v(0.2, -0.1), v(0.6, 0.4));
+    let mut task = Task::lift_and_return(&start, &goal, 2.0, FollowerParams::default()).unwrap();
+    // A limb that stops halfway: the commands are ignored past q_t = 0.4.
+    let mut q = start.clone();
+    let mut t = 0.0;
+    while task.phase_elapsed_s(t) < 20.0 {
+        let cmd = task.update(&q, t).unwrap();
+        assert_eq!(cmd.phase, 0);
+        q += &cmd.dq_des;
+        q[0] = q[0].min(0.4);
+        t += 1.0 / 3.0;
+    }
+    assert!(task.aborted_phase().is_none());
+    task.abort_to(&start, t).unwrap();
+    assert_eq!(task.aborted_phase(), Some(0));
+    assert_eq!(task.phases().len(), 2);
+    assert_eq!(task.phase_end_times_s(), &[t]);
+    assert_eq!(task.phase_elapsed_s(t), 0.0);
+    while !task.is_done() && t < 100.0 {
+        let cmd = task.update(&q, t).unwrap();
+        assert!(cmd.phase == 1 || cmd.done, "phase {}", cmd.phase);
+        q += &cmd.dq_des;
+        t += 1.0 / 3.0;
+    }
+    assert!(task.is_done());
+    assert!((&q - &start).amax() <= 0.01);
+    // Aborting a finished task sends the limb somewhere else; bad input is an error.
+    task.abort_to(&goal, t).unwrap();
+    assert!(!task.is_done() && task.aborted_phase() == Some(0));
+    assert!(task.abort_to(&v(f64::NAN, 0.0), t).is_err());
+    assert!(task.abort_to(&start, f64::INFINITY).is_err());
+    assert!(task.abort_to(&Vector::zeros(3), t).is_err());
+}
