@@ -49,10 +49,10 @@ pub const MULT_TOL: f64 = 1e-10;
 /// equality-constrained minimiser, accepted if it satisfies the KKT
 /// conditions. Otherwise the primal active-set method (Nocedal & Wright,
 /// Algorithm 16.3) from a feasible point (the guess's minimiser if it is
-/// feasible, else the origin, the "no change" command), for at most
-/// `max_iter` iterations. `None` when `P` is not positive definite, no
-/// feasible start is known, a working set has dependent rows, or the
-/// iterations run out.
+/// feasible, else the origin, the "no change" command, else a point found
+/// by a phase-1 solve), for at most `max_iter` iterations (and as many for
+/// phase 1). `None` when `P` is not positive definite, the QP is
+/// infeasible, a working set has dependent rows, or the iterations run out.
 pub fn solve(
     p: &Matrix,
     c: &Vector,
@@ -86,18 +86,42 @@ pub fn solve(
         }
         start = Some((x, guess));
     }
-    let (mut x, mut work) = match start {
-        Some(s) => s,
+    let (x, work, phase1_iters) = match start {
+        Some((x, w)) => (x, w, 0),
         None => {
             let origin = Vector::zeros(n);
-            if !feasible(&origin) {
-                return None;
+            if feasible(&origin) {
+                (origin, Vec::new(), 0)
+            } else {
+                let (x, iters) = phase_one(g, h, max_iter)?;
+                if !feasible(&x) {
+                    return None;
+                }
+                (x, Vec::new(), iters)
             }
-            (origin, Vec::new())
         }
     };
+    let mut sol = iterate(g, h, &pinv_c, &pinv_gt, x, work, max_iter, &feasible)?;
+    sol.corrections += phase1_iters;
+    Some(sol)
+}
+
+/// The primal active-set iterations (Nocedal & Wright, Algorithm 16.3) from
+/// the feasible point `x` with working set `work`.
+#[allow(clippy::too_many_arguments)]
+fn iterate(
+    g: &Matrix,
+    h: &Vector,
+    pinv_c: &Vector,
+    pinv_gt: &Matrix,
+    mut x: Vector,
+    mut work: Vec<usize>,
+    max_iter: u32,
+    feasible: &dyn Fn(&Vector) -> bool,
+) -> Option<ActiveSetSolution> {
+    let m = h.len();
     for iter in 1..=max_iter {
-        let (xw, lambda) = equality_solve(g, h, &pinv_c, &pinv_gt, &work)?;
+        let (xw, lambda) = equality_solve(g, h, pinv_c, pinv_gt, &work)?;
         let step = &xw - &x;
         if step.amax() <= 1e-12 * (1.0 + x.amax()) {
             if multipliers_ok(&lambda) {
@@ -128,6 +152,41 @@ pub fn solve(
         }
     }
     None
+}
+
+/// Weight of the regularisation `1/2 eps |y|^2` that makes the phase-1
+/// problem strictly convex. Against the unit cost of the violation bound `s`
+/// it only matters for moves or violations of order `1 / eps = 1e4` (the
+/// controller's variables are scaled by the step limit, so |x| <= 1 + s;
+/// violations are N, rad or N m/rad); smaller values cost accuracy, since
+/// the range-space solve divides by `eps` (1e-4 leaves rounding ~1e-12). A
+/// violation too large to remove this way leaves `s > 0`, and the caller
+/// falls back to Clarabel.
+const PHASE_ONE_REGULARISATION: f64 = 1e-4;
+
+/// Phase 1: a point with `G x <= h` when the origin violates some rows (a
+/// measured state already just outside a friction cone, for example).
+/// Minimise the common violation bound `s >= 0` subject to
+/// `G x - s <= h`, solved by the same primal method from the feasible point
+/// `(0, s_0)`, `s_0 = max_k -h_k`, in the shifted variable `sigma = s - s_0`
+/// (so that the start is the origin). Returns `x` and the iterations used;
+/// the caller checks that `x` is feasible (`s` reached 0), which fails when
+/// the QP is infeasible.
+fn phase_one(g: &Matrix, h: &Vector, max_iter: u32) -> Option<(Vector, u32)> {
+    let (m, n) = g.shape();
+    let s0 = h.iter().fold(0.0f64, |a, &b| a.max(-b));
+    let mut g1 = Matrix::zeros(m + 1, n + 1);
+    g1.view_mut((0, 0), (m, n)).copy_from(g);
+    g1.view_mut((0, n), (m, 1)).fill(-1.0);
+    g1[(m, n)] = -1.0;
+    let mut h1 = Vector::zeros(m + 1);
+    h1.rows_mut(0, m).copy_from(&h.add_scalar(s0));
+    h1[m] = s0;
+    let p1 = Matrix::identity(n + 1, n + 1) * PHASE_ONE_REGULARISATION;
+    let mut c1 = Vector::zeros(n + 1);
+    c1[n] = 1.0;
+    let sol = solve(&p1, &c1, &g1, &h1, &[m], max_iter)?;
+    Some((sol.x.rows(0, n).into_owned(), sol.corrections))
 }
 
 /// A warm start from another solver's multipliers `z` of `G x <= h`: the
@@ -238,9 +297,31 @@ mod tests {
         // An indefinite P.
         let bad = Matrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
         assert!(solve(&bad, &c, &g, &h, &[], 10).is_none());
-        // An infeasible problem (x_0 <= -1 and -x_0 <= -1): no feasible start.
+        // An infeasible problem (x_0 <= -1 and -x_0 <= -1): phase 1 ends
+        // with a violation left, no answer.
         let g2 = Matrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]);
         let h2 = Vector::from_vec(vec![-1.0, -1.0]);
         assert!(solve(&p, &c, &g2, &h2, &[], 10).is_none());
+    }
+
+    /// The origin violates `x_0 >= 1` (and `x_0 + x_1 >= 0.5`), the problem is
+    /// feasible: phase 1 finds a feasible start and the primal method the
+    /// minimiser of `1/2 |x - a|^2`, here the projection of `a = (0, -2)` on
+    /// `{x_0 >= 1, x_0 + x_1 >= 0.5, x_0 <= 3}`: `(1.25, -0.75)`.
+    #[test]
+    fn phase_one_finds_a_start_when_the_origin_is_infeasible() {
+        let p = Matrix::identity(2, 2);
+        let a = Vector::from_vec(vec![0.0, -2.0]);
+        let c = -&a;
+        let g = Matrix::from_row_slice(3, 2, &[-1.0, 0.0, -1.0, -1.0, 1.0, 0.0]);
+        let h = Vector::from_vec(vec![-1.0, -0.5, 3.0]);
+        let s = solve(&p, &c, &g, &h, &[], 10).unwrap();
+        assert!((&s.x - Vector::from_vec(vec![1.25, -0.75])).amax() < 1e-9, "x {}", s.x);
+        assert_eq!(s.active, vec![1]);
+        assert!((s.z[1] - 1.25).abs() < 1e-9, "z {}", s.z);
+        assert!(s.corrections > 1);
+        // The phase-1 point itself satisfies every row.
+        let (x, _) = phase_one(&g, &h, 10).unwrap();
+        assert!((&g * &x - &h).max() <= FEAS_TOL, "violation {}", (&g * &x - &h).max());
     }
 }

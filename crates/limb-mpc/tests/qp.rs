@@ -135,6 +135,51 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// States already slightly outside the friction cone (a shear force
+    /// added at the thigh contact), as the simulator's measured states
+    /// sometimes are: `u = 0` violates a row, so the active set needs its
+    /// phase-1 start. Whenever Clarabel solves the hard QP, the active set
+    /// must solve it too, to a KKT point with the same minimiser.
+    #[test]
+    fn infeasible_start_states_are_solved_by_the_active_set_as_by_clarabel(
+        qt in 0.1f64..0.9, knee in -1.2f64..-0.05,
+        dqt in -0.05f64..0.05, dqs in -0.05f64..0.05,
+        shear in -30.0f64..30.0,
+        k in prop::sample::select(vec![500.0, 1000.0, 2000.0]),
+    ) {
+        let model = LimbModel::leg();
+        let stiff = Stiffness::isotropic(2, k).unwrap();
+        let q = Vector::from_vec(vec![qt, qt + knee]);
+        let Ok(mut state) = model.support(&q, &stiff).map(|_| start_state(&model, &stiff, &q)) else {
+            return Err(TestCaseError::reject("no support"));
+        };
+        let c = model.tangents(&q).unwrap();
+        state.f[0] += shear * c[0];
+        state.f[1] += shear * c[1];
+        let dq = Vector::from_vec(vec![dqt, dqs]);
+        let mut clarabel = Controller::new(
+            model.clone(), stiff.clone(), MpcParams { qp_method: QpMethod::Clarabel, ..MpcParams::default() },
+        ).unwrap();
+        let qp0 = clarabel.build_qp(&state, &dq).unwrap();
+        prop_assume!(qp0.max_violation(&Vector::zeros(4)) > 0.0);
+        let reference = clarabel.step(&state, &dq).unwrap();
+        prop_assume!(reference.status == StepStatus::Solved);
+        let mut ctl = Controller::new(model, stiff, MpcParams::default()).unwrap();
+        let res = ctl.step(&state, &dq).unwrap();
+        prop_assert_eq!(res.solver, QpSolverUsed::ActiveSet);
+        let qp = ctl.last_qp().unwrap();
+        if let Err(e) = check_kkt(qp, &res.dx_eq, &ctl.last_multipliers().unwrap()) {
+            return Err(TestCaseError::fail(e));
+        }
+        let d = (&res.dx_eq - &reference.dx_eq).amax();
+        prop_assert!(d <= 1e-5, "Clarabel and active set differ by {} m", d);
+        prop_assert!(res.cost.total() <= reference.cost.total() * (1.0 + 1e-9) + 1e-9);
+    }
+}
+
 #[test]
 fn unconstrained_solution_is_least_squares() {
     // A small desired change from the start state: no constraint active, so
