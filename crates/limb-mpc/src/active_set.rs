@@ -61,8 +61,26 @@ pub fn solve(
     warm: &[usize],
     max_iter: u32,
 ) -> Option<ActiveSetSolution> {
+    solve_with(p, c, g, h, warm, max_iter, true)
+}
+
+/// [`solve`], with or without the phase-1 start (the phase-1 problem itself
+/// always has a feasible origin and is solved without one).
+fn solve_with(
+    p: &Matrix,
+    c: &Vector,
+    g: &Matrix,
+    h: &Vector,
+    warm: &[usize],
+    max_iter: u32,
+    allow_phase_one: bool,
+) -> Option<ActiveSetSolution> {
     let (n, m) = (c.len(), h.len());
     if p.shape() != (n, n) || g.shape() != (m, n) {
+        return None;
+    }
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    if !(finite(p.as_slice()) && finite(c.as_slice()) && finite(g.as_slice()) && finite(h.as_slice())) {
         return None;
     }
     let chol = Cholesky::new(p.clone())?;
@@ -92,6 +110,8 @@ pub fn solve(
             let origin = Vector::zeros(n);
             if feasible(&origin) {
                 (origin, Vec::new(), 0)
+            } else if !allow_phase_one {
+                return None;
             } else {
                 let (x, iters) = phase_one(g, h, max_iter)?;
                 if !feasible(&x) {
@@ -185,7 +205,7 @@ fn phase_one(g: &Matrix, h: &Vector, max_iter: u32) -> Option<(Vector, u32)> {
     let p1 = Matrix::identity(n + 1, n + 1) * PHASE_ONE_REGULARISATION;
     let mut c1 = Vector::zeros(n + 1);
     c1[n] = 1.0;
-    let sol = solve(&p1, &c1, &g1, &h1, &[m], max_iter)?;
+    let sol = solve_with(&p1, &c1, &g1, &h1, &[m], max_iter, false)?;
     Some((sol.x.rows(0, n).into_owned(), sol.corrections))
 }
 
@@ -297,6 +317,11 @@ mod tests {
         // An indefinite P.
         let bad = Matrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
         assert!(solve(&bad, &c, &g, &h, &[], 10).is_none());
+        // Non-finite data (a NaN bound would otherwise make every start
+        // infeasible).
+        let nan_h = Vector::from_vec(vec![f64::NAN, 1.0, 1.0]);
+        assert!(solve(&p, &c, &g, &nan_h, &[], 10).is_none());
+        assert!(solve(&p, &Vector::from_vec(vec![f64::INFINITY, 0.0]), &g, &h, &[], 10).is_none());
         // An infeasible problem (x_0 <= -1 and -x_0 <= -1): phase 1 ends
         // with a violation left, no answer.
         let g2 = Matrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]);
