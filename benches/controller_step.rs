@@ -15,10 +15,8 @@ use std::hint::black_box;
 fn start() -> (LimbModel, Stiffness, MpcState) {
     let model = LimbModel::leg();
     let k = Stiffness::isotropic(2, 1000.0).expect("valid stiffness");
-    let q = Vector::from_vec(vec![0.2, -0.1]);
-    let s = model.support(&q, &k).expect("support");
-    let x = model.contact_positions(&q).expect("x");
-    (model, k, MpcState { q, x, f: s.forces_n, x_eq: s.x_eq })
+    let state = MpcState::at_rest(&model, &k, &Vector::from_vec(vec![0.2, -0.1])).expect("start state");
+    (model, k, state)
 }
 
 /// The (state, dq_des) of every tick of the Goal-1 lift and return on the

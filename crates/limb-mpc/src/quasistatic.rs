@@ -21,13 +21,7 @@ pub struct QuasistaticPlant {
 impl QuasistaticPlant {
     /// The plant at rest at `q`, held by the normal-only support forces.
     pub fn at_rest(model: LimbModel, stiffness: Stiffness, q: &Vector) -> Result<Self, MpcError> {
-        let support = model.support(q, &stiffness)?;
-        let state = MpcState {
-            q: q.clone(),
-            x: model.contact_positions(q)?,
-            f: support.forces_n,
-            x_eq: support.x_eq,
-        };
+        let state = MpcState::at_rest(&model, &stiffness, q)?;
         Ok(Self { model, stiffness, state })
     }
 

@@ -13,9 +13,7 @@ fn step_fixture_matches() {
     let model = LimbModel::leg();
     let k = Stiffness::isotropic(2, 1000.0).unwrap();
     let q = Vector::from_vec(vec![0.2, -0.1]);
-    let s = model.support(&q, &k).unwrap();
-    let state =
-        MpcState { q: q.clone(), x: model.contact_positions(&q).unwrap(), f: s.forces_n, x_eq: s.x_eq };
+    let state = MpcState::at_rest(&model, &k, &q).unwrap();
     let dq = Vector::from_vec(vec![0.05, 0.05]);
     let r = Controller::new(model, k, MpcParams::default()).unwrap().step(&state, &dq).unwrap();
     let v = |x: &Vector| x.iter().copied().collect::<Vec<f64>>();

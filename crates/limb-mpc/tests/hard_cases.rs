@@ -13,10 +13,7 @@ use limb_mpc::{
 fn setup() -> (Controller, MpcState) {
     let model = LimbModel::leg();
     let k = Stiffness::isotropic(2, 1000.0).unwrap();
-    let q = Vector::from_vec(vec![0.2, -0.1]);
-    let s = model.support(&q, &k).unwrap();
-    let state =
-        MpcState { q: q.clone(), x: model.contact_positions(&q).unwrap(), f: s.forces_n, x_eq: s.x_eq };
+    let state = MpcState::at_rest(&model, &k, &Vector::from_vec(vec![0.2, -0.1])).unwrap();
     (Controller::new(model, k, MpcParams::default()).unwrap(), state)
 }
 
@@ -115,11 +112,9 @@ fn state_below_the_stability_margin_is_relaxed_and_safe() {
     let model = LimbModel::leg();
     let k = Stiffness::isotropic(2, 500.0).unwrap();
     let q = Vector::from_vec(vec![0.628, 0.385]);
-    let s = model.support(&q, &k).unwrap();
-    let before = model.stability(&q, &k, &s.forces_n).unwrap().min_eigenvalue_nm_per_rad;
+    let state = MpcState::at_rest(&model, &k, &q).unwrap();
+    let before = model.stability(&q, &k, &state.f).unwrap().min_eigenvalue_nm_per_rad;
     assert!(before < 0.0);
-    let state =
-        MpcState { q: q.clone(), x: model.contact_positions(&q).unwrap(), f: s.forces_n, x_eq: s.x_eq };
     let hold = Vector::from_vec(vec![0.0, 0.0]);
     let mut ctl = Controller::new(model.clone(), k.clone(), MpcParams::recommended()).unwrap();
     let r = ctl.step(&state, &hold).unwrap();

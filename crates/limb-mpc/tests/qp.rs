@@ -7,11 +7,6 @@ use limb_model::{LimbModel, Stiffness, Vector};
 use limb_mpc::{Controller, MpcParams, MpcState, QpData, QpMethod, QpSolverUsed, StepStatus};
 use proptest::prelude::*;
 
-fn start_state(model: &LimbModel, k: &Stiffness, q: &Vector) -> MpcState {
-    let s = model.support(q, k).unwrap();
-    MpcState { q: q.clone(), x: model.contact_positions(q).unwrap(), f: s.forces_n, x_eq: s.x_eq }
-}
-
 /// Check the KKT conditions of `min 1/2 u'Pu + c'u s.t. Gu <= h` at `u` with
 /// multipliers `z`: primal feasibility, dual feasibility, complementarity and
 /// stationarity, each relative to the problem's scale.
@@ -77,7 +72,7 @@ proptest! {
         let model = LimbModel::leg();
         let stiff = Stiffness::isotropic(2, k).unwrap();
         let q = Vector::from_vec(vec![qt, qt + knee]);
-        let Ok(state) = model.support(&q, &stiff).map(|_| start_state(&model, &stiff, &q)) else {
+        let Ok(state) = MpcState::at_rest(&model, &stiff, &q) else {
             return Err(TestCaseError::reject("no support"));
         };
         // The start must be feasible for the QP (u = 0 satisfies every row).
@@ -153,7 +148,7 @@ proptest! {
         let model = LimbModel::leg();
         let stiff = Stiffness::isotropic(2, k).unwrap();
         let q = Vector::from_vec(vec![qt, qt + knee]);
-        let Ok(mut state) = model.support(&q, &stiff).map(|_| start_state(&model, &stiff, &q)) else {
+        let Ok(mut state) = MpcState::at_rest(&model, &stiff, &q) else {
             return Err(TestCaseError::reject("no support"));
         };
         let c = model.tangents(&q).unwrap();
@@ -186,7 +181,7 @@ fn unconstrained_solution_is_least_squares() {
     // the QP's minimiser is the closed-form least-squares solution -P^-1 c.
     let model = LimbModel::leg();
     let stiff = Stiffness::isotropic(2, 1000.0).unwrap();
-    let state = start_state(&model, &stiff, &Vector::from_vec(vec![0.2, -0.1]));
+    let state = MpcState::at_rest(&model, &stiff, &Vector::from_vec(vec![0.2, -0.1])).unwrap();
     // Loosen every limit so that none binds (the paper's force term alone
     // drives the step to its 0.01 m limit at the start state).
     let params = MpcParams {
@@ -211,7 +206,7 @@ fn unconstrained_solution_is_least_squares() {
 fn cost_scaling_leaves_minimiser_unchanged() {
     let model = LimbModel::leg();
     let stiff = Stiffness::isotropic(2, 1000.0).unwrap();
-    let state = start_state(&model, &stiff, &Vector::from_vec(vec![0.2, -0.1]));
+    let state = MpcState::at_rest(&model, &stiff, &Vector::from_vec(vec![0.2, -0.1])).unwrap();
     for dq in [
         Vector::from_vec(vec![0.01, 0.01]),
         Vector::from_vec(vec![0.05, -0.04]),
