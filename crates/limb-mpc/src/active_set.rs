@@ -61,20 +61,6 @@ pub fn solve(
     warm: &[usize],
     max_iter: u32,
 ) -> Option<ActiveSetSolution> {
-    solve_with(p, c, g, h, warm, max_iter, true)
-}
-
-/// [`solve`], with or without the phase-1 start (the phase-1 problem itself
-/// always has a feasible origin and is solved without one).
-fn solve_with(
-    p: &Matrix,
-    c: &Vector,
-    g: &Matrix,
-    h: &Vector,
-    warm: &[usize],
-    max_iter: u32,
-    allow_phase_one: bool,
-) -> Option<ActiveSetSolution> {
     let (n, m) = (c.len(), h.len());
     if p.shape() != (n, n) || g.shape() != (m, n) {
         return None;
@@ -90,10 +76,7 @@ fn solve_with(
     let mut guess: Vec<usize> = warm.iter().copied().filter(|&k| k < m).collect();
     guess.sort_unstable();
     guess.dedup();
-    let feasible = |x: &Vector| {
-        let slack = g * x - h;
-        (0..m).all(|k| slack[k] <= FEAS_TOL * (1.0 + h[k].abs()))
-    };
+    let feasible = |x: &Vector| is_feasible(g, h, x);
     let mut start = None;
     if let Some((x, lambda)) = equality_solve(g, h, &pinv_c, &pinv_gt, &guess)
         && x.iter().all(|v| v.is_finite())
@@ -110,8 +93,6 @@ fn solve_with(
             let origin = Vector::zeros(n);
             if feasible(&origin) {
                 (origin, Vec::new(), 0)
-            } else if !allow_phase_one {
-                return None;
             } else {
                 let (x, iters) = phase_one(g, h, max_iter)?;
                 if !feasible(&x) {
@@ -124,6 +105,12 @@ fn solve_with(
     let mut sol = iterate(g, h, &pinv_c, &pinv_gt, x, work, max_iter, &feasible)?;
     sol.corrections += phase1_iters;
     Some(sol)
+}
+
+/// Every row of `G x <= h` holds to [`FEAS_TOL`].
+fn is_feasible(g: &Matrix, h: &Vector, x: &Vector) -> bool {
+    let slack = g * x - h;
+    (0..h.len()).all(|k| slack[k] <= FEAS_TOL * (1.0 + h[k].abs()))
 }
 
 /// The primal active-set iterations (Nocedal & Wright, Algorithm 16.3) from
@@ -189,7 +176,7 @@ const PHASE_ONE_REGULARISATION: f64 = 1e-4;
 /// Minimise the common violation bound `s >= 0` subject to
 /// `G x - s <= h`, solved by the same primal method from the feasible point
 /// `(0, s_0)`, `s_0 = max_k -h_k`, in the shifted variable `sigma = s - s_0`
-/// (so that the start is the origin). Returns `x` and the iterations used;
+/// (so that the start is the origin, with an empty working set). Returns `x` and the iterations used;
 /// the caller checks that `x` is feasible (`s` reached 0), which fails when
 /// the QP is infeasible.
 fn phase_one(g: &Matrix, h: &Vector, max_iter: u32) -> Option<(Vector, u32)> {
@@ -202,10 +189,14 @@ fn phase_one(g: &Matrix, h: &Vector, max_iter: u32) -> Option<(Vector, u32)> {
     let mut h1 = Vector::zeros(m + 1);
     h1.rows_mut(0, m).copy_from(&h.add_scalar(s0));
     h1[m] = s0;
-    let p1 = Matrix::identity(n + 1, n + 1) * PHASE_ONE_REGULARISATION;
+    // P = eps I, so P^-1 c and P^-1 G^T are c / eps and G^T / eps; the
+    // origin (x = 0, sigma = 0) is feasible by construction.
     let mut c1 = Vector::zeros(n + 1);
     c1[n] = 1.0;
-    let sol = solve_with(&p1, &c1, &g1, &h1, &[m], max_iter, false)?;
+    let pinv_c = c1 / PHASE_ONE_REGULARISATION;
+    let pinv_gt = g1.transpose() / PHASE_ONE_REGULARISATION;
+    let feasible = |y: &Vector| is_feasible(&g1, &h1, y);
+    let sol = iterate(&g1, &h1, &pinv_c, &pinv_gt, Vector::zeros(n + 1), Vec::new(), max_iter, &feasible)?;
     Some((sol.x.rows(0, n).into_owned(), sol.corrections))
 }
 

@@ -59,6 +59,16 @@ fn no_feasible_descent(qp: &QpData, u: &Vector, seed: u64) -> Result<(), String>
     Ok(())
 }
 
+/// The leg at rest with thigh angle `qt`, knee angle `knee` and effector
+/// stiffness `k` N/m; rejected (not failed) where no normal support exists.
+fn leg_at_rest(qt: f64, knee: f64, k: f64) -> Result<(LimbModel, Stiffness, MpcState), TestCaseError> {
+    let model = LimbModel::leg();
+    let stiff = Stiffness::isotropic(2, k).unwrap();
+    let q = Vector::from_vec(vec![qt, qt + knee]);
+    let state = MpcState::at_rest(&model, &stiff, &q).map_err(|_| TestCaseError::reject("no support"))?;
+    Ok((model, stiff, state))
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
 
@@ -69,12 +79,7 @@ proptest! {
         k in prop::sample::select(vec![500.0, 1000.0, 2000.0]),
         stability in prop::bool::ANY,
     ) {
-        let model = LimbModel::leg();
-        let stiff = Stiffness::isotropic(2, k).unwrap();
-        let q = Vector::from_vec(vec![qt, qt + knee]);
-        let Ok(state) = MpcState::at_rest(&model, &stiff, &q) else {
-            return Err(TestCaseError::reject("no support"));
-        };
+        let (model, stiff, state) = leg_at_rest(qt, knee, k)?;
         // The start must be feasible for the QP (u = 0 satisfies every row).
         let dq = Vector::from_vec(vec![dqt, dqs]);
         let mut commands = Vec::new();
@@ -145,12 +150,8 @@ proptest! {
         shear in -30.0f64..30.0,
         k in prop::sample::select(vec![500.0, 1000.0, 2000.0]),
     ) {
-        let model = LimbModel::leg();
-        let stiff = Stiffness::isotropic(2, k).unwrap();
-        let q = Vector::from_vec(vec![qt, qt + knee]);
-        let Ok(mut state) = MpcState::at_rest(&model, &stiff, &q) else {
-            return Err(TestCaseError::reject("no support"));
-        };
+        let (model, stiff, mut state) = leg_at_rest(qt, knee, k)?;
+        let q = state.q.clone();
         let c = model.tangents(&q).unwrap();
         state.f[0] += shear * c[0];
         state.f[1] += shear * c[1];
