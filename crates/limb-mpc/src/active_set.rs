@@ -108,7 +108,7 @@ pub fn solve(
 }
 
 /// Every row of `G x <= h` holds to [`FEAS_TOL`].
-fn is_feasible(g: &Matrix, h: &Vector, x: &Vector) -> bool {
+pub(crate) fn is_feasible(g: &Matrix, h: &Vector, x: &Vector) -> bool {
     let slack = g * x - h;
     (0..h.len()).all(|k| slack[k] <= FEAS_TOL * (1.0 + h[k].abs()))
 }
@@ -179,7 +179,7 @@ const PHASE_ONE_REGULARISATION: f64 = 1e-4;
 /// (so that the start is the origin, with an empty working set). Returns `x` and the iterations used;
 /// the caller checks that `x` is feasible (`s` reached 0), which fails when
 /// the QP is infeasible.
-fn phase_one(g: &Matrix, h: &Vector, max_iter: u32) -> Option<(Vector, u32)> {
+pub(crate) fn phase_one(g: &Matrix, h: &Vector, max_iter: u32) -> Option<(Vector, u32)> {
     let (m, n) = g.shape();
     let s0 = h.iter().fold(0.0f64, |a, &b| a.max(-b));
     let mut g1 = Matrix::zeros(m + 1, n + 1);

@@ -426,7 +426,7 @@ impl Controller {
                 }
             }
         };
-        let u = self.enforce_step_limits(u);
+        let u = self.params.clip_step(&u);
         let slack = qp.slack(&u);
         let active = qp
             .rows
@@ -473,31 +473,6 @@ impl Controller {
             a[(m + k, nd + k)] = -1.0;
         }
         self.relaxed.solve(&p, c.as_slice(), &a, b.as_slice())
-    }
-
-    /// Make the command satisfy every step limit `|s_j^T u_i| <= step`
-    /// exactly: each effector's step is scaled down uniformly if a solver's
-    /// tolerance left it outside (scaling keeps every symmetric limit).
-    fn enforce_step_limits(&self, mut u: Vector) -> Vector {
-        let lim = self.params.step_limit_m;
-        for i in 0..u.len() / 2 {
-            let worst = self
-                .params
-                .step_directions
-                .iter()
-                .map(|s| (s[0] * u[2 * i] + s[1] * u[2 * i + 1]).abs())
-                .fold(0.0, f64::max);
-            if worst > lim {
-                let t = lim / worst;
-                u[2 * i] *= t;
-                u[2 * i + 1] *= t;
-                // Rounding of the product may leave it one ulp above.
-                for k in [2 * i, 2 * i + 1] {
-                    u[k] = u[k].clamp(-lim, lim);
-                }
-            }
-        }
-        u
     }
 }
 

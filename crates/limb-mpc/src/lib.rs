@@ -17,6 +17,12 @@
 //! - [`quasistatic`]: a quasistatic plant (the equilibrium solver) for
 //!   closed-loop tests without physics.
 //! - [`trajectory`]: waypoints, the [`WaypointFollower`] and chained [`Task`]s.
+//! - [`safety`]: limits on the measured state ([`SafetyParams`]), events
+//!   ([`SafetyEvent`]) and the checks ([`SafetyMonitor`]).
+//! - [`reachability`]: can a pose be held statically inside the
+//!   constraints ([`Reachability`])?
+//! - [`supervisor`]: [`Supervisor`], the controller, a task and the safety
+//!   checks in one per-tick call: the way to run the controller on a robot.
 //! - [`error`]: the crate's error type, [`MpcError`].
 
 pub mod active_set;
@@ -25,7 +31,10 @@ pub mod error;
 pub mod params;
 pub mod qp;
 pub mod quasistatic;
+pub mod reachability;
+pub mod safety;
 pub mod solver;
+pub mod supervisor;
 pub mod trajectory;
 
 pub use controller::{Controller, MpcState, QpSolverUsed, StepResult, StepStatus};
@@ -34,6 +43,12 @@ pub use params::{
     JointLimit, MpcParams, QpMethod, RECOMMENDED_FRICTION_RESERVE, RECOMMENDED_MIN_STABILITY_NM_PER_RAD,
 };
 pub use qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData};
+pub use reachability::{Holding, Reachability, Unreachable, UnreachableReason};
+pub use safety::{
+    Measurement, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyMonitor, SafetyParams,
+    SafetyReadings, Sensor, SensorFault,
+};
+pub use supervisor::{Command, Mode, Outcome, Supervisor, SupervisorTick};
 pub use trajectory::{
     FollowerOutput, FollowerParams, Task, TaskCommand, TaskPhase, Trajectory, WaypointFollower,
 };

@@ -326,3 +326,41 @@ impl MpcParams {
         Ok(())
     }
 }
+
+impl MpcParams {
+    /// `u` (stacked effector steps, m) made to satisfy every step limit
+    /// `|s_j^T u_i| <= step_limit_m` (Eq. 11) exactly: each effector's step
+    /// is scaled down uniformly when it is outside (scaling keeps every
+    /// symmetric limit and the step's direction). Non-finite entries become 0.
+    pub fn clip_step(&self, u: &crate::Vector) -> crate::Vector {
+        let mut u = u.map(|v| if v.is_finite() { v } else { 0.0 });
+        let lim = self.step_limit_m;
+        for i in 0..u.len() / 2 {
+            let worst = self
+                .step_directions
+                .iter()
+                .map(|s| (s[0] * u[2 * i] + s[1] * u[2 * i + 1]).abs())
+                .fold(0.0, f64::max);
+            if worst > lim {
+                let t = lim / worst;
+                u[2 * i] *= t;
+                u[2 * i + 1] *= t;
+                // Rounding of the product may leave it one ulp above.
+                for k in [2 * i, 2 * i + 1] {
+                    u[k] = u[k].clamp(-lim, lim);
+                }
+            }
+        }
+        u
+    }
+
+    /// True when `u` already satisfies every step limit (Eq. 11).
+    pub fn within_step_limits(&self, u: &crate::Vector) -> bool {
+        u.iter().all(|v| v.is_finite())
+            && (0..u.len() / 2).all(|i| {
+                self.step_directions
+                    .iter()
+                    .all(|s| (s[0] * u[2 * i] + s[1] * u[2 * i + 1]).abs() <= self.step_limit_m)
+            })
+    }
+}

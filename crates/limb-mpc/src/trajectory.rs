@@ -140,6 +140,11 @@ impl WaypointFollower {
         self.active
     }
 
+    /// The active waypoint, rad.
+    pub fn target(&self) -> &Vector {
+        &self.trajectory.waypoints[self.active]
+    }
+
     /// Advance past every waypoint that `q` is within `q_thresh` of (never
     /// past the last) and return `dq_des` for the active one.
     pub fn update(&mut self, q: &Vector) -> Result<FollowerOutput, MpcError> {
@@ -207,6 +212,7 @@ pub struct Task {
     hold_target: Vector,
     phase_end_s: Vec<f64>,
     aborted: Option<usize>,
+    q_start: Vector,
 }
 
 impl Task {
@@ -242,6 +248,7 @@ impl Task {
             hold_target: q_start.clone(),
             phase_end_s: Vec::new(),
             aborted: None,
+            q_start: q_start.clone(),
         })
     }
 
@@ -259,6 +266,30 @@ impl Task {
             TaskPhase::Move { goal: q_start.iter().copied().collect() },
         ];
         Self::new(q_start, phases, params)
+    }
+
+    /// Where the limb was when the task was made, rad.
+    pub fn start_q(&self) -> &Vector {
+        &self.q_start
+    }
+
+    /// The follower's parameters.
+    pub fn params(&self) -> &FollowerParams {
+        &self.params
+    }
+
+    /// The angles the task is steering toward now: the active waypoint of a
+    /// move, or the held pose (`None` before the first update of a move).
+    pub fn target(&self) -> Option<&Vector> {
+        match self.phases.get(self.current) {
+            Some(TaskPhase::Move { .. }) => self.follower.as_ref().map(|f| f.target()),
+            _ => Some(&self.hold_target),
+        }
+    }
+
+    /// True when the current phase is a move.
+    pub fn in_move(&self) -> bool {
+        matches!(self.phases.get(self.current), Some(TaskPhase::Move { .. }))
     }
 
     /// The phases.

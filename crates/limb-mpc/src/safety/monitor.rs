@@ -1,0 +1,475 @@
+//! [`SafetyMonitor`]: the checks on the measured state, tick by tick.
+//!
+//! It knows the controller's limb model (for the contact frames, the
+//! kinematics and the stability of the measured state) and nothing of who
+//! sends the commands, so it can watch a controller ([`crate::Supervisor`]),
+//! a learned policy or a teleoperator alike.
+
+use std::collections::{HashSet, VecDeque};
+
+use limb_model::{LimbModel, Stiffness};
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::Vector;
+use crate::controller::MpcState;
+use crate::error::MpcError;
+use crate::params::MpcParams;
+use crate::safety::event::{SafetyEventKind, Sensor, SensorFault};
+use crate::safety::params::SafetyParams;
+
+/// One tick's measurement. Its vectors must have the limb's sizes; their
+/// values may be anything (NaN and infinities are sensor faults, not errors).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measurement {
+    /// The caller's clock, s.
+    pub t_s: f64,
+    /// Joint angles, contact positions, contact forces (on the limb) and the
+    /// effectors' current equilibrium positions.
+    pub state: MpcState,
+    /// Each contact's drift along its link since the task started, m, when
+    /// the robot measures it (tactile pads, a camera). `None`: the monitor
+    /// estimates it from the contact positions and its model's kinematics.
+    pub slip_m: Option<Vector>,
+}
+
+/// What the monitor read from one measurement (for logs and for choosing
+/// limits).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SafetyReadings {
+    /// Compressive normal force of each contact, N.
+    pub normal_force_n: Vec<f64>,
+    /// Drift of each contact along its link since the start, m.
+    pub slip_m: Vec<f64>,
+    /// Rate of change of each normal force since the last tick, N/s.
+    pub force_rate_n_per_s: Vec<f64>,
+    /// Mean `|q - predicted_q|` (largest joint) over the mismatch window, rad.
+    pub mismatch_rad: Option<f64>,
+    /// Stability of the measured state, N m/rad.
+    pub stability_nm_per_rad: Option<f64>,
+    /// False when a sensor reading was not credible this tick (the other
+    /// readings are then not computed).
+    pub sane: bool,
+}
+
+/// The previous sane reading.
+#[derive(Debug, Clone)]
+struct Previous {
+    t_s: f64,
+    q: Vector,
+    x: Vector,
+    normal: Vec<f64>,
+}
+
+/// The checks of [`SafetyParams`] on measured states. Each condition is
+/// reported once, on the tick it starts; it is reported again only after it
+/// has cleared.
+#[derive(Debug, Clone)]
+pub struct SafetyMonitor {
+    model: LimbModel,
+    stiffness: Stiffness,
+    mpc: MpcParams,
+    params: SafetyParams,
+    limits_n: Vec<f64>,
+    prev: Option<Previous>,
+    last_raw: Option<[Vec<u64>; 3]>,
+    frozen: [usize; 3],
+    low_force: Vec<usize>,
+    unstable: usize,
+    mismatch: VecDeque<Vector>,
+    baseline: Option<Vec<f64>>,
+    active: HashSet<(&'static str, usize)>,
+}
+
+fn bits(v: &Vector) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+impl SafetyMonitor {
+    /// A monitor for the controller's `model`, effector `stiffness` and
+    /// parameters `mpc` (joint limits, `f_discomfort`).
+    pub fn new(
+        model: LimbModel,
+        stiffness: Stiffness,
+        mpc: MpcParams,
+        params: SafetyParams,
+    ) -> Result<Self, MpcError> {
+        params.validate_for(model.num_contacts())?;
+        mpc.validate_for(model.num_links(), model.num_contacts())?;
+        model.check_stiffness(&stiffness)?;
+        let n = model.num_contacts();
+        let limits_n = params.normal_force_limits_n(n, mpc.f_discomfort_n);
+        Ok(Self {
+            model,
+            stiffness,
+            mpc,
+            params,
+            limits_n,
+            prev: None,
+            last_raw: None,
+            frozen: [0; 3],
+            low_force: vec![0; n],
+            unstable: 0,
+            mismatch: VecDeque::new(),
+            baseline: None,
+            active: HashSet::new(),
+        })
+    }
+
+    /// The limits.
+    pub fn params(&self) -> &SafetyParams {
+        &self.params
+    }
+
+    /// The normal-force limit of each contact, N.
+    pub fn normal_force_limits_n(&self) -> &[f64] {
+        &self.limits_n
+    }
+
+    /// Forget the history (a new task): slip is measured from the next tick.
+    pub fn reset(&mut self) {
+        let n = self.model.num_contacts();
+        self.prev = None;
+        self.last_raw = None;
+        self.frozen = [0; 3];
+        self.low_force = vec![0; n];
+        self.unstable = 0;
+        self.mismatch.clear();
+        self.baseline = None;
+        self.active.clear();
+    }
+
+    /// Errors only when a vector has the wrong length or `predicted_q` is not
+    /// finite (a caller's mistake, not a sensor's).
+    fn check_sizes(&self, m: &Measurement, predicted_q: Option<&Vector>) -> Result<(), MpcError> {
+        let (l, nd) = (self.model.num_links(), 2 * self.model.num_contacts());
+        let s = &m.state;
+        for (what, v, len) in [("q", &s.q, l), ("x", &s.x, nd), ("f", &s.f, nd), ("x_eq", &s.x_eq, nd)] {
+            if v.len() != len {
+                return Err(MpcError::InvalidState {
+                    what,
+                    reason: format!("expected length {len}, got {}", v.len()),
+                });
+            }
+        }
+        if let Some(slip) = &m.slip_m
+            && slip.len() != nd / 2
+        {
+            return Err(MpcError::InvalidState {
+                what: "slip_m",
+                reason: format!("expected length {}, got {}", nd / 2, slip.len()),
+            });
+        }
+        if let Some(p) = predicted_q
+            && (p.len() != l || !p.iter().all(|v| v.is_finite()))
+        {
+            return Err(MpcError::InvalidState {
+                what: "predicted_q",
+                reason: "must be finite, one per link".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Report `kind` under `key` only on the tick its condition starts.
+    fn raise(
+        active: &HashSet<(&'static str, usize)>,
+        now: &mut HashSet<(&'static str, usize)>,
+        out: &mut Vec<SafetyEventKind>,
+        index: usize,
+        kind: SafetyEventKind,
+    ) {
+        let key = (kind.name(), index);
+        if !active.contains(&key) {
+            out.push(kind);
+        }
+        now.insert(key);
+    }
+
+    /// Each contact's position along its link, m, from the model's kinematics.
+    fn along_links(&self, q: &Vector, x: &Vector) -> Result<Vec<f64>, MpcError> {
+        let joints = self.model.joint_positions(q)?;
+        Ok(self
+            .model
+            .contacts()
+            .contacts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let a = q[c.link];
+                (Vector2::new(x[2 * i], x[2 * i + 1]) - joints[c.link]).dot(&Vector2::new(a.cos(), a.sin()))
+            })
+            .collect())
+    }
+
+    /// Check one measurement. `predicted_q` is what the controller predicted
+    /// these angles would be when it sent the last command (`None` when no
+    /// command was predicted: the mismatch window then restarts).
+    pub fn check(
+        &mut self,
+        m: &Measurement,
+        predicted_q: Option<&Vector>,
+    ) -> Result<(Vec<SafetyEventKind>, SafetyReadings), MpcError> {
+        self.check_sizes(m, predicted_q)?;
+        let p = self.params.clone();
+        let s = &m.state;
+        let mut out = Vec::new();
+        let mut now = HashSet::new();
+        let mut readings = SafetyReadings::default();
+        let finite = |v: &Vector| v.iter().all(|x| x.is_finite());
+
+        // Sensor sanity: non-finite values, frozen channels, impossible jumps.
+        let mut sane = true;
+        let channels =
+            [(Sensor::JointAngles, &s.q), (Sensor::ContactPositions, &s.x), (Sensor::Forces, &s.f)];
+        for (k, (sensor, v)) in channels.iter().enumerate() {
+            if !finite(v) {
+                sane = false;
+                Self::raise(
+                    &self.active,
+                    &mut now,
+                    &mut out,
+                    k,
+                    SafetyEventKind::Sensor { sensor: *sensor, fault: SensorFault::NonFinite },
+                );
+            }
+        }
+        if !finite(&s.x_eq) {
+            sane = false;
+            Self::raise(
+                &self.active,
+                &mut now,
+                &mut out,
+                3,
+                SafetyEventKind::Sensor { sensor: Sensor::Equilibrium, fault: SensorFault::NonFinite },
+            );
+        }
+        if let Some(slip) = &m.slip_m
+            && !finite(slip)
+        {
+            sane = false;
+            Self::raise(
+                &self.active,
+                &mut now,
+                &mut out,
+                4,
+                SafetyEventKind::Sensor { sensor: Sensor::Slip, fault: SensorFault::NonFinite },
+            );
+        }
+        if !m.t_s.is_finite() || self.prev.as_ref().is_some_and(|pr| m.t_s <= pr.t_s) {
+            sane = false;
+            Self::raise(
+                &self.active,
+                &mut now,
+                &mut out,
+                5,
+                SafetyEventKind::Sensor { sensor: Sensor::Time, fault: SensorFault::TimeNotAdvancing },
+            );
+        }
+        let raw = [bits(&s.q), bits(&s.x), bits(&s.f)];
+        if let Some(last) = &self.last_raw {
+            for k in 0..3 {
+                self.frozen[k] = if last[k] == raw[k] { self.frozen[k] + 1 } else { 0 };
+            }
+        }
+        self.last_raw = Some(raw);
+        for (k, (sensor, _)) in channels.iter().enumerate() {
+            let ticks = self.frozen[k] + 1;
+            if ticks >= p.frozen_ticks && p.frozen_ticks > 1 {
+                sane = false;
+                Self::raise(
+                    &self.active,
+                    &mut now,
+                    &mut out,
+                    k,
+                    SafetyEventKind::Sensor { sensor: *sensor, fault: SensorFault::Frozen { ticks } },
+                );
+            }
+        }
+        if sane && let Some(pr) = &self.prev {
+            let dt = m.t_s - pr.t_s;
+            let dq = (&s.q - &pr.q).amax() / dt;
+            if dq > p.max_joint_speed_rad_per_s {
+                sane = false;
+                let fault = SensorFault::Jump { rate: dq, limit: p.max_joint_speed_rad_per_s };
+                Self::raise(
+                    &self.active,
+                    &mut now,
+                    &mut out,
+                    0,
+                    SafetyEventKind::Sensor { sensor: Sensor::JointAngles, fault },
+                );
+            }
+            let dx = (0..s.x.len() / 2)
+                .map(|i| Vector2::new(s.x[2 * i] - pr.x[2 * i], s.x[2 * i + 1] - pr.x[2 * i + 1]).norm())
+                .fold(0.0, f64::max)
+                / dt;
+            if dx > p.max_contact_speed_m_per_s {
+                sane = false;
+                let fault = SensorFault::Jump { rate: dx, limit: p.max_contact_speed_m_per_s };
+                Self::raise(
+                    &self.active,
+                    &mut now,
+                    &mut out,
+                    1,
+                    SafetyEventKind::Sensor { sensor: Sensor::ContactPositions, fault },
+                );
+            }
+        }
+        readings.sane = sane;
+        if !sane {
+            // Nothing else can be trusted this tick; keep the sensor
+            // conditions latched and the others as they were.
+            for key in self.active.iter().filter(|k| k.0 != "sensor") {
+                now.insert(*key);
+            }
+            self.active = now;
+            self.mismatch.clear();
+            return Ok((out, readings));
+        }
+
+        // Forces.
+        let normals = self.model.normals(&s.q)?;
+        let n = self.model.num_contacts();
+        let normal: Vec<f64> =
+            (0..n).map(|i| -(normals[2 * i] * s.f[2 * i] + normals[2 * i + 1] * s.f[2 * i + 1])).collect();
+        let rates: Vec<f64> = match &self.prev {
+            Some(pr) => (0..n).map(|i| (normal[i] - pr.normal[i]) / (m.t_s - pr.t_s)).collect(),
+            None => vec![0.0; n],
+        };
+        for i in 0..n {
+            self.low_force[i] = if normal[i] < p.contact_min_normal_n { self.low_force[i] + 1 } else { 0 };
+            if self.low_force[i] >= p.contact_lost_ticks {
+                Self::raise(
+                    &self.active,
+                    &mut now,
+                    &mut out,
+                    i,
+                    SafetyEventKind::ContactLost { contact: i, normal_force_n: normal[i] },
+                );
+            }
+            // Above the limit now, or on course to pass it before the next
+            // tick at the present rate.
+            let dt = self.prev.as_ref().map_or(0.0, |pr| m.t_s - pr.t_s);
+            if normal[i] > self.limits_n[i] || normal[i] + rates[i].max(0.0) * dt > self.limits_n[i] {
+                let kind = SafetyEventKind::ForceAboveLimit {
+                    contact: i,
+                    normal_force_n: normal[i],
+                    limit_n: self.limits_n[i],
+                };
+                Self::raise(&self.active, &mut now, &mut out, i, kind);
+            }
+            if rates[i].abs() > p.max_force_rate_n_per_s {
+                Self::raise(
+                    &self.active,
+                    &mut now,
+                    &mut out,
+                    i,
+                    SafetyEventKind::ForceRate { contact: i, rate_n_per_s: rates[i] },
+                );
+            }
+        }
+
+        // Slip.
+        let slip: Vec<f64> = match &m.slip_m {
+            Some(v) => v.iter().copied().collect(),
+            None => {
+                let along = self.along_links(&s.q, &s.x)?;
+                let base = self.baseline.get_or_insert_with(|| along.clone());
+                along.iter().zip(base.iter()).map(|(a, b)| a - b).collect()
+            }
+        };
+        for (i, &d) in slip.iter().enumerate() {
+            if d.abs() > p.max_slip_m {
+                Self::raise(
+                    &self.active,
+                    &mut now,
+                    &mut out,
+                    i,
+                    SafetyEventKind::Slip { contact: i, slip_m: d },
+                );
+            }
+        }
+
+        // Joint limits (measured), with the tolerance.
+        let q: Vec<f64> = s.q.iter().copied().collect();
+        for (k, lim) in self.mpc.joint_limits.clone().iter().enumerate() {
+            let v = lim.value(&q);
+            let tol = p.joint_limit_tolerance_rad;
+            let hit = if v > lim.max_rad + tol {
+                Some((true, lim.max_rad))
+            } else if v < lim.min_rad - tol {
+                Some((false, lim.min_rad))
+            } else {
+                None
+            };
+            if let Some((upper, bound_rad)) = hit {
+                let kind =
+                    SafetyEventKind::JointLimit { limit: lim.name.clone(), upper, value_rad: v, bound_rad };
+                Self::raise(&self.active, &mut now, &mut out, k, kind);
+            }
+        }
+
+        // Model mismatch over the window.
+        match predicted_q {
+            Some(pq) => {
+                self.mismatch.push_back(&s.q - pq);
+                while self.mismatch.len() > p.mismatch_ticks {
+                    self.mismatch.pop_front();
+                }
+            }
+            None => self.mismatch.clear(),
+        }
+        if self.mismatch.len() == p.mismatch_ticks {
+            let mut mean = Vector::zeros(s.q.len());
+            for e in &self.mismatch {
+                mean += e;
+            }
+            mean /= p.mismatch_ticks as f64;
+            let (joint, err) = mean
+                .iter()
+                .enumerate()
+                .fold((0, 0.0f64), |a, (j, v)| if v.abs() > a.1 { (j, v.abs()) } else { a });
+            readings.mismatch_rad = Some(err);
+            if let Some(bound) = p.max_mismatch_rad
+                && err > bound
+            {
+                Self::raise(
+                    &self.active,
+                    &mut now,
+                    &mut out,
+                    joint,
+                    SafetyEventKind::ModelMismatch { joint, error_rad: mean[joint] },
+                );
+            }
+        }
+
+        // Static stability of the measured state.
+        if let Some(min) = p.min_measured_stability_nm_per_rad {
+            match self.model.stability(&s.q, &self.stiffness, &s.f) {
+                Ok(st) => {
+                    let l = st.min_eigenvalue_nm_per_rad;
+                    readings.stability_nm_per_rad = Some(l);
+                    self.unstable = if l < min { self.unstable + 1 } else { 0 };
+                    if self.unstable >= p.unstable_ticks {
+                        Self::raise(
+                            &self.active,
+                            &mut now,
+                            &mut out,
+                            0,
+                            SafetyEventKind::Unstable { stability_nm_per_rad: l },
+                        );
+                    }
+                }
+                Err(_) => self.unstable = 0,
+            }
+        }
+
+        readings.normal_force_n = normal.clone();
+        readings.slip_m = slip;
+        readings.force_rate_n_per_s = rates;
+        self.prev = Some(Previous { t_s: m.t_s, q: s.q.clone(), x: s.x.clone(), normal });
+        self.active = now;
+        Ok((out, readings))
+    }
+}

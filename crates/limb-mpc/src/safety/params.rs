@@ -1,0 +1,247 @@
+//! [`SafetyParams`]: the limits the [`crate::Supervisor`] watches on the
+//! *measured* state, with where each default comes from.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::MpcError;
+
+/// What the supervisor does when a task's goal, or a pose on its path,
+/// cannot be held statically ([`crate::Reachability`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReachabilityPolicy {
+    /// Refuse the task before the first command: the limb is not moved.
+    #[default]
+    Refuse,
+    /// Go as far along the path as is reachable: each move stops at the last
+    /// reachable pose on its path, the rest of the task follows from there.
+    GoAsFarAsReachable,
+    /// Do not check (the controller's own constraints still apply).
+    Off,
+}
+
+/// Limits on the measured state. Unknown keys are errors; missing keys take
+/// the defaults below, each documented with its source. Counts of ticks are
+/// controller ticks (3 Hz in the paper, so 3 ticks are 1 s).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SafetyParams {
+    /// A contact is failing when its compressive normal force stays below
+    /// this for [`SafetyParams::contact_lost_ticks`] ticks, N. Default 5 N,
+    /// the paper's `f_break` (Eq. 13).
+    pub contact_min_normal_n: f64,
+    /// Ticks below [`SafetyParams::contact_min_normal_n`] before the contact
+    /// counts as failing. Default 2 (2/3 s at 3 Hz): a single low reading is
+    /// a transient, two are reported within the 1 s of issue 13.
+    pub contact_lost_ticks: usize,
+    /// Largest drift of a contact along its link since the task started, m.
+    /// Default 0.015, the paper's slip criterion (Section IV-E).
+    pub max_slip_m: f64,
+    /// Largest compressive normal force of each contact, N, one per contact
+    /// (so that a shin can be given less than a thigh). Empty means the
+    /// controller's `f_discomfort` (150 N in the paper) for every contact.
+    pub max_normal_force_n: Vec<f64>,
+    /// Largest rate of change of a measured normal force, N/s. Default
+    /// 300 N/s: the controller moves an effector by at most its step limit
+    /// per tick (0.01 m along each axis), which with the stiffest effectors of
+    /// the paper (2000 N/m) changes a spring force by at most
+    /// `2000 * 0.01 * sqrt(2) = 28 N` per 1/3 s tick, 85 N/s; 300 N/s is
+    /// more than three times that, a blow or a collision rather than a lift.
+    pub max_force_rate_n_per_s: f64,
+    /// A measured joint angle beyond one of the controller's joint limits
+    /// (`MpcParams::joint_limits`; for the leg the knee's upper limit is the
+    /// hyperextension limit) by more than this is an event, rad. Default
+    /// 0.02 rad, twice the paper's goal threshold (0.01 rad): the QP keeps
+    /// the *predicted* angles inside the limits, and the measured ones lag
+    /// or overshoot them by a few mrad.
+    pub joint_limit_tolerance_rad: f64,
+    /// Model mismatch: the measured joint angles differ from the angles the
+    /// controller predicted for them (`StepResult::predicted_q` of the tick
+    /// before) by more than this, rad, on average over
+    /// [`SafetyParams::mismatch_ticks`] ticks. `None` disables the check.
+    /// Default 0.08 rad; see [`DEFAULT_MISMATCH_RAD`] for how it was chosen.
+    pub max_mismatch_rad: Option<f64>,
+    /// Window of the mismatch check, ticks. Default 3 (1 s at 3 Hz).
+    pub mismatch_ticks: usize,
+    /// The measured state is statically unstable when the smallest
+    /// eigenvalue of the potential's Hessian (`LimbModel::stability` of the
+    /// controller's model at the measured angles and forces) stays below
+    /// this for [`SafetyParams::unstable_ticks`] ticks, N m/rad. Default 0:
+    /// below zero the equilibrium branch folds. `None` disables the check.
+    pub min_measured_stability_nm_per_rad: Option<f64>,
+    /// Ticks of measured instability before the event. Default 2.
+    pub unstable_ticks: usize,
+    /// A move stalls when neither a new waypoint is reached nor the distance
+    /// to the active one shrinks by [`SafetyParams::stall_progress_rad`] for
+    /// this long, s. Default 15 s; see [`DEFAULT_STALL_S`].
+    pub stall_s: f64,
+    /// Progress that resets the stall clock, rad. Default 0.002 rad, a fifth
+    /// of the paper's waypoint spacing `q_step` (0.01 rad).
+    pub stall_progress_rad: f64,
+    /// Longest single move of the task, s. Default 60 s, the authors'
+    /// per-movement timeout. `None` disables it.
+    pub move_timeout_s: Option<f64>,
+    /// A sensor channel (joint angles, contact positions, forces) that
+    /// repeats exactly the same reading for this many ticks is frozen.
+    /// Default 3 (1 s at 3 Hz): a live sensor's noise never repeats a
+    /// floating-point reading bit for bit.
+    pub frozen_ticks: usize,
+    /// Largest joint speed a reading may imply, rad/s. Default 10 rad/s,
+    /// above the fastest voluntary knee extension (~ 7-9 rad/s in kicking
+    /// studies); a limb resting on compliant supports moves far slower, so a
+    /// faster jump is a sensor fault.
+    pub max_joint_speed_rad_per_s: f64,
+    /// Largest contact-point speed a reading may imply, m/s. Default 3 m/s:
+    /// 10 rad/s at the end of a 0.3 m lever.
+    pub max_contact_speed_m_per_s: f64,
+    /// A faulty sensor must read sanely for this many ticks before the
+    /// supervisor leaves its hold and lowers the limb. Default 3.
+    pub sensor_recovery_ticks: usize,
+    /// Relaxed or zero steps in a row before the solver counts as failing.
+    /// Default 3 (1 s at 3 Hz).
+    pub solver_failure_ticks: usize,
+    /// After a force, contact, joint, mismatch or solver event the limb is
+    /// held at the last safe equilibrium this long before it is lowered, s.
+    /// Default 1 s: long enough for a transient (a cough, a twitch) to pass.
+    pub hold_before_retreat_s: f64,
+    /// What to do with a goal that cannot be held statically.
+    pub reachability: ReachabilityPolicy,
+}
+
+/// Default of [`SafetyParams::max_mismatch_rad`], rad. Chosen on the tuning
+/// set (`examples/studies/tuning.toml`: goals between the paper's grid
+/// points, all three stiffnesses, model mass and length off by +/-10%), not
+/// on the paper's trials: there the largest 1 s mean of
+/// `|q - predicted_q|` over every tick of every trial is recorded by
+/// `cargo run --release --example tune_safety`; the default is twice it,
+/// rounded up (docs/safety.md has the measured values).
+pub const DEFAULT_MISMATCH_RAD: f64 = 0.08;
+
+/// Default of [`SafetyParams::stall_s`], s. Chosen on the tuning set
+/// (see [`DEFAULT_MISMATCH_RAD`]): the longest time without progress in a
+/// move that went on to reach its goal there, times 1.5, rounded up
+/// (docs/safety.md).
+pub const DEFAULT_STALL_S: f64 = 15.0;
+
+impl Default for SafetyParams {
+    fn default() -> Self {
+        Self {
+            contact_min_normal_n: 5.0,
+            contact_lost_ticks: 2,
+            max_slip_m: 0.015,
+            max_normal_force_n: Vec::new(),
+            max_force_rate_n_per_s: 300.0,
+            joint_limit_tolerance_rad: 0.02,
+            max_mismatch_rad: Some(DEFAULT_MISMATCH_RAD),
+            mismatch_ticks: 3,
+            min_measured_stability_nm_per_rad: Some(0.0),
+            unstable_ticks: 2,
+            stall_s: DEFAULT_STALL_S,
+            stall_progress_rad: 0.002,
+            move_timeout_s: Some(60.0),
+            frozen_ticks: 3,
+            max_joint_speed_rad_per_s: 10.0,
+            max_contact_speed_m_per_s: 3.0,
+            sensor_recovery_ticks: 3,
+            solver_failure_ticks: 3,
+            hold_before_retreat_s: 1.0,
+            reachability: ReachabilityPolicy::Refuse,
+        }
+    }
+}
+
+fn invalid(field: impl Into<String>, reason: impl Into<String>) -> MpcError {
+    MpcError::InvalidParameter { field: field.into(), reason: reason.into() }
+}
+
+impl SafetyParams {
+    /// Check every field on its own; [`SafetyParams::validate_for`] also
+    /// checks the per-contact list against a limb.
+    pub fn validate(&self) -> Result<(), MpcError> {
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(format!("safety.{field}"), format!("must be finite and positive, got {v}")))
+            }
+        };
+        let non_negative = |field: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(format!("safety.{field}"), format!("must be finite and non-negative, got {v}")))
+            }
+        };
+        non_negative("contact_min_normal_n", self.contact_min_normal_n)?;
+        positive("max_slip_m", self.max_slip_m)?;
+        for (i, &f) in self.max_normal_force_n.iter().enumerate() {
+            positive(&format!("max_normal_force_n[{i}]"), f)?;
+            if f <= self.contact_min_normal_n {
+                return Err(invalid(
+                    format!("safety.max_normal_force_n[{i}]"),
+                    format!("must exceed contact_min_normal_n ({}), got {f}", self.contact_min_normal_n),
+                ));
+            }
+        }
+        positive("max_force_rate_n_per_s", self.max_force_rate_n_per_s)?;
+        non_negative("joint_limit_tolerance_rad", self.joint_limit_tolerance_rad)?;
+        if let Some(v) = self.max_mismatch_rad {
+            positive("max_mismatch_rad", v)?;
+        }
+        if let Some(v) = self.min_measured_stability_nm_per_rad
+            && !v.is_finite()
+        {
+            return Err(invalid(
+                "safety.min_measured_stability_nm_per_rad",
+                format!("must be finite, got {v}"),
+            ));
+        }
+        positive("stall_s", self.stall_s)?;
+        positive("stall_progress_rad", self.stall_progress_rad)?;
+        if let Some(v) = self.move_timeout_s {
+            positive("move_timeout_s", v)?;
+        }
+        positive("max_joint_speed_rad_per_s", self.max_joint_speed_rad_per_s)?;
+        positive("max_contact_speed_m_per_s", self.max_contact_speed_m_per_s)?;
+        non_negative("hold_before_retreat_s", self.hold_before_retreat_s)?;
+        for (field, v) in [
+            ("contact_lost_ticks", self.contact_lost_ticks),
+            ("mismatch_ticks", self.mismatch_ticks),
+            ("unstable_ticks", self.unstable_ticks),
+            ("frozen_ticks", self.frozen_ticks),
+            ("sensor_recovery_ticks", self.sensor_recovery_ticks),
+            ("solver_failure_ticks", self.solver_failure_ticks),
+        ] {
+            if !(1..=10_000).contains(&v) {
+                return Err(invalid(format!("safety.{field}"), format!("must be in 1..=10000, got {v}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// [`SafetyParams::validate`] plus the per-contact list's length for a
+    /// limb of `num_contacts` contacts.
+    pub fn validate_for(&self, num_contacts: usize) -> Result<(), MpcError> {
+        self.validate()?;
+        if !self.max_normal_force_n.is_empty() && self.max_normal_force_n.len() != num_contacts {
+            return Err(invalid(
+                "safety.max_normal_force_n",
+                format!(
+                    "needs one limit per contact ({num_contacts}) or none, got {}",
+                    self.max_normal_force_n.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The normal-force limit of each contact, N: the list, or `f_discomfort_n`
+    /// for every contact when the list is empty.
+    pub fn normal_force_limits_n(&self, num_contacts: usize, f_discomfort_n: f64) -> Vec<f64> {
+        if self.max_normal_force_n.is_empty() {
+            vec![f_discomfort_n; num_contacts]
+        } else {
+            self.max_normal_force_n.clone()
+        }
+    }
+}

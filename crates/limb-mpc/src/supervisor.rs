@@ -1,0 +1,499 @@
+//! [`Supervisor`]: the controller, its task and the safety checks in one
+//! per-tick call — the way to run the controller on a robot.
+//!
+//! Each tick the measured state goes in and a [`Command`] comes out, with any
+//! [`SafetyEvent`] raised that tick. The [`SafetyMonitor`] checks the
+//! measured state ([`SafetyParams`]); the supervisor also watches the task
+//! (stall, per-move timeout) and the solver, and before the first command it
+//! checks that the task's goals and paths can be held at all
+//! ([`Reachability`]).
+//!
+//! The principle: never let go of a held limb, never raise a normal force
+//! above its limit, come to rest. The response table
+//! ([`SafetyEventKind::response`]):
+//!
+//! | event | response |
+//! | --- | --- |
+//! | contact lost, slip, force above limit, force rate, joint limit, model mismatch, solver failure | hold at the last safe equilibrium for `hold_before_retreat_s`, then retreat |
+//! | measured instability, stall, move timeout | retreat at once |
+//! | sensor fault (non-finite, frozen, jump) | hold the effectors still until the sensors read sanely for `sensor_recovery_ticks`, then retreat |
+//! | unreachable goal or path | refuse before moving (or, with [`ReachabilityPolicy::GoAsFarAsReachable`], shorten the move) |
+//!
+//! "Retreat" replays the effectors' equilibrium positions of the task so far
+//! backwards, at most the step limit (Eq. 11) per tick, to where they were at
+//! the first tick: it lowers the limb along the path it was lifted by,
+//! without the model, the QP or the force sensor, any of which may be what
+//! failed. "Last safe equilibrium" is the equilibrium before the command
+//! after which the event was measured. Once a response has begun, later
+//! events are recorded with [`Response::None`] (sensor faults still hold the
+//! retreat until the sensors recover). Every command is within the step
+//! limits of the one before it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::Vector;
+use crate::controller::{Controller, MpcState, StepResult, StepStatus};
+use crate::error::MpcError;
+use crate::reachability::{Reachability, Unreachable};
+use crate::safety::{
+    Measurement, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyMonitor, SafetyParams,
+    SafetyReadings,
+};
+use crate::trajectory::{Task, TaskCommand, TaskPhase};
+
+/// What the robot should do with its effectors this tick.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Command {
+    /// Follow the task: move the equilibrium positions here (stacked, m).
+    Move {
+        /// The new equilibrium positions, m.
+        x_eq: Vector,
+    },
+    /// Hold the equilibrium positions here.
+    Hold {
+        /// The equilibrium positions, m.
+        x_eq: Vector,
+    },
+    /// Lowering the limb back along its path: move the equilibrium positions here.
+    Retreat {
+        /// The new equilibrium positions, m.
+        x_eq: Vector,
+    },
+    /// Finished (the task is complete, refused, or the retreat has ended):
+    /// keep the equilibrium positions here.
+    Done {
+        /// The equilibrium positions, m.
+        x_eq: Vector,
+    },
+}
+
+impl Command {
+    /// The equilibrium positions to command, m.
+    pub fn x_eq(&self) -> &Vector {
+        match self {
+            Command::Move { x_eq }
+            | Command::Hold { x_eq }
+            | Command::Retreat { x_eq }
+            | Command::Done { x_eq } => x_eq,
+        }
+    }
+
+    /// True for [`Command::Done`].
+    pub fn is_done(&self) -> bool {
+        matches!(self, Command::Done { .. })
+    }
+}
+
+/// The supervisor's state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Following the task with the controller.
+    Running,
+    /// Holding at the last safe equilibrium before retreating.
+    Holding,
+    /// Holding still until the sensors read sanely again.
+    SensorHold,
+    /// Lowering the limb back along its path.
+    Retreating,
+    /// Finished.
+    Done,
+}
+
+/// How a supervised task ended (or is ending).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Still running.
+    Running,
+    /// Every phase of the task completed, no event.
+    Completed,
+    /// Refused before the first command: a goal or path cannot be held.
+    Refused,
+    /// Stopped by a safety event (the first one is in [`Supervisor::events`]).
+    Stopped,
+}
+
+/// The result of one [`Supervisor::tick`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SupervisorTick {
+    /// What to do.
+    pub command: Command,
+    /// Events raised this tick.
+    pub events: Vec<SafetyEvent>,
+    /// The mode after this tick.
+    pub mode: Mode,
+    /// The task's request this tick, when the task ran.
+    pub task: Option<TaskCommand>,
+    /// The controller's step this tick, when it ran.
+    pub step: Option<StepResult>,
+    /// What the monitor read.
+    pub readings: SafetyReadings,
+}
+
+/// Stall bookkeeping: progress toward the active waypoint.
+#[derive(Debug, Clone, Default)]
+struct Stall {
+    key: Option<(usize, usize)>,
+    best_rad: f64,
+    since_s: f64,
+}
+
+/// The controller, a task and the safety checks (see the module docs).
+#[derive(Debug)]
+pub struct Supervisor {
+    controller: Controller,
+    task: Task,
+    monitor: SafetyMonitor,
+    params: SafetyParams,
+    mode: Mode,
+    outcome: Outcome,
+    /// Equilibrium positions commanded so far (the first: where the task began).
+    path: Vec<Vector>,
+    retreat_index: usize,
+    commanded: Option<Vector>,
+    predicted_q: Option<Vector>,
+    hold_until_s: f64,
+    sane_ticks: usize,
+    solver_failures: usize,
+    stall: Stall,
+    pending: Vec<(SafetyEventKind, Response)>,
+    events: Vec<SafetyEvent>,
+}
+
+impl Supervisor {
+    /// Supervise `controller` running `task` with the limits `params`. The
+    /// task's goals and paths are checked for static holdability here
+    /// ([`SafetyParams::reachability`]); a refusal is reported, and the task
+    /// ended, on the first tick.
+    pub fn new(controller: Controller, task: Task, params: SafetyParams) -> Result<Self, MpcError> {
+        let monitor = SafetyMonitor::new(
+            controller.model().clone(),
+            controller.stiffness().clone(),
+            controller.params().clone(),
+            params.clone(),
+        )?;
+        let mut s = Self {
+            controller,
+            task,
+            monitor,
+            params,
+            mode: Mode::Running,
+            outcome: Outcome::Running,
+            path: Vec::new(),
+            retreat_index: 0,
+            commanded: None,
+            predicted_q: None,
+            hold_until_s: 0.0,
+            sane_ticks: 0,
+            solver_failures: 0,
+            stall: Stall::default(),
+            pending: Vec::new(),
+            events: Vec::new(),
+        };
+        s.check_reachability()?;
+        Ok(s)
+    }
+
+    /// The reachability test of this supervisor's controller and limits.
+    pub fn reachability(&self) -> Result<Reachability, MpcError> {
+        let limits = self.monitor.normal_force_limits_n();
+        Reachability::new(
+            self.controller.model().clone(),
+            self.controller.stiffness().clone(),
+            self.controller.params(),
+            limits,
+        )
+    }
+
+    fn check_reachability(&mut self) -> Result<(), MpcError> {
+        if self.params.reachability == ReachabilityPolicy::Off {
+            return Ok(());
+        }
+        let reach = self.reachability()?;
+        let q_step = self.task.params().q_step_rad;
+        let mut from = self.task.start_q().clone();
+        let mut phases = self.task.phases().to_vec();
+        let mut changed = false;
+        for (k, phase) in phases.iter_mut().enumerate() {
+            let TaskPhase::Move { goal } = phase else { continue };
+            let to = Vector::from_column_slice(goal);
+            let Some((pose, reason, last)) = reach.check_path(&from, &to, q_step)? else {
+                from = to;
+                continue;
+            };
+            let u = Unreachable {
+                pose_rad: pose.iter().copied().collect(),
+                reason,
+                last_reachable_rad: last.as_ref().map(|v| v.iter().copied().collect()),
+                phase: k,
+            };
+            match self.params.reachability {
+                ReachabilityPolicy::GoAsFarAsReachable => {
+                    let stop = last.unwrap_or_else(|| from.clone());
+                    *goal = stop.iter().copied().collect();
+                    from = stop;
+                    changed = true;
+                    self.pending.push((SafetyEventKind::Unreachable(u), Response::Shorten));
+                }
+                _ => {
+                    self.pending.push((SafetyEventKind::Unreachable(u), Response::Refuse));
+                    self.mode = Mode::Done;
+                    self.outcome = Outcome::Refused;
+                    return Ok(());
+                }
+            }
+        }
+        if changed {
+            self.task = Task::new(&self.task.start_q().clone(), phases, *self.task.params())?;
+        }
+        Ok(())
+    }
+
+    /// The controller (unsupervised use: [`Controller::step`]).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The task.
+    pub fn task(&self) -> &Task {
+        &self.task
+    }
+
+    /// The limits.
+    pub fn params(&self) -> &SafetyParams {
+        &self.params
+    }
+
+    /// The current mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// How the task ended, or [`Outcome::Running`].
+    pub fn outcome(&self) -> &Outcome {
+        &self.outcome
+    }
+
+    /// Every event so far, in order.
+    pub fn events(&self) -> &[SafetyEvent] {
+        &self.events
+    }
+
+    /// True once the supervisor has nothing more to do.
+    pub fn is_done(&self) -> bool {
+        self.mode == Mode::Done
+    }
+
+    /// One control tick: check `m`, respond, and return the command. Errors
+    /// only on vectors of the wrong length, or when no finite equilibrium
+    /// position has ever been known (the first measurement's `x_eq` is not
+    /// finite), since then there is nothing safe to command.
+    pub fn tick(&mut self, m: &Measurement) -> Result<SupervisorTick, MpcError> {
+        let predicted = if self.mode == Mode::Running { self.predicted_q.take() } else { None };
+        self.predicted_q = None;
+        let (kinds, readings) = self.monitor.check(m, predicted.as_ref())?;
+        let current = match &self.commanded {
+            Some(c) => c.clone(),
+            None if m.state.x_eq.iter().all(|v| v.is_finite()) => m.state.x_eq.clone(),
+            None => {
+                return Err(MpcError::InvalidState {
+                    what: "x_eq",
+                    reason: "no finite equilibrium position known".into(),
+                });
+            }
+        };
+        if self.path.is_empty() {
+            self.path.push(current.clone());
+        }
+        let mut events = Vec::new();
+        for (kind, response) in std::mem::take(&mut self.pending) {
+            events.push(SafetyEvent { t_s: m.t_s, kind, response });
+        }
+        for kind in kinds {
+            let response = self.respond(kind.response(), m.t_s);
+            events.push(SafetyEvent { t_s: m.t_s, kind, response });
+        }
+        let mut task_cmd = None;
+        let mut step = None;
+        let command = loop {
+            match self.mode {
+                Mode::Done => break Command::Done { x_eq: current.clone() },
+                Mode::SensorHold => {
+                    self.sane_ticks = if readings.sane { self.sane_ticks + 1 } else { 0 };
+                    if self.sane_ticks >= self.params.sensor_recovery_ticks {
+                        self.start_retreat();
+                    }
+                    break Command::Hold { x_eq: current.clone() };
+                }
+                Mode::Holding => {
+                    if m.t_s >= self.hold_until_s {
+                        self.start_retreat();
+                        continue;
+                    }
+                    let target = self.path.last().cloned().unwrap_or_else(|| current.clone());
+                    let next = self.toward(&current, &target);
+                    break Command::Hold { x_eq: next };
+                }
+                Mode::Retreating => {
+                    let next = self.retreat_step(&current);
+                    if self.retreat_index == 0 && next == current {
+                        self.mode = Mode::Done;
+                        if self.outcome == Outcome::Running {
+                            self.outcome = Outcome::Stopped;
+                        }
+                        break Command::Done { x_eq: current.clone() };
+                    }
+                    break Command::Retreat { x_eq: next };
+                }
+                Mode::Running => match self.run_task(m, &current, &mut events)? {
+                    Some((cmd, tc, st)) => {
+                        task_cmd = tc;
+                        step = st;
+                        break cmd;
+                    }
+                    None => continue,
+                },
+            }
+        };
+        self.commanded = Some(command.x_eq().clone());
+        self.events.extend(events.iter().cloned());
+        Ok(SupervisorTick { command, events, mode: self.mode, task: task_cmd, step, readings })
+    }
+
+    /// The response actually taken for an event whose table response is `r`.
+    fn respond(&mut self, r: Response, t_s: f64) -> Response {
+        match (self.mode, r) {
+            (Mode::Done, _) => Response::None,
+            (_, Response::HoldUntilSane) => {
+                if self.mode != Mode::SensorHold {
+                    self.mode = Mode::SensorHold;
+                    self.sane_ticks = 0;
+                    self.mark_stopped();
+                }
+                Response::HoldUntilSane
+            }
+            (Mode::Running, Response::HoldThenRetreat) => {
+                // Undo the command after which the event was measured.
+                if self.path.len() > 1 {
+                    self.path.pop();
+                }
+                self.mode = Mode::Holding;
+                self.hold_until_s = t_s + self.params.hold_before_retreat_s;
+                self.mark_stopped();
+                r
+            }
+            (Mode::Running | Mode::Holding, Response::Retreat) => {
+                self.start_retreat();
+                self.mark_stopped();
+                r
+            }
+            _ => Response::None,
+        }
+    }
+
+    fn mark_stopped(&mut self) {
+        if self.outcome == Outcome::Running {
+            self.outcome = Outcome::Stopped;
+        }
+    }
+
+    fn start_retreat(&mut self) {
+        self.mode = Mode::Retreating;
+        self.retreat_index = self.path.len().saturating_sub(1);
+    }
+
+    /// From `current` toward `target`, within the step limits.
+    fn toward(&self, current: &Vector, target: &Vector) -> Vector {
+        current + self.controller.params().clip_step(&(target - current))
+    }
+
+    /// The next equilibrium along the recorded path, backwards: as far back
+    /// as one step from `current` reaches.
+    fn retreat_step(&mut self, current: &Vector) -> Vector {
+        let p = self.controller.params();
+        let mut k = self.retreat_index.min(self.path.len().saturating_sub(1));
+        while k > 0 && p.within_step_limits(&(&self.path[k - 1] - current)) {
+            k -= 1;
+        }
+        self.retreat_index = k;
+        match self.path.get(k) {
+            Some(target) => self.toward(current, target),
+            None => current.clone(),
+        }
+    }
+
+    /// The task and the controller for one tick. `None`: the mode changed,
+    /// run the tick again in the new mode.
+    #[allow(clippy::type_complexity)]
+    fn run_task(
+        &mut self,
+        m: &Measurement,
+        current: &Vector,
+        events: &mut Vec<SafetyEvent>,
+    ) -> Result<Option<(Command, Option<TaskCommand>, Option<StepResult>)>, MpcError> {
+        let q = &m.state.q;
+        let cmd = self.task.update(q, m.t_s)?;
+        if cmd.done {
+            self.mode = Mode::Done;
+            self.outcome = Outcome::Completed;
+            return Ok(Some((Command::Done { x_eq: current.clone() }, Some(cmd), None)));
+        }
+        // Stall and per-move timeout.
+        if let Some(kind) = self.watch_progress(&cmd, q, m.t_s) {
+            let response = self.respond(kind.response(), m.t_s);
+            events.push(SafetyEvent { t_s: m.t_s, kind, response });
+            return Ok(None);
+        }
+        let state = MpcState { x_eq: current.clone(), ..m.state.clone() };
+        let (failed, status) = match self.controller.step(&state, &cmd.dq_des) {
+            Ok(r) => {
+                let ok = matches!(r.status, StepStatus::Solved);
+                let status = format!("{:?}", r.status);
+                if ok {
+                    self.solver_failures = 0;
+                } else {
+                    self.solver_failures += 1;
+                }
+                if self.solver_failures < self.params.solver_failure_ticks {
+                    self.predicted_q = Some(r.predicted_q.clone());
+                    let x_eq = self.toward(current, &r.x_eq);
+                    self.path.push(x_eq.clone());
+                    return Ok(Some((Command::Move { x_eq }, Some(cmd), Some(r))));
+                }
+                (self.solver_failures, status)
+            }
+            Err(e) => (self.solver_failures + 1, e.to_string()),
+        };
+        let kind = SafetyEventKind::SolverFailure { ticks: failed, status };
+        let response = self.respond(kind.response(), m.t_s);
+        events.push(SafetyEvent { t_s: m.t_s, kind, response });
+        Ok(None)
+    }
+
+    fn watch_progress(&mut self, cmd: &TaskCommand, q: &Vector, t_s: f64) -> Option<SafetyEventKind> {
+        if !self.task.in_move() {
+            self.stall = Stall::default();
+            return None;
+        }
+        let elapsed = self.task.phase_elapsed_s(t_s);
+        if let Some(limit) = self.params.move_timeout_s
+            && elapsed > limit
+        {
+            return Some(SafetyEventKind::MoveTimeout { phase: cmd.phase, elapsed_s: elapsed });
+        }
+        let dist = self.task.target().map_or(0.0, |target| (target - q).amax());
+        let key = Some((cmd.phase, cmd.waypoint));
+        if self.stall.key != key || dist < self.stall.best_rad - self.params.stall_progress_rad {
+            self.stall = Stall { key, best_rad: dist, since_s: t_s };
+            return None;
+        }
+        let stalled = t_s - self.stall.since_s;
+        (stalled > self.params.stall_s).then_some(SafetyEventKind::Stall {
+            phase: cmd.phase,
+            waypoint: cmd.waypoint,
+            stalled_s: stalled,
+        })
+    }
+}
