@@ -91,6 +91,12 @@ pub struct Holding {
 /// bound for safety, not a tuned value.
 pub const MAX_CUTS: usize = 24;
 
+/// Kelley's cuts approach the boundary of the stable set from outside, so a
+/// pose whose best stability is exactly the margin is decided only in the
+/// limit; a point within this of the margin counts as meeting it, N m/rad
+/// (a thousandth of the leg's weakest mode at rest, ~10 N m/rad).
+pub const STABILITY_TOL_NM_PER_RAD: f64 = 1e-2;
+
 /// Active-set iterations per solve (the polygon has `4 n` rows plus the cuts).
 const MAX_ITER: u32 = 60;
 
@@ -137,6 +143,35 @@ impl Reachability {
             margin: mpc.min_stability_nm_per_rad,
             joint_limits: mpc.joint_limits.clone(),
         })
+    }
+
+    /// The same test with its own friction reserve (in [0, 1)) and stability
+    /// margin (N m/rad, `None`: no stability requirement) instead of the
+    /// controller's. The controller's reserve and margin are margins on its
+    /// *first-order predictions*; whether a pose can be held at all is
+    /// asked of the pose itself: the supervisor uses no reserve and a margin
+    /// of 0 ([`crate::SafetyParams::reachability_friction_reserve`]).
+    pub fn with_margins(
+        mut self,
+        mu: f64,
+        friction_reserve: f64,
+        min_stability_nm_per_rad: Option<f64>,
+    ) -> Result<Self, MpcError> {
+        if !(friction_reserve.is_finite() && (0.0..1.0).contains(&friction_reserve)) {
+            return Err(MpcError::InvalidParameter {
+                field: "friction_reserve".into(),
+                reason: format!("must lie in [0, 1), got {friction_reserve}"),
+            });
+        }
+        if min_stability_nm_per_rad.is_some_and(|v| !v.is_finite()) || !(mu.is_finite() && mu >= 0.0) {
+            return Err(MpcError::InvalidParameter {
+                field: "min_stability_nm_per_rad".into(),
+                reason: "must be finite (and mu finite, non-negative)".into(),
+            });
+        }
+        self.mu = (1.0 - friction_reserve) * mu;
+        self.margin = min_stability_nm_per_rad;
+        Ok(self)
     }
 
     /// Can the limb be held at `q`? `Ok(Ok(holding))` with forces that do it,
@@ -247,7 +282,7 @@ impl Reachability {
                 .min_by(|a, b| a.1.total_cmp(b.1))
                 .ok_or(MpcError::InvalidState { what: "q", reason: "empty limb".into() })?;
             lambda = l;
-            if l >= margin - 1e-9 {
+            if l >= margin - STABILITY_TOL_NM_PER_RAD {
                 return Ok(Ok(Holding { forces_n: &fp + &z * &w, stability_nm_per_rad: Some(l), cuts }));
             }
             rows.push(cut(&e.eigenvectors.column(k).into_owned()));

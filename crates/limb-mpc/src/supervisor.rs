@@ -158,6 +158,7 @@ pub struct Supervisor {
     sane_ticks: usize,
     solver_failures: usize,
     stall: Stall,
+    stalled_now: Option<f64>,
     pending: Vec<(SafetyEventKind, Response)>,
     events: Vec<SafetyEvent>,
 }
@@ -189,6 +190,7 @@ impl Supervisor {
             sane_ticks: 0,
             solver_failures: 0,
             stall: Stall::default(),
+            stalled_now: None,
             pending: Vec::new(),
             events: Vec::new(),
         };
@@ -199,12 +201,13 @@ impl Supervisor {
     /// The reachability test of this supervisor's controller and limits.
     pub fn reachability(&self) -> Result<Reachability, MpcError> {
         let limits = self.monitor.normal_force_limits_n();
-        Reachability::new(
-            self.controller.model().clone(),
-            self.controller.stiffness().clone(),
-            self.controller.params(),
-            limits,
-        )
+        let mpc = self.controller.params();
+        Reachability::new(self.controller.model().clone(), self.controller.stiffness().clone(), mpc, limits)?
+            .with_margins(
+                mpc.mu,
+                self.params.reachability_friction_reserve,
+                self.params.reachability_min_stability_nm_per_rad,
+            )
     }
 
     fn check_reachability(&mut self) -> Result<(), MpcError> {
@@ -293,7 +296,8 @@ impl Supervisor {
     pub fn tick(&mut self, m: &Measurement) -> Result<SupervisorTick, MpcError> {
         let predicted = if self.mode == Mode::Running { self.predicted_q.take() } else { None };
         self.predicted_q = None;
-        let (kinds, readings) = self.monitor.check(m, predicted.as_ref())?;
+        let (kinds, mut readings) = self.monitor.check(m, predicted.as_ref())?;
+        self.stalled_now = None;
         let current = match &self.commanded {
             Some(c) => c.clone(),
             None if m.state.x_eq.iter().all(|v| v.is_finite()) => m.state.x_eq.clone(),
@@ -357,6 +361,7 @@ impl Supervisor {
                 },
             }
         };
+        readings.stalled_s = self.stalled_now;
         self.commanded = Some(command.x_eq().clone());
         self.events.extend(events.iter().cloned());
         Ok(SupervisorTick { command, events, mode: self.mode, task: task_cmd, step, readings })
@@ -406,7 +411,9 @@ impl Supervisor {
 
     /// From `current` toward `target`, within the step limits.
     fn toward(&self, current: &Vector, target: &Vector) -> Vector {
-        current + self.controller.params().clip_step(&(target - current))
+        let d = target - current;
+        let p = self.controller.params();
+        if p.within_step_limits(&d) { target.clone() } else { current + p.clip_step(&d) }
     }
 
     /// The next equilibrium along the recorded path, backwards: as far back
@@ -487,9 +494,11 @@ impl Supervisor {
         let key = Some((cmd.phase, cmd.waypoint));
         if self.stall.key != key || dist < self.stall.best_rad - self.params.stall_progress_rad {
             self.stall = Stall { key, best_rad: dist, since_s: t_s };
+            self.stalled_now = Some(0.0);
             return None;
         }
         let stalled = t_s - self.stall.since_s;
+        self.stalled_now = Some(stalled);
         (stalled > self.params.stall_s).then_some(SafetyEventKind::Stall {
             phase: cmd.phase,
             waypoint: cmd.waypoint,

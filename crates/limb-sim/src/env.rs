@@ -14,12 +14,13 @@
 //! `alpha` so that the reward is of order one:
 //! `r = -(|q_goal - q|^2 + sum_i beta_i |f_i|^2 / alpha + gamma sum_{i<j} (fn_i - fn_j)^2 / alpha)`.
 
+use limb_mpc::{Measurement, SafetyEvent, SafetyEventKind, SafetyMonitor, Vector};
 use nalgebra::Vector2;
 use serde::Serialize;
 
 use crate::error::{SimError, config_err};
 use crate::trial::{
-    GOAL_THRESHOLD_RAD, Placed, TrialConfig, TrialStatus, along_link, components, monitor, place_at_start,
+    GOAL_THRESHOLD_RAD, Placed, TrialConfig, along_link, components, place_at_start, to_state,
 };
 use crate::world::{Sensed, SimWorld};
 
@@ -94,16 +95,19 @@ pub struct EnvStep {
     pub safety: Safety,
     /// The action actually applied (after clipping), m.
     pub applied_action_m: [f64; 4],
-    /// The episode ended: the goal was reached or a safety monitor of the
-    /// trial tripped (see `status`).
+    /// The episode ended: the goal was reached or the safety monitor
+    /// (`limb_mpc::SafetyMonitor`, the supervisor's checks) tripped.
     pub terminated: bool,
     /// The episode ran out of time (`timeout_s` of the config).
     pub truncated: bool,
     /// Every joint is within the success threshold (0.01 rad) of the goal.
     pub goal_reached: bool,
-    /// The safety monitor that ended the episode, if any (as in a trial:
-    /// contact lost, force above discomfort, joint at its limit).
-    pub violation: Option<TrialStatus>,
+    /// The first safety event of this step, which ended the episode, if any
+    /// (the supervisor's checks: contact lost, slip, force above its limit,
+    /// force rate, joint limit, instability, sensor faults).
+    pub violation: Option<SafetyEventKind>,
+    /// Every safety event raised this step.
+    pub events: Vec<SafetyEvent>,
 }
 
 /// A trial, one controller tick at a time.
@@ -116,17 +120,24 @@ pub struct LiftEnv {
     max_ticks: usize,
     slip0: [f64; 2],
     done: bool,
+    monitor: SafetyMonitor,
 }
 
 impl LiftEnv {
     /// Build the world of `cfg` and place the leg at its start pose.
     pub fn new(cfg: TrialConfig) -> Result<Self, SimError> {
-        let Placed { world, steps_per_tick, .. } = place_at_start(&cfg)?;
+        let Placed { world, steps_per_tick, controller } = place_at_start(&cfg)?;
         let s = world.sense();
         let thigh = cfg.world.ragdoll.thigh_length_m;
         let slip0 = [along_link(&s, 0, thigh), along_link(&s, 1, thigh)];
         let max_ticks = (cfg.timeout_s * cfg.control_rate_hz).ceil() as usize;
-        Ok(Self { cfg, world, steps_per_tick, ticks: 0, max_ticks, slip0, done: false })
+        let monitor = SafetyMonitor::new(
+            controller.model().clone(),
+            controller.stiffness().clone(),
+            controller.params().clone(),
+            cfg.safety.clone(),
+        )?;
+        Ok(Self { cfg, world, steps_per_tick, ticks: 0, max_ticks, slip0, done: false, monitor })
     }
 
     /// The configuration of this episode.
@@ -160,30 +171,16 @@ impl LiftEnv {
         self.safety_of(&s)
     }
 
-    /// Clip an action to the step limits (Eq. 11): first to the box
-    /// `[-step_limit, step_limit]^4`, then, for step directions other than the
-    /// axes, each effector's step is scaled down until every
-    /// `|s_j . dx_i| <= step_limit`. NaN or infinite actions are errors.
+    /// Clip an action to the step limits (Eq. 11) as the controller does
+    /// (`limb_mpc::MpcParams::clip_step`): each effector's step is scaled
+    /// down, keeping its direction, until every `|s_j . dx_i| <= step_limit`.
+    /// NaN or infinite actions are errors.
     pub fn clip_action(&self, action: [f64; 4]) -> Result<[f64; 4], SimError> {
         if action.iter().any(|a| !a.is_finite()) {
             return Err(config_err("action", format!("must be finite, got {action:?}")));
         }
-        let lim = self.cfg.mpc.step_limit_m;
-        let mut a = action.map(|x| x.clamp(-lim, lim));
-        for i in 0..2 {
-            let d = Vector2::new(a[2 * i], a[2 * i + 1]);
-            let worst = self
-                .cfg
-                .mpc
-                .step_directions
-                .iter()
-                .map(|s| (s[0] * d.x + s[1] * d.y).abs() / lim)
-                .fold(0.0f64, f64::max);
-            if worst > 1.0 {
-                a[2 * i] /= worst;
-                a[2 * i + 1] /= worst;
-            }
-        }
+        let u = self.cfg.mpc.clip_step(&Vector::from_column_slice(&action));
+        let a = [u[0], u[1], u[2], u[3]];
         Ok(a)
     }
 
@@ -209,7 +206,16 @@ impl LiftEnv {
         let balance = p.gamma * (n0 - n1).powi(2) / p.alpha;
         let terms = RewardTerms { tracking, force, balance };
         let goal_reached = (0..2).all(|j| (goal[j] - s.q[j]).abs() <= GOAL_THRESHOLD_RAD);
-        let violation = monitor(&self.cfg, &s, safety.normal_force_n);
+        let t = self.ticks as f64 / self.cfg.control_rate_hz;
+        let m = Measurement {
+            t_s: t,
+            state: to_state(&s),
+            slip_m: Some(Vector::from_column_slice(&safety.slip_m)),
+        };
+        let (kinds, _) = self.monitor.check(&m, None)?;
+        let events: Vec<SafetyEvent> =
+            kinds.into_iter().map(|kind| SafetyEvent { t_s: t, response: kind.response(), kind }).collect();
+        let violation = events.first().map(|e| e.kind.clone());
         let terminated = goal_reached || violation.is_some();
         let truncated = !terminated && self.ticks >= self.max_ticks;
         self.done = terminated || truncated;
@@ -223,6 +229,7 @@ impl LiftEnv {
             truncated,
             goal_reached,
             violation,
+            events,
         })
     }
 

@@ -11,6 +11,8 @@
 //! - [`trial`]: [`TrialConfig`], [`run_trial`], the time series and metrics.
 //! - [`env`]: [`LiftEnv`], a trial one controller tick at a time (for
 //!   Gymnasium and other step-by-step users).
+//! - [`faults`]: injected faults (an obstacle, a push, a person resisting,
+//!   sensor bias, dropout, frozen readings, noise) as trial settings.
 //! - [`render`]: an RGB picture of the world, without any system library.
 //! - [`study`]: studies of many trials (the paper's evaluation), in
 //!   parallel and resumable.
@@ -32,6 +34,7 @@
 pub mod config;
 pub mod env;
 pub mod error;
+pub mod faults;
 pub mod render;
 pub mod study;
 pub mod trial;
@@ -41,8 +44,9 @@ pub use config::{EffectorConfig, JointKind, RagdollConfig, WorldConfig};
 pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, Safety};
 pub use error::SimError;
 
+pub use faults::{Block, Faults, KneeMoment, Push, Window};
 pub use trial::{
     QpRecord, Stiffness, TickRow, TrialConfig, TrialResult, TrialStatus, TrialSummary, run_trial,
     run_trial_recording_qps, run_trial_with_progress,
 };
-pub use world::{Sensed, SimWorld};
+pub use world::{LegLoads, Sensed, SimWorld};

@@ -5,13 +5,17 @@ use std::io::Write;
 use std::path::Path;
 
 use limb_model::{ContactSet, LimbModel, LimbParams, Stiffness as ModelStiffness, Vector};
-use limb_mpc::{Controller, FollowerParams, MpcParams, MpcState, StepStatus, Task, TaskPhase};
+use limb_mpc::{
+    Controller, FollowerParams, Mode, MpcParams, MpcState, Outcome, SafetyEvent, SafetyEventKind,
+    SafetyParams, StepStatus, Supervisor, Task, TaskPhase, Unreachable,
+};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use crate::config::WorldConfig;
 use crate::error::{SimError, config_err};
-use crate::world::{Sensed, SimWorld};
+use crate::faults::{Faults, Sensing};
+use crate::world::{LegLoads, Sensed, SimWorld};
 
 /// The paper's three effector impedance settings (Section V-B).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -70,6 +74,10 @@ pub struct TrialConfig {
     /// The world (ragdoll, effectors, physics). Its effector stiffness and
     /// damping are replaced by `stiffness_n_per_m` and `damping_ns_per_m`.
     pub world: WorldConfig,
+    /// The supervisor's limits on the measured state (`limb_mpc::Supervisor`).
+    pub safety: SafetyParams,
+    /// Injected faults (none by default).
+    pub faults: Faults,
 }
 
 impl Default for TrialConfig {
@@ -89,6 +97,8 @@ impl Default for TrialConfig {
             mpc: MpcParams::recommended(),
             follower: FollowerParams::default(),
             world: WorldConfig::default(),
+            safety: SafetyParams::default(),
+            faults: Faults::default(),
         }
     }
 }
@@ -165,6 +175,8 @@ impl TrialConfig {
         }
         self.mpc.validate_for(2, 2).map_err(|e| config_err("mpc", e.to_string()))?;
         self.follower.validate().map_err(|e| config_err("follower", e.to_string()))?;
+        self.safety.validate_for(2).map_err(|e| config_err("safety", e.to_string()))?;
+        self.faults.validate()?;
         self.world.validate()?;
         // Goals and start must satisfy the controller's joint limits.
         for (what, q) in [("goal_rad", self.goal_rad), ("start_rad", self.start_rad)] {
@@ -194,28 +206,40 @@ pub enum TrialStatus {
     Completed,
     /// Not over after `timeout_s`.
     TimedOut,
-    /// An effector lost contact with the leg.
-    ContactLost {
-        /// Effector index (0 thigh, 1 shank).
-        effector: usize,
+    /// The supervisor refused the task before moving the leg: its goal or
+    /// path cannot be held statically.
+    Refused {
+        /// The pose, the reason and the last reachable pose.
+        unreachable: Unreachable,
     },
-    /// A contact force exceeded f_discomfort.
-    ForceAboveDiscomfort {
-        /// Effector index.
-        effector: usize,
-        /// The force, N.
-        force_n: f64,
-    },
-    /// A ragdoll joint reached its anatomical limit.
-    JointAtLimit {
-        /// `"hip"` or `"knee"`.
-        joint: String,
+    /// The supervisor stopped the task (its first event; every event is in
+    /// [`TrialSummary::events`]) and lowered the leg.
+    SafetyStop {
+        /// What tripped first.
+        event: SafetyEventKind,
+        /// When, s.
+        t_s: f64,
     },
     /// The physics produced NaN or the controller failed.
     Failed {
         /// What happened.
         reason: String,
     },
+}
+
+impl TrialStatus {
+    /// One line for reports.
+    pub fn describe(&self) -> String {
+        match self {
+            TrialStatus::Completed => "completed".into(),
+            TrialStatus::TimedOut => "timed out".into(),
+            TrialStatus::Refused { unreachable } => {
+                format!("refused: {:?} at {:?} rad", unreachable.reason, unreachable.pose_rad)
+            }
+            TrialStatus::SafetyStop { event, t_s } => format!("safety stop at t = {t_s:.2} s: {event:?}"),
+            TrialStatus::Failed { reason } => format!("failed: {reason}"),
+        }
+    }
 }
 
 /// One controller tick of the time series.
@@ -250,6 +274,10 @@ pub struct TickRow {
     pub active: String,
     /// Trunk displacement, m.
     pub trunk_displacement_m: f64,
+    /// The supervisor's mode after the tick.
+    pub mode: Mode,
+    /// What the supervisor's monitor read (not in the CSV).
+    pub readings: limb_mpc::SafetyReadings,
 }
 
 /// The paper's metrics (Section IV-E) and what else a trial measured.
@@ -297,6 +325,20 @@ pub struct TrialSummary {
     pub stability_limited_steps: usize,
     /// Simulated time, s.
     pub simulated_s: f64,
+    /// Every safety event of the trial, in order (missing in records written
+    /// before 2026-12-14).
+    #[serde(default)]
+    pub events: Vec<SafetyEvent>,
+    /// Largest compressive normal force of each effector, N.
+    #[serde(default)]
+    pub max_normal_force_n: [f64; 2],
+    /// Joint angles at the end of the trial, rad.
+    #[serde(default)]
+    pub final_q_rad: [f64; 2],
+    /// True when the supervisor had finished (task done, refused, or the leg
+    /// lowered) by the end: the leg is at rest on the effectors.
+    #[serde(default)]
+    pub at_rest: bool,
 }
 
 /// A finished trial.
@@ -330,28 +372,6 @@ pub(crate) fn along_link(s: &Sensed, i: usize, thigh_len: f64) -> f64 {
         Vector2::new(thigh_len * s.q[0].cos(), thigh_len * s.q[0].sin())
     };
     (s.contact_m[i] - origin).dot(&Vector2::new(q.cos(), q.sin()))
-}
-
-/// The trial's safety monitors on the sensed state and its normal forces
-/// `n` (N): contact lost (below 0.5 N), force above discomfort, hip or knee
-/// within 1 mrad of the ragdoll's limit.
-pub(crate) fn monitor(cfg: &TrialConfig, s: &Sensed, n: [f64; 2]) -> Option<TrialStatus> {
-    let r = &cfg.world.ragdoll;
-    if let Some(i) = n.iter().position(|&f| f < 0.5) {
-        return Some(TrialStatus::ContactLost { effector: i });
-    }
-    if let Some(i) = n.iter().position(|&f| f > cfg.mpc.f_discomfort_n) {
-        return Some(TrialStatus::ForceAboveDiscomfort { effector: i, force_n: n[i] });
-    }
-    let [hip, knee, _] = s.joint_angles_rad;
-    let at = |x: f64, l: [f64; 2]| x <= l[0] + 1e-3 || x >= l[1] - 1e-3;
-    if at(hip, r.hip_limits_rad) {
-        Some(TrialStatus::JointAtLimit { joint: "hip".into() })
-    } else if at(knee, r.knee_limits_rad) {
-        Some(TrialStatus::JointAtLimit { joint: "knee".into() })
-    } else {
-        None
-    }
 }
 
 /// Normal (compressive, positive) and tangential (distal positive) force of
@@ -488,7 +508,7 @@ fn run_trial_inner(
     mut progress: impl FnMut(f64),
     mut qps: Option<&mut Vec<QpRecord>>,
 ) -> Result<TrialResult, SimError> {
-    let Placed { mut world, mut controller, steps_per_tick } = place_at_start(cfg)?;
+    let Placed { mut world, controller, steps_per_tick } = place_at_start(cfg)?;
 
     // (b)-(d) The trial proper.
     let t0 = world.time_s();
@@ -501,27 +521,38 @@ fn run_trial_inner(
         TaskPhase::Hold { duration_s: cfg.hold_s },
         TaskPhase::Move { goal: cfg.start_rad.to_vec() },
     ];
-    let mut task = Task::new(&v(s_start.q), phases, cfg.follower)?;
+    let task = Task::new(&v(s_start.q), phases, cfg.follower)?;
+    let mut sup = Supervisor::new(controller, task, cfg.safety.clone())?;
+    if let Some(b) = cfg.faults.block {
+        world.add_platform_block(b.x_m, b.width_m, b.height_m)?;
+    }
+    let mut sensing = Sensing::new(&cfg.faults);
     let mut rows = Vec::new();
     let mut snapshots = Vec::new();
-    let mut status = TrialStatus::TimedOut;
+    let mut failed = None;
     let mut relaxed = 0;
     let mut zero = 0;
     let mut stability_limited = 0;
     let mut max_force = [0.0f64; 2];
+    let mut max_normal = [0.0f64; 2];
     let mut max_trunk = 0.0f64;
     let mut max_anchor = 0.0f64;
     let mut max_slip = [0.0f64; 2];
     let mut next_snapshot = 0.0;
+    let mut phase = 0;
     loop {
         let s = world.sense();
         let t = s.t_s - t0;
         if t > cfg.timeout_s {
             break;
         }
-        let cmd = task.update(&v(s.q), t)?;
-        progress(task.progress());
-        // Log and monitor.
+        // World faults.
+        let f = &cfg.faults;
+        let loads = LegLoads {
+            push: f.push.filter(|p| p.window.contains(t)).map(|p| (p.link, p.distance_m, p.force_n)),
+            knee_torque_nm: f.knee_moment.filter(|k| k.window.contains(t)).map_or(0.0, |k| k.torque_nm),
+        };
+        world.set_leg_loads(loads)?;
         let (n0, t0f) = components(&s, 0);
         let (n1, t1f) = components(&s, 1);
         let slip = [along_link(&s, 0, thigh_len) - slip0[0], along_link(&s, 1, thigh_len) - slip0[1]];
@@ -529,13 +560,31 @@ fn run_trial_inner(
             max_force[i] = max_force[i].max(s.force_n[i].norm());
             max_slip[i] = max_slip[i].max(slip[i].abs());
         }
+        max_normal = [max_normal[0].max(n0), max_normal[1].max(n1)];
         max_trunk = max_trunk.max(s.trunk_displacement_m);
         max_anchor = max_anchor.max(s.joint_anchor_error_m);
-        if t >= next_snapshot || cmd.done {
+        // The supervisor sees the sensed state through the sensor faults;
+        // the slip is measured by the world (as pads or a camera would).
+        let m = sensing.measure(t, to_state(&s), v(slip));
+        let tick = match sup.tick(&m) {
+            Ok(tick) => tick,
+            Err(e) => {
+                failed = Some(e.to_string());
+                break;
+            }
+        };
+        progress(sup.task().progress());
+        if let Some(c) = &tick.task {
+            phase = c.phase;
+        }
+        let done = tick.command.is_done();
+        if t >= next_snapshot || done {
             snapshots
                 .push((t, world.outlines().iter().map(|o| o.iter().map(|p| [p.x, p.y]).collect()).collect()));
             next_snapshot += 4.0;
         }
+        let dq_des =
+            tick.task.as_ref().map(|c| c.dq_des.clone()).unwrap_or_else(|| limb_model::Vector::zeros(2));
         let mut row = TickRow {
             t_s: t,
             q_rad: s.q,
@@ -544,80 +593,94 @@ fn run_trial_inner(
             normal_force_n: [n0, n1],
             tangential_force_n: [t0f, t1f],
             slip_m: slip,
-            phase: cmd.phase,
-            waypoint: cmd.waypoint,
-            target_rad: [s.q[0] + cmd.dq_des[0], s.q[1] + cmd.dq_des[1]],
-            status: String::new(),
+            phase,
+            waypoint: tick.task.as_ref().map_or(0, |c| c.waypoint),
+            target_rad: [s.q[0] + dq_des[0], s.q[1] + dq_des[1]],
+            status: match tick.mode {
+                Mode::Running => String::new(),
+                Mode::Holding => "holding".into(),
+                Mode::SensorHold => "sensor_hold".into(),
+                Mode::Retreating => "retreating".into(),
+                Mode::Done => "done".into(),
+            },
             iterations: 0,
             active: String::new(),
             trunk_displacement_m: s.trunk_displacement_m,
+            mode: tick.mode,
+            readings: tick.readings.clone(),
         };
-        if cmd.done {
-            status = TrialStatus::Completed;
-            row.status = "done".into();
-            rows.push(row);
-            break;
-        }
-        let monitor = monitor(cfg, &s, [n0, n1]);
-        if let Some(m) = monitor {
-            status = m;
-            rows.push(row);
-            break;
-        }
-        let r = match controller.step(&to_state(&s), &cmd.dq_des) {
-            Ok(r) => r,
-            Err(e) => {
-                status = TrialStatus::Failed { reason: e.to_string() };
-                rows.push(row);
-                break;
-            }
-        };
-        row.status = match r.status {
-            StepStatus::Solved => "solved".into(),
-            StepStatus::Relaxed { .. } => {
-                relaxed += 1;
-                "relaxed".into()
-            }
-            StepStatus::ZeroStep { ref reason } => {
-                zero += 1;
-                format!("zero_step ({reason})").replace(',', ";")
-            }
-        };
-        row.iterations = r.iterations;
-        stability_limited += usize::from(r.at_stability_limit());
-        if let (Some(qps), Some(qp)) = (qps.as_deref_mut(), controller.last_qp()) {
-            qps.push(QpRecord {
-                t_s: t,
-                p: rows_of(&qp.p),
-                c: qp.c.iter().copied().collect(),
-                g: rows_of(&qp.g),
-                h: qp.h.iter().copied().collect(),
-                solution: r.dx_eq.iter().copied().collect(),
-                status: row.status.clone(),
-            });
-        }
-        row.active = r
-            .active
-            .iter()
-            .map(|a| {
-                let side = if a.upper { '+' } else { '-' };
-                match a.family {
-                    limb_mpc::ConstraintFamily::JointLimit => format!("joint{}{side}", a.index),
-                    limb_mpc::ConstraintFamily::StepLimit => format!("step{}{}{side}", a.index, a.direction),
-                    limb_mpc::ConstraintFamily::Friction => format!("friction{}{side}", a.index),
-                    limb_mpc::ConstraintFamily::NormalForce => format!("normal{}{side}", a.index),
-                    limb_mpc::ConstraintFamily::Stability => "stability".to_string(),
+        if let Some(r) = &tick.step {
+            row.status = match r.status {
+                StepStatus::Solved => "solved".into(),
+                StepStatus::Relaxed { .. } => {
+                    relaxed += 1;
+                    "relaxed".into()
                 }
-            })
-            .collect::<Vec<_>>()
-            .join(" ");
+                StepStatus::ZeroStep { ref reason } => {
+                    zero += 1;
+                    format!("zero_step ({reason})").replace(',', ";")
+                }
+            };
+            row.iterations = r.iterations;
+            stability_limited += usize::from(r.at_stability_limit());
+            if let (Some(qps), Some(qp)) = (qps.as_deref_mut(), sup.controller().last_qp()) {
+                qps.push(QpRecord {
+                    t_s: t,
+                    p: rows_of(&qp.p),
+                    c: qp.c.iter().copied().collect(),
+                    g: rows_of(&qp.g),
+                    h: qp.h.iter().copied().collect(),
+                    solution: r.dx_eq.iter().copied().collect(),
+                    status: row.status.clone(),
+                });
+            }
+            row.active = r
+                .active
+                .iter()
+                .map(|a| {
+                    let side = if a.upper { '+' } else { '-' };
+                    match a.family {
+                        limb_mpc::ConstraintFamily::JointLimit => format!("joint{}{side}", a.index),
+                        limb_mpc::ConstraintFamily::StepLimit => {
+                            format!("step{}{}{side}", a.index, a.direction)
+                        }
+                        limb_mpc::ConstraintFamily::Friction => format!("friction{}{side}", a.index),
+                        limb_mpc::ConstraintFamily::NormalForce => format!("normal{}{side}", a.index),
+                        limb_mpc::ConstraintFamily::Stability => "stability".to_string(),
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(" ");
+        }
         rows.push(row);
-        world.set_equilibrium([Vector2::new(r.x_eq[0], r.x_eq[1]), Vector2::new(r.x_eq[2], r.x_eq[3])])?;
+        if done {
+            break;
+        }
+        let x = tick.command.x_eq();
+        world.set_equilibrium([Vector2::new(x[0], x[1]), Vector2::new(x[2], x[3])])?;
         if let Err(e) = world.step_n(steps_per_tick) {
-            status = TrialStatus::Failed { reason: e.to_string() };
+            failed = Some(e.to_string());
             break;
         }
     }
+    let events = sup.events().to_vec();
+    let status = match (failed, sup.outcome()) {
+        (Some(reason), _) => TrialStatus::Failed { reason },
+        (None, Outcome::Completed) => TrialStatus::Completed,
+        (None, Outcome::Refused) => match events.iter().find_map(|e| match &e.kind {
+            SafetyEventKind::Unreachable(u) => Some(u.clone()),
+            _ => None,
+        }) {
+            Some(unreachable) => TrialStatus::Refused { unreachable },
+            None => TrialStatus::Failed { reason: "refused without a reason".into() },
+        },
+        (None, Outcome::Stopped) => match events.iter().find(|e| e.response != limb_mpc::Response::None) {
+            Some(e) => TrialStatus::SafetyStop { event: e.kind.clone(), t_s: e.t_s },
+            None => TrialStatus::Failed { reason: "stopped without an event".into() },
+        },
+        (None, Outcome::Running) => TrialStatus::TimedOut,
+    };
+    let task = sup.task();
     let ends = task.phase_end_times_s().to_vec();
     let lift_time_s = ends.first().copied();
     let return_time_s = if ends.len() >= 3 { Some(ends[2] - ends[1]) } else { None };
@@ -637,7 +700,11 @@ fn run_trial_inner(
     let budget = cfg.time_budget_s();
     let max_slip_m = max_slip[0].max(max_slip[1]);
     let failure = if status != TrialStatus::Completed {
-        Some(format!("trial ended early: {status:?} at t = {:.2} s", rows.last().map_or(0.0, |r| r.t_s)))
+        Some(format!(
+            "trial ended early: {} at t = {:.2} s",
+            status.describe(),
+            rows.last().map_or(0.0, |r| r.t_s)
+        ))
     } else if lift_time_s.is_none_or(|t| t >= budget) {
         Some(format!("lift took {lift_time_s:?} s, budget {budget:.2} s"))
     } else if return_time_s.is_none_or(|t| t >= budget) {
@@ -667,6 +734,10 @@ fn run_trial_inner(
         zero_steps: zero,
         stability_limited_steps: stability_limited,
         simulated_s: world.time_s(),
+        at_rest: sup.is_done(),
+        final_q_rad: world.sense().q,
+        max_normal_force_n: max_normal,
+        events,
     };
     Ok(TrialResult { config: cfg.clone(), summary, timeseries: rows, snapshots })
 }

@@ -98,6 +98,18 @@ pub struct SimWorld {
     force_hist: Vec<[Vector2<f64>; 2]>,
     force_raw: [Vector2<f64>; 2],
     impedance: [Vector2<f64>; 2],
+    loads: LegLoads,
+}
+
+/// External loads on the leg (fault injection): applied at every physics
+/// step until changed.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LegLoads {
+    /// A force (world frame, N) on link 0 (thigh) or 1 (shank), at a
+    /// distance along it from its proximal joint, m: `(link, distance, force)`.
+    pub push: Option<(usize, f64, [f64; 2])>,
+    /// A moment at the knee, N m: `+` on the shank, `-` on the thigh.
+    pub knee_torque_nm: f64,
 }
 
 impl std::fmt::Debug for SimWorld {
@@ -343,6 +355,7 @@ impl SimWorld {
             force_hist: Vec::new(),
             force_raw: [Vector2::zeros(); 2],
             impedance: [Vector2::zeros(); 2],
+            loads: LegLoads::default(),
         })
     }
 
@@ -368,6 +381,39 @@ impl SimWorld {
     /// The current equilibrium positions, m.
     pub fn equilibrium(&self) -> [Vector2<f64>; 2] {
         [na(self.x_eq[0]), na(self.x_eq[1])]
+    }
+
+    /// Put a raised block on the leg's platform (an obstacle): centred at
+    /// world `x_m`, `width_m` wide, `height_m` above the platform's top.
+    pub fn add_platform_block(&mut self, x_m: f64, width_m: f64, height_m: f64) -> Result<(), SimError> {
+        if !(x_m.is_finite()
+            && width_m.is_finite()
+            && height_m.is_finite()
+            && width_m > 0.0
+            && height_m > 0.0)
+        {
+            return Err(config_err("block", "needs finite x_m and positive width_m, height_m"));
+        }
+        let env = InteractionGroups::new(G_ENV, G_LEG | G_TRUNK, InteractionTestMode::And);
+        self.world.insert_collider(
+            ColliderBuilder::cuboid(0.5 * width_m, 0.5 * height_m)
+                .translation(V2::new(x_m, self.cfg.leg_platform_top_m + 0.5 * height_m))
+                .collision_groups(env)
+                .friction(0.5),
+            None,
+        );
+        Ok(())
+    }
+
+    /// Set the external loads on the leg (see [`LegLoads`]).
+    pub fn set_leg_loads(&mut self, loads: LegLoads) -> Result<(), SimError> {
+        let finite = loads.knee_torque_nm.is_finite()
+            && loads.push.is_none_or(|(l, d, f)| l <= 1 && d.is_finite() && f.iter().all(|v| v.is_finite()));
+        if !finite {
+            return Err(config_err("loads", format!("needs link 0 or 1 and finite values, got {loads:?}")));
+        }
+        self.loads = loads;
+        Ok(())
     }
 
     /// Set the stiffness and damping of both effectors (N/m, N s/m).
@@ -411,6 +457,20 @@ impl SimWorld {
             body.reset_forces(true);
             body.add_force(f, true);
             self.impedance[i] = na(f - V2::new(0.0, body.mass() * g));
+        }
+        let links = [self.thigh, self.shank];
+        for h in links {
+            let b = &mut self.world.bodies[h];
+            b.reset_forces(true);
+            b.reset_torques(true);
+        }
+        let tau = self.loads.knee_torque_nm;
+        self.world.bodies[self.shank].add_torque(tau, true);
+        self.world.bodies[self.thigh].add_torque(-tau, true);
+        if let Some((link, d, f)) = self.loads.push {
+            let b = &mut self.world.bodies[links[link]];
+            let point = b.position().transform_point(V2::new(d, 0.0));
+            b.add_force_at_point(V2::new(f[0], f[1]), point, true);
         }
         self.world.step();
         self.t_s += self.cfg.dt_s;

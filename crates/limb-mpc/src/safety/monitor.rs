@@ -43,10 +43,14 @@ pub struct SafetyReadings {
     pub slip_m: Vec<f64>,
     /// Rate of change of each normal force since the last tick, N/s.
     pub force_rate_n_per_s: Vec<f64>,
-    /// Mean `|q - predicted_q|` (largest joint) over the mismatch window, rad.
+    /// The mismatch statistic (largest joint): the mean of `q - predicted_q`
+    /// over the window less its mean over the baseline before it, rad.
     pub mismatch_rad: Option<f64>,
     /// Stability of the measured state, N m/rad.
     pub stability_nm_per_rad: Option<f64>,
+    /// Time without progress toward the active waypoint, s (filled by the
+    /// supervisor during moves).
+    pub stalled_s: Option<f64>,
     /// False when a sensor reading was not credible this tick (the other
     /// readings are then not computed).
     pub sane: bool,
@@ -414,19 +418,28 @@ impl SafetyMonitor {
         match predicted_q {
             Some(pq) => {
                 self.mismatch.push_back(&s.q - pq);
-                while self.mismatch.len() > p.mismatch_ticks {
+                while self.mismatch.len() > p.mismatch_ticks + p.mismatch_baseline_ticks {
                     self.mismatch.pop_front();
                 }
             }
             None => self.mismatch.clear(),
         }
-        if self.mismatch.len() == p.mismatch_ticks {
-            let mut mean = Vector::zeros(s.q.len());
-            for e in &self.mismatch {
-                mean += e;
-            }
-            mean /= p.mismatch_ticks as f64;
-            let (joint, err) = mean
+        let (w, b) = (p.mismatch_ticks, p.mismatch_baseline_ticks);
+        if self.mismatch.len() == w + b {
+            // The error's mean over the window, less its mean over the
+            // baseline ticks before it: a wrong model's steady bias cancels,
+            // a change (an obstacle, a push, a person resisting) does not.
+            let mean = |it: &mut dyn Iterator<Item = &Vector>, k: usize| {
+                let mut acc = Vector::zeros(s.q.len());
+                for e in it {
+                    acc += e;
+                }
+                acc / k as f64
+            };
+            let base = mean(&mut self.mismatch.iter().take(b), b);
+            let recent = mean(&mut self.mismatch.iter().skip(b), w);
+            let diff = recent - base;
+            let (joint, err) = diff
                 .iter()
                 .enumerate()
                 .fold((0, 0.0f64), |a, (j, v)| if v.abs() > a.1 { (j, v.abs()) } else { a });
@@ -434,13 +447,8 @@ impl SafetyMonitor {
             if let Some(bound) = p.max_mismatch_rad
                 && err > bound
             {
-                Self::raise(
-                    &self.active,
-                    &mut now,
-                    &mut out,
-                    joint,
-                    SafetyEventKind::ModelMismatch { joint, error_rad: mean[joint] },
-                );
+                let kind = SafetyEventKind::ModelMismatch { joint, error_rad: diff[joint] };
+                Self::raise(&self.active, &mut now, &mut out, joint, kind);
             }
         }
 

@@ -55,14 +55,20 @@ pub struct SafetyParams {
     /// the *predicted* angles inside the limits, and the measured ones lag
     /// or overshoot them by a few mrad.
     pub joint_limit_tolerance_rad: f64,
-    /// Model mismatch: the measured joint angles differ from the angles the
-    /// controller predicted for them (`StepResult::predicted_q` of the tick
-    /// before) by more than this, rad, on average over
-    /// [`SafetyParams::mismatch_ticks`] ticks. `None` disables the check.
-    /// Default 0.08 rad; see [`DEFAULT_MISMATCH_RAD`] for how it was chosen.
+    /// Model mismatch: the error of the controller's prediction (measured
+    /// angles less `StepResult::predicted_q` of the tick before), averaged
+    /// over [`SafetyParams::mismatch_ticks`] ticks, changes from its mean
+    /// over the [`SafetyParams::mismatch_baseline_ticks`] before by more than
+    /// this, rad. `None` disables the check.
+    /// Default 0.21 rad; see [`DEFAULT_MISMATCH_RAD`] for how it was chosen.
     pub max_mismatch_rad: Option<f64>,
     /// Window of the mismatch check, ticks. Default 3 (1 s at 3 Hz).
     pub mismatch_ticks: usize,
+    /// Ticks before the window whose mean error is the baseline, so that a
+    /// wrong model's steady prediction bias (a 15% length error biases the
+    /// settled-pose prediction by ~0.1 rad on the paper's Goal 1) is not a
+    /// mismatch. Default 9 (3 s): the check starts 4 s into a move.
+    pub mismatch_baseline_ticks: usize,
     /// The measured state is statically unstable when the smallest
     /// eigenvalue of the potential's Hessian (`LimbModel::stability` of the
     /// controller's model at the measured angles and forces) stays below
@@ -73,7 +79,7 @@ pub struct SafetyParams {
     pub unstable_ticks: usize,
     /// A move stalls when neither a new waypoint is reached nor the distance
     /// to the active one shrinks by [`SafetyParams::stall_progress_rad`] for
-    /// this long, s. Default 15 s; see [`DEFAULT_STALL_S`].
+    /// this long, s. Default 6 s; see [`DEFAULT_STALL_S`].
     pub stall_s: f64,
     /// Progress that resets the stall clock, rad. Default 0.002 rad, a fifth
     /// of the paper's waypoint spacing `q_step` (0.01 rad).
@@ -106,22 +112,35 @@ pub struct SafetyParams {
     pub hold_before_retreat_s: f64,
     /// What to do with a goal that cannot be held statically.
     pub reachability: ReachabilityPolicy,
+    /// Friction reserve of the reachability test, in [0, 1). Default 0: the
+    /// friction cone itself (Eq. 12 with the controller's `mu`). The
+    /// controller's own reserve absorbs the error of its first-order force
+    /// prediction; a pose is refused only when the model says it cannot be
+    /// held at all. (With the controller's 10% reserve, two poses that the
+    /// simulator's leg is held at, Goal 2 with a 15% heavier model and
+    /// [0.314, -0.6], would be refused 0.01 rad before the goal.)
+    pub reachability_friction_reserve: f64,
+    /// Stability margin of the reachability test, N m/rad. Default 0: a pose
+    /// that no admissible forces hold in a stable equilibrium (the fold of
+    /// docs/controller.md). `None`: no stability requirement.
+    pub reachability_min_stability_nm_per_rad: Option<f64>,
 }
 
 /// Default of [`SafetyParams::max_mismatch_rad`], rad. Chosen on the tuning
 /// set (`examples/studies/tuning.toml`: goals between the paper's grid
-/// points, all three stiffnesses, model mass and length off by +/-10%), not
-/// on the paper's trials: there the largest 1 s mean of
-/// `|q - predicted_q|` over every tick of every trial is recorded by
+/// points, all three stiffnesses, model mass and length off by +/-15%, one
+/// factor at a time), not
+/// on the paper's trials: the largest mismatch statistic over every tick of
+/// every trial that succeeded there (0.1019 rad) is recorded by
 /// `cargo run --release --example tune_safety`; the default is twice it,
-/// rounded up (docs/safety.md has the measured values).
-pub const DEFAULT_MISMATCH_RAD: f64 = 0.08;
+/// rounded up (docs/safety_tuning.md has the measured values).
+pub const DEFAULT_MISMATCH_RAD: f64 = 0.21;
 
 /// Default of [`SafetyParams::stall_s`], s. Chosen on the tuning set
 /// (see [`DEFAULT_MISMATCH_RAD`]): the longest time without progress in a
 /// move that went on to reach its goal there, times 1.5, rounded up
 /// (docs/safety.md).
-pub const DEFAULT_STALL_S: f64 = 15.0;
+pub const DEFAULT_STALL_S: f64 = 6.0;
 
 impl Default for SafetyParams {
     fn default() -> Self {
@@ -134,6 +153,7 @@ impl Default for SafetyParams {
             joint_limit_tolerance_rad: 0.02,
             max_mismatch_rad: Some(DEFAULT_MISMATCH_RAD),
             mismatch_ticks: 3,
+            mismatch_baseline_ticks: 9,
             min_measured_stability_nm_per_rad: Some(0.0),
             unstable_ticks: 2,
             stall_s: DEFAULT_STALL_S,
@@ -146,6 +166,8 @@ impl Default for SafetyParams {
             solver_failure_ticks: 3,
             hold_before_retreat_s: 1.0,
             reachability: ReachabilityPolicy::Refuse,
+            reachability_friction_reserve: 0.0,
+            reachability_min_stability_nm_per_rad: Some(0.0),
         }
     }
 }
@@ -204,9 +226,26 @@ impl SafetyParams {
         positive("max_joint_speed_rad_per_s", self.max_joint_speed_rad_per_s)?;
         positive("max_contact_speed_m_per_s", self.max_contact_speed_m_per_s)?;
         non_negative("hold_before_retreat_s", self.hold_before_retreat_s)?;
+        if !(self.reachability_friction_reserve.is_finite()
+            && (0.0..1.0).contains(&self.reachability_friction_reserve))
+        {
+            return Err(invalid(
+                "safety.reachability_friction_reserve",
+                format!("must lie in [0, 1), got {}", self.reachability_friction_reserve),
+            ));
+        }
+        if let Some(v) = self.reachability_min_stability_nm_per_rad
+            && !v.is_finite()
+        {
+            return Err(invalid(
+                "safety.reachability_min_stability_nm_per_rad",
+                format!("must be finite, got {v}"),
+            ));
+        }
         for (field, v) in [
             ("contact_lost_ticks", self.contact_lost_ticks),
             ("mismatch_ticks", self.mismatch_ticks),
+            ("mismatch_baseline_ticks", self.mismatch_baseline_ticks),
             ("unstable_ticks", self.unstable_ticks),
             ("frozen_ticks", self.frozen_ticks),
             ("sensor_recovery_ticks", self.sensor_recovery_ticks),

@@ -1,0 +1,206 @@
+//! Fault injection (issue 13's fault study): things that go wrong near a
+//! person, as trial settings. The world faults (an obstacle, a push, a person
+//! resisting) act on the physics; the sensor faults act on what the
+//! supervisor is given, never on the world itself.
+
+use limb_mpc::{Measurement, MpcState, Vector};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{SimError, config_err};
+
+/// A time window of the trial proper, s (from the end of settling).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Window {
+    /// Start, s.
+    pub start_s: f64,
+    /// Duration, s.
+    pub duration_s: f64,
+}
+
+impl Window {
+    /// True at trial time `t_s`.
+    pub fn contains(&self, t_s: f64) -> bool {
+        t_s >= self.start_s && t_s < self.start_s + self.duration_s
+    }
+
+    fn validate(&self, field: &str) -> Result<(), SimError> {
+        if self.start_s.is_finite()
+            && self.duration_s.is_finite()
+            && self.start_s >= 0.0
+            && self.duration_s >= 0.0
+        {
+            Ok(())
+        } else {
+            Err(config_err(field, format!("needs finite, non-negative start_s and duration_s, got {self:?}")))
+        }
+    }
+}
+
+/// A raised block on the leg's platform (an obstacle under the heel).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Block {
+    /// Centre of the block along the platform, m (world x; the hip is at 0).
+    pub x_m: f64,
+    /// Width, m.
+    pub width_m: f64,
+    /// Height above the platform's top, m.
+    pub height_m: f64,
+}
+
+/// An external force on a leg link for a while.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Push {
+    /// When.
+    pub window: Window,
+    /// 0 thigh, 1 shank.
+    pub link: usize,
+    /// Where along the link from its proximal joint, m.
+    pub distance_m: f64,
+    /// The force, world frame, N.
+    pub force_n: [f64; 2],
+}
+
+/// A moment at the knee for a while (a person resisting): `+torque` on the
+/// shank and `-torque` on the thigh, N m (positive counter-clockwise).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KneeMoment {
+    /// When.
+    pub window: Window,
+    /// The moment, N m.
+    pub torque_nm: f64,
+}
+
+/// Every injected fault of a trial; the default injects none.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Faults {
+    /// A block on the platform.
+    pub block: Option<Block>,
+    /// An external push on a link.
+    pub push: Option<Push>,
+    /// A person resisting at the knee.
+    pub knee_moment: Option<KneeMoment>,
+    /// Added to every force reading `[fx0, fy0, fx1, fy1]`, N (sensor bias).
+    pub force_bias_n: Option<[f64; 4]>,
+    /// Force readings missing (NaN) in this window.
+    pub force_dropout: Option<Window>,
+    /// Force readings frozen at their last value in this window.
+    pub force_frozen: Option<Window>,
+    /// Standard deviation of Gaussian noise on each joint-angle reading, rad.
+    pub angle_noise_rad: f64,
+    /// Joint-angle readings frozen at their last value in this window.
+    pub angle_frozen: Option<Window>,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+}
+
+impl Faults {
+    /// Check every field.
+    pub fn validate(&self) -> Result<(), SimError> {
+        for (f, w) in [
+            ("faults.force_dropout", self.force_dropout),
+            ("faults.force_frozen", self.force_frozen),
+            ("faults.angle_frozen", self.angle_frozen),
+            ("faults.push.window", self.push.map(|p| p.window)),
+            ("faults.knee_moment.window", self.knee_moment.map(|k| k.window)),
+        ] {
+            if let Some(w) = w {
+                w.validate(f)?;
+            }
+        }
+        if let Some(b) = self.block
+            && !(b.x_m.is_finite()
+                && b.width_m.is_finite()
+                && b.height_m.is_finite()
+                && b.width_m > 0.0
+                && b.height_m > 0.0)
+        {
+            return Err(config_err(
+                "faults.block",
+                format!("needs finite x_m and positive width_m, height_m, got {b:?}"),
+            ));
+        }
+        if let Some(p) = self.push
+            && (p.link > 1 || !p.distance_m.is_finite() || !p.force_n.iter().all(|v| v.is_finite()))
+        {
+            return Err(config_err("faults.push", format!("needs link 0 or 1 and finite values, got {p:?}")));
+        }
+        if let Some(k) = self.knee_moment
+            && !k.torque_nm.is_finite()
+        {
+            return Err(config_err("faults.knee_moment.torque_nm", "must be finite"));
+        }
+        if let Some(b) = self.force_bias_n
+            && !b.iter().all(|v| v.is_finite())
+        {
+            return Err(config_err("faults.force_bias_n", "must be finite"));
+        }
+        if !(self.angle_noise_rad.is_finite() && self.angle_noise_rad >= 0.0) {
+            return Err(config_err("faults.angle_noise_rad", "must be finite and non-negative"));
+        }
+        Ok(())
+    }
+}
+
+/// The sensor faults applied to measurements, with their memory (frozen
+/// readings) and noise generator.
+#[derive(Debug, Clone)]
+pub(crate) struct Sensing {
+    faults: Faults,
+    rng: u64,
+    last_q: Option<Vector>,
+    last_f: Option<Vector>,
+}
+
+impl Sensing {
+    pub(crate) fn new(faults: &Faults) -> Self {
+        Self { faults: faults.clone(), rng: faults.seed ^ 0x9e37_79b9_7f4a_7c15, last_q: None, last_f: None }
+    }
+
+    /// splitmix64.
+    fn next_u64(&mut self) -> u64 {
+        self.rng = self.rng.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.rng;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// A standard normal sample (Box-Muller).
+    fn normal(&mut self) -> f64 {
+        let u1 = ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+        let u2 = ((self.next_u64() >> 11) as f64) / (1u64 << 53) as f64;
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+
+    /// What the supervisor is told at trial time `t_s`, given the truth.
+    pub(crate) fn measure(&mut self, t_s: f64, truth: MpcState, slip_m: Vector) -> Measurement {
+        let mut state = truth;
+        if self.faults.angle_noise_rad > 0.0 {
+            for j in 0..state.q.len() {
+                state.q[j] += self.faults.angle_noise_rad * self.normal();
+            }
+        }
+        if let Some(b) = self.faults.force_bias_n {
+            for (k, bk) in b.iter().enumerate().take(state.f.len()) {
+                state.f[k] += bk;
+            }
+        }
+        match (&self.faults.angle_frozen, &self.last_q) {
+            (Some(w), Some(last)) if w.contains(t_s) => state.q = last.clone(),
+            _ => self.last_q = Some(state.q.clone()),
+        }
+        match (&self.faults.force_frozen, &self.last_f) {
+            (Some(w), Some(last)) if w.contains(t_s) => state.f = last.clone(),
+            _ => self.last_f = Some(state.f.clone()),
+        }
+        if self.faults.force_dropout.is_some_and(|w| w.contains(t_s)) {
+            state.f.fill(f64::NAN);
+        }
+        Measurement { t_s, state, slip_m: Some(slip_m) }
+    }
+}
