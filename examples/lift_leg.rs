@@ -31,18 +31,23 @@ enum StiffnessArg {
 #[derive(Debug, Parser)]
 #[command(version, about)]
 struct Args {
-    /// Goal joint angles THIGH,SHANK in rad (absolute, from the horizontal).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_values_t = GOAL_1.to_vec())]
-    goal: Vec<f64>,
-    /// Effector stiffness setting.
-    #[arg(long, value_enum, default_value = "medium")]
-    stiffness: StiffnessArg,
+    /// Goal joint angles THIGH,SHANK in rad (absolute, from the horizontal;
+    /// default Goal 1, 0.628,0.385).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    goal: Option<Vec<f64>>,
+    /// Effector stiffness setting (default medium).
+    #[arg(long, value_enum)]
+    stiffness: Option<StiffnessArg>,
     /// Modelled mass error, as a fraction (-0.15 means the model is 15% light).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    mass_error: f64,
+    #[arg(long, allow_hyphen_values = true)]
+    mass_error: Option<f64>,
     /// Modelled length error, as a fraction.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    length_error: f64,
+    #[arg(long, allow_hyphen_values = true)]
+    length_error: Option<f64>,
+    /// A trial file (TOML or JSON `TrialConfig`, e.g. with `[faults]` or
+    /// `[safety]`); the options above override it.
+    #[arg(long)]
+    trial: Option<PathBuf>,
     /// Output directory.
     #[arg(long, default_value = "out/lift_leg")]
     out: PathBuf,
@@ -67,17 +72,37 @@ fn main() -> std::process::ExitCode {
 
 fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let args = Args::parse();
-    if args.goal.len() != 2 {
-        return Err(format!("--goal needs two angles THIGH,SHANK, got {:?}", args.goal).into());
-    }
-    let stiffness = match args.stiffness {
-        StiffnessArg::Low => Stiffness::Low,
-        StiffnessArg::Medium => Stiffness::Medium,
-        StiffnessArg::High => Stiffness::High,
+    let mut cfg = match &args.trial {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let parsed = if path.extension().is_some_and(|e| e == "json") {
+                TrialConfig::from_json(&text)
+            } else {
+                TrialConfig::from_toml(&text)
+            };
+            parsed.map_err(|e| format!("{}: {e}", path.display()))?
+        }
+        None => TrialConfig::to_goal(GOAL_1),
     };
-    let mut cfg = TrialConfig::to_goal([args.goal[0], args.goal[1]]).with_stiffness(stiffness);
-    cfg.model_mass_factor = 1.0 + args.mass_error;
-    cfg.model_length_factor = 1.0 + args.length_error;
+    if let Some(goal) = &args.goal {
+        if goal.len() != 2 {
+            return Err(format!("--goal needs two angles THIGH,SHANK, got {goal:?}").into());
+        }
+        cfg.goal_rad = [goal[0], goal[1]];
+    }
+    if let Some(s) = args.stiffness {
+        cfg = cfg.with_stiffness(match s {
+            StiffnessArg::Low => Stiffness::Low,
+            StiffnessArg::Medium => Stiffness::Medium,
+            StiffnessArg::High => Stiffness::High,
+        });
+    }
+    if let Some(e) = args.mass_error {
+        cfg.model_mass_factor = 1.0 + e;
+    }
+    if let Some(e) = args.length_error {
+        cfg.model_length_factor = 1.0 + e;
+    }
     cfg.validate()?;
 
     println!(
@@ -85,8 +110,8 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
         cfg.start_rad,
         cfg.goal_rad,
         cfg.stiffness_n_per_m,
-        100.0 * args.mass_error,
-        100.0 * args.length_error
+        100.0 * (cfg.model_mass_factor - 1.0),
+        100.0 * (cfg.model_length_factor - 1.0)
     );
     let bar = ProgressBar::new(1000);
     bar.set_style(ProgressStyle::with_template("{bar:40} {percent:>3}% {elapsed_precise} {msg}")?);
@@ -120,7 +145,18 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
     );
     println!("{:<26} {:>18.2e} {:>22}", "trunk displacement (m)", s.max_trunk_displacement_m, "(fixed base)");
     println!("{:<26} {:>18} {:>22}", "steps at stability limit", s.stability_limited_steps, "");
-    println!("{:<26} {:>18} {:>22}", "status", format!("{:?}", s.status), "");
+    println!("{:<26} {:>18} {:>22}", "status", s.status.describe(), "");
+    let peak = s.max_normal_force_n[0].max(s.max_normal_force_n[1]);
+    println!("{:<26} {:>18.2} {:>22}", "peak normal force (N)", peak, "limit 150");
+    for e in &s.events {
+        println!("safety event at t = {:.2} s: {:?} -> {:?}", e.t_s, e.kind, e.response);
+    }
+    println!(
+        "{:<26} {:>18} {:>22}",
+        "came to rest",
+        format!("{} at [{:.3}, {:.3}]", s.at_rest, s.final_q_rad[0], s.final_q_rad[1]),
+        ""
+    );
     if let Some(f) = &s.failure {
         println!("failed: {f}");
     }

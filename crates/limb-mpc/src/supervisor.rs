@@ -420,8 +420,16 @@ impl Supervisor {
     /// as one step from `current` reaches.
     fn retreat_step(&mut self, current: &Vector) -> Vector {
         let p = self.controller.params();
+        // Consecutive commands were within the step limits; recomputed
+        // differences may exceed them by rounding, hence the tolerance here
+        // (the command itself is clipped exactly by `toward`).
+        let slack = 1.0 + 1e-9;
+        let reachable = |d: &Vector| p.within_step_limits(&(d / slack));
         let mut k = self.retreat_index.min(self.path.len().saturating_sub(1));
-        while k > 0 && p.within_step_limits(&(&self.path[k - 1] - current)) {
+        while k > 0 && reachable(&(&self.path[k - 1] - current)) {
+            k -= 1;
+        }
+        if k > 0 && self.path.get(k) == Some(current) {
             k -= 1;
         }
         self.retreat_index = k;

@@ -39,7 +39,8 @@ impl PyLiftEnv {
     /// Apply `action` (4,) (the change of both equilibrium positions, m,
     /// clipped to the step limits) and advance one tick. Returns a dict:
     /// `observation`, `reward`, `terms`, `safety`, `applied_action_m`,
-    /// `terminated`, `truncated`, `goal_reached`, `violation`.
+    /// `terminated`, `truncated`, `goal_reached`, `violation` (the first safety
+    /// event's kind, as text) and `events` (every safety event, as dicts).
     fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
         let a = vec_in(py, "action", action, Some(4))?;
         let r = self.inner.step([a[0], a[1], a[2], a[3]]).map_err(|e| sim_err(py, e))?;
@@ -53,6 +54,7 @@ impl PyLiftEnv {
         d.set_item("truncated", r.truncated)?;
         d.set_item("goal_reached", r.goal_reached)?;
         d.set_item("violation", r.violation.map(|v| format!("{v:?}")))?;
+        d.set_item("events", to_py(py, &r.events)?)?;
         Ok(d)
     }
 

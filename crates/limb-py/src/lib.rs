@@ -9,6 +9,7 @@
 //! - [`convert`]: arrays, dicts, errors.
 //! - [`model`]: `LimbModel` and `leg()`.
 //! - [`control`]: `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
+//! - [`supervisor`]: `Supervisor`, the supervised controller.
 //! - [`sim`]: `Simulation`, `run_trial`, `evaluate`.
 //! - [`env`]: `LiftEnv` (the core of `limb_mpc.gym`), `study_trials`, `trial_config`.
 
@@ -19,6 +20,7 @@ pub mod convert;
 pub mod env;
 pub mod model;
 pub mod sim;
+pub mod supervisor;
 
 /// The extension module `limb_mpc._core`.
 #[pymodule]
@@ -30,6 +32,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyStepResult>()?;
     m.add_class::<control::PyWaypointFollower>()?;
     m.add_class::<control::PyQpSolver>()?;
+    m.add_class::<supervisor::PySupervisor>()?;
     m.add_class::<sim::PySimulation>()?;
     m.add_class::<sim::PyTrialResult>()?;
     m.add_function(wrap_pyfunction!(sim::run_trial, m)?)?;

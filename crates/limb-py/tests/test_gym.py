@@ -130,7 +130,7 @@ def test_bad_options_and_config_are_errors():
 
 def test_safety_violation_terminates():
     # Lower both effectors at the step limit: the leg sinks onto its knee
-    # limit or loses contact, and the episode ends with the monitor named.
+    # limit or loses contact, and the episode ends with the safety event named.
     env = lg.LegLiftEnv()
     env.reset()
     for _ in range(50):
@@ -138,7 +138,7 @@ def test_safety_violation_terminates():
         if terminated or truncated:
             break
     assert terminated and not info["goal_reached"]
-    assert info["violation"].startswith(("ContactLost", "JointAtLimit"))
+    assert info["violation"].startswith(("ContactLost", "JointLimit", "Slip", "ForceRate", "Unstable"))
     with pytest.raises(limb_mpc.SimulationError, match="reset"):
         env.step(np.zeros(4, dtype=np.float32))
 

@@ -270,3 +270,40 @@ def test_sweep_records_errors_and_matches_threads():
         threads = limb_mpc.sweep(cfgs, executor=ex)
     # Deterministic trials: the same results on processes and threads.
     assert [r["summary"] for r in threads] == [r["summary"] for r in procs]
+
+
+def test_supervisor_lifts_on_a_quasistatic_state_and_reports_sensor_faults():
+    model = limb_mpc.leg()
+    q0 = np.array([0.2, -0.1])
+    sup = limb_mpc.Supervisor(model, q0, [0.628, 0.385])
+    s = model.support(q0, 1000.0)
+    x = model.contact_positions(q0)
+    out = sup.tick(0.0, q0, x, s["forces_n"], s["x_eq"])
+    assert out["command"] == "move" and out["events"] == []
+    step = out["x_eq"] - s["x_eq"]
+    assert np.all(np.abs(step) <= 0.01 + 1e-12)
+    # A NaN force reading is a sensor fault: the effectors are held still.
+    f_bad = np.array(s["forces_n"], dtype=float)
+    f_bad[0] = np.nan
+    out2 = sup.tick(1 / 3, q0, x, f_bad, out["x_eq"])
+    assert out2["command"] == "hold" and np.array_equal(out2["x_eq"], out["x_eq"])
+    assert out2["events"][0]["kind"]["sensor"]["fault"] == "non_finite"
+    assert sup.outcome == "stopped" and len(sup.events) == 1
+    with pytest.raises(limb_mpc.ConfigError, match="length"):
+        sup.tick(2 / 3, q0, x[:2], s["forces_n"], s["x_eq"])
+    with pytest.raises(TypeError):
+        sup.tick(2 / 3, "q", x, s["forces_n"], s["x_eq"])
+
+
+def test_supervisor_refuses_goal_1_at_low_stiffness():
+    model = limb_mpc.leg()
+    sup = limb_mpc.Supervisor(model, [0.2, -0.1], [0.628, 0.385], stiffness=500.0)
+    q0 = np.array([0.2, -0.1])
+    s = model.support(q0, 500.0)
+    out = sup.tick(0.0, q0, model.contact_positions(q0), s["forces_n"], s["x_eq"])
+    assert out["command"] == "done" and sup.outcome == "refused"
+    (event,) = out["events"]
+    assert event["response"] == "refuse"
+    assert "stability" in event["kind"]["unreachable"]["reason"]
+    with pytest.raises(limb_mpc.ConfigError):
+        limb_mpc.Supervisor(model, [0.2, -0.1], [0.628, 0.385], safety={"no_such_key": 1})

@@ -53,6 +53,29 @@ pub struct StudyFile {
     /// overridden per trial).
     #[serde(default)]
     pub base: TrialConfig,
+    /// Named variants of the base (the fault study): when present, each goal
+    /// is run once per variant at nominal stiffness and model, instead of the
+    /// factor design.
+    #[serde(default)]
+    pub variants: Vec<Variant>,
+}
+
+/// One named variant of a study's base configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variant {
+    /// Name, used in the trial id.
+    pub name: String,
+    /// Its own goal, rad (default: each of the study's goals).
+    #[serde(default)]
+    pub goal_rad: Option<[f64; 2]>,
+    /// Modelled mass / true mass (default 1: a leg heavier than the model
+    /// is a factor below 1).
+    #[serde(default)]
+    pub model_mass_factor: Option<f64>,
+    /// The injected faults.
+    #[serde(default)]
+    pub faults: crate::faults::Faults,
 }
 
 fn default_stiffness() -> Vec<Stiffness> {
@@ -119,6 +142,26 @@ impl StudyFile {
 
     /// The trials, in a stable order with stable ids.
     pub fn trials(&self) -> Vec<StudyTrial> {
+        if !self.variants.is_empty() {
+            return self
+                .variants
+                .iter()
+                .map(|var| {
+                    let mut config = self.base.clone();
+                    config.goal_rad = var.goal_rad.unwrap_or(self.goals[0]);
+                    config.model_mass_factor = var.model_mass_factor.unwrap_or(1.0);
+                    config.faults = var.faults.clone();
+                    StudyTrial {
+                        study: self.name.clone(),
+                        id: var.name.clone(),
+                        goal_label: None,
+                        factor: Some("fault".into()),
+                        stiffness: Stiffness::Medium,
+                        config,
+                    }
+                })
+                .collect();
+        }
         let mut out = Vec::new();
         for (g, goal) in self.goals.iter().enumerate() {
             let label = self.goal_labels.get(g).cloned();

@@ -29,7 +29,8 @@ fn reset_places_the_leg_and_observes_the_goal() {
 #[test]
 fn actions_are_clipped_to_the_step_limits() {
     let mut env = LiftEnv::new(TrialConfig::default()).unwrap();
-    assert_eq!(env.clip_action([0.5, -0.5, 0.004, -0.02]).unwrap(), [0.01, -0.01, 0.004, -0.01]);
+    // Each effector's step is scaled, keeping its direction (as the controller clips).
+    assert_eq!(env.clip_action([0.5, -0.5, 0.004, -0.02]).unwrap(), [0.01, -0.01, 0.002, -0.01]);
     assert!(matches!(env.clip_action([f64::NAN, 0.0, 0.0, 0.0]), Err(SimError::Config { .. })));
     let x0 = env.observation().x_eq_m;
     let r = env.step([1.0, 1.0, 0.0, 0.0]).unwrap();

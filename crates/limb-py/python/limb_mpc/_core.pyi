@@ -58,6 +58,10 @@ class StepResult:
     balance_cost: float
 
 class Controller:
+    """The one-step MPC of Fig. 2, **unsupervised**: it checks only its own
+    predictions. To run the controller on a robot use ``Supervisor``, which
+    also watches the measured state (forces, contact, slip, joints, sensor
+    faults, stalls) and holds or lowers the limb."""
     def __init__(
         self,
         model: LimbModel,
@@ -133,3 +137,47 @@ class LiftEnv:
 
 def study_trials(study: Union[dict[str, Any], str]) -> list[dict[str, Any]]: ...
 def trial_config(config: Optional[dict[str, Any]] = None) -> dict[str, Any]: ...
+
+class Supervisor:
+    """The controller, a lift-and-return task and the safety checks on the
+    measured state in one per-tick call (``limb_mpc::Supervisor`` in Rust).
+    The task is refused before the first command when its goal or path
+    cannot be held statically; on an event the limb is held, then lowered
+    back along its path at the step limit."""
+    def __init__(
+        self,
+        model: LimbModel,
+        q_start: ArrayLike,
+        goal: ArrayLike,
+        hold_s: float = 5.0,
+        params: Optional[MpcParams] = None,
+        stiffness: float = 1000.0,
+        safety: Optional[dict[str, Any]] = None,
+        follower: Optional[dict[str, Any]] = None,
+    ) -> None: ...
+    def tick(
+        self,
+        t_s: float,
+        q: ArrayLike,
+        x: ArrayLike,
+        f: ArrayLike,
+        x_eq: ArrayLike,
+        slip_m: Optional[ArrayLike] = None,
+    ) -> dict[str, Any]:
+        """One tick: returns ``command`` ("move", "hold", "retreat", "done"),
+        ``x_eq`` (the equilibrium positions to command), ``mode``, ``events``
+        (dicts with ``t_s``, ``kind``, ``response``) and ``readings``. NaN
+        readings are sensor faults, not errors."""
+        ...
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        """Every safety event so far."""
+        ...
+    @property
+    def outcome(self) -> str:
+        """``"running"``, ``"completed"``, ``"refused"`` or ``"stopped"``."""
+        ...
+    @property
+    def done(self) -> bool:
+        """True once there is nothing more to do."""
+        ...

@@ -28,9 +28,11 @@ cost (Eq. 7-9) on the measured state, divided by alpha:
 normal-force margin, slip) so that a user can shape a reward of their own.
 
 An episode ends (``terminated``) when every joint is within 0.01 rad of the
-goal or a safety monitor of the trial trips (contact lost, force above
-f_discomfort, hip or knee at its limit; ``info["violation"]`` says which),
-and is truncated after the trial's ``timeout_s``.
+goal or one of the supervisor's safety checks trips on the measured state
+(``limb_mpc::SafetyMonitor``: contact lost, slip, force above its limit,
+force rate, joint limit, instability, sensor faults; ``info["violation"]``
+says which, ``info["events"]`` lists them as dicts), and is truncated after
+the trial's ``timeout_s``.
 """
 
 from __future__ import annotations
@@ -178,6 +180,7 @@ class LegLiftEnv(gymnasium.Env):
             "safety": r["safety"],
             "goal_reached": r["goal_reached"],
             "violation": r["violation"],
+            "events": r["events"],
             "applied_action_m": r["applied_action_m"],
         }
         obs = r["observation"].astype(np.float32)

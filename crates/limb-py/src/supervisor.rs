@@ -1,0 +1,155 @@
+//! `Supervisor`: the controller, a lift-and-return task and the safety
+//! checks (`limb_mpc::Supervisor`), one tick at a time.
+
+use std::sync::Mutex;
+
+use limb_model::{Stiffness, Vector};
+use limb_mpc::{
+    Command, Controller, FollowerParams, Measurement, MpcParams, MpcState, SafetyParams, Supervisor, Task,
+};
+use numpy::PyReadonlyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::control::PyMpcParams;
+use crate::convert::{config_err, from_dict, model_err, mpc_err, to_py, vec_in, vec_out};
+use crate::model::PyLimbModel;
+
+/// A 1-D float64 array of length `len`; NaN and infinities are kept (the
+/// supervisor reports them as sensor faults).
+fn raw_vec_in(py: Python<'_>, what: &str, a: &Bound<'_, PyAny>, len: usize) -> PyResult<Vector> {
+    let arr: PyReadonlyArray1<'_, f64> = a
+        .extract()
+        .or_else(|_| {
+            let np = py.import("numpy")?;
+            np.call_method1("asarray", (a, "float64"))?.extract()
+        })
+        .map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!("`{what}` must be a 1-D array of floats"))
+        })?;
+    let v = Vector::from_column_slice(
+        arr.as_slice().map_err(|_| config_err(py, format!("`{what}` must be contiguous")))?,
+    );
+    if v.len() != len {
+        return Err(config_err(py, format!("`{what}` must have length {len}, got {}", v.len())));
+    }
+    Ok(v)
+}
+
+/// The supervised controller: the way to run the controller on a robot.
+/// See `limb_mpc::Supervisor` (Rust) for the checks and the response table.
+#[pyclass(name = "Supervisor", module = "limb_mpc._core", frozen)]
+pub struct PySupervisor {
+    inner: Mutex<Supervisor>,
+    links: usize,
+    contacts: usize,
+}
+
+#[pymethods]
+impl PySupervisor {
+    /// `Supervisor(model, q_start, goal, hold_s=5.0, params=None,
+    /// stiffness=1000.0, safety=None, follower=None)`: lift from `q_start`
+    /// to `goal`, hold `hold_s`, return; `params` an `MpcParams` (default
+    /// `MpcParams.recommended()`), `safety` and `follower` dicts of
+    /// `SafetyParams` and `FollowerParams` (unknown keys raise ConfigError).
+    #[new]
+    #[pyo3(signature = (model, q_start, goal, hold_s=5.0, params=None, stiffness=1000.0, safety=None, follower=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        model: &PyLimbModel,
+        q_start: &Bound<'_, PyAny>,
+        goal: &Bound<'_, PyAny>,
+        hold_s: f64,
+        params: Option<&PyMpcParams>,
+        stiffness: f64,
+        safety: Option<&Bound<'_, PyAny>>,
+        follower: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let m = &model.inner;
+        let (links, contacts) = (m.num_links(), m.num_contacts());
+        let start = vec_in(py, "q_start", q_start, Some(links))?;
+        let goal = vec_in(py, "goal", goal, Some(links))?;
+        let k = Stiffness::isotropic(contacts, stiffness).map_err(|e| model_err(py, e))?;
+        let p = params.map_or_else(MpcParams::recommended, |p| p.inner.clone());
+        let safety: SafetyParams = from_dict(py, safety)?;
+        let follower: FollowerParams = from_dict(py, follower)?;
+        let controller = Controller::new(m.clone(), k, p).map_err(|e| mpc_err(py, e))?;
+        let task = Task::lift_and_return(&start, &goal, hold_s, follower).map_err(|e| mpc_err(py, e))?;
+        let inner = Supervisor::new(controller, task, safety).map_err(|e| mpc_err(py, e))?;
+        Ok(Self { inner: Mutex::new(inner), links, contacts })
+    }
+
+    /// One tick at time `t_s` with the measured joint angles `q`, contact
+    /// positions `x`, contact forces on the limb `f`, equilibrium positions
+    /// `x_eq` and, optionally, each contact's measured slip along its link
+    /// `slip_m`. NaN readings are sensor faults, not errors. Returns a dict:
+    /// `command` (`"move"`, `"hold"`, `"retreat"`, `"done"`), `x_eq` (the
+    /// equilibrium positions to command), `mode`, `events` (list of dicts:
+    /// `t_s`, `kind`, `response`) and `readings`.
+    #[pyo3(signature = (t_s, q, x, f, x_eq, slip_m=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn tick<'py>(
+        &self,
+        py: Python<'py>,
+        t_s: f64,
+        q: &Bound<'py, PyAny>,
+        x: &Bound<'py, PyAny>,
+        f: &Bound<'py, PyAny>,
+        x_eq: &Bound<'py, PyAny>,
+        slip_m: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let nd = 2 * self.contacts;
+        let state = MpcState {
+            q: raw_vec_in(py, "q", q, self.links)?,
+            x: raw_vec_in(py, "x", x, nd)?,
+            f: raw_vec_in(py, "f", f, nd)?,
+            x_eq: raw_vec_in(py, "x_eq", x_eq, nd)?,
+        };
+        let slip = slip_m.map(|s| raw_vec_in(py, "slip_m", s, self.contacts)).transpose()?;
+        let m = Measurement { t_s, state, slip_m: slip };
+        // A tick takes microseconds: it runs with the GIL held.
+        let tick = {
+            let mut sup = self.inner.lock().map_err(|_| config_err(py, "supervisor lock poisoned"))?;
+            sup.tick(&m).map_err(|e| mpc_err(py, e))?
+        };
+        let d = PyDict::new(py);
+        let name = match &tick.command {
+            Command::Move { .. } => "move",
+            Command::Hold { .. } => "hold",
+            Command::Retreat { .. } => "retreat",
+            Command::Done { .. } => "done",
+        };
+        d.set_item("command", name)?;
+        d.set_item("x_eq", vec_out(py, tick.command.x_eq()))?;
+        d.set_item("mode", to_py(py, &tick.mode)?)?;
+        d.set_item("events", to_py(py, &tick.events)?)?;
+        d.set_item("readings", to_py(py, &tick.readings)?)?;
+        Ok(d)
+    }
+
+    /// Every event so far (list of dicts).
+    #[getter]
+    fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let sup = self.inner.lock().map_err(|_| config_err(py, "supervisor lock poisoned"))?;
+        to_py(py, &sup.events())
+    }
+
+    /// `"running"`, `"completed"`, `"refused"` or `"stopped"`.
+    #[getter]
+    fn outcome<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let sup = self.inner.lock().map_err(|_| config_err(py, "supervisor lock poisoned"))?;
+        to_py(py, sup.outcome())
+    }
+
+    /// True once the supervisor has nothing more to do.
+    #[getter]
+    fn done(&self, py: Python<'_>) -> PyResult<bool> {
+        let sup = self.inner.lock().map_err(|_| config_err(py, "supervisor lock poisoned"))?;
+        Ok(sup.is_done())
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Supervisor(links={}, contacts={})", self.links, self.contacts)
+    }
+}
