@@ -413,7 +413,20 @@ impl Supervisor {
     fn toward(&self, current: &Vector, target: &Vector) -> Vector {
         let d = target - current;
         let p = self.controller.params();
-        if p.within_step_limits(&d) { target.clone() } else { current + p.clip_step(&d) }
+        if p.within_step_limits(&d) {
+            return target.clone();
+        }
+        // `current + u` rounds; shrink `u` until the step as represented is
+        // within the limits too.
+        let mut u = p.clip_step(&d);
+        for _ in 0..8 {
+            let next = current + &u;
+            if p.within_step_limits(&(&next - current)) {
+                return next;
+            }
+            u *= 1.0 - 1e-12;
+        }
+        current.clone()
     }
 
     /// The next equilibrium along the recorded path, backwards: as far back

@@ -1,0 +1,325 @@
+//! The supervisor's checks and responses on the quasistatic plant (the
+//! model's own equilibrium solver standing in for a limb), each fault made
+//! by editing the plant's state before the supervisor sees it.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_model::{LimbModel, Stiffness, Vector};
+use limb_mpc::quasistatic::QuasistaticPlant;
+use limb_mpc::{
+    Command, Controller, FollowerParams, Measurement, Mode, MpcParams, MpcState, Outcome, QpMethod,
+    ReachabilityPolicy, Response, SafetyEventKind, SafetyParams, Sensor, SensorFault, Supervisor, Task,
+    UnreachableReason,
+};
+
+const START: [f64; 2] = [0.2, -0.1];
+const GOAL_1: [f64; 2] = [0.628, 0.385];
+const DT: f64 = 1.0 / 3.0;
+
+fn supervisor(k: f64, mpc: MpcParams, safety: SafetyParams) -> (Supervisor, QuasistaticPlant) {
+    let model = LimbModel::leg();
+    let stiffness = Stiffness::isotropic(2, k).unwrap();
+    let start = Vector::from_row_slice(&START);
+    let plant = QuasistaticPlant::at_rest(model.clone(), stiffness.clone(), &start).unwrap();
+    let controller = Controller::new(model, stiffness, mpc).unwrap();
+    let task =
+        Task::lift_and_return(&start, &Vector::from_row_slice(&GOAL_1), 5.0, FollowerParams::default())
+            .unwrap();
+    (Supervisor::new(controller, task, safety).unwrap(), plant)
+}
+
+/// A live sensor never repeats a reading bit for bit; the plant at rest
+/// does. A perturbation far below any limit (1e-9) keeps the frozen-sensor
+/// check for the tests that freeze a reading on purpose.
+fn live_noise(s: &mut MpcState, k: usize) {
+    let e = 1e-9 * (k % 5) as f64;
+    s.q[0] += e;
+    s.x[0] += e;
+    s.f[0] += e;
+}
+
+/// Run up to `ticks` ticks; `edit` may corrupt what the supervisor sees at
+/// tick `k`. Checks at every tick that each command is within the step
+/// limits of the one before. Returns the events and the last mode.
+fn run(
+    sup: &mut Supervisor,
+    plant: &mut QuasistaticPlant,
+    ticks: usize,
+    mut edit: impl FnMut(usize, &mut Measurement),
+) -> Vec<(usize, SafetyEventKind, Response)> {
+    let mpc = sup.controller().params().clone();
+    let mut events = Vec::new();
+    let mut last = plant.state().x_eq.clone();
+    for k in 0..ticks {
+        let mut m = Measurement { t_s: k as f64 * DT, state: plant.state().clone(), slip_m: None };
+        live_noise(&mut m.state, k);
+        edit(k, &mut m);
+        let tick = sup.tick(&m).unwrap();
+        for e in tick.events {
+            events.push((k, e.kind, e.response));
+        }
+        let x = tick.command.x_eq().clone();
+        assert!(mpc.within_step_limits(&(&x - &last)), "tick {k}: step {}", &x - &last);
+        last = x.clone();
+        if matches!(tick.command, Command::Done { .. }) {
+            break;
+        }
+        plant.command(&x).unwrap();
+    }
+    events
+}
+
+#[test]
+fn nominal_lift_completes_without_events() {
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let events = run(&mut sup, &mut plant, 600, |_, _| {});
+    assert!(events.is_empty(), "{events:?}");
+    assert_eq!(sup.outcome(), &Outcome::Completed);
+    assert!((&plant.state().q - Vector::from_row_slice(&START)).amax() < 0.011);
+}
+
+#[test]
+fn goal_1_at_low_stiffness_is_refused_on_the_first_tick() {
+    let (mut sup, mut plant) = supervisor(500.0, MpcParams::recommended(), SafetyParams::default());
+    let x0 = plant.state().x_eq.clone();
+    let events = run(&mut sup, &mut plant, 10, |_, _| {});
+    assert_eq!(events.len(), 1);
+    let (k, SafetyEventKind::Unreachable(u), Response::Refuse) = &events[0] else { panic!("{events:?}") };
+    assert_eq!(*k, 0);
+    assert!(matches!(u.reason, UnreachableReason::Stability { .. }), "{u:?}");
+    assert!(u.last_reachable_rad.is_some());
+    assert_eq!(sup.outcome(), &Outcome::Refused);
+    assert_eq!(plant.state().x_eq, x0, "the leg was not moved");
+    // Going as far as is reachable: the lift stops at the last holdable pose.
+    let safety =
+        SafetyParams { reachability: ReachabilityPolicy::GoAsFarAsReachable, ..SafetyParams::default() };
+    let (mut sup, mut plant) = supervisor(500.0, MpcParams::recommended(), safety);
+    let events = run(&mut sup, &mut plant, 900, |_, _| {});
+    assert!(matches!(events[0], (0, SafetyEventKind::Unreachable(_), Response::Shorten)), "{events:?}");
+    // On this plant the controller's own stability margin (3 N m/rad, above
+    // the reachability test's 0) stops the leg short of even the shortened
+    // goal: the stall check returns it.
+    assert!(events[1..].iter().all(|e| matches!(e.1, SafetyEventKind::Stall { .. })), "{events:?}");
+    assert_eq!(sup.mode(), Mode::Done);
+}
+
+/// Between the shank's normal force at the start (50.0 N on the quasistatic
+/// plant) and its largest on the lift (51.9 N), both checked by
+/// `shank_force_range_of_the_nominal_lift`.
+const LOW_SHANK_LIMIT_N: f64 = 51.0;
+
+#[test]
+fn a_force_above_its_contact_limit_holds_then_lowers_the_leg() {
+    // A lower limit for the shank than for the thigh.
+    let safety =
+        SafetyParams { max_normal_force_n: vec![150.0, LOW_SHANK_LIMIT_N], ..SafetyParams::default() };
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), safety);
+    let x0 = plant.state().x_eq.clone();
+    let events = run(&mut sup, &mut plant, 600, |_, _| {});
+    let (_, kind, response) = &events[0];
+    assert!(matches!(kind, SafetyEventKind::ForceAboveLimit { contact: 1, .. }), "{events:?}");
+    assert_eq!(*response, Response::HoldThenRetreat);
+    assert_eq!(sup.outcome(), &Outcome::Stopped);
+    assert_eq!(sup.mode(), Mode::Done);
+    assert_eq!(plant.state().x_eq, x0, "lowered back to where it started");
+}
+
+#[test]
+fn contact_loss_slip_and_joint_limits_are_seen_on_the_measured_state() {
+    // Contact 0 reads no force for two ticks from tick 10.
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let ev = run(&mut sup, &mut plant, 600, |k, m| {
+        if (10..12).contains(&k) {
+            m.state.f[0] = 0.0;
+            m.state.f[1] = 0.0;
+        }
+    });
+    // The force drops at once: the force-rate check trips on the first tick,
+    // the contact-loss check (two ticks below 5 N) on the second.
+    assert!(
+        matches!(ev[0], (10, SafetyEventKind::ForceRate { contact: 0, .. }, Response::HoldThenRetreat)),
+        "{ev:?}"
+    );
+    assert!(
+        ev.iter().any(|e| matches!(e, (11, SafetyEventKind::ContactLost { contact: 0, .. }, Response::None)))
+    );
+    assert_eq!(sup.mode(), Mode::Done);
+    // A measured slip of 2 cm on the shank at tick 5.
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let ev = run(&mut sup, &mut plant, 600, |k, m| {
+        m.slip_m = Some(Vector::from_row_slice(&[0.0, if k >= 5 { 0.02 } else { 0.0 }]));
+    });
+    assert!(matches!(ev[0], (5, SafetyEventKind::Slip { contact: 1, .. }, _)), "{ev:?}");
+    // A knee reading hyperextended by 0.05 rad at tick 7.
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let ev = run(&mut sup, &mut plant, 600, |k, m| {
+        if k == 7 {
+            m.state.q[1] = m.state.q[0] + 0.04;
+        }
+    });
+    // (The estimated slip, from the contact positions and the corrupted
+    // angles, trips on the same tick.)
+    assert_eq!(ev[0].0, 7, "{ev:?}");
+    assert!(
+        ev.iter().any(
+            |e| matches!(&e.1, SafetyEventKind::JointLimit { limit, upper: true, .. } if limit == "knee")
+        ),
+        "{ev:?}"
+    );
+}
+
+#[test]
+fn sensor_faults_hold_until_sane_then_lower() {
+    // NaN forces for two ticks.
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let mut held = None;
+    let ev = run(&mut sup, &mut plant, 600, |k, m| {
+        if (8..10).contains(&k) {
+            m.state.f[2] = f64::NAN;
+        }
+        if k == 9 {
+            held = Some(m.state.x_eq.clone());
+        }
+    });
+    assert!(
+        matches!(
+            ev[0],
+            (
+                8,
+                SafetyEventKind::Sensor { sensor: Sensor::Forces, fault: SensorFault::NonFinite },
+                Response::HoldUntilSane
+            )
+        ),
+        "{ev:?}"
+    );
+    assert_eq!(sup.mode(), Mode::Done);
+    // Frozen joint angles: the same reading three ticks running.
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let mut frozen = None;
+    let ev = run(&mut sup, &mut plant, 600, |k, m| {
+        if k == 6 {
+            frozen = Some(m.state.q.clone());
+        }
+        if (6..9).contains(&k) {
+            m.state.q = frozen.clone().unwrap();
+        }
+    });
+    assert!(
+        matches!(ev[0], (8, SafetyEventKind::Sensor { fault: SensorFault::Frozen { ticks: 3 }, .. }, _)),
+        "{ev:?}"
+    );
+    // A jump of 5 rad in one tick.
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let ev = run(&mut sup, &mut plant, 600, |k, m| {
+        if k == 4 {
+            m.state.q[0] += 5.0;
+        }
+    });
+    assert!(
+        matches!(ev[0], (4, SafetyEventKind::Sensor { fault: SensorFault::Jump { .. }, .. }, _)),
+        "{ev:?}"
+    );
+    assert!(held.is_some());
+}
+
+#[test]
+fn a_stalled_leg_is_returned() {
+    // The leg does not follow (an obstacle): the plant is not moved, the
+    // supervisor sees the start pose with a little noise (so that it is not
+    // a frozen sensor).
+    let (mut sup, plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let base = plant.state().clone();
+    let mut ev = Vec::new();
+    let mut x_eq = base.x_eq.clone();
+    for k in 0..200 {
+        let mut state: MpcState = base.clone();
+        live_noise(&mut state, k);
+        state.x_eq = x_eq.clone();
+        let tick = sup.tick(&Measurement { t_s: k as f64 * DT, state, slip_m: None }).unwrap();
+        x_eq = tick.command.x_eq().clone();
+        ev.extend(tick.events.into_iter().map(|e| (k, e.kind)));
+        if tick.command.is_done() {
+            break;
+        }
+    }
+    // Mismatch first (the leg does not move as predicted), or a stall.
+    assert!(
+        matches!(ev[0].1, SafetyEventKind::ModelMismatch { .. } | SafetyEventKind::Stall { .. }),
+        "{ev:?}"
+    );
+    assert_eq!(sup.mode(), Mode::Done);
+    assert_eq!(x_eq, base.x_eq);
+}
+
+#[test]
+fn repeated_solver_failures_stop_the_task() {
+    // Clarabel alone with one iteration, relaxation off: every step is a zero step.
+    let mpc =
+        MpcParams { qp_method: QpMethod::Clarabel, relax_on_failure: false, ..MpcParams::recommended() };
+    let model = LimbModel::leg();
+    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
+    let start = Vector::from_row_slice(&START);
+    let mut plant = QuasistaticPlant::at_rest(model.clone(), stiffness.clone(), &start).unwrap();
+    let controller = Controller::with_max_iter(model, stiffness, mpc, 1).unwrap();
+    let task =
+        Task::lift_and_return(&start, &Vector::from_row_slice(&GOAL_1), 5.0, FollowerParams::default())
+            .unwrap();
+    let mut sup = Supervisor::new(controller, task, SafetyParams::default()).unwrap();
+    let ev = run(&mut sup, &mut plant, 50, |_, _| {});
+    assert!(
+        matches!(ev[0], (2, SafetyEventKind::SolverFailure { ticks: 3, .. }, Response::HoldThenRetreat)),
+        "{ev:?}"
+    );
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let (mut sup, plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let mut state = plant.state().clone();
+    state.q = Vector::zeros(3);
+    assert!(sup.tick(&Measurement { t_s: 0.0, state, slip_m: None }).is_err());
+    let mut state = plant.state().clone();
+    state.x_eq[0] = f64::NAN;
+    assert!(sup.tick(&Measurement { t_s: 0.0, state, slip_m: None }).is_err(), "no finite x_eq known yet");
+    let bad = SafetyParams { max_normal_force_n: vec![150.0], ..SafetyParams::default() };
+    let model = LimbModel::leg();
+    let k = Stiffness::isotropic(2, 1000.0).unwrap();
+    let c = Controller::new(model, k, MpcParams::recommended()).unwrap();
+    let task = Task::lift_and_return(
+        &Vector::from_row_slice(&START),
+        &Vector::from_row_slice(&GOAL_1),
+        5.0,
+        FollowerParams::default(),
+    )
+    .unwrap();
+    assert!(Supervisor::new(c, task, bad).is_err());
+    let text = "max_slip_m = 0.01\nno_such_key = 1\n";
+    assert!(toml::from_str::<SafetyParams>(text).is_err());
+}
+
+#[test]
+fn shank_force_range_of_the_nominal_lift() {
+    // The range LOW_SHANK_LIMIT_N relies on.
+    let model = LimbModel::leg();
+    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let mut max = 0.0f64;
+    let mut first = None;
+    for k in 0..600 {
+        let m = Measurement { t_s: k as f64 * DT, state: plant.state().clone(), slip_m: None };
+        let n = model.normals(&m.state.q).unwrap();
+        let fn1 = -(n[2] * m.state.f[2] + n[3] * m.state.f[3]);
+        first.get_or_insert(fn1);
+        max = max.max(fn1);
+        let mut m = m;
+        live_noise(&mut m.state, k);
+        let t = sup.tick(&m).unwrap();
+        if t.command.is_done() {
+            break;
+        }
+        plant.command(t.command.x_eq()).unwrap();
+    }
+    let _ = stiffness;
+    println!("shank normal force: start {first:?} N, max {max} N");
+    assert!(first.unwrap() < LOW_SHANK_LIMIT_N && max > LOW_SHANK_LIMIT_N, "start {first:?}, max {max}");
+}
