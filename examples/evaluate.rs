@@ -19,6 +19,8 @@ mod font;
 enum Which {
     Goals,
     Robustness,
+    /// The fault study of the supervisor (examples/studies/faults.toml).
+    Faults,
     All,
 }
 
@@ -68,7 +70,12 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         (Some(f), _) => vec![f.clone()],
         (None, Which::Goals) => vec![studies_dir().join("goals.toml")],
         (None, Which::Robustness) => vec![studies_dir().join("robustness.toml")],
-        (None, Which::All) => vec![studies_dir().join("goals.toml"), studies_dir().join("robustness.toml")],
+        (None, Which::Faults) => vec![studies_dir().join("faults.toml")],
+        (None, Which::All) => vec![
+            studies_dir().join("goals.toml"),
+            studies_dir().join("robustness.toml"),
+            studies_dir().join("faults.toml"),
+        ],
     };
     let mut trials: Vec<StudyTrial> = Vec::new();
     for f in &files {
@@ -123,7 +130,7 @@ fn ok(r: &TrialRecord) -> bool {
 }
 
 fn print_summary(records: &[TrialRecord]) {
-    for study in ["goals", "robustness"] {
+    for study in ["goals", "robustness", "faults"] {
         let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
         if !rs.is_empty() {
             println!("{study}: {}/{} succeeded", rs.iter().filter(|r| ok(r)).count(), rs.len());
@@ -261,6 +268,7 @@ fn report(records: &[TrialRecord], out: &Path) -> Result<(), Box<dyn std::error:
         ));
     }
     md.push_str(WHY);
+    faults_section(records, &mut md);
     std::fs::create_dir_all("docs")?;
     std::fs::write("docs/results.md", md)?;
     Ok(())
@@ -357,4 +365,76 @@ fn plot_fig4(goals: &[&TrialRecord], path: &Path) -> Result<(), Box<dyn std::err
         .draw()?;
     root.present()?;
     Ok(())
+}
+
+/// The fault study (issue 13): what tripped, when, the peak normal force and
+/// where the leg came to rest, from the records.
+fn faults_section(records: &[TrialRecord], md: &mut String) {
+    let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == "faults").collect();
+    if rs.is_empty() {
+        return;
+    }
+    md.push_str("\n## Faults: the supervisor on injected faults\n\n");
+    md.push_str(
+        "`examples/studies/faults.toml`, run by `limb_mpc::Supervisor` with the default `SafetyParams` ",
+    );
+    md.push_str(
+        "(docs/safety_tuning.md says how its measured limits were chosen, on another set of trials). ",
+    );
+    md.push_str(
+        "Onset is the start of the fault's window (the heel obstacle and the heavier leg have none). ",
+    );
+    md.push_str(
+        "Criteria of issue 13: no normal force above its limit (150 N) + 5 N, never both contacts lost, the ",
+    );
+    md.push_str("event within 1 s of the onset, the leg at rest at the end.\n\n");
+    md.push_str("| trial | first event | at (s) | after onset (s) | peak normal force (N) | both contacts lost | at rest | final pose (rad) | success |\n");
+    md.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for r in rs {
+        let Ok(s) = &r.summary else {
+            md.push_str(&format!(
+                "| {} | error: {} | | | | | | | |\n",
+                r.trial.id,
+                r.summary.as_ref().err().map_or("", |e| e)
+            ));
+            continue;
+        };
+        let f = &r.trial.config.faults;
+        let onset = [
+            f.push.map(|p| p.window.start_s),
+            f.knee_moment.map(|k| k.window.start_s),
+            f.force_dropout.map(|w| w.start_s),
+            f.force_frozen.map(|w| w.start_s),
+            f.angle_frozen.map(|w| w.start_s),
+        ]
+        .into_iter()
+        .flatten()
+        .next();
+        let first = s.events.first();
+        let lost: std::collections::HashSet<usize> = s
+            .events
+            .iter()
+            .filter_map(|e| match e.kind {
+                limb::mpc::SafetyEventKind::ContactLost { contact, .. } => Some(contact),
+                _ => None,
+            })
+            .collect();
+        let peak = s.max_normal_force_n[0].max(s.max_normal_force_n[1]);
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {:.1} | {} | {} | [{:.3}, {:.3}] | {} |\n",
+            r.trial.id,
+            first.map_or("none".to_string(), |e| e.kind.name().to_string()),
+            first.map_or("-".to_string(), |e| format!("{:.2}", e.t_s)),
+            match (first, onset) {
+                (Some(e), Some(o)) => format!("{:.2}", e.t_s - o),
+                _ => "-".to_string(),
+            },
+            peak,
+            if lost.len() >= 2 { "**yes**" } else { "no" },
+            s.at_rest,
+            s.final_q_rad[0],
+            s.final_q_rad[1],
+            s.success
+        ));
+    }
 }

@@ -1,0 +1,114 @@
+//! What the safety supervision costs: a whole supervised Goal-1 lift and
+//! return (every tick: the monitor's checks, the task, the controller step)
+//! against the bare task and controller on the same measured states, and the
+//! reachability check of one pose.
+//!
+//! `cargo bench --bench supervisor`
+
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use limb::model::{LimbModel, Stiffness, Vector};
+use limb::mpc::quasistatic::QuasistaticPlant;
+use limb::mpc::{
+    Controller, FollowerParams, Measurement, MpcParams, MpcState, Reachability, SafetyParams, Supervisor,
+    Task,
+};
+use std::hint::black_box;
+
+const START: [f64; 2] = [0.2, -0.1];
+const GOAL_1: [f64; 2] = [0.628, 0.385];
+
+fn parts() -> (Controller, Task) {
+    let model = LimbModel::leg();
+    let k = Stiffness::isotropic(2, 1000.0).expect("stiffness");
+    let c = Controller::new(model, k, MpcParams::recommended()).expect("controller");
+    let t = Task::lift_and_return(
+        &Vector::from_row_slice(&START),
+        &Vector::from_row_slice(&GOAL_1),
+        2.0,
+        FollowerParams::default(),
+    )
+    .expect("task");
+    (c, t)
+}
+
+/// The measurements of a supervised lift on the quasistatic plant (each with
+/// a 1e-9 perturbation, as a live sensor never repeats a reading exactly).
+fn recorded() -> Vec<Measurement> {
+    let model = LimbModel::leg();
+    let k = Stiffness::isotropic(2, 1000.0).expect("stiffness");
+    let mut plant = QuasistaticPlant::at_rest(model, k, &Vector::from_row_slice(&START)).expect("plant");
+    let (c, t) = parts();
+    let mut sup = Supervisor::new(c, t, SafetyParams::default()).expect("supervisor");
+    let mut out = Vec::new();
+    for i in 0..600 {
+        let mut state: MpcState = plant.state().clone();
+        state.q[0] += 1e-9 * (i % 5) as f64;
+        let m = Measurement { t_s: i as f64 / 3.0, state, slip_m: None };
+        let tick = sup.tick(&m).expect("tick");
+        out.push(m);
+        if tick.command.is_done() {
+            break;
+        }
+        plant.command(tick.command.x_eq()).expect("plant");
+    }
+    out
+}
+
+fn bench(c: &mut Criterion) {
+    let seq = recorded();
+    let n = seq.len();
+    eprintln!("supervised Goal-1 lift and return: {n} ticks");
+    c.bench_function(&format!("bare task + controller, {n} ticks"), |b| {
+        b.iter_batched(
+            parts,
+            |(mut ctl, mut task)| {
+                for m in &seq {
+                    let cmd = task.update(&m.state.q, m.t_s).expect("task");
+                    if cmd.done {
+                        break;
+                    }
+                    black_box(ctl.step(&m.state, &cmd.dq_des).expect("step"));
+                }
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    c.bench_function(&format!("supervised ticks, {n} ticks (reachability check in setup)"), |b| {
+        b.iter_batched(
+            || {
+                let (ctl, task) = parts();
+                Supervisor::new(ctl, task, SafetyParams::default()).expect("supervisor")
+            },
+            |mut sup| {
+                for m in &seq {
+                    black_box(sup.tick(m).expect("tick"));
+                }
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    c.bench_function("supervisor setup: reachability of the lift's 49 + 49 path poses", |b| {
+        b.iter(|| {
+            let (ctl, task) = parts();
+            black_box(Supervisor::new(ctl, task, SafetyParams::default()).expect("supervisor"))
+        })
+    });
+    for k in [1000.0, 500.0] {
+        let r = Reachability::new(
+            LimbModel::leg(),
+            Stiffness::isotropic(2, k).expect("stiffness"),
+            &MpcParams::recommended(),
+            &[],
+        )
+        .expect("reachability")
+        .with_margins(0.15, 0.0, Some(0.0))
+        .expect("margins");
+        let q = Vector::from_row_slice(&GOAL_1);
+        c.bench_function(&format!("reachability check, Goal 1, K = {k} N/m"), |b| {
+            b.iter(|| black_box(r.check(black_box(&q)).expect("check")))
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
