@@ -215,7 +215,7 @@ impl SafetyMonitor {
         predicted_q: Option<&Vector>,
     ) -> Result<(Vec<SafetyEventKind>, SafetyReadings), MpcError> {
         self.check_sizes(m, predicted_q)?;
-        let p = self.params.clone();
+        let p = &self.params;
         let s = &m.state;
         let mut out = Vec::new();
         let mut now = HashSet::new();
@@ -397,7 +397,7 @@ impl SafetyMonitor {
 
         // Joint limits (measured), with the tolerance.
         let q: Vec<f64> = s.q.iter().copied().collect();
-        for (k, lim) in self.mpc.joint_limits.clone().iter().enumerate() {
+        for (k, lim) in self.mpc.joint_limits.iter().enumerate() {
             let v = lim.value(&q);
             let tol = p.joint_limit_tolerance_rad;
             let hit = if v > lim.max_rad + tol {
