@@ -51,6 +51,51 @@ pub struct Stability {
 }
 
 impl LimbModel {
+    /// The stability alone: the smallest eigenvalue of the (symmetric part of
+    /// the) exact Eq. 16 matrix at `q` held by `forces_n` (on the limb,
+    /// stacked `nd`, N) from effectors of stiffness `K`, N m/rad, without the
+    /// gradients of [`LimbModel::stability`] (what a monitor of the measured
+    /// state needs each tick).
+    pub fn min_stability(
+        &self,
+        q: &Vector,
+        stiffness: &Stiffness,
+        forces_n: &Vector,
+    ) -> Result<f64, ModelError> {
+        Ok(self.weakest_mode(q, stiffness, forces_n)?.0)
+    }
+
+    /// The smallest eigenvalue of the symmetric part of the exact Eq. 16
+    /// matrix, its unit eigenvector and the matrix.
+    fn weakest_mode(
+        &self,
+        q: &Vector,
+        stiffness: &Stiffness,
+        forces_n: &Vector,
+    ) -> Result<(f64, Vector, Matrix), ModelError> {
+        self.check_q(q)?;
+        self.check_contact_vector("forces_n", forces_n)?;
+        self.check_stiffness(stiffness)?;
+        let k = stiffness.matrix();
+        let jac = self.contact_jacobian(q)?;
+        let a = self.gravity_jacobian(q)? + self.passive_jacobian(q)? + jac.transpose() * &k * &jac
+            - self.jacobian_transpose_derivative(q, forces_n)?;
+        let hessian = 0.5 * (&a + a.transpose());
+        let eig = hessian.clone().symmetric_eigen();
+        let (imin, lambda) = eig
+            .eigenvalues
+            .iter()
+            .copied()
+            .enumerate()
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .ok_or(ModelError::Singular { what: "Eq. 16 matrix (empty)", rcond: 0.0 })?;
+        let v = eig.eigenvectors.column(imin).into_owned();
+        if !(lambda.is_finite() && v.iter().all(|x| x.is_finite())) {
+            return Err(ModelError::NonFinite { what: "Eq. 16 matrix eigen-decomposition" });
+        }
+        Ok((lambda, v, hessian))
+    }
+
     /// The static stability of the limb at `q` held by contact forces
     /// `forces_n` (on the limb, stacked `nd`, N) from effectors of stiffness
     /// `K`: the smallest eigenvalue `lambda` of the Hessian of the total
@@ -75,28 +120,11 @@ impl LimbModel {
         stiffness: &Stiffness,
         forces_n: &Vector,
     ) -> Result<Stability, ModelError> {
-        self.check_q(q)?;
-        self.check_contact_vector("forces_n", forces_n)?;
-        self.check_stiffness(stiffness)?;
+        let (lambda, v, hessian) = self.weakest_mode(q, stiffness, forces_n)?;
         let m = self.num_links();
         let n = self.num_contacts();
         let k = stiffness.matrix();
         let jac = self.contact_jacobian(q)?;
-        let a = self.gravity_jacobian(q)? + self.passive_jacobian(q)? + jac.transpose() * &k * &jac
-            - self.jacobian_transpose_derivative(q, forces_n)?;
-        let hessian = 0.5 * (&a + a.transpose());
-        let eig = hessian.clone().symmetric_eigen();
-        let (imin, lambda) = eig
-            .eigenvalues
-            .iter()
-            .copied()
-            .enumerate()
-            .min_by(|x, y| x.1.total_cmp(&y.1))
-            .ok_or(ModelError::Singular { what: "Eq. 16 matrix (empty)", rcond: 0.0 })?;
-        let v = eig.eigenvectors.column(imin).into_owned();
-        if !(lambda.is_finite() && v.iter().all(|x| x.is_finite())) {
-            return Err(ModelError::NonFinite { what: "Eq. 16 matrix eigen-decomposition" });
-        }
         let kjv = &k * (&jac * &v);
         let mut grad_q = Vector::zeros(m);
         let mut grad_f = Vector::zeros(n * DIM);

@@ -61,15 +61,39 @@ pub fn solve(
     warm: &[usize],
     max_iter: u32,
 ) -> Option<ActiveSetSolution> {
+    solve_or_why(p, c, g, h, warm, max_iter).ok()
+}
+
+/// Why [`solve`] found no solution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Failure {
+    /// Wrong shapes, non-finite data or `P` not positive definite.
+    Malformed,
+    /// Phase 1 found no point with `G x <= h`: the rows are infeasible (to
+    /// its tolerance).
+    Infeasible,
+    /// A working set with dependent rows, or the iterations ran out.
+    Stuck,
+}
+
+/// [`solve`], saying why it failed.
+pub(crate) fn solve_or_why(
+    p: &Matrix,
+    c: &Vector,
+    g: &Matrix,
+    h: &Vector,
+    warm: &[usize],
+    max_iter: u32,
+) -> Result<ActiveSetSolution, Failure> {
     let (n, m) = (c.len(), h.len());
     if p.shape() != (n, n) || g.shape() != (m, n) {
-        return None;
+        return Err(Failure::Malformed);
     }
     let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
     if !(finite(p.as_slice()) && finite(c.as_slice()) && finite(g.as_slice()) && finite(h.as_slice())) {
-        return None;
+        return Err(Failure::Malformed);
     }
-    let chol = Cholesky::new(p.clone())?;
+    let chol = Cholesky::new(p.clone()).ok_or(Failure::Malformed)?;
     let pinv_c = chol.solve(c);
     // Columns P^-1 g_k for every row (n x m): reused by every working set.
     let pinv_gt = chol.solve(&g.transpose());
@@ -83,7 +107,7 @@ pub fn solve(
         && feasible(&x)
     {
         if multipliers_ok(&lambda) {
-            return Some(finish(x, &lambda, guess, 0, m));
+            return Ok(finish(x, &lambda, guess, 0, m));
         }
         start = Some((x, guess));
     }
@@ -94,17 +118,17 @@ pub fn solve(
             if feasible(&origin) {
                 (origin, Vec::new(), 0)
             } else {
-                let (x, iters) = phase_one(g, h, max_iter)?;
+                let (x, iters) = phase_one(g, h, max_iter).ok_or(Failure::Stuck)?;
                 if !feasible(&x) {
-                    return None;
+                    return Err(Failure::Infeasible);
                 }
                 (x, Vec::new(), iters)
             }
         }
     };
-    let mut sol = iterate(g, h, &pinv_c, &pinv_gt, x, work, max_iter, &feasible)?;
+    let mut sol = iterate(g, h, &pinv_c, &pinv_gt, x, work, max_iter, &feasible).ok_or(Failure::Stuck)?;
     sol.corrections += phase1_iters;
-    Some(sol)
+    Ok(sol)
 }
 
 /// Every row of `G x <= h` holds to [`FEAS_TOL`].

@@ -478,7 +478,6 @@ impl Supervisor {
         let (failed, status) = match self.controller.step(&state, &cmd.dq_des) {
             Ok(r) => {
                 let ok = matches!(r.status, StepStatus::Solved);
-                let status = format!("{:?}", r.status);
                 if ok {
                     self.solver_failures = 0;
                 } else {
@@ -490,7 +489,7 @@ impl Supervisor {
                     self.path.push(x_eq.clone());
                     return Ok(Some((Command::Move { x_eq }, Some(cmd), Some(r))));
                 }
-                (self.solver_failures, status)
+                (self.solver_failures, format!("{:?}", r.status))
             }
             Err(e) => (self.solver_failures + 1, e.to_string()),
         };

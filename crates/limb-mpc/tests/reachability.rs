@@ -143,13 +143,34 @@ fn each_reason_is_reported() {
     // Beyond the knee limit (hyperextended).
     let r = reach(1000.0, &mpc).check(&Vector::from_row_slice(&[0.2, 0.3])).unwrap();
     assert_eq!(r, Err(UnreachableReason::JointLimit { limit: "knee".into() }));
-    // A normal-force limit too low for the leg's weight.
+    // A normal-force limit too low for the leg's weight. With two contacts
+    // on two links the balancing forces have two free parameters, enough to
+    // put both normal forces anywhere: within 20 N the tangential forces
+    // must carry the rest, outside the cones.
     let r =
         Reachability::new(LimbModel::leg(), Stiffness::isotropic(2, 1000.0).unwrap(), &mpc, &[20.0, 20.0])
             .unwrap()
             .check(&q)
             .unwrap();
-    assert_eq!(r, Err(UnreachableReason::NormalBounds));
+    assert_eq!(r, Err(UnreachableReason::FrictionCone));
+    // One contact on the shank: the forces are determined (no free
+    // parameter), and the one that balances the leg presses above 20 N.
+    let shank_only = LimbModel::new(
+        LimbParams::leg(),
+        ContactSet { contacts: vec![Contact { link: 1, distance_m: 0.198 }] },
+    )
+    .unwrap();
+    let one = MpcParams { beta: vec![500.0], ..mpc.clone() };
+    let lone = Reachability::new(shank_only.clone(), Stiffness::isotropic(1, 1000.0).unwrap(), &one, &[20.0])
+        .unwrap()
+        .check(&q)
+        .unwrap();
+    assert_eq!(lone, Err(UnreachableReason::NormalBounds));
+    let load = shank_only.static_load(&q).unwrap();
+    let jt = shank_only.contact_jacobian(&q).unwrap().transpose();
+    let f = jt.lu().solve(&load).unwrap();
+    let normal = -shank_only.normals(&q).unwrap().dot(&f);
+    assert!(normal > 20.0, "the one balancing force presses {normal} N");
     // No friction: only the normal-only support (LimbModel::support) can
     // hold the leg; where it would have to pull, the cone is the reason.
     let frictionless = MpcParams { mu: 0.0, min_stability_nm_per_rad: None, ..mpc.clone() };

@@ -5,7 +5,7 @@
 //! sends the commands, so it can watch a controller ([`crate::Supervisor`]),
 //! a learned policy or a teleoperator alike.
 
-use std::collections::{HashSet, VecDeque};
+use std::collections::VecDeque;
 
 use limb_model::{LimbModel, Stiffness};
 use nalgebra::Vector2;
@@ -56,6 +56,10 @@ pub struct SafetyReadings {
     pub sane: bool,
 }
 
+/// The conditions active this tick, by event name and contact or joint
+/// index (a handful at most, so a list rather than a set).
+type Latches = Vec<(&'static str, usize)>;
+
 /// The previous sane reading.
 #[derive(Debug, Clone)]
 struct Previous {
@@ -82,7 +86,7 @@ pub struct SafetyMonitor {
     unstable: usize,
     mismatch: VecDeque<Vector>,
     baseline: Option<Vec<f64>>,
-    active: HashSet<(&'static str, usize)>,
+    active: Latches,
 }
 
 fn bits(v: &Vector) -> Vec<u64> {
@@ -116,7 +120,7 @@ impl SafetyMonitor {
             unstable: 0,
             mismatch: VecDeque::new(),
             baseline: None,
-            active: HashSet::new(),
+            active: Latches::new(),
         })
     }
 
@@ -177,8 +181,8 @@ impl SafetyMonitor {
 
     /// Report `kind` under `key` only on the tick its condition starts.
     fn raise(
-        active: &HashSet<(&'static str, usize)>,
-        now: &mut HashSet<(&'static str, usize)>,
+        active: &Latches,
+        now: &mut Latches,
         out: &mut Vec<SafetyEventKind>,
         index: usize,
         kind: SafetyEventKind,
@@ -187,7 +191,9 @@ impl SafetyMonitor {
         if !active.contains(&key) {
             out.push(kind);
         }
-        now.insert(key);
+        if !now.contains(&key) {
+            now.push(key);
+        }
     }
 
     /// Each contact's position along its link, m, from the model's kinematics.
@@ -218,7 +224,7 @@ impl SafetyMonitor {
         let p = &self.params;
         let s = &m.state;
         let mut out = Vec::new();
-        let mut now = HashSet::new();
+        let mut now = Latches::new();
         let mut readings = SafetyReadings::default();
         let finite = |v: &Vector| v.iter().all(|x| x.is_finite());
 
@@ -325,7 +331,9 @@ impl SafetyMonitor {
             // Nothing else can be trusted this tick; keep the sensor
             // conditions latched and the others as they were.
             for key in self.active.iter().filter(|k| k.0 != "sensor") {
-                now.insert(*key);
+                if !now.contains(key) {
+                    now.push(*key);
+                }
             }
             self.active = now;
             self.mismatch.clear();
@@ -454,9 +462,8 @@ impl SafetyMonitor {
 
         // Static stability of the measured state.
         if let Some(min) = p.min_measured_stability_nm_per_rad {
-            match self.model.stability(&s.q, &self.stiffness, &s.f) {
-                Ok(st) => {
-                    let l = st.min_eigenvalue_nm_per_rad;
+            match self.model.min_stability(&s.q, &self.stiffness, &s.f) {
+                Ok(l) => {
                     readings.stability_nm_per_rad = Some(l);
                     self.unstable = if l < min { self.unstable + 1 } else { 0 };
                     if self.unstable >= p.unstable_ticks {
