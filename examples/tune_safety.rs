@@ -2,7 +2,7 @@
 //! supervisor's checks read in trials that succeed with the checks measuring
 //! but not tripping, and writes `docs/safety_tuning.md`. The defaults of
 //! `limb_mpc::SafetyParams` that are chosen by measurement
-//! (`DEFAULT_MISMATCH_RAD`, `DEFAULT_STALL_S`) come from this table; the
+//! (`DEFAULT_MISMATCH_RAD`, `DEFAULT_EXTERNAL_MOMENT_NM`, `DEFAULT_STALL_S`) come from this table; the
 //! paper's trials are not in it.
 //!
 //! `cargo run --release --example tune_safety`
@@ -24,6 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         max_force_rate_n_per_s: 1e9,
         joint_limit_tolerance_rad: 10.0,
         max_mismatch_rad: None,
+        max_external_moment_change_nm: Some(1e12),
         min_measured_stability_nm_per_rad: Some(-1e12),
         stall_s: 1e6,
         move_timeout_s: None,
@@ -50,6 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         r.timeseries.iter().filter_map(g).collect()
     };
     let mismatch = fold(&|r| rows(r, &|t| t.readings.mismatch_rad), true);
+    let moment = fold(&|r| rows(r, &|t| t.readings.external_moment_change_nm), true);
     let stall = fold(&|r| rows(r, &|t| t.readings.stalled_s), true);
     let min_normal =
         fold(&|r| rows(r, &|t| t.readings.normal_force_n.iter().copied().reduce(f64::min)), false);
@@ -83,6 +85,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         md,
         "| largest mismatch statistic (rad) | {mismatch:.4} | {} (`DEFAULT_MISMATCH_RAD`: twice this, rounded up to 0.01) |",
         d.max_mismatch_rad.unwrap_or(f64::NAN)
+    )?;
+    writeln!(
+        md,
+        "| largest external-moment change (N m) | {moment:.3} | {} (`DEFAULT_EXTERNAL_MOMENT_NM`: twice this, rounded up to 0.5) |",
+        d.max_external_moment_change_nm.unwrap_or(f64::NAN)
     )?;
     writeln!(
         md,

@@ -14,7 +14,7 @@
 //!
 //! | event | response |
 //! | --- | --- |
-//! | contact lost, slip, force above limit, force rate, joint limit, model mismatch, solver failure | hold at the last safe equilibrium for `hold_before_retreat_s`, then retreat |
+//! | contact lost, slip, force above limit, force rate, joint limit, model mismatch, external moment, solver failure | hold at the last safe equilibrium for `hold_before_retreat_s`, then retreat |
 //! | measured instability, stall, move timeout | retreat at once |
 //! | sensor fault (non-finite, frozen, jump) | hold the effectors still until the sensors read sanely for `sensor_recovery_ticks`, then retreat |
 //! | unreachable goal or path | refuse before moving (or, with [`ReachabilityPolicy::GoAsFarAsReachable`], shorten the move) |

@@ -4,12 +4,12 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use limb_model::{LimbModel, Stiffness, Vector};
+use limb_model::{ContactSet, LimbModel, LimbParams, Stiffness, Vector};
 use limb_mpc::quasistatic::QuasistaticPlant;
 use limb_mpc::{
     Command, Controller, FollowerParams, Measurement, Mode, MpcParams, MpcState, Outcome, QpMethod,
-    ReachabilityPolicy, Response, SafetyEventKind, SafetyParams, Sensor, SensorFault, Supervisor, Task,
-    UnreachableReason,
+    ReachabilityPolicy, Response, SafetyEventKind, SafetyMonitor, SafetyParams, Sensor, SensorFault,
+    Supervisor, Task, UnreachableReason,
 };
 
 const START: [f64; 2] = [0.2, -0.1];
@@ -322,4 +322,93 @@ fn shank_force_range_of_the_nominal_lift() {
     let _ = stiffness;
     println!("shank normal force: start {first:?} N, max {max} N");
     assert!(first.unwrap() < LOW_SHANK_LIMIT_N && max > LOW_SHANK_LIMIT_N, "start {first:?}, max {max}");
+}
+
+/// Forces that add the joint moments `tau` to what they exert on the limb:
+/// `f + J (J^T J)^-1 tau`, so that `J^T f` changes by exactly `tau`.
+fn with_external_moment(model: &LimbModel, s: &mut MpcState, tau: &Vector) {
+    let jac = model.contact_jacobian(&s.q).unwrap();
+    let jtj = jac.transpose() * &jac;
+    s.f += &jac * jtj.lu().solve(tau).unwrap();
+}
+
+#[test]
+fn an_external_moment_at_the_knee_is_seen_on_the_tick_it_starts() {
+    // A person resisting: 5 N m at the knee from tick 30 (10 s into the lift).
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let model = LimbModel::leg();
+    let tau = Vector::from_row_slice(&[0.0, -5.0]);
+    let events = run(&mut sup, &mut plant, 600, |k, m| {
+        if k >= 30 {
+            with_external_moment(&model, &mut m.state, &tau);
+        }
+    });
+    let (k, kind, response) = &events[0];
+    assert_eq!(*k, 30, "{events:?}");
+    let SafetyEventKind::ExternalMoment { joint: 1, change_nm } = kind else { panic!("{events:?}") };
+    // The plant is the model's own equilibrium: the residual is exactly tau.
+    assert!((change_nm + 5.0).abs() < 1e-6, "{change_nm}");
+    assert_eq!(*response, Response::HoldThenRetreat);
+    assert_eq!(sup.outcome(), &Outcome::Stopped);
+}
+
+#[test]
+fn the_external_moment_limit_is_a_change_from_the_baseline() {
+    // The monitor alone, on the leg at rest: ten ticks of baseline, then a
+    // moment at the knee; 2 N m is read, 5 N m trips (default 3.5 N m).
+    let model = LimbModel::leg();
+    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
+    for (tau_nm, trips) in [(2.0, false), (5.0, true)] {
+        let mut monitor = SafetyMonitor::new(
+            model.clone(),
+            stiffness.clone(),
+            MpcParams::recommended(),
+            SafetyParams::default(),
+        )
+        .unwrap();
+        let rest = MpcState::at_rest(&model, &stiffness, &Vector::from_row_slice(&START)).unwrap();
+        for k in 0..11 {
+            let mut m = Measurement { t_s: k as f64 * DT, state: rest.clone(), slip_m: None };
+            live_noise(&mut m.state, k);
+            if k == 10 {
+                with_external_moment(&model, &mut m.state, &Vector::from_row_slice(&[0.0, tau_nm]));
+            }
+            let (kinds, readings) = monitor.check(&m, None).unwrap();
+            if k < 9 {
+                assert_eq!(readings.external_moment_change_nm, None, "no baseline yet");
+            }
+            if k == 10 {
+                let change = readings.external_moment_change_nm.unwrap();
+                assert!((change - tau_nm).abs() < 1e-6, "{change}");
+                let tripped =
+                    kinds.iter().any(|e| matches!(e, SafetyEventKind::ExternalMoment { joint: 1, .. }));
+                assert_eq!(tripped, trips, "{tau_nm} N m: {kinds:?}");
+            } else {
+                assert!(kinds.is_empty(), "tick {k}: {kinds:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_wrong_model_is_not_an_external_moment() {
+    // The true leg 15% heavier than the controller's model (the paper's
+    // model error): a steady residual of several N m, which the baseline
+    // removes.
+    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
+    let start = Vector::from_row_slice(&START);
+    let heavy = LimbModel::new(LimbParams::leg().scaled(1.15, 1.0).unwrap(), ContactSet::leg()).unwrap();
+    let mut plant = QuasistaticPlant::at_rest(heavy, stiffness.clone(), &start).unwrap();
+    let model = LimbModel::leg();
+    let residual = model.contact_jacobian(&start).unwrap().transpose() * &plant.state().f
+        - model.static_load(&start).unwrap();
+    assert!(residual.amax() > 5.0, "{residual}");
+    let controller = Controller::new(model, stiffness, MpcParams::recommended()).unwrap();
+    let task =
+        Task::lift_and_return(&start, &Vector::from_row_slice(&GOAL_1), 5.0, FollowerParams::default())
+            .unwrap();
+    let mut sup = Supervisor::new(controller, task, SafetyParams::default()).unwrap();
+    let events = run(&mut sup, &mut plant, 600, |_, _| {});
+    assert!(events.is_empty(), "{events:?}");
+    assert_eq!(sup.outcome(), &Outcome::Completed);
 }

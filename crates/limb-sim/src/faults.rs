@@ -99,6 +99,26 @@ pub struct Faults {
 }
 
 impl Faults {
+    /// When the first fault starts, s of the trial proper: the earliest
+    /// window; 0 for the faults present from the start (a force bias, angle
+    /// noise). `None` for a block, whose onset is when it starts to bear
+    /// the leg (the world knows: `SimWorld::obstacle_force_n`), and for no
+    /// fault.
+    pub fn onset_s(&self) -> Option<f64> {
+        let from_start = (self.force_bias_n.is_some() || self.angle_noise_rad > 0.0).then_some(0.0);
+        [
+            from_start,
+            self.push.map(|p| p.window.start_s),
+            self.knee_moment.map(|k| k.window.start_s),
+            self.force_dropout.map(|w| w.start_s),
+            self.force_frozen.map(|w| w.start_s),
+            self.angle_frozen.map(|w| w.start_s),
+        ]
+        .into_iter()
+        .flatten()
+        .reduce(f64::min)
+    }
+
     /// Check every field.
     pub fn validate(&self) -> Result<(), SimError> {
         for (f, w) in [

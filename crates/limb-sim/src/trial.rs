@@ -339,6 +339,16 @@ pub struct TrialSummary {
     /// lowered) by the end: the leg is at rest on the effectors.
     #[serde(default)]
     pub at_rest: bool,
+    /// When the injected fault began, s (`Faults::onset_s`, or for a block
+    /// the first tick it bears at least the supervisor's
+    /// `contact_min_normal_n` of the leg: the force at which a contact
+    /// counts as a contact); `None` without a fault.
+    #[serde(default)]
+    pub fault_onset_s: Option<f64>,
+    /// The first time both true normal forces were below the supervisor's
+    /// `contact_min_normal_n` at once (the leg held by neither effector), s.
+    #[serde(default)]
+    pub both_contacts_lost_s: Option<f64>,
 }
 
 /// A finished trial.
@@ -540,6 +550,8 @@ fn run_trial_inner(
     let mut max_slip = [0.0f64; 2];
     let mut next_snapshot = 0.0;
     let mut phase = 0;
+    let mut onset = cfg.faults.onset_s();
+    let mut both_lost = None;
     loop {
         let s = world.sense();
         let t = s.t_s - t0;
@@ -561,6 +573,12 @@ fn run_trial_inner(
             max_slip[i] = max_slip[i].max(slip[i].abs());
         }
         max_normal = [max_normal[0].max(n0), max_normal[1].max(n1)];
+        if onset.is_none() && world.obstacle_force_n() >= cfg.safety.contact_min_normal_n {
+            onset = Some(t);
+        }
+        if both_lost.is_none() && n0.max(n1) < cfg.safety.contact_min_normal_n {
+            both_lost = Some(t);
+        }
         max_trunk = max_trunk.max(s.trunk_displacement_m);
         max_anchor = max_anchor.max(s.joint_anchor_error_m);
         // The supervisor sees the sensed state through the sensor faults;
@@ -737,6 +755,8 @@ fn run_trial_inner(
         at_rest: sup.is_done(),
         final_q_rad: world.sense().q,
         max_normal_force_n: max_normal,
+        fault_onset_s: onset,
+        both_contacts_lost_s: both_lost,
         events,
     };
     Ok(TrialResult { config: cfg.clone(), summary, timeseries: rows, snapshots })

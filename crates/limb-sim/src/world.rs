@@ -99,6 +99,7 @@ pub struct SimWorld {
     force_raw: [Vector2<f64>; 2],
     impedance: [Vector2<f64>; 2],
     loads: LegLoads,
+    blocks: Vec<ColliderHandle>,
 }
 
 /// External loads on the leg (fault injection): applied at every physics
@@ -356,6 +357,7 @@ impl SimWorld {
             force_raw: [Vector2::zeros(); 2],
             impedance: [Vector2::zeros(); 2],
             loads: LegLoads::default(),
+            blocks: Vec::new(),
         })
     }
 
@@ -395,14 +397,35 @@ impl SimWorld {
             return Err(config_err("block", "needs finite x_m and positive width_m, height_m"));
         }
         let env = InteractionGroups::new(G_ENV, G_LEG | G_TRUNK, InteractionTestMode::And);
-        self.world.insert_collider(
+        let handle = self.world.insert_collider(
             ColliderBuilder::cuboid(0.5 * width_m, 0.5 * height_m)
                 .translation(V2::new(x_m, self.cfg.leg_platform_top_m + 0.5 * height_m))
                 .collision_groups(env)
                 .friction(0.5),
             None,
         );
+        self.blocks.push(handle);
         Ok(())
+    }
+
+    /// The force the blocks of [`SimWorld::add_platform_block`] exert on the
+    /// leg at the last step (the magnitude of the sum of the contact
+    /// solver's impulses over `dt`), N; 0 without blocks.
+    pub fn obstacle_force_n(&self) -> f64 {
+        let mut total = V2::ZERO;
+        for &b in &self.blocks {
+            for &leg in &self.leg_colliders {
+                let Some(pair) = self.world.narrow_phase.contact_pair(b, leg) else { continue };
+                for m in pair.solver_manifolds() {
+                    let n = m.data.normal;
+                    let t = V2::new(-n.y, n.x);
+                    for p in &m.points {
+                        total += n * p.data.impulse + t * p.data.tangent_impulse[0];
+                    }
+                }
+            }
+        }
+        total.length() / self.cfg.dt_s
     }
 
     /// Set the external loads on the leg (see [`LegLoads`]).

@@ -96,6 +96,15 @@ pub enum SafetyEventKind {
         /// Its mean error over the window, rad.
         error_rad: f64,
     },
+    /// The measured forces exert joint moments beyond the model's gravity
+    /// and passive moments that changed from their recent baseline
+    /// (someone or something else pushing on the limb).
+    ExternalMoment {
+        /// The joint (0 = the base joint).
+        joint: usize,
+        /// The change of `J^T f - g - h` at that joint, N m.
+        change_nm: f64,
+    },
     /// The measured state is statically unstable.
     Unstable {
         /// The smallest eigenvalue of the potential's Hessian, N m/rad.
@@ -167,6 +176,7 @@ impl SafetyEventKind {
             | SafetyEventKind::ForceRate { .. }
             | SafetyEventKind::JointLimit { .. }
             | SafetyEventKind::ModelMismatch { .. }
+            | SafetyEventKind::ExternalMoment { .. }
             | SafetyEventKind::SolverFailure { .. } => Response::HoldThenRetreat,
             SafetyEventKind::Unstable { .. }
             | SafetyEventKind::Stall { .. }
@@ -185,6 +195,7 @@ impl SafetyEventKind {
             SafetyEventKind::ForceRate { .. } => "force_rate",
             SafetyEventKind::JointLimit { .. } => "joint_limit",
             SafetyEventKind::ModelMismatch { .. } => "model_mismatch",
+            SafetyEventKind::ExternalMoment { .. } => "external_moment",
             SafetyEventKind::Unstable { .. } => "unstable",
             SafetyEventKind::Stall { .. } => "stall",
             SafetyEventKind::MoveTimeout { .. } => "move_timeout",

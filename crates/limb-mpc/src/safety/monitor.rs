@@ -46,6 +46,9 @@ pub struct SafetyReadings {
     /// The mismatch statistic (largest joint): the mean of `q - predicted_q`
     /// over the window less its mean over the baseline before it, rad.
     pub mismatch_rad: Option<f64>,
+    /// The external-moment statistic (largest joint): the latest window's
+    /// mean of `J^T f - g - h` less its mean over the baseline before it, N m.
+    pub external_moment_change_nm: Option<f64>,
     /// Stability of the measured state, N m/rad.
     pub stability_nm_per_rad: Option<f64>,
     /// Time without progress toward the active waypoint, s (filled by the
@@ -85,6 +88,7 @@ pub struct SafetyMonitor {
     low_force: Vec<usize>,
     unstable: usize,
     mismatch: VecDeque<Vector>,
+    moments: VecDeque<Vector>,
     baseline: Option<Vec<f64>>,
     active: Latches,
 }
@@ -119,6 +123,7 @@ impl SafetyMonitor {
             low_force: vec![0; n],
             unstable: 0,
             mismatch: VecDeque::new(),
+            moments: VecDeque::new(),
             baseline: None,
             active: Latches::new(),
         })
@@ -143,6 +148,7 @@ impl SafetyMonitor {
         self.low_force = vec![0; n];
         self.unstable = 0;
         self.mismatch.clear();
+        self.moments.clear();
         self.baseline = None;
         self.active.clear();
     }
@@ -337,6 +343,7 @@ impl SafetyMonitor {
             }
             self.active = now;
             self.mismatch.clear();
+            self.moments.clear();
             return Ok((out, readings));
         }
 
@@ -432,31 +439,37 @@ impl SafetyMonitor {
             }
             None => self.mismatch.clear(),
         }
-        let (w, b) = (p.mismatch_ticks, p.mismatch_baseline_ticks);
-        if self.mismatch.len() == w + b {
-            // The error's mean over the window, less its mean over the
-            // baseline ticks before it: a wrong model's steady bias cancels,
-            // a change (an obstacle, a push, a person resisting) does not.
-            let mean = |it: &mut dyn Iterator<Item = &Vector>, k: usize| {
-                let mut acc = Vector::zeros(s.q.len());
-                for e in it {
-                    acc += e;
-                }
-                acc / k as f64
-            };
-            let base = mean(&mut self.mismatch.iter().take(b), b);
-            let recent = mean(&mut self.mismatch.iter().skip(b), w);
-            let diff = recent - base;
-            let (joint, err) = diff
-                .iter()
-                .enumerate()
-                .fold((0, 0.0f64), |a, (j, v)| if v.abs() > a.1 { (j, v.abs()) } else { a });
+        if let Some((joint, diff)) =
+            window_change(&self.mismatch, p.mismatch_ticks, p.mismatch_baseline_ticks)
+        {
+            let err = diff.abs();
             readings.mismatch_rad = Some(err);
             if let Some(bound) = p.max_mismatch_rad
                 && err > bound
             {
-                let kind = SafetyEventKind::ModelMismatch { joint, error_rad: diff[joint] };
+                let kind = SafetyEventKind::ModelMismatch { joint, error_rad: diff };
                 Self::raise(&self.active, &mut now, &mut out, joint, kind);
+            }
+        }
+
+        // External moments: the residual of Eq. 6 at rest on the measured
+        // state, J^T f - g - h, as a change from its baseline.
+        if p.max_external_moment_change_nm.is_some() {
+            let tau = self.model.contact_jacobian(&s.q)?.transpose() * &s.f - self.model.static_load(&s.q)?;
+            self.moments.push_back(tau);
+            while self.moments.len() > p.external_moment_ticks + p.external_moment_baseline_ticks {
+                self.moments.pop_front();
+            }
+            if let Some((joint, change_nm)) =
+                window_change(&self.moments, p.external_moment_ticks, p.external_moment_baseline_ticks)
+            {
+                readings.external_moment_change_nm = Some(change_nm.abs());
+                if let Some(bound) = p.max_external_moment_change_nm
+                    && change_nm.abs() > bound
+                {
+                    let kind = SafetyEventKind::ExternalMoment { joint, change_nm };
+                    Self::raise(&self.active, &mut now, &mut out, joint, kind);
+                }
             }
         }
 
@@ -487,4 +500,29 @@ impl SafetyMonitor {
         self.active = now;
         Ok((out, readings))
     }
+}
+
+/// The change of a windowed statistic: the mean of the last `window`
+/// entries less the mean of the `baseline` entries before them (so that a
+/// steady offset, such as a wrong model's, cancels and a change does not),
+/// at the component where it is largest: `(index, signed change)`. `None`
+/// until `history` holds `window + baseline` entries.
+fn window_change(history: &VecDeque<Vector>, window: usize, baseline: usize) -> Option<(usize, f64)> {
+    if history.len() != window + baseline {
+        return None;
+    }
+    let dim = history.front()?.len();
+    let mut base = Vector::zeros(dim);
+    let mut recent = Vector::zeros(dim);
+    for (k, e) in history.iter().enumerate() {
+        if k < baseline {
+            base += e / baseline as f64;
+        } else {
+            recent += e / window as f64;
+        }
+    }
+    let diff = recent - base;
+    let (j, _) =
+        diff.iter().enumerate().fold((0, 0.0f64), |a, (j, v)| if v.abs() > a.1 { (j, v.abs()) } else { a });
+    Some((j, diff[j]))
 }

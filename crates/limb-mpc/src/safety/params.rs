@@ -69,6 +69,22 @@ pub struct SafetyParams {
     /// settled-pose prediction by ~0.1 rad on the paper's Goal 1) is not a
     /// mismatch. Default 9 (3 s): the check starts 4 s into a move.
     pub mismatch_baseline_ticks: usize,
+    /// External moment: the joint moments that the measured forces exert
+    /// beyond what the model's gravity and passive moments need,
+    /// `tau_ext = J(q)^T f - g(q) - h(q)` (the residual of Eq. 6 at rest;
+    /// what a person resisting, a push or an obstacle adds), in its latest
+    /// [`SafetyParams::external_moment_ticks`] ticks' mean, changing from its
+    /// mean over the [`SafetyParams::external_moment_baseline_ticks`] before
+    /// by more than this at any joint, N m. The baseline removes a wrong
+    /// model's steady residual (a 15% mass error is ~8 N m at the hip).
+    /// Default [`DEFAULT_EXTERNAL_MOMENT_NM`]. `None` disables the check.
+    pub max_external_moment_change_nm: Option<f64>,
+    /// Window of the external-moment check, ticks. Default 1: a change is
+    /// reported on the first tick it is measured.
+    pub external_moment_ticks: usize,
+    /// Ticks before the window whose mean is the external-moment baseline.
+    /// Default 9 (3 s at 3 Hz, as the mismatch check's).
+    pub external_moment_baseline_ticks: usize,
     /// The measured state is statically unstable when the smallest
     /// eigenvalue of the potential's Hessian (`LimbModel::stability` of the
     /// controller's model at the measured angles and forces) stays below
@@ -106,8 +122,9 @@ pub struct SafetyParams {
     /// Relaxed or zero steps in a row before the solver counts as failing.
     /// Default 3 (1 s at 3 Hz).
     pub solver_failure_ticks: usize,
-    /// After a force, contact, joint, mismatch or solver event the limb is
-    /// held at the last safe equilibrium this long before it is lowered, s.
+    /// After a force, contact, joint, mismatch, external-moment or solver
+    /// event the limb is held at the last safe equilibrium this long before
+    /// it is lowered, s.
     /// Default 1 s: long enough for a transient (a cough, a twitch) to pass.
     pub hold_before_retreat_s: f64,
     /// What to do with a goal that cannot be held statically.
@@ -142,6 +159,13 @@ pub const DEFAULT_MISMATCH_RAD: f64 = 0.21;
 /// (docs/safety.md).
 pub const DEFAULT_STALL_S: f64 = 6.0;
 
+/// Default of [`SafetyParams::max_external_moment_change_nm`], N m. Chosen on
+/// the tuning set (see [`DEFAULT_MISMATCH_RAD`]): twice the largest change
+/// of the external-moment statistic over every tick of every trial that
+/// succeeded there (1.662 N m), rounded up to 0.5 N m
+/// (`cargo run --release --example tune_safety`, docs/safety_tuning.md).
+pub const DEFAULT_EXTERNAL_MOMENT_NM: f64 = 3.5;
+
 impl Default for SafetyParams {
     fn default() -> Self {
         Self {
@@ -154,6 +178,9 @@ impl Default for SafetyParams {
             max_mismatch_rad: Some(DEFAULT_MISMATCH_RAD),
             mismatch_ticks: 3,
             mismatch_baseline_ticks: 9,
+            max_external_moment_change_nm: Some(DEFAULT_EXTERNAL_MOMENT_NM),
+            external_moment_ticks: 1,
+            external_moment_baseline_ticks: 9,
             min_measured_stability_nm_per_rad: Some(0.0),
             unstable_ticks: 2,
             stall_s: DEFAULT_STALL_S,
@@ -210,6 +237,9 @@ impl SafetyParams {
         if let Some(v) = self.max_mismatch_rad {
             positive("max_mismatch_rad", v)?;
         }
+        if let Some(v) = self.max_external_moment_change_nm {
+            positive("max_external_moment_change_nm", v)?;
+        }
         if let Some(v) = self.min_measured_stability_nm_per_rad
             && !v.is_finite()
         {
@@ -246,6 +276,8 @@ impl SafetyParams {
             ("contact_lost_ticks", self.contact_lost_ticks),
             ("mismatch_ticks", self.mismatch_ticks),
             ("mismatch_baseline_ticks", self.mismatch_baseline_ticks),
+            ("external_moment_ticks", self.external_moment_ticks),
+            ("external_moment_baseline_ticks", self.external_moment_baseline_ticks),
             ("unstable_ticks", self.unstable_ticks),
             ("frozen_ticks", self.frozen_ticks),
             ("sensor_recovery_ticks", self.sensor_recovery_ticks),
