@@ -116,7 +116,14 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         let run = serde_json::json!({ "trials": ran.len(), "wall_s": wall, "threads": threads });
         std::fs::write(args.out.join("run.json"), serde_json::to_string_pretty(&run)?)?;
     }
-    let records = read_records(&jsonl)?;
+    // In the studies' own order (the file's order is the order the threads
+    // finished in), so that the report does not change with scheduling.
+    let order: std::collections::HashMap<(String, String), usize> =
+        trials.iter().enumerate().map(|(k, t)| ((t.study.clone(), t.id.clone()), k)).collect();
+    let mut records = read_records(&jsonl)?;
+    records.sort_by_key(|r| {
+        order.get(&(r.trial.study.clone(), r.trial.id.clone())).copied().unwrap_or(usize::MAX)
+    });
     print_summary(&records);
     if args.report {
         report(&records, &args.out)?;

@@ -14,14 +14,13 @@
 //! `alpha` so that the reward is of order one:
 //! `r = -(|q_goal - q|^2 + sum_i beta_i |f_i|^2 / alpha + gamma sum_{i<j} (fn_i - fn_j)^2 / alpha)`.
 
-use limb_mpc::{Measurement, SafetyEvent, SafetyEventKind, SafetyMonitor, Vector};
+use limb_mpc::{SafetyEvent, SafetyEventKind, SafetyMonitor, Vector};
 use nalgebra::Vector2;
 use serde::Serialize;
 
 use crate::error::{SimError, config_err};
-use crate::trial::{
-    GOAL_THRESHOLD_RAD, Placed, TrialConfig, along_link, components, place_at_start, to_state,
-};
+use crate::trial::episode::{Episode, components};
+use crate::trial::{GOAL_THRESHOLD_RAD, TrialConfig};
 use crate::world::{Sensed, SimWorld};
 
 /// What the environment observes, in SI units.
@@ -114,11 +113,9 @@ pub struct EnvStep {
 #[derive(Debug)]
 pub struct LiftEnv {
     cfg: TrialConfig,
-    world: SimWorld,
-    steps_per_tick: usize,
+    episode: Episode,
     ticks: usize,
     max_ticks: usize,
-    slip0: [f64; 2],
     done: bool,
     monitor: SafetyMonitor,
 }
@@ -126,10 +123,7 @@ pub struct LiftEnv {
 impl LiftEnv {
     /// Build the world of `cfg` and place the leg at its start pose.
     pub fn new(cfg: TrialConfig) -> Result<Self, SimError> {
-        let Placed { world, steps_per_tick, controller } = place_at_start(&cfg)?;
-        let s = world.sense();
-        let thigh = cfg.world.ragdoll.thigh_length_m;
-        let slip0 = [along_link(&s, 0, thigh), along_link(&s, 1, thigh)];
+        let (episode, controller) = Episode::place(&cfg)?;
         let max_ticks = (cfg.timeout_s * cfg.control_rate_hz).ceil() as usize;
         let monitor = SafetyMonitor::new(
             controller.model().clone(),
@@ -137,7 +131,7 @@ impl LiftEnv {
             controller.params().clone(),
             cfg.safety.clone(),
         )?;
-        Ok(Self { cfg, world, steps_per_tick, ticks: 0, max_ticks, slip0, done: false, monitor })
+        Ok(Self { cfg, episode, ticks: 0, max_ticks, done: false, monitor })
     }
 
     /// The configuration of this episode.
@@ -147,7 +141,7 @@ impl LiftEnv {
 
     /// The world (for drawing and inspection).
     pub fn world(&self) -> &SimWorld {
-        &self.world
+        self.episode.world()
     }
 
     /// Ticks taken since the reset.
@@ -162,12 +156,12 @@ impl LiftEnv {
 
     /// The current observation.
     pub fn observation(&self) -> Observation {
-        observe(&self.world.sense(), self.cfg.goal_rad)
+        observe(&self.episode.world().sense(), self.cfg.goal_rad)
     }
 
     /// The current safety terms.
     pub fn safety(&self) -> Safety {
-        let s = self.world.sense();
+        let s = self.episode.world().sense();
         self.safety_of(&s)
     }
 
@@ -192,11 +186,13 @@ impl LiftEnv {
             return Err(SimError::Simulation("the episode has ended; reset the environment".into()));
         }
         let a = self.clip_action(action)?;
-        let x = self.world.equilibrium();
-        self.world.set_equilibrium([x[0] + Vector2::new(a[0], a[1]), x[1] + Vector2::new(a[2], a[3])])?;
-        self.world.step_n(self.steps_per_tick)?;
+        let x = self.episode.world().equilibrium();
+        let x_eq = Vector::from_column_slice(&[x[0].x + a[0], x[0].y + a[1], x[1].x + a[2], x[1].y + a[3]]);
+        let now = self.episode.world().sense();
+        self.episode.apply_world_faults(self.episode.trial_time_s(&now))?;
+        self.episode.command(&x_eq)?;
         self.ticks += 1;
-        let s = self.world.sense();
+        let s = self.episode.world().sense();
         let safety = self.safety_of(&s);
         let p = &self.cfg.mpc;
         let goal = self.cfg.goal_rad;
@@ -206,12 +202,9 @@ impl LiftEnv {
         let balance = p.gamma * (n0 - n1).powi(2) / p.alpha;
         let terms = RewardTerms { tracking, force, balance };
         let goal_reached = (0..2).all(|j| (goal[j] - s.q[j]).abs() <= GOAL_THRESHOLD_RAD);
-        let t = self.ticks as f64 / self.cfg.control_rate_hz;
-        let m = Measurement {
-            t_s: t,
-            state: to_state(&s),
-            slip_m: Some(Vector::from_column_slice(&safety.slip_m)),
-        };
+        // The monitor sees the state through the trial's sensor faults.
+        let m = self.episode.measure(&s);
+        let t = m.t_s;
         let (kinds, _) = self.monitor.check(&m, None)?;
         let events: Vec<SafetyEvent> =
             kinds.into_iter().map(|kind| SafetyEvent { t_s: t, response: kind.response(), kind }).collect();
@@ -237,14 +230,13 @@ impl LiftEnv {
         let p = &self.cfg.mpc;
         let (n0, t0) = components(s, 0);
         let (n1, t1) = components(s, 1);
-        let thigh = self.cfg.world.ragdoll.thigh_length_m;
         let margin = |n: f64| (n - p.f_break_n).min(p.f_discomfort_n - n);
         Safety {
             friction_margin_n: [p.mu * n0 - t0.abs(), p.mu * n1 - t1.abs()],
             normal_margin_n: [margin(n0), margin(n1)],
             normal_force_n: [n0, n1],
             tangential_force_n: [t0, t1],
-            slip_m: [along_link(s, 0, thigh) - self.slip0[0], along_link(s, 1, thigh) - self.slip0[1]],
+            slip_m: self.episode.slip_m(s),
         }
     }
 }

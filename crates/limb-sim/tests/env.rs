@@ -97,3 +97,23 @@ fn render_draws_the_world_and_rejects_bad_sizes() {
     assert!(render(env.world(), 8, 150, None).is_err());
     assert!(render(env.world(), 200, 100_000, None).is_err());
 }
+
+#[test]
+fn the_environment_runs_the_trials_faults() {
+    // The same Episode as run_trial: a force dropout from t = 1 s is a
+    // sensor event of the environment's monitor too.
+    let mut cfg = TrialConfig::default();
+    cfg.faults.force_dropout = Some(limb_sim::Window { start_s: 1.0, duration_s: 1.0 });
+    let mut env = LiftEnv::new(cfg).unwrap();
+    let mut first = None;
+    for k in 0..10 {
+        let r = env.step([0.0; 4]).unwrap();
+        if let Some(v) = r.violation {
+            first = Some((k, v));
+            break;
+        }
+    }
+    let (k, v) = first.expect("a sensor event");
+    assert!(matches!(v, limb_mpc::SafetyEventKind::Sensor { .. }), "{v:?}");
+    assert!((2..=4).contains(&k), "tick {k}");
+}

@@ -1,0 +1,191 @@
+//! [`TrialConfig`]: everything that defines a trial, and the paper's
+//! constants of the success criterion (Section IV-D/E).
+
+use limb_model::LimbParams;
+use limb_mpc::{FollowerParams, MpcParams, SafetyParams};
+use serde::{Deserialize, Serialize};
+
+use crate::config::WorldConfig;
+use crate::error::{SimError, config_err};
+use crate::faults::Faults;
+
+/// The paper's three effector impedance settings (Section V-B).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stiffness {
+    /// K = 500 N/m, D = 424 N s/m.
+    Low,
+    /// K = 1000 N/m, D = 600 N s/m (nominal).
+    Medium,
+    /// K = 2000 N/m, D = 849 N s/m.
+    High,
+}
+
+impl Stiffness {
+    /// `(K, D)` in N/m and N s/m.
+    pub fn values(self) -> (f64, f64) {
+        match self {
+            Stiffness::Low => (500.0, 424.0),
+            Stiffness::Medium => (1000.0, 600.0),
+            Stiffness::High => (2000.0, 849.0),
+        }
+    }
+}
+
+/// Everything that defines a trial. Unknown keys are errors; missing keys
+/// take the paper's values. Validated before any world is built.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrialConfig {
+    /// Goal joint angles `[q_t, q_s]`, rad.
+    pub goal_rad: [f64; 2],
+    /// Start joint angles, rad (Section IV-D: [0.2, -0.1]).
+    pub start_rad: [f64; 2],
+    /// Effector stiffness `K = k I`, N/m.
+    pub stiffness_n_per_m: f64,
+    /// Effector damping `D = d I`, N s/m.
+    pub damping_ns_per_m: f64,
+    /// Modelled mass / true mass (model error, Section V-B: 0.85, 1, 1.15).
+    pub model_mass_factor: f64,
+    /// Modelled length / true length.
+    pub model_length_factor: f64,
+    /// Time the goal is held, s (the authors' code: 5 s).
+    pub hold_s: f64,
+    /// Time the leg is held at the start before the trial begins, s.
+    pub settle_s: f64,
+    /// Controller rate, Hz (Section IV-C: 3 Hz of simulated time).
+    pub control_rate_hz: f64,
+    /// A trial that is not over after this long ends as timed out, s.
+    pub timeout_s: f64,
+    /// Where the effectors start along the thigh and shank, m.
+    pub contact_distances_m: [f64; 2],
+    /// The controller's parameters.
+    pub mpc: MpcParams,
+    /// The waypoint follower's parameters.
+    pub follower: FollowerParams,
+    /// The world (ragdoll, effectors, physics). Its effector stiffness and
+    /// damping are replaced by `stiffness_n_per_m` and `damping_ns_per_m`.
+    pub world: WorldConfig,
+    /// The supervisor's limits on the measured state (`limb_mpc::Supervisor`).
+    pub safety: SafetyParams,
+    /// Injected faults (none by default).
+    pub faults: Faults,
+}
+
+impl Default for TrialConfig {
+    fn default() -> Self {
+        Self {
+            goal_rad: [0.628, 0.385],
+            start_rad: [0.2, -0.1],
+            stiffness_n_per_m: 1000.0,
+            damping_ns_per_m: 600.0,
+            model_mass_factor: 1.0,
+            model_length_factor: 1.0,
+            hold_s: 5.0,
+            settle_s: 3.0,
+            control_rate_hz: 3.0,
+            timeout_s: 150.0,
+            contact_distances_m: [0.2, 0.198],
+            mpc: MpcParams::recommended(),
+            follower: FollowerParams::default(),
+            world: WorldConfig::default(),
+            safety: SafetyParams::default(),
+            faults: Faults::default(),
+        }
+    }
+}
+
+/// Goal 1 of the paper (Fig. 4, 5), rad.
+pub const GOAL_1: [f64; 2] = [0.628, 0.385];
+/// Goal 2 of the paper, rad.
+pub const GOAL_2: [f64; 2] = [0.471, -0.443];
+/// The average angular speed of the success criterion, rad/s (Section IV-E).
+pub const CRITERION_SPEED_RAD_PER_S: f64 = 0.017;
+/// Largest slip along the leg for success, m (Section IV-E: 1.5 cm).
+pub const MAX_SLIP_M: f64 = 0.015;
+/// Goal threshold of the success criterion, rad (Section IV-E).
+pub const GOAL_THRESHOLD_RAD: f64 = 0.01;
+
+impl TrialConfig {
+    /// A nominal trial to `goal_rad`.
+    pub fn to_goal(goal_rad: [f64; 2]) -> Self {
+        Self { goal_rad, ..Self::default() }
+    }
+
+    /// With one of the paper's stiffness settings.
+    pub fn with_stiffness(mut self, s: Stiffness) -> Self {
+        (self.stiffness_n_per_m, self.damping_ns_per_m) = s.values();
+        self
+    }
+
+    /// Read from TOML text (unknown keys are errors).
+    pub fn from_toml(text: &str) -> Result<Self, SimError> {
+        toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))
+    }
+
+    /// Read from JSON text (unknown keys are errors).
+    pub fn from_json(text: &str) -> Result<Self, SimError> {
+        serde_json::from_str(text).map_err(|e| SimError::Parse(e.to_string()))
+    }
+
+    /// The success criterion's time budget for each movement,
+    /// `T = max_j |q_goal,j - q_start,j| / 0.017 rad/s`, s.
+    pub fn time_budget_s(&self) -> f64 {
+        (0..2).map(|j| (self.goal_rad[j] - self.start_rad[j]).abs()).fold(0.0, f64::max)
+            / CRITERION_SPEED_RAD_PER_S
+    }
+
+    /// Check everything before a world is built.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let finite = |f: &str, v: &[f64]| {
+            if v.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(config_err(f, "must be finite")) }
+        };
+        finite("goal_rad", &self.goal_rad)?;
+        finite("start_rad", &self.start_rad)?;
+        for (f, v) in [
+            ("stiffness_n_per_m", self.stiffness_n_per_m),
+            ("model_mass_factor", self.model_mass_factor),
+            ("model_length_factor", self.model_length_factor),
+            ("control_rate_hz", self.control_rate_hz),
+            ("timeout_s", self.timeout_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(config_err(f, format!("must be finite and positive, got {v}")));
+            }
+        }
+        for (f, v) in [
+            ("damping_ns_per_m", self.damping_ns_per_m),
+            ("hold_s", self.hold_s),
+            ("settle_s", self.settle_s),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(config_err(f, format!("must be finite and non-negative, got {v}")));
+            }
+        }
+        if self.control_rate_hz * self.world.dt_s > 1.0 {
+            return Err(config_err("control_rate_hz", "must be below the physics rate"));
+        }
+        self.mpc.validate_for(2, 2).map_err(|e| config_err("mpc", e.to_string()))?;
+        self.follower.validate().map_err(|e| config_err("follower", e.to_string()))?;
+        self.safety.validate_for(2).map_err(|e| config_err("safety", e.to_string()))?;
+        self.faults.validate()?;
+        self.world.validate()?;
+        // Goals and start must satisfy the controller's joint limits.
+        for (what, q) in [("goal_rad", self.goal_rad), ("start_rad", self.start_rad)] {
+            for lim in &self.mpc.joint_limits {
+                let v = lim.value(&q);
+                if v < lim.min_rad || v > lim.max_rad {
+                    return Err(config_err(
+                        what,
+                        format!(
+                            "{q:?} is beyond the {} limit: {v:.3} rad not in [{}, {}]",
+                            lim.name, lim.min_rad, lim.max_rad
+                        ),
+                    ));
+                }
+            }
+        }
+        LimbParams::leg().scaled(self.model_mass_factor, self.model_length_factor)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,184 @@
+//! [`Episode`]: one trial's world after the leg is placed, one controller
+//! tick at a time. Both [`crate::run_trial`] and [`crate::LiftEnv`] run
+//! their ticks through it, so the two see the same world, the same faults
+//! and the same measurements: the leg placed at its start pose (trial step
+//! (a)), the trial clock, the slip baseline, the world faults (obstacle,
+//! push, knee moment) applied as the clock passes their windows, and the
+//! sensed state turned into the supervisor's [`Measurement`] through the
+//! sensor faults.
+
+use limb_model::{ContactSet, LimbModel, LimbParams, Stiffness as ModelStiffness, Vector};
+use limb_mpc::{Controller, Measurement, MpcState, Task, TaskPhase};
+use nalgebra::Vector2;
+
+use crate::error::SimError;
+use crate::faults::{Faults, Sensing};
+use crate::trial::config::TrialConfig;
+use crate::world::{LegLoads, Sensed, SimWorld};
+
+pub(crate) fn v(a: [f64; 2]) -> Vector {
+    Vector::from_column_slice(&a)
+}
+
+/// The controller's view of the sensed state (stacked vectors).
+pub(crate) fn to_state(s: &Sensed) -> MpcState {
+    let flat = |p: &[Vector2<f64>; 2]| Vector::from_vec(vec![p[0].x, p[0].y, p[1].x, p[1].y]);
+    MpcState { q: v(s.q), x: flat(&s.contact_m), f: flat(&s.force_n), x_eq: flat(&s.x_eq) }
+}
+
+/// Position of effector `i`'s contact along its link, m (link frame).
+pub(crate) fn along_link(s: &Sensed, i: usize, thigh_len: f64) -> f64 {
+    let q = s.q[i];
+    let origin = if i == 0 {
+        Vector2::zeros()
+    } else {
+        Vector2::new(thigh_len * s.q[0].cos(), thigh_len * s.q[0].sin())
+    };
+    (s.contact_m[i] - origin).dot(&Vector2::new(q.cos(), q.sin()))
+}
+
+/// Normal (compressive, positive) and tangential (distal positive) force of
+/// effector `i` on the leg, N.
+pub(crate) fn components(s: &Sensed, i: usize) -> (f64, f64) {
+    let q = s.q[i];
+    let n = Vector2::new(q.sin(), -q.cos());
+    let c = Vector2::new(q.cos(), q.sin());
+    (-n.dot(&s.force_n[i]), c.dot(&s.force_n[i]))
+}
+
+/// A trial's world with the leg placed, its clock, slip baseline and faults.
+#[derive(Debug)]
+pub(crate) struct Episode {
+    world: SimWorld,
+    steps_per_tick: usize,
+    t0_s: f64,
+    thigh_len_m: f64,
+    slip0_m: [f64; 2],
+    faults: Faults,
+    sensing: Sensing,
+}
+
+impl Episode {
+    /// Build the world of `cfg`, place the leg at its start pose (trial step
+    /// (a)) and put the fault study's obstacle on the platform. Returns the
+    /// episode and the controller (with the trial's modelled leg) that
+    /// placed the leg.
+    pub(crate) fn place(cfg: &TrialConfig) -> Result<(Self, Controller), SimError> {
+        cfg.validate()?;
+        let mut wcfg = cfg.world.clone();
+        wcfg.effector.stiffness_n_per_m = cfg.stiffness_n_per_m;
+        wcfg.effector.damping_ns_per_m = cfg.damping_ns_per_m;
+        let mut world = SimWorld::new(&wcfg, cfg.start_rad, cfg.contact_distances_m)?;
+        let model = LimbModel::new(
+            LimbParams::leg().scaled(cfg.model_mass_factor, cfg.model_length_factor)?,
+            ContactSet::leg(),
+        )?;
+        let k = ModelStiffness::isotropic(2, cfg.stiffness_n_per_m)?;
+        let mut controller = Controller::new(model.clone(), k.clone(), cfg.mpc.clone())?;
+        let steps_per_tick = (1.0 / (cfg.control_rate_hz * wcfg.dt_s)).round() as usize;
+
+        // Hold the leg with the x_eq of the model's normal-only support at
+        // the start pose, then let the controller bring it to the start pose
+        // and hold it there for settle_s (Section IV-D: "a modified version
+        // of our controller moved the leg to the starting goal
+        // configuration").
+        let start = v(cfg.start_rad);
+        let support = model.support(&start, &k)?;
+        let s0 = world.sense();
+        let xe = [
+            s0.contact_m[0] + Vector2::new(support.forces_n[0], support.forces_n[1]) / cfg.stiffness_n_per_m,
+            s0.contact_m[1] + Vector2::new(support.forces_n[2], support.forces_n[3]) / cfg.stiffness_n_per_m,
+        ];
+        world.set_equilibrium(xe)?;
+        world.step_n(steps_per_tick)?;
+        let mut settle = Task::new(
+            &v(world.sense().q),
+            vec![
+                TaskPhase::Move { goal: cfg.start_rad.to_vec() },
+                TaskPhase::Hold { duration_s: cfg.settle_s },
+            ],
+            cfg.follower,
+        )?;
+        let settle_deadline = world.time_s() + cfg.timeout_s;
+        while !settle.is_done() {
+            if world.time_s() > settle_deadline {
+                return Err(SimError::Simulation("the leg could not be placed at the start pose".into()));
+            }
+            let s = world.sense();
+            let cmd = settle.update(&v(s.q), s.t_s)?;
+            if cmd.done {
+                break;
+            }
+            let r = controller.step(&to_state(&s), &cmd.dq_des)?;
+            world
+                .set_equilibrium([Vector2::new(r.x_eq[0], r.x_eq[1]), Vector2::new(r.x_eq[2], r.x_eq[3])])?;
+            world.step_n(steps_per_tick)?;
+        }
+
+        let s = world.sense();
+        let thigh_len_m = cfg.world.ragdoll.thigh_length_m;
+        let slip0_m = [along_link(&s, 0, thigh_len_m), along_link(&s, 1, thigh_len_m)];
+        if let Some(b) = cfg.faults.block {
+            world.add_platform_block(b.x_m, b.width_m, b.height_m)?;
+        }
+        let episode = Self {
+            t0_s: world.time_s(),
+            world,
+            steps_per_tick,
+            thigh_len_m,
+            slip0_m,
+            faults: cfg.faults.clone(),
+            sensing: Sensing::new(&cfg.faults),
+        };
+        Ok((episode, controller))
+    }
+
+    /// The world.
+    pub(crate) fn world(&self) -> &SimWorld {
+        &self.world
+    }
+
+    /// Time since the leg was placed (the trial proper began), s, of the
+    /// sensed state `s`.
+    pub(crate) fn trial_time_s(&self, s: &Sensed) -> f64 {
+        s.t_s - self.t0_s
+    }
+
+    /// Each contact's drift along its link since the leg was placed, m.
+    pub(crate) fn slip_m(&self, s: &Sensed) -> [f64; 2] {
+        [
+            along_link(s, 0, self.thigh_len_m) - self.slip0_m[0],
+            along_link(s, 1, self.thigh_len_m) - self.slip0_m[1],
+        ]
+    }
+
+    /// Apply the world faults whose windows hold at trial time `t_s` (and
+    /// remove those whose windows have passed).
+    pub(crate) fn apply_world_faults(&mut self, t_s: f64) -> Result<(), SimError> {
+        let f = &self.faults;
+        let loads = LegLoads {
+            push: f.push.filter(|p| p.window.contains(t_s)).map(|p| (p.link, p.distance_m, p.force_n)),
+            knee_torque_nm: f.knee_moment.filter(|k| k.window.contains(t_s)).map_or(0.0, |k| k.torque_nm),
+        };
+        self.world.set_leg_loads(loads)
+    }
+
+    /// What the supervisor is told of the sensed state `s`: through the
+    /// sensor faults, with the slip measured by the world (as pads or a
+    /// camera would).
+    pub(crate) fn measure(&mut self, s: &Sensed) -> Measurement {
+        let t = self.trial_time_s(s);
+        let slip = self.slip_m(s);
+        self.sensing.measure(t, to_state(s), v(slip))
+    }
+
+    /// Move the effectors' equilibrium positions to `x_eq` (stacked, m) and
+    /// advance one controller tick.
+    pub(crate) fn command(&mut self, x_eq: &Vector) -> Result<(), SimError> {
+        if x_eq.len() != 4 {
+            return Err(crate::error::config_err("x_eq", format!("needs 4 values, got {}", x_eq.len())));
+        }
+        self.world.set_equilibrium([Vector2::new(x_eq[0], x_eq[1]), Vector2::new(x_eq[2], x_eq[3])])?;
+        self.world.step_n(self.steps_per_tick)
+    }
+}

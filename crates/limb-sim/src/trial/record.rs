@@ -1,0 +1,184 @@
+//! What a trial leaves: one [`TickRow`] per controller tick, the
+//! [`TrialSummary`] of the paper's metrics, and the files they are written to.
+
+use std::io::Write;
+use std::path::Path;
+
+use limb_mpc::{Mode, SafetyEvent};
+use serde::{Deserialize, Serialize};
+
+use crate::error::SimError;
+use crate::trial::config::TrialConfig;
+use crate::trial::status::TrialStatus;
+
+/// One controller tick of the time series.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TickRow {
+    /// Time since the trial began (after settling), s.
+    pub t_s: f64,
+    /// Joint angles, rad.
+    pub q_rad: [f64; 2],
+    /// Equilibrium positions `[x0, y0, x1, y1]`, m.
+    pub x_eq_m: [f64; 4],
+    /// Effector poses `[x, y, angle]` each, m and rad.
+    pub effector_pose: [[f64; 3]; 2],
+    /// Normal force of each effector on the leg, N.
+    pub normal_force_n: [f64; 2],
+    /// Tangential force of each effector on the leg (distal positive), N.
+    pub tangential_force_n: [f64; 2],
+    /// Slip of each effector along its link since the trial began, m.
+    pub slip_m: [f64; 2],
+    /// Task phase (0 lift, 1 hold, 2 return, 3 done).
+    pub phase: usize,
+    /// Active waypoint.
+    pub waypoint: usize,
+    /// The angles the controller was asked to reach, `q + dq_des`, rad.
+    pub target_rad: [f64; 2],
+    /// Controller status (`solved`, `relaxed`, `zero_step`).
+    pub status: String,
+    /// Clarabel iterations.
+    pub iterations: u32,
+    /// Active constraints of the step, e.g. `friction0+ step1y-` (family,
+    /// contact or limit index, side).
+    pub active: String,
+    /// Trunk displacement, m.
+    pub trunk_displacement_m: f64,
+    /// The supervisor's mode after the tick.
+    pub mode: Mode,
+    /// What the supervisor's monitor read (not in the CSV).
+    pub readings: limb_mpc::SafetyReadings,
+}
+
+/// The paper's metrics (Section IV-E) and what else a trial measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialSummary {
+    /// Success by the paper's criteria.
+    pub success: bool,
+    /// How the trial ended.
+    pub status: TrialStatus,
+    /// Which criterion failed, when it did.
+    pub failure: Option<String>,
+    /// The goal, rad.
+    pub goal: [f64; 2],
+    /// The time budget of each movement, s.
+    pub time_budget_s: f64,
+    /// Time to reach the goal, s (None if never).
+    pub lift_time_s: Option<f64>,
+    /// Time from the end of the hold to reaching the start again, s.
+    pub return_time_s: Option<f64>,
+    /// Mean over the two effectors of each one's largest slip, cm.
+    pub mean_slip_cm: f64,
+    /// Largest slip of either effector, cm.
+    pub max_slip_cm: f64,
+    /// R^2 of a least-squares line through each joint angle against time,
+    /// averaged over both joints and both movements (None when no movement
+    /// was long enough to fit).
+    pub r2: Option<f64>,
+    /// R^2 per movement (lift, return) and joint.
+    pub r2_detail: [[Option<f64>; 2]; 2],
+    /// Largest contact force of each effector, N.
+    pub max_force_n: [f64; 2],
+    /// Largest trunk displacement, m (the paper assumes a fixed base).
+    pub max_trunk_displacement_m: f64,
+    /// Largest joint-anchor separation seen, m.
+    pub max_joint_anchor_error_m: f64,
+    /// Controller steps that were relaxed.
+    pub relaxed_steps: usize,
+    /// Controller steps that gave a zero command.
+    pub zero_steps: usize,
+    /// Controller steps held at the stability limit (the stability row
+    /// active, `limb_mpc::StepResult::at_stability_limit`): the leg could not
+    /// go further without risking a fall. Missing in records written before
+    /// 2026-12-13 (read as 0).
+    #[serde(default)]
+    pub stability_limited_steps: usize,
+    /// Simulated time, s.
+    pub simulated_s: f64,
+    /// Every safety event of the trial, in order (missing in records written
+    /// before 2026-12-14).
+    #[serde(default)]
+    pub events: Vec<SafetyEvent>,
+    /// Largest compressive normal force of each effector, N.
+    #[serde(default)]
+    pub max_normal_force_n: [f64; 2],
+    /// Joint angles at the end of the trial, rad.
+    #[serde(default)]
+    pub final_q_rad: [f64; 2],
+    /// True when the supervisor had finished (task done, refused, or the leg
+    /// lowered) by the end: the leg is at rest on the effectors.
+    #[serde(default)]
+    pub at_rest: bool,
+    /// When the injected fault began, s (`Faults::onset_s`, or for a block
+    /// the first tick it bears at least the supervisor's
+    /// `contact_min_normal_n` of the leg: the force at which a contact
+    /// counts as a contact); `None` without a fault.
+    #[serde(default)]
+    pub fault_onset_s: Option<f64>,
+    /// The first time both true normal forces were below the supervisor's
+    /// `contact_min_normal_n` at once (the leg held by neither effector), s.
+    #[serde(default)]
+    pub both_contacts_lost_s: Option<f64>,
+}
+
+/// A finished trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// The configuration.
+    pub config: TrialConfig,
+    /// The metrics.
+    pub summary: TrialSummary,
+    /// One row per controller tick.
+    pub timeseries: Vec<TickRow>,
+    /// Outlines of leg and effectors (world frame) at a few moments, for drawing.
+    pub snapshots: Vec<(f64, Vec<Vec<[f64; 2]>>)>,
+}
+
+impl TrialResult {
+    /// Write `summary.json` and `timeseries.csv` into `dir` (created if needed).
+    pub fn write(&self, dir: &Path) -> Result<(), SimError> {
+        let io = |e: std::io::Error| SimError::Io(e.to_string());
+        std::fs::create_dir_all(dir).map_err(io)?;
+        let json = serde_json::to_string_pretty(&self.summary).map_err(|e| SimError::Io(e.to_string()))?;
+        std::fs::write(dir.join("summary.json"), json).map_err(io)?;
+        let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("timeseries.csv")).map_err(io)?);
+        writeln!(
+            f,
+            "t_s,q_thigh_rad,q_shank_rad,x_eq0_x_m,x_eq0_y_m,x_eq1_x_m,x_eq1_y_m,eff0_x_m,eff0_y_m,eff0_angle_rad,eff1_x_m,eff1_y_m,eff1_angle_rad,normal0_n,normal1_n,tangential0_n,tangential1_n,slip0_m,slip1_m,phase,waypoint,status,iterations,trunk_displacement_m,active"
+        )
+        .map_err(io)?;
+        for r in &self.timeseries {
+            let e = r.effector_pose;
+            writeln!(
+                f,
+                "{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.3},{:.3},{:.3},{:.6},{:.6},{},{},{},{},{:.6},{}",
+                r.t_s,
+                r.q_rad[0],
+                r.q_rad[1],
+                r.x_eq_m[0],
+                r.x_eq_m[1],
+                r.x_eq_m[2],
+                r.x_eq_m[3],
+                e[0][0],
+                e[0][1],
+                e[0][2],
+                e[1][0],
+                e[1][1],
+                e[1][2],
+                r.normal_force_n[0],
+                r.normal_force_n[1],
+                r.tangential_force_n[0],
+                r.tangential_force_n[1],
+                r.slip_m[0],
+                r.slip_m[1],
+                r.phase,
+                r.waypoint,
+                r.status,
+                r.iterations,
+                r.trunk_displacement_m,
+                r.active
+            )
+            .map_err(io)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,267 @@
+//! [`run_trial`]: the trial proper (Section IV-D) through the supervisor,
+//! tick by tick on an [`Episode`], and its summary.
+
+use limb_mpc::{Mode, Outcome, SafetyEventKind, StepStatus, Supervisor, Task, TaskPhase};
+use serde::{Deserialize, Serialize};
+
+use crate::error::SimError;
+use crate::trial::config::TrialConfig;
+use crate::trial::episode::{Episode, components, v};
+use crate::trial::metrics::{failure, r2_per_move};
+use crate::trial::record::{TickRow, TrialResult, TrialSummary};
+use crate::trial::status::TrialStatus;
+
+/// Run one trial: validate, build the world, place and settle the leg on
+/// the effectors at the start pose, then lift, hold and return.
+pub fn run_trial(cfg: &TrialConfig) -> Result<TrialResult, SimError> {
+    run_trial_with_progress(cfg, |_| {})
+}
+
+/// The QP of one controller tick (in the controller's physical units:
+/// `minimise 1/2 u^T P u + c^T u` subject to `G u <= h`, `u = dx_eq` in m)
+/// and the command the controller took.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QpRecord {
+    /// Time since the trial began, s.
+    pub t_s: f64,
+    /// `P`, row by row.
+    pub p: Vec<Vec<f64>>,
+    /// `c`.
+    pub c: Vec<f64>,
+    /// `G`, row by row.
+    pub g: Vec<Vec<f64>>,
+    /// `h`.
+    pub h: Vec<f64>,
+    /// The controller's `dx_eq`.
+    pub solution: Vec<f64>,
+    /// The step's status (`solved`, `relaxed`, ...).
+    pub status: String,
+}
+
+/// As [`run_trial`], calling `progress` with the task's progress in [0, 1]
+/// at every controller tick.
+pub fn run_trial_with_progress(
+    cfg: &TrialConfig,
+    progress: impl FnMut(f64),
+) -> Result<TrialResult, SimError> {
+    run_trial_inner(cfg, progress, None)
+}
+
+/// As [`run_trial`], also recording the QP of every controller tick of the
+/// trial proper (for benchmark fixtures).
+pub fn run_trial_recording_qps(cfg: &TrialConfig, qps: &mut Vec<QpRecord>) -> Result<TrialResult, SimError> {
+    run_trial_inner(cfg, |_| {}, Some(qps))
+}
+
+fn rows_of(m: &limb_model::Matrix) -> Vec<Vec<f64>> {
+    (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
+}
+
+fn run_trial_inner(
+    cfg: &TrialConfig,
+    mut progress: impl FnMut(f64),
+    mut qps: Option<&mut Vec<QpRecord>>,
+) -> Result<TrialResult, SimError> {
+    let (mut episode, controller) = Episode::place(cfg)?;
+
+    // (b)-(d) The trial proper: lift from wherever the leg settled; return
+    // to the nominal start.
+    let s_start = episode.world().sense();
+    let phases = vec![
+        TaskPhase::Move { goal: cfg.goal_rad.to_vec() },
+        TaskPhase::Hold { duration_s: cfg.hold_s },
+        TaskPhase::Move { goal: cfg.start_rad.to_vec() },
+    ];
+    let task = Task::new(&v(s_start.q), phases, cfg.follower)?;
+    let mut sup = Supervisor::new(controller, task, cfg.safety.clone())?;
+    let mut rows = Vec::new();
+    let mut snapshots = Vec::new();
+    let mut failed = None;
+    let mut relaxed = 0;
+    let mut zero = 0;
+    let mut stability_limited = 0;
+    let mut max_force = [0.0f64; 2];
+    let mut max_normal = [0.0f64; 2];
+    let mut max_trunk = 0.0f64;
+    let mut max_anchor = 0.0f64;
+    let mut max_slip = [0.0f64; 2];
+    let mut next_snapshot = 0.0;
+    let mut phase = 0;
+    let mut onset = cfg.faults.onset_s();
+    let mut both_lost = None;
+    loop {
+        let s = episode.world().sense();
+        let t = episode.trial_time_s(&s);
+        if t > cfg.timeout_s {
+            break;
+        }
+        episode.apply_world_faults(t)?;
+        let (n0, t0f) = components(&s, 0);
+        let (n1, t1f) = components(&s, 1);
+        let slip = episode.slip_m(&s);
+        for i in 0..2 {
+            max_force[i] = max_force[i].max(s.force_n[i].norm());
+            max_slip[i] = max_slip[i].max(slip[i].abs());
+        }
+        max_normal = [max_normal[0].max(n0), max_normal[1].max(n1)];
+        if onset.is_none() && episode.world().obstacle_force_n() >= cfg.safety.contact_min_normal_n {
+            onset = Some(t);
+        }
+        if both_lost.is_none() && n0.max(n1) < cfg.safety.contact_min_normal_n {
+            both_lost = Some(t);
+        }
+        max_trunk = max_trunk.max(s.trunk_displacement_m);
+        max_anchor = max_anchor.max(s.joint_anchor_error_m);
+        let m = episode.measure(&s);
+        let tick = match sup.tick(&m) {
+            Ok(tick) => tick,
+            Err(e) => {
+                failed = Some(e.to_string());
+                break;
+            }
+        };
+        progress(sup.task().progress());
+        if let Some(c) = &tick.task {
+            phase = c.phase;
+        }
+        let done = tick.command.is_done();
+        if t >= next_snapshot || done {
+            snapshots.push((
+                t,
+                episode.world().outlines().iter().map(|o| o.iter().map(|p| [p.x, p.y]).collect()).collect(),
+            ));
+            next_snapshot += 4.0;
+        }
+        let dq_des =
+            tick.task.as_ref().map(|c| c.dq_des.clone()).unwrap_or_else(|| limb_model::Vector::zeros(2));
+        let mut row = TickRow {
+            t_s: t,
+            q_rad: s.q,
+            x_eq_m: [s.x_eq[0].x, s.x_eq[0].y, s.x_eq[1].x, s.x_eq[1].y],
+            effector_pose: s.effector_pose,
+            normal_force_n: [n0, n1],
+            tangential_force_n: [t0f, t1f],
+            slip_m: slip,
+            phase,
+            waypoint: tick.task.as_ref().map_or(0, |c| c.waypoint),
+            target_rad: [s.q[0] + dq_des[0], s.q[1] + dq_des[1]],
+            status: match tick.mode {
+                Mode::Running => String::new(),
+                Mode::Holding => "holding".into(),
+                Mode::SensorHold => "sensor_hold".into(),
+                Mode::Retreating => "retreating".into(),
+                Mode::Done => "done".into(),
+            },
+            iterations: 0,
+            active: String::new(),
+            trunk_displacement_m: s.trunk_displacement_m,
+            mode: tick.mode,
+            readings: tick.readings.clone(),
+        };
+        if let Some(r) = &tick.step {
+            row.status = match r.status {
+                StepStatus::Solved => "solved".into(),
+                StepStatus::Relaxed { .. } => {
+                    relaxed += 1;
+                    "relaxed".into()
+                }
+                StepStatus::ZeroStep { ref reason } => {
+                    zero += 1;
+                    format!("zero_step ({reason})").replace(',', ";")
+                }
+            };
+            row.iterations = r.iterations;
+            stability_limited += usize::from(r.at_stability_limit());
+            if let (Some(qps), Some(qp)) = (qps.as_deref_mut(), sup.controller().last_qp()) {
+                qps.push(QpRecord {
+                    t_s: t,
+                    p: rows_of(&qp.p),
+                    c: qp.c.iter().copied().collect(),
+                    g: rows_of(&qp.g),
+                    h: qp.h.iter().copied().collect(),
+                    solution: r.dx_eq.iter().copied().collect(),
+                    status: row.status.clone(),
+                });
+            }
+            row.active = r
+                .active
+                .iter()
+                .map(|a| {
+                    let side = if a.upper { '+' } else { '-' };
+                    match a.family {
+                        limb_mpc::ConstraintFamily::JointLimit => format!("joint{}{side}", a.index),
+                        limb_mpc::ConstraintFamily::StepLimit => {
+                            format!("step{}{}{side}", a.index, a.direction)
+                        }
+                        limb_mpc::ConstraintFamily::Friction => format!("friction{}{side}", a.index),
+                        limb_mpc::ConstraintFamily::NormalForce => format!("normal{}{side}", a.index),
+                        limb_mpc::ConstraintFamily::Stability => "stability".to_string(),
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(" ");
+        }
+        rows.push(row);
+        if done {
+            break;
+        }
+        if let Err(e) = episode.command(tick.command.x_eq()) {
+            failed = Some(e.to_string());
+            break;
+        }
+    }
+    let events = sup.events().to_vec();
+    let status = match (failed, sup.outcome()) {
+        (Some(reason), _) => TrialStatus::Failed { reason },
+        (None, Outcome::Completed) => TrialStatus::Completed,
+        (None, Outcome::Refused) => match events.iter().find_map(|e| match &e.kind {
+            SafetyEventKind::Unreachable(u) => Some(u.clone()),
+            _ => None,
+        }) {
+            Some(unreachable) => TrialStatus::Refused { unreachable },
+            None => TrialStatus::Failed { reason: "refused without a reason".into() },
+        },
+        (None, Outcome::Stopped) => match events.iter().find(|e| e.response != limb_mpc::Response::None) {
+            Some(e) => TrialStatus::SafetyStop { event: e.kind.clone(), t_s: e.t_s },
+            None => TrialStatus::Failed { reason: "stopped without an event".into() },
+        },
+        (None, Outcome::Running) => TrialStatus::TimedOut,
+    };
+    let task = sup.task();
+    let ends = task.phase_end_times_s().to_vec();
+    let lift_time_s = ends.first().copied();
+    let return_time_s = if ends.len() >= 3 { Some(ends[2] - ends[1]) } else { None };
+    let r2_detail = r2_per_move(&rows);
+    let finite: Vec<f64> = r2_detail.iter().flatten().filter_map(|x| *x).collect();
+    let r2 = (!finite.is_empty()).then(|| finite.iter().sum::<f64>() / finite.len() as f64);
+    let budget = cfg.time_budget_s();
+    let max_slip_m = max_slip[0].max(max_slip[1]);
+    let failure = failure(&status, lift_time_s, return_time_s, budget, max_slip_m, &rows);
+    let summary = TrialSummary {
+        success: failure.is_none(),
+        status,
+        failure,
+        goal: cfg.goal_rad,
+        time_budget_s: budget,
+        lift_time_s,
+        return_time_s,
+        mean_slip_cm: 100.0 * (max_slip[0] + max_slip[1]) / 2.0,
+        max_slip_cm: 100.0 * max_slip_m,
+        r2,
+        r2_detail,
+        max_force_n: max_force,
+        max_trunk_displacement_m: max_trunk,
+        max_joint_anchor_error_m: max_anchor,
+        relaxed_steps: relaxed,
+        zero_steps: zero,
+        stability_limited_steps: stability_limited,
+        simulated_s: episode.world().time_s(),
+        at_rest: sup.is_done(),
+        final_q_rad: episode.world().sense().q,
+        max_normal_force_n: max_normal,
+        fault_onset_s: onset,
+        both_contacts_lost_s: both_lost,
+        events,
+    };
+    Ok(TrialResult { config: cfg.clone(), summary, timeseries: rows, snapshots })
+}
