@@ -412,3 +412,37 @@ fn a_wrong_model_is_not_an_external_moment() {
     assert!(events.is_empty(), "{events:?}");
     assert_eq!(sup.outcome(), &Outcome::Completed);
 }
+
+#[test]
+fn measured_instability_and_a_move_timeout_retreat_at_once() {
+    // A stability margin that no state meets: the measured state counts as
+    // unstable, and after `unstable_ticks` (2) ticks the leg is lowered.
+    let safety = SafetyParams { min_measured_stability_nm_per_rad: Some(1e6), ..SafetyParams::default() };
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), safety);
+    let mut seen = None;
+    let ev = run(&mut sup, &mut plant, 600, |k, m| {
+        if k == 1 {
+            seen = Some(m.state.clone());
+        }
+    });
+    let (k, SafetyEventKind::Unstable { stability_nm_per_rad }, Response::Retreat) = &ev[0] else {
+        panic!("{ev:?}")
+    };
+    assert_eq!(*k, 1, "{ev:?}");
+    // The reading is the model's own stability of the measured state.
+    let seen = seen.unwrap();
+    let expected =
+        LimbModel::leg().min_stability(&seen.q, &Stiffness::isotropic(2, 1000.0).unwrap(), &seen.f).unwrap();
+    assert!((stability_nm_per_rad - expected).abs() < 1e-9, "{stability_nm_per_rad} against {expected}");
+    assert_eq!(sup.mode(), Mode::Done);
+    // A per-move timeout of 2 s: the lift (about 30 s) is stopped on the
+    // first tick past it.
+    let safety = SafetyParams { move_timeout_s: Some(2.0), ..SafetyParams::default() };
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), safety);
+    let ev = run(&mut sup, &mut plant, 600, |_, _| {});
+    let (k, SafetyEventKind::MoveTimeout { phase: 0, elapsed_s }, Response::Retreat) = &ev[0] else {
+        panic!("{ev:?}")
+    };
+    assert!(*elapsed_s > 2.0 && *elapsed_s <= 2.0 + DT + 1e-9, "{elapsed_s} s at tick {k}");
+    assert_eq!(sup.outcome(), &Outcome::Stopped);
+}
