@@ -9,11 +9,14 @@ use std::time::Instant;
 
 use clap::{Parser, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use limb::sim::study::{StudyFile, StudyTrial, TrialRecord, read_records, run_missing};
+use limb::sim::study::{MAX_THREADS, StudyFile, StudyTrial, TrialRecord, read_records, run_missing};
 use plotters::prelude::*;
 
 #[path = "common/font.rs"]
 mod font;
+#[path = "common/out.rs"]
+#[macro_use]
+mod out;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Which {
@@ -26,7 +29,7 @@ enum Which {
 
 /// Run the paper's evaluation in the simulator.
 #[derive(Debug, Parser)]
-#[command(version, about)]
+#[command(name = "evaluate", version)]
 struct Args {
     /// Which built-in study (examples/studies/*.toml) to run.
     #[arg(long, value_enum, default_value = "all")]
@@ -82,15 +85,22 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         trials.extend(load(f)?.trials());
     }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if !(1..=MAX_THREADS).contains(&threads) {
+        return Err(format!("--threads must be 1 to {MAX_THREADS}, got {threads}").into());
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("--out {}: {e}", args.out.display()))?;
     let jsonl = args.out.join("trials.jsonl");
+    std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&jsonl)
+        .map_err(|e| format!("--out {}: cannot write {}: {e}", args.out.display(), jsonl.display()))?;
     let before = read_records(&jsonl)?.len();
     let bar = ProgressBar::new(trials.len() as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} trials {elapsed_precise} {msg}")?);
-    let done_already: std::collections::HashSet<(String, String)> =
-        read_records(&jsonl)?.into_iter().map(|r| (r.trial.study, r.trial.id)).collect();
-    bar.set_position(
-        trials.iter().filter(|t| done_already.contains(&(t.study.clone(), t.id.clone()))).count() as u64,
-    );
+    let done_already: std::collections::HashSet<String> =
+        read_records(&jsonl)?.into_iter().map(|r| r.key).collect();
+    bar.set_position(trials.iter().filter(|t| done_already.contains(&t.key())).count() as u64);
     let start = Instant::now();
     let ran = run_missing(&trials, &jsonl, threads, |r| {
         bar.inc(1);
@@ -102,7 +112,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     })?;
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    println!(
+    say!(
         "{} trials: {} were already in {} ({} records before), {} run now in {:.1} s on {} threads",
         trials.len(),
         trials.len() - ran.len(),
@@ -127,7 +137,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     print_summary(&records);
     if args.report {
         report(&records, &args.out)?;
-        println!("wrote docs/results.md and docs/fig4_goals.png");
+        say!("wrote docs/results.md and docs/fig4_goals.png");
     }
     Ok(())
 }
@@ -145,7 +155,7 @@ fn print_summary(records: &[TrialRecord]) {
             } else {
                 "succeeded"
             };
-            println!("{study}: {}/{} {what}", rs.iter().filter(|r| ok(r)).count(), rs.len());
+            say!("{study}: {}/{} {what}", rs.iter().filter(|r| ok(r)).count(), rs.len());
         }
     }
 }

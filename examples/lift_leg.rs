@@ -14,6 +14,9 @@ use plotters::prelude::*;
 
 #[path = "common/font.rs"]
 mod font;
+#[path = "common/out.rs"]
+#[macro_use]
+mod out;
 use font::register_font;
 
 /// The effector impedance settings of Section V-B.
@@ -29,11 +32,11 @@ enum StiffnessArg {
 
 /// Lift the simulated leg with the MPC controller.
 #[derive(Debug, Parser)]
-#[command(version, about)]
+#[command(name = "lift_leg", version)]
 struct Args {
     /// Goal joint angles THIGH,SHANK in rad (absolute, from the horizontal;
     /// default Goal 1, 0.628,0.385).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     goal: Option<Vec<f64>>,
     /// Effector stiffness setting (default medium).
     #[arg(long, value_enum)]
@@ -70,6 +73,15 @@ fn main() -> std::process::ExitCode {
     }
 }
 
+/// Create `dir` and check that a file can be written in it, before any work.
+fn writable_dir(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+    let probe = dir.join(".write-test");
+    std::fs::write(&probe, b"").map_err(|e| format!("--out {}: cannot write there: {e}", dir.display()))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
 fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let args = Args::parse();
     let mut cfg = match &args.trial {
@@ -104,8 +116,9 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
         cfg.model_length_factor = 1.0 + e;
     }
     cfg.validate()?;
+    writable_dir(&args.out)?;
 
-    println!(
+    say!(
         "Lifting the leg from {:?} to {:?} rad (K = {} N/m, mass error {:+}%, length error {:+}%)",
         cfg.start_rad,
         cfg.goal_rad,
@@ -121,46 +134,41 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let wall_s = wall.elapsed().as_secs_f64();
     let s = &result.summary;
 
-    println!("\n{:<26} {:>18} {:>22}", "metric", "this run", "paper, Table I");
+    say!("\n{:<26} {:>18} {:>22}", "metric", "this run", "paper, Table I");
     let paper = TABLE_I.iter().find(|r| r.0 == cfg.goal_rad);
     let p = |k: usize| paper.map_or("-", |r| [r.1, r.2, r.3, r.4][k]);
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
-    println!("{:<26} {:>18} {:>22}", "success", s.success, p(0));
-    println!("{:<26} {:>18.3} {:>22}", "slip, mean (cm)", s.mean_slip_cm, p(1));
+    say!("{:<26} {:>18} {:>22}", "success", s.success, p(0));
+    say!("{:<26} {:>18.3} {:>22}", "slip, mean (cm)", s.mean_slip_cm, p(1));
     let r2 = s.r2.map_or("-".to_string(), |v| format!("{v:.4}"));
-    println!("{:<26} {:>18} {:>22}", "linear fit R^2", r2, p(2));
+    say!("{:<26} {:>18} {:>22}", "linear fit R^2", r2, p(2));
     let max_force = s.max_force_n[0].max(s.max_force_n[1]);
-    println!("{:<26} {:>18.2} {:>22}", "max force (N)", max_force, p(3));
-    println!(
-        "{:<26} {:>18} {:>22}",
-        "lift time (s)",
-        opt(s.lift_time_s),
-        format!("< {:.2}", s.time_budget_s)
-    );
-    println!(
+    say!("{:<26} {:>18.2} {:>22}", "max force (N)", max_force, p(3));
+    say!("{:<26} {:>18} {:>22}", "lift time (s)", opt(s.lift_time_s), format!("< {:.2}", s.time_budget_s));
+    say!(
         "{:<26} {:>18} {:>22}",
         "return time (s)",
         opt(s.return_time_s),
         format!("< {:.2}", s.time_budget_s)
     );
-    println!("{:<26} {:>18.2e} {:>22}", "trunk displacement (m)", s.max_trunk_displacement_m, "(fixed base)");
-    println!("{:<26} {:>18} {:>22}", "steps at stability limit", s.stability_limited_steps, "");
-    println!("{:<26} {:>18} {:>22}", "status", s.status.describe(), "");
+    say!("{:<26} {:>18.2e} {:>22}", "trunk displacement (m)", s.max_trunk_displacement_m, "(fixed base)");
+    say!("{:<26} {:>18} {:>22}", "steps at stability limit", s.stability_limited_steps, "");
+    say!("{:<26} {:>18} {:>22}", "status", s.status.describe(), "");
     let peak = s.max_normal_force_n[0].max(s.max_normal_force_n[1]);
-    println!("{:<26} {:>18.2} {:>22}", "peak normal force (N)", peak, "limit 150");
+    say!("{:<26} {:>18.2} {:>22}", "peak normal force (N)", peak, "limit 150");
     for e in &s.events {
-        println!("safety event at t = {:.2} s: {:?} -> {:?}", e.t_s, e.kind, e.response);
+        say!("safety event at t = {:.2} s: {:?} -> {:?}", e.t_s, e.kind, e.response);
     }
-    println!(
+    say!(
         "{:<26} {:>18} {:>22}",
         "came to rest",
         format!("{} at [{:.3}, {:.3}]", s.at_rest, s.final_q_rad[0], s.final_q_rad[1]),
         ""
     );
     if let Some(f) = &s.failure {
-        println!("failed: {f}");
+        say!("failed: {f}");
     }
-    println!(
+    say!(
         "simulated {:.1} s in {:.2} s of wall time ({:.0}x real time)",
         s.simulated_s,
         wall_s,
@@ -169,7 +177,7 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
 
     result.write(&args.out)?;
     plot_all(&result, &args.out)?;
-    println!(
+    say!(
         "wrote {}/summary.json, timeseries.csv, angles.png, forces.png, slip.png, poses.png",
         args.out.display()
     );

@@ -65,10 +65,10 @@ pub fn vec_in(py: Python<'_>, what: &str, a: &Bound<'_, PyAny>, len: Option<usiz
     let v = Vector::from_column_slice(
         arr.as_slice().map_err(|_| config_err(py, format!("`{what}` must be contiguous")))?,
     );
-    if let Some(n) = len {
-        if v.len() != n {
-            return Err(config_err(py, format!("`{what}` must have length {n}, got {}", v.len())));
-        }
+    if let Some(n) = len
+        && v.len() != n
+    {
+        return Err(config_err(py, format!("`{what}` must have length {n}, got {}", v.len())));
     }
     if !v.iter().all(|x| x.is_finite()) {
         return Err(config_err(py, format!("`{what}` contains NaN or an infinity")));

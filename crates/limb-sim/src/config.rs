@@ -191,6 +191,25 @@ fn limits(field: &str, l: [f64; 2]) -> Result<(), SimError> {
 }
 
 impl WorldConfig {
+    /// Check that effectors at `contact_distances_m` along the thigh and the
+    /// shank fit on their links (the whole face on the link).
+    pub fn check_contact_distances(&self, contact_distances_m: [f64; 2]) -> Result<(), SimError> {
+        let r = &self.ragdoll;
+        let w = self.effector.face_width_m;
+        for (i, (&d, len)) in contact_distances_m.iter().zip([r.thigh_length_m, r.shank_length_m]).enumerate()
+        {
+            if !(d.is_finite() && d - 0.5 * w >= 0.0 && d + 0.5 * w <= len) {
+                return Err(config_err(
+                    format!("contact_distances_m[{i}]"),
+                    format!(
+                        "the effector face ({w} m wide) must fit on the link, got {d} m on a {len} m link"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Check every field; the error names the first offending one.
     pub fn validate(&self) -> Result<(), SimError> {
         let r = &self.ragdoll;

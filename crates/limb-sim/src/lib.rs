@@ -13,6 +13,7 @@
 //!   Gymnasium and other step-by-step users).
 //! - [`faults`]: injected faults (an obstacle, a push, a person resisting,
 //!   sensor bias, dropout, frozen readings, noise) as trial settings.
+//! - [`parse`]: strict TOML and JSON reading, errors naming the field.
 //! - [`render`]: an RGB picture of the world, without any system library.
 //! - [`study`]: studies of many trials (the paper's evaluation), in
 //!   parallel and resumable.
@@ -35,6 +36,7 @@ pub mod config;
 pub mod env;
 pub mod error;
 pub mod faults;
+pub mod parse;
 pub mod render;
 pub mod study;
 pub mod trial;

@@ -1,10 +1,25 @@
 //! Studies: many trials from a TOML file, run in parallel (rayon), each
 //! finished trial appended at once to a JSON-lines file so that a killed run
 //! loses nothing and a re-run does only what is missing.
+//!
+//! What an output folder guarantees ([`run_missing`]):
+//! - **Nothing finished is lost.** Each record is one `write` of its line
+//!   and newline, flushed before the next trial is reported done; a kill at
+//!   any moment leaves at most one torn last line.
+//! - **Resumable.** A record is keyed by [`StudyTrial::key`], a hash of the
+//!   study, the trial's id and its whole configuration: a re-run does the
+//!   trials without a record, and an edited configuration runs again (its
+//!   old record stays in the file but no longer counts).
+//! - **Never wedged.** A torn or corrupt line is reported with its line
+//!   number, moved to `trials.jsonl.rejected` and its trial re-run; a record
+//!   repeated (two runs of old) counts once.
+//! - **One run at a time.** A run holds an exclusive lock on
+//!   `trials.jsonl.lock`; a second run on the same file is refused at once
+//!   (the lock dies with its process, so a killed run never leaves it).
 
 use std::collections::HashSet;
-use std::io::{BufRead, Write};
-use std::path::Path;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use rayon::prelude::*;
@@ -91,7 +106,8 @@ fn default_one() -> Vec<f64> {
 pub struct StudyTrial {
     /// The study's name.
     pub study: String,
-    /// Unique id within the study.
+    /// Unique id within the study (for people; records are matched by
+    /// [`StudyTrial::key`]).
     pub id: String,
     /// The goal's label, if any.
     pub goal_label: Option<String>,
@@ -103,9 +119,28 @@ pub struct StudyTrial {
     pub config: TrialConfig,
 }
 
+impl StudyTrial {
+    /// The record key: FNV-1a (64 bit) of the study's name, the id and the
+    /// whole configuration as JSON (field order and number formatting are
+    /// deterministic), in hex. Any edit of the configuration changes it.
+    pub fn key(&self) -> String {
+        let config = serde_json::to_string(&self.config).unwrap_or_default();
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in self.study.bytes().chain([0]).chain(self.id.bytes()).chain([0]).chain(config.bytes()) {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+}
+
 /// One line of `trials.jsonl`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrialRecord {
+    /// [`StudyTrial::key`] of the trial when it ran (empty in records
+    /// written before keys existed: those trials run again).
+    #[serde(default)]
+    pub key: String,
     /// The trial (its fields appear at the top level of the JSON line).
     #[serde(flatten)]
     pub trial: StudyTrial,
@@ -118,7 +153,7 @@ pub struct TrialRecord {
 impl StudyFile {
     /// Read and check a study file.
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
-        let s: Self = toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))?;
+        let s: Self = crate::parse::from_toml(text)?;
         s.validate()?;
         Ok(s)
     }
@@ -134,7 +169,15 @@ impl StudyFile {
         if self.stiffness.is_empty() || self.mass_factors.is_empty() || self.length_factors.is_empty() {
             return Err(config_err("stiffness", "factor lists must not be empty"));
         }
+        let mut ids = HashSet::new();
         for t in self.trials() {
+            if !ids.insert(t.id.clone()) {
+                return Err(config_err(
+                    format!("trial {}", t.id),
+                    "two trials of the study have this id (factors equal to two decimals, or a repeated \
+                     variant name)",
+                ));
+            }
             t.config.validate().map_err(|e| config_err(format!("trial {}", t.id), e.to_string()))?;
         }
         Ok(())
@@ -209,64 +252,156 @@ impl StudyFile {
     }
 }
 
-/// Read the records already in `jsonl` (a missing file is empty). A
-/// truncated last line (a run killed mid-write) is ignored.
-pub fn read_records(jsonl: &Path) -> Result<Vec<TrialRecord>, SimError> {
-    let f = match std::fs::File::open(jsonl) {
-        Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(SimError::Io(e.to_string())),
+/// What reading a record file found.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RecordFile {
+    /// The records, each key once (the first of repeats).
+    pub records: Vec<TrialRecord>,
+    /// Lines that are not records: `(line number from 1, error)`.
+    pub rejected: Vec<(usize, String)>,
+    /// Records repeated (same key) after their first.
+    pub repeats: usize,
+    /// The file does not end with a newline (a run killed in its last write).
+    pub torn_end: bool,
+}
+
+/// Read the records in `jsonl` (a missing file is empty), keeping what can
+/// be read and reporting the rest.
+pub fn read_record_file(jsonl: &Path) -> Result<RecordFile, SimError> {
+    let io = |e: std::io::Error| SimError::Io(format!("{}: {e}", jsonl.display()));
+    let text = match std::fs::read(jsonl) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(RecordFile::default()),
+        Err(e) => return Err(io(e)),
     };
-    let lines: Vec<String> = std::io::BufReader::new(f)
-        .lines()
-        .collect::<Result<_, _>>()
-        .map_err(|e| SimError::Io(e.to_string()))?;
-    let mut out = Vec::new();
-    for (k, line) in lines.iter().enumerate() {
-        match serde_json::from_str::<TrialRecord>(line) {
-            Ok(r) => out.push(r),
-            // Only the last line may be cut short by a killed run.
-            Err(_) if k + 1 == lines.len() => {}
-            Err(e) => {
-                return Err(SimError::Parse(format!("{} line {}: {e}", jsonl.display(), k + 1)));
+    let mut out =
+        RecordFile { torn_end: !text.is_empty() && !text.ends_with(b"\n"), ..RecordFile::default() };
+    let mut keys = HashSet::new();
+    for (k, line) in text.split(|&b| b == b'\n').enumerate() {
+        if line.iter().all(u8::is_ascii_whitespace) {
+            continue;
+        }
+        let parsed = std::str::from_utf8(line)
+            .map_err(|e| e.to_string())
+            .and_then(|l| serde_json::from_str::<TrialRecord>(l).map_err(|e| e.to_string()));
+        match parsed {
+            Ok(r) if keys.insert((r.trial.study.clone(), r.key.clone(), r.trial.id.clone())) => {
+                out.records.push(r)
             }
+            Ok(_) => out.repeats += 1,
+            Err(e) => out.rejected.push((k + 1, e)),
         }
     }
     Ok(out)
 }
 
+/// The records in `jsonl` (see [`read_record_file`]; unreadable lines are
+/// left out).
+pub fn read_records(jsonl: &Path) -> Result<Vec<TrialRecord>, SimError> {
+    Ok(read_record_file(jsonl)?.records)
+}
+
+/// Most worker threads a study accepts: far more than any machine's cores
+/// (each trial is one thread's work), few enough to start at once.
+pub const MAX_THREADS: usize = 1024;
+
+/// The lock file of a record file.
+pub fn lock_path(jsonl: &Path) -> PathBuf {
+    let mut p = jsonl.as_os_str().to_owned();
+    p.push(".lock");
+    PathBuf::from(p)
+}
+
+/// Rewrite `jsonl` with only its readable records, each once, and move the
+/// rest to `<jsonl>.rejected` (appended, with their line numbers), through a
+/// temporary file and a rename so that a kill leaves the old or the new
+/// file, never half of one.
+fn repair(jsonl: &Path, found: &RecordFile) -> Result<(), SimError> {
+    let io = |e: std::io::Error| SimError::Io(format!("{}: {e}", jsonl.display()));
+    let text = std::fs::read(jsonl).map_err(io)?;
+    if !found.rejected.is_empty() {
+        let mut rej = jsonl.as_os_str().to_owned();
+        rej.push(".rejected");
+        let mut f =
+            std::fs::OpenOptions::new().create(true).append(true).open(PathBuf::from(rej)).map_err(io)?;
+        let lines: Vec<&[u8]> = text.split(|&b| b == b'\n').collect();
+        for (n, err) in &found.rejected {
+            let mut entry = format!("# line {n}: {err}\n").into_bytes();
+            entry.extend_from_slice(lines.get(n - 1).copied().unwrap_or_default());
+            entry.push(b'\n');
+            f.write_all(&entry).map_err(io)?;
+        }
+        f.flush().map_err(io)?;
+    }
+    let mut body = String::new();
+    for r in &found.records {
+        body.push_str(&serde_json::to_string(r).map_err(|e| SimError::Io(e.to_string()))?);
+        body.push('\n');
+    }
+    let mut tmp = jsonl.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, body).map_err(io)?;
+    std::fs::rename(&tmp, jsonl).map_err(io)
+}
+
 /// Run every trial of `trials` that has no record in `jsonl` yet, on
-/// `threads` threads, appending each record to `jsonl` as soon as it is
-/// finished. `on_done` is called after each. Returns the records of the
-/// trials run by this call.
+/// `threads` threads (1 to [`MAX_THREADS`]), appending each record to
+/// `jsonl` as soon as it is finished (see the module docs for what the
+/// folder guarantees). `on_done` is called after each. Returns the records
+/// of the trials run by this call. Torn or corrupt lines are reported on
+/// stderr with their line numbers, and set aside.
 pub fn run_missing(
     trials: &[StudyTrial],
     jsonl: &Path,
     threads: usize,
     on_done: impl Fn(&TrialRecord) + Sync,
 ) -> Result<Vec<TrialRecord>, SimError> {
-    let done: HashSet<(String, String)> =
-        read_records(jsonl)?.into_iter().map(|r| (r.trial.study, r.trial.id)).collect();
-    let todo: Vec<&StudyTrial> =
-        trials.iter().filter(|t| !done.contains(&(t.study.clone(), t.id.clone()))).collect();
-    if let Some(dir) = jsonl.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| SimError::Io(e.to_string()))?;
+    if !(1..=MAX_THREADS).contains(&threads) {
+        return Err(config_err("threads", format!("must be 1 to {MAX_THREADS}, got {threads}")));
     }
-    // Repair a truncated last line before appending.
-    if let Ok(text) = std::fs::read_to_string(jsonl) {
-        if !text.is_empty() && !text.ends_with('\n') {
-            let keep = text.rfind('\n').map_or(0, |i| i + 1);
-            std::fs::write(jsonl, &text[..keep]).map_err(|e| SimError::Io(e.to_string()))?;
+    let mut seen = HashSet::new();
+    for t in trials {
+        if !seen.insert((t.study.clone(), t.id.clone())) {
+            return Err(config_err(format!("trial {}/{}", t.study, t.id), "two trials have this id"));
         }
     }
-    let file = std::fs::OpenOptions::new()
+    let io = |e: std::io::Error| SimError::Io(format!("{}: {e}", jsonl.display()));
+    if let Some(dir) = jsonl.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| SimError::Io(format!("{}: {e}", dir.display())))?;
+    }
+    // One run at a time: the lock is released when this function returns
+    // or the process dies.
+    let lock = std::fs::OpenOptions::new()
         .create(true)
-        .append(true)
-        .open(jsonl)
-        .map_err(|e| SimError::Io(e.to_string()))?;
+        .truncate(false)
+        .write(true)
+        .open(lock_path(jsonl))
+        .map_err(io)?;
+    match lock.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err(SimError::Io(format!(
+                "{}: another run is writing this record file (its lock {} is held)",
+                jsonl.display(),
+                lock_path(jsonl).display()
+            )));
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
+    }
+    let found = read_record_file(jsonl)?;
+    for (n, e) in &found.rejected {
+        eprintln!("{}: line {n} is not a record ({e}); set aside, its trial runs again", jsonl.display());
+    }
+    if !found.rejected.is_empty() || found.repeats > 0 || found.torn_end {
+        repair(jsonl, &found)?;
+    }
+    let done: HashSet<String> = found.records.iter().map(|r| r.key.clone()).collect();
+    let todo: Vec<&StudyTrial> = trials.iter().filter(|t| !done.contains(&t.key())).collect();
+    let file = std::fs::OpenOptions::new().create(true).append(true).open(jsonl).map_err(io)?;
     let file = Mutex::new(file);
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.max(1))
+        .num_threads(threads)
         .build()
         .map_err(|e| SimError::Simulation(e.to_string()))?;
     let results: Vec<Result<TrialRecord, SimError>> = pool.install(|| {
@@ -274,16 +409,24 @@ pub fn run_missing(
             .map(|t| {
                 let start = std::time::Instant::now();
                 let summary = run_trial(&t.config).map(|r| r.summary).map_err(|e| e.to_string());
-                let rec = TrialRecord { trial: (*t).clone(), summary, wall_s: start.elapsed().as_secs_f64() };
-                let line = serde_json::to_string(&rec).map_err(|e| SimError::Io(e.to_string()))?;
+                let rec = TrialRecord {
+                    key: t.key(),
+                    trial: (*t).clone(),
+                    summary,
+                    wall_s: start.elapsed().as_secs_f64(),
+                };
+                let mut line = serde_json::to_string(&rec).map_err(|e| SimError::Io(e.to_string()))?;
+                line.push('\n');
                 {
+                    // One write of the whole line, then flushed.
                     let mut f = file.lock().map_err(|_| SimError::Io("poisoned lock".into()))?;
-                    writeln!(f, "{line}").and_then(|_| f.flush()).map_err(|e| SimError::Io(e.to_string()))?;
+                    f.write_all(line.as_bytes()).and_then(|_| f.flush()).map_err(io)?;
                 }
                 on_done(&rec);
                 Ok(rec)
             })
             .collect()
     });
+    drop(lock);
     results.into_iter().collect()
 }

@@ -132,17 +132,9 @@ impl SimWorld {
         if !q0.iter().all(|v| v.is_finite()) {
             return Err(config_err("q0", "must be finite"));
         }
+        cfg.check_contact_distances(contact_distances_m)?;
         let r = &cfg.ragdoll;
         let e = &cfg.effector;
-        for (i, (&d, len)) in contact_distances_m.iter().zip([r.thigh_length_m, r.shank_length_m]).enumerate()
-        {
-            if !(d.is_finite() && d - 0.5 * e.face_width_m >= 0.0 && d + 0.5 * e.face_width_m <= len) {
-                return Err(config_err(
-                    format!("contact_distances_m[{i}]"),
-                    format!("the effector face must fit on the link, got {d} m on a {len} m link"),
-                ));
-            }
-        }
         let mut world = PhysicsWorld::new();
         world.gravity = V2::new(0.0, -cfg.gravity_mps2);
         world.integration_parameters.dt = cfg.dt_s;

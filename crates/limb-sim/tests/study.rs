@@ -1,5 +1,7 @@
-//! Studies: a run killed after some trials, re-run, does only the missing
-//! trials and leaves every trial exactly once in trials.jsonl.
+//! Studies: a run killed after some trials (or at 20 random moments), re-run,
+//! does only the missing trials and leaves every trial exactly once in
+//! trials.jsonl; torn and corrupt lines, edited configurations, repeated ids
+//! and a second concurrent run are handled.
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
@@ -25,18 +27,169 @@ settle_s = 0.5
 }
 
 const CHILD_ENV: &str = "LIMB_STUDY_CHILD_JSONL";
+const CHILD_SLOW_ENV: &str = "LIMB_STUDY_CHILD_SLOW";
 
-/// Runs the study when started by `killed_run_resumes_without_repeating`
-/// as a child process; does nothing in a normal test run.
+/// Runs the study when started by the tests below as a child process; does
+/// nothing in a normal test run.
 #[test]
 fn resume_child() {
     if let Ok(path) = std::env::var(CHILD_ENV) {
-        run_missing(&study().trials(), Path::new(&path), 1, |_| {
+        let slow = std::env::var(CHILD_SLOW_ENV).is_ok();
+        run_missing(&study().trials(), Path::new(&path), 2, |_| {
             // Slow the child down so that the parent can kill it mid-run.
-            std::thread::sleep(Duration::from_millis(300));
+            if slow {
+                std::thread::sleep(Duration::from_millis(300));
+            }
         })
         .unwrap();
     }
+}
+
+fn child(jsonl: &Path, slow: bool) -> std::process::Child {
+    let mut c = std::process::Command::new(std::env::current_exe().unwrap());
+    c.args(["resume_child", "--exact", "--test-threads=1"])
+        .env(CHILD_ENV, jsonl)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+    if slow {
+        c.env(CHILD_SLOW_ENV, "1");
+    }
+    c.spawn().unwrap()
+}
+
+/// Every trial of the study exactly once in the file.
+fn assert_each_once(jsonl: &Path) {
+    let trials = study().trials();
+    let after = read_records(jsonl).unwrap();
+    let mut count: HashMap<String, usize> = HashMap::new();
+    for r in &after {
+        *count.entry(r.trial.id.clone()).or_default() += 1;
+    }
+    assert_eq!(after.len(), trials.len(), "{count:?}");
+    assert!(trials.iter().all(|t| count.get(&t.id) == Some(&1)), "{count:?}");
+    // And the file itself holds whole lines only, one per trial.
+    let text = std::fs::read_to_string(jsonl).unwrap();
+    assert!(text.ends_with('\n'));
+    assert_eq!(text.lines().count(), trials.len());
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("limb-study-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn twenty_kills_at_random_moments_lose_nothing() {
+    let dir = temp_dir("kills");
+    let jsonl = dir.join("trials.jsonl");
+    // splitmix64 for the kill times, seeded: reproducible.
+    let mut state = 0x5eed_u64;
+    let mut next = || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    };
+    let mut finished_before = Vec::new();
+    for _ in 0..20 {
+        let mut c = child(&jsonl, false);
+        std::thread::sleep(Duration::from_millis(next() % 400));
+        c.kill().unwrap();
+        c.wait().unwrap();
+        // No record seen before is ever lost.
+        let now: Vec<String> = read_records(&jsonl).unwrap().into_iter().map(|r| r.key).collect();
+        assert!(finished_before.iter().all(|k| now.contains(k)), "a finished trial was lost");
+        finished_before = now;
+    }
+    run_missing(&study().trials(), &jsonl, 2, |_| {}).unwrap();
+    assert_each_once(&jsonl);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn torn_and_corrupt_lines_are_set_aside_and_their_trials_rerun() {
+    let trials = study().trials();
+    let dir = temp_dir("corrupt");
+    let jsonl = dir.join("trials.jsonl");
+    run_missing(&trials[..3], &jsonl, 2, |_| {}).unwrap();
+    let text = std::fs::read_to_string(&jsonl).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    // A complete last record without its newline, garbage, `{}`, and a
+    // record cut in half.
+    let corrupt = format!("{}\n{{}}\nnot json\n{}\n{}", lines[0], &lines[1][..lines[1].len() / 2], lines[2]);
+    std::fs::write(&jsonl, corrupt).unwrap();
+    let ran = run_missing(&trials, &jsonl, 2, |_| {}).unwrap();
+    // Lines 1 and 3 were whole records; line 2's was cut, so its trial runs
+    // again with trials 3..6.
+    let cut: limb_sim::study::TrialRecord = serde_json::from_str(lines[1]).unwrap();
+    let ids: Vec<&str> = ran.iter().map(|r| r.trial.id.as_str()).collect();
+    assert_eq!(ran.len(), 4, "{ids:?}");
+    assert!(ids.contains(&cut.trial.id.as_str()), "{ids:?}");
+    assert_each_once(&jsonl);
+    let rejected = std::fs::read_to_string(dir.join("trials.jsonl.rejected")).unwrap();
+    assert!(rejected.contains("# line 2") && rejected.contains("# line 3") && rejected.contains("# line 4"));
+    // A repeated record (two runs of old) counts once and is removed.
+    let mut text = std::fs::read_to_string(&jsonl).unwrap();
+    let first = text.lines().next().unwrap().to_string();
+    text.push_str(&first);
+    text.push('\n');
+    std::fs::write(&jsonl, text).unwrap();
+    assert!(run_missing(&trials, &jsonl, 2, |_| {}).unwrap().is_empty());
+    assert_each_once(&jsonl);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_edited_configuration_runs_again_and_ids_must_be_unique() {
+    let dir = temp_dir("edited");
+    let jsonl = dir.join("trials.jsonl");
+    let trials = study().trials();
+    run_missing(&trials[..2], &jsonl, 2, |_| {}).unwrap();
+    // The same ids with another base: the records no longer count.
+    let mut edited = trials[..2].to_vec();
+    for t in &mut edited {
+        t.config.hold_s = 0.25;
+    }
+    assert_ne!(edited[0].key(), trials[0].key());
+    assert_eq!(run_missing(&edited, &jsonl, 2, |_| {}).unwrap().len(), 2);
+    assert!(run_missing(&edited, &jsonl, 2, |_| {}).unwrap().is_empty());
+    // Factors equal to two decimals would share an id: refused.
+    let e = StudyFile::from_toml("name = \"x\"\ngoals = [[0.3, -0.2]]\nmass_factors = [1.001, 1.004]\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("id"), "{e}");
+    // Repeated trials given to run_missing directly: refused too.
+    let twice = vec![trials[0].clone(), trials[0].clone()];
+    assert!(run_missing(&twice, &jsonl, 2, |_| {}).is_err());
+    // Threads beyond the bound are an error, not a hang.
+    assert!(run_missing(&trials, &jsonl, 100_000, |_| {}).is_err());
+    assert!(run_missing(&trials, &jsonl, 0, |_| {}).is_err());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_second_run_on_the_same_file_is_refused() {
+    let dir = temp_dir("lock");
+    let jsonl = dir.join("trials.jsonl");
+    let mut c = child(&jsonl, true);
+    // Wait until the child holds the lock (its first record is written
+    // after the first trial).
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while lines(&jsonl) < 1 {
+        assert!(Instant::now() < deadline);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let e = run_missing(&study().trials(), &jsonl, 1, |_| {}).unwrap_err().to_string();
+    assert!(e.contains("another run"), "{e}");
+    c.kill().unwrap();
+    c.wait().unwrap();
+    // The lock died with the child.
+    run_missing(&study().trials(), &jsonl, 2, |_| {}).unwrap();
+    assert_each_once(&jsonl);
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 fn lines(path: &Path) -> usize {
@@ -50,12 +203,7 @@ fn killed_run_resumes_without_repeating() {
     let jsonl = dir.join("trials.jsonl");
     let trials = study().trials();
     assert_eq!(trials.len(), 6);
-    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["resume_child", "--exact", "--test-threads=1"])
-        .env(CHILD_ENV, &jsonl)
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = child(&jsonl, true);
     let deadline = Instant::now() + Duration::from_secs(120);
     while lines(&jsonl) < 2 {
         assert!(Instant::now() < deadline, "the child finished no trial");

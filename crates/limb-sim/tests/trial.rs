@@ -55,6 +55,22 @@ fn bad_trial_configs_are_rejected_before_a_world_is_built() {
     let mut c = base.clone();
     c.world.ragdoll.thigh_mass_kg = f64::INFINITY;
     assert_eq!(config_field(run_trial(&c)), "ragdoll.thigh_mass_kg");
+    // Rates and times that could never finish, or never place the leg.
+    let mut c = base.clone();
+    c.control_rate_hz = 1e-9;
+    assert_eq!(config_field(run_trial(&c)), "control_rate_hz");
+    let mut c = base.clone();
+    c.timeout_s = 1e9;
+    assert_eq!(config_field(run_trial(&c)), "timeout_s");
+    let mut c = base.clone();
+    c.settle_s = c.timeout_s;
+    assert_eq!(config_field(run_trial(&c)), "settle_s");
+    // Contact distances are checked by validate(), as by the world.
+    let mut c = base.clone();
+    c.contact_distances_m = [0.2, 5.0];
+    assert!(
+        matches!(c.validate(), Err(SimError::Config { ref field, .. }) if field == "contact_distances_m[1]")
+    );
     // Unknown keys, at the top and nested.
     assert!(matches!(TrialConfig::from_toml("goal = [0.5, 0.1]\n"), Err(SimError::Parse(_))));
     assert!(matches!(TrialConfig::from_toml("[world]\ngravity = 9.8\n"), Err(SimError::Parse(_))));

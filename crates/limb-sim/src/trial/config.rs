@@ -103,6 +103,13 @@ pub const GOAL_2: [f64; 2] = [0.471, -0.443];
 pub const CRITERION_SPEED_RAD_PER_S: f64 = 0.017;
 /// Largest slip along the leg for success, m (Section IV-E: 1.5 cm).
 pub const MAX_SLIP_M: f64 = 0.015;
+/// Longest controller tick a trial accepts, s (a control rate of 0.1 Hz):
+/// thirty times the paper's 1/3 s, far beyond any use, and short enough
+/// that one tick cannot run past a timeout unchecked for long.
+pub const MAX_TICK_S: f64 = 10.0;
+/// Longest trial a configuration accepts, s of simulated time: an hour, 24
+/// times the 150 s default (a trial of Goal 1 takes about 60 s).
+pub const MAX_TIMEOUT_S: f64 = 3600.0;
 /// Goal threshold of the success criterion, rad (Section IV-E).
 pub const GOAL_THRESHOLD_RAD: f64 = 0.01;
 
@@ -120,12 +127,12 @@ impl TrialConfig {
 
     /// Read from TOML text (unknown keys are errors).
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
-        toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))
+        crate::parse::from_toml(text)
     }
 
     /// Read from JSON text (unknown keys are errors).
     pub fn from_json(text: &str) -> Result<Self, SimError> {
-        serde_json::from_str(text).map_err(|e| SimError::Parse(e.to_string()))
+        crate::parse::from_json(text)
     }
 
     /// The success criterion's time budget for each movement,
@@ -162,14 +169,41 @@ impl TrialConfig {
                 return Err(config_err(f, format!("must be finite and non-negative, got {v}")));
             }
         }
-        if self.control_rate_hz * self.world.dt_s > 1.0 {
-            return Err(config_err("control_rate_hz", "must be below the physics rate"));
+        // One controller tick is whole physics steps, at least one, and at
+        // most MAX_TICK_S: a rate like 1e-9 Hz would be one tick of 1e12
+        // steps, past any timeout before it is checked.
+        if self.control_rate_hz * self.world.dt_s > 1.0 || self.control_rate_hz < 1.0 / MAX_TICK_S {
+            return Err(config_err(
+                "control_rate_hz",
+                format!(
+                    "must lie between {} Hz (a tick of {MAX_TICK_S} s) and the physics rate {} Hz, got {}",
+                    1.0 / MAX_TICK_S,
+                    1.0 / self.world.dt_s,
+                    self.control_rate_hz
+                ),
+            ));
         }
+        if self.timeout_s > MAX_TIMEOUT_S {
+            return Err(config_err(
+                "timeout_s",
+                format!("must be at most {MAX_TIMEOUT_S} s of simulated time, got {}", self.timeout_s),
+            ));
+        }
+        if self.settle_s >= self.timeout_s {
+            return Err(config_err(
+                "settle_s",
+                format!(
+                    "the leg is placed within timeout_s ({} s), so settle_s must be shorter, got {}",
+                    self.timeout_s, self.settle_s
+                ),
+            ));
+        }
+        self.world.validate()?;
+        self.world.check_contact_distances(self.contact_distances_m)?;
         self.mpc.validate_for(2, 2).map_err(|e| config_err("mpc", e.to_string()))?;
         self.follower.validate().map_err(|e| config_err("follower", e.to_string()))?;
         self.safety.validate_for(2).map_err(|e| config_err("safety", e.to_string()))?;
         self.faults.validate()?;
-        self.world.validate()?;
         // Goals and start must satisfy the controller's joint limits.
         for (what, q) in [("goal_rad", self.goal_rad), ("start_rad", self.start_rad)] {
             for lim in &self.mpc.joint_limits {

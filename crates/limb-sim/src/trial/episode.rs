@@ -102,7 +102,11 @@ impl Episode {
         let settle_deadline = world.time_s() + cfg.timeout_s;
         while !settle.is_done() {
             if world.time_s() > settle_deadline {
-                return Err(SimError::Simulation("the leg could not be placed at the start pose".into()));
+                return Err(SimError::Simulation(format!(
+                    "the leg could not be placed at the start pose {:?} rad within timeout_s = {} s \
+                     (the move there, then settle_s = {} s held)",
+                    cfg.start_rad, cfg.timeout_s, cfg.settle_s
+                )));
             }
             let s = world.sense();
             let cmd = settle.update(&v(s.q), s.t_s)?;

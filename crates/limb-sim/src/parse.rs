@@ -1,0 +1,72 @@
+//! Reading configuration text strictly, with errors that name the field.
+//!
+//! TOML is read into a value and deserialized through `serde_json`'s value
+//! deserializer, which, unlike the TOML one, rejects a fixed-size array of
+//! the wrong length (`goal_rad = [0.6, 0.3, 0.1]`), so that TOML and JSON
+//! accept exactly the same documents. Every error carries the dotted path of
+//! the field that failed (`mpc.beta[0]`), from `serde_path_to_error`.
+
+use serde::de::DeserializeOwned;
+
+use crate::error::SimError;
+
+/// Deserialize `T` from a JSON value, naming the failing field.
+pub fn from_value<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, SimError> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner().to_string();
+        if path.is_empty() || path == "." {
+            SimError::Parse(inner)
+        } else {
+            SimError::Parse(format!("`{path}`: {inner}"))
+        }
+    })
+}
+
+/// Deserialize `T` from TOML text (strictly: see the module docs).
+pub fn from_toml<T: DeserializeOwned>(text: &str) -> Result<T, SimError> {
+    let value: toml::Value = toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))?;
+    let json = serde_json::to_value(value).map_err(|e| SimError::Parse(e.to_string()))?;
+    from_value(json)
+}
+
+/// Deserialize `T` from JSON text, naming the failing field.
+pub fn from_json<T: DeserializeOwned>(text: &str) -> Result<T, SimError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let t = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner().to_string();
+        SimError::Parse(if path.is_empty() || path == "." { inner } else { format!("`{path}`: {inner}") })
+    })?;
+    de.end().map_err(|e| SimError::Parse(format!("after the document: {e}")))?;
+    Ok(t)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+    use super::*;
+    use crate::TrialConfig;
+
+    #[test]
+    fn fixed_arrays_must_have_their_length_in_toml_as_in_json() {
+        for text in ["goal_rad = [0.6, 0.3, 0.1]", "contact_distances_m = [0.2]"] {
+            let e = from_toml::<TrialConfig>(text).unwrap_err().to_string();
+            let field = text.split(' ').next().unwrap();
+            assert!(e.contains(field), "{e}");
+        }
+        assert!(from_toml::<TrialConfig>("goal_rad = [0.6, 0.3]").is_ok());
+        assert!(from_json::<TrialConfig>(r#"{"goal_rad": [0.6, 0.3, 0.1]}"#).is_err());
+    }
+
+    #[test]
+    fn errors_name_the_nested_field() {
+        let e = from_toml::<TrialConfig>("[mpc]\nalpha = \"big\"").unwrap_err().to_string();
+        assert!(e.contains("mpc.alpha"), "{e}");
+        let e = from_json::<TrialConfig>(r#"{"mpc": {"beta": [1.0, "x"]}}"#).unwrap_err().to_string();
+        assert!(e.contains("mpc.beta[1]"), "{e}");
+        let e = from_json::<TrialConfig>(r#"{"goal_rad": [0.6, 0.3]} trailing"#).unwrap_err().to_string();
+        assert!(e.contains("after the document"), "{e}");
+    }
+}
