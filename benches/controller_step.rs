@@ -112,11 +112,11 @@ fn bench(c: &mut Criterion) {
     let (n, m) = (qp.c.len(), qp.h.len());
     c.bench_function("QP: fresh Clarabel solver (set up + solve)", |b| {
         b.iter(|| {
-            let mut s = FixedPatternQp::new(n, m, Vec::new(), 100);
+            let mut s = FixedPatternQp::new(n, m, Vec::new(), 100).expect("sizes");
             s.solve(black_box(&qp.p), qp.c.as_slice(), &qp.g, qp.h.as_slice()).expect("solve")
         })
     });
-    let mut updated = FixedPatternQp::new(n, m, Vec::new(), 100);
+    let mut updated = FixedPatternQp::new(n, m, Vec::new(), 100).expect("sizes");
     updated.solve(&qp.p, qp.c.as_slice(), &qp.g, qp.h.as_slice()).expect("solve");
     c.bench_function("QP: Clarabel solver updated in place", |b| {
         b.iter(|| updated.solve(black_box(&qp.p), qp.c.as_slice(), &qp.g, qp.h.as_slice()).expect("solve"))

@@ -199,8 +199,8 @@ impl Controller {
             relaxed_mask[(nd + k) * (rows + s) + rows + k] = true;
         }
         Ok(Self {
-            hard: FixedPatternQp::new(nd, rows, hard_mask, max_iter),
-            relaxed: FixedPatternQp::new(nd + s, rows + s, relaxed_mask, max_iter),
+            hard: FixedPatternQp::new(nd, rows, hard_mask, max_iter)?,
+            relaxed: FixedPatternQp::new(nd + s, rows + s, relaxed_mask, max_iter)?,
             model,
             stiffness,
             params,

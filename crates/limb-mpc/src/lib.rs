@@ -50,7 +50,7 @@ pub use safety::{
 };
 pub use supervisor::{Command, Mode, Outcome, Supervisor, SupervisorTick};
 pub use trajectory::{
-    FollowerOutput, FollowerParams, Task, TaskCommand, TaskPhase, Trajectory, WaypointFollower,
+    FollowerOutput, FollowerParams, MAX_WAYPOINTS, Task, TaskCommand, TaskPhase, Trajectory, WaypointFollower,
 };
 
 pub use limb_model::{Matrix, Vector};

@@ -14,6 +14,15 @@ use clarabel::solver::{
 };
 
 use crate::Matrix;
+use crate::error::MpcError;
+
+/// Most variables of a [`FixedPatternQp`]: the controller's QP has `2 n`
+/// (plus slacks when relaxed), a dozen for three effectors; a thousand
+/// keeps the dense pattern's memory (n x m) within a few hundred MB.
+pub const MAX_QP_VARS: usize = 1000;
+/// Most inequality rows of a [`FixedPatternQp`] (the controller's have
+/// about `10 n + 2 m`).
+pub const MAX_QP_ROWS: usize = 10_000;
 
 /// Result of one Clarabel solve.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,9 +88,19 @@ impl FixedPatternQp {
     /// A problem with `n` variables and `m` inequality rows whose `A` may
     /// be non-zero only where `a_mask` (column-major, `m x n`) is true; a
     /// mask of the wrong length means dense.
-    pub fn new(n: usize, m: usize, a_mask: Vec<bool>, max_iter: u32) -> Self {
+    /// Errors on sizes outside `1..=MAX_QP_VARS` variables and
+    /// `1..=MAX_QP_ROWS` rows (checked before anything is allocated).
+    pub fn new(n: usize, m: usize, a_mask: Vec<bool>, max_iter: u32) -> Result<Self, MpcError> {
+        for (field, v, max) in [("n", n, MAX_QP_VARS), ("m", m, MAX_QP_ROWS)] {
+            if !(1..=max).contains(&v) {
+                return Err(MpcError::InvalidParameter {
+                    field: field.into(),
+                    reason: format!("a QP needs 1 to {max}, got {v}"),
+                });
+            }
+        }
         let a_mask = if a_mask.len() == m * n { a_mask } else { vec![true; m * n] };
-        Self {
+        Ok(Self {
             n,
             m,
             a_mask,
@@ -91,7 +110,7 @@ impl FixedPatternQp {
             a_nz: Vec::new(),
             q_buf: Vec::new(),
             b_buf: Vec::new(),
-        }
+        })
     }
 
     /// Number of variables.

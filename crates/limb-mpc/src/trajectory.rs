@@ -64,6 +64,10 @@ pub struct Trajectory {
     waypoints: Vec<Vector>,
 }
 
+/// Most waypoints of a [`Trajectory`]: 1000 rad at the paper's 0.01 rad
+/// spacing, far beyond any limb's range, checked before any is allocated.
+pub const MAX_WAYPOINTS: usize = 100_000;
+
 impl Trajectory {
     /// `N = max(1, ceil(max_j |q_goal,j - q_start,j| / q_step))` waypoints
     /// `q_start + k/N (q_goal - q_start)`, `k = 1..N`.
@@ -77,7 +81,17 @@ impl Trajectory {
             });
         }
         let delta = q_goal - q_start;
-        let n = ((delta.amax() / q_step_rad).ceil() as usize).max(1);
+        let count = (delta.amax() / q_step_rad).ceil();
+        if count.is_nan() || count > MAX_WAYPOINTS as f64 {
+            return Err(MpcError::InvalidParameter {
+                field: "q_goal".into(),
+                reason: format!(
+                    "{} rad from q_start at q_step_rad = {q_step_rad} would take {count:e} waypoints, more than {MAX_WAYPOINTS}",
+                    delta.amax()
+                ),
+            });
+        }
+        let n = (count as usize).max(1);
         let waypoints = (1..=n).map(|k| q_start + &delta * (k as f64 / n as f64)).collect();
         Ok(Self { waypoints })
     }

@@ -6,7 +6,14 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::{config_err, from_dict, model_err, mpc_err, raise, to_py, vec_in, vec_out};
+use std::sync::Mutex;
+
+use crate::convert::{
+    Int, config_err, count, from_dict, guard, lock, model_err, mpc_err, raise, to_py, vec_in, vec_out,
+};
+
+/// Most solver iterations a Python caller may ask for.
+const MAX_SOLVER_ITER: usize = 100_000;
 use crate::model::PyLimbModel;
 
 /// The controller's parameters (Section IV-A defaults), from keyword
@@ -125,10 +132,13 @@ impl PyStepResult {
     }
 }
 
-/// The one-step MPC controller of Fig. 2.
-#[pyclass(name = "Controller", module = "limb_mpc._core", unsendable)]
+/// The one-step MPC controller of Fig. 2 (unsupervised: see `Supervisor`).
+/// Usable from any thread; calls on one controller are serialised.
+#[pyclass(name = "Controller", module = "limb_mpc._core", frozen)]
 pub struct PyController {
-    inner: Controller,
+    inner: Mutex<Controller>,
+    links: usize,
+    contacts: usize,
     raise_on_failure: bool,
 }
 
@@ -139,26 +149,33 @@ impl PyController {
     /// could not be solved at all raises SolverError instead of returning a
     /// zero step.
     #[new]
-    #[pyo3(signature = (model, params=None, stiffness=1000.0, max_iter=100, raise_on_failure=false))]
+    #[pyo3(signature = (model, params=None, stiffness=1000.0, max_iter=Int(Some(100)), raise_on_failure=false))]
     fn new(
         py: Python<'_>,
         model: &PyLimbModel,
         params: Option<&PyMpcParams>,
         stiffness: f64,
-        max_iter: u32,
+        max_iter: Int,
         raise_on_failure: bool,
     ) -> PyResult<Self> {
+        let max_iter = count(py, "max_iter", max_iter, MAX_SOLVER_ITER)? as u32;
         let k = Stiffness::isotropic(model.inner.num_contacts(), stiffness).map_err(|e| model_err(py, e))?;
         let p = params.map_or_else(MpcParams::default, |p| p.inner.clone());
-        let inner =
-            Controller::with_max_iter(model.inner.clone(), k, p, max_iter).map_err(|e| mpc_err(py, e))?;
-        Ok(Self { inner, raise_on_failure })
+        let inner = guard(py, || {
+            Controller::with_max_iter(model.inner.clone(), k, p, max_iter).map_err(|e| mpc_err(py, e))
+        })?;
+        Ok(Self {
+            links: model.inner.num_links(),
+            contacts: model.inner.num_contacts(),
+            inner: Mutex::new(inner),
+            raise_on_failure,
+        })
     }
 
     /// One step: joint angles `q`, contact positions `x`, contact forces on
     /// the limb `f`, equilibrium positions `x_eq`, desired change `dq_des`.
     fn step(
-        &mut self,
+        &self,
         py: Python<'_>,
         q: &Bound<'_, PyAny>,
         x: &Bound<'_, PyAny>,
@@ -167,7 +184,10 @@ impl PyController {
         dq_des: &Bound<'_, PyAny>,
     ) -> PyResult<PyStepResult> {
         let (state, dq) = self.state_in(py, [q, x, f, x_eq, dq_des])?;
-        let r = self.inner.step(&state, &dq).map_err(|e| mpc_err(py, e))?;
+        let r = {
+            let mut c = lock(py, "Controller", &self.inner)?;
+            guard(py, || c.step(&state, &dq).map_err(|e| mpc_err(py, e)))?
+        };
         let (status, detail) = match &r.status {
             StepStatus::Solved => ("solved".to_string(), String::new()),
             StepStatus::Relaxed { violated, max_violation, hard_status } => (
@@ -208,40 +228,41 @@ impl PyController {
     /// Benchmarking helper: run the same step `n` times inside Rust (no
     /// Python conversions) and return the mean wall time per step, s. The
     /// difference to timing `step` from Python is the binding's overhead.
-    #[pyo3(signature = (q, x, f, x_eq, dq_des, n=1000))]
+    #[pyo3(signature = (q, x, f, x_eq, dq_des, n=Int(Some(1000))))]
     #[allow(clippy::too_many_arguments)]
     fn time_rust_steps(
-        &mut self,
+        &self,
         py: Python<'_>,
         q: &Bound<'_, PyAny>,
         x: &Bound<'_, PyAny>,
         f: &Bound<'_, PyAny>,
         x_eq: &Bound<'_, PyAny>,
         dq_des: &Bound<'_, PyAny>,
-        n: usize,
+        n: Int,
     ) -> PyResult<f64> {
+        let n = count(py, "n", n, 10_000_000)?.max(1);
         let (state, dq) = self.state_in(py, [q, x, f, x_eq, dq_des])?;
+        let mut c = lock(py, "Controller", &self.inner)?;
         let start = std::time::Instant::now();
-        for _ in 0..n.max(1) {
-            self.inner.step(&state, &dq).map_err(|e| mpc_err(py, e))?;
+        for k in 0..n {
+            guard(py, || c.step(&state, &dq).map(|_| ()).map_err(|e| mpc_err(py, e)))?;
+            if k % 1000 == 999 {
+                py.check_signals()?;
+            }
         }
-        Ok(start.elapsed().as_secs_f64() / n.max(1) as f64)
+        Ok(start.elapsed().as_secs_f64() / n as f64)
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "Controller(links={}, contacts={})",
-            self.inner.model().num_links(),
-            self.inner.model().num_contacts()
-        )
+        format!("Controller(links={}, contacts={})", self.links, self.contacts)
     }
 }
 
 impl PyController {
     /// The state and desired change from the Python arguments of `step`.
     fn state_in(&self, py: Python<'_>, a: [&Bound<'_, PyAny>; 5]) -> PyResult<(MpcState, Vector)> {
-        let m = self.inner.model().num_links();
-        let nd = 2 * self.inner.model().num_contacts();
+        let m = self.links;
+        let nd = 2 * self.contacts;
         let state = MpcState {
             q: vec_in(py, "q", a[0], Some(m))?,
             x: vec_in(py, "x", a[1], Some(nd))?,
@@ -255,7 +276,7 @@ impl PyController {
 /// Waypoints from `q_start` to `q_goal` and the follower of Section IV-B.
 #[pyclass(name = "WaypointFollower", module = "limb_mpc._core", frozen)]
 pub struct PyWaypointFollower {
-    inner: std::sync::Mutex<WaypointFollower>,
+    inner: Mutex<WaypointFollower>,
 }
 
 #[pymethods]
@@ -271,15 +292,15 @@ impl PyWaypointFollower {
         let a = vec_in(py, "q_start", q_start, None)?;
         let b = vec_in(py, "q_goal", q_goal, Some(a.len()))?;
         let p: FollowerParams = from_dict(py, params)?;
-        let inner = WaypointFollower::new(&a, &b, p).map_err(|e| mpc_err(py, e))?;
-        Ok(Self { inner: std::sync::Mutex::new(inner) })
+        let inner = guard(py, || WaypointFollower::new(&a, &b, p).map_err(|e| mpc_err(py, e)))?;
+        Ok(Self { inner: Mutex::new(inner) })
     }
 
     /// `(dq_des, active_waypoint, reached)` at joint angles `q`.
     fn update<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
-        let mut f = self.inner.lock().map_err(|_| config_err(py, "follower lock poisoned"))?;
+        let mut f = lock(py, "WaypointFollower", &self.inner)?;
         let qv = vec_in(py, "q", q, Some(f.trajectory().goal().len()))?;
-        let out = f.update(&qv).map_err(|e| mpc_err(py, e))?;
+        let out = guard(py, || f.update(&qv).map_err(|e| mpc_err(py, e)))?;
         let dq = vec_out(py, &out.dq_des).into_any();
         PyTuple::new(
             py,
@@ -294,7 +315,7 @@ impl PyWaypointFollower {
     /// The waypoints, `(N, m)`.
     #[getter]
     fn waypoints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        let f = self.inner.lock().map_err(|_| config_err(py, "follower lock poisoned"))?;
+        let f = lock(py, "WaypointFollower", &self.inner)?;
         let rows: Vec<Vec<f64>> =
             f.trajectory().waypoints().iter().map(|w| w.iter().copied().collect()).collect();
         numpy::PyArray2::from_vec2(py, &rows).map_err(|e| config_err(py, e.to_string()))
@@ -307,10 +328,17 @@ impl PyWaypointFollower {
 /// `method="warm_active_set"` each solve first tries the active-set solve
 /// warm-started from the previous solve's active set (certified by the KKT
 /// conditions), then Clarabel, as the controller's default does.
-#[pyclass(name = "QpSolver", module = "limb_mpc._core", unsendable)]
+#[pyclass(name = "QpSolver", module = "limb_mpc._core", frozen)]
 pub struct PyQpSolver {
-    inner: limb_mpc::solver::FixedPatternQp,
+    state: Mutex<QpState>,
+    n: usize,
+    m: usize,
     warm_active_set: bool,
+}
+
+/// What a `QpSolver` changes as it solves.
+struct QpState {
+    inner: limb_mpc::solver::FixedPatternQp,
     warm: Vec<usize>,
     last_solver: &'static str,
 }
@@ -321,15 +349,21 @@ fn mat_in(
     a: &Bound<'_, PyAny>,
     shape: (usize, usize),
 ) -> PyResult<limb_model::Matrix> {
-    let arr: numpy::PyReadonlyArray2<'_, f64> =
-        a.extract().map_err(|_| config_err(py, format!("`{what}` must be a 2-D float64 array")))?;
-    let view = arr.as_array();
-    if view.dim() != shape {
-        return Err(config_err(py, format!("`{what}` must have shape {shape:?}, got {:?}", view.dim())));
+    // Rows as 1-D vectors through the same checks as `vec_in` (types,
+    // dtypes, finiteness), so that lists of lists and any real dtype work.
+    let np = py.import("numpy")?;
+    let arr = np
+        .call_method1("asarray", (a,))
+        .map_err(|e| pyo3::exceptions::PyTypeError::new_err(format!("`{what}` must be a 2-D array: {e}")))?;
+    let ndim: usize = arr.getattr("ndim")?.extract()?;
+    let dims: Vec<usize> = arr.getattr("shape")?.extract()?;
+    if ndim != 2 || (dims[0], dims[1]) != shape {
+        return Err(config_err(py, format!("`{what}` must have shape {shape:?}, got {dims:?}")));
     }
-    let m = limb_model::Matrix::from_fn(shape.0, shape.1, |i, j| view[[i, j]]);
-    if !m.iter().all(|v| v.is_finite()) {
-        return Err(config_err(py, format!("`{what}` contains NaN or an infinity")));
+    let mut m = limb_model::Matrix::zeros(shape.0, shape.1);
+    for i in 0..shape.0 {
+        let row = vec_in(py, &format!("{what}[{i}]"), &arr.get_item(i)?, Some(shape.1))?;
+        m.row_mut(i).copy_from(&row.transpose());
     }
     Ok(m)
 }
@@ -339,8 +373,11 @@ impl PyQpSolver {
     /// A solver for `n` variables and `m` inequality rows; `method` is
     /// `"clarabel"` or `"warm_active_set"`.
     #[new]
-    #[pyo3(signature = (n, m, max_iter=100, method="clarabel"))]
-    fn new(py: Python<'_>, n: usize, m: usize, max_iter: u32, method: &str) -> PyResult<Self> {
+    #[pyo3(signature = (n, m, max_iter=Int(Some(100)), method="clarabel"))]
+    fn new(py: Python<'_>, n: Int, m: Int, max_iter: Int, method: &str) -> PyResult<Self> {
+        let n = count(py, "n", n, limb_mpc::solver::MAX_QP_VARS)?;
+        let m = count(py, "m", m, limb_mpc::solver::MAX_QP_ROWS)?;
+        let max_iter = count(py, "max_iter", max_iter, MAX_SOLVER_ITER)? as u32;
         let warm_active_set = match method {
             "clarabel" => false,
             "warm_active_set" => true,
@@ -351,51 +388,52 @@ impl PyQpSolver {
                 ));
             }
         };
+        let inner =
+            limb_mpc::solver::FixedPatternQp::new(n, m, Vec::new(), max_iter).map_err(|e| mpc_err(py, e))?;
         Ok(Self {
-            inner: limb_mpc::solver::FixedPatternQp::new(n, m, Vec::new(), max_iter),
+            state: Mutex::new(QpState { inner, warm: Vec::new(), last_solver: "none" }),
+            n,
+            m,
             warm_active_set,
-            warm: Vec::new(),
-            last_solver: "none",
         })
     }
 
     /// Which solver produced the last solution: `"active_set"` or `"clarabel"`.
     #[getter]
-    fn last_solver(&self) -> &'static str {
-        self.last_solver
+    fn last_solver(&self, py: Python<'_>) -> PyResult<&'static str> {
+        Ok(lock(py, "QpSolver", &self.state)?.last_solver)
     }
 
     /// Solve; returns `(x, status, iterations)`.
     fn solve<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         p: &Bound<'py, PyAny>,
         c: &Bound<'py, PyAny>,
         g: &Bound<'py, PyAny>,
         h: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let (n, m) = (self.inner.num_vars(), self.inner.num_rows());
+        let (n, m) = (self.n, self.m);
         let p = mat_in(py, "P", p, (n, n))?;
         let g = mat_in(py, "G", g, (m, n))?;
         let c = vec_in(py, "c", c, Some(n))?;
         let h = vec_in(py, "h", h, Some(m))?;
+        let mut st = lock(py, "QpSolver", &self.state)?;
         if self.warm_active_set {
             let max = limb_mpc::controller::ACTIVE_SET_MAX_CORRECTIONS;
-            if let Some(sol) = limb_mpc::active_set::solve(&p, &c, &g, &h, &self.warm, max) {
-                self.warm = sol.active;
-                self.last_solver = "active_set";
+            if let Some(sol) = guard(py, || Ok(limb_mpc::active_set::solve(&p, &c, &g, &h, &st.warm, max)))? {
+                st.warm = sol.active;
+                st.last_solver = "active_set";
                 let x = vec_out(py, &sol.x).into_any();
                 let status = "Solved".into_pyobject(py)?.into_any();
                 let it = sol.corrections.into_pyobject(py)?.into_any();
                 return PyTuple::new(py, [x, status, it]);
             }
         }
-        self.last_solver = "clarabel";
-        let out = self
-            .inner
-            .solve(&p, c.as_slice(), &g, h.as_slice())
+        st.last_solver = "clarabel";
+        let out = guard(py, || Ok(st.inner.solve(&p, c.as_slice(), &g, h.as_slice())))?
             .ok_or_else(|| raise(py, "SolverError", "Clarabel rejected the problem".into()))?;
-        self.warm = limb_mpc::active_set::binding_rows(&out.z);
+        st.warm = limb_mpc::active_set::binding_rows(&out.z);
         let x = vec_out(py, &Vector::from_vec(out.x)).into_any();
         let status = format!("{:?}", out.status).into_pyobject(py)?.into_any();
         let it = out.iterations.into_pyobject(py)?.into_any();

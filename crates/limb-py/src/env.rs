@@ -5,14 +5,17 @@ use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{from_dict, sim_err, to_py, vec_in};
+use std::sync::Mutex;
+
+use crate::convert::{Int, count, from_dict, guard, lock, sim_err, to_py, vec_in};
 
 /// A trial one controller tick at a time (1/3 s of simulated time at 1 kHz
 /// per step). `LiftEnv(config=None)` takes a `TrialConfig` dict, builds the
 /// world and places the leg at the start pose (releasing the GIL).
-#[pyclass(name = "LiftEnv", module = "limb_mpc._core", unsendable)]
+/// Usable from any thread; calls on one environment are serialised.
+#[pyclass(name = "LiftEnv", module = "limb_mpc._core", frozen)]
 pub struct PyLiftEnv {
-    inner: LiftEnv,
+    inner: Mutex<LiftEnv>,
 }
 
 #[pymethods]
@@ -21,19 +24,19 @@ impl PyLiftEnv {
     #[pyo3(signature = (config=None))]
     fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let cfg: TrialConfig = from_dict(py, config)?;
-        let inner = py.detach(|| LiftEnv::new(cfg)).map_err(|e| sim_err(py, e))?;
-        Ok(Self { inner })
+        let inner = guard(py, || py.detach(|| LiftEnv::new(cfg)).map_err(|e| sim_err(py, e)))?;
+        Ok(Self { inner: Mutex::new(inner) })
     }
 
     /// The observation (16,): `q_rad` (2), `goal_rad` (2), `contact_m` (4),
     /// `x_eq_m` (4), `force_n` (4).
-    fn observation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.inner.observation().to_vec())
+    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(py, lock(py, "LiftEnv", &self.inner)?.observation().to_vec()))
     }
 
     /// The safety terms of the current state (a dict of 2-lists).
     fn safety<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.inner.safety())
+        to_py(py, &lock(py, "LiftEnv", &self.inner)?.safety())
     }
 
     /// Apply `action` (4,) (the change of both equilibrium positions, m,
@@ -41,9 +44,13 @@ impl PyLiftEnv {
     /// `observation`, `reward`, `terms`, `safety`, `applied_action_m`,
     /// `terminated`, `truncated`, `goal_reached`, `violation` (the first safety
     /// event's kind, as text) and `events` (every safety event, as dicts).
-    fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    fn step<'py>(&self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
         let a = vec_in(py, "action", action, Some(4))?;
-        let r = self.inner.step([a[0], a[1], a[2], a[3]]).map_err(|e| sim_err(py, e))?;
+        let r = {
+            let mut guarded = lock(py, "LiftEnv", &self.inner)?;
+            let env: &mut LiftEnv = &mut guarded;
+            guard(py, || py.detach(|| env.step([a[0], a[1], a[2], a[3]])).map_err(|e| sim_err(py, e)))?
+        };
         let d = PyDict::new(py);
         d.set_item("observation", PyArray1::from_vec(py, r.observation.to_vec()))?;
         d.set_item("reward", r.reward)?;
@@ -60,17 +67,21 @@ impl PyLiftEnv {
 
     /// An RGB picture `(height, width, 3)` uint8 of platform, leg, effectors,
     /// equilibrium positions (red) and, with `goal=True`, the goal pose (green).
-    #[pyo3(signature = (width=480, height=360, goal=true))]
+    #[pyo3(signature = (width=Int(Some(480)), height=Int(Some(360)), goal=true))]
     fn render<'py>(
         &self,
         py: Python<'py>,
-        width: usize,
-        height: usize,
+        width: Int,
+        height: Int,
         goal: bool,
     ) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        let g = goal.then_some(self.inner.config().goal_rad);
-        let img =
-            limb_sim::render::render(self.inner.world(), width, height, g).map_err(|e| sim_err(py, e))?;
+        let width = count(py, "width", width, 1 << 16)?;
+        let height = count(py, "height", height, 1 << 16)?;
+        let env = lock(py, "LiftEnv", &self.inner)?;
+        let g = goal.then_some(env.config().goal_rad);
+        let img = guard(py, || {
+            limb_sim::render::render(env.world(), width, height, g).map_err(|e| sim_err(py, e))
+        })?;
         let flat = PyArray1::from_vec(py, img.rgb);
         flat.reshape([img.height, img.width, 3])
     }
@@ -78,23 +89,26 @@ impl PyLiftEnv {
     /// The episode's `TrialConfig` as a dict.
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, self.inner.config())
+        to_py(py, lock(py, "LiftEnv", &self.inner)?.config())
     }
 
     /// Ticks since the reset.
     #[getter]
-    fn ticks(&self) -> usize {
-        self.inner.ticks()
+    fn ticks(&self, py: Python<'_>) -> PyResult<usize> {
+        Ok(lock(py, "LiftEnv", &self.inner)?.ticks())
     }
 
     /// Ticks after which the episode is truncated (`timeout_s` x control rate).
     #[getter]
-    fn max_ticks(&self) -> usize {
-        self.inner.max_ticks()
+    fn max_ticks(&self, py: Python<'_>) -> PyResult<usize> {
+        Ok(lock(py, "LiftEnv", &self.inner)?.max_ticks())
     }
 
     fn __repr__(&self) -> String {
-        format!("LiftEnv(goal_rad={:?}, ticks={})", self.inner.config().goal_rad, self.inner.ticks())
+        match self.inner.try_lock() {
+            Ok(env) => format!("LiftEnv(goal_rad={:?}, ticks={})", env.config().goal_rad, env.ticks()),
+            Err(_) => "LiftEnv(busy)".to_string(),
+        }
     }
 }
 

@@ -40,5 +40,15 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::PyLiftEnv>()?;
     m.add_function(wrap_pyfunction!(env::study_trials, m)?)?;
     m.add_function(wrap_pyfunction!(env::trial_config, m)?)?;
+    m.add_function(wrap_pyfunction!(force_panic, m)?)?;
     Ok(())
+}
+
+/// Test hook: panic inside the binding's panic guard, which must turn it
+/// into a `LimbError` (the guard is the last line of defence behind the
+/// input checks; nothing else reaches it on purpose).
+#[pyfunction]
+#[pyo3(name = "_force_panic")]
+fn force_panic(py: Python<'_>) -> PyResult<()> {
+    convert::guard(py, || -> PyResult<()> { panic!("forced by limb_mpc._core._force_panic") })
 }

@@ -7,7 +7,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::{config_err, mat_out, model_err, to_py, vec_in, vec_out};
+use crate::convert::{config_err, guard, mat_out, model_err, to_py, vec_in, vec_out};
 
 /// A planar serial-chain limb with its contacts (Chow & Kemp, Section III).
 /// Angles are absolute link angles from the horizontal, rad.
@@ -104,7 +104,7 @@ impl PyLimbModel {
             limb_model::Vector::zeros(2 * self.inner.num_contacts())
         };
         let form = if exact { Linearization::Exact } else { Linearization::ConstantJacobian };
-        let lin = self.inner.linearize(&qv, &k, &f, form).map_err(|e| model_err(py, e))?;
+        let lin = guard(py, || self.inner.linearize(&qv, &k, &f, form).map_err(|e| model_err(py, e)))?;
         PyTuple::new(py, [mat_out(py, &lin.dq_dxeq)?.into_any(), mat_out(py, &lin.df_dxeq)?.into_any()])
     }
 
@@ -120,10 +120,9 @@ impl PyLimbModel {
         let x = vec_in(py, "x_eq", x_eq, Some(2 * self.inner.num_contacts()))?;
         let q0 = vec_in(py, "q0", q0, Some(self.inner.num_links()))?;
         let k = self::stiffness(py, &self.inner, stiffness)?;
-        let sol = self
-            .inner
-            .equilibrium(&x, &k, &q0, &EquilibriumOptions::default())
-            .map_err(|e| model_err(py, e))?;
+        let sol = guard(py, || {
+            self.inner.equilibrium(&x, &k, &q0, &EquilibriumOptions::default()).map_err(|e| model_err(py, e))
+        })?;
         Ok(vec_out(py, &sol.q))
     }
 
@@ -137,7 +136,7 @@ impl PyLimbModel {
     ) -> PyResult<Bound<'py, PyDict>> {
         let qv = vec_in(py, "q", q, Some(self.inner.num_links()))?;
         let k = self::stiffness(py, &self.inner, stiffness)?;
-        let s = self.inner.support(&qv, &k).map_err(|e| model_err(py, e))?;
+        let s = guard(py, || self.inner.support(&qv, &k).map_err(|e| model_err(py, e)))?;
         let d = PyDict::new(py);
         d.set_item("normal_forces_n", vec_out(py, &s.normal_forces_n))?;
         d.set_item("forces_n", vec_out(py, &s.forces_n))?;
@@ -160,7 +159,7 @@ impl PyLimbModel {
         let qv = vec_in(py, "q", q, Some(self.inner.num_links()))?;
         let k = self::stiffness(py, &self.inner, stiffness)?;
         let f = self.forces_or_support(py, forces, &qv, &k)?;
-        let s = self.inner.stability(&qv, &k, &f).map_err(|e| model_err(py, e))?;
+        let s = guard(py, || self.inner.stability(&qv, &k, &f).map_err(|e| model_err(py, e)))?;
         let d = PyDict::new(py);
         d.set_item("min_eigenvalue_nm_per_rad", s.min_eigenvalue_nm_per_rad)?;
         d.set_item("mode", vec_out(py, &s.mode))?;
@@ -190,7 +189,7 @@ impl PyLimbModel {
     ) -> PyResult<limb_model::Vector> {
         match forces {
             Some(f) if !f.is_none() => vec_in(py, "forces", f, Some(2 * self.inner.num_contacts())),
-            _ => Ok(self.inner.support(q, k).map_err(|e| model_err(py, e))?.forces_n),
+            _ => Ok(guard(py, || self.inner.support(q, k).map_err(|e| model_err(py, e)))?.forces_n),
         }
     }
 }

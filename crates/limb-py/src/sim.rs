@@ -1,13 +1,22 @@
 //! `Simulation`, `run_trial`, `evaluate`.
 
-use limb_sim::study::{StudyFile, run_missing};
+use std::sync::Mutex;
+
+use limb_sim::study::{StudyFile, run_missing_until};
 use limb_sim::{SimWorld, TrialConfig, TrialResult, WorldConfig};
 use nalgebra::Vector2;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{config_err, from_dict, sim_err, to_py, vec_in, vec_out};
+use crate::convert::{
+    Int, config_err, count, from_dict, from_value, guard, interruptible, lock, sim_err, to_json, to_py,
+    vec_in, vec_out,
+};
+
+/// Physics steps per chunk of `Simulation.step` (one second of simulated
+/// time: ~10 ms of wall time), between which signals are checked.
+const STEP_CHUNK: usize = 1000;
 
 /// A trial configuration from None (the default), a dict or a TOML path.
 fn trial_config(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<TrialConfig> {
@@ -22,9 +31,10 @@ fn trial_config(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<T
 }
 
 /// The physics world (Rapier 2D): platform, trunk, ragdoll leg, effectors.
-#[pyclass(name = "Simulation", module = "limb_mpc._core", unsendable)]
+/// Usable from any thread; calls on one simulation are serialised.
+#[pyclass(name = "Simulation", module = "limb_mpc._core", frozen)]
 pub struct PySimulation {
-    world: SimWorld,
+    world: Mutex<SimWorld>,
 }
 
 #[pymethods]
@@ -44,25 +54,37 @@ impl PySimulation {
                 let path: String = c.extract()?;
                 let text =
                     std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
-                toml::from_str(&text).map_err(|e| config_err(py, e.to_string()))?
+                limb_sim::parse::from_toml(&text).map_err(|e| sim_err(py, e))?
             }
             other => from_dict(py, other)?,
         };
-        let world = SimWorld::new(&cfg, [q0.0, q0.1], [contact_distances_m.0, contact_distances_m.1])
-            .map_err(|e| sim_err(py, e))?;
-        Ok(Self { world })
+        let world = guard(py, || {
+            SimWorld::new(&cfg, [q0.0, q0.1], [contact_distances_m.0, contact_distances_m.1])
+                .map_err(|e| sim_err(py, e))
+        })?;
+        Ok(Self { world: Mutex::new(world) })
     }
 
-    /// Advance `n` physics steps (1 ms each by default).
-    #[pyo3(signature = (n=1))]
-    fn step(&mut self, py: Python<'_>, n: usize) -> PyResult<()> {
-        self.world.step_n(n).map_err(|e| sim_err(py, e))
+    /// Advance `n` physics steps (1 ms each by default), without the GIL,
+    /// in chunks between which Ctrl-C is honoured.
+    #[pyo3(signature = (n=Int(Some(1))))]
+    fn step(&self, py: Python<'_>, n: Int) -> PyResult<()> {
+        let mut left = count(py, "n", n, 1_000_000_000)?;
+        let mut guarded = lock(py, "Simulation", &self.world)?;
+        let w: &mut SimWorld = &mut guarded;
+        while left > 0 {
+            let chunk = left.min(STEP_CHUNK);
+            guard(py, || py.detach(|| w.step_n(chunk)).map_err(|e| sim_err(py, e)))?;
+            left -= chunk;
+            py.check_signals()?;
+        }
+        Ok(())
     }
 
     /// Set the equilibrium positions `[x0, y0, x1, y1]`, m.
-    fn set_equilibrium(&mut self, py: Python<'_>, x_eq: &Bound<'_, PyAny>) -> PyResult<()> {
+    fn set_equilibrium(&self, py: Python<'_>, x_eq: &Bound<'_, PyAny>) -> PyResult<()> {
         let v = vec_in(py, "x_eq", x_eq, Some(4))?;
-        self.world
+        lock(py, "Simulation", &self.world)?
             .set_equilibrium([Vector2::new(v[0], v[1]), Vector2::new(v[2], v[3])])
             .map_err(|e| sim_err(py, e))
     }
@@ -70,7 +92,7 @@ impl PySimulation {
     /// The sensed state: `t_s`, `q` (2,), `contact_m` (4,), `force_n` (4,),
     /// `x_eq` (4,), `effector_pose` (2, 3), `trunk_displacement_m`.
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let s = self.world.sense();
+        let s = lock(py, "Simulation", &self.world)?.sense();
         let flat = |p: &[Vector2<f64>; 2]| limb_model::Vector::from_vec(vec![p[0].x, p[0].y, p[1].x, p[1].y]);
         let d = PyDict::new(py);
         d.set_item("t_s", s.t_s)?;
@@ -88,7 +110,10 @@ impl PySimulation {
     }
 
     fn __repr__(&self) -> String {
-        format!("Simulation(t_s={:.3})", self.world.time_s())
+        match self.world.try_lock() {
+            Ok(w) => format!("Simulation(t_s={:.3})", w.time_s()),
+            Err(_) => "Simulation(busy)".to_string(),
+        }
     }
 }
 
@@ -182,7 +207,7 @@ impl PyTrialResult {
 #[pyo3(signature = (config=None))]
 pub fn run_trial(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<PyTrialResult> {
     let cfg = trial_config(py, config)?;
-    let r = py.detach(|| limb_sim::run_trial(&cfg));
+    let r = interruptible(py, |stop| limb_sim::run_trial_until(&cfg, stop))?;
     Ok(PyTrialResult { inner: r.map_err(|e| sim_err(py, e))? })
 }
 
@@ -193,8 +218,10 @@ pub(crate) fn study_file(py: Python<'_>, study: &Bound<'_, PyAny>) -> PyResult<S
         let text = std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
         StudyFile::from_toml(&text).map_err(|e| sim_err(py, e))?
     } else {
-        let json: String = py.import("json")?.call_method1("dumps", (study,))?.extract()?;
-        let s: StudyFile = serde_json::from_str(&json).map_err(|e| config_err(py, e.to_string()))?;
+        if !study.is_instance_of::<PyDict>() {
+            return Err(pyo3::exceptions::PyTypeError::new_err("`study` must be a dict or a TOML path"));
+        }
+        let s: StudyFile = from_value(py, to_json(py, study, "")?)?;
         s.validate().map_err(|e| sim_err(py, e))?;
         s
     };
@@ -205,16 +232,17 @@ pub(crate) fn study_file(py: Python<'_>, study: &Bound<'_, PyAny>) -> PyResult<S
 /// resumable through `out/trials.jsonl`; returns the records run by this
 /// call as dicts. Releases the GIL.
 #[pyfunction]
-#[pyo3(signature = (study, out, threads=1))]
+#[pyo3(signature = (study, out, threads=Int(Some(1))))]
 pub fn evaluate<'py>(
     py: Python<'py>,
     study: &Bound<'py, PyAny>,
     out: &str,
-    threads: usize,
+    threads: Int,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let threads = count(py, "threads", threads, limb_sim::study::MAX_THREADS)?;
     let s = study_file(py, study)?;
     let trials = s.trials();
     let jsonl = std::path::Path::new(out).join("trials.jsonl");
-    let records = py.detach(|| run_missing(&trials, &jsonl, threads, |_| {}));
+    let records = interruptible(py, |stop| run_missing_until(&trials, &jsonl, threads, |_| {}, stop))?;
     to_py(py, &records.map_err(|e| sim_err(py, e))?)
 }

@@ -7,33 +7,17 @@ use limb_model::{Stiffness, Vector};
 use limb_mpc::{
     Command, Controller, FollowerParams, Measurement, MpcParams, MpcState, SafetyParams, Supervisor, Task,
 };
-use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::control::PyMpcParams;
-use crate::convert::{config_err, from_dict, model_err, mpc_err, to_py, vec_in, vec_out};
+use crate::convert::{from_dict, guard, lock, model_err, mpc_err, real_vector, to_py, vec_in, vec_out};
 use crate::model::PyLimbModel;
 
 /// A 1-D float64 array of length `len`; NaN and infinities are kept (the
 /// supervisor reports them as sensor faults).
 fn raw_vec_in(py: Python<'_>, what: &str, a: &Bound<'_, PyAny>, len: usize) -> PyResult<Vector> {
-    let arr: PyReadonlyArray1<'_, f64> = a
-        .extract()
-        .or_else(|_| {
-            let np = py.import("numpy")?;
-            np.call_method1("asarray", (a, "float64"))?.extract()
-        })
-        .map_err(|_| {
-            pyo3::exceptions::PyTypeError::new_err(format!("`{what}` must be a 1-D array of floats"))
-        })?;
-    let v = Vector::from_column_slice(
-        arr.as_slice().map_err(|_| config_err(py, format!("`{what}` must be contiguous")))?,
-    );
-    if v.len() != len {
-        return Err(config_err(py, format!("`{what}` must have length {len}, got {}", v.len())));
-    }
-    Ok(v)
+    real_vector(py, what, a, Some(len))
 }
 
 /// The supervised controller: the way to run the controller on a robot.
@@ -76,7 +60,8 @@ impl PySupervisor {
         let follower: FollowerParams = from_dict(py, follower)?;
         let controller = Controller::new(m.clone(), k, p).map_err(|e| mpc_err(py, e))?;
         let task = Task::lift_and_return(&start, &goal, hold_s, follower).map_err(|e| mpc_err(py, e))?;
-        let inner = Supervisor::new(controller, task, safety).map_err(|e| mpc_err(py, e))?;
+        // The reachability check of the whole task runs here.
+        let inner = guard(py, || Supervisor::new(controller, task, safety).map_err(|e| mpc_err(py, e)))?;
         Ok(Self { inner: Mutex::new(inner), links, contacts })
     }
 
@@ -110,8 +95,8 @@ impl PySupervisor {
         let m = Measurement { t_s, state, slip_m: slip };
         // A tick takes microseconds: it runs with the GIL held.
         let tick = {
-            let mut sup = self.inner.lock().map_err(|_| config_err(py, "supervisor lock poisoned"))?;
-            sup.tick(&m).map_err(|e| mpc_err(py, e))?
+            let mut sup = lock(py, "Supervisor", &self.inner)?;
+            guard(py, || sup.tick(&m).map_err(|e| mpc_err(py, e)))?
         };
         let d = PyDict::new(py);
         let name = match &tick.command {
@@ -131,21 +116,21 @@ impl PySupervisor {
     /// Every event so far (list of dicts).
     #[getter]
     fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let sup = self.inner.lock().map_err(|_| config_err(py, "supervisor lock poisoned"))?;
+        let sup = lock(py, "Supervisor", &self.inner)?;
         to_py(py, &sup.events())
     }
 
     /// `"running"`, `"completed"`, `"refused"` or `"stopped"`.
     #[getter]
     fn outcome<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let sup = self.inner.lock().map_err(|_| config_err(py, "supervisor lock poisoned"))?;
+        let sup = lock(py, "Supervisor", &self.inner)?;
         to_py(py, sup.outcome())
     }
 
     /// True once the supervisor has nothing more to do.
     #[getter]
     fn done(&self, py: Python<'_>) -> PyResult<bool> {
-        let sup = self.inner.lock().map_err(|_| config_err(py, "supervisor lock poisoned"))?;
+        let sup = lock(py, "Supervisor", &self.inner)?;
         Ok(sup.is_done())
     }
 

@@ -27,6 +27,9 @@ pub enum SimError {
     /// The controller rejected something.
     #[error(transparent)]
     Controller(#[from] MpcError),
+    /// The caller asked the run to stop (`run_trial_until`, `run_missing_until`).
+    #[error("interrupted")]
+    Interrupted,
     /// Writing results failed.
     #[error("i/o error: {0}")]
     Io(String),

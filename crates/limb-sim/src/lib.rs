@@ -49,6 +49,6 @@ pub use error::SimError;
 pub use faults::{Block, Faults, KneeMoment, Push, Window};
 pub use trial::{
     QpRecord, Stiffness, TickRow, TrialConfig, TrialResult, TrialStatus, TrialSummary, run_trial,
-    run_trial_recording_qps, run_trial_with_progress,
+    run_trial_recording_qps, run_trial_until, run_trial_with_progress,
 };
 pub use world::{LegLoads, Sensed, SimWorld};

@@ -21,12 +21,13 @@ use std::collections::HashSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{SimError, config_err};
-use crate::trial::{Stiffness, TrialConfig, TrialSummary, run_trial};
+use crate::trial::{Stiffness, TrialConfig, TrialSummary, run_trial_until};
 
 /// How a study combines its factors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -357,6 +358,20 @@ pub fn run_missing(
     threads: usize,
     on_done: impl Fn(&TrialRecord) + Sync,
 ) -> Result<Vec<TrialRecord>, SimError> {
+    run_missing_until(trials, jsonl, threads, on_done, &AtomicBool::new(false))
+}
+
+/// As [`run_missing`], checking `stop` before each trial and at every tick
+/// of the trials running: once it is set, no trial starts, the running ones
+/// end without a record, the records already written stay, and the call
+/// returns [`SimError::Interrupted`].
+pub fn run_missing_until(
+    trials: &[StudyTrial],
+    jsonl: &Path,
+    threads: usize,
+    on_done: impl Fn(&TrialRecord) + Sync,
+    stop: &AtomicBool,
+) -> Result<Vec<TrialRecord>, SimError> {
     if !(1..=MAX_THREADS).contains(&threads) {
         return Err(config_err("threads", format!("must be 1 to {MAX_THREADS}, got {threads}")));
     }
@@ -407,8 +422,15 @@ pub fn run_missing(
     let results: Vec<Result<TrialRecord, SimError>> = pool.install(|| {
         todo.par_iter()
             .map(|t| {
+                if stop.load(Ordering::Relaxed) {
+                    return Err(SimError::Interrupted);
+                }
                 let start = std::time::Instant::now();
-                let summary = run_trial(&t.config).map(|r| r.summary).map_err(|e| e.to_string());
+                let summary = match run_trial_until(&t.config, stop) {
+                    Ok(r) => Ok(r.summary),
+                    Err(SimError::Interrupted) => return Err(SimError::Interrupted),
+                    Err(e) => Err(e.to_string()),
+                };
                 let rec = TrialRecord {
                     key: t.key(),
                     trial: (*t).clone(),

@@ -11,7 +11,7 @@ def _run_one(config: dict) -> dict:
     """Run one trial; a failure is recorded, not raised."""
     try:
         return {"config": config, "summary": run_trial(config).summary, "error": None}
-    except LimbError as e:  # a bad config or a failed simulation
+    except (LimbError, TypeError, ValueError) as e:  # a bad config or a failed simulation
         return {"config": config, "summary": None, "error": f"{type(e).__name__}: {e}"}
 
 

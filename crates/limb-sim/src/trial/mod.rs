@@ -23,5 +23,5 @@ pub use config::{
 };
 pub use metrics::r_squared;
 pub use record::{TickRow, TrialResult, TrialSummary};
-pub use run::{QpRecord, run_trial, run_trial_recording_qps, run_trial_with_progress};
+pub use run::{QpRecord, run_trial, run_trial_recording_qps, run_trial_until, run_trial_with_progress};
 pub use status::TrialStatus;

@@ -1,6 +1,8 @@
 //! [`run_trial`]: the trial proper (Section IV-D) through the supervisor,
 //! tick by tick on an [`Episode`], and its summary.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use limb_mpc::{Mode, Outcome, SafetyEventKind, StepStatus, Supervisor, Task, TaskPhase};
 use serde::{Deserialize, Serialize};
 
@@ -44,13 +46,20 @@ pub fn run_trial_with_progress(
     cfg: &TrialConfig,
     progress: impl FnMut(f64),
 ) -> Result<TrialResult, SimError> {
-    run_trial_inner(cfg, progress, None)
+    run_trial_inner(cfg, progress, None, None)
+}
+
+/// As [`run_trial`], checking `stop` at every controller tick: once it is
+/// set, the trial ends with [`SimError::Interrupted`] (for a caller that
+/// must honour Ctrl-C, such as the Python bindings).
+pub fn run_trial_until(cfg: &TrialConfig, stop: &AtomicBool) -> Result<TrialResult, SimError> {
+    run_trial_inner(cfg, |_| {}, None, Some(stop))
 }
 
 /// As [`run_trial`], also recording the QP of every controller tick of the
 /// trial proper (for benchmark fixtures).
 pub fn run_trial_recording_qps(cfg: &TrialConfig, qps: &mut Vec<QpRecord>) -> Result<TrialResult, SimError> {
-    run_trial_inner(cfg, |_| {}, Some(qps))
+    run_trial_inner(cfg, |_| {}, Some(qps), None)
 }
 
 fn rows_of(m: &limb_model::Matrix) -> Vec<Vec<f64>> {
@@ -61,6 +70,7 @@ fn run_trial_inner(
     cfg: &TrialConfig,
     mut progress: impl FnMut(f64),
     mut qps: Option<&mut Vec<QpRecord>>,
+    stop: Option<&AtomicBool>,
 ) -> Result<TrialResult, SimError> {
     let (mut episode, controller) = Episode::place(cfg)?;
 
@@ -90,6 +100,9 @@ fn run_trial_inner(
     let mut onset = cfg.faults.onset_s();
     let mut both_lost = None;
     loop {
+        if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            return Err(SimError::Interrupted);
+        }
         let s = episode.world().sense();
         let t = episode.trial_time_s(&s);
         if t > cfg.timeout_s {

@@ -1,0 +1,27 @@
+//! Sizes are checked before anything is allocated: a trajectory of 1e12
+//! waypoints or a 1e6 x 1e6 QP is an error, not an abort.
+
+use limb_mpc::solver::{FixedPatternQp, MAX_QP_ROWS, MAX_QP_VARS};
+use limb_mpc::{MAX_WAYPOINTS, MpcError, Trajectory, Vector};
+
+#[test]
+fn huge_trajectories_are_refused() {
+    let a = Vector::from_row_slice(&[0.0, 0.0]);
+    for far in [1e10, 1e300, f64::MAX] {
+        let b = Vector::from_row_slice(&[far, far]);
+        assert!(matches!(Trajectory::new(&a, &b, 0.01), Err(MpcError::InvalidParameter { .. })), "{far}");
+    }
+    // The largest accepted one is built.
+    let b = Vector::from_row_slice(&[0.01 * MAX_WAYPOINTS as f64 * 0.999, 0.0]);
+    let t = Trajectory::new(&a, &b, 0.01).map(|t| t.waypoints().len());
+    assert!(matches!(t, Ok(n) if n <= MAX_WAYPOINTS), "{t:?}");
+}
+
+#[test]
+fn qp_sizes_are_bounded() {
+    for (n, m) in [(0, 0), (0, 3), (3, 0), (MAX_QP_VARS + 1, 3), (3, MAX_QP_ROWS + 1), (1_000_000, 1_000_000)]
+    {
+        assert!(FixedPatternQp::new(n, m, Vec::new(), 100).is_err(), "{n} x {m}");
+    }
+    assert!(FixedPatternQp::new(2, 3, Vec::new(), 100).is_ok());
+}

@@ -1,0 +1,168 @@
+"""Hostile but fair input (issue 14): no abort, no PanicException, objects
+usable from any thread, errors of the right class naming the field, numpy
+input accepted, Ctrl-C honoured in long calls."""
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import limb_mpc
+from limb_mpc import ConfigError, LimbError, _core
+
+Q0 = np.array([0.2, -0.1])
+
+
+def run_isolated(code: str) -> subprocess.CompletedProcess:
+    """Run `code` in a fresh interpreter: an abort there cannot take the
+    test run with it."""
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+
+
+def test_huge_sizes_are_refused_before_any_allocation():
+    code = """
+import limb_mpc
+cases = [
+    lambda: limb_mpc.WaypointFollower([0, 0], [1e10, 1e10]),
+    lambda: limb_mpc.WaypointFollower([0, 0], [1e300, 1e300]),
+    lambda: limb_mpc.QpSolver(10**6, 10**6),
+    lambda: limb_mpc.QpSolver(0, 0),
+    lambda: limb_mpc.QpSolver(-1, 3),
+    lambda: limb_mpc.QpSolver(2, 2, max_iter=-5),
+    lambda: limb_mpc.Simulation().step(-1),
+]
+for make in cases:
+    try:
+        make()
+    except limb_mpc.ConfigError as e:
+        print("ConfigError:", e)
+    else:
+        raise SystemExit("accepted")
+"""
+    r = run_isolated(code)
+    assert r.returncode == 0, r.stderr + r.stdout
+    assert r.stdout.count("ConfigError") == 7, r.stdout
+
+
+def test_a_panic_left_in_rust_is_a_limb_error():
+    with pytest.raises(LimbError, match="internal error"):
+        _core._force_panic()
+    # and the interpreter is fine afterwards
+    assert limb_mpc.leg().num_links == 2
+
+
+def test_every_class_works_from_other_threads():
+    model = limb_mpc.leg()
+    ctl = limb_mpc.Controller(model, limb_mpc.MpcParams.recommended())
+    sim = limb_mpc.Simulation()
+    env = limb_mpc.LiftEnv()
+    qp = limb_mpc.QpSolver(2, 2, method="warm_active_set")
+    sup = limb_mpc.Supervisor(model, Q0, [0.628, 0.385])
+    follower = limb_mpc.WaypointFollower(Q0, [0.628, 0.385])
+    support = model.support(Q0)
+    x = model.contact_positions(Q0)
+
+    def work(k):
+        r = ctl.step(Q0, x, support["forces_n"], support["x_eq"], [0.01, 0.01])
+        sim.step(10)
+        env.step(np.zeros(4))
+        qp.solve(np.eye(2), np.array([1.0, -1.0]), np.eye(2), np.ones(2))
+        sup.tick(0.1 * k, Q0, x, support["forces_n"], support["x_eq"])
+        follower.update(Q0)
+        return r.status
+
+    with ThreadPoolExecutor(4) as ex:
+        statuses = list(ex.map(work, range(8)))
+    assert all(s in ("solved", "relaxed", "zero_step") for s in statuses)
+    # Many threads on one simulation: the calls are serialised, none lost.
+    t0 = sim.state()["t_s"]
+    with ThreadPoolExecutor(4) as ex:
+        list(ex.map(lambda _: sim.step(100), range(8)))
+    assert abs(sim.state()["t_s"] - t0 - 0.8) < 1e-9
+
+
+def test_numpy_values_are_accepted_in_configs_and_arguments():
+    cfg = limb_mpc.trial_config(
+        {
+            "goal_rad": np.array([0.5, 0.1]),
+            "hold_s": np.float32(1.0),
+            "mpc": {"beta": np.array([500, 500], dtype=np.int64), "mu": np.float64(0.3)},
+            "contact_distances_m": (np.float64(0.2), 0.198),
+        }
+    )
+    assert cfg["goal_rad"] == [0.5, 0.1] and cfg["hold_s"] == 1.0 and cfg["mpc"]["beta"] == [500.0, 500.0]
+    p = limb_mpc.MpcParams(mu=np.float32(0.25), beta=np.array([400.0, 600.0]))
+    assert p.to_dict()["beta"] == [400.0, 600.0]
+    m = limb_mpc.leg()
+    # Non-contiguous arrays are copied; integer arrays converted.
+    q = np.array([[0.2, 9.0], [-0.1, 9.0]])[:, 0]
+    assert not q.flags["C_CONTIGUOUS"]
+    assert np.allclose(m.gravity(q), m.gravity(Q0))
+    assert np.allclose(m.gravity(np.array([0, 0])), m.gravity([0.0, 0.0]))
+
+
+def test_wrong_types_are_type_errors_and_wrong_values_config_errors_naming_the_field():
+    m = limb_mpc.leg()
+    with pytest.raises(TypeError, match="complex"):
+        m.gravity(np.array([0.2 + 1j, 0.1]))
+    with pytest.raises(TypeError):
+        m.gravity("0.2, 0.1")
+    with pytest.raises(TypeError, match="complex"):
+        limb_mpc.trial_config({"goal_rad": np.array([0.5 + 0j, 0.1])})
+    with pytest.raises(TypeError, match="hold_s"):
+        limb_mpc.trial_config({"hold_s": "long"})
+    with pytest.raises(TypeError, match="mpc.beta"):
+        limb_mpc.trial_config({"mpc": {"beta": [1.0, {1, 2}]}})
+    with pytest.raises(ConfigError, match="mpc.alpha"):
+        limb_mpc.trial_config({"mpc": {"alpha": float("nan")}})
+    with pytest.raises(ConfigError, match="goal_rad"):
+        limb_mpc.trial_config({"goal_rad": [0.6, 0.3, 0.1]})
+    with pytest.raises(ConfigError, match="colour"):
+        limb_mpc.trial_config({"colour": 1})
+    with pytest.raises(ConfigError, match="length 2"):
+        m.gravity([0.1, 0.2, 0.3])
+    with pytest.raises(ConfigError):
+        m.gravity(np.zeros((2, 2)))
+    # Contact distances that run_trial would reject are rejected here too.
+    with pytest.raises(ConfigError, match="contact_distances_m"):
+        limb_mpc.trial_config({"contact_distances_m": [0.2, 5.0]})
+    with pytest.raises(ConfigError, match="contact_distances_m"):
+        limb_mpc.LiftEnv({"contact_distances_m": [0.2, 5.0]})
+    # A control rate that could never end is refused, not run.
+    with pytest.raises(ConfigError, match="control_rate_hz"):
+        limb_mpc.run_trial({"control_rate_hz": 1e-9})
+    # Negative counts are values out of range, not OverflowError.
+    with pytest.raises(ConfigError, match="max_iter"):
+        limb_mpc.Controller(m, max_iter=-1)
+
+
+def test_a_sweep_records_bad_configs_and_goes_on():
+    from concurrent.futures import ThreadPoolExecutor as Pool
+
+    with Pool(2) as ex:
+        out = limb_mpc.sweep([{"hold_s": "long"}, {"goal_rad": np.array([0.3, -0.05]), "hold_s": 0.5}], ex)
+    assert out[0]["error"].startswith("TypeError") and out[0]["summary"] is None
+    assert out[1]["error"] is None and out[1]["summary"]["success"] in (True, False)
+
+
+def test_ctrl_c_interrupts_long_calls():
+    def interrupt_soon():
+        time.sleep(0.3)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    # A long hold: several seconds of wall time uninterrupted.
+    for call in [
+        lambda: limb_mpc.run_trial({"hold_s": 3000.0, "timeout_s": 3500.0}),
+        lambda: limb_mpc.Simulation().step(3_000_000),
+    ]:
+        threading.Thread(target=interrupt_soon).start()
+        start = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            call()
+        assert time.monotonic() - start < 3.0
