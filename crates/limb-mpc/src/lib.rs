@@ -40,7 +40,8 @@ pub mod trajectory;
 pub use controller::{Controller, MpcState, QpSolverUsed, StepResult, StepStatus};
 pub use error::MpcError;
 pub use params::{
-    JointLimit, MpcParams, QpMethod, RECOMMENDED_FRICTION_RESERVE, RECOMMENDED_MIN_STABILITY_NM_PER_RAD,
+    JointLimit, MAX_STEP_LIMIT_M, MpcParams, QpMethod, RECOMMENDED_FRICTION_RESERVE,
+    RECOMMENDED_MIN_STABILITY_NM_PER_RAD,
 };
 pub use qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData};
 pub use reachability::{Holding, Reachability, Unreachable, UnreachableReason};

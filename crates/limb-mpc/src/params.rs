@@ -41,6 +41,13 @@ impl JointLimit {
     }
 }
 
+/// Largest step limit `MpcParams::validate` accepts, m per tick: 100 times
+/// the paper's 1 cm. The QP's variables are scaled by the step limit, so a
+/// limit of 1e10 m turns every other constraint into rounding noise (a
+/// degenerate step reported as solved); no effector near a person moves a
+/// metre per control tick.
+pub const MAX_STEP_LIMIT_M: f64 = 1.0;
+
 /// Parameters of the QP of Fig. 2. Unknown keys are errors; missing keys
 /// take the paper's values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -54,7 +61,7 @@ pub struct MpcParams {
     pub gamma: f64,
     /// `s_j`, the directions along which each effector's step is limited (Eq. 11).
     pub step_directions: Vec<[f64; 2]>,
-    /// `dx_eq,step`, m (Eq. 11).
+    /// `dx_eq,step`, m (Eq. 11); at most [`MAX_STEP_LIMIT_M`].
     pub step_limit_m: f64,
     /// `mu`, the controller's friction coefficient (Eq. 12).
     pub mu: f64,
@@ -260,6 +267,16 @@ impl MpcParams {
         }
         non_negative("gamma", self.gamma)?;
         positive("step_limit_m", self.step_limit_m)?;
+        if self.step_limit_m > MAX_STEP_LIMIT_M {
+            return Err(invalid(
+                "step_limit_m",
+                format!(
+                    "must be at most {MAX_STEP_LIMIT_M} m per tick (the QP is scaled by it; far larger \
+                     limits make it degenerate), got {}",
+                    self.step_limit_m
+                ),
+            ));
+        }
         non_negative("mu", self.mu)?;
         if !(self.friction_reserve.is_finite() && (0.0..1.0).contains(&self.friction_reserve)) {
             return Err(invalid(

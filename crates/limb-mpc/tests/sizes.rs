@@ -25,3 +25,15 @@ fn qp_sizes_are_bounded() {
     }
     assert!(FixedPatternQp::new(2, 3, Vec::new(), 100).is_ok());
 }
+
+#[test]
+fn a_step_limit_that_would_make_the_qp_degenerate_is_refused() {
+    use limb_mpc::{MAX_STEP_LIMIT_M, MpcParams};
+    for lim in [1e10, MAX_STEP_LIMIT_M * 1.01, f64::INFINITY] {
+        let p = MpcParams { step_limit_m: lim, ..MpcParams::default() };
+        assert!(
+            matches!(p.validate(), Err(MpcError::InvalidParameter { ref field, .. }) if field == "step_limit_m")
+        );
+    }
+    assert!(MpcParams { step_limit_m: MAX_STEP_LIMIT_M, ..MpcParams::default() }.validate().is_ok());
+}

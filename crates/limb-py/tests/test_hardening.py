@@ -166,3 +166,50 @@ def test_ctrl_c_interrupts_long_calls():
         with pytest.raises(KeyboardInterrupt):
             call()
         assert time.monotonic() - start < 3.0
+
+
+STUDY = {
+    "name": "kill-test",
+    "goals": [[0.3, -0.2], [0.25, -0.15], [0.3, -0.1]],
+    "stiffness": ["medium", "high"],
+    "base": {"hold_s": 0.5, "settle_s": 0.5},
+}
+
+
+def keys(jsonl):
+    import json
+
+    if not jsonl.exists():
+        return []
+    out = []
+    for line in jsonl.read_text().splitlines():
+        try:
+            out.append(json.loads(line)["key"])
+        except (ValueError, KeyError):
+            pass
+    return out
+
+
+def test_evaluate_killed_twenty_times_loses_nothing_and_repeats_nothing(tmp_path):
+    import json
+    import random
+
+    out = tmp_path / "out"
+    jsonl = out / "trials.jsonl"
+    code = "import json, sys, limb_mpc; limb_mpc.evaluate(json.loads(sys.argv[1]), sys.argv[2], threads=2)"
+    rng = random.Random(14)
+    seen = []
+    for _ in range(20):
+        p = subprocess.Popen([sys.executable, "-c", code, json.dumps(STUDY), str(out)])
+        time.sleep(rng.uniform(0.0, 0.8))
+        p.kill()
+        p.wait()
+        now = keys(jsonl)
+        assert all(k in now for k in seen), "a finished trial was lost"
+        seen = now
+    limb_mpc.evaluate(STUDY, str(out), threads=2)
+    final = keys(jsonl)
+    ids = [t["id"] for t in limb_mpc.study_trials(STUDY)]
+    assert len(final) == len(ids) == len(set(final)), (len(final), len(ids))
+    # A rerun does nothing; a second concurrent run would be refused.
+    assert limb_mpc.evaluate(STUDY, str(out), threads=2) == []
