@@ -42,13 +42,26 @@ impl PySimulation {
     /// `Simulation(config=None, q0=(0.2, -0.1), contact_distances_m=(0.2, 0.198))`;
     /// `config` is a `WorldConfig` dict or a TOML path.
     #[new]
-    #[pyo3(signature = (config=None, q0=(0.2, -0.1), contact_distances_m=(0.2, 0.198)))]
+    #[pyo3(signature = (config=None, q0=None, contact_distances_m=None))]
     fn new(
         py: Python<'_>,
         config: Option<&Bound<'_, PyAny>>,
-        q0: (f64, f64),
-        contact_distances_m: (f64, f64),
+        q0: Option<&Bound<'_, PyAny>>,
+        contact_distances_m: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        // Defaults: the trial's start pose and the paper's contact distances.
+        let defaults = TrialConfig::default();
+        let pair = |what: &str, v: Option<&Bound<'_, PyAny>>, default: [f64; 2]| -> PyResult<[f64; 2]> {
+            match v {
+                Some(v) if !v.is_none() => {
+                    let v = vec_in(py, what, v, Some(2))?;
+                    Ok([v[0], v[1]])
+                }
+                _ => Ok(default),
+            }
+        };
+        let q0 = pair("q0", q0, defaults.start_rad)?;
+        let contact_distances_m = pair("contact_distances_m", contact_distances_m, defaults.contact_distances_m)?;
         let cfg: WorldConfig = match config {
             Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
                 let path: String = c.extract()?;
@@ -59,8 +72,7 @@ impl PySimulation {
             other => from_dict(py, other)?,
         };
         let world = guard(py, || {
-            SimWorld::new(&cfg, [q0.0, q0.1], [contact_distances_m.0, contact_distances_m.1])
-                .map_err(|e| sim_err(py, e))
+            SimWorld::new(&cfg, q0, contact_distances_m).map_err(|e| sim_err(py, e))
         })?;
         Ok(Self { world: Mutex::new(world) })
     }

@@ -105,6 +105,10 @@ def test_numpy_values_are_accepted_in_configs_and_arguments():
     assert not q.flags["C_CONTIGUOUS"]
     assert np.allclose(m.gravity(q), m.gravity(Q0))
     assert np.allclose(m.gravity(np.array([0, 0])), m.gravity([0.0, 0.0]))
+    # Pairs as arrays, lists or tuples.
+    a = limb_mpc.Simulation(q0=np.array([0.2, -0.1]), contact_distances_m=[0.2, 0.198]).state()
+    b = limb_mpc.Simulation(q0=(0.2, -0.1)).state()
+    assert np.allclose(a["contact_m"], b["contact_m"])
 
 
 def test_wrong_types_are_type_errors_and_wrong_values_config_errors_naming_the_field():

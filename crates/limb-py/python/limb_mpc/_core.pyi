@@ -91,9 +91,12 @@ class Simulation:
     def __init__(
         self,
         config: Union[None, dict[str, Any], str] = None,
-        q0: tuple[float, float] = (0.2, -0.1),
-        contact_distances_m: tuple[float, float] = (0.2, 0.198),
-    ) -> None: ...
+        q0: Optional[ArrayLike] = None,
+        contact_distances_m: Optional[ArrayLike] = None,
+    ) -> None:
+        """The world with the leg at `q0` (default the trial's start pose,
+        (0.2, -0.1) rad) and the effectors at `contact_distances_m` along
+        thigh and shank (default (0.2, 0.198) m)."""
     def step(self, n: int = 1) -> None: ...
     def set_equilibrium(self, x_eq: ArrayLike) -> None: ...
     def state(self) -> dict[str, Any]: ...
