@@ -61,7 +61,8 @@ impl PySimulation {
             }
         };
         let q0 = pair("q0", q0, defaults.start_rad)?;
-        let contact_distances_m = pair("contact_distances_m", contact_distances_m, defaults.contact_distances_m)?;
+        let contact_distances_m =
+            pair("contact_distances_m", contact_distances_m, defaults.contact_distances_m)?;
         let cfg: WorldConfig = match config {
             Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
                 let path: String = c.extract()?;
@@ -71,9 +72,7 @@ impl PySimulation {
             }
             other => from_dict(py, other)?,
         };
-        let world = guard(py, || {
-            SimWorld::new(&cfg, q0, contact_distances_m).map_err(|e| sim_err(py, e))
-        })?;
+        let world = guard(py, || SimWorld::new(&cfg, q0, contact_distances_m).map_err(|e| sim_err(py, e)))?;
         Ok(Self { world: Mutex::new(world) })
     }
 
