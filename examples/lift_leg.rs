@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use clap::{Parser, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use limb::sim::trial::{GOAL_1, GOAL_2, run_trial_with_progress};
+use limb::sim::trial::{GOAL_1, run_trial_with_progress};
 use limb::sim::{Stiffness, TrialConfig, TrialResult};
 use plotters::prelude::*;
 
@@ -51,16 +51,34 @@ struct Args {
     /// `[safety]`); the options above override it.
     #[arg(long)]
     trial: Option<PathBuf>,
+    /// Controller and follower preset: `paper` (the authors' controller:
+    /// zero step on QP failure, one waypoint per tick, no integral action)
+    /// or `recommended` (ours, the default). A trial file is read on top.
+    #[arg(long, value_enum)]
+    preset: Option<PresetArg>,
     /// Output directory.
     #[arg(long, default_value = "out/lift_leg")]
     out: PathBuf,
 }
 
-/// The paper's Table I rows: (goal, success, mean slip cm, R^2, mean max force N).
-const TABLE_I: [([f64; 2], &str, &str, &str, &str); 2] = [
-    (GOAL_1, "8/9", "0.51 +/- 0.098", "0.993 +/- 0.005", "91.996 +/- 10.891"),
-    (GOAL_2, "8/9", "0.374 +/- 0.120", "0.998 +/- 0.004", "102.927 +/- 2.121"),
-];
+/// The presets (`limb::mpc::Preset`).
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum PresetArg {
+    /// The paper's controller as the authors ran it.
+    Paper,
+    /// This project's controller (the default).
+    Recommended,
+}
+
+impl From<PresetArg> for limb::mpc::Preset {
+    fn from(p: PresetArg) -> Self {
+        match p {
+            PresetArg::Paper => limb::mpc::Preset::Paper,
+            PresetArg::Recommended => limb::mpc::Preset::Recommended,
+        }
+    }
+}
+
 
 fn main() -> std::process::ExitCode {
     match run() {
@@ -84,17 +102,18 @@ fn writable_dir(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
 
 fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let args = Args::parse();
+    let preset = args.preset.map_or_else(limb::mpc::Preset::default, Into::into);
     let mut cfg = match &args.trial {
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-            let parsed = if path.extension().is_some_and(|e| e == "json") {
-                TrialConfig::from_json(&text)
+            let doc = if path.extension().is_some_and(|e| e == "json") {
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?
             } else {
-                TrialConfig::from_toml(&text)
+                limb::sim::parse::toml_value(&text).map_err(|e| format!("{}: {e}", path.display()))?
             };
-            parsed.map_err(|e| format!("{}: {e}", path.display()))?
+            TrialConfig::over_preset(preset, doc).map_err(|e| format!("{}: {e}", path.display()))?
         }
-        None => TrialConfig::to_goal(GOAL_1),
+        None => TrialConfig { goal_rad: GOAL_1, ..TrialConfig::for_preset(preset) },
     };
     if let Some(goal) = &args.goal {
         if goal.len() != 2 {
@@ -135,8 +154,16 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let s = &result.summary;
 
     say!("\n{:<26} {:>18} {:>22}", "metric", "this run", "paper, Table I");
-    let paper = TABLE_I.iter().find(|r| r.0 == cfg.goal_rad);
-    let p = |k: usize| paper.map_or("-", |r| [r.1, r.2, r.3, r.4][k]);
+    let paper = limb::sim::paper::TABLE_I.iter().find(|r| r.goal_rad == cfg.goal_rad).map(|r| {
+        let pm = |(m, sd): (f64, f64)| format!("{m} +/- {sd}");
+        [
+            format!("{}/{}", r.successes, limb::sim::paper::TABLE_I_TRIALS),
+            pm(r.slip_cm),
+            pm(r.r2),
+            pm(r.mean_max_force_n),
+        ]
+    });
+    let p = |k: usize| paper.as_ref().map_or("-".to_string(), |r| r[k].clone());
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
     say!("{:<26} {:>18} {:>22}", "success", s.success, p(0));
     say!("{:<26} {:>18.3} {:>22}", "slip, mean (cm)", s.mean_slip_cm, p(1));

@@ -40,7 +40,7 @@ pub mod trajectory;
 pub use controller::{Controller, MpcState, QpSolverUsed, StepResult, StepStatus};
 pub use error::MpcError;
 pub use params::{
-    JointLimit, MAX_STEP_LIMIT_M, MpcParams, QpMethod, RECOMMENDED_FRICTION_RESERVE,
+    JointLimit, MAX_STEP_LIMIT_M, MpcParams, Preset, QpMethod, RECOMMENDED_FRICTION_RESERVE,
     RECOMMENDED_MIN_STABILITY_NM_PER_RAD,
 };
 pub use qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData};
@@ -51,7 +51,7 @@ pub use safety::{
 };
 pub use supervisor::{Command, Mode, Outcome, Supervisor, SupervisorTick};
 pub use trajectory::{
-    FollowerOutput, FollowerParams, MAX_WAYPOINTS, Task, TaskCommand, TaskPhase, Trajectory, WaypointFollower,
+    Advance, FollowerOutput, FollowerParams, MAX_WAYPOINTS, Task, TaskCommand, TaskPhase, Trajectory, WaypointFollower,
 };
 
 pub use limb_model::{Matrix, Vector};

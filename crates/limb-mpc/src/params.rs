@@ -228,6 +228,70 @@ impl MpcParams {
     /// the leg stops, stable, short of it instead of falling
     /// (`crates/limb-mpc/tests/closed_loop.rs`).
     pub fn recommended() -> Self {
+        Preset::Recommended.mpc()
+    }
+
+    /// The paper's QP as the authors ran it: [`MpcParams::default`] with a
+    /// zero step when the QP fails (`relax_on_failure` off), as the
+    /// authors' code sent.
+    pub fn paper() -> Self {
+        Preset::Paper.mpc()
+    }
+}
+
+/// A named set of controller and follower settings, the same name in Rust,
+/// the CLIs, the study files and Python.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// The paper's controller as the authors ran it: [`MpcParams::paper`]
+    /// and [`crate::FollowerParams::paper`].
+    Paper,
+    /// This project's: [`MpcParams::recommended`] and the default
+    /// [`crate::FollowerParams`] (skip-ahead advance, integral action).
+    #[default]
+    Recommended,
+}
+
+impl Preset {
+    /// Both, in the order reports show them.
+    pub const ALL: [Preset; 2] = [Preset::Paper, Preset::Recommended];
+
+    /// The name used everywhere (`paper`, `recommended`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Paper => "paper",
+            Preset::Recommended => "recommended",
+        }
+    }
+
+    /// The preset of a name.
+    pub fn from_name(name: &str) -> Result<Self, MpcError> {
+        Self::ALL.into_iter().find(|p| p.name() == name).ok_or_else(|| MpcError::InvalidParameter {
+            field: "preset".into(),
+            reason: format!("must be \"paper\" or \"recommended\", got {name:?}"),
+        })
+    }
+
+    /// The follower's settings.
+    pub fn follower(self) -> crate::FollowerParams {
+        match self {
+            Preset::Paper => crate::FollowerParams::paper(),
+            Preset::Recommended => crate::FollowerParams::default(),
+        }
+    }
+
+    /// The controller's settings.
+    pub fn mpc(self) -> MpcParams {
+        match self {
+            Preset::Paper => MpcParams { relax_on_failure: false, ..MpcParams::default() },
+            Preset::Recommended => MpcParams::recommended_settings(),
+        }
+    }
+}
+
+impl MpcParams {
+    fn recommended_settings() -> Self {
         Self {
             linearization: Linearization::Exact,
             rotate_contact_frames: true,

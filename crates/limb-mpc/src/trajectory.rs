@@ -24,16 +24,44 @@ pub struct FollowerParams {
     /// about `beta |F^T f| / (alpha |Q|^2) ~ 0.005-0.015 rad`: measured on the
     /// quasistatic plant, Goal 2 stalls 0.012 rad short without it.
     pub integral_gain: f64,
+    /// How far the active waypoint may advance in one update.
+    pub advance: Advance,
+}
+
+/// How the follower advances its active waypoint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Advance {
+    /// Past every waypoint within `q_thresh` in one update (this project's
+    /// follower: the active waypoint runs about `q_thresh` ahead of the limb).
+    #[default]
+    SkipAhead,
+    /// At most one waypoint per update, as the authors' code
+    /// (`hrl_lmpc/robotic_repositioning`) did: at 3 Hz and `q_step` = 0.01
+    /// rad the reference moves at most 0.03 rad/s.
+    OnePerTick,
 }
 
 impl Default for FollowerParams {
     fn default() -> Self {
-        Self { q_step_rad: 0.01, q_thresh_rad: 0.05, q_thresh_goal_rad: 0.01, integral_gain: 0.2 }
+        Self {
+            q_step_rad: 0.01,
+            q_thresh_rad: 0.05,
+            q_thresh_goal_rad: 0.01,
+            integral_gain: 0.2,
+            advance: Advance::SkipAhead,
+        }
     }
 }
 
 impl FollowerParams {
-    /// All three must be finite and positive.
+    /// The paper's follower (Section IV-B, as the authors' code ran it): one
+    /// waypoint per update, no integral action.
+    pub fn paper() -> Self {
+        Self { integral_gain: 0.0, advance: Advance::OnePerTick, ..Self::default() }
+    }
+
+    /// The thresholds must be finite and positive, the gain in [0, 1].
     pub fn validate(&self) -> Result<(), MpcError> {
         if !(self.integral_gain.is_finite() && (0.0..=1.0).contains(&self.integral_gain)) {
             return Err(MpcError::InvalidParameter {
@@ -168,6 +196,9 @@ impl WaypointFollower {
             && within(&self.trajectory.waypoints[self.active], q, self.params.q_thresh_rad)
         {
             self.active += 1;
+            if self.params.advance == Advance::OnePerTick {
+                break;
+            }
         }
         let target = &self.trajectory.waypoints[self.active];
         let reached = self.active == last && within(target, q, self.params.q_thresh_goal_rad);

@@ -50,6 +50,13 @@ impl PyMpcParams {
         Self { inner: MpcParams::recommended() }
     }
 
+    /// The paper's QP as the authors ran it: the defaults with a zero step
+    /// when the QP fails (the `paper` preset's controller).
+    #[staticmethod]
+    fn paper() -> Self {
+        Self { inner: MpcParams::paper() }
+    }
+
     /// As a dict.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &self.inner)

@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 
 use std::sync::Mutex;
 
-use crate::convert::{Int, count, from_dict, guard, lock, sim_err, to_py, vec_in};
+use crate::convert::{Int, count, guard, lock, sim_err, to_py, vec_in};
 
 /// A trial one controller tick at a time (1/3 s of simulated time at 1 kHz
 /// per step). `LiftEnv(config=None)` takes a `TrialConfig` dict, builds the
@@ -21,9 +21,9 @@ pub struct PyLiftEnv {
 #[pymethods]
 impl PyLiftEnv {
     #[new]
-    #[pyo3(signature = (config=None))]
-    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        let cfg: TrialConfig = from_dict(py, config)?;
+    #[pyo3(signature = (config=None, preset=None))]
+    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>, preset: Option<&str>) -> PyResult<Self> {
+        let cfg: TrialConfig = crate::sim::trial_config(py, config, preset)?;
         let inner = guard(py, || py.detach(|| LiftEnv::new(cfg)).map_err(|e| sim_err(py, e)))?;
         Ok(Self { inner: Mutex::new(inner) })
     }
@@ -116,17 +116,26 @@ impl PyLiftEnv {
 /// `examples/studies/`): a list of dicts with `study`, `id`, `goal_label`,
 /// `factor`, `stiffness` and `config` (a `TrialConfig` dict for `run_trial`).
 #[pyfunction]
-pub fn study_trials<'py>(py: Python<'py>, study: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-    let s = crate::sim::study_file(py, study)?;
+#[pyo3(signature = (study, preset=None))]
+pub fn study_trials<'py>(
+    py: Python<'py>,
+    study: &Bound<'py, PyAny>,
+    preset: Option<&str>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let s = crate::sim::study_file(py, study, preset)?;
     to_py(py, &s.trials())
 }
 
 /// The full `TrialConfig` of a dict (None: the defaults), every default
 /// filled in, validated: ConfigError on unknown keys or bad values.
 #[pyfunction]
-#[pyo3(signature = (config=None))]
-pub fn trial_config<'py>(py: Python<'py>, config: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
-    let cfg: TrialConfig = from_dict(py, config)?;
+#[pyo3(signature = (config=None, preset=None))]
+pub fn trial_config<'py>(
+    py: Python<'py>,
+    config: Option<&Bound<'py, PyAny>>,
+    preset: Option<&str>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let cfg: TrialConfig = crate::sim::trial_config(py, config, preset)?;
     cfg.validate().map_err(|e| sim_err(py, e))?;
     to_py(py, &cfg)
 }

@@ -2,6 +2,7 @@
 
 use std::sync::Mutex;
 
+use limb_mpc::Preset;
 use limb_sim::study::{StudyFile, run_missing_until};
 use limb_sim::{SimWorld, TrialConfig, TrialResult, WorldConfig};
 use nalgebra::Vector2;
@@ -10,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{
-    Int, config_err, count, from_dict, from_value, guard, interruptible, lock, sim_err, to_json, to_py,
+    Int, config_err, count, from_dict, guard, interruptible, lock, sim_err, to_json, to_py,
     vec_in, vec_out,
 };
 
@@ -18,16 +19,40 @@ use crate::convert::{
 /// time: ~10 ms of wall time), between which signals are checked.
 const STEP_CHUNK: usize = 1000;
 
-/// A trial configuration from None (the default), a dict or a TOML path.
-fn trial_config(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<TrialConfig> {
-    match config {
+/// A trial configuration from None (the default), a dict or a TOML path,
+/// on top of `preset` (`"paper"` or `"recommended"`; None: the defaults,
+/// which are `recommended`'s).
+pub(crate) fn trial_config(
+    py: Python<'_>,
+    config: Option<&Bound<'_, PyAny>>,
+    preset: Option<&str>,
+) -> PyResult<TrialConfig> {
+    let overrides = match config {
         Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
             let path: String = c.extract()?;
             let text = std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
-            TrialConfig::from_toml(&text).map_err(|e| sim_err(py, e))
+            limb_sim::parse::toml_value(&text).map_err(|e| sim_err(py, e))?
         }
-        other => from_dict(py, other),
-    }
+        Some(c) if !c.is_none() => {
+            if !c.is_instance_of::<PyDict>() {
+                return Err(pyo3::exceptions::PyTypeError::new_err(
+                    "`config` must be a dict, a TOML path or None",
+                ));
+            }
+            to_json(py, c, "")?
+        }
+        _ => serde_json::json!({}),
+    };
+    let preset = preset_arg(py, preset)?.unwrap_or_default();
+    TrialConfig::over_preset(preset, overrides).map_err(|e| match e {
+        limb_sim::SimError::Parse(msg) if msg.contains("invalid type") => pyo3::exceptions::PyTypeError::new_err(msg),
+        e => sim_err(py, e),
+    })
+}
+
+/// A preset name (`"paper"`, `"recommended"`) or None.
+pub(crate) fn preset_arg(py: Python<'_>, name: Option<&str>) -> PyResult<Option<Preset>> {
+    name.map(|n| Preset::from_name(n).map_err(|e| crate::convert::mpc_err(py, e))).transpose()
 }
 
 /// The physics world (Rapier 2D): platform, trunk, ragdoll leg, effectors.
@@ -213,45 +238,54 @@ impl PyTrialResult {
 }
 
 /// Run one trial (place, settle, lift, hold, return) from a `TrialConfig`
-/// dict or TOML path (None: Goal 1, nominal). Releases the GIL.
+/// dict or TOML path (None: Goal 1, nominal) on top of `preset`. Releases
+/// the GIL; Ctrl-C interrupts it.
 #[pyfunction]
-#[pyo3(signature = (config=None))]
-pub fn run_trial(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<PyTrialResult> {
-    let cfg = trial_config(py, config)?;
+#[pyo3(signature = (config=None, preset=None))]
+pub fn run_trial(
+    py: Python<'_>,
+    config: Option<&Bound<'_, PyAny>>,
+    preset: Option<&str>,
+) -> PyResult<PyTrialResult> {
+    let cfg = trial_config(py, config, preset)?;
     let r = interruptible(py, |stop| limb_sim::run_trial_until(&cfg, stop))?;
     Ok(PyTrialResult { inner: r.map_err(|e| sim_err(py, e))? })
 }
 
-/// A study from a dict or a TOML path, validated.
-pub(crate) fn study_file(py: Python<'_>, study: &Bound<'_, PyAny>) -> PyResult<StudyFile> {
-    let s: StudyFile = if study.is_instance_of::<pyo3::types::PyString>() {
+/// A study from a dict or a TOML path, validated, on top of `preset` (None:
+/// the study's own).
+pub(crate) fn study_file(py: Python<'_>, study: &Bound<'_, PyAny>, preset: Option<&str>) -> PyResult<StudyFile> {
+    let preset = preset_arg(py, preset)?;
+    let doc = if study.is_instance_of::<pyo3::types::PyString>() {
         let path: String = study.extract()?;
         let text = std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
-        StudyFile::from_toml(&text).map_err(|e| sim_err(py, e))?
+        limb_sim::parse::toml_value(&text).map_err(|e| sim_err(py, e))?
     } else {
         if !study.is_instance_of::<PyDict>() {
             return Err(pyo3::exceptions::PyTypeError::new_err("`study` must be a dict or a TOML path"));
         }
-        let s: StudyFile = from_value(py, to_json(py, study, "")?)?;
-        s.validate().map_err(|e| sim_err(py, e))?;
-        s
+        to_json(py, study, "")?
     };
-    Ok(s)
+    StudyFile::from_value_with_preset(doc, preset).map_err(|e| match e {
+        limb_sim::SimError::Parse(msg) if msg.contains("invalid type") => pyo3::exceptions::PyTypeError::new_err(msg),
+        e => sim_err(py, e),
+    })
 }
 
 /// Run a study (a study dict or TOML path, as in examples/studies/),
 /// resumable through `out/trials.jsonl`; returns the records run by this
 /// call as dicts. Releases the GIL.
 #[pyfunction]
-#[pyo3(signature = (study, out, threads=Int(Some(1))))]
+#[pyo3(signature = (study, out, threads=Int(Some(1)), preset=None))]
 pub fn evaluate<'py>(
     py: Python<'py>,
     study: &Bound<'py, PyAny>,
     out: &str,
     threads: Int,
+    preset: Option<&str>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let threads = count(py, "threads", threads, limb_sim::study::MAX_THREADS)?;
-    let s = study_file(py, study)?;
+    let s = study_file(py, study, preset)?;
     let trials = s.trials();
     let jsonl = std::path::Path::new(out).join("trials.jsonl");
     let records = interruptible(py, |stop| run_missing_until(&trials, &jsonl, threads, |_| {}, stop))?;

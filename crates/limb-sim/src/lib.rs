@@ -13,6 +13,7 @@
 //!   Gymnasium and other step-by-step users).
 //! - [`faults`]: injected faults (an obstacle, a push, a person resisting,
 //!   sensor bias, dropout, frozen readings, noise) as trial settings.
+//! - [`paper`]: what the paper reports (Table I, the goal study's text).
 //! - [`parse`]: strict TOML and JSON reading, errors naming the field.
 //! - [`render`]: an RGB picture of the world, without any system library.
 //! - [`study`]: studies of many trials (the paper's evaluation), in
@@ -36,6 +37,7 @@ pub mod config;
 pub mod env;
 pub mod error;
 pub mod faults;
+pub mod paper;
 pub mod parse;
 pub mod render;
 pub mod study;

@@ -25,9 +25,32 @@ pub fn from_value<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, Si
 
 /// Deserialize `T` from TOML text (strictly: see the module docs).
 pub fn from_toml<T: DeserializeOwned>(text: &str) -> Result<T, SimError> {
+    from_value(toml_value(text)?)
+}
+
+/// `over` merged onto `base`: tables key by key (recursively), any other
+/// value of `over` replacing `base`'s. How a preset's settings become the
+/// base of a trial or study file that sets only some of them.
+pub fn merge(base: &mut serde_json::Value, over: serde_json::Value) {
+    match (base, over) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
+/// A TOML document as a JSON value (for [`merge`] and [`from_value`]).
+pub fn toml_value(text: &str) -> Result<serde_json::Value, SimError> {
     let value: toml::Value = toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))?;
-    let json = serde_json::to_value(value).map_err(|e| SimError::Parse(e.to_string()))?;
-    from_value(json)
+    serde_json::to_value(value).map_err(|e| SimError::Parse(e.to_string()))
 }
 
 /// Deserialize `T` from JSON text, naming the failing field.

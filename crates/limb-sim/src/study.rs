@@ -27,6 +27,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{SimError, config_err};
+use limb_mpc::Preset;
+
 use crate::trial::{Stiffness, TrialConfig, TrialSummary, run_trial_until};
 
 /// How a study combines its factors.
@@ -62,6 +64,10 @@ pub struct StudyFile {
     /// Modelled length factors.
     #[serde(default = "default_one")]
     pub length_factors: Vec<f64>,
+    /// Heights of the leg's platform top to run each trial at, m (world y;
+    /// empty: the base's). A factor of its own, crossed with the others.
+    #[serde(default)]
+    pub platform_tops_m: Vec<f64>,
     /// How the factors combine.
     #[serde(default)]
     pub design: Design,
@@ -69,6 +75,11 @@ pub struct StudyFile {
     /// overridden per trial).
     #[serde(default)]
     pub base: TrialConfig,
+    /// The controller and follower preset of every trial (default
+    /// `recommended`); `[base]` is read on top of it, and `evaluate
+    /// --preset` overrides it.
+    #[serde(default)]
+    pub preset: Preset,
     /// Named variants of the base (the fault study): when present, each goal
     /// is run once per variant at nominal stiffness and model, instead of the
     /// factor design.
@@ -116,6 +127,10 @@ pub struct StudyTrial {
     pub factor: Option<String>,
     /// The stiffness setting.
     pub stiffness: Stiffness,
+    /// The preset its configuration was made from (missing in records
+    /// written before presets: `recommended`).
+    #[serde(default)]
+    pub preset: Preset,
     /// The configuration.
     pub config: TrialConfig,
 }
@@ -152,9 +167,36 @@ pub struct TrialRecord {
 }
 
 impl StudyFile {
-    /// Read and check a study file.
+    /// Read and check a study file, its `[base]` on top of its `preset`.
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
-        let s: Self = crate::parse::from_toml(text)?;
+        Self::from_toml_with_preset(text, None)
+    }
+
+    /// [`StudyFile::from_toml`] with the preset `preset` instead of the
+    /// file's (`evaluate --preset`).
+    pub fn from_toml_with_preset(text: &str, preset: Option<Preset>) -> Result<Self, SimError> {
+        Self::from_value_with_preset(crate::parse::toml_value(text)?, preset)
+    }
+
+    /// A study from a document as a JSON value (a parsed TOML file or a
+    /// Python dict), its `base` read on top of its preset.
+    pub fn from_value_with_preset(
+        mut doc: serde_json::Value,
+        preset: Option<Preset>,
+    ) -> Result<Self, SimError> {
+        let file_preset: Preset = match doc.get("preset") {
+            Some(p) => crate::parse::from_value(p.clone())?,
+            None => Preset::default(),
+        };
+        let preset = preset.unwrap_or(file_preset);
+        let overrides = doc.get("base").cloned().unwrap_or_else(|| serde_json::json!({}));
+        let base = TrialConfig::over_preset(preset, overrides)
+            .map_err(|e| config_err("base", e.to_string()))?;
+        if let Some(obj) = doc.as_object_mut() {
+            obj.insert("base".into(), serde_json::to_value(base).map_err(|e| SimError::Parse(e.to_string()))?);
+            obj.insert("preset".into(), serde_json::to_value(preset).map_err(|e| SimError::Parse(e.to_string()))?);
+        }
+        let s: Self = crate::parse::from_value(doc)?;
         s.validate()?;
         Ok(s)
     }
@@ -201,12 +243,25 @@ impl StudyFile {
                         goal_label: None,
                         factor: Some("fault".into()),
                         stiffness: Stiffness::Medium,
+                        preset: self.preset,
                         config,
                     }
                 })
                 .collect();
         }
         let mut out = Vec::new();
+        let heights: Vec<Option<f64>> = if self.platform_tops_m.is_empty() {
+            vec![None]
+        } else {
+            self.platform_tops_m.iter().copied().map(Some).collect()
+        };
+        for height in heights {
+            self.trials_at(height, &mut out);
+        }
+        out
+    }
+
+    fn trials_at(&self, platform_top_m: Option<f64>, out: &mut Vec<StudyTrial>) {
         for (g, goal) in self.goals.iter().enumerate() {
             let label = self.goal_labels.get(g).cloned();
             let gname = label.clone().unwrap_or_else(|| format!("g{g:02}"));
@@ -216,13 +271,18 @@ impl StudyFile {
                 config.model_mass_factor = m;
                 config.model_length_factor = l;
                 let f = factor.map_or(String::new(), |f| format!("-{f}"));
-                let id = format!("{gname}{f}-k{:?}-m{m:.2}-l{l:.2}", s).to_lowercase();
+                let mut id = format!("{gname}{f}-k{:?}-m{m:.2}-l{l:.2}", s).to_lowercase();
+                if let Some(h) = platform_top_m {
+                    config.world.leg_platform_top_m = h;
+                    id.push_str(&format!("-p{h:.3}"));
+                }
                 out.push(StudyTrial {
                     study: self.name.clone(),
                     id,
                     goal_label: label.clone(),
                     factor: factor.map(str::to_string),
                     stiffness: s,
+                    preset: self.preset,
                     config,
                 });
             };
@@ -249,7 +309,6 @@ impl StudyFile {
                 }
             }
         }
-        out
     }
 }
 
@@ -377,8 +436,11 @@ pub fn run_missing_until(
     }
     let mut seen = HashSet::new();
     for t in trials {
-        if !seen.insert((t.study.clone(), t.id.clone())) {
-            return Err(config_err(format!("trial {}/{}", t.study, t.id), "two trials have this id"));
+        if !seen.insert((t.study.clone(), t.preset, t.id.clone())) {
+            return Err(config_err(
+                format!("trial {}/{} ({})", t.study, t.id, t.preset.name()),
+                "two trials have this id",
+            ));
         }
     }
     let io = |e: std::io::Error| SimError::Io(format!("{}: {e}", jsonl.display()));

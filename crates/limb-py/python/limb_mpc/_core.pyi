@@ -1,6 +1,6 @@
 """Type stubs of the compiled extension limb_mpc._core."""
 
-from typing import Any, Optional, Union
+from typing import Any, Literal, Optional, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -35,7 +35,12 @@ class MpcParams:
     @staticmethod
     def from_dict(d: dict[str, Any]) -> MpcParams: ...
     @staticmethod
-    def recommended() -> MpcParams: ...
+    def recommended() -> MpcParams:
+        """This project's controller settings (the `recommended` preset)."""
+    @staticmethod
+    def paper() -> MpcParams:
+        """The paper's QP as the authors ran it: the defaults with a zero
+        step when the QP fails (the `paper` preset's controller)."""
     def to_dict(self) -> dict[str, Any]: ...
 
 class StepResult:
@@ -122,11 +127,22 @@ class TrialResult:
     def phase(self) -> npt.NDArray[np.int64]: ...
     def write(self, directory: str) -> None: ...
 
-def run_trial(config: Union[None, dict[str, Any], str] = None) -> TrialResult: ...
-def evaluate(study: Union[dict[str, Any], str], out: str, threads: int = 1) -> list[dict[str, Any]]: ...
+Preset = Literal["paper", "recommended"]
+
+def run_trial(config: Union[None, dict[str, Any], str] = None, preset: Optional[Preset] = None) -> TrialResult:
+    """Run one trial (place, settle, lift, hold, return). `config` (a
+    `TrialConfig` dict or TOML path) is read on top of `preset` (`"paper"`:
+    the authors' controller and follower; `"recommended"`, the default:
+    ours). Releases the GIL; Ctrl-C interrupts it."""
+def evaluate(
+    study: Union[dict[str, Any], str], out: str, threads: int = 1, preset: Optional[Preset] = None
+) -> list[dict[str, Any]]:
+    """Run the trials of a study without a record in `out/trials.jsonl`
+    (resumable; see the README for what the folder guarantees); `preset`
+    overrides the study's. Returns the records run by this call."""
 
 class LiftEnv:
-    def __init__(self, config: Optional[dict[str, Any]] = None) -> None: ...
+    def __init__(self, config: Optional[dict[str, Any]] = None, preset: Optional[Preset] = None) -> None: ...
     def observation(self) -> Array: ...
     def safety(self) -> dict[str, list[float]]: ...
     def step(self, action: ArrayLike) -> dict[str, Any]: ...
@@ -138,8 +154,10 @@ class LiftEnv:
     @property
     def max_ticks(self) -> int: ...
 
-def study_trials(study: Union[dict[str, Any], str]) -> list[dict[str, Any]]: ...
-def trial_config(config: Optional[dict[str, Any]] = None) -> dict[str, Any]: ...
+def study_trials(study: Union[dict[str, Any], str], preset: Optional[Preset] = None) -> list[dict[str, Any]]:
+    """The trials of a study, as dicts (`study`, `id`, `preset`, `config`, ...)."""
+def trial_config(config: Optional[dict[str, Any]] = None, preset: Optional[Preset] = None) -> dict[str, Any]:
+    """The full `TrialConfig` of a dict on top of `preset`, validated."""
 
 class Supervisor:
     """The controller, a lift-and-return task and the safety checks on the

@@ -2,7 +2,7 @@
 //! constants of the success criterion (Section IV-D/E).
 
 use limb_model::LimbParams;
-use limb_mpc::{FollowerParams, MpcParams, SafetyParams};
+use limb_mpc::{FollowerParams, MpcParams, Preset, SafetyParams};
 use serde::{Deserialize, Serialize};
 
 use crate::config::WorldConfig;
@@ -128,6 +128,21 @@ impl TrialConfig {
     /// Read from TOML text (unknown keys are errors).
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
         crate::parse::from_toml(text)
+    }
+
+    /// The defaults with a preset's controller and follower
+    /// ([`Preset::mpc`], [`Preset::follower`]).
+    pub fn for_preset(preset: Preset) -> Self {
+        Self { mpc: preset.mpc(), follower: preset.follower(), ..Self::default() }
+    }
+
+    /// `overrides` (a TOML or JSON document as a value, only the keys it
+    /// sets) on top of the preset's configuration: how `lift_leg --preset`,
+    /// the study files and Python's `preset=` combine a preset with a file.
+    pub fn over_preset(preset: Preset, overrides: serde_json::Value) -> Result<Self, SimError> {
+        let mut base = serde_json::to_value(Self::for_preset(preset)).map_err(|e| SimError::Parse(e.to_string()))?;
+        crate::parse::merge(&mut base, overrides);
+        crate::parse::from_value(base)
     }
 
     /// Read from JSON text (unknown keys are errors).

@@ -1,0 +1,190 @@
+//! The paper's evaluation: the Fig. 4 goal study (25 goals), the Table I
+//! robustness study (Goals 1 and 2, nine trials each), the fault study and
+//! the platform-height sweep, for either preset, in parallel and resumable,
+//! with a report generated from the records.
+//!
+//! `cargo run --release --example evaluate -- --study all --preset paper --report`
+//! `cargo run --release --example evaluate -- --study all --preset recommended --report`
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Parser, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use limb::mpc::Preset;
+use limb::sim::study::{MAX_THREADS, StudyFile, StudyTrial, read_records, run_missing};
+
+#[path = "../common/font.rs"]
+mod font;
+#[path = "../common/out.rs"]
+#[macro_use]
+mod out;
+mod faults;
+mod plot;
+mod records;
+mod report;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Which {
+    Goals,
+    Robustness,
+    /// The fault study of the supervisor (examples/studies/faults.toml).
+    Faults,
+    /// The goal study at five platform heights (examples/studies/platform.toml).
+    Platform,
+    /// All four.
+    All,
+}
+
+/// Run the paper's evaluation in the simulator.
+#[derive(Debug, Parser)]
+#[command(name = "evaluate", version)]
+struct Args {
+    /// Which built-in study (examples/studies/*.toml) to run.
+    #[arg(long, value_enum, default_value = "all")]
+    study: Which,
+    /// Run this study file instead (a copy of one in examples/studies/).
+    #[arg(long)]
+    study_file: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output directory: trials.jsonl (appended per trial) and run.json.
+    #[arg(long, default_value = "out/evaluate")]
+    out: PathBuf,
+    /// Regenerate docs/results.md and docs/fig4_goals.png from the records.
+    #[arg(long)]
+    report: bool,
+    /// Controller and follower preset of every trial (overrides the study
+    /// files'): `paper` or `recommended`. Records of both presets share the
+    /// output folder; the report shows each preset that has records.
+    #[arg(long, value_enum)]
+    preset: Option<PresetArg>,
+}
+
+/// The presets (`limb::mpc::Preset`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PresetArg {
+    /// The paper's controller as the authors ran it.
+    Paper,
+    /// This project's controller.
+    Recommended,
+}
+
+impl From<PresetArg> for Preset {
+    fn from(p: PresetArg) -> Self {
+        match p {
+            PresetArg::Paper => Preset::Paper,
+            PresetArg::Recommended => Preset::Recommended,
+        }
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn studies_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/studies")
+}
+
+fn load(path: &Path, preset: Option<Preset>) -> Result<StudyFile, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(StudyFile::from_toml_with_preset(&text, preset).map_err(|e| format!("{}: {e}", path.display()))?)
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let files: Vec<PathBuf> = match (&args.study_file, args.study) {
+        (Some(f), _) => vec![f.clone()],
+        (None, Which::Goals) => vec![studies_dir().join("goals.toml")],
+        (None, Which::Robustness) => vec![studies_dir().join("robustness.toml")],
+        (None, Which::Faults) => vec![studies_dir().join("faults.toml")],
+        (None, Which::Platform) => vec![studies_dir().join("platform.toml")],
+        (None, Which::All) => vec![
+            studies_dir().join("goals.toml"),
+            studies_dir().join("robustness.toml"),
+            studies_dir().join("faults.toml"),
+            studies_dir().join("platform.toml"),
+        ],
+    };
+    let mut trials: Vec<StudyTrial> = Vec::new();
+    for f in &files {
+        trials.extend(load(f, args.preset.map(Into::into))?.trials());
+    }
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if !(1..=MAX_THREADS).contains(&threads) {
+        return Err(format!("--threads must be 1 to {MAX_THREADS}, got {threads}").into());
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("--out {}: {e}", args.out.display()))?;
+    let jsonl = args.out.join("trials.jsonl");
+    std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&jsonl)
+        .map_err(|e| format!("--out {}: cannot write {}: {e}", args.out.display(), jsonl.display()))?;
+    let before = read_records(&jsonl)?.len();
+    let bar = ProgressBar::new(trials.len() as u64);
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} trials {elapsed_precise} {msg}")?);
+    let done_already: std::collections::HashSet<String> =
+        read_records(&jsonl)?.into_iter().map(|r| r.key).collect();
+    bar.set_position(trials.iter().filter(|t| done_already.contains(&t.key())).count() as u64);
+    let start = Instant::now();
+    let ran = run_missing(&trials, &jsonl, threads, |r| {
+        bar.inc(1);
+        bar.set_message(format!(
+            "{} {}",
+            r.trial.id,
+            if r.summary.as_ref().is_ok_and(|s| s.success) { "ok" } else { "FAILED" }
+        ));
+    })?;
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    say!(
+        "{} trials: {} were already in {} ({} records before), {} run now in {:.1} s on {} threads",
+        trials.len(),
+        trials.len() - ran.len(),
+        jsonl.display(),
+        before,
+        ran.len(),
+        wall,
+        threads
+    );
+    if ran.len() == trials.len() {
+        // The wall time of a whole run of one preset, for the report.
+        let presets: std::collections::BTreeSet<&str> = trials.iter().map(|t| t.preset.name()).collect();
+        let name = presets.into_iter().collect::<Vec<_>>().join("+");
+        let run = serde_json::json!({ "trials": ran.len(), "wall_s": wall, "threads": threads, "presets": name });
+        std::fs::write(args.out.join(format!("run-{name}.json")), serde_json::to_string_pretty(&run)?)?;
+    }
+    // In the studies' own order and by preset (the file's order is the
+    // order the threads finished in), so that the report does not change
+    // with scheduling.
+    let mut every = Vec::new();
+    for f in ["goals.toml", "robustness.toml", "faults.toml", "platform.toml"] {
+        every.extend(load(&studies_dir().join(f), None)?.trials());
+    }
+    every.extend(trials.iter().cloned());
+    let mut order: std::collections::HashMap<(String, String), usize> = std::collections::HashMap::new();
+    for (k, t) in every.iter().enumerate() {
+        order.entry((t.study.clone(), t.id.clone())).or_insert(k);
+    }
+    let mut records = read_records(&jsonl)?;
+    records.sort_by_key(|r| {
+        let k = order.get(&(r.trial.study.clone(), r.trial.id.clone())).copied().unwrap_or(usize::MAX);
+        (r.trial.preset != Preset::Paper, k)
+    });
+    records::print_summary(&records);
+    if args.report {
+        report::report(&records, &args.out)?;
+        say!("wrote docs/results.md and docs/fig4_goals*.png");
+    }
+    Ok(())
+}
+
