@@ -79,7 +79,6 @@ impl From<PresetArg> for limb::mpc::Preset {
     }
 }
 
-
 fn main() -> std::process::ExitCode {
     match run() {
         Ok(true) => std::process::ExitCode::SUCCESS,

@@ -31,7 +31,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 cfg.mpc.min_stability_nm_per_rad = margin;
                 cfg.mpc.friction_reserve = reserve;
                 match run_trial(&cfg) {
-                    Ok(r) => (r.summary.success, r.summary.max_normal_force_n[0].max(r.summary.max_normal_force_n[1])),
+                    Ok(r) => (
+                        r.summary.success,
+                        r.summary.max_normal_force_n[0].max(r.summary.max_normal_force_n[1]),
+                    ),
                     Err(_) => (false, f64::NAN),
                 }
             })
@@ -57,7 +60,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             best_margin = (ok, m);
         }
     }
-    md.push_str("\n## Friction reserve\n\n| reserve | succeeded | peak normal force (N) |\n| --- | --- | --- |\n");
+    md.push_str(
+        "\n## Friction reserve\n\n| reserve | succeeded | peak normal force (N) |\n| --- | --- | --- |\n",
+    );
     let mut best_reserve = (0usize, 0.0);
     for r in RESERVES {
         let (ok, n, peak) = run(Some(RECOMMENDED_MIN_STABILITY_NM_PER_RAD), r);

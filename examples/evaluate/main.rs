@@ -160,7 +160,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         // The wall time of a whole run of one preset, for the report.
         let presets: std::collections::BTreeSet<&str> = trials.iter().map(|t| t.preset.name()).collect();
         let name = presets.into_iter().collect::<Vec<_>>().join("+");
-        let run = serde_json::json!({ "trials": ran.len(), "wall_s": wall, "threads": threads, "presets": name });
+        let run =
+            serde_json::json!({ "trials": ran.len(), "wall_s": wall, "threads": threads, "presets": name });
         std::fs::write(args.out.join(format!("run-{name}.json")), serde_json::to_string_pretty(&run)?)?;
     }
     // In the studies' own order and by preset (the file's order is the
@@ -187,4 +188,3 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     }
     Ok(())
 }
-

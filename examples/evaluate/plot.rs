@@ -63,4 +63,3 @@ pub fn plot_fig4(goals: &[&TrialRecord], path: &Path, title: &str) -> Result<(),
     root.present()?;
     Ok(())
 }
-

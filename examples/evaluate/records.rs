@@ -17,7 +17,10 @@ pub fn of<'a>(records: &'a [TrialRecord], study: &str, preset: Preset) -> Vec<&'
 /// deterministic, so a configuration repeated in a design is one run).
 pub fn distinct<'a>(rs: &[&'a TrialRecord]) -> Vec<&'a TrialRecord> {
     let mut seen = std::collections::HashSet::new();
-    rs.iter().copied().filter(|r| seen.insert(serde_json::to_string(&r.trial.config).unwrap_or_default())).collect()
+    rs.iter()
+        .copied()
+        .filter(|r| seen.insert(serde_json::to_string(&r.trial.config).unwrap_or_default()))
+        .collect()
 }
 
 /// The presets that have records, in report order.
@@ -36,7 +39,12 @@ pub fn print_summary(records: &[TrialRecord]) {
                 } else {
                     "succeeded"
                 };
-                say!("{} {study}: {}/{} {what}", preset.name(), rs.iter().filter(|r| ok(r)).count(), rs.len());
+                say!(
+                    "{} {study}: {}/{} {what}",
+                    preset.name(),
+                    rs.iter().filter(|r| ok(r)).count(),
+                    rs.len()
+                );
             }
         }
     }

@@ -23,7 +23,11 @@ pub fn report(records: &[TrialRecord], out: &Path) -> Res<()> {
     md.push_str("# Results: the paper's evaluation in this simulator\n\n");
     md.push_str("Regenerated from `out/evaluate/trials.jsonl` by\n\n");
     for p in &ps {
-        writeln!(md, "    cargo run --release --example evaluate -- --study all --preset {} --report", p.name())?;
+        writeln!(
+            md,
+            "    cargo run --release --example evaluate -- --study all --preset {} --report",
+            p.name()
+        )?;
     }
     md.push_str(
         "\n(each command adds its preset's records; the report shows every preset that has records). \
@@ -63,7 +67,9 @@ fn readme_headline(records: &[TrialRecord], ps: &[Preset]) -> Res<()> {
     let (begin, end) = ("<!-- results:begin -->", "<!-- results:end -->");
     let Ok(readme) = std::fs::read_to_string("README.md") else { return Ok(()) };
     let (Some(a), Some(b)) = (readme.find(begin), readme.find(end)) else { return Ok(()) };
-    let mut t = String::from("\n| | goal study | Table I (rows) | Goal 1 nominal: slip (cm) | R^2 | max force (N) |\n| --- | --- | --- | --- | --- | --- |\n");
+    let mut t = String::from(
+        "\n| | goal study | Table I (rows) | Goal 1 nominal: slip (cm) | R^2 | max force (N) |\n| --- | --- | --- | --- | --- | --- |\n",
+    );
     let g1 = paper::TABLE_I[0];
     writeln!(
         t,
@@ -110,10 +116,25 @@ fn presets_section(md: &mut String) -> Res<()> {
     md.push_str("| setting | paper | recommended |\n| --- | --- | --- |\n");
     let [p, r] = Preset::ALL.map(|p| (p.mpc(), p.follower()));
     let row = |md: &mut String, name: &str, a: String, b: String| writeln!(md, "| {name} | {a} | {b} |");
-    row(md, "linearisation (Eq. 17-19)", format!("{:?}", p.0.linearization), format!("{:?}", r.0.linearization))?;
-    row(md, "contact frames of the predicted pose", p.0.rotate_contact_frames.to_string(), r.0.rotate_contact_frames.to_string())?;
+    row(
+        md,
+        "linearisation (Eq. 17-19)",
+        format!("{:?}", p.0.linearization),
+        format!("{:?}", r.0.linearization),
+    )?;
+    row(
+        md,
+        "contact frames of the predicted pose",
+        p.0.rotate_contact_frames.to_string(),
+        r.0.rotate_contact_frames.to_string(),
+    )?;
     row(md, "settling prediction", p.0.predict_settling.to_string(), r.0.predict_settling.to_string())?;
-    row(md, "stability margin (N m/rad)", opt(p.0.min_stability_nm_per_rad), opt(r.0.min_stability_nm_per_rad))?;
+    row(
+        md,
+        "stability margin (N m/rad)",
+        opt(p.0.min_stability_nm_per_rad),
+        opt(r.0.min_stability_nm_per_rad),
+    )?;
     row(md, "friction reserve", p.0.friction_reserve.to_string(), r.0.friction_reserve.to_string())?;
     row(md, "on QP failure", on_failure(&p.0), on_failure(&r.0))?;
     row(md, "follower advance", format!("{:?}", p.1.advance), format!("{:?}", r.1.advance))?;
@@ -312,9 +333,10 @@ fn goal_study(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
         )?;
         let (file, title) = match p {
             Preset::Recommended => ("fig4_goals.png", "Goal study, preset recommended".to_string()),
-            other => {
-                (if *other == Preset::Paper { "fig4_goals_paper.png" } else { "fig4_goals_other.png" }, format!("Goal study, preset {}", other.name()))
-            }
+            other => (
+                if *other == Preset::Paper { "fig4_goals_paper.png" } else { "fig4_goals_other.png" },
+                format!("Goal study, preset {}", other.name()),
+            ),
         };
         plot_fig4(&rs, &Path::new("docs").join(file), &title)?;
     }
@@ -348,7 +370,13 @@ fn platform(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> 
     heights.dedup();
     md.push_str("| platform top (m) |");
     for p in ps {
-        write!(md, " `{}` succeeded | failures at thigh {} rad | at {} rad |", p.name(), paper::FIG4_ALL_FAILED_THIGH_RAD, paper::FIG4_THREE_FAILED_THIGH_RAD)?;
+        write!(
+            md,
+            " `{}` succeeded | failures at thigh {} rad | at {} rad |",
+            p.name(),
+            paper::FIG4_ALL_FAILED_THIGH_RAD,
+            paper::FIG4_THREE_FAILED_THIGH_RAD
+        )?;
     }
     md.push_str("\n| --- |");
     for _ in ps {
@@ -358,8 +386,10 @@ fn platform(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> 
     for h in heights {
         write!(md, "| {h} |")?;
         for p in ps {
-            let rs: Vec<&TrialRecord> =
-                of(records, "platform", *p).into_iter().filter(|r| r.trial.config.world.leg_platform_top_m == h).collect();
+            let rs: Vec<&TrialRecord> = of(records, "platform", *p)
+                .into_iter()
+                .filter(|r| r.trial.config.world.leg_platform_top_m == h)
+                .collect();
             let failed_at = |t: f64| rs.iter().filter(|r| r.trial.config.goal_rad[0] == t && !ok(r)).count();
             write!(
                 md,
@@ -385,8 +415,10 @@ fn platform(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> 
 /// Every failure of the goal and robustness studies.
 fn failures(records: &[TrialRecord], md: &mut String) -> Res<()> {
     md.push_str("## Every failure: which criterion failed and when\n\n");
-    let fails: Vec<&TrialRecord> =
-        records.iter().filter(|r| !ok(r) && (r.trial.study == "goals" || r.trial.study == "robustness")).collect();
+    let fails: Vec<&TrialRecord> = records
+        .iter()
+        .filter(|r| !ok(r) && (r.trial.study == "goals" || r.trial.study == "robustness"))
+        .collect();
     if fails.is_empty() {
         md.push_str("None.\n");
     }
@@ -426,7 +458,10 @@ fn deviations(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
     md.push_str("\n## Every deviation from the paper\n\n");
     md.push_str("| item | paper | ours | why | measured effect |\n| --- | --- | --- | --- | --- |\n");
     let by_preset = |study: &str| -> String {
-        ps.iter().map(|p| format!("`{}` {}", p.name(), count(records, study, *p))).collect::<Vec<_>>().join(", ")
+        ps.iter()
+            .map(|p| format!("`{}` {}", p.name(), count(records, study, *p)))
+            .collect::<Vec<_>>()
+            .join(", ")
     };
     let rec = Preset::Recommended.mpc();
     let rf = Preset::Recommended.follower();
@@ -466,9 +501,12 @@ fn deviations(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
         [
             "effector rotation".into(),
             "actively rotated to keep contact".into(),
-            format!("passive, against a damper of {} N m s/rad", world.effector.rotational_damping_nms_per_rad),
-            "not yet built (issue 15, point 2)".into(),
-            "not measured".into(),
+            format!(
+                "default {:?}, against a damper of {} N m s/rad; `EffectorRotation::Servo` (the paper's) is an option",
+                world.effector.rotation, world.effector.rotational_damping_nms_per_rad
+            ),
+            "measured on the whole evaluation, both presets".into(),
+            "docs/effector_rotation.md (`cargo run --release --example compare_rotation`)".into(),
         ],
         [
             "trial-ending triggers".into(),

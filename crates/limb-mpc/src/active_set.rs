@@ -93,6 +93,40 @@ pub(crate) fn solve_or_why(
     if !(finite(p.as_slice()) && finite(c.as_slice()) && finite(g.as_slice()) && finite(h.as_slice())) {
         return Err(Failure::Malformed);
     }
+    // Each row scaled to unit norm: the same inequalities, but rows of very
+    // different units (a step limit in scaled metres beside a friction row
+    // in newtons) no longer make the working set's Schur complement look
+    // singular. The multipliers scale back (`z_k = z'_k / |g_k|`), and the
+    // point must hold the original rows to their own tolerance.
+    let norms: Vec<f64> = (0..m)
+        .map(|k| {
+            let d = g.row(k).norm();
+            if d > 0.0 && d.is_finite() { d } else { 1.0 }
+        })
+        .collect();
+    let gn = Matrix::from_fn(m, n, |i, j| g[(i, j)] / norms[i]);
+    let hn = Vector::from_fn(m, |i, _| h[i] / norms[i]);
+    let mut sol = solve_rows(p, c, &gn, &hn, warm, max_iter)?;
+    if !is_feasible(g, h, &sol.x) {
+        return Err(Failure::Stuck);
+    }
+    for (k, z) in sol.z.iter_mut().enumerate() {
+        *z /= norms[k];
+    }
+    Ok(sol)
+}
+
+/// [`solve_or_why`] on rows as given.
+fn solve_rows(
+    p: &Matrix,
+    c: &Vector,
+    g: &Matrix,
+    h: &Vector,
+    warm: &[usize],
+    max_iter: u32,
+) -> Result<ActiveSetSolution, Failure> {
+    let m = h.len();
+    let n = c.len();
     let chol = Cholesky::new(p.clone()).ok_or(Failure::Malformed)?;
     let pinv_c = chol.solve(c);
     // Columns P^-1 g_k for every row (n x m): reused by every working set.

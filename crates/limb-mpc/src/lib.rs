@@ -51,7 +51,8 @@ pub use safety::{
 };
 pub use supervisor::{Command, Mode, Outcome, Supervisor, SupervisorTick};
 pub use trajectory::{
-    Advance, FollowerOutput, FollowerParams, MAX_WAYPOINTS, Task, TaskCommand, TaskPhase, Trajectory, WaypointFollower,
+    Advance, FollowerOutput, FollowerParams, MAX_WAYPOINTS, Task, TaskCommand, TaskPhase, Trajectory,
+    WaypointFollower,
 };
 
 pub use limb_model::{Matrix, Vector};

@@ -137,35 +137,20 @@ pub struct MpcParams {
     pub min_stability_nm_per_rad: Option<f64>,
 }
 
-/// The stability margin of [`MpcParams::recommended`], N m/rad, chosen by
-/// measurement (margins 0.5, 1, 1.5, 2, 3, 4 and 6 tried, no friction reserve):
-///
-/// - on the quasistatic plant (tests/closed_loop.rs), 0.5 is too late: near
-///   the fold `dq/dx_eq` grows like `1 / lambda` and one step carries the
-///   leg from lambda = 0.7 across the fold; from 1 up the leg stops short of
-///   it. The margin also damps the model-error amplification near the fold:
-///   the largest actual `|T| / (mu N)` over the completed runs is 1.27
-///   without the constraint, 1.21 with 2 and 1.08 with 3 (modelled length
-///   +15%, Goal 1), so 3 is the smallest margin tried with which every
-///   completed run stays within 1.1 mu;
-/// - in the simulator's goal study, 2 and 3 take the goal [0.785, 0.6] from
-///   a shank runaway into the knee limit to success (24/25); from 4 up that
-///   goal's own lambda is below the margin and the trial stalls short of it.
-///
-/// No other outcome of the simulator's 43 trials changes. It is a property of
-/// this leg and these stiffnesses, not a universal constant: a lighter limb
-/// or stiffer effectors have more stability everywhere.
+/// The stability margin of [`MpcParams::recommended`], N m/rad. Chosen on
+/// two tuning sets, none of the paper's trials: the smallest margin with
+/// which every completed run on the quasistatic plant keeps its forces
+/// within 1.1 mu (a safety criterion, `tests/closed_loop.rs`), and on the
+/// simulator's tuning set (`examples/studies/tuning.toml`) within one trial
+/// of the best margin tried. The measurements: docs/controller.md ("Static
+/// stability") and docs/controller_tuning.md.
 pub const RECOMMENDED_MIN_STABILITY_NM_PER_RAD: f64 = 3.0;
 
-/// The friction reserve of [`MpcParams::recommended`], chosen by measurement
-/// (reserves 0, 0.05, 0.1, 0.15 and 0.2 tried, with the stability
-/// constraint). On the quasistatic plant over Section V-B's configurations
-/// (tests/closed_loop.rs) the largest actual `|T| / (mu N)` is 1.08 with no
-/// reserve (modelled length +15%), 1.015 with 0.05, 0.96 with 0.1 and 0.88
-/// with 0.2: 0.1 is the smallest tried that keeps every completed run
-/// strictly inside the cone. In the simulator's 43 trials it changes no
-/// outcome and raises the largest forces by 1-2 N (Goal 2: 99.5 to 101.9 N;
-/// 104.6 N with 0.2).
+/// The friction reserve of [`MpcParams::recommended`]: the smallest tried
+/// that keeps every completed run on the quasistatic plant strictly inside
+/// the friction cone (a safety criterion, `tests/closed_loop.rs`); its cost
+/// on the simulator's tuning set is in docs/controller_tuning.md. The
+/// measurements: docs/controller.md.
 pub const RECOMMENDED_FRICTION_RESERVE: f64 = 0.1;
 
 /// How the controller solves the QP of Fig. 2.

@@ -37,3 +37,26 @@ fn a_step_limit_that_would_make_the_qp_degenerate_is_refused() {
     }
     assert!(MpcParams { step_limit_m: MAX_STEP_LIMIT_M, ..MpcParams::default() }.validate().is_ok());
 }
+
+#[test]
+fn the_paper_follower_advances_one_waypoint_per_update() {
+    use limb_mpc::{Advance, FollowerParams, Preset, WaypointFollower};
+    let a = Vector::from_row_slice(&[0.0, 0.0]);
+    let b = Vector::from_row_slice(&[0.5, 0.5]);
+    // The limb at the start: the first five waypoints (0.01 to 0.05 rad
+    // away) are within q_thresh (0.05 rad); the skip-ahead follower passes
+    // them all at once, the paper's one per update.
+    let at_goal = a.clone();
+    let mut ours = WaypointFollower::new(&a, &b, FollowerParams::default()).expect("follower");
+    let mut paper = WaypointFollower::new(&a, &b, Preset::Paper.follower()).expect("follower");
+    assert_eq!(Preset::Paper.follower().advance, Advance::OnePerTick);
+    assert_eq!(ours.update(&at_goal).expect("update").active, 5);
+    for k in 1..=5 {
+        assert_eq!(paper.update(&at_goal).expect("update").active, k);
+    }
+    // And the paper's controller sends a zero step where ours relaxes.
+    assert!(!limb_mpc::MpcParams::paper().relax_on_failure);
+    assert!(limb_mpc::MpcParams::recommended().relax_on_failure);
+    assert_eq!(Preset::from_name("paper").expect("name"), Preset::Paper);
+    assert!(Preset::from_name("papr").is_err());
+}

@@ -355,7 +355,7 @@ fn an_external_moment_at_the_knee_is_seen_on_the_tick_it_starts() {
 #[test]
 fn the_external_moment_limit_is_a_change_from_the_baseline() {
     // The monitor alone, on the leg at rest: ten ticks of baseline, then a
-    // moment at the knee; 2 N m is read, 5 N m trips (default 3.5 N m).
+    // moment at the knee; 2 N m is read, 5 N m trips (default DEFAULT_EXTERNAL_MOMENT_NM).
     let model = LimbModel::leg();
     let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
     for (tau_nm, trips) in [(2.0, false), (5.0, true)] {

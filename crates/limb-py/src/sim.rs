@@ -11,8 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{
-    Int, config_err, count, from_dict, guard, interruptible, lock, sim_err, to_json, to_py,
-    vec_in, vec_out,
+    Int, config_err, count, from_dict, guard, interruptible, lock, sim_err, to_json, to_py, vec_in, vec_out,
 };
 
 /// Physics steps per chunk of `Simulation.step` (one second of simulated
@@ -45,7 +44,9 @@ pub(crate) fn trial_config(
     };
     let preset = preset_arg(py, preset)?.unwrap_or_default();
     TrialConfig::over_preset(preset, overrides).map_err(|e| match e {
-        limb_sim::SimError::Parse(msg) if msg.contains("invalid type") => pyo3::exceptions::PyTypeError::new_err(msg),
+        limb_sim::SimError::Parse(msg) if msg.contains("invalid type") => {
+            pyo3::exceptions::PyTypeError::new_err(msg)
+        }
         e => sim_err(py, e),
     })
 }
@@ -254,7 +255,11 @@ pub fn run_trial(
 
 /// A study from a dict or a TOML path, validated, on top of `preset` (None:
 /// the study's own).
-pub(crate) fn study_file(py: Python<'_>, study: &Bound<'_, PyAny>, preset: Option<&str>) -> PyResult<StudyFile> {
+pub(crate) fn study_file(
+    py: Python<'_>,
+    study: &Bound<'_, PyAny>,
+    preset: Option<&str>,
+) -> PyResult<StudyFile> {
     let preset = preset_arg(py, preset)?;
     let doc = if study.is_instance_of::<pyo3::types::PyString>() {
         let path: String = study.extract()?;
@@ -267,7 +272,9 @@ pub(crate) fn study_file(py: Python<'_>, study: &Bound<'_, PyAny>, preset: Optio
         to_json(py, study, "")?
     };
     StudyFile::from_value_with_preset(doc, preset).map_err(|e| match e {
-        limb_sim::SimError::Parse(msg) if msg.contains("invalid type") => pyo3::exceptions::PyTypeError::new_err(msg),
+        limb_sim::SimError::Parse(msg) if msg.contains("invalid type") => {
+            pyo3::exceptions::PyTypeError::new_err(msg)
+        }
         e => sim_err(py, e),
     })
 }

@@ -217,3 +217,19 @@ def test_evaluate_killed_twenty_times_loses_nothing_and_repeats_nothing(tmp_path
     assert len(final) == len(ids) == len(set(final)), (len(final), len(ids))
     # A rerun does nothing; a second concurrent run would be refused.
     assert limb_mpc.evaluate(STUDY, str(out), threads=2) == []
+
+
+def test_presets_are_named_the_same_everywhere():
+    paper = limb_mpc.trial_config(preset="paper")
+    ours = limb_mpc.trial_config()
+    assert paper["follower"]["advance"] == "one_per_tick" and paper["follower"]["integral_gain"] == 0.0
+    assert paper["mpc"]["relax_on_failure"] is False and ours["mpc"]["relax_on_failure"] is True
+    assert paper["mpc"] == limb_mpc.MpcParams.paper().to_dict()
+    assert ours["mpc"] == limb_mpc.MpcParams.recommended().to_dict()
+    # A dict's keys go on top of the preset.
+    c = limb_mpc.trial_config({"follower": {"q_step_rad": 0.02}}, preset="paper")
+    assert c["follower"]["q_step_rad"] == 0.02 and c["follower"]["advance"] == "one_per_tick"
+    with pytest.raises(ConfigError, match="preset"):
+        limb_mpc.trial_config(preset="papr")
+    trials = limb_mpc.study_trials({"name": "s", "goals": [[0.3, -0.2]]}, preset="paper")
+    assert trials[0]["preset"] == "paper" and trials[0]["config"]["follower"]["advance"] == "one_per_tick"

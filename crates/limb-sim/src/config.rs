@@ -92,6 +92,27 @@ impl Default for RagdollConfig {
     }
 }
 
+/// How an effector turns (Section IV-C).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum EffectorRotation {
+    /// Free to turn, against the rotational damper (Eq. 24).
+    #[default]
+    Passive,
+    /// Actively rotated: each physics step the effector's angular velocity
+    /// is set to `rate_per_s` times the angle between its face and the
+    /// link's underside at the contact (a velocity servo; the damper is off).
+    Servo {
+        /// Servo gain, 1/s (the inverse of its time constant).
+        rate_per_s: f64,
+    },
+}
+
+/// Servo gain of [`EffectorRotation::Servo`] that the studies use, 1/s: a
+/// 33 ms time constant, ten times faster than the 3 Hz controller (chosen
+/// so, not tuned on outcomes).
+pub const EFFECTOR_SERVO_RATE_PER_S: f64 = 30.0;
+
 /// The robot's end effectors (Section IV-C).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -106,8 +127,13 @@ pub struct EffectorConfig {
     pub stiffness_n_per_m: f64,
     /// Translational damping `D = d I`, N s/m.
     pub damping_ns_per_m: f64,
-    /// Rotational damping `tau = -d theta_dot`, N m s/rad.
+    /// Rotational damping `tau = -d theta_dot`, N m s/rad (with
+    /// [`EffectorRotation::Passive`]).
     pub rotational_damping_nms_per_rad: f64,
+    /// How the effector turns: passively against the damper, or servoed to
+    /// keep its face on the link as the paper's effectors "rotate to
+    /// maintain contact" (Section IV-C).
+    pub rotation: EffectorRotation,
     /// Effector-leg friction coefficient (Section IV-C: 0.5).
     pub friction: f64,
 }
@@ -121,6 +147,7 @@ impl Default for EffectorConfig {
             stiffness_n_per_m: 1000.0,
             damping_ns_per_m: 600.0,
             rotational_damping_nms_per_rad: 20.0,
+            rotation: EffectorRotation::Passive,
             friction: 0.5,
         }
     }
@@ -140,16 +167,10 @@ pub struct WorldConfig {
     pub gravity_mps2: f64,
     /// Physics (and impedance-law) time step, s (1 kHz).
     pub dt_s: f64,
-    /// Rapier solver iterations per step. Default 3, chosen by measurement
-    /// (2026-12-13, `cargo bench --bench sim`): a physics step takes 9.5 us
-    /// against 11.4 us with Rapier's default of 4 (a Goal-1 trial 101-103x
-    /// real time against 86-88x); the contact forces at rest balance the
-    /// leg's weight exactly as with 4 (0.24% about the hip, 5.3% about the
-    /// knee), the joint anchors open by 2.1e-6 m instead of 7.6e-7 m, and
-    /// the 43 trials of the evaluation end as with 4 (goal study 23/25,
-    /// robustness 17/18). With 2 iterations (128x) one more goal-study
-    /// trial fails ([0.471, 0.3], knee limit), so 3 is the fewest that
-    /// leaves the results unchanged.
+    /// Rapier solver iterations per step. Default 3: the fewest that leave
+    /// the contact forces at rest and the trial outcomes as with Rapier's
+    /// default of 4, at less cost (measured 2026-12-13; docs/benchmarks.md,
+    /// "Simulator").
     pub solver_iterations: usize,
     /// Height of the platform's top under the leg, m (the hip is at 0). It
     /// blocks low shank goals, as in the paper (Section V-A).
@@ -236,6 +257,13 @@ impl WorldConfig {
             ("ragdoll.joint_damping_nms_per_rad", r.joint_damping_nms_per_rad),
             ("effector.damping_ns_per_m", self.effector.damping_ns_per_m),
             ("effector.rotational_damping_nms_per_rad", self.effector.rotational_damping_nms_per_rad),
+            (
+                "effector.rotation.rate_per_s",
+                match self.effector.rotation {
+                    EffectorRotation::Servo { rate_per_s } => rate_per_s,
+                    EffectorRotation::Passive => 1.0,
+                },
+            ),
             ("effector.friction", self.effector.friction),
             ("gravity_mps2", self.gravity_mps2),
         ] {

@@ -44,7 +44,9 @@ pub mod study;
 pub mod trial;
 pub mod world;
 
-pub use config::{EffectorConfig, JointKind, RagdollConfig, WorldConfig};
+pub use config::{
+    EFFECTOR_SERVO_RATE_PER_S, EffectorConfig, EffectorRotation, JointKind, RagdollConfig, WorldConfig,
+};
 pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, Safety};
 pub use error::SimError;
 

@@ -190,11 +190,17 @@ impl StudyFile {
         };
         let preset = preset.unwrap_or(file_preset);
         let overrides = doc.get("base").cloned().unwrap_or_else(|| serde_json::json!({}));
-        let base = TrialConfig::over_preset(preset, overrides)
-            .map_err(|e| config_err("base", e.to_string()))?;
+        let base =
+            TrialConfig::over_preset(preset, overrides).map_err(|e| config_err("base", e.to_string()))?;
         if let Some(obj) = doc.as_object_mut() {
-            obj.insert("base".into(), serde_json::to_value(base).map_err(|e| SimError::Parse(e.to_string()))?);
-            obj.insert("preset".into(), serde_json::to_value(preset).map_err(|e| SimError::Parse(e.to_string()))?);
+            obj.insert(
+                "base".into(),
+                serde_json::to_value(base).map_err(|e| SimError::Parse(e.to_string()))?,
+            );
+            obj.insert(
+                "preset".into(),
+                serde_json::to_value(preset).map_err(|e| SimError::Parse(e.to_string()))?,
+            );
         }
         let s: Self = crate::parse::from_value(doc)?;
         s.validate()?;

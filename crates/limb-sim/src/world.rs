@@ -3,7 +3,7 @@
 use nalgebra::Vector2;
 use rapier2d_f64::prelude::*;
 
-use crate::config::{JointKind, WorldConfig};
+use crate::config::{EffectorRotation, JointKind, WorldConfig};
 use crate::error::{SimError, config_err};
 
 /// Rapier's 2-vector (glam).
@@ -90,6 +90,9 @@ pub struct SimWorld {
     foot: RigidBodyHandle,
     leg_colliders: [ColliderHandle; 3],
     effectors: [RigidBodyHandle; 2],
+    /// Each effector's angle less its link's when its face lies on the
+    /// link's underside (the taper of the link at the contact), rad.
+    effector_offsets_rad: [f64; 2],
     effector_colliders: [ColliderHandle; 2],
     anchors: [JointAnchor; 3],
     trunk_start: V2,
@@ -298,6 +301,7 @@ impl SimWorld {
         // Effectors: under each link at the contact distance, flush with the
         // underside, their contact face on top (local +y).
         let mut effectors = Vec::new();
+        let mut effector_offsets_rad = [0.0; 2];
         let mut effector_colliders = Vec::new();
         let mut x_eq = [V2::ZERO; 2];
         for (i, (u, origin, angle)) in [(thigh_u, V2::ZERO, qt), (shank_u, knee, qs)].into_iter().enumerate()
@@ -312,11 +316,16 @@ impl SimWorld {
             // explicit torque is unstable at 1 kHz (d dt / I = 7.2 > 2 for the
             // 1 kg box, I = m (w^2 + h^2) / 12 = 2.8e-3 kg m^2).
             let inertia = e.mass_kg * (e.face_width_m.powi(2) + e.height_m.powi(2)) / 12.0;
+            let damping = match e.rotation {
+                EffectorRotation::Passive => e.rotational_damping_nms_per_rad / inertia,
+                EffectorRotation::Servo { .. } => 0.0,
+            };
+            effector_offsets_rad[i] = taper;
             let body = world.insert_body(
                 RigidBodyBuilder::dynamic()
                     .translation(face + down)
                     .rotation(eff_angle)
-                    .angular_damping(e.rotational_damping_nms_per_rad / inertia)
+                    .angular_damping(damping)
                     .can_sleep(false),
             );
             let col = world.insert_collider(
@@ -340,6 +349,7 @@ impl SimWorld {
             foot,
             leg_colliders: [c_thigh, c_shank, c_foot],
             effectors: [effectors[0], effectors[1]],
+            effector_offsets_rad,
             effector_colliders: [effector_colliders[0], effector_colliders[1]],
             anchors,
             trunk_start,
@@ -474,6 +484,16 @@ impl SimWorld {
             self.impedance[i] = na(f - V2::new(0.0, body.mass() * g));
         }
         let links = [self.thigh, self.shank];
+        if let EffectorRotation::Servo { rate_per_s } = e.rotation {
+            for (i, link) in links.iter().enumerate() {
+                let target = self.world.bodies[*link].rotation().angle() + self.effector_offsets_rad[i];
+                let body = &mut self.world.bodies[self.effectors[i]];
+                let err = (target - body.rotation().angle() + std::f64::consts::PI)
+                    .rem_euclid(2.0 * std::f64::consts::PI)
+                    - std::f64::consts::PI;
+                body.set_angvel(rate_per_s * err, true);
+            }
+        }
         for h in links {
             let b = &mut self.world.bodies[h];
             b.reset_forces(true);

@@ -247,3 +247,20 @@ fn study_files_reject_unknown_keys_and_bad_trials() {
         assert_eq!(n, if f == "goals.toml" { 25 } else { 18 });
     }
 }
+
+#[test]
+fn a_preset_is_the_base_the_study_file_is_read_on() {
+    use limb_mpc::{Advance, Preset};
+    let text = "name = \"p\"\ngoals = [[0.3, -0.2]]\npreset = \"paper\"\n[base]\nhold_s = 0.5\n[base.follower]\nq_step_rad = 0.02\n";
+    let s = StudyFile::from_toml(text).unwrap();
+    let t = &s.trials()[0];
+    assert_eq!(t.preset, Preset::Paper);
+    assert_eq!(t.config.follower.advance, Advance::OnePerTick);
+    assert_eq!(t.config.follower.q_step_rad, 0.02);
+    assert_eq!(t.config.hold_s, 0.5);
+    assert!(!t.config.mpc.relax_on_failure);
+    // --preset overrides the file's; the records of the two are told apart.
+    let r = StudyFile::from_toml_with_preset(text, Some(Preset::Recommended)).unwrap();
+    assert_eq!(r.trials()[0].config.mpc, limb_mpc::MpcParams::recommended());
+    assert_ne!(r.trials()[0].key(), t.key());
+}

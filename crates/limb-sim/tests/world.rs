@@ -141,3 +141,34 @@ fn bad_world_configs_are_rejected() {
     assert!(SimWorld::new(&WorldConfig::default(), [0.2, -0.1], [0.01, 0.198]).is_err());
     assert!(toml::from_str::<WorldConfig>("dt = 0.001").is_err());
 }
+
+#[test]
+fn servoed_effectors_keep_their_faces_on_the_links() {
+    // Tilt the shank by raising its effector: a servoed effector turns with
+    // its link, its face within 0.01 rad of the link's angle throughout.
+    let turn = |rotation| {
+        let cfg = WorldConfig {
+            effector: limb_sim::EffectorConfig { rotation, ..Default::default() },
+            ..WorldConfig::default()
+        };
+        let mut w = held(&cfg);
+        let s0 = w.sense();
+        let before = [s0.effector_pose[0][2] - s0.q[0], s0.effector_pose[1][2] - s0.q[1]];
+        let x = w.equilibrium();
+        // Raise the shank effector 3 cm over a second.
+        for k in 0..1000 {
+            let up = 0.03 * (k as f64 / 1000.0);
+            w.set_equilibrium([x[0], x[1] + Vector2::new(0.0, up)]).unwrap();
+            w.step().unwrap();
+        }
+        w.step_n(500).unwrap();
+        let s = w.sense();
+        // How far each face turned away from its link's angle since the start.
+        [
+            (s.effector_pose[0][2] - s.q[0] - before[0]).abs(),
+            (s.effector_pose[1][2] - s.q[1] - before[1]).abs(),
+        ]
+    };
+    let servo = turn(limb_sim::EffectorRotation::Servo { rate_per_s: limb_sim::EFFECTOR_SERVO_RATE_PER_S });
+    assert!(servo.iter().all(|e| *e < 0.01), "servoed faces off their links by {servo:?} rad");
+}

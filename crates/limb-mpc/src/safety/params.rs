@@ -60,7 +60,7 @@ pub struct SafetyParams {
     /// over [`SafetyParams::mismatch_ticks`] ticks, changes from its mean
     /// over the [`SafetyParams::mismatch_baseline_ticks`] before by more than
     /// this, rad. `None` disables the check.
-    /// Default 0.21 rad; see [`DEFAULT_MISMATCH_RAD`] for how it was chosen.
+    /// Default [`DEFAULT_MISMATCH_RAD`] (which says how it was chosen).
     pub max_mismatch_rad: Option<f64>,
     /// Window of the mismatch check, ticks. Default 3 (1 s at 3 Hz).
     pub mismatch_ticks: usize,
@@ -95,7 +95,7 @@ pub struct SafetyParams {
     pub unstable_ticks: usize,
     /// A move stalls when neither a new waypoint is reached nor the distance
     /// to the active one shrinks by [`SafetyParams::stall_progress_rad`] for
-    /// this long, s. Default 6 s; see [`DEFAULT_STALL_S`].
+    /// this long, s. Default [`DEFAULT_STALL_S`].
     pub stall_s: f64,
     /// Progress that resets the stall clock, rad. Default 0.002 rad, a fifth
     /// of the paper's waypoint spacing `q_step` (0.01 rad).
@@ -146,24 +146,22 @@ pub struct SafetyParams {
 /// Default of [`SafetyParams::max_mismatch_rad`], rad. Chosen on the tuning
 /// set (`examples/studies/tuning.toml`: goals between the paper's grid
 /// points, all three stiffnesses, model mass and length off by +/-15%, one
-/// factor at a time), not
-/// on the paper's trials: the largest mismatch statistic over every tick of
-/// every trial that succeeded there (0.1019 rad) is recorded by
-/// `cargo run --release --example tune_safety`; the default is twice it,
-/// rounded up (docs/safety_tuning.md has the measured values).
+/// factor at a time), not on the paper's trials: twice the largest mismatch
+/// statistic over every tick of every trial that succeeded there, rounded
+/// up to 0.01 rad (`cargo run --release --example tune_safety` writes the
+/// measured value to docs/safety_tuning.md).
 pub const DEFAULT_MISMATCH_RAD: f64 = 0.21;
 
-/// Default of [`SafetyParams::stall_s`], s. Chosen on the tuning set
-/// (see [`DEFAULT_MISMATCH_RAD`]): the longest time without progress in a
-/// move that went on to reach its goal there, times 1.5, rounded up
-/// (docs/safety.md).
+/// Default of [`SafetyParams::stall_s`], s. Chosen on the tuning set (see
+/// [`DEFAULT_MISMATCH_RAD`]): twice the longest time without progress in a
+/// move that went on to reach its goal there, rounded up to a second
+/// (docs/safety_tuning.md).
 pub const DEFAULT_STALL_S: f64 = 6.0;
 
 /// Default of [`SafetyParams::max_external_moment_change_nm`], N m. Chosen on
 /// the tuning set (see [`DEFAULT_MISMATCH_RAD`]): twice the largest change
 /// of the external-moment statistic over every tick of every trial that
-/// succeeded there (1.662 N m), rounded up to 0.5 N m
-/// (`cargo run --release --example tune_safety`, docs/safety_tuning.md).
+/// succeeded there, rounded up to 0.5 N m (docs/safety_tuning.md).
 pub const DEFAULT_EXTERNAL_MOMENT_NM: f64 = 3.5;
 
 impl Default for SafetyParams {

@@ -140,7 +140,8 @@ impl TrialConfig {
     /// sets) on top of the preset's configuration: how `lift_leg --preset`,
     /// the study files and Python's `preset=` combine a preset with a file.
     pub fn over_preset(preset: Preset, overrides: serde_json::Value) -> Result<Self, SimError> {
-        let mut base = serde_json::to_value(Self::for_preset(preset)).map_err(|e| SimError::Parse(e.to_string()))?;
+        let mut base =
+            serde_json::to_value(Self::for_preset(preset)).map_err(|e| SimError::Parse(e.to_string()))?;
         crate::parse::merge(&mut base, overrides);
         crate::parse::from_value(base)
     }
