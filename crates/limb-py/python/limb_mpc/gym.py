@@ -88,7 +88,9 @@ class LegLiftEnv(gymnasium.Env):
     ``goal`` ([q_t, q_s] rad), ``stiffness`` ("low", "medium", "high" or N/m),
     ``model_mass_factor``, ``model_length_factor`` (the controller's model
     error, used by :class:`MpcPolicy`) and ``randomize``; other keys are
-    errors.
+    errors. ``preset`` ("paper" or "recommended", the default) is the
+    controller and follower settings the config is read on; the policy uses
+    the episode's.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 3}
@@ -100,16 +102,20 @@ class LegLiftEnv(gymnasium.Env):
         randomize: bool = False,
         width: int = 480,
         height: int = 360,
+        preset: Optional[str] = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
         self.render_mode = render_mode
         self.base_config = dict(config or {})
+        #: The controller preset the config is read on ("paper" or
+        #: "recommended"; None: the defaults, recommended's).
+        self.preset = preset
         self.randomize = bool(randomize)
         self.width, self.height = int(width), int(height)
         # Validate the config now (a ConfigError here, not at the first reset),
         # and read the step limit for the action space.
-        lim = float(trial_config(self.base_config)["mpc"]["step_limit_m"])
+        lim = float(trial_config(self.base_config, preset=preset)["mpc"]["step_limit_m"])
         self.action_space = spaces.Box(-lim, lim, shape=(4,), dtype=np.float32)
         # Angles within a turn; positions within 10 m and forces within 10 kN
         # (the leg is 1 m long and a trial stops above f_discomfort = 150 N).
@@ -165,7 +171,7 @@ class LegLiftEnv(gymnasium.Env):
         for key in ("model_mass_factor", "model_length_factor"):
             if key in opts:
                 cfg[key] = float(opts[key])
-        self._core = LiftEnv(cfg)
+        self._core = LiftEnv(cfg, preset=self.preset)
         self.episode += 1
         info = {"safety": self._core.safety(), "config": self._core.config}
         return self._core.observation().astype(np.float32), info
