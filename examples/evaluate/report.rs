@@ -551,6 +551,23 @@ fn deviations(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
             "not measured".into(),
         ],
         [
+            "measured settings".into(),
+            "none".into(),
+            "`recommended`'s stability margin and friction reserve, and the supervisor's measured limits, chosen on tuning sets (the quasistatic plant; `examples/studies/tuning.toml`), not on these trials".into(),
+            "tuning on the reported trials would flatter them".into(),
+            "docs/controller_tuning.md, docs/safety_tuning.md".into(),
+        ],
+        [
+            "force sensing".into(),
+            "the contact forces of the simulator".into(),
+            format!(
+                "the contact solver's impulses over dt, averaged over {} physics steps (`WorldConfig::force_smoothing_steps`)",
+                world.force_smoothing_steps
+            ),
+            "Rapier's per-step impulses are noisy".into(),
+            "not measured".into(),
+        ],
+        [
             "counting".into(),
             format!("{} trials per goal, the nominal one in each group", paper::TABLE_I_TRIALS),
             "success over the rows and over distinct configurations; statistics over distinct configurations".into(),

@@ -199,19 +199,14 @@ impl Default for MpcParams {
 
 impl MpcParams {
     /// The paper's parameters with this project's measured improvements
-    /// switched on: the exact linearisation (`Linearization::Exact`), the
-    /// contact frames of the predicted pose (`rotate_contact_frames`) and
-    /// the settling prediction (`predict_settling`, which changes nothing on
-    /// the quasistatic plant, where the limb is always settled), the
-    /// stability constraint (`min_stability_nm_per_rad`,
-    /// [`RECOMMENDED_MIN_STABILITY_NM_PER_RAD`]) and 10% of the friction cone
-    /// in reserve ([`RECOMMENDED_FRICTION_RESERVE`]). On the quasistatic
-    /// plant they take the lift-and-return of Goals 1 and 2 from 10 to 13 of
-    /// 14 configurations of Section V-B completed, with the actual forces
-    /// strictly inside the friction cone instead of up to 1.8 mu; the fourteenth,
-    /// Goal 1 at K = 500 N/m, cannot be held with forces inside the cone and
-    /// the leg stops, stable, short of it instead of falling
-    /// (`crates/limb-mpc/tests/closed_loop.rs`).
+    /// switched on (the `recommended` [`Preset`]): the exact linearisation
+    /// (`Linearization::Exact`), the contact frames of the predicted pose
+    /// (`rotate_contact_frames`), the settling prediction
+    /// (`predict_settling`), the stability constraint
+    /// ([`RECOMMENDED_MIN_STABILITY_NM_PER_RAD`]) and a friction reserve
+    /// ([`RECOMMENDED_FRICTION_RESERVE`]). Measured on the quasistatic plant
+    /// (`tests/closed_loop.rs`) and on the simulator's tuning set; the
+    /// measurements: docs/controller.md, docs/controller_tuning.md.
     pub fn recommended() -> Self {
         Preset::Recommended.mpc()
     }
