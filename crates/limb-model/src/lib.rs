@@ -11,6 +11,7 @@
 //! Contents:
 //! - [`params`]: [`LimbParams`] and [`LinkParams`], the leg preset, model-error
 //!   scaling, validation.
+//! - [`anthropometry`]: a leg from body mass, height and sex (de Leva 1996).
 //! - [`coords`]: conversion between absolute link angles and relative joint angles.
 //! - [`contact`]: [`Contact`] and [`ContactSet`], points on the links' underside.
 //! - [`stiffness`]: [`Stiffness`], the block-diagonal Cartesian stiffness `K`.
@@ -23,6 +24,7 @@
 //!   eigenvalue of Eq. 16's exact matrix and its gradient ([`Stability`]).
 //! - [`error`]: the crate's error type, [`ModelError`].
 
+pub mod anthropometry;
 pub mod contact;
 pub mod coords;
 pub mod equilibrium;
@@ -34,6 +36,7 @@ pub mod passive;
 pub mod stability;
 pub mod stiffness;
 
+pub use anthropometry::Sex;
 pub use contact::{Contact, ContactSet};
 pub use equilibrium::{EquilibriumOptions, EquilibriumSolution, Support};
 pub use error::ModelError;

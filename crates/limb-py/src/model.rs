@@ -213,7 +213,9 @@ impl Default for ContactsDefault {
     }
 }
 
-/// The paper's leg model, with optional overrides: `thigh_length_m`,
+/// The paper's leg model, or with `body_mass_kg` and `height_m` (and `sex`,
+/// `"male"` by default) a person's leg from de Leva's tables
+/// (`LimbParams::leg_from_body`), with optional overrides: `thigh_length_m`,
 /// `thigh_mass_kg`, `thigh_radius_m`, `shank_length_m`, `shank_mass_kg`,
 /// `shank_radius_m`, `mass_factor`, `length_factor`, `passive`
 /// (`"none"` or `"riener_edrich1999"`). Unknown keys raise ConfigError.
@@ -222,9 +224,37 @@ impl Default for ContactsDefault {
 pub fn leg(py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyLimbModel> {
     let mut p = LimbParams::leg();
     let (mut mass, mut length) = (1.0, 1.0);
+    // A person: body mass, height and sex through de Leva's tables first,
+    // the other keys on top.
+    if let Some(o) = overrides {
+        let get = |k: &str| o.get_item(k).ok().flatten();
+        match (get("body_mass_kg"), get("height_m")) {
+            (Some(m), Some(h)) => {
+                let m: f64 = m.extract().map_err(|_| config_err(py, "`body_mass_kg` must be a number"))?;
+                let h: f64 = h.extract().map_err(|_| config_err(py, "`height_m` must be a number"))?;
+                let sex = match get("sex").map(|s| s.extract::<String>()).transpose() {
+                    Ok(None) => limb_model::Sex::Male,
+                    Ok(Some(s)) if s == "male" => limb_model::Sex::Male,
+                    Ok(Some(s)) if s == "female" => limb_model::Sex::Female,
+                    _ => return Err(config_err(py, "`sex` must be \"male\" or \"female\"")),
+                };
+                p = LimbParams::leg_from_body(m, h, sex).map_err(|e| model_err(py, e))?;
+            }
+            (None, None) if get("sex").is_none() => {}
+            _ => {
+                return Err(config_err(
+                    py,
+                    "`body_mass_kg` and `height_m` go together (with an optional `sex`)",
+                ));
+            }
+        }
+    }
     if let Some(o) = overrides {
         for (k, v) in o.iter() {
             let key: String = k.extract()?;
+            if matches!(key.as_str(), "body_mass_kg" | "height_m" | "sex") {
+                continue;
+            }
             if key == "passive" {
                 let s: String = v.extract()?;
                 p.passive = match s.as_str() {

@@ -233,3 +233,15 @@ def test_presets_are_named_the_same_everywhere():
         limb_mpc.trial_config(preset="papr")
     trials = limb_mpc.study_trials({"name": "s", "goals": [[0.3, -0.2]]}, preset="paper")
     assert trials[0]["preset"] == "paper" and trials[0]["config"]["follower"]["advance"] == "one_per_tick"
+
+
+def test_a_leg_from_body_mass_height_and_sex():
+    a = limb_mpc.leg(body_mass_kg=73.0, height_m=1.741)
+    p = a.params
+    assert abs(p["links"][0]["length_m"] - 0.422) < 1e-9 and abs(p["links"][0]["mass_kg"] - 0.1416 * 73.0) < 1e-9
+    f = limb_mpc.leg(body_mass_kg=61.9, height_m=1.735, sex="female")
+    assert f.params["links"][0]["length_m"] < p["links"][0]["length_m"]
+    with pytest.raises(ConfigError):
+        limb_mpc.leg(body_mass_kg=73.0)
+    with pytest.raises(ConfigError):
+        limb_mpc.leg(body_mass_kg=73.0, height_m=1.7, sex="x")

@@ -6,6 +6,7 @@
 //! Cartesian impedance law, the controller at 3 Hz, and the trial metrics.
 //!
 //! Contents:
+//! - [`body`]: bodies drawn from anthropometric tables ([`BodyDistribution`]).
 //! - [`config`]: [`WorldConfig`] (ragdoll, effectors, platform), validated.
 //! - [`world`]: [`SimWorld`], the Rapier world and its 1 kHz step; sensing.
 //! - [`trial`]: [`TrialConfig`], [`run_trial`], the time series and metrics.
@@ -33,6 +34,7 @@
 //! anchor error of both; [`JointKind`] gives the numbers and the default
 //! (impulse: ~2e-6 m of drift, twice as fast as multibody).
 
+pub mod body;
 pub mod config;
 pub mod env;
 pub mod error;
@@ -44,6 +46,7 @@ pub mod study;
 pub mod trial;
 pub mod world;
 
+pub use body::{Body, BodyDistribution};
 pub use config::{
     EFFECTOR_SERVO_RATE_PER_S, EffectorConfig, EffectorRotation, JointKind, RagdollConfig, WorldConfig,
 };

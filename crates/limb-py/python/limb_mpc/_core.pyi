@@ -28,7 +28,11 @@ class LimbModel:
         self, q: ArrayLike, stiffness: float = 1000.0, forces: Optional[ArrayLike] = None
     ) -> dict[str, Any]: ...
 
-def leg(**overrides: Union[float, str]) -> LimbModel: ...
+def leg(**overrides: Union[float, str]) -> LimbModel:
+    """The paper's leg, or a person's from `body_mass_kg`, `height_m` and
+    `sex` ("male" or "female") through de Leva's (1996) tables; other keys
+    (`thigh_length_m`, ..., `mass_factor`, `length_factor`, `passive`)
+    override it."""
 
 class MpcParams:
     def __init__(self, **kwargs: Any) -> None: ...

@@ -70,6 +70,12 @@ pub struct TrialConfig {
     pub safety: SafetyParams,
     /// Injected faults (none by default).
     pub faults: Faults,
+    /// Where the controller's leg model comes from before the model-error
+    /// factors: `None`, the paper's leg (`LimbParams::leg`); or a body's
+    /// mass, height and sex (`LimbParams::leg_from_body`), what a caregiver
+    /// knows of a person.
+    #[serde(default)]
+    pub model: Option<ModelSource>,
 }
 
 impl Default for TrialConfig {
@@ -91,8 +97,24 @@ impl Default for TrialConfig {
             world: WorldConfig::default(),
             safety: SafetyParams::default(),
             faults: Faults::default(),
+            model: None,
         }
     }
+}
+
+/// What the controller's leg model is made from.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ModelSource {
+    /// A person's body mass, stature and sex, through de Leva's tables.
+    Body {
+        /// Body mass, kg.
+        body_mass_kg: f64,
+        /// Stature, m.
+        height_m: f64,
+        /// Sex.
+        sex: limb_model::Sex,
+    },
 }
 
 /// Goal 1 of the paper (Fig. 4, 5), rad.
@@ -128,6 +150,18 @@ impl TrialConfig {
     /// Read from TOML text (unknown keys are errors).
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
         crate::parse::from_toml(text)
+    }
+
+    /// The controller's leg model: the source (`model`) scaled by the model
+    /// error factors.
+    pub fn model_params(&self) -> Result<LimbParams, SimError> {
+        let base = match self.model {
+            None => LimbParams::leg(),
+            Some(ModelSource::Body { body_mass_kg, height_m, sex }) => {
+                LimbParams::leg_from_body(body_mass_kg, height_m, sex)?
+            }
+        };
+        Ok(base.scaled(self.model_mass_factor, self.model_length_factor)?)
     }
 
     /// The defaults with a preset's controller and follower
@@ -235,7 +269,7 @@ impl TrialConfig {
                 }
             }
         }
-        LimbParams::leg().scaled(self.model_mass_factor, self.model_length_factor)?;
+        self.model_params()?;
         Ok(())
     }
 }

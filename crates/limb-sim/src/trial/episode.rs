@@ -7,7 +7,7 @@
 //! sensed state turned into the supervisor's [`Measurement`] through the
 //! sensor faults.
 
-use limb_model::{ContactSet, LimbModel, LimbParams, Stiffness as ModelStiffness, Vector};
+use limb_model::{ContactSet, LimbModel, Stiffness as ModelStiffness, Vector};
 use limb_mpc::{Controller, Measurement, MpcState, Task, TaskPhase};
 use nalgebra::Vector2;
 
@@ -69,10 +69,7 @@ impl Episode {
         wcfg.effector.stiffness_n_per_m = cfg.stiffness_n_per_m;
         wcfg.effector.damping_ns_per_m = cfg.damping_ns_per_m;
         let mut world = SimWorld::new(&wcfg, cfg.start_rad, cfg.contact_distances_m)?;
-        let model = LimbModel::new(
-            LimbParams::leg().scaled(cfg.model_mass_factor, cfg.model_length_factor)?,
-            ContactSet::leg(),
-        )?;
+        let model = LimbModel::new(cfg.model_params()?, ContactSet::leg())?;
         let k = ModelStiffness::isotropic(2, cfg.stiffness_n_per_m)?;
         let mut controller = Controller::new(model.clone(), k.clone(), cfg.mpc.clone())?;
         let steps_per_tick = (1.0 / (cfg.control_rate_hz * wcfg.dt_s)).round() as usize;

@@ -19,7 +19,8 @@ pub mod run;
 pub mod status;
 
 pub use config::{
-    CRITERION_SPEED_RAD_PER_S, GOAL_1, GOAL_2, GOAL_THRESHOLD_RAD, MAX_SLIP_M, Stiffness, TrialConfig,
+    CRITERION_SPEED_RAD_PER_S, GOAL_1, GOAL_2, GOAL_THRESHOLD_RAD, MAX_SLIP_M, ModelSource, Stiffness,
+    TrialConfig,
 };
 pub use metrics::r_squared;
 pub use record::{TickRow, TrialResult, TrialSummary};
