@@ -96,7 +96,23 @@ pub struct Faults {
     pub angle_frozen: Option<Window>,
     /// Seed of the sensor noise.
     pub seed: u64,
+    /// Standard deviation of Gaussian noise on each force reading, per world
+    /// axis `[x, y]`, N (a force sensor's noise; issue 16's realistic
+    /// sensing).
+    pub force_noise_n: [f64; 2],
+    /// Bias added to every joint-angle reading, rad (a pose estimate's
+    /// systematic error).
+    pub angle_bias_rad: [f64; 2],
+    /// Standard deviation of Gaussian noise on each contact-position
+    /// coordinate, m.
+    pub contact_noise_m: f64,
+    /// The supervisor sees the measurement of this many controller ticks
+    /// ago (sensing and communication latency; 0: the current one).
+    pub latency_ticks: usize,
 }
+
+/// Most ticks of latency a trial accepts (10 s at 3 Hz).
+pub const MAX_LATENCY_TICKS: usize = 30;
 
 impl Faults {
     /// When the first fault starts, s of the trial proper: the earliest
@@ -105,7 +121,13 @@ impl Faults {
     /// the leg (the world knows: `SimWorld::obstacle_force_n`), and for no
     /// fault.
     pub fn onset_s(&self) -> Option<f64> {
-        let from_start = (self.force_bias_n.is_some() || self.angle_noise_rad > 0.0).then_some(0.0);
+        let from_start = (self.force_bias_n.is_some()
+            || self.angle_noise_rad > 0.0
+            || self.force_noise_n.iter().any(|v| *v > 0.0)
+            || self.angle_bias_rad.iter().any(|v| *v != 0.0)
+            || self.contact_noise_m > 0.0
+            || self.latency_ticks > 0)
+            .then_some(0.0);
         [
             from_start,
             self.push.map(|p| p.window.start_s),
@@ -162,6 +184,26 @@ impl Faults {
         if !(self.angle_noise_rad.is_finite() && self.angle_noise_rad >= 0.0) {
             return Err(config_err("faults.angle_noise_rad", "must be finite and non-negative"));
         }
+        for (i, v) in self.force_noise_n.iter().enumerate() {
+            if !(v.is_finite() && *v >= 0.0) {
+                return Err(config_err(
+                    format!("faults.force_noise_n[{i}]"),
+                    "must be finite and non-negative",
+                ));
+            }
+        }
+        if !self.angle_bias_rad.iter().all(|v| v.is_finite()) {
+            return Err(config_err("faults.angle_bias_rad", "must be finite"));
+        }
+        if !(self.contact_noise_m.is_finite() && self.contact_noise_m >= 0.0) {
+            return Err(config_err("faults.contact_noise_m", "must be finite and non-negative"));
+        }
+        if self.latency_ticks > MAX_LATENCY_TICKS {
+            return Err(config_err(
+                "faults.latency_ticks",
+                format!("must be at most {MAX_LATENCY_TICKS}, got {}", self.latency_ticks),
+            ));
+        }
         Ok(())
     }
 }
@@ -174,11 +216,18 @@ pub(crate) struct Sensing {
     rng: u64,
     last_q: Option<Vector>,
     last_f: Option<Vector>,
+    delayed: std::collections::VecDeque<MpcState>,
 }
 
 impl Sensing {
     pub(crate) fn new(faults: &Faults) -> Self {
-        Self { faults: faults.clone(), rng: faults.seed ^ 0x9e37_79b9_7f4a_7c15, last_q: None, last_f: None }
+        Self {
+            faults: faults.clone(),
+            rng: faults.seed ^ 0x9e37_79b9_7f4a_7c15,
+            last_q: None,
+            last_f: None,
+            delayed: std::collections::VecDeque::new(),
+        }
     }
 
     /// splitmix64.
@@ -199,7 +248,30 @@ impl Sensing {
 
     /// What the supervisor is told at trial time `t_s`, given the truth.
     pub(crate) fn measure(&mut self, t_s: f64, truth: MpcState, slip_m: Vector) -> Measurement {
-        let mut state = truth;
+        // Latency: the state of `latency_ticks` ticks ago (the oldest one
+        // there is at the start), the clock and the commanded x_eq current.
+        self.delayed.push_back(truth.clone());
+        while self.delayed.len() > self.faults.latency_ticks + 1 {
+            self.delayed.pop_front();
+        }
+        let mut state = match self.delayed.front() {
+            Some(old) => MpcState { x_eq: truth.x_eq.clone(), ..old.clone() },
+            None => truth,
+        };
+        for j in 0..state.q.len().min(2) {
+            state.q[j] += self.faults.angle_bias_rad[j];
+        }
+        for k in 0..state.f.len() {
+            let sd = self.faults.force_noise_n[k % 2];
+            if sd > 0.0 {
+                state.f[k] += sd * self.normal();
+            }
+        }
+        if self.faults.contact_noise_m > 0.0 {
+            for k in 0..state.x.len() {
+                state.x[k] += self.faults.contact_noise_m * self.normal();
+            }
+        }
         if self.faults.angle_noise_rad > 0.0 {
             for j in 0..state.q.len() {
                 state.q[j] += self.faults.angle_noise_rad * self.normal();
@@ -222,5 +294,64 @@ impl Sensing {
             state.f.fill(f64::NAN);
         }
         Measurement { t_s, state, slip_m: Some(slip_m) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+    use super::*;
+
+    fn state(k: f64) -> MpcState {
+        MpcState {
+            q: Vector::from_row_slice(&[0.2 + k, -0.1]),
+            x: Vector::from_row_slice(&[0.2, -0.06, 0.6, -0.1]),
+            f: Vector::from_row_slice(&[0.0, 50.0, 0.0, 40.0]),
+            x_eq: Vector::from_row_slice(&[k, 0.0, 0.0, 0.0]),
+        }
+    }
+
+    #[test]
+    fn latency_delays_the_state_but_not_the_command() {
+        let mut s = Sensing::new(&Faults { latency_ticks: 2, ..Faults::default() });
+        let slip = Vector::zeros(2);
+        for k in 0..5 {
+            let m = s.measure(k as f64, state(k as f64), slip.clone());
+            let seen = (k as f64 - 2.0).max(0.0);
+            assert_eq!(m.state.q[0], 0.2 + seen, "tick {k}");
+            assert_eq!(m.state.x_eq[0], k as f64, "the commanded x_eq is current");
+        }
+    }
+
+    #[test]
+    fn noise_has_its_standard_deviation_and_bias_its_value() {
+        let faults = Faults {
+            force_noise_n: [1.0, 3.0],
+            angle_bias_rad: [0.01, -0.02],
+            contact_noise_m: 0.002,
+            seed: 9,
+            ..Faults::default()
+        };
+        let mut s = Sensing::new(&faults);
+        let n = 4000;
+        let (mut fx, mut fy, mut xs) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..n {
+            let m = s.measure(k as f64, state(0.0), Vector::zeros(2));
+            assert!((m.state.q[0] - 0.21).abs() < 1e-12 && (m.state.q[1] + 0.12).abs() < 1e-12);
+            fx.push(m.state.f[0]);
+            fy.push(m.state.f[1] - 50.0);
+            xs.push(m.state.x[0] - 0.2);
+        }
+        let sd = |v: &[f64]| {
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+        };
+        // 4000 samples: the sample sd is within ~2.2% (1 sigma) of the true one.
+        assert!((sd(&fx) - 1.0).abs() < 0.08, "{}", sd(&fx));
+        assert!((sd(&fy) - 3.0).abs() < 0.24, "{}", sd(&fy));
+        assert!((sd(&xs) - 0.002).abs() < 0.00016, "{}", sd(&xs));
+        assert!(Faults { latency_ticks: 31, ..Faults::default() }.validate().is_err());
+        assert!(Faults { force_noise_n: [f64::NAN, 0.0], ..Faults::default() }.validate().is_err());
     }
 }
