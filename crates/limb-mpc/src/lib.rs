@@ -23,11 +23,14 @@
 //!   constraints ([`Reachability`])?
 //! - [`supervisor`]: [`Supervisor`], the controller, a task and the safety
 //!   checks in one per-tick call: the way to run the controller on a robot.
+//! - [`identification`]: the limb's gravity moments from measured forces
+//!   ([`GravityEstimator`], recursive least squares).
 //! - [`error`]: the crate's error type, [`MpcError`].
 
 pub mod active_set;
 pub mod controller;
 pub mod error;
+pub mod identification;
 pub mod params;
 pub mod qp;
 pub mod quasistatic;
@@ -39,6 +42,7 @@ pub mod trajectory;
 
 pub use controller::{Controller, MpcState, QpSolverUsed, StepResult, StepStatus};
 pub use error::MpcError;
+pub use identification::{EstimatorParams, GravityEstimator};
 pub use params::{
     JointLimit, MAX_STEP_LIMIT_M, MpcParams, Preset, QpMethod, RECOMMENDED_FRICTION_RESERVE,
     RECOMMENDED_MIN_STABILITY_NM_PER_RAD,

@@ -1,0 +1,172 @@
+//! [`GravityEstimator`]: the limb's gravity moments, learnt from what the
+//! robot measures (issue 16, item 4; a first part: the estimator, not yet
+//! fed to the controller).
+//!
+//! At a quasi-static tick the measured forces hold the limb:
+//! `J(q)^T f = g(q) + h(q)` (Eq. 6 at rest). In absolute link angles the
+//! gravity term of link `j` is `g_j(q) = G_j cos q_j` (the model's
+//! `LimbModel::gravity`), with `G_j = g_a (m_j c_j + L_j sum_{k>j} m_k)` the
+//! moment of link `j` and everything distal to it: each tick is one linear
+//! equation per joint in the unknown moment, `y_j = (J^T f - h)_j = G_j cos
+//! q_j` (and, with [`EstimatorParams::estimate_across`], a second unknown
+//! `G'_j sin q_j` for centres of mass off the link axis). They are solved by
+//! recursive least squares with forgetting, one small problem per joint,
+//! gated on a low joint speed (a moving limb is not in static balance) and
+//! kept within a bound around the prior (the caregiver's model).
+
+use serde::{Deserialize, Serialize};
+
+use limb_model::LimbModel;
+
+use crate::error::MpcError;
+use crate::safety::Measurement;
+use crate::{Matrix, Vector};
+
+/// The estimator's settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EstimatorParams {
+    /// Forgetting factor per accepted tick, in (0, 1]: 0.95 weighs the last
+    /// ~20 ticks (7 s at 3 Hz).
+    pub forgetting: f64,
+    /// A tick counts as quasi-static when no joint moved faster than this
+    /// since the last one, rad/s.
+    pub max_joint_speed_rad_per_s: f64,
+    /// The estimate stays within this fraction of the prior moment (0.5:
+    /// between half and one and a half times the caregiver's model).
+    pub prior_bound: f64,
+    /// Also estimate a moment across each link (`sin q_j`), for centres of
+    /// mass off the link axis; it needs the pose to vary to be told apart.
+    pub estimate_across: bool,
+}
+
+impl Default for EstimatorParams {
+    fn default() -> Self {
+        Self { forgetting: 0.95, max_joint_speed_rad_per_s: 0.3, prior_bound: 0.5, estimate_across: false }
+    }
+}
+
+/// Recursive least squares of the gravity moments; see the module docs.
+#[derive(Debug, Clone)]
+pub struct GravityEstimator {
+    params: EstimatorParams,
+    prior: Vec<f64>,
+    theta: Vec<Vector>,
+    cov: Vec<Matrix>,
+    cov0: Vec<Matrix>,
+    last: Option<(f64, Vector)>,
+    accepted: usize,
+}
+
+impl GravityEstimator {
+    /// Starting from the moments of `model` (the prior).
+    pub fn new(model: &LimbModel, params: EstimatorParams) -> Result<Self, MpcError> {
+        let ok = params.forgetting > 0.0
+            && params.forgetting <= 1.0
+            && params.max_joint_speed_rad_per_s.is_finite()
+            && params.max_joint_speed_rad_per_s > 0.0
+            && params.prior_bound.is_finite()
+            && params.prior_bound > 0.0
+            && params.prior_bound < 1.0;
+        if !ok {
+            return Err(MpcError::InvalidParameter {
+                field: "estimator".into(),
+                reason: format!(
+                    "forgetting in (0, 1], a positive speed gate, a prior bound in (0, 1), got {params:?}"
+                ),
+            });
+        }
+        let prior = moments(model)?;
+        let dim = if params.estimate_across { 2 } else { 1 };
+        // Initial covariance: the prior's own scale squared, so that the
+        // first tick moves the estimate most of the way.
+        let cov0: Vec<Matrix> =
+            prior.iter().map(|g| Matrix::identity(dim, dim) * (g.abs().max(1.0)).powi(2)).collect();
+        Ok(Self {
+            params,
+            theta: prior
+                .iter()
+                .map(|&g| {
+                    let mut v = Vector::zeros(dim);
+                    v[0] = g;
+                    v
+                })
+                .collect(),
+            cov: cov0.clone(),
+            cov0,
+            prior,
+            last: None,
+            accepted: 0,
+        })
+    }
+
+    /// Use one measurement (of the limb described by `model`'s kinematics
+    /// and passive moments). Returns whether it was accepted (finite,
+    /// quasi-static).
+    pub fn update(&mut self, model: &LimbModel, m: &Measurement) -> Result<bool, MpcError> {
+        let s = &m.state;
+        let finite = |v: &Vector| v.iter().all(|x| x.is_finite());
+        if !(m.t_s.is_finite() && finite(&s.q) && finite(&s.f)) {
+            return Ok(false);
+        }
+        let prev = self.last.replace((m.t_s, s.q.clone()));
+        let Some((t0, q0)) = prev else { return Ok(false) };
+        let dt = m.t_s - t0;
+        if dt.is_nan() || dt <= 0.0 || (&s.q - &q0).amax() / dt > self.params.max_joint_speed_rad_per_s {
+            return Ok(false);
+        }
+        let y = model.contact_jacobian(&s.q)?.transpose() * &s.f - model.passive_torque(&s.q)?;
+        let lambda = self.params.forgetting;
+        for j in 0..self.prior.len() {
+            let dim = self.theta[j].len();
+            let mut phi = Vector::zeros(dim);
+            phi[0] = s.q[j].cos();
+            if dim > 1 {
+                phi[1] = s.q[j].sin();
+            }
+            let p = &self.cov[j];
+            let pphi = p * &phi;
+            let denom = lambda + phi.dot(&pphi);
+            let k = &pphi / denom;
+            let err = y[j] - phi.dot(&self.theta[j]);
+            self.theta[j] += &k * err;
+            let mut next = (p - &k * pphi.transpose()) / lambda;
+            // No wind-up along directions the pose does not excite.
+            let cap = self.cov0[j].trace();
+            if next.trace() > cap {
+                next *= cap / next.trace();
+            }
+            self.cov[j] = next;
+            let g0 = self.prior[j];
+            let b = self.params.prior_bound * g0.abs();
+            self.theta[j][0] = self.theta[j][0].clamp(g0 - b, g0 + b);
+            if dim > 1 {
+                self.theta[j][1] = self.theta[j][1].clamp(-b, b);
+            }
+        }
+        self.accepted += 1;
+        Ok(true)
+    }
+
+    /// The estimated moments along each link, `G_j`, N m.
+    pub fn moments_nm(&self) -> Vec<f64> {
+        self.theta.iter().map(|t| t[0]).collect()
+    }
+
+    /// The prior's moments, N m.
+    pub fn prior_nm(&self) -> &[f64] {
+        &self.prior
+    }
+
+    /// Measurements accepted so far.
+    pub fn accepted(&self) -> usize {
+        self.accepted
+    }
+}
+
+/// The gravity moments `G_j` of a model, N m (`g_j(q) = G_j cos q_j`).
+pub fn moments(model: &LimbModel) -> Result<Vec<f64>, MpcError> {
+    let m = model.num_links();
+    let g = model.gravity(&Vector::zeros(m))?;
+    Ok(g.iter().copied().collect())
+}

@@ -1,0 +1,98 @@
+//! The gravity estimator on the quasistatic plant: a leg 30% heavier than
+//! the caregiver's model, lifted by the supervised controller; within 5% of
+//! the true moments after the first 5 s (15 ticks at 3 Hz), with noise on
+//! the forces and angles too.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_model::{ContactSet, LimbModel, LimbParams, Stiffness, Vector};
+use limb_mpc::identification::moments;
+use limb_mpc::quasistatic::QuasistaticPlant;
+use limb_mpc::{
+    Controller, EstimatorParams, FollowerParams, GravityEstimator, Measurement, MpcParams, SafetyParams,
+    Supervisor, Task,
+};
+
+/// A small deterministic Gaussian source (Box-Muller on splitmix64).
+struct Noise(u64);
+impl Noise {
+    fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn gauss(&mut self) -> f64 {
+        let (a, b) = (self.unit().max(1e-300), self.unit());
+        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+    }
+}
+
+/// The largest relative error of the estimate after 15 ticks of a Goal-1
+/// lift, with force noise `f_sd` N and angle noise `q_sd` rad.
+fn error_after_5_s(f_sd: f64, q_sd: f64) -> f64 {
+    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
+    let start = Vector::from_row_slice(&[0.2, -0.1]);
+    let truth = LimbModel::new(LimbParams::leg().scaled(1.3, 1.0).unwrap(), ContactSet::leg()).unwrap();
+    let model = LimbModel::leg();
+    let mut plant = QuasistaticPlant::at_rest(truth.clone(), stiffness.clone(), &start).unwrap();
+    let controller = Controller::new(model.clone(), stiffness, MpcParams::recommended()).unwrap();
+    let task = Task::lift_and_return(
+        &start,
+        &Vector::from_row_slice(&[0.628, 0.385]),
+        5.0,
+        FollowerParams::default(),
+    )
+    .unwrap();
+    let mut sup = Supervisor::new(controller, task, SafetyParams::default()).unwrap();
+    let mut est = GravityEstimator::new(&model, EstimatorParams::default()).unwrap();
+    let mut noise = Noise(5);
+    for k in 0..15 {
+        let mut state = plant.state().clone();
+        let truth_state = state.clone();
+        for v in state.f.iter_mut() {
+            *v += f_sd * noise.gauss();
+        }
+        for v in state.q.iter_mut() {
+            *v += q_sd * noise.gauss();
+        }
+        let m = Measurement { t_s: k as f64 / 3.0, state, slip_m: None };
+        est.update(&model, &m).unwrap();
+        // The supervisor runs on the true state (this test is of the estimator).
+        let tick = sup.tick(&Measurement { t_s: m.t_s, state: truth_state, slip_m: None }).unwrap();
+        plant.command(tick.command.x_eq()).unwrap();
+    }
+    let true_moments = moments(&truth).unwrap();
+    assert!(est.accepted() >= 10, "{} ticks accepted", est.accepted());
+    est.moments_nm().iter().zip(&true_moments).map(|(e, t)| ((e - t) / t).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn the_moments_of_a_heavier_leg_are_learnt_within_5_percent_in_5_s() {
+    // The prior is 30% off (the plant is 1.3 times the model).
+    let model = LimbModel::leg();
+    let truth = LimbModel::new(LimbParams::leg().scaled(1.3, 1.0).unwrap(), ContactSet::leg()).unwrap();
+    let prior_err = moments(&model).unwrap()[0] / moments(&truth).unwrap()[0] - 1.0;
+    assert!(prior_err.abs() > 0.2);
+    // Without noise only the prior's fading weight is left (its initial
+    // covariance is the prior's own scale squared).
+    let exact = error_after_5_s(0.0, 0.0);
+    assert!(exact < 1e-3, "noise-free: {exact}");
+    // Noise as a force sensor and a vision-based pose estimate give it.
+    let noisy = error_after_5_s(1.0, 0.01);
+    assert!(noisy < 0.05, "with noise: {noisy}");
+}
+
+#[test]
+fn bad_settings_are_refused() {
+    let model = LimbModel::leg();
+    for p in [
+        EstimatorParams { forgetting: 0.0, ..EstimatorParams::default() },
+        EstimatorParams { forgetting: 1.5, ..EstimatorParams::default() },
+        EstimatorParams { prior_bound: 1.0, ..EstimatorParams::default() },
+        EstimatorParams { max_joint_speed_rad_per_s: f64::NAN, ..EstimatorParams::default() },
+    ] {
+        assert!(GravityEstimator::new(&model, p).is_err(), "{p:?}");
+    }
+}
