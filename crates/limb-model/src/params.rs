@@ -110,6 +110,36 @@ impl LimbParams {
         Ok(out)
     }
 
+    /// A copy whose gravity moments `G_j = g_a (m_j c_j + L_j sum_{k>j} m_k)`
+    /// (`LimbModel::gravity` at `q_j = 0`) are `moments_nm`, by changing the
+    /// link masses (from the distal link inwards; lengths and centres of
+    /// mass kept): how an identified model is made. Errors when a moment
+    /// would need a non-positive mass.
+    pub fn with_gravity_moments(&self, moments_nm: &[f64]) -> Result<Self, ModelError> {
+        if moments_nm.len() != self.links.len() || !moments_nm.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::InvalidParameter {
+                field: "moments_nm".into(),
+                reason: format!("needs {} finite moments, got {moments_nm:?}", self.links.len()),
+            });
+        }
+        let mut out = self.clone();
+        let mut distal = 0.0;
+        for j in (0..out.links.len()).rev() {
+            let l = &mut out.links[j];
+            let m = (moments_nm[j] / out.gravity_mps2 - l.length_m * distal) / l.com_m.max(f64::MIN_POSITIVE);
+            if !(m.is_finite() && m > 0.0) {
+                return Err(ModelError::InvalidParameter {
+                    field: format!("moments_nm[{j}]"),
+                    reason: format!("needs a link mass of {m} kg"),
+                });
+            }
+            l.mass_kg = m;
+            distal += m;
+        }
+        out.validate()?;
+        Ok(out)
+    }
+
     /// Check every field; the error names the first offending one.
     pub fn validate(&self) -> Result<(), ModelError> {
         let invalid = |field: String, reason: String| Err(ModelError::InvalidParameter { field, reason });

@@ -235,6 +235,20 @@ impl Controller {
         .rows
     }
 
+    /// Replace the limb model's physical parameters (same links and
+    /// contacts), e.g. with identified gravity moments
+    /// ([`crate::GravityEstimator`]); the next step linearises the new model.
+    pub fn set_model_params(&mut self, params: limb_model::LimbParams) -> Result<(), MpcError> {
+        if params.links.len() != self.model.num_links() {
+            return Err(MpcError::InvalidParameter {
+                field: "params".into(),
+                reason: format!("needs {} links, got {}", self.model.num_links(), params.links.len()),
+            });
+        }
+        self.model = LimbModel::new(params, self.model.contacts().clone())?;
+        Ok(())
+    }
+
     /// The controller's limb model.
     pub fn model(&self) -> &LimbModel {
         &self.model

@@ -34,6 +34,7 @@ use serde::{Deserialize, Serialize};
 use crate::Vector;
 use crate::controller::{Controller, MpcState, StepResult, StepStatus};
 use crate::error::MpcError;
+use crate::identification::{EstimatorParams, GravityEstimator};
 use crate::reachability::{Reachability, Unreachable};
 use crate::safety::{
     Measurement, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyMonitor, SafetyParams,
@@ -161,9 +162,27 @@ pub struct Supervisor {
     stalled_now: Option<f64>,
     pending: Vec<(SafetyEventKind, Response)>,
     events: Vec<SafetyEvent>,
+    /// Online identification of the gravity moments, with the prior model's
+    /// parameters it corrects (the monitor keeps the prior model).
+    identification: Option<(GravityEstimator, limb_model::LimbModel)>,
 }
 
 impl Supervisor {
+    /// Learn the limb's gravity moments from the measured state
+    /// ([`GravityEstimator`]) and give the controller the corrected model
+    /// on every accepted tick while the task runs. The safety checks keep
+    /// the prior model (a model that moves would move their baselines).
+    pub fn with_identification(mut self, params: EstimatorParams) -> Result<Self, MpcError> {
+        let prior = self.controller.model().clone();
+        self.identification = Some((GravityEstimator::new(&prior, params)?, prior));
+        Ok(self)
+    }
+
+    /// The gravity estimator, when identification is on.
+    pub fn estimator(&self) -> Option<&GravityEstimator> {
+        self.identification.as_ref().map(|(e, _)| e)
+    }
+
     /// Supervise `controller` running `task` with the limits `params`. The
     /// task's goals and paths are checked for static holdability here
     /// ([`SafetyParams::reachability`]); a refusal is reported, and the task
@@ -193,6 +212,7 @@ impl Supervisor {
             stalled_now: None,
             pending: Vec::new(),
             events: Vec::new(),
+            identification: None,
         };
         s.check_reachability()?;
         Ok(s)
@@ -297,6 +317,16 @@ impl Supervisor {
         let predicted = if self.mode == Mode::Running { self.predicted_q.take() } else { None };
         self.predicted_q = None;
         let (kinds, mut readings) = self.monitor.check(m, predicted.as_ref())?;
+        if readings.sane
+            && self.mode == Mode::Running
+            && let Some((est, prior)) = self.identification.as_mut()
+            && est.update(prior, m)?
+        {
+            // A moment the prior's masses cannot reach keeps the model.
+            if let Ok(p) = prior.params().with_gravity_moments(&est.moments_nm()) {
+                self.controller.set_model_params(p)?;
+            }
+        }
         self.stalled_now = None;
         let current = match &self.commanded {
             Some(c) => c.clone(),

@@ -76,6 +76,10 @@ pub struct TrialConfig {
     /// knows of a person.
     #[serde(default)]
     pub model: Option<ModelSource>,
+    /// Online identification of the leg's gravity moments by the supervisor
+    /// (`limb_mpc::Supervisor::with_identification`); `None`: off.
+    #[serde(default)]
+    pub identification: Option<limb_mpc::EstimatorParams>,
 }
 
 impl Default for TrialConfig {
@@ -98,6 +102,7 @@ impl Default for TrialConfig {
             safety: SafetyParams::default(),
             faults: Faults::default(),
             model: None,
+            identification: None,
         }
     }
 }

@@ -118,6 +118,10 @@ pub struct TrialSummary {
     /// `contact_min_normal_n` at once (the leg held by neither effector), s.
     #[serde(default)]
     pub both_contacts_lost_s: Option<f64>,
+    /// With identification on, the gravity moments learnt by the end
+    /// (`limb_mpc::GravityEstimator::moments_nm`), N m.
+    #[serde(default)]
+    pub identified_moments_nm: Option<Vec<f64>>,
 }
 
 /// A finished trial.

@@ -84,6 +84,9 @@ fn run_trial_inner(
     ];
     let task = Task::new(&v(s_start.q), phases, cfg.follower)?;
     let mut sup = Supervisor::new(controller, task, cfg.safety.clone())?;
+    if let Some(p) = cfg.identification {
+        sup = sup.with_identification(p)?;
+    }
     let mut rows = Vec::new();
     let mut snapshots = Vec::new();
     let mut failed = None;
@@ -274,6 +277,7 @@ fn run_trial_inner(
         max_normal_force_n: max_normal,
         fault_onset_s: onset,
         both_contacts_lost_s: both_lost,
+        identified_moments_nm: sup.estimator().map(|e| e.moments_nm()),
         events,
     };
     Ok(TrialResult { config: cfg.clone(), summary, timeseries: rows, snapshots })
