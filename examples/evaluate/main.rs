@@ -32,6 +32,9 @@ enum Which {
     Faults,
     /// The goal study at five platform heights (examples/studies/platform.toml).
     Platform,
+    /// Issue 16's population of bodies, identification off and on
+    /// (examples/studies/population.toml, population_id.toml; not in `all`).
+    Population,
     /// All four.
     All,
 }
@@ -107,6 +110,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         (None, Which::Robustness) => vec![studies_dir().join("robustness.toml")],
         (None, Which::Faults) => vec![studies_dir().join("faults.toml")],
         (None, Which::Platform) => vec![studies_dir().join("platform.toml")],
+        (None, Which::Population) => {
+            vec![studies_dir().join("population.toml"), studies_dir().join("population_id.toml")]
+        }
         (None, Which::All) => vec![
             studies_dir().join("goals.toml"),
             studies_dir().join("robustness.toml"),

@@ -54,6 +54,7 @@ pub fn report(records: &[TrialRecord], out: &Path) -> Res<()> {
     platform(records, &ps, &mut md)?;
     failures(records, &mut md)?;
     deviations(records, &ps, &mut md)?;
+    population(records, &mut md)?;
     faults_section(records, &mut md);
     std::fs::create_dir_all("docs")?;
     std::fs::write("docs/results.md", md)?;
@@ -578,5 +579,81 @@ fn deviations(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
     for r in rows {
         writeln!(md, "| {} | {} | {} | {} | {} |", r[0], r[1], r[2], r[3], r[4])?;
     }
+    Ok(())
+}
+
+/// Issue 16's population studies, identification off and on.
+fn population(records: &[TrialRecord], md: &mut String) -> Res<()> {
+    let studies = ["population", "population_id"];
+    if !records.iter().any(|r| studies.contains(&r.trial.study.as_str())) {
+        return Ok(());
+    }
+    md.push_str("\n## A population of bodies (issue 16, first study)\n\n");
+    md.push_str(
+        "`examples/studies/population.toml` (identification off) and `population_id.toml` (on): bodies drawn from \
+         `BodyDistribution::default()` (de Leva's tables with individual variation), each at Goals 1 and 2 and \
+         random goals, the controller's model from the person's mass and height as a caregiver would give them \
+         (errors in the study file). Harm events: a normal force above its limit + 5 N, both contacts lost, slip \
+         above the paper's 1.5 cm, the knee measured past its limit. Whether each goal was reachable for the true \
+         body is not computed yet.\n\n",
+    );
+    md.push_str("| study | preset | trials | bodies | succeeded | refused | safety stops | force harm | dropped | slip > 1.5 cm | knee past limit |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    let limit = MpcParams::recommended().f_discomfort_n + 5.0;
+    for study in studies {
+        for p in Preset::ALL {
+            let rs = of(records, study, p);
+            if rs.is_empty() {
+                continue;
+            }
+            let sums: Vec<_> = rs.iter().filter_map(|r| r.summary.as_ref().ok()).collect();
+            let bodies: std::collections::BTreeSet<&str> =
+                rs.iter().filter_map(|r| r.trial.id.split('-').next()).collect();
+            let n = |f: &dyn Fn(&limb::sim::TrialSummary) -> bool| sums.iter().filter(|s| f(s)).count();
+            writeln!(
+                md,
+                "| {study} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                p.name(),
+                rs.len(),
+                bodies.len(),
+                n(&|s| s.success),
+                n(&|s| matches!(s.status, TrialStatus::Refused { .. })),
+                n(&|s| matches!(s.status, TrialStatus::SafetyStop { .. })),
+                n(&|s| s.max_normal_force_n.iter().any(|&f| f > limit)),
+                n(&|s| s.both_contacts_lost_s.is_some()),
+                n(&|s| s.max_slip_cm > 100.0 * limb::sim::trial::MAX_SLIP_M),
+                n(&|s| {
+                    s.events.iter().any(|e| matches!(&e.kind, SafetyEventKind::JointLimit { limit, upper: true, .. } if limit == "knee"))
+                }),
+            )?;
+        }
+    }
+    // Success by goal and by body mass, per study.
+    md.push_str("\n| study | goal1 | goal2 | random goals | body mass below 73 kg | 73-102 kg | above 102 kg |\n| --- | --- | --- | --- | --- | --- | --- |\n");
+    for study in studies {
+        let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
+        if rs.is_empty() {
+            continue;
+        }
+        let rate = |f: &dyn Fn(&TrialRecord) -> bool| {
+            let sel: Vec<&&TrialRecord> = rs.iter().filter(|r| f(r)).collect();
+            format!("{}/{}", sel.iter().filter(|r| ok(r)).count(), sel.len())
+        };
+        let mass = |r: &TrialRecord| match r.trial.config.model {
+            Some(limb::sim::trial::ModelSource::Body { body_mass_kg, .. }) => body_mass_kg,
+            None => f64::NAN,
+        };
+        let label = |r: &TrialRecord, l: &str| r.trial.goal_label.as_deref() == Some(l);
+        writeln!(
+            md,
+            "| {study} | {} | {} | {} | {} | {} | {} |",
+            rate(&|r| label(r, "goal1")),
+            rate(&|r| label(r, "goal2")),
+            rate(&|r| r.trial.goal_label.as_deref().is_some_and(|l| l.starts_with('r'))),
+            rate(&|r| mass(r) < 73.0),
+            rate(&|r| (73.0..=102.0).contains(&mass(r))),
+            rate(&|r| mass(r) > 102.0),
+        )?;
+    }
+    md.push_str("\n(Body mass bins by the caregiver's estimate, the model's.)\n");
     Ok(())
 }

@@ -85,6 +85,35 @@ pub struct StudyFile {
     /// factor design.
     #[serde(default)]
     pub variants: Vec<Variant>,
+    /// A population of drawn bodies (issue 16): when present, each body is
+    /// run at each of the study's goals (and its own random goals), with
+    /// the controller's model from perturbed knowledge of the person.
+    #[serde(default)]
+    pub population: Option<Population>,
+}
+
+/// A population of bodies for a study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Population {
+    /// Where the bodies come from.
+    #[serde(default)]
+    pub distribution: crate::body::BodyDistribution,
+    /// The population's seed (tune on one, report on another).
+    pub seed: u64,
+    /// How many bodies.
+    pub bodies: u64,
+    /// Random goals per body, drawn across the goal study's range inside
+    /// the joint limits, besides the study's goals.
+    #[serde(default)]
+    pub random_goals: usize,
+    /// The caregiver's error on body mass, as a fraction (uniform in
+    /// `[-e, e]`).
+    #[serde(default)]
+    pub mass_error: f64,
+    /// The caregiver's error on height, m (uniform in `[-e, e]`).
+    #[serde(default)]
+    pub height_error_m: f64,
 }
 
 /// One named variant of a study's base configuration.
@@ -234,6 +263,9 @@ impl StudyFile {
 
     /// The trials, in a stable order with stable ids.
     pub fn trials(&self) -> Vec<StudyTrial> {
+        if let Some(pop) = &self.population {
+            return self.population_trials(pop);
+        }
         if !self.variants.is_empty() {
             return self
                 .variants
@@ -263,6 +295,57 @@ impl StudyFile {
         };
         for height in heights {
             self.trials_at(height, &mut out);
+        }
+        out
+    }
+
+    fn population_trials(&self, pop: &Population) -> Vec<StudyTrial> {
+        let mut out = Vec::new();
+        for i in 0..pop.bodies {
+            let Ok(body) = pop.distribution.draw(pop.seed, i) else { continue };
+            // The caregiver's knowledge and the random goals, from the body's
+            // own stream (splitmix64 of seed and index).
+            let mut state = pop.seed ^ i.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 0x5151;
+            let mut unit = || {
+                state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+                let mut z = state;
+                z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+                ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+            };
+            let mass = body.body_mass_kg * (1.0 + pop.mass_error * (2.0 * unit() - 1.0));
+            let height = body.height_m + pop.height_error_m * (2.0 * unit() - 1.0);
+            let mut goals: Vec<(String, [f64; 2])> = self
+                .goals
+                .iter()
+                .enumerate()
+                .map(|(g, q)| (self.goal_labels.get(g).cloned().unwrap_or_else(|| format!("g{g}")), *q))
+                .collect();
+            for r in 0..pop.random_goals {
+                // The goal study's range: thigh 0.157-0.785, shank from -0.6
+                // to just below the knee limit.
+                let qt = 0.157 + (0.785 - 0.157) * unit();
+                let qs = -0.6 + (qt - 0.01 - -0.6) * unit();
+                goals.push((format!("r{r}"), [qt, qs]));
+            }
+            for (label, goal) in goals {
+                let mut config = body.trial(&self.base);
+                config.goal_rad = goal;
+                config.model = Some(crate::trial::ModelSource::Body {
+                    body_mass_kg: mass.clamp(30.0, 250.0),
+                    height_m: height.clamp(1.2, 2.3),
+                    sex: body.sex,
+                });
+                out.push(StudyTrial {
+                    study: self.name.clone(),
+                    id: format!("b{i:04}-{label}"),
+                    goal_label: Some(label),
+                    factor: Some("body".into()),
+                    stiffness: Stiffness::Medium,
+                    preset: self.preset,
+                    config,
+                });
+            }
         }
         out
     }
