@@ -82,29 +82,7 @@ pub struct Body {
     pub world: WorldConfig,
 }
 
-/// splitmix64: a small, well-mixed, reproducible generator.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn uniform(&mut self, [lo, hi]: Range) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    /// Uniform in [-v, v].
-    fn spread(&mut self, v: f64) -> f64 {
-        self.uniform([-v, v])
-    }
-}
+use crate::rng::SplitMix64 as Rng;
 
 impl BodyDistribution {
     /// Check every field.
@@ -147,7 +125,7 @@ impl BodyDistribution {
     /// the pads fit on their links.
     pub fn draw(&self, seed: u64, index: u64) -> Result<Body, SimError> {
         self.validate()?;
-        let mut rng = Rng(seed ^ index.wrapping_mul(0xd1b5_4a32_d192_ed03));
+        let mut rng = Rng::new(seed ^ index.wrapping_mul(0xd1b5_4a32_d192_ed03));
         let body_mass_kg = rng.uniform(self.body_mass_kg);
         let height_m = rng.uniform(self.height_m);
         let sex = if rng.unit() < self.female_fraction { Sex::Female } else { Sex::Male };

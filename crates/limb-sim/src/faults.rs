@@ -213,7 +213,7 @@ impl Faults {
 #[derive(Debug, Clone)]
 pub(crate) struct Sensing {
     faults: Faults,
-    rng: u64,
+    rng: crate::rng::SplitMix64,
     last_q: Option<Vector>,
     last_f: Option<Vector>,
     delayed: std::collections::VecDeque<MpcState>,
@@ -223,27 +223,16 @@ impl Sensing {
     pub(crate) fn new(faults: &Faults) -> Self {
         Self {
             faults: faults.clone(),
-            rng: faults.seed ^ 0x9e37_79b9_7f4a_7c15,
+            rng: crate::rng::SplitMix64::new(faults.seed ^ 0x9e37_79b9_7f4a_7c15),
             last_q: None,
             last_f: None,
             delayed: std::collections::VecDeque::new(),
         }
     }
 
-    /// splitmix64.
-    fn next_u64(&mut self) -> u64 {
-        self.rng = self.rng.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.rng;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// A standard normal sample (Box-Muller).
+    /// A standard normal sample.
     fn normal(&mut self) -> f64 {
-        let u1 = ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
-        let u2 = ((self.next_u64() >> 11) as f64) / (1u64 << 53) as f64;
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+        self.rng.normal()
     }
 
     /// What the supervisor is told at trial time `t_s`, given the truth.

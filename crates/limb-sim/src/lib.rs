@@ -42,6 +42,7 @@ pub mod faults;
 pub mod paper;
 pub mod parse;
 pub mod render;
+mod rng;
 pub mod study;
 pub mod trial;
 pub mod world;

@@ -305,14 +305,9 @@ impl StudyFile {
             let Ok(body) = pop.distribution.draw(pop.seed, i) else { continue };
             // The caregiver's knowledge and the random goals, from the body's
             // own stream (splitmix64 of seed and index).
-            let mut state = pop.seed ^ i.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 0x5151;
-            let mut unit = || {
-                state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-                let mut z = state;
-                z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-                z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-                ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-            };
+            let mut rng =
+                crate::rng::SplitMix64::new(pop.seed ^ i.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 0x5151);
+            let mut unit = || rng.unit();
             let mass = body.body_mass_kg * (1.0 + pop.mass_error * (2.0 * unit() - 1.0));
             let height = body.height_m + pop.height_error_m * (2.0 * unit() - 1.0);
             let mut goals: Vec<(String, [f64; 2])> = self
