@@ -9,8 +9,8 @@ use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use limb::model::{LimbModel, Stiffness, Vector};
 use limb::mpc::quasistatic::QuasistaticPlant;
 use limb::mpc::{
-    Controller, FollowerParams, Measurement, MpcParams, MpcState, Reachability, SafetyParams, Supervisor,
-    Task,
+    Controller, EstimatorParams, FollowerParams, GravityEstimator, Measurement, MpcParams, MpcState,
+    Reachability, SafetyParams, Supervisor, Task,
 };
 use std::hint::black_box;
 
@@ -92,6 +92,20 @@ fn bench(c: &mut Criterion) {
             let (ctl, task) = parts();
             black_box(Supervisor::new(ctl, task, SafetyParams::default()).expect("supervisor"))
         })
+    });
+    // The gravity estimator's update on the lift's measurements (issue 16:
+    // at most 1 us per controller step).
+    let model = LimbModel::leg();
+    c.bench_function(&format!("gravity estimator, {n} updates"), |b| {
+        b.iter_batched(
+            || GravityEstimator::new(&model, EstimatorParams::default()).expect("estimator"),
+            |mut est| {
+                for m in &seq {
+                    black_box(est.update(&model, m).expect("update"));
+                }
+            },
+            BatchSize::SmallInput,
+        )
     });
     for k in [1000.0, 500.0] {
         let r = Reachability::new(
