@@ -93,6 +93,9 @@ fn main() -> std::process::ExitCode {
     }
 }
 
+/// The study files of `--study all`, in report order.
+const ALL: [&str; 4] = ["goals.toml", "robustness.toml", "faults.toml", "platform.toml"];
+
 fn studies_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/studies")
 }
@@ -113,12 +116,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         (None, Which::Population) => {
             vec![studies_dir().join("population.toml"), studies_dir().join("population_id.toml")]
         }
-        (None, Which::All) => vec![
-            studies_dir().join("goals.toml"),
-            studies_dir().join("robustness.toml"),
-            studies_dir().join("faults.toml"),
-            studies_dir().join("platform.toml"),
-        ],
+        (None, Which::All) => ALL.iter().map(|f| studies_dir().join(f)).collect(),
     };
     let mut trials: Vec<StudyTrial> = Vec::new();
     for f in &files {
@@ -174,7 +172,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     // order the threads finished in), so that the report does not change
     // with scheduling.
     let mut every = Vec::new();
-    for f in ["goals.toml", "robustness.toml", "faults.toml", "platform.toml"] {
+    for f in ALL {
         every.extend(load(&studies_dir().join(f), None)?.trials());
     }
     every.extend(trials.iter().cloned());

@@ -277,6 +277,15 @@ fn thighs(rs: &[&TrialRecord]) -> Vec<f64> {
     t
 }
 
+/// The Fig. 4 plot of a preset, in docs/ (the recommended one keeps the
+/// file name it had before there were presets).
+fn fig4_file(p: Preset) -> &'static str {
+    match p {
+        Preset::Recommended => "fig4_goals.png",
+        Preset::Paper => "fig4_goals_paper.png",
+    }
+}
+
 /// The goal study for each preset, against what the paper's text says.
 fn goal_study(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
     let any = ps.iter().any(|p| !of(records, "goals", *p).is_empty());
@@ -332,20 +341,13 @@ fn goal_study(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
             rs.len(),
             if per.is_empty() { "none".to_string() } else { per.join("; ") }
         )?;
-        let (file, title) = match p {
-            Preset::Recommended => ("fig4_goals.png", "Goal study, preset recommended".to_string()),
-            other => (
-                if *other == Preset::Paper { "fig4_goals_paper.png" } else { "fig4_goals_other.png" },
-                format!("Goal study, preset {}", other.name()),
-            ),
-        };
-        plot_fig4(&rs, &Path::new("docs").join(file), &title)?;
+        let title = format!("Goal study, preset {}", p.name());
+        plot_fig4(&rs, &Path::new("docs").join(fig4_file(*p)), &title)?;
     }
     md.push('\n');
     for p in ps {
         if !of(records, "goals", *p).is_empty() {
-            let file = if *p == Preset::Recommended { "fig4_goals.png" } else { "fig4_goals_paper.png" };
-            writeln!(md, "![goal study, {}]({file})\n", p.name())?;
+            writeln!(md, "![goal study, {}]({})\n", p.name(), fig4_file(*p))?;
         }
     }
     Ok(())
