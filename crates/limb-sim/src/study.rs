@@ -326,9 +326,13 @@ impl StudyFile {
             for (label, goal) in goals {
                 let mut config = body.trial(&self.base);
                 config.goal_rad = goal;
+                let ([m_lo, m_hi], [h_lo, h_hi]) = (
+                    limb_model::anthropometry::BODY_MASS_RANGE_KG,
+                    limb_model::anthropometry::HEIGHT_RANGE_M,
+                );
                 config.model = Some(crate::trial::ModelSource::Body {
-                    body_mass_kg: mass.clamp(30.0, 250.0),
-                    height_m: height.clamp(1.2, 2.3),
+                    body_mass_kg: mass.clamp(m_lo, m_hi),
+                    height_m: height.clamp(h_lo, h_hi),
                     sex: body.sex,
                 });
                 out.push(StudyTrial {
