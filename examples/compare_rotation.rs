@@ -1,6 +1,9 @@
 //! The effectors' rotation, passive (against the damper) or servoed to keep
 //! the face on the link (the paper's "rotate to maintain contact"), measured
 //! on the whole evaluation (goal and robustness studies, both presets).
+//! Each world is measured twice: with the supervisor's default limits, and
+//! with the limits re-derived on the tuning set in that world by the rule of
+//! `tune_safety` (what the limits would be were that world the default).
 //! Writes `docs/effector_rotation.md`; the default of
 //! `EffectorConfig::rotation` follows it.
 //!
@@ -8,10 +11,13 @@
 
 use std::fmt::Write as _;
 
-use limb_mpc::Preset;
+use limb_mpc::{Preset, SafetyParams};
 use limb_sim::study::StudyFile;
 use limb_sim::{EFFECTOR_SERVO_RATE_PER_S, EffectorRotation, run_trial};
 use rayon::prelude::*;
+
+#[path = "common/safety_tuning.rs"]
+mod safety_tuning;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let modes = [
@@ -25,62 +31,105 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
          (`EffectorRotation::Passive`) and servoed to keep their faces on the links \
          (`EffectorRotation::Servo`, the paper's effectors).\n\n",
     );
-    md.push_str("| preset | rotation | goal study | Table I (rows) | mean slip (cm) | largest slip (cm) | mean max force (N) |\n| --- | --- | --- | --- | --- | --- | --- |\n");
-    let mut totals = [0usize; 2];
-    for preset in Preset::ALL {
-        for (m, (name, mode)) in modes.into_iter().enumerate() {
-            let mut row = Vec::new();
-            let mut slips = Vec::new();
-            let mut forces = Vec::new();
-            let mut largest = 0.0f64;
-            for file in ["goals.toml", "robustness.toml"] {
-                let text = std::fs::read_to_string(format!("examples/studies/{file}"))?;
-                let study = StudyFile::from_toml_with_preset(&text, Some(preset))?;
-                let results: Vec<_> = study
-                    .trials()
-                    .par_iter()
-                    .map(|t| {
-                        let mut cfg = t.config.clone();
-                        cfg.world.effector.rotation = mode;
-                        run_trial(&cfg).map(|r| r.summary)
-                    })
-                    .collect();
-                let ok = results.iter().filter(|r| r.as_ref().is_ok_and(|s| s.success)).count();
-                totals[m] += ok;
-                row.push(format!("{ok}/{}", results.len()));
-                for s in results.iter().flatten() {
-                    slips.push(s.mean_slip_cm);
-                    largest = largest.max(s.max_slip_cm);
-                    forces.push(s.max_force_n[0].max(s.max_force_n[1]));
+    let own: Vec<SafetyParams> = modes
+        .iter()
+        .map(|(_, mode)| {
+            let mode = *mode;
+            safety_tuning::measure(&move |cfg| cfg.world.effector.rotation = mode).map(|r| r.limits())
+        })
+        .collect::<Result<_, _>>()?;
+    md.push_str("Limits re-derived on the tuning set in each world (`tune_safety`'s rule):\n\n");
+    md.push_str(
+        "| rotation | mismatch (rad) | external moment (N m) | stall (s) |\n| --- | --- | --- | --- |\n",
+    );
+    for ((name, _), p) in modes.iter().zip(&own) {
+        writeln!(
+            md,
+            "| {name} | {:.2} | {:.1} | {:.0} |",
+            p.max_mismatch_rad.unwrap_or(f64::NAN),
+            p.max_external_moment_change_nm.unwrap_or(f64::NAN),
+            p.stall_s
+        )?;
+    }
+    md.push_str("\n| limits | preset | rotation | goal study | Table I (rows) | mean slip (cm) | largest slip (cm) | mean max force (N) |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    // totals[limits][mode]; limits 0 = the defaults, 1 = each world's own.
+    let mut totals = [[0usize; 2]; 2];
+    for (l, limits) in ["default", "own world's"].into_iter().enumerate() {
+        for preset in Preset::ALL {
+            for (m, (name, mode)) in modes.into_iter().enumerate() {
+                let safety = if l == 0 { None } else { Some(own[m].clone()) };
+                let mut row = Vec::new();
+                let mut slips = Vec::new();
+                let mut forces = Vec::new();
+                let mut largest = 0.0f64;
+                for file in ["goals.toml", "robustness.toml"] {
+                    let text = std::fs::read_to_string(format!("examples/studies/{file}"))?;
+                    let study = StudyFile::from_toml_with_preset(&text, Some(preset))?;
+                    let results: Vec<_> = study
+                        .trials()
+                        .par_iter()
+                        .map(|t| {
+                            let mut cfg = t.config.clone();
+                            cfg.world.effector.rotation = mode;
+                            if let Some(s) = &safety {
+                                cfg.safety = s.clone();
+                            }
+                            run_trial(&cfg).map(|r| r.summary)
+                        })
+                        .collect();
+                    let ok = results.iter().filter(|r| r.as_ref().is_ok_and(|s| s.success)).count();
+                    totals[l][m] += ok;
+                    row.push(format!("{ok}/{}", results.len()));
+                    for s in results.iter().flatten() {
+                        slips.push(s.mean_slip_cm);
+                        largest = largest.max(s.max_slip_cm);
+                        forces.push(s.max_force_n[0].max(s.max_force_n[1]));
+                    }
                 }
+                let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+                writeln!(
+                    md,
+                    "| {limits} | `{}` | {name} | {} | {} | {:.3} | {:.3} | {:.1} |",
+                    preset.name(),
+                    row[0],
+                    row[1],
+                    mean(&slips),
+                    largest,
+                    mean(&forces)
+                )?;
+                eprintln!("{limits} {} {name}: {} {}", preset.name(), row[0], row[1]);
             }
-            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-            writeln!(
-                md,
-                "| `{}` | {name} | {} | {} | {:.3} | {:.3} | {:.1} |",
-                preset.name(),
-                row[0],
-                row[1],
-                mean(&slips),
-                largest,
-                mean(&forces)
-            )?;
-            eprintln!("{} {name}: {} {}", preset.name(), row[0], row[1]);
         }
     }
     writeln!(
         md,
-        "\nSuccesses over both presets, with the supervisor's limits as chosen for the default (passive) world: \
-         passive {}, servo {}.",
-        totals[0], totals[1]
+        "\nSuccesses over both presets: with the default limits passive {}, servo {}; with each world's own \
+         limits passive {}, servo {}.",
+        totals[0][0], totals[0][1], totals[1][0], totals[1][1]
     )?;
-    md.push_str(
-        "\nThe default stays `Passive`: the supervisor's measured limits (`docs/safety_tuning.md`) are chosen on \
-         the tuning set in the default world, and with the servo made default and the limits re-chosen that way \
-         (the tuning set's largest mismatch statistic falls, so the mismatch limit tightens) a robustness trial of \
-         `recommended` stopped on a model mismatch and the totals came out equal (measured 2026-12-14 by hand, \
-         not regenerated by this example). `EffectorRotation::Servo` is an option of `WorldConfig`.\n",
-    );
+    // The fair comparison is each world with its own limits: that is what the
+    // library would ship were that world the default.
+    let [passive, servo] = totals[1];
+    let current = limb_sim::EffectorConfig::default().rotation;
+    let better = match passive.cmp(&servo) {
+        std::cmp::Ordering::Greater => Some(EffectorRotation::Passive),
+        std::cmp::Ordering::Less => Some(modes[1].1),
+        std::cmp::Ordering::Equal => None,
+    };
+    let verdict = match better {
+        None => format!(
+            "Each world with its own limits, the two tie, so the default stays {current:?}: the tie goes to the \
+             effector that needs no actuated wrist."
+        ),
+        Some(b) if std::mem::discriminant(&b) == std::mem::discriminant(&current) => {
+            format!("Each world with its own limits, {current:?} is better, and it is the default.")
+        }
+        Some(b) => format!(
+            "Each world with its own limits, {b:?} is better, and the default is {current:?}: CHANGE THE DEFAULT \
+             (and re-run `tune_safety`)."
+        ),
+    };
+    writeln!(md, "\n{verdict} `EffectorRotation::Servo` stays an option of `WorldConfig`.")?;
     std::fs::write("docs/effector_rotation.md", &md)?;
     print!("{md}");
     Ok(())

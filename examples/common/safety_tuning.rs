@@ -1,0 +1,117 @@
+//! The supervisor's measured limits, read off the tuning set
+//! (`examples/studies/tuning.toml`): every check measuring and none tripping,
+//! the largest reading over the ticks of the trials that succeed, and the rule
+//! that turns a reading into a limit (twice it, rounded up). Used by
+//! `tune_safety` (which writes the defaults' table) and `compare_rotation`
+//! (which re-derives the limits for each effector world).
+
+// Each example uses its own part of this module.
+#![allow(dead_code)]
+
+use limb_mpc::{ReachabilityPolicy, SafetyParams};
+use limb_sim::study::StudyFile;
+use limb_sim::{TickRow, TrialConfig, TrialResult, run_trial};
+use rayon::prelude::*;
+
+/// What the successful trials of the tuning set read, every tick.
+pub struct Readings {
+    /// Trials run.
+    pub trials: usize,
+    /// Trials that succeeded by the paper's criteria.
+    pub succeeded: usize,
+    /// Largest mismatch statistic, rad.
+    pub mismatch_rad: f64,
+    /// Largest external-moment change, N m.
+    pub moment_nm: f64,
+    /// Longest time without progress in a move, s.
+    pub stall_s: f64,
+    /// Smallest normal force, N.
+    pub min_normal_n: f64,
+    /// Largest normal force, N.
+    pub max_normal_n: f64,
+    /// Largest normal-force rate, N/s.
+    pub rate_n_per_s: f64,
+    /// Smallest measured stability, N m/rad.
+    pub stability_nm_per_rad: f64,
+    /// Largest slip, m.
+    pub slip_m: f64,
+    /// Trials with a sensor event (those checks stay at their defaults).
+    pub sensor_events: usize,
+}
+
+/// Every check measuring, none tripping (the sensor checks at their defaults).
+pub fn measuring() -> SafetyParams {
+    SafetyParams {
+        max_slip_m: 10.0,
+        contact_min_normal_n: 0.0,
+        max_normal_force_n: vec![1e6, 1e6],
+        max_force_rate_n_per_s: 1e9,
+        joint_limit_tolerance_rad: 10.0,
+        max_mismatch_rad: None,
+        max_external_moment_change_nm: Some(1e12),
+        min_measured_stability_nm_per_rad: Some(-1e12),
+        stall_s: 1e6,
+        move_timeout_s: None,
+        reachability: ReachabilityPolicy::Off,
+        ..SafetyParams::default()
+    }
+}
+
+/// Runs the tuning set with `world` applied to each trial's configuration.
+pub fn measure(world: &(dyn Fn(&mut TrialConfig) + Sync)) -> Result<Readings, Box<dyn std::error::Error>> {
+    let study = StudyFile::from_toml(&std::fs::read_to_string("examples/studies/tuning.toml")?)?;
+    let measuring = measuring();
+    let results: Vec<Result<TrialResult, String>> = study
+        .trials()
+        .par_iter()
+        .map(|t| {
+            let mut cfg = t.config.clone();
+            cfg.safety = measuring.clone();
+            world(&mut cfg);
+            run_trial(&cfg).map_err(|e| e.to_string())
+        })
+        .collect();
+    let ok: Vec<&TrialResult> = results.iter().flatten().filter(|r| r.summary.success).collect();
+    let fold = |g: &dyn Fn(&TickRow) -> Option<f64>, max: bool| {
+        ok.iter().flat_map(|r| r.timeseries.iter().filter_map(g)).fold(
+            if max { f64::NEG_INFINITY } else { f64::INFINITY },
+            |a, b| if max { a.max(b) } else { a.min(b) },
+        )
+    };
+    Ok(Readings {
+        trials: results.len(),
+        succeeded: ok.len(),
+        mismatch_rad: fold(&|t| t.readings.mismatch_rad, true),
+        moment_nm: fold(&|t| t.readings.external_moment_change_nm, true),
+        stall_s: fold(&|t| t.readings.stalled_s, true),
+        min_normal_n: fold(&|t| t.readings.normal_force_n.iter().copied().reduce(f64::min), false),
+        max_normal_n: fold(&|t| t.readings.normal_force_n.iter().copied().reduce(f64::max), true),
+        rate_n_per_s: fold(&|t| t.readings.force_rate_n_per_s.iter().map(|v| v.abs()).reduce(f64::max), true),
+        stability_nm_per_rad: fold(&|t| t.readings.stability_nm_per_rad, false),
+        slip_m: fold(&|t| t.readings.slip_m.iter().map(|v| v.abs()).reduce(f64::max), true),
+        sensor_events: results
+            .iter()
+            .flatten()
+            .filter(|r| r.summary.events.iter().any(|e| e.kind.name() == "sensor"))
+            .count(),
+    })
+}
+
+/// Twice `reading`, rounded up to a multiple of `step`: the rule by which the
+/// measured defaults of `SafetyParams` were chosen.
+pub fn limit(reading: f64, step: f64) -> f64 {
+    (2.0 * reading / step).ceil() * step
+}
+
+impl Readings {
+    /// The measured limits applied to `SafetyParams::default()`: mismatch
+    /// (0.01 rad), external moment (0.5 N m), stall (1 s).
+    pub fn limits(&self) -> SafetyParams {
+        SafetyParams {
+            max_mismatch_rad: Some(limit(self.mismatch_rad, 0.01)),
+            max_external_moment_change_nm: Some(limit(self.moment_nm, 0.5)),
+            stall_s: limit(self.stall_s, 1.0),
+            ..SafetyParams::default()
+        }
+    }
+}
