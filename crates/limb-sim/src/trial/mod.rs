@@ -10,6 +10,7 @@
 //!   [`run_trial`] and [`crate::LiftEnv`]).
 //! - [`metrics`]: R^2 and the success criterion.
 //! - [`run`]: [`run_trial`] and its variants.
+//! - [`truth`]: the task judged on the true body ([`true_reachability`]).
 
 pub mod config;
 pub(crate) mod episode;
@@ -17,6 +18,7 @@ pub mod metrics;
 pub mod record;
 pub mod run;
 pub mod status;
+pub mod truth;
 
 pub use config::{
     CRITERION_SPEED_RAD_PER_S, GOAL_1, GOAL_2, GOAL_THRESHOLD_RAD, MAX_SLIP_M, ModelSource, Stiffness,
@@ -26,3 +28,4 @@ pub use metrics::r_squared;
 pub use record::{TickRow, TrialResult, TrialSummary};
 pub use run::{QpRecord, run_trial, run_trial_recording_qps, run_trial_until, run_trial_with_progress};
 pub use status::TrialStatus;
+pub use truth::{TrueReach, true_limb, true_limb_params, true_reachability};

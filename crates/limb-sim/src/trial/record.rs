@@ -122,6 +122,12 @@ pub struct TrialSummary {
     /// (`limb_mpc::GravityEstimator::moments_nm`), N m.
     #[serde(default)]
     pub identified_moments_nm: Option<Vec<f64>>,
+    /// Whether the task could be held by the true body at every waypoint
+    /// ([`crate::true_reachability`]: the supervisor's test with the
+    /// ragdoll's own parameters); `None` in records written before
+    /// 2026-12-14's third session, or when the test could not be built.
+    #[serde(default)]
+    pub true_reach: Option<crate::TrueReach>,
 }
 
 /// A finished trial.

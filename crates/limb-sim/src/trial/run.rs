@@ -278,6 +278,7 @@ fn run_trial_inner(
         fault_onset_s: onset,
         both_contacts_lost_s: both_lost,
         identified_moments_nm: sup.estimator().map(|e| e.moments_nm()),
+        true_reach: crate::true_reachability(cfg).ok(),
         events,
     };
     Ok(TrialResult { config: cfg.clone(), summary, timeseries: rows, snapshots })

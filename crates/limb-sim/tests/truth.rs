@@ -1,0 +1,102 @@
+//! The true body as a model (`true_limb`) against the world it describes, and
+//! the true-body reachability of a trial's task.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_model::{Stiffness, Vector};
+use limb_mpc::UnreachableReason;
+use limb_sim::{BodyDistribution, SimWorld, TrialConfig, TrueReach, true_limb, true_reachability};
+use nalgebra::Vector2;
+
+fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Gravity's moments about the hip (whole leg) and the knee (shank and foot)
+/// in the world, from the rigid bodies' own masses and centres of mass,
+/// against the true model's `g(q)` at the world's pose: the model that judges
+/// reachability must be the body's statics.
+fn check_gravity(cfg: &TrialConfig) {
+    let q0 = [0.2, -0.1];
+    let mut w = SimWorld::new(&cfg.world, q0, cfg.contact_distances_m).unwrap();
+    let model = true_limb(cfg).unwrap();
+    let k = Stiffness::isotropic(2, cfg.world.effector.stiffness_n_per_m).unwrap();
+    let s = model.support(&Vector::from_column_slice(&q0), &k).unwrap();
+    let c = w.sense().contact_m;
+    let kk = cfg.world.effector.stiffness_n_per_m;
+    w.set_equilibrium([
+        c[0] + Vector2::new(s.forces_n[0], s.forces_n[1]) / kk,
+        c[1] + Vector2::new(s.forces_n[2], s.forces_n[3]) / kk,
+    ])
+    .unwrap();
+    w.step_n(3000).unwrap();
+    let q = w.sense().q;
+    let segs = w.leg_segments();
+    let [hip, knee] = w.hip_and_knee();
+    let g = cfg.world.gravity_mps2;
+    let weight = |m: f64| Vector2::new(0.0, -m * g);
+    // The model's g(q) is the moment gravity exerts *against* (its sign
+    // convention: the torque the supports must supply), so compare with the
+    // negated world moment.
+    let hip_m: f64 = -segs.iter().map(|(m, c)| cross(c - hip, weight(*m))).sum::<f64>();
+    let knee_m: f64 = -segs[1..].iter().map(|(m, c)| cross(c - knee, weight(*m))).sum::<f64>();
+    let gq = model.gravity(&Vector::from_column_slice(&q)).unwrap();
+    // The model's coordinates are absolute link angles: g_0 is the moment
+    // about the hip of the thigh alone plus the shank's weight at the knee,
+    // g_1 the shank's about the knee. The hip moment of the whole leg is
+    // g_0 + g_1.
+    let (model_hip, model_knee) = (gq[0] + gq[1], gq[1]);
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    eprintln!("hip {model_hip:.3} vs {hip_m:.3}, knee {model_knee:.3} vs {knee_m:.3} N m");
+    // The foot is taken at the ankle; in the world its centre of mass is
+    // 0.06 m from the ankle, turned with the foot: at these poses that moves
+    // the knee moment by at most 1.19 kg * 9.81 * 0.06 m * sin(0.6) = 0.4 N m
+    // of ~10 N m (the default leg), hence 5%; the hip's is larger, 2%.
+    assert!(rel(model_hip, hip_m) < 0.02, "hip: model {model_hip} vs world {hip_m}");
+    assert!(rel(model_knee, knee_m) < 0.05, "knee: model {model_knee} vs world {knee_m}");
+}
+
+#[test]
+fn the_true_model_is_the_worlds_statics() {
+    check_gravity(&TrialConfig::default());
+    let dist = BodyDistribution::default();
+    for i in 0..3 {
+        check_gravity(&dist.draw(5, i).unwrap().trial(&TrialConfig::default()));
+    }
+}
+
+#[test]
+fn goal_1_is_reachable_for_the_ragdoll_and_a_goal_past_the_knee_limit_is_not() {
+    let cfg = TrialConfig::default();
+    assert_eq!(true_reachability(&cfg).unwrap(), TrueReach::Reachable);
+    // A goal past the controller's knee limit is unreachable at a joint
+    // limit, on the lift (phase 0).
+    let far = TrialConfig { goal_rad: [0.3, 0.45], ..TrialConfig::default() };
+    match true_reachability(&far).unwrap() {
+        TrueReach::Unreachable(u) => {
+            assert_eq!(u.phase, 0);
+            assert!(matches!(u.reason, UnreachableReason::JointLimit { .. }), "{:?}", u.reason);
+        }
+        TrueReach::Reachable => panic!("a goal past the knee limit counted as reachable"),
+    }
+}
+
+#[test]
+fn a_leg_four_times_as_heavy_cannot_be_held() {
+    // The same goal on a ragdoll whose leg weighs 4x the default (677 N):
+    // two pads of at most 150 N normal force with tangential forces inside
+    // the controller's cone (mu = 0.15 on links tilted by < 0.7 rad) carry at
+    // most 2 x 150 x (1 + 0.15) < 350 N. Normal bounds alone can be met
+    // (with tangential forces unbounded), so the test fails at the cones.
+    let mut cfg = TrialConfig::default();
+    let r = &mut cfg.world.ragdoll;
+    for m in [&mut r.thigh_mass_kg, &mut r.shank_mass_kg, &mut r.foot_mass_kg] {
+        *m *= 4.0;
+    }
+    match true_reachability(&cfg).unwrap() {
+        TrueReach::Unreachable(u) => {
+            assert!(matches!(u.reason, UnreachableReason::FrictionCone), "{:?}", u.reason)
+        }
+        TrueReach::Reachable => panic!("a 4x heavy leg counted as reachable"),
+    }
+}
