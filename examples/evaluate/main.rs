@@ -21,6 +21,7 @@ mod font;
 mod out;
 mod faults;
 mod plot;
+mod population;
 mod records;
 mod report;
 
@@ -28,6 +29,8 @@ mod report;
 enum Which {
     Goals,
     Robustness,
+    /// Table I's design at +/-30% model error (examples/studies/robustness30.toml).
+    Robustness30,
     /// The fault study of the supervisor (examples/studies/faults.toml).
     Faults,
     /// The goal study at five platform heights (examples/studies/platform.toml).
@@ -35,7 +38,7 @@ enum Which {
     /// Issue 16's population of bodies, identification off and on
     /// (examples/studies/population.toml, population_id.toml; not in `all`).
     Population,
-    /// All four.
+    /// Goals, robustness, robustness30, faults and platform.
     All,
 }
 
@@ -94,7 +97,7 @@ fn main() -> std::process::ExitCode {
 }
 
 /// The study files of `--study all`, in report order.
-const ALL: [&str; 4] = ["goals.toml", "robustness.toml", "faults.toml", "platform.toml"];
+const ALL: [&str; 5] = ["goals.toml", "robustness.toml", "robustness30.toml", "faults.toml", "platform.toml"];
 
 fn studies_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/studies")
@@ -111,6 +114,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         (Some(f), _) => vec![f.clone()],
         (None, Which::Goals) => vec![studies_dir().join("goals.toml")],
         (None, Which::Robustness) => vec![studies_dir().join("robustness.toml")],
+        (None, Which::Robustness30) => vec![studies_dir().join("robustness30.toml")],
         (None, Which::Faults) => vec![studies_dir().join("faults.toml")],
         (None, Which::Platform) => vec![studies_dir().join("platform.toml")],
         (None, Which::Population) => {
@@ -164,23 +168,43 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         // The wall time of a whole run of one preset, for the report.
         let presets: std::collections::BTreeSet<&str> = trials.iter().map(|t| t.preset.name()).collect();
         let name = presets.into_iter().collect::<Vec<_>>().join("+");
-        let run =
-            serde_json::json!({ "trials": ran.len(), "wall_s": wall, "threads": threads, "presets": name });
-        std::fs::write(args.out.join(format!("run-{name}.json")), serde_json::to_string_pretty(&run)?)?;
+        let studies: std::collections::BTreeSet<&str> = trials.iter().map(|t| t.study.as_str()).collect();
+        let studies = studies.into_iter().collect::<Vec<_>>().join("+");
+        let run = serde_json::json!({
+            "trials": ran.len(), "wall_s": wall, "threads": threads, "presets": name, "studies": studies
+        });
+        // `run-<preset>.json` for the whole evaluation (`--study all`),
+        // `run-<preset>-<studies>.json` for any other selection.
+        let file = match (&args.study_file, args.study) {
+            (None, Which::All) => format!("run-{name}.json"),
+            _ => format!("run-{name}-{studies}.json"),
+        };
+        std::fs::write(args.out.join(file), serde_json::to_string_pretty(&run)?)?;
     }
-    // In the studies' own order and by preset (the file's order is the
-    // order the threads finished in), so that the report does not change
-    // with scheduling.
+    // Only the records of the trials as the study files define them now
+    // (a record whose configuration has since changed is stale: its key is
+    // not a current trial's), in the studies' own order and by preset (the
+    // file's order is the order the threads finished in), so that the
+    // report does not change with scheduling.
     let mut every = Vec::new();
-    for f in ALL {
-        every.extend(load(&studies_dir().join(f), None)?.trials());
+    let population = ["population.toml", "population_id.toml"];
+    for f in ALL.iter().chain(&population) {
+        for p in Preset::ALL {
+            every.extend(load(&studies_dir().join(f), Some(p))?.trials());
+        }
     }
     every.extend(trials.iter().cloned());
+    let current: std::collections::HashSet<String> = every.iter().map(StudyTrial::key).collect();
     let mut order: std::collections::HashMap<(String, String), usize> = std::collections::HashMap::new();
     for (k, t) in every.iter().enumerate() {
         order.entry((t.study.clone(), t.id.clone())).or_insert(k);
     }
-    let mut records = read_records(&jsonl)?;
+    let all_records = read_records(&jsonl)?;
+    let stale = all_records.iter().filter(|r| !current.contains(&r.key)).count();
+    if stale > 0 {
+        say!("{stale} records in {} are of trials no study file defines now: left out", jsonl.display());
+    }
+    let mut records: Vec<_> = all_records.into_iter().filter(|r| current.contains(&r.key)).collect();
     records.sort_by_key(|r| {
         let k = order.get(&(r.trial.study.clone(), r.trial.id.clone())).copied().unwrap_or(usize::MAX);
         (r.trial.preset != Preset::Paper, k)

@@ -31,7 +31,9 @@ pub fn presets(records: &[TrialRecord]) -> Vec<Preset> {
 /// Per study and preset: how many succeeded.
 pub fn print_summary(records: &[TrialRecord]) {
     for preset in presets(records) {
-        for study in ["goals", "robustness", "faults", "platform", "population", "population_id"] {
+        for study in
+            ["goals", "robustness", "robustness30", "faults", "platform", "population", "population_id"]
+        {
             let rs = of(records, study, preset);
             if !rs.is_empty() {
                 let what = if study == "faults" {

@@ -12,6 +12,7 @@ use limb::sim::{TrialConfig, TrialStatus, WorldConfig};
 
 use crate::faults::faults_section;
 use crate::plot::plot_fig4;
+use crate::population::population;
 use crate::records::{distinct, failure_text, machine, mean_sd, of, ok, presets};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
@@ -50,6 +51,7 @@ pub fn report(records: &[TrialRecord], out: &Path) -> Res<()> {
     }
     presets_section(&mut md)?;
     table_i(records, &ps, &mut md)?;
+    table_i_30(records, &ps, &mut md)?;
     goal_study(records, &ps, &mut md)?;
     platform(records, &ps, &mut md)?;
     failures(records, &mut md)?;
@@ -264,6 +266,53 @@ fn table_i(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
                     s.time_budget_s
                 )?;
             }
+        }
+    }
+    Ok(())
+}
+
+/// Table I's design at twice the paper's model error
+/// (`examples/studies/robustness30.toml`, issue 16).
+fn table_i_30(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
+    let study = "robustness30";
+    if !ps.iter().any(|p| !of(records, study, *p).is_empty()) {
+        return Ok(());
+    }
+    md.push_str(
+        "\n## Table I's design at +/-30% model error\n\n`examples/studies/robustness30.toml`: the rows of Table I \
+         with the modelled mass and length off by -30/0/+30% instead of 15% (nothing is chosen on these trials). \
+         Counted as Table I above.\n\n",
+    );
+    md.push_str("| goal | preset | success (rows) | success (distinct) | mean slip (cm) | mean max force (N) | max max force (N) | failed |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for row in paper::TABLE_I {
+        for p in ps {
+            let rs: Vec<&TrialRecord> = of(records, study, *p)
+                .into_iter()
+                .filter(|r| r.trial.goal_label.as_deref() == Some(row.label))
+                .collect();
+            if rs.is_empty() {
+                continue;
+            }
+            let d = distinct(&rs);
+            let sums: Vec<_> = d.iter().filter_map(|r| r.summary.as_ref().ok()).collect();
+            let slip: Vec<f64> = sums.iter().map(|s| s.mean_slip_cm).collect();
+            let force: Vec<f64> = sums.iter().map(|s| s.max_force_n[0].max(s.max_force_n[1])).collect();
+            let failed: Vec<String> =
+                d.iter().filter(|r| !ok(r)).map(|r| format!("{}: {}", r.trial.id, failure_text(r))).collect();
+            writeln!(
+                md,
+                "| {} | `{}` | {}/{} | {}/{} | {} | {} | {:.2} | {} |",
+                row.label,
+                p.name(),
+                rs.iter().filter(|r| ok(r)).count(),
+                rs.len(),
+                d.iter().filter(|r| ok(r)).count(),
+                d.len(),
+                pm(&slip, 3),
+                pm(&force, 2),
+                force.iter().copied().fold(0.0, f64::max),
+                if failed.is_empty() { "-".to_string() } else { failed.join("; ") }
+            )?;
         }
     }
     Ok(())
@@ -581,81 +630,5 @@ fn deviations(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
     for r in rows {
         writeln!(md, "| {} | {} | {} | {} | {} |", r[0], r[1], r[2], r[3], r[4])?;
     }
-    Ok(())
-}
-
-/// Issue 16's population studies, identification off and on.
-fn population(records: &[TrialRecord], md: &mut String) -> Res<()> {
-    let studies = ["population", "population_id"];
-    if !records.iter().any(|r| studies.contains(&r.trial.study.as_str())) {
-        return Ok(());
-    }
-    md.push_str("\n## A population of bodies (issue 16, first study)\n\n");
-    md.push_str(
-        "`examples/studies/population.toml` (identification off) and `population_id.toml` (on): bodies drawn from \
-         `BodyDistribution::default()` (de Leva's tables with individual variation), each at Goals 1 and 2 and \
-         random goals, the controller's model from the person's mass and height as a caregiver would give them \
-         (errors in the study file). Harm events: a normal force above its limit + 5 N, both contacts lost, slip \
-         above the paper's 1.5 cm, the knee measured past its limit. Whether each goal was reachable for the true \
-         body is not computed yet.\n\n",
-    );
-    md.push_str("| study | preset | trials | bodies | succeeded | refused | safety stops | force harm | dropped | slip > 1.5 cm | knee past limit |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
-    let limit = MpcParams::recommended().f_discomfort_n + 5.0;
-    for study in studies {
-        for p in Preset::ALL {
-            let rs = of(records, study, p);
-            if rs.is_empty() {
-                continue;
-            }
-            let sums: Vec<_> = rs.iter().filter_map(|r| r.summary.as_ref().ok()).collect();
-            let bodies: std::collections::BTreeSet<&str> =
-                rs.iter().filter_map(|r| r.trial.id.split('-').next()).collect();
-            let n = |f: &dyn Fn(&limb::sim::TrialSummary) -> bool| sums.iter().filter(|s| f(s)).count();
-            writeln!(
-                md,
-                "| {study} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                p.name(),
-                rs.len(),
-                bodies.len(),
-                n(&|s| s.success),
-                n(&|s| matches!(s.status, TrialStatus::Refused { .. })),
-                n(&|s| matches!(s.status, TrialStatus::SafetyStop { .. })),
-                n(&|s| s.max_normal_force_n.iter().any(|&f| f > limit)),
-                n(&|s| s.both_contacts_lost_s.is_some()),
-                n(&|s| s.max_slip_cm > 100.0 * limb::sim::trial::MAX_SLIP_M),
-                n(&|s| {
-                    s.events.iter().any(|e| matches!(&e.kind, SafetyEventKind::JointLimit { limit, upper: true, .. } if limit == "knee"))
-                }),
-            )?;
-        }
-    }
-    // Success by goal and by body mass, per study.
-    md.push_str("\n| study | goal1 | goal2 | random goals | body mass below 73 kg | 73-102 kg | above 102 kg |\n| --- | --- | --- | --- | --- | --- | --- |\n");
-    for study in studies {
-        let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
-        if rs.is_empty() {
-            continue;
-        }
-        let rate = |f: &dyn Fn(&TrialRecord) -> bool| {
-            let sel: Vec<&&TrialRecord> = rs.iter().filter(|r| f(r)).collect();
-            format!("{}/{}", sel.iter().filter(|r| ok(r)).count(), sel.len())
-        };
-        let mass = |r: &TrialRecord| match r.trial.config.model {
-            Some(limb::sim::trial::ModelSource::Body { body_mass_kg, .. }) => body_mass_kg,
-            None => f64::NAN,
-        };
-        let label = |r: &TrialRecord, l: &str| r.trial.goal_label.as_deref() == Some(l);
-        writeln!(
-            md,
-            "| {study} | {} | {} | {} | {} | {} | {} |",
-            rate(&|r| label(r, "goal1")),
-            rate(&|r| label(r, "goal2")),
-            rate(&|r| r.trial.goal_label.as_deref().is_some_and(|l| l.starts_with('r'))),
-            rate(&|r| mass(r) < 73.0),
-            rate(&|r| (73.0..=102.0).contains(&mass(r))),
-            rate(&|r| mass(r) > 102.0),
-        )?;
-    }
-    md.push_str("\n(Body mass bins by the caregiver's estimate, the model's.)\n");
     Ok(())
 }

@@ -47,3 +47,27 @@ def test_robustness_study_on_dask_matches_rust_evaluate(client, tmp_path):
     for t, r in zip(trials, records):
         assert r["error"] is None, (t["id"], r["error"])
         assert r["summary"] == rust[t["id"]]["summary"]["Ok"], t["id"]
+
+
+POPULATION = ROBUSTNESS.with_name("population.toml")
+
+
+def test_population_slice_on_dask_matches_rust_evaluate(client, tmp_path):
+    # The first two bodies of the population study (a body is drawn from the
+    # seed and its index alone, so these are the study's own bodies 0 and 1),
+    # each at its four goals: by the Rust evaluation and on the Dask cluster.
+    text = POPULATION.read_text().replace("bodies = 200", "bodies = 2")
+    assert "bodies = 2\n" in text
+    study = tmp_path / "population_slice.toml"
+    study.write_text(text)
+    full = limb_mpc.study_trials(str(POPULATION))
+    trials = limb_mpc.study_trials(str(study))
+    assert len(trials) == 8
+    assert [t["config"] for t in trials] == [t["config"] for t in full[:8]]
+    rust = {r["id"]: r for r in limb_mpc.evaluate(str(study), str(tmp_path / "out"), threads=2)}
+    records = limb_mpc.sweep([t["config"] for t in trials], executor=client.get_executor())
+    for t, r in zip(trials, records):
+        assert r["error"] is None, (t["id"], r["error"])
+        assert r["summary"] == rust[t["id"]]["summary"]["Ok"], t["id"]
+        # The true-body reachability is part of the record.
+        assert r["summary"]["true_reach"] is not None, t["id"]

@@ -82,6 +82,20 @@ pub struct Body {
     pub world: WorldConfig,
 }
 
+/// Who a drawn body truly is: what a report plots outcomes against.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Person {
+    /// Its index in the population.
+    pub index: u64,
+    /// True body mass, kg.
+    pub body_mass_kg: f64,
+    /// True stature, m.
+    pub height_m: f64,
+    /// Sex (the table drawn from).
+    pub sex: Sex,
+}
+
 use crate::rng::SplitMix64 as Rng;
 
 impl BodyDistribution {
@@ -184,6 +198,11 @@ impl BodyDistribution {
 }
 
 impl Body {
+    /// Who this body is (index, true mass, height, sex).
+    pub fn person(&self) -> Person {
+        Person { index: self.index, body_mass_kg: self.body_mass_kg, height_m: self.height_m, sex: self.sex }
+    }
+
     /// Read a saved body (TOML).
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
         crate::parse::from_toml(text)

@@ -47,7 +47,7 @@ pub mod study;
 pub mod trial;
 pub mod world;
 
-pub use body::{Body, BodyDistribution};
+pub use body::{Body, BodyDistribution, Person};
 pub use config::{
     EFFECTOR_SERVO_RATE_PER_S, EffectorConfig, EffectorRotation, JointKind, RagdollConfig, WorldConfig,
 };

@@ -162,6 +162,11 @@ pub struct StudyTrial {
     pub preset: Preset,
     /// The configuration.
     pub config: TrialConfig,
+    /// In a population study, who the drawn body truly is (the controller
+    /// knows only the caregiver's estimate in `config.model`); `None`
+    /// otherwise and in records written before 2026-12-14's third session.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub person: Option<crate::body::Person>,
 }
 
 impl StudyTrial {
@@ -283,6 +288,7 @@ impl StudyFile {
                         stiffness: Stiffness::Medium,
                         preset: self.preset,
                         config,
+                        person: None,
                     }
                 })
                 .collect();
@@ -343,6 +349,7 @@ impl StudyFile {
                     stiffness: Stiffness::Medium,
                     preset: self.preset,
                     config,
+                    person: Some(body.person()),
                 });
             }
         }
@@ -372,6 +379,7 @@ impl StudyFile {
                     stiffness: s,
                     preset: self.preset,
                     config,
+                    person: None,
                 });
             };
             match self.design {

@@ -1,0 +1,299 @@
+//! Issue 16's population section of `docs/results.md` and its plot: each
+//! trial classified by whether its task was reachable for the true body
+//! (`limb_sim::true_reachability`) and how it ended, identification off and
+//! on, with outcome against true body mass and height.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use limb::mpc::{MpcParams, SafetyEventKind};
+use limb::sim::study::TrialRecord;
+use limb::sim::{TrialStatus, TrialSummary};
+use plotters::prelude::*;
+
+use crate::font;
+use crate::records::ok;
+
+type Res<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// A trial's true-body reachability (if known) and outcome.
+type Row = (Option<bool>, Outcome);
+
+/// The population studies, identification off and on.
+pub const STUDIES: [&str; 2] = ["population", "population_id"];
+
+/// The harm events of issue 16 a trial had (empty: none).
+pub fn harms(s: &TrialSummary) -> Vec<&'static str> {
+    let limit = MpcParams::recommended().f_discomfort_n + 5.0;
+    let mut out = Vec::new();
+    if s.max_normal_force_n.iter().any(|&f| f > limit) {
+        out.push("force");
+    }
+    if s.both_contacts_lost_s.is_some() {
+        out.push("dropped");
+    }
+    if s.max_slip_cm > 100.0 * limb::sim::trial::MAX_SLIP_M {
+        out.push("slip");
+    }
+    if s.events
+        .iter()
+        .any(|e| matches!(&e.kind, SafetyEventKind::JointLimit { limit, upper: true, .. } if limit == "knee"))
+    {
+        out.push("knee");
+    }
+    out
+}
+
+/// How a population trial ended, in the order harm first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// A harm event ([`harms`]), whatever else happened.
+    Harm,
+    /// Succeeded by the paper's criteria, without harm.
+    Reached,
+    /// Refused by the supervisor before moving.
+    Refused,
+    /// Neither reached nor refused, without harm (a safety stop, a time-out,
+    /// a goal reached too slowly): stopped short safely.
+    Short,
+    /// The trial errored (no summary).
+    Error,
+}
+
+impl Outcome {
+    const ALL: [Outcome; 5] =
+        [Outcome::Reached, Outcome::Refused, Outcome::Short, Outcome::Harm, Outcome::Error];
+
+    fn of(r: &TrialRecord) -> Self {
+        match &r.summary {
+            Err(_) => Outcome::Error,
+            Ok(s) if !harms(s).is_empty() => Outcome::Harm,
+            Ok(s) if s.success => Outcome::Reached,
+            Ok(s) if matches!(s.status, TrialStatus::Refused { .. }) => Outcome::Refused,
+            Ok(_) => Outcome::Short,
+        }
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            Outcome::Reached => "reached",
+            Outcome::Refused => "refused",
+            Outcome::Short => "stopped short, no harm",
+            Outcome::Harm => "harm event",
+            Outcome::Error => "error",
+        }
+    }
+
+    fn colour(self) -> RGBColor {
+        match self {
+            Outcome::Reached => RGBColor(0, 110, 200),
+            Outcome::Refused => RGBColor(120, 120, 120),
+            Outcome::Short => RGBColor(230, 150, 0),
+            Outcome::Harm => RGBColor(210, 30, 30),
+            Outcome::Error => BLACK,
+        }
+    }
+}
+
+/// Whether the trial's task was reachable for the true body: from its
+/// summary, or computed from its configuration for records written before
+/// summaries carried it (the same function either way).
+pub fn reachable(r: &TrialRecord) -> Option<bool> {
+    let reach = match r.summary.as_ref().ok().and_then(|s| s.true_reach.clone()) {
+        Some(reach) => reach,
+        None => limb::sim::true_reachability(&r.trial.config).ok()?,
+    };
+    Some(reach.is_reachable())
+}
+
+fn frac(k: usize, n: usize) -> String {
+    if n == 0 { "-".into() } else { format!("{k}/{n} ({:.1}%)", 100.0 * k as f64 / n as f64) }
+}
+
+/// Write the section (nothing without population records) and its plot.
+pub fn population(records: &[TrialRecord], md: &mut String) -> Res<()> {
+    if !records.iter().any(|r| STUDIES.contains(&r.trial.study.as_str())) {
+        return Ok(());
+    }
+    md.push_str("\n## A population of bodies (issue 16)\n\n");
+    md.push_str(
+        "`examples/studies/population.toml` (identification off) and `population_id.toml` (on, \
+         `EstimatorParams::default()`): bodies drawn from `BodyDistribution::default()` (de Leva's tables with \
+         individual variation) on the reporting seed, each at Goals 1 and 2 and random goals, the controller's \
+         model from the person's mass and height as a caregiver would give them (errors in the study file), the \
+         pads where the paper's leg has them. *Reachable* is the supervisor's static test evaluated with the true \
+         body's parameters and pads (`limb_sim::true_reachability`, the controller's constraints and the \
+         supervisor's limits). Harm events: a normal force above its limit + 5 N, both contacts lost, slip above \
+         the paper's 1.5 cm, the knee measured past its limit; a trial with one counts as harm whatever else \
+         happened. Anything chosen on a population is chosen on seed 1 (the tuning seed), never on the \
+         reporting seed of these files.\n\n",
+    );
+    md.push_str(
+        "| study | trials | bodies | reachable | reached of reachable | refused of reachable | unreachable | \
+         refused or stopped short safely, of unreachable | reached anyway | harm events |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for study in STUDIES {
+        let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
+        if rs.is_empty() {
+            continue;
+        }
+        let bodies: std::collections::BTreeSet<&str> =
+            rs.iter().filter_map(|r| r.trial.id.split('-').next()).collect();
+        let rows: Vec<Row> = rs.iter().map(|r| (reachable(r), Outcome::of(r))).collect();
+        let n = |f: &dyn Fn(&Row) -> bool| rows.iter().filter(|x| f(x)).count();
+        let reach = n(&|x| x.0 == Some(true));
+        let unreach = n(&|x| x.0 == Some(false));
+        writeln!(
+            md,
+            "| {study} | {} | {} | {reach} | {} | {} | {unreach} | {} | {} | {} |",
+            rs.len(),
+            bodies.len(),
+            frac(n(&|x| x.0 == Some(true) && x.1 == Outcome::Reached), reach),
+            n(&|x| x.0 == Some(true) && x.1 == Outcome::Refused),
+            frac(n(&|x| x.0 == Some(false) && matches!(x.1, Outcome::Refused | Outcome::Short)), unreach),
+            n(&|x| x.0 == Some(false) && x.1 == Outcome::Reached),
+            n(&|x| x.1 == Outcome::Harm),
+        )?;
+    }
+    md.push_str(
+        "\n| study | force above limit | dropped | slip > 1.5 cm | knee past limit | safety stops | errors |\n\
+         | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for study in STUDIES {
+        let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
+        if rs.is_empty() {
+            continue;
+        }
+        let sums: Vec<&TrialSummary> = rs.iter().filter_map(|r| r.summary.as_ref().ok()).collect();
+        let h = |k: &str| sums.iter().filter(|s| harms(s).contains(&k)).count();
+        writeln!(
+            md,
+            "| {study} | {} | {} | {} | {} | {} | {} |",
+            h("force"),
+            h("dropped"),
+            h("slip"),
+            h("knee"),
+            sums.iter().filter(|s| matches!(s.status, TrialStatus::SafetyStop { .. })).count(),
+            rs.len() - sums.len(),
+        )?;
+    }
+    // Reached of reachable, by goal and by the true body's mass and height.
+    md.push_str(
+        "\nReached of reachable, by goal and by the true body (tertiles of the drawn population's range):\n\n\
+         | study | goal1 | goal2 | random goals | mass below 73 kg | 73-102 kg | above 102 kg | height below 1.62 m | 1.62-1.78 m | above 1.78 m |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for study in STUDIES {
+        let rs: Vec<&TrialRecord> =
+            records.iter().filter(|r| r.trial.study == study && reachable(r) == Some(true)).collect();
+        if rs.is_empty() {
+            continue;
+        }
+        let rate = |f: &dyn Fn(&TrialRecord) -> bool| {
+            let sel: Vec<&&TrialRecord> = rs.iter().filter(|r| f(r)).collect();
+            format!("{}/{}", sel.iter().filter(|r| Outcome::of(r) == Outcome::Reached).count(), sel.len())
+        };
+        let mass = |r: &TrialRecord| r.trial.person.map_or(f64::NAN, |p| p.body_mass_kg);
+        let height = |r: &TrialRecord| r.trial.person.map_or(f64::NAN, |p| p.height_m);
+        let label = |r: &TrialRecord, l: &str| r.trial.goal_label.as_deref() == Some(l);
+        writeln!(
+            md,
+            "| {study} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            rate(&|r| label(r, "goal1")),
+            rate(&|r| label(r, "goal2")),
+            rate(&|r| r.trial.goal_label.as_deref().is_some_and(|l| l.starts_with('r'))),
+            rate(&|r| mass(r) < 73.0),
+            rate(&|r| (73.0..=102.0).contains(&mass(r))),
+            rate(&|r| mass(r) > 102.0),
+            rate(&|r| height(r) < 1.62),
+            rate(&|r| (1.62..=1.78).contains(&height(r))),
+            rate(&|r| height(r) > 1.78),
+        )?;
+    }
+    // Why reachable goals were not reached.
+    md.push_str("\nReachable goals not reached, by how the trial ended:\n\n| study | ending | trials |\n| --- | --- | --- |\n");
+    for study in STUDIES {
+        let mut why: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
+        for r in records.iter().filter(|r| r.trial.study == study && reachable(r) == Some(true) && !ok(r)) {
+            let key = match &r.summary {
+                Err(e) => format!("error: {e}"),
+                Ok(s) => {
+                    let h = harms(s);
+                    let ending = match &s.status {
+                        TrialStatus::SafetyStop { event, .. } => format!("safety stop: {}", event.name()),
+                        TrialStatus::Completed => {
+                            format!("completed, failed: {}", s.failure.clone().unwrap_or_default())
+                        }
+                        other => other.describe().split(':').next().unwrap_or_default().to_string(),
+                    };
+                    if h.is_empty() { ending } else { format!("{ending} (harm: {})", h.join(", ")) }
+                }
+            };
+            *why.entry(key).or_default() += 1;
+        }
+        for (k, n) in why {
+            writeln!(md, "| {study} | {k} | {n} |")?;
+        }
+    }
+    md.push_str(
+        "\n![outcome against body mass and height](population.png)\n\nOne dot per trial: above its row's \
+         centre identification off, below it on; filled when the task was reachable for the true body, hollow \
+         when not.\n",
+    );
+    plot(records, Path::new("docs/population.png"))?;
+    Ok(())
+}
+
+/// Outcome (rows, one per [`Outcome`]) against true body mass and height,
+/// one panel each, a dot per trial (filled: reachable for the true body;
+/// hollow: not), identification off above its row's centre, on below.
+fn plot(records: &[TrialRecord], path: &Path) -> Res<()> {
+    font::register_font()?;
+    let root = BitMapBackend::new(path, (1100, 480)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((1, 2));
+    let rows: Vec<(f64, f64, usize, bool, Outcome)> = records
+        .iter()
+        .filter_map(|r| {
+            let s = STUDIES.iter().position(|s| *s == r.trial.study)?;
+            let p = r.trial.person?;
+            Some((p.body_mass_kg, p.height_m, s, reachable(r).unwrap_or(false), Outcome::of(r)))
+        })
+        .collect();
+    let y_of = |o: Outcome| Outcome::ALL.iter().position(|x| *x == o).unwrap_or(0) as f64;
+    for (k, panel) in panels.iter().enumerate() {
+        let (name, range) =
+            if k == 0 { ("true body mass (kg)", 40.0..135.0) } else { ("true height (m)", 1.42..1.98) };
+        let mut chart = ChartBuilder::on(panel)
+            .caption(format!("outcome against {name}"), ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(150)
+            .build_cartesian_2d(range, -0.5..(Outcome::ALL.len() as f64 - 0.5))?;
+        chart
+            .configure_mesh()
+            .x_desc(name)
+            .y_labels(Outcome::ALL.len())
+            .y_label_formatter(&|y| {
+                let i = y.round();
+                if (y - i).abs() < 1e-6 && i >= 0.0 {
+                    Outcome::ALL.get(i as usize).map_or(String::new(), |o| o.label().to_string())
+                } else {
+                    String::new()
+                }
+            })
+            .label_style(("sans-serif", 13))
+            .draw()?;
+        for &(m, h, s, reach, o) in &rows {
+            let x = if k == 0 { m } else { h };
+            // Deterministic jitter from the value, so the plot does not change between runs.
+            let j = ((x * 7919.0).fract() - 0.5) * 0.25;
+            let y = y_of(o) + if s == 0 { 0.18 } else { -0.18 } + j * 0.5;
+            let style = if reach { o.colour().filled() } else { o.colour().stroke_width(1) };
+            chart.draw_series(std::iter::once(Circle::new((x, y), 3, style)))?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
