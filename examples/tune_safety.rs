@@ -2,7 +2,7 @@
 //! supervisor's checks read in trials that succeed with the checks measuring
 //! but not tripping, and writes `docs/safety_tuning.md`. The defaults of
 //! `limb_mpc::SafetyParams` that are chosen by measurement
-//! (`DEFAULT_MISMATCH_RAD`, `DEFAULT_EXTERNAL_MOMENT_NM`, `DEFAULT_STALL_S`) come from this table; the
+//! (`DEFAULT_MISMATCH_RAD`, `DEFAULT_EXTERNAL_MOMENT_NM`, `DEFAULT_STALL_S`, `DEFAULT_SLIP_M`) come from this table; the
 //! paper's trials are not in it.
 //!
 //! `cargo run --release --example tune_safety`
@@ -68,7 +68,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "| smallest measured stability (N m/rad) | {stab:.2} | below {:?} for {} ticks |",
         d.min_measured_stability_nm_per_rad, d.unstable_ticks
     )?;
-    writeln!(md, "| largest slip (m) | {slip:.4} | {} |", d.max_slip_m)?;
+    writeln!(
+        md,
+        "| largest slip (m) | {slip:.4} | {} (`DEFAULT_SLIP_M`: twice this, rounded up to 0.005) |",
+        d.max_slip_m
+    )?;
     writeln!(
         md,
         "| trials with a sensor event (frozen or jumping readings; these checks at their defaults) | {events} | |"
@@ -77,6 +81,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         safety_tuning::limit(mismatch, 0.01),
         safety_tuning::limit(moment, 0.5),
         safety_tuning::limit(stall, 1.0),
+        safety_tuning::limit(slip, 0.005),
     ];
     let defaults = [
         d.max_mismatch_rad.unwrap_or(f64::NAN),
@@ -86,10 +91,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let same = rule.iter().zip(defaults).all(|(a, b)| (a - b).abs() < 1e-9);
     writeln!(
         md,
-        "\nThe rule applied to these readings gives {:.2} rad, {:.1} N m and {:.0} s: {}.",
+        "\nThe rule applied to these readings gives {:.2} rad, {:.1} N m, {:.0} s and {:.3} m: {}.",
         rule[0],
         rule[1],
         rule[2],
+        rule[3],
         if same { "the defaults" } else { "NOT the defaults; re-choose them" }
     )?;
     std::fs::write("docs/safety_tuning.md", &md)?;

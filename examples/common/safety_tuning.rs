@@ -105,12 +105,13 @@ pub fn limit(reading: f64, step: f64) -> f64 {
 
 impl Readings {
     /// The measured limits applied to `SafetyParams::default()`: mismatch
-    /// (0.01 rad), external moment (0.5 N m), stall (1 s).
+    /// (0.01 rad), external moment (0.5 N m), stall (1 s), slip (0.005 m).
     pub fn limits(&self) -> SafetyParams {
         SafetyParams {
             max_mismatch_rad: Some(limit(self.mismatch_rad, 0.01)),
             max_external_moment_change_nm: Some(limit(self.moment_nm, 0.5)),
             stall_s: limit(self.stall_s, 1.0),
+            max_slip_m: limit(self.slip_m, 0.005),
             ..SafetyParams::default()
         }
     }

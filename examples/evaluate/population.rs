@@ -110,8 +110,9 @@ fn frac(k: usize, n: usize) -> String {
     if n == 0 { "-".into() } else { format!("{k}/{n} ({:.1}%)", 100.0 * k as f64 / n as f64) }
 }
 
-/// Write the section (nothing without population records) and its plot.
-pub fn population(records: &[TrialRecord], md: &mut String) -> Res<()> {
+/// Write the section (nothing without population records) and its plot;
+/// the wall time of the last whole run of the two studies from `out`.
+pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<()> {
     if !records.iter().any(|r| STUDIES.contains(&r.trial.study.as_str())) {
         return Ok(());
     }
@@ -128,6 +129,19 @@ pub fn population(records: &[TrialRecord], md: &mut String) -> Res<()> {
          happened. Anything chosen on a population is chosen on seed 1 (the tuning seed), never on the \
          reporting seed of these files.\n\n",
     );
+    let run = out.join(format!("run-recommended-{}.json", STUDIES.join("+")));
+    if let Ok(text) = std::fs::read_to_string(&run) {
+        let v: serde_json::Value = serde_json::from_str(&text)?;
+        let (n, wall) = (v["trials"].as_u64().unwrap_or(0), v["wall_s"].as_f64().unwrap_or(f64::NAN));
+        writeln!(
+            md,
+            "Wall time of the last whole run of both studies: {wall:.1} s for {n} trials on {} threads ({:.1} s \
+             per study of {} trials; issue 16's target: under 2 minutes).\n",
+            v["threads"],
+            wall / STUDIES.len() as f64,
+            n / STUDIES.len() as u64
+        )?;
+    }
     md.push_str(
         "| study | trials | bodies | reachable | reached of reachable | refused of reachable | unreachable | \
          refused or stopped short safely, of unreachable | reached anyway | harm events |\n\

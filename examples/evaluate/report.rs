@@ -56,7 +56,7 @@ pub fn report(records: &[TrialRecord], out: &Path) -> Res<()> {
     platform(records, &ps, &mut md)?;
     failures(records, &mut md)?;
     deviations(records, &ps, &mut md)?;
-    population(records, &mut md)?;
+    population(records, out, &mut md)?;
     faults_section(records, &mut md);
     std::fs::create_dir_all("docs")?;
     std::fs::write("docs/results.md", md)?;

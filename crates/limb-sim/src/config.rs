@@ -92,6 +92,23 @@ impl Default for RagdollConfig {
     }
 }
 
+/// Height of the hip above the bed less the thigh's half-thickness at the
+/// hip, m: the default ragdoll's (trunk half-thickness 0.1 m, thigh 0.075 m
+/// at the hip). A drawn body keeps it, so that a thick thigh does not rest on
+/// the edge of the trunk's platform (found on the tuning population, seed 1:
+/// the heavy bodies' thighs carried part of the leg there, and the lift
+/// unloaded it as an external moment).
+pub const HIP_CLEARANCE_M: f64 = 0.025;
+
+impl RagdollConfig {
+    /// Height of the hip above the trunk's platform (the trunk's
+    /// half-thickness), m: the thigh's half-thickness at the hip plus
+    /// [`HIP_CLEARANCE_M`] (0.1 m for the default ragdoll).
+    pub fn hip_height_m(&self) -> f64 {
+        self.thigh_radius_m[0] + HIP_CLEARANCE_M
+    }
+}
+
 /// How an effector turns (Section IV-C).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]

@@ -49,7 +49,8 @@ pub mod world;
 
 pub use body::{Body, BodyDistribution, Person};
 pub use config::{
-    EFFECTOR_SERVO_RATE_PER_S, EffectorConfig, EffectorRotation, JointKind, RagdollConfig, WorldConfig,
+    EFFECTOR_SERVO_RATE_PER_S, EffectorConfig, EffectorRotation, HIP_CLEARANCE_M, JointKind, RagdollConfig,
+    WorldConfig,
 };
 pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, Safety};
 pub use error::SimError;

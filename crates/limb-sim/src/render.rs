@@ -116,8 +116,10 @@ pub fn render(
     }
     let mut c = Canvas { img: Image { width, height, rgb }, scale };
     let cfg = world.config();
-    // The platform under the leg and under the trunk (its top at -0.1 m).
+    // The platform under the leg and under the trunk (its top the hip
+    // height below the hip).
     let top = cfg.leg_platform_top_m;
+    let trunk_top = -cfg.ragdoll.hip_height_m();
     c.fill(
         &[
             Vector2::new(0.0, top),
@@ -129,8 +131,8 @@ pub fn render(
     );
     c.fill(
         &[
-            Vector2::new(VIEW[0], -0.1),
-            Vector2::new(0.0, -0.1),
+            Vector2::new(VIEW[0], trunk_top),
+            Vector2::new(0.0, trunk_top),
             Vector2::new(0.0, VIEW[2]),
             Vector2::new(VIEW[0], VIEW[2]),
         ],

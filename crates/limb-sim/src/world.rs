@@ -147,11 +147,13 @@ impl SimWorld {
         let leg = InteractionGroups::new(G_LEG, G_ENV | G_EFF, InteractionTestMode::And);
         let eff = InteractionGroups::new(G_EFF, G_LEG, InteractionTestMode::And);
 
-        // Platform: under the trunk (top at y = -0.1) and under the leg.
-        let trunk_half = V2::new(0.3, 0.1);
+        // Platform: under the trunk (its top the hip height below the hip,
+        // -0.1 m for the default ragdoll) and under the leg.
+        let hip_height = r.hip_height_m();
+        let trunk_half = V2::new(0.3, hip_height);
         world.insert_collider(
             ColliderBuilder::cuboid(0.6, 0.1)
-                .translation(V2::new(-0.5, -0.2))
+                .translation(V2::new(-0.5, -hip_height - 0.1))
                 .collision_groups(env)
                 .friction(0.8),
             None,

@@ -35,7 +35,9 @@ pub struct SafetyParams {
     /// a transient, two are reported within the 1 s of issue 13.
     pub contact_lost_ticks: usize,
     /// Largest drift of a contact along its link since the task started, m.
-    /// Default 0.015, the paper's slip criterion (Section IV-E).
+    /// Default [`DEFAULT_SLIP_M`], below the paper's slip criterion of
+    /// 0.015 m (Section IV-E) so that a stop comes before the criterion is
+    /// broken.
     pub max_slip_m: f64,
     /// Largest compressive normal force of each contact, N, one per contact
     /// (so that a shin can be given less than a thigh). Empty means the
@@ -143,6 +145,15 @@ pub struct SafetyParams {
     pub reachability_min_stability_nm_per_rad: Option<f64>,
 }
 
+/// Default of [`SafetyParams::max_slip_m`], m. Chosen on the tuning set (see
+/// [`DEFAULT_MISMATCH_RAD`]): twice the largest slip of its successful trials
+/// (0.0040 m), rounded up to 0.005 m. At the paper's 0.015 m every slip stop
+/// came after the slip criterion was broken (the tuning population,
+/// `examples/studies/population_tuning.toml`: 34 of 400 trials slipped past
+/// 0.015 m before their stop; 3 with this limit, 19 more trials stopped
+/// short).
+pub const DEFAULT_SLIP_M: f64 = 0.01;
+
 /// Default of [`SafetyParams::max_mismatch_rad`], rad. Chosen on the tuning
 /// set (`examples/studies/tuning.toml`: goals between the paper's grid
 /// points, all three stiffnesses, model mass and length off by +/-15%, one
@@ -169,7 +180,7 @@ impl Default for SafetyParams {
         Self {
             contact_min_normal_n: 5.0,
             contact_lost_ticks: 2,
-            max_slip_m: 0.015,
+            max_slip_m: DEFAULT_SLIP_M,
             max_normal_force_n: Vec::new(),
             max_force_rate_n_per_s: 300.0,
             joint_limit_tolerance_rad: 0.02,
