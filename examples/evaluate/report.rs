@@ -224,13 +224,10 @@ fn table_i(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
             let ret: Vec<f64> = succ.iter().filter_map(|s| s.return_time_s).collect();
             writeln!(
                 md,
-                "| {} | `{}` | {}/{} | {}/{} | {} | {} | {} | {} | {:.2} | {} | {} |",
+                "| {} | `{}` | {} | {} | {} | {} | {} | {:.2} | {} | {} |",
                 row.label,
                 p.name(),
-                rs.iter().filter(|r| ok(r)).count(),
-                rs.len(),
-                d.iter().filter(|r| ok(r)).count(),
-                d.len(),
+                successes(&rs, &d),
                 pm(&slip, 3),
                 pm(&r2, 4),
                 pm(&r2_ok, 4),
@@ -271,6 +268,13 @@ fn table_i(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
     Ok(())
 }
 
+/// The two success cells of a Table I row: over the rows `rs` and over
+/// their distinct configurations `d`.
+fn successes(rs: &[&TrialRecord], d: &[&TrialRecord]) -> String {
+    let n = |v: &[&TrialRecord]| v.iter().filter(|r| ok(r)).count();
+    format!("{}/{} | {}/{}", n(rs), rs.len(), n(d), d.len())
+}
+
 /// Table I's design at twice the paper's model error
 /// (`examples/studies/robustness30.toml`, issue 16).
 fn table_i_30(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
@@ -301,13 +305,10 @@ fn table_i_30(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
                 d.iter().filter(|r| !ok(r)).map(|r| format!("{}: {}", r.trial.id, failure_text(r))).collect();
             writeln!(
                 md,
-                "| {} | `{}` | {}/{} | {}/{} | {} | {} | {:.2} | {} |",
+                "| {} | `{}` | {} | {} | {} | {:.2} | {} |",
                 row.label,
                 p.name(),
-                rs.iter().filter(|r| ok(r)).count(),
-                rs.len(),
-                d.iter().filter(|r| ok(r)).count(),
-                d.len(),
+                successes(&rs, &d),
                 pm(&slip, 3),
                 pm(&force, 2),
                 force.iter().copied().fold(0.0, f64::max),
