@@ -13,6 +13,16 @@ pub fn of<'a>(records: &'a [TrialRecord], study: &str, preset: Preset) -> Vec<&'
     records.iter().filter(|r| r.trial.study == study && r.trial.preset == preset).collect()
 }
 
+/// The records of `study` run with `preset` at the goal labelled `label`.
+pub fn of_goal<'a>(
+    records: &'a [TrialRecord],
+    study: &str,
+    preset: Preset,
+    label: &str,
+) -> Vec<&'a TrialRecord> {
+    of(records, study, preset).into_iter().filter(|r| r.trial.goal_label.as_deref() == Some(label)).collect()
+}
+
 /// One record per distinct trial configuration (the simulator is
 /// deterministic, so a configuration repeated in a design is one run).
 pub fn distinct<'a>(rs: &[&'a TrialRecord]) -> Vec<&'a TrialRecord> {

@@ -13,7 +13,7 @@ use limb::sim::{TrialConfig, TrialStatus, WorldConfig};
 use crate::faults::faults_section;
 use crate::plot::plot_fig4;
 use crate::population::population;
-use crate::records::{distinct, failure_text, machine, mean_sd, of, ok, presets};
+use crate::records::{distinct, failure_text, machine, mean_sd, of, of_goal, ok, presets};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -206,10 +206,7 @@ fn table_i(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
             row.max_max_force_n
         )?;
         for p in ps {
-            let rs: Vec<&TrialRecord> = of(records, "robustness", *p)
-                .into_iter()
-                .filter(|r| r.trial.goal_label.as_deref() == Some(row.label))
-                .collect();
+            let rs = of_goal(records, "robustness", *p, row.label);
             if rs.is_empty() {
                 continue;
             }
@@ -290,10 +287,7 @@ fn table_i_30(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
     md.push_str("| goal | preset | success (rows) | success (distinct) | mean slip (cm) | mean max force (N) | max max force (N) | failed |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for row in paper::TABLE_I {
         for p in ps {
-            let rs: Vec<&TrialRecord> = of(records, study, *p)
-                .into_iter()
-                .filter(|r| r.trial.goal_label.as_deref() == Some(row.label))
-                .collect();
+            let rs = of_goal(records, study, *p, row.label);
             if rs.is_empty() {
                 continue;
             }
