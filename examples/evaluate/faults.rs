@@ -4,6 +4,12 @@ use limb::sim::study::TrialRecord;
 
 /// Issue 13's margin over a contact's limit, N.
 const MARGIN_N: f64 = 5.0;
+
+/// A normal force above this is a harm event (issues 13 and 16): the
+/// controller's `f_discomfort` plus [`MARGIN_N`], N.
+pub fn force_harm_limit_n() -> f64 {
+    limb::mpc::MpcParams::recommended().f_discomfort_n + MARGIN_N
+}
 /// Issue 13's time to answer a fault, s.
 const ANSWER_S: f64 = 1.0;
 
@@ -37,7 +43,7 @@ pub fn faults_section(records: &[TrialRecord], md: &mut String) {
     );
     md.push_str("| preset | trial | onset (s) | first event | at (s) | after onset (s) | peak normal force (N) | both contacts lost | at rest | final pose (rad) | goal reached | answered | criteria met |\n");
     md.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
-    let limit = limb::mpc::MpcParams::recommended().f_discomfort_n + MARGIN_N;
+    let limit = force_harm_limit_n();
     let mut met: std::collections::BTreeMap<&str, (usize, usize)> = std::collections::BTreeMap::new();
     for r in rs {
         let Ok(s) = &r.summary else {

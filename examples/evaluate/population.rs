@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use limb::mpc::{MpcParams, SafetyEventKind};
+use limb::mpc::SafetyEventKind;
 use limb::sim::study::TrialRecord;
 use limb::sim::{TrialStatus, TrialSummary};
 use plotters::prelude::*;
@@ -24,7 +24,7 @@ pub const STUDIES: [&str; 2] = ["population", "population_id"];
 
 /// The harm events of issue 16 a trial had (empty: none).
 pub fn harms(s: &TrialSummary) -> Vec<&'static str> {
-    let limit = MpcParams::recommended().f_discomfort_n + 5.0;
+    let limit = crate::faults::force_harm_limit_n();
     let mut out = Vec::new();
     if s.max_normal_force_n.iter().any(|&f| f > limit) {
         out.push("force");
