@@ -174,6 +174,44 @@ impl Reachability {
         Ok(self)
     }
 
+    /// The test the supervisor applies before a task
+    /// ([`crate::Supervisor::reachability`]): the controller's constraints,
+    /// the supervisor's per-contact normal-force limits
+    /// ([`crate::SafetyParams::normal_force_limits_n`]) and its margins
+    /// (no friction reserve, stability margin 0 by default), for any model:
+    /// the controller's, or (in a simulator) the true body's.
+    pub fn for_supervisor(
+        model: LimbModel,
+        stiffness: Stiffness,
+        mpc: &MpcParams,
+        safety: &crate::SafetyParams,
+    ) -> Result<Self, MpcError> {
+        safety.validate_for(model.num_contacts())?;
+        let limits = safety.normal_force_limits_n(model.num_contacts(), mpc.f_discomfort_n);
+        Self::new(model, stiffness, mpc, &limits)?.with_margins(
+            mpc.mu,
+            safety.reachability_friction_reserve,
+            safety.reachability_min_stability_nm_per_rad,
+        )
+    }
+
+    /// [`Reachability::check_path`] as the [`Unreachable`] of task phase
+    /// `phase`: `Ok(None)` if every pose from `from` to `to` can be held.
+    pub fn first_unreachable(
+        &self,
+        phase: usize,
+        from: &Vector,
+        to: &Vector,
+        q_step_rad: f64,
+    ) -> Result<Option<Unreachable>, MpcError> {
+        Ok(self.check_path(from, to, q_step_rad)?.map(|(pose, reason, last)| Unreachable {
+            pose_rad: pose.iter().copied().collect(),
+            reason,
+            last_reachable_rad: last.map(|v| v.iter().copied().collect()),
+            phase,
+        }))
+    }
+
     /// Can the limb be held at `q`? `Ok(Ok(holding))` with forces that do it,
     /// `Ok(Err(reason))` when none do; `Err` only for a malformed `q`.
     pub fn check(&self, q: &Vector) -> Result<Result<Holding, UnreachableReason>, MpcError> {

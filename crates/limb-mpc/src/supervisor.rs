@@ -35,7 +35,7 @@ use crate::Vector;
 use crate::controller::{Controller, MpcState, StepResult, StepStatus};
 use crate::error::MpcError;
 use crate::identification::{EstimatorParams, GravityEstimator};
-use crate::reachability::{Reachability, Unreachable};
+use crate::reachability::Reachability;
 use crate::safety::{
     Measurement, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyMonitor, SafetyParams,
     SafetyReadings,
@@ -218,16 +218,15 @@ impl Supervisor {
         Ok(s)
     }
 
-    /// The reachability test of this supervisor's controller and limits.
+    /// The reachability test of this supervisor's controller and limits
+    /// ([`Reachability::for_supervisor`] of its model).
     pub fn reachability(&self) -> Result<Reachability, MpcError> {
-        let limits = self.monitor.normal_force_limits_n();
-        let mpc = self.controller.params();
-        Reachability::new(self.controller.model().clone(), self.controller.stiffness().clone(), mpc, limits)?
-            .with_margins(
-                mpc.mu,
-                self.params.reachability_friction_reserve,
-                self.params.reachability_min_stability_nm_per_rad,
-            )
+        Reachability::for_supervisor(
+            self.controller.model().clone(),
+            self.controller.stiffness().clone(),
+            self.controller.params(),
+            &self.params,
+        )
     }
 
     fn check_reachability(&mut self) -> Result<(), MpcError> {
@@ -242,19 +241,16 @@ impl Supervisor {
         for (k, phase) in phases.iter_mut().enumerate() {
             let TaskPhase::Move { goal } = phase else { continue };
             let to = Vector::from_column_slice(goal);
-            let Some((pose, reason, last)) = reach.check_path(&from, &to, q_step)? else {
+            let Some(u) = reach.first_unreachable(k, &from, &to, q_step)? else {
                 from = to;
                 continue;
             };
-            let u = Unreachable {
-                pose_rad: pose.iter().copied().collect(),
-                reason,
-                last_reachable_rad: last.as_ref().map(|v| v.iter().copied().collect()),
-                phase: k,
-            };
             match self.params.reachability {
                 ReachabilityPolicy::GoAsFarAsReachable => {
-                    let stop = last.unwrap_or_else(|| from.clone());
+                    let stop = u
+                        .last_reachable_rad
+                        .as_deref()
+                        .map_or_else(|| from.clone(), Vector::from_column_slice);
                     *goal = stop.iter().copied().collect();
                     from = stop;
                     changed = true;

@@ -80,20 +80,11 @@ pub fn true_limb(cfg: &TrialConfig) -> Result<LimbModel, SimError> {
 pub fn true_reachability(cfg: &TrialConfig) -> Result<TrueReach, SimError> {
     let model = true_limb(cfg)?;
     let k = Stiffness::isotropic(2, cfg.stiffness_n_per_m)?;
-    let reach = Reachability::new(model, k, &cfg.mpc, &cfg.safety.max_normal_force_n)?.with_margins(
-        cfg.mpc.mu,
-        cfg.safety.reachability_friction_reserve,
-        cfg.safety.reachability_min_stability_nm_per_rad,
-    )?;
+    let reach = Reachability::for_supervisor(model, k, &cfg.mpc, &cfg.safety)?;
     let (start, goal) = (Vector::from_column_slice(&cfg.start_rad), Vector::from_column_slice(&cfg.goal_rad));
     for (phase, (from, to)) in [(0, (&start, &goal)), (2, (&goal, &start))] {
-        if let Some((pose, reason, last)) = reach.check_path(from, to, cfg.follower.q_step_rad)? {
-            return Ok(TrueReach::Unreachable(Unreachable {
-                pose_rad: pose.iter().copied().collect(),
-                reason,
-                last_reachable_rad: last.map(|v| v.iter().copied().collect()),
-                phase,
-            }));
+        if let Some(u) = reach.first_unreachable(phase, from, to, cfg.follower.q_step_rad)? {
+            return Ok(TrueReach::Unreachable(u));
         }
     }
     Ok(TrueReach::Reachable)
