@@ -129,6 +129,14 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
          happened. Anything chosen on a population is chosen on seed 1 (the tuning seed), never on the \
          reporting seed of these files.\n\n",
     );
+    let dist = limb::sim::BodyDistribution::default();
+    writeln!(
+        md,
+        "The bodies' hips and knees have passive elastic moments ({:?}, scaled by a factor drawn from [{}, {}]); \
+         the controller's model has none (on the tuning population, seed 1, a model with the fit's mean moments \
+         reached fewer reachable goals: it refused goals that a looser person could be held at).\n",
+        dist.passive, dist.passive_scale[0], dist.passive_scale[1]
+    )?;
     let run = out.join(format!("run-recommended-{}.json", STUDIES.join("+")));
     if let Ok(text) = std::fs::read_to_string(&run) {
         let v: serde_json::Value = serde_json::from_str(&text)?;

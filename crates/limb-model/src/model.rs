@@ -244,16 +244,17 @@ impl LimbModel {
         self.params.gravity_mps2 * (l.mass_kg * l.com_m + l.length_m * self.distal_mass_kg[j])
     }
 
-    /// Passive torques `h(q)`, N m (Eq. 5); see [`crate::PassiveModel`].
+    /// Passive torques `h(q)`, N m (Eq. 5): the [`crate::PassiveModel`]'s
+    /// times [`LimbParams::passive_scale`].
     pub fn passive_torque(&self, q: &Vector) -> Result<Vector, ModelError> {
         self.check_q(q)?;
-        Ok(self.params.passive.torque(q))
+        Ok(self.params.passive.torque(q) * self.params.passive_scale)
     }
 
     /// `dh/dq`, N m/rad, `m x m`.
     pub fn passive_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
         self.check_q(q)?;
-        Ok(self.params.passive.jacobian(q))
+        Ok(self.params.passive.jacobian(q) * self.params.passive_scale)
     }
 
     /// `g(q) + h(q)`: the generalised force the contacts must supply in

@@ -36,10 +36,18 @@ pub struct LimbParams {
     /// Passive joint torques `h(q)` (none by default).
     #[serde(default)]
     pub passive: PassiveModel,
+    /// Factor on the passive model's torques (a person stiffer or looser
+    /// than the model's mean); default 1.
+    #[serde(default = "default_passive_scale")]
+    pub passive_scale: f64,
 }
 
 fn default_gravity() -> f64 {
     STANDARD_GRAVITY_MPS2
+}
+
+fn default_passive_scale() -> f64 {
+    1.0
 }
 
 /// Thigh length of the paper's leg model, m (Section IV-D, "≈ 0.43 m").
@@ -79,6 +87,7 @@ impl LimbParams {
             ],
             gravity_mps2: STANDARD_GRAVITY_MPS2,
             passive: PassiveModel::None,
+            passive_scale: 1.0,
         }
     }
 
@@ -176,6 +185,12 @@ impl LimbParams {
             return invalid(
                 "gravity_mps2".into(),
                 format!("must be finite and non-negative, got {}", self.gravity_mps2),
+            );
+        }
+        if !(self.passive_scale.is_finite() && self.passive_scale >= 0.0) {
+            return invalid(
+                "passive_scale".into(),
+                format!("must be finite and non-negative, got {}", self.passive_scale),
             );
         }
         self.passive.validate_for(self.links.len())

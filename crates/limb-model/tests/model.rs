@@ -121,6 +121,27 @@ fn passive_model_signs_follow_riener_edrich() {
 }
 
 #[test]
+fn passive_scale_multiplies_the_torques_and_their_jacobian() {
+    let mut p = LimbParams::leg();
+    p.passive = PassiveModel::RienerEdrich1999;
+    let one = LimbModel::new(p.clone(), ContactSet::leg()).expect("valid");
+    p.passive_scale = 1.7;
+    let scaled = LimbModel::new(p.clone(), ContactSet::leg()).expect("valid");
+    let q = Vector::from_vec(vec![0.628, 0.385]);
+    let (h1, h) = (one.passive_torque(&q).expect("h"), scaled.passive_torque(&q).expect("h"));
+    assert!((&h - &h1 * 1.7).amax() < 1e-12 * h1.amax(), "{h} vs {h1}");
+    let (d1, d) = (one.passive_jacobian(&q).expect("dh"), scaled.passive_jacobian(&q).expect("dh"));
+    assert!((&d - &d1 * 1.7).amax() < 1e-12 * d1.amax());
+    for bad in [-0.1, f64::NAN, f64::INFINITY] {
+        p.passive_scale = bad;
+        assert!(
+            matches!(p.validate(), Err(ModelError::InvalidParameter { field, .. }) if field == "passive_scale"),
+            "{bad}"
+        );
+    }
+}
+
+#[test]
 fn passive_model_needs_two_links() {
     let mut p = LimbParams::leg();
     p.links.push(p.links[1]);
@@ -386,7 +407,12 @@ fn config_rejects_unknown_keys() {
 #[test]
 fn three_link_arm_needs_no_code_change() {
     let link = LinkParams { length_m: 0.3, mass_kg: 2.0, com_m: 0.13, radius_m: 0.04 };
-    let p = LimbParams { links: vec![link; 3], gravity_mps2: 9.81, passive: PassiveModel::None };
+    let p = LimbParams {
+        links: vec![link; 3],
+        gravity_mps2: 9.81,
+        passive: PassiveModel::None,
+        passive_scale: 1.0,
+    };
     let c = ContactSet { contacts: (0..3).map(|l| Contact { link: l, distance_m: 0.15 }).collect() };
     let model = LimbModel::new(p, c).expect("arm");
     let q = Vector::from_vec(vec![0.3, 0.1, -0.2]);

@@ -37,6 +37,7 @@ fn limb_and_state() -> impl Strategy<Value = (LimbModel, Vector, Stiffness)> {
                     .collect(),
                 gravity_mps2: 9.81,
                 passive: PassiveModel::None,
+                passive_scale: 1.0,
             };
             let contacts = ContactSet {
                 contacts: links

@@ -84,6 +84,7 @@ fn one_link_closed_form() {
         links: vec![LinkParams { length_m: 1.0, mass_kg: 2.0, com_m: 0.5, radius_m: 0.0 }],
         gravity_mps2: 9.81,
         passive: PassiveModel::None,
+        passive_scale: 1.0,
     };
     let contacts = ContactSet { contacts: vec![Contact { link: 0, distance_m: 0.6 }] };
     let model = LimbModel::new(params, contacts).unwrap();

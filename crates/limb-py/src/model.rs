@@ -278,6 +278,7 @@ pub fn leg(py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Py
                 }
                 "shank_mass_kg" => p.links[1].mass_kg = x,
                 "shank_radius_m" => p.links[1].radius_m = x,
+                "passive_scale" => p.passive_scale = x,
                 "mass_factor" => mass = x,
                 "length_factor" => length = x,
                 other => return Err(config_err(py, format!("unknown leg parameter `{other}`"))),

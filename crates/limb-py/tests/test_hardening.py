@@ -245,3 +245,11 @@ def test_a_leg_from_body_mass_height_and_sex():
         limb_mpc.leg(body_mass_kg=73.0)
     with pytest.raises(ConfigError):
         limb_mpc.leg(body_mass_kg=73.0, height_m=1.7, sex="x")
+
+
+def test_leg_passive_scale_is_a_model_parameter():
+    m = limb_mpc.leg(passive="riener_edrich1999", passive_scale=2.0)
+    assert m.params["passive_scale"] == 2.0
+    assert limb_mpc.leg().params["passive_scale"] == 1.0
+    with pytest.raises(limb_mpc.LimbError, match="passive_scale"):
+        limb_mpc.leg(passive_scale=-1.0)

@@ -42,6 +42,13 @@ pub struct BodyDistribution {
     pub pad_placement_m: f64,
     /// Height of the platform's top, m (uniform).
     pub platform_top_m: Range,
+    /// The passive joint moments in the ragdoll's hip and knee (default
+    /// Riener & Edrich 1999).
+    pub passive: limb_model::PassiveModel,
+    /// Factor on them (uniform). Default `[0.5, 1.5]`: an assumption (the
+    /// fit is a mean over its subjects and no spread is used here from the
+    /// paper), not chosen on any outcome.
+    pub passive_scale: Range,
 }
 
 impl Default for BodyDistribution {
@@ -57,6 +64,8 @@ impl Default for BodyDistribution {
             friction: [0.3, 0.8],
             pad_placement_m: 0.03,
             platform_top_m: [-0.22, -0.18],
+            passive: limb_model::PassiveModel::RienerEdrich1999,
+            passive_scale: [0.5, 1.5],
         }
     }
 }
@@ -107,10 +116,14 @@ impl BodyDistribution {
             ("joint_damping_nms_per_rad", self.joint_damping_nms_per_rad),
             ("friction", self.friction),
             ("platform_top_m", self.platform_top_m),
+            ("passive_scale", self.passive_scale),
         ] {
             if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
                 return Err(config_err(field, format!("needs finite low <= high, got [{lo}, {hi}]")));
             }
+        }
+        if self.passive_scale[0] < 0.0 {
+            return Err(config_err("passive_scale", "must not be negative"));
         }
         let [m_lo, m_hi] = limb_model::anthropometry::BODY_MASS_RANGE_KG;
         let [h_lo, h_hi] = limb_model::anthropometry::HEIGHT_RANGE_M;
@@ -191,6 +204,10 @@ impl BodyDistribution {
             place(&mut rng, nominal_d[0], lt, nominal.thigh_length_m),
             place(&mut rng, nominal_d[1], ls, nominal.shank_length_m),
         ];
+        // Drawn last, so that the draws before it are those of a population
+        // without passive moments.
+        world.ragdoll.passive = self.passive;
+        world.ragdoll.passive_scale = rng.uniform(self.passive_scale);
         world.validate()?;
         world.check_contact_distances(contact_distances_m)?;
         Ok(Body { seed, index, body_mass_kg, height_m, sex, contact_distances_m, world })
@@ -223,6 +240,7 @@ impl Body {
                 body_mass_kg: self.body_mass_kg,
                 height_m: self.height_m,
                 sex: self.sex,
+                passive: limb_model::PassiveModel::None,
             }),
             ..base.clone()
         }

@@ -69,6 +69,24 @@ pub struct RagdollConfig {
     pub ankle_limits_rad: [f64; 2],
     /// Trunk mass, kg (the body's upper half resting on the platform).
     pub trunk_mass_kg: f64,
+    /// Passive elastic moments in the hip and knee (the model of
+    /// `limb_model::PassiveModel`, applied by the world at every physics
+    /// step on the angles relative to the trunk). Default none, as the
+    /// paper's ragdoll (omitted from the file when none).
+    #[serde(skip_serializing_if = "is_no_passive")]
+    pub passive: limb_model::PassiveModel,
+    /// Factor on those moments (a person stiffer or looser than the fit's
+    /// mean). Default 1 (omitted from the file when 1).
+    #[serde(skip_serializing_if = "is_one")]
+    pub passive_scale: f64,
+}
+
+fn is_no_passive(p: &limb_model::PassiveModel) -> bool {
+    *p == limb_model::PassiveModel::None
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 
 impl Default for RagdollConfig {
@@ -88,6 +106,8 @@ impl Default for RagdollConfig {
             knee_limits_rad: [-2.4, 0.05],
             ankle_limits_rad: [-0.5, 0.5],
             trunk_mass_kg: 35.0,
+            passive: limb_model::PassiveModel::None,
+            passive_scale: 1.0,
         }
     }
 }
@@ -272,6 +292,7 @@ impl WorldConfig {
         }
         for (f, v) in [
             ("ragdoll.joint_damping_nms_per_rad", r.joint_damping_nms_per_rad),
+            ("ragdoll.passive_scale", r.passive_scale),
             ("effector.damping_ns_per_m", self.effector.damping_ns_per_m),
             ("effector.rotational_damping_nms_per_rad", self.effector.rotational_damping_nms_per_rad),
             (

@@ -114,6 +114,11 @@ pub struct Population {
     /// The caregiver's error on height, m (uniform in `[-e, e]`).
     #[serde(default)]
     pub height_error_m: f64,
+    /// The passive joint moments the controller's model assumes (a
+    /// population's mean fit; the bodies' own are drawn by the
+    /// distribution). Default none.
+    #[serde(default)]
+    pub model_passive: limb_model::PassiveModel,
 }
 
 /// One named variant of a study's base configuration.
@@ -340,6 +345,7 @@ impl StudyFile {
                     body_mass_kg: mass.clamp(m_lo, m_hi),
                     height_m: height.clamp(h_lo, h_hi),
                     sex: body.sex,
+                    passive: pop.model_passive,
                 });
                 out.push(StudyTrial {
                     study: self.name.clone(),

@@ -504,6 +504,7 @@ impl SimWorld {
         let tau = self.loads.knee_torque_nm;
         self.world.bodies[self.shank].add_torque(tau, true);
         self.world.bodies[self.thigh].add_torque(-tau, true);
+        self.apply_passive_moments();
         if let Some((link, d, f)) = self.loads.push {
             let b = &mut self.world.bodies[links[link]];
             let point = b.position().transform_point(V2::new(d, 0.0));
@@ -523,6 +524,31 @@ impl SimWorld {
             self.force_hist.drain(..excess);
         }
         Ok(())
+    }
+
+    /// The ragdoll's passive hip and knee moments (`RagdollConfig::passive`)
+    /// as body torques: with `h` the model's `h(q)` at the link angles
+    /// relative to the trunk, the knee flexion moment `M_K = h_s` acts on
+    /// the shank as `-M_K` and on the thigh as `+M_K`, the hip's
+    /// `M_H = -(h_t + h_s)` on the thigh as `+M_H` and on the trunk as
+    /// `-M_H` (`limb_model::PassiveModel`: `tau_t = M_H + M_K = -h_t`,
+    /// `tau_s = -M_K = -h_s`).
+    fn apply_passive_moments(&mut self) {
+        let r = &self.cfg.ragdoll;
+        if r.passive == limb_model::PassiveModel::None {
+            return;
+        }
+        let angle = |h: RigidBodyHandle| self.world.bodies[h].rotation().angle();
+        let trunk = angle(self.trunk);
+        let q = limb_model::Vector::from_vec(vec![angle(self.thigh) - trunk, angle(self.shank) - trunk]);
+        let h = r.passive.torque(&q) * r.passive_scale;
+        let (m_k, m_h) = (h[1], -(h[0] + h[1]));
+        let bodies = &mut self.world.bodies;
+        bodies[self.thigh].add_torque(m_h + m_k, true);
+        bodies[self.shank].add_torque(-m_k, true);
+        let t = &mut bodies[self.trunk];
+        t.reset_torques(true);
+        t.add_torque(-m_h, true);
     }
 
     /// Advance `n` physics steps.

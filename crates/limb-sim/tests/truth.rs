@@ -100,3 +100,66 @@ fn a_leg_four_times_as_heavy_cannot_be_held() {
         TrueReach::Reachable => panic!("a 4x heavy leg counted as reachable"),
     }
 }
+
+/// The world of `cfg` held by the x_eq of the gravity-only model's support
+/// at `q0`, settled: the contact moments less gravity's (from the rigid
+/// bodies' own masses and centres of mass) about the hip and the knee, and
+/// the pose, N m and rad. What is left is what else the contacts carry.
+fn held_residual(cfg: &TrialConfig, q0: [f64; 2]) -> (f64, f64, [f64; 2]) {
+    let mut w = SimWorld::new(&cfg.world, q0, cfg.contact_distances_m).unwrap();
+    let mut bare = cfg.clone();
+    bare.world.ragdoll.passive = limb_model::PassiveModel::None;
+    let model = true_limb(&bare).unwrap();
+    let k = Stiffness::isotropic(2, cfg.world.effector.stiffness_n_per_m).unwrap();
+    let s = model.support(&Vector::from_column_slice(&q0), &k).unwrap();
+    let c = w.sense().contact_m;
+    let kk = cfg.world.effector.stiffness_n_per_m;
+    w.set_equilibrium([
+        c[0] + Vector2::new(s.forces_n[0], s.forces_n[1]) / kk,
+        c[1] + Vector2::new(s.forces_n[2], s.forces_n[3]) / kk,
+    ])
+    .unwrap();
+    w.step_n(4000).unwrap();
+    let s = w.sense();
+    let [hip, knee] = w.hip_and_knee();
+    let segs = w.leg_segments();
+    let weight = |m: f64| Vector2::new(0.0, -m * cfg.world.gravity_mps2);
+    let eff = |i: usize| Vector2::new(s.effector_pose[i][0], s.effector_pose[i][1]);
+    let hip_m = cross(eff(0) - hip, s.force_n[0])
+        + cross(eff(1) - hip, s.force_n[1])
+        + segs.iter().map(|(m, c)| cross(c - hip, weight(*m))).sum::<f64>();
+    let knee_m = cross(eff(1) - knee, s.force_n[1])
+        + segs[1..].iter().map(|(m, c)| cross(c - knee, weight(*m))).sum::<f64>();
+    (hip_m, knee_m, s.q)
+}
+
+#[test]
+fn the_worlds_passive_moments_are_the_models() {
+    // Riener & Edrich's moments scaled by 1.5, the leg held by the same
+    // effector equilibria with and without them: the contacts' extra
+    // moments (beyond gravity's, at each world's own pose) are the model's
+    // h at the pose the passive world settled to. At Goal 2's pose (the knee
+    // flexed 52 deg) both joints carry passive moments (hip ~8 N m, knee
+    // ~4.4 N m); nearer a straight knee the passive moments straighten it
+    // to where the knee's is ~0.
+    let q0 = [0.471, -0.443];
+    let off = TrialConfig::default();
+    let mut on = off.clone();
+    on.world.ragdoll.passive = limb_model::PassiveModel::RienerEdrich1999;
+    on.world.ragdoll.passive_scale = 1.5;
+    let (hip0, knee0, q_off) = held_residual(&off, q0);
+    let (hip1, knee1, q_on) = held_residual(&on, q0);
+    let h = true_limb(&on).unwrap().passive_torque(&Vector::from_column_slice(&q_on)).unwrap();
+    let (dh_hip, dh_knee) = (hip1 - hip0, knee1 - knee0);
+    eprintln!(
+        "poses {q_off:?} {q_on:?}; hip {dh_hip:.3} vs {:.3}, knee {dh_knee:.3} vs {:.3}",
+        h[0] + h[1],
+        h[1]
+    );
+    assert!(h[1].abs() > 1.0 && (h[0] + h[1]).abs() > 1.0, "the test pose should load both joints: {h}");
+    // 15%: the residual without passive moments (the knee's, ~0.4-0.6 N m,
+    // tests/world.rs) changes with the pose, and the two worlds settle
+    // 0.1 rad apart at the shank (measured: 5% at the hip, 9% at the knee).
+    assert!((dh_hip - (h[0] + h[1])).abs() < 0.15 * (h[0] + h[1]).abs(), "hip {dh_hip} vs {}", h[0] + h[1]);
+    assert!((dh_knee - h[1]).abs() < 0.15 * h[1].abs(), "knee {dh_knee} vs {}", h[1]);
+}

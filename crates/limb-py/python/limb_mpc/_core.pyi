@@ -31,7 +31,7 @@ class LimbModel:
 def leg(**overrides: Union[float, str]) -> LimbModel:
     """The paper's leg, or a person's from `body_mass_kg`, `height_m` and
     `sex` ("male" or "female") through de Leva's (1996) tables; other keys
-    (`thigh_length_m`, ..., `mass_factor`, `length_factor`, `passive`)
+    (`thigh_length_m`, ..., `mass_factor`, `length_factor`, `passive`, `passive_scale`)
     override it."""
 
 class MpcParams:

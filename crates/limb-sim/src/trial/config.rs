@@ -119,7 +119,15 @@ pub enum ModelSource {
         height_m: f64,
         /// Sex.
         sex: limb_model::Sex,
+        /// The passive joint moments the model assumes (a population's
+        /// mean fit, not the person's); default none (omitted when none).
+        #[serde(default, skip_serializing_if = "is_no_passive")]
+        passive: limb_model::PassiveModel,
     },
+}
+
+fn is_no_passive(p: &limb_model::PassiveModel) -> bool {
+    *p == limb_model::PassiveModel::None
 }
 
 /// Goal 1 of the paper (Fig. 4, 5), rad.
@@ -162,8 +170,8 @@ impl TrialConfig {
     pub fn model_params(&self) -> Result<LimbParams, SimError> {
         let base = match self.model {
             None => LimbParams::leg(),
-            Some(ModelSource::Body { body_mass_kg, height_m, sex }) => {
-                LimbParams::leg_from_body(body_mass_kg, height_m, sex)?
+            Some(ModelSource::Body { body_mass_kg, height_m, sex, passive }) => {
+                LimbParams { passive, ..LimbParams::leg_from_body(body_mass_kg, height_m, sex)? }
             }
         };
         Ok(base.scaled(self.model_mass_factor, self.model_length_factor)?)

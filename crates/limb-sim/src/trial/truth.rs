@@ -5,7 +5,7 @@
 //! do this (it knows the body); the report uses it to tell a goal the
 //! controller should have reached from one it was right to refuse.
 
-use limb_model::{Contact, ContactSet, LimbModel, LimbParams, LinkParams, PassiveModel, Stiffness, Vector};
+use limb_model::{Contact, ContactSet, LimbModel, LimbParams, LinkParams, Stiffness, Vector};
 use limb_mpc::{Reachability, Unreachable};
 use serde::{Deserialize, Serialize};
 
@@ -35,7 +35,7 @@ impl TrueReach {
 /// link, the foot's mass taken at the ankle (the foot hangs from a free
 /// ankle, so it loads the shank there), each link's surface radius that of
 /// the ragdoll's tapered underside at the pad (`contact_distances_m`), the
-/// world's gravity, no passive moments (the world's joints have none).
+/// world's gravity and the ragdoll's passive moments.
 pub fn true_limb_params(world: &WorldConfig, contact_distances_m: [f64; 2]) -> LimbParams {
     let r = &world.ragdoll;
     let radius = |[r0, r1]: [f64; 2], d: f64, l: f64| r0 + (r1 - r0) * (d / l).clamp(0.0, 1.0);
@@ -59,7 +59,8 @@ pub fn true_limb_params(world: &WorldConfig, contact_distances_m: [f64; 2]) -> L
             },
         ],
         gravity_mps2: world.gravity_mps2,
-        passive: PassiveModel::None,
+        passive: r.passive,
+        passive_scale: r.passive_scale,
     }
 }
 
