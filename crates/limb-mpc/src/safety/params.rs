@@ -149,9 +149,9 @@ pub struct SafetyParams {
 /// [`DEFAULT_MISMATCH_RAD`]): twice the largest slip of its successful trials
 /// (0.0040 m), rounded up to 0.005 m. At the paper's 0.015 m every slip stop
 /// came after the slip criterion was broken (the tuning population,
-/// `examples/studies/population_tuning.toml`: 34 of 400 trials slipped past
-/// 0.015 m before their stop; 3 with this limit, 19 more trials stopped
-/// short).
+/// `examples/studies/population_tuning.toml` as it was before its bodies had
+/// passive joint moments: 34 of 400 trials slipped past 0.015 m before their
+/// stop; 3 with this limit, 19 more trials stopped short).
 pub const DEFAULT_SLIP_M: f64 = 0.01;
 
 /// Default of [`SafetyParams::max_mismatch_rad`], rad. Chosen on the tuning
