@@ -43,7 +43,7 @@ fn recorded() -> Vec<Measurement> {
     for i in 0..600 {
         let mut state: MpcState = plant.state().clone();
         state.q[0] += 1e-9 * (i % 5) as f64;
-        let m = Measurement { t_s: i as f64 / 3.0, state, slip_m: None };
+        let m = Measurement::new(i as f64 / 3.0, state);
         let tick = sup.tick(&m).expect("tick");
         out.push(m);
         if tick.command.is_done() {

@@ -160,6 +160,23 @@ impl LimbModel {
         Ok(jac)
     }
 
+    /// The contact Jacobian at measured contact points `x` (stacked `nd`)
+    /// instead of the model's: column `j < l` as in
+    /// [`contact_jacobian`](Self::contact_jacobian), column `l` the point's
+    /// offset from its link's joint turned a quarter turn,
+    /// `(x_i - p_l)^perp` (Eq. 6 for a point where it is, not where the
+    /// model puts it). At `x = x(q)` it equals `J(q)`.
+    pub fn contact_jacobian_at(&self, q: &Vector, x: &Vector) -> Result<Matrix, ModelError> {
+        self.check_contact_vector("x", x)?;
+        let joints = self.joint_positions(q)?;
+        let mut jac = self.contact_jacobian(q)?;
+        for (i, c) in self.contacts.contacts.iter().enumerate() {
+            let rel = Vector2::new(x[i * DIM], x[i * DIM + 1]) - joints[c.link];
+            jac.fixed_view_mut::<2, 1>(i * DIM, c.link).copy_from(&Vector2::new(-rel.y, rel.x));
+        }
+        Ok(jac)
+    }
+
     /// `d(J(q)^T f)/dq` with `f` held fixed, `m x m`: the term the paper's
     /// constant-Jacobian linearisation drops (method-notes item 3). Each
     /// contact position depends on each `q_j` through one link direction

@@ -71,6 +71,35 @@ fn jacobian_matches_fd_of_positions() {
 }
 
 #[test]
+fn jacobian_at_measured_points_matches_fd_of_a_point_fixed_to_its_link() {
+    // A point displaced from the model's contact (moved along and off the
+    // link, as a pad that slipped and a surface at another radius put it),
+    // carried rigidly by its link: its Jacobian by finite differences.
+    let model = LimbModel::leg();
+    let q = Vector::from_vec(vec![0.4, -0.3]);
+    let offset = [(0.03, -0.01), (-0.02, 0.015)];
+    let moved = |v: &Vector| {
+        let x = model.contact_positions(v).expect("x");
+        let mut out = x.clone();
+        for (i, c) in model.contacts().contacts.iter().enumerate() {
+            let (a, b) = offset[i];
+            let (u, n) = ((v[c.link].cos(), v[c.link].sin()), (v[c.link].sin(), -v[c.link].cos()));
+            out[2 * i] += a * u.0 + b * n.0;
+            out[2 * i + 1] += a * u.1 + b * n.1;
+        }
+        out
+    };
+    let j = model.contact_jacobian_at(&q, &moved(&q)).expect("J at x");
+    let fd = fd_jacobian(moved, &q, H);
+    assert!(rel_err(&j.as_slice(), &fd.as_slice()) < FD_TOL, "{j} vs {fd}");
+    // At the model's own points it is the model's Jacobian.
+    let x = model.contact_positions(&q).expect("x");
+    let same = model.contact_jacobian_at(&q, &x).expect("J at x(q)");
+    assert!((same - model.contact_jacobian(&q).expect("J")).amax() < 1e-15);
+    assert!(model.contact_jacobian_at(&q, &Vector::zeros(3)).is_err());
+}
+
+#[test]
 fn contact_positions_match_eq_21_22() {
     let model = notes_leg();
     let q = q_start();

@@ -115,7 +115,16 @@ impl GravityEstimator {
         if dt.is_nan() || dt <= 0.0 || (&s.q - &q0).amax() / dt > self.params.max_joint_speed_rad_per_s {
             return Ok(false);
         }
-        let y = model.contact_jacobian(&s.q)?.transpose() * &s.f - model.passive_torque(&s.q)?;
+        // The forces act where they are measured to act (the pads' centres
+        // of pressure, else the contact positions: a pad that slipped, a
+        // surface at another radius than the model's), else where the model
+        // puts the contacts.
+        let at = [m.pressure_centers_m.as_ref(), Some(&s.x)].into_iter().flatten().find(|p| finite(p));
+        let jac = match at {
+            Some(p) => model.contact_jacobian_at(&s.q, p)?,
+            None => model.contact_jacobian(&s.q)?,
+        };
+        let y = jac.transpose() * &s.f - model.passive_torque(&s.q)?;
         let lambda = self.params.forgetting;
         for j in 0..self.prior.len() {
             let dim = self.theta[j].len();

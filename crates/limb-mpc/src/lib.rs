@@ -50,8 +50,8 @@ pub use params::{
 pub use qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData};
 pub use reachability::{Holding, Reachability, Unreachable, UnreachableReason};
 pub use safety::{
-    Measurement, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyMonitor, SafetyParams,
-    SafetyReadings, Sensor, SensorFault,
+    Measurement, Prediction, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyMonitor,
+    SafetyParams, SafetyReadings, Sensor, SensorFault,
 };
 pub use supervisor::{Command, Mode, Outcome, Supervisor, SupervisorTick};
 pub use trajectory::{

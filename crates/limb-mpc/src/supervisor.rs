@@ -37,8 +37,8 @@ use crate::error::MpcError;
 use crate::identification::{EstimatorParams, GravityEstimator};
 use crate::reachability::Reachability;
 use crate::safety::{
-    Measurement, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyMonitor, SafetyParams,
-    SafetyReadings,
+    Measurement, Prediction, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyMonitor,
+    SafetyParams, SafetyReadings,
 };
 use crate::trajectory::{Task, TaskCommand, TaskPhase};
 
@@ -155,6 +155,8 @@ pub struct Supervisor {
     retreat_index: usize,
     commanded: Option<Vector>,
     predicted_q: Option<Vector>,
+    /// The last step's prediction was left out (a relaxed step).
+    prediction_untrusted: bool,
     hold_until_s: f64,
     sane_ticks: usize,
     solver_failures: usize,
@@ -205,6 +207,7 @@ impl Supervisor {
             retreat_index: 0,
             commanded: None,
             predicted_q: None,
+            prediction_untrusted: false,
             hold_until_s: 0.0,
             sane_ticks: 0,
             solver_failures: 0,
@@ -312,7 +315,13 @@ impl Supervisor {
     pub fn tick(&mut self, m: &Measurement) -> Result<SupervisorTick, MpcError> {
         let predicted = if self.mode == Mode::Running { self.predicted_q.take() } else { None };
         self.predicted_q = None;
-        let (kinds, mut readings) = self.monitor.check(m, predicted.as_ref())?;
+        let prediction = match (&predicted, self.prediction_untrusted && self.mode == Mode::Running) {
+            (Some(q), _) => Prediction::Angles(q),
+            (None, true) => Prediction::Untrusted,
+            (None, false) => Prediction::Restart,
+        };
+        self.prediction_untrusted = false;
+        let (kinds, mut readings) = self.monitor.check(m, prediction)?;
         if readings.sane
             && self.mode == Mode::Running
             && let Some((est, prior)) = self.identification.as_mut()
@@ -510,7 +519,14 @@ impl Supervisor {
                     self.solver_failures += 1;
                 }
                 if self.solver_failures < self.params.solver_failure_ticks {
-                    self.predicted_q = Some(r.predicted_q.clone());
+                    // A relaxed step's linear prediction violates the
+                    // constraints it relaxed (near the fold of a noisy
+                    // state it is off by radians): not the model's to check.
+                    if ok {
+                        self.predicted_q = Some(r.predicted_q.clone());
+                    } else {
+                        self.prediction_untrusted = true;
+                    }
                     let x_eq = self.toward(current, &r.x_eq);
                     self.path.push(x_eq.clone());
                     return Ok(Some((Command::Move { x_eq }, Some(cmd), Some(r))));

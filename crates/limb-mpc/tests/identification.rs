@@ -57,10 +57,10 @@ fn error_after_5_s(f_sd: f64, q_sd: f64) -> f64 {
         for v in state.q.iter_mut() {
             *v += q_sd * noise.gauss();
         }
-        let m = Measurement { t_s: k as f64 / 3.0, state, slip_m: None };
+        let m = Measurement::new(k as f64 / 3.0, state);
         est.update(&model, &m).unwrap();
         // The supervisor runs on the true state (this test is of the estimator).
-        let tick = sup.tick(&Measurement { t_s: m.t_s, state: truth_state, slip_m: None }).unwrap();
+        let tick = sup.tick(&Measurement::new(m.t_s, truth_state)).unwrap();
         plant.command(tick.command.x_eq()).unwrap();
     }
     let true_moments = moments(&truth).unwrap();

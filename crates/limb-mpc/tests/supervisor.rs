@@ -7,9 +7,9 @@
 use limb_model::{ContactSet, LimbModel, LimbParams, Stiffness, Vector};
 use limb_mpc::quasistatic::QuasistaticPlant;
 use limb_mpc::{
-    Command, Controller, FollowerParams, Measurement, Mode, MpcParams, MpcState, Outcome, QpMethod,
-    ReachabilityPolicy, Response, SafetyEventKind, SafetyMonitor, SafetyParams, Sensor, SensorFault,
-    Supervisor, Task, UnreachableReason,
+    Command, Controller, FollowerParams, Measurement, Mode, MpcParams, MpcState, Outcome, Prediction,
+    QpMethod, ReachabilityPolicy, Response, SafetyEventKind, SafetyMonitor, SafetyParams, Sensor,
+    SensorFault, Supervisor, Task, UnreachableReason,
 };
 
 const START: [f64; 2] = [0.2, -0.1];
@@ -51,7 +51,7 @@ fn run(
     let mut events = Vec::new();
     let mut last = plant.state().x_eq.clone();
     for k in 0..ticks {
-        let mut m = Measurement { t_s: k as f64 * DT, state: plant.state().clone(), slip_m: None };
+        let mut m = Measurement::new(k as f64 * DT, plant.state().clone());
         live_noise(&mut m.state, k);
         edit(k, &mut m);
         let tick = sup.tick(&m).unwrap();
@@ -235,7 +235,7 @@ fn a_stalled_leg_is_returned() {
         let mut state: MpcState = base.clone();
         live_noise(&mut state, k);
         state.x_eq = x_eq.clone();
-        let tick = sup.tick(&Measurement { t_s: k as f64 * DT, state, slip_m: None }).unwrap();
+        let tick = sup.tick(&Measurement::new(k as f64 * DT, state)).unwrap();
         x_eq = tick.command.x_eq().clone();
         ev.extend(tick.events.into_iter().map(|e| (k, e.kind)));
         if tick.command.is_done() {
@@ -277,10 +277,10 @@ fn bad_input_is_an_error_not_a_panic() {
     let (mut sup, plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
     let mut state = plant.state().clone();
     state.q = Vector::zeros(3);
-    assert!(sup.tick(&Measurement { t_s: 0.0, state, slip_m: None }).is_err());
+    assert!(sup.tick(&Measurement::new(0.0, state)).is_err());
     let mut state = plant.state().clone();
     state.x_eq[0] = f64::NAN;
-    assert!(sup.tick(&Measurement { t_s: 0.0, state, slip_m: None }).is_err(), "no finite x_eq known yet");
+    assert!(sup.tick(&Measurement::new(0.0, state)).is_err(), "no finite x_eq known yet");
     let bad = SafetyParams { max_normal_force_n: vec![150.0], ..SafetyParams::default() };
     let model = LimbModel::leg();
     let k = Stiffness::isotropic(2, 1000.0).unwrap();
@@ -306,7 +306,7 @@ fn shank_force_range_of_the_nominal_lift() {
     let mut max = 0.0f64;
     let mut first = None;
     for k in 0..600 {
-        let m = Measurement { t_s: k as f64 * DT, state: plant.state().clone(), slip_m: None };
+        let m = Measurement::new(k as f64 * DT, plant.state().clone());
         let n = model.normals(&m.state.q).unwrap();
         let fn1 = -(n[2] * m.state.f[2] + n[3] * m.state.f[3]);
         first.get_or_insert(fn1);
@@ -368,12 +368,12 @@ fn the_external_moment_limit_is_a_change_from_the_baseline() {
         .unwrap();
         let rest = MpcState::at_rest(&model, &stiffness, &Vector::from_row_slice(&START)).unwrap();
         for k in 0..11 {
-            let mut m = Measurement { t_s: k as f64 * DT, state: rest.clone(), slip_m: None };
+            let mut m = Measurement::new(k as f64 * DT, rest.clone());
             live_noise(&mut m.state, k);
             if k == 10 {
                 with_external_moment(&model, &mut m.state, &Vector::from_row_slice(&[0.0, tau_nm]));
             }
-            let (kinds, readings) = monitor.check(&m, None).unwrap();
+            let (kinds, readings) = monitor.check(&m, Prediction::Restart).unwrap();
             if k < 9 {
                 assert_eq!(readings.external_moment_change_nm, None, "no baseline yet");
             }
@@ -388,6 +388,55 @@ fn the_external_moment_limit_is_a_change_from_the_baseline() {
             }
         }
     }
+}
+
+#[test]
+fn untrusted_predictions_are_left_out_of_the_mismatch_window_and_restarts_empty_it() {
+    // The monitor alone on the leg at rest, predictions that are right
+    // (baseline), then 0.3 rad off on the knee (beyond DEFAULT_MISMATCH_RAD,
+    // 0.21): that trips. A wild
+    // prediction marked untrusted in between neither trips nor delays it; a
+    // restart empties the window, so the same error is not checked until it
+    // has refilled.
+    let model = LimbModel::leg();
+    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
+    let rest = MpcState::at_rest(&model, &stiffness, &Vector::from_row_slice(&START)).unwrap();
+    let p = SafetyParams::default();
+    let fill = p.mismatch_ticks + p.mismatch_baseline_ticks;
+    let run = |restart_at: Option<usize>| {
+        let mut monitor =
+            SafetyMonitor::new(model.clone(), stiffness.clone(), MpcParams::recommended(), p.clone())
+                .unwrap();
+        let right = rest.q.clone();
+        let off = &rest.q + Vector::from_row_slice(&[0.0, 0.3]);
+        let mut first = None;
+        for k in 0..fill + 8 {
+            let mut m = Measurement::new(k as f64 * DT, rest.clone());
+            live_noise(&mut m.state, k);
+            let prediction = if restart_at == Some(k) {
+                Prediction::Restart
+            } else if k == 5 {
+                Prediction::Untrusted
+            } else if k < p.mismatch_baseline_ticks + 1 {
+                Prediction::Angles(&right)
+            } else {
+                Prediction::Angles(&off)
+            };
+            let (kinds, _) = monitor.check(&m, prediction).unwrap();
+            if first.is_none()
+                && kinds.iter().any(|e| matches!(e, SafetyEventKind::ModelMismatch { joint: 1, .. }))
+            {
+                first = Some(k);
+            }
+        }
+        first
+    };
+    // Ticks 0-4 and 6-9 right (nine with the untrusted one left out), then
+    // off from tick 10: the window is full, and its three ticks off, at 12.
+    assert_eq!(run(None), Some(p.mismatch_baseline_ticks + p.mismatch_ticks));
+    // A restart at tick 11 empties the window: the off predictions now fill
+    // both its parts, and a steady error is no change from its baseline.
+    assert_eq!(run(Some(11)), None);
 }
 
 #[test]

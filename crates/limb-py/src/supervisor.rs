@@ -68,11 +68,12 @@ impl PySupervisor {
     /// One tick at time `t_s` with the measured joint angles `q`, contact
     /// positions `x`, contact forces on the limb `f`, equilibrium positions
     /// `x_eq` and, optionally, each contact's measured slip along its link
-    /// `slip_m`. NaN readings are sensor faults, not errors. Returns a dict:
+    /// `slip_m` and where each contact's force acts, `pressure_centers_m`
+    /// (stacked like `x`; used by the gravity estimator). NaN readings are sensor faults, not errors. Returns a dict:
     /// `command` (`"move"`, `"hold"`, `"retreat"`, `"done"`), `x_eq` (the
     /// equilibrium positions to command), `mode`, `events` (list of dicts:
     /// `t_s`, `kind`, `response`) and `readings`.
-    #[pyo3(signature = (t_s, q, x, f, x_eq, slip_m=None))]
+    #[pyo3(signature = (t_s, q, x, f, x_eq, slip_m=None, pressure_centers_m=None))]
     #[allow(clippy::too_many_arguments)]
     fn tick<'py>(
         &self,
@@ -83,6 +84,7 @@ impl PySupervisor {
         f: &Bound<'py, PyAny>,
         x_eq: &Bound<'py, PyAny>,
         slip_m: Option<&Bound<'py, PyAny>>,
+        pressure_centers_m: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let nd = 2 * self.contacts;
         let state = MpcState {
@@ -92,7 +94,8 @@ impl PySupervisor {
             x_eq: raw_vec_in(py, "x_eq", x_eq, nd)?,
         };
         let slip = slip_m.map(|s| raw_vec_in(py, "slip_m", s, self.contacts)).transpose()?;
-        let m = Measurement { t_s, state, slip_m: slip };
+        let pressure = pressure_centers_m.map(|p| raw_vec_in(py, "pressure_centers_m", p, nd)).transpose()?;
+        let m = Measurement { t_s, state, slip_m: slip, pressure_centers_m: pressure };
         // A tick takes microseconds: it runs with the GIL held.
         let tick = {
             let mut sup = lock(py, "Supervisor", &self.inner)?;

@@ -287,6 +287,9 @@ def test_supervisor_lifts_on_a_quasistatic_state_and_reports_sensor_faults():
     f_bad[0] = np.nan
     out2 = sup.tick(1 / 3, q0, x, f_bad, out["x_eq"])
     assert out2["command"] == "hold" and np.array_equal(out2["x_eq"], out["x_eq"])
+    # Centres of pressure are optional; given, they have one point per contact.
+    with pytest.raises(limb_mpc.LimbError, match="pressure_centers_m"):
+        sup.tick(2 / 3, q0, x, s["forces_n"], out["x_eq"], pressure_centers_m=[0.0, 0.0])
     assert out2["events"][0]["kind"]["sensor"]["fault"] == "non_finite"
     assert sup.outcome == "stopped" and len(sup.events) == 1
     with pytest.raises(limb_mpc.ConfigError, match="length"):

@@ -205,7 +205,7 @@ impl LiftEnv {
         // The monitor sees the state through the trial's sensor faults.
         let m = self.episode.measure(&s);
         let t = m.t_s;
-        let (kinds, _) = self.monitor.check(&m, None)?;
+        let (kinds, _) = self.monitor.check(&m, limb_mpc::Prediction::Restart)?;
         let events: Vec<SafetyEvent> =
             kinds.into_iter().map(|kind| SafetyEvent { t_s: t, response: kind.response(), kind }).collect();
         let violation = events.first().map(|e| e.kind.clone());

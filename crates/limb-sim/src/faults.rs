@@ -216,7 +216,7 @@ pub(crate) struct Sensing {
     rng: crate::rng::SplitMix64,
     last_q: Option<Vector>,
     last_f: Option<Vector>,
-    delayed: std::collections::VecDeque<MpcState>,
+    delayed: std::collections::VecDeque<(MpcState, Vector)>,
 }
 
 impl Sensing {
@@ -235,17 +235,24 @@ impl Sensing {
         self.rng.normal()
     }
 
-    /// What the supervisor is told at trial time `t_s`, given the truth.
-    pub(crate) fn measure(&mut self, t_s: f64, truth: MpcState, slip_m: Vector) -> Measurement {
+    /// What the supervisor is told at trial time `t_s`, given the truth
+    /// (the state, the slip and the pads' centres of pressure).
+    pub(crate) fn measure(
+        &mut self,
+        t_s: f64,
+        truth: MpcState,
+        slip_m: Vector,
+        pressure: Vector,
+    ) -> Measurement {
         // Latency: the state of `latency_ticks` ticks ago (the oldest one
         // there is at the start), the clock and the commanded x_eq current.
-        self.delayed.push_back(truth.clone());
+        self.delayed.push_back((truth.clone(), pressure.clone()));
         while self.delayed.len() > self.faults.latency_ticks + 1 {
             self.delayed.pop_front();
         }
-        let mut state = match self.delayed.front() {
-            Some(old) => MpcState { x_eq: truth.x_eq.clone(), ..old.clone() },
-            None => truth,
+        let (mut state, mut pressure) = match self.delayed.front() {
+            Some((old, p)) => (MpcState { x_eq: truth.x_eq.clone(), ..old.clone() }, p.clone()),
+            None => (truth, pressure),
         };
         for j in 0..state.q.len().min(2) {
             state.q[j] += self.faults.angle_bias_rad[j];
@@ -281,8 +288,16 @@ impl Sensing {
         }
         if self.faults.force_dropout.is_some_and(|w| w.contains(t_s)) {
             state.f.fill(f64::NAN);
+            pressure.fill(f64::NAN);
         }
-        Measurement { t_s, state, slip_m: Some(slip_m) }
+        // Drawn last, so that the other readings' noise is what it was
+        // before centres of pressure were measured.
+        if self.faults.contact_noise_m > 0.0 {
+            for k in 0..pressure.len() {
+                pressure[k] += self.faults.contact_noise_m * self.normal();
+            }
+        }
+        Measurement { t_s, state, slip_m: Some(slip_m), pressure_centers_m: Some(pressure) }
     }
 }
 
@@ -306,9 +321,10 @@ mod tests {
         let mut s = Sensing::new(&Faults { latency_ticks: 2, ..Faults::default() });
         let slip = Vector::zeros(2);
         for k in 0..5 {
-            let m = s.measure(k as f64, state(k as f64), slip.clone());
+            let m = s.measure(k as f64, state(k as f64), slip.clone(), Vector::from_element(4, k as f64));
             let seen = (k as f64 - 2.0).max(0.0);
             assert_eq!(m.state.q[0], 0.2 + seen, "tick {k}");
+            assert_eq!(m.pressure_centers_m.unwrap()[0], seen, "the centres of pressure are as late");
             assert_eq!(m.state.x_eq[0], k as f64, "the commanded x_eq is current");
         }
     }
@@ -326,7 +342,7 @@ mod tests {
         let n = 4000;
         let (mut fx, mut fy, mut xs) = (Vec::new(), Vec::new(), Vec::new());
         for k in 0..n {
-            let m = s.measure(k as f64, state(0.0), Vector::zeros(2));
+            let m = s.measure(k as f64, state(0.0), Vector::zeros(2), Vector::zeros(4));
             assert!((m.state.q[0] - 0.21).abs() < 1e-12 && (m.state.q[1] + 0.12).abs() < 1e-12);
             fx.push(m.state.f[0]);
             fy.push(m.state.f[1] - 50.0);

@@ -17,6 +17,8 @@
 //! - [`paper`]: what the paper reports (Table I, the goal study's text).
 //! - [`parse`]: strict TOML and JSON reading, errors naming the field.
 //! - [`render`]: an RGB picture of the world, without any system library.
+//! - [`sensing`]: [`SensorErrors`], how wrong and late a robot's readings
+//!   are (a population study's realistic default).
 //! - [`study`]: studies of many trials (the paper's evaluation), in
 //!   parallel and resumable.
 //! - [`error`]: the crate's error type, [`SimError`].
@@ -43,6 +45,7 @@ pub mod paper;
 pub mod parse;
 pub mod render;
 mod rng;
+pub mod sensing;
 pub mod study;
 pub mod trial;
 pub mod world;
@@ -56,6 +59,7 @@ pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, Safety};
 pub use error::SimError;
 
 pub use faults::{Block, Faults, KneeMoment, Push, Window};
+pub use sensing::SensorErrors;
 pub use trial::{
     QpRecord, Stiffness, TickRow, TrialConfig, TrialResult, TrialStatus, TrialSummary, TrueReach, run_trial,
     run_trial_recording_qps, run_trial_until, run_trial_with_progress, true_limb, true_limb_params,

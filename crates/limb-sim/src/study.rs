@@ -119,6 +119,11 @@ pub struct Population {
     /// distribution). Default none.
     #[serde(default)]
     pub model_passive: limb_model::PassiveModel,
+    /// The robot's sensor errors, drawn per trial (its biases and noise
+    /// seed from the body's stream). Default [`SensorErrors::realistic`]
+    /// (`crate::SensorErrors`); `SensorErrors::perfect()` is all zeros.
+    #[serde(default)]
+    pub sensing: crate::SensorErrors,
 }
 
 /// One named variant of a study's base configuration.
@@ -257,6 +262,17 @@ impl StudyFile {
         if self.stiffness.is_empty() || self.mass_factors.is_empty() || self.length_factors.is_empty() {
             return Err(config_err("stiffness", "factor lists must not be empty"));
         }
+        if let Some(pop) = &self.population {
+            pop.distribution.validate()?;
+            pop.sensing.validate()?;
+            for (field, v) in
+                [("population.mass_error", pop.mass_error), ("population.height_error_m", pop.height_error_m)]
+            {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(config_err(field, format!("must be finite and non-negative, got {v}")));
+                }
+            }
+        }
         let mut ids = HashSet::new();
         for t in self.trials() {
             if !ids.insert(t.id.clone()) {
@@ -337,6 +353,9 @@ impl StudyFile {
             for (label, goal) in goals {
                 let mut config = body.trial(&self.base);
                 config.goal_rad = goal;
+                // Drawn after the goals, so that they are what they were
+                // before sensor errors were drawn.
+                pop.sensing.apply(&mut config.faults, &mut rng);
                 let ([m_lo, m_hi], [h_lo, h_hi]) = (
                     limb_model::anthropometry::BODY_MASS_RANGE_KG,
                     limb_model::anthropometry::HEIGHT_RANGE_M,

@@ -34,6 +34,11 @@ pub struct Sensed {
     pub q: [f64; 2],
     /// Contact positions: the centres of the effectors' contact faces, m.
     pub contact_m: [Vector2<f64>; 2],
+    /// Where each effector's force acts on the leg: its centre of pressure
+    /// on the face (what a force-torque sensor at the pad gives), averaged
+    /// like `force_n`, m. A pad turning about an axis behind its face moves
+    /// it off the centre by about `(T/N) h/2` for a tangential force `T`.
+    pub pressure_center_m: [Vector2<f64>; 2],
     /// Contact forces of the effectors on the leg, read from the contact
     /// solver and averaged over `force_smoothing_steps` steps, N.
     pub force_n: [Vector2<f64>; 2],
@@ -98,7 +103,7 @@ pub struct SimWorld {
     trunk_start: V2,
     x_eq: [V2; 2],
     t_s: f64,
-    force_hist: Vec<[Vector2<f64>; 2]>,
+    force_hist: Vec<([Vector2<f64>; 2], [f64; 2])>,
     force_raw: [Vector2<f64>; 2],
     impedance: [Vector2<f64>; 2],
     loads: LegLoads,
@@ -462,6 +467,22 @@ impl SimWorld {
         Ok(())
     }
 
+    /// Where on effector `i`'s face the force `f` with moment `m` about the
+    /// face's centre acts (the centre of pressure), kept on the face; the
+    /// centre when the force has no component across the face.
+    fn pressure_center(&self, i: usize, f: Vector2<f64>, m: f64) -> Vector2<f64> {
+        let body = &self.world.bodies[self.effectors[i]];
+        let a = body.rotation().angle();
+        let (c, u) = (na(self.face_center(i)), Vector2::new(a.cos(), a.sin()));
+        // cross(s u, f) = m along the face's direction u.
+        let arm = u.perp(&f);
+        let half = 0.5 * self.cfg.effector.face_width_m;
+        if arm.abs() < 1e-9 {
+            return c;
+        }
+        c + u * (m / arm).clamp(-half, half)
+    }
+
     fn face_center(&self, i: usize) -> V2 {
         let body = &self.world.bodies[self.effectors[i]];
         body.position().transform_point(V2::new(0.0, 0.5 * self.cfg.effector.height_m))
@@ -512,12 +533,13 @@ impl SimWorld {
         }
         self.world.step();
         self.t_s += self.cfg.dt_s;
-        let raw = [self.contact_force_on_leg(0), self.contact_force_on_leg(1)];
-        if !raw.iter().all(|f| f.iter().all(|c| c.is_finite())) {
+        let (r0, r1) = (self.contact_force_on_leg(0), self.contact_force_on_leg(1));
+        let raw = [r0.0, r1.0];
+        if !(raw.iter().all(|f| f.iter().all(|c| c.is_finite())) && r0.1.is_finite() && r1.1.is_finite()) {
             return Err(SimError::Simulation(format!("non-finite contact force at t = {:.3} s", self.t_s)));
         }
         self.force_raw = raw;
-        self.force_hist.push(raw);
+        self.force_hist.push((raw, [r0.1, r1.1]));
         let n = self.cfg.force_smoothing_steps;
         if self.force_hist.len() > n {
             let excess = self.force_hist.len() - n;
@@ -563,23 +585,28 @@ impl SimWorld {
     /// contact solver's impulses: for each solver contact point, the normal
     /// impulse along the manifold normal plus the friction impulse along its
     /// tangent `[-n_y, n_x]` (Rapier's 2-D basis), divided by `dt`. The
-    /// impulses act on collider 1 of the pair, along `-normal`.
-    fn contact_force_on_leg(&self, i: usize) -> Vector2<f64> {
+    /// impulses act on collider 1 of the pair, along `-normal`. With it, the
+    /// moment of those forces about the face's centre, N m.
+    fn contact_force_on_leg(&self, i: usize) -> (Vector2<f64>, f64) {
         let eff = self.effector_colliders[i];
-        let mut total = V2::ZERO;
+        let face = self.face_center(i);
+        let (mut total, mut moment) = (V2::ZERO, 0.0);
         for &leg in &self.leg_colliders {
             let Some(pair) = self.world.narrow_phase.contact_pair(eff, leg) else { continue };
             // Sign: +1 if the leg is collider 1 of the pair.
             let sign = if pair.collider1 == leg { 1.0 } else { -1.0 };
+            let pos1 = self.world.colliders[pair.collider1].position();
             for m in pair.solver_manifolds() {
                 let n = m.data.normal;
                 let t = V2::new(-n.y, n.x);
                 for p in &m.points {
-                    total += (n * p.data.impulse + t * p.data.tangent_impulse[0]) * (-sign);
+                    let f = (n * p.data.impulse + t * p.data.tangent_impulse[0]) * (-sign);
+                    total += f;
+                    moment += (pos1.transform_point(p.local_p1) - face).perp_dot(f);
                 }
             }
         }
-        na(total / self.cfg.dt_s)
+        (na(total / self.cfg.dt_s), moment / self.cfg.dt_s)
     }
 
     /// Relative joint angles `[hip, knee, ankle]`, rad.
@@ -599,10 +626,12 @@ impl SimWorld {
         let body = |h: RigidBodyHandle| &self.world.bodies[h];
         let q = [body(self.thigh).rotation().angle(), body(self.shank).rotation().angle()];
         let n = self.force_hist.len().max(1) as f64;
-        let mut avg = [Vector2::zeros(); 2];
-        for f in &self.force_hist {
-            avg[0] += f[0] / n;
-            avg[1] += f[1] / n;
+        let (mut avg, mut moment) = ([Vector2::zeros(); 2], [0.0; 2]);
+        for (f, m) in &self.force_hist {
+            for i in 0..2 {
+                avg[i] += f[i] / n;
+                moment[i] += m[i] / n;
+            }
         }
         let pose = |i: usize| {
             let b = body(self.effectors[i]);
@@ -622,6 +651,7 @@ impl SimWorld {
             t_s: self.t_s,
             q,
             contact_m: [na(self.face_center(0)), na(self.face_center(1))],
+            pressure_center_m: [0, 1].map(|i| self.pressure_center(i, avg[i], moment[i])),
             force_n: avg,
             force_raw_n: self.force_raw,
             impedance_n: self.impedance,
@@ -639,6 +669,33 @@ impl SimWorld {
             let b = &self.world.bodies[h];
             (b.mass(), na(b.center_of_mass()))
         })
+    }
+
+    /// The leg's true gravity moments at the current pose, `[along, across]`
+    /// per link (thigh, shank), N m, in the form the planar model and
+    /// `limb_mpc::GravityEstimator` use: the gravity torque on link `j` in
+    /// absolute angles is `G_j cos q_j + G'_j sin q_j`. Computed from the
+    /// bodies' masses and centres of mass as Rapier holds them, the foot
+    /// where it hangs now (against its ankle limit it loads the shank with
+    /// its offset too, which the model's lumped foot leaves out).
+    pub fn gravity_moments_nm(&self) -> [[f64; 2]; 2] {
+        let g = self.cfg.gravity_mps2;
+        let [thigh, shank, foot] = self.leg_segments();
+        let [hip, knee] = self.hip_and_knee();
+        let angle = |h: RigidBodyHandle| self.world.bodies[h].rotation().angle();
+        // Along and across link j's axis, for a mass at `c` measured from
+        // the joint `o`: G += g m (c - o).u, G' -= g m (c - o).n.
+        let moment = |q: f64, o: Vector2<f64>, parts: &[(f64, Vector2<f64>)]| {
+            let (u, n) = (Vector2::new(q.cos(), q.sin()), Vector2::new(-q.sin(), q.cos()));
+            parts
+                .iter()
+                .fold([0.0, 0.0], |[a, b], (m, c)| [a + g * m * (c - o).dot(&u), b - g * m * (c - o).dot(&n)])
+        };
+        let distal = shank.0 + foot.0;
+        [
+            moment(angle(self.thigh), hip, &[thigh, (distal, knee)]),
+            moment(angle(self.shank), knee, &[shank, foot]),
+        ]
     }
 
     /// World position of the hip and the knee (the joints' anchors on the

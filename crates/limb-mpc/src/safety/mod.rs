@@ -7,5 +7,5 @@ pub mod monitor;
 pub mod params;
 
 pub use event::{Response, SafetyEvent, SafetyEventKind, Sensor, SensorFault};
-pub use monitor::{Measurement, SafetyMonitor, SafetyReadings};
+pub use monitor::{Measurement, Prediction, SafetyMonitor, SafetyReadings};
 pub use params::{DEFAULT_MISMATCH_RAD, DEFAULT_SLIP_M, DEFAULT_STALL_S, ReachabilityPolicy, SafetyParams};

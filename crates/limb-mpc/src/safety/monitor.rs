@@ -31,6 +31,36 @@ pub struct Measurement {
     /// the robot measures it (tactile pads, a camera). `None`: the monitor
     /// estimates it from the contact positions and its model's kinematics.
     pub slip_m: Option<Vector>,
+    /// Where each contact's force acts on the limb, stacked `nd`, m: its
+    /// centre of pressure, as a force-torque sensor at the pad gives it.
+    /// `None`: at the contact positions. Only the gravity estimator uses it
+    /// (a pad that turns about an axis behind its face carries a tangential
+    /// force there, whose moment moves the centre of pressure by
+    /// centimetres).
+    pub pressure_centers_m: Option<Vector>,
+}
+
+/// What the controller predicted of a measurement's joint angles, for the
+/// model-mismatch check ([`SafetyParams::max_mismatch_rad`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Prediction<'a> {
+    /// The angles the last command was predicted to give (`StepResult::predicted_q`).
+    Angles(&'a Vector),
+    /// The last command had a prediction the controller does not stand by (a
+    /// step solved only with relaxed constraints, whose linear prediction
+    /// lies outside them): the tick is left out of the mismatch window.
+    Untrusted,
+    /// No command was predicted (the task started, held or retreated): the
+    /// mismatch window restarts.
+    Restart,
+}
+
+impl Measurement {
+    /// A measurement of `state` at `t_s` with no slip or centre-of-pressure
+    /// readings (the monitor estimates the slip; forces act at `state.x`).
+    pub fn new(t_s: f64, state: MpcState) -> Self {
+        Self { t_s, state, slip_m: None, pressure_centers_m: None }
+    }
 }
 
 /// What the monitor read from one measurement (for logs and for choosing
@@ -166,6 +196,14 @@ impl SafetyMonitor {
                 });
             }
         }
+        if let Some(p) = &m.pressure_centers_m
+            && p.len() != nd
+        {
+            return Err(MpcError::InvalidState {
+                what: "pressure_centers_m",
+                reason: format!("expected length {nd}, got {}", p.len()),
+            });
+        }
         if let Some(slip) = &m.slip_m
             && slip.len() != nd / 2
         {
@@ -218,14 +256,17 @@ impl SafetyMonitor {
             .collect())
     }
 
-    /// Check one measurement. `predicted_q` is what the controller predicted
-    /// these angles would be when it sent the last command (`None` when no
-    /// command was predicted: the mismatch window then restarts).
+    /// Check one measurement against what the controller predicted of its
+    /// angles when it sent the last command.
     pub fn check(
         &mut self,
         m: &Measurement,
-        predicted_q: Option<&Vector>,
+        prediction: Prediction<'_>,
     ) -> Result<(Vec<SafetyEventKind>, SafetyReadings), MpcError> {
+        let predicted_q = match prediction {
+            Prediction::Angles(q) => Some(q),
+            Prediction::Untrusted | Prediction::Restart => None,
+        };
         self.check_sizes(m, predicted_q)?;
         let p = &self.params;
         let s = &m.state;
@@ -430,14 +471,15 @@ impl SafetyMonitor {
         }
 
         // Model mismatch over the window.
-        match predicted_q {
-            Some(pq) => {
+        match prediction {
+            Prediction::Angles(pq) => {
                 self.mismatch.push_back(&s.q - pq);
                 while self.mismatch.len() > p.mismatch_ticks + p.mismatch_baseline_ticks {
                     self.mismatch.pop_front();
                 }
             }
-            None => self.mismatch.clear(),
+            Prediction::Untrusted => {}
+            Prediction::Restart => self.mismatch.clear(),
         }
         if let Some((joint, diff)) =
             window_change(&self.mismatch, p.mismatch_ticks, p.mismatch_baseline_ticks)

@@ -188,8 +188,11 @@ class Supervisor:
         f: ArrayLike,
         x_eq: ArrayLike,
         slip_m: Optional[ArrayLike] = None,
+        pressure_centers_m: Optional[ArrayLike] = None,
     ) -> dict[str, Any]:
-        """One tick: returns ``command`` ("move", "hold", "retreat", "done"),
+        """One tick. ``slip_m``: each contact's measured slip along its link;
+        ``pressure_centers_m``: where each contact's force acts (stacked like
+        ``x``; the gravity estimator uses it). Returns ``command`` ("move", "hold", "retreat", "done"),
         ``x_eq`` (the equilibrium positions to command), ``mode``, ``events``
         (dicts with ``t_s``, ``kind``, ``response``) and ``readings``. NaN
         readings are sensor faults, not errors."""

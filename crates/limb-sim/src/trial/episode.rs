@@ -170,7 +170,8 @@ impl Episode {
     pub(crate) fn measure(&mut self, s: &Sensed) -> Measurement {
         let t = self.trial_time_s(s);
         let slip = self.slip_m(s);
-        self.sensing.measure(t, to_state(s), v(slip))
+        let p = &s.pressure_center_m;
+        self.sensing.measure(t, to_state(s), v(slip), Vector::from_vec(vec![p[0].x, p[0].y, p[1].x, p[1].y]))
     }
 
     /// Move the effectors' equilibrium positions to `x_eq` (stacked, m) and

@@ -47,6 +47,15 @@ pub struct TickRow {
     pub mode: Mode,
     /// What the supervisor's monitor read (not in the CSV).
     pub readings: limb_mpc::SafetyReadings,
+    /// With identification on, the gravity moments the estimator holds
+    /// after the tick, N m per link (not in the CSV).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub identified_moments_nm: Option<Vec<f64>>,
+    /// The leg's true gravity moments `[along, across]` per link at this
+    /// tick, as the world knows them (`SimWorld::gravity_moments_nm`), N m
+    /// (not in the CSV).
+    #[serde(default)]
+    pub true_moments_nm: [[f64; 2]; 2],
 }
 
 /// The paper's metrics (Section IV-E) and what else a trial measured.

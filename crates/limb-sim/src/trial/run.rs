@@ -173,6 +173,8 @@ fn run_trial_inner(
             trunk_displacement_m: s.trunk_displacement_m,
             mode: tick.mode,
             readings: tick.readings.clone(),
+            identified_moments_nm: sup.estimator().map(|e| e.moments_nm()),
+            true_moments_nm: episode.world().gravity_moments_nm(),
         };
         if let Some(r) = &tick.step {
             row.status = match r.status {
