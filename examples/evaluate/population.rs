@@ -110,6 +110,53 @@ fn frac(k: usize, n: usize) -> String {
     if n == 0 { "-".into() } else { format!("{k}/{n} ({:.1}%)", 100.0 * k as f64 / n as f64) }
 }
 
+/// The sensing and the angle observer of the population records, as the
+/// records hold them (their per-trial biases drawn within the bounds).
+fn sensing(records: &[TrialRecord], md: &mut String) -> Res<()> {
+    let pop: Vec<&TrialRecord> =
+        records.iter().filter(|r| STUDIES.contains(&r.trial.study.as_str())).collect();
+    let e = limb::sim::SensorErrors::realistic();
+    let realistic = pop.iter().all(|r| {
+        let f = &r.trial.config.faults;
+        f.force_noise_n == [e.force_noise_n; 2]
+            && f.angle_noise_rad == e.angle_noise_rad
+            && f.contact_noise_m == e.contact_noise_m
+            && f.latency_ticks == e.latency_ticks
+            && f.force_bias_n.is_some_and(|b| b.iter().all(|v| v.abs() <= e.force_bias_n))
+            && f.angle_bias_rad.iter().all(|v| v.abs() <= e.angle_bias_rad)
+    });
+    if realistic {
+        writeln!(
+            md,
+            "The robot's readings carry `SensorErrors::realistic()` (the population's default; each figure's source \
+             is in its doc): force noise {} N and a bias of up to {} N per axis, joint-angle noise {} rad and a bias \
+             of up to {} rad, {} m of noise on contact positions and centres of pressure, {} controller tick(s) of \
+             latency; biases and noise seed drawn per trial.\n",
+            e.force_noise_n,
+            e.force_bias_n,
+            e.angle_noise_rad,
+            e.angle_bias_rad,
+            e.contact_noise_m,
+            e.latency_ticks
+        )?;
+    } else {
+        md.push_str(
+            "The records' sensor errors are not all `SensorErrors::realistic()`: see the study files.\n\n",
+        );
+    }
+    let gains: std::collections::BTreeSet<String> = pop
+        .iter()
+        .map(|r| r.trial.config.angle_filter_gain.map_or("off".into(), |g| g.to_string()))
+        .collect();
+    writeln!(
+        md,
+        "The supervisor's angle observer (`Supervisor::with_angle_filter`), gain as the records hold it: {} (the \
+         study files say how it was chosen on the tuning seed).\n",
+        gains.into_iter().collect::<Vec<_>>().join(", ")
+    )?;
+    Ok(())
+}
+
 /// Write the section (nothing without population records) and its plot;
 /// the wall time of the last whole run of the two studies from `out`.
 pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<()> {
@@ -137,6 +184,7 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
          reached fewer reachable goals: it refused goals that a looser person could be held at).\n",
         dist.passive, dist.passive_scale[0], dist.passive_scale[1]
     )?;
+    sensing(records, md)?;
     let run = out.join(format!("run-recommended-{}.json", STUDIES.join("+")));
     if let Ok(text) = std::fs::read_to_string(&run) {
         let v: serde_json::Value = serde_json::from_str(&text)?;

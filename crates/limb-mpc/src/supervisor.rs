@@ -167,9 +167,31 @@ pub struct Supervisor {
     /// Online identification of the gravity moments, with the prior model's
     /// parameters it corrects (the monitor keeps the prior model).
     identification: Option<(GravityEstimator, limb_model::LimbModel)>,
+    /// Gain of the angle observer, when on ([`Supervisor::with_angle_filter`]).
+    angle_filter_gain: Option<f64>,
 }
 
 impl Supervisor {
+    /// Give the task and the controller the measured joint angles blended
+    /// with the controller's own prediction of them, `q_hat = p + gain (q -
+    /// p)` with `p` the last step's `predicted_q` (a fixed-gain observer:
+    /// with readings as noisy as a vision pose estimate, 0.01 rad, the
+    /// controller otherwise chases noise as large as the follower's 0.01 rad
+    /// steps). `gain` in (0, 1]; 1 is the raw measurement. Without a
+    /// trusted prediction (the first tick, after a relaxed step or a mode
+    /// change) the raw angles are used. The safety checks and the
+    /// identification always read the raw measurement.
+    pub fn with_angle_filter(mut self, gain: f64) -> Result<Self, MpcError> {
+        if !(gain > 0.0 && gain <= 1.0) {
+            return Err(MpcError::InvalidParameter {
+                field: "angle_filter_gain".into(),
+                reason: format!("must be in (0, 1], got {gain}"),
+            });
+        }
+        self.angle_filter_gain = Some(gain);
+        Ok(self)
+    }
+
     /// Learn the limb's gravity moments from the measured state
     /// ([`GravityEstimator`]) and give the controller the corrected model
     /// on every accepted tick while the task runs. The safety checks keep
@@ -216,6 +238,7 @@ impl Supervisor {
             pending: Vec::new(),
             events: Vec::new(),
             identification: None,
+            angle_filter_gain: None,
         };
         s.check_reachability()?;
         Ok(s)
@@ -332,6 +355,16 @@ impl Supervisor {
                 self.controller.set_model_params(p)?;
             }
         }
+        // What the task and the controller are given: the raw measurement,
+        // or its angles blended with the prediction (`with_angle_filter`).
+        let observed = match (self.angle_filter_gain, &predicted) {
+            (Some(g), Some(p)) if readings.sane => {
+                let mut o = m.clone();
+                o.state.q = p + (&m.state.q - p) * g;
+                std::borrow::Cow::Owned(o)
+            }
+            _ => std::borrow::Cow::Borrowed(m),
+        };
         self.stalled_now = None;
         let current = match &self.commanded {
             Some(c) => c.clone(),
@@ -386,7 +419,7 @@ impl Supervisor {
                     }
                     break Command::Retreat { x_eq: next };
                 }
-                Mode::Running => match self.run_task(m, &current, &mut events)? {
+                Mode::Running => match self.run_task(&observed, &current, &mut events)? {
                     Some((cmd, tc, st)) => {
                         task_cmd = tc;
                         step = st;

@@ -5,6 +5,10 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+mod common;
+
+use common::Noise;
+
 use limb_model::{ContactSet, LimbModel, LimbParams, Stiffness, Vector};
 use limb_mpc::identification::moments;
 use limb_mpc::quasistatic::QuasistaticPlant;
@@ -12,22 +16,6 @@ use limb_mpc::{
     Controller, EstimatorParams, FollowerParams, GravityEstimator, Measurement, MpcParams, SafetyParams,
     Supervisor, Task,
 };
-
-/// A small deterministic Gaussian source (Box-Muller on splitmix64).
-struct Noise(u64);
-impl Noise {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn gauss(&mut self) -> f64 {
-        let (a, b) = (self.unit().max(1e-300), self.unit());
-        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-    }
-}
 
 /// The largest relative error of the estimate after 15 ticks of a Goal-1
 /// lift, with force noise `f_sd` N and angle noise `q_sd` rad.

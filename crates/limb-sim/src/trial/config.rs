@@ -80,6 +80,11 @@ pub struct TrialConfig {
     /// (`limb_mpc::Supervisor::with_identification`); `None`: off.
     #[serde(default)]
     pub identification: Option<limb_mpc::EstimatorParams>,
+    /// Gain of the supervisor's angle observer
+    /// (`limb_mpc::Supervisor::with_angle_filter`); `None`: off (omitted
+    /// from the file when off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_filter_gain: Option<f64>,
 }
 
 impl Default for TrialConfig {
@@ -103,6 +108,7 @@ impl Default for TrialConfig {
             faults: Faults::default(),
             model: None,
             identification: None,
+            angle_filter_gain: None,
         }
     }
 }
@@ -212,6 +218,11 @@ impl TrialConfig {
         };
         finite("goal_rad", &self.goal_rad)?;
         finite("start_rad", &self.start_rad)?;
+        if let Some(g) = self.angle_filter_gain
+            && !(g > 0.0 && g <= 1.0)
+        {
+            return Err(config_err("angle_filter_gain", format!("must be in (0, 1], got {g}")));
+        }
         for (f, v) in [
             ("stiffness_n_per_m", self.stiffness_n_per_m),
             ("model_mass_factor", self.model_mass_factor),

@@ -87,6 +87,9 @@ fn run_trial_inner(
     if let Some(p) = cfg.identification {
         sup = sup.with_identification(p)?;
     }
+    if let Some(g) = cfg.angle_filter_gain {
+        sup = sup.with_angle_filter(g)?;
+    }
     let mut rows = Vec::new();
     let mut snapshots = Vec::new();
     let mut failed = None;
