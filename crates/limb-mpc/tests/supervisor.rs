@@ -394,7 +394,7 @@ fn the_external_moment_limit_is_a_change_from_the_baseline() {
 fn untrusted_predictions_are_left_out_of_the_mismatch_window_and_restarts_empty_it() {
     // The monitor alone on the leg at rest, predictions that are right
     // (baseline), then 0.3 rad off on the knee (beyond DEFAULT_MISMATCH_RAD,
-    // 0.21): that trips. A wild
+    // 0.18): that trips. A wild
     // prediction marked untrusted in between neither trips nor delays it; a
     // restart empties the window, so the same error is not checked until it
     // has refilled.

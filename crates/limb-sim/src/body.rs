@@ -49,6 +49,13 @@ pub struct BodyDistribution {
     /// fit is a mean over its subjects and no spread is used here from the
     /// paper), not chosen on any outcome.
     pub passive_scale: Range,
+    /// Each link's centre of mass across it, m (uniform in `[-v, v]`;
+    /// issue 16's +/-2 cm). The planar model has none: a drawn body's true
+    /// model (`limb_sim::true_limb`) leaves it out.
+    pub com_across_m: f64,
+    /// Variation of the foot's centre of mass in each of its two directions
+    /// about [`crate::config::FOOT_COM_M`], m (uniform in `[-v, v]`).
+    pub foot_com_variation_m: f64,
 }
 
 impl Default for BodyDistribution {
@@ -66,6 +73,8 @@ impl Default for BodyDistribution {
             platform_top_m: [-0.22, -0.18],
             passive: limb_model::PassiveModel::RienerEdrich1999,
             passive_scale: [0.5, 1.5],
+            com_across_m: 0.02,
+            foot_com_variation_m: 0.02,
         }
     }
 }
@@ -139,6 +148,8 @@ impl BodyDistribution {
             ("com_variation_m", self.com_variation_m, 0.1),
             ("radius_variation", self.radius_variation, 0.5),
             ("pad_placement_m", self.pad_placement_m, 0.1),
+            ("com_across_m", self.com_across_m, 0.05),
+            ("foot_com_variation_m", self.foot_com_variation_m, 0.05),
         ] {
             if !(v.is_finite() && (0.0..=max).contains(&v)) {
                 return Err(config_err(field, format!("must lie in [0, {max}], got {v}")));
@@ -208,6 +219,13 @@ impl BodyDistribution {
         // without passive moments.
         world.ragdoll.passive = self.passive;
         world.ragdoll.passive_scale = rng.uniform(self.passive_scale);
+        // Drawn after those, for the same reason.
+        world.ragdoll.com_across_m = [rng.spread(self.com_across_m), rng.spread(self.com_across_m)];
+        let foot = crate::config::FOOT_COM_M;
+        world.ragdoll.foot_com_m = [
+            foot[0] + rng.spread(self.foot_com_variation_m),
+            foot[1] + rng.spread(self.foot_com_variation_m),
+        ];
         world.validate()?;
         world.check_contact_distances(contact_distances_m)?;
         Ok(Body { seed, index, body_mass_kg, height_m, sex, contact_distances_m, world })

@@ -79,6 +79,27 @@ pub struct RagdollConfig {
     /// mean). Default 1 (omitted from the file when 1).
     #[serde(skip_serializing_if = "is_one")]
     pub passive_scale: f64,
+    /// Thigh and shank centres of mass across the link, m (positive toward
+    /// the link's upper side, away from the pads). Default 0: on the axis,
+    /// as the planar model has them (omitted from the file when 0).
+    #[serde(skip_serializing_if = "is_zero_pair")]
+    pub com_across_m: [f64; 2],
+    /// The foot's centre of mass in its own frame `[along the foot from the
+    /// ankle, across]`, m. Default `[0.06, 0.0]` (omitted from the file when
+    /// so).
+    #[serde(skip_serializing_if = "is_default_foot")]
+    pub foot_com_m: [f64; 2],
+}
+
+/// The default foot's centre of mass, m (see [`RagdollConfig::foot_com_m`]).
+pub const FOOT_COM_M: [f64; 2] = [0.06, 0.0];
+
+fn is_zero_pair(v: &[f64; 2]) -> bool {
+    *v == [0.0, 0.0]
+}
+
+fn is_default_foot(v: &[f64; 2]) -> bool {
+    *v == FOOT_COM_M
 }
 
 fn is_no_passive(p: &limb_model::PassiveModel) -> bool {
@@ -108,6 +129,8 @@ impl Default for RagdollConfig {
             trunk_mass_kg: 35.0,
             passive: limb_model::PassiveModel::None,
             passive_scale: 1.0,
+            com_across_m: [0.0, 0.0],
+            foot_com_m: FOOT_COM_M,
         }
     }
 }
@@ -315,6 +338,16 @@ impl WorldConfig {
         ] {
             if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
                 return Err(config_err(f, format!("must lie in [0, 1], got {v}")));
+            }
+        }
+        for (f, v) in [
+            ("ragdoll.com_across_m[0]", r.com_across_m[0]),
+            ("ragdoll.com_across_m[1]", r.com_across_m[1]),
+            ("ragdoll.foot_com_m[0]", r.foot_com_m[0]),
+            ("ragdoll.foot_com_m[1]", r.foot_com_m[1]),
+        ] {
+            if !(v.is_finite() && v.abs() <= 0.2) {
+                return Err(config_err(f, format!("must be finite and within 0.2 m, got {v}")));
             }
         }
         limits("ragdoll.hip_limits_rad", r.hip_limits_rad)?;

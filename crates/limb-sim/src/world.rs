@@ -190,27 +190,27 @@ impl SimWorld {
         let (qt, qs) = (q0[0], q0[1]);
         let knee = V2::new(r.thigh_length_m * qt.cos(), r.thigh_length_m * qt.sin());
         let ankle = knee + V2::new(r.shank_length_m * qs.cos(), r.shank_length_m * qs.sin());
-        let link_body = |pos: V2, angle: f64, mass: f64, com_x: f64, len: f64| {
+        let link_body = |pos: V2, angle: f64, mass: f64, com: V2, len: f64| {
             // Rod inertia about the centre of mass.
             let inertia = mass * len * len / 12.0;
             RigidBodyBuilder::dynamic()
                 .translation(pos)
                 .rotation(angle)
                 .can_sleep(false)
-                .additional_mass_properties(MassProperties::new(V2::new(com_x, 0.0), mass, inertia))
+                .additional_mass_properties(MassProperties::new(com, mass, inertia))
         };
         let thigh = world.insert_body(link_body(
             V2::ZERO,
             qt,
             r.thigh_mass_kg,
-            r.thigh_com_fraction * r.thigh_length_m,
+            V2::new(r.thigh_com_fraction * r.thigh_length_m, r.com_across_m[0]),
             r.thigh_length_m,
         ));
         let shank = world.insert_body(link_body(
             knee,
             qs,
             r.shank_mass_kg,
-            r.shank_com_fraction * r.shank_length_m,
+            V2::new(r.shank_com_fraction * r.shank_length_m, r.com_across_m[1]),
             r.shank_length_m,
         ));
         // Foot: toes up (supine), its frame turned a quarter turn from the shank's.
@@ -219,7 +219,11 @@ impl SimWorld {
                 .translation(ankle)
                 .rotation(qs + std::f64::consts::FRAC_PI_2)
                 .can_sleep(false)
-                .additional_mass_properties(MassProperties::new(V2::new(0.06, 0.0), r.foot_mass_kg, 0.006)),
+                .additional_mass_properties(MassProperties::new(
+                    V2::new(r.foot_com_m[0], r.foot_com_m[1]),
+                    r.foot_mass_kg,
+                    0.006,
+                )),
         );
         let c_thigh = world.insert_collider(
             link_shape(&thigh_u)?.density(0.0).collision_groups(leg).friction(e.friction),

@@ -163,3 +163,43 @@ fn the_worlds_passive_moments_are_the_models() {
     assert!((dh_hip - (h[0] + h[1])).abs() < 0.15 * (h[0] + h[1]).abs(), "hip {dh_hip} vs {}", h[0] + h[1]);
     assert!((dh_knee - h[1]).abs() < 0.15 * h[1].abs(), "knee {dh_knee} vs {}", h[1]);
 }
+
+#[test]
+fn the_worlds_gravity_moments_have_their_closed_form() {
+    // At the pose the world is built in (the foot at its quarter turn, its
+    // centre of mass FOOT_COM_M from the ankle), with centres of mass off
+    // the links' axes: G_j = g (m_j a_j + L_j M_distal), G'_j = -g m_j b_j,
+    // the foot's across offset 0.06 m on the shank's G'.
+    let mut cfg = TrialConfig::default();
+    cfg.world.ragdoll.com_across_m = [0.02, -0.01];
+    let mut w = SimWorld::new(&cfg.world, [0.3, -0.2], cfg.contact_distances_m).unwrap();
+    // Rapier computes the bodies' mass properties in its first step (1 ms:
+    // the foot turns by ~3e-5 rad, 2e-5 N m).
+    w.step().unwrap();
+    let r = &cfg.world.ragdoll;
+    let g = cfg.world.gravity_mps2;
+    let [fa, fb] = limb_sim::config::FOOT_COM_M;
+    let expect = [
+        [
+            g * (r.thigh_mass_kg * r.thigh_com_fraction * r.thigh_length_m
+                + r.thigh_length_m * (r.shank_mass_kg + r.foot_mass_kg)),
+            -g * r.thigh_mass_kg * 0.02,
+        ],
+        [
+            g * (r.shank_mass_kg * r.shank_com_fraction * r.shank_length_m
+                + r.foot_mass_kg * (r.shank_length_m - fb)),
+            -g * (r.shank_mass_kg * -0.01 + r.foot_mass_kg * fa),
+        ],
+    ];
+    let got = w.gravity_moments_nm();
+    for j in 0..2 {
+        for k in 0..2 {
+            assert!(
+                (got[j][k] - expect[j][k]).abs() < 1e-3,
+                "link {j} part {k}: {} vs {}",
+                got[j][k],
+                expect[j][k]
+            );
+        }
+    }
+}

@@ -160,8 +160,9 @@ pub const DEFAULT_SLIP_M: f64 = 0.01;
 /// factor at a time), not on the paper's trials: twice the largest mismatch
 /// statistic over every tick of every trial that succeeded there, rounded
 /// up to 0.01 rad (`cargo run --release --example tune_safety` writes the
-/// measured value to docs/safety_tuning.md).
-pub const DEFAULT_MISMATCH_RAD: f64 = 0.21;
+/// measured value to docs/safety_tuning.md). 0.21 until relaxed steps'
+/// predictions were left out of the statistic (`Prediction::Untrusted`).
+pub const DEFAULT_MISMATCH_RAD: f64 = 0.18;
 
 /// Default of [`SafetyParams::stall_s`], s. Chosen on the tuning set (see
 /// [`DEFAULT_MISMATCH_RAD`]): twice the longest time without progress in a

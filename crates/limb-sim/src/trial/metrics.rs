@@ -37,6 +37,11 @@ pub(crate) fn r2_per_move(rows: &[TickRow]) -> [[Option<f64>; 2]; 2] {
     r2_detail
 }
 
+/// How long a movement took, for a failure's text.
+fn took(t_s: Option<f64>) -> String {
+    t_s.map_or_else(|| "did not end".into(), |t| format!("took {t:.2} s"))
+}
+
 /// Why a trial failed the paper's success criterion (Section IV-E), or
 /// `None` if it succeeded: it completed, both movements within the time
 /// budget, no slip above 1.5 cm.
@@ -55,9 +60,9 @@ pub(crate) fn failure(
             rows.last().map_or(0.0, |r| r.t_s)
         ))
     } else if lift_time_s.is_none_or(|t| t >= budget) {
-        Some(format!("lift took {lift_time_s:?} s, budget {budget:.2} s"))
+        Some(format!("lift {}, budget {budget:.2} s", took(lift_time_s)))
     } else if return_time_s.is_none_or(|t| t >= budget) {
-        Some(format!("return took {return_time_s:?} s, budget {budget:.2} s"))
+        Some(format!("return {}, budget {budget:.2} s", took(return_time_s)))
     } else if max_slip_m > MAX_SLIP_M {
         let t = rows.iter().find(|r| r.slip_m.iter().any(|s| s.abs() > MAX_SLIP_M)).map_or(0.0, |r| r.t_s);
         Some(format!("slip {:.2} cm > 1.5 cm (first at t = {t:.2} s)", max_slip_m * 100.0))
