@@ -66,22 +66,29 @@ pub const BODY_MASS_RANGE_KG: [f64; 2] = [30.0, 250.0];
 /// See [`BODY_MASS_RANGE_KG`].
 pub const HEIGHT_RANGE_M: [f64; 2] = [1.2, 2.3];
 
+/// Check a person's body mass and stature against [`BODY_MASS_RANGE_KG`]
+/// and [`HEIGHT_RANGE_M`]; the error names the field.
+pub fn check_person(body_mass_kg: f64, height_m: f64) -> Result<(), ModelError> {
+    for (field, v, [lo, hi]) in
+        [("body_mass_kg", body_mass_kg, BODY_MASS_RANGE_KG), ("height_m", height_m, HEIGHT_RANGE_M)]
+    {
+        if !(v.is_finite() && (lo..=hi).contains(&v)) {
+            return Err(ModelError::InvalidParameter {
+                field: field.into(),
+                reason: format!("must lie in [{lo}, {hi}], got {v}"),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl LimbParams {
     /// The leg of a person of `body_mass_kg`, `height_m` and `sex`, for the
     /// controller's model. Surface radii scale from the paper's leg with the
     /// square root of (segment mass / segment length), a cylinder of the
     /// same density.
     pub fn leg_from_body(body_mass_kg: f64, height_m: f64, sex: Sex) -> Result<Self, ModelError> {
-        for (field, v, [lo, hi]) in
-            [("body_mass_kg", body_mass_kg, BODY_MASS_RANGE_KG), ("height_m", height_m, HEIGHT_RANGE_M)]
-        {
-            if !(v.is_finite() && (lo..=hi).contains(&v)) {
-                return Err(ModelError::InvalidParameter {
-                    field: field.into(),
-                    reason: format!("must lie in [{lo}, {hi}], got {v}"),
-                });
-            }
-        }
+        check_person(body_mass_kg, height_m)?;
         let t = segment_table(sex);
         let scale = height_m / t.stature_m;
         let [lt, ls] = t.length_m.map(|l| l * scale);

@@ -12,6 +12,7 @@
 //! - [`params`]: [`LimbParams`] and [`LinkParams`], the leg preset, model-error
 //!   scaling, validation.
 //! - [`anthropometry`]: a leg from body mass, height and sex (de Leva 1996).
+//! - [`arm`]: an arm (upper arm, forearm with hand) from the same tables.
 //! - [`coords`]: conversion between absolute link angles and relative joint angles.
 //! - [`contact`]: [`Contact`] and [`ContactSet`], points on the links' underside.
 //! - [`stiffness`]: [`Stiffness`], the block-diagonal Cartesian stiffness `K`.
@@ -25,6 +26,7 @@
 //! - [`error`]: the crate's error type, [`ModelError`].
 
 pub mod anthropometry;
+pub mod arm;
 pub mod contact;
 pub mod coords;
 pub mod equilibrium;

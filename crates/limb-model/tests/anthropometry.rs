@@ -31,3 +31,37 @@ fn lengths_scale_with_height_and_masses_with_body_mass() {
     assert!(LimbParams::leg_from_body(f64::NAN, 1.7, Sex::Female).is_err());
     assert!(LimbParams::leg_from_body(70.0, 3.0, Sex::Female).is_err());
 }
+
+#[test]
+fn the_arm_of_the_reference_subjects_reproduces_the_table() {
+    // The forearm carries the hand: mass theirs together, centre of mass
+    // theirs together (the hand's beyond the wrist at its own fraction).
+    use limb_model::ContactSet;
+    use limb_model::arm::{ARM_RADIUS_M, arm_table};
+    for sex in [Sex::Male, Sex::Female] {
+        let t = arm_table(sex);
+        let p = LimbParams::arm_from_body(t.body_mass_kg, t.stature_m, sex).unwrap();
+        let [mu, mf, mh] = t.mass_fraction.map(|f| f * t.body_mass_kg);
+        let [lu, lf, lh] = t.length_m;
+        assert!((p.links[0].length_m - lu).abs() < 1e-12 && (p.links[1].length_m - lf).abs() < 1e-12);
+        assert!((p.links[0].mass_kg - mu).abs() < 1e-12 && (p.links[1].mass_kg - (mf + mh)).abs() < 1e-12);
+        assert!((p.links[0].com_m - t.com_fraction[0] * lu).abs() < 1e-12);
+        let com_f = (mf * t.com_fraction[1] * lf + mh * (lf + t.com_fraction[2] * lh)) / (mf + mh);
+        assert!((p.links[1].com_m - com_f).abs() < 1e-12);
+        // The pads on the links, 60% and 50% along.
+        let c = ContactSet::arm(&p);
+        assert!((c.contacts[0].distance_m - 0.6 * lu).abs() < 1e-12 && c.contacts[1].link == 1);
+    }
+    // The reference male's radii are the stated circumferences'.
+    let male = LimbParams::arm();
+    assert!((male.links[0].radius_m - ARM_RADIUS_M[0]).abs() < 1e-12);
+    assert!((male.links[1].radius_m - ARM_RADIUS_M[1]).abs() < 1e-12);
+    // A person twice as heavy at the same height: masses double, radii grow
+    // by sqrt(2).
+    let t = arm_table(Sex::Male);
+    let heavy = LimbParams::arm_from_body(2.0 * t.body_mass_kg, t.stature_m, Sex::Male).unwrap();
+    assert!((heavy.links[1].mass_kg / male.links[1].mass_kg - 2.0).abs() < 1e-12);
+    assert!((heavy.links[0].radius_m / male.links[0].radius_m - 2f64.sqrt()).abs() < 1e-12);
+    let err = LimbParams::arm_from_body(f64::NAN, 1.7, Sex::Female).unwrap_err();
+    assert!(err.to_string().contains("body_mass_kg"), "{err}");
+}

@@ -35,6 +35,31 @@ impl JointLimit {
         Self { name: "knee".into(), coefficients: vec![-1.0, 1.0], min_rad: -1.824, max_rad: -0.01 }
     }
 
+    /// The arm's shoulder limit (`limb_model::arm`'s coordinates): the upper
+    /// arm's absolute angle in [0, pi] rad, shoulder flexion 0-180 deg (the
+    /// clinical norm of method-notes, "Anthropometry", e.g. AAOS); the bed
+    /// stops it below 0.
+    pub fn arm_shoulder() -> Self {
+        Self {
+            name: "shoulder".into(),
+            coefficients: vec![1.0, 0.0],
+            min_rad: 0.0,
+            max_rad: std::f64::consts::PI,
+        }
+    }
+
+    /// The arm's elbow limit: `q_forearm - q_upper` in [0.01, 2.618] rad,
+    /// flexion 0-150 deg (the same norm), 0.01 rad short of straight as the
+    /// leg's knee, so that the QP never asks for hyperextension.
+    pub fn arm_elbow() -> Self {
+        Self {
+            name: "elbow".into(),
+            coefficients: vec![-1.0, 1.0],
+            min_rad: 0.01,
+            max_rad: 150f64.to_radians(),
+        }
+    }
+
     /// `a^T q`.
     pub fn value(&self, q: &[f64]) -> f64 {
         self.coefficients.iter().zip(q).map(|(a, q)| a * q).sum()

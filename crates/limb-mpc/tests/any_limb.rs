@@ -65,9 +65,18 @@ fn params_for(m: usize) -> MpcParams {
 /// Lift from `start` to `goal` and back; returns the outcome, the ticks,
 /// the safety events and the final pose.
 fn lift(model: LimbModel, start: &[f64], goal: &[f64]) -> (Outcome, usize, Vec<SafetyEventKind>, Vector) {
-    let m = model.num_links();
-    let k = Stiffness::isotropic(m, 1000.0).unwrap();
-    let params = params_for(m);
+    let params = params_for(model.num_links());
+    lift_with(model, params, start, goal)
+}
+
+/// [`lift`] with the controller's parameters given.
+fn lift_with(
+    model: LimbModel,
+    params: MpcParams,
+    start: &[f64],
+    goal: &[f64],
+) -> (Outcome, usize, Vec<SafetyEventKind>, Vector) {
+    let k = Stiffness::isotropic(model.num_contacts(), 1000.0).unwrap();
     let start = Vector::from_column_slice(start);
     let mut plant = QuasistaticPlant::at_rest(model.clone(), k.clone(), &start).unwrap();
     let controller = Controller::new(model.clone(), k, params.clone()).unwrap();
@@ -150,4 +159,38 @@ fn a_three_link_goal_beyond_the_controllers_margin_is_stopped_short_and_returned
 /// pull against it beyond the friction cone.)
 fn three_links() -> LimbModel {
     chain(&[(0.43, 9.0, 0.07), (0.41, 3.5, 0.05), (0.25, 1.5, 0.04)], &[0.2, 0.2, 0.12])
+}
+
+#[test]
+fn the_arm_preset_is_lifted_to_three_goals_and_returned() {
+    // de Leva's reference male arm lying on the bed (upper arm 0.05 rad,
+    // the elbow bent 0.1 rad), its own joint limits and otherwise the leg's
+    // recommended controller (mu = 0.15, f_break = 5 N, 3 N m/rad of
+    // stability). On a grid of goals (upper arm 0.2-1.0 rad, elbow flexed
+    // 0.2-1.6 rad) those settings complete the goals with the upper arm at
+    // most 0.4 rad and the forearm's absolute angle below about 1.3 rad;
+    // they refuse a forearm raised past 1.35 rad (no pad under a forearm so
+    // steep holds it inside a 0.15 cone) and stall, then return, a nearly
+    // straight elbow with the upper arm raised (the stability margin). An
+    // arm needs its own settings; these goals are inside what the leg's
+    // allow.
+    use limb_model::ContactSet;
+    let p = LimbParams::arm();
+    let model = LimbModel::new(p.clone(), ContactSet::arm(&p)).unwrap();
+    let mpc = MpcParams {
+        joint_limits: vec![JointLimit::arm_shoulder(), JointLimit::arm_elbow()],
+        ..MpcParams::recommended()
+    };
+    for goal in [[0.2, 0.4], [0.2, 1.0], [0.4, 1.2]] {
+        let (outcome, ticks, events, q) = lift_with(model.clone(), mpc.clone(), &[0.05, 0.15], &goal);
+        assert_eq!(outcome, Outcome::Completed, "goal {goal:?}: {events:?} after {ticks} ticks at {q}");
+        assert!(events.is_empty(), "goal {goal:?}: {events:?}");
+    }
+    // A forearm raised past 1.35 rad is refused before anything moves.
+    let (outcome, ticks, events, _) = lift_with(model, mpc, &[0.05, 0.15], &[0.6, 1.8]);
+    assert_eq!((outcome, ticks), (Outcome::Refused, 0));
+    assert!(
+        matches!(&events[..], [SafetyEventKind::Unreachable(u)] if u.reason == limb_mpc::UnreachableReason::FrictionCone),
+        "{events:?}"
+    );
 }

@@ -7,7 +7,7 @@
 //! `limb_mpc` exception classes.
 //!
 //! - [`convert`]: arrays, dicts, errors.
-//! - [`model`]: `LimbModel` and `leg()`.
+//! - [`model`]: `LimbModel`, `leg()` and `arm()`.
 //! - [`control`]: `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
 //! - [`supervisor`]: `Supervisor`, the supervised controller.
 //! - [`sim`]: `Simulation`, `run_trial`, `evaluate`.
@@ -27,6 +27,8 @@ pub mod supervisor;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::PyLimbModel>()?;
     m.add_function(wrap_pyfunction!(model::leg, m)?)?;
+    m.add_function(wrap_pyfunction!(model::arm, m)?)?;
+    m.add_function(wrap_pyfunction!(model::arm_joint_limits, m)?)?;
     m.add_class::<control::PyMpcParams>()?;
     m.add_class::<control::PyController>()?;
     m.add_class::<control::PyStepResult>()?;

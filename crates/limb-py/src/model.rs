@@ -226,28 +226,10 @@ pub fn leg(py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Py
     let (mut mass, mut length) = (1.0, 1.0);
     // A person: body mass, height and sex through de Leva's tables first,
     // the other keys on top.
-    if let Some(o) = overrides {
-        let get = |k: &str| o.get_item(k).ok().flatten();
-        match (get("body_mass_kg"), get("height_m")) {
-            (Some(m), Some(h)) => {
-                let m: f64 = m.extract().map_err(|_| config_err(py, "`body_mass_kg` must be a number"))?;
-                let h: f64 = h.extract().map_err(|_| config_err(py, "`height_m` must be a number"))?;
-                let sex = match get("sex").map(|s| s.extract::<String>()).transpose() {
-                    Ok(None) => limb_model::Sex::Male,
-                    Ok(Some(s)) if s == "male" => limb_model::Sex::Male,
-                    Ok(Some(s)) if s == "female" => limb_model::Sex::Female,
-                    _ => return Err(config_err(py, "`sex` must be \"male\" or \"female\"")),
-                };
-                p = LimbParams::leg_from_body(m, h, sex).map_err(|e| model_err(py, e))?;
-            }
-            (None, None) if get("sex").is_none() => {}
-            _ => {
-                return Err(config_err(
-                    py,
-                    "`body_mass_kg` and `height_m` go together (with an optional `sex`)",
-                ));
-            }
-        }
+    if let Some(o) = overrides
+        && let Some((m, h, sex)) = person(py, o)?
+    {
+        p = LimbParams::leg_from_body(m, h, sex).map_err(|e| model_err(py, e))?;
     }
     if let Some(o) = overrides {
         for (k, v) in o.iter() {
@@ -287,4 +269,58 @@ pub fn leg(py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Py
     }
     let p = p.scaled(mass, length).map_err(|e| model_err(py, e))?;
     Ok(PyLimbModel { inner: LimbModel::new(p, ContactSet::leg()).map_err(|e| model_err(py, e))? })
+}
+
+/// A person's `body_mass_kg`, `height_m` and optional `sex` from `o`, if
+/// given (`None` when neither is); the two go together.
+fn person(py: Python<'_>, o: &Bound<'_, PyDict>) -> PyResult<Option<(f64, f64, limb_model::Sex)>> {
+    let get = |k: &str| o.get_item(k).ok().flatten();
+    match (get("body_mass_kg"), get("height_m")) {
+        (Some(m), Some(h)) => {
+            let m: f64 = m.extract().map_err(|_| config_err(py, "`body_mass_kg` must be a number"))?;
+            let h: f64 = h.extract().map_err(|_| config_err(py, "`height_m` must be a number"))?;
+            let sex = match get("sex").map(|s| s.extract::<String>()).transpose() {
+                Ok(None) => limb_model::Sex::Male,
+                Ok(Some(s)) if s == "male" => limb_model::Sex::Male,
+                Ok(Some(s)) if s == "female" => limb_model::Sex::Female,
+                _ => return Err(config_err(py, "`sex` must be \"male\" or \"female\"")),
+            };
+            Ok(Some((m, h, sex)))
+        }
+        (None, None) if get("sex").is_none() => Ok(None),
+        _ => Err(config_err(py, "`body_mass_kg` and `height_m` go together (with an optional `sex`)")),
+    }
+}
+
+/// An arm (upper arm, forearm with hand; `limb_model::arm`): de Leva's
+/// reference male, or a person's from `body_mass_kg`, `height_m` and `sex`,
+/// with its two pads (`ContactSet::arm`). Unknown keys raise ConfigError.
+/// Its joint limits for the controller are `MpcParams`' `joint_limits`
+/// (`"shoulder"` and `"elbow"`: `limb_mpc.arm_joint_limits()`).
+#[pyfunction]
+#[pyo3(signature = (**person_keys))]
+pub fn arm(py: Python<'_>, person_keys: Option<&Bound<'_, PyDict>>) -> PyResult<PyLimbModel> {
+    let mut p = LimbParams::arm();
+    if let Some(o) = person_keys {
+        for (k, _) in o.iter() {
+            let key: String = k.extract()?;
+            if !matches!(key.as_str(), "body_mass_kg" | "height_m" | "sex") {
+                return Err(config_err(py, format!("unknown arm parameter `{key}`")));
+            }
+        }
+        if let Some((m, h, sex)) = person(py, o)? {
+            p = LimbParams::arm_from_body(m, h, sex).map_err(|e| model_err(py, e))?;
+        }
+    }
+    let contacts = ContactSet::arm(&p);
+    Ok(PyLimbModel { inner: LimbModel::new(p, contacts).map_err(|e| model_err(py, e))? })
+}
+
+/// The arm's joint limits for `MpcParams(joint_limits=...)`: the shoulder's
+/// and the elbow's (`limb_mpc::JointLimit::arm_shoulder`, `arm_elbow`), as
+/// dicts.
+#[pyfunction]
+pub fn arm_joint_limits(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    let limits = vec![limb_mpc::JointLimit::arm_shoulder(), limb_mpc::JointLimit::arm_elbow()];
+    crate::convert::to_py(py, &limits)
 }

@@ -253,3 +253,21 @@ def test_leg_passive_scale_is_a_model_parameter():
     assert limb_mpc.leg().params["passive_scale"] == 1.0
     with pytest.raises(limb_mpc.LimbError, match="passive_scale"):
         limb_mpc.leg(passive_scale=-1.0)
+
+
+def test_an_arm_from_de_levas_tables_and_its_joint_limits():
+    a = limb_mpc.arm()
+    p = a.params
+    # de Leva's reference male: upper arm 0.282 m and 2.71% of 73 kg.
+    assert abs(p["links"][0]["length_m"] - 0.282) < 1e-9 and abs(p["links"][0]["mass_kg"] - 0.0271 * 73.0) < 1e-9
+    f = limb_mpc.arm(body_mass_kg=61.9, height_m=1.735, sex="female")
+    assert f.params["links"][1]["mass_kg"] < p["links"][1]["mass_kg"]
+    limits = limb_mpc.arm_joint_limits()
+    assert [l["name"] for l in limits] == ["shoulder", "elbow"]
+    # The limits are the controller's: a controller of the arm takes them.
+    params = limb_mpc.MpcParams.from_dict({"joint_limits": limits})
+    limb_mpc.Controller(a, params=params)
+    with pytest.raises(ConfigError, match="thigh_length_m"):
+        limb_mpc.arm(thigh_length_m=0.4)
+    with pytest.raises(ConfigError):
+        limb_mpc.arm(body_mass_kg=73.0)

@@ -28,6 +28,13 @@ class LimbModel:
         self, q: ArrayLike, stiffness: float = 1000.0, forces: Optional[ArrayLike] = None
     ) -> dict[str, Any]: ...
 
+def arm(**person: Union[float, str]) -> LimbModel:
+    """An arm (upper arm, forearm with hand) of de Leva's reference male,
+    or a person's from `body_mass_kg`, `height_m` and `sex`, with its two
+    pads (60% along the upper arm, mid-forearm)."""
+def arm_joint_limits() -> list[dict[str, Any]]:
+    """The arm's shoulder (0-180 deg) and elbow (0.01 rad to 150 deg)
+    limits, for `MpcParams(joint_limits=...)`."""
 def leg(**overrides: Union[float, str]) -> LimbModel:
     """The paper's leg, or a person's from `body_mass_kg`, `height_m` and
     `sex` ("male" or "female") through de Leva's (1996) tables; other keys
