@@ -42,8 +42,6 @@ pub struct Sensed {
     /// Contact forces of the effectors on the leg, read from the contact
     /// solver and averaged over `force_smoothing_steps` steps, N.
     pub force_n: [Vector2<f64>; 2],
-    /// The same, from the last step only, N.
-    pub force_raw_n: [Vector2<f64>; 2],
     /// The impedance-law force on each effector at the last step, N.
     pub impedance_n: [Vector2<f64>; 2],
     /// Effector poses `[x, y, angle]`, m and rad.
@@ -103,8 +101,7 @@ pub struct SimWorld {
     trunk_start: V2,
     x_eq: [V2; 2],
     t_s: f64,
-    force_hist: Vec<([Vector2<f64>; 2], [f64; 2])>,
-    force_raw: [Vector2<f64>; 2],
+    force_hist: std::collections::VecDeque<([Vector2<f64>; 2], [f64; 2])>,
     impedance: [Vector2<f64>; 2],
     loads: LegLoads,
     blocks: Vec<ColliderHandle>,
@@ -366,8 +363,7 @@ impl SimWorld {
             trunk_start,
             x_eq,
             t_s: 0.0,
-            force_hist: Vec::new(),
-            force_raw: [Vector2::zeros(); 2],
+            force_hist: std::collections::VecDeque::new(),
             impedance: [Vector2::zeros(); 2],
             loads: LegLoads::default(),
             blocks: Vec::new(),
@@ -452,25 +448,6 @@ impl SimWorld {
         Ok(())
     }
 
-    /// Set the stiffness and damping of both effectors (N/m, N s/m).
-    pub fn set_impedance(&mut self, stiffness_n_per_m: f64, damping_ns_per_m: f64) -> Result<(), SimError> {
-        if !(stiffness_n_per_m.is_finite() && stiffness_n_per_m > 0.0) {
-            return Err(config_err(
-                "stiffness_n_per_m",
-                format!("must be finite and positive, got {stiffness_n_per_m}"),
-            ));
-        }
-        if !(damping_ns_per_m.is_finite() && damping_ns_per_m >= 0.0) {
-            return Err(config_err(
-                "damping_ns_per_m",
-                format!("must be finite and non-negative, got {damping_ns_per_m}"),
-            ));
-        }
-        self.cfg.effector.stiffness_n_per_m = stiffness_n_per_m;
-        self.cfg.effector.damping_ns_per_m = damping_ns_per_m;
-        Ok(())
-    }
-
     /// Where on effector `i`'s face the force `f` with moment `m` about the
     /// face's centre acts (the centre of pressure), kept on the face; the
     /// centre when the force has no component across the face.
@@ -542,12 +519,9 @@ impl SimWorld {
         if !(raw.iter().all(|f| f.iter().all(|c| c.is_finite())) && r0.1.is_finite() && r1.1.is_finite()) {
             return Err(SimError::Simulation(format!("non-finite contact force at t = {:.3} s", self.t_s)));
         }
-        self.force_raw = raw;
-        self.force_hist.push((raw, [r0.1, r1.1]));
-        let n = self.cfg.force_smoothing_steps;
-        if self.force_hist.len() > n {
-            let excess = self.force_hist.len() - n;
-            self.force_hist.drain(..excess);
+        self.force_hist.push_back((raw, [r0.1, r1.1]));
+        while self.force_hist.len() > self.cfg.force_smoothing_steps {
+            self.force_hist.pop_front();
         }
         Ok(())
     }
@@ -657,7 +631,6 @@ impl SimWorld {
             contact_m: [na(self.face_center(0)), na(self.face_center(1))],
             pressure_center_m: [0, 1].map(|i| self.pressure_center(i, avg[i], moment[i])),
             force_n: avg,
-            force_raw_n: self.force_raw,
             impedance_n: self.impedance,
             effector_pose: [pose(0), pose(1)],
             x_eq: self.equilibrium(),
