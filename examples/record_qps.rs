@@ -5,7 +5,7 @@
 //! `cargo run --release --example record_qps`
 
 use limb::sim::trial::{GOAL_1, GOAL_2};
-use limb::sim::{QpRecord, TrialConfig, run_trial_recording_qps};
+use limb::sim::{QpRecord, TickStatus, TrialConfig, run_trial_recording_qps};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut all: Vec<QpRecord> = Vec::new();
@@ -13,7 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut qps = Vec::new();
         let r = run_trial_recording_qps(&TrialConfig::to_goal(goal), &mut qps)?;
         let n = qps.len();
-        all.extend(qps.into_iter().filter(|q| q.status == "solved"));
+        all.extend(qps.into_iter().filter(|q| q.status == TickStatus::Solved));
         println!("goal {goal:?}: success {}, {n} ticks recorded", r.summary.success);
     }
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/fixtures/qp_trials.json");

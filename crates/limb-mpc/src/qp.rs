@@ -68,6 +68,22 @@ pub struct ConstraintRow {
     pub upper: bool,
 }
 
+/// The row's one text form, as logs and Python show it: `joint1+` (joint
+/// limit 1, upper side), `step10-` (effector 1, step direction 0, lower),
+/// `friction0+`, `normal1-`, `stability`.
+impl std::fmt::Display for ConstraintRow {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let side = if self.upper { '+' } else { '-' };
+        match self.family {
+            ConstraintFamily::JointLimit => write!(f, "joint{}{side}", self.index),
+            ConstraintFamily::StepLimit => write!(f, "step{}{}{side}", self.index, self.direction),
+            ConstraintFamily::Friction => write!(f, "friction{}{side}", self.index),
+            ConstraintFamily::NormalForce => write!(f, "normal{}{side}", self.index),
+            ConstraintFamily::Stability => f.write_str("stability"),
+        }
+    }
+}
+
 /// Values of the three cost terms at a solution, in the paper's (unscaled) units.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct CostTerms {

@@ -230,3 +230,14 @@ fn cost_scaling_leaves_minimiser_unchanged() {
         assert!((a.cost.total() - b.cost.total()).abs() <= 1e-6 * b.cost.total().abs().max(1.0));
     }
 }
+
+#[test]
+fn constraint_rows_have_one_text_form() {
+    use limb_mpc::{ConstraintFamily, ConstraintRow};
+    let row = |family, index, direction, upper| ConstraintRow { family, index, direction, upper };
+    assert_eq!(row(ConstraintFamily::JointLimit, 1, 0, true).to_string(), "joint1+");
+    assert_eq!(row(ConstraintFamily::StepLimit, 1, 0, false).to_string(), "step10-");
+    assert_eq!(row(ConstraintFamily::Friction, 0, 0, true).to_string(), "friction0+");
+    assert_eq!(row(ConstraintFamily::NormalForce, 1, 0, false).to_string(), "normal1-");
+    assert_eq!(row(ConstraintFamily::Stability, 0, 0, false).to_string(), "stability");
+}

@@ -207,11 +207,7 @@ impl PyController {
             return Err(raise(py, "SolverError", detail));
         }
         Ok(PyStepResult {
-            active: r
-                .active
-                .iter()
-                .map(|a| format!("{:?}{}{}", a.family, a.index, if a.upper { '+' } else { '-' }))
-                .collect(),
+            active: r.active.iter().map(ToString::to_string).collect(),
             dx_eq: r.dx_eq,
             x_eq: r.x_eq,
             predicted_q: r.predicted_q,

@@ -2,6 +2,7 @@
 
 import ast
 import pathlib
+import re
 import threading
 import time
 
@@ -90,6 +91,8 @@ def test_controller_step():
     q, x, f, x_eq = start_state(m)
     r = ctl.step(q, x, f, x_eq, [0.01, 0.01])
     assert r.status == "solved" and r.solver_status == "Solved"
+    # Active rows in the one text form the Rust logs use (ConstraintRow's Display).
+    assert all(re.fullmatch(r"(joint\d|step\d\d|friction\d|normal\d)[+-]|stability", a) for a in r.active), r.active
     assert np.all(np.abs(r.dx_eq) <= 0.01 + 1e-12)
     assert np.allclose(r.x_eq, x_eq + r.dx_eq)
     assert r.predicted_q.shape == (2,) and r.iterations > 0

@@ -34,13 +34,14 @@ pub struct TickRow {
     pub waypoint: usize,
     /// The angles the controller was asked to reach, `q + dq_des`, rad.
     pub target_rad: [f64; 2],
-    /// Controller status (`solved`, `relaxed`, `zero_step`).
-    pub status: String,
+    /// What the controller's step did (no step when the supervisor held,
+    /// retreated or finished: see `mode`).
+    pub status: TickStatus,
     /// Clarabel iterations.
     pub iterations: u32,
-    /// Active constraints of the step, e.g. `friction0+ step1y-` (family,
-    /// contact or limit index, side).
-    pub active: String,
+    /// Active constraints of the step (shown as `friction0+ step10-`: family,
+    /// contact or limit index, step direction, side).
+    pub active: Vec<limb_mpc::ConstraintRow>,
     /// Trunk displacement, m.
     pub trunk_displacement_m: f64,
     /// The supervisor's mode after the tick.
@@ -56,6 +57,48 @@ pub struct TickRow {
     /// (not in the CSV).
     #[serde(default)]
     pub true_moments_nm: [[f64; 2]; 2],
+}
+
+/// What the controller's step did at a tick: `limb_mpc::StepStatus`
+/// without its details, or no step.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TickStatus {
+    /// No controller step this tick (the supervisor held, retreated or
+    /// finished).
+    NoStep,
+    /// Solved with every constraint.
+    Solved,
+    /// Solved only with relaxed constraints.
+    Relaxed,
+    /// The zero step, for this reason.
+    ZeroStep {
+        /// Why.
+        reason: String,
+    },
+}
+
+impl From<&limb_mpc::StepStatus> for TickStatus {
+    fn from(s: &limb_mpc::StepStatus) -> Self {
+        match s {
+            limb_mpc::StepStatus::Solved => Self::Solved,
+            limb_mpc::StepStatus::Relaxed { .. } => Self::Relaxed,
+            limb_mpc::StepStatus::ZeroStep { reason } => Self::ZeroStep { reason: reason.clone() },
+        }
+    }
+}
+
+/// The one text form: `solved`, `relaxed`, `zero_step (reason)`, and empty
+/// for no step.
+impl std::fmt::Display for TickStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NoStep => Ok(()),
+            Self::Solved => f.write_str("solved"),
+            Self::Relaxed => f.write_str("relaxed"),
+            Self::ZeroStep { reason } => write!(f, "zero_step ({reason})"),
+        }
+    }
 }
 
 /// The paper's metrics (Section IV-E) and what else a trial measured.
@@ -152,6 +195,20 @@ pub struct TrialResult {
     pub snapshots: Vec<(f64, Vec<Vec<[f64; 2]>>)>,
 }
 
+/// The CSV's status column: the step's status, or the supervisor's mode
+/// when it ran no step (`holding`, `sensor_hold`, `retreating`, `done`),
+/// with commas kept out of the column.
+fn csv_status(r: &TickRow) -> String {
+    let text = match (&r.status, r.mode) {
+        (TickStatus::NoStep, Mode::Holding) => "holding".into(),
+        (TickStatus::NoStep, Mode::SensorHold) => "sensor_hold".into(),
+        (TickStatus::NoStep, Mode::Retreating) => "retreating".into(),
+        (TickStatus::NoStep, Mode::Done) => "done".into(),
+        (status, _) => status.to_string(),
+    };
+    text.replace(',', ";")
+}
+
 impl TrialResult {
     /// Write `summary.json` and `timeseries.csv` into `dir` (created if needed).
     pub fn write(&self, dir: &Path) -> Result<(), SimError> {
@@ -191,10 +248,10 @@ impl TrialResult {
                 r.slip_m[1],
                 r.phase,
                 r.waypoint,
-                r.status,
+                csv_status(r),
                 r.iterations,
                 r.trunk_displacement_m,
-                r.active
+                r.active.iter().map(ToString::to_string).collect::<Vec<_>>().join(" ")
             )
             .map_err(io)?;
         }

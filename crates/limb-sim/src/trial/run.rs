@@ -3,14 +3,14 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use limb_mpc::{Mode, Outcome, SafetyEventKind, StepStatus, Supervisor, Task, TaskPhase};
+use limb_mpc::{Outcome, SafetyEventKind, StepStatus, Supervisor, Task, TaskPhase};
 use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
 use crate::trial::config::TrialConfig;
 use crate::trial::episode::{Episode, components, v};
 use crate::trial::metrics::{failure, r2_per_move};
-use crate::trial::record::{TickRow, TrialResult, TrialSummary};
+use crate::trial::record::{TickRow, TickStatus, TrialResult, TrialSummary};
 use crate::trial::status::TrialStatus;
 
 /// Run one trial: validate, build the world, place and settle the leg on
@@ -36,8 +36,8 @@ pub struct QpRecord {
     pub h: Vec<f64>,
     /// The controller's `dx_eq`.
     pub solution: Vec<f64>,
-    /// The step's status (`solved`, `relaxed`, ...).
-    pub status: String,
+    /// The step's status.
+    pub status: TickStatus,
 }
 
 /// As [`run_trial`], calling `progress` with the task's progress in [0, 1]
@@ -164,15 +164,9 @@ fn run_trial_inner(
             phase,
             waypoint: tick.task.as_ref().map_or(0, |c| c.waypoint),
             target_rad: [s.q[0] + dq_des[0], s.q[1] + dq_des[1]],
-            status: match tick.mode {
-                Mode::Running => String::new(),
-                Mode::Holding => "holding".into(),
-                Mode::SensorHold => "sensor_hold".into(),
-                Mode::Retreating => "retreating".into(),
-                Mode::Done => "done".into(),
-            },
+            status: TickStatus::NoStep,
             iterations: 0,
-            active: String::new(),
+            active: Vec::new(),
             trunk_displacement_m: s.trunk_displacement_m,
             mode: tick.mode,
             readings: tick.readings.clone(),
@@ -180,17 +174,12 @@ fn run_trial_inner(
             true_moments_nm: episode.world().gravity_moments_nm(),
         };
         if let Some(r) = &tick.step {
-            row.status = match r.status {
-                StepStatus::Solved => "solved".into(),
-                StepStatus::Relaxed { .. } => {
-                    relaxed += 1;
-                    "relaxed".into()
-                }
-                StepStatus::ZeroStep { ref reason } => {
-                    zero += 1;
-                    format!("zero_step ({reason})").replace(',', ";")
-                }
-            };
+            row.status = TickStatus::from(&r.status);
+            match r.status {
+                StepStatus::Relaxed { .. } => relaxed += 1,
+                StepStatus::ZeroStep { .. } => zero += 1,
+                StepStatus::Solved => {}
+            }
             row.iterations = r.iterations;
             stability_limited += usize::from(r.at_stability_limit());
             if let (Some(qps), Some(qp)) = (qps.as_deref_mut(), sup.controller().last_qp()) {
@@ -204,23 +193,7 @@ fn run_trial_inner(
                     status: row.status.clone(),
                 });
             }
-            row.active = r
-                .active
-                .iter()
-                .map(|a| {
-                    let side = if a.upper { '+' } else { '-' };
-                    match a.family {
-                        limb_mpc::ConstraintFamily::JointLimit => format!("joint{}{side}", a.index),
-                        limb_mpc::ConstraintFamily::StepLimit => {
-                            format!("step{}{}{side}", a.index, a.direction)
-                        }
-                        limb_mpc::ConstraintFamily::Friction => format!("friction{}{side}", a.index),
-                        limb_mpc::ConstraintFamily::NormalForce => format!("normal{}{side}", a.index),
-                        limb_mpc::ConstraintFamily::Stability => "stability".to_string(),
-                    }
-                })
-                .collect::<Vec<_>>()
-                .join(" ");
+            row.active = r.active.clone();
         }
         rows.push(row);
         if done {
