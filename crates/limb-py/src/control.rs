@@ -9,7 +9,7 @@ use pyo3::types::{PyDict, PyTuple};
 use std::sync::Mutex;
 
 use crate::convert::{
-    Int, config_err, count, from_dict, guard, lock, model_err, mpc_err, raise, to_py, vec_in, vec_out,
+    Exc, Int, config_err, count, from_dict, guard, lock, model_err, mpc_err, raise, to_py, vec_in, vec_out,
 };
 
 /// Most solver iterations a Python caller may ask for.
@@ -204,7 +204,7 @@ impl PyController {
             StepStatus::ZeroStep { reason } => ("zero_step".to_string(), reason.clone()),
         };
         if self.raise_on_failure && status == "zero_step" {
-            return Err(raise(py, "SolverError", detail));
+            return Err(raise(py, Exc::Solver, detail));
         }
         Ok(PyStepResult {
             active: r.active.iter().map(ToString::to_string).collect(),
@@ -435,7 +435,7 @@ impl PyQpSolver {
         }
         st.last_solver = "clarabel";
         let out = guard(py, || Ok(st.inner.solve(&p, c.as_slice(), &g, h.as_slice())))?
-            .ok_or_else(|| raise(py, "SolverError", "Clarabel rejected the problem".into()))?;
+            .ok_or_else(|| raise(py, Exc::Solver, "Clarabel rejected the problem".into()))?;
         st.warm = limb_mpc::active_set::binding_rows(&out.z);
         let x = vec_out(py, &Vector::from_vec(out.x)).into_any();
         let status = format!("{:?}", out.status).into_pyobject(py)?.into_any();

@@ -11,18 +11,11 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
-/// Raise the `limb_mpc` exception class `name` with `msg`.
-pub fn raise(py: Python<'_>, name: &str, msg: String) -> PyErr {
-    let class = py.import("limb_mpc.errors").and_then(|m| m.getattr(name));
-    match class.and_then(|c| c.call1((msg.clone(),))) {
-        Ok(exc) => PyErr::from_value(exc),
-        Err(_) => pyo3::exceptions::PyRuntimeError::new_err(msg),
-    }
-}
+pub use crate::errors::{Exc, raise};
 
 /// A configuration error (`ConfigError`, also a `ValueError`).
 pub fn config_err(py: Python<'_>, msg: impl Into<String>) -> PyErr {
-    raise(py, "ConfigError", msg.into())
+    raise(py, Exc::Config, msg.into())
 }
 
 /// Map a model error to its exception class.
@@ -30,9 +23,9 @@ pub fn model_err(py: Python<'_>, e: ModelError) -> PyErr {
     match e {
         ModelError::InvalidParameter { .. }
         | ModelError::DimensionMismatch { .. }
-        | ModelError::NonFinite { .. } => raise(py, "ConfigError", e.to_string()),
+        | ModelError::NonFinite { .. } => raise(py, Exc::Config, e.to_string()),
         ModelError::Singular { .. } | ModelError::NotConverged { .. } | ModelError::NoSupport { .. } => {
-            raise(py, "ModelError", e.to_string())
+            raise(py, Exc::Model, e.to_string())
         }
     }
 }
@@ -41,7 +34,7 @@ pub fn model_err(py: Python<'_>, e: ModelError) -> PyErr {
 pub fn mpc_err(py: Python<'_>, e: MpcError) -> PyErr {
     match e {
         MpcError::InvalidParameter { .. } | MpcError::InvalidState { .. } => {
-            raise(py, "ConfigError", e.to_string())
+            raise(py, Exc::Config, e.to_string())
         }
         MpcError::Model(m) => model_err(py, m),
     }
@@ -50,10 +43,10 @@ pub fn mpc_err(py: Python<'_>, e: MpcError) -> PyErr {
 /// Map a simulator error to its exception class.
 pub fn sim_err(py: Python<'_>, e: SimError) -> PyErr {
     match e {
-        SimError::Config { .. } | SimError::Parse(_) => raise(py, "ConfigError", e.to_string()),
+        SimError::Config { .. } | SimError::Parse(_) => raise(py, Exc::Config, e.to_string()),
         SimError::Model(m) => model_err(py, m),
         SimError::Controller(c) => mpc_err(py, c),
-        SimError::Simulation(_) | SimError::Io(_) => raise(py, "SimulationError", e.to_string()),
+        SimError::Simulation(_) | SimError::Io(_) => raise(py, Exc::Simulation, e.to_string()),
         SimError::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted"),
     }
 }
@@ -258,7 +251,7 @@ pub fn lock<'a, T: Send>(py: Python<'_>, what: &str, m: &'a Mutex<T>) -> PyResul
             Err(TryLockError::Poisoned(_)) => {
                 return Err(raise(
                     py,
-                    "LimbError",
+                    Exc::Limb,
                     format!("{what}: an earlier call failed inside; make a new one"),
                 ));
             }
@@ -277,7 +270,7 @@ pub fn guard<T>(py: Python<'_>, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> 
                 .map(|s| s.to_string())
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown".into());
-            Err(raise(py, "LimbError", format!("internal error (please report it): {what}")))
+            Err(raise(py, Exc::Limb, format!("internal error (please report it): {what}")))
         }
     }
 }
@@ -304,12 +297,12 @@ pub fn interruptible<T: Send>(py: Python<'_>, f: impl FnOnce(&AtomicBool) -> T +
         if let Some(e) = interrupted {
             return Err(e);
         }
-        out.map_err(|_| raise(py, "LimbError", "internal error (please report it): a worker panicked".into()))
+        out.map_err(|_| raise(py, Exc::Limb, "internal error (please report it): a worker panicked".into()))
     })
 }
 
 /// A Python object (dicts, lists, numbers) from a serializable Rust value.
 pub fn to_py<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
-    let json = serde_json::to_string(v).map_err(|e| raise(py, "SimulationError", e.to_string()))?;
+    let json = serde_json::to_string(v).map_err(|e| raise(py, Exc::Simulation, e.to_string()))?;
     py.import("json")?.call_method1("loads", (json,))
 }

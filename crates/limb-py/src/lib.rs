@@ -6,7 +6,8 @@
 //! unknown keys are rejected exactly as in Rust), Rust errors to the
 //! `limb_mpc` exception classes.
 //!
-//! - [`convert`]: arrays, dicts, errors.
+//! - [`errors`]: the exception classes, declared in Rust.
+//! - [`convert`]: arrays, dicts, errors to exceptions.
 //! - [`model`]: `LimbModel`, `leg()` and `arm()`.
 //! - [`control`]: `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
 //! - [`supervisor`]: `Supervisor`, the supervised controller.
@@ -18,6 +19,7 @@ use pyo3::prelude::*;
 pub mod control;
 pub mod convert;
 pub mod env;
+pub mod errors;
 pub mod model;
 pub mod sim;
 pub mod supervisor;
@@ -25,6 +27,7 @@ pub mod supervisor;
 /// The extension module `limb_mpc._core`.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
     m.add_class::<model::PyLimbModel>()?;
     m.add_function(wrap_pyfunction!(model::leg, m)?)?;
     m.add_function(wrap_pyfunction!(model::arm, m)?)?;

@@ -150,6 +150,8 @@ def test_exceptions():
     assert issubclass(limb_mpc.ConfigError, ValueError)
     for cls in [limb_mpc.ConfigError, limb_mpc.ModelError, limb_mpc.SolverError, limb_mpc.SimulationError]:
         assert issubclass(cls, limb_mpc.LimbError)
+        # Declared once, in the extension: the classes the Rust code raises.
+        assert getattr(_core, cls.__name__) is cls and getattr(limb_mpc.errors, cls.__name__) is cls
     m = limb_mpc.leg()
     with pytest.raises(limb_mpc.ConfigError):
         limb_mpc.leg(thigh_mas_kg=12.0)

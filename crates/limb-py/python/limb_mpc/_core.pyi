@@ -28,6 +28,23 @@ class LimbModel:
         self, q: ArrayLike, stiffness: float = 1000.0, forces: Optional[ArrayLike] = None
     ) -> dict[str, Any]: ...
 
+class LimbError(Exception):
+    """Base class of every limb_mpc error."""
+
+class ConfigError(LimbError, ValueError):
+    """Bad input: an unknown key, a value out of range, a NaN, a wrong shape."""
+
+class ModelError(LimbError):
+    """The limb model failed: a singular linear model, an equilibrium that
+    does not converge, a configuration with no normal-only support."""
+
+class SolverError(LimbError):
+    """The controller's QP could not be solved (raised only when the
+    controller was built with ``raise_on_failure=True``)."""
+
+class SimulationError(LimbError):
+    """The physics world or a trial failed."""
+
 def arm(**person: Union[float, str]) -> LimbModel:
     """An arm (upper arm, forearm with hand) of de Leva's reference male,
     or a person's from `body_mass_kg`, `height_m` and `sex`, with its two

@@ -1,27 +1,14 @@
-"""Exceptions of limb_mpc, one class per family of Rust error variants."""
+"""Exceptions of limb_mpc, one class per family of Rust error variants.
 
+They are declared in the extension (``limb_mpc._core``), so that every error
+the Rust code raises is one of them; this module names them for
+``from limb_mpc.errors import ConfigError``.
 
-class LimbError(Exception):
-    """Base class of every limb_mpc error."""
+>>> import limb_mpc
+>>> issubclass(limb_mpc.ConfigError, limb_mpc.LimbError) and issubclass(limb_mpc.ConfigError, ValueError)
+True
+"""
 
-
-class ConfigError(LimbError, ValueError):
-    """Bad input: an unknown key, a value out of range, a NaN, a wrong shape."""
-
-
-class ModelError(LimbError):
-    """The limb model failed: a singular linear model, an equilibrium that
-    does not converge, a configuration with no normal-only support."""
-
-
-class SolverError(LimbError):
-    """The controller's QP could not be solved (raised only when the
-    controller was built with ``raise_on_failure=True``; otherwise the step
-    is a safe zero step with ``status == "zero_step"``)."""
-
-
-class SimulationError(LimbError):
-    """The physics world or a trial failed."""
-
+from limb_mpc._core import ConfigError, LimbError, ModelError, SimulationError, SolverError
 
 __all__ = ["LimbError", "ConfigError", "ModelError", "SolverError", "SimulationError"]
