@@ -11,7 +11,7 @@
 //! - [`model`]: `LimbModel`, `leg()` and `arm()`.
 //! - [`control`]: `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
 //! - [`supervisor`]: `Supervisor`, the supervised controller.
-//! - [`sim`]: `Simulation`, `run_trial`, `evaluate`.
+//! - [`sim`]: `Simulation`, `run_trial`, `evaluate`, `read_records`.
 //! - [`env`]: `LiftEnv` (the core of `limb_mpc.gym`), `study_trials`, `trial_config`.
 
 use pyo3::prelude::*;
@@ -42,6 +42,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyTrialResult>()?;
     m.add_function(wrap_pyfunction!(sim::run_trial, m)?)?;
     m.add_function(wrap_pyfunction!(sim::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::read_records, m)?)?;
     m.add_class::<env::PyLiftEnv>()?;
     m.add_function(wrap_pyfunction!(env::study_trials, m)?)?;
     m.add_function(wrap_pyfunction!(env::trial_config, m)?)?;

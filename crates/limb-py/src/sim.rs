@@ -298,3 +298,12 @@ pub fn evaluate<'py>(
     let records = interruptible(py, |stop| run_missing_until(&trials, &jsonl, threads, |_| {}, stop))?;
     to_py(py, &records.map_err(|e| sim_err(py, e))?)
 }
+
+/// Every record of a study's `trials.jsonl` at `path`, as dicts of one
+/// shape (`id`, `config`, ..., `summary` or `error`, the other None), old
+/// files' `{"Ok": ...}` encoding read too (`limb_sim::study::read_records`).
+#[pyfunction]
+pub fn read_records<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyAny>> {
+    let records = limb_sim::study::read_records(std::path::Path::new(path)).map_err(|e| sim_err(py, e))?;
+    to_py(py, &records)
+}

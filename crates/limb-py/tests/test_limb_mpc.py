@@ -275,6 +275,25 @@ def test_sweep_records_errors_and_matches_threads():
         threads = limb_mpc.sweep(cfgs, executor=ex)
     # Deterministic trials: the same results on processes and threads.
     assert [r["summary"] for r in threads] == [r["summary"] for r in procs]
+    # One record shape for sweeps and studies.
+    assert [r["id"] for r in procs] == ["0", "1", "2"]
+    assert all(set(r) == {"id", "config", "summary", "error"} for r in procs)
+
+
+def test_study_records_have_the_sweeps_shape(tmp_path):
+    study = {"name": "shape", "goals": [[0.3, -0.2]], "base": {"hold_s": 0.5, "settle_s": 0.5}}
+    (rec,) = limb_mpc.evaluate(study, str(tmp_path))
+    assert {"id", "config", "summary", "error"} <= set(rec) and rec["error"] is None
+    assert rec["summary"]["success"] and "Ok" not in rec["summary"]
+    assert limb_mpc.read_records(str(tmp_path / "trials.jsonl")) == [rec]
+    # A file in the old encoding reads the same.
+    import json
+
+    line = dict(rec, summary={"Ok": rec["summary"]})
+    del line["error"]
+    old = tmp_path / "old.jsonl"
+    old.write_text(json.dumps(line) + "\n")
+    assert limb_mpc.read_records(str(old)) == [rec]
 
 
 def test_supervisor_lifts_on_a_quasistatic_state_and_reports_sensor_faults():

@@ -46,7 +46,7 @@ def test_robustness_study_on_dask_matches_rust_evaluate(client, tmp_path):
     records = limb_mpc.sweep([t["config"] for t in trials], executor=client.get_executor())
     for t, r in zip(trials, records):
         assert r["error"] is None, (t["id"], r["error"])
-        assert r["summary"] == rust[t["id"]]["summary"]["Ok"], t["id"]
+        assert r["summary"] == rust[t["id"]]["summary"], t["id"]
 
 
 POPULATION = ROBUSTNESS.with_name("population.toml")
@@ -68,6 +68,6 @@ def test_population_slice_on_dask_matches_rust_evaluate(client, tmp_path):
     records = limb_mpc.sweep([t["config"] for t in trials], executor=client.get_executor())
     for t, r in zip(trials, records):
         assert r["error"] is None, (t["id"], r["error"])
-        assert r["summary"] == rust[t["id"]]["summary"]["Ok"], t["id"]
+        assert r["summary"] == rust[t["id"]]["summary"], t["id"]
         # The true-body reachability is part of the record.
         assert r["summary"]["true_reach"] is not None, t["id"]

@@ -194,20 +194,69 @@ impl StudyTrial {
     }
 }
 
-/// One line of `trials.jsonl`.
+/// One line of `trials.jsonl`. On file it is one shape for every reader
+/// (`limb_mpc.sweep`'s records too): the trial's fields (`id`, `config`,
+/// ...) at the top level, `summary` (the metrics, or `null`) and `error`
+/// (the reason a trial could not run, or `null`). Lines written before that
+/// shape, `"summary": {"Ok": ...}` / `{"Err": ...}`, still read.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(into = "RecordLine", try_from = "RecordLine")]
 pub struct TrialRecord {
     /// [`StudyTrial::key`] of the trial when it ran (empty in records
     /// written before keys existed: those trials run again).
-    #[serde(default)]
     pub key: String,
     /// The trial (its fields appear at the top level of the JSON line).
-    #[serde(flatten)]
     pub trial: StudyTrial,
     /// The metrics (or the error).
     pub summary: Result<TrialSummary, String>,
     /// Wall time of the trial, s.
     pub wall_s: f64,
+}
+
+/// [`TrialRecord`] as it is on file.
+#[derive(Serialize, Deserialize)]
+struct RecordLine {
+    #[serde(default)]
+    key: String,
+    #[serde(flatten)]
+    trial: StudyTrial,
+    summary: Option<SummaryField>,
+    #[serde(default)]
+    error: Option<String>,
+    wall_s: f64,
+}
+
+/// A record's `summary`: the metrics, or (older files) serde's encoding of
+/// a `Result`.
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum SummaryField {
+    Legacy(Result<Box<TrialSummary>, String>),
+    Summary(Box<TrialSummary>),
+}
+
+impl From<TrialRecord> for RecordLine {
+    fn from(r: TrialRecord) -> Self {
+        let (summary, error) = match r.summary {
+            Ok(s) => (Some(SummaryField::Summary(Box::new(s))), None),
+            Err(e) => (None, Some(e)),
+        };
+        Self { key: r.key, trial: r.trial, summary, error, wall_s: r.wall_s }
+    }
+}
+
+impl TryFrom<RecordLine> for TrialRecord {
+    type Error = String;
+    fn try_from(l: RecordLine) -> Result<Self, String> {
+        let summary = match (l.summary, l.error) {
+            (Some(SummaryField::Summary(s)), None) => Ok(*s),
+            (Some(SummaryField::Legacy(r)), None) => r.map(|s| *s),
+            (None, Some(e)) => Err(e),
+            (Some(_), Some(_)) => return Err("a record has both `summary` and `error`".into()),
+            (None, None) => return Err("a record needs `summary` or `error`".into()),
+        };
+        Ok(Self { key: l.key, trial: l.trial, summary, wall_s: l.wall_s })
+    }
 }
 
 impl StudyFile {

@@ -264,3 +264,44 @@ fn a_preset_is_the_base_the_study_file_is_read_on() {
     assert_eq!(r.trials()[0].config.mpc, limb_mpc::MpcParams::recommended());
     assert_ne!(r.trials()[0].key(), t.key());
 }
+
+#[test]
+fn records_have_one_shape_and_old_lines_still_read() {
+    // Two trials, one of which cannot run (a goal the world rejects): on
+    // file each is `summary` or `error`, the other null, no `Ok` or `Err`.
+    let dir = temp_dir("shape");
+    let jsonl = dir.join("trials.jsonl");
+    let mut trials = study().trials()[..1].to_vec();
+    let mut bad = trials[0].clone();
+    bad.id = "bad".into();
+    bad.config.contact_distances_m = [5.0, 5.0];
+    trials.push(bad);
+    run_missing(&trials, &jsonl, 1, |_| {}).unwrap();
+    let text = std::fs::read_to_string(&jsonl).unwrap();
+    for line in text.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        let (summary, error) = (&v["summary"], &v["error"]);
+        assert!(summary.is_null() != error.is_null(), "{line}");
+        assert!(summary.get("Ok").is_none() && summary.get("Err").is_none(), "{line}");
+        assert!(v["id"].is_string() && v["config"].is_object());
+    }
+    let records = read_records(&jsonl).unwrap();
+    let ok = records.iter().find(|r| r.trial.id != "bad").unwrap();
+    assert!(ok.summary.is_ok() && records.iter().any(|r| r.summary.is_err()));
+    // The same records in the old encoding read back the same.
+    let old: String = text
+        .lines()
+        .map(|line| {
+            let mut v: serde_json::Value = serde_json::from_str(line).unwrap();
+            let o = v.as_object_mut().unwrap();
+            let (s, e) = (o.remove("summary").unwrap(), o.remove("error").unwrap());
+            let legacy =
+                if e.is_null() { serde_json::json!({ "Ok": s }) } else { serde_json::json!({ "Err": e }) };
+            o.insert("summary".into(), legacy);
+            format!("{v}\n")
+        })
+        .collect();
+    let legacy = dir.join("legacy.jsonl");
+    std::fs::write(&legacy, old).unwrap();
+    assert_eq!(read_records(&legacy).unwrap(), records);
+}

@@ -167,7 +167,12 @@ def evaluate(
 ) -> list[dict[str, Any]]:
     """Run the trials of a study without a record in `out/trials.jsonl`
     (resumable; see the README for what the folder guarantees); `preset`
-    overrides the study's. Returns the records run by this call."""
+    overrides the study's. Returns the records run by this call, each
+    ``{"id", "config", ..., "summary", "error"}`` with ``summary`` or
+    ``error`` None."""
+def read_records(path: str) -> list[dict[str, Any]]:
+    """Every record of a study's ``trials.jsonl``, in the shape ``evaluate``
+    returns (files written before it, with ``{"Ok": ...}``, read too)."""
 
 class LiftEnv:
     def __init__(self, config: Optional[dict[str, Any]] = None, preset: Optional[Preset] = None) -> None: ...

@@ -7,12 +7,12 @@ from limb_mpc._core import run_trial
 from limb_mpc.errors import LimbError
 
 
-def _run_one(config: dict) -> dict:
+def _run_one(index: int, config: dict) -> dict:
     """Run one trial; a failure is recorded, not raised."""
     try:
-        return {"config": config, "summary": run_trial(config).summary, "error": None}
+        return {"id": str(index), "config": config, "summary": run_trial(config).summary, "error": None}
     except (LimbError, TypeError, ValueError) as e:  # a bad config or a failed simulation
-        return {"config": config, "summary": None, "error": f"{type(e).__name__}: {e}"}
+        return {"id": str(index), "config": config, "summary": None, "error": f"{type(e).__name__}: {e}"}
 
 
 def sweep(
@@ -21,7 +21,9 @@ def sweep(
     on_result: Optional[Callable[[int, dict], Any]] = None,
 ) -> list:
     """Run the trial configs (dicts, as for ``run_trial``) and return one
-    record per config, in input order: ``{"config", "summary", "error"}``.
+    record per config, in input order: ``{"id", "config", "summary",
+    "error"}`` (``id`` the config's index; ``summary`` or ``error`` None), the
+    shape of a study's records (``read_records``).
 
     ``executor`` is any ``concurrent.futures.Executor`` (a Dask cluster's
     ``Client.get_executor()`` works too); the default is a local process
@@ -32,7 +34,7 @@ def sweep(
     own = executor is None
     ex = executor if executor is not None else ProcessPoolExecutor()
     try:
-        futures = {ex.submit(_run_one, dict(c)): i for i, c in enumerate(configs)}
+        futures = {ex.submit(_run_one, i, dict(c)): i for i, c in enumerate(configs)}
         out: list = [None] * len(configs)
         for fut in as_completed(futures):
             i = futures[fut]
