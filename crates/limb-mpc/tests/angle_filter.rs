@@ -7,7 +7,6 @@ mod common;
 
 use common::Noise;
 use limb_model::{LimbModel, Stiffness, Vector};
-use limb_mpc::quasistatic::QuasistaticPlant;
 use limb_mpc::{
     Command, Controller, FollowerParams, Measurement, MpcParams, Outcome, SafetyParams, Supervisor, Task,
 };
@@ -15,19 +14,7 @@ use limb_mpc::{
 /// A Goal-1 lift and return with angle noise `sd` (seed `seed`) and the
 /// observer's gain (`None`: off): the commands, and the ticks to the end.
 fn lift(sd: f64, seed: u64, gain: Option<f64>) -> (Vec<Vector>, usize, Outcome) {
-    let model = LimbModel::leg();
-    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
-    let start = Vector::from_row_slice(&[0.2, -0.1]);
-    let mut plant = QuasistaticPlant::at_rest(model.clone(), stiffness.clone(), &start).unwrap();
-    let controller = Controller::new(model, stiffness, MpcParams::recommended()).unwrap();
-    let task = Task::lift_and_return(
-        &start,
-        &Vector::from_row_slice(&[0.628, 0.385]),
-        5.0,
-        FollowerParams::default(),
-    )
-    .unwrap();
-    let mut sup = Supervisor::new(controller, task, SafetyParams::default()).unwrap();
+    let (mut sup, mut plant) = common::goal_1(LimbModel::leg(), LimbModel::leg());
     if let Some(g) = gain {
         sup = sup.with_angle_filter(g).unwrap();
     }

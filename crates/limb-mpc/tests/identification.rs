@@ -9,31 +9,16 @@ mod common;
 
 use common::Noise;
 
-use limb_model::{ContactSet, LimbModel, LimbParams, Stiffness, Vector};
+use limb_model::{ContactSet, LimbModel, LimbParams};
 use limb_mpc::identification::moments;
-use limb_mpc::quasistatic::QuasistaticPlant;
-use limb_mpc::{
-    Controller, EstimatorParams, FollowerParams, GravityEstimator, Measurement, MpcParams, SafetyParams,
-    Supervisor, Task,
-};
+use limb_mpc::{EstimatorParams, GravityEstimator, Measurement};
 
 /// The largest relative error of the estimate after 15 ticks of a Goal-1
 /// lift, with force noise `f_sd` N and angle noise `q_sd` rad.
 fn error_after_5_s(f_sd: f64, q_sd: f64) -> f64 {
-    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
-    let start = Vector::from_row_slice(&[0.2, -0.1]);
     let truth = LimbModel::new(LimbParams::leg().scaled(1.3, 1.0).unwrap(), ContactSet::leg()).unwrap();
     let model = LimbModel::leg();
-    let mut plant = QuasistaticPlant::at_rest(truth.clone(), stiffness.clone(), &start).unwrap();
-    let controller = Controller::new(model.clone(), stiffness, MpcParams::recommended()).unwrap();
-    let task = Task::lift_and_return(
-        &start,
-        &Vector::from_row_slice(&[0.628, 0.385]),
-        5.0,
-        FollowerParams::default(),
-    )
-    .unwrap();
-    let mut sup = Supervisor::new(controller, task, SafetyParams::default()).unwrap();
+    let (mut sup, mut plant) = common::goal_1(truth.clone(), model.clone());
     let mut est = GravityEstimator::new(&model, EstimatorParams::default()).unwrap();
     let mut noise = Noise(5);
     for k in 0..15 {
