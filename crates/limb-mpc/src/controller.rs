@@ -7,7 +7,7 @@ use crate::active_set;
 use crate::error::{MpcError, check_vec};
 use crate::params::{MpcParams, QpMethod};
 use crate::qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData, QpInputs};
-use crate::solver::{FixedPatternQp, SolveOutcome};
+use crate::solver::{FixedPatternQp, QpSolveError, SolveOutcome};
 use crate::{Matrix, Vector};
 use clarabel::solver::SolverStatus;
 
@@ -375,10 +375,11 @@ impl Controller {
         };
         let hard = match certified {
             Some(_) => None,
-            None => self.hard.solve(&qp.p, c_v.as_slice(), &g_v, qp.h.as_slice()),
+            None => Some(self.hard.solve(&qp.p, c_v.as_slice(), &g_v, qp.h.as_slice())),
         };
-        iterations += hard.as_ref().map_or(0, |o| o.iterations);
         let hard_status = status_name(hard.as_ref());
+        let hard = hard.and_then(Result::ok);
+        iterations += hard.as_ref().map_or(0, |o| o.iterations);
         // Clarabel's AlmostSolved (reduced accuracy) is accepted when the
         // solution, checked here, violates no constraint by more than 1e-6.
         let hard_ok = |o: &SolveOutcome| {
@@ -414,8 +415,9 @@ impl Controller {
             _ => {
                 self.warm.clear();
                 let relaxed = self.solve_relaxed(&qp, &c_v, &g_v, s);
+                let relaxed_status = status_name(Some(&relaxed));
+                let relaxed = relaxed.ok();
                 iterations += relaxed.as_ref().map_or(0, |o| o.iterations);
-                let relaxed_status = status_name(relaxed.as_ref());
                 // The relaxed problem is always feasible; a reduced-accuracy
                 // solution of it is still a safe command (the step limits are
                 // enforced below).
@@ -469,7 +471,13 @@ impl Controller {
     /// become `G_s u - sigma <= h_s`, `sigma >= 0`, and the cost gains
     /// `(penalty / scale) sum sigma`, an exact L1 penalty. Works in the
     /// solver's scaled variable `v = u / s` (see [`Controller::step`]).
-    fn solve_relaxed(&mut self, qp: &QpData, c_v: &Vector, g_v: &Matrix, s: f64) -> Option<SolveOutcome> {
+    fn solve_relaxed(
+        &mut self,
+        qp: &QpData,
+        c_v: &Vector,
+        g_v: &Matrix,
+        s: f64,
+    ) -> Result<SolveOutcome, QpSolveError> {
         let nd = qp.c.len();
         let m = qp.h.len();
         let soft = self.soft_rows.len();
@@ -494,8 +502,14 @@ fn all_finite(x: &[f64]) -> bool {
     x.iter().all(|v| v.is_finite())
 }
 
-fn status_name(o: Option<&SolveOutcome>) -> String {
-    o.map_or_else(|| "SetupFailed".to_string(), |o| format!("{:?}", o.status))
+/// Clarabel's status of a solve, or why it did not run (`SetupFailed`, with
+/// the reason when there was a solve to run).
+fn status_name(o: Option<&Result<SolveOutcome, QpSolveError>>) -> String {
+    match o {
+        Some(Ok(o)) => format!("{:?}", o.status),
+        Some(Err(e)) => format!("SetupFailed: {e}"),
+        None => "SetupFailed".to_string(),
+    }
 }
 
 /// Families whose predicted values violate their limits at `u`, and the

@@ -24,6 +24,25 @@ pub const MAX_QP_VARS: usize = 1000;
 /// about `10 n + 2 m`).
 pub const MAX_QP_ROWS: usize = 10_000;
 
+/// Why a [`FixedPatternQp`] could not solve (the problem itself was never
+/// looked at: a solve that ran has a [`SolveOutcome`] with Clarabel's
+/// status, infeasible or not).
+#[derive(Debug, thiserror::Error)]
+pub enum QpSolveError {
+    /// The data do not fit the fixed size or sparsity pattern.
+    #[error("the QP's data do not fit its fixed pattern: {0}")]
+    Pattern(&'static str),
+    /// Clarabel's settings could not be built.
+    #[error("Clarabel's settings: {0}")]
+    Settings(String),
+    /// Clarabel rejected the problem's set-up.
+    #[error("Clarabel rejected the problem: {0}")]
+    Setup(#[from] clarabel::solver::SolverError),
+    /// Clarabel rejected a data update.
+    #[error("Clarabel rejected a data update: {0}")]
+    Update(#[from] clarabel::solver::DataUpdateError),
+}
+
 /// Result of one Clarabel solve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolveOutcome {
@@ -123,26 +142,33 @@ impl FixedPatternQp {
         self.m
     }
 
-    fn settings(&self) -> Option<DefaultSettings<f64>> {
+    fn settings(&self) -> Result<DefaultSettings<f64>, QpSolveError> {
         DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
             .input_sparse_dropzeros(false)
             .max_iter(self.max_iter)
             .build()
-            .ok()
+            .map_err(|e| QpSolveError::Settings(e.to_string()))
     }
 
     /// Solve with new data of the fixed size (`p` is read from its upper
-    /// triangle). Returns `None` only if Clarabel rejects the problem's
-    /// set-up or update, which the callers treat as a solver failure.
-    pub fn solve(&mut self, p: &Matrix, q: &[f64], a: &Matrix, b: &[f64]) -> Option<SolveOutcome> {
+    /// triangle). An error only when the data do not fit the pattern or
+    /// Clarabel rejects the set-up or an update, which the callers treat as
+    /// a solver failure.
+    pub fn solve(
+        &mut self,
+        p: &Matrix,
+        q: &[f64],
+        a: &Matrix,
+        b: &[f64],
+    ) -> Result<SolveOutcome, QpSolveError> {
         if p.shape() != (self.n, self.n)
             || a.shape() != (self.m, self.n)
             || q.len() != self.n
             || b.len() != self.m
         {
-            return None;
+            return Err(QpSolveError::Pattern("a matrix or vector of another size"));
         }
         self.p_nz.clear();
         for j in 0..self.n {
@@ -157,7 +183,7 @@ impl FixedPatternQp {
             if keep {
                 self.a_nz.push(v);
             } else if v != 0.0 {
-                return None;
+                return Err(QpSolveError::Pattern("a non-zero entry of A outside the mask"));
             }
         }
         match self.solver.as_mut() {
@@ -166,10 +192,10 @@ impl FixedPatternQp {
                 self.q_buf.extend_from_slice(q);
                 self.b_buf.clear();
                 self.b_buf.extend_from_slice(b);
-                solver.update_P(&self.p_nz).ok()?;
-                solver.update_q(&self.q_buf).ok()?;
-                solver.update_A(&self.a_nz).ok()?;
-                solver.update_b(&self.b_buf).ok()?;
+                solver.update_P(&self.p_nz)?;
+                solver.update_q(&self.q_buf)?;
+                solver.update_A(&self.a_nz)?;
+                solver.update_b(&self.b_buf)?;
             }
             None => {
                 let (pc, pr) = dense_upper_csc(self.n);
@@ -177,17 +203,19 @@ impl FixedPatternQp {
                 let pm = CscMatrix::new(self.n, self.n, pc, pr, self.p_nz.clone());
                 let am = CscMatrix::new(self.m, self.n, ac, ar, self.a_nz.clone());
                 let cones = [SupportedConeT::NonnegativeConeT(self.m)];
-                let solver = DefaultSolver::new(&pm, q, &am, b, &cones, self.settings()?).ok()?;
+                let solver = DefaultSolver::new(&pm, q, &am, b, &cones, self.settings()?)?;
                 if !solver.is_data_update_allowed() {
-                    return None;
+                    return Err(QpSolveError::Settings("Clarabel would not allow data updates".into()));
                 }
                 self.solver = Some(solver);
             }
         }
-        let solver = self.solver.as_mut()?;
+        let Some(solver) = self.solver.as_mut() else {
+            return Err(QpSolveError::Settings("no solver after set-up".into()));
+        };
         solver.solve();
         let sol = &solver.solution;
-        Some(SolveOutcome {
+        Ok(SolveOutcome {
             status: sol.status,
             x: sol.x.clone(),
             z: sol.z.clone(),

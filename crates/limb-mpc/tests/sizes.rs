@@ -27,6 +27,23 @@ fn qp_sizes_are_bounded() {
 }
 
 #[test]
+fn data_that_do_not_fit_the_pattern_are_an_error_naming_why() {
+    use limb_mpc::Matrix;
+    use limb_mpc::solver::QpSolveError;
+    // min 1/2 |x|^2 - x_0 s.t. x_0 <= 0.5 (A's second column masked out).
+    let mut qp = FixedPatternQp::new(2, 1, vec![true, false], 100).unwrap();
+    let p = Matrix::identity(2, 2);
+    let a = Matrix::from_row_slice(1, 2, &[1.0, 0.0]);
+    let out = qp.solve(&p, &[-1.0, 0.0], &a, &[0.5]).unwrap();
+    assert!((out.x[0] - 0.5).abs() < 1e-6 && out.x[1].abs() < 1e-6, "{:?}", out.x);
+    let outside = Matrix::from_row_slice(1, 2, &[1.0, 2.0]);
+    let e = qp.solve(&p, &[-1.0, 0.0], &outside, &[0.5]).unwrap_err();
+    assert!(matches!(e, QpSolveError::Pattern(_)) && e.to_string().contains("mask"), "{e}");
+    let e = qp.solve(&Matrix::identity(3, 3), &[0.0; 3], &a, &[0.5]).unwrap_err();
+    assert!(matches!(e, QpSolveError::Pattern(_)), "{e}");
+}
+
+#[test]
 fn a_step_limit_that_would_make_the_qp_degenerate_is_refused() {
     use limb_mpc::{MAX_STEP_LIMIT_M, MpcParams};
     for lim in [1e10, MAX_STEP_LIMIT_M * 1.01, f64::INFINITY] {

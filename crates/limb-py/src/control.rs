@@ -435,7 +435,7 @@ impl PyQpSolver {
         }
         st.last_solver = "clarabel";
         let out = guard(py, || Ok(st.inner.solve(&p, c.as_slice(), &g, h.as_slice())))?
-            .ok_or_else(|| raise(py, Exc::Solver, "Clarabel rejected the problem".into()))?;
+            .map_err(|e| raise(py, Exc::Solver, e.to_string()))?;
         st.warm = limb_mpc::active_set::binding_rows(&out.z);
         let x = vec_out(py, &Vector::from_vec(out.x)).into_any();
         let status = format!("{:?}", out.status).into_pyobject(py)?.into_any();
