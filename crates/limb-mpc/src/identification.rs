@@ -38,12 +38,52 @@ pub struct EstimatorParams {
     /// Also estimate a moment across each link (`sin q_j`), for centres of
     /// mass off the link axis; it needs the pose to vary to be told apart.
     pub estimate_across: bool,
+    /// Also estimate a scale on these passive joint moments (issue 16's
+    /// "optionally a passive-moment scale"): the unknowns become every
+    /// link's moment and one scale `s` in `J^T f = g(q) + s h_shape(q)`,
+    /// solved together, `s` kept in `[0, passive_scale_max]`. The prior
+    /// model's own passive moments must be none or this shape. Default none
+    /// (off; omitted from a file when off). Measured on the tuning
+    /// population (seed 1, realistic sensing): 201 of 273 reachable goals
+    /// reached with it, 210 with the moments alone, 214 with identification
+    /// off; no study turns it on.
+    #[serde(skip_serializing_if = "is_no_passive")]
+    pub passive_shape: limb_model::PassiveModel,
+    /// Largest passive scale the estimate may take (default 2; omitted from
+    /// a file when so).
+    #[serde(skip_serializing_if = "is_default_scale_max")]
+    pub passive_scale_max: f64,
 }
 
 impl Default for EstimatorParams {
     fn default() -> Self {
-        Self { forgetting: 0.95, max_joint_speed_rad_per_s: 0.3, prior_bound: 0.5, estimate_across: false }
+        Self {
+            forgetting: 0.95,
+            max_joint_speed_rad_per_s: 0.3,
+            prior_bound: 0.5,
+            estimate_across: false,
+            passive_shape: limb_model::PassiveModel::None,
+            passive_scale_max: 2.0,
+        }
     }
+}
+
+fn is_no_passive(p: &limb_model::PassiveModel) -> bool {
+    *p == limb_model::PassiveModel::None
+}
+
+fn is_default_scale_max(v: &f64) -> bool {
+    *v == EstimatorParams::default().passive_scale_max
+}
+
+/// The joint problem of the moments and a passive scale: `theta = [G_0 ..
+/// G_{m-1}, s]` with one covariance.
+#[derive(Debug, Clone)]
+struct PassiveRls {
+    shape: limb_model::PassiveModel,
+    theta: Vector,
+    cov: Matrix,
+    cap: f64,
 }
 
 /// Recursive least squares of the gravity moments; see the module docs.
@@ -56,6 +96,7 @@ pub struct GravityEstimator {
     cov0: Vec<Matrix>,
     last: Option<(f64, Vector)>,
     accepted: usize,
+    passive: Option<PassiveRls>,
 }
 
 impl GravityEstimator {
@@ -67,16 +108,42 @@ impl GravityEstimator {
             && params.max_joint_speed_rad_per_s > 0.0
             && params.prior_bound.is_finite()
             && params.prior_bound > 0.0
-            && params.prior_bound < 1.0;
+            && params.prior_bound < 1.0
+            && params.passive_scale_max.is_finite()
+            && params.passive_scale_max > 0.0;
         if !ok {
             return Err(MpcError::InvalidParameter {
                 field: "estimator".into(),
                 reason: format!(
-                    "forgetting in (0, 1], a positive speed gate, a prior bound in (0, 1), got {params:?}"
+                    "forgetting in (0, 1], a positive speed gate, a prior bound in (0, 1), a positive passive_scale_max, got {params:?}"
                 ),
             });
         }
         let prior = moments(model)?;
+        let passive = match params.passive_shape {
+            limb_model::PassiveModel::None => None,
+            shape => {
+                let own = model.params().passive;
+                if own != limb_model::PassiveModel::None && own != shape {
+                    return Err(MpcError::InvalidParameter {
+                        field: "estimator.passive_shape".into(),
+                        reason: format!("the model's passive moments are {own:?}, not {shape:?}"),
+                    });
+                }
+                let s0 = if own == shape { model.params().passive_scale } else { 0.0 };
+                let m = prior.len();
+                let mut theta = Vector::zeros(m + 1);
+                let mut cov = Matrix::zeros(m + 1, m + 1);
+                for (j, g) in prior.iter().enumerate() {
+                    theta[j] = *g;
+                    cov[(j, j)] = g.abs().max(1.0).powi(2);
+                }
+                theta[m] = s0;
+                cov[(m, m)] = 1.0;
+                let cap = cov.trace();
+                Some(PassiveRls { shape, theta, cov, cap })
+            }
+        };
         let dim = if params.estimate_across { 2 } else { 1 };
         // Initial covariance: the prior's own scale squared, so that the
         // first tick moves the estimate most of the way.
@@ -97,6 +164,7 @@ impl GravityEstimator {
             prior,
             last: None,
             accepted: 0,
+            passive,
         })
     }
 
@@ -124,8 +192,36 @@ impl GravityEstimator {
             Some(p) => model.contact_jacobian_at(&s.q, p)?,
             None => model.contact_jacobian(&s.q)?,
         };
-        let y = jac.transpose() * &s.f - model.passive_torque(&s.q)?;
         let lambda = self.params.forgetting;
+        if let Some(rls) = self.passive.as_mut() {
+            // The scale covers the passive moments, the prior's included.
+            let y = jac.transpose() * &s.f;
+            let h = rls.shape.torque(&s.q);
+            let m = self.prior.len();
+            for j in 0..m {
+                let mut phi = Vector::zeros(m + 1);
+                phi[j] = s.q[j].cos();
+                phi[m] = h[j];
+                let pphi = &rls.cov * &phi;
+                // Forgetting once per tick: on the last joint's update.
+                let l = if j + 1 == m { lambda } else { 1.0 };
+                let k = &pphi / (l + phi.dot(&pphi));
+                rls.theta += &k * (y[j] - phi.dot(&rls.theta));
+                rls.cov = (&rls.cov - &k * pphi.transpose()) / l;
+            }
+            if rls.cov.trace() > rls.cap {
+                rls.cov *= rls.cap / rls.cov.trace();
+            }
+            for j in 0..m {
+                let (g0, b) = (self.prior[j], self.params.prior_bound * self.prior[j].abs());
+                rls.theta[j] = rls.theta[j].clamp(g0 - b, g0 + b);
+                self.theta[j][0] = rls.theta[j];
+            }
+            rls.theta[m] = rls.theta[m].clamp(0.0, self.params.passive_scale_max);
+            self.accepted += 1;
+            return Ok(true);
+        }
+        let y = jac.transpose() * &s.f - model.passive_torque(&s.q)?;
         for j in 0..self.prior.len() {
             let dim = self.theta[j].len();
             let mut phi = Vector::zeros(dim);
@@ -160,6 +256,12 @@ impl GravityEstimator {
     /// The estimated moments along each link, `G_j`, N m.
     pub fn moments_nm(&self) -> Vec<f64> {
         self.theta.iter().map(|t| t[0]).collect()
+    }
+
+    /// The estimated passive scale and the shape it scales, when
+    /// [`EstimatorParams::passive_shape`] is set.
+    pub fn passive(&self) -> Option<(limb_model::PassiveModel, f64)> {
+        self.passive.as_ref().map(|r| (r.shape, r.theta[self.prior.len()]))
     }
 
     /// The prior's moments, N m.

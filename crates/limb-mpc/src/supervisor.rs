@@ -351,7 +351,11 @@ impl Supervisor {
             && est.update(prior, m)?
         {
             // A moment the prior's masses cannot reach keeps the model.
-            if let Ok(p) = prior.params().with_gravity_moments(&est.moments_nm()) {
+            if let Ok(mut p) = prior.params().with_gravity_moments(&est.moments_nm()) {
+                if let Some((shape, scale)) = est.passive() {
+                    p.passive = shape;
+                    p.passive_scale = scale;
+                }
                 self.controller.set_model_params(p)?;
             }
         }

@@ -69,3 +69,39 @@ fn bad_settings_are_refused() {
         assert!(GravityEstimator::new(&model, p).is_err(), "{p:?}");
     }
 }
+
+#[test]
+fn a_passive_scale_is_learnt_with_the_moments() {
+    // The plant has Riener & Edrich's passive moments at 1.3 times the fit
+    // and 20% more mass; the model has neither. With the passive shape
+    // given, the joint estimate finds both over a Goal-1 lift and return.
+    use limb_model::PassiveModel;
+    let mut truth_p = LimbParams::leg().scaled(1.2, 1.0).unwrap();
+    truth_p.passive = PassiveModel::RienerEdrich1999;
+    truth_p.passive_scale = 1.3;
+    let truth = LimbModel::new(truth_p, ContactSet::leg()).unwrap();
+    let model = LimbModel::leg();
+    let (mut sup, mut plant) = common::goal_1(truth.clone(), model.clone());
+    let params =
+        EstimatorParams { passive_shape: PassiveModel::RienerEdrich1999, ..EstimatorParams::default() };
+    let mut est = GravityEstimator::new(&model, params).unwrap();
+    for k in 0..120 {
+        let m = Measurement::new(k as f64 / 3.0, plant.state().clone());
+        est.update(&model, &m).unwrap();
+        let tick = sup.tick(&m).unwrap();
+        if matches!(tick.command, limb_mpc::Command::Done { .. }) {
+            break;
+        }
+        plant.command(tick.command.x_eq()).unwrap();
+    }
+    let (shape, scale) = est.passive().unwrap();
+    assert_eq!(shape, PassiveModel::RienerEdrich1999);
+    let true_moments = moments(&truth).unwrap();
+    let worst =
+        est.moments_nm().iter().zip(&true_moments).map(|(e, t)| ((e - t) / t).abs()).fold(0.0, f64::max);
+    eprintln!("scale {scale:.3}, moments {:?} vs {true_moments:?}", est.moments_nm());
+    assert!((scale - 1.3).abs() < 0.1, "scale {scale}");
+    assert!(worst < 0.05, "moments off by {worst}");
+    // Without the shape, the same lift learns no scale.
+    assert!(GravityEstimator::new(&model, EstimatorParams::default()).unwrap().passive().is_none());
+}
