@@ -112,6 +112,31 @@ impl PyLiftEnv {
     }
 }
 
+/// The layout of the environment's observation vector
+/// (`limb_sim::Observation::LAYOUT`): a dict of field name to `(start,
+/// end, bound)`, in order.
+#[pyfunction]
+pub fn observation_layout<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for f in limb_sim::Observation::LAYOUT {
+        d.set_item(f.name, (f.start, f.end, f.bound))?;
+    }
+    Ok(d)
+}
+
+/// The paper's three effector settings (`limb_sim::Stiffness`): a dict of
+/// `"low"`, `"medium"`, `"high"` to `(K N/m, D N s/m)`.
+#[pyfunction]
+pub fn stiffness_presets<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for s in [limb_sim::Stiffness::Low, limb_sim::Stiffness::Medium, limb_sim::Stiffness::High] {
+        let name =
+            serde_json::to_value(s).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default();
+        d.set_item(name, s.values())?;
+    }
+    Ok(d)
+}
+
 /// The trials of a study (a study dict or TOML path, as in
 /// `examples/studies/`): a list of dicts with `study`, `id`, `goal_label`,
 /// `factor`, `stiffness` and `config` (a `TrialConfig` dict for `run_trial`).

@@ -45,6 +45,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::read_records, m)?)?;
     m.add_class::<env::PyLiftEnv>()?;
     m.add_function(wrap_pyfunction!(env::study_trials, m)?)?;
+    m.add_function(wrap_pyfunction!(env::observation_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(env::stiffness_presets, m)?)?;
     m.add_function(wrap_pyfunction!(env::trial_config, m)?)?;
     m.add_function(wrap_pyfunction!(force_panic, m)?)?;
     Ok(())

@@ -160,3 +160,19 @@ def test_render_rgb_array():
     assert not np.array_equal(img, env.render())
     with pytest.warns(UserWarning, match="render_mode"):
         assert lg.LegLiftEnv().render() is None  # no render mode: a warning, no image
+
+
+def test_presets_and_the_observation_layout_come_from_the_extension():
+    from limb_mpc import _core, gym as lgym
+
+    # Section V-B's settings, as the Rust trial has them.
+    assert lgym.STIFFNESS == _core.stiffness_presets() and lgym.STIFFNESS["medium"] == (1000.0, 600.0)
+    for name, (k, d) in lgym.STIFFNESS.items():
+        cfg = limb_mpc.trial_config({"stiffness_n_per_m": k, "damping_ns_per_m": d})
+        assert cfg["stiffness_n_per_m"] == k, name
+    layout = _core.observation_layout()
+    assert list(layout) == ["q_rad", "goal_rad", "contact_m", "x_eq_m", "force_n"]
+    env = lgym.LegLiftEnv()
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (sum(e - s for s, e, _ in layout.values()),)
+    np.testing.assert_allclose(obs[lgym.OBS["goal_rad"]], [0.628, 0.385], rtol=1e-6)

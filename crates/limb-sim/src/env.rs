@@ -39,19 +39,54 @@ pub struct Observation {
     pub force_n: [f64; 4],
 }
 
+/// One field of [`Observation::to_vec`]: its name, its entries
+/// `start..end`, and the bound of the observation space on them
+/// (`[-bound, bound]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ObservationField {
+    /// The field's name in [`Observation`].
+    pub name: &'static str,
+    /// First entry.
+    pub start: usize,
+    /// One past the last entry.
+    pub end: usize,
+    /// The space's bound on each entry (angles within a turn, rad;
+    /// positions within 10 m; forces within 10 kN: the leg is 1 m long and
+    /// a trial stops above f_discomfort = 150 N).
+    pub bound: f64,
+}
+
 impl Observation {
     /// Number of entries of [`Observation::to_vec`].
     pub const LEN: usize = 16;
 
-    /// Flattened: `q_rad, goal_rad, contact_m, x_eq_m, force_n`.
+    /// The layout of [`Observation::to_vec`], in order (Python's gym reads
+    /// it from here).
+    pub const LAYOUT: [ObservationField; 5] = [
+        ObservationField { name: "q_rad", start: 0, end: 2, bound: std::f64::consts::PI },
+        ObservationField { name: "goal_rad", start: 2, end: 4, bound: std::f64::consts::PI },
+        ObservationField { name: "contact_m", start: 4, end: 8, bound: 10.0 },
+        ObservationField { name: "x_eq_m", start: 8, end: 12, bound: 10.0 },
+        ObservationField { name: "force_n", start: 12, end: 16, bound: 1e4 },
+    ];
+
+    /// Flattened in the order of [`Observation::LAYOUT`].
     pub fn to_vec(&self) -> Vec<f64> {
         let mut v = Vec::with_capacity(Self::LEN);
-        v.extend_from_slice(&self.q_rad);
-        v.extend_from_slice(&self.goal_rad);
-        v.extend_from_slice(&self.contact_m);
-        v.extend_from_slice(&self.x_eq_m);
-        v.extend_from_slice(&self.force_n);
+        for f in Self::LAYOUT {
+            v.extend_from_slice(self.field(f.name));
+        }
         v
+    }
+
+    fn field(&self, name: &str) -> &[f64] {
+        match name {
+            "q_rad" => &self.q_rad,
+            "goal_rad" => &self.goal_rad,
+            "contact_m" => &self.contact_m,
+            "x_eq_m" => &self.x_eq_m,
+            _ => &self.force_n,
+        }
     }
 }
 

@@ -12,6 +12,16 @@ fn reset_places_the_leg_and_observes_the_goal() {
     let o = env.observation();
     assert_eq!(o.to_vec().len(), Observation::LEN);
     assert_eq!(o.goal_rad, GOAL_1);
+    // The layout tiles the vector and names the fields where they are.
+    let v = o.to_vec();
+    let layout = Observation::LAYOUT;
+    assert!(layout.windows(2).all(|w| w[0].end == w[1].start) && layout[4].end == Observation::LEN);
+    let at = |name: &str| layout.iter().find(|f| f.name == name).map(|f| v[f.start..f.end].to_vec()).unwrap();
+    assert_eq!((at("q_rad"), at("goal_rad")), (o.q_rad.to_vec(), o.goal_rad.to_vec()));
+    assert_eq!(
+        (at("contact_m"), at("x_eq_m"), at("force_n")),
+        (o.contact_m.to_vec(), o.x_eq_m.to_vec(), o.force_n.to_vec())
+    );
     // Within the follower's waypoint threshold of the start pose [0.2, -0.1].
     assert!((o.q_rad[0] - 0.2).abs() < 0.05 && (o.q_rad[1] + 0.1).abs() < 0.05, "{:?}", o.q_rad);
     // Both effectors press on the leg, inside the force bounds. The

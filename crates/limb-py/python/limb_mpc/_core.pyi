@@ -187,6 +187,13 @@ class LiftEnv:
     @property
     def max_ticks(self) -> int: ...
 
+def observation_layout() -> dict[str, tuple[int, int, float]]:
+    """The environment's observation vector: field name -> (start, end,
+    bound), in order (``q_rad``, ``goal_rad``, ``contact_m``, ``x_eq_m``,
+    ``force_n``)."""
+def stiffness_presets() -> dict[str, tuple[float, float]]:
+    """The paper's effector settings: ``"low"``, ``"medium"``, ``"high"`` ->
+    (K N/m, D N s/m)."""
 def study_trials(study: Union[dict[str, Any], str], preset: Optional[Preset] = None) -> list[dict[str, Any]]:
     """The trials of a study, as dicts (`study`, `id`, `preset`, `config`, ...)."""
 def trial_config(config: Optional[dict[str, Any]] = None, preset: Optional[Preset] = None) -> dict[str, Any]:

@@ -48,12 +48,25 @@ try:
 except ImportError as e:  # pragma: no cover - exercised only without the extra
     raise ImportError("limb_mpc.gym needs Gymnasium: pip install 'limb_mpc[gym]'") from e
 
-from limb_mpc._core import Controller, LiftEnv, MpcParams, WaypointFollower, leg, trial_config
+from limb_mpc._core import (
+    Controller,
+    LiftEnv,
+    MpcParams,
+    WaypointFollower,
+    leg,
+    observation_layout,
+    stiffness_presets,
+    trial_config,
+)
 
 ENV_ID = "limb_mpc/LegLift-v0"
 
-#: The three effector settings of Section V-B: name -> (K in N/m, D in N s/m).
-STIFFNESS = {"low": (500.0, 424.0), "medium": (1000.0, 600.0), "high": (2000.0, 849.0)}
+#: The three effector settings of Section V-B: name -> (K in N/m, D in N s/m)
+#: (read from the extension, ``limb_sim::Stiffness``).
+STIFFNESS = stiffness_presets()
+
+#: The observation vector's fields: name -> slice (``limb_sim::Observation::LAYOUT``).
+OBS = {name: slice(start, end) for name, (start, end, _) in observation_layout().items()}
 
 #: The goal study's range (Fig. 4): thigh pi/20 to pi/4, shank within 0.6 rad
 #: of horizontal, the knee not hyperextended (q_s - q_t <= -0.01).
@@ -117,10 +130,10 @@ class LegLiftEnv(gymnasium.Env):
         # and read the step limit for the action space.
         lim = float(trial_config(self.base_config, preset=preset)["mpc"]["step_limit_m"])
         self.action_space = spaces.Box(-lim, lim, shape=(4,), dtype=np.float32)
-        # Angles within a turn; positions within 10 m and forces within 10 kN
-        # (the leg is 1 m long and a trial stops above f_discomfort = 150 N).
-        low = np.array([-math.pi] * 4 + [-10.0] * 8 + [-1e4] * 4, dtype=np.float32)
-        self.observation_space = spaces.Box(low, -low, dtype=np.float32)
+        # Each field's bound from the extension (angles within a turn,
+        # positions within 10 m, forces within 10 kN).
+        high = np.concatenate([np.full(e - s, b) for s, e, b in observation_layout().values()]).astype(np.float32)
+        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self._core: Optional[LiftEnv] = None
         #: Number of resets so far (a policy uses it to notice a new episode).
         self.episode = 0
@@ -233,8 +246,8 @@ class MpcPolicy:
         model = leg(mass_factor=cfg["model_mass_factor"], length_factor=cfg["model_length_factor"])
         params = MpcParams.from_dict(cfg["mpc"])
         self._controller = Controller(model, params, stiffness=cfg["stiffness_n_per_m"])
-        q = obs[0:2].astype(np.float64)
-        self._follower = WaypointFollower(q, obs[2:4].astype(np.float64), cfg["follower"])
+        q = obs[OBS["q_rad"]].astype(np.float64)
+        self._follower = WaypointFollower(q, obs[OBS["goal_rad"]].astype(np.float64), cfg["follower"])
         self._episode = base.episode
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
@@ -244,8 +257,9 @@ class MpcPolicy:
         if self._controller is None or self._follower is None:  # pragma: no cover - set by _build
             raise RuntimeError("MpcPolicy was not built")
         o = obs.astype(np.float64)
-        dq_des, _, _ = self._follower.update(o[0:2])
-        self.last_step = self._controller.step(o[0:2], o[4:8], o[12:16], o[8:12], dq_des)
+        q = o[OBS["q_rad"]]
+        dq_des, _, _ = self._follower.update(q)
+        self.last_step = self._controller.step(q, o[OBS["contact_m"]], o[OBS["force_n"]], o[OBS["x_eq_m"]], dq_des)
         return self.last_step.dx_eq.astype(np.float32)
 
 
