@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::check;
 use crate::error::{SimError, config_err};
 
 /// Which Rapier joints hold the ragdoll together, chosen by measurement
@@ -255,14 +256,6 @@ impl Default for WorldConfig {
     }
 }
 
-fn positive(field: &str, v: f64) -> Result<(), SimError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(config_err(field, format!("must be finite and positive, got {v}")))
-    }
-}
-
 fn limits(field: &str, l: [f64; 2]) -> Result<(), SimError> {
     if l.iter().all(|v| v.is_finite()) && l[0] < l[1] {
         Ok(())
@@ -294,7 +287,7 @@ impl WorldConfig {
     /// Check every field; the error names the first offending one.
     pub fn validate(&self) -> Result<(), SimError> {
         let r = &self.ragdoll;
-        for (f, v) in [
+        check::positive(&[
             ("ragdoll.thigh_length_m", r.thigh_length_m),
             ("ragdoll.shank_length_m", r.shank_length_m),
             ("ragdoll.thigh_mass_kg", r.thigh_mass_kg),
@@ -310,10 +303,8 @@ impl WorldConfig {
             ("effector.height_m", self.effector.height_m),
             ("effector.stiffness_n_per_m", self.effector.stiffness_n_per_m),
             ("dt_s", self.dt_s),
-        ] {
-            positive(f, v)?;
-        }
-        for (f, v) in [
+        ])?;
+        check::non_negative(&[
             ("ragdoll.joint_damping_nms_per_rad", r.joint_damping_nms_per_rad),
             ("ragdoll.passive_scale", r.passive_scale),
             ("effector.damping_ns_per_m", self.effector.damping_ns_per_m),
@@ -327,11 +318,7 @@ impl WorldConfig {
             ),
             ("effector.friction", self.effector.friction),
             ("gravity_mps2", self.gravity_mps2),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(config_err(f, format!("must be finite and non-negative, got {v}")));
-            }
-        }
+        ])?;
         for (f, v) in [
             ("ragdoll.thigh_com_fraction", r.thigh_com_fraction),
             ("ragdoll.shank_com_fraction", r.shank_com_fraction),

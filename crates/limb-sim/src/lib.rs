@@ -37,6 +37,7 @@
 //! (impulse: ~2e-6 m of drift, twice as fast as multibody).
 
 pub mod body;
+mod check;
 pub mod config;
 pub mod env;
 pub mod error;

@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::check;
 use crate::error::{SimError, config_err};
 use crate::faults::{Faults, MAX_LATENCY_TICKS};
 use crate::rng::SplitMix64;
@@ -65,17 +66,13 @@ impl SensorErrors {
     /// Check every field: finite and non-negative, the latency within
     /// [`MAX_LATENCY_TICKS`].
     pub fn validate(&self) -> Result<(), SimError> {
-        for (field, v) in [
+        check::non_negative(&[
             ("sensing.force_noise_n", self.force_noise_n),
             ("sensing.force_bias_n", self.force_bias_n),
             ("sensing.angle_noise_rad", self.angle_noise_rad),
             ("sensing.angle_bias_rad", self.angle_bias_rad),
             ("sensing.contact_noise_m", self.contact_noise_m),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(config_err(field, format!("must be finite and non-negative, got {v}")));
-            }
-        }
+        ])?;
         if self.latency_ticks > MAX_LATENCY_TICKS {
             return Err(config_err(
                 "sensing.latency_ticks",

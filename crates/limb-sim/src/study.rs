@@ -26,6 +26,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::check;
 use crate::error::{SimError, config_err};
 use limb_mpc::Preset;
 
@@ -314,13 +315,10 @@ impl StudyFile {
         if let Some(pop) = &self.population {
             pop.distribution.validate()?;
             pop.sensing.validate()?;
-            for (field, v) in
-                [("population.mass_error", pop.mass_error), ("population.height_error_m", pop.height_error_m)]
-            {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(config_err(field, format!("must be finite and non-negative, got {v}")));
-                }
-            }
+            check::non_negative(&[
+                ("population.mass_error", pop.mass_error),
+                ("population.height_error_m", pop.height_error_m),
+            ])?;
         }
         let mut ids = HashSet::new();
         for t in self.trials() {

@@ -5,6 +5,7 @@ use limb_model::LimbParams;
 use limb_mpc::{FollowerParams, MpcParams, Preset, SafetyParams};
 use serde::{Deserialize, Serialize};
 
+use crate::check;
 use crate::config::WorldConfig;
 use crate::error::{SimError, config_err};
 use crate::faults::Faults;
@@ -223,26 +224,18 @@ impl TrialConfig {
         {
             return Err(config_err("angle_filter_gain", format!("must be in (0, 1], got {g}")));
         }
-        for (f, v) in [
+        check::positive(&[
             ("stiffness_n_per_m", self.stiffness_n_per_m),
             ("model_mass_factor", self.model_mass_factor),
             ("model_length_factor", self.model_length_factor),
             ("control_rate_hz", self.control_rate_hz),
             ("timeout_s", self.timeout_s),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(config_err(f, format!("must be finite and positive, got {v}")));
-            }
-        }
-        for (f, v) in [
+        ])?;
+        check::non_negative(&[
             ("damping_ns_per_m", self.damping_ns_per_m),
             ("hold_s", self.hold_s),
             ("settle_s", self.settle_s),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(config_err(f, format!("must be finite and non-negative, got {v}")));
-            }
-        }
+        ])?;
         // One controller tick is whole physics steps, at least one, and at
         // most MAX_TICK_S: a rate like 1e-9 Hz would be one tick of 1e12
         // steps, past any timeout before it is checked.
