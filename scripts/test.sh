@@ -26,4 +26,7 @@ if [ "$status" -eq 5 ]; then
   echo "pytest collected no tests: failing" >&2
   exit 1
 fi
+[ "$status" -eq 0 ] || exit "$status"
+echo "== Python docstring examples (pytest --doctest-modules) =="
+(cd "$venv" && "$venv/bin/python" -m pytest -q --doctest-modules --pyargs limb_mpc) || status=$?
 exit "$status"

@@ -8,6 +8,11 @@
 //!   model ([`limb_model`]).
 //! - [`mpc`]: the controller's QP and the waypoint follower ([`limb_mpc`]).
 //! - [`sim`]: the Rapier world, trials and metrics ([`limb_sim`]).
+//!
+//! The README follows; its Rust examples are compiled and run as this
+//! crate's doctests.
+//!
+#![doc = include_str!("../README.md")]
 
 pub use limb_model as model;
 pub use limb_mpc as mpc;

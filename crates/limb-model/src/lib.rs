@@ -24,6 +24,25 @@
 //! - [`stability`]: static stability of an equilibrium, the smallest
 //!   eigenvalue of Eq. 16's exact matrix and its gradient ([`Stability`]).
 //! - [`error`]: the crate's error type, [`ModelError`].
+//!
+//! ## Example
+//!
+//! The paper's leg at its start pose: the normal-only support that holds it
+//! (Eq. 6 at rest, `J^T f = g`) and the linear model of Eq. 17:
+//!
+//! ```
+//! use limb_model::{LimbModel, Linearization, Stiffness, Vector};
+//!
+//! let leg = LimbModel::leg();
+//! let q = Vector::from_row_slice(&[0.2, -0.1]);
+//! let k = Stiffness::isotropic(2, 1000.0)?;
+//! let support = leg.support(&q, &k)?;
+//! let residual = leg.contact_jacobian(&q)?.transpose() * &support.forces_n - leg.gravity(&q)?;
+//! assert!(residual.amax() < 1e-9);
+//! let lin = leg.linearize(&q, &k, &support.forces_n, Linearization::Exact)?;
+//! assert_eq!(lin.dq_dxeq.shape(), (2, 4));
+//! # Ok::<(), limb_model::ModelError>(())
+//! ```
 
 pub mod anthropometry;
 pub mod arm;

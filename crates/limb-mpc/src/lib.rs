@@ -26,6 +26,35 @@
 //! - [`identification`]: the limb's gravity moments from measured forces
 //!   ([`GravityEstimator`], recursive least squares).
 //! - [`error`]: the crate's error type, [`MpcError`].
+//!
+//! ## Example
+//!
+//! The supervised controller lifting the paper's leg on the quasistatic
+//! plant (a robot would send `command.x_eq()` to its effectors and measure
+//! the state again):
+//!
+//! ```
+//! use limb_model::{LimbModel, Stiffness, Vector};
+//! use limb_mpc::quasistatic::QuasistaticPlant;
+//! use limb_mpc::{Controller, FollowerParams, Measurement, MpcParams, Outcome, SafetyParams, Supervisor, Task};
+//!
+//! let (model, k) = (LimbModel::leg(), Stiffness::isotropic(2, 1000.0)?);
+//! let start = Vector::from_row_slice(&[0.2, -0.1]);
+//! let mut plant = QuasistaticPlant::at_rest(model.clone(), k.clone(), &start)?;
+//! let controller = Controller::new(model, k, MpcParams::recommended())?;
+//! let goal = Vector::from_row_slice(&[0.3, -0.05]);
+//! let task = Task::lift_and_return(&start, &goal, 1.0, FollowerParams::default())?;
+//! let mut sup = Supervisor::new(controller, task, SafetyParams::default())?;
+//! for tick in 0..300 {
+//!     let out = sup.tick(&Measurement::new(tick as f64 / 3.0, plant.state().clone()))?;
+//!     if sup.is_done() {
+//!         break;
+//!     }
+//!     plant.command(out.command.x_eq())?;
+//! }
+//! assert_eq!(sup.outcome(), &Outcome::Completed);
+//! # Ok::<(), limb_mpc::MpcError>(())
+//! ```
 
 pub mod active_set;
 pub mod controller;

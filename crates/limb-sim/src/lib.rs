@@ -23,6 +23,22 @@
 //!   parallel and resumable.
 //! - [`error`]: the crate's error type, [`SimError`].
 //!
+//! ## Example
+//!
+//! A short supervised lift in the physics world, its metrics and its time
+//! series (`cargo run --release --example lift_leg` runs Goal 1 and plots
+//! it):
+//!
+//! ```
+//! use limb_sim::{TrialConfig, run_trial};
+//!
+//! let cfg = TrialConfig { goal_rad: [0.3, -0.05], hold_s: 0.5, settle_s: 0.5, ..TrialConfig::default() };
+//! let result = run_trial(&cfg)?;
+//! assert!(result.summary.success, "{:?}", result.summary.failure);
+//! assert!(result.timeseries.iter().all(|row| row.normal_force_n.iter().all(|n| *n < 150.0)));
+//! # Ok::<(), limb_sim::SimError>(())
+//! ```
+//!
 //! Rapier's math types are glam; they are converted to nalgebra at this
 //! crate's boundary, so the rest of the workspace sees nalgebra only.
 //!
