@@ -8,6 +8,11 @@ import numpy.typing as npt
 Array = npt.NDArray[np.float64]
 ArrayLike = npt.ArrayLike
 
+#: A controller step's status (``StepResult.status``).
+StepStatus = Literal["solved", "relaxed", "zero_step"]
+#: How a supervised task ended (``Supervisor.outcome``).
+Outcome = Literal["running", "completed", "refused", "stopped"]
+
 class LimbModel:
     def __init__(self, params: Optional[dict[str, Any]] = None, contacts: Optional[dict[str, Any]] = None) -> None: ...
     @property
@@ -80,9 +85,9 @@ class StepResult:
     def predicted_q(self) -> Array: ...
     @property
     def predicted_f(self) -> Array: ...
-    status: str
+    status: StepStatus
     detail: str
-    solver: str
+    solver: Literal["active_set", "clarabel", "none"]
     solver_status: str
     iterations: int
     active: list[str]
@@ -238,7 +243,7 @@ class Supervisor:
         """Every safety event so far."""
         ...
     @property
-    def outcome(self) -> str:
+    def outcome(self) -> Outcome:
         """``"running"``, ``"completed"``, ``"refused"`` or ``"stopped"``."""
         ...
     @property
