@@ -299,6 +299,11 @@ fn plot_all(r: &TrialResult, out: &Path) -> PlotResult {
     plot_poses(r, &out.join("poses.png"))
 }
 
+/// The pose strip's view, m.
+const VIEW_X: [f64; 2] = [-0.1, 1.1];
+/// See [`VIEW_X`].
+const VIEW_Y: [f64; 2] = [-0.3, 0.6];
+
 /// A strip of leg-and-effector outlines through the trial, side by side.
 fn plot_poses(r: &TrialResult, path: &Path) -> PlotResult {
     let n = r.snapshots.len().max(1);
@@ -309,9 +314,12 @@ fn plot_poses(r: &TrialResult, path: &Path) -> PlotResult {
         let mut chart = ChartBuilder::on(panel)
             .caption(format!("t = {t:.0} s"), ("sans-serif", 14))
             .margin(4)
-            .build_cartesian_2d(-0.1..1.1, -0.3..0.6)?;
+            .build_cartesian_2d(VIEW_X[0]..VIEW_X[1], VIEW_Y[0]..VIEW_Y[1])?;
+        // The leg's platform, as the world has it, inside the view.
+        let platform = r.config.world.leg_platform();
+        let ([x0, x1], [y0, y1]) = (platform.range(0), platform.range(1));
         chart.draw_series(std::iter::once(Rectangle::new(
-            [(-0.1, -0.3), (1.1, -0.2)],
+            [(x0.max(VIEW_X[0]), y0.max(VIEW_Y[0])), (x1.min(VIEW_X[1]), y1)],
             RGBColor(200, 80, 80).filled(),
         )))?;
         for (k, o) in outlines.iter().enumerate() {

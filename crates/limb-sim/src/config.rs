@@ -264,7 +264,30 @@ fn limits(field: &str, l: [f64; 2]) -> Result<(), SimError> {
     }
 }
 
+/// An axis-aligned box of the world: its centre and half extents, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorldBox {
+    /// Centre `[x, y]`, m.
+    pub center_m: [f64; 2],
+    /// Half extents `[x, y]`, m.
+    pub half_m: [f64; 2],
+}
+
+impl WorldBox {
+    /// `[min, max]` along axis `k` (0: x, 1: y), m.
+    pub fn range(&self, k: usize) -> [f64; 2] {
+        [self.center_m[k] - self.half_m[k], self.center_m[k] + self.half_m[k]]
+    }
+}
+
 impl WorldConfig {
+    /// The platform under the leg as the world builds it: 1.6 m long from
+    /// just behind the hip, 0.2 m thick, its top at `leg_platform_top_m`
+    /// (the plots draw it from here).
+    pub fn leg_platform(&self) -> WorldBox {
+        WorldBox { center_m: [0.7, self.leg_platform_top_m - 0.1], half_m: [0.8, 0.1] }
+    }
+
     /// Check that effectors at `contact_distances_m` along the thigh and the
     /// shank fit on their links (the whole face on the link).
     pub fn check_contact_distances(&self, contact_distances_m: [f64; 2]) -> Result<(), SimError> {

@@ -70,7 +70,7 @@ pub mod world;
 pub use body::{Body, BodyDistribution, Person};
 pub use config::{
     EFFECTOR_SERVO_RATE_PER_S, EffectorConfig, EffectorRotation, HIP_CLEARANCE_M, JointKind, RagdollConfig,
-    WorldConfig,
+    WorldBox, WorldConfig,
 };
 pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, Safety};
 pub use error::SimError;

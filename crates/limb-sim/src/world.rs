@@ -160,9 +160,10 @@ impl SimWorld {
                 .friction(0.8),
             None,
         );
+        let platform = cfg.leg_platform();
         world.insert_collider(
-            ColliderBuilder::cuboid(0.8, 0.1)
-                .translation(V2::new(0.7, cfg.leg_platform_top_m - 0.1))
+            ColliderBuilder::cuboid(platform.half_m[0], platform.half_m[1])
+                .translation(V2::new(platform.center_m[0], platform.center_m[1]))
                 .collision_groups(env)
                 .friction(0.5),
             None,
