@@ -202,16 +202,11 @@ impl GravityEstimator {
                 let mut phi = Vector::zeros(m + 1);
                 phi[j] = s.q[j].cos();
                 phi[m] = h[j];
-                let pphi = &rls.cov * &phi;
                 // Forgetting once per tick: on the last joint's update.
                 let l = if j + 1 == m { lambda } else { 1.0 };
-                let k = &pphi / (l + phi.dot(&pphi));
-                rls.theta += &k * (y[j] - phi.dot(&rls.theta));
-                rls.cov = (&rls.cov - &k * pphi.transpose()) / l;
+                rls_step(&mut rls.theta, &mut rls.cov, &phi, y[j], l);
             }
-            if rls.cov.trace() > rls.cap {
-                rls.cov *= rls.cap / rls.cov.trace();
-            }
+            cap_trace(&mut rls.cov, rls.cap);
             for j in 0..m {
                 let (g0, b) = (self.prior[j], self.params.prior_bound * self.prior[j].abs());
                 rls.theta[j] = rls.theta[j].clamp(g0 - b, g0 + b);
@@ -229,19 +224,9 @@ impl GravityEstimator {
             if dim > 1 {
                 phi[1] = s.q[j].sin();
             }
-            let p = &self.cov[j];
-            let pphi = p * &phi;
-            let denom = lambda + phi.dot(&pphi);
-            let k = &pphi / denom;
-            let err = y[j] - phi.dot(&self.theta[j]);
-            self.theta[j] += &k * err;
-            let mut next = (p - &k * pphi.transpose()) / lambda;
+            rls_step(&mut self.theta[j], &mut self.cov[j], &phi, y[j], lambda);
             // No wind-up along directions the pose does not excite.
-            let cap = self.cov0[j].trace();
-            if next.trace() > cap {
-                next *= cap / next.trace();
-            }
-            self.cov[j] = next;
+            cap_trace(&mut self.cov[j], self.cov0[j].trace());
             let g0 = self.prior[j];
             let b = self.params.prior_bound * g0.abs();
             self.theta[j][0] = self.theta[j][0].clamp(g0 - b, g0 + b);
@@ -272,6 +257,22 @@ impl GravityEstimator {
     /// Measurements accepted so far.
     pub fn accepted(&self) -> usize {
         self.accepted
+    }
+}
+
+/// One recursive-least-squares update of `theta` (covariance `cov`) with
+/// the measurement `y = phi^T theta` and forgetting `lambda`.
+fn rls_step(theta: &mut Vector, cov: &mut Matrix, phi: &Vector, y: f64, lambda: f64) {
+    let pphi = &*cov * phi;
+    let k = &pphi / (lambda + phi.dot(&pphi));
+    *theta += &k * (y - phi.dot(theta));
+    *cov = (&*cov - &k * pphi.transpose()) / lambda;
+}
+
+/// Scale `cov` down to trace `cap` when above it.
+fn cap_trace(cov: &mut Matrix, cap: f64) {
+    if cov.trace() > cap {
+        *cov *= cap / cov.trace();
     }
 }
 

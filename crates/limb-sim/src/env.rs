@@ -70,23 +70,15 @@ impl Observation {
         ObservationField { name: "force_n", start: 12, end: 16, bound: 1e4 },
     ];
 
-    /// Flattened in the order of [`Observation::LAYOUT`].
+    /// Flattened in the order of [`Observation::LAYOUT`] (tested to agree).
     pub fn to_vec(&self) -> Vec<f64> {
         let mut v = Vec::with_capacity(Self::LEN);
-        for f in Self::LAYOUT {
-            v.extend_from_slice(self.field(f.name));
-        }
+        v.extend_from_slice(&self.q_rad);
+        v.extend_from_slice(&self.goal_rad);
+        v.extend_from_slice(&self.contact_m);
+        v.extend_from_slice(&self.x_eq_m);
+        v.extend_from_slice(&self.force_n);
         v
-    }
-
-    fn field(&self, name: &str) -> &[f64] {
-        match name {
-            "q_rad" => &self.q_rad,
-            "goal_rad" => &self.goal_rad,
-            "contact_m" => &self.contact_m,
-            "x_eq_m" => &self.x_eq_m,
-            _ => &self.force_n,
-        }
     }
 }
 

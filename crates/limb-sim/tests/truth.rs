@@ -12,14 +12,11 @@ fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
-/// Gravity's moments about the hip (whole leg) and the knee (shank and foot)
-/// in the world, from the rigid bodies' own masses and centres of mass,
-/// against the true model's `g(q)` at the world's pose: the model that judges
-/// reachability must be the body's statics.
-fn check_gravity(cfg: &TrialConfig) {
-    let q0 = [0.2, -0.1];
+/// The world of `cfg` built at `q0`, its effectors' equilibria where
+/// `model`'s normal-only support at `q0` puts them, after `steps` physics
+/// steps.
+fn held_by_support(cfg: &TrialConfig, model: &limb_model::LimbModel, q0: [f64; 2], steps: usize) -> SimWorld {
     let mut w = SimWorld::new(&cfg.world, q0, cfg.contact_distances_m).unwrap();
-    let model = true_limb(cfg).unwrap();
     let k = Stiffness::isotropic(2, cfg.world.effector.stiffness_n_per_m).unwrap();
     let s = model.support(&Vector::from_column_slice(&q0), &k).unwrap();
     let c = w.sense().contact_m;
@@ -29,7 +26,18 @@ fn check_gravity(cfg: &TrialConfig) {
         c[1] + Vector2::new(s.forces_n[2], s.forces_n[3]) / kk,
     ])
     .unwrap();
-    w.step_n(3000).unwrap();
+    w.step_n(steps).unwrap();
+    w
+}
+
+/// Gravity's moments about the hip (whole leg) and the knee (shank and foot)
+/// in the world, from the rigid bodies' own masses and centres of mass,
+/// against the true model's `g(q)` at the world's pose: the model that judges
+/// reachability must be the body's statics.
+fn check_gravity(cfg: &TrialConfig) {
+    let q0 = [0.2, -0.1];
+    let model = true_limb(cfg).unwrap();
+    let w = held_by_support(cfg, &model, q0, 3000);
     let q = w.sense().q;
     let segs = w.leg_segments();
     let [hip, knee] = w.hip_and_knee();
@@ -106,20 +114,9 @@ fn a_leg_four_times_as_heavy_cannot_be_held() {
 /// bodies' own masses and centres of mass) about the hip and the knee, and
 /// the pose, N m and rad. What is left is what else the contacts carry.
 fn held_residual(cfg: &TrialConfig, q0: [f64; 2]) -> (f64, f64, [f64; 2]) {
-    let mut w = SimWorld::new(&cfg.world, q0, cfg.contact_distances_m).unwrap();
     let mut bare = cfg.clone();
     bare.world.ragdoll.passive = limb_model::PassiveModel::None;
-    let model = true_limb(&bare).unwrap();
-    let k = Stiffness::isotropic(2, cfg.world.effector.stiffness_n_per_m).unwrap();
-    let s = model.support(&Vector::from_column_slice(&q0), &k).unwrap();
-    let c = w.sense().contact_m;
-    let kk = cfg.world.effector.stiffness_n_per_m;
-    w.set_equilibrium([
-        c[0] + Vector2::new(s.forces_n[0], s.forces_n[1]) / kk,
-        c[1] + Vector2::new(s.forces_n[2], s.forces_n[3]) / kk,
-    ])
-    .unwrap();
-    w.step_n(4000).unwrap();
+    let w = held_by_support(cfg, &true_limb(&bare).unwrap(), q0, 4000);
     let s = w.sense();
     let [hip, knee] = w.hip_and_knee();
     let segs = w.leg_segments();
