@@ -35,6 +35,8 @@ pub struct Readings {
     pub stability_nm_per_rad: f64,
     /// Largest slip, m.
     pub slip_m: f64,
+    /// Largest tangential-to-normal force ratio of a contact.
+    pub friction_ratio: f64,
     /// Trials with a sensor event (those checks stay at their defaults).
     pub sensor_events: usize,
 }
@@ -59,7 +61,31 @@ pub fn measuring() -> SafetyParams {
 
 /// Runs the tuning set with `world` applied to each trial's configuration.
 pub fn measure(world: &(dyn Fn(&mut TrialConfig) + Sync)) -> Result<Readings, Box<dyn std::error::Error>> {
-    let study = StudyFile::from_toml(&std::fs::read_to_string("examples/studies/tuning.toml")?)?;
+    measure_file("examples/studies/tuning.toml", world, &|r| r.summary.success)
+}
+
+/// The tuning population (`examples/studies/population_tuning.toml`, seed 1;
+/// the report's is seed 2), its successful trials that were also free of
+/// harm (largest slip under the paper's 1.5 cm, no normal force above the
+/// controller's `f_discomfort`): what bodies the controller was not built
+/// for read when a lift goes well.
+pub fn measure_population() -> Result<Readings, Box<dyn std::error::Error>> {
+    measure_file("examples/studies/population_tuning.toml", &|_| {}, &|r| {
+        let f_max = limb_mpc::MpcParams::default().f_discomfort_n;
+        r.summary.success
+            && r.summary.max_slip_cm < 1.5
+            && r.summary.max_normal_force_n.iter().all(|&f| f <= f_max)
+    })
+}
+
+/// Runs the study at `path` with `world` applied to each trial's
+/// configuration; the trials that pass `counts` are read.
+fn measure_file(
+    path: &str,
+    world: &(dyn Fn(&mut TrialConfig) + Sync),
+    counts: &dyn Fn(&TrialResult) -> bool,
+) -> Result<Readings, Box<dyn std::error::Error>> {
+    let study = StudyFile::from_toml(&std::fs::read_to_string(path)?)?;
     let measuring = measuring();
     let results: Vec<Result<TrialResult, String>> = study
         .trials()
@@ -71,7 +97,7 @@ pub fn measure(world: &(dyn Fn(&mut TrialConfig) + Sync)) -> Result<Readings, Bo
             run_trial(&cfg).map_err(|e| e.to_string())
         })
         .collect();
-    let ok: Vec<&TrialResult> = results.iter().flatten().filter(|r| r.summary.success).collect();
+    let ok: Vec<&TrialResult> = results.iter().flatten().filter(|r| counts(r)).collect();
     let fold = |g: &dyn Fn(&TickRow) -> Option<f64>, max: bool| {
         ok.iter().flat_map(|r| r.timeseries.iter().filter_map(g)).fold(
             if max { f64::NEG_INFINITY } else { f64::INFINITY },
@@ -89,6 +115,7 @@ pub fn measure(world: &(dyn Fn(&mut TrialConfig) + Sync)) -> Result<Readings, Bo
         rate_n_per_s: fold(&|t| t.readings.force_rate_n_per_s.iter().map(|v| v.abs()).reduce(f64::max), true),
         stability_nm_per_rad: fold(&|t| t.readings.stability_nm_per_rad, false),
         slip_m: fold(&|t| t.readings.slip_m.iter().map(|v| v.abs()).reduce(f64::max), true),
+        friction_ratio: fold(&|t| t.readings.friction_ratio.iter().copied().reduce(f64::max), true),
         sensor_events: results
             .iter()
             .flatten()
@@ -115,4 +142,23 @@ impl Readings {
             ..SafetyParams::default()
         }
     }
+}
+
+/// Reached of reachable goals (by [`limb_sim::true_reachability`]) on the
+/// tuning population with the supervisor's limits `safety`:
+/// `(reached, reachable)`.
+pub fn population_outcome(safety: &SafetyParams) -> Result<(usize, usize), Box<dyn std::error::Error>> {
+    let study = StudyFile::from_toml(&std::fs::read_to_string("examples/studies/population_tuning.toml")?)?;
+    let counts: Vec<(bool, bool)> = study
+        .trials()
+        .par_iter()
+        .filter_map(|t| {
+            let mut cfg = t.config.clone();
+            cfg.safety = safety.clone();
+            let s = run_trial(&cfg).ok()?.summary;
+            Some((s.true_reach.as_ref().is_some_and(|r| r.is_reachable()), s.success))
+        })
+        .collect();
+    let reachable = counts.iter().filter(|c| c.0).count();
+    Ok((counts.iter().filter(|c| c.0 && c.1).count(), reachable))
 }

@@ -106,6 +106,62 @@ pub fn reachable(r: &TrialRecord) -> Option<bool> {
     Some(reach.is_reachable())
 }
 
+/// Why goals the true body cannot hold were reached all the same: the
+/// reasons the true-body test gave, and the friction the lifts leaned on
+/// against the controller's `mu` and the pads' friction.
+fn anyway(records: &[TrialRecord], md: &mut String) -> Res<()> {
+    let Some(study) = STUDIES.first() else { return Ok(()) };
+    let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == *study).collect();
+    let ratio = |r: &TrialRecord| {
+        r.summary.as_ref().ok().map(|s| s.max_friction_ratio.iter().copied().fold(0.0, f64::max))
+    };
+    let mut reasons = std::collections::BTreeMap::<String, usize>::new();
+    let (mut anyway_ratio, mut reached_ratio) = (Vec::new(), Vec::new());
+    for r in &rs {
+        let (Ok(s), Some(reach)) = (r.summary.as_ref(), reachable(r)) else { continue };
+        if !s.success {
+            continue;
+        }
+        if reach {
+            reached_ratio.extend(ratio(r));
+        } else {
+            anyway_ratio.extend(ratio(r));
+            if let Some(limb::sim::TrueReach::Unreachable(u)) = &s.true_reach {
+                *reasons.entry(format!("{:?}", u.reason)).or_default() += 1;
+            }
+        }
+    }
+    if anyway_ratio.is_empty() {
+        return Ok(());
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    let mu: Vec<f64> = rs.iter().map(|r| r.trial.config.mpc.mu).collect();
+    let pads: Vec<f64> = rs.iter().map(|r| r.trial.config.world.effector.friction).collect();
+    let span =
+        |v: &[f64]| (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(0.0, f64::max));
+    let ((mu_lo, mu_hi), (pad_lo, pad_hi)) = (span(&mu), span(&pads));
+    let mu = if mu_lo == mu_hi { format!("{mu_lo}") } else { format!("{mu_lo}-{mu_hi}") };
+    let lowest = anyway_ratio.iter().copied().fold(f64::INFINITY, f64::min);
+    let above = reached_ratio.iter().filter(|&&v| v >= lowest).count();
+    let (n_anyway, n_reached) = (anyway_ratio.len(), reached_ratio.len());
+    writeln!(
+        md,
+        "\nGoals reached although the true body cannot be held there (`{study}`): {n_anyway} ({}). The true-body \
+         test holds the body within the controller's friction cone (mu {mu}); the pads' friction in \
+         the world is {pad_lo:.2}-{pad_hi:.2}. The largest measured tangential-to-normal force ratio of a lift, \
+         median: {:.3} in these lifts, {:.3} in the {n_reached} reached reachable ones. A friction limit low \
+         enough to stop all of these ({lowest:.3}, `SafetyParams::friction_tolerance`, off by default) would \
+         also have stopped {above} of those.\n",
+        reasons.iter().map(|(k, v)| format!("{k}: {v}")).collect::<Vec<_>>().join(", "),
+        median(&mut anyway_ratio),
+        median(&mut reached_ratio),
+    )?;
+    Ok(())
+}
+
 fn frac(k: usize, n: usize) -> String {
     if n == 0 { "-".into() } else { format!("{k}/{n} ({:.1}%)", 100.0 * k as f64 / n as f64) }
 }
@@ -226,6 +282,7 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
             n(&|x| x.1 == Outcome::Harm),
         )?;
     }
+    anyway(records, md)?;
     md.push_str(
         "\n| study | force above limit | dropped | slip > 1.5 cm | knee past limit | safety stops | errors |\n\
          | --- | --- | --- | --- | --- | --- | --- |\n",

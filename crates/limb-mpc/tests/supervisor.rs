@@ -495,3 +495,52 @@ fn measured_instability_and_a_move_timeout_retreat_at_once() {
     assert!(*elapsed_s > 2.0 && *elapsed_s <= 2.0 + DT + 1e-9, "{elapsed_s} s at tick {k}");
     assert_eq!(sup.outcome(), &Outcome::Stopped);
 }
+
+#[test]
+fn forces_leaning_on_more_friction_than_mu_trip_the_friction_check() {
+    // The leg at rest on its model's forces (nearly normal), then a
+    // tangential force added to the thigh's contact so that its ratio is
+    // 0.3 by construction: above mu (0.15) plus a tolerance of 0.05 it trips
+    // after `friction_ticks` ticks, not before; off by default.
+    let model = LimbModel::leg();
+    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
+    let rest = MpcState::at_rest(&model, &stiffness, &Vector::from_row_slice(&START)).unwrap();
+    let (n, c) = (model.normals(&rest.q).unwrap(), model.tangents(&rest.q).unwrap());
+    let normal = -(n[0] * rest.f[0] + n[1] * rest.f[1]);
+    let along = c[0] * rest.f[0] + c[1] * rest.f[1];
+    let mut leaning = rest.clone();
+    for d in 0..2 {
+        leaning.f[d] += (0.3 * normal - along) * c[d];
+    }
+    let run = |p: SafetyParams, ticks: usize| {
+        let mut monitor =
+            SafetyMonitor::new(model.clone(), stiffness.clone(), MpcParams::recommended(), p).unwrap();
+        let mut out = Vec::new();
+        for k in 0..ticks {
+            let mut m = Measurement::new(k as f64 * DT, if k == 0 { rest.clone() } else { leaning.clone() });
+            live_noise(&mut m.state, k);
+            let (kinds, readings) = monitor.check(&m, Prediction::Restart).unwrap();
+            out.push((kinds, readings));
+        }
+        out
+    };
+    let on = SafetyParams { friction_tolerance: Some(0.05), ..SafetyParams::default() };
+    let ticks = run(on.clone(), 1 + on.friction_ticks);
+    assert!((ticks[1].1.friction_ratio[0] - 0.3).abs() < 1e-6, "{:?}", ticks[1].1.friction_ratio);
+    assert!(ticks[0].1.friction_ratio[0] < 0.15, "at rest the model's forces are inside the cone");
+    assert!(ticks[..on.friction_ticks].iter().all(|t| t.0.is_empty()), "{ticks:?}");
+    let last = &ticks[on.friction_ticks].0;
+    assert!(
+        matches!(last[..], [SafetyEventKind::FrictionCone { contact: 0, ratio, limit }]
+            if (ratio - 0.3).abs() < 1e-6 && (limit - 0.2).abs() < 1e-12),
+        "{last:?}"
+    );
+    assert_eq!(last[0].response(), Response::HoldThenRetreat);
+    // Off by default; a tolerance above the ratio does not trip.
+    assert!(run(SafetyParams::default(), 5).iter().all(|t| t.0.is_empty()));
+    let loose = SafetyParams { friction_tolerance: Some(0.2), ..SafetyParams::default() };
+    assert!(run(loose, 5).iter().all(|t| t.0.is_empty()));
+    // A negative tolerance is a configuration error naming the field.
+    let bad = SafetyParams { friction_tolerance: Some(-0.1), ..SafetyParams::default() };
+    assert!(bad.validate().unwrap_err().to_string().contains("friction_tolerance"));
+}

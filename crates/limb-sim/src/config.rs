@@ -233,6 +233,16 @@ pub struct WorldConfig {
     /// default of 4, at less cost (measured 2026-12-13; docs/benchmarks.md,
     /// "Simulator").
     pub solver_iterations: usize,
+    /// Rapier's contact recycling: a contact pair whose pose moved less than
+    /// 5 cm since its last full narrow-phase update keeps its old contact
+    /// points. Default `false`: a pad that moves millimetres per tick under a
+    /// link kept stale points, and its friction let it creep along the link
+    /// at tangential-to-normal ratios well below the pad's friction
+    /// coefficient. Measured on the tuning population
+    /// (`examples/studies/population_tuning.toml`, seed 1, 2026-12-14):
+    /// with recycling 214 of 273 reachable goals reached and 32 slip stops,
+    /// without it 260 and 2 (docs/results.md, "Population").
+    pub contact_recycling: bool,
     /// Height of the platform's top under the leg, m (the hip is at 0). It
     /// blocks low shank goals, as in the paper (Section V-A).
     pub leg_platform_top_m: f64,
@@ -250,6 +260,7 @@ impl Default for WorldConfig {
             gravity_mps2: 9.81,
             dt_s: 0.001,
             solver_iterations: 3,
+            contact_recycling: false,
             leg_platform_top_m: -0.2,
             force_smoothing_steps: 20,
         }

@@ -144,6 +144,7 @@ impl SimWorld {
         world.gravity = V2::new(0.0, -cfg.gravity_mps2);
         world.integration_parameters.dt = cfg.dt_s;
         world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
+        world.integration_parameters.contact_recycling = cfg.contact_recycling;
         let env = InteractionGroups::new(G_ENV, G_LEG | G_TRUNK, InteractionTestMode::And);
         let trunk_groups = InteractionGroups::new(G_TRUNK, G_ENV, InteractionTestMode::And);
         let leg = InteractionGroups::new(G_LEG, G_ENV | G_EFF, InteractionTestMode::And);

@@ -62,6 +62,17 @@ pub enum SafetyEventKind {
         /// The drift since the task started, m.
         slip_m: f64,
     },
+    /// A contact's forces needed more friction than the controller's cone
+    /// (Eq. 12 with `mu`) allows, beyond [`crate::SafetyParams::friction_tolerance`],
+    /// for [`crate::SafetyParams::friction_ticks`] ticks.
+    FrictionCone {
+        /// Contact index.
+        contact: usize,
+        /// The measured tangential-to-normal force ratio.
+        ratio: f64,
+        /// The limit it exceeds (`mu` plus the tolerance).
+        limit: f64,
+    },
     /// A normal force above its contact's limit.
     ForceAboveLimit {
         /// Contact index.
@@ -172,6 +183,7 @@ impl SafetyEventKind {
         match self {
             SafetyEventKind::ContactLost { .. }
             | SafetyEventKind::Slip { .. }
+            | SafetyEventKind::FrictionCone { .. }
             | SafetyEventKind::ForceAboveLimit { .. }
             | SafetyEventKind::ForceRate { .. }
             | SafetyEventKind::JointLimit { .. }
@@ -191,6 +203,7 @@ impl SafetyEventKind {
         match self {
             SafetyEventKind::ContactLost { .. } => "contact_lost",
             SafetyEventKind::Slip { .. } => "slip",
+            SafetyEventKind::FrictionCone { .. } => "friction_cone",
             SafetyEventKind::ForceAboveLimit { .. } => "force_above_limit",
             SafetyEventKind::ForceRate { .. } => "force_rate",
             SafetyEventKind::JointLimit { .. } => "joint_limit",

@@ -71,6 +71,13 @@ pub struct SafetyReadings {
     pub normal_force_n: Vec<f64>,
     /// Drift of each contact along its link since the start, m.
     pub slip_m: Vec<f64>,
+    /// Each contact's measured tangential-to-normal force ratio `|c_i^T f_i|
+    /// / (-n_i^T f_i)`, the friction it relies on (Eq. 12 holds when this is
+    /// at most the controller's `mu`); 0 for a contact whose normal force is
+    /// below [`SafetyParams::contact_min_normal_n`] (the contact check's
+    /// business).
+    #[serde(default)]
+    pub friction_ratio: Vec<f64>,
     /// Rate of change of each normal force since the last tick, N/s.
     pub force_rate_n_per_s: Vec<f64>,
     /// The mismatch statistic (largest joint): the mean of `q - predicted_q`
@@ -116,6 +123,7 @@ pub struct SafetyMonitor {
     last_raw: Option<[Vec<u64>; 3]>,
     frozen: [usize; 3],
     low_force: Vec<usize>,
+    high_friction: Vec<usize>,
     unstable: usize,
     mismatch: VecDeque<Vector>,
     moments: VecDeque<Vector>,
@@ -151,6 +159,7 @@ impl SafetyMonitor {
             last_raw: None,
             frozen: [0; 3],
             low_force: vec![0; n],
+            high_friction: vec![0; n],
             unstable: 0,
             mismatch: VecDeque::new(),
             moments: VecDeque::new(),
@@ -176,6 +185,7 @@ impl SafetyMonitor {
         self.last_raw = None;
         self.frozen = [0; 3];
         self.low_force = vec![0; n];
+        self.high_friction = vec![0; n];
         self.unstable = 0;
         self.mismatch.clear();
         self.moments.clear();
@@ -393,6 +403,17 @@ impl SafetyMonitor {
         let n = self.model.num_contacts();
         let normal: Vec<f64> =
             (0..n).map(|i| -(normals[2 * i] * s.f[2 * i] + normals[2 * i + 1] * s.f[2 * i + 1])).collect();
+        let tangents = self.model.tangents(&s.q)?;
+        let friction: Vec<f64> = (0..n)
+            .map(|i| {
+                let t = tangents[2 * i] * s.f[2 * i] + tangents[2 * i + 1] * s.f[2 * i + 1];
+                if normal[i] < p.contact_min_normal_n.max(f64::MIN_POSITIVE) {
+                    0.0
+                } else {
+                    t.abs() / normal[i]
+                }
+            })
+            .collect();
         let rates: Vec<f64> = match &self.prev {
             Some(pr) => (0..n).map(|i| (normal[i] - pr.normal[i]) / (m.t_s - pr.t_s)).collect(),
             None => vec![0.0; n],
@@ -418,6 +439,15 @@ impl SafetyMonitor {
                     limit_n: self.limits_n[i],
                 };
                 Self::raise(&self.active, &mut now, &mut out, i, kind);
+            }
+            // Friction: the forces lean on more friction than the controller's
+            // cone (Eq. 12) allows, for `friction_ticks` ticks.
+            if let Some(limit) = p.max_friction_ratio(self.mpc.mu) {
+                self.high_friction[i] = if friction[i] > limit { self.high_friction[i] + 1 } else { 0 };
+                if self.high_friction[i] >= p.friction_ticks {
+                    let kind = SafetyEventKind::FrictionCone { contact: i, ratio: friction[i], limit };
+                    Self::raise(&self.active, &mut now, &mut out, i, kind);
+                }
             }
             if rates[i].abs() > p.max_force_rate_n_per_s {
                 Self::raise(
@@ -537,6 +567,7 @@ impl SafetyMonitor {
 
         readings.normal_force_n = normal.clone();
         readings.slip_m = slip;
+        readings.friction_ratio = friction;
         readings.force_rate_n_per_s = rates;
         self.prev = Some(Previous { t_s: m.t_s, q: s.q.clone(), x: s.x.clone(), normal });
         self.active = now;

@@ -39,6 +39,15 @@ pub struct SafetyParams {
     /// 0.015 m (Section IV-E) so that a stop comes before the criterion is
     /// broken.
     pub max_slip_m: f64,
+    /// Friction check: a contact whose measured tangential-to-normal force
+    /// ratio exceeds the controller's `mu` (Eq. 12) by more than this for
+    /// [`SafetyParams::friction_ticks`] ticks is an event (the pads lean on
+    /// friction the controller was not told to trust). `None` disables it.
+    /// Default [`DEFAULT_FRICTION_TOLERANCE`].
+    pub friction_tolerance: Option<f64>,
+    /// Ticks above the friction limit before the event. Default 2, as
+    /// [`SafetyParams::contact_lost_ticks`]: one reading is a transient.
+    pub friction_ticks: usize,
     /// Largest compressive normal force of each contact, N, one per contact
     /// (so that a shin can be given less than a thigh). Empty means the
     /// controller's `f_discomfort` (150 N in the paper) for every contact.
@@ -147,33 +156,39 @@ pub struct SafetyParams {
 
 /// Default of [`SafetyParams::max_slip_m`], m. Chosen on the tuning set (see
 /// [`DEFAULT_MISMATCH_RAD`]): twice the largest slip of its successful trials
-/// (0.0040 m), rounded up to 0.005 m. At the paper's 0.015 m every slip stop
-/// came after the slip criterion was broken (the tuning population,
-/// `examples/studies/population_tuning.toml` as it was before its bodies had
-/// passive joint moments: 34 of 400 trials slipped past 0.015 m before their
-/// stop; 3 with this limit, 19 more trials stopped short).
+/// (0.0040 m with the world's contact recycling, 0.008 m), rounded up to
+/// 0.01 m; kept below the paper's slip criterion of 0.015 m, where a stop
+/// comes after the criterion is broken. docs/safety_tuning.md has the
+/// readings of the world as it is now.
 pub const DEFAULT_SLIP_M: f64 = 0.01;
+
+/// Default of [`SafetyParams::friction_tolerance`]: `None`, off. Measured
+/// forces lean on more friction than the controller's `mu` in trials that
+/// succeed without harm (docs/safety_tuning.md): no tolerance stops the
+/// goals the true body cannot hold within `mu` without stopping many it can.
+pub const DEFAULT_FRICTION_TOLERANCE: Option<f64> = None;
 
 /// Default of [`SafetyParams::max_mismatch_rad`], rad. Chosen on the tuning
 /// set (`examples/studies/tuning.toml`: goals between the paper's grid
 /// points, all three stiffnesses, model mass and length off by +/-15%, one
 /// factor at a time), not on the paper's trials: twice the largest mismatch
 /// statistic over every tick of every trial that succeeded there, rounded
-/// up to 0.01 rad (`cargo run --release --example tune_safety` writes the
-/// measured value to docs/safety_tuning.md). 0.21 until relaxed steps'
-/// predictions were left out of the statistic (`Prediction::Untrusted`).
+/// up to 0.01 rad, as the simulator was before its contact recycling was
+/// turned off (2026-12-14). docs/safety_tuning.md (`cargo run --release
+/// --example tune_safety`) compares each measured default with that rule on
+/// today's world and with the tuning population's harm-free lifts.
 pub const DEFAULT_MISMATCH_RAD: f64 = 0.18;
 
-/// Default of [`SafetyParams::stall_s`], s. Chosen on the tuning set (see
-/// [`DEFAULT_MISMATCH_RAD`]): twice the longest time without progress in a
-/// move that went on to reach its goal there, rounded up to a second
+/// Default of [`SafetyParams::stall_s`], s. Chosen on the tuning set as
+/// [`DEFAULT_MISMATCH_RAD`] was: twice the longest time without progress in
+/// a move that went on to reach its goal, rounded up to a second
 /// (docs/safety_tuning.md).
 pub const DEFAULT_STALL_S: f64 = 6.0;
 
 /// Default of [`SafetyParams::max_external_moment_change_nm`], N m. Chosen on
-/// the tuning set (see [`DEFAULT_MISMATCH_RAD`]): twice the largest change
-/// of the external-moment statistic over every tick of every trial that
-/// succeeded there, rounded up to 0.5 N m (docs/safety_tuning.md).
+/// the tuning set as [`DEFAULT_MISMATCH_RAD`] was: twice the largest change
+/// of the external-moment statistic in a trial that succeeded, rounded up to
+/// 0.5 N m (docs/safety_tuning.md).
 pub const DEFAULT_EXTERNAL_MOMENT_NM: f64 = 3.5;
 
 impl Default for SafetyParams {
@@ -182,6 +197,8 @@ impl Default for SafetyParams {
             contact_min_normal_n: 5.0,
             contact_lost_ticks: 2,
             max_slip_m: DEFAULT_SLIP_M,
+            friction_tolerance: DEFAULT_FRICTION_TOLERANCE,
+            friction_ticks: 2,
             max_normal_force_n: Vec::new(),
             max_force_rate_n_per_s: 300.0,
             joint_limit_tolerance_rad: 0.02,
@@ -233,6 +250,9 @@ impl SafetyParams {
         };
         non_negative("contact_min_normal_n", self.contact_min_normal_n)?;
         positive("max_slip_m", self.max_slip_m)?;
+        if let Some(t) = self.friction_tolerance {
+            non_negative("friction_tolerance", t)?;
+        }
         for (i, &f) in self.max_normal_force_n.iter().enumerate() {
             positive(&format!("max_normal_force_n[{i}]"), f)?;
             if f <= self.contact_min_normal_n {
@@ -284,6 +304,7 @@ impl SafetyParams {
         }
         for (field, v) in [
             ("contact_lost_ticks", self.contact_lost_ticks),
+            ("friction_ticks", self.friction_ticks),
             ("mismatch_ticks", self.mismatch_ticks),
             ("mismatch_baseline_ticks", self.mismatch_baseline_ticks),
             ("external_moment_ticks", self.external_moment_ticks),
@@ -298,6 +319,13 @@ impl SafetyParams {
             }
         }
         Ok(())
+    }
+
+    /// The friction check's limit on the measured tangential-to-normal force
+    /// ratio for a controller with friction coefficient `mu`: `mu` plus
+    /// [`SafetyParams::friction_tolerance`], or `None` when the check is off.
+    pub fn max_friction_ratio(&self, mu: f64) -> Option<f64> {
+        self.friction_tolerance.map(|t| mu + t)
     }
 
     /// [`SafetyParams::validate`] plus the per-contact list's length for a

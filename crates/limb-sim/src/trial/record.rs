@@ -153,6 +153,11 @@ pub struct TrialSummary {
     /// Largest compressive normal force of each effector, N.
     #[serde(default)]
     pub max_normal_force_n: [f64; 2],
+    /// Largest tangential-to-normal force ratio of each effector as the
+    /// supervisor measured it (`limb_mpc::SafetyReadings::friction_ratio`):
+    /// the friction the lift leaned on, against the controller's `mu`.
+    #[serde(default)]
+    pub max_friction_ratio: Vec<f64>,
     /// Joint angles at the end of the trial, rad.
     #[serde(default)]
     pub final_q_rad: [f64; 2],

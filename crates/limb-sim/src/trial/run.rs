@@ -230,6 +230,12 @@ fn run_trial_inner(
     let r2 = (!finite.is_empty()).then(|| finite.iter().sum::<f64>() / finite.len() as f64);
     let budget = cfg.time_budget_s();
     let max_slip_m = max_slip[0].max(max_slip[1]);
+    let mut max_friction_ratio = vec![0.0_f64; cfg.contact_distances_m.len()];
+    for row in &rows {
+        for (m, &r) in max_friction_ratio.iter_mut().zip(&row.readings.friction_ratio) {
+            *m = m.max(r);
+        }
+    }
     let failure = failure(&status, lift_time_s, return_time_s, budget, max_slip_m, &rows);
     let summary = TrialSummary {
         success: failure.is_none(),
@@ -253,6 +259,7 @@ fn run_trial_inner(
         at_rest: sup.is_done(),
         final_q_rad: episode.world().sense().q,
         max_normal_force_n: max_normal,
+        max_friction_ratio,
         fault_onset_s: onset,
         both_contacts_lost_s: both_lost,
         identified_moments_nm: sup.estimator().map(|e| e.moments_nm()),
