@@ -15,6 +15,9 @@
 //! - [`arm`]: an arm (upper arm, forearm with hand) from the same tables.
 //! - [`coords`]: conversion between absolute link angles and relative joint angles.
 //! - [`contact`]: [`Contact`] and [`ContactSet`], points on the links' underside.
+//! - [`description`]: [`LimbDescription`], a limb as one TOML/JSON file
+//!   (links, joints, contacts), from which the parameters and contacts are
+//!   derived.
 //! - [`stiffness`]: [`Stiffness`], the block-diagonal Cartesian stiffness `K`.
 //! - [`passive`]: passive joint torques `h(q)` ([`PassiveModel`]).
 //! - [`model`]: [`LimbModel`], kinematics, contact Jacobians and gravity.
@@ -48,6 +51,7 @@ pub mod anthropometry;
 pub mod arm;
 pub mod contact;
 pub mod coords;
+pub mod description;
 pub mod equilibrium;
 pub mod error;
 pub mod linear;
@@ -59,6 +63,7 @@ pub mod stiffness;
 
 pub use anthropometry::Sex;
 pub use contact::{Contact, ContactSet};
+pub use description::{DistalLoad, JointDescription, LimbDescription, LinkDescription};
 pub use equilibrium::{EquilibriumOptions, EquilibriumSolution, Support};
 pub use error::ModelError;
 pub use linear::{LinearModel, Linearization};

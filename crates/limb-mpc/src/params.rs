@@ -1,6 +1,6 @@
 //! Controller parameters, with the paper's defaults (Section IV-A).
 
-use limb_model::Linearization;
+use limb_model::{LimbDescription, Linearization};
 use serde::{Deserialize, Serialize};
 
 use crate::error::MpcError;
@@ -23,41 +23,54 @@ pub struct JointLimit {
 }
 
 impl JointLimit {
-    /// The leg's hip limit: absolute thigh angle in [-0.785, 2.051] rad (the
-    /// authors' code).
-    pub fn leg_hip() -> Self {
-        Self { name: "hip".into(), coefficients: vec![1.0, 0.0], min_rad: -0.785, max_rad: 2.051 }
+    /// The rows of a limb's joints (`LimbDescription::joints`): joint 0 bounds
+    /// the base link's absolute angle (`a = e_0`), joint `i` the relative
+    /// angle `q_i - q_{i-1}` (`a = e_i - e_{i-1}`), each by its range.
+    pub fn of_limb(limb: &LimbDescription) -> Vec<Self> {
+        let m = limb.num_links();
+        limb.joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| {
+                let mut a = vec![0.0; m];
+                a[i] = 1.0;
+                if i > 0 {
+                    a[i - 1] = -1.0;
+                }
+                Self {
+                    name: j.name.clone(),
+                    coefficients: a,
+                    min_rad: j.range_rad[0],
+                    max_rad: j.range_rad[1],
+                }
+            })
+            .collect()
     }
 
-    /// The leg's knee limit: `q_s - q_t` in [-1.824, -0.01] rad (the authors'
-    /// code; -0.01 rad keeps the knee from hyperextending).
+    /// The leg's hip limit: absolute thigh angle in
+    /// [`limb_model::description::LEG_HIP_RANGE_RAD`] (the authors' code).
+    pub fn leg_hip() -> Self {
+        Self::of_limb(&LimbDescription::leg()).swap_remove(0)
+    }
+
+    /// The leg's knee limit: `q_s - q_t` in
+    /// [`limb_model::description::LEG_KNEE_RANGE_RAD`] (the authors' code;
+    /// -0.01 rad keeps the knee from hyperextending).
     pub fn leg_knee() -> Self {
-        Self { name: "knee".into(), coefficients: vec![-1.0, 1.0], min_rad: -1.824, max_rad: -0.01 }
+        Self::of_limb(&LimbDescription::leg()).swap_remove(1)
     }
 
     /// The arm's shoulder limit (`limb_model::arm`'s coordinates): the upper
-    /// arm's absolute angle in [0, pi] rad, shoulder flexion 0-180 deg (the
-    /// clinical norm of method-notes, "Anthropometry", e.g. AAOS); the bed
-    /// stops it below 0.
+    /// arm's absolute angle in
+    /// [`limb_model::description::ARM_SHOULDER_RANGE_RAD`].
     pub fn arm_shoulder() -> Self {
-        Self {
-            name: "shoulder".into(),
-            coefficients: vec![1.0, 0.0],
-            min_rad: 0.0,
-            max_rad: std::f64::consts::PI,
-        }
+        Self::of_limb(&LimbDescription::arm()).swap_remove(0)
     }
 
-    /// The arm's elbow limit: `q_forearm - q_upper` in [0.01, 2.618] rad,
-    /// flexion 0-150 deg (the same norm), 0.01 rad short of straight as the
-    /// leg's knee, so that the QP never asks for hyperextension.
+    /// The arm's elbow limit: `q_forearm - q_upper` in
+    /// [`limb_model::description::ARM_ELBOW_RANGE_RAD`].
     pub fn arm_elbow() -> Self {
-        Self {
-            name: "elbow".into(),
-            coefficients: vec![-1.0, 1.0],
-            min_rad: 0.01,
-            max_rad: 150f64.to_radians(),
-        }
+        Self::of_limb(&LimbDescription::arm()).swap_remove(1)
     }
 
     /// `a^T q`.

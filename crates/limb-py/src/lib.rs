@@ -9,6 +9,7 @@
 //! - [`errors`]: the exception classes, declared in Rust.
 //! - [`convert`]: arrays, dicts, errors to exceptions.
 //! - [`model`]: `LimbModel`, `leg()` and `arm()`.
+//! - [`limb`]: `Limb` and `limb()`, a limb description and what is derived from it.
 //! - [`control`]: `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
 //! - [`supervisor`]: `Supervisor`, the supervised controller.
 //! - [`sim`]: `Simulation`, `run_trial`, `evaluate`, `read_records`.
@@ -20,6 +21,7 @@ pub mod control;
 pub mod convert;
 pub mod env;
 pub mod errors;
+pub mod limb;
 pub mod model;
 pub mod sim;
 pub mod supervisor;
@@ -29,6 +31,8 @@ pub mod supervisor;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<model::PyLimbModel>()?;
+    m.add_class::<limb::PyLimb>()?;
+    m.add_function(wrap_pyfunction!(limb::limb, m)?)?;
     m.add_function(wrap_pyfunction!(model::leg, m)?)?;
     m.add_function(wrap_pyfunction!(model::arm, m)?)?;
     m.add_function(wrap_pyfunction!(model::arm_joint_limits, m)?)?;

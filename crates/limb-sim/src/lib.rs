@@ -8,6 +8,8 @@
 //! Contents:
 //! - [`body`]: bodies drawn from anthropometric tables ([`BodyDistribution`]).
 //! - [`config`]: [`WorldConfig`] (ragdoll, effectors, platform), validated.
+//! - [`limb`]: the ragdoll as a `limb_model::LimbDescription` and a world
+//!   from one ([`WorldConfig::from_limb`]; the leg only, for now).
 //! - [`world`]: [`SimWorld`], the Rapier world and its 1 kHz step; sensing.
 //! - [`trial`]: [`TrialConfig`], [`run_trial`], the time series and metrics.
 //! - [`env`]: [`LiftEnv`], a trial one controller tick at a time (for
@@ -58,6 +60,7 @@ pub mod config;
 pub mod env;
 pub mod error;
 pub mod faults;
+pub mod limb;
 pub mod paper;
 pub mod parse;
 pub mod render;

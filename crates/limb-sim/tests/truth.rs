@@ -200,3 +200,81 @@ fn the_worlds_gravity_moments_have_their_closed_form() {
         }
     }
 }
+
+#[test]
+fn a_world_built_from_a_description_agrees_with_its_model_at_random_poses() {
+    // Drawn bodies as descriptions (issue 17): the world built from each
+    // (`WorldConfig::from_limb`) and the model derived from it
+    // (`LimbDescription::model`) put the contacts at the same points and
+    // have the same gravity torques along the links, at poses drawn inside
+    // the joint ranges and clear of the platform. (The model has no
+    // centre of mass across a link; the world's across moments are checked
+    // against their closed form above.)
+    let dist = BodyDistribution::default();
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let mut uniform = |lo: f64, hi: f64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for i in 0..4 {
+        let body = dist.draw(7, i).unwrap().trial(&TrialConfig::default());
+        let mut ragdoll = body.world.ragdoll.clone();
+        ragdoll.foot_com_m = limb_sim::config::FOOT_COM_M; // the foot on the shank's axis
+        let limb = ragdoll.description(body.contact_distances_m, body.world.gravity_mps2);
+        let (world, distances) = limb_sim::WorldConfig::from_limb(&limb).unwrap();
+        assert_eq!(distances, body.contact_distances_m);
+        assert_eq!(world.ragdoll.thigh_mass_kg, ragdoll.thigh_mass_kg);
+        let model = limb.model().unwrap();
+        for _ in 0..3 {
+            let q0 = uniform(0.1, 0.9);
+            let q = [q0, uniform((q0 - 1.2).max(-0.2), q0 - 0.05)];
+            let mut w = SimWorld::new(&world, q, distances).unwrap();
+            w.step().unwrap();
+            let s = w.sense();
+            let qv = Vector::from_column_slice(&s.q);
+            let x = model.contact_positions(&qv).unwrap();
+            for c in 0..2 {
+                let err = (s.contact_m[c] - Vector2::new(x[2 * c], x[2 * c + 1])).norm();
+                assert!(err < 1e-4, "body {i} q {q:?} contact {c}: {err} m apart");
+            }
+            let g = model.gravity(&qv).unwrap();
+            let gw = w.gravity_moments_nm();
+            for j in 0..2 {
+                let world_along = gw[j][0] * s.q[j].cos();
+                assert!(
+                    (world_along - g[j]).abs() < 1e-5 * (1.0 + g[j].abs()),
+                    "body {i} q {q:?} link {j}: world {world_along} vs model {}",
+                    g[j]
+                );
+            }
+        }
+    }
+    // What the world cannot hold yet is a configuration error naming it.
+    let arm = limb_model::LimbDescription::arm();
+    let e = limb_sim::WorldConfig::from_limb(&arm).unwrap_err().to_string();
+    assert!(e.contains("distal_load"), "{e}");
+    let mut three = TrialConfig::default().world.ragdoll.description([0.2, 0.198], 9.81);
+    three.links.push(three.links[1].clone());
+    three.joints.push(three.joints[1].clone());
+    let e = limb_sim::WorldConfig::from_limb(&three).unwrap_err().to_string();
+    assert!(e.contains("links"), "{e}");
+}
+
+#[test]
+fn the_default_world_round_trips_through_its_description() {
+    let cfg = TrialConfig::default();
+    let limb = cfg.world.ragdoll.description(cfg.contact_distances_m, cfg.world.gravity_mps2);
+    let (world, d) = limb_sim::WorldConfig::from_limb(&limb).unwrap();
+    assert_eq!(d, cfg.contact_distances_m);
+    let (a, b) = (&world.ragdoll, &cfg.world.ragdoll);
+    // The centre-of-mass fractions go through `fraction * length / length`.
+    assert!((a.thigh_com_fraction - b.thigh_com_fraction).abs() < 1e-15);
+    assert!((a.shank_com_fraction - b.shank_com_fraction).abs() < 1e-15);
+    let mut a = a.clone();
+    a.thigh_com_fraction = b.thigh_com_fraction;
+    a.shank_com_fraction = b.shank_com_fraction;
+    assert_eq!(&a, b);
+    assert_eq!(limb_sim::WorldConfig { ragdoll: a, ..world }, cfg.world);
+}

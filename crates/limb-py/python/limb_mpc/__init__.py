@@ -19,6 +19,7 @@ policy; extra ``limb_mpc[gym]``) and ``limb_mpc.sweep`` on any
 from limb_mpc._core import (
     Controller,
     LiftEnv,
+    Limb,
     LimbModel,
     MpcParams,
     QpSolver,
@@ -31,6 +32,7 @@ from limb_mpc._core import (
     arm_joint_limits,
     evaluate,
     leg,
+    limb,
     read_records,
     run_trial,
     study_trials,
@@ -48,6 +50,7 @@ from limb_mpc.errors import (
 __all__ = [
     "Controller",
     "LiftEnv",
+    "Limb",
     "LimbModel",
     "MpcParams",
     "QpSolver",
@@ -60,6 +63,7 @@ __all__ = [
     "arm_joint_limits",
     "evaluate",
     "leg",
+    "limb",
     "read_records",
     "run_trial",
     "study_trials",

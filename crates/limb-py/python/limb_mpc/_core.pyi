@@ -57,6 +57,38 @@ def arm(**person: Union[float, str]) -> LimbModel:
 def arm_joint_limits() -> list[dict[str, Any]]:
     """The arm's shoulder (0-180 deg) and elbow (0.01 rad to 150 deg)
     limits, for `MpcParams(joint_limits=...)`."""
+class Limb:
+    """A planar limb as one description (links, joints, contacts; Rust's
+    ``limb_model::LimbDescription``), from which the model and the
+    controller's joint limits are derived so that they cannot disagree.
+
+    >>> import limb_mpc
+    >>> arm = limb_mpc.Limb("arm")
+    >>> arm.model.num_links, [j["name"] for j in arm.joint_limits]
+    (2, ['shoulder', 'elbow'])
+    """
+    def __init__(self, source: Union[str, dict[str, Any]]) -> None:
+        """``source``: ``"leg"`` or ``"arm"`` (the presets), a ``.toml`` or
+        ``.json`` limb file, or a dict of the same keys. Unknown keys and
+        bad values raise ConfigError naming the field."""
+    @property
+    def name(self) -> str:
+        """The description's name."""
+    @property
+    def model(self) -> LimbModel:
+        """The model: each link's length, mass and centre of mass, the
+        distal load folded into the last link, the surface radius where
+        each link's first contact sits."""
+    @property
+    def joint_limits(self) -> list[dict[str, Any]]:
+        """The controller's joint-limit rows, for
+        ``MpcParams(joint_limits=...)``."""
+    def to_dict(self) -> dict[str, Any]:
+        """The description as a dict (what a ``.json`` limb file holds)."""
+
+def limb(source: Union[str, dict[str, Any]]) -> Limb:
+    """The same as ``Limb(source)``."""
+
 def leg(**overrides: Union[float, str]) -> LimbModel:
     """The paper's leg, or a person's from `body_mass_kg`, `height_m` and
     `sex` ("male" or "female") through de Leva's (1996) tables; other keys

@@ -5,7 +5,7 @@
 //! do this (it knows the body); the report uses it to tell a goal the
 //! controller should have reached from one it was right to refuse.
 
-use limb_model::{Contact, ContactSet, LimbModel, LimbParams, LinkParams, Stiffness, Vector};
+use limb_model::{LimbModel, LimbParams, Stiffness, Vector};
 use limb_mpc::{Reachability, Unreachable};
 use serde::{Deserialize, Serialize};
 
@@ -30,48 +30,21 @@ impl TrueReach {
     }
 }
 
-/// The ragdoll of `world` as the planar model sees a leg (Section IV-A): the
-/// thigh and the shank with their own masses and centres of mass along the
-/// link, the foot's mass taken at the ankle (the foot hangs from a free
-/// ankle, so it loads the shank there), each link's surface radius that of
-/// the ragdoll's tapered underside at the pad (`contact_distances_m`), the
-/// world's gravity and the ragdoll's passive moments.
-pub fn true_limb_params(world: &WorldConfig, contact_distances_m: [f64; 2]) -> LimbParams {
-    let r = &world.ragdoll;
-    let radius = |[r0, r1]: [f64; 2], d: f64, l: f64| r0 + (r1 - r0) * (d / l).clamp(0.0, 1.0);
-    let shank_mass = r.shank_mass_kg + r.foot_mass_kg;
-    let shank_com = (r.shank_mass_kg * r.shank_com_fraction * r.shank_length_m
-        + r.foot_mass_kg * r.shank_length_m)
-        / shank_mass;
-    LimbParams {
-        links: vec![
-            LinkParams {
-                length_m: r.thigh_length_m,
-                mass_kg: r.thigh_mass_kg,
-                com_m: r.thigh_com_fraction * r.thigh_length_m,
-                radius_m: radius(r.thigh_radius_m, contact_distances_m[0], r.thigh_length_m),
-            },
-            LinkParams {
-                length_m: r.shank_length_m,
-                mass_kg: shank_mass,
-                com_m: shank_com,
-                radius_m: radius(r.shank_radius_m, contact_distances_m[1], r.shank_length_m),
-            },
-        ],
-        gravity_mps2: world.gravity_mps2,
-        passive: r.passive,
-        passive_scale: r.passive_scale,
-    }
+/// The ragdoll of `world` as the planar model sees a leg (Section IV-A):
+/// its description ([`crate::RagdollConfig::description`]: the thigh and the
+/// shank with their own masses and centres of mass along the link, the foot
+/// hanging from a free ankle, so that it loads the shank there, each link's
+/// surface radius that of the tapered underside at its pad, the world's
+/// gravity and passive moments) turned into the model's parameters
+/// (`LimbDescription::params`).
+pub fn true_limb_params(world: &WorldConfig, contact_distances_m: [f64; 2]) -> Result<LimbParams, SimError> {
+    Ok(world.ragdoll.description(contact_distances_m, world.gravity_mps2).params()?)
 }
 
 /// The true body of `cfg` as a model: [`true_limb_params`] with the pads
 /// where the world puts them.
 pub fn true_limb(cfg: &TrialConfig) -> Result<LimbModel, SimError> {
-    let d = cfg.contact_distances_m;
-    let contacts = ContactSet {
-        contacts: vec![Contact { link: 0, distance_m: d[0] }, Contact { link: 1, distance_m: d[1] }],
-    };
-    Ok(LimbModel::new(true_limb_params(&cfg.world, d), contacts)?)
+    Ok(cfg.world.ragdoll.description(cfg.contact_distances_m, cfg.world.gravity_mps2).model()?)
 }
 
 /// Can the true body be held along the trial's task (start to goal and back,

@@ -1,0 +1,347 @@
+//! One description of a planar limb (issue 17): its links, joints, the load
+//! hanging from its distal end and its contacts, from which the model's
+//! [`LimbParams`] and [`ContactSet`] (and, in the crates above, the
+//! controller's joint-limit rows and the simulator's world) are derived, so
+//! that they cannot disagree. Readable from TOML or JSON (unknown keys are
+//! errors):
+//!
+//! ```
+//! use limb_model::LimbDescription;
+//!
+//! let toml_text = r#"
+//! name = "two-link arm"
+//!
+//! [[links]]
+//! name = "upper arm"
+//! length_m = 0.30
+//! mass_kg = 2.0
+//! com_m = 0.13
+//! radius_m = [0.05, 0.04]
+//!
+//! [[links]]
+//! name = "forearm"
+//! length_m = 0.27
+//! mass_kg = 1.6
+//! com_m = 0.12
+//! radius_m = [0.04, 0.03]
+//!
+//! [[joints]]
+//! name = "shoulder"
+//! range_rad = [0.0, 3.14]
+//!
+//! [[joints]]
+//! name = "elbow"
+//! range_rad = [0.01, 2.6]
+//!
+//! [[contacts]]
+//! link = 0
+//! distance_m = 0.18
+//!
+//! [[contacts]]
+//! link = 1
+//! distance_m = 0.13
+//! "#;
+//! let limb: LimbDescription = toml::from_str(toml_text).unwrap();
+//! let model = limb.model().unwrap();
+//! assert_eq!((model.num_links(), model.num_contacts()), (2, 2));
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+use crate::STANDARD_GRAVITY_MPS2;
+use crate::contact::{Contact, ContactSet};
+use crate::error::ModelError;
+use crate::model::LimbModel;
+use crate::params::{LimbParams, LinkParams};
+use crate::passive::PassiveModel;
+
+/// One rigid link of the chain.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkDescription {
+    /// A name for reports (`"thigh"`).
+    pub name: String,
+    /// Proximal to distal joint, m.
+    pub length_m: f64,
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Centre of mass along the link from its proximal joint, m.
+    pub com_m: f64,
+    /// Centre of mass across the link, m (positive away from the pads).
+    /// Default 0. The planar model has its centres of mass on the axis and
+    /// ignores this; a simulated body uses it.
+    #[serde(default)]
+    pub com_across_m: f64,
+    /// Half-thickness of the link's underside at its proximal and distal
+    /// joints, m (a tapered outline; equal for a cylinder). A contact rests
+    /// at the radius where it sits.
+    pub radius_m: [f64; 2],
+}
+
+/// The joint at the proximal end of a link: joint 0 holds the base link to
+/// the body, joint `i` link `i` to link `i - 1`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointDescription {
+    /// A name for reports (`"hip"`, `"knee"`).
+    pub name: String,
+    /// Range of the joint's angle, rad: for joint 0 the base link's absolute
+    /// angle, for joint `i` the relative angle `q_i - q_{i-1}`.
+    pub range_rad: [f64; 2],
+}
+
+/// A mass hanging from the distal end of the last link on a free joint (the
+/// foot from the ankle, the hand from the wrist). The quasistatic model
+/// takes it at that end: it loads the last link there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistalLoad {
+    /// A name for reports (`"foot"`).
+    pub name: String,
+    /// Mass, kg.
+    pub mass_kg: f64,
+}
+
+/// A planar limb: the chain, its joints, its contacts and its physics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimbDescription {
+    /// A name for reports (`"leg"`).
+    pub name: String,
+    /// Links from the base outwards (`m = links.len()`).
+    pub links: Vec<LinkDescription>,
+    /// One joint per link, in the same order.
+    pub joints: Vec<JointDescription>,
+    /// The contacts, one end effector each, in the order of the stacked
+    /// vectors `x`, `f`, `x_eq`.
+    pub contacts: Vec<Contact>,
+    /// A mass hanging from the last link's distal end. Default none.
+    #[serde(default)]
+    pub distal_load: Option<DistalLoad>,
+    /// Gravitational acceleration along `-y`, m/s^2. Default 9.81.
+    #[serde(default = "default_gravity")]
+    pub gravity_mps2: f64,
+    /// Passive joint moments `h(q)`. Default none (the paper's).
+    #[serde(default)]
+    pub passive: PassiveModel,
+    /// Factor on the passive moments. Default 1.
+    #[serde(default = "default_one")]
+    pub passive_scale: f64,
+}
+
+fn default_gravity() -> f64 {
+    STANDARD_GRAVITY_MPS2
+}
+
+fn default_one() -> f64 {
+    1.0
+}
+
+fn invalid(field: String, reason: String) -> ModelError {
+    ModelError::InvalidParameter { field, reason }
+}
+
+/// The leg's hip range (the thigh's absolute angle), rad: the authors' code.
+pub const LEG_HIP_RANGE_RAD: [f64; 2] = [-0.785, 2.051];
+/// The leg's knee range (`q_s - q_t`), rad: the authors' code; -0.01 rad keeps
+/// the knee from hyperextending.
+pub const LEG_KNEE_RANGE_RAD: [f64; 2] = [-1.824, -0.01];
+/// The arm's shoulder range (the upper arm's absolute angle), rad: flexion
+/// 0-180 deg (the clinical norm of method-notes, "Anthropometry", e.g.
+/// AAOS); the bed stops it below 0.
+pub const ARM_SHOULDER_RANGE_RAD: [f64; 2] = [0.0, std::f64::consts::PI];
+/// The arm's elbow range (`q_forearm - q_upper`), rad: flexion 0-150 deg (the
+/// same norm), 0.01 rad short of straight as the leg's knee, so that the QP
+/// never asks for hyperextension.
+pub const ARM_ELBOW_RANGE_RAD: [f64; 2] = [0.01, 150.0 * (std::f64::consts::PI / 180.0)];
+
+impl LimbDescription {
+    /// The controller's leg of the paper ([`LimbParams::leg`], cylinders of
+    /// the authors' radii) at the paper's contacts ([`ContactSet::leg`]),
+    /// with the hip and knee ranges of the authors' code.
+    pub fn leg() -> Self {
+        let p = LimbParams::leg();
+        let c = ContactSet::leg();
+        Self::from_parts(
+            "leg",
+            &p,
+            &c,
+            &["thigh", "shank"],
+            [("hip", LEG_HIP_RANGE_RAD), ("knee", LEG_KNEE_RANGE_RAD)],
+        )
+    }
+
+    /// The arm of de Leva's reference male ([`LimbParams::arm`], the hand
+    /// carried by the forearm) on its pads ([`ContactSet::arm`]), with the
+    /// shoulder and elbow ranges of a clinical norm.
+    pub fn arm() -> Self {
+        let p = LimbParams::arm();
+        let c = ContactSet::arm(&p);
+        Self::from_parts(
+            "arm",
+            &p,
+            &c,
+            &["upper arm", "forearm"],
+            [("shoulder", ARM_SHOULDER_RANGE_RAD), ("elbow", ARM_ELBOW_RANGE_RAD)],
+        )
+    }
+
+    /// A description of a model's parameters and contacts (cylindrical
+    /// links of the parameters' radii), with joint names and ranges.
+    fn from_parts(
+        name: &str,
+        p: &LimbParams,
+        c: &ContactSet,
+        links: &[&str],
+        joints: [(&str, [f64; 2]); 2],
+    ) -> Self {
+        Self {
+            name: name.into(),
+            links: p
+                .links
+                .iter()
+                .zip(links)
+                .map(|(l, n)| LinkDescription {
+                    name: (*n).into(),
+                    length_m: l.length_m,
+                    mass_kg: l.mass_kg,
+                    com_m: l.com_m,
+                    com_across_m: 0.0,
+                    radius_m: [l.radius_m; 2],
+                })
+                .collect(),
+            joints: joints
+                .iter()
+                .map(|(n, r)| JointDescription { name: (*n).into(), range_rad: *r })
+                .collect(),
+            contacts: c.contacts.clone(),
+            distal_load: None,
+            gravity_mps2: p.gravity_mps2,
+            passive: p.passive,
+            passive_scale: p.passive_scale,
+        }
+    }
+
+    /// Number of links `m`.
+    pub fn num_links(&self) -> usize {
+        self.links.len()
+    }
+
+    /// Check every field; the error names the first bad one
+    /// (`links[1].mass_kg`).
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if self.links.is_empty() {
+            return Err(invalid("links".into(), "must hold at least one link".into()));
+        }
+        if self.joints.len() != self.links.len() {
+            return Err(invalid(
+                "joints".into(),
+                format!("must hold one joint per link ({}), got {}", self.links.len(), self.joints.len()),
+            ));
+        }
+        for (i, l) in self.links.iter().enumerate() {
+            for (what, v) in [("length_m", l.length_m), ("mass_kg", l.mass_kg)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(invalid(
+                        format!("links[{i}].{what}"),
+                        format!("must be finite and positive, got {v}"),
+                    ));
+                }
+            }
+            if !(l.com_m.is_finite() && (0.0..=l.length_m).contains(&l.com_m)) {
+                return Err(invalid(
+                    format!("links[{i}].com_m"),
+                    format!("must lie on the link, in [0, {}], got {}", l.length_m, l.com_m),
+                ));
+            }
+            if !l.com_across_m.is_finite() {
+                return Err(invalid(format!("links[{i}].com_across_m"), "must be finite".into()));
+            }
+            for (k, r) in l.radius_m.iter().enumerate() {
+                if !(r.is_finite() && *r > 0.0) {
+                    return Err(invalid(
+                        format!("links[{i}].radius_m[{k}]"),
+                        format!("must be finite and positive, got {r}"),
+                    ));
+                }
+            }
+        }
+        for (i, j) in self.joints.iter().enumerate() {
+            let [lo, hi] = j.range_rad;
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(invalid(
+                    format!("joints[{i}].range_rad"),
+                    format!("must be finite with min < max, got [{lo}, {hi}]"),
+                ));
+            }
+        }
+        if let Some(load) = &self.distal_load
+            && !(load.mass_kg.is_finite() && load.mass_kg >= 0.0)
+        {
+            return Err(invalid(
+                "distal_load.mass_kg".into(),
+                format!("must be finite and non-negative, got {}", load.mass_kg),
+            ));
+        }
+        self.params_unchecked().validate()?;
+        self.contact_set().validate(&self.params_unchecked())
+    }
+
+    /// The model's parameters (Section III): each link's length, mass and
+    /// centre of mass along it, the distal load folded into the last link at
+    /// its end, each link's surface radius where its first contact sits (the
+    /// outline's mean for a link without one).
+    pub fn params(&self) -> Result<LimbParams, ModelError> {
+        self.validate()?;
+        Ok(self.params_unchecked())
+    }
+
+    fn params_unchecked(&self) -> LimbParams {
+        let last = self.links.len().saturating_sub(1);
+        let links = self
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let radius = match self.contacts.iter().find(|c| c.link == i) {
+                    Some(c) => taper(l.radius_m, c.distance_m, l.length_m),
+                    None => 0.5 * (l.radius_m[0] + l.radius_m[1]),
+                };
+                let load = self.distal_load.as_ref().filter(|_| i == last).map_or(0.0, |d| d.mass_kg);
+                let mass = l.mass_kg + load;
+                LinkParams {
+                    length_m: l.length_m,
+                    mass_kg: mass,
+                    com_m: if load == 0.0 {
+                        l.com_m
+                    } else {
+                        (l.mass_kg * l.com_m + load * l.length_m) / mass
+                    },
+                    radius_m: radius,
+                }
+            })
+            .collect();
+        LimbParams {
+            links,
+            gravity_mps2: self.gravity_mps2,
+            passive: self.passive,
+            passive_scale: self.passive_scale,
+        }
+    }
+
+    /// The contacts.
+    pub fn contact_set(&self) -> ContactSet {
+        ContactSet { contacts: self.contacts.clone() }
+    }
+
+    /// The model of the limb.
+    pub fn model(&self) -> Result<LimbModel, ModelError> {
+        LimbModel::new(self.params()?, self.contact_set())
+    }
+}
+
+/// The radius of an outline tapering linearly from `r[0]` at the proximal
+/// joint to `r[1]` at the distal one, `d` along a link of `length`.
+pub fn taper(r: [f64; 2], d: f64, length: f64) -> f64 {
+    r[0] + (r[1] - r[0]) * (d / length).clamp(0.0, 1.0)
+}

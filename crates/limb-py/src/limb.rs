@@ -1,0 +1,105 @@
+//! `Limb` and `limb()`: a limb description (`limb_model::LimbDescription`)
+//! from a preset name, a TOML or JSON file, or a dict, and what is derived
+//! from it (the model, the controller's joint limits).
+
+use limb_model::LimbDescription;
+use limb_mpc::JointLimit;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+use crate::convert::{config_err, from_value, model_err, to_json, to_py};
+use crate::model::PyLimbModel;
+
+/// A planar limb as one description: links, joints, contacts.
+#[pyclass(name = "Limb", module = "limb_mpc._core", frozen)]
+#[derive(Debug, Clone)]
+pub struct PyLimb {
+    pub(crate) inner: LimbDescription,
+}
+
+/// The description named by `source`: `"leg"` or `"arm"` (the presets), a
+/// path ending in `.toml` or `.json`, or a dict.
+fn description(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<LimbDescription> {
+    let value = if source.is_instance_of::<PyString>() {
+        let s: String = source.extract()?;
+        match s.as_str() {
+            "leg" => return Ok(LimbDescription::leg()),
+            "arm" => return Ok(LimbDescription::arm()),
+            path => {
+                let (json, toml) = (path.ends_with(".json"), path.ends_with(".toml"));
+                if !(json || toml) {
+                    return Err(config_err(
+                        py,
+                        format!(
+                            "`source` must be \"leg\", \"arm\", a .toml or .json path or a dict, got {path:?}"
+                        ),
+                    ));
+                }
+                let text =
+                    std::fs::read_to_string(path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
+                if json {
+                    serde_json::from_str(&text).map_err(|e| config_err(py, format!("{path}: {e}")))?
+                } else {
+                    limb_sim::parse::toml_value(&text).map_err(|e| config_err(py, format!("{path}: {e}")))?
+                }
+            }
+        }
+    } else if source.is_instance_of::<PyDict>() {
+        to_json(py, source, "")?
+    } else {
+        return Err(pyo3::exceptions::PyTypeError::new_err(
+            "`source` must be a preset name, a .toml or .json path, or a dict",
+        ));
+    };
+    let d: LimbDescription = from_value(py, value)?;
+    d.validate().map_err(|e| model_err(py, e))?;
+    Ok(d)
+}
+
+#[pymethods]
+impl PyLimb {
+    /// A limb from `source`: `"leg"`, `"arm"`, a `.toml`/`.json` path or a dict.
+    #[new]
+    fn new(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Ok(Self { inner: description(py, source)? })
+    }
+
+    /// The description's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.inner.name
+    }
+
+    /// The model derived from the description.
+    #[getter]
+    fn model(&self, py: Python<'_>) -> PyResult<PyLimbModel> {
+        Ok(PyLimbModel { inner: self.inner.model().map_err(|e| model_err(py, e))? })
+    }
+
+    /// The controller's joint-limit rows (`MpcParams(joint_limits=...)`).
+    #[getter]
+    fn joint_limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &JointLimit::of_limb(&self.inner))
+    }
+
+    /// The description as a dict (what a `.json` limb file holds).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Limb({:?}, links={}, contacts={})",
+            self.inner.name,
+            self.inner.num_links(),
+            self.inner.contacts.len()
+        )
+    }
+}
+
+/// A limb from `source`: `"leg"`, `"arm"`, a `.toml`/`.json` path or a dict
+/// (the same as `Limb(source)`).
+#[pyfunction]
+pub fn limb(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<PyLimb> {
+    PyLimb::new(py, source)
+}

@@ -1,0 +1,71 @@
+"""limb_mpc.Limb / limb(): a limb description from a preset, a file or a
+dict, and what is derived from it (issue 17)."""
+
+import json
+
+import numpy as np
+import pytest
+
+import limb_mpc
+from limb_mpc import ConfigError
+
+
+def test_presets_are_the_models_own():
+    arm = limb_mpc.Limb("arm")
+    assert arm.name == "arm"
+    assert arm.model.params == limb_mpc.arm().params
+    assert arm.joint_limits == limb_mpc.arm_joint_limits()
+    leg = limb_mpc.limb("leg")
+    assert leg.model.params == limb_mpc.leg().params
+    assert [j["name"] for j in leg.joint_limits] == ["hip", "knee"]
+
+
+def test_a_file_gives_the_same_limb_and_its_controller_runs(tmp_path):
+    d = limb_mpc.Limb("arm").to_dict()
+    d["name"] = "my arm"
+    d["links"][1]["mass_kg"] *= 1.1
+    path = tmp_path / "arm.json"
+    path.write_text(json.dumps(d))
+    arm = limb_mpc.limb(str(path))
+    assert arm.name == "my arm" and arm.to_dict() == d
+    toml_path = tmp_path / "arm.toml"
+    toml_path.write_text(
+        'name = "toml arm"\n'
+        + "".join(
+            f"[[links]]\nname = \"{l['name']}\"\nlength_m = {l['length_m']}\nmass_kg = {l['mass_kg']}\n"
+            f"com_m = {l['com_m']}\nradius_m = {l['radius_m']}\n"
+            for l in d["links"]
+        )
+        + "".join(f"[[joints]]\nname = \"{j['name']}\"\nrange_rad = {j['range_rad']}\n" for j in d["joints"])
+        + "".join(f"[[contacts]]\nlink = {c['link']}\ndistance_m = {c['distance_m']}\n" for c in d["contacts"])
+    )
+    assert limb_mpc.limb(str(toml_path)).model.params == arm.model.params
+    # The derived model and joint limits make a controller that steps.
+    params = limb_mpc.MpcParams.from_dict({"joint_limits": arm.joint_limits})
+    c = limb_mpc.Controller(arm.model, params=params)
+    q = np.array([0.3, 0.8])
+    x = arm.model.contact_positions(q)
+    f = arm.model.support(q, 1000.0)["forces_n"]
+    r = c.step(q, x, f, x + f / 1000.0, np.array([0.01, 0.01]))
+    assert r.status in ("solved", "relaxed", "zero_step")
+
+
+def test_bad_input_names_the_field_or_is_a_type_error(tmp_path):
+    d = limb_mpc.Limb("leg").to_dict()
+    d["links"][1]["mass_kg"] = -1.0
+    with pytest.raises(ConfigError, match=r"links\[1\]\.mass_kg"):
+        limb_mpc.limb(d)
+    d = limb_mpc.Limb("leg").to_dict()
+    d["links"][0]["colour"] = "red"
+    with pytest.raises(ConfigError, match="colour"):
+        limb_mpc.limb(d)
+    d = limb_mpc.Limb("leg").to_dict()
+    d["joints"] = d["joints"][:1]
+    with pytest.raises(ConfigError, match="joints"):
+        limb_mpc.limb(d)
+    with pytest.raises(TypeError):
+        limb_mpc.limb(3)
+    with pytest.raises(ConfigError, match="source"):
+        limb_mpc.limb("hand")
+    with pytest.raises(ConfigError):
+        limb_mpc.limb(str(tmp_path / "missing.toml"))
