@@ -4,13 +4,13 @@ use limb_model::{Stiffness, Vector};
 use limb_mpc::{Controller, FollowerParams, MpcParams, MpcState, StepStatus, WaypointFollower};
 use numpy::PyArray1;
 use pyo3::prelude::*;
+
+use crate::errors::Result;
 use pyo3::types::{PyDict, PyTuple};
 
 use std::sync::Mutex;
 
-use crate::convert::{
-    Exc, Int, config_err, count, from_dict, guard, lock, model_err, mpc_err, raise, to_py, vec_in, vec_out,
-};
+use crate::convert::{Exc, Int, config_err, count, from_dict, guard, lock, raise, to_py, vec_in, vec_out};
 
 /// Most solver iterations a Python caller may ask for.
 const MAX_SOLVER_ITER: usize = 100_000;
@@ -29,17 +29,17 @@ pub struct PyMpcParams {
 impl PyMpcParams {
     #[new]
     #[pyo3(signature = (**kwargs))]
-    fn new(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn new(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> Result<Self> {
         let inner: MpcParams = from_dict(py, kwargs.map(|k| k.as_any()))?;
-        inner.validate().map_err(|e| mpc_err(py, e))?;
+        inner.validate()?;
         Ok(Self { inner })
     }
 
     /// From a dict; unknown keys raise ConfigError.
     #[staticmethod]
-    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> Result<Self> {
         let inner: MpcParams = from_dict(py, Some(d))?;
-        inner.validate().map_err(|e| mpc_err(py, e))?;
+        inner.validate()?;
         Ok(Self { inner })
     }
 
@@ -58,8 +58,8 @@ impl PyMpcParams {
     }
 
     /// As a dict.
-    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.inner)
+    fn to_dict<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        Ok(to_py(py, &self.inner)?)
     }
 
     fn __repr__(&self) -> String {
@@ -164,13 +164,11 @@ impl PyController {
         stiffness: f64,
         max_iter: Int,
         raise_on_failure: bool,
-    ) -> PyResult<Self> {
+    ) -> Result<Self> {
         let max_iter = count(py, "max_iter", max_iter, MAX_SOLVER_ITER)? as u32;
-        let k = Stiffness::isotropic(model.inner.num_contacts(), stiffness).map_err(|e| model_err(py, e))?;
+        let k = Stiffness::isotropic(model.inner.num_contacts(), stiffness)?;
         let p = params.map_or_else(MpcParams::default, |p| p.inner.clone());
-        let inner = guard(py, || {
-            Controller::with_max_iter(model.inner.clone(), k, p, max_iter).map_err(|e| mpc_err(py, e))
-        })?;
+        let inner = guard(py, || Controller::with_max_iter(model.inner.clone(), k, p, max_iter))?;
         Ok(Self {
             links: model.inner.num_links(),
             contacts: model.inner.num_contacts(),
@@ -189,11 +187,11 @@ impl PyController {
         f: &Bound<'_, PyAny>,
         x_eq: &Bound<'_, PyAny>,
         dq_des: &Bound<'_, PyAny>,
-    ) -> PyResult<PyStepResult> {
+    ) -> Result<PyStepResult> {
         let (state, dq) = self.state_in(py, [q, x, f, x_eq, dq_des])?;
         let r = {
             let mut c = lock(py, "Controller", &self.inner)?;
-            guard(py, || c.step(&state, &dq).map_err(|e| mpc_err(py, e)))?
+            guard(py, || c.step(&state, &dq))?
         };
         let (status, detail) = match &r.status {
             StepStatus::Solved => ("solved".to_string(), String::new()),
@@ -204,7 +202,7 @@ impl PyController {
             StepStatus::ZeroStep { reason } => ("zero_step".to_string(), reason.clone()),
         };
         if self.raise_on_failure && status == "zero_step" {
-            return Err(raise(py, Exc::Solver, detail));
+            return Err(raise(py, Exc::Solver, detail).into());
         }
         Ok(PyStepResult {
             active: r.active.iter().map(ToString::to_string).collect(),
@@ -242,13 +240,13 @@ impl PyController {
         x_eq: &Bound<'_, PyAny>,
         dq_des: &Bound<'_, PyAny>,
         n: Int,
-    ) -> PyResult<f64> {
+    ) -> Result<f64> {
         let n = count(py, "n", n, 10_000_000)?.max(1);
         let (state, dq) = self.state_in(py, [q, x, f, x_eq, dq_des])?;
         let mut c = lock(py, "Controller", &self.inner)?;
         let start = std::time::Instant::now();
         for k in 0..n {
-            guard(py, || c.step(&state, &dq).map(|_| ()).map_err(|e| mpc_err(py, e)))?;
+            guard(py, || c.step(&state, &dq).map(|_| ()))?;
             if k % 1000 == 999 {
                 py.check_signals()?;
             }
@@ -263,7 +261,7 @@ impl PyController {
 
 impl PyController {
     /// The state and desired change from the Python arguments of `step`.
-    fn state_in(&self, py: Python<'_>, a: [&Bound<'_, PyAny>; 5]) -> PyResult<(MpcState, Vector)> {
+    fn state_in(&self, py: Python<'_>, a: [&Bound<'_, PyAny>; 5]) -> Result<(MpcState, Vector)> {
         let m = self.links;
         let nd = 2 * self.contacts;
         let state = MpcState {
@@ -291,19 +289,19 @@ impl PyWaypointFollower {
         q_start: &Bound<'_, PyAny>,
         q_goal: &Bound<'_, PyAny>,
         params: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
+    ) -> Result<Self> {
         let a = vec_in(py, "q_start", q_start, None)?;
         let b = vec_in(py, "q_goal", q_goal, Some(a.len()))?;
         let p: FollowerParams = from_dict(py, params)?;
-        let inner = guard(py, || WaypointFollower::new(&a, &b, p).map_err(|e| mpc_err(py, e)))?;
+        let inner = guard(py, || WaypointFollower::new(&a, &b, p))?;
         Ok(Self { inner: Mutex::new(inner) })
     }
 
     /// `(dq_des, active_waypoint, reached)` at joint angles `q`.
-    fn update<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    fn update<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> Result<Bound<'py, PyTuple>> {
         let mut f = lock(py, "WaypointFollower", &self.inner)?;
         let qv = vec_in(py, "q", q, Some(f.trajectory().goal().len()))?;
-        let out = guard(py, || f.update(&qv).map_err(|e| mpc_err(py, e)))?;
+        let out = guard(py, || f.update(&qv))?;
         let dq = vec_out(py, &out.dq_des).into_any();
         PyTuple::new(
             py,
@@ -313,11 +311,12 @@ impl PyWaypointFollower {
                 pyo3::types::PyBool::new(py, out.reached).to_owned().into_any(),
             ],
         )
+        .map_err(Into::into)
     }
 
     /// The waypoints, `(N, m)`.
     #[getter]
-    fn waypoints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    fn waypoints<'py>(&self, py: Python<'py>) -> Result<Bound<'py, numpy::PyArray2<f64>>> {
         let f = lock(py, "WaypointFollower", &self.inner)?;
         let rows: Vec<Vec<f64>> =
             f.trajectory().waypoints().iter().map(|w| w.iter().copied().collect()).collect();
@@ -351,7 +350,7 @@ fn mat_in(
     what: &str,
     a: &Bound<'_, PyAny>,
     shape: (usize, usize),
-) -> PyResult<limb_model::Matrix> {
+) -> Result<limb_model::Matrix> {
     // Rows as 1-D vectors through the same checks as `vec_in` (types,
     // dtypes, finiteness), so that lists of lists and any real dtype work.
     let np = py.import("numpy")?;
@@ -377,7 +376,7 @@ impl PyQpSolver {
     /// `"clarabel"` or `"warm_active_set"`.
     #[new]
     #[pyo3(signature = (n, m, max_iter=Int(Some(100)), method="clarabel"))]
-    fn new(py: Python<'_>, n: Int, m: Int, max_iter: Int, method: &str) -> PyResult<Self> {
+    fn new(py: Python<'_>, n: Int, m: Int, max_iter: Int, method: &str) -> Result<Self> {
         let n = count(py, "n", n, limb_mpc::solver::MAX_QP_VARS)?;
         let m = count(py, "m", m, limb_mpc::solver::MAX_QP_ROWS)?;
         let max_iter = count(py, "max_iter", max_iter, MAX_SOLVER_ITER)? as u32;
@@ -391,8 +390,7 @@ impl PyQpSolver {
                 ));
             }
         };
-        let inner =
-            limb_mpc::solver::FixedPatternQp::new(n, m, Vec::new(), max_iter).map_err(|e| mpc_err(py, e))?;
+        let inner = limb_mpc::solver::FixedPatternQp::new(n, m, Vec::new(), max_iter)?;
         Ok(Self {
             state: Mutex::new(QpState { inner, warm: Vec::new(), last_solver: "none" }),
             n,
@@ -403,7 +401,7 @@ impl PyQpSolver {
 
     /// Which solver produced the last solution: `"active_set"` or `"clarabel"`.
     #[getter]
-    fn last_solver(&self, py: Python<'_>) -> PyResult<&'static str> {
+    fn last_solver(&self, py: Python<'_>) -> Result<&'static str> {
         Ok(lock(py, "QpSolver", &self.state)?.last_solver)
     }
 
@@ -415,7 +413,7 @@ impl PyQpSolver {
         c: &Bound<'py, PyAny>,
         g: &Bound<'py, PyAny>,
         h: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
+    ) -> Result<Bound<'py, PyTuple>> {
         let (n, m) = (self.n, self.m);
         let p = mat_in(py, "P", p, (n, n))?;
         let g = mat_in(py, "G", g, (m, n))?;
@@ -424,22 +422,23 @@ impl PyQpSolver {
         let mut st = lock(py, "QpSolver", &self.state)?;
         if self.warm_active_set {
             let max = limb_mpc::controller::ACTIVE_SET_MAX_CORRECTIONS;
-            if let Some(sol) = guard(py, || Ok(limb_mpc::active_set::solve(&p, &c, &g, &h, &st.warm, max)))? {
+            if let Some(sol) =
+                guard(py, || Ok::<_, PyErr>(limb_mpc::active_set::solve(&p, &c, &g, &h, &st.warm, max)))?
+            {
                 st.warm = sol.active;
                 st.last_solver = "active_set";
                 let x = vec_out(py, &sol.x).into_any();
                 let status = "Solved".into_pyobject(py)?.into_any();
                 let it = sol.corrections.into_pyobject(py)?.into_any();
-                return PyTuple::new(py, [x, status, it]);
+                return Ok(PyTuple::new(py, [x, status, it])?);
             }
         }
         st.last_solver = "clarabel";
-        let out = guard(py, || Ok(st.inner.solve(&p, c.as_slice(), &g, h.as_slice())))?
-            .map_err(|e| raise(py, Exc::Solver, e.to_string()))?;
+        let out = guard(py, || st.inner.solve(&p, c.as_slice(), &g, h.as_slice()))?;
         st.warm = limb_mpc::active_set::binding_rows(&out.z);
         let x = vec_out(py, &Vector::from_vec(out.x)).into_any();
         let status = format!("{:?}", out.status).into_pyobject(py)?.into_any();
         let it = out.iterations.into_pyobject(py)?.into_any();
-        PyTuple::new(py, [x, status, it])
+        Ok(PyTuple::new(py, [x, status, it])?)
     }
 }

@@ -1,8 +1,6 @@
 //! Conversions between Python and Rust: arrays, dicts and errors.
 
-use limb_model::{Matrix, ModelError, Vector};
-use limb_mpc::MpcError;
-use limb_sim::SimError;
+use limb_model::{Matrix, Vector};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, MutexGuard, TryLockError};
 
@@ -13,42 +11,10 @@ use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyT
 
 pub use crate::errors::{Exc, raise};
 
-/// A configuration error (`ConfigError`, also a `ValueError`).
-pub fn config_err(py: Python<'_>, msg: impl Into<String>) -> PyErr {
-    raise(py, Exc::Config, msg.into())
-}
-
-/// Map a model error to its exception class.
-pub fn model_err(py: Python<'_>, e: ModelError) -> PyErr {
-    match e {
-        ModelError::InvalidParameter { .. }
-        | ModelError::DimensionMismatch { .. }
-        | ModelError::NonFinite { .. } => raise(py, Exc::Config, e.to_string()),
-        ModelError::Singular { .. } | ModelError::NotConverged { .. } | ModelError::NoSupport { .. } => {
-            raise(py, Exc::Model, e.to_string())
-        }
-    }
-}
-
-/// Map a controller error to its exception class.
-pub fn mpc_err(py: Python<'_>, e: MpcError) -> PyErr {
-    match e {
-        MpcError::InvalidParameter { .. } | MpcError::InvalidState { .. } => {
-            raise(py, Exc::Config, e.to_string())
-        }
-        MpcError::Model(m) => model_err(py, m),
-    }
-}
-
-/// Map a simulator error to its exception class.
-pub fn sim_err(py: Python<'_>, e: SimError) -> PyErr {
-    match e {
-        SimError::Config { .. } | SimError::Parse(_) => raise(py, Exc::Config, e.to_string()),
-        SimError::Model(m) => model_err(py, m),
-        SimError::Controller(c) => mpc_err(py, c),
-        SimError::Simulation(_) | SimError::Io(_) => raise(py, Exc::Simulation, e.to_string()),
-        SimError::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted"),
-    }
+/// A configuration error (`ConfigError`, also a `ValueError`), as a `PyErr`
+/// or a binding [`crate::errors::Error`].
+pub fn config_err<E: From<PyErr>, M: Into<String>>(py: Python<'_>, msg: M) -> E {
+    E::from(raise(py, Exc::Config, msg.into()))
 }
 
 /// A 1-D float64 vector of length `len` (any length if `len` is None) from
@@ -230,15 +196,12 @@ pub fn from_dict<T: serde::de::DeserializeOwned + Default>(
     if !d.is_instance_of::<PyDict>() {
         return Err(PyTypeError::new_err(format!("expected a dict, got {}", type_name(d))));
     }
-    from_value(py, to_json(py, d, "")?)
+    from_value(to_json(py, d, "")?)
 }
 
 /// A Rust value from a JSON value, with the error mapping of [`from_dict`].
-pub fn from_value<T: serde::de::DeserializeOwned>(py: Python<'_>, v: serde_json::Value) -> PyResult<T> {
-    limb_sim::parse::from_value(v).map_err(|e| {
-        let msg = e.to_string();
-        if msg.contains("invalid type") { PyTypeError::new_err(msg) } else { config_err(py, msg) }
-    })
+pub fn from_value<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> PyResult<T> {
+    Ok(limb_sim::parse::from_value(v).map_err(crate::errors::Error::from)?)
 }
 
 /// Lock `m` without holding the GIL while waiting (another thread may hold
@@ -261,16 +224,19 @@ pub fn lock<'a, T: Send>(py: Python<'_>, what: &str, m: &'a Mutex<T>) -> PyResul
 
 /// Run `f` and turn a panic into a `LimbError` (a last line of defence:
 /// every input is validated before it reaches code that could panic).
-pub fn guard<T>(py: Python<'_>, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+pub fn guard<T, E: Into<crate::errors::Error>>(
+    py: Python<'_>,
+    f: impl FnOnce() -> Result<T, E>,
+) -> crate::errors::Result<T> {
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
-        Ok(r) => r,
+        Ok(r) => r.map_err(Into::into),
         Err(payload) => {
             let what = payload
                 .downcast_ref::<&str>()
                 .map(|s| s.to_string())
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown".into());
-            Err(raise(py, Exc::Limb, format!("internal error (please report it): {what}")))
+            Err(raise(py, Exc::Limb, format!("internal error (please report it): {what}")).into())
         }
     }
 }

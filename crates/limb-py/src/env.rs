@@ -3,11 +3,13 @@
 use limb_sim::{LiftEnv, TrialConfig};
 use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
+
+use crate::errors::Result;
 use pyo3::types::PyDict;
 
 use std::sync::Mutex;
 
-use crate::convert::{Int, count, guard, lock, sim_err, to_py, vec_in};
+use crate::convert::{Int, count, guard, lock, to_py, vec_in};
 
 /// A trial one controller tick at a time (1/3 s of simulated time at 1 kHz
 /// per step). `LiftEnv(config=None)` takes a `TrialConfig` dict, builds the
@@ -22,21 +24,21 @@ pub struct PyLiftEnv {
 impl PyLiftEnv {
     #[new]
     #[pyo3(signature = (config=None, preset=None))]
-    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>, preset: Option<&str>) -> PyResult<Self> {
+    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>, preset: Option<&str>) -> Result<Self> {
         let cfg: TrialConfig = crate::sim::trial_config(py, config, preset)?;
-        let inner = guard(py, || py.detach(|| LiftEnv::new(cfg)).map_err(|e| sim_err(py, e)))?;
+        let inner = guard(py, || py.detach(|| LiftEnv::new(cfg)))?;
         Ok(Self { inner: Mutex::new(inner) })
     }
 
     /// The observation (16,): `q_rad` (2), `goal_rad` (2), `contact_m` (4),
     /// `x_eq_m` (4), `force_n` (4).
-    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn observation<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_vec(py, lock(py, "LiftEnv", &self.inner)?.observation().to_vec()))
     }
 
     /// The safety terms of the current state (a dict of 2-lists).
-    fn safety<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &lock(py, "LiftEnv", &self.inner)?.safety())
+    fn safety<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        Ok(to_py(py, &lock(py, "LiftEnv", &self.inner)?.safety())?)
     }
 
     /// Apply `action` (4,) (the change of both equilibrium positions, m,
@@ -44,12 +46,12 @@ impl PyLiftEnv {
     /// `observation`, `reward`, `terms`, `safety`, `applied_action_m`,
     /// `terminated`, `truncated`, `goal_reached`, `violation` (the first safety
     /// event's kind, as text) and `events` (every safety event, as dicts).
-    fn step<'py>(&self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    fn step<'py>(&self, py: Python<'py>, action: &Bound<'py, PyAny>) -> Result<Bound<'py, PyDict>> {
         let a = vec_in(py, "action", action, Some(4))?;
         let r = {
             let mut guarded = lock(py, "LiftEnv", &self.inner)?;
             let env: &mut LiftEnv = &mut guarded;
-            guard(py, || py.detach(|| env.step([a[0], a[1], a[2], a[3]])).map_err(|e| sim_err(py, e)))?
+            guard(py, || py.detach(|| env.step([a[0], a[1], a[2], a[3]])))?
         };
         let d = PyDict::new(py);
         d.set_item("observation", PyArray1::from_vec(py, r.observation.to_vec()))?;
@@ -74,33 +76,31 @@ impl PyLiftEnv {
         width: Int,
         height: Int,
         goal: bool,
-    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+    ) -> Result<Bound<'py, PyArray3<u8>>> {
         let width = count(py, "width", width, 1 << 16)?;
         let height = count(py, "height", height, 1 << 16)?;
         let env = lock(py, "LiftEnv", &self.inner)?;
         let g = goal.then_some(env.config().goal_rad);
-        let img = guard(py, || {
-            limb_sim::render::render(env.world(), width, height, g).map_err(|e| sim_err(py, e))
-        })?;
+        let img = guard(py, || limb_sim::render::render(env.world(), width, height, g))?;
         let flat = PyArray1::from_vec(py, img.rgb);
-        flat.reshape([img.height, img.width, 3])
+        Ok(flat.reshape([img.height, img.width, 3])?)
     }
 
     /// The episode's `TrialConfig` as a dict.
     #[getter]
-    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, lock(py, "LiftEnv", &self.inner)?.config())
+    fn config<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        Ok(to_py(py, lock(py, "LiftEnv", &self.inner)?.config())?)
     }
 
     /// Ticks since the reset.
     #[getter]
-    fn ticks(&self, py: Python<'_>) -> PyResult<usize> {
+    fn ticks(&self, py: Python<'_>) -> Result<usize> {
         Ok(lock(py, "LiftEnv", &self.inner)?.ticks())
     }
 
     /// Ticks after which the episode is truncated (`timeout_s` x control rate).
     #[getter]
-    fn max_ticks(&self, py: Python<'_>) -> PyResult<usize> {
+    fn max_ticks(&self, py: Python<'_>) -> Result<usize> {
         Ok(lock(py, "LiftEnv", &self.inner)?.max_ticks())
     }
 
@@ -116,7 +116,7 @@ impl PyLiftEnv {
 /// (`limb_sim::Observation::LAYOUT`): a dict of field name to `(start,
 /// end, bound)`, in order.
 #[pyfunction]
-pub fn observation_layout<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+pub fn observation_layout<'py>(py: Python<'py>) -> Result<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for f in limb_sim::Observation::LAYOUT {
         d.set_item(f.name, (f.start, f.end, f.bound))?;
@@ -127,7 +127,7 @@ pub fn observation_layout<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> 
 /// The paper's three effector settings (`limb_sim::Stiffness`): a dict of
 /// `"low"`, `"medium"`, `"high"` to `(K N/m, D N s/m)`.
 #[pyfunction]
-pub fn stiffness_presets<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+pub fn stiffness_presets<'py>(py: Python<'py>) -> Result<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for s in [limb_sim::Stiffness::Low, limb_sim::Stiffness::Medium, limb_sim::Stiffness::High] {
         let name =
@@ -146,9 +146,9 @@ pub fn study_trials<'py>(
     py: Python<'py>,
     study: &Bound<'py, PyAny>,
     preset: Option<&str>,
-) -> PyResult<Bound<'py, PyAny>> {
+) -> Result<Bound<'py, PyAny>> {
     let s = crate::sim::study_file(py, study, preset)?;
-    to_py(py, &s.trials())
+    Ok(to_py(py, &s.trials())?)
 }
 
 /// The full `TrialConfig` of a dict (None: the defaults), every default
@@ -159,8 +159,8 @@ pub fn trial_config<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
     preset: Option<&str>,
-) -> PyResult<Bound<'py, PyAny>> {
+) -> Result<Bound<'py, PyAny>> {
     let cfg: TrialConfig = crate::sim::trial_config(py, config, preset)?;
-    cfg.validate().map_err(|e| sim_err(py, e))?;
-    to_py(py, &cfg)
+    cfg.validate()?;
+    Ok(to_py(py, &cfg)?)
 }

@@ -81,3 +81,102 @@ pub fn raise(py: Python<'_>, kind: Exc, msg: String) -> PyErr {
         },
     }
 }
+
+/// The error every binding returns: an error of one of the crates or of
+/// Python. `?` converts each into it; `From<Error> for PyErr` chooses the
+/// exception class, here and nowhere else (the polars way).
+#[derive(Debug)]
+pub enum Error {
+    /// The model rejected something.
+    Model(limb_model::ModelError),
+    /// The controller rejected something.
+    Mpc(limb_mpc::MpcError),
+    /// The simulator rejected something.
+    Sim(limb_sim::SimError),
+    /// Clarabel could not solve a QP (`QpSolver`).
+    Qp(limb_mpc::solver::QpSolveError),
+    /// Already a Python exception.
+    Py(PyErr),
+}
+
+/// A binding's result.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl From<limb_model::ModelError> for Error {
+    fn from(e: limb_model::ModelError) -> Self {
+        Error::Model(e)
+    }
+}
+
+impl From<limb_mpc::MpcError> for Error {
+    fn from(e: limb_mpc::MpcError) -> Self {
+        Error::Mpc(e)
+    }
+}
+
+impl From<limb_sim::SimError> for Error {
+    fn from(e: limb_sim::SimError) -> Self {
+        Error::Sim(e)
+    }
+}
+
+impl From<limb_mpc::solver::QpSolveError> for Error {
+    fn from(e: limb_mpc::solver::QpSolveError) -> Self {
+        Error::Qp(e)
+    }
+}
+
+impl From<PyErr> for Error {
+    fn from(e: PyErr) -> Self {
+        Error::Py(e)
+    }
+}
+
+/// The class of a model error: bad input is a `ConfigError`, a model that
+/// cannot answer a `ModelError`.
+fn model_class(e: &limb_model::ModelError) -> Exc {
+    use limb_model::ModelError as E;
+    match e {
+        E::InvalidParameter { .. } | E::DimensionMismatch { .. } | E::NonFinite { .. } => Exc::Config,
+        E::Singular { .. } | E::NotConverged { .. } | E::NoSupport { .. } => Exc::Model,
+    }
+}
+
+fn mpc_class(e: &limb_mpc::MpcError) -> Exc {
+    use limb_mpc::MpcError as E;
+    match e {
+        E::InvalidParameter { .. } | E::InvalidState { .. } => Exc::Config,
+        E::Model(m) => model_class(m),
+    }
+}
+
+impl From<Error> for PyErr {
+    fn from(e: Error) -> PyErr {
+        use limb_sim::{ParseErrorKind, SimError as S};
+        let (kind, msg) = match e {
+            Error::Py(e) => return e,
+            Error::Model(e) => (model_class(&e), e.to_string()),
+            Error::Mpc(e) => (mpc_class(&e), e.to_string()),
+            Error::Qp(e) => (Exc::Solver, e.to_string()),
+            Error::Sim(e) => match &e {
+                S::Parse(p) if p.kind == ParseErrorKind::WrongType => {
+                    return pyo3::exceptions::PyTypeError::new_err(e.to_string());
+                }
+                S::Interrupted => return pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted"),
+                S::Config { .. } | S::Parse(_) => (Exc::Config, e.to_string()),
+                S::Model(m) => (model_class(m), e.to_string()),
+                S::Controller(c) => (mpc_class(c), e.to_string()),
+                S::Simulation(_) | S::Io { .. } | S::Locked { .. } | S::Encode { .. } => {
+                    (Exc::Simulation, e.to_string())
+                }
+            },
+        };
+        Python::attach(|py| raise(py, kind, msg))
+    }
+}
+
+impl From<std::convert::Infallible> for Error {
+    fn from(e: std::convert::Infallible) -> Self {
+        match e {}
+    }
+}

@@ -61,6 +61,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// input checks; nothing else reaches it on purpose).
 #[pyfunction]
 #[pyo3(name = "_force_panic")]
-fn force_panic(py: Python<'_>) -> PyResult<()> {
+fn force_panic(py: Python<'_>) -> errors::Result<()> {
     convert::guard(py, || -> PyResult<()> { panic!("forced by limb_mpc._core._force_panic") })
 }

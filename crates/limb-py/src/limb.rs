@@ -5,9 +5,11 @@
 use limb_model::LimbDescription;
 use limb_mpc::JointLimit;
 use pyo3::prelude::*;
+
+use crate::errors::Result;
 use pyo3::types::{PyDict, PyString};
 
-use crate::convert::{config_err, from_value, model_err, to_json, to_py};
+use crate::convert::{config_err, from_value, to_json, to_py};
 use crate::model::PyLimbModel;
 
 /// A planar limb as one description: links, joints, contacts.
@@ -19,7 +21,7 @@ pub struct PyLimb {
 
 /// The description named by `source`: `"leg"` or `"arm"` (the presets), a
 /// path ending in `.toml` or `.json`, or a dict.
-fn description(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<LimbDescription> {
+fn description(py: Python<'_>, source: &Bound<'_, PyAny>) -> Result<LimbDescription> {
     let value = if source.is_instance_of::<PyString>() {
         let s: String = source.extract()?;
         match s.as_str() {
@@ -35,12 +37,14 @@ fn description(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<LimbDescri
                         ),
                     ));
                 }
-                let text =
-                    std::fs::read_to_string(path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?;
                 if json {
-                    serde_json::from_str(&text).map_err(|e| config_err(py, format!("{path}: {e}")))?
+                    serde_json::from_str(&text)
+                        .map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?
                 } else {
-                    limb_sim::parse::toml_value(&text).map_err(|e| config_err(py, format!("{path}: {e}")))?
+                    limb_sim::parse::toml_value(&text)
+                        .map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?
                 }
             }
         }
@@ -49,10 +53,11 @@ fn description(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<LimbDescri
     } else {
         return Err(pyo3::exceptions::PyTypeError::new_err(
             "`source` must be a preset name, a .toml or .json path, or a dict",
-        ));
+        )
+        .into());
     };
-    let d: LimbDescription = from_value(py, value)?;
-    d.validate().map_err(|e| model_err(py, e))?;
+    let d: LimbDescription = from_value(value)?;
+    d.validate()?;
     Ok(d)
 }
 
@@ -60,7 +65,7 @@ fn description(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<LimbDescri
 impl PyLimb {
     /// A limb from `source`: `"leg"`, `"arm"`, a `.toml`/`.json` path or a dict.
     #[new]
-    fn new(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn new(py: Python<'_>, source: &Bound<'_, PyAny>) -> Result<Self> {
         Ok(Self { inner: description(py, source)? })
     }
 
@@ -72,19 +77,19 @@ impl PyLimb {
 
     /// The model derived from the description.
     #[getter]
-    fn model(&self, py: Python<'_>) -> PyResult<PyLimbModel> {
-        Ok(PyLimbModel { inner: self.inner.model().map_err(|e| model_err(py, e))? })
+    fn model(&self) -> Result<PyLimbModel> {
+        Ok(PyLimbModel { inner: self.inner.model()? })
     }
 
     /// The controller's joint-limit rows (`MpcParams(joint_limits=...)`).
     #[getter]
-    fn joint_limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &JointLimit::of_limb(&self.inner))
+    fn joint_limits<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        Ok(to_py(py, &JointLimit::of_limb(&self.inner))?)
     }
 
     /// The description as a dict (what a `.json` limb file holds).
-    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.inner)
+    fn to_dict<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        Ok(to_py(py, &self.inner)?)
     }
 
     fn __repr__(&self) -> String {
@@ -100,6 +105,6 @@ impl PyLimb {
 /// A limb from `source`: `"leg"`, `"arm"`, a `.toml`/`.json` path or a dict
 /// (the same as `Limb(source)`).
 #[pyfunction]
-pub fn limb(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<PyLimb> {
+pub fn limb(py: Python<'_>, source: &Bound<'_, PyAny>) -> Result<PyLimb> {
     PyLimb::new(py, source)
 }

@@ -5,9 +5,11 @@ use limb_model::{
 };
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
+
+use crate::errors::Result;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::{config_err, guard, mat_out, model_err, to_py, vec_in, vec_out};
+use crate::convert::{config_err, guard, mat_out, to_py, vec_in, vec_out};
 
 /// A planar serial-chain limb with its contacts (Chow & Kemp, Section III).
 /// Angles are absolute link angles from the horizontal, rad.
@@ -17,8 +19,8 @@ pub struct PyLimbModel {
     pub(crate) inner: LimbModel,
 }
 
-fn stiffness(py: Python<'_>, model: &LimbModel, k: f64) -> PyResult<Stiffness> {
-    Stiffness::isotropic(model.num_contacts(), k).map_err(|e| model_err(py, e))
+fn stiffness(model: &LimbModel, k: f64) -> Result<Stiffness> {
+    Ok(Stiffness::isotropic(model.num_contacts(), k)?)
 }
 
 #[pymethods]
@@ -31,7 +33,7 @@ impl PyLimbModel {
         py: Python<'_>,
         params: Option<&Bound<'_, PyAny>>,
         contacts: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
+    ) -> Result<Self> {
         let p: LimbParams = match params {
             Some(d) if !d.is_none() => crate::convert::from_dict::<LimbParamsDefault>(py, Some(d))?.0,
             _ => LimbParams::leg(),
@@ -40,7 +42,7 @@ impl PyLimbModel {
             Some(d) if !d.is_none() => crate::convert::from_dict::<ContactsDefault>(py, Some(d))?.0,
             _ => ContactSet::leg(),
         };
-        Ok(Self { inner: LimbModel::new(p, c).map_err(|e| model_err(py, e))? })
+        Ok(Self { inner: LimbModel::new(p, c)? })
     }
 
     /// Number of links `m`.
@@ -57,8 +59,8 @@ impl PyLimbModel {
 
     /// The parameters as a dict.
     #[getter]
-    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, self.inner.params())
+    fn params<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        Ok(to_py(py, self.inner.params())?)
     }
 
     /// Contact positions `x(q)`, stacked `(2n,)`, m.
@@ -66,21 +68,21 @@ impl PyLimbModel {
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    ) -> Result<Bound<'py, PyArray1<f64>>> {
         let q = vec_in(py, "q", q, Some(self.inner.num_links()))?;
-        Ok(vec_out(py, &self.inner.contact_positions(&q).map_err(|e| model_err(py, e))?))
+        Ok(vec_out(py, &self.inner.contact_positions(&q)?))
     }
 
     /// The contact Jacobian `J = dx/dq`, `(2n, m)`.
-    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> Result<Bound<'py, PyArray2<f64>>> {
         let q = vec_in(py, "q", q, Some(self.inner.num_links()))?;
-        mat_out(py, &self.inner.contact_jacobian(&q).map_err(|e| model_err(py, e))?)
+        Ok(mat_out(py, &self.inner.contact_jacobian(&q)?)?)
     }
 
     /// The gravity vector `g(q) = dV/dq`, `(m,)`, N m.
-    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> Result<Bound<'py, PyArray1<f64>>> {
         let q = vec_in(py, "q", q, Some(self.inner.num_links()))?;
-        Ok(vec_out(py, &self.inner.gravity(&q).map_err(|e| model_err(py, e))?))
+        Ok(vec_out(py, &self.inner.gravity(&q)?))
     }
 
     /// `(dq_dxeq, df_dxeq)` (Eq. 17, 19) at `q` with isotropic stiffness
@@ -94,9 +96,9 @@ impl PyLimbModel {
         stiffness: f64,
         exact: bool,
         forces: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
+    ) -> Result<Bound<'py, PyTuple>> {
         let qv = vec_in(py, "q", q, Some(self.inner.num_links()))?;
-        let k = self::stiffness(py, &self.inner, stiffness)?;
+        let k = self::stiffness(&self.inner, stiffness)?;
         // The paper's form does not use the forces.
         let f = if exact {
             self.forces_or_support(py, forces, &qv, &k)?
@@ -104,8 +106,8 @@ impl PyLimbModel {
             limb_model::Vector::zeros(2 * self.inner.num_contacts())
         };
         let form = if exact { Linearization::Exact } else { Linearization::ConstantJacobian };
-        let lin = guard(py, || self.inner.linearize(&qv, &k, &f, form).map_err(|e| model_err(py, e)))?;
-        PyTuple::new(py, [mat_out(py, &lin.dq_dxeq)?.into_any(), mat_out(py, &lin.df_dxeq)?.into_any()])
+        let lin = guard(py, || self.inner.linearize(&qv, &k, &f, form))?;
+        Ok(PyTuple::new(py, [mat_out(py, &lin.dq_dxeq)?.into_any(), mat_out(py, &lin.df_dxeq)?.into_any()])?)
     }
 
     /// Solve the quasistatic equilibrium (Eq. 6) for `q` from `q0`.
@@ -116,13 +118,11 @@ impl PyLimbModel {
         x_eq: &Bound<'py, PyAny>,
         q0: &Bound<'py, PyAny>,
         stiffness: f64,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    ) -> Result<Bound<'py, PyArray1<f64>>> {
         let x = vec_in(py, "x_eq", x_eq, Some(2 * self.inner.num_contacts()))?;
         let q0 = vec_in(py, "q0", q0, Some(self.inner.num_links()))?;
-        let k = self::stiffness(py, &self.inner, stiffness)?;
-        let sol = guard(py, || {
-            self.inner.equilibrium(&x, &k, &q0, &EquilibriumOptions::default()).map_err(|e| model_err(py, e))
-        })?;
+        let k = self::stiffness(&self.inner, stiffness)?;
+        let sol = guard(py, || self.inner.equilibrium(&x, &k, &q0, &EquilibriumOptions::default()))?;
         Ok(vec_out(py, &sol.q))
     }
 
@@ -133,10 +133,10 @@ impl PyLimbModel {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         stiffness: f64,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> Result<Bound<'py, PyDict>> {
         let qv = vec_in(py, "q", q, Some(self.inner.num_links()))?;
-        let k = self::stiffness(py, &self.inner, stiffness)?;
-        let s = guard(py, || self.inner.support(&qv, &k).map_err(|e| model_err(py, e)))?;
+        let k = self::stiffness(&self.inner, stiffness)?;
+        let s = guard(py, || self.inner.support(&qv, &k))?;
         let d = PyDict::new(py);
         d.set_item("normal_forces_n", vec_out(py, &s.normal_forces_n))?;
         d.set_item("forces_n", vec_out(py, &s.forces_n))?;
@@ -155,11 +155,11 @@ impl PyLimbModel {
         q: &Bound<'py, PyAny>,
         stiffness: f64,
         forces: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> Result<Bound<'py, PyDict>> {
         let qv = vec_in(py, "q", q, Some(self.inner.num_links()))?;
-        let k = self::stiffness(py, &self.inner, stiffness)?;
+        let k = self::stiffness(&self.inner, stiffness)?;
         let f = self.forces_or_support(py, forces, &qv, &k)?;
-        let s = guard(py, || self.inner.stability(&qv, &k, &f).map_err(|e| model_err(py, e)))?;
+        let s = guard(py, || self.inner.stability(&qv, &k, &f))?;
         let d = PyDict::new(py);
         d.set_item("min_eigenvalue_nm_per_rad", s.min_eigenvalue_nm_per_rad)?;
         d.set_item("mode", vec_out(py, &s.mode))?;
@@ -186,10 +186,10 @@ impl PyLimbModel {
         forces: Option<&Bound<'_, PyAny>>,
         q: &limb_model::Vector,
         k: &Stiffness,
-    ) -> PyResult<limb_model::Vector> {
+    ) -> Result<limb_model::Vector> {
         match forces {
-            Some(f) if !f.is_none() => vec_in(py, "forces", f, Some(2 * self.inner.num_contacts())),
-            _ => Ok(guard(py, || self.inner.support(q, k).map_err(|e| model_err(py, e)))?.forces_n),
+            Some(f) if !f.is_none() => Ok(vec_in(py, "forces", f, Some(2 * self.inner.num_contacts()))?),
+            _ => Ok(guard(py, || self.inner.support(q, k))?.forces_n),
         }
     }
 }
@@ -221,7 +221,7 @@ impl Default for ContactsDefault {
 /// (`"none"` or `"riener_edrich1999"`). Unknown keys raise ConfigError.
 #[pyfunction]
 #[pyo3(signature = (**overrides))]
-pub fn leg(py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyLimbModel> {
+pub fn leg(py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> Result<PyLimbModel> {
     let mut p = LimbParams::leg();
     let (mut mass, mut length) = (1.0, 1.0);
     // A person: body mass, height and sex through de Leva's tables first,
@@ -229,7 +229,7 @@ pub fn leg(py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Py
     if let Some(o) = overrides
         && let Some((m, h, sex)) = person(py, o)?
     {
-        p = LimbParams::leg_from_body(m, h, sex).map_err(|e| model_err(py, e))?;
+        p = LimbParams::leg_from_body(m, h, sex)?;
     }
     if let Some(o) = overrides {
         for (k, v) in o.iter() {
@@ -246,7 +246,8 @@ pub fn leg(py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Py
                 };
                 continue;
             }
-            let x: f64 = v.extract().map_err(|_| config_err(py, format!("`{key}` must be a number")))?;
+            let x: f64 =
+                v.extract().map_err(|_| config_err::<PyErr, _>(py, format!("`{key}` must be a number")))?;
             match key.as_str() {
                 "thigh_length_m" => {
                     p.links[0].length_m = x;
@@ -267,18 +268,20 @@ pub fn leg(py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Py
             }
         }
     }
-    let p = p.scaled(mass, length).map_err(|e| model_err(py, e))?;
-    Ok(PyLimbModel { inner: LimbModel::new(p, ContactSet::leg()).map_err(|e| model_err(py, e))? })
+    let p = p.scaled(mass, length)?;
+    Ok(PyLimbModel { inner: LimbModel::new(p, ContactSet::leg())? })
 }
 
 /// A person's `body_mass_kg`, `height_m` and optional `sex` from `o`, if
 /// given (`None` when neither is); the two go together.
-fn person(py: Python<'_>, o: &Bound<'_, PyDict>) -> PyResult<Option<(f64, f64, limb_model::Sex)>> {
+fn person(py: Python<'_>, o: &Bound<'_, PyDict>) -> Result<Option<(f64, f64, limb_model::Sex)>> {
     let get = |k: &str| o.get_item(k).ok().flatten();
     match (get("body_mass_kg"), get("height_m")) {
         (Some(m), Some(h)) => {
-            let m: f64 = m.extract().map_err(|_| config_err(py, "`body_mass_kg` must be a number"))?;
-            let h: f64 = h.extract().map_err(|_| config_err(py, "`height_m` must be a number"))?;
+            let m: f64 =
+                m.extract().map_err(|_| config_err::<PyErr, _>(py, "`body_mass_kg` must be a number"))?;
+            let h: f64 =
+                h.extract().map_err(|_| config_err::<PyErr, _>(py, "`height_m` must be a number"))?;
             let sex = match get("sex").map(|s| s.extract::<String>()).transpose() {
                 Ok(None) => limb_model::Sex::Male,
                 Ok(Some(s)) if s == "male" => limb_model::Sex::Male,
@@ -299,7 +302,7 @@ fn person(py: Python<'_>, o: &Bound<'_, PyDict>) -> PyResult<Option<(f64, f64, l
 /// (`"shoulder"` and `"elbow"`: `limb_mpc.arm_joint_limits()`).
 #[pyfunction]
 #[pyo3(signature = (**person_keys))]
-pub fn arm(py: Python<'_>, person_keys: Option<&Bound<'_, PyDict>>) -> PyResult<PyLimbModel> {
+pub fn arm(py: Python<'_>, person_keys: Option<&Bound<'_, PyDict>>) -> Result<PyLimbModel> {
     let mut p = LimbParams::arm();
     if let Some(o) = person_keys {
         for (k, _) in o.iter() {
@@ -309,18 +312,18 @@ pub fn arm(py: Python<'_>, person_keys: Option<&Bound<'_, PyDict>>) -> PyResult<
             }
         }
         if let Some((m, h, sex)) = person(py, o)? {
-            p = LimbParams::arm_from_body(m, h, sex).map_err(|e| model_err(py, e))?;
+            p = LimbParams::arm_from_body(m, h, sex)?;
         }
     }
     let contacts = ContactSet::arm(&p);
-    Ok(PyLimbModel { inner: LimbModel::new(p, contacts).map_err(|e| model_err(py, e))? })
+    Ok(PyLimbModel { inner: LimbModel::new(p, contacts)? })
 }
 
 /// The arm's joint limits for `MpcParams(joint_limits=...)`: the shoulder's
 /// and the elbow's (`limb_mpc::JointLimit::arm_shoulder`, `arm_elbow`), as
 /// dicts.
 #[pyfunction]
-pub fn arm_joint_limits(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+pub fn arm_joint_limits(py: Python<'_>) -> Result<Bound<'_, PyAny>> {
     let limits = vec![limb_mpc::JointLimit::arm_shoulder(), limb_mpc::JointLimit::arm_elbow()];
-    crate::convert::to_py(py, &limits)
+    Ok(crate::convert::to_py(py, &limits)?)
 }

@@ -8,10 +8,12 @@ use limb_sim::{SimWorld, TrialConfig, TrialResult, WorldConfig};
 use nalgebra::Vector2;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
+
+use crate::errors::Result;
 use pyo3::types::PyDict;
 
 use crate::convert::{
-    Int, config_err, count, from_dict, guard, interruptible, lock, sim_err, to_json, to_py, vec_in, vec_out,
+    Int, config_err, count, from_dict, guard, interruptible, lock, to_json, to_py, vec_in, vec_out,
 };
 
 /// Physics steps per chunk of `Simulation.step` (one second of simulated
@@ -25,35 +27,32 @@ pub(crate) fn trial_config(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
     preset: Option<&str>,
-) -> PyResult<TrialConfig> {
+) -> Result<TrialConfig> {
     let overrides = match config {
         Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
             let path: String = c.extract()?;
-            let text = std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
-            limb_sim::parse::toml_value(&text).map_err(|e| sim_err(py, e))?
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?;
+            limb_sim::parse::toml_value(&text)?
         }
         Some(c) if !c.is_none() => {
             if !c.is_instance_of::<PyDict>() {
                 return Err(pyo3::exceptions::PyTypeError::new_err(
                     "`config` must be a dict, a TOML path or None",
-                ));
+                )
+                .into());
             }
             to_json(py, c, "")?
         }
         _ => serde_json::json!({}),
     };
-    let preset = preset_arg(py, preset)?.unwrap_or_default();
-    TrialConfig::over_preset(preset, overrides).map_err(|e| match e {
-        limb_sim::SimError::Parse(msg) if msg.contains("invalid type") => {
-            pyo3::exceptions::PyTypeError::new_err(msg)
-        }
-        e => sim_err(py, e),
-    })
+    let preset = preset_arg(preset)?.unwrap_or_default();
+    Ok(TrialConfig::over_preset(preset, overrides)?)
 }
 
 /// A preset name (`"paper"`, `"recommended"`) or None.
-pub(crate) fn preset_arg(py: Python<'_>, name: Option<&str>) -> PyResult<Option<Preset>> {
-    name.map(|n| Preset::from_name(n).map_err(|e| crate::convert::mpc_err(py, e))).transpose()
+pub(crate) fn preset_arg(name: Option<&str>) -> Result<Option<Preset>> {
+    Ok(name.map(Preset::from_name).transpose()?)
 }
 
 /// The physics world (Rapier 2D): platform, trunk, ragdoll leg, effectors.
@@ -74,10 +73,10 @@ impl PySimulation {
         config: Option<&Bound<'_, PyAny>>,
         q0: Option<&Bound<'_, PyAny>>,
         contact_distances_m: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
+    ) -> Result<Self> {
         // Defaults: the trial's start pose and the paper's contact distances.
         let defaults = TrialConfig::default();
-        let pair = |what: &str, v: Option<&Bound<'_, PyAny>>, default: [f64; 2]| -> PyResult<[f64; 2]> {
+        let pair = |what: &str, v: Option<&Bound<'_, PyAny>>, default: [f64; 2]| -> Result<[f64; 2]> {
             match v {
                 Some(v) if !v.is_none() => {
                     let v = vec_in(py, what, v, Some(2))?;
@@ -92,26 +91,26 @@ impl PySimulation {
         let cfg: WorldConfig = match config {
             Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
                 let path: String = c.extract()?;
-                let text =
-                    std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
-                limb_sim::parse::from_toml(&text).map_err(|e| sim_err(py, e))?
+                let text = std::fs::read_to_string(&path)
+                    .map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?;
+                limb_sim::parse::from_toml(&text)?
             }
             other => from_dict(py, other)?,
         };
-        let world = guard(py, || SimWorld::new(&cfg, q0, contact_distances_m).map_err(|e| sim_err(py, e)))?;
+        let world = guard(py, || SimWorld::new(&cfg, q0, contact_distances_m))?;
         Ok(Self { world: Mutex::new(world) })
     }
 
     /// Advance `n` physics steps (1 ms each by default), without the GIL,
     /// in chunks between which Ctrl-C is honoured.
     #[pyo3(signature = (n=Int(Some(1))))]
-    fn step(&self, py: Python<'_>, n: Int) -> PyResult<()> {
+    fn step(&self, py: Python<'_>, n: Int) -> Result<()> {
         let mut left = count(py, "n", n, 1_000_000_000)?;
         let mut guarded = lock(py, "Simulation", &self.world)?;
         let w: &mut SimWorld = &mut guarded;
         while left > 0 {
             let chunk = left.min(STEP_CHUNK);
-            guard(py, || py.detach(|| w.step_n(chunk)).map_err(|e| sim_err(py, e)))?;
+            guard(py, || py.detach(|| w.step_n(chunk)))?;
             left -= chunk;
             py.check_signals()?;
         }
@@ -119,16 +118,16 @@ impl PySimulation {
     }
 
     /// Set the equilibrium positions `[x0, y0, x1, y1]`, m.
-    fn set_equilibrium(&self, py: Python<'_>, x_eq: &Bound<'_, PyAny>) -> PyResult<()> {
+    fn set_equilibrium(&self, py: Python<'_>, x_eq: &Bound<'_, PyAny>) -> Result<()> {
         let v = vec_in(py, "x_eq", x_eq, Some(4))?;
         lock(py, "Simulation", &self.world)?
-            .set_equilibrium([Vector2::new(v[0], v[1]), Vector2::new(v[2], v[3])])
-            .map_err(|e| sim_err(py, e))
+            .set_equilibrium([Vector2::new(v[0], v[1]), Vector2::new(v[2], v[3])])?;
+        Ok(())
     }
 
     /// The sensed state: `t_s`, `q` (2,), `contact_m` (4,), `force_n` (4,),
     /// `x_eq` (4,), `effector_pose` (2, 3), `trunk_displacement_m`.
-    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn state<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyDict>> {
         let s = lock(py, "Simulation", &self.world)?.sense();
         let flat = |p: &[Vector2<f64>; 2]| limb_model::Vector::from_vec(vec![p[0].x, p[0].y, p[1].x, p[1].y]);
         let d = PyDict::new(py);
@@ -140,7 +139,7 @@ impl PySimulation {
         let poses: Vec<Vec<f64>> = s.effector_pose.iter().map(|p| p.to_vec()).collect();
         d.set_item(
             "effector_pose",
-            PyArray2::from_vec2(py, &poses).map_err(|e| config_err(py, e.to_string()))?,
+            PyArray2::from_vec2(py, &poses).map_err(|e| config_err::<PyErr, _>(py, e.to_string()))?,
         )?;
         d.set_item("trunk_displacement_m", s.trunk_displacement_m)?;
         Ok(d)
@@ -164,8 +163,8 @@ pub struct PyTrialResult {
 impl PyTrialResult {
     /// The metrics (Section IV-E) as a dict.
     #[getter]
-    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.inner.summary)
+    fn summary<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        Ok(to_py(py, &self.inner.summary)?)
     }
     /// True if the trial succeeded by the paper's criteria.
     #[getter]
@@ -180,27 +179,27 @@ impl PyTrialResult {
     }
     /// Joint angles, rad, `(N, 2)`.
     #[getter]
-    fn q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn q<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
         self.pairs(py, |r| r.q_rad)
     }
     /// Targets `q + dq_des`, rad, `(N, 2)`.
     #[getter]
-    fn target<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn target<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
         self.pairs(py, |r| r.target_rad)
     }
     /// Normal forces of the effectors on the leg, N, `(N, 2)`.
     #[getter]
-    fn normal_force_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn normal_force_n<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
         self.pairs(py, |r| r.normal_force_n)
     }
     /// Tangential forces, N, `(N, 2)`.
     #[getter]
-    fn tangential_force_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn tangential_force_n<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
         self.pairs(py, |r| r.tangential_force_n)
     }
     /// Slip along the links, m, `(N, 2)`.
     #[getter]
-    fn slip_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn slip_m<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
         self.pairs(py, |r| r.slip_m)
     }
     /// Task phase per tick, `(N,)`.
@@ -209,8 +208,8 @@ impl PyTrialResult {
         PyArray1::from_vec(py, self.inner.timeseries.iter().map(|r| r.phase as i64).collect())
     }
     /// Write `summary.json` and `timeseries.csv` into `directory`.
-    fn write(&self, py: Python<'_>, directory: &str) -> PyResult<()> {
-        self.inner.write(std::path::Path::new(directory)).map_err(|e| sim_err(py, e))
+    fn write(&self, directory: &str) -> Result<()> {
+        Ok(self.inner.write(std::path::Path::new(directory))?)
     }
     fn __repr__(&self) -> String {
         let s = &self.inner.summary;
@@ -229,7 +228,7 @@ impl PyTrialResult {
         &self,
         py: Python<'py>,
         f: impl Fn(&limb_sim::TickRow) -> [f64; 2],
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    ) -> Result<Bound<'py, PyArray2<f64>>> {
         let rows: Vec<Vec<f64>> = self.inner.timeseries.iter().map(|r| f(r).to_vec()).collect();
         if rows.is_empty() {
             return Ok(PyArray2::zeros(py, [0, 2], false));
@@ -247,10 +246,10 @@ pub fn run_trial(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
     preset: Option<&str>,
-) -> PyResult<PyTrialResult> {
+) -> Result<PyTrialResult> {
     let cfg = trial_config(py, config, preset)?;
     let r = interruptible(py, |stop| limb_sim::run_trial_until(&cfg, stop))?;
-    Ok(PyTrialResult { inner: r.map_err(|e| sim_err(py, e))? })
+    Ok(PyTrialResult { inner: r? })
 }
 
 /// A study from a dict or a TOML path, validated, on top of `preset` (None:
@@ -259,24 +258,22 @@ pub(crate) fn study_file(
     py: Python<'_>,
     study: &Bound<'_, PyAny>,
     preset: Option<&str>,
-) -> PyResult<StudyFile> {
-    let preset = preset_arg(py, preset)?;
+) -> Result<StudyFile> {
+    let preset = preset_arg(preset)?;
     let doc = if study.is_instance_of::<pyo3::types::PyString>() {
         let path: String = study.extract()?;
-        let text = std::fs::read_to_string(&path).map_err(|e| config_err(py, format!("{path}: {e}")))?;
-        limb_sim::parse::toml_value(&text).map_err(|e| sim_err(py, e))?
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?;
+        limb_sim::parse::toml_value(&text)?
     } else {
         if !study.is_instance_of::<PyDict>() {
-            return Err(pyo3::exceptions::PyTypeError::new_err("`study` must be a dict or a TOML path"));
+            return Err(
+                pyo3::exceptions::PyTypeError::new_err("`study` must be a dict or a TOML path").into()
+            );
         }
         to_json(py, study, "")?
     };
-    StudyFile::from_value_with_preset(doc, preset).map_err(|e| match e {
-        limb_sim::SimError::Parse(msg) if msg.contains("invalid type") => {
-            pyo3::exceptions::PyTypeError::new_err(msg)
-        }
-        e => sim_err(py, e),
-    })
+    Ok(StudyFile::from_value_with_preset(doc, preset)?)
 }
 
 /// Run a study (a study dict or TOML path, as in examples/studies/),
@@ -290,20 +287,20 @@ pub fn evaluate<'py>(
     out: &str,
     threads: Int,
     preset: Option<&str>,
-) -> PyResult<Bound<'py, PyAny>> {
+) -> Result<Bound<'py, PyAny>> {
     let threads = count(py, "threads", threads, limb_sim::study::MAX_THREADS)?;
     let s = study_file(py, study, preset)?;
     let trials = s.trials();
     let jsonl = std::path::Path::new(out).join("trials.jsonl");
     let records = interruptible(py, |stop| run_missing_until(&trials, &jsonl, threads, |_| {}, stop))?;
-    to_py(py, &records.map_err(|e| sim_err(py, e))?)
+    Ok(to_py(py, &records?)?)
 }
 
 /// Every record of a study's `trials.jsonl` at `path`, as dicts of one
 /// shape (`id`, `config`, ..., `summary` or `error`, the other None), old
 /// files' `{"Ok": ...}` encoding read too (`limb_sim::study::read_records`).
 #[pyfunction]
-pub fn read_records<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyAny>> {
-    let records = limb_sim::study::read_records(std::path::Path::new(path)).map_err(|e| sim_err(py, e))?;
-    to_py(py, &records)
+pub fn read_records<'py>(py: Python<'py>, path: &str) -> Result<Bound<'py, PyAny>> {
+    let records = limb_sim::study::read_records(std::path::Path::new(path))?;
+    Ok(to_py(py, &records)?)
 }

@@ -8,16 +8,18 @@ use limb_mpc::{
     Command, Controller, FollowerParams, Measurement, MpcParams, MpcState, SafetyParams, Supervisor, Task,
 };
 use pyo3::prelude::*;
+
+use crate::errors::Result;
 use pyo3::types::PyDict;
 
 use crate::control::PyMpcParams;
-use crate::convert::{from_dict, guard, lock, model_err, mpc_err, real_vector, to_py, vec_in, vec_out};
+use crate::convert::{from_dict, guard, lock, real_vector, to_py, vec_in, vec_out};
 use crate::model::PyLimbModel;
 
 /// A 1-D float64 array of length `len`; NaN and infinities are kept (the
 /// supervisor reports them as sensor faults).
-fn raw_vec_in(py: Python<'_>, what: &str, a: &Bound<'_, PyAny>, len: usize) -> PyResult<Vector> {
-    real_vector(py, what, a, Some(len))
+fn raw_vec_in(py: Python<'_>, what: &str, a: &Bound<'_, PyAny>, len: usize) -> Result<Vector> {
+    Ok(real_vector(py, what, a, Some(len))?)
 }
 
 /// The supervised controller: the way to run the controller on a robot.
@@ -49,19 +51,19 @@ impl PySupervisor {
         stiffness: f64,
         safety: Option<&Bound<'_, PyAny>>,
         follower: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
+    ) -> Result<Self> {
         let m = &model.inner;
         let (links, contacts) = (m.num_links(), m.num_contacts());
         let start = vec_in(py, "q_start", q_start, Some(links))?;
         let goal = vec_in(py, "goal", goal, Some(links))?;
-        let k = Stiffness::isotropic(contacts, stiffness).map_err(|e| model_err(py, e))?;
+        let k = Stiffness::isotropic(contacts, stiffness)?;
         let p = params.map_or_else(MpcParams::recommended, |p| p.inner.clone());
         let safety: SafetyParams = from_dict(py, safety)?;
         let follower: FollowerParams = from_dict(py, follower)?;
-        let controller = Controller::new(m.clone(), k, p).map_err(|e| mpc_err(py, e))?;
-        let task = Task::lift_and_return(&start, &goal, hold_s, follower).map_err(|e| mpc_err(py, e))?;
+        let controller = Controller::new(m.clone(), k, p)?;
+        let task = Task::lift_and_return(&start, &goal, hold_s, follower)?;
         // The reachability check of the whole task runs here.
-        let inner = guard(py, || Supervisor::new(controller, task, safety).map_err(|e| mpc_err(py, e)))?;
+        let inner = guard(py, || Supervisor::new(controller, task, safety))?;
         Ok(Self { inner: Mutex::new(inner), links, contacts })
     }
 
@@ -85,7 +87,7 @@ impl PySupervisor {
         x_eq: &Bound<'py, PyAny>,
         slip_m: Option<&Bound<'py, PyAny>>,
         pressure_centers_m: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> Result<Bound<'py, PyDict>> {
         let nd = 2 * self.contacts;
         let state = MpcState {
             q: raw_vec_in(py, "q", q, self.links)?,
@@ -99,7 +101,7 @@ impl PySupervisor {
         // A tick takes microseconds: it runs with the GIL held.
         let tick = {
             let mut sup = lock(py, "Supervisor", &self.inner)?;
-            guard(py, || sup.tick(&m).map_err(|e| mpc_err(py, e)))?
+            guard(py, || sup.tick(&m))?
         };
         let d = PyDict::new(py);
         let name = match &tick.command {
@@ -118,21 +120,21 @@ impl PySupervisor {
 
     /// Every event so far (list of dicts).
     #[getter]
-    fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn events<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
         let sup = lock(py, "Supervisor", &self.inner)?;
-        to_py(py, &sup.events())
+        Ok(to_py(py, &sup.events())?)
     }
 
     /// `"running"`, `"completed"`, `"refused"` or `"stopped"`.
     #[getter]
-    fn outcome<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn outcome<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
         let sup = lock(py, "Supervisor", &self.inner)?;
-        to_py(py, sup.outcome())
+        Ok(to_py(py, sup.outcome())?)
     }
 
     /// True once the supervisor has nothing more to do.
     #[getter]
-    fn done(&self, py: Python<'_>) -> PyResult<bool> {
+    fn done(&self, py: Python<'_>) -> Result<bool> {
         let sup = lock(py, "Supervisor", &self.inner)?;
         Ok(sup.is_done())
     }

@@ -245,7 +245,7 @@ impl Body {
 
     /// As TOML, to save.
     pub fn to_toml(&self) -> Result<String, SimError> {
-        toml::to_string(self).map_err(|e| SimError::Parse(e.to_string()))
+        toml::to_string(self).map_err(crate::error::encode_err("a body"))
     }
 
     /// A trial of this body: its world and pads, the controller's model from

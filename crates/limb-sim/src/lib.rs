@@ -76,7 +76,7 @@ pub use config::{
     WorldBox, WorldConfig,
 };
 pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, Safety};
-pub use error::SimError;
+pub use error::{ParseError, ParseErrorKind, SimError};
 
 pub use faults::{Block, Faults, KneeMoment, Push, Window};
 pub use sensing::SensorErrors;

@@ -8,18 +8,13 @@
 
 use serde::de::DeserializeOwned;
 
-use crate::error::SimError;
+use crate::error::{ParseError, SimError};
 
 /// Deserialize `T` from a JSON value, naming the failing field.
 pub fn from_value<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, SimError> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
-        let inner = e.into_inner().to_string();
-        if path.is_empty() || path == "." {
-            SimError::Parse(inner)
-        } else {
-            SimError::Parse(format!("`{path}`: {inner}"))
-        }
+        SimError::Parse(ParseError::data(path, e.into_inner().to_string()))
     })
 }
 
@@ -49,8 +44,9 @@ pub fn merge(base: &mut serde_json::Value, over: serde_json::Value) {
 
 /// A TOML document as a JSON value (for [`merge`] and [`from_value`]).
 pub fn toml_value(text: &str) -> Result<serde_json::Value, SimError> {
-    let value: toml::Value = toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))?;
-    serde_json::to_value(value).map_err(|e| SimError::Parse(e.to_string()))
+    let value: toml::Value =
+        toml::from_str(text).map_err(|e| SimError::Parse(ParseError::syntax(e.to_string())))?;
+    serde_json::to_value(value).map_err(|e| SimError::Parse(ParseError::data("", e.to_string())))
 }
 
 /// Deserialize `T` from JSON text, naming the failing field.
@@ -58,10 +54,14 @@ pub fn from_json<T: DeserializeOwned>(text: &str) -> Result<T, SimError> {
     let mut de = serde_json::Deserializer::from_str(text);
     let t = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();
-        let inner = e.into_inner().to_string();
-        SimError::Parse(if path.is_empty() || path == "." { inner } else { format!("`{path}`: {inner}") })
+        let inner = e.into_inner();
+        SimError::Parse(if inner.is_syntax() || inner.is_eof() {
+            ParseError::syntax(inner.to_string())
+        } else {
+            ParseError::data(path, inner.to_string())
+        })
     })?;
-    de.end().map_err(|e| SimError::Parse(format!("after the document: {e}")))?;
+    de.end().map_err(|e| SimError::Parse(ParseError::syntax(format!("after the document: {e}"))))?;
     Ok(t)
 }
 
@@ -91,5 +91,31 @@ mod tests {
         assert!(e.contains("mpc.beta[1]"), "{e}");
         let e = from_json::<TrialConfig>(r#"{"goal_rad": [0.6, 0.3]} trailing"#).unwrap_err().to_string();
         assert!(e.contains("after the document"), "{e}");
+    }
+
+    #[test]
+    fn errors_say_what_kind_of_mistake_and_keep_their_sources() {
+        use crate::error::ParseErrorKind as K;
+        let kind = |r: Result<TrialConfig, SimError>| match r {
+            Err(SimError::Parse(p)) => (p.kind, p.path),
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(kind(from_toml("[mpc]\nalpha = \"big\"")), (K::WrongType, "mpc.alpha".into()));
+        assert_eq!(kind(from_toml("colour = 3")).0, K::UnknownKey);
+        assert_eq!(kind(from_toml("goal_rad = [0.6,")).0, K::Syntax);
+        assert_eq!(kind(from_json("{\"goal_rad\": [0.6, 0.3]} x")).0, K::Syntax);
+        assert_eq!(kind(from_toml("goal_rad = [0.6, 0.3, 0.1]")), (K::Invalid, "goal_rad".into()));
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct Needs {
+            x: f64,
+        }
+        assert!(matches!(from_json::<Needs>("{}"), Err(SimError::Parse(p)) if p.kind == K::MissingKey));
+        // An i/o error keeps the operating system's error as its source.
+        let e = crate::study::read_records(std::path::Path::new("/")).unwrap_err();
+        let source =
+            std::error::Error::source(&e).and_then(|s| s.downcast_ref::<std::sync::Arc<std::io::Error>>());
+        assert_eq!(source.map(|s| s.kind()), Some(std::io::ErrorKind::IsADirectory), "{e:?}");
+        assert!(e.to_string().starts_with("i/o error: /"), "{e}");
     }
 }

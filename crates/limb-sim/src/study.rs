@@ -27,7 +27,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::check;
-use crate::error::{SimError, config_err};
+use crate::error::{SimError, config_err, encode_err, io_err};
 use limb_mpc::Preset;
 
 use crate::trial::{Stiffness, TrialConfig, TrialSummary, run_trial_until};
@@ -287,14 +287,8 @@ impl StudyFile {
         let base =
             TrialConfig::over_preset(preset, overrides).map_err(|e| config_err("base", e.to_string()))?;
         if let Some(obj) = doc.as_object_mut() {
-            obj.insert(
-                "base".into(),
-                serde_json::to_value(base).map_err(|e| SimError::Parse(e.to_string()))?,
-            );
-            obj.insert(
-                "preset".into(),
-                serde_json::to_value(preset).map_err(|e| SimError::Parse(e.to_string()))?,
-            );
+            obj.insert("base".into(), serde_json::to_value(base).map_err(encode_err("a study's base"))?);
+            obj.insert("preset".into(), serde_json::to_value(preset).map_err(encode_err("a preset"))?);
         }
         let s: Self = crate::parse::from_value(doc)?;
         s.validate()?;
@@ -496,7 +490,7 @@ pub struct RecordFile {
 /// Read the records in `jsonl` (a missing file is empty), keeping what can
 /// be read and reporting the rest.
 pub fn read_record_file(jsonl: &Path) -> Result<RecordFile, SimError> {
-    let io = |e: std::io::Error| SimError::Io(format!("{}: {e}", jsonl.display()));
+    let io = io_err(jsonl);
     let text = match std::fs::read(jsonl) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(RecordFile::default()),
@@ -545,7 +539,7 @@ pub fn lock_path(jsonl: &Path) -> PathBuf {
 /// temporary file and a rename so that a kill leaves the old or the new
 /// file, never half of one.
 fn repair(jsonl: &Path, found: &RecordFile) -> Result<(), SimError> {
-    let io = |e: std::io::Error| SimError::Io(format!("{}: {e}", jsonl.display()));
+    let io = io_err(jsonl);
     let text = std::fs::read(jsonl).map_err(io)?;
     if !found.rejected.is_empty() {
         let mut rej = jsonl.as_os_str().to_owned();
@@ -563,7 +557,7 @@ fn repair(jsonl: &Path, found: &RecordFile) -> Result<(), SimError> {
     }
     let mut body = String::new();
     for r in &found.records {
-        body.push_str(&serde_json::to_string(r).map_err(|e| SimError::Io(e.to_string()))?);
+        body.push_str(&serde_json::to_string(r).map_err(encode_err("a record"))?);
         body.push('\n');
     }
     let mut tmp = jsonl.as_os_str().to_owned();
@@ -611,9 +605,9 @@ pub fn run_missing_until(
             ));
         }
     }
-    let io = |e: std::io::Error| SimError::Io(format!("{}: {e}", jsonl.display()));
+    let io = io_err(jsonl);
     if let Some(dir) = jsonl.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| SimError::Io(format!("{}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     }
     // One run at a time: the lock is released when this function returns
     // or the process dies.
@@ -626,11 +620,7 @@ pub fn run_missing_until(
     match lock.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => {
-            return Err(SimError::Io(format!(
-                "{}: another run is writing this record file (its lock {} is held)",
-                jsonl.display(),
-                lock_path(jsonl).display()
-            )));
+            return Err(SimError::Locked { path: jsonl.to_path_buf(), lock: lock_path(jsonl) });
         }
         Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
     }
@@ -667,11 +657,13 @@ pub fn run_missing_until(
                     summary,
                     wall_s: start.elapsed().as_secs_f64(),
                 };
-                let mut line = serde_json::to_string(&rec).map_err(|e| SimError::Io(e.to_string()))?;
+                let mut line = serde_json::to_string(&rec).map_err(encode_err("a record"))?;
                 line.push('\n');
                 {
                     // One write of the whole line, then flushed.
-                    let mut f = file.lock().map_err(|_| SimError::Io("poisoned lock".into()))?;
+                    let mut f = file
+                        .lock()
+                        .map_err(|_| SimError::Simulation("a worker failed while writing a record".into()))?;
                     f.write_all(line.as_bytes()).and_then(|_| f.flush()).map_err(io)?;
                 }
                 on_done(&rec);

@@ -195,7 +195,7 @@ impl TrialConfig {
     /// the study files and Python's `preset=` combine a preset with a file.
     pub fn over_preset(preset: Preset, overrides: serde_json::Value) -> Result<Self, SimError> {
         let mut base =
-            serde_json::to_value(Self::for_preset(preset)).map_err(|e| SimError::Parse(e.to_string()))?;
+            serde_json::to_value(Self::for_preset(preset)).map_err(crate::error::encode_err("a preset"))?;
         crate::parse::merge(&mut base, overrides);
         crate::parse::from_value(base)
     }

@@ -217,9 +217,10 @@ fn csv_status(r: &TickRow) -> String {
 impl TrialResult {
     /// Write `summary.json` and `timeseries.csv` into `dir` (created if needed).
     pub fn write(&self, dir: &Path) -> Result<(), SimError> {
-        let io = |e: std::io::Error| SimError::Io(e.to_string());
+        let io = crate::error::io_err(dir);
         std::fs::create_dir_all(dir).map_err(io)?;
-        let json = serde_json::to_string_pretty(&self.summary).map_err(|e| SimError::Io(e.to_string()))?;
+        let json =
+            serde_json::to_string_pretty(&self.summary).map_err(crate::error::encode_err("a summary"))?;
         std::fs::write(dir.join("summary.json"), json).map_err(io)?;
         let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("timeseries.csv")).map_err(io)?);
         writeln!(
