@@ -18,6 +18,8 @@
 //! - [`description`]: [`LimbDescription`], a limb as one TOML/JSON file
 //!   (links, joints, contacts), from which the parameters and contacts are
 //!   derived.
+//! - [`points`]: one representation of a set of planar points, the stacked
+//!   vector of Eq. 1 ([`points::stack`], [`points::unstack`]).
 //! - [`stiffness`]: [`Stiffness`], the block-diagonal Cartesian stiffness `K`.
 //! - [`passive`]: passive joint torques `h(q)` ([`PassiveModel`]).
 //! - [`model`]: [`LimbModel`], kinematics, contact Jacobians and gravity.
@@ -58,6 +60,7 @@ pub mod linear;
 pub mod model;
 pub mod params;
 pub mod passive;
+pub mod points;
 pub mod stability;
 pub mod stiffness;
 

@@ -120,8 +120,7 @@ impl PySimulation {
     /// Set the equilibrium positions `[x0, y0, x1, y1]`, m.
     fn set_equilibrium(&self, py: Python<'_>, x_eq: &Bound<'_, PyAny>) -> Result<()> {
         let v = vec_in(py, "x_eq", x_eq, Some(4))?;
-        lock(py, "Simulation", &self.world)?
-            .set_equilibrium([Vector2::new(v[0], v[1]), Vector2::new(v[2], v[3])])?;
+        lock(py, "Simulation", &self.world)?.set_equilibrium_stacked(&v)?;
         Ok(())
     }
 
@@ -129,7 +128,7 @@ impl PySimulation {
     /// `x_eq` (4,), `effector_pose` (2, 3), `trunk_displacement_m`.
     fn state<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyDict>> {
         let s = lock(py, "Simulation", &self.world)?.sense();
-        let flat = |p: &[Vector2<f64>; 2]| limb_model::Vector::from_vec(vec![p[0].x, p[0].y, p[1].x, p[1].y]);
+        let flat = |p: &[Vector2<f64>; 2]| limb_model::points::stack(p);
         let d = PyDict::new(py);
         d.set_item("t_s", s.t_s)?;
         d.set_item("q", PyArray1::from_slice(py, &s.q))?;

@@ -14,8 +14,8 @@
 //! `alpha` so that the reward is of order one:
 //! `r = -(|q_goal - q|^2 + sum_i beta_i |f_i|^2 / alpha + gamma sum_{i<j} (fn_i - fn_j)^2 / alpha)`.
 
+use crate::world::flat;
 use limb_mpc::{SafetyEvent, SafetyEventKind, SafetyMonitor, Vector};
-use nalgebra::Vector2;
 use serde::Serialize;
 
 use crate::error::{SimError, config_err};
@@ -213,8 +213,8 @@ impl LiftEnv {
             return Err(SimError::Simulation("the episode has ended; reset the environment".into()));
         }
         let a = self.clip_action(action)?;
-        let x = self.episode.world().equilibrium();
-        let x_eq = Vector::from_column_slice(&[x[0].x + a[0], x[0].y + a[1], x[1].x + a[2], x[1].y + a[3]]);
+        let x_eq =
+            limb_model::points::stack(&self.episode.world().equilibrium()) + Vector::from_column_slice(&a);
         let now = self.episode.world().sense();
         self.episode.apply_world_faults(self.episode.trial_time_s(&now))?;
         self.episode.command(&x_eq)?;
@@ -269,7 +269,6 @@ impl LiftEnv {
 }
 
 fn observe(s: &Sensed, goal_rad: [f64; 2]) -> Observation {
-    let flat = |p: &[Vector2<f64>; 2]| [p[0].x, p[0].y, p[1].x, p[1].y];
     Observation {
         q_rad: s.q,
         goal_rad,

@@ -382,6 +382,12 @@ impl SimWorld {
         self.t_s
     }
 
+    /// Set the effectors' equilibrium positions (of their contact faces) from
+    /// their stacked vector `[x0, y0, x1, y1]` (the controller's `x_eq`), m.
+    pub fn set_equilibrium_stacked(&mut self, x_eq: &limb_model::Vector) -> Result<(), SimError> {
+        self.set_equilibrium(limb_model::points::unstack_array("x_eq", x_eq)?)
+    }
+
     /// Set the effectors' equilibrium positions (of their contact faces), m.
     pub fn set_equilibrium(&mut self, x_eq: [Vector2<f64>; 2]) -> Result<(), SimError> {
         if !x_eq.iter().all(|v| v.iter().all(|c| c.is_finite())) {
@@ -710,4 +716,24 @@ impl SimWorld {
         }
         out
     }
+}
+
+impl From<&Sensed> for limb_mpc::MpcState {
+    /// The controller's view of the sensed state: the stacked vectors of
+    /// Eq. 1 (`limb_model::points::stack`).
+    fn from(s: &Sensed) -> Self {
+        use limb_model::points::stack;
+        limb_mpc::MpcState {
+            q: limb_model::Vector::from_column_slice(&s.q),
+            x: stack(&s.contact_m),
+            f: stack(&s.force_n),
+            x_eq: stack(&s.x_eq),
+        }
+    }
+}
+
+/// Two points as the fixed row `[x0, y0, x1, y1]` of a record or an
+/// observation.
+pub fn flat(points: &[Vector2<f64>; 2]) -> [f64; 4] {
+    [points[0].x, points[0].y, points[1].x, points[1].y]
 }

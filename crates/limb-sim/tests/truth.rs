@@ -21,11 +21,7 @@ fn held_by_support(cfg: &TrialConfig, model: &limb_model::LimbModel, q0: [f64; 2
     let s = model.support(&Vector::from_column_slice(&q0), &k).unwrap();
     let c = w.sense().contact_m;
     let kk = cfg.world.effector.stiffness_n_per_m;
-    w.set_equilibrium([
-        c[0] + Vector2::new(s.forces_n[0], s.forces_n[1]) / kk,
-        c[1] + Vector2::new(s.forces_n[2], s.forces_n[3]) / kk,
-    ])
-    .unwrap();
+    w.set_equilibrium_stacked(&(limb_model::points::stack(&c) + &s.forces_n / kk)).unwrap();
     w.step_n(steps).unwrap();
     w
 }

@@ -19,11 +19,7 @@ fn held(cfg: &WorldConfig) -> SimWorld {
     let s = model.support(&Vector::from_vec(vec![0.2, -0.1]), &k).unwrap();
     let c = w.sense().contact_m;
     let kk = cfg.effector.stiffness_n_per_m;
-    w.set_equilibrium([
-        c[0] + Vector2::new(s.forces_n[0], s.forces_n[1]) / kk,
-        c[1] + Vector2::new(s.forces_n[2], s.forces_n[3]) / kk,
-    ])
-    .unwrap();
+    w.set_equilibrium_stacked(&(limb_model::points::stack(&c) + &s.forces_n / kk)).unwrap();
     w
 }
 

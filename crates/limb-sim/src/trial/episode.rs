@@ -22,8 +22,7 @@ pub(crate) fn v(a: [f64; 2]) -> Vector {
 
 /// The controller's view of the sensed state (stacked vectors).
 pub(crate) fn to_state(s: &Sensed) -> MpcState {
-    let flat = |p: &[Vector2<f64>; 2]| Vector::from_vec(vec![p[0].x, p[0].y, p[1].x, p[1].y]);
-    MpcState { q: v(s.q), x: flat(&s.contact_m), f: flat(&s.force_n), x_eq: flat(&s.x_eq) }
+    MpcState::from(s)
 }
 
 /// Position of effector `i`'s contact along its link, m (link frame).
@@ -82,11 +81,8 @@ impl Episode {
         let start = v(cfg.start_rad);
         let support = model.support(&start, &k)?;
         let s0 = world.sense();
-        let xe = [
-            s0.contact_m[0] + Vector2::new(support.forces_n[0], support.forces_n[1]) / cfg.stiffness_n_per_m,
-            s0.contact_m[1] + Vector2::new(support.forces_n[2], support.forces_n[3]) / cfg.stiffness_n_per_m,
-        ];
-        world.set_equilibrium(xe)?;
+        let xe = limb_model::points::stack(&s0.contact_m) + &support.forces_n / cfg.stiffness_n_per_m;
+        world.set_equilibrium_stacked(&xe)?;
         world.step_n(steps_per_tick)?;
         let mut settle = Task::new(
             &v(world.sense().q),
@@ -111,8 +107,7 @@ impl Episode {
                 break;
             }
             let r = controller.step(&to_state(&s), &cmd.dq_des)?;
-            world
-                .set_equilibrium([Vector2::new(r.x_eq[0], r.x_eq[1]), Vector2::new(r.x_eq[2], r.x_eq[3])])?;
+            world.set_equilibrium_stacked(&r.x_eq)?;
             world.step_n(steps_per_tick)?;
         }
 
@@ -171,7 +166,7 @@ impl Episode {
         let t = self.trial_time_s(s);
         let slip = self.slip_m(s);
         let p = &s.pressure_center_m;
-        self.sensing.measure(t, to_state(s), v(slip), Vector::from_vec(vec![p[0].x, p[0].y, p[1].x, p[1].y]))
+        self.sensing.measure(t, to_state(s), v(slip), limb_model::points::stack(p))
     }
 
     /// Move the effectors' equilibrium positions to `x_eq` (stacked, m) and
@@ -180,7 +175,7 @@ impl Episode {
         if x_eq.len() != 4 {
             return Err(crate::error::config_err("x_eq", format!("needs 4 values, got {}", x_eq.len())));
         }
-        self.world.set_equilibrium([Vector2::new(x_eq[0], x_eq[1]), Vector2::new(x_eq[2], x_eq[3])])?;
+        self.world.set_equilibrium_stacked(x_eq)?;
         self.world.step_n(self.steps_per_tick)
     }
 }

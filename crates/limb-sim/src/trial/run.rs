@@ -156,7 +156,7 @@ fn run_trial_inner(
         let mut row = TickRow {
             t_s: t,
             q_rad: s.q,
-            x_eq_m: [s.x_eq[0].x, s.x_eq[0].y, s.x_eq[1].x, s.x_eq[1].y],
+            x_eq_m: crate::world::flat(&s.x_eq),
             effector_pose: s.effector_pose,
             normal_force_n: [n0, n1],
             tangential_force_n: [t0f, t1f],
