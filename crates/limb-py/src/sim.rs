@@ -201,10 +201,11 @@ impl PyTrialResult {
     fn slip_m<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
         self.pairs(py, |r| r.slip_m)
     }
-    /// Task phase per tick, `(N,)`.
+    /// Task phase per tick, `(N,)`: 0 lift, 1 hold, 2 return, 3 done
+    /// (`limb_sim::TrialPhase::index`).
     #[getter]
     fn phase<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        PyArray1::from_vec(py, self.inner.timeseries.iter().map(|r| r.phase as i64).collect())
+        PyArray1::from_vec(py, self.inner.timeseries.iter().map(|r| r.phase.index() as i64).collect())
     }
     /// Write `summary.json` and `timeseries.csv` into `directory`.
     fn write(&self, directory: &str) -> Result<()> {

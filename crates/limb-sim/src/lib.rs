@@ -81,8 +81,8 @@ pub use error::{ParseError, ParseErrorKind, SimError};
 pub use faults::{Block, Faults, KneeMoment, Push, Window};
 pub use sensing::SensorErrors;
 pub use trial::{
-    QpRecord, Stiffness, TickRow, TickStatus, TrialConfig, TrialResult, TrialStatus, TrialSummary, TrueReach,
-    run_trial, run_trial_recording_qps, run_trial_until, run_trial_with_progress, true_limb,
-    true_limb_params, true_reachability,
+    QpRecord, Stiffness, TickRow, TickStatus, TrialConfig, TrialPhase, TrialResult, TrialStatus,
+    TrialSummary, TrueReach, run_trial, run_trial_recording_qps, run_trial_until, run_trial_with_progress,
+    true_limb, true_limb_params, true_reachability,
 };
 pub use world::{LegLoads, Sensed, SimWorld};

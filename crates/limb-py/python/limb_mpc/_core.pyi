@@ -189,7 +189,8 @@ class TrialResult:
     @property
     def slip_m(self) -> Array: ...
     @property
-    def phase(self) -> npt.NDArray[np.int64]: ...
+    def phase(self) -> npt.NDArray[np.int64]:
+        """Task phase per tick: 0 lift, 1 hold, 2 return, 3 done."""
     def write(self, directory: str) -> None: ...
 
 Preset = Literal["paper", "recommended"]

@@ -2,7 +2,7 @@
 //! movement and the success criterion.
 
 use crate::trial::config::MAX_SLIP_M;
-use crate::trial::record::TickRow;
+use crate::trial::record::{TickRow, TrialPhase};
 use crate::trial::status::TrialStatus;
 
 /// R^2 of the least-squares line through `(t, y)`.
@@ -22,10 +22,10 @@ pub fn r_squared(t: &[f64], y: &[f64]) -> f64 {
 }
 
 /// R^2 per movement (lift, return) and joint, over the ticks of each move
-/// phase (phases 0 and 2 of the lift-hold-return task).
+/// phase.
 pub(crate) fn r2_per_move(rows: &[TickRow]) -> [[Option<f64>; 2]; 2] {
     let mut r2_detail = [[None; 2]; 2];
-    for (m, phase) in [(0usize, 0usize), (1, 2)] {
+    for (m, phase) in [(0usize, TrialPhase::Lift), (1, TrialPhase::Return)] {
         let pts: Vec<&TickRow> = rows.iter().filter(|r| r.phase == phase).collect();
         let t: Vec<f64> = pts.iter().map(|r| r.t_s).collect();
         for (j, out) in r2_detail[m].iter_mut().enumerate() {

@@ -28,8 +28,8 @@ pub struct TickRow {
     pub tangential_force_n: [f64; 2],
     /// Slip of each effector along its link since the trial began, m.
     pub slip_m: [f64; 2],
-    /// Task phase (0 lift, 1 hold, 2 return, 3 done).
-    pub phase: usize,
+    /// Task phase.
+    pub phase: TrialPhase,
     /// Active waypoint.
     pub waypoint: usize,
     /// The angles the controller was asked to reach, `q + dq_des`, rad.
@@ -57,6 +57,56 @@ pub struct TickRow {
     /// (not in the CSV).
     #[serde(default)]
     pub true_moments_nm: [[f64; 2]; 2],
+}
+
+/// The phase of a trial's lift-hold-return task (its `limb_mpc::Task`
+/// phases in order), one serde and `Display` form: `lift`, `hold`,
+/// `return`, `done`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrialPhase {
+    /// The move from the start pose to the goal.
+    Lift,
+    /// Held at the goal for `hold_s`.
+    Hold,
+    /// The move back to the start pose.
+    Return,
+    /// Every phase done.
+    Done,
+}
+
+impl TrialPhase {
+    /// The phases of the task, in order.
+    pub const TASK: [TrialPhase; 3] = [TrialPhase::Lift, TrialPhase::Hold, TrialPhase::Return];
+
+    /// The phase of the task's phase index (`limb_mpc::TaskCommand::phase`).
+    pub fn of_index(index: usize) -> Self {
+        Self::TASK.get(index).copied().unwrap_or(TrialPhase::Done)
+    }
+
+    /// The task's phase index of this phase (`Done`: the number of phases).
+    pub fn index(self) -> usize {
+        Self::TASK.iter().position(|&p| p == self).unwrap_or(Self::TASK.len())
+    }
+
+    /// How long this phase took, from the task's phase end times
+    /// (`limb_mpc::Task::phase_end_times_s`), s; `None` if it has not ended.
+    pub fn duration_s(self, ends_s: &[f64]) -> Option<f64> {
+        let i = self.index();
+        let end = *ends_s.get(i)?;
+        Some(if i == 0 { end } else { end - ends_s.get(i - 1)? })
+    }
+}
+
+impl std::fmt::Display for TrialPhase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Lift => "lift",
+            Self::Hold => "hold",
+            Self::Return => "return",
+            Self::Done => "done",
+        })
+    }
 }
 
 /// What the controller's step did at a tick: `limb_mpc::StepStatus`
@@ -262,5 +312,28 @@ impl TrialResult {
             .map_err(io)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod phase_tests {
+    #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+    use super::TrialPhase;
+
+    #[test]
+    fn phases_have_one_form_and_their_durations_come_from_the_ends() {
+        for (i, p) in TrialPhase::TASK.iter().enumerate() {
+            assert_eq!(TrialPhase::of_index(i), *p);
+            assert_eq!(p.index(), i);
+            assert_eq!(serde_json::to_value(p).unwrap(), serde_json::json!(p.to_string()));
+        }
+        assert_eq!(TrialPhase::of_index(3), TrialPhase::Done);
+        assert_eq!(TrialPhase::Return.to_string(), "return");
+        let ends = [9.5, 12.5, 21.0];
+        assert_eq!(TrialPhase::Lift.duration_s(&ends), Some(9.5));
+        assert_eq!(TrialPhase::Hold.duration_s(&ends), Some(3.0));
+        assert_eq!(TrialPhase::Return.duration_s(&ends), Some(8.5));
+        assert_eq!(TrialPhase::Return.duration_s(&ends[..2]), None, "not ended");
     }
 }

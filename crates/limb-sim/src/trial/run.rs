@@ -10,7 +10,7 @@ use crate::error::SimError;
 use crate::trial::config::TrialConfig;
 use crate::trial::episode::{Episode, components, v};
 use crate::trial::metrics::{failure, r2_per_move};
-use crate::trial::record::{TickRow, TickStatus, TrialResult, TrialSummary};
+use crate::trial::record::{TickRow, TickStatus, TrialPhase, TrialResult, TrialSummary};
 use crate::trial::status::TrialStatus;
 
 /// Run one trial: validate, build the world, place and settle the leg on
@@ -102,7 +102,7 @@ fn run_trial_inner(
     let mut max_anchor = 0.0f64;
     let mut max_slip = [0.0f64; 2];
     let mut next_snapshot = 0.0;
-    let mut phase = 0;
+    let mut phase = TrialPhase::Lift;
     let mut onset = cfg.faults.onset_s();
     let mut both_lost = None;
     loop {
@@ -141,7 +141,7 @@ fn run_trial_inner(
         };
         progress(sup.task().progress());
         if let Some(c) = &tick.task {
-            phase = c.phase;
+            phase = TrialPhase::of_index(c.phase);
         }
         let done = tick.command.is_done();
         if t >= next_snapshot || done {
@@ -223,8 +223,8 @@ fn run_trial_inner(
     };
     let task = sup.task();
     let ends = task.phase_end_times_s().to_vec();
-    let lift_time_s = ends.first().copied();
-    let return_time_s = if ends.len() >= 3 { Some(ends[2] - ends[1]) } else { None };
+    let lift_time_s = TrialPhase::Lift.duration_s(&ends);
+    let return_time_s = TrialPhase::Return.duration_s(&ends);
     let r2_detail = r2_per_move(&rows);
     let finite: Vec<f64> = r2_detail.iter().flatten().filter_map(|x| *x).collect();
     let r2 = (!finite.is_empty()).then(|| finite.iter().sum::<f64>() / finite.len() as f64);

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::WorldConfig;
 use crate::error::SimError;
 use crate::trial::config::TrialConfig;
+use crate::trial::record::TrialPhase;
 
 /// Whether every waypoint of a trial's task could be held by the true body.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,7 +57,8 @@ pub fn true_reachability(cfg: &TrialConfig) -> Result<TrueReach, SimError> {
     let k = Stiffness::isotropic(2, cfg.stiffness_n_per_m)?;
     let reach = Reachability::for_supervisor(model, k, &cfg.mpc, &cfg.safety)?;
     let (start, goal) = (Vector::from_column_slice(&cfg.start_rad), Vector::from_column_slice(&cfg.goal_rad));
-    for (phase, (from, to)) in [(0, (&start, &goal)), (2, (&goal, &start))] {
+    for (phase, (from, to)) in [(TrialPhase::Lift, (&start, &goal)), (TrialPhase::Return, (&goal, &start))] {
+        let phase = phase.index();
         if let Some(u) = reach.first_unreachable(phase, from, to, cfg.follower.q_step_rad)? {
             return Ok(TrueReach::Unreachable(u));
         }
