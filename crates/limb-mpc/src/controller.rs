@@ -355,6 +355,25 @@ impl Controller {
     /// an infeasible QP or a solver failure is reported in
     /// [`StepResult::status`]. In every case the command satisfies the step
     /// limits (Eq. 11) exactly.
+    ///
+    /// # Examples
+    ///
+    /// One step of the paper's leg at rest at its start pose, asked to raise
+    /// the thigh by 0.01 rad:
+    ///
+    /// ```
+    /// use limb_model::{LimbModel, Stiffness, Vector};
+    /// use limb_mpc::{Controller, MpcParams, MpcState, StepStatus};
+    ///
+    /// let (model, k) = (LimbModel::leg(), Stiffness::isotropic(2, 1000.0)?);
+    /// let state = MpcState::at_rest(&model, &k, &Vector::from_row_slice(&[0.2, -0.1]))?;
+    /// let mut controller = Controller::new(model, k, MpcParams::recommended())?;
+    /// let r = controller.step(&state, &Vector::from_row_slice(&[0.01, 0.0]))?;
+    /// assert_eq!(r.status, StepStatus::Solved);
+    /// assert!(controller.params().within_step_limits(&r.dx_eq));
+    /// assert!(r.predicted_q[0] > state.q[0], "the thigh is predicted to rise");
+    /// # Ok::<(), limb_mpc::MpcError>(())
+    /// ```
     pub fn step(&mut self, state: &MpcState, dq_des: &Vector) -> Result<StepResult, MpcError> {
         let qp = self.build_qp(state, dq_des)?;
         let mut iterations = 0;

@@ -335,6 +335,40 @@ impl Supervisor {
     /// only on vectors of the wrong length, or when no finite equilibrium
     /// position has ever been known (the first measurement's `x_eq` is not
     /// finite), since then there is nothing safe to command.
+    ///
+    /// # Examples
+    ///
+    /// A contact that loses its force is answered within two ticks (the
+    /// quasistatic plant stands in for the limb; the shank's force is
+    /// zeroed before the supervisor sees it):
+    ///
+    /// ```
+    /// use limb_model::{LimbModel, Stiffness, Vector};
+    /// use limb_mpc::quasistatic::QuasistaticPlant;
+    /// use limb_mpc::{
+    ///     Controller, FollowerParams, Measurement, MpcParams, Response, SafetyEventKind, SafetyParams, Supervisor, Task,
+    /// };
+    ///
+    /// let (model, k) = (LimbModel::leg(), Stiffness::isotropic(2, 1000.0)?);
+    /// let start = Vector::from_row_slice(&[0.2, -0.1]);
+    /// let mut plant = QuasistaticPlant::at_rest(model.clone(), k.clone(), &start)?;
+    /// let controller = Controller::new(model, k, MpcParams::recommended())?;
+    /// let task = Task::lift_and_return(&start, &Vector::from_row_slice(&[0.5, 0.2]), 1.0, FollowerParams::default())?;
+    /// let mut sup = Supervisor::new(controller, task, SafetyParams::default())?;
+    /// let mut events = Vec::new();
+    /// for tick in 0..6 {
+    ///     let mut m = Measurement::new(tick as f64 / 3.0, plant.state().clone());
+    ///     m.state.f[2] = 0.0;
+    ///     m.state.f[3] = 0.0;
+    ///     let out = sup.tick(&m)?;
+    ///     events.extend(out.events);
+    ///     plant.command(out.command.x_eq())?;
+    /// }
+    /// let first = &events[0];
+    /// assert!(matches!(first.kind, SafetyEventKind::ContactLost { contact: 1, .. }));
+    /// assert_eq!(first.response, Response::HoldThenRetreat);
+    /// # Ok::<(), limb_mpc::MpcError>(())
+    /// ```
     pub fn tick(&mut self, m: &Measurement) -> Result<SupervisorTick, MpcError> {
         let predicted = if self.mode == Mode::Running { self.predicted_q.take() } else { None };
         self.predicted_q = None;

@@ -208,6 +208,26 @@ impl LiftEnv {
     /// Apply `action` (the change of `[x0, y0, x1, y1]` of the equilibrium
     /// positions, m; clipped by [`LiftEnv::clip_action`]) and advance one
     /// controller tick. Stepping a finished episode is an error.
+    ///
+    /// # Examples
+    ///
+    /// Push both effectors 5 mm up for three ticks; an action beyond the
+    /// step limit is clipped to it:
+    ///
+    /// ```
+    /// use limb_sim::{LiftEnv, TrialConfig};
+    ///
+    /// let mut env = LiftEnv::new(TrialConfig { settle_s: 0.5, ..TrialConfig::default() })?;
+    /// let q0 = env.observation().q_rad;
+    /// for _ in 0..3 {
+    ///     let out = env.step([0.0, 0.005, 0.0, 0.005])?;
+    ///     assert!(!out.terminated);
+    /// }
+    /// let out = env.step([0.0, 1.0, 0.0, 0.0])?;
+    /// assert!(out.applied_action_m[1] < 1.0, "clipped to the step limit");
+    /// assert!(out.observation.q_rad[0] > q0[0], "the thigh rose");
+    /// # Ok::<(), limb_sim::SimError>(())
+    /// ```
     pub fn step(&mut self, action: [f64; 4]) -> Result<EnvStep, SimError> {
         if self.done {
             return Err(SimError::Simulation("the episode has ended; reset the environment".into()));

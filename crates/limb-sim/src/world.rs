@@ -132,6 +132,22 @@ impl SimWorld {
     /// Build the world with the leg at absolute angles `q0` (rad) and the
     /// effectors under the leg at `contact_distances_m` along the thigh and
     /// shank, their equilibrium positions at their contact faces (no force).
+    ///
+    /// # Examples
+    ///
+    /// The default ragdoll left on its effectors for a tenth of a second:
+    /// it sinks into their springs but stays where it was built.
+    ///
+    /// ```
+    /// use limb_sim::{SimWorld, WorldConfig};
+    ///
+    /// let mut world = SimWorld::new(&WorldConfig::default(), [0.2, -0.1], [0.2, 0.198])?;
+    /// world.step_n(100)?;
+    /// let s = world.sense();
+    /// assert!((s.q[0] - 0.2).abs() < 0.05 && (s.q[1] + 0.1).abs() < 0.05, "{:?}", s.q);
+    /// assert!(world.leg_mass_kg() > 15.0);
+    /// # Ok::<(), limb_sim::SimError>(())
+    /// ```
     pub fn new(cfg: &WorldConfig, q0: [f64; 2], contact_distances_m: [f64; 2]) -> Result<Self, SimError> {
         cfg.validate()?;
         if !q0.iter().all(|v| v.is_finite()) {

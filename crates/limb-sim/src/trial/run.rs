@@ -15,6 +15,22 @@ use crate::trial::status::TrialStatus;
 
 /// Run one trial: validate, build the world, place and settle the leg on
 /// the effectors at the start pose, then lift, hold and return.
+///
+/// # Examples
+///
+/// A short lift of the paper's leg, judged by the paper's criteria, with
+/// the true body's statics saying it was reachable:
+///
+/// ```
+/// use limb_sim::{TrialConfig, run_trial};
+///
+/// let cfg = TrialConfig { goal_rad: [0.35, 0.0], hold_s: 0.3, settle_s: 0.5, ..TrialConfig::default() };
+/// let result = run_trial(&cfg)?;
+/// assert!(result.summary.success, "{:?}", result.summary.failure);
+/// assert!(result.summary.true_reach.is_some_and(|r| r.is_reachable()));
+/// assert!(result.summary.max_slip_cm < 1.5);
+/// # Ok::<(), limb_sim::SimError>(())
+/// ```
 pub fn run_trial(cfg: &TrialConfig) -> Result<TrialResult, SimError> {
     run_trial_with_progress(cfg, |_| {})
 }
