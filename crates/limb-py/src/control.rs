@@ -97,11 +97,13 @@ pub struct PyStepResult {
     /// Active constraints, e.g. `"friction0+"`.
     #[pyo3(get)]
     active: Vec<String>,
-    /// Cost terms of Eq. 7-9.
+    /// The tracking cost at the command (Eq. 7).
     #[pyo3(get)]
     tracking_cost: f64,
+    /// The force cost at the command (Eq. 8).
     #[pyo3(get)]
     force_cost: f64,
+    /// The force-balance cost at the command (Eq. 9).
     #[pyo3(get)]
     balance_cost: f64,
 }

@@ -14,24 +14,41 @@ StepStatus = Literal["solved", "relaxed", "zero_step"]
 Outcome = Literal["running", "completed", "refused", "stopped"]
 
 class LimbModel:
+    """A planar serial-chain limb with its contacts (Chow & Kemp, Section III).
+    Angles are absolute link angles from the horizontal, rad."""
     def __init__(self, params: Optional[dict[str, Any]] = None, contacts: Optional[dict[str, Any]] = None) -> None: ...
     @property
-    def num_links(self) -> int: ...
+    def num_links(self) -> int:
+        """Number of links `m`."""
     @property
-    def num_contacts(self) -> int: ...
+    def num_contacts(self) -> int:
+        """Number of contacts `n`."""
     @property
-    def params(self) -> dict[str, Any]: ...
-    def contact_positions(self, q: ArrayLike) -> Array: ...
-    def jacobian(self, q: ArrayLike) -> Array: ...
-    def gravity(self, q: ArrayLike) -> Array: ...
+    def params(self) -> dict[str, Any]:
+        """The parameters as a dict."""
+    def contact_positions(self, q: ArrayLike) -> Array:
+        """Contact positions `x(q)`, stacked `(2n,)`, m."""
+    def jacobian(self, q: ArrayLike) -> Array:
+        """The contact Jacobian `J = dx/dq`, `(2n, m)`."""
+    def gravity(self, q: ArrayLike) -> Array:
+        """The gravity vector `g(q) = dV/dq`, `(m,)`, N m."""
     def linearize(
         self, q: ArrayLike, stiffness: float = 1000.0, exact: bool = False, forces: Optional[ArrayLike] = None
-    ) -> tuple[Array, Array]: ...
-    def equilibrium(self, x_eq: ArrayLike, q0: ArrayLike, stiffness: float = 1000.0) -> Array: ...
-    def support(self, q: ArrayLike, stiffness: float = 1000.0) -> dict[str, Array]: ...
+    ) -> tuple[Array, Array]:
+        """`(dq_dxeq, df_dxeq)` (Eq. 17, 19) at `q` with isotropic stiffness
+        `stiffness` N/m. `exact=True` keeps the `(dJ^T/dq) f` term, with `forces`
+        (stacked `(2n,)`, N) or, if None, the normal-only support forces at `q`."""
+    def equilibrium(self, x_eq: ArrayLike, q0: ArrayLike, stiffness: float = 1000.0) -> Array:
+        """Solve the quasistatic equilibrium (Eq. 6) for `q` from `q0`."""
+    def support(self, q: ArrayLike, stiffness: float = 1000.0) -> dict[str, Array]:
+        """Normal-only support at `q`: a dict with `normal_forces_n`, `forces_n`, `x_eq` arrays."""
     def stability(
         self, q: ArrayLike, stiffness: float = 1000.0, forces: Optional[ArrayLike] = None
-    ) -> dict[str, Any]: ...
+    ) -> dict[str, Any]:
+        """Static stability at `q` held by contact forces `forces` (on the limb,
+        stacked `nd`, N; default: the normal-only support): a dict with
+        `min_eigenvalue_nm_per_rad` (float; negative means unstable), `mode`,
+        `grad_q`, `grad_f` (arrays) and `hessian` (the exact Eq. 16 matrix)."""
 
 class LimbError(Exception):
     """Base class of every limb_mpc error."""
@@ -96,9 +113,13 @@ def leg(**overrides: Union[float, str]) -> LimbModel:
     override it."""
 
 class MpcParams:
+    """The controller's parameters (Section IV-A defaults), from keyword
+    arguments (`MpcParams(mu=0.2)`) or a dict (`MpcParams.from_dict(d)`).
+    `MpcParams.recommended()` adds this project's measured improvements."""
     def __init__(self, **kwargs: Any) -> None: ...
     @staticmethod
-    def from_dict(d: dict[str, Any]) -> MpcParams: ...
+    def from_dict(d: dict[str, Any]) -> MpcParams:
+        """From a dict; unknown keys raise ConfigError."""
     @staticmethod
     def recommended() -> MpcParams:
         """This project's controller settings (the `recommended` preset)."""
@@ -106,26 +127,41 @@ class MpcParams:
     def paper() -> MpcParams:
         """The paper's QP as the authors ran it: the defaults with a zero
         step when the QP fails (the `paper` preset's controller)."""
-    def to_dict(self) -> dict[str, Any]: ...
+    def to_dict(self) -> dict[str, Any]:
+        """As a dict."""
 
 class StepResult:
+    """The result of `Controller.step`."""
     @property
-    def dx_eq(self) -> Array: ...
+    def dx_eq(self) -> Array:
+        """The command: change of the equilibrium positions, `(2n,)`, m."""
     @property
-    def x_eq(self) -> Array: ...
+    def x_eq(self) -> Array:
+        """New equilibrium positions, `(2n,)`, m."""
     @property
-    def predicted_q(self) -> Array: ...
+    def predicted_q(self) -> Array:
+        """Predicted joint angles, rad."""
     @property
-    def predicted_f(self) -> Array: ...
+    def predicted_f(self) -> Array:
+        """Predicted contact forces, N."""
     status: StepStatus
+    """`"solved"`, `"relaxed"` or `"zero_step"`."""
     detail: str
+    """Detail of a relaxed or zero step."""
     solver: Literal["active_set", "clarabel", "none"]
+    """Which solver produced the command: `"active_set"`, `"clarabel"` or `"none"`."""
     solver_status: str
+    """Status of the last problem solved (Clarabel's, or `"Solved"`)."""
     iterations: int
+    """Interior-point iterations plus active-set corrections."""
     active: list[str]
+    """Active constraints, e.g. `"friction0+"`."""
     tracking_cost: float
+    """The tracking cost at the command (Eq. 7)."""
     force_cost: float
+    """The force cost at the command (Eq. 8)."""
     balance_cost: float
+    """The force-balance cost at the command (Eq. 9)."""
 
 class Controller:
     """The one-step MPC of Fig. 2, **unsupervised**: it checks only its own
@@ -140,24 +176,42 @@ class Controller:
         max_iter: int = 100,
         raise_on_failure: bool = False,
     ) -> None: ...
-    def step(self, q: ArrayLike, x: ArrayLike, f: ArrayLike, x_eq: ArrayLike, dq_des: ArrayLike) -> StepResult: ...
+    def step(self, q: ArrayLike, x: ArrayLike, f: ArrayLike, x_eq: ArrayLike, dq_des: ArrayLike) -> StepResult:
+        """One step: joint angles `q`, contact positions `x`, contact forces on
+        the limb `f`, equilibrium positions `x_eq`, desired change `dq_des`."""
     def time_rust_steps(
         self, q: ArrayLike, x: ArrayLike, f: ArrayLike, x_eq: ArrayLike, dq_des: ArrayLike, n: int = 1000
-    ) -> float: ...
+    ) -> float:
+        """Benchmarking helper: run the same step `n` times inside Rust (no
+        Python conversions) and return the mean wall time per step, s. The
+        difference to timing `step` from Python is the binding's overhead."""
 
 class WaypointFollower:
+    """Waypoints from `q_start` to `q_goal` and the follower of Section IV-B."""
     def __init__(self, q_start: ArrayLike, q_goal: ArrayLike, params: Optional[dict[str, float]] = None) -> None: ...
-    def update(self, q: ArrayLike) -> tuple[Array, int, bool]: ...
+    def update(self, q: ArrayLike) -> tuple[Array, int, bool]:
+        """`(dq_des, active_waypoint, reached)` at joint angles `q`."""
     @property
-    def waypoints(self) -> Array: ...
+    def waypoints(self) -> Array:
+        """The waypoints, `(N, m)`."""
 
 class QpSolver:
+    """Our Clarabel QP wrapper on its own: `minimise 1/2 x'Px + c'x` subject to
+    `G x <= h`, with a fixed dense pattern, set up on the first solve and
+    updated on every later one (as the controller does). With
+    `method="warm_active_set"` each solve first tries the active-set solve
+    warm-started from the previous solve's active set (certified by the KKT
+    conditions), then Clarabel, as the controller's default does."""
     def __init__(self, n: int, m: int, max_iter: int = 100, method: str = "clarabel") -> None: ...
     @property
-    def last_solver(self) -> str: ...
-    def solve(self, p: Array, c: ArrayLike, g: Array, h: ArrayLike) -> tuple[Array, str, int]: ...
+    def last_solver(self) -> str:
+        """Which solver produced the last solution: `"active_set"` or `"clarabel"`."""
+    def solve(self, p: Array, c: ArrayLike, g: Array, h: ArrayLike) -> tuple[Array, str, int]:
+        """Solve; returns `(x, status, iterations)`."""
 
 class Simulation:
+    """The physics world (Rapier 2D): platform, trunk, ragdoll leg, effectors.
+    Usable from any thread; calls on one simulation are serialised."""
     def __init__(
         self,
         config: Union[None, dict[str, Any], str] = None,
@@ -167,31 +221,46 @@ class Simulation:
         """The world with the leg at `q0` (default the trial's start pose,
         (0.2, -0.1) rad) and the effectors at `contact_distances_m` along
         thigh and shank (default (0.2, 0.198) m)."""
-    def step(self, n: int = 1) -> None: ...
-    def set_equilibrium(self, x_eq: ArrayLike) -> None: ...
-    def state(self) -> dict[str, Any]: ...
+    def step(self, n: int = 1) -> None:
+        """Advance `n` physics steps (1 ms each by default), without the GIL,
+        in chunks between which Ctrl-C is honoured."""
+    def set_equilibrium(self, x_eq: ArrayLike) -> None:
+        """Set the equilibrium positions `[x0, y0, x1, y1]`, m."""
+    def state(self) -> dict[str, Any]:
+        """The sensed state: `t_s`, `q` (2,), `contact_m` (4,), `force_n` (4,),
+        `x_eq` (4,), `effector_pose` (2, 3), `trunk_displacement_m`."""
 
 class TrialResult:
+    """A finished trial: `summary` (dict) and time series (arrays)."""
     @property
-    def summary(self) -> dict[str, Any]: ...
+    def summary(self) -> dict[str, Any]:
+        """The metrics (Section IV-E) as a dict."""
     @property
-    def success(self) -> bool: ...
+    def success(self) -> bool:
+        """True if the trial succeeded by the paper's criteria."""
     @property
-    def t_s(self) -> Array: ...
+    def t_s(self) -> Array:
+        """Time since the trial began, s, `(N,)`."""
     @property
-    def q(self) -> Array: ...
+    def q(self) -> Array:
+        """Joint angles, rad, `(N, 2)`."""
     @property
-    def target(self) -> Array: ...
+    def target(self) -> Array:
+        """Targets `q + dq_des`, rad, `(N, 2)`."""
     @property
-    def normal_force_n(self) -> Array: ...
+    def normal_force_n(self) -> Array:
+        """Normal forces of the effectors on the leg, N, `(N, 2)`."""
     @property
-    def tangential_force_n(self) -> Array: ...
+    def tangential_force_n(self) -> Array:
+        """Tangential forces, N, `(N, 2)`."""
     @property
-    def slip_m(self) -> Array: ...
+    def slip_m(self) -> Array:
+        """Slip along the links, m, `(N, 2)`."""
     @property
     def phase(self) -> npt.NDArray[np.int64]:
         """Task phase per tick: 0 lift, 1 hold, 2 return, 3 done."""
-    def write(self, directory: str) -> None: ...
+    def write(self, directory: str) -> None:
+        """Write `summary.json` and `timeseries.csv` into `directory`."""
 
 Preset = Literal["paper", "recommended"]
 
@@ -213,17 +282,34 @@ def read_records(path: str) -> list[dict[str, Any]]:
     returns (files written before it, with ``{"Ok": ...}``, read too)."""
 
 class LiftEnv:
+    """A trial one controller tick at a time (1/3 s of simulated time at 1 kHz
+    per step). `LiftEnv(config=None)` takes a `TrialConfig` dict, builds the
+    world and places the leg at the start pose (releasing the GIL).
+    Usable from any thread; calls on one environment are serialised."""
     def __init__(self, config: Optional[dict[str, Any]] = None, preset: Optional[Preset] = None) -> None: ...
-    def observation(self) -> Array: ...
-    def safety(self) -> dict[str, list[float]]: ...
-    def step(self, action: ArrayLike) -> dict[str, Any]: ...
-    def render(self, width: int = 480, height: int = 360, goal: bool = True) -> npt.NDArray[np.uint8]: ...
+    def observation(self) -> Array:
+        """The observation (16,): `q_rad` (2), `goal_rad` (2), `contact_m` (4),
+        `x_eq_m` (4), `force_n` (4)."""
+    def safety(self) -> dict[str, list[float]]:
+        """The safety terms of the current state (a dict of 2-lists)."""
+    def step(self, action: ArrayLike) -> dict[str, Any]:
+        """Apply `action` (4,) (the change of both equilibrium positions, m,
+        clipped to the step limits) and advance one tick. Returns a dict:
+        `observation`, `reward`, `terms`, `safety`, `applied_action_m`,
+        `terminated`, `truncated`, `goal_reached`, `violation` (the first safety
+        event's kind, as text) and `events` (every safety event, as dicts)."""
+    def render(self, width: int = 480, height: int = 360, goal: bool = True) -> npt.NDArray[np.uint8]:
+        """An RGB picture `(height, width, 3)` uint8 of platform, leg, effectors,
+        equilibrium positions (red) and, with `goal=True`, the goal pose (green)."""
     @property
-    def config(self) -> dict[str, Any]: ...
+    def config(self) -> dict[str, Any]:
+        """The episode's `TrialConfig` as a dict."""
     @property
-    def ticks(self) -> int: ...
+    def ticks(self) -> int:
+        """Ticks since the reset."""
     @property
-    def max_ticks(self) -> int: ...
+    def max_ticks(self) -> int:
+        """Ticks after which the episode is truncated (`timeout_s` x control rate)."""
 
 def observation_layout() -> dict[str, tuple[int, int, float]]:
     """The environment's observation vector: field name -> (start, end,
