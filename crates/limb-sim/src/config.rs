@@ -5,23 +5,9 @@ use serde::{Deserialize, Serialize};
 use crate::check;
 use crate::error::{SimError, config_err};
 
-/// Which Rapier joints hold the ragdoll together, chosen by measurement
-/// (joint-anchor drift against speed).
-///
-/// Drift, from `tests/world.rs::joint_anchor_drift` (the leg held on the
-/// effectors for 3 s, then lifted 0.1 m in 1 s; 1 kHz, 3 solver
-/// iterations): impulse joints open by at most 2.1e-6 m at rest and 1.1e-6 m
-/// while lifting (1.5e-6 m and 6e-7 m with 4 iterations), multibody joints
-/// by exactly 0. In whole Goal-1 trials the
-/// largest impulse-joint separation is below 1e-5 m. The drift reported in
-/// Rapier issues #379 and #719 does not appear at this load and time step.
-///
-/// Speed, from `cargo run --release --example lift_leg` (Goal 1, one core,
-/// 4 solver iterations, 2026-12-12): 48x real time with impulse joints, 26x
-/// with multibody joints, whose
-/// mass-matrix update and LU factorisation take ~45% of a step (`perf`).
-/// Both reach Goals 1 and 2 by the paper's criteria. Impulse joints are the
-/// default; multibody remains available for exactness.
+/// Which Rapier joints hold the ragdoll together. Impulse joints are the
+/// default: they drift by micrometres and run twice as fast as multibody
+/// joints, which cannot drift (measured: docs/world.md, "Joints").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum JointKind {
@@ -229,19 +215,12 @@ pub struct WorldConfig {
     /// Physics (and impedance-law) time step, s (1 kHz).
     pub dt_s: f64,
     /// Rapier solver iterations per step. Default 3: the fewest that leave
-    /// the contact forces at rest and the trial outcomes as with Rapier's
-    /// default of 4, at less cost (measured 2026-12-13; docs/benchmarks.md,
-    /// "Simulator").
+    /// the forces and the outcomes as with Rapier's default of 4, at less
+    /// cost (docs/world.md, "Solver iterations").
     pub solver_iterations: usize,
-    /// Rapier's contact recycling: a contact pair whose pose moved less than
-    /// 5 cm since its last full narrow-phase update keeps its old contact
-    /// points. Default `false`: a pad that moves millimetres per tick under a
-    /// link kept stale points, and its friction let it creep along the link
-    /// at tangential-to-normal ratios well below the pad's friction
-    /// coefficient. Measured on the tuning population
-    /// (`examples/studies/population_tuning.toml`, seed 1, 2026-12-14):
-    /// with recycling 214 of 273 reachable goals reached and 32 slip stops,
-    /// without it 260 and 2 (docs/results.md, "Population").
+    /// Rapier's contact recycling (a contact pair that moved less than 5 cm
+    /// keeps its old contact points). Default `false`: with it the pads
+    /// crept along the links (docs/world.md, "Contact recycling").
     pub contact_recycling: bool,
     /// Height of the platform's top under the leg, m (the hip is at 0). It
     /// blocks low shank goals, as in the paper (Section V-A).

@@ -51,7 +51,7 @@
 //! links together with constraint impulses and can drift under load (Rapier
 //! issues #379 and #719); multibody joints cannot separate by construction
 //! but cost twice as much per step here. `tests/world.rs` measures the
-//! anchor error of both; [`JointKind`] gives the numbers and the default
+//! anchor error of both; docs/world.md gives the numbers and the default
 //! (impulse: ~2e-6 m of drift, twice as fast as multibody).
 
 pub mod body;

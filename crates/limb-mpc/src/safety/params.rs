@@ -154,12 +154,11 @@ pub struct SafetyParams {
     pub reachability_min_stability_nm_per_rad: Option<f64>,
 }
 
-/// Default of [`SafetyParams::max_slip_m`], m. Chosen on the tuning set (see
-/// [`DEFAULT_MISMATCH_RAD`]): twice the largest slip of its successful trials
-/// (0.0040 m with the world's contact recycling, 0.008 m), rounded up to
-/// 0.01 m; kept below the paper's slip criterion of 0.015 m, where a stop
-/// comes after the criterion is broken. docs/safety_tuning.md has the
-/// readings of the world as it is now.
+/// Default of [`SafetyParams::max_slip_m`], m. Chosen on the tuning set as
+/// [`DEFAULT_MISMATCH_RAD`] was (twice the largest slip of its successful
+/// trials, rounded up to 0.005 m) and kept below the paper's slip criterion
+/// of 0.015 m, where a stop would come after the criterion is broken
+/// (docs/safety_tuning.md).
 pub const DEFAULT_SLIP_M: f64 = 0.01;
 
 /// Default of [`SafetyParams::friction_tolerance`]: `None`, off. Measured
