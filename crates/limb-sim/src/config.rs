@@ -278,6 +278,13 @@ impl WorldConfig {
         WorldBox { center_m: [0.7, self.leg_platform_top_m - 0.1], half_m: [0.8, 0.1] }
     }
 
+    /// The platform under the trunk as the world builds it: 1.2 m long
+    /// behind the hip, 0.2 m thick, its top the ragdoll's hip height below
+    /// the hip (the render draws it from here).
+    pub fn trunk_platform(&self) -> WorldBox {
+        WorldBox { center_m: [-0.5, -self.ragdoll.hip_height_m() - 0.1], half_m: [0.6, 0.1] }
+    }
+
     /// Check that effectors at `contact_distances_m` along the thigh and the
     /// shank fit on their links (the whole face on the link).
     pub fn check_contact_distances(&self, contact_distances_m: [f64; 2]) -> Result<(), SimError> {

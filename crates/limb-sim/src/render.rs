@@ -116,28 +116,15 @@ pub fn render(
     }
     let mut c = Canvas { img: Image { width, height, rgb }, scale };
     let cfg = world.config();
-    // The platform under the leg and under the trunk (its top the hip
-    // height below the hip).
-    let top = cfg.leg_platform_top_m;
-    let trunk_top = -cfg.ragdoll.hip_height_m();
-    c.fill(
-        &[
-            Vector2::new(0.0, top),
-            Vector2::new(VIEW[1], top),
-            Vector2::new(VIEW[1], VIEW[2]),
-            Vector2::new(0.0, VIEW[2]),
-        ],
-        PLATFORM,
-    );
-    c.fill(
-        &[
-            Vector2::new(VIEW[0], trunk_top),
-            Vector2::new(0.0, trunk_top),
-            Vector2::new(0.0, VIEW[2]),
-            Vector2::new(VIEW[0], VIEW[2]),
-        ],
-        PLATFORM,
-    );
+    // The platforms under the leg and under the trunk, as the world builds
+    // them.
+    for b in [cfg.leg_platform(), cfg.trunk_platform()] {
+        let ([x0, x1], [y0, y1]) = (b.range(0), b.range(1));
+        c.fill(
+            &[Vector2::new(x0, y1), Vector2::new(x1, y1), Vector2::new(x1, y0), Vector2::new(x0, y0)],
+            PLATFORM,
+        );
+    }
     let outlines = world.outlines();
     for (k, o) in outlines.iter().enumerate() {
         c.fill(o, if k < 3 { LEG } else { EFFECTOR });

@@ -170,9 +170,10 @@ impl SimWorld {
         // -0.1 m for the default ragdoll) and under the leg.
         let hip_height = r.hip_height_m();
         let trunk_half = V2::new(0.3, hip_height);
+        let under_trunk = cfg.trunk_platform();
         world.insert_collider(
-            ColliderBuilder::cuboid(0.6, 0.1)
-                .translation(V2::new(-0.5, -hip_height - 0.1))
+            ColliderBuilder::cuboid(under_trunk.half_m[0], under_trunk.half_m[1])
+                .translation(V2::new(under_trunk.center_m[0], under_trunk.center_m[1]))
                 .collision_groups(env)
                 .friction(0.8),
             None,
