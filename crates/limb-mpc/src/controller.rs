@@ -7,7 +7,7 @@ use crate::active_set;
 use crate::error::{MpcError, check_vec};
 use crate::params::{MpcParams, QpMethod};
 use crate::qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData, QpInputs};
-use crate::solver::{FixedPatternQp, QpSolveError, SolveOutcome};
+use crate::solver::{FixedPatternQp, QpSolveError, QpStatus, SolveOutcome};
 use crate::{Matrix, Vector};
 use clarabel::solver::SolverStatus;
 
@@ -50,7 +50,7 @@ pub enum StepStatus {
         /// Largest predicted violation (N or rad).
         max_violation: f64,
         /// Clarabel's status on the hard problem.
-        hard_status: String,
+        hard_status: QpStatus,
     },
     /// Both problems failed: the command is `dx_eq = 0`.
     ZeroStep {
@@ -81,9 +81,9 @@ pub struct StepResult {
     pub status: StepStatus,
     /// Which solver produced the command.
     pub solver: QpSolverUsed,
-    /// Status of the last problem solved: Clarabel's (`"Solved"`, ...) or
-    /// `"Solved"` for a certified active-set solution.
-    pub solver_status: String,
+    /// Status of the last problem solved: Clarabel's, or
+    /// [`QpStatus::Solved`] for a certified active-set solution.
+    pub solver_status: QpStatus,
     /// Iterations this step: Clarabel's interior-point iterations over all
     /// problems it solved, plus the active-set corrections.
     pub iterations: u32,
@@ -414,7 +414,7 @@ impl Controller {
                 solver = QpSolverUsed::ActiveSet;
                 self.last_z = Some(sol.z * (s * s));
                 self.warm = sol.active;
-                (sol.x * s, StepStatus::Solved, "Solved".to_string())
+                (sol.x * s, StepStatus::Solved, QpStatus::Solved)
             }
             (None, Some(o)) if hard_ok(&o) => {
                 // The rows Clarabel found binding (positive multiplier) are
@@ -523,11 +523,10 @@ fn all_finite(x: &[f64]) -> bool {
 
 /// Clarabel's status of a solve, or why it did not run (`SetupFailed`, with
 /// the reason when there was a solve to run).
-fn status_name(o: Option<&Result<SolveOutcome, QpSolveError>>) -> String {
+fn status_name(o: Option<&Result<SolveOutcome, QpSolveError>>) -> QpStatus {
     match o {
-        Some(Ok(o)) => format!("{:?}", o.status),
-        Some(Err(e)) => format!("SetupFailed: {e}"),
-        None => "SetupFailed".to_string(),
+        Some(Ok(o)) => o.status.into(),
+        Some(Err(_)) | None => QpStatus::SetupFailed,
     }
 }
 

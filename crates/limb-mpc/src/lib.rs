@@ -82,6 +82,7 @@ pub use safety::{
     Measurement, Prediction, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyMonitor,
     SafetyParams, SafetyReadings, Sensor, SensorFault,
 };
+pub use solver::QpStatus;
 pub use supervisor::{Command, Mode, Outcome, Supervisor, SupervisorTick};
 pub use trajectory::{
     Advance, FollowerOutput, FollowerParams, MAX_WAYPOINTS, Task, TaskCommand, TaskPhase, Trajectory,

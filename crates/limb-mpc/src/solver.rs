@@ -24,6 +24,64 @@ pub const MAX_QP_VARS: usize = 1000;
 /// about `10 n + 2 m`).
 pub const MAX_QP_ROWS: usize = 10_000;
 
+/// How the last QP of a step ended: Clarabel's status (its names, one
+/// serde and `Display` form), or that its set-up failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum QpStatus {
+    /// Not solved (the solver did not run).
+    Unsolved,
+    /// Solved (Clarabel's, or the active set's certified solution).
+    Solved,
+    /// The problem is infeasible.
+    PrimalInfeasible,
+    /// The problem is unbounded.
+    DualInfeasible,
+    /// Solved to reduced accuracy.
+    AlmostSolved,
+    /// Infeasible to reduced accuracy.
+    AlmostPrimalInfeasible,
+    /// Unbounded to reduced accuracy.
+    AlmostDualInfeasible,
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// The time limit was reached.
+    MaxTime,
+    /// A numerical error stopped the solver.
+    NumericalError,
+    /// The solver made too little progress.
+    InsufficientProgress,
+    /// A user callback stopped the solver.
+    CallbackTerminated,
+    /// The problem could not be set up ([`QpSolveError`]).
+    SetupFailed,
+}
+
+impl From<SolverStatus> for QpStatus {
+    fn from(s: SolverStatus) -> Self {
+        match s {
+            SolverStatus::Unsolved => Self::Unsolved,
+            SolverStatus::Solved => Self::Solved,
+            SolverStatus::PrimalInfeasible => Self::PrimalInfeasible,
+            SolverStatus::DualInfeasible => Self::DualInfeasible,
+            SolverStatus::AlmostSolved => Self::AlmostSolved,
+            SolverStatus::AlmostPrimalInfeasible => Self::AlmostPrimalInfeasible,
+            SolverStatus::AlmostDualInfeasible => Self::AlmostDualInfeasible,
+            SolverStatus::MaxIterations => Self::MaxIterations,
+            SolverStatus::MaxTime => Self::MaxTime,
+            SolverStatus::NumericalError => Self::NumericalError,
+            SolverStatus::InsufficientProgress => Self::InsufficientProgress,
+            SolverStatus::CallbackTerminated => Self::CallbackTerminated,
+        }
+    }
+}
+
+impl std::fmt::Display for QpStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The variant's name, as serde writes it.
+        std::fmt::Debug::fmt(self, f)
+    }
+}
+
 /// Why a [`FixedPatternQp`] could not solve (the problem itself was never
 /// looked at: a solve that ran has a [`SolveOutcome`] with Clarabel's
 /// status, infeasible or not).

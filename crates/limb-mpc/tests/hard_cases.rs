@@ -177,7 +177,9 @@ fn forced_solver_failure_gives_a_zero_step() {
     assert_eq!(r.solver, QpSolverUsed::None);
     assert_eq!(r.dx_eq, Vector::zeros(4));
     assert_eq!(r.x_eq, state.x_eq);
-    assert_eq!(r.solver_status, "MaxIterations");
+    assert_eq!(r.solver_status, limb_mpc::QpStatus::MaxIterations);
+    assert_eq!(r.solver_status.to_string(), "MaxIterations");
+    assert_eq!(serde_json::to_value(r.solver_status).unwrap(), serde_json::json!("MaxIterations"));
     // With the active-set solve first, the feasible QP is still solved and
     // certified without Clarabel ...
     let mut ctl = Controller::with_max_iter(model, k, MpcParams::default(), 1).unwrap();

@@ -220,7 +220,7 @@ impl PyController {
                 limb_mpc::QpSolverUsed::None => "none",
             }
             .to_string(),
-            solver_status: r.solver_status,
+            solver_status: r.solver_status.to_string(),
             iterations: r.iterations,
             tracking_cost: r.cost.tracking,
             force_cost: r.cost.force,
@@ -439,7 +439,7 @@ impl PyQpSolver {
         let out = guard(py, || st.inner.solve(&p, c.as_slice(), &g, h.as_slice()))?;
         st.warm = limb_mpc::active_set::binding_rows(&out.z);
         let x = vec_out(py, &Vector::from_vec(out.x)).into_any();
-        let status = format!("{:?}", out.status).into_pyobject(py)?.into_any();
+        let status = limb_mpc::QpStatus::from(out.status).to_string().into_pyobject(py)?.into_any();
         let it = out.iterations.into_pyobject(py)?.into_any();
         Ok(PyTuple::new(py, [x, status, it])?)
     }

@@ -10,6 +10,23 @@ ArrayLike = npt.ArrayLike
 
 #: A controller step's status (``StepResult.status``).
 StepStatus = Literal["solved", "relaxed", "zero_step"]
+#: How the last QP of a step ended (``StepResult.solver_status``): Clarabel's
+#: status, or ``"SetupFailed"``.
+QpStatus = Literal[
+    "Unsolved",
+    "Solved",
+    "PrimalInfeasible",
+    "DualInfeasible",
+    "AlmostSolved",
+    "AlmostPrimalInfeasible",
+    "AlmostDualInfeasible",
+    "MaxIterations",
+    "MaxTime",
+    "NumericalError",
+    "InsufficientProgress",
+    "CallbackTerminated",
+    "SetupFailed",
+]
 #: How a supervised task ended (``Supervisor.outcome``).
 Outcome = Literal["running", "completed", "refused", "stopped"]
 
@@ -150,7 +167,7 @@ class StepResult:
     """Detail of a relaxed or zero step."""
     solver: Literal["active_set", "clarabel", "none"]
     """Which solver produced the command: `"active_set"`, `"clarabel"` or `"none"`."""
-    solver_status: str
+    solver_status: QpStatus
     """Status of the last problem solved (Clarabel's, or `"Solved"`)."""
     iterations: int
     """Interior-point iterations plus active-set corrections."""
@@ -206,7 +223,7 @@ class QpSolver:
     @property
     def last_solver(self) -> str:
         """Which solver produced the last solution: `"active_set"` or `"clarabel"`."""
-    def solve(self, p: Array, c: ArrayLike, g: Array, h: ArrayLike) -> tuple[Array, str, int]:
+    def solve(self, p: Array, c: ArrayLike, g: Array, h: ArrayLike) -> tuple[Array, QpStatus, int]:
         """Solve; returns `(x, status, iterations)`."""
 
 class Simulation:
