@@ -20,6 +20,8 @@
 //!   derived.
 //! - [`points`]: one representation of a set of planar points, the stacked
 //!   vector of Eq. 1 ([`points::stack`], [`points::unstack`]).
+//! - [`urdf`]: a [`LimbDescription`] from the chain between two links of a
+//!   URDF file ([`LimbDescription::from_urdf`]).
 //! - [`stiffness`]: [`Stiffness`], the block-diagonal Cartesian stiffness `K`.
 //! - [`passive`]: passive joint torques `h(q)` ([`PassiveModel`]).
 //! - [`model`]: [`LimbModel`], kinematics, contact Jacobians and gravity.
@@ -63,6 +65,7 @@ pub mod passive;
 pub mod points;
 pub mod stability;
 pub mod stiffness;
+pub mod urdf;
 
 pub use anthropometry::Sex;
 pub use contact::{Contact, ContactSet};
