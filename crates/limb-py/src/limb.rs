@@ -69,6 +69,27 @@ impl PyLimb {
         Ok(Self { inner: description(py, source)? })
     }
 
+    /// The chain between `base_link` and `tip_link` of the URDF file at
+    /// `path`, projected onto the base link's x-z plane
+    /// (`LimbDescription::from_urdf`), with the pads `contacts` (a list of
+    /// `{"link", "distance_m"}`) and `radius_m` for links without a
+    /// collision cylinder.
+    #[staticmethod]
+    #[pyo3(signature = (path, base_link, tip_link, contacts, radius_m = 0.05))]
+    fn from_urdf(
+        py: Python<'_>,
+        path: &str,
+        base_link: &str,
+        tip_link: &str,
+        contacts: &Bound<'_, PyAny>,
+        radius_m: f64,
+    ) -> Result<Self> {
+        let xml =
+            std::fs::read_to_string(path).map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?;
+        let contacts: Vec<limb_model::Contact> = from_value(to_json(py, contacts, "contacts")?)?;
+        Ok(Self { inner: LimbDescription::from_urdf(&xml, base_link, tip_link, contacts, radius_m)? })
+    }
+
     /// The description's name.
     #[getter]
     fn name(&self) -> &str {

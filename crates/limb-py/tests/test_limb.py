@@ -69,3 +69,34 @@ def test_bad_input_names_the_field_or_is_a_type_error(tmp_path):
         limb_mpc.limb("hand")
     with pytest.raises(ConfigError):
         limb_mpc.limb(str(tmp_path / "missing.toml"))
+
+
+URDF = """<?xml version="1.0"?>
+<robot name="two_link">
+  <link name="base"/>
+  <link name="a"><inertial><origin xyz="0.15 0 0"/><mass value="2.0"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <link name="b"><inertial><origin xyz="0.1 0 0"/><mass value="1.0"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <link name="tip"/>
+  <joint name="j0" type="revolute"><parent link="base"/><child link="a"/><origin xyz="0 0 0"/>
+    <axis xyz="0 -1 0"/><limit lower="0" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="j1" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0.3 0 0"/>
+    <axis xyz="0 -1 0"/><limit lower="0" upper="2.5" effort="1" velocity="1"/></joint>
+  <joint name="end" type="fixed"><parent link="b"/><child link="tip"/><origin xyz="0.25 0 0"/></joint>
+</robot>"""
+
+
+def test_a_limb_from_urdf(tmp_path):
+    path = tmp_path / "two_link.urdf"
+    path.write_text(URDF)
+    pads = [{"link": 0, "distance_m": 0.2}, {"link": 1, "distance_m": 0.1}]
+    limb = limb_mpc.Limb.from_urdf(str(path), "base", "tip", pads, radius_m=0.04)
+    p = limb.model.params
+    assert [l["length_m"] for l in p["links"]] == pytest.approx([0.3, 0.25])
+    assert [l["mass_kg"] for l in p["links"]] == [2.0, 1.0]
+    assert [j["name"] for j in limb.joint_limits] == ["j0", "j1"]
+    with pytest.raises(ConfigError, match="j1"):
+        bad = tmp_path / "bad.urdf"
+        bad.write_text(URDF.replace('<joint name="j1" type="revolute">', '<joint name="j1" type="prismatic">'))
+        limb_mpc.Limb.from_urdf(str(bad), "base", "tip", pads)

@@ -105,6 +105,15 @@ class Limb:
         """``source``: ``"leg"`` or ``"arm"`` (the presets), a ``.toml`` or
         ``.json`` limb file, or a dict of the same keys. Unknown keys and
         bad values raise ConfigError naming the field."""
+    @staticmethod
+    def from_urdf(
+        path: str, base_link: str, tip_link: str, contacts: list[dict[str, Any]], radius_m: float = 0.05
+    ) -> Limb:
+        """The chain between `base_link` and `tip_link` of the URDF file at
+        `path`, projected onto the base link's x-z plane
+        (`LimbDescription::from_urdf`), with the pads `contacts` (a list of
+        `{"link", "distance_m"}`) and `radius_m` for links without a
+        collision cylinder."""
     @property
     def name(self) -> str:
         """The description's name."""
