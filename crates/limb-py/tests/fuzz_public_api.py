@@ -170,7 +170,55 @@ def trials_and_env(cfg, action, w, h):
         call(env.render, w, h)
 
 
-TARGETS = [model_methods, leg_and_params, controller, follower, qp_solver, supervisor, simulation, trials_and_env]
+LIMB_KEYS = ["length_m", "mass_kg", "com_m", "com_across_m", "radius_m", "range_rad", "link", "distance_m", "name"]
+
+
+@SETTINGS
+@given(
+    st.sampled_from(["links", "joints", "contacts"]),
+    st.integers(0, 3),
+    st.sampled_from(LIMB_KEYS),
+    st.one_of(scalars, vectors),
+    vectors,
+    st.text(max_size=60),
+)
+def limb_descriptions(part, index, key, value, q, urdf_text):
+    d = limb_mpc.Limb("leg").to_dict()
+    items = d[part]
+    if index < len(items):
+        items[index][key] = value.tolist() if isinstance(value, np.ndarray) else value
+    else:
+        items.append({key: value.tolist() if isinstance(value, np.ndarray) else value})
+    try:
+        limb = limb_mpc.limb(d)
+    except ALLOWED:
+        limb = None
+    if limb is not None:
+        call(limb.model.contact_positions, q)
+        call(limb.model.gravity, q)
+        call(lambda: limb_mpc.Controller(limb.model, params=limb_mpc.MpcParams.from_dict({"joint_limits": limb.joint_limits})))
+    import os
+    import tempfile
+
+    with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
+        f.write("<robot name='r'><link name='base'/>" + urdf_text)
+    try:
+        call(limb_mpc.Limb.from_urdf, f.name, "base", "tip", [{"link": 0, "distance_m": 0.1}])
+    finally:
+        os.unlink(f.name)
+
+
+TARGETS = [
+    model_methods,
+    leg_and_params,
+    controller,
+    follower,
+    qp_solver,
+    supervisor,
+    simulation,
+    trials_and_env,
+    limb_descriptions,
+]
 
 if __name__ == "__main__":
     for t in TARGETS:

@@ -10,4 +10,10 @@ import sys
 def test_no_input_aborts_or_panics():
     script = pathlib.Path(__file__).with_name("fuzz_public_api.py")
     r = subprocess.run([sys.executable, str(script), "150"], capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0 and "ok 8" in r.stdout, (r.returncode, r.stdout[-3000:], r.stderr[-3000:])
+    # Every target printed "held:", and the count is the script's own.
+    held = r.stdout.count("held: ")
+    assert r.returncode == 0 and held >= 9 and f"ok {held}" in r.stdout, (
+        r.returncode,
+        r.stdout[-3000:],
+        r.stderr[-3000:],
+    )
