@@ -403,10 +403,11 @@ impl SafetyMonitor {
         let n = self.model.num_contacts();
         let normal: Vec<f64> =
             (0..n).map(|i| -(normals[2 * i] * s.f[2 * i] + normals[2 * i + 1] * s.f[2 * i + 1])).collect();
-        let tangents = self.model.tangents(&s.q)?;
+        // The tangent `c_i = [cos q, sin q]` is the normal `[-sin q, cos q]`
+        // turned by -90 degrees.
         let friction: Vec<f64> = (0..n)
             .map(|i| {
-                let t = tangents[2 * i] * s.f[2 * i] + tangents[2 * i + 1] * s.f[2 * i + 1];
+                let t = normals[2 * i + 1] * s.f[2 * i] - normals[2 * i] * s.f[2 * i + 1];
                 if normal[i] < p.contact_min_normal_n.max(f64::MIN_POSITIVE) {
                     0.0
                 } else {
