@@ -9,3 +9,25 @@ pub fn register_font() -> Result<(), Box<dyn std::error::Error>> {
         .map_err(|_| "cannot load the bundled font")?;
     Ok(())
 }
+
+/// Draw the legend of `chart` in the examples' one style (white, framed,
+/// the bundled font), at `position`.
+pub fn draw_legend<'a, DB, CT>(
+    chart: &mut plotters::chart::ChartContext<'a, DB, CT>,
+    position: plotters::chart::SeriesLabelPosition,
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB: plotters::prelude::DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    CT: plotters::coord::CoordTranslate,
+{
+    use plotters::style::{BLACK, Color, WHITE};
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    Ok(())
+}

@@ -53,13 +53,7 @@ pub fn plot_fig4(goals: &[&TrialRecord], path: &Path, title: &str) -> Result<(),
         )))?;
         chart.draw_series(std::iter::once(Text::new(name, (x + 0.05, y + 0.035), ("sans-serif", 14))))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()?;
+    crate::font::draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present()?;
     Ok(())
 }
