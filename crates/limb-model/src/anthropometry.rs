@@ -24,6 +24,16 @@ pub enum Sex {
     Female,
 }
 
+/// de Leva's (1996) reference subjects of `sex`: `(stature_m, body_mass_kg)`
+/// (method-notes, "Anthropometry"),
+/// the people the leg's and the arm's tables describe.
+pub fn reference_subject(sex: Sex) -> (f64, f64) {
+    match sex {
+        Sex::Male => (1.741, 73.0),
+        Sex::Female => (1.735, 61.9),
+    }
+}
+
 /// de Leva's (1996) table for one sex: the leg's segments.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SegmentTable {
@@ -42,17 +52,18 @@ pub struct SegmentTable {
 
 /// The tables (method-notes, "Anthropometry").
 pub fn segment_table(sex: Sex) -> SegmentTable {
+    let (stature_m, body_mass_kg) = reference_subject(sex);
     match sex {
         Sex::Male => SegmentTable {
-            stature_m: 1.741,
-            body_mass_kg: 73.0,
+            stature_m,
+            body_mass_kg,
             mass_fraction: [0.1416, 0.0433, 0.0137],
             com_fraction: [0.4095, 0.4459],
             length_m: [0.422, 0.434],
         },
         Sex::Female => SegmentTable {
-            stature_m: 1.735,
-            body_mass_kg: 61.9,
+            stature_m,
+            body_mass_kg,
             mass_fraction: [0.1478, 0.0481, 0.0129],
             com_fraction: [0.3612, 0.4416],
             length_m: [0.369, 0.432],

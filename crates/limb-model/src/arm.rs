@@ -12,7 +12,7 @@
 //! about 0.30 m (mid upper arm) and 0.26 m (forearm) for the reference
 //! male, scaled like the leg's with the square root of mass per length.
 
-use crate::anthropometry::{Sex, check_person};
+use crate::anthropometry::{Sex, check_person, reference_subject};
 use crate::contact::{Contact, ContactSet};
 use crate::error::ModelError;
 use crate::params::{LimbParams, LinkParams};
@@ -35,17 +35,18 @@ pub struct ArmTable {
 
 /// The tables (method-notes, "Anthropometry").
 pub fn arm_table(sex: Sex) -> ArmTable {
+    let (stature_m, body_mass_kg) = reference_subject(sex);
     match sex {
         Sex::Male => ArmTable {
-            stature_m: 1.741,
-            body_mass_kg: 73.0,
+            stature_m,
+            body_mass_kg,
             mass_fraction: [0.0271, 0.0162, 0.0061],
             com_fraction: [0.5772, 0.4574, 0.7900],
             length_m: [0.282, 0.269, 0.086],
         },
         Sex::Female => ArmTable {
-            stature_m: 1.735,
-            body_mass_kg: 61.9,
+            stature_m,
+            body_mass_kg,
             mass_fraction: [0.0255, 0.0138, 0.0056],
             com_fraction: [0.5754, 0.4559, 0.7474],
             length_m: [0.275, 0.264, 0.078],
@@ -63,7 +64,7 @@ pub const ARM_RADIUS_M: [f64; 2] = [0.30 / std::f64::consts::TAU, 0.26 / std::f6
 pub const ARM_CONTACT_FRACTION: [f64; 2] = [0.6, 0.5];
 
 impl LimbParams {
-    /// The arm of de Leva's reference male (73 kg, 1.741 m).
+    /// The arm of de Leva's reference male ([`reference_subject`]).
     pub fn arm() -> Self {
         let t = arm_table(Sex::Male);
         arm_params(t.body_mass_kg, t.stature_m, Sex::Male)

@@ -283,8 +283,9 @@ impl LimbDescription {
                 format!("must be finite and non-negative, got {}", load.mass_kg),
             ));
         }
-        self.params_unchecked().validate()?;
-        self.contact_set().validate(&self.params_unchecked())
+        let params = self.params_unchecked();
+        params.validate()?;
+        self.contact_set().validate(&params)
     }
 
     /// The model's parameters (Section III): each link's length, mass and
