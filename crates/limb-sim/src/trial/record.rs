@@ -89,6 +89,17 @@ impl TrialPhase {
         Self::TASK.iter().position(|&p| p == self).unwrap_or(Self::TASK.len())
     }
 
+    /// The task's phase of a trial `cfg`: the move to its goal, the hold,
+    /// the move back to its start (none once done).
+    pub fn task_phase(self, cfg: &crate::TrialConfig) -> Option<limb_mpc::TaskPhase> {
+        match self {
+            Self::Lift => Some(limb_mpc::TaskPhase::Move { goal: cfg.goal_rad.to_vec() }),
+            Self::Hold => Some(limb_mpc::TaskPhase::Hold { duration_s: cfg.hold_s }),
+            Self::Return => Some(limb_mpc::TaskPhase::Move { goal: cfg.start_rad.to_vec() }),
+            Self::Done => None,
+        }
+    }
+
     /// How long this phase took, from the task's phase end times
     /// (`limb_mpc::Task::phase_end_times_s`), s; `None` if it has not ended.
     pub fn duration_s(self, ends_s: &[f64]) -> Option<f64> {

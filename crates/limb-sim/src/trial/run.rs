@@ -93,11 +93,7 @@ fn run_trial_inner(
     // (b)-(d) The trial proper: lift from wherever the leg settled; return
     // to the nominal start.
     let s_start = episode.world().sense();
-    let phases = vec![
-        TaskPhase::Move { goal: cfg.goal_rad.to_vec() },
-        TaskPhase::Hold { duration_s: cfg.hold_s },
-        TaskPhase::Move { goal: cfg.start_rad.to_vec() },
-    ];
+    let phases: Vec<TaskPhase> = TrialPhase::TASK.iter().filter_map(|p| p.task_phase(cfg)).collect();
     let task = Task::new(&v(s_start.q), phases, cfg.follower)?;
     let mut sup = Supervisor::new(controller, task, cfg.safety.clone())?;
     if let Some(p) = cfg.identification {
