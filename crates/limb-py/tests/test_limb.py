@@ -47,7 +47,8 @@ def test_a_file_gives_the_same_limb_and_its_controller_runs(tmp_path):
     x = arm.model.contact_positions(q)
     f = arm.model.support(q, 1000.0)["forces_n"]
     r = c.step(q, x, f, x + f / 1000.0, np.array([0.01, 0.01]))
-    assert r.status in ("solved", "relaxed", "zero_step")
+    assert r.status == "solved" and np.all(np.abs(r.dx_eq) <= params.to_dict()["step_limit_m"] * np.sqrt(2) + 1e-12)
+    assert r.predicted_q[0] > q[0], "asked to raise the upper arm, the model predicts it rises"
 
 
 def test_bad_input_names_the_field_or_is_a_type_error(tmp_path):
