@@ -10,10 +10,10 @@ use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
     let cfg = WorldConfig::default();
-    let mut world = SimWorld::new(&cfg, [0.2, -0.1], [0.2, 0.198]).expect("world");
+    let mut world = SimWorld::new(&cfg, &[0.2, -0.1], &[0.2, 0.198]).expect("world");
     let x = world.sense().contact_m;
     let lift = nalgebra::Vector2::new(0.0, 0.08);
-    world.set_equilibrium([x[0] + lift, x[1] + lift * 0.5]).expect("x_eq");
+    world.set_equilibrium(&[x[0] + lift, x[1] + lift * 0.5]).expect("x_eq");
     world.step_n(2000).expect("settle");
     c.bench_function("physics step (leg on effectors)", |b| b.iter(|| world.step().expect("step")));
 

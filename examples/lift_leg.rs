@@ -1,6 +1,7 @@
-//! Lift the ragdoll leg to a goal in the physics simulator, hold it, bring it
-//! back; print the metrics beside the paper's Table I; write the summary, the
-//! time series and plots.
+//! Lift the ragdoll leg (or another limb: `--limb arm`, `--limb leg3`,
+//! `--limb FILE`) to a goal in the physics simulator, hold it, bring it
+//! back; print the metrics beside the paper's Table I; write the summary,
+//! the time series and plots.
 //!
 //! `cargo run --release --example lift_leg -- --help`
 
@@ -8,8 +9,9 @@ use std::path::{Path, PathBuf};
 
 use clap::{Parser, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use limb::sim::trial::{GOAL_1, run_trial_with_progress};
-use limb::sim::{Stiffness, TrialConfig, TrialResult};
+use limb::model::LimbDescription;
+use limb::sim::trial::run_trial_with_progress;
+use limb::sim::{LimbPreset, Stiffness, TrialConfig, TrialResult};
 use plotters::prelude::*;
 
 #[path = "common/font.rs"]
@@ -30,14 +32,22 @@ enum StiffnessArg {
     High,
 }
 
-/// Lift the simulated leg with the MPC controller.
+/// Lift the simulated leg (or another limb) with the MPC controller.
 #[derive(Debug, Parser)]
 #[command(name = "lift_leg", version)]
 struct Args {
-    /// Goal joint angles THIGH,SHANK in rad (absolute, from the horizontal;
-    /// default Goal 1, 0.628,0.385).
+    /// The limb: `leg` (the ragdoll of the paper's world, the default),
+    /// `arm`, `leg3`, or a limb description file (`.toml` or `.json`, as
+    /// `examples/limbs/leg3.toml`).
+    #[arg(long, default_value = "leg")]
+    limb: String,
+    /// Goal link angles in rad, one per link (absolute, from the
+    /// horizontal; default the limb's: Goal 1, 0.628,0.385, for the leg).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     goal: Option<Vec<f64>>,
+    /// Start link angles in rad, one per link (default the limb's).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    start: Option<Vec<f64>>,
     /// Effector stiffness setting (default medium).
     #[arg(long, value_enum)]
     stiffness: Option<StiffnessArg>,
@@ -102,23 +112,26 @@ fn writable_dir(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
 fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let args = Args::parse();
     let preset = args.preset.map_or_else(limb::mpc::Preset::default, Into::into);
+    let base = limb_trial(&args.limb, preset)?;
     let mut cfg = match &args.trial {
         Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-            let doc = if path.extension().is_some_and(|e| e == "json") {
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?
-            } else {
-                limb::sim::parse::toml_value(&text).map_err(|e| format!("{}: {e}", path.display()))?
-            };
-            TrialConfig::over_preset(preset, doc).map_err(|e| format!("{}: {e}", path.display()))?
+            let doc = read_doc(path)?;
+            let mut base = serde_json::to_value(base)?;
+            limb::sim::parse::merge(&mut base, doc);
+            limb::sim::parse::from_value(base).map_err(|e| format!("{}: {e}", path.display()))?
         }
-        None => TrialConfig { goal_rad: GOAL_1, ..TrialConfig::for_preset(preset) },
+        None => base,
     };
-    if let Some(goal) = &args.goal {
-        if goal.len() != 2 {
-            return Err(format!("--goal needs two angles THIGH,SHANK, got {goal:?}").into());
+    let m = cfg.world.num_links();
+    for (what, given, into) in
+        [("--goal", &args.goal, &mut cfg.goal_rad), ("--start", &args.start, &mut cfg.start_rad)]
+    {
+        if let Some(q) = given {
+            if q.len() != m {
+                return Err(format!("{what} needs one angle per link ({m}), got {q:?}").into());
+            }
+            *into = q.clone();
         }
-        cfg.goal_rad = [goal[0], goal[1]];
     }
     if let Some(s) = args.stiffness {
         cfg = cfg.with_stiffness(match s {
@@ -136,8 +149,10 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
     cfg.validate()?;
     writable_dir(&args.out)?;
 
+    let limb = cfg.world.limb_description(&cfg.contact_distances_m)?;
     say!(
-        "Lifting the leg from {:?} to {:?} rad (K = {} N/m, mass error {:+}%, length error {:+}%)",
+        "Lifting the {} from {:?} to {:?} rad (K = {} N/m, mass error {:+}%, length error {:+}%)",
+        if cfg.world.limb.is_some() { limb.name.as_str() } else { "leg" },
         cfg.start_rad,
         cfg.goal_rad,
         cfg.stiffness_n_per_m,
@@ -153,22 +168,25 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let s = &result.summary;
 
     say!("\n{:<26} {:>18} {:>22}", "metric", "this run", "paper, Table I");
-    let paper = limb::sim::paper::TABLE_I.iter().find(|r| r.goal_rad == cfg.goal_rad).map(|r| {
-        let pm = |(m, sd): (f64, f64)| format!("{m} +/- {sd}");
-        [
-            format!("{}/{}", r.successes, limb::sim::paper::TABLE_I_TRIALS),
-            pm(r.slip_cm),
-            pm(r.r2),
-            pm(r.mean_max_force_n),
-        ]
-    });
+    // Table I is the paper's leg's (the ragdoll world), with its start pose.
+    let paper_world = cfg.world.limb.is_none() && cfg.start_rad == limb::sim::trial::START;
+    let paper =
+        limb::sim::paper::TABLE_I.iter().find(|r| paper_world && cfg.goal_rad == r.goal_rad).map(|r| {
+            let pm = |(m, sd): (f64, f64)| format!("{m} +/- {sd}");
+            [
+                format!("{}/{}", r.successes, limb::sim::paper::TABLE_I_TRIALS),
+                pm(r.slip_cm),
+                pm(r.r2),
+                pm(r.mean_max_force_n),
+            ]
+        });
     let p = |k: usize| paper.as_ref().map_or("-".to_string(), |r| r[k].clone());
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
     say!("{:<26} {:>18} {:>22}", "success", s.success, p(0));
     say!("{:<26} {:>18.3} {:>22}", "slip, mean (cm)", s.mean_slip_cm, p(1));
     let r2 = s.r2.map_or("-".to_string(), |v| format!("{v:.4}"));
     say!("{:<26} {:>18} {:>22}", "linear fit R^2", r2, p(2));
-    let max_force = s.max_force_n[0].max(s.max_force_n[1]);
+    let max_force = s.max_force_n.iter().copied().fold(0.0, f64::max);
     say!("{:<26} {:>18.2} {:>22}", "max force (N)", max_force, p(3));
     say!("{:<26} {:>18} {:>22}", "lift time (s)", opt(s.lift_time_s), format!("< {:.2}", s.time_budget_s));
     say!(
@@ -180,17 +198,12 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
     say!("{:<26} {:>18.2e} {:>22}", "trunk displacement (m)", s.max_trunk_displacement_m, "(fixed base)");
     say!("{:<26} {:>18} {:>22}", "steps at stability limit", s.stability_limited_steps, "");
     say!("{:<26} {:>18} {:>22}", "status", s.status.describe(), "");
-    let peak = s.max_normal_force_n[0].max(s.max_normal_force_n[1]);
+    let peak = s.max_normal_force_n.iter().copied().fold(0.0, f64::max);
     say!("{:<26} {:>18.2} {:>22}", "peak normal force (N)", peak, "limit 150");
     for e in &s.events {
         say!("safety event at t = {:.2} s: {:?} -> {:?}", e.t_s, e.kind, e.response);
     }
-    say!(
-        "{:<26} {:>18} {:>22}",
-        "came to rest",
-        format!("{} at [{:.3}, {:.3}]", s.at_rest, s.final_q_rad[0], s.final_q_rad[1]),
-        ""
-    );
+    say!("{:<26} {:>18} {:>22}", "came to rest", format!("{} at {:.3?}", s.at_rest, s.final_q_rad), "");
     if let Some(f) = &s.failure {
         say!("failed: {f}");
     }
@@ -202,12 +215,35 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
     );
 
     result.write(&args.out)?;
-    plot_all(&result, &args.out)?;
+    plot_all(&result, &limb, &args.out)?;
     say!(
         "wrote {}/summary.json, timeseries.csv, angles.png, forces.png, slip.png, poses.png",
         args.out.display()
     );
     Ok(s.success)
+}
+
+/// A TOML or JSON file as a document (the key-by-key overrides of a trial
+/// file).
+fn read_doc(path: &Path) -> Result<serde_json::Value, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(if path.extension().is_some_and(|e| e == "json") {
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?
+    } else {
+        limb::sim::parse::toml_value(&text).map_err(|e| format!("{}: {e}", path.display()))?
+    })
+}
+
+/// The trial of `--limb`: a preset's by name, or a limb file's
+/// ([`TrialConfig::for_any_limb`]).
+fn limb_trial(name: &str, preset: limb::mpc::Preset) -> Result<TrialConfig, Box<dyn std::error::Error>> {
+    let path = Path::new(name);
+    if !path.extension().is_some_and(|e| e == "toml" || e == "json") {
+        return Ok(LimbPreset::from_name(name)?.trial(preset)?);
+    }
+    let desc: LimbDescription =
+        limb::sim::parse::from_value(read_doc(path)?).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(TrialConfig::for_any_limb(&desc, preset).map_err(|e| format!("{}: {e}", path.display()))?)
 }
 
 type PlotResult = Result<(), Box<dyn std::error::Error>>;
@@ -247,50 +283,52 @@ fn line_plot(path: &Path, title: &str, y_label: &str, series: &[Series]) -> Plot
     Ok(())
 }
 
-fn plot_all(r: &TrialResult, out: &Path) -> PlotResult {
+/// A colour per line: tab10's first colours.
+const COLOURS: [RGBColor; 4] =
+    [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
+
+fn plot_all(r: &TrialResult, limb: &LimbDescription, out: &Path) -> PlotResult {
     register_font()?;
     let ts = &r.timeseries;
     let col = |f: &dyn Fn(&limb::sim::TickRow) -> f64| ts.iter().map(|t| (t.t_s, f(t))).collect::<Vec<_>>();
-    let goal = r.config.goal_rad;
+    let goal = &r.config.goal_rad;
     let t_end = ts.last().map_or(1.0, |t| t.t_s);
-    let blue = RGBColor(31, 119, 180);
-    let orange = RGBColor(255, 127, 14);
-    line_plot(
-        &out.join("angles.png"),
-        "Joint angles",
-        "angle (rad)",
-        &[
-            ("thigh q_t".into(), col(&|t| t.q_rad[0]), blue, false),
-            ("shank q_s".into(), col(&|t| t.q_rad[1]), orange, false),
-            ("thigh target (waypoint)".into(), col(&|t| t.target_rad[0]), blue, true),
-            ("shank target (waypoint)".into(), col(&|t| t.target_rad[1]), orange, true),
-            ("thigh goal".into(), vec![(0.0, goal[0]), (t_end, goal[0])], RGBColor(120, 120, 120), true),
-            ("shank goal".into(), vec![(0.0, goal[1]), (t_end, goal[1])], RGBColor(60, 60, 60), true),
-        ],
-    )?;
+    let colour = |k: usize| COLOURS[k % COLOURS.len()];
+    let link = |j: usize| limb.links.get(j).map_or_else(|| format!("link {j}"), |l| l.name.clone());
+    let pad = |i: usize| {
+        limb.contacts.get(i).map_or_else(|| format!("effector {i}"), |c| format!("{} effector", link(c.link)))
+    };
+    let n = r.config.contact_distances_m.len();
+    let mut angles: Vec<Series> = Vec::new();
+    for (j, &g) in goal.iter().enumerate() {
+        angles.push((format!("{} q{j}", link(j)), col(&|t| t.q_rad[j]), colour(j), false));
+        angles.push((format!("{} target (waypoint)", link(j)), col(&|t| t.target_rad[j]), colour(j), true));
+        let shade = 60 + 40 * (j % 4) as u8;
+        angles.push((
+            format!("{} goal", link(j)),
+            vec![(0.0, g), (t_end, g)],
+            RGBColor(shade, shade, shade),
+            true,
+        ));
+    }
+    line_plot(&out.join("angles.png"), "Joint angles", "angle (rad)", &angles)?;
     let f_disc = r.config.mpc.f_discomfort_n;
+    let mut forces: Vec<Series> = Vec::new();
+    for i in 0..n {
+        forces.push((format!("{}, normal", pad(i)), col(&|t| t.normal_force_n[i]), colour(i), false));
+        forces.push((format!("{}, tangential", pad(i)), col(&|t| t.tangential_force_n[i]), colour(i), true));
+    }
+    forces.push(("f_discomfort".into(), vec![(0.0, f_disc), (t_end, f_disc)], RED, true));
     line_plot(
         &out.join("forces.png"),
-        "Contact forces on the leg",
+        &format!("Contact forces on the {}", limb.name),
         "force (N)",
-        &[
-            ("thigh effector, normal".into(), col(&|t| t.normal_force_n[0]), blue, false),
-            ("shank effector, normal".into(), col(&|t| t.normal_force_n[1]), orange, false),
-            ("thigh effector, tangential".into(), col(&|t| t.tangential_force_n[0]), blue, true),
-            ("shank effector, tangential".into(), col(&|t| t.tangential_force_n[1]), orange, true),
-            ("f_discomfort".into(), vec![(0.0, f_disc), (t_end, f_disc)], RED, true),
-        ],
+        &forces,
     )?;
-    line_plot(
-        &out.join("slip.png"),
-        "Slip of each effector along the leg",
-        "slip (cm)",
-        &[
-            ("thigh effector".into(), col(&|t| 100.0 * t.slip_m[0]), blue, false),
-            ("shank effector".into(), col(&|t| 100.0 * t.slip_m[1]), orange, false),
-            ("limit 1.5 cm".into(), vec![(0.0, 1.5), (t_end, 1.5)], RED, true),
-        ],
-    )?;
+    let mut slip: Vec<Series> =
+        (0..n).map(|i| (pad(i), col(&|t| 100.0 * t.slip_m[i]), colour(i), false)).collect();
+    slip.push(("limit 1.5 cm".into(), vec![(0.0, 1.5), (t_end, 1.5)], RED, true));
+    line_plot(&out.join("slip.png"), "Slip of each effector along its link", "slip (cm)", &slip)?;
     plot_poses(r, &out.join("poses.png"))
 }
 
@@ -317,8 +355,10 @@ fn plot_poses(r: &TrialResult, path: &Path) -> PlotResult {
             [(x0.max(VIEW_X[0]), y0.max(VIEW_Y[0])), (x1.min(VIEW_X[1]), y1)],
             RGBColor(200, 80, 80).filled(),
         )))?;
+        // The effectors' outlines come last, one per effector.
+        let limb_outlines = outlines.len().saturating_sub(r.config.contact_distances_m.len());
         for (k, o) in outlines.iter().enumerate() {
-            let color = if k < 3 { RGBColor(60, 160, 90) } else { RGBColor(90, 90, 90) };
+            let color = if k < limb_outlines { RGBColor(60, 160, 90) } else { RGBColor(90, 90, 90) };
             let mut pts: Vec<(f64, f64)> = o.iter().map(|p| (p[0], p[1])).collect();
             if let Some(&first) = pts.first() {
                 pts.push(first);

@@ -11,6 +11,7 @@
 use std::fmt::Write as _;
 
 use limb_mpc::{RECOMMENDED_FRICTION_RESERVE, RECOMMENDED_MIN_STABILITY_NM_PER_RAD};
+use limb_sim::limb::ARM_MIN_STABILITY_NM_PER_RAD;
 use limb_sim::run_trial;
 use limb_sim::study::StudyFile;
 use rayon::prelude::*;
@@ -80,7 +81,52 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         RECOMMENDED_MIN_STABILITY_NM_PER_RAD,
         RECOMMENDED_FRICTION_RESERVE
     )?;
+    tune_arm(&mut md)?;
     std::fs::write("docs/controller_tuning.md", &md)?;
     print!("{md}");
+    Ok(())
+}
+
+/// The arm's margins tried, N m/rad (`None`: no stability constraint).
+const ARM_MARGINS: [Option<f64>; 6] = [None, Some(0.25), Some(0.5), Some(1.0), Some(2.0), Some(3.0)];
+
+/// The arm's stability margin on its own tuning set
+/// (`examples/studies/arm_tuning.toml`), by the leg's rule: the largest
+/// margin within one trial of the most successes.
+fn tune_arm(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
+    let study = StudyFile::from_toml(&std::fs::read_to_string("examples/studies/arm_tuning.toml")?)?;
+    let trials = study.trials();
+    md.push_str(
+        "\n## The arm\n\nThe arm preset's stability margin (`limb_sim::limb::ARM_MIN_STABILITY_NM_PER_RAD`) on the \
+         arm's tuning set `examples/studies/arm_tuning.toml` (goals between the arm's goal grid, three stiffnesses, \
+         model mass and length +/-15%, one factor at a time; none of the arm's reported trials).\n\n\
+         | margin (N m/rad) | succeeded |\n| --- | --- |\n",
+    );
+    let mut counts = Vec::new();
+    for m in ARM_MARGINS {
+        let ok = trials
+            .par_iter()
+            .filter(|t| {
+                let mut cfg = t.config.clone();
+                cfg.mpc.min_stability_nm_per_rad = m;
+                run_trial(&cfg).is_ok_and(|r| r.summary.success)
+            })
+            .count();
+        writeln!(md, "| {} | {ok}/{} |", m.map_or("none".to_string(), |v| v.to_string()), trials.len())?;
+        eprintln!("arm margin {m:?}: {ok}/{}", trials.len());
+        counts.push((m, ok));
+    }
+    let best = counts.iter().map(|c| c.1).max().unwrap_or(0);
+    let chosen = counts
+        .iter()
+        .filter(|c| c.1 + 1 >= best)
+        .filter_map(|c| c.0)
+        .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v))));
+    writeln!(
+        md,
+        "\nThe largest margin within one trial of the most successes ({best}): {}. Default now: {}.",
+        chosen.map_or("none".to_string(), |v| v.to_string()),
+        ARM_MIN_STABILITY_NM_PER_RAD
+    )?;
     Ok(())
 }

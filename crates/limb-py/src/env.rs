@@ -12,8 +12,9 @@ use std::sync::Mutex;
 use crate::convert::{Int, count, guard, lock, to_py, vec_in};
 
 /// A trial one controller tick at a time (1/3 s of simulated time at 1 kHz
-/// per step). `LiftEnv(config=None)` takes a `TrialConfig` dict, builds the
-/// world and places the leg at the start pose (releasing the GIL).
+/// per step). `LiftEnv(config=None, preset=None, limb=None)` takes a
+/// `TrialConfig` dict (on top of the limb's trial, as `run_trial`), builds
+/// the world and places the limb at the start pose (releasing the GIL).
 /// Usable from any thread; calls on one environment are serialised.
 #[pyclass(name = "LiftEnv", module = "limb_mpc._core", frozen)]
 pub struct PyLiftEnv {
@@ -23,15 +24,21 @@ pub struct PyLiftEnv {
 #[pymethods]
 impl PyLiftEnv {
     #[new]
-    #[pyo3(signature = (config=None, preset=None))]
-    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>, preset: Option<&str>) -> Result<Self> {
-        let cfg: TrialConfig = crate::sim::trial_config(py, config, preset)?;
+    #[pyo3(signature = (config=None, preset=None, limb=None))]
+    fn new(
+        py: Python<'_>,
+        config: Option<&Bound<'_, PyAny>>,
+        preset: Option<&str>,
+        limb: Option<&Bound<'_, PyAny>>,
+    ) -> Result<Self> {
+        let cfg: TrialConfig = crate::sim::trial_config(py, config, preset, limb)?;
         let inner = guard(py, || py.detach(|| LiftEnv::new(cfg)))?;
         Ok(Self { inner: Mutex::new(inner) })
     }
 
-    /// The observation (16,): `q_rad` (2), `goal_rad` (2), `contact_m` (4),
-    /// `x_eq_m` (4), `force_n` (4).
+    /// The observation (`2 m + 6 n`, 16 for the leg): `q_rad` (m),
+    /// `goal_rad` (m), `contact_m` (2n), `x_eq_m` (2n), `force_n` (2n)
+    /// (`observation_layout(m, n)`).
     fn observation<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_vec(py, lock(py, "LiftEnv", &self.inner)?.observation().to_vec()))
     }
@@ -41,17 +48,17 @@ impl PyLiftEnv {
         Ok(to_py(py, &lock(py, "LiftEnv", &self.inner)?.safety())?)
     }
 
-    /// Apply `action` (4,) (the change of both equilibrium positions, m,
+    /// Apply `action` (2n,) (the change of every equilibrium position, m,
     /// clipped to the step limits) and advance one tick. Returns a dict:
     /// `observation`, `reward`, `terms`, `safety`, `applied_action_m`,
     /// `terminated`, `truncated`, `goal_reached`, `violation` (the first safety
     /// event's kind, as text) and `events` (every safety event, as dicts).
     fn step<'py>(&self, py: Python<'py>, action: &Bound<'py, PyAny>) -> Result<Bound<'py, PyDict>> {
-        let a = vec_in(py, "action", action, Some(4))?;
         let r = {
             let mut guarded = lock(py, "LiftEnv", &self.inner)?;
             let env: &mut LiftEnv = &mut guarded;
-            guard(py, || py.detach(|| env.step([a[0], a[1], a[2], a[3]])))?
+            let a = vec_in(py, "action", action, Some(2 * env.num_effectors()))?;
+            guard(py, || py.detach(|| env.step(a.as_slice())))?
         };
         let d = PyDict::new(py);
         d.set_item("observation", PyArray1::from_vec(py, r.observation.to_vec()))?;
@@ -80,7 +87,7 @@ impl PyLiftEnv {
         let width = count(py, "width", width, 1 << 16)?;
         let height = count(py, "height", height, 1 << 16)?;
         let env = lock(py, "LiftEnv", &self.inner)?;
-        let g = goal.then_some(env.config().goal_rad);
+        let g = goal.then_some(env.config().goal_rad.as_slice());
         let img = guard(py, || limb_sim::render::render(env.world(), width, height, g))?;
         let flat = PyArray1::from_vec(py, img.rgb);
         Ok(flat.reshape([img.height, img.width, 3])?)
@@ -90,6 +97,26 @@ impl PyLiftEnv {
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
         Ok(to_py(py, lock(py, "LiftEnv", &self.inner)?.config())?)
+    }
+
+    /// Number of links `m` (the observation's angles).
+    #[getter]
+    fn num_links(&self, py: Python<'_>) -> Result<usize> {
+        Ok(lock(py, "LiftEnv", &self.inner)?.num_links())
+    }
+
+    /// Number of effectors `n` (the action's length is `2 n`).
+    #[getter]
+    fn num_effectors(&self, py: Python<'_>) -> Result<usize> {
+        Ok(lock(py, "LiftEnv", &self.inner)?.num_effectors())
+    }
+
+    /// The controller's model of the episode's limb
+    /// (`TrialConfig::model`: the leg's or the limb's, with the episode's
+    /// model errors).
+    #[getter]
+    fn model(&self, py: Python<'_>) -> Result<crate::model::PyLimbModel> {
+        Ok(crate::model::PyLimbModel { inner: lock(py, "LiftEnv", &self.inner)?.config().model()? })
     }
 
     /// Ticks since the reset.
@@ -112,13 +139,21 @@ impl PyLiftEnv {
     }
 }
 
-/// The layout of the environment's observation vector
-/// (`limb_sim::Observation::LAYOUT`): a dict of field name to `(start,
-/// end, bound)`, in order.
+/// The layout of the environment's observation vector for `num_links`
+/// links and `num_effectors` effectors (`limb_sim::Observation::layout`;
+/// the leg's by default): a dict of field name to `(start, end, bound)`, in
+/// order.
 #[pyfunction]
-pub fn observation_layout<'py>(py: Python<'py>) -> Result<Bound<'py, PyDict>> {
+#[pyo3(signature = (num_links=Int(Some(2)), num_effectors=Int(Some(2))))]
+pub fn observation_layout<'py>(
+    py: Python<'py>,
+    num_links: Int,
+    num_effectors: Int,
+) -> Result<Bound<'py, PyDict>> {
+    let m = count(py, "num_links", num_links, 64)?;
+    let n = count(py, "num_effectors", num_effectors, 64)?;
     let d = PyDict::new(py);
-    for f in limb_sim::Observation::LAYOUT {
+    for f in limb_sim::Observation::layout(m, n) {
         d.set_item(f.name, (f.start, f.end, f.bound))?;
     }
     Ok(d)
@@ -154,13 +189,14 @@ pub fn study_trials<'py>(
 /// The full `TrialConfig` of a dict (None: the defaults), every default
 /// filled in, validated: ConfigError on unknown keys or bad values.
 #[pyfunction]
-#[pyo3(signature = (config=None, preset=None))]
+#[pyo3(signature = (config=None, preset=None, limb=None))]
 pub fn trial_config<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
     preset: Option<&str>,
+    limb: Option<&Bound<'py, PyAny>>,
 ) -> Result<Bound<'py, PyAny>> {
-    let cfg: TrialConfig = crate::sim::trial_config(py, config, preset)?;
+    let cfg: TrialConfig = crate::sim::trial_config(py, config, preset, limb)?;
     cfg.validate()?;
     Ok(to_py(py, &cfg)?)
 }

@@ -21,7 +21,7 @@ pub struct PyLimb {
 
 /// The description named by `source`: `"leg"` or `"arm"` (the presets), a
 /// path ending in `.toml` or `.json`, or a dict.
-fn description(py: Python<'_>, source: &Bound<'_, PyAny>) -> Result<LimbDescription> {
+pub(crate) fn description(py: Python<'_>, source: &Bound<'_, PyAny>) -> Result<LimbDescription> {
     let value = if source.is_instance_of::<PyString>() {
         let s: String = source.extract()?;
         match s.as_str() {
@@ -128,4 +128,28 @@ impl PyLimb {
 #[pyfunction]
 pub fn limb(py: Python<'_>, source: &Bound<'_, PyAny>) -> Result<PyLimb> {
     PyLimb::new(py, source)
+}
+
+/// The trial a `limb=` argument starts from, with the controller preset
+/// `preset`: None or `"leg"` the ragdoll leg's (the paper's world),
+/// `"arm"` and `"leg3"` those presets' (`limb_sim::LimbPreset::trial`), a
+/// `Limb`, a path or a dict that limb's (`TrialConfig::for_any_limb`).
+pub(crate) fn limb_trial(
+    py: Python<'_>,
+    limb: Option<&Bound<'_, PyAny>>,
+    preset: limb_mpc::Preset,
+) -> Result<limb_sim::TrialConfig> {
+    let Some(limb) = limb.filter(|l| !l.is_none()) else {
+        return Ok(limb_sim::TrialConfig::for_preset(preset));
+    };
+    if let Ok(l) = limb.cast::<PyLimb>() {
+        return Ok(limb_sim::TrialConfig::for_any_limb(&l.get().inner, preset)?);
+    }
+    if limb.is_instance_of::<PyString>() {
+        let name: String = limb.extract()?;
+        if let Ok(p) = limb_sim::LimbPreset::from_name(&name) {
+            return Ok(p.trial(preset)?);
+        }
+    }
+    Ok(limb_sim::TrialConfig::for_any_limb(&description(py, limb)?, preset)?)
 }

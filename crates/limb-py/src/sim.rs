@@ -27,6 +27,7 @@ pub(crate) fn trial_config(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
     preset: Option<&str>,
+    limb: Option<&Bound<'_, PyAny>>,
 ) -> Result<TrialConfig> {
     let overrides = match config {
         Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
@@ -47,7 +48,10 @@ pub(crate) fn trial_config(
         _ => serde_json::json!({}),
     };
     let preset = preset_arg(preset)?.unwrap_or_default();
-    Ok(TrialConfig::over_preset(preset, overrides)?)
+    let base = crate::limb::limb_trial(py, limb, preset)?;
+    let mut doc = serde_json::to_value(base).map_err(|e| config_err::<PyErr, _>(py, e.to_string()))?;
+    limb_sim::parse::merge(&mut doc, overrides);
+    Ok(limb_sim::parse::from_value(doc)?)
 }
 
 /// A preset name (`"paper"`, `"recommended"`) or None.
@@ -64,40 +68,46 @@ pub struct PySimulation {
 
 #[pymethods]
 impl PySimulation {
-    /// `Simulation(config=None, q0=(0.2, -0.1), contact_distances_m=(0.2, 0.198))`;
-    /// `config` is a `WorldConfig` dict or a TOML path.
+    /// `Simulation(config=None, q0=None, contact_distances_m=None, limb=None)`;
+    /// `config` is a `WorldConfig` dict or a TOML path; `limb` a limb
+    /// (`"leg"`, `"arm"`, `"leg3"`, a `Limb`, a path or a dict) that the
+    /// world holds. `q0` (one angle per link) and `contact_distances_m` (one
+    /// per effector) default to the limb's trial's (for the leg
+    /// `(0.2, -0.1)` and `(0.2, 0.198)`).
     #[new]
-    #[pyo3(signature = (config=None, q0=None, contact_distances_m=None))]
+    #[pyo3(signature = (config=None, q0=None, contact_distances_m=None, limb=None))]
     fn new(
         py: Python<'_>,
         config: Option<&Bound<'_, PyAny>>,
         q0: Option<&Bound<'_, PyAny>>,
         contact_distances_m: Option<&Bound<'_, PyAny>>,
+        limb: Option<&Bound<'_, PyAny>>,
     ) -> Result<Self> {
-        // Defaults: the trial's start pose and the paper's contact distances.
-        let defaults = TrialConfig::default();
-        let pair = |what: &str, v: Option<&Bound<'_, PyAny>>, default: [f64; 2]| -> Result<[f64; 2]> {
+        // Defaults: the limb's trial's start pose, pads and world.
+        let defaults = crate::limb::limb_trial(py, limb, Preset::default())?;
+        let list = |what: &str, v: Option<&Bound<'_, PyAny>>, default: Vec<f64>| -> Result<Vec<f64>> {
             match v {
-                Some(v) if !v.is_none() => {
-                    let v = vec_in(py, what, v, Some(2))?;
-                    Ok([v[0], v[1]])
-                }
+                Some(v) if !v.is_none() => Ok(vec_in(py, what, v, None)?.iter().copied().collect()),
                 _ => Ok(default),
             }
         };
-        let q0 = pair("q0", q0, defaults.start_rad)?;
+        let q0 = list("q0", q0, defaults.start_rad.clone())?;
         let contact_distances_m =
-            pair("contact_distances_m", contact_distances_m, defaults.contact_distances_m)?;
-        let cfg: WorldConfig = match config {
+            list("contact_distances_m", contact_distances_m, defaults.contact_distances_m.clone())?;
+        let mut cfg: WorldConfig = match config {
             Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
                 let path: String = c.extract()?;
                 let text = std::fs::read_to_string(&path)
                     .map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?;
                 limb_sim::parse::from_toml(&text)?
             }
-            other => from_dict(py, other)?,
+            Some(c) if !c.is_none() => from_dict(py, Some(c))?,
+            _ => defaults.world.clone(),
         };
-        let world = guard(py, || SimWorld::new(&cfg, q0, contact_distances_m))?;
+        if limb.is_some_and(|l| !l.is_none()) {
+            cfg.limb = defaults.world.limb.clone();
+        }
+        let world = guard(py, || SimWorld::new(&cfg, &q0, &contact_distances_m))?;
         Ok(Self { world: Mutex::new(world) })
     }
 
@@ -117,18 +127,32 @@ impl PySimulation {
         Ok(())
     }
 
-    /// Set the equilibrium positions `[x0, y0, x1, y1]`, m.
+    /// Set the equilibrium positions `[x0, y0, x1, y1, ...]` (two per
+    /// effector), m.
     fn set_equilibrium(&self, py: Python<'_>, x_eq: &Bound<'_, PyAny>) -> Result<()> {
-        let v = vec_in(py, "x_eq", x_eq, Some(4))?;
-        lock(py, "Simulation", &self.world)?.set_equilibrium_stacked(&v)?;
+        let mut world = lock(py, "Simulation", &self.world)?;
+        let v = vec_in(py, "x_eq", x_eq, Some(2 * world.num_effectors()))?;
+        world.set_equilibrium_stacked(&v)?;
         Ok(())
     }
 
-    /// The sensed state: `t_s`, `q` (2,), `contact_m` (4,), `force_n` (4,),
-    /// `x_eq` (4,), `effector_pose` (2, 3), `trunk_displacement_m`.
+    /// Number of links `m` of the limb.
+    #[getter]
+    fn num_links(&self, py: Python<'_>) -> Result<usize> {
+        Ok(lock(py, "Simulation", &self.world)?.num_links())
+    }
+
+    /// Number of effectors `n`.
+    #[getter]
+    fn num_effectors(&self, py: Python<'_>) -> Result<usize> {
+        Ok(lock(py, "Simulation", &self.world)?.num_effectors())
+    }
+
+    /// The sensed state: `t_s`, `q` (m,), `contact_m` (2n,), `force_n`
+    /// (2n,), `x_eq` (2n,), `effector_pose` (n, 3), `trunk_displacement_m`.
     fn state<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyDict>> {
         let s = lock(py, "Simulation", &self.world)?.sense();
-        let flat = |p: &[Vector2<f64>; 2]| limb_model::points::stack(p);
+        let flat = |p: &[Vector2<f64>]| limb_model::points::stack(p);
         let d = PyDict::new(py);
         d.set_item("t_s", s.t_s)?;
         d.set_item("q", PyArray1::from_slice(py, &s.q))?;
@@ -176,30 +200,30 @@ impl PyTrialResult {
         let v: Vec<f64> = self.inner.timeseries.iter().map(|r| r.t_s).collect();
         PyArray1::from_vec(py, v)
     }
-    /// Joint angles, rad, `(N, 2)`.
+    /// Link angles, rad, `(N, m)`.
     #[getter]
     fn q<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
-        self.pairs(py, |r| r.q_rad)
+        self.rows(py, self.inner.config.goal_rad.len(), |r| &r.q_rad)
     }
-    /// Targets `q + dq_des`, rad, `(N, 2)`.
+    /// Targets `q + dq_des`, rad, `(N, m)`.
     #[getter]
     fn target<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
-        self.pairs(py, |r| r.target_rad)
+        self.rows(py, self.inner.config.goal_rad.len(), |r| &r.target_rad)
     }
-    /// Normal forces of the effectors on the leg, N, `(N, 2)`.
+    /// Normal forces of the effectors on the limb, N, `(N, n)`.
     #[getter]
     fn normal_force_n<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
-        self.pairs(py, |r| r.normal_force_n)
+        self.rows(py, self.inner.config.contact_distances_m.len(), |r| &r.normal_force_n)
     }
-    /// Tangential forces, N, `(N, 2)`.
+    /// Tangential forces, N, `(N, n)`.
     #[getter]
     fn tangential_force_n<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
-        self.pairs(py, |r| r.tangential_force_n)
+        self.rows(py, self.inner.config.contact_distances_m.len(), |r| &r.tangential_force_n)
     }
-    /// Slip along the links, m, `(N, 2)`.
+    /// Slip along the links, m, `(N, n)`.
     #[getter]
     fn slip_m<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
-        self.pairs(py, |r| r.slip_m)
+        self.rows(py, self.inner.config.contact_distances_m.len(), |r| &r.slip_m)
     }
     /// Task phase per tick, `(N,)`: 0 lift, 1 hold, 2 return, 3 done
     /// (`limb_sim::TrialPhase::index`).
@@ -224,30 +248,34 @@ impl PyTrialResult {
 }
 
 impl PyTrialResult {
-    fn pairs<'py>(
+    /// One row of `width` per tick, from `f`.
+    fn rows<'py>(
         &self,
         py: Python<'py>,
-        f: impl Fn(&limb_sim::TickRow) -> [f64; 2],
+        width: usize,
+        f: impl Fn(&limb_sim::TickRow) -> &Vec<f64>,
     ) -> Result<Bound<'py, PyArray2<f64>>> {
-        let rows: Vec<Vec<f64>> = self.inner.timeseries.iter().map(|r| f(r).to_vec()).collect();
+        let rows: Vec<Vec<f64>> = self.inner.timeseries.iter().map(|r| f(r).clone()).collect();
         if rows.is_empty() {
-            return Ok(PyArray2::zeros(py, [0, 2], false));
+            return Ok(PyArray2::zeros(py, [0, width], false));
         }
         PyArray2::from_vec2(py, &rows).map_err(|e| config_err(py, e.to_string()))
     }
 }
 
 /// Run one trial (place, settle, lift, hold, return) from a `TrialConfig`
-/// dict or TOML path (None: Goal 1, nominal) on top of `preset`. Releases
-/// the GIL; Ctrl-C interrupts it.
+/// dict or TOML path (None: Goal 1, nominal) on top of `preset` and `limb`
+/// (None: the ragdoll leg; `"arm"`, `"leg3"`, a `Limb`, a path or a dict:
+/// that limb's world and poses). Releases the GIL; Ctrl-C interrupts it.
 #[pyfunction]
-#[pyo3(signature = (config=None, preset=None))]
+#[pyo3(signature = (config=None, preset=None, limb=None))]
 pub fn run_trial(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
     preset: Option<&str>,
+    limb: Option<&Bound<'_, PyAny>>,
 ) -> Result<PyTrialResult> {
-    let cfg = trial_config(py, config, preset)?;
+    let cfg = trial_config(py, config, preset, limb)?;
     let r = interruptible(py, |stop| limb_sim::run_trial_until(&cfg, stop))?;
     Ok(PyTrialResult { inner: r? })
 }

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import limb_mpc
+import limb_mpc._core
 from limb_mpc import ConfigError
 
 
@@ -101,3 +102,58 @@ def test_a_limb_from_urdf(tmp_path):
         bad = tmp_path / "bad.urdf"
         bad.write_text(URDF.replace('<joint name="j1" type="revolute">', '<joint name="j1" type="prismatic">'))
         limb_mpc.Limb.from_urdf(str(bad), "base", "tip", pads)
+
+
+def test_the_arm_is_lifted_in_the_world_from_python():
+    # run_trial(limb="arm"): the arm preset's world, poses and limits.
+    r = limb_mpc.run_trial(limb="arm")
+    assert r.success, r.summary["failure"]
+    assert r.q.shape[1] == 2 and r.normal_force_n.shape[1] == 2
+    assert r.summary["goal"] == limb_mpc.trial_config(limb="arm")["goal_rad"]
+    # The arm's trial holds its description in its world.
+    assert limb_mpc.trial_config(limb="arm")["world"]["limb"]["name"] == "arm"
+    assert "limb" not in limb_mpc.trial_config()["world"], "the leg's world is the ragdoll's"
+
+
+def test_simulation_and_env_follow_the_limbs_links_and_effectors():
+    three = {
+        "name": "three",
+        "links": [
+            {"name": n, "length_m": 0.35, "mass_kg": m, "com_m": 0.15, "radius_m": [0.05, 0.04]}
+            for n, m in [("a", 5.0), ("b", 3.0), ("c", 1.5)]
+        ],
+        "joints": [{"name": "j", "range_rad": r} for r in ([-0.5, 1.5], [-1.0, 1.0], [-1.0, 1.0])],
+        "contacts": [{"link": k, "distance_m": 0.18} for k in range(3)],
+    }
+    sim = limb_mpc.Simulation(limb=three)
+    assert (sim.num_links, sim.num_effectors) == (3, 3)
+    s = sim.state()
+    assert s["q"].shape == (3,) and s["contact_m"].shape == (6,) and s["effector_pose"].shape == (3, 3)
+    sim.set_equilibrium(s["x_eq"] + np.tile([0.0, 0.002], 3))
+    sim.step(10)
+    with pytest.raises(limb_mpc.ConfigError, match="x_eq"):
+        sim.set_equilibrium([0.0, 0.0, 0.0, 0.0])
+    env = limb_mpc.LiftEnv({"settle_s": 0.5}, limb=three)
+    assert (env.num_links, env.num_effectors) == (3, 3)
+    assert env.observation().shape == (2 * 3 + 6 * 3,)
+    layout = limb_mpc._core.observation_layout(3, 3)
+    assert layout["force_n"] == (18, 24, 1e4)
+    out = env.step(np.zeros(6))
+    assert out["applied_action_m"].shape == (6,)
+    with pytest.raises(limb_mpc.ConfigError, match="action"):
+        env.step(np.zeros(4))
+    assert env.model.num_links == 3
+
+
+def test_the_gym_env_takes_a_limb():
+    gym = pytest.importorskip("limb_mpc.gym")
+    env = gym.LegLiftEnv(limb="arm", config={"settle_s": 0.5})
+    assert env.action_space.shape == (4,) and env.observation_space.shape == (16,)
+    policy = gym.MpcPolicy(env)
+    obs, _ = env.reset(seed=1)
+    for _ in range(6):
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        assert not terminated or info["goal_reached"], info["violation"]
+        if terminated or truncated:
+            break
+    assert obs[env.obs_fields["q_rad"]][0] > 0.15, "the arm's shoulder rose"

@@ -227,7 +227,7 @@ impl BodyDistribution {
             foot[1] + rng.spread(self.foot_com_variation_m),
         ];
         world.validate()?;
-        world.check_contact_distances(contact_distances_m)?;
+        world.check_contact_distances(&contact_distances_m)?;
         Ok(Body { seed, index, body_mass_kg, height_m, sex, contact_distances_m, world })
     }
 }
@@ -253,7 +253,7 @@ impl Body {
     pub fn trial(&self, base: &crate::TrialConfig) -> crate::TrialConfig {
         crate::TrialConfig {
             world: self.world.clone(),
-            contact_distances_m: self.contact_distances_m,
+            contact_distances_m: self.contact_distances_m.to_vec(),
             model: Some(crate::trial::config::ModelSource::Body {
                 body_mass_kg: self.body_mass_kg,
                 height_m: self.height_m,

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::chain::Chain;
 use crate::check;
 use crate::error::{SimError, config_err};
 
@@ -228,6 +229,13 @@ pub struct WorldConfig {
     /// Contact forces are averaged over this many physics steps before
     /// each control tick (the authors' code smoothed over 20 samples).
     pub force_smoothing_steps: usize,
+    /// The limb the world holds, if not the ragdoll's leg: its links,
+    /// joint ranges (the joints' limits), distal load and contacts (one
+    /// effector each) replace the ragdoll's thigh, shank, foot and the
+    /// leg's two effectors; the ragdoll's trunk and joint damping stay.
+    /// Default none (the leg; omitted from the file when none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub limb: Option<limb_model::LimbDescription>,
 }
 
 impl Default for WorldConfig {
@@ -242,6 +250,7 @@ impl Default for WorldConfig {
             contact_recycling: false,
             leg_platform_top_m: -0.2,
             force_smoothing_steps: 20,
+            limb: None,
         }
     }
 }
@@ -282,16 +291,68 @@ impl WorldConfig {
     /// behind the hip, 0.2 m thick, its top the ragdoll's hip height below
     /// the hip (the render draws it from here).
     pub fn trunk_platform(&self) -> WorldBox {
-        WorldBox { center_m: [-0.5, -self.ragdoll.hip_height_m() - 0.1], half_m: [0.6, 0.1] }
+        WorldBox { center_m: [-0.5, -self.base_height_m() - 0.1], half_m: [0.6, 0.1] }
     }
 
-    /// Check that effectors at `contact_distances_m` along the thigh and the
-    /// shank fit on their links (the whole face on the link).
-    pub fn check_contact_distances(&self, contact_distances_m: [f64; 2]) -> Result<(), SimError> {
-        let r = &self.ragdoll;
+    /// Height of the base joint (the hip, the shoulder) above the trunk's
+    /// platform, m: the first link's half-thickness there plus
+    /// [`HIP_CLEARANCE_M`] ([`RagdollConfig::hip_height_m`] for the leg).
+    pub fn base_height_m(&self) -> f64 {
+        Chain::of(self).base_height_m
+    }
+
+    /// Number of links `m` of the world's limb.
+    pub fn num_links(&self) -> usize {
+        self.limb.as_ref().map_or(2, |l| l.links.len())
+    }
+
+    /// Number of effectors `n` (one per contact of the world's limb).
+    pub fn num_effectors(&self) -> usize {
+        self.limb.as_ref().map_or(2, |l| l.contacts.len())
+    }
+
+    /// The world's limb as a description, with its effectors at
+    /// `contact_distances_m` along their links: `limb` if set, else the
+    /// ragdoll's leg ([`RagdollConfig::description`]). What the true-body
+    /// model is derived from.
+    pub fn limb_description(
+        &self,
+        contact_distances_m: &[f64],
+    ) -> Result<limb_model::LimbDescription, SimError> {
+        self.check_contact_distances(contact_distances_m)?;
+        Ok(match &self.limb {
+            Some(limb) => {
+                let mut limb = limb.clone();
+                for (c, &d) in limb.contacts.iter_mut().zip(contact_distances_m) {
+                    c.distance_m = d;
+                }
+                limb.gravity_mps2 = self.gravity_mps2;
+                limb
+            }
+            None => {
+                self.ragdoll.description([contact_distances_m[0], contact_distances_m[1]], self.gravity_mps2)
+            }
+        })
+    }
+
+    /// Check that there is one distance per effector and that effectors at
+    /// `contact_distances_m` along their links fit on them (the whole face
+    /// on the link).
+    pub fn check_contact_distances(&self, contact_distances_m: &[f64]) -> Result<(), SimError> {
+        let chain = Chain::of(self);
+        if contact_distances_m.len() != chain.num_effectors() {
+            return Err(config_err(
+                "contact_distances_m",
+                format!(
+                    "needs one distance per effector ({}), got {}",
+                    chain.num_effectors(),
+                    contact_distances_m.len()
+                ),
+            ));
+        }
         let w = self.effector.face_width_m;
-        for (i, (&d, len)) in contact_distances_m.iter().zip([r.thigh_length_m, r.shank_length_m]).enumerate()
-        {
+        for (i, (&d, &link)) in contact_distances_m.iter().zip(&chain.pad_links).enumerate() {
+            let len = chain.links.get(link).map_or(0.0, |l| l.length_m);
             if !(d.is_finite() && d - 0.5 * w >= 0.0 && d + 0.5 * w <= len) {
                 return Err(config_err(
                     format!("contact_distances_m[{i}]"),
@@ -306,6 +367,12 @@ impl WorldConfig {
 
     /// Check every field; the error names the first offending one.
     pub fn validate(&self) -> Result<(), SimError> {
+        if let Some(limb) = &self.limb {
+            limb.validate().map_err(|e| config_err("limb", e.to_string()))?;
+            if limb.contacts.is_empty() {
+                return Err(config_err("limb.contacts", "the world needs at least one effector"));
+            }
+        }
         let r = &self.ragdoll;
         check::positive(&[
             ("ragdoll.thigh_length_m", r.thigh_length_m),

@@ -19,24 +19,25 @@ use limb_mpc::{SafetyEvent, SafetyEventKind, SafetyMonitor, Vector};
 use serde::Serialize;
 
 use crate::error::{SimError, config_err};
-use crate::trial::episode::{Episode, components};
+use crate::trial::episode::Episode;
 use crate::trial::{GOAL_THRESHOLD_RAD, TrialConfig};
 use crate::world::{Sensed, SimWorld};
 
-/// What the environment observes, in SI units.
+/// What the environment observes, in SI units: `m` link angles and `n`
+/// effectors' points and forces.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Observation {
-    /// Absolute thigh and shank angles, rad.
-    pub q_rad: [f64; 2],
+    /// Absolute link angles (the leg's thigh and shank), rad.
+    pub q_rad: Vec<f64>,
     /// The goal, rad.
-    pub goal_rad: [f64; 2],
+    pub goal_rad: Vec<f64>,
     /// Contact positions (the centres of the effectors' contact faces),
-    /// `[x0, y0, x1, y1]`, m.
-    pub contact_m: [f64; 4],
-    /// Equilibrium positions of the effectors, `[x0, y0, x1, y1]`, m.
-    pub x_eq_m: [f64; 4],
-    /// Contact forces of the effectors on the leg, `[fx0, fy0, fx1, fy1]`, N.
-    pub force_n: [f64; 4],
+    /// `[x0, y0, x1, y1, ...]`, m.
+    pub contact_m: Vec<f64>,
+    /// Equilibrium positions of the effectors, `[x0, y0, x1, y1, ...]`, m.
+    pub x_eq_m: Vec<f64>,
+    /// Contact forces of the effectors on the limb, `[fx0, fy0, fx1, fy1, ...]`, N.
+    pub force_n: Vec<f64>,
 }
 
 /// One field of [`Observation::to_vec`]: its name, its entries
@@ -57,22 +58,37 @@ pub struct ObservationField {
 }
 
 impl Observation {
-    /// Number of entries of [`Observation::to_vec`].
-    pub const LEN: usize = 16;
+    /// Number of entries of [`Observation::to_vec`] for `num_links` links
+    /// and `num_effectors` effectors (16 for the leg).
+    pub fn len_for(num_links: usize, num_effectors: usize) -> usize {
+        2 * num_links + 6 * num_effectors
+    }
 
-    /// The layout of [`Observation::to_vec`], in order (Python's gym reads
-    /// it from here).
-    pub const LAYOUT: [ObservationField; 5] = [
-        ObservationField { name: "q_rad", start: 0, end: 2, bound: std::f64::consts::PI },
-        ObservationField { name: "goal_rad", start: 2, end: 4, bound: std::f64::consts::PI },
-        ObservationField { name: "contact_m", start: 4, end: 8, bound: 10.0 },
-        ObservationField { name: "x_eq_m", start: 8, end: 12, bound: 10.0 },
-        ObservationField { name: "force_n", start: 12, end: 16, bound: 1e4 },
-    ];
+    /// The layout of [`Observation::to_vec`], in order, for `num_links`
+    /// links and `num_effectors` effectors (Python's gym reads it from
+    /// here).
+    pub fn layout(num_links: usize, num_effectors: usize) -> Vec<ObservationField> {
+        let sizes = [
+            ("q_rad", num_links, std::f64::consts::PI),
+            ("goal_rad", num_links, std::f64::consts::PI),
+            ("contact_m", 2 * num_effectors, 10.0),
+            ("x_eq_m", 2 * num_effectors, 10.0),
+            ("force_n", 2 * num_effectors, 1e4),
+        ];
+        let mut start = 0;
+        sizes
+            .iter()
+            .map(|&(name, size, bound)| {
+                let field = ObservationField { name, start, end: start + size, bound };
+                start += size;
+                field
+            })
+            .collect()
+    }
 
-    /// Flattened in the order of [`Observation::LAYOUT`] (tested to agree).
+    /// Flattened in the order of [`Observation::layout`] (tested to agree).
     pub fn to_vec(&self) -> Vec<f64> {
-        let mut v = Vec::with_capacity(Self::LEN);
+        let mut v = Vec::with_capacity(Self::len_for(self.q_rad.len(), self.contact_m.len() / 2));
         v.extend_from_slice(&self.q_rad);
         v.extend_from_slice(&self.goal_rad);
         v.extend_from_slice(&self.contact_m);
@@ -97,15 +113,15 @@ pub struct RewardTerms {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Safety {
     /// Friction-cone margin `mu fn_i - |ft_i|` per contact, N (>= 0 inside the cone, Eq. 12).
-    pub friction_margin_n: [f64; 2],
+    pub friction_margin_n: Vec<f64>,
     /// Normal-force margin `min(fn_i - f_break, f_discomfort - fn_i)` per contact, N (Eq. 13).
-    pub normal_margin_n: [f64; 2],
+    pub normal_margin_n: Vec<f64>,
     /// Normal forces, N (compressive positive).
-    pub normal_force_n: [f64; 2],
+    pub normal_force_n: Vec<f64>,
     /// Tangential forces along the link, N (distal positive).
-    pub tangential_force_n: [f64; 2],
+    pub tangential_force_n: Vec<f64>,
     /// Slip of each contact along its link since the reset, m.
-    pub slip_m: [f64; 2],
+    pub slip_m: Vec<f64>,
 }
 
 /// The outcome of one [`LiftEnv::step`].
@@ -120,7 +136,7 @@ pub struct EnvStep {
     /// Safety terms after the step.
     pub safety: Safety,
     /// The action actually applied (after clipping), m.
-    pub applied_action_m: [f64; 4],
+    pub applied_action_m: Vec<f64>,
     /// The episode ended: the goal was reached or the safety monitor
     /// (`limb_mpc::SafetyMonitor`, the supervisor's checks) tripped.
     pub terminated: bool,
@@ -171,6 +187,16 @@ impl LiftEnv {
         self.episode.world()
     }
 
+    /// Number of links `m` of the limb (the observation's angles).
+    pub fn num_links(&self) -> usize {
+        self.episode.world().num_links()
+    }
+
+    /// Number of effectors `n` (the action holds two entries per effector).
+    pub fn num_effectors(&self) -> usize {
+        self.episode.world().num_effectors()
+    }
+
     /// Ticks taken since the reset.
     pub fn ticks(&self) -> usize {
         self.ticks
@@ -183,7 +209,7 @@ impl LiftEnv {
 
     /// The current observation.
     pub fn observation(&self) -> Observation {
-        observe(&self.episode.world().sense(), self.cfg.goal_rad)
+        observe(&self.episode.world().sense(), &self.cfg.goal_rad)
     }
 
     /// The current safety terms.
@@ -195,19 +221,26 @@ impl LiftEnv {
     /// Clip an action to the step limits (Eq. 11) as the controller does
     /// (`limb_mpc::MpcParams::clip_step`): each effector's step is scaled
     /// down, keeping its direction, until every `|s_j . dx_i| <= step_limit`.
-    /// NaN or infinite actions are errors.
-    pub fn clip_action(&self, action: [f64; 4]) -> Result<[f64; 4], SimError> {
+    /// NaN or infinite actions, and actions without two entries per
+    /// effector, are errors.
+    pub fn clip_action(&self, action: &[f64]) -> Result<Vec<f64>, SimError> {
+        let len = 2 * self.num_effectors();
+        if action.len() != len {
+            return Err(config_err(
+                "action",
+                format!("needs {len} entries (two per effector), got {}", action.len()),
+            ));
+        }
         if action.iter().any(|a| !a.is_finite()) {
             return Err(config_err("action", format!("must be finite, got {action:?}")));
         }
-        let u = self.cfg.mpc.clip_step(&Vector::from_column_slice(&action));
-        let a = [u[0], u[1], u[2], u[3]];
-        Ok(a)
+        let u = self.cfg.mpc.clip_step(&Vector::from_column_slice(action));
+        Ok(u.iter().copied().collect())
     }
 
-    /// Apply `action` (the change of `[x0, y0, x1, y1]` of the equilibrium
-    /// positions, m; clipped by [`LiftEnv::clip_action`]) and advance one
-    /// controller tick. Stepping a finished episode is an error.
+    /// Apply `action` (the change of `[x0, y0, x1, y1, ...]` of the
+    /// equilibrium positions, m; clipped by [`LiftEnv::clip_action`]) and
+    /// advance one controller tick. Stepping a finished episode is an error.
     ///
     /// # Examples
     ///
@@ -220,21 +253,22 @@ impl LiftEnv {
     /// let mut env = LiftEnv::new(TrialConfig { settle_s: 0.5, ..TrialConfig::default() })?;
     /// let q0 = env.observation().q_rad;
     /// for _ in 0..3 {
-    ///     let out = env.step([0.0, 0.005, 0.0, 0.005])?;
+    ///     let out = env.step(&[0.0, 0.005, 0.0, 0.005])?;
     ///     assert!(!out.terminated);
     /// }
-    /// let out = env.step([0.0, 1.0, 0.0, 0.0])?;
+    /// let out = env.step(&[0.0, 1.0, 0.0, 0.0])?;
     /// assert!(out.applied_action_m[1] < 1.0, "clipped to the step limit");
     /// assert!(out.observation.q_rad[0] > q0[0], "the thigh rose");
     /// # Ok::<(), limb_sim::SimError>(())
     /// ```
-    pub fn step(&mut self, action: [f64; 4]) -> Result<EnvStep, SimError> {
+    pub fn step(&mut self, action: &[f64]) -> Result<EnvStep, SimError> {
         if self.done {
             return Err(SimError::Simulation("the episode has ended; reset the environment".into()));
         }
         let a = self.clip_action(action)?;
         let x_eq =
             limb_model::points::stack(&self.episode.world().equilibrium()) + Vector::from_column_slice(&a);
+        let (m, n) = (self.num_links(), self.num_effectors());
         let now = self.episode.world().sense();
         self.episode.apply_world_faults(self.episode.trial_time_s(&now))?;
         self.episode.command(&x_eq)?;
@@ -242,17 +276,18 @@ impl LiftEnv {
         let s = self.episode.world().sense();
         let safety = self.safety_of(&s);
         let p = &self.cfg.mpc;
-        let goal = self.cfg.goal_rad;
-        let tracking = (goal[0] - s.q[0]).powi(2) + (goal[1] - s.q[1]).powi(2);
-        let force = (0..2).map(|i| p.beta[i] * s.force_n[i].norm_squared()).sum::<f64>() / p.alpha;
-        let [n0, n1] = safety.normal_force_n;
-        let balance = p.gamma * (n0 - n1).powi(2) / p.alpha;
+        let goal = &self.cfg.goal_rad;
+        let tracking = (0..m).map(|j| (goal[j] - s.q[j]).powi(2)).sum::<f64>();
+        let force = (0..n).map(|i| p.beta[i] * s.force_n[i].norm_squared()).sum::<f64>() / p.alpha;
+        let fn_ = &safety.normal_force_n;
+        let pairs = (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j)));
+        let balance = p.gamma * pairs.map(|(i, j)| (fn_[i] - fn_[j]).powi(2)).sum::<f64>() / p.alpha;
         let terms = RewardTerms { tracking, force, balance };
-        let goal_reached = (0..2).all(|j| (goal[j] - s.q[j]).abs() <= GOAL_THRESHOLD_RAD);
+        let goal_reached = (0..m).all(|j| (goal[j] - s.q[j]).abs() <= GOAL_THRESHOLD_RAD);
         // The monitor sees the state through the trial's sensor faults.
-        let m = self.episode.measure(&s);
-        let t = m.t_s;
-        let (kinds, _) = self.monitor.check(&m, limb_mpc::Prediction::Restart)?;
+        let meas = self.episode.measure(&s);
+        let t = meas.t_s;
+        let (kinds, _) = self.monitor.check(&meas, limb_mpc::Prediction::Restart)?;
         let events: Vec<SafetyEvent> =
             kinds.into_iter().map(|kind| SafetyEvent { t_s: t, response: kind.response(), kind }).collect();
         let violation = events.first().map(|e| e.kind.clone());
@@ -275,23 +310,22 @@ impl LiftEnv {
 
     fn safety_of(&self, s: &Sensed) -> Safety {
         let p = &self.cfg.mpc;
-        let (n0, t0) = components(s, 0);
-        let (n1, t1) = components(s, 1);
+        let (normal, tangential) = self.episode.force_components(s);
         let margin = |n: f64| (n - p.f_break_n).min(p.f_discomfort_n - n);
         Safety {
-            friction_margin_n: [p.mu * n0 - t0.abs(), p.mu * n1 - t1.abs()],
-            normal_margin_n: [margin(n0), margin(n1)],
-            normal_force_n: [n0, n1],
-            tangential_force_n: [t0, t1],
+            friction_margin_n: normal.iter().zip(&tangential).map(|(n, t)| p.mu * n - t.abs()).collect(),
+            normal_margin_n: normal.iter().map(|&n| margin(n)).collect(),
+            normal_force_n: normal,
+            tangential_force_n: tangential,
             slip_m: self.episode.slip_m(s),
         }
     }
 }
 
-fn observe(s: &Sensed, goal_rad: [f64; 2]) -> Observation {
+fn observe(s: &Sensed, goal_rad: &[f64]) -> Observation {
     Observation {
-        q_rad: s.q,
-        goal_rad,
+        q_rad: s.q.clone(),
+        goal_rad: goal_rad.to_vec(),
         contact_m: flat(&s.contact_m),
         x_eq_m: flat(&s.x_eq),
         force_n: flat(&s.force_n),

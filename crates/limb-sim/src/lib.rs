@@ -8,8 +8,10 @@
 //! Contents:
 //! - [`body`]: bodies drawn from anthropometric tables ([`BodyDistribution`]).
 //! - [`config`]: [`WorldConfig`] (ragdoll, effectors, platform), validated.
-//! - [`limb`]: the ragdoll as a `limb_model::LimbDescription` and a world
-//!   from one ([`WorldConfig::from_limb`]; the leg only, for now).
+//! - [`limb`]: the ragdoll as a `limb_model::LimbDescription`, a world
+//!   from any description ([`WorldConfig::from_limb`]: 1-4 links, 1-3
+//!   effectors), and the limbs the simulator knows by name ([`LimbPreset`]:
+//!   the leg, the arm, leg3).
 //! - [`world`]: [`SimWorld`], the Rapier world and its 1 kHz step; sensing.
 //! - [`trial`]: [`TrialConfig`], [`run_trial`], the time series and metrics.
 //! - [`env`]: [`LiftEnv`], a trial one controller tick at a time (for
@@ -34,7 +36,7 @@
 //! ```
 //! use limb_sim::{TrialConfig, run_trial};
 //!
-//! let cfg = TrialConfig { goal_rad: [0.3, -0.05], hold_s: 0.5, settle_s: 0.5, ..TrialConfig::default() };
+//! let cfg = TrialConfig { goal_rad: vec![0.3, -0.05], hold_s: 0.5, settle_s: 0.5, ..TrialConfig::default() };
 //! let result = run_trial(&cfg)?;
 //! assert!(result.summary.success, "{:?}", result.summary.failure);
 //! assert!(result.timeseries.iter().all(|row| row.normal_force_n.iter().all(|n| *n < 150.0)));
@@ -55,6 +57,7 @@
 //! (impulse: ~2e-6 m of drift, twice as fast as multibody).
 
 pub mod body;
+mod chain;
 mod check;
 pub mod config;
 pub mod env;
@@ -79,6 +82,7 @@ pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, Safety};
 pub use error::{ParseError, ParseErrorKind, SimError};
 
 pub use faults::{Block, Faults, KneeMoment, Push, Window};
+pub use limb::LimbPreset;
 pub use sensing::SensorErrors;
 pub use trial::{
     QpRecord, Stiffness, TickRow, TickStatus, TrialConfig, TrialPhase, TrialResult, TrialStatus,

@@ -2,7 +2,7 @@
 //!
 //! TOML is read into a value and deserialized through `serde_json`'s value
 //! deserializer, which, unlike the TOML one, rejects a fixed-size array of
-//! the wrong length (`goal_rad = [0.6, 0.3, 0.1]`), so that TOML and JSON
+//! the wrong length (`ragdoll.thigh_radius_m = [0.07, 0.05, 0.03]`), so that TOML and JSON
 //! accept exactly the same documents. Every error carries the dotted path of
 //! the field that failed (`mpc.beta[0]`), from `serde_path_to_error`.
 
@@ -74,13 +74,20 @@ mod tests {
 
     #[test]
     fn fixed_arrays_must_have_their_length_in_toml_as_in_json() {
-        for text in ["goal_rad = [0.6, 0.3, 0.1]", "contact_distances_m = [0.2]"] {
-            let e = from_toml::<TrialConfig>(text).unwrap_err().to_string();
-            let field = text.split(' ').next().unwrap();
+        for text in ["[ragdoll]\nthigh_radius_m = [0.07, 0.05, 0.03]", "[ragdoll]\nhip_limits_rad = [0.2]"] {
+            let e = from_toml::<crate::WorldConfig>(text).unwrap_err().to_string();
+            let field = text.split(['\n', ' ']).nth(1).unwrap();
             assert!(e.contains(field), "{e}");
         }
-        assert!(from_toml::<TrialConfig>("goal_rad = [0.6, 0.3]").is_ok());
-        assert!(from_json::<TrialConfig>(r#"{"goal_rad": [0.6, 0.3, 0.1]}"#).is_err());
+        assert!(from_toml::<crate::WorldConfig>("[ragdoll]\nthigh_radius_m = [0.07, 0.05]").is_ok());
+        assert!(
+            from_json::<crate::WorldConfig>(r#"{"ragdoll": {"thigh_radius_m": [0.1, 0.1, 0.1]}}"#).is_err()
+        );
+        // One angle per link is the limb's to say: a third angle for the
+        // two-link leg reads, and fails validation naming the field.
+        let three = from_toml::<TrialConfig>("goal_rad = [0.6, 0.3, 0.1]").unwrap();
+        let e = three.validate().unwrap_err().to_string();
+        assert!(e.contains("goal_rad") && e.contains("one angle per link"), "{e}");
     }
 
     #[test]
@@ -104,7 +111,13 @@ mod tests {
         assert_eq!(kind(from_toml("colour = 3")).0, K::UnknownKey);
         assert_eq!(kind(from_toml("goal_rad = [0.6,")).0, K::Syntax);
         assert_eq!(kind(from_json("{\"goal_rad\": [0.6, 0.3]} x")).0, K::Syntax);
-        assert_eq!(kind(from_toml("goal_rad = [0.6, 0.3, 0.1]")), (K::Invalid, "goal_rad".into()));
+        assert_eq!(
+            kind(
+                from_toml::<crate::WorldConfig>("[ragdoll]\nthigh_radius_m = [0.1, 0.1, 0.1]")
+                    .map(|_| TrialConfig::default())
+            ),
+            (K::Invalid, "ragdoll.thigh_radius_m".into())
+        );
         #[derive(Debug, serde::Deserialize)]
         #[allow(dead_code)]
         struct Needs {

@@ -95,14 +95,14 @@ impl Canvas {
     }
 }
 
-/// Draw `world` into a `width` x `height` image. With `goal_rad`, the goal
-/// pose of thigh and shank is drawn as a green line. Sizes must be 16 to
-/// 4096 pixels.
+/// Draw `world` into a `width` x `height` image. With `goal_rad` (one
+/// angle per link), the goal pose of the limb's links is drawn as a green
+/// line. Sizes must be 16 to 4096 pixels.
 pub fn render(
     world: &SimWorld,
     width: usize,
     height: usize,
-    goal_rad: Option<[f64; 2]>,
+    goal_rad: Option<&[f64]>,
 ) -> Result<Image, SimError> {
     for (name, v) in [("width", width), ("height", height)] {
         if !(16..=4096).contains(&v) {
@@ -126,15 +126,20 @@ pub fn render(
         );
     }
     let outlines = world.outlines();
+    let limb = world.limb_outline_count();
     for (k, o) in outlines.iter().enumerate() {
-        c.fill(o, if k < 3 { LEG } else { EFFECTOR });
+        c.fill(o, if k < limb { LEG } else { EFFECTOR });
     }
     if let Some(g) = goal_rad {
-        let r = &cfg.ragdoll;
-        let knee = Vector2::new(g[0].cos(), g[0].sin()) * r.thigh_length_m;
-        let ankle = knee + Vector2::new(g[1].cos(), g[1].sin()) * r.shank_length_m;
-        c.segment(Vector2::zeros(), knee, 0.012, GOAL);
-        c.segment(knee, ankle, 0.012, GOAL);
+        if g.len() != world.num_links() {
+            return Err(config_err("goal_rad", format!("needs one angle per link ({})", world.num_links())));
+        }
+        let mut joint = Vector2::zeros();
+        for (q, len) in g.iter().zip(world.link_lengths_m()) {
+            let next = joint + Vector2::new(q.cos(), q.sin()) * *len;
+            c.segment(joint, next, 0.012, GOAL);
+            joint = next;
+        }
     }
     for x in world.equilibrium() {
         c.square(x, 0.012, EQUILIBRIUM);

@@ -51,8 +51,8 @@ pub enum Design {
 pub struct StudyFile {
     /// Name, used in trial ids and records.
     pub name: String,
-    /// Goals `[q_t, q_s]`, rad.
-    pub goals: Vec<[f64; 2]>,
+    /// Goals (the leg's `[q_t, q_s]`; one angle per link), rad.
+    pub goals: Vec<Vec<f64>>,
     /// Optional labels for goals (same length as `goals`), e.g. "goal1".
     #[serde(default)]
     pub goal_labels: Vec<String>,
@@ -81,6 +81,11 @@ pub struct StudyFile {
     /// --preset` overrides it.
     #[serde(default)]
     pub preset: Preset,
+    /// The limb of every trial (default the ragdoll's `leg`): its world,
+    /// poses and controller limits ([`crate::LimbPreset::trial`]) under
+    /// `[base]`. Omitted from records when the leg.
+    #[serde(default, skip_serializing_if = "is_leg")]
+    pub limb: crate::LimbPreset,
     /// Named variants of the base (the fault study): when present, each goal
     /// is run once per variant at nominal stiffness and model, instead of the
     /// factor design.
@@ -135,7 +140,7 @@ pub struct Variant {
     pub name: String,
     /// Its own goal, rad (default: each of the study's goals).
     #[serde(default)]
-    pub goal_rad: Option<[f64; 2]>,
+    pub goal_rad: Option<Vec<f64>>,
     /// Modelled mass / true mass (default 1: a leg heavier than the model
     /// is a factor below 1).
     #[serde(default)]
@@ -260,6 +265,10 @@ impl TryFrom<RecordLine> for TrialRecord {
     }
 }
 
+fn is_leg(l: &crate::LimbPreset) -> bool {
+    *l == crate::LimbPreset::Leg
+}
+
 impl StudyFile {
     /// Read and check a study file, its `[base]` on top of its `preset`.
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
@@ -283,9 +292,13 @@ impl StudyFile {
             None => Preset::default(),
         };
         let preset = preset.unwrap_or(file_preset);
+        let limb: crate::LimbPreset = match doc.get("limb") {
+            Some(l) => crate::parse::from_value(l.clone()).map_err(|e| config_err("limb", e.to_string()))?,
+            None => crate::LimbPreset::default(),
+        };
         let overrides = doc.get("base").cloned().unwrap_or_else(|| serde_json::json!({}));
-        let base =
-            TrialConfig::over_preset(preset, overrides).map_err(|e| config_err("base", e.to_string()))?;
+        let base = TrialConfig::over_limb_preset(limb, preset, overrides)
+            .map_err(|e| config_err("base", e.to_string()))?;
         if let Some(obj) = doc.as_object_mut() {
             obj.insert("base".into(), serde_json::to_value(base).map_err(encode_err("a study's base"))?);
             obj.insert("preset".into(), serde_json::to_value(preset).map_err(encode_err("a preset"))?);
@@ -307,6 +320,12 @@ impl StudyFile {
             return Err(config_err("stiffness", "factor lists must not be empty"));
         }
         if let Some(pop) = &self.population {
+            if self.limb != crate::LimbPreset::Leg {
+                return Err(config_err(
+                    "population",
+                    "draws legs (de Leva's leg tables); the study's limb must be the leg",
+                ));
+            }
             pop.distribution.validate()?;
             pop.sensing.validate()?;
             check::non_negative(&[
@@ -339,7 +358,7 @@ impl StudyFile {
                 .iter()
                 .map(|var| {
                     let mut config = self.base.clone();
-                    config.goal_rad = var.goal_rad.unwrap_or(self.goals[0]);
+                    config.goal_rad = var.goal_rad.clone().unwrap_or_else(|| self.goals[0].clone());
                     config.model_mass_factor = var.model_mass_factor.unwrap_or(1.0);
                     config.faults = var.faults.clone();
                     StudyTrial {
@@ -378,18 +397,20 @@ impl StudyFile {
             let mut unit = || rng.unit();
             let mass = body.body_mass_kg * (1.0 + pop.mass_error * (2.0 * unit() - 1.0));
             let height = body.height_m + pop.height_error_m * (2.0 * unit() - 1.0);
-            let mut goals: Vec<(String, [f64; 2])> = self
+            let mut goals: Vec<(String, Vec<f64>)> = self
                 .goals
                 .iter()
                 .enumerate()
-                .map(|(g, q)| (self.goal_labels.get(g).cloned().unwrap_or_else(|| format!("g{g}")), *q))
+                .map(|(g, q)| {
+                    (self.goal_labels.get(g).cloned().unwrap_or_else(|| format!("g{g}")), q.clone())
+                })
                 .collect();
             for r in 0..pop.random_goals {
                 // The goal study's range: thigh 0.157-0.785, shank from -0.6
                 // to just below the knee limit.
                 let qt = 0.157 + (0.785 - 0.157) * unit();
                 let qs = -0.6 + (qt - 0.01 - -0.6) * unit();
-                goals.push((format!("r{r}"), [qt, qs]));
+                goals.push((format!("r{r}"), vec![qt, qs]));
             }
             for (label, goal) in goals {
                 let mut config = body.trial(&self.base);
@@ -428,7 +449,7 @@ impl StudyFile {
             let gname = label.clone().unwrap_or_else(|| format!("g{g:02}"));
             let mut push = |factor: Option<&str>, s: Stiffness, m: f64, l: f64| {
                 let mut config = self.base.clone().with_stiffness(s);
-                config.goal_rad = *goal;
+                config.goal_rad = goal.clone();
                 config.model_mass_factor = m;
                 config.model_length_factor = l;
                 let f = factor.map_or(String::new(), |f| format!("-{f}"));

@@ -3,6 +3,7 @@
 use nalgebra::Vector2;
 use rapier2d_f64::prelude::*;
 
+use crate::chain::Chain;
 use crate::config::{EffectorRotation, JointKind, WorldConfig};
 use crate::error::{SimError, config_err};
 
@@ -25,36 +26,39 @@ const G_LEG: Group = Group::GROUP_2;
 const G_EFF: Group = Group::GROUP_3;
 const G_TRUNK: Group = Group::GROUP_4;
 
-/// What the controller can measure, converted to nalgebra.
+/// What the controller can measure, converted to nalgebra. Per link
+/// (`m`, the limb's) and per effector (`n`, one per contact).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sensed {
     /// Simulated time, s.
     pub t_s: f64,
-    /// Absolute thigh and shank angles from the horizontal, rad.
-    pub q: [f64; 2],
+    /// Absolute link angles from the horizontal, rad (`m`; the leg's thigh
+    /// and shank).
+    pub q: Vec<f64>,
     /// Contact positions: the centres of the effectors' contact faces, m.
-    pub contact_m: [Vector2<f64>; 2],
-    /// Where each effector's force acts on the leg: its centre of pressure
+    pub contact_m: Vec<Vector2<f64>>,
+    /// Where each effector's force acts on the limb: its centre of pressure
     /// on the face (what a force-torque sensor at the pad gives), averaged
     /// like `force_n`, m. A pad turning about an axis behind its face moves
     /// it off the centre by about `(T/N) h/2` for a tangential force `T`.
-    pub pressure_center_m: [Vector2<f64>; 2],
-    /// Contact forces of the effectors on the leg, read from the contact
+    pub pressure_center_m: Vec<Vector2<f64>>,
+    /// Contact forces of the effectors on the limb, read from the contact
     /// solver and averaged over `force_smoothing_steps` steps, N.
-    pub force_n: [Vector2<f64>; 2],
+    pub force_n: Vec<Vector2<f64>>,
     /// The impedance-law force on each effector at the last step, N.
-    pub impedance_n: [Vector2<f64>; 2],
+    pub impedance_n: Vec<Vector2<f64>>,
     /// Effector poses `[x, y, angle]`, m and rad.
-    pub effector_pose: [[f64; 3]; 2],
+    pub effector_pose: Vec<[f64; 3]>,
     /// Current equilibrium positions, m.
-    pub x_eq: [Vector2<f64>; 2],
+    pub x_eq: Vec<Vector2<f64>>,
     /// Trunk displacement from its start, m.
     pub trunk_displacement_m: f64,
-    /// Largest joint-anchor separation of hip, knee and ankle, m.
+    /// Largest joint-anchor separation of the limb's joints, m.
     pub joint_anchor_error_m: f64,
-    /// Relative joint angles `[hip, knee, ankle]`, rad (hip: thigh relative
-    /// to trunk; knee: `q_s - q_t`; ankle: foot relative to shank).
-    pub joint_angles_rad: [f64; 3],
+    /// Relative joint angles, rad: link 0 relative to the trunk, link `i`
+    /// relative to link `i - 1`, then the distal segment's from its rest
+    /// angle if there is one (the leg's `[hip, knee, ankle]`).
+    pub joint_angles_rad: Vec<f64>,
 }
 
 /// Handles of one ragdoll joint, for measuring its anchors.
@@ -83,38 +87,43 @@ impl Underside {
     }
 }
 
-/// The physics world: platform, trunk, ragdoll leg, two effectors.
+/// The physics world: platform, trunk, the limb (the ragdoll leg, or the
+/// limb of `WorldConfig::limb`), one effector per contact.
 pub struct SimWorld {
     cfg: WorldConfig,
     world: PhysicsWorld,
     trunk: RigidBodyHandle,
-    thigh: RigidBodyHandle,
-    shank: RigidBodyHandle,
-    foot: RigidBodyHandle,
-    leg_colliders: [ColliderHandle; 3],
-    effectors: [RigidBodyHandle; 2],
+    /// The chain's links, from the base out.
+    links: Vec<RigidBodyHandle>,
+    link_lengths_m: Vec<f64>,
+    /// The segment hanging from the last link (the foot), and its rest angle.
+    distal: Option<(RigidBodyHandle, f64)>,
+    limb_colliders: Vec<ColliderHandle>,
+    /// The link each effector holds.
+    pad_links: Vec<usize>,
+    effectors: Vec<RigidBodyHandle>,
     /// Each effector's angle less its link's when its face lies on the
     /// link's underside (the taper of the link at the contact), rad.
-    effector_offsets_rad: [f64; 2],
-    effector_colliders: [ColliderHandle; 2],
-    anchors: [JointAnchor; 3],
+    effector_offsets_rad: Vec<f64>,
+    effector_colliders: Vec<ColliderHandle>,
+    anchors: Vec<JointAnchor>,
     trunk_start: V2,
-    x_eq: [V2; 2],
+    x_eq: Vec<V2>,
     t_s: f64,
-    force_hist: std::collections::VecDeque<([Vector2<f64>; 2], [f64; 2])>,
-    impedance: [Vector2<f64>; 2],
+    force_hist: std::collections::VecDeque<(Vec<Vector2<f64>>, Vec<f64>)>,
+    impedance: Vec<Vector2<f64>>,
     loads: LegLoads,
     blocks: Vec<ColliderHandle>,
 }
 
-/// External loads on the leg (fault injection): applied at every physics
+/// External loads on the limb (fault injection): applied at every physics
 /// step until changed.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LegLoads {
-    /// A force (world frame, N) on link 0 (thigh) or 1 (shank), at a
+    /// A force (world frame, N) on a link (0 the thigh, 1 the shank), at a
     /// distance along it from its proximal joint, m: `(link, distance, force)`.
     pub push: Option<(usize, f64, [f64; 2])>,
-    /// A moment at the knee, N m: `+` on the shank, `-` on the thigh.
+    /// A moment at joint 1 (the knee), N m: `+` on link 1, `-` on link 0.
     pub knee_torque_nm: f64,
 }
 
@@ -129,9 +138,10 @@ fn polygon(points: &[V2]) -> Result<ColliderBuilder, SimError> {
 }
 
 impl SimWorld {
-    /// Build the world with the leg at absolute angles `q0` (rad) and the
-    /// effectors under the leg at `contact_distances_m` along the thigh and
-    /// shank, their equilibrium positions at their contact faces (no force).
+    /// Build the world with the limb at absolute angles `q0` (rad, one per
+    /// link) and the effectors under it at `contact_distances_m` along
+    /// their links (one per effector), their equilibrium positions at their
+    /// contact faces (no force).
     ///
     /// # Examples
     ///
@@ -141,17 +151,21 @@ impl SimWorld {
     /// ```
     /// use limb_sim::{SimWorld, WorldConfig};
     ///
-    /// let mut world = SimWorld::new(&WorldConfig::default(), [0.2, -0.1], [0.2, 0.198])?;
+    /// let mut world = SimWorld::new(&WorldConfig::default(), &[0.2, -0.1], &[0.2, 0.198])?;
     /// world.step_n(100)?;
     /// let s = world.sense();
     /// assert!((s.q[0] - 0.2).abs() < 0.05 && (s.q[1] + 0.1).abs() < 0.05, "{:?}", s.q);
-    /// assert!(world.leg_mass_kg() > 15.0);
+    /// assert!(world.limb_mass_kg() > 15.0);
     /// # Ok::<(), limb_sim::SimError>(())
     /// ```
-    pub fn new(cfg: &WorldConfig, q0: [f64; 2], contact_distances_m: [f64; 2]) -> Result<Self, SimError> {
+    pub fn new(cfg: &WorldConfig, q0: &[f64], contact_distances_m: &[f64]) -> Result<Self, SimError> {
         cfg.validate()?;
-        if !q0.iter().all(|v| v.is_finite()) {
-            return Err(config_err("q0", "must be finite"));
+        let chain = Chain::of(cfg);
+        if q0.len() != chain.num_links() || !q0.iter().all(|v| v.is_finite()) {
+            return Err(config_err(
+                "q0",
+                format!("needs one finite angle per link ({}), got {q0:?}", chain.num_links()),
+            ));
         }
         cfg.check_contact_distances(contact_distances_m)?;
         let r = &cfg.ragdoll;
@@ -166,10 +180,9 @@ impl SimWorld {
         let leg = InteractionGroups::new(G_LEG, G_ENV | G_EFF, InteractionTestMode::And);
         let eff = InteractionGroups::new(G_EFF, G_LEG, InteractionTestMode::And);
 
-        // Platform: under the trunk (its top the hip height below the hip,
-        // -0.1 m for the default ragdoll) and under the leg.
-        let hip_height = r.hip_height_m();
-        let trunk_half = V2::new(0.3, hip_height);
+        // Platform: under the trunk (its top the base height below the base
+        // joint, -0.1 m for the default ragdoll) and under the limb.
+        let trunk_half = V2::new(0.3, chain.base_height_m);
         let under_trunk = cfg.trunk_platform();
         world.insert_collider(
             ColliderBuilder::cuboid(under_trunk.half_m[0], under_trunk.half_m[1])
@@ -186,7 +199,8 @@ impl SimWorld {
                 .friction(0.5),
             None,
         );
-        // Trunk: a free body resting on the platform, the hip at its distal end.
+        // Trunk: a free body resting on the platform, the base joint at its
+        // distal end.
         let trunk_pos = V2::new(-trunk_half.x - 0.02, 0.0);
         let trunk = world.insert_body(RigidBodyBuilder::dynamic().translation(trunk_pos).can_sleep(false));
         world.insert_collider(
@@ -197,93 +211,113 @@ impl SimWorld {
             Some(trunk),
         );
 
-        let thigh_u = Underside { length_m: r.thigh_length_m, radius_m: r.thigh_radius_m };
-        let shank_u = Underside { length_m: r.shank_length_m, radius_m: r.shank_radius_m };
-        let link_shape = |u: &Underside| {
-            let [r0, r1] = u.radius_m;
-            polygon(&[V2::new(0.0, -r0), V2::new(u.length_m, -r1), V2::new(u.length_m, r1), V2::new(0.0, r0)])
-        };
-        let (qt, qs) = (q0[0], q0[1]);
-        let knee = V2::new(r.thigh_length_m * qt.cos(), r.thigh_length_m * qt.sin());
-        let ankle = knee + V2::new(r.shank_length_m * qs.cos(), r.shank_length_m * qs.sin());
-        let link_body = |pos: V2, angle: f64, mass: f64, com: V2, len: f64| {
-            // Rod inertia about the centre of mass.
-            let inertia = mass * len * len / 12.0;
-            RigidBodyBuilder::dynamic()
-                .translation(pos)
-                .rotation(angle)
-                .can_sleep(false)
-                .additional_mass_properties(MassProperties::new(com, mass, inertia))
-        };
-        let thigh = world.insert_body(link_body(
-            V2::ZERO,
-            qt,
-            r.thigh_mass_kg,
-            V2::new(r.thigh_com_fraction * r.thigh_length_m, r.com_across_m[0]),
-            r.thigh_length_m,
-        ));
-        let shank = world.insert_body(link_body(
-            knee,
-            qs,
-            r.shank_mass_kg,
-            V2::new(r.shank_com_fraction * r.shank_length_m, r.com_across_m[1]),
-            r.shank_length_m,
-        ));
-        // Foot: toes up (supine), its frame turned a quarter turn from the shank's.
-        let foot = world.insert_body(
-            RigidBodyBuilder::dynamic()
-                .translation(ankle)
-                .rotation(qs + std::f64::consts::FRAC_PI_2)
-                .can_sleep(false)
-                .additional_mass_properties(MassProperties::new(
-                    V2::new(r.foot_com_m[0], r.foot_com_m[1]),
-                    r.foot_mass_kg,
-                    0.006,
-                )),
-        );
-        let c_thigh = world.insert_collider(
-            link_shape(&thigh_u)?.density(0.0).collision_groups(leg).friction(e.friction),
-            Some(thigh),
-        );
-        let c_shank = world.insert_collider(
-            link_shape(&shank_u)?.density(0.0).collision_groups(leg).friction(e.friction),
-            Some(shank),
-        );
-        let c_foot = world.insert_collider(
-            polygon(&[V2::new(-0.03, -0.04), V2::new(0.2, -0.03), V2::new(0.2, 0.03), V2::new(-0.03, 0.05)])?
-                .density(0.0)
-                .collision_groups(leg)
-                .friction(e.friction),
-            Some(foot),
-        );
+        // The links' proximal joints by forward kinematics, the distal end last.
+        let mut joints_at = vec![V2::ZERO];
+        for (l, &q) in chain.links.iter().zip(q0) {
+            let last = joints_at[joints_at.len() - 1];
+            joints_at.push(last + V2::new(l.length_m * q.cos(), l.length_m * q.sin()));
+        }
+        let links: Vec<RigidBodyHandle> = chain
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                // Rod inertia about the centre of mass.
+                let inertia = l.mass_kg * l.length_m * l.length_m / 12.0;
+                world.insert_body(
+                    RigidBodyBuilder::dynamic()
+                        .translation(joints_at[i])
+                        .rotation(q0[i])
+                        .can_sleep(false)
+                        .additional_mass_properties(MassProperties::new(
+                            V2::new(l.com_m[0], l.com_m[1]),
+                            l.mass_kg,
+                            inertia,
+                        )),
+                )
+            })
+            .collect();
+        let last_q = q0[q0.len() - 1];
+        let end = joints_at[chain.num_links()];
+        // The distal segment (the foot: toes up, its frame turned a quarter
+        // turn from the shank's).
+        let distal = chain.distal.as_ref().map(|d| {
+            let body = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .translation(end)
+                    .rotation(last_q + d.rest_rad)
+                    .can_sleep(false)
+                    .additional_mass_properties(MassProperties::new(
+                        V2::new(d.com_m[0], d.com_m[1]),
+                        d.mass_kg,
+                        d.inertia_kgm2,
+                    )),
+            );
+            (body, d)
+        });
+        let mut limb_colliders = Vec::new();
+        for (l, &body) in chain.links.iter().zip(&links) {
+            let [r0, r1] = l.radius_m;
+            let shape = polygon(&[
+                V2::new(0.0, -r0),
+                V2::new(l.length_m, -r1),
+                V2::new(l.length_m, r1),
+                V2::new(0.0, r0),
+            ])?;
+            limb_colliders.push(
+                world.insert_collider(
+                    shape.density(0.0).collision_groups(leg).friction(e.friction),
+                    Some(body),
+                ),
+            );
+        }
+        if let Some((body, d)) = &distal
+            && let Some(outline) = &d.outline_m
+        {
+            let points: Vec<V2> = outline.iter().map(|p| V2::new(p[0], p[1])).collect();
+            limb_colliders.push(world.insert_collider(
+                polygon(&points)?.density(0.0).collision_groups(leg).friction(e.friction),
+                Some(*body),
+            ));
+        }
 
         let damping = r.joint_damping_nms_per_rad;
-        let revolute = |a1: V2, lim: [f64; 2]| {
-            RevoluteJointBuilder::new()
+        let revolute = |a1: V2, lim: Option<[f64; 2]>| {
+            let j = RevoluteJointBuilder::new()
                 .local_anchor1(a1)
                 .local_anchor2(V2::ZERO)
-                .limits(lim)
                 .contacts_enabled(false)
                 .motor_model(MotorModel::ForceBased)
-                .motor_velocity(0.0, damping)
+                .motor_velocity(0.0, damping);
+            match lim {
+                Some(lim) => j.limits(lim),
+                None => j,
+            }
         };
-        let hip_a = V2::new(trunk_half.x + 0.02, 0.0);
-        let knee_a = V2::new(r.thigh_length_m, 0.0);
-        let ankle_a = V2::new(r.shank_length_m, 0.0);
-        let hip_lim = r.hip_limits_rad;
-        let knee_lim = r.knee_limits_rad;
-        // The ankle's relative angle is measured from the foot's quarter turn.
-        let ankle_lim = [
-            r.ankle_limits_rad[0] + std::f64::consts::FRAC_PI_2,
-            r.ankle_limits_rad[1] + std::f64::consts::FRAC_PI_2,
-        ];
-        let joints = [
-            (trunk, thigh, revolute(hip_a, hip_lim)),
-            (thigh, shank, revolute(knee_a, knee_lim)),
-            (shank, foot, revolute(ankle_a, ankle_lim)),
-        ];
+        // (parent, child, anchor on the parent, limits) from the base out.
+        let mut joint_list =
+            vec![(trunk, links[0], V2::new(trunk_half.x + 0.02, 0.0), Some(chain.links[0].limits_rad))];
+        for i in 1..chain.num_links() {
+            joint_list.push((
+                links[i - 1],
+                links[i],
+                V2::new(chain.links[i - 1].length_m, 0.0),
+                Some(chain.links[i].limits_rad),
+            ));
+        }
+        if let Some((body, d)) = &distal {
+            // Its relative angle is measured from the rest angle.
+            let lim = d.limits_rad.map(|[lo, hi]| [lo + d.rest_rad, hi + d.rest_rad]);
+            joint_list.push((
+                links[chain.num_links() - 1],
+                *body,
+                V2::new(chain.links[chain.num_links() - 1].length_m, 0.0),
+                lim,
+            ));
+        }
         let mut last_mb = None;
-        for (b1, b2, j) in joints {
+        for &(b1, b2, a1, lim) in &joint_list {
+            let j = revolute(a1, lim);
             match cfg.joints {
                 JointKind::Multibody => {
                     last_mb = Some(
@@ -306,34 +340,43 @@ impl SimWorld {
                 .get_mut(h)
                 .ok_or_else(|| SimError::Simulation("multibody not found".into()))?;
             let mut disp = vec![0.0; mb.ndofs()];
-            let rel = [qt, qs - qt, std::f64::consts::FRAC_PI_2];
-            for (k, body) in [thigh, shank, foot].iter().enumerate() {
+            let mut rel: Vec<(RigidBodyHandle, f64)> = links
+                .iter()
+                .enumerate()
+                .map(|(i, &b)| (b, if i == 0 { q0[0] } else { q0[i] - q0[i - 1] }))
+                .collect();
+            if let Some((body, d)) = &distal {
+                rel.push((*body, d.rest_rad));
+            }
+            for (body, angle) in rel {
                 let id = mb
                     .links()
-                    .find(|l| l.rigid_body_handle() == *body)
+                    .find(|l| l.rigid_body_handle() == body)
                     .map(|l| l.assembly_id())
                     .ok_or_else(|| SimError::Simulation("multibody link not found".into()))?;
-                disp[id] = rel[k];
+                disp[id] = angle;
             }
             mb.apply_displacements(&disp);
             mb.forward_kinematics(bodies, true);
             mb.update_rigid_bodies(bodies, false);
         }
-        let anchors = [
-            JointAnchor { body1: trunk, body2: thigh, local1: hip_a, local2: V2::ZERO },
-            JointAnchor { body1: thigh, body2: shank, local1: knee_a, local2: V2::ZERO },
-            JointAnchor { body1: shank, body2: foot, local1: ankle_a, local2: V2::ZERO },
-        ];
+        let anchors = joint_list
+            .iter()
+            .map(|&(body1, body2, local1, _)| JointAnchor { body1, body2, local1, local2: V2::ZERO })
+            .collect();
 
         // Effectors: under each link at the contact distance, flush with the
         // underside, their contact face on top (local +y).
-        let mut effectors = Vec::new();
-        let mut effector_offsets_rad = [0.0; 2];
-        let mut effector_colliders = Vec::new();
-        let mut x_eq = [V2::ZERO; 2];
-        for (i, (u, origin, angle)) in [(thigh_u, V2::ZERO, qt), (shank_u, knee, qs)].into_iter().enumerate()
-        {
-            let (p_local, taper) = u.at(contact_distances_m[i]);
+        let n = chain.num_effectors();
+        let mut effectors = Vec::with_capacity(n);
+        let mut effector_offsets_rad = Vec::with_capacity(n);
+        let mut effector_colliders = Vec::with_capacity(n);
+        let mut x_eq = Vec::with_capacity(n);
+        for (&link, &d) in chain.pad_links.iter().zip(contact_distances_m) {
+            let l = &chain.links[link];
+            let u = Underside { length_m: l.length_m, radius_m: l.radius_m };
+            let (origin, angle) = (joints_at[link], q0[link]);
+            let (p_local, taper) = u.at(d);
             let rot = Rotation::new(angle);
             let face = origin + rot * p_local;
             let eff_angle = angle + taper;
@@ -347,7 +390,7 @@ impl SimWorld {
                 EffectorRotation::Passive => e.rotational_damping_nms_per_rad / inertia,
                 EffectorRotation::Servo { .. } => 0.0,
             };
-            effector_offsets_rad[i] = taper;
+            effector_offsets_rad.push(taper);
             let body = world.insert_body(
                 RigidBodyBuilder::dynamic()
                     .translation(face + down)
@@ -364,26 +407,26 @@ impl SimWorld {
             );
             effectors.push(body);
             effector_colliders.push(col);
-            x_eq[i] = face;
+            x_eq.push(face);
         }
-        let trunk_start = trunk_pos;
         Ok(Self {
             cfg: cfg.clone(),
             world,
             trunk,
-            thigh,
-            shank,
-            foot,
-            leg_colliders: [c_thigh, c_shank, c_foot],
-            effectors: [effectors[0], effectors[1]],
+            distal: distal.map(|(b, d)| (b, d.rest_rad)),
+            links,
+            link_lengths_m: chain.links.iter().map(|l| l.length_m).collect(),
+            limb_colliders,
+            pad_links: chain.pad_links,
+            effectors,
             effector_offsets_rad,
-            effector_colliders: [effector_colliders[0], effector_colliders[1]],
+            effector_colliders,
             anchors,
-            trunk_start,
+            trunk_start: trunk_pos,
             x_eq,
             t_s: 0.0,
             force_hist: std::collections::VecDeque::new(),
-            impedance: [Vector2::zeros(); 2],
+            impedance: vec![Vector2::zeros(); n],
             loads: LegLoads::default(),
             blocks: Vec::new(),
         })
@@ -399,24 +442,58 @@ impl SimWorld {
         self.t_s
     }
 
-    /// Set the effectors' equilibrium positions (of their contact faces) from
-    /// their stacked vector `[x0, y0, x1, y1]` (the controller's `x_eq`), m.
-    pub fn set_equilibrium_stacked(&mut self, x_eq: &limb_model::Vector) -> Result<(), SimError> {
-        self.set_equilibrium(limb_model::points::unstack_array("x_eq", x_eq)?)
+    /// Number of links `m` of the limb.
+    pub fn num_links(&self) -> usize {
+        self.links.len()
     }
 
-    /// Set the effectors' equilibrium positions (of their contact faces), m.
-    pub fn set_equilibrium(&mut self, x_eq: [Vector2<f64>; 2]) -> Result<(), SimError> {
+    /// Number of effectors `n`.
+    pub fn num_effectors(&self) -> usize {
+        self.effectors.len()
+    }
+
+    /// The link each effector holds.
+    pub fn pad_links(&self) -> &[usize] {
+        &self.pad_links
+    }
+
+    /// Each link's length, proximal to distal joint, m.
+    pub fn link_lengths_m(&self) -> &[f64] {
+        &self.link_lengths_m
+    }
+
+    /// How many of [`SimWorld::outlines`] are the limb's (the rest are the
+    /// effectors').
+    pub fn limb_outline_count(&self) -> usize {
+        self.limb_colliders.len()
+    }
+
+    /// Set the effectors' equilibrium positions (of their contact faces) from
+    /// their stacked vector `[x0, y0, x1, y1, ...]` (the controller's
+    /// `x_eq`), m.
+    pub fn set_equilibrium_stacked(&mut self, x_eq: &limb_model::Vector) -> Result<(), SimError> {
+        self.set_equilibrium(&limb_model::points::unstack("x_eq", x_eq)?)
+    }
+
+    /// Set the effectors' equilibrium positions (of their contact faces), m:
+    /// one per effector.
+    pub fn set_equilibrium(&mut self, x_eq: &[Vector2<f64>]) -> Result<(), SimError> {
+        if x_eq.len() != self.effectors.len() {
+            return Err(config_err(
+                "x_eq",
+                format!("needs one point per effector ({}), got {}", self.effectors.len(), x_eq.len()),
+            ));
+        }
         if !x_eq.iter().all(|v| v.iter().all(|c| c.is_finite())) {
             return Err(SimError::Simulation("x_eq contains NaN or an infinity".into()));
         }
-        self.x_eq = [gl(x_eq[0]), gl(x_eq[1])];
+        self.x_eq = x_eq.iter().map(|&p| gl(p)).collect();
         Ok(())
     }
 
     /// The current equilibrium positions, m.
-    pub fn equilibrium(&self) -> [Vector2<f64>; 2] {
-        [na(self.x_eq[0]), na(self.x_eq[1])]
+    pub fn equilibrium(&self) -> Vec<Vector2<f64>> {
+        self.x_eq.iter().map(|&p| na(p)).collect()
     }
 
     /// Put a raised block on the leg's platform (an obstacle): centred at
@@ -448,7 +525,7 @@ impl SimWorld {
     pub fn obstacle_force_n(&self) -> f64 {
         let mut total = V2::ZERO;
         for &b in &self.blocks {
-            for &leg in &self.leg_colliders {
+            for &leg in &self.limb_colliders {
                 let Some(pair) = self.world.narrow_phase.contact_pair(b, leg) else { continue };
                 for m in pair.solver_manifolds() {
                     let n = m.data.normal;
@@ -464,10 +541,17 @@ impl SimWorld {
 
     /// Set the external loads on the leg (see [`LegLoads`]).
     pub fn set_leg_loads(&mut self, loads: LegLoads) -> Result<(), SimError> {
+        let m = self.links.len();
         let finite = loads.knee_torque_nm.is_finite()
-            && loads.push.is_none_or(|(l, d, f)| l <= 1 && d.is_finite() && f.iter().all(|v| v.is_finite()));
+            && (loads.knee_torque_nm == 0.0 || m >= 2)
+            && loads.push.is_none_or(|(l, d, f)| l < m && d.is_finite() && f.iter().all(|v| v.is_finite()));
         if !finite {
-            return Err(config_err("loads", format!("needs link 0 or 1 and finite values, got {loads:?}")));
+            return Err(config_err(
+                "loads",
+                format!(
+                    "needs a link below {m}, a knee (joint 1) for a moment, and finite values, got {loads:?}"
+                ),
+            ));
         }
         self.loads = loads;
         Ok(())
@@ -501,7 +585,7 @@ impl SimWorld {
     pub fn step(&mut self) -> Result<(), SimError> {
         let e = &self.cfg.effector;
         let g = self.cfg.gravity_mps2;
-        for i in 0..2 {
+        for i in 0..self.effectors.len() {
             let x = self.face_center(i);
             let body = &mut self.world.bodies[self.effectors[i]];
             let v = body.linvel();
@@ -512,10 +596,10 @@ impl SimWorld {
             body.add_force(f, true);
             self.impedance[i] = na(f - V2::new(0.0, body.mass() * g));
         }
-        let links = [self.thigh, self.shank];
         if let EffectorRotation::Servo { rate_per_s } = e.rotation {
-            for (i, link) in links.iter().enumerate() {
-                let target = self.world.bodies[*link].rotation().angle() + self.effector_offsets_rad[i];
+            for (i, &link) in self.pad_links.iter().enumerate() {
+                let target =
+                    self.world.bodies[self.links[link]].rotation().angle() + self.effector_offsets_rad[i];
                 let body = &mut self.world.bodies[self.effectors[i]];
                 let err = (target - body.rotation().angle() + std::f64::consts::PI)
                     .rem_euclid(2.0 * std::f64::consts::PI)
@@ -523,57 +607,71 @@ impl SimWorld {
                 body.set_angvel(rate_per_s * err, true);
             }
         }
-        for h in links {
+        for &h in &self.links {
             let b = &mut self.world.bodies[h];
             b.reset_forces(true);
             b.reset_torques(true);
         }
         let tau = self.loads.knee_torque_nm;
-        self.world.bodies[self.shank].add_torque(tau, true);
-        self.world.bodies[self.thigh].add_torque(-tau, true);
+        if self.links.len() >= 2 {
+            self.world.bodies[self.links[1]].add_torque(tau, true);
+            self.world.bodies[self.links[0]].add_torque(-tau, true);
+        }
         self.apply_passive_moments();
         if let Some((link, d, f)) = self.loads.push {
-            let b = &mut self.world.bodies[links[link]];
+            let b = &mut self.world.bodies[self.links[link]];
             let point = b.position().transform_point(V2::new(d, 0.0));
             b.add_force_at_point(V2::new(f[0], f[1]), point, true);
         }
         self.world.step();
         self.t_s += self.cfg.dt_s;
-        let (r0, r1) = (self.contact_force_on_leg(0), self.contact_force_on_leg(1));
-        let raw = [r0.0, r1.0];
-        if !(raw.iter().all(|f| f.iter().all(|c| c.is_finite())) && r0.1.is_finite() && r1.1.is_finite()) {
+        let (raw, moments): (Vec<Vector2<f64>>, Vec<f64>) =
+            (0..self.effectors.len()).map(|i| self.contact_force_on_leg(i)).unzip();
+        if !(raw.iter().all(|f| f.iter().all(|c| c.is_finite())) && moments.iter().all(|m| m.is_finite())) {
             return Err(SimError::Simulation(format!("non-finite contact force at t = {:.3} s", self.t_s)));
         }
-        self.force_hist.push_back((raw, [r0.1, r1.1]));
+        self.force_hist.push_back((raw, moments));
         while self.force_hist.len() > self.cfg.force_smoothing_steps {
             self.force_hist.pop_front();
         }
         Ok(())
     }
 
-    /// The ragdoll's passive hip and knee moments (`RagdollConfig::passive`)
-    /// as body torques: with `h` the model's `h(q)` at the link angles
-    /// relative to the trunk, the knee flexion moment `M_K = h_s` acts on
-    /// the shank as `-M_K` and on the thigh as `+M_K`, the hip's
-    /// `M_H = -(h_t + h_s)` on the thigh as `+M_H` and on the trunk as
-    /// `-M_H` (`limb_model::PassiveModel`: `tau_t = M_H + M_K = -h_t`,
-    /// `tau_s = -M_K = -h_s`).
+    /// The limb's passive joint moments (`RagdollConfig::passive`, or the
+    /// limb's `passive`) as body torques: with `h` the model's `h(q)` at
+    /// the link angles relative to the trunk, joint `j` carries the moment
+    /// `M_j = -(h_j + ... + h_{m-1})`, on link `j` as `+M_j` and on its
+    /// parent (the trunk for joint 0) as `-M_j`, so that link `j` feels
+    /// `M_j - M_{j+1} = -h_j` (`limb_model::PassiveModel`; the leg's hip
+    /// `M_H = -(h_t + h_s)` and knee flexion moment `-M_1 = h_s`).
     fn apply_passive_moments(&mut self) {
-        let r = &self.cfg.ragdoll;
-        if r.passive == limb_model::PassiveModel::None {
+        let (passive, scale) = match &self.cfg.limb {
+            Some(limb) => (limb.passive, limb.passive_scale),
+            None => (self.cfg.ragdoll.passive, self.cfg.ragdoll.passive_scale),
+        };
+        if passive == limb_model::PassiveModel::None {
             return;
         }
         let angle = |h: RigidBodyHandle| self.world.bodies[h].rotation().angle();
         let trunk = angle(self.trunk);
-        let q = limb_model::Vector::from_vec(vec![angle(self.thigh) - trunk, angle(self.shank) - trunk]);
-        let h = r.passive.torque(&q) * r.passive_scale;
-        let (m_k, m_h) = (h[1], -(h[0] + h[1]));
+        let q =
+            limb_model::Vector::from_iterator(self.links.len(), self.links.iter().map(|&l| angle(l) - trunk));
+        let h = passive.torque(&q) * scale;
+        // Sums from the distal end: s_j = h_j + s_{j+1}, M_j = -s_j.
+        let m = self.links.len();
+        let mut sums = vec![0.0; m];
+        for j in (0..m).rev() {
+            sums[j] = if j + 1 < m { h[j] + sums[j + 1] } else { h[j] };
+        }
         let bodies = &mut self.world.bodies;
-        bodies[self.thigh].add_torque(m_h + m_k, true);
-        bodies[self.shank].add_torque(-m_k, true);
+        for j in 0..m {
+            // M_j - M_{j+1} = -s_j + s_{j+1}.
+            let torque = if j + 1 < m { -sums[j] + sums[j + 1] } else { -sums[j] };
+            bodies[self.links[j]].add_torque(torque, true);
+        }
         let t = &mut bodies[self.trunk];
         t.reset_torques(true);
-        t.add_torque(-m_h, true);
+        t.add_torque(sums[0], true);
     }
 
     /// Advance `n` physics steps.
@@ -594,7 +692,7 @@ impl SimWorld {
         let eff = self.effector_colliders[i];
         let face = self.face_center(i);
         let (mut total, mut moment) = (V2::ZERO, 0.0);
-        for &leg in &self.leg_colliders {
+        for &leg in &self.limb_colliders {
             let Some(pair) = self.world.narrow_phase.contact_pair(eff, leg) else { continue };
             // Sign: +1 if the leg is collider 1 of the pair.
             let sign = if pair.collider1 == leg { 1.0 } else { -1.0 };
@@ -612,28 +710,34 @@ impl SimWorld {
         (na(total / self.cfg.dt_s), moment / self.cfg.dt_s)
     }
 
-    /// Relative joint angles `[hip, knee, ankle]`, rad.
-    fn joint_angles(&self) -> [f64; 3] {
+    /// Relative joint angles, rad (see [`Sensed::joint_angles_rad`]).
+    fn joint_angles(&self) -> Vec<f64> {
         let a = |h: RigidBodyHandle| self.world.bodies[h].rotation().angle();
         let wrap =
             |x: f64| (x + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
-        [
-            wrap(a(self.thigh) - a(self.trunk)),
-            wrap(a(self.shank) - a(self.thigh)),
-            wrap(a(self.foot) - a(self.shank) - std::f64::consts::FRAC_PI_2),
-        ]
+        let mut out = Vec::with_capacity(self.links.len() + 1);
+        let mut parent = self.trunk;
+        for &l in &self.links {
+            out.push(wrap(a(l) - a(parent)));
+            parent = l;
+        }
+        if let Some((d, rest)) = self.distal {
+            out.push(wrap(a(d) - a(parent) - rest));
+        }
+        out
     }
 
     /// Everything the controller and the logs need, at the current time.
     pub fn sense(&self) -> Sensed {
         let body = |h: RigidBodyHandle| &self.world.bodies[h];
-        let q = [body(self.thigh).rotation().angle(), body(self.shank).rotation().angle()];
-        let n = self.force_hist.len().max(1) as f64;
-        let (mut avg, mut moment) = ([Vector2::zeros(); 2], [0.0; 2]);
+        let q = self.links.iter().map(|&l| body(l).rotation().angle()).collect();
+        let n = self.effectors.len();
+        let count = self.force_hist.len().max(1) as f64;
+        let (mut avg, mut moment) = (vec![Vector2::zeros(); n], vec![0.0; n]);
         for (f, m) in &self.force_hist {
-            for i in 0..2 {
-                avg[i] += f[i] / n;
-                moment[i] += m[i] / n;
+            for i in 0..n {
+                avg[i] += f[i] / count;
+                moment[i] += m[i] / count;
             }
         }
         let pose = |i: usize| {
@@ -653,11 +757,11 @@ impl SimWorld {
         Sensed {
             t_s: self.t_s,
             q,
-            contact_m: [na(self.face_center(0)), na(self.face_center(1))],
-            pressure_center_m: [0, 1].map(|i| self.pressure_center(i, avg[i], moment[i])),
+            contact_m: (0..n).map(|i| na(self.face_center(i))).collect(),
+            pressure_center_m: (0..n).map(|i| self.pressure_center(i, avg[i], moment[i])).collect(),
             force_n: avg,
-            impedance_n: self.impedance,
-            effector_pose: [pose(0), pose(1)],
+            impedance_n: self.impedance.clone(),
+            effector_pose: (0..n).map(pose).collect(),
             x_eq: self.equilibrium(),
             trunk_displacement_m: (body(self.trunk).translation() - self.trunk_start).length(),
             joint_anchor_error_m: anchor_error,
@@ -665,25 +769,34 @@ impl SimWorld {
         }
     }
 
-    /// Mass (kg) and world centre of mass (m) of the thigh, shank and foot.
-    pub fn leg_segments(&self) -> [(f64, Vector2<f64>); 3] {
-        [self.thigh, self.shank, self.foot].map(|h| {
-            let b = &self.world.bodies[h];
-            (b.mass(), na(b.center_of_mass()))
-        })
+    /// Mass (kg) and world centre of mass (m) of each segment of the limb:
+    /// its links from the base out, then the distal segment (the leg's
+    /// thigh, shank and foot).
+    pub fn segments(&self) -> Vec<(f64, Vector2<f64>)> {
+        self.links
+            .iter()
+            .chain(self.distal.as_ref().map(|(d, _)| d))
+            .map(|&h| {
+                let b = &self.world.bodies[h];
+                (b.mass(), na(b.center_of_mass()))
+            })
+            .collect()
     }
 
-    /// The leg's true gravity moments at the current pose, `[along, across]`
-    /// per link (thigh, shank), N m, in the form the planar model and
+    /// The limb's true gravity moments at the current pose, `[along, across]`
+    /// per link, N m, in the form the planar model and
     /// `limb_mpc::GravityEstimator` use: the gravity torque on link `j` in
     /// absolute angles is `G_j cos q_j + G'_j sin q_j`. Computed from the
-    /// bodies' masses and centres of mass as Rapier holds them, the foot
-    /// where it hangs now (against its ankle limit it loads the shank with
-    /// its offset too, which the model's lumped foot leaves out).
-    pub fn gravity_moments_nm(&self) -> [[f64; 2]; 2] {
+    /// bodies' masses and centres of mass as Rapier holds them: for link `j`
+    /// its own segment and everything beyond it at its distal joint, for the
+    /// last link the distal segment where it hangs now (the leg's foot
+    /// against its ankle limit loads the shank with its offset too, which the
+    /// model's lumped foot leaves out).
+    pub fn gravity_moments_nm(&self) -> Vec<[f64; 2]> {
         let g = self.cfg.gravity_mps2;
-        let [thigh, shank, foot] = self.leg_segments();
-        let [hip, knee] = self.hip_and_knee();
+        let segs = self.segments();
+        let joints = self.joint_positions();
+        let m = self.links.len();
         let angle = |h: RigidBodyHandle| self.world.bodies[h].rotation().angle();
         // Along and across link j's axis, for a mass at `c` measured from
         // the joint `o`: G += g m (c - o).u, G' -= g m (c - o).n.
@@ -693,29 +806,35 @@ impl SimWorld {
                 .iter()
                 .fold([0.0, 0.0], |[a, b], (m, c)| [a + g * m * (c - o).dot(&u), b - g * m * (c - o).dot(&n)])
         };
-        let distal = shank.0 + foot.0;
-        [
-            moment(angle(self.thigh), hip, &[thigh, (distal, knee)]),
-            moment(angle(self.shank), knee, &[shank, foot]),
-        ]
+        (0..m)
+            .map(|j| {
+                let parts: Vec<(f64, Vector2<f64>)> = if j + 1 < m {
+                    let beyond = segs[j + 1..].iter().skip(1).fold(segs[j + 1].0, |acc, s| acc + s.0);
+                    vec![segs[j], (beyond, joints[j + 1])]
+                } else {
+                    segs[j..].to_vec()
+                };
+                moment(angle(self.links[j]), joints[j], &parts)
+            })
+            .collect()
     }
 
-    /// World position of the hip and the knee (the joints' anchors on the
-    /// thigh and shank), m.
-    pub fn hip_and_knee(&self) -> [Vector2<f64>; 2] {
-        [na(self.world.bodies[self.thigh].translation()), na(self.world.bodies[self.shank].translation())]
+    /// World position of each link's proximal joint (the leg's hip and
+    /// knee), m.
+    pub fn joint_positions(&self) -> Vec<Vector2<f64>> {
+        self.links.iter().map(|&l| na(self.world.bodies[l].translation())).collect()
     }
 
-    /// Total mass of the leg (thigh, shank, foot), kg.
-    pub fn leg_mass_kg(&self) -> f64 {
-        [self.thigh, self.shank, self.foot].iter().map(|&h| self.world.bodies[h].mass()).sum()
+    /// Total mass of the limb (its links and the distal segment), kg.
+    pub fn limb_mass_kg(&self) -> f64 {
+        self.segments().iter().map(|s| s.0).sum()
     }
 
-    /// World-frame outline of the thigh, shank and foot and of the two
-    /// effectors, for drawing.
+    /// World-frame outline of the limb's segments and of the effectors, for
+    /// drawing.
     pub fn outlines(&self) -> Vec<Vec<Vector2<f64>>> {
         let mut out = Vec::new();
-        for &c in self.leg_colliders.iter().chain(self.effector_colliders.iter()) {
+        for &c in self.limb_colliders.iter().chain(self.effector_colliders.iter()) {
             let col = &self.world.colliders[c];
             let pos = col.position();
             let pts: Vec<Vector2<f64>> = if let Some(poly) = col.shape().as_convex_polygon() {
@@ -749,8 +868,8 @@ impl From<&Sensed> for limb_mpc::MpcState {
     }
 }
 
-/// Two points as the fixed row `[x0, y0, x1, y1]` of a record or an
+/// Points as the flat row `[x0, y0, x1, y1, ...]` of a record or an
 /// observation.
-pub fn flat(points: &[Vector2<f64>; 2]) -> [f64; 4] {
-    [points[0].x, points[0].y, points[1].x, points[1].y]
+pub fn flat(points: &[Vector2<f64>]) -> Vec<f64> {
+    points.iter().flat_map(|p| [p.x, p.y]).collect()
 }

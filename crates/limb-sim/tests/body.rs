@@ -19,7 +19,7 @@ fn draws_are_reproducible_in_range_and_valid() {
         assert!((d.friction[0]..=d.friction[1]).contains(&f));
         females += usize::from(b.sex == limb_model::Sex::Female);
         // The world builds with the leg at the start pose and its pads.
-        SimWorld::new(&b.world, [0.2, -0.1], b.contact_distances_m).unwrap();
+        SimWorld::new(&b.world, &[0.2, -0.1], &b.contact_distances_m).unwrap();
     }
     assert!((60..140).contains(&females), "{females} of 200 female");
     assert_ne!(d.draw(7, 0).unwrap(), d.draw(8, 0).unwrap());
@@ -34,7 +34,7 @@ fn draws_are_reproducible_in_range_and_valid() {
 #[test]
 fn a_drawn_body_runs_a_trial_with_a_model_from_mass_height_and_sex() {
     let b = BodyDistribution::default().draw(11, 0).unwrap();
-    let cfg = b.trial(&TrialConfig { goal_rad: [0.4, 0.0], hold_s: 1.0, ..TrialConfig::default() });
+    let cfg = b.trial(&TrialConfig { goal_rad: vec![0.4, 0.0], hold_s: 1.0, ..TrialConfig::default() });
     let model = cfg.model_params().unwrap();
     assert!((model.links[0].length_m - b.world.ragdoll.thigh_length_m).abs() < 1e-9);
     // The model knows mass, height and sex, not the drawn variation.

@@ -10,12 +10,12 @@ use limb_sim::{LiftEnv, Observation, SimError, TrialConfig};
 fn reset_places_the_leg_and_observes_the_goal() {
     let env = LiftEnv::new(TrialConfig::to_goal(GOAL_1)).unwrap();
     let o = env.observation();
-    assert_eq!(o.to_vec().len(), Observation::LEN);
+    assert_eq!(o.to_vec().len(), Observation::len_for(2, 2));
     assert_eq!(o.goal_rad, GOAL_1);
     // The layout tiles the vector and names the fields where they are.
     let v = o.to_vec();
-    let layout = Observation::LAYOUT;
-    assert!(layout.windows(2).all(|w| w[0].end == w[1].start) && layout[4].end == Observation::LEN);
+    let layout = Observation::layout(2, 2);
+    assert!(layout.windows(2).all(|w| w[0].end == w[1].start) && layout[4].end == Observation::len_for(2, 2));
     let at = |name: &str| layout.iter().find(|f| f.name == name).map(|f| v[f.start..f.end].to_vec()).unwrap();
     assert_eq!((at("q_rad"), at("goal_rad")), (o.q_rad.to_vec(), o.goal_rad.to_vec()));
     assert_eq!(
@@ -40,10 +40,10 @@ fn reset_places_the_leg_and_observes_the_goal() {
 fn actions_are_clipped_to_the_step_limits() {
     let mut env = LiftEnv::new(TrialConfig::default()).unwrap();
     // Each effector's step is scaled, keeping its direction (as the controller clips).
-    assert_eq!(env.clip_action([0.5, -0.5, 0.004, -0.02]).unwrap(), [0.01, -0.01, 0.002, -0.01]);
-    assert!(matches!(env.clip_action([f64::NAN, 0.0, 0.0, 0.0]), Err(SimError::Config { .. })));
+    assert_eq!(env.clip_action(&[0.5, -0.5, 0.004, -0.02]).unwrap(), [0.01, -0.01, 0.002, -0.01]);
+    assert!(matches!(env.clip_action(&[f64::NAN, 0.0, 0.0, 0.0]), Err(SimError::Config { .. })));
     let x0 = env.observation().x_eq_m;
-    let r = env.step([1.0, 1.0, 0.0, 0.0]).unwrap();
+    let r = env.step(&[1.0, 1.0, 0.0, 0.0]).unwrap();
     assert_eq!(r.applied_action_m, [0.01, 0.01, 0.0, 0.0]);
     for ((x1, x0), a) in r.observation.x_eq_m.iter().zip(x0).zip(r.applied_action_m) {
         assert!((x1 - x0 - a).abs() < 1e-12);
@@ -54,7 +54,7 @@ fn actions_are_clipped_to_the_step_limits() {
     let h = std::f64::consts::FRAC_1_SQRT_2;
     cfg.mpc.step_directions = vec![[1.0, 0.0], [0.0, 1.0], [h, h]];
     let env = LiftEnv::new(cfg).unwrap();
-    let a = env.clip_action([0.01, 0.01, 0.0, 0.0]).unwrap();
+    let a = env.clip_action(&[0.01, 0.01, 0.0, 0.0]).unwrap();
     assert!((h * a[0] + h * a[1] - 0.01).abs() < 1e-12 && (a[0] - a[1]).abs() < 1e-15, "{a:?}");
 }
 
@@ -62,7 +62,7 @@ fn actions_are_clipped_to_the_step_limits() {
 fn same_actions_same_episode_and_reward_is_minus_the_cost() {
     let run = || {
         let mut env = LiftEnv::new(TrialConfig::to_goal(GOAL_1)).unwrap();
-        (0..5).map(|k| env.step([0.002 * k as f64, 0.01, -0.003, 0.01]).unwrap()).collect::<Vec<_>>()
+        (0..5).map(|k| env.step(&[0.002 * k as f64, 0.01, -0.003, 0.01]).unwrap()).collect::<Vec<_>>()
     };
     let (a, b) = (run(), run());
     assert_eq!(a, b);
@@ -70,7 +70,7 @@ fn same_actions_same_episode_and_reward_is_minus_the_cost() {
         let t = s.terms;
         assert!(t.tracking >= 0.0 && t.force >= 0.0 && t.balance >= 0.0);
         assert_eq!(s.reward, -(t.tracking + t.force + t.balance));
-        let q = s.observation.q_rad;
+        let q = s.observation.q_rad.clone();
         assert!((t.tracking - ((GOAL_1[0] - q[0]).powi(2) + (GOAL_1[1] - q[1]).powi(2))).abs() < 1e-15);
     }
     // Lifting both effectors moves the leg towards Goal 1.
@@ -82,7 +82,7 @@ fn episode_ends_on_a_safety_monitor_and_then_refuses_steps() {
     let mut env = LiftEnv::new(TrialConfig::default()).unwrap();
     let mut last = None;
     for _ in 0..100 {
-        let r = env.step([0.0, -0.01, 0.0, -0.01]).unwrap();
+        let r = env.step(&[0.0, -0.01, 0.0, -0.01]).unwrap();
         let done = r.terminated || r.truncated;
         last = Some(r);
         if done {
@@ -91,13 +91,13 @@ fn episode_ends_on_a_safety_monitor_and_then_refuses_steps() {
     }
     let r = last.unwrap();
     assert!(r.terminated && !r.goal_reached && r.violation.is_some(), "{r:?}");
-    assert!(matches!(env.step([0.0; 4]), Err(SimError::Simulation(_))));
+    assert!(matches!(env.step(&[0.0; 4]), Err(SimError::Simulation(_))));
 }
 
 #[test]
 fn render_draws_the_world_and_rejects_bad_sizes() {
     let env = LiftEnv::new(TrialConfig::default()).unwrap();
-    let img = render(env.world(), 200, 150, Some(GOAL_1)).unwrap();
+    let img = render(env.world(), 200, 150, Some(&GOAL_1)).unwrap();
     assert_eq!((img.width, img.height, img.rgb.len()), (200, 150, 200 * 150 * 3));
     let count = |c: [u8; 3]| img.rgb.chunks(3).filter(|p| *p == c).count();
     // Leg, effectors, equilibrium markers and the goal line each cover some pixels.
@@ -117,7 +117,7 @@ fn the_environment_runs_the_trials_faults() {
     let mut env = LiftEnv::new(cfg).unwrap();
     let mut first = None;
     for k in 0..10 {
-        let r = env.step([0.0; 4]).unwrap();
+        let r = env.step(&[0.0; 4]).unwrap();
         if let Some(v) = r.violation {
             first = Some((k, v));
             break;

@@ -274,7 +274,7 @@ fn records_have_one_shape_and_old_lines_still_read() {
     let mut trials = study().trials()[..1].to_vec();
     let mut bad = trials[0].clone();
     bad.id = "bad".into();
-    bad.config.contact_distances_m = [5.0, 5.0];
+    bad.config.contact_distances_m = vec![5.0, 5.0];
     trials.push(bad);
     run_missing(&trials, &jsonl, 1, |_| {}).unwrap();
     let text = std::fs::read_to_string(&jsonl).unwrap();

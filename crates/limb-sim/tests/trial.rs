@@ -44,10 +44,10 @@ fn bad_trial_configs_are_rejected_before_a_world_is_built() {
     c.stiffness_n_per_m = -500.0;
     assert_eq!(config_field(run_trial(&c)), "stiffness_n_per_m");
     let mut c = base.clone();
-    c.goal_rad = [0.3, 0.5]; // knee q_s - q_t = +0.2: hyperextended
+    c.goal_rad = vec![0.3, 0.5]; // knee q_s - q_t = +0.2: hyperextended
     assert_eq!(config_field(run_trial(&c)), "goal_rad");
     let mut c = base.clone();
-    c.goal_rad = [f64::NAN, 0.1];
+    c.goal_rad = vec![f64::NAN, 0.1];
     assert_eq!(config_field(run_trial(&c)), "goal_rad");
     let mut c = base.clone();
     c.model_mass_factor = 0.0;
@@ -67,7 +67,7 @@ fn bad_trial_configs_are_rejected_before_a_world_is_built() {
     assert_eq!(config_field(run_trial(&c)), "settle_s");
     // Contact distances are checked by validate(), as by the world.
     let mut c = base.clone();
-    c.contact_distances_m = [0.2, 5.0];
+    c.contact_distances_m = vec![0.2, 5.0];
     assert!(
         matches!(c.validate(), Err(SimError::Config { ref field, .. }) if field == "contact_distances_m[1]")
     );
@@ -82,7 +82,7 @@ fn bad_trial_configs_are_rejected_before_a_world_is_built() {
 
 #[test]
 fn the_same_config_gives_bit_identical_results() {
-    let c = TrialConfig { goal_rad: [0.3, -0.2], hold_s: 0.5, settle_s: 0.5, ..TrialConfig::default() };
+    let c = TrialConfig { goal_rad: vec![0.3, -0.2], hold_s: 0.5, settle_s: 0.5, ..TrialConfig::default() };
     let a = run_trial(&c).unwrap();
     let b = run_trial(&c).unwrap();
     assert!(!a.timeseries.is_empty());
@@ -92,7 +92,7 @@ fn the_same_config_gives_bit_identical_results() {
 
 #[test]
 fn results_are_written_with_the_documented_keys() {
-    let c = TrialConfig { goal_rad: [0.3, -0.2], hold_s: 0.5, settle_s: 0.5, ..TrialConfig::default() };
+    let c = TrialConfig { goal_rad: vec![0.3, -0.2], hold_s: 0.5, settle_s: 0.5, ..TrialConfig::default() };
     let r = run_trial(&c).unwrap();
     let dir = std::env::temp_dir().join(format!("limb-sim-test-{}", std::process::id()));
     r.write(&dir).unwrap();
@@ -115,7 +115,7 @@ fn results_are_written_with_the_documented_keys() {
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
     let mut lines = csv.lines();
     let header = lines.next().unwrap();
-    assert!(header.starts_with("t_s,q_thigh_rad,q_shank_rad"));
+    assert!(header.starts_with("t_s,q0_rad,q1_rad,x_eq0_x_m"));
     assert_eq!(lines.count(), r.timeseries.len());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -16,7 +16,7 @@ fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
 /// `model`'s normal-only support at `q0` puts them, after `steps` physics
 /// steps.
 fn held_by_support(cfg: &TrialConfig, model: &limb_model::LimbModel, q0: [f64; 2], steps: usize) -> SimWorld {
-    let mut w = SimWorld::new(&cfg.world, q0, cfg.contact_distances_m).unwrap();
+    let mut w = SimWorld::new(&cfg.world, &q0, &cfg.contact_distances_m).unwrap();
     let k = Stiffness::isotropic(2, cfg.world.effector.stiffness_n_per_m).unwrap();
     let s = model.support(&Vector::from_column_slice(&q0), &k).unwrap();
     let c = w.sense().contact_m;
@@ -35,8 +35,11 @@ fn check_gravity(cfg: &TrialConfig) {
     let model = true_limb(cfg).unwrap();
     let w = held_by_support(cfg, &model, q0, 3000);
     let q = w.sense().q;
-    let segs = w.leg_segments();
-    let [hip, knee] = w.hip_and_knee();
+    let segs = w.segments();
+    let (hip, knee) = {
+        let j = w.joint_positions();
+        (j[0], j[1])
+    };
     let g = cfg.world.gravity_mps2;
     let weight = |m: f64| Vector2::new(0.0, -m * g);
     // The model's g(q) is the moment gravity exerts *against* (its sign
@@ -75,7 +78,7 @@ fn goal_1_is_reachable_for_the_ragdoll_and_a_goal_past_the_knee_limit_is_not() {
     assert_eq!(true_reachability(&cfg).unwrap(), TrueReach::Reachable);
     // A goal past the controller's knee limit is unreachable at a joint
     // limit, on the lift (phase 0).
-    let far = TrialConfig { goal_rad: [0.3, 0.45], ..TrialConfig::default() };
+    let far = TrialConfig { goal_rad: vec![0.3, 0.45], ..TrialConfig::default() };
     match true_reachability(&far).unwrap() {
         TrueReach::Unreachable(u) => {
             assert_eq!(u.phase, 0);
@@ -109,13 +112,16 @@ fn a_leg_four_times_as_heavy_cannot_be_held() {
 /// at `q0`, settled: the contact moments less gravity's (from the rigid
 /// bodies' own masses and centres of mass) about the hip and the knee, and
 /// the pose, N m and rad. What is left is what else the contacts carry.
-fn held_residual(cfg: &TrialConfig, q0: [f64; 2]) -> (f64, f64, [f64; 2]) {
+fn held_residual(cfg: &TrialConfig, q0: [f64; 2]) -> (f64, f64, Vec<f64>) {
     let mut bare = cfg.clone();
     bare.world.ragdoll.passive = limb_model::PassiveModel::None;
     let w = held_by_support(cfg, &true_limb(&bare).unwrap(), q0, 4000);
     let s = w.sense();
-    let [hip, knee] = w.hip_and_knee();
-    let segs = w.leg_segments();
+    let (hip, knee) = {
+        let j = w.joint_positions();
+        (j[0], j[1])
+    };
+    let segs = w.segments();
     let weight = |m: f64| Vector2::new(0.0, -m * cfg.world.gravity_mps2);
     let eff = |i: usize| Vector2::new(s.effector_pose[i][0], s.effector_pose[i][1]);
     let hip_m = cross(eff(0) - hip, s.force_n[0])
@@ -165,7 +171,7 @@ fn the_worlds_gravity_moments_have_their_closed_form() {
     // the foot's across offset 0.06 m on the shank's G'.
     let mut cfg = TrialConfig::default();
     cfg.world.ragdoll.com_across_m = [0.02, -0.01];
-    let mut w = SimWorld::new(&cfg.world, [0.3, -0.2], cfg.contact_distances_m).unwrap();
+    let mut w = SimWorld::new(&cfg.world, &[0.3, -0.2], &cfg.contact_distances_m).unwrap();
     // Rapier computes the bodies' mass properties in its first step (1 ms:
     // the foot turns by ~3e-5 rad, 2e-5 N m).
     w.step().unwrap();
@@ -218,15 +224,15 @@ fn a_world_built_from_a_description_agrees_with_its_model_at_random_poses() {
         let body = dist.draw(7, i).unwrap().trial(&TrialConfig::default());
         let mut ragdoll = body.world.ragdoll.clone();
         ragdoll.foot_com_m = limb_sim::config::FOOT_COM_M; // the foot on the shank's axis
-        let limb = ragdoll.description(body.contact_distances_m, body.world.gravity_mps2);
+        let d = &body.contact_distances_m;
+        let limb = ragdoll.description([d[0], d[1]], body.world.gravity_mps2);
         let (world, distances) = limb_sim::WorldConfig::from_limb(&limb).unwrap();
-        assert_eq!(distances, body.contact_distances_m);
-        assert_eq!(world.ragdoll.thigh_mass_kg, ragdoll.thigh_mass_kg);
+        assert_eq!(&distances, d);
         let model = limb.model().unwrap();
         for _ in 0..3 {
             let q0 = uniform(0.1, 0.9);
             let q = [q0, uniform((q0 - 1.2).max(-0.2), q0 - 0.05)];
-            let mut w = SimWorld::new(&world, q, distances).unwrap();
+            let mut w = SimWorld::new(&world, &q, &distances).unwrap();
             w.step().unwrap();
             let s = w.sense();
             let qv = Vector::from_column_slice(&s.q);
@@ -247,30 +253,124 @@ fn a_world_built_from_a_description_agrees_with_its_model_at_random_poses() {
             }
         }
     }
-    // What the world cannot hold yet is a configuration error naming it.
-    let arm = limb_model::LimbDescription::arm();
-    let e = limb_sim::WorldConfig::from_limb(&arm).unwrap_err().to_string();
-    assert!(e.contains("distal_load"), "{e}");
-    let mut three = TrialConfig::default().world.ragdoll.description([0.2, 0.198], 9.81);
-    three.links.push(three.links[1].clone());
-    three.joints.push(three.joints[1].clone());
-    let e = limb_sim::WorldConfig::from_limb(&three).unwrap_err().to_string();
-    assert!(e.contains("links"), "{e}");
 }
 
 #[test]
-fn the_default_world_round_trips_through_its_description() {
+fn worlds_of_one_to_four_links_and_up_to_three_pads_agree_with_their_models() {
+    // The arm, the leg's description, and chains of one, three and four
+    // links with one to three pads: the world built from each description
+    // and the model derived from it put the contacts at the same points and
+    // have the same gravity torques, at random poses inside the joint ranges.
+    let mut limbs = vec![limb_model::LimbDescription::arm(), limb_model::LimbDescription::leg()];
+    let link = |name: &str, length_m: f64, mass_kg: f64| limb_model::LinkDescription {
+        name: name.into(),
+        length_m,
+        mass_kg,
+        com_m: 0.45 * length_m,
+        com_across_m: 0.0,
+        radius_m: [0.05, 0.04],
+    };
+    let joint = |lo: f64, hi: f64| limb_model::JointDescription { name: "j".into(), range_rad: [lo, hi] };
+    let contact = |link: usize, distance_m: f64| limb_model::Contact { link, distance_m };
+    let base = limb_model::LimbDescription::leg();
+    limbs.push(limb_model::LimbDescription {
+        links: vec![link("a", 0.4, 3.0)],
+        joints: vec![joint(-0.3, 1.2)],
+        contacts: vec![contact(0, 0.25)],
+        distal_load: Some(limb_model::DistalLoad { name: "end".into(), mass_kg: 0.8 }),
+        ..base.clone()
+    });
+    limbs.push(limb_model::LimbDescription {
+        links: vec![link("a", 0.43, 9.0), link("b", 0.41, 3.8), link("c", 0.25, 1.2)],
+        joints: vec![joint(-0.5, 1.8), joint(-1.6, -0.05), joint(0.2, 1.4)],
+        contacts: vec![contact(0, 0.2), contact(1, 0.2), contact(2, 0.12)],
+        ..base.clone()
+    });
+    limbs.push(limb_model::LimbDescription {
+        links: vec![link("a", 0.3, 2.0), link("b", 0.3, 1.5), link("c", 0.3, 1.0), link("d", 0.3, 0.5)],
+        joints: vec![joint(-0.5, 1.0), joint(-0.5, 0.5), joint(-0.5, 0.5), joint(-0.5, 0.5)],
+        contacts: vec![contact(0, 0.15), contact(3, 0.15)],
+        ..base
+    });
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut uniform = |lo: f64, hi: f64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for limb in &limbs {
+        let (world, distances) = limb_sim::WorldConfig::from_limb(limb).unwrap();
+        let model = limb.model().unwrap();
+        let (m, n) = (limb.links.len(), limb.contacts.len());
+        let mut tried = 0;
+        let mut done = 0;
+        while done < 3 {
+            tried += 1;
+            assert!(tried < 1000, "{}: no pose clear of the platform", limb.name);
+            // Absolute angles from relative ones inside each joint's range,
+            // every joint clear of the platform (the pads' springs hold the
+            // limb; the platform would push it off them).
+            let mut q = Vec::with_capacity(m);
+            for (j, jd) in limb.joints.iter().enumerate() {
+                let [lo, hi] = jd.range_rad;
+                let rel = uniform(lo + 0.05, hi - 0.05);
+                q.push(if j == 0 { rel } else { q[j - 1] + rel });
+            }
+            let mut y = 0.0_f64;
+            let clear = limb.links.iter().zip(&q).all(|(l, qj)| {
+                y += l.length_m * qj.sin();
+                y > world.leg_platform_top_m + 0.15
+            });
+            if !clear {
+                continue;
+            }
+            done += 1;
+            let mut w = SimWorld::new(&world, &q, &distances).unwrap();
+            assert_eq!((w.num_links(), w.num_effectors()), (m, n));
+            w.step().unwrap();
+            let s = w.sense();
+            let qv = Vector::from_column_slice(&s.q);
+            let x = model.contact_positions(&qv).unwrap();
+            for c in 0..n {
+                let err = (s.contact_m[c] - Vector2::new(x[2 * c], x[2 * c + 1])).norm();
+                assert!(err < 1e-4, "{} q {q:?} contact {c}: {err} m apart", limb.name);
+            }
+            let g = model.gravity(&qv).unwrap();
+            let gw = w.gravity_moments_nm();
+            for j in 0..m {
+                let world_along = gw[j][0] * s.q[j].cos();
+                assert!(
+                    (world_along - g[j]).abs() < 1e-5 * (1.0 + g[j].abs()),
+                    "{} q {q:?} link {j}: world {world_along} vs model {}",
+                    limb.name,
+                    g[j]
+                );
+            }
+            assert_eq!(s.joint_angles_rad.len(), m + usize::from(limb.distal_load.is_some()));
+        }
+    }
+    // A description the world cannot hold is a configuration error naming it.
+    let mut none = limb_model::LimbDescription::arm();
+    none.contacts.clear();
+    let e = limb_sim::WorldConfig::from_limb(&none).unwrap_err().to_string();
+    assert!(e.contains("contacts"), "{e}");
+}
+
+#[test]
+fn the_legs_description_world_holds_the_pads_where_the_ragdoll_world_does() {
+    // The ragdoll's leg as a description, built as a generic chain (its
+    // foot a point load at the ankle), puts the links and the pads where
+    // the ragdoll's own world does at the same pose.
     let cfg = TrialConfig::default();
-    let limb = cfg.world.ragdoll.description(cfg.contact_distances_m, cfg.world.gravity_mps2);
+    let limb = cfg.world.limb_description(&cfg.contact_distances_m).unwrap();
     let (world, d) = limb_sim::WorldConfig::from_limb(&limb).unwrap();
     assert_eq!(d, cfg.contact_distances_m);
-    let (a, b) = (&world.ragdoll, &cfg.world.ragdoll);
-    // The centre-of-mass fractions go through `fraction * length / length`.
-    assert!((a.thigh_com_fraction - b.thigh_com_fraction).abs() < 1e-15);
-    assert!((a.shank_com_fraction - b.shank_com_fraction).abs() < 1e-15);
-    let mut a = a.clone();
-    a.thigh_com_fraction = b.thigh_com_fraction;
-    a.shank_com_fraction = b.shank_com_fraction;
-    assert_eq!(&a, b);
-    assert_eq!(limb_sim::WorldConfig { ragdoll: a, ..world }, cfg.world);
+    let a = SimWorld::new(&world, &cfg.start_rad, &d).unwrap().sense();
+    let b = SimWorld::new(&cfg.world, &cfg.start_rad, &d).unwrap().sense();
+    assert_eq!(a.q, b.q);
+    for (p, r) in a.contact_m.iter().zip(&b.contact_m) {
+        assert!((p - r).norm() < 1e-12, "{p} vs {r}");
+    }
+    assert_eq!(a.joint_angles_rad.len(), 3);
 }

@@ -13,7 +13,7 @@ fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
 /// The world at the start pose, held by the x_eq of the controller model's
 /// normal-only support (no controller running).
 fn held(cfg: &WorldConfig) -> SimWorld {
-    let mut w = SimWorld::new(cfg, [0.2, -0.1], [0.2, 0.198]).unwrap();
+    let mut w = SimWorld::new(cfg, &[0.2, -0.1], &[0.2, 0.198]).unwrap();
     let model = LimbModel::leg();
     let k = Stiffness::isotropic(2, cfg.effector.stiffness_n_per_m).unwrap();
     let s = model.support(&Vector::from_vec(vec![0.2, -0.1]), &k).unwrap();
@@ -30,8 +30,11 @@ fn contact_forces_at_rest_balance_the_leg_and_match_the_impedance_law() {
     w.step_n(4000).unwrap();
     let s = w.sense();
     let g = cfg.gravity_mps2;
-    let segs = w.leg_segments();
-    let [hip, knee] = w.hip_and_knee();
+    let segs = w.segments();
+    let (hip, knee) = {
+        let j = w.joint_positions();
+        (j[0], j[1])
+    };
     // At rest each effector is torque-free about its centre of mass (the
     // impedance force acts there and the rotational damper is idle), so the
     // contact force's line of action passes through the effector's centre.
@@ -63,7 +66,7 @@ fn contact_forces_at_rest_balance_the_leg_and_match_the_impedance_law() {
             s.impedance_n[i]
         );
     }
-    assert!(w.leg_mass_kg() > 17.2 && w.leg_mass_kg() < 17.3, "leg mass {}", w.leg_mass_kg());
+    assert!(w.limb_mass_kg() > 17.2 && w.limb_mass_kg() < 17.3, "leg mass {}", w.limb_mass_kg());
 }
 
 /// Largest joint-anchor error while the leg is held for 3 s and then lifted
@@ -80,7 +83,7 @@ fn anchor_drift(kind: JointKind) -> (f64, f64) {
     let mut moving = 0.0f64;
     for k in 1..=1000 {
         let up = Vector2::new(0.0, 0.1 * k as f64 / 1000.0);
-        w.set_equilibrium([x0[0] + up, x0[1] + up]).unwrap();
+        w.set_equilibrium(&[x0[0] + up, x0[1] + up]).unwrap();
         w.step().unwrap();
         moving = moving.max(w.sense().joint_anchor_error_m);
     }
@@ -122,7 +125,7 @@ fn bad_world_configs_are_rejected() {
     let bad = |f: fn(&mut WorldConfig)| {
         let mut c = WorldConfig::default();
         f(&mut c);
-        SimWorld::new(&c, [0.2, -0.1], [0.2, 0.198]).unwrap_err()
+        SimWorld::new(&c, &[0.2, -0.1], &[0.2, 0.198]).unwrap_err()
     };
     for e in [
         bad(|c| c.ragdoll.thigh_mass_kg = -1.0),
@@ -133,8 +136,8 @@ fn bad_world_configs_are_rejected() {
     ] {
         assert!(matches!(e, limb_sim::SimError::Config { .. }), "{e:?}");
     }
-    assert!(SimWorld::new(&WorldConfig::default(), [0.2, f64::NAN], [0.2, 0.198]).is_err());
-    assert!(SimWorld::new(&WorldConfig::default(), [0.2, -0.1], [0.01, 0.198]).is_err());
+    assert!(SimWorld::new(&WorldConfig::default(), &[0.2, f64::NAN], &[0.2, 0.198]).is_err());
+    assert!(SimWorld::new(&WorldConfig::default(), &[0.2, -0.1], &[0.01, 0.198]).is_err());
     assert!(toml::from_str::<WorldConfig>("dt = 0.001").is_err());
 }
 
@@ -154,7 +157,7 @@ fn servoed_effectors_keep_their_faces_on_the_links() {
         // Raise the shank effector 3 cm over a second.
         for k in 0..1000 {
             let up = 0.03 * (k as f64 / 1000.0);
-            w.set_equilibrium([x[0], x[1] + Vector2::new(0.0, up)]).unwrap();
+            w.set_equilibrium(&[x[0], x[1] + Vector2::new(0.0, up)]).unwrap();
             w.step().unwrap();
         }
         w.step_n(500).unwrap();

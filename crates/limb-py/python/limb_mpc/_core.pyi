@@ -235,26 +235,39 @@ class QpSolver:
     def solve(self, p: Array, c: ArrayLike, g: Array, h: ArrayLike) -> tuple[Array, QpStatus, int]:
         """Solve; returns `(x, status, iterations)`."""
 
+LimbSource = Union[str, dict[str, Any], "Limb"]
+
 class Simulation:
-    """The physics world (Rapier 2D): platform, trunk, ragdoll leg, effectors.
+    """The physics world (Rapier 2D): platform, trunk, the limb (the ragdoll
+    leg, or `limb`), one effector per contact.
     Usable from any thread; calls on one simulation are serialised."""
     def __init__(
         self,
         config: Union[None, dict[str, Any], str] = None,
         q0: Optional[ArrayLike] = None,
         contact_distances_m: Optional[ArrayLike] = None,
+        limb: Optional[LimbSource] = None,
     ) -> None:
-        """The world with the leg at `q0` (default the trial's start pose,
-        (0.2, -0.1) rad) and the effectors at `contact_distances_m` along
-        thigh and shank (default (0.2, 0.198) m)."""
+        """The world with the limb (`limb`: `"leg"`, `"arm"`, `"leg3"`, a
+        `Limb`, a path or a dict; default the ragdoll leg) at `q0` (one angle
+        per link; default the limb's trial's start pose, (0.2, -0.1) rad for
+        the leg) and the effectors at `contact_distances_m` along their links
+        (one per effector; default the limb's, (0.2, 0.198) m for the leg)."""
+    @property
+    def num_links(self) -> int:
+        """Number of links `m` of the limb."""
+    @property
+    def num_effectors(self) -> int:
+        """Number of effectors `n`."""
     def step(self, n: int = 1) -> None:
         """Advance `n` physics steps (1 ms each by default), without the GIL,
         in chunks between which Ctrl-C is honoured."""
     def set_equilibrium(self, x_eq: ArrayLike) -> None:
-        """Set the equilibrium positions `[x0, y0, x1, y1]`, m."""
+        """Set the equilibrium positions `[x0, y0, x1, y1, ...]` (two per
+        effector), m."""
     def state(self) -> dict[str, Any]:
-        """The sensed state: `t_s`, `q` (2,), `contact_m` (4,), `force_n` (4,),
-        `x_eq` (4,), `effector_pose` (2, 3), `trunk_displacement_m`."""
+        """The sensed state: `t_s`, `q` (m,), `contact_m` (2n,), `force_n`
+        (2n,), `x_eq` (2n,), `effector_pose` (n, 3), `trunk_displacement_m`."""
 
 class TrialResult:
     """A finished trial: `summary` (dict) and time series (arrays)."""
@@ -269,19 +282,19 @@ class TrialResult:
         """Time since the trial began, s, `(N,)`."""
     @property
     def q(self) -> Array:
-        """Joint angles, rad, `(N, 2)`."""
+        """Link angles, rad, `(N, m)`."""
     @property
     def target(self) -> Array:
-        """Targets `q + dq_des`, rad, `(N, 2)`."""
+        """Targets `q + dq_des`, rad, `(N, m)`."""
     @property
     def normal_force_n(self) -> Array:
-        """Normal forces of the effectors on the leg, N, `(N, 2)`."""
+        """Normal forces of the effectors on the limb, N, `(N, n)`."""
     @property
     def tangential_force_n(self) -> Array:
-        """Tangential forces, N, `(N, 2)`."""
+        """Tangential forces, N, `(N, n)`."""
     @property
     def slip_m(self) -> Array:
-        """Slip along the links, m, `(N, 2)`."""
+        """Slip along the links, m, `(N, n)`."""
     @property
     def phase(self) -> npt.NDArray[np.int64]:
         """Task phase per tick: 0 lift, 1 hold, 2 return, 3 done."""
@@ -290,11 +303,17 @@ class TrialResult:
 
 Preset = Literal["paper", "recommended"]
 
-def run_trial(config: Union[None, dict[str, Any], str] = None, preset: Optional[Preset] = None) -> TrialResult:
+def run_trial(
+    config: Union[None, dict[str, Any], str] = None,
+    preset: Optional[Preset] = None,
+    limb: Optional[LimbSource] = None,
+) -> TrialResult:
     """Run one trial (place, settle, lift, hold, return). `config` (a
     `TrialConfig` dict or TOML path) is read on top of `preset` (`"paper"`:
     the authors' controller and follower; `"recommended"`, the default:
-    ours). Releases the GIL; Ctrl-C interrupts it."""
+    ours) and `limb` (None: the ragdoll leg; `"arm"`, `"leg3"`, a `Limb`, a
+    path or a dict: that limb's world, poses and joint limits). Releases the
+    GIL; Ctrl-C interrupts it."""
 def evaluate(
     study: Union[dict[str, Any], str], out: str, threads: int = 1, preset: Optional[Preset] = None
 ) -> list[dict[str, Any]]:
@@ -309,17 +328,24 @@ def read_records(path: str) -> list[dict[str, Any]]:
 
 class LiftEnv:
     """A trial one controller tick at a time (1/3 s of simulated time at 1 kHz
-    per step). `LiftEnv(config=None)` takes a `TrialConfig` dict, builds the
-    world and places the leg at the start pose (releasing the GIL).
+    per step). `LiftEnv(config=None, preset=None, limb=None)` takes a
+    `TrialConfig` dict (on top of the limb's trial, as `run_trial`), builds
+    the world and places the limb at the start pose (releasing the GIL).
     Usable from any thread; calls on one environment are serialised."""
-    def __init__(self, config: Optional[dict[str, Any]] = None, preset: Optional[Preset] = None) -> None: ...
+    def __init__(
+        self,
+        config: Optional[dict[str, Any]] = None,
+        preset: Optional[Preset] = None,
+        limb: Optional[LimbSource] = None,
+    ) -> None: ...
     def observation(self) -> Array:
-        """The observation (16,): `q_rad` (2), `goal_rad` (2), `contact_m` (4),
-        `x_eq_m` (4), `force_n` (4)."""
+        """The observation (`2 m + 6 n`, 16 for the leg): `q_rad` (m),
+        `goal_rad` (m), `contact_m` (2n), `x_eq_m` (2n), `force_n` (2n)
+        (`observation_layout(m, n)`)."""
     def safety(self) -> dict[str, list[float]]:
         """The safety terms of the current state (a dict of 2-lists)."""
     def step(self, action: ArrayLike) -> dict[str, Any]:
-        """Apply `action` (4,) (the change of both equilibrium positions, m,
+        """Apply `action` (2n,) (the change of every equilibrium position, m,
         clipped to the step limits) and advance one tick. Returns a dict:
         `observation`, `reward`, `terms`, `safety`, `applied_action_m`,
         `terminated`, `truncated`, `goal_reached`, `violation` (the first safety
@@ -336,18 +362,35 @@ class LiftEnv:
     @property
     def max_ticks(self) -> int:
         """Ticks after which the episode is truncated (`timeout_s` x control rate)."""
+    @property
+    def num_links(self) -> int:
+        """Number of links `m` (the observation's angles)."""
+    @property
+    def num_effectors(self) -> int:
+        """Number of effectors `n` (the action's length is `2 n`)."""
+    @property
+    def model(self) -> LimbModel:
+        """The controller's model of the episode's limb
+        (`TrialConfig::model`: the leg's or the limb's, with the episode's
+        model errors)."""
 
-def observation_layout() -> dict[str, tuple[int, int, float]]:
-    """The environment's observation vector: field name -> (start, end,
-    bound), in order (``q_rad``, ``goal_rad``, ``contact_m``, ``x_eq_m``,
-    ``force_n``)."""
+def observation_layout(num_links: int = 2, num_effectors: int = 2) -> dict[str, tuple[int, int, float]]:
+    """The environment's observation vector for `num_links` links and
+    `num_effectors` effectors (the leg's by default): field name -> (start,
+    end, bound), in order (``q_rad``, ``goal_rad``, ``contact_m``,
+    ``x_eq_m``, ``force_n``)."""
 def stiffness_presets() -> dict[str, tuple[float, float]]:
     """The paper's effector settings: ``"low"``, ``"medium"``, ``"high"`` ->
     (K N/m, D N s/m)."""
 def study_trials(study: Union[dict[str, Any], str], preset: Optional[Preset] = None) -> list[dict[str, Any]]:
     """The trials of a study, as dicts (`study`, `id`, `preset`, `config`, ...)."""
-def trial_config(config: Optional[dict[str, Any]] = None, preset: Optional[Preset] = None) -> dict[str, Any]:
-    """The full `TrialConfig` of a dict on top of `preset`, validated."""
+def trial_config(
+    config: Optional[dict[str, Any]] = None,
+    preset: Optional[Preset] = None,
+    limb: Optional[LimbSource] = None,
+) -> dict[str, Any]:
+    """The full `TrialConfig` of a dict on top of `preset` and `limb`
+    (as `run_trial`), validated."""
 
 class Supervisor:
     """The controller, a lift-and-return task and the safety checks on the

@@ -15,15 +15,19 @@ module registers the environment as ``limb_mpc/LegLift-v0``::
         done = terminated or truncated
 
 (``gym.make("limb_mpc.gym:limb_mpc/LegLift-v0")`` imports the module itself.)
+``limb="arm"`` (or ``"leg3"``, a :class:`limb_mpc.Limb`, a limb file or a
+dict) lifts that limb instead of the ragdoll leg; the spaces follow its
+``m`` links and ``n`` effectors.
 
 One step is one controller tick: 1/3 s of simulated time at 1 kHz inside
-Rust. The action is the change of both effectors' equilibrium positions
-``[dx0, dy0, dx1, dy1]`` in m, clipped to the step limits (Eq. 11). The
-observation (float32, 16 entries) is ``q`` (thigh and shank angles, rad),
-the goal (rad), the contact positions (m, 4), the equilibrium positions (m,
-4) and the contact forces on the leg (N, 4). The reward is minus the paper's
+Rust. The action is the change of every effector's equilibrium position
+``[dx0, dy0, dx1, dy1, ...]`` in m (``2 n`` entries), clipped to the step
+limits (Eq. 11). The observation (float32, ``2 m + 6 n`` entries: 16 for the
+leg) is ``q`` (link angles, rad, ``m``), the goal (rad, ``m``), the contact
+positions (m, ``2 n``), the equilibrium positions (m, ``2 n``) and the
+contact forces on the limb (N, ``2 n``). The reward is minus the paper's
 cost (Eq. 7-9) on the measured state, divided by alpha:
-``-(|q_goal - q|^2 + sum_i beta_i |f_i|^2 / alpha + gamma (fn_0 - fn_1)^2 / alpha)``;
+``-(|q_goal - q|^2 + sum_i beta_i |f_i|^2 / alpha + gamma sum_{i<j} (fn_i - fn_j)^2 / alpha)``;
 ``info`` carries its terms and the safety terms (friction-cone margin,
 normal-force margin, slip) so that a user can shape a reward of their own.
 
@@ -53,7 +57,6 @@ from limb_mpc._core import (
     LiftEnv,
     MpcParams,
     WaypointFollower,
-    leg,
     observation_layout,
     stiffness_presets,
     trial_config,
@@ -65,7 +68,8 @@ ENV_ID = "limb_mpc/LegLift-v0"
 #: (read from the extension, ``limb_sim::Stiffness``).
 STIFFNESS = stiffness_presets()
 
-#: The observation vector's fields: name -> slice (``limb_sim::Observation::LAYOUT``).
+#: The leg's observation vector's fields: name -> slice
+#: (``limb_sim::Observation::layout``; an env's own is ``env.obs_fields``).
 OBS = {name: slice(start, end) for name, (start, end, _) in observation_layout().items()}
 
 #: The goal study's range (Fig. 4): thigh pi/20 to pi/4, shank within 0.6 rad
@@ -103,7 +107,10 @@ class LegLiftEnv(gymnasium.Env):
     error, used by :class:`MpcPolicy`) and ``randomize``; other keys are
     errors. ``preset`` ("paper" or "recommended", the default) is the
     controller and follower settings the config is read on; the policy uses
-    the episode's.
+    the episode's. ``limb`` (None: the ragdoll leg; ``"arm"``, ``"leg3"``,
+    a :class:`limb_mpc.Limb`, a limb file or a dict) is the limb lifted; a
+    random goal is drawn for the leg only (another limb keeps its config's
+    goal, and ``randomize`` draws its stiffness and model error).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 3}
@@ -116,6 +123,7 @@ class LegLiftEnv(gymnasium.Env):
         width: int = 480,
         height: int = 360,
         preset: Optional[str] = None,
+        limb: Any = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
@@ -125,14 +133,22 @@ class LegLiftEnv(gymnasium.Env):
         #: "recommended"; None: the defaults, recommended's).
         self.preset = preset
         self.randomize = bool(randomize)
+        #: The limb lifted (None: the ragdoll leg).
+        self.limb = limb
         self.width, self.height = int(width), int(height)
         # Validate the config now (a ConfigError here, not at the first reset),
-        # and read the step limit for the action space.
-        lim = float(trial_config(self.base_config, preset=preset)["mpc"]["step_limit_m"])
-        self.action_space = spaces.Box(-lim, lim, shape=(4,), dtype=np.float32)
+        # and read the step limit and the limb's sizes for the spaces.
+        full = trial_config(self.base_config, preset=preset, limb=limb)
+        lim = float(full["mpc"]["step_limit_m"])
+        #: Links and effectors of the limb.
+        self.num_links, self.num_effectors = len(full["goal_rad"]), len(full["contact_distances_m"])
+        self.action_space = spaces.Box(-lim, lim, shape=(2 * self.num_effectors,), dtype=np.float32)
+        layout = observation_layout(self.num_links, self.num_effectors)
+        #: The observation vector's fields for this limb: name -> slice.
+        self.obs_fields = {name: slice(start, end) for name, (start, end, _) in layout.items()}
         # Each field's bound from the extension (angles within a turn,
         # positions within 10 m, forces within 10 kN).
-        high = np.concatenate([np.full(e - s, b) for s, e, b in observation_layout().values()]).astype(np.float32)
+        high = np.concatenate([np.full(e - s, b) for s, e, b in layout.values()]).astype(np.float32)
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self._core: Optional[LiftEnv] = None
         #: Number of resets so far (a policy uses it to notice a new episode).
@@ -173,18 +189,21 @@ class LegLiftEnv(gymnasium.Env):
             raise ValueError(f"unknown reset options {unknown}; known: {list(_OPTION_KEYS)}")
         cfg = dict(self.base_config)
         if opts.get("randomize", self.randomize):
-            cfg.update(self._sample())
+            drawn = self._sample()
+            if self.limb is not None:
+                del drawn["goal_rad"]  # the leg's goal range
+            cfg.update(drawn)
         if "goal" in opts:
             goal = [float(x) for x in opts["goal"]]
-            if len(goal) != 2:
-                raise ValueError(f"goal must be [q_t, q_s] in rad, got {opts['goal']!r}")
+            if len(goal) != self.num_links:
+                raise ValueError(f"goal must hold one angle per link ({self.num_links}) in rad, got {opts['goal']!r}")
             cfg["goal_rad"] = goal
         if "stiffness" in opts:
             cfg["stiffness_n_per_m"], cfg["damping_ns_per_m"] = _stiffness(opts["stiffness"])
         for key in ("model_mass_factor", "model_length_factor"):
             if key in opts:
                 cfg[key] = float(opts[key])
-        self._core = LiftEnv(cfg, preset=self.preset)
+        self._core = LiftEnv(cfg, preset=self.preset, limb=self.limb)
         self.episode += 1
         info = {"safety": self._core.safety(), "config": self._core.config}
         return self._core.observation().astype(np.float32), info
@@ -226,10 +245,11 @@ class MpcPolicy:
     follower (Section IV-B) as a policy: ``action = policy(obs)``.
 
     At the first call of each episode it builds the controller from the
-    episode's trial config: the modelled leg with that episode's mass and
-    length errors, its stiffness, its MPC and follower parameters (the
-    ``run_trial`` defaults: :meth:`MpcParams.recommended`), and a waypoint
-    follower from the observed pose to the goal.
+    episode's trial config: the modelled limb with that episode's mass and
+    length errors (the environment's ``model``, as ``run_trial``'s), its
+    stiffness, its MPC and follower parameters (the ``run_trial`` defaults:
+    :meth:`MpcParams.recommended`), and a waypoint follower from the
+    observed pose to the goal.
     """
 
     def __init__(self, env: gymnasium.Env) -> None:
@@ -243,11 +263,11 @@ class MpcPolicy:
     def _build(self, obs: np.ndarray) -> None:
         base = self.env.unwrapped
         cfg = base.trial_config
-        model = leg(mass_factor=cfg["model_mass_factor"], length_factor=cfg["model_length_factor"])
         params = MpcParams.from_dict(cfg["mpc"])
-        self._controller = Controller(model, params, stiffness=cfg["stiffness_n_per_m"])
-        q = obs[OBS["q_rad"]].astype(np.float64)
-        self._follower = WaypointFollower(q, obs[OBS["goal_rad"]].astype(np.float64), cfg["follower"])
+        self._controller = Controller(base._core.model, params, stiffness=cfg["stiffness_n_per_m"])
+        fields = base.obs_fields
+        q = obs[fields["q_rad"]].astype(np.float64)
+        self._follower = WaypointFollower(q, obs[fields["goal_rad"]].astype(np.float64), cfg["follower"])
         self._episode = base.episode
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
@@ -257,9 +277,10 @@ class MpcPolicy:
         if self._controller is None or self._follower is None:  # pragma: no cover - set by _build
             raise RuntimeError("MpcPolicy was not built")
         o = obs.astype(np.float64)
-        q = o[OBS["q_rad"]]
+        f = self.env.unwrapped.obs_fields
+        q = o[f["q_rad"]]
         dq_des, _, _ = self._follower.update(q)
-        self.last_step = self._controller.step(q, o[OBS["contact_m"]], o[OBS["force_n"]], o[OBS["x_eq_m"]], dq_des)
+        self.last_step = self._controller.step(q, o[f["contact_m"]], o[f["force_n"]], o[f["x_eq_m"]], dq_des)
         return self.last_step.dx_eq.astype(np.float32)
 
 

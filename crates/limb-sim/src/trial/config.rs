@@ -38,10 +38,11 @@ impl Stiffness {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrialConfig {
-    /// Goal joint angles `[q_t, q_s]`, rad.
-    pub goal_rad: [f64; 2],
-    /// Start joint angles, rad (Section IV-D: [0.2, -0.1]).
-    pub start_rad: [f64; 2],
+    /// Goal link angles (the leg's `[q_t, q_s]`), rad: one per link of the
+    /// world's limb.
+    pub goal_rad: Vec<f64>,
+    /// Start link angles, rad (Section IV-D: [0.2, -0.1]).
+    pub start_rad: Vec<f64>,
     /// Effector stiffness `K = k I`, N/m.
     pub stiffness_n_per_m: f64,
     /// Effector damping `D = d I`, N s/m.
@@ -58,8 +59,9 @@ pub struct TrialConfig {
     pub control_rate_hz: f64,
     /// A trial that is not over after this long ends as timed out, s.
     pub timeout_s: f64,
-    /// Where the effectors start along the thigh and shank, m.
-    pub contact_distances_m: [f64; 2],
+    /// Where the effectors start along their links (the leg's thigh and
+    /// shank), m: one per effector.
+    pub contact_distances_m: Vec<f64>,
     /// The controller's parameters.
     pub mpc: MpcParams,
     /// The waypoint follower's parameters.
@@ -72,7 +74,8 @@ pub struct TrialConfig {
     /// Injected faults (none by default).
     pub faults: Faults,
     /// Where the controller's leg model comes from before the model-error
-    /// factors: `None`, the paper's leg (`LimbParams::leg`); or a body's
+    /// factors: `None`, the paper's leg (`LimbParams::leg`), or for a world
+    /// with a `limb` that limb's description; or a body's
     /// mass, height and sex (`LimbParams::leg_from_body`), what a caregiver
     /// knows of a person.
     #[serde(default)]
@@ -91,8 +94,8 @@ pub struct TrialConfig {
 impl Default for TrialConfig {
     fn default() -> Self {
         Self {
-            goal_rad: [0.628, 0.385],
-            start_rad: [0.2, -0.1],
+            goal_rad: GOAL_1.to_vec(),
+            start_rad: START.to_vec(),
             stiffness_n_per_m: 1000.0,
             damping_ns_per_m: 600.0,
             model_mass_factor: 1.0,
@@ -101,7 +104,7 @@ impl Default for TrialConfig {
             settle_s: 3.0,
             control_rate_hz: 3.0,
             timeout_s: 150.0,
-            contact_distances_m: [0.2, 0.198],
+            contact_distances_m: CONTACT_DISTANCES_M.to_vec(),
             mpc: MpcParams::recommended(),
             follower: FollowerParams::default(),
             world: WorldConfig::default(),
@@ -137,6 +140,11 @@ fn is_no_passive(p: &limb_model::PassiveModel) -> bool {
     *p == limb_model::PassiveModel::None
 }
 
+/// The paper's start pose of the leg (Section IV-D), rad.
+pub const START: [f64; 2] = [0.2, -0.1];
+/// Where the effectors start along the ragdoll's thigh and shank, m (the
+/// paper's contacts, `limb_model::ContactSet::leg`).
+pub const CONTACT_DISTANCES_M: [f64; 2] = [0.2, 0.198];
 /// Goal 1 of the paper (Fig. 4, 5), rad.
 pub const GOAL_1: [f64; 2] = [0.628, 0.385];
 /// Goal 2 of the paper, rad.
@@ -157,8 +165,8 @@ pub const GOAL_THRESHOLD_RAD: f64 = 0.01;
 
 impl TrialConfig {
     /// A nominal trial to `goal_rad`.
-    pub fn to_goal(goal_rad: [f64; 2]) -> Self {
-        Self { goal_rad, ..Self::default() }
+    pub fn to_goal(goal_rad: impl Into<Vec<f64>>) -> Self {
+        Self { goal_rad: goal_rad.into(), ..Self::default() }
     }
 
     /// With one of the paper's stiffness settings.
@@ -175,13 +183,58 @@ impl TrialConfig {
     /// The controller's leg model: the source (`model`) scaled by the model
     /// error factors.
     pub fn model_params(&self) -> Result<LimbParams, SimError> {
-        let base = match self.model {
-            None => LimbParams::leg(),
-            Some(ModelSource::Body { body_mass_kg, height_m, sex, passive }) => {
+        let base = match (self.model, &self.world.limb) {
+            (None, None) => LimbParams::leg(),
+            (None, Some(limb)) => limb.params()?,
+            (Some(ModelSource::Body { body_mass_kg, height_m, sex, passive }), None) => {
                 LimbParams { passive, ..LimbParams::leg_from_body(body_mass_kg, height_m, sex)? }
+            }
+            (Some(_), Some(_)) => {
+                return Err(config_err(
+                    "model",
+                    "a body's model is the leg's (de Leva's leg tables); a world with a limb takes the limb's",
+                ));
             }
         };
         Ok(base.scaled(self.model_mass_factor, self.model_length_factor)?)
+    }
+
+    /// The contacts the controller's model assumes: the paper's leg's
+    /// (`ContactSet::leg`), or the world's limb's.
+    pub fn model_contacts(&self) -> limb_model::ContactSet {
+        self.world.limb.as_ref().map_or_else(limb_model::ContactSet::leg, |l| l.contact_set())
+    }
+
+    /// The controller's model of the limb: [`TrialConfig::model_params`] at
+    /// [`TrialConfig::model_contacts`].
+    pub fn model(&self) -> Result<limb_model::LimbModel, SimError> {
+        Ok(limb_model::LimbModel::new(self.model_params()?, self.model_contacts())?)
+    }
+
+    /// A trial of the limb `limb` in the default world, from `start_rad` to
+    /// `goal_rad`, with a preset's controller and follower: the world holds
+    /// the limb, the effectors sit at its contacts, the controller's joint
+    /// limits are its joints' ranges (`limb_mpc::JointLimit::of_limb`) and
+    /// its force-balance weights one per contact (`beta`, the preset's
+    /// first).
+    pub fn for_limb(
+        limb: &limb_model::LimbDescription,
+        preset: Preset,
+        start_rad: &[f64],
+        goal_rad: &[f64],
+    ) -> Result<Self, SimError> {
+        limb.validate()?;
+        let mut cfg = Self::for_preset(preset);
+        cfg.world.limb = Some(limb.clone());
+        cfg.world.gravity_mps2 = limb.gravity_mps2;
+        cfg.contact_distances_m = limb.contacts.iter().map(|c| c.distance_m).collect();
+        cfg.mpc.joint_limits = limb_mpc::JointLimit::of_limb(limb);
+        let beta = cfg.mpc.beta.first().copied().unwrap_or(0.0);
+        cfg.mpc.beta = vec![beta; limb.contacts.len()];
+        cfg.start_rad = start_rad.to_vec();
+        cfg.goal_rad = goal_rad.to_vec();
+        cfg.validate()?;
+        Ok(cfg)
     }
 
     /// The defaults with a preset's controller and follower
@@ -208,7 +261,7 @@ impl TrialConfig {
     /// The success criterion's time budget for each movement,
     /// `T = max_j |q_goal,j - q_start,j| / 0.017 rad/s`, s.
     pub fn time_budget_s(&self) -> f64 {
-        (0..2).map(|j| (self.goal_rad[j] - self.start_rad[j]).abs()).fold(0.0, f64::max)
+        self.goal_rad.iter().zip(&self.start_rad).map(|(g, s)| (g - s).abs()).fold(0.0, f64::max)
             / CRITERION_SPEED_RAD_PER_S
     }
 
@@ -217,6 +270,12 @@ impl TrialConfig {
         let finite = |f: &str, v: &[f64]| {
             if v.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(config_err(f, "must be finite")) }
         };
+        let m = self.world.num_links();
+        for (what, q) in [("goal_rad", &self.goal_rad), ("start_rad", &self.start_rad)] {
+            if q.len() != m {
+                return Err(config_err(what, format!("needs one angle per link ({m}), got {}", q.len())));
+            }
+        }
         finite("goal_rad", &self.goal_rad)?;
         finite("start_rad", &self.start_rad)?;
         if let Some(g) = self.angle_filter_gain
@@ -266,15 +325,16 @@ impl TrialConfig {
             ));
         }
         self.world.validate()?;
-        self.world.check_contact_distances(self.contact_distances_m)?;
-        self.mpc.validate_for(2, 2).map_err(|e| config_err("mpc", e.to_string()))?;
+        self.world.check_contact_distances(&self.contact_distances_m)?;
+        let n = self.world.num_effectors();
+        self.mpc.validate_for(m, n).map_err(|e| config_err("mpc", e.to_string()))?;
         self.follower.validate().map_err(|e| config_err("follower", e.to_string()))?;
-        self.safety.validate_for(2).map_err(|e| config_err("safety", e.to_string()))?;
+        self.safety.validate_for(n).map_err(|e| config_err("safety", e.to_string()))?;
         self.faults.validate()?;
         // Goals and start must satisfy the controller's joint limits.
-        for (what, q) in [("goal_rad", self.goal_rad), ("start_rad", self.start_rad)] {
+        for (what, q) in [("goal_rad", &self.goal_rad), ("start_rad", &self.start_rad)] {
             for lim in &self.mpc.joint_limits {
-                let v = lim.value(&q);
+                let v = lim.value(q);
                 if v < lim.min_rad || v > lim.max_rad {
                     return Err(config_err(
                         what,

@@ -7,7 +7,7 @@
 //! sensed state turned into the supervisor's [`Measurement`] through the
 //! sensor faults.
 
-use limb_model::{ContactSet, LimbModel, Stiffness as ModelStiffness, Vector};
+use limb_model::{Stiffness as ModelStiffness, Vector};
 use limb_mpc::{Controller, Measurement, MpcState, Task, TaskPhase};
 use nalgebra::Vector2;
 
@@ -16,8 +16,8 @@ use crate::faults::{Faults, Sensing};
 use crate::trial::config::TrialConfig;
 use crate::world::{LegLoads, Sensed, SimWorld};
 
-pub(crate) fn v(a: [f64; 2]) -> Vector {
-    Vector::from_column_slice(&a)
+pub(crate) fn v(a: &[f64]) -> Vector {
+    Vector::from_column_slice(a)
 }
 
 /// The controller's view of the sensed state (stacked vectors).
@@ -25,24 +25,32 @@ pub(crate) fn to_state(s: &Sensed) -> MpcState {
     MpcState::from(s)
 }
 
-/// Position of effector `i`'s contact along its link, m (link frame).
-pub(crate) fn along_link(s: &Sensed, i: usize, thigh_len: f64) -> f64 {
-    let q = s.q[i];
-    let origin = if i == 0 {
-        Vector2::zeros()
-    } else {
-        Vector2::new(thigh_len * s.q[0].cos(), thigh_len * s.q[0].sin())
-    };
+/// Position of effector `i`'s contact along its link `link`, m (link
+/// frame), with the links' lengths `lengths_m` placing the link's proximal
+/// joint from the sensed angles.
+fn along_link(s: &Sensed, i: usize, link: usize, lengths_m: &[f64]) -> f64 {
+    let q = s.q[link];
+    let mut origin = Vector2::zeros();
+    for (len, qj) in lengths_m.iter().zip(&s.q).take(link) {
+        origin += Vector2::new(len * qj.cos(), len * qj.sin());
+    }
     (s.contact_m[i] - origin).dot(&Vector2::new(q.cos(), q.sin()))
 }
 
 /// Normal (compressive, positive) and tangential (distal positive) force of
-/// effector `i` on the leg, N.
-pub(crate) fn components(s: &Sensed, i: usize) -> (f64, f64) {
-    let q = s.q[i];
-    let n = Vector2::new(q.sin(), -q.cos());
-    let c = Vector2::new(q.cos(), q.sin());
-    (-n.dot(&s.force_n[i]), c.dot(&s.force_n[i]))
+/// each effector on the limb, N, each in the frame of the link it holds
+/// (`pad_links`).
+pub(crate) fn components(s: &Sensed, pad_links: &[usize]) -> (Vec<f64>, Vec<f64>) {
+    pad_links
+        .iter()
+        .enumerate()
+        .map(|(i, &link)| {
+            let q = s.q[link];
+            let n = Vector2::new(q.sin(), -q.cos());
+            let c = Vector2::new(q.cos(), q.sin());
+            (-n.dot(&s.force_n[i]), c.dot(&s.force_n[i]))
+        })
+        .unzip()
 }
 
 /// A trial's world with the leg placed, its clock, slip baseline and faults.
@@ -51,8 +59,7 @@ pub(crate) struct Episode {
     world: SimWorld,
     steps_per_tick: usize,
     t0_s: f64,
-    thigh_len_m: f64,
-    slip0_m: [f64; 2],
+    slip0_m: Vec<f64>,
     faults: Faults,
     sensing: Sensing,
 }
@@ -67,9 +74,9 @@ impl Episode {
         let mut wcfg = cfg.world.clone();
         wcfg.effector.stiffness_n_per_m = cfg.stiffness_n_per_m;
         wcfg.effector.damping_ns_per_m = cfg.damping_ns_per_m;
-        let mut world = SimWorld::new(&wcfg, cfg.start_rad, cfg.contact_distances_m)?;
-        let model = LimbModel::new(cfg.model_params()?, ContactSet::leg())?;
-        let k = ModelStiffness::isotropic(2, cfg.stiffness_n_per_m)?;
+        let mut world = SimWorld::new(&wcfg, &cfg.start_rad, &cfg.contact_distances_m)?;
+        let model = cfg.model()?;
+        let k = ModelStiffness::isotropic(model.num_contacts(), cfg.stiffness_n_per_m)?;
         let mut controller = Controller::new(model.clone(), k.clone(), cfg.mpc.clone())?;
         let steps_per_tick = (1.0 / (cfg.control_rate_hz * wcfg.dt_s)).round() as usize;
 
@@ -78,16 +85,16 @@ impl Episode {
         // and hold it there for settle_s (Section IV-D: "a modified version
         // of our controller moved the leg to the starting goal
         // configuration").
-        let start = v(cfg.start_rad);
+        let start = v(&cfg.start_rad);
         let support = model.support(&start, &k)?;
         let s0 = world.sense();
         let xe = limb_model::points::stack(&s0.contact_m) + &support.forces_n / cfg.stiffness_n_per_m;
         world.set_equilibrium_stacked(&xe)?;
         world.step_n(steps_per_tick)?;
         let mut settle = Task::new(
-            &v(world.sense().q),
+            &v(&world.sense().q),
             vec![
-                TaskPhase::Move { goal: cfg.start_rad.to_vec() },
+                TaskPhase::Move { goal: cfg.start_rad.clone() },
                 TaskPhase::Hold { duration_s: cfg.settle_s },
             ],
             cfg.follower,
@@ -96,13 +103,13 @@ impl Episode {
         while !settle.is_done() {
             if world.time_s() > settle_deadline {
                 return Err(SimError::Simulation(format!(
-                    "the leg could not be placed at the start pose {:?} rad within timeout_s = {} s \
+                    "the limb could not be placed at the start pose {:?} rad within timeout_s = {} s \
                      (the move there, then settle_s = {} s held)",
                     cfg.start_rad, cfg.timeout_s, cfg.settle_s
                 )));
             }
             let s = world.sense();
-            let cmd = settle.update(&v(s.q), s.t_s)?;
+            let cmd = settle.update(&v(&s.q), s.t_s)?;
             if cmd.done {
                 break;
             }
@@ -112,8 +119,12 @@ impl Episode {
         }
 
         let s = world.sense();
-        let thigh_len_m = cfg.world.ragdoll.thigh_length_m;
-        let slip0_m = [along_link(&s, 0, thigh_len_m), along_link(&s, 1, thigh_len_m)];
+        let slip0_m = world
+            .pad_links()
+            .iter()
+            .enumerate()
+            .map(|(i, &l)| along_link(&s, i, l, world.link_lengths_m()))
+            .collect();
         if let Some(b) = cfg.faults.block {
             world.add_platform_block(b.x_m, b.width_m, b.height_m)?;
         }
@@ -121,7 +132,6 @@ impl Episode {
             t0_s: world.time_s(),
             world,
             steps_per_tick,
-            thigh_len_m,
             slip0_m,
             faults: cfg.faults.clone(),
             sensing: Sensing::new(&cfg.faults),
@@ -141,11 +151,19 @@ impl Episode {
     }
 
     /// Each contact's drift along its link since the leg was placed, m.
-    pub(crate) fn slip_m(&self, s: &Sensed) -> [f64; 2] {
-        [
-            along_link(s, 0, self.thigh_len_m) - self.slip0_m[0],
-            along_link(s, 1, self.thigh_len_m) - self.slip0_m[1],
-        ]
+    pub(crate) fn slip_m(&self, s: &Sensed) -> Vec<f64> {
+        self.world
+            .pad_links()
+            .iter()
+            .enumerate()
+            .map(|(i, &l)| along_link(s, i, l, self.world.link_lengths_m()) - self.slip0_m[i])
+            .collect()
+    }
+
+    /// The normal and tangential force of each effector on the limb, N
+    /// ([`components`]).
+    pub(crate) fn force_components(&self, s: &Sensed) -> (Vec<f64>, Vec<f64>) {
+        components(s, self.world.pad_links())
     }
 
     /// Apply the world faults whose windows hold at trial time `t_s` (and
@@ -166,14 +184,15 @@ impl Episode {
         let t = self.trial_time_s(s);
         let slip = self.slip_m(s);
         let p = &s.pressure_center_m;
-        self.sensing.measure(t, to_state(s), v(slip), limb_model::points::stack(p))
+        self.sensing.measure(t, to_state(s), v(&slip), limb_model::points::stack(p))
     }
 
     /// Move the effectors' equilibrium positions to `x_eq` (stacked, m) and
     /// advance one controller tick.
     pub(crate) fn command(&mut self, x_eq: &Vector) -> Result<(), SimError> {
-        if x_eq.len() != 4 {
-            return Err(crate::error::config_err("x_eq", format!("needs 4 values, got {}", x_eq.len())));
+        let n = 2 * self.world.num_effectors();
+        if x_eq.len() != n {
+            return Err(crate::error::config_err("x_eq", format!("needs {n} values, got {}", x_eq.len())));
         }
         self.world.set_equilibrium_stacked(x_eq)?;
         self.world.step_n(self.steps_per_tick)

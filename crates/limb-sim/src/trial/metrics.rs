@@ -23,8 +23,9 @@ pub fn r_squared(t: &[f64], y: &[f64]) -> f64 {
 
 /// R^2 per movement (lift, return) and joint, over the ticks of each move
 /// phase.
-pub(crate) fn r2_per_move(rows: &[TickRow]) -> [[Option<f64>; 2]; 2] {
-    let mut r2_detail = [[None; 2]; 2];
+pub(crate) fn r2_per_move(rows: &[TickRow]) -> [Vec<Option<f64>>; 2] {
+    let m = rows.first().map_or(0, |r| r.q_rad.len());
+    let mut r2_detail = [vec![None; m], vec![None; m]];
     for (m, phase) in [(0usize, TrialPhase::Lift), (1, TrialPhase::Return)] {
         let pts: Vec<&TickRow> = rows.iter().filter(|r| r.phase == phase).collect();
         let t: Vec<f64> = pts.iter().map(|r| r.t_s).collect();

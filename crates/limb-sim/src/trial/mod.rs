@@ -21,8 +21,8 @@ pub mod status;
 pub mod truth;
 
 pub use config::{
-    CRITERION_SPEED_RAD_PER_S, GOAL_1, GOAL_2, GOAL_THRESHOLD_RAD, MAX_SLIP_M, ModelSource, Stiffness,
-    TrialConfig,
+    CONTACT_DISTANCES_M, CRITERION_SPEED_RAD_PER_S, GOAL_1, GOAL_2, GOAL_THRESHOLD_RAD, MAX_SLIP_M,
+    ModelSource, START, Stiffness, TrialConfig,
 };
 pub use metrics::r_squared;
 pub use record::{TickRow, TickStatus, TrialPhase, TrialResult, TrialSummary};

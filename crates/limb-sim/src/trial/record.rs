@@ -16,24 +16,24 @@ use crate::trial::status::TrialStatus;
 pub struct TickRow {
     /// Time since the trial began (after settling), s.
     pub t_s: f64,
-    /// Joint angles, rad.
-    pub q_rad: [f64; 2],
-    /// Equilibrium positions `[x0, y0, x1, y1]`, m.
-    pub x_eq_m: [f64; 4],
+    /// Absolute link angles, rad (one per link).
+    pub q_rad: Vec<f64>,
+    /// Equilibrium positions `[x0, y0, x1, y1, ...]`, m (two per effector).
+    pub x_eq_m: Vec<f64>,
     /// Effector poses `[x, y, angle]` each, m and rad.
-    pub effector_pose: [[f64; 3]; 2],
-    /// Normal force of each effector on the leg, N.
-    pub normal_force_n: [f64; 2],
-    /// Tangential force of each effector on the leg (distal positive), N.
-    pub tangential_force_n: [f64; 2],
+    pub effector_pose: Vec<[f64; 3]>,
+    /// Normal force of each effector on the limb, N.
+    pub normal_force_n: Vec<f64>,
+    /// Tangential force of each effector on the limb (distal positive), N.
+    pub tangential_force_n: Vec<f64>,
     /// Slip of each effector along its link since the trial began, m.
-    pub slip_m: [f64; 2],
+    pub slip_m: Vec<f64>,
     /// Task phase.
     pub phase: TrialPhase,
     /// Active waypoint.
     pub waypoint: usize,
     /// The angles the controller was asked to reach, `q + dq_des`, rad.
-    pub target_rad: [f64; 2],
+    pub target_rad: Vec<f64>,
     /// What the controller's step did (no step when the supervisor held,
     /// retreated or finished: see `mode`).
     pub status: TickStatus,
@@ -52,11 +52,11 @@ pub struct TickRow {
     /// after the tick, N m per link (not in the CSV).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub identified_moments_nm: Option<Vec<f64>>,
-    /// The leg's true gravity moments `[along, across]` per link at this
+    /// The limb's true gravity moments `[along, across]` per link at this
     /// tick, as the world knows them (`SimWorld::gravity_moments_nm`), N m
     /// (not in the CSV).
     #[serde(default)]
-    pub true_moments_nm: [[f64; 2]; 2],
+    pub true_moments_nm: Vec<[f64; 2]>,
 }
 
 /// The phase of a trial's lift-hold-return task (its `limb_mpc::Task`
@@ -172,14 +172,14 @@ pub struct TrialSummary {
     /// Which criterion failed, when it did.
     pub failure: Option<String>,
     /// The goal, rad.
-    pub goal: [f64; 2],
+    pub goal: Vec<f64>,
     /// The time budget of each movement, s.
     pub time_budget_s: f64,
     /// Time to reach the goal, s (None if never).
     pub lift_time_s: Option<f64>,
     /// Time from the end of the hold to reaching the start again, s.
     pub return_time_s: Option<f64>,
-    /// Mean over the two effectors of each one's largest slip, cm.
+    /// Mean over the effectors of each one's largest slip, cm.
     pub mean_slip_cm: f64,
     /// Largest slip of either effector, cm.
     pub max_slip_cm: f64,
@@ -188,9 +188,9 @@ pub struct TrialSummary {
     /// was long enough to fit).
     pub r2: Option<f64>,
     /// R^2 per movement (lift, return) and joint.
-    pub r2_detail: [[Option<f64>; 2]; 2],
+    pub r2_detail: [Vec<Option<f64>>; 2],
     /// Largest contact force of each effector, N.
-    pub max_force_n: [f64; 2],
+    pub max_force_n: Vec<f64>,
     /// Largest trunk displacement, m (the paper assumes a fixed base).
     pub max_trunk_displacement_m: f64,
     /// Largest joint-anchor separation seen, m.
@@ -213,7 +213,7 @@ pub struct TrialSummary {
     pub events: Vec<SafetyEvent>,
     /// Largest compressive normal force of each effector, N.
     #[serde(default)]
-    pub max_normal_force_n: [f64; 2],
+    pub max_normal_force_n: Vec<f64>,
     /// Largest tangential-to-normal force ratio of each effector as the
     /// supervisor measured it (`limb_mpc::SafetyReadings::friction_ratio`):
     /// the friction the lift leaned on, against the controller's `mu`.
@@ -221,7 +221,7 @@ pub struct TrialSummary {
     pub max_friction_ratio: Vec<f64>,
     /// Joint angles at the end of the trial, rad.
     #[serde(default)]
-    pub final_q_rad: [f64; 2],
+    pub final_q_rad: Vec<f64>,
     /// True when the supervisor had finished (task done, refused, or the leg
     /// lowered) by the end: the leg is at rest on the effectors.
     #[serde(default)]
@@ -284,43 +284,34 @@ impl TrialResult {
             serde_json::to_string_pretty(&self.summary).map_err(crate::error::encode_err("a summary"))?;
         std::fs::write(dir.join("summary.json"), json).map_err(io)?;
         let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("timeseries.csv")).map_err(io)?);
-        writeln!(
-            f,
-            "t_s,q_thigh_rad,q_shank_rad,x_eq0_x_m,x_eq0_y_m,x_eq1_x_m,x_eq1_y_m,eff0_x_m,eff0_y_m,eff0_angle_rad,eff1_x_m,eff1_y_m,eff1_angle_rad,normal0_n,normal1_n,tangential0_n,tangential1_n,slip0_m,slip1_m,phase,waypoint,status,iterations,trunk_displacement_m,active"
-        )
-        .map_err(io)?;
+        let (m, n) = self.timeseries.first().map_or((0, 0), |r| (r.q_rad.len(), r.normal_force_n.len()));
+        let mut header = vec!["t_s".to_string()];
+        header.extend((0..m).map(|j| format!("q{j}_rad")));
+        header.extend((0..n).flat_map(|i| [format!("x_eq{i}_x_m"), format!("x_eq{i}_y_m")]));
+        header.extend(
+            (0..n).flat_map(|i| [format!("eff{i}_x_m"), format!("eff{i}_y_m"), format!("eff{i}_angle_rad")]),
+        );
+        for what in ["normal", "tangential"] {
+            header.extend((0..n).map(|i| format!("{what}{i}_n")));
+        }
+        header.extend((0..n).map(|i| format!("slip{i}_m")));
+        header.extend(
+            ["phase", "waypoint", "status", "iterations", "trunk_displacement_m", "active"].map(String::from),
+        );
+        writeln!(f, "{}", header.join(",")).map_err(io)?;
         for r in &self.timeseries {
-            let e = r.effector_pose;
-            writeln!(
-                f,
-                "{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.3},{:.3},{:.3},{:.6},{:.6},{},{},{},{},{:.6},{}",
-                r.t_s,
-                r.q_rad[0],
-                r.q_rad[1],
-                r.x_eq_m[0],
-                r.x_eq_m[1],
-                r.x_eq_m[2],
-                r.x_eq_m[3],
-                e[0][0],
-                e[0][1],
-                e[0][2],
-                e[1][0],
-                e[1][1],
-                e[1][2],
-                r.normal_force_n[0],
-                r.normal_force_n[1],
-                r.tangential_force_n[0],
-                r.tangential_force_n[1],
-                r.slip_m[0],
-                r.slip_m[1],
-                r.phase,
-                r.waypoint,
-                csv_status(r),
-                r.iterations,
-                r.trunk_displacement_m,
-                r.active.iter().map(ToString::to_string).collect::<Vec<_>>().join(" ")
-            )
-            .map_err(io)?;
+            let mut cells = vec![format!("{:.4}", r.t_s)];
+            cells.extend(r.q_rad.iter().chain(&r.x_eq_m).map(|v| format!("{v:.6}")));
+            cells.extend(r.effector_pose.iter().flatten().map(|v| format!("{v:.6}")));
+            cells.extend(r.normal_force_n.iter().chain(&r.tangential_force_n).map(|v| format!("{v:.3}")));
+            cells.extend(r.slip_m.iter().map(|v| format!("{v:.6}")));
+            cells.push(r.phase.to_string());
+            cells.push(r.waypoint.to_string());
+            cells.push(csv_status(r));
+            cells.push(r.iterations.to_string());
+            cells.push(format!("{:.6}", r.trunk_displacement_m));
+            cells.push(r.active.iter().map(ToString::to_string).collect::<Vec<_>>().join(" "));
+            writeln!(f, "{}", cells.join(",")).map_err(io)?;
         }
         Ok(())
     }

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
 use crate::trial::config::TrialConfig;
-use crate::trial::episode::{Episode, components, v};
+use crate::trial::episode::{Episode, v};
 use crate::trial::metrics::{failure, r2_per_move};
 use crate::trial::record::{TickRow, TickStatus, TrialPhase, TrialResult, TrialSummary};
 use crate::trial::status::TrialStatus;
@@ -24,7 +24,7 @@ use crate::trial::status::TrialStatus;
 /// ```
 /// use limb_sim::{TrialConfig, run_trial};
 ///
-/// let cfg = TrialConfig { goal_rad: [0.35, 0.0], hold_s: 0.3, settle_s: 0.5, ..TrialConfig::default() };
+/// let cfg = TrialConfig { goal_rad: vec![0.35, 0.0], hold_s: 0.3, settle_s: 0.5, ..TrialConfig::default() };
 /// let result = run_trial(&cfg)?;
 /// assert!(result.summary.success, "{:?}", result.summary.failure);
 /// assert!(result.summary.true_reach.is_some_and(|r| r.is_reachable()));
@@ -94,7 +94,7 @@ fn run_trial_inner(
     // to the nominal start.
     let s_start = episode.world().sense();
     let phases: Vec<TaskPhase> = TrialPhase::TASK.iter().filter_map(|p| p.task_phase(cfg)).collect();
-    let task = Task::new(&v(s_start.q), phases, cfg.follower)?;
+    let task = Task::new(&v(&s_start.q), phases, cfg.follower)?;
     let mut sup = Supervisor::new(controller, task, cfg.safety.clone())?;
     if let Some(p) = cfg.identification {
         sup = sup.with_identification(p)?;
@@ -108,11 +108,12 @@ fn run_trial_inner(
     let mut relaxed = 0;
     let mut zero = 0;
     let mut stability_limited = 0;
-    let mut max_force = [0.0f64; 2];
-    let mut max_normal = [0.0f64; 2];
+    let (m, n) = (s_start.q.len(), s_start.force_n.len());
+    let mut max_force = vec![0.0f64; n];
+    let mut max_normal = vec![0.0f64; n];
     let mut max_trunk = 0.0f64;
     let mut max_anchor = 0.0f64;
-    let mut max_slip = [0.0f64; 2];
+    let mut max_slip = vec![0.0f64; n];
     let mut next_snapshot = 0.0;
     let mut phase = TrialPhase::Lift;
     let mut onset = cfg.faults.onset_s();
@@ -127,24 +128,24 @@ fn run_trial_inner(
             break;
         }
         episode.apply_world_faults(t)?;
-        let (n0, t0f) = components(&s, 0);
-        let (n1, t1f) = components(&s, 1);
+        let (normal, tangential) = episode.force_components(&s);
         let slip = episode.slip_m(&s);
-        for i in 0..2 {
+        for i in 0..n {
             max_force[i] = max_force[i].max(s.force_n[i].norm());
             max_slip[i] = max_slip[i].max(slip[i].abs());
+            max_normal[i] = max_normal[i].max(normal[i]);
         }
-        max_normal = [max_normal[0].max(n0), max_normal[1].max(n1)];
+        let most_normal = normal.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         if onset.is_none() && episode.world().obstacle_force_n() >= cfg.safety.contact_min_normal_n {
             onset = Some(t);
         }
-        if both_lost.is_none() && n0.max(n1) < cfg.safety.contact_min_normal_n {
+        if both_lost.is_none() && most_normal < cfg.safety.contact_min_normal_n {
             both_lost = Some(t);
         }
         max_trunk = max_trunk.max(s.trunk_displacement_m);
         max_anchor = max_anchor.max(s.joint_anchor_error_m);
-        let m = episode.measure(&s);
-        let tick = match sup.tick(&m) {
+        let meas = episode.measure(&s);
+        let tick = match sup.tick(&meas) {
             Ok(tick) => tick,
             Err(e) => {
                 failed = Some(e.to_string());
@@ -164,18 +165,18 @@ fn run_trial_inner(
             next_snapshot += 4.0;
         }
         let dq_des =
-            tick.task.as_ref().map(|c| c.dq_des.clone()).unwrap_or_else(|| limb_model::Vector::zeros(2));
+            tick.task.as_ref().map(|c| c.dq_des.clone()).unwrap_or_else(|| limb_model::Vector::zeros(m));
         let mut row = TickRow {
             t_s: t,
-            q_rad: s.q,
+            target_rad: s.q.iter().zip(dq_des.iter()).map(|(q, d)| q + d).collect(),
+            q_rad: s.q.clone(),
             x_eq_m: crate::world::flat(&s.x_eq),
-            effector_pose: s.effector_pose,
-            normal_force_n: [n0, n1],
-            tangential_force_n: [t0f, t1f],
+            effector_pose: s.effector_pose.clone(),
+            normal_force_n: normal,
+            tangential_force_n: tangential,
             slip_m: slip,
             phase,
             waypoint: tick.task.as_ref().map_or(0, |c| c.waypoint),
-            target_rad: [s.q[0] + dq_des[0], s.q[1] + dq_des[1]],
             status: TickStatus::NoStep,
             iterations: 0,
             active: Vec::new(),
@@ -241,7 +242,7 @@ fn run_trial_inner(
     let finite: Vec<f64> = r2_detail.iter().flatten().filter_map(|x| *x).collect();
     let r2 = (!finite.is_empty()).then(|| finite.iter().sum::<f64>() / finite.len() as f64);
     let budget = cfg.time_budget_s();
-    let max_slip_m = max_slip[0].max(max_slip[1]);
+    let max_slip_m = max_slip.iter().copied().fold(0.0, f64::max);
     let mut max_friction_ratio = vec![0.0_f64; cfg.contact_distances_m.len()];
     for row in &rows {
         for (m, &r) in max_friction_ratio.iter_mut().zip(&row.readings.friction_ratio) {
@@ -253,11 +254,11 @@ fn run_trial_inner(
         success: failure.is_none(),
         status,
         failure,
-        goal: cfg.goal_rad,
+        goal: cfg.goal_rad.clone(),
         time_budget_s: budget,
         lift_time_s,
         return_time_s,
-        mean_slip_cm: 100.0 * (max_slip[0] + max_slip[1]) / 2.0,
+        mean_slip_cm: 100.0 * max_slip.iter().sum::<f64>() / n as f64,
         max_slip_cm: 100.0 * max_slip_m,
         r2,
         r2_detail,

@@ -38,14 +38,14 @@ impl TrueReach {
 /// surface radius that of the tapered underside at its pad, the world's
 /// gravity and passive moments) turned into the model's parameters
 /// (`LimbDescription::params`).
-pub fn true_limb_params(world: &WorldConfig, contact_distances_m: [f64; 2]) -> Result<LimbParams, SimError> {
-    Ok(world.ragdoll.description(contact_distances_m, world.gravity_mps2).params()?)
+pub fn true_limb_params(world: &WorldConfig, contact_distances_m: &[f64]) -> Result<LimbParams, SimError> {
+    Ok(world.limb_description(contact_distances_m)?.params()?)
 }
 
 /// The true body of `cfg` as a model: [`true_limb_params`] with the pads
 /// where the world puts them.
 pub fn true_limb(cfg: &TrialConfig) -> Result<LimbModel, SimError> {
-    Ok(cfg.world.ragdoll.description(cfg.contact_distances_m, cfg.world.gravity_mps2).model()?)
+    Ok(cfg.world.limb_description(&cfg.contact_distances_m)?.model()?)
 }
 
 /// Can the true body be held along the trial's task (start to goal and back,
@@ -54,7 +54,7 @@ pub fn true_limb(cfg: &TrialConfig) -> Result<LimbModel, SimError> {
 /// model were the truth?
 pub fn true_reachability(cfg: &TrialConfig) -> Result<TrueReach, SimError> {
     let model = true_limb(cfg)?;
-    let k = Stiffness::isotropic(2, cfg.stiffness_n_per_m)?;
+    let k = Stiffness::isotropic(model.num_contacts(), cfg.stiffness_n_per_m)?;
     let reach = Reachability::for_supervisor(model, k, &cfg.mpc, &cfg.safety)?;
     let (start, goal) = (Vector::from_column_slice(&cfg.start_rad), Vector::from_column_slice(&cfg.goal_rad));
     for (phase, (from, to)) in [(TrialPhase::Lift, (&start, &goal)), (TrialPhase::Return, (&goal, &start))] {
