@@ -1,0 +1,97 @@
+//! Issue 17 in the world: limbs other than the ragdoll leg lifted by the
+//! supervised controller in the physics world and judged by the paper's
+//! criteria (Section IV-E), and the leg's preset being the paper's trial.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_mpc::Preset;
+use limb_sim::limb::{ARM_START_RAD, default_start_rad};
+use limb_sim::{LimbPreset, TrialConfig, run_trial};
+
+#[test]
+fn the_arm_is_lifted_to_three_goals_and_returned() {
+    for goal in [[0.35, 0.7], [0.45, 0.85], [0.55, 1.0]] {
+        let mut cfg = LimbPreset::Arm.trial(Preset::Recommended).unwrap();
+        cfg.goal_rad = goal.to_vec();
+        cfg.hold_s = 1.0;
+        let r = run_trial(&cfg).unwrap();
+        let s = &r.summary;
+        assert!(s.success, "goal {goal:?}: {:?}", s.failure);
+        assert!(s.true_reach.as_ref().is_some_and(|t| t.is_reachable()), "{goal:?}: {:?}", s.true_reach);
+        assert!(
+            s.max_normal_force_n.iter().all(|f| *f < cfg.mpc.f_discomfort_n),
+            "{:?}",
+            s.max_normal_force_n
+        );
+        assert!(s.events.is_empty(), "{goal:?}: {:?}", s.events);
+        // Back at the start, within the criterion's threshold.
+        for (q, q0) in s.final_q_rad.iter().zip(ARM_START_RAD) {
+            assert!((q - q0).abs() < 0.05, "goal {goal:?}: came back to {:?}", s.final_q_rad);
+        }
+    }
+}
+
+#[test]
+fn a_one_link_and_a_three_link_limb_are_lifted_in_the_world() {
+    let link = |name: &str, length_m: f64, mass_kg: f64, r: [f64; 2]| limb_model::LinkDescription {
+        name: name.into(),
+        length_m,
+        mass_kg,
+        com_m: 0.45 * length_m,
+        com_across_m: 0.0,
+        radius_m: r,
+    };
+    let joint = |lo: f64, hi: f64| limb_model::JointDescription { name: "j".into(), range_rad: [lo, hi] };
+    let contact = |link: usize, distance_m: f64| limb_model::Contact { link, distance_m };
+    let base = limb_model::LimbDescription::leg();
+    let one = limb_model::LimbDescription {
+        name: "one".into(),
+        links: vec![link("rod", 0.45, 4.0, [0.06, 0.045])],
+        joints: vec![joint(-0.5, 1.5)],
+        contacts: vec![contact(0, 0.3)],
+        ..base.clone()
+    };
+    let three = limb_model::LimbDescription {
+        name: "three".into(),
+        links: vec![
+            link("a", 0.4, 6.0, [0.06, 0.05]),
+            link("b", 0.35, 3.0, [0.05, 0.04]),
+            link("c", 0.3, 1.5, [0.04, 0.03]),
+        ],
+        joints: vec![joint(-0.5, 1.5), joint(-1.0, 1.0), joint(-1.0, 1.0)],
+        contacts: vec![contact(0, 0.2), contact(1, 0.18), contact(2, 0.15)],
+        ..base
+    };
+    for limb in [one, three] {
+        // The paper's controller (the recommended preset's stability margin
+        // is the leg's, tuned on the leg: docs/controller_tuning.md).
+        let cfg = TrialConfig { hold_s: 1.0, ..TrialConfig::for_any_limb(&limb, Preset::Paper).unwrap() };
+        assert_eq!(cfg.start_rad, default_start_rad(&limb));
+        assert_eq!(cfg.goal_rad.len(), limb.links.len());
+        let r = run_trial(&cfg).unwrap();
+        assert!(r.summary.success, "{}: {:?}", limb.name, r.summary.failure);
+        assert!(r.timeseries.iter().all(|row| row.q_rad.len() == limb.links.len()
+            && row.normal_force_n.len() == limb.contacts.len()
+            && row.x_eq_m.len() == 2 * limb.contacts.len()));
+        assert!(r.summary.max_slip_cm < 1.5, "{}: {}", limb.name, r.summary.max_slip_cm);
+    }
+}
+
+#[test]
+fn the_leg_preset_is_the_papers_trial_and_presets_have_names() {
+    assert_eq!(LimbPreset::Leg.trial(Preset::Paper).unwrap(), TrialConfig::for_preset(Preset::Paper));
+    for p in LimbPreset::ALL {
+        assert_eq!(LimbPreset::from_name(p.name()).unwrap(), p);
+        let cfg = p.trial(Preset::Recommended).unwrap();
+        cfg.validate().unwrap();
+        let d = p.description().unwrap();
+        assert_eq!(cfg.world.num_links(), d.links.len());
+        assert_eq!(cfg.contact_distances_m.len(), d.contacts.len());
+        // A description equal to a preset's gives that preset's trial.
+        if p != LimbPreset::Leg {
+            assert_eq!(TrialConfig::for_any_limb(&d, Preset::Recommended).unwrap(), cfg);
+        }
+    }
+    let e = LimbPreset::from_name("tail").unwrap_err().to_string();
+    assert!(e.contains("limb"), "{e}");
+}
