@@ -20,6 +20,7 @@ mod font;
 #[macro_use]
 mod out;
 mod faults;
+mod limbs;
 mod plot;
 mod population;
 mod records;
@@ -38,7 +39,11 @@ enum Which {
     /// Issue 16's population of bodies, identification off and on
     /// (examples/studies/population.toml, population_id.toml; not in `all`).
     Population,
-    /// Goals, robustness, robustness30, faults and platform.
+    /// The arm's and leg3's goal and robustness studies
+    /// (examples/studies/arm_*.toml, leg3_*.toml).
+    Limbs,
+    /// Goals, robustness, robustness30, faults, platform and the other
+    /// limbs' studies.
     All,
 }
 
@@ -99,6 +104,11 @@ fn main() -> std::process::ExitCode {
 /// The study files of `--study all`, in report order.
 const ALL: [&str; 5] = ["goals.toml", "robustness.toml", "robustness30.toml", "faults.toml", "platform.toml"];
 
+/// The other limbs' study files (`limbs::LIMB_STUDIES`).
+fn limb_files() -> Vec<PathBuf> {
+    limbs::LIMB_STUDIES.iter().flat_map(|(_, s)| s).map(|s| studies_dir().join(format!("{s}.toml"))).collect()
+}
+
 fn studies_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/studies")
 }
@@ -120,7 +130,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         (None, Which::Population) => {
             vec![studies_dir().join("population.toml"), studies_dir().join("population_id.toml")]
         }
-        (None, Which::All) => ALL.iter().map(|f| studies_dir().join(f)).collect(),
+        (None, Which::Limbs) => limb_files(),
+        (None, Which::All) => ALL.iter().map(|f| studies_dir().join(f)).chain(limb_files()).collect(),
     };
     let mut trials: Vec<StudyTrial> = Vec::new();
     for f in &files {
@@ -188,9 +199,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     // report does not change with scheduling.
     let mut every = Vec::new();
     let population = ["population.toml", "population_id.toml"];
-    for f in ALL.iter().chain(&population) {
+    let known: Vec<PathBuf> =
+        ALL.iter().chain(&population).map(|f| studies_dir().join(f)).chain(limb_files()).collect();
+    for f in &known {
         for p in Preset::ALL {
-            every.extend(load(&studies_dir().join(f), Some(p))?.trials());
+            every.extend(load(f, Some(p))?.trials());
         }
     }
     every.extend(trials.iter().cloned());

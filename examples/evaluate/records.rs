@@ -41,8 +41,11 @@ pub fn presets(records: &[TrialRecord]) -> Vec<Preset> {
 /// Per study and preset: how many succeeded.
 pub fn print_summary(records: &[TrialRecord]) {
     for preset in presets(records) {
+        let limbs = crate::limbs::LIMB_STUDIES.iter().flat_map(|(_, s)| s.iter().copied());
         for study in
             ["goals", "robustness", "robustness30", "faults", "platform", "population", "population_id"]
+                .into_iter()
+                .chain(limbs)
         {
             let rs = of(records, study, preset);
             if !rs.is_empty() {

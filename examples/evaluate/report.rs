@@ -11,6 +11,7 @@ use limb::sim::study::TrialRecord;
 use limb::sim::{TrialConfig, TrialStatus, WorldConfig};
 
 use crate::faults::faults_section;
+use crate::limbs::limbs_section;
 use crate::plot::plot_fig4;
 use crate::population::population;
 use crate::records::{distinct, failure_text, machine, mean_sd, of, of_goal, ok, presets};
@@ -58,6 +59,7 @@ pub fn report(records: &[TrialRecord], out: &Path) -> Res<()> {
     deviations(records, &ps, &mut md)?;
     population(records, out, &mut md)?;
     faults_section(records, &mut md);
+    limbs_section(records, &ps, &mut md)?;
     std::fs::create_dir_all("docs")?;
     std::fs::write("docs/results.md", md)?;
     readme_headline(records, &ps)?;

@@ -107,11 +107,13 @@ pub const ARM_START_RAD: [f64; 2] = [0.15, 0.45];
 /// elbow flexed 0.4 rad.
 pub const ARM_GOAL_RAD: [f64; 2] = [0.45, 0.85];
 /// leg3's start pose, rad: the leg's (thigh 0.2, shank -0.1) and the foot
-/// 1.2 rad from the shank (toes up, inside the ankle's range).
-pub const LEG3_START_RAD: [f64; 3] = [0.2, -0.1, 1.1];
-/// leg3's default goal, rad: Goal 1 of the paper for thigh and shank, the
-/// ankle as at the start (the foot 1.2 rad from the shank).
-pub const LEG3_GOAL_RAD: [f64; 3] = [0.628, 0.385, 1.585];
+/// 0.75 rad from the shank (near full plantarflexion, the ankle's range
+/// starting at 0.698 rad): with the foot steeper the foot's pad is outside
+/// the controller's friction cone at the start and the task is refused.
+pub const LEG3_START_RAD: [f64; 3] = [0.2, -0.1, 0.65];
+/// leg3's default goal, rad: thigh 0.4, shank 0.1 (a lower lift than Goal
+/// 1), the ankle as at the start (the foot 0.75 rad from the shank).
+pub const LEG3_GOAL_RAD: [f64; 3] = [0.4, 0.1, 0.85];
 /// The arm's stability margin with a preset that keeps one
 /// (`limb_mpc::MpcParams::min_stability_nm_per_rad`; the leg's 3 N m/rad,
 /// `RECOMMENDED_MIN_STABILITY_NM_PER_RAD`, stalls the light arm), N m/rad.
