@@ -178,7 +178,7 @@ fn sensing(records: &[TrialRecord], md: &mut String) -> Res<()> {
             && f.angle_noise_rad == e.angle_noise_rad
             && f.contact_noise_m == e.contact_noise_m
             && f.latency_ticks == e.latency_ticks
-            && f.force_bias_n.is_some_and(|b| b.iter().all(|v| v.abs() <= e.force_bias_n))
+            && f.force_bias_n.as_ref().is_some_and(|b| b.iter().all(|v| v.abs() <= e.force_bias_n))
             && f.angle_bias_rad.iter().all(|v| v.abs() <= e.angle_bias_rad)
     });
     if realistic {

@@ -75,7 +75,7 @@ pub struct KneeMoment {
 }
 
 /// Every injected fault of a trial; the default injects none.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Faults {
     /// A block on the platform.
@@ -84,8 +84,9 @@ pub struct Faults {
     pub push: Option<Push>,
     /// A person resisting at the knee.
     pub knee_moment: Option<KneeMoment>,
-    /// Added to every force reading `[fx0, fy0, fx1, fy1]`, N (sensor bias).
-    pub force_bias_n: Option<[f64; 4]>,
+    /// Added to every force reading `[fx0, fy0, fx1, fy1, ...]` (two per
+    /// effector), N (sensor bias).
+    pub force_bias_n: Option<Vec<f64>>,
     /// Force readings missing (NaN) in this window.
     pub force_dropout: Option<Window>,
     /// Force readings frozen at their last value in this window.
@@ -101,14 +102,36 @@ pub struct Faults {
     /// sensing).
     pub force_noise_n: [f64; 2],
     /// Bias added to every joint-angle reading, rad (a pose estimate's
-    /// systematic error).
-    pub angle_bias_rad: [f64; 2],
+    /// systematic error): one per link, the links beyond the list unbiased
+    /// (default two zeros).
+    pub angle_bias_rad: Vec<f64>,
     /// Standard deviation of Gaussian noise on each contact-position
     /// coordinate, m.
     pub contact_noise_m: f64,
     /// The supervisor sees the measurement of this many controller ticks
     /// ago (sensing and communication latency; 0: the current one).
     pub latency_ticks: usize,
+}
+
+impl Default for Faults {
+    /// No fault.
+    fn default() -> Self {
+        Self {
+            block: None,
+            push: None,
+            knee_moment: None,
+            force_bias_n: None,
+            force_dropout: None,
+            force_frozen: None,
+            angle_noise_rad: 0.0,
+            angle_frozen: None,
+            seed: 0,
+            force_noise_n: [0.0; 2],
+            angle_bias_rad: vec![0.0; 2],
+            contact_noise_m: 0.0,
+            latency_ticks: 0,
+        }
+    }
 }
 
 /// Most ticks of latency a trial accepts (10 s at 3 Hz).
@@ -141,6 +164,40 @@ impl Faults {
         .reduce(f64::min)
     }
 
+    /// [`Faults::validate`], and that the faults fit a limb of `num_links`
+    /// links and `num_effectors` effectors: a push on one of its links, a
+    /// knee moment only with a knee (joint 1), one angle bias per link
+    /// (zeros beyond), two force biases per effector.
+    pub fn validate_for(&self, num_links: usize, num_effectors: usize) -> Result<(), SimError> {
+        self.validate()?;
+        if let Some(p) = self.push
+            && p.link >= num_links
+        {
+            return Err(config_err(
+                "faults.push.link",
+                format!("must be a link of the limb (below {num_links}), got {}", p.link),
+            ));
+        }
+        if self.knee_moment.is_some() && num_links < 2 {
+            return Err(config_err("faults.knee_moment", "needs a knee (joint 1): the limb has one link"));
+        }
+        if self.angle_bias_rad.iter().skip(num_links).any(|b| *b != 0.0) {
+            return Err(config_err(
+                "faults.angle_bias_rad",
+                format!("holds one bias per link ({num_links}; zeros beyond), got {:?}", self.angle_bias_rad),
+            ));
+        }
+        if let Some(b) = &self.force_bias_n
+            && b.len() != 2 * num_effectors
+        {
+            return Err(config_err(
+                "faults.force_bias_n",
+                format!("needs two biases per effector ({}), got {}", 2 * num_effectors, b.len()),
+            ));
+        }
+        Ok(())
+    }
+
     /// Check every field.
     pub fn validate(&self) -> Result<(), SimError> {
         for (f, w) in [
@@ -167,16 +224,16 @@ impl Faults {
             ));
         }
         if let Some(p) = self.push
-            && (p.link > 1 || !p.distance_m.is_finite() || !p.force_n.iter().all(|v| v.is_finite()))
+            && (!p.distance_m.is_finite() || !p.force_n.iter().all(|v| v.is_finite()))
         {
-            return Err(config_err("faults.push", format!("needs link 0 or 1 and finite values, got {p:?}")));
+            return Err(config_err("faults.push", format!("needs finite values, got {p:?}")));
         }
         if let Some(k) = self.knee_moment
             && !k.torque_nm.is_finite()
         {
             return Err(config_err("faults.knee_moment.torque_nm", "must be finite"));
         }
-        if let Some(b) = self.force_bias_n
+        if let Some(b) = &self.force_bias_n
             && !b.iter().all(|v| v.is_finite())
         {
             return Err(config_err("faults.force_bias_n", "must be finite"));
@@ -254,8 +311,8 @@ impl Sensing {
             Some((old, p)) => (MpcState { x_eq: truth.x_eq.clone(), ..old.clone() }, p.clone()),
             None => (truth, pressure),
         };
-        for j in 0..state.q.len().min(2) {
-            state.q[j] += self.faults.angle_bias_rad[j];
+        for (q, b) in state.q.iter_mut().zip(&self.faults.angle_bias_rad) {
+            *q += b;
         }
         for k in 0..state.f.len() {
             let sd = self.faults.force_noise_n[k % 2];
@@ -273,7 +330,7 @@ impl Sensing {
                 state.q[j] += self.faults.angle_noise_rad * self.normal();
             }
         }
-        if let Some(b) = self.faults.force_bias_n {
+        if let Some(b) = &self.faults.force_bias_n {
             for (k, bk) in b.iter().enumerate().take(state.f.len()) {
                 state.f[k] += bk;
             }
@@ -333,7 +390,7 @@ mod tests {
     fn noise_has_its_standard_deviation_and_bias_its_value() {
         let faults = Faults {
             force_noise_n: [1.0, 3.0],
-            angle_bias_rad: [0.01, -0.02],
+            angle_bias_rad: vec![0.01, -0.02],
             contact_noise_m: 0.002,
             seed: 9,
             ..Faults::default()

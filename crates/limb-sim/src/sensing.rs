@@ -86,10 +86,10 @@ impl SensorErrors {
     /// (the biases and the noise seed), leaving its other faults alone.
     pub(crate) fn apply(&self, faults: &mut Faults, rng: &mut SplitMix64) {
         let mut sym = |b: f64| b * (2.0 * rng.unit() - 1.0);
-        let fb =
-            [sym(self.force_bias_n), sym(self.force_bias_n), sym(self.force_bias_n), sym(self.force_bias_n)];
+        // The leg's two effectors and two links (a population is of legs).
+        let fb: Vec<f64> = (0..4).map(|_| sym(self.force_bias_n)).collect();
         faults.force_bias_n = (self.force_bias_n > 0.0).then_some(fb);
-        faults.angle_bias_rad = [sym(self.angle_bias_rad), sym(self.angle_bias_rad)];
+        faults.angle_bias_rad = (0..2).map(|_| sym(self.angle_bias_rad)).collect();
         faults.force_noise_n = [self.force_noise_n; 2];
         faults.angle_noise_rad = self.angle_noise_rad;
         faults.contact_noise_m = self.contact_noise_m;

@@ -95,3 +95,49 @@ fn the_leg_preset_is_the_papers_trial_and_presets_have_names() {
     let e = LimbPreset::from_name("tail").unwrap_err().to_string();
     assert!(e.contains("limb"), "{e}");
 }
+
+#[test]
+fn faults_must_fit_the_limb() {
+    let arm = LimbPreset::Arm.trial(Preset::Recommended).unwrap();
+    let leg3 = LimbPreset::Leg3.trial(Preset::Recommended).unwrap();
+    let window = limb_sim::Window { start_s: 1.0, duration_s: 1.0 };
+    let push = |link| limb_sim::Push { window, link, distance_m: 0.1, force_n: [0.0, 5.0] };
+    let cases: [(TrialConfig, &str); 4] = [
+        (
+            TrialConfig {
+                faults: limb_sim::Faults { push: Some(push(2)), ..Default::default() },
+                ..arm.clone()
+            },
+            "faults.push.link",
+        ),
+        (
+            TrialConfig {
+                faults: limb_sim::Faults { force_bias_n: Some(vec![1.0; 4]), ..Default::default() },
+                ..leg3.clone()
+            },
+            "faults.force_bias_n",
+        ),
+        (
+            TrialConfig {
+                faults: limb_sim::Faults { angle_bias_rad: vec![0.0, 0.0, 0.01], ..Default::default() },
+                ..arm.clone()
+            },
+            "faults.angle_bias_rad",
+        ),
+        (TrialConfig { goal_rad: vec![0.4, 0.8, 0.1], ..arm.clone() }, "goal_rad"),
+    ];
+    for (cfg, field) in cases {
+        let e = cfg.validate().unwrap_err();
+        assert!(matches!(&e, limb_sim::SimError::Config { field: f, .. } if f == field), "{field}: {e}");
+    }
+    // Within the limb: a push on leg3's foot and a bias per link are fine.
+    let ok = TrialConfig {
+        faults: limb_sim::Faults {
+            push: Some(push(2)),
+            angle_bias_rad: vec![0.01, 0.0, -0.01],
+            ..Default::default()
+        },
+        ..leg3
+    };
+    ok.validate().unwrap();
+}

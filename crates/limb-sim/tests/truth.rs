@@ -203,6 +203,17 @@ fn the_worlds_gravity_moments_have_their_closed_form() {
     }
 }
 
+/// Uniform draws in `[lo, hi)` from a xorshift64 stream seeded with `seed`.
+fn uniform_from(seed: u64) -> impl FnMut(f64, f64) -> f64 {
+    let mut state = seed;
+    move |lo, hi| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 #[test]
 fn a_world_built_from_a_description_agrees_with_its_model_at_random_poses() {
     // Drawn bodies as descriptions (issue 17): the world built from each
@@ -213,13 +224,7 @@ fn a_world_built_from_a_description_agrees_with_its_model_at_random_poses() {
     // centre of mass across a link; the world's across moments are checked
     // against their closed form above.)
     let dist = BodyDistribution::default();
-    let mut state = 0x2545_f491_4f6c_dd1d_u64;
-    let mut uniform = |lo: f64, hi: f64| {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut uniform = uniform_from(0x2545_f491_4f6c_dd1d);
     for i in 0..4 {
         let body = dist.draw(7, i).unwrap().trial(&TrialConfig::default());
         let mut ragdoll = body.world.ragdoll.clone();
@@ -292,13 +297,7 @@ fn worlds_of_one_to_four_links_and_up_to_three_pads_agree_with_their_models() {
         contacts: vec![contact(0, 0.15), contact(3, 0.15)],
         ..base
     });
-    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-    let mut uniform = |lo: f64, hi: f64| {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut uniform = uniform_from(0x9e37_79b9_7f4a_7c15);
     for limb in &limbs {
         let (world, distances) = limb_sim::WorldConfig::from_limb(limb).unwrap();
         let model = limb.model().unwrap();

@@ -330,7 +330,7 @@ impl TrialConfig {
         self.mpc.validate_for(m, n).map_err(|e| config_err("mpc", e.to_string()))?;
         self.follower.validate().map_err(|e| config_err("follower", e.to_string()))?;
         self.safety.validate_for(n).map_err(|e| config_err("safety", e.to_string()))?;
-        self.faults.validate()?;
+        self.faults.validate_for(m, n)?;
         // Goals and start must satisfy the controller's joint limits.
         for (what, q) in [("goal_rad", &self.goal_rad), ("start_rad", &self.start_rad)] {
             for lim in &self.mpc.joint_limits {
