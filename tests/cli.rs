@@ -93,3 +93,34 @@ fn a_closed_pipe_is_not_a_panic_and_the_files_are_written() {
     assert!(dir.join("summary.json").exists() && dir.join("timeseries.csv").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn lift_leg_lifts_the_arm_and_a_limb_file_and_refuses_a_bad_limb() {
+    // Issue 17's "done when": `lift_leg --limb arm` lifts the arm, writes
+    // the usual outputs and exits 0; a limb file runs the same way.
+    for limb in ["arm", "examples/limbs/leg3.toml"] {
+        let dir = std::env::temp_dir().join(format!("limb-cli-{}-{}", limb.len(), std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let (code, out, err) = run(example("lift_leg").args(["--limb", limb, "--out"]).arg(&dir));
+        if limb == "arm" {
+            assert_eq!(code, 0, "{out}\n{err}");
+            assert!(out.contains("Lifting the arm"), "{out}");
+        } else {
+            assert!(matches!(code, 0 | 1), "{out}\n{err}");
+        }
+        for f in ["summary.json", "timeseries.csv", "angles.png", "forces.png", "slip.png", "poses.png"] {
+            assert!(dir.join(f).exists(), "{limb}: {f} missing");
+        }
+        let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+        let m = if limb == "arm" { 2 } else { 3 };
+        assert!(csv.lines().next().unwrap().contains(&format!("q{}_rad", m - 1)), "{limb}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    let (code, _, err) = run(example("lift_leg").args(["--limb", "tail", "--out", "/tmp"]));
+    assert_eq!(code, 2);
+    assert!(err.contains("limb"), "{err}");
+    let (code, _, err) =
+        run(example("lift_leg").args(["--limb", "arm", "--goal", "0.4,0.8,0.1", "--out", "/tmp"]));
+    assert_eq!(code, 2);
+    assert!(err.contains("--goal needs one angle per link (2)"), "{err}");
+}

@@ -53,22 +53,13 @@ pub struct SegmentTable {
 /// The tables (method-notes, "Anthropometry").
 pub fn segment_table(sex: Sex) -> SegmentTable {
     let (stature_m, body_mass_kg) = reference_subject(sex);
-    match sex {
-        Sex::Male => SegmentTable {
-            stature_m,
-            body_mass_kg,
-            mass_fraction: [0.1416, 0.0433, 0.0137],
-            com_fraction: [0.4095, 0.4459],
-            length_m: [0.422, 0.434],
-        },
-        Sex::Female => SegmentTable {
-            stature_m,
-            body_mass_kg,
-            mass_fraction: [0.1478, 0.0481, 0.0129],
-            com_fraction: [0.3612, 0.4416],
-            length_m: [0.369, 0.432],
-        },
-    }
+    // Mass fractions of thigh, shank and foot; centre-of-mass fractions and
+    // lengths of thigh and shank.
+    let (mass_fraction, com_fraction, length_m) = match sex {
+        Sex::Male => ([0.1416, 0.0433, 0.0137], [0.4095, 0.4459], [0.422, 0.434]),
+        Sex::Female => ([0.1478, 0.0481, 0.0129], [0.3612, 0.4416], [0.369, 0.432]),
+    };
+    SegmentTable { stature_m, body_mass_kg, mass_fraction, com_fraction, length_m }
 }
 
 /// Accepted body masses, kg, and statures, m: the ranges over which the

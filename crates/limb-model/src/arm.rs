@@ -36,22 +36,13 @@ pub struct ArmTable {
 /// The tables (method-notes, "Anthropometry").
 pub fn arm_table(sex: Sex) -> ArmTable {
     let (stature_m, body_mass_kg) = reference_subject(sex);
-    match sex {
-        Sex::Male => ArmTable {
-            stature_m,
-            body_mass_kg,
-            mass_fraction: [0.0271, 0.0162, 0.0061],
-            com_fraction: [0.5772, 0.4574, 0.7900],
-            length_m: [0.282, 0.269, 0.086],
-        },
-        Sex::Female => ArmTable {
-            stature_m,
-            body_mass_kg,
-            mass_fraction: [0.0255, 0.0138, 0.0056],
-            com_fraction: [0.5754, 0.4559, 0.7474],
-            length_m: [0.275, 0.264, 0.078],
-        },
-    }
+    // Mass fractions, centre-of-mass fractions and lengths of the upper arm,
+    // forearm and hand.
+    let (mass_fraction, com_fraction, length_m) = match sex {
+        Sex::Male => ([0.0271, 0.0162, 0.0061], [0.5772, 0.4574, 0.7900], [0.282, 0.269, 0.086]),
+        Sex::Female => ([0.0255, 0.0138, 0.0056], [0.5754, 0.4559, 0.7474], [0.275, 0.264, 0.078]),
+    };
+    ArmTable { stature_m, body_mass_kg, mass_fraction, com_fraction, length_m }
 }
 
 /// Half-thickness of the reference male's upper arm and forearm, m (see the

@@ -89,4 +89,4 @@ pub use trial::{
     TrialSummary, TrueReach, run_trial, run_trial_recording_qps, run_trial_until, run_trial_with_progress,
     true_limb, true_limb_params, true_reachability,
 };
-pub use world::{LegLoads, Sensed, SimWorld};
+pub use world::{LimbLoads, Sensed, SimWorld};

@@ -112,14 +112,14 @@ pub struct SimWorld {
     t_s: f64,
     force_hist: std::collections::VecDeque<(Vec<Vector2<f64>>, Vec<f64>)>,
     impedance: Vec<Vector2<f64>>,
-    loads: LegLoads,
+    loads: LimbLoads,
     blocks: Vec<ColliderHandle>,
 }
 
 /// External loads on the limb (fault injection): applied at every physics
 /// step until changed.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LegLoads {
+pub struct LimbLoads {
     /// A force (world frame, N) on a link (0 the thigh, 1 the shank), at a
     /// distance along it from its proximal joint, m: `(link, distance, force)`.
     pub push: Option<(usize, f64, [f64; 2])>,
@@ -427,7 +427,7 @@ impl SimWorld {
             t_s: 0.0,
             force_hist: std::collections::VecDeque::new(),
             impedance: vec![Vector2::zeros(); n],
-            loads: LegLoads::default(),
+            loads: LimbLoads::default(),
             blocks: Vec::new(),
         })
     }
@@ -539,8 +539,8 @@ impl SimWorld {
         total.length() / self.cfg.dt_s
     }
 
-    /// Set the external loads on the leg (see [`LegLoads`]).
-    pub fn set_leg_loads(&mut self, loads: LegLoads) -> Result<(), SimError> {
+    /// Set the external loads on the leg (see [`LimbLoads`]).
+    pub fn set_loads(&mut self, loads: LimbLoads) -> Result<(), SimError> {
         let m = self.links.len();
         let finite = loads.knee_torque_nm.is_finite()
             && (loads.knee_torque_nm == 0.0 || m >= 2)

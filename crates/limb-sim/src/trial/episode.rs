@@ -14,7 +14,7 @@ use nalgebra::Vector2;
 use crate::error::SimError;
 use crate::faults::{Faults, Sensing};
 use crate::trial::config::TrialConfig;
-use crate::world::{LegLoads, Sensed, SimWorld};
+use crate::world::{LimbLoads, Sensed, SimWorld};
 
 pub(crate) fn v(a: &[f64]) -> Vector {
     Vector::from_column_slice(a)
@@ -170,11 +170,11 @@ impl Episode {
     /// remove those whose windows have passed).
     pub(crate) fn apply_world_faults(&mut self, t_s: f64) -> Result<(), SimError> {
         let f = &self.faults;
-        let loads = LegLoads {
+        let loads = LimbLoads {
             push: f.push.filter(|p| p.window.contains(t_s)).map(|p| (p.link, p.distance_m, p.force_n)),
             knee_torque_nm: f.knee_moment.filter(|k| k.window.contains(t_s)).map_or(0.0, |k| k.torque_nm),
         };
-        self.world.set_leg_loads(loads)
+        self.world.set_loads(loads)
     }
 
     /// What the supervisor is told of the sensed state `s`: through the
