@@ -121,12 +121,12 @@ fn bench(c: &mut Criterion) {
     c.bench_function("QP: Clarabel solver updated in place", |b| {
         b.iter(|| updated.solve(black_box(&qp.p), qp.c.as_slice(), &qp.g, qp.h.as_slice()).expect("solve"))
     });
-    let warm = active_set::solve(&qp.p, &qp.c, &qp.g, &qp.h, &[], 30).expect("active set").active;
+    let warm = active_set::solve(qp.view(), &[], 30).expect("active set").active;
     c.bench_function("QP: active set, warm-started", |b| {
-        b.iter(|| active_set::solve(black_box(&qp.p), &qp.c, &qp.g, &qp.h, &warm, 30).expect("active set"))
+        b.iter(|| active_set::solve(black_box(qp.view()), &warm, 30).expect("active set"))
     });
     c.bench_function("QP: active set, cold (no warm start)", |b| {
-        b.iter(|| active_set::solve(black_box(&qp.p), &qp.c, &qp.g, &qp.h, &[], 30).expect("active set"))
+        b.iter(|| active_set::solve(black_box(qp.view()), &[], 30).expect("active set"))
     });
 }
 

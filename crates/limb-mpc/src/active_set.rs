@@ -53,15 +53,22 @@ pub const MULT_TOL: f64 = 1e-10;
 /// by a phase-1 solve), for at most `max_iter` iterations (and as many for
 /// phase 1). `None` when `P` is not positive definite, the QP is
 /// infeasible, a working set has dependent rows, or the iterations run out.
-pub fn solve(
-    p: &Matrix,
-    c: &Vector,
-    g: &Matrix,
-    h: &Vector,
-    warm: &[usize],
-    max_iter: u32,
-) -> Option<ActiveSetSolution> {
-    solve_or_why(p, c, g, h, warm, max_iter).ok()
+pub fn solve(qp: Qp<'_>, warm: &[usize], max_iter: u32) -> Option<ActiveSetSolution> {
+    solve_or_why(qp, warm, max_iter).ok()
+}
+
+/// A QP `min 1/2 x^T P x + c^T x  s.t.  G x <= h`, borrowed: what
+/// [`solve`] takes.
+#[derive(Debug, Clone, Copy)]
+pub struct Qp<'a> {
+    /// `P` (n x n, positive definite).
+    pub p: &'a Matrix,
+    /// `c` (n).
+    pub c: &'a Vector,
+    /// `G` (m x n).
+    pub g: &'a Matrix,
+    /// `h` (m).
+    pub h: &'a Vector,
 }
 
 /// Why [`solve`] found no solution.
@@ -77,14 +84,8 @@ pub(crate) enum Failure {
 }
 
 /// [`solve`], saying why it failed.
-pub(crate) fn solve_or_why(
-    p: &Matrix,
-    c: &Vector,
-    g: &Matrix,
-    h: &Vector,
-    warm: &[usize],
-    max_iter: u32,
-) -> Result<ActiveSetSolution, Failure> {
+pub(crate) fn solve_or_why(qp: Qp<'_>, warm: &[usize], max_iter: u32) -> Result<ActiveSetSolution, Failure> {
+    let Qp { p, c, g, h } = qp;
     let (n, m) = (c.len(), h.len());
     if p.shape() != (n, n) || g.shape() != (m, n) {
         return Err(Failure::Malformed);
@@ -106,7 +107,7 @@ pub(crate) fn solve_or_why(
         .collect();
     let gn = Matrix::from_fn(m, n, |i, j| g[(i, j)] / norms[i]);
     let hn = Vector::from_fn(m, |i, _| h[i] / norms[i]);
-    let mut sol = solve_rows(p, c, &gn, &hn, warm, max_iter)?;
+    let mut sol = solve_rows(Qp { p, c, g: &gn, h: &hn }, warm, max_iter)?;
     if !is_feasible(g, h, &sol.x) {
         return Err(Failure::Stuck);
     }
@@ -117,14 +118,8 @@ pub(crate) fn solve_or_why(
 }
 
 /// [`solve_or_why`] on rows as given.
-fn solve_rows(
-    p: &Matrix,
-    c: &Vector,
-    g: &Matrix,
-    h: &Vector,
-    warm: &[usize],
-    max_iter: u32,
-) -> Result<ActiveSetSolution, Failure> {
+fn solve_rows(qp: Qp<'_>, warm: &[usize], max_iter: u32) -> Result<ActiveSetSolution, Failure> {
+    let Qp { p, c, g, h } = qp;
     let m = h.len();
     let n = c.len();
     let chol = Cholesky::new(p.clone()).ok_or(Failure::Malformed)?;
@@ -339,14 +334,15 @@ mod tests {
         }
         let h = Vector::from_element(6, 1.0);
         for warm in [vec![], vec![0, 5], vec![1, 2, 3]] {
-            let s = solve(&p, &c, &g, &h, &warm, 10).unwrap_or_else(|| panic!("warm {warm:?}"));
+            let s = solve(Qp { p: &p, c: &c, g: &g, h: &h }, &warm, 10)
+                .unwrap_or_else(|| panic!("warm {warm:?}"));
             assert!((s.x - Vector::from_vec(vec![1.0, -0.3, -1.0])).amax() < 1e-12);
             assert_eq!(s.active, vec![0, 5]);
             // Multipliers: the gradient of the cost at the clamp, 1 and 4.
             assert!((s.z[0] - 1.0).abs() < 1e-12 && (s.z[5] - 4.0).abs() < 1e-12);
         }
         // A right guess needs no correction.
-        assert_eq!(solve(&p, &c, &g, &h, &[0, 5], 10).unwrap().corrections, 0);
+        assert_eq!(solve(Qp { p: &p, c: &c, g: &g, h: &h }, &[0, 5], 10).unwrap().corrections, 0);
     }
 
     #[test]
@@ -358,24 +354,27 @@ mod tests {
         let h = Vector::from_vec(vec![1.0, 1.0, 1.0]);
         assert!(equality_solve(&g, &h, &(-&c), &g.transpose(), &[0, 1]).is_none());
         // No iterations allowed and a wrong guess: no answer.
-        assert!(solve(&p, &c, &g, &h, &[], 0).is_none());
+        assert!(solve(Qp { p: &p, c: &c, g: &g, h: &h }, &[], 0).is_none());
         // Dependent rows in the guess are not fatal: the method starts from
         // the origin and reaches the clamp (1, 1).
-        let s = solve(&p, &c, &g, &h, &[0, 1], 10).unwrap();
+        let s = solve(Qp { p: &p, c: &c, g: &g, h: &h }, &[0, 1], 10).unwrap();
         assert!((s.x - Vector::from_vec(vec![1.0, 1.0])).amax() < 1e-12);
         // An indefinite P.
         let bad = Matrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
-        assert!(solve(&bad, &c, &g, &h, &[], 10).is_none());
+        assert!(solve(Qp { p: &bad, c: &c, g: &g, h: &h }, &[], 10).is_none());
         // Non-finite data (a NaN bound would otherwise make every start
         // infeasible).
         let nan_h = Vector::from_vec(vec![f64::NAN, 1.0, 1.0]);
-        assert!(solve(&p, &c, &g, &nan_h, &[], 10).is_none());
-        assert!(solve(&p, &Vector::from_vec(vec![f64::INFINITY, 0.0]), &g, &h, &[], 10).is_none());
+        assert!(solve(Qp { p: &p, c: &c, g: &g, h: &nan_h }, &[], 10).is_none());
+        assert!(
+            solve(Qp { p: &p, c: &Vector::from_vec(vec![f64::INFINITY, 0.0]), g: &g, h: &h }, &[], 10)
+                .is_none()
+        );
         // An infeasible problem (x_0 <= -1 and -x_0 <= -1): phase 1 ends
         // with a violation left, no answer.
         let g2 = Matrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]);
         let h2 = Vector::from_vec(vec![-1.0, -1.0]);
-        assert!(solve(&p, &c, &g2, &h2, &[], 10).is_none());
+        assert!(solve(Qp { p: &p, c: &c, g: &g2, h: &h2 }, &[], 10).is_none());
     }
 
     /// The origin violates `x_0 >= 1` (and `x_0 + x_1 >= 0.5`), the problem is
@@ -389,7 +388,7 @@ mod tests {
         let c = -&a;
         let g = Matrix::from_row_slice(3, 2, &[-1.0, 0.0, -1.0, -1.0, 1.0, 0.0]);
         let h = Vector::from_vec(vec![-1.0, -0.5, 3.0]);
-        let s = solve(&p, &c, &g, &h, &[], 10).unwrap();
+        let s = solve(Qp { p: &p, c: &c, g: &g, h: &h }, &[], 10).unwrap();
         assert!((&s.x - Vector::from_vec(vec![1.25, -0.75])).amax() < 1e-9, "x {}", s.x);
         assert_eq!(s.active, vec![1]);
         assert!((s.z[1] - 1.25).abs() < 1e-9, "z {}", s.z);

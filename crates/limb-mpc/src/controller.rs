@@ -387,9 +387,11 @@ impl Controller {
         let g_v = &qp.g * s;
         self.last_z = None;
         let certified = match self.params.qp_method {
-            QpMethod::WarmActiveSet => {
-                active_set::solve(&qp.p, &c_v, &g_v, &qp.h, &self.warm, ACTIVE_SET_MAX_CORRECTIONS)
-            }
+            QpMethod::WarmActiveSet => active_set::solve(
+                active_set::Qp { p: &qp.p, c: &c_v, g: &g_v, h: &qp.h },
+                &self.warm,
+                ACTIVE_SET_MAX_CORRECTIONS,
+            ),
             QpMethod::Clarabel => None,
         };
         let hard = match certified {

@@ -165,6 +165,11 @@ fn v2(v: &Vector, i: usize) -> Vector2<f64> {
 }
 
 impl QpData {
+    /// The problem as [`crate::active_set::solve`] takes it.
+    pub fn view(&self) -> crate::active_set::Qp<'_> {
+        crate::active_set::Qp { p: &self.p, c: &self.c, g: &self.g, h: &self.h }
+    }
+
     /// Number of rows of `G` for a limb with `n` contacts under `params`.
     pub fn num_rows(params: &MpcParams, n: usize) -> usize {
         2 * params.joint_limits.len()

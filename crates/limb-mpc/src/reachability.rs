@@ -433,7 +433,7 @@ fn least_norm(r: usize, rows: &[(Vector, f64)], warm: &[usize]) -> Option<(Vecto
         .max_by(|x, y| x.1.total_cmp(&y.1))
         .map(|(k, _)| k);
     let guess: Vec<usize> = if warm.is_empty() { worst.into_iter().collect() } else { warm.to_vec() };
-    match active_set::solve_or_why(&p, &c, &g, &h, &guess, MAX_ITER) {
+    match active_set::solve_or_why(active_set::Qp { p: &p, c: &c, g: &g, h: &h }, &guess, MAX_ITER) {
         Ok(s) => Some((s.x, s.active)),
         Err(active_set::Failure::Infeasible) => None,
         // The method could not certify the least-norm point (degenerate
@@ -532,8 +532,11 @@ mod tests {
             let planar = least_norm_planar(&rows);
             let g = Matrix::from_fn(rows.len(), r, |i, j| rows[i].0[j]);
             let h = Vector::from_iterator(rows.len(), rows.iter().map(|(_, b)| *b));
-            let general =
-                active_set::solve_or_why(&Matrix::identity(r, r), &Vector::zeros(r), &g, &h, &[], MAX_ITER);
+            let general = active_set::solve_or_why(
+                active_set::Qp { p: &Matrix::identity(r, r), c: &Vector::zeros(r), g: &g, h: &h },
+                &[],
+                MAX_ITER,
+            );
             match (&planar, &general) {
                 (Some((w, _)), Ok(s)) => {
                     assert!((w - &s.x).amax() < 1e-7, "case {case}: {w} against {}", s.x);

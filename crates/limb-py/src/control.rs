@@ -71,14 +71,30 @@ impl PyMpcParams {
     }
 }
 
+/// A read-only numpy array of `v`, to keep in a result.
+fn read_only(py: Python<'_>, v: &Vector) -> PyResult<Py<PyArray1<f64>>> {
+    let a = vec_out(py, v);
+    a.call_method1("setflags", (false,))?;
+    Ok(a.unbind())
+}
+
 /// The result of `Controller.step`.
 #[pyclass(name = "StepResult", module = "limb_mpc._core", frozen)]
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct PyStepResult {
-    dx_eq: Vector,
-    x_eq: Vector,
-    predicted_q: Vector,
-    predicted_f: Vector,
+    /// The command: change of the equilibrium positions, `(2n,)`, m
+    /// (read-only).
+    #[pyo3(get)]
+    dx_eq: Py<PyArray1<f64>>,
+    /// New equilibrium positions, `(2n,)`, m (read-only).
+    #[pyo3(get)]
+    x_eq: Py<PyArray1<f64>>,
+    /// Predicted joint angles, rad (read-only).
+    #[pyo3(get)]
+    predicted_q: Py<PyArray1<f64>>,
+    /// Predicted contact forces, N (read-only).
+    #[pyo3(get)]
+    predicted_f: Py<PyArray1<f64>>,
     /// `"solved"`, `"relaxed"` or `"zero_step"`.
     #[pyo3(get)]
     status: String,
@@ -110,33 +126,10 @@ pub struct PyStepResult {
 
 #[pymethods]
 impl PyStepResult {
-    /// The command: change of the equilibrium positions, `(2n,)`, m.
-    #[getter]
-    fn dx_eq<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_out(py, &self.dx_eq)
-    }
-    /// New equilibrium positions, `(2n,)`, m.
-    #[getter]
-    fn x_eq<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_out(py, &self.x_eq)
-    }
-    /// Predicted joint angles, rad.
-    #[getter]
-    fn predicted_q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_out(py, &self.predicted_q)
-    }
-    /// Predicted contact forces, N.
-    #[getter]
-    fn predicted_f<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_out(py, &self.predicted_f)
-    }
     fn __repr__(&self) -> String {
         format!(
-            "StepResult(status={:?}, dx_eq={:?}, iterations={}, active={:?})",
-            self.status,
-            self.dx_eq.as_slice(),
-            self.iterations,
-            self.active
+            "StepResult(status={:?}, dx_eq={}, iterations={}, active={:?})",
+            self.status, self.dx_eq, self.iterations, self.active
         )
     }
 }
@@ -208,10 +201,10 @@ impl PyController {
         }
         Ok(PyStepResult {
             active: r.active.iter().map(ToString::to_string).collect(),
-            dx_eq: r.dx_eq,
-            x_eq: r.x_eq,
-            predicted_q: r.predicted_q,
-            predicted_f: r.predicted_f,
+            dx_eq: read_only(py, &r.dx_eq)?,
+            x_eq: read_only(py, &r.x_eq)?,
+            predicted_q: read_only(py, &r.predicted_q)?,
+            predicted_f: read_only(py, &r.predicted_f)?,
             status,
             detail,
             solver: match r.solver {
@@ -424,9 +417,13 @@ impl PyQpSolver {
         let mut st = lock(py, "QpSolver", &self.state)?;
         if self.warm_active_set {
             let max = limb_mpc::controller::ACTIVE_SET_MAX_CORRECTIONS;
-            if let Some(sol) =
-                guard(py, || Ok::<_, PyErr>(limb_mpc::active_set::solve(&p, &c, &g, &h, &st.warm, max)))?
-            {
+            if let Some(sol) = guard(py, || {
+                Ok::<_, PyErr>(limb_mpc::active_set::solve(
+                    limb_mpc::active_set::Qp { p: &p, c: &c, g: &g, h: &h },
+                    &st.warm,
+                    max,
+                ))
+            })? {
                 st.warm = sol.active;
                 st.last_solver = "active_set";
                 let x = vec_out(py, &sol.x).into_any();

@@ -334,3 +334,15 @@ def test_supervisor_refuses_goal_1_at_low_stiffness():
     assert "stability" in event["kind"]["unreachable"]["reason"]
     with pytest.raises(limb_mpc.ConfigError):
         limb_mpc.Supervisor(model, [0.2, -0.1], [0.628, 0.385], safety={"no_such_key": 1})
+
+
+def test_a_step_results_arrays_are_read_only_and_kept():
+    ctl = limb_mpc.Controller(limb_mpc.leg(), limb_mpc.MpcParams.recommended(), stiffness=1000.0)
+    q = np.array([0.3, -0.1])
+    x = limb_mpc.leg().contact_positions(q)
+    f = np.array([0.0, 40.0, 0.0, 20.0])
+    r = ctl.step(q, x, f, x, np.array([0.01, 0.01]))
+    assert r.dx_eq is r.dx_eq, "the same array each time, not a copy per access"
+    with pytest.raises(ValueError):
+        r.dx_eq[0] = 1.0
+    assert np.allclose(r.x_eq, x + r.dx_eq)

@@ -160,16 +160,17 @@ class StepResult:
     """The result of `Controller.step`."""
     @property
     def dx_eq(self) -> Array:
-        """The command: change of the equilibrium positions, `(2n,)`, m."""
+        """The command: change of the equilibrium positions, `(2n,)`, m
+        (read-only)."""
     @property
     def x_eq(self) -> Array:
-        """New equilibrium positions, `(2n,)`, m."""
+        """New equilibrium positions, `(2n,)`, m (read-only)."""
     @property
     def predicted_q(self) -> Array:
-        """Predicted joint angles, rad."""
+        """Predicted joint angles, rad (read-only)."""
     @property
     def predicted_f(self) -> Array:
-        """Predicted contact forces, N."""
+        """Predicted contact forces, N (read-only)."""
     status: StepStatus
     """`"solved"`, `"relaxed"` or `"zero_step"`."""
     detail: str
