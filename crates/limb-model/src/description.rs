@@ -88,6 +88,32 @@ pub struct JointDescription {
     /// Range of the joint's angle, rad: for joint 0 the base link's absolute
     /// angle, for joint `i` the relative angle `q_i - q_{i-1}`.
     pub range_rad: [f64; 2],
+    /// Viscous damping of the joint, N m s/rad (a simulated body's; the
+    /// quasistatic model has none). Default none: the simulator's
+    /// (`RagdollConfig::joint_damping_nms_per_rad`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_nms_per_rad: Option<f64>,
+}
+
+/// The robot's end effector at one contact (a simulated pad): its face and
+/// its impedance law. Every field defaults to the simulator's or the
+/// trial's; the model has none of them.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EffectorDescription {
+    /// Width of the pad's face along the link, m. Default: the world's
+    /// (`EffectorConfig::face_width_m`, 0.15 m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub face_width_m: Option<f64>,
+    /// Stiffness of the pad's impedance law, `K_i = k I` (Eq. 3), N/m.
+    /// Default: the trial's (`TrialConfig::stiffness_n_per_m`). The
+    /// controller's model takes the same.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness_n_per_m: Option<f64>,
+    /// Damping of the impedance law, `D_i = d I`, N s/m. Default: the
+    /// trial's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_ns_per_m: Option<f64>,
 }
 
 /// A mass hanging from the distal end of the last link on a free joint (the
@@ -115,6 +141,20 @@ pub struct LimbDescription {
     /// The contacts, one end effector each, in the order of the stacked
     /// vectors `x`, `f`, `x_eq`.
     pub contacts: Vec<Contact>,
+    /// The end effectors at the contacts: none (every pad the simulator's
+    /// and the trial's) or one per contact, in the same order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub effectors: Vec<EffectorDescription>,
+    /// Height of the base joint (the hip, the shoulder) above the surface
+    /// the body's trunk lies on, m. Default none: the base link's
+    /// half-thickness at the joint plus the simulator's clearance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_height_m: Option<f64>,
+    /// Height of the surface under the limb (a bed, a platform) relative to
+    /// the base joint, m (negative: below it). Default none: the
+    /// simulator's (`WorldConfig::leg_platform_top_m`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub platform_top_m: Option<f64>,
     /// A mass hanging from the last link's distal end. Default none.
     #[serde(default)]
     pub distal_load: Option<DistalLoad>,
@@ -212,9 +252,16 @@ impl LimbDescription {
                 .collect(),
             joints: joints
                 .iter()
-                .map(|(n, r)| JointDescription { name: (*n).into(), range_rad: *r })
+                .map(|(n, r)| JointDescription {
+                    name: (*n).into(),
+                    range_rad: *r,
+                    damping_nms_per_rad: None,
+                })
                 .collect(),
             contacts: c.contacts.clone(),
+            effectors: Vec::new(),
+            base_height_m: None,
+            platform_top_m: None,
             distal_load: None,
             gravity_mps2: p.gravity_mps2,
             passive: p.passive,
@@ -273,6 +320,50 @@ impl LimbDescription {
                     format!("joints[{i}].range_rad"),
                     format!("must be finite with min < max, got [{lo}, {hi}]"),
                 ));
+            }
+            if let Some(d) = j.damping_nms_per_rad
+                && !(d.is_finite() && d >= 0.0)
+            {
+                return Err(invalid(
+                    format!("joints[{i}].damping_nms_per_rad"),
+                    format!("must be finite and non-negative, got {d}"),
+                ));
+            }
+        }
+        if !(self.effectors.is_empty() || self.effectors.len() == self.contacts.len()) {
+            return Err(invalid(
+                "effectors".into(),
+                format!(
+                    "must be empty or hold one effector per contact ({}), got {}",
+                    self.contacts.len(),
+                    self.effectors.len()
+                ),
+            ));
+        }
+        for (i, e) in self.effectors.iter().enumerate() {
+            for (what, v, zero_ok) in [
+                ("face_width_m", e.face_width_m, false),
+                ("stiffness_n_per_m", e.stiffness_n_per_m, false),
+                ("damping_ns_per_m", e.damping_ns_per_m, true),
+            ] {
+                if let Some(v) = v
+                    && !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)))
+                {
+                    return Err(invalid(
+                        format!("effectors[{i}].{what}"),
+                        format!(
+                            "must be finite and {}, got {v}",
+                            if zero_ok { "non-negative" } else { "positive" }
+                        ),
+                    ));
+                }
+            }
+        }
+        for (what, v) in [("base_height_m", self.base_height_m), ("platform_top_m", self.platform_top_m)] {
+            if let Some(v) = v
+                && !(v.is_finite() && (what != "base_height_m" || v > 0.0))
+            {
+                return Err(invalid(what.into(), format!("must be finite (a height: positive), got {v}")));
             }
         }
         if let Some(load) = &self.distal_load

@@ -69,7 +69,7 @@ pub mod urdf;
 
 pub use anthropometry::Sex;
 pub use contact::{Contact, ContactSet};
-pub use description::{DistalLoad, JointDescription, LimbDescription, LinkDescription};
+pub use description::{DistalLoad, EffectorDescription, JointDescription, LimbDescription, LinkDescription};
 pub use equilibrium::{EquilibriumOptions, EquilibriumSolution, Support};
 pub use error::ModelError;
 pub use linear::{LinearModel, Linearization};

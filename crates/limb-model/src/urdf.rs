@@ -142,7 +142,11 @@ impl LimbDescription {
                 _ => (-std::f64::consts::PI, std::f64::consts::PI),
             };
             let (a, b) = (offset + sign * lo, offset + sign * hi);
-            joints.push(JointDescription { name: j.name.clone(), range_rad: [a.min(b), a.max(b)] });
+            joints.push(JointDescription {
+                name: j.name.clone(),
+                range_rad: [a.min(b), a.max(b)],
+                damping_nms_per_rad: j.dynamics.as_ref().map(|d| d.damping).filter(|d| *d > 0.0),
+            });
         }
         let tip = find_link(tip_link)?;
         let tip_mass = tip.inertial.mass.value;
@@ -151,6 +155,9 @@ impl LimbDescription {
             links,
             joints,
             contacts,
+            effectors: Vec::new(),
+            base_height_m: None,
+            platform_top_m: None,
             distal_load: (tip_mass > 0.0).then(|| DistalLoad { name: tip.name.clone(), mass_kg: tip_mass }),
             gravity_mps2: crate::STANDARD_GRAVITY_MPS2,
             passive: crate::PassiveModel::None,

@@ -4,7 +4,7 @@
 //! [`limb_model::LimbDescription`] (`WorldConfig::limb`: any number of links,
 //! its distal load as a mass on a free joint at the last link's end).
 
-use limb_model::LimbDescription;
+use limb_model::{EffectorDescription, LimbDescription};
 
 use crate::config::{HIP_CLEARANCE_M, RagdollConfig, WorldConfig};
 
@@ -22,6 +22,8 @@ pub(crate) struct LinkSpec {
     /// Limits of the link's joint, rad: link 0 relative to the trunk, link
     /// `i` relative to link `i - 1`.
     pub limits_rad: [f64; 2],
+    /// Damping of the link's joint, N m s/rad.
+    pub damping_nms_per_rad: f64,
 }
 
 /// The segment hanging from the last link's distal end (the foot).
@@ -56,6 +58,9 @@ pub(crate) struct Chain {
     pub distal: Option<DistalSpec>,
     /// The link each effector holds, in the order of the stacked vectors.
     pub pad_links: Vec<usize>,
+    /// Each effector's own face and impedance law, where it has one (the
+    /// world's and the trial's otherwise).
+    pub pads: Vec<EffectorDescription>,
 }
 
 /// The default foot's outline in its frame (toes up), m.
@@ -77,6 +82,7 @@ impl Chain {
             com_m: [fraction * length_m, across],
             radius_m,
             limits_rad,
+            damping_nms_per_rad: r.joint_damping_nms_per_rad,
         };
         Self {
             base_height_m: r.hip_height_m(),
@@ -107,15 +113,19 @@ impl Chain {
                 limits_rad: Some(r.ankle_limits_rad),
             }),
             pad_links: vec![0, 1],
+            pads: vec![EffectorDescription::default(); 2],
         }
     }
 
     /// A description's limb: its links (centres of mass along and across),
-    /// its joints' ranges as the joints' limits, its distal load as a mass
-    /// on a free joint at the last link's end, an effector at each contact.
-    fn of_description(limb: &LimbDescription) -> Self {
+    /// its joints' ranges as the joints' limits and their damping (the
+    /// ragdoll's where it gives none), its distal load as a mass on a free
+    /// joint at the last link's end, an effector at each contact (its own
+    /// face and impedance law where it has one), its base height.
+    fn of_description(limb: &LimbDescription, ragdoll: &RagdollConfig) -> Self {
+        let base = limb.links.first().map_or(0.0, |l| l.radius_m[0]) + HIP_CLEARANCE_M;
         Self {
-            base_height_m: limb.links.first().map_or(0.0, |l| l.radius_m[0]) + HIP_CLEARANCE_M,
+            base_height_m: limb.base_height_m.unwrap_or(base),
             links: limb
                 .links
                 .iter()
@@ -126,6 +136,7 @@ impl Chain {
                     com_m: [l.com_m, l.com_across_m],
                     radius_m: l.radius_m,
                     limits_rad: j.range_rad,
+                    damping_nms_per_rad: j.damping_nms_per_rad.unwrap_or(ragdoll.joint_damping_nms_per_rad),
                 })
                 .collect(),
             distal: limb.distal_load.as_ref().filter(|d| d.mass_kg > 0.0).map(|d| DistalSpec {
@@ -137,6 +148,9 @@ impl Chain {
                 limits_rad: None,
             }),
             pad_links: limb.contacts.iter().map(|c| c.link).collect(),
+            pads: (0..limb.contacts.len())
+                .map(|i| limb.effectors.get(i).copied().unwrap_or_default())
+                .collect(),
         }
     }
 
@@ -144,7 +158,7 @@ impl Chain {
     /// its ragdoll's leg.
     pub fn of(cfg: &WorldConfig) -> Self {
         match &cfg.limb {
-            Some(limb) => Self::of_description(limb),
+            Some(limb) => Self::of_description(limb, &cfg.ragdoll),
             None => Self::of_ragdoll(&cfg.ragdoll),
         }
     }

@@ -350,8 +350,10 @@ impl WorldConfig {
                 ),
             ));
         }
-        let w = self.effector.face_width_m;
-        for (i, (&d, &link)) in contact_distances_m.iter().zip(&chain.pad_links).enumerate() {
+        for (i, ((&d, &link), pad)) in
+            contact_distances_m.iter().zip(&chain.pad_links).zip(&chain.pads).enumerate()
+        {
+            let w = pad.face_width_m.unwrap_or(self.effector.face_width_m);
             let len = chain.links.get(link).map_or(0.0, |l| l.length_m);
             if !(d.is_finite() && d - 0.5 * w >= 0.0 && d + 0.5 * w <= len) {
                 return Err(config_err(

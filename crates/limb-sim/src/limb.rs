@@ -50,13 +50,24 @@ impl RagdollConfig {
                 ),
             ],
             joints: vec![
-                JointDescription { name: "hip".into(), range_rad: self.hip_limits_rad },
-                JointDescription { name: "knee".into(), range_rad: self.knee_limits_rad },
+                JointDescription {
+                    name: "hip".into(),
+                    range_rad: self.hip_limits_rad,
+                    damping_nms_per_rad: None,
+                },
+                JointDescription {
+                    name: "knee".into(),
+                    range_rad: self.knee_limits_rad,
+                    damping_nms_per_rad: None,
+                },
             ],
             contacts: vec![
                 Contact { link: 0, distance_m: contact_distances_m[0] },
                 Contact { link: 1, distance_m: contact_distances_m[1] },
             ],
+            effectors: Vec::new(),
+            base_height_m: None,
+            platform_top_m: None,
             distal_load: Some(DistalLoad { name: "foot".into(), mass_kg: self.foot_mass_kg }),
             gravity_mps2,
             passive: self.passive,

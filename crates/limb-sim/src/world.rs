@@ -87,6 +87,26 @@ impl Underside {
     }
 }
 
+/// One effector's face width and impedance law: its own
+/// (`limb_model::EffectorDescription`) or the world's
+/// ([`crate::EffectorConfig`]).
+#[derive(Debug, Clone, Copy)]
+struct PadLaw {
+    face_width_m: f64,
+    stiffness_n_per_m: f64,
+    damping_ns_per_m: f64,
+}
+
+impl PadLaw {
+    fn of(pad: &limb_model::EffectorDescription, e: &crate::EffectorConfig) -> Self {
+        Self {
+            face_width_m: pad.face_width_m.unwrap_or(e.face_width_m),
+            stiffness_n_per_m: pad.stiffness_n_per_m.unwrap_or(e.stiffness_n_per_m),
+            damping_ns_per_m: pad.damping_ns_per_m.unwrap_or(e.damping_ns_per_m),
+        }
+    }
+}
+
 /// The physics world: platform, trunk, the limb (the ragdoll leg, or the
 /// limb of `WorldConfig::limb`), one effector per contact.
 pub struct SimWorld {
@@ -101,6 +121,8 @@ pub struct SimWorld {
     limb_colliders: Vec<ColliderHandle>,
     /// The link each effector holds.
     pad_links: Vec<usize>,
+    /// Each effector's face width and impedance law.
+    pads: Vec<PadLaw>,
     effectors: Vec<RigidBodyHandle>,
     /// Each effector's angle less its link's when its face lies on the
     /// link's underside (the taper of the link at the contact), rad.
@@ -281,8 +303,7 @@ impl SimWorld {
             ));
         }
 
-        let damping = r.joint_damping_nms_per_rad;
-        let revolute = |a1: V2, lim: Option<[f64; 2]>| {
+        let revolute = |a1: V2, lim: Option<[f64; 2]>, damping: f64| {
             let j = RevoluteJointBuilder::new()
                 .local_anchor1(a1)
                 .local_anchor2(V2::ZERO)
@@ -294,30 +315,40 @@ impl SimWorld {
                 None => j,
             }
         };
-        // (parent, child, anchor on the parent, limits) from the base out.
-        let mut joint_list =
-            vec![(trunk, links[0], V2::new(trunk_half.x + 0.02, 0.0), Some(chain.links[0].limits_rad))];
+        // (parent, child, anchor on the parent, limits, damping) from the
+        // base out.
+        let first = &chain.links[0];
+        let mut joint_list = vec![(
+            trunk,
+            links[0],
+            V2::new(trunk_half.x + 0.02, 0.0),
+            Some(first.limits_rad),
+            first.damping_nms_per_rad,
+        )];
         for i in 1..chain.num_links() {
             joint_list.push((
                 links[i - 1],
                 links[i],
                 V2::new(chain.links[i - 1].length_m, 0.0),
                 Some(chain.links[i].limits_rad),
+                chain.links[i].damping_nms_per_rad,
             ));
         }
         if let Some((body, d)) = &distal {
             // Its relative angle is measured from the rest angle.
             let lim = d.limits_rad.map(|[lo, hi]| [lo + d.rest_rad, hi + d.rest_rad]);
+            let last = chain.num_links() - 1;
             joint_list.push((
-                links[chain.num_links() - 1],
+                links[last],
                 *body,
-                V2::new(chain.links[chain.num_links() - 1].length_m, 0.0),
+                V2::new(chain.links[last].length_m, 0.0),
                 lim,
+                r.joint_damping_nms_per_rad,
             ));
         }
         let mut last_mb = None;
-        for &(b1, b2, a1, lim) in &joint_list {
-            let j = revolute(a1, lim);
+        for &(b1, b2, a1, lim, damping) in &joint_list {
+            let j = revolute(a1, lim, damping);
             match cfg.joints {
                 JointKind::Multibody => {
                     last_mb = Some(
@@ -362,7 +393,7 @@ impl SimWorld {
         }
         let anchors = joint_list
             .iter()
-            .map(|&(body1, body2, local1, _)| JointAnchor { body1, body2, local1, local2: V2::ZERO })
+            .map(|&(body1, body2, local1, _, _)| JointAnchor { body1, body2, local1, local2: V2::ZERO })
             .collect();
 
         // Effectors: under each link at the contact distance, flush with the
@@ -372,7 +403,8 @@ impl SimWorld {
         let mut effector_offsets_rad = Vec::with_capacity(n);
         let mut effector_colliders = Vec::with_capacity(n);
         let mut x_eq = Vec::with_capacity(n);
-        for (&link, &d) in chain.pad_links.iter().zip(contact_distances_m) {
+        let pads: Vec<PadLaw> = chain.pads.iter().map(|p| PadLaw::of(p, e)).collect();
+        for ((&link, &d), pad) in chain.pad_links.iter().zip(contact_distances_m).zip(&pads) {
             let l = &chain.links[link];
             let u = Underside { length_m: l.length_m, radius_m: l.radius_m };
             let (origin, angle) = (joints_at[link], q0[link]);
@@ -385,7 +417,7 @@ impl SimWorld {
             // is applied as Rapier's implicit angular damping, c = d / I: an
             // explicit torque is unstable at 1 kHz (d dt / I = 7.2 > 2 for the
             // 1 kg box, I = m (w^2 + h^2) / 12 = 2.8e-3 kg m^2).
-            let inertia = e.mass_kg * (e.face_width_m.powi(2) + e.height_m.powi(2)) / 12.0;
+            let inertia = e.mass_kg * (pad.face_width_m.powi(2) + e.height_m.powi(2)) / 12.0;
             let damping = match e.rotation {
                 EffectorRotation::Passive => e.rotational_damping_nms_per_rad / inertia,
                 EffectorRotation::Servo { .. } => 0.0,
@@ -399,7 +431,7 @@ impl SimWorld {
                     .can_sleep(false),
             );
             let col = world.insert_collider(
-                ColliderBuilder::cuboid(0.5 * e.face_width_m, 0.5 * e.height_m)
+                ColliderBuilder::cuboid(0.5 * pad.face_width_m, 0.5 * e.height_m)
                     .mass(e.mass_kg)
                     .friction(e.friction)
                     .collision_groups(eff),
@@ -418,6 +450,7 @@ impl SimWorld {
             link_lengths_m: chain.links.iter().map(|l| l.length_m).collect(),
             limb_colliders,
             pad_links: chain.pad_links,
+            pads,
             effectors,
             effector_offsets_rad,
             effector_colliders,
@@ -566,7 +599,7 @@ impl SimWorld {
         let (c, u) = (na(self.face_center(i)), Vector2::new(a.cos(), a.sin()));
         // cross(s u, f) = m along the face's direction u.
         let arm = u.perp(&f);
-        let half = 0.5 * self.cfg.effector.face_width_m;
+        let half = 0.5 * self.pads[i].face_width_m;
         if arm.abs() < 1e-9 {
             return c;
         }
@@ -590,7 +623,8 @@ impl SimWorld {
             let body = &mut self.world.bodies[self.effectors[i]];
             let v = body.linvel();
             // f = K (x_eq - x) - D x_dot + G_hat, G_hat = m g upward.
-            let f = (self.x_eq[i] - x) * e.stiffness_n_per_m - v * e.damping_ns_per_m
+            let pad = &self.pads[i];
+            let f = (self.x_eq[i] - x) * pad.stiffness_n_per_m - v * pad.damping_ns_per_m
                 + V2::new(0.0, body.mass() * g);
             body.reset_forces(true);
             body.add_force(f, true);

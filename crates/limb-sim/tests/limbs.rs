@@ -41,7 +41,11 @@ fn a_one_link_and_a_three_link_limb_are_lifted_in_the_world() {
         com_across_m: 0.0,
         radius_m: r,
     };
-    let joint = |lo: f64, hi: f64| limb_model::JointDescription { name: "j".into(), range_rad: [lo, hi] };
+    let joint = |lo: f64, hi: f64| limb_model::JointDescription {
+        name: "j".into(),
+        range_rad: [lo, hi],
+        damping_nms_per_rad: None,
+    };
     let contact = |link: usize, distance_m: f64| limb_model::Contact { link, distance_m };
     let base = limb_model::LimbDescription::leg();
     let one = limb_model::LimbDescription {
@@ -140,4 +144,61 @@ fn faults_must_fit_the_limb() {
         ..leg3
     };
     ok.validate().unwrap();
+}
+
+#[test]
+fn a_descriptions_effectors_joints_base_and_bed_reach_the_world_and_the_controller() {
+    let mut arm = limb_model::LimbDescription::arm();
+    arm.effectors = vec![
+        limb_model::EffectorDescription {
+            face_width_m: Some(0.08),
+            stiffness_n_per_m: Some(2000.0),
+            damping_ns_per_m: Some(849.0),
+        },
+        limb_model::EffectorDescription::default(),
+    ];
+    arm.joints[1].damping_nms_per_rad = Some(0.3);
+    arm.base_height_m = Some(0.09);
+    arm.platform_top_m = Some(-0.12);
+    let cfg = TrialConfig::for_any_limb(&arm, Preset::Paper).unwrap();
+    // The bed and the base joint's height.
+    assert_eq!(cfg.world.leg_platform_top_m, -0.12);
+    assert!((cfg.world.base_height_m() - 0.09).abs() < 1e-15);
+    assert_eq!(cfg.world.trunk_platform().range(1)[1], -0.09);
+    // Each pad's stiffness, in the controller's model and in the world.
+    assert_eq!(cfg.pad_stiffness_n_per_m(), vec![2000.0, cfg.stiffness_n_per_m]);
+    let k = cfg.stiffness().unwrap();
+    assert_eq!((k.blocks[0][(0, 0)], k.blocks[1][(1, 1)]), (2000.0, cfg.stiffness_n_per_m));
+    let mut world = limb_sim::SimWorld::new(&cfg.world, &cfg.start_rad, &cfg.contact_distances_m).unwrap();
+    let x = world.sense().contact_m;
+    let up = nalgebra::Vector2::new(0.0, 0.001);
+    world.set_equilibrium(&[x[0] + up, x[1] + up]).unwrap();
+    world.step().unwrap();
+    let f = world.sense().impedance_n;
+    // One step after a 1 mm offset: K * 1 mm, less the damper's share.
+    assert!((f[0].y / f[1].y - 2.0).abs() < 0.1, "pad forces {f:?}");
+    // A narrower pad fits nearer the joint.
+    let mut near = arm.clone();
+    near.contacts[0].distance_m = 0.05;
+    assert!(limb_sim::WorldConfig::from_limb(&near).is_ok());
+    near.effectors[0].face_width_m = None;
+    let e = limb_sim::WorldConfig::from_limb(&near).unwrap_err().to_string();
+    assert!(e.contains("contact_distances_m[0]"), "{e}");
+    // Bad values name the field.
+    let mut bad = arm.clone();
+    bad.effectors.pop();
+    assert!(bad.validate().unwrap_err().to_string().contains("effectors"));
+    let mut bad = arm.clone();
+    bad.effectors[0].stiffness_n_per_m = Some(-1.0);
+    assert!(bad.validate().unwrap_err().to_string().contains("effectors[0].stiffness_n_per_m"));
+    let mut bad = arm;
+    bad.joints[0].damping_nms_per_rad = Some(f64::NAN);
+    assert!(bad.validate().unwrap_err().to_string().contains("joints[0].damping_nms_per_rad"));
+    // And the trial runs with them.
+    let r = run_trial(&TrialConfig { hold_s: 1.0, ..cfg }).unwrap();
+    assert!(
+        r.summary.events.iter().all(|e| e.response != limb_mpc::Response::Refuse),
+        "{:?}",
+        r.summary.events
+    );
 }

@@ -275,7 +275,11 @@ fn worlds_of_one_to_four_links_and_up_to_three_pads_agree_with_their_models() {
         com_across_m: 0.0,
         radius_m: [0.05, 0.04],
     };
-    let joint = |lo: f64, hi: f64| limb_model::JointDescription { name: "j".into(), range_rad: [lo, hi] };
+    let joint = |lo: f64, hi: f64| limb_model::JointDescription {
+        name: "j".into(),
+        range_rad: [lo, hi],
+        damping_nms_per_rad: None,
+    };
     let contact = |link: usize, distance_m: f64| limb_model::Contact { link, distance_m };
     let base = limb_model::LimbDescription::leg();
     limbs.push(limb_model::LimbDescription {

@@ -205,6 +205,25 @@ impl TrialConfig {
         self.world.limb.as_ref().map_or_else(limb_model::ContactSet::leg, |l| l.contact_set())
     }
 
+    /// Each effector's stiffness, N/m: its own (the world's limb's
+    /// `effectors`) or `stiffness_n_per_m`.
+    pub fn pad_stiffness_n_per_m(&self) -> Vec<f64> {
+        let pads = self.world.limb.as_ref().map_or(&[][..], |l| l.effectors.as_slice());
+        (0..self.world.num_effectors())
+            .map(|i| pads.get(i).and_then(|p| p.stiffness_n_per_m).unwrap_or(self.stiffness_n_per_m))
+            .collect()
+    }
+
+    /// The effectors' stiffness as the controller's model takes it
+    /// (`K_i = k_i I`, Eq. 3; [`TrialConfig::pad_stiffness_n_per_m`]).
+    pub fn stiffness(&self) -> Result<limb_model::Stiffness, SimError> {
+        let blocks =
+            self.pad_stiffness_n_per_m().iter().map(|&k| nalgebra::Matrix2::identity() * k).collect();
+        let k = limb_model::Stiffness { blocks };
+        k.validate()?;
+        Ok(k)
+    }
+
     /// The controller's model of the limb: [`TrialConfig::model_params`] at
     /// [`TrialConfig::model_contacts`].
     pub fn model(&self) -> Result<limb_model::LimbModel, SimError> {
@@ -227,6 +246,9 @@ impl TrialConfig {
         let mut cfg = Self::for_preset(preset);
         cfg.world.limb = Some(limb.clone());
         cfg.world.gravity_mps2 = limb.gravity_mps2;
+        if let Some(top) = limb.platform_top_m {
+            cfg.world.leg_platform_top_m = top;
+        }
         cfg.contact_distances_m = limb.contacts.iter().map(|c| c.distance_m).collect();
         cfg.mpc.joint_limits = limb_mpc::JointLimit::of_limb(limb);
         let beta = cfg.mpc.beta.first().copied().unwrap_or(0.0);

@@ -7,7 +7,7 @@
 //! sensed state turned into the supervisor's [`Measurement`] through the
 //! sensor faults.
 
-use limb_model::{Stiffness as ModelStiffness, Vector};
+use limb_model::Vector;
 use limb_mpc::{Controller, Measurement, MpcState, Task, TaskPhase};
 use nalgebra::Vector2;
 
@@ -76,7 +76,7 @@ impl Episode {
         wcfg.effector.damping_ns_per_m = cfg.damping_ns_per_m;
         let mut world = SimWorld::new(&wcfg, &cfg.start_rad, &cfg.contact_distances_m)?;
         let model = cfg.model()?;
-        let k = ModelStiffness::isotropic(model.num_contacts(), cfg.stiffness_n_per_m)?;
+        let k = cfg.stiffness()?;
         let mut controller = Controller::new(model.clone(), k.clone(), cfg.mpc.clone())?;
         let steps_per_tick = (1.0 / (cfg.control_rate_hz * wcfg.dt_s)).round() as usize;
 
@@ -88,7 +88,11 @@ impl Episode {
         let start = v(&cfg.start_rad);
         let support = model.support(&start, &k)?;
         let s0 = world.sense();
-        let xe = limb_model::points::stack(&s0.contact_m) + &support.forces_n / cfg.stiffness_n_per_m;
+        // x_eq = x + f / k per pad (each coordinate divided by its pad's k).
+        let k_of: Vec<f64> = cfg.pad_stiffness_n_per_m().iter().flat_map(|&k| [k, k]).collect();
+        let offset =
+            Vector::from_iterator(k_of.len(), support.forces_n.iter().zip(&k_of).map(|(f, k)| f / k));
+        let xe = limb_model::points::stack(&s0.contact_m) + offset;
         world.set_equilibrium_stacked(&xe)?;
         world.step_n(steps_per_tick)?;
         let mut settle = Task::new(

@@ -5,7 +5,7 @@
 //! do this (it knows the body); the report uses it to tell a goal the
 //! controller should have reached from one it was right to refuse.
 
-use limb_model::{LimbModel, LimbParams, Stiffness, Vector};
+use limb_model::{LimbModel, LimbParams, Vector};
 use limb_mpc::{Reachability, Unreachable};
 use serde::{Deserialize, Serialize};
 
@@ -54,7 +54,7 @@ pub fn true_limb(cfg: &TrialConfig) -> Result<LimbModel, SimError> {
 /// model were the truth?
 pub fn true_reachability(cfg: &TrialConfig) -> Result<TrueReach, SimError> {
     let model = true_limb(cfg)?;
-    let k = Stiffness::isotropic(model.num_contacts(), cfg.stiffness_n_per_m)?;
+    let k = cfg.stiffness()?;
     let reach = Reachability::for_supervisor(model, k, &cfg.mpc, &cfg.safety)?;
     let (start, goal) = (Vector::from_column_slice(&cfg.start_rad), Vector::from_column_slice(&cfg.goal_rad));
     for (phase, (from, to)) in [(TrialPhase::Lift, (&start, &goal)), (TrialPhase::Return, (&goal, &start))] {
