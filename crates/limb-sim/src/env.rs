@@ -1,12 +1,14 @@
 //! [`LiftEnv`]: a trial as a step-by-step environment for learning and
 //! for comparing controllers (the core of the Python `LegLiftEnv`).
 //!
-//! [`LiftEnv::reset`] builds the world of a [`TrialConfig`] and places the
-//! leg at the start pose exactly as [`run_trial`](crate::run_trial) does
-//! (step (a) of Section IV-D). Each [`LiftEnv::step`] is then one controller
-//! tick: the action (the change of both equilibrium positions, clipped to the
-//! step limits of Eq. 11) is applied and the world advances 1 / control rate
-//! of simulated time at its 1 kHz physics rate.
+//! [`LiftEnv::new`] builds the world of a [`TrialConfig`] (the leg, or the
+//! limb of its `world.limb`) and places the limb at the start pose exactly
+//! as [`run_trial`](crate::run_trial) does (step (a) of Section IV-D). Each
+//! [`LiftEnv::step`] is then one controller tick: the action (the change of
+//! every effector's equilibrium position, `2 n` entries, clipped to the step
+//! limits of Eq. 11) is applied and the world advances 1 / control rate of
+//! simulated time at its 1 kHz physics rate. The observation's layout
+//! follows the limb's `m` links and `n` effectors ([`Observation::layout`]).
 //!
 //! The reward is the negative of the paper's cost (Eq. 7-9) evaluated on
 //! the measured state, with the tracking term measured to the goal (the

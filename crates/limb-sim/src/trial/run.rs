@@ -13,8 +13,9 @@ use crate::trial::metrics::{failure, r2_per_move};
 use crate::trial::record::{TickRow, TickStatus, TrialPhase, TrialResult, TrialSummary};
 use crate::trial::status::TrialStatus;
 
-/// Run one trial: validate, build the world, place and settle the leg on
-/// the effectors at the start pose, then lift, hold and return.
+/// Run one trial: validate, build the world (the leg, or the limb of
+/// `world.limb`), place and settle the limb on the effectors at the start
+/// pose, then lift, hold and return.
 ///
 /// # Examples
 ///
