@@ -4,6 +4,8 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+mod common;
+
 use limb_mpc::Preset;
 use limb_sim::limb::{ARM_START_RAD, default_start_rad};
 use limb_sim::{LimbPreset, TrialConfig, run_trial};
@@ -33,20 +35,7 @@ fn the_arm_is_lifted_to_three_goals_and_returned() {
 
 #[test]
 fn a_one_link_and_a_three_link_limb_are_lifted_in_the_world() {
-    let link = |name: &str, length_m: f64, mass_kg: f64, r: [f64; 2]| limb_model::LinkDescription {
-        name: name.into(),
-        length_m,
-        mass_kg,
-        com_m: 0.45 * length_m,
-        com_across_m: 0.0,
-        radius_m: r,
-    };
-    let joint = |lo: f64, hi: f64| limb_model::JointDescription {
-        name: "j".into(),
-        range_rad: [lo, hi],
-        damping_nms_per_rad: None,
-    };
-    let contact = |link: usize, distance_m: f64| limb_model::Contact { link, distance_m };
+    use common::{contact, joint, link};
     let base = limb_model::LimbDescription::leg();
     let one = limb_model::LimbDescription {
         name: "one".into(),

@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+mod common;
+
 use limb_model::{Stiffness, Vector};
 use limb_mpc::UnreachableReason;
 use limb_sim::{BodyDistribution, SimWorld, TrialConfig, TrueReach, true_limb, true_reachability};
@@ -267,20 +269,8 @@ fn worlds_of_one_to_four_links_and_up_to_three_pads_agree_with_their_models() {
     // and the model derived from it put the contacts at the same points and
     // have the same gravity torques, at random poses inside the joint ranges.
     let mut limbs = vec![limb_model::LimbDescription::arm(), limb_model::LimbDescription::leg()];
-    let link = |name: &str, length_m: f64, mass_kg: f64| limb_model::LinkDescription {
-        name: name.into(),
-        length_m,
-        mass_kg,
-        com_m: 0.45 * length_m,
-        com_across_m: 0.0,
-        radius_m: [0.05, 0.04],
-    };
-    let joint = |lo: f64, hi: f64| limb_model::JointDescription {
-        name: "j".into(),
-        range_rad: [lo, hi],
-        damping_nms_per_rad: None,
-    };
-    let contact = |link: usize, distance_m: f64| limb_model::Contact { link, distance_m };
+    use common::{contact, joint};
+    let link = |name: &str, length_m: f64, mass_kg: f64| common::link(name, length_m, mass_kg, [0.05, 0.04]);
     let base = limb_model::LimbDescription::leg();
     limbs.push(limb_model::LimbDescription {
         links: vec![link("a", 0.4, 3.0)],
