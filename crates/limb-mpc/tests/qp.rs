@@ -131,7 +131,12 @@ proptest! {
         let tol = 1e-9 * clarabel.1.abs().max(1.0);
         prop_assert!(active_set.1 <= clarabel.1 + tol, "costs {} (AS) > {} (Clarabel)", active_set.1, clarabel.1);
         prop_assert!(dist2 <= (clarabel.1 - active_set.1).max(0.0) + tol, "H-distance^2 {dist2}");
-        prop_assert!(d.amax() <= 1e-5, "Clarabel and active set differ by {} m", d.amax());
+        // And as points, within 1% of the 1 cm step limit: along a direction
+        // the cost hardly sees Clarabel's point may drift by more than its
+        // cost says (3.1e-5 m at q_t 0.760, knee -0.082, K = 1000, no desired
+        // motion, its H-distance within the cost gap; the case is in
+        // qp.proptest-regressions).
+        prop_assert!(d.amax() <= 1e-4, "Clarabel and active set differ by {} m", d.amax());
     }
 }
 
