@@ -7,6 +7,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# Property tests draw their cases from this seed, so that a run is
+# reproducible (a failure here fails the same way again); set
+# PROPTEST_RNG_SEED to another number to explore other cases. Cases that
+# have failed once are kept in the tests' *.proptest-regressions files and
+# run first whatever the seed.
+export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261214}"
+
 echo "== Rust tests (cargo test --workspace --exclude limb-py --release) =="
 # limb-py is a cdylib for Python; it is tested through pytest below.
 cargo test --workspace --exclude limb-py --release --locked
