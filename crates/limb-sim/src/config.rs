@@ -303,12 +303,12 @@ impl WorldConfig {
 
     /// Number of links `m` of the world's limb.
     pub fn num_links(&self) -> usize {
-        self.limb.as_ref().map_or(2, |l| l.links.len())
+        Chain::of(self).num_links()
     }
 
     /// Number of effectors `n` (one per contact of the world's limb).
     pub fn num_effectors(&self) -> usize {
-        self.limb.as_ref().map_or(2, |l| l.contacts.len())
+        Chain::of(self).num_effectors()
     }
 
     /// The world's limb as a description, with its effectors at

@@ -659,15 +659,25 @@ impl SimWorld {
         }
         self.world.step();
         self.t_s += self.cfg.dt_s;
-        let (raw, moments): (Vec<Vector2<f64>>, Vec<f64>) =
-            (0..self.effectors.len()).map(|i| self.contact_force_on_leg(i)).unzip();
+        // The window holds at most `force_smoothing_steps` readings; once it
+        // is full the oldest one's buffers hold this step's (no allocation
+        // per physics step).
+        let (mut raw, mut moments) = if self.force_hist.len() >= self.cfg.force_smoothing_steps {
+            self.force_hist.pop_front().unwrap_or_default()
+        } else {
+            (Vec::with_capacity(self.effectors.len()), Vec::with_capacity(self.effectors.len()))
+        };
+        raw.clear();
+        moments.clear();
+        for i in 0..self.effectors.len() {
+            let (f, m) = self.contact_force_on_leg(i);
+            raw.push(f);
+            moments.push(m);
+        }
         if !(raw.iter().all(|f| f.iter().all(|c| c.is_finite())) && moments.iter().all(|m| m.is_finite())) {
             return Err(SimError::Simulation(format!("non-finite contact force at t = {:.3} s", self.t_s)));
         }
         self.force_hist.push_back((raw, moments));
-        while self.force_hist.len() > self.cfg.force_smoothing_steps {
-            self.force_hist.pop_front();
-        }
         Ok(())
     }
 
