@@ -114,12 +114,7 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let preset = args.preset.map_or_else(limb::mpc::Preset::default, Into::into);
     let base = limb_trial(&args.limb, preset)?;
     let mut cfg = match &args.trial {
-        Some(path) => {
-            let doc = read_doc(path)?;
-            let mut base = serde_json::to_value(base)?;
-            limb::sim::parse::merge(&mut base, doc);
-            limb::sim::parse::from_value(base).map_err(|e| format!("{}: {e}", path.display()))?
-        }
+        Some(path) => base.with_overrides(read_doc(path)?).map_err(|e| format!("{}: {e}", path.display()))?,
         None => base,
     };
     let m = cfg.world.num_links();

@@ -48,10 +48,7 @@ pub(crate) fn trial_config(
         _ => serde_json::json!({}),
     };
     let preset = preset_arg(preset)?.unwrap_or_default();
-    let base = crate::limb::limb_trial(py, limb, preset)?;
-    let mut doc = serde_json::to_value(base).map_err(|e| config_err::<PyErr, _>(py, e.to_string()))?;
-    limb_sim::parse::merge(&mut doc, overrides);
-    Ok(limb_sim::parse::from_value(doc)?)
+    Ok(crate::limb::limb_trial(py, limb, preset)?.with_overrides(overrides)?)
 }
 
 /// A preset name (`"paper"`, `"recommended"`) or None.

@@ -203,10 +203,7 @@ impl TrialConfig {
         preset: Preset,
         overrides: serde_json::Value,
     ) -> Result<Self, SimError> {
-        let mut base =
-            serde_json::to_value(limb.trial(preset)?).map_err(crate::error::encode_err("a preset"))?;
-        crate::parse::merge(&mut base, overrides);
-        crate::parse::from_value(base)
+        limb.trial(preset)?.with_overrides(overrides)
     }
 }
 

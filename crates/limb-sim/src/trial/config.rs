@@ -269,8 +269,14 @@ impl TrialConfig {
     /// sets) on top of the preset's configuration: how `lift_leg --preset`,
     /// the study files and Python's `preset=` combine a preset with a file.
     pub fn over_preset(preset: Preset, overrides: serde_json::Value) -> Result<Self, SimError> {
-        let mut base =
-            serde_json::to_value(Self::for_preset(preset)).map_err(crate::error::encode_err("a preset"))?;
+        Self::for_preset(preset).with_overrides(overrides)
+    }
+
+    /// This configuration with `overrides` (a TOML or JSON document as a
+    /// value, only the keys it sets) read on top of it, checked as a whole
+    /// (unknown keys are errors naming the field).
+    pub fn with_overrides(self, overrides: serde_json::Value) -> Result<Self, SimError> {
+        let mut base = serde_json::to_value(self).map_err(crate::error::encode_err("a trial"))?;
         crate::parse::merge(&mut base, overrides);
         crate::parse::from_value(base)
     }
