@@ -27,7 +27,7 @@ py_us, rust_us = [], []
 for _ in range(15):
     # Interleaved, so that both see the same machine state.
     py_us.append(timeit.timeit(lambda: ctl.step(q, x, f, x_eq, dq), number=n) / n * 1e6)
-    rust_us.append(ctl.time_rust_steps(q, x, f, x_eq, dq, n) * 1e6)
+    rust_us.append(ctl.time_rust_steps((q, x, f, x_eq, dq), n) * 1e6)
 over = [a - b for a, b in zip(py_us, rust_us)]
 print(f"Controller.step from Python: median {statistics.median(py_us):.1f} us; the same step inside Rust: "
       f"median {statistics.median(rust_us):.1f} us; Python overhead: median {statistics.median(over):.1f} us "

@@ -1,7 +1,9 @@
 //! Contact points between the robot's end effectors and the limb.
 
+use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+use crate::Vector;
 use crate::error::ModelError;
 use crate::params::LimbParams;
 
@@ -23,6 +25,32 @@ pub struct Contact {
 pub struct ContactSet {
     /// The contacts, in the order of the stacked vectors `x`, `f`, `x_eq`.
     pub contacts: Vec<Contact>,
+}
+
+/// The contacts' surface frames at one pose
+/// ([`crate::LimbModel::contact_frames`]): what the controller's friction
+/// cones and normal-force bounds (Eq. 12-13) are written in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactFrames {
+    /// Outward surface normals `n_i = [sin q_l, -cos q_l]`, stacked `nd`.
+    pub normals: Vector,
+    /// Surface tangents `c_i = [cos q_l, sin q_l]` (distal direction),
+    /// stacked `nd`.
+    pub tangents: Vector,
+    /// The link each contact is on.
+    pub links: Vec<usize>,
+}
+
+impl ContactFrames {
+    /// Contact `i`'s normal `n_i` (panics when `i` is not a contact).
+    pub fn normal(&self, i: usize) -> Vector2<f64> {
+        crate::points::point(&self.normals, i)
+    }
+
+    /// Contact `i`'s tangent `c_i` (panics when `i` is not a contact).
+    pub fn tangent(&self, i: usize) -> Vector2<f64> {
+        crate::points::point(&self.tangents, i)
+    }
 }
 
 /// Distance of the thigh effector from the hip at the start of every trial, m

@@ -68,7 +68,7 @@ pub mod stiffness;
 pub mod urdf;
 
 pub use anthropometry::Sex;
-pub use contact::{Contact, ContactSet};
+pub use contact::{Contact, ContactFrames, ContactSet};
 pub use description::{DistalLoad, EffectorDescription, JointDescription, LimbDescription, LinkDescription};
 pub use equilibrium::{EquilibriumOptions, EquilibriumSolution, Support};
 pub use error::ModelError;

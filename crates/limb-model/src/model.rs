@@ -7,7 +7,7 @@
 
 use nalgebra::Vector2;
 
-use crate::contact::ContactSet;
+use crate::contact::{ContactFrames, ContactSet};
 use crate::error::{ModelError, check_finite, check_len};
 use crate::params::LimbParams;
 use crate::{DIM, Matrix, Vector};
@@ -132,6 +132,16 @@ impl LimbModel {
     pub fn tangents(&self, q: &Vector) -> Result<Vector, ModelError> {
         self.check_q(q)?;
         Ok(self.stack_per_contact(|l| along(q[l])))
+    }
+
+    /// Every contact's normal, tangent and link at `q`
+    /// ([`Self::normals`], [`Self::tangents`]).
+    pub fn contact_frames(&self, q: &Vector) -> Result<ContactFrames, ModelError> {
+        Ok(ContactFrames {
+            normals: self.normals(q)?,
+            tangents: self.tangents(q)?,
+            links: self.contacts.contacts.iter().map(|c| c.link).collect(),
+        })
     }
 
     fn stack_per_contact(&self, f: impl Fn(usize) -> Vector2<f64>) -> Vector {

@@ -12,6 +12,12 @@ pub fn stack(points: &[Vector2<f64>]) -> Vector {
     Vector::from_iterator(points.len() * DIM, points.iter().flat_map(|p| [p.x, p.y]))
 }
 
+/// Point `i` of a stacked vector (panics when `v` holds fewer than `i + 1`
+/// points: for vectors whose length the caller has checked).
+pub fn point(v: &Vector, i: usize) -> Vector2<f64> {
+    Vector2::new(v[DIM * i], v[DIM * i + 1])
+}
+
 /// The points of a stacked vector; `what` names it in the error when its
 /// length is odd.
 pub fn unstack(what: &'static str, v: &Vector) -> Result<Vec<Vector2<f64>>, ModelError> {
@@ -54,6 +60,7 @@ mod tests {
         assert_eq!(v.as_slice(), &[1.0, 2.0, -3.0, 4.5]);
         assert_eq!(unstack("x", &v).unwrap(), pts.to_vec());
         assert_eq!(unstack_array::<2>("x", &v).unwrap(), pts);
+        assert_eq!(point(&v, 1), pts[1]);
         assert_eq!(stack_array::<2, 4>(&pts), Some([1.0, 2.0, -3.0, 4.5]));
         assert_eq!(stack_array::<2, 3>(&pts), None);
         assert!(unstack("x_eq", &Vector::zeros(3)).unwrap_err().to_string().contains("x_eq"));

@@ -1,6 +1,6 @@
 //! [`Controller::step`]: one MPC step (Section III-D) with its safe fallbacks.
 
-use limb_model::{ContactSet, LimbModel, Stiffness};
+use limb_model::{ContactFrames, ContactSet, LimbModel, LinearModel, Stiffness};
 use serde::{Deserialize, Serialize};
 
 use crate::active_set;
@@ -64,6 +64,16 @@ impl StepStatus {
     pub fn is_solved(&self) -> bool {
         matches!(self, StepStatus::Solved)
     }
+
+    /// The variant's name, its serde tag: `solved`, `relaxed` or
+    /// `zero_step`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Solved => "solved",
+            Self::Relaxed { .. } => "relaxed",
+            Self::ZeroStep { .. } => "zero_step",
+        }
+    }
 }
 
 /// The result of [`Controller::step`].
@@ -103,6 +113,17 @@ pub enum QpSolverUsed {
     Clarabel,
     /// Nothing: the command is a zero step.
     None,
+}
+
+/// The serde form: `active_set`, `clarabel`, `none`.
+impl std::fmt::Display for QpSolverUsed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::ActiveSet => "active_set",
+            Self::Clarabel => "clarabel",
+            Self::None => "none",
+        })
+    }
 }
 
 impl StepResult {
@@ -215,24 +236,15 @@ impl Controller {
         let nd = 2 * n;
         let z = Vector::zeros(nd);
         let q = Vector::zeros(m);
-        let qm = Matrix::zeros(q.len(), nd);
-        let fm = Matrix::zeros(nd, nd);
-        let links = vec![0; n];
-        QpData::build(
-            QpInputs {
-                q: &q,
-                dq_des: &q,
-                f: &z,
-                q_map: &qm,
-                f_map: &fm,
-                normals: &z,
-                tangents: &z,
-                links: &links,
-                stability: None,
-            },
-            params,
-        )
-        .rows
+        let linear = LinearModel {
+            dq_dxeq: Matrix::zeros(m, nd),
+            df_dxeq: Matrix::zeros(nd, nd),
+            jacobian: Matrix::zeros(nd, m),
+            system: Matrix::zeros(m, m),
+        };
+        let frames = ContactFrames { normals: z.clone(), tangents: z.clone(), links: vec![0; n] };
+        let inputs = QpInputs { q: q.clone(), dq_des: q, f: z, linear, frames, stability: None };
+        QpData::build(inputs, params).rows
     }
 
     /// Replace the limb model's physical parameters (same links and
@@ -297,7 +309,7 @@ impl Controller {
         let mut contacts: ContactSet = self.model.contacts().clone();
         for (i, c) in contacts.contacts.iter_mut().enumerate() {
             let a = state.q[c.link];
-            let rel = nalgebra::Vector2::new(state.x[2 * i], state.x[2 * i + 1]) - joints[c.link];
+            let rel = limb_model::points::point(&state.x, i) - joints[c.link];
             let d = rel.dot(&nalgebra::Vector2::new(a.cos(), a.sin()));
             c.distance_m = d.clamp(0.0, self.model.params().links[c.link].length_m);
         }
@@ -324,25 +336,13 @@ impl Controller {
         } else {
             (state.q.clone(), state.f.clone())
         };
-        let normals = model.normals(&q)?;
-        let tangents = model.tangents(&q)?;
-        let links: Vec<usize> = model.contacts().contacts.iter().map(|c| c.link).collect();
+        let frames = model.contact_frames(&q)?;
         let stability = match self.params.min_stability_nm_per_rad {
             Some(_) => Some(model.stability(&q, &self.stiffness, &f)?),
             None => None,
         };
         Ok(QpData::build(
-            QpInputs {
-                q: &q,
-                dq_des: &(dq_des - (&q - &state.q)),
-                f: &f,
-                q_map: &lin.dq_dxeq,
-                f_map: &lin.df_dxeq,
-                normals: &normals,
-                tangents: &tangents,
-                links: &links,
-                stability: stability.as_ref(),
-            },
+            QpInputs { dq_des: dq_des - (&q - &state.q), q, f, linear: lin, frames, stability },
             &self.params,
         ))
     }

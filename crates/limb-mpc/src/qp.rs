@@ -12,10 +12,10 @@
 //! (Eq. 10-13, and the optional stability row that is not in the paper) as
 //! `G u <= h`, one row per [`ConstraintRow`].
 
-use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-use limb_model::Stability;
+use limb_model::points::point as v2;
+use limb_model::{ContactFrames, LinearModel, Stability};
 
 use crate::params::MpcParams;
 use crate::{Matrix, Vector};
@@ -135,33 +135,25 @@ struct TermData {
     normals: Vector,
 }
 
-/// Inputs of [`QpData::build`], all at the current state.
-#[derive(Debug, Clone, Copy)]
-pub struct QpInputs<'a> {
-    /// Current joint angles, rad.
-    pub q: &'a Vector,
-    /// Desired change of the joint angles, rad.
-    pub dq_des: &'a Vector,
-    /// Measured contact forces on the limb, stacked `nd`, N.
-    pub f: &'a Vector,
-    /// `dq/dx_eq`, `m x nd`.
-    pub q_map: &'a Matrix,
-    /// `df/dx_eq`, `nd x nd`.
-    pub f_map: &'a Matrix,
-    /// Outward surface normals, stacked `nd`.
-    pub normals: &'a Vector,
-    /// Surface tangents, stacked `nd`.
-    pub tangents: &'a Vector,
-    /// The link each contact is on.
-    pub links: &'a [usize],
-    /// The stability of the state the QP is built at (needed when
-    /// `min_stability_nm_per_rad` is set; without it the row is `0 <= 0`,
-    /// which is how the fixed row layout is learnt).
-    pub stability: Option<&'a Stability>,
-}
-
-fn v2(v: &Vector, i: usize) -> Vector2<f64> {
-    Vector2::new(v[2 * i], v[2 * i + 1])
+/// What [`QpData::build`] assembles the QP from, all at the state it is
+/// built at (the measured one, or where the limb settles with
+/// `predict_settling`). Owned: the QP keeps what its cost terms need.
+#[derive(Debug, Clone)]
+pub struct QpInputs {
+    /// Joint angles, rad.
+    pub q: Vector,
+    /// Desired change of the joint angles from `q`, rad.
+    pub dq_des: Vector,
+    /// Contact forces on the limb, stacked `nd`, N.
+    pub f: Vector,
+    /// The linear model: `dq/dx_eq` (Eq. 17) and `df/dx_eq` (Eq. 19).
+    pub linear: LinearModel,
+    /// The contacts' normals, tangents and links.
+    pub frames: ContactFrames,
+    /// The state's stability (needed when `min_stability_nm_per_rad` is
+    /// set; without it the row is `0 <= 0`, which is how the fixed row
+    /// layout is learnt).
+    pub stability: Option<Stability>,
 }
 
 impl QpData {
@@ -179,14 +171,15 @@ impl QpData {
     }
 
     /// Assemble the QP (Fig. 2) from the linear model and the state.
-    pub fn build(inp: QpInputs<'_>, params: &MpcParams) -> Self {
-        let nd = inp.f.len();
+    pub fn build(inp: QpInputs, params: &MpcParams) -> Self {
+        let QpInputs { q, dq_des, f, linear, frames, stability } = inp;
+        let nd = f.len();
         let n = nd / 2;
-        let (q_map, f_map, f) = (inp.q_map, inp.f_map, inp.f);
+        let (q_map, f_map, f) = (&linear.dq_dxeq, &linear.df_dxeq, &f);
         // Hessian and gradient of the unscaled cost (the factor 2 of the
         // squares is folded into P so that the cost is 1/2 u^T P u + c^T u).
         let mut p = 2.0 * params.alpha * q_map.transpose() * q_map;
-        let mut c = -2.0 * params.alpha * q_map.transpose() * inp.dq_des;
+        let mut c = -2.0 * params.alpha * q_map.transpose() * &dq_des;
         for i in 0..n {
             let fi_map = f_map.rows(2 * i, 2);
             let fi = f.rows(2 * i, 2);
@@ -195,8 +188,8 @@ impl QpData {
             c += 2.0 * b * fi_map.transpose() * fi;
         }
         // w_i = F_i^T n_i: the gradient of contact i's normal component.
-        let w: Vec<Vector> = (0..n).map(|i| f_map.rows(2 * i, 2).transpose() * v2(inp.normals, i)).collect();
-        let fn_: Vec<f64> = (0..n).map(|i| v2(inp.normals, i).dot(&v2(f, i))).collect();
+        let w: Vec<Vector> = (0..n).map(|i| f_map.rows(2 * i, 2).transpose() * frames.normal(i)).collect();
+        let fn_: Vec<f64> = (0..n).map(|i| frames.normal(i).dot(&v2(f, i))).collect();
         for i in 0..n {
             for j in i + 1..n {
                 let wij = &w[i] - &w[j];
@@ -231,7 +224,7 @@ impl QpData {
         // Eq. 10: min <= a^T (q + Q u) <= max.
         for (k, lim) in params.joint_limits.iter().enumerate() {
             let a = Vector::from_column_slice(&lim.coefficients);
-            let aq = a.dot(inp.q);
+            let aq = a.dot(&q);
             let row = q_map.transpose() * &a;
             let base =
                 ConstraintRow { family: ConstraintFamily::JointLimit, index: k, direction: 0, upper: true };
@@ -264,14 +257,14 @@ impl QpData {
         // component.
         let components: Vec<_> = (0..n)
             .map(|i| {
-                let ni = v2(inp.normals, i);
-                let ci = v2(inp.tangents, i);
+                let ni = frames.normal(i);
+                let ci = frames.tangent(i);
                 let fi = v2(f, i);
                 let fi_map = f_map.rows(2 * i, 2);
                 let mut grad_n = Vector::from_column_slice((fi_map.transpose() * ni).as_slice());
                 let mut grad_c = Vector::from_column_slice((fi_map.transpose() * ci).as_slice());
                 if params.rotate_contact_frames {
-                    let ql = q_map.row(inp.links[i]).transpose();
+                    let ql = q_map.row(frames.links[i]).transpose();
                     grad_n += ci.dot(&fi) * &ql;
                     grad_c -= ni.dot(&fi) * &ql;
                 }
@@ -305,7 +298,7 @@ impl QpData {
         if let Some(margin) = params.min_stability_nm_per_rad {
             let row =
                 ConstraintRow { family: ConstraintFamily::Stability, index: 0, direction: 0, upper: false };
-            match inp.stability {
+            match &stability {
                 Some(st) => {
                     let grad = q_map.transpose() * &st.grad_q + f_map.transpose() * &st.grad_f;
                     push(&(-grad), st.min_eigenvalue_nm_per_rad - margin, row, &mut g, &mut h);
@@ -315,15 +308,15 @@ impl QpData {
         }
         debug_assert_eq!(r, rows_n);
         let terms = TermData {
-            q: inp.q.clone(),
+            q,
             alpha: params.alpha,
             beta: params.beta.clone(),
             gamma: params.gamma,
-            dq_des: inp.dq_des.clone(),
-            q_map: q_map.clone(),
+            dq_des,
             f: f.clone(),
-            f_map: f_map.clone(),
-            normals: inp.normals.clone(),
+            q_map: linear.dq_dxeq,
+            f_map: linear.df_dxeq,
+            normals: frames.normals,
         };
         Self { p, c, g, h, rows, scale, terms }
     }

@@ -233,14 +233,12 @@ impl Reachability {
         let r = z.ncols();
 
         // The polygon's rows in w: normal bounds, then friction.
-        let normals = self.model.normals(q)?;
-        let tangents = self.model.tangents(q)?;
+        let frames = self.model.contact_frames(q)?;
         let mut rows: Vec<(Vector, f64)> = Vec::with_capacity(4 * n);
         let mut friction: Vec<(Vector, f64)> = Vec::with_capacity(2 * n);
         for i in 0..n {
-            let ni = normals.fixed_rows::<2>(2 * i);
-            let ti = tangents.fixed_rows::<2>(2 * i);
-            let fpi = fp.fixed_rows::<2>(2 * i);
+            let (ni, ti) = (frames.normal(i), frames.tangent(i));
+            let fpi = limb_model::points::point(&fp, i);
             let zi = z.rows(2 * i, 2);
             // N = N0 + aN w (compressive), T = T0 + aT w.
             let n0 = -ni.dot(&fpi);

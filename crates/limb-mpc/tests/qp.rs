@@ -246,3 +246,23 @@ fn constraint_rows_have_one_text_form() {
     assert_eq!(row(ConstraintFamily::NormalForce, 1, 0, false).to_string(), "normal1-");
     assert_eq!(row(ConstraintFamily::Stability, 0, 0, false).to_string(), "stability");
 }
+
+#[test]
+fn step_status_and_solver_names_are_their_serde_forms() {
+    use limb_mpc::{QpSolverUsed, QpStatus, StepStatus};
+    let tag = |v: serde_json::Value| match v {
+        serde_json::Value::String(s) => s,
+        serde_json::Value::Object(m) => m.keys().next().cloned().unwrap_or_default(),
+        other => panic!("unexpected serde form {other}"),
+    };
+    for s in [
+        StepStatus::Solved,
+        StepStatus::Relaxed { violated: vec![], max_violation: 0.0, hard_status: QpStatus::Solved },
+        StepStatus::ZeroStep { reason: "x".into() },
+    ] {
+        assert_eq!(s.name(), tag(serde_json::to_value(&s).unwrap()));
+    }
+    for u in [QpSolverUsed::ActiveSet, QpSolverUsed::Clarabel, QpSolverUsed::None] {
+        assert_eq!(u.to_string(), tag(serde_json::to_value(u).unwrap()));
+    }
+}

@@ -1,7 +1,9 @@
 //! `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
 
 use limb_model::{Stiffness, Vector};
-use limb_mpc::{Controller, FollowerParams, MpcParams, MpcState, StepStatus, WaypointFollower};
+use limb_mpc::{
+    Controller, FollowerParams, MpcParams, MpcState, QpMethod, QpSolverUsed, StepStatus, WaypointFollower,
+};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 
@@ -188,15 +190,14 @@ impl PyController {
             let mut c = lock(py, "Controller", &self.inner)?;
             guard(py, || c.step(&state, &dq))?
         };
-        let (status, detail) = match &r.status {
-            StepStatus::Solved => ("solved".to_string(), String::new()),
-            StepStatus::Relaxed { violated, max_violation, hard_status } => (
-                "relaxed".to_string(),
-                format!("violated {violated:?} by up to {max_violation:.3}; hard QP {hard_status}"),
-            ),
-            StepStatus::ZeroStep { reason } => ("zero_step".to_string(), reason.clone()),
+        let detail = match &r.status {
+            StepStatus::Solved => String::new(),
+            StepStatus::Relaxed { violated, max_violation, hard_status } => {
+                format!("violated {violated:?} by up to {max_violation:.3}; hard QP {hard_status}")
+            }
+            StepStatus::ZeroStep { reason } => reason.clone(),
         };
-        if self.raise_on_failure && status == "zero_step" {
+        if self.raise_on_failure && matches!(r.status, StepStatus::ZeroStep { .. }) {
             return Err(raise(py, Exc::Solver, detail).into());
         }
         Ok(PyStepResult {
@@ -205,14 +206,9 @@ impl PyController {
             x_eq: read_only(py, &r.x_eq)?,
             predicted_q: read_only(py, &r.predicted_q)?,
             predicted_f: read_only(py, &r.predicted_f)?,
-            status,
+            status: r.status.name().to_string(),
             detail,
-            solver: match r.solver {
-                limb_mpc::QpSolverUsed::ActiveSet => "active_set",
-                limb_mpc::QpSolverUsed::Clarabel => "clarabel",
-                limb_mpc::QpSolverUsed::None => "none",
-            }
-            .to_string(),
+            solver: r.solver.to_string(),
             solver_status: r.solver_status.to_string(),
             iterations: r.iterations,
             tracking_cost: r.cost.tracking,
@@ -222,22 +218,19 @@ impl PyController {
     }
 
     /// Benchmarking helper: run the same step `n` times inside Rust (no
-    /// Python conversions) and return the mean wall time per step, s. The
+    /// Python conversions) and return the mean wall time per step, s. `args`
+    /// is the tuple of `step`'s arguments `(q, x, f, x_eq, dq_des)`. The
     /// difference to timing `step` from Python is the binding's overhead.
-    #[pyo3(signature = (q, x, f, x_eq, dq_des, n=Int(Some(1000))))]
-    #[allow(clippy::too_many_arguments)]
-    fn time_rust_steps(
-        &self,
-        py: Python<'_>,
-        q: &Bound<'_, PyAny>,
-        x: &Bound<'_, PyAny>,
-        f: &Bound<'_, PyAny>,
-        x_eq: &Bound<'_, PyAny>,
-        dq_des: &Bound<'_, PyAny>,
-        n: Int,
-    ) -> Result<f64> {
+    #[pyo3(signature = (args, n=Int(Some(1000))))]
+    fn time_rust_steps(&self, py: Python<'_>, args: &Bound<'_, PyTuple>, n: Int) -> Result<f64> {
         let n = count(py, "n", n, 10_000_000)?.max(1);
-        let (state, dq) = self.state_in(py, [q, x, f, x_eq, dq_des])?;
+        if args.len() != 5 {
+            let why =
+                format!("`args` must be step's 5 arguments (q, x, f, x_eq, dq_des), got {}", args.len());
+            return Err(config_err(py, why));
+        }
+        let a: Vec<Bound<'_, PyAny>> = args.iter().collect();
+        let (state, dq) = self.state_in(py, [&a[0], &a[1], &a[2], &a[3], &a[4]])?;
         let mut c = lock(py, "Controller", &self.inner)?;
         let start = std::time::Instant::now();
         for k in 0..n {
@@ -337,7 +330,7 @@ pub struct PyQpSolver {
 struct QpState {
     inner: limb_mpc::solver::FixedPatternQp,
     warm: Vec<usize>,
-    last_solver: &'static str,
+    last_solver: QpSolverUsed,
 }
 
 fn mat_in(
@@ -375,19 +368,12 @@ impl PyQpSolver {
         let n = count(py, "n", n, limb_mpc::solver::MAX_QP_VARS)?;
         let m = count(py, "m", m, limb_mpc::solver::MAX_QP_ROWS)?;
         let max_iter = count(py, "max_iter", max_iter, MAX_SOLVER_ITER)? as u32;
-        let warm_active_set = match method {
-            "clarabel" => false,
-            "warm_active_set" => true,
-            other => {
-                return Err(config_err(
-                    py,
-                    format!("method must be \"clarabel\" or \"warm_active_set\", got {other:?}"),
-                ));
-            }
-        };
+        let method: QpMethod = serde_json::from_value(serde_json::Value::String(method.into()))
+            .map_err(|e| config_err::<PyErr, _>(py, format!("`method`: {e}")))?;
+        let warm_active_set = method == QpMethod::WarmActiveSet;
         let inner = limb_mpc::solver::FixedPatternQp::new(n, m, Vec::new(), max_iter)?;
         Ok(Self {
-            state: Mutex::new(QpState { inner, warm: Vec::new(), last_solver: "none" }),
+            state: Mutex::new(QpState { inner, warm: Vec::new(), last_solver: QpSolverUsed::None }),
             n,
             m,
             warm_active_set,
@@ -396,19 +382,19 @@ impl PyQpSolver {
 
     /// Which solver produced the last solution: `"active_set"` or `"clarabel"`.
     #[getter]
-    fn last_solver(&self, py: Python<'_>) -> Result<&'static str> {
-        Ok(lock(py, "QpSolver", &self.state)?.last_solver)
+    fn last_solver(&self, py: Python<'_>) -> Result<String> {
+        Ok(lock(py, "QpSolver", &self.state)?.last_solver.to_string())
     }
 
     /// Solve; returns `(x, status, iterations)`.
     fn solve<'py>(
         &self,
-        py: Python<'py>,
         p: &Bound<'py, PyAny>,
         c: &Bound<'py, PyAny>,
         g: &Bound<'py, PyAny>,
         h: &Bound<'py, PyAny>,
     ) -> Result<Bound<'py, PyTuple>> {
+        let py = p.py();
         let (n, m) = (self.n, self.m);
         let p = mat_in(py, "P", p, (n, n))?;
         let g = mat_in(py, "G", g, (m, n))?;
@@ -425,14 +411,14 @@ impl PyQpSolver {
                 ))
             })? {
                 st.warm = sol.active;
-                st.last_solver = "active_set";
+                st.last_solver = QpSolverUsed::ActiveSet;
                 let x = vec_out(py, &sol.x).into_any();
-                let status = "Solved".into_pyobject(py)?.into_any();
+                let status = limb_mpc::QpStatus::Solved.to_string().into_pyobject(py)?.into_any();
                 let it = sol.corrections.into_pyobject(py)?.into_any();
                 return Ok(PyTuple::new(py, [x, status, it])?);
             }
         }
-        st.last_solver = "clarabel";
+        st.last_solver = QpSolverUsed::Clarabel;
         let out = guard(py, || st.inner.solve(&p, c.as_slice(), &g, h.as_slice()))?;
         st.warm = limb_mpc::active_set::binding_rows(&out.z);
         let x = vec_out(py, &Vector::from_vec(out.x)).into_any();

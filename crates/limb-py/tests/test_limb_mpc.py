@@ -119,6 +119,18 @@ def test_controller_step():
     assert np.allclose(r.dx_eq, u, rtol=1e-5, atol=1e-9)
 
 
+def test_time_rust_steps_takes_the_steps_arguments():
+    m = limb_mpc.leg()
+    ctl = limb_mpc.Controller(m, limb_mpc.MpcParams())
+    q, x, f, x_eq = start_state(m)
+    assert ctl.time_rust_steps((q, x, f, x_eq, [0.01, 0.01]), 3) > 0.0
+    with pytest.raises(limb_mpc.ConfigError, match="args"):
+        ctl.time_rust_steps((q, x, f, x_eq), 3)
+    with pytest.raises(limb_mpc.ConfigError, match="dq_des"):
+        ctl.time_rust_steps((q, x, f, x_eq, [0.01]), 3)
+    with pytest.raises(TypeError):
+        ctl.time_rust_steps([q, x, f, x_eq, [0.01, 0.01]], 3)
+
 def test_waypoint_follower():
     fol = limb_mpc.WaypointFollower([0.0, 0.0], [0.1, 0.0])
     dq, active, reached = fol.update([0.0, 0.0])
@@ -256,6 +268,14 @@ def test_qp_solver_matches_a_recorded_controller_qp():
         assert np.max(np.abs(x - np.array(q["solution"]))) < 1e-5
     with pytest.raises(limb_mpc.ConfigError):
         solver.solve(np.eye(3), [0, 0, 0], np.zeros((20, 3)), np.zeros(20))
+    assert solver.last_solver == "clarabel"
+    warm = limb_mpc.QpSolver(4, len(qps[0]["h"]), method="warm_active_set")
+    assert warm.last_solver == "none"
+    warm.solve(np.array(qps[0]["p"]), qps[0]["c"], np.array(qps[0]["g"]), qps[0]["h"])
+    assert warm.last_solver in ("active_set", "clarabel")
+    # The methods are MpcParams.qp_method's (one serde form).
+    with pytest.raises(limb_mpc.ConfigError, match="method.*warm_active_set"):
+        limb_mpc.QpSolver(2, 2, method="simplex")
 
 
 def test_sweep_records_errors_and_matches_threads():

@@ -33,13 +33,13 @@ pub struct RagdollConfig {
     pub shank_length_m: f64,
     /// Thigh mass, kg (the authors' ragdoll).
     pub thigh_mass_kg: f64,
-    /// Shin mass, kg (the authors' ragdoll: 3.76 kg shin + 1.19 kg foot = the model's 4.95 kg shank).
+    /// Shin mass, kg (default [`SHIN_MASS_KG`]: with the foot, the model's shank).
     pub shank_mass_kg: f64,
     /// Foot mass, kg.
     pub foot_mass_kg: f64,
-    /// Thigh centre of mass from the hip, fraction of its length (de Leva 1996: 0.4095).
+    /// Thigh centre of mass from the hip, fraction of its length (default de Leva 1996, male).
     pub thigh_com_fraction: f64,
-    /// Shank centre of mass from the knee, fraction of its length (de Leva 1996: 0.4459).
+    /// Shank centre of mass from the knee, fraction of its length (default de Leva 1996, male).
     pub shank_com_fraction: f64,
     /// Thigh half-thickness at the hip and at the knee, m. At the thigh
     /// effector (0.2 m) this gives 0.063 m against the model's 0.0619 m.
@@ -82,6 +82,13 @@ pub struct RagdollConfig {
 /// The default foot's centre of mass, m (see [`RagdollConfig::foot_com_m`]).
 pub const FOOT_COM_M: [f64; 2] = [0.06, 0.0];
 
+/// The default ragdoll's shin mass, kg: the authors' ragdoll, whose shin and
+/// foot ([`FOOT_MASS_KG`]) make the model's shank
+/// ([`limb_model::params::LEG_SHANK_MASS_KG`], 4.95 kg).
+pub const SHIN_MASS_KG: f64 = 3.76;
+/// The default ragdoll's foot mass, kg (the authors' ragdoll).
+pub const FOOT_MASS_KG: f64 = 1.19;
+
 fn is_zero_pair(v: &[f64; 2]) -> bool {
     *v == [0.0, 0.0]
 }
@@ -99,15 +106,21 @@ fn is_one(v: &f64) -> bool {
 }
 
 impl Default for RagdollConfig {
+    /// The paper's leg (its lengths and thigh mass from
+    /// `limb_model::params`), the authors' shin and foot, de Leva's (1996)
+    /// male centres of mass, anatomical joint limits.
     fn default() -> Self {
+        use limb_model::params::{LEG_SHANK_LENGTH_M, LEG_THIGH_LENGTH_M, LEG_THIGH_MASS_KG};
+        let [thigh_com_fraction, shank_com_fraction] =
+            limb_model::anthropometry::segment_table(limb_model::Sex::Male).com_fraction;
         Self {
-            thigh_length_m: 0.43,
-            shank_length_m: 0.41,
-            thigh_mass_kg: 12.3,
-            shank_mass_kg: 3.76,
-            foot_mass_kg: 1.19,
-            thigh_com_fraction: 0.4095,
-            shank_com_fraction: 0.4459,
+            thigh_length_m: LEG_THIGH_LENGTH_M,
+            shank_length_m: LEG_SHANK_LENGTH_M,
+            thigh_mass_kg: LEG_THIGH_MASS_KG,
+            shank_mass_kg: SHIN_MASS_KG,
+            foot_mass_kg: FOOT_MASS_KG,
+            thigh_com_fraction,
+            shank_com_fraction,
             thigh_radius_m: [0.075, 0.05],
             shank_radius_m: [0.055, 0.035],
             joint_damping_nms_per_rad: 1.0,

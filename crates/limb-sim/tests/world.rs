@@ -171,3 +171,16 @@ fn servoed_effectors_keep_their_faces_on_the_links() {
     let servo = turn(limb_sim::EffectorRotation::Servo { rate_per_s: limb_sim::EFFECTOR_SERVO_RATE_PER_S });
     assert!(servo.iter().all(|e| *e < 0.01), "servoed faces off their links by {servo:?} rad");
 }
+
+#[test]
+fn the_default_ragdoll_is_the_papers_leg_made_a_ragdoll() {
+    // Its lengths and thigh mass are the controller's model's; its shin and
+    // foot together are the model's shank (Section IV-D); its centres of
+    // mass are off mid-link where the model has them at mid-link.
+    let r = limb_sim::RagdollConfig::default();
+    let leg = limb_model::LimbParams::leg();
+    assert_eq!([r.thigh_length_m, r.shank_length_m], [leg.links[0].length_m, leg.links[1].length_m]);
+    assert_eq!(r.thigh_mass_kg, leg.links[0].mass_kg);
+    assert!((r.shank_mass_kg + r.foot_mass_kg - leg.links[1].mass_kg).abs() < 1e-12);
+    assert!((r.thigh_com_fraction - 0.5).abs() > 0.05 && (r.shank_com_fraction - 0.5).abs() > 0.05);
+}

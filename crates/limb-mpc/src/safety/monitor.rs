@@ -261,7 +261,7 @@ impl SafetyMonitor {
             .enumerate()
             .map(|(i, c)| {
                 let a = q[c.link];
-                (Vector2::new(x[2 * i], x[2 * i + 1]) - joints[c.link]).dot(&Vector2::new(a.cos(), a.sin()))
+                (limb_model::points::point(x, i) - joints[c.link]).dot(&Vector2::new(a.cos(), a.sin()))
             })
             .collect())
     }
@@ -368,7 +368,7 @@ impl SafetyMonitor {
                 );
             }
             let dx = (0..s.x.len() / 2)
-                .map(|i| Vector2::new(s.x[2 * i] - pr.x[2 * i], s.x[2 * i + 1] - pr.x[2 * i + 1]).norm())
+                .map(|i| (limb_model::points::point(&s.x, i) - limb_model::points::point(&pr.x, i)).norm())
                 .fold(0.0, f64::max)
                 / dt;
             if dx > p.max_contact_speed_m_per_s {

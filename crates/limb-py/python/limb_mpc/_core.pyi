@@ -207,10 +207,11 @@ class Controller:
         """One step: joint angles `q`, contact positions `x`, contact forces on
         the limb `f`, equilibrium positions `x_eq`, desired change `dq_des`."""
     def time_rust_steps(
-        self, q: ArrayLike, x: ArrayLike, f: ArrayLike, x_eq: ArrayLike, dq_des: ArrayLike, n: int = 1000
+        self, args: tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike, ArrayLike], n: int = 1000
     ) -> float:
         """Benchmarking helper: run the same step `n` times inside Rust (no
-        Python conversions) and return the mean wall time per step, s. The
+        Python conversions) and return the mean wall time per step, s. `args`
+        is the tuple of `step`'s arguments `(q, x, f, x_eq, dq_des)`. The
         difference to timing `step` from Python is the binding's overhead."""
 
 class WaypointFollower:
@@ -229,9 +230,11 @@ class QpSolver:
     `method="warm_active_set"` each solve first tries the active-set solve
     warm-started from the previous solve's active set (certified by the KKT
     conditions), then Clarabel, as the controller's default does."""
-    def __init__(self, n: int, m: int, max_iter: int = 100, method: str = "clarabel") -> None: ...
+    def __init__(
+        self, n: int, m: int, max_iter: int = 100, method: Literal["clarabel", "warm_active_set"] = "clarabel"
+    ) -> None: ...
     @property
-    def last_solver(self) -> str:
+    def last_solver(self) -> Literal["active_set", "clarabel", "none"]:
         """Which solver produced the last solution: `"active_set"` or `"clarabel"`."""
     def solve(self, p: Array, c: ArrayLike, g: Array, h: ArrayLike) -> tuple[Array, QpStatus, int]:
         """Solve; returns `(x, status, iterations)`."""
