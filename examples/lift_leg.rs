@@ -7,30 +7,22 @@
 
 use std::path::{Path, PathBuf};
 
-use clap::{Parser, ValueEnum};
+use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use limb::model::LimbDescription;
 use limb::sim::trial::run_trial_with_progress;
 use limb::sim::{LimbPreset, Stiffness, TrialConfig, TrialResult};
 use plotters::prelude::*;
 
+#[path = "common/by_name.rs"]
+mod by_name;
 #[path = "common/font.rs"]
 mod font;
 #[path = "common/out.rs"]
 #[macro_use]
 mod out;
+use by_name::by_name;
 use font::register_font;
-
-/// The effector impedance settings of Section V-B.
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum StiffnessArg {
-    /// K = 500 N/m, D = 424 N s/m.
-    Low,
-    /// K = 1000 N/m, D = 600 N s/m.
-    Medium,
-    /// K = 2000 N/m, D = 849 N s/m.
-    High,
-}
 
 /// Lift the simulated leg (or another limb) with the MPC controller.
 #[derive(Debug, Parser)]
@@ -48,9 +40,10 @@ struct Args {
     /// Start link angles in rad, one per link (default the limb's).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     start: Option<Vec<f64>>,
-    /// Effector stiffness setting (default medium).
-    #[arg(long, value_enum)]
-    stiffness: Option<StiffnessArg>,
+    /// Effector stiffness setting of Section V-B: low, medium (the default)
+    /// or high (`limb_sim::Stiffness`, which holds their K and D).
+    #[arg(long, value_parser = by_name::<Stiffness>)]
+    stiffness: Option<Stiffness>,
     /// Modelled mass error, as a fraction (-0.15 means the model is 15% light).
     #[arg(long, allow_hyphen_values = true)]
     mass_error: Option<f64>,
@@ -64,29 +57,11 @@ struct Args {
     /// Controller and follower preset: `paper` (the authors' controller:
     /// zero step on QP failure, one waypoint per tick, no integral action)
     /// or `recommended` (ours, the default). A trial file is read on top.
-    #[arg(long, value_enum)]
-    preset: Option<PresetArg>,
+    #[arg(long, value_parser = by_name::<limb::mpc::Preset>)]
+    preset: Option<limb::mpc::Preset>,
     /// Output directory.
     #[arg(long, default_value = "out/lift_leg")]
     out: PathBuf,
-}
-
-/// The presets (`limb::mpc::Preset`).
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum PresetArg {
-    /// The paper's controller as the authors ran it.
-    Paper,
-    /// This project's controller (the default).
-    Recommended,
-}
-
-impl From<PresetArg> for limb::mpc::Preset {
-    fn from(p: PresetArg) -> Self {
-        match p {
-            PresetArg::Paper => limb::mpc::Preset::Paper,
-            PresetArg::Recommended => limb::mpc::Preset::Recommended,
-        }
-    }
 }
 
 fn main() -> std::process::ExitCode {
@@ -111,7 +86,7 @@ fn writable_dir(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
 
 fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let preset = args.preset.map_or_else(limb::mpc::Preset::default, Into::into);
+    let preset = args.preset.unwrap_or_default();
     let base = limb_trial(&args.limb, preset)?;
     let mut cfg = match &args.trial {
         Some(path) => base.with_overrides(read_doc(path)?).map_err(|e| format!("{}: {e}", path.display()))?,
@@ -129,11 +104,7 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
         }
     }
     if let Some(s) = args.stiffness {
-        cfg = cfg.with_stiffness(match s {
-            StiffnessArg::Low => Stiffness::Low,
-            StiffnessArg::Medium => Stiffness::Medium,
-            StiffnessArg::High => Stiffness::High,
-        });
+        cfg = cfg.with_stiffness(s);
     }
     if let Some(e) = args.mass_error {
         cfg.model_mass_factor = 1.0 + e;

@@ -9,11 +9,14 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use by_name::by_name;
 use clap::{Parser, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use limb::mpc::Preset;
 use limb::sim::study::{MAX_THREADS, StudyFile, StudyTrial, read_records, run_missing};
 
+#[path = "../common/by_name.rs"]
+mod by_name;
 #[path = "../common/font.rs"]
 mod font;
 #[path = "../common/out.rs"]
@@ -69,26 +72,8 @@ struct Args {
     /// Controller and follower preset of every trial (overrides the study
     /// files'): `paper` or `recommended`. Records of both presets share the
     /// output folder; the report shows each preset that has records.
-    #[arg(long, value_enum)]
-    preset: Option<PresetArg>,
-}
-
-/// The presets (`limb::mpc::Preset`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum PresetArg {
-    /// The paper's controller as the authors ran it.
-    Paper,
-    /// This project's controller.
-    Recommended,
-}
-
-impl From<PresetArg> for Preset {
-    fn from(p: PresetArg) -> Self {
-        match p {
-            PresetArg::Paper => Preset::Paper,
-            PresetArg::Recommended => Preset::Recommended,
-        }
-    }
+    #[arg(long, value_parser = by_name::<Preset>)]
+    preset: Option<Preset>,
 }
 
 fn main() -> std::process::ExitCode {
@@ -135,7 +120,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     };
     let mut trials: Vec<StudyTrial> = Vec::new();
     for f in &files {
-        trials.extend(load(f, args.preset.map(Into::into))?.trials());
+        trials.extend(load(f, args.preset)?.trials());
     }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if !(1..=MAX_THREADS).contains(&threads) {

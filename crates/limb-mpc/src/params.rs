@@ -202,10 +202,8 @@ pub enum QpMethod {
     /// when the result satisfies the KKT conditions (so it is the QP's
     /// unique minimiser, to a tolerance stricter than Clarabel's); Clarabel
     /// whenever no such result is found. The relaxed problem of a failed
-    /// step is always solved by Clarabel. All 146 recorded QPs of the
-    /// simulated Goal 1 and 2 trials are solved this way (14 of them from a
-    /// phase-1 start); the controller step costs ~8 us
-    /// against ~77 us with Clarabel alone (docs/benchmarks.md).
+    /// step is always solved by Clarabel. How often each path is taken and
+    /// what it costs: docs/benchmarks.md.
     WarmActiveSet,
 }
 
