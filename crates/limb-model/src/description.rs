@@ -49,6 +49,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::STANDARD_GRAVITY_MPS2;
+use crate::check;
 use crate::contact::{Contact, ContactSet};
 use crate::error::ModelError;
 use crate::model::LimbModel;
@@ -287,14 +288,8 @@ impl LimbDescription {
             ));
         }
         for (i, l) in self.links.iter().enumerate() {
-            for (what, v) in [("length_m", l.length_m), ("mass_kg", l.mass_kg)] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(invalid(
-                        format!("links[{i}].{what}"),
-                        format!("must be finite and positive, got {v}"),
-                    ));
-                }
-            }
+            check::positive(format!("links[{i}].length_m"), l.length_m)?;
+            check::positive(format!("links[{i}].mass_kg"), l.mass_kg)?;
             if !(l.com_m.is_finite() && (0.0..=l.length_m).contains(&l.com_m)) {
                 return Err(invalid(
                     format!("links[{i}].com_m"),
@@ -304,13 +299,8 @@ impl LimbDescription {
             if !l.com_across_m.is_finite() {
                 return Err(invalid(format!("links[{i}].com_across_m"), "must be finite".into()));
             }
-            for (k, r) in l.radius_m.iter().enumerate() {
-                if !(r.is_finite() && *r > 0.0) {
-                    return Err(invalid(
-                        format!("links[{i}].radius_m[{k}]"),
-                        format!("must be finite and positive, got {r}"),
-                    ));
-                }
+            for (k, &r) in l.radius_m.iter().enumerate() {
+                check::positive(format!("links[{i}].radius_m[{k}]"), r)?;
             }
         }
         for (i, j) in self.joints.iter().enumerate() {
@@ -321,13 +311,8 @@ impl LimbDescription {
                     format!("must be finite with min < max, got [{lo}, {hi}]"),
                 ));
             }
-            if let Some(d) = j.damping_nms_per_rad
-                && !(d.is_finite() && d >= 0.0)
-            {
-                return Err(invalid(
-                    format!("joints[{i}].damping_nms_per_rad"),
-                    format!("must be finite and non-negative, got {d}"),
-                ));
+            if let Some(d) = j.damping_nms_per_rad {
+                check::non_negative(format!("joints[{i}].damping_nms_per_rad"), d)?;
             }
         }
         if !(self.effectors.is_empty() || self.effectors.len() == self.contacts.len()) {
@@ -341,22 +326,14 @@ impl LimbDescription {
             ));
         }
         for (i, e) in self.effectors.iter().enumerate() {
-            for (what, v, zero_ok) in [
-                ("face_width_m", e.face_width_m, false),
-                ("stiffness_n_per_m", e.stiffness_n_per_m, false),
-                ("damping_ns_per_m", e.damping_ns_per_m, true),
-            ] {
-                if let Some(v) = v
-                    && !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)))
-                {
-                    return Err(invalid(
-                        format!("effectors[{i}].{what}"),
-                        format!(
-                            "must be finite and {}, got {v}",
-                            if zero_ok { "non-negative" } else { "positive" }
-                        ),
-                    ));
-                }
+            if let Some(v) = e.face_width_m {
+                check::positive(format!("effectors[{i}].face_width_m"), v)?;
+            }
+            if let Some(v) = e.stiffness_n_per_m {
+                check::positive(format!("effectors[{i}].stiffness_n_per_m"), v)?;
+            }
+            if let Some(v) = e.damping_ns_per_m {
+                check::non_negative(format!("effectors[{i}].damping_ns_per_m"), v)?;
             }
         }
         for (what, v) in [("base_height_m", self.base_height_m), ("platform_top_m", self.platform_top_m)] {
@@ -366,13 +343,8 @@ impl LimbDescription {
                 return Err(invalid(what.into(), format!("must be finite (a height: positive), got {v}")));
             }
         }
-        if let Some(load) = &self.distal_load
-            && !(load.mass_kg.is_finite() && load.mass_kg >= 0.0)
-        {
-            return Err(invalid(
-                "distal_load.mass_kg".into(),
-                format!("must be finite and non-negative, got {}", load.mass_kg),
-            ));
+        if let Some(load) = &self.distal_load {
+            check::non_negative("distal_load.mass_kg", load.mass_kg)?;
         }
         let params = self.params_unchecked();
         params.validate()?;

@@ -74,13 +74,10 @@ impl LimbModel {
         self.check_contact_vector("x_eq", x_eq)?;
         self.check_q(q0)?;
         self.check_stiffness(stiffness)?;
-        let positive = |v: f64| v.is_finite() && v > 0.0;
-        if !(positive(options.tolerance) && positive(options.max_step_rad)) {
-            return Err(ModelError::InvalidParameter {
-                field: "equilibrium options".into(),
-                reason: "tolerance and max_step_rad must be finite and positive".into(),
-            });
-        }
+        crate::check::all_positive(&[
+            ("options.tolerance", options.tolerance),
+            ("options.max_step_rad", options.max_step_rad),
+        ])?;
         let k = stiffness.matrix();
         let mut q = q0.clone();
         let (mut r, mut f) = self.residual(&q, &k, x_eq)?;

@@ -55,6 +55,12 @@ pub enum ModelError {
     },
 }
 
+impl From<crate::check::Invalid> for ModelError {
+    fn from(e: crate::check::Invalid) -> Self {
+        ModelError::InvalidParameter { field: e.field, reason: e.reason }
+    }
+}
+
 /// Return an error if any entry of `values` is NaN or infinite.
 pub(crate) fn check_finite<'a>(
     what: &'static str,

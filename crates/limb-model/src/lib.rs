@@ -53,6 +53,7 @@
 
 pub mod anthropometry;
 pub mod arm;
+pub mod check;
 pub mod contact;
 pub mod coords;
 pub mod description;

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::STANDARD_GRAVITY_MPS2;
+use crate::check;
 use crate::error::ModelError;
 use crate::passive::PassiveModel;
 
@@ -101,14 +102,7 @@ impl LimbParams {
     /// model error (Section V-B, factors 0.85 and 1.15). Surface radii are
     /// cross-section dimensions and are left unchanged.
     pub fn scaled(&self, mass_factor: f64, length_factor: f64) -> Result<Self, ModelError> {
-        for (field, v) in [("mass_factor", mass_factor), ("length_factor", length_factor)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ModelError::InvalidParameter {
-                    field: field.into(),
-                    reason: format!("must be finite and positive, got {v}"),
-                });
-            }
-        }
+        check::all_positive(&[("mass_factor", mass_factor), ("length_factor", length_factor)])?;
         let mut out = self.clone();
         for link in &mut out.links {
             link.mass_kg *= mass_factor;
@@ -156,43 +150,20 @@ impl LimbParams {
             return invalid("links".into(), "at least one link is required".into());
         }
         for (k, l) in self.links.iter().enumerate() {
-            if !(l.length_m.is_finite() && l.length_m > 0.0) {
-                return invalid(
-                    format!("links[{k}].length_m"),
-                    format!("must be finite and positive, got {}", l.length_m),
-                );
-            }
-            if !(l.mass_kg.is_finite() && l.mass_kg > 0.0) {
-                return invalid(
-                    format!("links[{k}].mass_kg"),
-                    format!("must be finite and positive, got {}", l.mass_kg),
-                );
-            }
+            check::positive(format!("links[{k}].length_m"), l.length_m)?;
+            check::positive(format!("links[{k}].mass_kg"), l.mass_kg)?;
             if !(l.com_m.is_finite() && (0.0..=l.length_m).contains(&l.com_m)) {
                 return invalid(
                     format!("links[{k}].com_m"),
                     format!("must lie within the link, [0, {}] m, got {}", l.length_m, l.com_m),
                 );
             }
-            if !(l.radius_m.is_finite() && l.radius_m >= 0.0) {
-                return invalid(
-                    format!("links[{k}].radius_m"),
-                    format!("must be finite and non-negative, got {}", l.radius_m),
-                );
-            }
+            check::non_negative(format!("links[{k}].radius_m"), l.radius_m)?;
         }
-        if !(self.gravity_mps2.is_finite() && self.gravity_mps2 >= 0.0) {
-            return invalid(
-                "gravity_mps2".into(),
-                format!("must be finite and non-negative, got {}", self.gravity_mps2),
-            );
-        }
-        if !(self.passive_scale.is_finite() && self.passive_scale >= 0.0) {
-            return invalid(
-                "passive_scale".into(),
-                format!("must be finite and non-negative, got {}", self.passive_scale),
-            );
-        }
+        check::all_non_negative(&[
+            ("gravity_mps2", self.gravity_mps2),
+            ("passive_scale", self.passive_scale),
+        ])?;
         self.passive.validate_for(self.links.len())
     }
 }

@@ -29,6 +29,12 @@ pub enum MpcError {
     Model(#[from] ModelError),
 }
 
+impl From<limb_model::check::Invalid> for MpcError {
+    fn from(e: limb_model::check::Invalid) -> Self {
+        MpcError::InvalidParameter { field: e.field, reason: e.reason }
+    }
+}
+
 /// Return an error unless `v` has length `len` and is finite.
 pub(crate) fn check_vec(what: &'static str, v: &crate::Vector, len: usize) -> Result<(), MpcError> {
     if v.len() != len {

@@ -1,5 +1,6 @@
 //! Controller parameters, with the paper's defaults (Section IV-A).
 
+use limb_model::check::{fraction, non_negative, positive};
 use limb_model::{LimbDescription, Linearization};
 use serde::{Deserialize, Serialize};
 
@@ -327,23 +328,9 @@ impl MpcParams {
     /// Check every field on its own; [`MpcParams::validate_for`] also checks
     /// the sizes against a limb.
     pub fn validate(&self) -> Result<(), MpcError> {
-        let positive = |field: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(field, format!("must be finite and positive, got {v}")))
-            }
-        };
-        let non_negative = |field: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(field, format!("must be finite and non-negative, got {v}")))
-            }
-        };
         positive("alpha", self.alpha)?;
         for (i, &b) in self.beta.iter().enumerate() {
-            non_negative(&format!("beta[{i}]"), b)?;
+            non_negative(format!("beta[{i}]"), b)?;
         }
         non_negative("gamma", self.gamma)?;
         positive("step_limit_m", self.step_limit_m)?;
@@ -358,12 +345,7 @@ impl MpcParams {
             ));
         }
         non_negative("mu", self.mu)?;
-        if !(self.friction_reserve.is_finite() && (0.0..1.0).contains(&self.friction_reserve)) {
-            return Err(invalid(
-                "friction_reserve",
-                format!("must lie in [0, 1), got {}", self.friction_reserve),
-            ));
-        }
+        fraction("friction_reserve", self.friction_reserve)?;
         if let Some(v) = self.min_stability_nm_per_rad {
             non_negative("min_stability_nm_per_rad", v)?;
         }

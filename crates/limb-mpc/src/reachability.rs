@@ -157,12 +157,7 @@ impl Reachability {
         friction_reserve: f64,
         min_stability_nm_per_rad: Option<f64>,
     ) -> Result<Self, MpcError> {
-        if !(friction_reserve.is_finite() && (0.0..1.0).contains(&friction_reserve)) {
-            return Err(MpcError::InvalidParameter {
-                field: "friction_reserve".into(),
-                reason: format!("must lie in [0, 1), got {friction_reserve}"),
-            });
-        }
+        limb_model::check::fraction("friction_reserve", friction_reserve)?;
         if min_stability_nm_per_rad.is_some_and(|v| !v.is_finite()) || !(mu.is_finite() && mu >= 0.0) {
             return Err(MpcError::InvalidParameter {
                 field: "min_stability_nm_per_rad".into(),

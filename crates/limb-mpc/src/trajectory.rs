@@ -69,19 +69,11 @@ impl FollowerParams {
                 reason: format!("must lie in [0, 1], got {}", self.integral_gain),
             });
         }
-        for (field, v) in [
+        Ok(limb_model::check::all_positive(&[
             ("q_step_rad", self.q_step_rad),
             ("q_thresh_rad", self.q_thresh_rad),
             ("q_thresh_goal_rad", self.q_thresh_goal_rad),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(MpcError::InvalidParameter {
-                    field: field.into(),
-                    reason: format!("must be finite and positive, got {v}"),
-                });
-            }
-        }
-        Ok(())
+        ])?)
     }
 }
 
@@ -102,12 +94,7 @@ impl Trajectory {
     pub fn new(q_start: &Vector, q_goal: &Vector, q_step_rad: f64) -> Result<Self, MpcError> {
         check_vec("q_start", q_start, q_start.len())?;
         check_vec("q_goal", q_goal, q_start.len())?;
-        if !(q_step_rad.is_finite() && q_step_rad > 0.0) {
-            return Err(MpcError::InvalidParameter {
-                field: "q_step_rad".into(),
-                reason: format!("must be finite and positive, got {q_step_rad}"),
-            });
-        }
+        limb_model::check::positive("q_step_rad", q_step_rad)?;
         let delta = q_goal - q_start;
         let count = (delta.amax() / q_step_rad).ceil();
         if count.is_nan() || count > MAX_WAYPOINTS as f64 {
@@ -275,13 +262,9 @@ impl Task {
                         }
                     })?
                 }
-                TaskPhase::Hold { duration_s } if !(duration_s.is_finite() && *duration_s >= 0.0) => {
-                    return Err(MpcError::InvalidParameter {
-                        field: format!("phases[{k}].duration_s"),
-                        reason: format!("must be finite and non-negative, got {duration_s}"),
-                    });
+                TaskPhase::Hold { duration_s } => {
+                    limb_model::check::non_negative(format!("phases[{k}].duration_s"), *duration_s)?
                 }
-                TaskPhase::Hold { .. } => {}
             }
         }
         Ok(Self {

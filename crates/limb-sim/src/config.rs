@@ -3,8 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::chain::Chain;
-use crate::check;
 use crate::error::{SimError, config_err};
+use limb_model::check;
 
 /// Which Rapier joints hold the ragdoll together. Impulse joints are the
 /// default: they drift by micrometres and run twice as fast as multibody
@@ -389,7 +389,7 @@ impl WorldConfig {
             }
         }
         let r = &self.ragdoll;
-        check::positive(&[
+        check::all_positive(&[
             ("ragdoll.thigh_length_m", r.thigh_length_m),
             ("ragdoll.shank_length_m", r.shank_length_m),
             ("ragdoll.thigh_mass_kg", r.thigh_mass_kg),
@@ -406,7 +406,7 @@ impl WorldConfig {
             ("effector.stiffness_n_per_m", self.effector.stiffness_n_per_m),
             ("dt_s", self.dt_s),
         ])?;
-        check::non_negative(&[
+        check::all_non_negative(&[
             ("ragdoll.joint_damping_nms_per_rad", r.joint_damping_nms_per_rad),
             ("ragdoll.passive_scale", r.passive_scale),
             ("effector.damping_ns_per_m", self.effector.damping_ns_per_m),

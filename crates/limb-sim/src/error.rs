@@ -117,6 +117,12 @@ impl ParseError {
     }
 }
 
+impl From<limb_model::check::Invalid> for SimError {
+    fn from(e: limb_model::check::Invalid) -> Self {
+        SimError::Config { field: e.field, reason: e.reason }
+    }
+}
+
 pub(crate) fn config_err(field: impl Into<String>, reason: impl Into<String>) -> SimError {
     SimError::Config { field: field.into(), reason: reason.into() }
 }

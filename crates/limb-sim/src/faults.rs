@@ -7,6 +7,7 @@ use limb_mpc::{Measurement, MpcState, Vector};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{SimError, config_err};
+use limb_model::check;
 
 /// A time window of the trial proper, s (from the end of settling).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -238,23 +239,14 @@ impl Faults {
         {
             return Err(config_err("faults.force_bias_n", "must be finite"));
         }
-        if !(self.angle_noise_rad.is_finite() && self.angle_noise_rad >= 0.0) {
-            return Err(config_err("faults.angle_noise_rad", "must be finite and non-negative"));
-        }
-        for (i, v) in self.force_noise_n.iter().enumerate() {
-            if !(v.is_finite() && *v >= 0.0) {
-                return Err(config_err(
-                    format!("faults.force_noise_n[{i}]"),
-                    "must be finite and non-negative",
-                ));
-            }
+        check::non_negative("faults.angle_noise_rad", self.angle_noise_rad)?;
+        for (i, &v) in self.force_noise_n.iter().enumerate() {
+            check::non_negative(format!("faults.force_noise_n[{i}]"), v)?;
         }
         if !self.angle_bias_rad.iter().all(|v| v.is_finite()) {
             return Err(config_err("faults.angle_bias_rad", "must be finite"));
         }
-        if !(self.contact_noise_m.is_finite() && self.contact_noise_m >= 0.0) {
-            return Err(config_err("faults.contact_noise_m", "must be finite and non-negative"));
-        }
+        check::non_negative("faults.contact_noise_m", self.contact_noise_m)?;
         if self.latency_ticks > MAX_LATENCY_TICKS {
             return Err(config_err(
                 "faults.latency_ticks",

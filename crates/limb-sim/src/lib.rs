@@ -58,7 +58,6 @@
 
 pub mod body;
 mod chain;
-mod check;
 pub mod config;
 pub mod env;
 pub mod error;

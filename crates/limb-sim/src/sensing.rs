@@ -6,10 +6,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::check;
 use crate::error::{SimError, config_err};
 use crate::faults::{Faults, MAX_LATENCY_TICKS};
 use crate::rng::SplitMix64;
+use limb_model::check;
 
 /// Sensor errors of a population's trials. Unknown keys are errors;
 /// missing keys take [`SensorErrors::realistic`]'s values.
@@ -66,7 +66,7 @@ impl SensorErrors {
     /// Check every field: finite and non-negative, the latency within
     /// [`MAX_LATENCY_TICKS`].
     pub fn validate(&self) -> Result<(), SimError> {
-        check::non_negative(&[
+        check::all_non_negative(&[
             ("sensing.force_noise_n", self.force_noise_n),
             ("sensing.force_bias_n", self.force_bias_n),
             ("sensing.angle_noise_rad", self.angle_noise_rad),

@@ -26,8 +26,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::check;
 use crate::error::{SimError, config_err, encode_err, io_err};
+use limb_model::check;
 use limb_mpc::Preset;
 
 use crate::trial::{Stiffness, TrialConfig, TrialSummary, run_trial_until};
@@ -328,7 +328,7 @@ impl StudyFile {
             }
             pop.distribution.validate()?;
             pop.sensing.validate()?;
-            check::non_negative(&[
+            check::all_non_negative(&[
                 ("population.mass_error", pop.mass_error),
                 ("population.height_error_m", pop.height_error_m),
             ])?;

@@ -1,6 +1,7 @@
 //! [`SafetyParams`]: the limits the [`crate::Supervisor`] watches on the
 //! *measured* state, with where each default comes from.
 
+use limb_model::check;
 use serde::{Deserialize, Serialize};
 
 use crate::error::MpcError;
@@ -233,20 +234,8 @@ impl SafetyParams {
     /// Check every field on its own; [`SafetyParams::validate_for`] also
     /// checks the per-contact list against a limb.
     pub fn validate(&self) -> Result<(), MpcError> {
-        let positive = |field: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(format!("safety.{field}"), format!("must be finite and positive, got {v}")))
-            }
-        };
-        let non_negative = |field: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(format!("safety.{field}"), format!("must be finite and non-negative, got {v}")))
-            }
-        };
+        let positive = |field: &str, v: f64| check::positive(format!("safety.{field}"), v);
+        let non_negative = |field: &str, v: f64| check::non_negative(format!("safety.{field}"), v);
         non_negative("contact_min_normal_n", self.contact_min_normal_n)?;
         positive("max_slip_m", self.max_slip_m)?;
         if let Some(t) = self.friction_tolerance {
@@ -285,14 +274,7 @@ impl SafetyParams {
         positive("max_joint_speed_rad_per_s", self.max_joint_speed_rad_per_s)?;
         positive("max_contact_speed_m_per_s", self.max_contact_speed_m_per_s)?;
         non_negative("hold_before_retreat_s", self.hold_before_retreat_s)?;
-        if !(self.reachability_friction_reserve.is_finite()
-            && (0.0..1.0).contains(&self.reachability_friction_reserve))
-        {
-            return Err(invalid(
-                "safety.reachability_friction_reserve",
-                format!("must lie in [0, 1), got {}", self.reachability_friction_reserve),
-            ));
-        }
+        check::fraction("safety.reachability_friction_reserve", self.reachability_friction_reserve)?;
         if let Some(v) = self.reachability_min_stability_nm_per_rad
             && !v.is_finite()
         {

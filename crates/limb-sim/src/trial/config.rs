@@ -5,10 +5,10 @@ use limb_model::LimbParams;
 use limb_mpc::{FollowerParams, MpcParams, Preset, SafetyParams};
 use serde::{Deserialize, Serialize};
 
-use crate::check;
 use crate::config::WorldConfig;
 use crate::error::{SimError, config_err};
 use crate::faults::Faults;
+use limb_model::check;
 
 /// The paper's three effector impedance settings (Section V-B).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -311,14 +311,14 @@ impl TrialConfig {
         {
             return Err(config_err("angle_filter_gain", format!("must be in (0, 1], got {g}")));
         }
-        check::positive(&[
+        check::all_positive(&[
             ("stiffness_n_per_m", self.stiffness_n_per_m),
             ("model_mass_factor", self.model_mass_factor),
             ("model_length_factor", self.model_length_factor),
             ("control_rate_hz", self.control_rate_hz),
             ("timeout_s", self.timeout_s),
         ])?;
-        check::non_negative(&[
+        check::all_non_negative(&[
             ("damping_ns_per_m", self.damping_ns_per_m),
             ("hold_s", self.hold_s),
             ("settle_s", self.settle_s),
