@@ -92,7 +92,11 @@ pub enum QpSolveError {
     Pattern(&'static str),
     /// Clarabel's settings could not be built.
     #[error("Clarabel's settings: {0}")]
-    Settings(String),
+    Settings(#[from] clarabel::solver::DefaultSettingsBuilderError),
+    /// Clarabel's solver cannot be reused with new data (its settings
+    /// forbid data updates), which the fixed pattern relies on.
+    #[error("Clarabel's solver cannot be updated: {0}")]
+    NotReusable(&'static str),
     /// Clarabel rejected the problem's set-up.
     #[error("Clarabel rejected the problem: {0}")]
     Setup(#[from] clarabel::solver::SolverError),
@@ -207,7 +211,7 @@ impl FixedPatternQp {
             .input_sparse_dropzeros(false)
             .max_iter(self.max_iter)
             .build()
-            .map_err(|e| QpSolveError::Settings(e.to_string()))
+            .map_err(QpSolveError::from)
     }
 
     /// Solve with new data of the fixed size (`p` is read from its upper
@@ -263,13 +267,13 @@ impl FixedPatternQp {
                 let cones = [SupportedConeT::NonnegativeConeT(self.m)];
                 let solver = DefaultSolver::new(&pm, q, &am, b, &cones, self.settings()?)?;
                 if !solver.is_data_update_allowed() {
-                    return Err(QpSolveError::Settings("Clarabel would not allow data updates".into()));
+                    return Err(QpSolveError::NotReusable("Clarabel would not allow data updates"));
                 }
                 self.solver = Some(solver);
             }
         }
         let Some(solver) = self.solver.as_mut() else {
-            return Err(QpSolveError::Settings("no solver after set-up".into()));
+            return Err(QpSolveError::NotReusable("no solver after set-up"));
         };
         solver.solve();
         let sol = &solver.solution;

@@ -199,6 +199,12 @@ pub fn from_dict<T: serde::de::DeserializeOwned + Default>(
     from_value(to_json(py, d, "")?)
 }
 
+/// The text of the file at `path` (a configuration, study or limb file); a
+/// `ConfigError` naming the path when it cannot be read.
+pub fn read_text(py: Python<'_>, path: &str) -> PyResult<String> {
+    std::fs::read_to_string(path).map_err(|e| config_err(py, format!("{path}: {e}")))
+}
+
 /// A Rust value from a JSON value, with the error mapping of [`from_dict`].
 pub fn from_value<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> PyResult<T> {
     Ok(limb_sim::parse::from_value(v).map_err(crate::errors::Error::from)?)

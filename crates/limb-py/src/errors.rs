@@ -166,7 +166,7 @@ impl From<Error> for PyErr {
                 S::Config { .. } | S::Parse(_) => (Exc::Config, e.to_string()),
                 S::Model(m) => (model_class(m), e.to_string()),
                 S::Controller(c) => (mpc_class(c), e.to_string()),
-                S::Simulation(_) | S::Io { .. } | S::Locked { .. } | S::Encode { .. } => {
+                S::Simulation(_) | S::Io { .. } | S::Locked { .. } | S::Threads { .. } | S::Encode { .. } => {
                     (Exc::Simulation, e.to_string())
                 }
             },

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use crate::errors::Result;
 use pyo3::types::{PyDict, PyString};
 
-use crate::convert::{config_err, from_value, to_json, to_py};
+use crate::convert::{config_err, from_value, read_text, to_json, to_py};
 use crate::model::PyLimbModel;
 
 /// A planar limb as one description: links, joints, contacts.
@@ -37,8 +37,7 @@ pub(crate) fn description(py: Python<'_>, source: &Bound<'_, PyAny>) -> Result<L
                         ),
                     ));
                 }
-                let text = std::fs::read_to_string(path)
-                    .map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?;
+                let text = read_text(py, path)?;
                 if json {
                     serde_json::from_str(&text)
                         .map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?
@@ -84,8 +83,7 @@ impl PyLimb {
         contacts: &Bound<'_, PyAny>,
         radius_m: f64,
     ) -> Result<Self> {
-        let xml =
-            std::fs::read_to_string(path).map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?;
+        let xml = read_text(py, path)?;
         let contacts: Vec<limb_model::Contact> = from_value(to_json(py, contacts, "contacts")?)?;
         Ok(Self { inner: LimbDescription::from_urdf(&xml, base_link, tip_link, contacts, radius_m)? })
     }

@@ -13,7 +13,7 @@ use crate::errors::Result;
 use pyo3::types::PyDict;
 
 use crate::convert::{
-    Int, config_err, count, from_dict, guard, interruptible, lock, to_json, to_py, vec_in, vec_out,
+    Int, config_err, count, from_dict, guard, interruptible, lock, read_text, to_json, to_py, vec_in, vec_out,
 };
 
 /// Physics steps per chunk of `Simulation.step` (one second of simulated
@@ -32,8 +32,7 @@ pub(crate) fn trial_config(
     let overrides = match config {
         Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
             let path: String = c.extract()?;
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?;
+            let text = read_text(py, &path)?;
             limb_sim::parse::toml_value(&text)?
         }
         Some(c) if !c.is_none() => {
@@ -94,8 +93,7 @@ impl PySimulation {
         let mut cfg: WorldConfig = match config {
             Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
                 let path: String = c.extract()?;
-                let text = std::fs::read_to_string(&path)
-                    .map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?;
+                let text = read_text(py, &path)?;
                 limb_sim::parse::from_toml(&text)?
             }
             Some(c) if !c.is_none() => from_dict(py, Some(c))?,
@@ -287,8 +285,7 @@ pub(crate) fn study_file(
     let preset = preset_arg(preset)?;
     let doc = if study.is_instance_of::<pyo3::types::PyString>() {
         let path: String = study.extract()?;
-        let text =
-            std::fs::read_to_string(&path).map_err(|e| config_err::<PyErr, _>(py, format!("{path}: {e}")))?;
+        let text = read_text(py, &path)?;
         limb_sim::parse::toml_value(&text)?
     } else {
         if !study.is_instance_of::<PyDict>() {

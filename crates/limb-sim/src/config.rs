@@ -383,7 +383,12 @@ impl WorldConfig {
     /// Check every field; the error names the first offending one.
     pub fn validate(&self) -> Result<(), SimError> {
         if let Some(limb) = &self.limb {
-            limb.validate().map_err(|e| config_err("limb", e.to_string()))?;
+            limb.validate().map_err(|e| match e {
+                limb_model::ModelError::InvalidParameter { field, reason } => {
+                    config_err(format!("limb.{field}"), reason)
+                }
+                other => SimError::Model(other),
+            })?;
             if limb.contacts.is_empty() {
                 return Err(config_err("limb.contacts", "the world needs at least one effector"));
             }

@@ -51,6 +51,13 @@ pub enum SimError {
         /// Its lock file.
         lock: PathBuf,
     },
+    /// The worker threads of a study could not be started.
+    #[error("cannot start the study's worker threads: {source}")]
+    Threads {
+        /// Rayon's error.
+        #[source]
+        source: Arc<rayon::ThreadPoolBuildError>,
+    },
     /// A value could not be written as JSON or TOML.
     #[error("cannot encode {what}: {source}")]
     Encode {

@@ -659,7 +659,7 @@ pub fn run_missing_until(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| SimError::Simulation(e.to_string()))?;
+        .map_err(|e| SimError::Threads { source: std::sync::Arc::new(e) })?;
     let results: Vec<Result<TrialRecord, SimError>> = pool.install(|| {
         todo.par_iter()
             .map(|t| {
