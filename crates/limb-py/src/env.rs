@@ -172,6 +172,24 @@ pub fn stiffness_presets<'py>(py: Python<'py>) -> Result<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// The ranges the paper's studies draw from (`limb_sim::paper`): the goal
+/// study's (Fig. 4) `"thigh_rad"` and `"shank_rad"` as `(low, high)` and
+/// `"max_knee_rad"` (no goal hyperextends the knee), and the robustness
+/// study's `"model_error"` (modelled mass and length within this fraction,
+/// Section V-B).
+#[pyfunction]
+pub fn study_ranges<'py>(py: Python<'py>) -> Result<Bound<'py, PyDict>> {
+    use limb_sim::paper;
+    let d = PyDict::new(py);
+    let [lo, hi] = paper::GOAL_STUDY_THIGH_RAD;
+    d.set_item("thigh_rad", (lo, hi))?;
+    let [lo, hi] = paper::GOAL_STUDY_SHANK_RAD;
+    d.set_item("shank_rad", (lo, hi))?;
+    d.set_item("max_knee_rad", paper::GOAL_STUDY_MAX_KNEE_RAD)?;
+    d.set_item("model_error", paper::MODEL_ERROR_FRACTION)?;
+    Ok(d)
+}
+
 /// The trials of a study (a study dict or TOML path, as in
 /// `examples/studies/`): a list of dicts with `study`, `id`, `goal_label`,
 /// `factor`, `stiffness` and `config` (a `TrialConfig` dict for `run_trial`).

@@ -51,6 +51,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(env::study_trials, m)?)?;
     m.add_function(wrap_pyfunction!(env::observation_layout, m)?)?;
     m.add_function(wrap_pyfunction!(env::stiffness_presets, m)?)?;
+    m.add_function(wrap_pyfunction!(env::study_ranges, m)?)?;
     m.add_function(wrap_pyfunction!(env::trial_config, m)?)?;
     m.add_function(wrap_pyfunction!(force_panic, m)?)?;
     Ok(())

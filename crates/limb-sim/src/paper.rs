@@ -56,6 +56,23 @@ pub const TABLE_I_FAILURES: [&str; 2] = ["low stiffness", "modelled length +15%"
 /// distinct goal; the goals themselves are shown in Fig. 4 only).
 pub const FIG4_GOALS: usize = 25;
 
+/// The goal study's range of thigh goals, rad: pi/20 to pi/4, the thigh
+/// angles of Fig. 4 (a reconstruction: the text lists no goals; see
+/// examples/studies/goals.toml).
+pub const GOAL_STUDY_THIGH_RAD: [f64; 2] = [std::f64::consts::PI / 20.0, std::f64::consts::PI / 4.0];
+
+/// The goal study's range of shank goals, rad (Fig. 4's shank angles lie
+/// within 0.6 rad of horizontal).
+pub const GOAL_STUDY_SHANK_RAD: [f64; 2] = [-0.6, 0.6];
+
+/// Largest knee angle `q_s - q_t` of a goal, rad: no goal hyperextends the
+/// knee (Section V-A).
+pub const GOAL_STUDY_MAX_KNEE_RAD: f64 = -0.01;
+
+/// The robustness study's model error: modelled mass and length within
+/// this fraction of the truth (Section V-B: factors 0.85, 1, 1.15).
+pub const MODEL_ERROR_FRACTION: f64 = 0.15;
+
 /// Thigh goal at which every goal failed (Section V-A: "the red support
 /// platform prevented the goal shank angles from being reached"), rad.
 pub const FIG4_ALL_FAILED_THIGH_RAD: f64 = 0.157;

@@ -305,3 +305,19 @@ fn records_have_one_shape_and_old_lines_still_read() {
     std::fs::write(&legacy, old).unwrap();
     assert_eq!(read_records(&legacy).unwrap(), records);
 }
+
+#[test]
+fn the_goal_study_lies_in_the_papers_goal_range() {
+    // examples/studies/goals.toml (the reconstruction of Fig. 4) against
+    // limb_sim::paper's range, which Python's gym draws random goals from.
+    use limb_sim::paper::{GOAL_STUDY_MAX_KNEE_RAD, GOAL_STUDY_SHANK_RAD, GOAL_STUDY_THIGH_RAD};
+    let text = include_str!("../../../examples/studies/goals.toml");
+    let study = StudyFile::from_toml(text).expect("goals.toml");
+    assert_eq!(study.goals.len(), limb_sim::paper::FIG4_GOALS);
+    // The grid is written to 3 decimals (pi/20 as 0.157).
+    let within = |v: f64, [lo, hi]: [f64; 2]| lo - 5e-4 <= v && v <= hi + 5e-4;
+    for g in &study.goals {
+        assert!(within(g[0], GOAL_STUDY_THIGH_RAD) && within(g[1], GOAL_STUDY_SHANK_RAD), "{g:?}");
+        assert!(g[1] - g[0] <= GOAL_STUDY_MAX_KNEE_RAD, "{g:?} hyperextends the knee");
+    }
+}

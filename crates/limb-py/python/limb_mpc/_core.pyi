@@ -386,6 +386,10 @@ def observation_layout(num_links: int = 2, num_effectors: int = 2) -> dict[str, 
 def stiffness_presets() -> dict[str, tuple[float, float]]:
     """The paper's effector settings: ``"low"``, ``"medium"``, ``"high"`` ->
     (K N/m, D N s/m)."""
+def study_ranges() -> dict[str, Any]:
+    """The ranges the paper's studies draw from (``limb_sim::paper``): the
+    goal study's ``"thigh_rad"`` and ``"shank_rad"`` as ``(low, high)`` and
+    ``"max_knee_rad"``, and the robustness study's ``"model_error"``."""
 def study_trials(study: Union[dict[str, Any], str], preset: Optional[Preset] = None) -> list[dict[str, Any]]:
     """The trials of a study, as dicts (`study`, `id`, `preset`, `config`, ...)."""
 def trial_config(

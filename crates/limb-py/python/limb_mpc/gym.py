@@ -59,6 +59,7 @@ from limb_mpc._core import (
     WaypointFollower,
     observation_layout,
     stiffness_presets,
+    study_ranges,
     trial_config,
 )
 
@@ -72,12 +73,15 @@ STIFFNESS = stiffness_presets()
 #: (``limb_sim::Observation::layout``; an env's own is ``env.obs_fields``).
 OBS = {name: slice(start, end) for name, (start, end, _) in observation_layout().items()}
 
-#: The goal study's range (Fig. 4): thigh pi/20 to pi/4, shank within 0.6 rad
-#: of horizontal, the knee not hyperextended (q_s - q_t <= -0.01).
-GOAL_RANGE = {"thigh_rad": (math.pi / 20, math.pi / 4), "shank_rad": (-0.6, 0.6), "max_knee_rad": -0.01}
+_RANGES = study_ranges()
 
-#: The robustness study's model errors: modelled mass and length within 15%.
-MODEL_ERROR = 0.15
+#: The goal study's range (Fig. 4): thigh pi/20 to pi/4, shank within 0.6 rad
+#: of horizontal, the knee not hyperextended (``limb_sim::paper``).
+GOAL_RANGE = {k: _RANGES[k] for k in ("thigh_rad", "shank_rad", "max_knee_rad")}
+
+#: The robustness study's model errors: modelled mass and length within 15%
+#: (``limb_sim::paper::MODEL_ERROR_FRACTION``).
+MODEL_ERROR = _RANGES["model_error"]
 
 _OPTION_KEYS = ("goal", "stiffness", "model_mass_factor", "model_length_factor", "randomize")
 

@@ -20,11 +20,6 @@ pub(crate) fn v(a: &[f64]) -> Vector {
     Vector::from_column_slice(a)
 }
 
-/// The controller's view of the sensed state (stacked vectors).
-pub(crate) fn to_state(s: &Sensed) -> MpcState {
-    MpcState::from(s)
-}
-
 /// Position of effector `i`'s contact along its link `link`, m (link
 /// frame), with the links' lengths `lengths_m` placing the link's proximal
 /// joint from the sensed angles.
@@ -117,7 +112,7 @@ impl Episode {
             if cmd.done {
                 break;
             }
-            let r = controller.step(&to_state(&s), &cmd.dq_des)?;
+            let r = controller.step(&MpcState::from(&s), &cmd.dq_des)?;
             world.set_equilibrium_stacked(&r.x_eq)?;
             world.step_n(steps_per_tick)?;
         }
@@ -188,7 +183,7 @@ impl Episode {
         let t = self.trial_time_s(s);
         let slip = self.slip_m(s);
         let p = &s.pressure_center_m;
-        self.sensing.measure(t, to_state(s), v(&slip), limb_model::points::stack(p))
+        self.sensing.measure(t, MpcState::from(s), v(&slip), limb_model::points::stack(p))
     }
 
     /// Move the effectors' equilibrium positions to `x_eq` (stacked, m) and
