@@ -11,7 +11,7 @@
 use std::fmt::Write as _;
 
 use limb_mpc::{RECOMMENDED_FRICTION_RESERVE, RECOMMENDED_MIN_STABILITY_NM_PER_RAD};
-use limb_sim::limb::ARM_MIN_STABILITY_NM_PER_RAD;
+use limb_sim::limb::{ARM_MIN_NORMAL_FORCE_N, ARM_MIN_STABILITY_NM_PER_RAD, LimbPreset};
 use limb_sim::run_trial;
 use limb_sim::study::StudyFile;
 use rayon::prelude::*;
@@ -22,6 +22,13 @@ const MARGINS: [Option<f64>; 7] = [None, Some(0.5), Some(1.0), Some(2.0), Some(3
 const RESERVES: [f64; 5] = [0.0, 0.05, 0.1, 0.15, 0.2];
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    if std::env::args().any(|a| a == "--light-pads") {
+        // Only the light pads' section, printed (docs untouched).
+        let mut md = String::new();
+        tune_light_pads(&mut md)?;
+        print!("{md}");
+        return Ok(());
+    }
     let study = StudyFile::from_toml(&std::fs::read_to_string("examples/studies/tuning.toml")?)?;
     let trials = study.trials();
     let run = |margin: Option<f64>, reserve: f64| -> (usize, usize, f64) {
@@ -82,6 +89,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         RECOMMENDED_FRICTION_RESERVE
     )?;
     tune_arm(&mut md)?;
+    tune_light_pads(&mut md)?;
     std::fs::write("docs/controller_tuning.md", &md)?;
     print!("{md}");
     Ok(())
@@ -127,6 +135,77 @@ fn tune_arm(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
         "\nThe largest margin within one trial of the most successes ({best}): {}. Default now: {}.",
         chosen.map_or("none".to_string(), |v| v.to_string()),
         ARM_MIN_STABILITY_NM_PER_RAD
+    )?;
+    Ok(())
+}
+
+/// The smallest normal forces tried for the light limbs' pads, N: the
+/// paper's 5 N and below (`f_break` and the supervisor's
+/// `contact_min_normal_n` together).
+const MIN_NORMAL_FORCES_N: [f64; 7] = [5.0, 4.0, 3.0, 2.5, 2.0, 1.5, 1.0];
+
+/// The arm's and leg3's smallest pad force (`LimbDescription::min_normal_force_n`)
+/// on their tuning sets (`examples/studies/arm_tuning.toml`,
+/// `leg3_tuning.toml`), each by the rule of the margins: the largest force
+/// within one trial of the most successes (a higher force keeps the
+/// contact check stricter).
+fn tune_light_pads(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
+    md.push_str(
+        "\n## Light pads\n\nThe smallest normal force of the light limbs' pads: the controller's `f_break` (Eq. 13) \
+         and the supervisor's `contact_min_normal_n` together (`LimbDescription::min_normal_force_n`; the paper's \
+         5 N is for a leg's thigh and shank). On the arm's tuning set (`examples/studies/arm_tuning.toml`) and \
+         leg3's (`examples/studies/leg3_tuning.toml`: goals between and beside its goal study's, three \
+         stiffnesses, model mass and length +/-15%, one factor at a time); none of the reported trials.\n\n\
+         | limb | force (N) | succeeded | stopped: contact lost |\n| --- | --- | --- | --- |\n",
+    );
+    let mut chosen_text = Vec::new();
+    for (limb, file) in [
+        (LimbPreset::Arm, "examples/studies/arm_tuning.toml"),
+        (LimbPreset::Leg3, "examples/studies/leg3_tuning.toml"),
+    ] {
+        let study = StudyFile::from_toml(&std::fs::read_to_string(file)?)?;
+        let trials = study.trials();
+        let mut counts = Vec::new();
+        for f in MIN_NORMAL_FORCES_N {
+            let outcomes: Vec<(bool, bool)> = trials
+                .par_iter()
+                .map(|t| {
+                    let mut cfg = t.config.clone();
+                    cfg.mpc.f_break_n = f;
+                    cfg.safety.contact_min_normal_n = f;
+                    match run_trial(&cfg) {
+                        Ok(r) => (
+                            r.summary.success,
+                            matches!(
+                                r.summary.status,
+                                limb_sim::TrialStatus::SafetyStop {
+                                    event: limb_mpc::SafetyEventKind::ContactLost { .. },
+                                    ..
+                                }
+                            ),
+                        ),
+                        Err(_) => (false, false),
+                    }
+                })
+                .collect();
+            let ok = outcomes.iter().filter(|o| o.0).count();
+            let lost = outcomes.iter().filter(|o| o.1).count();
+            writeln!(md, "| {} | {f} | {ok}/{} | {lost} |", limb.name(), trials.len())?;
+            eprintln!("{} min normal force {f}: {ok}/{} ({lost} contact lost)", limb.name(), trials.len());
+            counts.push((f, ok));
+        }
+        let best = counts.iter().map(|c| c.1).max().unwrap_or(0);
+        let chosen = counts.iter().filter(|c| c.1 + 1 >= best).map(|c| c.0).fold(0.0, f64::max);
+        chosen_text.push(format!("{} {chosen} N (most successes {best})", limb.name()));
+    }
+    let leg3 = LimbPreset::Leg3.description()?.min_normal_force_n;
+    writeln!(
+        md,
+        "\nThe largest force within one trial of the most successes: {}. Now: arm {} N \
+         (`limb_sim::limb::ARM_MIN_NORMAL_FORCE_N`), leg3 {} (examples/limbs/leg3.toml).",
+        chosen_text.join(", "),
+        ARM_MIN_NORMAL_FORCE_N,
+        leg3.map_or("the paper's 5 N".to_string(), |v| format!("{v} N"))
     )?;
     Ok(())
 }

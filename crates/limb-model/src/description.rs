@@ -156,6 +156,16 @@ pub struct LimbDescription {
     /// simulator's (`WorldConfig::leg_platform_top_m`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub platform_top_m: Option<f64>,
+    /// The smallest compressive normal force a pad is held with, N: the
+    /// controller's `f_break` (Eq. 13) and the force below which a
+    /// supervisor counts the contact as failing
+    /// (`SafetyParams::contact_min_normal_n`), which a trial of this limb
+    /// takes from here. Default none: the paper's 5 N, for a leg's thigh and
+    /// shank. A light segment's pad (a forearm, a foot) may carry little
+    /// more than 5 N where the limb rests, and a lift held at 5 N on it is
+    /// stopped for a contact it still has.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_normal_force_n: Option<f64>,
     /// A mass hanging from the last link's distal end. Default none.
     #[serde(default)]
     pub distal_load: Option<DistalLoad>,
@@ -263,6 +273,7 @@ impl LimbDescription {
             effectors: Vec::new(),
             base_height_m: None,
             platform_top_m: None,
+            min_normal_force_n: None,
             distal_load: None,
             gravity_mps2: p.gravity_mps2,
             passive: p.passive,
@@ -342,6 +353,9 @@ impl LimbDescription {
             {
                 return Err(invalid(what.into(), format!("must be finite (a height: positive), got {v}")));
             }
+        }
+        if let Some(f) = self.min_normal_force_n {
+            check::positive("min_normal_force_n", f)?;
         }
         if let Some(load) = &self.distal_load {
             check::non_negative("distal_load.mass_kg", load.mass_kg)?;

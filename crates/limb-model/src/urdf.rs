@@ -158,6 +158,7 @@ impl LimbDescription {
             effectors: Vec::new(),
             base_height_m: None,
             platform_top_m: None,
+            min_normal_force_n: None,
             distal_load: (tip_mass > 0.0).then(|| DistalLoad { name: tip.name.clone(), mass_kg: tip_mass }),
             gravity_mps2: crate::STANDARD_GRAVITY_MPS2,
             passive: crate::PassiveModel::None,

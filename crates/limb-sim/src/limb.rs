@@ -68,6 +68,7 @@ impl RagdollConfig {
             effectors: Vec::new(),
             base_height_m: None,
             platform_top_m: None,
+            min_normal_force_n: None,
             distal_load: Some(DistalLoad { name: "foot".into(), mass_kg: self.foot_mass_kg }),
             gravity_mps2,
             passive: self.passive,
@@ -133,6 +134,15 @@ pub const LEG3_GOAL_RAD: [f64; 3] = [0.4, 0.1, 0.85];
 /// within one trial of the most successes; `cargo run --release --example
 /// tune_controller` measures it (docs/controller_tuning.md, "The arm").
 pub const ARM_MIN_STABILITY_NM_PER_RAD: f64 = 0.5;
+/// The smallest normal force of the arm's pads, N
+/// (`LimbDescription::min_normal_force_n`: the controller's `f_break` and
+/// the supervisor's `contact_min_normal_n`; the paper's 5 N stops lifts on
+/// the light forearm for a contact it still has). Chosen on the arm's
+/// tuning set (`examples/studies/arm_tuning.toml`, none of the arm's
+/// reported trials): the largest force within one trial of the most
+/// successes; `cargo run --release --example tune_controller` measures it
+/// (docs/controller_tuning.md, "Light pads").
+pub const ARM_MIN_NORMAL_FORCE_N: f64 = 4.0;
 /// The text of `examples/limbs/leg3.toml`, compiled in.
 const LEG3_TOML: &str = include_str!("../../../examples/limbs/leg3.toml");
 
@@ -184,6 +194,8 @@ impl LimbPreset {
                 if cfg.mpc.min_stability_nm_per_rad.is_some() {
                     cfg.mpc.min_stability_nm_per_rad = Some(ARM_MIN_STABILITY_NM_PER_RAD);
                 }
+                cfg.mpc.f_break_n = ARM_MIN_NORMAL_FORCE_N;
+                cfg.safety.contact_min_normal_n = ARM_MIN_NORMAL_FORCE_N;
                 cfg.validate()?;
                 Ok(cfg)
             }

@@ -191,3 +191,27 @@ fn a_descriptions_effectors_joints_base_and_bed_reach_the_world_and_the_controll
         r.summary.events
     );
 }
+
+#[test]
+fn a_limbs_smallest_pad_force_is_the_controllers_f_break_and_the_supervisors_contact_threshold() {
+    // A description's own force reaches both; without one both keep the
+    // paper's 5 N (the leg's records unchanged).
+    let mut arm = limb_model::LimbDescription::arm();
+    arm.min_normal_force_n = Some(2.0);
+    let cfg = TrialConfig::for_any_limb(&arm, Preset::Recommended).unwrap();
+    assert_eq!((cfg.mpc.f_break_n, cfg.safety.contact_min_normal_n), (2.0, 2.0));
+    let leg = TrialConfig::for_preset(Preset::Recommended);
+    assert_eq!((leg.mpc.f_break_n, leg.safety.contact_min_normal_n), (5.0, 5.0));
+    // The light limbs' presets take theirs (chosen on their tuning sets).
+    let arm = LimbPreset::Arm.trial(Preset::Paper).unwrap();
+    assert_eq!(arm.mpc.f_break_n, limb_sim::limb::ARM_MIN_NORMAL_FORCE_N);
+    assert_eq!(arm.safety.contact_min_normal_n, limb_sim::limb::ARM_MIN_NORMAL_FORCE_N);
+    let leg3 = LimbPreset::Leg3.description().unwrap();
+    let cfg = LimbPreset::Leg3.trial(Preset::Recommended).unwrap();
+    assert_eq!(Some(cfg.mpc.f_break_n), leg3.min_normal_force_n);
+    assert_eq!(Some(cfg.safety.contact_min_normal_n), leg3.min_normal_force_n);
+    // It must be positive; the error names the field.
+    let mut bad = limb_model::LimbDescription::arm();
+    bad.min_normal_force_n = Some(0.0);
+    assert!(bad.validate().unwrap_err().to_string().contains("min_normal_force_n"));
+}
