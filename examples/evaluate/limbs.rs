@@ -57,10 +57,28 @@ pub fn limbs_section(records: &[TrialRecord], ps: &[Preset], md: &mut String) ->
          (`limb_sim::LimbPreset`; `cargo run --release --example lift_leg -- --limb arm`): the arm \
          (`limb_model::LimbDescription::arm`, de Leva's reference male, supine on a bed at the shoulder's height) \
          and leg3 (`examples/limbs/leg3.toml`: thigh, shank and foot on three pads). Their studies are \
-         `examples/studies/arm_*.toml` and `leg3_*.toml`; the arm's stability margin was chosen on \
-         `arm_tuning.toml` (docs/controller_tuning.md), none of these trials. *Truly reachable*: the supervisor's \
-         static test with the world's own limb (`true_reachability`).\n\n\
-         | limb | study | preset | succeeded | truly reachable reached | how the others ended | mean slip (cm) | \
+         `examples/studies/arm_*.toml` and `leg3_*.toml`; the arm's stability margin and both limbs' smallest pad \
+         force (`LimbDescription::min_normal_force_n`: the controller's `f_break` and the supervisor's contact \
+         threshold; the paper's 5 N stops lifts on a light pad for a contact it still has) were chosen on \
+         `arm_tuning.toml` and `leg3_tuning.toml` (docs/controller_tuning.md), none of these trials. *Truly \
+         reachable*: the supervisor's static test with the world's own limb (`true_reachability`).\n\n",
+    );
+    // The pad forces as the records' trials ran them.
+    for (limb, studies) in LIMB_STUDIES {
+        let mut forces: Vec<f64> = studies
+            .iter()
+            .flat_map(|s| ps.iter().flat_map(move |p| of(records, s, *p)))
+            .map(|r| r.trial.config.mpc.f_break_n)
+            .collect();
+        forces.sort_by(f64::total_cmp);
+        forces.dedup();
+        if !forces.is_empty() {
+            let list: Vec<String> = forces.iter().map(|f| format!("{f} N")).collect();
+            writeln!(md, "- {}: pads held with at least {} in these trials.", limb.name(), list.join(", "))?;
+        }
+    }
+    md.push_str(
+        "\n| limb | study | preset | succeeded | truly reachable reached | how the others ended | mean slip (cm) | \
          peak normal force (N) |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for (limb, studies) in LIMB_STUDIES {
