@@ -13,7 +13,8 @@ use std::fmt::Write as _;
 use limb_mpc::{RECOMMENDED_FRICTION_RESERVE, RECOMMENDED_MIN_STABILITY_NM_PER_RAD};
 use limb_sim::limb::{ARM_MIN_NORMAL_FORCE_N, ARM_MIN_STABILITY_NM_PER_RAD, LimbPreset};
 use limb_sim::run_trial;
-use limb_sim::study::StudyFile;
+use limb_sim::study::{StudyFile, StudyTrial};
+use limb_sim::{TrialConfig, TrialSummary};
 use rayon::prelude::*;
 
 /// Margins tried, N m/rad (`None`: no stability constraint).
@@ -32,21 +33,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let study = StudyFile::from_toml(&std::fs::read_to_string("examples/studies/tuning.toml")?)?;
     let trials = study.trials();
     let run = |margin: Option<f64>, reserve: f64| -> (usize, usize, f64) {
-        let results: Vec<(bool, f64)> = trials
-            .par_iter()
-            .map(|t| {
-                let mut cfg = t.config.clone();
-                cfg.mpc.min_stability_nm_per_rad = margin;
-                cfg.mpc.friction_reserve = reserve;
-                match run_trial(&cfg) {
-                    Ok(r) => (
-                        r.summary.success,
-                        r.summary.max_normal_force_n[0].max(r.summary.max_normal_force_n[1]),
-                    ),
-                    Err(_) => (false, f64::NAN),
-                }
-            })
-            .collect();
+        let results: Vec<(bool, f64)> = summaries(&trials, |cfg| {
+            cfg.mpc.min_stability_nm_per_rad = margin;
+            cfg.mpc.friction_reserve = reserve;
+        })
+        .into_iter()
+        .map(|s| s.map_or((false, f64::NAN), |s| (s.success, s.max_normal_force_n.iter().copied().fold(0.0, f64::max))))
+        .collect();
         let ok = results.iter().filter(|r| r.0).count();
         let peak = results.iter().map(|r| r.1).filter(|v| v.is_finite()).fold(0.0, f64::max);
         (ok, results.len(), peak)
@@ -107,29 +100,22 @@ fn tune_arm(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
     md.push_str(
         "\n## The arm\n\nThe arm preset's stability margin (`limb_sim::limb::ARM_MIN_STABILITY_NM_PER_RAD`) on the \
          arm's tuning set `examples/studies/arm_tuning.toml` (goals between the arm's goal grid, three stiffnesses, \
-         model mass and length +/-15%, one factor at a time; none of the arm's reported trials).\n\n\
+         model mass and length +/-15%, one factor at a time; none of the arm's reported trials), its pads held with the arm's force of "Light pads".\n\n\
          | margin (N m/rad) | succeeded |\n| --- | --- |\n",
     );
     let mut counts = Vec::new();
     for m in ARM_MARGINS {
-        let ok = trials
-            .par_iter()
-            .filter(|t| {
-                let mut cfg = t.config.clone();
-                cfg.mpc.min_stability_nm_per_rad = m;
-                run_trial(&cfg).is_ok_and(|r| r.summary.success)
-            })
+        let ok = summaries(&trials, |cfg| cfg.mpc.min_stability_nm_per_rad = m)
+            .iter()
+            .filter(|s| s.as_ref().is_some_and(|s| s.success))
             .count();
         writeln!(md, "| {} | {ok}/{} |", m.map_or("none".to_string(), |v| v.to_string()), trials.len())?;
         eprintln!("arm margin {m:?}: {ok}/{}", trials.len());
         counts.push((m, ok));
     }
+    let margins: Vec<(f64, usize)> = counts.iter().filter_map(|&(m, ok)| Some((m?, ok))).collect();
     let best = counts.iter().map(|c| c.1).max().unwrap_or(0);
-    let chosen = counts
-        .iter()
-        .filter(|c| c.1 + 1 >= best)
-        .filter_map(|c| c.0)
-        .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v))));
+    let chosen = largest_within_one(&margins, best);
     writeln!(
         md,
         "\nThe largest margin within one trial of the most successes ({best}): {}. Default now: {}.",
@@ -167,27 +153,24 @@ fn tune_light_pads(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
         let trials = study.trials();
         let mut counts = Vec::new();
         for f in MIN_NORMAL_FORCES_N {
-            let outcomes: Vec<(bool, bool)> = trials
-                .par_iter()
-                .map(|t| {
-                    let mut cfg = t.config.clone();
-                    cfg.mpc.f_break_n = f;
-                    cfg.safety.contact_min_normal_n = f;
-                    match run_trial(&cfg) {
-                        Ok(r) => (
-                            r.summary.success,
-                            matches!(
-                                r.summary.status,
-                                limb_sim::TrialStatus::SafetyStop {
-                                    event: limb_mpc::SafetyEventKind::ContactLost { .. },
-                                    ..
-                                }
-                            ),
-                        ),
-                        Err(_) => (false, false),
-                    }
+            let outcomes: Vec<(bool, bool)> = summaries(&trials, |cfg| {
+                cfg.mpc.f_break_n = f;
+                cfg.safety.contact_min_normal_n = f;
+            })
+            .into_iter()
+            .map(|s| {
+                s.map_or((false, false), |s| {
+                    let lost = matches!(
+                        s.status,
+                        limb_sim::TrialStatus::SafetyStop {
+                            event: limb_mpc::SafetyEventKind::ContactLost { .. },
+                            ..
+                        }
+                    );
+                    (s.success, lost)
                 })
-                .collect();
+            })
+            .collect();
             let ok = outcomes.iter().filter(|o| o.0).count();
             let lost = outcomes.iter().filter(|o| o.1).count();
             writeln!(md, "| {} | {f} | {ok}/{} | {lost} |", limb.name(), trials.len())?;
@@ -195,8 +178,8 @@ fn tune_light_pads(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
             counts.push((f, ok));
         }
         let best = counts.iter().map(|c| c.1).max().unwrap_or(0);
-        let chosen = counts.iter().filter(|c| c.1 + 1 >= best).map(|c| c.0).fold(0.0, f64::max);
-        chosen_text.push(format!("{} {chosen} N (most successes {best})", limb.name()));
+        let chosen = largest_within_one(&counts, best).map_or("none".to_string(), |v| format!("{v} N"));
+        chosen_text.push(format!("{} {chosen} (most successes {best})", limb.name()));
     }
     let leg3 = LimbPreset::Leg3.description()?.min_normal_force_n;
     writeln!(
@@ -208,4 +191,23 @@ fn tune_light_pads(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
         leg3.map_or("the paper's 5 N".to_string(), |v| format!("{v} N"))
     )?;
     Ok(())
+}
+
+/// Each trial's summary with `set` applied to its configuration (`None`
+/// when the trial could not run), in parallel.
+fn summaries(trials: &[StudyTrial], set: impl Fn(&mut TrialConfig) + Sync) -> Vec<Option<TrialSummary>> {
+    trials
+        .par_iter()
+        .map(|t| {
+            let mut cfg = t.config.clone();
+            set(&mut cfg);
+            run_trial(&cfg).ok().map(|r| r.summary)
+        })
+        .collect()
+}
+
+/// The rule of every choice here: the largest setting whose successes are
+/// within one trial of `best`, the most of any.
+fn largest_within_one(counts: &[(f64, usize)], best: usize) -> Option<f64> {
+    counts.iter().filter(|c| c.1 + 1 >= best).map(|c| c.0).reduce(f64::max)
 }
