@@ -100,7 +100,7 @@ fn tune_arm(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
     md.push_str(
         "\n## The arm\n\nThe arm preset's stability margin (`limb_sim::limb::ARM_MIN_STABILITY_NM_PER_RAD`) on the \
          arm's tuning set `examples/studies/arm_tuning.toml` (goals between the arm's goal grid, three stiffnesses, \
-         model mass and length +/-15%, one factor at a time; none of the arm's reported trials), its pads held with the arm's force of "Light pads".\n\n\
+         model mass and length +/-15%, one factor at a time; none of the arm's reported trials), its pads held with the arm's force of \"Light pads\".\n\n\
          | margin (N m/rad) | succeeded |\n| --- | --- |\n",
     );
     let mut counts = Vec::new();
