@@ -38,7 +38,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             cfg.mpc.friction_reserve = reserve;
         })
         .into_iter()
-        .map(|s| s.map_or((false, f64::NAN), |s| (s.success, s.max_normal_force_n.iter().copied().fold(0.0, f64::max))))
+        .map(|s| {
+            s.map_or((false, f64::NAN), |s| {
+                (s.success, s.max_normal_force_n.iter().copied().fold(0.0, f64::max))
+            })
+        })
         .collect();
         let ok = results.iter().filter(|r| r.0).count();
         let peak = results.iter().map(|r| r.1).filter(|v| v.is_finite()).fold(0.0, f64::max);
