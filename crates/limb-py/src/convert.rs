@@ -4,7 +4,7 @@ use limb_model::{Matrix, Vector};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, MutexGuard, TryLockError};
 
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -33,6 +33,19 @@ pub fn vec_in(py: Python<'_>, what: &str, a: &Bound<'_, PyAny>, len: Option<usiz
 /// [`vec_in`] that keeps NaN and infinities (for sensor readings, which the
 /// supervisor checks itself).
 pub fn real_vector(py: Python<'_>, what: &str, a: &Bound<'_, PyAny>, len: Option<usize>) -> PyResult<Vector> {
+    // The common case first, without a call into Python: a 1-D float64
+    // numpy array (any strides), read in place.
+    if let Ok(arr) = a.cast::<PyArray1<f64>>()
+        && let Ok(ro) = arr.try_readonly()
+    {
+        let view = ro.as_array();
+        if let Some(n) = len
+            && view.len() != n
+        {
+            return Err(config_err(py, format!("`{what}` must have length {n}, got {}", view.len())));
+        }
+        return Ok(Vector::from_iterator(view.len(), view.iter().copied()));
+    }
     let type_err =
         |why: String| PyTypeError::new_err(format!("`{what}` must be a 1-D array of real numbers: {why}"));
     if a.is_none()

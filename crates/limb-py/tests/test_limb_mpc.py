@@ -119,6 +119,24 @@ def test_controller_step():
     assert np.allclose(r.dx_eq, u, rtol=1e-5, atol=1e-9)
 
 
+def test_float64_arrays_are_read_in_place_whatever_their_strides():
+    # The binding reads 1-D float64 arrays without numpy calls; strided and
+    # read-only ones must give the same step as contiguous ones, and a wrong
+    # length is still an error naming the argument.
+    m = limb_mpc.leg()
+    q, x, f, x_eq = start_state(m)
+    ref = limb_mpc.Controller(m, limb_mpc.MpcParams()).step(q, x, f, x_eq, [0.01, 0.01])
+    strided = np.repeat(np.asarray(x, dtype=float), 2)[::2]
+    assert not strided.flags.c_contiguous
+    frozen = np.array(f, dtype=float)
+    frozen.setflags(write=False)
+    r = limb_mpc.Controller(m, limb_mpc.MpcParams()).step(q, strided, frozen, x_eq, [0.01, 0.01])
+    assert np.array_equal(r.dx_eq, ref.dx_eq)
+    with pytest.raises(limb_mpc.ConfigError, match="`x` must have length 4"):
+        limb_mpc.Controller(m, limb_mpc.MpcParams()).step(q, strided[:3], f, x_eq, [0.01, 0.01])
+    with pytest.raises(limb_mpc.ConfigError, match="`f` contains NaN"):
+        limb_mpc.Controller(m, limb_mpc.MpcParams()).step(q, x, np.full(4, np.nan), x_eq, [0.01, 0.01])
+
 def test_time_rust_steps_takes_the_steps_arguments():
     m = limb_mpc.leg()
     ctl = limb_mpc.Controller(m, limb_mpc.MpcParams())
