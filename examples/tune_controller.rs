@@ -11,7 +11,9 @@
 use std::fmt::Write as _;
 
 use limb_mpc::{RECOMMENDED_FRICTION_RESERVE, RECOMMENDED_MIN_STABILITY_NM_PER_RAD};
-use limb_sim::limb::{ARM_MIN_NORMAL_FORCE_N, ARM_MIN_STABILITY_NM_PER_RAD, LimbPreset};
+use limb_sim::limb::{
+    ARM_MIN_NORMAL_FORCE_N, ARM_MIN_STABILITY_NM_PER_RAD, LEG3_MIN_STABILITY_NM_PER_RAD, LimbPreset,
+};
 use limb_sim::run_trial;
 use limb_sim::study::{StudyFile, StudyTrial};
 use limb_sim::{TrialConfig, TrialSummary};
@@ -24,8 +26,9 @@ const RESERVES: [f64; 5] = [0.0, 0.05, 0.1, 0.15, 0.2];
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     if std::env::args().any(|a| a == "--light-pads") {
-        // Only the light pads' section, printed (docs untouched).
+        // Only the light limbs' sections, printed (docs untouched).
         let mut md = String::new();
+        tune_light_margins(&mut md)?;
         tune_light_pads(&mut md)?;
         print!("{md}");
         return Ok(());
@@ -85,47 +88,52 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         RECOMMENDED_MIN_STABILITY_NM_PER_RAD,
         RECOMMENDED_FRICTION_RESERVE
     )?;
-    tune_arm(&mut md)?;
+    tune_light_margins(&mut md)?;
     tune_light_pads(&mut md)?;
     std::fs::write("docs/controller_tuning.md", &md)?;
     print!("{md}");
     Ok(())
 }
 
-/// The arm's margins tried, N m/rad (`None`: no stability constraint).
-const ARM_MARGINS: [Option<f64>; 6] = [None, Some(0.25), Some(0.5), Some(1.0), Some(2.0), Some(3.0)];
+/// The light limbs' margins tried, N m/rad (`None`: no stability constraint).
+const LIGHT_MARGINS: [Option<f64>; 6] = [None, Some(0.25), Some(0.5), Some(1.0), Some(2.0), Some(3.0)];
 
-/// The arm's stability margin on its own tuning set
-/// (`examples/studies/arm_tuning.toml`), by the leg's rule: the largest
-/// margin within one trial of the most successes.
-fn tune_arm(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
-    let study = StudyFile::from_toml(&std::fs::read_to_string("examples/studies/arm_tuning.toml")?)?;
-    let trials = study.trials();
+/// The arm's and leg3's stability margins on their own tuning sets
+/// (`examples/studies/arm_tuning.toml`, `leg3_tuning.toml`), by the leg's
+/// rule: the largest margin within one trial of the most successes.
+fn tune_light_margins(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
     md.push_str(
-        "\n## The arm\n\nThe arm preset's stability margin (`limb_sim::limb::ARM_MIN_STABILITY_NM_PER_RAD`) on the \
-         arm's tuning set `examples/studies/arm_tuning.toml` (goals between the arm's goal grid, three stiffnesses, \
-         model mass and length +/-15%, one factor at a time; none of the arm's reported trials), its pads held with the arm's force of \"Light pads\".\n\n\
-         | margin (N m/rad) | succeeded |\n| --- | --- |\n",
+        "\n## The light limbs' stability margins\n\nThe stability margins of the arm and leg3 presets \
+         (`limb_sim::limb::ARM_MIN_STABILITY_NM_PER_RAD`, `LEG3_MIN_STABILITY_NM_PER_RAD`; the leg's 3 N m/rad stalls \
+         these lighter limbs) on their tuning sets `examples/studies/arm_tuning.toml` and `leg3_tuning.toml` (goals \
+         between and beside their goal studies', three stiffnesses, model mass and length +/-15%, one factor at a \
+         time; none of the reported trials), their pads held with the forces of \"Light pads\".\n\n\
+         | limb | margin (N m/rad) | succeeded |\n| --- | --- | --- |\n",
     );
-    let mut counts = Vec::new();
-    for m in ARM_MARGINS {
-        let ok = summaries(&trials, |cfg| cfg.mpc.min_stability_nm_per_rad = m)
-            .iter()
-            .filter(|s| s.as_ref().is_some_and(|s| s.success))
-            .count();
-        writeln!(md, "| {} | {ok}/{} |", m.map_or("none".to_string(), |v| v.to_string()), trials.len())?;
-        eprintln!("arm margin {m:?}: {ok}/{}", trials.len());
-        counts.push((m, ok));
+    let mut chosen_text = Vec::new();
+    for (limb, file, now) in [
+        (LimbPreset::Arm, "examples/studies/arm_tuning.toml", ARM_MIN_STABILITY_NM_PER_RAD),
+        (LimbPreset::Leg3, "examples/studies/leg3_tuning.toml", LEG3_MIN_STABILITY_NM_PER_RAD),
+    ] {
+        let study = StudyFile::from_toml(&std::fs::read_to_string(file)?)?;
+        let trials = study.trials();
+        let mut counts = Vec::new();
+        for m in LIGHT_MARGINS {
+            let ok = summaries(&trials, |cfg| cfg.mpc.min_stability_nm_per_rad = m)
+                .iter()
+                .filter(|s| s.as_ref().is_some_and(|s| s.success))
+                .count();
+            let shown = m.map_or("none".to_string(), |v| v.to_string());
+            writeln!(md, "| {} | {shown} | {ok}/{} |", limb.name(), trials.len())?;
+            eprintln!("{} margin {m:?}: {ok}/{}", limb.name(), trials.len());
+            counts.push((m, ok));
+        }
+        let margins: Vec<(f64, usize)> = counts.iter().filter_map(|&(m, ok)| Some((m?, ok))).collect();
+        let best = counts.iter().map(|c| c.1).max().unwrap_or(0);
+        let chosen = largest_within_one(&margins, best).map_or("none".to_string(), |v| v.to_string());
+        chosen_text.push(format!("{} {chosen} (most successes {best}; now {now})", limb.name()));
     }
-    let margins: Vec<(f64, usize)> = counts.iter().filter_map(|&(m, ok)| Some((m?, ok))).collect();
-    let best = counts.iter().map(|c| c.1).max().unwrap_or(0);
-    let chosen = largest_within_one(&margins, best);
-    writeln!(
-        md,
-        "\nThe largest margin within one trial of the most successes ({best}): {}. Default now: {}.",
-        chosen.map_or("none".to_string(), |v| v.to_string()),
-        ARM_MIN_STABILITY_NM_PER_RAD
-    )?;
+    writeln!(md, "\nThe largest margin within one trial of the most successes: {}.", chosen_text.join(", "))?;
     Ok(())
 }
 

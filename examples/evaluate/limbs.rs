@@ -57,8 +57,8 @@ pub fn limbs_section(records: &[TrialRecord], ps: &[Preset], md: &mut String) ->
          (`limb_sim::LimbPreset`; `cargo run --release --example lift_leg -- --limb arm`): the arm \
          (`limb_model::LimbDescription::arm`, de Leva's reference male, supine on a bed at the shoulder's height) \
          and leg3 (`examples/limbs/leg3.toml`: thigh, shank and foot on three pads). Their studies are \
-         `examples/studies/arm_*.toml` and `leg3_*.toml`; the arm's stability margin and both limbs' smallest pad \
-         force (`LimbDescription::min_normal_force_n`: the controller's `f_break` and the supervisor's contact \
+         `examples/studies/arm_*.toml` and `leg3_*.toml`; both limbs' stability margins and smallest pad \
+         forces (`LimbDescription::min_normal_force_n`: the controller's `f_break` and the supervisor's contact \
          threshold; the paper's 5 N stops lifts on a light pad for a contact it still has) were chosen on \
          `arm_tuning.toml` and `leg3_tuning.toml` (docs/controller_tuning.md), none of these trials. *Truly \
          reachable*: the supervisor's static test with the world's own limb (`true_reachability`).\n\n",

@@ -132,8 +132,13 @@ pub const LEG3_GOAL_RAD: [f64; 3] = [0.4, 0.1, 0.85];
 /// Chosen on the arm's tuning set (`examples/studies/arm_tuning.toml`,
 /// none of the arm's reported trials) by the leg's rule: the largest margin
 /// within one trial of the most successes; `cargo run --release --example
-/// tune_controller` measures it (docs/controller_tuning.md, "The arm").
+/// tune_controller` measures it (docs/controller_tuning.md, "The light
+/// limbs' stability margins").
 pub const ARM_MIN_STABILITY_NM_PER_RAD: f64 = 0.5;
+/// leg3's stability margin with a preset that keeps one, N m/rad: as
+/// [`ARM_MIN_STABILITY_NM_PER_RAD`], on leg3's tuning set
+/// (`examples/studies/leg3_tuning.toml`, none of leg3's reported trials).
+pub const LEG3_MIN_STABILITY_NM_PER_RAD: f64 = 2.0;
 /// The smallest normal force of the arm's pads, N
 /// (`LimbDescription::min_normal_force_n`: the controller's `f_break` and
 /// the supervisor's `contact_min_normal_n`; the paper's 5 N stops lifts on
@@ -200,7 +205,12 @@ impl LimbPreset {
                 Ok(cfg)
             }
             Self::Leg3 => {
-                TrialConfig::for_limb(&self.description()?, preset, &LEG3_START_RAD, &LEG3_GOAL_RAD)
+                let mut cfg =
+                    TrialConfig::for_limb(&self.description()?, preset, &LEG3_START_RAD, &LEG3_GOAL_RAD)?;
+                if cfg.mpc.min_stability_nm_per_rad.is_some() {
+                    cfg.mpc.min_stability_nm_per_rad = Some(LEG3_MIN_STABILITY_NM_PER_RAD);
+                }
+                Ok(cfg)
             }
         }
     }

@@ -210,6 +210,9 @@ fn a_limbs_smallest_pad_force_is_the_controllers_f_break_and_the_supervisors_con
     let cfg = LimbPreset::Leg3.trial(Preset::Recommended).unwrap();
     assert_eq!(Some(cfg.mpc.f_break_n), leg3.min_normal_force_n);
     assert_eq!(Some(cfg.safety.contact_min_normal_n), leg3.min_normal_force_n);
+    // And their own stability margins where the preset keeps one.
+    assert_eq!(cfg.mpc.min_stability_nm_per_rad, Some(limb_sim::limb::LEG3_MIN_STABILITY_NM_PER_RAD));
+    assert_eq!(LimbPreset::Leg3.trial(Preset::Paper).unwrap().mpc.min_stability_nm_per_rad, None);
     // It must be positive; the error names the field.
     let mut bad = limb_model::LimbDescription::arm();
     bad.min_normal_force_n = Some(0.0);
