@@ -18,6 +18,9 @@ echo "== Rust tests (cargo test --workspace --exclude limb-py --release) =="
 # limb-py is a cdylib for Python; it is tested through pytest below.
 cargo test --workspace --exclude limb-py --release --locked
 
+echo "== Rust docs: every intra-doc link resolves (cargo doc, warnings are errors) =="
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --exclude limb-py --release --locked
+
 echo "== Python bindings: build into a fresh virtual environment, then pytest =="
 venv="$(mktemp -d)/venv"
 python3 -m venv "$venv"

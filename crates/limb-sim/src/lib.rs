@@ -14,7 +14,7 @@
 //!   the leg, the arm, leg3).
 //! - [`world`]: [`SimWorld`], the Rapier world and its 1 kHz step; sensing.
 //! - [`trial`]: [`TrialConfig`], [`run_trial`], the time series and metrics.
-//! - [`env`]: [`LiftEnv`], a trial one controller tick at a time (for
+//! - [`env`](mod@env): [`LiftEnv`], a trial one controller tick at a time (for
 //!   Gymnasium and other step-by-step users).
 //! - [`faults`]: injected faults (an obstacle, a push, a person resisting,
 //!   sensor bias, dropout, frozen readings, noise) as trial settings.

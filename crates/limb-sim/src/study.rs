@@ -126,7 +126,7 @@ pub struct Population {
     #[serde(default)]
     pub model_passive: limb_model::PassiveModel,
     /// The robot's sensor errors, drawn per trial (its biases and noise
-    /// seed from the body's stream). Default [`SensorErrors::realistic`]
+    /// seed from the body's stream). Default [`crate::SensorErrors::realistic`]
     /// (`crate::SensorErrors`); `SensorErrors::perfect()` is all zeros.
     #[serde(default)]
     pub sensing: crate::SensorErrors,

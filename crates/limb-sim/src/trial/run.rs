@@ -1,5 +1,5 @@
 //! [`run_trial`]: the trial proper (Section IV-D) through the supervisor,
-//! tick by tick on an [`Episode`], and its summary.
+//! tick by tick on an `Episode`, and its summary.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 

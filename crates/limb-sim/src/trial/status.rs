@@ -18,7 +18,7 @@ pub enum TrialStatus {
         unreachable: Unreachable,
     },
     /// The supervisor stopped the task (its first event; every event is in
-    /// [`TrialSummary::events`]) and lowered the leg.
+    /// [`crate::TrialSummary::events`]) and lowered the leg.
     SafetyStop {
         /// What tripped first.
         event: SafetyEventKind,
