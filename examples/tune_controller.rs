@@ -11,9 +11,7 @@
 use std::fmt::Write as _;
 
 use limb_mpc::{RECOMMENDED_FRICTION_RESERVE, RECOMMENDED_MIN_STABILITY_NM_PER_RAD};
-use limb_sim::limb::{
-    ARM_MIN_NORMAL_FORCE_N, ARM_MIN_STABILITY_NM_PER_RAD, LEG3_MIN_STABILITY_NM_PER_RAD, LimbPreset,
-};
+use limb_sim::limb::{ARM_MIN_STABILITY_NM_PER_RAD, LEG3_MIN_STABILITY_NM_PER_RAD, LimbPreset};
 use limb_sim::run_trial;
 use limb_sim::study::{StudyFile, StudyTrial};
 use limb_sim::{TrialConfig, TrialSummary};
@@ -197,9 +195,9 @@ fn tune_light_pads(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
     writeln!(
         md,
         "\nThe largest force within one trial of the most successes: {}. Now: arm {} N \
-         (`limb_sim::limb::ARM_MIN_NORMAL_FORCE_N`), leg3 {} (examples/limbs/leg3.toml).",
+         (`limb_model::description::ARM_MIN_NORMAL_FORCE_N`), leg3 {} (examples/limbs/leg3.toml).",
         chosen_text.join(", "),
-        ARM_MIN_NORMAL_FORCE_N,
+        limb_model::description::ARM_MIN_NORMAL_FORCE_N,
         leg3.map_or("the paper's 5 N".to_string(), |v| format!("{v} N"))
     )?;
     Ok(())

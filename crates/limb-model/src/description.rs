@@ -206,6 +206,15 @@ pub const ARM_SHOULDER_RANGE_RAD: [f64; 2] = [0.0, std::f64::consts::PI];
 /// never asks for hyperextension.
 pub const ARM_ELBOW_RANGE_RAD: [f64; 2] = [0.01, 150.0 * (std::f64::consts::PI / 180.0)];
 
+/// The smallest normal force of the arm's pads, N
+/// ([`LimbDescription::min_normal_force_n`]; the paper's 5 N stops lifts on
+/// the light forearm for a contact it still has). Chosen on the arm's
+/// tuning set (`examples/studies/arm_tuning.toml`, none of the arm's
+/// reported trials): the largest force within one trial of the most
+/// successes; `cargo run --release --example tune_controller` measures it
+/// (docs/controller_tuning.md, "Light pads").
+pub const ARM_MIN_NORMAL_FORCE_N: f64 = 4.0;
+
 impl LimbDescription {
     /// The controller's leg of the paper ([`LimbParams::leg`], cylinders of
     /// the authors' radii) at the paper's contacts ([`ContactSet::leg`]),
@@ -224,17 +233,19 @@ impl LimbDescription {
 
     /// The arm of de Leva's reference male ([`LimbParams::arm`], the hand
     /// carried by the forearm) on its pads ([`ContactSet::arm`]), with the
-    /// shoulder and elbow ranges of a clinical norm.
+    /// shoulder and elbow ranges of a clinical norm and its pads held with
+    /// at least [`ARM_MIN_NORMAL_FORCE_N`].
     pub fn arm() -> Self {
         let p = LimbParams::arm();
         let c = ContactSet::arm(&p);
-        Self::from_parts(
+        let arm = Self::from_parts(
             "arm",
             &p,
             &c,
             &["upper arm", "forearm"],
             [("shoulder", ARM_SHOULDER_RANGE_RAD), ("elbow", ARM_ELBOW_RANGE_RAD)],
-        )
+        );
+        Self { min_normal_force_n: Some(ARM_MIN_NORMAL_FORCE_N), ..arm }
     }
 
     /// A description of a model's parameters and contacts (cylindrical

@@ -308,6 +308,32 @@ impl Preset {
 }
 
 impl MpcParams {
+    /// These parameters fitted to a limb: its joints' ranges as the joint
+    /// limits (Eq. 10, [`JointLimit::of_limb`]), one force-balance weight
+    /// per contact (`beta`, the first one's), and its pads' smallest normal
+    /// force as `f_break` (Eq. 13) when the description has one
+    /// (`LimbDescription::min_normal_force_n`). What a robot holding that
+    /// limb runs (the simulator's trials of a limb take the same).
+    ///
+    /// ```
+    /// use limb_model::LimbDescription;
+    /// use limb_mpc::MpcParams;
+    ///
+    /// let arm = LimbDescription::arm();
+    /// let p = MpcParams::recommended().for_limb(&arm);
+    /// assert_eq!(p.joint_limits.len(), 2);
+    /// assert_eq!(Some(p.f_break_n), arm.min_normal_force_n);
+    /// ```
+    pub fn for_limb(self, limb: &LimbDescription) -> Self {
+        let beta = self.beta.first().copied().unwrap_or(0.0);
+        Self {
+            joint_limits: JointLimit::of_limb(limb),
+            beta: vec![beta; limb.contacts.len()],
+            f_break_n: limb.min_normal_force_n.unwrap_or(self.f_break_n),
+            ..self
+        }
+    }
+
     fn recommended_settings() -> Self {
         Self {
             linearization: Linearization::Exact,

@@ -194,3 +194,24 @@ fn the_arm_preset_is_lifted_to_three_goals_and_returned() {
         "{events:?}"
     );
 }
+
+#[test]
+fn params_fitted_to_a_limb_description_hold_its_joints_pads_and_pad_force() {
+    use limb_model::LimbDescription;
+    use limb_mpc::SafetyParams;
+    // The arm's description carries a smaller pad force than the paper's
+    // 5 N: the controller keeps its pads there and the supervisor counts a
+    // contact as failing below it, without any simulator in between.
+    let arm = LimbDescription::arm();
+    let f = arm.min_normal_force_n.expect("the arm's pad force");
+    let p = MpcParams::recommended().for_limb(&arm);
+    assert_eq!(p.f_break_n, f);
+    assert_eq!(p.joint_limits, limb_mpc::JointLimit::of_limb(&arm));
+    assert_eq!(p.beta, vec![MpcParams::recommended().beta[0]; arm.contacts.len()]);
+    assert!(p.validate_for(arm.num_links(), arm.contacts.len()).is_ok());
+    assert_eq!(SafetyParams::default().for_limb(&arm).contact_min_normal_n, f);
+    // A description without one keeps the parameters' own.
+    let leg = LimbDescription::leg();
+    assert_eq!(MpcParams::default().for_limb(&leg).f_break_n, MpcParams::default().f_break_n);
+    assert_eq!(SafetyParams::default().for_limb(&leg).contact_min_normal_n, 5.0);
+}

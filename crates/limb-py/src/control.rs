@@ -59,6 +59,16 @@ impl PyMpcParams {
         Self { inner: MpcParams::paper() }
     }
 
+    /// These parameters fitted to a limb (a `Limb`, `"leg"`, `"arm"`, a
+    /// limb file or a dict): its joints' ranges as the joint limits, one
+    /// `beta` per contact, its pads' smallest normal force as `f_break_n`
+    /// (`limb_mpc::MpcParams::for_limb`).
+    fn for_limb(&self, py: Python<'_>, limb: &Bound<'_, PyAny>) -> Result<Self> {
+        let inner = self.inner.clone().for_limb(&crate::limb::description(py, limb)?);
+        inner.validate()?;
+        Ok(Self { inner })
+    }
+
     /// As a dict.
     fn to_dict<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
         Ok(to_py(py, &self.inner)?)

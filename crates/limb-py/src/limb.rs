@@ -19,9 +19,12 @@ pub struct PyLimb {
     pub(crate) inner: LimbDescription,
 }
 
-/// The description named by `source`: `"leg"` or `"arm"` (the presets), a
-/// path ending in `.toml` or `.json`, or a dict.
+/// The description named by `source`: a `Limb`, `"leg"` or `"arm"` (the
+/// presets), a path ending in `.toml` or `.json`, or a dict.
 pub(crate) fn description(py: Python<'_>, source: &Bound<'_, PyAny>) -> Result<LimbDescription> {
+    if let Ok(l) = source.cast::<PyLimb>() {
+        return Ok(l.get().inner.clone());
+    }
     let value = if source.is_instance_of::<PyString>() {
         let s: String = source.extract()?;
         match s.as_str() {
@@ -140,9 +143,6 @@ pub(crate) fn limb_trial(
     let Some(limb) = limb.filter(|l| !l.is_none()) else {
         return Ok(limb_sim::TrialConfig::for_preset(preset));
     };
-    if let Ok(l) = limb.cast::<PyLimb>() {
-        return Ok(limb_sim::TrialConfig::for_any_limb(&l.get().inner, preset)?);
-    }
     if limb.is_instance_of::<PyString>() {
         let name: String = limb.extract()?;
         if let Ok(p) = limb_sim::LimbPreset::from_name(&name) {

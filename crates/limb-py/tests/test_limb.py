@@ -157,3 +157,17 @@ def test_the_gym_env_takes_a_limb():
         if terminated or truncated:
             break
     assert obs[env.obs_fields["q_rad"]][0] > 0.15, "the arm's shoulder rose"
+
+
+def test_mpc_params_fitted_to_a_limb():
+    # What TrialConfig::for_limb does, for a robot without the simulator:
+    # the limb's joint limits, one beta per pad and its pads' smallest force.
+    arm = limb_mpc.limb("arm")
+    d = limb_mpc.MpcParams.recommended().for_limb(arm).to_dict()
+    assert d["f_break_n"] == arm.to_dict()["min_normal_force_n"] < limb_mpc.MpcParams().to_dict()["f_break_n"]
+    assert [j["name"] for j in d["joint_limits"]] == ["shoulder", "elbow"]
+    assert d == limb_mpc.MpcParams.recommended().for_limb("arm").to_dict()
+    leg = limb_mpc.MpcParams().for_limb("leg").to_dict()
+    assert leg["f_break_n"] == limb_mpc.MpcParams().to_dict()["f_break_n"]
+    with pytest.raises(TypeError):
+        limb_mpc.MpcParams().for_limb(3)

@@ -139,15 +139,6 @@ pub const ARM_MIN_STABILITY_NM_PER_RAD: f64 = 0.5;
 /// [`ARM_MIN_STABILITY_NM_PER_RAD`], on leg3's tuning set
 /// (`examples/studies/leg3_tuning.toml`, none of leg3's reported trials).
 pub const LEG3_MIN_STABILITY_NM_PER_RAD: f64 = 2.0;
-/// The smallest normal force of the arm's pads, N
-/// (`LimbDescription::min_normal_force_n`: the controller's `f_break` and
-/// the supervisor's `contact_min_normal_n`; the paper's 5 N stops lifts on
-/// the light forearm for a contact it still has). Chosen on the arm's
-/// tuning set (`examples/studies/arm_tuning.toml`, none of the arm's
-/// reported trials): the largest force within one trial of the most
-/// successes; `cargo run --release --example tune_controller` measures it
-/// (docs/controller_tuning.md, "Light pads").
-pub const ARM_MIN_NORMAL_FORCE_N: f64 = 4.0;
 /// The text of `examples/limbs/leg3.toml`, compiled in.
 const LEG3_TOML: &str = include_str!("../../../examples/limbs/leg3.toml");
 
@@ -199,8 +190,6 @@ impl LimbPreset {
                 if cfg.mpc.min_stability_nm_per_rad.is_some() {
                     cfg.mpc.min_stability_nm_per_rad = Some(ARM_MIN_STABILITY_NM_PER_RAD);
                 }
-                cfg.mpc.f_break_n = ARM_MIN_NORMAL_FORCE_N;
-                cfg.safety.contact_min_normal_n = ARM_MIN_NORMAL_FORCE_N;
                 cfg.validate()?;
                 Ok(cfg)
             }

@@ -204,8 +204,8 @@ fn a_limbs_smallest_pad_force_is_the_controllers_f_break_and_the_supervisors_con
     assert_eq!((leg.mpc.f_break_n, leg.safety.contact_min_normal_n), (5.0, 5.0));
     // The light limbs' presets take theirs (chosen on their tuning sets).
     let arm = LimbPreset::Arm.trial(Preset::Paper).unwrap();
-    assert_eq!(arm.mpc.f_break_n, limb_sim::limb::ARM_MIN_NORMAL_FORCE_N);
-    assert_eq!(arm.safety.contact_min_normal_n, limb_sim::limb::ARM_MIN_NORMAL_FORCE_N);
+    assert_eq!(arm.mpc.f_break_n, limb_model::description::ARM_MIN_NORMAL_FORCE_N);
+    assert_eq!(arm.safety.contact_min_normal_n, limb_model::description::ARM_MIN_NORMAL_FORCE_N);
     let leg3 = LimbPreset::Leg3.description().unwrap();
     let cfg = LimbPreset::Leg3.trial(Preset::Recommended).unwrap();
     assert_eq!(Some(cfg.mpc.f_break_n), leg3.min_normal_force_n);

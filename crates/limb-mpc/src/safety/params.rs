@@ -231,6 +231,14 @@ fn invalid(field: impl Into<String>, reason: impl Into<String>) -> MpcError {
 }
 
 impl SafetyParams {
+    /// These limits fitted to a limb: its pads' smallest normal force
+    /// (`LimbDescription::min_normal_force_n`), when it has one, as the
+    /// force below which a contact counts as failing, the same force the
+    /// controller keeps them at ([`crate::MpcParams::for_limb`]).
+    pub fn for_limb(self, limb: &limb_model::LimbDescription) -> Self {
+        Self { contact_min_normal_n: limb.min_normal_force_n.unwrap_or(self.contact_min_normal_n), ..self }
+    }
+
     /// Check every field on its own; [`SafetyParams::validate_for`] also
     /// checks the per-contact list against a limb.
     pub fn validate(&self) -> Result<(), MpcError> {

@@ -153,6 +153,11 @@ class MpcParams:
     def paper() -> MpcParams:
         """The paper's QP as the authors ran it: the defaults with a zero
         step when the QP fails (the `paper` preset's controller)."""
+    def for_limb(self, limb: LimbSource) -> MpcParams:
+        """These parameters fitted to a limb (a `Limb`, `"leg"`, `"arm"`, a
+        limb file or a dict): its joints' ranges as the joint limits, one
+        `beta` per contact, its pads' smallest normal force as `f_break_n`
+        (`limb_mpc::MpcParams::for_limb`)."""
     def to_dict(self) -> dict[str, Any]:
         """As a dict."""
 

@@ -232,11 +232,10 @@ impl TrialConfig {
 
     /// A trial of the limb `limb` in the default world, from `start_rad` to
     /// `goal_rad`, with a preset's controller and follower: the world holds
-    /// the limb, the effectors sit at its contacts, the controller's joint
-    /// limits are its joints' ranges (`limb_mpc::JointLimit::of_limb`), its
-    /// force-balance weights one per contact (`beta`, the preset's first),
-    /// and the limb's `min_normal_force_n`, when it has one, is both the
-    /// controller's `f_break` and the supervisor's `contact_min_normal_n`.
+    /// the limb, the effectors sit at its contacts, and the controller and
+    /// the supervisor are fitted to it (`limb_mpc::MpcParams::for_limb`,
+    /// `limb_mpc::SafetyParams::for_limb`: joint limits, one `beta` per
+    /// contact, the pads' smallest normal force).
     pub fn for_limb(
         limb: &limb_model::LimbDescription,
         preset: Preset,
@@ -251,13 +250,8 @@ impl TrialConfig {
             cfg.world.leg_platform_top_m = top;
         }
         cfg.contact_distances_m = limb.contacts.iter().map(|c| c.distance_m).collect();
-        cfg.mpc.joint_limits = limb_mpc::JointLimit::of_limb(limb);
-        if let Some(f) = limb.min_normal_force_n {
-            cfg.mpc.f_break_n = f;
-            cfg.safety.contact_min_normal_n = f;
-        }
-        let beta = cfg.mpc.beta.first().copied().unwrap_or(0.0);
-        cfg.mpc.beta = vec![beta; limb.contacts.len()];
+        cfg.mpc = cfg.mpc.for_limb(limb);
+        cfg.safety = cfg.safety.for_limb(limb);
         cfg.start_rad = start_rad.to_vec();
         cfg.goal_rad = goal_rad.to_vec();
         cfg.validate()?;
