@@ -79,8 +79,8 @@ pub use params::{
 pub use qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData};
 pub use reachability::{Holding, Reachability, Unreachable, UnreachableReason};
 pub use safety::{
-    Measurement, Prediction, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyMonitor,
-    SafetyParams, SafetyReadings, Sensor, SensorFault,
+    Measurement, ModelUncertainty, Prediction, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind,
+    SafetyMonitor, SafetyParams, SafetyReadings, Sensor, SensorFault, SensorNoise,
 };
 pub use solver::QpStatus;
 pub use supervisor::{Command, Mode, Outcome, Supervisor, SupervisorTick};

@@ -169,6 +169,9 @@ pub struct Supervisor {
     identification: Option<(GravityEstimator, limb_model::LimbModel)>,
     /// Gain of the angle observer, when on ([`Supervisor::with_angle_filter`]).
     angle_filter_gain: Option<f64>,
+    /// The mode and task phase of the last tick: a change starts a new
+    /// phase of the monitor ([`SafetyMonitor::begin_phase`]).
+    phase: Option<(Mode, usize)>,
 }
 
 impl Supervisor {
@@ -239,6 +242,7 @@ impl Supervisor {
             events: Vec::new(),
             identification: None,
             angle_filter_gain: None,
+            phase: None,
         };
         s.check_reachability()?;
         Ok(s)
@@ -468,6 +472,11 @@ impl Supervisor {
             }
         };
         readings.stalled_s = self.stalled_now;
+        let phase = (self.mode, task_cmd.as_ref().map_or(0, |c| c.phase));
+        if self.phase.is_some_and(|p| p != phase) {
+            self.monitor.begin_phase();
+        }
+        self.phase = Some(phase);
         self.commanded = Some(command.x_eq().clone());
         self.events.extend(events.iter().cloned());
         Ok(SupervisorTick { command, events, mode: self.mode, task: task_cmd, step, readings })

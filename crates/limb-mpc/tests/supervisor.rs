@@ -9,7 +9,7 @@ use limb_mpc::quasistatic::QuasistaticPlant;
 use limb_mpc::{
     Command, Controller, FollowerParams, Measurement, Mode, MpcParams, MpcState, Outcome, Prediction,
     QpMethod, ReachabilityPolicy, Response, SafetyEventKind, SafetyMonitor, SafetyParams, Sensor,
-    SensorFault, Supervisor, Task, UnreachableReason,
+    SensorFault, SensorNoise, Supervisor, Task, UnreachableReason,
 };
 
 const START: [f64; 2] = [0.2, -0.1];
@@ -126,8 +126,11 @@ fn a_force_above_its_contact_limit_holds_then_lowers_the_leg() {
 
 #[test]
 fn contact_loss_slip_and_joint_limits_are_seen_on_the_measured_state() {
+    // The monitor is told the plant's sensing is exact (realistic sensing's
+    // noise widens each of these limits: by 21 N/s, 0.07 rad).
+    let exact = SafetyParams { sensor_noise: SensorNoise::NONE, ..SafetyParams::default() };
     // Contact 0 reads no force for two ticks from tick 10.
-    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), exact.clone());
     let ev = run(&mut sup, &mut plant, 600, |k, m| {
         if (10..12).contains(&k) {
             m.state.f[0] = 0.0;
@@ -145,13 +148,14 @@ fn contact_loss_slip_and_joint_limits_are_seen_on_the_measured_state() {
     );
     assert_eq!(sup.mode(), Mode::Done);
     // A measured slip of 2 cm on the shank at tick 5.
-    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), exact.clone());
     let ev = run(&mut sup, &mut plant, 600, |k, m| {
         m.slip_m = Some(Vector::from_row_slice(&[0.0, if k >= 5 { 0.02 } else { 0.0 }]));
     });
     assert!(matches!(ev[0], (5, SafetyEventKind::Slip { contact: 1, .. }, _)), "{ev:?}");
-    // A knee reading hyperextended by 0.05 rad at tick 7.
-    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    // A knee reading hyperextended by 0.04 rad at tick 7: beyond the 0.02
+    // rad tolerance.
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), exact);
     let ev = run(&mut sup, &mut plant, 600, |k, m| {
         if k == 7 {
             m.state.q[1] = m.state.q[0] + 0.04;
@@ -334,31 +338,46 @@ fn with_external_moment(model: &LimbModel, s: &mut MpcState, tau: &Vector) {
 
 #[test]
 fn an_external_moment_at_the_knee_is_seen_on_the_tick_it_starts() {
-    // A person resisting: 5 N m at the knee from tick 30 (10 s into the lift).
+    // A person resisting: 8 N m at the knee from tick 30 (10 s into the lift),
+    // beyond the band of realistic sensing and Table I's model error at the
+    // knee (~5 N m, the next test).
     let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
     let model = LimbModel::leg();
-    let tau = Vector::from_row_slice(&[0.0, -5.0]);
+    let tau = Vector::from_row_slice(&[0.0, -8.0]);
     let events = run(&mut sup, &mut plant, 600, |k, m| {
+        // The plant's forces act exactly at its contact points.
+        m.pressure_centers_m = Some(m.state.x.clone());
         if k >= 30 {
             with_external_moment(&model, &mut m.state, &tau);
         }
     });
-    let (k, kind, response) = &events[0];
+    // (The force change also trips the force limit on course, that tick.)
+    let (k, kind, _) = events
+        .iter()
+        .find(|e| matches!(e.1, SafetyEventKind::ExternalMoment { .. }))
+        .unwrap_or_else(|| panic!("{events:?}"));
     assert_eq!(*k, 30, "{events:?}");
-    let SafetyEventKind::ExternalMoment { joint: 1, change_nm } = kind else { panic!("{events:?}") };
+    assert!(events.iter().all(|e| e.0 >= 30), "{events:?}");
+    let SafetyEventKind::ExternalMoment { joint: 1, change_nm, bound_nm } = kind else {
+        panic!("{events:?}")
+    };
+    assert!(*bound_nm < 8.0 && *bound_nm > SafetyParams::default().max_external_moment_change_nm.unwrap());
     // The plant is the model's own equilibrium: the residual is exactly tau.
-    assert!((change_nm + 5.0).abs() < 1e-6, "{change_nm}");
-    assert_eq!(*response, Response::HoldThenRetreat);
+    assert!((change_nm + 8.0).abs() < 1e-6, "{change_nm}");
+    // The tick's first event takes the response; the rest are logged.
+    assert_eq!(events[0].2, Response::HoldThenRetreat, "{events:?}");
     assert_eq!(sup.outcome(), &Outcome::Stopped);
 }
 
 #[test]
 fn the_external_moment_limit_is_a_change_from_the_baseline() {
-    // The monitor alone, on the leg at rest: ten ticks of baseline, then a
-    // moment at the knee; 2 N m is read, 5 N m trips (default DEFAULT_EXTERNAL_MOMENT_NM).
+    // The monitor alone, on the leg at rest: the first tick (no rate for the
+    // quasi-static gate), three ticks of anchor, then a moment at the knee;
+    // 2 N m is read, 8 N m trips (the margin DEFAULT_EXTERNAL_MOMENT_NM
+    // plus the band of realistic sensing and Table I's model error).
     let model = LimbModel::leg();
     let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
-    for (tau_nm, trips) in [(2.0, false), (5.0, true)] {
+    for (tau_nm, trips) in [(2.0, false), (8.0, true)] {
         let mut monitor = SafetyMonitor::new(
             model.clone(),
             stiffness.clone(),
@@ -370,15 +389,17 @@ fn the_external_moment_limit_is_a_change_from_the_baseline() {
         for k in 0..11 {
             let mut m = Measurement::new(k as f64 * DT, rest.clone());
             live_noise(&mut m.state, k);
+            m.pressure_centers_m = Some(m.state.x.clone());
             if k == 10 {
                 with_external_moment(&model, &mut m.state, &Vector::from_row_slice(&[0.0, tau_nm]));
             }
             let (kinds, readings) = monitor.check(&m, Prediction::Restart).unwrap();
-            if k < 9 {
-                assert_eq!(readings.external_moment_change_nm, None, "no baseline yet");
+            if k < 4 {
+                assert_eq!(readings.external_moment_change_nm, None, "no anchor yet");
             }
             if k == 10 {
                 let change = readings.external_moment_change_nm.unwrap();
+                println!("{tau_nm} N m: bound {:?}", readings.external_moment_bound_nm);
                 assert!((change - tau_nm).abs() < 1e-6, "{change}");
                 let tripped =
                     kinds.iter().any(|e| matches!(e, SafetyEventKind::ExternalMoment { joint: 1, .. }));

@@ -115,6 +115,11 @@ pub enum SafetyEventKind {
         joint: usize,
         /// The change of `J^T f - g - h` at that joint, N m.
         change_nm: f64,
+        /// The bound it exceeded: the band the model's uncertainty, the
+        /// pads' geometry and the sensors' noise allow, plus the margin,
+        /// N m (0 in records made before the band existed).
+        #[serde(default)]
+        bound_nm: f64,
     },
     /// The measured state is statically unstable.
     Unstable {

@@ -3,9 +3,15 @@
 //! [`crate::Supervisor`] runs them every tick and responds.
 
 pub mod event;
+pub mod external_moment;
 pub mod monitor;
+pub mod noise;
 pub mod params;
 
 pub use event::{Response, SafetyEvent, SafetyEventKind, Sensor, SensorFault};
 pub use monitor::{Measurement, Prediction, SafetyMonitor, SafetyReadings};
-pub use params::{DEFAULT_MISMATCH_RAD, DEFAULT_SLIP_M, DEFAULT_STALL_S, ReachabilityPolicy, SafetyParams};
+pub use noise::{ModelUncertainty, SensorNoise};
+pub use params::{
+    DEFAULT_EXTERNAL_MOMENT_NM, DEFAULT_MISMATCH_RAD, DEFAULT_PAD_FACE_WIDTH_M,
+    DEFAULT_QUASI_STATIC_SPEED_RAD_PER_S, DEFAULT_SLIP_M, DEFAULT_STALL_S, ReachabilityPolicy, SafetyParams,
+};

@@ -16,6 +16,8 @@ use crate::controller::MpcState;
 use crate::error::MpcError;
 use crate::params::MpcParams;
 use crate::safety::event::{SafetyEventKind, Sensor, SensorFault};
+use crate::safety::external_moment::ExternalMomentCheck;
+use crate::safety::noise::SensorNoise;
 use crate::safety::params::SafetyParams;
 
 /// One tick's measurement. Its vectors must have the limb's sizes; their
@@ -33,10 +35,12 @@ pub struct Measurement {
     pub slip_m: Option<Vector>,
     /// Where each contact's force acts on the limb, stacked `nd`, m: its
     /// centre of pressure, as a force-torque sensor at the pad gives it.
-    /// `None`: at the contact positions. Only the gravity estimator uses it
-    /// (a pad that turns about an axis behind its face carries a tangential
-    /// force there, whose moment moves the centre of pressure by
-    /// centimetres).
+    /// `None`: at the contact positions, anywhere on the pad's face. The
+    /// external-moment check and the gravity estimator use it (a pad that
+    /// turns about an axis behind its face carries a tangential force there,
+    /// whose moment moves the centre of pressure by centimetres); without
+    /// it the external-moment check widens its band by half of each pad's
+    /// width times its normal force.
     pub pressure_centers_m: Option<Vector>,
 }
 
@@ -83,9 +87,14 @@ pub struct SafetyReadings {
     /// The mismatch statistic (largest joint): the mean of `q - predicted_q`
     /// over the window less its mean over the baseline before it, rad.
     pub mismatch_rad: Option<f64>,
-    /// The external-moment statistic (largest joint): the latest window's
-    /// mean of `J^T f - g - h` less its mean over the baseline before it, N m.
+    /// The external-moment statistic at the joint nearest its bound: the
+    /// latest window's mean of `J^T f - g - h` less the phase anchor's, N m
+    /// (its magnitude).
     pub external_moment_change_nm: Option<f64>,
+    /// The bound that change is compared with at that joint, N m
+    /// (`safety::external_moment`).
+    #[serde(default)]
+    pub external_moment_bound_nm: Option<f64>,
     /// Stability of the measured state, N m/rad.
     pub stability_nm_per_rad: Option<f64>,
     /// Time without progress toward the active waypoint, s (filled by the
@@ -126,7 +135,7 @@ pub struct SafetyMonitor {
     high_friction: Vec<usize>,
     unstable: usize,
     mismatch: VecDeque<Vector>,
-    moments: VecDeque<Vector>,
+    moments: ExternalMomentCheck,
     baseline: Option<Vec<f64>>,
     active: Latches,
 }
@@ -162,7 +171,7 @@ impl SafetyMonitor {
             high_friction: vec![0; n],
             unstable: 0,
             mismatch: VecDeque::new(),
-            moments: VecDeque::new(),
+            moments: ExternalMomentCheck::default(),
             baseline: None,
             active: Latches::new(),
         })
@@ -188,9 +197,16 @@ impl SafetyMonitor {
         self.high_friction = vec![0; n];
         self.unstable = 0;
         self.mismatch.clear();
-        self.moments.clear();
+        self.moments.reset();
         self.baseline = None;
         self.active.clear();
+    }
+
+    /// A new phase starts (a move, a hold, a retreat): the external-moment
+    /// check takes a new anchor from the next quasi-static ticks, since the
+    /// friction forces change direction between phases.
+    pub fn begin_phase(&mut self) {
+        self.moments.re_anchor();
     }
 
     /// Errors only when a vector has the wrong length or `predicted_q` is not
@@ -264,6 +280,62 @@ impl SafetyMonitor {
                 (limb_model::points::point(x, i) - joints[c.link]).dot(&Vector2::new(a.cos(), a.sin()))
             })
             .collect())
+    }
+
+    /// The noise of the slip the monitor estimates, m, per contact: the
+    /// contact's position along its link is `(x_i - o_l) . u_l`, so it reads
+    /// the position's noise, the link's angle through the contact's offset
+    /// from the axis (its radius) and the proximal angles through their
+    /// lengths; a drift is the difference of two such readings (`sqrt 2`).
+    fn estimated_slip_sigma(&self) -> Vec<f64> {
+        let noise = &self.params.sensor_noise;
+        let links = &self.model.params().links;
+        self.model
+            .contacts()
+            .contacts
+            .iter()
+            .map(|c| {
+                let lever2 = links[c.link].radius_m.powi(2)
+                    + links.iter().take(c.link).map(|l| l.length_m.powi(2)).sum::<f64>();
+                (2.0 * (noise.position_m.powi(2) + noise.angle_rad.powi(2) * lever2)).sqrt()
+            })
+            .collect()
+    }
+
+    /// The noise of the mismatch statistic, rad: each error `q - predicted_q`
+    /// reads two noisy angle readings (the prediction starts from the last
+    /// one), and the statistic is a mean over the window less a mean over
+    /// the baseline: `sqrt(2) sigma_q sqrt(1/w + 1/b)`.
+    fn mismatch_sigma(&self) -> f64 {
+        let p = &self.params;
+        let widen = (1.0 / p.mismatch_ticks as f64 + 1.0 / p.mismatch_baseline_ticks as f64).sqrt();
+        std::f64::consts::SQRT_2 * p.sensor_noise.angle_rad * widen
+    }
+
+    /// The noise of the measured stability `l` at `(q, f)`, N m/rad, to
+    /// first order: its change for a one-sigma change of each angle and each
+    /// force axis (forward differences), added in quadrature.
+    fn stability_sigma(&self, q: &Vector, f: &Vector, l: f64) -> f64 {
+        let noise = &self.params.sensor_noise;
+        let mut var = 0.0;
+        let mut add = |qq: &Vector, ff: &Vector, sigma: f64| {
+            if sigma > 0.0
+                && let Ok(v) = self.model.min_stability(qq, &self.stiffness, ff)
+            {
+                var += (v - l).powi(2);
+            }
+        };
+        for k in 0..q.len() {
+            let mut qq = q.clone();
+            qq[k] += noise.angle_rad;
+            add(&qq, f, noise.angle_rad);
+        }
+        for k in 0..f.len() {
+            let mut ff = f.clone();
+            ff[k] += noise.force_n;
+            add(q, &ff, noise.force_n);
+        }
+        var.sqrt()
     }
 
     /// Check one measurement against what the controller predicted of its
@@ -394,7 +466,7 @@ impl SafetyMonitor {
             }
             self.active = now;
             self.mismatch.clear();
-            self.moments.clear();
+            self.moments.forget_last();
             return Ok((out, readings));
         }
 
@@ -450,7 +522,11 @@ impl SafetyMonitor {
                     Self::raise(&self.active, &mut now, &mut out, i, kind);
                 }
             }
-            if rates[i].abs() > p.max_force_rate_n_per_s {
+            // A rate of two noisy readings has sqrt(2) sigma_f / dt of noise.
+            let rate_noise = self.prev.as_ref().map_or(0.0, |pr| {
+                p.sensor_noise.sigmas * SensorNoise::rate_sigma(p.sensor_noise.force_n, m.t_s - pr.t_s)
+            });
+            if rates[i].abs() > p.max_force_rate_n_per_s + rate_noise {
                 Self::raise(
                     &self.active,
                     &mut now,
@@ -462,6 +538,10 @@ impl SafetyMonitor {
         }
 
         // Slip.
+        let slip_noise = match &m.slip_m {
+            Some(_) => vec![0.0; n],
+            None => self.estimated_slip_sigma(),
+        };
         let slip: Vec<f64> = match &m.slip_m {
             Some(v) => v.iter().copied().collect(),
             None => {
@@ -471,7 +551,7 @@ impl SafetyMonitor {
             }
         };
         for (i, &d) in slip.iter().enumerate() {
-            if d.abs() > p.max_slip_m {
+            if d.abs() > p.max_slip_m + p.sensor_noise.sigmas * slip_noise[i] {
                 Self::raise(
                     &self.active,
                     &mut now,
@@ -486,7 +566,9 @@ impl SafetyMonitor {
         let q: Vec<f64> = s.q.iter().copied().collect();
         for (k, lim) in self.mpc.joint_limits.iter().enumerate() {
             let v = lim.value(&q);
-            let tol = p.joint_limit_tolerance_rad;
+            // The limit's value is a difference of at most two angles.
+            let tol = p.joint_limit_tolerance_rad
+                + p.sensor_noise.sigmas * std::f64::consts::SQRT_2 * p.sensor_noise.angle_rad;
             let hit = if v > lim.max_rad + tol {
                 Some((true, lim.max_rad))
             } else if v < lim.min_rad - tol {
@@ -518,30 +600,30 @@ impl SafetyMonitor {
             let err = diff.abs();
             readings.mismatch_rad = Some(err);
             if let Some(bound) = p.max_mismatch_rad
-                && err > bound
+                && err > bound + p.sensor_noise.sigmas * self.mismatch_sigma()
             {
                 let kind = SafetyEventKind::ModelMismatch { joint, error_rad: diff };
                 Self::raise(&self.active, &mut now, &mut out, joint, kind);
             }
         }
 
-        // External moments: the residual of Eq. 6 at rest on the measured
-        // state, J^T f - g - h, as a change from its baseline.
+        // External moments (`safety::external_moment`): the residual of
+        // Eq. 6 at rest on the measured state, against its phase anchor.
         if p.max_external_moment_change_nm.is_some() {
-            let tau = self.model.contact_jacobian(&s.q)?.transpose() * &s.f - self.model.static_load(&s.q)?;
-            self.moments.push_back(tau);
-            while self.moments.len() > p.external_moment_ticks + p.external_moment_baseline_ticks {
-                self.moments.pop_front();
-            }
-            if let Some((joint, change_nm)) =
-                window_change(&self.moments, p.external_moment_ticks, p.external_moment_baseline_ticks)
+            let points = m.pressure_centers_m.as_ref().filter(|c| finite(c));
+            let at = points.unwrap_or(&s.x);
+            if let Some(c) =
+                self.moments.update(&self.model, p, m.t_s, &s.q, at, &s.f, &normal, points.is_some())?
             {
-                readings.external_moment_change_nm = Some(change_nm.abs());
-                if let Some(bound) = p.max_external_moment_change_nm
-                    && change_nm.abs() > bound
-                {
-                    let kind = SafetyEventKind::ExternalMoment { joint, change_nm };
-                    Self::raise(&self.active, &mut now, &mut out, joint, kind);
+                readings.external_moment_change_nm = Some(c.change_nm.abs());
+                readings.external_moment_bound_nm = Some(c.bound_nm);
+                if c.change_nm.abs() > c.bound_nm {
+                    let kind = SafetyEventKind::ExternalMoment {
+                        joint: c.joint,
+                        change_nm: c.change_nm,
+                        bound_nm: c.bound_nm,
+                    };
+                    Self::raise(&self.active, &mut now, &mut out, c.joint, kind);
                 }
             }
         }
@@ -551,7 +633,11 @@ impl SafetyMonitor {
             match self.model.min_stability(&s.q, &self.stiffness, &s.f) {
                 Ok(l) => {
                     readings.stability_nm_per_rad = Some(l);
-                    self.unstable = if l < min { self.unstable + 1 } else { 0 };
+                    // Below the margin by more than the reading's noise
+                    // (computed only then: it costs a few eigenvalues).
+                    let below =
+                        l < min && l < min - p.sensor_noise.sigmas * self.stability_sigma(&s.q, &s.f, l);
+                    self.unstable = if below { self.unstable + 1 } else { 0 };
                     if self.unstable >= p.unstable_ticks {
                         Self::raise(
                             &self.active,

@@ -5,6 +5,7 @@ use limb_model::check;
 use serde::{Deserialize, Serialize};
 
 use crate::error::MpcError;
+use crate::safety::noise::{ModelUncertainty, SensorNoise};
 
 /// What the supervisor does when a task's goal, or a pose on its path,
 /// cannot be held statically ([`crate::Reachability`]).
@@ -81,22 +82,46 @@ pub struct SafetyParams {
     /// settled-pose prediction by ~0.1 rad on the paper's Goal 1) is not a
     /// mismatch. Default 9 (3 s): the check starts 4 s into a move.
     pub mismatch_baseline_ticks: usize,
-    /// External moment: the joint moments that the measured forces exert
-    /// beyond what the model's gravity and passive moments need,
-    /// `tau_ext = J(q)^T f - g(q) - h(q)` (the residual of Eq. 6 at rest;
-    /// what a person resisting, a push or an obstacle adds), in its latest
-    /// [`SafetyParams::external_moment_ticks`] ticks' mean, changing from its
-    /// mean over the [`SafetyParams::external_moment_baseline_ticks`] before
-    /// by more than this at any joint, N m. The baseline removes a wrong
-    /// model's steady residual (a 15% mass error is ~8 N m at the hip).
-    /// Default [`DEFAULT_EXTERNAL_MOMENT_NM`]. `None` disables the check.
+    /// External moment: the smallest change of the joint moments that the
+    /// measured forces exert beyond what the model's gravity and passive
+    /// moments need, `tau_ext = J(q, p)^T f - g(q) - h(q)` (the residual of
+    /// Eq. 6 at rest; what a person resisting, a push or an obstacle adds)
+    /// worth a stop, N m, *above* the band that the sensors' noise, the
+    /// model's declared uncertainty and the pads' geometry allow
+    /// (`safety::external_moment` derives the band). Default
+    /// [`DEFAULT_EXTERNAL_MOMENT_NM`]. `None` disables the check.
     pub max_external_moment_change_nm: Option<f64>,
-    /// Window of the external-moment check, ticks. Default 1: a change is
-    /// reported on the first tick it is measured.
+    /// Window of the external-moment check, quasi-static ticks. Default 1:
+    /// a change is reported on the first tick it is measured.
     pub external_moment_ticks: usize,
-    /// Ticks before the window whose mean is the external-moment baseline.
-    /// Default 9 (3 s at 3 Hz, as the mismatch check's).
+    /// Quasi-static ticks at the start of each phase whose mean is the
+    /// external-moment anchor. Default 3 (1 s at 3 Hz): the anchor's noise
+    /// adds `sqrt(1 + 1/3) = 1.15` times a tick's to the comparison, and
+    /// the check is blind for that long after each phase starts.
     pub external_moment_baseline_ticks: usize,
+    /// Quasi-static gate of the external-moment check: a tick counts when
+    /// no joint moves faster than this, rad/s, beyond its noise. Default
+    /// [`DEFAULT_QUASI_STATIC_SPEED_RAD_PER_S`].
+    pub quasi_static_speed_rad_per_s: f64,
+    /// Quasi-static gate: no normal force changes faster than this, N/s,
+    /// beyond its noise. Default 85 N/s, the fastest a tick's step can
+    /// change a spring force (see [`SafetyParams::max_force_rate_n_per_s`]).
+    pub quasi_static_force_rate_n_per_s: f64,
+    /// The limb's largest joint damping, N m s/rad: the moment a
+    /// quasi-static tick may still carry is this times the gate's speed.
+    /// Default 1 N m s/rad, the simulator ragdoll's (a robot integrator
+    /// sets the limb's; [`SafetyParams::for_limb`] reads a description's).
+    pub joint_damping_nms_per_rad: f64,
+    /// Each pad's face width, m, one per contact: without a measured
+    /// centre of pressure a force may act anywhere on the face. Empty
+    /// means [`DEFAULT_PAD_FACE_WIDTH_M`] for every pad.
+    pub pad_face_width_m: Vec<f64>,
+    /// The noise of the readings, from which every check's noise band
+    /// follows. Default [`SensorNoise::REALISTIC`].
+    pub sensor_noise: SensorNoise,
+    /// How far the model may be from the limb. Default
+    /// [`ModelUncertainty::TABLE_I`].
+    pub model_uncertainty: ModelUncertainty,
     /// The measured state is statically unstable when the smallest
     /// eigenvalue of the potential's Hessian (`LimbModel::stability` of the
     /// controller's model at the measured angles and forces) stays below
@@ -185,11 +210,24 @@ pub const DEFAULT_MISMATCH_RAD: f64 = 0.18;
 /// (docs/safety_tuning.md).
 pub const DEFAULT_STALL_S: f64 = 6.0;
 
-/// Default of [`SafetyParams::max_external_moment_change_nm`], N m. Chosen on
-/// the tuning set as [`DEFAULT_MISMATCH_RAD`] was: twice the largest change
-/// of the external-moment statistic in a trial that succeeded, rounded up to
-/// 0.5 N m (docs/safety_tuning.md).
-pub const DEFAULT_EXTERNAL_MOMENT_NM: f64 = 3.5;
+/// Default of [`SafetyParams::max_external_moment_change_nm`], N m: an
+/// external force as large as the smallest contact force the controller
+/// resolves (the paper's `f_break`, 5 N, Eq. 13) acting at 0.4 m, a
+/// segment's length (the paper's thigh 0.43 m, shank 0.41 m), on top of the
+/// band the model's uncertainty and the sensors' noise allow.
+pub const DEFAULT_EXTERNAL_MOMENT_NM: f64 = 2.0;
+
+/// Default of [`SafetyParams::quasi_static_speed_rad_per_s`], rad/s: the
+/// fastest joint speed a controller tick commands on a quasi-static lift.
+/// The step limit moves a contact at most 0.01 m per axis per tick (Eq.
+/// 11), `0.01 sqrt(2) * 3 Hz = 0.042 m/s`, which turns a link held 0.2 m
+/// from its joint (the paper's contact distances) at 0.21 rad/s; rounded up
+/// to 0.25 rad/s.
+pub const DEFAULT_QUASI_STATIC_SPEED_RAD_PER_S: f64 = 0.25;
+
+/// Default pad face width, m, when [`SafetyParams::pad_face_width_m`] is
+/// empty: the simulator's effectors (`limb_sim::EffectorConfig`), 0.15 m.
+pub const DEFAULT_PAD_FACE_WIDTH_M: f64 = 0.15;
 
 impl Default for SafetyParams {
     fn default() -> Self {
@@ -207,7 +245,13 @@ impl Default for SafetyParams {
             mismatch_baseline_ticks: 9,
             max_external_moment_change_nm: Some(DEFAULT_EXTERNAL_MOMENT_NM),
             external_moment_ticks: 1,
-            external_moment_baseline_ticks: 9,
+            external_moment_baseline_ticks: 3,
+            quasi_static_speed_rad_per_s: DEFAULT_QUASI_STATIC_SPEED_RAD_PER_S,
+            quasi_static_force_rate_n_per_s: 85.0,
+            joint_damping_nms_per_rad: 1.0,
+            pad_face_width_m: Vec::new(),
+            sensor_noise: SensorNoise::REALISTIC,
+            model_uncertainty: ModelUncertainty::TABLE_I,
             min_measured_stability_nm_per_rad: Some(0.0),
             unstable_ticks: 2,
             stall_s: DEFAULT_STALL_S,
@@ -235,8 +279,29 @@ impl SafetyParams {
     /// (`LimbDescription::min_normal_force_n`), when it has one, as the
     /// force below which a contact counts as failing, the same force the
     /// controller keeps them at ([`crate::MpcParams::for_limb`]).
+    /// Also each pad's face width and the joints' largest damping, where
+    /// the description gives them.
     pub fn for_limb(self, limb: &limb_model::LimbDescription) -> Self {
-        Self { contact_min_normal_n: limb.min_normal_force_n.unwrap_or(self.contact_min_normal_n), ..self }
+        let widths: Option<Vec<f64>> = limb.effectors.iter().map(|e| e.face_width_m).collect();
+        let damping = limb
+            .joints
+            .iter()
+            .filter_map(|j| j.damping_nms_per_rad)
+            .fold(None, |a: Option<f64>, d| Some(a.map_or(d, |a| a.max(d))));
+        Self {
+            contact_min_normal_n: limb.min_normal_force_n.unwrap_or(self.contact_min_normal_n),
+            pad_face_width_m: match widths {
+                Some(w) if w.len() == limb.contacts.len() => w,
+                _ => self.pad_face_width_m.clone(),
+            },
+            joint_damping_nms_per_rad: damping.unwrap_or(self.joint_damping_nms_per_rad),
+            ..self
+        }
+    }
+
+    /// Pad `i`'s face width, m ([`SafetyParams::pad_face_width_m`]).
+    pub fn pad_face_width(&self, i: usize) -> f64 {
+        self.pad_face_width_m.get(i).copied().unwrap_or(DEFAULT_PAD_FACE_WIDTH_M)
     }
 
     /// Check every field on its own; [`SafetyParams::validate_for`] also
@@ -264,8 +329,16 @@ impl SafetyParams {
             positive("max_mismatch_rad", v)?;
         }
         if let Some(v) = self.max_external_moment_change_nm {
-            positive("max_external_moment_change_nm", v)?;
+            non_negative("max_external_moment_change_nm", v)?;
         }
+        non_negative("quasi_static_speed_rad_per_s", self.quasi_static_speed_rad_per_s)?;
+        non_negative("quasi_static_force_rate_n_per_s", self.quasi_static_force_rate_n_per_s)?;
+        non_negative("joint_damping_nms_per_rad", self.joint_damping_nms_per_rad)?;
+        for (i, &w) in self.pad_face_width_m.iter().enumerate() {
+            non_negative(&format!("pad_face_width_m[{i}]"), w)?;
+        }
+        self.sensor_noise.validate()?;
+        self.model_uncertainty.validate()?;
         if let Some(v) = self.min_measured_stability_nm_per_rad
             && !v.is_finite()
         {
@@ -321,6 +394,15 @@ impl SafetyParams {
     /// limb of `num_contacts` contacts.
     pub fn validate_for(&self, num_contacts: usize) -> Result<(), MpcError> {
         self.validate()?;
+        if !self.pad_face_width_m.is_empty() && self.pad_face_width_m.len() != num_contacts {
+            return Err(invalid(
+                "safety.pad_face_width_m",
+                format!(
+                    "needs one width per contact ({num_contacts}) or none, got {}",
+                    self.pad_face_width_m.len()
+                ),
+            ));
+        }
         if !self.max_normal_force_n.is_empty() && self.max_normal_force_n.len() != num_contacts {
             return Err(invalid(
                 "safety.max_normal_force_n",

@@ -1,0 +1,296 @@
+//! The external-moment check: what the measured forces do to the limb
+//! beyond what its model says they must, with a threshold that follows from
+//! the sensors' noise, the model's declared uncertainty and the pads'
+//! geometry ([`SafetyParams::max_external_moment_change_nm`]).
+//!
+//! ## The statistic
+//!
+//! At rest the limb's joint moments balance (Eq. 5-6): `J(q)^T f = g(q) +
+//! h(q)`. The residual on the measured state,
+//!
+//! `tau_ext = J(q, p)^T f - g(q) - h(q)`,
+//!
+//! with `J(q, p)` the contact Jacobian at the points `p` where the forces
+//! act (`LimbModel::contact_jacobian_at`: the measured centres of pressure
+//! when the robot gives them, [`crate::Measurement::pressure_centers_m`],
+//! else the measured contact positions), is what a person resisting, a push
+//! or an obstacle adds, plus the model's error. The check compares the mean
+//! of `tau_ext` over the latest [`SafetyParams::external_moment_ticks`]
+//! quasi-static ticks with its mean over an *anchor*: the first
+//! [`SafetyParams::external_moment_baseline_ticks`] quasi-static ticks of
+//! the phase (a phase of the task, a hold or a retreat; the supervisor
+//! re-anchors at each start, where the friction forces change direction).
+//!
+//! ## What the model predicts, and its band
+//!
+//! The model predicts no change: at every model equilibrium the residual is
+//! zero. A limb that differs from the model within its declared uncertainty
+//! ([`crate::ModelUncertainty`]) changes it by at most, at joint `j`:
+//!
+//! - gravity: `g_j = G_j cos q_j` in absolute angles, `G_j` a sum of
+//!   masses times lengths, so its error is at most `e_g |G_j|` with `e_g =
+//!   (1 + mass)(1 + length) - 1`, and its change at most `e_g |Δg_j|`;
+//! - passive moments: `passive_fraction |Δh_j|`;
+//! - the model's link lengths in the Jacobian: the distal forces act on
+//!   joint `j` through `L_j u_j x F_{>j}`, and the forces on link `j`
+//!   about a joint placed by the lengths `L_k, k < j`: `length_fraction`
+//!   times the change of each such term;
+//! - where a force acts when no centre of pressure is measured: anywhere on
+//!   the pad's face, so up to half its width times its normal force at each
+//!   end of the comparison, `(w_i / 2)(|f_n,i|_anchor + |f_n,i|_now)` for a
+//!   pad on link `j` (only that joint: in absolute angles a force on a
+//!   distal link acts on joint `j` through `L_j` alone);
+//! - joint damping on a quasi-static tick: at most the damping times twice
+//!   the joint speed the reading allows (its measured speed plus its noise
+//!   band, within the gate; twice for the two joints of a link moving
+//!   apart).
+//!
+//! ## Noise
+//!
+//! `tau_ext` is a function of `q`, `p` and `f`; its variance at joint `j`
+//! is propagated to first order from [`crate::SensorNoise`]: `sigma_f^2
+//! sum_i |J_ij|^2` for the forces, `sigma_x^2 |f_i|^2` for the points of the
+//! pads on link `j`, `sigma_q^2 sum_k (d tau_j / d q_k)^2` for the angles
+//! (by central differences). The difference of a mean over `w` ticks and
+//! one over `b` has `sqrt(1/w + 1/b)` times that deviation; the band is
+//! `sigmas` of it.
+//!
+//! ## The gate
+//!
+//! A tick is quasi-static when every joint moves slower than
+//! [`SafetyParams::quasi_static_speed_rad_per_s`] and every normal force
+//! changes slower than [`SafetyParams::quasi_static_force_rate_n_per_s`],
+//! each widened by the noise of its rate (`sqrt(2) sigma / dt`). Other
+//! ticks carry inertial and impact forces the quasistatic balance leaves
+//! out: they enter neither the anchor nor the window.
+//!
+//! The event fires when the change exceeds that bound plus
+//! [`SafetyParams::max_external_moment_change_nm`], the smallest external
+//! moment worth a stop.
+
+use std::collections::VecDeque;
+
+use limb_model::LimbModel;
+use nalgebra::Vector2;
+
+use crate::Vector;
+use crate::error::MpcError;
+use crate::safety::params::SafetyParams;
+
+/// The terms of one quasi-static tick that the band compares.
+#[derive(Debug, Clone)]
+struct Sample {
+    tau: Vector,
+    /// Per joint: the terms whose error is a fraction of their change
+    /// (gravity, passive, each length term), their fractions beside them.
+    terms: Vec<Vec<(f64, f64)>>,
+    /// Per joint: the centre-of-pressure bound at this tick, N m.
+    cop_nm: Vec<f64>,
+    /// Per joint: the residual's noise variance, N^2 m^2.
+    var: Vec<f64>,
+}
+
+/// One joint's verdict: the signed change of the residual and the bound it
+/// is compared with, N m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct MomentChange {
+    pub joint: usize,
+    pub change_nm: f64,
+    pub bound_nm: f64,
+}
+
+/// The check's state: the phase's anchor, the latest window and the last
+/// reading (for the gate's rates).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ExternalMomentCheck {
+    anchor: Vec<Sample>,
+    window: VecDeque<Sample>,
+    prev: Option<(f64, Vector, Vec<f64>)>,
+    /// The largest joint speed the latest quasi-static tick's reading allows
+    /// (its measured speed plus its noise band, within the gate), rad/s.
+    speed_bound: f64,
+}
+
+impl ExternalMomentCheck {
+    /// Start a new phase: the next quasi-static ticks form the anchor.
+    pub(crate) fn re_anchor(&mut self) {
+        self.anchor.clear();
+        self.window.clear();
+    }
+
+    /// Forget everything (a new task).
+    pub(crate) fn reset(&mut self) {
+        *self = Self::default();
+    }
+
+    /// Forget the last reading (an insane tick): the gate's next rate is
+    /// measured from the next reading.
+    pub(crate) fn forget_last(&mut self) {
+        self.prev = None;
+    }
+
+    /// `J(q, p)^T f - g(q) - h(q)`.
+    fn residual(model: &LimbModel, q: &Vector, p: &Vector, f: &Vector) -> Result<Vector, MpcError> {
+        Ok(model.contact_jacobian_at(q, p)?.transpose() * f - model.static_load(q)?)
+    }
+
+    /// The terms of one tick (see the module doc).
+    fn sample(
+        model: &LimbModel,
+        params: &SafetyParams,
+        q: &Vector,
+        p: &Vector,
+        f: &Vector,
+        normal: &[f64],
+        pressure_measured: bool,
+    ) -> Result<Sample, MpcError> {
+        let (m, n) = (model.num_links(), model.num_contacts());
+        let u = &params.model_uncertainty;
+        let noise = &params.sensor_noise;
+        let tau = Self::residual(model, q, p, f)?;
+        let g = model.gravity(q)?;
+        let h = model.passive_torque(q)?;
+        let links = &model.params().links;
+        let contact_link: Vec<usize> = model.contacts().contacts.iter().map(|c| c.link).collect();
+        let force = |i: usize| limb_model::points::point(f, i);
+        let dir = |k: usize| Vector2::new(q[k].cos(), q[k].sin());
+        let mut terms = Vec::with_capacity(m);
+        let mut cop_nm = vec![0.0; m];
+        for j in 0..m {
+            let mut t = vec![(g[j], u.gravity_fraction()), (h[j], u.passive_fraction)];
+            // Distal forces through link j's length.
+            let beyond: Vector2<f64> = (0..n).filter(|&i| contact_link[i] > j).map(force).sum();
+            t.push((links[j].length_m * dir(j).perp(&beyond), u.length_fraction));
+            // The forces on link j about a joint the proximal lengths place.
+            let on: Vector2<f64> = (0..n).filter(|&i| contact_link[i] == j).map(force).sum();
+            for (k, link) in links.iter().enumerate().take(j) {
+                t.push((link.length_m * dir(k).perp(&on), u.length_fraction));
+            }
+            terms.push(t);
+        }
+        if !pressure_measured {
+            for i in 0..n {
+                cop_nm[contact_link[i]] += 0.5 * params.pad_face_width(i) * normal[i].abs();
+            }
+        }
+        // Noise: forces through the Jacobian's columns, the points of link
+        // j's pads, the angles by central differences.
+        let jac = model.contact_jacobian_at(q, p)?;
+        let mut var = vec![0.0; m];
+        for (j, v) in var.iter_mut().enumerate() {
+            *v += noise.force_n.powi(2) * jac.column(j).norm_squared();
+            for i in (0..n).filter(|&i| contact_link[i] == j) {
+                *v += noise.position_m.powi(2) * force(i).norm_squared();
+            }
+        }
+        if noise.angle_rad > 0.0 {
+            let step = 1e-6;
+            for k in 0..m {
+                let (mut up, mut down) = (q.clone(), q.clone());
+                up[k] += step;
+                down[k] -= step;
+                let d =
+                    (Self::residual(model, &up, p, f)? - Self::residual(model, &down, p, f)?) / (2.0 * step);
+                for (j, v) in var.iter_mut().enumerate() {
+                    *v += (noise.angle_rad * d[j]).powi(2);
+                }
+            }
+        }
+        Ok(Sample { tau, terms, cop_nm, var })
+    }
+
+    /// Whether the tick is quasi-static (see the module doc), from the last
+    /// reading; the first reading of a task counts as not.
+    fn quasi_static(&mut self, params: &SafetyParams, t_s: f64, q: &Vector, normal: &[f64]) -> bool {
+        let Some((t0, q0, n0)) = &self.prev else { return false };
+        let dt = t_s - t0;
+        if dt <= 0.0 {
+            return false;
+        }
+        let noise = &params.sensor_noise;
+        let speed_gate = params.quasi_static_speed_rad_per_s
+            + noise.sigmas * crate::SensorNoise::rate_sigma(noise.angle_rad, dt);
+        let rate_gate = params.quasi_static_force_rate_n_per_s
+            + noise.sigmas * crate::SensorNoise::rate_sigma(noise.force_n, dt);
+        let speed = (q - q0).amax() / dt;
+        let rate = normal.iter().zip(n0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / dt;
+        let quasi = speed <= speed_gate && rate <= rate_gate;
+        if quasi {
+            let noise_band = noise.sigmas * crate::SensorNoise::rate_sigma(noise.angle_rad, dt);
+            self.speed_bound = (speed + noise_band).min(speed_gate);
+        }
+        quasi
+    }
+
+    /// Read one sane measurement: `q`, the points `p` where the forces act,
+    /// the forces `f` and the contacts' normal forces. Returns the joint
+    /// whose change is largest relative to its bound, once the anchor and
+    /// the window are full.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn update(
+        &mut self,
+        model: &LimbModel,
+        params: &SafetyParams,
+        t_s: f64,
+        q: &Vector,
+        p: &Vector,
+        f: &Vector,
+        normal: &[f64],
+        pressure_measured: bool,
+    ) -> Result<Option<MomentChange>, MpcError> {
+        let quasi = self.quasi_static(params, t_s, q, normal);
+        self.prev = Some((t_s, q.clone(), normal.to_vec()));
+        if !quasi {
+            return Ok(None);
+        }
+        let s = Self::sample(model, params, q, p, f, normal, pressure_measured)?;
+        let b = params.external_moment_baseline_ticks;
+        if self.anchor.len() < b {
+            self.anchor.push(s);
+            return Ok(None);
+        }
+        self.window.push_back(s);
+        while self.window.len() > params.external_moment_ticks {
+            self.window.pop_front();
+        }
+        if self.window.len() < params.external_moment_ticks {
+            return Ok(None);
+        }
+        Ok(self.compare(params))
+    }
+
+    /// The change of the window's mean from the anchor's, and its bound,
+    /// at the joint where the change is largest relative to the bound.
+    fn compare(&self, params: &SafetyParams) -> Option<MomentChange> {
+        let (a, w) = (&self.anchor, &self.window);
+        let first = a.first()?;
+        let m = first.tau.len();
+        let mean = |set: &mut dyn Iterator<Item = f64>, len: usize| set.sum::<f64>() / len as f64;
+        let noise = &params.sensor_noise;
+        let widen = (1.0 / w.len() as f64 + 1.0 / a.len() as f64).sqrt();
+        let damping = params.joint_damping_nms_per_rad * 2.0 * self.speed_bound;
+        let mut worst: Option<(f64, MomentChange)> = None;
+        for j in 0..m {
+            let change = mean(&mut w.iter().map(|s| s.tau[j]), w.len())
+                - mean(&mut a.iter().map(|s| s.tau[j]), a.len());
+            let mut band = 0.0;
+            for (r, &(_, fraction)) in first.terms[j].iter().enumerate() {
+                let now = mean(&mut w.iter().map(|s| s.terms[j][r].0), w.len());
+                let then = mean(&mut a.iter().map(|s| s.terms[j][r].0), a.len());
+                band += fraction * (now - then).abs();
+            }
+            band += mean(&mut w.iter().map(|s| s.cop_nm[j]), w.len())
+                + mean(&mut a.iter().map(|s| s.cop_nm[j]), a.len());
+            let sigma = w.back().map_or(0.0, |s| s.var[j].sqrt()) * widen;
+            let bound = params.max_external_moment_change_nm.unwrap_or(f64::INFINITY)
+                + band
+                + noise.sigmas * sigma
+                + damping;
+            let ratio = change.abs() / bound;
+            if worst.as_ref().is_none_or(|(r, _)| ratio > *r) {
+                worst = Some((ratio, MomentChange { joint: j, change_nm: change, bound_nm: bound }));
+            }
+        }
+        worst.map(|(_, c)| c)
+    }
+}
