@@ -13,6 +13,7 @@
 //! - [`control`]: `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
 //! - [`supervisor`]: `Supervisor`, the supervised controller.
 //! - [`sim`]: `Simulation`, `run_trial`, `evaluate`, `read_records`.
+//! - [`world`]: `run_trial_in`, the trial protocol over a world written in Python.
 //! - [`env`]: `LiftEnv` (the core of `limb_mpc.gym`), `study_trials`, `trial_config`.
 
 use pyo3::prelude::*;
@@ -25,6 +26,7 @@ pub mod limb;
 pub mod model;
 pub mod sim;
 pub mod supervisor;
+pub mod world;
 
 /// The extension module `limb_mpc._core`.
 #[pymodule]
@@ -47,6 +49,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::run_trial, m)?)?;
     m.add_function(wrap_pyfunction!(sim::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::read_records, m)?)?;
+    m.add_function(wrap_pyfunction!(world::run_trial_in, m)?)?;
     m.add_class::<env::PyLiftEnv>()?;
     m.add_function(wrap_pyfunction!(env::study_trials, m)?)?;
     m.add_function(wrap_pyfunction!(env::observation_layout, m)?)?;

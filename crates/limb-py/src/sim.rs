@@ -242,6 +242,12 @@ impl PyTrialResult {
     }
 }
 
+impl From<TrialResult> for PyTrialResult {
+    fn from(inner: TrialResult) -> Self {
+        Self { inner }
+    }
+}
+
 impl PyTrialResult {
     /// One row of `width` per tick, from `f`.
     fn rows<'py>(

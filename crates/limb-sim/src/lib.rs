@@ -12,6 +12,8 @@
 //!   from any description ([`WorldConfig::from_limb`]: 1-4 links, 1-3
 //!   effectors), and the limbs the simulator knows by name ([`LimbPreset`]:
 //!   the leg, the arm, leg3).
+//! - [`interface`]: [`World`], what a trial needs of a world (any engine,
+//!   a robot); [`SimWorld`] implements it.
 //! - [`world`]: [`SimWorld`], the Rapier world and its 1 kHz step; sensing.
 //! - [`trial`]: [`TrialConfig`], [`run_trial`], the time series and metrics.
 //! - [`env`](mod@env): [`LiftEnv`], a trial one controller tick at a time (for
@@ -62,6 +64,7 @@ pub mod config;
 pub mod env;
 pub mod error;
 pub mod faults;
+pub mod interface;
 pub mod limb;
 pub mod paper;
 pub mod parse;
@@ -81,11 +84,12 @@ pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, Safety};
 pub use error::{ParseError, ParseErrorKind, SimError};
 
 pub use faults::{Block, Faults, KneeMoment, Push, Window};
+pub use interface::{Interval, World};
 pub use limb::LimbPreset;
 pub use sensing::SensorErrors;
 pub use trial::{
     QpRecord, Stiffness, TickRow, TickStatus, TrialConfig, TrialPhase, TrialResult, TrialStatus,
-    TrialSummary, TrueReach, run_trial, run_trial_recording_qps, run_trial_until, run_trial_with_progress,
-    true_limb, true_limb_params, true_reachability,
+    TrialSummary, TrueReach, run_trial, run_trial_in, run_trial_in_until, run_trial_recording_qps,
+    run_trial_until, run_trial_with_progress, true_limb, true_limb_params, true_reachability,
 };
 pub use world::{LimbLoads, Sensed, SimWorld};

@@ -718,6 +718,17 @@ impl SimWorld {
         t.add_torque(sums[0], true);
     }
 
+    /// Each effector's compressive normal force on the limb at the last
+    /// physics step (the contact solver's, unsmoothed), in the frame of the
+    /// link it holds, into `out`.
+    pub(crate) fn observe_last_step(&self, out: &mut crate::interface::Interval) {
+        let Some((raw, _)) = self.force_hist.back() else { return };
+        for (i, (&link, f)) in self.pad_links.iter().zip(raw).enumerate() {
+            let a = self.world.bodies[self.links[link]].rotation().angle();
+            out.observe(i, -Vector2::new(a.sin(), -a.cos()).dot(f));
+        }
+    }
+
     /// Advance `n` physics steps.
     pub fn step_n(&mut self, n: usize) -> Result<(), SimError> {
         for _ in 0..n {

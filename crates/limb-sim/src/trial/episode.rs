@@ -13,6 +13,7 @@ use nalgebra::Vector2;
 
 use crate::error::SimError;
 use crate::faults::{Faults, Sensing};
+use crate::interface::{Interval, World};
 use crate::trial::config::TrialConfig;
 use crate::world::{LimbLoads, Sensed, SimWorld};
 
@@ -50,30 +51,63 @@ pub(crate) fn components(s: &Sensed, pad_links: &[usize]) -> (Vec<f64>, Vec<f64>
 
 /// A trial's world with the leg placed, its clock, slip baseline and faults.
 #[derive(Debug)]
-pub(crate) struct Episode {
-    world: SimWorld,
-    steps_per_tick: usize,
+pub(crate) struct Episode<W: World = SimWorld> {
+    world: W,
+    tick_s: f64,
     t0_s: f64,
     slip0_m: Vec<f64>,
+    pad_links: Vec<usize>,
+    link_lengths_m: Vec<f64>,
     faults: Faults,
     sensing: Sensing,
+    interval: Interval,
 }
 
-impl Episode {
-    /// Build the world of `cfg`, place the leg at its start pose (trial step
-    /// (a)) and put the fault study's obstacle on the platform. Returns the
-    /// episode and the controller (with the trial's modelled leg) that
-    /// placed the leg.
+impl Episode<SimWorld> {
+    /// Build the Rapier world of `cfg` with the limb at its start pose, then
+    /// [`Episode::place_in`] it.
     pub(crate) fn place(cfg: &TrialConfig) -> Result<(Self, Controller), SimError> {
         cfg.validate()?;
         let mut wcfg = cfg.world.clone();
         wcfg.effector.stiffness_n_per_m = cfg.stiffness_n_per_m;
         wcfg.effector.damping_ns_per_m = cfg.damping_ns_per_m;
-        let mut world = SimWorld::new(&wcfg, &cfg.start_rad, &cfg.contact_distances_m)?;
+        let world = SimWorld::new(&wcfg, &cfg.start_rad, &cfg.contact_distances_m)?;
+        Episode::place_in(cfg, world)
+    }
+}
+
+impl<W: World> Episode<W> {
+    /// Place the limb of `world` (built with the limb near `cfg`'s start
+    /// pose and its effectors under it) at the start pose (trial step (a))
+    /// and put the fault study's obstacle on the platform. Returns the
+    /// episode and the controller (with the trial's modelled leg) that
+    /// placed the leg.
+    pub(crate) fn place_in(cfg: &TrialConfig, mut world: W) -> Result<(Self, Controller), SimError> {
+        cfg.validate()?;
         let model = cfg.model()?;
         let k = cfg.stiffness()?;
         let mut controller = Controller::new(model.clone(), k.clone(), cfg.mpc.clone())?;
-        let steps_per_tick = (1.0 / (cfg.control_rate_hz * wcfg.dt_s)).round() as usize;
+        let tick_s = 1.0 / cfg.control_rate_hz;
+        let (pad_links, link_lengths_m) = (world.pad_links(), world.link_lengths_m());
+        let s0 = world.sense()?;
+        if s0.q.len() != model.num_links() || s0.force_n.len() != model.num_contacts() {
+            return Err(crate::error::config_err(
+                "world",
+                format!(
+                    "senses {} links and {} effectors, the trial's limb has {} and {}",
+                    s0.q.len(),
+                    s0.force_n.len(),
+                    model.num_links(),
+                    model.num_contacts()
+                ),
+            ));
+        }
+        if pad_links.len() != model.num_contacts() || link_lengths_m.len() != model.num_links() {
+            return Err(crate::error::config_err(
+                "world",
+                "needs one pad link per effector and one length per link".to_string(),
+            ));
+        }
 
         // Hold the leg with the x_eq of the model's normal-only support at
         // the start pose, then let the controller bring it to the start pose
@@ -82,65 +116,69 @@ impl Episode {
         // configuration").
         let start = v(&cfg.start_rad);
         let support = model.support(&start, &k)?;
-        let s0 = world.sense();
         // x_eq = x + f / k per pad (each coordinate divided by its pad's k).
         let k_of: Vec<f64> = cfg.pad_stiffness_n_per_m().iter().flat_map(|&k| [k, k]).collect();
         let offset =
             Vector::from_iterator(k_of.len(), support.forces_n.iter().zip(&k_of).map(|(f, k)| f / k));
         let xe = limb_model::points::stack(&s0.contact_m) + offset;
-        world.set_equilibrium_stacked(&xe)?;
-        world.step_n(steps_per_tick)?;
+        world.set_equilibrium(&limb_model::points::unstack("x_eq", &xe)?)?;
+        world.advance(tick_s)?;
         let mut settle = Task::new(
-            &v(&world.sense().q),
+            &v(&world.sense()?.q),
             vec![
                 TaskPhase::Move { goal: cfg.start_rad.clone() },
                 TaskPhase::Hold { duration_s: cfg.settle_s },
             ],
             cfg.follower,
         )?;
-        let settle_deadline = world.time_s() + cfg.timeout_s;
+        let settle_deadline = world.sense()?.t_s + cfg.timeout_s;
         while !settle.is_done() {
-            if world.time_s() > settle_deadline {
+            let s = world.sense()?;
+            if s.t_s > settle_deadline {
                 return Err(SimError::Simulation(format!(
                     "the limb could not be placed at the start pose {:?} rad within timeout_s = {} s \
                      (the move there, then settle_s = {} s held)",
                     cfg.start_rad, cfg.timeout_s, cfg.settle_s
                 )));
             }
-            let s = world.sense();
             let cmd = settle.update(&v(&s.q), s.t_s)?;
             if cmd.done {
                 break;
             }
             let r = controller.step(&MpcState::from(&s), &cmd.dq_des)?;
-            world.set_equilibrium_stacked(&r.x_eq)?;
-            world.step_n(steps_per_tick)?;
+            world.set_equilibrium(&limb_model::points::unstack("x_eq", &r.x_eq)?)?;
+            world.advance(tick_s)?;
         }
 
-        let s = world.sense();
-        let slip0_m = world
-            .pad_links()
-            .iter()
-            .enumerate()
-            .map(|(i, &l)| along_link(&s, i, l, world.link_lengths_m()))
-            .collect();
+        let s = world.sense()?;
+        let slip0_m =
+            pad_links.iter().enumerate().map(|(i, &l)| along_link(&s, i, l, &link_lengths_m)).collect();
         if let Some(b) = cfg.faults.block {
             world.add_platform_block(b.x_m, b.width_m, b.height_m)?;
         }
+        let n = pad_links.len();
         let episode = Self {
-            t0_s: world.time_s(),
+            t0_s: s.t_s,
             world,
-            steps_per_tick,
+            tick_s,
             slip0_m,
+            pad_links,
+            link_lengths_m,
             faults: cfg.faults.clone(),
             sensing: Sensing::new(&cfg.faults),
+            interval: Interval::empty(n),
         };
         Ok((episode, controller))
     }
 
     /// The world.
-    pub(crate) fn world(&self) -> &SimWorld {
+    pub(crate) fn world(&self) -> &W {
         &self.world
+    }
+
+    /// What the world saw between the last two ticks, at its own rate.
+    pub(crate) fn last_interval(&self) -> &Interval {
+        &self.interval
     }
 
     /// Time since the leg was placed (the trial proper began), s, of the
@@ -151,18 +189,17 @@ impl Episode {
 
     /// Each contact's drift along its link since the leg was placed, m.
     pub(crate) fn slip_m(&self, s: &Sensed) -> Vec<f64> {
-        self.world
-            .pad_links()
+        self.pad_links
             .iter()
             .enumerate()
-            .map(|(i, &l)| along_link(s, i, l, self.world.link_lengths_m()) - self.slip0_m[i])
+            .map(|(i, &l)| along_link(s, i, l, &self.link_lengths_m) - self.slip0_m[i])
             .collect()
     }
 
     /// The normal and tangential force of each effector on the limb, N
     /// ([`components`]).
     pub(crate) fn force_components(&self, s: &Sensed) -> (Vec<f64>, Vec<f64>) {
-        components(s, self.world.pad_links())
+        components(s, &self.pad_links)
     }
 
     /// Apply the world faults whose windows hold at trial time `t_s` (and
@@ -189,11 +226,12 @@ impl Episode {
     /// Move the effectors' equilibrium positions to `x_eq` (stacked, m) and
     /// advance one controller tick.
     pub(crate) fn command(&mut self, x_eq: &Vector) -> Result<(), SimError> {
-        let n = 2 * self.world.num_effectors();
+        let n = 2 * self.pad_links.len();
         if x_eq.len() != n {
             return Err(crate::error::config_err("x_eq", format!("needs {n} values, got {}", x_eq.len())));
         }
-        self.world.set_equilibrium_stacked(x_eq)?;
-        self.world.step_n(self.steps_per_tick)
+        self.world.set_equilibrium(&limb_model::points::unstack("x_eq", x_eq)?)?;
+        self.interval = self.world.advance(self.tick_s)?;
+        Ok(())
     }
 }

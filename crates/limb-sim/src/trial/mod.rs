@@ -26,6 +26,9 @@ pub use config::{
 };
 pub use metrics::r_squared;
 pub use record::{TickRow, TickStatus, TrialPhase, TrialResult, TrialSummary};
-pub use run::{QpRecord, run_trial, run_trial_recording_qps, run_trial_until, run_trial_with_progress};
+pub use run::{
+    QpRecord, run_trial, run_trial_in, run_trial_in_until, run_trial_recording_qps, run_trial_until,
+    run_trial_with_progress,
+};
 pub use status::TrialStatus;
 pub use truth::{TrueReach, true_limb, true_limb_params, true_reachability};

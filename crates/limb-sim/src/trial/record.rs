@@ -211,9 +211,19 @@ pub struct TrialSummary {
     /// before 2026-12-14).
     #[serde(default)]
     pub events: Vec<SafetyEvent>,
-    /// Largest compressive normal force of each effector, N.
+    /// Largest compressive normal force of each effector, N, at the
+    /// controller's ticks (the world's smoothed reading).
     #[serde(default)]
     pub max_normal_force_n: Vec<f64>,
+    /// Largest compressive normal force of each effector at any physics
+    /// step of the trial proper, N (`Interval::peak_normal_force_n`; empty
+    /// in records made before it was kept).
+    #[serde(default)]
+    pub peak_normal_force_n: Vec<f64>,
+    /// Smallest compressive normal force of each effector at any physics
+    /// step of the trial proper, N (as `peak_normal_force_n`).
+    #[serde(default)]
+    pub min_normal_force_n: Vec<f64>,
     /// Largest tangential-to-normal force ratio of each effector as the
     /// supervisor measured it (`limb_mpc::SafetyReadings::friction_ratio`):
     /// the friction the lift leaned on, against the controller's `mu`.

@@ -7,6 +7,7 @@ use limb_mpc::{Outcome, SafetyEventKind, StepStatus, Supervisor, Task, TaskPhase
 use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
+use crate::interface::World;
 use crate::trial::config::TrialConfig;
 use crate::trial::episode::{Episode, v};
 use crate::trial::metrics::{failure, r2_per_move};
@@ -79,21 +80,52 @@ pub fn run_trial_recording_qps(cfg: &TrialConfig, qps: &mut Vec<QpRecord>) -> Re
     run_trial_inner(cfg, |_| {}, Some(qps), None)
 }
 
+/// As [`run_trial`], in `world` instead of the Rapier world of `cfg`: any
+/// [`World`] built with `cfg`'s limb near its start pose and its effectors
+/// under it (another engine, a robot). The protocol, the metrics and the
+/// summary are the same; `cfg.world` is not read. Faults the world cannot
+/// apply are errors before the trial starts.
+pub fn run_trial_in<W: World>(cfg: &TrialConfig, world: W) -> Result<TrialResult, SimError> {
+    run_trial_in_until(cfg, world, None)
+}
+
+/// As [`run_trial_in`], checking `stop` at every controller tick (see
+/// [`run_trial_until`]).
+pub fn run_trial_in_until<W: World>(
+    cfg: &TrialConfig,
+    world: W,
+    stop: Option<&AtomicBool>,
+) -> Result<TrialResult, SimError> {
+    let (episode, controller) = Episode::place_in(cfg, world)?;
+    run_episode(cfg, episode, controller, |_| {}, None, stop)
+}
+
 fn rows_of(m: &limb_model::Matrix) -> Vec<Vec<f64>> {
     (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
 }
 
 fn run_trial_inner(
     cfg: &TrialConfig,
+    progress: impl FnMut(f64),
+    qps: Option<&mut Vec<QpRecord>>,
+    stop: Option<&AtomicBool>,
+) -> Result<TrialResult, SimError> {
+    let (episode, controller) = Episode::place(cfg)?;
+    run_episode(cfg, episode, controller, progress, qps, stop)
+}
+
+fn run_episode<W: World>(
+    cfg: &TrialConfig,
+    mut episode: Episode<W>,
+    controller: limb_mpc::Controller,
     mut progress: impl FnMut(f64),
     mut qps: Option<&mut Vec<QpRecord>>,
     stop: Option<&AtomicBool>,
 ) -> Result<TrialResult, SimError> {
-    let (mut episode, controller) = Episode::place(cfg)?;
 
     // (b)-(d) The trial proper: lift from wherever the leg settled; return
     // to the nominal start.
-    let s_start = episode.world().sense();
+    let s_start = episode.world().sense()?;
     let phases: Vec<TaskPhase> = TrialPhase::TASK.iter().filter_map(|p| p.task_phase(cfg)).collect();
     let task = Task::new(&v(&s_start.q), phases, cfg.follower)?;
     let mut sup = Supervisor::new(controller, task, cfg.safety.clone())?;
@@ -115,6 +147,8 @@ fn run_trial_inner(
     let mut max_trunk = 0.0f64;
     let mut max_anchor = 0.0f64;
     let mut max_slip = vec![0.0f64; n];
+    let mut peak_normal = vec![0.0f64; n];
+    let mut min_normal = vec![f64::INFINITY; n];
     let mut next_snapshot = 0.0;
     let mut phase = TrialPhase::Lift;
     let mut onset = cfg.faults.onset_s();
@@ -123,7 +157,13 @@ fn run_trial_inner(
         if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             return Err(SimError::Interrupted);
         }
-        let s = episode.world().sense();
+        let s = match episode.world().sense() {
+            Ok(s) => s,
+            Err(e) => {
+                failed = Some(e.to_string());
+                break;
+            }
+        };
         let t = episode.trial_time_s(&s);
         if t > cfg.timeout_s {
             break;
@@ -217,7 +257,16 @@ fn run_trial_inner(
             failed = Some(e.to_string());
             break;
         }
+        let interval = episode.last_interval();
+        for i in 0..n {
+            peak_normal[i] = peak_normal[i].max(interval.peak_normal_force_n[i]);
+            min_normal[i] = min_normal[i].min(interval.min_normal_force_n[i]);
+        }
     }
+    // A world that can no longer be sensed keeps the last reading.
+    let last = episode.world().sense().ok();
+    let last_t_s = last.as_ref().map_or(s_start.t_s, |s| s.t_s);
+    let final_q = last.map_or_else(|| rows.last().map_or(s_start.q.clone(), |r| r.q_rad.clone()), |s| s.q);
     let events = sup.events().to_vec();
     let status = match (failed, sup.outcome()) {
         (Some(reason), _) => TrialStatus::Failed { reason },
@@ -269,10 +318,12 @@ fn run_trial_inner(
         relaxed_steps: relaxed,
         zero_steps: zero,
         stability_limited_steps: stability_limited,
-        simulated_s: episode.world().time_s(),
+        simulated_s: last_t_s,
         at_rest: sup.is_done(),
-        final_q_rad: episode.world().sense().q,
+        final_q_rad: final_q,
         max_normal_force_n: max_normal,
+        peak_normal_force_n: peak_normal,
+        min_normal_force_n: min_normal.iter().map(|&f| if f.is_finite() { f } else { 0.0 }).collect(),
         max_friction_ratio,
         fault_onset_s: onset,
         both_contacts_lost_s: both_lost,

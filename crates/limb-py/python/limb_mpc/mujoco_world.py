@@ -1,0 +1,477 @@
+"""A second physics engine for the trial protocol: a MuJoCo world built from
+a trial's limb (extra ``limb_mpc[mujoco]``).
+
+The world is MuJoCo's own, not a copy of the Rapier one: capsule links on
+damped hinges, box pads on effector bodies that slide in the plane and turn
+passively on a damped hinge behind their face, the robot's Cartesian
+impedance law at 1 kHz, contact forces read from MuJoCo's constraint solver
+(``mj_contactForce``), a platform under the limb and, for the paper's leg, a
+foot on a free ankle. The plane of the limb is MuJoCo's x-z plane; its
+angles turn about -y, so that they are the absolute link angles of the
+planar model (counter-clockwise from the horizontal).
+
+>>> import limb_mpc
+>>> from limb_mpc import mujoco_world
+>>> result = mujoco_world.run_trial({"goal_rad": [0.35, 0.0], "hold_s": 0.5})
+>>> result.success
+True
+
+Any object with the methods of :class:`MujocoWorld` (``sense``,
+``set_equilibrium``, ``advance``, ``pad_links``, ``link_lengths_m``) runs
+the same protocol through :func:`limb_mpc.run_trial_in`: a robot's driver
+as well as an engine.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Optional
+
+import numpy as np
+
+from limb_mpc import _core
+from limb_mpc.errors import ConfigError, SimulationError
+
+try:  # the optional extra
+    import mujoco
+except ImportError as e:  # pragma: no cover - exercised without the extra
+    raise ImportError(
+        "limb_mpc.mujoco_world needs MuJoCo: pip install 'limb_mpc[mujoco]'"
+    ) from e
+
+__all__ = ["Contact", "MujocoWorld", "run_trial"]
+
+#: Mass of each effector's slide carriage, kg (part of the effector's mass:
+#: MuJoCo needs every moving body to have one).
+_CARRIAGE_KG = 0.01
+
+#: The foot of the paper's ragdoll in its own frame (toes up), m: heel at
+#: -0.03, toes at 0.2, 0.08 m thick (the Rapier ragdoll's outline).
+FOOT_BOX_M = (-0.03, 0.2, 0.04)
+
+
+@dataclasses.dataclass(frozen=True)
+class Contact:
+    """The contact physics of a MuJoCo world: what the cross-world tuning
+    randomises. Defaults are MuJoCo's own soft contact with friction that
+    holds a limb (an elliptic cone, ``impratio`` 10)."""
+
+    #: Friction coefficient of pad and limb.
+    friction: float = 0.5
+    #: MuJoCo's contact ``solref`` time constant, s: the contact's softness.
+    time_constant_s: float = 0.005
+    #: Damping of each pad's passive rotation, N m s/rad (the Rapier
+    #: effectors' 20).
+    pad_rotation_damping_nms_per_rad: float = 20.0
+    #: Factor on the limb's joint damping.
+    joint_damping_scale: float = 1.0
+    #: Factor on each pad's face width.
+    pad_width_scale: float = 1.0
+    #: Whether the paper's leg has its foot on a free ankle.
+    foot: bool = True
+
+
+@dataclasses.dataclass
+class _Link:
+    length_m: float
+    mass_kg: float
+    com_m: tuple
+    radius_m: float
+    range_rad: tuple
+    damping: float
+
+
+def _chain(cfg: dict) -> tuple:
+    """Links, the foot (or None), pads and the base height of a trial
+    config's true limb: its world's limb description, else the ragdoll."""
+    world = cfg["world"]
+    effector = world["effector"]
+    limb = world.get("limb")
+    if limb:
+        default_damping = world["ragdoll"]["joint_damping_nms_per_rad"]
+        links = [
+            _Link(
+                l["length_m"],
+                l["mass_kg"],
+                (l["com_m"], l.get("com_across_m", 0.0)),
+                0.5 * (l["radius_m"][0] + l["radius_m"][1]),
+                tuple(j["range_rad"]),
+                j.get("damping_nms_per_rad") or default_damping,
+            )
+            for l, j in zip(limb["links"], limb["joints"])
+        ]
+        pads = []
+        for i, c in enumerate(limb["contacts"]):
+            own = (limb.get("effectors") or [{}] * len(limb["contacts"]))[i] or {}
+            pads.append(
+                (
+                    c["link"],
+                    own.get("face_width_m") or effector["face_width_m"],
+                )
+            )
+        base = limb.get("base_height_m") or links[0].radius_m + 0.025
+        platform = limb.get("platform_top_m")
+        if platform is None:
+            platform = world["leg_platform_top_m"]
+        return links, None, pads, base, platform
+    r = world["ragdoll"]
+    mean = lambda pair: 0.5 * (pair[0] + pair[1])  # noqa: E731
+    across = r.get("com_across_m", [0.0, 0.0])
+    links = [
+        _Link(
+            r["thigh_length_m"],
+            r["thigh_mass_kg"],
+            (r["thigh_com_fraction"] * r["thigh_length_m"], across[0]),
+            mean(r["thigh_radius_m"]),
+            tuple(r["hip_limits_rad"]),
+            r["joint_damping_nms_per_rad"],
+        ),
+        _Link(
+            r["shank_length_m"],
+            r["shank_mass_kg"],
+            (r["shank_com_fraction"] * r["shank_length_m"], across[1]),
+            mean(r["shank_radius_m"]),
+            tuple(r["knee_limits_rad"]),
+            r["joint_damping_nms_per_rad"],
+        ),
+    ]
+    foot = {
+        "mass_kg": r["foot_mass_kg"],
+        "com_m": tuple(r.get("foot_com_m", [0.06, 0.0])),
+        "range_rad": tuple(r["ankle_limits_rad"]),
+        "damping": r["joint_damping_nms_per_rad"],
+    }
+    pads = [(0, effector["face_width_m"]), (1, effector["face_width_m"])]
+    return links, foot, pads, r["thigh_radius_m"][0] + 0.025, world["leg_platform_top_m"]
+
+
+def _fmt(*v: float) -> str:
+    return " ".join(f"{x:.9g}" for x in v)
+
+
+def _rod_inertia(mass: float, length: float, radius: float) -> str:
+    """Diagonal inertia of a solid cylinder along x, kg m^2."""
+    axial = 0.5 * mass * radius**2
+    across = mass * (3 * radius**2 + length**2) / 12.0
+    return _fmt(axial, across, across)
+
+
+class MujocoWorld:
+    """The limb of a trial configuration (``limb_mpc.trial_config(...)``)
+    in MuJoCo, at the trial's start pose, its effectors under it with their
+    equilibrium positions at their faces (no force).
+
+    ``contact`` sets the contact physics (:class:`Contact`). The world
+    follows the protocol of ``limb_sim::World``: :meth:`sense`,
+    :meth:`set_equilibrium`, :meth:`advance`, ``pad_links``,
+    ``link_lengths_m``, and the fault hooks :meth:`set_loads`,
+    :meth:`add_platform_block`, :meth:`obstacle_force_n`.
+    """
+
+    def __init__(self, config: dict, contact: Optional[Contact] = None) -> None:
+        if not isinstance(config, dict):
+            raise TypeError("`config` must be a trial config dict (limb_mpc.trial_config())")
+        self.contact = contact or Contact()
+        c = self.contact
+        links, foot, pads, _base, platform_top = _chain(config)
+        if not c.foot:
+            foot = None
+        q0 = [float(v) for v in config["start_rad"]]
+        distances = [float(d) for d in config["contact_distances_m"]]
+        if len(q0) != len(links) or len(distances) != len(pads):
+            raise ConfigError("start_rad and contact_distances_m must fit the limb")
+        eff = config["world"]["effector"]
+        self._stiffness = float(config["stiffness_n_per_m"])
+        self._damping = float(config["damping_ns_per_m"])
+        own = (config["world"].get("limb") or {}).get("effectors") or []
+        self._pad_k = [float((own[i] or {}).get("stiffness_n_per_m") or self._stiffness) if i < len(own) else self._stiffness for i in range(len(pads))]
+        self._pad_d = [float((own[i] or {}).get("damping_ns_per_m") or self._damping) if i < len(own) else self._damping for i in range(len(pads))]
+        self._g = float(config["world"]["gravity_mps2"])
+        self._dt = float(config["world"]["dt_s"])
+        self._smoothing = int(config["world"]["force_smoothing_steps"])
+        self.pad_links = [p[0] for p in pads]
+        self.link_lengths_m = [l.length_m for l in links]
+        self._eff_mass = float(eff["mass_kg"])
+        height = float(eff["height_m"])
+        self._height = height
+        widths = [w * c.pad_width_scale for _, w in pads]
+        self._widths = widths
+
+        # The chain's joints by forward kinematics.
+        joints = [np.zeros(2)]
+        for l, q in zip(links, q0):
+            joints.append(joints[-1] + l.length_m * np.array([math.cos(q), math.sin(q)]))
+        solref = f'solref="{_fmt(c.time_constant_s, 1.0)}"'
+        fr = f'friction="{_fmt(c.friction, 0.005, 0.0001)}"'
+        limb_geom = f'contype="2" conaffinity="5" condim="3" {fr} {solref}'
+        xml = [
+            '<mujoco model="limb">',
+            '<compiler angle="radian" inertiafromgeom="false"/>',
+            f'<option timestep="{self._dt}" gravity="0 0 {-self._g}" cone="elliptic" impratio="10" '
+            'integrator="implicitfast"/>',
+            "<worldbody>",
+            # The platform under the limb, its top at platform_top (the
+            # Rapier world's box: x from -0.1 to 1.5).
+            f'<geom name="platform" type="box" pos="{_fmt(0.7, 0, platform_top - 0.1)}" '
+            f'size="{_fmt(0.8, 0.3, 0.1)}" contype="1" conaffinity="2" {fr} {solref}/>',
+            # The obstacle, hidden inside the platform until placed.
+            f'<geom name="block" type="box" pos="{_fmt(0.7, 0, platform_top - 0.15)}" '
+            f'size="{_fmt(0.01, 0.01, 0.01)}" contype="1" conaffinity="2" friction="0.5 0.005 0.0001" '
+            f"{solref}/>",
+        ]
+        # The limb: nested bodies, one hinge each (about -y).
+        indent = []
+        for j, l in enumerate(links):
+            q_rel = q0[j] - (q0[j - 1] if j else 0.0)
+            pos = _fmt(0, 0, 0) if j == 0 else _fmt(links[j - 1].length_m, 0, 0)
+            body = (
+                f'<body name="link{j}" pos="{pos}" axisangle="0 -1 0 {q_rel:.12g}">'
+                f'<inertial pos="{_fmt(l.com_m[0], 0, l.com_m[1])}" mass="{l.mass_kg:.9g}" '
+                f'diaginertia="{_rod_inertia(l.mass_kg, l.length_m, l.radius_m)}"/>'
+                f'<joint name="joint{j}" type="hinge" axis="0 -1 0" limited="true" '
+                f'range="{_fmt(l.range_rad[0] - q_rel, l.range_rad[1] - q_rel)}" '
+                f'damping="{l.damping * c.joint_damping_scale:.9g}"/>'
+                f'<geom name="limb{j}" type="capsule" fromto="{_fmt(0, 0, 0, l.length_m, 0, 0)}" '
+                f'size="{l.radius_m:.9g}" {limb_geom}/>'
+            )
+            xml.append(body)
+            indent.append("</body>")
+        self._q_rel0 = [q0[j] - (q0[j - 1] if j else 0.0) for j in range(len(links))]
+        if foot is not None:
+            heel, toe, half = FOOT_BOX_M
+            xml.append(
+                f'<body name="foot" pos="{_fmt(links[-1].length_m, 0, 0)}" axisangle="0 -1 0 {math.pi / 2:.12g}">'
+                f'<inertial pos="{_fmt(foot["com_m"][0], 0, foot["com_m"][1])}" mass="{foot["mass_kg"]:.9g}" '
+                f'diaginertia="0.006 0.006 0.006"/>'
+                f'<joint name="ankle" type="hinge" axis="0 -1 0" limited="true" '
+                f'range="{_fmt(*foot["range_rad"])}" damping="{foot["damping"] * c.joint_damping_scale:.9g}"/>'
+                f'<geom name="foot" type="box" pos="{_fmt(0.5 * (heel + toe), 0, 0.005)}" '
+                f'size="{_fmt(0.5 * (toe - heel), 0.04, half)}" {limb_geom}/>'
+                "</body>"
+            )
+        xml.extend(indent)
+        # The effectors: a box pad on a body that slides in x and z and
+        # turns (about -y) on a damped hinge through the pad's centre, half
+        # its height behind the face.
+        self._faces0 = []
+        for i, ((link, _), d, w) in enumerate(zip(pads, distances, widths)):
+            q = q0[link]
+            u = np.array([math.cos(q), math.sin(q)])
+            n = np.array([-math.sin(q), math.cos(q)])
+            face = joints[link] + d * u - links[link].radius_m * n
+            centre = face - 0.5 * height * n
+            self._faces0.append(face)
+            # The slides' carriage is world-aligned; the pad turns on it.
+            xml.append(
+                f'<body name="carriage{i}" pos="{_fmt(centre[0], 0, centre[1])}">'
+                f'<inertial pos="0 0 0" mass="{_CARRIAGE_KG}" diaginertia="1e-5 1e-5 1e-5"/>'
+                f'<joint name="eff{i}x" type="slide" axis="1 0 0"/>'
+                f'<joint name="eff{i}z" type="slide" axis="0 0 1"/>'
+                f'<body name="eff{i}" axisangle="0 -1 0 {q:.12g}">'
+                f'<inertial pos="0 0 0" mass="{self._eff_mass - _CARRIAGE_KG:.9g}" '
+                f'diaginertia="0.002 0.002 0.002"/>'
+                f'<joint name="eff{i}r" type="hinge" axis="0 -1 0" '
+                f'damping="{c.pad_rotation_damping_nms_per_rad:.9g}"/>'
+                f'<geom name="pad{i}" type="box" size="{_fmt(0.5 * w, 0.1, 0.5 * height)}" '
+                f'contype="4" conaffinity="2" condim="3" {fr} {solref}/>'
+                f'<site name="face{i}" pos="{_fmt(0, 0, 0.5 * height)}"/>'
+                "</body></body>"
+            )
+        xml.append("</worldbody></mujoco>")
+        self.xml = "".join(xml)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._hinges = [m.joint(f"joint{j}").dofadr[0] for j in range(len(links))]
+        self._hinge_q = [m.joint(f"joint{j}").qposadr[0] for j in range(len(links))]
+        self._slides = [
+            (m.joint(f"eff{i}x").dofadr[0], m.joint(f"eff{i}z").dofadr[0]) for i in range(len(pads))
+        ]
+        self._eff_rot = [m.joint(f"eff{i}r").qposadr[0] for i in range(len(pads))]
+        self._eff_bodies = [m.body(f"eff{i}").id for i in range(len(pads))]
+        self._pad_geoms = [m.geom(f"pad{i}").id for i in range(len(pads))]
+        self._face_sites = [m.site(f"face{i}").id for i in range(len(pads))]
+        self._limb_geoms = {m.geom(f"limb{j}").id: j for j in range(len(links))}
+        if foot is not None:
+            self._limb_geoms[m.geom("foot").id] = len(links) - 1
+        self._link_bodies = [m.body(f"link{j}").id for j in range(len(links))]
+        self._block = m.geom("block").id
+        self._block_active = False
+        self._pad_q0 = [q0[link] for link, _ in pads]
+        mujoco.mj_forward(m, self.data)
+        self._x_eq = [self._face(i).copy() for i in range(len(pads))]
+        self._loads = (None, 0.0)
+        self._history: list = []
+        self._force = [np.zeros(2) for _ in pads]
+        self._cop = [f.copy() for f in self._x_eq]
+        self._read_forces()
+
+    # -- geometry -----------------------------------------------------------
+
+    def _face(self, i: int) -> np.ndarray:
+        p = self.data.site_xpos[self._face_sites[i]]
+        return np.array([p[0], p[2]])
+
+    def _q(self) -> list:
+        out, acc = [], 0.0
+        for adr in self._hinge_q:
+            acc += self.data.qpos[adr] + 0.0
+            out.append(acc)
+        # The bodies were built turned by their start angles.
+        return [a + b for a, b in zip(out, np.cumsum(self._q_rel0))]
+
+    def _pad_forces(self) -> tuple:
+        """Each pad's force on the limb (x, z) and its centre of pressure,
+        from the constraint solver's contact forces."""
+        n = len(self._pad_geoms)
+        force = [np.zeros(2) for _ in range(n)]
+        moment_points = [np.zeros(2) for _ in range(n)]
+        weight = [0.0] * n
+        out6 = np.zeros(6)
+        pad_index = {g: i for i, g in enumerate(self._pad_geoms)}
+        for k in range(self.data.ncon):
+            con = self.data.contact[k]
+            g1, g2 = con.geom1, con.geom2
+            if g1 in pad_index and g2 in self._limb_geoms:
+                i, sign = pad_index[g1], 1.0
+            elif g2 in pad_index and g1 in self._limb_geoms:
+                i, sign = pad_index[g2], -1.0
+            else:
+                continue
+            mujoco.mj_contactForce(self.model, self.data, k, out6)
+            frame = con.frame.reshape(3, 3)
+            # World force on geom2; on the limb when the limb is geom2.
+            f = frame.T @ out6[:3] * sign
+            force[i] += np.array([f[0], f[2]])
+            w = abs(out6[0])
+            moment_points[i] += w * np.array([con.pos[0], con.pos[2]])
+            weight[i] += w
+        cop = [moment_points[i] / weight[i] if weight[i] > 0 else self._face(i) for i in range(n)]
+        return force, cop
+
+    def _read_forces(self) -> None:
+        force, cop = self._pad_forces()
+        self._history.append((force, cop))
+        del self._history[: -self._smoothing]
+        k = len(self._history)
+        self._force = [sum(h[0][i] for h in self._history) / k for i in range(len(force))]
+        self._cop = [sum(h[1][i] for h in self._history) / k for i in range(len(force))]
+        self._last_raw = force
+
+    def _normals(self, forces: list) -> list:
+        q = self._q()
+        return [
+            float(-(math.sin(q[l]) * f[0] - math.cos(q[l]) * f[1])) for l, f in zip(self.pad_links, forces)
+        ]
+
+    # -- the protocol -------------------------------------------------------
+
+    def sense(self) -> dict:
+        """The sensed state (the keys of ``limb_sim::Sensed``)."""
+        poses = []
+        for i, b in enumerate(self._eff_bodies):
+            p = self.data.xpos[b]
+            poses.append([p[0], p[2], self._pad_q0[i] + self.data.qpos[self._eff_rot[i]]])
+        return {
+            "t_s": float(self.data.time),
+            "q": np.array(self._q()),
+            "contact_m": np.concatenate([self._face(i) for i in range(len(self._pad_geoms))]),
+            "force_n": np.concatenate(self._force),
+            "pressure_center_m": np.concatenate(self._cop),
+            "x_eq": np.concatenate(self._x_eq),
+            "effector_pose": np.array(poses),
+        }
+
+    def set_equilibrium(self, x_eq: Any) -> None:
+        """Move the effectors' equilibrium positions, ``[x0, y0, ...]``, m."""
+        v = np.asarray(x_eq, dtype=np.float64)
+        if v.shape != (2 * len(self._pad_geoms),) or not np.all(np.isfinite(v)):
+            raise ConfigError(f"x_eq must be {2 * len(self._pad_geoms)} finite numbers")
+        self._x_eq = [v[2 * i : 2 * i + 2].copy() for i in range(len(self._pad_geoms))]
+
+    def _impedance(self) -> None:
+        """The robot's law on each effector: ``K (x_eq - x) - D v + m g``
+        (Eq. 23, the damping's sign as method-notes item 4), on its slides."""
+        qfrc = self.data.qfrc_applied
+        qfrc[:] = 0.0
+        for i, (dx, dz) in enumerate(self._slides):
+            x = self._face(i)
+            v = np.array([self.data.qvel[dx], self.data.qvel[dz]])
+            f = self._pad_k[i] * (self._x_eq[i] - x) - self._pad_d[i] * v
+            qfrc[dx] += f[0]
+            qfrc[dz] += f[1] + self._eff_mass * self._g
+        push, knee = self._loads
+        if knee and len(self._hinges) > 1:
+            qfrc[self._hinges[1]] += knee
+        self.data.xfrc_applied[:] = 0.0
+        if push is not None:
+            link, d, f = push
+            b = self._link_bodies[link]
+            q = self._q()[link]
+            joint = self.data.xpos[b]
+            point = np.array([joint[0] + d * math.cos(q), 0.0, joint[2] + d * math.sin(q)])
+            force = np.array([f[0], 0.0, f[1]])
+            torque = np.cross(point - self.data.xipos[b], force)
+            self.data.xfrc_applied[b, :3] = force
+            self.data.xfrc_applied[b, 3:] = torque
+
+    def advance(self, duration_s: float) -> dict:
+        """Physics steps of ``dt_s`` for ``duration_s``; the interval's
+        smallest and largest normal force of each pad."""
+        steps = int(round(float(duration_s) / self._dt))
+        n = len(self._pad_geoms)
+        peak, low = [-math.inf] * n, [math.inf] * n
+        for _ in range(steps):
+            self._impedance()
+            mujoco.mj_step(self.model, self.data)
+            self._read_forces()
+            if not all(np.all(np.isfinite(f)) for f in self._last_raw):
+                raise SimulationError(f"non-finite contact force at t = {self.data.time:.3f} s")
+            for i, f in enumerate(self._normals(self._last_raw)):
+                peak[i], low[i] = max(peak[i], f), min(low[i], f)
+        return {"peak_normal_force_n": peak, "min_normal_force_n": low}
+
+    # -- faults -------------------------------------------------------------
+
+    def set_loads(self, push: Optional[tuple], knee_torque_nm: float) -> None:
+        """A push ``(link, distance_m, [fx, fy])`` and a knee moment, N m."""
+        self._loads = (push, float(knee_torque_nm))
+
+    def add_platform_block(self, x_m: float, width_m: float, height_m: float) -> None:
+        """Raise the hidden block onto the platform: centred at ``x_m``."""
+        m = self.model
+        top = m.geom_pos[m.geom("platform").id][2] + m.geom_size[m.geom("platform").id][2]
+        m.geom_size[self._block] = [0.5 * width_m, 0.2, 0.5 * height_m]
+        m.geom_pos[self._block] = [x_m, 0.0, top + 0.5 * height_m]
+        m.geom_rbound[self._block] = float(np.linalg.norm(m.geom_size[self._block]))
+        self._block_active = True
+        mujoco.mj_forward(m, self.data)
+
+    def obstacle_force_n(self) -> float:
+        """The force the block exerts on the limb at the last step, N."""
+        if not self._block_active:
+            return 0.0
+        total = np.zeros(3)
+        out6 = np.zeros(6)
+        for k in range(self.data.ncon):
+            con = self.data.contact[k]
+            if self._block in (con.geom1, con.geom2) and (
+                con.geom1 in self._limb_geoms or con.geom2 in self._limb_geoms
+            ):
+                mujoco.mj_contactForce(self.model, self.data, k, out6)
+                total += con.frame.reshape(3, 3).T @ out6[:3]
+        return float(np.linalg.norm(total))
+
+
+def run_trial(
+    config: Any = None,
+    preset: Optional[str] = None,
+    limb: Any = None,
+    contact: Optional[Contact] = None,
+) -> "_core.TrialResult":
+    """One trial in MuJoCo: ``config``, ``preset`` and ``limb`` as in
+    :func:`limb_mpc.run_trial`, ``contact`` the world's contact physics."""
+    cfg = _core.trial_config(config, preset=preset, limb=limb)
+    world = MujocoWorld(cfg, contact)
+    return _core.run_trial_in(world, cfg)
