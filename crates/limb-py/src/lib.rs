@@ -44,12 +44,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyWaypointFollower>()?;
     m.add_class::<control::PyQpSolver>()?;
     m.add_class::<supervisor::PySupervisor>()?;
+    m.add_function(wrap_pyfunction!(supervisor::safety_params, m)?)?;
     m.add_class::<sim::PySimulation>()?;
     m.add_class::<sim::PyTrialResult>()?;
     m.add_function(wrap_pyfunction!(sim::run_trial, m)?)?;
     m.add_function(wrap_pyfunction!(sim::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::read_records, m)?)?;
     m.add_function(wrap_pyfunction!(world::run_trial_in, m)?)?;
+    m.add_function(wrap_pyfunction!(world::evaluate_in, m)?)?;
     m.add_class::<env::PyLiftEnv>()?;
     m.add_function(wrap_pyfunction!(env::study_trials, m)?)?;
     m.add_function(wrap_pyfunction!(env::observation_layout, m)?)?;

@@ -5,7 +5,8 @@ use std::sync::Mutex;
 
 use limb_model::{Stiffness, Vector};
 use limb_mpc::{
-    Command, Controller, FollowerParams, Measurement, MpcParams, MpcState, SafetyParams, Supervisor, Task,
+    Command, Controller, EstimatorParams, FollowerParams, Measurement, MpcParams, MpcState, SafetyParams,
+    Supervisor, Task,
 };
 use pyo3::prelude::*;
 
@@ -34,12 +35,21 @@ pub struct PySupervisor {
 #[pymethods]
 impl PySupervisor {
     /// `Supervisor(model, q_start, goal, hold_s=5.0, params=None,
-    /// stiffness=1000.0, safety=None, follower=None)`: lift from `q_start`
+    /// stiffness=1000.0, safety=None, follower=None, limb=None,
+    /// angle_filter_gain=None, identification=None)`: lift from `q_start`
     /// to `goal`, hold `hold_s`, return; `params` an `MpcParams` (default
     /// `MpcParams.recommended()`), `safety` and `follower` dicts of
-    /// `SafetyParams` and `FollowerParams` (unknown keys raise ConfigError).
+    /// `SafetyParams` and `FollowerParams` (unknown keys raise ConfigError;
+    /// missing keys take the defaults, `safety_params()`, whose
+    /// `sensor_noise` is realistic sensing: 0.01 rad, 1 N, 1 mm). `limb` (a
+    /// `Limb`, a preset name, a path or a dict) fits the limits to a limb
+    /// description (`SafetyParams::for_limb`: its pads' force, widths, joint
+    /// damping) before `safety` is read on top. `angle_filter_gain` in
+    /// (0, 1] blends the measured angles with the controller's prediction
+    /// (`Supervisor::with_angle_filter`); `identification` (True or an
+    /// `EstimatorParams` dict) learns the limb's gravity moments online.
     #[new]
-    #[pyo3(signature = (model, q_start, goal, hold_s=5.0, params=None, stiffness=1000.0, safety=None, follower=None))]
+    #[pyo3(signature = (model, q_start, goal, hold_s=5.0, params=None, stiffness=1000.0, safety=None, follower=None, limb=None, angle_filter_gain=None, identification=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -51,6 +61,9 @@ impl PySupervisor {
         stiffness: f64,
         safety: Option<&Bound<'_, PyAny>>,
         follower: Option<&Bound<'_, PyAny>>,
+        limb: Option<&Bound<'_, PyAny>>,
+        angle_filter_gain: Option<f64>,
+        identification: Option<&Bound<'_, PyAny>>,
     ) -> Result<Self> {
         let m = &model.inner;
         let (links, contacts) = (m.num_links(), m.num_contacts());
@@ -58,12 +71,26 @@ impl PySupervisor {
         let goal = vec_in(py, "goal", goal, Some(links))?;
         let k = Stiffness::isotropic(contacts, stiffness)?;
         let p = params.map_or_else(MpcParams::recommended, |p| p.inner.clone());
-        let safety: SafetyParams = from_dict(py, safety)?;
+        let safety = safety_for(py, limb, safety)?;
         let follower: FollowerParams = from_dict(py, follower)?;
+        let estimator: Option<EstimatorParams> = match identification {
+            None => None,
+            Some(v) if v.is_instance_of::<pyo3::types::PyBool>() => {
+                v.extract::<bool>()?.then(EstimatorParams::default)
+            }
+            Some(v) if v.is_none() => None,
+            Some(v) => Some(from_dict(py, Some(v))?),
+        };
         let controller = Controller::new(m.clone(), k, p)?;
         let task = Task::lift_and_return(&start, &goal, hold_s, follower)?;
         // The reachability check of the whole task runs here.
-        let inner = guard(py, || Supervisor::new(controller, task, safety))?;
+        let mut inner = guard(py, || Supervisor::new(controller, task, safety))?;
+        if let Some(g) = angle_filter_gain {
+            inner = inner.with_angle_filter(g)?;
+        }
+        if let Some(e) = estimator {
+            inner = inner.with_identification(e)?;
+        }
         Ok(Self { inner: Mutex::new(inner), links, contacts })
     }
 
@@ -139,7 +166,49 @@ impl PySupervisor {
         Ok(sup.is_done())
     }
 
+    /// The gravity moments the estimator has learned, N m (two per link:
+    /// along, across), or None without identification.
+    #[getter]
+    fn identified_moments_nm<'py>(&self, py: Python<'py>) -> Result<Option<Bound<'py, PyAny>>> {
+        let sup = lock(py, "Supervisor", &self.inner)?;
+        Ok(sup.estimator().map(|e| to_py(py, &e.moments_nm())).transpose()?)
+    }
+
     fn __repr__(&self) -> String {
         format!("Supervisor(links={}, contacts={})", self.links, self.contacts)
     }
+}
+
+/// The supervisor's limits: the defaults, fitted to `limb` when given
+/// (`SafetyParams::for_limb`), with the keys of `safety` read on top
+/// (unknown keys are a ConfigError).
+fn safety_for(
+    py: Python<'_>,
+    limb: Option<&Bound<'_, PyAny>>,
+    safety: Option<&Bound<'_, PyAny>>,
+) -> Result<SafetyParams> {
+    let base = match limb {
+        Some(l) if !l.is_none() => SafetyParams::default().for_limb(&crate::limb::description(py, l)?),
+        _ => SafetyParams::default(),
+    };
+    let mut doc =
+        serde_json::to_value(&base).map_err(|e| crate::convert::config_err::<PyErr, _>(py, e.to_string()))?;
+    if let Some(s) = safety.filter(|s| !s.is_none()) {
+        let over = crate::convert::to_json(py, s, "safety")?;
+        let (Some(d), Some(o)) = (doc.as_object_mut(), over.as_object()) else {
+            return Err(pyo3::exceptions::PyTypeError::new_err("`safety` must be a dict").into());
+        };
+        for (k, v) in o {
+            d.insert(k.clone(), v.clone());
+        }
+    }
+    Ok(crate::convert::from_value(doc)?)
+}
+
+/// The supervisor's limits as a dict: the defaults (each documented on
+/// `limb_mpc::SafetyParams`), fitted to `limb` when given.
+#[pyfunction]
+#[pyo3(signature = (limb=None))]
+pub fn safety_params<'py>(py: Python<'py>, limb: Option<&Bound<'py, PyAny>>) -> Result<Bound<'py, PyAny>> {
+    Ok(to_py(py, &safety_for(py, limb, None)?)?)
 }

@@ -116,7 +116,10 @@ impl World for PyWorld<'_> {
     fn set_equilibrium(&mut self, x_eq: &[Vector2<f64>]) -> std::result::Result<(), SimError> {
         let flat: Vec<f64> = x_eq.iter().flat_map(|p| [p.x, p.y]).collect();
         let arr = PyArray1::from_vec(self.obj.py(), flat);
-        self.obj.call_method1("set_equilibrium", (arr,)).map(|_| ()).map_err(|e| self.fail("set_equilibrium", e))
+        self.obj
+            .call_method1("set_equilibrium", (arr,))
+            .map(|_| ())
+            .map_err(|e| self.fail("set_equilibrium", e))
     }
 
     fn advance(&mut self, duration_s: f64) -> std::result::Result<Interval, SimError> {
@@ -166,7 +169,12 @@ impl World for PyWorld<'_> {
             .map_err(|e| self.fail("set_loads", e))
     }
 
-    fn add_platform_block(&mut self, x_m: f64, width_m: f64, height_m: f64) -> std::result::Result<(), SimError> {
+    fn add_platform_block(
+        &mut self,
+        x_m: f64,
+        width_m: f64,
+        height_m: f64,
+    ) -> std::result::Result<(), SimError> {
         if !self.obj.hasattr("add_platform_block").unwrap_or(false) {
             return Err(SimError::Config {
                 field: "faults.block".into(),
@@ -228,4 +236,45 @@ pub fn run_trial_in(
         return Err(e.into());
     }
     Ok(PyTrialResult::from(out?))
+}
+
+/// Run a study (a dict or TOML path, as `evaluate`) in another world,
+/// resumable through `out/trials.jsonl`, with records of the same shape as
+/// `evaluate`'s: `world` is called with each trial's config dict and
+/// returns the world object the trial runs in (e.g.
+/// `limb_mpc.mujoco_world.MujocoWorld`). One trial at a time (the worlds are
+/// Python); a folder holds one world's records. Returns the records run by
+/// this call. Ctrl-C stops between ticks; finished records stay.
+#[pyfunction]
+#[pyo3(signature = (study, out, world, preset=None))]
+pub fn evaluate_in<'py>(
+    py: Python<'py>,
+    study: &Bound<'py, PyAny>,
+    out: &str,
+    world: &Bound<'py, PyAny>,
+    preset: Option<&str>,
+) -> Result<Bound<'py, PyAny>> {
+    if !world.is_callable() {
+        return Err(pyo3::exceptions::PyTypeError::new_err(
+            "`world` must be a callable: config dict -> world object",
+        )
+        .into());
+    }
+    let s = crate::sim::study_file(py, study, preset)?;
+    let trials = s.trials();
+    let jsonl = std::path::Path::new(out).join("trials.jsonl");
+    let factory = world.clone().unbind();
+    let run = |cfg: &limb_sim::TrialConfig, stop: &std::sync::atomic::AtomicBool| {
+        Python::attach(|py| -> std::result::Result<limb_sim::TrialResult, SimError> {
+            let fail = |e: PyErr| SimError::Simulation(format!("the world could not be built: {e}"));
+            let dict = crate::convert::to_py(py, cfg).map_err(fail)?;
+            let obj = factory.bind(py).call1((dict,)).map_err(fail)?;
+            let mut w = PyWorld::new(obj).map_err(fail)?;
+            limb_sim::run_trial_in_until(cfg, &mut w, Some(stop))
+        })
+    };
+    let records = crate::convert::interruptible(py, |stop| {
+        limb_sim::study::run_missing_with(&trials, &jsonl, 1, |_| {}, stop, run)
+    })?;
+    Ok(crate::convert::to_py(py, &records?)?)
 }

@@ -35,7 +35,8 @@ impl Interval {
     /// Take effector `i`'s normal force at one physics step into the
     /// aggregates.
     pub fn observe(&mut self, i: usize, normal_n: f64) {
-        if let (Some(p), Some(m)) = (self.peak_normal_force_n.get_mut(i), self.min_normal_force_n.get_mut(i)) {
+        if let (Some(p), Some(m)) = (self.peak_normal_force_n.get_mut(i), self.min_normal_force_n.get_mut(i))
+        {
             *p = p.max(normal_n);
             *m = m.min(normal_n);
         }
@@ -119,7 +120,10 @@ impl World for SimWorld {
     fn advance(&mut self, duration_s: f64) -> Result<Interval, SimError> {
         let steps = (duration_s / self.config().dt_s).round();
         if !(steps.is_finite() && steps >= 0.0) {
-            return Err(config_err("duration_s", format!("must be finite and non-negative, got {duration_s}")));
+            return Err(config_err(
+                "duration_s",
+                format!("must be finite and non-negative, got {duration_s}"),
+            ));
         }
         let mut out = Interval::empty(self.num_effectors());
         for _ in 0..steps as usize {

@@ -614,6 +614,20 @@ pub fn run_missing_until(
     on_done: impl Fn(&TrialRecord) + Sync,
     stop: &AtomicBool,
 ) -> Result<Vec<TrialRecord>, SimError> {
+    run_missing_with(trials, jsonl, threads, on_done, stop, run_trial_until)
+}
+
+/// As [`run_missing_until`], each trial run by `run` (for a study in
+/// another world: `run` builds it and calls [`crate::run_trial_in_until`]).
+/// The records are the same; a folder holds the records of one world.
+pub fn run_missing_with(
+    trials: &[StudyTrial],
+    jsonl: &Path,
+    threads: usize,
+    on_done: impl Fn(&TrialRecord) + Sync,
+    stop: &AtomicBool,
+    run: impl Fn(&TrialConfig, &AtomicBool) -> Result<crate::TrialResult, SimError> + Sync,
+) -> Result<Vec<TrialRecord>, SimError> {
     if !(1..=MAX_THREADS).contains(&threads) {
         return Err(config_err("threads", format!("must be 1 to {MAX_THREADS}, got {threads}")));
     }
@@ -667,7 +681,7 @@ pub fn run_missing_until(
                     return Err(SimError::Interrupted);
                 }
                 let start = std::time::Instant::now();
-                let summary = match run_trial_until(&t.config, stop) {
+                let summary = match run(&t.config, stop) {
                     Ok(r) => Ok(r.summary),
                     Err(SimError::Interrupted) => return Err(SimError::Interrupted),
                     Err(e) => Err(e.to_string()),

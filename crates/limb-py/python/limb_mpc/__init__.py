@@ -10,7 +10,8 @@ positions in m. Arrays are numpy float64.
 >>> result.success
 True
 
-Optional parts: ``limb_mpc.gym`` (a Gymnasium environment and the MPC as a
+Optional parts: ``limb_mpc.mujoco_world`` (the same trials in MuJoCo;
+extra ``limb_mpc[mujoco]``), ``limb_mpc.gym`` (a Gymnasium environment and the MPC as a
 policy; extra ``limb_mpc[gym]``) and ``limb_mpc.sweep`` on any
 ``concurrent.futures`` executor, Dask's and Ray's included (extra
 ``limb_mpc[dask]``).
@@ -31,10 +32,12 @@ from limb_mpc._core import (
     arm,
     arm_joint_limits,
     evaluate,
+    evaluate_in,
     leg,
     limb,
     read_records,
     run_trial,
+    run_trial_in,
     study_trials,
     trial_config,
 )
@@ -62,10 +65,12 @@ __all__ = [
     "arm",
     "arm_joint_limits",
     "evaluate",
+    "evaluate_in",
     "leg",
     "limb",
     "read_records",
     "run_trial",
+    "run_trial_in",
     "study_trials",
     "trial_config",
     "sweep",

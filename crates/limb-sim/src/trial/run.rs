@@ -122,7 +122,6 @@ fn run_episode<W: World>(
     mut qps: Option<&mut Vec<QpRecord>>,
     stop: Option<&AtomicBool>,
 ) -> Result<TrialResult, SimError> {
-
     // (b)-(d) The trial proper: lift from wherever the leg settled; return
     // to the nominal start.
     let s_start = episode.world().sense()?;
