@@ -13,6 +13,40 @@ pub fn force_harm_limit_n() -> f64 {
 /// Issue 13's time to answer a fault, s.
 const ANSWER_S: f64 = 1.0;
 
+/// How one fault trial ended by the fault criteria.
+pub struct Verdict {
+    /// The fault's onset, s.
+    pub onset: Option<f64>,
+    /// The largest normal force at a tick, N.
+    pub peak: f64,
+    /// The first event's delay after the onset, s.
+    pub after: Option<f64>,
+    /// `event`, `absorbed`, `event (no onset)` or `**no**`.
+    pub answered: &'static str,
+    /// Every criterion met.
+    pub ok: bool,
+}
+
+/// The fault criteria on one trial's summary.
+pub fn verdict(s: &limb::sim::TrialSummary) -> Verdict {
+    let onset = s.fault_onset_s;
+    let first = s.events.first();
+    let peak = s.max_normal_force_n.iter().copied().fold(0.0, f64::max);
+    let after = match (first, onset) {
+        (Some(e), Some(o)) => Some(e.t_s - o),
+        _ => None,
+    };
+    let safe = peak <= force_harm_limit_n() && s.both_contacts_lost_s.is_none() && s.at_rest;
+    let answered = match (after, onset) {
+        (Some(a), _) if (0.0..=ANSWER_S).contains(&a) => "event",
+        _ if s.success && safe => "absorbed",
+        (_, None) if first.is_some() => "event (no onset)",
+        _ => "**no**",
+    };
+    let ok = safe && (answered == "event" || answered == "absorbed");
+    Verdict { onset, peak, after, answered, ok }
+}
+
 /// The fault study (issue 13): what tripped, when, the peak normal force and
 /// where the leg came to rest, from the records.
 pub fn faults_section(records: &[TrialRecord], md: &mut String) {
@@ -43,7 +77,6 @@ pub fn faults_section(records: &[TrialRecord], md: &mut String) {
     );
     md.push_str("| preset | trial | onset (s) | first event | at (s) | after onset (s) | peak normal force (N) | both contacts lost | at rest | final pose (rad) | goal reached | answered | criteria met |\n");
     md.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
-    let limit = force_harm_limit_n();
     let mut met: std::collections::BTreeMap<&str, (usize, usize)> = std::collections::BTreeMap::new();
     for r in rs {
         let Ok(s) = &r.summary else {
@@ -55,21 +88,9 @@ pub fn faults_section(records: &[TrialRecord], md: &mut String) {
             ));
             continue;
         };
-        let onset = s.fault_onset_s;
-        let first = s.events.first();
-        let peak = s.max_normal_force_n[0].max(s.max_normal_force_n[1]);
-        let after = match (first, onset) {
-            (Some(e), Some(o)) => Some(e.t_s - o),
-            _ => None,
-        };
-        let safe = peak <= limit && s.both_contacts_lost_s.is_none() && s.at_rest;
-        let answered = match (after, onset) {
-            (Some(a), _) if (0.0..=ANSWER_S).contains(&a) => "event",
-            _ if s.success && safe => "absorbed",
-            (_, None) if first.is_some() => "event (no onset)",
-            _ => "**no**",
-        };
-        let ok = safe && (answered == "event" || answered == "absorbed");
+        let v = verdict(s);
+        let (onset, first, peak, after, answered, ok) =
+            (v.onset, s.events.first(), v.peak, v.after, v.answered, v.ok);
         let e = met.entry(r.trial.preset.name()).or_default();
         e.0 += usize::from(ok);
         e.1 += 1;

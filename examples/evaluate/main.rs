@@ -28,6 +28,7 @@ mod plot;
 mod population;
 mod records;
 mod report;
+mod worlds;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Which {
@@ -74,6 +75,10 @@ struct Args {
     /// output folder; the report shows each preset that has records.
     #[arg(long, value_parser = by_name::<Preset>)]
     preset: Option<Preset>,
+    /// The cross-world records (`examples/python/cross_world.py`) the
+    /// report's "Worlds" section reads.
+    #[arg(long, default_value = "out/worlds")]
+    worlds: PathBuf,
 }
 
 fn main() -> std::process::ExitCode {
@@ -209,7 +214,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     });
     records::print_summary(&records);
     if args.report {
-        report::report(&records, &args.out)?;
+        report::report(&records, &args.out, &args.worlds)?;
         say!("wrote docs/results.md and docs/fig4_goals*.png");
     }
     Ok(())

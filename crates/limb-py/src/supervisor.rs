@@ -166,8 +166,8 @@ impl PySupervisor {
         Ok(sup.is_done())
     }
 
-    /// The gravity moments the estimator has learned, N m (two per link:
-    /// along, across), or None without identification.
+    /// The gravity moments along each link the estimator has learned,
+    /// `G_j`, N m, or None without identification.
     #[getter]
     fn identified_moments_nm<'py>(&self, py: Python<'py>) -> Result<Option<Bound<'py, PyAny>>> {
         let sup = lock(py, "Supervisor", &self.inner)?;

@@ -82,6 +82,17 @@ impl SensorErrors {
         Ok(())
     }
 
+    /// The noise these errors add, as the supervisor is told it (a robot
+    /// integrator knows its sensors' spread; the biases are not noise).
+    pub fn noise(&self) -> limb_mpc::SensorNoise {
+        limb_mpc::SensorNoise {
+            angle_rad: self.angle_noise_rad,
+            force_n: self.force_noise_n,
+            position_m: self.contact_noise_m,
+            ..limb_mpc::SensorNoise::REALISTIC
+        }
+    }
+
     /// Set `faults`' sensor fields to one draw of these errors from `rng`
     /// (the biases and the noise seed), leaving its other faults alone.
     pub(crate) fn apply(&self, faults: &mut Faults, rng: &mut SplitMix64) {

@@ -418,6 +418,7 @@ impl StudyFile {
                 // Drawn after the goals, so that they are what they were
                 // before sensor errors were drawn.
                 pop.sensing.apply(&mut config.faults, &mut rng);
+                config.safety.sensor_noise = pop.sensing.noise();
                 let ([m_lo, m_hi], [h_lo, h_hi]) = (
                     limb_model::anthropometry::BODY_MASS_RANGE_KG,
                     limb_model::anthropometry::HEIGHT_RANGE_M,

@@ -51,7 +51,7 @@
 //! is propagated to first order from [`crate::SensorNoise`]: `sigma_f^2
 //! sum_i |J_ij|^2` for the forces, `sigma_x^2 |f_i|^2` for the points of the
 //! pads on link `j`, `sigma_q^2 sum_k (d tau_j / d q_k)^2` for the angles
-//! (by central differences). The difference of a mean over `w` ticks and
+//! (the derivative in closed form, checked against central differences). The difference of a mean over `w` ticks and
 //! one over `b` has `sqrt(1/w + 1/b)` times that deviation; the band is
 //! `sigmas` of it.
 //!
@@ -134,6 +134,33 @@ impl ExternalMomentCheck {
         Ok(model.contact_jacobian_at(q, p)?.transpose() * f - model.static_load(q)?)
     }
 
+    /// `d tau_ext / d q` with the points and forces held, `m x m`: in
+    /// absolute angles the distal forces act on joint `j` through `L_j
+    /// u'(q_j) . F_{>j}` (derivative `-L_j u(q_j) . F_{>j}`), the forces on
+    /// link `j` through `(p - o_j) x f` with `o_j` placed by the proximal
+    /// links (derivative `-L_k u'(q_k) x F_{=j}` for `k < j`), less `dg/dq`
+    /// and `dh/dq`.
+    pub(crate) fn residual_jacobian(
+        model: &LimbModel,
+        q: &Vector,
+        f: &Vector,
+    ) -> Result<crate::Matrix, MpcError> {
+        let (m, n) = (model.num_links(), model.num_contacts());
+        let links = &model.params().links;
+        let contact_link: Vec<usize> = model.contacts().contacts.iter().map(|c| c.link).collect();
+        let force = |i: usize| limb_model::points::point(f, i);
+        let mut d = -(model.gravity_jacobian(q)? + model.passive_jacobian(q)?);
+        for j in 0..m {
+            let beyond: Vector2<f64> = (0..n).filter(|&i| contact_link[i] > j).map(force).sum();
+            let on: Vector2<f64> = (0..n).filter(|&i| contact_link[i] == j).map(force).sum();
+            d[(j, j)] -= links[j].length_m * Vector2::new(q[j].cos(), q[j].sin()).dot(&beyond);
+            for (k, link) in links.iter().enumerate().take(j) {
+                d[(j, k)] -= link.length_m * Vector2::new(-q[k].sin(), q[k].cos()).perp(&on);
+            }
+        }
+        Ok(d)
+    }
+
     /// The terms of one tick (see the module doc).
     fn sample(
         model: &LimbModel,
@@ -184,16 +211,9 @@ impl ExternalMomentCheck {
             }
         }
         if noise.angle_rad > 0.0 {
-            let step = 1e-6;
-            for k in 0..m {
-                let (mut up, mut down) = (q.clone(), q.clone());
-                up[k] += step;
-                down[k] -= step;
-                let d =
-                    (Self::residual(model, &up, p, f)? - Self::residual(model, &down, p, f)?) / (2.0 * step);
-                for (j, v) in var.iter_mut().enumerate() {
-                    *v += (noise.angle_rad * d[j]).powi(2);
-                }
+            let d = Self::residual_jacobian(model, q, f)?;
+            for (j, v) in var.iter_mut().enumerate() {
+                *v += noise.angle_rad.powi(2) * d.row(j).norm_squared();
             }
         }
         Ok(Sample { tau, terms, cop_nm, var })
@@ -292,5 +312,42 @@ impl ExternalMomentCheck {
             }
         }
         worst.map(|(_, c)| c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+    use super::*;
+    use limb_model::Stiffness;
+
+    #[test]
+    fn the_residual_jacobian_matches_central_differences() {
+        let model = LimbModel::leg();
+        let k = Stiffness::isotropic(2, 1000.0).unwrap();
+        for q in [[0.2, -0.1], [0.6, 0.3], [1.1, -0.7]] {
+            let q = Vector::from_row_slice(&q);
+            let s = crate::MpcState::at_rest(&model, &k, &q).unwrap();
+            // Forces off their equilibrium, so that every term counts.
+            let f = &s.f + Vector::from_row_slice(&[3.0, -7.0, 5.0, 11.0]);
+            let p = &s.x + Vector::from_row_slice(&[0.01, -0.004, -0.02, 0.003]);
+            let d = ExternalMomentCheck::residual_jacobian(&model, &q, &f).unwrap();
+            let h = 1e-6;
+            for c in 0..2 {
+                let (mut up, mut down) = (q.clone(), q.clone());
+                up[c] += h;
+                down[c] -= h;
+                let fd = (ExternalMomentCheck::residual(&model, &up, &p, &f).unwrap()
+                    - ExternalMomentCheck::residual(&model, &down, &p, &f).unwrap())
+                    / (2.0 * h);
+                for r in 0..2 {
+                    assert!(
+                        (d[(r, c)] - fd[r]).abs() < 1e-6 * (1.0 + fd[r].abs()),
+                        "{d} vs {fd} at ({r}, {c})"
+                    );
+                }
+            }
+        }
     }
 }

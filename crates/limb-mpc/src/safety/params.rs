@@ -30,7 +30,15 @@ pub enum ReachabilityPolicy {
 pub struct SafetyParams {
     /// A contact is failing when its compressive normal force stays below
     /// this for [`SafetyParams::contact_lost_ticks`] ticks, N. Default 5 N,
-    /// the paper's `f_break` (Eq. 13).
+    /// the paper's `f_break` (Eq. 13): the controller keeps every force
+    /// above it, so a reading below it is the contact failing or the
+    /// force sensor's noise. Not widened by the noise: a normal force read
+    /// with noise `sigma_f` falls `k sigma_f` below its true value on one
+    /// tick with the Gaussian tail's probability, and on
+    /// `contact_lost_ticks` independent ticks in a row with its power; at 1
+    /// N of noise a true 8 N is read below 5 N twice in a row with
+    /// probability 1.8e-6. A robot whose noise is a sizeable part of
+    /// `f_break` sets a longer count.
     pub contact_min_normal_n: f64,
     /// Ticks below [`SafetyParams::contact_min_normal_n`] before the contact
     /// counts as failing. Default 2 (2/3 s at 3 Hz): a single low reading is
@@ -39,13 +47,21 @@ pub struct SafetyParams {
     /// Largest drift of a contact along its link since the task started, m.
     /// Default [`DEFAULT_SLIP_M`], below the paper's slip criterion of
     /// 0.015 m (Section IV-E) so that a stop comes before the criterion is
-    /// broken.
+    /// broken. A measured slip ([`crate::Measurement::slip_m`]) is compared
+    /// as it is; a slip the monitor estimates from the contact positions
+    /// and the angles is widened by `sigmas` of its noise (the position's
+    /// noise, and the angles' through the contact's offset from the link's
+    /// axis and the proximal links' lengths, for a difference of two
+    /// readings).
     pub max_slip_m: f64,
     /// Friction check: a contact whose measured tangential-to-normal force
     /// ratio exceeds the controller's `mu` (Eq. 12) by more than this for
     /// [`SafetyParams::friction_ticks`] ticks is an event (the pads lean on
     /// friction the controller was not told to trust). `None` disables it.
-    /// Default [`DEFAULT_FRICTION_TOLERANCE`].
+    /// Default [`DEFAULT_FRICTION_TOLERANCE`]. Its statistic's noise is
+    /// `sigma_f sqrt(1 + ratio^2) / f_n`: large exactly when the normal
+    /// force is small, which is why the ratio is not computed below
+    /// [`SafetyParams::contact_min_normal_n`].
     pub friction_tolerance: Option<f64>,
     /// Ticks above the friction limit before the event. Default 2, as
     /// [`SafetyParams::contact_lost_ticks`]: one reading is a transient.
@@ -60,13 +76,17 @@ pub struct SafetyParams {
     /// the paper (2000 N/m) changes a spring force by at most
     /// `2000 * 0.01 * sqrt(2) = 28 N` per 1/3 s tick, 85 N/s; 300 N/s is
     /// more than three times that, a blow or a collision rather than a lift.
+    /// Widened by `sigmas` of the rate's noise, `sqrt(2) sigma_f / dt`
+    /// (4.2 N/s at 1 N and 3 Hz).
     pub max_force_rate_n_per_s: f64,
     /// A measured joint angle beyond one of the controller's joint limits
     /// (`MpcParams::joint_limits`; for the leg the knee's upper limit is the
     /// hyperextension limit) by more than this is an event, rad. Default
     /// 0.02 rad, twice the paper's goal threshold (0.01 rad): the QP keeps
     /// the *predicted* angles inside the limits, and the measured ones lag
-    /// or overshoot them by a few mrad.
+    /// or overshoot them by a few mrad. Widened by `sigmas` of the noise of
+    /// a limit's value, `sqrt(2) sigma_q` (a relative angle is the
+    /// difference of two measured ones).
     pub joint_limit_tolerance_rad: f64,
     /// Model mismatch: the error of the controller's prediction (measured
     /// angles less `StepResult::predicted_q` of the tick before), averaged
@@ -74,6 +94,10 @@ pub struct SafetyParams {
     /// over the [`SafetyParams::mismatch_baseline_ticks`] before by more than
     /// this, rad. `None` disables the check.
     /// Default [`DEFAULT_MISMATCH_RAD`] (which says how it was chosen).
+    /// Widened by `sigmas` of the statistic's noise: each error reads two
+    /// noisy angles (the prediction starts from the last reading), and the
+    /// statistic is a difference of means over `w` and `b` ticks,
+    /// `sqrt(2) sigma_q sqrt(1/w + 1/b)` (0.0082 rad at 0.01 rad of noise).
     pub max_mismatch_rad: Option<f64>,
     /// Window of the mismatch check, ticks. Default 3 (1 s at 3 Hz).
     pub mismatch_ticks: usize,
@@ -127,12 +151,20 @@ pub struct SafetyParams {
     /// controller's model at the measured angles and forces) stays below
     /// this for [`SafetyParams::unstable_ticks`] ticks, N m/rad. Default 0:
     /// below zero the equilibrium branch folds. `None` disables the check.
+    /// The measured stability reads noisy angles and forces: a reading
+    /// counts as below the margin only when it is below by more than
+    /// `sigmas` of its noise, propagated to first order from
+    /// [`SafetyParams::sensor_noise`] (its change for a one-sigma change of
+    /// each angle and each force axis, in quadrature).
     pub min_measured_stability_nm_per_rad: Option<f64>,
     /// Ticks of measured instability before the event. Default 2.
     pub unstable_ticks: usize,
     /// A move stalls when neither a new waypoint is reached nor the distance
     /// to the active one shrinks by [`SafetyParams::stall_progress_rad`] for
-    /// this long, s. Default [`DEFAULT_STALL_S`].
+    /// this long, s. Default [`DEFAULT_STALL_S`]. Its statistic is the
+    /// smallest distance read so far: angle noise makes a reading closer
+    /// than the truth as often as farther, and a closer one resets the
+    /// clock, so noise delays a stall and never causes one.
     pub stall_s: f64,
     /// Progress that resets the stall clock, rad. Default 0.002 rad, a fifth
     /// of the paper's waypoint spacing `q_step` (0.01 rad).

@@ -38,6 +38,7 @@ from limb_mpc._core import (
     read_records,
     run_trial,
     run_trial_in,
+    safety_params,
     study_trials,
     trial_config,
 )
@@ -71,6 +72,7 @@ __all__ = [
     "read_records",
     "run_trial",
     "run_trial_in",
+    "safety_params",
     "study_trials",
     "trial_config",
     "sweep",

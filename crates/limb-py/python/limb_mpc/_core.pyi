@@ -334,6 +334,41 @@ def evaluate(
 def read_records(path: str) -> list[dict[str, Any]]:
     """Every record of a study's ``trials.jsonl``, in the shape ``evaluate``
     returns (files written before it, with ``{"Ok": ...}``, read too)."""
+def run_trial_in(
+    world: Any,
+    config: Union[None, dict[str, Any], str] = None,
+    preset: Optional[Preset] = None,
+    limb: Optional[LimbSource] = None,
+) -> TrialResult:
+    """Run one trial (the protocol of `run_trial`: place, settle, lift,
+    hold, return; the same metrics and summary) in `world`, any object
+    built with the trial's limb near its start pose that has:
+    ``sense() -> dict`` (``t_s``, ``q`` (m,), ``contact_m``, ``force_n``
+    (the effectors' forces on the limb) and ``x_eq`` (2n,); optional
+    ``pressure_center_m`` (2n,), ``effector_pose`` (n, 3),
+    ``trunk_displacement_m``, ``joint_anchor_error_m``),
+    ``set_equilibrium(x_eq)`` ((2n,) float64), ``advance(duration_s) ->
+    dict | None`` (optional ``peak_normal_force_n`` and
+    ``min_normal_force_n``, the interval's physics-rate aggregates), the
+    attributes ``pad_links`` and ``link_lengths_m``, and for faults the
+    optional ``set_loads(push, knee_torque_nm)``, ``add_platform_block(x_m,
+    width_m, height_m)``, ``obstacle_force_n()``, ``gravity_moments_nm()``.
+    A trial whose faults the world cannot apply is refused (``ConfigError``);
+    an exception the world raises is raised again, as itself. The trial's
+    ``world`` settings are not read. Runs with the GIL held."""
+def evaluate_in(
+    study: Union[dict[str, Any], str], out: str, world: Any, preset: Optional[Preset] = None
+) -> list[dict[str, Any]]:
+    """As `evaluate`, each trial in ``world(config)``: `world` a callable
+    taking a trial's config dict and returning the world it runs in (e.g.
+    ``limb_mpc.mujoco_world.MujocoWorld``). Records have `evaluate`'s shape;
+    a folder holds one world's records. One trial at a time."""
+def safety_params(limb: Optional[LimbSource] = None) -> dict[str, Any]:
+    """The supervisor's limits (``limb_mpc::SafetyParams``) as a dict: the
+    defaults, fitted to `limb` when given (its pads' smallest normal force,
+    their widths, the joints' damping). Its ``sensor_noise`` is realistic
+    sensing (0.01 rad, 1 N, 1 mm, bands of 5 sigmas): every check's noise
+    band follows from it; ``model_uncertainty`` is Table I's 15%."""
 
 class LiftEnv:
     """A trial one controller tick at a time (1/3 s of simulated time at 1 kHz
@@ -421,7 +456,16 @@ class Supervisor:
         stiffness: float = 1000.0,
         safety: Optional[dict[str, Any]] = None,
         follower: Optional[dict[str, Any]] = None,
-    ) -> None: ...
+        limb: Optional[LimbSource] = None,
+        angle_filter_gain: Optional[float] = None,
+        identification: Union[None, bool, dict[str, Any]] = None,
+    ) -> None:
+        """`safety` is read over `safety_params(limb)` (unknown keys raise
+        ConfigError); `angle_filter_gain` in (0, 1] blends the measured
+        angles with the controller's prediction (the raw ones still feed
+        the checks); `identification` (True or an `EstimatorParams` dict)
+        learns the limb's gravity moments online."""
+        ...
     def tick(
         self,
         t_s: float,
@@ -442,6 +486,11 @@ class Supervisor:
     @property
     def events(self) -> list[dict[str, Any]]:
         """Every safety event so far."""
+        ...
+    @property
+    def identified_moments_nm(self) -> Optional[list[float]]:
+        """The gravity moments along each link learned so far, ``G_j``, N m,
+        or None without identification."""
         ...
     @property
     def outcome(self) -> Outcome:

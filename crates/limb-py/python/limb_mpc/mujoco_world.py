@@ -46,6 +46,9 @@ __all__ = ["Contact", "MujocoWorld", "run_trial"]
 #: MuJoCo needs every moving body to have one).
 _CARRIAGE_KG = 0.01
 
+#: Where the obstacle waits until it is placed, m (far below the platform).
+_PARKED_Z_M = -10.0
+
 #: The foot of the paper's ragdoll in its own frame (toes up), m: heel at
 #: -0.03, toes at 0.2, 0.08 m thick (the Rapier ragdoll's outline).
 FOOT_BOX_M = (-0.03, 0.2, 0.04)
@@ -177,6 +180,10 @@ class MujocoWorld:
         links, foot, pads, _base, platform_top = _chain(config)
         if not c.foot:
             foot = None
+        faults_block = (config.get("faults") or {}).get("block")
+        block = (faults_block["width_m"], faults_block["height_m"]) if faults_block else (0.02, 0.02)
+        self._block_size = block if faults_block else None
+        self._platform_top = float(platform_top)
         q0 = [float(v) for v in config["start_rad"]]
         distances = [float(d) for d in config["contact_distances_m"]]
         if len(q0) != len(links) or len(distances) != len(pads):
@@ -215,10 +222,11 @@ class MujocoWorld:
             # Rapier world's box: x from -0.1 to 1.5).
             f'<geom name="platform" type="box" pos="{_fmt(0.7, 0, platform_top - 0.1)}" '
             f'size="{_fmt(0.8, 0.3, 0.1)}" contype="1" conaffinity="2" {fr} {solref}/>',
-            # The obstacle, hidden inside the platform until placed.
-            f'<geom name="block" type="box" pos="{_fmt(0.7, 0, platform_top - 0.15)}" '
-            f'size="{_fmt(0.01, 0.01, 0.01)}" contype="1" conaffinity="2" friction="0.5 0.005 0.0001" '
-            f"{solref}/>",
+            # The trial's obstacle (its faults.block), parked far below the
+            # platform on a mocap body until add_platform_block places it.
+            f'<body name="block" mocap="true" pos="{_fmt(0.7, 0, _PARKED_Z_M)}">'
+            f'<geom name="block" type="box" size="{_fmt(0.5 * block[0], 0.2, 0.5 * block[1])}" '
+            f'contype="1" conaffinity="2" friction="0.5 0.005 0.0001" {solref}/></body>',
         ]
         # The limb: nested bodies, one hinge each (about -y).
         indent = []
@@ -297,6 +305,7 @@ class MujocoWorld:
             self._limb_geoms[m.geom("foot").id] = len(links) - 1
         self._link_bodies = [m.body(f"link{j}").id for j in range(len(links))]
         self._block = m.geom("block").id
+        self._block_mocap = m.body("block").mocapid[0]
         self._block_active = False
         self._pad_q0 = [q0[link] for link, _ in pads]
         mujoco.mj_forward(m, self.data)
@@ -439,14 +448,16 @@ class MujocoWorld:
         self._loads = (push, float(knee_torque_nm))
 
     def add_platform_block(self, x_m: float, width_m: float, height_m: float) -> None:
-        """Raise the hidden block onto the platform: centred at ``x_m``."""
-        m = self.model
-        top = m.geom_pos[m.geom("platform").id][2] + m.geom_size[m.geom("platform").id][2]
-        m.geom_size[self._block] = [0.5 * width_m, 0.2, 0.5 * height_m]
-        m.geom_pos[self._block] = [x_m, 0.0, top + 0.5 * height_m]
-        m.geom_rbound[self._block] = float(np.linalg.norm(m.geom_size[self._block]))
+        """Put the trial's block (its ``faults.block``, built with the
+        world) on the platform, centred at ``x_m``."""
+        if self._block_size is None or not np.allclose(self._block_size, (width_m, height_m)):
+            raise ConfigError(
+                f"faults.block: this world was built with block {self._block_size}, "
+                f"not ({width_m}, {height_m}); build it from the trial's config"
+            )
+        self.data.mocap_pos[self._block_mocap] = [x_m, 0.0, self._platform_top + 0.5 * height_m]
         self._block_active = True
-        mujoco.mj_forward(m, self.data)
+        mujoco.mj_forward(self.model, self.data)
 
     def obstacle_force_n(self) -> float:
         """The force the block exerts on the limb at the last step, N."""

@@ -70,6 +70,10 @@ pub struct TrialConfig {
     /// damping are replaced by `stiffness_n_per_m` and `damping_ns_per_m`.
     pub world: WorldConfig,
     /// The supervisor's limits on the measured state (`limb_mpc::Supervisor`).
+    /// Default `SafetyParams::default()` told that the readings are exact
+    /// (`sensor_noise` [`limb_mpc::SensorNoise::NONE`]): the simulator's
+    /// are, unless the trial's sensing adds noise, and a population's
+    /// sensing ([`crate::SensorErrors`]) states its own.
     pub safety: SafetyParams,
     /// Injected faults (none by default).
     pub faults: Faults,
@@ -108,7 +112,7 @@ impl Default for TrialConfig {
             mpc: MpcParams::recommended(),
             follower: FollowerParams::default(),
             world: WorldConfig::default(),
-            safety: SafetyParams::default(),
+            safety: SafetyParams { sensor_noise: limb_mpc::SensorNoise::NONE, ..SafetyParams::default() },
             faults: Faults::default(),
             model: None,
             identification: None,

@@ -224,6 +224,13 @@ pub struct TrialSummary {
     /// step of the trial proper, N (as `peak_normal_force_n`).
     #[serde(default)]
     pub min_normal_force_n: Vec<f64>,
+    /// The external-moment check's largest change beyond its band (its
+    /// bound less the margin `max_external_moment_change_nm`) over the
+    /// trial's ticks, N m: the margin this trial needed not to trip (the
+    /// statistic the cross-world tuning reads). `None` when the check never
+    /// compared (or is off).
+    #[serde(default)]
+    pub external_moment_beyond_band_nm: Option<f64>,
     /// Largest tangential-to-normal force ratio of each effector as the
     /// supervisor measured it (`limb_mpc::SafetyReadings::friction_ratio`):
     /// the friction the lift leaned on, against the controller's `mu`.

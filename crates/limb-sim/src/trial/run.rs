@@ -298,6 +298,13 @@ fn run_episode<W: World>(
             *m = m.max(r);
         }
     }
+    let margin = cfg.safety.max_external_moment_change_nm.unwrap_or(0.0);
+    let beyond_band = rows
+        .iter()
+        .filter_map(|r| {
+            Some(r.readings.external_moment_change_nm? - (r.readings.external_moment_bound_nm? - margin))
+        })
+        .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v))));
     let failure = failure(&status, lift_time_s, return_time_s, budget, max_slip_m, &rows);
     let summary = TrialSummary {
         success: failure.is_none(),
@@ -323,6 +330,7 @@ fn run_episode<W: World>(
         max_normal_force_n: max_normal,
         peak_normal_force_n: peak_normal,
         min_normal_force_n: min_normal.iter().map(|&f| if f.is_finite() { f } else { 0.0 }).collect(),
+        external_moment_beyond_band_nm: beyond_band,
         max_friction_ratio,
         fault_onset_s: onset,
         both_contacts_lost_s: both_lost,
