@@ -59,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             format!("{}", num(d.max_mismatch_rad)),
         ),
         (
-            "largest external-moment change (N m)",
+            "largest external-moment change beyond its band (N m)",
             set.moment_nm,
             pop.moment_nm,
             format!("{}", num(d.max_external_moment_change_nm)),

@@ -21,7 +21,8 @@ pub struct Readings {
     pub succeeded: usize,
     /// Largest mismatch statistic, rad.
     pub mismatch_rad: f64,
-    /// Largest external-moment change, N m.
+    /// Largest external-moment change beyond its band (the margin a lift
+    /// needed), N m.
     pub moment_nm: f64,
     /// Longest time without progress in a move, s.
     pub stall_s: f64,
@@ -41,7 +42,12 @@ pub struct Readings {
     pub sensor_events: usize,
 }
 
-/// Every check measuring, none tripping (the sensor checks at their defaults).
+/// The external-moment margin while measuring: large enough never to trip,
+/// small enough that `bound - margin` keeps the band's digits.
+const MEASURING_MARGIN_NM: f64 = 1e6;
+
+/// Every check measuring, none tripping (the sensor checks at their
+/// defaults). Its `sensor_noise` is replaced by each trial's own.
 pub fn measuring() -> SafetyParams {
     SafetyParams {
         max_slip_m: 10.0,
@@ -50,7 +56,7 @@ pub fn measuring() -> SafetyParams {
         max_force_rate_n_per_s: 1e9,
         joint_limit_tolerance_rad: 10.0,
         max_mismatch_rad: None,
-        max_external_moment_change_nm: Some(1e12),
+        max_external_moment_change_nm: Some(MEASURING_MARGIN_NM),
         min_measured_stability_nm_per_rad: Some(-1e12),
         stall_s: 1e6,
         move_timeout_s: None,
@@ -92,7 +98,7 @@ fn measure_file(
         .par_iter()
         .map(|t| {
             let mut cfg = t.config.clone();
-            cfg.safety = measuring.clone();
+            cfg.safety = SafetyParams { sensor_noise: cfg.safety.sensor_noise, ..measuring.clone() };
             world(&mut cfg);
             run_trial(&cfg).map_err(|e| e.to_string())
         })
@@ -108,7 +114,10 @@ fn measure_file(
         trials: results.len(),
         succeeded: ok.len(),
         mismatch_rad: fold(&|t| t.readings.mismatch_rad, true),
-        moment_nm: fold(&|t| t.readings.external_moment_change_nm, true),
+        moment_nm: fold(
+            &|t| Some(t.readings.external_moment_change_nm? - (t.readings.external_moment_bound_nm? - MEASURING_MARGIN_NM)),
+            true,
+        ),
         stall_s: fold(&|t| t.readings.stalled_s, true),
         min_normal_n: fold(&|t| t.readings.normal_force_n.iter().copied().reduce(f64::min), false),
         max_normal_n: fold(&|t| t.readings.normal_force_n.iter().copied().reduce(f64::max), true),
@@ -154,7 +163,7 @@ pub fn population_outcome(safety: &SafetyParams) -> Result<(usize, usize), Box<d
         .par_iter()
         .filter_map(|t| {
             let mut cfg = t.config.clone();
-            cfg.safety = safety.clone();
+            cfg.safety = SafetyParams { sensor_noise: cfg.safety.sensor_noise, ..safety.clone() };
             let s = run_trial(&cfg).ok()?.summary;
             Some((s.true_reach.as_ref().is_some_and(|r| r.is_reachable()), s.success))
         })

@@ -86,8 +86,9 @@ class _Link:
 
 
 def _chain(cfg: dict) -> tuple:
-    """Links, the foot (or None), pads and the base height of a trial
-    config's true limb: its world's limb description, else the ragdoll."""
+    """Links, the foot (or None), the pads (link, face width, stiffness,
+    damping) and the platform's top of a trial config's true limb: its
+    world's limb description, else the ragdoll."""
     world = cfg["world"]
     effector = world["effector"]
     limb = world.get("limb")
@@ -104,20 +105,34 @@ def _chain(cfg: dict) -> tuple:
             )
             for l, j in zip(limb["links"], limb["joints"])
         ]
+        own = limb.get("effectors") or []
         pads = []
         for i, c in enumerate(limb["contacts"]):
-            own = (limb.get("effectors") or [{}] * len(limb["contacts"]))[i] or {}
+            e = (own[i] if i < len(own) else None) or {}
             pads.append(
                 (
                     c["link"],
-                    own.get("face_width_m") or effector["face_width_m"],
+                    e.get("face_width_m") or effector["face_width_m"],
+                    e.get("stiffness_n_per_m") or cfg["stiffness_n_per_m"],
+                    e.get("damping_ns_per_m") or cfg["damping_ns_per_m"],
                 )
             )
-        base = limb.get("base_height_m") or links[0].radius_m + 0.025
         platform = limb.get("platform_top_m")
         if platform is None:
             platform = world["leg_platform_top_m"]
-        return links, None, pads, base, platform
+        # A distal load (a hand, a foot the model lumps): a point mass on a
+        # free hinge at the last link's end, as in the Rapier world.
+        load = limb.get("distal_load") or {}
+        distal = None
+        if load.get("mass_kg", 0.0) > 0.0:
+            distal = {
+                "mass_kg": load["mass_kg"],
+                "com_m": (0.0, 0.0),
+                "range_rad": None,
+                "damping": default_damping,
+                "box": None,
+            }
+        return links, distal, pads, platform
     r = world["ragdoll"]
     mean = lambda pair: 0.5 * (pair[0] + pair[1])  # noqa: E731
     across = r.get("com_across_m", [0.0, 0.0])
@@ -144,9 +159,10 @@ def _chain(cfg: dict) -> tuple:
         "com_m": tuple(r.get("foot_com_m", [0.06, 0.0])),
         "range_rad": tuple(r["ankle_limits_rad"]),
         "damping": r["joint_damping_nms_per_rad"],
+        "box": FOOT_BOX_M,
     }
-    pads = [(0, effector["face_width_m"]), (1, effector["face_width_m"])]
-    return links, foot, pads, r["thigh_radius_m"][0] + 0.025, world["leg_platform_top_m"]
+    pad = (effector["face_width_m"], cfg["stiffness_n_per_m"], cfg["damping_ns_per_m"])
+    return links, foot, [(0, *pad), (1, *pad)], world["leg_platform_top_m"]
 
 
 def _fmt(*v: float) -> str:
@@ -177,7 +193,7 @@ class MujocoWorld:
             raise TypeError("`config` must be a trial config dict (limb_mpc.trial_config())")
         self.contact = contact or Contact()
         c = self.contact
-        links, foot, pads, _base, platform_top = _chain(config)
+        links, foot, pads, platform_top = _chain(config)
         if not c.foot:
             foot = None
         faults_block = (config.get("faults") or {}).get("block")
@@ -189,11 +205,8 @@ class MujocoWorld:
         if len(q0) != len(links) or len(distances) != len(pads):
             raise ConfigError("start_rad and contact_distances_m must fit the limb")
         eff = config["world"]["effector"]
-        self._stiffness = float(config["stiffness_n_per_m"])
-        self._damping = float(config["damping_ns_per_m"])
-        own = (config["world"].get("limb") or {}).get("effectors") or []
-        self._pad_k = [float((own[i] or {}).get("stiffness_n_per_m") or self._stiffness) if i < len(own) else self._stiffness for i in range(len(pads))]
-        self._pad_d = [float((own[i] or {}).get("damping_ns_per_m") or self._damping) if i < len(own) else self._damping for i in range(len(pads))]
+        self._pad_k = [float(p[2]) for p in pads]
+        self._pad_d = [float(p[3]) for p in pads]
         self._g = float(config["world"]["gravity_mps2"])
         self._dt = float(config["world"]["dt_s"])
         self._smoothing = int(config["world"]["force_smoothing_steps"])
@@ -202,7 +215,7 @@ class MujocoWorld:
         self._eff_mass = float(eff["mass_kg"])
         height = float(eff["height_m"])
         self._height = height
-        widths = [w * c.pad_width_scale for _, w in pads]
+        widths = [p[1] * c.pad_width_scale for p in pads]
         self._widths = widths
 
         # The chain's joints by forward kinematics.
@@ -247,23 +260,33 @@ class MujocoWorld:
             indent.append("</body>")
         self._q_rel0 = [q0[j] - (q0[j - 1] if j else 0.0) for j in range(len(links))]
         if foot is not None:
-            heel, toe, half = FOOT_BOX_M
-            xml.append(
-                f'<body name="foot" pos="{_fmt(links[-1].length_m, 0, 0)}" axisangle="0 -1 0 {math.pi / 2:.12g}">'
-                f'<inertial pos="{_fmt(foot["com_m"][0], 0, foot["com_m"][1])}" mass="{foot["mass_kg"]:.9g}" '
-                f'diaginertia="0.006 0.006 0.006"/>'
-                f'<joint name="ankle" type="hinge" axis="0 -1 0" limited="true" '
-                f'range="{_fmt(*foot["range_rad"])}" damping="{foot["damping"] * c.joint_damping_scale:.9g}"/>'
-                f'<geom name="foot" type="box" pos="{_fmt(0.5 * (heel + toe), 0, 0.005)}" '
-                f'size="{_fmt(0.5 * (toe - heel), 0.04, half)}" {limb_geom}/>'
-                "</body>"
+            # The foot toes up (a quarter turn from the shank) on a limited
+            # ankle; a description's distal load hangs free, without a shape.
+            limits = (
+                f'limited="true" range="{_fmt(*foot["range_rad"])}"' if foot["range_rad"] else 'limited="false"'
             )
+            turn = math.pi / 2 if foot["box"] else 0.0
+            inertia = 0.006 if foot["box"] else foot["mass_kg"] * 0.05**2
+            xml.append(
+                f'<body name="foot" pos="{_fmt(links[-1].length_m, 0, 0)}" axisangle="0 -1 0 {turn:.12g}">'
+                f'<inertial pos="{_fmt(foot["com_m"][0], 0, foot["com_m"][1])}" mass="{foot["mass_kg"]:.9g}" '
+                f'diaginertia="{_fmt(inertia, inertia, inertia)}"/>'
+                f'<joint name="ankle" type="hinge" axis="0 -1 0" {limits} '
+                f'damping="{foot["damping"] * c.joint_damping_scale:.9g}"/>'
+            )
+            if foot["box"]:
+                heel, toe, half = foot["box"]
+                xml.append(
+                    f'<geom name="foot" type="box" pos="{_fmt(0.5 * (heel + toe), 0, 0.005)}" '
+                    f'size="{_fmt(0.5 * (toe - heel), 0.04, half)}" {limb_geom}/>'
+                )
+            xml.append("</body>")
         xml.extend(indent)
         # The effectors: a box pad on a body that slides in x and z and
         # turns (about -y) on a damped hinge through the pad's centre, half
         # its height behind the face.
         self._faces0 = []
-        for i, ((link, _), d, w) in enumerate(zip(pads, distances, widths)):
+        for i, ((link, *_), d, w) in enumerate(zip(pads, distances, widths)):
             q = q0[link]
             u = np.array([math.cos(q), math.sin(q)])
             n = np.array([-math.sin(q), math.cos(q)])
@@ -301,13 +324,13 @@ class MujocoWorld:
         self._pad_geoms = [m.geom(f"pad{i}").id for i in range(len(pads))]
         self._face_sites = [m.site(f"face{i}").id for i in range(len(pads))]
         self._limb_geoms = {m.geom(f"limb{j}").id: j for j in range(len(links))}
-        if foot is not None:
+        if foot is not None and foot["box"]:
             self._limb_geoms[m.geom("foot").id] = len(links) - 1
         self._link_bodies = [m.body(f"link{j}").id for j in range(len(links))]
         self._block = m.geom("block").id
         self._block_mocap = m.body("block").mocapid[0]
         self._block_active = False
-        self._pad_q0 = [q0[link] for link, _ in pads]
+        self._pad_q0 = [q0[p[0]] for p in pads]
         mujoco.mj_forward(m, self.data)
         self._x_eq = [self._face(i).copy() for i in range(len(pads))]
         self._loads = (None, 0.0)
