@@ -115,7 +115,12 @@ fn measure_file(
         succeeded: ok.len(),
         mismatch_rad: fold(&|t| t.readings.mismatch_rad, true),
         moment_nm: fold(
-            &|t| Some(t.readings.external_moment_change_nm? - (t.readings.external_moment_bound_nm? - MEASURING_MARGIN_NM)),
+            &|t| {
+                Some(
+                    t.readings.external_moment_change_nm?
+                        - (t.readings.external_moment_bound_nm? - MEASURING_MARGIN_NM),
+                )
+            },
             true,
         ),
         stall_s: fold(&|t| t.readings.stalled_s, true),

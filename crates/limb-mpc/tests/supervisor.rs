@@ -565,3 +565,67 @@ fn forces_leaning_on_more_friction_than_mu_trip_the_friction_check() {
     let bad = SafetyParams { friction_tolerance: Some(-0.1), ..SafetyParams::default() };
     assert!(bad.validate().unwrap_err().to_string().contains("friction_tolerance"));
 }
+
+/// The external-moment bound at a limb at rest after `ticks` ticks, read
+/// by a monitor with `params`, with or without measured centres of
+/// pressure; `jump` moves the thigh's reading by that much on the last tick.
+fn moment_bound(params: &SafetyParams, pressure: bool, ticks: usize, jump: f64) -> Option<(f64, f64)> {
+    let model = LimbModel::leg();
+    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
+    let mut monitor =
+        SafetyMonitor::new(model.clone(), stiffness.clone(), MpcParams::recommended(), params.clone())
+            .unwrap();
+    let rest = MpcState::at_rest(&model, &stiffness, &Vector::from_row_slice(&START)).unwrap();
+    let mut out = None;
+    for k in 0..ticks {
+        let mut m = Measurement::new(k as f64 * DT, rest.clone());
+        live_noise(&mut m.state, k);
+        if k + 1 == ticks {
+            m.state.q[0] += jump;
+        }
+        if pressure {
+            m.pressure_centers_m = Some(m.state.x.clone());
+        }
+        let (_, r) = monitor.check(&m, Prediction::Restart).unwrap();
+        out = r.external_moment_change_nm.zip(r.external_moment_bound_nm);
+    }
+    out
+}
+
+#[test]
+fn without_measured_pressure_centres_the_band_holds_half_of_each_pad_times_its_force() {
+    // At rest with exact sensing, the band is the margin, the damping term
+    // (zero speed: the damping times twice the speed's noise band, zero)
+    // and, without centres of pressure, half the pad's width times its
+    // normal force at the anchor and now, at the pad's own joint (the
+    // shank's pad at the knee, joint 1: the knee is where the bound is
+    // tightest relative to the change, and so reported).
+    let exact = SafetyParams { sensor_noise: SensorNoise::NONE, ..SafetyParams::default() };
+    let margin = exact.max_external_moment_change_nm.unwrap();
+    let (_, with) = moment_bound(&exact, true, 6, 0.0).unwrap();
+    let (_, without) = moment_bound(&exact, false, 6, 0.0).unwrap();
+    assert!((with - margin).abs() < 1e-6, "with centres: {with} vs margin {margin}");
+    let model = LimbModel::leg();
+    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
+    let rest = MpcState::at_rest(&model, &stiffness, &Vector::from_row_slice(&START)).unwrap();
+    let n = model.normals(&rest.q).unwrap();
+    let normal = |i: usize| -(n[2 * i] * rest.f[2 * i] + n[2 * i + 1] * rest.f[2 * i + 1]);
+    let half = 0.5 * exact.pad_face_width(0);
+    // The reported joint is the one nearest its bound; both joints' bands
+    // are the margin plus one pad's term, so `without` is one of them.
+    let candidates = [margin + 2.0 * half * normal(0), margin + 2.0 * half * normal(1)];
+    assert!(candidates.iter().any(|c| (without - c).abs() < 1e-6), "{without} vs {candidates:?}");
+}
+
+#[test]
+fn a_tick_faster_than_the_quasi_static_gate_is_left_out() {
+    // Exact sensing: the gate is the controller's fastest quasi-static
+    // speed; a 0.2 rad jump in one tick (0.6 rad/s) is beyond it, so the
+    // last tick is not compared and the reading stays the one before.
+    let exact = SafetyParams { sensor_noise: SensorNoise::NONE, ..SafetyParams::default() };
+    let before = moment_bound(&exact, true, 6, 0.0).unwrap();
+    let after = moment_bound(&exact, true, 7, 0.2);
+    assert_eq!(after, None, "the gated tick gives no comparison (before: {before:?})");
+    // Within the gate (0.05 rad in a tick, 0.15 rad/s) it is compared.
+    assert!(moment_bound(&exact, true, 7, 0.05).is_some());
+}

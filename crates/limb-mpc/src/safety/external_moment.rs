@@ -129,7 +129,9 @@ impl ExternalMomentCheck {
         self.prev = None;
     }
 
-    /// `J(q, p)^T f - g(q) - h(q)`.
+    /// `J(q, p)^T f - g(q) - h(q)` (what [`Self::sample`] computes, for
+    /// the derivative's test).
+    #[cfg(test)]
     fn residual(model: &LimbModel, q: &Vector, p: &Vector, f: &Vector) -> Result<Vector, MpcError> {
         Ok(model.contact_jacobian_at(q, p)?.transpose() * f - model.static_load(q)?)
     }
@@ -174,9 +176,10 @@ impl ExternalMomentCheck {
         let (m, n) = (model.num_links(), model.num_contacts());
         let u = &params.model_uncertainty;
         let noise = &params.sensor_noise;
-        let tau = Self::residual(model, q, p, f)?;
+        let jac = model.contact_jacobian_at(q, p)?;
         let g = model.gravity(q)?;
         let h = model.passive_torque(q)?;
+        let tau = jac.transpose() * f - &g - &h;
         let links = &model.params().links;
         let contact_link: Vec<usize> = model.contacts().contacts.iter().map(|c| c.link).collect();
         let force = |i: usize| limb_model::points::point(f, i);
@@ -202,7 +205,6 @@ impl ExternalMomentCheck {
         }
         // Noise: forces through the Jacobian's columns, the points of link
         // j's pads, the angles by central differences.
-        let jac = model.contact_jacobian_at(q, p)?;
         let mut var = vec![0.0; m];
         for (j, v) in var.iter_mut().enumerate() {
             *v += noise.force_n.powi(2) * jac.column(j).norm_squared();
