@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use limb::mpc::Response;
+use limb::mpc::{Response, SafetyParams};
 use limb::mpc::safety::DEFAULT_EXTERNAL_MOMENT_NM;
 use limb::sim::TrialStatus;
 use limb::sim::study::{TrialRecord, read_records};
@@ -87,7 +87,7 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
          `SafetyParams`. *Exact* sensing tells the supervisor its readings are exact; *realistic* adds \
          independent noise each tick (0.01 rad, 1 N per axis, 1 mm) and tells the supervisor that noise. \
          Records: `out/worlds/<world>-<sensing>/`, written by `python examples/python/cross_world.py`. \
-         *Harm*: a normal force above ",
+         The fault study's criteria are those of its own section (\"Faults\"). *Harm* on a nominal trial: a normal force above ",
     );
     writeln!(
         md,
@@ -95,13 +95,14 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
         crate::faults::force_harm_limit_n(),
         100.0 * MAX_SLIP_M
     )?;
-    md.push_str("| world | sensing | Table I | goal grid | supervisor stops (nominal trials) | trials with harm | fault trials meeting the criteria |\n");
+    md.push_str("| world | sensing | Table I | goal grid | supervisor stops (nominal trials) | nominal trials with harm | fault trials meeting the criteria |\n");
     md.push_str("| --- | --- | --- | --- | --- | --- | --- |\n");
     for (rs, world, sensing) in &runs {
         if rs.is_empty() {
             continue;
         }
-        let harm = rs.iter().filter(|r| r.summary.as_ref().is_ok_and(harmed)).count();
+        let nominal: Vec<&TrialRecord> = rs.iter().filter(|r| r.trial.study != "faults").collect();
+        let harm = nominal.iter().filter(|r| r.summary.as_ref().is_ok_and(harmed)).count();
         let faults: Vec<&TrialRecord> = rs.iter().filter(|r| r.trial.study == "faults").collect();
         let met = faults.iter().filter(|r| r.summary.as_ref().is_ok_and(|s| verdict(s).ok)).count();
         let faults = if faults.is_empty() { "-".to_string() } else { format!("{met}/{}", faults.len()) };
@@ -111,7 +112,7 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
             successes(rs, "robustness"),
             successes(rs, "goals"),
             stops(rs),
-            rs.len()
+            nominal.len()
         )?;
     }
     md.push_str("\nPer fault trial, the first event that answered it and its delay after the fault's onset (s), by world (exact sensing):\n\n");
@@ -157,53 +158,87 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
     tuning(dir, md)
 }
 
-/// The external-moment margin across both worlds' tuning sets.
+/// One measured limit: its name, what a healthy lift read of it, the
+/// rule's rounding step and the default it is compared with.
+struct Measured {
+    name: &'static str,
+    read: fn(&limb::sim::TrialSummary) -> Option<f64>,
+    step: f64,
+    default: f64,
+}
+
+/// The measured limits across both worlds' tuning sets.
 fn tuning(dir: &Path, md: &mut String) -> Res<()> {
     let sets: Vec<_> = TUNING.iter().map(|(f, w)| (load(dir, f), *w)).collect();
     if sets.iter().all(|(rs, _)| rs.is_empty()) {
         return Ok(());
     }
-    md.push_str("\n### The external-moment margin, chosen across worlds\n\n");
+    let d = SafetyParams::default();
+    let limits = [
+        Measured {
+            name: "external-moment margin beyond the band (N m)",
+            read: |s| s.external_moment_beyond_band_nm,
+            step: 0.5,
+            default: DEFAULT_EXTERNAL_MOMENT_NM,
+        },
+        Measured {
+            name: "model mismatch (rad)",
+            read: |s| s.largest_mismatch_rad,
+            step: 0.01,
+            default: d.max_mismatch_rad.unwrap_or(f64::NAN),
+        },
+        Measured { name: "stall (s)", read: |s| s.longest_stall_s, step: 1.0, default: d.stall_s },
+        Measured { name: "slip (m)", read: |s| Some(s.max_slip_cm / 100.0), step: 0.005, default: d.max_slip_m },
+    ];
+    md.push_str("\n### The measured limits, across worlds\n\n");
     md.push_str(
-        "The check's threshold is its band (derived from the sensors' noise, the model's declared \
-         uncertainty, the pads' width and the joints' damping: `limb_mpc::safety::external_moment`) plus \
-         a margin. The margin that each healthy lift needed is the largest change beyond its band over \
-         its ticks (`TrialSummary::external_moment_beyond_band_nm`), measured with the check measuring \
-         and not tripping on the tuning set (`examples/studies/tuning.toml`: goals between the grid's, \
-         three stiffnesses, the model's mass and lengths +/-15%; no reported goal), in Rapier and in \
-         MuJoCo with each trial's contact physics drawn (friction 0.4-0.8, contact time constant \
-         2-10 ms, pad rotation damping 5-40 N m s/rad, joint damping x0.5-2, pad width x0.8-1.2, with \
-         or without the foot). A lift counts when it succeeded without harm.\n\n",
+        "The limits no stated quantity fixes are measured on healthy lifts of the tuning set \
+         (`examples/studies/tuning.toml`: goals between the grid's, three stiffnesses, the model's mass and \
+         lengths +/-15%; no reported goal), with every check measuring and none tripping, in Rapier and in \
+         MuJoCo with each trial's contact physics drawn (friction 0.4-0.8, contact time constant 2-10 ms, \
+         pad rotation damping 5-40 N m s/rad, joint damping x0.5-2, pad width x0.8-1.2, with or without \
+         the foot). A lift is healthy when it succeeded by the paper's criteria without harm. The \
+         external-moment check's threshold is its derived band (`limb_mpc::safety::external_moment`) plus \
+         a margin; its reading here is the largest change beyond the band, the margin a lift needed. The \
+         rule of the measured limits: twice the largest reading over the healthy lifts of both worlds, \
+         rounded up to the step.\n\n",
     );
-    md.push_str("| tuning set | trials | healthy lifts | largest change beyond the band (N m) | healthy lifts a 2 N m margin would stop |\n");
-    md.push_str("| --- | --- | --- | --- | --- |\n");
-    let mut largest = f64::NEG_INFINITY;
+    md.push_str("| limit |");
     for (rs, world) in &sets {
-        if rs.is_empty() {
-            continue;
-        }
-        let healthy: Vec<f64> = rs
-            .iter()
-            .filter_map(|r| r.summary.as_ref().ok())
-            .filter(|s| s.success && !harmed(s))
-            .map(|s| s.external_moment_beyond_band_nm.unwrap_or(f64::NEG_INFINITY))
-            .collect();
-        let worst = healthy.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        largest = largest.max(worst);
-        let stopped = healthy.iter().filter(|&&v| v > DEFAULT_EXTERNAL_MOMENT_NM).count();
-        writeln!(md, "| {world} | {} | {} | {worst:.2} | {stopped} |", rs.len(), healthy.len())?;
+        let healthy = rs.iter().filter_map(|r| r.summary.as_ref().ok()).filter(|s| s.success && !harmed(s)).count();
+        write!(md, " {world}: largest of {healthy} healthy lifts ({} trials) |", rs.len())?;
     }
-    // The rule the measured limits follow: twice the largest reading of the
-    // healthy lifts, rounded up to 0.5 N m.
-    let rule = (2.0 * largest.max(0.0) / 0.5).ceil() * 0.5;
-    writeln!(
-        md,
-        "\nThe rule of the measured limits (twice the largest reading of the healthy lifts, rounded up to 0.5 N m), over both worlds: **{rule} N m**; the default margin `DEFAULT_EXTERNAL_MOMENT_NM` is {DEFAULT_EXTERNAL_MOMENT_NM} N m (a 5 N force, the smallest the controller resolves, at 0.4 m), {}.",
-        if rule <= DEFAULT_EXTERNAL_MOMENT_NM {
-            "which the rule does not exceed: the derived band alone keeps every healthy lift of both worlds below the threshold"
-        } else {
-            "below the rule: healthy lifts of these worlds need more than the derived band and the margin allow"
+    md.push_str(" the rule, both worlds | default | healthy lifts the default would stop |\n| --- |");
+    for _ in &sets {
+        md.push_str(" --- |");
+    }
+    md.push_str(" --- | --- | --- |\n");
+    for l in &limits {
+        write!(md, "| {} |", l.name)?;
+        let mut largest = f64::NEG_INFINITY;
+        let mut stopped = 0;
+        for (rs, _) in &sets {
+            let read: Vec<f64> = rs
+                .iter()
+                .filter_map(|r| r.summary.as_ref().ok())
+                .filter(|s| s.success && !harmed(s))
+                .filter_map(l.read)
+                .collect();
+            let worst = read.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            stopped += read.iter().filter(|&&v| v > l.default).count();
+            largest = largest.max(worst);
+            if read.is_empty() {
+                md.push_str(" - |");
+            } else {
+                write!(md, " {worst:.4} |")?;
+            }
         }
-    )?;
+        let rule = (2.0 * largest.max(0.0) / l.step).ceil() * l.step;
+        writeln!(md, " {rule} | {} | {stopped} |", l.default)?;
+    }
+    md.push_str(
+        "\nA default above the rule's value keeps more than the rule's margin (twice) over every healthy lift \
+         of both worlds; one below it stops some of them (the last column counts those it would stop).\n",
+    );
     Ok(())
 }

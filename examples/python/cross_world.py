@@ -15,8 +15,7 @@ by the same protocol in each world: ``limb_mpc.evaluate`` in Rapier,
   tick (angle noise 0.01 rad, force noise 1 N per axis, position noise
   1 mm), the supervisor told that noise (``safety.sensor_noise``);
 - ``<world>-tuning``: the tuning set (``examples/studies/tuning.toml``, no
-  reported goal) with the external-moment check measuring but never
-  tripping; in MuJoCo each trial's contact physics drawn at random
+  reported goal) with every check measuring but none tripping; in MuJoCo each trial's contact physics drawn at random
   (friction, softness, pad width and rotation damping, joint damping, with
   and without the foot), seeded by the trial's id.
 
@@ -57,8 +56,22 @@ RANGES = {
     "pad_width_scale": (0.8, 1.2),
 }
 
-#: The external-moment check measuring without tripping.
-MEASURE_ONLY = {"max_external_moment_change_nm": 1.0e6}
+#: Every check measuring, none tripping (the sensor checks at their
+#: defaults): the set of ``tune_safety``'s ``measuring()``
+#: (examples/common/safety_tuning.rs), for the limits' tuning.
+MEASURE_ONLY = {
+    "max_slip_m": 10.0,
+    "contact_min_normal_n": 0.0,
+    "max_normal_force_n": [1.0e6, 1.0e6],
+    "max_force_rate_n_per_s": 1.0e9,
+    "joint_limit_tolerance_rad": 10.0,
+    "max_mismatch_rad": None,
+    "max_external_moment_change_nm": 1.0e6,
+    "min_measured_stability_nm_per_rad": -1.0e12,
+    "stall_s": 1.0e6,
+    "move_timeout_s": None,
+    "reachability": "off",
+}
 
 
 def study(name: str, **base) -> dict:

@@ -236,11 +236,17 @@ pub const DEFAULT_FRICTION_TOLERANCE: Option<f64> = None;
 /// today's world and with the tuning population's harm-free lifts.
 pub const DEFAULT_MISMATCH_RAD: f64 = 0.18;
 
-/// Default of [`SafetyParams::stall_s`], s. Chosen on the tuning set as
-/// [`DEFAULT_MISMATCH_RAD`] was: twice the longest time without progress in
-/// a move that went on to reach its goal, rounded up to a second
-/// (docs/safety_tuning.md).
-pub const DEFAULT_STALL_S: f64 = 6.0;
+/// Default of [`SafetyParams::stall_s`], s. Chosen across worlds by the
+/// measured limits' rule (twice the longest time without progress in a
+/// healthy lift, rounded up to a second) on the tuning set
+/// (`examples/studies/tuning.toml`, no reported goal) in the Rapier world
+/// and in MuJoCo with each trial's contact physics drawn
+/// (`examples/python/cross_world.py`; docs/results.md, "The measured
+/// limits, across worlds"): the longest was 10.7 s, a MuJoCo lift with the
+/// model's mass 15% high (Rapier's longest: 5.0 s, which had given 6 s).
+/// A stall holds the limb where it is, quasi-statically: the other checks
+/// watch it meanwhile.
+pub const DEFAULT_STALL_S: f64 = 22.0;
 
 /// Default of [`SafetyParams::max_external_moment_change_nm`], N m: an
 /// external force as large as the smallest contact force the controller

@@ -231,6 +231,14 @@ pub struct TrialSummary {
     /// compared (or is off).
     #[serde(default)]
     pub external_moment_beyond_band_nm: Option<f64>,
+    /// The mismatch statistic's largest value over the trial's ticks, rad
+    /// (`SafetyReadings::mismatch_rad`; the limit's tuning reads it).
+    #[serde(default)]
+    pub largest_mismatch_rad: Option<f64>,
+    /// The longest time without progress in a move, s
+    /// (`SafetyReadings::stalled_s`; the limit's tuning reads it).
+    #[serde(default)]
+    pub longest_stall_s: Option<f64>,
     /// Largest tangential-to-normal force ratio of each effector as the
     /// supervisor measured it (`limb_mpc::SafetyReadings::friction_ratio`):
     /// the friction the lift leaned on, against the controller's `mu`.

@@ -299,12 +299,14 @@ fn run_episode<W: World>(
         }
     }
     let margin = cfg.safety.max_external_moment_change_nm.unwrap_or(0.0);
-    let beyond_band = rows
-        .iter()
-        .filter_map(|r| {
-            Some(r.readings.external_moment_change_nm? - (r.readings.external_moment_bound_nm? - margin))
-        })
-        .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v))));
+    let largest = |f: &dyn Fn(&TickRow) -> Option<f64>| {
+        rows.iter().filter_map(f).fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v))))
+    };
+    let beyond_band = largest(&|r| {
+        Some(r.readings.external_moment_change_nm? - (r.readings.external_moment_bound_nm? - margin))
+    });
+    let largest_mismatch_rad = largest(&|r| r.readings.mismatch_rad);
+    let longest_stall_s = largest(&|r| r.readings.stalled_s);
     let failure = failure(&status, lift_time_s, return_time_s, budget, max_slip_m, &rows);
     let summary = TrialSummary {
         success: failure.is_none(),
@@ -331,6 +333,8 @@ fn run_episode<W: World>(
         peak_normal_force_n: peak_normal,
         min_normal_force_n: min_normal.iter().map(|&f| if f.is_finite() { f } else { 0.0 }).collect(),
         external_moment_beyond_band_nm: beyond_band,
+        largest_mismatch_rad,
+        longest_stall_s,
         max_friction_ratio,
         fault_onset_s: onset,
         both_contacts_lost_s: both_lost,
