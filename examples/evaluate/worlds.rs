@@ -6,8 +6,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use limb::mpc::{Response, SafetyParams};
 use limb::mpc::safety::DEFAULT_EXTERNAL_MOMENT_NM;
+use limb::mpc::{Response, SafetyParams};
 use limb::sim::TrialStatus;
 use limb::sim::study::{TrialRecord, read_records};
 use limb::sim::trial::MAX_SLIP_M;
@@ -188,7 +188,12 @@ fn tuning(dir: &Path, md: &mut String) -> Res<()> {
             default: d.max_mismatch_rad.unwrap_or(f64::NAN),
         },
         Measured { name: "stall (s)", read: |s| s.longest_stall_s, step: 1.0, default: d.stall_s },
-        Measured { name: "slip (m)", read: |s| Some(s.max_slip_cm / 100.0), step: 0.005, default: d.max_slip_m },
+        Measured {
+            name: "slip (m)",
+            read: |s| Some(s.max_slip_cm / 100.0),
+            step: 0.005,
+            default: d.max_slip_m,
+        },
     ];
     md.push_str("\n### The measured limits, across worlds\n\n");
     md.push_str(
@@ -205,7 +210,8 @@ fn tuning(dir: &Path, md: &mut String) -> Res<()> {
     );
     md.push_str("| limit |");
     for (rs, world) in &sets {
-        let healthy = rs.iter().filter_map(|r| r.summary.as_ref().ok()).filter(|s| s.success && !harmed(s)).count();
+        let healthy =
+            rs.iter().filter_map(|r| r.summary.as_ref().ok()).filter(|s| s.success && !harmed(s)).count();
         write!(md, " {world}: largest of {healthy} healthy lifts ({} trials) |", rs.len())?;
     }
     md.push_str(" the rule, both worlds | default | healthy lifts the default would stop |\n| --- |");

@@ -40,8 +40,26 @@ struct PyWorld<'py> {
 
 impl<'py> PyWorld<'py> {
     fn new(obj: Bound<'py, PyAny>) -> PyResult<Self> {
-        let pad_links: Vec<usize> = obj.getattr("pad_links")?.extract()?;
-        let link_lengths_m: Vec<f64> = obj.getattr("link_lengths_m")?.extract()?;
+        let attr = |name: &str| {
+            obj.getattr(name).map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(format!(
+                    "`world` must have `{name}` (and sense, set_equilibrium, advance: see run_trial_in)"
+                ))
+            })
+        };
+        let type_err = |name: &str, what: &str| {
+            pyo3::exceptions::PyTypeError::new_err(format!("`world.{name}` must be {what}"))
+        };
+        let pad_links: Vec<usize> =
+            attr("pad_links")?.extract().map_err(|_| type_err("pad_links", "a list of link indices"))?;
+        let link_lengths_m: Vec<f64> = attr("link_lengths_m")?
+            .extract()
+            .map_err(|_| type_err("link_lengths_m", "a list of lengths, m"))?;
+        for method in ["sense", "set_equilibrium", "advance"] {
+            if !attr(method)?.is_callable() {
+                return Err(type_err(method, "a method"));
+            }
+        }
         Ok(Self { obj, pad_links, link_lengths_m, error: RefCell::new(None) })
     }
 

@@ -86,6 +86,26 @@ def test_a_python_worlds_own_error_reaches_its_caller():
         limb_mpc.run_trial_in(_Failing(), {"goal_rad": [0.3, -0.05]})
 
 
+class _Short(_Failing):
+    """A world that reads one angle of a two-link leg."""
+
+    def sense(self):
+        zeros = np.zeros(4)
+        return {"t_s": 0.0, "q": np.zeros(1), "contact_m": zeros, "force_n": zeros, "x_eq": zeros}
+
+
+def test_a_world_of_the_wrong_shape_is_refused_naming_what():
+    with pytest.raises(TypeError, match="pad_links"):
+        limb_mpc.run_trial_in(1, {"goal_rad": [0.3, -0.05]})
+    with pytest.raises(TypeError, match="link_lengths_m"):
+        bad = type("Bad", (_Failing,), {"link_lengths_m": "long"})()
+        limb_mpc.run_trial_in(bad, {"goal_rad": [0.3, -0.05]})
+    with pytest.raises(ConfigError, match="`q` must have length 2"):
+        limb_mpc.run_trial_in(_Short(), {"goal_rad": [0.3, -0.05]})
+    with pytest.raises(TypeError, match="callable"):
+        limb_mpc.evaluate_in({"name": "x", "goals": [[0.3, -0.05]]}, "/nonexistent", 3)
+
+
 def test_a_world_without_fault_hooks_refuses_a_trial_that_needs_them():
     cfg = limb_mpc.trial_config({"goal_rad": [0.3, -0.05]})
     world = mujoco_world.MujocoWorld(cfg)
