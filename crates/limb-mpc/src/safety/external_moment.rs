@@ -51,9 +51,11 @@
 //! is propagated to first order from [`crate::SensorNoise`]: `sigma_f^2
 //! sum_i |J_ij|^2` for the forces, `sigma_x^2 |f_i|^2` for the points of the
 //! pads on link `j`, `sigma_q^2 sum_k (d tau_j / d q_k)^2` for the angles
-//! (the derivative in closed form, checked against central differences). The difference of a mean over `w` ticks and
-//! one over `b` has `sqrt(1/w + 1/b)` times that deviation; the band is
-//! `sigmas` of it.
+//! (the derivative in closed form, checked against central differences).
+//! The difference of a mean over `w` ticks and one over `b` has `sqrt(1/w +
+//! 1/b)` times that deviation; the band is `sigmas` of it. A constant
+//! sensor bias moves the anchor and the window alike and cancels, to first
+//! order, in the change.
 //!
 //! ## The gate
 //!
