@@ -3,10 +3,12 @@
 //! (`examples/studies/tuning.toml`) and on the tuning population
 //! (`examples/studies/population_tuning.toml`, its harm-free successes), and
 //! writes `docs/safety_tuning.md`. The defaults of `limb_mpc::SafetyParams`
-//! that are chosen by measurement (`DEFAULT_MISMATCH_RAD`,
-//! `DEFAULT_EXTERNAL_MOMENT_NM`, `DEFAULT_STALL_S`, `DEFAULT_SLIP_M`) are
-//! judged against this table; the paper's trials and the reporting population
-//! are not in it.
+//! that are chosen by measurement (`DEFAULT_MISMATCH_RAD`, `DEFAULT_STALL_S`,
+//! `DEFAULT_SLIP_M`) and the external-moment margin beyond its derived band
+//! (`DEFAULT_EXTERNAL_MOMENT_NM`) are judged against this table in the
+//! Rapier world; docs/results.md ("The measured limits, across worlds")
+//! judges them across Rapier and MuJoCo. The paper's trials and the reporting
+//! population are not in either.
 //!
 //! `cargo run --release --example tune_safety`
 
@@ -145,7 +147,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     md.push_str("was not built for ");
     md.push_str(
-        "(the slip limit is kept below the paper's 1.5 cm criterion so that its stop comes first).\n",
+        "(the slip limit is kept below the paper's 1.5 cm criterion so that its stop comes first). ",
+    );
+    md.push_str(
+        "The external-moment row reads the change beyond the check's derived band (the margin a lift \
+         needed; the default margin is derived, `limb_mpc::safety::external_moment`), and the stall \
+         default was chosen by the rule across both worlds (docs/results.md, \"The measured limits, \
+         across worlds\"), where a MuJoCo lift stalled longer than any here.\n",
     );
     std::fs::write("docs/safety_tuning.md", &md)?;
     print!("{md}");
