@@ -146,9 +146,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "reading; one below the tuning population's reading stops harm-free lifts of bodies the controller ",
     );
     md.push_str("was not built for ");
-    md.push_str(
-        "(the slip limit is kept below the paper's 1.5 cm criterion so that its stop comes first). ",
-    );
+    md.push_str("(the slip limit is kept below the paper's 1.5 cm criterion so that its stop comes first). ");
     md.push_str(
         "The external-moment row reads the change beyond the check's derived band (the margin a lift \
          needed; the default margin is derived, `limb_mpc::safety::external_moment`), and the stall \
