@@ -1,7 +1,7 @@
 //! What the safety supervision costs: a whole supervised Goal-1 lift and
 //! return (every tick: the monitor's checks, the task, the controller step)
-//! against the bare task and controller on the same measured states, and the
-//! reachability check of one pose.
+//! against the bare task and controller on the same measured states, the
+//! monitor's checks alone, and the reachability check of one pose.
 //!
 //! `cargo bench --bench supervisor`
 
@@ -10,7 +10,7 @@ use limb::model::{LimbModel, Stiffness, Vector};
 use limb::mpc::quasistatic::QuasistaticPlant;
 use limb::mpc::{
     Controller, EstimatorParams, FollowerParams, GravityEstimator, Measurement, MpcParams, MpcState,
-    Reachability, SafetyParams, Supervisor, Task,
+    Prediction, Reachability, SafetyMonitor, SafetyParams, Supervisor, Task,
 };
 use std::hint::black_box;
 
@@ -82,6 +82,25 @@ fn bench(c: &mut Criterion) {
             |mut sup| {
                 for m in &seq {
                     black_box(sup.tick(m).expect("tick"));
+                }
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    // The monitor's checks alone (the bulk of supervision), measured
+    // directly rather than as the difference of the two noisy means above;
+    // each tick's prediction is its own measured angles.
+    c.bench_function(&format!("monitor checks alone, {n} ticks"), |b| {
+        b.iter_batched(
+            || {
+                let model = LimbModel::leg();
+                let k = Stiffness::isotropic(2, 1000.0).expect("stiffness");
+                SafetyMonitor::new(model, k, MpcParams::recommended(), SafetyParams::default())
+                    .expect("monitor")
+            },
+            |mut monitor| {
+                for m in &seq {
+                    black_box(monitor.check(m, Prediction::Angles(&m.state.q)).expect("check"));
                 }
             },
             BatchSize::SmallInput,

@@ -40,19 +40,24 @@ impl Stiffness {
     /// Each block must be finite, symmetric and positive definite.
     pub fn validate(&self) -> Result<(), ModelError> {
         for (i, k) in self.blocks.iter().enumerate() {
-            let field = format!("stiffness.blocks[{i}]");
+            // The field's name is built only for an error: this runs on
+            // every linearisation.
+            let field = || format!("stiffness.blocks[{i}]");
             if !k.iter().all(|v| v.is_finite()) {
-                return Err(ModelError::InvalidParameter { field, reason: "must be finite".into() });
+                return Err(ModelError::InvalidParameter { field: field(), reason: "must be finite".into() });
             }
             let scale = k.abs().max().max(f64::MIN_POSITIVE);
             if (k[(0, 1)] - k[(1, 0)]).abs() > 1e-9 * scale {
-                return Err(ModelError::InvalidParameter { field, reason: "must be symmetric".into() });
+                return Err(ModelError::InvalidParameter {
+                    field: field(),
+                    reason: "must be symmetric".into(),
+                });
             }
             // A symmetric 2x2 matrix is positive definite iff its leading
             // principal minors are positive.
             if !(k[(0, 0)] > 0.0 && k.determinant() > 0.0) {
                 return Err(ModelError::InvalidParameter {
-                    field,
+                    field: field(),
                     reason: format!("must be positive definite, got {k}"),
                 });
             }

@@ -79,17 +79,49 @@ use crate::Vector;
 use crate::error::MpcError;
 use crate::safety::params::SafetyParams;
 
-/// The terms of one quasi-static tick that the band compares.
-#[derive(Debug, Clone)]
+/// The terms of one quasi-static tick that the band compares, or their mean
+/// over several ticks. Flat, joint after joint, so that a tick allocates
+/// the same few vectors whatever the limb.
+#[derive(Debug, Clone, Default)]
 struct Sample {
-    tau: Vector,
-    /// Per joint: the terms whose error is a fraction of their change
-    /// (gravity, passive, each length term), their fractions beside them.
-    terms: Vec<Vec<(f64, f64)>>,
+    tau: Vec<f64>,
+    /// Per joint `j`, at [`term_offset`]`(j)`: the `3 + j` terms whose error
+    /// is a fraction of their change: gravity, passive, the distal forces
+    /// through link `j`'s length, then the forces on link `j` through each
+    /// proximal length.
+    terms: Vec<f64>,
     /// Per joint: the centre-of-pressure bound at this tick, N m.
     cop_nm: Vec<f64>,
-    /// Per joint: the residual's noise variance, N^2 m^2.
-    var: Vec<f64>,
+}
+
+/// Where joint `j`'s terms start in [`Sample::terms`].
+fn term_offset(j: usize) -> usize {
+    3 * j + j * j.saturating_sub(1) / 2
+}
+
+impl Sample {
+    /// Add `other` into `self` with weight `w` (a running mean).
+    fn accumulate(&mut self, other: &Sample, w: f64) {
+        if self.tau.is_empty() {
+            self.tau = vec![0.0; other.tau.len()];
+            self.terms = vec![0.0; other.terms.len()];
+            self.cop_nm = vec![0.0; other.cop_nm.len()];
+        }
+        let add = |a: &mut [f64], b: &[f64]| a.iter_mut().zip(b).for_each(|(x, y)| *x += w * y);
+        add(&mut self.tau, &other.tau);
+        add(&mut self.terms, &other.terms);
+        add(&mut self.cop_nm, &other.cop_nm);
+    }
+
+    /// The mean of `samples` (none: the empty sample).
+    fn mean<'a>(samples: impl ExactSizeIterator<Item = &'a Sample>) -> Sample {
+        let w = 1.0 / samples.len().max(1) as f64;
+        let mut out = Sample::default();
+        for s in samples {
+            out.accumulate(s, w);
+        }
+        out
+    }
 }
 
 /// One joint's verdict: the signed change of the residual and the bound it
@@ -105,7 +137,10 @@ pub(crate) struct MomentChange {
 /// reading (for the gate's rates).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct ExternalMomentCheck {
+    /// The phase's first quasi-static ticks, until there are enough.
     anchor: Vec<Sample>,
+    /// Their mean, once there are: the anchor is fixed for the phase.
+    anchor_mean: Option<Sample>,
     window: VecDeque<Sample>,
     prev: Option<(f64, Vector, Vec<f64>)>,
     /// The largest joint speed the latest quasi-static tick's reading allows
@@ -117,6 +152,7 @@ impl ExternalMomentCheck {
     /// Start a new phase: the next quasi-static ticks form the anchor.
     pub(crate) fn re_anchor(&mut self) {
         self.anchor.clear();
+        self.anchor_mean = None;
         self.window.clear();
     }
 
@@ -166,53 +202,60 @@ impl ExternalMomentCheck {
     }
 
     /// The terms of one tick (see the module doc).
+    #[allow(clippy::too_many_arguments)]
     fn sample(
         model: &LimbModel,
         params: &SafetyParams,
+        jac: &crate::Matrix,
         q: &Vector,
-        p: &Vector,
         f: &Vector,
         normal: &[f64],
         pressure_measured: bool,
     ) -> Result<Sample, MpcError> {
         let (m, n) = (model.num_links(), model.num_contacts());
-        let u = &params.model_uncertainty;
-        let noise = &params.sensor_noise;
-        let jac = model.contact_jacobian_at(q, p)?;
         let g = model.gravity(q)?;
         let h = model.passive_torque(q)?;
-        let tau = jac.transpose() * f - &g - &h;
+        let tau = jac.tr_mul(f) - &g - &h;
         let links = &model.params().links;
-        let contact_link: Vec<usize> = model.contacts().contacts.iter().map(|c| c.link).collect();
+        let contacts = &model.contacts().contacts;
         let force = |i: usize| limb_model::points::point(f, i);
         let dir = |k: usize| Vector2::new(q[k].cos(), q[k].sin());
-        let mut terms = Vec::with_capacity(m);
-        let mut cop_nm = vec![0.0; m];
+        let mut terms = Vec::with_capacity(term_offset(m));
         for j in 0..m {
-            let mut t = vec![(g[j], u.gravity_fraction()), (h[j], u.passive_fraction)];
+            terms.extend([g[j], h[j]]);
             // Distal forces through link j's length.
-            let beyond: Vector2<f64> = (0..n).filter(|&i| contact_link[i] > j).map(force).sum();
-            t.push((links[j].length_m * dir(j).perp(&beyond), u.length_fraction));
+            let beyond: Vector2<f64> = (0..n).filter(|&i| contacts[i].link > j).map(force).sum();
+            terms.push(links[j].length_m * dir(j).perp(&beyond));
             // The forces on link j about a joint the proximal lengths place.
-            let on: Vector2<f64> = (0..n).filter(|&i| contact_link[i] == j).map(force).sum();
-            for (k, link) in links.iter().enumerate().take(j) {
-                t.push((link.length_m * dir(k).perp(&on), u.length_fraction));
-            }
-            terms.push(t);
+            let on: Vector2<f64> = (0..n).filter(|&i| contacts[i].link == j).map(force).sum();
+            terms.extend(links.iter().take(j).enumerate().map(|(k, link)| link.length_m * dir(k).perp(&on)));
         }
+        let mut cop_nm = vec![0.0; m];
         if !pressure_measured {
-            for i in 0..n {
-                cop_nm[contact_link[i]] += 0.5 * params.pad_face_width(i) * normal[i].abs();
+            for (i, c) in contacts.iter().enumerate() {
+                cop_nm[c.link] += 0.5 * params.pad_face_width(i) * normal[i].abs();
             }
         }
-        // Noise: forces through the Jacobian's columns, the points of link
-        // j's pads, the angles by central differences.
-        let mut var = vec![0.0; m];
-        for (j, v) in var.iter_mut().enumerate() {
-            *v += noise.force_n.powi(2) * jac.column(j).norm_squared();
-            for i in (0..n).filter(|&i| contact_link[i] == j) {
-                *v += noise.position_m.powi(2) * force(i).norm_squared();
-            }
+        Ok(Sample { tau: tau.as_slice().to_vec(), terms, cop_nm })
+    }
+
+    /// Per joint: the residual's noise variance at one tick, N^2 m^2: the
+    /// forces through the Jacobian's columns, the points of link `j`'s
+    /// pads, the angles through [`Self::residual_jacobian`]; `jac` is
+    /// `J(q, p)`.
+    fn variance(
+        model: &LimbModel,
+        params: &SafetyParams,
+        jac: &crate::Matrix,
+        q: &Vector,
+        f: &Vector,
+    ) -> Result<Vec<f64>, MpcError> {
+        let noise = &params.sensor_noise;
+        let contacts = &model.contacts().contacts;
+        let mut var: Vec<f64> =
+            (0..model.num_links()).map(|j| noise.force_n.powi(2) * jac.column(j).norm_squared()).collect();
+        for (i, c) in contacts.iter().enumerate() {
+            var[c.link] += noise.position_m.powi(2) * limb_model::points::point(f, i).norm_squared();
         }
         if noise.angle_rad > 0.0 {
             let d = Self::residual_jacobian(model, q, f)?;
@@ -220,7 +263,7 @@ impl ExternalMomentCheck {
                 *v += noise.angle_rad.powi(2) * d.row(j).norm_squared();
             }
         }
-        Ok(Sample { tau, terms, cop_nm, var })
+        Ok(var)
     }
 
     /// Whether the tick is quasi-static (see the module doc), from the last
@@ -267,10 +310,14 @@ impl ExternalMomentCheck {
         if !quasi {
             return Ok(None);
         }
-        let s = Self::sample(model, params, q, p, f, normal, pressure_measured)?;
+        let jac = model.contact_jacobian_at(q, p)?;
+        let s = Self::sample(model, params, &jac, q, f, normal, pressure_measured)?;
         let b = params.external_moment_baseline_ticks;
-        if self.anchor.len() < b {
+        if self.anchor_mean.is_none() {
             self.anchor.push(s);
+            if self.anchor.len() >= b {
+                self.anchor_mean = Some(Sample::mean(self.anchor.iter()));
+            }
             return Ok(None);
         }
         self.window.push_back(s);
@@ -280,32 +327,29 @@ impl ExternalMomentCheck {
         if self.window.len() < params.external_moment_ticks {
             return Ok(None);
         }
-        Ok(self.compare(params))
+        let var = Self::variance(model, params, &jac, q, f)?;
+        Ok(self.compare(params, &var))
     }
 
     /// The change of the window's mean from the anchor's, and its bound,
-    /// at the joint where the change is largest relative to the bound.
-    fn compare(&self, params: &SafetyParams) -> Option<MomentChange> {
-        let (a, w) = (&self.anchor, &self.window);
-        let first = a.first()?;
-        let m = first.tau.len();
-        let mean = |set: &mut dyn Iterator<Item = f64>, len: usize| set.sum::<f64>() / len as f64;
+    /// at the joint where the change is largest relative to the bound;
+    /// `var` is the latest tick's noise variance per joint.
+    fn compare(&self, params: &SafetyParams, var: &[f64]) -> Option<MomentChange> {
+        let then = self.anchor_mean.as_ref()?;
+        let now = Sample::mean(self.window.iter());
+        let u = &params.model_uncertainty;
         let noise = &params.sensor_noise;
-        let widen = (1.0 / w.len() as f64 + 1.0 / a.len() as f64).sqrt();
+        let widen = (1.0 / self.window.len().max(1) as f64 + 1.0 / self.anchor.len().max(1) as f64).sqrt();
         let damping = params.joint_damping_nms_per_rad * 2.0 * self.speed_bound;
         let mut worst: Option<(f64, MomentChange)> = None;
-        for j in 0..m {
-            let change = mean(&mut w.iter().map(|s| s.tau[j]), w.len())
-                - mean(&mut a.iter().map(|s| s.tau[j]), a.len());
-            let mut band = 0.0;
-            for (r, &(_, fraction)) in first.terms[j].iter().enumerate() {
-                let now = mean(&mut w.iter().map(|s| s.terms[j][r].0), w.len());
-                let then = mean(&mut a.iter().map(|s| s.terms[j][r].0), a.len());
-                band += fraction * (now - then).abs();
-            }
-            band += mean(&mut w.iter().map(|s| s.cop_nm[j]), w.len())
-                + mean(&mut a.iter().map(|s| s.cop_nm[j]), a.len());
-            let sigma = w.back().map_or(0.0, |s| s.var[j].sqrt()) * widen;
+        for (j, &v) in var.iter().enumerate() {
+            let change = now.tau[j] - then.tau[j];
+            let (start, end) = (term_offset(j), term_offset(j + 1));
+            let delta = |r: usize| (now.terms[r] - then.terms[r]).abs();
+            let mut band = u.gravity_fraction() * delta(start) + u.passive_fraction * delta(start + 1);
+            band += u.length_fraction * (start + 2..end).map(delta).sum::<f64>();
+            band += now.cop_nm[j] + then.cop_nm[j];
+            let sigma = v.sqrt() * widen;
             let bound = params.max_external_moment_change_nm.unwrap_or(f64::INFINITY)
                 + band
                 + noise.sigmas * sigma
@@ -351,6 +395,32 @@ mod tests {
                         "{d} vs {fd} at ({r}, {c})"
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn a_sample_holds_every_joints_terms_at_its_offset() {
+        let leg3: limb_model::LimbDescription =
+            toml::from_str(include_str!("../../../../examples/limbs/leg3.toml")).unwrap();
+        for model in
+            [LimbModel::leg(), limb_model::LimbDescription::arm().model().unwrap(), leg3.model().unwrap()]
+        {
+            let m = model.num_links();
+            let k = Stiffness::isotropic(model.num_contacts(), 1000.0).unwrap();
+            let q = Vector::from_element(m, 0.3);
+            let s = crate::MpcState::at_rest(&model, &k, &q).unwrap();
+            let normal = vec![10.0; model.num_contacts()];
+            let params = SafetyParams::default();
+            let jac = model.contact_jacobian_at(&q, &s.x).unwrap();
+            let sample =
+                ExternalMomentCheck::sample(&model, &params, &jac, &q, &s.f, &normal, false).unwrap();
+            // Gravity, passive, one distal length term and one per proximal link.
+            let count: usize = (0..m).map(|j| 3 + j).sum();
+            assert_eq!(sample.terms.len(), count);
+            assert_eq!(term_offset(m), count);
+            for j in 0..m {
+                assert_eq!(sample.terms[term_offset(j)], model.gravity(&q).unwrap()[j]);
             }
         }
     }
