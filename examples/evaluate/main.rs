@@ -13,7 +13,7 @@ use by_name::by_name;
 use clap::{Parser, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use limb::mpc::Preset;
-use limb::sim::study::{MAX_THREADS, StudyFile, StudyTrial, read_records, run_missing};
+use limb::sim::study::{FINGERPRINT, MAX_THREADS, StudyFile, StudyTrial, read_records, run_missing};
 
 #[path = "../common/by_name.rs"]
 mod by_name;
@@ -142,7 +142,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let bar = ProgressBar::new(trials.len() as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} trials {elapsed_precise} {msg}")?);
     let done_already: std::collections::HashSet<String> =
-        read_records(&jsonl)?.into_iter().map(|r| r.key).collect();
+        read_records(&jsonl)?.into_iter().filter(|r| r.is_current("")).map(|r| r.key).collect();
     bar.set_position(trials.iter().filter(|t| done_already.contains(&t.key())).count() as u64);
     let start = Instant::now();
     let ran = run_missing(&trials, &jsonl, threads, |r| {
@@ -207,7 +207,29 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     if stale > 0 {
         say!("{stale} records in {} are of trials no study file defines now: left out", jsonl.display());
     }
-    let mut records: Vec<_> = all_records.into_iter().filter(|r| current.contains(&r.key)).collect();
+    let (ours, others): (Vec<_>, Vec<_>) = all_records
+        .into_iter()
+        .filter(|r| current.contains(&r.key))
+        .partition(|r| r.fingerprint == FINGERPRINT);
+    // A trial whose only record is of another build: the report would mix
+    // two builds' numbers.
+    let covered: std::collections::HashSet<&str> = ours.iter().map(|r| r.key.as_str()).collect();
+    let old: Vec<_> = others.iter().filter(|r| !covered.contains(r.key.as_str())).collect();
+    if !old.is_empty() {
+        let what = format!(
+            "{} trials in {} have records of another build only (e.g. {}/{} of {:?}; this build is {FINGERPRINT})",
+            old.len(),
+            jsonl.display(),
+            old[0].trial.study,
+            old[0].trial.id,
+            old[0].fingerprint
+        );
+        if args.report {
+            return Err(format!("{what}: run their studies again (`--study all`) before --report").into());
+        }
+        say!("{what}: left out");
+    }
+    let mut records = ours;
     records.sort_by_key(|r| {
         let k = order.get(&(r.trial.study.clone(), r.trial.id.clone())).copied().unwrap_or(usize::MAX);
         (r.trial.preset != Preset::Paper, k)

@@ -36,6 +36,12 @@ pub fn report(records: &[TrialRecord], out: &Path, worlds: &Path) -> Res<()> {
          Every number below is computed from the records, read from the configuration, or, where \
          marked *paper*, read from `limb_sim::paper` (what the paper reports).\n\n",
     );
+    writeln!(
+        md,
+        "Every record below was made by build `{}` (`limb_sim::study::FINGERPRINT`: the crate's version and a \
+         hash of the sources that define a trial); the report refuses records of two builds.\n",
+        limb::sim::study::FINGERPRINT
+    )?;
     for p in &ps {
         if let Ok(text) = std::fs::read_to_string(out.join(format!("run-{}.json", p.name()))) {
             let v: serde_json::Value = serde_json::from_str(&text)?;

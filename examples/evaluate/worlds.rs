@@ -9,7 +9,7 @@ use std::path::Path;
 use limb::mpc::safety::DEFAULT_EXTERNAL_MOMENT_NM;
 use limb::mpc::{Response, SafetyParams};
 use limb::sim::TrialStatus;
-use limb::sim::study::{TrialRecord, read_records};
+use limb::sim::study::{TrialRecord, records_of_this_build};
 use limb::sim::trial::MAX_SLIP_M;
 
 use crate::faults::verdict;
@@ -29,8 +29,25 @@ const FOLDERS: [(&str, &str, &str); 4] = [
 const TUNING: [(&str, &str); 2] =
     [("rapier-tuning", "Rapier"), ("mujoco-tuning", "MuJoCo, contact physics drawn")];
 
-fn load(dir: &Path, folder: &str) -> Vec<TrialRecord> {
-    read_records(&dir.join(folder).join("trials.jsonl")).unwrap_or_default()
+/// A folder's records of this build and their world's fingerprint (none:
+/// the folder has no records); a folder that mixes builds or worlds is an
+/// error ([`records_of_this_build`]).
+fn load(dir: &Path, folder: &str) -> Res<(Vec<TrialRecord>, String)> {
+    let jsonl = dir.join(folder).join("trials.jsonl");
+    if !jsonl.exists() {
+        return Ok((Vec::new(), String::new()));
+    }
+    Ok(records_of_this_build(&jsonl)?)
+}
+
+/// The worlds' fingerprints of the folders that have records, as a list
+/// for the report.
+fn fingerprints<'a>(folders: impl Iterator<Item = (&'a str, &'a (Vec<TrialRecord>, String))>) -> String {
+    folders
+        .filter(|(_, (rs, _))| !rs.is_empty())
+        .map(|(f, (_, w))| format!("`{f}`: {}", if w.is_empty() { "this build's Rapier world" } else { w }))
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// A trial harmed the limb: a normal force above the harm limit at any
@@ -74,7 +91,9 @@ fn stops(rs: &[TrialRecord]) -> String {
 
 /// The worlds section of the report.
 pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
-    let runs: Vec<_> = FOLDERS.iter().map(|(f, w, s)| (load(dir, f), *w, *s)).collect();
+    let loaded = FOLDERS.iter().map(|(f, _, _)| load(dir, f)).collect::<Res<Vec<_>>>()?;
+    let worlds = fingerprints(FOLDERS.iter().map(|(f, _, _)| *f).zip(&loaded));
+    let runs: Vec<_> = loaded.into_iter().zip(FOLDERS).map(|((rs, _), (_, w, s))| (rs, w, s)).collect();
     if runs.iter().all(|(rs, _, _)| rs.is_empty()) {
         return Ok(());
     }
@@ -95,6 +114,7 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
         crate::faults::force_harm_limit_n(),
         100.0 * MAX_SLIP_M
     )?;
+    writeln!(md, "Records of this report's build, in the worlds {worlds}.\n")?;
     md.push_str("| world | sensing | Table I | goal grid | supervisor stops (nominal trials) | nominal trials with harm | fault trials meeting the criteria |\n");
     md.push_str("| --- | --- | --- | --- | --- | --- | --- |\n");
     for (rs, world, sensing) in &runs {
@@ -169,7 +189,9 @@ struct Measured {
 
 /// The measured limits across both worlds' tuning sets.
 fn tuning(dir: &Path, md: &mut String) -> Res<()> {
-    let sets: Vec<_> = TUNING.iter().map(|(f, w)| (load(dir, f), *w)).collect();
+    let loaded = TUNING.iter().map(|(f, _)| load(dir, f)).collect::<Res<Vec<_>>>()?;
+    let worlds = fingerprints(TUNING.iter().map(|(f, _)| *f).zip(&loaded));
+    let sets: Vec<_> = loaded.into_iter().zip(TUNING).map(|((rs, _), (_, w))| (rs, w)).collect();
     if sets.iter().all(|(rs, _)| rs.is_empty()) {
         return Ok(());
     }
@@ -196,6 +218,7 @@ fn tuning(dir: &Path, md: &mut String) -> Res<()> {
         },
     ];
     md.push_str("\n### The measured limits, across worlds\n\n");
+    writeln!(md, "Records of this report's build, in the worlds {worlds}.\n")?;
     md.push_str(
         "The limits no stated quantity fixes are measured on healthy lifts of the tuning set \
          (`examples/studies/tuning.toml`: goals between the grid's, three stiffnesses, the model's mass and \

@@ -124,7 +124,11 @@ def run(out: pathlib.Path, only: set) -> None:
             continue
         tuning = study("tuning", safety=MEASURE_ONLY)
         if world == "mujoco":
-            records = limb_mpc.evaluate_in(tuning, str(out / folder), tuning_world)
+            # The drawn contact physics are this script's: its source is
+            # part of the world's fingerprint.
+            digest = hashlib.sha256(pathlib.Path(__file__).read_bytes()).hexdigest()[:16]
+            fingerprint = f"{mujoco_world.FINGERPRINT}+drawn-{digest}"
+            records = limb_mpc.evaluate_in(tuning, str(out / folder), tuning_world, world_fingerprint=fingerprint)
         else:
             records = evaluate(tuning, out / folder)
         print(f"{folder}/tuning: ran {len(records)}", flush=True)

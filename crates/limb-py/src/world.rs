@@ -261,16 +261,21 @@ pub fn run_trial_in(
 /// `evaluate`'s: `world` is called with each trial's config dict and
 /// returns the world object the trial runs in (e.g.
 /// `limb_mpc.mujoco_world.MujocoWorld`). One trial at a time (the worlds are
-/// Python); a folder holds one world's records. Returns the records run by
-/// this call. Ctrl-C stops between ticks; finished records stay.
+/// Python); a folder holds one world's records. Each record carries the
+/// world's fingerprint: `world_fingerprint`, else the factory's
+/// `fingerprint` attribute (`MujocoWorld.fingerprint`: its source and the
+/// engine's version), else the factory's qualified name; a record of
+/// another fingerprint runs again. Returns the records run by this call.
+/// Ctrl-C stops between ticks; finished records stay.
 #[pyfunction]
-#[pyo3(signature = (study, out, world, preset=None))]
+#[pyo3(signature = (study, out, world, preset=None, world_fingerprint=None))]
 pub fn evaluate_in<'py>(
     py: Python<'py>,
     study: &Bound<'py, PyAny>,
     out: &str,
     world: &Bound<'py, PyAny>,
     preset: Option<&str>,
+    world_fingerprint: Option<String>,
 ) -> Result<Bound<'py, PyAny>> {
     if !world.is_callable() {
         return Err(pyo3::exceptions::PyTypeError::new_err(
@@ -278,6 +283,16 @@ pub fn evaluate_in<'py>(
         )
         .into());
     }
+    let fingerprint = match world_fingerprint {
+        Some(f) => f,
+        None => match world.getattr("fingerprint").and_then(|f| f.extract::<String>()) {
+            Ok(f) => f,
+            Err(_) => format!(
+                "python:{}",
+                world.getattr("__qualname__").map_or("world".to_string(), |n| n.to_string())
+            ),
+        },
+    };
     let s = crate::sim::study_file(py, study, preset)?;
     let trials = s.trials();
     let jsonl = std::path::Path::new(out).join("trials.jsonl");
@@ -292,7 +307,7 @@ pub fn evaluate_in<'py>(
         })
     };
     let records = crate::convert::interruptible(py, |stop| {
-        limb_sim::study::run_missing_with(&trials, &jsonl, 1, |_| {}, stop, run)
+        limb_sim::study::run_missing_with(&trials, &jsonl, 1, |_| {}, stop, &fingerprint, run)
     })?;
     Ok(crate::convert::to_py(py, &records?)?)
 }

@@ -69,6 +69,25 @@ pub enum SimError {
     },
 }
 
+impl SimError {
+    /// Whether the error refuses the trial's configuration itself (a value
+    /// out of range, an unreadable document, a model or controller
+    /// parameter rejected): running it again gives the same error. A world
+    /// that failed, a file, a lock or an interruption are not.
+    pub fn is_refusal(&self) -> bool {
+        let model = |e: &ModelError| {
+            matches!(e, ModelError::InvalidParameter { .. } | ModelError::DimensionMismatch { .. })
+        };
+        match self {
+            Self::Config { .. } | Self::Parse(_) => true,
+            Self::Model(e) => model(e),
+            Self::Controller(MpcError::InvalidParameter { .. }) => true,
+            Self::Controller(MpcError::Model(e)) => model(e),
+            _ => false,
+        }
+    }
+}
+
 /// What kind of mistake a configuration document holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ParseErrorKind {

@@ -4,12 +4,20 @@
 //!
 //! What an output folder guarantees ([`run_missing`]):
 //! - **Nothing finished is lost.** Each record is one `write` of its line
-//!   and newline, flushed before the next trial is reported done; a kill at
-//!   any moment leaves at most one torn last line.
+//!   and newline, handed to the disk (`fsync`) before its trial is reported
+//!   done; a killed process or a power loss leaves at most one torn last
+//!   line. A repaired file is written to a temporary file, synced, renamed
+//!   over the old one and the folder synced, so that either survives.
+//! - **Tied to the code that made it.** Each record carries the schema of
+//!   its line ([`RECORD_SCHEMA`]) and the [`FINGERPRINT`] of the code and
+//!   data that ran it (and of the world, for a study in another world).
 //! - **Resumable.** A record is keyed by [`StudyTrial::key`], a hash of the
 //!   study, the trial's id and its whole configuration: a re-run does the
-//!   trials without a record, and an edited configuration runs again (its
-//!   old record stays in the file but no longer counts).
+//!   trials without a current record, and an edited configuration runs
+//!   again (its old record stays in the file but no longer counts). A
+//!   record is current when its fingerprints are this build's and it holds
+//!   metrics or a refusal of its configuration; any other error (a world
+//!   that failed, an interrupted write) runs again.
 //! - **Never wedged.** A torn or corrupt line is reported with its line
 //!   number, moved to `trials.jsonl.rejected` and its trial re-run; a record
 //!   repeated (two runs of old) counts once.
@@ -31,6 +39,16 @@ use limb_model::check;
 use limb_mpc::Preset;
 
 use crate::trial::{Stiffness, TrialConfig, TrialSummary, run_trial_until};
+
+/// The version of a record line's shape. Lines without one are of
+/// schema 1 (before records carried fingerprints); a line of a newer schema
+/// than this build's is set aside as unreadable.
+pub const RECORD_SCHEMA: u32 = 2;
+
+/// What made a record: the crate's version and a hash of the sources that
+/// define a trial (the model, the controller, the simulator, the limb files
+/// compiled in, `Cargo.lock`; computed by `build.rs`).
+pub const FINGERPRINT: &str = concat!(env!("CARGO_PKG_VERSION"), "+", env!("LIMB_SIM_SOURCE_HASH"));
 
 /// How a study combines its factors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -217,11 +235,38 @@ pub struct TrialRecord {
     pub summary: Result<TrialSummary, String>,
     /// Wall time of the trial, s.
     pub wall_s: f64,
+    /// The schema of its line ([`RECORD_SCHEMA`]; 1 for lines without one).
+    pub schema: u32,
+    /// [`FINGERPRINT`] of the build that ran it (empty in schema 1).
+    pub fingerprint: String,
+    /// The fingerprint of the world it ran in, when not this crate's
+    /// Rapier world (whose code [`FINGERPRINT`] covers): a Python world's
+    /// `fingerprint` (its source and engine version). Empty otherwise.
+    pub world: String,
+    /// Whether the error is a refusal of the trial's configuration (a
+    /// value out of range, a model or controller parameter rejected), which
+    /// a re-run would repeat; other errors run again on resume.
+    pub refused: bool,
+}
+
+impl TrialRecord {
+    /// Whether this record stands for its trial (the one of its key) in a
+    /// run of this build in the world `world` (see the module doc): this
+    /// build's fingerprints, and metrics or a refusal.
+    pub fn is_current(&self, world: &str) -> bool {
+        self.fingerprint == FINGERPRINT && self.world == world && (self.summary.is_ok() || self.refused)
+    }
 }
 
 /// [`TrialRecord`] as it is on file.
 #[derive(Serialize, Deserialize)]
 struct RecordLine {
+    #[serde(default = "schema_1")]
+    schema: u32,
+    #[serde(default)]
+    fingerprint: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    world: String,
     #[serde(default)]
     key: String,
     #[serde(flatten)]
@@ -229,7 +274,13 @@ struct RecordLine {
     summary: Option<SummaryField>,
     #[serde(default)]
     error: Option<String>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    refused: bool,
     wall_s: f64,
+}
+
+fn schema_1() -> u32 {
+    1
 }
 
 /// A record's `summary`: the metrics, or (older files) serde's encoding of
@@ -247,13 +298,29 @@ impl From<TrialRecord> for RecordLine {
             Ok(s) => (Some(SummaryField::Summary(Box::new(s))), None),
             Err(e) => (None, Some(e)),
         };
-        Self { key: r.key, trial: r.trial, summary, error, wall_s: r.wall_s }
+        Self {
+            schema: r.schema,
+            fingerprint: r.fingerprint,
+            world: r.world,
+            key: r.key,
+            trial: r.trial,
+            summary,
+            error,
+            refused: r.refused,
+            wall_s: r.wall_s,
+        }
     }
 }
 
 impl TryFrom<RecordLine> for TrialRecord {
     type Error = String;
     fn try_from(l: RecordLine) -> Result<Self, String> {
+        if l.schema > RECORD_SCHEMA {
+            return Err(format!(
+                "a record of schema {} (this build reads up to {RECORD_SCHEMA}): written by a newer version",
+                l.schema
+            ));
+        }
         let summary = match (l.summary, l.error) {
             (Some(SummaryField::Summary(s)), None) => Ok(*s),
             (Some(SummaryField::Legacy(r)), None) => r.map(|s| *s),
@@ -261,7 +328,16 @@ impl TryFrom<RecordLine> for TrialRecord {
             (Some(_), Some(_)) => return Err("a record has both `summary` and `error`".into()),
             (None, None) => return Err("a record needs `summary` or `error`".into()),
         };
-        Ok(Self { key: l.key, trial: l.trial, summary, wall_s: l.wall_s })
+        Ok(Self {
+            key: l.key,
+            trial: l.trial,
+            summary,
+            wall_s: l.wall_s,
+            schema: l.schema,
+            fingerprint: l.fingerprint,
+            world: l.world,
+            refused: l.refused,
+        })
     }
 }
 
@@ -499,11 +575,13 @@ impl StudyFile {
 /// What reading a record file found.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RecordFile {
-    /// The records, each key once (the first of repeats).
+    /// The records, each key once per build and world: the first of
+    /// repeats, or the first with metrics or a refusal after an error that
+    /// ran again.
     pub records: Vec<TrialRecord>,
     /// Lines that are not records: `(line number from 1, error)`.
     pub rejected: Vec<(usize, String)>,
-    /// Records repeated (same key) after their first.
+    /// Records repeated (same key, build and world) after their first.
     pub repeats: usize,
     /// The file does not end with a newline (a run killed in its last write).
     pub torn_end: bool,
@@ -520,7 +598,8 @@ pub fn read_record_file(jsonl: &Path) -> Result<RecordFile, SimError> {
     };
     let mut out =
         RecordFile { torn_end: !text.is_empty() && !text.ends_with(b"\n"), ..RecordFile::default() };
-    let mut keys = HashSet::new();
+    let mut index: std::collections::HashMap<(String, String, String, String, String), usize> =
+        std::collections::HashMap::new();
     for (k, line) in text.split(|&b| b == b'\n').enumerate() {
         if line.iter().all(u8::is_ascii_whitespace) {
             continue;
@@ -529,10 +608,30 @@ pub fn read_record_file(jsonl: &Path) -> Result<RecordFile, SimError> {
             .map_err(|e| e.to_string())
             .and_then(|l| serde_json::from_str::<TrialRecord>(l).map_err(|e| e.to_string()));
         match parsed {
-            Ok(r) if keys.insert((r.trial.study.clone(), r.key.clone(), r.trial.id.clone())) => {
-                out.records.push(r)
+            Ok(r) => {
+                let id = (
+                    r.trial.study.clone(),
+                    r.key.clone(),
+                    r.trial.id.clone(),
+                    r.fingerprint.clone(),
+                    r.world.clone(),
+                );
+                match index.get(&id) {
+                    None => {
+                        index.insert(id, out.records.len());
+                        out.records.push(r);
+                    }
+                    Some(&at) => {
+                        // A trial that ended in an error other than a
+                        // refusal was run again: its result replaces it.
+                        let first = &out.records[at];
+                        if first.summary.is_err() && !first.refused && (r.summary.is_ok() || r.refused) {
+                            out.records[at] = r;
+                        }
+                        out.repeats += 1;
+                    }
+                }
             }
-            Ok(_) => out.repeats += 1,
             Err(e) => out.rejected.push((k + 1, e)),
         }
     }
@@ -543,6 +642,35 @@ pub fn read_record_file(jsonl: &Path) -> Result<RecordFile, SimError> {
 /// left out).
 pub fn read_records(jsonl: &Path) -> Result<Vec<TrialRecord>, SimError> {
     Ok(read_record_file(jsonl)?.records)
+}
+
+/// The records of `jsonl` that this build made (see [`FINGERPRINT`]), in
+/// the world of the last of them (a folder's world is the one it was last
+/// run in), for a report. A record of another build or world is left out
+/// when one of this build and world stands for the same trial, and
+/// otherwise refused, so that a report never mixes the numbers of two
+/// builds or two worlds. Returns the records and their world's fingerprint.
+pub fn records_of_this_build(jsonl: &Path) -> Result<(Vec<TrialRecord>, String), SimError> {
+    let all = read_records(jsonl)?;
+    let world =
+        all.iter().rev().find(|r| r.fingerprint == FINGERPRINT).map_or(String::new(), |r| r.world.clone());
+    let ours = |r: &TrialRecord| r.fingerprint == FINGERPRINT && r.world == world;
+    let covered: HashSet<(String, String)> =
+        all.iter().filter(|r| ours(r)).map(|r| (r.trial.study.clone(), r.trial.id.clone())).collect();
+    if let Some(old) =
+        all.iter().find(|r| !ours(r) && !covered.contains(&(r.trial.study.clone(), r.trial.id.clone())))
+    {
+        let made_by = if old.fingerprint.is_empty() { "(none: schema 1)" } else { old.fingerprint.as_str() };
+        return Err(SimError::Config {
+            field: jsonl.display().to_string(),
+            reason: format!(
+                "trial {}/{} has a record of build {made_by:?} in world {:?} only, not of this build \
+                 {FINGERPRINT:?} in world {world:?}: run the study again before reporting it",
+                old.trial.study, old.trial.id, old.world
+            ),
+        });
+    }
+    Ok((all.into_iter().filter(|r| ours(r)).collect(), world))
 }
 
 /// Most worker threads a study accepts: far more than any machine's cores
@@ -575,7 +703,7 @@ fn repair(jsonl: &Path, found: &RecordFile) -> Result<(), SimError> {
             entry.push(b'\n');
             f.write_all(&entry).map_err(io)?;
         }
-        f.flush().map_err(io)?;
+        f.sync_all().map_err(io)?;
     }
     let mut body = String::new();
     for r in &found.records {
@@ -585,8 +713,32 @@ fn repair(jsonl: &Path, found: &RecordFile) -> Result<(), SimError> {
     let mut tmp = jsonl.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, body).map_err(io)?;
-    std::fs::rename(&tmp, jsonl).map_err(io)
+    let mut f = std::fs::File::create(&tmp).map_err(io)?;
+    f.write_all(body.as_bytes()).and_then(|_| f.sync_all()).map_err(io)?;
+    std::fs::rename(&tmp, jsonl).map_err(io)?;
+    sync_folder(jsonl)
+}
+
+/// Sync the folder holding `path`, so that a rename in it survives a power
+/// loss (on systems where a folder cannot be opened for that, a no-op).
+fn sync_folder(path: &Path) -> Result<(), SimError> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    match std::fs::File::open(dir) {
+        Ok(d) => match d.sync_all() {
+            // Some systems refuse to sync a folder handle: nothing more
+            // can be done there.
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::PermissionDenied | std::io::ErrorKind::InvalidInput
+                ) =>
+            {
+                Ok(())
+            }
+            r => r.map_err(io_err(dir)),
+        },
+        Err(_) => Ok(()),
+    }
 }
 
 /// Run every trial of `trials` that has no record in `jsonl` yet, on
@@ -615,18 +767,21 @@ pub fn run_missing_until(
     on_done: impl Fn(&TrialRecord) + Sync,
     stop: &AtomicBool,
 ) -> Result<Vec<TrialRecord>, SimError> {
-    run_missing_with(trials, jsonl, threads, on_done, stop, run_trial_until)
+    run_missing_with(trials, jsonl, threads, on_done, stop, "", run_trial_until)
 }
 
 /// As [`run_missing_until`], each trial run by `run` (for a study in
-/// another world: `run` builds it and calls [`crate::run_trial_in_until`]).
-/// The records are the same; a folder holds the records of one world.
+/// another world: `run` builds it and calls [`crate::run_trial_in_until`])
+/// in a world whose fingerprint is `world` (see [`TrialRecord::world`]; a
+/// record of another world's fingerprint runs again). The records are the
+/// same; a folder holds the records of one world.
 pub fn run_missing_with(
     trials: &[StudyTrial],
     jsonl: &Path,
     threads: usize,
     on_done: impl Fn(&TrialRecord) + Sync,
     stop: &AtomicBool,
+    world: &str,
     run: impl Fn(&TrialConfig, &AtomicBool) -> Result<crate::TrialResult, SimError> + Sync,
 ) -> Result<Vec<TrialRecord>, SimError> {
     if !(1..=MAX_THREADS).contains(&threads) {
@@ -667,9 +822,14 @@ pub fn run_missing_with(
     if !found.rejected.is_empty() || found.repeats > 0 || found.torn_end {
         repair(jsonl, &found)?;
     }
-    let done: HashSet<String> = found.records.iter().map(|r| r.key.clone()).collect();
+    let done: HashSet<String> =
+        found.records.iter().filter(|r| r.is_current(world)).map(|r| r.key.clone()).collect();
     let todo: Vec<&StudyTrial> = trials.iter().filter(|t| !done.contains(&t.key())).collect();
+    let existed = jsonl.exists();
     let file = std::fs::OpenOptions::new().create(true).append(true).open(jsonl).map_err(io)?;
+    if !existed {
+        sync_folder(jsonl)?;
+    }
     let file = Mutex::new(file);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -682,25 +842,29 @@ pub fn run_missing_with(
                     return Err(SimError::Interrupted);
                 }
                 let start = std::time::Instant::now();
-                let summary = match run(&t.config, stop) {
-                    Ok(r) => Ok(r.summary),
+                let (summary, refused) = match run(&t.config, stop) {
+                    Ok(r) => (Ok(r.summary), false),
                     Err(SimError::Interrupted) => return Err(SimError::Interrupted),
-                    Err(e) => Err(e.to_string()),
+                    Err(e) => (Err(e.to_string()), e.is_refusal()),
                 };
                 let rec = TrialRecord {
                     key: t.key(),
                     trial: (*t).clone(),
                     summary,
                     wall_s: start.elapsed().as_secs_f64(),
+                    schema: RECORD_SCHEMA,
+                    fingerprint: FINGERPRINT.to_string(),
+                    world: world.to_string(),
+                    refused,
                 };
                 let mut line = serde_json::to_string(&rec).map_err(encode_err("a record"))?;
                 line.push('\n');
                 {
-                    // One write of the whole line, then flushed.
+                    // One write of the whole line, then handed to the disk.
                     let mut f = file
                         .lock()
                         .map_err(|_| SimError::Simulation("a worker failed while writing a record".into()))?;
-                    f.write_all(line.as_bytes()).and_then(|_| f.flush()).map_err(io)?;
+                    f.write_all(line.as_bytes()).and_then(|_| f.sync_data()).map_err(io)?;
                 }
                 on_done(&rec);
                 Ok(rec)

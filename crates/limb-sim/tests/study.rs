@@ -321,3 +321,73 @@ fn the_goal_study_lies_in_the_papers_goal_range() {
         assert!(g[1] - g[0] <= GOAL_STUDY_MAX_KNEE_RAD, "{g:?} hyperextends the knee");
     }
 }
+
+/// Rewrite every line of `jsonl` through `edit`.
+fn edit_lines(jsonl: &Path, edit: impl Fn(&mut serde_json::Map<String, serde_json::Value>)) {
+    let text = std::fs::read_to_string(jsonl).unwrap();
+    let out: String = text
+        .lines()
+        .map(|line| {
+            let mut v: serde_json::Value = serde_json::from_str(line).unwrap();
+            edit(v.as_object_mut().unwrap());
+            format!("{v}\n")
+        })
+        .collect();
+    std::fs::write(jsonl, out).unwrap();
+}
+
+#[test]
+fn records_carry_their_build_and_a_resume_reruns_another_builds() {
+    use limb_sim::study::{FINGERPRINT, RECORD_SCHEMA, records_of_this_build};
+    let dir = temp_dir("fingerprint");
+    let jsonl = dir.join("trials.jsonl");
+    let mut trials = study().trials()[..2].to_vec();
+    let mut bad = trials[0].clone();
+    bad.id = "bad".into();
+    bad.config.contact_distances_m = vec![5.0, 5.0];
+    trials.push(bad);
+    assert_eq!(run_missing(&trials, &jsonl, 2, |_| {}).unwrap().len(), 3);
+    let records = read_records(&jsonl).unwrap();
+    assert!(records.iter().all(|r| r.schema == RECORD_SCHEMA && r.fingerprint == FINGERPRINT));
+    // The contact beyond the limb is a refusal of the configuration: it
+    // stands on resume, as do the metrics.
+    let refused = records.iter().find(|r| r.trial.id == "bad").unwrap();
+    assert!(refused.refused && refused.summary.is_err());
+    assert!(run_missing(&trials, &jsonl, 2, |_| {}).unwrap().is_empty());
+    assert_eq!(records_of_this_build(&jsonl).unwrap().0.len(), 3);
+
+    // Another build's records: the report refuses them, a resume runs
+    // their trials again, and then the report leaves the old ones out.
+    edit_lines(&jsonl, |o| {
+        o.insert("fingerprint".into(), "0.0.0+another".into());
+    });
+    assert!(records_of_this_build(&jsonl).unwrap_err().to_string().contains("another"));
+    assert_eq!(run_missing(&trials, &jsonl, 2, |_| {}).unwrap().len(), 3);
+    let (ours, world) = records_of_this_build(&jsonl).unwrap();
+    assert_eq!((ours.len(), world.as_str()), (3, ""));
+
+    // An error that is not a refusal (a world that failed) runs again.
+    edit_lines(&jsonl, |o| {
+        if o["id"] == "bad" {
+            o.remove("refused");
+        }
+    });
+    assert_eq!(run_missing(&trials, &jsonl, 2, |_| {}).unwrap().len(), 1);
+    assert!(run_missing(&trials, &jsonl, 2, |_| {}).unwrap().is_empty());
+    let (ours, _) = records_of_this_build(&jsonl).unwrap();
+    assert!(ours.iter().find(|r| r.trial.id == "bad").unwrap().refused);
+
+    // A line of a newer schema is not read as a record.
+    edit_lines(&jsonl, |o| {
+        o.insert("schema".into(), (RECORD_SCHEMA + 1).into());
+    });
+    let found = limb_sim::study::read_record_file(&jsonl).unwrap();
+    assert!(found.records.is_empty() && found.rejected.iter().all(|(_, e)| e.contains("newer version")));
+    // Lines without a schema are of schema 1, without a fingerprint.
+    edit_lines(&jsonl, |o| {
+        o.remove("schema");
+        o.remove("fingerprint");
+    });
+    let old = read_records(&jsonl).unwrap();
+    assert!(!old.is_empty() && old.iter().all(|r| r.schema == 1 && r.fingerprint.is_empty()));
+}

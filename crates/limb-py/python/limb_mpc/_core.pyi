@@ -357,12 +357,19 @@ def run_trial_in(
     an exception the world raises is raised again, as itself. The trial's
     ``world`` settings are not read. Runs with the GIL held."""
 def evaluate_in(
-    study: Union[dict[str, Any], str], out: str, world: Any, preset: Optional[Preset] = None
+    study: Union[dict[str, Any], str],
+    out: str,
+    world: Any,
+    preset: Optional[Preset] = None,
+    world_fingerprint: Optional[str] = None,
 ) -> list[dict[str, Any]]:
     """As `evaluate`, each trial in ``world(config)``: `world` a callable
     taking a trial's config dict and returning the world it runs in (e.g.
     ``limb_mpc.mujoco_world.MujocoWorld``). Records have `evaluate`'s shape;
-    a folder holds one world's records. One trial at a time."""
+    a folder holds one world's records. One trial at a time. Each record
+    carries the world's fingerprint (``world_fingerprint``, else the
+    factory's ``fingerprint`` attribute, else its qualified name): a record
+    of another fingerprint, or of another build of the library, runs again."""
 def safety_params(limb: Optional[LimbSource] = None) -> dict[str, Any]:
     """The supervisor's limits (``limb_mpc::SafetyParams``) as a dict: the
     defaults, fitted to `limb` when given (its pads' smallest normal force,

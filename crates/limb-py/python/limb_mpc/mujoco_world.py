@@ -40,7 +40,21 @@ except ImportError as e:  # pragma: no cover - exercised without the extra
         "limb_mpc.mujoco_world needs MuJoCo: pip install 'limb_mpc[mujoco]'"
     ) from e
 
-__all__ = ["Contact", "MujocoWorld", "run_trial"]
+__all__ = ["Contact", "FINGERPRINT", "MujocoWorld", "run_trial"]
+
+
+def _fingerprint() -> str:
+    import hashlib
+    import pathlib
+
+    digest = hashlib.sha256(pathlib.Path(__file__).read_bytes()).hexdigest()[:16]
+    return f"mujoco-{mujoco.__version__}+{digest}"
+
+
+#: What a trial in this world depends on besides the library's own code
+#: (``limb_mpc.evaluate_in`` stores it in each record): MuJoCo's version and
+#: a hash of this module's source.
+FINGERPRINT = _fingerprint()
 
 #: Mass of each effector's slide carriage, kg (part of the effector's mass:
 #: MuJoCo needs every moving body to have one).
