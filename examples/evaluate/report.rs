@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use limb::mpc::{MpcParams, Preset, SafetyEventKind, SafetyParams};
+use limb::mpc::{MpcParams, Preset, SafetyEventKind};
 use limb::sim::paper;
 use limb::sim::study::TrialRecord;
 use limb::sim::{TrialConfig, TrialStatus, WorldConfig};
@@ -122,8 +122,9 @@ fn readme_headline(records: &[TrialRecord], ps: &[Preset]) -> Res<()> {
 fn presets_section(md: &mut String) -> Res<()> {
     md.push_str("## The presets\n\n");
     md.push_str(
-        "`paper` is the paper's controller as the authors ran it; `recommended` is this project's \
-         (`limb_mpc::Preset`). Both run through the same supervisor and world.\n\n",
+        "`paper` is the paper's controller, unsupervised, with the paper's servoed effectors; `recommended` is \
+         this project's, supervised (`limb_mpc::Preset`; the deviations from the paper: \"Every deviation from the \
+         paper\" below).\n\n",
     );
     md.push_str("| setting | paper | recommended |\n| --- | --- | --- |\n");
     let [p, r] = Preset::ALL.map(|p| (p.mpc(), p.follower()));
@@ -365,10 +366,9 @@ fn goal_study(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
     }
     writeln!(
         md,
-        "*paper*: every goal at thigh {} rad failed (\"the red support platform prevented the goal shank angles \
-         from being reached\") and {} at thigh {} rad, also because of the platform; its count of successes is in \
-         Fig. 4 only, so none is compared here.\n",
-        paper::FIG4_ALL_FAILED_THIGH_RAD,
+        "*paper*: \"{}\" And {} failures at thigh {} rad, also because of the platform. How many goals at each \
+         thigh angle failed, and its count of successes, are in Fig. 4 only, so none is compared here.\n",
+        paper::FIG4_PLATFORM_FAILED_QUOTE,
         paper::FIG4_FAILURES_AT_0314,
         paper::FIG4_THREE_FAILED_THIGH_RAD
     )?;
@@ -430,7 +430,7 @@ fn platform(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> 
             md,
             " `{}` succeeded | failures at thigh {} rad | at {} rad |",
             p.name(),
-            paper::FIG4_ALL_FAILED_THIGH_RAD,
+            paper::FIG4_PLATFORM_FAILED_THIGH_RAD,
             paper::FIG4_THREE_FAILED_THIGH_RAD
         )?;
     }
@@ -452,7 +452,7 @@ fn platform(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> 
                 " {}/{} | {} | {} |",
                 rs.iter().filter(|r| ok(r)).count(),
                 rs.len(),
-                failed_at(paper::FIG4_ALL_FAILED_THIGH_RAD),
+                failed_at(paper::FIG4_PLATFORM_FAILED_THIGH_RAD),
                 failed_at(paper::FIG4_THREE_FAILED_THIGH_RAD)
             )?;
         }
@@ -460,8 +460,8 @@ fn platform(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> 
     }
     writeln!(
         md,
-        "\n*paper*: all goals at thigh {} rad failed and {} at {} rad.\n",
-        paper::FIG4_ALL_FAILED_THIGH_RAD,
+        "\n*paper*: at thigh {} rad \"the controller failed to complete the task\" (the platform), and {} failures at {} rad.\n",
+        paper::FIG4_PLATFORM_FAILED_THIGH_RAD,
         paper::FIG4_FAILURES_AT_0314,
         paper::FIG4_THREE_FAILED_THIGH_RAD
     )?;
@@ -512,7 +512,14 @@ fn ended(records: &[TrialRecord], p: Preset, f: impl Fn(&TrialStatus) -> bool) -
 /// where the records measure it.
 fn deviations(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
     md.push_str("\n## Every deviation from the paper\n\n");
-    md.push_str("| item | paper | ours | why | measured effect |\n| --- | --- | --- | --- | --- |\n");
+    md.push_str(
+        "Between the paper and the `paper` preset: its controller and follower are the paper's (Eq. 17 with a \
+         constant Jacobian, a zero step when the QP fails, one waypoint per tick), `f_break` 5 N on every limb, \
+         and it runs unsupervised (`SafetyParams::observing`: the supervisor's events are recorded, none acts, \
+         no reachability check), so that its trials end by the trial loop's own criteria alone, as the \
+         paper's. What still differs:\n\n",
+    );
+    md.push_str("| item | paper | `paper` here | why | measured effect |\n| --- | --- | --- | --- | --- |\n");
     let by_preset = |study: &str| -> String {
         ps.iter()
             .map(|p| format!("`{}` {}", p.name(), count(records, study, *p)))
@@ -521,8 +528,6 @@ fn deviations(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
     };
     let rec = Preset::Recommended.mpc();
     let rf = Preset::Recommended.follower();
-    let safety = SafetyParams::default();
-    let trial = TrialConfig::default();
     let world = WorldConfig::default();
     let stops = |p: Preset| {
         ended(records, p, |s| matches!(s, TrialStatus::SafetyStop { .. } | TrialStatus::Refused { .. }))
@@ -536,47 +541,69 @@ fn deviations(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
     let per = |f: &dyn Fn(Preset) -> usize| -> String {
         ps.iter().map(|p| format!("`{}` {}", p.name(), f(*p))).collect::<Vec<_>>().join(", ")
     };
+    let pt = TrialConfig::for_preset(Preset::Paper);
+    let hip = limb::model::description::LEG_HIP_RANGE_RAD;
+    let knee = limb::model::description::LEG_KNEE_RANGE_RAD;
     let rows: Vec<[String; 5]> = vec![
         [
-            "controller (QP)".into(),
-            "Eq. 17 with a constant Jacobian; a zero step when the QP fails".into(),
-            format!(
-                "`recommended`: {:?} linearisation, rotated contact frames, settling prediction, stability margin {} N m/rad, friction reserve {}, relaxed QP on failure",
-                rec.linearization, opt(rec.min_stability_nm_per_rad), rec.friction_reserve
-            ),
-            "the paper's form overshoots Goal 1 into the knee limit on the quasistatic plant (docs/controller.md)".into(),
-            format!("goal study {}; Table I {} (controller and follower together: the presets)", by_preset("goals"), by_preset("robustness")),
-        ],
-        [
-            "follower".into(),
-            "one waypoint per tick (the authors' code), no integral action".into(),
-            format!("`recommended`: {:?}, integral gain {}", rf.advance, rf.integral_gain),
-            "the one-step QP stops short of the goal without integral action".into(),
-            "with the controller (the presets)".into(),
+            "QP solver".into(),
+            "OpenOpt with cvxopt (the authors' code)".into(),
+            "a warm-started active-set method, Clarabel behind it".into(),
+            "pure Rust, fast enough for any control loop".into(),
+            "none expected: the same QP's optimum (tested against a second solver, crates/limb-mpc/tests)".into(),
         ],
         [
             "effector rotation".into(),
-            "actively rotated to keep contact".into(),
-            format!(
-                "default {:?}, against a damper of {} N m s/rad; `EffectorRotation::Servo` (the paper's) is an option",
-                world.effector.rotation, world.effector.rotational_damping_nms_per_rad
-            ),
-            "measured on the whole evaluation, both presets".into(),
+            "actively rotated to keep contact (the authors' code: a joint servo)".into(),
+            format!("{:?} (a velocity servo; the paper gives no gain)", pt.world.effector.rotation),
+            "the paper's effectors, as near as a planar world has them".into(),
             "docs/effector_rotation.md (`cargo run --release --example compare_rotation`)".into(),
         ],
         [
-            "trial-ending triggers".into(),
-            "the success criterion only".into(),
-            "the supervisor's checks (contact, slip, force, joint limits, mismatch, external moment, stability, stall, sensors, reachability) stop and lower the leg".into(),
-            "safety belongs in the controller library (issue 13)".into(),
-            format!("goal and robustness trials ended by a safety stop or refusal: {}", per(&stops)),
+            "joint limits".into(),
+            "the knee's -0.01 rad (Section V-A); no hip limits given".into(),
+            format!("hip {hip:?} rad, knee {knee:?} rad (the authors' code)"),
+            "the text gives only the knee's upper limit".into(),
+            "not measured".into(),
+        ],
+        [
+            "limb radii".into(),
+            "named in the gravity and Jacobian terms, no values given".into(),
+            format!(
+                "thigh {} m, shank {} m (the authors' code)",
+                limb::model::params::LEG_THIGH_RADIUS_M,
+                limb::model::params::LEG_SHANK_RADIUS_M
+            ),
+            "the text gives none".into(),
+            "not measured".into(),
+        ],
+        [
+            "force sensing".into(),
+            "the contact forces of the simulator".into(),
+            format!(
+                "the contact solver's impulses over dt, averaged over {} physics steps (`WorldConfig::force_smoothing_steps`; the authors' code smoothed over 20 samples)",
+                world.force_smoothing_steps
+            ),
+            "Rapier's per-step impulses are noisy".into(),
+            "not measured".into(),
         ],
         [
             "timeout".into(),
-            format!("{} s per movement (the authors' code)", paper::AUTHORS_MOVE_TIMEOUT_S),
-            format!("{} s per movement (`SafetyParams::move_timeout_s`), {} s per trial", opt(safety.move_timeout_s), trial.timeout_s),
-            "the paper's per-movement value; the trial limit only bounds the run".into(),
+            "none given".into(),
+            format!(
+                "{} s per trial; the authors' code's {} s per movement is recorded by the observing supervisor, not acted on",
+                pt.timeout_s,
+                paper::AUTHORS_MOVE_TIMEOUT_S
+            ),
+            "the trial limit only bounds the run".into(),
             format!("trials ended by a timeout: {}", per(&timeouts)),
+        ],
+        [
+            "hold at the goal".into(),
+            "\"hold the goal configuration\" (Fig. 3), for how long not given".into(),
+            format!("{} s (the authors' code)", pt.hold_s),
+            "the text gives none".into(),
+            "not measured".into(),
         ],
         [
             "start state".into(),
@@ -604,24 +631,7 @@ fn deviations(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
             format!("{}, the authors' ragdoll", paper::SIMULATOR),
             "Rapier 2D, a planar ragdoll with the paper's link lengths and masses".into(),
             "a pure-Rust world that builds with cargo".into(),
-            "not measured".into(),
-        ],
-        [
-            "measured settings".into(),
-            "none".into(),
-            "`recommended`'s stability margin and friction reserve, and the supervisor's measured limits, chosen on tuning sets (the quasistatic plant; `examples/studies/tuning.toml`), not on these trials".into(),
-            "tuning on the reported trials would flatter them".into(),
-            "docs/controller_tuning.md, docs/safety_tuning.md".into(),
-        ],
-        [
-            "force sensing".into(),
-            "the contact forces of the simulator".into(),
-            format!(
-                "the contact solver's impulses over dt, averaged over {} physics steps (`WorldConfig::force_smoothing_steps`)",
-                world.force_smoothing_steps
-            ),
-            "Rapier's per-step impulses are noisy".into(),
-            "not measured".into(),
+            "another engine: see Worlds".into(),
         ],
         [
             "counting".into(),
@@ -634,5 +644,25 @@ fn deviations(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()
     for r in rows {
         writeln!(md, "| {} | {} | {} | {} | {} |", r[0], r[1], r[2], r[3], r[4])?;
     }
+    writeln!(
+        md,
+        "\n`recommended` differs from `paper` in the settings of the presets table (`{:?}` linearisation, rotated \
+         contact frames, settling prediction, stability margin {} N m/rad, friction reserve {}, relaxed QP on failure; \
+         follower {:?} with integral gain {}), the limbs' own `f_break`, this project's supervisor acting on every \
+         check (contact, slip, force, joint limits, mismatch, external moment, stability, stall, sensors, \
+         reachability) and passive effectors against a damper of {} N m s/rad. Goal study {}; Table I {}; goal and \
+         robustness trials ended by a safety stop or refusal: {}. Its stability margin and friction reserve, and the \
+         supervisor's measured limits, are chosen on tuning sets (docs/controller_tuning.md, \
+         docs/safety_tuning.md), not on these trials.",
+        rec.linearization,
+        opt(rec.min_stability_nm_per_rad),
+        rec.friction_reserve,
+        rf.advance,
+        rf.integral_gain,
+        world.effector.rotational_damping_nms_per_rad,
+        by_preset("goals"),
+        by_preset("robustness"),
+        per(&stops)
+    )?;
     Ok(())
 }

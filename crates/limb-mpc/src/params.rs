@@ -261,8 +261,12 @@ impl MpcParams {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, Hash)]
 #[serde(rename_all = "snake_case")]
 pub enum Preset {
-    /// The paper's controller as the authors ran it: [`MpcParams::paper`]
-    /// and [`crate::FollowerParams::paper`].
+    /// The paper's controller: [`MpcParams::paper`] and
+    /// [`crate::FollowerParams::paper`], unsupervised
+    /// ([`Preset::safety`]: this project's supervisor observing only, no
+    /// reachability check), with the paper's `f_break` on every limb (the
+    /// simulator also gives it the paper's servoed effectors). Where it
+    /// still differs from the paper: docs/results.md, "Deviations".
     Paper,
     /// This project's: [`MpcParams::recommended`] and the default
     /// [`crate::FollowerParams`] (skip-ahead advance, integral action).
@@ -295,6 +299,28 @@ impl Preset {
         match self {
             Preset::Paper => crate::FollowerParams::paper(),
             Preset::Recommended => crate::FollowerParams::default(),
+        }
+    }
+
+    /// The supervisor's settings: the defaults for `recommended`;
+    /// observing only ([`crate::SafetyParams::observing`]) for `paper`, whose
+    /// trials end by the trial loop's own criteria alone, as the paper's.
+    pub fn safety(self) -> crate::SafetyParams {
+        match self {
+            Preset::Paper => crate::SafetyParams::observing(),
+            Preset::Recommended => crate::SafetyParams::default(),
+        }
+    }
+
+    /// `mpc` fitted to `limb` as this preset fits it: [`MpcParams::for_limb`],
+    /// except that `paper` keeps its own `f_break` (the paper's 5 N, Eq. 13)
+    /// on every limb.
+    pub fn fit(self, mpc: MpcParams, limb: &LimbDescription) -> MpcParams {
+        let f_break_n = mpc.f_break_n;
+        let fitted = mpc.for_limb(limb);
+        match self {
+            Preset::Paper => MpcParams { f_break_n, ..fitted },
+            Preset::Recommended => fitted,
         }
     }
 

@@ -162,6 +162,9 @@ pub struct Supervisor {
     solver_failures: usize,
     stall: Stall,
     stalled_now: Option<f64>,
+    /// When not enforcing: the move phase whose stall or timeout has been
+    /// recorded (once per phase).
+    progress_reported: Option<usize>,
     pending: Vec<(SafetyEventKind, Response)>,
     events: Vec<SafetyEvent>,
     /// Online identification of the gravity moments, with the prior model's
@@ -238,6 +241,7 @@ impl Supervisor {
             solver_failures: 0,
             stall: Stall::default(),
             stalled_now: None,
+            progress_reported: None,
             pending: Vec::new(),
             events: Vec::new(),
             identification: None,
@@ -260,7 +264,7 @@ impl Supervisor {
     }
 
     fn check_reachability(&mut self) -> Result<(), MpcError> {
-        if self.params.reachability == ReachabilityPolicy::Off {
+        if self.params.reachability == ReachabilityPolicy::Off || !self.params.enforce {
             return Ok(());
         }
         let reach = self.reachability()?;
@@ -484,6 +488,9 @@ impl Supervisor {
 
     /// The response actually taken for an event whose table response is `r`.
     fn respond(&mut self, r: Response, t_s: f64) -> Response {
+        if !self.params.enforce {
+            return Response::None;
+        }
         match (self.mode, r) {
             (Mode::Done, _) => Response::None,
             (_, Response::HoldUntilSane) => {
@@ -585,9 +592,16 @@ impl Supervisor {
         }
         // Stall and per-move timeout.
         if let Some(kind) = self.watch_progress(&cmd, q, m.t_s) {
-            let response = self.respond(kind.response(), m.t_s);
-            events.push(SafetyEvent { t_s: m.t_s, kind, response });
-            return Ok(None);
+            if self.params.enforce {
+                let response = self.respond(kind.response(), m.t_s);
+                events.push(SafetyEvent { t_s: m.t_s, kind, response });
+                return Ok(None);
+            }
+            // Observing only: recorded once per move, and the task goes on.
+            if self.progress_reported != Some(cmd.phase) {
+                self.progress_reported = Some(cmd.phase);
+                events.push(SafetyEvent { t_s: m.t_s, kind, response: Response::None });
+            }
         }
         let state = MpcState { x_eq: current.clone(), ..m.state.clone() };
         let (failed, status) = match self.controller.step(&state, &cmd.dq_des) {
@@ -598,7 +612,16 @@ impl Supervisor {
                 } else {
                     self.solver_failures += 1;
                 }
-                if self.solver_failures < self.params.solver_failure_ticks {
+                if !self.params.enforce && self.solver_failures == self.params.solver_failure_ticks {
+                    // Observing only: the streak is recorded once and the
+                    // controller's own step (relaxed or zero) is sent.
+                    let kind = SafetyEventKind::SolverFailure {
+                        ticks: self.solver_failures,
+                        status: format!("{:?}", r.status),
+                    };
+                    events.push(SafetyEvent { t_s: m.t_s, kind, response: Response::None });
+                }
+                if self.solver_failures < self.params.solver_failure_ticks || !self.params.enforce {
                     // A relaxed step's linear prediction violates the
                     // constraints it relaxed (near the fold of a noisy
                     // state it is off by radians): not the model's to check.
@@ -612,6 +635,14 @@ impl Supervisor {
                     return Ok(Some((Command::Move { x_eq }, Some(cmd), Some(r))));
                 }
                 (self.solver_failures, format!("{:?}", r.status))
+            }
+            Err(e) if !self.params.enforce => {
+                // Observing only: the error is recorded and the limb held
+                // where it is, as a controller without a step would.
+                let kind =
+                    SafetyEventKind::SolverFailure { ticks: self.solver_failures + 1, status: e.to_string() };
+                events.push(SafetyEvent { t_s: m.t_s, kind, response: Response::None });
+                return Ok(Some((Command::Hold { x_eq: current.clone() }, Some(cmd), None)));
             }
             Err(e) => (self.solver_failures + 1, e.to_string()),
         };

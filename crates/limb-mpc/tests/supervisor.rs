@@ -629,3 +629,44 @@ fn a_tick_faster_than_the_quasi_static_gate_is_left_out() {
     // Within the gate (0.05 rad in a tick, 0.15 rad/s) it is compared.
     assert!(moment_bound(&exact, true, 7, 0.05).is_some());
 }
+
+#[test]
+fn observing_only_records_events_and_never_acts() {
+    // The force limit the enforcing supervisor stops on: recorded, and the
+    // lift goes on to completion.
+    let safety =
+        SafetyParams { max_normal_force_n: vec![150.0, LOW_SHANK_LIMIT_N], ..SafetyParams::observing() };
+    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), safety);
+    let events = run(&mut sup, &mut plant, 600, |_, _| {});
+    assert!(matches!(events[0], (_, SafetyEventKind::ForceAboveLimit { contact: 1, .. }, Response::None)));
+    assert!(events.iter().all(|e| e.2 == Response::None), "{events:?}");
+    assert_eq!(sup.outcome(), &Outcome::Completed);
+
+    // The goal the reachability check refuses: not checked, the task runs.
+    let (mut sup, mut plant) = supervisor(500.0, MpcParams::recommended(), SafetyParams::observing());
+    let x0 = plant.state().x_eq.clone();
+    let events = run(&mut sup, &mut plant, 30, |_, _| {});
+    assert!(events.iter().all(|e| !matches!(e.1, SafetyEventKind::Unreachable(_))), "{events:?}");
+    assert_eq!(sup.outcome(), &Outcome::Running);
+    assert_ne!(plant.state().x_eq, x0, "the leg was moved");
+
+    // Every step a zero step: the streak recorded once, the controller's
+    // own (zero) steps sent on.
+    let mpc =
+        MpcParams { qp_method: QpMethod::Clarabel, relax_on_failure: false, ..MpcParams::recommended() };
+    let model = LimbModel::leg();
+    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
+    let start = Vector::from_row_slice(&START);
+    let mut plant = QuasistaticPlant::at_rest(model.clone(), stiffness.clone(), &start).unwrap();
+    let controller = Controller::with_max_iter(model, stiffness, mpc, 1).unwrap();
+    let task =
+        Task::lift_and_return(&start, &Vector::from_row_slice(&GOAL_1), 5.0, FollowerParams::default())
+            .unwrap();
+    let mut sup = Supervisor::new(controller, task, SafetyParams::observing()).unwrap();
+    let ev = run(&mut sup, &mut plant, 50, |_, _| {});
+    let failures: Vec<_> =
+        ev.iter().filter(|e| matches!(e.1, SafetyEventKind::SolverFailure { .. })).collect();
+    assert_eq!(failures.len(), 1, "{ev:?}");
+    assert!(matches!(failures[0], (2, SafetyEventKind::SolverFailure { ticks: 3, .. }, Response::None)));
+    assert_eq!(sup.mode(), Mode::Running);
+}

@@ -73,9 +73,17 @@ pub const GOAL_STUDY_MAX_KNEE_RAD: f64 = -0.01;
 /// this fraction of the truth (Section V-B: factors 0.85, 1, 1.15).
 pub const MODEL_ERROR_FRACTION: f64 = 0.15;
 
-/// Thigh goal at which every goal failed (Section V-A: "the red support
-/// platform prevented the goal shank angles from being reached"), rad.
-pub const FIG4_ALL_FAILED_THIGH_RAD: f64 = 0.157;
+/// Thigh goal of which the text says (Section V-A): "With the thigh goal
+/// angle set at 0.157 rad (8.995 deg), the controller failed to complete
+/// the task because the red support platform prevented the goal shank
+/// angles from being reached" (how many of its goals failed, Fig. 4 shows
+/// only), rad.
+pub const FIG4_PLATFORM_FAILED_THIGH_RAD: f64 = 0.157;
+
+/// The text's words on [`FIG4_PLATFORM_FAILED_THIGH_RAD`] (Section V-A).
+pub const FIG4_PLATFORM_FAILED_QUOTE: &str = "With the thigh goal angle set at 0.157 rad (8.995\u{b0}), the \
+     controller failed to complete the task because the red support platform prevented the goal shank angles \
+     from being reached.";
 
 /// Thigh goal with three failures, also caused by the platform, rad.
 pub const FIG4_THREE_FAILED_THIGH_RAD: f64 = 0.314;
@@ -83,8 +91,9 @@ pub const FIG4_THREE_FAILED_THIGH_RAD: f64 = 0.314;
 /// Failures at [`FIG4_THREE_FAILED_THIGH_RAD`].
 pub const FIG4_FAILURES_AT_0314: usize = 3;
 
-/// The authors' per-movement timeout, s (their published code,
-/// `gt-ros-pkg/hrl-haptic-manip`, `hrl_lmpc/robotic_repositioning`).
+/// The authors' per-movement timeout, s: their published code's
+/// (`gt-ros-pkg/hrl-haptic-manip`, `hrl_lmpc/robotic_repositioning`); the
+/// paper gives no timeout.
 pub const AUTHORS_MOVE_TIMEOUT_S: f64 = 60.0;
 
 /// The simulator of the paper's evaluation (Section IV-C).

@@ -202,10 +202,14 @@ fn a_limbs_smallest_pad_force_is_the_controllers_f_break_and_the_supervisors_con
     assert_eq!((cfg.mpc.f_break_n, cfg.safety.contact_min_normal_n), (2.0, 2.0));
     let leg = TrialConfig::for_preset(Preset::Recommended);
     assert_eq!((leg.mpc.f_break_n, leg.safety.contact_min_normal_n), (5.0, 5.0));
-    // The light limbs' presets take theirs (chosen on their tuning sets).
-    let arm = LimbPreset::Arm.trial(Preset::Paper).unwrap();
+    // The light limbs' presets take theirs (chosen on their tuning sets)
+    // under `recommended`; `paper` keeps the paper's 5 N on every limb.
+    let arm = LimbPreset::Arm.trial(Preset::Recommended).unwrap();
     assert_eq!(arm.mpc.f_break_n, limb_model::description::ARM_MIN_NORMAL_FORCE_N);
     assert_eq!(arm.safety.contact_min_normal_n, limb_model::description::ARM_MIN_NORMAL_FORCE_N);
+    for limb in [LimbPreset::Arm, LimbPreset::Leg3] {
+        assert_eq!(limb.trial(Preset::Paper).unwrap().mpc.f_break_n, 5.0);
+    }
     let leg3 = LimbPreset::Leg3.description().unwrap();
     let cfg = LimbPreset::Leg3.trial(Preset::Recommended).unwrap();
     assert_eq!(Some(cfg.mpc.f_break_n), leg3.min_normal_force_n);

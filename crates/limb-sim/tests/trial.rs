@@ -119,3 +119,25 @@ fn results_are_written_with_the_documented_keys() {
     assert_eq!(lines.count(), r.timeseries.len());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_paper_preset_runs_the_papers_controller_unsupervised() {
+    use limb_mpc::{Preset, Response};
+    use limb_sim::{EffectorRotation, Stiffness};
+    let cfg = TrialConfig::for_preset(Preset::Paper);
+    assert!(!cfg.safety.enforce);
+    assert!(matches!(cfg.world.effector.rotation, EffectorRotation::Servo { .. }));
+    assert_eq!(cfg.mpc.f_break_n, 5.0);
+    assert!(TrialConfig::for_preset(Preset::Recommended).safety.enforce);
+    // Goal 1 at low stiffness, which the recommended preset's reachability
+    // check refuses at t = 0: the paper's controller tries it, and whatever
+    // the supervisor sees is recorded only.
+    let mut cfg = cfg.with_stiffness(Stiffness::Low);
+    cfg.goal_rad = GOAL_1.to_vec();
+    let r = run_trial(&cfg).unwrap();
+    assert!(!matches!(r.summary.status, TrialStatus::Refused { .. } | TrialStatus::SafetyStop { .. }));
+    assert!(r.summary.events.iter().all(|e| e.response == Response::None), "{:?}", r.summary.events);
+    // It moved the leg: more than the one tick of a refusal, toward the goal.
+    assert!(r.timeseries.len() > 3);
+    assert!(r.timeseries.iter().any(|row| row.q_rad[0] > cfg.start_rad[0] + 0.05));
+}

@@ -198,6 +198,14 @@ pub struct SafetyParams {
     pub hold_before_retreat_s: f64,
     /// What to do with a goal that cannot be held statically.
     pub reachability: ReachabilityPolicy,
+    /// Whether events act (default true). `false`: observing only, the
+    /// controller running as if unsupervised: every check still reads the
+    /// measured state and records its events (with [`crate::Response::None`];
+    /// a stall, a timeout or a solver failure streak once each), but no
+    /// event holds, retreats or refuses, the reachability check is skipped,
+    /// and each tick sends the controller's own step (the preset `paper`,
+    /// [`SafetyParams::observing`]; a shadow run on a robot).
+    pub enforce: bool,
     /// Friction reserve of the reachability test, in [0, 1). Default 0: the
     /// friction cone itself (Eq. 12 with the controller's `mu`). The
     /// controller's own reserve absorbs the error of its first-order force
@@ -304,6 +312,7 @@ impl Default for SafetyParams {
             reachability: ReachabilityPolicy::Refuse,
             reachability_friction_reserve: 0.0,
             reachability_min_stability_nm_per_rad: Some(0.0),
+            enforce: true,
         }
     }
 }
@@ -313,6 +322,13 @@ fn invalid(field: impl Into<String>, reason: impl Into<String>) -> MpcError {
 }
 
 impl SafetyParams {
+    /// The defaults observing only ([`SafetyParams::enforce`] off): what
+    /// the preset `paper` runs, the paper's controller without this
+    /// project's supervisor.
+    pub fn observing() -> Self {
+        Self { enforce: false, ..Self::default() }
+    }
+
     /// These limits fitted to a limb: its pads' smallest normal force
     /// (`LimbDescription::min_normal_force_n`), when it has one, as the
     /// force below which a contact counts as failing, the same force the

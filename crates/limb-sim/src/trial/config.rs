@@ -254,7 +254,7 @@ impl TrialConfig {
             cfg.world.leg_platform_top_m = top;
         }
         cfg.contact_distances_m = limb.contacts.iter().map(|c| c.distance_m).collect();
-        cfg.mpc = cfg.mpc.for_limb(limb);
+        cfg.mpc = preset.fit(cfg.mpc, limb);
         cfg.safety = cfg.safety.for_limb(limb);
         cfg.start_rad = start_rad.to_vec();
         cfg.goal_rad = goal_rad.to_vec();
@@ -262,10 +262,20 @@ impl TrialConfig {
         Ok(cfg)
     }
 
-    /// The defaults with a preset's controller and follower
-    /// ([`Preset::mpc`], [`Preset::follower`]).
+    /// The defaults with a preset's controller, follower and supervision
+    /// ([`Preset::mpc`], [`Preset::follower`], [`Preset::safety`] told that
+    /// the readings are exact); `paper` also turns the effectors as the
+    /// paper's did ([`crate::EffectorRotation::Servo`] at
+    /// [`crate::config::EFFECTOR_SERVO_RATE_PER_S`]).
     pub fn for_preset(preset: Preset) -> Self {
-        Self { mpc: preset.mpc(), follower: preset.follower(), ..Self::default() }
+        let base = Self::default();
+        let safety = SafetyParams { sensor_noise: base.safety.sensor_noise, ..preset.safety() };
+        let mut world = base.world.clone();
+        if preset == Preset::Paper {
+            world.effector.rotation =
+                crate::EffectorRotation::Servo { rate_per_s: crate::config::EFFECTOR_SERVO_RATE_PER_S };
+        }
+        Self { mpc: preset.mpc(), follower: preset.follower(), safety, world, ..base }
     }
 
     /// `overrides` (a TOML or JSON document as a value, only the keys it
