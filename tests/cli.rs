@@ -88,7 +88,8 @@ fn a_closed_pipe_is_not_a_panic_and_the_files_are_written() {
     let mut err = String::new();
     child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
     let status = child.wait().unwrap();
-    assert!(matches!(status.code(), Some(0) | Some(1)), "{status:?}: {err}");
+    // The lift succeeds, and a closed stdout is not an error of the run.
+    assert_eq!(status.code(), Some(0), "{status:?}: {err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(dir.join("summary.json").exists() && dir.join("timeseries.csv").exists());
     std::fs::remove_dir_all(&dir).unwrap();
@@ -96,17 +97,16 @@ fn a_closed_pipe_is_not_a_panic_and_the_files_are_written() {
 
 #[test]
 fn lift_leg_lifts_the_arm_and_a_limb_file_and_refuses_a_bad_limb() {
-    // Issue 17's "done when": `lift_leg --limb arm` lifts the arm, writes
+    // `lift_leg --limb arm` lifts the arm, writes
     // the usual outputs and exits 0; a limb file runs the same way.
     for limb in ["arm", "examples/limbs/leg3.toml"] {
         let dir = std::env::temp_dir().join(format!("limb-cli-{}-{}", limb.len(), std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let (code, out, err) = run(example("lift_leg").args(["--limb", limb, "--out"]).arg(&dir));
+        // Both lifts succeed (each limb's default goal).
+        assert_eq!(code, 0, "{out}\n{err}");
         if limb == "arm" {
-            assert_eq!(code, 0, "{out}\n{err}");
             assert!(out.contains("Lifting the arm"), "{out}");
-        } else {
-            assert!(matches!(code, 0 | 1), "{out}\n{err}");
         }
         for f in ["summary.json", "timeseries.csv", "angles.png", "forces.png", "slip.png", "poses.png"] {
             assert!(dir.join(f).exists(), "{limb}: {f} missing");

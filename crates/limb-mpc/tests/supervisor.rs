@@ -226,12 +226,12 @@ fn sensor_faults_hold_until_sane_then_lower() {
     assert!(held.is_some());
 }
 
-#[test]
-fn a_stalled_leg_is_returned() {
-    // The leg does not follow (an obstacle): the plant is not moved, the
-    // supervisor sees the start pose with a little noise (so that it is not
-    // a frozen sensor).
-    let (mut sup, plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+/// The leg does not follow (an obstacle): the plant is not moved, the
+/// supervisor sees the start pose with a little noise (so that it is not a
+/// frozen sensor). Returns the events with their ticks and the last
+/// command's equilibrium.
+fn held_leg(safety: SafetyParams) -> (Supervisor, Vec<(usize, SafetyEventKind)>, Vector, MpcState) {
+    let (mut sup, plant) = supervisor(1000.0, MpcParams::recommended(), safety);
     let base = plant.state().clone();
     let mut ev = Vec::new();
     let mut x_eq = base.x_eq.clone();
@@ -246,11 +246,17 @@ fn a_stalled_leg_is_returned() {
             break;
         }
     }
-    // Mismatch first (the leg does not move as predicted), or a stall.
-    assert!(
-        matches!(ev[0].1, SafetyEventKind::ModelMismatch { .. } | SafetyEventKind::Stall { .. }),
-        "{ev:?}"
-    );
+    (sup, ev, x_eq, base)
+}
+
+#[test]
+fn a_stalled_leg_is_returned() {
+    // The stall check answers it, and no other check first: each tick's
+    // prediction is one step's change (about 0.01 rad) from the measured
+    // angles, so the mismatch stays far below its 0.18 rad.
+    let (sup, ev, x_eq, base) = held_leg(SafetyParams::default());
+    assert_eq!(ev.len(), 1, "{ev:?}");
+    assert!(matches!(ev[0].1, SafetyEventKind::Stall { .. }), "{ev:?}");
     assert_eq!(sup.mode(), Mode::Done);
     assert_eq!(x_eq, base.x_eq);
 }

@@ -129,8 +129,9 @@ def test_bad_options_and_config_are_errors():
 
 
 def test_safety_violation_terminates():
-    # Lower both effectors at the step limit: the leg sinks onto its knee
-    # limit or loses contact, and the episode ends with the safety event named.
+    # Lower both effectors at the step limit: the shank sinks faster than
+    # the thigh until the knee reaches its straight limit, and the episode
+    # ends with that event named.
     env = lg.LegLiftEnv()
     env.reset()
     for _ in range(50):
@@ -138,7 +139,7 @@ def test_safety_violation_terminates():
         if terminated or truncated:
             break
     assert terminated and not info["goal_reached"]
-    assert info["violation"].startswith(("ContactLost", "JointLimit", "Slip", "ForceRate", "Unstable"))
+    assert info["violation"].startswith("JointLimit") and '"knee", upper: true' in info["violation"]
     with pytest.raises(limb_mpc.SimulationError, match="reset"):
         env.step(np.zeros(4, dtype=np.float32))
 

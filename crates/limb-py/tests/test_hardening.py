@@ -79,7 +79,8 @@ def test_every_class_works_from_other_threads():
 
     with ThreadPoolExecutor(4) as ex:
         statuses = list(ex.map(work, range(8)))
-    assert all(s in ("solved", "relaxed", "zero_step") for s in statuses)
+    # A 0.01 rad step from the supported start pose is solved, on any thread.
+    assert statuses == ["solved"] * 8
     # Many threads on one simulation: the calls are serialised, none lost.
     t0 = sim.state()["t_s"]
     with ThreadPoolExecutor(4) as ex:
@@ -152,7 +153,8 @@ def test_a_sweep_records_bad_configs_and_goes_on():
     with Pool(2) as ex:
         out = limb_mpc.sweep([{"hold_s": "long"}, {"goal_rad": np.array([0.3, -0.05]), "hold_s": 0.5}], ex)
     assert out[0]["error"].startswith("TypeError") and out[0]["summary"] is None
-    assert out[1]["error"] is None and out[1]["summary"]["success"] in (True, False)
+    # The small lift (0.3, -0.05 rad, the README's) succeeds.
+    assert out[1]["error"] is None and out[1]["summary"]["success"] is True
 
 
 def test_ctrl_c_interrupts_long_calls():

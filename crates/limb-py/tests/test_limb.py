@@ -48,8 +48,14 @@ def test_a_file_gives_the_same_limb_and_its_controller_runs(tmp_path):
     x = arm.model.contact_positions(q)
     f = arm.model.support(q, 1000.0)["forces_n"]
     r = c.step(q, x, f, x + f / 1000.0, np.array([0.01, 0.01]))
-    assert r.status == "solved" and np.all(np.abs(r.dx_eq) <= params.to_dict()["step_limit_m"] * np.sqrt(2) + 1e-12)
-    assert r.predicted_q[0] > q[0], "asked to raise the upper arm, the model predicts it rises"
+    # Eq. 11 bounds each axis of each effector's step.
+    assert r.status == "solved" and np.all(np.abs(r.dx_eq) <= params.to_dict()["step_limit_m"] + 1e-12)
+    # The prediction is Eq. 17's linear model of the step sent, and that
+    # step tracks the request: the tracking weight (alpha = 5e8) outweighs
+    # the force terms, so each joint comes within a tenth of its 0.01 rad.
+    dq_dxeq, _ = arm.model.linearize(q, 1000.0)
+    np.testing.assert_allclose(r.predicted_q - q, dq_dxeq @ r.dx_eq, atol=1e-12)
+    assert np.all(np.abs(r.predicted_q - q - 0.01) < 0.001), r.predicted_q - q
 
 
 def test_bad_input_names_the_field_or_is_a_type_error(tmp_path):

@@ -290,7 +290,8 @@ def test_qp_solver_matches_a_recorded_controller_qp():
     warm = limb_mpc.QpSolver(4, len(qps[0]["h"]), method="warm_active_set")
     assert warm.last_solver == "none"
     warm.solve(np.array(qps[0]["p"]), qps[0]["c"], np.array(qps[0]["g"]), qps[0]["h"])
-    assert warm.last_solver in ("active_set", "clarabel")
+    # The controller's own QP is solved by the active set, without Clarabel.
+    assert warm.last_solver == "active_set"
     # The methods are MpcParams.qp_method's (one serde form).
     with pytest.raises(limb_mpc.ConfigError, match="method.*warm_active_set"):
         limb_mpc.QpSolver(2, 2, method="simplex")

@@ -28,7 +28,11 @@ fn the_arm_is_lifted_to_three_goals_and_returned() {
         assert!(s.events.is_empty(), "{goal:?}: {:?}", s.events);
         // Back at the start, within the criterion's threshold.
         for (q, q0) in s.final_q_rad.iter().zip(ARM_START_RAD) {
-            assert!((q - q0).abs() < 0.05, "goal {goal:?}: came back to {:?}", s.final_q_rad);
+            assert!(
+                (q - q0).abs() < limb_sim::trial::GOAL_THRESHOLD_RAD,
+                "goal {goal:?}: came back to {:?}",
+                s.final_q_rad
+            );
         }
     }
 }
