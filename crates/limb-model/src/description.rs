@@ -1,4 +1,4 @@
-//! One description of a planar limb (issue 17): its links, joints, the load
+//! One description of a planar limb: its links, joints, the load
 //! hanging from its distal end and its contacts, from which the model's
 //! [`LimbParams`] and [`ContactSet`] (and, in the crates above, the
 //! controller's joint-limit rows and the simulator's world) are derived, so

@@ -1,4 +1,4 @@
-//! A limb from a URDF file (issue 17): the chain of joints between two named
+//! A limb from a URDF file: the chain of joints between two named
 //! links, projected onto the plane of motion, with masses and centres of
 //! mass from the links' inertials (`urdf-rs`, the openrr parser).
 //!

@@ -1,6 +1,6 @@
 //! [`GravityEstimator`]: the limb's gravity moments, learnt from what the
-//! robot measures (issue 16, item 4; a first part: the estimator, not yet
-//! fed to the controller).
+//! robot measures; `limb_mpc::Supervisor::with_identification` feeds them to the
+//! controller.
 //!
 //! At a quasi-static tick the measured forces hold the limb:
 //! `J(q)^T f = g(q) + h(q)` (Eq. 6 at rest). In absolute link angles the
@@ -38,7 +38,7 @@ pub struct EstimatorParams {
     /// Also estimate a moment across each link (`sin q_j`), for centres of
     /// mass off the link axis; it needs the pose to vary to be told apart.
     pub estimate_across: bool,
-    /// Also estimate a scale on these passive joint moments (issue 16's
+    /// Also estimate a scale on these passive joint moments (the population study's
     /// "optionally a passive-moment scale"): the unknowns become every
     /// link's moment and one scale `s` in `J^T f = g(q) + s h_shape(q)`,
     /// solved together, `s` kept in `[0, passive_scale_max]`. The prior

@@ -176,20 +176,20 @@ pub struct MpcParams {
     pub min_stability_nm_per_rad: Option<f64>,
 }
 
-/// The stability margin of [`MpcParams::recommended`], N m/rad. Chosen on
-/// two tuning sets, none of the paper's trials: the smallest margin with
-/// which every completed run on the quasistatic plant keeps its forces
-/// within 1.1 mu (a safety criterion, `tests/closed_loop.rs`), and on the
-/// simulator's tuning set (`examples/studies/tuning.toml`) within one trial
-/// of the best margin tried. The measurements: docs/controller.md ("Static
-/// stability") and docs/controller_tuning.md.
+/// The stability margin of [`MpcParams::recommended`], N m/rad. Chosen by
+/// the controller's tuning rule on the simulator's tuning set
+/// (`examples/studies/tuning.toml`: goals between the paper's grid points,
+/// three stiffnesses, model mass and length +/-15%, one factor at a time;
+/// no goal or configuration of a reported study): the largest value tried
+/// within one trial of the most successes, the other setting at its
+/// default. `cargo run --release --example tune_controller` applies it and
+/// writes docs/controller_tuning.md; a test checks that this is what it
+/// printed.
 pub const RECOMMENDED_MIN_STABILITY_NM_PER_RAD: f64 = 3.0;
 
-/// The friction reserve of [`MpcParams::recommended`]: the smallest tried
-/// that keeps every completed run on the quasistatic plant strictly inside
-/// the friction cone (a safety criterion, `tests/closed_loop.rs`); its cost
-/// on the simulator's tuning set is in docs/controller_tuning.md. The
-/// measurements: docs/controller.md.
+/// The friction reserve of [`MpcParams::recommended`]: chosen as
+/// [`RECOMMENDED_MIN_STABILITY_NM_PER_RAD`] was, by the same rule on the
+/// same tuning set.
 pub const RECOMMENDED_FRICTION_RESERVE: f64 = 0.1;
 
 /// How the controller solves the QP of Fig. 2.
@@ -241,9 +241,9 @@ impl MpcParams {
     /// (`rotate_contact_frames`), the settling prediction
     /// (`predict_settling`), the stability constraint
     /// ([`RECOMMENDED_MIN_STABILITY_NM_PER_RAD`]) and a friction reserve
-    /// ([`RECOMMENDED_FRICTION_RESERVE`]). Measured on the quasistatic plant
-    /// (`tests/closed_loop.rs`) and on the simulator's tuning set; the
-    /// measurements: docs/controller.md, docs/controller_tuning.md.
+    /// ([`RECOMMENDED_FRICTION_RESERVE`]), the last two chosen on the
+    /// simulator's tuning set (docs/controller_tuning.md); what each does
+    /// on the quasistatic plant: docs/controller.md.
     pub fn recommended() -> Self {
         Preset::Recommended.mpc()
     }

@@ -1,4 +1,4 @@
-//! Bodies the controller has never seen (issue 16, first part): a
+//! Bodies the controller has never seen: a
 //! [`BodyDistribution`] draws a ragdoll from de Leva's (1996) tables for a
 //! body mass, height and sex, with individual variation, seeded and
 //! reproducible. Each draw is a [`Body`]: the world to simulate (a
@@ -17,7 +17,7 @@ use crate::error::{SimError, config_err};
 /// A closed range `[low, high]`.
 pub type Range = [f64; 2];
 
-/// Where bodies are drawn from. Defaults: the ranges of issue 16.
+/// Where bodies are drawn from. Defaults: adult ranges.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BodyDistribution {
@@ -50,7 +50,7 @@ pub struct BodyDistribution {
     /// paper), not chosen on any outcome.
     pub passive_scale: Range,
     /// Each link's centre of mass across it, m (uniform in `[-v, v]`;
-    /// issue 16's +/-2 cm). The planar model has none: a drawn body's true
+    /// a caregiver's +/-2 cm). The planar model has none: a drawn body's true
     /// model (`limb_sim::true_limb`) leaves it out.
     pub com_across_m: f64,
     /// Variation of the foot's centre of mass in each of its two directions

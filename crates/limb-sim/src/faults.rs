@@ -1,4 +1,4 @@
-//! Fault injection (issue 13's fault study): things that go wrong near a
+//! Fault injection (the fault study): things that go wrong near a
 //! person, as trial settings. The world faults (an obstacle, a push, a person
 //! resisting) act on the physics; the sensor faults act on what the
 //! supervisor is given, never on the world itself.
@@ -99,7 +99,7 @@ pub struct Faults {
     /// Seed of the sensor noise.
     pub seed: u64,
     /// Standard deviation of Gaussian noise on each force reading, per world
-    /// axis `[x, y]`, N (a force sensor's noise; issue 16's realistic
+    /// axis `[x, y]`, N (a force sensor's noise; the population study's realistic
     /// sensing).
     pub force_noise_n: [f64; 2],
     /// Bias added to every joint-angle reading, rad (a pose estimate's

@@ -1,4 +1,4 @@
-//! The simulated leg and a limb description (issue 17): the ragdoll as a
+//! The simulated leg and a limb description: the ragdoll as a
 //! [`LimbDescription`] (what the true-body model is derived from) and a
 //! world built from a description (any number of links and contacts).
 

@@ -1,5 +1,5 @@
 //! [`SensorErrors`]: how wrong and how late a robot's readings are, drawn
-//! per trial (issue 16, item 2). A population study runs with
+//! per trial. A population study runs with
 //! [`SensorErrors::realistic`] unless its file says otherwise; each trial's
 //! biases and noise seed are drawn from its body's stream, and become the
 //! trial's [`Faults`] sensor fields (so a saved trial replays them).
@@ -23,7 +23,7 @@ pub struct SensorErrors {
     /// a tare's drift over a lift (1 N).
     pub force_bias_n: f64,
     /// Standard deviation of each joint-angle reading, rad: a vision-based
-    /// pose estimate's noise (0.01 rad, the figure of issue 16).
+    /// pose estimate's noise (0.01 rad, a camera-based pose estimate's).
     pub angle_noise_rad: f64,
     /// Each joint angle's bias, drawn uniformly in `[-b, b]` per trial, rad:
     /// a pose estimate's systematic error (0.01 rad).

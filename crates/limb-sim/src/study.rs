@@ -109,7 +109,7 @@ pub struct StudyFile {
     /// factor design.
     #[serde(default)]
     pub variants: Vec<Variant>,
-    /// A population of drawn bodies (issue 16): when present, each body is
+    /// A population of drawn bodies: when present, each body is
     /// run at each of the study's goals (and its own random goals), with
     /// the controller's model from perturbed knowledge of the person.
     #[serde(default)]

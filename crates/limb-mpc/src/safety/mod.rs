@@ -13,5 +13,6 @@ pub use monitor::{Measurement, Prediction, SafetyMonitor, SafetyReadings};
 pub use noise::{ModelUncertainty, SensorNoise};
 pub use params::{
     DEFAULT_EXTERNAL_MOMENT_NM, DEFAULT_MISMATCH_RAD, DEFAULT_PAD_FACE_WIDTH_M,
-    DEFAULT_QUASI_STATIC_SPEED_RAD_PER_S, DEFAULT_SLIP_M, DEFAULT_STALL_S, ReachabilityPolicy, SafetyParams,
+    DEFAULT_QUASI_STATIC_SPEED_RAD_PER_S, DEFAULT_SLIP_M, DEFAULT_STALL_S, MEASURED_LIMITS_RULE,
+    ReachabilityPolicy, SafetyParams,
 };

@@ -42,12 +42,10 @@ pub struct SafetyParams {
     pub contact_min_normal_n: f64,
     /// Ticks below [`SafetyParams::contact_min_normal_n`] before the contact
     /// counts as failing. Default 2 (2/3 s at 3 Hz): a single low reading is
-    /// a transient, two are reported within the 1 s of issue 13.
+    /// a transient, two are reported within 1 s.
     pub contact_lost_ticks: usize,
     /// Largest drift of a contact along its link since the task started, m.
-    /// Default [`DEFAULT_SLIP_M`], below the paper's slip criterion of
-    /// 0.015 m (Section IV-E) so that a stop comes before the criterion is
-    /// broken. A measured slip ([`crate::Measurement::slip_m`]) is compared
+    /// Default [`DEFAULT_SLIP_M`], the paper's slip criterion. A measured slip ([`crate::Measurement::slip_m`]) is compared
     /// as it is; a slip the monitor estimates from the contact positions
     /// and the angles is widened by `sigmas` of its noise (the position's
     /// noise, and the angles' through the contact's offset from the link's
@@ -220,12 +218,11 @@ pub struct SafetyParams {
     pub reachability_min_stability_nm_per_rad: Option<f64>,
 }
 
-/// Default of [`SafetyParams::max_slip_m`], m. Chosen on the tuning set as
-/// [`DEFAULT_MISMATCH_RAD`] was (twice the largest slip of its successful
-/// trials, rounded up to 0.005 m) and kept below the paper's slip criterion
-/// of 0.015 m, where a stop would come after the criterion is broken
-/// (docs/safety_tuning.md).
-pub const DEFAULT_SLIP_M: f64 = 0.01;
+/// Default of [`SafetyParams::max_slip_m`], m: the paper's success
+/// criterion (Section IV-E: 1.5 cm), set by that principle, not measured: a
+/// lift whose pads have slipped that far along the limb has failed, and the
+/// supervisor lowers it rather than let it slip further.
+pub const DEFAULT_SLIP_M: f64 = 0.015;
 
 /// Default of [`SafetyParams::friction_tolerance`]: `None`, off. Measured
 /// forces lean on more friction than the controller's `mu` in trials that
@@ -233,34 +230,36 @@ pub const DEFAULT_SLIP_M: f64 = 0.01;
 /// goals the true body cannot hold within `mu` without stopping many it can.
 pub const DEFAULT_FRICTION_TOLERANCE: Option<f64> = None;
 
-/// Default of [`SafetyParams::max_mismatch_rad`], rad. Chosen on the tuning
-/// set (`examples/studies/tuning.toml`: goals between the paper's grid
-/// points, all three stiffnesses, model mass and length off by +/-15%, one
-/// factor at a time), not on the paper's trials: twice the largest mismatch
-/// statistic over every tick of every trial that succeeded there, rounded
-/// up to 0.01 rad, as the simulator was before its contact recycling was
-/// turned off (2026-12-14). docs/safety_tuning.md (`cargo run --release
-/// --example tune_safety`) compares each measured default with that rule on
-/// today's world and with the tuning population's harm-free lifts.
-pub const DEFAULT_MISMATCH_RAD: f64 = 0.18;
+/// The measured limits' rule, for the limits no stated quantity fixes
+/// ([`DEFAULT_MISMATCH_RAD`], [`DEFAULT_STALL_S`]): twice the largest
+/// reading over every tick of the healthy lifts of every tuning set, rounded
+/// up to the limit's step, with every check measuring and none tripping. The
+/// tuning sets share no goal with a reported study: `tuning.toml` (goals
+/// between the paper's grid points, three stiffnesses, model mass and
+/// length +/-15%, one factor at a time) in the Rapier world and in MuJoCo
+/// with each trial's contact physics drawn (`examples/python/cross_world.py`),
+/// and the tuning population (`population_tuning.toml`, seed 1; the
+/// reported one is seed 2). `cargo run --release --example tune_safety`
+/// applies it and writes docs/safety_tuning.md; a test checks that each
+/// default is what it printed.
+pub const MEASURED_LIMITS_RULE: &str =
+    "twice the largest reading of the healthy lifts of every tuning set, rounded up";
 
-/// Default of [`SafetyParams::stall_s`], s. Chosen across worlds by the
-/// measured limits' rule (twice the longest time without progress in a
-/// healthy lift, rounded up to a second) on the tuning set
-/// (`examples/studies/tuning.toml`, no reported goal) in the Rapier world
-/// and in MuJoCo with each trial's contact physics drawn
-/// (`examples/python/cross_world.py`; docs/results.md, "The measured
-/// limits, across worlds"): the longest was 10.7 s, a MuJoCo lift with the
-/// model's mass 15% high (Rapier's longest: 5.0 s, which had given 6 s).
-/// A stall holds the limb where it is, quasi-statically: the other checks
-/// watch it meanwhile.
+/// Default of [`SafetyParams::max_mismatch_rad`], rad: the measured limits'
+/// rule ([`MEASURED_LIMITS_RULE`]), rounded up to 0.01 rad.
+pub const DEFAULT_MISMATCH_RAD: f64 = 0.24;
+
+/// Default of [`SafetyParams::stall_s`], s: the measured limits' rule
+/// ([`MEASURED_LIMITS_RULE`]), rounded up to 1 s. A stall holds the limb
+/// where it is, quasi-statically: the other checks watch it meanwhile.
 pub const DEFAULT_STALL_S: f64 = 22.0;
 
 /// Default of [`SafetyParams::max_external_moment_change_nm`], N m: an
 /// external force as large as the smallest contact force the controller
 /// resolves (the paper's `f_break`, 5 N, Eq. 13) acting at 0.4 m, a
 /// segment's length (the paper's thigh 0.43 m, shank 0.41 m), on top of the
-/// band the model's uncertainty and the sensors' noise allow.
+/// band the model's uncertainty and the sensors' noise allow. Set by that
+/// principle, not measured.
 pub const DEFAULT_EXTERNAL_MOMENT_NM: f64 = 2.0;
 
 /// Default of [`SafetyParams::quasi_static_speed_rad_per_s`], rad/s: the
