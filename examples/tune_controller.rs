@@ -26,8 +26,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if std::env::args().any(|a| a == "--light-pads") {
         // Only the light limbs' sections, printed (docs untouched).
         let mut md = String::new();
-        tune_light_margins(&mut md)?;
-        tune_light_pads(&mut md)?;
+        let mut chosen = Vec::new();
+        tune_light_margins(&mut md, &mut chosen)?;
+        tune_light_pads(&mut md, &mut chosen)?;
         print!("{md}");
         return Ok(());
     }
@@ -62,37 +63,50 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
          its default; a trial counts when it succeeds by the paper's criteria.\n\n",
     );
     md.push_str("## Stability margin (`min_stability_nm_per_rad`)\n\n| margin (N m/rad) | succeeded | peak normal force (N) |\n| --- | --- | --- |\n");
-    let mut best_margin = (0usize, None);
+    let mut margins = Vec::new();
     for m in MARGINS {
         let (ok, n, peak) = run(m, RECOMMENDED_FRICTION_RESERVE);
         writeln!(md, "| {} | {ok}/{n} | {peak:.1} |", m.map_or("none".to_string(), |v| v.to_string()))?;
         eprintln!("margin {m:?}: {ok}/{n}");
-        if ok > best_margin.0 {
-            best_margin = (ok, m);
-        }
+        margins.push((m, ok));
     }
     md.push_str(
         "\n## Friction reserve\n\n| reserve | succeeded | peak normal force (N) |\n| --- | --- | --- |\n",
     );
-    let mut best_reserve = (0usize, 0.0);
+    let mut reserves = Vec::new();
     for r in RESERVES {
         let (ok, n, peak) = run(Some(RECOMMENDED_MIN_STABILITY_NM_PER_RAD), r);
         writeln!(md, "| {r} | {ok}/{n} | {peak:.1} |")?;
         eprintln!("reserve {r}: {ok}/{n}");
-        if ok > best_reserve.0 {
-            best_reserve = (ok, r);
+        reserves.push((r, ok));
+    }
+    let mut chosen = Vec::new();
+    let best = margins.iter().map(|c| c.1).max().unwrap_or(0);
+    let tried: Vec<(f64, usize)> = margins.iter().filter_map(|&(m, ok)| Some((m?, ok))).collect();
+    chosen.push(Chosen::of(
+        "RECOMMENDED_MIN_STABILITY_NM_PER_RAD",
+        largest_within_one(&tried, best),
+        RECOMMENDED_MIN_STABILITY_NM_PER_RAD,
+    ));
+    let best = reserves.iter().map(|c| c.1).max().unwrap_or(0);
+    chosen.push(Chosen::of(
+        "RECOMMENDED_FRICTION_RESERVE",
+        largest_within_one(&reserves, best),
+        RECOMMENDED_FRICTION_RESERVE,
+    ));
+    tune_light_margins(&mut md, &mut chosen)?;
+    tune_light_pads(&mut md, &mut chosen)?;
+    md.push_str(
+        "\n## Chosen\n\nEvery value above chosen by one rule, the largest value tried within one trial of the most \
+         successes, against the default in the code (`tests/tuning_docs.rs` fails when they differ):\n\n\
+         | constant | the rule | default |\n| --- | --- | --- |\n",
+    );
+    for c in &chosen {
+        writeln!(md, "| `{}` | {} | {} |", c.name, c.rule, c.default)?;
+        if c.rule != c.default {
+            eprintln!("{}: the rule gives {}, the default is {}", c.name, c.rule, c.default);
         }
     }
-    writeln!(
-        md,
-        "\nMost successes (the first, smallest, of equals): margin {}, reserve {}. Defaults now: margin {}, reserve {}.",
-        best_margin.1.map_or("none".to_string(), |v| v.to_string()),
-        best_reserve.1,
-        RECOMMENDED_MIN_STABILITY_NM_PER_RAD,
-        RECOMMENDED_FRICTION_RESERVE
-    )?;
-    tune_light_margins(&mut md)?;
-    tune_light_pads(&mut md)?;
     std::fs::write("docs/controller_tuning.md", &md)?;
     print!("{md}");
     Ok(())
@@ -104,7 +118,7 @@ const LIGHT_MARGINS: [Option<f64>; 6] = [None, Some(0.25), Some(0.5), Some(1.0),
 /// The arm's and leg3's stability margins on their own tuning sets
 /// (`examples/studies/arm_tuning.toml`, `leg3_tuning.toml`), by the leg's
 /// rule: the largest margin within one trial of the most successes.
-fn tune_light_margins(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
+fn tune_light_margins(md: &mut String, chosen: &mut Vec<Chosen>) -> Result<(), Box<dyn std::error::Error>> {
     md.push_str(
         "\n## The light limbs' stability margins\n\nThe stability margins of the arm and leg3 presets \
          (`limb_sim::limb::ARM_MIN_STABILITY_NM_PER_RAD`, `LEG3_MIN_STABILITY_NM_PER_RAD`; the leg's 3 N m/rad stalls \
@@ -114,9 +128,19 @@ fn tune_light_margins(md: &mut String) -> Result<(), Box<dyn std::error::Error>>
          | limb | margin (N m/rad) | succeeded |\n| --- | --- | --- |\n",
     );
     let mut chosen_text = Vec::new();
-    for (limb, file, now) in [
-        (LimbPreset::Arm, "examples/studies/arm_tuning.toml", ARM_MIN_STABILITY_NM_PER_RAD),
-        (LimbPreset::Leg3, "examples/studies/leg3_tuning.toml", LEG3_MIN_STABILITY_NM_PER_RAD),
+    for (limb, file, now, name) in [
+        (
+            LimbPreset::Arm,
+            "examples/studies/arm_tuning.toml",
+            ARM_MIN_STABILITY_NM_PER_RAD,
+            "ARM_MIN_STABILITY_NM_PER_RAD",
+        ),
+        (
+            LimbPreset::Leg3,
+            "examples/studies/leg3_tuning.toml",
+            LEG3_MIN_STABILITY_NM_PER_RAD,
+            "LEG3_MIN_STABILITY_NM_PER_RAD",
+        ),
     ] {
         let study = StudyFile::from_toml(&std::fs::read_to_string(file)?)?;
         let trials = study.trials();
@@ -133,8 +157,10 @@ fn tune_light_margins(md: &mut String) -> Result<(), Box<dyn std::error::Error>>
         }
         let margins: Vec<(f64, usize)> = counts.iter().filter_map(|&(m, ok)| Some((m?, ok))).collect();
         let best = counts.iter().map(|c| c.1).max().unwrap_or(0);
-        let chosen = largest_within_one(&margins, best).map_or("none".to_string(), |v| v.to_string());
-        chosen_text.push(format!("{} {chosen} (most successes {best}; now {now})", limb.name()));
+        let rule = largest_within_one(&margins, best);
+        chosen.push(Chosen::of(name, rule, now));
+        let rule = rule.map_or("none".to_string(), |v| v.to_string());
+        chosen_text.push(format!("{} {rule} (most successes {best}; now {now})", limb.name()));
     }
     writeln!(md, "\nThe largest margin within one trial of the most successes: {}.", chosen_text.join(", "))?;
     Ok(())
@@ -150,7 +176,7 @@ const MIN_NORMAL_FORCES_N: [f64; 7] = [5.0, 4.0, 3.0, 2.5, 2.0, 1.5, 1.0];
 /// `leg3_tuning.toml`), each by the rule of the margins: the largest force
 /// within one trial of the most successes (a higher force keeps the
 /// contact check stricter).
-fn tune_light_pads(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
+fn tune_light_pads(md: &mut String, chosen: &mut Vec<Chosen>) -> Result<(), Box<dyn std::error::Error>> {
     md.push_str(
         "\n## Light pads\n\nThe smallest normal force of the light limbs' pads: the controller's `f_break` (Eq. 13) \
          and the supervisor's `contact_min_normal_n` together (`LimbDescription::min_normal_force_n`; the paper's \
@@ -160,9 +186,20 @@ fn tune_light_pads(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
          | limb | force (N) | succeeded | stopped: contact lost |\n| --- | --- | --- | --- |\n",
     );
     let mut chosen_text = Vec::new();
-    for (limb, file) in [
-        (LimbPreset::Arm, "examples/studies/arm_tuning.toml"),
-        (LimbPreset::Leg3, "examples/studies/leg3_tuning.toml"),
+    let leg3 = LimbPreset::Leg3.description()?.min_normal_force_n;
+    for (limb, file, name, now) in [
+        (
+            LimbPreset::Arm,
+            "examples/studies/arm_tuning.toml",
+            "ARM_MIN_NORMAL_FORCE_N",
+            limb_model::description::ARM_MIN_NORMAL_FORCE_N,
+        ),
+        (
+            LimbPreset::Leg3,
+            "examples/studies/leg3_tuning.toml",
+            "leg3 min_normal_force_n",
+            leg3.unwrap_or(5.0),
+        ),
     ] {
         let study = StudyFile::from_toml(&std::fs::read_to_string(file)?)?;
         let trials = study.trials();
@@ -193,10 +230,11 @@ fn tune_light_pads(md: &mut String) -> Result<(), Box<dyn std::error::Error>> {
             counts.push((f, ok));
         }
         let best = counts.iter().map(|c| c.1).max().unwrap_or(0);
-        let chosen = largest_within_one(&counts, best).map_or("none".to_string(), |v| format!("{v} N"));
-        chosen_text.push(format!("{} {chosen} (most successes {best})", limb.name()));
+        let rule = largest_within_one(&counts, best);
+        chosen.push(Chosen::of(name, rule, now));
+        let rule = rule.map_or("none".to_string(), |v| format!("{v} N"));
+        chosen_text.push(format!("{} {rule} (most successes {best})", limb.name()));
     }
-    let leg3 = LimbPreset::Leg3.description()?.min_normal_force_n;
     writeln!(
         md,
         "\nThe largest force within one trial of the most successes: {}. Now: arm {} N \
@@ -225,4 +263,17 @@ fn summaries(trials: &[StudyTrial], set: impl Fn(&mut TrialConfig) + Sync) -> Ve
 /// within one trial of `best`, the most of any.
 fn largest_within_one(counts: &[(f64, usize)], best: usize) -> Option<f64> {
     counts.iter().filter(|c| c.1 + 1 >= best).map(|c| c.0).reduce(f64::max)
+}
+
+/// One constant: what the rule chose and what the code has, as printed.
+struct Chosen {
+    name: &'static str,
+    rule: String,
+    default: String,
+}
+
+impl Chosen {
+    fn of(name: &'static str, rule: Option<f64>, default: f64) -> Self {
+        Self { name, rule: rule.map_or("none".to_string(), |v| v.to_string()), default: default.to_string() }
+    }
 }

@@ -2,13 +2,12 @@
 //! checks measuring but not tripping, on the tuning set
 //! (`examples/studies/tuning.toml`) and on the tuning population
 //! (`examples/studies/population_tuning.toml`, its harm-free successes), and
-//! writes `docs/safety_tuning.md`. The defaults of `limb_mpc::SafetyParams`
-//! that are chosen by measurement (`DEFAULT_MISMATCH_RAD`, `DEFAULT_STALL_S`,
-//! `DEFAULT_SLIP_M`) and the external-moment margin beyond its derived band
-//! (`DEFAULT_EXTERNAL_MOMENT_NM`) are judged against this table in the
-//! Rapier world; docs/results.md ("The measured limits, across worlds")
-//! judges them across Rapier and MuJoCo. The paper's trials and the reporting
-//! population are not in either.
+//! writes `docs/safety_tuning.md`, with the MuJoCo tuning set's records
+//! when `examples/python/cross_world.py` has written them for this build.
+//! The defaults chosen by measurement (`DEFAULT_MISMATCH_RAD`,
+//! `DEFAULT_STALL_S`) are the measured limits' rule over all three sets
+//! (`limb_mpc::safety::MEASURED_LIMITS_RULE`); the paper's trials and the
+//! reporting population are in none.
 //!
 //! `cargo run --release --example tune_safety`
 
@@ -19,10 +18,34 @@ use limb_mpc::{MpcParams, SafetyParams};
 #[path = "common/safety_tuning.rs"]
 mod safety_tuning;
 
+/// The largest mismatch statistic and the longest stall of the MuJoCo
+/// tuning set's successful trials, how many counted and the world's
+/// fingerprint.
+type MujocoTuning = (f64, f64, usize, String);
+
+/// The MuJoCo tuning set's readings ([`MujocoTuning`]) from its records
+/// (`examples/python/cross_world.py` writes them), this build's only;
+/// `None` when the folder has no records.
+fn mujoco_tuning() -> Result<Option<MujocoTuning>, Box<dyn std::error::Error>> {
+    let jsonl = std::path::Path::new("out/worlds/mujoco-tuning/trials.jsonl");
+    if !jsonl.exists() {
+        return Ok(None);
+    }
+    let (records, world) = limb_sim::study::records_of_this_build(jsonl)?;
+    let ok: Vec<&limb_sim::TrialSummary> =
+        records.iter().filter_map(|r| r.summary.as_ref().ok()).filter(|s| s.success).collect();
+    if ok.is_empty() {
+        return Ok(None);
+    }
+    let most =
+        |f: fn(&limb_sim::TrialSummary) -> Option<f64>| ok.iter().filter_map(|s| f(s)).fold(0.0, f64::max);
+    Ok(Some((most(|s| s.largest_mismatch_rad), most(|s| s.longest_stall_s), ok.len(), world)))
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let set = safety_tuning::measure(&|_| {})?;
     let pop = safety_tuning::measure_population()?;
-    let rule = set.limits();
+    let mujoco = mujoco_tuning()?;
     let d = SafetyParams::default();
     let num = |v: Option<f64>| v.unwrap_or(f64::NAN);
     let mut md = String::new();
@@ -116,48 +139,54 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "| trials with a sensor event (these checks at their defaults) | {} | {} | |",
         set.sensor_events, pop.sensor_events
     )?;
-    // The rule (twice the tuning set's reading, rounded up) against the
-    // defaults, and the defaults against the tuning population.
-    let measured = [
-        ("DEFAULT_MISMATCH_RAD", num(rule.max_mismatch_rad), num(d.max_mismatch_rad), pop.mismatch_rad),
-        (
-            "DEFAULT_EXTERNAL_MOMENT_NM",
-            num(rule.max_external_moment_change_nm),
-            num(d.max_external_moment_change_nm),
-            pop.moment_nm,
+    // The measured limits' rule over every tuning set, against the defaults.
+    let (mj_mismatch, mj_stall) = mujoco.as_ref().map_or((0.0, 0.0), |m| (m.0, m.1));
+    match &mujoco {
+        Some((mismatch, stall, n, world)) => writeln!(
+            md,
+            "\nMuJoCo tuning set (`out/worlds/mujoco-tuning`, world `{world}`: `tuning.toml` with each trial's contact \
+             physics drawn, written by `python examples/python/cross_world.py`): {n} successful trials, largest \
+             mismatch statistic {mismatch:.4} rad, longest time without progress {stall:.4} s.",
+        )?,
+        None => md.push_str(
+            "\nNo MuJoCo tuning records of this build (`python examples/python/cross_world.py` writes them): the rule \
+             below spans the Rapier sets only.\n",
         ),
-        ("DEFAULT_STALL_S", rule.stall_s, d.stall_s, pop.stall_s),
-        ("DEFAULT_SLIP_M", rule.max_slip_m, d.max_slip_m, pop.slip_m),
-    ];
-    md.push_str(
-        "\nThe rule that chose the measured defaults, twice the tuning set's reading rounded up (0.01 rad, ",
-    );
-    md.push_str("0.5 N m, 1 s, 0.005 m), against each default and the tuning population's reading:\n\n");
-    md.push_str("| default | the rule now | default | above the tuning population's reading |\n| --- | --- | --- | --- |\n");
-    for (name, r, v, p) in measured {
-        writeln!(md, "| `{name}` | {r} | {v} | {} |", if v >= p { "yes" } else { "no" })?;
     }
-    let (with_defaults, reachable) = safety_tuning::population_outcome(&d)?;
-    let (with_rule, _) = safety_tuning::population_outcome(&rule)?;
+    let chosen = [
+        (
+            "DEFAULT_MISMATCH_RAD",
+            safety_tuning::limit(set.mismatch_rad.max(pop.mismatch_rad).max(mj_mismatch), 0.01),
+            num(d.max_mismatch_rad),
+        ),
+        ("DEFAULT_STALL_S", safety_tuning::limit(set.stall_s.max(pop.stall_s).max(mj_stall), 1.0), d.stall_s),
+    ];
     writeln!(
         md,
-        "\nOn the tuning population, reached of reachable goals: {with_defaults}/{reachable} with the defaults, \
-         {with_rule}/{reachable} with the rule's values now.",
+        "\n## Chosen\n\nThe measured limits' rule (`limb_mpc::safety::MEASURED_LIMITS_RULE`: {}; to 0.01 rad and 1 s) \
+         over the tuning set, the tuning population and the MuJoCo tuning set, against the default in the code \
+         (`tests/tuning_docs.rs` fails when they differ):\n\n| constant | the rule | default |\n| --- | --- | --- |",
+        limb_mpc::safety::MEASURED_LIMITS_RULE
     )?;
-    md.push_str(
-        "\nA default below the rule's value keeps less than the rule's margin (twice) over the tuning set's ",
-    );
-    md.push_str(
-        "reading; one below the tuning population's reading stops harm-free lifts of bodies the controller ",
-    );
-    md.push_str("was not built for ");
-    md.push_str("(the slip limit is kept below the paper's 1.5 cm criterion so that its stop comes first). ");
-    md.push_str(
-        "The external-moment row reads the change beyond the check's derived band (the margin a lift \
-         needed; the default margin is derived, `limb_mpc::safety::external_moment`), and the stall \
-         default was chosen by the rule across both worlds (docs/results.md, \"The measured limits, \
-         across worlds\"), where a MuJoCo lift stalled longer than any here.\n",
-    );
+    for (name, r, v) in chosen {
+        writeln!(md, "| `{name}` | {r} | {v} |")?;
+        if r != v {
+            eprintln!("{name}: the rule gives {r}, the default is {v}");
+        }
+    }
+    writeln!(
+        md,
+        "\nSet by a principle, not measured (their docs say which): `DEFAULT_SLIP_M` {} m (the paper's slip \
+         criterion), `DEFAULT_EXTERNAL_MOMENT_NM` {} N m (`f_break` at a segment's length, beyond the derived \
+         band; the table's external-moment row is what the healthy lifts needed beyond that band).",
+        d.max_slip_m,
+        num(d.max_external_moment_change_nm)
+    )?;
+    let (with_defaults, reachable) = safety_tuning::population_outcome(&d)?;
+    writeln!(
+        md,
+        "\nOn the tuning population, reached of reachable goals with the defaults: {with_defaults}/{reachable}."
+    )?;
     std::fs::write("docs/safety_tuning.md", &md)?;
     print!("{md}");
     Ok(())

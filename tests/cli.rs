@@ -1,4 +1,4 @@
-//! The example CLIs as a user meets them (issue 14): each its own `--help`,
+//! The example CLIs as a user meets them: each its own `--help`,
 //! `--out` checked before any work, negative `--goal` values, no panic on a
 //! closed pipe, `--threads` bounded. `cargo test` builds the examples; this
 //! runs the built binaries.
