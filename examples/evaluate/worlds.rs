@@ -228,8 +228,9 @@ fn tuning(dir: &Path, md: &mut String) -> Res<()> {
          the foot). A lift is healthy when it succeeded by the paper's criteria without harm. The \
          external-moment check's threshold is its derived band (`limb_mpc::safety::external_moment`) plus \
          a margin; its reading here is the largest change beyond the band, the margin a lift needed. The \
-         rule of the measured limits: twice the largest reading over the healthy lifts of both worlds, \
-         rounded up to the step.\n\n",
+         measured defaults are chosen by one rule over these two sets and the tuning population \
+         (`limb_mpc::safety::MEASURED_LIMITS_RULE`; docs/safety_tuning.md, \"Chosen\"); this table gives \
+         each world's part of it.\n\n",
     );
     md.push_str("| limit |");
     for (rs, world) in &sets {
@@ -237,7 +238,7 @@ fn tuning(dir: &Path, md: &mut String) -> Res<()> {
             rs.iter().filter_map(|r| r.summary.as_ref().ok()).filter(|s| s.success && !harmed(s)).count();
         write!(md, " {world}: largest of {healthy} healthy lifts ({} trials) |", rs.len())?;
     }
-    md.push_str(" the rule, both worlds | default | healthy lifts the default would stop |\n| --- |");
+    md.push_str(" twice the largest, both worlds, rounded up | default | healthy lifts the default would stop |\n| --- |");
     for _ in &sets {
         md.push_str(" --- |");
     }
@@ -266,8 +267,8 @@ fn tuning(dir: &Path, md: &mut String) -> Res<()> {
         writeln!(md, " {rule} | {} | {stopped} |", l.default)?;
     }
     md.push_str(
-        "\nA default above the rule's value keeps more than the rule's margin (twice) over every healthy lift \
-         of both worlds; one below it stops some of them (the last column counts those it would stop).\n",
+        "\nA default above the fifth column keeps more than twice every healthy lift's reading in both worlds; \
+         one below it stops some of them (the last column counts those it would stop).\n",
     );
     Ok(())
 }

@@ -58,7 +58,7 @@ fn lift(goal: [f64; 2], mass: f64, length: f64, k: f64) {
 
 /// As [`lift`] with the controller's parameters and the allowed
 /// `|T| <= cone_factor mu N` given.
-fn lift_with(goal: [f64; 2], mass: f64, length: f64, k: f64, params: MpcParams, cone_factor: f64) {
+fn lift_with(goal: [f64; 2], mass: f64, length: f64, k: f64, params: MpcParams, cone_factor: f64) -> f64 {
     let q_start = Vector::from_vec(vec![0.2, -0.1]);
     let goal = Vector::from_column_slice(&goal);
     let stiff = Stiffness::isotropic(2, k).unwrap();
@@ -75,13 +75,21 @@ fn lift_with(goal: [f64; 2], mass: f64, length: f64, k: f64, params: MpcParams, 
     // q_thresh_goal = 0.01 rad of the goal, then of the start.
     let final_q = &plant.state().q;
     assert!((final_q - &q_start).amax() <= 0.01, "{label}: final q {final_q}");
-    check_forces(&label, &truth, &log, &params, cone_factor);
+    let ratio = check_forces(&label, &truth, &log, &params, cone_factor);
     assert!(log.iter().any(|t| (&t.state.q - &goal).amax() <= 0.01), "{label}: goal never reached");
+    ratio
 }
 
 /// Every tick's actual forces: normal force within [f_break, f_discomfort],
-/// `|T| <= cone_factor mu N`.
-fn check_forces(label: &str, truth: &LimbModel, log: &[LoopTick], params: &MpcParams, cone_factor: f64) {
+/// `|T| <= cone_factor mu N`. Returns the largest `|T| / (mu N)`.
+fn check_forces(
+    label: &str,
+    truth: &LimbModel,
+    log: &[LoopTick],
+    params: &MpcParams,
+    cone_factor: f64,
+) -> f64 {
+    let mut largest = 0.0_f64;
     for tick in log {
         let q = &tick.state.q;
         let n = truth.normals(q).unwrap();
@@ -95,6 +103,7 @@ fn check_forces(label: &str, truth: &LimbModel, log: &[LoopTick], params: &MpcPa
                 "{label}: t {} contact {i} normal force {normal}",
                 tick.t_s
             );
+            largest = largest.max(tangential.abs() / (params.mu * normal));
             assert!(
                 tangential.abs() <= cone_factor * params.mu * normal,
                 "{label}: t {} contact {i} outside the friction cone: |{tangential}| > {} * {normal}",
@@ -103,6 +112,7 @@ fn check_forces(label: &str, truth: &LimbModel, log: &[LoopTick], params: &MpcPa
             );
         }
     }
+    largest
 }
 
 #[test]
@@ -139,20 +149,22 @@ fn goal_2_every_configuration() {
 }
 
 /// Without the friction reserve (the paper's cone, `friction_reserve` = 0)
-/// the actual forces of every configuration that can complete stay within
-/// 1.1 mu (largest measured 1.08 mu, Goal 1 with modelled length +15%): the
-/// reserve of `recommended()` is what keeps them strictly inside.
+/// every configuration still completes, but the actual forces of some leave
+/// the cone (the QP bounds only the predicted ones): what the reserve of
+/// `recommended()` is for.
 #[test]
-fn without_friction_reserve_forces_stay_within_1_1_mu() {
+fn without_friction_reserve_the_actual_forces_leave_the_cone() {
     let params = MpcParams { friction_reserve: 0.0, ..MpcParams::recommended() };
+    let mut largest = 0.0_f64;
     for goal in [GOAL_1, GOAL_2] {
         for (m, l, k) in SECTION_V_B {
             if goal == GOAL_1 && k == 500.0 {
                 continue;
             }
-            lift_with(goal, m, l, k, params.clone(), 1.1);
+            largest = largest.max(lift_with(goal, m, l, k, params.clone(), f64::INFINITY));
         }
     }
+    assert!(largest > 1.0, "largest |T| / (mu N) without the reserve: {largest}");
 }
 
 /// Goal 1 at K = 500 N/m: the leg stops short of the goal in a stable

@@ -253,7 +253,8 @@ fn held_leg(safety: SafetyParams) -> (Supervisor, Vec<(usize, SafetyEventKind)>,
 fn a_stalled_leg_is_returned() {
     // The stall check answers it, and no other check first: each tick's
     // prediction is one step's change (about 0.01 rad) from the measured
-    // angles, so the mismatch stays far below its 0.18 rad.
+    // angles, so the mismatch stays far below its limit
+    // (`DEFAULT_MISMATCH_RAD`).
     let (sup, ev, x_eq, base) = held_leg(SafetyParams::default());
     assert_eq!(ev.len(), 1, "{ev:?}");
     assert!(matches!(ev[0].1, SafetyEventKind::Stall { .. }), "{ev:?}");
@@ -261,20 +262,25 @@ fn a_stalled_leg_is_returned() {
     assert_eq!(x_eq, base.x_eq);
 }
 
-#[test]
-fn repeated_solver_failures_stop_the_task() {
-    // Clarabel alone with one iteration, relaxation off: every step is a zero step.
+/// A supervisor whose controller fails every step: Clarabel alone with one
+/// iteration, relaxation off, so that every step is a zero step.
+fn failing_solver(safety: SafetyParams) -> (Supervisor, QuasistaticPlant) {
     let mpc =
         MpcParams { qp_method: QpMethod::Clarabel, relax_on_failure: false, ..MpcParams::recommended() };
     let model = LimbModel::leg();
     let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
     let start = Vector::from_row_slice(&START);
-    let mut plant = QuasistaticPlant::at_rest(model.clone(), stiffness.clone(), &start).unwrap();
+    let plant = QuasistaticPlant::at_rest(model.clone(), stiffness.clone(), &start).unwrap();
     let controller = Controller::with_max_iter(model, stiffness, mpc, 1).unwrap();
     let task =
         Task::lift_and_return(&start, &Vector::from_row_slice(&GOAL_1), 5.0, FollowerParams::default())
             .unwrap();
-    let mut sup = Supervisor::new(controller, task, SafetyParams::default()).unwrap();
+    (Supervisor::new(controller, task, safety).unwrap(), plant)
+}
+
+#[test]
+fn repeated_solver_failures_stop_the_task() {
+    let (mut sup, mut plant) = failing_solver(SafetyParams::default());
     let ev = run(&mut sup, &mut plant, 50, |_, _| {});
     assert!(
         matches!(ev[0], (2, SafetyEventKind::SolverFailure { ticks: 3, .. }, Response::HoldThenRetreat)),
@@ -658,17 +664,7 @@ fn observing_only_records_events_and_never_acts() {
 
     // Every step a zero step: the streak recorded once, the controller's
     // own (zero) steps sent on.
-    let mpc =
-        MpcParams { qp_method: QpMethod::Clarabel, relax_on_failure: false, ..MpcParams::recommended() };
-    let model = LimbModel::leg();
-    let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
-    let start = Vector::from_row_slice(&START);
-    let mut plant = QuasistaticPlant::at_rest(model.clone(), stiffness.clone(), &start).unwrap();
-    let controller = Controller::with_max_iter(model, stiffness, mpc, 1).unwrap();
-    let task =
-        Task::lift_and_return(&start, &Vector::from_row_slice(&GOAL_1), 5.0, FollowerParams::default())
-            .unwrap();
-    let mut sup = Supervisor::new(controller, task, SafetyParams::observing()).unwrap();
+    let (mut sup, mut plant) = failing_solver(SafetyParams::observing());
     let ev = run(&mut sup, &mut plant, 50, |_, _| {});
     let failures: Vec<_> =
         ev.iter().filter(|e| matches!(e.1, SafetyEventKind::SolverFailure { .. })).collect();

@@ -52,8 +52,8 @@ impl PyMpcParams {
         Self { inner: MpcParams::recommended() }
     }
 
-    /// The paper's QP as the authors ran it: the defaults with a zero step
-    /// when the QP fails (the `paper` preset's controller).
+    /// The paper's QP: the defaults with a zero step when the QP fails (the
+    /// `paper` preset's controller).
     #[staticmethod]
     fn paper() -> Self {
         Self { inner: MpcParams::paper() }

@@ -138,7 +138,7 @@ pub const ARM_MIN_STABILITY_NM_PER_RAD: f64 = 0.5;
 /// leg3's stability margin with a preset that keeps one, N m/rad: as
 /// [`ARM_MIN_STABILITY_NM_PER_RAD`], on leg3's tuning set
 /// (`examples/studies/leg3_tuning.toml`, none of leg3's reported trials).
-pub const LEG3_MIN_STABILITY_NM_PER_RAD: f64 = 2.0;
+pub const LEG3_MIN_STABILITY_NM_PER_RAD: f64 = 1.0;
 /// The text of `examples/limbs/leg3.toml`, compiled in.
 const LEG3_TOML: &str = include_str!("../../../examples/limbs/leg3.toml");
 

@@ -151,8 +151,8 @@ class MpcParams:
         """This project's controller settings (the `recommended` preset)."""
     @staticmethod
     def paper() -> MpcParams:
-        """The paper's QP as the authors ran it: the defaults with a zero
-        step when the QP fails (the `paper` preset's controller)."""
+        """The paper's QP: the defaults with a zero step when the QP fails
+        (the `paper` preset's controller)."""
     def for_limb(self, limb: LimbSource) -> MpcParams:
         """These parameters fitted to a limb (a `Limb`, `"leg"`, `"arm"`, a
         limb file or a dict): its joints' ranges as the joint limits, one
@@ -319,8 +319,9 @@ def run_trial(
 ) -> TrialResult:
     """Run one trial (place, settle, lift, hold, return). `config` (a
     `TrialConfig` dict or TOML path) is read on top of `preset` (`"paper"`:
-    the authors' controller and follower; `"recommended"`, the default:
-    ours) and `limb` (None: the ragdoll leg; `"arm"`, `"leg3"`, a `Limb`, a
+    the paper's controller and follower, unsupervised (the supervisor
+    observing only), servoed effectors; `"recommended"`, the default: ours,
+    supervised) and `limb` (None: the ragdoll leg; `"arm"`, `"leg3"`, a `Limb`, a
     path or a dict: that limb's world, poses and joint limits). Releases the
     GIL; Ctrl-C interrupts it."""
 def evaluate(
