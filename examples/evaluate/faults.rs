@@ -1,8 +1,8 @@
-//! The fault study's section of the report (issue 13).
+//! The fault study's section of the report.
 
 use limb::sim::study::TrialRecord;
 
-/// Issue 13's margin over a contact's limit, N.
+/// The fault criteria's margin over a contact's limit, N.
 const MARGIN_N: f64 = 5.0;
 
 /// A normal force above this is a harm event (issues 13 and 16): the
@@ -10,7 +10,7 @@ const MARGIN_N: f64 = 5.0;
 pub fn force_harm_limit_n() -> f64 {
     limb::mpc::MpcParams::recommended().f_discomfort_n + MARGIN_N
 }
-/// Issue 13's time to answer a fault, s.
+/// The fault criteria's time to answer a fault, s.
 const ANSWER_S: f64 = 1.0;
 
 /// How one fault trial ended by the fault criteria.
@@ -47,7 +47,7 @@ pub fn verdict(s: &limb::sim::TrialSummary) -> Verdict {
     Verdict { onset, peak, after, answered, ok }
 }
 
-/// The fault study (issue 13): what tripped, when, the peak normal force and
+/// The fault study: what tripped, when, the peak normal force and
 /// where the leg came to rest, from the records.
 pub fn faults_section(records: &[TrialRecord], md: &mut String) {
     let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == "faults").collect();
@@ -66,7 +66,7 @@ pub fn faults_section(records: &[TrialRecord], md: &mut String) {
     );
     let safety = limb::mpc::SafetyParams::default();
     md.push_str(&format!(
-        "Criteria of issue 13: no normal force above its limit ({} N) + {} N; never both contacts lost (both true normal forces below `contact_min_normal_n` = {} N at once); the fault answered within {} s of its onset; the leg at rest at the end. ",
+        "The criteria: no normal force above its limit ({} N) + {} N; never both contacts lost (both true normal forces below `contact_min_normal_n` = {} N at once); the fault answered within {} s of its onset; the leg at rest at the end. ",
         limb::mpc::MpcParams::recommended().f_discomfort_n,
         MARGIN_N,
         safety.contact_min_normal_n,

@@ -1,4 +1,4 @@
-//! The report's section on the other limbs (issue 17): the arm's and leg3's
+//! The report's section on the other limbs: the arm's and leg3's
 //! goal and robustness studies, per preset, from the records.
 
 use std::collections::BTreeMap;
@@ -53,7 +53,7 @@ pub fn limbs_section(records: &[TrialRecord], ps: &[Preset], md: &mut String) ->
         return Ok(());
     }
     md.push_str(
-        "\n## Other limbs (issue 17)\n\nThe same world, controller, supervisor and criteria with another limb \
+        "\n## Other limbs\n\nThe same world, controller, supervisor and criteria with another limb \
          (`limb_sim::LimbPreset`; `cargo run --release --example lift_leg -- --limb arm`): the arm \
          (`limb_model::LimbDescription::arm`, de Leva's reference male, supine on a bed at the shoulder's height) \
          and leg3 (`examples/limbs/leg3.toml`: thigh, shank and foot on three pads). Their studies are \

@@ -40,7 +40,7 @@ enum Which {
     Faults,
     /// The goal study at five platform heights (examples/studies/platform.toml).
     Platform,
-    /// Issue 16's population of bodies, identification off and on
+    /// The population of bodies, identification off and on
     /// (examples/studies/population.toml, population_id.toml; not in `all`).
     Population,
     /// The arm's and leg3's goal and robustness studies

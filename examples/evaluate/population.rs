@@ -1,4 +1,4 @@
-//! Issue 16's population section of `docs/results.md` and its plot: each
+//! The population section of `docs/results.md` and its plot: each
 //! trial classified by whether its task was reachable for the true body
 //! (`limb_sim::true_reachability`) and how it ended, identification off and
 //! on, with outcome against true body mass and height.
@@ -22,7 +22,7 @@ type Row = (Option<bool>, Outcome);
 /// The population studies, identification off and on.
 pub const STUDIES: [&str; 2] = ["population", "population_id"];
 
-/// The harm events of issue 16 a trial had (empty: none).
+/// The harm events a trial had (empty: none).
 pub fn harms(s: &TrialSummary) -> Vec<&'static str> {
     let limit = crate::faults::force_harm_limit_n();
     let mut out = Vec::new();
@@ -219,7 +219,7 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
     if !records.iter().any(|r| STUDIES.contains(&r.trial.study.as_str())) {
         return Ok(());
     }
-    md.push_str("\n## A population of bodies (issue 16)\n\n");
+    md.push_str("\n## A population of bodies\n\n");
     md.push_str(
         "`examples/studies/population.toml` (identification off) and `population_id.toml` (on, \
          `EstimatorParams::default()`): bodies drawn from `BodyDistribution::default()` (de Leva's tables with \
@@ -248,7 +248,7 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
         writeln!(
             md,
             "Wall time of the last whole run of both studies: {wall:.1} s for {n} trials on {} threads ({:.1} s \
-             per study of {} trials; issue 16's target: under 2 minutes).\n",
+             per study of {} trials; the target: under 2 minutes).\n",
             v["threads"],
             wall / STUDIES.len() as f64,
             n / STUDIES.len() as u64

@@ -283,7 +283,7 @@ fn successes(rs: &[&TrialRecord], d: &[&TrialRecord]) -> String {
 }
 
 /// Table I's design at twice the paper's model error
-/// (`examples/studies/robustness30.toml`, issue 16).
+/// (`examples/studies/robustness30.toml`).
 fn table_i_30(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
     let study = "robustness30";
     if !ps.iter().any(|p| !of(records, study, *p).is_empty()) {

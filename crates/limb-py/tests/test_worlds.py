@@ -132,6 +132,10 @@ def test_studies_run_in_mujoco_with_the_records_of_evaluate(tmp_path):
     assert json.dumps(again[0]["config"], sort_keys=True) == json.dumps(records[0]["config"], sort_keys=True)
     # Resumable: nothing left to run.
     assert limb_mpc.evaluate_in(study, str(tmp_path), mujoco_world.MujocoWorld) == []
+    # Each record names the world it ran in; another world's records run again.
+    assert again[0]["world"] == mujoco_world.FINGERPRINT and again[0]["fingerprint"]
+    other = limb_mpc.evaluate_in(study, str(tmp_path), mujoco_world.MujocoWorld, world_fingerprint="another")
+    assert len(other) == 1 and other[0]["world"] == "another"
 
 
 def test_the_supervisor_offers_the_observer_identification_and_limb_limits():

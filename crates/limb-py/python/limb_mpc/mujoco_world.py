@@ -202,6 +202,9 @@ class MujocoWorld:
     :meth:`add_platform_block`, :meth:`obstacle_force_n`.
     """
 
+    #: The world's fingerprint in records (:data:`FINGERPRINT`).
+    fingerprint = FINGERPRINT
+
     def __init__(self, config: dict, contact: Optional[Contact] = None) -> None:
         if not isinstance(config, dict):
             raise TypeError("`config` must be a trial config dict (limb_mpc.trial_config())")
