@@ -216,12 +216,18 @@ fn sensing(records: &[TrialRecord], md: &mut String) -> Res<()> {
 /// Write the section (nothing without population records) and its plot;
 /// the wall time of the last whole run of the two studies from `out`.
 pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<()> {
+    // The section is about this project's controller and supervisor: the
+    // `recommended` preset's records only (another preset's would double
+    // every count).
+    let records: Vec<TrialRecord> =
+        records.iter().filter(|r| r.trial.preset == limb::mpc::Preset::Recommended).cloned().collect();
+    let records = records.as_slice();
     if !records.iter().any(|r| STUDIES.contains(&r.trial.study.as_str())) {
         return Ok(());
     }
     md.push_str("\n## A population of bodies\n\n");
     md.push_str(
-        "`examples/studies/population.toml` (identification off) and `population_id.toml` (on, \
+        "With the `recommended` preset. `examples/studies/population.toml` (identification off) and `population_id.toml` (on, \
          `EstimatorParams::default()`): bodies drawn from `BodyDistribution::default()` (de Leva's tables with \
          individual variation) on the reporting seed, each at Goals 1 and 2 and random goals, the controller's \
          model from the person's mass and height as a caregiver would give them (errors in the study file), the \
