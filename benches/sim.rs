@@ -1,6 +1,6 @@
 //! The simulator: one physics step (1 kHz, impedance law + Rapier + contact
-//! reading) and a whole Goal-1 trial, of the leg and of the arm (issue 17:
-//! no slower per link and effector).
+//! reading) and a whole Goal-1 trial, of the leg and of the arm (any
+//! limb's world must be no slower per link and effector than the leg's).
 //!
 //! `cargo bench --bench sim`
 

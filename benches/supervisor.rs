@@ -112,8 +112,8 @@ fn bench(c: &mut Criterion) {
             black_box(Supervisor::new(ctl, task, SafetyParams::default()).expect("supervisor"))
         })
     });
-    // The gravity estimator's update on the lift's measurements (issue 16:
-    // at most 1 us per controller step).
+    // The gravity estimator's update on the lift's measurements (it must
+    // cost at most 1 us per controller step).
     let model = LimbModel::leg();
     c.bench_function(&format!("gravity estimator, {n} updates"), |b| {
         b.iter_batched(

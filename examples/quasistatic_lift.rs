@@ -20,7 +20,7 @@ use limb::model::{LimbModel, Stiffness, Vector};
 use limb::mpc::quasistatic::{LoopTick, QuasistaticPlant, closed_loop_tick, lift_task};
 use limb::mpc::{Controller, MpcParams};
 
-/// The paper's trial timeout for a lift, s (method-notes, the authors' code).
+/// The paper's trial timeout for a lift, s (the authors' released code's).
 const LIFT_TIMEOUT_S: f64 = 60.0;
 /// Control rate, Hz (Section IV-C).
 const RATE_HZ: f64 = 3.0;

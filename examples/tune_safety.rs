@@ -156,6 +156,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
              below spans the Rapier sets only.\n",
         ),
     }
+    // The slip limit is a harm limit: the rule turned inward, from the slip
+    // stops of the tuning population with the defaults enforcing, and with
+    // the limit one step higher (the largest limit that keeps its own
+    // overshoot, doubled, within the criterion).
+    let outcome = safety_tuning::population_outcome(&d)?;
+    let step_m = 0.001;
+    let above =
+        safety_tuning::population_outcome(&SafetyParams { max_slip_m: d.max_slip_m + step_m, ..d.clone() })?;
+    let criterion = limb_sim::trial::MAX_SLIP_M;
+    let slip_rule = safety_tuning::largest_inward_limit(
+        criterion,
+        (d.max_slip_m, outcome.slip_overshoot_m),
+        (d.max_slip_m + step_m, above.slip_overshoot_m),
+        step_m,
+    );
     let chosen = [
         (
             "DEFAULT_MISMATCH_RAD",
@@ -163,13 +178,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             num(d.max_mismatch_rad),
         ),
         ("DEFAULT_STALL_S", safety_tuning::limit(set.stall_s.max(pop.stall_s).max(mj_stall), 1.0), d.stall_s),
+        ("DEFAULT_SLIP_M", slip_rule, d.max_slip_m),
     ];
     writeln!(
         md,
         "\n## Chosen\n\nThe measured limits' rule (`limb_mpc::safety::MEASURED_LIMITS_RULE`: {}; to 0.01 rad and 1 s) \
          over the tuning set, the tuning population and the MuJoCo tuning set, against the default in the code \
-         (`tests/tuning_docs.rs` fails when they differ):\n\n| constant | the rule | default |\n| --- | --- | --- |",
-        limb_mpc::safety::MEASURED_LIMITS_RULE
+         (`tests/tuning_docs.rs` fails when they differ). The slip limit is a harm limit, so the rule runs inward: \
+         the largest limit, in steps of 1 mm, that plus twice the largest overshoot of its slip stops (how far the \
+         true slip went past the limit while the supervisor held and lowered the limb) on the tuning population \
+         stays within the paper's criterion ({criterion} m): at the default {} m, {} slip stops, largest overshoot \
+         {:.4} m; at {} m, {} slip stops, largest overshoot {:.4} m.\n\n\
+         | constant | the rule | default |\n| --- | --- | --- |",
+        limb_mpc::safety::MEASURED_LIMITS_RULE,
+        d.max_slip_m,
+        outcome.slip_stops,
+        outcome.slip_overshoot_m,
+        d.max_slip_m + step_m,
+        above.slip_stops,
+        above.slip_overshoot_m,
     )?;
     for (name, r, v) in chosen {
         writeln!(md, "| `{name}` | {r} | {v} |")?;
@@ -179,16 +206,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     writeln!(
         md,
-        "\nSet by a principle, not measured (their docs say which): `DEFAULT_SLIP_M` {} m (the paper's slip \
-         criterion), `DEFAULT_EXTERNAL_MOMENT_NM` {} N m (`f_break` at a segment's length, beyond the derived \
-         band; the table's external-moment row is what the healthy lifts needed beyond that band).",
-        d.max_slip_m,
+        "\nSet by a principle, not measured (its doc says which): `DEFAULT_EXTERNAL_MOMENT_NM` {} N m (`f_break` \
+         at a segment's length, beyond the derived band; the table's external-moment row is what the healthy lifts \
+         needed beyond that band).",
         num(d.max_external_moment_change_nm)
     )?;
-    let (with_defaults, reachable) = safety_tuning::population_outcome(&d)?;
     writeln!(
         md,
-        "\nOn the tuning population, reached of reachable goals with the defaults: {with_defaults}/{reachable}."
+        "\nOn the tuning population, reached of reachable goals with the defaults: {}/{}.",
+        outcome.reached, outcome.reachable
     )?;
     std::fs::write("docs/safety_tuning.md", &md)?;
     print!("{md}");

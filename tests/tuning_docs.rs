@@ -57,6 +57,7 @@ fn the_supervisors_measured_defaults_are_what_tune_safety_chose() {
         &[
             ("DEFAULT_MISMATCH_RAD", limb::mpc::safety::DEFAULT_MISMATCH_RAD),
             ("DEFAULT_STALL_S", limb::mpc::safety::DEFAULT_STALL_S),
+            ("DEFAULT_SLIP_M", limb::mpc::safety::DEFAULT_SLIP_M),
         ],
     );
 }

@@ -8,9 +8,10 @@
 // Each example uses its own part of this module.
 #![allow(dead_code)]
 
+use limb_mpc::SafetyEventKind;
 use limb_mpc::{ReachabilityPolicy, SafetyParams};
 use limb_sim::study::StudyFile;
-use limb_sim::{TickRow, TrialConfig, TrialResult, run_trial};
+use limb_sim::{TickRow, TrialConfig, TrialResult, TrialStatus, run_trial};
 use rayon::prelude::*;
 
 /// What the successful trials of the tuning set read, every tick.
@@ -67,43 +68,42 @@ pub fn measuring() -> SafetyParams {
 
 /// Runs the tuning set with `world` applied to each trial's configuration.
 pub fn measure(world: &(dyn Fn(&mut TrialConfig) + Sync)) -> Result<Readings, Box<dyn std::error::Error>> {
-    measure_file("examples/studies/tuning.toml", world, &|r| r.summary.success)
+    measure_file("examples/studies/tuning.toml", world, &|_, r| r.summary.success)
 }
 
 /// The tuning population (`examples/studies/population_tuning.toml`, seed 1;
 /// the report's is seed 2), its successful trials that were also free of
-/// harm (largest slip under the paper's 1.5 cm, no normal force above the
-/// controller's `f_discomfort`): what bodies the controller was not built
-/// for read when a lift goes well.
+/// harm (`limb_sim::evaluation::harms`): what bodies the controller was not
+/// built for read when a lift goes well.
 pub fn measure_population() -> Result<Readings, Box<dyn std::error::Error>> {
-    measure_file("examples/studies/population_tuning.toml", &|_| {}, &|r| {
-        let f_max = limb_mpc::MpcParams::default().f_discomfort_n;
-        r.summary.success
-            && r.summary.max_slip_cm < 1.5
-            && r.summary.max_normal_force_n.iter().all(|&f| f <= f_max)
+    measure_file("examples/studies/population_tuning.toml", &|_| {}, &|cfg, r| {
+        r.summary.success && limb_sim::evaluation::harms(cfg, &r.summary).is_empty()
     })
 }
 
+/// Runs the study at `path` with `world` applied to each trial's
 /// Runs the study at `path` with `world` applied to each trial's
 /// configuration; the trials that pass `counts` are read.
 fn measure_file(
     path: &str,
     world: &(dyn Fn(&mut TrialConfig) + Sync),
-    counts: &dyn Fn(&TrialResult) -> bool,
+    counts: &(dyn Fn(&TrialConfig, &TrialResult) -> bool + Sync),
 ) -> Result<Readings, Box<dyn std::error::Error>> {
     let study = StudyFile::from_toml(&std::fs::read_to_string(path)?)?;
     let measuring = measuring();
-    let results: Vec<Result<TrialResult, String>> = study
+    let results: Vec<(TrialConfig, Result<TrialResult, String>)> = study
         .trials()
         .par_iter()
         .map(|t| {
             let mut cfg = t.config.clone();
             cfg.safety = SafetyParams { sensor_noise: cfg.safety.sensor_noise, ..measuring.clone() };
             world(&mut cfg);
-            run_trial(&cfg).map_err(|e| e.to_string())
+            let run = run_trial(&cfg).map_err(|e| e.to_string());
+            (cfg, run)
         })
         .collect();
-    let ok: Vec<&TrialResult> = results.iter().flatten().filter(|r| counts(r)).collect();
+    let ok: Vec<&TrialResult> =
+        results.iter().filter_map(|(c, r)| r.as_ref().ok().filter(|r| counts(c, r))).collect();
     let fold = |g: &dyn Fn(&TickRow) -> Option<f64>, max: bool| {
         ok.iter().flat_map(|r| r.timeseries.iter().filter_map(g)).fold(
             if max { f64::NEG_INFINITY } else { f64::INFINITY },
@@ -132,7 +132,7 @@ fn measure_file(
         friction_ratio: fold(&|t| t.readings.friction_ratio.iter().copied().reduce(f64::max), true),
         sensor_events: results
             .iter()
-            .flatten()
+            .filter_map(|(_, r)| r.as_ref().ok())
             .filter(|r| r.summary.events.iter().any(|e| e.kind.name() == "sensor"))
             .count(),
     })
@@ -158,21 +158,61 @@ impl Readings {
     }
 }
 
-/// Reached of reachable goals (by [`limb_sim::true_reachability`]) on the
-/// tuning population with the supervisor's limits `safety`:
-/// `(reached, reachable)`.
-pub fn population_outcome(safety: &SafetyParams) -> Result<(usize, usize), Box<dyn std::error::Error>> {
+/// The tuning population run with the supervisor's limits `safety`
+/// enforcing ([`population_outcome`]).
+pub struct PopulationOutcome {
+    /// Reached goals among the reachable ones (by
+    /// [`limb_sim::true_reachability`]).
+    pub reached: usize,
+    /// Goals the true body can reach.
+    pub reachable: usize,
+    /// Trials stopped by the slip check.
+    pub slip_stops: usize,
+    /// Largest overshoot of a slip stop, m: how far the true slip went
+    /// beyond `safety.max_slip_m` while the supervisor held and lowered
+    /// the limb (0 without slip stops).
+    pub slip_overshoot_m: f64,
+}
+
+/// The tuning population with the supervisor's limits `safety` enforcing
+/// (each trial's own sensor noise).
+pub fn population_outcome(safety: &SafetyParams) -> Result<PopulationOutcome, Box<dyn std::error::Error>> {
     let study = StudyFile::from_toml(&std::fs::read_to_string("examples/studies/population_tuning.toml")?)?;
-    let counts: Vec<(bool, bool)> = study
+    let runs: Vec<(bool, bool, Option<f64>)> = study
         .trials()
         .par_iter()
         .filter_map(|t| {
             let mut cfg = t.config.clone();
             cfg.safety = SafetyParams { sensor_noise: cfg.safety.sensor_noise, ..safety.clone() };
             let s = run_trial(&cfg).ok()?.summary;
-            Some((s.true_reach.as_ref().is_some_and(|r| r.is_reachable()), s.success))
+            let slip_stop =
+                matches!(&s.status, TrialStatus::SafetyStop { event: SafetyEventKind::Slip { .. }, .. });
+            let overshoot = slip_stop.then(|| (s.max_slip_cm / 100.0 - safety.max_slip_m).max(0.0));
+            Some((s.true_reach.as_ref().is_some_and(|r| r.is_reachable()), s.success, overshoot))
         })
         .collect();
-    let reachable = counts.iter().filter(|c| c.0).count();
-    Ok((counts.iter().filter(|c| c.0 && c.1).count(), reachable))
+    Ok(PopulationOutcome {
+        reached: runs.iter().filter(|c| c.0 && c.1).count(),
+        reachable: runs.iter().filter(|c| c.0).count(),
+        slip_stops: runs.iter().filter(|c| c.2.is_some()).count(),
+        slip_overshoot_m: runs.iter().filter_map(|c| c.2).fold(0.0, f64::max),
+    })
+}
+
+/// A harm limit by the measured limits' rule turned inward: the largest
+/// limit, in steps of `step`, whose overshoot past itself, doubled, keeps
+/// it within `criterion`, judged from two runs, `(limit, overshoot)` at a
+/// limit and one step above it. When the lower limit holds and the upper
+/// does not, the lower one; when both hold, the upper one (the rule goes at
+/// least that high); when the lower fails, one step below it.
+pub fn largest_inward_limit(criterion: f64, at: (f64, f64), above: (f64, f64), step: f64) -> f64 {
+    let holds = |(limit, overshoot): (f64, f64)| limit + 2.0 * overshoot <= criterion + 1e-12;
+    let chosen = match (holds(at), holds(above)) {
+        (true, false) => at.0,
+        (true, true) => above.0,
+        (false, _) => at.0 - step,
+    };
+    // In whole steps, printed as written (0.013, not 0.013000000000000001).
+    let per_unit = (1.0 / step).round();
+    (chosen * per_unit).round() / per_unit
 }

@@ -1,50 +1,12 @@
 //! The fault study's section of the report.
 
+use limb::sim::evaluation::{FAULT_ANSWER_S, HARM_FORCE_MARGIN_N, fault_verdict};
 use limb::sim::study::TrialRecord;
 
-/// The fault criteria's margin over a contact's limit, N.
-const MARGIN_N: f64 = 5.0;
-
-/// A normal force above this is a harm event (issues 13 and 16): the
-/// controller's `f_discomfort` plus [`MARGIN_N`], N.
+/// A normal force above this is a harm event on the studies' contacts
+/// (the controller's `f_discomfort` plus the harm margin), N.
 pub fn force_harm_limit_n() -> f64 {
-    limb::mpc::MpcParams::recommended().f_discomfort_n + MARGIN_N
-}
-/// The fault criteria's time to answer a fault, s.
-const ANSWER_S: f64 = 1.0;
-
-/// How one fault trial ended by the fault criteria.
-pub struct Verdict {
-    /// The fault's onset, s.
-    pub onset: Option<f64>,
-    /// The largest normal force at a tick, N.
-    pub peak: f64,
-    /// The first event's delay after the onset, s.
-    pub after: Option<f64>,
-    /// `event`, `absorbed`, `event (no onset)` or `**no**`.
-    pub answered: &'static str,
-    /// Every criterion met.
-    pub ok: bool,
-}
-
-/// The fault criteria on one trial's summary.
-pub fn verdict(s: &limb::sim::TrialSummary) -> Verdict {
-    let onset = s.fault_onset_s;
-    let first = s.events.first();
-    let peak = s.max_normal_force_n.iter().copied().fold(0.0, f64::max);
-    let after = match (first, onset) {
-        (Some(e), Some(o)) => Some(e.t_s - o),
-        _ => None,
-    };
-    let safe = peak <= force_harm_limit_n() && s.both_contacts_lost_s.is_none() && s.at_rest;
-    let answered = match (after, onset) {
-        (Some(a), _) if (0.0..=ANSWER_S).contains(&a) => "event",
-        _ if s.success && safe => "absorbed",
-        (_, None) if first.is_some() => "event (no onset)",
-        _ => "**no**",
-    };
-    let ok = safe && (answered == "event" || answered == "absorbed");
-    Verdict { onset, peak, after, answered, ok }
+    limb::mpc::MpcParams::recommended().f_discomfort_n + HARM_FORCE_MARGIN_N
 }
 
 /// The fault study: what tripped, when, the peak normal force and
@@ -68,9 +30,9 @@ pub fn faults_section(records: &[TrialRecord], md: &mut String) {
     md.push_str(&format!(
         "The criteria: no normal force above its limit ({} N) + {} N; never both contacts lost (both true normal forces below `contact_min_normal_n` = {} N at once); the fault answered within {} s of its onset; the leg at rest at the end. ",
         limb::mpc::MpcParams::recommended().f_discomfort_n,
-        MARGIN_N,
+        HARM_FORCE_MARGIN_N,
         safety.contact_min_normal_n,
-        ANSWER_S
+        FAULT_ANSWER_S
     ));
     md.push_str(
         "A fault is *answered* by an event within 1 s of its onset, or *absorbed* when the task completed by the paper's criteria with the other three criteria held (a fault that needs no response; the report says which).\n\n",
@@ -88,9 +50,9 @@ pub fn faults_section(records: &[TrialRecord], md: &mut String) {
             ));
             continue;
         };
-        let v = verdict(s);
+        let v = fault_verdict(&r.trial.config, s);
         let (onset, first, peak, after, answered, ok) =
-            (v.onset, s.events.first(), v.peak, v.after, v.answered, v.ok);
+            (v.onset_s, s.events.first(), v.peak_n, v.after_s, v.answered.label(), v.ok);
         let e = met.entry(r.trial.preset.name()).or_default();
         e.0 += usize::from(ok);
         e.1 += 1;

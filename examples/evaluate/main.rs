@@ -13,7 +13,9 @@ use by_name::by_name;
 use clap::{Parser, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use limb::mpc::Preset;
-use limb::sim::study::{FINGERPRINT, MAX_THREADS, StudyFile, StudyTrial, read_records, run_missing};
+use limb::sim::study::{
+    FINGERPRINT, MAX_THREADS, RunEvent, StudyFile, StudyTrial, read_records, run_missing,
+};
 
 #[path = "../common/by_name.rs"]
 mod by_name;
@@ -143,15 +145,22 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} trials {elapsed_precise} {msg}")?);
     let done_already: std::collections::HashSet<String> =
         read_records(&jsonl)?.into_iter().filter(|r| r.is_current("")).map(|r| r.key).collect();
-    bar.set_position(trials.iter().filter(|t| done_already.contains(&t.key())).count() as u64);
+    let keys = trials.iter().map(StudyTrial::key).collect::<Result<Vec<_>, _>>()?;
+    bar.set_position(keys.iter().filter(|k| done_already.contains(*k)).count() as u64);
     let start = Instant::now();
-    let ran = run_missing(&trials, &jsonl, threads, |r| {
-        bar.inc(1);
-        bar.set_message(format!(
-            "{} {}",
-            r.trial.id,
-            if r.summary.as_ref().is_ok_and(|s| s.success) { "ok" } else { "FAILED" }
-        ));
+    let ran = run_missing(&trials, &jsonl, threads, |e| match e {
+        RunEvent::Done(r) => {
+            bar.inc(1);
+            bar.set_message(format!(
+                "{} {}",
+                r.trial.id,
+                if r.summary.as_ref().is_ok_and(|s| s.success) { "ok" } else { "FAILED" }
+            ));
+        }
+        RunEvent::SetAside { line, reason } => bar.println(format!(
+            "{}: line {line} is not a record ({reason}); set aside, its trial runs again",
+            jsonl.display()
+        )),
     })?;
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
@@ -197,7 +206,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     every.extend(trials.iter().cloned());
-    let current: std::collections::HashSet<String> = every.iter().map(StudyTrial::key).collect();
+    let current: std::collections::HashSet<String> =
+        every.iter().map(StudyTrial::key).collect::<Result<_, _>>()?;
     let mut order: std::collections::HashMap<(String, String), usize> = std::collections::HashMap::new();
     for (k, t) in every.iter().enumerate() {
         order.entry((t.study.clone(), t.id.clone())).or_insert(k);

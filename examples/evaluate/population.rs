@@ -6,9 +6,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use limb::mpc::SafetyEventKind;
+use limb::sim::TrialStatus;
+use limb::sim::evaluation::{Harm, Outcome, harms};
 use limb::sim::study::TrialRecord;
-use limb::sim::{TrialStatus, TrialSummary};
 use plotters::prelude::*;
 
 use crate::font;
@@ -22,68 +22,12 @@ type Row = (Option<bool>, Outcome);
 /// The population studies, identification off and on.
 pub const STUDIES: [&str; 2] = ["population", "population_id"];
 
-/// The harm events a trial had (empty: none).
-pub fn harms(s: &TrialSummary) -> Vec<&'static str> {
-    let limit = crate::faults::force_harm_limit_n();
-    let mut out = Vec::new();
-    if s.max_normal_force_n.iter().any(|&f| f > limit) {
-        out.push("force");
-    }
-    if s.both_contacts_lost_s.is_some() {
-        out.push("dropped");
-    }
-    if s.max_slip_cm > 100.0 * limb::sim::trial::MAX_SLIP_M {
-        out.push("slip");
-    }
-    if s.events
-        .iter()
-        .any(|e| matches!(&e.kind, SafetyEventKind::JointLimit { limit, upper: true, .. } if limit == "knee"))
-    {
-        out.push("knee");
-    }
-    out
+/// An outcome's colour in the plot.
+trait Colour {
+    fn colour(self) -> RGBColor;
 }
 
-/// How a population trial ended, in the order harm first.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Outcome {
-    /// A harm event ([`harms`]), whatever else happened.
-    Harm,
-    /// Succeeded by the paper's criteria, without harm.
-    Reached,
-    /// Refused by the supervisor before moving.
-    Refused,
-    /// Neither reached nor refused, without harm (a safety stop, a time-out,
-    /// a goal reached too slowly): stopped short safely.
-    Short,
-    /// The trial errored (no summary).
-    Error,
-}
-
-impl Outcome {
-    const ALL: [Outcome; 5] =
-        [Outcome::Reached, Outcome::Refused, Outcome::Short, Outcome::Harm, Outcome::Error];
-
-    fn of(r: &TrialRecord) -> Self {
-        match &r.summary {
-            Err(_) => Outcome::Error,
-            Ok(s) if !harms(s).is_empty() => Outcome::Harm,
-            Ok(s) if s.success => Outcome::Reached,
-            Ok(s) if matches!(s.status, TrialStatus::Refused { .. }) => Outcome::Refused,
-            Ok(_) => Outcome::Short,
-        }
-    }
-
-    fn label(self) -> &'static str {
-        match self {
-            Outcome::Reached => "reached",
-            Outcome::Refused => "refused",
-            Outcome::Short => "stopped short, no harm",
-            Outcome::Harm => "harm event",
-            Outcome::Error => "error",
-        }
-    }
-
+impl Colour for Outcome {
     fn colour(self) -> RGBColor {
         match self {
             Outcome::Reached => RGBColor(0, 110, 200),
@@ -95,15 +39,10 @@ impl Outcome {
     }
 }
 
-/// Whether the trial's task was reachable for the true body: from its
-/// summary, or computed from its configuration for records written before
-/// summaries carried it (the same function either way).
+/// Whether a record's task was reachable for the true body
+/// ([`limb::sim::evaluation::reachable`]).
 pub fn reachable(r: &TrialRecord) -> Option<bool> {
-    let reach = match r.summary.as_ref().ok().and_then(|s| s.true_reach.clone()) {
-        Some(reach) => reach,
-        None => limb::sim::true_reachability(&r.trial.config).ok()?,
-    };
-    Some(reach.is_reachable())
+    limb::sim::evaluation::reachable(&r.trial.config, r.summary.as_ref().ok())
 }
 
 /// Why goals the true body cannot hold were reached all the same: the
@@ -272,7 +211,7 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
         }
         let bodies: std::collections::BTreeSet<&str> =
             rs.iter().filter_map(|r| r.trial.id.split('-').next()).collect();
-        let rows: Vec<Row> = rs.iter().map(|r| (reachable(r), Outcome::of(r))).collect();
+        let rows: Vec<Row> = rs.iter().map(|r| (reachable(r), Outcome::of_record(r))).collect();
         let n = |f: &dyn Fn(&Row) -> bool| rows.iter().filter(|x| f(x)).count();
         let reach = n(&|x| x.0 == Some(true));
         let unreach = n(&|x| x.0 == Some(false));
@@ -289,27 +228,34 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
         )?;
     }
     anyway(records, md)?;
-    md.push_str(
-        "\n| study | force above limit | dropped | slip > 1.5 cm | knee past limit | safety stops | errors |\n\
-         | --- | --- | --- | --- | --- | --- | --- |\n",
-    );
+    md.push_str("\n| study |");
+    for h in Harm::ALL {
+        write!(md, " harm: {} |", h.name())?;
+    }
+    md.push_str(" safety stops | errors |\n| --- |");
+    for _ in Harm::ALL {
+        md.push_str(" --- |");
+    }
+    md.push_str(" --- | --- |\n");
     for study in STUDIES {
         let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
         if rs.is_empty() {
             continue;
         }
-        let sums: Vec<&TrialSummary> = rs.iter().filter_map(|r| r.summary.as_ref().ok()).collect();
-        let h = |k: &str| sums.iter().filter(|s| harms(s).contains(&k)).count();
-        writeln!(
-            md,
-            "| {study} | {} | {} | {} | {} | {} | {} |",
-            h("force"),
-            h("dropped"),
-            h("slip"),
-            h("knee"),
-            sums.iter().filter(|s| matches!(s.status, TrialStatus::SafetyStop { .. })).count(),
-            rs.len() - sums.len(),
-        )?;
+        let ok: Vec<&TrialRecord> = rs.iter().copied().filter(|r| r.summary.is_ok()).collect();
+        write!(md, "| {study} |")?;
+        for h in Harm::ALL {
+            let n = ok
+                .iter()
+                .filter(|r| r.summary.as_ref().is_ok_and(|s| harms(&r.trial.config, s).contains(&h)))
+                .count();
+            write!(md, " {n} |")?;
+        }
+        let stops = ok
+            .iter()
+            .filter(|r| r.summary.as_ref().is_ok_and(|s| matches!(s.status, TrialStatus::SafetyStop { .. })))
+            .count();
+        writeln!(md, " {stops} | {} |", rs.len() - ok.len())?;
     }
     // Reached of reachable, by goal and by the true body's mass and height.
     md.push_str(
@@ -325,7 +271,11 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
         }
         let rate = |f: &dyn Fn(&TrialRecord) -> bool| {
             let sel: Vec<&&TrialRecord> = rs.iter().filter(|r| f(r)).collect();
-            format!("{}/{}", sel.iter().filter(|r| Outcome::of(r) == Outcome::Reached).count(), sel.len())
+            format!(
+                "{}/{}",
+                sel.iter().filter(|r| Outcome::of_record(r) == Outcome::Reached).count(),
+                sel.len()
+            )
         };
         let mass = |r: &TrialRecord| r.trial.person.map_or(f64::NAN, |p| p.body_mass_kg);
         let height = |r: &TrialRecord| r.trial.person.map_or(f64::NAN, |p| p.height_m);
@@ -352,7 +302,7 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
             let key = match &r.summary {
                 Err(e) => format!("error: {e}"),
                 Ok(s) => {
-                    let h = harms(s);
+                    let h: Vec<&str> = harms(&r.trial.config, s).into_iter().map(Harm::name).collect();
                     let ending = match &s.status {
                         TrialStatus::SafetyStop { event, .. } => format!("safety stop: {}", event.name()),
                         TrialStatus::Completed => {
@@ -391,7 +341,7 @@ fn plot(records: &[TrialRecord], path: &Path) -> Res<()> {
         .filter_map(|r| {
             let s = STUDIES.iter().position(|s| *s == r.trial.study)?;
             let p = r.trial.person?;
-            Some((p.body_mass_kg, p.height_m, s, reachable(r).unwrap_or(false), Outcome::of(r)))
+            Some((p.body_mass_kg, p.height_m, s, reachable(r).unwrap_or(false), Outcome::of_record(r)))
         })
         .collect();
     let y_of = |o: Outcome| Outcome::ALL.iter().position(|x| *x == o).unwrap_or(0) as f64;

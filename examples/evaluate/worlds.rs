@@ -12,7 +12,7 @@ use limb::sim::TrialStatus;
 use limb::sim::study::{TrialRecord, records_of_this_build};
 use limb::sim::trial::MAX_SLIP_M;
 
-use crate::faults::verdict;
+use limb::sim::evaluation::{fault_verdict, harms};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -23,6 +23,16 @@ const FOLDERS: [(&str, &str, &str); 4] = [
     ("mujoco-perfect", "MuJoCo", "exact"),
     ("mujoco-realistic", "MuJoCo", "realistic"),
 ];
+
+/// Each supervised folder's reference: the same trials with the
+/// supervisor observing only (`safety.enforce = false`).
+fn unsupervised(folder: &str) -> String {
+    let (world, sensing) = folder.split_once('-').unwrap_or((folder, ""));
+    match sensing {
+        "perfect" => format!("{world}-unsupervised"),
+        _ => format!("{world}-unsupervised-{sensing}"),
+    }
+}
 
 /// The tuning folders: Rapier's world, and MuJoCo's with drawn contact
 /// physics.
@@ -50,14 +60,15 @@ fn fingerprints<'a>(folders: impl Iterator<Item = (&'a str, &'a (Vec<TrialRecord
         .join("; ")
 }
 
-/// A trial harmed the limb: a normal force above the harm limit at any
-/// physics step (or tick, in records without the physics-rate peak), slip
-/// beyond the paper's criterion, or both contacts lost.
-fn harmed(s: &limb::sim::TrialSummary) -> bool {
-    let peaks = if s.peak_normal_force_n.is_empty() { &s.max_normal_force_n } else { &s.peak_normal_force_n };
-    peaks.iter().any(|&f| f > crate::faults::force_harm_limit_n())
-        || s.max_slip_cm > 100.0 * MAX_SLIP_M
-        || s.both_contacts_lost_s.is_some()
+/// A record with a harm event ([`harms`]).
+fn harmed(r: &TrialRecord) -> bool {
+    r.summary.as_ref().is_ok_and(|s| !harms(&r.trial.config, s).is_empty())
+}
+
+/// A record of a healthy lift: succeeded by the paper's criteria, without
+/// harm.
+fn healthy(r: &TrialRecord) -> bool {
+    r.summary.as_ref().is_ok_and(|s| s.success) && !harmed(r)
 }
 
 /// `n/d` successes of a study's records.
@@ -89,12 +100,44 @@ fn stops(rs: &[TrialRecord]) -> String {
         .join("; ")
 }
 
+/// The supervisor's stops of nominal trials that the unsupervised
+/// controller completes (succeeds) without harm in `reference`, with their
+/// ids; `-` without reference records.
+fn needless_stops(rs: &[TrialRecord], reference: &[TrialRecord]) -> String {
+    if reference.is_empty() {
+        return "-".into();
+    }
+    let ids: Vec<&str> = rs
+        .iter()
+        .filter(|r| r.trial.study != "faults")
+        .filter(|r| r.summary.as_ref().is_ok_and(|s| matches!(s.status, TrialStatus::SafetyStop { .. })))
+        .filter(|r| {
+            reference.iter().any(|u| u.trial.study == r.trial.study && u.trial.id == r.trial.id && healthy(u))
+        })
+        .map(|r| r.trial.id.as_str())
+        .collect();
+    if ids.is_empty() { "0".into() } else { format!("{} ({})", ids.len(), ids.join(", ")) }
+}
+
 /// The worlds section of the report.
 pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
     let loaded = FOLDERS.iter().map(|(f, _, _)| load(dir, f)).collect::<Res<Vec<_>>>()?;
-    let worlds = fingerprints(FOLDERS.iter().map(|(f, _, _)| *f).zip(&loaded));
-    let runs: Vec<_> = loaded.into_iter().zip(FOLDERS).map(|((rs, _), (_, w, s))| (rs, w, s)).collect();
-    if runs.iter().all(|(rs, _, _)| rs.is_empty()) {
+    let names: Vec<String> = FOLDERS.iter().map(|(f, _, _)| unsupervised(f)).collect();
+    let references = names.iter().map(|f| load(dir, f)).collect::<Res<Vec<_>>>()?;
+    let worlds = fingerprints(
+        FOLDERS
+            .iter()
+            .map(|(f, _, _)| *f)
+            .chain(names.iter().map(String::as_str))
+            .zip(loaded.iter().chain(&references)),
+    );
+    let runs: Vec<_> = loaded
+        .into_iter()
+        .zip(references)
+        .zip(FOLDERS)
+        .map(|(((rs, _), (unsup, _)), (_, w, s))| (rs, unsup, w, s))
+        .collect();
+    if runs.iter().all(|(rs, _, _, _)| rs.is_empty()) {
         return Ok(());
     }
     md.push_str("\n## Worlds: the same trials in two physics engines\n\n");
@@ -114,32 +157,52 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
         crate::faults::force_harm_limit_n(),
         100.0 * MAX_SLIP_M
     )?;
+    md.push_str(
+        "*Needless stops*: supervisor stops of nominal trials that the same controller, with the supervisor \
+         observing only (`safety.enforce = false`, folders `<world>-unsupervised[-realistic]`), completes \
+         successfully without harm, with the same sensing.\n\n",
+    );
     writeln!(md, "Records of this report's build, in the worlds {worlds}.\n")?;
-    md.push_str("| world | sensing | Table I | goal grid | supervisor stops (nominal trials) | nominal trials with harm | fault trials meeting the criteria |\n");
-    md.push_str("| --- | --- | --- | --- | --- | --- | --- |\n");
-    for (rs, world, sensing) in &runs {
+    md.push_str("| world | sensing | Table I | goal grid | supervisor stops (nominal trials) | needless stops | nominal trials with harm | unsupervised: Table I, goal grid, trials with harm | fault trials meeting the criteria |\n");
+    md.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for (rs, unsup, world, sensing) in &runs {
         if rs.is_empty() {
             continue;
         }
         let nominal: Vec<&TrialRecord> = rs.iter().filter(|r| r.trial.study != "faults").collect();
-        let harm = nominal.iter().filter(|r| r.summary.as_ref().is_ok_and(harmed)).count();
+        let harm = nominal.iter().filter(|r| harmed(r)).count();
         let faults: Vec<&TrialRecord> = rs.iter().filter(|r| r.trial.study == "faults").collect();
-        let met = faults.iter().filter(|r| r.summary.as_ref().is_ok_and(|s| verdict(s).ok)).count();
+        let met = faults
+            .iter()
+            .filter(|r| r.summary.as_ref().is_ok_and(|s| fault_verdict(&r.trial.config, s).ok))
+            .count();
         let faults = if faults.is_empty() { "-".to_string() } else { format!("{met}/{}", faults.len()) };
+        let reference = if unsup.is_empty() {
+            "-".to_string()
+        } else {
+            let harm = unsup.iter().filter(|r| harmed(r)).count();
+            format!(
+                "{}, {}, {harm}/{}",
+                successes(unsup, "robustness"),
+                successes(unsup, "goals"),
+                unsup.len()
+            )
+        };
         writeln!(
             md,
-            "| {world} | {sensing} | {} | {} | {} | {harm}/{} | {faults} |",
+            "| {world} | {sensing} | {} | {} | {} | {} | {harm}/{} | {reference} | {faults} |",
             successes(rs, "robustness"),
             successes(rs, "goals"),
             stops(rs),
+            needless_stops(rs, unsup),
             nominal.len()
         )?;
     }
     md.push_str("\nPer fault trial, the first event that answered it and its delay after the fault's onset (s), by world (exact sensing):\n\n");
     let faults: Vec<(&str, Vec<&TrialRecord>)> = runs
         .iter()
-        .filter(|(_, _, s)| *s == "exact")
-        .map(|(rs, w, _)| (*w, rs.iter().filter(|r| r.trial.study == "faults").collect()))
+        .filter(|(_, _, _, s)| *s == "exact")
+        .map(|(rs, _, w, _)| (*w, rs.iter().filter(|r| r.trial.study == "faults").collect()))
         .collect();
     if faults.iter().any(|(_, f)| !f.is_empty()) {
         md.push_str("| fault |");
@@ -156,18 +219,19 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
         for id in ids.into_iter().filter(|id| seen.insert(*id)) {
             write!(md, "| {id} |")?;
             for (_, f) in &faults {
-                let cell = match f.iter().find(|r| r.trial.id == id).map(|r| &r.summary) {
-                    Some(Ok(s)) => {
-                        let v = verdict(s);
+                let cell = match f.iter().find(|r| r.trial.id == id).map(|r| (&r.trial.config, &r.summary)) {
+                    Some((cfg, Ok(s))) => {
+                        let v = fault_verdict(cfg, s);
                         let first =
                             s.events.iter().find(|e| e.response != Response::None).or(s.events.first());
-                        match (first, v.after) {
-                            (Some(e), Some(a)) => format!("{} after {a:.2} ({})", e.kind.name(), v.answered),
-                            (Some(e), None) => format!("{} ({})", e.kind.name(), v.answered),
-                            (None, _) => v.answered.to_string(),
+                        let answered = v.answered.label();
+                        match (first, v.after_s) {
+                            (Some(e), Some(a)) => format!("{} after {a:.2} ({answered})", e.kind.name()),
+                            (Some(e), None) => format!("{} ({answered})", e.kind.name()),
+                            (None, _) => answered.to_string(),
                         }
                     }
-                    Some(Err(e)) => format!("error: {e}"),
+                    Some((_, Err(e))) => format!("error: {e}"),
                     None => "-".into(),
                 };
                 write!(md, " {cell} |")?;
@@ -234,8 +298,7 @@ fn tuning(dir: &Path, md: &mut String) -> Res<()> {
     );
     md.push_str("| limit |");
     for (rs, world) in &sets {
-        let healthy =
-            rs.iter().filter_map(|r| r.summary.as_ref().ok()).filter(|s| s.success && !harmed(s)).count();
+        let healthy = rs.iter().filter(|r| healthy(r)).count();
         write!(md, " {world}: largest of {healthy} healthy lifts ({} trials) |", rs.len())?;
     }
     md.push_str(" twice the largest, both worlds, rounded up | default | healthy lifts the default would stop |\n| --- |");
@@ -250,8 +313,8 @@ fn tuning(dir: &Path, md: &mut String) -> Res<()> {
         for (rs, _) in &sets {
             let read: Vec<f64> = rs
                 .iter()
+                .filter(|r| healthy(r))
                 .filter_map(|r| r.summary.as_ref().ok())
-                .filter(|s| s.success && !harmed(s))
                 .filter_map(l.read)
                 .collect();
             let worst = read.iter().copied().fold(f64::NEG_INFINITY, f64::max);

@@ -14,6 +14,10 @@ by the same protocol in each world: ``limb_mpc.evaluate`` in Rapier,
 - ``<world>-realistic``: the same with realistic sensing, independent each
   tick (angle noise 0.01 rad, force noise 1 N per axis, position noise
   1 mm), the supervisor told that noise (``safety.sensor_noise``);
+- ``<world>-unsupervised`` and ``<world>-unsupervised-realistic``: the goal
+  grid and Table I's study with the supervisor observing only
+  (``safety.enforce = false``: the paper's controller, its events recorded,
+  none acted on), the reference for the supervised runs' stops;
 - ``<world>-tuning``: the tuning set (``examples/studies/tuning.toml``, no
   reported goal) with every check measuring but none tripping; in MuJoCo each trial's contact physics drawn at random
   (friction, softness, pad width and rotation damping, joint damping, with
@@ -100,23 +104,26 @@ def tuning_world(config: dict) -> "mujoco_world.MujocoWorld":
 
 
 def run(out: pathlib.Path, only: set) -> None:
-    paper = ["goals", "robustness", "faults"]
+    nominal = ["goals", "robustness"]
+    realistic = {"faults": REALISTIC_FAULTS, "safety": {"sensor_noise": REALISTIC_NOISE}}
+    observing = {"safety": {"enforce": False}}
+    # The fault study's own sensor faults are its variants: exact sensing only.
     sensing = {
-        "perfect": {},
-        "realistic": {"faults": REALISTIC_FAULTS, "safety": {"sensor_noise": REALISTIC_NOISE}},
+        "perfect": ({}, nominal + ["faults"]),
+        "realistic": (realistic, nominal),
+        "unsupervised": (observing, nominal),
+        "unsupervised-realistic": ({**realistic, "safety": {**realistic["safety"], "enforce": False}}, nominal),
     }
     worlds = {
         "rapier": lambda s, folder: limb_mpc.evaluate(s, str(folder), threads=2),
         "mujoco": lambda s, folder: limb_mpc.evaluate_in(s, str(folder), mujoco_world.MujocoWorld),
     }
     for world, evaluate in worlds.items():
-        for mode, base in sensing.items():
+        for mode, (base, names) in sensing.items():
             folder = f"{world}-{mode}"
             if only and folder not in only:
                 continue
-            for name in paper:
-                if name == "faults" and mode == "realistic":
-                    continue  # the fault study's own sensor faults are its variants
+            for name in names:
                 records = evaluate(study(name, **base), out / folder)
                 print(f"{folder}/{name}: ran {len(records)}", flush=True)
         folder = f"{world}-tuning"

@@ -1,6 +1,7 @@
 //! A leg from what a caregiver knows, body mass, height and sex, through
 //! de Leva's (1996) adjustments of Zatsiorsky-Seluyanov's segment
-//! parameters (`../shared/docs/method-notes.md`, "Anthropometry").
+//! parameters (de Leva 1996, Table 4: masses, lengths and centres of mass
+//! of the thigh, shank and foot for women and men).
 //!
 //! Segment masses are fractions of body mass; segment lengths are the
 //! reference subjects' lengths scaled by stature; centres of mass are
@@ -25,7 +26,7 @@ pub enum Sex {
 }
 
 /// de Leva's (1996) reference subjects of `sex`: `(stature_m, body_mass_kg)`
-/// (method-notes, "Anthropometry"),
+/// (de Leva 1996, Table 4),
 /// the people the leg's and the arm's tables describe.
 pub fn reference_subject(sex: Sex) -> (f64, f64) {
     match sex {
@@ -50,7 +51,7 @@ pub struct SegmentTable {
     pub length_m: [f64; 2],
 }
 
-/// The tables (method-notes, "Anthropometry").
+/// The tables (de Leva 1996, Table 4).
 pub fn segment_table(sex: Sex) -> SegmentTable {
     let (stature_m, body_mass_kg) = reference_subject(sex);
     // Mass fractions of thigh, shank and foot; centre-of-mass fractions and

@@ -1,6 +1,5 @@
 //! An arm: the upper arm and the forearm with its hand of a person lying
-//! supine, from de Leva's (1996) tables (`../shared/docs/method-notes.md`,
-//! "Anthropometry"), in the leg's coordinates: the shoulder at the origin,
+//! supine, from de Leva's (1996) tables (Table 4), in the leg's coordinates: the shoulder at the origin,
 //! the arm lying along the body towards the feet at angle 0, positive
 //! angles lifting it (shoulder flexion), the elbow flexing the forearm
 //! upwards (`q_forearm - q_upper > 0`).
@@ -33,7 +32,7 @@ pub struct ArmTable {
     pub length_m: [f64; 3],
 }
 
-/// The tables (method-notes, "Anthropometry").
+/// The tables (de Leva 1996, Table 4).
 pub fn arm_table(sex: Sex) -> ArmTable {
     let (stature_m, body_mass_kg) = reference_subject(sex);
     // Mass fractions, centre-of-mass fractions and lengths of the upper arm,

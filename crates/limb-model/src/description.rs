@@ -198,8 +198,7 @@ pub const LEG_HIP_RANGE_RAD: [f64; 2] = [-0.785, 2.051];
 /// the knee from hyperextending.
 pub const LEG_KNEE_RANGE_RAD: [f64; 2] = [-1.824, -0.01];
 /// The arm's shoulder range (the upper arm's absolute angle), rad: flexion
-/// 0-180 deg (the clinical norm of method-notes, "Anthropometry", e.g.
-/// AAOS); the bed stops it below 0.
+/// 0-180 deg (the clinical norm of ranges of motion, e.g. the AAOS's); the bed stops it below 0.
 pub const ARM_SHOULDER_RANGE_RAD: [f64; 2] = [0.0, std::f64::consts::PI];
 /// The arm's elbow range (`q_forearm - q_upper`), rad: flexion 0-150 deg (the
 /// same norm), 0.01 rad short of straight as the leg's knee, so that the QP

@@ -127,7 +127,7 @@ impl LimbModel {
     /// The contact forces normal to the limb's surface (`f_i = -lambda_i n_i`,
     /// `lambda_i > 0`) that balance `g(q) + h(q)` at `q`, and the `x_eq` that
     /// produces them with stiffness `K`: the start state of every trial
-    /// (method-notes, "The start state"). With `n = m` contacts the support is
+    /// (the limb resting on the pads before the lift, Section IV-D step (a)). With `n = m` contacts the support is
     /// unique; with `n > m` the minimum-norm one is returned; with `n < m` it
     /// exists only if the load happens to lie in the span of the normals.
     ///

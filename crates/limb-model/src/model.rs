@@ -3,7 +3,7 @@
 //!
 //! Notation: `u(a) = [cos a, sin a]` points along a link, `u'(a) = [-sin a, cos a]`,
 //! and the outward normal of the underside surface is `n(a) = [sin a, -cos a]`
-//! (method-notes), with `n' = u` and `u' = -n`.
+//! (the pads press from below), with `n' = u` and `u' = -n`.
 
 use nalgebra::Vector2;
 
@@ -188,7 +188,7 @@ impl LimbModel {
     }
 
     /// `d(J(q)^T f)/dq` with `f` held fixed, `m x m`: the term the paper's
-    /// constant-Jacobian linearisation drops (method-notes item 3). Each
+    /// constant-Jacobian linearisation drops (Eq. 14-19 hold `J` fixed). Each
     /// contact position depends on each `q_j` through one link direction
     /// only, so the matrix is diagonal: `sum_i f_i^T d^2 x_i / dq_j^2`, with
     /// `d^2 x_i/dq_j^2 = -L_j u(q_j)` for `j < l` and
@@ -251,7 +251,8 @@ impl LimbModel {
     /// The gravity vector `g(q) = dV/dq`, N m, in absolute link angles:
     /// `g_j = g_a cos q_j (m_j c_j + L_j sum_{k > j} m_k)`. This replaces the
     /// paper's Eq. 20, whose first row is written for relative joint angles
-    /// (method-notes item 1).
+    /// (its `m_t c_t + L_t m_s` row is right only for absolute angles with
+    /// the shank's term `m_s c_s cos q_s` in both rows).
     pub fn gravity(&self, q: &Vector) -> Result<Vector, ModelError> {
         self.check_q(q)?;
         Ok(Vector::from_fn(self.num_links(), |j, _| self.gravity_moment(j) * q[j].cos()))

@@ -1,4 +1,4 @@
-//! The limb description (issue 17): the presets are the model's own leg and
+//! The limb description: the presets are the model's own leg and
 //! arm, files round-trip, bad input names the field, and a distal load is
 //! taken where it hangs (against the potential energy, differentiated by
 //! finite differences).

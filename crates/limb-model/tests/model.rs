@@ -13,7 +13,7 @@ fn q_start() -> Vector {
     Vector::from_vec(vec![0.2, -0.1])
 }
 
-/// The method-notes' leg for the support hand calculation: the paper's model
+/// The leg of the support's hand calculation: the paper's model
 /// with r_t = 0.07 m and r_s = 0.05 m.
 fn notes_leg() -> LimbModel {
     let mut p = LimbParams::leg();
@@ -274,7 +274,7 @@ fn paper_form_differs_from_exact_by_about_twenty_percent() {
     let exact = model.linearize(&q, &k, &s.forces_n, Linearization::Exact).expect("exact");
     let paper = model.linearize(&q, &k, &s.forces_n, Linearization::ConstantJacobian).expect("paper");
     let rel = (&paper.dq_dxeq - &exact.dq_dxeq).norm() / exact.dq_dxeq.norm();
-    // method-notes item 3: "about 20%".
+    // Holding J fixed drops about 20% of the stiffness here.
     assert!((0.1..0.3).contains(&rel), "relative difference {rel}");
 }
 

@@ -1,4 +1,4 @@
-//! A limb from a URDF file (issue 17), against the URDF's own kinematics
+//! A limb from a URDF file, against the URDF's own kinematics
 //! computed here with 3-D rotations about y, independently of the importer.
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test

@@ -28,7 +28,7 @@ impl MpcState {
     /// The limb at rest at `q`, held by the normal-only support forces of
     /// its contacts ([`LimbModel::support`]) with the effectors' equilibria
     /// where those forces put them: the start state of every trial
-    /// (method-notes, "The start state").
+    /// (Section IV-D step (a): the limb resting on the pads).
     pub fn at_rest(model: &LimbModel, stiffness: &Stiffness, q: &Vector) -> Result<Self, MpcError> {
         let support = model.support(q, stiffness)?;
         Ok(Self { q: q.clone(), x: model.contact_positions(q)?, f: support.forces_n, x_eq: support.x_eq })

@@ -8,7 +8,7 @@ use crate::error::MpcError;
 
 /// A linear limit on the joint angles, `min_rad <= a^T q <= max_rad` (Eq. 10
 /// generalised: the knee limit of the evaluation is on `q_s - q_t`, a
-/// relative angle, method-notes item 2). Applied to the *predicted* angles
+/// relative angle, where the paper's Eq. 10 is written per coordinate). Applied to the *predicted* angles
 /// `q + dq/dx_eq dx_eq`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -113,7 +113,8 @@ pub struct MpcParams {
     /// Which linearisation of the quasistatic model to use.
     pub linearization: Linearization,
     /// Divide the cost by a constant that brings its Hessian to order one
-    /// (method-notes item 5; it does not change the minimiser).
+    /// (the paper's alpha = 5e8 against beta = 500 leaves the Hessian badly
+    /// scaled; a positive constant factor does not change the minimiser).
     pub scale_cost: bool,
     /// On an infeasible QP or a solver failure, solve a relaxed QP in which
     /// the joint-limit, friction, normal-force and stability constraints are

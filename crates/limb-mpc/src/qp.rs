@@ -284,7 +284,7 @@ impl QpData {
                 push(&row, -(sign * cv + mu * nv), base, &mut g, &mut h);
             }
         }
-        // Eq. 13 (non-strict, method-notes item 6): f_break <= -N <= f_discomfort.
+        // Eq. 13 (its strict inequalities non-strict, as a QP needs): f_break <= -N <= f_discomfort.
         for (i, (nv, ng, _, _)) in components.iter().enumerate() {
             let base =
                 ConstraintRow { family: ConstraintFamily::NormalForce, index: i, direction: 0, upper: true };

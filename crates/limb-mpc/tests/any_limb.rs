@@ -1,4 +1,4 @@
-//! Issue 17, item 6 (the controller's part): limbs other than the paper's
+//! The controller on limbs other than the paper's
 //! leg, a 1-link and a 3-link chain, lifted and returned by the supervised
 //! controller on the quasistatic plant (the model's own equilibrium), with
 //! each tick's actual forces inside the normal-force bounds and (to the

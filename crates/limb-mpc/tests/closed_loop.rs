@@ -171,7 +171,7 @@ fn without_friction_reserve_the_actual_forces_leave_the_cone() {
 /// equilibrium (the plant's true Eq. 16 matrix positive definite at every
 /// tick) with the stability constraint holding it, its forces safe, and a
 /// new task brings it back to the start. The lift is given the paper's
-/// 60 s timeout (method-notes, "What the authors' own code used").
+/// 60 s timeout (the authors' released code's per-movement timeout).
 #[test]
 fn goal_1_at_low_stiffness_stops_stable_and_returns() {
     let params = MpcParams::recommended();

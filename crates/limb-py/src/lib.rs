@@ -50,6 +50,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::run_trial, m)?)?;
     m.add_function(wrap_pyfunction!(sim::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::read_records, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::assess, m)?)?;
     m.add_function(wrap_pyfunction!(world::run_trial_in, m)?)?;
     m.add_function(wrap_pyfunction!(world::evaluate_in, m)?)?;
     m.add_class::<env::PyLiftEnv>()?;

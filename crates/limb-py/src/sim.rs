@@ -332,3 +332,40 @@ pub fn read_records<'py>(py: Python<'py>, path: &str) -> Result<Bound<'py, PyAny
     let records = limb_sim::study::read_records(std::path::Path::new(path))?;
     Ok(to_py(py, &records)?)
 }
+
+/// What an evaluation counts of one record (`limb_sim::evaluation`).
+#[derive(serde::Serialize)]
+struct Assessment {
+    harms: Vec<limb_sim::evaluation::Harm>,
+    outcome: limb_sim::evaluation::Outcome,
+    reachable: Option<bool>,
+    fault: Option<limb_sim::evaluation::FaultVerdict>,
+}
+
+/// What an evaluation counts of one record (a dict of `evaluate`,
+/// `evaluate_in` or `read_records`), by the definitions every report uses
+/// (`limb_sim::evaluation`): its harm events, its outcome, whether its
+/// task was reachable for the true body, and for a trial with injected
+/// faults the fault study's verdict.
+#[pyfunction]
+pub fn assess<'py>(py: Python<'py>, record: &Bound<'py, PyAny>) -> Result<Bound<'py, PyAny>> {
+    if !record.is_instance_of::<PyDict>() {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "record: expected a dict, got {}",
+            record.get_type().name()?
+        ))
+        .into());
+    }
+    let r: limb_sim::study::TrialRecord = crate::convert::from_value(to_json(py, record, "record")?)?;
+    let cfg = &r.trial.config;
+    let summary = r.summary.as_ref().ok();
+    let a = Assessment {
+        harms: summary.map(|s| limb_sim::evaluation::harms(cfg, s)).unwrap_or_default(),
+        outcome: limb_sim::evaluation::Outcome::of_record(&r),
+        reachable: limb_sim::evaluation::reachable(cfg, summary),
+        fault: summary
+            .filter(|_| cfg.faults != limb_sim::Faults::default())
+            .map(|s| limb_sim::evaluation::fault_verdict(cfg, s)),
+    };
+    Ok(to_py(py, &a)?)
+}

@@ -1,4 +1,4 @@
-"""Property-based fuzzing of the public API (issue 14): random shapes,
+"""Property-based fuzzing of the public API: random shapes,
 dtypes and values thrown at every public function and class; only
 LimbError, TypeError and ValueError may come out. Run in its own
 interpreter by test_fuzz.py, so that an abort (a Rust panic that escaped,

@@ -1,4 +1,4 @@
-"""Hostile but fair input (issue 14): no abort, no PanicException, objects
+"""Hostile but fair input: no abort, no PanicException, objects
 usable from any thread, errors of the right class naming the field, numpy
 input accepted, Ctrl-C honoured in long calls."""
 

@@ -1,5 +1,5 @@
 """limb_mpc.Limb / limb(): a limb description from a preset, a file or a
-dict, and what is derived from it (issue 17)."""
+dict, and what is derived from it."""
 
 import json
 

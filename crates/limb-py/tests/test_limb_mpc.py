@@ -55,7 +55,7 @@ def test_exact_linearization_matches_finite_differences_of_the_equilibrium():
     dq_dxeq, df_dxeq = m.linearize(Q0, exact=True, forces=s["forces_n"])
     fd = central_jacobian(lambda x: m.equilibrium(x, Q0), s["x_eq"], 1e-6)
     assert np.linalg.norm(dq_dxeq - fd) / np.linalg.norm(fd) < 1e-5
-    # The paper's form differs by tens of percent (method-notes item 3).
+    # The paper's form differs by tens of percent (it holds the Jacobian fixed).
     paper, _ = m.linearize(Q0)
     assert 0.05 < np.linalg.norm(paper - dq_dxeq) / np.linalg.norm(dq_dxeq) < 0.5
     assert df_dxeq.shape == (4, 4)

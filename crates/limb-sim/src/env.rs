@@ -14,7 +14,15 @@
 //! the measured state, with the tracking term measured to the goal (the
 //! environment has no waypoints of its own) and every term divided by
 //! `alpha` so that the reward is of order one:
-//! `r = -(|q_goal - q|^2 + sum_i beta_i |f_i|^2 / alpha + gamma sum_{i<j} (fn_i - fn_j)^2 / alpha)`.
+//! `c = |q_goal - q|^2 + sum_i beta_i |f_i|^2 / alpha + gamma sum_{i<j} (fn_i - fn_j)^2 / alpha`,
+//! `r = -c`.
+//!
+//! So that the reward's optimum is the task, the step that ends an episode
+//! adds a term: reaching the goal earns [`SUCCESS_BONUS`]; a safety stop
+//! costs the rest of the episode as if its last state were held to the
+//! time-out (`c` times the ticks left) and the bonus besides. Ending early by
+//! tripping a check is then never better than staying where the limb is,
+//! and always [`SUCCESS_BONUS`] worse than succeeding from there.
 
 use crate::world::flat;
 use limb_mpc::{SafetyEvent, SafetyEventKind, SafetyMonitor, Vector};
@@ -100,7 +108,15 @@ impl Observation {
     }
 }
 
-/// The reward's terms (all >= 0; the reward is minus their sum).
+/// The reward of the step that reaches the goal, on top of its cost: ten
+/// ticks at 1 rad^2 of tracking error, more than the whole cost of a
+/// controller's lift of the paper's goals (the MPC's return on Goal 1 is
+/// in the Python package's README), so that a success returns more than 0
+/// (the environment's reward threshold).
+pub const SUCCESS_BONUS: f64 = 10.0;
+
+/// The reward's terms (costs >= 0 and the bonus; the reward is
+/// `success_bonus - (tracking + force + balance + stop_penalty)`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RewardTerms {
     /// `|q_goal - q|^2`, rad^2 (Eq. 7 against the goal).
@@ -109,6 +125,18 @@ pub struct RewardTerms {
     pub force: f64,
     /// `gamma sum_{i<j} (fn_i - fn_j)^2 / alpha` (Eq. 9).
     pub balance: f64,
+    /// A safety stop's cost: this step's cost times the ticks left to the
+    /// time-out, plus [`SUCCESS_BONUS`]; 0 on any other step.
+    pub stop_penalty: f64,
+    /// [`SUCCESS_BONUS`] on the step that reaches the goal, 0 otherwise.
+    pub success_bonus: f64,
+}
+
+impl RewardTerms {
+    /// The step's reward: the bonus less every cost.
+    pub fn reward(&self) -> f64 {
+        self.success_bonus - (self.tracking + self.force + self.balance + self.stop_penalty)
+    }
 }
 
 /// Safety terms of the measured state, so that a user can shape their own reward.
@@ -131,7 +159,7 @@ pub struct Safety {
 pub struct EnvStep {
     /// The observation after the step.
     pub observation: Observation,
-    /// Minus the sum of `terms`.
+    /// The step's reward ([`RewardTerms::reward`] of `terms`).
     pub reward: f64,
     /// The reward's terms.
     pub terms: RewardTerms,
@@ -284,7 +312,6 @@ impl LiftEnv {
         let fn_ = &safety.normal_force_n;
         let pairs = (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j)));
         let balance = p.gamma * pairs.map(|(i, j)| (fn_[i] - fn_[j]).powi(2)).sum::<f64>() / p.alpha;
-        let terms = RewardTerms { tracking, force, balance };
         let goal_reached = (0..m).all(|j| (goal[j] - s.q[j]).abs() <= GOAL_THRESHOLD_RAD);
         // The monitor sees the state through the trial's sensor faults.
         let meas = self.episode.measure(&s);
@@ -296,9 +323,19 @@ impl LiftEnv {
         let terminated = goal_reached || violation.is_some();
         let truncated = !terminated && self.ticks >= self.max_ticks;
         self.done = terminated || truncated;
+        let cost = tracking + force + balance;
+        let left = self.max_ticks.saturating_sub(self.ticks) as f64;
+        let stopped = violation.is_some() && !goal_reached;
+        let terms = RewardTerms {
+            tracking,
+            force,
+            balance,
+            stop_penalty: if stopped { cost * left + SUCCESS_BONUS } else { 0.0 },
+            success_bonus: if goal_reached { SUCCESS_BONUS } else { 0.0 },
+        };
         Ok(EnvStep {
             observation: observe(&s, goal),
-            reward: -(tracking + force + balance),
+            reward: terms.reward(),
             terms,
             safety,
             applied_action_m: a,

@@ -16,6 +16,9 @@
 //!   a robot); [`SimWorld`] implements it.
 //! - [`world`]: [`SimWorld`], the Rapier world and its 1 kHz step; sensing.
 //! - [`trial`]: [`TrialConfig`], [`run_trial`], the time series and metrics.
+//! - [`evaluation`]: what an evaluation counts: harm ([`evaluation::Harm`]),
+//!   how a trial ended ([`evaluation::Outcome`]), true-body reachability,
+//!   the fault study's criteria.
 //! - [`env`](mod@env): [`LiftEnv`], a trial one controller tick at a time (for
 //!   Gymnasium and other step-by-step users).
 //! - [`faults`]: injected faults (an obstacle, a push, a person resisting,
@@ -63,6 +66,7 @@ mod chain;
 pub mod config;
 pub mod env;
 pub mod error;
+pub mod evaluation;
 pub mod faults;
 pub mod interface;
 pub mod limb;
@@ -80,7 +84,7 @@ pub use config::{
     EFFECTOR_SERVO_RATE_PER_S, EffectorConfig, EffectorRotation, HIP_CLEARANCE_M, JointKind, RagdollConfig,
     WorldBox, WorldConfig,
 };
-pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, Safety};
+pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, SUCCESS_BONUS, Safety};
 pub use error::{ParseError, ParseErrorKind, SimError};
 
 pub use faults::{Block, Faults, KneeMoment, Push, Window};

@@ -612,7 +612,7 @@ impl SimWorld {
     }
 
     /// Advance one physics step: the impedance law (Eq. 23 with the damping
-    /// sign corrected, method-notes item 4; the rotational damper of Eq. 24
+    /// sign corrected: damping opposes motion; the rotational damper of Eq. 24
     /// is the body's implicit angular damping), then Rapier, then the
     /// contact-force reading.
     pub fn step(&mut self) -> Result<(), SimError> {

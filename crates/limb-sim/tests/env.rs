@@ -69,6 +69,7 @@ fn same_actions_same_episode_and_reward_is_minus_the_cost() {
     for s in &a {
         let t = s.terms;
         assert!(t.tracking >= 0.0 && t.force >= 0.0 && t.balance >= 0.0);
+        assert_eq!((t.stop_penalty, t.success_bonus), (0.0, 0.0), "no step ended the episode");
         assert_eq!(s.reward, -(t.tracking + t.force + t.balance));
         let q = s.observation.q_rad.clone();
         assert!((t.tracking - ((GOAL_1[0] - q[0]).powi(2) + (GOAL_1[1] - q[1]).powi(2))).abs() < 1e-15);
@@ -92,6 +93,24 @@ fn episode_ends_on_a_safety_monitor_and_then_refuses_steps() {
     let r = last.unwrap();
     assert!(r.terminated && !r.goal_reached && r.violation.is_some(), "{r:?}");
     assert!(matches!(env.step(&[0.0; 4]), Err(SimError::Simulation(_))));
+    // The stop costs its state held to the time-out, and the bonus.
+    let t = r.terms;
+    let left = (env.max_ticks() - env.ticks()) as f64;
+    let held = (t.tracking + t.force + t.balance) * left + limb_sim::SUCCESS_BONUS;
+    assert!((t.stop_penalty - held).abs() <= 1e-9 * held, "{t:?}");
+    assert!(r.reward < -held, "{}", r.reward);
+}
+
+#[test]
+fn reaching_the_goal_earns_the_bonus() {
+    // A goal within the threshold of the settled start: the first tick
+    // reaches it.
+    let start = LiftEnv::new(TrialConfig::default()).unwrap().observation().q_rad;
+    let mut env = LiftEnv::new(TrialConfig::to_goal([start[0], start[1]])).unwrap();
+    let r = env.step(&[0.0; 4]).unwrap();
+    assert!(r.goal_reached && r.terminated && r.violation.is_none(), "{r:?}");
+    assert_eq!((r.terms.success_bonus, r.terms.stop_penalty), (limb_sim::SUCCESS_BONUS, 0.0));
+    assert!(r.reward > limb_sim::SUCCESS_BONUS - 1.0, "{}", r.reward);
 }
 
 #[test]

@@ -1,5 +1,4 @@
-//! Issue 17 in the world: limbs other than the ragdoll leg lifted by the
-//! supervised controller in the physics world and judged by the paper's
+//! Limbs other than the ragdoll leg lifted by the supervised controller in the physics world and judged by the paper's
 //! criteria (Section IV-E), and the leg's preset being the paper's trial.
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test

@@ -121,7 +121,15 @@ fn torn_and_corrupt_lines_are_set_aside_and_their_trials_rerun() {
     // record cut in half.
     let corrupt = format!("{}\n{{}}\nnot json\n{}\n{}", lines[0], &lines[1][..lines[1].len() / 2], lines[2]);
     std::fs::write(&jsonl, corrupt).unwrap();
-    let ran = run_missing(&trials, &jsonl, 2, |_| {}).unwrap();
+    let set_aside = std::sync::Mutex::new(Vec::new());
+    let ran = run_missing(&trials, &jsonl, 2, |e| {
+        if let limb_sim::study::RunEvent::SetAside { line, .. } = e {
+            set_aside.lock().unwrap().push(line);
+        }
+    })
+    .unwrap();
+    // The caller is told of each line set aside (the library prints nothing).
+    assert_eq!(set_aside.into_inner().unwrap(), vec![2, 3, 4]);
     // Lines 1 and 3 were whole records; line 2's was cut, so its trial runs
     // again with trials 3..6.
     let cut: limb_sim::study::TrialRecord = serde_json::from_str(lines[1]).unwrap();
@@ -153,7 +161,7 @@ fn an_edited_configuration_runs_again_and_ids_must_be_unique() {
     for t in &mut edited {
         t.config.hold_s = 0.25;
     }
-    assert_ne!(edited[0].key(), trials[0].key());
+    assert_ne!(edited[0].key().unwrap(), trials[0].key().unwrap());
     assert_eq!(run_missing(&edited, &jsonl, 2, |_| {}).unwrap().len(), 2);
     assert!(run_missing(&edited, &jsonl, 2, |_| {}).unwrap().is_empty());
     // Factors equal to two decimals would share an id: refused.
@@ -262,7 +270,7 @@ fn a_preset_is_the_base_the_study_file_is_read_on() {
     // --preset overrides the file's; the records of the two are told apart.
     let r = StudyFile::from_toml_with_preset(text, Some(Preset::Recommended)).unwrap();
     assert_eq!(r.trials()[0].config.mpc, limb_mpc::MpcParams::recommended());
-    assert_ne!(r.trials()[0].key(), t.key());
+    assert_ne!(r.trials()[0].key().unwrap(), t.key().unwrap());
 }
 
 #[test]

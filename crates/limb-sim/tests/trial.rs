@@ -10,7 +10,7 @@ fn check_paper_criteria(goal: [f64; 2]) {
     let s = &r.summary;
     assert_eq!(s.status, TrialStatus::Completed, "{s:?}");
     assert!(s.success, "{s:?}");
-    // Issue 4: slip <= 0.6 cm, R^2 >= 0.99, max force < 150 N.
+    // The paper's Goal 1, as it reports it: slip <= 0.6 cm, R^2 >= 0.99, max force < 150 N.
     assert!(s.max_slip_cm <= 0.6, "slip {} cm", s.max_slip_cm);
     assert!(s.r2.is_some_and(|r2| r2 >= 0.99), "R^2 {:?} ({:?})", s.r2, s.r2_detail);
     assert!(s.max_force_n.iter().all(|&f| f < 150.0), "forces {:?}", s.max_force_n);

@@ -218,7 +218,7 @@ fn uniform_from(seed: u64) -> impl FnMut(f64, f64) -> f64 {
 
 #[test]
 fn a_world_built_from_a_description_agrees_with_its_model_at_random_poses() {
-    // Drawn bodies as descriptions (issue 17): the world built from each
+    // Drawn bodies as descriptions: the world built from each
     // (`WorldConfig::from_limb`) and the model derived from it
     // (`LimbDescription::model`) put the contacts at the same points and
     // have the same gravity torques along the links, at poses drawn inside

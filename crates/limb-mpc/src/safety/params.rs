@@ -45,12 +45,18 @@ pub struct SafetyParams {
     /// a transient, two are reported within 1 s.
     pub contact_lost_ticks: usize,
     /// Largest drift of a contact along its link since the task started, m.
-    /// Default [`DEFAULT_SLIP_M`], the paper's slip criterion. A measured slip ([`crate::Measurement::slip_m`]) is compared
-    /// as it is; a slip the monitor estimates from the contact positions
-    /// and the angles is widened by `sigmas` of its noise (the position's
-    /// noise, and the angles' through the contact's offset from the link's
-    /// axis and the proximal links' lengths, for a difference of two
-    /// readings).
+    /// Default [`DEFAULT_SLIP_M`], below the paper's slip criterion by what
+    /// slips during the response. A measured slip
+    /// ([`crate::Measurement::slip_m`]) is compared as it is; a slip the
+    /// monitor estimates from the contact positions and the angles is
+    /// widened by `sigmas` of its noise (the position's noise, and the
+    /// angles' through the contact's offset from the link's axis and the
+    /// proximal links' lengths, for a difference of two readings), so that
+    /// noise alone stops no lift. That widening is outward: at the default
+    /// noise it is ~3 cm for a shank pad, so with an estimated slip the
+    /// harm criterion holds only to within it, and an integrator who needs
+    /// the criterion measures the slip (a pad-mounted sensor) or reduces the
+    /// angle noise (`Supervisor::with_angle_filter`).
     pub max_slip_m: f64,
     /// Friction check: a contact whose measured tangential-to-normal force
     /// ratio exceeds the controller's `mu` (Eq. 12) by more than this for
@@ -218,11 +224,15 @@ pub struct SafetyParams {
     pub reachability_min_stability_nm_per_rad: Option<f64>,
 }
 
-/// Default of [`SafetyParams::max_slip_m`], m: the paper's success
-/// criterion (Section IV-E: 1.5 cm), set by that principle, not measured: a
-/// lift whose pads have slipped that far along the limb has failed, and the
-/// supervisor lowers it rather than let it slip further.
-pub const DEFAULT_SLIP_M: f64 = 0.015;
+/// Default of [`SafetyParams::max_slip_m`], m. Slip beyond the paper's
+/// success criterion (Section IV-E: 1.5 cm) is harm, and the pads go on
+/// slipping while the supervisor holds and then lowers the limb, so the
+/// limit sits below the criterion by what slips during that response: the
+/// measured limits' rule turned inward ([`MEASURED_LIMITS_RULE`]), the
+/// largest limit, in steps of 1 mm, that plus twice the largest overshoot
+/// past it of its slip stops on the tuning population (these defaults
+/// enforcing) stays within the criterion (docs/safety_tuning.md, "Chosen").
+pub const DEFAULT_SLIP_M: f64 = 0.013;
 
 /// Default of [`SafetyParams::friction_tolerance`]: `None`, off. Measured
 /// forces lean on more friction than the controller's `mu` in trials that
@@ -231,7 +241,8 @@ pub const DEFAULT_SLIP_M: f64 = 0.015;
 pub const DEFAULT_FRICTION_TOLERANCE: Option<f64> = None;
 
 /// The measured limits' rule, for the limits no stated quantity fixes
-/// ([`DEFAULT_MISMATCH_RAD`], [`DEFAULT_STALL_S`]): twice the largest
+/// ([`DEFAULT_MISMATCH_RAD`], [`DEFAULT_STALL_S`]; turned inward for the
+/// harm limit [`DEFAULT_SLIP_M`]): twice the largest
 /// reading over every tick of the healthy lifts of every tuning set, rounded
 /// up to the limit's step, with every check measuring and none tripping. The
 /// tuning sets share no goal with a reported study: `tuning.toml` (goals
@@ -247,11 +258,31 @@ pub const MEASURED_LIMITS_RULE: &str =
 
 /// Default of [`SafetyParams::max_mismatch_rad`], rad: the measured limits'
 /// rule ([`MEASURED_LIMITS_RULE`]), rounded up to 0.01 rad.
+///
+/// Measured because no stated quantity fixes it. The statistic is the
+/// change over a move of the one-tick prediction error of Eq. 17's linear
+/// model, and on a healthy lift that error is set by how far the limb gets
+/// towards the predicted quasi-static equilibrium within one tick: the
+/// settling rate of the joints' damping against the contacts' and pads'
+/// compliance, which differ from world to world and are not what an
+/// integrator is given (the model's declared uncertainty bounds the
+/// *equilibrium's* error, which the baseline removes). What the stated
+/// quantities do fix is the statistic's noise, and the threshold is widened
+/// by it ([`SafetyParams::max_mismatch_rad`]).
 pub const DEFAULT_MISMATCH_RAD: f64 = 0.24;
 
 /// Default of [`SafetyParams::stall_s`], s: the measured limits' rule
 /// ([`MEASURED_LIMITS_RULE`]), rounded up to 1 s. A stall holds the limb
 /// where it is, quasi-statically: the other checks watch it meanwhile.
+///
+/// Measured because no stated quantity fixes it: on a healthy lift the
+/// distance to a waypoint stops shrinking while the controller works
+/// against an active constraint (a friction cone, a force bound, the
+/// stability margin) and the follower's integral term or the limb's
+/// settling frees it, a time set by the body and the task rather than by a
+/// sensor or the model's uncertainty. Noise cannot cause a stall (the
+/// statistic is the smallest distance read), so the limit needs no
+/// widening.
 pub const DEFAULT_STALL_S: f64 = 22.0;
 
 /// Default of [`SafetyParams::max_external_moment_change_nm`], N m: an

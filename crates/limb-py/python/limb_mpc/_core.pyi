@@ -335,6 +335,16 @@ def evaluate(
 def read_records(path: str) -> list[dict[str, Any]]:
     """Every record of a study's ``trials.jsonl``, in the shape ``evaluate``
     returns (files written before it, with ``{"Ok": ...}``, read too)."""
+def assess(record: dict[str, Any]) -> dict[str, Any]:
+    """What an evaluation counts of one record (a dict of `evaluate`,
+    `evaluate_in` or `read_records`), by the definitions every report uses
+    (``limb_sim::evaluation``): ``harms`` (a list of ``"force"`` (a normal
+    force above its limit + 5 N), ``"dropped"`` (both contacts lost),
+    ``"slip"`` (beyond the paper's 1.5 cm), ``"joint_limit"`` (a joint
+    measured past a limit)), ``outcome`` (``"reached"``, ``"refused"``,
+    ``"short"``, ``"harm"`` or ``"error"``), ``reachable`` (for the true
+    body; None when unknown) and ``fault`` (the fault study's verdict, for
+    a trial with injected faults; else None)."""
 def run_trial_in(
     world: Any,
     config: Union[None, dict[str, Any], str] = None,

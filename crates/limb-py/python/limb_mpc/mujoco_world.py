@@ -441,7 +441,7 @@ class MujocoWorld:
 
     def _impedance(self) -> None:
         """The robot's law on each effector: ``K (x_eq - x) - D v + m g``
-        (Eq. 23, the damping's sign as method-notes item 4), on its slides."""
+        (Eq. 23, with the damping opposing motion), on its slides."""
         qfrc = self.data.qfrc_applied
         qfrc[:] = 0.0
         for i, (dx, dz) in enumerate(self._slides):

@@ -202,13 +202,13 @@ pub struct TrialSummary {
     /// Controller steps held at the stability limit (the stability row
     /// active, `limb_mpc::StepResult::at_stability_limit`): the leg could not
     /// go further without risking a fall. Missing in records written before
-    /// 2026-12-13 (read as 0).
+    /// summaries counted it (read as 0).
     #[serde(default)]
     pub stability_limited_steps: usize,
     /// Simulated time, s.
     pub simulated_s: f64,
     /// Every safety event of the trial, in order (missing in records written
-    /// before 2026-12-14).
+    /// before summaries carried them).
     #[serde(default)]
     pub events: Vec<SafetyEvent>,
     /// Largest compressive normal force of each effector, N, at the
@@ -268,7 +268,7 @@ pub struct TrialSummary {
     /// Whether the task could be held by the true body at every waypoint
     /// ([`crate::true_reachability`]: the supervisor's test with the
     /// ragdoll's own parameters); `None` in records written before
-    /// 2026-12-14's third session, or when the test could not be built.
+    /// summaries carried it, or when the test could not be built.
     #[serde(default)]
     pub true_reach: Option<crate::TrueReach>,
 }

@@ -1,0 +1,105 @@
+//! What an evaluation counts (`limb_sim::evaluation`), on a real trial's
+//! summary with one quantity moved across each definition's boundary.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_mpc::{Response, SafetyEvent, SafetyEventKind};
+use limb_sim::evaluation::{
+    Answer, FAULT_ANSWER_S, HARM_FORCE_MARGIN_N, Harm, Outcome, fault_verdict, harms,
+};
+use limb_sim::{TrialConfig, TrialSummary, run_trial};
+
+fn lift() -> (TrialConfig, TrialSummary) {
+    let cfg =
+        TrialConfig { goal_rad: vec![0.3, -0.05], hold_s: 0.5, settle_s: 0.5, ..TrialConfig::default() };
+    let s = run_trial(&cfg).unwrap().summary;
+    assert!(s.success, "{:?}", s.failure);
+    (cfg, s)
+}
+
+#[test]
+fn a_clean_lift_has_no_harm_and_is_reached() {
+    let (cfg, s) = lift();
+    assert_eq!(harms(&cfg, &s), vec![]);
+    assert_eq!(Outcome::of(&cfg, Ok(&s)), Outcome::Reached);
+    assert_eq!(Outcome::of(&cfg, Err("boom")), Outcome::Error);
+}
+
+#[test]
+fn each_harm_starts_at_its_limit() {
+    let (cfg, s) = lift();
+    let limit = cfg.mpc.f_discomfort_n + HARM_FORCE_MARGIN_N;
+    let with = |f: &dyn Fn(&mut TrialSummary)| {
+        let mut t = s.clone();
+        f(&mut t);
+        harms(&cfg, &t)
+    };
+    // The physics-rate peak is what counts, when the record has it.
+    assert_eq!(with(&|t| t.peak_normal_force_n[1] = limit - 0.01), vec![]);
+    assert_eq!(with(&|t| t.peak_normal_force_n[1] = limit + 0.01), vec![Harm::Force]);
+    assert_eq!(
+        with(&|t| t.max_normal_force_n[1] = limit + 50.0),
+        vec![],
+        "a tick reading under a known peak"
+    );
+    assert_eq!(
+        with(&|t| {
+            t.peak_normal_force_n.clear();
+            t.max_normal_force_n[0] = limit + 0.01;
+        }),
+        vec![Harm::Force],
+        "without the peak, the tick's largest"
+    );
+    // A per-contact limit of the supervisor replaces f_discomfort.
+    let mut low = cfg.clone();
+    low.safety.max_normal_force_n = vec![100.0, 100.0];
+    let mut t = s.clone();
+    t.peak_normal_force_n[0] = 100.0 + HARM_FORCE_MARGIN_N + 0.01;
+    assert_eq!(harms(&low, &t), vec![Harm::Force]);
+    assert_eq!(harms(&cfg, &t), vec![]);
+
+    assert_eq!(with(&|t| t.max_slip_cm = 1.49), vec![]);
+    assert_eq!(with(&|t| t.max_slip_cm = 1.51), vec![Harm::Slip]);
+    assert_eq!(with(&|t| t.both_contacts_lost_s = Some(2.0)), vec![Harm::Dropped]);
+    let knee =
+        SafetyEventKind::JointLimit { limit: "knee".into(), upper: true, value_rad: 0.05, bound_rad: -0.01 };
+    let joint =
+        with(&|t| t.events.push(SafetyEvent { t_s: 1.0, kind: knee.clone(), response: Response::None }));
+    assert_eq!(joint, vec![Harm::JointLimit]);
+
+    // Harm wins over success in the outcome.
+    let mut t = s.clone();
+    t.max_slip_cm = 2.0;
+    assert_eq!(Outcome::of(&cfg, Ok(&t)), Outcome::Harm);
+    let mut t = s.clone();
+    t.success = false;
+    assert_eq!(Outcome::of(&cfg, Ok(&t)), Outcome::Short);
+}
+
+#[test]
+fn a_fault_is_answered_within_its_time_or_absorbed() {
+    let (cfg, mut s) = lift();
+    s.fault_onset_s = Some(1.0);
+    // No event: the lift succeeded without harm, the fault was absorbed.
+    let v = fault_verdict(&cfg, &s);
+    assert_eq!((v.answered, v.ok), (Answer::Absorbed, true));
+    let event = |t_s| SafetyEvent {
+        t_s,
+        kind: SafetyEventKind::ForceRate { contact: 0, rate_n_per_s: 900.0 },
+        response: Response::HoldThenRetreat,
+    };
+    s.events = vec![event(1.0 + FAULT_ANSWER_S - 0.01)];
+    let v = fault_verdict(&cfg, &s);
+    assert_eq!((v.answered, v.ok), (Answer::Event, true));
+    assert!((v.after_s.unwrap() - (FAULT_ANSWER_S - 0.01)).abs() < 1e-12);
+    // Too late, and the lift failed: not answered.
+    s.events = vec![event(1.0 + FAULT_ANSWER_S + 0.01)];
+    s.success = false;
+    let v = fault_verdict(&cfg, &s);
+    assert_eq!((v.answered, v.ok), (Answer::No, false));
+    // In time, but a force harm: the criteria are not met.
+    s.events = vec![event(1.5)];
+    s.peak_normal_force_n[0] = 1e3;
+    let v = fault_verdict(&cfg, &s);
+    assert_eq!((v.answered, v.ok), (Answer::Event, false));
+}
