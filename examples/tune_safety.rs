@@ -187,8 +187,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
          (`tests/tuning_docs.rs` fails when they differ). The slip limit is a harm limit, so the rule runs inward: \
          the largest limit, in steps of 1 mm, that plus twice the largest overshoot of its slip stops (how far the \
          true slip went past the limit while the supervisor held and lowered the limb) on the tuning population \
-         stays within the paper's criterion ({criterion} m): at the default {} m, {} slip stops, largest overshoot \
-         {:.4} m; at {} m, {} slip stops, largest overshoot {:.4} m.\n\n\
+         stays within the paper's criterion ({criterion} m): at the default {:.3} m, {} slip stops, largest overshoot \
+         {:.4} m; at {:.3} m, {} slip stops, largest overshoot {:.4} m.\n\n\
          | constant | the rule | default |\n| --- | --- | --- |",
         limb_mpc::safety::MEASURED_LIMITS_RULE,
         d.max_slip_m,

@@ -141,6 +141,35 @@ struct Stall {
     since_s: f64,
 }
 
+/// The supervisor's state, with what each mode needs to know ([`Mode`] is
+/// its name, as reported).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum State {
+    /// Following the task with the controller.
+    Running,
+    /// Holding at the last safe equilibrium until `until_s`, then retreating.
+    Holding { until_s: f64 },
+    /// Holding still; `sane_ticks` sane readings in a row so far.
+    SensorHold { sane_ticks: usize },
+    /// Lowering the limb back along its path; `index` the path entry aimed
+    /// at.
+    Retreating { index: usize },
+    /// Finished.
+    Done,
+}
+
+impl State {
+    fn mode(self) -> Mode {
+        match self {
+            State::Running => Mode::Running,
+            State::Holding { .. } => Mode::Holding,
+            State::SensorHold { .. } => Mode::SensorHold,
+            State::Retreating { .. } => Mode::Retreating,
+            State::Done => Mode::Done,
+        }
+    }
+}
+
 /// The controller, a task and the safety checks (see the module docs).
 #[derive(Debug)]
 pub struct Supervisor {
@@ -148,17 +177,14 @@ pub struct Supervisor {
     task: Task,
     monitor: SafetyMonitor,
     params: SafetyParams,
-    mode: Mode,
+    state: State,
     outcome: Outcome,
     /// Equilibrium positions commanded so far (the first: where the task began).
     path: Vec<Vector>,
-    retreat_index: usize,
     commanded: Option<Vector>,
     predicted_q: Option<Vector>,
     /// The last step's prediction was left out (a relaxed step).
     prediction_untrusted: bool,
-    hold_until_s: f64,
-    sane_ticks: usize,
     solver_failures: usize,
     stall: Stall,
     stalled_now: Option<f64>,
@@ -229,15 +255,12 @@ impl Supervisor {
             task,
             monitor,
             params,
-            mode: Mode::Running,
+            state: State::Running,
             outcome: Outcome::Running,
             path: Vec::new(),
-            retreat_index: 0,
             commanded: None,
             predicted_q: None,
             prediction_untrusted: false,
-            hold_until_s: 0.0,
-            sane_ticks: 0,
             solver_failures: 0,
             stall: Stall::default(),
             stalled_now: None,
@@ -292,7 +315,7 @@ impl Supervisor {
                 }
                 _ => {
                     self.pending.push((SafetyEventKind::Unreachable(u), Response::Refuse));
-                    self.mode = Mode::Done;
+                    self.state = State::Done;
                     self.outcome = Outcome::Refused;
                     return Ok(());
                 }
@@ -321,7 +344,7 @@ impl Supervisor {
 
     /// The current mode.
     pub fn mode(&self) -> Mode {
-        self.mode
+        self.state.mode()
     }
 
     /// How the task ended, or [`Outcome::Running`].
@@ -336,7 +359,7 @@ impl Supervisor {
 
     /// True once the supervisor has nothing more to do.
     pub fn is_done(&self) -> bool {
-        self.mode == Mode::Done
+        self.state == State::Done
     }
 
     /// One control tick: check `m`, respond, and return the command. Errors
@@ -378,9 +401,10 @@ impl Supervisor {
     /// # Ok::<(), limb_mpc::MpcError>(())
     /// ```
     pub fn tick(&mut self, m: &Measurement) -> Result<SupervisorTick, MpcError> {
-        let predicted = if self.mode == Mode::Running { self.predicted_q.take() } else { None };
+        let running = self.state == State::Running;
+        let predicted = if running { self.predicted_q.take() } else { None };
         self.predicted_q = None;
-        let prediction = match (&predicted, self.prediction_untrusted && self.mode == Mode::Running) {
+        let prediction = match (&predicted, self.prediction_untrusted && running) {
             (Some(q), _) => Prediction::Angles(q),
             (None, true) => Prediction::Untrusted,
             (None, false) => Prediction::Restart,
@@ -388,7 +412,7 @@ impl Supervisor {
         self.prediction_untrusted = false;
         let (kinds, mut readings) = self.monitor.check(m, prediction)?;
         if readings.sane
-            && self.mode == Mode::Running
+            && running
             && let Some((est, prior)) = self.identification.as_mut()
             && est.update(prior, m)?
         {
@@ -430,23 +454,24 @@ impl Supervisor {
             events.push(SafetyEvent { t_s: m.t_s, kind, response });
         }
         for kind in kinds {
-            let response = self.respond(kind.response(), m.t_s);
+            let response = self.transition(kind.response(), m.t_s);
             events.push(SafetyEvent { t_s: m.t_s, kind, response });
         }
         let mut task_cmd = None;
         let mut step = None;
         let command = loop {
-            match self.mode {
-                Mode::Done => break Command::Done { x_eq: current.clone() },
-                Mode::SensorHold => {
-                    self.sane_ticks = if readings.sane { self.sane_ticks + 1 } else { 0 };
-                    if self.sane_ticks >= self.params.sensor_recovery_ticks {
+            match self.state {
+                State::Done => break Command::Done { x_eq: current.clone() },
+                State::SensorHold { sane_ticks } => {
+                    let sane_ticks = if readings.sane { sane_ticks + 1 } else { 0 };
+                    self.state = State::SensorHold { sane_ticks };
+                    if sane_ticks >= self.params.sensor_recovery_ticks {
                         self.start_retreat();
                     }
                     break Command::Hold { x_eq: current.clone() };
                 }
-                Mode::Holding => {
-                    if m.t_s >= self.hold_until_s {
+                State::Holding { until_s } => {
+                    if m.t_s >= until_s {
                         self.start_retreat();
                         continue;
                     }
@@ -454,18 +479,19 @@ impl Supervisor {
                     let next = self.toward(&current, &target);
                     break Command::Hold { x_eq: next };
                 }
-                Mode::Retreating => {
-                    let next = self.retreat_step(&current);
-                    if self.retreat_index == 0 && next == current {
-                        self.mode = Mode::Done;
+                State::Retreating { index } => {
+                    let (next, index) = self.retreat_step(&current, index);
+                    if index == 0 && next == current {
+                        self.state = State::Done;
                         if self.outcome == Outcome::Running {
                             self.outcome = Outcome::Stopped;
                         }
                         break Command::Done { x_eq: current.clone() };
                     }
+                    self.state = State::Retreating { index };
                     break Command::Retreat { x_eq: next };
                 }
-                Mode::Running => match self.run_task(&observed, &current, &mut events)? {
+                State::Running => match self.run_task(&observed, &current, &mut events)? {
                     Some((cmd, tc, st)) => {
                         task_cmd = tc;
                         step = st;
@@ -476,42 +502,41 @@ impl Supervisor {
             }
         };
         readings.stalled_s = self.stalled_now;
-        let phase = (self.mode, task_cmd.as_ref().map_or(0, |c| c.phase));
+        let phase = (self.state.mode(), task_cmd.as_ref().map_or(0, |c| c.phase));
         if self.phase.is_some_and(|p| p != phase) {
             self.monitor.begin_phase();
         }
         self.phase = Some(phase);
         self.commanded = Some(command.x_eq().clone());
         self.events.extend(events.iter().cloned());
-        Ok(SupervisorTick { command, events, mode: self.mode, task: task_cmd, step, readings })
+        Ok(SupervisorTick { command, events, mode: self.state.mode(), task: task_cmd, step, readings })
     }
 
-    /// The response actually taken for an event whose table response is `r`.
-    fn respond(&mut self, r: Response, t_s: f64) -> Response {
+    /// The transition on an event whose table response is `r`, at `t_s`:
+    /// the response actually taken (none when observing only, when done,
+    /// or when the present mode already answers it).
+    fn transition(&mut self, r: Response, t_s: f64) -> Response {
         if !self.params.enforce {
             return Response::None;
         }
-        match (self.mode, r) {
-            (Mode::Done, _) => Response::None,
+        match (self.state, r) {
+            (State::Done, _) => Response::None,
+            (State::SensorHold { .. }, Response::HoldUntilSane) => r,
             (_, Response::HoldUntilSane) => {
-                if self.mode != Mode::SensorHold {
-                    self.mode = Mode::SensorHold;
-                    self.sane_ticks = 0;
-                    self.mark_stopped();
-                }
-                Response::HoldUntilSane
+                self.state = State::SensorHold { sane_ticks: 0 };
+                self.mark_stopped();
+                r
             }
-            (Mode::Running, Response::HoldThenRetreat) => {
+            (State::Running, Response::HoldThenRetreat) => {
                 // Undo the command after which the event was measured.
                 if self.path.len() > 1 {
                     self.path.pop();
                 }
-                self.mode = Mode::Holding;
-                self.hold_until_s = t_s + self.params.hold_before_retreat_s;
+                self.state = State::Holding { until_s: t_s + self.params.hold_before_retreat_s };
                 self.mark_stopped();
                 r
             }
-            (Mode::Running | Mode::Holding, Response::Retreat) => {
+            (State::Running | State::Holding { .. }, Response::Retreat) => {
                 self.start_retreat();
                 self.mark_stopped();
                 r
@@ -527,8 +552,7 @@ impl Supervisor {
     }
 
     fn start_retreat(&mut self) {
-        self.mode = Mode::Retreating;
-        self.retreat_index = self.path.len().saturating_sub(1);
+        self.state = State::Retreating { index: self.path.len().saturating_sub(1) };
     }
 
     /// From `current` toward `target`, within the step limits.
@@ -551,27 +575,28 @@ impl Supervisor {
         current.clone()
     }
 
-    /// The next equilibrium along the recorded path, backwards: as far back
-    /// as one step from `current` reaches.
-    fn retreat_step(&mut self, current: &Vector) -> Vector {
+    /// The next equilibrium along the recorded path, backwards from entry
+    /// `index`: as far back as one step from `current` reaches; returns it
+    /// and the entry it aims at.
+    fn retreat_step(&self, current: &Vector, index: usize) -> (Vector, usize) {
         let p = self.controller.params();
         // Consecutive commands were within the step limits; recomputed
         // differences may exceed them by rounding, hence the tolerance here
         // (the command itself is clipped exactly by `toward`).
         let slack = 1.0 + 1e-9;
         let reachable = |d: &Vector| p.within_step_limits(&(d / slack));
-        let mut k = self.retreat_index.min(self.path.len().saturating_sub(1));
+        let mut k = index.min(self.path.len().saturating_sub(1));
         while k > 0 && reachable(&(&self.path[k - 1] - current)) {
             k -= 1;
         }
         if k > 0 && self.path.get(k) == Some(current) {
             k -= 1;
         }
-        self.retreat_index = k;
-        match self.path.get(k) {
+        let next = match self.path.get(k) {
             Some(target) => self.toward(current, target),
             None => current.clone(),
-        }
+        };
+        (next, k)
     }
 
     /// The task and the controller for one tick. `None`: the mode changed,
@@ -586,14 +611,14 @@ impl Supervisor {
         let q = &m.state.q;
         let cmd = self.task.update(q, m.t_s)?;
         if cmd.done {
-            self.mode = Mode::Done;
+            self.state = State::Done;
             self.outcome = Outcome::Completed;
             return Ok(Some((Command::Done { x_eq: current.clone() }, Some(cmd), None)));
         }
         // Stall and per-move timeout.
         if let Some(kind) = self.watch_progress(&cmd, q, m.t_s) {
             if self.params.enforce {
-                let response = self.respond(kind.response(), m.t_s);
+                let response = self.transition(kind.response(), m.t_s);
                 events.push(SafetyEvent { t_s: m.t_s, kind, response });
                 return Ok(None);
             }
@@ -647,7 +672,7 @@ impl Supervisor {
             Err(e) => (self.solver_failures + 1, e.to_string()),
         };
         let kind = SafetyEventKind::SolverFailure { ticks: failed, status };
-        let response = self.respond(kind.response(), m.t_s);
+        let response = self.transition(kind.response(), m.t_s);
         events.push(SafetyEvent { t_s: m.t_s, kind, response });
         Ok(None)
     }

@@ -203,23 +203,86 @@ impl SafetyEventKind {
         }
     }
 
-    /// A short stable name (`"contact_lost"`, `"force_above_limit"`, ...).
-    pub fn name(&self) -> &'static str {
+    /// The event's family: its kind without the values.
+    pub fn family(&self) -> EventFamily {
         match self {
-            SafetyEventKind::ContactLost { .. } => "contact_lost",
-            SafetyEventKind::Slip { .. } => "slip",
-            SafetyEventKind::FrictionCone { .. } => "friction_cone",
-            SafetyEventKind::ForceAboveLimit { .. } => "force_above_limit",
-            SafetyEventKind::ForceRate { .. } => "force_rate",
-            SafetyEventKind::JointLimit { .. } => "joint_limit",
-            SafetyEventKind::ModelMismatch { .. } => "model_mismatch",
-            SafetyEventKind::ExternalMoment { .. } => "external_moment",
-            SafetyEventKind::Unstable { .. } => "unstable",
-            SafetyEventKind::Stall { .. } => "stall",
-            SafetyEventKind::MoveTimeout { .. } => "move_timeout",
-            SafetyEventKind::Sensor { .. } => "sensor",
-            SafetyEventKind::SolverFailure { .. } => "solver_failure",
-            SafetyEventKind::Unreachable(_) => "unreachable",
+            SafetyEventKind::ContactLost { .. } => EventFamily::ContactLost,
+            SafetyEventKind::Slip { .. } => EventFamily::Slip,
+            SafetyEventKind::FrictionCone { .. } => EventFamily::FrictionCone,
+            SafetyEventKind::ForceAboveLimit { .. } => EventFamily::ForceAboveLimit,
+            SafetyEventKind::ForceRate { .. } => EventFamily::ForceRate,
+            SafetyEventKind::JointLimit { .. } => EventFamily::JointLimit,
+            SafetyEventKind::ModelMismatch { .. } => EventFamily::ModelMismatch,
+            SafetyEventKind::ExternalMoment { .. } => EventFamily::ExternalMoment,
+            SafetyEventKind::Unstable { .. } => EventFamily::Unstable,
+            SafetyEventKind::Stall { .. } => EventFamily::Stall,
+            SafetyEventKind::MoveTimeout { .. } => EventFamily::MoveTimeout,
+            SafetyEventKind::Sensor { .. } => EventFamily::Sensor,
+            SafetyEventKind::SolverFailure { .. } => EventFamily::SolverFailure,
+            SafetyEventKind::Unreachable(_) => EventFamily::Unreachable,
+        }
+    }
+
+    /// A short stable name (`"contact_lost"`, `"force_above_limit"`, ...):
+    /// its family's.
+    pub fn name(&self) -> &'static str {
+        self.family().name()
+    }
+}
+
+/// The kinds of [`SafetyEventKind`] without their values: what an event
+/// is keyed by, and compared by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventFamily {
+    /// [`SafetyEventKind::ContactLost`].
+    ContactLost,
+    /// [`SafetyEventKind::Slip`].
+    Slip,
+    /// [`SafetyEventKind::FrictionCone`].
+    FrictionCone,
+    /// [`SafetyEventKind::ForceAboveLimit`].
+    ForceAboveLimit,
+    /// [`SafetyEventKind::ForceRate`].
+    ForceRate,
+    /// [`SafetyEventKind::JointLimit`].
+    JointLimit,
+    /// [`SafetyEventKind::ModelMismatch`].
+    ModelMismatch,
+    /// [`SafetyEventKind::ExternalMoment`].
+    ExternalMoment,
+    /// [`SafetyEventKind::Unstable`].
+    Unstable,
+    /// [`SafetyEventKind::Stall`].
+    Stall,
+    /// [`SafetyEventKind::MoveTimeout`].
+    MoveTimeout,
+    /// [`SafetyEventKind::Sensor`].
+    Sensor,
+    /// [`SafetyEventKind::SolverFailure`].
+    SolverFailure,
+    /// [`SafetyEventKind::Unreachable`].
+    Unreachable,
+}
+
+impl EventFamily {
+    /// A short stable name (as serialised).
+    pub fn name(self) -> &'static str {
+        match self {
+            EventFamily::ContactLost => "contact_lost",
+            EventFamily::Slip => "slip",
+            EventFamily::FrictionCone => "friction_cone",
+            EventFamily::ForceAboveLimit => "force_above_limit",
+            EventFamily::ForceRate => "force_rate",
+            EventFamily::JointLimit => "joint_limit",
+            EventFamily::ModelMismatch => "model_mismatch",
+            EventFamily::ExternalMoment => "external_moment",
+            EventFamily::Unstable => "unstable",
+            EventFamily::Stall => "stall",
+            EventFamily::MoveTimeout => "move_timeout",
+            EventFamily::Sensor => "sensor",
+            EventFamily::SolverFailure => "solver_failure",
+            EventFamily::Unreachable => "unreachable",
         }
     }
 }

@@ -2,13 +2,14 @@
 //! trip ([`SafetyEvent`]) and the checks ([`SafetyMonitor`]). The
 //! [`crate::Supervisor`] runs them every tick and responds.
 
+pub mod checks;
 pub mod event;
 pub mod external_moment;
 pub mod monitor;
 pub mod noise;
 pub mod params;
 
-pub use event::{Response, SafetyEvent, SafetyEventKind, Sensor, SensorFault};
+pub use event::{EventFamily, Response, SafetyEvent, SafetyEventKind, Sensor, SensorFault};
 pub use monitor::{Measurement, Prediction, SafetyMonitor, SafetyReadings};
 pub use noise::{ModelUncertainty, SensorNoise};
 pub use params::{

@@ -5,19 +5,23 @@
 //! sends the commands, so it can watch a controller ([`crate::Supervisor`]),
 //! a learned policy or a teleoperator alike.
 
-use std::collections::VecDeque;
-
 use limb_model::{LimbModel, Stiffness};
-use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use crate::Vector;
 use crate::controller::MpcState;
 use crate::error::MpcError;
 use crate::params::MpcParams;
-use crate::safety::event::{SafetyEventKind, Sensor, SensorFault};
+use crate::safety::checks::contact::ContactCheck;
+use crate::safety::checks::force::ForceCheck;
+use crate::safety::checks::friction::{self, FrictionCheck};
+use crate::safety::checks::mismatch::MismatchCheck;
+use crate::safety::checks::sensors::SensorCheck;
+use crate::safety::checks::slip::SlipCheck;
+use crate::safety::checks::stability::StabilityCheck;
+use crate::safety::checks::{Alarms, EventKey, Previous, joints};
+use crate::safety::event::{EventFamily, SafetyEventKind};
 use crate::safety::external_moment::ExternalMomentCheck;
-use crate::safety::noise::SensorNoise;
 use crate::safety::params::SafetyParams;
 
 /// One tick's measurement. Its vectors must have the limb's sizes; their
@@ -105,20 +109,8 @@ pub struct SafetyReadings {
     pub sane: bool,
 }
 
-/// The conditions active this tick, by event name and contact or joint
-/// index (a handful at most, so a list rather than a set).
-type Latches = Vec<(&'static str, usize)>;
-
-/// The previous sane reading.
-#[derive(Debug, Clone)]
-struct Previous {
-    t_s: f64,
-    q: Vector,
-    x: Vector,
-    normal: Vec<f64>,
-}
-
-/// The checks of [`SafetyParams`] on measured states. Each condition is
+/// The checks of [`SafetyParams`] on measured states, one per family
+/// (`safety::checks`), run in a fixed order each tick. Each condition is
 /// reported once, on the tick it starts; it is reported again only after it
 /// has cleared.
 #[derive(Debug, Clone)]
@@ -127,21 +119,16 @@ pub struct SafetyMonitor {
     stiffness: Stiffness,
     mpc: MpcParams,
     params: SafetyParams,
-    limits_n: Vec<f64>,
     prev: Option<Previous>,
-    last_raw: Option<[Vec<u64>; 3]>,
-    frozen: [usize; 3],
-    low_force: Vec<usize>,
-    high_friction: Vec<usize>,
-    unstable: usize,
-    mismatch: VecDeque<Vector>,
+    sensors: SensorCheck,
+    contact: ContactCheck,
+    force: ForceCheck,
+    friction: FrictionCheck,
+    slip: SlipCheck,
+    mismatch: MismatchCheck,
     moments: ExternalMomentCheck,
-    baseline: Option<Vec<f64>>,
-    active: Latches,
-}
-
-fn bits(v: &Vector) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
+    stability: StabilityCheck,
+    active: Vec<EventKey>,
 }
 
 impl SafetyMonitor {
@@ -163,17 +150,16 @@ impl SafetyMonitor {
             stiffness,
             mpc,
             params,
-            limits_n,
             prev: None,
-            last_raw: None,
-            frozen: [0; 3],
-            low_force: vec![0; n],
-            high_friction: vec![0; n],
-            unstable: 0,
-            mismatch: VecDeque::new(),
+            sensors: SensorCheck::default(),
+            contact: ContactCheck::new(n),
+            force: ForceCheck::new(limits_n),
+            friction: FrictionCheck::new(n),
+            slip: SlipCheck::default(),
+            mismatch: MismatchCheck::default(),
             moments: ExternalMomentCheck::default(),
-            baseline: None,
-            active: Latches::new(),
+            stability: StabilityCheck::default(),
+            active: Vec::new(),
         })
     }
 
@@ -184,21 +170,19 @@ impl SafetyMonitor {
 
     /// The normal-force limit of each contact, N.
     pub fn normal_force_limits_n(&self) -> &[f64] {
-        &self.limits_n
+        self.force.limits_n()
     }
 
     /// Forget the history (a new task): slip is measured from the next tick.
     pub fn reset(&mut self) {
-        let n = self.model.num_contacts();
         self.prev = None;
-        self.last_raw = None;
-        self.frozen = [0; 3];
-        self.low_force = vec![0; n];
-        self.high_friction = vec![0; n];
-        self.unstable = 0;
-        self.mismatch.clear();
+        self.sensors.reset();
+        self.contact.reset();
+        self.friction.reset();
+        self.stability.reset();
+        self.mismatch.reset();
         self.moments.reset();
-        self.baseline = None;
+        self.slip.reset();
         self.active.clear();
     }
 
@@ -249,95 +233,6 @@ impl SafetyMonitor {
         Ok(())
     }
 
-    /// Report `kind` under `key` only on the tick its condition starts.
-    fn raise(
-        active: &Latches,
-        now: &mut Latches,
-        out: &mut Vec<SafetyEventKind>,
-        index: usize,
-        kind: SafetyEventKind,
-    ) {
-        let key = (kind.name(), index);
-        if !active.contains(&key) {
-            out.push(kind);
-        }
-        if !now.contains(&key) {
-            now.push(key);
-        }
-    }
-
-    /// Each contact's position along its link, m, from the model's kinematics.
-    fn along_links(&self, q: &Vector, x: &Vector) -> Result<Vec<f64>, MpcError> {
-        let joints = self.model.joint_positions(q)?;
-        Ok(self
-            .model
-            .contacts()
-            .contacts
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let a = q[c.link];
-                (limb_model::points::point(x, i) - joints[c.link]).dot(&Vector2::new(a.cos(), a.sin()))
-            })
-            .collect())
-    }
-
-    /// The noise of the slip the monitor estimates, m, per contact: the
-    /// contact's position along its link is `(x_i - o_l) . u_l`, so it reads
-    /// the position's noise, the link's angle through the contact's offset
-    /// from the axis (its radius) and the proximal angles through their
-    /// lengths; a drift is the difference of two such readings (`sqrt 2`).
-    fn estimated_slip_sigma(&self) -> Vec<f64> {
-        let noise = &self.params.sensor_noise;
-        let links = &self.model.params().links;
-        self.model
-            .contacts()
-            .contacts
-            .iter()
-            .map(|c| {
-                let lever2 = links[c.link].radius_m.powi(2)
-                    + links.iter().take(c.link).map(|l| l.length_m.powi(2)).sum::<f64>();
-                (2.0 * (noise.position_m.powi(2) + noise.angle_rad.powi(2) * lever2)).sqrt()
-            })
-            .collect()
-    }
-
-    /// The noise of the mismatch statistic, rad: each error `q - predicted_q`
-    /// reads two noisy angle readings (the prediction starts from the last
-    /// one), and the statistic is a mean over the window less a mean over
-    /// the baseline: `sqrt(2) sigma_q sqrt(1/w + 1/b)`.
-    fn mismatch_sigma(&self) -> f64 {
-        let p = &self.params;
-        let widen = (1.0 / p.mismatch_ticks as f64 + 1.0 / p.mismatch_baseline_ticks as f64).sqrt();
-        std::f64::consts::SQRT_2 * p.sensor_noise.angle_rad * widen
-    }
-
-    /// The noise of the measured stability `l` at `(q, f)`, N m/rad, to
-    /// first order: its change for a one-sigma change of each angle and each
-    /// force axis (forward differences), added in quadrature.
-    fn stability_sigma(&self, q: &Vector, f: &Vector, l: f64) -> f64 {
-        let noise = &self.params.sensor_noise;
-        let mut var = 0.0;
-        let mut add = |qq: &Vector, ff: &Vector, sigma: f64| {
-            if sigma > 0.0
-                && let Ok(v) = self.model.min_stability(qq, &self.stiffness, ff)
-            {
-                var += (v - l).powi(2);
-            }
-        };
-        for k in 0..q.len() {
-            let mut qq = q.clone();
-            qq[k] += noise.angle_rad;
-            add(&qq, f, noise.angle_rad);
-        }
-        for k in 0..f.len() {
-            let mut ff = f.clone();
-            ff[k] += noise.force_n;
-            add(q, &ff, noise.force_n);
-        }
-        var.sqrt()
-    }
-
     /// Check one measurement against what the controller predicted of its
     /// angles when it sent the last command.
     pub fn check(
@@ -352,260 +247,49 @@ impl SafetyMonitor {
         self.check_sizes(m, predicted_q)?;
         let p = &self.params;
         let s = &m.state;
-        let mut out = Vec::new();
-        let mut now = Latches::new();
+        let mut alarms = Alarms::new(&self.active);
         let mut readings = SafetyReadings::default();
         let finite = |v: &Vector| v.iter().all(|x| x.is_finite());
 
-        // Sensor sanity: non-finite values, frozen channels, impossible jumps.
-        let mut sane = true;
-        let channels =
-            [(Sensor::JointAngles, &s.q), (Sensor::ContactPositions, &s.x), (Sensor::Forces, &s.f)];
-        for (k, (sensor, v)) in channels.iter().enumerate() {
-            if !finite(v) {
-                sane = false;
-                Self::raise(
-                    &self.active,
-                    &mut now,
-                    &mut out,
-                    k,
-                    SafetyEventKind::Sensor { sensor: *sensor, fault: SensorFault::NonFinite },
-                );
-            }
-        }
-        if !finite(&s.x_eq) {
-            sane = false;
-            Self::raise(
-                &self.active,
-                &mut now,
-                &mut out,
-                3,
-                SafetyEventKind::Sensor { sensor: Sensor::Equilibrium, fault: SensorFault::NonFinite },
-            );
-        }
-        if let Some(slip) = &m.slip_m
-            && !finite(slip)
-        {
-            sane = false;
-            Self::raise(
-                &self.active,
-                &mut now,
-                &mut out,
-                4,
-                SafetyEventKind::Sensor { sensor: Sensor::Slip, fault: SensorFault::NonFinite },
-            );
-        }
-        if !m.t_s.is_finite() || self.prev.as_ref().is_some_and(|pr| m.t_s <= pr.t_s) {
-            sane = false;
-            Self::raise(
-                &self.active,
-                &mut now,
-                &mut out,
-                5,
-                SafetyEventKind::Sensor { sensor: Sensor::Time, fault: SensorFault::TimeNotAdvancing },
-            );
-        }
-        let raw = [bits(&s.q), bits(&s.x), bits(&s.f)];
-        if let Some(last) = &self.last_raw {
-            for k in 0..3 {
-                self.frozen[k] = if last[k] == raw[k] { self.frozen[k] + 1 } else { 0 };
-            }
-        }
-        self.last_raw = Some(raw);
-        for (k, (sensor, _)) in channels.iter().enumerate() {
-            let ticks = self.frozen[k] + 1;
-            if ticks >= p.frozen_ticks && p.frozen_ticks > 1 {
-                sane = false;
-                Self::raise(
-                    &self.active,
-                    &mut now,
-                    &mut out,
-                    k,
-                    SafetyEventKind::Sensor { sensor: *sensor, fault: SensorFault::Frozen { ticks } },
-                );
-            }
-        }
-        if sane && let Some(pr) = &self.prev {
-            let dt = m.t_s - pr.t_s;
-            let dq = (&s.q - &pr.q).amax() / dt;
-            if dq > p.max_joint_speed_rad_per_s {
-                sane = false;
-                let fault = SensorFault::Jump { rate: dq, limit: p.max_joint_speed_rad_per_s };
-                Self::raise(
-                    &self.active,
-                    &mut now,
-                    &mut out,
-                    0,
-                    SafetyEventKind::Sensor { sensor: Sensor::JointAngles, fault },
-                );
-            }
-            let dx = (0..s.x.len() / 2)
-                .map(|i| (limb_model::points::point(&s.x, i) - limb_model::points::point(&pr.x, i)).norm())
-                .fold(0.0, f64::max)
-                / dt;
-            if dx > p.max_contact_speed_m_per_s {
-                sane = false;
-                let fault = SensorFault::Jump { rate: dx, limit: p.max_contact_speed_m_per_s };
-                Self::raise(
-                    &self.active,
-                    &mut now,
-                    &mut out,
-                    1,
-                    SafetyEventKind::Sensor { sensor: Sensor::ContactPositions, fault },
-                );
-            }
-        }
-        readings.sane = sane;
-        if !sane {
+        readings.sane = self.sensors.check(m, p, self.prev.as_ref(), &mut alarms);
+        if !readings.sane {
             // Nothing else can be trusted this tick; keep the sensor
             // conditions latched and the others as they were.
-            for key in self.active.iter().filter(|k| k.0 != "sensor") {
-                if !now.contains(key) {
-                    now.push(*key);
-                }
-            }
+            alarms.keep_all_but(EventFamily::Sensor);
+            let (out, now) = alarms.finish();
             self.active = now;
-            self.mismatch.clear();
+            self.mismatch.reset();
             self.moments.forget_last();
             return Ok((out, readings));
         }
 
-        // Forces.
+        // The contact forces: each contact's normal and tangential parts.
         let normals = self.model.normals(&s.q)?;
         let n = self.model.num_contacts();
         let normal: Vec<f64> =
             (0..n).map(|i| -(normals[2 * i] * s.f[2 * i] + normals[2 * i + 1] * s.f[2 * i + 1])).collect();
         // The tangent `c_i = [cos q, sin q]` is the normal `[-sin q, cos q]`
         // turned by -90 degrees.
-        let friction: Vec<f64> = (0..n)
+        let ratios: Vec<f64> = (0..n)
             .map(|i| {
                 let t = normals[2 * i + 1] * s.f[2 * i] - normals[2 * i] * s.f[2 * i + 1];
-                if normal[i] < p.contact_min_normal_n.max(f64::MIN_POSITIVE) {
-                    0.0
-                } else {
-                    t.abs() / normal[i]
-                }
+                friction::ratio(normal[i], t, p)
             })
             .collect();
+        let dt = self.prev.as_ref().map(|pr| m.t_s - pr.t_s);
         let rates: Vec<f64> = match &self.prev {
             Some(pr) => (0..n).map(|i| (normal[i] - pr.normal[i]) / (m.t_s - pr.t_s)).collect(),
             None => vec![0.0; n],
         };
         for i in 0..n {
-            self.low_force[i] = if normal[i] < p.contact_min_normal_n { self.low_force[i] + 1 } else { 0 };
-            if self.low_force[i] >= p.contact_lost_ticks {
-                Self::raise(
-                    &self.active,
-                    &mut now,
-                    &mut out,
-                    i,
-                    SafetyEventKind::ContactLost { contact: i, normal_force_n: normal[i] },
-                );
-            }
-            // Above the limit now, or on course to pass it before the next
-            // tick at the present rate.
-            let dt = self.prev.as_ref().map_or(0.0, |pr| m.t_s - pr.t_s);
-            if normal[i] > self.limits_n[i] || normal[i] + rates[i].max(0.0) * dt > self.limits_n[i] {
-                let kind = SafetyEventKind::ForceAboveLimit {
-                    contact: i,
-                    normal_force_n: normal[i],
-                    limit_n: self.limits_n[i],
-                };
-                Self::raise(&self.active, &mut now, &mut out, i, kind);
-            }
-            // Friction: the forces lean on more friction than the controller's
-            // cone (Eq. 12) allows, for `friction_ticks` ticks.
-            if let Some(limit) = p.max_friction_ratio(self.mpc.mu) {
-                self.high_friction[i] = if friction[i] > limit { self.high_friction[i] + 1 } else { 0 };
-                if self.high_friction[i] >= p.friction_ticks {
-                    let kind = SafetyEventKind::FrictionCone { contact: i, ratio: friction[i], limit };
-                    Self::raise(&self.active, &mut now, &mut out, i, kind);
-                }
-            }
-            // A rate of two noisy readings has sqrt(2) sigma_f / dt of noise.
-            let rate_noise = self.prev.as_ref().map_or(0.0, |pr| {
-                p.sensor_noise.sigmas * SensorNoise::rate_sigma(p.sensor_noise.force_n, m.t_s - pr.t_s)
-            });
-            if rates[i].abs() > p.max_force_rate_n_per_s + rate_noise {
-                Self::raise(
-                    &self.active,
-                    &mut now,
-                    &mut out,
-                    i,
-                    SafetyEventKind::ForceRate { contact: i, rate_n_per_s: rates[i] },
-                );
-            }
+            self.contact.check(i, normal[i], p, &mut alarms);
+            self.force.check_limit(i, normal[i], rates[i], dt.unwrap_or(0.0), &mut alarms);
+            self.friction.check(i, ratios[i], self.mpc.mu, p, &mut alarms);
+            self.force.check_rate(i, rates[i], dt, p, &mut alarms);
         }
-
-        // Slip.
-        let slip_noise = match &m.slip_m {
-            Some(_) => vec![0.0; n],
-            None => self.estimated_slip_sigma(),
-        };
-        let slip: Vec<f64> = match &m.slip_m {
-            Some(v) => v.iter().copied().collect(),
-            None => {
-                let along = self.along_links(&s.q, &s.x)?;
-                let base = self.baseline.get_or_insert_with(|| along.clone());
-                along.iter().zip(base.iter()).map(|(a, b)| a - b).collect()
-            }
-        };
-        for (i, &d) in slip.iter().enumerate() {
-            if d.abs() > p.max_slip_m + p.sensor_noise.sigmas * slip_noise[i] {
-                Self::raise(
-                    &self.active,
-                    &mut now,
-                    &mut out,
-                    i,
-                    SafetyEventKind::Slip { contact: i, slip_m: d },
-                );
-            }
-        }
-
-        // Joint limits (measured), with the tolerance.
-        let q: Vec<f64> = s.q.iter().copied().collect();
-        for (k, lim) in self.mpc.joint_limits.iter().enumerate() {
-            let v = lim.value(&q);
-            // The limit's value is a difference of at most two angles.
-            let tol = p.joint_limit_tolerance_rad
-                + p.sensor_noise.sigmas * std::f64::consts::SQRT_2 * p.sensor_noise.angle_rad;
-            let hit = if v > lim.max_rad + tol {
-                Some((true, lim.max_rad))
-            } else if v < lim.min_rad - tol {
-                Some((false, lim.min_rad))
-            } else {
-                None
-            };
-            if let Some((upper, bound_rad)) = hit {
-                let kind =
-                    SafetyEventKind::JointLimit { limit: lim.name.clone(), upper, value_rad: v, bound_rad };
-                Self::raise(&self.active, &mut now, &mut out, k, kind);
-            }
-        }
-
-        // Model mismatch over the window.
-        match prediction {
-            Prediction::Angles(pq) => {
-                self.mismatch.push_back(&s.q - pq);
-                while self.mismatch.len() > p.mismatch_ticks + p.mismatch_baseline_ticks {
-                    self.mismatch.pop_front();
-                }
-            }
-            Prediction::Untrusted => {}
-            Prediction::Restart => self.mismatch.clear(),
-        }
-        if let Some((joint, diff)) =
-            window_change(&self.mismatch, p.mismatch_ticks, p.mismatch_baseline_ticks)
-        {
-            let err = diff.abs();
-            readings.mismatch_rad = Some(err);
-            if let Some(bound) = p.max_mismatch_rad
-                && err > bound + p.sensor_noise.sigmas * self.mismatch_sigma()
-            {
-                let kind = SafetyEventKind::ModelMismatch { joint, error_rad: diff };
-                Self::raise(&self.active, &mut now, &mut out, joint, kind);
-            }
-        }
+        let slip = self.slip.check(&self.model, m.slip_m.as_ref(), &s.q, &s.x, p, &mut alarms)?;
+        joints::check(&self.mpc.joint_limits, &s.q, p, &mut alarms);
+        readings.mismatch_rad = self.mismatch.check(&s.q, prediction, p, &mut alarms);
 
         // External moments (`safety::external_moment`): the residual of
         // Eq. 6 at rest on the measured state, against its phase anchor.
@@ -623,66 +307,20 @@ impl SafetyMonitor {
                         change_nm: c.change_nm,
                         bound_nm: c.bound_nm,
                     };
-                    Self::raise(&self.active, &mut now, &mut out, c.joint, kind);
+                    alarms.raise(c.joint, kind);
                 }
             }
         }
-
-        // Static stability of the measured state.
-        if let Some(min) = p.min_measured_stability_nm_per_rad {
-            match self.model.min_stability(&s.q, &self.stiffness, &s.f) {
-                Ok(l) => {
-                    readings.stability_nm_per_rad = Some(l);
-                    // Below the margin by more than the reading's noise
-                    // (computed only then: it costs a few eigenvalues).
-                    let below =
-                        l < min && l < min - p.sensor_noise.sigmas * self.stability_sigma(&s.q, &s.f, l);
-                    self.unstable = if below { self.unstable + 1 } else { 0 };
-                    if self.unstable >= p.unstable_ticks {
-                        Self::raise(
-                            &self.active,
-                            &mut now,
-                            &mut out,
-                            0,
-                            SafetyEventKind::Unstable { stability_nm_per_rad: l },
-                        );
-                    }
-                }
-                Err(_) => self.unstable = 0,
-            }
-        }
+        readings.stability_nm_per_rad =
+            self.stability.check(&self.model, &self.stiffness, &s.q, &s.f, p, &mut alarms);
 
         readings.normal_force_n = normal.clone();
         readings.slip_m = slip;
-        readings.friction_ratio = friction;
+        readings.friction_ratio = ratios;
         readings.force_rate_n_per_s = rates;
         self.prev = Some(Previous { t_s: m.t_s, q: s.q.clone(), x: s.x.clone(), normal });
+        let (out, now) = alarms.finish();
         self.active = now;
         Ok((out, readings))
     }
-}
-
-/// The change of a windowed statistic: the mean of the last `window`
-/// entries less the mean of the `baseline` entries before them (so that a
-/// steady offset, such as a wrong model's, cancels and a change does not),
-/// at the component where it is largest: `(index, signed change)`. `None`
-/// until `history` holds `window + baseline` entries.
-fn window_change(history: &VecDeque<Vector>, window: usize, baseline: usize) -> Option<(usize, f64)> {
-    if history.len() != window + baseline {
-        return None;
-    }
-    let dim = history.front()?.len();
-    let mut base = Vector::zeros(dim);
-    let mut recent = Vector::zeros(dim);
-    for (k, e) in history.iter().enumerate() {
-        if k < baseline {
-            base += e / baseline as f64;
-        } else {
-            recent += e / window as f64;
-        }
-    }
-    let diff = recent - base;
-    let (j, _) =
-        diff.iter().enumerate().fold((0, 0.0f64), |a, (j, v)| if v.abs() > a.1 { (j, v.abs()) } else { a });
-    Some((j, diff[j]))
 }
