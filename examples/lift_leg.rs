@@ -30,7 +30,7 @@ use font::register_font;
 struct Args {
     /// The limb: `leg` (the ragdoll of the paper's world, the default),
     /// `arm`, `leg3`, or a limb description file (`.toml` or `.json`, as
-    /// `examples/limbs/leg3.toml`).
+    /// `crates/limb-sim/limbs/leg3.toml`).
     #[arg(long, default_value = "leg")]
     limb: String,
     /// Goal link angles in rad, one per link (absolute, from the

@@ -238,7 +238,7 @@ fn tune_light_pads(md: &mut String, chosen: &mut Vec<Chosen>) -> Result<(), Box<
     writeln!(
         md,
         "\nThe largest force within one trial of the most successes: {}. Now: arm {} N \
-         (`limb_model::description::ARM_MIN_NORMAL_FORCE_N`), leg3 {} (examples/limbs/leg3.toml).",
+         (`limb_model::description::ARM_MIN_NORMAL_FORCE_N`), leg3 {} (crates/limb-sim/limbs/leg3.toml).",
         chosen_text.join(", "),
         limb_model::description::ARM_MIN_NORMAL_FORCE_N,
         leg3.map_or("the paper's 5 N".to_string(), |v| format!("{v} N"))

@@ -14,6 +14,9 @@ cd "$(dirname "$0")/.."
 # run first whatever the seed.
 export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261214}"
 
+echo "== Comments and docs cite no tracker number or notes item (scripts/check_references.py) =="
+python3 scripts/check_references.py
+
 echo "== Rust tests (cargo test --workspace --exclude limb-py --release) =="
 # limb-py is a cdylib for Python; it is tested through pytest below.
 cargo test --workspace --exclude limb-py --release --locked

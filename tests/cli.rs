@@ -99,7 +99,7 @@ fn a_closed_pipe_is_not_a_panic_and_the_files_are_written() {
 fn lift_leg_lifts_the_arm_and_a_limb_file_and_refuses_a_bad_limb() {
     // `lift_leg --limb arm` lifts the arm, writes
     // the usual outputs and exits 0; a limb file runs the same way.
-    for limb in ["arm", "examples/limbs/leg3.toml"] {
+    for limb in ["arm", "crates/limb-sim/limbs/leg3.toml"] {
         let dir = std::env::temp_dir().join(format!("limb-cli-{}-{}", limb.len(), std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let (code, out, err) = run(example("lift_leg").args(["--limb", limb, "--out"]).arg(&dir));

@@ -1,5 +1,5 @@
 //! The fingerprint of the code and data that define a trial
-//! (`limb_sim::fingerprint`): FNV-1a (64 bit) over the sources of the
+//! (`limb_sim::study::FINGERPRINT`): SHA-256 over the sources of the
 //! model, the controller and the simulator, the limb files compiled in and
 //! the lock file (the physics engine's version), each file's path relative
 //! to the workspace and its bytes, in path order. A path that does not
@@ -8,9 +8,16 @@
 
 use std::path::{Path, PathBuf};
 
+use sha2::{Digest, Sha256};
+
 /// What defines a trial, relative to the workspace root.
-const INPUTS: [&str; 5] =
-    ["crates/limb-model/src", "crates/limb-mpc/src", "crates/limb-sim/src", "examples/limbs", "Cargo.lock"];
+const INPUTS: [&str; 5] = [
+    "crates/limb-model/src",
+    "crates/limb-mpc/src",
+    "crates/limb-sim/src",
+    "crates/limb-sim/limbs",
+    "Cargo.lock",
+];
 
 fn files(path: &Path, out: &mut Vec<PathBuf>) {
     if path.is_file() {
@@ -38,19 +45,16 @@ fn main() {
         .map(|p| (p.strip_prefix(&root).unwrap_or(&p).to_string_lossy().replace('\\', "/"), p))
         .collect();
     named.sort();
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |bytes: &[u8]| {
-        for &b in bytes {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    };
+    // Each part with its length first, so that no two inputs hash alike.
+    let mut h = Sha256::new();
     for (name, path) in &named {
-        eat(name.as_bytes());
-        eat(&[0]);
-        eat(&std::fs::read(path).unwrap_or_default());
-        eat(&[0]);
+        let bytes = std::fs::read(path).unwrap_or_default();
+        for part in [name.as_bytes(), bytes.as_slice()] {
+            h.update((part.len() as u64).to_le_bytes());
+            h.update(part);
+        }
     }
+    let digest: String = h.finalize()[..8].iter().map(|b| format!("{b:02x}")).collect();
     println!("cargo:rerun-if-changed=build.rs");
-    println!("cargo:rustc-env=LIMB_SIM_SOURCE_HASH={h:016x}");
+    println!("cargo:rustc-env=LIMB_SIM_SOURCE_HASH={digest}");
 }

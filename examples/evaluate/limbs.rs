@@ -56,7 +56,7 @@ pub fn limbs_section(records: &[TrialRecord], ps: &[Preset], md: &mut String) ->
         "\n## Other limbs\n\nThe same world, controller, supervisor and criteria with another limb \
          (`limb_sim::LimbPreset`; `cargo run --release --example lift_leg -- --limb arm`): the arm \
          (`limb_model::LimbDescription::arm`, de Leva's reference male, supine on a bed at the shoulder's height) \
-         and leg3 (`examples/limbs/leg3.toml`: thigh, shank and foot on three pads). Their studies are \
+         and leg3 (`crates/limb-sim/limbs/leg3.toml`: thigh, shank and foot on three pads). Their studies are \
          `examples/studies/arm_*.toml` and `leg3_*.toml`; both limbs' stability margins and smallest pad \
          forces (`LimbDescription::min_normal_force_n`: the controller's `f_break` and the supervisor's contact \
          threshold; the paper's 5 N stops lifts on a light pad for a contact it still has) were chosen on \

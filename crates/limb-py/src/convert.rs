@@ -291,3 +291,33 @@ pub fn to_py<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<
     let json = serde_json::to_string(v).map_err(|e| raise(py, Exc::Simulation, e.to_string()))?;
     py.import("json")?.call_method1("loads", (json,))
 }
+
+/// A safety event's kind as Python sees it everywhere: `{"kind": name,
+/// ...its fields}` (the kind a string, its details beside it; a sensor
+/// fault's `fault` stays as serde writes it).
+pub fn kind_value(kind: &limb_mpc::SafetyEventKind) -> serde_json::Map<String, serde_json::Value> {
+    let mut out = serde_json::Map::new();
+    out.insert("kind".into(), serde_json::Value::String(kind.name().into()));
+    if let Ok(serde_json::Value::Object(tagged)) = serde_json::to_value(kind) {
+        for (_, inner) in tagged {
+            if let serde_json::Value::Object(fields) = inner {
+                out.extend(fields);
+            }
+        }
+    }
+    out
+}
+
+/// A safety event as a flat dict: `t_s`, `kind` (its name), the kind's
+/// fields and `response`.
+pub fn event_value(e: &limb_mpc::SafetyEvent) -> serde_json::Value {
+    let mut out = kind_value(&e.kind);
+    out.insert("t_s".into(), serde_json::json!(e.t_s));
+    out.insert("response".into(), serde_json::to_value(e.response).unwrap_or(serde_json::Value::Null));
+    serde_json::Value::Object(out)
+}
+
+/// Events as a list of flat dicts ([`event_value`]).
+pub fn events_to_py<'py>(py: Python<'py>, events: &[limb_mpc::SafetyEvent]) -> PyResult<Bound<'py, PyAny>> {
+    to_py(py, &events.iter().map(event_value).collect::<Vec<_>>())
+}

@@ -52,7 +52,8 @@ impl PyLiftEnv {
     /// clipped to the step limits) and advance one tick. Returns a dict:
     /// `observation`, `reward`, `terms`, `safety`, `applied_action_m`,
     /// `terminated`, `truncated`, `goal_reached`, `violation` (the first safety
-    /// event's kind, as text) and `events` (every safety event, as dicts).
+    /// event's kind: `{"kind": name, ...its fields}`, or None) and `events`
+    /// (every safety event: `{"t_s", "kind", ...fields, "response"}`).
     fn step<'py>(&self, py: Python<'py>, action: &Bound<'py, PyAny>) -> Result<Bound<'py, PyDict>> {
         let r = {
             let mut guarded = lock(py, "LiftEnv", &self.inner)?;
@@ -69,8 +70,9 @@ impl PyLiftEnv {
         d.set_item("terminated", r.terminated)?;
         d.set_item("truncated", r.truncated)?;
         d.set_item("goal_reached", r.goal_reached)?;
-        d.set_item("violation", r.violation.map(|v| format!("{v:?}")))?;
-        d.set_item("events", to_py(py, &r.events)?)?;
+        let violation = r.violation.as_ref().map(crate::convert::kind_value);
+        d.set_item("violation", to_py(py, &violation)?)?;
+        d.set_item("events", crate::convert::events_to_py(py, &r.events)?)?;
         Ok(d)
     }
 

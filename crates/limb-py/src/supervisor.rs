@@ -100,8 +100,9 @@ impl PySupervisor {
     /// `slip_m` and where each contact's force acts, `pressure_centers_m`
     /// (stacked like `x`; used by the gravity estimator). NaN readings are sensor faults, not errors. Returns a dict:
     /// `command` (`"move"`, `"hold"`, `"retreat"`, `"done"`), `x_eq` (the
-    /// equilibrium positions to command), `mode`, `events` (list of dicts:
-    /// `t_s`, `kind`, `response`) and `readings`.
+    /// equilibrium positions to command), `mode`, `events` (list of flat
+    /// dicts: `t_s`, `kind` (the event's name), its fields, `response`) and
+    /// `readings`.
     #[pyo3(signature = (t_s, q, x, f, x_eq, slip_m=None, pressure_centers_m=None))]
     #[allow(clippy::too_many_arguments)]
     fn tick<'py>(
@@ -140,7 +141,7 @@ impl PySupervisor {
         d.set_item("command", name)?;
         d.set_item("x_eq", vec_out(py, tick.command.x_eq()))?;
         d.set_item("mode", to_py(py, &tick.mode)?)?;
-        d.set_item("events", to_py(py, &tick.events)?)?;
+        d.set_item("events", crate::convert::events_to_py(py, &tick.events)?)?;
         d.set_item("readings", to_py(py, &tick.readings)?)?;
         Ok(d)
     }
@@ -149,7 +150,7 @@ impl PySupervisor {
     #[getter]
     fn events<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
         let sup = lock(py, "Supervisor", &self.inner)?;
-        Ok(to_py(py, &sup.events())?)
+        Ok(crate::convert::events_to_py(py, sup.events())?)
     }
 
     /// `"running"`, `"completed"`, `"refused"` or `"stopped"`.

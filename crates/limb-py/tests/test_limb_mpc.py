@@ -353,7 +353,8 @@ def test_supervisor_lifts_on_a_quasistatic_state_and_reports_sensor_faults():
     # Centres of pressure are optional; given, they have one point per contact.
     with pytest.raises(limb_mpc.LimbError, match="pressure_centers_m"):
         sup.tick(2 / 3, q0, x, s["forces_n"], out["x_eq"], pressure_centers_m=[0.0, 0.0])
-    assert out2["events"][0]["kind"]["sensor"]["fault"] == "non_finite"
+    assert out2["events"][0]["kind"] == "sensor" and out2["events"][0]["fault"] == "non_finite"
+    assert out2["events"][0]["sensor"] == "forces" and out2["events"][0]["response"] == "hold_until_sane"
     assert sup.outcome == "stopped" and len(sup.events) == 1
     with pytest.raises(limb_mpc.ConfigError, match="length"):
         sup.tick(2 / 3, q0, x[:2], s["forces_n"], s["x_eq"])
@@ -370,7 +371,7 @@ def test_supervisor_refuses_goal_1_at_low_stiffness():
     assert out["command"] == "done" and sup.outcome == "refused"
     (event,) = out["events"]
     assert event["response"] == "refuse"
-    assert "stability" in event["kind"]["unreachable"]["reason"]
+    assert event["kind"] == "unreachable" and "stability" in event["reason"]
     with pytest.raises(limb_mpc.ConfigError):
         limb_mpc.Supervisor(model, [0.2, -0.1], [0.628, 0.385], safety={"no_such_key": 1})
 

@@ -55,8 +55,8 @@
 //!
 //! The ragdoll's hip, knee and ankle can be impulse joints or multibody
 //! (reduced-coordinate) joints ([`JointKind`]). Impulse joints hold the
-//! links together with constraint impulses and can drift under load (Rapier
-//! issues #379 and #719); multibody joints cannot separate by construction
+//! links together with constraint impulses and can drift under load
+//! (Rapier issues #379 and #719); multibody joints cannot separate by construction
 //! but cost twice as much per step here. `tests/world.rs` measures the
 //! anchor error of both; docs/world.md gives the numbers and the default
 //! (impulse: ~2e-6 m of drift, twice as fast as multibody).

@@ -98,7 +98,7 @@ impl WorldConfig {
 /// A limb the simulator holds by name, with its world and poses: the
 /// ragdoll's `leg` (the default; the paper's world, unchanged), the `arm`
 /// (`LimbDescription::arm`, de Leva's reference male, on a bed) and `leg3`
-/// (`examples/limbs/leg3.toml`: thigh, shank and foot on three pads).
+/// (`crates/limb-sim/limbs/leg3.toml`: thigh, shank and foot on three pads).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, Hash)]
 #[serde(rename_all = "snake_case")]
 pub enum LimbPreset {
@@ -139,8 +139,8 @@ pub const ARM_MIN_STABILITY_NM_PER_RAD: f64 = 0.5;
 /// [`ARM_MIN_STABILITY_NM_PER_RAD`], on leg3's tuning set
 /// (`examples/studies/leg3_tuning.toml`, none of leg3's reported trials).
 pub const LEG3_MIN_STABILITY_NM_PER_RAD: f64 = 1.0;
-/// The text of `examples/limbs/leg3.toml`, compiled in.
-const LEG3_TOML: &str = include_str!("../../../examples/limbs/leg3.toml");
+/// The text of `crates/limb-sim/limbs/leg3.toml`, compiled in.
+const LEG3_TOML: &str = include_str!("../limbs/leg3.toml");
 
 impl LimbPreset {
     /// Every preset, in the order reports show them.

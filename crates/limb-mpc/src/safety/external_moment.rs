@@ -402,7 +402,7 @@ mod tests {
     #[test]
     fn a_sample_holds_every_joints_terms_at_its_offset() {
         let leg3: limb_model::LimbDescription =
-            toml::from_str(include_str!("../../../../examples/limbs/leg3.toml")).unwrap();
+            toml::from_str(include_str!("../../../limb-sim/limbs/leg3.toml")).unwrap();
         for model in
             [LimbModel::leg(), limb_model::LimbDescription::arm().model().unwrap(), leg3.model().unwrap()]
         {

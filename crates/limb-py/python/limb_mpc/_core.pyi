@@ -411,7 +411,8 @@ class LiftEnv:
         clipped to the step limits) and advance one tick. Returns a dict:
         `observation`, `reward`, `terms`, `safety`, `applied_action_m`,
         `terminated`, `truncated`, `goal_reached`, `violation` (the first safety
-        event's kind, as text) and `events` (every safety event, as dicts)."""
+        event's kind: ``{"kind": name, ...its fields}``, or None) and `events`
+        (every safety event: ``{"t_s", "kind", ...fields, "response"}``)."""
     def render(self, width: int = 480, height: int = 360, goal: bool = True) -> npt.NDArray[np.uint8]:
         """An RGB picture `(height, width, 3)` uint8 of platform, leg, effectors,
         equilibrium positions (red) and, with `goal=True`, the goal pose (green)."""
@@ -498,12 +499,13 @@ class Supervisor:
         ``pressure_centers_m``: where each contact's force acts (stacked like
         ``x``; the gravity estimator uses it). Returns ``command`` ("move", "hold", "retreat", "done"),
         ``x_eq`` (the equilibrium positions to command), ``mode``, ``events``
-        (dicts with ``t_s``, ``kind``, ``response``) and ``readings``. NaN
-        readings are sensor faults, not errors."""
+        (flat dicts: ``t_s``, ``kind`` (the event's name, e.g. ``"slip"``),
+        the kind's fields (``contact``, ``slip_m``, ...) and ``response``) and
+        ``readings``. NaN readings are sensor faults, not errors."""
         ...
     @property
     def events(self) -> list[dict[str, Any]]:
-        """Every safety event so far."""
+        """Every safety event so far, as flat dicts (as ``tick``'s)."""
         ...
     @property
     def identified_moments_nm(self) -> Optional[list[float]]:
