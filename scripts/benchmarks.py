@@ -37,6 +37,8 @@ TARGETS = [
     ("reachability check of one pose, Goal 1, K = 1000 N/m", "us", 5.0, "max"),
     ("gravity estimator, per tick", "us", 1.0, "max"),
     ("Python overhead of Controller.step", "us", 10.0, "max"),
+    ("native vector env with 2 sub-envs, env steps/s against one env", "x", 1.8, "min"),
+    ("native vector env's overhead per step over its physics", "%", 5.0, "max"),
 ]
 
 
@@ -88,6 +90,8 @@ def main():
                 sys.exit(f"cargo bench --bench {b} failed:\n{r.stderr[-2000:]}")
         py = run([sys.executable, "benches/python_step.py"])
         log.append("PYTHON_STEP\n" + (py.stdout if py.returncode == 0 else f"not run: {py.stderr[-300:]}"))
+        vec = run([sys.executable, "benches/python_vec_env.py"])
+        log.append("VEC_ENV\n" + (vec.stdout if vec.returncode == 0 else f"not run: {vec.stderr[-300:]}"))
         peers = run([sys.executable, "benches/peers/compare.py"])
         log.append("PEERS\n" + (peers.stdout if peers.returncode == 0 else f"not run: {peers.stderr[-300:]}"))
         LOG.write_text("\n".join(log))
@@ -198,6 +202,22 @@ def write(est, text):
     if over:
         measured[TARGETS[5][0]] = float(over.group(1))
 
+    # Vector env.
+    md += ["", "## The Gymnasium env, one and vectorised (`python benches/python_vec_env.py`)", ""]
+    md.append(
+        "Env steps per second with zero actions (episodes to their time-out, then reset): one `LegLiftEnv`, the "
+        "native `LegLiftVectorEnv` (the worlds stepped in parallel in Rust), the bare `VecLiftEnv.step` under it, "
+        "and Gymnasium's `SyncVectorEnv` and `AsyncVectorEnv` of the same env."
+    )
+    vec = [l[4:] for l in text.splitlines() if l.startswith("VEC ")]
+    md += [""] + ([f"- {l}" for l in vec] if vec else ["not run"])
+    native = re.search(r"LegLiftVectorEnv\((\d+)\): \d+ env steps/s, ([\d.]+)x one env", text)
+    over = re.search(r"overhead of the wrapper per env step: .* \(([-\d.]+)%\)", text)
+    if native:
+        measured[TARGETS[6][0]] = float(native.group(2))
+    if over:
+        measured[TARGETS[7][0]] = float(over.group(1))
+
     # Peers.
     md += ["", "## Peers: the controller's QP (`python benches/peers/compare.py`)", ""]
     md.append(
@@ -213,7 +233,7 @@ def write(est, text):
     md += ["", "## Targets", "", "| target | bound | this run | held |", "| --- | --- | --- | --- |"]
     for what, unit, bound, kind in TARGETS:
         v = measured.get(what)
-        cell = "not measured" if v is None else f"{v:.2f} {unit}" if unit == "us" else f"{v:.0f}{unit}"
+        cell = "not measured" if v is None else f"{v:.0f}{unit}" if unit == "x real time" else f"{v:.2f} {unit}"
         held = "-" if v is None else ("yes" if (v <= bound if kind == "max" else v >= bound) else "**no**")
         sign = "at most" if kind == "max" else "at least"
         md.append(f"| {what} | {sign} {bound:g} {unit} | {cell} | {held} |")

@@ -47,13 +47,15 @@ def main() -> int:
         total += reward
         frames.append(env.render())
         s = info["safety"]
+        q = env.unwrapped.raw_observation(obs)
         print(
-            f"{tick:4d} {obs[0]:7.3f} {obs[1]:7.3f} {reward:8.4f} {s['normal_force_n'][0]:6.1f}"
+            f"{tick:4d} {q[0]:7.3f} {q[1]:7.3f} {reward:8.4f} {s['normal_force_n'][0]:6.1f}"
             f" {s['normal_force_n'][1]:6.1f} {s['friction_margin_n'][0]:6.2f} {s['friction_margin_n'][1]:6.2f}"
         )
         if terminated or truncated:
             break
-    outcome = "goal reached" if info["goal_reached"] else f"ended: {info['violation'] or 'time limit'}"
+    ended = info["violation"]["kind"] if info["violation"] else "time limit"
+    outcome = "goal reached" if info["goal_reached"] else f"ended: {ended}"
     print(f"{outcome} after {tick} ticks ({tick / 3:.1f} s simulated), return {total:.3f}")
     path = pathlib.Path(args.frames)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -26,6 +26,7 @@ pub mod limb;
 pub mod model;
 pub mod sim;
 pub mod supervisor;
+pub mod vec_env;
 pub mod world;
 
 /// The extension module `limb_mpc._core`.
@@ -54,6 +55,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(world::run_trial_in, m)?)?;
     m.add_function(wrap_pyfunction!(world::evaluate_in, m)?)?;
     m.add_class::<env::PyLiftEnv>()?;
+    m.add_class::<vec_env::PyVecLiftEnv>()?;
     m.add_function(wrap_pyfunction!(env::study_trials, m)?)?;
     m.add_function(wrap_pyfunction!(env::observation_layout, m)?)?;
     m.add_function(wrap_pyfunction!(env::stiffness_presets, m)?)?;

@@ -162,7 +162,7 @@ def test_the_gym_env_takes_a_limb():
         assert not terminated or info["goal_reached"], info["violation"]
         if terminated or truncated:
             break
-    assert obs[env.obs_fields["q_rad"]][0] > 0.15, "the arm's shoulder rose"
+    assert env.raw_observation(obs)[env.obs_fields["q_rad"]][0] > 0.15, "the arm's shoulder rose"
 
 
 def test_mpc_params_fitted_to_a_limb():

@@ -437,6 +437,38 @@ class LiftEnv:
         (`TrialConfig::model`: the leg's or the limb's, with the episode's
         model errors)."""
 
+class VecLiftEnv:
+    """N trials one controller tick at a time, stepped in parallel in Rust
+    (rayon threads, the GIL released): the core of
+    ``limb_mpc.gym.LegLiftVectorEnv``. ``VecLiftEnv(configs, preset=None,
+    limb=None)`` builds one environment per trial-config dict (as
+    `LiftEnv`'s), in parallel; every one holds the same limb."""
+
+    def __init__(
+        self, configs: list[dict[str, Any]], preset: Optional[Preset] = None, limb: Optional[LimbSource] = None
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int:
+        """Number of environments."""
+    def observations(self) -> Array:
+        """Every environment's observation, ``(N, 2 m + 6 n)``."""
+    def reset(self, indices: list[int], configs: list[dict[str, Any]]) -> Array:
+        """Rebuild the environments `indices` from `configs` (one dict
+        each), in parallel; returns their new observations."""
+    def step(self, actions: ArrayLike, active: Optional[list[bool]] = None) -> dict[str, Any]:
+        """Step every environment whose `active` entry is true (all when
+        None) with its row of `actions` ``(N, 2 n)`` (m, clipped to the step
+        limits), in parallel. Returns batched ``observations``, ``rewards``,
+        ``terminated``, ``truncated``, ``goal_reached`` and lists of N
+        ``violations``, ``events`` and ``terms`` (as `LiftEnv.step`'s); an
+        inactive environment keeps its observation, reward 0, flags false.
+        Complex, text and object actions are a TypeError."""
+    @property
+    def configs_now(self) -> list[dict[str, Any]]:
+        """Every environment's `TrialConfig`, as dicts."""
+    def model(self, index: int) -> LimbModel:
+        """The controller's model of environment `index`'s limb."""
+
 def observation_layout(num_links: int = 2, num_effectors: int = 2) -> dict[str, tuple[int, int, float]]:
     """The environment's observation vector for `num_links` links and
     `num_effectors` effectors (the leg's by default): field name -> (start,
