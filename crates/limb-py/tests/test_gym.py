@@ -295,6 +295,12 @@ def test_mpc_policy_drives_the_vector_env_with_autoreset():
 def test_gymnasium_checks_the_vector_env_and_make_vec_uses_it():
     venv = gymnasium.make_vec(lg.ENV_ID, num_envs=2, vectorization_mode="vector_entry_point")
     assert isinstance(venv.unwrapped, lg.LegLiftVectorEnv)
+    assert venv.unwrapped.max_episode_steps == lg.MAX_EPISODE_STEPS
     obs, _ = venv.reset(seed=0)
     assert venv.observation_space.contains(obs)
     venv.close()
+    # A shorter horizon truncates every sub-environment at it.
+    short = lg.LegLiftVectorEnv(2, max_episode_steps=3)
+    short.reset(seed=0)
+    flags = [short.step(np.zeros((2, 4), dtype=np.float32))[3] for _ in range(3)]
+    assert not flags[0].any() and not flags[1].any() and flags[2].all()

@@ -381,12 +381,19 @@ class LegLiftVectorEnv(gymnasium.vector.VectorEnv):
         preset: Optional[str] = None,
         limb: Any = None,
         normalize_obs: bool = True,
+        max_episode_steps: Optional[int] = None,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise TypeError(f"num_envs must be an integer, got {type(num_envs).__name__}")
         if not 1 <= int(num_envs) <= 1024:
             raise ValueError(f"num_envs must be 1 to 1024, got {num_envs}")
         self.num_envs = int(num_envs)
+        if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or int(max_episode_steps) < 1):
+            raise ValueError(f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}")
+        #: Steps after which an episode is truncated (None: the trial's
+        #: time-out only, which truncates in Rust as well).
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self.base_config = dict(config or {})
         self.randomize = bool(randomize)
         self.preset = preset
@@ -440,6 +447,7 @@ class LegLiftVectorEnv(gymnasium.vector.VectorEnv):
         cfgs = [self._config(i) for i in range(self.num_envs)]
         self._core = VecLiftEnv(cfgs, preset=self.preset, limb=self.limb)
         self._ended[:] = False
+        self._steps[:] = 0
         self.episodes += 1
         return self._observe(self._core.observations()), {}
 
@@ -455,8 +463,13 @@ class LegLiftVectorEnv(gymnasium.vector.VectorEnv):
         if len(ended):
             self._core.reset([int(i) for i in ended], [self._config(int(i)) for i in ended])
             self.episodes[ended] += 1
-        r = self._core.step(np.clip(a, -1.0, 1.0) * self.step_limit_m, [not e for e in self._ended])
+            self._steps[ended] = 0
+        stepped = ~self._ended
+        r = self._core.step(np.clip(a, -1.0, 1.0) * self.step_limit_m, [bool(s) for s in stepped])
+        self._steps[stepped] += 1
         terminated, truncated = r["terminated"].copy(), r["truncated"].copy()
+        if self.max_episode_steps is not None:
+            truncated |= stepped & ~terminated & (self._steps >= self.max_episode_steps)
         self._ended = terminated | truncated
         info = {"violation": r["violations"], "events": r["events"], "goal_reached": r["goal_reached"]}
         return self._observe(r["observations"]), r["rewards"].copy(), terminated, truncated, info
