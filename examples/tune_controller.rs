@@ -6,9 +6,11 @@
 //! Writes `docs/controller_tuning.md`; the constants'
 //! comments point there.
 //!
-//! `cargo run --release --example tune_controller`
+//! `cargo run --release --example tune_controller [-- --light-pads]`
 
 use std::fmt::Write as _;
+
+use clap::Parser;
 
 use limb_mpc::{RECOMMENDED_FRICTION_RESERVE, RECOMMENDED_MIN_STABILITY_NM_PER_RAD};
 use limb_sim::limb::{ARM_MIN_STABILITY_NM_PER_RAD, LEG3_MIN_STABILITY_NM_PER_RAD, LimbPreset};
@@ -22,8 +24,18 @@ const MARGINS: [Option<f64>; 7] = [None, Some(0.5), Some(1.0), Some(2.0), Some(3
 /// Reserves tried.
 const RESERVES: [f64; 5] = [0.0, 0.05, 0.1, 0.15, 0.2];
 
+/// Tune the recommended controller's measured settings on the tuning set
+/// and write docs/controller_tuning.md.
+#[derive(Parser)]
+struct Args {
+    /// Only the light limbs' sections (the arm's and leg3's margins and
+    /// pads), printed; the docs are left as they are.
+    #[arg(long)]
+    light_pads: bool,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    if std::env::args().any(|a| a == "--light-pads") {
+    if Args::parse().light_pads {
         // Only the light limbs' sections, printed (docs untouched).
         let mut md = String::new();
         let mut chosen = Vec::new();

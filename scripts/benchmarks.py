@@ -92,6 +92,8 @@ def main():
         log.append("PYTHON_STEP\n" + (py.stdout if py.returncode == 0 else f"not run: {py.stderr[-300:]}"))
         vec = run([sys.executable, "benches/python_vec_env.py"])
         log.append("VEC_ENV\n" + (vec.stdout if vec.returncode == 0 else f"not run: {vec.stderr[-300:]}"))
+        ppo = run([sys.executable, "benches/python_ppo.py"])
+        log.append("PPO_RUN\n" + (ppo.stdout if ppo.returncode == 0 else f"not run: {ppo.stderr[-300:]}"))
         peers = run([sys.executable, "benches/peers/compare.py"])
         log.append("PEERS\n" + (peers.stdout if peers.returncode == 0 else f"not run: {peers.stderr[-300:]}"))
         LOG.write_text("\n".join(log))
@@ -217,6 +219,16 @@ def write(est, text):
         measured[TARGETS[6][0]] = float(native.group(2))
     if over:
         measured[TARGETS[7][0]] = float(over.group(1))
+
+    # Training.
+    md += ["", "## Training PPO on the fixed-goal leg (`python benches/python_ppo.py`)", ""]
+    ppo = re.search(r"PPO_RUN\n(.*)", text)
+    md.append(
+        "Stable-Baselines3's PPO with the setup the env's docs recommend (the registered env: normalised actions "
+        "and observations, its time limit; the reward normalised by `VecNormalize`), Goal 1 of the paper, then "
+        "evaluation episodes against `MpcPolicy` (extra `limb_mpc[rl]`): "
+        + (ppo.group(1).strip() if ppo else "not run")
+    )
 
     # Peers.
     md += ["", "## Peers: the controller's QP (`python benches/peers/compare.py`)", ""]
