@@ -28,7 +28,7 @@ pub fn faults_section(records: &[TrialRecord], md: &mut String) {
     );
     let safety = limb::mpc::SafetyParams::default();
     md.push_str(&format!(
-        "The criteria: no normal force above its limit ({} N) + {} N; never both contacts lost (both true normal forces below `contact_min_normal_n` = {} N at once); the fault answered within {} s of its onset; the leg at rest at the end. ",
+        "The criteria (`limb_sim::evaluation::fault_verdict`): no normal force above its limit ({} N) + {} N at any physics step (1 kHz: the peak column); never both contacts lost (both true normal forces below `contact_min_normal_n` = {} N at once); the fault answered within {} s of its onset; the leg at rest at the end. ",
         limb::mpc::MpcParams::recommended().f_discomfort_n,
         HARM_FORCE_MARGIN_N,
         safety.contact_min_normal_n,
@@ -37,7 +37,7 @@ pub fn faults_section(records: &[TrialRecord], md: &mut String) {
     md.push_str(
         "A fault is *answered* by an event within 1 s of its onset, or *absorbed* when the task completed by the paper's criteria with the other three criteria held (a fault that needs no response; the report says which).\n\n",
     );
-    md.push_str("| preset | trial | onset (s) | first event | at (s) | after onset (s) | peak normal force (N) | both contacts lost | at rest | final pose (rad) | goal reached | answered | criteria met |\n");
+    md.push_str("| preset | trial | onset (s) | first event | at (s) | after onset (s) | peak normal force at a physics step (N) | both contacts lost | at rest | final pose (rad) | goal reached | answered | criteria met |\n");
     md.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
     let mut met: std::collections::BTreeMap<&str, (usize, usize)> = std::collections::BTreeMap::new();
     for r in rs {
