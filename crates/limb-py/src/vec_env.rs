@@ -1,5 +1,6 @@
-//! `VecLiftEnv`: N lift environments stepped in parallel in Rust (rayon,
-//! the GIL released), behind `limb_mpc.gym.LegLiftVectorEnv`.
+//! `VecLiftEnv`: N lift environments stepped in parallel in Rust (a thread
+//! per core, the GIL released; built with rayon), behind
+//! `limb_mpc.gym.LegLiftVectorEnv`.
 
 use std::sync::Mutex;
 
@@ -82,6 +83,41 @@ impl PyVecLiftEnv {
         let flat: Vec<f64> = envs.iter().flat_map(|e| e.observation().to_vec()).collect();
         Ok(PyArray1::from_vec(py, flat).reshape([envs.len(), self.obs_len])?)
     }
+}
+
+/// A chunk of environments with their actions and activity flags.
+type Chunk<'a> = (&'a mut [LiftEnv], (&'a [Vec<f64>], &'a [bool]));
+
+/// Step `envs` with `acts` where `active`, in as many chunks as there are
+/// cores: the calling thread steps the first chunk and one scoped thread
+/// each of the others, so that no chunk waits for a pool's worker to wake
+/// (a tick is a few milliseconds of physics per environment).
+fn step_parallel(
+    envs: &mut [LiftEnv],
+    acts: &[Vec<f64>],
+    active: &[bool],
+) -> std::result::Result<Vec<Option<EnvStep>>, limb_sim::SimError> {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    let per = envs.len().div_ceil(cores.clamp(1, envs.len().max(1)));
+    let step_chunk = |(chunk, (a, on)): Chunk<'_>| {
+        chunk
+            .iter_mut()
+            .zip(a)
+            .zip(on)
+            .map(|((e, a), &on)| if on { e.step(a).map(Some) } else { Ok(None) })
+            .collect::<std::result::Result<Vec<_>, _>>()
+    };
+    let mut chunks = envs.chunks_mut(per).zip(acts.chunks(per).zip(active.chunks(per)));
+    let Some(first) = chunks.next() else { return Ok(Vec::new()) };
+    std::thread::scope(|s| {
+        let others: Vec<_> = chunks.map(|c| s.spawn(move || step_chunk(c))).collect();
+        let mut out = step_chunk(first)?;
+        for h in others {
+            let part = h.join().map_err(|_| limb_sim::SimError::Simulation("a worker panicked".into()))??;
+            out.extend(part);
+        }
+        Ok(out)
+    })
 }
 
 #[pymethods]
@@ -186,15 +222,7 @@ impl PyVecLiftEnv {
             return Err(config_err(py, format!("active must have {n} entries, got {}", active.len())));
         }
         let all: &mut Vec<LiftEnv> = &mut envs;
-        let results: Vec<Option<EnvStep>> = guard(py, || {
-            py.detach(|| {
-                all.par_iter_mut()
-                    .zip(acts.par_iter())
-                    .zip(active.par_iter())
-                    .map(|((e, a), &on)| if on { e.step(a).map(Some) } else { Ok(None) })
-                    .collect::<std::result::Result<Vec<_>, _>>()
-            })
-        })?;
+        let results: Vec<Option<EnvStep>> = guard(py, || py.detach(|| step_parallel(all, &acts, &active)))?;
         let d = PyDict::new(py);
         d.set_item("observations", self.observations_of(py, &envs)?)?;
         let col = |f: &dyn Fn(&EnvStep) -> f64| {

@@ -304,3 +304,10 @@ def test_gymnasium_checks_the_vector_env_and_make_vec_uses_it():
     short.reset(seed=0)
     flags = [short.step(np.zeros((2, 4), dtype=np.float32))[3] for _ in range(3)]
     assert not flags[0].any() and not flags[1].any() and flags[2].all()
+
+
+def test_stable_baselines3s_checker_passes_without_warnings():
+    sb3 = pytest.importorskip("stable_baselines3.common.env_checker")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3.check_env(lg.LegLiftEnv(), warn=True)

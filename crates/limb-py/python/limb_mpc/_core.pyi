@@ -439,7 +439,7 @@ class LiftEnv:
 
 class VecLiftEnv:
     """N trials one controller tick at a time, stepped in parallel in Rust
-    (rayon threads, the GIL released): the core of
+    (a thread per core, the GIL released): the core of
     ``limb_mpc.gym.LegLiftVectorEnv``. ``VecLiftEnv(configs, preset=None,
     limb=None)`` builds one environment per trial-config dict (as
     `LiftEnv`'s), in parallel; every one holds the same limb."""

@@ -360,7 +360,7 @@ class LegLiftEnv(gymnasium.Env):
 
 class LegLiftVectorEnv(gymnasium.vector.VectorEnv):
     """``num_envs`` lift environments stepped in parallel in Rust (one world
-    per sub-environment, rayon threads, the GIL released), as a Gymnasium
+    per sub-environment, a thread per core, the GIL released), as a Gymnasium
     vector environment with autoreset (``AutoresetMode.NEXT_STEP``: the step
     after a sub-environment ends resets it and returns its first
     observation, with reward 0).
