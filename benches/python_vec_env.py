@@ -3,17 +3,21 @@ vector env (N worlds stepped in parallel in Rust) and Gymnasium's
 SyncVectorEnv and AsyncVectorEnv of the same env. Run after
 ``pip install "./crates/limb-py[gym]"``:
 
-    python benches/python_vec_env.py [--seconds 5]
+    python benches/python_vec_env.py [--seconds 3] [--rounds 5]
 
-Each runs zero actions (episodes run to their time-out, then autoreset)
-for about ``--seconds`` of wall time after a warm-up; a line per variant
-with its total env steps per second and its ratio to one env, and the
-native vector env's overhead per step over its physics (the same worlds
-stepped without the Python wrapper, ``VecLiftEnv.step`` alone).
+Each variant runs zero actions (episodes run to their time-out, then
+reset) for ``--seconds`` of wall time per round, the variants interleaved
+round by round so that all see the same machine; a line per variant with
+its median over the rounds of total env steps per second and its ratio to
+one env's median, and the native vector env's overhead per step over its
+physics (the same worlds stepped without the Python wrapper,
+``VecLiftEnv.step`` alone).
 """
 
 import argparse
+import multiprocessing
 import os
+import statistics
 import time
 
 import gymnasium
@@ -32,12 +36,39 @@ def rate(step, n, seconds):
     return k * n / (time.perf_counter() - t0)
 
 
+def _alone(seconds, q):
+    """One env stepped alone in its own process (for the machine's ceiling)."""
+    env = lg.LegLiftEnv()
+    env.reset(seed=0)
+    zero = np.zeros(4, dtype=np.float32)
+
+    def single():
+        _, _, term, trunc, _ = env.step(zero)
+        if term or trunc:
+            env.reset()
+
+    q.put(rate(single, 1, seconds))
+
+
+def processes(n, seconds):
+    """Total env steps/s of n single envs in n processes, no communication:
+    what n cores give this simulation at all."""
+    q = multiprocessing.Queue()
+    ps = [multiprocessing.Process(target=_alone, args=(seconds, q)) for _ in range(n)]
+    for p in ps:
+        p.start()
+    total = sum(q.get() for _ in ps)
+    for p in ps:
+        p.join()
+    return total
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--seconds", type=float, default=5.0)
+    ap.add_argument("--seconds", type=float, default=3.0)
+    ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
     n = min(2, os.cpu_count() or 1)
-    out = {}
 
     env = lg.LegLiftEnv()
     env.reset(seed=0)
@@ -48,30 +79,43 @@ def main() -> None:
         if term or trunc:
             env.reset()
 
-    out["one env"] = rate(single, 1, args.seconds)
     venv = lg.LegLiftVectorEnv(n)
     venv.reset(seed=0)
     zeros = np.zeros((n, 4), dtype=np.float32)
-    out[f"LegLiftVectorEnv({n})"] = rate(lambda: venv.step(zeros), n, args.seconds)
     core = limb_mpc.VecLiftEnv([lg.trial_config()] * n)
     raw = np.zeros((n, 4))
     ticks = [0]
 
     def core_step():
         ticks[0] += 1
-        if ticks[0] % 400 == 0:
+        if ticks[0] % lg.MAX_EPISODE_STEPS == 0:
             core.reset(list(range(n)), [lg.trial_config()] * n)
         core.step(raw)
 
-    out[f"VecLiftEnv.step({n}), no wrapper"] = rate(core_step, n, args.seconds)
-    for name, cls in (("SyncVectorEnv", gymnasium.vector.SyncVectorEnv), ("AsyncVectorEnv", gymnasium.vector.AsyncVectorEnv)):
-        v = cls([lambda: lg.LegLiftEnv() for _ in range(n)])
-        v.reset(seed=0)
-        out[f"{name}({n})"] = rate(lambda: v.step(zeros), n, args.seconds)
-        v.close()
+    sync = gymnasium.vector.SyncVectorEnv([lambda: lg.LegLiftEnv() for _ in range(n)])
+    asyn = gymnasium.vector.AsyncVectorEnv([lambda: lg.LegLiftEnv() for _ in range(n)])
+    sync.reset(seed=0)
+    asyn.reset(seed=0)
+    variants = {
+        "one env": (single, 1),
+        f"LegLiftVectorEnv({n})": (lambda: venv.step(zeros), n),
+        f"VecLiftEnv.step({n}), no wrapper": (core_step, n),
+        f"SyncVectorEnv({n})": (lambda: sync.step(zeros), n),
+        f"AsyncVectorEnv({n})": (lambda: asyn.step(zeros), n),
+    }
+    rates = {k: [] for k in variants}
+    ceiling = f"{n} envs in {n} processes, no communication (the machine's ceiling)"
+    rates[ceiling] = []
+    for _ in range(args.rounds):
+        for k, (step, m) in variants.items():
+            rates[k].append(rate(step, m, args.seconds))
+        rates[ceiling].append(processes(n, args.seconds))
+    sync.close()
+    asyn.close()
+    out = {k: statistics.median(v) for k, v in rates.items()}
     base = out["one env"]
     for k, v in out.items():
-        print(f"VEC {k}: {v:.0f} env steps/s, {v / base:.2f}x one env")
+        print(f"VEC {k}: {v:.0f} env steps/s, {v / base:.2f}x one env (median of {args.rounds} rounds of {args.seconds:g} s)")
     wrapper = 1.0 / out[f"LegLiftVectorEnv({n})"] - 1.0 / out[f"VecLiftEnv.step({n}), no wrapper"]
     physics = 1.0 / out[f"VecLiftEnv.step({n}), no wrapper"]
     print(f"VEC overhead of the wrapper per env step: {wrapper * 1e6:.1f} us over {physics * 1e6:.1f} us ({100 * wrapper / physics:.1f}%)")
