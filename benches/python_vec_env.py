@@ -36,8 +36,8 @@ def rate(step, n, seconds):
     return k * n / (time.perf_counter() - t0)
 
 
-def _alone(seconds, q):
-    """One env stepped alone in its own process (for the machine's ceiling)."""
+def single_env_step():
+    """One env's step with zero actions, resetting at an episode's end."""
     env = lg.LegLiftEnv()
     env.reset(seed=0)
     zero = np.zeros(4, dtype=np.float32)
@@ -47,7 +47,12 @@ def _alone(seconds, q):
         if term or trunc:
             env.reset()
 
-    q.put(rate(single, 1, seconds))
+    return single
+
+
+def _alone(seconds, q):
+    """One env stepped alone in its own process (for the machine's ceiling)."""
+    q.put(rate(single_env_step(), 1, seconds))
 
 
 def processes(n, seconds):
@@ -69,16 +74,7 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
     n = min(2, os.cpu_count() or 1)
-
-    env = lg.LegLiftEnv()
-    env.reset(seed=0)
-    zero = np.zeros(4, dtype=np.float32)
-
-    def single():
-        _, _, term, trunc, _ = env.step(zero)
-        if term or trunc:
-            env.reset()
-
+    single = single_env_step()
     venv = lg.LegLiftVectorEnv(n)
     venv.reset(seed=0)
     zeros = np.zeros((n, 4), dtype=np.float32)
