@@ -42,6 +42,40 @@ fn mujoco_tuning() -> Result<Option<MujocoTuning>, Box<dyn std::error::Error>> {
     Ok(Some((most(|s| s.largest_mismatch_rad), most(|s| s.longest_stall_s), ok.len(), world)))
 }
 
+/// The MuJoCo tuning set's outcome with the defaults enforcing, how many
+/// records and the world's fingerprint.
+type MujocoEnforced = (safety_tuning::EnforcedOutcome, usize, String);
+
+/// The MuJoCo tuning set run with the defaults enforcing, from its records
+/// (`examples/python/cross_world.py` writes them), this build's only: its
+/// outcome, how many records and the world's fingerprint; `None` when the
+/// folder has none. Records run with a slip limit other than `max_slip_m`
+/// (the default's) are refused: they judge another limit.
+fn mujoco_enforced(max_slip_m: f64) -> Result<Option<MujocoEnforced>, Box<dyn std::error::Error>> {
+    let jsonl = std::path::Path::new("out/worlds/mujoco-tuning-enforced/trials.jsonl");
+    if !jsonl.exists() {
+        return Ok(None);
+    }
+    let (records, world) = limb_sim::study::records_of_this_build(jsonl)?;
+    let mut out = safety_tuning::EnforcedOutcome::default();
+    for r in &records {
+        let ran = r.trial.config.safety.max_slip_m;
+        if ran != max_slip_m {
+            return Err(format!(
+                "{}: trial {} ran with slip limit {ran} m, the default is {max_slip_m} m: run \
+                 `python examples/python/cross_world.py --only mujoco-tuning-enforced` again",
+                jsonl.display(),
+                r.trial.id
+            )
+            .into());
+        }
+        if let Ok(s) = &r.summary {
+            out.add_summary(s, max_slip_m);
+        }
+    }
+    Ok((!records.is_empty()).then_some((out, records.len(), world)))
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let set = safety_tuning::measure(&|_| {})?;
     let pop = safety_tuning::measure_population()?;
@@ -157,18 +191,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
     }
     // The slip limit is a harm limit: the rule turned inward, from the slip
-    // stops of the tuning population with the defaults enforcing, and with
-    // the limit one step higher (the largest limit that keeps its own
-    // overshoot, doubled, within the criterion).
-    let outcome = safety_tuning::population_outcome(&d)?;
+    // stops of the tuning sets with the defaults enforcing (the Rapier
+    // tuning set and population, the MuJoCo tuning set from its records),
+    // and, in Rapier, with the limit one step higher: a limit must hold in
+    // every world, so one world's failure one step up settles the rule.
     let step_m = 0.001;
-    let above =
-        safety_tuning::population_outcome(&SafetyParams { max_slip_m: d.max_slip_m + step_m, ..d.clone() })?;
+    let above_params = SafetyParams { max_slip_m: d.max_slip_m + step_m, ..d.clone() };
+    let outcome = safety_tuning::outcome(safety_tuning::TUNING_POPULATION, &d)?;
+    let above = safety_tuning::outcome(safety_tuning::TUNING_POPULATION, &above_params)?;
+    let set_outcome = safety_tuning::outcome(safety_tuning::TUNING_SET, &d)?;
+    let set_above = safety_tuning::outcome(safety_tuning::TUNING_SET, &above_params)?;
+    let mj_enforced = mujoco_enforced(d.max_slip_m)?;
+    let at_all = [Some(&set_outcome), mj_enforced.as_ref().map(|m| &m.0)]
+        .into_iter()
+        .flatten()
+        .fold(outcome, |a, b| a.and(b));
+    let above_all = above.and(&set_above);
     let criterion = limb_sim::trial::MAX_SLIP_M;
     let slip_rule = safety_tuning::largest_inward_limit(
         criterion,
-        (d.max_slip_m, outcome.slip_overshoot_m),
-        (d.max_slip_m + step_m, above.slip_overshoot_m),
+        (d.max_slip_m, at_all.slip_overshoot_m),
+        (d.max_slip_m + step_m, above_all.slip_overshoot_m),
         step_m,
     );
     let chosen = [
@@ -186,18 +229,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
          over the tuning set, the tuning population and the MuJoCo tuning set, against the default in the code \
          (`tests/tuning_docs.rs` fails when they differ). The slip limit is a harm limit, so the rule runs inward: \
          the largest limit, in steps of 1 mm, that plus twice the largest overshoot of its slip stops (how far the \
-         true slip went past the limit while the supervisor held and lowered the limb) on the tuning population \
-         stays within the paper's criterion ({criterion} m): at the default {:.3} m, {} slip stops, largest overshoot \
-         {:.4} m; at {:.3} m, {} slip stops, largest overshoot {:.4} m.\n\n\
-         | constant | the rule | default |\n| --- | --- | --- |",
+         true slip went past the limit while the supervisor held and lowered the limb) stays within the paper's \
+         criterion ({criterion} m), over the tuning sets with the defaults enforcing; one step above the default \
+         is run in Rapier only (a limit must hold in every world: one world's failure settles it).\n\n\
+         | slip limit (m) | set | trials | slip stops | largest overshoot (m) |\n| --- | --- | --- | --- | --- |",
         limb_mpc::safety::MEASURED_LIMITS_RULE,
-        d.max_slip_m,
-        outcome.slip_stops,
-        outcome.slip_overshoot_m,
-        d.max_slip_m + step_m,
-        above.slip_stops,
-        above.slip_overshoot_m,
     )?;
+    let mut slip_rows = vec![
+        (d.max_slip_m, "Rapier tuning population".to_string(), outcome),
+        (d.max_slip_m, "Rapier tuning set".to_string(), set_outcome),
+    ];
+    match &mj_enforced {
+        Some((o, n, world)) => slip_rows.push((
+            d.max_slip_m,
+            format!("MuJoCo tuning set, contact physics drawn (world `{world}`, {n} records)"),
+            *o,
+        )),
+        None => md.push_str(
+            "\n(No MuJoCo records of the tuning set enforcing at this build's default slip limit: \
+             `python examples/python/cross_world.py` writes them to `out/worlds/mujoco-tuning-enforced`; \
+             the rule below spans Rapier only.)\n\n",
+        ),
+    }
+    slip_rows.push((d.max_slip_m + step_m, "Rapier tuning population".to_string(), above));
+    slip_rows.push((d.max_slip_m + step_m, "Rapier tuning set".to_string(), set_above));
+    for (limit, set, o) in &slip_rows {
+        writeln!(md, "| {limit:.3} | {set} | {} | {} | {:.4} |", o.trials, o.slip_stops, o.slip_overshoot_m)?;
+    }
+    md.push_str("\n| constant | the rule | default |\n| --- | --- | --- |\n");
     for (name, r, v) in chosen {
         writeln!(md, "| `{name}` | {r} | {v} |")?;
         if r != v {

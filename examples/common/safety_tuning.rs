@@ -68,7 +68,7 @@ pub fn measuring() -> SafetyParams {
 
 /// Runs the tuning set with `world` applied to each trial's configuration.
 pub fn measure(world: &(dyn Fn(&mut TrialConfig) + Sync)) -> Result<Readings, Box<dyn std::error::Error>> {
-    measure_file("examples/studies/tuning.toml", world, &|_, r| r.summary.success)
+    measure_file(TUNING_SET, world, &|_, r| r.summary.success)
 }
 
 /// The tuning population (`examples/studies/population_tuning.toml`, seed 1;
@@ -76,12 +76,11 @@ pub fn measure(world: &(dyn Fn(&mut TrialConfig) + Sync)) -> Result<Readings, Bo
 /// harm (`limb_sim::evaluation::harms`): what bodies the controller was not
 /// built for read when a lift goes well.
 pub fn measure_population() -> Result<Readings, Box<dyn std::error::Error>> {
-    measure_file("examples/studies/population_tuning.toml", &|_| {}, &|cfg, r| {
+    measure_file(TUNING_POPULATION, &|_| {}, &|cfg, r| {
         r.summary.success && limb_sim::evaluation::harms(cfg, &r.summary).is_empty()
     })
 }
 
-/// Runs the study at `path` with `world` applied to each trial's
 /// Runs the study at `path` with `world` applied to each trial's
 /// configuration; the trials that pass `counts` are read.
 fn measure_file(
@@ -158,9 +157,12 @@ impl Readings {
     }
 }
 
-/// The tuning population run with the supervisor's limits `safety`
-/// enforcing ([`population_outcome`]).
-pub struct PopulationOutcome {
+/// A tuning study run with the supervisor's limits `safety` enforcing
+/// ([`outcome`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EnforcedOutcome {
+    /// Trials run.
+    pub trials: usize,
     /// Reached goals among the reachable ones (by
     /// [`limb_sim::true_reachability`]).
     pub reached: usize,
@@ -169,34 +171,67 @@ pub struct PopulationOutcome {
     /// Trials stopped by the slip check.
     pub slip_stops: usize,
     /// Largest overshoot of a slip stop, m: how far the true slip went
-    /// beyond `safety.max_slip_m` while the supervisor held and lowered
-    /// the limb (0 without slip stops).
+    /// beyond the slip limit while the supervisor held and lowered the
+    /// limb (0 without slip stops).
     pub slip_overshoot_m: f64,
 }
 
-/// The tuning population with the supervisor's limits `safety` enforcing
-/// (each trial's own sensor noise).
-pub fn population_outcome(safety: &SafetyParams) -> Result<PopulationOutcome, Box<dyn std::error::Error>> {
-    let study = StudyFile::from_toml(&std::fs::read_to_string("examples/studies/population_tuning.toml")?)?;
-    let runs: Vec<(bool, bool, Option<f64>)> = study
+impl EnforcedOutcome {
+    /// Adds one trial's outcome: whether its goal is reachable for the
+    /// true body, whether it succeeded, and its overshoot when the slip
+    /// check stopped it.
+    pub fn add(&mut self, reachable: bool, success: bool, slip_overshoot_m: Option<f64>) {
+        self.trials += 1;
+        self.reachable += usize::from(reachable);
+        self.reached += usize::from(reachable && success);
+        if let Some(o) = slip_overshoot_m {
+            self.slip_stops += 1;
+            self.slip_overshoot_m = self.slip_overshoot_m.max(o);
+        }
+    }
+
+    /// One trial's summary, run with the slip limit `max_slip_m`.
+    pub fn add_summary(&mut self, s: &limb_sim::TrialSummary, max_slip_m: f64) {
+        let slip_stop =
+            matches!(&s.status, TrialStatus::SafetyStop { event: SafetyEventKind::Slip { .. }, .. });
+        let overshoot = slip_stop.then(|| (s.max_slip_cm / 100.0 - max_slip_m).max(0.0));
+        self.add(s.true_reach.as_ref().is_some_and(|r| r.is_reachable()), s.success, overshoot);
+    }
+
+    /// Both outcomes together (the largest overshoot of either).
+    pub fn and(mut self, other: &Self) -> Self {
+        self.trials += other.trials;
+        self.reached += other.reached;
+        self.reachable += other.reachable;
+        self.slip_stops += other.slip_stops;
+        self.slip_overshoot_m = self.slip_overshoot_m.max(other.slip_overshoot_m);
+        self
+    }
+}
+
+/// The tuning population (`examples/studies/population_tuning.toml`).
+pub const TUNING_POPULATION: &str = "examples/studies/population_tuning.toml";
+/// The tuning set (`examples/studies/tuning.toml`).
+pub const TUNING_SET: &str = "examples/studies/tuning.toml";
+
+/// The study at `path` with the supervisor's limits `safety` enforcing
+/// (each trial's own sensor noise), in the Rapier world.
+pub fn outcome(path: &str, safety: &SafetyParams) -> Result<EnforcedOutcome, Box<dyn std::error::Error>> {
+    let study = StudyFile::from_toml(&std::fs::read_to_string(path)?)?;
+    let runs: Vec<limb_sim::TrialSummary> = study
         .trials()
         .par_iter()
         .filter_map(|t| {
             let mut cfg = t.config.clone();
             cfg.safety = SafetyParams { sensor_noise: cfg.safety.sensor_noise, ..safety.clone() };
-            let s = run_trial(&cfg).ok()?.summary;
-            let slip_stop =
-                matches!(&s.status, TrialStatus::SafetyStop { event: SafetyEventKind::Slip { .. }, .. });
-            let overshoot = slip_stop.then(|| (s.max_slip_cm / 100.0 - safety.max_slip_m).max(0.0));
-            Some((s.true_reach.as_ref().is_some_and(|r| r.is_reachable()), s.success, overshoot))
+            Some(run_trial(&cfg).ok()?.summary)
         })
         .collect();
-    Ok(PopulationOutcome {
-        reached: runs.iter().filter(|c| c.0 && c.1).count(),
-        reachable: runs.iter().filter(|c| c.0).count(),
-        slip_stops: runs.iter().filter(|c| c.2.is_some()).count(),
-        slip_overshoot_m: runs.iter().filter_map(|c| c.2).fold(0.0, f64::max),
-    })
+    let mut out = EnforcedOutcome::default();
+    for s in &runs {
+        out.add_summary(s, safety.max_slip_m);
+    }
+    Ok(out)
 }
 
 /// A harm limit by the measured limits' rule turned inward: the largest

@@ -21,7 +21,11 @@ by the same protocol in each world: ``limb_mpc.evaluate`` in Rapier,
 - ``<world>-tuning``: the tuning set (``examples/studies/tuning.toml``, no
   reported goal) with every check measuring but none tripping; in MuJoCo each trial's contact physics drawn at random
   (friction, softness, pad width and rotation damping, joint damping, with
-  and without the foot), seeded by the trial's id.
+  and without the foot), seeded by the trial's id;
+- ``mujoco-tuning-enforced``: the MuJoCo tuning set, contact physics drawn
+  as above, with the default limits enforcing: ``tune_safety`` reads its
+  slip stops for the slip limit's rule (it runs Rapier's tuning sets
+  itself).
 
 Records go to ``out/worlds/<folder>/trials.jsonl`` (resumable: a rerun
 runs only what is missing). The report (``evaluate --report``) reads them.
@@ -131,14 +135,22 @@ def run(out: pathlib.Path, only: set) -> None:
             continue
         tuning = study("tuning", safety=MEASURE_ONLY)
         if world == "mujoco":
-            # The drawn contact physics are this script's: its source is
-            # part of the world's fingerprint.
-            digest = hashlib.sha256(pathlib.Path(__file__).read_bytes()).hexdigest()[:16]
-            fingerprint = f"{mujoco_world.FINGERPRINT}+drawn-{digest}"
-            records = limb_mpc.evaluate_in(tuning, str(out / folder), tuning_world, world_fingerprint=fingerprint)
+            records = limb_mpc.evaluate_in(tuning, str(out / folder), tuning_world, world_fingerprint=drawn_fingerprint())
         else:
             records = evaluate(tuning, out / folder)
         print(f"{folder}/tuning: ran {len(records)}", flush=True)
+    folder = "mujoco-tuning-enforced"
+    if not only or folder in only:
+        enforced = study("tuning")
+        records = limb_mpc.evaluate_in(enforced, str(out / folder), tuning_world, world_fingerprint=drawn_fingerprint())
+        print(f"{folder}/tuning: ran {len(records)}", flush=True)
+
+
+def drawn_fingerprint() -> str:
+    """The MuJoCo world's fingerprint with its contact physics drawn: the
+    draws are this script's, so its source is part of it."""
+    digest = hashlib.sha256(pathlib.Path(__file__).read_bytes()).hexdigest()[:16]
+    return f"{mujoco_world.FINGERPRINT}+drawn-{digest}"
 
 
 def main() -> None:

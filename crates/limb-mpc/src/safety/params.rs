@@ -230,8 +230,11 @@ pub struct SafetyParams {
 /// limit sits below the criterion by what slips during that response: the
 /// measured limits' rule turned inward ([`MEASURED_LIMITS_RULE`]), the
 /// largest limit, in steps of 1 mm, that plus twice the largest overshoot
-/// past it of its slip stops on the tuning population (these defaults
-/// enforcing) stays within the criterion (docs/safety_tuning.md, "Chosen").
+/// past it of its slip stops stays within the criterion, with these
+/// defaults enforcing on the tuning sets of both worlds (the tuning set in
+/// Rapier and in MuJoCo with its contact physics drawn, the tuning
+/// population in Rapier); one step above, a failure in one world settles
+/// it (docs/safety_tuning.md, "Chosen").
 pub const DEFAULT_SLIP_M: f64 = 0.013;
 
 /// Default of [`SafetyParams::friction_tolerance`]: `None`, off. Measured
