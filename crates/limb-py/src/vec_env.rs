@@ -1,10 +1,13 @@
-//! `VecLiftEnv`: N lift environments stepped in parallel in Rust (a thread
-//! per core, the GIL released; built with rayon), behind
+//! `VecLiftEnv`: N lift environments stepped in parallel in Rust (one chunk
+//! per core: the calling thread's and a long-lived worker thread's each,
+//! the GIL released; built in parallel with rayon), behind
 //! `limb_mpc.gym.LegLiftVectorEnv`.
 
-use std::sync::Mutex;
+use std::panic::AssertUnwindSafe;
+use std::sync::{Mutex, mpsc};
+use std::thread::JoinHandle;
 
-use limb_sim::{EnvStep, LiftEnv, TrialConfig};
+use limb_sim::{EnvStep, LiftEnv, SimError, TrialConfig};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
@@ -21,7 +24,7 @@ use crate::errors::Result;
 /// sizes).
 #[pyclass(name = "VecLiftEnv", module = "limb_mpc._core", frozen)]
 pub struct PyVecLiftEnv {
-    envs: Mutex<Vec<LiftEnv>>,
+    pool: Mutex<Pool>,
     preset: Option<String>,
     limb: Option<Py<PyAny>>,
     obs_len: usize,
@@ -85,39 +88,176 @@ impl PyVecLiftEnv {
     }
 }
 
-/// A chunk of environments with their actions and activity flags.
-type Chunk<'a> = (&'a mut [LiftEnv], (&'a [Vec<f64>], &'a [bool]));
-
-/// Step `envs` with `acts` where `active`, in as many chunks as there are
-/// cores: the calling thread steps the first chunk and one scoped thread
-/// each of the others, so that no chunk waits for a pool's worker to wake
-/// (a tick is a few milliseconds of physics per environment).
-fn step_parallel(
+/// One environment per action row: step it where `active`, else `None`.
+fn step_chunk(
     envs: &mut [LiftEnv],
     acts: &[Vec<f64>],
     active: &[bool],
-) -> std::result::Result<Vec<Option<EnvStep>>, limb_sim::SimError> {
-    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
-    let per = envs.len().div_ceil(cores.clamp(1, envs.len().max(1)));
-    let step_chunk = |(chunk, (a, on)): Chunk<'_>| {
-        chunk
-            .iter_mut()
-            .zip(a)
-            .zip(on)
-            .map(|((e, a), &on)| if on { e.step(a).map(Some) } else { Ok(None) })
-            .collect::<std::result::Result<Vec<_>, _>>()
-    };
-    let mut chunks = envs.chunks_mut(per).zip(acts.chunks(per).zip(active.chunks(per)));
-    let Some(first) = chunks.next() else { return Ok(Vec::new()) };
-    std::thread::scope(|s| {
-        let others: Vec<_> = chunks.map(|c| s.spawn(move || step_chunk(c))).collect();
-        let mut out = step_chunk(first)?;
-        for h in others {
-            let part = h.join().map_err(|_| limb_sim::SimError::Simulation("a worker panicked".into()))??;
-            out.extend(part);
+) -> std::result::Result<Vec<Option<EnvStep>>, SimError> {
+    envs.iter_mut()
+        .zip(acts)
+        .zip(active)
+        .map(|((e, a), &on)| if on { e.step(a).map(Some) } else { Ok(None) })
+        .collect()
+}
+
+/// A worker's job: its chunk of environments (moved to it and back, their
+/// worlds staying where they are on the heap), their actions and flags.
+struct Job {
+    envs: Vec<LiftEnv>,
+    acts: Vec<Vec<f64>>,
+    active: Vec<bool>,
+}
+
+/// What a worker sends back: the chunk, and its steps or the panic that
+/// interrupted them.
+type Done = (Vec<LiftEnv>, std::thread::Result<std::result::Result<Vec<Option<EnvStep>>, SimError>>);
+
+/// How long a waiting thread polls its channel before it sleeps: a
+/// vector step's Python side between two steps is well under this, so the
+/// worker is awake when the next job comes (waking a sleeping thread costs
+/// tens of microseconds on a virtual machine); an idle vector env sleeps.
+const SPIN: std::time::Duration = std::time::Duration::from_millis(2);
+
+/// The next message of `rx`, polled for [`SPIN`] and then waited for;
+/// `None` once its sender is gone.
+fn next<T>(rx: &mpsc::Receiver<T>) -> Option<T> {
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < SPIN {
+        match rx.try_recv() {
+            Ok(v) => return Some(v),
+            Err(mpsc::TryRecvError::Disconnected) => return None,
+            Err(mpsc::TryRecvError::Empty) => std::hint::spin_loop(),
         }
-        Ok(out)
-    })
+    }
+    rx.recv().ok()
+}
+
+/// A thread that lives as long as the vector env and steps one chunk of it
+/// per vector step: the same core keeps the same worlds in its cache, and
+/// no thread is started per step.
+struct Worker {
+    jobs: Option<mpsc::Sender<Job>>,
+    done: mpsc::Receiver<Done>,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl Worker {
+    fn spawn() -> std::io::Result<Self> {
+        let (jobs, inbox) = mpsc::channel::<Job>();
+        let (outbox, done) = mpsc::channel::<Done>();
+        let handle = std::thread::Builder::new().name("limb-vec-env".into()).spawn(move || {
+            while let Some(mut job) = next(&inbox) {
+                let r = std::panic::catch_unwind(AssertUnwindSafe(|| {
+                    step_chunk(&mut job.envs, &job.acts, &job.active)
+                }));
+                if outbox.send((job.envs, r)).is_err() {
+                    break;
+                }
+            }
+        })?;
+        Ok(Self { jobs: Some(jobs), done, handle: Some(handle) })
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        // Closing the job channel ends the worker's loop.
+        self.jobs.take();
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+/// The environments and the workers that step all but the first chunk of
+/// them (the calling thread steps that one).
+struct Pool {
+    envs: Vec<LiftEnv>,
+    workers: Vec<Worker>,
+}
+
+impl Pool {
+    /// `envs` with a worker for each core but the caller's, at most one
+    /// per environment but the first.
+    fn new(envs: Vec<LiftEnv>) -> std::io::Result<Self> {
+        let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+        let workers = (1..cores.min(envs.len())).map(|_| Worker::spawn()).collect::<std::io::Result<_>>()?;
+        Ok(Self { envs, workers })
+    }
+
+    /// Step the environments with `acts` where `active`, in one chunk per
+    /// thread. A worker that is gone (it cannot be, short of a crash) has
+    /// its chunk stepped by the caller.
+    fn step(
+        &mut self,
+        acts: &[Vec<f64>],
+        active: &[bool],
+    ) -> std::result::Result<Vec<Option<EnvStep>>, SimError> {
+        let n = self.envs.len();
+        let per = n.div_ceil(self.workers.len() + 1).max(1);
+        // The chunks after the first go out, the last first (split_off
+        // leaves the front in place).
+        let mut sent: Vec<Option<&Worker>> = Vec::new();
+        let mut local: Vec<Job> = Vec::new();
+        for (k, w) in self.workers.iter().enumerate().rev() {
+            let lo = ((k + 1) * per).min(n);
+            let hi = ((k + 2) * per).min(n);
+            let job = Job {
+                envs: self.envs.split_off(lo),
+                acts: acts[lo..hi].to_vec(),
+                active: active[lo..hi].to_vec(),
+            };
+            let refused = match &w.jobs {
+                Some(tx) => tx.send(job).err().map(|e| e.0),
+                None => Some(job),
+            };
+            match refused {
+                None => sent.push(Some(w)),
+                Some(job) => {
+                    local.push(job);
+                    sent.push(None);
+                }
+            }
+        }
+        let first = per.min(n);
+        let mut out = step_chunk(&mut self.envs, &acts[..first], &active[..first]);
+        // Collect in order (sent and local are last-first), every chunk
+        // back before any error is returned.
+        let mut local = local.into_iter().rev();
+        let mut failed = None;
+        for w in sent.into_iter().rev() {
+            let back = match w {
+                Some(w) => next(&w.done),
+                None => local.next().map(|mut job| {
+                    let r = Ok(step_chunk(&mut job.envs, &job.acts, &job.active));
+                    (job.envs, r)
+                }),
+            };
+            let Some((mut envs, r)) = back else {
+                failed.get_or_insert(SimError::Simulation("a worker stopped with its environments".into()));
+                continue;
+            };
+            self.envs.append(&mut envs);
+            match r {
+                Ok(Ok(part)) => {
+                    if let Ok(v) = out.as_mut() {
+                        v.extend(part);
+                    }
+                }
+                Ok(Err(e)) => {
+                    failed.get_or_insert(e);
+                }
+                Err(_) => {
+                    failed.get_or_insert(SimError::Simulation("a worker panicked".into()));
+                }
+            }
+        }
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        out
+    }
 }
 
 #[pymethods]
@@ -131,7 +271,7 @@ impl PyVecLiftEnv {
         limb: Option<Bound<'_, PyAny>>,
     ) -> Result<Self> {
         let mut me = Self {
-            envs: Mutex::new(Vec::new()),
+            pool: Mutex::new(Pool { envs: Vec::new(), workers: Vec::new() }),
             preset,
             limb: limb.map(Bound::unbind),
             obs_len: 0,
@@ -148,20 +288,23 @@ impl PyVecLiftEnv {
         }
         me.obs_len = envs[0].observation().to_vec().len();
         me.action_len = 2 * n;
-        me.envs = Mutex::new(envs);
+        let pool = Pool::new(envs).map_err(|e| {
+            config_err::<PyErr, _>(py, format!("VecLiftEnv: cannot start a worker thread: {e}"))
+        })?;
+        me.pool = Mutex::new(pool);
         Ok(me)
     }
 
     /// Number of environments.
     #[getter]
     fn num_envs(&self, py: Python<'_>) -> Result<usize> {
-        Ok(lock(py, "VecLiftEnv", &self.envs)?.len())
+        Ok(lock(py, "VecLiftEnv", &self.pool)?.envs.len())
     }
 
     /// Every environment's observation, `(N, 2 m + 6 n)`.
     fn observations<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
-        let envs = lock(py, "VecLiftEnv", &self.envs)?;
-        self.observations_of(py, &envs)
+        let pool = lock(py, "VecLiftEnv", &self.pool)?;
+        self.observations_of(py, &pool.envs)
     }
 
     /// Rebuild the environments `indices` from `configs` (one dict each), in
@@ -179,7 +322,8 @@ impl PyVecLiftEnv {
                 format!("reset: {} indices but {} configs", indices.len(), cfgs.len()),
             ));
         }
-        let mut envs = lock(py, "VecLiftEnv", &self.envs)?;
+        let mut pool = lock(py, "VecLiftEnv", &self.pool)?;
+        let envs = &mut pool.envs;
         if let Some(&bad) = indices.iter().find(|&&i| i >= envs.len()) {
             return Err(config_err(
                 py,
@@ -214,17 +358,17 @@ impl PyVecLiftEnv {
         actions: &Bound<'py, PyAny>,
         active: Option<Vec<bool>>,
     ) -> Result<Bound<'py, PyDict>> {
-        let mut envs = lock(py, "VecLiftEnv", &self.envs)?;
-        let n = envs.len();
+        let mut pool = lock(py, "VecLiftEnv", &self.pool)?;
+        let n = pool.envs.len();
         let acts = self.actions(py, actions, n)?;
         let active = active.unwrap_or_else(|| vec![true; n]);
         if active.len() != n {
             return Err(config_err(py, format!("active must have {n} entries, got {}", active.len())));
         }
-        let all: &mut Vec<LiftEnv> = &mut envs;
-        let results: Vec<Option<EnvStep>> = guard(py, || py.detach(|| step_parallel(all, &acts, &active)))?;
+        let all: &mut Pool = &mut pool;
+        let results: Vec<Option<EnvStep>> = guard(py, || py.detach(|| all.step(&acts, &active)))?;
         let d = PyDict::new(py);
-        d.set_item("observations", self.observations_of(py, &envs)?)?;
+        d.set_item("observations", self.observations_of(py, &pool.envs)?)?;
         let col = |f: &dyn Fn(&EnvStep) -> f64| {
             results.iter().map(|r| r.as_ref().map_or(0.0, f)).collect::<Vec<_>>()
         };
@@ -254,24 +398,25 @@ impl PyVecLiftEnv {
     /// Every environment's `TrialConfig`, as dicts.
     #[getter]
     fn configs_now<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
-        let envs = lock(py, "VecLiftEnv", &self.envs)?;
-        let cfgs: Vec<&TrialConfig> = envs.iter().map(LiftEnv::config).collect();
+        let pool = lock(py, "VecLiftEnv", &self.pool)?;
+        let cfgs: Vec<&TrialConfig> = pool.envs.iter().map(LiftEnv::config).collect();
         Ok(to_py(py, &cfgs)?)
     }
 
     /// The controller's model of environment `index`'s limb (with its
     /// episode's model errors).
     fn model(&self, py: Python<'_>, index: usize) -> Result<crate::model::PyLimbModel> {
-        let envs = lock(py, "VecLiftEnv", &self.envs)?;
-        let e = envs
+        let pool = lock(py, "VecLiftEnv", &self.pool)?;
+        let e = pool
+            .envs
             .get(index)
             .ok_or_else(|| config_err::<PyErr, _>(py, format!("index {index} out of range")))?;
         Ok(crate::model::PyLimbModel { inner: e.config().model()? })
     }
 
     fn __repr__(&self) -> String {
-        match self.envs.try_lock() {
-            Ok(envs) => format!("VecLiftEnv(num_envs={})", envs.len()),
+        match self.pool.try_lock() {
+            Ok(pool) => format!("VecLiftEnv(num_envs={})", pool.envs.len()),
             Err(_) => "VecLiftEnv(busy)".to_string(),
         }
     }
