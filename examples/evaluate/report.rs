@@ -97,7 +97,7 @@ fn readme_headline(records: &[TrialRecord], ps: &[Preset]) -> Res<()> {
             r.trial.goal_label.as_deref() == Some(g1.label)
                 && r.trial.config.model_mass_factor == 1.0
                 && r.trial.config.model_length_factor == 1.0
-                && r.trial.stiffness == limb::sim::Stiffness::Medium
+                && r.trial.stiffness == Some(limb::sim::Stiffness::Medium)
         });
         let cell = |f: &dyn Fn(&limb::sim::TrialSummary) -> String| {
             nominal.and_then(|r| r.summary.as_ref().ok()).map_or("-".to_string(), f)

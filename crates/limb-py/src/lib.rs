@@ -25,6 +25,7 @@ pub mod errors;
 pub mod limb;
 pub mod model;
 pub mod sim;
+pub mod store;
 pub mod supervisor;
 pub mod vec_env;
 pub mod world;
@@ -52,6 +53,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::read_records, m)?)?;
     m.add_function(wrap_pyfunction!(sim::assess, m)?)?;
+    m.add_function(wrap_pyfunction!(store::record_trial, m)?)?;
+    m.add_class::<store::PyRecordStore>()?;
     m.add_function(wrap_pyfunction!(world::run_trial_in, m)?)?;
     m.add_function(wrap_pyfunction!(world::evaluate_in, m)?)?;
     m.add_class::<env::PyLiftEnv>()?;

@@ -71,3 +71,32 @@ def test_population_slice_on_dask_matches_rust_evaluate(client, tmp_path):
         assert r["summary"] == rust[t["id"]]["summary"], t["id"]
         # The true-body reachability is part of the record.
         assert r["summary"]["true_reach"] is not None, t["id"]
+
+
+def test_a_sweep_into_a_record_file_is_a_study_and_resumes(client, tmp_path):
+    configs = [
+        {"goal_rad": [0.628, 0.385], "timeout_s": 30.0},
+        {"goal_rad": [0.628, 0.385], "no_such_key": 1.0},  # a bad config: not recorded
+        {"goal_rad": [0.5, 0.2], "stiffness_n_per_m": 700.0, "damping_ns_per_m": 500.0, "timeout_s": 30.0},
+    ]
+    first = limb_mpc.sweep(configs, executor=client.get_executor(), out=str(tmp_path))
+    on_file = limb_mpc.read_records(str(tmp_path / "trials.jsonl"))
+    # One record per runnable config, in a study's shape (key, fingerprint),
+    # its summary the one the sweep returned.
+    assert sorted(r["id"] for r in on_file) == ["0", "2"]
+    by_id = {r["id"]: r for r in on_file}
+    for i in (0, 2):
+        assert by_id[str(i)]["study"] == "sweep" and len(by_id[str(i)]["key"]) == 32
+        assert by_id[str(i)]["summary"] == first[i]["summary"]
+    assert by_id["0"]["stiffness"] == "medium" and by_id["2"]["stiffness"] is None
+    assert "no_such_key" in first[1]["error"]
+    # Again into the same folder: nothing runs, the records come back.
+    ran = []
+    second = limb_mpc.sweep(configs, executor=client.get_executor(), out=str(tmp_path), on_result=lambda i, r: ran.append(i))
+    assert sorted(ran) == [0, 1, 2]
+    assert [r["summary"] for r in second] == [r["summary"] for r in first]
+    assert len(limb_mpc.read_records(str(tmp_path / "trials.jsonl"))) == 2
+    # While a store holds the file, a sweep into it is refused.
+    with limb_mpc.RecordStore(str(tmp_path)):
+        with pytest.raises(limb_mpc.LimbError, match="lock"):
+            limb_mpc.sweep(configs[:1], executor=client.get_executor(), out=str(tmp_path))

@@ -399,3 +399,29 @@ fn records_carry_their_build_and_a_resume_reruns_another_builds() {
     let old = read_records(&jsonl).unwrap();
     assert!(!old.is_empty() && old.iter().all(|r| r.schema == 1 && r.fingerprint.is_empty()));
 }
+
+#[test]
+fn the_store_a_runner_writes_through_is_open_to_one_writer_and_knows_its_records() {
+    use limb_sim::study::{Store, TrialRecord};
+    let dir = temp_dir("store");
+    let jsonl = dir.join("trials.jsonl");
+    let trials = study().trials();
+    run_missing(&trials[..2], &jsonl, 1, |_| {}).unwrap();
+    let store = Store::open(&jsonl, "", |_, _| {}).unwrap();
+    // While it is open, neither a run nor a second store may write the file.
+    assert!(matches!(run_missing(&trials, &jsonl, 1, |_| {}), Err(limb_sim::SimError::Locked { .. })));
+    assert!(matches!(Store::open(&jsonl, "", |_, _| {}), Err(limb_sim::SimError::Locked { .. })));
+    let key0 = trials[0].key().unwrap();
+    assert!(store.has(&key0) && !store.has(&trials[2].key().unwrap()));
+    assert_eq!(store.get(&key0).unwrap().trial.id, trials[0].id);
+    // A record appended by hand counts for a later run: it does not run.
+    let mut made = store.get(&key0).unwrap().clone();
+    made.trial = trials[2].clone();
+    made.key = trials[2].key().unwrap();
+    let rec = TrialRecord::of_this_build(made.trial, made.key, made.summary, false, 0.0, "");
+    store.append(&rec).unwrap();
+    drop(store);
+    let ran = run_missing(&trials, &jsonl, 2, |_| {}).unwrap();
+    assert_eq!(ran.len(), trials.len() - 3);
+    assert_each_once(&jsonl);
+}

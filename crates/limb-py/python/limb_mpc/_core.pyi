@@ -335,6 +335,39 @@ def evaluate(
 def read_records(path: str) -> list[dict[str, Any]]:
     """Every record of a study's ``trials.jsonl``, in the shape ``evaluate``
     returns (files written before it, with ``{"Ok": ...}``, read too)."""
+def record_trial(config: dict[str, Any], id: str, study: str = "sweep", preset: Optional[str] = None) -> str:
+    """Run one trial (a config dict, as for `run_trial`) as trial `id` of the
+    study `study`, and return its record as a JSON line (what
+    `RecordStore.append` takes): its metrics, or the error it ended in.
+    A config that cannot be read raises (`TypeError`, `ConfigError`), as
+    `run_trial` does; Ctrl-C interrupts it."""
+
+class RecordStore:
+    """A study's record file, `trials.jsonl` in the folder `out`, open to add
+    records: `RecordStore(out)`. While it is open no other run may write
+    the file (a second open raises `SimulationError`); opening it sets torn and
+    unreadable lines aside (to `trials.jsonl.rejected`). Use it as a
+    context manager, or `close()` it."""
+    def __init__(self, out: str) -> None: ...
+    def key(self, config: dict[str, Any], id: str, study: str = "sweep", preset: Optional[str] = None) -> str:
+        """The record key of a config dict as trial `id` of `study` (on top of
+        `preset`): the key a study's record of that trial has."""
+    def get(self, key: str) -> Optional[dict[str, Any]]:
+        """The current record of `key` (this build's, with metrics or a
+        refusal) the file held when it was opened, as `read_records` gives
+        it; None if it has none."""
+    def append(self, line: str) -> None:
+        """Append a record line (from `record_trial`) and hand it to the disk.
+        A line that is not a record of this build is refused
+        (`ConfigError`)."""
+    def close(self) -> None:
+        """Release the file (its lock); further calls raise."""
+    def __enter__(self) -> "RecordStore": ...
+    def __exit__(self, *args: Any) -> bool: ...
+    @property
+    def path(self) -> str:
+        """The record file's path."""
+
 def assess(record: dict[str, Any]) -> dict[str, Any]:
     """What an evaluation counts of one record (a dict of `evaluate`,
     `evaluate_in` or `read_records`), by the definitions every report uses

@@ -39,6 +39,6 @@ pub mod store;
 pub use runner::{MAX_THREADS, RunEvent, run_missing, run_missing_until, run_missing_with};
 pub use spec::{Design, Factor, Population, StudyFile, StudyTrial, Variant};
 pub use store::{
-    FINGERPRINT, RECORD_SCHEMA, RecordFile, TrialRecord, lock_path, read_record_file, read_records,
+    FINGERPRINT, RECORD_SCHEMA, RecordFile, Store, TrialRecord, lock_path, read_record_file, read_records,
     records_of_this_build,
 };

@@ -4,18 +4,14 @@
 //! line set aside reported through a callback ([`RunEvent`]).
 
 use std::collections::HashSet;
-use std::io::Write;
 use std::path::Path;
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
-use crate::error::{SimError, config_err, encode_err, io_err};
+use crate::error::{SimError, config_err};
 use crate::study::spec::StudyTrial;
-use crate::study::store::{
-    FINGERPRINT, RECORD_SCHEMA, TrialRecord, lock_path, read_record_file, repair, sync_folder,
-};
+use crate::study::store::{Store, TrialRecord};
 use crate::trial::{TrialConfig, run_trial_until};
 
 /// What a run reports as it goes ([`run_missing`]'s callback).
@@ -92,47 +88,14 @@ pub fn run_missing_with(
             ));
         }
     }
-    let io = io_err(jsonl);
-    if let Some(dir) = jsonl.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    }
-    // One run at a time: the lock is released when this function returns
-    // or the process dies.
-    let lock = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(lock_path(jsonl))
-        .map_err(io)?;
-    match lock.try_lock() {
-        Ok(()) => {}
-        Err(std::fs::TryLockError::WouldBlock) => {
-            return Err(SimError::Locked { path: jsonl.to_path_buf(), lock: lock_path(jsonl) });
-        }
-        Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
-    }
-    let found = read_record_file(jsonl)?;
-    for (line, reason) in &found.rejected {
-        on_event(RunEvent::SetAside { line: *line, reason });
-    }
-    if !found.rejected.is_empty() || found.repeats > 0 || found.torn_end {
-        repair(jsonl, &found)?;
-    }
-    let done: HashSet<String> =
-        found.records.iter().filter(|r| r.is_current(world)).map(|r| r.key.clone()).collect();
+    let store = Store::open(jsonl, world, |line, reason| on_event(RunEvent::SetAside { line, reason }))?;
     let mut todo: Vec<(&StudyTrial, String)> = Vec::new();
     for t in trials {
         let key = t.key()?;
-        if !done.contains(&key) {
+        if !store.has(&key) {
             todo.push((t, key));
         }
     }
-    let existed = jsonl.exists();
-    let file = std::fs::OpenOptions::new().create(true).append(true).open(jsonl).map_err(io)?;
-    if !existed {
-        sync_folder(jsonl)?;
-    }
-    let file = Mutex::new(file);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -149,30 +112,20 @@ pub fn run_missing_with(
                     Err(SimError::Interrupted) => return Err(SimError::Interrupted),
                     Err(e) => (Err(e.to_string()), e.is_refusal()),
                 };
-                let rec = TrialRecord {
-                    key: key.clone(),
-                    trial: (*t).clone(),
+                let rec = TrialRecord::of_this_build(
+                    (*t).clone(),
+                    key.clone(),
                     summary,
-                    wall_s: start.elapsed().as_secs_f64(),
-                    schema: RECORD_SCHEMA,
-                    fingerprint: FINGERPRINT.to_string(),
-                    world: world.to_string(),
                     refused,
-                };
-                let mut line = serde_json::to_string(&rec).map_err(encode_err("a record"))?;
-                line.push('\n');
-                {
-                    // One write of the whole line, then handed to the disk.
-                    let mut f = file
-                        .lock()
-                        .map_err(|_| SimError::Simulation("a worker failed while writing a record".into()))?;
-                    f.write_all(line.as_bytes()).and_then(|_| f.sync_data()).map_err(io)?;
-                }
+                    start.elapsed().as_secs_f64(),
+                    world,
+                );
+                store.append(&rec)?;
                 on_event(RunEvent::Done(&rec));
                 Ok(rec)
             })
             .collect()
     });
-    drop(lock);
+    drop(store);
     results.into_iter().collect()
 }

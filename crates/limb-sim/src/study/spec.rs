@@ -179,8 +179,10 @@ pub struct StudyTrial {
     /// What varies in this trial: the factor of a one-at-a-time design, a
     /// variant's fault, a population's body; `None` in a grid.
     pub factor: Option<Factor>,
-    /// The stiffness setting.
-    pub stiffness: Stiffness,
+    /// The stiffness setting; `None` when the trial's stiffness is none of
+    /// the paper's settings (a sweep's configuration).
+    #[serde(default)]
+    pub stiffness: Option<Stiffness>,
     /// The preset its configuration was made from (missing in records
     /// written before presets: `recommended`).
     #[serde(default)]

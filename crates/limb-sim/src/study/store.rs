@@ -268,6 +268,113 @@ pub fn records_of_this_build(jsonl: &Path) -> Result<(Vec<TrialRecord>, String),
     Ok((all.into_iter().filter(|r| ours(r)).collect(), world))
 }
 
+/// A record file opened to add records (the store of [`crate::study::runner`]
+/// and of Python's `sweep`): while it is open no other run may write the
+/// file (an exclusive lock on [`lock_path`], released when it is dropped or
+/// its process dies); opening it sets torn and unreadable lines aside
+/// (reported to the caller) and drops repeats; each record added is one
+/// write of its line, synced before [`Store::append`] returns.
+#[derive(Debug)]
+pub struct Store {
+    jsonl: PathBuf,
+    file: std::sync::Mutex<std::fs::File>,
+    current: std::collections::HashMap<String, TrialRecord>,
+    _lock: std::fs::File,
+}
+
+impl Store {
+    /// Open `jsonl` (created with its folder if missing) to add the records
+    /// of a run in the world `world` ([`TrialRecord::world`]). `on_set_aside`
+    /// is told each line that is not a record (its number from 1 and why),
+    /// before the file is repaired. A second open of the same file, from
+    /// this process or another, is [`SimError::Locked`].
+    pub fn open(jsonl: &Path, world: &str, on_set_aside: impl Fn(usize, &str)) -> Result<Self, SimError> {
+        let io = io_err(jsonl);
+        if let Some(dir) = jsonl.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        }
+        let lock = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(lock_path(jsonl))
+            .map_err(io)?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(SimError::Locked { path: jsonl.to_path_buf(), lock: lock_path(jsonl) });
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
+        }
+        let found = read_record_file(jsonl)?;
+        for (line, reason) in &found.rejected {
+            on_set_aside(*line, reason);
+        }
+        if !found.rejected.is_empty() || found.repeats > 0 || found.torn_end {
+            repair(jsonl, &found)?;
+        }
+        let current =
+            found.records.into_iter().filter(|r| r.is_current(world)).map(|r| (r.key.clone(), r)).collect();
+        let existed = jsonl.exists();
+        let file = std::fs::OpenOptions::new().create(true).append(true).open(jsonl).map_err(io)?;
+        if !existed {
+            sync_folder(jsonl)?;
+        }
+        Ok(Self { jsonl: jsonl.to_path_buf(), file: std::sync::Mutex::new(file), current, _lock: lock })
+    }
+
+    /// Whether the file holds a current record of the trial of `key`
+    /// ([`TrialRecord::is_current`] in this store's world) from before it
+    /// was opened.
+    pub fn has(&self, key: &str) -> bool {
+        self.current.contains_key(key)
+    }
+
+    /// The current record of the trial of `key` from before the store was
+    /// opened, if the file holds one.
+    pub fn get(&self, key: &str) -> Option<&TrialRecord> {
+        self.current.get(key)
+    }
+
+    /// Append `record` as one line and hand it to the disk. Safe to call
+    /// from several threads at once (one line at a time).
+    pub fn append(&self, record: &TrialRecord) -> Result<(), SimError> {
+        let mut line = serde_json::to_string(record).map_err(encode_err("a record"))?;
+        line.push('\n');
+        let mut f = self
+            .file
+            .lock()
+            .map_err(|_| SimError::Simulation("a worker failed while writing a record".into()))?;
+        f.write_all(line.as_bytes()).and_then(|_| f.sync_data()).map_err(io_err(&self.jsonl))
+    }
+}
+
+impl TrialRecord {
+    /// The record of `trial` (whose key is `key`, [`StudyTrial::key`]) run
+    /// by this build in the world `world` for `wall_s` seconds: its metrics,
+    /// or the error it ended in (a refusal of its configuration when
+    /// `refused`).
+    pub fn of_this_build(
+        trial: StudyTrial,
+        key: String,
+        summary: Result<TrialSummary, String>,
+        refused: bool,
+        wall_s: f64,
+        world: &str,
+    ) -> Self {
+        Self {
+            key,
+            trial,
+            summary,
+            wall_s,
+            schema: RECORD_SCHEMA,
+            fingerprint: FINGERPRINT.to_string(),
+            world: world.to_string(),
+            refused,
+        }
+    }
+}
+
 /// The lock file of a record file.
 pub fn lock_path(jsonl: &Path) -> PathBuf {
     let mut p = jsonl.as_os_str().to_owned();
