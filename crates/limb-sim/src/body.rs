@@ -11,8 +11,9 @@ use limb_model::Sex;
 use limb_model::anthropometry::segment_table;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{RagdollConfig, WorldConfig};
+use crate::config::WorldConfig;
 use crate::error::{SimError, config_err};
+use crate::ragdoll::RagdollConfig;
 
 /// A closed range `[low, high]`.
 pub type Range = [f64; 2];
@@ -54,7 +55,7 @@ pub struct BodyDistribution {
     /// model (`limb_sim::true_limb`) leaves it out.
     pub com_across_m: f64,
     /// Variation of the foot's centre of mass in each of its two directions
-    /// about [`crate::config::FOOT_COM_M`], m (uniform in `[-v, v]`).
+    /// about [`crate::ragdoll::FOOT_COM_M`], m (uniform in `[-v, v]`).
     pub foot_com_variation_m: f64,
 }
 
@@ -221,7 +222,7 @@ impl BodyDistribution {
         world.ragdoll.passive_scale = rng.uniform(self.passive_scale);
         // Drawn after those, for the same reason.
         world.ragdoll.com_across_m = [rng.spread(self.com_across_m), rng.spread(self.com_across_m)];
-        let foot = crate::config::FOOT_COM_M;
+        let foot = crate::ragdoll::FOOT_COM_M;
         world.ragdoll.foot_com_m = [
             foot[0] + rng.spread(self.foot_com_variation_m),
             foot[1] + rng.spread(self.foot_com_variation_m),

@@ -6,7 +6,7 @@
 
 use limb_model::{EffectorDescription, LimbDescription};
 
-use crate::config::{HIP_CLEARANCE_M, RagdollConfig, WorldConfig};
+use crate::ragdoll::{HIP_CLEARANCE_M, RagdollConfig};
 
 /// One link of the simulated chain.
 #[derive(Debug, Clone, PartialEq)]
@@ -154,12 +154,13 @@ impl Chain {
         }
     }
 
-    /// The chain of a world configuration: its `limb` if it has one, else
-    /// its ragdoll's leg.
-    pub fn of(cfg: &WorldConfig) -> Self {
-        match &cfg.limb {
-            Some(limb) => Self::of_description(limb, &cfg.ragdoll),
-            None => Self::of_ragdoll(&cfg.ragdoll),
+    /// The chain of a world configuration's limb: `limb` if it has one,
+    /// else the ragdoll's leg (the ragdoll's joint damping for a joint of
+    /// `limb` that gives none).
+    pub fn of(ragdoll: &RagdollConfig, limb: Option<&LimbDescription>) -> Self {
+        match limb {
+            Some(limb) => Self::of_description(limb, ragdoll),
+            None => Self::of_ragdoll(ragdoll),
         }
     }
 

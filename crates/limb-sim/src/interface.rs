@@ -128,7 +128,9 @@ impl World for SimWorld {
         let mut out = Interval::empty(self.num_effectors());
         for _ in 0..steps as usize {
             self.step()?;
-            self.observe_last_step(&mut out);
+            for (i, f) in self.last_step_normal_forces_n().enumerate() {
+                out.observe(i, f);
+            }
         }
         Ok(out)
     }

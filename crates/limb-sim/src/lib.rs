@@ -7,7 +7,8 @@
 //!
 //! Contents:
 //! - [`body`]: bodies drawn from anthropometric tables ([`BodyDistribution`]).
-//! - [`config`]: [`WorldConfig`] (ragdoll, effectors, platform), validated.
+//! - [`ragdoll`]: [`RagdollConfig`], the paper's ragdoll leg and its trunk.
+//! - [`config`]: [`WorldConfig`] (the limb, effectors, platform), validated.
 //! - [`limb`]: the ragdoll as a `limb_model::LimbDescription`, a world
 //!   from any description ([`WorldConfig::from_limb`]: 1-4 links, 1-3
 //!   effectors), and the limbs the simulator knows by name ([`LimbPreset`]:
@@ -72,6 +73,7 @@ pub mod interface;
 pub mod limb;
 pub mod paper;
 pub mod parse;
+pub mod ragdoll;
 pub mod render;
 mod rng;
 pub mod sensing;
@@ -81,11 +83,11 @@ pub mod world;
 
 pub use body::{Body, BodyDistribution, Person};
 pub use config::{
-    EFFECTOR_SERVO_RATE_PER_S, EffectorConfig, EffectorRotation, HIP_CLEARANCE_M, JointKind, RagdollConfig,
-    WorldBox, WorldConfig,
+    EFFECTOR_SERVO_RATE_PER_S, EffectorConfig, EffectorRotation, JointKind, WorldBox, WorldConfig,
 };
 pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, SUCCESS_BONUS, Safety};
 pub use error::{ParseError, ParseErrorKind, SimError};
+pub use ragdoll::{HIP_CLEARANCE_M, RagdollConfig};
 
 pub use faults::{Block, Faults, KneeMoment, Push, Window};
 pub use interface::{Interval, World};

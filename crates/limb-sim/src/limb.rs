@@ -7,8 +7,9 @@ use limb_model::{Contact, DistalLoad, JointDescription, LimbDescription, LinkDes
 use limb_mpc::Preset;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{RagdollConfig, WorldConfig};
+use crate::config::WorldConfig;
 use crate::error::{SimError, config_err};
+use crate::ragdoll::RagdollConfig;
 use crate::trial::TrialConfig;
 
 impl RagdollConfig {

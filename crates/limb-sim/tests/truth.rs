@@ -179,7 +179,7 @@ fn the_worlds_gravity_moments_have_their_closed_form() {
     w.step().unwrap();
     let r = &cfg.world.ragdoll;
     let g = cfg.world.gravity_mps2;
-    let [fa, fb] = limb_sim::config::FOOT_COM_M;
+    let [fa, fb] = limb_sim::ragdoll::FOOT_COM_M;
     let expect = [
         [
             g * (r.thigh_mass_kg * r.thigh_com_fraction * r.thigh_length_m
@@ -230,7 +230,7 @@ fn a_world_built_from_a_description_agrees_with_its_model_at_random_poses() {
     for i in 0..4 {
         let body = dist.draw(7, i).unwrap().trial(&TrialConfig::default());
         let mut ragdoll = body.world.ragdoll.clone();
-        ragdoll.foot_com_m = limb_sim::config::FOOT_COM_M; // the foot on the shank's axis
+        ragdoll.foot_com_m = limb_sim::ragdoll::FOOT_COM_M; // the foot on the shank's axis
         let d = &body.contact_distances_m;
         let limb = ragdoll.description([d[0], d[1]], body.world.gravity_mps2);
         let (world, distances) = limb_sim::WorldConfig::from_limb(&limb).unwrap();
