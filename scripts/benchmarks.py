@@ -30,16 +30,17 @@ BENCHES = ["controller_step", "sim", "supervisor"]
 
 #: The targets the project holds its speed to: (what, how the page reads
 #: it, the bound, "max" or "min").
-TARGETS = [
-    ("controller step, Goal-1 lift in order, default method (median of single steps)", "us", 40.0, "max"),
-    ("a whole nominal Goal-1 trial, simulated / wall time", "x real time", 100.0, "min"),
-    ("supervision per tick (supervised less bare, per tick)", "us", 3.0, "max"),
-    ("reachability check of one pose, Goal 1, K = 1000 N/m", "us", 5.0, "max"),
-    ("gravity estimator, per tick", "us", 1.0, "max"),
-    ("Python overhead of Controller.step", "us", 10.0, "max"),
-    ("native vector env with 2 sub-envs, env steps/s against one env", "x", 1.8, "min"),
-    ("native vector env's overhead per step over its physics", "%", 5.0, "max"),
-]
+TARGETS = {
+    "step": ("controller step, Goal-1 lift in order, default method (median of single steps)", "us", 40.0, "max"),
+    "real_time": ("a whole nominal Goal-1 trial, simulated / wall time", "x real time", 100.0, "min"),
+    "supervision": ("supervision per tick (supervised less bare, per tick)", "us", 3.0, "max"),
+    "reachability": ("reachability check of one pose, Goal 1, K = 1000 N/m", "us", 5.0, "max"),
+    "estimator": ("gravity estimator, per tick", "us", 1.0, "max"),
+    "py_overhead": ("Python overhead of Controller.step", "us", 10.0, "max"),
+    "vec_speedup": ("native vector env with 2 sub-envs, env steps/s against one env", "x", 1.8, "min"),
+    "vec_overhead": ("native vector env's overhead per step over its physics", "%", 5.0, "max"),
+    "ppo": ("PPO's evaluation episodes that reach Goal 1 within the training budget", "episodes", 1.0, "min"),
+}
 
 
 def run(cmd, **kw):
@@ -145,7 +146,7 @@ def write(est, text):
         md += [f"- `{l.strip()}`" for l in lines]
     for l in lines:
         if l.startswith("WarmActiveSet: Goal-1 lift"):
-            measured[TARGETS[0][0]] = float(re.search(r"median ([\d.]+) us", l).group(1))
+            measured["step"] = float(re.search(r"median ([\d.]+) us", l).group(1))
 
     # Simulator.
     md += ["", "## Simulator (`cargo bench --bench sim`)", ""]
@@ -162,7 +163,7 @@ def write(est, text):
     _, trial = find(est, "trial/whole Goal-1 trial")
     goal1 = [r for r in ratios if r[0].startswith("Goal-1 trial")]
     if trial and goal1:
-        measured[TARGETS[1][0]] = float(goal1[0][1]) / (trial[0] / 1e9)
+        measured["real_time"] = float(goal1[0][1]) / (trial[0] / 1e9)
 
     # Supervisor.
     md += ["", "## Safety supervision (`cargo bench --bench supervisor`)", ""]
@@ -184,13 +185,13 @@ def write(est, text):
     n = int(re.search(r"(\d+) ticks", kb).group(1)) if kb else 0
     if bare and sup and n:
         per = us(sup[0] - bare[0]) / n
-        measured[TARGETS[2][0]] = per
+        measured["supervision"] = per
         md += ["", f"Supervision per tick: ({fmt_time(sup[0])} - {fmt_time(bare[0])}) / {n} = {per:.2f} us"
                + (f"; the monitor's checks alone: {us(mon[0]) / n:.2f} us per tick." if mon else ".")]
     if gest and n:
-        measured[TARGETS[4][0]] = us(gest[0]) / n
+        measured["estimator"] = us(gest[0]) / n
     if reach:
-        measured[TARGETS[3][0]] = us(reach[0])
+        measured["reachability"] = us(reach[0])
 
     # Python.
     md += ["", "## Python overhead of `Controller.step` (`python benches/python_step.py`)", ""]
@@ -202,7 +203,7 @@ def write(est, text):
     )
     over = re.search(r"Python overhead: median ([\d.]+) us", line)
     if over:
-        measured[TARGETS[5][0]] = float(over.group(1))
+        measured["py_overhead"] = float(over.group(1))
 
     # Vector env.
     md += ["", "## The Gymnasium env, one and vectorised (`python benches/python_vec_env.py`)", ""]
@@ -216,9 +217,9 @@ def write(est, text):
     native = re.search(r"LegLiftVectorEnv\((\d+)\): \d+ env steps/s, ([\d.]+)x one env", text)
     over = re.search(r"overhead of the wrapper per env step: .* \(([-\d.]+)%\)", text)
     if native:
-        measured[TARGETS[6][0]] = float(native.group(2))
+        measured["vec_speedup"] = float(native.group(2))
     if over:
-        measured[TARGETS[7][0]] = float(over.group(1))
+        measured["vec_overhead"] = float(over.group(1))
 
     # Training.
     md += ["", "## Training PPO on the fixed-goal leg (`python benches/python_ppo.py`)", ""]
@@ -229,6 +230,9 @@ def write(est, text):
         "evaluation episodes against `MpcPolicy` (extra `limb_mpc[rl]`): "
         + (ppo.group(1).strip() if ppo else "not run")
     )
+    reached = re.search(r"reached Goal 1 in (\d+) of (\d+) evaluation episodes", ppo.group(1)) if ppo else None
+    if reached:
+        measured["ppo"] = float(reached.group(1))
 
     # Peers.
     md += ["", "## Peers: the controller's QP (`python benches/peers/compare.py`)", ""]
@@ -243,8 +247,8 @@ def write(est, text):
 
     # Targets.
     md += ["", "## Targets", "", "| target | bound | this run | held |", "| --- | --- | --- | --- |"]
-    for what, unit, bound, kind in TARGETS:
-        v = measured.get(what)
+    for key, (what, unit, bound, kind) in TARGETS.items():
+        v = measured.get(key)
         cell = "not measured" if v is None else f"{v:.0f}{unit}" if unit == "x real time" else f"{v:.2f} {unit}"
         held = "-" if v is None else ("yes" if (v <= bound if kind == "max" else v >= bound) else "**no**")
         sign = "at most" if kind == "max" else "at least"

@@ -63,6 +63,16 @@ configuration, its random generator and the actions since the reset, and a
 copy rebuilds the world and replays them (the simulation is deterministic,
 so the copy is the same state bit for bit). :class:`LegLiftVectorEnv` steps
 N worlds in parallel in Rust (a ``gymnasium.vector.VectorEnv``).
+
+For training, the env as registered needs no observation or action
+wrapper (both are normalised); normalise the reward (Stable-Baselines3's
+``VecNormalize(norm_obs=False, norm_reward=True)``: a stop's penalty is
+orders of magnitude above a step's cost), and start a Gaussian policy's
+spread well inside the action box (SB3: ``policy_kwargs={"log_std_init":
+-1.0}``, 0.37 of the step limit): with a spread of the whole box most early
+actions are clipped to its faces, and such moves trip the slip check
+within a few ticks. ``benches/python_ppo.py`` trains PPO so; its outcome is
+in docs/benchmarks.md.
 """
 
 from __future__ import annotations
