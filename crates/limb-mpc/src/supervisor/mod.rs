@@ -17,7 +17,7 @@
 //! | contact lost, slip, force above limit, force rate, joint limit, model mismatch, external moment, solver failure | hold at the last safe equilibrium for `hold_before_retreat_s`, then retreat |
 //! | measured instability, stall, move timeout | retreat at once |
 //! | sensor fault (non-finite, frozen, jump) | hold the effectors still until the sensors read sanely for `sensor_recovery_ticks`, then retreat |
-//! | unreachable goal or path | refuse before moving (or, with [`ReachabilityPolicy::GoAsFarAsReachable`], shorten the move) |
+//! | unreachable goal or path | refuse before moving (or, with [`crate::safety::ReachabilityPolicy::GoAsFarAsReachable`], shorten the move) |
 //!
 //! "Retreat" replays the effectors' equilibrium positions of the task so far
 //! backwards, at most the step limit (Eq. 11) per tick, to where they were at
@@ -29,109 +29,22 @@
 //! retreat until the sensors recover). Every command is within the step
 //! limits of the one before it.
 
-use serde::{Deserialize, Serialize};
-
 use crate::Vector;
-use crate::controller::{Controller, MpcState, StepResult, StepStatus};
+use crate::controller::Controller;
 use crate::error::MpcError;
 use crate::identification::{EstimatorParams, GravityEstimator};
 use crate::reachability::Reachability;
 use crate::safety::{
-    Measurement, Prediction, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyMonitor,
-    SafetyParams, SafetyReadings,
+    Measurement, Prediction, Response, SafetyEvent, SafetyEventKind, SafetyMonitor, SafetyParams,
 };
-use crate::trajectory::{Task, TaskCommand, TaskPhase};
+use crate::trajectory::Task;
 
-/// What the robot should do with its effectors this tick.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Command {
-    /// Follow the task: move the equilibrium positions here (stacked, m).
-    Move {
-        /// The new equilibrium positions, m.
-        x_eq: Vector,
-    },
-    /// Hold the equilibrium positions here.
-    Hold {
-        /// The equilibrium positions, m.
-        x_eq: Vector,
-    },
-    /// Lowering the limb back along its path: move the equilibrium positions here.
-    Retreat {
-        /// The new equilibrium positions, m.
-        x_eq: Vector,
-    },
-    /// Finished (the task is complete, refused, or the retreat has ended):
-    /// keep the equilibrium positions here.
-    Done {
-        /// The equilibrium positions, m.
-        x_eq: Vector,
-    },
-}
+mod command;
+mod reach;
+mod response;
+mod task;
 
-impl Command {
-    /// The equilibrium positions to command, m.
-    pub fn x_eq(&self) -> &Vector {
-        match self {
-            Command::Move { x_eq }
-            | Command::Hold { x_eq }
-            | Command::Retreat { x_eq }
-            | Command::Done { x_eq } => x_eq,
-        }
-    }
-
-    /// True for [`Command::Done`].
-    pub fn is_done(&self) -> bool {
-        matches!(self, Command::Done { .. })
-    }
-}
-
-/// The supervisor's state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Mode {
-    /// Following the task with the controller.
-    Running,
-    /// Holding at the last safe equilibrium before retreating.
-    Holding,
-    /// Holding still until the sensors read sanely again.
-    SensorHold,
-    /// Lowering the limb back along its path.
-    Retreating,
-    /// Finished.
-    Done,
-}
-
-/// How a supervised task ended (or is ending).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    /// Still running.
-    Running,
-    /// Every phase of the task completed, no event.
-    Completed,
-    /// Refused before the first command: a goal or path cannot be held.
-    Refused,
-    /// Stopped by a safety event (the first one is in [`Supervisor::events`]).
-    Stopped,
-}
-
-/// The result of one [`Supervisor::tick`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct SupervisorTick {
-    /// What to do.
-    pub command: Command,
-    /// Events raised this tick.
-    pub events: Vec<SafetyEvent>,
-    /// The mode after this tick.
-    pub mode: Mode,
-    /// The task's request this tick, when the task ran.
-    pub task: Option<TaskCommand>,
-    /// The controller's step this tick, when it ran.
-    pub step: Option<StepResult>,
-    /// What the monitor read.
-    pub readings: SafetyReadings,
-}
+pub use command::{Command, Mode, Outcome, SupervisorTick};
 
 /// Stall bookkeeping: progress toward the active waypoint.
 #[derive(Debug, Clone, Default)]
@@ -284,47 +197,6 @@ impl Supervisor {
             self.controller.params(),
             &self.params,
         )
-    }
-
-    fn check_reachability(&mut self) -> Result<(), MpcError> {
-        if self.params.reachability == ReachabilityPolicy::Off || !self.params.enforce {
-            return Ok(());
-        }
-        let reach = self.reachability()?;
-        let q_step = self.task.params().q_step_rad;
-        let mut from = self.task.start_q().clone();
-        let mut phases = self.task.phases().to_vec();
-        let mut changed = false;
-        for (k, phase) in phases.iter_mut().enumerate() {
-            let TaskPhase::Move { goal } = phase else { continue };
-            let to = Vector::from_column_slice(goal);
-            let Some(u) = reach.first_unreachable(k, &from, &to, q_step)? else {
-                from = to;
-                continue;
-            };
-            match self.params.reachability {
-                ReachabilityPolicy::GoAsFarAsReachable => {
-                    let stop = u
-                        .last_reachable_rad
-                        .as_deref()
-                        .map_or_else(|| from.clone(), Vector::from_column_slice);
-                    *goal = stop.iter().copied().collect();
-                    from = stop;
-                    changed = true;
-                    self.pending.push((SafetyEventKind::Unreachable(u), Response::Shorten));
-                }
-                _ => {
-                    self.pending.push((SafetyEventKind::Unreachable(u), Response::Refuse));
-                    self.state = State::Done;
-                    self.outcome = Outcome::Refused;
-                    return Ok(());
-                }
-            }
-        }
-        if changed {
-            self.task = Task::new(&self.task.start_q().clone(), phases, *self.task.params())?;
-        }
-        Ok(())
     }
 
     /// The controller (unsupervised use: [`Controller::step`]).
@@ -510,197 +382,5 @@ impl Supervisor {
         self.commanded = Some(command.x_eq().clone());
         self.events.extend(events.iter().cloned());
         Ok(SupervisorTick { command, events, mode: self.state.mode(), task: task_cmd, step, readings })
-    }
-
-    /// The transition on an event whose table response is `r`, at `t_s`:
-    /// the response actually taken (none when observing only, when done,
-    /// or when the present mode already answers it).
-    fn transition(&mut self, r: Response, t_s: f64) -> Response {
-        if !self.params.enforce {
-            return Response::None;
-        }
-        match (self.state, r) {
-            (State::Done, _) => Response::None,
-            (State::SensorHold { .. }, Response::HoldUntilSane) => r,
-            (_, Response::HoldUntilSane) => {
-                self.state = State::SensorHold { sane_ticks: 0 };
-                self.mark_stopped();
-                r
-            }
-            (State::Running, Response::HoldThenRetreat) => {
-                // Undo the command after which the event was measured.
-                if self.path.len() > 1 {
-                    self.path.pop();
-                }
-                self.state = State::Holding { until_s: t_s + self.params.hold_before_retreat_s };
-                self.mark_stopped();
-                r
-            }
-            (State::Running | State::Holding { .. }, Response::Retreat) => {
-                self.start_retreat();
-                self.mark_stopped();
-                r
-            }
-            _ => Response::None,
-        }
-    }
-
-    fn mark_stopped(&mut self) {
-        if self.outcome == Outcome::Running {
-            self.outcome = Outcome::Stopped;
-        }
-    }
-
-    fn start_retreat(&mut self) {
-        self.state = State::Retreating { index: self.path.len().saturating_sub(1) };
-    }
-
-    /// From `current` toward `target`, within the step limits.
-    fn toward(&self, current: &Vector, target: &Vector) -> Vector {
-        let d = target - current;
-        let p = self.controller.params();
-        if p.within_step_limits(&d) {
-            return target.clone();
-        }
-        // `current + u` rounds; shrink `u` until the step as represented is
-        // within the limits too.
-        let mut u = p.clip_step(&d);
-        for _ in 0..8 {
-            let next = current + &u;
-            if p.within_step_limits(&(&next - current)) {
-                return next;
-            }
-            u *= 1.0 - 1e-12;
-        }
-        current.clone()
-    }
-
-    /// The next equilibrium along the recorded path, backwards from entry
-    /// `index`: as far back as one step from `current` reaches; returns it
-    /// and the entry it aims at.
-    fn retreat_step(&self, current: &Vector, index: usize) -> (Vector, usize) {
-        let p = self.controller.params();
-        // Consecutive commands were within the step limits; recomputed
-        // differences may exceed them by rounding, hence the tolerance here
-        // (the command itself is clipped exactly by `toward`).
-        let slack = 1.0 + 1e-9;
-        let reachable = |d: &Vector| p.within_step_limits(&(d / slack));
-        let mut k = index.min(self.path.len().saturating_sub(1));
-        while k > 0 && reachable(&(&self.path[k - 1] - current)) {
-            k -= 1;
-        }
-        if k > 0 && self.path.get(k) == Some(current) {
-            k -= 1;
-        }
-        let next = match self.path.get(k) {
-            Some(target) => self.toward(current, target),
-            None => current.clone(),
-        };
-        (next, k)
-    }
-
-    /// The task and the controller for one tick. `None`: the mode changed,
-    /// run the tick again in the new mode.
-    #[allow(clippy::type_complexity)]
-    fn run_task(
-        &mut self,
-        m: &Measurement,
-        current: &Vector,
-        events: &mut Vec<SafetyEvent>,
-    ) -> Result<Option<(Command, Option<TaskCommand>, Option<StepResult>)>, MpcError> {
-        let q = &m.state.q;
-        let cmd = self.task.update(q, m.t_s)?;
-        if cmd.done {
-            self.state = State::Done;
-            self.outcome = Outcome::Completed;
-            return Ok(Some((Command::Done { x_eq: current.clone() }, Some(cmd), None)));
-        }
-        // Stall and per-move timeout.
-        if let Some(kind) = self.watch_progress(&cmd, q, m.t_s) {
-            if self.params.enforce {
-                let response = self.transition(kind.response(), m.t_s);
-                events.push(SafetyEvent { t_s: m.t_s, kind, response });
-                return Ok(None);
-            }
-            // Observing only: recorded once per move, and the task goes on.
-            if self.progress_reported != Some(cmd.phase) {
-                self.progress_reported = Some(cmd.phase);
-                events.push(SafetyEvent { t_s: m.t_s, kind, response: Response::None });
-            }
-        }
-        let state = MpcState { x_eq: current.clone(), ..m.state.clone() };
-        let (failed, status) = match self.controller.step(&state, &cmd.dq_des) {
-            Ok(r) => {
-                let ok = matches!(r.status, StepStatus::Solved);
-                if ok {
-                    self.solver_failures = 0;
-                } else {
-                    self.solver_failures += 1;
-                }
-                if !self.params.enforce && self.solver_failures == self.params.solver_failure_ticks {
-                    // Observing only: the streak is recorded once and the
-                    // controller's own step (relaxed or zero) is sent.
-                    let kind = SafetyEventKind::SolverFailure {
-                        ticks: self.solver_failures,
-                        status: format!("{:?}", r.status),
-                    };
-                    events.push(SafetyEvent { t_s: m.t_s, kind, response: Response::None });
-                }
-                if self.solver_failures < self.params.solver_failure_ticks || !self.params.enforce {
-                    // A relaxed step's linear prediction violates the
-                    // constraints it relaxed (near the fold of a noisy
-                    // state it is off by radians): not the model's to check.
-                    if ok {
-                        self.predicted_q = Some(r.predicted_q.clone());
-                    } else {
-                        self.prediction_untrusted = true;
-                    }
-                    let x_eq = self.toward(current, &r.x_eq);
-                    self.path.push(x_eq.clone());
-                    return Ok(Some((Command::Move { x_eq }, Some(cmd), Some(r))));
-                }
-                (self.solver_failures, format!("{:?}", r.status))
-            }
-            Err(e) if !self.params.enforce => {
-                // Observing only: the error is recorded and the limb held
-                // where it is, as a controller without a step would.
-                let kind =
-                    SafetyEventKind::SolverFailure { ticks: self.solver_failures + 1, status: e.to_string() };
-                events.push(SafetyEvent { t_s: m.t_s, kind, response: Response::None });
-                return Ok(Some((Command::Hold { x_eq: current.clone() }, Some(cmd), None)));
-            }
-            Err(e) => (self.solver_failures + 1, e.to_string()),
-        };
-        let kind = SafetyEventKind::SolverFailure { ticks: failed, status };
-        let response = self.transition(kind.response(), m.t_s);
-        events.push(SafetyEvent { t_s: m.t_s, kind, response });
-        Ok(None)
-    }
-
-    fn watch_progress(&mut self, cmd: &TaskCommand, q: &Vector, t_s: f64) -> Option<SafetyEventKind> {
-        if !self.task.in_move() {
-            self.stall = Stall::default();
-            return None;
-        }
-        let elapsed = self.task.phase_elapsed_s(t_s);
-        if let Some(limit) = self.params.move_timeout_s
-            && elapsed > limit
-        {
-            return Some(SafetyEventKind::MoveTimeout { phase: cmd.phase, elapsed_s: elapsed });
-        }
-        let dist = self.task.target().map_or(0.0, |target| (target - q).amax());
-        let key = Some((cmd.phase, cmd.waypoint));
-        if self.stall.key != key || dist < self.stall.best_rad - self.params.stall_progress_rad {
-            self.stall = Stall { key, best_rad: dist, since_s: t_s };
-            self.stalled_now = Some(0.0);
-            return None;
-        }
-        let stalled = t_s - self.stall.since_s;
-        self.stalled_now = Some(stalled);
-        (stalled > self.params.stall_s).then_some(SafetyEventKind::Stall {
-            phase: cmd.phase,
-            waypoint: cmd.waypoint,
-            stalled_s: stalled,
-        })
     }
 }
