@@ -41,6 +41,17 @@ pub struct ContactFrames {
     pub links: Vec<usize>,
 }
 
+/// A force `f` on a link whose absolute angle is `q_rad`, as the link
+/// feels it from a pad under it: its compressive normal component
+/// (positive pressing into the underside, along `-n` with the outward
+/// normal `n = [sin q, -cos q]`) and its tangential component (along
+/// `c = [cos q, sin q]`, distal positive), N.
+pub fn compressive_and_tangential(q_rad: f64, f: &Vector2<f64>) -> (f64, f64) {
+    let n = Vector2::new(q_rad.sin(), -q_rad.cos());
+    let c = Vector2::new(q_rad.cos(), q_rad.sin());
+    (-n.dot(f), c.dot(f))
+}
+
 impl ContactFrames {
     /// Contact `i`'s normal `n_i` (panics when `i` is not a contact).
     pub fn normal(&self, i: usize) -> Vector2<f64> {
@@ -105,5 +116,22 @@ impl ContactSet {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod force_components {
+    use super::compressive_and_tangential;
+    use nalgebra::Vector2;
+
+    #[test]
+    fn a_pad_pushing_up_under_a_level_link_presses_it_and_a_turned_link_sees_the_same_force_turned() {
+        assert_eq!(compressive_and_tangential(0.0, &Vector2::new(0.0, 10.0)), (10.0, 0.0));
+        assert_eq!(compressive_and_tangential(0.0, &Vector2::new(3.0, 0.0)), (0.0, 3.0));
+        // The same force in the link's frame, rotated with the link.
+        let q: f64 = 0.7;
+        let f = Vector2::new(-10.0 * q.sin() + 3.0 * q.cos(), 10.0 * q.cos() + 3.0 * q.sin());
+        let (n, t) = compressive_and_tangential(q, &f);
+        assert!((n - 10.0).abs() < 1e-12 && (t - 3.0).abs() < 1e-12, "{n} {t}");
     }
 }

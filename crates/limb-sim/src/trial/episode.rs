@@ -40,12 +40,7 @@ pub(crate) fn components(s: &Sensed, pad_links: &[usize]) -> (Vec<f64>, Vec<f64>
     pad_links
         .iter()
         .enumerate()
-        .map(|(i, &link)| {
-            let q = s.q[link];
-            let n = Vector2::new(q.sin(), -q.cos());
-            let c = Vector2::new(q.cos(), q.sin());
-            (-n.dot(&s.force_n[i]), c.dot(&s.force_n[i]))
-        })
+        .map(|(i, &link)| limb_model::contact::compressive_and_tangential(s.q[link], &s.force_n[i]))
         .unzip()
 }
 

@@ -15,7 +15,7 @@ impl SimWorld {
         let raw = self.force_hist.back().map_or(&[][..], |(raw, _)| raw.as_slice());
         self.effectors.iter().zip(raw).map(|(e, f)| {
             let a = self.world.bodies[self.limb.links[e.link]].rotation().angle();
-            -Vector2::new(a.sin(), -a.cos()).dot(f)
+            limb_model::contact::compressive_and_tangential(a, f).0
         })
     }
 

@@ -7,6 +7,7 @@
 //! [`SafetyParams::contact_min_normal_n`].
 
 use crate::safety::checks::Alarms;
+use crate::safety::checks::streak::Streak;
 use crate::safety::event::SafetyEventKind;
 use crate::safety::params::SafetyParams;
 
@@ -19,28 +20,27 @@ pub fn ratio(normal_n: f64, tangential_n: f64, p: &SafetyParams) -> f64 {
 /// Each contact's count of ticks in a row above the friction limit.
 #[derive(Debug, Clone)]
 pub struct FrictionCheck {
-    high: Vec<usize>,
+    high: Vec<Streak>,
 }
 
 impl FrictionCheck {
     /// For `n` contacts.
     pub fn new(n: usize) -> Self {
-        Self { high: vec![0; n] }
+        Self { high: vec![Streak::default(); n] }
     }
 
     /// Forget the history.
     pub fn reset(&mut self) {
-        self.high.iter_mut().for_each(|c| *c = 0);
+        self.high.iter_mut().for_each(Streak::reset);
     }
 
     /// Contact `i`'s ratio ([`ratio`]) for a controller of friction
     /// coefficient `mu`.
     pub fn check(&mut self, i: usize, ratio: f64, mu: f64, p: &SafetyParams, alarms: &mut Alarms<'_>) {
-        if let Some(limit) = p.max_friction_ratio(mu) {
-            self.high[i] = if ratio > limit { self.high[i] + 1 } else { 0 };
-            if self.high[i] >= p.friction_ticks {
-                alarms.raise(i, SafetyEventKind::FrictionCone { contact: i, ratio, limit });
-            }
+        if let Some(limit) = p.max_friction_ratio(mu)
+            && self.high[i].count(ratio > limit, p.friction_ticks)
+        {
+            alarms.raise(i, SafetyEventKind::FrictionCone { contact: i, ratio, limit });
         }
     }
 }

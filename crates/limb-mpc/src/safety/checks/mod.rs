@@ -13,7 +13,8 @@
 //! - [`mismatch`]: the controller's predictions going wrong;
 //! - [`crate::safety::external_moment`]: a moment the model does not
 //!   explain (a person resisting, an obstacle);
-//! - [`stability`]: the measured state statically unstable.
+//! - [`stability`]: the measured state statically unstable;
+//! - [`streak`]: the count of ticks in a row those that debounce share.
 //!
 //! Stall and move time-outs are the supervisor's (they need the task).
 
@@ -25,6 +26,7 @@ pub mod mismatch;
 pub mod sensors;
 pub mod slip;
 pub mod stability;
+pub mod streak;
 
 use crate::Vector;
 use crate::safety::event::{EventFamily, SafetyEventKind};

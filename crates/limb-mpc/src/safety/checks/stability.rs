@@ -9,19 +9,20 @@ use limb_model::{LimbModel, Stiffness};
 
 use crate::Vector;
 use crate::safety::checks::Alarms;
+use crate::safety::checks::streak::Streak;
 use crate::safety::event::SafetyEventKind;
 use crate::safety::params::SafetyParams;
 
 /// The count of ticks in a row below the margin.
 #[derive(Debug, Clone, Default)]
 pub struct StabilityCheck {
-    unstable: usize,
+    unstable: Streak,
 }
 
 impl StabilityCheck {
     /// Forget the history.
     pub fn reset(&mut self) {
-        self.unstable = 0;
+        self.unstable.reset();
     }
 
     /// The noise of the measured stability `l` at `(q, f)`, N m/rad, to
@@ -75,14 +76,13 @@ impl StabilityCheck {
                 // (computed only then: it costs a few eigenvalues).
                 let below =
                     l < min && l < min - p.sensor_noise.sigmas * Self::sigma(model, stiffness, p, q, f, l);
-                self.unstable = if below { self.unstable + 1 } else { 0 };
-                if self.unstable >= p.unstable_ticks {
+                if self.unstable.count(below, p.unstable_ticks) {
                     alarms.raise(0, SafetyEventKind::Unstable { stability_nm_per_rad: l });
                 }
                 Some(l)
             }
             Err(_) => {
-                self.unstable = 0;
+                self.unstable.reset();
                 None
             }
         }
