@@ -42,6 +42,8 @@ pub(crate) struct DistalSpec {
     pub rest_rad: f64,
     /// Limits of its joint relative to the rest angle, rad; `None`: free.
     pub limits_rad: Option<[f64; 2]>,
+    /// Damping of its joint, N m s/rad (the ragdoll's joint damping).
+    pub damping_nms_per_rad: f64,
 }
 
 /// The simulated chain: the base's height above the trunk's platform, the
@@ -61,6 +63,8 @@ pub(crate) struct Chain {
     /// Each effector's own face and impedance law, where it has one (the
     /// world's and the trial's otherwise).
     pub pads: Vec<EffectorDescription>,
+    /// The joints' passive moments and the factor on them.
+    pub passive: (limb_model::PassiveModel, f64),
 }
 
 /// The default foot's outline in its frame (toes up), m.
@@ -111,9 +115,11 @@ impl Chain {
                 outline_m: Some(FOOT_OUTLINE_M.to_vec()),
                 rest_rad: std::f64::consts::FRAC_PI_2,
                 limits_rad: Some(r.ankle_limits_rad),
+                damping_nms_per_rad: r.joint_damping_nms_per_rad,
             }),
             pad_links: vec![0, 1],
             pads: vec![EffectorDescription::default(); 2],
+            passive: (r.passive, r.passive_scale),
         }
     }
 
@@ -146,11 +152,13 @@ impl Chain {
                 outline_m: None,
                 rest_rad: 0.0,
                 limits_rad: None,
+                damping_nms_per_rad: ragdoll.joint_damping_nms_per_rad,
             }),
             pad_links: limb.contacts.iter().map(|c| c.link).collect(),
             pads: (0..limb.contacts.len())
                 .map(|i| limb.effectors.get(i).copied().unwrap_or_default())
                 .collect(),
+            passive: (limb.passive, limb.passive_scale),
         }
     }
 

@@ -101,6 +101,7 @@ pub(super) fn insert_limb(
         link_lengths_m: chain.links.iter().map(|l| l.length_m).collect(),
         distal: distal.map(|(b, d)| (b, d.rest_rad)),
         colliders,
+        passive: chain.passive,
     })
 }
 
@@ -108,7 +109,7 @@ pub(super) fn insert_limb(
 /// its damping (a velocity motor held at 0): the base joint on the trunk at
 /// `base` (the trunk's body and the anchor on it), each link on the last
 /// one's distal end, the distal segment on the last link (its limits about
-/// its rest angle, the ragdoll's damping). With multibody joints the
+/// its rest angle). With multibody joints the
 /// coordinates are set to the start angles `q0`. Returns the joints'
 /// anchors.
 pub(super) fn insert_joints(
@@ -155,7 +156,7 @@ pub(super) fn insert_joints(
             body,
             V2::new(chain.links[last].length_m, 0.0),
             lim,
-            cfg.ragdoll.joint_damping_nms_per_rad,
+            d.damping_nms_per_rad,
         ));
     }
     let mut last_mb = None;

@@ -145,6 +145,8 @@ struct Limb {
     distal: Option<(RigidBodyHandle, f64)>,
     /// Every collider of the limb (the links', then the distal segment's).
     colliders: Vec<ColliderHandle>,
+    /// The joints' passive moments and the factor on them.
+    passive: (limb_model::PassiveModel, f64),
 }
 
 /// One effector as the world runs it.

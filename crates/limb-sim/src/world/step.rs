@@ -110,10 +110,7 @@ impl SimWorld {
     /// `M_j - M_{j+1} = -h_j` (`limb_model::PassiveModel`; the leg's hip
     /// `M_H = -(h_t + h_s)` and knee flexion moment `-M_1 = h_s`).
     fn passive_moments_nm(&self) -> Option<Vec<f64>> {
-        let (passive, scale) = match &self.cfg.limb {
-            Some(limb) => (limb.passive, limb.passive_scale),
-            None => (self.cfg.ragdoll.passive, self.cfg.ragdoll.passive_scale),
-        };
+        let (passive, scale) = self.limb.passive;
         if passive == limb_model::PassiveModel::None {
             return None;
         }
