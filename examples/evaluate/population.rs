@@ -192,9 +192,10 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
         let (n, wall) = (v["trials"].as_u64().unwrap_or(0), v["wall_s"].as_f64().unwrap_or(f64::NAN));
         writeln!(
             md,
-            "Wall time of the last whole run of both studies: {wall:.1} s for {n} trials on {} threads ({:.1} s \
+            "Wall time of the last whole run of both studies: {wall:.1} s for {n} trials on {} thread{} ({:.1} s \
              per study of {} trials; the target: under 2 minutes).\n",
             v["threads"],
+            if v["threads"].as_u64() == Some(1) { "" } else { "s" },
             wall / STUDIES.len() as f64,
             n / STUDIES.len() as u64
         )?;

@@ -214,9 +214,11 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
             md.push_str(" --- |");
         }
         md.push('\n');
-        let ids: Vec<&str> = faults.iter().flat_map(|(_, f)| f.iter().map(|r| r.trial.id.as_str())).collect();
-        let mut seen = std::collections::HashSet::new();
-        for id in ids.into_iter().filter(|id| seen.insert(*id)) {
+        // By id (the fault study's are lettered by family), as the records'
+        // order on file is the order the trials finished in.
+        let ids: std::collections::BTreeSet<&str> =
+            faults.iter().flat_map(|(_, f)| f.iter().map(|r| r.trial.id.as_str())).collect();
+        for id in ids {
             write!(md, "| {id} |")?;
             for (_, f) in &faults {
                 let cell = match f.iter().find(|r| r.trial.id == id).map(|r| (&r.trial.config, &r.summary)) {
