@@ -81,6 +81,18 @@ struct Args {
     /// report's "Worlds" section reads.
     #[arg(long, default_value = "out/worlds")]
     worlds: PathBuf,
+    /// Run every trial with the supervisor observing only
+    /// (`safety.enforce = false`: the controller's own steps, events
+    /// recorded, none acted on): the reference for the supervised runs'
+    /// stops. Use another `--out` (the report refuses a folder that mixes
+    /// both).
+    #[arg(long)]
+    unsupervised: bool,
+    /// The population studies run `--unsupervised` (`--study population
+    /// --unsupervised --out <this>`) that the report's population section
+    /// reads for its needless stops.
+    #[arg(long, default_value = "out/population-unsupervised")]
+    unsupervised_population: PathBuf,
 }
 
 fn main() -> std::process::ExitCode {
@@ -128,6 +140,14 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut trials: Vec<StudyTrial> = Vec::new();
     for f in &files {
         trials.extend(load(f, args.preset)?.trials());
+    }
+    if args.unsupervised {
+        if args.report {
+            return Err("--unsupervised runs a reference, not the reported studies: no --report".into());
+        }
+        for t in &mut trials {
+            t.config.safety.enforce = false;
+        }
     }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if !(1..=MAX_THREADS).contains(&threads) {
@@ -246,7 +266,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     });
     records::print_summary(&records);
     if args.report {
-        report::report(&records, &args.out, &args.worlds)?;
+        report::report(&records, &args.out, &args.worlds, &args.unsupervised_population)?;
         say!("wrote docs/results.md and docs/fig4_goals*.png");
     }
     Ok(())

@@ -152,9 +152,22 @@ fn sensing(records: &[TrialRecord], md: &mut String) -> Res<()> {
     Ok(())
 }
 
+/// The population studies' records run with the supervisor observing only
+/// (`evaluate --study population --unsupervised`), this build's, in
+/// `folder`; empty without them.
+fn unsupervised_reference(folder: &Path) -> Res<Vec<TrialRecord>> {
+    let jsonl = folder.join("trials.jsonl");
+    if !jsonl.exists() {
+        return Ok(Vec::new());
+    }
+    let (rs, _) = limb::sim::study::records_of_this_build(&jsonl)?;
+    Ok(rs.into_iter().filter(|r| !r.trial.config.safety.enforce).collect())
+}
+
 /// Write the section (nothing without population records) and its plot;
-/// the wall time of the last whole run of the two studies from `out`.
-pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<()> {
+/// the wall time of the last whole run of the two studies from `out`; the
+/// needless stops against the unsupervised records in `reference`.
+pub fn population(records: &[TrialRecord], out: &Path, reference: &Path, md: &mut String) -> Res<()> {
     // The section is about this project's controller and supervisor: the
     // `recommended` preset's records only (another preset's would double
     // every count).
@@ -233,11 +246,12 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
     for h in Harm::ALL {
         write!(md, " harm: {} |", h.name())?;
     }
-    md.push_str(" safety stops | errors |\n| --- |");
+    md.push_str(" safety stops | needless stops | errors |\n| --- |");
     for _ in Harm::ALL {
         md.push_str(" --- |");
     }
-    md.push_str(" --- | --- |\n");
+    md.push_str(" --- | --- | --- |\n");
+    let unsupervised = unsupervised_reference(reference)?;
     for study in STUDIES {
         let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
         if rs.is_empty() {
@@ -252,12 +266,32 @@ pub fn population(records: &[TrialRecord], out: &Path, md: &mut String) -> Res<(
                 .count();
             write!(md, " {n} |")?;
         }
-        let stops = ok
+        let stopped: Vec<&TrialRecord> = ok
             .iter()
+            .copied()
             .filter(|r| r.summary.as_ref().is_ok_and(|s| matches!(s.status, TrialStatus::SafetyStop { .. })))
-            .count();
-        writeln!(md, " {stops} | {} |", rs.len() - ok.len())?;
+            .collect();
+        // Stops of trials the unsupervised controller completes without
+        // harm, the same body, goal and sensing.
+        let of_study: Vec<&TrialRecord> = unsupervised.iter().filter(|u| u.trial.study == study).collect();
+        let needless = if of_study.is_empty() {
+            "-".to_string()
+        } else {
+            let of: Vec<&&TrialRecord> = stopped
+                .iter()
+                .filter(|r| of_study.iter().any(|u| u.trial.id == r.trial.id && crate::worlds::healthy(u)))
+                .collect();
+            let reachable = of.iter().filter(|r| reachable(r) == Some(true)).count();
+            format!("{} ({reachable} of reachable goals)", of.len())
+        };
+        writeln!(md, " {} | {needless} | {} |", stopped.len(), rs.len() - ok.len())?;
     }
+    md.push_str(
+        "\n*Needless stops*: supervisor stops of trials that the same controller, with the supervisor observing \
+         only (`safety.enforce = false`), completes successfully without harm (`evaluate --study population \
+         --unsupervised --out out/population-unsupervised`; `-` without those records). A stop by the force \
+         limit counts here when the unsupervised force stayed within the harm margin above it.\n",
+    );
     // Reached of reachable, by goal and by the true body's mass and height.
     md.push_str(
         "\nReached of reachable, by goal and by the true body (tertiles of the drawn population's range):\n\n\

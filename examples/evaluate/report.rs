@@ -19,7 +19,7 @@ use crate::records::{distinct, failure_text, machine, mean_sd, of, of_goal, ok, 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
 /// Write `docs/results.md` and the Fig. 4 plots.
-pub fn report(records: &[TrialRecord], out: &Path, worlds: &Path) -> Res<()> {
+pub fn report(records: &[TrialRecord], out: &Path, worlds: &Path, unsupervised_population: &Path) -> Res<()> {
     let ps = presets(records);
     let mut md = String::new();
     md.push_str("# Results: the paper's evaluation in this simulator\n\n");
@@ -63,7 +63,7 @@ pub fn report(records: &[TrialRecord], out: &Path, worlds: &Path) -> Res<()> {
     platform(records, &ps, &mut md)?;
     failures(records, &mut md)?;
     deviations(records, &ps, &mut md)?;
-    population(records, out, &mut md)?;
+    population(records, out, unsupervised_population, &mut md)?;
     faults_section(records, &mut md);
     limbs_section(records, &ps, &mut md)?;
     crate::worlds::worlds_section(worlds, &mut md)?;

@@ -67,7 +67,7 @@ fn harmed(r: &TrialRecord) -> bool {
 
 /// A record of a healthy lift: succeeded by the paper's criteria, without
 /// harm.
-fn healthy(r: &TrialRecord) -> bool {
+pub fn healthy(r: &TrialRecord) -> bool {
     r.summary.as_ref().is_ok_and(|s| s.success) && !harmed(r)
 }
 
