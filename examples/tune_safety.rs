@@ -6,7 +6,11 @@
 //! when `examples/python/cross_world.py` has written them for this build.
 //! The defaults chosen by measurement (`DEFAULT_MISMATCH_RAD`,
 //! `DEFAULT_STALL_S`) are the measured limits' rule over all three sets
-//! (`limb_mpc::safety::MEASURED_LIMITS_RULE`); the paper's trials and the
+//! (`limb_mpc::safety::MEASURED_LIMITS_RULE`). The harm limit
+//! `DEFAULT_SLIP_M` is that rule turned inward, judged on the slip stops of
+//! the Rapier tuning set and population run here with the defaults enforcing
+//! (and one step above), and of the MuJoCo tuning set's enforcing records
+//! (`out/worlds/mujoco-tuning-enforced`). The paper's trials and the
 //! reporting population are in none.
 //!
 //! `cargo run --release --example tune_safety`
