@@ -75,32 +75,34 @@ impl SimWorld {
         Ok(())
     }
 
-    /// The moments at the limb's joints this step, N m: joint `j` (between
-    /// link `j` and its parent, the trunk for joint 0) carries `M_j`, the
-    /// passive moment ([`SimWorld::passive_moments_nm`]) plus the loads'
-    /// moment at joint 1 (the knee, [`LimbLoads::knee_torque_nm`]).
-    fn joint_moments_nm(&self) -> Vec<f64> {
-        let m = self.limb.links.len();
-        let mut out = self.passive_moments_nm().unwrap_or_else(|| vec![0.0; m]);
-        if m >= 2 {
-            out[1] += self.loads.knee_torque_nm;
-        }
-        out
+    /// The moment at joint `j` this step, N m: joint `j` (between link `j`
+    /// and its parent, the trunk for joint 0) carries `M_j`, its passive
+    /// moment (`passive`, from [`SimWorld::passive_moments_nm`]) plus the
+    /// loads' moment at joint 1 (the knee, [`LimbLoads::knee_torque_nm`]).
+    fn joint_moment_nm(&self, passive: Option<&[f64]>, j: usize) -> f64 {
+        let p = passive.map_or(0.0, |p| p[j]);
+        if j == 1 { p + self.loads.knee_torque_nm } else { p }
     }
 
-    /// The joints' moments ([`SimWorld::joint_moments_nm`]) as body torques:
+    /// The joints' moments ([`SimWorld::joint_moment_nm`]) as body torques:
     /// `+M_j` on link `j` and `-M_j` on its parent, so that link `j` feels
-    /// `M_j - M_{j+1}` and the trunk `-M_0`.
+    /// `M_j - M_{j+1}` and the trunk `-M_0`. Allocates only for a limb with
+    /// passive moments (this runs every physics step).
     fn apply_joint_moments(&mut self) {
-        let moments = self.joint_moments_nm();
-        let bodies = &mut self.world.bodies;
-        for (j, &link) in self.limb.links.iter().enumerate() {
-            let beyond = moments.get(j + 1).copied().unwrap_or(0.0);
-            bodies[link].add_torque(moments[j] - beyond, true);
+        let passive = self.passive_moments_nm();
+        let passive = passive.as_deref();
+        let m = self.limb.links.len();
+        let first = self.joint_moment_nm(passive, 0);
+        let mut here = first;
+        for j in 0..m {
+            let beyond = if j + 1 < m { self.joint_moment_nm(passive, j + 1) } else { 0.0 };
+            let link = self.limb.links[j];
+            self.world.bodies[link].add_torque(here - beyond, true);
+            here = beyond;
         }
-        let t = &mut bodies[self.trunk];
+        let t = &mut self.world.bodies[self.trunk];
         t.reset_torques(true);
-        t.add_torque(-moments[0], true);
+        t.add_torque(-first, true);
     }
 
     /// The limb's passive joint moments (`RagdollConfig::passive`, or the
