@@ -246,11 +246,11 @@ pub fn population(records: &[TrialRecord], out: &Path, reference: &Path, md: &mu
     for h in Harm::ALL {
         write!(md, " harm: {} |", h.name())?;
     }
-    md.push_str(" safety stops | needless stops | errors |\n| --- |");
+    md.push_str(" safety stops | needless stops | caused by the sensing | errors |\n| --- |");
     for _ in Harm::ALL {
         md.push_str(" --- |");
     }
-    md.push_str(" --- | --- | --- |\n");
+    md.push_str(" --- | --- | --- | --- |\n");
     let unsupervised = unsupervised_reference(reference)?;
     for study in STUDIES {
         let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
@@ -284,13 +284,26 @@ pub fn population(records: &[TrialRecord], out: &Path, reference: &Path, md: &mu
             let reachable = of.iter().filter(|r| reachable(r) == Some(true)).count();
             format!("{} ({reachable} of reachable goals)", of.len())
         };
-        writeln!(md, " {} | {needless} | {} |", stopped.len(), rs.len() - ok.len())?;
+        let by_sensing = crate::worlds::stops_caused_by_sensing(stopped.iter().copied());
+        let by_sensing_reachable = by_sensing.iter().filter(|r| reachable(r) == Some(true)).count();
+        writeln!(
+            md,
+            " {} | {needless} | {} ({by_sensing_reachable} of reachable goals) | {} |",
+            stopped.len(),
+            by_sensing.len(),
+            rs.len() - ok.len()
+        )?;
     }
     md.push_str(
         "\n*Needless stops*: supervisor stops of trials that the same controller, with the supervisor observing \
          only (`safety.enforce = false`), completes successfully without harm (`evaluate --study population \
          --unsupervised --out out/population-unsupervised`; `-` without those records). A stop by the force \
-         limit counts here when the unsupervised force stayed within the harm margin above it.\n",
+         limit counts here when the unsupervised force stayed within the harm margin above it. *Caused by the \
+         sensing*: stops that the same checks on the world's true signals (no noise, bias or latency), run \
+         beside the supervisor, do not raise up to the stop's tick (`limb_sim::evaluation::caused_by_sensing`); \
+         the other stops are the limb's own (a contact the controller let fall below `f_break`, a force or a \
+         slip across the supervisor's limit), needless only in that the harm definitions allow a margin \
+         beyond the limits.\n",
     );
     // Reached of reachable, by goal and by the true body's mass and height.
     md.push_str(

@@ -119,6 +119,25 @@ fn needless_stops(rs: &[TrialRecord], reference: &[TrialRecord]) -> String {
     if ids.is_empty() { "0".into() } else { format!("{} ({})", ids.len(), ids.join(", ")) }
 }
 
+/// The ids of the safety stops of `rs`' nominal trials that the sensing
+/// caused (`limb_sim::evaluation::caused_by_sensing`).
+pub fn stops_caused_by_sensing<'a>(rs: impl IntoIterator<Item = &'a TrialRecord>) -> Vec<&'a TrialRecord> {
+    rs.into_iter()
+        .filter(|r| r.trial.study != "faults")
+        .filter(|r| {
+            r.summary.as_ref().is_ok_and(|s| limb::sim::evaluation::caused_by_sensing(s) == Some(true))
+        })
+        .collect()
+}
+
+fn ids(rs: &[&TrialRecord]) -> String {
+    if rs.is_empty() {
+        return "0".into();
+    }
+    let ids: Vec<&str> = rs.iter().map(|r| r.trial.id.as_str()).collect();
+    format!("{} ({})", ids.len(), ids.join(", "))
+}
+
 /// The worlds section of the report.
 pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
     let loaded = FOLDERS.iter().map(|(f, _, _)| load(dir, f)).collect::<Res<Vec<_>>>()?;
@@ -160,11 +179,13 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
     md.push_str(
         "*Needless stops*: supervisor stops of nominal trials that the same controller, with the supervisor \
          observing only (`safety.enforce = false`, folders `<world>-unsupervised[-realistic]`), completes \
-         successfully without harm, with the same sensing.\n\n",
+         successfully without harm, with the same sensing. *Caused by the sensing*: supervisor stops of nominal \
+         trials that the same checks, run on the world's true signals beside the supervisor (no noise, bias or \
+         latency), do not raise up to the stop's tick (`limb_sim::evaluation::caused_by_sensing`).\n\n",
     );
     writeln!(md, "Records of this report's build, in the worlds {worlds}.\n")?;
-    md.push_str("| world | sensing | Table I | goal grid | supervisor stops (nominal trials) | needless stops | nominal trials with harm | unsupervised: Table I, goal grid, trials with harm | fault trials meeting the criteria |\n");
-    md.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    md.push_str("| world | sensing | Table I | goal grid | supervisor stops (nominal trials) | needless stops | caused by the sensing | nominal trials with harm | unsupervised: Table I, goal grid, trials with harm | fault trials meeting the criteria |\n");
+    md.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for (rs, unsup, world, sensing) in &runs {
         if rs.is_empty() {
             continue;
@@ -190,11 +211,12 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
         };
         writeln!(
             md,
-            "| {world} | {sensing} | {} | {} | {} | {} | {harm}/{} | {reference} | {faults} |",
+            "| {world} | {sensing} | {} | {} | {} | {} | {} | {harm}/{} | {reference} | {faults} |",
             successes(rs, "robustness"),
             successes(rs, "goals"),
             stops(rs),
             needless_stops(rs, unsup),
+            ids(&stops_caused_by_sensing(rs.iter())),
             nominal.len()
         )?;
     }

@@ -339,14 +339,16 @@ struct Assessment {
     harms: Vec<limb_sim::evaluation::Harm>,
     outcome: limb_sim::evaluation::Outcome,
     reachable: Option<bool>,
+    caused_by_sensing: Option<bool>,
     fault: Option<limb_sim::evaluation::FaultVerdict>,
 }
 
 /// What an evaluation counts of one record (a dict of `evaluate`,
 /// `evaluate_in` or `read_records`), by the definitions every report uses
 /// (`limb_sim::evaluation`): its harm events, its outcome, whether its
-/// task was reachable for the true body, and for a trial with injected
-/// faults the fault study's verdict.
+/// task was reachable for the true body, whether the sensing caused its
+/// safety stop, and for a trial with injected faults the fault study's
+/// verdict.
 #[pyfunction]
 pub fn assess<'py>(py: Python<'py>, record: &Bound<'py, PyAny>) -> Result<Bound<'py, PyAny>> {
     if !record.is_instance_of::<PyDict>() {
@@ -363,6 +365,7 @@ pub fn assess<'py>(py: Python<'py>, record: &Bound<'py, PyAny>) -> Result<Bound<
         harms: summary.map(|s| limb_sim::evaluation::harms(cfg, s)).unwrap_or_default(),
         outcome: limb_sim::evaluation::Outcome::of_record(&r),
         reachable: limb_sim::evaluation::reachable(cfg, summary),
+        caused_by_sensing: summary.and_then(limb_sim::evaluation::caused_by_sensing),
         fault: summary
             .filter(|_| cfg.faults != limb_sim::Faults::default())
             .map(|s| limb_sim::evaluation::fault_verdict(cfg, s)),

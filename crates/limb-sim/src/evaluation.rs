@@ -1,7 +1,8 @@
 //! What an evaluation counts, defined once for every study, report and
 //! world: harm to the limb ([`harms`]), how a trial ended ([`Outcome`]),
-//! whether its task was reachable for the true body ([`reachable`]) and the
-//! fault study's criteria ([`fault_verdict`]).
+//! whether its task was reachable for the true body ([`reachable`]),
+//! whether the sensing caused its safety stop ([`caused_by_sensing`]) and
+//! the fault study's criteria ([`fault_verdict`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -149,6 +150,36 @@ pub fn reachable(cfg: &TrialConfig, summary: Option<&TrialSummary>) -> Option<bo
         None => crate::true_reachability(cfg).ok()?,
     };
     Some(reach.is_reachable())
+}
+
+/// Whether the sensing caused a trial's safety stop: the same checks run
+/// on the world's true signals ([`TrialSummary::events_on_true_signals`])
+/// raised no event of the stop's family about the same contact or joint
+/// up to the stop's tick. The readings lag the truth (latency), so a
+/// crossing on the true signals comes first; one only the readings show
+/// is the sensors' noise, bias or latency, not the limb.
+///
+/// `None` for a trial that did not end in a safety stop, and for a stop by
+/// a check the monitor does not run (stall, move timeout, solver failure:
+/// the supervisor's own), which the true signals cannot judge.
+pub fn caused_by_sensing(s: &TrialSummary) -> Option<bool> {
+    let TrialStatus::SafetyStop { event, t_s } = &s.status else {
+        return None;
+    };
+    if matches!(
+        event,
+        SafetyEventKind::Stall { .. }
+            | SafetyEventKind::MoveTimeout { .. }
+            | SafetyEventKind::SolverFailure { .. }
+            | SafetyEventKind::Unreachable(_)
+    ) {
+        return None;
+    }
+    let seen = s
+        .events_on_true_signals
+        .iter()
+        .any(|e| e.t_s <= *t_s && e.kind.family() == event.family() && e.kind.subject() == event.subject());
+    Some(!seen)
 }
 
 /// How an injected fault was answered, by the fault study's criteria.

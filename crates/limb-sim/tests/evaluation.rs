@@ -5,7 +5,7 @@
 
 use limb_mpc::{Response, SafetyEvent, SafetyEventKind};
 use limb_sim::evaluation::{
-    Answer, FAULT_ANSWER_S, HARM_FORCE_MARGIN_N, Harm, Outcome, fault_verdict, harms,
+    Answer, FAULT_ANSWER_S, HARM_FORCE_MARGIN_N, Harm, Outcome, caused_by_sensing, fault_verdict, harms,
 };
 use limb_sim::{TrialConfig, TrialSummary, run_trial};
 
@@ -102,4 +102,53 @@ fn a_fault_is_answered_within_its_time_or_absorbed() {
     s.peak_normal_force_n[0] = 1e3;
     let v = fault_verdict(&cfg, &s);
     assert_eq!((v.answered, v.ok), (Answer::Event, false));
+}
+
+/// A lift with a knee moment pushing the shank from 2 s into the lift for
+/// 5 s, read through `faults` (exact readings by default).
+fn pushed(faults: limb_sim::Faults) -> TrialSummary {
+    let mut cfg =
+        TrialConfig { goal_rad: vec![0.5, 0.2], hold_s: 0.5, settle_s: 0.5, ..TrialConfig::default() };
+    let window = limb_sim::Window { start_s: 2.0, duration_s: 5.0 };
+    cfg.faults =
+        limb_sim::Faults { knee_moment: Some(limb_sim::KneeMoment { window, torque_nm: 15.0 }), ..faults };
+    run_trial(&cfg).unwrap().summary
+}
+
+#[test]
+fn with_exact_readings_the_true_signals_raise_what_the_supervisor_saw() {
+    let s = pushed(limb_sim::Faults::default());
+    assert!(matches!(s.status, limb_sim::TrialStatus::SafetyStop { .. }), "{:?}", s.status);
+    // The monitor's events (not the supervisor's own: stall, timeouts,
+    // solver, reachability), tick by tick.
+    let own = |k: &SafetyEventKind| {
+        matches!(
+            k,
+            SafetyEventKind::Stall { .. }
+                | SafetyEventKind::MoveTimeout { .. }
+                | SafetyEventKind::SolverFailure { .. }
+                | SafetyEventKind::Unreachable(_)
+        )
+    };
+    let seen: Vec<(f64, &SafetyEventKind)> =
+        s.events.iter().filter(|e| !own(&e.kind)).map(|e| (e.t_s, &e.kind)).collect();
+    let truth: Vec<(f64, &SafetyEventKind)> =
+        s.events_on_true_signals.iter().map(|e| (e.t_s, &e.kind)).collect();
+    assert!(!seen.is_empty());
+    assert_eq!(seen, truth);
+    assert_eq!(caused_by_sensing(&s), Some(false), "the knee moment is the limb's");
+}
+
+#[test]
+fn a_stop_only_the_readings_show_was_caused_by_the_sensing() {
+    // The force readings drop out before the knee moment starts: the
+    // supervisor stops on the sensor; the true signals show no sensor
+    // fault.
+    let dropout = limb_sim::Window { start_s: 1.0, duration_s: 1.0 };
+    let s = pushed(limb_sim::Faults { force_dropout: Some(dropout), ..Default::default() });
+    let limb_sim::TrialStatus::SafetyStop { event, .. } = &s.status else { panic!("{:?}", s.status) };
+    assert!(matches!(event, SafetyEventKind::Sensor { .. }), "{event:?}");
+    assert_eq!(caused_by_sensing(&s), Some(true));
+    // A trial that did not stop has nothing to judge.
+    assert_eq!(caused_by_sensing(&lift().1), None);
 }

@@ -223,6 +223,21 @@ impl SafetyEventKind {
         }
     }
 
+    /// The contact or joint the event is about, where it is about one.
+    pub fn subject(&self) -> Option<usize> {
+        match self {
+            SafetyEventKind::ContactLost { contact, .. }
+            | SafetyEventKind::Slip { contact, .. }
+            | SafetyEventKind::FrictionCone { contact, .. }
+            | SafetyEventKind::ForceAboveLimit { contact, .. }
+            | SafetyEventKind::ForceRate { contact, .. } => Some(*contact),
+            SafetyEventKind::ModelMismatch { joint, .. } | SafetyEventKind::ExternalMoment { joint, .. } => {
+                Some(*joint)
+            }
+            _ => None,
+        }
+    }
+
     /// A short stable name (`"contact_lost"`, `"force_above_limit"`, ...):
     /// its family's.
     pub fn name(&self) -> &'static str {

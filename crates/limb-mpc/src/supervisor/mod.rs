@@ -209,6 +209,20 @@ impl Supervisor {
         &self.task
     }
 
+    /// The monitor that checks each measurement (a copy, fed other
+    /// measurements, checks them as this supervisor would: a simulator
+    /// runs one on the world's true signals).
+    pub fn monitor(&self) -> &SafetyMonitor {
+        &self.monitor
+    }
+
+    /// What the next measurement's angles are checked against: the
+    /// prediction of the last command while the task runs.
+    pub fn prediction(&self) -> Prediction<'_> {
+        let running = self.state == State::Running;
+        prediction_of(self.predicted_q.as_ref().filter(|_| running), self.prediction_untrusted && running)
+    }
+
     /// The limits.
     pub fn params(&self) -> &SafetyParams {
         &self.params
@@ -276,11 +290,7 @@ impl Supervisor {
         let running = self.state == State::Running;
         let predicted = if running { self.predicted_q.take() } else { None };
         self.predicted_q = None;
-        let prediction = match (&predicted, self.prediction_untrusted && running) {
-            (Some(q), _) => Prediction::Angles(q),
-            (None, true) => Prediction::Untrusted,
-            (None, false) => Prediction::Restart,
-        };
+        let prediction = prediction_of(predicted.as_ref(), self.prediction_untrusted && running);
         self.prediction_untrusted = false;
         let (kinds, mut readings) = self.monitor.check(m, prediction)?;
         if readings.sane
@@ -382,5 +392,15 @@ impl Supervisor {
         self.commanded = Some(command.x_eq().clone());
         self.events.extend(events.iter().cloned());
         Ok(SupervisorTick { command, events, mode: self.state.mode(), task: task_cmd, step, readings })
+    }
+}
+
+/// The prediction a tick is checked against: the predicted angles, else
+/// untrusted (a relaxed step's) or a restart of the mismatch window.
+fn prediction_of(predicted_q: Option<&Vector>, untrusted: bool) -> Prediction<'_> {
+    match (predicted_q, untrusted) {
+        (Some(q), _) => Prediction::Angles(q),
+        (None, true) => Prediction::Untrusted,
+        (None, false) => Prediction::Restart,
     }
 }

@@ -376,8 +376,13 @@ def assess(record: dict[str, Any]) -> dict[str, Any]:
     ``"slip"`` (beyond the paper's 1.5 cm), ``"joint_limit"`` (a joint
     measured past a limit)), ``outcome`` (``"reached"``, ``"refused"``,
     ``"short"``, ``"harm"`` or ``"error"``), ``reachable`` (for the true
-    body; None when unknown) and ``fault`` (the fault study's verdict, for
-    a trial with injected faults; else None)."""
+    body; None when unknown), ``caused_by_sensing`` (for a safety stop:
+    True when the same checks on the world's true signals,
+    ``summary["events_on_true_signals"]``, raised no such event up to the
+    stop, so the sensors' noise, bias or latency caused it; None for a trial
+    that did not stop, or stopped by a check of the supervisor's own: stall,
+    move timeout, solver failure) and ``fault`` (the fault study's verdict,
+    for a trial with injected faults; else None)."""
 def run_trial_in(
     world: Any,
     config: Union[None, dict[str, Any], str] = None,

@@ -218,6 +218,18 @@ impl<W: World> Episode<W> {
         self.sensing.measure(t, MpcState::from(s), v(&slip), limb_model::points::stack(p))
     }
 
+    /// The sensed state `s` as a perfect robot would measure it: the
+    /// world's own signals, with no noise, bias, latency or sensor fault
+    /// (for judging which of the supervisor's events the sensing caused).
+    pub(crate) fn true_measurement(&self, s: &Sensed) -> Measurement {
+        Measurement {
+            t_s: self.trial_time_s(s),
+            state: MpcState::from(s),
+            slip_m: Some(v(&self.slip_m(s))),
+            pressure_centers_m: Some(limb_model::points::stack(&s.pressure_center_m)),
+        }
+    }
+
     /// Move the effectors' equilibrium positions to `x_eq` (stacked, m) and
     /// advance one controller tick.
     pub(crate) fn command(&mut self, x_eq: &Vector) -> Result<(), SimError> {

@@ -211,6 +211,16 @@ pub struct TrialSummary {
     /// before summaries carried them).
     #[serde(default)]
     pub events: Vec<SafetyEvent>,
+    /// The events the supervisor's checks raise on the world's true
+    /// signals (no noise, bias or latency; observing only, fed the same
+    /// predictions and phases as the supervisor's monitor), with the
+    /// response they would have asked for: an event in
+    /// [`TrialSummary::events`] with no counterpart here
+    /// ([`crate::evaluation::caused_by_sensing`]) was caused by the
+    /// sensing, not by the limb. Empty in records written before summaries
+    /// carried them.
+    #[serde(default)]
+    pub events_on_true_signals: Vec<SafetyEvent>,
     /// Largest compressive normal force of each effector, N, at the
     /// controller's ticks (the world's smoothed reading).
     #[serde(default)]

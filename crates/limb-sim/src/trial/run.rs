@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use limb_mpc::{Outcome, SafetyEventKind, StepStatus, Supervisor, Task, TaskPhase};
+use limb_mpc::{Outcome, SafetyEvent, SafetyEventKind, StepStatus, Supervisor, Task, TaskPhase};
 use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
@@ -134,6 +134,10 @@ fn run_episode<W: World>(
     if let Some(g) = cfg.angle_filter_gain {
         sup = sup.with_angle_filter(g)?;
     }
+    // The same checks on the world's true signals, observing only.
+    let mut truth_monitor = sup.monitor().clone();
+    let mut true_events = Vec::new();
+    let mut truth_phase = None;
     let mut rows = Vec::new();
     let mut snapshots = Vec::new();
     let mut failed = None;
@@ -185,6 +189,17 @@ fn run_episode<W: World>(
         max_trunk = max_trunk.max(s.trunk_displacement_m);
         max_anchor = max_anchor.max(s.joint_anchor_error_m);
         let meas = episode.measure(&s);
+        match truth_monitor.check(&episode.true_measurement(&s), sup.prediction()) {
+            Ok((kinds, _)) => true_events.extend(kinds.into_iter().map(|kind| SafetyEvent {
+                t_s: t,
+                response: kind.response(),
+                kind,
+            })),
+            Err(e) => {
+                failed = Some(e.to_string());
+                break;
+            }
+        }
         let tick = match sup.tick(&meas) {
             Ok(tick) => tick,
             Err(e) => {
@@ -192,6 +207,13 @@ fn run_episode<W: World>(
                 break;
             }
         };
+        // A new phase re-anchors the external-moment check, as in the
+        // supervisor's own monitor.
+        let phase_now = (tick.mode, tick.task.as_ref().map_or(0, |c| c.phase));
+        if truth_phase.is_some_and(|p| p != phase_now) {
+            truth_monitor.begin_phase();
+        }
+        truth_phase = Some(phase_now);
         progress(sup.task().progress());
         if let Some(c) = &tick.task {
             phase = TrialPhase::of_index(c.phase);
@@ -341,6 +363,7 @@ fn run_episode<W: World>(
         identified_moments_nm: sup.estimator().map(|e| e.moments_nm()),
         true_reach: crate::true_reachability(cfg).ok(),
         events,
+        events_on_true_signals: true_events,
     };
     Ok(TrialResult { config: cfg.clone(), summary, timeseries: rows, snapshots })
 }
