@@ -93,6 +93,16 @@ struct Args {
     /// reads for its needless stops.
     #[arg(long, default_value = "out/population-unsupervised")]
     unsupervised_population: PathBuf,
+    /// Run every trial with exact sensing (the sensor errors a population
+    /// study draws removed: no noise, bias or latency): the reference for
+    /// which stops the sensing changes. Use another `--out`.
+    #[arg(long)]
+    exact_sensing: bool,
+    /// The population studies run `--exact-sensing` (`--study population
+    /// --exact-sensing --out <this>`) that the report's population section
+    /// reads.
+    #[arg(long, default_value = "out/population-exact")]
+    exact_population: PathBuf,
 }
 
 fn main() -> std::process::ExitCode {
@@ -147,6 +157,20 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         }
         for t in &mut trials {
             t.config.safety.enforce = false;
+        }
+    }
+    if args.exact_sensing {
+        if args.report {
+            return Err("--exact-sensing runs a reference, not the reported studies: no --report".into());
+        }
+        for t in &mut trials {
+            let f = &mut t.config.faults;
+            f.force_bias_n = None;
+            f.angle_bias_rad.iter_mut().for_each(|b| *b = 0.0);
+            f.force_noise_n = [0.0; 2];
+            f.angle_noise_rad = 0.0;
+            f.contact_noise_m = 0.0;
+            f.latency_ticks = 0;
         }
     }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -266,7 +290,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     });
     records::print_summary(&records);
     if args.report {
-        report::report(&records, &args.out, &args.worlds, &args.unsupervised_population)?;
+        report::report(
+            &records,
+            &args.out,
+            &args.worlds,
+            &population::References {
+                unsupervised: &args.unsupervised_population,
+                exact: &args.exact_population,
+            },
+        )?;
         say!("wrote docs/results.md and docs/fig4_goals*.png");
     }
     Ok(())

@@ -152,22 +152,46 @@ fn sensing(records: &[TrialRecord], md: &mut String) -> Res<()> {
     Ok(())
 }
 
-/// The population studies' records run with the supervisor observing only
-/// (`evaluate --study population --unsupervised`), this build's, in
-/// `folder`; empty without them.
-fn unsupervised_reference(folder: &Path) -> Res<Vec<TrialRecord>> {
+/// The folders of the population studies' reference runs, each this
+/// build's records of the same trials run otherwise; a folder without them
+/// leaves its column `-`.
+pub struct References<'a> {
+    /// With the supervisor observing only (`evaluate --study population
+    /// --unsupervised`).
+    pub unsupervised: &'a Path,
+    /// With exact sensing (`evaluate --study population --exact-sensing`).
+    pub exact: &'a Path,
+}
+
+/// This build's records in `folder` that `keep`; empty without them.
+fn reference(folder: &Path, keep: impl Fn(&TrialRecord) -> bool) -> Res<Vec<TrialRecord>> {
     let jsonl = folder.join("trials.jsonl");
     if !jsonl.exists() {
         return Ok(Vec::new());
     }
     let (rs, _) = limb::sim::study::records_of_this_build(&jsonl)?;
-    Ok(rs.into_iter().filter(|r| !r.trial.config.safety.enforce).collect())
+    Ok(rs.into_iter().filter(|r| keep(r)).collect())
+}
+
+/// `n (k of reachable goals)` of the stops `of`, `-` without a reference.
+fn count_with_reachable(of: &[&TrialRecord], have_reference: bool) -> String {
+    if !have_reference {
+        return "-".into();
+    }
+    let reachable = of.iter().filter(|r| reachable(r) == Some(true)).count();
+    format!("{} ({reachable} of reachable goals)", of.len())
 }
 
 /// Write the section (nothing without population records) and its plot;
 /// the wall time of the last whole run of the two studies from `out`; the
-/// needless stops against the unsupervised records in `reference`.
-pub fn population(records: &[TrialRecord], out: &Path, reference: &Path, md: &mut String) -> Res<()> {
+/// needless stops and the stops the sensing changes against the reference
+/// runs `references`.
+pub fn population(
+    records: &[TrialRecord],
+    out: &Path,
+    references: &References<'_>,
+    md: &mut String,
+) -> Res<()> {
     // The section is about this project's controller and supervisor: the
     // `recommended` preset's records only (another preset's would double
     // every count).
@@ -246,12 +270,13 @@ pub fn population(records: &[TrialRecord], out: &Path, reference: &Path, md: &mu
     for h in Harm::ALL {
         write!(md, " harm: {} |", h.name())?;
     }
-    md.push_str(" safety stops | needless stops | caused by the sensing | errors |\n| --- |");
+    md.push_str(" safety stops | needless stops | caused by the sensing | completed with exact sensing | errors |\n| --- |");
     for _ in Harm::ALL {
         md.push_str(" --- |");
     }
-    md.push_str(" --- | --- | --- | --- |\n");
-    let unsupervised = unsupervised_reference(reference)?;
+    md.push_str(" --- | --- | --- | --- | --- |\n");
+    let unsupervised = reference(references.unsupervised, |r| !r.trial.config.safety.enforce)?;
+    let exact = reference(references.exact, |_| true)?;
     for study in STUDIES {
         let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
         if rs.is_empty() {
@@ -274,23 +299,22 @@ pub fn population(records: &[TrialRecord], out: &Path, reference: &Path, md: &mu
         // Stops of trials the unsupervised controller completes without
         // harm, the same body, goal and sensing.
         let of_study: Vec<&TrialRecord> = unsupervised.iter().filter(|u| u.trial.study == study).collect();
-        let needless = if of_study.is_empty() {
-            "-".to_string()
-        } else {
-            let of: Vec<&&TrialRecord> = stopped
+        let healthy_in = |refs: &[&TrialRecord]| -> Vec<&TrialRecord> {
+            stopped
                 .iter()
-                .filter(|r| of_study.iter().any(|u| u.trial.id == r.trial.id && crate::worlds::healthy(u)))
-                .collect();
-            let reachable = of.iter().filter(|r| reachable(r) == Some(true)).count();
-            format!("{} ({reachable} of reachable goals)", of.len())
+                .copied()
+                .filter(|r| refs.iter().any(|u| u.trial.id == r.trial.id && crate::worlds::healthy(u)))
+                .collect()
         };
+        let exact_of: Vec<&TrialRecord> = exact.iter().filter(|u| u.trial.study == study).collect();
         let by_sensing = crate::worlds::stops_caused_by_sensing(stopped.iter().copied());
-        let by_sensing_reachable = by_sensing.iter().filter(|r| reachable(r) == Some(true)).count();
         writeln!(
             md,
-            " {} | {needless} | {} ({by_sensing_reachable} of reachable goals) | {} |",
+            " {} | {} | {} | {} | {} |",
             stopped.len(),
-            by_sensing.len(),
+            count_with_reachable(&healthy_in(&of_study), !of_study.is_empty()),
+            count_with_reachable(&by_sensing, true),
+            count_with_reachable(&healthy_in(&exact_of), !exact_of.is_empty()),
             rs.len() - ok.len()
         )?;
     }
@@ -303,7 +327,10 @@ pub fn population(records: &[TrialRecord], out: &Path, reference: &Path, md: &mu
          beside the supervisor, do not raise up to the stop's tick (`limb_sim::evaluation::caused_by_sensing`); \
          the other stops are the limb's own (a contact the controller let fall below `f_break`, a force or a \
          slip across the supervisor's limit), needless only in that the harm definitions allow a margin \
-         beyond the limits.\n",
+         beyond the limits. *Completed with exact sensing*: stops of trials that, run again with the sensor \
+         errors removed (no noise, bias or latency; `evaluate --study population --exact-sensing --out \
+         out/population-exact`), complete successfully without harm: the stops whose outcome the sensing \
+         changes, whichever check made them.\n",
     );
     // Reached of reachable, by goal and by the true body's mass and height.
     md.push_str(

@@ -13,13 +13,13 @@ use limb::sim::{TrialConfig, TrialStatus, WorldConfig};
 use crate::faults::faults_section;
 use crate::limbs::limbs_section;
 use crate::plot::plot_fig4;
-use crate::population::population;
+use crate::population::{References, population};
 use crate::records::{distinct, failure_text, machine, mean_sd, of, of_goal, ok, presets};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
 /// Write `docs/results.md` and the Fig. 4 plots.
-pub fn report(records: &[TrialRecord], out: &Path, worlds: &Path, unsupervised_population: &Path) -> Res<()> {
+pub fn report(records: &[TrialRecord], out: &Path, worlds: &Path, references: &References<'_>) -> Res<()> {
     let ps = presets(records);
     let mut md = String::new();
     md.push_str("# Results: the paper's evaluation in this simulator\n\n");
@@ -63,7 +63,7 @@ pub fn report(records: &[TrialRecord], out: &Path, worlds: &Path, unsupervised_p
     platform(records, &ps, &mut md)?;
     failures(records, &mut md)?;
     deviations(records, &ps, &mut md)?;
-    population(records, out, unsupervised_population, &mut md)?;
+    population(records, out, references, &mut md)?;
     faults_section(records, &mut md);
     limbs_section(records, &ps, &mut md)?;
     crate::worlds::worlds_section(worlds, &mut md)?;

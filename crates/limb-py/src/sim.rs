@@ -343,8 +343,18 @@ struct Assessment {
     fault: Option<limb_sim::evaluation::FaultVerdict>,
 }
 
+/// What [`assess`] reads of a record: the same in a study's records and a
+/// sweep's (other keys are left alone).
+#[derive(serde::Deserialize)]
+struct Assessed {
+    config: limb_sim::TrialConfig,
+    summary: Option<limb_sim::TrialSummary>,
+    #[serde(default)]
+    error: Option<String>,
+}
+
 /// What an evaluation counts of one record (a dict of `evaluate`,
-/// `evaluate_in` or `read_records`), by the definitions every report uses
+/// `evaluate_in`, `read_records` or `sweep`), by the definitions every report uses
 /// (`limb_sim::evaluation`): its harm events, its outcome, whether its
 /// task was reachable for the true body, whether the sensing caused its
 /// safety stop, and for a trial with injected faults the fault study's
@@ -358,12 +368,13 @@ pub fn assess<'py>(py: Python<'py>, record: &Bound<'py, PyAny>) -> Result<Bound<
         ))
         .into());
     }
-    let r: limb_sim::study::TrialRecord = crate::convert::from_value(to_json(py, record, "record")?)?;
-    let cfg = &r.trial.config;
-    let summary = r.summary.as_ref().ok();
+    let r: Assessed = crate::convert::from_value(to_json(py, record, "record")?)?;
+    let cfg = &r.config;
+    let summary = r.summary.as_ref();
+    let error = r.error.as_deref().unwrap_or("no summary");
     let a = Assessment {
         harms: summary.map(|s| limb_sim::evaluation::harms(cfg, s)).unwrap_or_default(),
-        outcome: limb_sim::evaluation::Outcome::of_record(&r),
+        outcome: limb_sim::evaluation::Outcome::of(cfg, summary.ok_or(error)),
         reachable: limb_sim::evaluation::reachable(cfg, summary),
         caused_by_sensing: summary.and_then(limb_sim::evaluation::caused_by_sensing),
         fault: summary

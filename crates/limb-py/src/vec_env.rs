@@ -221,11 +221,21 @@ impl Pool {
             }
         }
         let first = per.min(n);
-        let mut out = step_chunk(&mut self.envs, &acts[..first], &active[..first]);
+        // Caught like a worker's, so that every chunk comes back first.
+        let mine = std::panic::catch_unwind(AssertUnwindSafe(|| {
+            step_chunk(&mut self.envs, &acts[..first], &active[..first])
+        }));
+        let mut failed = None;
+        let mut out = match mine {
+            Ok(r) => r,
+            Err(_) => {
+                failed = Some(SimError::Simulation("stepping the first chunk panicked".into()));
+                Ok(Vec::new())
+            }
+        };
         // Collect in order (sent and local are last-first), every chunk
         // back before any error is returned.
         let mut local = local.into_iter().rev();
-        let mut failed = None;
         for w in sent.into_iter().rev() {
             let back = match w {
                 Some(w) => next(&w.done),

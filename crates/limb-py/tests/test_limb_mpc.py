@@ -386,3 +386,16 @@ def test_a_step_results_arrays_are_read_only_and_kept():
     with pytest.raises(ValueError):
         r.dx_eq[0] = 1.0
     assert np.allclose(r.x_eq, x + r.dx_eq)
+
+
+def test_assess_says_whether_the_sensing_caused_a_stop():
+    base = {"goal_rad": [0.3, -0.2], "hold_s": 0.5, "settle_s": 0.5}
+    dropout = dict(base, faults={"force_dropout": {"start_s": 1.0, "duration_s": 1.0}})
+    clean, dropped = limb_mpc.sweep([base, dropout])
+    a = limb_mpc.assess(clean)
+    assert a["outcome"] == "reached" and a["caused_by_sensing"] is None and a["harms"] == []
+    assert clean["summary"]["events_on_true_signals"] == []
+    # The force readings drop out: a sensor stop the true signals do not show.
+    assert dropped["summary"]["status"]["safety_stop"]["event"]["sensor"]["sensor"] == "forces"
+    assert limb_mpc.assess(dropped)["caused_by_sensing"] is True
+    assert all(e["kind"] != "sensor" for e in dropped["summary"]["events_on_true_signals"])

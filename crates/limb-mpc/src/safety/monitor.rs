@@ -283,7 +283,7 @@ impl SafetyMonitor {
         };
         for i in 0..n {
             self.contact.check(i, normal[i], p, &mut alarms);
-            self.force.check_limit(i, normal[i], rates[i], dt, p, &mut alarms);
+            self.force.check_limit(i, normal[i], rates[i], dt.unwrap_or(0.0), &mut alarms);
             self.friction.check(i, ratios[i], self.mpc.mu, p, &mut alarms);
             self.force.check_rate(i, rates[i], dt, p, &mut alarms);
         }

@@ -370,7 +370,7 @@ class RecordStore:
 
 def assess(record: dict[str, Any]) -> dict[str, Any]:
     """What an evaluation counts of one record (a dict of `evaluate`,
-    `evaluate_in` or `read_records`), by the definitions every report uses
+    `evaluate_in`, `read_records` or `sweep`), by the definitions every report uses
     (``limb_sim::evaluation``): ``harms`` (a list of ``"force"`` (a normal
     force above its limit + 5 N), ``"dropped"`` (both contacts lost),
     ``"slip"`` (beyond the paper's 1.5 cm), ``"joint_limit"`` (a joint

@@ -1,6 +1,6 @@
 //! Normal forces: above their contact's limit
 //! ([`SafetyParams::max_normal_force_n`], or on course to pass it before the
-//! next tick at the present rate beyond its noise), and changing faster than a tick's step
+//! next tick at the present rate), and changing faster than a tick's step
 //! can change them ([`SafetyParams::max_force_rate_n_per_s`], widened by
 //! the rate's noise, `sqrt(2) sigma_f / dt`).
 
@@ -27,33 +27,31 @@ impl ForceCheck {
     }
 
     /// Contact `i`'s normal force `normal_n` and its rate, N/s, `dt_s` after
-    /// the last sane tick (`None` on the first: no rate to go by).
+    /// the last sane tick (0 on the first).
     ///
     /// Above the limit now, or on course to pass it before the next tick:
-    /// `f + max(0, r - k sigma_r) dt > limit`, with `sigma_r = sqrt(2)
-    /// sigma_f / dt` the noise of a rate of two readings and `k` the
-    /// monitor's `sigmas`. Only a rise beyond the rate's noise predicts a
-    /// crossing: at 1 N of force noise and 3 Hz the rate's noise is 4.2 N/s,
-    /// and the plain extrapolation `f + r dt = 2 f_t - f_{t-1}` carries
-    /// `sqrt(5) sigma_f` of noise (2.2 N): a force held steady 4 N below its
-    /// limit is predicted across it once in ~27 ticks, while the reading
-    /// itself stays below. A rise hidden by the band (up to `k sqrt(2) sigma_f`, 7
-    /// N at the defaults, in one tick) is caught by the level the tick after.
+    /// `f + max(0, r) dt > limit`. The prediction is not widened by the
+    /// rate's noise (`sqrt(2) sigma_f / dt`, 4.2 N/s at 1 N and 3 Hz), unlike
+    /// the rate check: it is what stops a force that rises a few newtons a
+    /// tick into its limit before the level does, and the retreat that
+    /// follows a stop lets the force rise further before it falls (the
+    /// physics-rate peak runs 2-5 N above the tick's reading), which the harm
+    /// margin of 5 N does not cover twice. The price is that the
+    /// extrapolation `2 f_t - f_{t-1}` carries `sqrt(5) sigma_f` of noise:
+    /// a force held a few newtons below its limit can be predicted across
+    /// it. Widened by `sigmas` of the rate's noise, the population studies'
+    /// harm by force rose from 3 trials to 9 (the stops it saved were of
+    /// lifts at the limit that would have stayed within the margin).
     pub fn check_limit(
         &self,
         i: usize,
         normal_n: f64,
         rate_n_per_s: f64,
-        dt_s: Option<f64>,
-        p: &SafetyParams,
+        dt_s: f64,
         alarms: &mut Alarms<'_>,
     ) {
         let limit_n = self.limits_n[i];
-        let ahead_n = dt_s.map_or(0.0, |dt| {
-            let noise = p.sensor_noise.sigmas * SensorNoise::rate_sigma(p.sensor_noise.force_n, dt);
-            (rate_n_per_s - noise).max(0.0) * dt
-        });
-        if normal_n > limit_n || normal_n + ahead_n > limit_n {
+        if normal_n > limit_n || normal_n + rate_n_per_s.max(0.0) * dt_s > limit_n {
             alarms
                 .raise(i, SafetyEventKind::ForceAboveLimit { contact: i, normal_force_n: normal_n, limit_n });
         }
@@ -83,29 +81,25 @@ mod tests {
     use super::*;
 
     /// Whether contact 0 at `normal_n` rising at `rate` one 3 Hz tick after
-    /// the last trips a 150 N limit, with the monitor told `noise`.
-    fn trips(normal_n: f64, rate: f64, noise: SensorNoise) -> bool {
-        let p = SafetyParams { sensor_noise: noise, ..SafetyParams::default() };
+    /// the last trips a 150 N limit.
+    fn trips(normal_n: f64, rate: f64) -> bool {
         let mut alarms = Alarms::new(&[]);
-        ForceCheck::new(vec![150.0]).check_limit(0, normal_n, rate, Some(1.0 / 3.0), &p, &mut alarms);
+        ForceCheck::new(vec![150.0]).check_limit(0, normal_n, rate, 1.0 / 3.0, &mut alarms);
         !alarms.finish().0.is_empty()
     }
 
     #[test]
-    fn a_crossing_is_predicted_only_from_a_rise_beyond_the_rates_noise() {
-        // 146 N rising at 15 N/s extrapolates to 151 N: with exact readings
-        // that is a crossing; at 1 N of noise the rate's band is
-        // 5 sqrt(2) 3 = 21.2 N/s, and a rise within it predicts nothing.
-        assert!(trips(146.0, 15.0, SensorNoise::NONE));
-        assert!(!trips(146.0, 15.0, SensorNoise::REALISTIC));
-        // 140 N rising at 60 N/s: (60 - 21.2) / 3 = 12.9 N more, past 150.
-        assert!(trips(140.0, 60.0, SensorNoise::REALISTIC));
-        assert!(!trips(140.0, 50.0, SensorNoise::REALISTIC), "(50 - 21.2) / 3 = 9.6 N: 149.6 N");
+    fn a_force_on_course_to_pass_its_limit_before_the_next_tick_trips() {
+        // 146 N rising at 15 N/s extrapolates to 151 N; at 9 N/s to 149 N.
+        assert!(trips(146.0, 15.0));
+        assert!(!trips(146.0, 9.0));
+        // Falling or steady below the limit: no prediction.
+        assert!(!trips(149.9, 0.0) && !trips(149.9, -50.0));
         // A reading above the limit trips whatever its rate.
-        assert!(trips(150.5, -100.0, SensorNoise::REALISTIC));
-        // No rate on the first tick: the level alone.
+        assert!(trips(150.5, -100.0));
+        // No rate on the first tick (dt 0): the level alone.
         let mut alarms = Alarms::new(&[]);
-        ForceCheck::new(vec![150.0]).check_limit(0, 149.0, 1e6, None, &SafetyParams::default(), &mut alarms);
+        ForceCheck::new(vec![150.0]).check_limit(0, 149.0, 1e6, 0.0, &mut alarms);
         assert!(alarms.finish().0.is_empty());
     }
 }
