@@ -107,20 +107,18 @@ fn needless_stops(rs: &[TrialRecord], reference: &[TrialRecord]) -> String {
     if reference.is_empty() {
         return "-".into();
     }
-    let ids: Vec<&str> = rs
+    let stops: Vec<&TrialRecord> = rs
         .iter()
         .filter(|r| r.trial.study != "faults")
         .filter(|r| r.summary.as_ref().is_ok_and(|s| matches!(s.status, TrialStatus::SafetyStop { .. })))
         .filter(|r| {
             reference.iter().any(|u| u.trial.study == r.trial.study && u.trial.id == r.trial.id && healthy(u))
         })
-        .map(|r| r.trial.id.as_str())
         .collect();
-    if ids.is_empty() { "0".into() } else { format!("{} ({})", ids.len(), ids.join(", ")) }
+    ids(&stops)
 }
 
-/// The ids of the safety stops of `rs`' nominal trials that the sensing
-/// caused (`limb_sim::evaluation::caused_by_sensing`).
+/// The safety stops of `rs`' nominal trials that the sensing caused (`limb_sim::evaluation::caused_by_sensing`).
 pub fn stops_caused_by_sensing<'a>(rs: impl IntoIterator<Item = &'a TrialRecord>) -> Vec<&'a TrialRecord> {
     rs.into_iter()
         .filter(|r| r.trial.study != "faults")
@@ -130,6 +128,7 @@ pub fn stops_caused_by_sensing<'a>(rs: impl IntoIterator<Item = &'a TrialRecord>
         .collect()
 }
 
+/// `n (id, id, ...)` of the trials `rs`, `0` without any.
 fn ids(rs: &[&TrialRecord]) -> String {
     if rs.is_empty() {
         return "0".into();
