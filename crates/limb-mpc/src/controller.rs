@@ -7,6 +7,8 @@ use crate::active_set;
 use crate::error::{MpcError, check_vec};
 use crate::params::{MpcParams, QpMethod};
 use crate::qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData, QpInputs};
+use crate::reserve::NormalForceReserve;
+use crate::safety::SensorNoise;
 use crate::solver::{FixedPatternQp, QpSolveError, QpStatus, SolveOutcome};
 use crate::{Matrix, Vector};
 use clarabel::solver::SolverStatus;
@@ -153,6 +155,9 @@ pub struct Controller {
     model: LimbModel,
     stiffness: Stiffness,
     params: MpcParams,
+    /// `params.normal_force_reserve` resolved: for the sensing a supervisor
+    /// states, or the standalone default.
+    force_reserve: NormalForceReserve,
     hard: FixedPatternQp,
     relaxed: FixedPatternQp,
     soft_rows: Vec<usize>,
@@ -224,6 +229,7 @@ impl Controller {
             relaxed: FixedPatternQp::new(nd + s, rows + s, relaxed_mask, max_iter)?,
             model,
             stiffness,
+            force_reserve: params.normal_force_reserve.standalone(),
             params,
             soft_rows,
             last_qp: None,
@@ -243,7 +249,15 @@ impl Controller {
             system: Matrix::zeros(m, m),
         };
         let frames = ContactFrames { normals: z.clone(), tangents: z.clone(), links: vec![0; n] };
-        let inputs = QpInputs { q: q.clone(), dq_des: q, f: z, linear, frames, stability: None };
+        let inputs = QpInputs {
+            q: q.clone(),
+            dq_des: q,
+            f: z,
+            linear,
+            frames,
+            stability: None,
+            force_reserve: NormalForceReserve::NONE,
+        };
         QpData::build(inputs, params).rows
     }
 
@@ -269,6 +283,25 @@ impl Controller {
     /// The parameters.
     pub fn params(&self) -> &MpcParams {
         &self.params
+    }
+
+    /// The normal-force reserve the QP keeps (its parameters'
+    /// [`MpcParams::normal_force_reserve`] resolved).
+    pub fn force_reserve(&self) -> NormalForceReserve {
+        self.force_reserve
+    }
+
+    /// Resolve the normal-force reserve for readings with `noise` under a
+    /// contact check of `contact_lost_ticks` ticks
+    /// ([`crate::ForceReserve::resolve`]); a [`crate::Supervisor`] does this
+    /// with its stated sensing when it takes the controller. Refused,
+    /// naming the field, when the reserve leaves no normal force between
+    /// the bounds.
+    pub fn set_sensing(&mut self, noise: &SensorNoise, contact_lost_ticks: usize) -> Result<(), MpcError> {
+        let reserve = self.params.normal_force_reserve.resolve(noise, contact_lost_ticks);
+        reserve.validate(self.params.f_break_n, self.params.f_discomfort_n)?;
+        self.force_reserve = reserve;
+        Ok(())
     }
 
     /// The effectors' stiffness.
@@ -342,7 +375,15 @@ impl Controller {
             None => None,
         };
         Ok(QpData::build(
-            QpInputs { dq_des: dq_des - (&q - &state.q), q, f, linear: lin, frames, stability },
+            QpInputs {
+                dq_des: dq_des - (&q - &state.q),
+                q,
+                f,
+                linear: lin,
+                frames,
+                stability,
+                force_reserve: self.force_reserve,
+            },
             &self.params,
         ))
     }

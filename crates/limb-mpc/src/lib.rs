@@ -7,6 +7,8 @@
 //!
 //! Contents:
 //! - [`params`]: [`MpcParams`], [`JointLimit`], the paper's defaults.
+//! - [`reserve`]: how far the QP's normal-force bounds stay inside the
+//!   supervisor's limits for the sensing's sake ([`NormalForceReserve`]).
 //! - [`qp`]: assembly of the QP data ([`QpData`]) from the linear model.
 //! - [`active_set`]: the warm-started, KKT-certified active-set solve
 //!   tried before Clarabel ([`QpMethod::WarmActiveSet`]).
@@ -64,6 +66,7 @@ pub mod params;
 pub mod qp;
 pub mod quasistatic;
 pub mod reachability;
+pub mod reserve;
 pub mod safety;
 pub mod solver;
 pub mod supervisor;
@@ -78,6 +81,7 @@ pub use params::{
 };
 pub use qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData};
 pub use reachability::{Holding, Reachability, Unreachable, UnreachableReason};
+pub use reserve::{ForceReserve, NormalForceReserve};
 pub use safety::{
     Measurement, ModelUncertainty, Prediction, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind,
     SafetyMonitor, SafetyParams, SafetyReadings, Sensor, SensorFault, SensorNoise,

@@ -5,6 +5,7 @@ use limb_model::{LimbDescription, Linearization};
 use serde::{Deserialize, Serialize};
 
 use crate::error::MpcError;
+use crate::reserve::ForceReserve;
 
 /// A linear limit on the joint angles, `min_rad <= a^T q <= max_rad` (Eq. 10
 /// generalised: the knee limit of the evaluation is on `q_s - q_t`, a
@@ -164,6 +165,14 @@ pub struct MpcParams {
     /// `recommended()`). The QP keeps the *predicted* forces in the cone;
     /// under model error the actual ones land outside it.
     pub friction_reserve: f64,
+    /// Newtons the QP's normal-force bounds (Eq. 13) keep inside `f_break`
+    /// and `f_discomfort`, the supervisor's thresholds, against the
+    /// readings' noise and bias ([`crate::NormalForceReserve`]; not in the
+    /// paper). None in `default()`; in `recommended()`
+    /// [`ForceReserve::FromSensing`]: the reserve the supervisor's stated
+    /// sensing needs, so that a robot that states its sensors' noise gets
+    /// the margin that noise requires, and exact readings get none.
+    pub normal_force_reserve: ForceReserve,
     /// Keep the predicted pose statically stable (not in the paper; `None`,
     /// off, by default): the smallest eigenvalue of the Hessian of the
     /// limb's potential on the effectors' springs (the exact matrix of
@@ -230,6 +239,7 @@ impl Default for MpcParams {
             estimate_contacts: false,
             qp_method: QpMethod::WarmActiveSet,
             friction_reserve: 0.0,
+            normal_force_reserve: ForceReserve::None,
             min_stability_nm_per_rad: None,
         }
     }
@@ -244,7 +254,9 @@ impl MpcParams {
     /// ([`RECOMMENDED_MIN_STABILITY_NM_PER_RAD`]) and a friction reserve
     /// ([`RECOMMENDED_FRICTION_RESERVE`]), the last two chosen on the
     /// simulator's tuning set (docs/controller_tuning.md); what each does
-    /// on the quasistatic plant: docs/controller.md.
+    /// on the quasistatic plant: docs/controller.md. Its normal-force
+    /// bounds keep the reserve that the supervisor's stated sensing needs
+    /// ([`MpcParams::normal_force_reserve`]).
     pub fn recommended() -> Self {
         Preset::Recommended.mpc()
     }
@@ -368,6 +380,7 @@ impl MpcParams {
             predict_settling: true,
             min_stability_nm_per_rad: Some(RECOMMENDED_MIN_STABILITY_NM_PER_RAD),
             friction_reserve: RECOMMENDED_FRICTION_RESERVE,
+            normal_force_reserve: ForceReserve::FromSensing,
             ..Self::default()
         }
     }
@@ -408,6 +421,7 @@ impl MpcParams {
         if self.f_break_n >= self.f_discomfort_n {
             return Err(invalid("f_break_n", "must be below f_discomfort_n"));
         }
+        self.normal_force_reserve.standalone().validate(self.f_break_n, self.f_discomfort_n)?;
         if self.step_directions.is_empty() {
             return Err(invalid("step_directions", "at least one direction is required"));
         }

@@ -154,6 +154,10 @@ pub struct QpInputs {
     /// set; without it the row is `0 <= 0`, which is how the fixed row
     /// layout is learnt).
     pub stability: Option<Stability>,
+    /// How far the normal-force bounds (Eq. 13) stay inside `f_break` and
+    /// `f_discomfort` (the controller's resolved
+    /// [`crate::MpcParams::normal_force_reserve`]).
+    pub force_reserve: crate::NormalForceReserve,
 }
 
 impl QpData {
@@ -172,7 +176,7 @@ impl QpData {
 
     /// Assemble the QP (Fig. 2) from the linear model and the state.
     pub fn build(inp: QpInputs, params: &MpcParams) -> Self {
-        let QpInputs { q, dq_des, f, linear, frames, stability } = inp;
+        let QpInputs { q, dq_des, f, linear, frames, stability, force_reserve } = inp;
         let nd = f.len();
         let n = nd / 2;
         let (q_map, f_map, f) = (&linear.dq_dxeq, &linear.df_dxeq, &f);
@@ -284,14 +288,16 @@ impl QpData {
                 push(&row, -(sign * cv + mu * nv), base, &mut g, &mut h);
             }
         }
-        // Eq. 13 (its strict inequalities non-strict, as a QP needs): f_break <= -N <= f_discomfort.
+        // Eq. 13 (its strict inequalities non-strict, as a QP needs): f_break <= -N <= f_discomfort,
+        // each bound moved inward by the controller's reserve (`MpcParams::normal_force_reserve`).
+        let (f_low, f_high) = force_reserve.bounds_n(params.f_break_n, params.f_discomfort_n);
         for (i, (nv, ng, _, _)) in components.iter().enumerate() {
             let base =
                 ConstraintRow { family: ConstraintFamily::NormalForce, index: i, direction: 0, upper: true };
-            // -N <= f_disc:  -ng^T u <= f_disc + nv
-            push(&(-ng), params.f_discomfort_n + nv, base, &mut g, &mut h);
-            // -N >= f_break:  ng^T u <= -f_break - nv
-            push(ng, -params.f_break_n - nv, ConstraintRow { upper: false, ..base }, &mut g, &mut h);
+            // -N <= f_high:  -ng^T u <= f_high + nv
+            push(&(-ng), f_high + nv, base, &mut g, &mut h);
+            // -N >= f_low:  ng^T u <= -f_low - nv
+            push(ng, -f_low - nv, ConstraintRow { upper: false, ..base }, &mut g, &mut h);
         }
         // Stability (not in the paper): lambda(q + Q u, f + F u) >= margin,
         // linearised as lambda + (Q^T dl/dq + F^T dl/df)^T u >= margin.

@@ -83,7 +83,10 @@ fn lift_with(
     let task =
         Task::lift_and_return(&start, &Vector::from_column_slice(goal), 5.0, FollowerParams::default())
             .unwrap();
-    let mut sup = Supervisor::new(controller, task, SafetyParams::default()).unwrap();
+    // The quasistatic plant's readings are exact, and the supervisor is
+    // told so (no noise bands, no force reserve).
+    let safety = SafetyParams { sensor_noise: limb_mpc::SensorNoise::NONE, ..SafetyParams::default() };
+    let mut sup = Supervisor::new(controller, task, safety).unwrap();
     let mut last = plant.state().x_eq.clone();
     let mut events = Vec::new();
     for tick_index in 0..900 {

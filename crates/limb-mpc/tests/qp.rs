@@ -4,7 +4,10 @@
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 use limb_model::{LimbModel, Stiffness, Vector};
-use limb_mpc::{Controller, MpcParams, MpcState, QpData, QpMethod, QpSolverUsed, StepStatus};
+use limb_mpc::{
+    ConstraintFamily, Controller, ForceReserve, MpcParams, MpcState, NormalForceReserve, QpData, QpMethod,
+    QpSolverUsed, StepStatus,
+};
 use proptest::prelude::*;
 
 /// Check the KKT conditions of `min 1/2 u'Pu + c'u s.t. Gu <= h` at `u` with
@@ -265,4 +268,47 @@ fn step_status_and_solver_names_are_their_serde_forms() {
     for u in [QpSolverUsed::ActiveSet, QpSolverUsed::Clarabel, QpSolverUsed::None] {
         assert_eq!(u.to_string(), tag(serde_json::to_value(u).unwrap()));
     }
+}
+
+#[test]
+fn the_normal_force_reserve_is_the_limits_moved_inward() {
+    // The reserve is a change of the QP's bounds (Eq. 13) and nothing else:
+    // the step with a reserve is the step of the same QP whose f_break and
+    // f_discomfort are moved inward by it, including where they bind.
+    let model = LimbModel::leg();
+    let stiff = Stiffness::isotropic(2, 1000.0).unwrap();
+    let state = MpcState::at_rest(&model, &stiff, &Vector::from_vec(vec![0.2, -0.1])).unwrap();
+    // No normal force exceeds its contact's force magnitude; bounds from
+    // 4 N below it (infeasible today: the step must lower the force, or the
+    // relaxed problem softens the row) to well above it.
+    let largest_n = (0..2).map(|i| state.f.rows(2 * i, 2).norm()).fold(0.0, f64::max);
+    let reserve = NormalForceReserve { above_break_n: 3.0, below_discomfort_n: 10.0 };
+    let mut binds = 0;
+    for dq in [Vector::from_vec(vec![0.03, 0.02]), Vector::from_vec(vec![-0.03, -0.05])] {
+        for above_n in [-14.0, -12.0, -10.0, -8.0, -6.0, -4.0, -2.0, 2.0, 20.0] {
+            let with_reserve = MpcParams {
+                f_discomfort_n: largest_n + 10.0 + above_n,
+                normal_force_reserve: ForceReserve::Fixed(reserve),
+                ..MpcParams::recommended()
+            };
+            let moved = MpcParams {
+                f_break_n: with_reserve.f_break_n + 3.0,
+                f_discomfort_n: with_reserve.f_discomfort_n - 10.0,
+                normal_force_reserve: ForceReserve::None,
+                ..with_reserve.clone()
+            };
+            let a = Controller::new(model.clone(), stiff.clone(), with_reserve)
+                .unwrap()
+                .step(&state, &dq)
+                .unwrap();
+            let b = Controller::new(model.clone(), stiff.clone(), moved).unwrap().step(&state, &dq).unwrap();
+            assert_eq!(a.status, b.status);
+            assert!((&a.dx_eq - &b.dx_eq).amax() < 1e-9, "{} vs {}", a.dx_eq, b.dx_eq);
+            assert_eq!(a.active, b.active);
+            let solved = a.status == StepStatus::Solved;
+            binds +=
+                usize::from(solved && a.active.iter().any(|r| r.family == ConstraintFamily::NormalForce));
+        }
+    }
+    assert!(binds > 0, "some solved case has a normal-force bound active");
 }

@@ -672,3 +672,45 @@ fn observing_only_records_events_and_never_acts() {
     assert!(matches!(failures[0], (2, SafetyEventKind::SolverFailure { ticks: 3, .. }, Response::None)));
     assert_eq!(sup.mode(), Mode::Running);
 }
+
+#[test]
+fn the_controllers_force_reserve_follows_the_sensing_the_supervisor_is_told() {
+    use limb_mpc::{ForceReserve, NormalForceReserve};
+    let reserve_under = |mpc: MpcParams, noise: SensorNoise| {
+        let (sup, _) =
+            supervisor(1000.0, mpc, SafetyParams { sensor_noise: noise, ..SafetyParams::default() });
+        sup.controller().force_reserve()
+    };
+    let rec = MpcParams::recommended();
+    assert_eq!(rec.normal_force_reserve, ForceReserve::FromSensing);
+    // Exact readings need no reserve; realistic ones the derived one.
+    assert_eq!(reserve_under(rec.clone(), SensorNoise::NONE), NormalForceReserve::NONE);
+    let realistic = reserve_under(rec.clone(), SensorNoise::REALISTIC);
+    assert_eq!(realistic, NormalForceReserve::for_sensing(&SensorNoise::REALISTIC, 2));
+    assert!(realistic.below_discomfort_n > 12.0, "{realistic:?}");
+    // Noisier sensors, a wider reserve.
+    let noisy = SensorNoise { force_n: 2.0, ..SensorNoise::REALISTIC };
+    assert!(reserve_under(rec.clone(), noisy).below_discomfort_n > realistic.below_discomfort_n);
+    // The paper's QP keeps none whatever the sensing; a fixed one is kept.
+    assert_eq!(reserve_under(MpcParams::paper(), SensorNoise::REALISTIC), NormalForceReserve::NONE);
+    let fixed = NormalForceReserve { above_break_n: 1.0, below_discomfort_n: 2.0 };
+    let mpc = MpcParams { normal_force_reserve: ForceReserve::Fixed(fixed), ..rec.clone() };
+    assert_eq!(reserve_under(mpc, SensorNoise::NONE), fixed);
+    // A sensing whose reserve leaves no force between the bounds is refused by name.
+    let hopeless = SensorNoise { force_n: 30.0, ..SensorNoise::REALISTIC };
+    let model = LimbModel::leg();
+    let k = Stiffness::isotropic(2, 1000.0).unwrap();
+    let start = Vector::from_row_slice(&START);
+    let task =
+        Task::lift_and_return(&start, &Vector::from_row_slice(&GOAL_1), 5.0, FollowerParams::default())
+            .unwrap();
+    let err = Supervisor::new(
+        Controller::new(model, k, rec).unwrap(),
+        task,
+        SafetyParams { sensor_noise: hopeless, ..SafetyParams::default() },
+    )
+    .err()
+    .map(|e| e.to_string())
+    .unwrap_or_default();
+    assert!(err.contains("normal_force_reserve"), "{err}");
+}

@@ -82,13 +82,15 @@ impl SensorErrors {
         Ok(())
     }
 
-    /// The noise these errors add, as the supervisor is told it (a robot
-    /// integrator knows its sensors' spread; the biases are not noise).
+    /// The noise these errors add and the force bias's bound, as the
+    /// supervisor is told them (a robot integrator knows its sensors' spread
+    /// and offset; each trial's biases themselves are unknown to it).
     pub fn noise(&self) -> limb_mpc::SensorNoise {
         limb_mpc::SensorNoise {
             angle_rad: self.angle_noise_rad,
             force_n: self.force_noise_n,
             position_m: self.contact_noise_m,
+            force_bias_n: self.force_bias_n,
             ..limb_mpc::SensorNoise::REALISTIC
         }
     }

@@ -8,9 +8,12 @@ use serde::{Deserialize, Serialize};
 use crate::error::MpcError;
 
 /// The standard deviation of each reading's noise, independent from tick to
-/// tick (a sensor's datasheet, or its spread at rest). Biases are not noise:
-/// a constant bias cancels in every check that compares a reading with its
-/// own baseline, and the others say what a bias does to them.
+/// tick (a sensor's datasheet, or its spread at rest), and the largest bias
+/// of the force readings. A constant bias cancels in every check that
+/// compares a reading with its own baseline; the two that compare a force
+/// with a fixed threshold (contact lost, the force limit) are kept clear of
+/// it, and of the noise, by the controller's reserve
+/// ([`crate::NormalForceReserve::for_sensing`]).
 ///
 /// Each check that reads a noisy statistic widens its threshold by
 /// [`SensorNoise::sigmas`] standard deviations of that statistic, computed
@@ -30,6 +33,11 @@ pub struct SensorNoise {
     /// Each contact-position coordinate (and centre of pressure), m. Default
     /// 1 mm: the pads' positions from the robot's kinematics and compliance.
     pub position_m: f64,
+    /// The largest constant error of each contact-force axis, N (a force
+    /// sensor's offset after taring). Default 1 N, the population study's
+    /// realistic sensing. Read only by the controller's normal-force
+    /// reserve ([`crate::NormalForceReserve::for_sensing`]).
+    pub force_bias_n: f64,
     /// Width of every noise band, in standard deviations of its statistic.
     /// Default 5 (see the type's doc).
     pub sigmas: f64,
@@ -38,11 +46,13 @@ pub struct SensorNoise {
 impl SensorNoise {
     /// The defaults: realistic sensing of a limb by a robot (the figures of
     /// each field's doc).
-    pub const REALISTIC: Self = Self { angle_rad: 0.01, force_n: 1.0, position_m: 0.001, sigmas: 5.0 };
+    pub const REALISTIC: Self =
+        Self { angle_rad: 0.01, force_n: 1.0, position_m: 0.001, force_bias_n: 1.0, sigmas: 5.0 };
 
     /// Readings without noise (a simulator's own state), still with the
     /// default band width for whatever noise the world adds.
-    pub const NONE: Self = Self { angle_rad: 0.0, force_n: 0.0, position_m: 0.0, sigmas: 5.0 };
+    pub const NONE: Self =
+        Self { angle_rad: 0.0, force_n: 0.0, position_m: 0.0, force_bias_n: 0.0, sigmas: 5.0 };
 
     /// Check every field: finite and non-negative.
     pub fn validate(&self) -> Result<(), MpcError> {
@@ -50,6 +60,7 @@ impl SensorNoise {
             ("safety.sensor_noise.angle_rad", self.angle_rad),
             ("safety.sensor_noise.force_n", self.force_n),
             ("safety.sensor_noise.position_m", self.position_m),
+            ("safety.sensor_noise.force_bias_n", self.force_bias_n),
             ("safety.sensor_noise.sigmas", self.sigmas),
         ])?)
     }

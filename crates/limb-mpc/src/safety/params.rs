@@ -312,7 +312,7 @@ impl Default for SafetyParams {
     fn default() -> Self {
         Self {
             contact_min_normal_n: 5.0,
-            contact_lost_ticks: 2,
+            contact_lost_ticks: crate::reserve::DEFAULT_CONTACT_LOST_TICKS,
             max_slip_m: DEFAULT_SLIP_M,
             friction_tolerance: DEFAULT_FRICTION_TOLERANCE,
             friction_ticks: 2,

@@ -156,7 +156,14 @@ impl Supervisor {
     /// task's goals and paths are checked for static holdability here
     /// ([`SafetyParams::reachability`]); a refusal is reported, and the task
     /// ended, on the first tick.
-    pub fn new(controller: Controller, task: Task, params: SafetyParams) -> Result<Self, MpcError> {
+    ///
+    /// The controller's normal-force reserve is resolved for the sensing
+    /// `params` state ([`Controller::set_sensing`]), so that its QP keeps
+    /// the forces it holds clear of the contact and force limits by what
+    /// the readings' noise and bias need ([`crate::NormalForceReserve`]).
+    pub fn new(mut controller: Controller, task: Task, params: SafetyParams) -> Result<Self, MpcError> {
+        params.sensor_noise.validate()?;
+        controller.set_sensing(&params.sensor_noise, params.contact_lost_ticks)?;
         let monitor = SafetyMonitor::new(
             controller.model().clone(),
             controller.stiffness().clone(),

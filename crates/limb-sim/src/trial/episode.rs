@@ -82,6 +82,9 @@ impl<W: World> Episode<W> {
         let model = cfg.model()?;
         let k = cfg.stiffness()?;
         let mut controller = Controller::new(model.clone(), k.clone(), cfg.mpc.clone())?;
+        // The sensing the trial's supervisor is told sets the controller's
+        // force reserve from the start, as the supervisor sets it later.
+        controller.set_sensing(&cfg.safety.sensor_noise, cfg.safety.contact_lost_ticks)?;
         let tick_s = 1.0 / cfg.control_rate_hz;
         let (pad_links, link_lengths_m) = (world.pad_links(), world.link_lengths_m());
         let s0 = world.sense()?;
