@@ -140,7 +140,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "smallest normal force (N)",
             set.min_normal_n,
             pop.min_normal_n,
-            format!("below {} for {} ticks", d.contact_min_normal_n, d.contact_lost_ticks),
+            format!(
+                "below {} less the sensing's band (`checks::contact::lost_below_n`) for {} ticks",
+                d.contact_min_normal_n, d.contact_lost_ticks
+            ),
         ),
         (
             "largest normal force (N)",

@@ -56,20 +56,20 @@ impl NormalForceReserve {
     /// sensing ([`SensorNoise::REALISTIC`]: 1 N of noise, 1 N of bias, 5
     /// sigmas).
     ///
-    /// Above `f_break`: none. The same rule would keep `sqrt(2) b + sigmas
-    /// sigma / sqrt(k)` (4.95 N at the realistic sensing and two ticks: `k`
-    /// readings in a row `sigmas sigma / sqrt(k)` low are no likelier than
-    /// one `sigmas sigma` low); on the tuning population
+    /// Above `f_break`: none; the contact check widens its own threshold by
+    /// the same band instead ([`crate::safety::checks::contact::lost_below_n`]). The
+    /// same rule here would keep `sqrt(2) b + sigmas sigma / sqrt(k)`
+    /// (4.95 N at the realistic sensing and two ticks: `k` readings in a
+    /// row `sigmas sigma / sqrt(k)` low are no likelier than one `sigmas
+    /// sigma` low); on the tuning population
     /// (`examples/studies/population_tuning.toml`, realistic sensing) that
     /// turned 73 of its 95 contact-lost stops into 20 trials whose limb
     /// could not be placed at the start (the five lightest bodies, 47-58
-    /// kg), 21 more solver failures and 11 more move time-outs, for 5 more
-    /// lifts reached: the thigh forces that fall
-    /// below `f_break` in those lifts fall by the model's error (the true
-    /// signals see the same crossings), which a reserve on the readings
-    /// does not answer. `contact_lost_ticks` is kept for that reason, so
-    /// that the reserve's signature does not change when a lower side that
-    /// answers the model's error is added.
+    /// kg: a light limb's weight, shared by its pads as statics dictates,
+    /// cannot load each of them that far above `f_break`), 21 more solver
+    /// failures and 11 more move time-outs, for 5 more lifts reached.
+    /// `contact_lost_ticks` is kept so that the reserve's signature does
+    /// not change if a lower side is added.
     pub fn for_sensing(noise: &SensorNoise, contact_lost_ticks: usize) -> Self {
         let _ = contact_lost_ticks;
         let bias_n = std::f64::consts::SQRT_2 * noise.force_bias_n;

@@ -11,9 +11,10 @@ use crate::error::MpcError;
 /// tick (a sensor's datasheet, or its spread at rest), and the largest bias
 /// of the force readings. A constant bias cancels in every check that
 /// compares a reading with its own baseline; the two that compare a force
-/// with a fixed threshold (contact lost, the force limit) are kept clear of
-/// it, and of the noise, by the controller's reserve
-/// ([`crate::NormalForceReserve::for_sensing`]).
+/// with a fixed threshold are kept clear of it, and of the noise: the force
+/// limit by the controller's reserve
+/// ([`crate::NormalForceReserve::for_sensing`]), contact lost by its own
+/// band ([`crate::safety::checks::contact::lost_below_n`]).
 ///
 /// Each check that reads a noisy statistic widens its threshold by
 /// [`SensorNoise::sigmas`] standard deviations of that statistic, computed
@@ -35,8 +36,8 @@ pub struct SensorNoise {
     pub position_m: f64,
     /// The largest constant error of each contact-force axis, N (a force
     /// sensor's offset after taring). Default 1 N, the population study's
-    /// realistic sensing. Read only by the controller's normal-force
-    /// reserve ([`crate::NormalForceReserve::for_sensing`]).
+    /// realistic sensing. Read by the controller's normal-force reserve
+    /// ([`crate::NormalForceReserve::for_sensing`]) and the contact check.
     pub force_bias_n: f64,
     /// Width of every noise band, in standard deviations of its statistic.
     /// Default 5 (see the type's doc).

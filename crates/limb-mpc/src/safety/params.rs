@@ -29,16 +29,13 @@ pub enum ReachabilityPolicy {
 #[serde(deny_unknown_fields, default)]
 pub struct SafetyParams {
     /// A contact is failing when its compressive normal force stays below
-    /// this for [`SafetyParams::contact_lost_ticks`] ticks, N. Default 5 N,
-    /// the paper's `f_break` (Eq. 13): the controller keeps every force
-    /// above it, so a reading below it is the contact failing or the
-    /// force sensor's noise. Not widened by the noise: a normal force read
-    /// with noise `sigma_f` falls `k sigma_f` below its true value on one
-    /// tick with the Gaussian tail's probability, and on
-    /// `contact_lost_ticks` independent ticks in a row with its power; at 1
-    /// N of noise a true 8 N is read below 5 N twice in a row with
-    /// probability 1.8e-6. A robot whose noise is a sizeable part of
-    /// `f_break` sets a longer count.
+    /// this, less the stated sensing's band, for
+    /// [`SafetyParams::contact_lost_ticks`] ticks, N
+    /// ([`crate::safety::checks::contact::lost_below_n`] derives the band: none for
+    /// exact readings, half of this at most). Default 5 N, the paper's
+    /// `f_break` (Eq. 13): the controller keeps every predicted force above
+    /// it. It is also the force at which the simulator counts a contact as
+    /// held (its harm criteria), read on true forces, without a band.
     pub contact_min_normal_n: f64,
     /// Ticks below [`SafetyParams::contact_min_normal_n`] before the contact
     /// counts as failing. Default 2 (2/3 s at 3 Hz): a single low reading is
