@@ -62,7 +62,34 @@ impl LimbModel {
         stiffness: &Stiffness,
         forces_n: &Vector,
     ) -> Result<f64, ModelError> {
-        Ok(self.weakest_mode(q, stiffness, forces_n)?.0)
+        let lambda = self
+            .stability_hessian(q, stiffness, forces_n)?
+            .symmetric_eigenvalues()
+            .iter()
+            .copied()
+            .min_by(f64::total_cmp)
+            .ok_or(ModelError::Singular { what: "Eq. 16 matrix (empty)", rcond: 0.0 })?;
+        if !lambda.is_finite() {
+            return Err(ModelError::NonFinite { what: "Eq. 16 matrix eigenvalues" });
+        }
+        Ok(lambda)
+    }
+
+    /// The symmetric part of the exact Eq. 16 matrix, `m x m`.
+    fn stability_hessian(
+        &self,
+        q: &Vector,
+        stiffness: &Stiffness,
+        forces_n: &Vector,
+    ) -> Result<Matrix, ModelError> {
+        self.check_q(q)?;
+        self.check_contact_vector("forces_n", forces_n)?;
+        self.check_stiffness(stiffness)?;
+        let k = stiffness.matrix();
+        let jac = self.contact_jacobian(q)?;
+        let a = self.gravity_jacobian(q)? + self.passive_jacobian(q)? + jac.transpose() * &k * &jac
+            - self.jacobian_transpose_derivative(q, forces_n)?;
+        Ok(0.5 * (&a + a.transpose()))
     }
 
     /// The smallest eigenvalue of the symmetric part of the exact Eq. 16
@@ -73,14 +100,7 @@ impl LimbModel {
         stiffness: &Stiffness,
         forces_n: &Vector,
     ) -> Result<(f64, Vector, Matrix), ModelError> {
-        self.check_q(q)?;
-        self.check_contact_vector("forces_n", forces_n)?;
-        self.check_stiffness(stiffness)?;
-        let k = stiffness.matrix();
-        let jac = self.contact_jacobian(q)?;
-        let a = self.gravity_jacobian(q)? + self.passive_jacobian(q)? + jac.transpose() * &k * &jac
-            - self.jacobian_transpose_derivative(q, forces_n)?;
-        let hessian = 0.5 * (&a + a.transpose());
+        let hessian = self.stability_hessian(q, stiffness, forces_n)?;
         let eig = hessian.clone().symmetric_eigen();
         let (imin, lambda) = eig
             .eigenvalues

@@ -45,6 +45,9 @@ fn hessian_is_the_fd_hessian_of_the_total_potential() {
             assert!(rel_err(&st.hessian, &fd) < 1e-5, "K {kv} q {q}: {} vs {fd}", st.hessian);
             let lam = fd.symmetric_eigenvalues().min();
             assert!((st.min_eigenvalue_nm_per_rad - lam).abs() < 1e-4 * (1.0 + lam.abs()));
+            // The monitor's eigenvalue-only path against the same evidence.
+            let alone = model.min_stability(&q, &k, &f).unwrap();
+            assert!((alone - lam).abs() < 1e-4 * (1.0 + lam.abs()), "min_stability {alone} vs fd {lam}");
             assert!((st.mode.norm() - 1.0).abs() < 1e-12);
         }
     }

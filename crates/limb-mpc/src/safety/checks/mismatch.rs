@@ -33,12 +33,12 @@ fn window_change(history: &VecDeque<Vector>, window: usize, baseline: usize) -> 
     let mut recent = Vector::zeros(dim);
     for (k, e) in history.iter().enumerate() {
         if k < baseline {
-            base += e / baseline as f64;
+            base += e;
         } else {
-            recent += e / window as f64;
+            recent += e;
         }
     }
-    let diff = recent - base;
+    let diff = recent / window as f64 - base / baseline as f64;
     let (j, _) =
         diff.iter().enumerate().fold((0, 0.0f64), |a, (j, v)| if v.abs() > a.1 { (j, v.abs()) } else { a });
     Some((j, diff[j]))
