@@ -10,8 +10,11 @@ reset) for ``--seconds`` of wall time per round, the variants interleaved
 round by round so that all see the same machine; a line per variant with
 its median over the rounds of total env steps per second and its ratio to
 one env's median, and the native vector env's overhead per step over its
-physics (the same worlds stepped without the Python wrapper,
-``VecLiftEnv.step`` alone).
+physics: within the same vector steps, the time ``LegLiftVectorEnv.step``
+spends outside the ``VecLiftEnv.step`` it calls, against the time inside
+it (the median over the rounds), so that the two are measured on the same
+worlds at the same moments rather than as the difference of two noisy
+rates. The bare ``VecLiftEnv.step`` rate is shown beside it.
 """
 
 import argparse
@@ -68,6 +71,37 @@ def processes(n, seconds):
     return total
 
 
+class TimedCore:
+    """A vector env's core whose ``step`` adds the time spent in it to
+    ``inside``; everything else is the core's."""
+
+    def __init__(self, core) -> None:
+        self.core, self.inside = core, 0.0
+
+    def step(self, *args):
+        t0 = time.perf_counter()
+        r = self.core.step(*args)
+        self.inside += time.perf_counter() - t0
+        return r
+
+    def __getattr__(self, name):
+        return getattr(self.core, name)
+
+
+def wrapper_share(venv, zeros, seconds):
+    """The wrapper's time outside its core's step per second inside it, and
+    the time inside per env step, over ``seconds`` of vector steps."""
+    timed = TimedCore(venv._core)
+    venv._core = timed
+    t0, k = time.perf_counter(), 0
+    while time.perf_counter() - t0 < seconds:
+        venv.step(zeros)
+        k += 1
+    total = time.perf_counter() - t0
+    venv._core = timed.core
+    return (total - timed.inside) / timed.inside, timed.inside / (k * venv.num_envs)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=3.0)
@@ -102,19 +136,26 @@ def main() -> None:
     rates = {k: [] for k in variants}
     ceiling = f"{n} envs in {n} processes, no communication (the machine's ceiling)"
     rates[ceiling] = []
+    shares, inside_per_step = [], []
     for _ in range(args.rounds):
         for k, (step, m) in variants.items():
             rates[k].append(rate(step, m, args.seconds))
         rates[ceiling].append(processes(n, args.seconds))
+        share, inside = wrapper_share(venv, zeros, args.seconds)
+        shares.append(share)
+        inside_per_step.append(inside)
     sync.close()
     asyn.close()
     out = {k: statistics.median(v) for k, v in rates.items()}
     base = out["one env"]
     for k, v in out.items():
         print(f"VEC {k}: {v:.0f} env steps/s, {v / base:.2f}x one env (median of {args.rounds} rounds of {args.seconds:g} s)")
-    wrapper = 1.0 / out[f"LegLiftVectorEnv({n})"] - 1.0 / out[f"VecLiftEnv.step({n}), no wrapper"]
-    physics = 1.0 / out[f"VecLiftEnv.step({n}), no wrapper"]
-    print(f"VEC overhead of the wrapper per env step: {wrapper * 1e6:.1f} us over {physics * 1e6:.1f} us ({100 * wrapper / physics:.1f}%)")
+    share = statistics.median(shares)
+    physics = statistics.median(inside_per_step)
+    print(
+        f"VEC overhead of the wrapper per env step: {share * physics * 1e6:.1f} us over {physics * 1e6:.1f} us "
+        f"({100 * share:.1f}%; the wrapper's time outside VecLiftEnv.step in the same steps, median of {args.rounds} rounds)"
+    )
 
 
 if __name__ == "__main__":

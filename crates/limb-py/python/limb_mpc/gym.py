@@ -469,20 +469,24 @@ class LegLiftVectorEnv(gymnasium.vector.VectorEnv):
         a = _real_array(actions, "actions")
         if a.shape != self.action_space.shape:
             raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
-        ended = np.flatnonzero(self._ended)
-        if len(ended):
-            self._core.reset([int(i) for i in ended], [self._config(int(i)) for i in ended])
+        if self._ended.any():
+            ended = np.flatnonzero(self._ended)
+            self._core.reset(ended.tolist(), [self._config(int(i)) for i in ended])
             self.episodes[ended] += 1
             self._steps[ended] = 0
         stepped = ~self._ended
-        r = self._core.step(np.clip(a, -1.0, 1.0) * self.step_limit_m, [bool(s) for s in stepped])
-        self._steps[stepped] += 1
-        terminated, truncated = r["terminated"].copy(), r["truncated"].copy()
+        # np.minimum/np.maximum rather than np.clip: the same values (NaN
+        # kept), without np.clip's Python-level dispatch on every step.
+        scaled = np.minimum(np.maximum(a, -1.0), 1.0) * self.step_limit_m
+        r = self._core.step(scaled, stepped.tolist())
+        self._steps += stepped
+        # Every array of the core's result is new at each step: no copies.
+        terminated, truncated = r["terminated"], r["truncated"]
         if self.max_episode_steps is not None:
             truncated |= stepped & ~terminated & (self._steps >= self.max_episode_steps)
         self._ended = terminated | truncated
         info = {"violation": r["violations"], "events": r["events"], "goal_reached": r["goal_reached"]}
-        return self._observe(r["observations"]), r["rewards"].copy(), terminated, truncated, info
+        return self._observe(r["observations"]), r["rewards"], terminated, truncated, info
 
     def close_extras(self, **kwargs) -> None:
         self._core = None
