@@ -11,10 +11,14 @@
 //! - [`model`]: `LimbModel`, `leg()` and `arm()`.
 //! - [`limb`]: `Limb` and `limb()`, a limb description and what is derived from it.
 //! - [`control`]: `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
+//! - [`qp`]: `QpSolver`, the controller's QP wrapper on its own.
 //! - [`supervisor`]: `Supervisor`, the supervised controller.
 //! - [`sim`]: `Simulation`, `run_trial`, `evaluate`, `read_records`.
 //! - [`world`]: `run_trial_in`, the trial protocol over a world written in Python.
 //! - [`env`]: `LiftEnv` (the core of `limb_mpc.gym`), `study_trials`, `trial_config`.
+//! - [`vec_env`]: `VecLiftEnv`, N of them stepped in parallel (the core of `LegLiftVectorEnv`).
+//! - [`vec_pool`]: the threads that step them.
+//! - [`store`]: `RecordStore` and `record_trial`, a sweep's records through the studies' store.
 
 use pyo3::prelude::*;
 
@@ -24,10 +28,12 @@ pub mod env;
 pub mod errors;
 pub mod limb;
 pub mod model;
+pub mod qp;
 pub mod sim;
 pub mod store;
 pub mod supervisor;
 pub mod vec_env;
+pub mod vec_pool;
 pub mod world;
 
 /// The extension module `limb_mpc._core`.
@@ -44,7 +50,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyController>()?;
     m.add_class::<control::PyStepResult>()?;
     m.add_class::<control::PyWaypointFollower>()?;
-    m.add_class::<control::PyQpSolver>()?;
+    m.add_class::<qp::PyQpSolver>()?;
     m.add_class::<supervisor::PySupervisor>()?;
     m.add_function(wrap_pyfunction!(supervisor::safety_params, m)?)?;
     m.add_class::<sim::PySimulation>()?;
