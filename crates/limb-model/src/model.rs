@@ -197,16 +197,28 @@ impl LimbModel {
         self.check_q(q)?;
         self.check_contact_vector("forces_n", forces_n)?;
         let mut out = Matrix::zeros(self.num_links(), self.num_links());
+        self.add_jacobian_transpose_derivative(q, forces_n, 1.0, &mut out);
+        Ok(out)
+    }
+
+    /// `out += sign d(J(q)^T f)/dq` (its diagonal), `sign` +1 or -1; `q`
+    /// and `forces_n` checked by the caller.
+    pub(crate) fn add_jacobian_transpose_derivative(
+        &self,
+        q: &Vector,
+        forces_n: &Vector,
+        sign: f64,
+        out: &mut Matrix,
+    ) {
         for (i, c) in self.contacts.contacts.iter().enumerate() {
             let f = forces_n.fixed_rows::<2>(i * DIM);
             for j in 0..c.link {
-                out[(j, j)] -= self.params.links[j].length_m * along(q[j]).dot(&f);
+                out[(j, j)] -= sign * (self.params.links[j].length_m * along(q[j]).dot(&f));
             }
             let a = q[c.link];
             let second = -c.distance_m * along(a) + self.params.links[c.link].radius_m * along_deriv(a);
-            out[(c.link, c.link)] += second.dot(&f);
+            out[(c.link, c.link)] += sign * second.dot(&f);
         }
-        Ok(out)
     }
 
     /// For each contact `i` (on link `l`) and link `j`, the second and third
@@ -261,8 +273,17 @@ impl LimbModel {
     /// `dg/dq`, N m/rad, `m x m` (diagonal in absolute angles).
     pub fn gravity_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
         self.check_q(q)?;
-        let d = Vector::from_fn(self.num_links(), |j, _| -self.gravity_moment(j) * q[j].sin());
-        Ok(Matrix::from_diagonal(&d))
+        let m = self.num_links();
+        let mut out = Matrix::zeros(m, m);
+        self.add_gravity_jacobian(q, &mut out);
+        Ok(out)
+    }
+
+    /// `out += dg/dq` (its diagonal); `q` checked by the caller.
+    pub(crate) fn add_gravity_jacobian(&self, q: &Vector, out: &mut Matrix) {
+        for j in 0..self.num_links() {
+            out[(j, j)] -= self.gravity_moment(j) * q[j].sin();
+        }
     }
 
     /// `g_a (m_j c_j + L_j sum_{k>j} m_k)`, N m: the moment of link `j` and
@@ -276,13 +297,17 @@ impl LimbModel {
     /// times [`LimbParams::passive_scale`].
     pub fn passive_torque(&self, q: &Vector) -> Result<Vector, ModelError> {
         self.check_q(q)?;
-        Ok(self.params.passive.torque(q) * self.params.passive_scale)
+        let mut h = self.params.passive.torque(q);
+        h *= self.params.passive_scale;
+        Ok(h)
     }
 
     /// `dh/dq`, N m/rad, `m x m`.
     pub fn passive_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
         self.check_q(q)?;
-        Ok(self.params.passive.jacobian(q) * self.params.passive_scale)
+        let mut d = self.params.passive.jacobian(q);
+        d *= self.params.passive_scale;
+        Ok(d)
     }
 
     /// `g(q) + h(q)`: the generalised force the contacts must supply in

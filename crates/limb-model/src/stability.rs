@@ -32,6 +32,22 @@ use crate::{DIM, Matrix, Vector};
 /// ~1e-12 relative).
 const PASSIVE_FD_STEP_RAD: f64 = 1e-5;
 
+/// The smallest eigenvalue of a symmetric matrix (`None` when it is
+/// empty): in closed form up to `2 x 2`, `(a + d) / 2 - hypot((a - d) / 2,
+/// b)` for `[[a, b], [b, d]]` (the smaller root of its characteristic
+/// polynomial), else by nalgebra's symmetric QR iteration.
+fn min_symmetric_eigenvalue(a: &Matrix) -> Option<f64> {
+    match a.nrows() {
+        0 => None,
+        1 => Some(a[(0, 0)]),
+        2 => {
+            let (p, b, d) = (a[(0, 0)], a[(0, 1)], a[(1, 1)]);
+            Some(0.5 * (p + d) - (0.5 * (p - d)).hypot(b))
+        }
+        _ => a.symmetric_eigenvalues().iter().copied().min_by(f64::total_cmp),
+    }
+}
+
 /// The weakest mode of an equilibrium and how it changes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stability {
@@ -62,12 +78,7 @@ impl LimbModel {
         stiffness: &Stiffness,
         forces_n: &Vector,
     ) -> Result<f64, ModelError> {
-        let lambda = self
-            .stability_hessian(q, stiffness, forces_n)?
-            .symmetric_eigenvalues()
-            .iter()
-            .copied()
-            .min_by(f64::total_cmp)
+        let lambda = min_symmetric_eigenvalue(&self.stability_hessian(q, stiffness, forces_n)?)
             .ok_or(ModelError::Singular { what: "Eq. 16 matrix (empty)", rcond: 0.0 })?;
         if !lambda.is_finite() {
             return Err(ModelError::NonFinite { what: "Eq. 16 matrix eigenvalues" });
@@ -75,7 +86,9 @@ impl LimbModel {
         Ok(lambda)
     }
 
-    /// The symmetric part of the exact Eq. 16 matrix, `m x m`.
+    /// The symmetric part of the exact Eq. 16 matrix, `m x m`, built in one
+    /// matrix: `J^T K J` contact by contact (`K` is block diagonal), then
+    /// the diagonal `dg/dq` and `d(J^T f)/dq` in place.
     fn stability_hessian(
         &self,
         q: &Vector,
@@ -85,11 +98,28 @@ impl LimbModel {
         self.check_q(q)?;
         self.check_contact_vector("forces_n", forces_n)?;
         self.check_stiffness(stiffness)?;
-        let k = stiffness.matrix();
+        let m = self.num_links();
         let jac = self.contact_jacobian(q)?;
-        let a = self.gravity_jacobian(q)? + self.passive_jacobian(q)? + jac.transpose() * &k * &jac
-            - self.jacobian_transpose_derivative(q, forces_n)?;
-        Ok(0.5 * (&a + a.transpose()))
+        let mut a = self.passive_jacobian(q)?;
+        for (i, k) in stiffness.blocks.iter().enumerate() {
+            let rows = jac.fixed_rows::<DIM>(i * DIM);
+            for c in 0..m {
+                let kc = k * rows.column(c);
+                for r in 0..m {
+                    a[(r, c)] += rows.column(r).dot(&kc);
+                }
+            }
+        }
+        self.add_gravity_jacobian(q, &mut a);
+        self.add_jacobian_transpose_derivative(q, forces_n, -1.0, &mut a);
+        for r in 0..m {
+            for c in r + 1..m {
+                let s = 0.5 * (a[(r, c)] + a[(c, r)]);
+                a[(r, c)] = s;
+                a[(c, r)] = s;
+            }
+        }
+        Ok(a)
     }
 
     /// The smallest eigenvalue of the symmetric part of the exact Eq. 16
@@ -172,5 +202,34 @@ impl LimbModel {
             }
         }
         Ok(Stability { min_eigenvalue_nm_per_rad: lambda, mode: v, grad_q, grad_f, hessian })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+    use super::*;
+
+    #[test]
+    fn the_closed_form_smallest_eigenvalue_matches_the_qr_iteration() {
+        // Symmetric matrices of the sizes with a closed form and one
+        // without, definite, indefinite, nearly singular and diagonal.
+        let cases: [&[f64]; 6] = [
+            &[2.0],
+            &[4.0, 1.0, 1.0, 3.0],
+            &[-5.0, 2.5, 2.5, 7.0],
+            &[1e3, 999.999, 999.999, 1e3],
+            &[3.0, 0.0, 0.0, -1.0],
+            &[2.0, -1.0, 0.5, -1.0, 3.0, 0.2, 0.5, 0.2, -4.0],
+        ];
+        for c in cases {
+            let m = (c.len() as f64).sqrt() as usize;
+            let a = Matrix::from_row_slice(m, m, c);
+            let qr = a.symmetric_eigenvalues().iter().copied().min_by(f64::total_cmp).unwrap();
+            let closed = min_symmetric_eigenvalue(&a).unwrap();
+            assert!((closed - qr).abs() <= 1e-12 * a.norm(), "{a}: {closed} vs {qr}");
+        }
+        assert_eq!(min_symmetric_eigenvalue(&Matrix::zeros(0, 0)), None);
     }
 }

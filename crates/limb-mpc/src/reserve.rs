@@ -46,9 +46,9 @@ impl NormalForceReserve {
     /// sensor's noise (`sigma = noise.force_n` on each axis, independent
     /// from tick to tick, so `sigma` along any unit normal) and its bias (at
     /// most `b = noise.force_bias_n` on each axis, so at most `sqrt(2) b`
-    /// along the normal whatever the pad's orientation to the sensor's
-    /// axes). The force limit trips on one tick, on the reading or on its
-    /// extrapolation to the next tick `2 f_t - f_{t-1}` (`checks::force`),
+    /// along the normal, [`SensorNoise::normal_bias_n`]). The force limit
+    /// trips on one tick, on the reading or on its extrapolation to the
+    /// next tick `2 f_t - f_{t-1}` (`checks::force`),
     /// whose noise is `sqrt(5) sigma`. A force held at the QP's bound is
     /// read across the limit with at most the probability of one reading
     /// beyond `noise.sigmas` standard deviations when the bound is
@@ -72,8 +72,10 @@ impl NormalForceReserve {
     /// not change if a lower side is added.
     pub fn for_sensing(noise: &SensorNoise, contact_lost_ticks: usize) -> Self {
         let _ = contact_lost_ticks;
-        let bias_n = std::f64::consts::SQRT_2 * noise.force_bias_n;
-        Self { above_break_n: 0.0, below_discomfort_n: bias_n + noise.sigmas * 5f64.sqrt() * noise.force_n }
+        Self {
+            above_break_n: 0.0,
+            below_discomfort_n: noise.normal_bias_n() + noise.sigmas * 5f64.sqrt() * noise.force_n,
+        }
     }
 
     /// The QP's bounds on the compressive normal force, N: `[f_break +

@@ -80,8 +80,8 @@ use crate::error::MpcError;
 use crate::safety::params::SafetyParams;
 
 /// The terms of one quasi-static tick that the band compares, or their mean
-/// over several ticks. Flat, joint after joint, so that a tick allocates
-/// the same few vectors whatever the limb.
+/// over several ticks. Flat, joint after joint; a sample leaving the window
+/// lends its vectors to the next (the window is not reallocated each tick).
 #[derive(Debug, Clone, Default)]
 struct Sample {
     tau: Vec<f64>,
@@ -102,25 +102,25 @@ fn term_offset(j: usize) -> usize {
 impl Sample {
     /// Add `other` into `self` with weight `w` (a running mean).
     fn accumulate(&mut self, other: &Sample, w: f64) {
-        if self.tau.is_empty() {
-            self.tau = vec![0.0; other.tau.len()];
-            self.terms = vec![0.0; other.terms.len()];
-            self.cop_nm = vec![0.0; other.cop_nm.len()];
-        }
-        let add = |a: &mut [f64], b: &[f64]| a.iter_mut().zip(b).for_each(|(x, y)| *x += w * y);
+        let add = |a: &mut Vec<f64>, b: &[f64]| {
+            a.resize(b.len(), 0.0);
+            a.iter_mut().zip(b).for_each(|(x, y)| *x += w * y);
+        };
         add(&mut self.tau, &other.tau);
         add(&mut self.terms, &other.terms);
         add(&mut self.cop_nm, &other.cop_nm);
     }
 
-    /// The mean of `samples` (none: the empty sample).
-    fn mean<'a>(samples: impl ExactSizeIterator<Item = &'a Sample>) -> Sample {
+    /// `self` becomes the mean of `samples` (none: the empty sample),
+    /// keeping its vectors.
+    fn mean_of<'a>(&mut self, samples: impl ExactSizeIterator<Item = &'a Sample>) {
         let w = 1.0 / samples.len().max(1) as f64;
-        let mut out = Sample::default();
+        self.tau.clear();
+        self.terms.clear();
+        self.cop_nm.clear();
         for s in samples {
-            out.accumulate(s, w);
+            self.accumulate(s, w);
         }
-        out
     }
 }
 
@@ -146,6 +146,12 @@ pub(crate) struct ExternalMomentCheck {
     /// The largest joint speed the latest quasi-static tick's reading allows
     /// (its measured speed plus its noise band, within the gate), rad/s.
     speed_bound: f64,
+    /// The window's mean, the sample that last left the window and the
+    /// latest tick's noise variance per joint (kept between ticks only for
+    /// their storage).
+    now: Sample,
+    spare: Sample,
+    var: Vec<f64>,
 }
 
 impl ExternalMomentCheck {
@@ -158,7 +164,9 @@ impl ExternalMomentCheck {
 
     /// Forget everything (a new task).
     pub(crate) fn reset(&mut self) {
-        *self = Self::default();
+        self.re_anchor();
+        self.prev = None;
+        self.speed_bound = 0.0;
     }
 
     /// Forget the last reading (an insane tick): the gate's next rate is
@@ -187,12 +195,14 @@ impl ExternalMomentCheck {
     ) -> Result<crate::Matrix, MpcError> {
         let (m, n) = (model.num_links(), model.num_contacts());
         let links = &model.params().links;
-        let contact_link: Vec<usize> = model.contacts().contacts.iter().map(|c| c.link).collect();
+        let contacts = &model.contacts().contacts;
         let force = |i: usize| limb_model::points::point(f, i);
-        let mut d = -(model.gravity_jacobian(q)? + model.passive_jacobian(q)?);
+        let mut d = model.gravity_jacobian(q)?;
+        d += model.passive_jacobian(q)?;
+        d.neg_mut();
         for j in 0..m {
-            let beyond: Vector2<f64> = (0..n).filter(|&i| contact_link[i] > j).map(force).sum();
-            let on: Vector2<f64> = (0..n).filter(|&i| contact_link[i] == j).map(force).sum();
+            let beyond: Vector2<f64> = (0..n).filter(|&i| contacts[i].link > j).map(force).sum();
+            let on: Vector2<f64> = (0..n).filter(|&i| contacts[i].link == j).map(force).sum();
             d[(j, j)] -= links[j].length_m * Vector2::new(q[j].cos(), q[j].sin()).dot(&beyond);
             for (k, link) in links.iter().enumerate().take(j) {
                 d[(j, k)] -= link.length_m * Vector2::new(-q[k].sin(), q[k].cos()).perp(&on);
@@ -201,9 +211,10 @@ impl ExternalMomentCheck {
         Ok(d)
     }
 
-    /// The terms of one tick (see the module doc).
+    /// The terms of one tick (see the module doc), into `out`'s vectors.
     #[allow(clippy::too_many_arguments)]
-    fn sample(
+    fn sample_into(
+        out: &mut Sample,
         model: &LimbModel,
         params: &SafetyParams,
         jac: &crate::Matrix,
@@ -211,16 +222,18 @@ impl ExternalMomentCheck {
         f: &Vector,
         normal: &[f64],
         pressure_measured: bool,
-    ) -> Result<Sample, MpcError> {
+    ) -> Result<(), MpcError> {
         let (m, n) = (model.num_links(), model.num_contacts());
         let g = model.gravity(q)?;
         let h = model.passive_torque(q)?;
-        let tau = jac.tr_mul(f) - &g - &h;
+        out.tau.clear();
+        out.tau.extend((0..m).map(|j| jac.column(j).dot(f) - g[j] - h[j]));
         let links = &model.params().links;
         let contacts = &model.contacts().contacts;
         let force = |i: usize| limb_model::points::point(f, i);
         let dir = |k: usize| Vector2::new(q[k].cos(), q[k].sin());
-        let mut terms = Vec::with_capacity(term_offset(m));
+        let terms = &mut out.terms;
+        terms.clear();
         for j in 0..m {
             terms.extend([g[j], h[j]]);
             // Distal forces through link j's length.
@@ -230,30 +243,32 @@ impl ExternalMomentCheck {
             let on: Vector2<f64> = (0..n).filter(|&i| contacts[i].link == j).map(force).sum();
             terms.extend(links.iter().take(j).enumerate().map(|(k, link)| link.length_m * dir(k).perp(&on)));
         }
-        let mut cop_nm = vec![0.0; m];
+        out.cop_nm.clear();
+        out.cop_nm.resize(m, 0.0);
         if !pressure_measured {
             for (i, c) in contacts.iter().enumerate() {
-                cop_nm[c.link] += 0.5 * params.pad_face_width(i) * normal[i].abs();
+                out.cop_nm[c.link] += 0.5 * params.pad_face_width(i) * normal[i].abs();
             }
         }
-        Ok(Sample { tau: tau.as_slice().to_vec(), terms, cop_nm })
+        Ok(())
     }
 
-    /// Per joint: the residual's noise variance at one tick, N^2 m^2: the
-    /// forces through the Jacobian's columns, the points of link `j`'s
-    /// pads, the angles through [`Self::residual_jacobian`]; `jac` is
-    /// `J(q, p)`.
-    fn variance(
+    /// Per joint, into `var`: the residual's noise variance at one tick,
+    /// N^2 m^2: the forces through the Jacobian's columns, the points of
+    /// link `j`'s pads, the angles through [`Self::residual_jacobian`];
+    /// `jac` is `J(q, p)`.
+    fn variance_into(
+        var: &mut Vec<f64>,
         model: &LimbModel,
         params: &SafetyParams,
         jac: &crate::Matrix,
         q: &Vector,
         f: &Vector,
-    ) -> Result<Vec<f64>, MpcError> {
+    ) -> Result<(), MpcError> {
         let noise = &params.sensor_noise;
         let contacts = &model.contacts().contacts;
-        let mut var: Vec<f64> =
-            (0..model.num_links()).map(|j| noise.force_n.powi(2) * jac.column(j).norm_squared()).collect();
+        var.clear();
+        var.extend((0..model.num_links()).map(|j| noise.force_n.powi(2) * jac.column(j).norm_squared()));
         for (i, c) in contacts.iter().enumerate() {
             var[c.link] += noise.position_m.powi(2) * limb_model::points::point(f, i).norm_squared();
         }
@@ -263,7 +278,7 @@ impl ExternalMomentCheck {
                 *v += noise.angle_rad.powi(2) * d.row(j).norm_squared();
             }
         }
-        Ok(var)
+        Ok(())
     }
 
     /// Whether the tick is quasi-static (see the module doc), from the last
@@ -306,37 +321,51 @@ impl ExternalMomentCheck {
         pressure_measured: bool,
     ) -> Result<Option<MomentChange>, MpcError> {
         let quasi = self.quasi_static(params, t_s, q, normal);
-        self.prev = Some((t_s, q.clone(), normal.to_vec()));
+        match &mut self.prev {
+            Some((t0, q0, n0)) if q0.len() == q.len() => {
+                *t0 = t_s;
+                q0.copy_from(q);
+                n0.clear();
+                n0.extend_from_slice(normal);
+            }
+            _ => self.prev = Some((t_s, q.clone(), normal.to_vec())),
+        }
         if !quasi {
             return Ok(None);
         }
         let jac = model.contact_jacobian_at(q, p)?;
-        let s = Self::sample(model, params, &jac, q, f, normal, pressure_measured)?;
-        let b = params.external_moment_baseline_ticks;
+        let ticks = params.external_moment_ticks;
+        let mut s = std::mem::take(&mut self.spare);
+        Self::sample_into(&mut s, model, params, &jac, q, f, normal, pressure_measured)?;
         if self.anchor_mean.is_none() {
             self.anchor.push(s);
-            if self.anchor.len() >= b {
-                self.anchor_mean = Some(Sample::mean(self.anchor.iter()));
+            if self.anchor.len() >= params.external_moment_baseline_ticks {
+                let mut mean = Sample::default();
+                mean.mean_of(self.anchor.iter());
+                self.anchor_mean = Some(mean);
             }
             return Ok(None);
         }
         self.window.push_back(s);
-        while self.window.len() > params.external_moment_ticks {
-            self.window.pop_front();
+        while self.window.len() > ticks {
+            self.spare = self.window.pop_front().unwrap_or_default();
         }
-        if self.window.len() < params.external_moment_ticks {
+        if self.window.len() < ticks {
             return Ok(None);
         }
-        let var = Self::variance(model, params, &jac, q, f)?;
-        Ok(self.compare(params, &var))
+        let mut var = std::mem::take(&mut self.var);
+        Self::variance_into(&mut var, model, params, &jac, q, f)?;
+        let change = self.compare(params, &var);
+        self.var = var;
+        Ok(change)
     }
 
     /// The change of the window's mean from the anchor's, and its bound,
     /// at the joint where the change is largest relative to the bound;
     /// `var` is the latest tick's noise variance per joint.
-    fn compare(&self, params: &SafetyParams, var: &[f64]) -> Option<MomentChange> {
-        let then = self.anchor_mean.as_ref()?;
-        let now = Sample::mean(self.window.iter());
+    fn compare(&mut self, params: &SafetyParams, var: &[f64]) -> Option<MomentChange> {
+        self.now.mean_of(self.window.iter());
+        let (then, now) = (self.anchor_mean.as_ref()?, &self.now);
         let u = &params.model_uncertainty;
         let noise = &params.sensor_noise;
         let widen = (1.0 / self.window.len().max(1) as f64 + 1.0 / self.anchor.len().max(1) as f64).sqrt();
@@ -413,8 +442,9 @@ mod tests {
             let normal = vec![10.0; model.num_contacts()];
             let params = SafetyParams::default();
             let jac = model.contact_jacobian_at(&q, &s.x).unwrap();
-            let sample =
-                ExternalMomentCheck::sample(&model, &params, &jac, &q, &s.f, &normal, false).unwrap();
+            let mut sample = Sample::default();
+            ExternalMomentCheck::sample_into(&mut sample, &model, &params, &jac, &q, &s.f, &normal, false)
+                .unwrap();
             // Gravity, passive, one distal length term and one per proximal link.
             let count: usize = (0..m).map(|j| 3 + j).sum();
             assert_eq!(sample.terms.len(), count);

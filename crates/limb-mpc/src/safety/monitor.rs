@@ -314,11 +314,23 @@ impl SafetyMonitor {
         readings.stability_nm_per_rad =
             self.stability.check(&self.model, &self.stiffness, &s.q, &s.f, p, &mut alarms);
 
-        readings.normal_force_n = normal.clone();
+        match &mut self.prev {
+            // The last reading's storage is reused (the sizes are the limb's).
+            Some(pr) => {
+                pr.t_s = m.t_s;
+                pr.q.copy_from(&s.q);
+                pr.x.copy_from(&s.x);
+                pr.normal.copy_from_slice(&normal);
+            }
+            None => {
+                self.prev =
+                    Some(Previous { t_s: m.t_s, q: s.q.clone(), x: s.x.clone(), normal: normal.clone() })
+            }
+        }
+        readings.normal_force_n = normal;
         readings.slip_m = slip;
         readings.friction_ratio = ratios;
         readings.force_rate_n_per_s = rates;
-        self.prev = Some(Previous { t_s: m.t_s, q: s.q.clone(), x: s.x.clone(), normal });
         let (out, now) = alarms.finish();
         self.active = now;
         Ok((out, readings))

@@ -66,6 +66,14 @@ impl SensorNoise {
         ])?)
     }
 
+    /// The largest bias of a force's component along any unit direction, N:
+    /// at most `force_bias_n` on each of the two axes, so at most `sqrt(2)
+    /// force_bias_n` along a normal, whatever the pad's orientation to the
+    /// sensor's axes.
+    pub fn normal_bias_n(&self) -> f64 {
+        std::f64::consts::SQRT_2 * self.force_bias_n
+    }
+
     /// The standard deviation of a rate `(r_t - r_{t-1}) / dt` of a reading
     /// with noise `sigma`: `sqrt(2) sigma / dt`.
     pub fn rate_sigma(sigma: f64, dt_s: f64) -> f64 {

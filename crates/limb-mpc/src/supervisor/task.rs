@@ -39,7 +39,19 @@ impl Supervisor {
                 events.push(SafetyEvent { t_s: m.t_s, kind, response: Response::None });
             }
         }
-        let state = MpcState { x_eq: current.clone(), ..m.state.clone() };
+        // The controller starts from what was commanded (a copy only when
+        // the measurement reports other equilibrium positions).
+        let state = if m.state.x_eq == *current {
+            std::borrow::Cow::Borrowed(&m.state)
+        } else {
+            let s = &m.state;
+            std::borrow::Cow::Owned(MpcState {
+                q: s.q.clone(),
+                x: s.x.clone(),
+                f: s.f.clone(),
+                x_eq: current.clone(),
+            })
+        };
         let (failed, status) = match self.controller.step(&state, &cmd.dq_des) {
             Ok(r) => {
                 let ok = matches!(r.status, StepStatus::Solved);

@@ -40,7 +40,7 @@ use crate::safety::params::SafetyParams;
 pub fn lost_below_n(p: &SafetyParams) -> f64 {
     let n = &p.sensor_noise;
     let ticks = p.contact_lost_ticks.max(1) as f64;
-    let band = std::f64::consts::SQRT_2 * n.force_bias_n + n.sigmas * n.force_n / ticks.sqrt();
+    let band = n.normal_bias_n() + n.sigmas * n.force_n / ticks.sqrt();
     p.contact_min_normal_n - band.min(p.contact_min_normal_n / 2.0)
 }
 

@@ -29,19 +29,26 @@ fn window_change(history: &VecDeque<Vector>, window: usize, baseline: usize) -> 
         return None;
     }
     let dim = history.front()?.len();
-    let mut base = Vector::zeros(dim);
-    let mut recent = Vector::zeros(dim);
-    for (k, e) in history.iter().enumerate() {
-        if k < baseline {
-            base += e;
-        } else {
-            recent += e;
+    // The first component whose change is largest (the first if none is
+    // above zero).
+    let (mut joint, mut largest, mut change) = (0, 0.0f64, 0.0);
+    for j in 0..dim {
+        let (mut base, mut recent) = (0.0, 0.0);
+        for (k, e) in history.iter().enumerate() {
+            if k < baseline {
+                base += e[j];
+            } else {
+                recent += e[j];
+            }
+        }
+        let diff = recent / window as f64 - base / baseline as f64;
+        if j == 0 || diff.abs() > largest {
+            joint = j;
+            largest = largest.max(diff.abs());
+            change = diff;
         }
     }
-    let diff = recent / window as f64 - base / baseline as f64;
-    let (j, _) =
-        diff.iter().enumerate().fold((0, 0.0f64), |a, (j, v)| if v.abs() > a.1 { (j, v.abs()) } else { a });
-    Some((j, diff[j]))
+    Some((joint, change))
 }
 
 impl MismatchCheck {
@@ -70,7 +77,18 @@ impl MismatchCheck {
     ) -> Option<f64> {
         match prediction {
             Prediction::Angles(pq) => {
-                self.history.push_back(q - pq);
+                // The oldest error, when the history is full, lends its storage.
+                let full = self.history.len() >= p.mismatch_ticks + p.mismatch_baseline_ticks;
+                let oldest = if full { self.history.pop_front() } else { None };
+                let error = match oldest.filter(|e| e.len() == q.len()) {
+                    Some(mut e) => {
+                        e.copy_from(q);
+                        e -= pq;
+                        e
+                    }
+                    None => q - pq,
+                };
+                self.history.push_back(error);
                 while self.history.len() > p.mismatch_ticks + p.mismatch_baseline_ticks {
                     self.history.pop_front();
                 }

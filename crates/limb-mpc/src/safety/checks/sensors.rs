@@ -13,20 +13,26 @@ use crate::safety::event::{SafetyEventKind, Sensor, SensorFault};
 use crate::safety::monitor::Measurement;
 use crate::safety::params::SafetyParams;
 
-fn bits(v: &Vector) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
-}
-
 fn finite(v: &Vector) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
 /// The sensor checks' memory: the last raw readings of the joint angles,
-/// contact positions and forces, and how long each has repeated.
+/// contact positions and forces (once there is one), and how long each has
+/// repeated.
 #[derive(Debug, Clone, Default)]
 pub struct SensorCheck {
-    last_raw: Option<[Vec<u64>; 3]>,
+    last_raw: [Vec<u64>; 3],
+    has_last: bool,
     frozen: [usize; 3],
+}
+
+/// Whether `v` repeats `last` bit for bit; `last` becomes `v`'s bits.
+fn repeats(last: &mut Vec<u64>, v: &Vector) -> bool {
+    let same = last.len() == v.len() && last.iter().zip(v.iter()).all(|(a, b)| *a == b.to_bits());
+    last.clear();
+    last.extend(v.iter().map(|x| x.to_bits()));
+    same
 }
 
 impl SensorCheck {
@@ -62,13 +68,11 @@ impl SensorCheck {
         if !m.t_s.is_finite() || prev.is_some_and(|pr| m.t_s <= pr.t_s) {
             faults.push((Sensor::Time, SensorFault::TimeNotAdvancing));
         }
-        let raw = [bits(&s.q), bits(&s.x), bits(&s.f)];
-        if let Some(last) = &self.last_raw {
-            for k in 0..3 {
-                self.frozen[k] = if last[k] == raw[k] { self.frozen[k] + 1 } else { 0 };
-            }
+        for (k, (_, v)) in channels.iter().enumerate() {
+            let same = repeats(&mut self.last_raw[k], v);
+            self.frozen[k] = if same && self.has_last { self.frozen[k] + 1 } else { 0 };
         }
-        self.last_raw = Some(raw);
+        self.has_last = true;
         for (k, (sensor, _)) in channels.iter().enumerate() {
             let ticks = self.frozen[k] + 1;
             if ticks >= p.frozen_ticks && p.frozen_ticks > 1 {
@@ -79,7 +83,7 @@ impl SensorCheck {
             && let Some(pr) = prev
         {
             let dt = m.t_s - pr.t_s;
-            let dq = (&s.q - &pr.q).amax() / dt;
+            let dq = s.q.iter().zip(pr.q.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / dt;
             if dq > p.max_joint_speed_rad_per_s {
                 faults.push((
                     Sensor::JointAngles,

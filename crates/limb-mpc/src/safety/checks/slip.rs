@@ -71,16 +71,27 @@ impl SlipCheck {
         p: &SafetyParams,
         alarms: &mut Alarms<'_>,
     ) -> Result<Vec<f64>, MpcError> {
-        let (slip, noise): (Vec<f64>, Vec<f64>) = match measured {
-            Some(v) => (v.iter().copied().collect(), vec![0.0; v.len()]),
+        let estimated = measured.is_none();
+        let slip: Vec<f64> = match measured {
+            Some(v) => v.iter().copied().collect(),
             None => {
                 let along = along_links(model, q, x)?;
                 let base = self.baseline.get_or_insert_with(|| along.clone());
-                (along.iter().zip(base.iter()).map(|(a, b)| a - b).collect(), Self::sigma_m(model, p))
+                along.iter().zip(base.iter()).map(|(a, b)| a - b).collect()
             }
         };
+        // An estimate's noise widens the limit; it is computed only for a
+        // slip beyond the limit itself.
+        let mut noise: Option<Vec<f64>> = None;
         for (i, &d) in slip.iter().enumerate() {
-            if d.abs() > p.max_slip_m + p.sensor_noise.sigmas * noise[i] {
+            if d.abs() <= p.max_slip_m {
+                continue;
+            }
+            let sigma = match estimated {
+                true => noise.get_or_insert_with(|| Self::sigma_m(model, p))[i],
+                false => 0.0,
+            };
+            if d.abs() > p.max_slip_m + p.sensor_noise.sigmas * sigma {
                 alarms.raise(i, SafetyEventKind::Slip { contact: i, slip_m: d });
             }
         }
