@@ -69,6 +69,9 @@ fn bench(c: &mut Criterion) {
                     }
                     black_box(ctl.step(&m.state, &cmd.dq_des).expect("step"));
                 }
+                // Returned, so that it is dropped outside the timing (as
+                // the supervisor is below): the ticks are what is measured.
+                (ctl, task)
             },
             BatchSize::SmallInput,
         )
@@ -83,6 +86,7 @@ fn bench(c: &mut Criterion) {
                 for m in &seq {
                     black_box(sup.tick(m).expect("tick"));
                 }
+                sup
             },
             BatchSize::SmallInput,
         )
@@ -102,6 +106,7 @@ fn bench(c: &mut Criterion) {
                 for m in &seq {
                     black_box(monitor.check(m, Prediction::Angles(&m.state.q)).expect("check"));
                 }
+                monitor
             },
             BatchSize::SmallInput,
         )
