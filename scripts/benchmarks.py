@@ -215,7 +215,7 @@ def write(est, text):
     vec = [l[4:] for l in text.splitlines() if l.startswith("VEC ")]
     md += [""] + ([f"- {l}" for l in vec] if vec else ["not run"])
     native = re.search(r"LegLiftVectorEnv\((\d+)\): \d+ env steps/s, ([\d.]+)x one env", text)
-    over = re.search(r"overhead of the wrapper per env step: .* \(([-\d.]+)%\)", text)
+    over = re.search(r"overhead of the wrapper per env step: .* \(([-\d.]+)%[;)]", text)
     if native:
         measured["vec_speedup"] = float(native.group(2))
     if over:
