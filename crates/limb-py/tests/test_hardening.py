@@ -162,16 +162,23 @@ def test_ctrl_c_interrupts_long_calls():
         time.sleep(0.3)
         os.kill(os.getpid(), signal.SIGINT)
 
-    # A long hold: several seconds of wall time uninterrupted.
-    for call in [
-        lambda: limb_mpc.run_trial({"hold_s": 3000.0, "timeout_s": 3500.0}),
-        lambda: limb_mpc.Simulation().step(3_000_000),
-    ]:
-        threading.Thread(target=interrupt_soon).start()
-        start = time.monotonic()
-        with pytest.raises(KeyboardInterrupt):
-            call()
-        assert time.monotonic() - start < 3.0
+    # Python's own Ctrl-C handler, whatever the process inherited: a process
+    # started in the background by a non-interactive shell ignores SIGINT,
+    # and Python then installs no handler.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        # A long hold: several seconds of wall time uninterrupted.
+        for call in [
+            lambda: limb_mpc.run_trial({"hold_s": 3000.0, "timeout_s": 3500.0}),
+            lambda: limb_mpc.Simulation().step(3_000_000),
+        ]:
+            threading.Thread(target=interrupt_soon).start()
+            start = time.monotonic()
+            with pytest.raises(KeyboardInterrupt):
+                call()
+            assert time.monotonic() - start < 3.0
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 STUDY = {
