@@ -25,6 +25,8 @@
 //! - [`stiffness`]: [`Stiffness`], the block-diagonal Cartesian stiffness `K`.
 //! - [`passive`]: passive joint torques `h(q)` ([`PassiveModel`]).
 //! - [`model`]: [`LimbModel`], kinematics, contact Jacobians and gravity.
+//! - [`pose`]: [`Pose`], one configuration's kinematics computed once, for
+//!   the methods that evaluate several quantities at the same state.
 //! - [`linear`]: the linear model `dq/dx_eq` (Eq. 17) and `df/dx_eq` (Eq. 19).
 //! - [`equilibrium`]: the quasistatic equilibrium solver (Eq. 6) and the
 //!   normal-only support of a configuration.
@@ -64,6 +66,7 @@ pub mod model;
 pub mod params;
 pub mod passive;
 pub mod points;
+pub mod pose;
 pub mod stability;
 pub mod stiffness;
 pub mod urdf;
@@ -77,7 +80,8 @@ pub use linear::{LinearModel, Linearization};
 pub use model::LimbModel;
 pub use params::{LimbParams, LinkParams};
 pub use passive::PassiveModel;
-pub use stability::Stability;
+pub use pose::Pose;
+pub use stability::{Stability, StabilityScratch};
 pub use stiffness::Stiffness;
 
 /// Dynamic-size column vector of `f64` used throughout the crate.

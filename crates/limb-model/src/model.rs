@@ -10,6 +10,7 @@ use nalgebra::Vector2;
 use crate::contact::{ContactFrames, ContactSet};
 use crate::error::{ModelError, check_finite, check_len};
 use crate::params::LimbParams;
+use crate::pose::Pose;
 use crate::{DIM, Matrix, Vector};
 
 /// A validated limb with its contacts. Every method that takes `q` checks its
@@ -26,12 +27,23 @@ fn along(a: f64) -> Vector2<f64> {
     Vector2::new(a.cos(), a.sin())
 }
 
-fn along_deriv(a: f64) -> Vector2<f64> {
-    Vector2::new(-a.sin(), a.cos())
+/// `u'` from `u`: `[-u_y, u_x]` (`[-sin a, cos a]` from `[cos a, sin a]`).
+fn perp(u: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(-u.y, u.x)
 }
 
-fn normal(a: f64) -> Vector2<f64> {
-    Vector2::new(a.sin(), -a.cos())
+/// `n` from `u`: `[u_y, -u_x]` (`[sin a, -cos a]`).
+fn normal_of(u: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(u.y, -u.x)
+}
+
+/// Reuse `out`'s storage for a zero `rows x cols` matrix.
+fn zeroed(out: &mut Matrix, rows: usize, cols: usize) {
+    if out.shape() == (rows, cols) {
+        out.fill(0.0);
+    } else {
+        *out = Matrix::zeros(rows, cols);
+    }
 }
 
 impl LimbModel {
@@ -97,6 +109,7 @@ impl LimbModel {
     /// link's distal end), m.
     pub fn joint_positions(&self, q: &Vector) -> Result<Vec<Vector2<f64>>, ModelError> {
         self.check_q(q)?;
+        // The same sums as `Pose::fill`, without its other vectors.
         let mut p = Vector2::zeros();
         let mut out = Vec::with_capacity(self.num_links() + 1);
         out.push(p);
@@ -105,6 +118,25 @@ impl LimbModel {
             out.push(p);
         }
         Ok(out)
+    }
+
+    /// The kinematics of `q` ([`Pose`]), for the methods that take one.
+    pub fn pose(&self, q: &Vector) -> Result<Pose, ModelError> {
+        let mut pose = Pose::default();
+        self.pose_into(q, &mut pose)?;
+        Ok(pose)
+    }
+
+    /// [`Self::pose`] into `pose`, reusing its storage; `q` is checked.
+    pub fn pose_into(&self, q: &Vector, pose: &mut Pose) -> Result<(), ModelError> {
+        self.check_q(q)?;
+        pose.fill(&self.params, q);
+        Ok(())
+    }
+
+    /// Check that `pose` is of a configuration of this limb.
+    fn check_pose(&self, pose: &Pose) -> Result<(), ModelError> {
+        check_len("pose", self.num_links(), pose.num_links())
     }
 
     /// Contact positions `x(q)`, stacked `nd` (Eq. 21-22 generalised):
@@ -116,7 +148,8 @@ impl LimbModel {
         for (i, c) in self.contacts.contacts.iter().enumerate() {
             let a = q[c.link];
             let r = self.params.links[c.link].radius_m;
-            let p = joints[c.link] + c.distance_m * along(a) + r * normal(a);
+            let u = along(a);
+            let p = joints[c.link] + c.distance_m * u + r * normal_of(u);
             x.fixed_rows_mut::<2>(i * DIM).copy_from(&p);
         }
         Ok(x)
@@ -125,7 +158,7 @@ impl LimbModel {
     /// Outward surface normals `n_i = [sin q_l, -cos q_l]`, stacked `nd`.
     pub fn normals(&self, q: &Vector) -> Result<Vector, ModelError> {
         self.check_q(q)?;
-        Ok(self.stack_per_contact(|l| normal(q[l])))
+        Ok(self.stack_per_contact(|l| normal_of(along(q[l]))))
     }
 
     /// Surface tangents `c_i = [cos q_l, sin q_l]` (distal direction), stacked `nd`.
@@ -158,16 +191,49 @@ impl LimbModel {
     pub fn contact_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
         self.check_q(q)?;
         let mut jac = Matrix::zeros(self.num_contacts() * DIM, self.num_links());
+        self.fill_contact_jacobian(|j| along(q[j]), &mut jac);
+        Ok(jac)
+    }
+
+    /// [`Self::contact_jacobian`] at a pose, into `out` (its storage reused),
+    /// at the model's contact points (`at` none) or at measured points `at`
+    /// (stacked `nd`, as [`Self::contact_jacobian_at`]).
+    pub fn contact_jacobian_into(
+        &self,
+        pose: &Pose,
+        at: Option<&Vector>,
+        out: &mut Matrix,
+    ) -> Result<(), ModelError> {
+        self.check_pose(pose)?;
+        zeroed(out, self.num_contacts() * DIM, self.num_links());
+        self.fill_contact_jacobian(|j| pose.along(j), out);
+        if let Some(x) = at {
+            self.check_contact_vector("x", x)?;
+            self.move_jacobian_to(pose.joints(), x, out);
+        }
+        Ok(())
+    }
+
+    /// Write Eq. 6's non-zero columns into the zero `jac`, from each link's
+    /// direction `u(q_j)`.
+    fn fill_contact_jacobian(&self, along: impl Fn(usize) -> Vector2<f64>, jac: &mut Matrix) {
         for (i, c) in self.contacts.contacts.iter().enumerate() {
             for j in 0..c.link {
-                let col = self.params.links[j].length_m * along_deriv(q[j]);
+                let col = self.params.links[j].length_m * perp(along(j));
                 jac.fixed_view_mut::<2, 1>(i * DIM, j).copy_from(&col);
             }
-            let a = q[c.link];
-            let col = c.distance_m * along_deriv(a) + self.params.links[c.link].radius_m * along(a);
+            let u = along(c.link);
+            let col = c.distance_m * perp(u) + self.params.links[c.link].radius_m * u;
             jac.fixed_view_mut::<2, 1>(i * DIM, c.link).copy_from(&col);
         }
-        Ok(jac)
+    }
+
+    /// Replace each contact's own-link column by `(x_i - p_l)^perp`.
+    fn move_jacobian_to(&self, joints: &[Vector2<f64>], x: &Vector, jac: &mut Matrix) {
+        for (i, c) in self.contacts.contacts.iter().enumerate() {
+            let rel = Vector2::new(x[i * DIM], x[i * DIM + 1]) - joints[c.link];
+            jac.fixed_view_mut::<2, 1>(i * DIM, c.link).copy_from(&Vector2::new(-rel.y, rel.x));
+        }
     }
 
     /// The contact Jacobian at measured contact points `x` (stacked `nd`)
@@ -180,10 +246,7 @@ impl LimbModel {
         self.check_contact_vector("x", x)?;
         let joints = self.joint_positions(q)?;
         let mut jac = self.contact_jacobian(q)?;
-        for (i, c) in self.contacts.contacts.iter().enumerate() {
-            let rel = Vector2::new(x[i * DIM], x[i * DIM + 1]) - joints[c.link];
-            jac.fixed_view_mut::<2, 1>(i * DIM, c.link).copy_from(&Vector2::new(-rel.y, rel.x));
-        }
+        self.move_jacobian_to(&joints, x, &mut jac);
         Ok(jac)
     }
 
@@ -197,15 +260,15 @@ impl LimbModel {
         self.check_q(q)?;
         self.check_contact_vector("forces_n", forces_n)?;
         let mut out = Matrix::zeros(self.num_links(), self.num_links());
-        self.add_jacobian_transpose_derivative(q, forces_n, 1.0, &mut out);
+        self.add_jacobian_transpose_derivative(|j| along(q[j]), forces_n, 1.0, &mut out);
         Ok(out)
     }
 
-    /// `out += sign d(J(q)^T f)/dq` (its diagonal), `sign` +1 or -1; `q`
-    /// and `forces_n` checked by the caller.
+    /// `out += sign d(J(q)^T f)/dq` (its diagonal), `sign` +1 or -1, from
+    /// each link's direction `u(q_j)`; `forces_n` checked by the caller.
     pub(crate) fn add_jacobian_transpose_derivative(
         &self,
-        q: &Vector,
+        along: impl Fn(usize) -> Vector2<f64>,
         forces_n: &Vector,
         sign: f64,
         out: &mut Matrix,
@@ -213,10 +276,10 @@ impl LimbModel {
         for (i, c) in self.contacts.contacts.iter().enumerate() {
             let f = forces_n.fixed_rows::<2>(i * DIM);
             for j in 0..c.link {
-                out[(j, j)] -= sign * (self.params.links[j].length_m * along(q[j]).dot(&f));
+                out[(j, j)] -= sign * (self.params.links[j].length_m * along(j).dot(&f));
             }
-            let a = q[c.link];
-            let second = -c.distance_m * along(a) + self.params.links[c.link].radius_m * along_deriv(a);
+            let u = along(c.link);
+            let second = -c.distance_m * u + self.params.links[c.link].radius_m * perp(u);
             out[(c.link, c.link)] += sign * second.dot(&f);
         }
     }
@@ -232,10 +295,11 @@ impl LimbModel {
         let a = q[j];
         if j < c.link {
             let l = self.params.links[j].length_m;
-            (-l * along(a), -l * along_deriv(a))
+            (-l * along(a), -l * perp(along(a)))
         } else if j == c.link {
             let r = self.params.links[j].radius_m;
-            (-c.distance_m * along(a) + r * along_deriv(a), -c.distance_m * along_deriv(a) - r * along(a))
+            let u = along(a);
+            (-c.distance_m * u + r * perp(u), -c.distance_m * perp(u) - r * u)
         } else {
             (Vector2::zeros(), Vector2::zeros())
         }
@@ -270,19 +334,42 @@ impl LimbModel {
         Ok(Vector::from_fn(self.num_links(), |j, _| self.gravity_moment(j) * q[j].cos()))
     }
 
+    /// [`Self::gravity`] at a pose, into `out` (its storage reused).
+    pub fn gravity_into(&self, pose: &Pose, out: &mut Vector) -> Result<(), ModelError> {
+        self.check_pose(pose)?;
+        let m = self.num_links();
+        if out.len() != m {
+            *out = Vector::zeros(m);
+        }
+        for j in 0..m {
+            out[j] = self.gravity_moment(j) * pose.along(j).x;
+        }
+        Ok(())
+    }
+
     /// `dg/dq`, N m/rad, `m x m` (diagonal in absolute angles).
     pub fn gravity_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
         self.check_q(q)?;
         let m = self.num_links();
         let mut out = Matrix::zeros(m, m);
-        self.add_gravity_jacobian(q, &mut out);
+        self.add_gravity_jacobian(|j| along(q[j]), &mut out);
         Ok(out)
     }
 
-    /// `out += dg/dq` (its diagonal); `q` checked by the caller.
-    pub(crate) fn add_gravity_jacobian(&self, q: &Vector, out: &mut Matrix) {
+    /// `out += dg/dq` (`m x m`, [`Self::gravity_jacobian`]) at a pose.
+    pub fn add_gravity_jacobian_at(&self, pose: &Pose, out: &mut Matrix) -> Result<(), ModelError> {
+        self.check_pose(pose)?;
+        let m = self.num_links();
+        check_len("out (rows)", m, out.nrows())?;
+        check_len("out (columns)", m, out.ncols())?;
+        self.add_gravity_jacobian(|j| pose.along(j), out);
+        Ok(())
+    }
+
+    /// `out += dg/dq` (its diagonal), from each link's direction `u(q_j)`.
+    pub(crate) fn add_gravity_jacobian(&self, along: impl Fn(usize) -> Vector2<f64>, out: &mut Matrix) {
         for j in 0..self.num_links() {
-            out[(j, j)] -= self.gravity_moment(j) * q[j].sin();
+            out[(j, j)] -= self.gravity_moment(j) * along(j).y;
         }
     }
 
@@ -302,12 +389,28 @@ impl LimbModel {
         Ok(h)
     }
 
+    /// [`Self::passive_torque`] at a pose, into `out` (its storage reused).
+    pub fn passive_torque_into(&self, pose: &Pose, out: &mut Vector) -> Result<(), ModelError> {
+        self.check_pose(pose)?;
+        self.params.passive.torque_into(pose.q(), out);
+        *out *= self.params.passive_scale;
+        Ok(())
+    }
+
     /// `dh/dq`, N m/rad, `m x m`.
     pub fn passive_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
         self.check_q(q)?;
         let mut d = self.params.passive.jacobian(q);
         d *= self.params.passive_scale;
         Ok(d)
+    }
+
+    /// [`Self::passive_jacobian`] at a pose, into `out` (its storage reused).
+    pub fn passive_jacobian_into(&self, pose: &Pose, out: &mut Matrix) -> Result<(), ModelError> {
+        self.check_pose(pose)?;
+        self.params.passive.jacobian_into(pose.q(), out);
+        *out *= self.params.passive_scale;
+        Ok(())
     }
 
     /// `g(q) + h(q)`: the generalised force the contacts must supply in

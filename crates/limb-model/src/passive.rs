@@ -93,23 +93,45 @@ impl PassiveModel {
     /// `h(q)`, N m (Eq. 5). `q` must have the limb's length (checked by
     /// [`crate::LimbModel`]).
     pub fn torque(&self, q: &Vector) -> Vector {
+        let mut out = Vector::zeros(q.len());
+        self.torque_into(q, &mut out);
+        out
+    }
+
+    /// [`Self::torque`] into `out` (its storage reused).
+    pub fn torque_into(&self, q: &Vector, out: &mut Vector) {
+        if out.len() != q.len() {
+            *out = Vector::zeros(q.len());
+        }
         match self {
-            PassiveModel::None => Vector::zeros(q.len()),
+            PassiveModel::None => out.fill(0.0),
             PassiveModel::RienerEdrich1999 => {
                 let ([mh, mk], _) = Self::riener_edrich(q);
                 // h = -tau_passive, tau = [M_H + M_K, -M_K].
-                Vector::from_vec(vec![-(mh + mk), mk])
+                out[0] = -(mh + mk);
+                out[1] = mk;
             }
         }
     }
 
     /// `dh/dq`, N m/rad, `m x m`.
     pub fn jacobian(&self, q: &Vector) -> Matrix {
+        let mut out = Matrix::zeros(q.len(), q.len());
+        self.jacobian_into(q, &mut out);
+        out
+    }
+
+    /// [`Self::jacobian`] into `out` (its storage reused).
+    pub fn jacobian_into(&self, q: &Vector, out: &mut Matrix) {
+        let m = q.len();
+        if out.shape() != (m, m) {
+            *out = Matrix::zeros(m, m);
+        }
         match self {
-            PassiveModel::None => Matrix::zeros(q.len(), q.len()),
+            PassiveModel::None => out.fill(0.0),
             PassiveModel::RienerEdrich1999 => {
                 let (_, [dmh, dmk]) = Self::riener_edrich(q);
-                Matrix::from_row_slice(2, 2, &[-(dmh[0] + dmk[0]), -(dmh[1] + dmk[1]), dmk[0], dmk[1]])
+                out.as_mut_slice().copy_from_slice(&[-(dmh[0] + dmk[0]), dmk[0], -(dmh[1] + dmk[1]), dmk[1]]);
             }
         }
     }

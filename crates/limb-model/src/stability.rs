@@ -23,6 +23,7 @@
 
 use crate::error::ModelError;
 use crate::model::LimbModel;
+use crate::pose::Pose;
 use crate::stiffness::Stiffness;
 use crate::{DIM, Matrix, Vector};
 
@@ -31,6 +32,14 @@ use crate::{DIM, Matrix, Vector};
 /// moments are smooth exponentials of the angles, so the truncation error is
 /// ~1e-12 relative).
 const PASSIVE_FD_STEP_RAD: f64 = 1e-5;
+
+/// Storage for [`LimbModel::min_stability_at`] (the contact Jacobian and
+/// the Eq. 16 matrix), reused from one call to the next.
+#[derive(Debug, Clone, Default)]
+pub struct StabilityScratch {
+    jac: Matrix,
+    hessian: Matrix,
+}
 
 /// The smallest eigenvalue of a symmetric matrix (`None` when it is
 /// empty): in closed form up to `2 x 2`, `(a + d) / 2 - hypot((a - d) / 2,
@@ -78,7 +87,21 @@ impl LimbModel {
         stiffness: &Stiffness,
         forces_n: &Vector,
     ) -> Result<f64, ModelError> {
-        let lambda = min_symmetric_eigenvalue(&self.stability_hessian(q, stiffness, forces_n)?)
+        self.min_stability_at(&self.pose(q)?, stiffness, forces_n, &mut StabilityScratch::default())
+    }
+
+    /// [`Self::min_stability`] at a pose, building its matrices in
+    /// `scratch`.
+    pub fn min_stability_at(
+        &self,
+        pose: &Pose,
+        stiffness: &Stiffness,
+        forces_n: &Vector,
+        scratch: &mut StabilityScratch,
+    ) -> Result<f64, ModelError> {
+        let StabilityScratch { jac, hessian } = scratch;
+        self.stability_hessian_into(pose, stiffness, forces_n, jac, hessian)?;
+        let lambda = min_symmetric_eigenvalue(hessian)
             .ok_or(ModelError::Singular { what: "Eq. 16 matrix (empty)", rcond: 0.0 })?;
         if !lambda.is_finite() {
             return Err(ModelError::NonFinite { what: "Eq. 16 matrix eigenvalues" });
@@ -86,21 +109,34 @@ impl LimbModel {
         Ok(lambda)
     }
 
-    /// The symmetric part of the exact Eq. 16 matrix, `m x m`, built in one
-    /// matrix: `J^T K J` contact by contact (`K` is block diagonal), then
-    /// the diagonal `dg/dq` and `d(J^T f)/dq` in place.
+    /// The symmetric part of the exact Eq. 16 matrix, `m x m`.
     fn stability_hessian(
         &self,
         q: &Vector,
         stiffness: &Stiffness,
         forces_n: &Vector,
     ) -> Result<Matrix, ModelError> {
-        self.check_q(q)?;
+        let StabilityScratch { mut jac, mut hessian } = StabilityScratch::default();
+        self.stability_hessian_into(&self.pose(q)?, stiffness, forces_n, &mut jac, &mut hessian)?;
+        Ok(hessian)
+    }
+
+    /// [`Self::stability_hessian`] into `a`, built in one matrix: `dh/dq`,
+    /// then `J^T K J` contact by contact (`K` is block diagonal), then the
+    /// diagonal `dg/dq` and `d(J^T f)/dq` in place; `jac` holds `J`.
+    fn stability_hessian_into(
+        &self,
+        pose: &Pose,
+        stiffness: &Stiffness,
+        forces_n: &Vector,
+        jac: &mut Matrix,
+        a: &mut Matrix,
+    ) -> Result<(), ModelError> {
         self.check_contact_vector("forces_n", forces_n)?;
         self.check_stiffness(stiffness)?;
         let m = self.num_links();
-        let jac = self.contact_jacobian(q)?;
-        let mut a = self.passive_jacobian(q)?;
+        self.contact_jacobian_into(pose, None, jac)?;
+        self.passive_jacobian_into(pose, a)?;
         for (i, k) in stiffness.blocks.iter().enumerate() {
             let rows = jac.fixed_rows::<DIM>(i * DIM);
             for c in 0..m {
@@ -110,8 +146,8 @@ impl LimbModel {
                 }
             }
         }
-        self.add_gravity_jacobian(q, &mut a);
-        self.add_jacobian_transpose_derivative(q, forces_n, -1.0, &mut a);
+        self.add_gravity_jacobian(|j| pose.along(j), a);
+        self.add_jacobian_transpose_derivative(|j| pose.along(j), forces_n, -1.0, a);
         for r in 0..m {
             for c in r + 1..m {
                 let s = 0.5 * (a[(r, c)] + a[(c, r)]);
@@ -119,7 +155,7 @@ impl LimbModel {
                 a[(c, r)] = s;
             }
         }
-        Ok(a)
+        Ok(())
     }
 
     /// The smallest eigenvalue of the symmetric part of the exact Eq. 16

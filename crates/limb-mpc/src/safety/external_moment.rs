@@ -72,7 +72,7 @@
 
 use std::collections::VecDeque;
 
-use limb_model::LimbModel;
+use limb_model::{LimbModel, Pose};
 use nalgebra::Vector2;
 
 use crate::Vector;
@@ -147,11 +147,22 @@ pub(crate) struct ExternalMomentCheck {
     /// (its measured speed plus its noise band, within the gate), rad/s.
     speed_bound: f64,
     /// The window's mean, the sample that last left the window and the
-    /// latest tick's noise variance per joint (kept between ticks only for
-    /// their storage).
+    /// latest tick's noise variance per joint, and the tick's Jacobian,
+    /// gravity, passive moments and residual Jacobian (kept between ticks
+    /// only for their storage).
     now: Sample,
     spare: Sample,
     var: Vec<f64>,
+    scratch: Scratch,
+}
+
+/// The model's quantities at one tick's pose, in storage kept between ticks.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    jac: crate::Matrix,
+    g: Vector,
+    h: Vector,
+    d: crate::Matrix,
 }
 
 impl ExternalMomentCheck {
@@ -182,33 +193,44 @@ impl ExternalMomentCheck {
         Ok(model.contact_jacobian_at(q, p)?.transpose() * f - model.static_load(q)?)
     }
 
-    /// `d tau_ext / d q` with the points and forces held, `m x m`: in
+    /// `d tau_ext / d q` with the points and forces held, `m x m` (for the
+    /// derivative's test; the check computes it in place): in
     /// absolute angles the distal forces act on joint `j` through `L_j
     /// u'(q_j) . F_{>j}` (derivative `-L_j u(q_j) . F_{>j}`), the forces on
     /// link `j` through `(p - o_j) x f` with `o_j` placed by the proximal
     /// links (derivative `-L_k u'(q_k) x F_{=j}` for `k < j`), less `dg/dq`
     /// and `dh/dq`.
-    pub(crate) fn residual_jacobian(
+    #[cfg(test)]
+    fn residual_jacobian(model: &LimbModel, q: &Vector, f: &Vector) -> Result<crate::Matrix, MpcError> {
+        let mut d = crate::Matrix::zeros(0, 0);
+        Self::residual_jacobian_into(model, &model.pose(q)?, f, &mut d)?;
+        Ok(d)
+    }
+
+    /// `d tau_ext / d q` (see [`Self::residual_jacobian`]) at a pose, into
+    /// `d` (its storage reused).
+    fn residual_jacobian_into(
         model: &LimbModel,
-        q: &Vector,
+        pose: &Pose,
         f: &Vector,
-    ) -> Result<crate::Matrix, MpcError> {
+        d: &mut crate::Matrix,
+    ) -> Result<(), MpcError> {
         let (m, n) = (model.num_links(), model.num_contacts());
         let links = &model.params().links;
         let contacts = &model.contacts().contacts;
         let force = |i: usize| limb_model::points::point(f, i);
-        let mut d = model.gravity_jacobian(q)?;
-        d += model.passive_jacobian(q)?;
+        model.passive_jacobian_into(pose, d)?;
+        model.add_gravity_jacobian_at(pose, d)?;
         d.neg_mut();
         for j in 0..m {
             let beyond: Vector2<f64> = (0..n).filter(|&i| contacts[i].link > j).map(force).sum();
             let on: Vector2<f64> = (0..n).filter(|&i| contacts[i].link == j).map(force).sum();
-            d[(j, j)] -= links[j].length_m * Vector2::new(q[j].cos(), q[j].sin()).dot(&beyond);
+            d[(j, j)] -= links[j].length_m * pose.along(j).dot(&beyond);
             for (k, link) in links.iter().enumerate().take(j) {
-                d[(j, k)] -= link.length_m * Vector2::new(-q[k].sin(), q[k].cos()).perp(&on);
+                d[(j, k)] -= link.length_m * pose.along_deriv(k).perp(&on);
             }
         }
-        Ok(d)
+        Ok(())
     }
 
     /// The terms of one tick (see the module doc), into `out`'s vectors.
@@ -217,21 +239,22 @@ impl ExternalMomentCheck {
         out: &mut Sample,
         model: &LimbModel,
         params: &SafetyParams,
-        jac: &crate::Matrix,
-        q: &Vector,
+        pose: &Pose,
+        scratch: &mut Scratch,
         f: &Vector,
         normal: &[f64],
         pressure_measured: bool,
     ) -> Result<(), MpcError> {
         let (m, n) = (model.num_links(), model.num_contacts());
-        let g = model.gravity(q)?;
-        let h = model.passive_torque(q)?;
+        model.gravity_into(pose, &mut scratch.g)?;
+        model.passive_torque_into(pose, &mut scratch.h)?;
+        let (jac, g, h) = (&scratch.jac, &scratch.g, &scratch.h);
         out.tau.clear();
         out.tau.extend((0..m).map(|j| jac.column(j).dot(f) - g[j] - h[j]));
         let links = &model.params().links;
         let contacts = &model.contacts().contacts;
         let force = |i: usize| limb_model::points::point(f, i);
-        let dir = |k: usize| Vector2::new(q[k].cos(), q[k].sin());
+        let dir = |k: usize| pose.along(k);
         let terms = &mut out.terms;
         terms.clear();
         for j in 0..m {
@@ -256,15 +279,16 @@ impl ExternalMomentCheck {
     /// Per joint, into `var`: the residual's noise variance at one tick,
     /// N^2 m^2: the forces through the Jacobian's columns, the points of
     /// link `j`'s pads, the angles through [`Self::residual_jacobian`];
-    /// `jac` is `J(q, p)`.
+    /// the scratch holds `J(q, p)`.
     fn variance_into(
         var: &mut Vec<f64>,
         model: &LimbModel,
         params: &SafetyParams,
-        jac: &crate::Matrix,
-        q: &Vector,
+        pose: &Pose,
+        scratch: &mut Scratch,
         f: &Vector,
     ) -> Result<(), MpcError> {
+        let jac = &scratch.jac;
         let noise = &params.sensor_noise;
         let contacts = &model.contacts().contacts;
         var.clear();
@@ -273,7 +297,8 @@ impl ExternalMomentCheck {
             var[c.link] += noise.position_m.powi(2) * limb_model::points::point(f, i).norm_squared();
         }
         if noise.angle_rad > 0.0 {
-            let d = Self::residual_jacobian(model, q, f)?;
+            let d = &mut scratch.d;
+            Self::residual_jacobian_into(model, pose, f, d)?;
             for (j, v) in var.iter_mut().enumerate() {
                 *v += noise.angle_rad.powi(2) * d.row(j).norm_squared();
             }
@@ -294,7 +319,7 @@ impl ExternalMomentCheck {
             + noise.sigmas * crate::SensorNoise::rate_sigma(noise.angle_rad, dt);
         let rate_gate = params.quasi_static_force_rate_n_per_s
             + noise.sigmas * crate::SensorNoise::rate_sigma(noise.force_n, dt);
-        let speed = (q - q0).amax() / dt;
+        let speed = q.iter().zip(q0.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / dt;
         let rate = normal.iter().zip(n0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / dt;
         let quasi = speed <= speed_gate && rate <= rate_gate;
         if quasi {
@@ -304,22 +329,23 @@ impl ExternalMomentCheck {
         quasi
     }
 
-    /// Read one sane measurement: `q`, the points `p` where the forces act,
-    /// the forces `f` and the contacts' normal forces. Returns the joint
-    /// whose change is largest relative to its bound, once the anchor and
-    /// the window are full.
+    /// Read one sane measurement: the pose of its angles, the points `p`
+    /// where the forces act, the forces `f` and the contacts' normal forces.
+    /// Returns the joint whose change is largest relative to its bound, once
+    /// the anchor and the window are full.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn update(
         &mut self,
         model: &LimbModel,
         params: &SafetyParams,
         t_s: f64,
-        q: &Vector,
+        pose: &Pose,
         p: &Vector,
         f: &Vector,
         normal: &[f64],
         pressure_measured: bool,
     ) -> Result<Option<MomentChange>, MpcError> {
+        let q = pose.q();
         let quasi = self.quasi_static(params, t_s, q, normal);
         match &mut self.prev {
             Some((t0, q0, n0)) if q0.len() == q.len() => {
@@ -333,10 +359,10 @@ impl ExternalMomentCheck {
         if !quasi {
             return Ok(None);
         }
-        let jac = model.contact_jacobian_at(q, p)?;
+        model.contact_jacobian_into(pose, Some(p), &mut self.scratch.jac)?;
         let ticks = params.external_moment_ticks;
         let mut s = std::mem::take(&mut self.spare);
-        Self::sample_into(&mut s, model, params, &jac, q, f, normal, pressure_measured)?;
+        Self::sample_into(&mut s, model, params, pose, &mut self.scratch, f, normal, pressure_measured)?;
         if self.anchor_mean.is_none() {
             self.anchor.push(s);
             if self.anchor.len() >= params.external_moment_baseline_ticks {
@@ -354,7 +380,7 @@ impl ExternalMomentCheck {
             return Ok(None);
         }
         let mut var = std::mem::take(&mut self.var);
-        Self::variance_into(&mut var, model, params, &jac, q, f)?;
+        Self::variance_into(&mut var, model, params, pose, &mut self.scratch, f)?;
         let change = self.compare(params, &var);
         self.var = var;
         Ok(change)
@@ -441,10 +467,21 @@ mod tests {
             let s = crate::MpcState::at_rest(&model, &k, &q).unwrap();
             let normal = vec![10.0; model.num_contacts()];
             let params = SafetyParams::default();
-            let jac = model.contact_jacobian_at(&q, &s.x).unwrap();
+            let pose = model.pose(&q).unwrap();
+            let mut scratch = Scratch::default();
+            model.contact_jacobian_into(&pose, Some(&s.x), &mut scratch.jac).unwrap();
             let mut sample = Sample::default();
-            ExternalMomentCheck::sample_into(&mut sample, &model, &params, &jac, &q, &s.f, &normal, false)
-                .unwrap();
+            ExternalMomentCheck::sample_into(
+                &mut sample,
+                &model,
+                &params,
+                &pose,
+                &mut scratch,
+                &s.f,
+                &normal,
+                false,
+            )
+            .unwrap();
             // Gravity, passive, one distal length term and one per proximal link.
             let count: usize = (0..m).map(|j| 3 + j).sum();
             assert_eq!(sample.terms.len(), count);

@@ -5,7 +5,7 @@
 //! sends the commands, so it can watch a controller ([`crate::Supervisor`]),
 //! a learned policy or a teleoperator alike.
 
-use limb_model::{LimbModel, Stiffness};
+use limb_model::{LimbModel, Pose, Stiffness};
 use serde::{Deserialize, Serialize};
 
 use crate::Vector;
@@ -129,6 +129,9 @@ pub struct SafetyMonitor {
     moments: ExternalMomentCheck,
     stability: StabilityCheck,
     active: Vec<EventKey>,
+    /// The measured angles' kinematics, shared by the checks of a tick
+    /// (kept between ticks for its storage).
+    pose: Pose,
 }
 
 impl SafetyMonitor {
@@ -160,6 +163,7 @@ impl SafetyMonitor {
             moments: ExternalMomentCheck::default(),
             stability: StabilityCheck::default(),
             active: Vec::new(),
+            pose: Pose::default(),
         })
     }
 
@@ -264,18 +268,19 @@ impl SafetyMonitor {
         }
 
         // The contact forces: each contact's normal and tangential parts.
-        let normals = self.model.normals(&s.q)?;
+        self.model.pose_into(&s.q, &mut self.pose)?;
+        let pose = &self.pose;
         let n = self.model.num_contacts();
-        let normal: Vec<f64> =
-            (0..n).map(|i| -(normals[2 * i] * s.f[2 * i] + normals[2 * i + 1] * s.f[2 * i + 1])).collect();
-        // The tangent `c_i = [cos q, sin q]` is the normal `[-sin q, cos q]`
-        // turned by -90 degrees.
-        let ratios: Vec<f64> = (0..n)
-            .map(|i| {
-                let t = normals[2 * i + 1] * s.f[2 * i] - normals[2 * i] * s.f[2 * i + 1];
-                friction::ratio(normal[i], t, p)
-            })
-            .collect();
+        let mut normal = Vec::with_capacity(n);
+        let mut ratios = Vec::with_capacity(n);
+        for (i, c) in self.model.contacts().contacts.iter().enumerate() {
+            let (nv, f) = (pose.normal(c.link), limb_model::points::point(&s.f, i));
+            normal.push(-(nv.x * f.x + nv.y * f.y));
+            // The tangential part along `[-cos q, -sin q]`, the outward
+            // normal `[sin q, -cos q]` turned by -90 degrees (the ratio
+            // reads its magnitude).
+            ratios.push(friction::ratio(normal[i], nv.y * f.x - nv.x * f.y, p));
+        }
         let dt = self.prev.as_ref().map(|pr| m.t_s - pr.t_s);
         let rates: Vec<f64> = match &self.prev {
             Some(pr) => (0..n).map(|i| (normal[i] - pr.normal[i]) / (m.t_s - pr.t_s)).collect(),
@@ -287,7 +292,7 @@ impl SafetyMonitor {
             self.friction.check(i, ratios[i], self.mpc.mu, p, &mut alarms);
             self.force.check_rate(i, rates[i], dt, p, &mut alarms);
         }
-        let slip = self.slip.check(&self.model, m.slip_m.as_ref(), &s.q, &s.x, p, &mut alarms)?;
+        let slip = self.slip.check(&self.model, m.slip_m.as_ref(), pose, &s.x, p, &mut alarms);
         joints::check(&self.mpc.joint_limits, &s.q, p, &mut alarms);
         readings.mismatch_rad = self.mismatch.check(&s.q, prediction, p, &mut alarms);
 
@@ -297,7 +302,7 @@ impl SafetyMonitor {
             let points = m.pressure_centers_m.as_ref().filter(|c| finite(c));
             let at = points.unwrap_or(&s.x);
             if let Some(c) =
-                self.moments.update(&self.model, p, m.t_s, &s.q, at, &s.f, &normal, points.is_some())?
+                self.moments.update(&self.model, p, m.t_s, pose, at, &s.f, &normal, points.is_some())?
             {
                 readings.external_moment_change_nm = Some(c.change_nm.abs());
                 readings.external_moment_bound_nm = Some(c.bound_nm);
@@ -312,7 +317,7 @@ impl SafetyMonitor {
             }
         }
         readings.stability_nm_per_rad =
-            self.stability.check(&self.model, &self.stiffness, &s.q, &s.f, p, &mut alarms);
+            self.stability.check(&self.model, &self.stiffness, pose, &s.f, p, &mut alarms);
 
         match &mut self.prev {
             // The last reading's storage is reused (the sizes are the limb's).

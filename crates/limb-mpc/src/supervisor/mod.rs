@@ -396,7 +396,11 @@ impl Supervisor {
             self.monitor.begin_phase();
         }
         self.phase = Some(phase);
-        self.commanded = Some(command.x_eq().clone());
+        match &mut self.commanded {
+            // The storage is reused (its size is the limb's).
+            Some(c) if c.len() == command.x_eq().len() => c.copy_from(command.x_eq()),
+            c => *c = Some(command.x_eq().clone()),
+        }
         self.events.extend(events.iter().cloned());
         Ok(SupervisorTick { command, events, mode: self.state.mode(), task: task_cmd, step, readings })
     }

@@ -116,7 +116,9 @@ impl Supervisor {
         {
             return Some(SafetyEventKind::MoveTimeout { phase: cmd.phase, elapsed_s: elapsed });
         }
-        let dist = self.task.target().map_or(0.0, |target| (target - q).amax());
+        let dist = self.task.target().map_or(0.0, |target| {
+            target.iter().zip(q.iter()).map(|(t, v)| (t - v).abs()).fold(0.0, f64::max)
+        });
         let key = Some((cmd.phase, cmd.waypoint));
         if self.stall.key != key || dist < self.stall.best_rad - self.params.stall_progress_rad {
             self.stall = Stall { key, best_rad: dist, since_s: t_s };

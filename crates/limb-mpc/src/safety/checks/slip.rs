@@ -3,11 +3,9 @@
 //! estimated one (from the contact positions and the angles, through the
 //! model's kinematics) is widened by its noise ([`SlipCheck::sigma_m`]).
 
-use limb_model::LimbModel;
-use nalgebra::Vector2;
+use limb_model::{LimbModel, Pose};
 
 use crate::Vector;
-use crate::error::MpcError;
 use crate::safety::checks::Alarms;
 use crate::safety::event::SafetyEventKind;
 use crate::safety::params::SafetyParams;
@@ -20,18 +18,15 @@ pub struct SlipCheck {
 }
 
 /// Each contact's position along its link, m, from the model's kinematics.
-fn along_links(model: &LimbModel, q: &Vector, x: &Vector) -> Result<Vec<f64>, MpcError> {
-    let joints = model.joint_positions(q)?;
-    Ok(model
+fn along_links(model: &LimbModel, pose: &Pose, x: &Vector) -> Vec<f64> {
+    let joints = pose.joints();
+    model
         .contacts()
         .contacts
         .iter()
         .enumerate()
-        .map(|(i, c)| {
-            let a = q[c.link];
-            (limb_model::points::point(x, i) - joints[c.link]).dot(&Vector2::new(a.cos(), a.sin()))
-        })
-        .collect())
+        .map(|(i, c)| (limb_model::points::point(x, i) - joints[c.link]).dot(&pose.along(c.link)))
+        .collect()
 }
 
 impl SlipCheck {
@@ -61,21 +56,22 @@ impl SlipCheck {
     }
 
     /// Each contact's slip this tick, m: `measured` when the robot gives it,
-    /// else estimated from `q` and `x`; events for those beyond the limit.
+    /// else estimated from the measured angles' pose and the contact
+    /// positions `x`; events for those beyond the limit.
     pub fn check(
         &mut self,
         model: &LimbModel,
         measured: Option<&Vector>,
-        q: &Vector,
+        pose: &Pose,
         x: &Vector,
         p: &SafetyParams,
         alarms: &mut Alarms<'_>,
-    ) -> Result<Vec<f64>, MpcError> {
+    ) -> Vec<f64> {
         let estimated = measured.is_none();
         let slip: Vec<f64> = match measured {
             Some(v) => v.iter().copied().collect(),
             None => {
-                let along = along_links(model, q, x)?;
+                let along = along_links(model, pose, x);
                 let base = self.baseline.get_or_insert_with(|| along.clone());
                 along.iter().zip(base.iter()).map(|(a, b)| a - b).collect()
             }
@@ -87,14 +83,11 @@ impl SlipCheck {
             if d.abs() <= p.max_slip_m {
                 continue;
             }
-            let sigma = match estimated {
-                true => noise.get_or_insert_with(|| Self::sigma_m(model, p))[i],
-                false => 0.0,
-            };
+            let sigma = if estimated { noise.get_or_insert_with(|| Self::sigma_m(model, p))[i] } else { 0.0 };
             if d.abs() > p.max_slip_m + p.sensor_noise.sigmas * sigma {
                 alarms.raise(i, SafetyEventKind::Slip { contact: i, slip_m: d });
             }
         }
-        Ok(slip)
+        slip
     }
 }

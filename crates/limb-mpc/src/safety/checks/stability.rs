@@ -5,7 +5,7 @@
 //! noise ([`StabilityCheck::sigma`]) for [`SafetyParams::unstable_ticks`]
 //! ticks.
 
-use limb_model::{LimbModel, Stiffness};
+use limb_model::{LimbModel, Pose, StabilityScratch, Stiffness};
 
 use crate::Vector;
 use crate::safety::checks::Alarms;
@@ -17,6 +17,8 @@ use crate::safety::params::SafetyParams;
 #[derive(Debug, Clone, Default)]
 pub struct StabilityCheck {
     unstable: Streak,
+    /// The Eq. 16 matrices' storage, kept between ticks.
+    scratch: StabilityScratch,
 }
 
 impl StabilityCheck {
@@ -58,19 +60,21 @@ impl StabilityCheck {
         var.sqrt()
     }
 
-    /// The measured state `(q, f)`; returns its stability when the model
-    /// can compute it (the check is then counted, else its count restarts).
+    /// The measured state (the pose of its angles `q`, its forces `f`);
+    /// returns its stability when the model can compute it (the check is
+    /// then counted, else its count restarts).
     pub fn check(
         &mut self,
         model: &LimbModel,
         stiffness: &Stiffness,
-        q: &Vector,
+        pose: &Pose,
         f: &Vector,
         p: &SafetyParams,
         alarms: &mut Alarms<'_>,
     ) -> Option<f64> {
         let min = p.min_measured_stability_nm_per_rad?;
-        match model.min_stability(q, stiffness, f) {
+        let q = pose.q();
+        match model.min_stability_at(pose, stiffness, f, &mut self.scratch) {
             Ok(l) => {
                 // Below the margin by more than the reading's noise
                 // (computed only then: it costs a few eigenvalues).
