@@ -1,4 +1,9 @@
-"""Type stubs of the compiled extension limb_mpc._core."""
+"""Type stubs of the compiled extension limb_mpc._core.
+
+One file, as type checkers look for a compiled module's stub beside it
+(``_core.pyi`` for ``_core``): its length is the extension's API, every
+class and function with the docstring it carries at run time
+(``tests/test_stubs.py`` checks both)."""
 
 from typing import Any, Literal, Optional, Union
 

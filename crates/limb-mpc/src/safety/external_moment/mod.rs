@@ -79,50 +79,9 @@ use crate::Vector;
 use crate::error::MpcError;
 use crate::safety::params::SafetyParams;
 
-/// The terms of one quasi-static tick that the band compares, or their mean
-/// over several ticks. Flat, joint after joint; a sample leaving the window
-/// lends its vectors to the next (the window is not reallocated each tick).
-#[derive(Debug, Clone, Default)]
-struct Sample {
-    tau: Vec<f64>,
-    /// Per joint `j`, at [`term_offset`]`(j)`: the `3 + j` terms whose error
-    /// is a fraction of their change: gravity, passive, the distal forces
-    /// through link `j`'s length, then the forces on link `j` through each
-    /// proximal length.
-    terms: Vec<f64>,
-    /// Per joint: the centre-of-pressure bound at this tick, N m.
-    cop_nm: Vec<f64>,
-}
+mod sample;
 
-/// Where joint `j`'s terms start in [`Sample::terms`].
-fn term_offset(j: usize) -> usize {
-    3 * j + j * j.saturating_sub(1) / 2
-}
-
-impl Sample {
-    /// Add `other` into `self` with weight `w` (a running mean).
-    fn accumulate(&mut self, other: &Sample, w: f64) {
-        let add = |a: &mut Vec<f64>, b: &[f64]| {
-            a.resize(b.len(), 0.0);
-            a.iter_mut().zip(b).for_each(|(x, y)| *x += w * y);
-        };
-        add(&mut self.tau, &other.tau);
-        add(&mut self.terms, &other.terms);
-        add(&mut self.cop_nm, &other.cop_nm);
-    }
-
-    /// `self` becomes the mean of `samples` (none: the empty sample),
-    /// keeping its vectors.
-    fn mean_of<'a>(&mut self, samples: impl ExactSizeIterator<Item = &'a Sample>) {
-        let w = 1.0 / samples.len().max(1) as f64;
-        self.tau.clear();
-        self.terms.clear();
-        self.cop_nm.clear();
-        for s in samples {
-            self.accumulate(s, w);
-        }
-    }
-}
+use sample::{Sample, term_offset};
 
 /// One joint's verdict: the signed change of the residual and the bound it
 /// is compared with, N m.
@@ -419,76 +378,4 @@ impl ExternalMomentCheck {
 }
 
 #[cfg(test)]
-mod tests {
-    #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
-
-    use super::*;
-    use limb_model::Stiffness;
-
-    #[test]
-    fn the_residual_jacobian_matches_central_differences() {
-        let model = LimbModel::leg();
-        let k = Stiffness::isotropic(2, 1000.0).unwrap();
-        for q in [[0.2, -0.1], [0.6, 0.3], [1.1, -0.7]] {
-            let q = Vector::from_row_slice(&q);
-            let s = crate::MpcState::at_rest(&model, &k, &q).unwrap();
-            // Forces off their equilibrium, so that every term counts.
-            let f = &s.f + Vector::from_row_slice(&[3.0, -7.0, 5.0, 11.0]);
-            let p = &s.x + Vector::from_row_slice(&[0.01, -0.004, -0.02, 0.003]);
-            let d = ExternalMomentCheck::residual_jacobian(&model, &q, &f).unwrap();
-            let h = 1e-6;
-            for c in 0..2 {
-                let (mut up, mut down) = (q.clone(), q.clone());
-                up[c] += h;
-                down[c] -= h;
-                let fd = (ExternalMomentCheck::residual(&model, &up, &p, &f).unwrap()
-                    - ExternalMomentCheck::residual(&model, &down, &p, &f).unwrap())
-                    / (2.0 * h);
-                for r in 0..2 {
-                    assert!(
-                        (d[(r, c)] - fd[r]).abs() < 1e-6 * (1.0 + fd[r].abs()),
-                        "{d} vs {fd} at ({r}, {c})"
-                    );
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn a_sample_holds_every_joints_terms_at_its_offset() {
-        let leg3: limb_model::LimbDescription =
-            toml::from_str(include_str!("../../../limb-sim/limbs/leg3.toml")).unwrap();
-        for model in
-            [LimbModel::leg(), limb_model::LimbDescription::arm().model().unwrap(), leg3.model().unwrap()]
-        {
-            let m = model.num_links();
-            let k = Stiffness::isotropic(model.num_contacts(), 1000.0).unwrap();
-            let q = Vector::from_element(m, 0.3);
-            let s = crate::MpcState::at_rest(&model, &k, &q).unwrap();
-            let normal = vec![10.0; model.num_contacts()];
-            let params = SafetyParams::default();
-            let pose = model.pose(&q).unwrap();
-            let mut scratch = Scratch::default();
-            model.contact_jacobian_into(&pose, Some(&s.x), &mut scratch.jac).unwrap();
-            let mut sample = Sample::default();
-            ExternalMomentCheck::sample_into(
-                &mut sample,
-                &model,
-                &params,
-                &pose,
-                &mut scratch,
-                &s.f,
-                &normal,
-                false,
-            )
-            .unwrap();
-            // Gravity, passive, one distal length term and one per proximal link.
-            let count: usize = (0..m).map(|j| 3 + j).sum();
-            assert_eq!(sample.terms.len(), count);
-            assert_eq!(term_offset(m), count);
-            for j in 0..m {
-                assert_eq!(sample.terms[term_offset(j)], model.gravity(&q).unwrap()[j]);
-            }
-        }
-    }
-}
+mod tests;

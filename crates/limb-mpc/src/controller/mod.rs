@@ -1,147 +1,29 @@
 //! [`Controller::step`]: one MPC step (Section III-D) with its safe fallbacks.
+//!
+//! - `build`: the QP of Fig. 2 at a measured state
+//!   ([`Controller::build_qp`]);
+//! - `state`: [`MpcState`], what the controller measures;
+//! - `result`: [`StepResult`], what a step commands and how it was
+//!   obtained.
 
-use limb_model::{ContactFrames, ContactSet, LimbModel, LinearModel, Stiffness};
-use serde::{Deserialize, Serialize};
+mod build;
+mod result;
+mod state;
+
+pub use result::{QpSolverUsed, StepResult, StepStatus};
+pub use state::MpcState;
+
+use limb_model::{LimbModel, Stiffness};
 
 use crate::active_set;
-use crate::error::{MpcError, check_vec};
+use crate::error::MpcError;
 use crate::params::{MpcParams, QpMethod};
-use crate::qp::{ConstraintFamily, ConstraintRow, CostTerms, QpData, QpInputs};
+use crate::qp::{ConstraintFamily, ConstraintRow, QpData};
 use crate::reserve::NormalForceReserve;
 use crate::safety::SensorNoise;
 use crate::solver::{FixedPatternQp, QpSolveError, QpStatus, SolveOutcome};
 use crate::{Matrix, Vector};
 use clarabel::solver::SolverStatus;
-
-/// What the controller measures at a control step.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MpcState {
-    /// Joint angles (absolute link angles), rad, `m`.
-    pub q: Vector,
-    /// Contact positions, stacked `nd`, m.
-    pub x: Vector,
-    /// Contact forces the robot applies to the limb, stacked `nd`, N.
-    pub f: Vector,
-    /// Current equilibrium positions of the effectors, stacked `nd`, m.
-    pub x_eq: Vector,
-}
-
-impl MpcState {
-    /// The limb at rest at `q`, held by the normal-only support forces of
-    /// its contacts ([`LimbModel::support`]) with the effectors' equilibria
-    /// where those forces put them: the start state of every trial
-    /// (Section IV-D step (a): the limb resting on the pads).
-    pub fn at_rest(model: &LimbModel, stiffness: &Stiffness, q: &Vector) -> Result<Self, MpcError> {
-        let support = model.support(q, stiffness)?;
-        Ok(Self { q: q.clone(), x: model.contact_positions(q)?, f: support.forces_n, x_eq: support.x_eq })
-    }
-}
-
-/// How a step's command was obtained.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StepStatus {
-    /// The QP of Fig. 2 was solved.
-    Solved,
-    /// The QP was infeasible or the solver failed; a relaxed QP with soft
-    /// joint-limit, friction, normal-force (and stability) constraints was solved. The
-    /// families listed are those whose predicted values violate their limits.
-    Relaxed {
-        /// Families violated by the relaxed solution's prediction.
-        violated: Vec<ConstraintFamily>,
-        /// Largest predicted violation (N or rad).
-        max_violation: f64,
-        /// Clarabel's status on the hard problem.
-        hard_status: QpStatus,
-    },
-    /// Both problems failed: the command is `dx_eq = 0`.
-    ZeroStep {
-        /// What failed.
-        reason: String,
-    },
-}
-
-impl StepStatus {
-    /// True when the QP of Fig. 2 itself was solved.
-    pub fn is_solved(&self) -> bool {
-        matches!(self, StepStatus::Solved)
-    }
-
-    /// The variant's name, its serde tag: `solved`, `relaxed` or
-    /// `zero_step`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::Solved => "solved",
-            Self::Relaxed { .. } => "relaxed",
-            Self::ZeroStep { .. } => "zero_step",
-        }
-    }
-}
-
-/// The result of [`Controller::step`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct StepResult {
-    /// The command, the change of the equilibrium positions, stacked `nd`, m.
-    pub dx_eq: Vector,
-    /// The new equilibrium positions `x_eq + dx_eq`, m.
-    pub x_eq: Vector,
-    /// Predicted joint angles `q + dq/dx_eq dx_eq`, rad.
-    pub predicted_q: Vector,
-    /// Predicted contact forces `f + df/dx_eq dx_eq`, N.
-    pub predicted_f: Vector,
-    /// How the command was obtained.
-    pub status: StepStatus,
-    /// Which solver produced the command.
-    pub solver: QpSolverUsed,
-    /// Status of the last problem solved: Clarabel's, or
-    /// [`QpStatus::Solved`] for a certified active-set solution.
-    pub solver_status: QpStatus,
-    /// Iterations this step: Clarabel's interior-point iterations over all
-    /// problems it solved, plus the active-set corrections.
-    pub iterations: u32,
-    /// Constraints of Fig. 2 active (or violated) at the command.
-    pub active: Vec<ConstraintRow>,
-    /// The cost terms of Eq. 7-9 at the command.
-    pub cost: CostTerms,
-}
-
-/// The solver that produced a step's command.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum QpSolverUsed {
-    /// The warm-started active-set solve, certified by the KKT conditions.
-    ActiveSet,
-    /// Clarabel, on the QP of Fig. 2 or on its relaxation.
-    Clarabel,
-    /// Nothing: the command is a zero step.
-    None,
-}
-
-/// The serde form: `active_set`, `clarabel`, `none`.
-impl std::fmt::Display for QpSolverUsed {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::ActiveSet => "active_set",
-            Self::Clarabel => "clarabel",
-            Self::None => "none",
-        })
-    }
-}
-
-impl StepResult {
-    /// True when a joint limit (Eq. 10) is active: the limb is being held at
-    /// a limit rather than following the desired change.
-    pub fn at_joint_limit(&self) -> bool {
-        self.active.iter().any(|r| r.family == ConstraintFamily::JointLimit)
-    }
-
-    /// True when the stability constraint is active (or violated): the limb
-    /// is held at the edge of static stability (see
-    /// [`MpcParams::min_stability_nm_per_rad`]).
-    pub fn at_stability_limit(&self) -> bool {
-        self.active.iter().any(|r| r.family == ConstraintFamily::Stability)
-    }
-}
 
 /// Tolerance on a constraint's slack for reporting it active: 1e-6 of its
 /// scale (rad, m or N).
@@ -238,29 +120,6 @@ impl Controller {
         })
     }
 
-    fn row_layout(params: &MpcParams, m: usize, n: usize) -> Vec<ConstraintRow> {
-        let nd = 2 * n;
-        let z = Vector::zeros(nd);
-        let q = Vector::zeros(m);
-        let linear = LinearModel {
-            dq_dxeq: Matrix::zeros(m, nd),
-            df_dxeq: Matrix::zeros(nd, nd),
-            jacobian: Matrix::zeros(nd, m),
-            system: Matrix::zeros(m, m),
-        };
-        let frames = ContactFrames { normals: z.clone(), tangents: z.clone(), links: vec![0; n] };
-        let inputs = QpInputs {
-            q: q.clone(),
-            dq_des: q,
-            f: z,
-            linear,
-            frames,
-            stability: None,
-            force_reserve: NormalForceReserve::NONE,
-        };
-        QpData::build(inputs, params).rows
-    }
-
     /// Replace the limb model's physical parameters (same links and
     /// contacts), e.g. with identified gravity moments
     /// ([`crate::GravityEstimator`]); the next step linearises the new model.
@@ -318,74 +177,6 @@ impl Controller {
     /// QP was solved (for checking the KKT conditions).
     pub fn last_multipliers(&self) -> Option<Vector> {
         self.last_z.clone()
-    }
-
-    fn check_state(&self, state: &MpcState, dq_des: &Vector) -> Result<(), MpcError> {
-        let m = self.model.num_links();
-        let nd = 2 * self.model.num_contacts();
-        for (what, v, len) in [
-            ("q", &state.q, m),
-            ("x", &state.x, nd),
-            ("f", &state.f, nd),
-            ("x_eq", &state.x_eq, nd),
-            ("dq_des", dq_des, m),
-        ] {
-            check_vec(what, v, len)?;
-        }
-        Ok(())
-    }
-
-    /// The model with each contact moved to where it is measured: the
-    /// projection of `x_i` on its link's axis, clamped to the link.
-    fn model_at_contacts(&self, state: &MpcState) -> Result<LimbModel, MpcError> {
-        let joints = self.model.joint_positions(&state.q)?;
-        let mut contacts: ContactSet = self.model.contacts().clone();
-        for (i, c) in contacts.contacts.iter_mut().enumerate() {
-            let a = state.q[c.link];
-            let rel = limb_model::points::point(&state.x, i) - joints[c.link];
-            let d = rel.dot(&nalgebra::Vector2::new(a.cos(), a.sin()));
-            c.distance_m = d.clamp(0.0, self.model.params().links[c.link].length_m);
-        }
-        Ok(self.model.with_contacts(contacts)?)
-    }
-
-    /// Build the QP of Fig. 2 at `state` for the desired change `dq_des`
-    /// (rad) without solving it.
-    pub fn build_qp(&self, state: &MpcState, dq_des: &Vector) -> Result<QpData, MpcError> {
-        self.check_state(state, dq_des)?;
-        let estimated;
-        let model = if self.params.estimate_contacts {
-            estimated = self.model_at_contacts(state)?;
-            &estimated
-        } else {
-            &self.model
-        };
-        let lin = model.linearize(&state.q, &self.stiffness, &state.f, self.params.linearization)?;
-        let (q, f) = if self.params.predict_settling {
-            // Pending displacement p = x_eq - x - K^-1 f, and the state the
-            // limb settles to: q + Q p, f + F p.
-            let pending = &state.x_eq - &state.x - self.stiffness.compliance()? * &state.f;
-            (&state.q + &lin.dq_dxeq * &pending, &state.f + &lin.df_dxeq * &pending)
-        } else {
-            (state.q.clone(), state.f.clone())
-        };
-        let frames = model.contact_frames(&q)?;
-        let stability = match self.params.min_stability_nm_per_rad {
-            Some(_) => Some(model.stability(&q, &self.stiffness, &f)?),
-            None => None,
-        };
-        Ok(QpData::build(
-            QpInputs {
-                dq_des: dq_des - (&q - &state.q),
-                q,
-                f,
-                linear: lin,
-                frames,
-                stability,
-                force_reserve: self.force_reserve,
-            },
-            &self.params,
-        ))
     }
 
     /// One control step: linearise the model at `state`, solve the QP of

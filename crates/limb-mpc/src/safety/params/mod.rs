@@ -1,10 +1,21 @@
 //! [`SafetyParams`]: the limits the [`crate::Supervisor`] watches on the
 //! *measured* state, with where each default comes from.
+//!
+//! - `defaults`: the defaults measured on the tuning sets, each with its
+//!   rule;
+//! - `validate`: [`SafetyParams::validate`] and
+//!   [`SafetyParams::validate_for`].
 
-use limb_model::check;
+mod defaults;
+mod validate;
+
+pub use defaults::{
+    DEFAULT_EXTERNAL_MOMENT_NM, DEFAULT_FRICTION_TOLERANCE, DEFAULT_MISMATCH_RAD, DEFAULT_PAD_FACE_WIDTH_M,
+    DEFAULT_QUASI_STATIC_SPEED_RAD_PER_S, DEFAULT_SLIP_M, DEFAULT_STALL_S, MEASURED_LIMITS_RULE,
+};
+
 use serde::{Deserialize, Serialize};
 
-use crate::error::MpcError;
 use crate::safety::noise::{ModelUncertainty, SensorNoise};
 
 /// What the supervisor does when a task's goal, or a pose on its path,
@@ -221,90 +232,6 @@ pub struct SafetyParams {
     pub reachability_min_stability_nm_per_rad: Option<f64>,
 }
 
-/// Default of [`SafetyParams::max_slip_m`], m. Slip beyond the paper's
-/// success criterion (Section IV-E: 1.5 cm) is harm, and the pads go on
-/// slipping while the supervisor holds and then lowers the limb, so the
-/// limit sits below the criterion by what slips during that response: the
-/// measured limits' rule turned inward ([`MEASURED_LIMITS_RULE`]), the
-/// largest limit, in steps of 1 mm, that plus twice the largest overshoot
-/// past it of its slip stops stays within the criterion, with these
-/// defaults enforcing on the tuning sets of both worlds (the tuning set in
-/// Rapier and in MuJoCo with its contact physics drawn, the tuning
-/// population in Rapier); one step above, a failure in one world settles
-/// it (docs/safety_tuning.md, "Chosen").
-pub const DEFAULT_SLIP_M: f64 = 0.013;
-
-/// Default of [`SafetyParams::friction_tolerance`]: `None`, off. Measured
-/// forces lean on more friction than the controller's `mu` in trials that
-/// succeed without harm (docs/safety_tuning.md): no tolerance stops the
-/// goals the true body cannot hold within `mu` without stopping many it can.
-pub const DEFAULT_FRICTION_TOLERANCE: Option<f64> = None;
-
-/// The measured limits' rule, for the limits no stated quantity fixes
-/// ([`DEFAULT_MISMATCH_RAD`], [`DEFAULT_STALL_S`]; turned inward for the
-/// harm limit [`DEFAULT_SLIP_M`]): twice the largest
-/// reading over every tick of the healthy lifts of every tuning set, rounded
-/// up to the limit's step, with every check measuring and none tripping. The
-/// tuning sets share no goal with a reported study: `tuning.toml` (goals
-/// between the paper's grid points, three stiffnesses, model mass and
-/// length +/-15%, one factor at a time) in the Rapier world and in MuJoCo
-/// with each trial's contact physics drawn (`examples/python/cross_world.py`),
-/// and the tuning population (`population_tuning.toml`, seed 1; the
-/// reported one is seed 2). `cargo run --release --example tune_safety`
-/// applies it and writes docs/safety_tuning.md; a test checks that each
-/// default is what it printed.
-pub const MEASURED_LIMITS_RULE: &str =
-    "twice the largest reading of the healthy lifts of every tuning set, rounded up";
-
-/// Default of [`SafetyParams::max_mismatch_rad`], rad: the measured limits'
-/// rule ([`MEASURED_LIMITS_RULE`]), rounded up to 0.01 rad.
-///
-/// Measured because no stated quantity fixes it. The statistic is the
-/// change over a move of the one-tick prediction error of Eq. 17's linear
-/// model, and on a healthy lift that error is set by how far the limb gets
-/// towards the predicted quasi-static equilibrium within one tick: the
-/// settling rate of the joints' damping against the contacts' and pads'
-/// compliance, which differ from world to world and are not what an
-/// integrator is given (the model's declared uncertainty bounds the
-/// *equilibrium's* error, which the baseline removes). What the stated
-/// quantities do fix is the statistic's noise, and the threshold is widened
-/// by it ([`SafetyParams::max_mismatch_rad`]).
-pub const DEFAULT_MISMATCH_RAD: f64 = 0.24;
-
-/// Default of [`SafetyParams::stall_s`], s: the measured limits' rule
-/// ([`MEASURED_LIMITS_RULE`]), rounded up to 1 s. A stall holds the limb
-/// where it is, quasi-statically: the other checks watch it meanwhile.
-///
-/// Measured because no stated quantity fixes it: on a healthy lift the
-/// distance to a waypoint stops shrinking while the controller works
-/// against an active constraint (a friction cone, a force bound, the
-/// stability margin) and the follower's integral term or the limb's
-/// settling frees it, a time set by the body and the task rather than by a
-/// sensor or the model's uncertainty. Noise cannot cause a stall (the
-/// statistic is the smallest distance read), so the limit needs no
-/// widening.
-pub const DEFAULT_STALL_S: f64 = 22.0;
-
-/// Default of [`SafetyParams::max_external_moment_change_nm`], N m: an
-/// external force as large as the smallest contact force the controller
-/// resolves (the paper's `f_break`, 5 N, Eq. 13) acting at 0.4 m, a
-/// segment's length (the paper's thigh 0.43 m, shank 0.41 m), on top of the
-/// band the model's uncertainty and the sensors' noise allow. Set by that
-/// principle, not measured.
-pub const DEFAULT_EXTERNAL_MOMENT_NM: f64 = 2.0;
-
-/// Default of [`SafetyParams::quasi_static_speed_rad_per_s`], rad/s: the
-/// fastest joint speed a controller tick commands on a quasi-static lift.
-/// The step limit moves a contact at most 0.01 m per axis per tick (Eq.
-/// 11), `0.01 sqrt(2) * 3 Hz = 0.042 m/s`, which turns a link held 0.2 m
-/// from its joint (the paper's contact distances) at 0.21 rad/s; rounded up
-/// to 0.25 rad/s.
-pub const DEFAULT_QUASI_STATIC_SPEED_RAD_PER_S: f64 = 0.25;
-
-/// Default pad face width, m, when [`SafetyParams::pad_face_width_m`] is
-/// empty: the simulator's effectors (`limb_sim::EffectorConfig`), 0.15 m.
-pub const DEFAULT_PAD_FACE_WIDTH_M: f64 = 0.15;
-
 impl Default for SafetyParams {
     fn default() -> Self {
         Self {
@@ -347,10 +274,6 @@ impl Default for SafetyParams {
     }
 }
 
-fn invalid(field: impl Into<String>, reason: impl Into<String>) -> MpcError {
-    MpcError::InvalidParameter { field: field.into(), reason: reason.into() }
-}
-
 impl SafetyParams {
     /// The defaults observing only ([`SafetyParams::enforce`] off): what
     /// the preset `paper` runs, the paper's controller without this
@@ -388,115 +311,11 @@ impl SafetyParams {
         self.pad_face_width_m.get(i).copied().unwrap_or(DEFAULT_PAD_FACE_WIDTH_M)
     }
 
-    /// Check every field on its own; [`SafetyParams::validate_for`] also
-    /// checks the per-contact list against a limb.
-    pub fn validate(&self) -> Result<(), MpcError> {
-        let positive = |field: &str, v: f64| check::positive(format!("safety.{field}"), v);
-        let non_negative = |field: &str, v: f64| check::non_negative(format!("safety.{field}"), v);
-        non_negative("contact_min_normal_n", self.contact_min_normal_n)?;
-        positive("max_slip_m", self.max_slip_m)?;
-        if let Some(t) = self.friction_tolerance {
-            non_negative("friction_tolerance", t)?;
-        }
-        for (i, &f) in self.max_normal_force_n.iter().enumerate() {
-            positive(&format!("max_normal_force_n[{i}]"), f)?;
-            if f <= self.contact_min_normal_n {
-                return Err(invalid(
-                    format!("safety.max_normal_force_n[{i}]"),
-                    format!("must exceed contact_min_normal_n ({}), got {f}", self.contact_min_normal_n),
-                ));
-            }
-        }
-        positive("max_force_rate_n_per_s", self.max_force_rate_n_per_s)?;
-        non_negative("joint_limit_tolerance_rad", self.joint_limit_tolerance_rad)?;
-        if let Some(v) = self.max_mismatch_rad {
-            positive("max_mismatch_rad", v)?;
-        }
-        if let Some(v) = self.max_external_moment_change_nm {
-            non_negative("max_external_moment_change_nm", v)?;
-        }
-        non_negative("quasi_static_speed_rad_per_s", self.quasi_static_speed_rad_per_s)?;
-        non_negative("quasi_static_force_rate_n_per_s", self.quasi_static_force_rate_n_per_s)?;
-        non_negative("joint_damping_nms_per_rad", self.joint_damping_nms_per_rad)?;
-        for (i, &w) in self.pad_face_width_m.iter().enumerate() {
-            non_negative(&format!("pad_face_width_m[{i}]"), w)?;
-        }
-        self.sensor_noise.validate()?;
-        self.model_uncertainty.validate()?;
-        if let Some(v) = self.min_measured_stability_nm_per_rad
-            && !v.is_finite()
-        {
-            return Err(invalid(
-                "safety.min_measured_stability_nm_per_rad",
-                format!("must be finite, got {v}"),
-            ));
-        }
-        positive("stall_s", self.stall_s)?;
-        positive("stall_progress_rad", self.stall_progress_rad)?;
-        if let Some(v) = self.move_timeout_s {
-            positive("move_timeout_s", v)?;
-        }
-        positive("max_joint_speed_rad_per_s", self.max_joint_speed_rad_per_s)?;
-        positive("max_contact_speed_m_per_s", self.max_contact_speed_m_per_s)?;
-        non_negative("hold_before_retreat_s", self.hold_before_retreat_s)?;
-        check::fraction("safety.reachability_friction_reserve", self.reachability_friction_reserve)?;
-        if let Some(v) = self.reachability_min_stability_nm_per_rad
-            && !v.is_finite()
-        {
-            return Err(invalid(
-                "safety.reachability_min_stability_nm_per_rad",
-                format!("must be finite, got {v}"),
-            ));
-        }
-        for (field, v) in [
-            ("contact_lost_ticks", self.contact_lost_ticks),
-            ("friction_ticks", self.friction_ticks),
-            ("mismatch_ticks", self.mismatch_ticks),
-            ("mismatch_baseline_ticks", self.mismatch_baseline_ticks),
-            ("external_moment_ticks", self.external_moment_ticks),
-            ("external_moment_baseline_ticks", self.external_moment_baseline_ticks),
-            ("unstable_ticks", self.unstable_ticks),
-            ("frozen_ticks", self.frozen_ticks),
-            ("sensor_recovery_ticks", self.sensor_recovery_ticks),
-            ("solver_failure_ticks", self.solver_failure_ticks),
-        ] {
-            if !(1..=10_000).contains(&v) {
-                return Err(invalid(format!("safety.{field}"), format!("must be in 1..=10000, got {v}")));
-            }
-        }
-        Ok(())
-    }
-
     /// The friction check's limit on the measured tangential-to-normal force
     /// ratio for a controller with friction coefficient `mu`: `mu` plus
     /// [`SafetyParams::friction_tolerance`], or `None` when the check is off.
     pub fn max_friction_ratio(&self, mu: f64) -> Option<f64> {
         self.friction_tolerance.map(|t| mu + t)
-    }
-
-    /// [`SafetyParams::validate`] plus the per-contact list's length for a
-    /// limb of `num_contacts` contacts.
-    pub fn validate_for(&self, num_contacts: usize) -> Result<(), MpcError> {
-        self.validate()?;
-        if !self.pad_face_width_m.is_empty() && self.pad_face_width_m.len() != num_contacts {
-            return Err(invalid(
-                "safety.pad_face_width_m",
-                format!(
-                    "needs one width per contact ({num_contacts}) or none, got {}",
-                    self.pad_face_width_m.len()
-                ),
-            ));
-        }
-        if !self.max_normal_force_n.is_empty() && self.max_normal_force_n.len() != num_contacts {
-            return Err(invalid(
-                "safety.max_normal_force_n",
-                format!(
-                    "needs one limit per contact ({num_contacts}) or none, got {}",
-                    self.max_normal_force_n.len()
-                ),
-            ));
-        }
-        Ok(())
     }
 
     /// The normal-force limit of each contact, N: the list, or `f_discomfort_n`
