@@ -11,8 +11,9 @@ round by round so that all see the same machine; a line per variant with
 its median over the rounds of total env steps per second and its ratio to
 one env's median, and the native vector env's overhead per step over its
 physics: within the same vector steps, the time ``LegLiftVectorEnv.step``
-spends outside the ``VecLiftEnv.step`` it calls, against the time inside
-it (the median over the rounds), so that the two are measured on the same
+spends outside the ``VecLiftEnv.step`` and ``VecLiftEnv.reset`` it calls
+(an autoreset's new world and its settling are simulation), against the
+time inside them (the median over the rounds), so that the two are measured on the same
 worlds at the same moments rather than as the difference of two noisy
 rates. The bare ``VecLiftEnv.step`` rate is shown beside it.
 """
@@ -72,8 +73,10 @@ def processes(n, seconds):
 
 
 class TimedCore:
-    """A vector env's core whose ``step`` adds the time spent in it to
-    ``inside``; everything else is the core's."""
+    """A vector env's core whose ``step`` and ``reset`` add the time spent in
+    them to ``inside``: the simulation (a reset builds the sub-env's new
+    world and settles the limb on its pads, physics like a step's); the
+    rest of the wrapper's step is its overhead."""
 
     def __init__(self, core) -> None:
         self.core, self.inside = core, 0.0
@@ -84,13 +87,20 @@ class TimedCore:
         self.inside += time.perf_counter() - t0
         return r
 
+    def reset(self, *args):
+        t0 = time.perf_counter()
+        r = self.core.reset(*args)
+        self.inside += time.perf_counter() - t0
+        return r
+
     def __getattr__(self, name):
         return getattr(self.core, name)
 
 
 def wrapper_share(venv, zeros, seconds):
-    """The wrapper's time outside its core's step per second inside it, and
-    the time inside per env step, over ``seconds`` of vector steps."""
+    """The wrapper's time outside its core's step and reset per second
+    inside them, and the time inside per env step, over ``seconds`` of
+    vector steps (episodes to their time-out, then autoreset)."""
     timed = TimedCore(venv._core)
     venv._core = timed
     t0, k = time.perf_counter(), 0
@@ -154,7 +164,7 @@ def main() -> None:
     physics = statistics.median(inside_per_step)
     print(
         f"VEC overhead of the wrapper per env step: {share * physics * 1e6:.1f} us over {physics * 1e6:.1f} us "
-        f"({100 * share:.1f}%; the wrapper's time outside VecLiftEnv.step in the same steps, median of {args.rounds} rounds)"
+        f"({100 * share:.1f}%; the wrapper's time outside VecLiftEnv.step and reset in the same steps, median of {args.rounds} rounds)"
     )
 
 

@@ -2,8 +2,9 @@
 
 One file, as type checkers look for a compiled module's stub beside it
 (``_core.pyi`` for ``_core``): its length is the extension's API, every
-class and function with the docstring it carries at run time
-(``tests/test_stubs.py`` checks both)."""
+class and function with a docstring (the extension's own, filled in by
+``scripts/stub_docs.py``, where none is written here); ``tests/test_stubs.py``
+checks that it covers the extension and that every item has one."""
 
 from typing import Any, Literal, Optional, Union
 

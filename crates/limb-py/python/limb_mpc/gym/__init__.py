@@ -79,6 +79,19 @@ from __future__ import annotations
 
 import gymnasium
 
+# The extension's names this module has always had (``limb_mpc.gym.trial_config``
+# and the others stay importable from here).
+from limb_mpc._core import (  # noqa: F401
+    Controller,
+    LiftEnv,
+    MpcParams,
+    VecLiftEnv,
+    WaypointFollower,
+    observation_layout,
+    stiffness_presets,
+    study_ranges,
+    trial_config,
+)
 from limb_mpc.gym._config import (
     ENV_ID,
     GOAL_RANGE,
