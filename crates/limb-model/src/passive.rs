@@ -123,12 +123,9 @@ impl PassiveModel {
 
     /// [`Self::jacobian`] into `out` (its storage reused).
     pub fn jacobian_into(&self, q: &Vector, out: &mut Matrix) {
-        let m = q.len();
-        if out.shape() != (m, m) {
-            *out = Matrix::zeros(m, m);
-        }
+        crate::model::zeroed(out, q.len(), q.len());
         match self {
-            PassiveModel::None => out.fill(0.0),
+            PassiveModel::None => {}
             PassiveModel::RienerEdrich1999 => {
                 let (_, [dmh, dmk]) = Self::riener_edrich(q);
                 out.as_mut_slice().copy_from_slice(&[-(dmh[0] + dmk[0]), dmk[0], -(dmh[1] + dmk[1]), dmk[1]]);

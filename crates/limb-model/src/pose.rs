@@ -21,6 +21,37 @@ pub struct Pose {
     joints: Vec<Vector2<f64>>,
 }
 
+/// `u(a) = [cos a, sin a]`, along a link at angle `a`.
+pub(crate) fn along(a: f64) -> Vector2<f64> {
+    Vector2::new(a.cos(), a.sin())
+}
+
+/// `u'` from `u`: `[-u_y, u_x]` (`[-sin a, cos a]` from `[cos a, sin a]`).
+pub(crate) fn perp(u: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(-u.y, u.x)
+}
+
+/// The outward normal of the underside `n` from `u`: `[u_y, -u_x]`
+/// (`[sin a, -cos a]`).
+pub(crate) fn normal_of(u: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(u.y, -u.x)
+}
+
+/// The `m + 1` joint positions into `out`: the base at the origin, then each
+/// link's distal end, from the links' directions `dirs`.
+pub(crate) fn push_joints(
+    params: &LimbParams,
+    dirs: impl Iterator<Item = Vector2<f64>>,
+    out: &mut Vec<Vector2<f64>>,
+) {
+    let mut p = Vector2::zeros();
+    out.push(p);
+    for (link, d) in params.links.iter().zip(dirs) {
+        p += link.length_m * d;
+        out.push(p);
+    }
+}
+
 impl Pose {
     /// Fill from `q` for the links of `params` (`q` checked by the caller).
     pub(crate) fn fill(&mut self, params: &LimbParams, q: &Vector) {
@@ -30,14 +61,9 @@ impl Pose {
             self.q = q.clone();
         }
         self.dirs.clear();
-        self.dirs.extend(q.iter().map(|a| Vector2::new(a.cos(), a.sin())));
+        self.dirs.extend(q.iter().map(|&a| along(a)));
         self.joints.clear();
-        let mut p = Vector2::zeros();
-        self.joints.push(p);
-        for (link, d) in params.links.iter().zip(&self.dirs) {
-            p += link.length_m * d;
-            self.joints.push(p);
-        }
+        push_joints(params, self.dirs.iter().copied(), &mut self.joints);
     }
 
     /// The configuration, rad.
@@ -57,15 +83,13 @@ impl Pose {
 
     /// `u'(q_j) = [-sin q_j, cos q_j]`, the derivative of [`Self::along`].
     pub fn along_deriv(&self, j: usize) -> Vector2<f64> {
-        let d = self.dirs[j];
-        Vector2::new(-d.y, d.x)
+        perp(self.dirs[j])
     }
 
     /// `n(q_j) = [sin q_j, -cos q_j]`, the outward normal of link `j`'s
     /// underside.
     pub fn normal(&self, j: usize) -> Vector2<f64> {
-        let d = self.dirs[j];
-        Vector2::new(d.y, -d.x)
+        normal_of(self.dirs[j])
     }
 
     /// The positions of the `m + 1` joints, m.

@@ -180,7 +180,11 @@ impl GravityEstimator {
         let prev = self.last.replace((m.t_s, s.q.clone()));
         let Some((t0, q0)) = prev else { return Ok(false) };
         let dt = m.t_s - t0;
-        if dt.is_nan() || dt <= 0.0 || (&s.q - &q0).amax() / dt > self.params.max_joint_speed_rad_per_s {
+        if dt.is_nan()
+            || dt <= 0.0
+            || crate::distance::max_abs_diff(s.q.as_slice(), q0.as_slice()) / dt
+                > self.params.max_joint_speed_rad_per_s
+        {
             return Ok(false);
         }
         // The forces act where they are measured to act (the pads' centres

@@ -60,6 +60,7 @@
 
 pub mod active_set;
 pub mod controller;
+mod distance;
 pub mod error;
 pub mod identification;
 pub mod params;

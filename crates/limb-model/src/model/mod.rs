@@ -11,7 +11,7 @@ use nalgebra::Vector2;
 use crate::contact::{ContactFrames, ContactSet};
 use crate::error::{ModelError, check_finite, check_len};
 use crate::params::LimbParams;
-use crate::pose::Pose;
+use crate::pose::{Pose, along, normal_of, perp, push_joints};
 use crate::{DIM, Matrix, Vector};
 
 mod statics;
@@ -26,22 +26,8 @@ pub struct LimbModel {
     distal_mass_kg: Vec<f64>,
 }
 
-fn along(a: f64) -> Vector2<f64> {
-    Vector2::new(a.cos(), a.sin())
-}
-
-/// `u'` from `u`: `[-u_y, u_x]` (`[-sin a, cos a]` from `[cos a, sin a]`).
-fn perp(u: Vector2<f64>) -> Vector2<f64> {
-    Vector2::new(-u.y, u.x)
-}
-
-/// `n` from `u`: `[u_y, -u_x]` (`[sin a, -cos a]`).
-fn normal_of(u: Vector2<f64>) -> Vector2<f64> {
-    Vector2::new(u.y, -u.x)
-}
-
 /// Reuse `out`'s storage for a zero `rows x cols` matrix.
-fn zeroed(out: &mut Matrix, rows: usize, cols: usize) {
+pub(crate) fn zeroed(out: &mut Matrix, rows: usize, cols: usize) {
     if out.shape() == (rows, cols) {
         out.fill(0.0);
     } else {
@@ -112,14 +98,8 @@ impl LimbModel {
     /// link's distal end), m.
     pub fn joint_positions(&self, q: &Vector) -> Result<Vec<Vector2<f64>>, ModelError> {
         self.check_q(q)?;
-        // The same sums as `Pose::fill`, without its other vectors.
-        let mut p = Vector2::zeros();
         let mut out = Vec::with_capacity(self.num_links() + 1);
-        out.push(p);
-        for (link, &a) in self.params.links.iter().zip(q.iter()) {
-            p += link.length_m * along(a);
-            out.push(p);
-        }
+        push_joints(&self.params, q.iter().map(|&a| along(a)), &mut out);
         Ok(out)
     }
 
@@ -235,7 +215,7 @@ impl LimbModel {
     fn move_jacobian_to(&self, joints: &[Vector2<f64>], x: &Vector, jac: &mut Matrix) {
         for (i, c) in self.contacts.contacts.iter().enumerate() {
             let rel = Vector2::new(x[i * DIM], x[i * DIM + 1]) - joints[c.link];
-            jac.fixed_view_mut::<2, 1>(i * DIM, c.link).copy_from(&Vector2::new(-rel.y, rel.x));
+            jac.fixed_view_mut::<2, 1>(i * DIM, c.link).copy_from(&perp(rel));
         }
     }
 

@@ -4,9 +4,9 @@
 
 use nalgebra::Vector2;
 
-use super::{LimbModel, along};
+use super::LimbModel;
 use crate::error::{ModelError, check_len};
-use crate::pose::Pose;
+use crate::pose::{Pose, along};
 use crate::{Matrix, Vector};
 
 impl LimbModel {

@@ -4,10 +4,6 @@
 use serde::{Deserialize, Serialize};
 
 use crate::Vector;
-#[allow(unused_imports)] // for the doc links
-use crate::controller::Controller;
-#[allow(unused_imports)] // for the doc links
-use crate::params::MpcParams;
 use crate::qp::{ConstraintFamily, ConstraintRow, CostTerms};
 use crate::solver::QpStatus;
 
@@ -52,7 +48,7 @@ impl StepStatus {
     }
 }
 
-/// The result of [`Controller::step`].
+/// The result of [`Controller::step`](crate::Controller::step).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepResult {
     /// The command, the change of the equilibrium positions, stacked `nd`, m.
@@ -111,7 +107,7 @@ impl StepResult {
 
     /// True when the stability constraint is active (or violated): the limb
     /// is held at the edge of static stability (see
-    /// [`MpcParams::min_stability_nm_per_rad`]).
+    /// [`MpcParams::min_stability_nm_per_rad`](crate::MpcParams::min_stability_nm_per_rad)).
     pub fn at_stability_limit(&self) -> bool {
         self.active.iter().any(|r| r.family == ConstraintFamily::Stability)
     }

@@ -116,9 +116,10 @@ impl Supervisor {
         {
             return Some(SafetyEventKind::MoveTimeout { phase: cmd.phase, elapsed_s: elapsed });
         }
-        let dist = self.task.target().map_or(0.0, |target| {
-            target.iter().zip(q.iter()).map(|(t, v)| (t - v).abs()).fold(0.0, f64::max)
-        });
+        let dist = self
+            .task
+            .target()
+            .map_or(0.0, |target| crate::distance::max_abs_diff(target.as_slice(), q.as_slice()));
         let key = Some((cmd.phase, cmd.waypoint));
         if self.stall.key != key || dist < self.stall.best_rad - self.params.stall_progress_rad {
             self.stall = Stall { key, best_rad: dist, since_s: t_s };

@@ -83,7 +83,7 @@ impl SensorCheck {
             && let Some(pr) = prev
         {
             let dt = m.t_s - pr.t_s;
-            let dq = s.q.iter().zip(pr.q.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / dt;
+            let dq = crate::distance::max_abs_diff(s.q.as_slice(), pr.q.as_slice()) / dt;
             if dq > p.max_joint_speed_rad_per_s {
                 faults.push((
                     Sensor::JointAngles,

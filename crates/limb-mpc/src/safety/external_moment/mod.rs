@@ -76,6 +76,7 @@ use limb_model::{LimbModel, Pose};
 use nalgebra::Vector2;
 
 use crate::Vector;
+use crate::distance::max_abs_diff;
 use crate::error::MpcError;
 use crate::safety::params::SafetyParams;
 
@@ -278,8 +279,8 @@ impl ExternalMomentCheck {
             + noise.sigmas * crate::SensorNoise::rate_sigma(noise.angle_rad, dt);
         let rate_gate = params.quasi_static_force_rate_n_per_s
             + noise.sigmas * crate::SensorNoise::rate_sigma(noise.force_n, dt);
-        let speed = q.iter().zip(q0.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / dt;
-        let rate = normal.iter().zip(n0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / dt;
+        let speed = max_abs_diff(q.as_slice(), q0.as_slice()) / dt;
+        let rate = max_abs_diff(normal, n0) / dt;
         let quasi = speed <= speed_gate && rate <= rate_gate;
         if quasi {
             let noise_band = noise.sigmas * crate::SensorNoise::rate_sigma(noise.angle_rad, dt);
