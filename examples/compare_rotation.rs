@@ -13,11 +13,9 @@ use std::fmt::Write as _;
 
 use limb_mpc::{Preset, SafetyParams};
 use limb_sim::study::StudyFile;
+use limb_sim::tuning::{self, Counted};
 use limb_sim::{EFFECTOR_SERVO_RATE_PER_S, EffectorRotation, run_trial};
 use rayon::prelude::*;
-
-#[path = "common/safety_tuning.rs"]
-mod safety_tuning;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let modes = [
@@ -31,13 +29,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
          (`EffectorRotation::Passive`) and servoed to keep their faces on the links \
          (`EffectorRotation::Servo`, the paper's effectors).\n\n",
     );
+    let tuning_set =
+        StudyFile::from_toml(&std::fs::read_to_string("examples/studies/tuning.toml")?)?.trials();
     let own: Vec<SafetyParams> = modes
         .iter()
         .map(|(_, mode)| {
             let mode = *mode;
-            safety_tuning::measure(&move |cfg| cfg.world.effector.rotation = mode).map(|r| r.limits())
+            tuning::measure(&tuning_set, &move |cfg| cfg.world.effector.rotation = mode, Counted::Succeeded)
+                .limits()
         })
-        .collect::<Result<_, _>>()?;
+        .collect();
     md.push_str("Limits re-derived on the tuning set in each world (`tune_safety`'s rule):\n\n");
     md.push_str(
         "| rotation | mismatch (rad) | external moment (N m) | stall (s) |\n| --- | --- | --- | --- |\n",

@@ -14,15 +14,7 @@ use limb::sim::trial::run_trial_with_progress;
 use limb::sim::{LimbPreset, Stiffness, TrialConfig, TrialResult};
 use plotters::prelude::*;
 
-#[path = "common/by_name.rs"]
-mod by_name;
-#[path = "common/font.rs"]
-mod font;
-#[path = "common/out.rs"]
-#[macro_use]
-mod out;
-use by_name::by_name;
-use font::register_font;
+use limb_cli::{by_name, draw_legend, register_font, say};
 
 /// Lift the simulated leg (or another limb) with the MPC controller.
 #[derive(Debug, Parser)]
@@ -244,7 +236,7 @@ fn line_plot(path: &Path, title: &str, y_label: &str, series: &[Series]) -> Plot
             .label(name.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
     }
-    font::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+    draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
     root.present()?;
     Ok(())
 }

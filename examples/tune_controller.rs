@@ -4,20 +4,21 @@
 //! the paper's trials: the stability margin (`min_stability_nm_per_rad`)
 //! and the friction reserve, one at a time with the other at its default.
 //! Writes `docs/controller_tuning.md`; the constants'
-//! comments point there.
+//! comments point there. Each setting's trials run through the study store
+//! (`limb_sim::tuning::summaries`, a folder per setting under `--records`),
+//! so a stopped run resumes.
 //!
 //! `cargo run --release --example tune_controller [-- --light-pads]`
 
 use std::fmt::Write as _;
+use std::path::PathBuf;
 
 use clap::Parser;
 
 use limb_mpc::{RECOMMENDED_FRICTION_RESERVE, RECOMMENDED_MIN_STABILITY_NM_PER_RAD};
 use limb_sim::limb::{ARM_MIN_STABILITY_NM_PER_RAD, LEG3_MIN_STABILITY_NM_PER_RAD, LimbPreset};
-use limb_sim::run_trial;
 use limb_sim::study::{StudyFile, StudyTrial};
 use limb_sim::{TrialConfig, TrialSummary};
-use rayon::prelude::*;
 
 /// Margins tried, N m/rad (`None`: no stability constraint).
 const MARGINS: [Option<f64>; 7] = [None, Some(0.5), Some(1.0), Some(2.0), Some(3.0), Some(4.0), Some(6.0)];
@@ -32,36 +33,72 @@ struct Args {
     /// pads), printed; the docs are left as they are.
     #[arg(long)]
     light_pads: bool,
+    /// Where each setting's trials keep their records (a folder per
+    /// setting), so that a stopped run resumes.
+    #[arg(long, default_value = "out/tuning/controller")]
+    records: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// Where and how the trials of each setting run.
+struct Runner {
+    records: PathBuf,
+    threads: usize,
+}
+
+impl Runner {
+    /// Each trial's summary with `set` applied to its configuration (`None`
+    /// when the trial could not run), its records in the folder `setting`.
+    fn summaries(
+        &self,
+        trials: &[StudyTrial],
+        setting: &str,
+        set: impl Fn(&mut TrialConfig) + Sync,
+    ) -> Result<Vec<Option<TrialSummary>>, Box<dyn std::error::Error>> {
+        let jsonl = self.records.join(setting).join("trials.jsonl");
+        Ok(limb_sim::tuning::summaries(trials, &set, &jsonl, self.threads, |_| {})?)
+    }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    if Args::parse().light_pads {
+    let args = Args::parse();
+    let runner = Runner {
+        records: args.records.clone(),
+        threads: args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+    };
+    if args.light_pads {
         // Only the light limbs' sections, printed (docs untouched).
         let mut md = String::new();
         let mut chosen = Vec::new();
-        tune_light_margins(&mut md, &mut chosen)?;
-        tune_light_pads(&mut md, &mut chosen)?;
+        tune_light_margins(&runner, &mut md, &mut chosen)?;
+        tune_light_pads(&runner, &mut md, &mut chosen)?;
         print!("{md}");
         return Ok(());
     }
     let study = StudyFile::from_toml(&std::fs::read_to_string("examples/studies/tuning.toml")?)?;
     let trials = study.trials();
-    let run = |margin: Option<f64>, reserve: f64| -> (usize, usize, f64) {
-        let results: Vec<(bool, f64)> = summaries(&trials, |cfg| {
-            cfg.mpc.min_stability_nm_per_rad = margin;
-            cfg.mpc.friction_reserve = reserve;
-        })
-        .into_iter()
-        .map(|s| {
-            s.map_or((false, f64::NAN), |s| {
-                (s.success, s.max_normal_force_n.iter().copied().fold(0.0, f64::max))
-            })
-        })
-        .collect();
-        let ok = results.iter().filter(|r| r.0).count();
-        let peak = results.iter().map(|r| r.1).filter(|v| v.is_finite()).fold(0.0, f64::max);
-        (ok, results.len(), peak)
-    };
+    let run =
+        |margin: Option<f64>, reserve: f64| -> Result<(usize, usize, f64), Box<dyn std::error::Error>> {
+            let setting =
+                format!("margin-{}-reserve-{reserve}", margin.map_or("none".to_string(), |m| m.to_string()));
+            let results: Vec<(bool, f64)> = runner
+                .summaries(&trials, &setting, |cfg| {
+                    cfg.mpc.min_stability_nm_per_rad = margin;
+                    cfg.mpc.friction_reserve = reserve;
+                })?
+                .into_iter()
+                .map(|s| {
+                    s.map_or((false, f64::NAN), |s| {
+                        (s.success, s.max_normal_force_n.iter().copied().fold(0.0, f64::max))
+                    })
+                })
+                .collect();
+            let ok = results.iter().filter(|r| r.0).count();
+            let peak = results.iter().map(|r| r.1).filter(|v| v.is_finite()).fold(0.0, f64::max);
+            Ok((ok, results.len(), peak))
+        };
     let mut md = String::from("# Tuning the recommended controller\n\n");
     md.push_str(&format!(
         "Computed by build `{}` (`limb_sim::study::FINGERPRINT`: the version and a hash of the sources that \
@@ -77,7 +114,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     md.push_str("## Stability margin (`min_stability_nm_per_rad`)\n\n| margin (N m/rad) | succeeded | peak normal force (N) |\n| --- | --- | --- |\n");
     let mut margins = Vec::new();
     for m in MARGINS {
-        let (ok, n, peak) = run(m, RECOMMENDED_FRICTION_RESERVE);
+        let (ok, n, peak) = run(m, RECOMMENDED_FRICTION_RESERVE)?;
         writeln!(md, "| {} | {ok}/{n} | {peak:.1} |", m.map_or("none".to_string(), |v| v.to_string()))?;
         eprintln!("margin {m:?}: {ok}/{n}");
         margins.push((m, ok));
@@ -87,7 +124,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let mut reserves = Vec::new();
     for r in RESERVES {
-        let (ok, n, peak) = run(Some(RECOMMENDED_MIN_STABILITY_NM_PER_RAD), r);
+        let (ok, n, peak) = run(Some(RECOMMENDED_MIN_STABILITY_NM_PER_RAD), r)?;
         writeln!(md, "| {r} | {ok}/{n} | {peak:.1} |")?;
         eprintln!("reserve {r}: {ok}/{n}");
         reserves.push((r, ok));
@@ -106,8 +143,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         largest_within_one(&reserves, best),
         RECOMMENDED_FRICTION_RESERVE,
     ));
-    tune_light_margins(&mut md, &mut chosen)?;
-    tune_light_pads(&mut md, &mut chosen)?;
+    tune_light_margins(&runner, &mut md, &mut chosen)?;
+    tune_light_pads(&runner, &mut md, &mut chosen)?;
     md.push_str(
         "\n## Chosen\n\nEvery value above chosen by one rule, the largest value tried within one trial of the most \
          successes, against the default in the code (`tests/tuning_docs.rs` fails when they differ):\n\n\
@@ -130,7 +167,11 @@ const LIGHT_MARGINS: [Option<f64>; 6] = [None, Some(0.25), Some(0.5), Some(1.0),
 /// The arm's and leg3's stability margins on their own tuning sets
 /// (`examples/studies/arm_tuning.toml`, `leg3_tuning.toml`), by the leg's
 /// rule: the largest margin within one trial of the most successes.
-fn tune_light_margins(md: &mut String, chosen: &mut Vec<Chosen>) -> Result<(), Box<dyn std::error::Error>> {
+fn tune_light_margins(
+    runner: &Runner,
+    md: &mut String,
+    chosen: &mut Vec<Chosen>,
+) -> Result<(), Box<dyn std::error::Error>> {
     md.push_str(
         "\n## The light limbs' stability margins\n\nThe stability margins of the arm and leg3 presets \
          (`limb_sim::limb::ARM_MIN_STABILITY_NM_PER_RAD`, `LEG3_MIN_STABILITY_NM_PER_RAD`; the leg's 3 N m/rad stalls \
@@ -158,7 +199,10 @@ fn tune_light_margins(md: &mut String, chosen: &mut Vec<Chosen>) -> Result<(), B
         let trials = study.trials();
         let mut counts = Vec::new();
         for m in LIGHT_MARGINS {
-            let ok = summaries(&trials, |cfg| cfg.mpc.min_stability_nm_per_rad = m)
+            let setting =
+                format!("{}-margin-{}", limb.name(), m.map_or("none".to_string(), |v| v.to_string()));
+            let ok = runner
+                .summaries(&trials, &setting, |cfg| cfg.mpc.min_stability_nm_per_rad = m)?
                 .iter()
                 .filter(|s| s.as_ref().is_some_and(|s| s.success))
                 .count();
@@ -188,7 +232,11 @@ const MIN_NORMAL_FORCES_N: [f64; 7] = [5.0, 4.0, 3.0, 2.5, 2.0, 1.5, 1.0];
 /// `leg3_tuning.toml`), each by the rule of the margins: the largest force
 /// within one trial of the most successes (a higher force keeps the
 /// contact check stricter).
-fn tune_light_pads(md: &mut String, chosen: &mut Vec<Chosen>) -> Result<(), Box<dyn std::error::Error>> {
+fn tune_light_pads(
+    runner: &Runner,
+    md: &mut String,
+    chosen: &mut Vec<Chosen>,
+) -> Result<(), Box<dyn std::error::Error>> {
     md.push_str(
         "\n## Light pads\n\nThe smallest normal force of the light limbs' pads: the controller's `f_break` (Eq. 13) \
          and the supervisor's `contact_min_normal_n` together (`LimbDescription::min_normal_force_n`; the paper's \
@@ -217,24 +265,25 @@ fn tune_light_pads(md: &mut String, chosen: &mut Vec<Chosen>) -> Result<(), Box<
         let trials = study.trials();
         let mut counts = Vec::new();
         for f in MIN_NORMAL_FORCES_N {
-            let outcomes: Vec<(bool, bool)> = summaries(&trials, |cfg| {
-                cfg.mpc.f_break_n = f;
-                cfg.safety.contact_min_normal_n = f;
-            })
-            .into_iter()
-            .map(|s| {
-                s.map_or((false, false), |s| {
-                    let lost = matches!(
-                        s.status,
-                        limb_sim::TrialStatus::SafetyStop {
-                            event: limb_mpc::SafetyEventKind::ContactLost { .. },
-                            ..
-                        }
-                    );
-                    (s.success, lost)
+            let outcomes: Vec<(bool, bool)> = runner
+                .summaries(&trials, &format!("{}-min-normal-{f}", limb.name()), |cfg| {
+                    cfg.mpc.f_break_n = f;
+                    cfg.safety.contact_min_normal_n = f;
+                })?
+                .into_iter()
+                .map(|s| {
+                    s.map_or((false, false), |s| {
+                        let lost = matches!(
+                            s.status,
+                            limb_sim::TrialStatus::SafetyStop {
+                                event: limb_mpc::SafetyEventKind::ContactLost { .. },
+                                ..
+                            }
+                        );
+                        (s.success, lost)
+                    })
                 })
-            })
-            .collect();
+                .collect();
             let ok = outcomes.iter().filter(|o| o.0).count();
             let lost = outcomes.iter().filter(|o| o.1).count();
             writeln!(md, "| {} | {f} | {ok}/{} | {lost} |", limb.name(), trials.len())?;
@@ -256,19 +305,6 @@ fn tune_light_pads(md: &mut String, chosen: &mut Vec<Chosen>) -> Result<(), Box<
         leg3.map_or("the paper's 5 N".to_string(), |v| format!("{v} N"))
     )?;
     Ok(())
-}
-
-/// Each trial's summary with `set` applied to its configuration (`None`
-/// when the trial could not run), in parallel.
-fn summaries(trials: &[StudyTrial], set: impl Fn(&mut TrialConfig) + Sync) -> Vec<Option<TrialSummary>> {
-    trials
-        .par_iter()
-        .map(|t| {
-            let mut cfg = t.config.clone();
-            set(&mut cfg);
-            run_trial(&cfg).ok().map(|r| r.summary)
-        })
-        .collect()
 }
 
 /// The rule of every choice here: the largest setting whose successes are

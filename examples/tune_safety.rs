@@ -9,18 +9,53 @@
 //! (`limb_mpc::safety::MEASURED_LIMITS_RULE`). The harm limit
 //! `DEFAULT_SLIP_M` is that rule turned inward, judged on the slip stops of
 //! the Rapier tuning set and population run here with the defaults enforcing
-//! (and one step above), and of the MuJoCo tuning set's enforcing records
+//! (and one step above; their records go to `--records`, so a run that is
+//! stopped resumes), and of the MuJoCo tuning set's enforcing records
 //! (`out/worlds/mujoco-tuning-enforced`). The paper's trials and the
-//! reporting population are in none.
+//! reporting population are in none. The work is `limb_sim::tuning`'s; this
+//! front end runs it and writes the page.
 //!
-//! `cargo run --release --example tune_safety`
+//! `cargo run --release --example tune_safety [-- --threads 2]`
 
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
+use clap::Parser;
+use limb_mpc::safety::measured_limit;
 use limb_mpc::{MpcParams, SafetyParams};
+use limb_sim::study::{StudyFile, StudyTrial};
+use limb_sim::tuning::{self, Counted, EnforcedOutcome};
 
-#[path = "common/safety_tuning.rs"]
-mod safety_tuning;
+/// The tuning population.
+const TUNING_POPULATION: &str = "examples/studies/population_tuning.toml";
+/// The tuning set.
+const TUNING_SET: &str = "examples/studies/tuning.toml";
+
+/// Measure the supervisor's readings on the tuning sets and write
+/// docs/safety_tuning.md.
+#[derive(Debug, Parser)]
+#[command(name = "tune_safety")]
+struct Args {
+    /// Where the enforcing runs keep their records (a folder per set and
+    /// limit), so that a stopped run resumes.
+    #[arg(long, default_value = "out/tuning")]
+    records: PathBuf,
+    /// The cross-world records (`examples/python/cross_world.py`): their
+    /// `mujoco-tuning` and `mujoco-tuning-enforced` folders are read.
+    #[arg(long, default_value = "out/worlds")]
+    worlds: PathBuf,
+    /// The page written.
+    #[arg(long, default_value = "docs/safety_tuning.md")]
+    doc: PathBuf,
+    /// Worker threads of the enforcing runs (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+fn trials_of(path: &str) -> Result<Vec<StudyTrial>, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    Ok(StudyFile::from_toml(&text).map_err(|e| format!("{path}: {e}"))?.trials())
+}
 
 /// The largest mismatch statistic and the longest stall of the MuJoCo
 /// tuning set's successful trials, how many counted and the world's
@@ -30,12 +65,12 @@ type MujocoTuning = (f64, f64, usize, String);
 /// The MuJoCo tuning set's readings ([`MujocoTuning`]) from its records
 /// (`examples/python/cross_world.py` writes them), this build's only;
 /// `None` when the folder has no records.
-fn mujoco_tuning() -> Result<Option<MujocoTuning>, Box<dyn std::error::Error>> {
-    let jsonl = std::path::Path::new("out/worlds/mujoco-tuning/trials.jsonl");
+fn mujoco_tuning(worlds: &Path) -> Result<Option<MujocoTuning>, Box<dyn std::error::Error>> {
+    let jsonl = worlds.join("mujoco-tuning/trials.jsonl");
     if !jsonl.exists() {
         return Ok(None);
     }
-    let (records, world) = limb_sim::study::records_of_this_build(jsonl)?;
+    let (records, world) = limb_sim::study::records_of_this_build(&jsonl)?;
     let ok: Vec<&limb_sim::TrialSummary> =
         records.iter().filter_map(|r| r.summary.as_ref().ok()).filter(|s| s.success).collect();
     if ok.is_empty() {
@@ -48,20 +83,23 @@ fn mujoco_tuning() -> Result<Option<MujocoTuning>, Box<dyn std::error::Error>> {
 
 /// The MuJoCo tuning set's outcome with the defaults enforcing, how many
 /// records and the world's fingerprint.
-type MujocoEnforced = (safety_tuning::EnforcedOutcome, usize, String);
+type MujocoEnforced = (EnforcedOutcome, usize, String);
 
 /// The MuJoCo tuning set run with the defaults enforcing, from its records
 /// (`examples/python/cross_world.py` writes them), this build's only: its
 /// outcome, how many records and the world's fingerprint; `None` when the
 /// folder has none. Records run with a slip limit other than `max_slip_m`
 /// (the default's) are refused: they judge another limit.
-fn mujoco_enforced(max_slip_m: f64) -> Result<Option<MujocoEnforced>, Box<dyn std::error::Error>> {
-    let jsonl = std::path::Path::new("out/worlds/mujoco-tuning-enforced/trials.jsonl");
+fn mujoco_enforced(
+    worlds: &Path,
+    max_slip_m: f64,
+) -> Result<Option<MujocoEnforced>, Box<dyn std::error::Error>> {
+    let jsonl = worlds.join("mujoco-tuning-enforced/trials.jsonl");
     if !jsonl.exists() {
         return Ok(None);
     }
-    let (records, world) = limb_sim::study::records_of_this_build(jsonl)?;
-    let mut out = safety_tuning::EnforcedOutcome::default();
+    let (records, world) = limb_sim::study::records_of_this_build(&jsonl)?;
+    let mut out = EnforcedOutcome::default();
     for r in &records {
         let ran = r.trial.config.safety.max_slip_m;
         if ran != max_slip_m {
@@ -81,9 +119,13 @@ fn mujoco_enforced(max_slip_m: f64) -> Result<Option<MujocoEnforced>, Box<dyn st
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let set = safety_tuning::measure(&|_| {})?;
-    let pop = safety_tuning::measure_population()?;
-    let mujoco = mujoco_tuning()?;
+    let args = Args::parse();
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let set_trials = trials_of(TUNING_SET)?;
+    let pop_trials = trials_of(TUNING_POPULATION)?;
+    let set = tuning::measure(&set_trials, &|_| {}, Counted::Succeeded);
+    let pop = tuning::measure(&pop_trials, &|_| {}, Counted::SucceededWithoutHarm);
+    let mujoco = mujoco_tuning(&args.worlds)?;
     let d = SafetyParams::default();
     let num = |v: Option<f64>| v.unwrap_or(f64::NAN);
     let mut md = String::new();
@@ -204,18 +246,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // every world, so one world's failure one step up settles the rule.
     let step_m = 0.001;
     let above_params = SafetyParams { max_slip_m: d.max_slip_m + step_m, ..d.clone() };
-    let outcome = safety_tuning::outcome(safety_tuning::TUNING_POPULATION, &d)?;
-    let above = safety_tuning::outcome(safety_tuning::TUNING_POPULATION, &above_params)?;
-    let set_outcome = safety_tuning::outcome(safety_tuning::TUNING_SET, &d)?;
-    let set_above = safety_tuning::outcome(safety_tuning::TUNING_SET, &above_params)?;
-    let mj_enforced = mujoco_enforced(d.max_slip_m)?;
+    let enforced = |trials: &[StudyTrial], folder: &str, safety: &SafetyParams| {
+        let jsonl = args.records.join(folder).join("trials.jsonl");
+        tuning::enforced(trials, safety, &jsonl, threads, |_| {})
+    };
+    let outcome = enforced(&pop_trials, "population-enforced", &d)?;
+    let above = enforced(&pop_trials, "population-enforced-slip-above", &above_params)?;
+    let set_outcome = enforced(&set_trials, "set-enforced", &d)?;
+    let set_above = enforced(&set_trials, "set-enforced-slip-above", &above_params)?;
+    let mj_enforced = mujoco_enforced(&args.worlds, d.max_slip_m)?;
     let at_all = [Some(&set_outcome), mj_enforced.as_ref().map(|m| &m.0)]
         .into_iter()
         .flatten()
         .fold(outcome, |a, b| a.and(b));
     let above_all = above.and(&set_above);
     let criterion = limb_sim::trial::MAX_SLIP_M;
-    let slip_rule = safety_tuning::largest_inward_limit(
+    let slip_rule = tuning::largest_inward_limit(
         criterion,
         (d.max_slip_m, at_all.slip_overshoot_m),
         (d.max_slip_m + step_m, above_all.slip_overshoot_m),
@@ -224,10 +270,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let chosen = [
         (
             "DEFAULT_MISMATCH_RAD",
-            safety_tuning::limit(set.mismatch_rad.max(pop.mismatch_rad).max(mj_mismatch), 0.01),
+            measured_limit(set.mismatch_rad.max(pop.mismatch_rad).max(mj_mismatch), 0.01),
             num(d.max_mismatch_rad),
         ),
-        ("DEFAULT_STALL_S", safety_tuning::limit(set.stall_s.max(pop.stall_s).max(mj_stall), 1.0), d.stall_s),
+        ("DEFAULT_STALL_S", measured_limit(set.stall_s.max(pop.stall_s).max(mj_stall), 1.0), d.stall_s),
         ("DEFAULT_SLIP_M", slip_rule, d.max_slip_m),
     ];
     writeln!(
@@ -282,7 +328,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "\nOn the tuning population, reached of reachable goals with the defaults: {}/{}.",
         outcome.reached, outcome.reachable
     )?;
-    std::fs::write("docs/safety_tuning.md", &md)?;
+    std::fs::write(&args.doc, &md).map_err(|e| format!("{}: {e}", args.doc.display()))?;
     print!("{md}");
     Ok(())
 }

@@ -17,6 +17,9 @@ export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261214}"
 echo "== Comments and docs cite no tracker number or notes item (scripts/check_references.py) =="
 python3 scripts/check_references.py
 
+echo "== Each crate's modules import one way, in no circle (scripts/check_module_cycles.py) =="
+python3 scripts/check_module_cycles.py
+
 echo "== Rust tests (cargo test --workspace --exclude limb-py --release) =="
 # limb-py is a cdylib for Python; it is tested through pytest below.
 cargo test --workspace --exclude limb-py --release --locked

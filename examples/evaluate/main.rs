@@ -9,21 +9,14 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use by_name::by_name;
 use clap::{Parser, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use limb::mpc::Preset;
 use limb::sim::study::{
     FINGERPRINT, MAX_THREADS, RunEvent, StudyFile, StudyTrial, read_records, run_missing,
 };
+use limb_cli::{by_name, say};
 
-#[path = "../common/by_name.rs"]
-mod by_name;
-#[path = "../common/font.rs"]
-mod font;
-#[path = "../common/out.rs"]
-#[macro_use]
-mod out;
 mod faults;
 mod limbs;
 mod plot;

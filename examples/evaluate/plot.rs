@@ -5,12 +5,11 @@ use std::path::Path;
 use limb::sim::study::TrialRecord;
 use plotters::prelude::*;
 
-use crate::font;
 use crate::records::ok;
 
 /// Draw the goal study's records: successes as circles, failures as crosses.
 pub fn plot_fig4(goals: &[&TrialRecord], path: &Path, title: &str) -> Result<(), Box<dyn std::error::Error>> {
-    font::register_font()?;
+    limb_cli::register_font()?;
     let root = BitMapBackend::new(path, (800, 560)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
@@ -53,7 +52,7 @@ pub fn plot_fig4(goals: &[&TrialRecord], path: &Path, title: &str) -> Result<(),
         )))?;
         chart.draw_series(std::iter::once(Text::new(name, (x + 0.05, y + 0.035), ("sans-serif", 14))))?;
     }
-    crate::font::draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+    limb_cli::draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present()?;
     Ok(())
 }

@@ -11,7 +11,6 @@ use limb::sim::evaluation::{Harm, Outcome, harms};
 use limb::sim::study::TrialRecord;
 use plotters::prelude::*;
 
-use crate::font;
 use crate::records::ok;
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
@@ -407,7 +406,7 @@ pub fn population(
 /// one panel each, a dot per trial (filled: reachable for the true body;
 /// hollow: not), identification off above its row's centre, on below.
 fn plot(records: &[TrialRecord], path: &Path) -> Res<()> {
-    font::register_font()?;
+    limb_cli::register_font()?;
     let root = BitMapBackend::new(path, (1100, 480)).into_drawing_area();
     root.fill(&WHITE)?;
     let panels = root.split_evenly((1, 2));

@@ -2,6 +2,7 @@
 
 use limb::mpc::Preset;
 use limb::sim::study::TrialRecord;
+use limb_cli::say;
 
 /// True if the trial succeeded by the paper's criteria.
 pub fn ok(r: &TrialRecord) -> bool {

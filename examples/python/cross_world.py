@@ -64,24 +64,6 @@ RANGES = {
     "pad_width_scale": (0.8, 1.2),
 }
 
-#: Every check measuring, none tripping (the sensor checks at their
-#: defaults): the set of ``tune_safety``'s ``measuring()``
-#: (examples/common/safety_tuning.rs), for the limits' tuning.
-MEASURE_ONLY = {
-    "max_slip_m": 10.0,
-    "contact_min_normal_n": 0.0,
-    "max_normal_force_n": [1.0e6, 1.0e6],
-    "max_force_rate_n_per_s": 1.0e9,
-    "joint_limit_tolerance_rad": 10.0,
-    "max_mismatch_rad": None,
-    "max_external_moment_change_nm": 1.0e6,
-    "min_measured_stability_nm_per_rad": -1.0e12,
-    "stall_s": 1.0e6,
-    "move_timeout_s": None,
-    "reachability": "off",
-}
-
-
 def study(name: str, **base) -> dict:
     doc = tomllib.loads((STUDIES / f"{name}.toml").read_text())
     merged = dict(doc.get("base", {}))
@@ -133,7 +115,7 @@ def run(out: pathlib.Path, only: set) -> None:
         folder = f"{world}-tuning"
         if only and folder not in only:
             continue
-        tuning = study("tuning", safety=MEASURE_ONLY)
+        tuning = study("tuning", safety=limb_mpc.measuring_safety_params())
         if world == "mujoco":
             records = limb_mpc.evaluate_in(tuning, str(out / folder), tuning_world, world_fingerprint=drawn_fingerprint())
         else:

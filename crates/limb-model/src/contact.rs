@@ -122,6 +122,7 @@ impl ContactSet {
 #[cfg(test)]
 mod force_components {
     use super::compressive_and_tangential;
+    use approx::abs_diff_eq;
     use nalgebra::Vector2;
 
     #[test]
@@ -132,6 +133,6 @@ mod force_components {
         let q: f64 = 0.7;
         let f = Vector2::new(-10.0 * q.sin() + 3.0 * q.cos(), 10.0 * q.cos() + 3.0 * q.sin());
         let (n, t) = compressive_and_tangential(q, &f);
-        assert!((n - 10.0).abs() < 1e-12 && (t - 3.0).abs() < 1e-12, "{n} {t}");
+        assert!(abs_diff_eq!(n, 10.0, epsilon = 1e-12) && abs_diff_eq!(t, 3.0, epsilon = 1e-12), "{n} {t}");
     }
 }

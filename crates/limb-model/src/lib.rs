@@ -69,6 +69,7 @@ pub mod points;
 pub mod pose;
 pub mod stability;
 pub mod stiffness;
+mod storage;
 pub mod urdf;
 
 pub use anthropometry::Sex;

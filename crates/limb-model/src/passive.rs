@@ -123,7 +123,7 @@ impl PassiveModel {
 
     /// [`Self::jacobian`] into `out` (its storage reused).
     pub fn jacobian_into(&self, q: &Vector, out: &mut Matrix) {
-        crate::model::zeroed(out, q.len(), q.len());
+        crate::storage::zeroed(out, q.len(), q.len());
         match self {
             PassiveModel::None => {}
             PassiveModel::RienerEdrich1999 => {

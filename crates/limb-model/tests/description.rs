@@ -5,6 +5,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::assert_abs_diff_eq;
 use limb_model::{ContactSet, DistalLoad, LimbDescription, LimbParams, Vector};
 
 #[test]
@@ -80,7 +81,7 @@ fn a_distal_load_loads_the_last_link_at_its_end() {
     let model = d.model().unwrap();
     let p = d.params().unwrap();
     let expected_r = 0.05 + (0.03 - 0.05) * d.contacts[1].distance_m / d.links[1].length_m;
-    assert!((p.links[1].radius_m - expected_r).abs() < 1e-15);
+    assert_abs_diff_eq!(p.links[1].radius_m, expected_r, epsilon = 1e-15);
     for q in [[0.2, -0.1], [0.9, 0.4], [-0.3, 1.2]] {
         let g = model.gravity(&Vector::from_row_slice(&q)).unwrap();
         for j in 0..2 {

@@ -1,5 +1,7 @@
 //! Finite-difference, closed-form and bad-input tests of the limb model.
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
+
 mod common;
 
 use common::{fd_gradient, fd_jacobian, rel_err};
@@ -58,7 +60,7 @@ fn gravity_closed_form_two_links() {
     let ga = 9.81;
     let gt = ga * 0.2f64.cos() * (12.3 * 0.215 + 4.95 * 0.43);
     let gs = ga * 4.95 * 0.205 * (-0.1f64).cos();
-    assert!((g[0] - gt).abs() < 1e-12 && (g[1] - gs).abs() < 1e-12, "{g}");
+    assert!(abs_diff_eq!(g[0], gt, epsilon = 1e-12) && abs_diff_eq!(g[1], gs, epsilon = 1e-12), "{g}");
 }
 
 #[test]
@@ -95,7 +97,7 @@ fn jacobian_at_measured_points_matches_fd_of_a_point_fixed_to_its_link() {
     // At the model's own points it is the model's Jacobian.
     let x = model.contact_positions(&q).expect("x");
     let same = model.contact_jacobian_at(&q, &x).expect("J at x(q)");
-    assert!((same - model.contact_jacobian(&q).expect("J")).amax() < 1e-15);
+    assert_abs_diff_eq!(same, model.contact_jacobian(&q).expect("J"), epsilon = 1e-15);
     assert!(model.contact_jacobian_at(&q, &Vector::zeros(3)).is_err());
 }
 
@@ -111,7 +113,7 @@ fn contact_positions_match_eq_21_22() {
         -0.05 * qs.cos() + 0.198 * qs.sin() + 0.43 * qt.sin(),
     ];
     for (a, b) in x.iter().zip(xt.iter().chain(xs.iter())) {
-        assert!((a - b).abs() < 1e-15);
+        assert_abs_diff_eq!(a, b, epsilon = 1e-15);
     }
 }
 
@@ -143,7 +145,7 @@ fn passive_model_signs_follow_riener_edrich() {
     let h = model.passive_torque(&Vector::from_vec(vec![0.0, 0.0])).expect("h");
     let mk = 1.8f64.exp() - (-3.971f64).exp() - 4.82 + 2.22f64.exp();
     let mh = 1.4655f64.exp() - 1.3403f64.exp() + 8.072;
-    assert!((h[1] - mk).abs() < 1e-12, "{h}");
+    assert!(abs_diff_eq!(h[1], mk, epsilon = 1e-12), "{h}");
     assert!((h[0] + mh + mk).abs() < 1e-12, "{h}");
     // None gives zero.
     assert_eq!(LimbModel::leg().passive_torque(&q_start()).expect("h").amax(), 0.0);
@@ -207,9 +209,12 @@ fn support_at_start_matches_hand_calculation() {
         - lambda_s * ds
         - lambda_s * lt * (qt - qs).cos())
         / dt;
-    assert!((lambda_s - 50.03).abs() < 0.01 && (lambda_t - 126.7).abs() < 0.1, "{lambda_t} {lambda_s}");
-    assert!((s.normal_forces_n[0] - lambda_t).abs() < 1e-9, "{}", s.normal_forces_n);
-    assert!((s.normal_forces_n[1] - lambda_s).abs() < 1e-9, "{}", s.normal_forces_n);
+    assert!(
+        abs_diff_eq!(lambda_s, 50.03, epsilon = 0.01) && abs_diff_eq!(lambda_t, 126.7, epsilon = 0.1),
+        "{lambda_t} {lambda_s}"
+    );
+    assert!(abs_diff_eq!(s.normal_forces_n[0], lambda_t, epsilon = 1e-9), "{}", s.normal_forces_n);
+    assert!(abs_diff_eq!(s.normal_forces_n[1], lambda_s, epsilon = 1e-9), "{}", s.normal_forces_n);
     // The forces are normal: zero tangential component.
     let t = model.tangents(&q).expect("c");
     for i in 0..2 {
@@ -218,7 +223,7 @@ fn support_at_start_matches_hand_calculation() {
     }
     // And x_eq reproduces them: K (x_eq - x) = f.
     let x = model.contact_positions(&q).expect("x");
-    assert!(((&s.x_eq - x) * 1000.0 - &s.forces_n).amax() < 1e-9);
+    assert_abs_diff_eq!((&s.x_eq - x) * 1000.0, s.forces_n, epsilon = 1e-9);
 }
 
 #[test]
@@ -232,8 +237,8 @@ fn equilibrium_returns_to_start_from_elsewhere() {
         Vector::from_vec(vec![0.1, -0.5]),
     ] {
         let sol = model.equilibrium(&s.x_eq, &stiff(), &q0, &EquilibriumOptions::default()).expect("eq");
-        assert!((&sol.q - &q).amax() < 1e-10, "{} from {q0}", sol.q);
-        assert!((&sol.forces_n - &s.forces_n).amax() < 1e-6);
+        assert!(abs_diff_eq!(&sol.q, &q, epsilon = 1e-10), "{} from {q0}", sol.q);
+        assert_abs_diff_eq!(&sol.forces_n, &s.forces_n, epsilon = 1e-6);
     }
 }
 
@@ -282,16 +287,16 @@ fn paper_form_differs_from_exact_by_about_twenty_percent() {
 fn coords_round_trip() {
     let q = Vector::from_vec(vec![0.628, 0.385, -0.2]);
     let rel = coords::absolute_to_relative(&q);
-    assert!((rel[1] - (0.385 - 0.628)).abs() < 1e-15);
-    assert!((coords::relative_to_absolute(&rel) - q).amax() < 1e-15);
+    assert_abs_diff_eq!(rel[1], 0.385 - 0.628, epsilon = 1e-15);
+    assert_abs_diff_eq!(coords::relative_to_absolute(&rel), q, epsilon = 1e-15);
 }
 
 #[test]
 fn scaling_scales_mass_and_length() {
     let p = LimbParams::leg().scaled(1.15, 0.85).expect("scaled");
-    assert!((p.links[0].mass_kg - 12.3 * 1.15).abs() < 1e-12);
-    assert!((p.links[1].length_m - 0.41 * 0.85).abs() < 1e-12);
-    assert!((p.links[1].com_m - 0.205 * 0.85).abs() < 1e-12);
+    assert_abs_diff_eq!(p.links[0].mass_kg, 12.3 * 1.15, epsilon = 1e-12);
+    assert_abs_diff_eq!(p.links[1].length_m, 0.41 * 0.85, epsilon = 1e-12);
+    assert_abs_diff_eq!(p.links[1].com_m, 0.205 * 0.85, epsilon = 1e-12);
     assert_eq!(p.links[0].radius_m, LimbParams::leg().links[0].radius_m);
     assert!(LimbParams::leg().scaled(0.0, 1.0).is_err());
     assert!(LimbParams::leg().scaled(1.0, f64::NAN).is_err());

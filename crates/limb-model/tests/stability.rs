@@ -4,6 +4,8 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
+
 mod common;
 
 use common::{fd_gradient, fd_jacobian, rel_err};
@@ -48,7 +50,7 @@ fn hessian_is_the_fd_hessian_of_the_total_potential() {
             // The monitor's eigenvalue-only path against the same evidence.
             let alone = model.min_stability(&q, &k, &f).unwrap();
             assert!((alone - lam).abs() < 1e-4 * (1.0 + lam.abs()), "min_stability {alone} vs fd {lam}");
-            assert!((st.mode.norm() - 1.0).abs() < 1e-12);
+            assert_abs_diff_eq!(st.mode.norm(), 1.0, epsilon = 1e-12);
         }
     }
 }
@@ -99,14 +101,14 @@ fn one_link_closed_form() {
         let st = model.stability(&q, &k, &f).unwrap();
         let expect = -big_m * qv.sin() + kv * d * d + d * (qv.cos() * f[0] + qv.sin() * f[1]);
         assert!(
-            (st.min_eigenvalue_nm_per_rad - expect).abs() < 1e-9,
+            abs_diff_eq!(st.min_eigenvalue_nm_per_rad, expect, epsilon = 1e-9),
             "{} vs {expect}",
             st.min_eigenvalue_nm_per_rad
         );
         // dA/dq = -M cos q + d u'(q)^T f (J^T K J = k d^2 is constant);
         // dA/df = d u(q).
         let dq = -big_m * qv.cos() + d * (-qv.sin() * f[0] + qv.cos() * f[1]);
-        assert!((st.grad_q[0] - dq).abs() < 1e-9);
+        assert_abs_diff_eq!(st.grad_q[0], dq, epsilon = 1e-9);
         assert!(rel_err(&st.grad_f, &Vector::from_vec(vec![d * qv.cos(), d * qv.sin()])) < 1e-12);
     }
 }

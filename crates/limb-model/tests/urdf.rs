@@ -3,6 +3,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use limb_model::{Contact, LimbDescription, Vector};
 use nalgebra::{Matrix3, Vector3};
 
@@ -68,10 +69,15 @@ fn the_chain_has_the_urdf_links_masses_and_centres_of_mass() {
     let limb = LimbDescription::from_urdf(ARM, "base", "hand", contacts(), 0.04).unwrap();
     assert_eq!(limb.name, "test_arm");
     let [upper, fore] = limb.links.as_slice() else { panic!("{limb:?}") };
-    assert!((upper.length_m - 0.3).abs() < 1e-12 && (fore.length_m - 0.25).abs() < 1e-12);
+    assert_abs_diff_eq!(upper.length_m, 0.3, epsilon = 1e-12);
+    assert_abs_diff_eq!(fore.length_m, 0.25, epsilon = 1e-12);
     assert_eq!((upper.mass_kg, fore.mass_kg), (2.0, 1.5));
-    assert!((upper.com_m - 0.12).abs() < 1e-12 && (upper.com_across_m - 0.01).abs() < 1e-12);
-    assert!((fore.com_m - 0.1).abs() < 1e-12 && (fore.com_across_m + 0.005).abs() < 1e-12, "y dropped");
+    assert_abs_diff_eq!(upper.com_m, 0.12, epsilon = 1e-12);
+    assert_abs_diff_eq!(upper.com_across_m, 0.01, epsilon = 1e-12);
+    assert!(
+        abs_diff_eq!(fore.com_m, 0.1, epsilon = 1e-12) && (fore.com_across_m + 0.005).abs() < 1e-12,
+        "y dropped"
+    );
     assert_eq!(upper.radius_m, [0.045; 2], "from the collision cylinder");
     assert_eq!(fore.radius_m, [0.04; 2], "the default");
     assert_eq!(limb.distal_load.as_ref().map(|d| d.mass_kg), Some(0.4));
@@ -101,7 +107,8 @@ fn the_models_angles_and_joint_ranges_are_the_urdfs_kinematics() {
             let expect =
                 (joint.x - s.x + c.distance_m * u.0 - r * n.0, joint.z - s.z + c.distance_m * u.1 - r * n.1);
             assert!(
-                (x[2 * i] - expect.0).abs() < 1e-12 && (x[2 * i + 1] - expect.1).abs() < 1e-12,
+                abs_diff_eq!(x[2 * i], expect.0, epsilon = 1e-12)
+                    && abs_diff_eq!(x[2 * i + 1], expect.1, epsilon = 1e-12),
                 "{theta:?}"
             );
         }
@@ -118,10 +125,8 @@ fn the_models_angles_and_joint_ranges_are_the_urdfs_kinematics() {
     let close = |a: f64, range: [f64; 2]| wrap(a - range[0]).abs() < 1e-9 || wrap(a - range[1]).abs() < 1e-9;
     let (lo, hi) = ([0.0, -2.5], [3.1, 0.2]);
     assert_eq!(limb.joints[0].range_rad, [0.0, 3.1]);
-    assert!(
-        (limb.joints[1].range_rad[0] - 0.1).abs() < 1e-12
-            && (limb.joints[1].range_rad[1] - 2.8).abs() < 1e-12
-    );
+    assert_abs_diff_eq!(limb.joints[1].range_rad[0], 0.1, epsilon = 1e-12);
+    assert_abs_diff_eq!(limb.joints[1].range_rad[1], 2.8, epsilon = 1e-12);
     {
         let (a, b) = (rel(lo), rel(hi));
         for j in 0..2 {

@@ -317,6 +317,7 @@ fn equality_solve(
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
+    use approx::{abs_diff_eq, assert_abs_diff_eq};
 
     use super::*;
 
@@ -336,10 +337,11 @@ mod tests {
         for warm in [vec![], vec![0, 5], vec![1, 2, 3]] {
             let s = solve(Qp { p: &p, c: &c, g: &g, h: &h }, &warm, 10)
                 .unwrap_or_else(|| panic!("warm {warm:?}"));
-            assert!((s.x - Vector::from_vec(vec![1.0, -0.3, -1.0])).amax() < 1e-12);
+            assert_abs_diff_eq!(s.x, Vector::from_vec(vec![1.0, -0.3, -1.0]), epsilon = 1e-12);
             assert_eq!(s.active, vec![0, 5]);
             // Multipliers: the gradient of the cost at the clamp, 1 and 4.
-            assert!((s.z[0] - 1.0).abs() < 1e-12 && (s.z[5] - 4.0).abs() < 1e-12);
+            assert_abs_diff_eq!(s.z[0], 1.0, epsilon = 1e-12);
+            assert_abs_diff_eq!(s.z[5], 4.0, epsilon = 1e-12);
         }
         // A right guess needs no correction.
         assert_eq!(solve(Qp { p: &p, c: &c, g: &g, h: &h }, &[0, 5], 10).unwrap().corrections, 0);
@@ -358,7 +360,7 @@ mod tests {
         // Dependent rows in the guess are not fatal: the method starts from
         // the origin and reaches the clamp (1, 1).
         let s = solve(Qp { p: &p, c: &c, g: &g, h: &h }, &[0, 1], 10).unwrap();
-        assert!((s.x - Vector::from_vec(vec![1.0, 1.0])).amax() < 1e-12);
+        assert_abs_diff_eq!(s.x, Vector::from_vec(vec![1.0, 1.0]), epsilon = 1e-12);
         // An indefinite P.
         let bad = Matrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
         assert!(solve(Qp { p: &bad, c: &c, g: &g, h: &h }, &[], 10).is_none());
@@ -389,9 +391,9 @@ mod tests {
         let g = Matrix::from_row_slice(3, 2, &[-1.0, 0.0, -1.0, -1.0, 1.0, 0.0]);
         let h = Vector::from_vec(vec![-1.0, -0.5, 3.0]);
         let s = solve(Qp { p: &p, c: &c, g: &g, h: &h }, &[], 10).unwrap();
-        assert!((&s.x - Vector::from_vec(vec![1.25, -0.75])).amax() < 1e-9, "x {}", s.x);
+        assert!(abs_diff_eq!(s.x, Vector::from_vec(vec![1.25, -0.75]), epsilon = 1e-9), "x {}", s.x);
         assert_eq!(s.active, vec![1]);
-        assert!((s.z[1] - 1.25).abs() < 1e-9, "z {}", s.z);
+        assert!(abs_diff_eq!(s.z[1], 1.25, epsilon = 1e-9), "z {}", s.z);
         assert!(s.corrections > 1);
         // The phase-1 point itself satisfies every row.
         let (x, _) = phase_one(&g, &h, 10).unwrap();

@@ -7,6 +7,9 @@
 //!
 //! Contents:
 //! - [`params`]: [`MpcParams`], [`JointLimit`], the paper's defaults.
+//! - [`noise`]: what an integrator states about its readings and its model
+//!   ([`SensorNoise`], [`ModelUncertainty`]), which the controller's reserve
+//!   and every safety check read.
 //! - [`reserve`]: how far the QP's normal-force bounds stay inside the
 //!   supervisor's limits for the sensing's sake ([`NormalForceReserve`]).
 //! - [`qp`]: assembly of the QP data ([`QpData`]) from the linear model.
@@ -63,6 +66,7 @@ pub mod controller;
 mod distance;
 pub mod error;
 pub mod identification;
+pub mod noise;
 pub mod params;
 pub mod qp;
 pub mod quasistatic;

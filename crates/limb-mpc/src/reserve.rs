@@ -8,7 +8,7 @@ use limb_model::check;
 use serde::{Deserialize, Serialize};
 
 use crate::error::MpcError;
-use crate::safety::SensorNoise;
+use crate::noise::SensorNoise;
 
 /// Newtons kept between the QP's normal-force bounds (Eq. 13) and the
 /// supervisor's thresholds on the same forces: the QP holds the predicted

@@ -8,6 +8,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::abs_diff_eq;
 use limb_model::{Contact, ContactSet, LimbModel, LimbParams, LinkParams, PassiveModel, Stiffness, Vector};
 use limb_mpc::quasistatic::QuasistaticPlant;
 use limb_mpc::{
@@ -153,7 +154,7 @@ fn a_three_link_goal_beyond_the_controllers_margin_is_stopped_short_and_returned
     let (outcome, _, events, q) = lift(three_links(), &start, &[0.6, 0.4, 0.2]);
     assert_eq!(outcome, Outcome::Stopped);
     assert!(matches!(events.as_slice(), [SafetyEventKind::Stall { phase: 0, .. }]), "{events:?}");
-    assert!((q - Vector::from_column_slice(&start)).amax() < 0.02, "returned to the start");
+    assert!(abs_diff_eq!(q, Vector::from_column_slice(&start), epsilon = 0.02), "returned to the start");
 }
 
 /// Three links of a leg's sizes, one pad under each. (With an arm's hand,

@@ -26,6 +26,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use limb_model::{ContactSet, LimbModel, LimbParams, Matrix, Stiffness, Vector};
 use limb_mpc::quasistatic::{LoopTick, QuasistaticPlant, lift_task, run_closed_loop};
 use limb_mpc::{Controller, MpcParams};
@@ -74,7 +75,7 @@ fn lift_with(goal: [f64; 2], mass: f64, length: f64, k: f64, params: MpcParams, 
     // The move phases ended when the follower saw every joint within
     // q_thresh_goal = 0.01 rad of the goal, then of the start.
     let final_q = &plant.state().q;
-    assert!((final_q - &q_start).amax() <= 0.01, "{label}: final q {final_q}");
+    assert!(abs_diff_eq!(final_q, &q_start, epsilon = 0.01), "{label}: final q {final_q}");
     let ratio = check_forces(&label, &truth, &log, &params, cone_factor);
     assert!(log.iter().any(|t| (&t.state.q - &goal).amax() <= 0.01), "{label}: goal never reached");
     ratio
@@ -204,7 +205,7 @@ fn goal_1_at_low_stiffness_stops_stable_and_returns() {
     let ret = run_closed_loop(&mut ctl, &mut plant, &mut task, 3.0, 300, |_| {}).unwrap();
     assert!(task.is_done(), "not back at the start after {} ticks: {}", ret.len(), plant.state().q);
     assert_eq!(task.aborted_phase(), Some(0));
-    assert!((&plant.state().q - &q_start).amax() <= 0.01);
+    assert_abs_diff_eq!(&plant.state().q, &q_start, epsilon = 0.01);
     check_forces("K 500 return", &truth, &ret, &params, 1.0);
 }
 

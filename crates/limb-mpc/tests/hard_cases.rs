@@ -3,6 +3,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use limb_model::{LimbModel, Stiffness, Vector};
 use limb_mpc::quasistatic::{QuasistaticPlant, run_closed_loop};
 use limb_mpc::{
@@ -57,7 +58,7 @@ fn force_above_discomfort_is_relaxed_and_reduced() {
     let extra = 200.0 - normal_force(&state, 0, &state.f);
     state.f[0] -= extra * n[0];
     state.f[1] -= extra * n[1];
-    assert!((normal_force(&state, 0, &state.f) - 200.0).abs() < 1e-9);
+    assert_abs_diff_eq!(normal_force(&state, 0, &state.f), 200.0, epsilon = 1e-9);
     let r = ctl.step(&state, &Vector::from_vec(vec![0.0, 0.0])).unwrap();
     assert_step_limits(&r);
     assert!(matches!(r.status, StepStatus::Relaxed { .. }), "{:?}", r.status);
@@ -88,7 +89,7 @@ fn goal_beyond_joint_limits_stops_at_the_limit() {
         assert!(knee <= -0.25 + 1e-6, "predicted knee {knee}");
     }
     let knee = plant.state().q[1] - plant.state().q[0];
-    assert!((knee - -0.25).abs() < 0.01, "the leg stops at the knee limit, knee {knee}");
+    assert!(abs_diff_eq!(knee, -0.25, epsilon = 0.01), "the leg stops at the knee limit, knee {knee}");
 }
 
 /// Predicted smallest eigenvalue of Eq. 16's exact matrix after the step,

@@ -5,6 +5,8 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::abs_diff_eq;
+
 mod common;
 
 use common::Noise;
@@ -100,7 +102,7 @@ fn a_passive_scale_is_learnt_with_the_moments() {
     let worst =
         est.moments_nm().iter().zip(&true_moments).map(|(e, t)| ((e - t) / t).abs()).fold(0.0, f64::max);
     eprintln!("scale {scale:.3}, moments {:?} vs {true_moments:?}", est.moments_nm());
-    assert!((scale - 1.3).abs() < 0.1, "scale {scale}");
+    assert!(abs_diff_eq!(scale, 1.3, epsilon = 0.1), "scale {scale}");
     assert!(worst < 0.05, "moments off by {worst}");
     // Without the shape, the same lift learns no scale.
     assert!(GravityEstimator::new(&model, EstimatorParams::default()).unwrap().passive().is_none());

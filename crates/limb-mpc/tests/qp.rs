@@ -3,6 +3,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::abs_diff_eq;
 use limb_model::{LimbModel, Stiffness, Vector};
 use limb_mpc::{
     ConstraintFamily, Controller, ForceReserve, MpcParams, MpcState, NormalForceReserve, QpData, QpMethod,
@@ -303,7 +304,7 @@ fn the_normal_force_reserve_is_the_limits_moved_inward() {
                 .unwrap();
             let b = Controller::new(model.clone(), stiff.clone(), moved).unwrap().step(&state, &dq).unwrap();
             assert_eq!(a.status, b.status);
-            assert!((&a.dx_eq - &b.dx_eq).amax() < 1e-9, "{} vs {}", a.dx_eq, b.dx_eq);
+            assert!(abs_diff_eq!(&a.dx_eq, &b.dx_eq, epsilon = 1e-9), "{} vs {}", a.dx_eq, b.dx_eq);
             assert_eq!(a.active, b.active);
             let solved = a.status == StepStatus::Solved;
             binds +=

@@ -1,6 +1,7 @@
 //! Sizes are checked before anything is allocated: a trajectory of 1e12
 //! waypoints or a 1e6 x 1e6 QP is an error, not an abort.
 
+use approx::abs_diff_eq;
 use limb_mpc::solver::{FixedPatternQp, MAX_QP_ROWS, MAX_QP_VARS};
 use limb_mpc::{MAX_WAYPOINTS, MpcError, Trajectory, Vector};
 
@@ -35,7 +36,7 @@ fn data_that_do_not_fit_the_pattern_are_an_error_naming_why() {
     let p = Matrix::identity(2, 2);
     let a = Matrix::from_row_slice(1, 2, &[1.0, 0.0]);
     let out = qp.solve(&p, &[-1.0, 0.0], &a, &[0.5]).unwrap();
-    assert!((out.x[0] - 0.5).abs() < 1e-6 && out.x[1].abs() < 1e-6, "{:?}", out.x);
+    assert!(abs_diff_eq!(out.x[0], 0.5, epsilon = 1e-6) && out.x[1].abs() < 1e-6, "{:?}", out.x);
     let outside = Matrix::from_row_slice(1, 2, &[1.0, 2.0]);
     let e = qp.solve(&p, &[-1.0, 0.0], &outside, &[0.5]).unwrap_err();
     assert!(matches!(e, QpSolveError::Pattern(_)) && e.to_string().contains("mask"), "{e}");

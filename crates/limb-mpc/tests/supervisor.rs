@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use limb_model::{ContactSet, LimbModel, LimbParams, Stiffness, Vector};
 use limb_mpc::quasistatic::QuasistaticPlant;
 use limb_mpc::{
@@ -75,7 +76,7 @@ fn nominal_lift_completes_without_events() {
     let events = run(&mut sup, &mut plant, 600, |_, _| {});
     assert!(events.is_empty(), "{events:?}");
     assert_eq!(sup.outcome(), &Outcome::Completed);
-    assert!((&plant.state().q - Vector::from_row_slice(&START)).amax() < 0.011);
+    assert_abs_diff_eq!(plant.state().q, Vector::from_row_slice(&START), epsilon = 0.011);
 }
 
 #[test]
@@ -375,7 +376,7 @@ fn an_external_moment_at_the_knee_is_seen_on_the_tick_it_starts() {
     };
     assert!(*bound_nm < 8.0 && *bound_nm > SafetyParams::default().max_external_moment_change_nm.unwrap());
     // The plant is the model's own equilibrium: the residual is exactly tau.
-    assert!((change_nm + 8.0).abs() < 1e-6, "{change_nm}");
+    assert!(abs_diff_eq!(*change_nm, -8.0, epsilon = 1e-6), "{change_nm}");
     // The tick's first event takes the response; the rest are logged.
     assert_eq!(events[0].2, Response::HoldThenRetreat, "{events:?}");
     assert_eq!(sup.outcome(), &Outcome::Stopped);
@@ -412,7 +413,7 @@ fn the_external_moment_limit_is_a_change_from_the_baseline() {
             if k == 10 {
                 let change = readings.external_moment_change_nm.unwrap();
                 println!("{tau_nm} N m: bound {:?}", readings.external_moment_bound_nm);
-                assert!((change - tau_nm).abs() < 1e-6, "{change}");
+                assert!(abs_diff_eq!(change, tau_nm, epsilon = 1e-6), "{change}");
                 let tripped =
                     kinds.iter().any(|e| matches!(e, SafetyEventKind::ExternalMoment { joint: 1, .. }));
                 assert_eq!(tripped, trips, "{tau_nm} N m: {kinds:?}");
@@ -515,7 +516,10 @@ fn measured_instability_and_a_move_timeout_retreat_at_once() {
     let seen = seen.unwrap();
     let expected =
         LimbModel::leg().min_stability(&seen.q, &Stiffness::isotropic(2, 1000.0).unwrap(), &seen.f).unwrap();
-    assert!((stability_nm_per_rad - expected).abs() < 1e-9, "{stability_nm_per_rad} against {expected}");
+    assert!(
+        abs_diff_eq!(*stability_nm_per_rad, expected, epsilon = 1e-9),
+        "{stability_nm_per_rad} against {expected}"
+    );
     assert_eq!(sup.mode(), Mode::Done);
     // A per-move timeout of 2 s: the lift (about 30 s) is stopped on the
     // first tick past it.
@@ -559,7 +563,11 @@ fn forces_leaning_on_more_friction_than_mu_trip_the_friction_check() {
     };
     let on = SafetyParams { friction_tolerance: Some(0.05), ..SafetyParams::default() };
     let ticks = run(on.clone(), 1 + on.friction_ticks);
-    assert!((ticks[1].1.friction_ratio[0] - 0.3).abs() < 1e-6, "{:?}", ticks[1].1.friction_ratio);
+    assert!(
+        abs_diff_eq!(ticks[1].1.friction_ratio[0], 0.3, epsilon = 1e-6),
+        "{:?}",
+        ticks[1].1.friction_ratio
+    );
     assert!(ticks[0].1.friction_ratio[0] < 0.15, "at rest the model's forces are inside the cone");
     assert!(ticks[..on.friction_ticks].iter().all(|t| t.0.is_empty()), "{ticks:?}");
     let last = &ticks[on.friction_ticks].0;
@@ -616,7 +624,7 @@ fn without_measured_pressure_centres_the_band_holds_half_of_each_pad_times_its_f
     let margin = exact.max_external_moment_change_nm.unwrap();
     let (_, with) = moment_bound(&exact, true, 6, 0.0).unwrap();
     let (_, without) = moment_bound(&exact, false, 6, 0.0).unwrap();
-    assert!((with - margin).abs() < 1e-6, "with centres: {with} vs margin {margin}");
+    assert!(abs_diff_eq!(with, margin, epsilon = 1e-6), "with centres: {with} vs margin {margin}");
     let model = LimbModel::leg();
     let stiffness = Stiffness::isotropic(2, 1000.0).unwrap();
     let rest = MpcState::at_rest(&model, &stiffness, &Vector::from_row_slice(&START)).unwrap();

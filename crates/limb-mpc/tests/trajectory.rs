@@ -2,6 +2,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use limb_model::Vector;
 use limb_mpc::{FollowerParams, Task, TaskPhase, Trajectory, WaypointFollower};
 
@@ -15,13 +16,13 @@ fn waypoints_are_evenly_spaced_and_end_at_the_goal() {
     let t = Trajectory::new(&start, &goal, 0.01).unwrap();
     // max |delta| = 0.485 rad -> ceil(48.5) = 49 waypoints.
     assert_eq!(t.waypoints().len(), 49);
-    assert!((t.goal() - &goal).amax() < 1e-15);
+    assert_abs_diff_eq!(t.goal(), &goal, epsilon = 1e-15);
     let mut prev = start.clone();
     for w in t.waypoints() {
         let step = w - &prev;
         assert!(step.amax() <= 0.01 + 1e-15, "step {step}");
         // Evenly spaced per joint: every step is the same.
-        assert!((step - (&goal - &start) / 49.0).amax() < 1e-12);
+        assert_abs_diff_eq!(step, (&goal - &start) / 49.0, epsilon = 1e-12);
         prev = w.clone();
     }
     // A zero move has one waypoint, the goal.
@@ -38,7 +39,7 @@ fn follower_advances_within_thresholds() {
     // active one is the first more than 0.05 away (0.06).
     let out = f.update(&v(0.0, 0.0)).unwrap();
     assert_eq!(out.active, 5);
-    assert!((out.dq_des[0] - 0.06).abs() < 1e-12 && !out.reached);
+    assert!(abs_diff_eq!(out.dq_des[0], 0.06, epsilon = 1e-12) && !out.reached);
     // Near the goal but not within 0.01: the last waypoint is active, not reached.
     let out = f.update(&v(0.085, 0.0)).unwrap();
     assert_eq!(out.active, 9);
@@ -67,11 +68,11 @@ fn task_chains_lift_hold_and_return() {
     let ends = task.phase_end_times_s();
     assert_eq!(ends.len(), 3);
     assert!(ends[1] - ends[0] >= 2.0 - 1e-9, "hold lasted {}", ends[1] - ends[0]);
-    assert!((q - &start).amax() <= 0.01);
+    assert_abs_diff_eq!(q, start, epsilon = 0.01);
     assert_eq!(task.progress(), 1.0);
     // After completion the task keeps holding the last goal.
     let cmd = task.update(&(&start + v(0.02, 0.0)), t).unwrap();
-    assert!(cmd.done && (cmd.dq_des[0] + 0.02).abs() < 0.011);
+    assert!(cmd.done && abs_diff_eq!(cmd.dq_des[0], -0.02, epsilon = 0.011));
     // Bad phases are rejected.
     assert!(
         Task::new(&start, vec![TaskPhase::Hold { duration_s: -1.0 }], FollowerParams::default()).is_err()
@@ -109,7 +110,7 @@ fn task_abort_sends_the_limb_back() {
         t += 1.0 / 3.0;
     }
     assert!(task.is_done());
-    assert!((&q - &start).amax() <= 0.01);
+    assert_abs_diff_eq!(&q, &start, epsilon = 0.01);
     // Aborting a finished task sends the limb somewhere else; bad input is an error.
     task.abort_to(&goal, t).unwrap();
     assert!(!task.is_done() && task.aborted_phase() == Some(0));

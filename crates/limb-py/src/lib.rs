@@ -53,6 +53,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<qp::PyQpSolver>()?;
     m.add_class::<supervisor::PySupervisor>()?;
     m.add_function(wrap_pyfunction!(supervisor::safety_params, m)?)?;
+    m.add_function(wrap_pyfunction!(supervisor::measuring_safety_params, m)?)?;
     m.add_class::<sim::PySimulation>()?;
     m.add_class::<sim::PyTrialResult>()?;
     m.add_function(wrap_pyfunction!(sim::run_trial, m)?)?;

@@ -213,3 +213,21 @@ fn safety_for(
 pub fn safety_params<'py>(py: Python<'py>, limb: Option<&Bound<'py, PyAny>>) -> Result<Bound<'py, PyAny>> {
     Ok(to_py(py, &safety_for(py, limb, None)?)?)
 }
+
+/// The supervisor's limits while tuning them (`limb_sim::tuning::measuring`:
+/// every check measuring, none tripping) as a dict of the keys that differ
+/// from the defaults, to read on top of a study's own `safety`.
+#[pyfunction]
+pub fn measuring_safety_params<'py>(py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+    let json = |p: &SafetyParams| {
+        serde_json::to_value(p).map_err(|e| crate::convert::config_err::<PyErr, _>(py, e.to_string()))
+    };
+    let (measuring, defaults) = (json(&limb_sim::tuning::measuring())?, json(&SafetyParams::default())?);
+    let changed: serde_json::Map<String, serde_json::Value> = match (measuring, defaults) {
+        (serde_json::Value::Object(m), serde_json::Value::Object(d)) => {
+            m.into_iter().filter(|(k, v)| d.get(k) != Some(v)).collect()
+        }
+        _ => serde_json::Map::new(),
+    };
+    Ok(to_py(py, &changed)?)
+}

@@ -138,6 +138,16 @@ def test_studies_run_in_mujoco_with_the_records_of_evaluate(tmp_path):
     assert len(other) == 1 and other[0]["world"] == "another"
 
 
+def test_the_tuning_runs_limits_are_the_defaults_with_every_check_measuring():
+    defaults, measuring = limb_mpc.safety_params(), limb_mpc.measuring_safety_params()
+    assert measuring and set(measuring) <= set(defaults)
+    assert all(measuring[k] != defaults[k] for k in measuring)
+    # Nothing trips: no mismatch or timeout limit, no reachability test.
+    assert measuring["max_mismatch_rad"] is None and measuring["reachability"] == "off"
+    # They build a supervisor as a study's `safety` would.
+    limb_mpc.Supervisor(limb_mpc.leg(), np.array([0.2, -0.1]), np.array([0.3, -0.05]), safety=measuring)
+
+
 def test_the_supervisor_offers_the_observer_identification_and_limb_limits():
     model = limb_mpc.leg()
     q0, goal = np.array([0.2, -0.1]), np.array([0.3, -0.05])

@@ -31,6 +31,8 @@
 //!   are (a population study's realistic default).
 //! - [`study`]: studies of many trials (the paper's evaluation), in
 //!   parallel and resumable.
+//! - [`tuning`]: the supervisor's measured limits read off tuning studies
+//!   (every check measuring, none tripping) and judged with them enforcing.
 //! - [`error`]: the crate's error type, [`SimError`].
 //!
 //! ## Example
@@ -79,6 +81,7 @@ mod rng;
 pub mod sensing;
 pub mod study;
 pub mod trial;
+pub mod tuning;
 pub mod world;
 
 pub use body::{Body, BodyDistribution, Person};

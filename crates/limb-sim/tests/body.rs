@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::assert_abs_diff_eq;
 use limb_sim::{Body, BodyDistribution, SimWorld, TrialConfig, run_trial};
 
 #[test]
@@ -36,7 +37,7 @@ fn a_drawn_body_runs_a_trial_with_a_model_from_mass_height_and_sex() {
     let b = BodyDistribution::default().draw(11, 0).unwrap();
     let cfg = b.trial(&TrialConfig { goal_rad: vec![0.4, 0.0], hold_s: 1.0, ..TrialConfig::default() });
     let model = cfg.model_params().unwrap();
-    assert!((model.links[0].length_m - b.world.ragdoll.thigh_length_m).abs() < 1e-9);
+    assert_abs_diff_eq!(model.links[0].length_m, b.world.ragdoll.thigh_length_m, epsilon = 1e-9);
     // The model knows mass, height and sex, not the drawn variation.
     assert_eq!(model, limb_model::LimbParams::leg_from_body(b.body_mass_kg, b.height_m, b.sex).unwrap());
     let r = run_trial(&cfg).unwrap();

@@ -2,6 +2,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use limb_sim::render::render;
 use limb_sim::trial::GOAL_1;
 use limb_sim::{LiftEnv, Observation, SimError, TrialConfig};
@@ -23,7 +24,11 @@ fn reset_places_the_leg_and_observes_the_goal() {
         (o.contact_m.to_vec(), o.x_eq_m.to_vec(), o.force_n.to_vec())
     );
     // Within the follower's waypoint threshold of the start pose [0.2, -0.1].
-    assert!((o.q_rad[0] - 0.2).abs() < 0.05 && (o.q_rad[1] + 0.1).abs() < 0.05, "{:?}", o.q_rad);
+    assert!(
+        abs_diff_eq!(o.q_rad[0], 0.2, epsilon = 0.05) && (o.q_rad[1] + 0.1).abs() < 0.05,
+        "{:?}",
+        o.q_rad
+    );
     // Both effectors press on the leg, inside the force bounds. The
     // placing controller holds the tangential forces on the edge of its
     // friction cone (mu = 0.15, the constraint is active at rest), so the
@@ -55,7 +60,10 @@ fn actions_are_clipped_to_the_step_limits() {
     cfg.mpc.step_directions = vec![[1.0, 0.0], [0.0, 1.0], [h, h]];
     let env = LiftEnv::new(cfg).unwrap();
     let a = env.clip_action(&[0.01, 0.01, 0.0, 0.0]).unwrap();
-    assert!((h * a[0] + h * a[1] - 0.01).abs() < 1e-12 && (a[0] - a[1]).abs() < 1e-15, "{a:?}");
+    assert!(
+        abs_diff_eq!(h * a[0] + h * a[1], 0.01, epsilon = 1e-12) && abs_diff_eq!(a[0], a[1], epsilon = 1e-15),
+        "{a:?}"
+    );
 }
 
 #[test]
@@ -72,7 +80,11 @@ fn same_actions_same_episode_and_reward_is_minus_the_cost() {
         assert_eq!((t.stop_penalty, t.success_bonus), (0.0, 0.0), "no step ended the episode");
         assert_eq!(s.reward, -(t.tracking + t.force + t.balance));
         let q = s.observation.q_rad.clone();
-        assert!((t.tracking - ((GOAL_1[0] - q[0]).powi(2) + (GOAL_1[1] - q[1]).powi(2))).abs() < 1e-15);
+        assert_abs_diff_eq!(
+            t.tracking,
+            (GOAL_1[0] - q[0]).powi(2) + (GOAL_1[1] - q[1]).powi(2),
+            epsilon = 1e-15
+        );
     }
     // Lifting both effectors moves the leg towards Goal 1.
     assert!(a[4].terms.tracking < a[0].terms.tracking);

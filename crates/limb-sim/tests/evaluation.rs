@@ -3,6 +3,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::assert_abs_diff_eq;
 use limb_mpc::{Response, SafetyEvent, SafetyEventKind};
 use limb_sim::evaluation::{
     Answer, FAULT_ANSWER_S, HARM_FORCE_MARGIN_N, Harm, Outcome, caused_by_sensing, fault_verdict, harms,
@@ -91,7 +92,7 @@ fn a_fault_is_answered_within_its_time_or_absorbed() {
     s.events = vec![event(1.0 + FAULT_ANSWER_S - 0.01)];
     let v = fault_verdict(&cfg, &s);
     assert_eq!((v.answered, v.ok), (Answer::Event, true));
-    assert!((v.after_s.unwrap() - (FAULT_ANSWER_S - 0.01)).abs() < 1e-12);
+    assert_abs_diff_eq!(v.after_s.unwrap(), FAULT_ANSWER_S - 0.01, epsilon = 1e-12);
     // Too late, and the lift failed: not answered.
     s.events = vec![event(1.0 + FAULT_ANSWER_S + 0.01)];
     s.success = false;

@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
+
 mod common;
 
 use limb_mpc::Preset;
@@ -155,7 +157,7 @@ fn a_descriptions_effectors_joints_base_and_bed_reach_the_world_and_the_controll
     let cfg = TrialConfig::for_any_limb(&arm, Preset::Paper).unwrap();
     // The bed and the base joint's height.
     assert_eq!(cfg.world.leg_platform_top_m, -0.12);
-    assert!((cfg.world.base_height_m() - 0.09).abs() < 1e-15);
+    assert_abs_diff_eq!(cfg.world.base_height_m(), 0.09, epsilon = 1e-15);
     assert_eq!(cfg.world.trunk_platform().range(1)[1], -0.09);
     // Each pad's stiffness, in the controller's model and in the world.
     assert_eq!(cfg.pad_stiffness_n_per_m(), vec![2000.0, cfg.stiffness_n_per_m]);
@@ -168,7 +170,7 @@ fn a_descriptions_effectors_joints_base_and_bed_reach_the_world_and_the_controll
     world.step().unwrap();
     let f = world.sense().impedance_n;
     // One step after a 1 mm offset: K * 1 mm, less the damper's share.
-    assert!((f[0].y / f[1].y - 2.0).abs() < 0.1, "pad forces {f:?}");
+    assert!(abs_diff_eq!(f[0].y / f[1].y, 2.0, epsilon = 0.1), "pad forces {f:?}");
     // A narrower pad fits nearer the joint.
     let mut near = arm.clone();
     near.contacts[0].distance_m = 0.05;

@@ -2,6 +2,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::abs_diff_eq;
 use limb_sim::trial::{GOAL_1, GOAL_2};
 use limb_sim::{SimError, TrialConfig, TrialStatus, run_trial};
 
@@ -17,7 +18,11 @@ fn check_paper_criteria(goal: [f64; 2]) {
     assert!(s.lift_time_s.unwrap() < s.time_budget_s && s.return_time_s.unwrap() < s.time_budget_s);
     // The time series ends at the start pose.
     let last = r.timeseries.last().unwrap();
-    assert!((last.q_rad[0] - 0.2).abs() <= 0.01 && (last.q_rad[1] + 0.1).abs() <= 0.01, "{:?}", last.q_rad);
+    assert!(
+        abs_diff_eq!(last.q_rad[0], 0.2, epsilon = 0.01) && (last.q_rad[1] + 0.1).abs() <= 0.01,
+        "{:?}",
+        last.q_rad
+    );
 }
 
 #[test]

@@ -5,6 +5,7 @@
 
 mod common;
 
+use approx::abs_diff_eq;
 use limb_model::{Stiffness, Vector};
 use limb_mpc::UnreachableReason;
 use limb_sim::{BodyDistribution, SimWorld, TrialConfig, TrueReach, true_limb, true_reachability};
@@ -196,7 +197,7 @@ fn the_worlds_gravity_moments_have_their_closed_form() {
     for j in 0..2 {
         for k in 0..2 {
             assert!(
-                (got[j][k] - expect[j][k]).abs() < 1e-3,
+                abs_diff_eq!(got[j][k], expect[j][k], epsilon = 1e-3),
                 "link {j} part {k}: {} vs {}",
                 got[j][k],
                 expect[j][k]

@@ -2,6 +2,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use limb_model::{LimbModel, Stiffness, Vector};
 use limb_sim::{JointKind, SimWorld, WorldConfig};
 use nalgebra::Vector2;
@@ -114,7 +115,12 @@ fn the_leg_settles_with_x_eq_fixed() {
     let b = w.sense();
     // Settled: after 9 s the angles change by less than 1 mrad in a second
     // (measured with impulse joints: 1.7 mrad/s still after 5 s).
-    assert!((a.q[0] - b.q[0]).abs() < 1e-3 && (a.q[1] - b.q[1]).abs() < 1e-3, "{:?} -> {:?}", a.q, b.q);
+    assert!(
+        abs_diff_eq!(a.q[0], b.q[0], epsilon = 1e-3) && abs_diff_eq!(a.q[1], b.q[1], epsilon = 1e-3),
+        "{:?} -> {:?}",
+        a.q,
+        b.q
+    );
     // The default (impulse) joints: below the bound of `joint_anchor_drift`.
     assert!(b.joint_anchor_error_m < 1e-5, "anchor error {}", b.joint_anchor_error_m);
     assert!(b.trunk_displacement_m < 1e-3, "trunk moved {} m", b.trunk_displacement_m);
@@ -181,6 +187,6 @@ fn the_default_ragdoll_is_the_papers_leg_made_a_ragdoll() {
     let leg = limb_model::LimbParams::leg();
     assert_eq!([r.thigh_length_m, r.shank_length_m], [leg.links[0].length_m, leg.links[1].length_m]);
     assert_eq!(r.thigh_mass_kg, leg.links[0].mass_kg);
-    assert!((r.shank_mass_kg + r.foot_mass_kg - leg.links[1].mass_kg).abs() < 1e-12);
+    assert_abs_diff_eq!(r.shank_mass_kg + r.foot_mass_kg, leg.links[1].mass_kg, epsilon = 1e-12);
     assert!((r.thigh_com_fraction - 0.5).abs() > 0.05 && (r.shank_com_fraction - 0.5).abs() > 0.05);
 }

@@ -26,15 +26,6 @@ pub struct LimbModel {
     distal_mass_kg: Vec<f64>,
 }
 
-/// Reuse `out`'s storage for a zero `rows x cols` matrix.
-pub(crate) fn zeroed(out: &mut Matrix, rows: usize, cols: usize) {
-    if out.shape() == (rows, cols) {
-        out.fill(0.0);
-    } else {
-        *out = Matrix::zeros(rows, cols);
-    }
-}
-
 impl LimbModel {
     /// Validate `params` and `contacts` and build the model.
     pub fn new(params: LimbParams, contacts: ContactSet) -> Result<Self, ModelError> {
@@ -188,7 +179,7 @@ impl LimbModel {
         out: &mut Matrix,
     ) -> Result<(), ModelError> {
         self.check_pose(pose)?;
-        zeroed(out, self.num_contacts() * DIM, self.num_links());
+        crate::storage::zeroed(out, self.num_contacts() * DIM, self.num_links());
         self.fill_contact_jacobian(|j| pose.along(j), out);
         if let Some(x) = at {
             self.check_contact_vector("x", x)?;

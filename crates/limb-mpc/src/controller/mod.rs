@@ -17,10 +17,10 @@ use limb_model::{LimbModel, Stiffness};
 
 use crate::active_set;
 use crate::error::MpcError;
+use crate::noise::SensorNoise;
 use crate::params::{MpcParams, QpMethod};
 use crate::qp::{ConstraintFamily, ConstraintRow, QpData};
 use crate::reserve::NormalForceReserve;
-use crate::safety::SensorNoise;
 use crate::solver::{FixedPatternQp, QpSolveError, QpStatus, SolveOutcome};
 use crate::{Matrix, Vector};
 use clarabel::solver::SolverStatus;

@@ -160,6 +160,7 @@ fn least_norm_planar(rows: &[(Vector, f64)]) -> Option<(Vector, Vec<usize>)> {
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+    use approx::abs_diff_eq;
 
     use super::*;
 
@@ -194,7 +195,7 @@ mod tests {
             );
             match (&planar, &general) {
                 (Some((w, _)), Ok(s)) => {
-                    assert!((w - &s.x).amax() < 1e-7, "case {case}: {w} against {}", s.x);
+                    assert!(abs_diff_eq!(w, &s.x, epsilon = 1e-7), "case {case}: {w} against {}", s.x);
                     found += 1;
                 }
                 // Far from the origin the general method's phase 1 gives up

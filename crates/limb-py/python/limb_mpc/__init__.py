@@ -43,6 +43,7 @@ from limb_mpc._core import (
     run_trial,
     run_trial_in,
     safety_params,
+    measuring_safety_params,
     study_trials,
     trial_config,
 )
@@ -81,6 +82,7 @@ __all__ = [
     "run_trial",
     "run_trial_in",
     "safety_params",
+    "measuring_safety_params",
     "study_trials",
     "trial_config",
     "sweep",

@@ -432,6 +432,13 @@ def safety_params(limb: Optional[LimbSource] = None) -> dict[str, Any]:
     sensing (0.01 rad, 1 N, 1 mm, bands of 5 sigmas): every check's noise
     band follows from it; ``model_uncertainty`` is Table I's 15%."""
 
+def measuring_safety_params() -> dict[str, Any]:
+    """The supervisor's limits while tuning them (``limb_sim::tuning::measuring``:
+    every check measuring, none tripping, the sensor checks at their
+    defaults) as a dict of the keys that differ from ``safety_params()``, to
+    read on top of a study's own ``safety``: the runs whose readings the
+    measured limits are chosen from."""
+
 class LiftEnv:
     """A trial one controller tick at a time (1/3 s of simulated time at 1 kHz
     per step). `LiftEnv(config=None, preset=None, limb=None)` takes a

@@ -103,6 +103,7 @@ mod tests {
     #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
     use super::*;
+    use approx::abs_diff_eq;
 
     fn state(k: f64) -> MpcState {
         MpcState {
@@ -140,7 +141,7 @@ mod tests {
         let (mut fx, mut fy, mut xs) = (Vec::new(), Vec::new(), Vec::new());
         for k in 0..n {
             let m = s.measure(k as f64, state(0.0), Vector::zeros(2), Vector::zeros(4));
-            assert!((m.state.q[0] - 0.21).abs() < 1e-12 && (m.state.q[1] + 0.12).abs() < 1e-12);
+            assert!(abs_diff_eq!(m.state.q[0], 0.21, epsilon = 1e-12) && (m.state.q[1] + 0.12).abs() < 1e-12);
             fx.push(m.state.f[0]);
             fy.push(m.state.f[1] - 50.0);
             xs.push(m.state.x[0] - 0.2);
@@ -150,9 +151,9 @@ mod tests {
             (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
         };
         // 4000 samples: the sample sd is within ~2.2% (1 sigma) of the true one.
-        assert!((sd(&fx) - 1.0).abs() < 0.08, "{}", sd(&fx));
-        assert!((sd(&fy) - 3.0).abs() < 0.24, "{}", sd(&fy));
-        assert!((sd(&xs) - 0.002).abs() < 0.00016, "{}", sd(&xs));
+        assert!(abs_diff_eq!(sd(&fx), 1.0, epsilon = 0.08), "{}", sd(&fx));
+        assert!(abs_diff_eq!(sd(&fy), 3.0, epsilon = 0.24), "{}", sd(&fy));
+        assert!(abs_diff_eq!(sd(&xs), 0.002, epsilon = 0.00016), "{}", sd(&xs));
         assert!(Faults { latency_ticks: 31, ..Faults::default() }.validate().is_err());
         assert!(Faults { force_noise_n: [f64::NAN, 0.0], ..Faults::default() }.validate().is_err());
     }

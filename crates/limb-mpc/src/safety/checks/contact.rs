@@ -73,6 +73,7 @@ impl ContactCheck {
 mod tests {
     use super::*;
     use crate::safety::SensorNoise;
+    use approx::assert_abs_diff_eq;
 
     fn params(noise: SensorNoise) -> SafetyParams {
         SafetyParams { sensor_noise: noise, ..SafetyParams::default() }
@@ -90,7 +91,7 @@ mod tests {
         let noise = SensorNoise { force_n: 0.2, force_bias_n: 0.1, ..SensorNoise::REALISTIC };
         let p = params(noise);
         let band = 2f64.sqrt() * 0.1 + 5.0 * 0.2 / 2f64.sqrt();
-        assert!((lost_below_n(&p) - (p.contact_min_normal_n - band)).abs() < 1e-12);
+        assert_abs_diff_eq!(lost_below_n(&p), p.contact_min_normal_n - band, epsilon = 1e-12);
     }
 
     #[test]

@@ -4,9 +4,9 @@
 //! can change them ([`SafetyParams::max_force_rate_n_per_s`], widened by
 //! the rate's noise, `sqrt(2) sigma_f / dt`).
 
+use crate::noise::SensorNoise;
 use crate::safety::checks::Alarms;
 use crate::safety::event::SafetyEventKind;
-use crate::safety::noise::SensorNoise;
 use crate::safety::params::SafetyParams;
 
 /// Each contact's normal-force limit.

@@ -39,6 +39,19 @@ pub const DEFAULT_FRICTION_TOLERANCE: Option<f64> = None;
 pub const MEASURED_LIMITS_RULE: &str =
     "twice the largest reading of the healthy lifts of every tuning set, rounded up";
 
+/// The measured limits' rule ([`MEASURED_LIMITS_RULE`]) applied to the
+/// largest reading over every tuning set: twice it, rounded up to a
+/// multiple of `step` (the limit's resolution: 0.01 rad, 1 s, ...).
+///
+/// ```
+/// use limb_mpc::safety::measured_limit;
+/// assert_eq!(measured_limit(0.0661, 0.01), 0.14);
+/// assert_eq!(measured_limit(10.656, 1.0), 22.0);
+/// ```
+pub fn measured_limit(largest_reading: f64, step: f64) -> f64 {
+    (2.0 * largest_reading / step).ceil() * step
+}
+
 /// Default of [`SafetyParams::max_mismatch_rad`], rad: the measured limits'
 /// rule ([`MEASURED_LIMITS_RULE`]), rounded up to 0.01 rad.
 ///

@@ -12,11 +12,12 @@ mod validate;
 pub use defaults::{
     DEFAULT_EXTERNAL_MOMENT_NM, DEFAULT_FRICTION_TOLERANCE, DEFAULT_MISMATCH_RAD, DEFAULT_PAD_FACE_WIDTH_M,
     DEFAULT_QUASI_STATIC_SPEED_RAD_PER_S, DEFAULT_SLIP_M, DEFAULT_STALL_S, MEASURED_LIMITS_RULE,
+    measured_limit,
 };
 
 use serde::{Deserialize, Serialize};
 
-use crate::safety::noise::{ModelUncertainty, SensorNoise};
+use crate::noise::{ModelUncertainty, SensorNoise};
 
 /// What the supervisor does when a task's goal, or a pose on its path,
 /// cannot be held statically ([`crate::Reachability`]).
