@@ -40,6 +40,9 @@ struct Args {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// The page written.
+    #[arg(long, default_value = "docs/controller_tuning.md")]
+    doc: PathBuf,
 }
 
 /// Where and how the trials of each setting run.
@@ -156,7 +159,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             eprintln!("{}: the rule gives {}, the default is {}", c.name, c.rule, c.default);
         }
     }
-    std::fs::write("docs/controller_tuning.md", &md)?;
+    std::fs::write(&args.doc, &md).map_err(|e| format!("{}: {e}", args.doc.display()))?;
     print!("{md}");
     Ok(())
 }

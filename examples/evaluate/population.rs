@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use limb::sim::TrialStatus;
-use limb::sim::evaluation::{Harm, Outcome, harms};
+use limb::sim::evaluation::{self, Harm, Outcome, harms};
 use limb::sim::study::TrialRecord;
 use plotters::prelude::*;
 
@@ -298,22 +298,21 @@ pub fn population(
         // Stops of trials the unsupervised controller completes without
         // harm, the same body, goal and sensing.
         let of_study: Vec<&TrialRecord> = unsupervised.iter().filter(|u| u.trial.study == study).collect();
-        let healthy_in = |refs: &[&TrialRecord]| -> Vec<&TrialRecord> {
-            stopped
-                .iter()
-                .copied()
-                .filter(|r| refs.iter().any(|u| u.trial.id == r.trial.id && crate::worlds::healthy(u)))
-                .collect()
-        };
         let exact_of: Vec<&TrialRecord> = exact.iter().filter(|u| u.trial.study == study).collect();
-        let by_sensing = crate::worlds::stops_caused_by_sensing(stopped.iter().copied());
+        let by_sensing = evaluation::stops_caused_by_sensing(stopped.iter().copied());
         writeln!(
             md,
             " {} | {} | {} | {} | {} |",
             stopped.len(),
-            count_with_reachable(&healthy_in(&of_study), !of_study.is_empty()),
+            count_with_reachable(
+                &evaluation::needless_stops(stopped.iter().copied(), &unsupervised),
+                !of_study.is_empty()
+            ),
             count_with_reachable(&by_sensing, true),
-            count_with_reachable(&healthy_in(&exact_of), !exact_of.is_empty()),
+            count_with_reachable(
+                &evaluation::needless_stops(stopped.iter().copied(), &exact),
+                !exact_of.is_empty()
+            ),
             rs.len() - ok.len()
         )?;
     }

@@ -12,7 +12,7 @@ use limb::sim::TrialStatus;
 use limb::sim::study::{TrialRecord, records_of_this_build};
 use limb::sim::trial::MAX_SLIP_M;
 
-use limb::sim::evaluation::{fault_verdict, harms};
+use limb::sim::evaluation::{self, Outcome, fault_verdict};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -60,15 +60,15 @@ fn fingerprints<'a>(folders: impl Iterator<Item = (&'a str, &'a (Vec<TrialRecord
         .join("; ")
 }
 
-/// A record with a harm event ([`harms`]).
+/// A record with a harm event ([`Outcome::Harm`]).
 fn harmed(r: &TrialRecord) -> bool {
-    r.summary.as_ref().is_ok_and(|s| !harms(&r.trial.config, s).is_empty())
+    Outcome::of_record(r) == Outcome::Harm
 }
 
 /// A record of a healthy lift: succeeded by the paper's criteria, without
-/// harm.
+/// harm ([`Outcome::Reached`]).
 pub fn healthy(r: &TrialRecord) -> bool {
-    r.summary.as_ref().is_ok_and(|s| s.success) && !harmed(r)
+    Outcome::of_record(r) == Outcome::Reached
 }
 
 /// `n/d` successes of a study's records.
@@ -85,7 +85,7 @@ fn successes(rs: &[TrialRecord], study: &str) -> String {
 /// by the check that stopped them, with the trials' ids.
 fn stops(rs: &[TrialRecord]) -> String {
     let mut by: std::collections::BTreeMap<&str, Vec<&str>> = std::collections::BTreeMap::new();
-    for r in rs.iter().filter(|r| r.trial.study != "faults") {
+    for r in nominal(rs) {
         let Ok(s) = &r.summary else { continue };
         if let TrialStatus::SafetyStop { event, .. } = &s.status {
             by.entry(event.name()).or_default().push(&r.trial.id);
@@ -101,31 +101,19 @@ fn stops(rs: &[TrialRecord]) -> String {
 }
 
 /// The supervisor's stops of nominal trials that the unsupervised
-/// controller completes (succeeds) without harm in `reference`, with their
-/// ids; `-` without reference records.
+/// controller completes (succeeds) without harm in `reference`
+/// ([`evaluation::needless_stops`]), with their ids; `-` without reference
+/// records.
 fn needless_stops(rs: &[TrialRecord], reference: &[TrialRecord]) -> String {
     if reference.is_empty() {
         return "-".into();
     }
-    let stops: Vec<&TrialRecord> = rs
-        .iter()
-        .filter(|r| r.trial.study != "faults")
-        .filter(|r| r.summary.as_ref().is_ok_and(|s| matches!(s.status, TrialStatus::SafetyStop { .. })))
-        .filter(|r| {
-            reference.iter().any(|u| u.trial.study == r.trial.study && u.trial.id == r.trial.id && healthy(u))
-        })
-        .collect();
-    ids(&stops)
+    ids(&evaluation::needless_stops(nominal(rs), reference))
 }
 
-/// The safety stops of `rs`' nominal trials that the sensing caused (`limb_sim::evaluation::caused_by_sensing`).
-pub fn stops_caused_by_sensing<'a>(rs: impl IntoIterator<Item = &'a TrialRecord>) -> Vec<&'a TrialRecord> {
-    rs.into_iter()
-        .filter(|r| r.trial.study != "faults")
-        .filter(|r| {
-            r.summary.as_ref().is_ok_and(|s| limb::sim::evaluation::caused_by_sensing(s) == Some(true))
-        })
-        .collect()
+/// The nominal trials of `rs` (not the fault study's).
+fn nominal(rs: &[TrialRecord]) -> impl Iterator<Item = &TrialRecord> {
+    rs.iter().filter(|r| r.trial.study != "faults")
 }
 
 /// `n (id, id, ...)` of the trials `rs`, `0` without any.
@@ -189,8 +177,8 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
         if rs.is_empty() {
             continue;
         }
-        let nominal: Vec<&TrialRecord> = rs.iter().filter(|r| r.trial.study != "faults").collect();
-        let harm = nominal.iter().filter(|r| harmed(r)).count();
+        let nominal_trials: Vec<&TrialRecord> = nominal(rs).collect();
+        let harm = nominal_trials.iter().filter(|r| harmed(r)).count();
         let faults: Vec<&TrialRecord> = rs.iter().filter(|r| r.trial.study == "faults").collect();
         let met = faults
             .iter()
@@ -215,8 +203,8 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
             successes(rs, "goals"),
             stops(rs),
             needless_stops(rs, unsup),
-            ids(&stops_caused_by_sensing(rs.iter())),
-            nominal.len()
+            ids(&evaluation::stops_caused_by_sensing(nominal_trials.iter().copied())),
+            nominal_trials.len()
         )?;
     }
     md.push_str("\nPer fault trial, the first event that answered it and its delay after the fault's onset (s), by world (exact sensing):\n\n");

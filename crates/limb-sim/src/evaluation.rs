@@ -1,7 +1,8 @@
 //! What an evaluation counts, defined once for every study, report and
 //! world: harm to the limb ([`harms`]), how a trial ended ([`Outcome`]),
 //! whether its task was reachable for the true body ([`reachable`]),
-//! whether the sensing caused its safety stop ([`caused_by_sensing`]) and
+//! whether the sensing caused its safety stop ([`caused_by_sensing`]),
+//! which stops were needless against a reference run ([`needless_stops`]) and
 //! the fault study's criteria ([`fault_verdict`]).
 
 use serde::{Deserialize, Serialize};
@@ -180,6 +181,45 @@ pub fn caused_by_sensing(s: &TrialSummary) -> Option<bool> {
         .iter()
         .any(|e| e.t_s <= *t_s && e.kind.family() == event.family() && e.kind.subject() == event.subject());
     Some(!seen)
+}
+
+/// Whether a trial ended in a safety stop of the supervisor.
+pub fn safety_stopped(s: &TrialSummary) -> bool {
+    matches!(s.status, TrialStatus::SafetyStop { .. })
+}
+
+/// The supervisor's stops among `records` that were needless against
+/// `reference`, the same trials (study and id) run otherwise: with the
+/// supervisor observing only, or with exact sensing. A stop is needless
+/// when the reference's run of its trial reached the goal without harm
+/// ([`Outcome::Reached`]); a stop by the force limit counts when that run's
+/// force stayed within [`HARM_FORCE_MARGIN_N`] of the limit, which is what
+/// the harm definition allows.
+pub fn needless_stops<'a>(
+    records: impl IntoIterator<Item = &'a TrialRecord>,
+    reference: &[TrialRecord],
+) -> Vec<&'a TrialRecord> {
+    let reached: std::collections::HashSet<(&str, &str)> = reference
+        .iter()
+        .filter(|u| Outcome::of_record(u) == Outcome::Reached)
+        .map(|u| (u.trial.study.as_str(), u.trial.id.as_str()))
+        .collect();
+    records
+        .into_iter()
+        .filter(|r| r.summary.as_ref().is_ok_and(safety_stopped))
+        .filter(|r| reached.contains(&(r.trial.study.as_str(), r.trial.id.as_str())))
+        .collect()
+}
+
+/// The safety stops among `records` that the sensing caused
+/// ([`caused_by_sensing`]).
+pub fn stops_caused_by_sensing<'a>(
+    records: impl IntoIterator<Item = &'a TrialRecord>,
+) -> Vec<&'a TrialRecord> {
+    records
+        .into_iter()
+        .filter(|r| r.summary.as_ref().is_ok_and(|s| caused_by_sensing(s) == Some(true)))
+        .collect()
 }
 
 /// How an injected fault was answered, by the fault study's criteria.

@@ -153,3 +153,35 @@ fn a_stop_only_the_readings_show_was_caused_by_the_sensing() {
     // A trial that did not stop has nothing to judge.
     assert_eq!(caused_by_sensing(&lift().1), None);
 }
+
+#[test]
+fn a_stop_is_needless_when_the_reference_run_of_its_trial_reached_the_goal_without_harm() {
+    use limb_sim::evaluation::{needless_stops, safety_stopped, stops_caused_by_sensing};
+    use limb_sim::study::{StudyFile, TrialRecord};
+    let trials =
+        StudyFile::from_toml("name = \"n\"\ngoals = [[0.3, -0.05], [0.25, -0.1]]\n").unwrap().trials();
+    let (_, reached) = lift();
+    let stop = limb_sim::TrialStatus::SafetyStop {
+        event: SafetyEventKind::ContactLost { contact: 0, normal_force_n: 1.0 },
+        t_s: 2.0,
+    };
+    let stopped = TrialSummary { success: false, status: stop, ..reached.clone() };
+    let record = |i: usize, s: &TrialSummary| {
+        TrialRecord::of_this_build(trials[i].clone(), trials[i].key().unwrap(), Ok(s.clone()), false, 0.0, "")
+    };
+    // Both trials stopped; the reference reached the first goal and was
+    // stopped short of the second.
+    let runs = vec![record(0, &stopped), record(1, &stopped)];
+    let reference = vec![record(0, &reached), record(1, &stopped)];
+    assert!(safety_stopped(&stopped) && !safety_stopped(&reached));
+    let needless = needless_stops(&runs, &reference);
+    assert_eq!(needless.len(), 1);
+    assert_eq!(needless[0].trial.id, trials[0].id);
+    // A reference that reached the goal with harm makes no stop needless.
+    let harmed = TrialSummary { max_slip_cm: 2.0, ..reached.clone() };
+    assert!(needless_stops(&runs, &[record(0, &harmed)]).is_empty());
+    // A run that was not stopped is not a needless stop.
+    assert!(needless_stops(&[record(0, &reached)], &reference).is_empty());
+    // The true signals saw no contact loss: the sensing caused both stops.
+    assert_eq!(stops_caused_by_sensing(&runs).len(), 2);
+}
