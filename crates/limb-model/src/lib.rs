@@ -32,6 +32,9 @@
 //!   normal-only support of a configuration.
 //! - [`stability`]: static stability of an equilibrium, the smallest
 //!   eigenvalue of Eq. 16's exact matrix and its gradient ([`Stability`]).
+//! - [`spatial`]: the general formulation in three dimensions
+//!   ([`SpatialModel`]: a spatial chain, its contact Jacobian, gravity, the
+//!   linear model of Eq. 14-19 and the stability of an equilibrium).
 //! - [`error`]: the crate's error type, [`ModelError`].
 //!
 //! ## Example
@@ -67,6 +70,7 @@ pub mod params;
 pub mod passive;
 pub mod points;
 pub mod pose;
+pub mod spatial;
 pub mod stability;
 pub mod stiffness;
 mod storage;
@@ -82,6 +86,7 @@ pub use model::LimbModel;
 pub use params::{LimbParams, LinkParams};
 pub use passive::PassiveModel;
 pub use pose::Pose;
+pub use spatial::{SpatialContact, SpatialLink, SpatialModel, SpatialPose};
 pub use stability::{Stability, StabilityScratch};
 pub use stiffness::Stiffness;
 

@@ -1,0 +1,451 @@
+//! The paper's general formulation in three dimensions (Section III with
+//! d = 3): a spatial serial chain of links, each on one or more revolute
+//! joints at its proximal end (a hip's flexion, abduction and rotation; a
+//! knee's flexion), with point contacts on the links, gravity, the contact
+//! Jacobian, the linear model of Eq. 14-19 and the static stability of an
+//! equilibrium (the smallest eigenvalue of the potential's Hessian).
+//!
+//! Coordinates: `q` holds every joint's angle relative to its parent, link
+//! by link and, within a link, in the order of its axes (intrinsic
+//! rotations: each axis is in the frame the previous ones have turned).
+//! Link `k`'s frame is `R_k = R_{k-1} Rot(a_1, q_1) ... Rot(a_r, q_r)` over
+//! its axes `a`, its proximal joint at `o_k = o_{k-1} + R_{k-1} [L_{k-1},
+//! 0, 0]` (the base link's at the origin, `R_{-1} = I`): a link points
+//! along its frame's `x`. The planar model ([`crate::LimbModel`]) is the
+//! special case of one axis per link along `z` with gravity along `-y`
+//! (absolute angles there are the sums of these relative ones;
+//! `tests/spatial.rs` checks the two against each other).
+//!
+//! Every derivative is that of the kinematics in closed form: the column of
+//! joint `j` (world axis `w_j`, origin `o_j`) in the Jacobian of a point `x`
+//! distal to it is `w_j x (x - o_j)`, and for `i <= j` in chain order the
+//! second derivative is `w_i x (w_j x (x - o_j))`.
+
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+
+use crate::error::{ModelError, check_len};
+use crate::{Matrix, Vector};
+
+/// Components of a spatial point.
+pub const DIM3: usize = 3;
+
+/// One link of a spatial chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialLink {
+    /// Proximal to distal joint along the link's `x`, m.
+    pub length_m: f64,
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Centre of mass in the link's frame, m.
+    pub com_m: [f64; 3],
+    /// The revolute axes of the link's proximal joint, in order, each in
+    /// the frame the previous ones have turned (unit length after
+    /// normalisation; at least one).
+    pub axes: Vec<[f64; 3]>,
+}
+
+/// A point contact on a link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialContact {
+    /// Index of the link it is on.
+    pub link: usize,
+    /// Its position in the link's frame, m.
+    pub point_m: [f64; 3],
+}
+
+/// A spatial limb: links, contacts and gravity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialModel {
+    links: Vec<SpatialLink>,
+    contacts: Vec<SpatialContact>,
+    gravity_mps2: Vector3<f64>,
+    /// The link of each joint coordinate.
+    dof_link: Vec<usize>,
+    /// Each joint coordinate's axis in its link's intermediate frame (unit).
+    dof_axis: Vec<Unit<Vector3<f64>>>,
+}
+
+/// One configuration's kinematics ([`SpatialModel::pose`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialPose {
+    /// Each link's frame in the world.
+    pub rotations: Vec<Matrix3<f64>>,
+    /// Each link's proximal joint in the world, and the last link's tip, m.
+    pub origins: Vec<Vector3<f64>>,
+    /// Each joint coordinate's axis in the world.
+    pub axes: Vec<Vector3<f64>>,
+}
+
+/// The linear model of Eq. 14-19 in three dimensions
+/// ([`SpatialModel::linearize`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialLinearModel {
+    /// `dq/dx_eq`, rad/m, `m x 3n` (Eq. 17).
+    pub dq_dxeq: Matrix,
+    /// `df/dx_eq`, N/m, `3n x 3n` (Eq. 19).
+    pub df_dxeq: Matrix,
+    /// The contact Jacobian `J(q)`, `3n x m`.
+    pub jacobian: Matrix,
+    /// `dG/dq + J^T K J - d(J^T f)/dq`, `m x m`: the Hessian of the
+    /// potential of gravity and the effectors' springs at fixed `x_eq`
+    /// (Eq. 16 with the contact Jacobian's derivative kept).
+    pub system: Matrix,
+}
+
+fn invalid(field: impl Into<String>, reason: impl Into<String>) -> ModelError {
+    ModelError::InvalidParameter { field: field.into(), reason: reason.into() }
+}
+
+fn finite3(field: &str, v: &[f64; 3]) -> Result<(), ModelError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be finite, got {v:?}")))
+    }
+}
+
+impl SpatialModel {
+    /// Validate and build the model: every link with a positive length and
+    /// mass, a finite centre of mass and at least one non-zero finite axis;
+    /// every contact on a link, at a finite point; gravity finite.
+    pub fn new(
+        links: Vec<SpatialLink>,
+        contacts: Vec<SpatialContact>,
+        gravity_mps2: [f64; 3],
+    ) -> Result<Self, ModelError> {
+        if links.is_empty() {
+            return Err(invalid("links", "needs at least one link"));
+        }
+        let mut dof_link = Vec::new();
+        let mut dof_axis = Vec::new();
+        for (k, l) in links.iter().enumerate() {
+            crate::check::positive(format!("links[{k}].length_m"), l.length_m)?;
+            crate::check::positive(format!("links[{k}].mass_kg"), l.mass_kg)?;
+            finite3(&format!("links[{k}].com_m"), &l.com_m)?;
+            if l.axes.is_empty() {
+                return Err(invalid(format!("links[{k}].axes"), "needs at least one joint axis"));
+            }
+            for (a, axis) in l.axes.iter().enumerate() {
+                let field = format!("links[{k}].axes[{a}]");
+                finite3(&field, axis)?;
+                let v = Vector3::from(*axis);
+                let unit = Unit::try_new(v, 1e-9).ok_or_else(|| invalid(field, "must not be zero"))?;
+                dof_link.push(k);
+                dof_axis.push(unit);
+            }
+        }
+        for (i, c) in contacts.iter().enumerate() {
+            if c.link >= links.len() {
+                return Err(invalid(
+                    format!("contacts[{i}].link"),
+                    format!("must be a link, 0 to {}, got {}", links.len() - 1, c.link),
+                ));
+            }
+            finite3(&format!("contacts[{i}].point_m"), &c.point_m)?;
+        }
+        finite3("gravity_mps2", &gravity_mps2)?;
+        Ok(Self { links, contacts, gravity_mps2: Vector3::from(gravity_mps2), dof_link, dof_axis })
+    }
+
+    /// The planar model's leg ([`crate::LimbParams::leg`], its pads where
+    /// [`crate::ContactSet::leg`] puts them) in space: the platform's plane
+    /// is `x` (distal) and `z` (lateral), `y` up; the hip turns about `z`
+    /// (flexion, the planar angle), then `y` (abduction), then the thigh's
+    /// own `x` (rotation); the knee about `z` (flexion). Each pad on its
+    /// link's underside, as in the plane.
+    pub fn leg() -> Self {
+        let p = crate::LimbParams::leg();
+        let c = crate::ContactSet::leg();
+        let link = |k: usize, axes: Vec<[f64; 3]>| SpatialLink {
+            length_m: p.links[k].length_m,
+            mass_kg: p.links[k].mass_kg,
+            com_m: [p.links[k].com_m, 0.0, 0.0],
+            axes,
+        };
+        let links = vec![
+            link(0, vec![[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]),
+            link(1, vec![[0.0, 0.0, 1.0]]),
+        ];
+        let contacts = c
+            .contacts
+            .iter()
+            .map(|c| SpatialContact { link: c.link, point_m: [c.distance_m, -p.links[c.link].radius_m, 0.0] })
+            .collect();
+        // The planar leg's own parameters are valid, so this one is.
+        Self::new(links, contacts, [0.0, -p.gravity_mps2, 0.0]).unwrap_or_else(|_| unreachable!())
+    }
+
+    /// The same chain with other contacts (validated as [`Self::new`]
+    /// does): several points on one link model a pad's patch.
+    pub fn with_contacts(&self, contacts: Vec<SpatialContact>) -> Result<Self, ModelError> {
+        Self::new(self.links.clone(), contacts, self.gravity_mps2.into())
+    }
+
+    /// Number of joint coordinates `m` (the length of `q`).
+    pub fn num_dofs(&self) -> usize {
+        self.dof_link.len()
+    }
+
+    /// Number of links.
+    pub fn num_links(&self) -> usize {
+        self.links.len()
+    }
+
+    /// Number of contacts `n`.
+    pub fn num_contacts(&self) -> usize {
+        self.contacts.len()
+    }
+
+    /// The links.
+    pub fn links(&self) -> &[SpatialLink] {
+        &self.links
+    }
+
+    /// The contacts.
+    pub fn contacts(&self) -> &[SpatialContact] {
+        &self.contacts
+    }
+
+    /// Check that `q` has one finite angle per joint coordinate.
+    pub fn check_q(&self, q: &Vector) -> Result<(), ModelError> {
+        check_len("q", self.num_dofs(), q.len())?;
+        if q.iter().all(|v| v.is_finite()) { Ok(()) } else { Err(ModelError::NonFinite { what: "q" }) }
+    }
+
+    /// The kinematics at `q`: each link's frame and proximal joint, each
+    /// joint coordinate's world axis.
+    pub fn pose(&self, q: &Vector) -> Result<SpatialPose, ModelError> {
+        self.check_q(q)?;
+        let mut rotations = Vec::with_capacity(self.num_links());
+        let mut origins = Vec::with_capacity(self.num_links() + 1);
+        let mut axes = Vec::with_capacity(self.num_dofs());
+        let mut r = Matrix3::identity();
+        let mut o = Vector3::zeros();
+        let mut j = 0;
+        for (k, link) in self.links.iter().enumerate() {
+            while j < self.num_dofs() && self.dof_link[j] == k {
+                let a = self.dof_axis[j];
+                axes.push(r * a.into_inner());
+                r *= Rotation3::from_axis_angle(&a, q[j]).into_inner();
+                j += 1;
+            }
+            origins.push(o);
+            rotations.push(r);
+            o += r * Vector3::new(link.length_m, 0.0, 0.0);
+        }
+        origins.push(o);
+        Ok(SpatialPose { rotations, origins, axes })
+    }
+
+    /// The world position of a point at `local` in link `k`'s frame.
+    fn point(pose: &SpatialPose, k: usize, local: &[f64; 3]) -> Vector3<f64> {
+        pose.origins[k] + pose.rotations[k] * Vector3::from(*local)
+    }
+
+    /// `dx/dq` (`3 x m`) of the point `x` on link `k`.
+    fn point_jacobian(&self, pose: &SpatialPose, k: usize, x: &Vector3<f64>) -> Matrix {
+        let mut out = Matrix::zeros(DIM3, self.num_dofs());
+        for (j, &l) in self.dof_link.iter().enumerate().take_while(|(_, l)| **l <= k) {
+            let col = pose.axes[j].cross(&(x - pose.origins[l]));
+            out.fixed_view_mut::<3, 1>(0, j).copy_from(&col);
+        }
+        out
+    }
+
+    /// `d^2 x / dq_i dq_j` of the point `x` on link `k`, for `i, j` of
+    /// links up to `k` (zero otherwise).
+    fn point_hessian(
+        &self,
+        pose: &SpatialPose,
+        k: usize,
+        x: &Vector3<f64>,
+        i: usize,
+        j: usize,
+    ) -> Vector3<f64> {
+        let (i, j) = (i.min(j), i.max(j));
+        if self.dof_link[j] > k {
+            return Vector3::zeros();
+        }
+        let r = x - pose.origins[self.dof_link[j]];
+        pose.axes[i].cross(&pose.axes[j].cross(&r))
+    }
+
+    /// The contact positions, stacked `3n`, m.
+    pub fn contact_positions(&self, q: &Vector) -> Result<Vector, ModelError> {
+        let pose = self.pose(q)?;
+        let mut x = Vector::zeros(DIM3 * self.num_contacts());
+        for (i, c) in self.contacts.iter().enumerate() {
+            x.fixed_rows_mut::<3>(DIM3 * i).copy_from(&Self::point(&pose, c.link, &c.point_m));
+        }
+        Ok(x)
+    }
+
+    /// The contact Jacobian `J = dx/dq`, `3n x m`.
+    pub fn contact_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
+        let pose = self.pose(q)?;
+        let mut out = Matrix::zeros(DIM3 * self.num_contacts(), self.num_dofs());
+        for (i, c) in self.contacts.iter().enumerate() {
+            let x = Self::point(&pose, c.link, &c.point_m);
+            out.rows_mut(DIM3 * i, DIM3).copy_from(&self.point_jacobian(&pose, c.link, &x));
+        }
+        Ok(out)
+    }
+
+    /// Gravitational potential energy `V = -sum_k m_k g . c_k`, J, with `c_k`
+    /// link `k`'s centre of mass.
+    pub fn potential_energy(&self, q: &Vector) -> Result<f64, ModelError> {
+        let pose = self.pose(q)?;
+        Ok(self
+            .links
+            .iter()
+            .enumerate()
+            .map(|(k, l)| -l.mass_kg * self.gravity_mps2.dot(&Self::point(&pose, k, &l.com_m)))
+            .sum())
+    }
+
+    /// The gravity vector `G = dV/dq`, N m (the `g(q)` of Eq. 5).
+    pub fn gravity(&self, q: &Vector) -> Result<Vector, ModelError> {
+        let pose = self.pose(q)?;
+        let mut g = Vector::zeros(self.num_dofs());
+        for (k, l) in self.links.iter().enumerate() {
+            let c = Self::point(&pose, k, &l.com_m);
+            g -= self.point_jacobian(&pose, k, &c).transpose() * (l.mass_kg * self.gravity_mps2);
+        }
+        Ok(g)
+    }
+
+    /// `dG/dq`, N m/rad, `m x m` (symmetric: the potential's Hessian).
+    pub fn gravity_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
+        let pose = self.pose(q)?;
+        let m = self.num_dofs();
+        let mut out = Matrix::zeros(m, m);
+        for (k, l) in self.links.iter().enumerate() {
+            let c = Self::point(&pose, k, &l.com_m);
+            let w = -l.mass_kg * self.gravity_mps2;
+            for i in 0..m {
+                for j in 0..m {
+                    out[(i, j)] += w.dot(&self.point_hessian(&pose, k, &c, i, j));
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// `d(J^T f)/dq`, `m x m`, at fixed forces `forces_n` (stacked `3n`, N):
+    /// the term Eq. 16's paper form drops.
+    pub fn jacobian_transpose_derivative(&self, q: &Vector, forces_n: &Vector) -> Result<Matrix, ModelError> {
+        check_len("forces_n", DIM3 * self.num_contacts(), forces_n.len())?;
+        let pose = self.pose(q)?;
+        let m = self.num_dofs();
+        let mut out = Matrix::zeros(m, m);
+        for (c_i, c) in self.contacts.iter().enumerate() {
+            let x = Self::point(&pose, c.link, &c.point_m);
+            let f = forces_n.fixed_rows::<3>(DIM3 * c_i);
+            for i in 0..m {
+                for j in 0..m {
+                    out[(j, i)] += f.dot(&self.point_hessian(&pose, c.link, &x, i, j));
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Linearise the quasistatic equilibrium `G(q) = J^T K (x_eq - x)` at
+    /// `q` with the effectors' forces on the limb `forces_n` (stacked `3n`)
+    /// and their Cartesian stiffness `stiffness` (`3n x 3n`, N/m):
+    /// `dq/dx_eq = (dG/dq + J^T K J - d(J^T f)/dq)^-1 J^T K` (Eq. 17) and
+    /// `df/dx_eq = K (I - J dq/dx_eq)` (Eq. 19). Returns
+    /// [`ModelError::Singular`] when the `m x m` matrix is ill-conditioned
+    /// ([`crate::linear::MIN_RCOND`]).
+    pub fn linearize(
+        &self,
+        q: &Vector,
+        stiffness: &Matrix,
+        forces_n: &Vector,
+    ) -> Result<SpatialLinearModel, ModelError> {
+        let nd = DIM3 * self.num_contacts();
+        check_len("stiffness (rows)", nd, stiffness.nrows())?;
+        check_len("stiffness (columns)", nd, stiffness.ncols())?;
+        if !stiffness.iter().all(|v| v.is_finite()) {
+            return Err(invalid("stiffness", "must be finite"));
+        }
+        let jac = self.contact_jacobian(q)?;
+        let jtk = jac.transpose() * stiffness;
+        let system =
+            self.gravity_jacobian(q)? + &jtk * &jac - self.jacobian_transpose_derivative(q, forces_n)?;
+        crate::linear::check_conditioning("dG/dq + J^T K J - d(J^T f)/dq (Eq. 16, d = 3)", &system)?;
+        let dq_dxeq = system.clone().lu().solve(&jtk).ok_or(ModelError::Singular {
+            what: "dG/dq + J^T K J - d(J^T f)/dq (Eq. 16, d = 3)",
+            rcond: 0.0,
+        })?;
+        let df_dxeq = stiffness * (Matrix::identity(nd, nd) - &jac * &dq_dxeq);
+        Ok(SpatialLinearModel { dq_dxeq, df_dxeq, jacobian: jac, system })
+    }
+
+    /// The static stability of the equilibrium at `q` held by springs of
+    /// `stiffness` with forces `forces_n` on the limb: the smallest
+    /// eigenvalue of the potential's Hessian at fixed `x_eq`
+    /// ([`SpatialLinearModel::system`], symmetrised), N m/rad. Positive:
+    /// every small displacement of the joints raises the potential.
+    pub fn min_stability(
+        &self,
+        q: &Vector,
+        stiffness: &Matrix,
+        forces_n: &Vector,
+    ) -> Result<f64, ModelError> {
+        let nd = DIM3 * self.num_contacts();
+        check_len("stiffness (rows)", nd, stiffness.nrows())?;
+        check_len("stiffness (columns)", nd, stiffness.ncols())?;
+        let jac = self.contact_jacobian(q)?;
+        let h = self.gravity_jacobian(q)? + jac.transpose() * stiffness * &jac
+            - self.jacobian_transpose_derivative(q, forces_n)?;
+        let sym = (&h + h.transpose()) * 0.5;
+        Ok(sym.symmetric_eigenvalues().min())
+    }
+
+    /// The quasistatic equilibrium for effectors at `x_eq` (stacked `3n`)
+    /// with stiffness `stiffness`, by Newton's method from `q0` with a
+    /// backtracking line search on the residual: `q` with `G(q) = J^T K
+    /// (x_eq - x(q))` to `tol` N m, and the forces on the limb there.
+    /// [`ModelError::NotConverged`] after `max_iter` steps. Newton's method
+    /// finds an equilibrium, not necessarily a stable one: see
+    /// [`Self::min_stability`].
+    pub fn equilibrium(
+        &self,
+        q0: &Vector,
+        stiffness: &Matrix,
+        x_eq: &Vector,
+        tol: f64,
+        max_iter: usize,
+    ) -> Result<(Vector, Vector), ModelError> {
+        check_len("x_eq", DIM3 * self.num_contacts(), x_eq.len())?;
+        let residual_at = |q: &Vector| -> Result<(Vector, Vector), ModelError> {
+            let f = stiffness * (x_eq - self.contact_positions(q)?);
+            Ok((self.gravity(q)? - self.contact_jacobian(q)?.transpose() * &f, f))
+        };
+        let mut q = q0.clone();
+        let (mut residual, mut f) = residual_at(&q)?;
+        for _ in 0..max_iter {
+            if residual.amax() <= tol {
+                return Ok((q, f));
+            }
+            let lin = self.linearize(&q, stiffness, &f)?;
+            let step = lin.system.lu().solve(&residual).ok_or(ModelError::Singular {
+                what: "the equilibrium's Newton matrix (d = 3)",
+                rcond: 0.0,
+            })?;
+            // Halve the step until the residual shrinks (at most 2^-20).
+            let mut scale = 1.0;
+            loop {
+                let trial = &q - &step * scale;
+                let (r, f_trial) = residual_at(&trial)?;
+                if r.norm() < residual.norm() || scale < 1e-6 {
+                    (q, residual, f) = (trial, r, f_trial);
+                    break;
+                }
+                scale *= 0.5;
+            }
+        }
+        Err(ModelError::NotConverged { iterations: max_iter, residual: residual.amax() })
+    }
+}
