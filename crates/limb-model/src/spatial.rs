@@ -51,6 +51,11 @@ pub struct SpatialContact {
     pub link: usize,
     /// Its position in the link's frame, m.
     pub point_m: [f64; 3],
+    /// The limb surface's outward normal there, in the link's frame (unit
+    /// length after normalisation): a pad pressing on the limb pushes
+    /// along its negative (the compressive normal force of Eq. 13 is
+    /// `-n . f`).
+    pub normal: [f64; 3],
 }
 
 /// A spatial limb: links, contacts and gravity.
@@ -142,6 +147,11 @@ impl SpatialModel {
                 ));
             }
             finite3(&format!("contacts[{i}].point_m"), &c.point_m)?;
+            let field = format!("contacts[{i}].normal");
+            finite3(&field, &c.normal)?;
+            if Vector3::from(c.normal).norm() < 1e-9 {
+                return Err(invalid(field, "must not be zero"));
+            }
         }
         finite3("gravity_mps2", &gravity_mps2)?;
         Ok(Self { links, contacts, gravity_mps2: Vector3::from(gravity_mps2), dof_link, dof_axis })
@@ -169,7 +179,11 @@ impl SpatialModel {
         let contacts = c
             .contacts
             .iter()
-            .map(|c| SpatialContact { link: c.link, point_m: [c.distance_m, -p.links[c.link].radius_m, 0.0] })
+            .map(|c| SpatialContact {
+                link: c.link,
+                point_m: [c.distance_m, -p.links[c.link].radius_m, 0.0],
+                normal: [0.0, -1.0, 0.0],
+            })
             .collect();
         // The planar leg's own parameters are valid, so this one is.
         Self::new(links, contacts, [0.0, -p.gravity_mps2, 0.0]).unwrap_or_else(|_| unreachable!())
@@ -278,6 +292,16 @@ impl SpatialModel {
             x.fixed_rows_mut::<3>(DIM3 * i).copy_from(&Self::point(&pose, c.link, &c.point_m));
         }
         Ok(x)
+    }
+
+    /// Each contact's outward surface normal in the world (unit).
+    pub fn normals(&self, q: &Vector) -> Result<Vec<Vector3<f64>>, ModelError> {
+        let pose = self.pose(q)?;
+        Ok(self
+            .contacts
+            .iter()
+            .map(|c| (pose.rotations[c.link] * Vector3::from(c.normal)).normalize())
+            .collect())
     }
 
     /// The contact Jacobian `J = dx/dq`, `3n x m`.

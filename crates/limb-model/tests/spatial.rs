@@ -31,9 +31,9 @@ fn skewed() -> (SpatialModel, Vector) {
             link(0.2, 1.5, [0.08, 0.0, 0.03], vec![[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
         ],
         vec![
-            SpatialContact { link: 0, point_m: [0.25, -0.06, 0.02] },
-            SpatialContact { link: 1, point_m: [0.2, -0.05, -0.01] },
-            SpatialContact { link: 2, point_m: [0.1, -0.03, 0.0] },
+            SpatialContact { link: 0, point_m: [0.25, -0.06, 0.02], normal: [0.0, -1.0, 0.1] },
+            SpatialContact { link: 1, point_m: [0.2, -0.05, -0.01], normal: [0.1, -1.0, 0.0] },
+            SpatialContact { link: 2, point_m: [0.1, -0.03, 0.0], normal: [0.0, -1.0, 0.0] },
         ],
         [0.3, -9.81, 0.2],
     )
@@ -222,7 +222,9 @@ fn bad_input_is_an_error_naming_the_field() {
     );
     assert!(bad(vec![SpatialLink { axes: vec![], ..link.clone() }], vec![]).contains("links[0].axes"));
     assert!(bad(vec![SpatialLink { mass_kg: -1.0, ..link.clone() }], vec![]).contains("links[0].mass_kg"));
-    let off = SpatialContact { link: 1, point_m: [0.1, 0.0, 0.0] };
+    let off = SpatialContact { link: 1, point_m: [0.1, 0.0, 0.0], normal: [0.0, -1.0, 0.0] };
     assert!(bad(vec![link.clone()], vec![off]).contains("contacts[0].link"));
     assert!(bad(vec![], vec![]).contains("links"));
+    let flat = SpatialContact { link: 0, point_m: [0.1, 0.0, 0.0], normal: [0.0; 3] };
+    assert!(bad(vec![link.clone()], vec![flat]).contains("contacts[0].normal"));
 }

@@ -30,6 +30,9 @@
 //!   checks in one per-tick call: the way to run the controller on a robot.
 //! - [`identification`]: the limb's gravity moments from measured forces
 //!   ([`GravityEstimator`], recursive least squares).
+//! - [`spatial`]: the QP in three dimensions on a
+//!   [`limb_model::SpatialModel`], its step limit and friction cone sampled
+//!   as in the paper or exact second-order cones.
 //! - [`error`]: the crate's error type, [`MpcError`].
 //!
 //! ## Example
@@ -74,6 +77,7 @@ pub mod reachability;
 pub mod reserve;
 pub mod safety;
 pub mod solver;
+pub mod spatial;
 pub mod supervisor;
 pub mod trajectory;
 
