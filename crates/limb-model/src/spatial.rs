@@ -387,6 +387,26 @@ impl SpatialModel {
         stiffness: &Matrix,
         forces_n: &Vector,
     ) -> Result<SpatialLinearModel, ModelError> {
+        const WHAT: &str = "dG/dq + J^T K J - d(J^T f)/dq (Eq. 16, d = 3)";
+        let (jac, system) = self.hessian(q, stiffness, forces_n)?;
+        crate::linear::check_conditioning(WHAT, &system)?;
+        let jtk = jac.transpose() * stiffness;
+        let dq_dxeq =
+            system.clone().lu().solve(&jtk).ok_or(ModelError::Singular { what: WHAT, rcond: 0.0 })?;
+        let nd = stiffness.nrows();
+        let df_dxeq = stiffness * (Matrix::identity(nd, nd) - &jac * &dq_dxeq);
+        Ok(SpatialLinearModel { dq_dxeq, df_dxeq, jacobian: jac, system })
+    }
+
+    /// The contact Jacobian and `dG/dq + J^T K J - d(J^T f)/dq` (the
+    /// potential's Hessian at fixed `x_eq`), `stiffness` checked: `3n x 3n`
+    /// and finite.
+    fn hessian(
+        &self,
+        q: &Vector,
+        stiffness: &Matrix,
+        forces_n: &Vector,
+    ) -> Result<(Matrix, Matrix), ModelError> {
         let nd = DIM3 * self.num_contacts();
         check_len("stiffness (rows)", nd, stiffness.nrows())?;
         check_len("stiffness (columns)", nd, stiffness.ncols())?;
@@ -394,16 +414,9 @@ impl SpatialModel {
             return Err(invalid("stiffness", "must be finite"));
         }
         let jac = self.contact_jacobian(q)?;
-        let jtk = jac.transpose() * stiffness;
-        let system =
-            self.gravity_jacobian(q)? + &jtk * &jac - self.jacobian_transpose_derivative(q, forces_n)?;
-        crate::linear::check_conditioning("dG/dq + J^T K J - d(J^T f)/dq (Eq. 16, d = 3)", &system)?;
-        let dq_dxeq = system.clone().lu().solve(&jtk).ok_or(ModelError::Singular {
-            what: "dG/dq + J^T K J - d(J^T f)/dq (Eq. 16, d = 3)",
-            rcond: 0.0,
-        })?;
-        let df_dxeq = stiffness * (Matrix::identity(nd, nd) - &jac * &dq_dxeq);
-        Ok(SpatialLinearModel { dq_dxeq, df_dxeq, jacobian: jac, system })
+        let h = self.gravity_jacobian(q)? + jac.transpose() * stiffness * &jac
+            - self.jacobian_transpose_derivative(q, forces_n)?;
+        Ok((jac, h))
     }
 
     /// The static stability of the equilibrium at `q` held by springs of
@@ -417,12 +430,7 @@ impl SpatialModel {
         stiffness: &Matrix,
         forces_n: &Vector,
     ) -> Result<f64, ModelError> {
-        let nd = DIM3 * self.num_contacts();
-        check_len("stiffness (rows)", nd, stiffness.nrows())?;
-        check_len("stiffness (columns)", nd, stiffness.ncols())?;
-        let jac = self.contact_jacobian(q)?;
-        let h = self.gravity_jacobian(q)? + jac.transpose() * stiffness * &jac
-            - self.jacobian_transpose_derivative(q, forces_n)?;
+        let (_, h) = self.hessian(q, stiffness, forces_n)?;
         let sym = (&h + h.transpose()) * 0.5;
         Ok(sym.symmetric_eigenvalues().min())
     }
