@@ -4,7 +4,7 @@
 //! others are front ends of the library; this is their glue, not part of any
 //! API):
 //! - [`by_name`]: a command-line value read by its serde name;
-//! - [`say`] and [`say!`]: printing that survives a closed pipe;
+//! - [`say()`] and [`say!`]: printing that survives a closed pipe;
 //! - [`register_font`] and [`draw_legend`]: the plots' bundled font and
 //!   legend style.
 
@@ -33,7 +33,7 @@ pub fn say(args: std::fmt::Arguments<'_>) {
     let _ = out.write_fmt(args).and_then(|_| out.write_all(b"\n"));
 }
 
-/// `println!` without the panic on a closed pipe ([`say`]).
+/// `println!` without the panic on a closed pipe ([`say()`]).
 #[macro_export]
 macro_rules! say {
     () => { $crate::say(format_args!("")) };
