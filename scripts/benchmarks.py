@@ -73,6 +73,15 @@ def fmt_time(ns):
     return f"{ns / 1e3:.2f} us"
 
 
+def estimate_rows(est, prefixes):
+    """The page's rows of the criterion estimates whose names start with one of `prefixes`, in name order."""
+    return [
+        f"| {k} | {fmt_time(m)} | {fmt_time(lo)} - {fmt_time(hi)} |"
+        for k, (m, lo, hi) in sorted(est.items())
+        if k.startswith(prefixes)
+    ]
+
+
 def find(est, prefix):
     for k, v in est.items():
         if k.startswith(prefix):
@@ -139,9 +148,7 @@ def write(est, text):
         "wrong, Clarabel when no certified answer is found; docs/controller.md, \"Solving the QP\")."
     )
     md += ["", "| what | mean | 95% interval |", "| --- | --- | --- |"]
-    for k, (m, lo, hi) in sorted(est.items()):
-        if k.startswith(("linearize", "build QP", "controller step", "QP:")):
-            md.append(f"| {k} | {fmt_time(m)} | {fmt_time(lo)} - {fmt_time(hi)} |")
+    md += estimate_rows(est, ("linearize", "build QP", "controller step", "QP:"))
     lines = [l for l in text.splitlines() if re.match(r"^\w+: .*median [\d.]+ us, p99 [\d.]+ us", l)]
     if lines:
         md += ["", "Single steps, as printed:", ""]
@@ -176,9 +183,7 @@ def write(est, text):
         "monitor's own row is the steadier figure of most of it)."
     )
     md += ["", "| what | mean | 95% interval |", "| --- | --- | --- |"]
-    for k, (m, lo, hi) in sorted(est.items()):
-        if k.startswith(("bare task", "supervised ticks", "monitor checks", "supervisor setup", "gravity estimator", "reachability check")):
-            md.append(f"| {k} | {fmt_time(m)} | {fmt_time(lo)} - {fmt_time(hi)} |")
+    md += estimate_rows(est, ("bare task", "supervised ticks", "monitor checks", "supervisor setup", "gravity estimator", "reachability check"))
     kb, bare = find(est, "bare task + controller, ")
     _, sup = find(est, "supervised ticks, ")
     _, mon = find(est, "monitor checks alone, ")
@@ -204,9 +209,7 @@ def write(est, text):
         "solved by Clarabel from scratch each step; and the 3D linear model alone."
     )
     md += ["", "| what | mean | 95% interval |", "| --- | --- | --- |"]
-    for k, (m, lo, hi) in sorted(est.items()):
-        if k.startswith("3D "):
-            md.append(f"| {k} | {fmt_time(m)} | {fmt_time(lo)} - {fmt_time(hi)} |")
+    md += estimate_rows(est, "3D ")
     _, exact3 = find(est, "3D step: exact cones")
     _, pyr3 = find(est, "3D step: 8-facet pyramid")
     if exact3:

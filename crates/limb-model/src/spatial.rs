@@ -286,12 +286,16 @@ impl SpatialModel {
 
     /// The contact positions, stacked `3n`, m.
     pub fn contact_positions(&self, q: &Vector) -> Result<Vector, ModelError> {
-        let pose = self.pose(q)?;
+        Ok(self.contact_positions_at(&self.pose(q)?))
+    }
+
+    /// [`Self::contact_positions`] at a pose.
+    fn contact_positions_at(&self, pose: &SpatialPose) -> Vector {
         let mut x = Vector::zeros(DIM3 * self.num_contacts());
         for (i, c) in self.contacts.iter().enumerate() {
-            x.fixed_rows_mut::<3>(DIM3 * i).copy_from(&Self::point(&pose, c.link, &c.point_m));
+            x.fixed_rows_mut::<3>(DIM3 * i).copy_from(&Self::point(pose, c.link, &c.point_m));
         }
-        Ok(x)
+        x
     }
 
     /// Each contact's outward surface normal in the world (unit).
@@ -306,13 +310,17 @@ impl SpatialModel {
 
     /// The contact Jacobian `J = dx/dq`, `3n x m`.
     pub fn contact_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
-        let pose = self.pose(q)?;
+        Ok(self.contact_jacobian_at(&self.pose(q)?))
+    }
+
+    /// [`Self::contact_jacobian`] at a pose.
+    fn contact_jacobian_at(&self, pose: &SpatialPose) -> Matrix {
         let mut out = Matrix::zeros(DIM3 * self.num_contacts(), self.num_dofs());
         for (i, c) in self.contacts.iter().enumerate() {
-            let x = Self::point(&pose, c.link, &c.point_m);
-            out.rows_mut(DIM3 * i, DIM3).copy_from(&self.point_jacobian(&pose, c.link, &x));
+            let x = Self::point(pose, c.link, &c.point_m);
+            out.rows_mut(DIM3 * i, DIM3).copy_from(&self.point_jacobian(pose, c.link, &x));
         }
-        Ok(out)
+        out
     }
 
     /// Gravitational potential energy `V = -sum_k m_k g . c_k`, J, with `c_k`
@@ -329,30 +337,57 @@ impl SpatialModel {
 
     /// The gravity vector `G = dV/dq`, N m (the `g(q)` of Eq. 5).
     pub fn gravity(&self, q: &Vector) -> Result<Vector, ModelError> {
-        let pose = self.pose(q)?;
+        Ok(self.gravity_at(&self.pose(q)?))
+    }
+
+    /// [`Self::gravity`] at a pose.
+    fn gravity_at(&self, pose: &SpatialPose) -> Vector {
         let mut g = Vector::zeros(self.num_dofs());
         for (k, l) in self.links.iter().enumerate() {
-            let c = Self::point(&pose, k, &l.com_m);
-            g -= self.point_jacobian(&pose, k, &c).transpose() * (l.mass_kg * self.gravity_mps2);
+            let c = Self::point(pose, k, &l.com_m);
+            g -= self.point_jacobian(pose, k, &c).transpose() * (l.mass_kg * self.gravity_mps2);
         }
-        Ok(g)
+        g
+    }
+
+    /// `out += sum_i w_i . d^2 x_i / dq dq` over the points `x_i` on links
+    /// `k_i` with weights `w_i` (symmetric: each pair once, mirrored).
+    fn add_weighted_hessians(
+        &self,
+        pose: &SpatialPose,
+        points: impl Iterator<Item = (usize, Vector3<f64>, Vector3<f64>)>,
+        out: &mut Matrix,
+    ) {
+        let m = self.num_dofs();
+        for (k, x, w) in points {
+            for i in 0..m {
+                for j in i..m {
+                    let v = w.dot(&self.point_hessian(pose, k, &x, i, j));
+                    out[(i, j)] += v;
+                    if i != j {
+                        out[(j, i)] += v;
+                    }
+                }
+            }
+        }
     }
 
     /// `dG/dq`, N m/rad, `m x m` (symmetric: the potential's Hessian).
     pub fn gravity_jacobian(&self, q: &Vector) -> Result<Matrix, ModelError> {
         let pose = self.pose(q)?;
-        let m = self.num_dofs();
-        let mut out = Matrix::zeros(m, m);
-        for (k, l) in self.links.iter().enumerate() {
-            let c = Self::point(&pose, k, &l.com_m);
-            let w = -l.mass_kg * self.gravity_mps2;
-            for i in 0..m {
-                for j in 0..m {
-                    out[(i, j)] += w.dot(&self.point_hessian(&pose, k, &c, i, j));
-                }
-            }
-        }
+        let mut out = Matrix::zeros(self.num_dofs(), self.num_dofs());
+        self.add_gravity_jacobian(&pose, &mut out);
         Ok(out)
+    }
+
+    /// `out += dG/dq` at a pose.
+    fn add_gravity_jacobian(&self, pose: &SpatialPose, out: &mut Matrix) {
+        let coms = self
+            .links
+            .iter()
+            .enumerate()
+            .map(|(k, l)| (k, Self::point(pose, k, &l.com_m), -l.mass_kg * self.gravity_mps2));
+        self.add_weighted_hessians(pose, coms, out);
     }
 
     /// `d(J^T f)/dq`, `m x m`, at fixed forces `forces_n` (stacked `3n`, N):
@@ -360,18 +395,24 @@ impl SpatialModel {
     pub fn jacobian_transpose_derivative(&self, q: &Vector, forces_n: &Vector) -> Result<Matrix, ModelError> {
         check_len("forces_n", DIM3 * self.num_contacts(), forces_n.len())?;
         let pose = self.pose(q)?;
-        let m = self.num_dofs();
-        let mut out = Matrix::zeros(m, m);
-        for (c_i, c) in self.contacts.iter().enumerate() {
-            let x = Self::point(&pose, c.link, &c.point_m);
-            let f = forces_n.fixed_rows::<3>(DIM3 * c_i);
-            for i in 0..m {
-                for j in 0..m {
-                    out[(j, i)] += f.dot(&self.point_hessian(&pose, c.link, &x, i, j));
-                }
-            }
-        }
+        let mut out = Matrix::zeros(self.num_dofs(), self.num_dofs());
+        self.add_jacobian_transpose_derivative(&pose, forces_n, 1.0, &mut out);
         Ok(out)
+    }
+
+    /// `out += sign d(J^T f)/dq` at a pose (`forces_n` of the right length).
+    fn add_jacobian_transpose_derivative(
+        &self,
+        pose: &SpatialPose,
+        forces_n: &Vector,
+        sign: f64,
+        out: &mut Matrix,
+    ) {
+        let points = self.contacts.iter().enumerate().map(|(i, c)| {
+            let f: Vector3<f64> = forces_n.fixed_rows::<3>(DIM3 * i).into_owned();
+            (c.link, Self::point(pose, c.link, &c.point_m), f * sign)
+        });
+        self.add_weighted_hessians(pose, points, out);
     }
 
     /// Linearise the quasistatic equilibrium `G(q) = J^T K (x_eq - x)` at
@@ -413,9 +454,12 @@ impl SpatialModel {
         if !stiffness.iter().all(|v| v.is_finite()) {
             return Err(invalid("stiffness", "must be finite"));
         }
-        let jac = self.contact_jacobian(q)?;
-        let h = self.gravity_jacobian(q)? + jac.transpose() * stiffness * &jac
-            - self.jacobian_transpose_derivative(q, forces_n)?;
+        check_len("forces_n", nd, forces_n.len())?;
+        let pose = self.pose(q)?;
+        let jac = self.contact_jacobian_at(&pose);
+        let mut h = jac.transpose() * stiffness * &jac;
+        self.add_gravity_jacobian(&pose, &mut h);
+        self.add_jacobian_transpose_derivative(&pose, forces_n, -1.0, &mut h);
         Ok((jac, h))
     }
 
@@ -452,8 +496,9 @@ impl SpatialModel {
     ) -> Result<(Vector, Vector), ModelError> {
         check_len("x_eq", DIM3 * self.num_contacts(), x_eq.len())?;
         let residual_at = |q: &Vector| -> Result<(Vector, Vector), ModelError> {
-            let f = stiffness * (x_eq - self.contact_positions(q)?);
-            Ok((self.gravity(q)? - self.contact_jacobian(q)?.transpose() * &f, f))
+            let pose = self.pose(q)?;
+            let f = stiffness * (x_eq - self.contact_positions_at(&pose));
+            Ok((self.gravity_at(&pose) - self.contact_jacobian_at(&pose).transpose() * &f, f))
         };
         let mut q = q0.clone();
         let (mut residual, mut f) = residual_at(&q)?;

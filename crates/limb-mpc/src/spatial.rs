@@ -234,20 +234,20 @@ pub fn solve_spatial_step(
     let lin = model.linearize(q, stiffness, forces_n)?;
     let normals = model.normals(q)?;
     let (qm, fm) = (&lin.dq_dxeq, &lin.df_dxeq);
-    let f_rows = |i: usize| fm.rows(DIM3 * i, DIM3).clone_owned();
-    let f_of = |i: usize| forces_n.fixed_rows::<3>(DIM3 * i).clone_owned();
+    // Each contact's rows of F transposed (3n x 3: F_i^T) and its force now.
+    let ft: Vec<Matrix> = (0..n).map(|i| fm.rows(DIM3 * i, DIM3).transpose()).collect();
+    let f_now: Vec<Vector3<f64>> = (0..n).map(|i| forces_n.fixed_rows::<3>(DIM3 * i).into_owned()).collect();
     // N_i(u) = N0_i + b_i . u, the compressive normal force.
-    let normal0: Vec<f64> = (0..n).map(|i| -normals[i].dot(&f_of(i))).collect();
-    let normal_row: Vec<Vector> = (0..n).map(|i| -(f_rows(i).transpose() * normals[i])).collect();
+    let normal0: Vec<f64> = (0..n).map(|i| -normals[i].dot(&f_now[i])).collect();
+    let normal_row: Vec<Vector> = (0..n).map(|i| -(&ft[i] * normals[i])).collect();
 
     // Cost: alpha |dq_des - Q u|^2 + beta sum |f_i + F_i u|^2
     //       + gamma sum_{i<j} (N_i - N_j)^2, as 1/2 u^T P u + c^T u.
     let mut p = (qm.transpose() * qm) * (2.0 * params.alpha);
     let mut c = -(qm.transpose() * dq_des) * (2.0 * params.alpha);
     for i in 0..n {
-        let fi = f_rows(i);
-        p += (fi.transpose() * &fi) * (2.0 * params.beta);
-        c += (fi.transpose() * f_of(i)) * (2.0 * params.beta);
+        p += (&ft[i] * ft[i].transpose()) * (2.0 * params.beta);
+        c += (&ft[i] * f_now[i]) * (2.0 * params.beta);
         for j in i + 1..n {
             let d = &normal_row[i] - &normal_row[j];
             p += (&d * d.transpose()) * (2.0 * params.gamma);
@@ -275,8 +275,8 @@ pub fn solve_spatial_step(
             for k in 0..facets {
                 let a = 2.0 * std::f64::consts::PI * k as f64 / facets as f64;
                 let cj = t1 * a.cos() + t2 * a.sin();
-                let row = f_rows(i).transpose() * cj - &normal_row[i] * params.mu;
-                lin_rows.push(row, params.mu * normal0[i] - cj.dot(&f_of(i)));
+                let row = &ft[i] * cj - &normal_row[i] * params.mu;
+                lin_rows.push(row, params.mu * normal0[i] - cj.dot(&f_now[i]));
             }
         }
     }
@@ -296,10 +296,9 @@ pub fn solve_spatial_step(
         for i in 0..n {
             // s = (mu N_i, t1 . f_i, t2 . f_i) = b - A u in the cone.
             let (t1, t2) = tangent_basis(&normals[i]);
-            let fi = f_rows(i);
             all.push(-&normal_row[i] * params.mu, params.mu * normal0[i]);
-            all.push(-(fi.transpose() * t1), t1.dot(&f_of(i)));
-            all.push(-(fi.transpose() * t2), t2.dot(&f_of(i)));
+            all.push(-(&ft[i] * t1), t1.dot(&f_now[i]));
+            all.push(-(&ft[i] * t2), t2.dot(&f_now[i]));
             cones.push(SupportedConeT::SecondOrderConeT(3));
         }
     }
