@@ -40,8 +40,8 @@ TARGETS = {
     "vec_speedup": ("native vector env with 2 sub-envs, env steps/s against one env", "x", 1.8, "min"),
     "vec_overhead": ("native vector env's overhead per step over its physics", "%", 5.0, "max"),
     "ppo": ("PPO's evaluation episodes that reach Goal 1 within the training budget", "episodes", 1.0, "min"),
-    "step3d_exact": ("3D controller step with exact cones (Clarabel)", "us", 50.0, "max"),
-    "step3d_pyramid": ("3D controller step with the sampled pyramid (Clarabel; no active set in 3D yet)", "us", 20.0, "max"),
+    "step3d_exact": ("3D controller step with exact cones (active set, sequential QPs)", "us", 50.0, "max"),
+    "step3d_pyramid": ("3D controller step with the sampled pyramid and step directions (active set)", "us", 20.0, "max"),
 }
 
 
@@ -203,15 +203,18 @@ def write(est, text):
     # The 3D step.
     md += ["", "## The 3D controller step (`cargo bench --bench spatial_step`)", ""]
     md.append(
-        "The spatial leg (`SpatialModel::leg()`: 3-DOF hip, knee; two point contacts) held by normal forces, one "
-        "step of `limb_mpc::spatial::solve_spatial_step` towards a lift with abduction, with Eq. 11 and 12 as exact "
-        "second-order cones and in the paper's sampled forms (8-facet friction pyramid, 26 step directions), both "
-        "solved by Clarabel from scratch each step; and the 3D linear model alone."
+        "The spatial leg (`SpatialModel::leg()`: 3-DOF hip, knee) held by normal forces, stepping towards a lift "
+        "with abduction. `SpatialController` (the warm-started active set: sequential QPs for the exact cones, the "
+        "sampled forms' rows posed as they bind; Clarabel when it certifies nothing) over the 12 states of a closed "
+        "loop on the leg's equilibrium, in order, each step warm-started from the one before as in a trial: with "
+        "Eq. 11 and 12 as exact second-order cones, in the paper's sampled forms (8-facet friction pyramid, 26 step "
+        "directions), and with each pad a patch of two points. The same step from Clarabel set up from scratch "
+        "(`solve_spatial_step`), and the 3D linear model alone."
     )
     md += ["", "| what | mean | 95% interval |", "| --- | --- | --- |"]
     md += estimate_rows(est, "3D ")
-    _, exact3 = find(est, "3D step: exact cones")
-    _, pyr3 = find(est, "3D step: 8-facet pyramid")
+    _, exact3 = find(est, "3D controller step, closed loop in order (active set): exact cones")
+    _, pyr3 = find(est, "3D controller step, closed loop in order (active set): 8-facet pyramid")
     if exact3:
         measured["step3d_exact"] = us(exact3[0])
     if pyr3:

@@ -196,9 +196,9 @@ fn iterate(
         let mut alpha = 1.0;
         let mut blocking = None;
         for k in (0..m).filter(|k| !work.contains(k)) {
-            let gp = g.row(k).dot(&step.transpose());
+            let gp = g.row(k).tr_dot(&step);
             if gp > 0.0 {
-                let t = ((h[k] - g.row(k).dot(&x.transpose())) / gp).max(0.0);
+                let t = ((h[k] - g.row(k).tr_dot(&x)) / gp).max(0.0);
                 if t < alpha {
                     alpha = t;
                     blocking = Some(k);
@@ -290,14 +290,16 @@ fn equality_solve(
     if w > n {
         return None;
     }
-    // S = G_W P^-1 G_W^T (w x w), r = -(h_W + G_W P^-1 c).
+    // S = G_W P^-1 G_W^T (w x w), r = -(h_W + G_W P^-1 c). A row's
+    // `tr_dot` sums the same products in the same order as `dot` with the
+    // transposed column (nalgebra's row-vector loop), without allocating it.
     let mut s = Matrix::zeros(w, w);
     let mut r = Vector::zeros(w);
     for (i, &ki) in active.iter().enumerate() {
         for (j, &kj) in active.iter().enumerate() {
-            s[(i, j)] = g.row(ki).dot(&pinv_gt.column(kj).transpose());
+            s[(i, j)] = g.row(ki).tr_dot(&pinv_gt.column(kj));
         }
-        r[i] = -(h[ki] + g.row(ki).dot(&pinv_c.transpose()));
+        r[i] = -(h[ki] + g.row(ki).tr_dot(pinv_c));
     }
     // Dependent active rows make S singular: reject rather than guess.
     let chol = Cholesky::<f64, Dyn>::new(s)?;

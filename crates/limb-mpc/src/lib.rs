@@ -32,7 +32,9 @@
 //!   ([`GravityEstimator`], recursive least squares).
 //! - [`spatial`]: the QP in three dimensions on a
 //!   [`limb_model::SpatialModel`], its step limit and friction cone sampled
-//!   as in the paper or exact second-order cones.
+//!   as in the paper or exact second-order cones, pads as patches of
+//!   points, and its controller ([`spatial::SpatialController`]: the warm
+//!   active set, Clarabel behind it).
 //! - [`error`]: the crate's error type, [`MpcError`].
 //!
 //! ## Example

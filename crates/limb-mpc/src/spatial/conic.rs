@@ -1,0 +1,88 @@
+//! The 3D QP in Clarabel: the linear rows in the non-negative cone and the
+//! exact Eq. 11 and 12 as second-order cones, set up from scratch for each
+//! solve.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
+use limb_model::spatial::DIM3;
+
+use super::params::{SpatialFriction, SpatialQpParams, SpatialStepLimit};
+use super::problem::{Problem, Row};
+use crate::solver::QpStatus;
+use crate::{Matrix, Vector};
+
+/// Clarabel's answer: its status, the minimiser `u` (m) and its iterations.
+pub(crate) struct ConicSolution {
+    pub status: QpStatus,
+    pub u: Vector,
+    pub iterations: u32,
+}
+
+/// Solve `problem` with the exact cones `params` asks for. The solver works
+/// in `v = u / step` (so `|v_e| <= 1` and its absolute tolerances act on
+/// numbers of order one), as the planar controller's does.
+pub(crate) fn solve(problem: &Problem, params: &SpatialQpParams) -> ConicSolution {
+    let s = params.step_limit_m;
+    let nu = problem.c.len();
+    let mut rows: Vec<Row> = problem.rows.clone();
+    rows.extend(problem.pool_rows().map(|r| problem.pool_row(r, params)));
+    let mut cones = vec![SupportedConeT::NonnegativeConeT(rows.len())];
+    if params.friction == SpatialFriction::Exact {
+        for pad in &problem.pads {
+            // (mu N_e, t1 . f_e, t2 . f_e) = b - A u in the cone.
+            let (t1, t2) = pad.tangents;
+            rows.push((-&pad.normal_row * params.mu, params.mu * pad.normal_n));
+            rows.push((-(&pad.ft * t1), t1.dot(&pad.force)));
+            rows.push((-(&pad.ft * t2), t2.dot(&pad.force)));
+            cones.push(SupportedConeT::SecondOrderConeT(3));
+        }
+    }
+    if params.step == SpatialStepLimit::Exact {
+        for e in 0..problem.num_effectors() {
+            // (step, u_e) in the cone.
+            rows.push((Vector::zeros(nu), s));
+            for k in 0..DIM3 {
+                let mut row = Vector::zeros(nu);
+                row[DIM3 * e + k] = -1.0;
+                rows.push((row, 0.0));
+            }
+            cones.push(SupportedConeT::SecondOrderConeT(1 + DIM3));
+        }
+    }
+    let a = Matrix::from_fn(rows.len(), nu, |r, col| rows[r].0[col] * s);
+    let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
+    let c = &problem.c / s;
+    let failed = |status| ConicSolution { status, u: Vector::zeros(nu), iterations: 0 };
+    let Ok(settings) = DefaultSettingsBuilder::default().verbose(false).build() else {
+        return failed(QpStatus::SetupFailed);
+    };
+    let Ok(mut solver) =
+        DefaultSolver::new(&csc(&problem.p, true), c.as_slice(), &csc(&a, false), &b, &cones, settings)
+    else {
+        return failed(QpStatus::SetupFailed);
+    };
+    solver.solve();
+    ConicSolution {
+        status: QpStatus::from(solver.solution.status),
+        u: Vector::from_column_slice(&solver.solution.x) * s,
+        iterations: solver.solution.iterations,
+    }
+}
+
+/// The entries of `a` (those of its upper triangle when `upper`) in
+/// compressed sparse columns, zeros left out.
+fn csc(a: &Matrix, upper: bool) -> CscMatrix<f64> {
+    let (rows, cols) = a.shape();
+    let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
+    for j in 0..cols {
+        for i in 0..rows {
+            let v = a[(i, j)];
+            if v != 0.0 && (!upper || i <= j) {
+                rowval.push(i);
+                nzval.push(v);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(rows, cols, colptr, rowval, nzval)
+}

@@ -1,0 +1,127 @@
+//! The 3D QP's parameters ([`SpatialQpParams`]) and the two forms of each
+//! conic constraint: Eq. 11 ([`SpatialStepLimit`]) and Eq. 12
+//! ([`SpatialFriction`]), sampled as in the paper or exact.
+
+use crate::error::MpcError;
+
+/// Eq. 11 in three dimensions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SpatialStepLimit {
+    /// `s_j . u_i <= step` over this many directions spread over the unit
+    /// sphere ([`super::sphere_directions`]; the polytope contains the ball).
+    Sampled {
+        /// How many directions (at least 6).
+        directions: usize,
+    },
+    /// `|u_i| <= step`, a second-order cone.
+    Exact,
+}
+
+/// Eq. 12 in three dimensions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SpatialFriction {
+    /// `c_j . f_i <= mu N_i` over this many tangent directions, evenly
+    /// around the tangent circle (the paper's sampled cone).
+    Pyramid {
+        /// How many facets (at least 3).
+        facets: usize,
+    },
+    /// `|f_t,i| <= mu N_i`, a second-order cone.
+    Exact,
+}
+
+/// The 3D QP's parameters, with the paper's weights and limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialQpParams {
+    /// `alpha`, weight of the joint-tracking term (Eq. 7), 1/rad^2.
+    pub alpha: f64,
+    /// `beta`, weight of every contact's force term (Eq. 8), 1/N^2.
+    pub beta: f64,
+    /// `gamma`, weight of the normal-force balance term (Eq. 9), 1/N^2.
+    pub gamma: f64,
+    /// The step limit of each effector, m (Eq. 11).
+    pub step_limit_m: f64,
+    /// How Eq. 11 is written.
+    pub step: SpatialStepLimit,
+    /// The controller's friction coefficient (Eq. 12).
+    pub mu: f64,
+    /// How Eq. 12 is written.
+    pub friction: SpatialFriction,
+    /// Smallest compressive normal force, N (Eq. 13).
+    pub f_break_n: f64,
+    /// Largest compressive normal force, N (Eq. 13).
+    pub f_discomfort_n: f64,
+    /// Each joint coordinate's `[min, max]` angle, rad (Eq. 10); empty: none.
+    pub joint_limits_rad: Vec<[f64; 2]>,
+}
+
+impl Default for SpatialQpParams {
+    fn default() -> Self {
+        Self {
+            alpha: 5e8,
+            beta: 500.0,
+            gamma: 1.0,
+            step_limit_m: 0.01,
+            step: SpatialStepLimit::Exact,
+            mu: 0.15,
+            friction: SpatialFriction::Exact,
+            f_break_n: 5.0,
+            f_discomfort_n: 150.0,
+            joint_limits_rad: Vec::new(),
+        }
+    }
+}
+
+fn invalid(field: &str, reason: impl Into<String>) -> MpcError {
+    MpcError::InvalidParameter { field: field.into(), reason: reason.into() }
+}
+
+impl SpatialQpParams {
+    /// Check every field for a model with `dofs` joint coordinates.
+    pub fn validate(&self, dofs: usize) -> Result<(), MpcError> {
+        limb_model::check::all_positive(&[
+            ("alpha", self.alpha),
+            ("step_limit_m", self.step_limit_m),
+            ("mu", self.mu),
+            ("f_discomfort_n", self.f_discomfort_n),
+        ])?;
+        limb_model::check::all_non_negative(&[
+            ("beta", self.beta),
+            ("gamma", self.gamma),
+            ("f_break_n", self.f_break_n),
+        ])?;
+        if self.f_break_n >= self.f_discomfort_n {
+            return Err(invalid("f_break_n", "must be below f_discomfort_n"));
+        }
+        if let SpatialStepLimit::Sampled { directions } = self.step
+            && directions < 6
+        {
+            return Err(invalid("step.directions", format!("needs at least 6, got {directions}")));
+        }
+        if let SpatialFriction::Pyramid { facets } = self.friction
+            && facets < 3
+        {
+            return Err(invalid("friction.facets", format!("needs at least 3, got {facets}")));
+        }
+        if !self.joint_limits_rad.is_empty() {
+            if self.joint_limits_rad.len() != dofs {
+                return Err(invalid(
+                    "joint_limits_rad",
+                    format!(
+                        "needs one [min, max] per joint coordinate ({dofs}), got {}",
+                        self.joint_limits_rad.len()
+                    ),
+                ));
+            }
+            for (j, l) in self.joint_limits_rad.iter().enumerate() {
+                if !(l[0].is_finite() && l[1].is_finite() && l[0] < l[1]) {
+                    return Err(invalid(
+                        &format!("joint_limits_rad[{j}]"),
+                        format!("needs min < max, got {l:?}"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
