@@ -21,7 +21,9 @@ use limb_cli::{by_name, draw_legend, register_font, say};
 #[command(name = "lift_leg", version)]
 struct Args {
     /// The limb: `leg` (the ragdoll of the paper's world, the default),
-    /// `arm`, `leg3`, or a limb description file (`.toml` or `.json`, as
+    /// `arm`, `leg3`, `leg3d` (the spatial leg in the 3D world: its angles
+    /// are hip flexion, abduction, rotation and knee, relative, rad), or a
+    /// limb description file (`.toml` or `.json`, as
     /// `crates/limb-sim/limbs/leg3.toml`).
     #[arg(long, default_value = "leg")]
     limb: String,
@@ -78,6 +80,9 @@ fn writable_dir(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
 
 fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let args = Args::parse();
+    if args.limb == "leg3d" {
+        return run_3d(&args);
+    }
     let preset = args.preset.unwrap_or_default();
     let base = limb_trial(&args.limb, preset)?;
     let mut cfg = match &args.trial {
@@ -327,4 +332,75 @@ fn plot_poses(r: &TrialResult, path: &Path) -> PlotResult {
     }
     root.present()?;
     Ok(())
+}
+
+/// `--limb leg3d`: the spatial leg lifted in the 3D world
+/// (`limb::sim3d::run_spatial_trial`); `--trial` reads a
+/// `SpatialTrialConfig`, `--goal`/`--start` its joint coordinates,
+/// `--stiffness` and `--mass-error` as for the planar leg.
+fn run_3d(args: &Args) -> Result<bool, Box<dyn std::error::Error>> {
+    use limb::sim3d::{SpatialTrialConfig, run_spatial_trial};
+    if args.preset.is_some() || args.length_error.is_some() {
+        return Err("--preset and --length-error are not offered for leg3d".into());
+    }
+    let mut cfg: SpatialTrialConfig = match &args.trial {
+        Some(path) => {
+            limb::sim::parse::from_value(read_doc(path)?).map_err(|e| format!("{}: {e}", path.display()))?
+        }
+        None => SpatialTrialConfig::default(),
+    };
+    for (what, given, into) in
+        [("--goal", &args.goal, &mut cfg.q_goal_rad), ("--start", &args.start, &mut cfg.q_start_rad)]
+    {
+        if let Some(q) = given {
+            if q.len() != 4 {
+                return Err(format!(
+                    "{what} needs 4 angles (hip flexion, abduction, rotation; knee), got {q:?}"
+                )
+                .into());
+            }
+            *into = q.clone();
+        }
+    }
+    if let Some(s) = args.stiffness {
+        cfg.world.effector.stiffness_n_per_m = s.values().0;
+        cfg.world.effector.damping_ns_per_m = s.values().1;
+    }
+    if let Some(e) = args.mass_error {
+        // The model is (1 + e) times the true leg: the world's leg is the
+        // model's divided by that.
+        cfg.world.mass_scale = 1.0 / (1.0 + e);
+    }
+    writable_dir(&args.out)?;
+    say!(
+        "Lifting the spatial leg from {:?} to {:?} rad (hip flexion, abduction, rotation; knee; K = {} N/m)",
+        cfg.q_start_rad,
+        cfg.q_goal_rad,
+        cfg.world.effector.stiffness_n_per_m
+    );
+    let wall = std::time::Instant::now();
+    let s = run_spatial_trial(&cfg)?;
+    let wall_s = wall.elapsed().as_secs_f64();
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+    say!("{:<28} {:>12}", "reached the goal", s.reached);
+    say!("{:<28} {:>12}", "completed (lift, hold, return)", s.completed);
+    say!("{:<28} {:>12.4}", "goal error (rad)", s.goal_error_rad);
+    say!("{:<28} {:>12}", "lift time (s)", opt(s.lift_s));
+    say!("{:<28} {:>12}", "return time (s)", opt(s.return_s));
+    say!("{:<28} {:>12.2}", "peak normal force (N)", s.max_normal_force_n);
+    say!("{:<28} {:>12.2}", "least normal force (N)", s.min_normal_force_n);
+    say!("{:<28} {:>12.2}", "largest slip (cm)", 100.0 * s.max_slip_m);
+    say!("{:<28} {:>12}", "contact lost", s.contact_lost);
+    say!("{:<28} {:>12}", "steps by the active set", format!("{}/{}", s.active_set_steps, s.control_steps));
+    say!(
+        "simulated {:.1} s in {:.2} s of wall time ({:.0}x real time)",
+        s.duration_s,
+        wall_s,
+        s.duration_s / wall_s
+    );
+    let path = args.out.join("summary3d.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&s)?)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    say!("wrote {}", path.display());
+    Ok(s.reached && s.completed)
 }

@@ -8,6 +8,8 @@
 //!   model ([`limb_model`]).
 //! - [`mpc`]: the controller's QP and the waypoint follower ([`limb_mpc`]).
 //! - [`sim`]: the Rapier world, trials and metrics ([`limb_sim`]).
+//! - [`sim3d`]: the Rapier 3D world of the spatial leg and the 3D trial
+//!   ([`limb_sim3d`]).
 //!
 //! The README follows; its Rust examples are compiled and run as this
 //! crate's doctests.
@@ -17,4 +19,5 @@
 pub use limb_model as model;
 pub use limb_mpc as mpc;
 pub use limb_sim as sim;
+pub use limb_sim3d as sim3d;
 pub use nalgebra;

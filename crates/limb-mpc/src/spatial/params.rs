@@ -2,10 +2,14 @@
 //! conic constraint: Eq. 11 ([`SpatialStepLimit`]) and Eq. 12
 //! ([`SpatialFriction`]), sampled as in the paper or exact.
 
+use serde::{Deserialize, Serialize};
+
 use crate::error::MpcError;
 
-/// Eq. 11 in three dimensions.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Eq. 11 in three dimensions (serde: `"exact"` or `{ sampled = {
+/// directions = 26 } }`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum SpatialStepLimit {
     /// `s_j . u_i <= step` over this many directions spread over the unit
     /// sphere ([`super::sphere_directions`]; the polytope contains the ball).
@@ -17,8 +21,10 @@ pub enum SpatialStepLimit {
     Exact,
 }
 
-/// Eq. 12 in three dimensions.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Eq. 12 in three dimensions (serde: `"exact"` or `{ pyramid = { facets
+/// = 8 } }`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum SpatialFriction {
     /// `c_j . f_i <= mu N_i` over this many tangent directions, evenly
     /// around the tangent circle (the paper's sampled cone).
@@ -31,7 +37,8 @@ pub enum SpatialFriction {
 }
 
 /// The 3D QP's parameters, with the paper's weights and limits.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct SpatialQpParams {
     /// `alpha`, weight of the joint-tracking term (Eq. 7), 1/rad^2.
     pub alpha: f64,

@@ -1,0 +1,26 @@
+//! # limb-sim3d
+//!
+//! The paper's repositioning task in three dimensions: a Rapier 3D world of
+//! a supine leg (`limb_model::SpatialModel::leg()`: a spherical hip, a
+//! hinged knee) held from below by two box pads on Cartesian impedances,
+//! and the trial of the 3D controller (`limb_mpc::spatial`) in it.
+//!
+//! Contents:
+//! - [`config`]: [`SpatialWorldConfig`], the world's parameters.
+//! - [`world`]: [`SpatialWorld`], built, stepped at the physics rate and
+//!   sensed as a robot would.
+//! - [`trial`]: [`run_spatial_trial`], the lift, hold and return of the
+//!   planar trial, and its [`SpatialTrialSummary`].
+//! - [`angles`]: joint coordinates from the links' rotations.
+//! - [`error`]: the crate's error type, [`Sim3dError`].
+
+pub mod angles;
+pub mod config;
+pub mod error;
+pub mod trial;
+pub mod world;
+
+pub use config::{SpatialEffectorConfig, SpatialWorldConfig};
+pub use error::Sim3dError;
+pub use trial::{SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial};
+pub use world::{SpatialSensed, SpatialWorld};

@@ -1,0 +1,274 @@
+//! One trial in the 3D world ([`run_spatial_trial`]): the planar trial's
+//! protocol (place, settle, lift, hold, return) with the 3D controller
+//! ([`SpatialController`]) at the control rate and the effectors at the
+//! physics rate, and what it measured ([`SpatialTrialSummary`]).
+
+use limb_model::spatial::DIM3;
+use limb_model::{Matrix, SpatialContact, SpatialModel, Vector};
+use limb_mpc::spatial::{SpatialController, SpatialEffectors, SpatialMethod, SpatialQpParams};
+use limb_mpc::{FollowerParams, QpSolverUsed, Task};
+use serde::{Deserialize, Serialize};
+
+use crate::config::SpatialWorldConfig;
+use crate::error::{Sim3dError, config_err};
+use crate::world::SpatialWorld;
+
+/// A pad counts as off the limb while its normal force is below this, N:
+/// the pads press with at least the QP's `f_break` (5 N by default), and a
+/// tenth of that is no hold.
+pub const CONTACT_LOST_BELOW_N: f64 = 0.5;
+
+/// ... for this many physics steps in a row (50 ms: longer than a contact's
+/// bounce at 1 kHz, shorter than one control period).
+pub const CONTACT_LOST_STEPS: usize = 50;
+
+/// One 3D trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpatialTrialConfig {
+    /// The world.
+    pub world: SpatialWorldConfig,
+    /// The start: hip flexion, abduction, rotation, knee, rad.
+    pub q_start_rad: Vec<f64>,
+    /// The goal, rad.
+    pub q_goal_rad: Vec<f64>,
+    /// Held at the goal, s.
+    pub hold_s: f64,
+    /// The pads settle under the leg for this long before the lift, s.
+    pub settle_s: f64,
+    /// The controller's rate, Hz (the paper's 3 Hz).
+    pub control_rate_hz: f64,
+    /// A move that has not reached its goal after this long ends the trial, s.
+    pub move_timeout_s: f64,
+    /// The 3D QP.
+    pub qp: SpatialQpParams,
+    /// The waypoint follower.
+    pub follower: FollowerParams,
+    /// The controller's model of each pad: a patch of two contact points
+    /// this far either side of the pad's centre line, m (half the pad's
+    /// face width: the tissue pressed flat under it); 0: one point.
+    pub patch_half_width_m: f64,
+}
+
+impl Default for SpatialTrialConfig {
+    fn default() -> Self {
+        Self {
+            world: SpatialWorldConfig::default(),
+            q_start_rad: vec![0.15, 0.0, 0.0, -0.15],
+            q_goal_rad: vec![0.45, 0.15, 0.0, -0.3],
+            hold_s: 2.0,
+            settle_s: 1.0,
+            control_rate_hz: 3.0,
+            move_timeout_s: 60.0,
+            qp: SpatialQpParams::default(),
+            follower: FollowerParams::default(),
+            patch_half_width_m: 0.075,
+        }
+    }
+}
+
+/// What a 3D trial measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpatialTrialSummary {
+    /// The lift reached the goal (within the follower's goal threshold)
+    /// before its timeout.
+    pub reached: bool,
+    /// The lift, the hold and the return all ended.
+    pub completed: bool,
+    /// How long the lift took, s.
+    pub lift_s: Option<f64>,
+    /// How long the return took, s.
+    pub return_s: Option<f64>,
+    /// The largest joint error from the goal when the lift ended (or timed
+    /// out), rad.
+    pub goal_error_rad: f64,
+    /// The largest joint error from the start at the end, rad.
+    pub final_error_rad: f64,
+    /// The largest compressive normal force of a pad at any physics step
+    /// after settling, N.
+    pub max_normal_force_n: f64,
+    /// The smallest, N.
+    pub min_normal_force_n: f64,
+    /// The largest slip of a pad on its link, m.
+    pub max_slip_m: f64,
+    /// A pad was off the limb ([`CONTACT_LOST_BELOW_N`] for
+    /// [`CONTACT_LOST_STEPS`]).
+    pub contact_lost: bool,
+    /// Both were at once.
+    pub dropped: bool,
+    /// Control steps taken.
+    pub control_steps: usize,
+    /// Steps the active set answered.
+    pub active_set_steps: usize,
+    /// Steps that commanded nothing (the QP failed).
+    pub failed_steps: usize,
+    /// Simulated time, s.
+    pub duration_s: f64,
+}
+
+/// The effectors' equilibrium positions that hold the nominal leg at `q`
+/// with normal forces alone (`J^T f = G` in least squares, each pad pushing
+/// along its normal), stiffness `k_n_per_m`.
+pub fn holding_equilibrium(model: &SpatialModel, q: &Vector, k_n_per_m: f64) -> Result<Vector, Sim3dError> {
+    let (jac, g) = (model.contact_jacobian(q)?, model.gravity(q)?);
+    let normals = model.normals(q)?;
+    let (m, n) = (model.num_dofs(), model.num_contacts());
+    let a = Matrix::from_fn(m, n, |r, i| -(jac.view((DIM3 * i, 0), (DIM3, m)).transpose() * normals[i])[r]);
+    let normal = a
+        .svd(true, true)
+        .solve(&g, 1e-12)
+        .map_err(|e| Sim3dError::Simulation(format!("no normal forces hold the start: {e}")))?;
+    let x = model.contact_positions(q)?;
+    Ok(Vector::from_fn(DIM3 * n, |r, _| x[r] - normal[r / DIM3] * normals[r / DIM3][r % DIM3] / k_n_per_m))
+}
+
+fn check(cfg: &SpatialTrialConfig) -> Result<(), Sim3dError> {
+    cfg.world.validate()?;
+    for (field, v) in
+        [("hold_s", cfg.hold_s), ("settle_s", cfg.settle_s), ("patch_half_width_m", cfg.patch_half_width_m)]
+    {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(config_err(field, format!("must be finite and non-negative, got {v}")));
+        }
+    }
+    for (field, v) in [("control_rate_hz", cfg.control_rate_hz), ("move_timeout_s", cfg.move_timeout_s)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(config_err(field, format!("must be finite and positive, got {v}")));
+        }
+    }
+    if 1.0 / cfg.control_rate_hz < cfg.world.dt_s {
+        return Err(config_err("control_rate_hz", "must be below the physics rate"));
+    }
+    for (field, q) in [("q_start_rad", &cfg.q_start_rad), ("q_goal_rad", &cfg.q_goal_rad)] {
+        if q.len() != 4 || !q.iter().all(|v| v.is_finite()) {
+            return Err(config_err(field, format!("needs 4 finite angles (hip z, y, x; knee), got {q:?}")));
+        }
+    }
+    Ok(())
+}
+
+/// Each pad's force (stacked `3n`) shared by its patch's two points at
+/// `-h` and `+h` across the face by the lever rule on its centre of
+/// pressure `offsets_m`; unchanged for `h = 0`.
+fn split(forces_n: &Vector, offsets_m: &[f64], h: f64) -> Vector {
+    if h <= 0.0 {
+        return forces_n.clone();
+    }
+    let n = offsets_m.len();
+    let mut out = Vector::zeros(2 * DIM3 * n);
+    for (i, &o) in offsets_m.iter().enumerate() {
+        let plus = (0.5 + o / (2.0 * h)).clamp(0.0, 1.0);
+        let f = forces_n.fixed_rows::<3>(DIM3 * i);
+        out.fixed_rows_mut::<3>(DIM3 * 2 * i).copy_from(&(f * (1.0 - plus)));
+        out.fixed_rows_mut::<3>(DIM3 * (2 * i + 1)).copy_from(&(f * plus));
+    }
+    out
+}
+
+/// Run one trial: place the pads under the leg at the start, settle, lift
+/// to the goal, hold, return.
+pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary, Sim3dError> {
+    check(cfg)?;
+    let model = SpatialModel::leg();
+    let k = cfg.world.effector.stiffness_n_per_m;
+    let start = Vector::from_column_slice(&cfg.q_start_rad);
+    let goal = Vector::from_column_slice(&cfg.q_goal_rad);
+    let mut x_eq = holding_equilibrium(&model, &start, k)?;
+    let mut world = SpatialWorld::new(&cfg.world, &start, &x_eq)?;
+    let n = model.num_contacts();
+    let h = cfg.patch_half_width_m;
+    let (patches, effectors) = if h > 0.0 {
+        let points = model
+            .contacts()
+            .iter()
+            .flat_map(|c| [-h, h].map(|z| SpatialContact { point_m: [c.point_m[0], c.point_m[1], z], ..*c }))
+            .collect();
+        (model.with_contacts(points)?, SpatialEffectors::patches(n, 2)?)
+    } else {
+        (model.clone(), SpatialEffectors::one_per_contact(n))
+    };
+    let stiffness = effectors.shared_stiffness(&vec![k; n])?;
+    let mut controller =
+        SpatialController::new(patches, effectors, stiffness, cfg.qp.clone(), SpatialMethod::WarmActiveSet)?;
+    let mut task = Task::lift_and_return(&start, &goal, cfg.hold_s, cfg.follower)?;
+    let dt = cfg.world.dt_s;
+    world.step_n((cfg.settle_s / dt).round() as usize)?;
+    let per_tick = ((1.0 / cfg.control_rate_hz) / dt).round().max(1.0) as usize;
+    let t0 = world.time_s();
+    let mut s = SpatialTrialSummary {
+        reached: false,
+        completed: false,
+        lift_s: None,
+        return_s: None,
+        goal_error_rad: f64::NAN,
+        final_error_rad: f64::NAN,
+        max_normal_force_n: 0.0,
+        min_normal_force_n: f64::INFINITY,
+        max_slip_m: 0.0,
+        contact_lost: false,
+        dropped: false,
+        control_steps: 0,
+        active_set_steps: 0,
+        failed_steps: 0,
+        duration_s: 0.0,
+    };
+    let mut low = vec![0usize; n];
+    let (mut phase, mut phase_start) = (0usize, t0);
+    loop {
+        let sensed = world.sense();
+        let cmd = task.update(&sensed.q, sensed.t_s)?;
+        if cmd.phase != phase {
+            let took = sensed.t_s - phase_start;
+            match phase {
+                0 => {
+                    s.reached = true;
+                    s.lift_s = Some(took);
+                    s.goal_error_rad = (&sensed.q - &goal).amax();
+                }
+                2 => s.return_s = Some(took),
+                _ => {}
+            }
+            (phase, phase_start) = (cmd.phase, sensed.t_s);
+        }
+        if cmd.done {
+            s.completed = true;
+            break;
+        }
+        let in_move = phase != 1;
+        if in_move && sensed.t_s - phase_start > cfg.move_timeout_s {
+            if phase == 0 {
+                s.goal_error_rad = (&sensed.q - &goal).amax();
+            }
+            break;
+        }
+        let forces = split(&sensed.forces_n, &sensed.pressure_offsets_m, h);
+        let step = controller.step(&sensed.q, &forces, &cmd.dq_des)?;
+        s.control_steps += 1;
+        s.active_set_steps += usize::from(step.solver == QpSolverUsed::ActiveSet);
+        s.failed_steps += usize::from(step.solver == QpSolverUsed::None);
+        for i in 0..n {
+            let mut xi = x_eq.fixed_rows_mut::<3>(DIM3 * i);
+            xi += step.dx_eq.fixed_rows::<3>(DIM3 * i);
+        }
+        world.set_equilibrium(&x_eq)?;
+        for _ in 0..per_tick {
+            world.step()?;
+            let mut lost_now = 0;
+            for (i, low_i) in low.iter_mut().enumerate() {
+                let normal = world.normal_force_n(i);
+                s.max_normal_force_n = s.max_normal_force_n.max(normal);
+                s.min_normal_force_n = s.min_normal_force_n.min(normal);
+                s.max_slip_m = s.max_slip_m.max(world.slip_m(i));
+                *low_i = if normal < CONTACT_LOST_BELOW_N { *low_i + 1 } else { 0 };
+                if *low_i >= CONTACT_LOST_STEPS {
+                    s.contact_lost = true;
+                    lost_now += 1;
+                }
+            }
+            s.dropped |= lost_now == n;
+        }
+    }
+    s.final_error_rad = (&world.joint_angles() - &start).amax();
+    s.duration_s = world.time_s() - t0;
+    Ok(s)
+}

@@ -1,0 +1,422 @@
+//! [`SpatialWorld`]: the Rapier 3D world of a [`SpatialWorldConfig`]: the
+//! spatial leg (capsule thigh and shank, a spherical hip fixed in space, a
+//! hinged knee), two box pads under it on Cartesian impedances, a bed
+//! below; stepped at the physics rate and sensed as a robot would (joint
+//! angles, each pad's force on the limb as an F/T sensor reads it, the
+//! pads' positions).
+
+use std::collections::VecDeque;
+
+use limb_model::spatial::DIM3;
+use limb_model::{LimbParams, SpatialModel, Vector};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+
+use crate::angles::{about_z, zyx};
+use crate::config::SpatialWorldConfig;
+use crate::error::{Sim3dError, config_err};
+
+/// Rapier's 3-vector (glam).
+type V3 = rapier3d_f64::math::Vector;
+/// Rapier's rotation (glam's quaternion).
+type Rot = rapier3d_f64::math::Rotation;
+
+fn na(v: V3) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+fn gl(v: &Vector3<f64>) -> V3 {
+    V3::new(v.x, v.y, v.z)
+}
+
+fn to_rot(m: &Matrix3<f64>) -> Rot {
+    let q = UnitQuaternion::from_matrix(m);
+    Rot::from_xyzw(q.i, q.j, q.k, q.w)
+}
+
+fn to_matrix(r: &Rot) -> Matrix3<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(r.w, r.x, r.y, r.z)).to_rotation_matrix().into_inner()
+}
+
+/// Collision groups: the bed (1), the leg (2), the pads (3). The leg's
+/// links do not touch each other (the knee holds them); the pads touch
+/// only the leg.
+const G_BED: Group = Group::GROUP_1;
+const G_LEG: Group = Group::GROUP_2;
+const G_PAD: Group = Group::GROUP_3;
+
+/// The thickness of the flat slab under each link, m: thin against the
+/// link's radius, thick enough for the contact solver.
+const SLAB_THICKNESS_M: f64 = 0.01;
+
+/// One pad: its body, the link it holds, its rotation relative to that
+/// link, and what the impedance and the contact did at the last step.
+#[derive(Debug, Clone)]
+struct Pad {
+    body: RigidBodyHandle,
+    collider: ColliderHandle,
+    link: usize,
+    /// The point on the link the pad's face centre started at (link frame).
+    contact_local_m: Vector3<f64>,
+    x_eq: Vector3<f64>,
+    /// The impedance force applied this step (with the weight's
+    /// compensation), N.
+    applied_n: Vector3<f64>,
+}
+
+/// What the controller can measure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialSensed {
+    /// Simulated time, s.
+    pub t_s: f64,
+    /// The joint coordinates of `SpatialModel::leg()`: hip flexion,
+    /// abduction, rotation, knee, rad.
+    pub q: Vector,
+    /// Each pad's force on the limb (stacked `3n`), averaged over
+    /// `force_smoothing_steps` steps, N.
+    pub forces_n: Vector,
+    /// Where each pad's normal force acts across its face (from the face's
+    /// centre line, towards the link frame's `+z`), averaged like
+    /// `forces_n`, m.
+    pub pressure_offsets_m: Vec<f64>,
+    /// The centres of the pads' faces (stacked `3n`), m.
+    pub contact_m: Vector,
+    /// The effectors' equilibrium positions (stacked `3n`), m.
+    pub x_eq: Vector,
+}
+
+/// The 3D world.
+pub struct SpatialWorld {
+    cfg: SpatialWorldConfig,
+    model: SpatialModel,
+    world: PhysicsWorld,
+    links: Vec<RigidBodyHandle>,
+    link_colliders: Vec<ColliderHandle>,
+    pads: Vec<Pad>,
+    /// The last steps' forces of the pads on the limb and their centres of
+    /// pressure across the face.
+    history: VecDeque<(Vec<Vector3<f64>>, Vec<f64>)>,
+    t_s: f64,
+}
+
+impl std::fmt::Debug for SpatialWorld {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SpatialWorld").field("t_s", &self.t_s).finish()
+    }
+}
+
+impl SpatialWorld {
+    /// The world with the leg at joint coordinates `q0` (4), each pad's face
+    /// centre at its contact of `SpatialModel::leg()` and its equilibrium
+    /// `x_eq0` (stacked `3n`, m).
+    pub fn new(cfg: &SpatialWorldConfig, q0: &Vector, x_eq0: &Vector) -> Result<Self, Sim3dError> {
+        cfg.validate()?;
+        let model = SpatialModel::leg();
+        let n = model.num_contacts();
+        model.check_q(q0)?;
+        if x_eq0.len() != DIM3 * n || !x_eq0.iter().all(|v| v.is_finite()) {
+            return Err(config_err("x_eq0", format!("needs {} finite coordinates", DIM3 * n)));
+        }
+        let planar = LimbParams::leg();
+        let pose = model.pose(q0)?;
+        let mut world = PhysicsWorld::new();
+        world.gravity = V3::new(0.0, -cfg.gravity_mps2, 0.0);
+        world.integration_parameters.dt = cfg.dt_s;
+        world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
+        let groups = |own, with| InteractionGroups::new(own, with, InteractionTestMode::And);
+
+        // The bed: a fixed slab below the leg's lowest point.
+        let lowest = (0..model.num_links())
+            .flat_map(|k| [pose.origins[k].y, pose.origins[k + 1].y].map(|y| y - planar.links[k].radius_m))
+            .fold(f64::INFINITY, f64::min);
+        let bed = world.insert_body(RigidBodyBuilder::fixed().translation(V3::new(
+            0.4,
+            lowest - cfg.bed_gap_m - 0.05,
+            0.0,
+        )));
+        world.insert_collider(
+            ColliderBuilder::cuboid(1.5, 0.05, 0.6).collision_groups(groups(G_BED, G_LEG)),
+            Some(bed),
+        );
+
+        // The pelvis, fixed: the hip's socket.
+        let pelvis = world.insert_body(RigidBodyBuilder::fixed());
+        let mut links = Vec::new();
+        let mut link_colliders = Vec::new();
+        let e = &cfg.effector;
+        for (k, l) in model.links().iter().enumerate() {
+            let r = planar.links[k].radius_m;
+            let m = l.mass_kg * cfg.mass_scale;
+            // A solid cylinder's inertia about its centre of mass.
+            let along = 0.5 * m * r * r;
+            let across = m * (3.0 * r * r + l.length_m * l.length_m) / 12.0;
+            let props = MassProperties::new(
+                V3::new(l.com_m[0], l.com_m[1], l.com_m[2]),
+                m,
+                V3::new(along, across, across),
+            );
+            let body = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(Pose::from_parts(gl(&pose.origins[k]), to_rot(&pose.rotations[k])))
+                    .additional_mass_properties(props)
+                    .can_sleep(false),
+            );
+            let leg = groups(G_LEG, G_BED.union(G_PAD));
+            link_colliders.push(
+                world.insert_collider(
+                    ColliderBuilder::capsule_x(0.5 * l.length_m, r)
+                        .translation(V3::new(0.5 * l.length_m, 0.0, 0.0))
+                        .density(0.0)
+                        .friction(e.friction)
+                        .collision_groups(leg),
+                    Some(body),
+                ),
+            );
+            // The soft tissue a pad presses flat: a slab under the link as
+            // wide as the pad's face, its underside where the capsule's is.
+            let t = SLAB_THICKNESS_M;
+            link_colliders.push(
+                world.insert_collider(
+                    ColliderBuilder::cuboid(0.5 * l.length_m, 0.5 * t, 0.5 * cfg.tissue_width_m)
+                        .translation(V3::new(0.5 * l.length_m, -r + 0.5 * t, 0.0))
+                        .density(0.0)
+                        .friction(e.friction)
+                        .collision_groups(leg),
+                    Some(body),
+                ),
+            );
+            links.push(body);
+        }
+        let hip = SphericalJointBuilder::new().local_anchor1(V3::ZERO).local_anchor2(V3::ZERO);
+        world.insert_impulse_joint(pelvis, links[0], hip);
+        let knee = RevoluteJointBuilder::new(V3::Z)
+            .local_anchor1(V3::new(model.links()[0].length_m, 0.0, 0.0))
+            .local_anchor2(V3::ZERO);
+        world.insert_impulse_joint(links[0], links[1], knee);
+
+        let mut pads = Vec::new();
+        for (i, c) in model.contacts().iter().enumerate() {
+            let rotation = pose.rotations[c.link];
+            let face = pose.origins[c.link] + rotation * Vector3::from(c.point_m);
+            let outward = rotation * Vector3::from(c.normal);
+            // The box's centre half its height beyond the face, away from the limb.
+            let centre = face + outward * (0.5 * e.height_m);
+            let body = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(Pose::from_parts(gl(&centre), to_rot(&rotation)))
+                    .can_sleep(false),
+            );
+            let collider = world.insert_collider(
+                ColliderBuilder::cuboid(0.5 * e.face_length_m, 0.5 * e.height_m, 0.5 * e.face_width_m)
+                    .mass(e.mass_kg)
+                    .friction(e.friction)
+                    .collision_groups(groups(G_PAD, G_LEG)),
+                Some(body),
+            );
+            pads.push(Pad {
+                body,
+                collider,
+                link: c.link,
+                contact_local_m: Vector3::from(c.point_m),
+                x_eq: x_eq0.fixed_rows::<3>(DIM3 * i).into_owned(),
+                applied_n: Vector3::zeros(),
+            });
+        }
+        Ok(Self {
+            cfg: cfg.clone(),
+            model,
+            world,
+            links,
+            link_colliders,
+            pads,
+            history: VecDeque::new(),
+            t_s: 0.0,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SpatialWorldConfig {
+        &self.cfg
+    }
+
+    /// Simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.t_s
+    }
+
+    /// The centre of pad `i`'s face, m.
+    fn face_center(&self, i: usize) -> Vector3<f64> {
+        let b = &self.world.bodies[self.pads[i].body];
+        let r = to_matrix(b.rotation());
+        // The face is the box's side towards the limb: `+y` of the pad's
+        // frame (the link's frame at the start, whose contact normal is -y).
+        na(b.translation()) + r * Vector3::new(0.0, 0.5 * self.cfg.effector.height_m, 0.0)
+    }
+
+    /// One physics step: each pad's impedance `K (x_eq - x) - D x_dot` plus
+    /// its weight, its rotation servoed to the link's, Rapier, and each
+    /// pad's force on the limb from its momentum (`m dv/dt` less the forces
+    /// applied: what an F/T sensor between pad and limb reads).
+    pub fn step(&mut self) -> Result<(), Sim3dError> {
+        let e = self.cfg.effector.clone();
+        let g = self.cfg.gravity_mps2;
+        let mut before = Vec::with_capacity(self.pads.len());
+        // The pads turn with the limb's flexion and abduction and hold their
+        // roll: the limb's pose with the hip's rotation at zero.
+        let mut level = self.joint_angles();
+        level[2] = 0.0;
+        let level = self.model.pose(&level)?;
+        for i in 0..self.pads.len() {
+            let x = self.face_center(i);
+            let target = level.rotations[self.pads[i].link];
+            let pad = &mut self.pads[i];
+            let body = &mut self.world.bodies[pad.body];
+            let v = na(body.linvel());
+            let weight = Vector3::new(0.0, body.mass() * g, 0.0);
+            let f = (pad.x_eq - x) * e.stiffness_n_per_m - v * e.damping_ns_per_m + weight;
+            body.reset_forces(true);
+            body.add_force(gl(&f), true);
+            pad.applied_n = f;
+            // Rotation error as a rotation vector, in the world frame.
+            let err =
+                nalgebra::Rotation3::from_matrix_unchecked(target * to_matrix(body.rotation()).transpose());
+            body.set_angvel(gl(&(err.scaled_axis() * e.rotation_rate_per_s)), true);
+            before.push(v);
+        }
+        self.world.step();
+        self.t_s += self.cfg.dt_s;
+        let (mut forces, mut offsets) = if self.history.len() >= self.cfg.force_smoothing_steps {
+            self.history.pop_front().unwrap_or_default()
+        } else {
+            (Vec::with_capacity(self.pads.len()), Vec::with_capacity(self.pads.len()))
+        };
+        forces.clear();
+        offsets.clear();
+        for i in 0..self.pads.len() {
+            offsets.push(self.pressure_offset_m(i));
+        }
+        for (pad, v0) in self.pads.iter().zip(&before) {
+            let body = &self.world.bodies[pad.body];
+            let m = body.mass();
+            // m dv/dt = applied + gravity + contact: the contact on the pad,
+            // and its opposite on the limb.
+            let dv = na(body.linvel()) - v0;
+            let gravity = Vector3::new(0.0, -m * self.cfg.gravity_mps2, 0.0);
+            let on_pad = dv * (m / self.cfg.dt_s) - pad.applied_n - gravity;
+            forces.push(-on_pad);
+        }
+        if !forces.iter().all(|f| f.iter().all(|c| c.is_finite())) {
+            return Err(Sim3dError::Simulation(format!("non-finite contact force at t = {:.3} s", self.t_s)));
+        }
+        self.history.push_back((forces, offsets));
+        Ok(())
+    }
+
+    /// Where pad `i`'s normal force acts across its face at the last step
+    /// (along the pad frame's `z`, from the face's centre line), m: the mean
+    /// of the contact points weighted by the solver's normal impulses, as
+    /// an F/T sensor's moment gives it. 0 without contact.
+    fn pressure_offset_m(&self, i: usize) -> f64 {
+        let pad = &self.pads[i];
+        let pose = self.world.bodies[pad.body].position();
+        let (mut total, mut moment) = (0.0, 0.0);
+        for &leg in &self.link_colliders {
+            let Some(pair) = self.world.narrow_phase.contact_pair(pad.collider, leg) else { continue };
+            let pos1 = self.world.colliders[pair.collider1].position();
+            for m in pair.solver_manifolds() {
+                for p in &m.points {
+                    let local = pose.inverse_transform_point(pos1.transform_point(p.local_p1));
+                    total += p.data.impulse;
+                    moment += p.data.impulse * local.z;
+                }
+            }
+        }
+        if total > 0.0 { moment / total } else { 0.0 }
+    }
+
+    /// `n` physics steps.
+    pub fn step_n(&mut self, n: usize) -> Result<(), Sim3dError> {
+        (0..n).try_for_each(|_| self.step())
+    }
+
+    /// The joint coordinates now: the hip's z-y-x angles of the thigh
+    /// (the pelvis does not turn), the knee's of the shank relative to it.
+    pub fn joint_angles(&self) -> Vector {
+        let r0 = to_matrix(self.world.bodies[self.links[0]].rotation());
+        let r1 = to_matrix(self.world.bodies[self.links[1]].rotation());
+        let [a, b, c] = zyx(&r0);
+        Vector::from_row_slice(&[a, b, c, about_z(&(r0.transpose() * r1))])
+    }
+
+    /// Each pad's force on the limb at the last step, N (stacked `3n`).
+    pub fn last_forces_n(&self) -> Vector {
+        let mut out = Vector::zeros(DIM3 * self.pads.len());
+        if let Some((last, _)) = self.history.back() {
+            for (i, f) in last.iter().enumerate() {
+                out.fixed_rows_mut::<3>(DIM3 * i).copy_from(f);
+            }
+        }
+        out
+    }
+
+    /// Pad `i`'s compressive normal force on the limb at the last step
+    /// (along the link surface's inward normal), N.
+    pub fn normal_force_n(&self, i: usize) -> f64 {
+        let f = self.last_forces_n().fixed_rows::<3>(DIM3 * i).into_owned();
+        let r = to_matrix(self.world.bodies[self.links[self.pads[i].link]].rotation());
+        // The limb's outward normal under the link is -y of its frame.
+        (r * Vector3::new(0.0, 1.0, 0.0)).dot(&f)
+    }
+
+    /// How far pad `i`'s face centre has moved on its link from where it
+    /// started, m (slip, in the link's frame).
+    pub fn slip_m(&self, i: usize) -> f64 {
+        let link = &self.world.bodies[self.links[self.pads[i].link]];
+        let local = link.position().inverse_transform_point(gl(&self.face_center(i)));
+        let d = na(local) - self.pads[i].contact_local_m;
+        // Along the surface: the link's axis and across it.
+        d.x.hypot(d.z)
+    }
+
+    /// Set the effectors' equilibrium positions (stacked `3n`, m).
+    pub fn set_equilibrium(&mut self, x_eq: &Vector) -> Result<(), Sim3dError> {
+        if x_eq.len() != DIM3 * self.pads.len() || !x_eq.iter().all(|v| v.is_finite()) {
+            return Err(config_err("x_eq", format!("needs {} finite coordinates", DIM3 * self.pads.len())));
+        }
+        for (i, pad) in self.pads.iter_mut().enumerate() {
+            pad.x_eq = x_eq.fixed_rows::<3>(DIM3 * i).into_owned();
+        }
+        Ok(())
+    }
+
+    /// What the controller measures now.
+    pub fn sense(&self) -> SpatialSensed {
+        let n = self.pads.len();
+        let mut forces = Vector::zeros(DIM3 * n);
+        let mut offsets = vec![0.0; n];
+        for (step, cop) in &self.history {
+            for (i, f) in step.iter().enumerate() {
+                let mut fi = forces.fixed_rows_mut::<3>(DIM3 * i);
+                fi += f;
+                offsets[i] += cop[i];
+            }
+        }
+        let steps = self.history.len().max(1) as f64;
+        forces /= steps;
+        offsets.iter_mut().for_each(|o| *o /= steps);
+        let mut contact = Vector::zeros(DIM3 * n);
+        let mut x_eq = Vector::zeros(DIM3 * n);
+        for i in 0..n {
+            contact.fixed_rows_mut::<3>(DIM3 * i).copy_from(&self.face_center(i));
+            x_eq.fixed_rows_mut::<3>(DIM3 * i).copy_from(&self.pads[i].x_eq);
+        }
+        SpatialSensed {
+            t_s: self.t_s,
+            q: self.joint_angles(),
+            forces_n: forces,
+            pressure_offsets_m: offsets,
+            contact_m: contact,
+            x_eq,
+        }
+    }
+}

@@ -1,0 +1,89 @@
+//! The 3D world against the model it was built from, and the 3D trial:
+//! the world senses the pose it was built at; settled on the effectors
+//! that hold the model, its measured pad forces hold the leg's measured
+//! pose by the model's statics (`J^T f = G`, Eq. 14); the default lift
+//! (hip flexion, abduction and knee) reaches its goal and returns with no
+//! harm; bad input is an error naming the field.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_model::{SpatialModel, Vector};
+use limb_sim3d::trial::holding_equilibrium;
+use limb_sim3d::{SpatialTrialConfig, SpatialWorld, SpatialWorldConfig, run_spatial_trial};
+
+fn start() -> Vector {
+    Vector::from_row_slice(&[0.15, 0.0, 0.0, -0.15])
+}
+
+#[test]
+fn the_world_senses_the_pose_it_was_built_at() {
+    let m = SpatialModel::leg();
+    for q in [start(), Vector::from_row_slice(&[0.4, 0.2, -0.1, -0.5])] {
+        let x_eq = holding_equilibrium(&m, &q, 1000.0).unwrap();
+        let w = SpatialWorld::new(&SpatialWorldConfig::default(), &q, &x_eq).unwrap();
+        assert!((w.joint_angles() - &q).amax() < 1e-12, "{} against {q}", w.joint_angles());
+        // The pads' faces start at the model's contact points.
+        let s = w.sense();
+        assert!((s.contact_m - m.contact_positions(&q).unwrap()).amax() < 1e-12);
+    }
+}
+
+#[test]
+fn settled_pads_hold_the_leg_by_the_models_statics() {
+    // The world is the model's leg (its masses, lengths, joint axes): at
+    // rest, the pads' measured forces at the measured pose balance the
+    // model's gravity moments at every joint coordinate. What the model
+    // leaves out (the slab's and capsule's shape, the pads' turning) may
+    // move the pose, not break the balance.
+    let m = SpatialModel::leg();
+    let x_eq = holding_equilibrium(&m, &start(), 1000.0).unwrap();
+    let mut w = SpatialWorld::new(&SpatialWorldConfig::default(), &start(), &x_eq).unwrap();
+    w.step_n(3000).unwrap();
+    let s = w.sense();
+    let residual = m.gravity(&s.q).unwrap() - m.contact_jacobian(&s.q).unwrap().transpose() * &s.forces_n;
+    // Within 2% of the moments (~40 N m at the hip): the model puts each
+    // force at its pad's centre, the world where the pressure on the face
+    // is (122 N a few millimetres along the thigh is the rest).
+    let g = m.gravity(&s.q).unwrap();
+    assert!(residual.amax() < 0.02 * g.amax(), "J^T f - G = {residual} against {g} at q = {}", s.q);
+    assert!((&s.q - start()).amax() < 0.05, "settled far from the start: {}", s.q);
+    // Each pad presses on the limb (its normal force positive).
+    assert!((0..2).all(|i| w.normal_force_n(i) > 10.0));
+}
+
+#[test]
+fn the_default_lift_reaches_its_goal_and_returns_without_harm() {
+    let cfg = SpatialTrialConfig::default();
+    let s = run_spatial_trial(&cfg).unwrap();
+    assert!(s.reached && s.completed, "{s:#?}");
+    assert!(s.goal_error_rad <= cfg.follower.q_thresh_goal_rad, "{s:#?}");
+    // The paper's harm margins: no normal force beyond the QP's limit by 5
+    // N, no slip over 1.5 cm, never a pad off the limb.
+    assert!(s.max_normal_force_n <= cfg.qp.f_discomfort_n + 5.0, "{s:#?}");
+    assert!(s.max_slip_m <= 0.015 && !s.contact_lost && !s.dropped, "{s:#?}");
+    assert_eq!(s.failed_steps, 0);
+}
+
+#[test]
+fn bad_input_is_an_error_naming_the_field() {
+    let err = |cfg: SpatialTrialConfig| run_spatial_trial(&cfg).unwrap_err().to_string();
+    let d = SpatialTrialConfig::default();
+    assert!(err(SpatialTrialConfig { q_goal_rad: vec![0.1, 0.2], ..d.clone() }).contains("q_goal_rad"));
+    assert!(err(SpatialTrialConfig { control_rate_hz: 0.0, ..d.clone() }).contains("control_rate_hz"));
+    let mut w = d.clone();
+    w.world.effector.stiffness_n_per_m = f64::NAN;
+    assert!(err(w).contains("effector.stiffness_n_per_m"));
+    let mut w = d.clone();
+    w.world.force_smoothing_steps = 0;
+    assert!(err(w).contains("force_smoothing_steps"));
+    // Configuration from TOML: unknown keys are refused by name.
+    let e = toml::from_str::<SpatialTrialConfig>("hold_s = 1.0\nholds = 2.0").unwrap_err().to_string();
+    assert!(e.contains("holds"), "{e}");
+    let c: SpatialTrialConfig =
+        toml::from_str("q_goal_rad = [0.4, 0.1, 0.0, -0.3]\n[qp]\nfriction = \"exact\"").unwrap();
+    assert_eq!(c.q_goal_rad, vec![0.4, 0.1, 0.0, -0.3]);
+    let m = SpatialModel::leg();
+    assert!(SpatialWorld::new(&SpatialWorldConfig::default(), &start(), &Vector::zeros(3)).is_err());
+    let x_eq = holding_equilibrium(&m, &start(), 1000.0).unwrap();
+    assert!(SpatialWorld::new(&SpatialWorldConfig::default(), &Vector::zeros(2), &x_eq).is_err());
+}
