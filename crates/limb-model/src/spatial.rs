@@ -29,6 +29,21 @@ use crate::{Matrix, Vector};
 /// Components of a spatial point.
 pub const DIM3: usize = 3;
 
+/// The ranges of [`SpatialModel::leg`]'s joint coordinates, rad, in its
+/// order: hip flexion and the knee as the planar leg's
+/// ([`crate::description::LEG_HIP_RANGE_RAD`],
+/// [`crate::description::LEG_KNEE_RANGE_RAD`]); hip abduction and rotation
+/// the smaller side of the clinical norms of hip motion (the AAOS's:
+/// adduction 30 deg of abduction's 45, internal rotation 35 deg of
+/// external's 45), on both sides, since the model does not say which leg
+/// it is.
+pub const LEG3D_RANGES_RAD: [[f64; 2]; 4] = [
+    crate::description::LEG_HIP_RANGE_RAD,
+    [-30.0 * std::f64::consts::PI / 180.0, 30.0 * std::f64::consts::PI / 180.0],
+    [-35.0 * std::f64::consts::PI / 180.0, 35.0 * std::f64::consts::PI / 180.0],
+    crate::description::LEG_KNEE_RANGE_RAD,
+];
+
 /// One link of a spatial chain.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpatialLink {

@@ -64,6 +64,21 @@ fn params(mu: f64, friction: SpatialFriction, step: SpatialStepLimit) -> Spatial
     SpatialQpParams { mu, friction, step, ..SpatialQpParams::default() }
 }
 
+#[test]
+fn without_and_with_relaxation_the_loop_agrees_where_the_qp_is_infeasible() {
+    let (m, e) = (leg_with_patches(0.075), SpatialEffectors::patches(2, 2).unwrap());
+    for relax_on_failure in [false, true] {
+        let p = SpatialQpParams {
+            relax_on_failure,
+            ..params(0.03, SpatialFriction::Exact, SpatialStepLimit::Exact)
+        };
+        // The narrow cone is left within a few steps (the plant's springs
+        // hold any tangential force): the loop ends at an infeasible state.
+        let (worst, _, solved) = closed_loop(&m, &e, &p, 12);
+        assert!(worst < 1e-6 && solved < 12, "relax {relax_on_failure}: {worst} m, {solved} steps");
+    }
+}
+
 /// Lift the thigh and swing the leg outwards: friction-limited at low mu.
 fn dq_des() -> Vector {
     Vector::from_row_slice(&[0.01, 0.02, 0.0, 0.0])
@@ -74,9 +89,10 @@ fn dq_des() -> Vector {
 /// plant in 3D), each step also solved by Clarabel from scratch at the same
 /// state. The plant's springs hold any tangential force, so the loop can
 /// carry a pad's force out of a narrow cone (the linear model's error) to
-/// a state from which no step gets back inside: there both solvers must
-/// fail, command nothing, and the loop ends; it ends as well where the
-/// plant finds no next equilibrium. Returns the largest
+/// a state from which no step gets back inside: there both controllers
+/// must take the same relaxed QP's step (or none, without relaxation), and
+/// the loop ends; it ends as
+/// well where the plant finds no next equilibrium. Returns the largest
 /// difference between the two commands, m, how many steps the active set
 /// answered and how many were solved.
 fn closed_loop(
@@ -96,10 +112,10 @@ fn closed_loop(
     for _ in 0..steps {
         let a = warm.step(&q, &f, &dq_des()).unwrap();
         let b = clarabel.step(&q, &f, &dq_des()).unwrap();
-        if b.solver == QpSolverUsed::None {
-            assert!(matches!(b.status, limb_mpc::QpStatus::PrimalInfeasible), "{:?}", b.status);
-            assert_eq!(a.solver, QpSolverUsed::None);
-            assert_eq!(a.dx_eq, Vector::zeros(a.dx_eq.len()));
+        if b.relaxed || b.solver == QpSolverUsed::None {
+            // Infeasible: both take the same relaxed QP's step, or none.
+            assert_eq!((a.relaxed, a.solver), (b.relaxed, b.solver));
+            assert_abs_diff_eq!(a.dx_eq, b.dx_eq, epsilon = 1e-12);
             break;
         }
         assert_eq!(b.solver, QpSolverUsed::Clarabel);

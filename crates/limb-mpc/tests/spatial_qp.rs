@@ -118,13 +118,29 @@ fn the_sampled_step_limit_is_clipped_to_the_norm() {
 }
 
 #[test]
-fn an_infeasible_step_commands_nothing() {
+fn an_infeasible_step_commands_nothing_or_the_relaxed_step() {
     let (m, q, k, f) = held();
     // No pad can be pressed at 140 N or more within one step from here.
-    let p = SpatialQpParams { f_break_n: 140.0, ..SpatialQpParams::default() };
-    let s = solve_spatial_step(&m, &q, &k, &f, &dq_des(), &p).unwrap();
+    let hard = SpatialQpParams { f_break_n: 140.0, ..SpatialQpParams::default() };
+    assert!(!hard.relax_on_failure);
+    let s = solve_spatial_step(&m, &q, &k, &f, &dq_des(), &hard).unwrap();
     assert!(!matches!(s.status, limb_mpc::QpStatus::Solved), "{:?}", s.status);
     assert_eq!(s.dx_eq, Vector::zeros(6));
+    assert!(!s.relaxed);
+    // Relaxed: the step cuts the bound's total violation (the L1 penalty's
+    // sum) as far as the step limit lets it; the pads share the weight, so
+    // pressing the thigh harder lifts some of it off the shank.
+    let soft = SpatialQpParams { relax_on_failure: true, ..hard };
+    let r = solve_spatial_step(&m, &q, &k, &f, &dq_des(), &soft).unwrap();
+    assert!(r.relaxed && matches!(r.status, limb_mpc::QpStatus::Solved), "{r:?}");
+    let violation =
+        |f: &Vector| normal_and_tangential(&m, &q, f).iter().map(|&(n, _)| (140.0 - n).max(0.0)).sum::<f64>();
+    let (before, after) = (violation(&f), violation(&r.forces_pred_n));
+    assert!(after < before - 5.0, "{before} N short of the bound -> {after} N");
+    for i in 0..2 {
+        let step = r.dx_eq.fixed_rows::<3>(3 * i).norm();
+        assert!(step <= soft.step_limit_m + 1e-12 && step > 0.9 * soft.step_limit_m, "{}", r.dx_eq);
+    }
 }
 
 #[test]

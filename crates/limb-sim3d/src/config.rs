@@ -71,6 +71,10 @@ pub struct SpatialWorldConfig {
     /// soft tissue a pad presses flat), m: what holds the limb's roll about
     /// its own axis, as the patch of the controller's model does.
     pub tissue_width_m: f64,
+    /// The knee's mechanical range in the world, rad: the planar
+    /// ragdoll's (`limb_sim::RagdollConfig`'s anatomical limits, a slight
+    /// hyperextension allowed).
+    pub knee_limits_rad: [f64; 2],
     /// The effectors.
     pub effector: SpatialEffectorConfig,
 }
@@ -85,6 +89,7 @@ impl Default for SpatialWorldConfig {
             bed_gap_m: 0.05,
             force_smoothing_steps: 10,
             tissue_width_m: 0.15,
+            knee_limits_rad: [-2.4, 0.05],
             effector: SpatialEffectorConfig::default(),
         }
     }
@@ -117,6 +122,13 @@ impl SpatialWorldConfig {
         }
         if self.dt_s > 0.01 {
             return Err(config_err("dt_s", format!("must be at most 0.01 s, got {}", self.dt_s)));
+        }
+        let [lo, hi] = self.knee_limits_rad;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(config_err(
+                "knee_limits_rad",
+                format!("needs min < max, got {:?}", self.knee_limits_rad),
+            ));
         }
         for (field, v) in [
             ("solver_iterations", self.solver_iterations),

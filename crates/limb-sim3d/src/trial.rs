@@ -40,7 +40,8 @@ pub struct SpatialTrialConfig {
     pub control_rate_hz: f64,
     /// A move that has not reached its goal after this long ends the trial, s.
     pub move_timeout_s: f64,
-    /// The 3D QP.
+    /// The 3D QP (by default with the leg's joint ranges,
+    /// `limb_model::spatial::LEG3D_RANGES_RAD`, as Eq. 10's limits).
     pub qp: SpatialQpParams,
     /// The waypoint follower.
     pub follower: FollowerParams,
@@ -60,7 +61,10 @@ impl Default for SpatialTrialConfig {
             settle_s: 1.0,
             control_rate_hz: 3.0,
             move_timeout_s: 60.0,
-            qp: SpatialQpParams::default(),
+            qp: SpatialQpParams {
+                joint_limits_rad: limb_model::spatial::LEG3D_RANGES_RAD.to_vec(),
+                ..SpatialQpParams::default()
+            },
             follower: FollowerParams::default(),
             patch_half_width_m: 0.075,
         }

@@ -191,7 +191,8 @@ impl SpatialWorld {
         world.insert_impulse_joint(pelvis, links[0], hip);
         let knee = RevoluteJointBuilder::new(V3::Z)
             .local_anchor1(V3::new(model.links()[0].length_m, 0.0, 0.0))
-            .local_anchor2(V3::ZERO);
+            .local_anchor2(V3::ZERO)
+            .limits(cfg.knee_limits_rad);
         world.insert_impulse_joint(links[0], links[1], knee);
 
         let mut pads = Vec::new();

@@ -7,7 +7,7 @@ use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, Supporte
 use limb_model::spatial::DIM3;
 
 use super::params::{SpatialFriction, SpatialQpParams, SpatialStepLimit};
-use super::problem::{Problem, Row};
+use super::problem::{PoolRow, Problem, Row};
 use crate::solver::QpStatus;
 use crate::{Matrix, Vector};
 
@@ -65,6 +65,93 @@ pub(crate) fn solve(problem: &Problem, params: &SpatialQpParams) -> ConicSolutio
     ConicSolution {
         status: QpStatus::from(solver.solution.status),
         u: Vector::from_column_slice(&solver.solution.x) * s,
+        iterations: solver.solution.iterations,
+    }
+}
+
+/// The relaxed QP: variables `[u; sigma]`, every linear row but the step
+/// directions `g . u - sigma_k <= h` and every exact friction cone `|f_t|
+/// <= mu N + sigma_e`, `sigma >= 0`, at a cost of `relaxation_penalty`
+/// per unit (an exact L1 penalty: the QP's own minimiser when it is
+/// feasible); the step limit stays hard. Feasible whenever no step is
+/// (`u = 0` with every violation in `sigma`). Returns `u` alone.
+pub(crate) fn solve_relaxed(problem: &Problem, params: &SpatialQpParams) -> ConicSolution {
+    let s = params.step_limit_m;
+    let nu = problem.c.len();
+    let mut linear: Vec<(Row, bool)> = problem.rows.iter().map(|r| (r.clone(), true)).collect();
+    for r in problem.pool_rows() {
+        let soft = !matches!(r, PoolRow::Direction(..));
+        linear.push((problem.pool_row(r, params), soft));
+    }
+    let exact_friction = params.friction == SpatialFriction::Exact;
+    let soft_linear = linear.iter().filter(|(_, soft)| *soft).count();
+    let ns = soft_linear + if exact_friction { problem.num_effectors() } else { 0 };
+    let nv = nu + ns;
+    // Rows of A [v; sigma] + slack = b, v = u / s.
+    let mut a_rows: Vec<(Vector, f64)> = Vec::new();
+    let mut k = 0;
+    for ((g, h), soft) in &linear {
+        let mut row = Vector::zeros(nv);
+        row.rows_mut(0, nu).copy_from(&(g * s));
+        if *soft {
+            row[nu + k] = -1.0;
+            k += 1;
+        }
+        a_rows.push((row, *h));
+    }
+    for j in 0..ns {
+        let mut row = Vector::zeros(nv);
+        row[nu + j] = -1.0;
+        a_rows.push((row, 0.0));
+    }
+    let mut cones = vec![SupportedConeT::NonnegativeConeT(a_rows.len())];
+    if exact_friction {
+        for pad in &problem.pads {
+            let (t1, t2) = pad.tangents;
+            let mut first = Vector::zeros(nv);
+            first.rows_mut(0, nu).copy_from(&(-&pad.normal_row * (params.mu * s)));
+            first[nu + k] = -1.0;
+            k += 1;
+            a_rows.push((first, params.mu * pad.normal_n));
+            for t in [t1, t2] {
+                let mut row = Vector::zeros(nv);
+                row.rows_mut(0, nu).copy_from(&(-(&pad.ft * t) * s));
+                a_rows.push((row, t.dot(&pad.force)));
+            }
+            cones.push(SupportedConeT::SecondOrderConeT(3));
+        }
+    }
+    if params.step == SpatialStepLimit::Exact {
+        for e in 0..problem.num_effectors() {
+            a_rows.push((Vector::zeros(nv), 1.0));
+            for d in 0..DIM3 {
+                let mut row = Vector::zeros(nv);
+                row[DIM3 * e + d] = -1.0;
+                a_rows.push((row, 0.0));
+            }
+            cones.push(SupportedConeT::SecondOrderConeT(1 + DIM3));
+        }
+    }
+    let a = Matrix::from_fn(a_rows.len(), nv, |r, col| a_rows[r].0[col]);
+    let b: Vec<f64> = a_rows.iter().map(|r| r.1).collect();
+    let mut p = Matrix::zeros(nv, nv);
+    p.view_mut((0, 0), (nu, nu)).copy_from(&problem.p);
+    let mut c = Vector::zeros(nv);
+    c.rows_mut(0, nu).copy_from(&(&problem.c / s));
+    c.rows_mut(nu, ns).fill(params.relaxation_penalty * problem.cost_scale / (s * s));
+    let failed = |status| ConicSolution { status, u: Vector::zeros(nu), iterations: 0 };
+    let Ok(settings) = DefaultSettingsBuilder::default().verbose(false).build() else {
+        return failed(QpStatus::SetupFailed);
+    };
+    let Ok(mut solver) =
+        DefaultSolver::new(&csc(&p, true), c.as_slice(), &csc(&a, false), &b, &cones, settings)
+    else {
+        return failed(QpStatus::SetupFailed);
+    };
+    solver.solve();
+    ConicSolution {
+        status: QpStatus::from(solver.solution.status),
+        u: Vector::from_column_slice(&solver.solution.x[..nu]) * s,
         iterations: solver.solution.iterations,
     }
 }

@@ -35,7 +35,6 @@ use limb_model::spatial::DIM3;
 use nalgebra::Vector3;
 
 use super::SpatialStep;
-use super::conic;
 use super::effectors::SpatialEffectors;
 use super::params::{SpatialFriction, SpatialQpParams, SpatialStepLimit};
 use super::problem::{PoolRow, Problem};
@@ -177,15 +176,21 @@ impl SpatialController {
             SpatialMethod::WarmActiveSet => self.active_set(&problem),
             SpatialMethod::Clarabel => None,
         };
-        let (u, status, solver, iterations) = match certified {
-            Some((u, qps)) => (u, QpStatus::Solved, QpSolverUsed::ActiveSet, qps),
+        Ok(match certified {
+            Some((u, qps)) => super::finish(
+                &problem,
+                u,
+                QpStatus::Solved,
+                QpSolverUsed::ActiveSet,
+                qps,
+                false,
+                &self.params,
+            ),
             None => {
                 self.reset();
-                let s = conic::solve(&problem, &self.params);
-                (s.u, s.status, QpSolverUsed::Clarabel, s.iterations)
+                super::solve_conic(&problem, &self.params)
             }
-        };
-        Ok(super::finish(&problem, u, status, solver, iterations, self.params.step_limit_m))
+        })
     }
 
     /// The exact cones, in the order of their rows.

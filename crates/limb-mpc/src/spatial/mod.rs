@@ -70,6 +70,10 @@ pub struct SpatialStep {
     pub status: QpStatus,
     /// Which solver gave the step.
     pub solver: QpSolverUsed,
+    /// The step is the relaxed QP's (`SpatialQpParams::relax_on_failure`):
+    /// the QP itself was infeasible, and the step goes as far back inside
+    /// its soft constraints as the step limit allows.
+    pub relaxed: bool,
     /// Clarabel's interior-point iterations, or the QPs the active set
     /// solved (one for the sampled forms; the sequential QPs for the exact
     /// cones).
@@ -77,7 +81,8 @@ pub struct SpatialStep {
 }
 
 /// One step of the 3D QP with one effector per contact point, solved by
-/// Clarabel set up for this step alone: at joint angles `q` with forces on
+/// Clarabel set up for this step alone (and its relaxed QP when it is
+/// infeasible and `params.relax_on_failure`): at joint angles `q` with forces on
 /// the limb `forces_n` (stacked `3n`, N), effector stiffness `stiffness`
 /// (`3n x 3n`, N/m), towards the joint change `dq_des` (rad). A controller
 /// run step after step is [`SpatialController`], whose active set is
@@ -92,8 +97,22 @@ pub fn solve_spatial_step(
 ) -> Result<SpatialStep, MpcError> {
     let effectors = SpatialEffectors::one_per_contact(model.num_contacts());
     let problem = Problem::new(model, &effectors, q, stiffness, forces_n, dq_des, params)?;
-    let s = conic::solve(&problem, params);
-    Ok(finish(&problem, s.u, s.status, QpSolverUsed::Clarabel, s.iterations, params.step_limit_m))
+    Ok(solve_conic(&problem, params))
+}
+
+/// Clarabel on the QP, and on the relaxed QP when it is not solved and
+/// `params.relax_on_failure` asks for it.
+fn solve_conic(problem: &Problem, params: &SpatialQpParams) -> SpatialStep {
+    let s = conic::solve(problem, params);
+    if solved(s.status) || !params.relax_on_failure {
+        return finish(problem, s.u, s.status, QpSolverUsed::Clarabel, s.iterations, false, params);
+    }
+    let r = conic::solve_relaxed(problem, params);
+    finish(problem, r.u, r.status, QpSolverUsed::Clarabel, s.iterations + r.iterations, true, params)
+}
+
+fn solved(status: QpStatus) -> bool {
+    matches!(status, QpStatus::Solved | QpStatus::AlmostSolved)
 }
 
 /// The step commanded from a solver's `u`: none unless solved and finite,
@@ -104,9 +123,11 @@ fn finish(
     status: QpStatus,
     solver: QpSolverUsed,
     iterations: u32,
-    step_limit_m: f64,
+    relaxed: bool,
+    params: &SpatialQpParams,
 ) -> SpatialStep {
-    let solved = matches!(status, QpStatus::Solved | QpStatus::AlmostSolved);
+    let step_limit_m = params.step_limit_m;
+    let solved = solved(status);
     let mut dx_eq =
         if solved && u.iter().all(|v| v.is_finite()) { u } else { Vector::zeros(problem.c.len()) };
     for e in 0..problem.num_effectors() {
@@ -129,5 +150,6 @@ fn finish(
         status,
         solver,
         iterations,
+        relaxed: relaxed && solved,
     }
 }

@@ -60,6 +60,20 @@ pub struct SpatialQpParams {
     pub f_discomfort_n: f64,
     /// Each joint coordinate's `[min, max]` angle, rad (Eq. 10); empty: none.
     pub joint_limits_rad: Vec<[f64; 2]>,
+    /// On an infeasible QP, solve a relaxed one in which the joint-limit,
+    /// friction and normal-force constraints are soft (the step limit never
+    /// is), instead of commanding no step (the paper's response). Off by
+    /// default in 3D: the planar controller relaxes under its supervisor,
+    /// and there is no 3D supervisor yet; in the 3D world's lifts a state
+    /// outside the controller's friction cone relaxed step after step while
+    /// the hip's abduction ran past its range and the leg fell, where no
+    /// step held it.
+    pub relax_on_failure: bool,
+    /// Exact (L1) penalty on each unit of a softened constraint's violation
+    /// (N or rad), in the unscaled cost's units: the planar controller's
+    /// (`crate::MpcParams::relaxation_penalty`, whose doc gives the rule),
+    /// the cost's weights being the same.
+    pub relaxation_penalty: f64,
 }
 
 impl Default for SpatialQpParams {
@@ -75,6 +89,8 @@ impl Default for SpatialQpParams {
             f_break_n: 5.0,
             f_discomfort_n: 150.0,
             joint_limits_rad: Vec::new(),
+            relax_on_failure: false,
+            relaxation_penalty: 1e9,
         }
     }
 }
@@ -91,6 +107,7 @@ impl SpatialQpParams {
             ("step_limit_m", self.step_limit_m),
             ("mu", self.mu),
             ("f_discomfort_n", self.f_discomfort_n),
+            ("relaxation_penalty", self.relaxation_penalty),
         ])?;
         limb_model::check::all_non_negative(&[
             ("beta", self.beta),

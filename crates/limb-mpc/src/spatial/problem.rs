@@ -60,6 +60,8 @@ pub(crate) struct Problem {
     pub p: Matrix,
     /// `c`, with the same scale.
     pub c: Vector,
+    /// That scale: the cost's factor.
+    pub cost_scale: f64,
     /// `Q S` (`m x 3E`).
     pub dq_du: Matrix,
     /// `F S` (`3n x 3E`): the contact points' forces per displacement.
@@ -219,7 +221,7 @@ impl Problem {
                 SpatialStepLimit::Exact => Vec::new(),
             },
         };
-        Ok(Self { p, c, dq_du, df_du, forces_n: forces_n.clone(), pads, rows, pool })
+        Ok(Self { p, c, cost_scale: scale, dq_du, df_du, forces_n: forces_n.clone(), pads, rows, pool })
     }
 
     /// How many effectors (`u` is `3E`).
