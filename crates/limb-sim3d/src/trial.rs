@@ -6,7 +6,8 @@
 use limb_model::spatial::DIM3;
 use limb_model::{Matrix, SpatialContact, SpatialModel, Vector};
 use limb_mpc::spatial::{SpatialController, SpatialEffectors, SpatialMethod, SpatialQpParams};
-use limb_mpc::{FollowerParams, QpSolverUsed, Task};
+use limb_mpc::spatial::{SpatialMonitor, SpatialReading, spatial_holding};
+use limb_mpc::{FollowerParams, QpSolverUsed, SafetyEventKind, SafetyParams, Task};
 use serde::{Deserialize, Serialize};
 
 use crate::config::SpatialWorldConfig;
@@ -45,6 +46,15 @@ pub struct SpatialTrialConfig {
     pub qp: SpatialQpParams,
     /// The waypoint follower.
     pub follower: FollowerParams,
+    /// The supervisor's limits (the planar `SafetyParams`, of which the 3D
+    /// checks read theirs: `limb_mpc::spatial::SpatialMonitor`). On an
+    /// event the effectors hold where they are for `hold_after_stop_s` and
+    /// the trial ends.
+    pub safety: SafetyParams,
+    /// How long the effectors hold after a safety stop before the trial
+    /// ends, s: long enough to see what the stop leaves (a limb that keeps
+    /// falling is harm).
+    pub hold_after_stop_s: f64,
     /// The controller's model of each pad: a patch of two contact points
     /// this far either side of the pad's centre line, m (half the pad's
     /// face width: the tissue pressed flat under it); 0: one point.
@@ -67,6 +77,8 @@ impl Default for SpatialTrialConfig {
             },
             follower: FollowerParams::default(),
             patch_half_width_m: 0.075,
+            safety: SafetyParams::default(),
+            hold_after_stop_s: 2.0,
         }
     }
 }
@@ -108,6 +120,12 @@ pub struct SpatialTrialSummary {
     pub failed_steps: usize,
     /// Simulated time, s.
     pub duration_s: f64,
+    /// The first safety event, if the supervisor stopped the lift.
+    pub safety_stop: Option<SafetyEventKind>,
+    /// The goal was refused before the lift: no pad forces inside the
+    /// controller's limits hold its model there
+    /// (`limb_mpc::spatial::spatial_holding`).
+    pub refused: bool,
 }
 
 /// The effectors' equilibrium positions that hold the nominal leg at `q`
@@ -128,9 +146,13 @@ pub fn holding_equilibrium(model: &SpatialModel, q: &Vector, k_n_per_m: f64) -> 
 
 fn check(cfg: &SpatialTrialConfig) -> Result<(), Sim3dError> {
     cfg.world.validate()?;
-    for (field, v) in
-        [("hold_s", cfg.hold_s), ("settle_s", cfg.settle_s), ("patch_half_width_m", cfg.patch_half_width_m)]
-    {
+    cfg.safety.validate()?;
+    for (field, v) in [
+        ("hold_s", cfg.hold_s),
+        ("settle_s", cfg.settle_s),
+        ("patch_half_width_m", cfg.patch_half_width_m),
+        ("hold_after_stop_s", cfg.hold_after_stop_s),
+    ] {
         if !(v.is_finite() && v >= 0.0) {
             return Err(config_err(field, format!("must be finite and non-negative, got {v}")));
         }
@@ -151,6 +173,25 @@ fn check(cfg: &SpatialTrialConfig) -> Result<(), Sim3dError> {
     Ok(())
 }
 
+/// One physics step's part of the summary: the normal forces' extremes,
+/// slip, contacts lost (`low` counts each pad's steps in a row off the
+/// limb).
+fn record(world: &SpatialWorld, s: &mut SpatialTrialSummary, low: &mut [usize]) {
+    let mut lost_now = 0;
+    for (i, low_i) in low.iter_mut().enumerate() {
+        let normal = world.normal_force_n(i);
+        s.max_normal_force_n = s.max_normal_force_n.max(normal);
+        s.min_normal_force_n = s.min_normal_force_n.min(normal);
+        s.max_slip_m = s.max_slip_m.max(world.slip_m(i));
+        *low_i = if normal < CONTACT_LOST_BELOW_N { *low_i + 1 } else { 0 };
+        if *low_i >= CONTACT_LOST_STEPS {
+            s.contact_lost = true;
+            lost_now += 1;
+        }
+    }
+    s.dropped |= lost_now == low.len();
+}
+
 /// Each pad's force (stacked `3n`) shared by its patch's two points at
 /// `-h` and `+h` across the face by the lever rule on its centre of
 /// pressure `offsets_m`; unchanged for `h = 0`.
@@ -169,8 +210,9 @@ fn split(forces_n: &Vector, offsets_m: &[f64], h: f64) -> Vector {
     out
 }
 
-/// Run one trial: place the pads under the leg at the start, settle, lift
-/// to the goal, hold, return.
+/// Run one trial: refuse a goal the controller's model cannot be held at;
+/// place the pads under the leg at the start, settle, lift to the goal,
+/// hold, return; on a safety event hold the effectors and end.
 pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary, Sim3dError> {
     check(cfg)?;
     let model = SpatialModel::leg();
@@ -192,6 +234,15 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         (model.clone(), SpatialEffectors::one_per_contact(n))
     };
     let stiffness = effectors.shared_stiffness(&vec![k; n])?;
+    let mut monitor = SpatialMonitor::new(
+        patches.clone(),
+        effectors.clone(),
+        stiffness.clone(),
+        cfg.qp.joint_limits_rad.clone(),
+        cfg.qp.f_discomfort_n,
+        cfg.safety.clone(),
+    )?;
+    let holdable = spatial_holding(&patches, &effectors, &stiffness, &goal, &cfg.qp)?.is_holdable();
     let mut controller =
         SpatialController::new(patches, effectors, stiffness, cfg.qp.clone(), SpatialMethod::WarmActiveSet)?;
     let mut task = Task::lift_and_return(&start, &goal, cfg.hold_s, cfg.follower)?;
@@ -215,7 +266,13 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         active_set_steps: 0,
         failed_steps: 0,
         duration_s: 0.0,
+        safety_stop: None,
+        refused: false,
     };
+    if !holdable {
+        s.refused = true;
+        return Ok(s);
+    }
     let mut low = vec![0usize; n];
     let (mut phase, mut phase_start) = (0usize, t0);
     loop {
@@ -246,6 +303,17 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
             break;
         }
         let forces = split(&sensed.forces_n, &sensed.pressure_offsets_m, h);
+        let reading = SpatialReading { q: &sensed.q, forces_n: &forces, pads_m: &sensed.contact_m };
+        if let Some(event) = monitor.check(reading)?.into_iter().next() {
+            // Hold: the effectors stay where they are.
+            s.safety_stop = Some(event);
+            let steps = (cfg.hold_after_stop_s / dt).round() as usize;
+            for _ in 0..steps {
+                world.step()?;
+                record(&world, &mut s, &mut low);
+            }
+            break;
+        }
         let step = controller.step(&sensed.q, &forces, &cmd.dq_des)?;
         s.control_steps += 1;
         s.active_set_steps += usize::from(step.solver == QpSolverUsed::ActiveSet);
@@ -257,19 +325,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         world.set_equilibrium(&x_eq)?;
         for _ in 0..per_tick {
             world.step()?;
-            let mut lost_now = 0;
-            for (i, low_i) in low.iter_mut().enumerate() {
-                let normal = world.normal_force_n(i);
-                s.max_normal_force_n = s.max_normal_force_n.max(normal);
-                s.min_normal_force_n = s.min_normal_force_n.min(normal);
-                s.max_slip_m = s.max_slip_m.max(world.slip_m(i));
-                *low_i = if normal < CONTACT_LOST_BELOW_N { *low_i + 1 } else { 0 };
-                if *low_i >= CONTACT_LOST_STEPS {
-                    s.contact_lost = true;
-                    lost_now += 1;
-                }
-            }
-            s.dropped |= lost_now == n;
+            record(&world, &mut s, &mut low);
         }
     }
     s.final_error_rad = (&world.joint_angles() - &start).amax();

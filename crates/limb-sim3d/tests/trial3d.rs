@@ -87,3 +87,22 @@ fn bad_input_is_an_error_naming_the_field() {
     let x_eq = holding_equilibrium(&m, &start(), 1000.0).unwrap();
     assert!(SpatialWorld::new(&SpatialWorldConfig::default(), &Vector::zeros(2), &x_eq).is_err());
 }
+
+#[test]
+fn a_goal_no_forces_can_hold_is_refused_and_a_tripped_check_stops_the_lift() {
+    // The thigh pad must carry more than 40 N anywhere near the goal.
+    let mut weak = SpatialTrialConfig::default();
+    weak.qp.f_discomfort_n = 40.0;
+    let s = run_spatial_trial(&weak).unwrap();
+    assert!(s.refused && !s.reached && s.control_steps == 0, "{s:#?}");
+    // A force limit the lift must cross (the thigh pad starts at ~120 N and
+    // rises): stopped on it, the effectors hold, the leg stays on them.
+    let mut strict = SpatialTrialConfig::default();
+    strict.safety.max_normal_force_n = vec![121.0];
+    let s = run_spatial_trial(&strict).unwrap();
+    assert!(
+        matches!(s.safety_stop, Some(limb_mpc::SafetyEventKind::ForceAboveLimit { .. })) && !s.completed,
+        "{s:#?}"
+    );
+    assert!(!s.contact_lost && !s.dropped, "{s:#?}");
+}

@@ -158,7 +158,7 @@ pub(crate) fn solve_relaxed(problem: &Problem, params: &SpatialQpParams) -> Coni
 
 /// The entries of `a` (those of its upper triangle when `upper`) in
 /// compressed sparse columns, zeros left out.
-fn csc(a: &Matrix, upper: bool) -> CscMatrix<f64> {
+pub(crate) fn csc(a: &Matrix, upper: bool) -> CscMatrix<f64> {
     let (rows, cols) = a.shape();
     let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
     for j in 0..cols {

@@ -29,11 +29,15 @@
 //! [`directions`] (the sampled directions), [`effectors`] (which points
 //! each effector holds), `problem` (the QP's data at one state), `conic`
 //! (Clarabel with second-order cones), [`controller`] (the step: the warm
-//! active set, sequential QPs for the exact cones, Clarabel behind it).
+//! active set, sequential QPs for the exact cones, Clarabel behind it),
+//! [`monitor`] (the safety checks that have a meaning in space),
+//! [`holding`] (whether a pose can be held at all).
 
 pub mod controller;
 pub mod directions;
 pub mod effectors;
+pub mod holding;
+pub mod monitor;
 pub mod params;
 
 mod conic;
@@ -45,6 +49,8 @@ use limb_model::spatial::DIM3;
 pub use controller::{CONE_TOL, MAX_SQP_ITERATIONS, SpatialController, SpatialMethod};
 pub use directions::{sphere_directions, tangent_basis};
 pub use effectors::SpatialEffectors;
+pub use holding::{SpatialHolding, spatial_holding};
+pub use monitor::{SpatialMonitor, SpatialReading};
 pub use params::{SpatialFriction, SpatialQpParams, SpatialStepLimit};
 
 use crate::controller::QpSolverUsed;

@@ -1,0 +1,199 @@
+//! The safety checks in three dimensions ([`SpatialMonitor`]): the planar
+//! monitor's checks that have a meaning in space, on the same
+//! [`SafetyParams`] and with the same derivations (each in the planar
+//! check's doc), reporting the planar [`SafetyEventKind`]s:
+//!
+//! - a pad's normal force above its limit (`max_normal_force_n`, else the
+//!   QP's `f_discomfort`; [`crate::safety::checks::force`]);
+//! - a pad losing contact, its normal force below
+//!   [`crate::safety::checks::contact::lost_below_n`] for
+//!   `contact_lost_ticks` ticks;
+//! - a pad drifting on its link: its measured face centre this far from
+//!   where the model holds it at the measured angles (`max_slip_m`);
+//! - a joint coordinate past its range by `joint_limit_tolerance_rad`;
+//! - the measured state statically unstable: the potential's smallest
+//!   curvature ([`SpatialModel::min_stability`], Eq. 16 in 3D) below
+//!   `min_measured_stability_nm_per_rad` for `unstable_ticks` ticks;
+//! - the friction check, when `friction_tolerance` is set, on the exact
+//!   cone: `|f_t| / N` above it for `friction_ticks` ticks.
+//!
+//! A pad's force is its points' resultant; its normal the mean of its
+//! points'. The monitor only reports: what to do on an event (the 3D
+//! trial holds the effectors where they are) is its caller's.
+
+use limb_model::SpatialModel;
+use limb_model::spatial::DIM3;
+use nalgebra::Vector3;
+
+use super::directions::tangent_basis;
+use super::effectors::SpatialEffectors;
+use crate::error::MpcError;
+use crate::safety::checks::contact::lost_below_n;
+use crate::safety::checks::streak::Streak;
+use crate::safety::{SafetyEventKind, SafetyParams};
+use crate::{Matrix, Vector};
+
+/// The measured state of one tick.
+#[derive(Debug, Clone, Copy)]
+pub struct SpatialReading<'a> {
+    /// Joint coordinates, rad.
+    pub q: &'a Vector,
+    /// The contact points' forces on the limb (stacked `3n`), N.
+    pub forces_n: &'a Vector,
+    /// The centre of each effector's pad face (stacked `3E`), m.
+    pub pads_m: &'a Vector,
+}
+
+/// The 3D checks, with their debounce counts.
+#[derive(Debug, Clone)]
+pub struct SpatialMonitor {
+    model: SpatialModel,
+    effectors: SpatialEffectors,
+    stiffness: Matrix,
+    ranges_rad: Vec<[f64; 2]>,
+    limits_n: Vec<f64>,
+    params: SafetyParams,
+    low: Vec<Streak>,
+    leaning: Vec<Streak>,
+    unstable: Streak,
+}
+
+impl SpatialMonitor {
+    /// The checks of `params` for `model`, whose points `effectors` hold
+    /// with `stiffness` (`3n x 3n`, N/m), with the joint ranges
+    /// `ranges_rad` (one per coordinate, or none) and `f_discomfort_n` as
+    /// the force limit where `params.max_normal_force_n` gives none.
+    pub fn new(
+        model: SpatialModel,
+        effectors: SpatialEffectors,
+        stiffness: Matrix,
+        ranges_rad: Vec<[f64; 2]>,
+        f_discomfort_n: f64,
+        params: SafetyParams,
+    ) -> Result<Self, MpcError> {
+        params.validate()?;
+        let ne = effectors.num_effectors();
+        if effectors.num_contacts() != model.num_contacts() {
+            return Err(MpcError::InvalidParameter {
+                field: "effectors".into(),
+                reason: format!(
+                    "holds {} points, the model has {}",
+                    effectors.num_contacts(),
+                    model.num_contacts()
+                ),
+            });
+        }
+        if !ranges_rad.is_empty() && ranges_rad.len() != model.num_dofs() {
+            return Err(MpcError::InvalidParameter {
+                field: "ranges_rad".into(),
+                reason: format!(
+                    "needs one range per joint coordinate ({}), got {}",
+                    model.num_dofs(),
+                    ranges_rad.len()
+                ),
+            });
+        }
+        let limits_n = (0..ne)
+            .map(|e| {
+                params
+                    .max_normal_force_n
+                    .get(e)
+                    .or(params.max_normal_force_n.last())
+                    .copied()
+                    .unwrap_or(f_discomfort_n)
+            })
+            .collect();
+        Ok(Self {
+            model,
+            effectors,
+            stiffness,
+            ranges_rad,
+            limits_n,
+            params,
+            low: vec![Streak::default(); ne],
+            leaning: vec![Streak::default(); ne],
+            unstable: Streak::default(),
+        })
+    }
+
+    /// Forget the debounce counts.
+    pub fn reset(&mut self) {
+        self.low.iter_mut().chain(self.leaning.iter_mut()).for_each(Streak::reset);
+        self.unstable.reset();
+    }
+
+    /// This tick's events (empty: none).
+    pub fn check(&mut self, r: SpatialReading<'_>) -> Result<Vec<SafetyEventKind>, MpcError> {
+        let (n, ne) = (self.model.num_contacts(), self.effectors.num_effectors());
+        if r.forces_n.len() != DIM3 * n || r.pads_m.len() != DIM3 * ne {
+            return Err(MpcError::InvalidState {
+                what: "reading",
+                reason: format!("needs {} forces and {} pad coordinates", DIM3 * n, DIM3 * ne),
+            });
+        }
+        for (what, v) in [("q", r.q), ("forces_n", r.forces_n), ("pads_m", r.pads_m)] {
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err(MpcError::InvalidState { what, reason: "must be finite".into() });
+            }
+        }
+        let normals = self.model.normals(r.q)?;
+        let points = self.model.contact_positions(r.q)?;
+        let p = &self.params;
+        let mut events = Vec::new();
+        for e in 0..ne {
+            let (mut force, mut normal, mut centre) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+            let mut count = 0.0;
+            for i in self.effectors.contacts_of(e) {
+                force += r.forces_n.fixed_rows::<3>(DIM3 * i);
+                normal += normals[i];
+                centre += points.fixed_rows::<3>(DIM3 * i);
+                count += 1.0;
+            }
+            let normal = normal.normalize();
+            let compressive = -normal.dot(&force);
+            if compressive > self.limits_n[e] {
+                events.push(SafetyEventKind::ForceAboveLimit {
+                    contact: e,
+                    normal_force_n: compressive,
+                    limit_n: self.limits_n[e],
+                });
+            }
+            if self.low[e].count(compressive < lost_below_n(p), p.contact_lost_ticks) {
+                events.push(SafetyEventKind::ContactLost { contact: e, normal_force_n: compressive });
+            }
+            let slip = (r.pads_m.fixed_rows::<3>(DIM3 * e) - centre / count).norm();
+            if slip > p.max_slip_m {
+                events.push(SafetyEventKind::Slip { contact: e, slip_m: slip });
+            }
+            if let Some(limit) = p.friction_tolerance {
+                let (t1, t2) = tangent_basis(&normal);
+                let ratio = t1.dot(&force).hypot(t2.dot(&force)) / compressive.max(f64::MIN_POSITIVE);
+                if self.leaning[e].count(ratio > limit, p.friction_ticks) {
+                    events.push(SafetyEventKind::FrictionCone { contact: e, ratio, limit });
+                }
+            }
+        }
+        for (j, range) in self.ranges_rad.iter().enumerate() {
+            let tol = p.joint_limit_tolerance_rad;
+            for (upper, bound, past) in
+                [(false, range[0], r.q[j] < range[0] - tol), (true, range[1], r.q[j] > range[1] + tol)]
+            {
+                if past {
+                    events.push(SafetyEventKind::JointLimit {
+                        limit: format!("joint{j}"),
+                        upper,
+                        value_rad: r.q[j],
+                        bound_rad: bound,
+                    });
+                }
+            }
+        }
+        if let Some(least) = p.min_measured_stability_nm_per_rad {
+            let stability = self.model.min_stability(r.q, &self.stiffness, r.forces_n)?;
+            if self.unstable.count(stability < least, p.unstable_ticks) {
+                events.push(SafetyEventKind::Unstable { stability_nm_per_rad: stability });
+            }
+        }
+        Ok(events)
+    }
+}
