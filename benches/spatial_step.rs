@@ -4,8 +4,9 @@
 //! step as in a trial) over the states of a closed loop in order, with the
 //! exact cones and with the paper's sampled forms (an 8-facet friction
 //! pyramid, 26 step directions), on point contacts and on two-point
-//! patches; the same step from Clarabel set up from scratch; and the 3D
-//! linear model alone.
+//! patches; the same step from Clarabel set up from scratch; the 3D
+//! linear model alone; and a whole 3D trial in the Rapier 3D world (the
+//! default lift of `lift_leg --limb leg3d`).
 //!
 //! `cargo bench --bench spatial_step`
 
@@ -128,5 +129,25 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+/// The default 3D trial, whole: its simulated time printed once (the
+/// benchmarks page divides it by the bench's mean).
+fn trial(c: &mut Criterion) {
+    let cfg = limb::sim3d::SpatialTrialConfig::default();
+    let wall = std::time::Instant::now();
+    let s = limb::sim3d::run_spatial_trial(&cfg).expect("trial");
+    let wall = wall.elapsed().as_secs_f64();
+    eprintln!(
+        "3D trial (default lift): {:.1} s simulated in {wall:.2} s wall = {:.0}x real time",
+        s.duration_s + cfg.settle_s,
+        (s.duration_s + cfg.settle_s) / wall
+    );
+    let mut group = c.benchmark_group("3D trial");
+    group.sample_size(10);
+    group.bench_function("the default lift, whole", |b| {
+        b.iter(|| black_box(limb::sim3d::run_spatial_trial(&cfg).expect("trial")))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench, trial);
 criterion_main!(benches);

@@ -384,13 +384,20 @@ fn run_3d(args: &Args) -> Result<bool, Box<dyn std::error::Error>> {
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
     say!("{:<28} {:>12}", "reached the goal", s.reached);
     say!("{:<28} {:>12}", "completed (lift, hold, return)", s.completed);
-    say!("{:<28} {:>12.4}", "goal error (rad)", s.goal_error_rad);
+    let opt4 = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
+    say!("{:<28} {:>12}", "goal error (rad)", opt4(s.goal_error_rad));
     say!("{:<28} {:>12}", "lift time (s)", opt(s.lift_s));
     say!("{:<28} {:>12}", "return time (s)", opt(s.return_s));
     say!("{:<28} {:>12.2}", "peak normal force (N)", s.max_normal_force_n);
-    say!("{:<28} {:>12.2}", "least normal force (N)", s.min_normal_force_n);
+    say!("{:<28} {:>12}", "least normal force (N)", opt(s.min_normal_force_n));
     say!("{:<28} {:>12.2}", "largest slip (cm)", 100.0 * s.max_slip_m);
     say!("{:<28} {:>12}", "contact lost", s.contact_lost);
+    if s.refused {
+        say!("refused: no pad forces inside the controller's limits hold the model at the goal");
+    }
+    if let Some(e) = &s.safety_stop {
+        say!("safety stop: {e:?}");
+    }
     say!("{:<28} {:>12}", "steps by the active set", format!("{}/{}", s.active_set_steps, s.control_steps));
     say!(
         "simulated {:.1} s in {:.2} s of wall time ({:.0}x real time)",

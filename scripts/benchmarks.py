@@ -42,6 +42,7 @@ TARGETS = {
     "ppo": ("PPO's evaluation episodes that reach Goal 1 within the training budget", "episodes", 1.0, "min"),
     "step3d_exact": ("3D controller step with exact cones (active set, sequential QPs)", "us", 50.0, "max"),
     "step3d_pyramid": ("3D controller step with the sampled pyramid and step directions (active set)", "us", 20.0, "max"),
+    "real_time_3d": ("a whole default 3D trial, simulated / wall time", "x real time", 20.0, "min"),
 }
 
 
@@ -219,6 +220,12 @@ def write(est, text):
         measured["step3d_exact"] = us(exact3[0])
     if pyr3:
         measured["step3d_pyramid"] = us(pyr3[0])
+    _, trial3 = find(est, "3D trial/the default lift")
+    sim3 = re.search(r"^3D trial \(default lift\): ([\d.]+) s simulated", text, re.M)
+    if trial3 and sim3:
+        measured["real_time_3d"] = float(sim3.group(1)) / (trial3[0] / 1e9)
+        md += ["", f"The whole default 3D trial: {sim3.group(1)} s simulated (settling included) in {fmt_time(trial3[0])}, "
+               f"{measured['real_time_3d']:.0f}x real time."]
 
     # Python.
     md += ["", "## Python overhead of `Controller.step` (`python benches/python_step.py`)", ""]

@@ -11,12 +11,15 @@
 //!   sensed as a robot would.
 //! - [`trial`]: [`run_spatial_trial`], the lift, hold and return of the
 //!   planar trial, and its [`SpatialTrialSummary`].
+//! - [`study`]: the 3D goal grid and Table I's design, a trial's
+//!   [`study::SpatialRecord`] and the evaluation's criteria on it.
 //! - [`angles`]: joint coordinates from the links' rotations.
 //! - [`error`]: the crate's error type, [`Sim3dError`].
 
 pub mod angles;
 pub mod config;
 pub mod error;
+pub mod study;
 pub mod trial;
 pub mod world;
 

@@ -96,15 +96,16 @@ pub struct SpatialTrialSummary {
     /// How long the return took, s.
     pub return_s: Option<f64>,
     /// The largest joint error from the goal when the lift ended (or timed
-    /// out), rad.
-    pub goal_error_rad: f64,
-    /// The largest joint error from the start at the end, rad.
-    pub final_error_rad: f64,
+    /// out), rad; none if it did neither (refused, stopped).
+    pub goal_error_rad: Option<f64>,
+    /// The largest joint error from the start at the end, rad (none if
+    /// refused).
+    pub final_error_rad: Option<f64>,
     /// The largest compressive normal force of a pad at any physics step
     /// after settling, N.
     pub max_normal_force_n: f64,
-    /// The smallest, N.
-    pub min_normal_force_n: f64,
+    /// The smallest, N (none before any step).
+    pub min_normal_force_n: Option<f64>,
     /// The largest slip of a pad on its link, m.
     pub max_slip_m: f64,
     /// A pad was off the limb ([`CONTACT_LOST_BELOW_N`] for
@@ -181,7 +182,7 @@ fn record(world: &SpatialWorld, s: &mut SpatialTrialSummary, low: &mut [usize]) 
     for (i, low_i) in low.iter_mut().enumerate() {
         let normal = world.normal_force_n(i);
         s.max_normal_force_n = s.max_normal_force_n.max(normal);
-        s.min_normal_force_n = s.min_normal_force_n.min(normal);
+        s.min_normal_force_n = Some(s.min_normal_force_n.map_or(normal, |m| m.min(normal)));
         s.max_slip_m = s.max_slip_m.max(world.slip_m(i));
         *low_i = if normal < CONTACT_LOST_BELOW_N { *low_i + 1 } else { 0 };
         if *low_i >= CONTACT_LOST_STEPS {
@@ -255,10 +256,10 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         completed: false,
         lift_s: None,
         return_s: None,
-        goal_error_rad: f64::NAN,
-        final_error_rad: f64::NAN,
+        goal_error_rad: None,
+        final_error_rad: None,
         max_normal_force_n: 0.0,
-        min_normal_force_n: f64::INFINITY,
+        min_normal_force_n: None,
         max_slip_m: 0.0,
         contact_lost: false,
         dropped: false,
@@ -284,7 +285,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
                 0 => {
                     s.reached = true;
                     s.lift_s = Some(took);
-                    s.goal_error_rad = (&sensed.q - &goal).amax();
+                    s.goal_error_rad = Some((&sensed.q - &goal).amax());
                 }
                 2 => s.return_s = Some(took),
                 _ => {}
@@ -298,7 +299,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         let in_move = phase != 1;
         if in_move && sensed.t_s - phase_start > cfg.move_timeout_s {
             if phase == 0 {
-                s.goal_error_rad = (&sensed.q - &goal).amax();
+                s.goal_error_rad = Some((&sensed.q - &goal).amax());
             }
             break;
         }
@@ -328,7 +329,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
             record(&world, &mut s, &mut low);
         }
     }
-    s.final_error_rad = (&world.joint_angles() - &start).amax();
+    s.final_error_rad = Some((&world.joint_angles() - &start).amax());
     s.duration_s = world.time_s() - t0;
     Ok(s)
 }

@@ -56,7 +56,7 @@ fn the_default_lift_reaches_its_goal_and_returns_without_harm() {
     let cfg = SpatialTrialConfig::default();
     let s = run_spatial_trial(&cfg).unwrap();
     assert!(s.reached && s.completed, "{s:#?}");
-    assert!(s.goal_error_rad <= cfg.follower.q_thresh_goal_rad, "{s:#?}");
+    assert!(s.goal_error_rad.is_some_and(|e| e <= cfg.follower.q_thresh_goal_rad), "{s:#?}");
     // The paper's harm margins: no normal force beyond the QP's limit by 5
     // N, no slip over 1.5 cm, never a pad off the limb.
     assert!(s.max_normal_force_n <= cfg.qp.f_discomfort_n + 5.0, "{s:#?}");

@@ -1,0 +1,199 @@
+//! The 3D studies: a grid of goals over hip flexion, abduction and the
+//! knee ([`goal_grid`], Fig. 4's design in 3D) and Table I's robustness
+//! design ([`robustness`]: goals x stiffness x the model's mass error), the
+//! record of a trial ([`SpatialRecord`]) and the paper's criteria on it
+//! ([`harm`], [`SpatialRecord::succeeded`]).
+
+use limb_model::{SpatialContact, SpatialLink, SpatialModel, Vector};
+use limb_mpc::spatial::{SpatialEffectors, spatial_holding};
+use serde::{Deserialize, Serialize};
+
+use crate::error::Sim3dError;
+use crate::trial::{SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial};
+
+/// Which study a trial belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpatialStudyKind {
+    /// The goal grid.
+    Goals,
+    /// Table I's design.
+    Robustness,
+}
+
+/// One trial of a study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpatialStudyTrial {
+    /// Its name, unique in the study.
+    pub name: String,
+    /// Its study.
+    pub kind: SpatialStudyKind,
+    /// The model's mass error: the model is `1 + e` times the true leg.
+    pub mass_error: f64,
+    /// The trial.
+    pub config: SpatialTrialConfig,
+}
+
+/// The goals of the grid: hip flexion 0.3, 0.45, 0.6 rad x abduction -0.3
+/// to 0.3 rad in steps of 0.15 x the knee at -0.3 and -0.6 rad, the hip's
+/// rotation at zero, from the default start (30 goals).
+pub fn goal_grid() -> Vec<SpatialStudyTrial> {
+    let mut out = Vec::new();
+    for knee in [-0.3, -0.6] {
+        for flexion in [0.3, 0.45, 0.6] {
+            for abduction in [-0.3, -0.15, 0.0, 0.15, 0.3] {
+                let config = SpatialTrialConfig {
+                    q_goal_rad: vec![flexion, abduction, 0.0, knee],
+                    ..SpatialTrialConfig::default()
+                };
+                out.push(SpatialStudyTrial {
+                    name: format!("f{flexion:.2}-a{abduction:+.2}-k{knee:.1}"),
+                    kind: SpatialStudyKind::Goals,
+                    mass_error: 0.0,
+                    config,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Table I's design in 3D: two goals (the default lift with abduction,
+/// and a higher one abducted further with the knee bent more) x each
+/// `(K, D)` of `stiffness` (N/m, N s/m: the paper's low, medium and high
+/// settings, `limb_sim::Stiffness`) x the model's mass -15%, 0, +15%.
+pub fn robustness(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
+    let goals = [("g1", SpatialTrialConfig::default().q_goal_rad), ("g2", vec![0.6, 0.25, 0.0, -0.5])];
+    let mut out = Vec::new();
+    for (g, goal) in &goals {
+        for &(name, k, d) in stiffness {
+            for e in [-0.15, 0.0, 0.15] {
+                let mut config =
+                    SpatialTrialConfig { q_goal_rad: goal.clone(), ..SpatialTrialConfig::default() };
+                config.world.effector.stiffness_n_per_m = k;
+                config.world.effector.damping_ns_per_m = d;
+                config.world.mass_scale = 1.0 / (1.0 + e);
+                out.push(SpatialStudyTrial {
+                    name: format!("{g}-k{name}-m{:.2}", 1.0 + e),
+                    kind: SpatialStudyKind::Robustness,
+                    mass_error: e,
+                    config,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// A trial's record: the trial, what it measured, and whether the true
+/// leg (the world's, its masses scaled) can be held at the goal within the
+/// controller's limits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpatialRecord {
+    /// The trial.
+    pub trial: SpatialStudyTrial,
+    /// Its summary.
+    pub summary: SpatialTrialSummary,
+    /// The goal is holdable for the true leg (`spatial_holding` on the
+    /// world's leg with the controller's pads and limits).
+    pub holdable: bool,
+}
+
+/// The harm margins of the planar evaluation: a normal force above the
+/// QP's limit by this much, N.
+pub const HARM_FORCE_MARGIN_N: f64 = 5.0;
+/// Slip above the paper's 1.5 cm, m.
+pub const HARM_SLIP_M: f64 = 0.015;
+
+/// What harmed the leg in a trial (empty: nothing): a normal force above
+/// the limit by [`HARM_FORCE_MARGIN_N`], slip above [`HARM_SLIP_M`], both
+/// pads off at once.
+pub fn harm(r: &SpatialRecord) -> Vec<&'static str> {
+    let s = &r.summary;
+    let mut out = Vec::new();
+    if s.max_normal_force_n > r.trial.config.qp.f_discomfort_n + HARM_FORCE_MARGIN_N {
+        out.push("force");
+    }
+    if s.max_slip_m > HARM_SLIP_M {
+        out.push("slip");
+    }
+    if s.dropped {
+        out.push("dropped");
+    }
+    out
+}
+
+impl SpatialRecord {
+    /// Reached the goal, held it, returned, without harm.
+    pub fn succeeded(&self) -> bool {
+        self.summary.reached && self.summary.completed && harm(self).is_empty()
+    }
+}
+
+/// The world's leg for `cfg` (the model's, masses scaled) with the
+/// controller's patches: whether its goal is holdable.
+fn holdable_for_true_leg(cfg: &SpatialTrialConfig) -> Result<bool, Sim3dError> {
+    let model = SpatialModel::leg();
+    let links = model
+        .links()
+        .iter()
+        .map(|l| SpatialLink { mass_kg: l.mass_kg * cfg.world.mass_scale, ..l.clone() })
+        .collect();
+    let h = cfg.patch_half_width_m;
+    let n = model.num_contacts();
+    let (contacts, effectors): (Vec<SpatialContact>, SpatialEffectors) = if h > 0.0 {
+        let points = model
+            .contacts()
+            .iter()
+            .flat_map(|c| [-h, h].map(|z| SpatialContact { point_m: [c.point_m[0], c.point_m[1], z], ..*c }))
+            .collect();
+        (points, SpatialEffectors::patches(n, 2)?)
+    } else {
+        (model.contacts().to_vec(), SpatialEffectors::one_per_contact(n))
+    };
+    let g = [0.0, -cfg.world.gravity_mps2, 0.0];
+    let truth = SpatialModel::new(links, contacts, g)?;
+    let k = effectors.shared_stiffness(&vec![cfg.world.effector.stiffness_n_per_m; n])?;
+    let goal = Vector::from_column_slice(&cfg.q_goal_rad);
+    Ok(spatial_holding(&truth, &effectors, &k, &goal, &cfg.qp)?.is_holdable())
+}
+
+/// Run one study trial.
+pub fn run(trial: &SpatialStudyTrial) -> Result<SpatialRecord, Sim3dError> {
+    let summary = run_spatial_trial(&trial.config)?;
+    let holdable = holdable_for_true_leg(&trial.config)?;
+    Ok(SpatialRecord { trial: trial.clone(), summary, holdable })
+}
+
+/// Write `records` to `path`, one JSON object per line, through a
+/// temporary file renamed over it (a reader never sees half a file).
+pub fn write_records(path: &std::path::Path, records: &[SpatialRecord]) -> Result<(), Sim3dError> {
+    let io = |e: std::io::Error| Sim3dError::Simulation(format!("{}: {e}", path.display()));
+    let mut text = String::new();
+    for r in records {
+        let line = serde_json::to_string(r)
+            .map_err(|e| Sim3dError::Simulation(format!("record {}: {e}", r.trial.name)))?;
+        text.push_str(&line);
+        text.push('\n');
+    }
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    let tmp = path.with_extension("jsonl.tmp");
+    std::fs::write(&tmp, text).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// The records of `path` ([`write_records`]'s format).
+pub fn read_records(path: &std::path::Path) -> Result<Vec<SpatialRecord>, Sim3dError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Sim3dError::Simulation(format!("{}: {e}", path.display())))?;
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l)
+                .map_err(|e| Sim3dError::Simulation(format!("{} line {}: {e}", path.display(), i + 1)))
+        })
+        .collect()
+}
