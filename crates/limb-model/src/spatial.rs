@@ -494,6 +494,52 @@ impl SpatialModel {
         Ok(sym.symmetric_eigenvalues().min())
     }
 
+    /// The stability ([`Self::min_stability`]) and its gradients, for a
+    /// controller's first-order stability row: `(lambda, d lambda/dq at
+    /// fixed forces, d lambda/df at fixed q)`, N m/rad, N m/rad^2 and
+    /// m/rad. With `v` the weakest mode (the unit eigenvector), `d lambda =
+    /// v^T dH v` for a simple eigenvalue. The potential's Hessian `H` is
+    /// linear in the forces through `-d(J^T f)/dq`, the Hessian of `f .
+    /// x(q)`, so `d lambda/df_i = -d^2 x_i(q + s v)/ds^2`, the contact
+    /// points' second derivative along the mode (central differences of
+    /// the positions); `d lambda/dq_j` is `v^T dH/dq_j v` by central
+    /// differences of `H` (step 1e-5 rad).
+    pub fn stability_gradient(
+        &self,
+        q: &Vector,
+        stiffness: &Matrix,
+        forces_n: &Vector,
+    ) -> Result<(f64, Vector, Vector), ModelError> {
+        let sym = |q: &Vector| -> Result<Matrix, ModelError> {
+            let (_, h) = self.hessian(q, stiffness, forces_n)?;
+            Ok((&h + h.transpose()) * 0.5)
+        };
+        let h0 = sym(q)?;
+        let eig = h0.clone().symmetric_eigen();
+        let (k, lambda) = eig
+            .eigenvalues
+            .iter()
+            .copied()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .ok_or_else(|| invalid("q", "needs at least one joint coordinate"))?;
+        let v = eig.eigenvectors.column(k).clone_owned();
+        let m = self.num_dofs();
+        let step = 1e-5;
+        let mut grad_q = Vector::zeros(m);
+        for j in 0..m {
+            let (mut up, mut down) = (q.clone(), q.clone());
+            up[j] += step;
+            down[j] -= step;
+            let (hu, hd) = (sym(&up)?, sym(&down)?);
+            grad_q[j] = (v.dot(&(&hu * &v)) - v.dot(&(&hd * &v))) / (2.0 * step);
+        }
+        let along = 1e-4;
+        let x = |s: f64| self.contact_positions(&(q + &v * s));
+        let second = (x(along)? - x(0.0)? * 2.0 + x(-along)?) / (along * along);
+        Ok((lambda, grad_q, -second))
+    }
+
     /// The quasistatic equilibrium for effectors at `x_eq` (stacked `3n`)
     /// with stiffness `stiffness`, by Newton's method from `q0` with a
     /// backtracking line search on the residual: `q` with `G(q) = J^T K

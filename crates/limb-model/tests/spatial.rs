@@ -228,3 +228,30 @@ fn bad_input_is_an_error_naming_the_field() {
     let flat = SpatialContact { link: 0, point_m: [0.1, 0.0, 0.0], normal: [0.0; 3] };
     assert!(bad(vec![link.clone()], vec![flat]).contains("contacts[0].normal"));
 }
+
+#[test]
+fn the_stability_gradient_matches_differences_of_the_stability() {
+    let m = leg_with_patches(0.075);
+    let (k, x_eq, q) = held(&m);
+    // Away from the symmetric pose, where the weakest mode is simple.
+    let q = &q + Vector::from_row_slice(&[0.05, 0.1, 0.05, -0.1]);
+    let f = &k * (&x_eq - m.contact_positions(&q).unwrap());
+    let (lambda, grad_q, grad_f) = m.stability_gradient(&q, &k, &f).unwrap();
+    assert_abs_diff_eq!(lambda, m.min_stability(&q, &k, &f).unwrap(), epsilon = 1e-9);
+    let h = 1e-6;
+    for j in 0..q.len() {
+        let (mut up, mut down) = (q.clone(), q.clone());
+        up[j] += h;
+        down[j] -= h;
+        let fd =
+            (m.min_stability(&up, &k, &f).unwrap() - m.min_stability(&down, &k, &f).unwrap()) / (2.0 * h);
+        assert_abs_diff_eq!(grad_q[j], fd, epsilon = 1e-3 * (1.0 + fd.abs()));
+    }
+    for i in 0..f.len() {
+        let (mut up, mut down) = (f.clone(), f.clone());
+        up[i] += 1e-3;
+        down[i] -= 1e-3;
+        let fd = (m.min_stability(&q, &k, &up).unwrap() - m.min_stability(&q, &k, &down).unwrap()) / 2e-3;
+        assert_abs_diff_eq!(grad_f[i], fd, epsilon = 1e-5 * (1.0 + fd.abs()));
+    }
+}

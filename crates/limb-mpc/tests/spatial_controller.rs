@@ -284,3 +284,30 @@ fn bad_input_is_an_error_naming_the_field() {
     let err = c.step(&q, &Vector::from_element(6, f64::NAN), &Vector::zeros(4)).unwrap_err().to_string();
     assert!(err.contains("forces_n"), "{err}");
 }
+
+#[test]
+fn the_stability_row_keeps_the_predicted_stability_from_falling() {
+    let m = leg_with_patches(0.075);
+    let e = SpatialEffectors::patches(2, 2).unwrap();
+    let k = e.shared_stiffness(&[1000.0, 1000.0]).unwrap();
+    let (q, f, _) = held(&m, &e, &k);
+    let (lambda, grad_q, grad_f) = m.stability_gradient(&q, &k, &f).unwrap();
+    // The stability each step predicts, to first order.
+    let predicted = |s: &limb_mpc::spatial::SpatialStep| {
+        let forces_change = &s.forces_pred_n - &f;
+        lambda + grad_q.dot(&s.dq_pred) + grad_f.dot(&forces_change)
+    };
+    let roll = Vector::from_row_slice(&[0.02, 0.0, 0.3, -0.02]);
+    let free = params(0.5, SpatialFriction::Exact, SpatialStepLimit::Exact);
+    let mut c =
+        SpatialController::new(m.clone(), e.clone(), k.clone(), free.clone(), SpatialMethod::WarmActiveSet)
+            .unwrap();
+    let without = predicted(&c.step(&q, &f, &roll).unwrap());
+    assert!(without < lambda - 0.01, "this step does not lower the stability ({lambda} -> {without})");
+    // A margin above the stability now: the step may not lower it.
+    let guarded = SpatialQpParams { min_stability_nm_per_rad: Some(lambda + 10.0), ..free };
+    let mut c = SpatialController::new(m, e, k, guarded, SpatialMethod::WarmActiveSet).unwrap();
+    let s = c.step(&q, &f, &roll).unwrap();
+    assert_eq!(s.solver, QpSolverUsed::ActiveSet);
+    assert!(predicted(&s) >= lambda - 1e-6, "{lambda} -> {}", predicted(&s));
+}

@@ -25,8 +25,13 @@ pub struct SpatialEffectorConfig {
     pub damping_ns_per_m: f64,
     /// The rotation servo's rate: the pad's angular velocity is this times
     /// its rotation error from the link's (the paper's effectors "rotate to
-    /// maintain contact", Section IV-C), 1/s.
+    /// maintain contact", Section IV-C), 1/s, about the link's axis and the
+    /// normal; in pitch the pad turns freely against
+    /// `rotational_damping_nms_per_rad`.
     pub rotation_rate_per_s: f64,
+    /// The pad's damping in pitch, N m s/rad (the planar world's passive
+    /// pads').
+    pub rotational_damping_nms_per_rad: f64,
     /// Pad-leg friction coefficient (Section IV-C: 0.5).
     pub friction: f64,
 }
@@ -41,6 +46,7 @@ impl Default for SpatialEffectorConfig {
             stiffness_n_per_m: 1000.0,
             damping_ns_per_m: 600.0,
             rotation_rate_per_s: 50.0,
+            rotational_damping_nms_per_rad: 20.0,
             friction: 0.5,
         }
     }
@@ -117,8 +123,13 @@ impl SpatialWorldConfig {
                 return Err(config_err(field, format!("must be finite and positive, got {v}")));
             }
         }
-        if !(e.damping_ns_per_m.is_finite() && e.damping_ns_per_m >= 0.0) {
-            return Err(config_err("effector.damping_ns_per_m", "must be finite and non-negative"));
+        for (field, v) in [
+            ("effector.damping_ns_per_m", e.damping_ns_per_m),
+            ("effector.rotational_damping_nms_per_rad", e.rotational_damping_nms_per_rad),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(config_err(field, "must be finite and non-negative"));
+            }
         }
         if self.dt_s > 0.01 {
             return Err(config_err("dt_s", format!("must be at most 0.01 s, got {}", self.dt_s)));

@@ -23,6 +23,16 @@ pub const CONTACT_LOST_BELOW_N: f64 = 0.5;
 /// bounce at 1 kHz, shorter than one control period).
 pub const CONTACT_LOST_STEPS: usize = 50;
 
+/// The 3D trial's stability margin, N m/rad: 0, the first-order boundary
+/// of static stability itself (where the equilibrium folds and the leg
+/// buckles), chosen from no outcome. The planar recommended margin (3 N
+/// m/rad, `limb_mpc::RECOMMENDED_MIN_STABILITY_NM_PER_RAD`) was chosen on
+/// the planar tuning set; the 3D leg's weakest mode, its roll on the
+/// patches, is held by less than that at the start (2.5 N m/rad at K =
+/// 1000 N/m), and with it the lifts stalled where the stability could not
+/// rise. A positive 3D margin wants a 3D tuning set.
+pub const STABILITY_MARGIN_NM_PER_RAD: f64 = 0.0;
+
 /// One 3D trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -42,7 +52,8 @@ pub struct SpatialTrialConfig {
     /// A move that has not reached its goal after this long ends the trial, s.
     pub move_timeout_s: f64,
     /// The 3D QP (by default with the leg's joint ranges,
-    /// `limb_model::spatial::LEG3D_RANGES_RAD`, as Eq. 10's limits).
+    /// `limb_model::spatial::LEG3D_RANGES_RAD`, as Eq. 10's limits, and the
+    /// stability row at [`STABILITY_MARGIN_NM_PER_RAD`]).
     pub qp: SpatialQpParams,
     /// The waypoint follower.
     pub follower: FollowerParams,
@@ -73,6 +84,7 @@ impl Default for SpatialTrialConfig {
             move_timeout_s: 60.0,
             qp: SpatialQpParams {
                 joint_limits_rad: limb_model::spatial::LEG3D_RANGES_RAD.to_vec(),
+                min_stability_nm_per_rad: Some(STABILITY_MARGIN_NM_PER_RAD),
                 ..SpatialQpParams::default()
             },
             follower: FollowerParams::default(),

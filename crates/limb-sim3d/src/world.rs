@@ -278,10 +278,21 @@ impl SpatialWorld {
             body.reset_forces(true);
             body.add_force(gl(&f), true);
             pad.applied_n = f;
-            // Rotation error as a rotation vector, in the world frame.
-            let err =
-                nalgebra::Rotation3::from_matrix_unchecked(target * to_matrix(body.rotation()).transpose());
-            body.set_angvel(gl(&(err.scaled_axis() * e.rotation_rate_per_s)), true);
+            // Rotation error as a rotation vector, in the world frame; its
+            // pitch (about the pad's lateral axis, its frame's z) is left
+            // to the contact, against a damper, as the planar world's
+            // passive pads: a face held in pitch would carry a moment along
+            // the link by where its pressure sits, which no model of the
+            // contact as points across the face has.
+            let r = to_matrix(body.rotation());
+            let err = nalgebra::Rotation3::from_matrix_unchecked(target * r.transpose());
+            let lateral = r * Vector3::z();
+            let servo = err.scaled_axis() * e.rotation_rate_per_s;
+            let pitch_rate = na(body.angvel()).dot(&lateral);
+            let w = servo - lateral * servo.dot(&lateral) + lateral * pitch_rate;
+            body.set_angvel(gl(&w), true);
+            body.reset_torques(true);
+            body.add_torque(gl(&(lateral * (-e.rotational_damping_nms_per_rad * pitch_rate))), true);
             before.push(v);
         }
         self.world.step();

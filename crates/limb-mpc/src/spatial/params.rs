@@ -60,6 +60,13 @@ pub struct SpatialQpParams {
     pub f_discomfort_n: f64,
     /// Each joint coordinate's `[min, max]` angle, rad (Eq. 10); empty: none.
     pub joint_limits_rad: Vec<[f64; 2]>,
+    /// Not in the paper: the predicted pose's stability (the smallest
+    /// curvature of the potential, `SpatialModel::stability_gradient`) at
+    /// least this, to first order, N m/rad, or at least its value now where
+    /// that is lower (never made worse); none: no such row. The planar
+    /// controller's row (`crate::MpcParams::min_stability_nm_per_rad`, whose
+    /// doc says how its recommended margin was chosen).
+    pub min_stability_nm_per_rad: Option<f64>,
     /// On an infeasible QP, solve a relaxed one in which the joint-limit,
     /// friction and normal-force constraints are soft (the step limit never
     /// is), instead of commanding no step (the paper's response). Off by
@@ -89,6 +96,7 @@ impl Default for SpatialQpParams {
             f_break_n: 5.0,
             f_discomfort_n: 150.0,
             joint_limits_rad: Vec::new(),
+            min_stability_nm_per_rad: None,
             relax_on_failure: false,
             relaxation_penalty: 1e9,
         }
@@ -114,6 +122,11 @@ impl SpatialQpParams {
             ("gamma", self.gamma),
             ("f_break_n", self.f_break_n),
         ])?;
+        if let Some(m) = self.min_stability_nm_per_rad
+            && !m.is_finite()
+        {
+            return Err(invalid("min_stability_nm_per_rad", format!("must be finite, got {m}")));
+        }
         if self.f_break_n >= self.f_discomfort_n {
             return Err(invalid("f_break_n", "must be below f_discomfort_n"));
         }

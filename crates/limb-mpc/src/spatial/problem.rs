@@ -71,7 +71,7 @@ pub(crate) struct Problem {
     /// Each effector's pad.
     pub pads: Vec<Pad>,
     /// The linear rows always posed: Eq. 10, 13 (each pad, and each point
-    /// of a patch compressive).
+    /// of a patch compressive), and the stability row when asked for.
     pub rows: Vec<Row>,
     /// The sampled Eq. 12 and 11, when chosen.
     pub pool: Pool,
@@ -205,6 +205,15 @@ impl Problem {
                     rows.push((row, -normals[i].dot(&forces_n.fixed_rows::<3>(DIM3 * i))));
                 }
             }
+        }
+        // Not in the paper: the predicted stability lambda + dlambda/du . u
+        // at least the margin, or, where the state is already below it, at
+        // least what it is now (a state the margin does not hold is steered
+        // up, never made worse, and no step is refused for it).
+        if let Some(margin) = params.min_stability_nm_per_rad {
+            let (lambda, grad_q, grad_f) = model.stability_gradient(q, stiffness, forces_n)?;
+            let grad = dq_du.tr_mul(&grad_q) + df_du.tr_mul(&grad_f);
+            rows.push((-grad, lambda - margin.min(lambda)));
         }
         let pool = Pool {
             facets: match params.friction {
