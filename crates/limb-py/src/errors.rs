@@ -93,6 +93,8 @@ pub enum Error {
     Mpc(limb_mpc::MpcError),
     /// The simulator rejected something.
     Sim(limb_sim::SimError),
+    /// The 3D world rejected something.
+    Sim3d(limb_sim3d::Sim3dError),
     /// Clarabel could not solve a QP (`QpSolver`).
     Qp(limb_mpc::solver::QpSolveError),
     /// Already a Python exception.
@@ -117,6 +119,12 @@ impl From<limb_mpc::MpcError> for Error {
 impl From<limb_sim::SimError> for Error {
     fn from(e: limb_sim::SimError) -> Self {
         Error::Sim(e)
+    }
+}
+
+impl From<limb_sim3d::Sim3dError> for Error {
+    fn from(e: limb_sim3d::Sim3dError) -> Self {
+        Error::Sim3d(e)
     }
 }
 
@@ -158,6 +166,12 @@ impl From<Error> for PyErr {
             Error::Model(e) => (model_class(&e), e.to_string()),
             Error::Mpc(e) => (mpc_class(&e), e.to_string()),
             Error::Qp(e) => (Exc::Solver, e.to_string()),
+            Error::Sim3d(e) => match &e {
+                limb_sim3d::Sim3dError::Config { .. } => (Exc::Config, e.to_string()),
+                limb_sim3d::Sim3dError::Model(m) => (model_class(m), e.to_string()),
+                limb_sim3d::Sim3dError::Controller(c) => (mpc_class(c), e.to_string()),
+                limb_sim3d::Sim3dError::Simulation(_) => (Exc::Simulation, e.to_string()),
+            },
             Error::Sim(e) => match &e {
                 S::Parse(p) if p.kind == ParseErrorKind::WrongType => {
                     return pyo3::exceptions::PyTypeError::new_err(e.to_string());

@@ -56,6 +56,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(supervisor::measuring_safety_params, m)?)?;
     m.add_class::<sim::PySimulation>()?;
     m.add_class::<sim::PyTrialResult>()?;
+    m.add_class::<sim::PySpatialTrialResult>()?;
     m.add_function(wrap_pyfunction!(sim::run_trial, m)?)?;
     m.add_function(wrap_pyfunction!(sim::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::read_records, m)?)?;

@@ -267,18 +267,93 @@ impl PyTrialResult {
 /// Run one trial (place, settle, lift, hold, return) from a `TrialConfig`
 /// dict or TOML path (None: Goal 1, nominal) on top of `preset` and `limb`
 /// (None: the ragdoll leg; `"arm"`, `"leg3"`, a `Limb`, a path or a dict:
-/// that limb's world and poses). Releases the GIL; Ctrl-C interrupts it.
+/// that limb's world and poses). `limb="leg3d"`: the spatial leg in the 3D
+/// world, `config` a `SpatialTrialConfig` (its result a
+/// `SpatialTrialResult`). Releases the GIL; Ctrl-C interrupts the planar
+/// trial.
 #[pyfunction]
 #[pyo3(signature = (config=None, preset=None, limb=None))]
-pub fn run_trial(
+pub fn run_trial<'py>(
+    py: Python<'py>,
+    config: Option<&Bound<'py, PyAny>>,
+    preset: Option<&str>,
+    limb: Option<&Bound<'py, PyAny>>,
+) -> Result<Bound<'py, PyAny>> {
+    if let Some(l) = limb
+        && l.is_instance_of::<pyo3::types::PyString>()
+        && l.extract::<String>()? == "leg3d"
+    {
+        return Ok(Bound::new(py, run_spatial(py, config, preset)?)?.into_any());
+    }
+    let cfg = trial_config(py, config, preset, limb)?;
+    let r = interruptible(py, |stop| limb_sim::run_trial_until(&cfg, stop))?;
+    Ok(Bound::new(py, PyTrialResult { inner: r? })?.into_any())
+}
+
+/// The 3D trial of `run_trial(limb="leg3d")`.
+fn run_spatial(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
     preset: Option<&str>,
-    limb: Option<&Bound<'_, PyAny>>,
-) -> Result<PyTrialResult> {
-    let cfg = trial_config(py, config, preset, limb)?;
-    let r = interruptible(py, |stop| limb_sim::run_trial_until(&cfg, stop))?;
-    Ok(PyTrialResult { inner: r? })
+) -> Result<PySpatialTrialResult> {
+    if preset.is_some() {
+        return Err(crate::errors::raise(
+            py,
+            crate::errors::Exc::Config,
+            "`preset` is a planar controller's; the 3D trial takes its QP in `config`".into(),
+        )
+        .into());
+    }
+    let doc = match config {
+        Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
+            let path: String = c.extract()?;
+            limb_sim::parse::toml_value(&read_text(py, &path)?)?
+        }
+        Some(c) if !c.is_none() => {
+            if !c.is_instance_of::<PyDict>() {
+                return Err(pyo3::exceptions::PyTypeError::new_err(
+                    "`config` must be a dict, a TOML path or None",
+                )
+                .into());
+            }
+            to_json(py, c, "")?
+        }
+        _ => serde_json::json!({}),
+    };
+    let cfg: limb_sim3d::SpatialTrialConfig = limb_sim::parse::from_value(doc)?;
+    let inner = py.detach(|| limb_sim3d::run_spatial_trial(&cfg))?;
+    Ok(PySpatialTrialResult { inner })
+}
+
+/// The result of a 3D trial (`run_trial(limb="leg3d")`).
+#[pyclass(name = "SpatialTrialResult", module = "limb_mpc", frozen)]
+pub struct PySpatialTrialResult {
+    inner: limb_sim3d::SpatialTrialSummary,
+}
+
+#[pymethods]
+impl PySpatialTrialResult {
+    /// What the trial measured (`limb_sim3d::SpatialTrialSummary`) as a dict.
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        Ok(to_py(py, &self.inner)?)
+    }
+    /// True if the lift reached its goal and the trial completed without a
+    /// safety stop.
+    #[getter]
+    fn success(&self) -> bool {
+        self.inner.reached && self.inner.completed && self.inner.safety_stop.is_none()
+    }
+    fn __repr__(&self) -> String {
+        let py_bool = |b: bool| if b { "True" } else { "False" };
+        format!(
+            "SpatialTrialResult(success={}, reached={}, completed={}, peak_normal_force_n={:.1})",
+            py_bool(self.success()),
+            py_bool(self.inner.reached),
+            py_bool(self.inner.completed),
+            self.inner.max_normal_force_n
+        )
+    }
 }
 
 /// A study from a dict or a TOML path, validated, on top of `preset` (None:

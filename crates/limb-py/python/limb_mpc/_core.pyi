@@ -6,7 +6,7 @@ class and function with a docstring (the extension's own, filled in by
 ``scripts/stub_docs.py``, where none is written here); ``tests/test_stubs.py``
 checks that it covers the extension and that every item has one."""
 
-from typing import Any, Literal, Optional, Union
+from typing import Any, Literal, Optional, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -318,6 +318,30 @@ class TrialResult:
 
 Preset = Literal["paper", "recommended"]
 
+class SpatialTrialResult:
+    """A finished 3D trial (`run_trial(limb="leg3d")`): its `summary`."""
+    @property
+    def summary(self) -> dict[str, Any]:
+        """What the trial measured (`limb_sim3d::SpatialTrialSummary`) as a dict:
+        ``reached``, ``completed``, ``lift_s``, ``goal_error_rad``,
+        ``max_normal_force_n``, ``max_slip_m``, ``safety_stop``, ``refused``, ...."""
+    @property
+    def success(self) -> bool:
+        """True if the lift reached its goal and the trial completed without a
+        safety stop."""
+
+@overload
+def run_trial(
+    config: Union[None, dict[str, Any], str] = None,
+    preset: None = None,
+    *,
+    limb: Literal["leg3d"],
+) -> SpatialTrialResult:
+    """The spatial leg in the 3D world (Rapier 3D): `config` a
+    `SpatialTrialConfig` dict or TOML path (``q_goal_rad``: hip flexion,
+    abduction, rotation, knee; ``world``, ``qp``, ``safety``, ...); no
+    `preset`."""
+@overload
 def run_trial(
     config: Union[None, dict[str, Any], str] = None,
     preset: Optional[Preset] = None,
@@ -328,8 +352,9 @@ def run_trial(
     the paper's controller and follower, unsupervised (the supervisor
     observing only), servoed effectors; `"recommended"`, the default: ours,
     supervised) and `limb` (None: the ragdoll leg; `"arm"`, `"leg3"`, a `Limb`, a
-    path or a dict: that limb's world, poses and joint limits). Releases the
-    GIL; Ctrl-C interrupts it."""
+    path or a dict: that limb's world, poses and joint limits; `"leg3d"`:
+    the spatial leg in the 3D world, see the overload above). Releases the
+    GIL; Ctrl-C interrupts the planar trial."""
 def evaluate(
     study: Union[dict[str, Any], str], out: str, threads: int = 1, preset: Optional[Preset] = None
 ) -> list[dict[str, Any]]:
