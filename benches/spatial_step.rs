@@ -11,7 +11,7 @@
 //! `cargo bench --bench spatial_step`
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use limb::model::{Matrix, SpatialContact, SpatialModel, Vector};
+use limb::model::{Matrix, SpatialModel, Vector};
 use limb::mpc::spatial::{
     SpatialController, SpatialEffectors, SpatialFriction, SpatialMethod, SpatialQpParams, SpatialStepLimit,
     solve_spatial_step,
@@ -23,15 +23,7 @@ const LOOP_STEPS: usize = 12;
 
 /// The leg with each pad two points 7.5 cm either side of the link's axis.
 fn patches() -> SpatialModel {
-    let leg = SpatialModel::leg();
-    let points = leg
-        .contacts()
-        .iter()
-        .flat_map(|c| {
-            [-0.075, 0.075].map(|z| SpatialContact { point_m: [c.point_m[0], c.point_m[1], z], ..*c })
-        })
-        .collect();
-    leg.with_contacts(points).expect("patches")
+    SpatialModel::leg().with_patches(0.075).expect("patches")
 }
 
 /// The model at a pose in its plane held by normal forces alone (`J^T f =

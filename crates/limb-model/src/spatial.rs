@@ -179,35 +179,81 @@ impl SpatialModel {
     /// own `x` (rotation); the knee about `z` (flexion). Each pad on its
     /// link's underside, as in the plane.
     pub fn leg() -> Self {
-        let p = crate::LimbParams::leg();
-        let c = crate::ContactSet::leg();
-        let link = |k: usize, axes: Vec<[f64; 3]>| SpatialLink {
-            length_m: p.links[k].length_m,
-            mass_kg: p.links[k].mass_kg,
-            com_m: [p.links[k].com_m, 0.0, 0.0],
-            axes,
-        };
-        let links = vec![
-            link(0, vec![[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]),
-            link(1, vec![[0.0, 0.0, 1.0]]),
-        ];
-        let contacts = c
-            .contacts
+        // The planar leg's own parameters are valid, so this one is.
+        Self::from_planar(&crate::LimbParams::leg(), &crate::ContactSet::leg())
+            .unwrap_or_else(|_| unreachable!())
+    }
+
+    /// The planar model's arm ([`crate::LimbParams::arm`], de Leva's
+    /// segments, its pads where [`crate::ContactSet::arm`] puts them) in
+    /// space as [`Self::leg`] is: a 3-DOF shoulder (flexion about `z`,
+    /// abduction about `y`, the upper arm's rotation about its own `x`) and
+    /// the elbow about `z`.
+    pub fn arm() -> Self {
+        let p = crate::LimbParams::arm();
+        // The planar arm's own parameters are valid, so this one is.
+        Self::from_planar(&p, &crate::ContactSet::arm(&p)).unwrap_or_else(|_| unreachable!())
+    }
+
+    /// A planar chain in space: its first joint a 3-DOF ball (about `z`, the
+    /// planar angle, then `y`, then the link's own `x`), the others hinges
+    /// about `z`; each link's centre of mass on its axis; each contact on
+    /// its link's underside (`-y` of the link, the planar radius below the
+    /// axis) with the outward normal `-y`; gravity along `-y`.
+    pub fn from_planar(p: &crate::LimbParams, c: &crate::ContactSet) -> Result<Self, ModelError> {
+        let links = p
+            .links
             .iter()
-            .map(|c| SpatialContact {
-                link: c.link,
-                point_m: [c.distance_m, -p.links[c.link].radius_m, 0.0],
-                normal: [0.0, -1.0, 0.0],
+            .enumerate()
+            .map(|(k, l)| SpatialLink {
+                length_m: l.length_m,
+                mass_kg: l.mass_kg,
+                com_m: [l.com_m, 0.0, 0.0],
+                axes: if k == 0 {
+                    vec![[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]
+                } else {
+                    vec![[0.0, 0.0, 1.0]]
+                },
             })
             .collect();
-        // The planar leg's own parameters are valid, so this one is.
-        Self::new(links, contacts, [0.0, -p.gravity_mps2, 0.0]).unwrap_or_else(|_| unreachable!())
+        let mut contacts = Vec::with_capacity(c.contacts.len());
+        for (i, c) in c.contacts.iter().enumerate() {
+            let link = p.links.get(c.link).ok_or_else(|| {
+                invalid(format!("contacts[{i}].link"), format!("must be a link, 0 to {}", p.links.len() - 1))
+            })?;
+            contacts.push(SpatialContact {
+                link: c.link,
+                point_m: [c.distance_m, -link.radius_m, 0.0],
+                normal: [0.0, -1.0, 0.0],
+            });
+        }
+        Self::new(links, contacts, [0.0, -p.gravity_mps2, 0.0])
     }
 
     /// The same chain with other contacts (validated as [`Self::new`]
     /// does): several points on one link model a pad's patch.
     pub fn with_contacts(&self, contacts: Vec<SpatialContact>) -> Result<Self, ModelError> {
         Self::new(self.links.clone(), contacts, self.gravity_mps2.into())
+    }
+
+    /// The same chain with each contact a patch of two points
+    /// `half_width_m` either side of it along its link's `z` (across a
+    /// pad's face, for [`Self::leg`]'s pads), contact `i`'s points at `2i`
+    /// and `2i + 1`: a pad that can hold the link's roll by pressing one
+    /// side harder, which a point cannot.
+    pub fn with_patches(&self, half_width_m: f64) -> Result<Self, ModelError> {
+        crate::check::non_negative("half_width_m", half_width_m)?;
+        let points = self
+            .contacts
+            .iter()
+            .flat_map(|c| {
+                [-half_width_m, half_width_m].map(|dz| SpatialContact {
+                    point_m: [c.point_m[0], c.point_m[1], c.point_m[2] + dz],
+                    ..*c
+                })
+            })
+            .collect();
+        self.with_contacts(points)
     }
 
     /// Number of joint coordinates `m` (the length of `q`).

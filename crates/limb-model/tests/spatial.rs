@@ -122,16 +122,7 @@ fn planar_leg_in_space() -> SpatialModel {
 /// (`half_width_m` either side of the link's axis), each on half the
 /// effector's stiffness.
 fn leg_with_patches(half_width_m: f64) -> SpatialModel {
-    let leg = SpatialModel::leg();
-    let patches = leg
-        .contacts()
-        .iter()
-        .flat_map(|c| {
-            [-half_width_m, half_width_m]
-                .map(|z| SpatialContact { point_m: [c.point_m[0], c.point_m[1], z], ..*c })
-        })
-        .collect();
-    leg.with_contacts(patches).unwrap()
+    SpatialModel::leg().with_patches(half_width_m).unwrap()
 }
 
 /// The leg held in its plane by effectors of 1000 N/m each, lifted 5 cm
@@ -254,4 +245,25 @@ fn the_stability_gradient_matches_differences_of_the_stability() {
         let fd = (m.min_stability(&q, &k, &up).unwrap() - m.min_stability(&q, &k, &down).unwrap()) / 2e-3;
         assert_abs_diff_eq!(grad_f[i], fd, epsilon = 1e-5 * (1.0 + fd.abs()));
     }
+}
+
+#[test]
+fn the_arm_in_space_is_the_planar_arm_in_its_plane() {
+    // With the shoulder's abduction and rotation at zero the spatial arm's
+    // contact points are the planar arm's, at the same (flexion, elbow).
+    let arm = SpatialModel::arm();
+    assert_eq!((arm.num_dofs(), arm.num_contacts()), (4, 2));
+    let p = limb_model::LimbParams::arm();
+    let planar = limb_model::LimbModel::new(p.clone(), limb_model::ContactSet::arm(&p)).unwrap();
+    let q_abs = Vector::from_row_slice(&[0.6, 1.2]);
+    let q3 = Vector::from_row_slice(&[0.6, 0.0, 0.0, 0.6]);
+    let x2 = planar.contact_positions(&q_abs).unwrap();
+    let x3 = arm.contact_positions(&q3).unwrap();
+    for i in 0..2 {
+        assert_abs_diff_eq!(x3[3 * i], x2[2 * i], epsilon = 1e-12);
+        assert_abs_diff_eq!(x3[3 * i + 1], x2[2 * i + 1], epsilon = 1e-12);
+        assert_abs_diff_eq!(x3[3 * i + 2], 0.0, epsilon = 1e-12);
+    }
+    let v2 = planar.potential_energy(&q_abs).unwrap();
+    assert_abs_diff_eq!(arm.potential_energy(&q3).unwrap(), v2, epsilon = 1e-12);
 }

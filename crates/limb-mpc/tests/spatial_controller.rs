@@ -9,7 +9,7 @@
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 use approx::assert_abs_diff_eq;
-use limb_model::{Matrix, SpatialContact, SpatialModel, Vector};
+use limb_model::{Matrix, SpatialModel, Vector};
 use limb_mpc::QpSolverUsed;
 use limb_mpc::spatial::{
     CONE_TOL, SpatialController, SpatialEffectors, SpatialFriction, SpatialMethod, SpatialQpParams,
@@ -20,16 +20,7 @@ use nalgebra::Vector3;
 /// The leg with each pad a patch of two points `half_width_m` either side
 /// of the link's axis (`0`: both at the pad's centre).
 fn leg_with_patches(half_width_m: f64) -> SpatialModel {
-    let leg = SpatialModel::leg();
-    let patches = leg
-        .contacts()
-        .iter()
-        .flat_map(|c| {
-            [-half_width_m, half_width_m]
-                .map(|z| SpatialContact { point_m: [c.point_m[0], c.point_m[1], z], ..*c })
-        })
-        .collect();
-    leg.with_contacts(patches).unwrap()
+    SpatialModel::leg().with_patches(half_width_m).unwrap()
 }
 
 /// The model at a pose in its plane held by normal forces alone (`J^T f =

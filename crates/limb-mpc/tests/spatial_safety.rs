@@ -5,7 +5,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use limb_model::{Matrix, SpatialContact, SpatialModel, Vector};
+use limb_model::{Matrix, SpatialModel, Vector};
 use limb_mpc::spatial::{
     SpatialEffectors, SpatialHolding, SpatialMonitor, SpatialQpParams, SpatialReading, spatial_holding,
     tangent_basis,
@@ -20,17 +20,9 @@ fn leg() -> (SpatialModel, SpatialEffectors, Matrix) {
 /// The leg with each pad a patch of two points 7.5 cm either side of its
 /// centre line, each on half the effector's 1000 N/m.
 fn leg_with_patches() -> (SpatialModel, SpatialEffectors, Matrix) {
-    let leg = SpatialModel::leg();
-    let points = leg
-        .contacts()
-        .iter()
-        .flat_map(|c| {
-            [-0.075, 0.075].map(|z| SpatialContact { point_m: [c.point_m[0], c.point_m[1], z], ..*c })
-        })
-        .collect();
     let e = SpatialEffectors::patches(2, 2).unwrap();
     let k = e.shared_stiffness(&[1000.0, 1000.0]).unwrap();
-    (leg.with_contacts(points).unwrap(), e, k)
+    (SpatialModel::leg().with_patches(0.075).unwrap(), e, k)
 }
 
 fn ranges() -> Vec<[f64; 2]> {

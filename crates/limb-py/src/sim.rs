@@ -29,11 +29,18 @@ pub(crate) fn trial_config(
     preset: Option<&str>,
     limb: Option<&Bound<'_, PyAny>>,
 ) -> Result<TrialConfig> {
-    let overrides = match config {
+    let overrides = config_doc(py, config)?;
+    let preset = preset_arg(preset)?.unwrap_or_default();
+    Ok(crate::limb::limb_trial(py, limb, preset)?.with_overrides(overrides)?)
+}
+
+/// A trial's `config` argument as a document: a dict, a TOML file's path,
+/// or None (an empty document); `TypeError` for anything else.
+fn config_doc(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> Result<serde_json::Value> {
+    Ok(match config {
         Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
             let path: String = c.extract()?;
-            let text = read_text(py, &path)?;
-            limb_sim::parse::toml_value(&text)?
+            limb_sim::parse::toml_value(&read_text(py, &path)?)?
         }
         Some(c) if !c.is_none() => {
             if !c.is_instance_of::<PyDict>() {
@@ -45,9 +52,7 @@ pub(crate) fn trial_config(
             to_json(py, c, "")?
         }
         _ => serde_json::json!({}),
-    };
-    let preset = preset_arg(preset)?.unwrap_or_default();
-    Ok(crate::limb::limb_trial(py, limb, preset)?.with_overrides(overrides)?)
+    })
 }
 
 /// A preset name (`"paper"`, `"recommended"`) or None.
@@ -304,22 +309,7 @@ fn run_spatial(
         )
         .into());
     }
-    let doc = match config {
-        Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
-            let path: String = c.extract()?;
-            limb_sim::parse::toml_value(&read_text(py, &path)?)?
-        }
-        Some(c) if !c.is_none() => {
-            if !c.is_instance_of::<PyDict>() {
-                return Err(pyo3::exceptions::PyTypeError::new_err(
-                    "`config` must be a dict, a TOML path or None",
-                )
-                .into());
-            }
-            to_json(py, c, "")?
-        }
-        _ => serde_json::json!({}),
-    };
+    let doc = config_doc(py, config)?;
     let cfg: limb_sim3d::SpatialTrialConfig = limb_sim::parse::from_value(doc)?;
     let inner = py.detach(|| limb_sim3d::run_spatial_trial(&cfg))?;
     Ok(PySpatialTrialResult { inner })

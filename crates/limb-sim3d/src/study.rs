@@ -4,8 +4,8 @@
 //! record of a trial ([`SpatialRecord`]) and the paper's criteria on it
 //! ([`harm`], [`SpatialRecord::succeeded`]).
 
-use limb_model::{SpatialContact, SpatialLink, SpatialModel, Vector};
-use limb_mpc::spatial::{SpatialEffectors, spatial_holding};
+use limb_model::{SpatialLink, SpatialModel, Vector};
+use limb_mpc::spatial::spatial_holding;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Sim3dError;
@@ -139,20 +139,10 @@ fn holdable_for_true_leg(cfg: &SpatialTrialConfig) -> Result<bool, Sim3dError> {
         .iter()
         .map(|l| SpatialLink { mass_kg: l.mass_kg * cfg.world.mass_scale, ..l.clone() })
         .collect();
-    let h = cfg.patch_half_width_m;
-    let n = model.num_contacts();
-    let (contacts, effectors): (Vec<SpatialContact>, SpatialEffectors) = if h > 0.0 {
-        let points = model
-            .contacts()
-            .iter()
-            .flat_map(|c| [-h, h].map(|z| SpatialContact { point_m: [c.point_m[0], c.point_m[1], z], ..*c }))
-            .collect();
-        (points, SpatialEffectors::patches(n, 2)?)
-    } else {
-        (model.contacts().to_vec(), SpatialEffectors::one_per_contact(n))
-    };
     let g = [0.0, -cfg.world.gravity_mps2, 0.0];
-    let truth = SpatialModel::new(links, contacts, g)?;
+    let truth = SpatialModel::new(links, model.contacts().to_vec(), g)?;
+    let (truth, effectors) = crate::trial::controller_pads(&truth, cfg.patch_half_width_m)?;
+    let n = model.num_contacts();
     let k = effectors.shared_stiffness(&vec![cfg.world.effector.stiffness_n_per_m; n])?;
     let goal = Vector::from_column_slice(&cfg.q_goal_rad);
     Ok(spatial_holding(&truth, &effectors, &k, &goal, &cfg.qp)?.is_holdable())

@@ -4,7 +4,7 @@
 //! physics rate, and what it measured ([`SpatialTrialSummary`]).
 
 use limb_model::spatial::DIM3;
-use limb_model::{Matrix, SpatialContact, SpatialModel, Vector};
+use limb_model::{Matrix, SpatialModel, Vector};
 use limb_mpc::spatial::{SpatialController, SpatialEffectors, SpatialMethod, SpatialQpParams};
 use limb_mpc::spatial::{SpatialMonitor, SpatialReading, spatial_holding};
 use limb_mpc::{FollowerParams, QpSolverUsed, SafetyEventKind, SafetyParams, Task};
@@ -186,6 +186,18 @@ fn check(cfg: &SpatialTrialConfig) -> Result<(), Sim3dError> {
     Ok(())
 }
 
+/// The controller's model of the pads of `model` and the effectors that
+/// hold them: each a patch of two points `h` either side of its centre
+/// line, or the model's own points for `h = 0`.
+pub fn controller_pads(model: &SpatialModel, h: f64) -> Result<(SpatialModel, SpatialEffectors), Sim3dError> {
+    let n = model.num_contacts();
+    Ok(if h > 0.0 {
+        (model.with_patches(h)?, SpatialEffectors::patches(n, 2)?)
+    } else {
+        (model.clone(), SpatialEffectors::one_per_contact(n))
+    })
+}
+
 /// One physics step's part of the summary: the normal forces' extremes,
 /// slip, contacts lost (`low` counts each pad's steps in a row off the
 /// limb).
@@ -236,16 +248,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
     let mut world = SpatialWorld::new(&cfg.world, &start, &x_eq)?;
     let n = model.num_contacts();
     let h = cfg.patch_half_width_m;
-    let (patches, effectors) = if h > 0.0 {
-        let points = model
-            .contacts()
-            .iter()
-            .flat_map(|c| [-h, h].map(|z| SpatialContact { point_m: [c.point_m[0], c.point_m[1], z], ..*c }))
-            .collect();
-        (model.with_contacts(points)?, SpatialEffectors::patches(n, 2)?)
-    } else {
-        (model.clone(), SpatialEffectors::one_per_contact(n))
-    };
+    let (patches, effectors) = controller_pads(&model, h)?;
     let stiffness = effectors.shared_stiffness(&vec![k; n])?;
     let mut monitor = SpatialMonitor::new(
         patches.clone(),
