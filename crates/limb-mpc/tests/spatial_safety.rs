@@ -145,3 +145,15 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
     let err = mon.check(SpatialReading { q: &q, forces_n: &nan, pads_m: &pads }).unwrap_err();
     assert!(err.to_string().contains("forces_n"), "{err}");
 }
+
+#[test]
+fn the_holding_test_refuses_bad_input_by_name() {
+    let (m, e, k) = leg();
+    let err =
+        spatial_holding(&m, &SpatialEffectors::patches(2, 2).unwrap(), &k, &Vector::zeros(4), &params())
+            .unwrap_err()
+            .to_string();
+    assert!(err.contains("effectors"), "{err}");
+    let err = spatial_holding(&m, &e, &k, &Vector::zeros(2), &params()).unwrap_err().to_string();
+    assert!(err.contains('q') || err.contains("joint"), "{err}");
+}

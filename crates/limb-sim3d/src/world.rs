@@ -374,7 +374,8 @@ impl SpatialWorld {
     /// Pad `i`'s compressive normal force on the limb at the last step
     /// (along the link surface's inward normal), N.
     pub fn normal_force_n(&self, i: usize) -> f64 {
-        let f = self.last_forces_n().fixed_rows::<3>(DIM3 * i).into_owned();
+        // Read off the last step's forces (this runs every physics step).
+        let f = self.history.back().map_or_else(Vector3::zeros, |(forces, _)| forces[i]);
         let r = to_matrix(self.world.bodies[self.links[self.pads[i].link]].rotation());
         // The limb's outward normal under the link is -y of its frame.
         (r * Vector3::new(0.0, 1.0, 0.0)).dot(&f)

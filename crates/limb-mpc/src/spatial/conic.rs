@@ -3,7 +3,7 @@
 //! solve.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use limb_model::spatial::DIM3;
 
 use super::params::{SpatialFriction, SpatialQpParams, SpatialStepLimit};
@@ -52,21 +52,7 @@ pub(crate) fn solve(problem: &Problem, params: &SpatialQpParams) -> ConicSolutio
     let a = Matrix::from_fn(rows.len(), nu, |r, col| rows[r].0[col] * s);
     let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
     let c = &problem.c / s;
-    let failed = |status| ConicSolution { status, u: Vector::zeros(nu), iterations: 0 };
-    let Ok(settings) = DefaultSettingsBuilder::default().verbose(false).build() else {
-        return failed(QpStatus::SetupFailed);
-    };
-    let Ok(mut solver) =
-        DefaultSolver::new(&csc(&problem.p, true), c.as_slice(), &csc(&a, false), &b, &cones, settings)
-    else {
-        return failed(QpStatus::SetupFailed);
-    };
-    solver.solve();
-    ConicSolution {
-        status: QpStatus::from(solver.solution.status),
-        u: Vector::from_column_slice(&solver.solution.x) * s,
-        iterations: solver.solution.iterations,
-    }
+    solution(clarabel(&problem.p, &c, &a, &b, &cones), nu, s)
 }
 
 /// The relaxed QP: variables `[u; sigma]`, every linear row but the step
@@ -139,26 +125,42 @@ pub(crate) fn solve_relaxed(problem: &Problem, params: &SpatialQpParams) -> Coni
     let mut c = Vector::zeros(nv);
     c.rows_mut(0, nu).copy_from(&(&problem.c / s));
     c.rows_mut(nu, ns).fill(params.relaxation_penalty * problem.cost_scale / (s * s));
-    let failed = |status| ConicSolution { status, u: Vector::zeros(nu), iterations: 0 };
-    let Ok(settings) = DefaultSettingsBuilder::default().verbose(false).build() else {
-        return failed(QpStatus::SetupFailed);
-    };
-    let Ok(mut solver) =
-        DefaultSolver::new(&csc(&p, true), c.as_slice(), &csc(&a, false), &b, &cones, settings)
-    else {
-        return failed(QpStatus::SetupFailed);
-    };
+    solution(clarabel(&p, &c, &a, &b, &cones), nu, s)
+}
+
+/// Clarabel on `min 1/2 x^T P x + c^T x, A x + s = b, s in cones`, set up
+/// for this solve alone: its status, `x` and iterations, or `None` when it
+/// could not be set up.
+pub(crate) fn clarabel(
+    p: &Matrix,
+    c: &Vector,
+    a: &Matrix,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+) -> Option<(SolverStatus, Vec<f64>, u32)> {
+    let settings = DefaultSettingsBuilder::default().verbose(false).build().ok()?;
+    let mut solver =
+        DefaultSolver::new(&csc(p, true), c.as_slice(), &csc(a, false), b, cones, settings).ok()?;
     solver.solve();
-    ConicSolution {
-        status: QpStatus::from(solver.solution.status),
-        u: Vector::from_column_slice(&solver.solution.x[..nu]) * s,
-        iterations: solver.solution.iterations,
+    Some((solver.solution.status, std::mem::take(&mut solver.solution.x), solver.solution.iterations))
+}
+
+/// The step `u` (the first `nu` entries of Clarabel's `x`, scaled back by
+/// `s` from `v = u / s`) of a solve, or no step with `SetupFailed`.
+fn solution(out: Option<(SolverStatus, Vec<f64>, u32)>, nu: usize, s: f64) -> ConicSolution {
+    match out {
+        Some((status, x, iterations)) => ConicSolution {
+            status: QpStatus::from(status),
+            u: Vector::from_column_slice(&x[..nu]) * s,
+            iterations,
+        },
+        None => ConicSolution { status: QpStatus::SetupFailed, u: Vector::zeros(nu), iterations: 0 },
     }
 }
 
 /// The entries of `a` (those of its upper triangle when `upper`) in
 /// compressed sparse columns, zeros left out.
-pub(crate) fn csc(a: &Matrix, upper: bool) -> CscMatrix<f64> {
+fn csc(a: &Matrix, upper: bool) -> CscMatrix<f64> {
     let (rows, cols) = a.shape();
     let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
     for j in 0..cols {

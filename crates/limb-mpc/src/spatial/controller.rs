@@ -125,16 +125,7 @@ impl SpatialController {
     ) -> Result<Self, MpcError> {
         params.validate(model.num_dofs())?;
         let nd = DIM3 * model.num_contacts();
-        if effectors.num_contacts() != model.num_contacts() {
-            return Err(MpcError::InvalidParameter {
-                field: "effectors".into(),
-                reason: format!(
-                    "holds {} contact points, the model has {}",
-                    effectors.num_contacts(),
-                    model.num_contacts()
-                ),
-            });
-        }
+        effectors.check_for(&model)?;
         if stiffness.shape() != (nd, nd) || !stiffness.iter().all(|v| v.is_finite()) {
             return Err(MpcError::InvalidParameter {
                 field: "stiffness".into(),

@@ -55,6 +55,23 @@ impl SpatialEffectors {
         Self::new((0..effectors * points).map(|i| i / points).collect())
     }
 
+    /// That these effectors hold `model`'s contact points, as many as it
+    /// has (the one check of the controller, the monitor and the holding
+    /// test).
+    pub fn check_for(&self, model: &limb_model::SpatialModel) -> Result<(), MpcError> {
+        if self.num_contacts() == model.num_contacts() {
+            return Ok(());
+        }
+        Err(MpcError::InvalidParameter {
+            field: "effectors".into(),
+            reason: format!(
+                "hold {} contact points, the model has {}",
+                self.num_contacts(),
+                model.num_contacts()
+            ),
+        })
+    }
+
     /// How many effectors.
     pub fn num_effectors(&self) -> usize {
         self.count

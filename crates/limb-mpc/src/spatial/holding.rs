@@ -10,12 +10,12 @@
 //! for the forces found). Solved by Clarabel as a second-order cone
 //! program (the least-norm forces).
 
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{SolverStatus, SupportedConeT};
 use limb_model::SpatialModel;
 use limb_model::spatial::DIM3;
 use nalgebra::Vector3;
 
-use super::conic::csc;
+use super::conic::clarabel;
 use super::directions::tangent_basis;
 use super::effectors::SpatialEffectors;
 use super::params::SpatialQpParams;
@@ -59,6 +59,8 @@ pub fn spatial_holding(
     params: &SpatialQpParams,
 ) -> Result<SpatialHolding, MpcError> {
     params.validate(model.num_dofs())?;
+    effectors.check_for(model)?;
+    model.check_q(q)?;
     if let Some(j) = params.joint_limits_rad.iter().enumerate().position(|(j, l)| q[j] < l[0] || q[j] > l[1])
     {
         return Ok(SpatialHolding::OutOfRange { joint: j });
@@ -111,17 +113,15 @@ pub fn spatial_holding(
     let a = Matrix::from_fn(rows.len(), nf, |r, c| rows[r].0[c]);
     let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
     let p = Matrix::identity(nf, nf);
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .build()
-        .map_err(|e| MpcError::InvalidState { what: "holding", reason: format!("{e:?}") })?;
-    let mut solver =
-        DefaultSolver::new(&csc(&p, true), &vec![0.0; nf], &csc(&a, false), &b, &cones, settings)
-            .map_err(|e| MpcError::InvalidState { what: "holding", reason: format!("{e:?}") })?;
-    solver.solve();
-    match solver.solution.status {
+    let Some((status, x, _)) = clarabel(&p, &Vector::zeros(nf), &a, &b, &cones) else {
+        return Err(MpcError::InvalidState {
+            what: "holding",
+            reason: "Clarabel could not be set up".into(),
+        });
+    };
+    match status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            let forces_n = Vector::from_column_slice(&solver.solution.x);
+            let forces_n = Vector::from_vec(x);
             let stability_nm_per_rad = model.min_stability(q, stiffness, &forces_n)?;
             Ok(SpatialHolding::Holdable { forces_n, stability_nm_per_rad })
         }

@@ -73,16 +73,7 @@ impl SpatialMonitor {
     ) -> Result<Self, MpcError> {
         params.validate()?;
         let ne = effectors.num_effectors();
-        if effectors.num_contacts() != model.num_contacts() {
-            return Err(MpcError::InvalidParameter {
-                field: "effectors".into(),
-                reason: format!(
-                    "holds {} points, the model has {}",
-                    effectors.num_contacts(),
-                    model.num_contacts()
-                ),
-            });
-        }
+        effectors.check_for(&model)?;
         if !ranges_rad.is_empty() && ranges_rad.len() != model.num_dofs() {
             return Err(MpcError::InvalidParameter {
                 field: "ranges_rad".into(),

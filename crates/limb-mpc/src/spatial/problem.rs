@@ -114,12 +114,7 @@ impl Problem {
     ) -> Result<Self, MpcError> {
         let (m, n) = (model.num_dofs(), model.num_contacts());
         params.validate(m)?;
-        if effectors.num_contacts() != n {
-            return Err(MpcError::InvalidParameter {
-                field: "effectors".into(),
-                reason: format!("holds {} contact points, the model has {n}", effectors.num_contacts()),
-            });
-        }
+        effectors.check_for(model)?;
         if dq_des.len() != m {
             return Err(
                 ModelError::DimensionMismatch { what: "dq_des", expected: m, got: dq_des.len() }.into()
