@@ -183,8 +183,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             set.min_normal_n,
             pop.min_normal_n,
             format!(
-                "below {} less the sensing's band (`checks::contact::lost_below_n`) for {} ticks",
-                d.contact_min_normal_n, d.contact_lost_ticks
+                "below {} less the sensing's band (`checks::contact::lost_below_n`) for at least {} ticks \
+                 (`lost_ticks`: {} at the default sensing)",
+                d.contact_min_normal_n,
+                d.contact_lost_ticks,
+                limb_mpc::safety::checks::contact::lost_ticks(&d)
             ),
         ),
         (

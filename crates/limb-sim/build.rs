@@ -1,12 +1,12 @@
 //! The fingerprint of the code and data that define a trial
 //! (`limb_sim::study::FINGERPRINT`): SHA-256 over the sources of the
-//! model, the controller and the simulator, the limb files compiled in and
-//! the lock file's entries of this crate's dependencies (the physics
-//! engine's version; a crate another package of the workspace adds leaves
-//! the fingerprint alone), each file's path relative to the workspace and
-//! its bytes, in path order. A path that does not exist (the crate built
-//! outside its workspace) is left out; cargo re-runs this script when any
-//! of them changes.
+//! model, the controller and the simulator (not their 3D modules), the
+//! limb files compiled in and the lock file's entries of this crate's
+//! dependencies (the physics engine's version; a crate another package of
+//! the workspace adds leaves the fingerprint alone), each file's path
+//! relative to the workspace and its bytes, in path order. A path that does
+//! not exist (the crate built outside its workspace) is left out; cargo
+//! re-runs this script when any of them changes.
 
 use std::path::{Path, PathBuf};
 
@@ -16,6 +16,12 @@ use sha2::{Digest, Sha256};
 /// file's entries of [`PACKAGE`]'s dependencies).
 const INPUTS: [&str; 4] =
     ["crates/limb-model/src", "crates/limb-mpc/src", "crates/limb-sim/src", "crates/limb-sim/limbs"];
+
+/// Paths under [`INPUTS`] that define no trial of this crate: the 3D
+/// formulation's modules, which the planar world never reaches (the 3D
+/// world, `limb-sim3d`, keeps its own records), so that work on them leaves
+/// the planar records current.
+const EXCLUDED: [&str; 2] = ["crates/limb-model/src/spatial.rs", "crates/limb-mpc/src/spatial"];
 
 /// The package whose dependencies' lock entries are hashed.
 const PACKAGE: &str = "limb-sim";
@@ -84,6 +90,7 @@ fn main() {
     let mut named: Vec<(String, PathBuf)> = all
         .into_iter()
         .map(|p| (p.strip_prefix(&root).unwrap_or(&p).to_string_lossy().replace('\\', "/"), p))
+        .filter(|(name, _)| !EXCLUDED.iter().any(|e| name == e || name.starts_with(&format!("{e}/"))))
         .collect();
     named.sort();
     let lock_path = root.join("Cargo.lock");

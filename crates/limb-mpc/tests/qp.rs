@@ -179,9 +179,21 @@ proptest! {
         if let Err(e) = check_kkt(qp, &res.dx_eq, &ctl.last_multipliers().unwrap()) {
             return Err(TestCaseError::fail(e));
         }
-        let d = (&res.dx_eq - &reference.dx_eq).amax();
-        prop_assert!(d <= 1e-5, "Clarabel and active set differ by {} m", d);
-        prop_assert!(res.cost.total() <= reference.cost.total() * (1.0 + 1e-9) + 1e-9);
+        // As in the feasible case above: the exact KKT point costs no more
+        // than Clarabel's, which is near it in the cost's metric and along
+        // a direction the cost hardly sees may drift further as a point.
+        let (ours, theirs) = (res.cost.total(), reference.cost.total());
+        let tol = 1e-9 * theirs.abs().max(1.0);
+        prop_assert!(ours <= theirs + tol, "costs {} (AS) > {} (Clarabel)", ours, theirs);
+        let d = &res.dx_eq - &reference.dx_eq;
+        let dist2 = 0.5 * (d.transpose() * (&qp.p * qp.scale) * &d)[(0, 0)];
+        prop_assert!(dist2 <= (theirs - ours).max(0.0) + tol, "H-distance^2 {dist2}");
+        // Within 10% of the 1 cm step limit as points: 3.7e-4 m at q_t
+        // 0.411, knee -0.108, K = 500, 22 N of shear, no desired motion,
+        // where the active set's cost is 5.5e-5 relative below Clarabel's and
+        // the H-distance within that gap (the case is in
+        // qp.proptest-regressions).
+        prop_assert!(d.amax() <= 1e-3, "Clarabel and active set differ by {} m", d.amax());
     }
 }
 

@@ -6,6 +6,7 @@
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 use limb_model::{Matrix, SpatialModel, Vector};
+use limb_mpc::safety::checks::contact::lost_ticks;
 use limb_mpc::spatial::{
     SpatialEffectors, SpatialHolding, SpatialMonitor, SpatialQpParams, SpatialReading, spatial_holding,
     tangent_basis,
@@ -111,10 +112,14 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
         monitor(SafetyParams { max_normal_force_n: vec![20.0], ..SafetyParams::default() }, 1000.0);
     let ev = read(&mut low_limit, &q, &f, &pads);
     assert!(ev.iter().any(|e| matches!(e, SafetyEventKind::ForceAboveLimit { contact: 0, .. })), "{ev:?}");
-    // The shank pad unloaded: raised on the contact check's second tick.
+    // The shank pad unloaded: raised on the contact check's last tick (8 at
+    // the default, realistic sensing).
     let mut off = f.clone();
     off.rows_mut(6, 6).scale_mut(0.01);
-    assert!(read(&mut mon, &q, &off, &pads).is_empty());
+    let ticks = lost_ticks(&SafetyParams::default());
+    for _ in 1..ticks {
+        assert!(read(&mut mon, &q, &off, &pads).is_empty());
+    }
     let ev = read(&mut mon, &q, &off, &pads);
     assert!(ev.iter().any(|e| matches!(e, SafetyEventKind::ContactLost { contact: 1, .. })), "{ev:?}");
     // A pad 2 cm from where the model holds it.

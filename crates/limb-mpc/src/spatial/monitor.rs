@@ -7,7 +7,7 @@
 //!   QP's `f_discomfort`; [`crate::safety::checks::force`]);
 //! - a pad losing contact, its normal force below
 //!   [`crate::safety::checks::contact::lost_below_n`] for
-//!   `contact_lost_ticks` ticks;
+//!   [`lost_ticks`] ticks;
 //! - a pad drifting on its link: its measured face centre this far from
 //!   where the model holds it at the measured angles (`max_slip_m`);
 //! - a joint coordinate past its range by `joint_limit_tolerance_rad`;
@@ -28,7 +28,7 @@ use nalgebra::Vector3;
 use super::directions::tangent_basis;
 use super::effectors::SpatialEffectors;
 use crate::error::MpcError;
-use crate::safety::checks::contact::lost_below_n;
+use crate::safety::checks::contact::{lost_below_n, lost_ticks};
 use crate::safety::checks::streak::Streak;
 use crate::safety::{SafetyEventKind, SafetyParams};
 use crate::{Matrix, Vector};
@@ -149,7 +149,7 @@ impl SpatialMonitor {
                     limit_n: self.limits_n[e],
                 });
             }
-            if self.low[e].count(compressive < lost_below_n(p), p.contact_lost_ticks) {
+            if self.low[e].count(compressive < lost_below_n(p), lost_ticks(p)) {
                 events.push(SafetyEventKind::ContactLost { contact: e, normal_force_n: compressive });
             }
             let slip = (r.pads_m.fixed_rows::<3>(DIM3 * e) - centre / count).norm();

@@ -162,7 +162,7 @@ impl Supervisor {
     /// the readings' noise and bias need ([`crate::NormalForceReserve`]).
     pub fn new(mut controller: Controller, task: Task, params: SafetyParams) -> Result<Self, MpcError> {
         params.sensor_noise.validate()?;
-        controller.set_sensing(&params.sensor_noise, params.contact_lost_ticks)?;
+        controller.set_sensing(&params.sensor_noise, crate::safety::checks::contact::lost_ticks(&params))?;
         let monitor = SafetyMonitor::new(
             controller.model().clone(),
             controller.stiffness().clone(),

@@ -15,14 +15,17 @@ impl Supervisor {
     /// # Examples
     ///
     /// A contact that loses its force is answered within two ticks (the
-    /// quasistatic plant stands in for the limb; the shank's force is
-    /// zeroed before the supervisor sees it):
+    /// quasistatic plant stands in for the limb, read exactly and the
+    /// supervisor told so; the shank's force is zeroed before the supervisor
+    /// sees it; noisy sensing takes the count of ticks its noise needs,
+    /// [`crate::safety::checks::contact::lost_ticks`]):
     ///
     /// ```
     /// use limb_model::{LimbModel, Stiffness, Vector};
     /// use limb_mpc::quasistatic::QuasistaticPlant;
     /// use limb_mpc::{
-    ///     Controller, FollowerParams, Measurement, MpcParams, Response, SafetyEventKind, SafetyParams, Supervisor, Task,
+    ///     Controller, FollowerParams, Measurement, MpcParams, Response, SafetyEventKind, SafetyParams, SensorNoise,
+    ///     Supervisor, Task,
     /// };
     ///
     /// let (model, k) = (LimbModel::leg(), Stiffness::isotropic(2, 1000.0)?);
@@ -30,9 +33,10 @@ impl Supervisor {
     /// let mut plant = QuasistaticPlant::at_rest(model.clone(), k.clone(), &start)?;
     /// let controller = Controller::new(model, k, MpcParams::recommended())?;
     /// let task = Task::lift_and_return(&start, &Vector::from_row_slice(&[0.5, 0.2]), 1.0, FollowerParams::default())?;
-    /// let mut sup = Supervisor::new(controller, task, SafetyParams::default())?;
+    /// let exact = SafetyParams { sensor_noise: SensorNoise::NONE, ..SafetyParams::default() };
+    /// let mut sup = Supervisor::new(controller, task, exact)?;
     /// let mut events = Vec::new();
-    /// for tick in 0..6 {
+    /// for tick in 0..2 {
     ///     let mut m = Measurement::new(tick as f64 / 3.0, plant.state().clone());
     ///     m.state.f[2] = 0.0;
     ///     m.state.f[3] = 0.0;

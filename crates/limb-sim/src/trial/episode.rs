@@ -84,7 +84,10 @@ impl<W: World> Episode<W> {
         let mut controller = Controller::new(model.clone(), k.clone(), cfg.mpc.clone())?;
         // The sensing the trial's supervisor is told sets the controller's
         // force reserve from the start, as the supervisor sets it later.
-        controller.set_sensing(&cfg.safety.sensor_noise, cfg.safety.contact_lost_ticks)?;
+        controller.set_sensing(
+            &cfg.safety.sensor_noise,
+            limb_mpc::safety::checks::contact::lost_ticks(&cfg.safety),
+        )?;
         let tick_s = 1.0 / cfg.control_rate_hz;
         let (pad_links, link_lengths_m) = (world.pad_links(), world.link_lengths_m());
         let s0 = world.sense()?;

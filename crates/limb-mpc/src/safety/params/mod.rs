@@ -50,8 +50,11 @@ pub struct SafetyParams {
     /// held (its harm criteria), read on true forces, without a band.
     pub contact_min_normal_n: f64,
     /// Ticks below [`SafetyParams::contact_min_normal_n`] before the contact
-    /// counts as failing. Default 2 (2/3 s at 3 Hz): a single low reading is
-    /// a transient, two are reported within 1 s.
+    /// counts as failing, at least. Default 2 (2/3 s at 3 Hz): a single low
+    /// reading is a transient, two are reported within 1 s. Noisy sensing
+    /// against a small threshold needs more, and the check counts them
+    /// ([`crate::safety::checks::contact::lost_ticks`] derives how many: 8
+    /// at the realistic sensing and 5 N).
     pub contact_lost_ticks: usize,
     /// Largest drift of a contact along its link since the task started, m.
     /// Default [`DEFAULT_SLIP_M`], below the paper's slip criterion by what
