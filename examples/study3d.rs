@@ -11,7 +11,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use limb::sim::Stiffness;
-use limb::sim3d::study::{self, SpatialRecord, SpatialStudyKind, harm};
+use limb::sim3d::study::{self, Headline, SpatialRecord, SpatialStudyKind, harm};
 use limb_cli::say;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -101,12 +101,7 @@ fn report(records: &[SpatialRecord], path: &std::path::Path, plot: &std::path::P
     let of = |kind| records.iter().filter(move |r| r.trial.kind == kind);
     let goals: Vec<_> = of(SpatialStudyKind::Goals).collect();
     let table: Vec<_> = of(SpatialStudyKind::Robustness).collect();
-    let holdable: Vec<_> = goals.iter().filter(|r| r.holdable).collect();
-    let reached = holdable.iter().filter(|r| r.succeeded()).count();
-    let harmed = records.iter().filter(|r| !harm(r).is_empty()).count();
-    let pct = |a: usize, b: usize| {
-        if b == 0 { "-".to_string() } else { format!("{:.1}%", 100.0 * a as f64 / b as f64) }
-    };
+    let h = Headline::of(records);
     let mut md = vec![
         "# Results in three dimensions".to_string(),
         String::new(),
@@ -126,12 +121,12 @@ fn report(records: &[SpatialRecord], path: &std::path::Path, plot: &std::path::P
         "| --- | --- | --- | --- | --- |".to_string(),
         format!(
             "| {} | {} | {}/{} ({}) | {} | {} |",
-            goals.len(),
-            holdable.len(),
-            reached,
-            holdable.len(),
-            pct(reached, holdable.len()),
-            goals.iter().filter(|r| r.summary.refused).count(),
+            h.goals,
+            h.holdable,
+            h.succeeded_of_holdable,
+            h.holdable,
+            Headline::percent(h.succeeded_of_holdable, h.holdable),
+            h.refused,
             goals.iter().filter(|r| !harm(r).is_empty()).count()
         ),
         String::new(),
@@ -177,13 +172,11 @@ fn report(records: &[SpatialRecord], path: &std::path::Path, plot: &std::path::P
             100.0 * s.max_slip_m
         ));
     }
-    let table_ok = table.iter().filter(|r| r.succeeded()).count();
     md.extend([
         String::new(),
         format!(
-            "Succeeded: {table_ok}/{} of Table I's design. Trials with harm over both studies: {harmed} of {}.",
-            table.len(),
-            records.len()
+            "Succeeded: {}/{} of Table I's design. Trials with harm over both studies: {} of {}.",
+            h.table_succeeded, h.table_trials, h.harmed, h.trials
         ),
         String::new(),
     ]);

@@ -23,6 +23,7 @@ mod plot;
 mod population;
 mod records;
 mod report;
+mod spatial;
 mod worlds;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -74,6 +75,10 @@ struct Args {
     /// report's "Worlds" section reads.
     #[arg(long, default_value = "out/worlds")]
     worlds: PathBuf,
+    /// The 3D studies' records (`examples/study3d`) the report's "Three
+    /// dimensions" section reads.
+    #[arg(long, default_value = "out/study3d/records.jsonl")]
+    study3d: PathBuf,
     /// Run every trial with the supervisor observing only
     /// (`safety.enforce = false`: the controller's own steps, events
     /// recorded, none acted on): the reference for the supervised runs'
@@ -287,6 +292,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             &records,
             &args.out,
             &args.worlds,
+            &args.study3d,
             &population::References {
                 unsupervised: &args.unsupervised_population,
                 exact: &args.exact_population,

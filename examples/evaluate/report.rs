@@ -19,7 +19,13 @@ use crate::records::{distinct, failure_text, machine, mean_sd, of, of_goal, ok, 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
 /// Write `docs/results.md` and the Fig. 4 plots.
-pub fn report(records: &[TrialRecord], out: &Path, worlds: &Path, references: &References<'_>) -> Res<()> {
+pub fn report(
+    records: &[TrialRecord],
+    out: &Path,
+    worlds: &Path,
+    study3d: &Path,
+    references: &References<'_>,
+) -> Res<()> {
     let ps = presets(records);
     let mut md = String::new();
     md.push_str("# Results: the paper's evaluation in this simulator\n\n");
@@ -67,6 +73,7 @@ pub fn report(records: &[TrialRecord], out: &Path, worlds: &Path, references: &R
     faults_section(records, &mut md);
     limbs_section(records, &ps, &mut md)?;
     crate::worlds::worlds_section(worlds, &mut md)?;
+    crate::spatial::spatial_section(study3d, &mut md)?;
     std::fs::create_dir_all("docs")?;
     std::fs::write("docs/results.md", md)?;
     readme_headline(records, &ps)?;

@@ -1,8 +1,9 @@
 //! The 3D studies: a grid of goals over hip flexion, abduction and the
 //! knee ([`goal_grid`], Fig. 4's design in 3D) and Table I's robustness
 //! design ([`robustness`]: goals x stiffness x the model's mass error), the
-//! record of a trial ([`SpatialRecord`]) and the paper's criteria on it
-//! ([`harm`], [`SpatialRecord::succeeded`]).
+//! record of a trial ([`SpatialRecord`]), the paper's criteria on it
+//! ([`harm`], [`SpatialRecord::succeeded`]) and the studies' counts
+//! ([`Headline`]).
 
 use limb_model::{SpatialLink, SpatialModel, Vector};
 use limb_mpc::spatial::spatial_holding;
@@ -127,6 +128,52 @@ impl SpatialRecord {
     /// Reached the goal, held it, returned, without harm.
     pub fn succeeded(&self) -> bool {
         self.summary.reached && self.summary.completed && harm(self).is_empty()
+    }
+}
+
+/// The 3D studies' headline numbers, counted from their records (the one
+/// count of both reports: docs/results_3d.md and the 3D section of
+/// docs/results.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct Headline {
+    /// Goals of the grid.
+    pub goals: usize,
+    /// Of those, holdable by the true leg.
+    pub holdable: usize,
+    /// Of the holdable, succeeded ([`SpatialRecord::succeeded`]).
+    pub succeeded_of_holdable: usize,
+    /// Goals refused by the controller's own holding test.
+    pub refused: usize,
+    /// Trials of Table I's design.
+    pub table_trials: usize,
+    /// Of those, succeeded.
+    pub table_succeeded: usize,
+    /// Trials of both studies.
+    pub trials: usize,
+    /// Of those, with harm ([`harm`]).
+    pub harmed: usize,
+}
+
+impl Headline {
+    /// Count `records`.
+    pub fn of(records: &[SpatialRecord]) -> Self {
+        let goals = || records.iter().filter(|r| r.trial.kind == SpatialStudyKind::Goals);
+        let table = || records.iter().filter(|r| r.trial.kind == SpatialStudyKind::Robustness);
+        Self {
+            goals: goals().count(),
+            holdable: goals().filter(|r| r.holdable).count(),
+            succeeded_of_holdable: goals().filter(|r| r.holdable && r.succeeded()).count(),
+            refused: goals().filter(|r| r.summary.refused).count(),
+            table_trials: table().count(),
+            table_succeeded: table().filter(|r| r.succeeded()).count(),
+            trials: records.len(),
+            harmed: records.iter().filter(|r| !harm(r).is_empty()).count(),
+        }
+    }
+
+    /// `a / b` as a percentage with one decimal, `-` for `b = 0`.
+    pub fn percent(a: usize, b: usize) -> String {
+        if b == 0 { "-".to_string() } else { format!("{:.1}%", 100.0 * a as f64 / b as f64) }
     }
 }
 
