@@ -11,7 +11,7 @@ use limb_mpc::spatial::{
     SpatialEffectors, SpatialHolding, SpatialMonitor, SpatialQpParams, SpatialReading, spatial_holding,
     tangent_basis,
 };
-use limb_mpc::{SafetyEventKind, SafetyParams};
+use limb_mpc::{Prediction, SafetyEventKind, SafetyParams};
 use nalgebra::Vector3;
 
 fn leg() -> (SpatialModel, SpatialEffectors, Matrix) {
@@ -101,8 +101,18 @@ fn monitor(safety: SafetyParams, k: f64) -> SpatialMonitor {
 fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
     let (q, f, pads) = held();
     let mut mon = monitor(SafetyParams::default(), 1000.0);
+    // One clock for every monitor here: each sees it advance by a tick.
+    let clock = std::cell::Cell::new(0.0);
     let read = |mon: &mut SpatialMonitor, q: &Vector, f: &Vector, pads: &Vector| {
-        mon.check(SpatialReading { q, forces_n: f, pads_m: pads }).unwrap()
+        clock.set(clock.get() + 1.0 / 3.0);
+        let reading = SpatialReading {
+            t_s: clock.get(),
+            prediction: Prediction::Restart,
+            q,
+            forces_n: f,
+            pads_m: pads,
+        };
+        mon.check(reading).unwrap()
     };
     for _ in 0..5 {
         assert_eq!(read(&mut mon, &q, &f, &pads), vec![]);
@@ -144,11 +154,101 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
         );
     }
     // Bad readings are errors naming the field.
-    let err = mon.check(SpatialReading { q: &q, forces_n: &Vector::zeros(3), pads_m: &pads }).unwrap_err();
+    let err = mon
+        .check(SpatialReading {
+            t_s: 0.0,
+            prediction: Prediction::Restart,
+            q: &q,
+            forces_n: &Vector::zeros(3),
+            pads_m: &pads,
+        })
+        .unwrap_err();
     assert!(err.to_string().contains("reading"), "{err}");
     let nan = Vector::from_element(12, f64::NAN);
-    let err = mon.check(SpatialReading { q: &q, forces_n: &nan, pads_m: &pads }).unwrap_err();
+    let err = mon
+        .check(SpatialReading {
+            t_s: 0.0,
+            prediction: Prediction::Restart,
+            q: &q,
+            forces_n: &nan,
+            pads_m: &pads,
+        })
+        .unwrap_err();
     assert!(err.to_string().contains("forces_n"), "{err}");
+}
+
+/// The pads' forces scaled by `s` (the shank pad's alone when `shank`).
+fn scaled(f: &Vector, s: f64, shank: bool) -> Vector {
+    let mut out = f.clone();
+    let (start, len) = if shank { (6, 6) } else { (0, 12) };
+    out.rows_mut(start, len).scale_mut(s);
+    out
+}
+
+#[test]
+fn the_monitor_raises_force_rates_and_mismatched_predictions() {
+    let (q, f, pads) = held();
+    let exact = SafetyParams { sensor_noise: limb_mpc::SensorNoise::NONE, ..SafetyParams::default() };
+    let read = |mon: &mut SpatialMonitor, t: f64, prediction: Prediction<'_>, f: &Vector| {
+        mon.check(SpatialReading { t_s: t, prediction, q: &q, forces_n: f, pads_m: &pads }).unwrap()
+    };
+    // The shank pad's force (~50 N) up by 60% in 0.1 s: ~300 N/s and
+    // more, past the 300 N/s limit; the same change over a whole second is
+    // a lift's.
+    let shank_n = |f: &Vector| -> f64 { f[7] + f[10] };
+    let rise = scaled(&f, 1.6, true);
+    let rate = (shank_n(&rise) - shank_n(&f)) / 0.1;
+    assert!(rate > exact.max_force_rate_n_per_s, "{rate} N/s");
+    let mut mon = monitor(exact.clone(), 1000.0);
+    assert!(read(&mut mon, 0.0, Prediction::Restart, &f).is_empty());
+    let ev = read(&mut mon, 0.1, Prediction::Restart, &rise);
+    assert!(ev.iter().any(|e| matches!(e, SafetyEventKind::ForceRate { contact: 1, .. })), "{ev:?}");
+    let mut slow = monitor(exact.clone(), 1000.0);
+    assert!(read(&mut slow, 0.0, Prediction::Restart, &f).is_empty());
+    assert!(read(&mut slow, 1.0, Prediction::Restart, &rise).is_empty());
+    // A force rising into its limit before the next tick: the thigh pad's
+    // vertical force 120 N then 140 N a third of a second later (its
+    // normal force a little more) is on course for 160 N by the next.
+    let limit = SafetyParams { max_normal_force_n: vec![150.0, 150.0], ..exact.clone() };
+    let mut near = monitor(limit, 1000.0);
+    let thigh_n = f[1] + f[4];
+    let (a, b) = (scaled(&f, 120.0 / thigh_n, false), scaled(&f, 140.0 / thigh_n, false));
+    assert!(read(&mut near, 0.0, Prediction::Restart, &a).is_empty());
+    let ev = read(&mut near, 1.0 / 3.0, Prediction::Restart, &b);
+    assert!(ev.iter().any(|e| matches!(e, SafetyEventKind::ForceAboveLimit { contact: 0, .. })), "{ev:?}");
+    // Predictions that were right, then off by 0.3 rad in the abduction:
+    // the window's change passes max_mismatch_rad once the window holds it.
+    let mut mm = monitor(exact.clone(), 1000.0);
+    let (window, baseline) = (exact.mismatch_ticks, exact.mismatch_baseline_ticks);
+    let mut off = q.clone();
+    off[1] -= 0.3;
+    let mut first = None;
+    for k in 0..(baseline + window) {
+        let pq = if k < baseline { &q } else { &off };
+        let ev = read(&mut mm, k as f64 / 3.0, Prediction::Angles(pq), &f);
+        if first.is_none() && ev.iter().any(|e| matches!(e, SafetyEventKind::ModelMismatch { joint: 1, .. }))
+        {
+            first = Some(k);
+        }
+    }
+    // The window's mean change reaches 0.3 w'/w after w' wrong ticks: past
+    // 0.24 rad at the window's third tick of three.
+    assert_eq!(first, Some(baseline + window - 1));
+    // Time must advance, and a prediction must have the angles' length.
+    let mut clock = monitor(exact, 1000.0);
+    assert!(read(&mut clock, 1.0, Prediction::Restart, &f).is_empty());
+    let stale =
+        SpatialReading { t_s: 1.0, prediction: Prediction::Restart, q: &q, forces_n: &f, pads_m: &pads };
+    assert!(clock.check(stale).unwrap_err().to_string().contains("t_s"));
+    let short = Vector::zeros(2);
+    let bad = SpatialReading {
+        t_s: 2.0,
+        prediction: Prediction::Angles(&short),
+        q: &q,
+        forces_n: &f,
+        pads_m: &pads,
+    };
+    assert!(clock.check(bad).unwrap_err().to_string().contains("prediction"));
 }
 
 #[test]

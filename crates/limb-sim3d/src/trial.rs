@@ -7,7 +7,7 @@ use limb_model::spatial::DIM3;
 use limb_model::{Matrix, SpatialModel, Vector};
 use limb_mpc::spatial::{SpatialController, SpatialEffectors, SpatialMethod, SpatialQpParams};
 use limb_mpc::spatial::{SpatialMonitor, SpatialReading, spatial_holding};
-use limb_mpc::{FollowerParams, QpSolverUsed, SafetyEventKind, SafetyParams, Task};
+use limb_mpc::{FollowerParams, Prediction, QpSolverUsed, SafetyEventKind, SafetyParams, Task};
 use serde::{Deserialize, Serialize};
 
 use crate::config::SpatialWorldConfig;
@@ -290,6 +290,9 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         return Ok(s);
     }
     let mut low = vec![0usize; n];
+    // The angles the last command was predicted to give (none before the
+    // first): the monitor's mismatch check.
+    let mut predicted: Option<Vector> = None;
     let (mut phase, mut phase_start) = (0usize, t0);
     loop {
         let sensed = world.sense();
@@ -319,7 +322,14 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
             break;
         }
         let forces = split(&sensed.forces_n, &sensed.pressure_offsets_m, h);
-        let reading = SpatialReading { q: &sensed.q, forces_n: &forces, pads_m: &sensed.contact_m };
+        let prediction = predicted.as_ref().map_or(Prediction::Restart, Prediction::Angles);
+        let reading = SpatialReading {
+            t_s: sensed.t_s,
+            prediction,
+            q: &sensed.q,
+            forces_n: &forces,
+            pads_m: &sensed.contact_m,
+        };
         if let Some(event) = monitor.check(reading)?.into_iter().next() {
             // Hold: the effectors stay where they are.
             s.safety_stop = Some(event);
@@ -331,6 +341,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
             break;
         }
         let step = controller.step(&sensed.q, &forces, &cmd.dq_des)?;
+        predicted = Some(&sensed.q + &step.dq_pred);
         s.control_steps += 1;
         s.active_set_steps += usize::from(step.solver == QpSolverUsed::ActiveSet);
         s.failed_steps += usize::from(step.solver == QpSolverUsed::None);

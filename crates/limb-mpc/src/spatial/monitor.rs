@@ -4,7 +4,12 @@
 //! check's doc), reporting the planar [`SafetyEventKind`]s:
 //!
 //! - a pad's normal force above its limit (`max_normal_force_n`, else the
-//!   QP's `f_discomfort`; [`crate::safety::checks::force`]);
+//!   QP's `f_discomfort`), now or on course to pass it before the next
+//!   tick, and changing faster than `max_force_rate_n_per_s` widened by
+//!   the rate's noise ([`crate::safety::checks::force`]);
+//! - the controller's predictions going wrong: the measured angles less
+//!   those predicted of the last command, their window's change beyond
+//!   `max_mismatch_rad` ([`crate::safety::checks::mismatch`]);
 //! - a pad losing contact, its normal force below
 //!   [`crate::safety::checks::contact::lost_below_n`] for
 //!   [`lost_ticks`] ticks;
@@ -28,14 +33,24 @@ use nalgebra::Vector3;
 use super::directions::tangent_basis;
 use super::effectors::SpatialEffectors;
 use crate::error::MpcError;
+use crate::safety::checks::Alarms;
 use crate::safety::checks::contact::{lost_below_n, lost_ticks};
+use crate::safety::checks::force::ForceCheck;
+use crate::safety::checks::mismatch::MismatchCheck;
 use crate::safety::checks::streak::Streak;
+use crate::safety::monitor::Prediction;
 use crate::safety::{SafetyEventKind, SafetyParams};
 use crate::{Matrix, Vector};
 
 /// The measured state of one tick.
 #[derive(Debug, Clone, Copy)]
 pub struct SpatialReading<'a> {
+    /// Its time, s (advancing from tick to tick: the force rates'
+    /// interval).
+    pub t_s: f64,
+    /// What the controller predicted of its last command (the angles
+    /// `q + dq_pred` of that step), or that there is nothing to compare.
+    pub prediction: Prediction<'a>,
     /// Joint coordinates, rad.
     pub q: &'a Vector,
     /// The contact points' forces on the limb (stacked `3n`), N.
@@ -51,11 +66,14 @@ pub struct SpatialMonitor {
     effectors: SpatialEffectors,
     stiffness: Matrix,
     ranges_rad: Vec<[f64; 2]>,
-    limits_n: Vec<f64>,
     params: SafetyParams,
     low: Vec<Streak>,
     leaning: Vec<Streak>,
     unstable: Streak,
+    force: ForceCheck,
+    mismatch: MismatchCheck,
+    /// The last tick's time and pads' normal forces.
+    last: Option<(f64, Vec<f64>)>,
 }
 
 impl SpatialMonitor {
@@ -99,18 +117,22 @@ impl SpatialMonitor {
             effectors,
             stiffness,
             ranges_rad,
-            limits_n,
+            force: ForceCheck::new(limits_n),
             params,
             low: vec![Streak::default(); ne],
             leaning: vec![Streak::default(); ne],
             unstable: Streak::default(),
+            mismatch: MismatchCheck::default(),
+            last: None,
         })
     }
 
-    /// Forget the debounce counts.
+    /// Forget the debounce counts, the last tick and the mismatch window.
     pub fn reset(&mut self) {
         self.low.iter_mut().chain(self.leaning.iter_mut()).for_each(Streak::reset);
         self.unstable.reset();
+        self.mismatch.reset();
+        self.last = None;
     }
 
     /// This tick's events (empty: none).
@@ -127,9 +149,30 @@ impl SpatialMonitor {
                 return Err(MpcError::InvalidState { what, reason: "must be finite".into() });
             }
         }
+        let dt_s = match &self.last {
+            Some((t, _)) if r.t_s.is_nan() || r.t_s <= *t => {
+                return Err(MpcError::InvalidState {
+                    what: "t_s",
+                    reason: format!("must advance from tick to tick, got {} after {t}", r.t_s),
+                });
+            }
+            Some((t, _)) => Some(r.t_s - t),
+            None if r.t_s.is_finite() => None,
+            None => return Err(MpcError::InvalidState { what: "t_s", reason: "must be finite".into() }),
+        };
+        if let Prediction::Angles(pq) = r.prediction
+            && pq.len() != r.q.len()
+        {
+            return Err(MpcError::InvalidState {
+                what: "prediction",
+                reason: format!("needs {} angles, got {}", r.q.len(), pq.len()),
+            });
+        }
         let normals = self.model.normals(r.q)?;
         let points = self.model.contact_positions(r.q)?;
         let p = &self.params;
+        let mut alarms = Alarms::new(&[]);
+        let mut normals_now = Vec::with_capacity(ne);
         let mut events = Vec::new();
         for e in 0..ne {
             let (mut force, mut normal, mut centre) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
@@ -142,13 +185,13 @@ impl SpatialMonitor {
             }
             let normal = normal.normalize();
             let compressive = -normal.dot(&force);
-            if compressive > self.limits_n[e] {
-                events.push(SafetyEventKind::ForceAboveLimit {
-                    contact: e,
-                    normal_force_n: compressive,
-                    limit_n: self.limits_n[e],
-                });
-            }
+            let rate = match (&self.last, dt_s) {
+                (Some((_, before)), Some(dt)) => (compressive - before[e]) / dt,
+                _ => 0.0,
+            };
+            self.force.check_limit(e, compressive, rate, dt_s.unwrap_or(0.0), &mut alarms);
+            self.force.check_rate(e, rate, dt_s, p, &mut alarms);
+            normals_now.push(compressive);
             if self.low[e].count(compressive < lost_below_n(p), lost_ticks(p)) {
                 events.push(SafetyEventKind::ContactLost { contact: e, normal_force_n: compressive });
             }
@@ -185,6 +228,12 @@ impl SpatialMonitor {
                 events.push(SafetyEventKind::Unstable { stability_nm_per_rad: stability });
             }
         }
-        Ok(events)
+        self.mismatch.check(r.q, r.prediction, p, &mut alarms);
+        self.last = Some((r.t_s, normals_now));
+        // The force and mismatch checks' events first, as the planar
+        // monitor's order has them before the contact and joint checks'.
+        let (mut out, _) = alarms.finish();
+        out.append(&mut events);
+        Ok(out)
     }
 }
