@@ -172,6 +172,7 @@ fn report(records: &[SpatialRecord], path: &std::path::Path, plot: &std::path::P
             100.0 * s.max_slip_m
         ));
     }
+    md.extend(pyramid_section(&goals));
     md.extend([
         String::new(),
         format!(
@@ -181,6 +182,35 @@ fn report(records: &[SpatialRecord], path: &std::path::Path, plot: &std::path::P
         String::new(),
     ]);
     md.join("\n")
+}
+
+/// The exact cones against the paper's pyramid on the grid's states.
+fn pyramid_section(goals: &[&SpatialRecord]) -> Vec<String> {
+    let tallies: Vec<_> = goals.iter().filter_map(|r| r.summary.pyramid).collect();
+    let steps: usize = tallies.iter().map(|t| t.steps).sum();
+    let outside: usize = tallies.iter().map(|t| t.steps_outside).sum();
+    let largest = |f: fn(&limb::sim3d::ConeComparison) -> f64| tallies.iter().map(f).fold(0.0, f64::max);
+    let facets = study::COMPARED_FACETS;
+    vec![
+        String::new(),
+        "## Exact cones against the paper's pyramid".to_string(),
+        String::new(),
+        format!(
+            "Every step of the grid's trials solved again at the same state with Eq. 12 as the paper's {facets}-facet pyramid (its own warm-started active set; the step commanded is the exact cone's), counted over the {} steps both solved in {} trials. A pyramid's facets touch the circle, so a force on a face between them leans up to `1 / cos(pi / k)` = {:.4} times `mu N`. Solve times: docs/benchmarks.md.",
+            steps,
+            tallies.len(),
+            1.0 / (std::f64::consts::PI / facets as f64).cos()
+        ),
+        String::new(),
+        "| steps compared | largest difference of the commands (mm) | steps where a pad's predicted force leaves the true cone | largest predicted tangential force over mu N |".to_string(),
+        "| --- | --- | --- | --- |".to_string(),
+        format!(
+            "| {steps} | {:.3} | {outside} ({}) | {:.4} |",
+            1e3 * largest(|t| t.largest_difference_m),
+            Headline::percent(outside, steps),
+            largest(|t| t.largest_ratio_over_mu)
+        ),
+    ]
 }
 
 /// The grid's goals over flexion (y) and abduction (x), one panel per

@@ -25,5 +25,5 @@ pub mod world;
 
 pub use config::{SpatialEffectorConfig, SpatialWorldConfig};
 pub use error::Sim3dError;
-pub use trial::{SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial};
+pub use trial::{ConeComparison, SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial};
 pub use world::{SpatialSensed, SpatialWorld};

@@ -35,9 +35,15 @@ pub struct SpatialStudyTrial {
     pub config: SpatialTrialConfig,
 }
 
+/// The paper's sampled friction pyramid that the goal grid measures beside
+/// the exact cones, step by step (`SpatialTrialConfig::compare_pyramid_facets`):
+/// 8 facets, the form the benchmarks time.
+pub const COMPARED_FACETS: usize = 8;
+
 /// The goals of the grid: hip flexion 0.3, 0.45, 0.6 rad x abduction -0.3
 /// to 0.3 rad in steps of 0.15 x the knee at -0.3 and -0.6 rad, the hip's
-/// rotation at zero, from the default start (30 goals).
+/// rotation at zero, from the default start (30 goals), each step also
+/// solved with the [`COMPARED_FACETS`]-facet pyramid.
 pub fn goal_grid() -> Vec<SpatialStudyTrial> {
     let mut out = Vec::new();
     for knee in [-0.3, -0.6] {
@@ -45,6 +51,7 @@ pub fn goal_grid() -> Vec<SpatialStudyTrial> {
             for abduction in [-0.3, -0.15, 0.0, 0.15, 0.3] {
                 let config = SpatialTrialConfig {
                     q_goal_rad: vec![flexion, abduction, 0.0, knee],
+                    compare_pyramid_facets: Some(COMPARED_FACETS),
                     ..SpatialTrialConfig::default()
                 };
                 out.push(SpatialStudyTrial {

@@ -5,9 +5,12 @@
 
 use limb_model::spatial::DIM3;
 use limb_model::{Matrix, SpatialModel, Vector};
-use limb_mpc::spatial::{SpatialController, SpatialEffectors, SpatialMethod, SpatialQpParams};
+use limb_mpc::spatial::{
+    SpatialController, SpatialEffectors, SpatialFriction, SpatialMethod, SpatialQpParams,
+};
 use limb_mpc::spatial::{SpatialMonitor, SpatialReading, spatial_holding};
 use limb_mpc::{FollowerParams, Prediction, QpSolverUsed, SafetyEventKind, SafetyParams, Task};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::config::SpatialWorldConfig;
@@ -70,6 +73,11 @@ pub struct SpatialTrialConfig {
     /// this far either side of the pad's centre line, m (half the pad's
     /// face width: the tissue pressed flat under it); 0: one point.
     pub patch_half_width_m: f64,
+    /// Also solve every step with Eq. 12 as the paper's pyramid of this
+    /// many facets (the same state, its own warm-started controller) and
+    /// measure the two side by side ([`SpatialTrialSummary::pyramid`]); the
+    /// step commanded is still `qp`'s. None: no comparison.
+    pub compare_pyramid_facets: Option<usize>,
 }
 
 impl Default for SpatialTrialConfig {
@@ -89,6 +97,7 @@ impl Default for SpatialTrialConfig {
             },
             follower: FollowerParams::default(),
             patch_half_width_m: 0.075,
+            compare_pyramid_facets: None,
             safety: SafetyParams::default(),
             hold_after_stop_s: 2.0,
         }
@@ -139,6 +148,64 @@ pub struct SpatialTrialSummary {
     /// controller's limits hold its model there
     /// (`limb_mpc::spatial::spatial_holding`).
     pub refused: bool,
+    /// The sampled pyramid against the controller's cones, step by step
+    /// (when `compare_pyramid_facets` asks for it).
+    pub pyramid: Option<ConeComparison>,
+}
+
+/// The paper's sampled friction pyramid against the controller's own cone
+/// form on the same states ([`SpatialTrialConfig::compare_pyramid_facets`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ConeComparison {
+    /// Steps both forms solved.
+    pub steps: usize,
+    /// The largest difference of their commands, m (the largest
+    /// coordinate of any effector's).
+    pub largest_difference_m: f64,
+    /// Steps on which the pyramid's predicted force of some pad leaves the
+    /// true cone `|f_t| <= mu N` (by more than a millionth of `mu N`).
+    pub steps_outside: usize,
+    /// The largest `|f_t| / (mu N)` of a pad's predicted force under the
+    /// pyramid (at most `1 / cos(pi / k)` for `k` facets).
+    pub largest_ratio_over_mu: f64,
+}
+
+impl ConeComparison {
+    /// Count one step: the two commands and the pyramid's predicted pad
+    /// forces (stacked `3E`) with each pad's outward unit normal.
+    fn add(
+        &mut self,
+        ours: &Vector,
+        pyramid: &Vector,
+        pad_forces_n: &Vector,
+        normals: &[Vector3<f64>],
+        mu: f64,
+    ) {
+        self.steps += 1;
+        self.largest_difference_m = self.largest_difference_m.max((ours - pyramid).amax());
+        let mut outside = false;
+        for (e, n) in normals.iter().enumerate() {
+            let f: Vector3<f64> = pad_forces_n.fixed_rows::<3>(DIM3 * e).into_owned();
+            let normal = -n.dot(&f);
+            let tangential = (f + n * normal).norm();
+            let ratio = tangential / (mu * normal.max(f64::MIN_POSITIVE));
+            self.largest_ratio_over_mu = self.largest_ratio_over_mu.max(ratio);
+            outside |= ratio > 1.0 + 1e-6;
+        }
+        self.steps_outside += usize::from(outside);
+    }
+}
+
+/// Each pad's outward unit normal at `q`: the mean of its points'.
+fn pad_normals(
+    model: &SpatialModel,
+    effectors: &SpatialEffectors,
+    q: &Vector,
+) -> Result<Vec<Vector3<f64>>, Sim3dError> {
+    let normals = model.normals(q)?;
+    Ok((0..effectors.num_effectors())
+        .map(|e| effectors.contacts_of(e).map(|i| normals[i]).sum::<Vector3<f64>>().normalize())
+        .collect())
 }
 
 /// The effectors' equilibrium positions that hold the nominal leg at `q`
@@ -259,6 +326,20 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         cfg.safety.clone(),
     )?;
     let holdable = spatial_holding(&patches, &effectors, &stiffness, &goal, &cfg.qp)?.is_holdable();
+    let mut pyramid = match cfg.compare_pyramid_facets {
+        Some(facets) => {
+            let qp = SpatialQpParams { friction: SpatialFriction::Pyramid { facets }, ..cfg.qp.clone() };
+            let c = SpatialController::new(
+                patches.clone(),
+                effectors.clone(),
+                stiffness.clone(),
+                qp,
+                SpatialMethod::WarmActiveSet,
+            )?;
+            Some((c, patches.clone(), effectors.clone()))
+        }
+        None => None,
+    };
     let mut controller =
         SpatialController::new(patches, effectors, stiffness, cfg.qp.clone(), SpatialMethod::WarmActiveSet)?;
     let mut task = Task::lift_and_return(&start, &goal, cfg.hold_s, cfg.follower)?;
@@ -284,6 +365,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         duration_s: 0.0,
         safety_stop: None,
         refused: false,
+        pyramid: cfg.compare_pyramid_facets.map(|_| ConeComparison::default()),
     };
     if !holdable {
         s.refused = true;
@@ -342,6 +424,13 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         }
         let step = controller.step(&sensed.q, &forces, &cmd.dq_des)?;
         predicted = Some(&sensed.q + &step.dq_pred);
+        if let (Some((other, model, pads)), Some(tally)) = (pyramid.as_mut(), s.pyramid.as_mut()) {
+            let alt = other.step(&sensed.q, &forces, &cmd.dq_des)?;
+            if step.solver != QpSolverUsed::None && alt.solver != QpSolverUsed::None {
+                let normals = pad_normals(model, pads, &sensed.q)?;
+                tally.add(&step.dx_eq, &alt.dx_eq, &alt.pad_forces_pred_n, &normals, cfg.qp.mu);
+            }
+        }
         s.control_steps += 1;
         s.active_set_steps += usize::from(step.solver == QpSolverUsed::ActiveSet);
         s.failed_steps += usize::from(step.solver == QpSolverUsed::None);
@@ -358,4 +447,24 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
     s.final_error_rad = Some((&world.joint_angles() - &start).amax());
     s.duration_s = world.time_s() - t0;
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_comparison_counts_forces_outside_the_true_cone() {
+        // A pad under the limb (outward normal -y) pressed with 10 N: 6 N
+        // sideways is 1.2 mu N at mu 0.5, 4 N is inside.
+        let normals = [Vector3::new(0.0, -1.0, 0.0)];
+        let mut c = ConeComparison::default();
+        let (a, b) = (Vector::from_row_slice(&[0.001, 0.0, 0.0]), Vector::from_row_slice(&[0.0, 0.003, 0.0]));
+        c.add(&a, &b, &Vector::from_row_slice(&[6.0, 10.0, 0.0]), &normals, 0.5);
+        c.add(&a, &a, &Vector::from_row_slice(&[0.0, 10.0, 4.0]), &normals, 0.5);
+        assert_eq!((c.steps, c.steps_outside), (2, 1));
+        assert!(
+            (c.largest_ratio_over_mu - 1.2).abs() < 1e-12 && (c.largest_difference_m - 0.003).abs() < 1e-15
+        );
+    }
 }
