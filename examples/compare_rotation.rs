@@ -4,20 +4,41 @@
 //! Each world is measured twice: with the supervisor's default limits, and
 //! with the limits re-derived on the tuning set in that world by the rule of
 //! `tune_safety` (what the limits would be were that world the default).
-//! Writes `docs/effector_rotation.md`; the default of
+//! Writes `docs/effector_rotation.md` (`--doc`); the default of
 //! `EffectorConfig::rotation` follows it.
 //!
 //! `cargo run --release --example compare_rotation`
 
 use std::fmt::Write as _;
+use std::path::PathBuf;
 
+use clap::Parser;
 use limb_mpc::{Preset, SafetyParams};
 use limb_sim::study::StudyFile;
 use limb_sim::tuning::{self, Counted};
 use limb_sim::{EFFECTOR_SERVO_RATE_PER_S, EffectorRotation, run_trial};
 use rayon::prelude::*;
 
+/// Compare passive and servoed effector rotation on the whole evaluation
+/// and write the page.
+#[derive(Parser)]
+#[command(name = "compare_rotation", version)]
+struct Args {
+    /// The page written.
+    #[arg(long, default_value = "docs/effector_rotation.md")]
+    doc: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    pool.install(|| compare(&args)).map_err(|e| e.to_string().into())
+}
+
+fn compare(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let modes = [
         ("passive", EffectorRotation::Passive),
         ("servo", EffectorRotation::Servo { rate_per_s: EFFECTOR_SERVO_RATE_PER_S }),
@@ -131,7 +152,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
     };
     writeln!(md, "\n{verdict} `EffectorRotation::Servo` stays an option of `WorldConfig`.")?;
-    std::fs::write("docs/effector_rotation.md", &md)?;
+    std::fs::write(&args.doc, &md)?;
     print!("{md}");
     Ok(())
 }
