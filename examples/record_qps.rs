@@ -4,10 +4,23 @@
 //!
 //! `cargo run --release --example record_qps`
 
+use std::path::PathBuf;
+
+use clap::Parser;
 use limb::sim::trial::{GOAL_1, GOAL_2};
 use limb::sim::{QpRecord, TickStatus, TrialConfig, run_trial_recording_qps};
 
+/// Record the nominal Goal-1 and Goal-2 trials' QPs.
+#[derive(Parser)]
+#[command(name = "record_qps", version)]
+struct Args {
+    /// The fixture written (default: the peer comparison's).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
     let mut all: Vec<QpRecord> = Vec::new();
     for goal in [GOAL_1, GOAL_2] {
         let mut qps = Vec::new();
@@ -16,7 +29,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         all.extend(qps.into_iter().filter(|q| q.status == TickStatus::Solved));
         println!("goal {goal:?}: success {}, {n} ticks recorded", r.summary.success);
     }
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/fixtures/qp_trials.json");
+    let path = args.out.unwrap_or_else(|| {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/fixtures/qp_trials.json")
+    });
     std::fs::write(&path, serde_json::to_string(&all)?)?;
     println!("wrote {} QPs to {}", all.len(), path.display());
     Ok(())
