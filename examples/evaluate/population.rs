@@ -321,8 +321,9 @@ pub fn population(
          only (`safety.enforce = false`), completes successfully without harm (`evaluate --study population \
          --unsupervised --out out/population-unsupervised`; `-` without those records). A stop by the force \
          limit counts here when the unsupervised force stayed within the harm margin above it. *Caused by the \
-         sensing*: stops that the same checks on the world's true signals (no noise, bias or latency), run \
-         beside the supervisor, do not raise up to the stop's tick (`limb_sim::evaluation::caused_by_sensing`); \
+         sensing*: stops that the same checks on the world's true signals (no noise, bias or latency; the \
+         checks told so, without bands for noise), run beside the supervisor, do not raise up to the stop's \
+         tick (`limb_sim::evaluation::caused_by_sensing`); \
          the other stops are the limb's own (a contact the controller let fall below `f_break`, a force or a \
          slip across the supervisor's limit), needless only in that the harm definitions allow a margin \
          beyond the limits. *Completed with exact sensing*: stops of trials that, run again with the sensor \

@@ -168,7 +168,8 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
          observing only (`safety.enforce = false`, folders `<world>-unsupervised[-realistic]`), completes \
          successfully without harm, with the same sensing. *Caused by the sensing*: supervisor stops of nominal \
          trials that the same checks, run on the world's true signals beside the supervisor (no noise, bias or \
-         latency), do not raise up to the stop's tick (`limb_sim::evaluation::caused_by_sensing`).\n\n",
+         latency; the checks told so, without bands for noise), do not raise up to the stop's tick \
+         (`limb_sim::evaluation::caused_by_sensing`).\n\n",
     );
     writeln!(md, "Records of this report's build, in the worlds {worlds}.\n")?;
     md.push_str("| world | sensing | Table I | goal grid | supervisor stops (nominal trials) | needless stops | caused by the sensing | nominal trials with harm | unsupervised: Table I, goal grid, trials with harm | fault trials meeting the criteria |\n");

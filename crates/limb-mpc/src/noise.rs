@@ -9,9 +9,11 @@ use crate::error::MpcError;
 
 /// The standard deviation of each reading's noise, independent from tick to
 /// tick (a sensor's datasheet, or its spread at rest), and the largest bias
-/// of the force readings. A constant bias cancels in every check that
-/// compares a reading with its own baseline; the two that compare a force
-/// with a fixed threshold are kept clear of it, and of the noise: the force
+/// of the force and angle readings. A constant bias cancels in every check
+/// that compares a reading with its own baseline, except where the limb's
+/// motion turns it (the external-moment check, whose band adds it); the two
+/// that compare a force with a fixed threshold are kept clear of it, and of
+/// the noise: the force
 /// limit by the controller's reserve
 /// ([`crate::NormalForceReserve::for_sensing`]), contact lost by its own
 /// band ([`crate::safety::checks::contact::lost_below_n`]).
@@ -37,8 +39,14 @@ pub struct SensorNoise {
     /// The largest constant error of each contact-force axis, N (a force
     /// sensor's offset after taring). Default 1 N, the population study's
     /// realistic sensing. Read by the controller's normal-force reserve
-    /// ([`crate::NormalForceReserve::for_sensing`]) and the contact check.
+    /// ([`crate::NormalForceReserve::for_sensing`]), the contact check and
+    /// the external-moment check.
     pub force_bias_n: f64,
+    /// The largest constant error of each joint angle, rad (a pose
+    /// estimate's calibration). Default 0.01 rad, the population study's
+    /// realistic sensing. Read by the external-moment check, where the
+    /// residual's sensitivity to the angles changes as the limb moves.
+    pub angle_bias_rad: f64,
     /// Width of every noise band, in standard deviations of its statistic.
     /// Default 5 (see the type's doc).
     pub sigmas: f64,
@@ -47,13 +55,25 @@ pub struct SensorNoise {
 impl SensorNoise {
     /// The defaults: realistic sensing of a limb by a robot (the figures of
     /// each field's doc).
-    pub const REALISTIC: Self =
-        Self { angle_rad: 0.01, force_n: 1.0, position_m: 0.001, force_bias_n: 1.0, sigmas: 5.0 };
+    pub const REALISTIC: Self = Self {
+        angle_rad: 0.01,
+        force_n: 1.0,
+        position_m: 0.001,
+        force_bias_n: 1.0,
+        angle_bias_rad: 0.01,
+        sigmas: 5.0,
+    };
 
     /// Readings without noise (a simulator's own state), still with the
     /// default band width for whatever noise the world adds.
-    pub const NONE: Self =
-        Self { angle_rad: 0.0, force_n: 0.0, position_m: 0.0, force_bias_n: 0.0, sigmas: 5.0 };
+    pub const NONE: Self = Self {
+        angle_rad: 0.0,
+        force_n: 0.0,
+        position_m: 0.0,
+        force_bias_n: 0.0,
+        angle_bias_rad: 0.0,
+        sigmas: 5.0,
+    };
 
     /// Check every field: finite and non-negative.
     pub fn validate(&self) -> Result<(), MpcError> {
@@ -62,6 +82,7 @@ impl SensorNoise {
             ("safety.sensor_noise.force_n", self.force_n),
             ("safety.sensor_noise.position_m", self.position_m),
             ("safety.sensor_noise.force_bias_n", self.force_bias_n),
+            ("safety.sensor_noise.angle_bias_rad", self.angle_bias_rad),
             ("safety.sensor_noise.sigmas", self.sigmas),
         ])?)
     }

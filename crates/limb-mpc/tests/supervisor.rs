@@ -722,3 +722,24 @@ fn the_controllers_force_reserve_follows_the_sensing_the_supervisor_is_told() {
     .unwrap_or_default();
     assert!(err.contains("normal_force_reserve"), "{err}");
 }
+
+#[test]
+fn a_monitor_for_exact_readings_keeps_the_limits_and_drops_the_noise_bands() {
+    let (sup, _) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
+    let noisy = sup.monitor();
+    let exact = noisy.for_exact_readings().unwrap();
+    assert_eq!(
+        exact.params().sensor_noise,
+        SensorNoise { sigmas: noisy.params().sensor_noise.sigmas, ..SensorNoise::NONE }
+    );
+    assert_eq!(
+        SafetyParams { sensor_noise: noisy.params().sensor_noise, ..exact.params().clone() },
+        *noisy.params()
+    );
+    assert_eq!(exact.normal_force_limits_n(), noisy.normal_force_limits_n());
+    // The contact check: the paper's f_break for the stated count, where
+    // the realistic sensing takes the midpoint for more ticks.
+    use limb_mpc::safety::checks::contact::{lost_below_n, lost_ticks};
+    assert_eq!((lost_below_n(exact.params()), lost_ticks(exact.params())), (5.0, 2));
+    assert_eq!((lost_below_n(noisy.params()), lost_ticks(noisy.params())), (2.5, 8));
+}

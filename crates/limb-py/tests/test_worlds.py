@@ -158,6 +158,7 @@ def test_the_supervisor_offers_the_observer_identification_and_limb_limits():
         "force_n": 1.0,
         "position_m": 0.001,
         "force_bias_n": 1.0,
+        "angle_bias_rad": 0.01,
         "sigmas": 5.0,
     }
     sup = limb_mpc.Supervisor(model, q0, goal, angle_filter_gain=0.5, identification=True)

@@ -154,9 +154,10 @@ pub fn reachable(cfg: &TrialConfig, summary: Option<&TrialSummary>) -> Option<bo
 }
 
 /// Whether the sensing caused a trial's safety stop: the same checks run
-/// on the world's true signals ([`TrialSummary::events_on_true_signals`])
-/// raised no event of the stop's family about the same contact or joint
-/// up to the stop's tick. The readings lag the truth (latency), so a
+/// on the world's true signals ([`TrialSummary::events_on_true_signals`],
+/// the checks told those are exact, so without the bands for noise and
+/// bias) raised no event of the stop's family about the same contact or
+/// joint up to the stop's tick. The readings lag the truth (latency), so a
 /// crossing on the true signals comes first; one only the readings show
 /// is the sensors' noise, bias or latency, not the limb.
 ///

@@ -82,7 +82,7 @@ impl SensorErrors {
         Ok(())
     }
 
-    /// The noise these errors add and the force bias's bound, as the
+    /// The noise these errors add and their biases' bounds, as the
     /// supervisor is told them (a robot integrator knows its sensors' spread
     /// and offset; each trial's biases themselves are unknown to it).
     pub fn noise(&self) -> limb_mpc::SensorNoise {
@@ -91,6 +91,7 @@ impl SensorErrors {
             force_n: self.force_noise_n,
             position_m: self.contact_noise_m,
             force_bias_n: self.force_bias_n,
+            angle_bias_rad: self.angle_bias_rad,
             ..limb_mpc::SensorNoise::REALISTIC
         }
     }

@@ -148,6 +148,7 @@ impl SafetyMonitor {
         model.check_stiffness(&stiffness)?;
         let n = model.num_contacts();
         let limits_n = params.normal_force_limits_n(n, mpc.f_discomfort_n);
+        let contact = ContactCheck::new(n, &params);
         Ok(Self {
             model,
             stiffness,
@@ -155,7 +156,7 @@ impl SafetyMonitor {
             params,
             prev: None,
             sensors: SensorCheck::default(),
-            contact: ContactCheck::new(n),
+            contact,
             force: ForceCheck::new(limits_n),
             friction: FrictionCheck::new(n),
             slip: SlipCheck::default(),
@@ -165,6 +166,19 @@ impl SafetyMonitor {
             active: Vec::new(),
             pose: Pose::default(),
         })
+    }
+
+    /// A new monitor of the same limb model, stiffness, controller limits
+    /// and safety limits, told that its readings are exact
+    /// ([`crate::SensorNoise::NONE`], the band width kept): the checks as
+    /// they judge a world's true signals (a simulator's, a motion-capture
+    /// reference), without the bands for noise and bias those signals do
+    /// not have.
+    pub fn for_exact_readings(&self) -> Result<Self, MpcError> {
+        let sensor_noise =
+            crate::SensorNoise { sigmas: self.params.sensor_noise.sigmas, ..crate::SensorNoise::NONE };
+        let params = SafetyParams { sensor_noise, ..self.params.clone() };
+        Self::new(self.model.clone(), self.stiffness.clone(), self.mpc.clone(), params)
     }
 
     /// The limits.
@@ -287,7 +301,7 @@ impl SafetyMonitor {
             None => vec![0.0; n],
         };
         for i in 0..n {
-            self.contact.check(i, normal[i], p, &mut alarms);
+            self.contact.check(i, normal[i], &mut alarms);
             self.force.check_limit(i, normal[i], rates[i], dt.unwrap_or(0.0), &mut alarms);
             self.friction.check(i, ratios[i], self.mpc.mu, p, &mut alarms);
             self.force.check_rate(i, rates[i], dt, p, &mut alarms);

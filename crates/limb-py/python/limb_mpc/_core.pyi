@@ -408,8 +408,8 @@ def assess(record: dict[str, Any]) -> dict[str, Any]:
     measured past a limit)), ``outcome`` (``"reached"``, ``"refused"``,
     ``"short"``, ``"harm"`` or ``"error"``), ``reachable`` (for the true
     body; None when unknown), ``caused_by_sensing`` (for a safety stop:
-    True when the same checks on the world's true signals,
-    ``summary["events_on_true_signals"]``, raised no such event up to the
+    True when the same checks on the world's true signals (told those are
+    exact), ``summary["events_on_true_signals"]``, raised no such event up to the
     stop, so the sensors' noise, bias or latency caused it; None for a trial
     that did not stop, or stopped by a check of the supervisor's own: stall,
     move timeout, solver failure) and ``fault`` (the fault study's verdict,
@@ -454,8 +454,9 @@ def safety_params(limb: Optional[LimbSource] = None) -> dict[str, Any]:
     """The supervisor's limits (``limb_mpc::SafetyParams``) as a dict: the
     defaults, fitted to `limb` when given (its pads' smallest normal force,
     their widths, the joints' damping). Its ``sensor_noise`` is realistic
-    sensing (0.01 rad, 1 N, 1 mm, bands of 5 sigmas): every check's noise
-    band follows from it; ``model_uncertainty`` is Table I's 15%."""
+    sensing (0.01 rad, 1 N, 1 mm of noise, biases up to 1 N and 0.01 rad,
+    bands of 5 sigmas): every check's noise band follows from it;
+    ``model_uncertainty`` is Table I's 15%."""
 
 def measuring_safety_params() -> dict[str, Any]:
     """The supervisor's limits while tuning them (``limb_sim::tuning::measuring``:

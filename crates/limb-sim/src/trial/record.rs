@@ -212,7 +212,8 @@ pub struct TrialSummary {
     #[serde(default)]
     pub events: Vec<SafetyEvent>,
     /// The events the supervisor's checks raise on the world's true
-    /// signals (no noise, bias or latency; observing only, fed the same
+    /// signals (no noise, bias or latency, and the checks told so:
+    /// `SafetyMonitor::for_exact_readings`; observing only, fed the same
     /// predictions and phases as the supervisor's monitor), with the
     /// response they would have asked for: an event in
     /// [`TrialSummary::events`] with no counterpart here

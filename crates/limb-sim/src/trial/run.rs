@@ -134,8 +134,9 @@ fn run_episode<W: World>(
     if let Some(g) = cfg.angle_filter_gain {
         sup = sup.with_angle_filter(g)?;
     }
-    // The same checks on the world's true signals, observing only.
-    let mut truth_monitor = sup.monitor().clone();
+    // The same checks on the world's true signals, observing only, told
+    // that those are exact.
+    let mut truth_monitor = sup.monitor().for_exact_readings()?;
     let mut true_events = Vec::new();
     let mut truth_phase = None;
     let mut rows = Vec::new();

@@ -90,16 +90,20 @@ fn normal_cdf(z: f64) -> f64 {
     0.5 * libm::erfc(-z / std::f64::consts::SQRT_2)
 }
 
-/// Each contact's count of ticks in a row below the smallest normal force.
+/// Each contact's count of ticks in a row below the smallest normal force,
+/// with the threshold and the count its parameters give ([`lost_below_n`],
+/// [`lost_ticks`]), worked out once.
 #[derive(Debug, Clone)]
 pub struct ContactCheck {
     low: Vec<Streak>,
+    below_n: f64,
+    ticks: usize,
 }
 
 impl ContactCheck {
-    /// For `n` contacts.
-    pub fn new(n: usize) -> Self {
-        Self { low: vec![Streak::default(); n] }
+    /// For `n` contacts, with the limits `p`.
+    pub fn new(n: usize, p: &SafetyParams) -> Self {
+        Self { low: vec![Streak::default(); n], below_n: lost_below_n(p), ticks: lost_ticks(p) }
     }
 
     /// Forget the history.
@@ -108,8 +112,8 @@ impl ContactCheck {
     }
 
     /// Contact `i`'s compressive normal force this tick, N.
-    pub fn check(&mut self, i: usize, normal_n: f64, p: &SafetyParams, alarms: &mut Alarms<'_>) {
-        if self.low[i].count(normal_n < lost_below_n(p), lost_ticks(p)) {
+    pub fn check(&mut self, i: usize, normal_n: f64, alarms: &mut Alarms<'_>) {
+        if self.low[i].count(normal_n < self.below_n, self.ticks) {
             alarms.raise(i, SafetyEventKind::ContactLost { contact: i, normal_force_n: normal_n });
         }
     }

@@ -52,10 +52,26 @@
 //! sum_i |J_ij|^2` for the forces, `sigma_x^2 |f_i|^2` for the points of the
 //! pads on link `j`, `sigma_q^2 sum_k (d tau_j / d q_k)^2` for the angles
 //! (the derivative in closed form, checked against central differences).
-//! The difference of a mean over `w` ticks and one over `b` has `sqrt(1/w +
-//! 1/b)` times that deviation; the band is `sigmas` of it. A constant
-//! sensor bias moves the anchor and the window alike and cancels, to first
-//! order, in the change.
+//! The difference of a mean over the `w` ticks of the window and one over
+//! the `b` of the anchor has the variance `v_w / w + v_b / b`, `v_w` and
+//! `v_b` the mean of each one's ticks' variances (the anchor's pose and
+//! forces are not the window's); the band is `sigmas` deviations of it.
+//!
+//! ## Bias
+//!
+//! A constant bias `b_f` on the force axes and `b_q` on the angles adds
+//! `J(q, p)^T b_f + D b_q` to the residual (to first order; `D = d tau_ext
+//! / d q`). It cancels in the change only where the limb has not moved:
+//! between the anchor and the window the Jacobian turns with the links, so
+//! the bias adds `ΔJ_{.j}^T b_f + ΔD_{j.} b_q` at joint `j`, `Δ` the
+//! window's mean less the anchor's. With each force axis biased by at most
+//! `force_bias_n` and each angle by at most `angle_bias_rad`
+//! ([`crate::SensorNoise`]), that is at most `force_bias_n sum_r |ΔJ_rj| +
+//! angle_bias_rad sum_k |ΔD_jk|`, which the band adds: an attainable bound
+//! (each bias at its limit with the sign of its coefficient's change).
+//! At the realistic sensing and the leg lifted by half a radian it is
+//! tenths of a newton metre (the module's tests), the size by which healthy
+//! lifts' readings passed a band without it.
 //!
 //! ## The gate
 //!
@@ -106,13 +122,11 @@ pub(crate) struct ExternalMomentCheck {
     /// The largest joint speed the latest quasi-static tick's reading allows
     /// (its measured speed plus its noise band, within the gate), rad/s.
     speed_bound: f64,
-    /// The window's mean, the sample that last left the window and the
-    /// latest tick's noise variance per joint, and the tick's Jacobian,
-    /// gravity, passive moments and residual Jacobian (kept between ticks
-    /// only for their storage).
+    /// The window's mean, the sample that last left the window, and the
+    /// tick's Jacobian, gravity, passive moments and residual Jacobian
+    /// (kept between ticks only for their storage).
     now: Sample,
     spare: Sample,
-    var: Vec<f64>,
     scratch: Scratch,
 }
 
@@ -193,7 +207,8 @@ impl ExternalMomentCheck {
         Ok(())
     }
 
-    /// The terms of one tick (see the module doc), into `out`'s vectors.
+    /// The terms of one tick (see the module doc), into `out`'s vectors;
+    /// the scratch holds `J(q, p)` and, where `angle_terms`, `d tau / d q`.
     #[allow(clippy::too_many_arguments)]
     fn sample_into(
         out: &mut Sample,
@@ -204,6 +219,7 @@ impl ExternalMomentCheck {
         f: &Vector,
         normal: &[f64],
         pressure_measured: bool,
+        angle_terms: bool,
     ) -> Result<(), MpcError> {
         let (m, n) = (model.num_links(), model.num_contacts());
         model.gravity_into(pose, &mut scratch.g)?;
@@ -233,21 +249,29 @@ impl ExternalMomentCheck {
                 out.cop_nm[c.link] += 0.5 * params.pad_face_width(i) * normal[i].abs();
             }
         }
+        out.bias.clear();
+        for j in 0..m {
+            out.bias.extend(jac.column(j).iter());
+            if angle_terms {
+                out.bias.extend(scratch.d.row(j).iter());
+            } else {
+                out.bias.extend(std::iter::repeat_n(0.0, m));
+            }
+        }
         Ok(())
     }
 
     /// Per joint, into `var`: the residual's noise variance at one tick,
     /// N^2 m^2: the forces through the Jacobian's columns, the points of
     /// link `j`'s pads, the angles through [`Self::residual_jacobian`];
-    /// the scratch holds `J(q, p)`.
+    /// the scratch holds `J(q, p)` and, with angle noise, `d tau / d q`.
     fn variance_into(
         var: &mut Vec<f64>,
         model: &LimbModel,
         params: &SafetyParams,
-        pose: &Pose,
-        scratch: &mut Scratch,
+        scratch: &Scratch,
         f: &Vector,
-    ) -> Result<(), MpcError> {
+    ) {
         let jac = &scratch.jac;
         let noise = &params.sensor_noise;
         let contacts = &model.contacts().contacts;
@@ -257,13 +281,10 @@ impl ExternalMomentCheck {
             var[c.link] += noise.position_m.powi(2) * limb_model::points::point(f, i).norm_squared();
         }
         if noise.angle_rad > 0.0 {
-            let d = &mut scratch.d;
-            Self::residual_jacobian_into(model, pose, f, d)?;
             for (j, v) in var.iter_mut().enumerate() {
-                *v += noise.angle_rad.powi(2) * d.row(j).norm_squared();
+                *v += noise.angle_rad.powi(2) * scratch.d.row(j).norm_squared();
             }
         }
-        Ok(())
     }
 
     /// Whether the tick is quasi-static (see the module doc), from the last
@@ -320,9 +341,25 @@ impl ExternalMomentCheck {
             return Ok(None);
         }
         model.contact_jacobian_into(pose, Some(p), &mut self.scratch.jac)?;
+        let noise = &params.sensor_noise;
+        let angle_terms = noise.angle_rad > 0.0 || noise.angle_bias_rad > 0.0;
+        if angle_terms {
+            Self::residual_jacobian_into(model, pose, f, &mut self.scratch.d)?;
+        }
         let ticks = params.external_moment_ticks;
         let mut s = std::mem::take(&mut self.spare);
-        Self::sample_into(&mut s, model, params, pose, &mut self.scratch, f, normal, pressure_measured)?;
+        Self::sample_into(
+            &mut s,
+            model,
+            params,
+            pose,
+            &mut self.scratch,
+            f,
+            normal,
+            pressure_measured,
+            angle_terms,
+        )?;
+        Self::variance_into(&mut s.var, model, params, &self.scratch, f);
         if self.anchor_mean.is_none() {
             self.anchor.push(s);
             if self.anchor.len() >= params.external_moment_baseline_ticks {
@@ -339,32 +376,30 @@ impl ExternalMomentCheck {
         if self.window.len() < ticks {
             return Ok(None);
         }
-        let mut var = std::mem::take(&mut self.var);
-        Self::variance_into(&mut var, model, params, pose, &mut self.scratch, f)?;
-        let change = self.compare(params, &var);
-        self.var = var;
-        Ok(change)
+        Ok(self.compare(params, model.num_links(), model.num_contacts()))
     }
 
     /// The change of the window's mean from the anchor's, and its bound,
-    /// at the joint where the change is largest relative to the bound;
-    /// `var` is the latest tick's noise variance per joint.
-    fn compare(&mut self, params: &SafetyParams, var: &[f64]) -> Option<MomentChange> {
+    /// at the joint where the change is largest relative to the bound, for
+    /// a limb of `m` joints at `n` contacts.
+    fn compare(&mut self, params: &SafetyParams, m: usize, n: usize) -> Option<MomentChange> {
         self.now.mean_of(self.window.iter());
         let (then, now) = (self.anchor_mean.as_ref()?, &self.now);
         let u = &params.model_uncertainty;
         let noise = &params.sensor_noise;
-        let widen = (1.0 / self.window.len().max(1) as f64 + 1.0 / self.anchor.len().max(1) as f64).sqrt();
+        let (w, b) = (self.window.len().max(1) as f64, self.anchor.len().max(1) as f64);
         let damping = params.joint_damping_nms_per_rad * 2.0 * self.speed_bound;
         let mut worst: Option<(f64, MomentChange)> = None;
-        for (j, &v) in var.iter().enumerate() {
+        for j in 0..m {
             let change = now.tau[j] - then.tau[j];
             let (start, end) = (term_offset(j), term_offset(j + 1));
             let delta = |r: usize| (now.terms[r] - then.terms[r]).abs();
             let mut band = u.gravity_fraction() * delta(start) + u.passive_fraction * delta(start + 1);
             band += u.length_fraction * (start + 2..end).map(delta).sum::<f64>();
             band += now.cop_nm[j] + then.cop_nm[j];
-            let sigma = v.sqrt() * widen;
+            band += Self::bias_band(noise, then, now, j, m, n);
+            let var = |s: &Sample| s.var.get(j).copied().unwrap_or(0.0);
+            let sigma = (var(now) / w + var(then) / b).sqrt();
             let bound = params.max_external_moment_change_nm.unwrap_or(f64::INFINITY)
                 + band
                 + noise.sigmas * sigma
@@ -375,6 +410,24 @@ impl ExternalMomentCheck {
             }
         }
         worst.map(|(_, c)| c)
+    }
+
+    /// The most a constant sensor bias adds to joint `j`'s change between
+    /// `then` and `now` (see the module doc, "Bias"), N m, for a limb of
+    /// `m` joints at `n` contacts.
+    fn bias_band(
+        noise: &crate::SensorNoise,
+        then: &Sample,
+        now: &Sample,
+        j: usize,
+        m: usize,
+        n: usize,
+    ) -> f64 {
+        let width = Sample::bias_width(m, n);
+        let at = |s: &Sample, r: usize| s.bias.get(j * width + r).copied().unwrap_or(0.0);
+        let change = |r: usize| (at(now, r) - at(then, r)).abs();
+        noise.force_bias_n * (0..2 * n).map(change).sum::<f64>()
+            + noise.angle_bias_rad * (2 * n..width).map(change).sum::<f64>()
     }
 }
 

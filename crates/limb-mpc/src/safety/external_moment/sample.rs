@@ -14,6 +14,14 @@ pub(super) struct Sample {
     pub(super) terms: Vec<f64>,
     /// Per joint: the centre-of-pressure bound at this tick, N m.
     pub(super) cop_nm: Vec<f64>,
+    /// Per joint `j`, at `j` times [`Sample::bias_width`]: what a constant
+    /// sensor bias adds to `tau_j` per unit of each bias, the contact
+    /// Jacobian's column `j` (one entry per force axis) then row `j` of
+    /// `d tau / d q` (one per joint angle).
+    pub(super) bias: Vec<f64>,
+    /// Per joint: the noise variance of `tau` at this tick, N^2 m^2 (a
+    /// mean's: the mean of its ticks' variances).
+    pub(super) var: Vec<f64>,
 }
 
 /// Where joint `j`'s terms start in [`Sample::terms`].
@@ -31,6 +39,14 @@ impl Sample {
         add(&mut self.tau, &other.tau);
         add(&mut self.terms, &other.terms);
         add(&mut self.cop_nm, &other.cop_nm);
+        add(&mut self.bias, &other.bias);
+        add(&mut self.var, &other.var);
+    }
+
+    /// How many entries of [`Sample::bias`] each joint has: a limb of `m`
+    /// joints held at `n` contacts, `2 n` force axes and `m` angles.
+    pub(super) fn bias_width(m: usize, n: usize) -> usize {
+        2 * n + m
     }
 
     /// `self` becomes the mean of `samples` (none: the empty sample),
@@ -40,6 +56,8 @@ impl Sample {
         self.tau.clear();
         self.terms.clear();
         self.cop_nm.clear();
+        self.bias.clear();
+        self.var.clear();
         for s in samples {
             self.accumulate(s, w);
         }

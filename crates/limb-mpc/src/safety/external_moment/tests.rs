@@ -59,6 +59,7 @@ fn a_sample_holds_every_joints_terms_at_its_offset() {
             &s.f,
             &normal,
             false,
+            false,
         )
         .unwrap();
         // Gravity, passive, one distal length term and one per proximal link.
@@ -68,5 +69,63 @@ fn a_sample_holds_every_joints_terms_at_its_offset() {
         for j in 0..m {
             assert_eq!(sample.terms[term_offset(j)], model.gravity(&q).unwrap()[j]);
         }
+    }
+}
+
+/// The bias band against the residual itself: readings biased by the
+/// realistic sensing's bounds, each with the sign that changes the residual
+/// most, at a lift's first and last pose. The change the biases make,
+/// computed from [`ExternalMomentCheck::residual`] at the biased readings,
+/// is the band's bias term to first order (the terms bilinear in the two
+/// biases are left out), and the band is not zero: the bias does not
+/// cancel across a move.
+#[test]
+fn the_bias_band_is_what_the_worst_bias_adds_across_a_move() {
+    let model = LimbModel::leg();
+    let k = Stiffness::isotropic(2, 1000.0).unwrap();
+    let noise = crate::SensorNoise::REALISTIC;
+    let params = SafetyParams { sensor_noise: noise, ..SafetyParams::default() };
+    let sample = |q: &Vector, s: &crate::MpcState| {
+        let pose = model.pose(q).unwrap();
+        let mut scratch = Scratch::default();
+        model.contact_jacobian_into(&pose, Some(&s.x), &mut scratch.jac).unwrap();
+        ExternalMomentCheck::residual_jacobian_into(&model, &pose, &s.f, &mut scratch.d).unwrap();
+        let mut out = Sample::default();
+        let normal = [20.0, 20.0];
+        ExternalMomentCheck::sample_into(
+            &mut out,
+            &model,
+            &params,
+            &pose,
+            &mut scratch,
+            &s.f,
+            &normal,
+            true,
+            true,
+        )
+        .unwrap();
+        out
+    };
+    let (q0, q1) = (Vector::from_row_slice(&[0.2, -0.1]), Vector::from_row_slice(&[0.7, 0.35]));
+    let (s0, s1) = (
+        crate::MpcState::at_rest(&model, &k, &q0).unwrap(),
+        crate::MpcState::at_rest(&model, &k, &q1).unwrap(),
+    );
+    let (then, now) = (sample(&q0, &s0), sample(&q1, &s1));
+    let width = Sample::bias_width(2, 2);
+    for j in 0..2 {
+        let band = ExternalMomentCheck::bias_band(&noise, &then, &now, j, 2, 2);
+        assert!(band > 0.05, "joint {j}: {band}");
+        // The worst biases: each at its bound with the sign of its
+        // coefficient's change at joint j.
+        let sign = |r: usize| (now.bias[j * width + r] - then.bias[j * width + r]).signum();
+        let b_f = Vector::from_iterator(4, (0..4).map(|r| noise.force_bias_n * sign(r)));
+        let b_q = Vector::from_iterator(2, (0..2).map(|c| noise.angle_bias_rad * sign(4 + c)));
+        let biased = |q: &Vector, s: &crate::MpcState| {
+            ExternalMomentCheck::residual(&model, &(q + &b_q), &s.x, &(&s.f + &b_f)).unwrap()[j]
+                - ExternalMomentCheck::residual(&model, q, &s.x, &s.f).unwrap()[j]
+        };
+        let added = biased(&q1, &s1) - biased(&q0, &s0);
+        assert!((added - band).abs() < 0.05 * band, "joint {j}: the bias adds {added}, the band {band}");
     }
 }
