@@ -302,3 +302,30 @@ fn the_stability_row_keeps_the_predicted_stability_from_falling() {
     assert_eq!(s.solver, QpSolverUsed::ActiveSet);
     assert!(predicted(&s) >= lambda - 1e-6, "{lambda} -> {}", predicted(&s));
 }
+
+/// Settling prediction: effectors moved by `p` whose pads have not followed
+/// yet (the limb still at its old equilibrium). Asked for the joint change
+/// that `p` will bring, the settling step predicts that change with (almost)
+/// none of its own; the plain step, blind to `p`, commands it again.
+#[test]
+fn a_settling_step_counts_the_displacement_still_to_come() {
+    let (m, e) = (leg_with_patches(0.075), SpatialEffectors::patches(2, 2).unwrap());
+    let k = e.shared_stiffness(&[1000.0, 1000.0]).unwrap();
+    let (q, f, _) = held(&m, &e, &k);
+    let p = params(0.5, SpatialFriction::Exact, SpatialStepLimit::Exact);
+    let pending = Vector::from_row_slice(&[0.0, 0.01, 0.002, 0.0, 0.008, -0.002]);
+    let lin = m.linearize(&q, &k, &f).unwrap();
+    let points = Vector::from_fn(3 * m.num_contacts(), |r, _| pending[3 * e.effector_of(r / 3) + r % 3]);
+    let coming = &lin.dq_dxeq * &points;
+    let new =
+        || SpatialController::new(m.clone(), e.clone(), k.clone(), p.clone(), SpatialMethod::WarmActiveSet);
+    let mut settling = new().unwrap();
+    let s = settling.step_settling(&q, &f, &pending, &coming).unwrap();
+    let own = &s.dq_pred - &coming;
+    let again = new().unwrap().step(&q, &f, &coming).unwrap();
+    assert!(own.norm() < 0.2 * coming.norm(), "{own} against {coming}");
+    assert!(again.dq_pred.norm() > 0.8 * coming.norm(), "{} against {coming}", again.dq_pred);
+    // A pending displacement of the wrong size is refused by name.
+    let err = settling.step_settling(&q, &f, &Vector::zeros(3), &coming).unwrap_err().to_string();
+    assert!(err.contains("pending_m"), "{err}");
+}

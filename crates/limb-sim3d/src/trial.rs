@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::SpatialWorldConfig;
 use crate::error::{Sim3dError, config_err};
-use crate::world::SpatialWorld;
+use crate::world::{SpatialSensed, SpatialWorld};
 
 /// A pad counts as off the limb while its normal force is below this, N:
 /// the pads press with at least the QP's `f_break` (5 N by default), and a
@@ -78,6 +78,12 @@ pub struct SpatialTrialConfig {
     /// measure the two side by side ([`SpatialTrialSummary::pyramid`]); the
     /// step commanded is still `qp`'s. None: no comparison.
     pub compare_pyramid_facets: Option<usize>,
+    /// Build each step around the state the limb settles to under the
+    /// present equilibrium positions (`SpatialController::step_settling`,
+    /// the planar `recommended()` preset's `predict_settling`): the pads'
+    /// impedances lag their equilibrium by `D / K` (0.6 s at the defaults),
+    /// longer than a control period. Default true.
+    pub predict_settling: bool,
 }
 
 impl Default for SpatialTrialConfig {
@@ -98,6 +104,7 @@ impl Default for SpatialTrialConfig {
             follower: FollowerParams::default(),
             patch_half_width_m: 0.075,
             compare_pyramid_facets: None,
+            predict_settling: true,
             safety: SafetyParams::default(),
             hold_after_stop_s: 2.0,
         }
@@ -302,6 +309,15 @@ fn split(forces_n: &Vector, offsets_m: &[f64], h: f64) -> Vector {
     out
 }
 
+/// Each effector's displacement still to come (stacked `3E`, m): its
+/// equilibrium less its pad's face centre less the pad's force on the limb
+/// over the stiffness `k_n_per_m` (zero once the pad has settled: the
+/// world's impedance carries the pad's weight, so at rest the force on the
+/// limb is `K (x_eq - x)`).
+fn pending_m(sensed: &SpatialSensed, k_n_per_m: f64) -> Vector {
+    &sensed.x_eq - &sensed.contact_m - &sensed.forces_n / k_n_per_m
+}
+
 /// Run one trial: refuse a goal the controller's model cannot be held at;
 /// place the pads under the leg at the start, settle, lift to the goal,
 /// hold, return; on a safety event hold the effectors and end.
@@ -422,10 +438,17 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
             }
             break;
         }
-        let step = controller.step(&sensed.q, &forces, &cmd.dq_des)?;
+        let pending = cfg.predict_settling.then(|| pending_m(&sensed, k));
+        let step = match &pending {
+            Some(p) => controller.step_settling(&sensed.q, &forces, p, &cmd.dq_des)?,
+            None => controller.step(&sensed.q, &forces, &cmd.dq_des)?,
+        };
         predicted = Some(&sensed.q + &step.dq_pred);
         if let (Some((other, model, pads)), Some(tally)) = (pyramid.as_mut(), s.pyramid.as_mut()) {
-            let alt = other.step(&sensed.q, &forces, &cmd.dq_des)?;
+            let alt = match &pending {
+                Some(p) => other.step_settling(&sensed.q, &forces, p, &cmd.dq_des)?,
+                None => other.step(&sensed.q, &forces, &cmd.dq_des)?,
+            };
             if step.solver != QpSolverUsed::None && alt.solver != QpSolverUsed::None {
                 let normals = pad_normals(model, pads, &sensed.q)?;
                 tally.add(&step.dx_eq, &alt.dx_eq, &alt.pad_forces_pred_n, &normals, cfg.qp.mu);

@@ -184,6 +184,47 @@ impl SpatialController {
         })
     }
 
+    /// One step as [`Self::step`], built around the state the limb settles
+    /// to under the present equilibrium positions rather than the measured
+    /// one (the planar `MpcParams::predict_settling`): damped effectors lag
+    /// their commanded equilibrium (`D / K = 0.6 s` at the nominal setting,
+    /// longer than the 0.33 s control period), so part of the last command
+    /// has not taken effect at a tick, and a controller blind to it commands
+    /// it again and overshoots. `pending_m` is each effector's displacement
+    /// still to come (stacked `3E`, m): `x_eq - x - K^-1 F`, its equilibrium
+    /// less its pad's position less its pad's resultant force on the limb
+    /// over the stiffness (zero in static equilibrium, Eq. 3). Each of an
+    /// effector's points moves with it, and through the linear model (Eq.
+    /// 17, 19) `q' = q + Q S p`, `f' = f + F S p`; the step is the QP's at
+    /// `(q', f')` towards `dq_des - (q' - q)`, its `dq_pred` counted from
+    /// the measured `q`.
+    pub fn step_settling(
+        &mut self,
+        q: &Vector,
+        forces_n: &Vector,
+        pending_m: &Vector,
+        dq_des: &Vector,
+    ) -> Result<SpatialStep, MpcError> {
+        let (n, ne) = (self.model.num_contacts(), self.effectors.num_effectors());
+        if pending_m.len() != DIM3 * ne || !pending_m.iter().all(|v| v.is_finite()) {
+            return Err(MpcError::InvalidState {
+                what: "pending_m",
+                reason: format!("needs {} finite displacements, got {} values", DIM3 * ne, pending_m.len()),
+            });
+        }
+        let lin = self.model.linearize(q, &self.stiffness, forces_n)?;
+        let mut points = Vector::zeros(DIM3 * n);
+        for i in 0..n {
+            let e = self.effectors.effector_of(i);
+            points.fixed_rows_mut::<3>(DIM3 * i).copy_from(&pending_m.fixed_rows::<3>(DIM3 * e));
+        }
+        let settle_q = &lin.dq_dxeq * &points;
+        let (q_settled, f_settled) = (q + &settle_q, forces_n + &lin.df_dxeq * &points);
+        let mut step = self.step(&q_settled, &f_settled, &(dq_des - &settle_q))?;
+        step.dq_pred += settle_q;
+        Ok(step)
+    }
+
     /// The exact cones, in the order of their rows.
     fn cones(&self, effectors: usize) -> Vec<Cone> {
         let mut cones = Vec::new();
