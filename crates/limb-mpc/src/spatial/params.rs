@@ -70,11 +70,11 @@ pub struct SpatialQpParams {
     /// On an infeasible QP, solve a relaxed one in which the joint-limit,
     /// friction and normal-force constraints are soft (the step limit never
     /// is), instead of commanding no step (the paper's response). Off by
-    /// default in 3D: the planar controller relaxes under its supervisor,
-    /// and there is no 3D supervisor yet; in the 3D world's lifts a state
-    /// outside the controller's friction cone relaxed step after step while
-    /// the hip's abduction ran past its range and the leg fell, where no
-    /// step held it.
+    /// default in 3D: the planar controller relaxes under a supervisor that
+    /// retreats when a relaxed step goes wrong, and the 3D trial's monitor
+    /// only holds; in the 3D world's lifts a state outside the controller's
+    /// friction cone relaxed step after step while the hip's abduction ran
+    /// past its range and the leg fell, where no step held it.
     pub relax_on_failure: bool,
     /// Exact (L1) penalty on each unit of a softened constraint's violation
     /// (N or rad), in the unscaled cost's units: the planar controller's
