@@ -137,6 +137,42 @@ struct Scratch {
     g: Vector,
     h: Vector,
     d: crate::Matrix,
+    /// Per link `j`: the sum of the forces on links beyond `j`, and of
+    /// those on `j` itself (each summed in contact order).
+    beyond: Vec<Vector2<f64>>,
+    on: Vec<Vector2<f64>>,
+}
+
+impl Scratch {
+    /// What a tick's sample is computed from: `J(q, p)`, the per-link
+    /// force sums of `f` and, where `angle_terms`, `d tau / d q`.
+    fn prepare(
+        &mut self,
+        model: &LimbModel,
+        pose: &Pose,
+        p: &Vector,
+        f: &Vector,
+        angle_terms: bool,
+    ) -> Result<(), MpcError> {
+        model.contact_jacobian_into(pose, Some(p), &mut self.jac)?;
+        self.sum_forces(model, f);
+        if angle_terms {
+            ExternalMomentCheck::residual_jacobian_into(model, pose, self)?;
+        }
+        Ok(())
+    }
+
+    /// The per-link force sums of `f` into `beyond` and `on`.
+    fn sum_forces(&mut self, model: &LimbModel, f: &Vector) {
+        let contacts = &model.contacts().contacts;
+        let force = |i: usize| limb_model::points::point(f, i);
+        self.beyond.clear();
+        self.on.clear();
+        for j in 0..model.num_links() {
+            self.beyond.push((0..contacts.len()).filter(|&i| contacts[i].link > j).map(force).sum());
+            self.on.push((0..contacts.len()).filter(|&i| contacts[i].link == j).map(force).sum());
+        }
+    }
 }
 
 impl ExternalMomentCheck {
@@ -176,39 +212,32 @@ impl ExternalMomentCheck {
     /// and `dh/dq`.
     #[cfg(test)]
     fn residual_jacobian(model: &LimbModel, q: &Vector, f: &Vector) -> Result<crate::Matrix, MpcError> {
-        let mut d = crate::Matrix::zeros(0, 0);
-        Self::residual_jacobian_into(model, &model.pose(q)?, f, &mut d)?;
-        Ok(d)
+        let mut scratch = Scratch::default();
+        let pose = model.pose(q)?;
+        scratch.sum_forces(model, f);
+        Self::residual_jacobian_into(model, &pose, &mut scratch)?;
+        Ok(scratch.d)
     }
 
     /// `d tau_ext / d q` (see [`Self::residual_jacobian`]) at a pose, into
     /// `d` (its storage reused).
-    fn residual_jacobian_into(
-        model: &LimbModel,
-        pose: &Pose,
-        f: &Vector,
-        d: &mut crate::Matrix,
-    ) -> Result<(), MpcError> {
-        let (m, n) = (model.num_links(), model.num_contacts());
+    fn residual_jacobian_into(model: &LimbModel, pose: &Pose, scratch: &mut Scratch) -> Result<(), MpcError> {
         let links = &model.params().links;
-        let contacts = &model.contacts().contacts;
-        let force = |i: usize| limb_model::points::point(f, i);
+        let d = &mut scratch.d;
         model.passive_jacobian_into(pose, d)?;
         model.add_gravity_jacobian_at(pose, d)?;
         d.neg_mut();
-        for j in 0..m {
-            let beyond: Vector2<f64> = (0..n).filter(|&i| contacts[i].link > j).map(force).sum();
-            let on: Vector2<f64> = (0..n).filter(|&i| contacts[i].link == j).map(force).sum();
-            d[(j, j)] -= links[j].length_m * pose.along(j).dot(&beyond);
+        for (j, (beyond, on)) in scratch.beyond.iter().zip(&scratch.on).enumerate() {
+            d[(j, j)] -= links[j].length_m * pose.along(j).dot(beyond);
             for (k, link) in links.iter().enumerate().take(j) {
-                d[(j, k)] -= link.length_m * pose.along_deriv(k).perp(&on);
+                d[(j, k)] -= link.length_m * pose.along_deriv(k).perp(on);
             }
         }
         Ok(())
     }
 
     /// The terms of one tick (see the module doc), into `out`'s vectors;
-    /// the scratch holds `J(q, p)` and, where `angle_terms`, `d tau / d q`.
+    /// the scratch is [`Scratch::prepare`]d for the tick.
     #[allow(clippy::too_many_arguments)]
     fn sample_into(
         out: &mut Sample,
@@ -221,7 +250,7 @@ impl ExternalMomentCheck {
         pressure_measured: bool,
         angle_terms: bool,
     ) -> Result<(), MpcError> {
-        let (m, n) = (model.num_links(), model.num_contacts());
+        let m = model.num_links();
         model.gravity_into(pose, &mut scratch.g)?;
         model.passive_torque_into(pose, &mut scratch.h)?;
         let (jac, g, h) = (&scratch.jac, &scratch.g, &scratch.h);
@@ -229,18 +258,17 @@ impl ExternalMomentCheck {
         out.tau.extend((0..m).map(|j| jac.column(j).dot(f) - g[j] - h[j]));
         let links = &model.params().links;
         let contacts = &model.contacts().contacts;
-        let force = |i: usize| limb_model::points::point(f, i);
         let dir = |k: usize| pose.along(k);
         let terms = &mut out.terms;
         terms.clear();
-        for j in 0..m {
+        for (j, (beyond, on)) in scratch.beyond.iter().zip(&scratch.on).enumerate() {
             terms.extend([g[j], h[j]]);
             // Distal forces through link j's length.
-            let beyond: Vector2<f64> = (0..n).filter(|&i| contacts[i].link > j).map(force).sum();
-            terms.push(links[j].length_m * dir(j).perp(&beyond));
+            terms.push(links[j].length_m * dir(j).perp(beyond));
             // The forces on link j about a joint the proximal lengths place.
-            let on: Vector2<f64> = (0..n).filter(|&i| contacts[i].link == j).map(force).sum();
-            terms.extend(links.iter().take(j).enumerate().map(|(k, link)| link.length_m * dir(k).perp(&on)));
+            for (k, link) in links.iter().enumerate().take(j) {
+                terms.push(link.length_m * dir(k).perp(on));
+            }
         }
         out.cop_nm.clear();
         out.cop_nm.resize(m, 0.0);
@@ -251,11 +279,11 @@ impl ExternalMomentCheck {
         }
         out.bias.clear();
         for j in 0..m {
-            out.bias.extend(jac.column(j).iter());
+            out.bias.extend_from_slice(jac.column(j).as_slice());
             if angle_terms {
-                out.bias.extend(scratch.d.row(j).iter());
+                out.bias.extend((0..m).map(|k| scratch.d[(j, k)]));
             } else {
-                out.bias.extend(std::iter::repeat_n(0.0, m));
+                out.bias.resize(out.bias.len() + m, 0.0);
             }
         }
         Ok(())
@@ -264,7 +292,7 @@ impl ExternalMomentCheck {
     /// Per joint, into `var`: the residual's noise variance at one tick,
     /// N^2 m^2: the forces through the Jacobian's columns, the points of
     /// link `j`'s pads, the angles through [`Self::residual_jacobian`];
-    /// the scratch holds `J(q, p)` and, with angle noise, `d tau / d q`.
+    /// the scratch is [`Scratch::prepare`]d for the tick.
     fn variance_into(
         var: &mut Vec<f64>,
         model: &LimbModel,
@@ -340,12 +368,9 @@ impl ExternalMomentCheck {
         if !quasi {
             return Ok(None);
         }
-        model.contact_jacobian_into(pose, Some(p), &mut self.scratch.jac)?;
         let noise = &params.sensor_noise;
         let angle_terms = noise.angle_rad > 0.0 || noise.angle_bias_rad > 0.0;
-        if angle_terms {
-            Self::residual_jacobian_into(model, pose, f, &mut self.scratch.d)?;
-        }
+        self.scratch.prepare(model, pose, p, f, angle_terms)?;
         let ticks = params.external_moment_ticks;
         let mut s = std::mem::take(&mut self.spare);
         Self::sample_into(
@@ -383,8 +408,15 @@ impl ExternalMomentCheck {
     /// at the joint where the change is largest relative to the bound, for
     /// a limb of `m` joints at `n` contacts.
     fn compare(&mut self, params: &SafetyParams, m: usize, n: usize) -> Option<MomentChange> {
-        self.now.mean_of(self.window.iter());
-        let (then, now) = (self.anchor_mean.as_ref()?, &self.now);
+        // A window of one tick is its own mean.
+        let now = match self.window.front() {
+            Some(only) if self.window.len() == 1 => only,
+            _ => {
+                self.now.mean_of(self.window.iter());
+                &self.now
+            }
+        };
+        let then = self.anchor_mean.as_ref()?;
         let u = &params.model_uncertainty;
         let noise = &params.sensor_noise;
         let (w, b) = (self.window.len().max(1) as f64, self.anchor.len().max(1) as f64);

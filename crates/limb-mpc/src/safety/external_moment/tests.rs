@@ -48,7 +48,7 @@ fn a_sample_holds_every_joints_terms_at_its_offset() {
         let params = SafetyParams::default();
         let pose = model.pose(&q).unwrap();
         let mut scratch = Scratch::default();
-        model.contact_jacobian_into(&pose, Some(&s.x), &mut scratch.jac).unwrap();
+        scratch.prepare(&model, &pose, &s.x, &s.f, false).unwrap();
         let mut sample = Sample::default();
         ExternalMomentCheck::sample_into(
             &mut sample,
@@ -88,8 +88,7 @@ fn the_bias_band_is_what_the_worst_bias_adds_across_a_move() {
     let sample = |q: &Vector, s: &crate::MpcState| {
         let pose = model.pose(q).unwrap();
         let mut scratch = Scratch::default();
-        model.contact_jacobian_into(&pose, Some(&s.x), &mut scratch.jac).unwrap();
-        ExternalMomentCheck::residual_jacobian_into(&model, &pose, &s.f, &mut scratch.d).unwrap();
+        scratch.prepare(&model, &pose, &s.x, &s.f, true).unwrap();
         let mut out = Sample::default();
         let normal = [20.0, 20.0];
         ExternalMomentCheck::sample_into(
