@@ -12,13 +12,14 @@ use limb_mpc::{
 };
 
 /// A Goal-1 lift and return with angle noise `sd` (seed `seed`) and the
-/// observer's gain (`None`: off): the commands, and the ticks to the end.
+/// observer's gain (`None`: off): the commands, and the ticks to the end
+/// (900 if it did not end, or the plant found no equilibrium).
 fn lift(sd: f64, seed: u64, gain: Option<f64>) -> (Vec<Vector>, usize, Outcome) {
     let (mut sup, mut plant) = common::goal_1(LimbModel::leg(), LimbModel::leg());
     if let Some(g) = gain {
         sup = sup.with_angle_filter(g).unwrap();
     }
-    let mut noise = Noise(seed);
+    let mut noise = Noise::new(seed);
     let mut commands = Vec::new();
     for k in 0..900 {
         let mut state = plant.state().clone();
@@ -30,7 +31,12 @@ fn lift(sd: f64, seed: u64, gain: Option<f64>) -> (Vec<Vector>, usize, Outcome) 
         if matches!(tick.command, Command::Done { .. }) {
             return (commands, k, sup.outcome().clone());
         }
-        plant.command(tick.command.x_eq()).unwrap();
+        // A command with no equilibrium near the plant's state (the knee
+        // driven straight while chasing the noise) ends the lift as one
+        // that never completes.
+        if plant.command(tick.command.x_eq()).is_err() {
+            break;
+        }
     }
     (commands, 900, sup.outcome().clone())
 }

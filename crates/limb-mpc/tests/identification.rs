@@ -22,7 +22,7 @@ fn error_after_5_s(f_sd: f64, q_sd: f64) -> f64 {
     let model = LimbModel::leg();
     let (mut sup, mut plant) = common::goal_1(truth.clone(), model.clone());
     let mut est = GravityEstimator::new(&model, EstimatorParams::default()).unwrap();
-    let mut noise = Noise(5);
+    let mut noise = Noise::new(5);
     for k in 0..15 {
         let mut state = plant.state().clone();
         let truth_state = state.clone();

@@ -115,7 +115,7 @@ pub struct Person {
     pub sex: Sex,
 }
 
-use crate::rng::SplitMix64 as Rng;
+use crate::rng::{SimRng as Rng, Stream};
 
 impl BodyDistribution {
     /// Check every field.
@@ -164,7 +164,7 @@ impl BodyDistribution {
     /// the pads fit on their links.
     pub fn draw(&self, seed: u64, index: u64) -> Result<Body, SimError> {
         self.validate()?;
-        let mut rng = Rng::new(seed ^ index.wrapping_mul(0xd1b5_4a32_d192_ed03));
+        let mut rng = Rng::new(seed, Stream::Body(index));
         let body_mass_kg = rng.uniform(self.body_mass_kg);
         let height_m = rng.uniform(self.height_m);
         let sex = if rng.unit() < self.female_fraction { Sex::Female } else { Sex::Male };

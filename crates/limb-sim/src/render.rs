@@ -1,9 +1,14 @@
 //! An RGB picture of the world: platform, leg, effectors, their equilibrium
-//! positions and, optionally, the goal pose. Pure Rust (convex polygons
-//! filled pixel by pixel), so headless runs can record videos without any
-//! system library.
+//! positions and, optionally, the goal pose. Drawn by plotters' bitmap
+//! backend into the image's buffer (pure Rust, no system library), so
+//! headless runs can record videos.
 
 use nalgebra::Vector2;
+use plotters::coord::Shift;
+use plotters::prelude::{
+    BitMapBackend, DrawingArea, DrawingAreaErrorKind, IntoDrawingArea, Polygon, RGBColor,
+};
+use plotters::style::Color;
 
 use crate::error::{SimError, config_err};
 use crate::world::SimWorld;
@@ -30,69 +35,53 @@ const EFFECTOR: [u8; 3] = [40, 90, 200];
 const EQUILIBRIUM: [u8; 3] = [220, 40, 40];
 const GOAL: [u8; 3] = [30, 160, 60];
 
-struct Canvas {
-    img: Image,
+/// The picture being drawn: plotters' bitmap backend on the image's RGB
+/// buffer, in pixels, with the world-to-pixel scale.
+struct Canvas<'a> {
+    area: DrawingArea<BitMapBackend<'a>, Shift>,
     scale: f64,
 }
 
-impl Canvas {
-    fn px(&self, p: Vector2<f64>) -> Vector2<f64> {
-        Vector2::new((p.x - VIEW[0]) * self.scale, (VIEW[3] - p.y) * self.scale)
+impl Canvas<'_> {
+    fn px(&self, p: Vector2<f64>) -> (i32, i32) {
+        let x = (p.x - VIEW[0]) * self.scale;
+        let y = (VIEW[3] - p.y) * self.scale;
+        (x.round() as i32, y.round() as i32)
     }
 
-    /// Fill the convex polygon `pts` (world frame, either winding).
-    fn fill(&mut self, pts: &[Vector2<f64>], color: [u8; 3]) {
+    /// Fill the polygon `pts` (world frame, either winding) with `color`,
+    /// without anti-aliasing (every pixel drawn is exactly the colour).
+    fn fill(&self, pts: &[Vector2<f64>], color: [u8; 3]) -> Result<(), SimError> {
         if pts.len() < 3 {
-            return;
+            return Ok(());
         }
-        let p: Vec<Vector2<f64>> = pts.iter().map(|&q| self.px(q)).collect();
-        let (w, h) = (self.img.width as f64, self.img.height as f64);
-        let x0 = p.iter().map(|q| q.x).fold(f64::INFINITY, f64::min).floor().max(0.0);
-        let x1 = p.iter().map(|q| q.x).fold(f64::NEG_INFINITY, f64::max).ceil().min(w);
-        let y0 = p.iter().map(|q| q.y).fold(f64::INFINITY, f64::min).floor().max(0.0);
-        let y1 = p.iter().map(|q| q.y).fold(f64::NEG_INFINITY, f64::max).ceil().min(h);
-        if x0 >= x1 || y0 >= y1 {
-            return;
-        }
-        for y in y0 as usize..y1 as usize {
-            for x in x0 as usize..x1 as usize {
-                let c = Vector2::new(x as f64 + 0.5, y as f64 + 0.5);
-                let mut sign = 0.0f64;
-                let inside = (0..p.len()).all(|k| {
-                    let (a, b) = (p[k], p[(k + 1) % p.len()]);
-                    let cross = (b - a).perp(&(c - a));
-                    if cross.abs() < 1e-12 {
-                        return true;
-                    }
-                    if sign == 0.0 {
-                        sign = cross.signum();
-                    }
-                    cross.signum() == sign
-                });
-                if inside {
-                    let i = 3 * (y * self.img.width + x);
-                    self.img.rgb[i..i + 3].copy_from_slice(&color);
-                }
-            }
-        }
+        let p: Vec<(i32, i32)> = pts.iter().map(|&q| self.px(q)).collect();
+        let style = RGBColor(color[0], color[1], color[2]).filled();
+        self.area.draw(&Polygon::new(p, style)).map_err(draw_err)
     }
 
     /// A segment `a`-`b` of width `w_m` as a filled quadrilateral.
-    fn segment(&mut self, a: Vector2<f64>, b: Vector2<f64>, w_m: f64, color: [u8; 3]) {
+    fn segment(&self, a: Vector2<f64>, b: Vector2<f64>, w_m: f64, color: [u8; 3]) -> Result<(), SimError> {
         let d = b - a;
         let len = d.norm();
         if len <= 0.0 {
-            return;
+            return Ok(());
         }
         let n = Vector2::new(-d.y, d.x) * (0.5 * w_m / len);
-        self.fill(&[a + n, b + n, b - n, a - n], color);
+        self.fill(&[a + n, b + n, b - n, a - n], color)
     }
 
-    fn square(&mut self, c: Vector2<f64>, half_m: f64, color: [u8; 3]) {
+    fn square(&self, c: Vector2<f64>, half_m: f64, color: [u8; 3]) -> Result<(), SimError> {
         let h = half_m;
         let pts = [(-h, -h), (h, -h), (h, h), (-h, h)].map(|(x, y)| c + Vector2::new(x, y));
-        self.fill(&pts, color);
+        self.fill(&pts, color)
     }
+}
+
+/// A drawing error of plotters' backend (a buffer of the wrong size, which
+/// [`render`] rules out).
+fn draw_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> SimError {
+    SimError::Simulation(format!("render: {e}"))
 }
 
 /// Draw `world` into a `width` x `height` image. With `goal_rad` (one
@@ -110,11 +99,21 @@ pub fn render(
         }
     }
     let scale = (width as f64 / (VIEW[1] - VIEW[0])).min(height as f64 / (VIEW[3] - VIEW[2]));
-    let mut rgb = Vec::with_capacity(width * height * 3);
-    for _ in 0..width * height {
-        rgb.extend_from_slice(&SKY);
+    let mut rgb = vec![0; width * height * 3];
+    {
+        // The sizes are at most 4096, so they fit in u32.
+        let backend = BitMapBackend::with_buffer(&mut rgb, (width as u32, height as u32));
+        let c = Canvas { area: backend.into_drawing_area(), scale };
+        c.area.fill(&RGBColor(SKY[0], SKY[1], SKY[2])).map_err(draw_err)?;
+        draw(&c, world, goal_rad)?;
+        c.area.present().map_err(draw_err)?;
     }
-    let mut c = Canvas { img: Image { width, height, rgb }, scale };
+    Ok(Image { width, height, rgb })
+}
+
+/// The world's parts onto `c`: the platforms, the limb and the effectors,
+/// the goal line, the equilibrium markers.
+fn draw(c: &Canvas<'_>, world: &SimWorld, goal_rad: Option<&[f64]>) -> Result<(), SimError> {
     let cfg = world.config();
     // The platforms under the leg and under the trunk, as the world builds
     // them.
@@ -123,12 +122,12 @@ pub fn render(
         c.fill(
             &[Vector2::new(x0, y1), Vector2::new(x1, y1), Vector2::new(x1, y0), Vector2::new(x0, y0)],
             PLATFORM,
-        );
+        )?;
     }
     let outlines = world.outlines();
     let limb = world.limb_outline_count();
     for (k, o) in outlines.iter().enumerate() {
-        c.fill(o, if k < limb { LEG } else { EFFECTOR });
+        c.fill(o, if k < limb { LEG } else { EFFECTOR })?;
     }
     if let Some(g) = goal_rad {
         if g.len() != world.num_links() {
@@ -137,12 +136,12 @@ pub fn render(
         let mut joint = Vector2::zeros();
         for (q, len) in g.iter().zip(world.link_lengths_m()) {
             let next = joint + Vector2::new(q.cos(), q.sin()) * *len;
-            c.segment(joint, next, 0.012, GOAL);
+            c.segment(joint, next, 0.012, GOAL)?;
             joint = next;
         }
     }
     for x in world.equilibrium() {
-        c.square(x, 0.012, EQUILIBRIUM);
+        c.square(x, 0.012, EQUILIBRIUM)?;
     }
-    Ok(c.img)
+    Ok(())
 }

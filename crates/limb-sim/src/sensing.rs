@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{SimError, config_err};
 use crate::faults::{Faults, MAX_LATENCY_TICKS};
-use crate::rng::SplitMix64;
+use crate::rng::SimRng;
 use limb_model::check;
 
 /// Sensor errors of a population's trials. Unknown keys are errors;
@@ -98,7 +98,7 @@ impl SensorErrors {
 
     /// Set `faults`' sensor fields to one draw of these errors from `rng`
     /// (the biases and the noise seed), leaving its other faults alone.
-    pub(crate) fn apply(&self, faults: &mut Faults, rng: &mut SplitMix64) {
+    pub(crate) fn apply(&self, faults: &mut Faults, rng: &mut SimRng) {
         let mut sym = |b: f64| b * (2.0 * rng.unit() - 1.0);
         // The leg's two effectors and two links (a population is of legs).
         let fb: Vec<f64> = (0..4).map(|_| sym(self.force_bias_n)).collect();
@@ -129,7 +129,7 @@ mod tests {
         let e = SensorErrors::realistic();
         let draw = |seed| {
             let mut f = Faults::default();
-            e.apply(&mut f, &mut SplitMix64::new(seed));
+            e.apply(&mut f, &mut SimRng::new(seed, crate::rng::Stream::SensorErrors));
             f
         };
         let f = draw(7);
@@ -139,7 +139,7 @@ mod tests {
         assert!(f.angle_bias_rad.iter().all(|b| b.abs() <= 0.01));
         assert_eq!((f.force_noise_n, f.angle_noise_rad, f.latency_ticks), ([1.0, 1.0], 0.01, 1));
         let mut p = Faults::default();
-        SensorErrors::perfect().apply(&mut p, &mut SplitMix64::new(7));
+        SensorErrors::perfect().apply(&mut p, &mut SimRng::new(7, crate::rng::Stream::SensorErrors));
         assert_eq!(Faults { seed: p.seed, ..Faults::default() }, p, "perfect sensing injects nothing");
     }
 

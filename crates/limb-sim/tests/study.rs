@@ -84,15 +84,9 @@ fn temp_dir(tag: &str) -> PathBuf {
 fn twenty_kills_at_random_moments_lose_nothing() {
     let dir = temp_dir("kills");
     let jsonl = dir.join("trials.jsonl");
-    // splitmix64 for the kill times, seeded: reproducible.
-    let mut state = 0x5eed_u64;
-    let mut next = || {
-        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    };
+    // The kill times from a seeded generator: reproducible.
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0x5eed);
+    let mut next = || rand::RngCore::next_u64(&mut rng);
     let mut finished_before = Vec::new();
     for _ in 0..20 {
         let mut c = child(&jsonl, false);

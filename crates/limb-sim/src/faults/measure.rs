@@ -10,7 +10,7 @@ use super::Faults;
 #[derive(Debug, Clone)]
 pub(crate) struct Sensing {
     faults: Faults,
-    rng: crate::rng::SplitMix64,
+    rng: crate::rng::SimRng,
     last_q: Option<Vector>,
     last_f: Option<Vector>,
     delayed: std::collections::VecDeque<(MpcState, Vector)>,
@@ -20,7 +20,7 @@ impl Sensing {
     pub(crate) fn new(faults: &Faults) -> Self {
         Self {
             faults: faults.clone(),
-            rng: crate::rng::SplitMix64::new(faults.seed ^ 0x9e37_79b9_7f4a_7c15),
+            rng: crate::rng::SimRng::new(faults.seed, crate::rng::Stream::MeasurementNoise),
             last_q: None,
             last_f: None,
             delayed: std::collections::VecDeque::new(),

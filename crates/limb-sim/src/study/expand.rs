@@ -50,9 +50,8 @@ impl StudyFile {
         for i in 0..pop.bodies {
             let Ok(body) = pop.distribution.draw(pop.seed, i) else { continue };
             // The caregiver's knowledge and the random goals, from the body's
-            // own stream (splitmix64 of seed and index).
-            let mut rng =
-                crate::rng::SplitMix64::new(pop.seed ^ i.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 0x5151);
+            // own stream of the population's seed.
+            let mut rng = crate::rng::SimRng::new(pop.seed, crate::rng::Stream::PopulationTrial(i));
             let mut unit = || rng.unit();
             let mass = body.body_mass_kg * (1.0 + pop.mass_error * (2.0 * unit() - 1.0));
             let height = body.height_m + pop.height_error_m * (2.0 * unit() - 1.0);
