@@ -202,7 +202,7 @@ pub fn study_trials<'py>(
     study: &Bound<'py, PyAny>,
     preset: Option<&str>,
 ) -> Result<Bound<'py, PyAny>> {
-    let s = crate::sim::study_file(py, study, preset)?;
+    let s = crate::evaluation::study_file(py, study, preset)?;
     Ok(to_py(py, &s.trials())?)
 }
 

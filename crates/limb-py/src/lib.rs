@@ -13,7 +13,8 @@
 //! - [`control`]: `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
 //! - [`qp`]: `QpSolver`, the controller's QP wrapper on its own.
 //! - [`supervisor`]: `Supervisor`, the supervised controller.
-//! - [`sim`]: `Simulation`, `run_trial`, `evaluate`, `read_records`.
+//! - [`sim`]: `Simulation`, `run_trial` and their results.
+//! - [`evaluation`]: `evaluate`, `read_records`, `assess`: studies and what they count.
 //! - [`world`]: `run_trial_in`, the trial protocol over a world written in Python.
 //! - [`env`]: `LiftEnv` (the core of `limb_mpc.gym`), `study_trials`, `trial_config`.
 //! - [`vec_env`]: `VecLiftEnv`, N of them stepped in parallel (the core of `LegLiftVectorEnv`).
@@ -26,6 +27,7 @@ pub mod control;
 pub mod convert;
 pub mod env;
 pub mod errors;
+pub mod evaluation;
 pub mod limb;
 pub mod model;
 pub mod qp;
@@ -58,9 +60,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyTrialResult>()?;
     m.add_class::<sim::PySpatialTrialResult>()?;
     m.add_function(wrap_pyfunction!(sim::run_trial, m)?)?;
-    m.add_function(wrap_pyfunction!(sim::evaluate, m)?)?;
-    m.add_function(wrap_pyfunction!(sim::read_records, m)?)?;
-    m.add_function(wrap_pyfunction!(sim::assess, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluation::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluation::read_records, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluation::assess, m)?)?;
     m.add_function(wrap_pyfunction!(store::record_trial, m)?)?;
     m.add_class::<store::PyRecordStore>()?;
     m.add_function(wrap_pyfunction!(world::run_trial_in, m)?)?;

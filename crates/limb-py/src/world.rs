@@ -293,7 +293,7 @@ pub fn evaluate_in<'py>(
             ),
         },
     };
-    let s = crate::sim::study_file(py, study, preset)?;
+    let s = crate::evaluation::study_file(py, study, preset)?;
     let trials = s.trials();
     let jsonl = std::path::Path::new(out).join("trials.jsonl");
     let factory = world.clone().unbind();
