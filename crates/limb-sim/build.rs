@@ -21,7 +21,7 @@ const INPUTS: [&str; 4] =
 /// formulation's modules, which the planar world never reaches (the 3D
 /// world, `limb-sim3d`, keeps its own records), so that work on them leaves
 /// the planar records current.
-const EXCLUDED: [&str; 2] = ["crates/limb-model/src/spatial.rs", "crates/limb-mpc/src/spatial"];
+const EXCLUDED: [&str; 2] = ["crates/limb-model/src/spatial", "crates/limb-mpc/src/spatial"];
 
 /// The package whose dependencies' lock entries are hashed.
 const PACKAGE: &str = "limb-sim";
