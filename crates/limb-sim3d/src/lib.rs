@@ -10,7 +10,8 @@
 //! - [`world`]: [`SpatialWorld`], built, stepped at the physics rate and
 //!   sensed as a robot would.
 //! - [`trial`]: [`run_spatial_trial`], the lift, hold and return of the
-//!   planar trial, and its [`SpatialTrialSummary`].
+//!   planar trial.
+//! - [`summary`]: what a trial measured, [`SpatialTrialSummary`].
 //! - [`study`]: the 3D goal grid and Table I's design, a trial's
 //!   [`study::SpatialRecord`] and the evaluation's criteria on it.
 //! - [`angles`]: joint coordinates from the links' rotations.
@@ -20,6 +21,7 @@ pub mod angles;
 pub mod config;
 pub mod error;
 pub mod study;
+pub mod summary;
 pub mod trial;
 pub mod world;
 
