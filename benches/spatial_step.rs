@@ -51,21 +51,24 @@ fn held(m: &SpatialModel, e: &SpatialEffectors) -> (Vector, Vector, Matrix, Vect
 }
 
 /// The states `(q, f)` of a closed loop: the controller's command applied
-/// to the effectors and the equilibrium re-solved, `LOOP_STEPS` times.
+/// to the effectors and the equilibrium re-solved, `LOOP_STEPS` times; with
+/// each state, the command that led to it (zero for the first).
 fn closed_loop(
     m: &SpatialModel,
     e: &SpatialEffectors,
     p: &SpatialQpParams,
     dq: &Vector,
-) -> Vec<(Vector, Vector)> {
+) -> Vec<(Vector, Vector, Vector)> {
     let (mut q, mut f, k, mut x_eq) = held(m, e);
     let mut c =
         SpatialController::new(m.clone(), e.clone(), k.clone(), p.clone(), SpatialMethod::WarmActiveSet)
             .expect("controller");
     let mut states = Vec::new();
+    let mut last = Vector::zeros(3 * e.num_effectors());
     for _ in 0..LOOP_STEPS {
-        states.push((q.clone(), f.clone()));
+        states.push((q.clone(), f.clone(), last.clone()));
         let s = c.step(&q, &f, dq).expect("step");
+        last.copy_from(&s.dx_eq);
         for i in 0..m.num_contacts() {
             let mut xi = x_eq.fixed_rows_mut::<3>(3 * i);
             xi += s.dx_eq.fixed_rows::<3>(3 * e.effector_of(i));
@@ -108,12 +111,30 @@ fn bench(c: &mut Criterion) {
         let mut next = 0;
         c.bench_function(&format!("3D controller step, closed loop in order (active set): {name}"), |b| {
             b.iter(|| {
-                let (q, f) = &states[next % states.len()];
+                let (q, f, _) = &states[next % states.len()];
                 next += 1;
                 black_box(ctl.step(q, f, &dq_des).expect("step"))
             })
         });
     }
+    // The step the 3D trial takes (`step_settling`): with half of the last
+    // command still to come (a damped effector's lag at the control rate,
+    // `D / K = 0.6 s` against the 0.33 s period), it linearises twice.
+    let states = closed_loop(&m, &e, &exact, &dq_des);
+    let mut ctl =
+        SpatialController::new(m.clone(), e.clone(), k.clone(), exact.clone(), SpatialMethod::WarmActiveSet)
+            .expect("controller");
+    let mut next = 0;
+    c.bench_function(
+        "3D controller step with settling prediction, closed loop in order (active set): exact cones",
+        |b| {
+            b.iter(|| {
+                let (q, f, last) = &states[next % states.len()];
+                next += 1;
+                black_box(ctl.step_settling(q, f, &(last * 0.5), &dq_des).expect("step"))
+            })
+        },
+    );
     for (name, p) in [("exact cones", &exact), ("8-facet pyramid, 26 step directions", &sampled)] {
         c.bench_function(&format!("3D step, fresh Clarabel: {name}"), |b| {
             b.iter(|| black_box(solve_spatial_step(&m, &q, &k, &f, &dq_des, p).expect("step")))
