@@ -11,7 +11,7 @@ use limb_mpc::spatial::{
     SpatialEffectors, SpatialHolding, SpatialMonitor, SpatialQpParams, SpatialReading, spatial_holding,
     tangent_basis,
 };
-use limb_mpc::{Prediction, SafetyEventKind, SafetyParams};
+use limb_mpc::{Prediction, SafetyEventKind, SafetyParams, Sensor, SensorFault};
 use nalgebra::Vector3;
 
 fn leg() -> (SpatialModel, SpatialEffectors, Matrix) {
@@ -102,15 +102,19 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
     let (q, f, pads) = held();
     let mut mon = monitor(SafetyParams::default(), 1000.0);
     // One clock for every monitor here: each sees it advance by a tick.
-    let clock = std::cell::Cell::new(0.0);
+    // Each reading differs from the last by a nanometre or a nanoradian, as
+    // a live sensor's never repeat bit for bit.
+    let clock = std::cell::Cell::new(0.0f64);
     let read = |mon: &mut SpatialMonitor, q: &Vector, f: &Vector, pads: &Vector| {
         clock.set(clock.get() + 1.0 / 3.0);
+        let live = |v: &Vector| v.add_scalar(1e-9 * (3.0 * clock.get()).round());
+        let (q, f, pads) = (live(q), live(f), live(pads));
         let reading = SpatialReading {
             t_s: clock.get(),
             prediction: Prediction::Restart,
-            q,
-            forces_n: f,
-            pads_m: pads,
+            q: &q,
+            forces_n: &f,
+            pads_m: &pads,
         };
         mon.check(reading).unwrap()
     };
@@ -177,6 +181,64 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
     assert!(err.to_string().contains("forces_n"), "{err}");
 }
 
+#[test]
+fn the_monitor_raises_frozen_and_jumping_readings_and_nothing_else_of_their_tick() {
+    let (q, f, pads) = held();
+    let p = SafetyParams::default();
+    let read = |mon: &mut SpatialMonitor, t: usize, q: &Vector, f: &Vector, pads: &Vector| {
+        let reading = SpatialReading {
+            t_s: t as f64 / 3.0,
+            prediction: Prediction::Restart,
+            q,
+            forces_n: f,
+            pads_m: pads,
+        };
+        mon.check(reading).unwrap()
+    };
+    let frozen = |ev: &[SafetyEventKind], sensor: Sensor| {
+        ev.iter().any(|e| matches!(e, SafetyEventKind::Sensor { sensor: s, fault: SensorFault::Frozen { .. } } if *s == sensor))
+    };
+    // The same forces, bit for bit, from the first tick: raised on the
+    // `frozen_ticks`-th, while the angles and pads still move.
+    let mut mon = monitor(p.clone(), 1000.0);
+    for t in 1..=p.frozen_ticks {
+        let live = |v: &Vector| v.add_scalar(1e-9 * t as f64);
+        let ev = read(&mut mon, t, &live(&q), &f, &live(&pads));
+        assert_eq!(frozen(&ev, Sensor::Forces), t == p.frozen_ticks, "tick {t}: {ev:?}");
+        assert!(!frozen(&ev, Sensor::JointAngles) && !frozen(&ev, Sensor::ContactPositions), "{ev:?}");
+    }
+    // A joint coordinate jumping faster than a limb moves, then a pad: each
+    // raised alone (not as slip or a joint limit), and measured from the
+    // last sane tick.
+    let mut mon = monitor(p.clone(), 1000.0);
+    assert!(read(&mut mon, 1, &q, &f, &pads).is_empty());
+    let jump = p.max_joint_speed_rad_per_s / 3.0 * 1.5;
+    let mut jumped = q.clone();
+    jumped[0] += jump;
+    let ev = read(&mut mon, 2, &jumped, &f.add_scalar(1e-9), &pads.add_scalar(1e-9));
+    assert!(
+        matches!(
+            ev.as_slice(),
+            [SafetyEventKind::Sensor { sensor: Sensor::JointAngles, fault: SensorFault::Jump { .. } }]
+        ),
+        "{ev:?}"
+    );
+    let mut moved = pads.clone();
+    // (Two ticks after the last sane one: 1.5 times the limit over them.)
+    moved[0] += p.max_contact_speed_m_per_s * 2.0 / 3.0 * 1.5;
+    let ev = read(&mut mon, 3, &q.add_scalar(2e-9), &f.add_scalar(2e-9), &moved);
+    assert!(
+        matches!(
+            ev.as_slice(),
+            [SafetyEventKind::Sensor { sensor: Sensor::ContactPositions, fault: SensorFault::Jump { .. } }]
+        ),
+        "{ev:?}"
+    );
+    // Back to the held readings: sane again, nothing raised.
+    let ev = read(&mut mon, 4, &q.add_scalar(3e-9), &f.add_scalar(3e-9), &pads.add_scalar(3e-9));
+    assert!(ev.is_empty(), "{ev:?}");
+}
+
 /// The pads' forces scaled by `s` (the shank pad's alone when `shank`).
 fn scaled(f: &Vector, s: f64, shank: bool) -> Vector {
     let mut out = f.clone();
@@ -189,8 +251,12 @@ fn scaled(f: &Vector, s: f64, shank: bool) -> Vector {
 fn the_monitor_raises_force_rates_and_mismatched_predictions() {
     let (q, f, pads) = held();
     let exact = SafetyParams { sensor_noise: limb_mpc::SensorNoise::NONE, ..SafetyParams::default() };
+    // Each reading moves by a nanounit per second of its time, as a live
+    // sensor's never repeat bit for bit.
     let read = |mon: &mut SpatialMonitor, t: f64, prediction: Prediction<'_>, f: &Vector| {
-        mon.check(SpatialReading { t_s: t, prediction, q: &q, forces_n: f, pads_m: &pads }).unwrap()
+        let live = |v: &Vector| v.add_scalar(1e-12 * (1e3 * t).round());
+        let (q, f, pads) = (live(&q), live(f), live(&pads));
+        mon.check(SpatialReading { t_s: t, prediction, q: &q, forces_n: &f, pads_m: &pads }).unwrap()
     };
     // The shank pad's force (~50 N) up by 60% in 0.1 s: ~300 N/s and
     // more, past the 300 N/s limit; the same change over a whole second is

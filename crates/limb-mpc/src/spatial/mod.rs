@@ -42,6 +42,7 @@ pub mod params;
 
 mod conic;
 mod problem;
+mod sensors;
 
 use limb_model::SpatialModel;
 use limb_model::spatial::DIM3;

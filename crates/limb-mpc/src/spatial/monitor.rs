@@ -20,7 +20,10 @@
 //!   curvature ([`SpatialModel::min_stability`], Eq. 16 in 3D) below
 //!   `min_measured_stability_nm_per_rad` for `unstable_ticks` ticks;
 //! - the friction check, when `friction_tolerance` is set, on the exact
-//!   cone: `|f_t| / N` above it for `friction_ticks` ticks.
+//!   cone: `|f_t| / N` above it for `friction_ticks` ticks;
+//! - readings that cannot be true, a channel frozen or jumping
+//!   ([`super::sensors`]): then only those are reported, and the tick is
+//!   not one the next is compared with.
 //!
 //! A pad's force is its points' resultant; its normal the mean of its
 //! points'. The monitor only reports: what to do on an event (the 3D
@@ -32,6 +35,7 @@ use nalgebra::Vector3;
 
 use super::directions::tangent_basis;
 use super::effectors::SpatialEffectors;
+use super::sensors::{LastSane, SpatialSensorCheck};
 use crate::error::MpcError;
 use crate::safety::checks::Alarms;
 use crate::safety::checks::contact::{lost_below_n, lost_ticks};
@@ -74,6 +78,9 @@ pub struct SpatialMonitor {
     mismatch: MismatchCheck,
     /// The last tick's time and pads' normal forces.
     last: Option<(f64, Vec<f64>)>,
+    sensors: SpatialSensorCheck,
+    /// The last sane tick's readings.
+    last_sane: Option<LastSane>,
 }
 
 impl SpatialMonitor {
@@ -124,6 +131,8 @@ impl SpatialMonitor {
             unstable: Streak::default(),
             mismatch: MismatchCheck::default(),
             last: None,
+            sensors: SpatialSensorCheck::default(),
+            last_sane: None,
         })
     }
 
@@ -133,6 +142,8 @@ impl SpatialMonitor {
         self.unstable.reset();
         self.mismatch.reset();
         self.last = None;
+        self.sensors.reset();
+        self.last_sane = None;
     }
 
     /// This tick's events (empty: none).
@@ -144,6 +155,7 @@ impl SpatialMonitor {
                 reason: format!("needs {} forces and {} pad coordinates", DIM3 * n, DIM3 * ne),
             });
         }
+        self.model.check_q(r.q)?;
         for (what, v) in [("q", r.q), ("forces_n", r.forces_n), ("pads_m", r.pads_m)] {
             if !v.iter().all(|x| x.is_finite()) {
                 return Err(MpcError::InvalidState { what, reason: "must be finite".into() });
@@ -167,6 +179,20 @@ impl SpatialMonitor {
                 what: "prediction",
                 reason: format!("needs {} angles, got {}", r.q.len(), pq.len()),
             });
+        }
+        let insane = self.sensors.check(&r, self.last_sane.as_ref(), &self.params);
+        if !insane.is_empty() {
+            // Nothing else of this tick can be trusted.
+            self.mismatch.reset();
+            return Ok(insane);
+        }
+        match &mut self.last_sane {
+            Some(l) => {
+                l.t_s = r.t_s;
+                l.q.copy_from(r.q);
+                l.pads_m.copy_from(r.pads_m);
+            }
+            None => self.last_sane = Some(LastSane { t_s: r.t_s, q: r.q.clone(), pads_m: r.pads_m.clone() }),
         }
         let normals = self.model.normals(r.q)?;
         let points = self.model.contact_positions(r.q)?;
