@@ -5,10 +5,10 @@
 
 use limb_model::spatial::DIM3;
 use limb_model::{Matrix, SpatialModel, Vector};
+use limb_mpc::spatial::{ProgressCheck, SpatialMonitor, SpatialReading, spatial_holding};
 use limb_mpc::spatial::{
     SpatialController, SpatialEffectors, SpatialFriction, SpatialMethod, SpatialQpParams,
 };
-use limb_mpc::spatial::{SpatialMonitor, SpatialReading, spatial_holding};
 use limb_mpc::{FollowerParams, Prediction, QpSolverUsed, SafetyParams, Task};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -228,9 +228,26 @@ fn pending_m(sensed: &SpatialSensed, k_n_per_m: f64) -> Vector {
     &sensed.x_eq - &sensed.contact_m - &sensed.forces_n / k_n_per_m
 }
 
+/// After a safety event: the effectors held where they are for
+/// `hold_after_stop_s`, the metrics recorded at every physics step.
+fn hold_after_stop(
+    world: &mut SpatialWorld,
+    cfg: &SpatialTrialConfig,
+    s: &mut SpatialTrialSummary,
+    low: &mut [usize],
+) -> Result<(), Sim3dError> {
+    let steps = (cfg.hold_after_stop_s / cfg.world.dt_s).round() as usize;
+    for _ in 0..steps {
+        world.step()?;
+        record(world, s, low);
+    }
+    Ok(())
+}
+
 /// Run one trial: refuse a goal the controller's model cannot be held at;
 /// place the pads under the leg at the start, settle, lift to the goal,
-/// hold, return; on a safety event hold the effectors and end.
+/// hold, return; on a safety event (the monitor's, or a move that stalls:
+/// `ProgressCheck`) hold the effectors and end.
 pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary, Sim3dError> {
     check(cfg)?;
     let model = SpatialModel::leg();
@@ -302,6 +319,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
     // first): the monitor's mismatch check.
     let mut predicted: Option<Vector> = None;
     let (mut phase, mut phase_start) = (0usize, t0);
+    let mut progress = ProgressCheck::default();
     loop {
         let sensed = world.sense();
         let cmd = task.update(&sensed.q, sensed.t_s)?;
@@ -323,6 +341,12 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
             break;
         }
         let in_move = phase != 1;
+        if let Some(event) = progress.check(&task, &cmd, &sensed.q, sensed.t_s, &cfg.safety) {
+            // Stalled: the effectors stay where they are.
+            s.safety_stop = Some(event);
+            hold_after_stop(&mut world, cfg, &mut s, &mut low)?;
+            break;
+        }
         if in_move && sensed.t_s - phase_start > cfg.move_timeout_s {
             if phase == 0 {
                 s.goal_error_rad = Some((&sensed.q - &goal).amax());
@@ -341,11 +365,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         if let Some(event) = monitor.check(reading)?.into_iter().next() {
             // Hold: the effectors stay where they are.
             s.safety_stop = Some(event);
-            let steps = (cfg.hold_after_stop_s / dt).round() as usize;
-            for _ in 0..steps {
-                world.step()?;
-                record(&world, &mut s, &mut low);
-            }
+            hold_after_stop(&mut world, cfg, &mut s, &mut low)?;
             break;
         }
         let pending = cfg.predict_settling.then(|| pending_m(&sensed, k));

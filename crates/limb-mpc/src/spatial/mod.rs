@@ -39,6 +39,7 @@ pub mod effectors;
 pub mod holding;
 pub mod monitor;
 pub mod params;
+pub mod progress;
 
 mod conic;
 mod problem;
@@ -53,6 +54,7 @@ pub use effectors::SpatialEffectors;
 pub use holding::{SpatialHolding, spatial_holding};
 pub use monitor::{SpatialMonitor, SpatialReading};
 pub use params::{SpatialFriction, SpatialQpParams, SpatialStepLimit};
+pub use progress::ProgressCheck;
 
 use crate::controller::QpSolverUsed;
 use crate::error::MpcError;
