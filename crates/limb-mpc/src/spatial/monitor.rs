@@ -21,9 +21,9 @@
 //!   `min_measured_stability_nm_per_rad` for `unstable_ticks` ticks;
 //! - the friction check, when `friction_tolerance` is set, on the exact
 //!   cone: `|f_t| / N` above it for `friction_ticks` ticks;
-//! - readings that cannot be true, a channel frozen or jumping
-//!   ([`super::sensors`]): then only those are reported, and the tick is
-//!   not one the next is compared with.
+//! - readings that cannot be true, a channel frozen or jumping (the rules
+//!   of [`crate::safety::checks::sensors`]): then only those are reported,
+//!   and the tick is not one the next is compared with.
 //!
 //! A pad's force is its points' resultant; its normal the mean of its
 //! points'. The monitor only reports: what to do on an event (the 3D
