@@ -2,6 +2,7 @@
 
     python scripts/benchmarks.py              # cargo bench, the Python benches, the page
     python scripts/benchmarks.py --skip-run   # the page from the last run's results
+    python scripts/benchmarks.py --skip-ppo   # all but the PPO training (about 20 minutes)
 
 Every number of the page comes from this run: criterion's estimates
 (``target/criterion/**/new/estimates.json``), the lines the benches print
@@ -93,6 +94,11 @@ def find(est, prefix):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--skip-run", action="store_true", help="write the page from the last run")
+    ap.add_argument(
+        "--skip-ppo",
+        action="store_true",
+        help="leave out the PPO training (about 20 minutes); the page says it was not run",
+    )
     args = ap.parse_args()
     if not args.skip_run:
         log = []
@@ -105,8 +111,11 @@ def main():
         log.append("PYTHON_STEP\n" + (py.stdout if py.returncode == 0 else f"not run: {py.stderr[-300:]}"))
         vec = run([sys.executable, "benches/python_vec_env.py"])
         log.append("VEC_ENV\n" + (vec.stdout if vec.returncode == 0 else f"not run: {vec.stderr[-300:]}"))
-        ppo = run([sys.executable, "benches/python_ppo.py"])
-        log.append("PPO_RUN\n" + (ppo.stdout if ppo.returncode == 0 else f"not run: {ppo.stderr[-300:]}"))
+        if args.skip_ppo:
+            log.append("PPO_RUN\nnot run in this run (`scripts/benchmarks.py --skip-ppo`).")
+        else:
+            ppo = run([sys.executable, "benches/python_ppo.py"])
+            log.append("PPO_RUN\n" + (ppo.stdout if ppo.returncode == 0 else f"not run: {ppo.stderr[-300:]}"))
         peers = run([sys.executable, "benches/peers/compare.py"])
         log.append("PEERS\n" + (peers.stdout if peers.returncode == 0 else f"not run: {peers.stderr[-300:]}"))
         LOG.write_text("\n".join(log))
