@@ -298,7 +298,8 @@ fn the_monitor_raises_force_rates_and_mismatched_predictions() {
         }
     }
     // The window's mean change reaches 0.3 w'/w after w' wrong ticks: past
-    // 0.24 rad at the window's third tick of three.
+    // the default limit at the window's third tick of three.
+    assert!((0.2..0.3).contains(&limb_mpc::safety::DEFAULT_MISMATCH_RAD));
     assert_eq!(first, Some(baseline + window - 1));
     // Time must advance, and a prediction must have the angles' length.
     let mut clock = monitor(exact, 1000.0);

@@ -427,8 +427,8 @@ fn the_external_moment_limit_is_a_change_from_the_baseline() {
 #[test]
 fn untrusted_predictions_are_left_out_of_the_mismatch_window_and_restarts_empty_it() {
     // The monitor alone on the leg at rest, predictions that are right
-    // (baseline), then 0.3 rad off on the knee (beyond DEFAULT_MISMATCH_RAD,
-    // 0.18): that trips. A wild
+    // (baseline), then off on the knee by 0.1 rad more than the limit
+    // (beyond its widening for the live noise): that trips. A wild
     // prediction marked untrusted in between neither trips nor delays it; a
     // restart empties the window, so the same error is not checked until it
     // has refilled.
@@ -442,7 +442,7 @@ fn untrusted_predictions_are_left_out_of_the_mismatch_window_and_restarts_empty_
             SafetyMonitor::new(model.clone(), stiffness.clone(), MpcParams::recommended(), p.clone())
                 .unwrap();
         let right = rest.q.clone();
-        let off = &rest.q + Vector::from_row_slice(&[0.0, 0.3]);
+        let off = &rest.q + Vector::from_row_slice(&[0.0, p.max_mismatch_rad + 0.1]);
         let mut first = None;
         for k in 0..fill + 8 {
             let mut m = Measurement::new(k as f64 * DT, rest.clone());

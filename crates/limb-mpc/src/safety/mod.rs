@@ -7,6 +7,7 @@ pub mod event;
 pub mod external_moment;
 pub mod monitor;
 pub mod params;
+pub mod progress;
 
 /// What an integrator states about its readings and its model (defined in
 /// [`crate::noise`], which the controller reads as well).
@@ -20,3 +21,4 @@ pub use params::{
     DEFAULT_QUASI_STATIC_SPEED_RAD_PER_S, DEFAULT_SLIP_M, DEFAULT_STALL_S, MEASURED_LIMITS_RULE,
     ReachabilityPolicy, SafetyParams, measured_limit,
 };
+pub use progress::ProgressCheck;

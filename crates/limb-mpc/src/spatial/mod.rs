@@ -39,7 +39,6 @@ pub mod effectors;
 pub mod holding;
 pub mod monitor;
 pub mod params;
-pub mod progress;
 
 mod conic;
 mod problem;
@@ -48,13 +47,14 @@ mod sensors;
 use limb_model::SpatialModel;
 use limb_model::spatial::DIM3;
 
+/// The stall rule, shared with the planar supervisor.
+pub use crate::safety::ProgressCheck;
 pub use controller::{CONE_TOL, MAX_SQP_ITERATIONS, SpatialController, SpatialMethod};
 pub use directions::{sphere_directions, tangent_basis};
 pub use effectors::SpatialEffectors;
 pub use holding::{SpatialHolding, spatial_holding};
 pub use monitor::{SpatialMonitor, SpatialReading};
 pub use params::{SpatialFriction, SpatialQpParams, SpatialStepLimit};
-pub use progress::ProgressCheck;
 
 use crate::controller::QpSolverUsed;
 use crate::error::MpcError;

@@ -14,6 +14,7 @@ use limb_model::spatial::DIM3;
 
 use super::monitor::SpatialReading;
 use crate::Vector;
+use crate::safety::checks::sensors::{Repeats, is_frozen, jumps};
 use crate::safety::event::{SafetyEventKind, Sensor, SensorFault};
 use crate::safety::params::SafetyParams;
 
@@ -28,13 +29,10 @@ pub(super) struct LastSane {
     pub pads_m: Vector,
 }
 
-/// The check's memory: each channel's last raw bits and how many ticks in
-/// a row they have repeated.
+/// The check's memory: each channel's repeats.
 #[derive(Debug, Clone, Default)]
 pub(super) struct SpatialSensorCheck {
-    raw: [Vec<u64>; 3],
-    repeated: [usize; 3],
-    has_raw: bool,
+    repeats: Repeats<3>,
 }
 
 impl SpatialSensorCheck {
@@ -51,38 +49,21 @@ impl SpatialSensorCheck {
         last: Option<&LastSane>,
         p: &SafetyParams,
     ) -> Vec<SafetyEventKind> {
-        let mut out = Vec::new();
-        let channels = [r.q, r.forces_n, r.pads_m];
-        for (k, v) in channels.iter().enumerate() {
-            let same = self.raw[k].len() == v.len()
-                && self.raw[k].iter().zip(v.iter()).all(|(a, b)| *a == b.to_bits());
-            self.raw[k].clear();
-            self.raw[k].extend(v.iter().map(|x| x.to_bits()));
-            self.repeated[k] = if same && self.has_raw { self.repeated[k] + 1 } else { 0 };
-            let ticks = self.repeated[k] + 1;
-            if p.frozen_ticks > 1 && ticks >= p.frozen_ticks {
-                out.push(SafetyEventKind::Sensor {
-                    sensor: CHANNELS[k],
-                    fault: SensorFault::Frozen { ticks },
-                });
-            }
-        }
-        self.has_raw = true;
+        let ticks = self.repeats.update([r.q.as_slice(), r.forces_n.as_slice(), r.pads_m.as_slice()]);
+        let mut out: Vec<SafetyEventKind> = CHANNELS
+            .iter()
+            .zip(ticks)
+            .filter(|(_, ticks)| is_frozen(*ticks, p))
+            .map(|(sensor, ticks)| SafetyEventKind::Sensor {
+                sensor: *sensor,
+                fault: SensorFault::Frozen { ticks },
+            })
+            .collect();
         if let (true, Some(l)) = (out.is_empty(), last) {
             let dt = r.t_s - l.t_s;
-            let dq = crate::distance::max_abs_diff(r.q.as_slice(), l.q.as_slice()) / dt;
-            if dq > p.max_joint_speed_rad_per_s {
-                let fault = SensorFault::Jump { rate: dq, limit: p.max_joint_speed_rad_per_s };
-                out.push(SafetyEventKind::Sensor { sensor: Sensor::JointAngles, fault });
-            }
-            let dx = (0..r.pads_m.len() / DIM3)
-                .map(|e| (r.pads_m.fixed_rows::<3>(DIM3 * e) - l.pads_m.fixed_rows::<3>(DIM3 * e)).norm())
-                .fold(0.0, f64::max)
-                / dt;
-            if dx > p.max_contact_speed_m_per_s {
-                let fault = SensorFault::Jump { rate: dx, limit: p.max_contact_speed_m_per_s };
-                out.push(SafetyEventKind::Sensor { sensor: Sensor::ContactPositions, fault });
-            }
+            let faults =
+                jumps(r.q.as_slice(), l.q.as_slice(), r.pads_m.as_slice(), l.pads_m.as_slice(), DIM3, dt, p);
+            out.extend(faults.into_iter().map(|(sensor, fault)| SafetyEventKind::Sensor { sensor, fault }));
         }
         out
     }

@@ -34,7 +34,9 @@ use crate::controller::Controller;
 use crate::error::MpcError;
 use crate::identification::{EstimatorParams, GravityEstimator};
 use crate::reachability::Reachability;
-use crate::safety::{Prediction, Response, SafetyEvent, SafetyEventKind, SafetyMonitor, SafetyParams};
+use crate::safety::{
+    Prediction, ProgressCheck, Response, SafetyEvent, SafetyEventKind, SafetyMonitor, SafetyParams,
+};
 use crate::trajectory::Task;
 
 mod command;
@@ -44,14 +46,6 @@ mod task;
 mod tick;
 
 pub use command::{Command, Mode, Outcome, SupervisorTick};
-
-/// Stall bookkeeping: progress toward the active waypoint.
-#[derive(Debug, Clone, Default)]
-struct Stall {
-    key: Option<(usize, usize)>,
-    best_rad: f64,
-    since_s: f64,
-}
 
 /// The supervisor's state, with what each mode needs to know ([`Mode`] is
 /// its name, as reported).
@@ -98,7 +92,7 @@ pub struct Supervisor {
     /// The last step's prediction was left out (a relaxed step).
     prediction_untrusted: bool,
     solver_failures: usize,
-    stall: Stall,
+    progress: ProgressCheck,
     stalled_now: Option<f64>,
     /// When not enforcing: the move phase whose stall or timeout has been
     /// recorded (once per phase).
@@ -181,7 +175,7 @@ impl Supervisor {
             predicted_q: None,
             prediction_untrusted: false,
             solver_failures: 0,
-            stall: Stall::default(),
+            progress: ProgressCheck::default(),
             stalled_now: None,
             progress_reported: None,
             pending: Vec::new(),

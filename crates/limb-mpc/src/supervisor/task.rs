@@ -2,7 +2,7 @@
 //! controller on the measured state, and the watch on the task's progress
 //! (stall, per-move timeout).
 
-use super::{Command, Outcome, Stall, State, Supervisor};
+use super::{Command, Outcome, State, Supervisor};
 use crate::Vector;
 use crate::controller::{MpcState, StepResult, StepStatus};
 use crate::error::MpcError;
@@ -107,7 +107,7 @@ impl Supervisor {
         t_s: f64,
     ) -> Option<SafetyEventKind> {
         if !self.task.in_move() {
-            self.stall = Stall::default();
+            self.progress.reset();
             return None;
         }
         let elapsed = self.task.phase_elapsed_s(t_s);
@@ -116,22 +116,8 @@ impl Supervisor {
         {
             return Some(SafetyEventKind::MoveTimeout { phase: cmd.phase, elapsed_s: elapsed });
         }
-        let dist = self
-            .task
-            .target()
-            .map_or(0.0, |target| crate::distance::max_abs_diff(target.as_slice(), q.as_slice()));
-        let key = Some((cmd.phase, cmd.waypoint));
-        if self.stall.key != key || dist < self.stall.best_rad - self.params.stall_progress_rad {
-            self.stall = Stall { key, best_rad: dist, since_s: t_s };
-            self.stalled_now = Some(0.0);
-            return None;
-        }
-        let stalled = t_s - self.stall.since_s;
-        self.stalled_now = Some(stalled);
-        (stalled > self.params.stall_s).then_some(SafetyEventKind::Stall {
-            phase: cmd.phase,
-            waypoint: cmd.waypoint,
-            stalled_s: stalled,
-        })
+        let stall = self.progress.check(&self.task, cmd, q, t_s, &self.params);
+        self.stalled_now = self.progress.stalled_s();
+        stall
     }
 }

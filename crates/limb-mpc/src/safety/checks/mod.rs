@@ -16,7 +16,8 @@
 //! - [`stability`]: the measured state statically unstable;
 //! - [`streak`]: the count of ticks in a row those that debounce share.
 //!
-//! Stall and move time-outs are the supervisor's (they need the task).
+//! Stall ([`crate::safety::progress`]) and move time-outs read the task: the
+//! supervisor runs them.
 
 pub mod contact;
 pub mod force;

@@ -17,22 +17,83 @@ fn finite(v: &Vector) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
-/// The sensor checks' memory: the last raw readings of the joint angles,
-/// contact positions and forces (once there is one), and how long each has
-/// repeated.
-#[derive(Debug, Clone, Default)]
-pub struct SensorCheck {
-    last_raw: [Vec<u64>; 3],
-    has_last: bool,
-    frozen: [usize; 3],
+/// Channels repeating their readings bit for bit: each channel's last raw
+/// bits and how many ticks in a row they have repeated. Shared by the
+/// planar and the 3D monitors (each with its own channels).
+#[derive(Debug, Clone)]
+pub struct Repeats<const N: usize> {
+    raw: [Vec<u64>; N],
+    repeated: [usize; N],
+    has_raw: bool,
 }
 
-/// Whether `v` repeats `last` bit for bit; `last` becomes `v`'s bits.
-fn repeats(last: &mut Vec<u64>, v: &Vector) -> bool {
-    let same = last.len() == v.len() && last.iter().zip(v.iter()).all(|(a, b)| *a == b.to_bits());
-    last.clear();
-    last.extend(v.iter().map(|x| x.to_bits()));
-    same
+impl<const N: usize> Default for Repeats<N> {
+    fn default() -> Self {
+        Self { raw: std::array::from_fn(|_| Vec::new()), repeated: [0; N], has_raw: false }
+    }
+}
+
+impl<const N: usize> Repeats<N> {
+    /// Read this tick's channels: for each, the number of ticks in a row
+    /// (this one included) its reading has been the same bits.
+    pub fn update(&mut self, channels: [&[f64]; N]) -> [usize; N] {
+        for (k, v) in channels.iter().enumerate() {
+            let last = &mut self.raw[k];
+            let same = last.len() == v.len() && last.iter().zip(v.iter()).all(|(a, b)| *a == b.to_bits());
+            last.clear();
+            last.extend(v.iter().map(|x| x.to_bits()));
+            self.repeated[k] = if same && self.has_raw { self.repeated[k] + 1 } else { 0 };
+        }
+        self.has_raw = true;
+        self.repeated.map(|r| r + 1)
+    }
+}
+
+/// Whether a channel seen `ticks` ticks in a row is frozen
+/// ([`SafetyParams::frozen_ticks`]; 0 or 1 turns the check off).
+pub fn is_frozen(ticks: usize, p: &SafetyParams) -> bool {
+    p.frozen_ticks > 1 && ticks >= p.frozen_ticks
+}
+
+/// The jumps between the last sane reading (`q_prev`, `x_prev`) and this
+/// one, `dt_s` later: the joint angles changing faster than
+/// [`SafetyParams::max_joint_speed_rad_per_s`], a contact point (stacked
+/// `dim` coordinates each) moving faster than
+/// [`SafetyParams::max_contact_speed_m_per_s`].
+pub fn jumps(
+    q: &[f64],
+    q_prev: &[f64],
+    x: &[f64],
+    x_prev: &[f64],
+    dim: usize,
+    dt_s: f64,
+    p: &SafetyParams,
+) -> Vec<(Sensor, SensorFault)> {
+    let mut out = Vec::new();
+    let dq = crate::distance::max_abs_diff(q, q_prev) / dt_s;
+    if dq > p.max_joint_speed_rad_per_s {
+        out.push((Sensor::JointAngles, SensorFault::Jump { rate: dq, limit: p.max_joint_speed_rad_per_s }));
+    }
+    let dx = x
+        .chunks(dim)
+        .zip(x_prev.chunks(dim))
+        .map(|(a, b)| a.iter().zip(b).map(|(u, v)| (u - v) * (u - v)).sum::<f64>().sqrt())
+        .fold(0.0, f64::max)
+        / dt_s;
+    if dx > p.max_contact_speed_m_per_s {
+        out.push((
+            Sensor::ContactPositions,
+            SensorFault::Jump { rate: dx, limit: p.max_contact_speed_m_per_s },
+        ));
+    }
+    out
+}
+
+/// The sensor checks' memory: the joint angles', contact positions' and
+/// forces' repeats.
+#[derive(Debug, Clone, Default)]
+pub struct SensorCheck {
+    repeats: Repeats<3>,
 }
 
 impl SensorCheck {
@@ -68,14 +129,9 @@ impl SensorCheck {
         if !m.t_s.is_finite() || prev.is_some_and(|pr| m.t_s <= pr.t_s) {
             faults.push((Sensor::Time, SensorFault::TimeNotAdvancing));
         }
-        for (k, (_, v)) in channels.iter().enumerate() {
-            let same = repeats(&mut self.last_raw[k], v);
-            self.frozen[k] = if same && self.has_last { self.frozen[k] + 1 } else { 0 };
-        }
-        self.has_last = true;
-        for (k, (sensor, _)) in channels.iter().enumerate() {
-            let ticks = self.frozen[k] + 1;
-            if ticks >= p.frozen_ticks && p.frozen_ticks > 1 {
+        let ticks = self.repeats.update([s.q.as_slice(), s.x.as_slice(), s.f.as_slice()]);
+        for ((sensor, _), ticks) in channels.iter().zip(ticks) {
+            if is_frozen(ticks, p) {
                 faults.push((*sensor, SensorFault::Frozen { ticks }));
             }
         }
@@ -83,21 +139,7 @@ impl SensorCheck {
             && let Some(pr) = prev
         {
             let dt = m.t_s - pr.t_s;
-            let dq = crate::distance::max_abs_diff(s.q.as_slice(), pr.q.as_slice()) / dt;
-            if dq > p.max_joint_speed_rad_per_s {
-                faults.push((
-                    Sensor::JointAngles,
-                    SensorFault::Jump { rate: dq, limit: p.max_joint_speed_rad_per_s },
-                ));
-            }
-            let dx = (0..s.x.len() / 2)
-                .map(|i| (limb_model::points::point(&s.x, i) - limb_model::points::point(&pr.x, i)).norm())
-                .fold(0.0, f64::max)
-                / dt;
-            if dx > p.max_contact_speed_m_per_s {
-                let jump = SensorFault::Jump { rate: dx, limit: p.max_contact_speed_m_per_s };
-                faults.push((Sensor::ContactPositions, jump));
-            }
+            faults.extend(jumps(s.q.as_slice(), pr.q.as_slice(), s.x.as_slice(), pr.x.as_slice(), 2, dt, p));
         }
         let sane = faults.is_empty();
         for (sensor, fault) in faults {

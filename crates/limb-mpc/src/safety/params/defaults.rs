@@ -65,7 +65,7 @@ pub fn measured_limit(largest_reading: f64, step: f64) -> f64 {
 /// *equilibrium's* error, which the baseline removes). What the stated
 /// quantities do fix is the statistic's noise, and the threshold is widened
 /// by it ([`SafetyParams::max_mismatch_rad`]).
-pub const DEFAULT_MISMATCH_RAD: f64 = 0.24;
+pub const DEFAULT_MISMATCH_RAD: f64 = 0.28;
 
 /// Default of [`SafetyParams::stall_s`], s: the measured limits' rule
 /// ([`MEASURED_LIMITS_RULE`]), rounded up to 1 s. A stall holds the limb
@@ -79,7 +79,7 @@ pub const DEFAULT_MISMATCH_RAD: f64 = 0.24;
 /// sensor or the model's uncertainty. Noise cannot cause a stall (the
 /// statistic is the smallest distance read), so the limit needs no
 /// widening.
-pub const DEFAULT_STALL_S: f64 = 22.0;
+pub const DEFAULT_STALL_S: f64 = 26.0;
 
 /// Default of [`SafetyParams::max_external_moment_change_nm`], N m: an
 /// external force as large as the smallest contact force the controller

@@ -1,5 +1,5 @@
-//! The 3D task's progress check ([`ProgressCheck`]): the planar
-//! supervisor's stall rule on the same [`SafetyParams`]. A move stalls when
+//! The stall rule of a task's moves ([`ProgressCheck`]), the planar
+//! supervisor's and the 3D trial's, on [`SafetyParams`]. A move stalls when
 //! neither a new waypoint is reached nor the smallest distance read to the
 //! active one (the largest joint coordinate's difference) shrinks by
 //! [`SafetyParams::stall_progress_rad`] for [`SafetyParams::stall_s`]; the
@@ -19,12 +19,19 @@ pub struct ProgressCheck {
     key: Option<(usize, usize)>,
     best_rad: f64,
     since_s: f64,
+    stalled_s: Option<f64>,
 }
 
 impl ProgressCheck {
     /// Forget the move (a new task).
     pub fn reset(&mut self) {
         *self = Self::default();
+    }
+
+    /// How long the active move has made no progress, s, as of the last
+    /// [`check`](Self::check); `None` outside a move.
+    pub fn stalled_s(&self) -> Option<f64> {
+        self.stalled_s
     }
 
     /// The stall event of this tick, if the move stalls: `task` after its
@@ -44,10 +51,11 @@ impl ProgressCheck {
         let dist = task.target().map_or(0.0, |target| max_abs_diff(target.as_slice(), q.as_slice()));
         let key = Some((cmd.phase, cmd.waypoint));
         if self.key != key || dist < self.best_rad - p.stall_progress_rad {
-            *self = Self { key, best_rad: dist, since_s: t_s };
+            *self = Self { key, best_rad: dist, since_s: t_s, stalled_s: Some(0.0) };
             return None;
         }
         let stalled_s = t_s - self.since_s;
+        self.stalled_s = Some(stalled_s);
         (stalled_s > p.stall_s).then_some(SafetyEventKind::Stall {
             phase: cmd.phase,
             waypoint: cmd.waypoint,
