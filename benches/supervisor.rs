@@ -1,7 +1,11 @@
 //! What the safety supervision costs: a whole supervised Goal-1 lift and
 //! return (every tick: the monitor's checks, the task, the controller step)
 //! against the bare task and controller on the same measured states, the
-//! monitor's checks alone, and the reachability check of one pose.
+//! monitor's checks alone, and the reachability check of one pose. The
+//! supervision's cost is also measured directly: each iteration runs the
+//! bare lift and the supervised lift back to back (which goes first
+//! alternating), so that both read the same moment of the machine, and
+//! reports the supervised less the bare time.
 //!
 //! `cargo bench --bench supervisor`
 
@@ -13,6 +17,7 @@ use limb::mpc::{
     Prediction, Reachability, SafetyMonitor, SafetyParams, Supervisor, Task,
 };
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
 const START: [f64; 2] = [0.2, -0.1];
 const GOAL_1: [f64; 2] = [0.628, 0.385];
@@ -54,42 +59,77 @@ fn recorded() -> Vec<Measurement> {
     out
 }
 
+/// The bare task and controller through `seq`.
+fn run_bare(seq: &[Measurement], (mut ctl, mut task): (Controller, Task)) -> (Controller, Task) {
+    for m in seq {
+        let cmd = task.update(&m.state.q, m.t_s).expect("task");
+        if cmd.done {
+            break;
+        }
+        black_box(ctl.step(&m.state, &cmd.dq_des).expect("step"));
+    }
+    // Returned, so that it is dropped outside the timing (as the supervisor
+    // is): the ticks are what is measured.
+    (ctl, task)
+}
+
+/// The supervisor through `seq`.
+fn run_supervised(seq: &[Measurement], mut sup: Supervisor) -> Supervisor {
+    for m in seq {
+        black_box(sup.tick(m).expect("tick"));
+    }
+    sup
+}
+
+fn supervisor() -> Supervisor {
+    let (ctl, task) = parts();
+    Supervisor::new(ctl, task, SafetyParams::default()).expect("supervisor")
+}
+
+/// Supervised less bare time of `iters` pairs of lifts, each pair run back
+/// to back from fresh parts (set up outside the timing), the first of the
+/// pair alternating. Saturates at zero should the bare runs be the slower.
+fn paired_difference(seq: &[Measurement], iters: u64) -> Duration {
+    let (mut bare, mut supervised) = (Duration::ZERO, Duration::ZERO);
+    for i in 0..iters {
+        let (parts, sup) = (parts(), supervisor());
+        let time_bare = |parts| {
+            let t = Instant::now();
+            let kept = run_bare(seq, parts);
+            (t.elapsed(), kept)
+        };
+        let time_supervised = |sup| {
+            let t = Instant::now();
+            let kept = run_supervised(seq, sup);
+            (t.elapsed(), kept)
+        };
+        if i % 2 == 0 {
+            let (b, kept_b) = time_bare(parts);
+            let (s, kept_s) = time_supervised(sup);
+            (bare, supervised) = (bare + b, supervised + s);
+            drop((kept_b, kept_s));
+        } else {
+            let (s, kept_s) = time_supervised(sup);
+            let (b, kept_b) = time_bare(parts);
+            (bare, supervised) = (bare + b, supervised + s);
+            drop((kept_b, kept_s));
+        }
+    }
+    supervised.saturating_sub(bare)
+}
+
 fn bench(c: &mut Criterion) {
     let seq = recorded();
     let n = seq.len();
     eprintln!("supervised Goal-1 lift and return: {n} ticks");
     c.bench_function(&format!("bare task + controller, {n} ticks"), |b| {
-        b.iter_batched(
-            parts,
-            |(mut ctl, mut task)| {
-                for m in &seq {
-                    let cmd = task.update(&m.state.q, m.t_s).expect("task");
-                    if cmd.done {
-                        break;
-                    }
-                    black_box(ctl.step(&m.state, &cmd.dq_des).expect("step"));
-                }
-                // Returned, so that it is dropped outside the timing (as
-                // the supervisor is below): the ticks are what is measured.
-                (ctl, task)
-            },
-            BatchSize::SmallInput,
-        )
+        b.iter_batched(parts, |p| run_bare(&seq, p), BatchSize::SmallInput)
     });
     c.bench_function(&format!("supervised ticks, {n} ticks (reachability check in setup)"), |b| {
-        b.iter_batched(
-            || {
-                let (ctl, task) = parts();
-                Supervisor::new(ctl, task, SafetyParams::default()).expect("supervisor")
-            },
-            |mut sup| {
-                for m in &seq {
-                    black_box(sup.tick(m).expect("tick"));
-                }
-                sup
-            },
-            BatchSize::SmallInput,
-        )
+        b.iter_batched(supervisor, |sup| run_supervised(&seq, sup), BatchSize::SmallInput)
+    });
+    c.bench_function(&format!("supervised less bare, paired, {n} ticks"), |b| {
+        b.iter_custom(|iters| paired_difference(&seq, iters))
     });
     // The monitor's checks alone (the bulk of supervision), measured
     // directly rather than as the difference of the two noisy means above;

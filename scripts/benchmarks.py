@@ -34,7 +34,7 @@ BENCHES = ["controller_step", "sim", "supervisor", "spatial_step"]
 TARGETS = {
     "step": ("controller step, Goal-1 lift in order, default method (median of single steps)", "us", 40.0, "max"),
     "real_time": ("a whole nominal Goal-1 trial, simulated / wall time", "x real time", 100.0, "min"),
-    "supervision": ("supervision per tick (supervised less bare, per tick)", "us", 3.0, "max"),
+    "supervision": ("supervision per tick (supervised less bare, paired, per tick)", "us", 3.0, "max"),
     "reachability": ("reachability check of one pose, Goal 1, K = 1000 N/m", "us", 5.0, "max"),
     "estimator": ("gravity estimator, per tick", "us", 1.0, "max"),
     "py_overhead": ("Python overhead of Controller.step", "us", 10.0, "max"),
@@ -188,23 +188,27 @@ def write(est, text):
     md += ["", "## Safety supervision (`cargo bench --bench supervisor`)", ""]
     md.append(
         "The same measurements of a supervised Goal-1 lift and return run through the task and the controller "
-        "alone (bare), through the supervisor, and through the monitor's checks alone; the supervision per tick "
-        "is the difference of the first two means over the ticks (a difference of two noisy means: the "
-        "monitor's own row is the steadier figure of most of it)."
+        "alone (bare), through the supervisor, and through the monitor's checks alone. The supervision per tick "
+        "is the paired row over the ticks: each of its iterations runs the bare and the supervised lift back to "
+        "back (which goes first alternating) and counts the supervised less the bare time, so that both read "
+        "the same moment of the machine; the difference of the first two rows' means is given beside it."
     )
     md += ["", "| what | mean | 95% interval |", "| --- | --- | --- |"]
-    md += estimate_rows(est, ("bare task", "supervised ticks", "monitor checks", "supervisor setup", "gravity estimator", "reachability check"))
+    md += estimate_rows(est, ("bare task", "supervised ticks", "supervised less bare", "monitor checks", "supervisor setup", "gravity estimator", "reachability check"))
     kb, bare = find(est, "bare task + controller, ")
     _, sup = find(est, "supervised ticks, ")
     _, mon = find(est, "monitor checks alone, ")
+    _, paired = find(est, "supervised less bare, paired, ")
     _, gest = find(est, "gravity estimator, ")
     _, reach = find(est, "reachability check, Goal 1, K = 1000")
     n = int(re.search(r"(\d+) ticks", kb).group(1)) if kb else 0
-    if bare and sup and n:
-        per = us(sup[0] - bare[0]) / n
+    if paired and n:
+        per = us(paired[0]) / n
         measured["supervision"] = per
-        md += ["", f"Supervision per tick: ({fmt_time(sup[0])} - {fmt_time(bare[0])}) / {n} = {per:.2f} us"
-               + (f"; the monitor's checks alone: {us(mon[0]) / n:.2f} us per tick." if mon else ".")]
+        line = f"Supervision per tick: {fmt_time(paired[0])} / {n} = {per:.2f} us paired"
+        if bare and sup:
+            line += f"; ({fmt_time(sup[0])} - {fmt_time(bare[0])}) / {n} = {us(sup[0] - bare[0]) / n:.2f} us from the separate means"
+        md += ["", line + (f"; the monitor's checks alone: {us(mon[0]) / n:.2f} us per tick." if mon else ".")]
     if gest and n:
         measured["estimator"] = us(gest[0]) / n
     if reach:

@@ -442,7 +442,7 @@ fn untrusted_predictions_are_left_out_of_the_mismatch_window_and_restarts_empty_
             SafetyMonitor::new(model.clone(), stiffness.clone(), MpcParams::recommended(), p.clone())
                 .unwrap();
         let right = rest.q.clone();
-        let off = &rest.q + Vector::from_row_slice(&[0.0, p.max_mismatch_rad + 0.1]);
+        let off = &rest.q + Vector::from_row_slice(&[0.0, limb_mpc::safety::DEFAULT_MISMATCH_RAD + 0.1]);
         let mut first = None;
         for k in 0..fill + 8 {
             let mut m = Measurement::new(k as f64 * DT, rest.clone());

@@ -5,11 +5,11 @@
 
 use limb_model::spatial::DIM3;
 use limb_model::{Matrix, SpatialModel, Vector};
-use limb_mpc::spatial::{ProgressCheck, SpatialMonitor, SpatialReading, spatial_holding};
 use limb_mpc::spatial::{
     SpatialController, SpatialEffectors, SpatialFriction, SpatialMethod, SpatialQpParams,
 };
-use limb_mpc::{FollowerParams, Prediction, QpSolverUsed, SafetyParams, Task};
+use limb_mpc::spatial::{SpatialMeasurement, SpatialMonitor, SpatialSupervisor, spatial_holding};
+use limb_mpc::{FollowerParams, Mode, Outcome, QpSolverUsed, Response, SafetyParams, Task};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -64,8 +64,9 @@ pub struct SpatialTrialConfig {
     pub follower: FollowerParams,
     /// The supervisor's limits (the planar `SafetyParams`, of which the 3D
     /// checks read theirs: `limb_mpc::spatial::SpatialMonitor`). On an
-    /// event the effectors hold where they are for `hold_after_stop_s` and
-    /// the trial ends.
+    /// event `limb_mpc::spatial::SpatialSupervisor` responds (a hold, the
+    /// retreat along the path); when it is done the effectors hold where it
+    /// left them for `hold_after_stop_s` and the trial ends.
     pub safety: SafetyParams,
     /// How long the effectors hold after a safety stop before the trial
     /// ends, s: long enough to see what the stop leaves (a limb that keeps
@@ -228,7 +229,7 @@ fn pending_m(sensed: &SpatialSensed, k_n_per_m: f64) -> Vector {
     &sensed.x_eq - &sensed.contact_m - &sensed.forces_n / k_n_per_m
 }
 
-/// After a safety event: the effectors held where they are for
+/// After the supervisor has stopped: the effectors held where they are for
 /// `hold_after_stop_s`, the metrics recorded at every physics step.
 fn hold_after_stop(
     world: &mut SpatialWorld,
@@ -246,8 +247,9 @@ fn hold_after_stop(
 
 /// Run one trial: refuse a goal the controller's model cannot be held at;
 /// place the pads under the leg at the start, settle, lift to the goal,
-/// hold, return; on a safety event (the monitor's, or a move that stalls:
-/// `ProgressCheck`) hold the effectors and end.
+/// hold, return, every tick through `SpatialSupervisor`; on a safety event
+/// (the monitor's, a move that stalls, the solver failing) its response (a
+/// hold, the retreat), then the effectors held and the end.
 pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary, Sim3dError> {
     check(cfg)?;
     let model = SpatialModel::leg();
@@ -260,7 +262,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
     let h = cfg.patch_half_width_m;
     let (patches, effectors) = controller_pads(&model, h)?;
     let stiffness = effectors.shared_stiffness(&vec![k; n])?;
-    let mut monitor = SpatialMonitor::new(
+    let monitor = SpatialMonitor::new(
         patches.clone(),
         effectors.clone(),
         stiffness.clone(),
@@ -283,9 +285,10 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         }
         None => None,
     };
-    let mut controller =
+    let controller =
         SpatialController::new(patches, effectors, stiffness, cfg.qp.clone(), SpatialMethod::WarmActiveSet)?;
-    let mut task = Task::lift_and_return(&start, &goal, cfg.hold_s, cfg.follower)?;
+    let task = Task::lift_and_return(&start, &goal, cfg.hold_s, cfg.follower)?;
+    let mut supervisor = SpatialSupervisor::new(controller, monitor, task, x_eq.clone())?;
     let dt = cfg.world.dt_s;
     world.step_n((cfg.settle_s / dt).round() as usize)?;
     let per_tick = ((1.0 / cfg.control_rate_hz) / dt).round().max(1.0) as usize;
@@ -315,15 +318,29 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         return Ok(s);
     }
     let mut low = vec![0usize; n];
-    // The angles the last command was predicted to give (none before the
-    // first): the monitor's mismatch check.
-    let mut predicted: Option<Vector> = None;
     let (mut phase, mut phase_start) = (0usize, t0);
-    let mut progress = ProgressCheck::default();
+    // A bound on the whole trial, however the supervisor's responses go:
+    // every move's time-out, the hold, and as long again for a retreat.
+    let budget_s = 2.0 * (2.0 * cfg.move_timeout_s + cfg.hold_s);
     loop {
         let sensed = world.sense();
-        let cmd = task.update(&sensed.q, sensed.t_s)?;
-        if cmd.phase != phase {
+        let forces = split(&sensed.forces_n, &sensed.pressure_offsets_m, h);
+        let pending = cfg.predict_settling.then(|| pending_m(&sensed, k));
+        let tick = supervisor.tick(SpatialMeasurement {
+            t_s: sensed.t_s,
+            q: &sensed.q,
+            forces_n: &forces,
+            pads_m: &sensed.contact_m,
+            pending_m: pending.as_ref(),
+        })?;
+        if s.safety_stop.is_none()
+            && let Some(e) = tick.events.iter().find(|e| e.response != Response::None)
+        {
+            s.safety_stop = Some(e.kind.clone());
+        }
+        if let Some(cmd) = &tick.task
+            && cmd.phase != phase
+        {
             let took = sensed.t_s - phase_start;
             match phase {
                 0 => {
@@ -336,61 +353,38 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
             }
             (phase, phase_start) = (cmd.phase, sensed.t_s);
         }
-        if cmd.done {
-            s.completed = true;
+        if tick.command.is_done() {
+            if *supervisor.outcome() == Outcome::Completed {
+                s.completed = true;
+            } else {
+                // Stopped: the effectors stay where the retreat left them.
+                hold_after_stop(&mut world, cfg, &mut s, &mut low)?;
+            }
             break;
         }
-        let in_move = phase != 1;
-        if let Some(event) = progress.check(&task, &cmd, &sensed.q, sensed.t_s, &cfg.safety) {
-            // Stalled: the effectors stay where they are.
-            s.safety_stop = Some(event);
-            hold_after_stop(&mut world, cfg, &mut s, &mut low)?;
-            break;
-        }
-        if in_move && sensed.t_s - phase_start > cfg.move_timeout_s {
-            if phase == 0 {
+        let in_move = tick.mode == Mode::Running && phase != 1;
+        if (in_move && sensed.t_s - phase_start > cfg.move_timeout_s) || sensed.t_s - t0 > budget_s {
+            if phase == 0 && tick.mode == Mode::Running {
                 s.goal_error_rad = Some((&sensed.q - &goal).amax());
             }
             break;
         }
-        let forces = split(&sensed.forces_n, &sensed.pressure_offsets_m, h);
-        let prediction = predicted.as_ref().map_or(Prediction::Restart, Prediction::Angles);
-        let reading = SpatialReading {
-            t_s: sensed.t_s,
-            prediction,
-            q: &sensed.q,
-            forces_n: &forces,
-            pads_m: &sensed.contact_m,
-        };
-        if let Some(event) = monitor.check(reading)?.into_iter().next() {
-            // Hold: the effectors stay where they are.
-            s.safety_stop = Some(event);
-            hold_after_stop(&mut world, cfg, &mut s, &mut low)?;
-            break;
-        }
-        let pending = cfg.predict_settling.then(|| pending_m(&sensed, k));
-        let step = match &pending {
-            Some(p) => controller.step_settling(&sensed.q, &forces, p, &cmd.dq_des)?,
-            None => controller.step(&sensed.q, &forces, &cmd.dq_des)?,
-        };
-        predicted = Some(&sensed.q + &step.dq_pred);
-        if let (Some((other, model, pads)), Some(tally)) = (pyramid.as_mut(), s.pyramid.as_mut()) {
-            let alt = match &pending {
-                Some(p) => other.step_settling(&sensed.q, &forces, p, &cmd.dq_des)?,
-                None => other.step(&sensed.q, &forces, &cmd.dq_des)?,
-            };
-            if step.solver != QpSolverUsed::None && alt.solver != QpSolverUsed::None {
-                let normals = pad_normals(model, pads, &sensed.q)?;
-                tally.add(&step.dx_eq, &alt.dx_eq, &alt.pad_forces_pred_n, &normals, cfg.qp.mu);
+        if let (Some(step), Some(cmd)) = (&tick.step, &tick.task) {
+            if let (Some((other, model, pads)), Some(tally)) = (pyramid.as_mut(), s.pyramid.as_mut()) {
+                let alt = match &pending {
+                    Some(p) => other.step_settling(&sensed.q, &forces, p, &cmd.dq_des)?,
+                    None => other.step(&sensed.q, &forces, &cmd.dq_des)?,
+                };
+                if step.solver != QpSolverUsed::None && alt.solver != QpSolverUsed::None {
+                    let normals = pad_normals(model, pads, &sensed.q)?;
+                    tally.add(&step.dx_eq, &alt.dx_eq, &alt.pad_forces_pred_n, &normals, cfg.qp.mu);
+                }
             }
+            s.control_steps += 1;
+            s.active_set_steps += usize::from(step.solver == QpSolverUsed::ActiveSet);
+            s.failed_steps += usize::from(step.solver == QpSolverUsed::None);
         }
-        s.control_steps += 1;
-        s.active_set_steps += usize::from(step.solver == QpSolverUsed::ActiveSet);
-        s.failed_steps += usize::from(step.solver == QpSolverUsed::None);
-        for i in 0..n {
-            let mut xi = x_eq.fixed_rows_mut::<3>(DIM3 * i);
-            xi += step.dx_eq.fixed_rows::<3>(DIM3 * i);
-        }
+        x_eq.copy_from(tick.command.x_eq());
         world.set_equilibrium(&x_eq)?;
         for _ in 0..per_tick {
             world.step()?;

@@ -150,6 +150,11 @@ impl SpatialController {
         &self.params
     }
 
+    /// How many effectors it commands.
+    pub fn num_effectors(&self) -> usize {
+        self.effectors.num_effectors()
+    }
+
     /// Forget the previous step (its point, active set and multipliers).
     pub fn reset(&mut self) {
         self.last_u = Vector::zeros(0);

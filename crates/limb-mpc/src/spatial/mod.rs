@@ -31,6 +31,7 @@
 //! (Clarabel with second-order cones), [`controller`] (the step: the warm
 //! active set, sequential QPs for the exact cones, Clarabel behind it),
 //! [`monitor`] (the safety checks that have a meaning in space),
+//! [`supervisor`] (the responses to their events: hold, retreat),
 //! [`holding`] (whether a pose can be held at all).
 
 pub mod controller;
@@ -39,6 +40,7 @@ pub mod effectors;
 pub mod holding;
 pub mod monitor;
 pub mod params;
+pub mod supervisor;
 
 mod conic;
 mod problem;
@@ -55,6 +57,7 @@ pub use effectors::SpatialEffectors;
 pub use holding::{SpatialHolding, spatial_holding};
 pub use monitor::{SpatialMonitor, SpatialReading};
 pub use params::{SpatialFriction, SpatialQpParams, SpatialStepLimit};
+pub use supervisor::{SpatialMeasurement, SpatialSupervisor, SpatialTick};
 
 use crate::controller::QpSolverUsed;
 use crate::error::MpcError;

@@ -26,8 +26,9 @@
 //!   and the tick is not one the next is compared with.
 //!
 //! A pad's force is its points' resultant; its normal the mean of its
-//! points'. The monitor only reports: what to do on an event (the 3D
-//! trial holds the effectors where they are) is its caller's.
+//! points'. The monitor only reports: what to do on an event is its
+//! caller's ([`super::SpatialSupervisor`] answers as the planar supervisor
+//! does).
 
 use limb_model::SpatialModel;
 use limb_model::spatial::DIM3;
@@ -134,6 +135,11 @@ impl SpatialMonitor {
             sensors: SpatialSensorCheck::default(),
             last_sane: None,
         })
+    }
+
+    /// The limits it checks.
+    pub fn params(&self) -> &SafetyParams {
+        &self.params
     }
 
     /// Forget the debounce counts, the last tick and the mismatch window.

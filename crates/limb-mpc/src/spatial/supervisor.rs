@@ -1,0 +1,370 @@
+//! The 3D supervisor ([`SpatialSupervisor`]): the planar
+//! [`crate::Supervisor`]'s responses around the 3D controller and monitor,
+//! so that a robot running the 3D controller gets them from the library,
+//! not from a simulator's loop. Each tick: the monitor's checks
+//! ([`SpatialMonitor`]), the stall and move time-out rules
+//! ([`ProgressCheck`], [`SafetyParams::move_timeout_s`]), a solver failing
+//! [`SafetyParams::solver_failure_ticks`] ticks in a row; each event's
+//! response ([`SafetyEventKind::response`]) as the planar supervisor takes
+//! it:
+//!
+//! - hold then retreat: the last command undone, the effectors held for
+//!   [`SafetyParams::hold_before_retreat_s`], then the retreat;
+//! - retreat: the equilibrium positions go back along the path they were
+//!   commanded by, each effector at most the step limit per tick (Eq. 11:
+//!   a move within the ball of radius `step_limit_m` is within the sampled
+//!   polytope too, which contains the ball), to where the task began;
+//! - hold until sane: the effectors held until
+//!   [`SafetyParams::sensor_recovery_ticks`] sane readings in a row, then
+//!   the retreat.
+//!
+//! With [`SafetyParams::enforce`] off the events are reported and nothing
+//! acts.
+
+use limb_model::spatial::DIM3;
+
+use super::controller::SpatialController;
+use super::monitor::{SpatialMonitor, SpatialReading};
+use super::{ProgressCheck, SpatialStep};
+use crate::Vector;
+use crate::controller::QpSolverUsed;
+use crate::error::MpcError;
+use crate::safety::{Prediction, Response, SafetyEvent, SafetyEventKind, SafetyParams};
+use crate::supervisor::{Command, Mode, Outcome};
+use crate::trajectory::{Task, TaskCommand};
+
+/// What the supervisor reads each tick.
+#[derive(Debug, Clone, Copy)]
+pub struct SpatialMeasurement<'a> {
+    /// Its time, s (advancing from tick to tick).
+    pub t_s: f64,
+    /// Joint coordinates, rad.
+    pub q: &'a Vector,
+    /// The contact points' forces on the limb (stacked `3n`), N.
+    pub forces_n: &'a Vector,
+    /// The centre of each effector's pad face (stacked `3E`), m.
+    pub pads_m: &'a Vector,
+    /// Each effector's equilibrium less its pad's position, m (stacked
+    /// `3E`), when the controller predicts the settling still to come
+    /// ([`SpatialController::step_settling`]); none: it does not.
+    pub pending_m: Option<&'a Vector>,
+}
+
+/// The result of one [`SpatialSupervisor::tick`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialTick {
+    /// What to do with the effectors' equilibrium positions (stacked `3E`).
+    pub command: Command,
+    /// Events raised this tick, with the response taken.
+    pub events: Vec<SafetyEvent>,
+    /// The mode after this tick.
+    pub mode: Mode,
+    /// The task's request this tick, when the task ran.
+    pub task: Option<TaskCommand>,
+    /// The controller's step this tick, when it ran.
+    pub step: Option<SpatialStep>,
+}
+
+/// The supervisor's state, with what each mode needs to know.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum State {
+    Running,
+    Holding {
+        until_s: f64,
+    },
+    SensorHold {
+        sane_ticks: usize,
+    },
+    /// `index`: the path entry aimed at.
+    Retreating {
+        index: usize,
+    },
+    Done,
+}
+
+impl State {
+    fn mode(self) -> Mode {
+        match self {
+            State::Running => Mode::Running,
+            State::Holding { .. } => Mode::Holding,
+            State::SensorHold { .. } => Mode::SensorHold,
+            State::Retreating { .. } => Mode::Retreating,
+            State::Done => Mode::Done,
+        }
+    }
+}
+
+/// The 3D controller, a task and the safety checks (see the module docs).
+#[derive(Debug)]
+pub struct SpatialSupervisor {
+    controller: SpatialController,
+    monitor: SpatialMonitor,
+    task: Task,
+    params: SafetyParams,
+    progress: ProgressCheck,
+    state: State,
+    outcome: Outcome,
+    /// Equilibrium positions commanded so far (the first: where the task
+    /// began).
+    path: Vec<Vector>,
+    commanded: Vector,
+    predicted_q: Option<Vector>,
+    failed_steps: usize,
+    /// When not enforcing: the move phase whose stall or time-out has been
+    /// reported (once per phase).
+    progress_reported: Option<usize>,
+    events: Vec<SafetyEvent>,
+}
+
+impl SpatialSupervisor {
+    /// Supervise `task` with `controller`, checked by `monitor` (whose
+    /// [`SafetyParams`] the responses follow), the effectors' equilibrium
+    /// positions at `x_eq_m` (stacked `3E`, m) when it begins.
+    pub fn new(
+        controller: SpatialController,
+        monitor: SpatialMonitor,
+        task: Task,
+        x_eq_m: Vector,
+    ) -> Result<Self, MpcError> {
+        let ne = controller.num_effectors();
+        if x_eq_m.len() != DIM3 * ne || x_eq_m.iter().any(|v| !v.is_finite()) {
+            return Err(MpcError::InvalidState {
+                what: "x_eq_m",
+                reason: format!(
+                    "needs {} finite values (3 per effector), got {:?}",
+                    DIM3 * ne,
+                    x_eq_m.as_slice()
+                ),
+            });
+        }
+        let params = monitor.params().clone();
+        Ok(Self {
+            controller,
+            monitor,
+            task,
+            params,
+            progress: ProgressCheck::default(),
+            state: State::Running,
+            outcome: Outcome::Running,
+            path: vec![x_eq_m.clone()],
+            commanded: x_eq_m,
+            predicted_q: None,
+            failed_steps: 0,
+            progress_reported: None,
+            events: Vec::new(),
+        })
+    }
+
+    /// How the task ended, or that it is still running.
+    pub fn outcome(&self) -> &Outcome {
+        &self.outcome
+    }
+
+    /// Every event so far, with the response taken.
+    pub fn events(&self) -> &[SafetyEvent] {
+        &self.events
+    }
+
+    /// The mode it is in.
+    pub fn mode(&self) -> Mode {
+        self.state.mode()
+    }
+
+    /// One control tick: check `m`, respond, and return the command. Errors
+    /// on vectors of the wrong length or non-finite readings (naming the
+    /// field) and on the controller's errors.
+    pub fn tick(&mut self, m: SpatialMeasurement<'_>) -> Result<SpatialTick, MpcError> {
+        let running = self.state == State::Running;
+        let predicted = self.predicted_q.take().filter(|_| running);
+        let prediction = predicted.as_ref().map_or(Prediction::Restart, Prediction::Angles);
+        let reading =
+            SpatialReading { t_s: m.t_s, prediction, q: m.q, forces_n: m.forces_n, pads_m: m.pads_m };
+        let kinds = self.monitor.check(reading)?;
+        let sane = !kinds.iter().any(|k| matches!(k, SafetyEventKind::Sensor { .. }));
+        let mut events = Vec::new();
+        for kind in kinds {
+            let response = self.transition(kind.response(), m.t_s);
+            events.push(SafetyEvent { t_s: m.t_s, kind, response });
+        }
+        let current = self.commanded.clone();
+        let (mut task_cmd, mut step) = (None, None);
+        let command = loop {
+            match self.state {
+                State::Done => break Command::Done { x_eq: current.clone() },
+                State::SensorHold { sane_ticks } => {
+                    let sane_ticks = if sane { sane_ticks + 1 } else { 0 };
+                    self.state = State::SensorHold { sane_ticks };
+                    if sane_ticks >= self.params.sensor_recovery_ticks {
+                        self.start_retreat();
+                    }
+                    break Command::Hold { x_eq: current.clone() };
+                }
+                State::Holding { until_s } => {
+                    if m.t_s >= until_s {
+                        self.start_retreat();
+                        continue;
+                    }
+                    let target = self.path.last().cloned().unwrap_or_else(|| current.clone());
+                    break Command::Hold { x_eq: self.toward(&current, &target) };
+                }
+                State::Retreating { index } => {
+                    let (next, index) = self.retreat_step(&current, index);
+                    if index == 0 && next == current {
+                        self.state = State::Done;
+                        break Command::Done { x_eq: current.clone() };
+                    }
+                    self.state = State::Retreating { index };
+                    break Command::Retreat { x_eq: next };
+                }
+                State::Running => {
+                    let cmd = self.task.update(m.q, m.t_s)?;
+                    if cmd.done {
+                        self.state = State::Done;
+                        self.outcome = Outcome::Completed;
+                        task_cmd = Some(cmd);
+                        break Command::Done { x_eq: current.clone() };
+                    }
+                    if let Some(kind) = self.watch_progress(&cmd, m.q, m.t_s) {
+                        let response = self.transition(kind.response(), m.t_s);
+                        events.push(SafetyEvent { t_s: m.t_s, kind, response });
+                        if self.state != State::Running {
+                            continue;
+                        }
+                    }
+                    let st = match m.pending_m {
+                        Some(p) => self.controller.step_settling(m.q, m.forces_n, p, &cmd.dq_des)?,
+                        None => self.controller.step(m.q, m.forces_n, &cmd.dq_des)?,
+                    };
+                    self.failed_steps =
+                        if st.solver == QpSolverUsed::None { self.failed_steps + 1 } else { 0 };
+                    if self.failed_steps >= self.params.solver_failure_ticks {
+                        let kind = SafetyEventKind::SolverFailure {
+                            ticks: self.failed_steps,
+                            status: format!("{:?}", st.status),
+                        };
+                        let response = self.transition(kind.response(), m.t_s);
+                        events.push(SafetyEvent { t_s: m.t_s, kind, response });
+                        if self.state != State::Running {
+                            continue;
+                        }
+                    }
+                    self.predicted_q = Some(m.q + &st.dq_pred);
+                    let next = &current + &st.dx_eq;
+                    self.path.push(next.clone());
+                    task_cmd = Some(cmd);
+                    step = Some(st);
+                    break Command::Move { x_eq: next };
+                }
+            }
+        };
+        self.commanded.copy_from(command.x_eq());
+        self.events.extend(events.iter().cloned());
+        Ok(SpatialTick { command, events, mode: self.state.mode(), task: task_cmd, step })
+    }
+
+    /// The stall and move time-out rules on the task's request `cmd`, once
+    /// per move phase when not enforcing.
+    fn watch_progress(&mut self, cmd: &TaskCommand, q: &Vector, t_s: f64) -> Option<SafetyEventKind> {
+        let elapsed = self.task.phase_elapsed_s(t_s);
+        let timeout = self
+            .params
+            .move_timeout_s
+            .filter(|limit| self.task.in_move() && elapsed > *limit)
+            .map(|_| SafetyEventKind::MoveTimeout { phase: cmd.phase, elapsed_s: elapsed });
+        let stall = self.progress.check(&self.task, cmd, q, t_s, &self.params);
+        let event = timeout.or(stall)?;
+        if self.params.enforce {
+            return Some(event);
+        }
+        (self.progress_reported != Some(cmd.phase)).then(|| {
+            self.progress_reported = Some(cmd.phase);
+            event
+        })
+    }
+
+    /// The transition on an event whose table response is `r`, at `t_s`:
+    /// the response actually taken (none when observing only, when done,
+    /// or when the present mode already answers it).
+    fn transition(&mut self, r: Response, t_s: f64) -> Response {
+        if !self.params.enforce {
+            return Response::None;
+        }
+        let taken = match (self.state, r) {
+            (State::Done, _) => Response::None,
+            (State::SensorHold { .. }, Response::HoldUntilSane) => r,
+            (_, Response::HoldUntilSane) => {
+                self.state = State::SensorHold { sane_ticks: 0 };
+                r
+            }
+            (State::Running, Response::HoldThenRetreat) => {
+                // Undo the command after which the event was measured.
+                if self.path.len() > 1 {
+                    self.path.pop();
+                }
+                self.state = State::Holding { until_s: t_s + self.params.hold_before_retreat_s };
+                r
+            }
+            (State::Running | State::Holding { .. }, Response::Retreat) => {
+                self.start_retreat();
+                r
+            }
+            _ => Response::None,
+        };
+        if taken != Response::None && self.outcome == Outcome::Running {
+            self.outcome = Outcome::Stopped;
+        }
+        taken
+    }
+
+    fn start_retreat(&mut self) {
+        self.state = State::Retreating { index: self.path.len().saturating_sub(1) };
+    }
+
+    /// The largest of the effectors' displacements in `d`, m.
+    fn largest_move_m(d: &Vector) -> f64 {
+        d.as_slice().chunks(DIM3).map(|u| u.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max)
+    }
+
+    /// From `current` toward `target`, each effector at most the step limit.
+    fn toward(&self, current: &Vector, target: &Vector) -> Vector {
+        let limit = self.controller.params().step_limit_m;
+        let d = target - current;
+        let largest = Self::largest_move_m(&d);
+        if largest <= limit {
+            return target.clone();
+        }
+        // `current + u` rounds; shrink `u` until the step as represented is
+        // within the limit too.
+        let mut u = d * (limit / largest);
+        for _ in 0..8 {
+            let next = current + &u;
+            if Self::largest_move_m(&(&next - current)) <= limit {
+                return next;
+            }
+            u *= 1.0 - 1e-12;
+        }
+        current.clone()
+    }
+
+    /// The next equilibrium along the recorded path, backwards from entry
+    /// `index`: as far back as one step from `current` reaches; returns it
+    /// and the entry it aims at.
+    fn retreat_step(&self, current: &Vector, index: usize) -> (Vector, usize) {
+        // Consecutive commands were within the step limit; recomputed
+        // differences may exceed it by rounding, hence the tolerance here
+        // (the command itself is clipped exactly by `toward`).
+        let reach = self.controller.params().step_limit_m * (1.0 + 1e-9);
+        let mut k = index.min(self.path.len().saturating_sub(1));
+        while k > 0 && Self::largest_move_m(&(&self.path[k - 1] - current)) <= reach {
+            k -= 1;
+        }
+        if k > 0 && self.path.get(k) == Some(current) {
+            k -= 1;
+        }
+        let next = match self.path.get(k) {
+            Some(target) => self.toward(current, target),
+            None => current.clone(),
+        };
+        (next, k)
+    }
+}

@@ -1,0 +1,171 @@
+//! The 3D supervisor (`SpatialSupervisor`): it follows the task with the
+//! controller while the readings are healthy; on a contact lost it undoes
+//! the last command, holds for `hold_before_retreat_s`, then lowers the
+//! effectors back along the path they were commanded by, never more than
+//! the step limit per effector per tick, to where the task began; observing
+//! only, it reports and acts on nothing.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_model::{Matrix, SpatialModel, Vector};
+use limb_mpc::safety::checks::contact::lost_ticks;
+use limb_mpc::spatial::{
+    SpatialController, SpatialEffectors, SpatialHolding, SpatialMeasurement, SpatialMethod, SpatialMonitor,
+    SpatialQpParams, SpatialSupervisor, spatial_holding,
+};
+use limb_mpc::{Command, FollowerParams, Mode, Outcome, Response, SafetyEventKind, SafetyParams, Task};
+
+const DT: f64 = 1.0 / 3.0;
+
+fn leg() -> (SpatialModel, SpatialEffectors, Matrix) {
+    let e = SpatialEffectors::patches(2, 2).unwrap();
+    let k = e.shared_stiffness(&[1000.0, 1000.0]).unwrap();
+    (SpatialModel::leg().with_patches(0.075).unwrap(), e, k)
+}
+
+fn qp() -> SpatialQpParams {
+    SpatialQpParams {
+        mu: 0.5,
+        joint_limits_rad: limb_model::spatial::LEG3D_RANGES_RAD.to_vec(),
+        ..SpatialQpParams::default()
+    }
+}
+
+/// The held leg's angles, forces and pad centres, and a supervisor of a
+/// lift from there whose effectors begin at the pads.
+fn setup(safety: SafetyParams) -> (Vector, Vector, Vector, SpatialSupervisor) {
+    let (m, e, k) = leg();
+    let q = Vector::from_row_slice(&[0.3, 0.0, 0.0, -0.2]);
+    let SpatialHolding::Holdable { forces_n, .. } = spatial_holding(&m, &e, &k, &q, &qp()).unwrap() else {
+        panic!("not holdable")
+    };
+    let x = m.contact_positions(&q).unwrap();
+    let pads =
+        Vector::from_fn(6, |r, _| 0.5 * (x[3 * (2 * (r / 3)) + r % 3] + x[3 * (2 * (r / 3) + 1) + r % 3]));
+    let controller =
+        SpatialController::new(m.clone(), e.clone(), k.clone(), qp(), SpatialMethod::WarmActiveSet).unwrap();
+    let monitor = SpatialMonitor::new(m, e, k, qp().joint_limits_rad, 150.0, safety).unwrap();
+    let goal = Vector::from_row_slice(&[0.5, 0.1, 0.0, -0.3]);
+    let task = Task::lift_and_return(&q, &goal, 1.0, FollowerParams::default()).unwrap();
+    let sup = SpatialSupervisor::new(controller, monitor, task, pads.clone()).unwrap();
+    (q, forces_n, pads, sup)
+}
+
+/// The largest of the effectors' moves between two commands, m.
+fn largest_move(a: &Vector, b: &Vector) -> f64 {
+    (a - b).as_slice().chunks(3).map(|u| u.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max)
+}
+
+#[test]
+fn a_lost_contact_is_held_then_retreated_along_the_path_within_the_step_limit() {
+    // The QP cannot keep the unloaded pad's force at f_break: the solver's
+    // failures would stop the lift first (after 3 ticks); counted later
+    // here, so that the contact check is the one answered.
+    let (q, f, pads, mut sup) = setup(SafetyParams { solver_failure_ticks: 100, ..SafetyParams::default() });
+    let limit = qp().step_limit_m;
+    let mut tick = 0usize;
+    // Each reading differs from the last by a nanoradian or a nanometre,
+    // as a live sensor's never repeat bit for bit.
+    let mut read = |sup: &mut SpatialSupervisor, f: &Vector| {
+        tick += 1;
+        let live = |v: &Vector| v.add_scalar(1e-9 * tick as f64);
+        let (q, f, pads) = (live(&q), live(f), live(&pads));
+        let m =
+            SpatialMeasurement { t_s: tick as f64 * DT, q: &q, forces_n: &f, pads_m: &pads, pending_m: None };
+        sup.tick(m).unwrap()
+    };
+    let mut commanded = vec![pads.clone()];
+    for _ in 0..4 {
+        let t = read(&mut sup, &f);
+        assert!(t.events.is_empty(), "{:?}", t.events);
+        let Command::Move { x_eq } = t.command else { panic!("{:?}", t.command) };
+        assert!(largest_move(&x_eq, commanded.last().unwrap()) <= limit * (1.0 + 1e-6));
+        commanded.push(x_eq);
+    }
+    assert!(largest_move(commanded.last().unwrap(), &pads) > 0.0, "the lift moved nothing");
+    // The shank pad unloaded: lost after the contact check's ticks.
+    let mut off = f.clone();
+    off.rows_mut(6, 6).scale_mut(0.01);
+    let mut stop = None;
+    for _ in 0..lost_ticks(&SafetyParams::default()) {
+        let t = read(&mut sup, &off);
+        if let Some(e) = t.events.first() {
+            assert!(matches!(e.kind, SafetyEventKind::ContactLost { contact: 1, .. }), "{e:?}");
+            assert_eq!(e.response, Response::HoldThenRetreat);
+            stop = Some(t);
+            break;
+        }
+        let Command::Move { x_eq } = t.command else { panic!("{:?}", t.command) };
+        commanded.push(x_eq);
+    }
+    let stop = stop.expect("no contact-lost event");
+    // The command after which the event was measured is undone: the hold
+    // goes back to the one before it.
+    let undone = commanded[commanded.len() - 2].clone();
+    assert_eq!(stop.mode, Mode::Holding);
+    assert_eq!(stop.command, Command::Hold { x_eq: undone.clone() });
+    assert_eq!(*sup.outcome(), Outcome::Stopped);
+    // Held for hold_before_retreat_s, then back along the path to the start.
+    let mut last = undone;
+    let mut holds = 1;
+    let mut done = false;
+    for _ in 0..200 {
+        let t = read(&mut sup, &off);
+        assert!(t.events.iter().all(|e| e.response == Response::None), "{:?}", t.events);
+        let next = t.command.x_eq().clone();
+        assert!(largest_move(&next, &last) <= limit * (1.0 + 1e-9), "{}", largest_move(&next, &last));
+        match t.command {
+            Command::Hold { .. } => holds += 1,
+            Command::Retreat { .. } => {}
+            Command::Done { .. } => {
+                done = true;
+                assert_eq!(next, pads, "the retreat ends where the task began");
+                break;
+            }
+            Command::Move { .. } => panic!("moving after a stop"),
+        }
+        last = next;
+    }
+    assert!(done, "the retreat did not end");
+    let hold_ticks = (SafetyParams::default().hold_before_retreat_s / DT).round() as usize;
+    assert_eq!(holds, hold_ticks, "held {holds} ticks");
+    assert_eq!(sup.mode(), Mode::Done);
+}
+
+#[test]
+fn observing_only_it_reports_and_keeps_following_the_task() {
+    let (q, f, pads, mut sup) = setup(SafetyParams { enforce: false, ..SafetyParams::default() });
+    let mut off = f.clone();
+    off.rows_mut(6, 6).scale_mut(0.01);
+    let mut reported = Vec::new();
+    for tick in 1..=12 {
+        let live = |v: &Vector| v.add_scalar(1e-9 * tick as f64);
+        let forces = if tick > 2 { live(&off) } else { live(&f) };
+        let (q, pads) = (live(&q), live(&pads));
+        let m = SpatialMeasurement {
+            t_s: tick as f64 * DT,
+            q: &q,
+            forces_n: &forces,
+            pads_m: &pads,
+            pending_m: None,
+        };
+        let t = sup.tick(m).unwrap();
+        assert!(matches!(t.command, Command::Move { .. }), "{:?}", t.command);
+        reported.extend(t.events);
+    }
+    assert!(reported.iter().any(|e| matches!(e.kind, SafetyEventKind::ContactLost { contact: 1, .. })));
+    assert!(reported.iter().all(|e| e.response == Response::None));
+    assert_eq!(*sup.outcome(), Outcome::Running);
+}
+
+#[test]
+fn a_start_of_the_wrong_length_is_refused_by_name() {
+    let (m, e, k) = leg();
+    let controller =
+        SpatialController::new(m.clone(), e.clone(), k.clone(), qp(), SpatialMethod::WarmActiveSet).unwrap();
+    let monitor = SpatialMonitor::new(m, e, k, vec![], 150.0, SafetyParams::default()).unwrap();
+    let q = Vector::from_row_slice(&[0.3, 0.0, 0.0, -0.2]);
+    let task = Task::lift_and_return(&q, &q, 1.0, FollowerParams::default()).unwrap();
+    let err = SpatialSupervisor::new(controller, monitor, task, Vector::zeros(5)).unwrap_err();
+    assert!(err.to_string().contains("x_eq_m"), "{err}");
+}
