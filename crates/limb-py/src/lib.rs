@@ -13,6 +13,7 @@
 //! - [`control`]: `MpcParams`, `Controller`, `StepResult`, `WaypointFollower`.
 //! - [`qp`]: `QpSolver`, the controller's QP wrapper on its own.
 //! - [`supervisor`]: `Supervisor`, the supervised controller.
+//! - [`spatial`]: `SpatialSupervisor`, the supervised 3D controller.
 //! - [`sim`]: `Simulation`, `run_trial` and their results.
 //! - [`evaluation`]: `evaluate`, `read_records`, `assess`: studies and what they count.
 //! - [`world`]: `run_trial_in`, the trial protocol over a world written in Python.
@@ -32,6 +33,7 @@ pub mod limb;
 pub mod model;
 pub mod qp;
 pub mod sim;
+pub mod spatial;
 pub mod store;
 pub mod supervisor;
 pub mod vec_env;
@@ -54,6 +56,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyWaypointFollower>()?;
     m.add_class::<qp::PyQpSolver>()?;
     m.add_class::<supervisor::PySupervisor>()?;
+    m.add_class::<spatial::PySpatialSupervisor>()?;
     m.add_function(wrap_pyfunction!(supervisor::safety_params, m)?)?;
     m.add_function(wrap_pyfunction!(supervisor::measuring_safety_params, m)?)?;
     m.add_class::<sim::PySimulation>()?;

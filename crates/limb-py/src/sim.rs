@@ -35,7 +35,7 @@ pub(crate) fn trial_config(
 
 /// A trial's `config` argument as a document: a dict, a TOML file's path,
 /// or None (an empty document); `TypeError` for anything else.
-fn config_doc(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> Result<serde_json::Value> {
+pub(crate) fn config_doc(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> Result<serde_json::Value> {
     Ok(match config {
         Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
             let path: String = c.extract()?;

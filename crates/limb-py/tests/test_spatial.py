@@ -26,3 +26,50 @@ def test_bad_3d_input_names_the_field():
         limb_mpc.run_trial(None, "paper", limb="leg3d")
     with pytest.raises(TypeError):
         limb_mpc.run_trial(3, limb="leg3d")
+
+
+def test_the_3d_supervisor_stops_on_unloaded_pads_and_retreats_to_its_start():
+    """Readings no held leg gives (pads carrying nothing, where the
+    effectors' equilibrium is rather than under the leg): the supervisor
+    stops on the first check they trip, holds, lowers the effectors back
+    along what it commanded (each at most the step limit per tick) and
+    ends where it began."""
+    np = pytest.importorskip("numpy")
+    sup = limb_mpc.SpatialSupervisor({"hold_s": 0.5})
+    start = np.array(sup.x_eq)
+    assert start.shape == (6,) and np.all(np.isfinite(start))
+    q = np.array([0.15, 0.0, 0.0, -0.15])
+    step = 0.01  # SpatialQpParams' default step limit, m
+    commands, last = [], start
+    for k in range(1, 80):
+        out = sup.tick(k / 3.0, q + 1e-9 * k, np.zeros(6) + 1e-9 * k, start + 1e-9 * k)
+        x = np.asarray(out["x_eq"])
+        moves = np.linalg.norm((x - last).reshape(2, 3), axis=1)
+        assert moves.max() <= step * (1 + 1e-9), (k, out["command"], moves)
+        commands.append(out["command"])
+        last = x
+        if out["command"] == "done":
+            break
+    assert commands[-1] == "done", commands
+    assert "hold" in commands and sup.outcome == "stopped", (commands, sup.outcome)
+    first = sup.events[0]
+    assert first["response"] in ("hold_then_retreat", "retreat"), first
+    np.testing.assert_allclose(last, start, atol=1e-12)
+
+
+def test_the_3d_supervisors_bad_input_names_the_field():
+    np = pytest.importorskip("numpy")
+    with pytest.raises(limb_mpc.ConfigError, match="holds"):
+        limb_mpc.SpatialSupervisor({"holds": 1.0})
+    with pytest.raises(limb_mpc.LimbError, match="x_eq"):
+        limb_mpc.SpatialSupervisor(None, np.zeros(5))
+    sup = limb_mpc.SpatialSupervisor()
+    with pytest.raises(limb_mpc.LimbError, match="pad_forces_n"):
+        sup.tick(1.0, np.zeros(4), np.zeros(5), np.zeros(6))
+    with pytest.raises(limb_mpc.LimbError, match="q"):
+        sup.tick(1.0, np.zeros(3), np.zeros(6), np.zeros(6))
+    with pytest.raises(TypeError):
+        sup.tick("now", np.zeros(4), np.zeros(6), np.zeros(6))
+    with pytest.raises(TypeError):
+        limb_mpc.SpatialSupervisor(3)
+    assert "pads=2" in repr(sup)

@@ -9,6 +9,8 @@
 //! - [`config`]: [`SpatialWorldConfig`], the world's parameters.
 //! - [`world`]: [`SpatialWorld`], built, stepped at the physics rate and
 //!   sensed as a robot would.
+//! - [`rig`]: [`SpatialRig`], the controller's view of the leg on its
+//!   pads, and the supervisor a trial (or a robot) runs.
 //! - [`trial`]: [`run_spatial_trial`], the lift, hold and return of the
 //!   planar trial.
 //! - [`summary`]: what a trial measured, [`SpatialTrialSummary`].
@@ -20,6 +22,7 @@
 pub mod angles;
 pub mod config;
 pub mod error;
+pub mod rig;
 pub mod study;
 pub mod summary;
 pub mod trial;
@@ -27,5 +30,6 @@ pub mod world;
 
 pub use config::{SpatialEffectorConfig, SpatialWorldConfig};
 pub use error::Sim3dError;
+pub use rig::{SpatialRig, holding_equilibrium};
 pub use trial::{ConeComparison, SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial};
 pub use world::{SpatialSensed, SpatialWorld};

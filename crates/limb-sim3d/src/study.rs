@@ -195,7 +195,7 @@ fn holdable_for_true_leg(cfg: &SpatialTrialConfig) -> Result<bool, Sim3dError> {
         .collect();
     let g = [0.0, -cfg.world.gravity_mps2, 0.0];
     let truth = SpatialModel::new(links, model.contacts().to_vec(), g)?;
-    let (truth, effectors) = crate::trial::controller_pads(&truth, cfg.patch_half_width_m)?;
+    let (truth, effectors) = crate::rig::controller_pads(&truth, cfg.patch_half_width_m)?;
     let n = model.num_contacts();
     let k = effectors.shared_stiffness(&vec![cfg.world.effector.stiffness_n_per_m; n])?;
     let goal = Vector::from_column_slice(&cfg.q_goal_rad);

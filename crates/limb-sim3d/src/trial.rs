@@ -3,19 +3,18 @@
 //! ([`SpatialController`]) at the control rate and the effectors at the
 //! physics rate, and what it measured ([`SpatialTrialSummary`]).
 
-use limb_model::spatial::DIM3;
-use limb_model::{Matrix, SpatialModel, Vector};
+use limb_model::{SpatialModel, Vector};
 use limb_mpc::spatial::{
-    SpatialController, SpatialEffectors, SpatialFriction, SpatialMethod, SpatialQpParams,
+    SpatialEffectors, SpatialFriction, SpatialMeasurement, SpatialQpParams, patch_forces, pending_settling_m,
 };
-use limb_mpc::spatial::{SpatialMeasurement, SpatialMonitor, SpatialSupervisor, spatial_holding};
-use limb_mpc::{FollowerParams, Mode, Outcome, QpSolverUsed, Response, SafetyParams, Task};
+use limb_mpc::{FollowerParams, Mode, Outcome, QpSolverUsed, Response, SafetyParams};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::config::SpatialWorldConfig;
 use crate::error::{Sim3dError, config_err};
-use crate::world::{SpatialSensed, SpatialWorld};
+use crate::rig::{SpatialRig, holding_equilibrium};
+use crate::world::SpatialWorld;
 
 pub use crate::summary::{ConeComparison, SpatialTrialSummary};
 
@@ -126,22 +125,6 @@ fn pad_normals(
         .collect())
 }
 
-/// The effectors' equilibrium positions that hold the nominal leg at `q`
-/// with normal forces alone (`J^T f = G` in least squares, each pad pushing
-/// along its normal), stiffness `k_n_per_m`.
-pub fn holding_equilibrium(model: &SpatialModel, q: &Vector, k_n_per_m: f64) -> Result<Vector, Sim3dError> {
-    let (jac, g) = (model.contact_jacobian(q)?, model.gravity(q)?);
-    let normals = model.normals(q)?;
-    let (m, n) = (model.num_dofs(), model.num_contacts());
-    let a = Matrix::from_fn(m, n, |r, i| -(jac.view((DIM3 * i, 0), (DIM3, m)).transpose() * normals[i])[r]);
-    let normal = a
-        .svd(true, true)
-        .solve(&g, 1e-12)
-        .map_err(|e| Sim3dError::Simulation(format!("no normal forces hold the start: {e}")))?;
-    let x = model.contact_positions(q)?;
-    Ok(Vector::from_fn(DIM3 * n, |r, _| x[r] - normal[r / DIM3] * normals[r / DIM3][r % DIM3] / k_n_per_m))
-}
-
 fn check(cfg: &SpatialTrialConfig) -> Result<(), Sim3dError> {
     cfg.world.validate()?;
     cfg.safety.validate()?;
@@ -171,18 +154,6 @@ fn check(cfg: &SpatialTrialConfig) -> Result<(), Sim3dError> {
     Ok(())
 }
 
-/// The controller's model of the pads of `model` and the effectors that
-/// hold them: each a patch of two points `h` either side of its centre
-/// line, or the model's own points for `h = 0`.
-pub fn controller_pads(model: &SpatialModel, h: f64) -> Result<(SpatialModel, SpatialEffectors), Sim3dError> {
-    let n = model.num_contacts();
-    Ok(if h > 0.0 {
-        (model.with_patches(h)?, SpatialEffectors::patches(n, 2)?)
-    } else {
-        (model.clone(), SpatialEffectors::one_per_contact(n))
-    })
-}
-
 /// One physics step's part of the summary: the normal forces' extremes,
 /// slip, contacts lost (`low` counts each pad's steps in a row off the
 /// limb).
@@ -200,33 +171,6 @@ fn record(world: &SpatialWorld, s: &mut SpatialTrialSummary, low: &mut [usize]) 
         }
     }
     s.dropped |= lost_now == low.len();
-}
-
-/// Each pad's force (stacked `3n`) shared by its patch's two points at
-/// `-h` and `+h` across the face by the lever rule on its centre of
-/// pressure `offsets_m`; unchanged for `h = 0`.
-fn split(forces_n: &Vector, offsets_m: &[f64], h: f64) -> Vector {
-    if h <= 0.0 {
-        return forces_n.clone();
-    }
-    let n = offsets_m.len();
-    let mut out = Vector::zeros(2 * DIM3 * n);
-    for (i, &o) in offsets_m.iter().enumerate() {
-        let plus = (0.5 + o / (2.0 * h)).clamp(0.0, 1.0);
-        let f = forces_n.fixed_rows::<3>(DIM3 * i);
-        out.fixed_rows_mut::<3>(DIM3 * 2 * i).copy_from(&(f * (1.0 - plus)));
-        out.fixed_rows_mut::<3>(DIM3 * (2 * i + 1)).copy_from(&(f * plus));
-    }
-    out
-}
-
-/// Each effector's displacement still to come (stacked `3E`, m): its
-/// equilibrium less its pad's face centre less the pad's force on the limb
-/// over the stiffness `k_n_per_m` (zero once the pad has settled: the
-/// world's impedance carries the pad's weight, so at rest the force on the
-/// limb is `K (x_eq - x)`).
-fn pending_m(sensed: &SpatialSensed, k_n_per_m: f64) -> Vector {
-    &sensed.x_eq - &sensed.contact_m - &sensed.forces_n / k_n_per_m
 }
 
 /// After the supervisor has stopped: the effectors held where they are for
@@ -260,35 +204,16 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
     let mut world = SpatialWorld::new(&cfg.world, &start, &x_eq)?;
     let n = model.num_contacts();
     let h = cfg.patch_half_width_m;
-    let (patches, effectors) = controller_pads(&model, h)?;
-    let stiffness = effectors.shared_stiffness(&vec![k; n])?;
-    let monitor = SpatialMonitor::new(
-        patches.clone(),
-        effectors.clone(),
-        stiffness.clone(),
-        cfg.qp.joint_limits_rad.clone(),
-        cfg.qp.f_discomfort_n,
-        cfg.safety.clone(),
-    )?;
-    let holdable = spatial_holding(&patches, &effectors, &stiffness, &goal, &cfg.qp)?.is_holdable();
+    let rig = SpatialRig::of(cfg)?;
+    let holdable = rig.holdable(&goal, &cfg.qp)?;
     let mut pyramid = match cfg.compare_pyramid_facets {
         Some(facets) => {
             let qp = SpatialQpParams { friction: SpatialFriction::Pyramid { facets }, ..cfg.qp.clone() };
-            let c = SpatialController::new(
-                patches.clone(),
-                effectors.clone(),
-                stiffness.clone(),
-                qp,
-                SpatialMethod::WarmActiveSet,
-            )?;
-            Some((c, patches.clone(), effectors.clone()))
+            Some(rig.controller(qp)?)
         }
         None => None,
     };
-    let controller =
-        SpatialController::new(patches, effectors, stiffness, cfg.qp.clone(), SpatialMethod::WarmActiveSet)?;
-    let task = Task::lift_and_return(&start, &goal, cfg.hold_s, cfg.follower)?;
-    let mut supervisor = SpatialSupervisor::new(controller, monitor, task, x_eq.clone())?;
+    let mut supervisor = rig.supervisor(cfg, x_eq.clone())?;
     let dt = cfg.world.dt_s;
     world.step_n((cfg.settle_s / dt).round() as usize)?;
     let per_tick = ((1.0 / cfg.control_rate_hz) / dt).round().max(1.0) as usize;
@@ -324,8 +249,10 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
     let budget_s = 2.0 * (2.0 * cfg.move_timeout_s + cfg.hold_s);
     loop {
         let sensed = world.sense();
-        let forces = split(&sensed.forces_n, &sensed.pressure_offsets_m, h);
-        let pending = cfg.predict_settling.then(|| pending_m(&sensed, k));
+        let forces = patch_forces(&sensed.forces_n, &sensed.pressure_offsets_m, h)?;
+        let pending = cfg
+            .predict_settling
+            .then(|| pending_settling_m(&sensed.x_eq, &sensed.contact_m, &sensed.forces_n, k));
         let tick = supervisor.tick(SpatialMeasurement {
             t_s: sensed.t_s,
             q: &sensed.q,
@@ -370,13 +297,13 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
             break;
         }
         if let (Some(step), Some(cmd)) = (&tick.step, &tick.task) {
-            if let (Some((other, model, pads)), Some(tally)) = (pyramid.as_mut(), s.pyramid.as_mut()) {
+            if let (Some(other), Some(tally)) = (pyramid.as_mut(), s.pyramid.as_mut()) {
                 let alt = match &pending {
                     Some(p) => other.step_settling(&sensed.q, &forces, p, &cmd.dq_des)?,
                     None => other.step(&sensed.q, &forces, &cmd.dq_des)?,
                 };
                 if step.solver != QpSolverUsed::None && alt.solver != QpSolverUsed::None {
-                    let normals = pad_normals(model, pads, &sensed.q)?;
+                    let normals = pad_normals(&rig.patches, &rig.effectors, &sensed.q)?;
                     tally.add(&step.dx_eq, &alt.dx_eq, &alt.pad_forces_pred_n, &normals, cfg.qp.mu);
                 }
             }

@@ -8,7 +8,7 @@
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 use limb_model::{SpatialModel, Vector};
-use limb_sim3d::trial::holding_equilibrium;
+use limb_sim3d::holding_equilibrium;
 use limb_sim3d::{SpatialTrialConfig, SpatialWorld, SpatialWorldConfig, run_spatial_trial};
 
 fn start() -> Vector {

@@ -32,6 +32,7 @@
 //! active set, sequential QPs for the exact cones, Clarabel behind it),
 //! [`monitor`] (the safety checks that have a meaning in space),
 //! [`supervisor`] (the responses to their events: hold, retreat),
+//! [`readings`] (what the controller reads, from a robot's measurements),
 //! [`holding`] (whether a pose can be held at all).
 
 pub mod controller;
@@ -40,6 +41,7 @@ pub mod effectors;
 pub mod holding;
 pub mod monitor;
 pub mod params;
+pub mod readings;
 pub mod supervisor;
 
 mod conic;
@@ -57,6 +59,7 @@ pub use effectors::SpatialEffectors;
 pub use holding::{SpatialHolding, spatial_holding};
 pub use monitor::{SpatialMonitor, SpatialReading};
 pub use params::{SpatialFriction, SpatialQpParams, SpatialStepLimit};
+pub use readings::{patch_forces, pending_settling_m};
 pub use supervisor::{SpatialMeasurement, SpatialSupervisor, SpatialTick};
 
 use crate::controller::QpSolverUsed;

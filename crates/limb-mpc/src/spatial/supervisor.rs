@@ -165,6 +165,12 @@ impl SpatialSupervisor {
         &self.events
     }
 
+    /// The equilibrium positions last commanded (stacked `3E`, m; at the
+    /// start, those it began with).
+    pub fn commanded(&self) -> &Vector {
+        &self.commanded
+    }
+
     /// The mode it is in.
     pub fn mode(&self) -> Mode {
         self.state.mode()

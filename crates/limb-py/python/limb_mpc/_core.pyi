@@ -318,6 +318,51 @@ class TrialResult:
 
 Preset = Literal["paper", "recommended"]
 
+class SpatialSupervisor:
+    """The supervised 3D controller of the spatial leg on two pads, one tick
+    at a time (``limb_mpc::spatial::SpatialSupervisor`` in Rust): the 3D
+    checks, the stall and time-out rules and the solver's failures, each
+    event answered as ``Supervisor`` answers it (a hold, then the effectors
+    lowered back along their commanded path at the step limit)."""
+    def __init__(
+        self,
+        config: Union[None, dict[str, Any], str] = None,
+        x_eq: Optional[ArrayLike] = None,
+    ) -> None:
+        """`config` a `SpatialTrialConfig` dict or TOML path, as
+        `run_trial(limb="leg3d")` takes (unknown keys raise ConfigError);
+        `x_eq` the effectors' equilibrium positions at the start (stacked 3
+        per pad, m), by default those that hold the model at the start."""
+        ...
+    def tick(
+        self,
+        t_s: float,
+        q: ArrayLike,
+        pad_forces_n: ArrayLike,
+        pads_m: ArrayLike,
+        pressure_offsets_m: Optional[ArrayLike] = None,
+        x_eq: Optional[ArrayLike] = None,
+    ) -> dict[str, Any]:
+        """One tick: the joint coordinates `q` (hip flexion, abduction,
+        rotation, knee; rad), each pad's force on the limb (stacked 3 per
+        pad, N), the pads' face centres (m), where across each face the
+        force acts (m from its centre line; None: the centre) and the
+        effectors' equilibrium now for the settling prediction (None: the
+        last command). Returns ``command`` ("move", "hold", "retreat",
+        "done"), ``x_eq`` (the equilibrium positions to command), ``mode``
+        and ``events`` (flat dicts: ``t_s``, ``kind``, its fields,
+        ``response``)."""
+        ...
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        """Every event so far."""
+    @property
+    def outcome(self) -> str:
+        """``"running"``, ``"completed"`` or ``"stopped"``."""
+    @property
+    def x_eq(self) -> Array:
+        """The equilibrium positions last commanded (stacked 3 per pad, m)."""
+
 class SpatialTrialResult:
     """A finished 3D trial (`run_trial(limb="leg3d")`): its `summary`."""
     @property

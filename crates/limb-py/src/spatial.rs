@@ -1,0 +1,153 @@
+//! `SpatialSupervisor`: the 3D controller, its lift-and-return task and the
+//! 3D safety checks (`limb_mpc::spatial::SpatialSupervisor`), one tick at a
+//! time, built from a `SpatialTrialConfig` as the 3D trial builds it
+//! (`limb_sim3d::SpatialRig`).
+
+use std::sync::Mutex;
+
+use limb_mpc::Command;
+use limb_mpc::spatial::{SpatialMeasurement, SpatialSupervisor, patch_forces, pending_settling_m};
+use limb_sim3d::{SpatialRig, SpatialTrialConfig, holding_equilibrium};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{guard, lock, real_vector, to_py, vec_out};
+use crate::errors::Result;
+
+/// The supervised 3D controller of the spatial leg on two pads: the way to
+/// run it on a robot. See `limb_mpc::spatial::SpatialSupervisor` (Rust).
+#[pyclass(name = "SpatialSupervisor", module = "limb_mpc._core", frozen)]
+pub struct PySpatialSupervisor {
+    inner: Mutex<SpatialSupervisor>,
+    cfg: SpatialTrialConfig,
+    pads: usize,
+    dofs: usize,
+}
+
+#[pymethods]
+impl PySpatialSupervisor {
+    /// `SpatialSupervisor(config=None, x_eq=None)`: the lift of `config` (a
+    /// `SpatialTrialConfig` dict or TOML path, as `run_trial(limb="leg3d")`
+    /// takes: `q_start_rad`, `q_goal_rad`, `hold_s`, `qp`, `follower`,
+    /// `safety`, `patch_half_width_m`, the effectors' stiffness in
+    /// `world.effector`; unknown keys raise ConfigError), the effectors'
+    /// equilibrium positions at `x_eq` (stacked 3 per pad, m) when it
+    /// begins; None: those that hold the model at the start with normal
+    /// forces alone.
+    #[new]
+    #[pyo3(signature = (config=None, x_eq=None))]
+    fn new(
+        py: Python<'_>,
+        config: Option<&Bound<'_, PyAny>>,
+        x_eq: Option<&Bound<'_, PyAny>>,
+    ) -> Result<Self> {
+        let doc = crate::sim::config_doc(py, config)?;
+        let cfg: SpatialTrialConfig = limb_sim::parse::from_value(doc)?;
+        let rig = SpatialRig::of(&cfg)?;
+        let pads = rig.effectors.num_effectors();
+        let x_eq = match x_eq.filter(|x| !x.is_none()) {
+            Some(x) => real_vector(py, "x_eq", x, Some(3 * pads))?,
+            None => {
+                let start = limb_model::Vector::from_column_slice(&cfg.q_start_rad);
+                holding_equilibrium(
+                    &limb_model::SpatialModel::leg(),
+                    &start,
+                    cfg.world.effector.stiffness_n_per_m,
+                )?
+            }
+        };
+        let inner = rig.supervisor(&cfg, x_eq)?;
+        Ok(Self { inner: Mutex::new(inner), dofs: rig.patches.num_dofs(), cfg, pads })
+    }
+
+    /// One tick at time `t_s` with the measured joint coordinates `q` (hip
+    /// flexion, abduction, rotation, knee; rad), each pad's force on the
+    /// limb `pad_forces_n` (stacked 3 per pad, N: an F/T sensor's
+    /// resultant), where across each pad's face it acts
+    /// `pressure_offsets_m` (one per pad, m from the face's centre line;
+    /// None: the centre), the pads' face centres `pads_m` (stacked 3 per
+    /// pad, m) and, for the settling prediction (`predict_settling`), the
+    /// effectors' equilibrium positions now `x_eq` (None: the last
+    /// command). Returns a dict: `command` (`"move"`, `"hold"`,
+    /// `"retreat"`, `"done"`), `x_eq` (the equilibrium positions to
+    /// command), `mode` and `events` (flat dicts: `t_s`, `kind`, its
+    /// fields, `response`).
+    #[pyo3(signature = (t_s, q, pad_forces_n, pads_m, pressure_offsets_m=None, x_eq=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn tick<'py>(
+        &self,
+        py: Python<'py>,
+        t_s: f64,
+        q: &Bound<'py, PyAny>,
+        pad_forces_n: &Bound<'py, PyAny>,
+        pads_m: &Bound<'py, PyAny>,
+        pressure_offsets_m: Option<&Bound<'py, PyAny>>,
+        x_eq: Option<&Bound<'py, PyAny>>,
+    ) -> Result<Bound<'py, PyDict>> {
+        let nd = 3 * self.pads;
+        let q = real_vector(py, "q", q, Some(self.dofs))?;
+        let pad_forces = real_vector(py, "pad_forces_n", pad_forces_n, Some(nd))?;
+        let pads = real_vector(py, "pads_m", pads_m, Some(nd))?;
+        let offsets = match pressure_offsets_m.filter(|o| !o.is_none()) {
+            Some(o) => real_vector(py, "pressure_offsets_m", o, Some(self.pads))?.as_slice().to_vec(),
+            None => vec![0.0; self.pads],
+        };
+        let x_eq = x_eq.filter(|x| !x.is_none()).map(|x| real_vector(py, "x_eq", x, Some(nd))).transpose()?;
+        let forces = patch_forces(&pad_forces, &offsets, self.cfg.patch_half_width_m)?;
+        let tick = {
+            let mut sup = lock(py, "SpatialSupervisor", &self.inner)?;
+            let pending = match (self.cfg.predict_settling, x_eq) {
+                (false, _) => None,
+                (true, Some(x)) => Some(x),
+                (true, None) => Some(sup.commanded().clone()),
+            }
+            .map(|x| pending_settling_m(&x, &pads, &pad_forces, self.cfg.world.effector.stiffness_n_per_m));
+            let m = SpatialMeasurement {
+                t_s,
+                q: &q,
+                forces_n: &forces,
+                pads_m: &pads,
+                pending_m: pending.as_ref(),
+            };
+            // A tick takes tens of microseconds: it runs with the GIL held.
+            guard(py, || sup.tick(m))?
+        };
+        let d = PyDict::new(py);
+        let name = match &tick.command {
+            Command::Move { .. } => "move",
+            Command::Hold { .. } => "hold",
+            Command::Retreat { .. } => "retreat",
+            Command::Done { .. } => "done",
+        };
+        d.set_item("command", name)?;
+        d.set_item("x_eq", vec_out(py, tick.command.x_eq()))?;
+        d.set_item("mode", to_py(py, &tick.mode)?)?;
+        d.set_item("events", crate::convert::events_to_py(py, &tick.events)?)?;
+        Ok(d)
+    }
+
+    /// Every event so far (list of dicts).
+    #[getter]
+    fn events<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        let sup = lock(py, "SpatialSupervisor", &self.inner)?;
+        Ok(crate::convert::events_to_py(py, sup.events())?)
+    }
+
+    /// `"running"`, `"completed"` or `"stopped"`.
+    #[getter]
+    fn outcome<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        let sup = lock(py, "SpatialSupervisor", &self.inner)?;
+        Ok(to_py(py, sup.outcome())?)
+    }
+
+    /// The equilibrium positions last commanded (stacked 3 per pad, m).
+    #[getter]
+    fn x_eq<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        let sup = lock(py, "SpatialSupervisor", &self.inner)?;
+        Ok(vec_out(py, sup.commanded()).into_any())
+    }
+
+    fn __repr__(&self) -> String {
+        format!("SpatialSupervisor(pads={}, joints={})", self.pads, self.dofs)
+    }
+}
