@@ -88,7 +88,8 @@ fn supervisor() -> Supervisor {
 
 /// Supervised less bare time of `iters` pairs of lifts, each pair run back
 /// to back from fresh parts (set up outside the timing), the first of the
-/// pair alternating. Saturates at zero should the bare runs be the slower.
+/// pair alternating. Criterion needs a positive time: a sample whose bare
+/// runs were the slower in all counts as 1 ns (an upward bias only).
 fn paired_difference(seq: &[Measurement], iters: u64) -> Duration {
     let (mut bare, mut supervised) = (Duration::ZERO, Duration::ZERO);
     for i in 0..iters {
@@ -115,7 +116,7 @@ fn paired_difference(seq: &[Measurement], iters: u64) -> Duration {
             drop((kept_b, kept_s));
         }
     }
-    supervised.saturating_sub(bare)
+    supervised.saturating_sub(bare).max(Duration::from_nanos(1))
 }
 
 fn bench(c: &mut Criterion) {
