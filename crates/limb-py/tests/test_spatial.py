@@ -61,6 +61,8 @@ def test_the_3d_supervisors_bad_input_names_the_field():
     np = pytest.importorskip("numpy")
     with pytest.raises(limb_mpc.ConfigError, match="holds"):
         limb_mpc.SpatialSupervisor({"holds": 1.0})
+    with pytest.raises(limb_mpc.ConfigError, match="q_goal_rad"):
+        limb_mpc.SpatialSupervisor({"q_goal_rad": [0.1, 0.2]})
     with pytest.raises(limb_mpc.LimbError, match="x_eq"):
         limb_mpc.SpatialSupervisor(None, np.zeros(5))
     sup = limb_mpc.SpatialSupervisor()

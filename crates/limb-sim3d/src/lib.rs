@@ -9,6 +9,7 @@
 //! - [`config`]: [`SpatialWorldConfig`], the world's parameters.
 //! - [`world`]: [`SpatialWorld`], built, stepped at the physics rate and
 //!   sensed as a robot would.
+//! - [`spec`]: [`SpatialTrialConfig`], what one trial is.
 //! - [`rig`]: [`SpatialRig`], the controller's view of the leg on its
 //!   pads, and the supervisor a trial (or a robot) runs.
 //! - [`trial`]: [`run_spatial_trial`], the lift, hold and return of the
@@ -23,6 +24,7 @@ pub mod angles;
 pub mod config;
 pub mod error;
 pub mod rig;
+pub mod spec;
 pub mod study;
 pub mod summary;
 pub mod trial;

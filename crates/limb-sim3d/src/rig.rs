@@ -14,7 +14,7 @@ use limb_mpc::spatial::{
 };
 
 use crate::error::Sim3dError;
-use crate::trial::SpatialTrialConfig;
+use crate::spec::SpatialTrialConfig;
 
 /// The effectors' equilibrium positions that hold the nominal leg at `q`
 /// with normal forces alone (`J^T f = G` in least squares, each pad pushing
@@ -59,8 +59,9 @@ pub struct SpatialRig {
 impl SpatialRig {
     /// The rig of `cfg`: the spatial leg, its pads as patches of
     /// `patch_half_width_m`, each effector's impedance of the world's
-    /// stiffness.
+    /// stiffness; an error naming the field `cfg` has out of its range.
     pub fn of(cfg: &SpatialTrialConfig) -> Result<Self, Sim3dError> {
+        crate::spec::check(cfg)?;
         let model = SpatialModel::leg();
         let (patches, effectors) = controller_pads(&model, cfg.patch_half_width_m)?;
         let k = cfg.world.effector.stiffness_n_per_m;

@@ -7,13 +7,13 @@ use limb_model::{SpatialModel, Vector};
 use limb_mpc::spatial::{
     SpatialEffectors, SpatialFriction, SpatialMeasurement, SpatialQpParams, patch_forces, pending_settling_m,
 };
-use limb_mpc::{FollowerParams, Mode, Outcome, QpSolverUsed, Response, SafetyParams};
+use limb_mpc::{Mode, Outcome, QpSolverUsed, Response};
 use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
 
-use crate::config::SpatialWorldConfig;
-use crate::error::{Sim3dError, config_err};
+use crate::error::Sim3dError;
 use crate::rig::{SpatialRig, holding_equilibrium};
+use crate::spec::check;
+pub use crate::spec::{STABILITY_MARGIN_NM_PER_RAD, SpatialTrialConfig};
 use crate::world::SpatialWorld;
 
 pub use crate::summary::{ConeComparison, SpatialTrialSummary};
@@ -27,92 +27,6 @@ pub const CONTACT_LOST_BELOW_N: f64 = 0.5;
 /// bounce at 1 kHz, shorter than one control period).
 pub const CONTACT_LOST_STEPS: usize = 50;
 
-/// The 3D trial's stability margin, N m/rad: 0, the first-order boundary
-/// of static stability itself (where the equilibrium folds and the leg
-/// buckles), chosen from no outcome. The planar recommended margin (3 N
-/// m/rad, `limb_mpc::RECOMMENDED_MIN_STABILITY_NM_PER_RAD`) was chosen on
-/// the planar tuning set; the 3D leg's weakest mode, its roll on the
-/// patches, is held by less than that at the start (2.5 N m/rad at K =
-/// 1000 N/m), and with it the lifts stalled where the stability could not
-/// rise. A positive 3D margin wants a 3D tuning set.
-pub const STABILITY_MARGIN_NM_PER_RAD: f64 = 0.0;
-
-/// One 3D trial.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SpatialTrialConfig {
-    /// The world.
-    pub world: SpatialWorldConfig,
-    /// The start: hip flexion, abduction, rotation, knee, rad.
-    pub q_start_rad: Vec<f64>,
-    /// The goal, rad.
-    pub q_goal_rad: Vec<f64>,
-    /// Held at the goal, s.
-    pub hold_s: f64,
-    /// The pads settle under the leg for this long before the lift, s.
-    pub settle_s: f64,
-    /// The controller's rate, Hz (the paper's 3 Hz).
-    pub control_rate_hz: f64,
-    /// A move that has not reached its goal after this long ends the trial, s.
-    pub move_timeout_s: f64,
-    /// The 3D QP (by default with the leg's joint ranges,
-    /// `limb_model::spatial::LEG3D_RANGES_RAD`, as Eq. 10's limits, and the
-    /// stability row at [`STABILITY_MARGIN_NM_PER_RAD`]).
-    pub qp: SpatialQpParams,
-    /// The waypoint follower.
-    pub follower: FollowerParams,
-    /// The supervisor's limits (the planar `SafetyParams`, of which the 3D
-    /// checks read theirs: `limb_mpc::spatial::SpatialMonitor`). On an
-    /// event `limb_mpc::spatial::SpatialSupervisor` responds (a hold, the
-    /// retreat along the path); when it is done the effectors hold where it
-    /// left them for `hold_after_stop_s` and the trial ends.
-    pub safety: SafetyParams,
-    /// How long the effectors hold after a safety stop before the trial
-    /// ends, s: long enough to see what the stop leaves (a limb that keeps
-    /// falling is harm).
-    pub hold_after_stop_s: f64,
-    /// The controller's model of each pad: a patch of two contact points
-    /// this far either side of the pad's centre line, m (half the pad's
-    /// face width: the tissue pressed flat under it); 0: one point.
-    pub patch_half_width_m: f64,
-    /// Also solve every step with Eq. 12 as the paper's pyramid of this
-    /// many facets (the same state, its own warm-started controller) and
-    /// measure the two side by side ([`SpatialTrialSummary::pyramid`]); the
-    /// step commanded is still `qp`'s. None: no comparison.
-    pub compare_pyramid_facets: Option<usize>,
-    /// Build each step around the state the limb settles to under the
-    /// present equilibrium positions (`SpatialController::step_settling`,
-    /// the planar `recommended()` preset's `predict_settling`): the pads'
-    /// impedances lag their equilibrium by `D / K` (0.6 s at the defaults),
-    /// longer than a control period. Default true.
-    pub predict_settling: bool,
-}
-
-impl Default for SpatialTrialConfig {
-    fn default() -> Self {
-        Self {
-            world: SpatialWorldConfig::default(),
-            q_start_rad: vec![0.15, 0.0, 0.0, -0.15],
-            q_goal_rad: vec![0.45, 0.15, 0.0, -0.3],
-            hold_s: 2.0,
-            settle_s: 1.0,
-            control_rate_hz: 3.0,
-            move_timeout_s: 60.0,
-            qp: SpatialQpParams {
-                joint_limits_rad: limb_model::spatial::LEG3D_RANGES_RAD.to_vec(),
-                min_stability_nm_per_rad: Some(STABILITY_MARGIN_NM_PER_RAD),
-                ..SpatialQpParams::default()
-            },
-            follower: FollowerParams::default(),
-            patch_half_width_m: 0.075,
-            compare_pyramid_facets: None,
-            predict_settling: true,
-            safety: SafetyParams::default(),
-            hold_after_stop_s: 2.0,
-        }
-    }
-}
-
 /// Each pad's outward unit normal at `q`: the mean of its points'.
 fn pad_normals(
     model: &SpatialModel,
@@ -123,35 +37,6 @@ fn pad_normals(
     Ok((0..effectors.num_effectors())
         .map(|e| effectors.contacts_of(e).map(|i| normals[i]).sum::<Vector3<f64>>().normalize())
         .collect())
-}
-
-fn check(cfg: &SpatialTrialConfig) -> Result<(), Sim3dError> {
-    cfg.world.validate()?;
-    cfg.safety.validate()?;
-    for (field, v) in [
-        ("hold_s", cfg.hold_s),
-        ("settle_s", cfg.settle_s),
-        ("patch_half_width_m", cfg.patch_half_width_m),
-        ("hold_after_stop_s", cfg.hold_after_stop_s),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(config_err(field, format!("must be finite and non-negative, got {v}")));
-        }
-    }
-    for (field, v) in [("control_rate_hz", cfg.control_rate_hz), ("move_timeout_s", cfg.move_timeout_s)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(config_err(field, format!("must be finite and positive, got {v}")));
-        }
-    }
-    if 1.0 / cfg.control_rate_hz < cfg.world.dt_s {
-        return Err(config_err("control_rate_hz", "must be below the physics rate"));
-    }
-    for (field, q) in [("q_start_rad", &cfg.q_start_rad), ("q_goal_rad", &cfg.q_goal_rad)] {
-        if q.len() != 4 || !q.iter().all(|v| v.is_finite()) {
-            return Err(config_err(field, format!("needs 4 finite angles (hip z, y, x; knee), got {q:?}")));
-        }
-    }
-    Ok(())
 }
 
 /// One physics step's part of the summary: the normal forces' extremes,
