@@ -59,7 +59,7 @@ pub struct SpatialTrialConfig {
     pub patch_half_width_m: f64,
     /// Also solve every step with Eq. 12 as the paper's pyramid of this
     /// many facets (the same state, its own warm-started controller) and
-    /// measure the two side by side ([`SpatialTrialSummary::pyramid`]); the
+    /// measure the two side by side ([`crate::SpatialTrialSummary::pyramid`]); the
     /// step commanded is still `qp`'s. None: no comparison.
     pub compare_pyramid_facets: Option<usize>,
     /// Build each step around the state the limb settles to under the

@@ -1,7 +1,8 @@
 //! One trial in the 3D world ([`run_spatial_trial`]): the planar trial's
-//! protocol (place, settle, lift, hold, return) with the 3D controller
-//! ([`SpatialController`]) at the control rate and the effectors at the
-//! physics rate, and what it measured ([`SpatialTrialSummary`]).
+//! protocol (place, settle, lift, hold, return) with the supervised 3D
+//! controller (`limb_mpc::spatial::SpatialSupervisor`) at the control rate
+//! and the effectors at the physics rate, and what it measured
+//! ([`SpatialTrialSummary`]).
 
 use limb_model::{SpatialModel, Vector};
 use limb_mpc::spatial::{
