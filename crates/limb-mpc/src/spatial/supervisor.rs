@@ -243,7 +243,8 @@ impl SpatialSupervisor {
                     };
                     self.failed_steps =
                         if st.solver == QpSolverUsed::None { self.failed_steps + 1 } else { 0 };
-                    if self.failed_steps >= self.params.solver_failure_ticks {
+                    // Reported once per streak (acted on when enforcing).
+                    if self.failed_steps == self.params.solver_failure_ticks {
                         let kind = SafetyEventKind::SolverFailure {
                             ticks: self.failed_steps,
                             status: format!("{:?}", st.status),
