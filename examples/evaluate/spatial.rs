@@ -20,7 +20,8 @@ pub fn spatial_section(path: &Path, md: &mut String) -> Res<()> {
         md,
         "The paper's formulation in 3D (Eq. 11 and 12 on the sphere and the exact cones; `limb_mpc::spatial`) \
          on the spatial leg (hip flexion, abduction and rotation, the knee) in the Rapier 3D world \
-         (`crates/limb-sim3d`), each pad a two-point patch, with the 3D checks of `SpatialMonitor` and `ProgressCheck`. Counted \
+         (`crates/limb-sim3d`), each pad a two-point patch, supervised by `SpatialSupervisor` (the 3D checks of `SpatialMonitor`, \
+         the stall and time-out rules, the solver's failures; a hold, then the retreat along the commanded path). Counted \
          from the {} records in `{}` (`cargo run --release --example study3d -- --doc docs/results_3d.md`); \
          every trial, the setting and the criteria are on docs/results_3d.md.\n",
         h.trials,
