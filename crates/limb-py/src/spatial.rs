@@ -5,7 +5,6 @@
 
 use std::sync::Mutex;
 
-use limb_mpc::Command;
 use limb_mpc::spatial::{SpatialMeasurement, SpatialSupervisor, patch_forces, pending_settling_m};
 use limb_sim3d::{SpatialRig, SpatialTrialConfig, holding_equilibrium};
 use pyo3::prelude::*;
@@ -112,17 +111,7 @@ impl PySpatialSupervisor {
             // A tick takes tens of microseconds: it runs with the GIL held.
             guard(py, || sup.tick(m))?
         };
-        let d = PyDict::new(py);
-        let name = match &tick.command {
-            Command::Move { .. } => "move",
-            Command::Hold { .. } => "hold",
-            Command::Retreat { .. } => "retreat",
-            Command::Done { .. } => "done",
-        };
-        d.set_item("command", name)?;
-        d.set_item("x_eq", vec_out(py, tick.command.x_eq()))?;
-        d.set_item("mode", to_py(py, &tick.mode)?)?;
-        d.set_item("events", crate::convert::events_to_py(py, &tick.events)?)?;
+        let d = crate::supervisor::command_dict(py, &tick.command, tick.mode, &tick.events)?;
         Ok(d)
     }
 

@@ -131,17 +131,7 @@ impl PySupervisor {
             let mut sup = lock(py, "Supervisor", &self.inner)?;
             guard(py, || sup.tick(&m))?
         };
-        let d = PyDict::new(py);
-        let name = match &tick.command {
-            Command::Move { .. } => "move",
-            Command::Hold { .. } => "hold",
-            Command::Retreat { .. } => "retreat",
-            Command::Done { .. } => "done",
-        };
-        d.set_item("command", name)?;
-        d.set_item("x_eq", vec_out(py, tick.command.x_eq()))?;
-        d.set_item("mode", to_py(py, &tick.mode)?)?;
-        d.set_item("events", crate::convert::events_to_py(py, &tick.events)?)?;
+        let d = command_dict(py, &tick.command, tick.mode, &tick.events)?;
         d.set_item("readings", to_py(py, &tick.readings)?)?;
         Ok(d)
     }
@@ -178,6 +168,30 @@ impl PySupervisor {
     fn __repr__(&self) -> String {
         format!("Supervisor(links={}, contacts={})", self.links, self.contacts)
     }
+}
+
+/// A tick's answer as the bindings return it: `command` (`"move"`,
+/// `"hold"`, `"retreat"`, `"done"`), `x_eq` (the equilibrium positions to
+/// command), `mode` and `events` (flat dicts). Shared by `Supervisor` and
+/// `SpatialSupervisor`.
+pub(crate) fn command_dict<'py>(
+    py: Python<'py>,
+    command: &Command,
+    mode: limb_mpc::Mode,
+    events: &[limb_mpc::SafetyEvent],
+) -> Result<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let name = match command {
+        Command::Move { .. } => "move",
+        Command::Hold { .. } => "hold",
+        Command::Retreat { .. } => "retreat",
+        Command::Done { .. } => "done",
+    };
+    d.set_item("command", name)?;
+    d.set_item("x_eq", vec_out(py, command.x_eq()))?;
+    d.set_item("mode", to_py(py, &mode)?)?;
+    d.set_item("events", crate::convert::events_to_py(py, events)?)?;
+    Ok(d)
 }
 
 /// The supervisor's limits: the defaults, fitted to `limb` when given
