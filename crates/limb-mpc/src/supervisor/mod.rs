@@ -107,6 +107,11 @@ pub struct Supervisor {
     /// The mode and task phase of the last tick: a change starts a new
     /// phase of the monitor ([`SafetyMonitor::begin_phase`]).
     phase: Option<(Mode, usize)>,
+    /// The retreat's move back to where the task began, followed with the
+    /// controller (made on the retreat's first tick).
+    return_task: Option<Task>,
+    /// The move back has reached the start: the path from there on.
+    return_reached: bool,
 }
 
 impl Supervisor {
@@ -176,6 +181,8 @@ impl Supervisor {
             prediction_untrusted: false,
             solver_failures: 0,
             progress: ProgressCheck::default(),
+            return_task: None,
+            return_reached: false,
             stalled_now: None,
             progress_reported: None,
             pending: Vec::new(),
