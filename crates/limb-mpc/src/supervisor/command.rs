@@ -23,7 +23,8 @@ pub enum Command {
         /// The equilibrium positions, m.
         x_eq: Vector,
     },
-    /// Lowering the limb back along its path: move the equilibrium positions here.
+    /// Taking the limb back to where the task began: move the equilibrium
+    /// positions here.
     Retreat {
         /// The new equilibrium positions, m.
         x_eq: Vector,
@@ -63,7 +64,7 @@ pub enum Mode {
     Holding,
     /// Holding still until the sensors read sanely again.
     SensorHold,
-    /// Lowering the limb back along its path.
+    /// Taking the limb back to where the task began.
     Retreating,
     /// Finished.
     Done,

@@ -1,14 +1,7 @@
 //! The supervisor's responses: its one transition function (an event's
-//! response against the current state) and the retreat: the controller
-//! taking the limb back to where the task began, each step a solved QP's
-//! (its joint limits, friction cones and stability margin holding the limb
-//! on the way down as on the way up) until the limb is there, and on a
-//! tick it cannot (and from there on), the next equilibrium back along the
-//! path the limb was lifted by, at most the step limit per tick, to the
-//! equilibrium the task began at. Replaying the path alone is open loop: near a fold
-//! (a straight knee) the same equilibrium positions can hold the limb in
-//! another configuration than on the way up, and lowering them drives the
-//! knee past its limit.
+//! response against the current state) and the retreat, the controller's
+//! move back to the task's start with the recorded path replayed on a tick
+//! it cannot make (the module docs of [`crate::supervisor`] say when and why).
 
 use super::{Outcome, State, Supervisor};
 use crate::Vector;
