@@ -157,7 +157,7 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
             "tick {t}: {ev:?}"
         );
     }
-    // Bad readings are errors naming the field.
+    // Readings of the wrong size are errors naming the field.
     let err = mon
         .check(SpatialReading {
             t_s: 0.0,
@@ -168,8 +168,10 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
         })
         .unwrap_err();
     assert!(err.to_string().contains("reading"), "{err}");
+    // Non-finite forces are a sensor fault, as in the plane.
     let nan = Vector::from_element(12, f64::NAN);
-    let err = mon
+    let mut mon = monitor(SafetyParams::default(), 1000.0);
+    let ev = mon
         .check(SpatialReading {
             t_s: 0.0,
             prediction: Prediction::Restart,
@@ -177,8 +179,12 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
             forces_n: &nan,
             pads_m: &pads,
         })
-        .unwrap_err();
-    assert!(err.to_string().contains("forces_n"), "{err}");
+        .unwrap();
+    assert_eq!(
+        ev,
+        vec![SafetyEventKind::Sensor { sensor: Sensor::Forces, fault: SensorFault::NonFinite }],
+        "{ev:?}"
+    );
 }
 
 #[test]
@@ -301,12 +307,17 @@ fn the_monitor_raises_force_rates_and_mismatched_predictions() {
     // the default limit at the window's third tick of three.
     assert!((0.2..0.3).contains(&limb_mpc::safety::DEFAULT_MISMATCH_RAD));
     assert_eq!(first, Some(baseline + window - 1));
-    // Time must advance, and a prediction must have the angles' length.
+    // A clock that does not advance is a sensor fault; a prediction must
+    // have the angles' length.
     let mut clock = monitor(exact, 1000.0);
     assert!(read(&mut clock, 1.0, Prediction::Restart, &f).is_empty());
     let stale =
         SpatialReading { t_s: 1.0, prediction: Prediction::Restart, q: &q, forces_n: &f, pads_m: &pads };
-    assert!(clock.check(stale).unwrap_err().to_string().contains("t_s"));
+    let ev = clock.check(stale).unwrap();
+    assert!(
+        ev.contains(&SafetyEventKind::Sensor { sensor: Sensor::Time, fault: SensorFault::TimeNotAdvancing }),
+        "{ev:?}"
+    );
     let short = Vector::zeros(2);
     let bad = SpatialReading {
         t_s: 2.0,

@@ -13,7 +13,10 @@ use limb_mpc::spatial::{
     SpatialController, SpatialEffectors, SpatialHolding, SpatialMeasurement, SpatialMethod, SpatialMonitor,
     SpatialQpParams, SpatialSupervisor, spatial_holding,
 };
-use limb_mpc::{Command, FollowerParams, Mode, Outcome, Response, SafetyEventKind, SafetyParams, Task};
+use limb_mpc::{
+    Command, FollowerParams, Mode, Outcome, Response, SafetyEvent, SafetyEventKind, SafetyParams, Sensor,
+    SensorFault, Task,
+};
 
 const DT: f64 = 1.0 / 3.0;
 
@@ -168,4 +171,65 @@ fn a_start_of_the_wrong_length_is_refused_by_name() {
     let task = Task::lift_and_return(&q, &q, 1.0, FollowerParams::default()).unwrap();
     let err = SpatialSupervisor::new(controller, monitor, task, Vector::zeros(5)).unwrap_err();
     assert!(err.to_string().contains("x_eq_m"), "{err}");
+}
+
+#[test]
+fn a_reading_that_cannot_be_true_holds_the_effectors_until_the_sensors_recover() {
+    // As the planar supervisor: non-finite forces are a sensor fault, not
+    // an error; the effectors hold still until sensor_recovery_ticks sane
+    // readings in a row, then the retreat begins.
+    let (q, f, pads, mut sup) = setup(SafetyParams::default());
+    let nan = Vector::from_element(f.len(), f64::NAN);
+    let mut held_at = None;
+    for tick in 1..=12 {
+        let live = |v: &Vector| v.add_scalar(1e-9 * tick as f64);
+        let forces = if tick == 3 { nan.clone() } else { live(&f) };
+        let (q, p) = (live(&q), live(&pads));
+        let m = SpatialMeasurement {
+            t_s: tick as f64 * DT,
+            q: &q,
+            forces_n: &forces,
+            pads_m: &p,
+            pending_m: None,
+        };
+        let t = sup.tick(m).unwrap();
+        let recovery = SafetyParams::default().sensor_recovery_ticks;
+        match tick {
+            1 | 2 => assert!(matches!(t.command, Command::Move { .. }), "{:?}", t.command),
+            3 => {
+                assert!(
+                    matches!(
+                        t.events[..],
+                        [SafetyEvent {
+                            kind: SafetyEventKind::Sensor {
+                                sensor: Sensor::Forces,
+                                fault: SensorFault::NonFinite
+                            },
+                            response: Response::HoldUntilSane,
+                            ..
+                        }]
+                    ),
+                    "{:?}",
+                    t.events
+                );
+                assert_eq!(t.mode, Mode::SensorHold);
+                held_at = Some(t.command.x_eq().clone());
+            }
+            k if k <= 3 + recovery => {
+                assert_eq!(t.command, Command::Hold { x_eq: held_at.clone().unwrap() });
+            }
+            _ => {
+                assert!(
+                    matches!(t.command, Command::Retreat { .. } | Command::Done { .. }),
+                    "{:?}",
+                    t.command
+                );
+                if t.command.is_done() {
+                    assert_eq!(t.command.x_eq(), &pads, "the retreat ends where the task began");
+                    return;
+                }
+            }
+        }
+    }
+    panic!("the retreat did not end");
 }

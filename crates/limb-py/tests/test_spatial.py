@@ -75,3 +75,18 @@ def test_the_3d_supervisors_bad_input_names_the_field():
     with pytest.raises(TypeError):
         limb_mpc.SpatialSupervisor(3)
     assert "pads=2" in repr(sup)
+
+
+def test_a_3d_reading_that_cannot_be_true_holds_as_in_the_plane():
+    """Non-finite pad forces are a sensor fault (held until the sensors
+    read sanely again), not an error, as in the planar supervisor."""
+    np = pytest.importorskip("numpy")
+    sup = limb_mpc.SpatialSupervisor()
+    start = np.array(sup.x_eq)
+    q = np.array([0.15, 0.0, 0.0, -0.15])
+    out = sup.tick(1 / 3, q, np.full(6, np.nan), start)
+    assert out["command"] == "hold", out
+    event = out["events"][0]
+    assert event["kind"] == "sensor" and event["fault"] == "non_finite", event
+    assert event["sensor"] == "forces" and event["response"] == "hold_until_sane", event
+    np.testing.assert_array_equal(np.asarray(out["x_eq"]), start)

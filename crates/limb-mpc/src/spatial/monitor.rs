@@ -21,8 +21,9 @@
 //!   `min_measured_stability_nm_per_rad` for `unstable_ticks` ticks;
 //! - the friction check, when `friction_tolerance` is set, on the exact
 //!   cone: `|f_t| / N` above it for `friction_ticks` ticks;
-//! - readings that cannot be true, a channel frozen or jumping (the rules
-//!   of [`crate::safety::checks::sensors`]): then only those are reported,
+//! - readings that cannot be true, a channel non-finite, frozen or
+//!   jumping, or a clock that does not advance (the rules of
+//!   [`crate::safety::checks::sensors`]): then only those are reported,
 //!   and the tick is not one the next is compared with.
 //!
 //! A pad's force is its points' resultant; its normal the mean of its
@@ -152,7 +153,9 @@ impl SpatialMonitor {
         self.last_sane = None;
     }
 
-    /// This tick's events (empty: none).
+    /// This tick's events (empty: none). Errors only on readings of the
+    /// wrong size (naming the field); a non-finite reading is a sensor
+    /// fault, as the planar monitor has it.
     pub fn check(&mut self, r: SpatialReading<'_>) -> Result<Vec<SafetyEventKind>, MpcError> {
         let (n, ne) = (self.model.num_contacts(), self.effectors.num_effectors());
         if r.forces_n.len() != DIM3 * n || r.pads_m.len() != DIM3 * ne {
@@ -161,23 +164,12 @@ impl SpatialMonitor {
                 reason: format!("needs {} forces and {} pad coordinates", DIM3 * n, DIM3 * ne),
             });
         }
-        self.model.check_q(r.q)?;
-        for (what, v) in [("q", r.q), ("forces_n", r.forces_n), ("pads_m", r.pads_m)] {
-            if !v.iter().all(|x| x.is_finite()) {
-                return Err(MpcError::InvalidState { what, reason: "must be finite".into() });
-            }
+        if r.q.len() != self.model.num_dofs() {
+            return Err(MpcError::InvalidState {
+                what: "q",
+                reason: format!("needs {} joint coordinates, got {}", self.model.num_dofs(), r.q.len()),
+            });
         }
-        let dt_s = match &self.last {
-            Some((t, _)) if r.t_s.is_nan() || r.t_s <= *t => {
-                return Err(MpcError::InvalidState {
-                    what: "t_s",
-                    reason: format!("must advance from tick to tick, got {} after {t}", r.t_s),
-                });
-            }
-            Some((t, _)) => Some(r.t_s - t),
-            None if r.t_s.is_finite() => None,
-            None => return Err(MpcError::InvalidState { what: "t_s", reason: "must be finite".into() }),
-        };
         if let Prediction::Angles(pq) = r.prediction
             && pq.len() != r.q.len()
         {
@@ -192,6 +184,9 @@ impl SpatialMonitor {
             self.mismatch.reset();
             return Ok(insane);
         }
+        // The sensor check has seen the clock advance from the last sane
+        // tick, the one `last` holds.
+        let dt_s = self.last.as_ref().map(|(t, _)| r.t_s - t);
         match &mut self.last_sane {
             Some(l) => {
                 l.t_s = r.t_s;

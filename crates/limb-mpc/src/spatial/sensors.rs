@@ -1,14 +1,13 @@
 //! The 3D monitor's checks of readings that cannot be true, as the planar
 //! [`crate::safety::checks::sensors`] defines them: a channel (the joint
-//! coordinates, the contact forces, the pads' positions) repeating the same
-//! bits for [`SafetyParams::frozen_ticks`] ticks, the joint coordinates or
-//! a pad jumping faster than a limb moves
+//! coordinates, the contact forces, the pads' positions) not finite or
+//! repeating the same bits for [`SafetyParams::frozen_ticks`] ticks, the
+//! joint coordinates or a pad jumping faster than a limb moves
 //! ([`SafetyParams::max_joint_speed_rad_per_s`],
-//! [`SafetyParams::max_contact_speed_m_per_s`]). The planar check's
-//! derivation holds unchanged: a live sensor's noise never repeats a
-//! floating-point reading bit for bit, and the speed limits are far above
-//! the noise's. (A non-finite value is an error of
-//! [`super::SpatialMonitor::check`], naming the field.)
+//! [`SafetyParams::max_contact_speed_m_per_s`]), a clock that does not
+//! advance from the last sane tick. The planar check's derivation holds
+//! unchanged: a live sensor's noise never repeats a floating-point reading
+//! bit for bit, and the speed limits are far above the noise's.
 
 use limb_model::spatial::DIM3;
 
@@ -49,16 +48,23 @@ impl SpatialSensorCheck {
         last: Option<&LastSane>,
         p: &SafetyParams,
     ) -> Vec<SafetyEventKind> {
-        let ticks = self.repeats.update([r.q.as_slice(), r.forces_n.as_slice(), r.pads_m.as_slice()]);
+        let channels = [r.q.as_slice(), r.forces_n.as_slice(), r.pads_m.as_slice()];
         let mut out: Vec<SafetyEventKind> = CHANNELS
             .iter()
-            .zip(ticks)
-            .filter(|(_, ticks)| is_frozen(*ticks, p))
-            .map(|(sensor, ticks)| SafetyEventKind::Sensor {
+            .zip(channels)
+            .filter(|(_, v)| !v.iter().all(|x| x.is_finite()))
+            .map(|(sensor, _)| SafetyEventKind::Sensor { sensor: *sensor, fault: SensorFault::NonFinite })
+            .collect();
+        if !r.t_s.is_finite() || last.is_some_and(|l| r.t_s <= l.t_s) {
+            out.push(SafetyEventKind::Sensor { sensor: Sensor::Time, fault: SensorFault::TimeNotAdvancing });
+        }
+        let ticks = self.repeats.update(channels);
+        out.extend(CHANNELS.iter().zip(ticks).filter(|(_, ticks)| is_frozen(*ticks, p)).map(
+            |(sensor, ticks)| SafetyEventKind::Sensor {
                 sensor: *sensor,
                 fault: SensorFault::Frozen { ticks },
-            })
-            .collect();
+            },
+        ));
         if let (true, Some(l)) = (out.is_empty(), last) {
             let dt = r.t_s - l.t_s;
             let faults =

@@ -222,6 +222,9 @@ impl SpatialSupervisor {
                     self.state = State::Retreating { index };
                     break Command::Retreat { x_eq: next };
                 }
+                // Observing only (an enforcing supervisor holds until sane):
+                // a reading that cannot be trusted gets no step.
+                State::Running if !sane => break Command::Hold { x_eq: current.clone() },
                 State::Running => {
                     let cmd = self.task.update(m.q, m.t_s)?;
                     if cmd.done {
