@@ -263,43 +263,6 @@ fn a_stalled_leg_is_returned() {
     assert_eq!(x_eq, base.x_eq);
 }
 
-#[test]
-fn a_retreat_during_the_return_lowers_the_leg_and_does_not_lift_it_again() {
-    // The retreat is the controller's move to where the task began: an
-    // event halfway down the return lowers the leg from there. Replaying
-    // the recorded equilibria backwards would first lift it back toward
-    // the goal (the return's own entries are the path's last).
-    let (mut sup, mut plant) = supervisor(1000.0, MpcParams::recommended(), SafetyParams::default());
-    let x0 = plant.state().x_eq.clone();
-    let halfway = 0.5 * (START[0] + GOAL_1[0]);
-    let (mut at_goal, mut event_hip, mut highest_after) = (false, None, f64::NEG_INFINITY);
-    let events = run(&mut sup, &mut plant, 900, |_, m| {
-        let hip = m.state.q[0];
-        at_goal |= hip > GOAL_1[0] - 0.01;
-        match event_hip {
-            None if at_goal && hip < halfway => {
-                event_hip = Some(hip);
-                m.state.f *= 10.0;
-            }
-            Some(_) => highest_after = highest_after.max(hip),
-            None => {}
-        }
-    });
-    let event_hip = event_hip.expect("the return passed halfway");
-    assert!(
-        matches!(events[0].1, SafetyEventKind::ForceAboveLimit { .. } | SafetyEventKind::ForceRate { .. }),
-        "{events:?}"
-    );
-    assert_eq!(events[0].2, Response::HoldThenRetreat);
-    assert_eq!(sup.mode(), Mode::Done);
-    assert!(
-        highest_after < event_hip + 0.02,
-        "the hip rose from {event_hip} to {highest_after} during the retreat"
-    );
-    assert_abs_diff_eq!(plant.state().q, Vector::from_row_slice(&START), epsilon = 0.011);
-    assert_eq!(plant.state().x_eq, x0, "lowered back to where it started");
-}
-
 /// A supervisor whose controller fails every step: Clarabel alone with one
 /// iteration, relaxation off, so that every step is a zero step.
 fn failing_solver(safety: SafetyParams) -> (Supervisor, QuasistaticPlant) {

@@ -166,10 +166,10 @@ pub enum SafetyEventKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Response {
-    /// Hold at the last safe equilibrium, then take the limb back to where
-    /// the task began (the supervisor's retreat, within the step limit).
+    /// Hold at the last safe equilibrium, then lower the limb back along its
+    /// path at the step limit.
     HoldThenRetreat,
-    /// Take the limb back to where the task began at once.
+    /// Lower the limb back along its path at once.
     Retreat,
     /// Hold the effectors still until the sensor reads sanely again, then
     /// lower the limb.

@@ -23,8 +23,7 @@ pub enum Command {
         /// The equilibrium positions, m.
         x_eq: Vector,
     },
-    /// Taking the limb back to where the task began: move the equilibrium
-    /// positions here.
+    /// Lowering the limb back along its path: move the equilibrium positions here.
     Retreat {
         /// The new equilibrium positions, m.
         x_eq: Vector,
@@ -64,7 +63,7 @@ pub enum Mode {
     Holding,
     /// Holding still until the sensors read sanely again.
     SensorHold,
-    /// Taking the limb back to where the task began.
+    /// Lowering the limb back along its path.
     Retreating,
     /// Finished.
     Done,

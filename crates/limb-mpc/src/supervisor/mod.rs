@@ -19,20 +19,11 @@
 //! | sensor fault (non-finite, frozen, jump) | hold the effectors still until the sensors read sanely for `sensor_recovery_ticks`, then retreat |
 //! | unreachable goal or path | refuse before moving (or, with [`crate::safety::ReachabilityPolicy::GoAsFarAsReachable`], shorten the move) |
 //!
-//! "Retreat" takes the limb back to where the task began. While the
-//! readings are sane and the QP of Fig. 2 is solved, it is the controller's
-//! own move to the task's start, each step a solved QP's (joint limits,
-//! friction cones, normal-force bounds and stability margin on the way down
-//! as on the way up), at the measured state; on a tick it is not (the QP
-//! infeasible or failing, a sensor insane), and from the start on, it
-//! replays the equilibrium positions commanded so far backwards, from the
-//! entry nearest the present one, to those of the first tick, without the
-//! model, the QP or the force sensor, any of which may be what failed. The
-//! replay alone is open loop: near a fold (a knee almost straight) the same
-//! equilibrium positions can hold the limb in another configuration than on
-//! the way up, and lowering them then drives the joint past its limit; and
-//! from a stop during the return it would first lift the limb back toward
-//! the goal. "Last safe equilibrium" is the equilibrium before the command
+//! "Retreat" replays the effectors' equilibrium positions of the task so far
+//! backwards, at most the step limit (Eq. 11) per tick, to where they were at
+//! the first tick: it lowers the limb along the path it was lifted by,
+//! without the model, the QP or the force sensor, any of which may be what
+//! failed. "Last safe equilibrium" is the equilibrium before the command
 //! after which the event was measured. Once a response has begun, later
 //! events are recorded with [`Response::None`] (sensor faults still hold the
 //! retreat until the sensors recover). Every command is within the step
@@ -66,8 +57,8 @@ enum State {
     Holding { until_s: f64 },
     /// Holding still; `sane_ticks` sane readings in a row so far.
     SensorHold { sane_ticks: usize },
-    /// Taking the limb back to where the task began; `index` the path entry
-    /// the replay aims at.
+    /// Lowering the limb back along its path; `index` the path entry aimed
+    /// at.
     Retreating { index: usize },
     /// Finished.
     Done,
@@ -116,11 +107,6 @@ pub struct Supervisor {
     /// The mode and task phase of the last tick: a change starts a new
     /// phase of the monitor ([`SafetyMonitor::begin_phase`]).
     phase: Option<(Mode, usize)>,
-    /// The retreat's move back to where the task began, followed with the
-    /// controller (made on the retreat's first tick).
-    return_task: Option<Task>,
-    /// The move back has reached the start: the path from there on.
-    return_reached: bool,
 }
 
 impl Supervisor {
@@ -190,8 +176,6 @@ impl Supervisor {
             prediction_untrusted: false,
             solver_failures: 0,
             progress: ProgressCheck::default(),
-            return_task: None,
-            return_reached: false,
             stalled_now: None,
             progress_reported: None,
             pending: Vec::new(),

@@ -1,14 +1,10 @@
 //! The supervisor's responses: its one transition function (an event's
-//! response against the current state) and the retreat, the controller's
-//! move back to the task's start with the recorded path replayed on a tick
-//! it cannot make (the module docs of [`crate::supervisor`] say when and why).
+//! response against the current state) and the retreat along the path the
+//! limb was lifted by, at most the step limit per tick.
 
 use super::{Outcome, State, Supervisor};
 use crate::Vector;
-use crate::controller::{MpcState, StepStatus};
-use crate::error::MpcError;
-use crate::safety::{Measurement, Response};
-use crate::trajectory::{Task, TaskPhase};
+use crate::safety::Response;
 
 impl Supervisor {
     /// The transition on an event whose table response is `r`, at `t_s`:
@@ -52,61 +48,6 @@ impl Supervisor {
 
     pub(super) fn start_retreat(&mut self) {
         self.state = State::Retreating { index: self.path.len().saturating_sub(1) };
-        self.return_task = None;
-        self.return_reached = false;
-    }
-
-    /// The retreat's closed-loop step from the measurement `m` (sane or
-    /// not): the controller's solved step toward the task's start, or none
-    /// this tick (an insane reading, a QP not solved, the start reached:
-    /// the path instead, and only the path once the start is reached).
-    pub(super) fn retreat_closed_loop(
-        &mut self,
-        m: &Measurement,
-        current: &Vector,
-        sane: bool,
-    ) -> Result<Option<Vector>, MpcError> {
-        if !sane || self.return_reached {
-            return Ok(None);
-        }
-        if self.return_task.is_none() {
-            let goal = self.task.start_q().iter().copied().collect();
-            self.return_task =
-                Some(Task::new(&m.state.q, vec![TaskPhase::Move { goal }], *self.task.params())?);
-        }
-        let Some(task) = self.return_task.as_mut() else { return Ok(None) };
-        let cmd = task.update(&m.state.q, m.t_s)?;
-        if cmd.done {
-            self.return_reached = true;
-            return Ok(None);
-        }
-        let state = MpcState {
-            q: m.state.q.clone(),
-            x: m.state.x.clone(),
-            f: m.state.f.clone(),
-            x_eq: current.clone(),
-        };
-        match self.controller.step(&state, &cmd.dq_des) {
-            Ok(r) if matches!(r.status, StepStatus::Solved) => Ok(Some(self.toward(current, &r.x_eq))),
-            _ => Ok(None),
-        }
-    }
-
-    /// The path entry the replay aims back from: `index` while the
-    /// controller has not moved the limb, the start's once the move back
-    /// has reached it, and otherwise the entry nearest `current` (the
-    /// closed loop's steps are not the path's).
-    pub(super) fn path_index_from(&self, current: &Vector, index: usize) -> usize {
-        if self.return_reached {
-            return 0;
-        }
-        if self.return_task.is_none() {
-            return index;
-        }
-        let distance = |k: usize| (&self.path[k] - current).amax();
-        (0..=index.min(self.path.len().saturating_sub(1)))
-            .min_by(|&a, &b| distance(a).total_cmp(&distance(b)))
-            .unwrap_or(0)
     }
 
     /// From `current` toward `target`, within the step limits.

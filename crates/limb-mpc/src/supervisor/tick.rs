@@ -125,22 +125,15 @@ impl Supervisor {
                     break Command::Hold { x_eq: next };
                 }
                 State::Retreating { index } => {
-                    let next = match self.retreat_closed_loop(&observed, &current, readings.sane)? {
-                        Some(next) => Some(next),
-                        None => {
-                            let index = self.path_index_from(&current, index);
-                            let (next, index) = self.retreat_step(&current, index);
-                            self.state = State::Retreating { index };
-                            (index > 0 || next != current).then_some(next)
-                        }
-                    };
-                    let Some(next) = next else {
+                    let (next, index) = self.retreat_step(&current, index);
+                    if index == 0 && next == current {
                         self.state = State::Done;
                         if self.outcome == Outcome::Running {
                             self.outcome = Outcome::Stopped;
                         }
                         break Command::Done { x_eq: current.clone() };
-                    };
+                    }
+                    self.state = State::Retreating { index };
                     break Command::Retreat { x_eq: next };
                 }
                 State::Running => match self.run_task(&observed, &current, &mut events)? {

@@ -617,9 +617,8 @@ class Supervisor:
     """The controller, a lift-and-return task and the safety checks on the
     measured state in one per-tick call (``limb_mpc::Supervisor`` in Rust).
     The task is refused before the first command when its goal or path
-    cannot be held statically; on an event the limb is held, then taken
-    back to where the task began (by the controller while its QP is
-    solved, else along the recorded path), at the step limit."""
+    cannot be held statically; on an event the limb is held, then lowered
+    back along its path at the step limit."""
     def __init__(
         self,
         model: LimbModel,
