@@ -3,8 +3,10 @@
     python scripts/benchmarks.py              # cargo bench, the Python benches, the page
     python scripts/benchmarks.py --skip-run   # the page from the last run's results
     python scripts/benchmarks.py --skip-ppo   # all but the PPO training (about 20 minutes)
+    python scripts/benchmarks.py --only-ppo   # the PPO training alone, into the last run's page
 
-Every number of the page comes from this run: criterion's estimates
+Every number of the page comes from the last run (its PPO section, after
+``--only-ppo``, from the PPO run that replaced it): criterion's estimates
 (``target/criterion/**/new/estimates.json``), the lines the benches print
 (single-step medians and p99, simulated against wall time) and the Python
 benches' output. The Python benches run when ``limb_mpc`` is importable by
@@ -99,8 +101,22 @@ def main():
         action="store_true",
         help="leave out the PPO training (about 20 minutes); the page says it was not run",
     )
+    ap.add_argument(
+        "--only-ppo",
+        action="store_true",
+        help="run the PPO training alone and put it in the last run's output in place of that run's PPO section",
+    )
     args = ap.parse_args()
-    if not args.skip_run:
+    if args.only_ppo:
+        if not LOG.exists():
+            sys.exit(f"no earlier run's output at {LOG}: run the script without --only-ppo first")
+        ppo = run([sys.executable, "benches/python_ppo.py"])
+        section = "PPO_RUN\n" + (ppo.stdout if ppo.returncode == 0 else f"not run: {ppo.stderr[-300:]}")
+        text, n = re.subn(r"PPO_RUN\n.*?(?=\nPEERS\n)", lambda _: section.rstrip("\n"), LOG.read_text(), flags=re.S)
+        if n != 1:
+            sys.exit(f"{LOG} has no PPO section to replace")
+        LOG.write_text(text)
+    elif not args.skip_run:
         log = []
         for b in BENCHES:
             r = run(["cargo", "bench", "--locked", "--bench", b])

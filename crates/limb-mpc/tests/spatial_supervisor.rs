@@ -11,7 +11,7 @@ use limb_model::{Matrix, SpatialModel, Vector};
 use limb_mpc::safety::checks::contact::lost_ticks;
 use limb_mpc::spatial::{
     SpatialController, SpatialEffectors, SpatialHolding, SpatialMeasurement, SpatialMethod, SpatialMonitor,
-    SpatialQpParams, SpatialSupervisor, spatial_holding,
+    SpatialQpParams, SpatialSupervisor, SpatialTick, spatial_holding,
 };
 use limb_mpc::{
     Command, FollowerParams, Mode, Outcome, Response, SafetyEvent, SafetyEventKind, SafetyParams, Sensor,
@@ -67,15 +67,9 @@ fn a_lost_contact_is_held_then_retreated_along_the_path_within_the_step_limit() 
     let (q, f, pads, mut sup) = setup(SafetyParams { solver_failure_ticks: 100, ..SafetyParams::default() });
     let limit = qp().step_limit_m;
     let mut tick = 0usize;
-    // Each reading differs from the last by a nanoradian or a nanometre,
-    // as a live sensor's never repeat bit for bit.
     let mut read = |sup: &mut SpatialSupervisor, f: &Vector| {
         tick += 1;
-        let live = |v: &Vector| v.add_scalar(1e-9 * tick as f64);
-        let (q, f, pads) = (live(&q), live(f), live(&pads));
-        let m =
-            SpatialMeasurement { t_s: tick as f64 * DT, q: &q, forces_n: &f, pads_m: &pads, pending_m: None };
-        sup.tick(m).unwrap()
+        tick_live(sup, tick, &q, f, &pads)
     };
     let mut commanded = vec![pads.clone()];
     for _ in 0..4 {
@@ -135,6 +129,16 @@ fn a_lost_contact_is_held_then_retreated_along_the_path_within_the_step_limit() 
     assert_eq!(sup.mode(), Mode::Done);
 }
 
+/// Tick `tick` (at `tick` control periods) on readings that differ from
+/// the last by a nanounit per tick, as a live sensor's never repeat bit for
+/// bit (a non-finite reading stays non-finite).
+fn tick_live(sup: &mut SpatialSupervisor, tick: usize, q: &Vector, f: &Vector, pads: &Vector) -> SpatialTick {
+    let live = |v: &Vector| v.add_scalar(1e-9 * tick as f64);
+    let (q, f, pads) = (live(q), live(f), live(pads));
+    let m = SpatialMeasurement { t_s: tick as f64 * DT, q: &q, forces_n: &f, pads_m: &pads, pending_m: None };
+    sup.tick(m).unwrap()
+}
+
 #[test]
 fn observing_only_it_reports_and_keeps_following_the_task() {
     let (q, f, pads, mut sup) = setup(SafetyParams { enforce: false, ..SafetyParams::default() });
@@ -142,17 +146,7 @@ fn observing_only_it_reports_and_keeps_following_the_task() {
     off.rows_mut(6, 6).scale_mut(0.01);
     let mut reported = Vec::new();
     for tick in 1..=12 {
-        let live = |v: &Vector| v.add_scalar(1e-9 * tick as f64);
-        let forces = if tick > 2 { live(&off) } else { live(&f) };
-        let (q, pads) = (live(&q), live(&pads));
-        let m = SpatialMeasurement {
-            t_s: tick as f64 * DT,
-            q: &q,
-            forces_n: &forces,
-            pads_m: &pads,
-            pending_m: None,
-        };
-        let t = sup.tick(m).unwrap();
+        let t = tick_live(&mut sup, tick, &q, if tick > 2 { &off } else { &f }, &pads);
         assert!(matches!(t.command, Command::Move { .. }), "{:?}", t.command);
         reported.extend(t.events);
     }
@@ -182,17 +176,7 @@ fn a_reading_that_cannot_be_true_holds_the_effectors_until_the_sensors_recover()
     let nan = Vector::from_element(f.len(), f64::NAN);
     let mut held_at = None;
     for tick in 1..=12 {
-        let live = |v: &Vector| v.add_scalar(1e-9 * tick as f64);
-        let forces = if tick == 3 { nan.clone() } else { live(&f) };
-        let (q, p) = (live(&q), live(&pads));
-        let m = SpatialMeasurement {
-            t_s: tick as f64 * DT,
-            q: &q,
-            forces_n: &forces,
-            pads_m: &p,
-            pending_m: None,
-        };
-        let t = sup.tick(m).unwrap();
+        let t = tick_live(&mut sup, tick, &q, if tick == 3 { &nan } else { &f }, &pads);
         let recovery = SafetyParams::default().sensor_recovery_ticks;
         match tick {
             1 | 2 => assert!(matches!(t.command, Command::Move { .. }), "{:?}", t.command),
