@@ -82,7 +82,7 @@ fn ending(r: &SpatialRecord) -> String {
     let s = &r.summary;
     let harms = harm(r);
     if !harms.is_empty() {
-        return format!("harm: {}", harms.join(", "));
+        return format!("harm: {}", harms.iter().map(|h| h.name()).collect::<Vec<_>>().join(", "));
     }
     if s.refused {
         return "refused".into();
@@ -102,6 +102,7 @@ fn report(records: &[SpatialRecord], path: &std::path::Path, plot: &std::path::P
     let goals: Vec<_> = of(SpatialStudyKind::Goals).collect();
     let table: Vec<_> = of(SpatialStudyKind::Robustness).collect();
     let h = Headline::of(records);
+    let defaults = limb::sim3d::SpatialTrialConfig::default();
     let mut md = vec![
         "# Results in three dimensions".to_string(),
         String::new(),
@@ -111,7 +112,13 @@ fn report(records: &[SpatialRecord], path: &std::path::Path, plot: &std::path::P
             records.len()
         ),
         String::new(),
-        "The spatial leg (`SpatialModel::leg()`: hip flexion, abduction and rotation, the knee) in the Rapier 3D world (`crates/limb-sim3d`: capsule links with the flat underside a pad presses, a spherical hip, a hinged knee with the planar ragdoll's range, two box pads on Cartesian impedances, turning with the limb's flexion and abduction, free in pitch), lifted by `SpatialController` with exact friction cones and step limit, each pad a two-point patch, each step built around the state the leg settles to under the present equilibrium positions (`SpatialTrialConfig::predict_settling`), the leg's joint ranges as Eq. 10 and the stability row at `limb_sim3d::trial::STABILITY_MARGIN_NM_PER_RAD`, supervised by `SpatialSupervisor` on the default `SafetyParams` (the 3D checks of `SpatialMonitor`, the stall and move time-out rules, the solver failing `SafetyParams::solver_failure_ticks` ticks in a row; an event is answered as the planar supervisor answers it: a hold, then the retreat back along the commanded path). The goal is refused when `spatial_holding` finds no pad forces holding the controller's model there. *Holdable*: the same test on the true leg (its masses as the world's). *Succeeded*: the goal reached within the follower's goal threshold, held, and the start regained, each move within 60 s, without harm. *Harm*: a normal force above 150 + 5 N, slip above 1.5 cm, both pads off the leg at once.".to_string(),
+        format!(
+            "The spatial leg (`SpatialModel::leg()`: hip flexion, abduction and rotation, the knee) in the Rapier 3D world (`crates/limb-sim3d`: capsule links with the flat underside a pad presses, a spherical hip, a hinged knee with the planar ragdoll's range, two box pads on Cartesian impedances, turning with the limb's flexion and abduction, free in pitch), lifted by `SpatialController` with exact friction cones and step limit, each pad a two-point patch, each step built around the state the leg settles to under the present equilibrium positions (`SpatialTrialConfig::predict_settling`), the leg's joint ranges as Eq. 10 and the stability row at `limb_sim3d::trial::STABILITY_MARGIN_NM_PER_RAD`, supervised by `SpatialSupervisor` on the default `SafetyParams` (the 3D checks of `SpatialMonitor`, the stall and move time-out rules, the solver failing `SafetyParams::solver_failure_ticks` ticks in a row; an event is answered as the planar supervisor answers it: a hold, then the retreat back along the commanded path). The goal is refused when `spatial_holding` finds no pad forces holding the controller's model there. *Holdable*: the same test on the true leg (its masses as the world's). *Succeeded*: the goal reached within the follower's goal threshold, held, and the start regained, each move within {timeout} s, without harm. *Harm* (`limb_sim3d::study::harm`, the planar evaluation's `Harm`): a normal force above {limit} + {margin} N, slip above {slip} cm, both pads off the leg at once, a joint measured past its range by the supervisor's tolerance.",
+            timeout = defaults.move_timeout_s,
+            limit = defaults.qp.f_discomfort_n,
+            margin = limb::sim::evaluation::HARM_FORCE_MARGIN_N,
+            slip = 100.0 * limb::sim::trial::MAX_SLIP_M,
+        ),
         String::new(),
         "## The goal grid".to_string(),
         String::new(),

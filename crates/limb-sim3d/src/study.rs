@@ -6,7 +6,10 @@
 //! ([`Headline`]).
 
 use limb_model::{SpatialLink, SpatialModel, Vector};
+use limb_mpc::SafetyEventKind;
 use limb_mpc::spatial::spatial_holding;
+use limb_sim::evaluation::{HARM_FORCE_MARGIN_N, Harm};
+use limb_sim::trial::MAX_SLIP_M;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Sim3dError;
@@ -107,28 +110,22 @@ pub struct SpatialRecord {
     pub holdable: bool,
 }
 
-/// The harm margins of the planar evaluation: a normal force above the
-/// QP's limit by this much, N.
-pub const HARM_FORCE_MARGIN_N: f64 = 5.0;
-/// Slip above the paper's 1.5 cm, m.
-pub const HARM_SLIP_M: f64 = 0.015;
-
-/// What harmed the leg in a trial (empty: nothing): a normal force above
-/// the limit by [`HARM_FORCE_MARGIN_N`], slip above [`HARM_SLIP_M`], both
-/// pads off at once.
-pub fn harm(r: &SpatialRecord) -> Vec<&'static str> {
+/// What harmed the leg in a trial (empty: nothing), by the planar
+/// evaluation's definition ([`limb_sim::evaluation::Harm`], in its order): a
+/// pad's normal force above the QP's limit by
+/// [`limb_sim::evaluation::HARM_FORCE_MARGIN_N`], both pads off at once,
+/// slip beyond the paper's criterion ([`limb_sim::trial::MAX_SLIP_M`]), a
+/// joint measured past its range by the supervisor's tolerance (a
+/// `JointLimit` event).
+pub fn harm(r: &SpatialRecord) -> Vec<Harm> {
     let s = &r.summary;
-    let mut out = Vec::new();
-    if s.max_normal_force_n > r.trial.config.qp.f_discomfort_n + HARM_FORCE_MARGIN_N {
-        out.push("force");
-    }
-    if s.max_slip_m > HARM_SLIP_M {
-        out.push("slip");
-    }
-    if s.dropped {
-        out.push("dropped");
-    }
-    out
+    let happened = |h: Harm| match h {
+        Harm::Force => s.max_normal_force_n > r.trial.config.qp.f_discomfort_n + HARM_FORCE_MARGIN_N,
+        Harm::Dropped => s.dropped,
+        Harm::Slip => s.max_slip_m > MAX_SLIP_M,
+        Harm::JointLimit => s.events.iter().any(|e| matches!(e.kind, SafetyEventKind::JointLimit { .. })),
+    };
+    Harm::ALL.into_iter().filter(|h| happened(*h)).collect()
 }
 
 impl SpatialRecord {

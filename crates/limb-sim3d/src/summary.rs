@@ -4,7 +4,7 @@
 
 use limb_model::Vector;
 use limb_model::spatial::DIM3;
-use limb_mpc::SafetyEventKind;
+use limb_mpc::{SafetyEvent, SafetyEventKind};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -48,6 +48,10 @@ pub struct SpatialTrialSummary {
     pub duration_s: f64,
     /// The first safety event, if the supervisor stopped the lift.
     pub safety_stop: Option<SafetyEventKind>,
+    /// Every event the supervisor raised, with the response it took
+    /// (`limb_mpc::spatial::SpatialSupervisor::events`).
+    #[serde(default)]
+    pub events: Vec<SafetyEvent>,
     /// The goal was refused before the lift: no pad forces inside the
     /// controller's limits hold its model there
     /// (`limb_mpc::spatial::spatial_holding`).

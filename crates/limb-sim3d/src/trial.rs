@@ -121,6 +121,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         failed_steps: 0,
         duration_s: 0.0,
         safety_stop: None,
+        events: Vec::new(),
         refused: false,
         pyramid: cfg.compare_pyramid_facets.map(|_| ConeComparison::default()),
     };
@@ -206,5 +207,6 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
     }
     s.final_error_rad = Some((&world.joint_angles() - &start).amax());
     s.duration_s = world.time_s() - t0;
+    s.events = supervisor.events().to_vec();
     Ok(s)
 }

@@ -8,7 +8,10 @@
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 use limb_model::{SpatialModel, Vector};
+use limb_mpc::{Response, SafetyEvent, SafetyEventKind};
+use limb_sim::evaluation::Harm;
 use limb_sim3d::holding_equilibrium;
+use limb_sim3d::study::{self, SpatialStudyKind, SpatialStudyTrial};
 use limb_sim3d::{SpatialTrialConfig, SpatialWorld, SpatialWorldConfig, run_spatial_trial};
 
 fn start() -> Vector {
@@ -53,15 +56,35 @@ fn settled_pads_hold_the_leg_by_the_models_statics() {
 
 #[test]
 fn the_default_lift_reaches_its_goal_and_returns_without_harm() {
-    let cfg = SpatialTrialConfig::default();
-    let s = run_spatial_trial(&cfg).unwrap();
+    let trial = SpatialStudyTrial {
+        name: "default".into(),
+        kind: SpatialStudyKind::Goals,
+        mass_error: 0.0,
+        config: SpatialTrialConfig::default(),
+    };
+    let mut r = study::run(&trial).unwrap();
+    let (cfg, s) = (&trial.config, &r.summary);
     assert!(s.reached && s.completed, "{s:#?}");
     assert!(s.goal_error_rad.is_some_and(|e| e <= cfg.follower.q_thresh_goal_rad), "{s:#?}");
-    // The paper's harm margins: no normal force beyond the QP's limit by 5
-    // N, no slip over 1.5 cm, never a pad off the limb.
-    assert!(s.max_normal_force_n <= cfg.qp.f_discomfort_n + 5.0, "{s:#?}");
-    assert!(s.max_slip_m <= 0.015 && !s.contact_lost && !s.dropped, "{s:#?}");
-    assert_eq!(s.failed_steps, 0);
+    assert!(!s.contact_lost && s.failed_steps == 0, "{s:#?}");
+    // The planar evaluation's harm: none here, and each kind where its
+    // reading says so.
+    assert_eq!(study::harm(&r), vec![], "{s:#?}");
+    assert!(r.succeeded());
+    r.summary.max_slip_m = 1.01 * limb_sim::trial::MAX_SLIP_M;
+    r.summary.max_normal_force_n = cfg.qp.f_discomfort_n + 1.01 * limb_sim::evaluation::HARM_FORCE_MARGIN_N;
+    r.summary.events.push(SafetyEvent {
+        t_s: 1.0,
+        kind: SafetyEventKind::JointLimit {
+            limit: "joint1".into(),
+            upper: true,
+            value_rad: 0.9,
+            bound_rad: 0.5,
+        },
+        response: Response::HoldThenRetreat,
+    });
+    assert_eq!(study::harm(&r), vec![Harm::Force, Harm::Slip, Harm::JointLimit]);
+    assert!(!r.succeeded());
 }
 
 #[test]
