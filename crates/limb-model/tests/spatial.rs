@@ -76,7 +76,29 @@ fn gravity_is_the_potentials_gradient_and_its_jacobian_the_hessian() {
         let h = m.gravity_jacobian(&q).unwrap();
         assert_abs_diff_eq!(h, fd_h, epsilon = 1e-6);
         assert_abs_diff_eq!(h, h.transpose(), epsilon = 1e-12);
+        // The links' shares sum to it, and each is what its link's mass
+        // adds: doubling that mass adds the share once more.
+        let shares: Vec<Vector> = (0..m.num_links()).map(|k| m.link_gravity(&q, k).unwrap()).collect();
+        let sum = shares.iter().fold(Vector::zeros(m.num_dofs()), |a, b| a + b);
+        assert_abs_diff_eq!(sum, m.gravity(&q).unwrap(), epsilon = 1e-12);
+        for (k, share) in shares.iter().enumerate() {
+            let heavier = m.links().iter().enumerate().map(|(i, l)| limb_model::SpatialLink {
+                mass_kg: if i == k { 2.0 * l.mass_kg } else { l.mass_kg },
+                ..l.clone()
+            });
+            let two =
+                limb_model::SpatialModel::new(heavier.collect(), m.contacts().to_vec(), m.gravity_mps2())
+                    .unwrap();
+            let added = two.gravity(&q).unwrap() - m.gravity(&q).unwrap();
+            assert_abs_diff_eq!(added, share.clone(), epsilon = 1e-9);
+        }
     }
+    assert!(m_err().is_err());
+}
+
+/// A link index past the chain is an error, not a panic.
+fn m_err() -> Result<Vector, limb_model::ModelError> {
+    limb_model::SpatialModel::leg().link_gravity(&Vector::zeros(4), 2)
 }
 
 #[test]

@@ -127,7 +127,11 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
     let ev = read(&mut low_limit, &q, &f, &pads);
     assert!(ev.iter().any(|e| matches!(e, SafetyEventKind::ForceAboveLimit { contact: 0, .. })), "{ev:?}");
     // The shank pad unloaded: raised on the contact check's last tick (8 at
-    // the default, realistic sensing).
+    // the default, realistic sensing). Under a leg that does not move, an
+    // unloaded pad is also a moment the model does not explain: that check
+    // is off here, and has its own test.
+    let mut mon =
+        monitor(SafetyParams { max_external_moment_change_nm: None, ..SafetyParams::default() }, 1000.0);
     let mut off = f.clone();
     off.rows_mut(6, 6).scale_mut(0.01);
     let ticks = lost_ticks(&SafetyParams::default());
@@ -339,4 +343,60 @@ fn the_holding_test_refuses_bad_input_by_name() {
     assert!(err.contains("effectors"), "{err}");
     let err = spatial_holding(&m, &e, &k, &Vector::zeros(2), &params()).unwrap_err().to_string();
     assert!(err.contains('q') || err.contains("joint"), "{err}");
+}
+
+#[test]
+fn a_moment_the_model_does_not_explain_is_raised_and_one_its_band_allows_is_not() {
+    // The held leg's readings repeated (a nanounit apart each tick, as a
+    // live sensor's): quiet. Then, the leg unmoved, a change of J^T f that
+    // G does not make. Pressing the shank pad harder is one a centre of
+    // pressure anywhere along the 15 cm pads could explain up to tens of
+    // N m at the hip (their forces' moments per metre of shift times 7.5
+    // cm, at each end): not raised at 60 N. A roll moment across the thigh
+    // pad's face (its two points pressing unequally, the pad's force
+    // unchanged) is one no shift along the link explains: raised on its
+    // first tick when past the band, never when a tenth of the margin.
+    let (m, _, _) = leg_with_patches();
+    let (q, f, pads) = held();
+    let p = SafetyParams::default();
+    let normals = m.normals(&q).unwrap();
+    let edited = |points: [(usize, f64); 2]| {
+        let mut out = f.clone();
+        for (i, extra_n) in points {
+            for r in 0..3 {
+                out[3 * i + r] -= extra_n * normals[i][r];
+            }
+        }
+        out
+    };
+    let start = p.external_moment_baseline_ticks + 3;
+    let run = |changed: &Vector| {
+        let mut mon = monitor(p.clone(), 1000.0);
+        let mut raised = Vec::new();
+        for t in 0..start + 6 {
+            let now = if t >= start { changed.clone() } else { f.clone() };
+            let live = |v: &Vector| v.add_scalar(1e-9 * t as f64);
+            let (q, now, pads) = (live(&q), live(&now), live(&pads));
+            let reading = SpatialReading {
+                t_s: t as f64 / 3.0,
+                prediction: Prediction::Restart,
+                q: &q,
+                forces_n: &now,
+                pads_m: &pads,
+            };
+            for e in mon.check(reading).unwrap() {
+                if let SafetyEventKind::ExternalMoment { joint, change_nm, bound_nm } = e {
+                    raised.push((t, joint, change_nm, bound_nm));
+                }
+            }
+        }
+        raised
+    };
+    assert_eq!(run(&edited([(2, 30.0), (3, 30.0)])), vec![], "a harder shank pad");
+    let rolled = run(&edited([(0, 40.0), (1, -40.0)]));
+    assert!(
+        rolled.first().is_some_and(|(t, joint, c, b)| *t == start && *joint == 2 && c.abs() > *b),
+        "{rolled:?}"
+    );
+    assert_eq!(run(&edited([(0, 0.5), (1, -0.5)])), vec![], "a tenth of the margin");
 }

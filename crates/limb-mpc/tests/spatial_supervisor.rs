@@ -63,8 +63,16 @@ fn largest_move(a: &Vector, b: &Vector) -> f64 {
 fn a_lost_contact_is_held_then_retreated_along_the_path_within_the_step_limit() {
     // The QP cannot keep the unloaded pad's force at f_break: the solver's
     // failures would stop the lift first (after 3 ticks); counted later
-    // here, so that the contact check is the one answered.
-    let (q, f, pads, mut sup) = setup(SafetyParams { solver_failure_ticks: 100, ..SafetyParams::default() });
+    // here, so that the contact check is the one answered. Under a leg
+    // that does not move, an unloaded pad is also a moment the model does
+    // not explain: that check is off here (its own test is in
+    // spatial_safety.rs).
+    let safety = SafetyParams {
+        solver_failure_ticks: 100,
+        max_external_moment_change_nm: None,
+        ..SafetyParams::default()
+    };
+    let (q, f, pads, mut sup) = setup(safety);
     let limit = qp().step_limit_m;
     let mut tick = 0usize;
     let mut read = |sup: &mut SpatialSupervisor, f: &Vector| {

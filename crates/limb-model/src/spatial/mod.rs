@@ -265,6 +265,17 @@ impl SpatialModel {
         self.dof_link.len()
     }
 
+    /// The link each joint coordinate turns (whose proximal joint it is a
+    /// coordinate of), one per coordinate.
+    pub fn coordinate_links(&self) -> &[usize] {
+        &self.dof_link
+    }
+
+    /// The gravitational acceleration, m/s^2, in the world frame.
+    pub fn gravity_mps2(&self) -> [f64; 3] {
+        self.gravity_mps2.into()
+    }
+
     /// Number of links.
     pub fn num_links(&self) -> usize {
         self.links.len()

@@ -25,6 +25,17 @@ impl SpatialModel {
         Ok(self.gravity_at(&self.pose(q)?))
     }
 
+    /// Link `k`'s share of [`Self::gravity`], N m (the vector sums these
+    /// over the links): `-J_c(q)^T m_k g` at its centre of mass `c`.
+    pub fn link_gravity(&self, q: &Vector, k: usize) -> Result<Vector, ModelError> {
+        let Some(l) = self.links.get(k) else {
+            return Err(ModelError::DimensionMismatch { what: "link", expected: self.num_links(), got: k });
+        };
+        let pose = self.pose(q)?;
+        let c = Self::point(&pose, k, &l.com_m);
+        Ok(-(self.point_jacobian(&pose, k, &c).transpose() * (l.mass_kg * self.gravity_mps2)))
+    }
+
     /// [`Self::gravity`] at a pose.
     pub(super) fn gravity_at(&self, pose: &SpatialPose) -> Vector {
         let mut g = Vector::zeros(self.num_dofs());

@@ -30,7 +30,8 @@
 //! each effector holds), `problem` (the QP's data at one state), `conic`
 //! (Clarabel with second-order cones), [`controller`] (the step: the warm
 //! active set, sequential QPs for the exact cones, Clarabel behind it),
-//! [`monitor`] (the safety checks that have a meaning in space),
+//! [`monitor`] (the safety checks that have a meaning in space; `moments`
+//! its external-moment check),
 //! [`supervisor`] (the responses to their events: hold, retreat),
 //! [`readings`] (what the controller reads, from a robot's measurements),
 //! [`holding`] (whether a pose can be held at all).
@@ -45,6 +46,7 @@ pub mod readings;
 pub mod supervisor;
 
 mod conic;
+mod moments;
 mod problem;
 mod sensors;
 

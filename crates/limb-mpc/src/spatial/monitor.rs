@@ -21,6 +21,11 @@
 //!   `min_measured_stability_nm_per_rad` for `unstable_ticks` ticks;
 //! - the friction check, when `friction_tolerance` is set, on the exact
 //!   cone: `|f_t| / N` above it for `friction_ticks` ticks;
+//! - a moment the model does not explain (a person resisting, an
+//!   obstacle), when `max_external_moment_change_nm` is set: the change of
+//!   `J^T f - G` from its phase's anchor beyond the band the model's
+//!   uncertainty, the pads' geometry and the sensors' noise allow
+//!   (`moments`, whose module doc derives it);
 //! - readings that cannot be true, a channel non-finite, frozen or
 //!   jumping, or a clock that does not advance (the rules of
 //!   [`crate::safety::checks::sensors`]): then only those are reported,
@@ -37,6 +42,7 @@ use nalgebra::Vector3;
 
 use super::directions::tangent_basis;
 use super::effectors::SpatialEffectors;
+use super::moments::{PadReading, SpatialMomentCheck};
 use super::sensors::{LastSane, SpatialSensorCheck};
 use crate::error::MpcError;
 use crate::safety::checks::Alarms;
@@ -83,6 +89,9 @@ pub struct SpatialMonitor {
     sensors: SpatialSensorCheck,
     /// The last sane tick's readings.
     last_sane: Option<LastSane>,
+    moments: SpatialMomentCheck,
+    /// The link each pad holds.
+    pad_links: Vec<usize>,
 }
 
 impl SpatialMonitor {
@@ -121,6 +130,9 @@ impl SpatialMonitor {
                     .unwrap_or(f_discomfort_n)
             })
             .collect();
+        let pad_links = (0..ne)
+            .map(|e| effectors.contacts_of(e).next().map_or(0, |i| model.contacts()[i].link))
+            .collect();
         Ok(Self {
             model,
             effectors,
@@ -135,6 +147,8 @@ impl SpatialMonitor {
             last: None,
             sensors: SpatialSensorCheck::default(),
             last_sane: None,
+            moments: SpatialMomentCheck::default(),
+            pad_links,
         })
     }
 
@@ -151,6 +165,14 @@ impl SpatialMonitor {
         self.last = None;
         self.sensors.reset();
         self.last_sane = None;
+        self.moments.reset();
+    }
+
+    /// Start a new phase of the task (a move, the hold, a retreat): the
+    /// external-moment check's anchor is taken anew, where the friction
+    /// forces change direction.
+    pub fn begin_phase(&mut self) {
+        self.moments.re_anchor();
     }
 
     /// This tick's events (empty: none). Errors only on readings of the
@@ -182,6 +204,7 @@ impl SpatialMonitor {
         if !insane.is_empty() {
             // Nothing else of this tick can be trusted.
             self.mismatch.reset();
+            self.moments.forget_last();
             return Ok(insane);
         }
         // The sensor check has seen the clock advance from the last sane
@@ -256,6 +279,28 @@ impl SpatialMonitor {
             }
         }
         self.mismatch.check(r.q, r.prediction, p, &mut alarms);
+        if p.max_external_moment_change_nm.is_some() {
+            let pads: Vec<PadReading> = (0..ne)
+                .map(|e| PadReading {
+                    force: self
+                        .effectors
+                        .contacts_of(e)
+                        .map(|i| r.forces_n.fixed_rows::<3>(DIM3 * i).into_owned())
+                        .sum(),
+                    normal_n: normals_now[e],
+                    link: self.pad_links[e],
+                })
+                .collect();
+            if let Some(c) = self.moments.update(&self.model, p, r.t_s, r.q, r.forces_n, &pads)?
+                && c.change_nm.abs() > c.bound_nm
+            {
+                events.push(SafetyEventKind::ExternalMoment {
+                    joint: c.joint,
+                    change_nm: c.change_nm,
+                    bound_nm: c.bound_nm,
+                });
+            }
+        }
         self.last = Some((r.t_s, normals_now));
         // The force and mismatch checks' events first, as the planar
         // monitor's order has them before the contact and joint checks'.

@@ -114,6 +114,9 @@ pub struct SpatialSupervisor {
     /// reported (once per phase).
     progress_reported: Option<usize>,
     events: Vec<SafetyEvent>,
+    /// The mode and task phase of the last tick: a change starts a new
+    /// phase of the monitor ([`SpatialMonitor::begin_phase`]).
+    phase: Option<(Mode, usize)>,
 }
 
 impl SpatialSupervisor {
@@ -152,6 +155,7 @@ impl SpatialSupervisor {
             failed_steps: 0,
             progress_reported: None,
             events: Vec::new(),
+            phase: None,
         })
     }
 
@@ -267,6 +271,11 @@ impl SpatialSupervisor {
                 }
             }
         };
+        let phase = (self.state.mode(), task_cmd.as_ref().map_or(0, |c| c.phase));
+        if self.phase.is_some_and(|p| p != phase) {
+            self.monitor.begin_phase();
+        }
+        self.phase = Some(phase);
         self.commanded.copy_from(command.x_eq());
         self.events.extend(events.iter().cloned());
         Ok(SpatialTick { command, events, mode: self.state.mode(), task: task_cmd, step })

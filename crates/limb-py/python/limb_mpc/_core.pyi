@@ -351,7 +351,11 @@ class SpatialSupervisor:
         last command). Returns ``command`` ("move", "hold", "retreat",
         "done"), ``x_eq`` (the equilibrium positions to command), ``mode``
         and ``events`` (flat dicts: ``t_s``, ``kind``, its fields,
-        ``response``)."""
+        ``response``). A reading that cannot be true (a non-finite value, a
+        channel frozen or jumping, a clock that does not advance) is a
+        ``sensor`` event, as in the plane: the effectors hold until the
+        sensors read sanely again; an array of the wrong size raises
+        ``LimbError`` naming it."""
         ...
     @property
     def events(self) -> list[dict[str, Any]]:

@@ -1,0 +1,439 @@
+//! The external-moment check in three dimensions ([`SpatialMomentCheck`]):
+//! the planar check's statistic, gate, anchor and rule
+//! (`crate::safety::external_moment`, whose module doc derives each term in
+//! the plane) on the spatial chain, reporting
+//! [`crate::SafetyEventKind::ExternalMoment`].
+//!
+//! ## The statistic
+//!
+//! At rest `J(q)^T f = G(q)` ([`SpatialModel::gravity`]); the residual on
+//! the measured state, `tau_ext = J(q)^T f - G(q)` (the contact points'
+//! forces `f`, a patch's points splitting its pad's force at the measured
+//! centre of pressure across the face), is what a person resisting, a push
+//! or an obstacle adds, plus the model's error. The mean of `tau_ext` over
+//! the latest [`SafetyParams::external_moment_ticks`] quasi-static ticks is
+//! compared with its mean over the phase's anchor, its first
+//! [`SafetyParams::external_moment_baseline_ticks`] quasi-static ticks (the
+//! supervisor re-anchors at each phase, [`SpatialMomentCheck::re_anchor`]).
+//!
+//! ## Its band
+//!
+//! The model predicts no change; a leg within the model's declared
+//! uncertainty ([`crate::ModelUncertainty`]) changes it, at coordinate `j`,
+//! by at most the sum of:
+//!
+//! - gravity: each link's share `G_k` ([`SpatialModel::link_gravity`]) is a
+//!   mass times lengths, so its error is at most `e_g |G_k|` with `e_g =
+//!   (1 + mass)(1 + length) - 1`; the change's, `e_g sum_k |ΔG_kj|` (the
+//!   shares can differ in sign in space, so each is bounded alone);
+//! - lengths: `J^T f` at coordinate `j` is `sum_i a_j . ((p_i - o_j) x
+//!   f_i)`, the lever `p_i - o_j` from the coordinate's joint to point `i` a
+//!   sum of segments, each link's length between the joint and the point's
+//!   link, then the point's place on its link; each is off by at most
+//!   `length_fraction`, so the change is off by at most that times `sum_i
+//!   sum_s |Δ(a_j . (s x f_i))|` over the segments `s`;
+//! - where along its link a pad's force acts (its centre of pressure
+//!   across the face is measured; along the link it is not): anywhere on
+//!   the face, within half its width `w_e / 2`
+//!   ([`SafetyParams::pad_face_width`]) of the centre. Its force `F_e`
+//!   acting `d_e` further along the link's direction `t_e` adds `d_e v_e`
+//!   to the residual, `v_e,j = a_j . (t_e x F_e)` at every coordinate
+//!   proximal to the pad: one direction per pad, not a box, so the check
+//!   asks whether any `|d_e| <= w_e / 2` at each end of the comparison
+//!   explains the change within the rest of the band (a linear programme
+//!   in four unknowns for two pads, solved by Clarabel: the smallest `t`
+//!   with `|change_j - sum_e (d_e v_e,j now - d'_e v_e,j then)| <= t
+//!   r_j` at every `j`, `r_j` the band's other terms plus the margin); the
+//!   event fires when `t > 1`, its coordinate the one that needs the
+//!   largest `t`, and its bound `|change_j| / t`;
+//! - joint damping on a quasi-static tick: the damping times twice the
+//!   joint speed the reading allows, as in the plane;
+//! - the sensors' biases: `force_bias_n sum_r |ΔJ_rj| + angle_bias_rad
+//!   sum_k |ΔD_jk|` with `D = d tau_ext / dq =
+//!   d(J^T f)/dq - dG/dq` ([`SpatialModel::jacobian_transpose_derivative`],
+//!   [`SpatialModel::gravity_jacobian`]), as in the plane.
+//!
+//! ## Noise
+//!
+//! To first order the variance of `tau_ext` at coordinate `j` is
+//! `sigma_f^2 sum_r J_rj^2 + sigma_q^2 sum_k D_jk^2` (each point's force
+//! axis read with the force sensor's noise: a patch's points share their
+//! pad's reading, so this counts its noise in full at each point, a bound);
+//! the change of a mean over `w` window ticks from one over `b` anchor
+//! ticks has the variance `v_w / w + v_b / b`, and the band adds `sigmas`
+//! of its deviations.
+//!
+//! ## The gate and the rule
+//!
+//! A tick is quasi-static when every coordinate moves slower than
+//! [`SafetyParams::quasi_static_speed_rad_per_s`] and every pad's normal
+//! force changes slower than
+//! [`SafetyParams::quasi_static_force_rate_n_per_s`], each widened by its
+//! rate's noise; other ticks enter neither the anchor nor the window. The
+//! event fires when the change exceeds the band plus
+//! [`SafetyParams::max_external_moment_change_nm`].
+
+use std::collections::VecDeque;
+
+use limb_model::SpatialModel;
+use limb_model::spatial::DIM3;
+use nalgebra::Vector3;
+
+use crate::distance::max_abs_diff;
+use crate::error::MpcError;
+use crate::noise::SensorNoise;
+use crate::safety::SafetyParams;
+use crate::{Matrix, Vector};
+
+/// One coordinate's verdict: the signed change of the residual and the
+/// bound it is compared with, N m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct MomentChange {
+    pub joint: usize,
+    pub change_nm: f64,
+    pub bound_nm: f64,
+}
+
+/// What the check reads of one pad.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PadReading {
+    /// Its resultant force on the limb, N.
+    pub force: Vector3<f64>,
+    /// Its compressive normal force, N.
+    pub normal_n: f64,
+    /// The link it holds.
+    pub link: usize,
+}
+
+/// One quasi-static tick's terms, or their mean over several ticks; each
+/// flat, coordinate after coordinate.
+#[derive(Debug, Clone, Default)]
+struct Sample {
+    /// `tau_ext`, per coordinate.
+    tau: Vec<f64>,
+    /// Each link's gravity share, per coordinate (`j * links + k`).
+    gravity: Vec<f64>,
+    /// Each point's moment through each lever segment, per coordinate
+    /// (`j * n * links + i * links + s`).
+    levers: Vec<f64>,
+    /// Each pad's `v_e` (its force's moment per metre along its link), per
+    /// coordinate (`j * pads + e`), N.
+    cop: Vec<f64>,
+    /// `J`'s column of each coordinate (`j * 3n + r`), then `D`'s row
+    /// (`j * m + k`) after all of them.
+    bias: Vec<f64>,
+    /// The variance of `tau_ext`, per coordinate, N^2 m^2.
+    var: Vec<f64>,
+}
+
+impl Sample {
+    fn fields(&mut self) -> [&mut Vec<f64>; 6] {
+        [&mut self.tau, &mut self.gravity, &mut self.levers, &mut self.cop, &mut self.bias, &mut self.var]
+    }
+
+    /// `self` becomes the mean of `samples`.
+    fn mean_of<'a>(&mut self, samples: impl ExactSizeIterator<Item = &'a Sample> + Clone) {
+        let w = 1.0 / samples.len().max(1) as f64;
+        for v in self.fields() {
+            v.clear();
+        }
+        for s in samples {
+            let mut s = s.clone();
+            for (a, b) in self.fields().into_iter().zip(s.fields()) {
+                a.resize(b.len(), 0.0);
+                a.iter_mut().zip(b.iter()).for_each(|(x, y)| *x += w * y);
+            }
+        }
+    }
+}
+
+/// The check's state: the phase's anchor, the latest window and the last
+/// reading (for the gate's rates).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SpatialMomentCheck {
+    anchor: Vec<Sample>,
+    anchor_mean: Option<Sample>,
+    window: VecDeque<Sample>,
+    prev: Option<(f64, Vector, Vec<f64>)>,
+    /// The largest joint speed the latest quasi-static tick's reading
+    /// allows, rad/s.
+    speed_bound: f64,
+}
+
+impl SpatialMomentCheck {
+    /// Start a new phase: the next quasi-static ticks form the anchor.
+    pub(crate) fn re_anchor(&mut self) {
+        self.anchor.clear();
+        self.anchor_mean = None;
+        self.window.clear();
+    }
+
+    /// Forget everything.
+    pub(crate) fn reset(&mut self) {
+        self.re_anchor();
+        self.prev = None;
+        self.speed_bound = 0.0;
+    }
+
+    /// Forget the last reading (an insane tick).
+    pub(crate) fn forget_last(&mut self) {
+        self.prev = None;
+    }
+
+    /// Whether the tick is quasi-static, from the last reading; the first
+    /// reading counts as not.
+    fn quasi_static(&mut self, p: &SafetyParams, t_s: f64, q: &Vector, normal: &[f64]) -> bool {
+        let Some((t0, q0, n0)) = &self.prev else { return false };
+        let dt = t_s - t0;
+        if dt <= 0.0 {
+            return false;
+        }
+        let noise = &p.sensor_noise;
+        let angle_band = noise.sigmas * SensorNoise::rate_sigma(noise.angle_rad, dt);
+        let speed_gate = p.quasi_static_speed_rad_per_s + angle_band;
+        let rate_gate =
+            p.quasi_static_force_rate_n_per_s + noise.sigmas * SensorNoise::rate_sigma(noise.force_n, dt);
+        let speed = max_abs_diff(q.as_slice(), q0.as_slice()) / dt;
+        let quasi = speed <= speed_gate && max_abs_diff(normal, n0) / dt <= rate_gate;
+        if quasi {
+            self.speed_bound = (speed + angle_band).min(speed_gate);
+        }
+        quasi
+    }
+
+    /// Read one sane tick: the angles `q`, the contact points' forces `f`
+    /// (`3n`) and what each pad reads.
+    /// Returns the coordinate whose change is largest against its bound,
+    /// once the anchor and the window are full.
+    pub(crate) fn update(
+        &mut self,
+        model: &SpatialModel,
+        p: &SafetyParams,
+        t_s: f64,
+        q: &Vector,
+        f: &Vector,
+        pads: &[PadReading],
+    ) -> Result<Option<MomentChange>, MpcError> {
+        let normal: Vec<f64> = pads.iter().map(|r| r.normal_n).collect();
+        let quasi = self.quasi_static(p, t_s, q, &normal);
+        self.prev = Some((t_s, q.clone(), normal));
+        if !quasi {
+            return Ok(None);
+        }
+        let s = sample(model, p, q, f, pads)?;
+        if self.anchor_mean.is_none() {
+            self.anchor.push(s);
+            if self.anchor.len() >= p.external_moment_baseline_ticks {
+                let mut mean = Sample::default();
+                mean.mean_of(self.anchor.iter());
+                self.anchor_mean = Some(mean);
+            }
+            return Ok(None);
+        }
+        self.window.push_back(s);
+        while self.window.len() > p.external_moment_ticks {
+            self.window.pop_front();
+        }
+        if self.window.len() < p.external_moment_ticks {
+            return Ok(None);
+        }
+        Ok(self.compare(p, model.num_dofs(), model.num_links(), model.num_contacts()))
+    }
+
+    /// The change of the window's mean from the anchor's, and its bound,
+    /// at the coordinate where the change is largest against its bound.
+    fn compare(&self, p: &SafetyParams, m: usize, links: usize, n: usize) -> Option<MomentChange> {
+        let then = self.anchor_mean.as_ref()?;
+        let mut now = Sample::default();
+        now.mean_of(self.window.iter());
+        let u = &p.model_uncertainty;
+        let noise = &p.sensor_noise;
+        let (w, b) = (self.window.len().max(1) as f64, self.anchor.len().max(1) as f64);
+        let damping = p.joint_damping_nms_per_rad * 2.0 * self.speed_bound;
+        let delta = |a: &[f64], c: &[f64], r: std::ops::Range<usize>| -> f64 {
+            r.map(|k| (a.get(k).unwrap_or(&0.0) - c.get(k).unwrap_or(&0.0)).abs()).sum()
+        };
+        let terms = n * links;
+        let mut change = Vec::with_capacity(m);
+        let mut rest = Vec::with_capacity(m);
+        for j in 0..m {
+            change.push(now.tau[j] - then.tau[j]);
+            let mut band =
+                u.gravity_fraction() * delta(&now.gravity, &then.gravity, j * links..(j + 1) * links);
+            band += u.length_fraction * delta(&now.levers, &then.levers, j * terms..(j + 1) * terms);
+            let jac = j * DIM3 * n..(j + 1) * DIM3 * n;
+            let d = m * DIM3 * n + j * m..m * DIM3 * n + (j + 1) * m;
+            band += noise.force_bias_n * delta(&now.bias, &then.bias, jac)
+                + noise.angle_bias_rad * delta(&now.bias, &then.bias, d);
+            let sigma = (now.var[j] / w + then.var[j] / b).sqrt();
+            rest.push(
+                p.max_external_moment_change_nm.unwrap_or(f64::INFINITY)
+                    + band
+                    + noise.sigmas * sigma
+                    + damping,
+            );
+        }
+        let pads = now.cop.len() / m.max(1);
+        let half: Vec<f64> = (0..pads).map(|e| 0.5 * p.pad_face_width(e)).collect();
+        // The shifts' moments: `d_e` now, `d'_e` then (subtracted).
+        let shift = |j: usize, k: usize| {
+            if k < pads { now.cop[j * pads + k] } else { -then.cop[j * pads + k - pads] }
+        };
+        let (t, d) = explained(&change, &rest, 2 * pads, shift, |k| half[k % pads.max(1)])?;
+        let unexplained =
+            |j: usize| (change[j] - (0..2 * pads).map(|k| d[k] * shift(j, k)).sum::<f64>()).abs() / rest[j];
+        let joint = (0..m).max_by(|&a, &b| unexplained(a).total_cmp(&unexplained(b)))?;
+        let bound = if t > 0.0 { change[joint].abs() / t } else { f64::INFINITY };
+        Some(MomentChange { joint, change_nm: change[joint], bound_nm: bound })
+    }
+}
+
+/// The smallest `t` (and the shifts `d`, `|d_k| <= half(k)`) with
+/// `|change_j - sum_k d_k shift(j, k)| <= t rest_j` at every `j`: Clarabel
+/// on the linear programme; none if it is not solved.
+fn explained(
+    change: &[f64],
+    rest: &[f64],
+    shifts: usize,
+    shift: impl Fn(usize, usize) -> f64,
+    half: impl Fn(usize) -> f64,
+) -> Option<(f64, Vec<f64>)> {
+    use clarabel::solver::{SolverStatus, SupportedConeT};
+    let nv = shifts + 1;
+    let mut rows: Vec<(Vector, f64)> = Vec::new();
+    for (j, (&c, &r)) in change.iter().zip(rest).enumerate() {
+        if !r.is_finite() {
+            continue;
+        }
+        let v = Vector::from_fn(nv, |k, _| if k < shifts { shift(j, k) } else { 0.0 });
+        // c - V d <= t r and V d - c <= t r.
+        let mut lo = -v.clone();
+        lo[shifts] = -r;
+        rows.push((lo, -c));
+        let mut hi = v;
+        hi[shifts] = -r;
+        rows.push((hi, c));
+    }
+    for k in 0..shifts {
+        let mut e = Vector::zeros(nv);
+        e[k] = 1.0;
+        rows.push((e.clone(), half(k)));
+        rows.push((-e, half(k)));
+    }
+    let a = Matrix::from_fn(rows.len(), nv, |r, c| rows[r].0[c]);
+    let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
+    let mut c = Vector::zeros(nv);
+    c[shifts] = 1.0;
+    let cones = [SupportedConeT::NonnegativeConeT(rows.len())];
+    let (status, x, _) = super::conic::clarabel(&Matrix::zeros(nv, nv), &c, &a, &b, &cones)?;
+    matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved)
+        .then(|| (x[shifts], x[..shifts].to_vec()))
+}
+
+/// The terms of one tick (see the module doc).
+fn sample(
+    model: &SpatialModel,
+    p: &SafetyParams,
+    q: &Vector,
+    f: &Vector,
+    pads: &[PadReading],
+) -> Result<Sample, MpcError> {
+    let (m, links) = (model.num_dofs(), model.num_links());
+    let pose = model.pose(q)?;
+    let jac = model.contact_jacobian(q)?;
+    let d: Matrix = model.jacobian_transpose_derivative(q, f)? - model.gravity_jacobian(q)?;
+    let tau: Vector = jac.tr_mul(f) - model.gravity(q)?;
+    let shares = (0..links).map(|k| model.link_gravity(q, k)).collect::<Result<Vec<_>, _>>()?;
+    let points = model.contact_positions(q)?;
+    let of_link = model.coordinate_links();
+    let noise = &p.sensor_noise;
+    let mut s = Sample { tau: tau.as_slice().to_vec(), ..Sample::default() };
+    for j in 0..m {
+        let lj = of_link[j];
+        let axis = pose.axes[j];
+        s.gravity.extend(shares.iter().map(|g| g[j]));
+        for (i, c) in model.contacts().iter().enumerate() {
+            let fi: Vector3<f64> = f.fixed_rows::<3>(DIM3 * i).into_owned();
+            let pi: Vector3<f64> = points.fixed_rows::<3>(DIM3 * i).into_owned();
+            for k in 0..links {
+                let segment = if k < lj || k > c.link {
+                    Vector3::zeros()
+                } else if k < c.link {
+                    pose.origins[k + 1] - pose.origins[k]
+                } else {
+                    pi - pose.origins[k]
+                };
+                s.levers.push(axis.dot(&segment.cross(&fi)));
+            }
+        }
+        for pad in pads {
+            let along = match pose.origins.get(pad.link + 1) {
+                Some(tip) if pad.link >= lj => (tip - pose.origins[pad.link]).normalize(),
+                _ => Vector3::zeros(),
+            };
+            s.cop.push(axis.dot(&along.cross(&pad.force)));
+        }
+        let col = jac.column(j);
+        s.var.push(
+            noise.force_n.powi(2) * col.norm_squared() + noise.angle_rad.powi(2) * d.row(j).norm_squared(),
+        );
+        s.bias.extend(col.iter());
+    }
+    for j in 0..m {
+        s.bias.extend(d.row(j).iter());
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The leg at a pose with forces of no particular balance.
+    fn leg() -> (SpatialModel, Vector, Vector) {
+        let m = SpatialModel::leg().with_patches(0.075).unwrap_or_else(|_| SpatialModel::leg());
+        let q = Vector::from_row_slice(&[0.4, 0.2, -0.1, -0.3]);
+        let f = Vector::from_fn(DIM3 * m.num_contacts(), |r, _| 10.0 * ((r as f64) * 0.7).sin() + 5.0);
+        (m, q, f)
+    }
+
+    #[test]
+    fn the_lever_segments_sum_to_the_contact_moments() {
+        // Each coordinate's segment terms add up to its `J^T f`, so the
+        // length band bounds the error of what the statistic contains.
+        let (m, q, f) = leg();
+        let s = sample(&m, &SafetyParams::default(), &q, &f, &[]).unwrap_or_default();
+        let jtf = m.contact_jacobian(&q).map(|j| j.tr_mul(&f)).unwrap_or_else(|_| Vector::zeros(0));
+        let terms = m.num_contacts() * m.num_links();
+        for j in 0..m.num_dofs() {
+            let sum: f64 = s.levers[j * terms..(j + 1) * terms].iter().sum();
+            assert!(
+                (sum - jtf[j]).abs() < 1e-9 * (1.0 + jtf[j].abs()),
+                "coordinate {j}: {sum} against {}",
+                jtf[j]
+            );
+        }
+    }
+
+    #[test]
+    fn the_residuals_derivative_is_its_finite_difference() {
+        let (m, q, f) = leg();
+        let p = SafetyParams::default();
+        let s = sample(&m, &p, &q, &f, &[]).unwrap_or_default();
+        let dofs = m.num_dofs();
+        let offset = dofs * DIM3 * m.num_contacts();
+        let h = 1e-6;
+        for k in 0..dofs {
+            let (mut up, mut down) = (q.clone(), q.clone());
+            up[k] += h;
+            down[k] -= h;
+            let tau = |q: &Vector| sample(&m, &p, q, &f, &[]).map(|s| s.tau).unwrap_or_default();
+            let (a, b) = (tau(&up), tau(&down));
+            for j in 0..dofs {
+                let fd = (a[j] - b[j]) / (2.0 * h);
+                let d = s.bias[offset + j * dofs + k];
+                assert!((fd - d).abs() < 1e-5 * (1.0 + d.abs()), "d tau_{j} / d q_{k}: {d} against {fd}");
+            }
+        }
+    }
+}
