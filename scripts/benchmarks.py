@@ -111,7 +111,8 @@ def main():
         if not LOG.exists():
             sys.exit(f"no earlier run's output at {LOG}: run the script without --only-ppo first")
         ppo = run([sys.executable, "benches/python_ppo.py"])
-        section = "PPO_RUN\n" + (ppo.stdout if ppo.returncode == 0 else f"not run: {ppo.stderr[-300:]}")
+        alone = "run on its own after the rest (`scripts/benchmarks.py --only-ppo`): "
+        section = "PPO_RUN\n" + alone + (ppo.stdout if ppo.returncode == 0 else f"not run: {ppo.stderr[-300:]}")
         text, n = re.subn(r"PPO_RUN\n.*?(?=\nPEERS\n)", lambda _: section.rstrip("\n"), LOG.read_text(), flags=re.S)
         if n != 1:
             sys.exit(f"{LOG} has no PPO section to replace")
