@@ -23,6 +23,10 @@ pub enum SpatialStudyKind {
     Goals,
     /// Table I's design.
     Robustness,
+    /// The 3D tuning set ([`tuning_set`]): trials of no reported study,
+    /// for judging a change of the 3D controller or supervisor and choosing
+    /// a constant by a rule before the reported studies are run.
+    Tuning,
 }
 
 /// One trial of a study.
@@ -75,8 +79,46 @@ pub fn goal_grid() -> Vec<SpatialStudyTrial> {
 /// settings, `limb_sim::Stiffness`) x the model's mass -15%, 0, +15%.
 pub fn robustness(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
     let goals = [("g1", SpatialTrialConfig::default().q_goal_rad), ("g2", vec![0.6, 0.25, 0.0, -0.5])];
+    table_design(&goals, stiffness, SpatialStudyKind::Robustness)
+}
+
+/// The 3D tuning set: goals between the grid's ([`goal_grid`]: flexion
+/// 0.375 and 0.525 x abduction -0.225 to 0.225 in steps of 0.15, the knee
+/// at -0.45; 8 goals) and Table I's design ([`robustness`]) on two goals of
+/// no reported study (t1 [0.375, 0.225, 0, -0.45], t2 [0.525, -0.225, 0,
+/// -0.45]; 18 trials). None of them is a reported trial: a change is
+/// judged here first, and a constant chosen by measuring outcomes is
+/// chosen here.
+pub fn tuning_set(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
     let mut out = Vec::new();
-    for (g, goal) in &goals {
+    for flexion in [0.375, 0.525] {
+        for abduction in [-0.225, -0.075, 0.075, 0.225] {
+            let config = SpatialTrialConfig {
+                q_goal_rad: vec![flexion, abduction, 0.0, -0.45],
+                ..SpatialTrialConfig::default()
+            };
+            out.push(SpatialStudyTrial {
+                name: format!("f{flexion:.3}-a{abduction:+.3}-k-0.45"),
+                kind: SpatialStudyKind::Tuning,
+                mass_error: 0.0,
+                config,
+            });
+        }
+    }
+    let goals = [("t1", vec![0.375, 0.225, 0.0, -0.45]), ("t2", vec![0.525, -0.225, 0.0, -0.45])];
+    out.extend(table_design(&goals, stiffness, SpatialStudyKind::Tuning));
+    out
+}
+
+/// Each goal x each `(K, D)` of `stiffness` x the model's mass -15%, 0,
+/// +15%, as trials of `kind`.
+fn table_design(
+    goals: &[(&str, Vec<f64>)],
+    stiffness: &[(&str, f64, f64)],
+    kind: SpatialStudyKind,
+) -> Vec<SpatialStudyTrial> {
+    let mut out = Vec::new();
+    for (g, goal) in goals {
         for &(name, k, d) in stiffness {
             for e in [-0.15, 0.0, 0.15] {
                 let mut config =
@@ -86,7 +128,7 @@ pub fn robustness(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
                 config.world.mass_scale = 1.0 / (1.0 + e);
                 out.push(SpatialStudyTrial {
                     name: format!("{g}-k{name}-m{:.2}", 1.0 + e),
-                    kind: SpatialStudyKind::Robustness,
+                    kind,
                     mass_error: e,
                     config,
                 });
@@ -159,10 +201,12 @@ pub struct Headline {
 }
 
 impl Headline {
-    /// Count `records`.
+    /// Count the reported studies' `records` (the tuning set's are left
+    /// out).
     pub fn of(records: &[SpatialRecord]) -> Self {
         let goals = || records.iter().filter(|r| r.trial.kind == SpatialStudyKind::Goals);
         let table = || records.iter().filter(|r| r.trial.kind == SpatialStudyKind::Robustness);
+        let reported = || records.iter().filter(|r| r.trial.kind != SpatialStudyKind::Tuning);
         Self {
             goals: goals().count(),
             holdable: goals().filter(|r| r.holdable).count(),
@@ -170,8 +214,8 @@ impl Headline {
             refused: goals().filter(|r| r.summary.refused).count(),
             table_trials: table().count(),
             table_succeeded: table().filter(|r| r.succeeded()).count(),
-            trials: records.len(),
-            harmed: records.iter().filter(|r| !harm(r).is_empty()).count(),
+            trials: reported().count(),
+            harmed: reported().filter(|r| !harm(r).is_empty()).count(),
         }
     }
 
