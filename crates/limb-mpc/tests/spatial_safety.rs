@@ -115,6 +115,7 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
             q: &q,
             forces_n: &f,
             pads_m: &pads,
+            pressure_along_m: None,
         };
         mon.check(reading).unwrap()
     };
@@ -169,9 +170,21 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
             q: &q,
             forces_n: &Vector::zeros(3),
             pads_m: &pads,
+            pressure_along_m: None,
         })
         .unwrap_err();
     assert!(err.to_string().contains("reading"), "{err}");
+    let err = mon
+        .check(SpatialReading {
+            t_s: 0.0,
+            prediction: Prediction::Restart,
+            q: &q,
+            forces_n: &f,
+            pads_m: &pads,
+            pressure_along_m: Some(&[0.0]),
+        })
+        .unwrap_err();
+    assert!(err.to_string().contains("pressure_along_m"), "{err}");
     // Non-finite forces are a sensor fault, as in the plane.
     let nan = Vector::from_element(12, f64::NAN);
     let mut mon = monitor(SafetyParams::default(), 1000.0);
@@ -182,6 +195,7 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
             q: &q,
             forces_n: &nan,
             pads_m: &pads,
+            pressure_along_m: None,
         })
         .unwrap();
     assert_eq!(
@@ -202,6 +216,7 @@ fn the_monitor_raises_frozen_and_jumping_readings_and_nothing_else_of_their_tick
             q,
             forces_n: f,
             pads_m: pads,
+            pressure_along_m: None,
         };
         mon.check(reading).unwrap()
     };
@@ -266,7 +281,15 @@ fn the_monitor_raises_force_rates_and_mismatched_predictions() {
     let read = |mon: &mut SpatialMonitor, t: f64, prediction: Prediction<'_>, f: &Vector| {
         let live = |v: &Vector| v.add_scalar(1e-12 * (1e3 * t).round());
         let (q, f, pads) = (live(&q), live(f), live(&pads));
-        mon.check(SpatialReading { t_s: t, prediction, q: &q, forces_n: &f, pads_m: &pads }).unwrap()
+        mon.check(SpatialReading {
+            t_s: t,
+            prediction,
+            q: &q,
+            forces_n: &f,
+            pads_m: &pads,
+            pressure_along_m: None,
+        })
+        .unwrap()
     };
     // The shank pad's force (~50 N) up by 60% in 0.1 s: ~300 N/s and
     // more, past the 300 N/s limit; the same change over a whole second is
@@ -315,8 +338,14 @@ fn the_monitor_raises_force_rates_and_mismatched_predictions() {
     // have the angles' length.
     let mut clock = monitor(exact, 1000.0);
     assert!(read(&mut clock, 1.0, Prediction::Restart, &f).is_empty());
-    let stale =
-        SpatialReading { t_s: 1.0, prediction: Prediction::Restart, q: &q, forces_n: &f, pads_m: &pads };
+    let stale = SpatialReading {
+        t_s: 1.0,
+        prediction: Prediction::Restart,
+        q: &q,
+        forces_n: &f,
+        pads_m: &pads,
+        pressure_along_m: None,
+    };
     let ev = clock.check(stale).unwrap();
     assert!(
         ev.contains(&SafetyEventKind::Sensor { sensor: Sensor::Time, fault: SensorFault::TimeNotAdvancing }),
@@ -329,6 +358,7 @@ fn the_monitor_raises_force_rates_and_mismatched_predictions() {
         q: &q,
         forces_n: &f,
         pads_m: &pads,
+        pressure_along_m: None,
     };
     assert!(clock.check(bad).unwrap_err().to_string().contains("prediction"));
 }
@@ -356,6 +386,8 @@ fn a_moment_the_model_does_not_explain_is_raised_and_one_its_band_allows_is_not(
     // pad's face (its two points pressing unequally, the pad's force
     // unchanged) is one no shift along the link explains: raised on its
     // first tick when past the band, never when a tenth of the margin.
+    // With the centre of pressure along each face measured (an F/T
+    // sensor's), the harder shank pad is raised too.
     let (m, _, _) = leg_with_patches();
     let (q, f, pads) = held();
     let p = SafetyParams::default();
@@ -370,7 +402,7 @@ fn a_moment_the_model_does_not_explain_is_raised_and_one_its_band_allows_is_not(
         out
     };
     let start = p.external_moment_baseline_ticks + 3;
-    let run = |changed: &Vector| {
+    let run_with = |changed: &Vector, along: Option<&[f64]>| {
         let mut mon = monitor(p.clone(), 1000.0);
         let mut raised = Vec::new();
         for t in 0..start + 6 {
@@ -383,6 +415,7 @@ fn a_moment_the_model_does_not_explain_is_raised_and_one_its_band_allows_is_not(
                 q: &q,
                 forces_n: &now,
                 pads_m: &pads,
+                pressure_along_m: along,
             };
             for e in mon.check(reading).unwrap() {
                 if let SafetyEventKind::ExternalMoment { joint, change_nm, bound_nm } = e {
@@ -392,7 +425,11 @@ fn a_moment_the_model_does_not_explain_is_raised_and_one_its_band_allows_is_not(
         }
         raised
     };
-    assert_eq!(run(&edited([(2, 30.0), (3, 30.0)])), vec![], "a harder shank pad");
+    let run = |changed: &Vector| run_with(changed, None);
+    let harder = edited([(2, 30.0), (3, 30.0)]);
+    assert_eq!(run(&harder), vec![], "a harder shank pad");
+    let measured = run_with(&harder, Some(&[0.0, 0.0]));
+    assert!(measured.first().is_some_and(|(t, _, c, b)| *t == start + 1 && c.abs() > *b), "{measured:?}");
     let rolled = run(&edited([(0, 40.0), (1, -40.0)]));
     assert!(
         rolled.first().is_some_and(|(t, joint, c, b)| *t == start && *joint == 2 && c.abs() > *b),

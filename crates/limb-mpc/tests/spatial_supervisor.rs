@@ -143,7 +143,14 @@ fn a_lost_contact_is_held_then_retreated_along_the_path_within_the_step_limit() 
 fn tick_live(sup: &mut SpatialSupervisor, tick: usize, q: &Vector, f: &Vector, pads: &Vector) -> SpatialTick {
     let live = |v: &Vector| v.add_scalar(1e-9 * tick as f64);
     let (q, f, pads) = (live(q), live(f), live(pads));
-    let m = SpatialMeasurement { t_s: tick as f64 * DT, q: &q, forces_n: &f, pads_m: &pads, pending_m: None };
+    let m = SpatialMeasurement {
+        t_s: tick as f64 * DT,
+        q: &q,
+        forces_n: &f,
+        pads_m: &pads,
+        pending_m: None,
+        pressure_along_m: None,
+    };
     sup.tick(m).unwrap()
 }
 

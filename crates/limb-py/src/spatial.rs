@@ -65,13 +65,16 @@ impl PySpatialSupervisor {
     /// resultant), where across each pad's face it acts
     /// `pressure_offsets_m` (one per pad, m from the face's centre line;
     /// None: the centre), the pads' face centres `pads_m` (stacked 3 per
-    /// pad, m) and, for the settling prediction (`predict_settling`), the
+    /// pad, m), for the settling prediction (`predict_settling`) the
     /// effectors' equilibrium positions now `x_eq` (None: the last
-    /// command). Returns a dict: `command` (`"move"`, `"hold"`,
+    /// command), and where along each face its force acts
+    /// `pressure_along_m` (one per pad, m from the face's centre along the
+    /// link; None: not measured, which widens the external-moment check's
+    /// band by half of each face). Returns a dict: `command` (`"move"`, `"hold"`,
     /// `"retreat"`, `"done"`), `x_eq` (the equilibrium positions to
     /// command), `mode` and `events` (flat dicts: `t_s`, `kind`, its
     /// fields, `response`).
-    #[pyo3(signature = (t_s, q, pad_forces_n, pads_m, pressure_offsets_m=None, x_eq=None))]
+    #[pyo3(signature = (t_s, q, pad_forces_n, pads_m, pressure_offsets_m=None, x_eq=None, pressure_along_m=None))]
     #[allow(clippy::too_many_arguments)]
     fn tick<'py>(
         &self,
@@ -82,6 +85,7 @@ impl PySpatialSupervisor {
         pads_m: &Bound<'py, PyAny>,
         pressure_offsets_m: Option<&Bound<'py, PyAny>>,
         x_eq: Option<&Bound<'py, PyAny>>,
+        pressure_along_m: Option<&Bound<'py, PyAny>>,
     ) -> Result<Bound<'py, PyDict>> {
         let nd = 3 * self.pads;
         let q = real_vector(py, "q", q, Some(self.dofs))?;
@@ -92,6 +96,10 @@ impl PySpatialSupervisor {
             None => vec![0.0; self.pads],
         };
         let x_eq = x_eq.filter(|x| !x.is_none()).map(|x| real_vector(py, "x_eq", x, Some(nd))).transpose()?;
+        let along = pressure_along_m
+            .filter(|a| !a.is_none())
+            .map(|a| real_vector(py, "pressure_along_m", a, Some(self.pads)))
+            .transpose()?;
         let forces = patch_forces(&pad_forces, &offsets, self.cfg.patch_half_width_m)?;
         let tick = {
             let mut sup = lock(py, "SpatialSupervisor", &self.inner)?;
@@ -107,6 +115,7 @@ impl PySpatialSupervisor {
                 forces_n: &forces,
                 pads_m: &pads,
                 pending_m: pending.as_ref(),
+                pressure_along_m: along.as_ref().map(|a| a.as_slice()),
             };
             // A tick takes tens of microseconds: it runs with the GIL held.
             guard(py, || sup.tick(m))?

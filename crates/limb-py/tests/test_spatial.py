@@ -72,6 +72,8 @@ def test_the_3d_supervisors_bad_input_names_the_field():
         sup.tick(1.0, np.zeros(3), np.zeros(6), np.zeros(6))
     with pytest.raises(TypeError):
         sup.tick("now", np.zeros(4), np.zeros(6), np.zeros(6))
+    with pytest.raises(limb_mpc.LimbError, match="pressure_along_m"):
+        sup.tick(1.0, np.zeros(4), np.zeros(6), np.zeros(6), pressure_along_m=np.zeros(3))
     with pytest.raises(TypeError):
         limb_mpc.SpatialSupervisor(3)
     assert "pads=2" in repr(sup)

@@ -145,6 +145,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
             q: &sensed.q,
             forces_n: &forces,
             pads_m: &sensed.contact_m,
+            pressure_along_m: Some(&sensed.pressure_along_m),
             pending_m: pending.as_ref(),
         })?;
         if s.safety_stop.is_none()

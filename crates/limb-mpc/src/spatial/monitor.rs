@@ -69,6 +69,10 @@ pub struct SpatialReading<'a> {
     pub forces_n: &'a Vector,
     /// The centre of each effector's pad face (stacked `3E`), m.
     pub pads_m: &'a Vector,
+    /// Where along its face each pad's force acts (from the face's centre,
+    /// along its link towards the tip), m, when an F/T sensor gives it (a
+    /// non-finite value: not measured that tick).
+    pub pressure_along_m: Option<&'a [f64]>,
 }
 
 /// The 3D checks, with their debounce counts.
@@ -192,6 +196,14 @@ impl SpatialMonitor {
                 reason: format!("needs {} joint coordinates, got {}", self.model.num_dofs(), r.q.len()),
             });
         }
+        if let Some(a) = r.pressure_along_m
+            && a.len() != ne
+        {
+            return Err(MpcError::InvalidState {
+                what: "pressure_along_m",
+                reason: format!("needs one value per pad ({ne}), got {}", a.len()),
+            });
+        }
         if let Prediction::Angles(pq) = r.prediction
             && pq.len() != r.q.len()
         {
@@ -223,6 +235,7 @@ impl SpatialMonitor {
         let p = &self.params;
         let mut alarms = Alarms::new(&[]);
         let mut normals_now = Vec::with_capacity(ne);
+        let mut centres = Vec::with_capacity(ne);
         let mut events = Vec::new();
         for e in 0..ne {
             let (mut force, mut normal, mut centre) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
@@ -245,6 +258,7 @@ impl SpatialMonitor {
             if self.low[e].count(compressive < lost_below_n(p), lost_ticks(p)) {
                 events.push(SafetyEventKind::ContactLost { contact: e, normal_force_n: compressive });
             }
+            centres.push(centre / count);
             let slip = (r.pads_m.fixed_rows::<3>(DIM3 * e) - centre / count).norm();
             if slip > p.max_slip_m {
                 events.push(SafetyEventKind::Slip { contact: e, slip_m: slip });
@@ -280,15 +294,29 @@ impl SpatialMonitor {
         }
         self.mismatch.check(r.q, r.prediction, p, &mut alarms);
         if p.max_external_moment_change_nm.is_some() {
+            let pose = self.model.pose(r.q)?;
+            let pose_origins = &pose.origins;
+            // A non-finite reading is not a measurement: the face's band.
+            let along = r.pressure_along_m.filter(|a| a.iter().all(|v| v.is_finite()));
             let pads: Vec<PadReading> = (0..ne)
-                .map(|e| PadReading {
-                    force: self
-                        .effectors
-                        .contacts_of(e)
-                        .map(|i| r.forces_n.fixed_rows::<3>(DIM3 * i).into_owned())
-                        .sum(),
-                    normal_n: normals_now[e],
-                    link: self.pad_links[e],
+                .map(|e| {
+                    let link = self.pad_links[e];
+                    let (from, to) = (
+                        pose_origins[link],
+                        pose_origins.get(link + 1).copied().unwrap_or(pose_origins[link]),
+                    );
+                    let t = (to - from).try_normalize(1e-12).unwrap_or_else(Vector3::zeros);
+                    PadReading {
+                        force: self
+                            .effectors
+                            .contacts_of(e)
+                            .map(|i| r.forces_n.fixed_rows::<3>(DIM3 * i).into_owned())
+                            .sum(),
+                        normal_n: normals_now[e],
+                        link,
+                        along_m: along
+                            .map(|a| a[e] + t.dot(&(r.pads_m.fixed_rows::<3>(DIM3 * e) - centres[e]))),
+                    }
                 })
                 .collect();
             if let Some(c) = self.moments.update(&self.model, p, r.t_s, r.q, r.forces_n, &pads)?

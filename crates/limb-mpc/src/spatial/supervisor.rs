@@ -48,6 +48,11 @@ pub struct SpatialMeasurement<'a> {
     /// `3E`), when the controller predicts the settling still to come
     /// ([`SpatialController::step_settling`]); none: it does not.
     pub pending_m: Option<&'a Vector>,
+    /// Where along its face each pad's force acts (from the face's centre,
+    /// along its link towards the tip), m, when an F/T sensor gives it
+    /// (the external-moment check then places the force there); none: not
+    /// measured.
+    pub pressure_along_m: Option<&'a [f64]>,
 }
 
 /// The result of one [`SpatialSupervisor::tick`].
@@ -187,8 +192,14 @@ impl SpatialSupervisor {
         let running = self.state == State::Running;
         let predicted = self.predicted_q.take().filter(|_| running);
         let prediction = predicted.as_ref().map_or(Prediction::Restart, Prediction::Angles);
-        let reading =
-            SpatialReading { t_s: m.t_s, prediction, q: m.q, forces_n: m.forces_n, pads_m: m.pads_m };
+        let reading = SpatialReading {
+            t_s: m.t_s,
+            prediction,
+            q: m.q,
+            forces_n: m.forces_n,
+            pads_m: m.pads_m,
+            pressure_along_m: m.pressure_along_m,
+        };
         let kinds = self.monitor.check(reading)?;
         let sane = !kinds.iter().any(|k| matches!(k, SafetyEventKind::Sensor { .. }));
         let mut events = Vec::new();

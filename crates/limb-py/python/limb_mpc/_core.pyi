@@ -342,13 +342,17 @@ class SpatialSupervisor:
         pads_m: ArrayLike,
         pressure_offsets_m: Optional[ArrayLike] = None,
         x_eq: Optional[ArrayLike] = None,
+        pressure_along_m: Optional[ArrayLike] = None,
     ) -> dict[str, Any]:
         """One tick: the joint coordinates `q` (hip flexion, abduction,
         rotation, knee; rad), each pad's force on the limb (stacked 3 per
         pad, N), the pads' face centres (m), where across each face the
-        force acts (m from its centre line; None: the centre) and the
+        force acts (m from its centre line; None: the centre), the
         effectors' equilibrium now for the settling prediction (None: the
-        last command). Returns ``command`` ("move", "hold", "retreat",
+        last command) and where along each face the force acts (m from its
+        centre along the link, as an F/T sensor gives it; None: not
+        measured, which widens the external-moment check's band by half of
+        each face). Returns ``command`` ("move", "hold", "retreat",
         "done"), ``x_eq`` (the equilibrium positions to command), ``mode``
         and ``events`` (flat dicts: ``t_s``, ``kind``, its fields,
         ``response``). A reading that cannot be true (a non-finite value, a

@@ -81,11 +81,18 @@ pub struct SpatialSensed {
     /// centre line, towards the link frame's `+z`), averaged like
     /// `forces_n`, m.
     pub pressure_offsets_m: Vec<f64>,
+    /// Where each pad's normal force acts along its face (from the face's
+    /// centre, along the pad frame's `+x`: along the link towards its tip),
+    /// averaged like `forces_n`, m (an F/T sensor's moment gives both).
+    pub pressure_along_m: Vec<f64>,
     /// The centres of the pads' faces (stacked `3n`), m.
     pub contact_m: Vector,
     /// The effectors' equilibrium positions (stacked `3n`), m.
     pub x_eq: Vector,
 }
+
+/// Where on its face a pad's force acts, m: across, along.
+type FacePoint = [f64; 2];
 
 /// The 3D world.
 pub struct SpatialWorld {
@@ -96,8 +103,8 @@ pub struct SpatialWorld {
     link_colliders: Vec<ColliderHandle>,
     pads: Vec<Pad>,
     /// The last steps' forces of the pads on the limb and their centres of
-    /// pressure across the face.
-    history: VecDeque<(Vec<Vector3<f64>>, Vec<f64>)>,
+    /// pressure on the face.
+    history: VecDeque<(Vec<Vector3<f64>>, Vec<FacePoint>)>,
     t_s: f64,
 }
 
@@ -197,14 +204,15 @@ impl SpatialWorld {
         Ok(())
     }
 
-    /// Where pad `i`'s normal force acts across its face at the last step
-    /// (along the pad frame's `z`, from the face's centre line), m: the mean
-    /// of the contact points weighted by the solver's normal impulses, as
-    /// an F/T sensor's moment gives it. 0 without contact.
-    fn pressure_offset_m(&self, i: usize) -> f64 {
+    /// Where pad `i`'s normal force acts on its face at the last step, m:
+    /// across it (along the pad frame's `z`, from the face's centre line)
+    /// and along it (its `x`), the mean of the contact points weighted by
+    /// the solver's normal impulses, as an F/T sensor's moment gives it. 0
+    /// without contact.
+    fn pressure_offset_m(&self, i: usize) -> [f64; 2] {
         let pad = &self.pads[i];
         let pose = self.world.bodies[pad.body].position();
-        let (mut total, mut moment) = (0.0, 0.0);
+        let (mut total, mut moment, mut along) = (0.0, 0.0, 0.0);
         for &leg in &self.link_colliders {
             let Some(pair) = self.world.narrow_phase.contact_pair(pad.collider, leg) else { continue };
             let pos1 = self.world.colliders[pair.collider1].position();
@@ -213,10 +221,11 @@ impl SpatialWorld {
                     let local = pose.inverse_transform_point(pos1.transform_point(p.local_p1));
                     total += p.data.impulse;
                     moment += p.data.impulse * local.z;
+                    along += p.data.impulse * local.x;
                 }
             }
         }
-        if total > 0.0 { moment / total } else { 0.0 }
+        if total > 0.0 { [moment / total, along / total] } else { [0.0, 0.0] }
     }
 
     /// `n` physics steps.
@@ -280,16 +289,18 @@ impl SpatialWorld {
         let n = self.pads.len();
         let mut forces = Vector::zeros(DIM3 * n);
         let mut offsets = vec![0.0; n];
+        let mut along = vec![0.0; n];
         for (step, cop) in &self.history {
             for (i, f) in step.iter().enumerate() {
                 let mut fi = forces.fixed_rows_mut::<3>(DIM3 * i);
                 fi += f;
-                offsets[i] += cop[i];
+                offsets[i] += cop[i][0];
+                along[i] += cop[i][1];
             }
         }
         let steps = self.history.len().max(1) as f64;
         forces /= steps;
-        offsets.iter_mut().for_each(|o| *o /= steps);
+        offsets.iter_mut().chain(along.iter_mut()).for_each(|o| *o /= steps);
         let mut contact = Vector::zeros(DIM3 * n);
         let mut x_eq = Vector::zeros(DIM3 * n);
         for i in 0..n {
@@ -301,6 +312,7 @@ impl SpatialWorld {
             q: self.joint_angles(),
             forces_n: forces,
             pressure_offsets_m: offsets,
+            pressure_along_m: along,
             contact_m: contact,
             x_eq,
         }

@@ -35,7 +35,10 @@
 //! - where along its link a pad's force acts (its centre of pressure
 //!   across the face is measured; along the link it is not): anywhere on
 //!   the face, within half its width `w_e / 2`
-//!   ([`SafetyParams::pad_face_width`]) of the centre. Its force `F_e`
+//!   ([`SafetyParams::pad_face_width`]) of the centre; where an F/T sensor
+//!   gives it (`SpatialMeasurement::pressure_along_m`), the force is moved
+//!   there and the reach is the reading's noise band (`sigmas` times
+//!   `SensorNoise::position_m`). Its force `F_e`
 //!   acting `d_e` further along the link's direction `t_e` adds `d_e v_e`
 //!   to the residual, `v_e,j = a_j . (t_e x F_e)` at every coordinate
 //!   proximal to the pad: one direction per pad, not a box, so the check
@@ -103,6 +106,10 @@ pub(crate) struct PadReading {
     pub normal_n: f64,
     /// The link it holds.
     pub link: usize,
+    /// Where along the link its force acts, from the model's point of the
+    /// pad (its patch's centre), m, when a sensor gives it; none: anywhere
+    /// on the face.
+    pub along_m: Option<f64>,
 }
 
 /// One quasi-static tick's terms, or their mean over several ticks; each
@@ -124,11 +131,23 @@ struct Sample {
     bias: Vec<f64>,
     /// The variance of `tau_ext`, per coordinate, N^2 m^2.
     var: Vec<f64>,
+    /// How far each pad's force may act from where the statistic puts it,
+    /// along its link, m: half its face unmeasured, the reading's noise
+    /// band measured.
+    reach: Vec<f64>,
 }
 
 impl Sample {
-    fn fields(&mut self) -> [&mut Vec<f64>; 6] {
-        [&mut self.tau, &mut self.gravity, &mut self.levers, &mut self.cop, &mut self.bias, &mut self.var]
+    fn fields(&mut self) -> [&mut Vec<f64>; 7] {
+        [
+            &mut self.tau,
+            &mut self.gravity,
+            &mut self.levers,
+            &mut self.cop,
+            &mut self.bias,
+            &mut self.var,
+            &mut self.reach,
+        ]
     }
 
     /// `self` becomes the mean of `samples`.
@@ -274,12 +293,12 @@ impl SpatialMomentCheck {
             );
         }
         let pads = now.cop.len() / m.max(1);
-        let half: Vec<f64> = (0..pads).map(|e| 0.5 * p.pad_face_width(e)).collect();
         // The shifts' moments: `d_e` now, `d'_e` then (subtracted).
         let shift = |j: usize, k: usize| {
             if k < pads { now.cop[j * pads + k] } else { -then.cop[j * pads + k - pads] }
         };
-        let (t, d) = explained(&change, &rest, 2 * pads, shift, |k| half[k % pads.max(1)])?;
+        let reach = |k: usize| if k < pads { now.reach[k] } else { then.reach[k - pads] };
+        let (t, d) = explained(&change, &rest, 2 * pads, shift, reach)?;
         let unexplained =
             |j: usize| (change[j] - (0..2 * pads).map(|k| d[k] * shift(j, k)).sum::<f64>()).abs() / rest[j];
         let joint = (0..m).max_by(|&a, &b| unexplained(a).total_cmp(&unexplained(b)))?;
@@ -371,7 +390,10 @@ fn sample(
                 Some(tip) if pad.link >= lj => (tip - pose.origins[pad.link]).normalize(),
                 _ => Vector3::zeros(),
             };
-            s.cop.push(axis.dot(&along.cross(&pad.force)));
+            let v = axis.dot(&along.cross(&pad.force));
+            // A measured centre of pressure moves the force there.
+            s.tau[j] += pad.along_m.unwrap_or(0.0) * v;
+            s.cop.push(v);
         }
         let col = jac.column(j);
         s.var.push(
@@ -382,6 +404,14 @@ fn sample(
     for j in 0..m {
         s.bias.extend(d.row(j).iter());
     }
+    s.reach = pads
+        .iter()
+        .enumerate()
+        .map(|(e, pad)| match pad.along_m {
+            Some(_) => noise.sigmas * noise.position_m,
+            None => 0.5 * p.pad_face_width(e),
+        })
+        .collect();
     Ok(s)
 }
 
