@@ -54,20 +54,42 @@ pub const COMPARED_FACETS: usize = 8;
 pub fn goal_grid() -> Vec<SpatialStudyTrial> {
     let mut out = Vec::new();
     for knee in [-0.3, -0.6] {
-        for flexion in [0.3, 0.45, 0.6] {
-            for abduction in [-0.3, -0.15, 0.0, 0.15, 0.3] {
-                let config = SpatialTrialConfig {
-                    q_goal_rad: vec![flexion, abduction, 0.0, knee],
-                    compare_pyramid_facets: Some(COMPARED_FACETS),
-                    ..SpatialTrialConfig::default()
-                };
-                out.push(SpatialStudyTrial {
-                    name: format!("f{flexion:.2}-a{abduction:+.2}-k{knee:.1}"),
-                    kind: SpatialStudyKind::Goals,
-                    mass_error: 0.0,
-                    config,
-                });
-            }
+        out.extend(grid(
+            &[0.3, 0.45, 0.6],
+            &[-0.3, -0.15, 0.0, 0.15, 0.3],
+            knee,
+            SpatialStudyKind::Goals,
+            (2, 1),
+        ));
+    }
+    out
+}
+
+/// Flexion x abduction goals at one knee angle as trials of `kind`, named
+/// with `digits` (flexion and abduction, knee) decimals; the goal grid's
+/// also solve each step with the [`COMPARED_FACETS`]-facet pyramid.
+fn grid(
+    flexions: &[f64],
+    abductions: &[f64],
+    knee: f64,
+    kind: SpatialStudyKind,
+    digits: (usize, usize),
+) -> Vec<SpatialStudyTrial> {
+    let (d, k) = digits;
+    let mut out = Vec::new();
+    for &flexion in flexions {
+        for &abduction in abductions {
+            let config = SpatialTrialConfig {
+                q_goal_rad: vec![flexion, abduction, 0.0, knee],
+                compare_pyramid_facets: (kind == SpatialStudyKind::Goals).then_some(COMPARED_FACETS),
+                ..SpatialTrialConfig::default()
+            };
+            out.push(SpatialStudyTrial {
+                name: format!("f{flexion:.d$}-a{abduction:+.d$}-k{knee:.k$}"),
+                kind,
+                mass_error: 0.0,
+                config,
+            });
         }
     }
     out
@@ -90,21 +112,8 @@ pub fn robustness(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
 /// judged here first, and a constant chosen by measuring outcomes is
 /// chosen here.
 pub fn tuning_set(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
-    let mut out = Vec::new();
-    for flexion in [0.375, 0.525] {
-        for abduction in [-0.225, -0.075, 0.075, 0.225] {
-            let config = SpatialTrialConfig {
-                q_goal_rad: vec![flexion, abduction, 0.0, -0.45],
-                ..SpatialTrialConfig::default()
-            };
-            out.push(SpatialStudyTrial {
-                name: format!("f{flexion:.3}-a{abduction:+.3}-k-0.45"),
-                kind: SpatialStudyKind::Tuning,
-                mass_error: 0.0,
-                config,
-            });
-        }
-    }
+    let mut out =
+        grid(&[0.375, 0.525], &[-0.225, -0.075, 0.075, 0.225], -0.45, SpatialStudyKind::Tuning, (3, 2));
     let goals = [("t1", vec![0.375, 0.225, 0.0, -0.45]), ("t2", vec![0.525, -0.225, 0.0, -0.45])];
     out.extend(table_design(&goals, stiffness, SpatialStudyKind::Tuning));
     out
