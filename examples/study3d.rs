@@ -341,8 +341,72 @@ fn tuning_report(records: &[SpatialRecord], path: &std::path::Path) -> String {
             100.0 * r.summary.max_slip_m
         ));
     }
+    md.extend(extremes_section(records));
     md.push(String::new());
     md.join("\n")
+}
+
+/// Each check's extreme reading over the tuning set's succeeded trials and
+/// over all of them, beside its limit (the default `SafetyParams`): how
+/// far a healthy lift stays from each limit, the input of a rule that sets
+/// one from healthy lifts.
+fn extremes_section(records: &[SpatialRecord]) -> Vec<String> {
+    let p = limb::mpc::SafetyParams::default();
+    let ok: Vec<&SpatialRecord> = records.iter().filter(|r| r.succeeded()).collect();
+    let all: Vec<&SpatialRecord> = records.iter().collect();
+    type Read = fn(&limb::sim3d::SpatialTrialSummary) -> Option<f64>;
+    let largest = |rs: &[&SpatialRecord], f: Read| {
+        rs.iter()
+            .filter_map(|r| f(&r.summary))
+            .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v))))
+    };
+    let least = |rs: &[&SpatialRecord], f: Read| {
+        rs.iter()
+            .filter_map(|r| f(&r.summary))
+            .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))))
+    };
+    let cell = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
+    let rows: [(&str, String, Read, bool); 6] = [
+        ("mismatch window change (rad)", cell(p.max_mismatch_rad), |s| s.extremes.mismatch_rad, true),
+        ("pad drift (m)", format!("{:.3}", p.max_slip_m), |s| Some(s.extremes.slip_m), true),
+        (
+            "normal force rate (N/s)",
+            format!("{:.0} (widened by its noise)", p.max_force_rate_n_per_s),
+            |s| Some(s.extremes.force_rate_n_per_s),
+            true,
+        ),
+        (
+            "friction ratio, tangential over normal",
+            p.friction_tolerance.map_or("off".to_string(), |t| format!("mu + {t}")),
+            |s| Some(s.extremes.friction_ratio),
+            true,
+        ),
+        ("external moment, change / bound", "1".to_string(), |s| s.extremes.external_moment_ratio, true),
+        (
+            "measured stability (N m/rad), least",
+            cell(p.min_measured_stability_nm_per_rad),
+            |s| s.extremes.stability_nm_per_rad,
+            false,
+        ),
+    ];
+    let mut md = vec![
+        String::new(),
+        "## How far the checks' readings stay from their limits".to_string(),
+        String::new(),
+        format!(
+            "Each check's extreme reading over the {} succeeded trials and over all {}, beside its limit (the default `SafetyParams`).",
+            ok.len(),
+            all.len()
+        ),
+        String::new(),
+        "| check | limit | succeeded trials | all trials |".to_string(),
+        "| --- | --- | --- | --- |".to_string(),
+    ];
+    for (name, limit, f, high) in rows {
+        let (a, b) = if high { (largest(&ok, f), largest(&all, f)) } else { (least(&ok, f), least(&all, f)) };
+        md.push(format!("| {name} | {limit} | {} | {} |", cell(a), cell(b)));
+    }
+    md
 }
 
 /// The distinct values, ascending, as "a, b, c".

@@ -122,6 +122,13 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
     for _ in 0..5 {
         assert_eq!(read(&mut mon, &q, &f, &pads), vec![]);
     }
+    // What the checks read: the pads where the model holds them, leaning
+    // within the holding test's cone, a stable state, nothing to compare
+    // the angles with.
+    let r = *mon.readings();
+    assert!(r.slip_m < 1e-6 && r.mismatch_rad.is_none(), "{r:?}");
+    assert!(r.friction_ratio > 0.0 && r.friction_ratio <= params().mu * (1.0 + 1e-6), "{r:?}");
+    assert!(r.stability_nm_per_rad.is_some_and(|s| s > 0.0), "{r:?}");
     // A force limit below the thigh pad's force.
     let mut low_limit =
         monitor(SafetyParams { max_normal_force_n: vec![20.0], ..SafetyParams::default() }, 1000.0);

@@ -4,6 +4,7 @@
 
 use limb_model::Vector;
 use limb_model::spatial::DIM3;
+use limb_mpc::spatial::SpatialReadings;
 use limb_mpc::{SafetyEvent, SafetyEventKind};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -52,6 +53,11 @@ pub struct SpatialTrialSummary {
     /// (`limb_mpc::spatial::SpatialSupervisor::events`).
     #[serde(default)]
     pub events: Vec<SafetyEvent>,
+    /// The supervisor's checks' extreme readings over the trial's ticks:
+    /// each statistic's largest (the stability's least), what a rule that
+    /// sets a limit from healthy lifts reads.
+    #[serde(default)]
+    pub extremes: SpatialReadings,
     /// The goal was refused before the lift: no pad forces inside the
     /// controller's limits hold its model there
     /// (`limb_mpc::spatial::spatial_holding`).

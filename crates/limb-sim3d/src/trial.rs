@@ -6,7 +6,8 @@
 
 use limb_model::{SpatialModel, Vector};
 use limb_mpc::spatial::{
-    SpatialEffectors, SpatialFriction, SpatialMeasurement, SpatialQpParams, patch_forces, pending_settling_m,
+    SpatialEffectors, SpatialFriction, SpatialMeasurement, SpatialQpParams, SpatialReadings, patch_forces,
+    pending_settling_m,
 };
 use limb_mpc::{Mode, Outcome, QpSolverUsed, Response};
 use nalgebra::Vector3;
@@ -122,6 +123,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         duration_s: 0.0,
         safety_stop: None,
         events: Vec::new(),
+        extremes: SpatialReadings::default(),
         refused: false,
         pyramid: cfg.compare_pyramid_facets.map(|_| ConeComparison::default()),
     };
@@ -148,6 +150,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
             pressure_along_m: Some(&sensed.pressure_along_m),
             pending_m: pending.as_ref(),
         })?;
+        extend_extremes(&mut s.extremes, supervisor.readings());
         if s.safety_stop.is_none()
             && let Some(e) = tick.events.iter().find(|e| e.response != Response::None)
         {
@@ -210,4 +213,22 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
     s.duration_s = world.time_s() - t0;
     s.events = supervisor.events().to_vec();
     Ok(s)
+}
+
+/// `into` widened by one tick's readings: the largest of each statistic,
+/// the least stability.
+fn extend_extremes(into: &mut SpatialReadings, r: &SpatialReadings) {
+    let max = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) => Some(a.max(b)),
+        (a, b) => a.or(b),
+    };
+    into.mismatch_rad = max(into.mismatch_rad, r.mismatch_rad);
+    into.external_moment_ratio = max(into.external_moment_ratio, r.external_moment_ratio);
+    into.stability_nm_per_rad = match (into.stability_nm_per_rad, r.stability_nm_per_rad) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    };
+    into.slip_m = into.slip_m.max(r.slip_m);
+    into.force_rate_n_per_s = into.force_rate_n_per_s.max(r.force_rate_n_per_s);
+    into.friction_ratio = into.friction_ratio.max(r.friction_ratio);
 }

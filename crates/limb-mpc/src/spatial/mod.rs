@@ -59,7 +59,7 @@ pub use controller::{CONE_TOL, MAX_SQP_ITERATIONS, SpatialController, SpatialMet
 pub use directions::{sphere_directions, tangent_basis};
 pub use effectors::SpatialEffectors;
 pub use holding::{SpatialHolding, spatial_holding};
-pub use monitor::{SpatialMonitor, SpatialReading};
+pub use monitor::{SpatialMonitor, SpatialReading, SpatialReadings};
 pub use params::{SpatialFriction, SpatialQpParams, SpatialStepLimit};
 pub use readings::{patch_forces, pending_settling_m};
 pub use supervisor::{SpatialMeasurement, SpatialSupervisor, SpatialTick};

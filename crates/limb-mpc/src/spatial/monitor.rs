@@ -53,6 +53,7 @@ use crate::safety::checks::streak::Streak;
 use crate::safety::monitor::Prediction;
 use crate::safety::{SafetyEventKind, SafetyParams};
 use crate::{Matrix, Vector};
+use serde::{Deserialize, Serialize};
 
 /// The measured state of one tick.
 #[derive(Debug, Clone, Copy)]
@@ -73,6 +74,28 @@ pub struct SpatialReading<'a> {
     /// along its link towards the tip), m, when an F/T sensor gives it (a
     /// non-finite value: not measured that tick).
     pub pressure_along_m: Option<&'a [f64]>,
+}
+
+/// What the checks read on the last sane tick, each the statistic its
+/// limit is compared with (for the largest readings a trial sees, and a
+/// rule that sets a limit from them).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SpatialReadings {
+    /// The mismatch window's largest change, rad (none: no prediction to
+    /// compare).
+    pub mismatch_rad: Option<f64>,
+    /// The largest pad's drift from where the model holds it, m.
+    pub slip_m: f64,
+    /// The largest rate of change of a pad's normal force, N/s.
+    pub force_rate_n_per_s: f64,
+    /// The largest `|f_t| / N` of a pad in contact (its normal force above
+    /// the contact check's floor).
+    pub friction_ratio: f64,
+    /// The measured state's stability, N m/rad (none: not checked).
+    pub stability_nm_per_rad: Option<f64>,
+    /// The external-moment check's change over its bound (none: not
+    /// compared this tick).
+    pub external_moment_ratio: Option<f64>,
 }
 
 /// The 3D checks, with their debounce counts.
@@ -96,6 +119,7 @@ pub struct SpatialMonitor {
     moments: SpatialMomentCheck,
     /// The link each pad holds.
     pad_links: Vec<usize>,
+    readings: SpatialReadings,
 }
 
 impl SpatialMonitor {
@@ -153,12 +177,18 @@ impl SpatialMonitor {
             last_sane: None,
             moments: SpatialMomentCheck::default(),
             pad_links,
+            readings: SpatialReadings::default(),
         })
     }
 
     /// The limits it checks.
     pub fn params(&self) -> &SafetyParams {
         &self.params
+    }
+
+    /// What the checks read on the last sane tick.
+    pub fn readings(&self) -> &SpatialReadings {
+        &self.readings
     }
 
     /// Forget the debounce counts, the last tick and the mismatch window.
@@ -237,6 +267,7 @@ impl SpatialMonitor {
         let mut normals_now = Vec::with_capacity(ne);
         let mut centres = Vec::with_capacity(ne);
         let mut events = Vec::new();
+        let mut readings = SpatialReadings::default();
         for e in 0..ne {
             let (mut force, mut normal, mut centre) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
             let mut count = 0.0;
@@ -254,21 +285,26 @@ impl SpatialMonitor {
             };
             self.force.check_limit(e, compressive, rate, dt_s.unwrap_or(0.0), &mut alarms);
             self.force.check_rate(e, rate, dt_s, p, &mut alarms);
+            readings.force_rate_n_per_s = readings.force_rate_n_per_s.max(rate.abs());
             normals_now.push(compressive);
             if self.low[e].count(compressive < lost_below_n(p), lost_ticks(p)) {
                 events.push(SafetyEventKind::ContactLost { contact: e, normal_force_n: compressive });
             }
             centres.push(centre / count);
             let slip = (r.pads_m.fixed_rows::<3>(DIM3 * e) - centre / count).norm();
+            readings.slip_m = readings.slip_m.max(slip);
             if slip > p.max_slip_m {
                 events.push(SafetyEventKind::Slip { contact: e, slip_m: slip });
             }
-            if let Some(limit) = p.friction_tolerance {
-                let (t1, t2) = tangent_basis(&normal);
-                let ratio = t1.dot(&force).hypot(t2.dot(&force)) / compressive.max(f64::MIN_POSITIVE);
-                if self.leaning[e].count(ratio > limit, p.friction_ticks) {
-                    events.push(SafetyEventKind::FrictionCone { contact: e, ratio, limit });
-                }
+            let (t1, t2) = tangent_basis(&normal);
+            let ratio = t1.dot(&force).hypot(t2.dot(&force)) / compressive.max(f64::MIN_POSITIVE);
+            if compressive > lost_below_n(p) {
+                readings.friction_ratio = readings.friction_ratio.max(ratio);
+            }
+            if let Some(limit) = p.friction_tolerance
+                && self.leaning[e].count(ratio > limit, p.friction_ticks)
+            {
+                events.push(SafetyEventKind::FrictionCone { contact: e, ratio, limit });
             }
         }
         for (j, range) in self.ranges_rad.iter().enumerate() {
@@ -288,11 +324,12 @@ impl SpatialMonitor {
         }
         if let Some(least) = p.min_measured_stability_nm_per_rad {
             let stability = self.model.min_stability(r.q, &self.stiffness, r.forces_n)?;
+            readings.stability_nm_per_rad = Some(stability);
             if self.unstable.count(stability < least, p.unstable_ticks) {
                 events.push(SafetyEventKind::Unstable { stability_nm_per_rad: stability });
             }
         }
-        self.mismatch.check(r.q, r.prediction, p, &mut alarms);
+        readings.mismatch_rad = self.mismatch.check(r.q, r.prediction, p, &mut alarms);
         if p.max_external_moment_change_nm.is_some() {
             let pose = self.model.pose(r.q)?;
             let pose_origins = &pose.origins;
@@ -319,7 +356,9 @@ impl SpatialMonitor {
                     }
                 })
                 .collect();
-            if let Some(c) = self.moments.update(&self.model, p, r.t_s, r.q, r.forces_n, &pads)?
+            let change = self.moments.update(&self.model, p, r.t_s, r.q, r.forces_n, &pads)?;
+            readings.external_moment_ratio = change.map(|c| c.change_nm.abs() / c.bound_nm);
+            if let Some(c) = change
                 && c.change_nm.abs() > c.bound_nm
             {
                 events.push(SafetyEventKind::ExternalMoment {
@@ -330,6 +369,7 @@ impl SpatialMonitor {
             }
         }
         self.last = Some((r.t_s, normals_now));
+        self.readings = readings;
         // The force and mismatch checks' events first, as the planar
         // monitor's order has them before the contact and joint checks'.
         let (mut out, _) = alarms.finish();

@@ -24,7 +24,7 @@
 use limb_model::spatial::DIM3;
 
 use super::controller::SpatialController;
-use super::monitor::{SpatialMonitor, SpatialReading};
+use super::monitor::{SpatialMonitor, SpatialReading, SpatialReadings};
 use super::{ProgressCheck, SpatialStep};
 use crate::Vector;
 use crate::controller::QpSolverUsed;
@@ -178,6 +178,11 @@ impl SpatialSupervisor {
     /// start, those it began with).
     pub fn commanded(&self) -> &Vector {
         &self.commanded
+    }
+
+    /// What the monitor's checks read on the last sane tick.
+    pub fn readings(&self) -> &SpatialReadings {
+        self.monitor.readings()
     }
 
     /// The mode it is in.
