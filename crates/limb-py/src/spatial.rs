@@ -138,6 +138,16 @@ impl PySpatialSupervisor {
         Ok(to_py(py, sup.outcome())?)
     }
 
+    /// What the checks read on the last sane tick (a dict: `mismatch_rad`,
+    /// `slip_m`, `force_rate_n_per_s`, `friction_ratio`,
+    /// `stability_nm_per_rad`, `external_moment_ratio`; None where not
+    /// read).
+    #[getter]
+    fn readings<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        let sup = lock(py, "SpatialSupervisor", &self.inner)?;
+        Ok(to_py(py, sup.readings())?)
+    }
+
     /// The equilibrium positions last commanded (stacked 3 per pad, m).
     #[getter]
     fn x_eq<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {

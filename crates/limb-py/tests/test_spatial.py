@@ -54,6 +54,8 @@ def test_the_3d_supervisor_stops_on_unloaded_pads_and_retreats_to_its_start():
     assert "hold" in commands and sup.outcome == "stopped", (commands, sup.outcome)
     first = sup.events[0]
     assert first["response"] in ("hold_then_retreat", "retreat"), first
+    readings = sup.readings
+    assert set(readings) >= {"slip_m", "friction_ratio", "external_moment_ratio"}, readings
     np.testing.assert_allclose(last, start, atol=1e-12)
 
 

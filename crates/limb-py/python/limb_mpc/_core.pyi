@@ -368,6 +368,12 @@ class SpatialSupervisor:
     def outcome(self) -> str:
         """``"running"``, ``"completed"`` or ``"stopped"``."""
     @property
+    def readings(self) -> dict[str, Any]:
+        """What the checks read on the last sane tick: ``mismatch_rad``,
+        ``slip_m``, ``force_rate_n_per_s``, ``friction_ratio``,
+        ``stability_nm_per_rad``, ``external_moment_ratio`` (None where not
+        read)."""
+    @property
     def x_eq(self) -> Array:
         """The equilibrium positions last commanded (stacked 3 per pad, m)."""
 

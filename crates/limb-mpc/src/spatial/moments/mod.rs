@@ -150,15 +150,18 @@ impl Sample {
         ]
     }
 
+    fn fields_of(&self) -> [&Vec<f64>; 7] {
+        [&self.tau, &self.gravity, &self.levers, &self.cop, &self.bias, &self.var, &self.reach]
+    }
+
     /// `self` becomes the mean of `samples`.
-    fn mean_of<'a>(&mut self, samples: impl ExactSizeIterator<Item = &'a Sample> + Clone) {
+    fn mean_of<'a>(&mut self, samples: impl ExactSizeIterator<Item = &'a Sample>) {
         let w = 1.0 / samples.len().max(1) as f64;
         for v in self.fields() {
             v.clear();
         }
         for s in samples {
-            let mut s = s.clone();
-            for (a, b) in self.fields().into_iter().zip(s.fields()) {
+            for (a, b) in self.fields().into_iter().zip(s.fields_of()) {
                 a.resize(b.len(), 0.0);
                 a.iter_mut().zip(b.iter()).for_each(|(x, y)| *x += w * y);
             }
