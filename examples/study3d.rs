@@ -5,17 +5,21 @@
 //! (`--doc`, docs/results_3d.md) with its plot.
 //!
 //! `cargo run --release --example study3d -- --doc docs/results_3d.md`
-//! (`--report-only` writes the page from the records already there).
+//! (`--report-only` writes the page from the records already there); the
+//! 3D section of docs/results.md (`--results-page`) is refreshed with it.
 //! `--tuning` runs the 3D tuning set instead (`limb_sim3d::study::tuning_set`:
-//! trials of no reported study, where a change is judged first), its
-//! records by default in `out/study3d/tuning.jsonl`, its page with `--doc`
-//! (docs/tuning_3d.md).
+//! trials of no reported study, where a change is judged first) at each
+//! candidate friction coefficient of the controller
+//! (`limb_sim3d::friction::mu_sweep`), its records by default in
+//! `out/study3d/tuning.jsonl`, its page with `--doc` (docs/tuning_3d.md).
 
 use std::path::PathBuf;
 
 use clap::Parser;
 use limb::sim::Stiffness;
+use limb::sim3d::friction::{self, FRICTION_SAFETY_FACTOR, MU_CANDIDATES};
 use limb::sim3d::study::{self, Headline, SpatialRecord, SpatialStudyKind, harm};
+use limb::sim3d::trial::CONTROLLER_MU;
 use limb_cli::say;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -37,6 +41,11 @@ struct Args {
     /// Write the report from the records there, without running.
     #[arg(long)]
     report_only: bool,
+    /// The results page whose 3D section (between its markers,
+    /// `limb_sim3d::report`) is refreshed from the reported studies'
+    /// records when `--doc` writes their page.
+    #[arg(long, default_value = "docs/results.md")]
+    results_page: PathBuf,
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
@@ -66,7 +75,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 .map(|&(n, s)| (n, s.values().0, s.values().1))
                 .collect();
         let trials: Vec<_> = if args.tuning {
-            study::tuning_set(&stiffness)
+            friction::mu_sweep(&stiffness)
         } else {
             study::goal_grid().into_iter().chain(study::robustness(&stiffness)).collect()
         };
@@ -91,6 +100,13 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         plot_goals(&records, &plot)?;
         std::fs::write(doc, report(&records, &path, &plot))?;
         say!("wrote {} and {}", doc.display(), plot.display());
+        if args.results_page.exists() {
+            if limb::sim3d::report::refresh_section(&args.results_page, &records, &path)? {
+                say!("refreshed the 3D section of {}", args.results_page.display());
+            } else {
+                say!("{} has no 3D section markers: left as it is", args.results_page.display());
+            }
+        }
     }
     Ok(())
 }
@@ -131,8 +147,9 @@ fn report(records: &[SpatialRecord], path: &std::path::Path, plot: &std::path::P
         ),
         String::new(),
         format!(
-            "The spatial leg (`SpatialModel::leg()`: hip flexion, abduction and rotation, the knee) in the Rapier 3D world (`crates/limb-sim3d`: capsule links with the flat underside a pad presses, a spherical hip, a hinged knee with the planar ragdoll's range, two box pads on Cartesian impedances, turning with the limb's flexion and abduction, free in pitch), lifted by `SpatialController` with exact friction cones and step limit, each pad a two-point patch, each step built around the state the leg settles to under the present equilibrium positions (`SpatialTrialConfig::predict_settling`), the leg's joint ranges as Eq. 10 and the stability row at `limb_sim3d::trial::STABILITY_MARGIN_NM_PER_RAD`, supervised by `SpatialSupervisor` on the default `SafetyParams` (the 3D checks of `SpatialMonitor`, the stall and move time-out rules, the solver failing `SafetyParams::solver_failure_ticks` ticks in a row; an event is answered as the planar supervisor answers it: a hold, then the retreat back along the commanded path). The goal is refused when `spatial_holding` finds no pad forces holding the controller's model there. *Holdable*: the same test on the true leg (its masses as the world's). *Succeeded*: the goal reached within the follower's goal threshold, held, and the start regained, each move within {timeout} s, without harm. *Harm* (`limb_sim3d::study::harm`, the planar evaluation's `Harm`): a normal force above {limit} + {margin} N, slip above {slip} cm, both pads off the leg at once, a joint measured past its range by the supervisor's tolerance.",
+            "The spatial leg (`SpatialModel::leg()`: hip flexion, abduction and rotation, the knee) in the Rapier 3D world (`crates/limb-sim3d`: capsule links with the flat underside a pad presses, a spherical hip, a hinged knee with the planar ragdoll's range, two box pads on Cartesian impedances, turning with the limb's flexion and abduction, free in pitch), lifted by `SpatialController` with exact friction cones (`mu` {mu}: `limb_sim3d::trial::CONTROLLER_MU`, chosen on the 3D tuning set by the rule of `limb_sim3d::friction`, docs/tuning_3d.md; the planar controller keeps the paper's 0.15) and step limit, each pad a two-point patch, each step built around the state the leg settles to under the present equilibrium positions (`SpatialTrialConfig::predict_settling`), the leg's joint ranges as Eq. 10 and the stability row at `limb_sim3d::trial::STABILITY_MARGIN_NM_PER_RAD`, supervised by `SpatialSupervisor` on the default `SafetyParams` (the 3D checks of `SpatialMonitor`, the stall and move time-out rules, the solver failing `SafetyParams::solver_failure_ticks` ticks in a row; an event is answered as the planar supervisor answers it: a hold, then the retreat back along the commanded path). The goal is refused when `spatial_holding` finds no pad forces holding the controller's model there. *Holdable*: the same test on the true leg (its masses as the world's). *Succeeded*: the goal reached within the follower's goal threshold, held, and the start regained, each move within {timeout} s, without harm. *Harm* (`limb_sim3d::study::harm`, the planar evaluation's `Harm`): a normal force above {limit} + {margin} N, slip above {slip} cm, both pads off the leg at once, a joint measured past its range by the supervisor's tolerance.",
             timeout = defaults.move_timeout_s,
+            mu = listed(records.iter().map(|r| r.trial.config.qp.mu)),
             limit = defaults.qp.f_discomfort_n,
             margin = limb::sim::evaluation::HARM_FORCE_MARGIN_N,
             slip = 100.0 * limb::sim::trial::MAX_SLIP_M,
@@ -307,7 +324,12 @@ fn plot_goals(records: &[SpatialRecord], path: &std::path::Path) -> Result<(), B
 
 /// The 3D tuning set's page: its counts and every trial's ending, against
 /// which a change of the 3D controller or supervisor is judged.
-fn tuning_report(records: &[SpatialRecord], path: &std::path::Path) -> String {
+fn tuning_report(all: &[SpatialRecord], path: &std::path::Path) -> String {
+    // The tables read the trials at the controller's own mu; the sweep's
+    // section reads every candidate's.
+    let chosen: Vec<SpatialRecord> =
+        all.iter().filter(|r| r.trial.config.qp.mu == CONTROLLER_MU).cloned().collect();
+    let records = &chosen[..];
     let holdable = records.iter().filter(|r| r.holdable).count();
     let succeeded = records.iter().filter(|r| r.holdable && r.succeeded()).count();
     let harmed = records.iter().filter(|r| !harm(r).is_empty()).count();
@@ -315,8 +337,9 @@ fn tuning_report(records: &[SpatialRecord], path: &std::path::Path) -> String {
         "# The 3D tuning set".to_string(),
         String::new(),
         format!(
-            "Generated by `cargo run --release --example study3d -- --tuning --doc docs/tuning_3d.md` from the records in `{}` ({} trials); nothing here is typed in. The trials of `limb_sim3d::study::tuning_set`: goals between the 3D grid's and Table I's design on two goals of no reported study, in the setting of docs/results_3d.md. A change of the 3D controller or supervisor is judged here before the reported studies are run, and a constant chosen by measuring outcomes is chosen here.",
+            "Generated by `cargo run --release --example study3d -- --tuning --doc docs/tuning_3d.md` from the records in `{}` ({} trials: the tuning set at each candidate friction coefficient of the controller); nothing here is typed in. The trials of `limb_sim3d::study::tuning_set`: goals between the 3D grid's and Table I's design on two goals of no reported study, in the setting of docs/results_3d.md. A change of the 3D controller or supervisor is judged here before the reported studies are run, and a constant chosen by measuring outcomes is chosen here. The tables below are of the trials at the controller's friction coefficient, `limb_sim3d::trial::CONTROLLER_MU` = {CONTROLLER_MU} ({} trials); the last section is how that coefficient is chosen.",
             path.display(),
+            all.len(),
             records.len()
         ),
         String::new(),
@@ -342,8 +365,61 @@ fn tuning_report(records: &[SpatialRecord], path: &std::path::Path) -> String {
         ));
     }
     md.extend(extremes_section(records));
+    md.extend(friction_section(all));
     md.push(String::new());
     md.join("\n")
+}
+
+/// The friction rule's input and choice (`limb_sim3d::friction`): each
+/// candidate's outcome on the tuning set, and the candidate the rule takes.
+fn friction_section(all: &[SpatialRecord]) -> Vec<String> {
+    let rows = friction::mu_rows(all);
+    let pads: Vec<f64> = {
+        let mut v: Vec<f64> = all.iter().map(|r| r.trial.config.world.effector.friction).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+    let mut md = vec![
+        String::new(),
+        "## The controller's friction coefficient".to_string(),
+        String::new(),
+        format!(
+            "Eq. 12's cone bounds the predicted pad forces; the world's pads lean further (the measured tangential over normal force, the 3D monitor's friction ratio). The rule (`limb_sim3d::friction::choose_mu`, derived in its module's doc): the largest candidate `mu` at which the tuning set has no harm and every succeeded lift's largest measured lean is at most the pads' friction coefficient ({}) over the safety factor {FRICTION_SAFETY_FACTOR}. Candidates: {}.",
+            listed(pads.iter().copied()),
+            MU_CANDIDATES.iter().map(|m| format!("{m}")).collect::<Vec<_>>().join(", ")
+        ),
+        String::new(),
+        "| controller mu | trials | succeeded | trials with harm | largest lean of a succeeded lift | admitted |".to_string(),
+        "| --- | --- | --- | --- | --- | --- |".to_string(),
+    ];
+    let friction = pads.first().copied().unwrap_or(f64::NAN);
+    for r in &rows {
+        md.push(format!(
+            "| {} | {} | {} | {} | {} | {} |",
+            r.mu,
+            r.trials,
+            r.succeeded,
+            r.harmed,
+            r.lean.map_or("-".to_string(), |l| format!("{l:.3}")),
+            if r.admitted(friction) { "yes" } else { "no" }
+        ));
+    }
+    md.push(String::new());
+    md.push(if pads.len() != 1 {
+        "The records mix pads of different friction: the rule is not applied.".to_string()
+    } else {
+        match friction::choose_mu(&rows, friction) {
+            Some(m) if m == CONTROLLER_MU => {
+                format!("The rule chooses mu = {m}, the controller's (`CONTROLLER_MU` = {CONTROLLER_MU}).")
+            }
+            Some(m) => format!(
+                "The rule chooses mu = {m}; the controller's is `CONTROLLER_MU` = {CONTROLLER_MU}: they differ, and the constant is to be set to the rule's choice."
+            ),
+            None => "No candidate is admitted by the rule.".to_string(),
+        }
+    });
+    md
 }
 
 /// Each check's extreme reading over the tuning set's succeeded trials and

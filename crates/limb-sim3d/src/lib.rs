@@ -17,12 +17,17 @@
 //! - [`summary`]: what a trial measured, [`SpatialTrialSummary`].
 //! - [`study`]: the 3D goal grid and Table I's design, a trial's
 //!   [`study::SpatialRecord`] and the evaluation's criteria on it.
+//! - [`report`]: the 3D studies' section of the results page.
+//! - [`friction`]: the rule that chooses the 3D controller's friction
+//!   coefficient on the 3D tuning set.
 //! - [`angles`]: joint coordinates from the links' rotations.
 //! - [`error`]: the crate's error type, [`Sim3dError`].
 
 pub mod angles;
 pub mod config;
 pub mod error;
+pub mod friction;
+pub mod report;
 pub mod rig;
 pub mod spec;
 pub mod study;

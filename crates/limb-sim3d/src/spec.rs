@@ -19,6 +19,17 @@ use crate::error::{Sim3dError, config_err};
 /// rise. A positive 3D margin wants a 3D tuning set.
 pub const STABILITY_MARGIN_NM_PER_RAD: f64 = 0.0;
 
+/// The 3D controller's friction coefficient (Eq. 12's `mu`), where the
+/// planar controller keeps the paper's 0.15: the largest of
+/// [`crate::friction::MU_CANDIDATES`] at which the 3D tuning set's succeeded
+/// lifts keep the pads' measured lean within half the pads' friction
+/// coefficient, with no harm ([`crate::friction::choose_mu`], the rule's
+/// derivation in [`crate::friction`]; docs/tuning_3d.md gives each
+/// candidate's outcome and the rule's choice from the records). For the
+/// 3D world's pads (friction 0.5, the paper's); pads of another friction
+/// want the rule run again with theirs.
+pub const CONTROLLER_MU: f64 = 0.2;
+
 /// One 3D trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -38,8 +49,9 @@ pub struct SpatialTrialConfig {
     /// A move that has not reached its goal after this long ends the trial, s.
     pub move_timeout_s: f64,
     /// The 3D QP (by default with the leg's joint ranges,
-    /// `limb_model::spatial::LEG3D_RANGES_RAD`, as Eq. 10's limits, and the
-    /// stability row at [`STABILITY_MARGIN_NM_PER_RAD`]).
+    /// `limb_model::spatial::LEG3D_RANGES_RAD`, as Eq. 10's limits, the
+    /// stability row at [`STABILITY_MARGIN_NM_PER_RAD`] and `mu` at
+    /// [`CONTROLLER_MU`]).
     pub qp: SpatialQpParams,
     /// The waypoint follower.
     pub follower: FollowerParams,
@@ -83,6 +95,7 @@ impl Default for SpatialTrialConfig {
             qp: SpatialQpParams {
                 joint_limits_rad: limb_model::spatial::LEG3D_RANGES_RAD.to_vec(),
                 min_stability_nm_per_rad: Some(STABILITY_MARGIN_NM_PER_RAD),
+                mu: CONTROLLER_MU,
                 ..SpatialQpParams::default()
             },
             follower: FollowerParams::default(),

@@ -15,7 +15,7 @@ use nalgebra::Vector3;
 use crate::error::Sim3dError;
 use crate::rig::{SpatialRig, holding_equilibrium};
 use crate::spec::check;
-pub use crate::spec::{STABILITY_MARGIN_NM_PER_RAD, SpatialTrialConfig};
+pub use crate::spec::{CONTROLLER_MU, STABILITY_MARGIN_NM_PER_RAD, SpatialTrialConfig};
 use crate::world::SpatialWorld;
 
 pub use crate::summary::{ConeComparison, SpatialTrialSummary};

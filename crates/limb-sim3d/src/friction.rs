@@ -1,0 +1,139 @@
+//! The 3D controller's friction coefficient (Eq. 12's `mu`), chosen by a
+//! stated rule on the 3D tuning set ([`choose_mu`]).
+//!
+//! The cone of Eq. 12 bounds the *predicted* pad forces; the world's pads
+//! then lean further than predicted (the tangential force of a pad that
+//! sticks to the leg builds up along the lift by more than the linear model
+//! of Eq. 19 says). A robot integrator knows the pads' friction coefficient
+//! against the limb (the pad material's specification; the 3D world's
+//! `SpatialEffectorConfig::friction`, the paper's 0.5) and keeps the lean
+//! the pads actually reach within a safety factor of it
+//! ([`FRICTION_SAFETY_FACTOR`]); the lean reached is measured (the 3D
+//! monitor's friction ratio, `limb_mpc::spatial::SpatialReadings::friction_ratio`)
+//! on the tuning set's lifts for each candidate `mu` ([`MU_CANDIDATES`]),
+//! and the rule takes the largest candidate whose succeeded lifts all keep
+//! within it, with no harm in the set: the widest cone whose lifts still
+//! leave the pads that factor from slipping.
+
+use serde::Serialize;
+
+use crate::study::{SpatialRecord, SpatialStudyTrial, harm, tuning_set};
+
+/// The factor the pads' lean is kept below their friction coefficient by:
+/// 2, the usual factor of safety against slip of a friction grip (a
+/// measured coefficient of skin against a pad material varies by tens of
+/// percent with moisture, hair and clothing).
+pub const FRICTION_SAFETY_FACTOR: f64 = 2.0;
+
+/// The controller's `mu` the rule chooses among: the paper's 0.15, wider
+/// cones in steps of 0.025 to 0.25, then 0.3 and 0.35.
+pub const MU_CANDIDATES: [f64; 7] = [0.15, 0.175, 0.2, 0.225, 0.25, 0.3, 0.35];
+
+/// The tuning set ([`tuning_set`]) at each candidate `mu`: the trials the
+/// rule reads.
+pub fn mu_sweep(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
+    let base = tuning_set(stiffness);
+    MU_CANDIDATES
+        .iter()
+        .flat_map(|&mu| {
+            base.iter().cloned().map(move |mut t| {
+                t.config.qp.mu = mu;
+                t
+            })
+        })
+        .collect()
+}
+
+/// One candidate's outcome on the tuning set.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MuRow {
+    /// The controller's friction coefficient.
+    pub mu: f64,
+    /// Trials run with it.
+    pub trials: usize,
+    /// Of those, succeeded ([`SpatialRecord::succeeded`]).
+    pub succeeded: usize,
+    /// Trials with harm ([`harm`]).
+    pub harmed: usize,
+    /// The largest measured lean (tangential over normal force) of a
+    /// succeeded trial; none when none succeeded.
+    pub lean: Option<f64>,
+}
+
+impl MuRow {
+    /// Whether the rule admits this candidate for pads of friction
+    /// coefficient `friction`: no harm, something succeeded, and every
+    /// succeeded lift's lean within `friction / FRICTION_SAFETY_FACTOR`.
+    pub fn admitted(&self, friction: f64) -> bool {
+        self.harmed == 0 && self.lean.is_some_and(|l| l <= friction / FRICTION_SAFETY_FACTOR)
+    }
+}
+
+/// Each candidate's row, in [`MU_CANDIDATES`]' order, of the records of
+/// `records` that ran with it (other records are left out).
+pub fn mu_rows(records: &[SpatialRecord]) -> Vec<MuRow> {
+    MU_CANDIDATES
+        .iter()
+        .map(|&mu| {
+            let of: Vec<&SpatialRecord> = records.iter().filter(|r| r.trial.config.qp.mu == mu).collect();
+            let ok: Vec<&&SpatialRecord> = of.iter().filter(|r| r.succeeded()).collect();
+            MuRow {
+                mu,
+                trials: of.len(),
+                succeeded: ok.len(),
+                harmed: of.iter().filter(|r| !harm(r).is_empty()).count(),
+                lean: ok.iter().map(|r| r.summary.extremes.friction_ratio).reduce(f64::max),
+            }
+        })
+        .collect()
+}
+
+/// The rule's choice among `rows` for pads of friction coefficient
+/// `friction`: the largest admitted candidate ([`MuRow::admitted`]); none
+/// when no candidate is admitted.
+pub fn choose_mu(rows: &[MuRow], friction: f64) -> Option<f64> {
+    rows.iter().filter(|r| r.admitted(friction)).map(|r| r.mu).reduce(f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(mu: f64, harmed: usize, lean: Option<f64>) -> MuRow {
+        MuRow { mu, trials: 10, succeeded: usize::from(lean.is_some()) * 5, harmed, lean }
+    }
+
+    #[test]
+    fn the_rule_takes_the_widest_cone_whose_lifts_keep_the_safety_factor() {
+        let friction = 0.5;
+        let rows = [
+            row(0.15, 0, Some(0.21)),
+            row(0.2, 0, Some(0.249)),
+            row(0.25, 0, Some(0.251)),
+            row(0.3, 0, Some(0.24)),
+        ];
+        // 0.3 is admitted too (its lifts lean less): the largest wins.
+        assert_eq!(choose_mu(&rows, friction), Some(0.3));
+        assert_eq!(choose_mu(&rows[..3], friction), Some(0.2));
+        // Harm rules a candidate out, whatever its lean.
+        let harmed = [row(0.15, 0, Some(0.2)), row(0.2, 1, Some(0.2))];
+        assert_eq!(choose_mu(&harmed, friction), Some(0.15));
+        // Nothing succeeded: no lean read, not admitted.
+        assert_eq!(choose_mu(&[row(0.15, 0, None)], friction), None);
+        // Slipperier pads admit less.
+        assert_eq!(choose_mu(&rows, 0.4), None);
+    }
+
+    #[test]
+    fn the_sweep_is_the_tuning_set_at_each_candidate() {
+        let stiffness = [("medium", 1000.0, 600.0)];
+        let base = tuning_set(&stiffness);
+        let sweep = mu_sweep(&stiffness);
+        assert_eq!(sweep.len(), base.len() * MU_CANDIDATES.len());
+        for (k, &mu) in MU_CANDIDATES.iter().enumerate() {
+            let part = &sweep[k * base.len()..(k + 1) * base.len()];
+            assert!(part.iter().all(|t| t.config.qp.mu == mu));
+            assert!(part.iter().zip(&base).all(|(t, b)| t.name == b.name));
+        }
+    }
+}
