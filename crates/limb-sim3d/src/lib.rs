@@ -9,6 +9,8 @@
 //! - [`config`]: [`SpatialWorldConfig`], the world's parameters.
 //! - [`world`]: [`SpatialWorld`], built, stepped at the physics rate and
 //!   sensed as a robot would.
+//! - [`interface`]: [`World`], what the 3D trial needs of a world, so
+//!   that the one trial protocol runs over any engine or a robot.
 //! - [`spec`]: [`SpatialTrialConfig`], what one trial is.
 //! - [`rig`]: [`SpatialRig`], the controller's view of the leg on its
 //!   pads, and the supervisor a trial (or a robot) runs.
@@ -27,6 +29,7 @@ pub mod angles;
 pub mod config;
 pub mod error;
 pub mod friction;
+pub mod interface;
 pub mod report;
 pub mod rig;
 pub mod spec;
@@ -37,6 +40,9 @@ pub mod world;
 
 pub use config::{SpatialEffectorConfig, SpatialWorldConfig};
 pub use error::Sim3dError;
+pub use interface::{PhysicsSample, SpatialInterval, World};
 pub use rig::{SpatialRig, holding_equilibrium};
-pub use trial::{ConeComparison, SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial};
+pub use trial::{
+    ConeComparison, SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial, run_spatial_trial_in,
+};
 pub use world::{SpatialSensed, SpatialWorld};

@@ -92,8 +92,11 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("limb-sim3d-report-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let page = dir.join("results.md");
-        std::fs::write(&page, format!("# Page\n\nbefore\n{SECTION_BEGIN}\nOLD-SECTION\n{SECTION_END}\nafter\n"))
-            .unwrap();
+        std::fs::write(
+            &page,
+            format!("# Page\n\nbefore\n{SECTION_BEGIN}\nOLD-SECTION\n{SECTION_END}\nafter\n"),
+        )
+        .unwrap();
         assert!(refresh_section(&page, &[], Path::new("r.jsonl")).unwrap());
         let text = std::fs::read_to_string(&page).unwrap();
         assert!(text.starts_with("# Page\n\nbefore\n<!-- study3d:begin -->\n## Three dimensions"), "{text}");

@@ -13,6 +13,7 @@ use limb_mpc::{Mode, Outcome, QpSolverUsed, Response};
 use nalgebra::Vector3;
 
 use crate::error::Sim3dError;
+use crate::interface::{PhysicsSample, World};
 use crate::rig::{SpatialRig, holding_equilibrium};
 use crate::spec::check;
 pub use crate::spec::{CONTROLLER_MU, STABILITY_MARGIN_NM_PER_RAD, SpatialTrialConfig};
@@ -44,13 +45,13 @@ fn pad_normals(
 /// One physics step's part of the summary: the normal forces' extremes,
 /// slip, contacts lost (`low` counts each pad's steps in a row off the
 /// limb).
-fn record(world: &SpatialWorld, s: &mut SpatialTrialSummary, low: &mut [usize]) {
+fn record(sample: &PhysicsSample, s: &mut SpatialTrialSummary, low: &mut [usize]) {
     let mut lost_now = 0;
     for (i, low_i) in low.iter_mut().enumerate() {
-        let normal = world.normal_force_n(i);
+        let normal = sample.normal_force_n.get(i).copied().unwrap_or(0.0);
         s.max_normal_force_n = s.max_normal_force_n.max(normal);
         s.min_normal_force_n = Some(s.min_normal_force_n.map_or(normal, |m| m.min(normal)));
-        s.max_slip_m = s.max_slip_m.max(world.slip_m(i));
+        s.max_slip_m = s.max_slip_m.max(sample.slip_m.get(i).copied().unwrap_or(0.0));
         *low_i = if normal < CONTACT_LOST_BELOW_N { *low_i + 1 } else { 0 };
         if *low_i >= CONTACT_LOST_STEPS {
             s.contact_lost = true;
@@ -60,35 +61,45 @@ fn record(world: &SpatialWorld, s: &mut SpatialTrialSummary, low: &mut [usize]) 
     s.dropped |= lost_now == low.len();
 }
 
-/// After the supervisor has stopped: the effectors held where they are for
-/// `hold_after_stop_s`, the metrics recorded at every physics step.
-fn hold_after_stop(
-    world: &mut SpatialWorld,
-    cfg: &SpatialTrialConfig,
+/// Advance `world` by `duration_s`, every physics step of it recorded.
+fn advance<W: World>(
+    world: &mut W,
+    duration_s: f64,
     s: &mut SpatialTrialSummary,
     low: &mut [usize],
 ) -> Result<(), Sim3dError> {
-    let steps = (cfg.hold_after_stop_s / cfg.world.dt_s).round() as usize;
-    for _ in 0..steps {
-        world.step()?;
-        record(world, s, low);
+    for sample in &world.advance(duration_s)?.samples {
+        record(sample, s, low);
     }
     Ok(())
 }
 
-/// Run one trial: refuse a goal the controller's model cannot be held at;
-/// place the pads under the leg at the start, settle, lift to the goal,
-/// hold, return, every tick through `SpatialSupervisor`; on a safety event
-/// (the monitor's, a move that stalls, the solver failing) its response (a
-/// hold, the retreat), then the effectors held and the end.
+/// Run one trial in the Rapier 3D world ([`run_spatial_trial_in`] over a
+/// [`SpatialWorld`] built at the start, the pads where they hold the leg
+/// there by the model's statics).
 pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary, Sim3dError> {
+    check(cfg)?;
+    let start = Vector::from_column_slice(&cfg.q_start_rad);
+    let x_eq = holding_equilibrium(&SpatialModel::leg(), &start, cfg.world.effector.stiffness_n_per_m)?;
+    run_spatial_trial_in(cfg, SpatialWorld::new(&cfg.world, &start, &x_eq)?)
+}
+
+/// Run one trial in `world`, its limb placed on its pads at the start:
+/// refuse a goal the controller's model cannot be held at; settle, lift to
+/// the goal, hold, return, every tick through `SpatialSupervisor`; on a
+/// safety event (the monitor's, a move that stalls, the solver failing) its
+/// response (a hold, the retreat), then the effectors held and the end.
+/// The pads' stiffness the controller assumes is `cfg.world`'s.
+pub fn run_spatial_trial_in<W: World>(
+    cfg: &SpatialTrialConfig,
+    mut world: W,
+) -> Result<SpatialTrialSummary, Sim3dError> {
     check(cfg)?;
     let model = SpatialModel::leg();
     let k = cfg.world.effector.stiffness_n_per_m;
     let start = Vector::from_column_slice(&cfg.q_start_rad);
     let goal = Vector::from_column_slice(&cfg.q_goal_rad);
-    let mut x_eq = holding_equilibrium(&model, &start, k)?;
-    let mut world = SpatialWorld::new(&cfg.world, &start, &x_eq)?;
+    let mut x_eq = world.sense()?.x_eq;
     let n = model.num_contacts();
     let h = cfg.patch_half_width_m;
     let rig = SpatialRig::of(cfg)?;
@@ -101,9 +112,8 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         None => None,
     };
     let mut supervisor = rig.supervisor(cfg, x_eq.clone())?;
-    let dt = cfg.world.dt_s;
-    world.step_n((cfg.settle_s / dt).round() as usize)?;
-    let per_tick = ((1.0 / cfg.control_rate_hz) / dt).round().max(1.0) as usize;
+    world.advance(cfg.settle_s)?;
+    let period_s = 1.0 / cfg.control_rate_hz;
     let t0 = world.time_s();
     let mut s = SpatialTrialSummary {
         reached: false,
@@ -137,7 +147,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
     // every move's time-out, the hold, and as long again for a retreat.
     let budget_s = 2.0 * (2.0 * cfg.move_timeout_s + cfg.hold_s);
     loop {
-        let sensed = world.sense();
+        let sensed = world.sense()?;
         let forces = patch_forces(&sensed.forces_n, &sensed.pressure_offsets_m, h)?;
         let pending = cfg
             .predict_settling
@@ -176,7 +186,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
                 s.completed = true;
             } else {
                 // Stopped: the effectors stay where the retreat left them.
-                hold_after_stop(&mut world, cfg, &mut s, &mut low)?;
+                advance(&mut world, cfg.hold_after_stop_s, &mut s, &mut low)?;
             }
             break;
         }
@@ -204,10 +214,7 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
         }
         x_eq.copy_from(tick.command.x_eq());
         world.set_equilibrium(&x_eq)?;
-        for _ in 0..per_tick {
-            world.step()?;
-            record(&world, &mut s, &mut low);
-        }
+        advance(&mut world, period_s, &mut s, &mut low)?;
     }
     s.final_error_rad = Some((&world.joint_angles() - &start).amax());
     s.duration_s = world.time_s() - t0;

@@ -125,6 +125,11 @@ impl SpatialWorld {
         self.t_s
     }
 
+    /// How many pads hold the limb.
+    pub fn num_pads(&self) -> usize {
+        self.pads.len()
+    }
+
     /// The centre of pad `i`'s face, m.
     fn face_center(&self, i: usize) -> Vector3<f64> {
         let b = &self.world.bodies[self.pads[i].body];

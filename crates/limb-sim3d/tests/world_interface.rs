@@ -1,0 +1,108 @@
+//! The 3D trial over the world interface (`limb_sim3d::World`): a world
+//! that is not the Rapier world's type (here a driver wrapping it, as a
+//! robot's would wrap its hardware) runs the same protocol to the same
+//! summary; a world whose sensing or stepping fails ends the trial with
+//! its error, and one that drops a pad is seen to, from the interval's
+//! samples alone.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use limb_model::{SpatialModel, Vector};
+use limb_sim3d::{
+    Sim3dError, SpatialInterval, SpatialSensed, SpatialTrialConfig, SpatialWorld, World, holding_equilibrium,
+    run_spatial_trial, run_spatial_trial_in,
+};
+
+/// A driver around the Rapier world that can fail or lose a pad on cue.
+struct Driver {
+    inner: SpatialWorld,
+    ticks: usize,
+    fail_sensing_after: Option<usize>,
+    zero_pad_after_s: Option<f64>,
+}
+
+impl Driver {
+    fn new(cfg: &SpatialTrialConfig) -> Self {
+        let start = Vector::from_column_slice(&cfg.q_start_rad);
+        let x_eq =
+            holding_equilibrium(&SpatialModel::leg(), &start, cfg.world.effector.stiffness_n_per_m).unwrap();
+        let inner = SpatialWorld::new(&cfg.world, &start, &x_eq).unwrap();
+        Self { inner, ticks: 0, fail_sensing_after: None, zero_pad_after_s: None }
+    }
+}
+
+impl World for Driver {
+    fn sense(&self) -> Result<SpatialSensed, Sim3dError> {
+        if self.fail_sensing_after.is_some_and(|n| self.ticks > n) {
+            return Err(Sim3dError::Simulation("force sensor disconnected".into()));
+        }
+        Ok(self.inner.sense())
+    }
+
+    fn set_equilibrium(&mut self, x_eq: &Vector) -> Result<(), Sim3dError> {
+        self.ticks += 1;
+        self.inner.set_equilibrium(x_eq)
+    }
+
+    fn advance(&mut self, duration_s: f64) -> Result<SpatialInterval, Sim3dError> {
+        let mut out = World::advance(&mut self.inner, duration_s)?;
+        if let Some(t) = self.zero_pad_after_s
+            && self.inner.time_s() > t
+        {
+            for s in &mut out.samples {
+                s.normal_force_n[1] = 0.0;
+            }
+        }
+        Ok(out)
+    }
+
+    fn time_s(&self) -> f64 {
+        self.inner.time_s()
+    }
+
+    fn joint_angles(&self) -> Vector {
+        self.inner.joint_angles()
+    }
+}
+
+#[test]
+fn a_wrapped_world_runs_the_same_trial_to_the_same_summary() {
+    let cfg = SpatialTrialConfig::default();
+    let direct = run_spatial_trial(&cfg).unwrap();
+    let driven = run_spatial_trial_in(&cfg, Driver::new(&cfg)).unwrap();
+    assert!(direct.reached && direct.completed, "{direct:#?}");
+    assert_eq!(direct, driven);
+    // Borrowed, so the caller keeps the world to inspect after.
+    let mut world = Driver::new(&cfg);
+    let borrowed = run_spatial_trial_in(&cfg, &mut world).unwrap();
+    assert_eq!(direct, borrowed);
+    assert!(
+        world.time_s() > cfg.settle_s + cfg.hold_s && world.ticks > 10,
+        "{} s, {} ticks",
+        world.time_s(),
+        world.ticks
+    );
+}
+
+#[test]
+fn a_world_that_fails_ends_the_trial_with_its_error_and_a_lost_pad_is_recorded() {
+    let cfg = SpatialTrialConfig::default();
+    let mut failing = Driver::new(&cfg);
+    failing.fail_sensing_after = Some(5);
+    let e = run_spatial_trial_in(&cfg, failing).unwrap_err();
+    assert!(e.to_string().contains("force sensor disconnected"), "{e}");
+    // The shank pad's samples read zero from 3 s on: the contact is lost by
+    // the metric's own rule, read from the samples (the thigh pad still
+    // holds: not dropped).
+    let mut lossy = Driver::new(&cfg);
+    lossy.zero_pad_after_s = Some(3.0);
+    let s = run_spatial_trial_in(&cfg, lossy).unwrap();
+    assert!(s.contact_lost && !s.dropped, "{s:#?}");
+    assert_eq!(s.min_normal_force_n, Some(0.0));
+    // A negative or non-finite advance is refused by the Rapier world.
+    let mut w = Driver::new(&cfg).inner;
+    for bad in [-1.0, f64::NAN] {
+        let e = World::advance(&mut w, bad).unwrap_err();
+        assert!(e.to_string().contains("duration_s"), "{e}");
+    }
+}
