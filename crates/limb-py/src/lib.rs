@@ -17,6 +17,7 @@
 //! - [`sim`]: `Simulation`, `run_trial` and their results.
 //! - [`evaluation`]: `evaluate`, `read_records`, `assess`: studies and what they count.
 //! - [`world`]: `run_trial_in`, the trial protocol over a world written in Python.
+//! - [`world3d`]: the 3D trial protocol over a 3D world written in Python.
 //! - [`env`]: `LiftEnv` (the core of `limb_mpc.gym`), `study_trials`, `trial_config`.
 //! - [`vec_env`]: `VecLiftEnv`, N of them stepped in parallel (the core of `LegLiftVectorEnv`).
 //! - [`vec_pool`]: the threads that step them.
@@ -39,6 +40,7 @@ pub mod supervisor;
 pub mod vec_env;
 pub mod vec_pool;
 pub mod world;
+pub mod world3d;
 
 /// The extension module `limb_mpc._core`.
 #[pymodule]

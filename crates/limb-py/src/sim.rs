@@ -300,6 +300,18 @@ fn run_spatial(
     config: Option<&Bound<'_, PyAny>>,
     preset: Option<&str>,
 ) -> Result<PySpatialTrialResult> {
+    let cfg = spatial_trial_config(py, config, preset)?;
+    let inner = py.detach(|| limb_sim3d::run_spatial_trial(&cfg))?;
+    Ok(PySpatialTrialResult { inner })
+}
+
+/// A `SpatialTrialConfig` from a dict or TOML path (None: the default
+/// lift); a planar `preset` is refused.
+pub(crate) fn spatial_trial_config(
+    py: Python<'_>,
+    config: Option<&Bound<'_, PyAny>>,
+    preset: Option<&str>,
+) -> Result<limb_sim3d::SpatialTrialConfig> {
     if preset.is_some() {
         return Err(crate::errors::raise(
             py,
@@ -309,15 +321,19 @@ fn run_spatial(
         .into());
     }
     let doc = config_doc(py, config)?;
-    let cfg: limb_sim3d::SpatialTrialConfig = limb_sim::parse::from_value(doc)?;
-    let inner = py.detach(|| limb_sim3d::run_spatial_trial(&cfg))?;
-    Ok(PySpatialTrialResult { inner })
+    Ok(limb_sim::parse::from_value(doc)?)
 }
 
 /// The result of a 3D trial (`run_trial(limb="leg3d")`).
 #[pyclass(name = "SpatialTrialResult", module = "limb_mpc", frozen)]
 pub struct PySpatialTrialResult {
     inner: limb_sim3d::SpatialTrialSummary,
+}
+
+impl From<limb_sim3d::SpatialTrialSummary> for PySpatialTrialResult {
+    fn from(inner: limb_sim3d::SpatialTrialSummary) -> Self {
+        Self { inner }
+    }
 }
 
 #[pymethods]

@@ -236,24 +236,33 @@ impl World for PyWorld<'_> {
 /// `run_trial`) in `world`, a Python object with the methods of
 /// `limb_sim::World` (see the module doc and the stub), built with the
 /// trial's limb near its start pose. `config`, `preset` and `limb` as in
-/// `run_trial`; the trial's `world` settings are not read. Runs with the
+/// `run_trial`; the trial's `world` settings are not read. `limb="leg3d"`:
+/// the 3D trial over a 3D world (the methods of `limb_sim3d::World`:
+/// `crate::world3d`), its result a `SpatialTrialResult`. Runs with the
 /// GIL held (the world is Python); Ctrl-C interrupts it between ticks.
 #[pyfunction]
 #[pyo3(signature = (world, config=None, preset=None, limb=None))]
-pub fn run_trial_in(
-    py: Python<'_>,
-    world: &Bound<'_, PyAny>,
-    config: Option<&Bound<'_, PyAny>>,
+pub fn run_trial_in<'py>(
+    py: Python<'py>,
+    world: &Bound<'py, PyAny>,
+    config: Option<&Bound<'py, PyAny>>,
     preset: Option<&str>,
-    limb: Option<&Bound<'_, PyAny>>,
-) -> Result<PyTrialResult> {
+    limb: Option<&Bound<'py, PyAny>>,
+) -> Result<Bound<'py, PyAny>> {
+    if let Some(l) = limb
+        && l.is_instance_of::<pyo3::types::PyString>()
+        && l.extract::<String>()? == "leg3d"
+    {
+        let r = crate::world3d::run_spatial_in(py, world, config, preset)?;
+        return Ok(Bound::new(py, r)?.into_any());
+    }
     let cfg = trial_config(py, config, preset, limb)?;
     let mut w = PyWorld::new(world.clone())?;
     let out = limb_sim::run_trial_in(&cfg, &mut w);
     if let Some(e) = w.error.borrow_mut().take() {
         return Err(e.into());
     }
-    Ok(PyTrialResult::from(out?))
+    Ok(Bound::new(py, PyTrialResult::from(out?))?.into_any())
 }
 
 /// Run a study (a dict or TOML path, as `evaluate`) in another world,

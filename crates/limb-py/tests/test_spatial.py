@@ -94,3 +94,90 @@ def test_a_3d_reading_that_cannot_be_true_holds_as_in_the_plane():
     assert event["kind"] == "sensor" and event["fault"] == "non_finite", event
     assert event["sensor"] == "forces" and event["response"] == "hold_until_sane", event
     np.testing.assert_array_equal(np.asarray(out["x_eq"]), start)
+
+
+class _StillWorld:
+    """A 3D world whose leg never moves and whose pads read no force: the
+    3D trial's protocol runs in it (the supervisor stops on the first check
+    the readings trip) and its metrics read the world's own samples."""
+
+    def __init__(self, np, x_eq):
+        self.np, self.x_eq, self.t_s, self.commands = np, np.array(x_eq, dtype=float), 0.0, 0
+
+    def sense(self):
+        np = self.np
+        return {
+            "t_s": self.t_s,
+            "q": np.array([0.15, 0.0, 0.0, -0.15]),
+            "forces_n": np.zeros(6),
+            "contact_m": self.x_eq.copy(),
+            "x_eq": self.x_eq.copy(),
+        }
+
+    def set_equilibrium(self, x_eq):
+        assert x_eq.shape == (6,) and x_eq.dtype == self.np.float64
+        self.x_eq = x_eq.copy()
+        self.commands += 1
+
+    def advance(self, duration_s):
+        steps = int(round(duration_s / 0.001))
+        self.t_s += steps * 0.001
+        return {"normal_force_n": self.np.full((steps, 2), 7.0), "slip_m": self.np.full((steps, 2), 0.002)}
+
+
+def test_the_3d_trial_runs_in_a_world_written_in_python():
+    np = pytest.importorskip("numpy")
+    x_eq = limb_mpc.SpatialSupervisor().x_eq
+    world = _StillWorld(np, x_eq)
+    r = limb_mpc.run_trial_in(world, {"hold_s": 0.5}, limb="leg3d")
+    assert isinstance(r, limb_mpc.SpatialTrialResult)
+    s = r.summary
+    assert not r.success and s["safety_stop"] is not None, s
+    # The metrics are the world's samples: 7 N on both pads, 2 mm of slip.
+    assert s["max_normal_force_n"] == 7.0 and s["min_normal_force_n"] == 7.0, s
+    assert s["max_slip_m"] == pytest.approx(0.002) and not s["contact_lost"], s
+    assert world.commands > 0 and s["duration_s"] > 0.0, (world.commands, s)
+
+
+def test_a_python_3d_world_that_fails_or_answers_wrongly_is_named():
+    np = pytest.importorskip("numpy")
+    x_eq = limb_mpc.SpatialSupervisor().x_eq
+
+    class Unplugged(_StillWorld):
+        def sense(self):
+            if self.commands > 3:
+                raise ValueError("force sensor unplugged")
+            return super().sense()
+
+    with pytest.raises(ValueError, match="unplugged"):
+        limb_mpc.run_trial_in(Unplugged(np, x_eq), {"hold_s": 0.5}, limb="leg3d")
+
+    class Ragged(_StillWorld):
+        def advance(self, duration_s):
+            out = super().advance(duration_s)
+            out["normal_force_n"] = out["normal_force_n"][:, :1]
+            return out
+
+    with pytest.raises(limb_mpc.ConfigError, match="normal_force_n"):
+        limb_mpc.run_trial_in(Ragged(np, x_eq), limb="leg3d")
+
+    class Silent(_StillWorld):
+        def advance(self, duration_s):
+            super().advance(duration_s)
+            return {"slip_m": np.zeros((1, 2))}
+
+    with pytest.raises(KeyError, match="normal_force_n"):
+        limb_mpc.run_trial_in(Silent(np, x_eq), limb="leg3d")
+
+    class NoForces(_StillWorld):
+        def sense(self):
+            out = super().sense()
+            del out["forces_n"]
+            return out
+
+    with pytest.raises(KeyError, match="forces_n"):
+        limb_mpc.run_trial_in(NoForces(np, x_eq), limb="leg3d")
+    with pytest.raises(TypeError, match="sense"):
+        limb_mpc.run_trial_in(object(), limb="leg3d")
+    with pytest.raises(limb_mpc.ConfigError, match="preset"):
+        limb_mpc.run_trial_in(_StillWorld(np, x_eq), None, "paper", limb="leg3d")

@@ -146,7 +146,12 @@ pub fn run_spatial_trial_in<W: World>(
     // A bound on the whole trial, however the supervisor's responses go:
     // every move's time-out, the hold, and as long again for a retreat.
     let budget_s = 2.0 * (2.0 * cfg.move_timeout_s + cfg.hold_s);
+    // ... and in ticks, twice the budget's at the control rate: a world
+    // whose clock stands still or is not finite ends too.
+    let max_ticks = 2 * ((budget_s * cfg.control_rate_hz).ceil() as usize + 1);
+    let mut ticks = 0usize;
     loop {
+        ticks += 1;
         let sensed = world.sense()?;
         let forces = patch_forces(&sensed.forces_n, &sensed.pressure_offsets_m, h)?;
         let pending = cfg
@@ -157,7 +162,7 @@ pub fn run_spatial_trial_in<W: World>(
             q: &sensed.q,
             forces_n: &forces,
             pads_m: &sensed.contact_m,
-            pressure_along_m: Some(&sensed.pressure_along_m),
+            pressure_along_m: (!sensed.pressure_along_m.is_empty()).then_some(&sensed.pressure_along_m[..]),
             pending_m: pending.as_ref(),
         })?;
         extend_extremes(&mut s.extremes, supervisor.readings());
@@ -191,7 +196,10 @@ pub fn run_spatial_trial_in<W: World>(
             break;
         }
         let in_move = tick.mode == Mode::Running && phase != 1;
-        if (in_move && sensed.t_s - phase_start > cfg.move_timeout_s) || sensed.t_s - t0 > budget_s {
+        if (in_move && sensed.t_s - phase_start > cfg.move_timeout_s)
+            || sensed.t_s - t0 > budget_s
+            || ticks > max_ticks
+        {
             if phase == 0 && tick.mode == Mode::Running {
                 s.goal_error_rad = Some((&sensed.q - &goal).amax());
             }

@@ -2,8 +2,8 @@
 //! that is not the Rapier world's type (here a driver wrapping it, as a
 //! robot's would wrap its hardware) runs the same protocol to the same
 //! summary; a world whose sensing or stepping fails ends the trial with
-//! its error, and one that drops a pad is seen to, from the interval's
-//! samples alone.
+//! its error, one that drops a pad is seen to, from the interval's
+//! samples alone, and one whose clock stands still still ends.
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
@@ -19,6 +19,7 @@ struct Driver {
     ticks: usize,
     fail_sensing_after: Option<usize>,
     zero_pad_after_s: Option<f64>,
+    frozen_clock: bool,
 }
 
 impl Driver {
@@ -27,7 +28,7 @@ impl Driver {
         let x_eq =
             holding_equilibrium(&SpatialModel::leg(), &start, cfg.world.effector.stiffness_n_per_m).unwrap();
         let inner = SpatialWorld::new(&cfg.world, &start, &x_eq).unwrap();
-        Self { inner, ticks: 0, fail_sensing_after: None, zero_pad_after_s: None }
+        Self { inner, ticks: 0, fail_sensing_after: None, zero_pad_after_s: None, frozen_clock: false }
     }
 }
 
@@ -36,7 +37,11 @@ impl World for Driver {
         if self.fail_sensing_after.is_some_and(|n| self.ticks > n) {
             return Err(Sim3dError::Simulation("force sensor disconnected".into()));
         }
-        Ok(self.inner.sense())
+        let mut s = self.inner.sense();
+        if self.frozen_clock {
+            s.t_s = 1.0;
+        }
+        Ok(s)
     }
 
     fn set_equilibrium(&mut self, x_eq: &Vector) -> Result<(), Sim3dError> {
@@ -57,7 +62,7 @@ impl World for Driver {
     }
 
     fn time_s(&self) -> f64 {
-        self.inner.time_s()
+        if self.frozen_clock { 1.0 } else { self.inner.time_s() }
     }
 
     fn joint_angles(&self) -> Vector {
@@ -99,6 +104,17 @@ fn a_world_that_fails_ends_the_trial_with_its_error_and_a_lost_pad_is_recorded()
     let s = run_spatial_trial_in(&cfg, lossy).unwrap();
     assert!(s.contact_lost && !s.dropped, "{s:#?}");
     assert_eq!(s.min_normal_force_n, Some(0.0));
+    // A clock that stands still: the supervisor holds on the sensor fault,
+    // and the trial still ends (bounded in ticks as well as in time).
+    let mut frozen = Driver::new(&cfg);
+    frozen.frozen_clock = true;
+    let s = run_spatial_trial_in(&cfg, frozen).unwrap();
+    assert!(!s.completed && s.duration_s == 0.0, "{s:#?}");
+    assert!(
+        s.events.iter().any(|e| matches!(e.kind, limb_mpc::SafetyEventKind::Sensor { .. })),
+        "{:?}",
+        s.events
+    );
     // A negative or non-finite advance is refused by the Rapier world.
     let mut w = Driver::new(&cfg).inner;
     for bad in [-1.0, f64::NAN] {

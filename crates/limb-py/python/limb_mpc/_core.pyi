@@ -478,7 +478,7 @@ def run_trial_in(
     config: Union[None, dict[str, Any], str] = None,
     preset: Optional[Preset] = None,
     limb: Optional[LimbSource] = None,
-) -> TrialResult:
+) -> Union[TrialResult, SpatialTrialResult]:
     """Run one trial (the protocol of `run_trial`: place, settle, lift,
     hold, return; the same metrics and summary) in `world`, any object
     built with the trial's limb near its start pose that has:
@@ -494,7 +494,19 @@ def run_trial_in(
     width_m, height_m)``, ``obstacle_force_n()``, ``gravity_moments_nm()``.
     A trial whose faults the world cannot apply is refused (``ConfigError``);
     an exception the world raises is raised again, as itself. The trial's
-    ``world`` settings are not read. Runs with the GIL held."""
+    ``world`` settings are not read. Runs with the GIL held.
+
+    ``limb="leg3d"``: the 3D trial (`run_trial(limb="leg3d")`'s protocol
+    and metrics; `config` a ``SpatialTrialConfig``, whose ``world`` gives
+    the pads' stiffness the controller assumes) in a 3D `world` with, for
+    the spatial leg on n pads: ``sense() -> dict`` (``t_s``, ``q`` (4,),
+    ``forces_n``, ``contact_m`` and ``x_eq`` (3n,); optional
+    ``pressure_offsets_m`` and ``pressure_along_m`` (n,), the centre of
+    pressure across and along each face), ``set_equilibrium(x_eq)``
+    ((3n,) float64), ``advance(duration_s) -> dict`` with
+    ``normal_force_n`` and ``slip_m`` (steps, n): every physics step's pad
+    normal forces and slip, and optional ``time_s()`` and
+    ``joint_angles()``; the result a `SpatialTrialResult`."""
 def evaluate_in(
     study: Union[dict[str, Any], str],
     out: str,

@@ -83,7 +83,8 @@ pub struct SpatialSensed {
     pub pressure_offsets_m: Vec<f64>,
     /// Where each pad's normal force acts along its face (from the face's
     /// centre, along the pad frame's `+x`: along the link towards its tip),
-    /// averaged like `forces_n`, m (an F/T sensor's moment gives both).
+    /// averaged like `forces_n`, m (an F/T sensor's moment gives both);
+    /// empty: not measured (a world without the sensor).
     pub pressure_along_m: Vec<f64>,
     /// The centres of the pads' faces (stacked `3n`), m.
     pub contact_m: Vector,
