@@ -14,6 +14,11 @@
 //! and the rule takes the largest candidate whose succeeded lifts all keep
 //! within it, with no harm in the set: the widest cone whose lifts still
 //! leave the pads that factor from slipping.
+//!
+//! The lean is measured in the one 3D world there is (Rapier's); the
+//! planar limits are measured across two engines and drawn contact
+//! physics, and this rule wants the same: a second 3D engine's tuning
+//! lifts read beside these, the choice the smallest over the worlds.
 
 use serde::Serialize;
 
