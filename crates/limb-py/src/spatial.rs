@@ -155,7 +155,58 @@ impl PySpatialSupervisor {
         Ok(vec_out(py, sup.commanded()).into_any())
     }
 
+    /// Its `SpatialTrialConfig` as a dict, every default filled in.
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        Ok(to_py(py, &self.cfg)?)
+    }
+
     fn __repr__(&self) -> String {
         format!("SpatialSupervisor(pads={}, joints={})", self.pads, self.dofs)
     }
+}
+
+/// The spatial leg as the 3D world builds it (`limb_model::SpatialModel::leg()`
+/// and the 3D world's geometry), for another engine to build the same
+/// limb from: `links` (each `length_m`, `mass_kg`, `com_m`, `radius_m` and
+/// its proximal joint's `axes`, in order, each in the frame the previous
+/// ones turned), `contacts` (each `link`, `point_m` and outward `normal`
+/// in its link's frame), `gravity_mps2` (a vector), `ranges_rad` (each
+/// joint coordinate's), `slab_thickness_m` (the flat underside a pad
+/// presses). With `q` (4 joint coordinates, rad): also `contact_m`, the
+/// contacts' world positions there (stacked 3n, m).
+#[pyfunction]
+#[pyo3(signature = (q=None))]
+pub fn spatial_leg<'py>(py: Python<'py>, q: Option<&Bound<'py, PyAny>>) -> Result<Bound<'py, PyAny>> {
+    let model = limb_model::SpatialModel::leg();
+    let planar = limb_model::LimbParams::leg();
+    let links: Vec<serde_json::Value> = model
+        .links()
+        .iter()
+        .zip(&planar.links)
+        .map(|(l, p)| {
+            serde_json::json!({
+                "length_m": l.length_m, "mass_kg": l.mass_kg, "com_m": l.com_m,
+                "radius_m": p.radius_m, "axes": l.axes,
+            })
+        })
+        .collect();
+    let contacts: Vec<serde_json::Value> = model
+        .contacts()
+        .iter()
+        .map(|c| serde_json::json!({"link": c.link, "point_m": c.point_m, "normal": c.normal}))
+        .collect();
+    let mut doc = serde_json::json!({
+        "links": links,
+        "contacts": contacts,
+        "gravity_mps2": [0.0, -planar.gravity_mps2, 0.0],
+        "ranges_rad": limb_model::spatial::LEG3D_RANGES_RAD,
+        "slab_thickness_m": limb_sim3d::SLAB_THICKNESS_M,
+    });
+    if let Some(q) = q {
+        let q = real_vector(py, "q", q, Some(model.num_dofs()))?;
+        let x = model.contact_positions(&q)?;
+        doc["contact_m"] = serde_json::json!(x.as_slice());
+    }
+    Ok(to_py(py, &doc)?)
 }

@@ -181,3 +181,38 @@ def test_a_python_3d_world_that_fails_or_answers_wrongly_is_named():
         limb_mpc.run_trial_in(object(), limb="leg3d")
     with pytest.raises(limb_mpc.ConfigError, match="preset"):
         limb_mpc.run_trial_in(_StillWorld(np, x_eq), None, "paper", limb="leg3d")
+
+
+def _rot(axis, angle, np):
+    x, y, z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    c, s = np.cos(angle), np.sin(angle)
+    k = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
+    return np.eye(3) * c + s * k + (1 - c) * np.outer([x, y, z], [x, y, z])
+
+
+def test_the_spatial_legs_description_builds_the_models_limb():
+    """Forward kinematics written from the description alone (each link's
+    axes in order, in the turned frame; the next link at the tip along
+    its x) puts the contacts where the model does, at any pose: another
+    engine built from it holds the same limb."""
+    np = pytest.importorskip("numpy")
+    leg = limb_mpc.spatial_leg()
+    assert len(leg["links"]) == 2 and len(leg["contacts"]) == 2
+    assert sum(len(l["axes"]) for l in leg["links"]) == len(leg["ranges_rad"]) == 4
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q = rng.uniform([-0.2, -0.4, -0.5, -1.5], [1.2, 0.4, 0.5, 0.0])
+        rot, origin, k, frames = np.eye(3), np.zeros(3), 0, []
+        for link in leg["links"]:
+            for axis in link["axes"]:
+                rot = rot @ _rot(axis, q[k], np)
+                k += 1
+            frames.append((rot.copy(), origin.copy()))
+            origin = origin + rot @ np.array([link["length_m"], 0.0, 0.0])
+        mine = np.concatenate([frames[c["link"]][1] + frames[c["link"]][0] @ np.array(c["point_m"]) for c in leg["contacts"]])
+        np.testing.assert_allclose(mine, limb_mpc.spatial_leg(q)["contact_m"], atol=1e-12)
+    with pytest.raises(limb_mpc.LimbError, match="q"):
+        limb_mpc.spatial_leg(np.zeros(3))
+    # The supervisor's configuration with every default filled in.
+    cfg = limb_mpc.SpatialSupervisor({"hold_s": 0.7}).config
+    assert cfg["hold_s"] == 0.7 and cfg["world"]["effector"]["friction"] > 0 and "qp" in cfg

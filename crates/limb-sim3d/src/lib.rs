@@ -45,4 +45,4 @@ pub use rig::{SpatialRig, holding_equilibrium};
 pub use trial::{
     ConeComparison, SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial, run_spatial_trial_in,
 };
-pub use world::{SpatialSensed, SpatialWorld};
+pub use world::{SLAB_THICKNESS_M, SpatialSensed, SpatialWorld};

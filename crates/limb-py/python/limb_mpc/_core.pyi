@@ -376,6 +376,9 @@ class SpatialSupervisor:
     @property
     def x_eq(self) -> Array:
         """The equilibrium positions last commanded (stacked 3 per pad, m)."""
+    @property
+    def config(self) -> dict[str, Any]:
+        """Its ``SpatialTrialConfig`` as a dict, every default filled in."""
 
 class SpatialTrialResult:
     """A finished 3D trial (`run_trial(limb="leg3d")`): its `summary`."""
@@ -473,6 +476,15 @@ def assess(record: dict[str, Any]) -> dict[str, Any]:
     that did not stop, or stopped by a check of the supervisor's own: stall,
     move timeout, solver failure) and ``fault`` (the fault study's verdict,
     for a trial with injected faults; else None)."""
+def spatial_leg(q: Optional[ArrayLike] = None) -> dict[str, Any]:
+    """The spatial leg as the 3D world builds it, for another engine to
+    build the same limb from: ``links`` (each ``length_m``, ``mass_kg``,
+    ``com_m``, ``radius_m`` and its proximal joint's ``axes``, in order,
+    each in the frame the previous ones turned), ``contacts`` (each
+    ``link``, ``point_m`` and outward ``normal`` in its link's frame),
+    ``gravity_mps2``, ``ranges_rad``, ``slab_thickness_m`` (the flat
+    underside a pad presses). With `q` (4 joint coordinates, rad): also
+    ``contact_m``, the contacts' world positions there (stacked 3n, m)."""
 def run_trial_in(
     world: Any,
     config: Union[None, dict[str, Any], str] = None,

@@ -49,7 +49,7 @@ const G_PAD: Group = Group::GROUP_3;
 
 /// The thickness of the flat slab under each link, m: thin against the
 /// link's radius, thick enough for the contact solver.
-const SLAB_THICKNESS_M: f64 = 0.01;
+pub const SLAB_THICKNESS_M: f64 = 0.01;
 
 /// One pad: its body, the link it holds, its rotation relative to that
 /// link, and what the impedance and the contact did at the last step.
