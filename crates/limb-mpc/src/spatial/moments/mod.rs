@@ -78,15 +78,18 @@
 
 use std::collections::VecDeque;
 
+use lp::explained;
+use sample::{Sample, sample};
+
 use limb_model::SpatialModel;
 use limb_model::spatial::DIM3;
 use nalgebra::Vector3;
 
+use crate::Vector;
 use crate::distance::max_abs_diff;
 use crate::error::MpcError;
 use crate::noise::SensorNoise;
 use crate::safety::SafetyParams;
-use crate::{Matrix, Vector};
 
 /// One coordinate's verdict: the signed change of the residual and the
 /// bound it is compared with, N m.
@@ -110,63 +113,6 @@ pub(crate) struct PadReading {
     /// pad (its patch's centre), m, when a sensor gives it; none: anywhere
     /// on the face.
     pub along_m: Option<f64>,
-}
-
-/// One quasi-static tick's terms, or their mean over several ticks; each
-/// flat, coordinate after coordinate.
-#[derive(Debug, Clone, Default)]
-struct Sample {
-    /// `tau_ext`, per coordinate.
-    tau: Vec<f64>,
-    /// Each link's gravity share, per coordinate (`j * links + k`).
-    gravity: Vec<f64>,
-    /// Each point's moment through each lever segment, per coordinate
-    /// (`j * n * links + i * links + s`).
-    levers: Vec<f64>,
-    /// Each pad's `v_e` (its force's moment per metre along its link), per
-    /// coordinate (`j * pads + e`), N.
-    cop: Vec<f64>,
-    /// `J`'s column of each coordinate (`j * 3n + r`), then `D`'s row
-    /// (`j * m + k`) after all of them.
-    bias: Vec<f64>,
-    /// The variance of `tau_ext`, per coordinate, N^2 m^2.
-    var: Vec<f64>,
-    /// How far each pad's force may act from where the statistic puts it,
-    /// along its link, m: half its face unmeasured, the reading's noise
-    /// band measured.
-    reach: Vec<f64>,
-}
-
-impl Sample {
-    fn fields(&mut self) -> [&mut Vec<f64>; 7] {
-        [
-            &mut self.tau,
-            &mut self.gravity,
-            &mut self.levers,
-            &mut self.cop,
-            &mut self.bias,
-            &mut self.var,
-            &mut self.reach,
-        ]
-    }
-
-    fn fields_of(&self) -> [&Vec<f64>; 7] {
-        [&self.tau, &self.gravity, &self.levers, &self.cop, &self.bias, &self.var, &self.reach]
-    }
-
-    /// `self` becomes the mean of `samples`.
-    fn mean_of<'a>(&mut self, samples: impl ExactSizeIterator<Item = &'a Sample>) {
-        let w = 1.0 / samples.len().max(1) as f64;
-        for v in self.fields() {
-            v.clear();
-        }
-        for s in samples {
-            for (a, b) in self.fields().into_iter().zip(s.fields_of()) {
-                a.resize(b.len(), 0.0);
-                a.iter_mut().zip(b.iter()).for_each(|(x, y)| *x += w * y);
-            }
-        }
-    }
 }
 
 /// The check's state: the phase's anchor, the latest window and the last
@@ -310,113 +256,7 @@ impl SpatialMomentCheck {
     }
 }
 
-/// The smallest `t` (and the shifts `d`, `|d_k| <= half(k)`) with
-/// `|change_j - sum_k d_k shift(j, k)| <= t rest_j` at every `j`: Clarabel
-/// on the linear programme; none if it is not solved.
-fn explained(
-    change: &[f64],
-    rest: &[f64],
-    shifts: usize,
-    shift: impl Fn(usize, usize) -> f64,
-    half: impl Fn(usize) -> f64,
-) -> Option<(f64, Vec<f64>)> {
-    use clarabel::solver::{SolverStatus, SupportedConeT};
-    let nv = shifts + 1;
-    let mut rows: Vec<(Vector, f64)> = Vec::new();
-    for (j, (&c, &r)) in change.iter().zip(rest).enumerate() {
-        if !r.is_finite() {
-            continue;
-        }
-        let v = Vector::from_fn(nv, |k, _| if k < shifts { shift(j, k) } else { 0.0 });
-        // c - V d <= t r and V d - c <= t r.
-        let mut lo = -v.clone();
-        lo[shifts] = -r;
-        rows.push((lo, -c));
-        let mut hi = v;
-        hi[shifts] = -r;
-        rows.push((hi, c));
-    }
-    for k in 0..shifts {
-        let mut e = Vector::zeros(nv);
-        e[k] = 1.0;
-        rows.push((e.clone(), half(k)));
-        rows.push((-e, half(k)));
-    }
-    let a = Matrix::from_fn(rows.len(), nv, |r, c| rows[r].0[c]);
-    let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
-    let mut c = Vector::zeros(nv);
-    c[shifts] = 1.0;
-    let cones = [SupportedConeT::NonnegativeConeT(rows.len())];
-    let (status, x, _) = super::conic::clarabel(&Matrix::zeros(nv, nv), &c, &a, &b, &cones)?;
-    matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved)
-        .then(|| (x[shifts], x[..shifts].to_vec()))
-}
-
-/// The terms of one tick (see the module doc).
-fn sample(
-    model: &SpatialModel,
-    p: &SafetyParams,
-    q: &Vector,
-    f: &Vector,
-    pads: &[PadReading],
-) -> Result<Sample, MpcError> {
-    let (m, links) = (model.num_dofs(), model.num_links());
-    let pose = model.pose(q)?;
-    let jac = model.contact_jacobian(q)?;
-    let d: Matrix = model.jacobian_transpose_derivative(q, f)? - model.gravity_jacobian(q)?;
-    let tau: Vector = jac.tr_mul(f) - model.gravity(q)?;
-    let shares = (0..links).map(|k| model.link_gravity(q, k)).collect::<Result<Vec<_>, _>>()?;
-    let points = model.contact_positions(q)?;
-    let of_link = model.coordinate_links();
-    let noise = &p.sensor_noise;
-    let mut s = Sample { tau: tau.as_slice().to_vec(), ..Sample::default() };
-    for j in 0..m {
-        let lj = of_link[j];
-        let axis = pose.axes[j];
-        s.gravity.extend(shares.iter().map(|g| g[j]));
-        for (i, c) in model.contacts().iter().enumerate() {
-            let fi: Vector3<f64> = f.fixed_rows::<3>(DIM3 * i).into_owned();
-            let pi: Vector3<f64> = points.fixed_rows::<3>(DIM3 * i).into_owned();
-            for k in 0..links {
-                let segment = if k < lj || k > c.link {
-                    Vector3::zeros()
-                } else if k < c.link {
-                    pose.origins[k + 1] - pose.origins[k]
-                } else {
-                    pi - pose.origins[k]
-                };
-                s.levers.push(axis.dot(&segment.cross(&fi)));
-            }
-        }
-        for pad in pads {
-            let along = match pose.origins.get(pad.link + 1) {
-                Some(tip) if pad.link >= lj => (tip - pose.origins[pad.link]).normalize(),
-                _ => Vector3::zeros(),
-            };
-            let v = axis.dot(&along.cross(&pad.force));
-            // A measured centre of pressure moves the force there.
-            s.tau[j] += pad.along_m.unwrap_or(0.0) * v;
-            s.cop.push(v);
-        }
-        let col = jac.column(j);
-        s.var.push(
-            noise.force_n.powi(2) * col.norm_squared() + noise.angle_rad.powi(2) * d.row(j).norm_squared(),
-        );
-        s.bias.extend(col.iter());
-    }
-    for j in 0..m {
-        s.bias.extend(d.row(j).iter());
-    }
-    s.reach = pads
-        .iter()
-        .enumerate()
-        .map(|(e, pad)| match pad.along_m {
-            Some(_) => noise.sigmas * noise.position_m,
-            None => 0.5 * p.pad_face_width(e),
-        })
-        .collect();
-    Ok(s)
-}
-
+mod lp;
+mod sample;
 #[cfg(test)]
 mod tests;
