@@ -2,9 +2,9 @@
 //! stated rule on the 3D tuning set ([`choose_mu`]).
 //!
 //! The cone of Eq. 12 bounds the *predicted* pad forces; the world's pads
-//! then lean further than predicted (the tangential force of a pad that
-//! sticks to the leg builds up along the lift by more than the linear model
-//! of Eq. 19 says). A robot integrator knows the pads' friction coefficient
+//! then lean further than predicted (a step's prediction of a pad's force,
+//! Eq. 19, is off by a newton or two, which on the shank pad's 50 N is a
+//! lean of 0.02 to 0.04 past the cone the step kept). A robot integrator knows the pads' friction coefficient
 //! against the limb (the pad material's specification; the 3D world's
 //! `SpatialEffectorConfig::friction`, the paper's 0.5) and keeps the lean
 //! the pads actually reach within a safety factor of it
