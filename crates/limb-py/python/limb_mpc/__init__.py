@@ -11,7 +11,8 @@ positions in m. Arrays are numpy float64.
 True
 
 Optional parts: ``limb_mpc.mujoco_world`` (the same trials in MuJoCo;
-extra ``limb_mpc[mujoco]``), ``limb_mpc.gym`` (a Gymnasium environment and the MPC as a
+extra ``limb_mpc[mujoco]``), ``limb_mpc.mujoco_world3d`` (the 3D trial in
+MuJoCo; the same extra), ``limb_mpc.gym`` (a Gymnasium environment and the MPC as a
 policy; extra ``limb_mpc[gym]``) and ``limb_mpc.sweep`` on any
 ``concurrent.futures`` executor, Dask's and Ray's included (extra
 ``limb_mpc[dask]``).
