@@ -16,7 +16,6 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use limb::sim::Stiffness;
 use limb::sim3d::friction::{self, FRICTION_SAFETY_FACTOR, MU_CANDIDATES};
 use limb::sim3d::study::{self, Headline, SpatialRecord, SpatialStudyKind, harm};
 use limb::sim3d::trial::CONTROLLER_MU;
@@ -46,6 +45,11 @@ struct Args {
     /// records when `--doc` writes their page.
     #[arg(long, default_value = "docs/results.md")]
     results_page: PathBuf,
+    /// The same reported studies run in MuJoCo
+    /// (`examples/python/study3d_mujoco.py`): reported beside the Rapier
+    /// world's when the file is there.
+    #[arg(long, default_value = "out/study3d/mujoco-records.jsonl")]
+    mujoco_records: PathBuf,
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
@@ -69,11 +73,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let records = if args.report_only {
         study::read_records(&path)?
     } else {
-        let stiffness: Vec<(&str, f64, f64)> =
-            [("low", Stiffness::Low), ("medium", Stiffness::Medium), ("high", Stiffness::High)]
-                .iter()
-                .map(|&(n, s)| (n, s.values().0, s.values().1))
-                .collect();
+        let stiffness = study::paper_stiffness();
         let trials: Vec<_> = if args.tuning {
             friction::mu_sweep(&stiffness)
         } else {
@@ -98,10 +98,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     } else if let Some(doc) = &args.doc {
         let plot = doc.with_file_name("fig_3d_goals.png");
         plot_goals(&records, &plot)?;
-        std::fs::write(doc, report(&records, &path, &plot))?;
+        let mujoco = match args.mujoco_records.exists() {
+            true => Some((study::read_records(&args.mujoco_records)?, args.mujoco_records.as_path())),
+            false => None,
+        };
+        let other = mujoco.as_ref().map(|(r, p)| (&r[..], *p));
+        std::fs::write(doc, report(&records, &path, &plot, other))?;
         say!("wrote {} and {}", doc.display(), plot.display());
         if args.results_page.exists() {
-            if limb::sim3d::report::refresh_section(&args.results_page, &records, &path)? {
+            if limb::sim3d::report::refresh_section(&args.results_page, &records, &path, other)? {
                 say!("refreshed the 3D section of {}", args.results_page.display());
             } else {
                 say!("{} has no 3D section markers: left as it is", args.results_page.display());
@@ -131,7 +136,12 @@ fn ending(r: &SpatialRecord) -> String {
     }
 }
 
-fn report(records: &[SpatialRecord], path: &std::path::Path, plot: &std::path::Path) -> String {
+fn report(
+    records: &[SpatialRecord],
+    path: &std::path::Path,
+    plot: &std::path::Path,
+    mujoco: Option<(&[SpatialRecord], &std::path::Path)>,
+) -> String {
     let of = |kind| records.iter().filter(move |r| r.trial.kind == kind);
     let goals: Vec<_> = of(SpatialStudyKind::Goals).collect();
     let table: Vec<_> = of(SpatialStudyKind::Robustness).collect();
@@ -235,7 +245,68 @@ fn report(records: &[SpatialRecord], path: &std::path::Path, plot: &std::path::P
         ),
         String::new(),
     ]);
+    if let Some((other, other_path)) = mujoco {
+        md.extend(mujoco_section(records, other, other_path));
+    }
     md.join("\n")
+}
+
+/// The same trials in MuJoCo (`limb_mpc.mujoco_world3d`), beside the
+/// Rapier world's: the headline counts of each world and every trial's
+/// ending in both.
+fn mujoco_section(rapier: &[SpatialRecord], mujoco: &[SpatialRecord], path: &std::path::Path) -> Vec<String> {
+    let worlds = {
+        let mut w: Vec<&str> = mujoco.iter().filter_map(|r| r.world.as_deref()).collect();
+        w.sort();
+        w.dedup();
+        w.join(", ")
+    };
+    let mut md = vec![
+        "## The same trials in MuJoCo".to_string(),
+        String::new(),
+        format!(
+            "Every trial above, run in a second engine: `limb_mpc.mujoco_world3d` (world `{worlds}`: the spatial leg built from `limb_mpc.spatial_leg()` in MuJoCo, capsules and slabs, the hip as three hinges, the pads on slides under the same impedance law with a free pitch and servoed yaw and roll, contact forces from MuJoCo's solver), by the same 3D trial protocol and supervisor (`run_trial_in(limb=\"leg3d\")`), the same configurations and criteria; records in `{}` ({} trials), written by `python examples/python/study3d_mujoco.py`. Nothing was tuned in this world: the controller's friction coefficient was chosen on the Rapier world's tuning set.",
+            path.display(),
+            mujoco.len()
+        ),
+        String::new(),
+        "| world | goal grid: succeeded of holdable | Table I's design: succeeded | trials with harm |"
+            .to_string(),
+        "| --- | --- | --- | --- |".to_string(),
+    ];
+    for (name, rs) in [("Rapier 3D", rapier), ("MuJoCo", mujoco)] {
+        let h = Headline::of(rs);
+        md.push(format!(
+            "| {name} | {}/{} ({}) | {}/{} ({}) | {} of {} |",
+            h.succeeded_of_holdable,
+            h.holdable,
+            Headline::percent(h.succeeded_of_holdable, h.holdable),
+            h.table_succeeded,
+            h.table_trials,
+            Headline::percent(h.table_succeeded, h.table_trials),
+            h.harmed,
+            h.trials
+        ));
+    }
+    md.extend([
+        String::new(),
+        "| trial | Rapier 3D | MuJoCo | MuJoCo: peak normal force (N) | MuJoCo: largest slip (cm) |"
+            .to_string(),
+        "| --- | --- | --- | --- | --- |".to_string(),
+    ]);
+    for r in rapier.iter().filter(|r| r.trial.kind != SpatialStudyKind::Tuning) {
+        let Some(m) = mujoco.iter().find(|m| m.trial.name == r.trial.name) else { continue };
+        md.push(format!(
+            "| {} | {} | {} | {:.1} | {:.2} |",
+            r.trial.name,
+            ending(r),
+            ending(m),
+            m.summary.max_normal_force_n,
+            100.0 * m.summary.max_slip_m
+        ));
+    }
+    md.push(String::new());
+    md
 }
 
 /// The exact cones against the paper's pyramid on the grid's states.

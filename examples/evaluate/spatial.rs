@@ -15,7 +15,17 @@ pub fn spatial_section(path: &Path, md: &mut String) -> Res<()> {
     if !path.exists() {
         return Ok(());
     }
+    // The same studies in MuJoCo, beside them when run.
+    let mujoco = path.with_file_name("mujoco-records.jsonl");
+    let other = match mujoco.exists() {
+        true => Some(read_records(&mujoco)?),
+        false => None,
+    };
     md.push('\n');
-    md.push_str(&report::section(&read_records(path)?, path));
+    md.push_str(&report::section(
+        &read_records(path)?,
+        path,
+        other.as_deref().map(|o| (o, mujoco.as_path())),
+    ));
     Ok(())
 }

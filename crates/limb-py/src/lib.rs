@@ -72,6 +72,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<store::PyRecordStore>()?;
     m.add_function(wrap_pyfunction!(world::run_trial_in, m)?)?;
     m.add_function(wrap_pyfunction!(spatial::spatial_leg, m)?)?;
+    m.add_function(wrap_pyfunction!(spatial::spatial_study, m)?)?;
+    m.add_function(wrap_pyfunction!(spatial::spatial_record, m)?)?;
     m.add_function(wrap_pyfunction!(world::evaluate_in, m)?)?;
     m.add_class::<env::PyLiftEnv>()?;
     m.add_class::<vec_env::PyVecLiftEnv>()?;

@@ -210,3 +210,45 @@ pub fn spatial_leg<'py>(py: Python<'py>, q: Option<&Bound<'py, PyAny>>) -> Resul
     }
     Ok(to_py(py, &doc)?)
 }
+
+/// The trials of a 3D study, as `study3d` runs them (dicts of
+/// `limb_sim3d::study::SpatialStudyTrial`: `name`, `kind`, `mass_error`,
+/// `config`): `"reported"` the goal grid and Table I's design, `"tuning"`
+/// the tuning set at each candidate friction coefficient of the
+/// controller (`limb_sim3d::friction::mu_sweep`). Run each `config` in any
+/// 3D world and make its record with `spatial_record`.
+#[pyfunction]
+pub fn spatial_study<'py>(py: Python<'py>, study: &str) -> Result<Bound<'py, PyAny>> {
+    use limb_sim3d::study;
+    let stiffness = study::paper_stiffness();
+    let trials: Vec<study::SpatialStudyTrial> = match study {
+        "reported" => study::goal_grid().into_iter().chain(study::robustness(&stiffness)).collect(),
+        "tuning" => limb_sim3d::friction::mu_sweep(&stiffness),
+        other => {
+            return Err(crate::errors::raise(
+                py,
+                crate::errors::Exc::Config,
+                format!("study: `reported` or `tuning`, got {other:?}"),
+            )
+            .into());
+        }
+    };
+    Ok(to_py(py, &trials)?)
+}
+
+/// A 3D study trial's record (`limb_sim3d::study::SpatialRecord`, the
+/// line `study3d` reads): `trial` one of `spatial_study`'s, `summary` what
+/// its run measured (a `SpatialTrialResult`'s `summary`), and whether the
+/// world's true leg can be held at its goal.
+#[pyfunction]
+pub fn spatial_record<'py>(
+    py: Python<'py>,
+    trial: &Bound<'py, PyAny>,
+    summary: &Bound<'py, PyAny>,
+) -> Result<Bound<'py, PyAny>> {
+    let trial: limb_sim3d::study::SpatialStudyTrial =
+        crate::convert::from_value(crate::convert::to_json(py, trial, "trial")?)?;
+    let summary: limb_sim3d::SpatialTrialSummary =
+        crate::convert::from_value(crate::convert::to_json(py, summary, "summary")?)?;
+    Ok(to_py(py, &limb_sim3d::study::record(&trial, summary)?)?)
+}

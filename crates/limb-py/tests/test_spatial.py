@@ -216,3 +216,21 @@ def test_the_spatial_legs_description_builds_the_models_limb():
     # The supervisor's configuration with every default filled in.
     cfg = limb_mpc.SpatialSupervisor({"hold_s": 0.7}).config
     assert cfg["hold_s"] == 0.7 and cfg["world"]["effector"]["friction"] > 0 and "qp" in cfg
+
+
+def test_the_3d_studies_trials_and_records_come_from_the_extension():
+    """`spatial_study` gives the trials `study3d` runs; a run in any world
+    becomes the record `study3d` reads with `spatial_record`."""
+    trials = limb_mpc.spatial_study("reported")
+    names = [t["name"] for t in trials]
+    assert len(names) == len(set(names)) and {t["kind"] for t in trials} == {"goals", "robustness"}
+    tuning = limb_mpc.spatial_study("tuning")
+    assert {t["kind"] for t in tuning} == {"tuning"} and len({t["config"]["qp"]["mu"] for t in tuning}) > 1
+    trial = next(t for t in trials if t["name"] == "g1-kmedium-m1.00")
+    r = limb_mpc.run_trial(trial["config"], limb="leg3d")
+    record = limb_mpc.spatial_record(trial, r.summary)
+    assert record["trial"] == trial and record["summary"] == r.summary and record["holdable"] is True
+    with pytest.raises(limb_mpc.ConfigError, match="study"):
+        limb_mpc.spatial_study("grid")
+    with pytest.raises(limb_mpc.LimbError):
+        limb_mpc.spatial_record(trial, {"reached": True})

@@ -16,8 +16,13 @@ pub const SECTION_BEGIN: &str = "<!-- study3d:begin -->";
 pub const SECTION_END: &str = "<!-- study3d:end -->";
 
 /// The section, between its markers, for `records` read from
-/// `records_path` (named in its text).
-pub fn section(records: &[SpatialRecord], records_path: &Path) -> String {
+/// `records_path` (named in its text), and the same studies run in another
+/// world (`other`: its records and their path, e.g. MuJoCo's) when given.
+pub fn section(
+    records: &[SpatialRecord],
+    records_path: &Path,
+    other: Option<(&[SpatialRecord], &Path)>,
+) -> String {
     let h = Headline::of(records);
     let mut md = format!("{SECTION_BEGIN}\n## Three dimensions: the spatial leg in the 3D world\n\n");
     // Writing to a String cannot fail.
@@ -52,6 +57,23 @@ pub fn section(records: &[SpatialRecord], records_path: &Path) -> String {
         Headline::percent(h.table_succeeded, h.table_trials)
     );
     let _ = writeln!(md, "| both | {} | | {} |\n", h.trials, h.harmed);
+    if let Some((o, path)) = other {
+        let m = Headline::of(o);
+        let _ = writeln!(
+            md,
+            "The same trials in MuJoCo (`limb_mpc.mujoco_world3d`; {} records in `{}`, `python examples/python/study3d_mujoco.py`): goal grid {}/{} of holdable ({}), Table I's design {}/{} ({}), trials with harm {} of {}; docs/results_3d.md sets the two worlds side by side.\n",
+            m.trials,
+            path.display(),
+            m.succeeded_of_holdable,
+            m.holdable,
+            Headline::percent(m.succeeded_of_holdable, m.holdable),
+            m.table_succeeded,
+            m.table_trials,
+            Headline::percent(m.table_succeeded, m.table_trials),
+            m.harmed,
+            m.trials
+        );
+    }
     md.push_str("![3D goal grid](fig_3d_goals.png)\n");
     md.push_str(SECTION_END);
     md.push('\n');
@@ -59,12 +81,13 @@ pub fn section(records: &[SpatialRecord], records_path: &Path) -> String {
 }
 
 /// Replace the section between its markers in the page at `page` with
-/// [`section`] of `records`; false (the page untouched) when the page has
+/// [`section`] of `records` (and `other`'s); false (the page untouched) when the page has
 /// no markers, an error when it cannot be read or written.
 pub fn refresh_section(
     page: &Path,
     records: &[SpatialRecord],
     records_path: &Path,
+    other: Option<(&[SpatialRecord], &Path)>,
 ) -> Result<bool, Sim3dError> {
     let io = |e: std::io::Error| Sim3dError::Simulation(format!("{}: {e}", page.display()));
     let text = std::fs::read_to_string(page).map_err(io)?;
@@ -78,7 +101,7 @@ pub fn refresh_section(
     if text[end..].starts_with('\n') {
         end += 1;
     }
-    let out = format!("{}{}{}", &text[..a], section(records, records_path), &text[end..]);
+    let out = format!("{}{}{}", &text[..a], section(records, records_path, other), &text[end..]);
     std::fs::write(page, out).map_err(io)?;
     Ok(true)
 }
@@ -97,16 +120,16 @@ mod tests {
             format!("# Page\n\nbefore\n{SECTION_BEGIN}\nOLD-SECTION\n{SECTION_END}\nafter\n"),
         )
         .unwrap();
-        assert!(refresh_section(&page, &[], Path::new("r.jsonl")).unwrap());
+        assert!(refresh_section(&page, &[], Path::new("r.jsonl"), None).unwrap());
         let text = std::fs::read_to_string(&page).unwrap();
         assert!(text.starts_with("# Page\n\nbefore\n<!-- study3d:begin -->\n## Three dimensions"), "{text}");
         assert!(text.ends_with("<!-- study3d:end -->\nafter\n"), "{text}");
         assert!(!text.contains("OLD-SECTION") && text.contains("the 0 records in `r.jsonl`"), "{text}");
         // Refreshing again changes nothing.
-        assert!(refresh_section(&page, &[], Path::new("r.jsonl")).unwrap());
+        assert!(refresh_section(&page, &[], Path::new("r.jsonl"), None).unwrap());
         assert_eq!(std::fs::read_to_string(&page).unwrap(), text);
         std::fs::write(&page, "no markers\n").unwrap();
-        assert!(!refresh_section(&page, &[], Path::new("r.jsonl")).unwrap());
+        assert!(!refresh_section(&page, &[], Path::new("r.jsonl"), None).unwrap());
         assert_eq!(std::fs::read_to_string(&page).unwrap(), "no markers\n");
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -159,6 +159,10 @@ pub struct SpatialRecord {
     /// The goal is holdable for the true leg (`spatial_holding` on the
     /// world's leg with the controller's pads and limits).
     pub holdable: bool,
+    /// The world the trial ran in when not this build's Rapier 3D world:
+    /// that world's fingerprint (e.g. `limb_mpc.mujoco_world3d`'s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world: Option<String>,
 }
 
 /// What harmed the leg in a trial (empty: nothing), by the planar
@@ -235,8 +239,9 @@ impl Headline {
 }
 
 /// The world's leg for `cfg` (the model's, masses scaled) with the
-/// controller's patches: whether its goal is holdable.
-fn holdable_for_true_leg(cfg: &SpatialTrialConfig) -> Result<bool, Sim3dError> {
+/// controller's patches: whether its goal is holdable (a record's
+/// [`SpatialRecord::holdable`]).
+pub fn holdable_for_true_leg(cfg: &SpatialTrialConfig) -> Result<bool, Sim3dError> {
     let model = SpatialModel::leg();
     let links = model
         .links()
@@ -254,9 +259,24 @@ fn holdable_for_true_leg(cfg: &SpatialTrialConfig) -> Result<bool, Sim3dError> {
 
 /// Run one study trial.
 pub fn run(trial: &SpatialStudyTrial) -> Result<SpatialRecord, Sim3dError> {
-    let summary = run_spatial_trial(&trial.config)?;
+    record(trial, run_spatial_trial(&trial.config)?)
+}
+
+/// The record of `trial` whose run (in this world or another:
+/// `run_spatial_trial_in`) measured `summary`.
+pub fn record(trial: &SpatialStudyTrial, summary: SpatialTrialSummary) -> Result<SpatialRecord, Sim3dError> {
     let holdable = holdable_for_true_leg(&trial.config)?;
-    Ok(SpatialRecord { trial: trial.clone(), summary, holdable })
+    Ok(SpatialRecord { trial: trial.clone(), summary, holdable, world: None })
+}
+
+/// The paper's three stiffness settings as the 3D studies take them:
+/// `(name, K, D)` of `limb_sim::Stiffness` low, medium, high.
+pub fn paper_stiffness() -> Vec<(&'static str, f64, f64)> {
+    use limb_sim::Stiffness;
+    [("low", Stiffness::Low), ("medium", Stiffness::Medium), ("high", Stiffness::High)]
+        .iter()
+        .map(|&(n, s)| (n, s.values().0, s.values().1))
+        .collect()
 }
 
 /// Write `records` to `path`, one JSON object per line, through a

@@ -485,6 +485,17 @@ def spatial_leg(q: Optional[ArrayLike] = None) -> dict[str, Any]:
     ``gravity_mps2``, ``ranges_rad``, ``slab_thickness_m`` (the flat
     underside a pad presses). With `q` (4 joint coordinates, rad): also
     ``contact_m``, the contacts' world positions there (stacked 3n, m)."""
+def spatial_study(study: str) -> list[dict[str, Any]]:
+    """The trials of a 3D study as ``study3d`` runs them (``name``,
+    ``kind``, ``mass_error``, ``config``): ``"reported"`` the goal grid and
+    Table I's design, ``"tuning"`` the tuning set at each candidate
+    friction coefficient of the controller. Run each ``config`` in any 3D
+    world and make its record with `spatial_record`."""
+def spatial_record(trial: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
+    """A 3D study trial's record (the line ``study3d`` reads): ``trial`` one
+    of `spatial_study`'s, ``summary`` what its run measured (a
+    `SpatialTrialResult`'s ``summary``), and ``holdable``: whether the
+    world's true leg can be held at its goal."""
 def run_trial_in(
     world: Any,
     config: Union[None, dict[str, Any], str] = None,
