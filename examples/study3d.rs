@@ -50,6 +50,11 @@ struct Args {
     /// world's when the file is there.
     #[arg(long, default_value = "out/study3d/mujoco-records.jsonl")]
     mujoco_records: PathBuf,
+    /// The tuning set run in MuJoCo (`examples/python/study3d_mujoco.py
+    /// --tuning`): the friction rule reads it beside the Rapier world's
+    /// when the file is there.
+    #[arg(long, default_value = "out/study3d/mujoco-tuning.jsonl")]
+    mujoco_tuning: PathBuf,
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
@@ -93,7 +98,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         records
     };
     if let (Some(doc), true) = (&args.doc, args.tuning) {
-        std::fs::write(doc, tuning_report(&records, &path))?;
+        let mujoco = match args.mujoco_tuning.exists() {
+            true => Some((study::read_records(&args.mujoco_tuning)?, args.mujoco_tuning.as_path())),
+            false => None,
+        };
+        std::fs::write(doc, tuning_report(&records, &path, mujoco.as_ref().map(|(r, p)| (&r[..], *p))))?;
         say!("wrote {}", doc.display());
     } else if let Some(doc) = &args.doc {
         let plot = doc.with_file_name("fig_3d_goals.png");
@@ -395,7 +404,11 @@ fn plot_goals(records: &[SpatialRecord], path: &std::path::Path) -> Result<(), B
 
 /// The 3D tuning set's page: its counts and every trial's ending, against
 /// which a change of the 3D controller or supervisor is judged.
-fn tuning_report(all: &[SpatialRecord], path: &std::path::Path) -> String {
+fn tuning_report(
+    all: &[SpatialRecord],
+    path: &std::path::Path,
+    mujoco: Option<(&[SpatialRecord], &std::path::Path)>,
+) -> String {
     // The tables read the trials at the controller's own mu; the sweep's
     // section reads every candidate's.
     let chosen: Vec<SpatialRecord> =
@@ -436,17 +449,27 @@ fn tuning_report(all: &[SpatialRecord], path: &std::path::Path) -> String {
         ));
     }
     md.extend(extremes_section(records));
-    md.extend(friction_section(all));
+    md.extend(friction_section(all, mujoco));
     md.push(String::new());
     md.join("\n")
 }
 
 /// The friction rule's input and choice (`limb_sim3d::friction`): each
 /// candidate's outcome on the tuning set, and the candidate the rule takes.
-fn friction_section(all: &[SpatialRecord]) -> Vec<String> {
-    let rows = friction::mu_rows(all);
+fn friction_section(
+    all: &[SpatialRecord],
+    mujoco: Option<(&[SpatialRecord], &std::path::Path)>,
+) -> Vec<String> {
+    let mut worlds: Vec<(&str, &[SpatialRecord])> = vec![("Rapier 3D", all)];
+    if let Some((m, _)) = mujoco {
+        worlds.push(("MuJoCo", m));
+    }
+    let rows: Vec<Vec<friction::MuRow>> = worlds.iter().map(|(_, r)| friction::mu_rows(r)).collect();
     let pads: Vec<f64> = {
-        let mut v: Vec<f64> = all.iter().map(|r| r.trial.config.world.effector.friction).collect();
+        let mut v: Vec<f64> = worlds
+            .iter()
+            .flat_map(|(_, rs)| rs.iter().map(|r| r.trial.config.world.effector.friction))
+            .collect();
         v.sort_by(f64::total_cmp);
         v.dedup();
         v
@@ -456,31 +479,38 @@ fn friction_section(all: &[SpatialRecord]) -> Vec<String> {
         "## The controller's friction coefficient".to_string(),
         String::new(),
         format!(
-            "Eq. 12's cone bounds the predicted pad forces; the world's pads lean further (the measured tangential over normal force, the 3D monitor's friction ratio). The rule (`limb_sim3d::friction::choose_mu`, derived in its module's doc): the largest candidate `mu` at which the tuning set has no harm and every succeeded lift's largest measured lean is at most the pads' friction coefficient ({}) over the safety factor {FRICTION_SAFETY_FACTOR}. Candidates: {}.",
+            "Eq. 12's cone bounds the predicted pad forces; the world's pads lean further (the measured tangential over normal force, the 3D monitor's friction ratio). The rule (`limb_sim3d::friction::choose_mu_across`, derived in its module's doc): the largest candidate `mu` at which, in every world that ran the tuning set, the set has no harm and every succeeded lift's largest measured lean is at most the pads' friction coefficient ({}) over the safety factor {FRICTION_SAFETY_FACTOR}. Candidates: {}. Worlds: {}.",
             listed(pads.iter().copied()),
-            MU_CANDIDATES.iter().map(|m| format!("{m}")).collect::<Vec<_>>().join(", ")
+            MU_CANDIDATES.iter().map(|m| format!("{m}")).collect::<Vec<_>>().join(", "),
+            match mujoco {
+                Some((m, p)) => format!("the Rapier 3D world, and MuJoCo (`limb_mpc.mujoco_world3d`, {} records in `{}`, `python examples/python/study3d_mujoco.py --tuning`)", m.len(), p.display()),
+                None => "the Rapier 3D world (MuJoCo's tuning records are not there)".to_string(),
+            }
         ),
         String::new(),
-        "| controller mu | trials | succeeded | trials with harm | largest lean of a succeeded lift | admitted |".to_string(),
-        "| --- | --- | --- | --- | --- | --- |".to_string(),
+        "| world | controller mu | trials | succeeded | trials with harm | largest lean of a succeeded lift | admitted |".to_string(),
+        "| --- | --- | --- | --- | --- | --- | --- |".to_string(),
     ];
     let friction = pads.first().copied().unwrap_or(f64::NAN);
-    for r in &rows {
-        md.push(format!(
-            "| {} | {} | {} | {} | {} | {} |",
-            r.mu,
-            r.trials,
-            r.succeeded,
-            r.harmed,
-            r.lean.map_or("-".to_string(), |l| format!("{l:.3}")),
-            if r.admitted(friction) { "yes" } else { "no" }
-        ));
+    for ((name, _), rs) in worlds.iter().zip(&rows) {
+        for r in rs {
+            md.push(format!(
+                "| {name} | {} | {} | {} | {} | {} | {} |",
+                r.mu,
+                r.trials,
+                r.succeeded,
+                r.harmed,
+                r.lean.map_or("-".to_string(), |l| format!("{l:.3}")),
+                if r.admitted(friction) { "yes" } else { "no" }
+            ));
+        }
     }
     md.push(String::new());
+    let views: Vec<&[friction::MuRow]> = rows.iter().map(|r| &r[..]).collect();
     md.push(if pads.len() != 1 {
         "The records mix pads of different friction: the rule is not applied.".to_string()
     } else {
-        match friction::choose_mu(&rows, friction) {
+        match friction::choose_mu_across(&views, friction) {
             Some(m) if m == CONTROLLER_MU => {
                 format!("The rule chooses mu = {m}, the controller's (`CONTROLLER_MU` = {CONTROLLER_MU}).")
             }

@@ -15,10 +15,10 @@
 //! within it, with no harm in the set: the widest cone whose lifts still
 //! leave the pads that factor from slipping.
 //!
-//! The lean is measured in the one 3D world there is (Rapier's); the
-//! planar limits are measured across two engines and drawn contact
-//! physics, and this rule wants the same: a second 3D engine's tuning
-//! lifts read beside these, the choice the smallest over the worlds.
+//! The lean is measured in every 3D world that ran the tuning set (the
+//! Rapier world's records, and MuJoCo's, `limb_mpc.mujoco_world3d`, when
+//! run): a candidate is admitted only where every world admits it
+//! ([`choose_mu_across`]).
 
 use serde::Serialize;
 
@@ -97,7 +97,21 @@ pub fn mu_rows(records: &[SpatialRecord]) -> Vec<MuRow> {
 /// `friction`: the largest admitted candidate ([`MuRow::admitted`]); none
 /// when no candidate is admitted.
 pub fn choose_mu(rows: &[MuRow], friction: f64) -> Option<f64> {
-    rows.iter().filter(|r| r.admitted(friction)).map(|r| r.mu).reduce(f64::max)
+    choose_mu_across(&[rows], friction)
+}
+
+/// The rule over several worlds (each world's rows, [`mu_rows`] of its
+/// records): the largest candidate admitted in every world that ran it;
+/// none when no candidate is.
+pub fn choose_mu_across(worlds: &[&[MuRow]], friction: f64) -> Option<f64> {
+    MU_CANDIDATES
+        .iter()
+        .copied()
+        .filter(|&mu| {
+            let rows: Vec<&MuRow> = worlds.iter().filter_map(|w| w.iter().find(|r| r.mu == mu)).collect();
+            !rows.is_empty() && rows.iter().all(|r| r.admitted(friction))
+        })
+        .reduce(f64::max)
 }
 
 #[cfg(test)]
@@ -127,6 +141,11 @@ mod tests {
         assert_eq!(choose_mu(&[row(0.15, 0, None)], friction), None);
         // Slipperier pads admit less.
         assert_eq!(choose_mu(&rows, 0.4), None);
+        // Across worlds: admitted in every one.
+        let other = [row(0.15, 0, Some(0.2)), row(0.2, 0, Some(0.26)), row(0.3, 0, Some(0.2))];
+        assert_eq!(choose_mu_across(&[&rows, &other], friction), Some(0.3));
+        let strict = [row(0.15, 0, Some(0.2)), row(0.2, 0, Some(0.26)), row(0.3, 0, Some(0.3))];
+        assert_eq!(choose_mu_across(&[&rows, &strict], friction), Some(0.15));
     }
 
     #[test]

@@ -21,11 +21,13 @@ pub const STABILITY_MARGIN_NM_PER_RAD: f64 = 0.0;
 
 /// The 3D controller's friction coefficient (Eq. 12's `mu`), where the
 /// planar controller keeps the paper's 0.15: the largest of
-/// [`crate::friction::MU_CANDIDATES`] at which the 3D tuning set's succeeded
+/// [`crate::friction::MU_CANDIDATES`] at which, in the Rapier 3D world and
+/// in MuJoCo's (`limb_mpc.mujoco_world3d`), the 3D tuning set's succeeded
 /// lifts keep the pads' measured lean within half the pads' friction
-/// coefficient, with no harm ([`crate::friction::choose_mu`], the rule's
-/// derivation in [`crate::friction`]; docs/tuning_3d.md gives each
-/// candidate's outcome and the rule's choice from the records). For the
+/// coefficient, with no harm ([`crate::friction::choose_mu_across`], the
+/// rule's derivation in [`crate::friction`]; docs/tuning_3d.md gives each
+/// candidate's outcome in each world and the rule's choice from the
+/// records). For the
 /// 3D world's pads (friction 0.5, the paper's); pads of another friction
 /// want the rule run again with theirs.
 pub const CONTROLLER_MU: f64 = 0.2;

@@ -20,6 +20,6 @@ fn the_controllers_mu_is_the_rules_choice_on_the_tuning_page() {
     assert!(MU_CANDIDATES.contains(&CONTROLLER_MU));
     // Every candidate has its row.
     for mu in MU_CANDIDATES {
-        assert!(text.contains(&format!("\n| {mu} | ")), "no row for mu {mu}");
+        assert!(text.contains(&format!("\n| Rapier 3D | {mu} | ")), "no row for mu {mu}");
     }
 }
