@@ -1,5 +1,6 @@
 //! The 3D controller's friction coefficient (Eq. 12's `mu`), chosen by a
-//! stated rule on the 3D tuning set ([`choose_mu`]).
+//! stated rule on the 3D tuning set of every 3D world that ran it
+//! ([`choose_mu_across`]).
 //!
 //! The cone of Eq. 12 bounds the *predicted* pad forces; the world's pads
 //! then lean further than predicted (a step's prediction of a pad's force,
