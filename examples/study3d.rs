@@ -286,13 +286,9 @@ fn mujoco_section(rapier: &[SpatialRecord], mujoco: &[SpatialRecord], path: &std
     for (name, rs) in [("Rapier 3D", rapier), ("MuJoCo", mujoco)] {
         let h = Headline::of(rs);
         md.push(format!(
-            "| {name} | {}/{} ({}) | {}/{} ({}) | {} of {} |",
-            h.succeeded_of_holdable,
-            h.holdable,
-            Headline::percent(h.succeeded_of_holdable, h.holdable),
-            h.table_succeeded,
-            h.table_trials,
-            Headline::percent(h.table_succeeded, h.table_trials),
+            "| {name} | {} | {} | {} of {} |",
+            h.grid_cell(),
+            h.table_cell(),
             h.harmed,
             h.trials
         ));

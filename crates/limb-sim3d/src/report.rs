@@ -61,15 +61,11 @@ pub fn section(
         let m = Headline::of(o);
         let _ = writeln!(
             md,
-            "The same trials in MuJoCo (`limb_mpc.mujoco_world3d`; {} records in `{}`, `python examples/python/study3d_mujoco.py`): goal grid {}/{} of holdable ({}), Table I's design {}/{} ({}), trials with harm {} of {}; docs/results_3d.md sets the two worlds side by side.\n",
+            "The same trials in MuJoCo (`limb_mpc.mujoco_world3d`; {} records in `{}`, `python examples/python/study3d_mujoco.py`): goal grid {} of holdable, Table I's design {}, trials with harm {} of {}; docs/results_3d.md sets the two worlds side by side.\n",
             m.trials,
             path.display(),
-            m.succeeded_of_holdable,
-            m.holdable,
-            Headline::percent(m.succeeded_of_holdable, m.holdable),
-            m.table_succeeded,
-            m.table_trials,
-            Headline::percent(m.table_succeeded, m.table_trials),
+            m.grid_cell(),
+            m.table_cell(),
             m.harmed,
             m.trials
         );

@@ -232,6 +232,26 @@ impl Headline {
         }
     }
 
+    /// The grid's count as the reports write it: "succeeded/holdable (%)".
+    pub fn grid_cell(&self) -> String {
+        format!(
+            "{}/{} ({})",
+            self.succeeded_of_holdable,
+            self.holdable,
+            Self::percent(self.succeeded_of_holdable, self.holdable)
+        )
+    }
+
+    /// Table I's design's count as the reports write it: "succeeded/trials (%)".
+    pub fn table_cell(&self) -> String {
+        format!(
+            "{}/{} ({})",
+            self.table_succeeded,
+            self.table_trials,
+            Self::percent(self.table_succeeded, self.table_trials)
+        )
+    }
+
     /// `a / b` as a percentage with one decimal, `-` for `b = 0`.
     pub fn percent(a: usize, b: usize) -> String {
         if b == 0 { "-".to_string() } else { format!("{:.1}%", 100.0 * a as f64 / b as f64) }
