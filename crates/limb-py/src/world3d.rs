@@ -20,7 +20,7 @@
 use std::cell::RefCell;
 
 use limb_model::Vector;
-use limb_sim3d::{PhysicsSample, Sim3dError, SpatialInterval, SpatialSensed, World};
+use limb_sim3d::{Sim3dError, SpatialInterval, SpatialSensed, World};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -161,12 +161,11 @@ impl World for PySpatialWorld<'_> {
                     format!("`normal_force_n` has {} steps, `slip_m` {}", normal.len(), slip.len()),
                 ));
             }
-            let samples = normal
-                .into_iter()
-                .zip(slip)
-                .map(|(normal_force_n, slip_m)| PhysicsSample { normal_force_n, slip_m })
-                .collect();
-            Ok(SpatialInterval { samples })
+            Ok(SpatialInterval {
+                pads: self.pads,
+                normal_force_n: normal.into_iter().flatten().collect(),
+                slip_m: slip.into_iter().flatten().collect(),
+            })
         };
         read().map_err(|e| self.fail("advance", e))
     }

@@ -6,7 +6,7 @@
 //! A world is sensed at the controller's rate ([`World::sense`]); what
 //! must be seen at the physics rate (a force peak between two ticks, a pad
 //! off the limb for a few steps) comes back from each [`World::advance`] as
-//! the interval's samples ([`SpatialInterval`]), from which the trial's one
+//! the interval's per-step values ([`SpatialInterval`]), from which the trial's one
 //! implementation of the metrics reads.
 
 use limb_model::Vector;
@@ -14,23 +14,62 @@ use limb_model::Vector;
 use crate::error::{Sim3dError, config_err};
 use crate::world::{SpatialSensed, SpatialWorld};
 
-/// One physics step's truth about the pads: what the trial's metrics read
-/// at the physics rate.
+/// What happened between two controller ticks, step by step at the
+/// world's own rate: each physics step's truth about the pads, what the
+/// trial's metrics read, stored flat (step after step, a value per pad) so
+/// that the physics loop allocates nothing per step.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct PhysicsSample {
-    /// Each pad's compressive normal force on the limb, N.
+pub struct SpatialInterval {
+    /// Values per step: the number of pads.
+    pub pads: usize,
+    /// Each pad's compressive normal force on the limb at each step, N.
     pub normal_force_n: Vec<f64>,
     /// How far each pad's face centre has moved on its link from where it
-    /// started, m (slip).
+    /// started, at each step, m (slip).
     pub slip_m: Vec<f64>,
 }
 
-/// What happened between two controller ticks, step by step at the
-/// world's own rate.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct SpatialInterval {
-    /// One sample per physics step, in order.
-    pub samples: Vec<PhysicsSample>,
+impl SpatialInterval {
+    /// An empty interval of `pads` pads, with room for `steps` steps.
+    pub fn with_capacity(pads: usize, steps: usize) -> Self {
+        Self {
+            pads,
+            normal_force_n: Vec::with_capacity(pads * steps),
+            slip_m: Vec::with_capacity(pads * steps),
+        }
+    }
+
+    /// How many steps it holds.
+    pub fn steps(&self) -> usize {
+        self.normal_force_n.len().checked_div(self.pads).unwrap_or(0)
+    }
+
+    /// Step `k`'s normal forces and slips, one per pad.
+    pub fn step(&self, k: usize) -> (&[f64], &[f64]) {
+        let r = k * self.pads..(k + 1) * self.pads;
+        (&self.normal_force_n[r.clone()], &self.slip_m[r])
+    }
+
+    /// Its layout is sound for `pads` pads: that many values per step, as
+    /// many slips as forces; else the error naming the field.
+    pub fn check(&self, pads: usize) -> Result<(), Sim3dError> {
+        if self.pads != pads {
+            return Err(config_err("interval.pads", format!("the limb has {pads} pads, got {}", self.pads)));
+        }
+        if !self.normal_force_n.len().is_multiple_of(pads.max(1))
+            || self.slip_m.len() != self.normal_force_n.len()
+        {
+            return Err(config_err(
+                "interval",
+                format!(
+                    "needs {pads} normal forces and slips per step, got {} and {}",
+                    self.normal_force_n.len(),
+                    self.slip_m.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// A 3D world a trial can run in: the limb on its pads, sensed and
@@ -74,13 +113,13 @@ impl World for SpatialWorld {
             ));
         }
         let pads = self.num_pads();
-        let mut out = SpatialInterval { samples: Vec::with_capacity(steps as usize) };
+        let mut out = SpatialInterval::with_capacity(pads, steps as usize);
         for _ in 0..steps as usize {
             self.step()?;
-            out.samples.push(PhysicsSample {
-                normal_force_n: (0..pads).map(|i| self.normal_force_n(i)).collect(),
-                slip_m: (0..pads).map(|i| self.slip_m(i)).collect(),
-            });
+            for i in 0..pads {
+                out.normal_force_n.push(self.normal_force_n(i));
+                out.slip_m.push(self.slip_m(i));
+            }
         }
         Ok(out)
     }

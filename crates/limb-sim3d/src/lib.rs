@@ -40,7 +40,7 @@ pub mod world;
 
 pub use config::{SpatialEffectorConfig, SpatialWorldConfig};
 pub use error::Sim3dError;
-pub use interface::{PhysicsSample, SpatialInterval, World};
+pub use interface::{SpatialInterval, World};
 pub use rig::{SpatialRig, holding_equilibrium};
 pub use trial::{
     ConeComparison, SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial, run_spatial_trial_in,

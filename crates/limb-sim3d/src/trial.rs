@@ -13,7 +13,7 @@ use limb_mpc::{Mode, Outcome, QpSolverUsed, Response};
 use nalgebra::Vector3;
 
 use crate::error::Sim3dError;
-use crate::interface::{PhysicsSample, World};
+use crate::interface::World;
 use crate::rig::{SpatialRig, holding_equilibrium};
 use crate::spec::check;
 pub use crate::spec::{CONTROLLER_MU, STABILITY_MARGIN_NM_PER_RAD, SpatialTrialConfig};
@@ -45,13 +45,12 @@ fn pad_normals(
 /// One physics step's part of the summary: the normal forces' extremes,
 /// slip, contacts lost (`low` counts each pad's steps in a row off the
 /// limb).
-fn record(sample: &PhysicsSample, s: &mut SpatialTrialSummary, low: &mut [usize]) {
+fn record(normal_n: &[f64], slip_m: &[f64], s: &mut SpatialTrialSummary, low: &mut [usize]) {
     let mut lost_now = 0;
-    for (i, low_i) in low.iter_mut().enumerate() {
-        let normal = sample.normal_force_n.get(i).copied().unwrap_or(0.0);
+    for ((low_i, &normal), &slip) in low.iter_mut().zip(normal_n).zip(slip_m) {
         s.max_normal_force_n = s.max_normal_force_n.max(normal);
         s.min_normal_force_n = Some(s.min_normal_force_n.map_or(normal, |m| m.min(normal)));
-        s.max_slip_m = s.max_slip_m.max(sample.slip_m.get(i).copied().unwrap_or(0.0));
+        s.max_slip_m = s.max_slip_m.max(slip);
         *low_i = if normal < CONTACT_LOST_BELOW_N { *low_i + 1 } else { 0 };
         if *low_i >= CONTACT_LOST_STEPS {
             s.contact_lost = true;
@@ -68,8 +67,11 @@ fn advance<W: World>(
     s: &mut SpatialTrialSummary,
     low: &mut [usize],
 ) -> Result<(), Sim3dError> {
-    for sample in &world.advance(duration_s)?.samples {
-        record(sample, s, low);
+    let interval = world.advance(duration_s)?;
+    interval.check(low.len())?;
+    for k in 0..interval.steps() {
+        let (normal, slip) = interval.step(k);
+        record(normal, slip, s, low);
     }
     Ok(())
 }

@@ -3,7 +3,8 @@
 //! robot's would wrap its hardware) runs the same protocol to the same
 //! summary; a world whose sensing or stepping fails ends the trial with
 //! its error, one that drops a pad is seen to, from the interval's
-//! samples alone, and one whose clock stands still still ends.
+//! samples alone, one whose clock stands still still ends, and a
+//! malformed interval is an error naming it.
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
@@ -20,6 +21,7 @@ struct Driver {
     fail_sensing_after: Option<usize>,
     zero_pad_after_s: Option<f64>,
     frozen_clock: bool,
+    ragged: bool,
 }
 
 impl Driver {
@@ -28,7 +30,14 @@ impl Driver {
         let x_eq =
             holding_equilibrium(&SpatialModel::leg(), &start, cfg.world.effector.stiffness_n_per_m).unwrap();
         let inner = SpatialWorld::new(&cfg.world, &start, &x_eq).unwrap();
-        Self { inner, ticks: 0, fail_sensing_after: None, zero_pad_after_s: None, frozen_clock: false }
+        Self {
+            inner,
+            ticks: 0,
+            fail_sensing_after: None,
+            zero_pad_after_s: None,
+            frozen_clock: false,
+            ragged: false,
+        }
     }
 }
 
@@ -51,11 +60,14 @@ impl World for Driver {
 
     fn advance(&mut self, duration_s: f64) -> Result<SpatialInterval, Sim3dError> {
         let mut out = World::advance(&mut self.inner, duration_s)?;
+        if self.ragged {
+            out.slip_m.pop();
+        }
         if let Some(t) = self.zero_pad_after_s
             && self.inner.time_s() > t
         {
-            for s in &mut out.samples {
-                s.normal_force_n[1] = 0.0;
+            for f in out.normal_force_n.iter_mut().skip(1).step_by(out.pads) {
+                *f = 0.0;
             }
         }
         Ok(out)
@@ -115,6 +127,12 @@ fn a_world_that_fails_ends_the_trial_with_its_error_and_a_lost_pad_is_recorded()
         "{:?}",
         s.events
     );
+    // An interval whose values do not fit the pads is an error naming it,
+    // not a pad read as off the limb.
+    let mut ragged = Driver::new(&cfg);
+    ragged.ragged = true;
+    let e = run_spatial_trial_in(&cfg, ragged).unwrap_err();
+    assert!(e.to_string().contains("interval"), "{e}");
     // A negative or non-finite advance is refused by the Rapier world.
     let mut w = Driver::new(&cfg).inner;
     for bad in [-1.0, f64::NAN] {
