@@ -17,6 +17,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use limb::sim3d::friction::{self, FRICTION_SAFETY_FACTOR, MU_CANDIDATES};
+use limb::sim3d::report::MUJOCO_RECORDS;
 use limb::sim3d::study::{self, Headline, SpatialRecord, SpatialStudyKind, harm};
 use limb::sim3d::trial::CONTROLLER_MU;
 use limb_cli::say;
@@ -46,10 +47,11 @@ struct Args {
     #[arg(long, default_value = "docs/results.md")]
     results_page: PathBuf,
     /// The same reported studies run in MuJoCo
-    /// (`examples/python/study3d_mujoco.py`): reported beside the Rapier
-    /// world's when the file is there.
-    #[arg(long, default_value = "out/study3d/mujoco-records.jsonl")]
-    mujoco_records: PathBuf,
+    /// (`examples/python/study3d_mujoco.py`; default `mujoco-records.jsonl`
+    /// beside the records): reported beside the Rapier world's when the
+    /// file is there.
+    #[arg(long)]
+    mujoco_records: Option<PathBuf>,
     /// The tuning set run in MuJoCo (`examples/python/study3d_mujoco.py
     /// --tuning`): the friction rule reads it beside the Rapier world's
     /// when the file is there.
@@ -98,20 +100,16 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         records
     };
     if let (Some(doc), true) = (&args.doc, args.tuning) {
-        let mujoco = match args.mujoco_tuning.exists() {
-            true => Some((study::read_records(&args.mujoco_tuning)?, args.mujoco_tuning.as_path())),
-            false => None,
-        };
-        std::fs::write(doc, tuning_report(&records, &path, mujoco.as_ref().map(|(r, p)| (&r[..], *p))))?;
+        let mujoco = study::records_if_any(&args.mujoco_tuning)?;
+        let other = mujoco.as_deref().map(|r| (r, args.mujoco_tuning.as_path()));
+        std::fs::write(doc, tuning_report(&records, &path, other))?;
         say!("wrote {}", doc.display());
     } else if let Some(doc) = &args.doc {
         let plot = doc.with_file_name("fig_3d_goals.png");
         plot_goals(&records, &plot)?;
-        let mujoco = match args.mujoco_records.exists() {
-            true => Some((study::read_records(&args.mujoco_records)?, args.mujoco_records.as_path())),
-            false => None,
-        };
-        let other = mujoco.as_ref().map(|(r, p)| (&r[..], *p));
+        let mujoco_path = args.mujoco_records.clone().unwrap_or_else(|| path.with_file_name(MUJOCO_RECORDS));
+        let mujoco = study::records_if_any(&mujoco_path)?;
+        let other = mujoco.as_deref().map(|r| (r, mujoco_path.as_path()));
         std::fs::write(doc, report(&records, &path, &plot, other))?;
         say!("wrote {} and {}", doc.display(), plot.display());
         if args.results_page.exists() {

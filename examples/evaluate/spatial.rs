@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use limb::sim3d::report;
-use limb::sim3d::study::read_records;
+use limb::sim3d::study::{read_records, records_if_any};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -16,11 +16,8 @@ pub fn spatial_section(path: &Path, md: &mut String) -> Res<()> {
         return Ok(());
     }
     // The same studies in MuJoCo, beside them when run.
-    let mujoco = path.with_file_name("mujoco-records.jsonl");
-    let other = match mujoco.exists() {
-        true => Some(read_records(&mujoco)?),
-        false => None,
-    };
+    let mujoco = path.with_file_name(report::MUJOCO_RECORDS);
+    let other = records_if_any(&mujoco)?;
     md.push('\n');
     md.push_str(&report::section(
         &read_records(path)?,

@@ -10,6 +10,10 @@ use std::path::Path;
 use crate::error::Sim3dError;
 use crate::study::{Headline, SpatialRecord};
 
+/// The file, beside the Rapier world's records, of the same studies run in
+/// MuJoCo (`examples/python/study3d_mujoco.py` writes it).
+pub const MUJOCO_RECORDS: &str = "mujoco-records.jsonl";
+
 /// The marker before the section on the results page.
 pub const SECTION_BEGIN: &str = "<!-- study3d:begin -->";
 /// The marker after it.

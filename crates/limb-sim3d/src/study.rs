@@ -318,6 +318,12 @@ pub fn write_records(path: &std::path::Path, records: &[SpatialRecord]) -> Resul
     std::fs::rename(&tmp, path).map_err(io)
 }
 
+/// The records of `path` when the file is there (a study not run yet:
+/// none), [`read_records`] otherwise.
+pub fn records_if_any(path: &std::path::Path) -> Result<Option<Vec<SpatialRecord>>, Sim3dError> {
+    path.exists().then(|| read_records(path)).transpose()
+}
+
 /// The records of `path` ([`write_records`]'s format).
 pub fn read_records(path: &std::path::Path) -> Result<Vec<SpatialRecord>, Sim3dError> {
     let text = std::fs::read_to_string(path)
