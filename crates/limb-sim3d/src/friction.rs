@@ -3,9 +3,10 @@
 //! ([`choose_mu_across`]).
 //!
 //! The cone of Eq. 12 bounds the *predicted* pad forces; the world's pads
-//! then lean further than predicted (a step's prediction of a pad's force,
-//! Eq. 19, is off by a newton or two, which on the shank pad's 50 N is a
-//! lean of 0.02 to 0.04 past the cone the step kept). A robot integrator knows the pads' friction coefficient
+//! then lean further than predicted (each step's linear prediction of a
+//! pad's force, Eq. 19, misses by a little, and on the lighter shank pad a
+//! little is a lean past the cone the step kept: how far is measured, on
+//! the tuning set's page, not predicted). A robot integrator knows the pads' friction coefficient
 //! against the limb (the pad material's specification; the 3D world's
 //! `SpatialEffectorConfig::friction`, the paper's 0.5) and keeps the lean
 //! the pads actually reach within a safety factor of it
