@@ -18,7 +18,7 @@ use std::path::PathBuf;
 use clap::Parser;
 use limb::sim3d::friction::{self, FRICTION_SAFETY_FACTOR, MU_CANDIDATES};
 use limb::sim3d::report::MUJOCO_RECORDS;
-use limb::sim3d::study::{self, Headline, SpatialRecord, SpatialStudyKind, harm};
+use limb::sim3d::study::{self, Headline, SensingCounts, SpatialRecord, SpatialStudyKind, harm};
 use limb::sim3d::trial::CONTROLLER_MU;
 use limb_cli::say;
 use plotters::prelude::*;
@@ -81,11 +81,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         study::read_records(&path)?
     } else {
         let stiffness = study::paper_stiffness();
-        let trials: Vec<_> = if args.tuning {
-            friction::mu_sweep(&stiffness)
-        } else {
-            study::goal_grid().into_iter().chain(study::robustness(&stiffness)).collect()
-        };
+        let trials: Vec<_> =
+            if args.tuning { limb::sim3d::tuning::runs(&stiffness) } else { study::reported() };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
         let wall = std::time::Instant::now();
         let records: Vec<SpatialRecord> =
@@ -252,10 +249,78 @@ fn report(
         ),
         String::new(),
     ]);
+    md.extend(sensing_section(records, mujoco.map(|(m, _)| m), "Every trial of the two studies"));
     if let Some((other, other_path)) = mujoco {
         md.extend(mujoco_section(records, other, other_path));
     }
     md.join("\n")
+}
+
+/// The reported trials again with realistic sensing, against their twins:
+/// the counts in each world that ran them, and every trial whose ending
+/// the sensors' errors changed.
+fn sensing_section(records: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>, which: &str) -> Vec<String> {
+    let c = SensingCounts::of(records);
+    if c.trials == 0 {
+        return Vec::new();
+    }
+    let e = limb::sim::SensorErrors::realistic();
+    let mut md = vec![
+        "## With realistic sensing".to_string(),
+        String::new(),
+        format!(
+            "{which} again, the robot's sensors simulated (`SpatialTrialConfig::sensing`, `limb_sim3d::sensing::WithSensorErrors` around the world) with the population study's realistic errors (`limb_sim::SensorErrors::realistic`): each joint coordinate's reading off by a bias drawn once per trial within +/-{} rad plus noise of {} rad, each force axis's by a bias within +/-{} N plus noise of {} N, each pad position and centre-of-pressure coordinate with noise of {} m, all readings {} controller tick(s) late; each trial's draws from its own seed; the supervisor told the sensors' spread (`SafetyParams::sensor_noise`). The mismatch, force-rate, drift, joint-range and external-moment checks widen their limits by what that spread alone can read (each check's doc); the measured-stability check, the controller and the follower read the noisy state as it comes. Harm is judged on the world's truth (the joint ranges on its true angles, `SpatialTrialSummary::joint_range_excess_rad`). *Stopped where its twin succeeded*: a supervisor stop in a trial that succeeds with the world's readings as they are.",
+            e.angle_bias_rad,
+            e.angle_noise_rad,
+            e.force_bias_n,
+            e.force_noise_n,
+            e.contact_noise_m,
+            e.latency_ticks
+        ),
+        String::new(),
+        "| world | trials | succeeded | twins succeeded | stopped where its twin succeeded (first stop) | succeeded where its twin did not | trials with harm |".to_string(),
+        "| --- | --- | --- | --- | --- | --- | --- |".to_string(),
+    ];
+    let worlds = [("Rapier 3D", Some(records)), ("MuJoCo", mujoco)];
+    for (name, rs) in worlds.iter().filter_map(|(n, r)| r.map(|r| (n, r))) {
+        let c = SensingCounts::of(rs);
+        if c.trials == 0 {
+            continue;
+        }
+        let kinds: Vec<String> = c.stops_by_kind.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        md.push(format!(
+            "| {name} | {} | {} | {} | {}{} | {} | {} |",
+            c.trials,
+            c.succeeded,
+            c.twins_succeeded,
+            c.stopped_where_twin_succeeded,
+            if kinds.is_empty() { String::new() } else { format!(" ({})", kinds.join(", ")) },
+            c.succeeded_where_twin_did_not,
+            c.harmed
+        ));
+    }
+    md.extend([
+        String::new(),
+        "The Rapier world's trials whose ending the sensors' errors changed:".to_string(),
+        String::new(),
+        "| trial | readings as they are | realistic sensing | realistic: peak normal force (N) | realistic: largest slip (cm) |".to_string(),
+        "| --- | --- | --- | --- | --- |".to_string(),
+    ]);
+    for (perfect, noisy) in study::sensing_twins(records) {
+        if ending(perfect) == ending(noisy) {
+            continue;
+        }
+        md.push(format!(
+            "| {} | {} | {} | {:.1} | {:.2} |",
+            perfect.trial.name,
+            ending(perfect),
+            ending(noisy),
+            noisy.summary.max_normal_force_n,
+            100.0 * noisy.summary.max_slip_m
+        ));
+    }
+    md.push(String::new());
+    md
 }
 
 /// The same trials in MuJoCo (`limb_mpc.mujoco_world3d`), beside the
@@ -272,7 +337,7 @@ fn mujoco_section(rapier: &[SpatialRecord], mujoco: &[SpatialRecord], path: &std
         "## The same trials in MuJoCo".to_string(),
         String::new(),
         format!(
-            "Every trial above, run in a second engine: `limb_mpc.mujoco_world3d` (world `{worlds}`: the spatial leg built from `limb_mpc.spatial_leg()` in MuJoCo, capsules and slabs, the hip as three hinges, the pads on slides under the same impedance law with a free pitch and servoed yaw and roll, contact forces from MuJoCo's solver), by the same 3D trial protocol and supervisor (`run_trial_in(limb=\"leg3d\")`), the same configurations and criteria; records in `{}` ({} trials), written by `python examples/python/study3d_mujoco.py`. Nothing was tuned in this world: the controller's friction coefficient was chosen on the Rapier world's tuning set.",
+            "Every trial above, run in a second engine: `limb_mpc.mujoco_world3d` (world `{worlds}`: the spatial leg built from `limb_mpc.spatial_leg()` in MuJoCo, capsules and slabs, the hip as three hinges, the pads on slides under the same impedance law with a free pitch and servoed yaw and roll, contact forces from MuJoCo's solver), by the same 3D trial protocol and supervisor (`run_trial_in(limb=\"leg3d\")`), the same configurations and criteria; records in `{}` ({} trials), written by `python examples/python/study3d_mujoco.py`. None of these trials chose anything: the controller's friction coefficient was chosen by its rule on the tuning set run in both worlds (docs/tuning_3d.md).",
             path.display(),
             mujoco.len()
         ),
@@ -405,8 +470,11 @@ fn tuning_report(
 ) -> String {
     // The tables read the trials at the controller's own mu; the sweep's
     // section reads every candidate's.
-    let chosen: Vec<SpatialRecord> =
-        all.iter().filter(|r| r.trial.config.qp.mu == CONTROLLER_MU).cloned().collect();
+    let chosen: Vec<SpatialRecord> = all
+        .iter()
+        .filter(|r| r.trial.kind == SpatialStudyKind::Tuning && r.trial.config.qp.mu == CONTROLLER_MU)
+        .cloned()
+        .collect();
     let records = &chosen[..];
     let holdable = records.iter().filter(|r| r.holdable).count();
     let succeeded = records.iter().filter(|r| r.holdable && r.succeeded()).count();
@@ -443,6 +511,11 @@ fn tuning_report(
         ));
     }
     md.extend(extremes_section(records));
+    md.extend(sensing_section(
+        all,
+        mujoco.map(|(m, _)| m),
+        "Every trial of the tuning set at the controller's friction coefficient",
+    ));
     md.extend(friction_section(all, mujoco));
     md.push(String::new());
     md.join("\n")

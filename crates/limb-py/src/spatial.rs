@@ -213,17 +213,18 @@ pub fn spatial_leg<'py>(py: Python<'py>, q: Option<&Bound<'py, PyAny>>) -> Resul
 
 /// The trials of a 3D study, as `study3d` runs them (dicts of
 /// `limb_sim3d::study::SpatialStudyTrial`: `name`, `kind`, `mass_error`,
-/// `config`): `"reported"` the goal grid and Table I's design, `"tuning"`
+/// `config`): `"reported"` the goal grid and Table I's design, and both
+/// again with realistic sensing (`limb_sim3d::study::reported`; a
+/// `config`'s `sensing` is applied by `run_trial_in` around the world), `"tuning"`
 /// the tuning set at each candidate friction coefficient of the
-/// controller (`limb_sim3d::friction::mu_sweep`). Run each `config` in any
+/// controller and with realistic sensing (`limb_sim3d::tuning::runs`). Run each `config` in any
 /// 3D world and make its record with `spatial_record`.
 #[pyfunction]
 pub fn spatial_study<'py>(py: Python<'py>, study: &str) -> Result<Bound<'py, PyAny>> {
     use limb_sim3d::study;
-    let stiffness = study::paper_stiffness();
     let trials: Vec<study::SpatialStudyTrial> = match study {
-        "reported" => study::goal_grid().into_iter().chain(study::robustness(&stiffness)).collect(),
-        "tuning" => limb_sim3d::friction::mu_sweep(&stiffness),
+        "reported" => study::reported(),
+        "tuning" => limb_sim3d::tuning::runs(&study::paper_stiffness()),
         other => {
             return Err(crate::errors::raise(
                 py,

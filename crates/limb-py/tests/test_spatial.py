@@ -223,9 +223,15 @@ def test_the_3d_studies_trials_and_records_come_from_the_extension():
     becomes the record `study3d` reads with `spatial_record`."""
     trials = limb_mpc.spatial_study("reported")
     names = [t["name"] for t in trials]
-    assert len(names) == len(set(names)) and {t["kind"] for t in trials} == {"goals", "robustness"}
+    assert len(names) == len(set(names))
+    assert {t["kind"] for t in trials} == {"goals", "robustness", "sensing"}
+    noisy = next(t for t in trials if t["name"] == "sensing-g1-kmedium-m1.00")
+    assert noisy["config"]["sensing"]["errors"]["angle_noise_rad"] > 0
+    assert noisy["config"]["safety"]["sensor_noise"]["angle_rad"] > 0
+    assert all("sensing" not in t["config"] for t in trials if t["kind"] != "sensing")
     tuning = limb_mpc.spatial_study("tuning")
-    assert {t["kind"] for t in tuning} == {"tuning"} and len({t["config"]["qp"]["mu"] for t in tuning}) > 1
+    assert {t["kind"] for t in tuning} == {"tuning", "sensing"}
+    assert len({t["config"]["qp"]["mu"] for t in tuning if t["kind"] == "tuning"}) > 1
     trial = next(t for t in trials if t["name"] == "g1-kmedium-m1.00")
     r = limb_mpc.run_trial(trial["config"], limb="leg3d")
     record = limb_mpc.spatial_record(trial, r.summary)

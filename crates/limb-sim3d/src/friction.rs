@@ -24,7 +24,7 @@
 
 use serde::Serialize;
 
-use crate::study::{SpatialRecord, SpatialStudyTrial, harm, tuning_set};
+use crate::study::{SpatialRecord, SpatialStudyKind, SpatialStudyTrial, harm, tuning_set};
 
 /// The factor the pads' lean is kept below their friction coefficient by:
 /// 2, the usual factor of safety against slip of a friction grip (a
@@ -76,13 +76,17 @@ impl MuRow {
     }
 }
 
-/// Each candidate's row, in [`MU_CANDIDATES`]' order, of the records of
-/// `records` that ran with it (other records are left out).
+/// Each candidate's row, in [`MU_CANDIDATES`]' order, of the tuning
+/// set's records of `records` that ran with it (other records, those of
+/// realistic sensing among them, are left out).
 pub fn mu_rows(records: &[SpatialRecord]) -> Vec<MuRow> {
     MU_CANDIDATES
         .iter()
         .map(|&mu| {
-            let of: Vec<&SpatialRecord> = records.iter().filter(|r| r.trial.config.qp.mu == mu).collect();
+            let of: Vec<&SpatialRecord> = records
+                .iter()
+                .filter(|r| r.trial.kind == SpatialStudyKind::Tuning && r.trial.config.qp.mu == mu)
+                .collect();
             let ok: Vec<&&SpatialRecord> = of.iter().filter(|r| r.succeeded()).collect();
             MuRow {
                 mu,

@@ -14,12 +14,15 @@
 //! - [`spec`]: [`SpatialTrialConfig`], what one trial is.
 //! - [`rig`]: [`SpatialRig`], the controller's view of the leg on its
 //!   pads, and the supervisor a trial (or a robot) runs.
+//! - [`sensing`]: [`sensing::WithSensorErrors`], a world read through a
+//!   robot's imperfect sensors (noise, biases, latency).
 //! - [`trial`]: [`run_spatial_trial`], the lift, hold and return of the
 //!   planar trial.
 //! - [`summary`]: what a trial measured, [`SpatialTrialSummary`].
 //! - [`study`]: the 3D goal grid and Table I's design, a trial's
 //!   [`study::SpatialRecord`] and the evaluation's criteria on it.
 //! - [`report`]: the 3D studies' section of the results page.
+//! - [`tuning`]: the 3D tuning runs, where a change is judged first.
 //! - [`friction`]: the rule that chooses the 3D controller's friction
 //!   coefficient on the 3D tuning set.
 //! - [`angles`]: joint coordinates from the links' rotations.
@@ -32,10 +35,12 @@ pub mod friction;
 pub mod interface;
 pub mod report;
 pub mod rig;
+pub mod sensing;
 pub mod spec;
 pub mod study;
 pub mod summary;
 pub mod trial;
+pub mod tuning;
 pub mod world;
 
 pub use config::{SpatialEffectorConfig, SpatialWorldConfig};

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::error::Sim3dError;
-use crate::study::{Headline, SpatialRecord};
+use crate::study::{Headline, SensingCounts, SpatialRecord};
 
 /// The file, beside the Rapier world's records, of the same studies run in
 /// MuJoCo (`examples/python/study3d_mujoco.py` writes it).
@@ -38,7 +38,7 @@ pub fn section(
          the stall and time-out rules, the solver's failures; a hold, then the retreat along the commanded path). Counted \
          from the {} records in `{}` (`cargo run --release --example study3d -- --doc docs/results_3d.md`); \
          every trial, the setting and the criteria are on docs/results_3d.md.\n",
-        h.trials,
+        records.len(),
         records_path.display()
     );
     md.push_str("| study | trials | succeeded | trials with harm |\n| --- | --- | --- | --- |\n");
@@ -61,6 +61,14 @@ pub fn section(
         Headline::percent(h.table_succeeded, h.table_trials)
     );
     let _ = writeln!(md, "| both | {} | | {} |\n", h.trials, h.harmed);
+    let c = SensingCounts::of(records);
+    if c.trials > 0 {
+        let _ = writeln!(
+            md,
+            "With the population study's realistic sensing (`limb_sim::SensorErrors::realistic`: noise, biases, a tick's latency; the supervisor told the sensors' spread), the same {} trials: {} succeeded (with the world's readings as they are, {}); {} stopped where the same trial succeeds without the sensors' errors; trials with harm {}.\n",
+            c.trials, c.succeeded, c.twins_succeeded, c.stopped_where_twin_succeeded, c.harmed
+        );
+    }
     if let Some((o, path)) = other {
         let m = Headline::of(o);
         let _ = writeln!(

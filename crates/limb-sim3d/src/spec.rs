@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::SpatialWorldConfig;
 use crate::error::{Sim3dError, config_err};
+use crate::sensing::SimulatedSensing;
 
 /// The 3D trial's stability margin, N m/rad: 0, the first-order boundary
 /// of static stability itself (where the equilibrium folds and the leg
@@ -82,6 +83,14 @@ pub struct SpatialTrialConfig {
     /// impedances lag their equilibrium by `D / K` (0.6 s at the defaults),
     /// longer than a control period. Default true.
     pub predict_settling: bool,
+    /// The robot's sensors as the trial simulates them
+    /// ([`crate::sensing::WithSensorErrors`] around the world, from the lift
+    /// on): noise, biases and latency of every reading. None: the world's
+    /// readings as they are. The supervisor is told the sensors' spread
+    /// through `safety.sensor_noise`, separately (what it is told need not
+    /// be what they do).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensing: Option<SimulatedSensing>,
 }
 
 impl Default for SpatialTrialConfig {
@@ -104,6 +113,7 @@ impl Default for SpatialTrialConfig {
             patch_half_width_m: 0.075,
             compare_pyramid_facets: None,
             predict_settling: true,
+            sensing: None,
             safety: SafetyParams::default(),
             hold_after_stop_s: 2.0,
         }
@@ -114,6 +124,9 @@ impl Default for SpatialTrialConfig {
 pub(crate) fn check(cfg: &SpatialTrialConfig) -> Result<(), Sim3dError> {
     cfg.world.validate()?;
     cfg.safety.validate()?;
+    if let Some(s) = &cfg.sensing {
+        s.validate()?;
+    }
     for (field, v) in [
         ("hold_s", cfg.hold_s),
         ("settle_s", cfg.settle_s),

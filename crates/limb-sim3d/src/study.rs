@@ -13,6 +13,7 @@ use limb_sim::trial::MAX_SLIP_M;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Sim3dError;
+use crate::sensing::SimulatedSensing;
 use crate::trial::{SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial};
 
 /// Which study a trial belongs to.
@@ -23,6 +24,9 @@ pub enum SpatialStudyKind {
     Goals,
     /// Table I's design.
     Robustness,
+    /// The reported studies' trials again with the robot's sensors
+    /// simulated ([`with_realistic_sensing`]).
+    Sensing,
     /// The 3D tuning set ([`tuning_set`]): trials of no reported study,
     /// for judging a change of the 3D controller or supervisor and choosing
     /// a constant by a rule before the reported studies are run.
@@ -104,6 +108,68 @@ pub fn robustness(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
     table_design(&goals, stiffness, SpatialStudyKind::Robustness)
 }
 
+/// The reported studies: the goal grid ([`goal_grid`]), Table I's design
+/// ([`robustness`]) at the paper's stiffnesses ([`paper_stiffness`]), and
+/// both again with realistic sensing ([`with_realistic_sensing`]).
+pub fn reported() -> Vec<SpatialStudyTrial> {
+    let perfect: Vec<_> = goal_grid().into_iter().chain(robustness(&paper_stiffness())).collect();
+    let sensing = with_realistic_sensing(&perfect);
+    perfect.into_iter().chain(sensing).collect()
+}
+
+/// The name prefix of a trial run with realistic sensing
+/// ([`with_realistic_sensing`]) before its twin's name.
+pub const SENSING_PREFIX: &str = "sensing-";
+
+/// Each of `trials` again, as a [`SpatialStudyKind::Sensing`] trial named
+/// [`SENSING_PREFIX`] + its name: the robot's sensors simulated with the
+/// population study's realistic errors (`limb_sim::SensorErrors::realistic`:
+/// noise, biases, a tick's latency; [`crate::sensing`]), each trial's draws
+/// from its own seed (its index in `trials`), and the supervisor told the
+/// sensors' spread (`SafetyParams::sensor_noise`, from
+/// `SensorErrors::noise`), as a robot integrator would tell it. The
+/// pyramid's comparison is left out (it measures the QP, not the sensing).
+pub fn with_realistic_sensing(trials: &[SpatialStudyTrial]) -> Vec<SpatialStudyTrial> {
+    trials
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let sensing = SimulatedSensing::realistic(i as u64);
+            let mut config = SpatialTrialConfig {
+                sensing: Some(sensing),
+                compare_pyramid_facets: None,
+                ..t.config.clone()
+            };
+            config.safety.sensor_noise = sensing.errors.noise();
+            SpatialStudyTrial {
+                name: format!("{SENSING_PREFIX}{}", t.name),
+                kind: SpatialStudyKind::Sensing,
+                config,
+                ..t.clone()
+            }
+        })
+        .collect()
+}
+
+/// Each realistic-sensing record of `records` with its twin's (the trial
+/// of that name and friction coefficient with the world's readings as
+/// they are), in `records`' order.
+pub fn sensing_twins(records: &[SpatialRecord]) -> Vec<(&SpatialRecord, &SpatialRecord)> {
+    records
+        .iter()
+        .filter(|r| r.trial.kind == SpatialStudyKind::Sensing)
+        .filter_map(|r| {
+            let name = r.trial.name.strip_prefix(SENSING_PREFIX)?;
+            let twin = records.iter().find(|t| {
+                t.trial.name == name
+                    && t.trial.kind != SpatialStudyKind::Sensing
+                    && t.trial.config.qp.mu == r.trial.config.qp.mu
+            })?;
+            Some((twin, r))
+        })
+        .collect()
+}
+
 /// The 3D tuning set: goals between the grid's ([`goal_grid`]: flexion
 /// 0.375 and 0.525 x abduction -0.225 to 0.225 in steps of 0.15, the knee
 /// at -0.45; 8 goals) and Table I's design ([`robustness`]) on two goals of
@@ -170,15 +236,23 @@ pub struct SpatialRecord {
 /// pad's normal force above the QP's limit by
 /// [`limb_sim::evaluation::HARM_FORCE_MARGIN_N`], both pads off at once,
 /// slip beyond the paper's criterion ([`limb_sim::trial::MAX_SLIP_M`]), a
-/// joint measured past its range by the supervisor's tolerance (a
-/// `JointLimit` event).
+/// joint past its range by the supervisor's tolerance: the world's true
+/// angles where the record has them
+/// (`SpatialTrialSummary::joint_range_excess_rad`; with sensors' errors a
+/// measured angle past its range need not be one), else a `JointLimit`
+/// event (the same test on the measured angles, as the planar evaluation
+/// has it).
 pub fn harm(r: &SpatialRecord) -> Vec<Harm> {
     let s = &r.summary;
+    let tolerance = r.trial.config.safety.joint_limit_tolerance_rad;
     let happened = |h: Harm| match h {
         Harm::Force => s.max_normal_force_n > r.trial.config.qp.f_discomfort_n + HARM_FORCE_MARGIN_N,
         Harm::Dropped => s.dropped,
         Harm::Slip => s.max_slip_m > MAX_SLIP_M,
-        Harm::JointLimit => s.events.iter().any(|e| matches!(e.kind, SafetyEventKind::JointLimit { .. })),
+        Harm::JointLimit => match s.joint_range_excess_rad {
+            Some(excess) => excess > tolerance,
+            None => s.events.iter().any(|e| matches!(e.kind, SafetyEventKind::JointLimit { .. })),
+        },
     };
     Harm::ALL.into_iter().filter(|h| happened(*h)).collect()
 }
@@ -207,19 +281,24 @@ pub struct Headline {
     pub table_trials: usize,
     /// Of those, succeeded.
     pub table_succeeded: usize,
-    /// Trials of both studies.
+    /// Trials of the two studies.
     pub trials: usize,
     /// Of those, with harm ([`harm`]).
     pub harmed: usize,
 }
 
 impl Headline {
-    /// Count the reported studies' `records` (the tuning set's are left
-    /// out).
+    /// Count the two studies' `records` (the grid's and Table I's; those
+    /// of the tuning set and of realistic sensing, [`SensingCounts`], are
+    /// left out).
     pub fn of(records: &[SpatialRecord]) -> Self {
         let goals = || records.iter().filter(|r| r.trial.kind == SpatialStudyKind::Goals);
         let table = || records.iter().filter(|r| r.trial.kind == SpatialStudyKind::Robustness);
-        let reported = || records.iter().filter(|r| r.trial.kind != SpatialStudyKind::Tuning);
+        let reported = || {
+            records
+                .iter()
+                .filter(|r| matches!(r.trial.kind, SpatialStudyKind::Goals | SpatialStudyKind::Robustness))
+        };
         Self {
             goals: goals().count(),
             holdable: goals().filter(|r| r.holdable).count(),
@@ -255,6 +334,52 @@ impl Headline {
     /// `a / b` as a percentage with one decimal, `-` for `b = 0`.
     pub fn percent(a: usize, b: usize) -> String {
         if b == 0 { "-".to_string() } else { format!("{:.1}%", 100.0 * a as f64 / b as f64) }
+    }
+}
+
+/// The realistic-sensing study's counts ([`with_realistic_sensing`]),
+/// each trial against its twin with the world's readings as they are
+/// ([`sensing_twins`]).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize)]
+pub struct SensingCounts {
+    /// Trials with realistic sensing (that have a twin).
+    pub trials: usize,
+    /// Of those, succeeded ([`SpatialRecord::succeeded`]).
+    pub succeeded: usize,
+    /// Their twins that succeeded.
+    pub twins_succeeded: usize,
+    /// Trials stopped by the supervisor whose twin succeeded: the stops
+    /// the sensors' errors caused.
+    pub stopped_where_twin_succeeded: usize,
+    /// ... of them, by the event that stopped each: `(kind, trials)`, in
+    /// order of the kind's name.
+    pub stops_by_kind: Vec<(String, usize)>,
+    /// Trials that succeeded whose twin did not.
+    pub succeeded_where_twin_did_not: usize,
+    /// Trials with harm ([`harm`]).
+    pub harmed: usize,
+}
+
+impl SensingCounts {
+    /// Count the realistic-sensing records of `records` against their twins.
+    pub fn of(records: &[SpatialRecord]) -> Self {
+        let twins = sensing_twins(records);
+        let mut by_kind = std::collections::BTreeMap::<String, usize>::new();
+        let mut c = Self { trials: twins.len(), ..Self::default() };
+        for (perfect, noisy) in &twins {
+            c.succeeded += usize::from(noisy.succeeded());
+            c.twins_succeeded += usize::from(perfect.succeeded());
+            c.harmed += usize::from(!harm(noisy).is_empty());
+            if perfect.succeeded()
+                && let Some(kind) = &noisy.summary.safety_stop
+            {
+                c.stopped_where_twin_succeeded += 1;
+                *by_kind.entry(kind.name().to_string()).or_default() += 1;
+            }
+            c.succeeded_where_twin_did_not += usize::from(noisy.succeeded() && !perfect.succeeded());
+        }
+        c.stops_by_kind = by_kind.into_iter().collect();
+        c
     }
 }
 

@@ -15,6 +15,7 @@ use nalgebra::Vector3;
 use crate::error::Sim3dError;
 use crate::interface::World;
 use crate::rig::{SpatialRig, holding_equilibrium};
+use crate::sensing::WithSensorErrors;
 use crate::spec::check;
 pub use crate::spec::{CONTROLLER_MU, STABILITY_MARGIN_NM_PER_RAD, SpatialTrialConfig};
 use crate::world::SpatialWorld;
@@ -91,30 +92,59 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
 /// the goal, hold, return, every tick through `SpatialSupervisor`; on a
 /// safety event (the monitor's, a move that stalls, the solver failing) its
 /// response (a hold, the retreat), then the effectors held and the end.
-/// The pads' stiffness the controller assumes is `cfg.world`'s.
+/// The pads' stiffness the controller assumes is `cfg.world`'s; with
+/// `cfg.sensing` the controller and the supervisor read `world` through
+/// those sensors from the lift on ([`WithSensorErrors`]), the metrics the
+/// world's own truth.
 pub fn run_spatial_trial_in<W: World>(
     cfg: &SpatialTrialConfig,
     mut world: W,
 ) -> Result<SpatialTrialSummary, Sim3dError> {
     check(cfg)?;
-    let model = SpatialModel::leg();
-    let k = cfg.world.effector.stiffness_n_per_m;
-    let start = Vector::from_column_slice(&cfg.q_start_rad);
     let goal = Vector::from_column_slice(&cfg.q_goal_rad);
-    let mut x_eq = world.sense()?.x_eq;
-    let n = model.num_contacts();
-    let h = cfg.patch_half_width_m;
+    let x_eq = world.sense()?.x_eq;
     let rig = SpatialRig::of(cfg)?;
     let holdable = rig.holdable(&goal, &cfg.qp)?;
-    let mut pyramid = match cfg.compare_pyramid_facets {
+    let pyramid = match cfg.compare_pyramid_facets {
         Some(facets) => {
             let qp = SpatialQpParams { friction: SpatialFriction::Pyramid { facets }, ..cfg.qp.clone() };
             Some(rig.controller(qp)?)
         }
         None => None,
     };
-    let mut supervisor = rig.supervisor(cfg, x_eq.clone())?;
+    let supervisor = rig.supervisor(cfg, x_eq.clone())?;
     world.advance(cfg.settle_s)?;
+    let parts = Parts { rig, supervisor, pyramid, x_eq, holdable };
+    match &cfg.sensing {
+        Some(sensing) => lift(cfg, WithSensorErrors::new(world, sensing)?, parts),
+        None => lift(cfg, world, parts),
+    }
+}
+
+/// What the lift starts with: the controller's side, the supervisor, the
+/// pyramid's controller when compared, the equilibrium positions, whether
+/// the goal is holdable.
+struct Parts {
+    rig: SpatialRig,
+    supervisor: limb_mpc::spatial::SpatialSupervisor,
+    pyramid: Option<limb_mpc::spatial::SpatialController>,
+    x_eq: Vector,
+    holdable: bool,
+}
+
+/// The trial from the settled start on (the goal refused, or lifted, held
+/// and returned), `world` as the controller reads it.
+fn lift<W: World>(
+    cfg: &SpatialTrialConfig,
+    mut world: W,
+    parts: Parts,
+) -> Result<SpatialTrialSummary, Sim3dError> {
+    let Parts { rig, mut supervisor, mut pyramid, mut x_eq, holdable } = parts;
+    let n = SpatialModel::leg().num_contacts();
+    let k = cfg.world.effector.stiffness_n_per_m;
+    let start = Vector::from_column_slice(&cfg.q_start_rad);
+    let goal = Vector::from_column_slice(&cfg.q_goal_rad);
+    let h = cfg.patch_half_width_m;
     let period_s = 1.0 / cfg.control_rate_hz;
     let t0 = world.time_s();
     let mut s = SpatialTrialSummary {
@@ -136,6 +166,7 @@ pub fn run_spatial_trial_in<W: World>(
         safety_stop: None,
         events: Vec::new(),
         extremes: SpatialReadings::default(),
+        joint_range_excess_rad: Some(0.0),
         refused: false,
         pyramid: cfg.compare_pyramid_facets.map(|_| ConeComparison::default()),
     };
@@ -154,6 +185,8 @@ pub fn run_spatial_trial_in<W: World>(
     let mut ticks = 0usize;
     loop {
         ticks += 1;
+        let excess = range_excess_rad(&world.joint_angles(), &cfg.qp.joint_limits_rad);
+        s.joint_range_excess_rad = s.joint_range_excess_rad.map(|e| e.max(excess));
         let sensed = world.sense()?;
         let forces = patch_forces(&sensed.forces_n, &sensed.pressure_offsets_m, h)?;
         let pending = cfg
@@ -230,6 +263,12 @@ pub fn run_spatial_trial_in<W: World>(
     s.duration_s = world.time_s() - t0;
     s.events = supervisor.events().to_vec();
     Ok(s)
+}
+
+/// How far `q` is past `ranges_rad` (each coordinate's `[min, max]`), at
+/// most, rad (0: within them all).
+fn range_excess_rad(q: &Vector, ranges_rad: &[[f64; 2]]) -> f64 {
+    q.iter().zip(ranges_rad).map(|(v, r)| (r[0] - v).max(v - r[1])).fold(0.0, f64::max)
 }
 
 /// `into` widened by one tick's readings: the largest of each statistic,

@@ -14,8 +14,13 @@
 //!   [`crate::safety::checks::contact::lost_below_n`] for
 //!   [`lost_ticks`] ticks;
 //! - a pad drifting on its link: its measured face centre this far from
-//!   where the model holds it at the measured angles (`max_slip_m`);
-//! - a joint coordinate past its range by `joint_limit_tolerance_rad`;
+//!   where the model holds it at the measured angles (`max_slip_m`),
+//!   widened by what the sensors' noise and biases alone can read
+//!   (`SpatialMonitor::drift_band_m` derives it);
+//! - a joint coordinate past its range by `joint_limit_tolerance_rad`,
+//!   widened by the reading's noise band (`sigmas` times its noise: each
+//!   coordinate is read directly, where a planar limit is the difference
+//!   of two) and its bias's bound;
 //! - the measured state statically unstable: the potential's smallest
 //!   curvature ([`SpatialModel::min_stability`], Eq. 16 in 3D) below
 //!   `min_measured_stability_nm_per_rad` for `unstable_ticks` ticks;
@@ -202,6 +207,33 @@ impl SpatialMonitor {
         self.moments.reset();
     }
 
+    /// How far pad `e`'s drift can read from the sensors' errors alone at
+    /// `q`, m (`SafetyParams::sensor_noise`). The drift is `|p - c(q)|`,
+    /// the pad's measured face centre `p` less the model's (`c`, the mean
+    /// of its points, at the measured angles). Its error `p_err - J_e q_err`
+    /// (`J_e` the centre's Jacobian, `3 x m`) has, from noise, the
+    /// covariance `s_p^2 I + s_a^2 J_e J_e^T` (`s_p` each position
+    /// coordinate's, `s_a` each angle's), whose norm stays within `sigmas`
+    /// times the root of its trace, `sqrt(3 s_p^2 + s_a^2 |J_e|_F^2)`,
+    /// except with a probability below a one-dimensional Gaussian's beyond
+    /// `sigmas`; and, from the angles' biases `b_a`, at most `b_a sum_j
+    /// |J_e e_j|` to first order. Their sum widens `max_slip_m`.
+    fn drift_band_m(&self, q: &Vector, e: usize) -> Result<f64, MpcError> {
+        let noise = &self.params.sensor_noise;
+        let jac = self.model.contact_jacobian(q)?;
+        let m = self.model.num_dofs();
+        let mut centre = Matrix::zeros(DIM3, m);
+        let mut count = 0.0;
+        for i in self.effectors.contacts_of(e) {
+            centre += jac.rows(DIM3 * i, DIM3);
+            count += 1.0;
+        }
+        centre /= count;
+        let sigma = (3.0 * noise.position_m.powi(2) + noise.angle_rad.powi(2) * centre.norm_squared()).sqrt();
+        let bias: f64 = centre.column_iter().map(|c| c.norm()).sum::<f64>() * noise.angle_bias_rad;
+        Ok(noise.sigmas * sigma + bias)
+    }
+
     /// Start a new phase of the task (a move, the hold, a retreat): the
     /// external-moment check's anchor is taken anew, where the friction
     /// forces change direction.
@@ -293,7 +325,7 @@ impl SpatialMonitor {
             centres.push(centre / count);
             let slip = (r.pads_m.fixed_rows::<3>(DIM3 * e) - centre / count).norm();
             readings.slip_m = readings.slip_m.max(slip);
-            if slip > p.max_slip_m {
+            if slip > p.max_slip_m && slip > p.max_slip_m + self.drift_band_m(r.q, e)? {
                 events.push(SafetyEventKind::Slip { contact: e, slip_m: slip });
             }
             let (t1, t2) = tangent_basis(&normal);
@@ -307,8 +339,12 @@ impl SpatialMonitor {
                 events.push(SafetyEventKind::FrictionCone { contact: e, ratio, limit });
             }
         }
+        // Each coordinate is read directly: its noise band and its bias
+        // widen the tolerance.
+        let tol = p.joint_limit_tolerance_rad
+            + p.sensor_noise.sigmas * p.sensor_noise.angle_rad
+            + p.sensor_noise.angle_bias_rad;
         for (j, range) in self.ranges_rad.iter().enumerate() {
-            let tol = p.joint_limit_tolerance_rad;
             for (upper, bound, past) in
                 [(false, range[0], r.q[j] < range[0] - tol), (true, range[1], r.q[j] > range[1] + tol)]
             {

@@ -488,8 +488,11 @@ def spatial_leg(q: Optional[ArrayLike] = None) -> dict[str, Any]:
 def spatial_study(study: str) -> list[dict[str, Any]]:
     """The trials of a 3D study as ``study3d`` runs them (``name``,
     ``kind``, ``mass_error``, ``config``): ``"reported"`` the goal grid and
-    Table I's design, ``"tuning"`` the tuning set at each candidate
-    friction coefficient of the controller. Run each ``config`` in any 3D
+    Table I's design, and both again with realistic sensing (kind
+    ``"sensing"``; a ``config``'s ``sensing`` is applied around the world by
+    `run_trial_in`), ``"tuning"`` the tuning set at each candidate
+    friction coefficient of the controller and, at the controller's own,
+    with realistic sensing. Run each ``config`` in any 3D
     world and make its record with `spatial_record`."""
 def spatial_record(trial: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     """A 3D study trial's record (the line ``study3d`` reads): ``trial`` one
