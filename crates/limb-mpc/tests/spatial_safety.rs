@@ -11,7 +11,7 @@ use limb_mpc::spatial::{
     SpatialEffectors, SpatialHolding, SpatialMonitor, SpatialQpParams, SpatialReading, spatial_holding,
     tangent_basis,
 };
-use limb_mpc::{Prediction, SafetyEventKind, SafetyParams, Sensor, SensorFault};
+use limb_mpc::{Prediction, SafetyEventKind, SafetyParams, Sensor, SensorFault, SensorNoise};
 use nalgebra::Vector3;
 
 fn leg() -> (SpatialModel, SpatialEffectors, Matrix) {
@@ -148,15 +148,25 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
     }
     let ev = read(&mut mon, &q, &off, &pads);
     assert!(ev.iter().any(|e| matches!(e, SafetyEventKind::ContactLost { contact: 1, .. })), "{ev:?}");
-    // A pad 2 cm from where the model holds it.
+    // A pad 2 cm from where the model holds it: a slip read by exact
+    // sensors; within what the default (realistic) sensors' noise and
+    // biases alone can read of the thigh pad's drift (its own test below),
+    // not one; 10 cm is one whatever the sensors.
+    let exact = SafetyParams { sensor_noise: SensorNoise::NONE, ..SafetyParams::default() };
     let mut moved = pads.clone();
     moved[0] += 0.02;
+    let ev = read(&mut monitor(exact.clone(), 1000.0), &q, &f, &moved);
+    assert!(ev.iter().any(|e| matches!(e, SafetyEventKind::Slip { contact: 0, .. })), "{ev:?}");
+    let ev = read(&mut monitor(SafetyParams::default(), 1000.0), &q, &f, &moved);
+    assert!(!ev.iter().any(|e| matches!(e, SafetyEventKind::Slip { .. })), "{ev:?}");
+    moved[0] += 0.08;
     let ev = read(&mut monitor(SafetyParams::default(), 1000.0), &q, &f, &moved);
     assert!(ev.iter().any(|e| matches!(e, SafetyEventKind::Slip { contact: 0, .. })), "{ev:?}");
-    // The hip's abduction past its range.
+    // The hip's abduction past its range, read by exact sensors (the
+    // realistic ones' band has its own test below).
     let mut past = q.clone();
     past[1] = 0.6;
-    let ev = read(&mut monitor(SafetyParams::default(), 1000.0), &past, &f, &pads);
+    let ev = read(&mut monitor(exact, 1000.0), &past, &f, &pads);
     assert!(ev.iter().any(|e| matches!(e, SafetyEventKind::JointLimit { upper: true, .. })), "{ev:?}");
     // Effectors too soft to hold the roll: the measured state is unstable.
     let mut soft = monitor(SafetyParams::default(), 10.0);
@@ -210,6 +220,71 @@ fn the_monitor_is_quiet_on_a_held_leg_and_raises_each_check_on_its_reading() {
         vec![SafetyEventKind::Sensor { sensor: Sensor::Forces, fault: SensorFault::NonFinite }],
         "{ev:?}"
     );
+}
+
+/// The drift and joint-range checks' bands against the sensors' errors
+/// they are told, by sampling: readings of a held leg through angles
+/// biased within their bound and noisy, pad positions noisy (the realistic
+/// sensing's figures) raise neither check in 2000 ticks, while the same
+/// readings with the shank pad moved by twice the band's width raise a
+/// slip, and a knee read past its range by more than its band a joint
+/// limit.
+#[test]
+fn noise_and_biases_of_the_stated_size_raise_no_drift_or_joint_range_event() {
+    use rand::{Rng, SeedableRng};
+    use rand_distr::StandardNormal;
+    let (q, f, pads) = held();
+    let noise = SensorNoise::REALISTIC;
+    let p = SafetyParams { sensor_noise: noise, ..SafetyParams::default() };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut t = 0.0;
+    let mut tick =
+        |mon: &mut SpatialMonitor, q: &Vector, pads: &Vector, rng: &mut rand_chacha::ChaCha8Rng| {
+            t += 1.0 / 3.0;
+            let qn = q.map(|v| v + noise.angle_rad * rng.sample::<f64, _>(StandardNormal));
+            let pn = pads.map(|v| v + noise.position_m * rng.sample::<f64, _>(StandardNormal));
+            let fnz = f.map(|v| v + noise.force_n * rng.sample::<f64, _>(StandardNormal));
+            mon.check(SpatialReading {
+                t_s: t,
+                prediction: Prediction::Restart,
+                q: &qn,
+                forces_n: &fnz,
+                pads_m: &pn,
+                pressure_along_m: None,
+            })
+            .unwrap()
+        };
+    let mut widest = 0.0f64;
+    for trial in 0..20 {
+        // Each trial's biases, at their bound's corners.
+        let bias =
+            Vector::from_fn(4, |j, _| if (trial >> j) & 1 == 1 { 1.0 } else { -1.0 } * noise.angle_bias_rad);
+        let biased = &q + &bias;
+        let mut mon = monitor(p.clone(), 1000.0);
+        for _ in 0..100 {
+            let ev = tick(&mut mon, &biased, &pads, &mut rng);
+            assert!(
+                !ev.iter()
+                    .any(|e| matches!(e, SafetyEventKind::Slip { .. } | SafetyEventKind::JointLimit { .. })),
+                "{ev:?}"
+            );
+            widest = widest.max(mon.readings().slip_m);
+        }
+    }
+    // The noise did read drifts beyond the exact sensors' limit: the band
+    // is what kept them quiet.
+    assert!(widest > p.max_slip_m, "largest drift read {widest}");
+    let mut slipped = pads.clone();
+    slipped[3] += 0.1;
+    let mut mon = monitor(p.clone(), 1000.0);
+    let ev = tick(&mut mon, &q, &slipped, &mut rng);
+    assert!(ev.iter().any(|e| matches!(e, SafetyEventKind::Slip { contact: 1, .. })), "{ev:?}");
+    let mut straight = q.clone();
+    straight[3] = ranges()[3][1]
+        + p.joint_limit_tolerance_rad
+        + 2.0 * (noise.sigmas * noise.angle_rad + noise.angle_bias_rad);
+    let ev = tick(&mut monitor(p.clone(), 1000.0), &straight, &pads, &mut rng);
+    assert!(ev.iter().any(|e| matches!(e, SafetyEventKind::JointLimit { upper: true, .. })), "{ev:?}");
 }
 
 #[test]

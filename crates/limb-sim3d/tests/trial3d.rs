@@ -70,6 +70,7 @@ fn the_default_lift_reaches_its_goal_and_returns_without_harm() {
     // The planar evaluation's harm: none here, and each kind where its
     // reading says so.
     assert_eq!(study::harm(&r), vec![], "{s:#?}");
+    assert_eq!(s.joint_range_excess_rad, Some(0.0), "{s:#?}");
     assert!(r.succeeded());
     r.summary.max_slip_m = 1.01 * limb_sim::trial::MAX_SLIP_M;
     r.summary.max_normal_force_n = cfg.qp.f_discomfort_n + 1.01 * limb_sim::evaluation::HARM_FORCE_MARGIN_N;
@@ -83,6 +84,13 @@ fn the_default_lift_reaches_its_goal_and_returns_without_harm() {
         },
         response: Response::HoldThenRetreat,
     });
+    // A joint past its range is judged on the world's true angles where
+    // the record has them (a measured excursion with sensors' errors need
+    // not be one), on the supervisor's events in a record without them.
+    assert_eq!(study::harm(&r), vec![Harm::Force, Harm::Slip]);
+    r.summary.joint_range_excess_rad = Some(1.01 * cfg.safety.joint_limit_tolerance_rad);
+    assert_eq!(study::harm(&r), vec![Harm::Force, Harm::Slip, Harm::JointLimit]);
+    r.summary.joint_range_excess_rad = None;
     assert_eq!(study::harm(&r), vec![Harm::Force, Harm::Slip, Harm::JointLimit]);
     assert!(!r.succeeded());
 }
