@@ -18,8 +18,10 @@ use std::path::PathBuf;
 use clap::Parser;
 use limb::sim3d::friction::{self, FRICTION_SAFETY_FACTOR, MU_CANDIDATES};
 use limb::sim3d::report::MUJOCO_RECORDS;
+use limb::sim3d::spec::ANGLE_FILTER_GAIN;
 use limb::sim3d::study::{self, Headline, SensingCounts, SpatialRecord, SpatialStudyKind, harm};
 use limb::sim3d::trial::CONTROLLER_MU;
+use limb::sim3d::tuning;
 use limb_cli::say;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -269,13 +271,23 @@ fn sensing_section(records: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>, 
         "## With realistic sensing".to_string(),
         String::new(),
         format!(
-            "{which} again, the robot's sensors simulated (`SpatialTrialConfig::sensing`, `limb_sim3d::sensing::WithSensorErrors` around the world) with the population study's realistic errors (`limb_sim::SensorErrors::realistic`): each joint coordinate's reading off by a bias drawn once per trial within +/-{} rad plus noise of {} rad, each force axis's by a bias within +/-{} N plus noise of {} N, each pad position and centre-of-pressure coordinate with noise of {} m, all readings {} controller tick(s) late; each trial's draws from its own seed; the supervisor told the sensors' spread (`SafetyParams::sensor_noise`). The mismatch, force-rate, drift, joint-range and external-moment checks widen their limits by what that spread alone can read (each check's doc); the measured-stability check, the controller and the follower read the noisy state as it comes. Harm is judged on the world's truth (the joint ranges on its true angles, `SpatialTrialSummary::joint_range_excess_rad`). *Stopped where its twin succeeded*: a supervisor stop in a trial that succeeds with the world's readings as they are.",
+            "{which} again, the robot's sensors simulated (`SpatialTrialConfig::sensing`, `limb_sim3d::sensing::WithSensorErrors` around the world) with the population study's realistic errors (`limb_sim::SensorErrors::realistic`): each joint coordinate's reading off by a bias drawn once per trial within +/-{} rad plus noise of {} rad, each force axis's by a bias within +/-{} N plus noise of {} N, each pad position and centre-of-pressure coordinate with noise of {} m, all readings {} controller tick(s) late; each trial's draws from its own seed; the supervisor told the sensors' spread (`SafetyParams::sensor_noise`), its angle observer at the gain {gains} (`SpatialSupervisor::with_angle_filter`; `limb_sim3d::spec::ANGLE_FILTER_GAIN`, chosen by its rule on the tuning set, docs/tuning_3d.md). The mismatch, force-rate, drift, joint-range and external-moment checks widen their limits by what that spread alone can read (each check's doc); the measured-stability check, the controller and the follower read the noisy state as it comes. Harm is judged on the world's truth (the joint ranges on its true angles, `SpatialTrialSummary::joint_range_excess_rad`). *Stopped where its twin succeeded*: a supervisor stop in a trial that succeeds with the world's readings as they are.",
             e.angle_bias_rad,
             e.angle_noise_rad,
             e.force_bias_n,
             e.force_noise_n,
             e.contact_noise_m,
-            e.latency_ticks
+            e.latency_ticks,
+            gains = {
+                let mut g: Vec<String> = records
+                    .iter()
+                    .filter(|r| r.trial.kind == SpatialStudyKind::Sensing)
+                    .map(|r| gain_name(r.trial.config.angle_filter_gain))
+                    .collect();
+                g.sort();
+                g.dedup();
+                g.join(", ")
+            }
         ),
         String::new(),
         "| world | trials | succeeded | twins succeeded | stopped where its twin succeeded (first stop) | succeeded where its twin did not | trials with harm |".to_string(),
@@ -511,11 +523,25 @@ fn tuning_report(
         ));
     }
     md.extend(extremes_section(records));
+    // The sensing section reads the trials at the observer gain the
+    // realistic-sensing trials run with; the gain's section reads each
+    // candidate's.
+    let at_gain = |rs: &[SpatialRecord]| -> Vec<SpatialRecord> {
+        rs.iter()
+            .filter(|r| {
+                r.trial.kind != SpatialStudyKind::Sensing
+                    || r.trial.config.angle_filter_gain == ANGLE_FILTER_GAIN
+            })
+            .cloned()
+            .collect()
+    };
+    let mujoco_at_gain = mujoco.map(|(m, _)| at_gain(m));
     md.extend(sensing_section(
-        all,
-        mujoco.map(|(m, _)| m),
+        &at_gain(all),
+        mujoco_at_gain.as_deref(),
         "Every trial of the tuning set at the controller's friction coefficient",
     ));
+    md.extend(gain_section(all, mujoco.map(|(m, _)| m)));
     md.extend(friction_section(all, mujoco));
     md.push(String::new());
     md.join("\n")
@@ -523,6 +549,60 @@ fn tuning_report(
 
 /// The friction rule's input and choice (`limb_sim3d::friction`): each
 /// candidate's outcome on the tuning set, and the candidate the rule takes.
+/// An observer gain as the pages write it.
+fn gain_name(g: Option<f64>) -> String {
+    g.map_or("off".to_string(), |g| g.to_string())
+}
+
+/// How the angle observer's gain is chosen: each candidate's counts in
+/// each world, and the rule's choice, from the records.
+fn gain_section(all: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>) -> Vec<String> {
+    let worlds: Vec<(&str, &[SpatialRecord])> = [("Rapier 3D", Some(all)), ("MuJoCo", mujoco)]
+        .into_iter()
+        .filter_map(|(n, r)| r.map(|r| (n, r)))
+        .collect();
+    let rows: Vec<Vec<tuning::GainRow>> = worlds.iter().map(|(_, r)| tuning::gain_rows(r)).collect();
+    if rows.iter().all(|w| w.iter().all(|r| r.counts.trials == 0)) {
+        return Vec::new();
+    }
+    let mut md = vec![
+        String::new(),
+        "## The angle observer's gain".to_string(),
+        String::new(),
+        format!(
+            "The realistic-sensing trials run with the supervisor's angle observer (`SpatialSupervisor::with_angle_filter`: each measured angle blended with the controller's prediction of it). The rule (`limb_sim3d::tuning::choose_angle_filter`, derived in its module's doc): among the candidates ({}) with no harm in any world that ran them, the one with the most lifts that succeed where their twin with exact readings does, over the worlds; on a tie, the one nearest the raw reading.",
+            tuning::ANGLE_FILTER_CANDIDATES.iter().map(|g| gain_name(*g)).collect::<Vec<_>>().join(", ")
+        ),
+        String::new(),
+        "| world | observer gain | trials | succeeded where the twin did | stopped where the twin succeeded | trials with harm |".to_string(),
+        "| --- | --- | --- | --- | --- | --- |".to_string(),
+    ];
+    for ((name, _), w) in worlds.iter().zip(&rows) {
+        for r in w.iter().filter(|r| r.counts.trials > 0) {
+            md.push(format!(
+                "| {name} | {} | {} | {} of {} | {} | {} |",
+                gain_name(r.gain),
+                r.counts.trials,
+                r.counts.succeeded_with_twin,
+                r.counts.twins_succeeded,
+                r.counts.stopped_where_twin_succeeded,
+                r.counts.harmed
+            ));
+        }
+    }
+    let views: Vec<&[tuning::GainRow]> = rows.iter().map(|r| &r[..]).collect();
+    md.push(String::new());
+    md.push(match tuning::choose_angle_filter(&views) {
+        Some(g) => format!(
+            "The rule chooses the gain {}, the realistic-sensing trials' (`ANGLE_FILTER_GAIN` = {}).",
+            gain_name(g),
+            gain_name(ANGLE_FILTER_GAIN)
+        ),
+        None => "No candidate runs without harm in every world: the rule chooses none.".to_string(),
+    });
+    md
+}
+
 fn friction_section(
     all: &[SpatialRecord],
     mujoco: Option<(&[SpatialRecord], &std::path::Path)>,

@@ -232,3 +232,33 @@ fn a_reading_that_cannot_be_true_holds_the_effectors_until_the_sensors_recover()
     }
     panic!("the retreat did not end");
 }
+
+/// The angle observer: a gain outside (0, 1] is refused by name; at 1 the
+/// supervisor commands what it commands without one; below 1 the
+/// task and the controller see the readings pulled towards the last step's
+/// prediction (the leg here stays where it is while the controller
+/// predicts it moving, so the commands differ from the second tick on).
+#[test]
+fn the_angle_observer_blends_the_readings_with_the_prediction() {
+    for bad in [0.0, -0.5, 1.5, f64::NAN] {
+        let (_, _, _, sup) = setup(SafetyParams::default());
+        let err = sup.with_angle_filter(bad).unwrap_err().to_string();
+        assert!(err.contains("angle_filter_gain"), "{err}");
+    }
+    let run = |gain: Option<f64>| {
+        let (q, f, pads, sup) = setup(SafetyParams { enforce: false, ..SafetyParams::default() });
+        let mut sup = match gain {
+            Some(g) => sup.with_angle_filter(g).unwrap(),
+            None => sup,
+        };
+        (1..=4)
+            .map(|tick| tick_live(&mut sup, tick, &q, &f, &pads).command.x_eq().clone())
+            .collect::<Vec<_>>()
+    };
+    let raw = run(None);
+    // Gain 1 is the raw reading, to the rounding of `p + (q - p)`.
+    assert!(run(Some(1.0)).iter().zip(&raw).all(|(a, b)| largest_move(a, b) < 1e-12), "gain 1");
+    let blended = run(Some(0.5));
+    assert_eq!(blended[0], raw[0], "no prediction yet on the first tick: the raw reading");
+    assert!(blended[1..].iter().zip(&raw[1..]).any(|(a, b)| largest_move(a, b) > 1e-9), "{blended:?}");
+}

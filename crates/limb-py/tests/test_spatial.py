@@ -26,6 +26,11 @@ def test_bad_3d_input_names_the_field():
         limb_mpc.run_trial(None, "paper", limb="leg3d")
     with pytest.raises(TypeError):
         limb_mpc.run_trial(3, limb="leg3d")
+    with pytest.raises(limb_mpc.ConfigError, match="angle_filter_gain"):
+        limb_mpc.run_trial({"angle_filter_gain": 1.5}, limb="leg3d")
+    with pytest.raises(limb_mpc.ConfigError, match="sensing.angle_noise_rad"):
+        noisy = {"errors": {"angle_noise_rad": -1.0}, "seed": 1}
+        limb_mpc.run_trial({"sensing": noisy}, limb="leg3d")
 
 
 def test_the_3d_supervisor_stops_on_unloaded_pads_and_retreats_to_its_start():

@@ -65,7 +65,7 @@ pub fn section(
     if c.trials > 0 {
         let _ = writeln!(
             md,
-            "With the population study's realistic sensing (`limb_sim::SensorErrors::realistic`: noise, biases, a tick's latency; the supervisor told the sensors' spread), the same {} trials: {} succeeded (with the world's readings as they are, {}); {} stopped where the same trial succeeds without the sensors' errors; trials with harm {}.\n",
+            "With the population study's realistic sensing (`limb_sim::SensorErrors::realistic`: noise, biases, a tick's latency; the supervisor told the sensors' spread, its angle observer on), the same {} trials: {} succeeded (with the world's readings as they are, {}); {} stopped where the same trial succeeds without the sensors' errors; trials with harm {}.\n",
             c.trials, c.succeeded, c.twins_succeeded, c.stopped_where_twin_succeeded, c.harmed
         );
     }

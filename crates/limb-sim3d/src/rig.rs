@@ -85,8 +85,8 @@ impl SpatialRig {
         )?)
     }
 
-    /// The supervisor of `cfg`'s lift and return (its controller, checks
-    /// and task), the effectors' equilibrium positions at `x_eq_m` when it
+    /// The supervisor of `cfg`'s lift and return (its controller, checks,
+    /// task and angle observer), the effectors' equilibrium positions at `x_eq_m` when it
     /// begins.
     pub fn supervisor(
         &self,
@@ -104,6 +104,10 @@ impl SpatialRig {
         let start = Vector::from_column_slice(&cfg.q_start_rad);
         let goal = Vector::from_column_slice(&cfg.q_goal_rad);
         let task = Task::lift_and_return(&start, &goal, cfg.hold_s, cfg.follower)?;
-        Ok(SpatialSupervisor::new(self.controller(cfg.qp.clone())?, monitor, task, x_eq_m)?)
+        let supervisor = SpatialSupervisor::new(self.controller(cfg.qp.clone())?, monitor, task, x_eq_m)?;
+        Ok(match cfg.angle_filter_gain {
+            Some(g) => supervisor.with_angle_filter(g)?,
+            None => supervisor,
+        })
     }
 }

@@ -33,6 +33,16 @@ pub const STABILITY_MARGIN_NM_PER_RAD: f64 = 0.0;
 /// want the rule run again with theirs.
 pub const CONTROLLER_MU: f64 = 0.2;
 
+/// The 3D supervisor's angle observer's gain with realistic sensing
+/// (`limb_mpc::spatial::SpatialSupervisor::with_angle_filter`; the
+/// realistic-sensing trials of `crate::study::with_realistic_sensing` run
+/// with it, as the planar population study runs its own): the candidate of
+/// `crate::tuning::ANGLE_FILTER_CANDIDATES` that the rule of
+/// `crate::tuning::choose_angle_filter` takes on the 3D tuning set's
+/// realistic-sensing trials, in every world that ran them (docs/tuning_3d.md
+/// gives each candidate's outcome and the choice from the records).
+pub const ANGLE_FILTER_GAIN: Option<f64> = Some(0.5);
+
 /// One 3D trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -91,6 +101,11 @@ pub struct SpatialTrialConfig {
     /// be what they do).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensing: Option<SimulatedSensing>,
+    /// The supervisor's angle observer's gain
+    /// (`limb_mpc::spatial::SpatialSupervisor::with_angle_filter`), in (0,
+    /// 1]; None: off, the raw angles.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angle_filter_gain: Option<f64>,
 }
 
 impl Default for SpatialTrialConfig {
@@ -114,6 +129,7 @@ impl Default for SpatialTrialConfig {
             compare_pyramid_facets: None,
             predict_settling: true,
             sensing: None,
+            angle_filter_gain: None,
             safety: SafetyParams::default(),
             hold_after_stop_s: 2.0,
         }
@@ -126,6 +142,11 @@ pub(crate) fn check(cfg: &SpatialTrialConfig) -> Result<(), Sim3dError> {
     cfg.safety.validate()?;
     if let Some(s) = &cfg.sensing {
         s.validate()?;
+    }
+    if let Some(g) = cfg.angle_filter_gain
+        && !(g > 0.0 && g <= 1.0)
+    {
+        return Err(config_err("angle_filter_gain", format!("must be in (0, 1], got {g}")));
     }
     for (field, v) in [
         ("hold_s", cfg.hold_s),

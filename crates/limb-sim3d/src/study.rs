@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Sim3dError;
 use crate::sensing::SimulatedSensing;
+use crate::spec::ANGLE_FILTER_GAIN;
 use crate::trial::{SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial};
 
 /// Which study a trial belongs to.
@@ -127,8 +128,9 @@ pub const SENSING_PREFIX: &str = "sensing-";
 /// noise, biases, a tick's latency; [`crate::sensing`]), each trial's draws
 /// from its own seed (its index in `trials`), and the supervisor told the
 /// sensors' spread (`SafetyParams::sensor_noise`, from
-/// `SensorErrors::noise`), as a robot integrator would tell it. The
-/// pyramid's comparison is left out (it measures the QP, not the sensing).
+/// `SensorErrors::noise`), as a robot integrator would tell it, and its
+/// angle observer at [`ANGLE_FILTER_GAIN`]. The pyramid's comparison is
+/// left out (it measures the QP, not the sensing).
 pub fn with_realistic_sensing(trials: &[SpatialStudyTrial]) -> Vec<SpatialStudyTrial> {
     trials
         .iter()
@@ -138,6 +140,7 @@ pub fn with_realistic_sensing(trials: &[SpatialStudyTrial]) -> Vec<SpatialStudyT
             let mut config = SpatialTrialConfig {
                 sensing: Some(sensing),
                 compare_pyramid_facets: None,
+                angle_filter_gain: ANGLE_FILTER_GAIN,
                 ..t.config.clone()
             };
             config.safety.sensor_noise = sensing.errors.noise();
@@ -172,14 +175,24 @@ pub fn sensing_twins(records: &[SpatialRecord]) -> Vec<(&SpatialRecord, &Spatial
 
 /// The 3D tuning set: goals between the grid's ([`goal_grid`]: flexion
 /// 0.375 and 0.525 x abduction -0.225 to 0.225 in steps of 0.15, the knee
-/// at -0.45; 8 goals) and Table I's design ([`robustness`]) on two goals of
-/// no reported study (t1 [0.375, 0.225, 0, -0.45], t2 [0.525, -0.225, 0,
+/// at -0.45, between the grid's two knee angles, and at -0.6, the grid's
+/// most bent, whose returns end nearest the straight knee's fold; 16
+/// goals) and Table I's design ([`robustness`]) on two goals of no
+/// reported study (t1 [0.375, 0.225, 0, -0.45], t2 [0.525, -0.225, 0,
 /// -0.45]; 18 trials). None of them is a reported trial: a change is
 /// judged here first, and a constant chosen by measuring outcomes is
 /// chosen here.
 pub fn tuning_set(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
-    let mut out =
-        grid(&[0.375, 0.525], &[-0.225, -0.075, 0.075, 0.225], -0.45, SpatialStudyKind::Tuning, (3, 2));
+    let mut out = Vec::new();
+    for knee in [-0.45, -0.6] {
+        out.extend(grid(
+            &[0.375, 0.525],
+            &[-0.225, -0.075, 0.075, 0.225],
+            knee,
+            SpatialStudyKind::Tuning,
+            (3, 2),
+        ));
+    }
     let goals = [("t1", vec![0.375, 0.225, 0.0, -0.45]), ("t2", vec![0.525, -0.225, 0.0, -0.45])];
     out.extend(table_design(&goals, stiffness, SpatialStudyKind::Tuning));
     out
@@ -348,6 +361,8 @@ pub struct SensingCounts {
     pub succeeded: usize,
     /// Their twins that succeeded.
     pub twins_succeeded: usize,
+    /// Trials that succeeded where their twin did too.
+    pub succeeded_with_twin: usize,
     /// Trials stopped by the supervisor whose twin succeeded: the stops
     /// the sensors' errors caused.
     pub stopped_where_twin_succeeded: usize,
@@ -369,6 +384,7 @@ impl SensingCounts {
         for (perfect, noisy) in &twins {
             c.succeeded += usize::from(noisy.succeeded());
             c.twins_succeeded += usize::from(perfect.succeeded());
+            c.succeeded_with_twin += usize::from(perfect.succeeded() && noisy.succeeded());
             c.harmed += usize::from(!harm(noisy).is_empty());
             if perfect.succeeded()
                 && let Some(kind) = &noisy.summary.safety_stop

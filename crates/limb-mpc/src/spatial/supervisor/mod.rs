@@ -122,6 +122,8 @@ pub struct SpatialSupervisor {
     /// The mode and task phase of the last tick: a change starts a new
     /// phase of the monitor ([`SpatialMonitor::begin_phase`]).
     phase: Option<(Mode, usize)>,
+    /// Gain of the angle observer, when on ([`Self::with_angle_filter`]).
+    angle_filter_gain: Option<f64>,
 }
 
 impl SpatialSupervisor {
@@ -161,7 +163,27 @@ impl SpatialSupervisor {
             progress_reported: None,
             events: Vec::new(),
             phase: None,
+            angle_filter_gain: None,
         })
+    }
+
+    /// Give the task and the controller the measured joint coordinates
+    /// blended with the controller's own prediction of them, `q_hat = p +
+    /// gain (q - p)` with `p` the last step's predicted angles: the planar
+    /// supervisor's fixed-gain observer (`crate::Supervisor::with_angle_filter`,
+    /// whose doc says why). `gain` in (0, 1]; 1 is the raw measurement.
+    /// Without a trusted prediction (the first tick, after a mode change,
+    /// an insane reading) the raw angles are used; the safety checks always
+    /// read the raw measurement.
+    pub fn with_angle_filter(mut self, gain: f64) -> Result<Self, MpcError> {
+        if !(gain > 0.0 && gain <= 1.0) {
+            return Err(MpcError::InvalidParameter {
+                field: "angle_filter_gain".into(),
+                reason: format!("must be in (0, 1], got {gain}"),
+            });
+        }
+        self.angle_filter_gain = Some(gain);
+        Ok(self)
     }
 
     /// How the task ended, or that it is still running.
@@ -212,6 +234,13 @@ impl SpatialSupervisor {
             let response = self.transition(kind.response(), m.t_s);
             events.push(SafetyEvent { t_s: m.t_s, kind, response });
         }
+        // What the task and the controller are given: the raw angles, or
+        // their blend with the prediction (`with_angle_filter`).
+        let observed = match (self.angle_filter_gain, &predicted) {
+            (Some(g), Some(p)) if sane => p + (m.q - p) * g,
+            _ => m.q.clone(),
+        };
+        let q = &observed;
         let current = self.commanded.clone();
         let (mut task_cmd, mut step) = (None, None);
         let command = loop {
@@ -246,14 +275,14 @@ impl SpatialSupervisor {
                 // a reading that cannot be trusted gets no step.
                 State::Running if !sane => break Command::Hold { x_eq: current.clone() },
                 State::Running => {
-                    let cmd = self.task.update(m.q, m.t_s)?;
+                    let cmd = self.task.update(q, m.t_s)?;
                     if cmd.done {
                         self.state = State::Done;
                         self.outcome = Outcome::Completed;
                         task_cmd = Some(cmd);
                         break Command::Done { x_eq: current.clone() };
                     }
-                    if let Some(kind) = self.watch_progress(&cmd, m.q, m.t_s) {
+                    if let Some(kind) = self.watch_progress(&cmd, q, m.t_s) {
                         let response = self.transition(kind.response(), m.t_s);
                         events.push(SafetyEvent { t_s: m.t_s, kind, response });
                         if self.state != State::Running {
@@ -261,8 +290,8 @@ impl SpatialSupervisor {
                         }
                     }
                     let st = match m.pending_m {
-                        Some(p) => self.controller.step_settling(m.q, m.forces_n, p, &cmd.dq_des)?,
-                        None => self.controller.step(m.q, m.forces_n, &cmd.dq_des)?,
+                        Some(p) => self.controller.step_settling(q, m.forces_n, p, &cmd.dq_des)?,
+                        None => self.controller.step(q, m.forces_n, &cmd.dq_des)?,
                     };
                     self.failed_steps =
                         if st.solver == QpSolverUsed::None { self.failed_steps + 1 } else { 0 };
@@ -278,7 +307,7 @@ impl SpatialSupervisor {
                             continue;
                         }
                     }
-                    self.predicted_q = Some(m.q + &st.dq_pred);
+                    self.predicted_q = Some(q + &st.dq_pred);
                     let next = &current + &st.dx_eq;
                     self.path.push(next.clone());
                     task_cmd = Some(cmd);
