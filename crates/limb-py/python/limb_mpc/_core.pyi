@@ -330,9 +330,13 @@ class SpatialSupervisor:
         x_eq: Optional[ArrayLike] = None,
     ) -> None:
         """`config` a `SpatialTrialConfig` dict or TOML path, as
-        `run_trial(limb="leg3d")` takes (unknown keys raise ConfigError);
-        `x_eq` the effectors' equilibrium positions at the start (stacked 3
-        per pad, m), by default those that hold the model at the start."""
+        `run_trial(limb="leg3d")` takes (unknown keys raise ConfigError;
+        ``angle_filter_gain`` turns on the angle observer, whose gain for
+        noisy sensors the 3D tuning set chose,
+        ``limb_sim3d::spec::ANGLE_FILTER_GAIN``; ``safety.sensor_noise``
+        tells the checks the sensors' spread); `x_eq` the effectors'
+        equilibrium positions at the start (stacked 3 per pad, m), by
+        default those that hold the model at the start."""
         ...
     def tick(
         self,
