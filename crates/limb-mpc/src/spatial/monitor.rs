@@ -218,9 +218,9 @@ impl SpatialMonitor {
     /// except with a probability below a one-dimensional Gaussian's beyond
     /// `sigmas`; and, from the angles' biases `b_a`, at most `b_a sum_j
     /// |J_e e_j|` to first order. Their sum widens `max_slip_m`.
-    fn drift_band_m(&self, q: &Vector, e: usize) -> Result<f64, MpcError> {
+    /// `jac` is the contact Jacobian at `q` (`3n x m`).
+    fn drift_band_m(&self, jac: &Matrix, e: usize) -> f64 {
         let noise = &self.params.sensor_noise;
-        let jac = self.model.contact_jacobian(q)?;
         let m = self.model.num_dofs();
         let mut centre = Matrix::zeros(DIM3, m);
         let mut count = 0.0;
@@ -231,7 +231,7 @@ impl SpatialMonitor {
         centre /= count;
         let sigma = (3.0 * noise.position_m.powi(2) + noise.angle_rad.powi(2) * centre.norm_squared()).sqrt();
         let bias: f64 = centre.column_iter().map(|c| c.norm()).sum::<f64>() * noise.angle_bias_rad;
-        Ok(noise.sigmas * sigma + bias)
+        noise.sigmas * sigma + bias
     }
 
     /// Start a new phase of the task (a move, the hold, a retreat): the
@@ -296,6 +296,7 @@ impl SpatialMonitor {
         let points = self.model.contact_positions(r.q)?;
         let p = &self.params;
         let mut alarms = Alarms::new(&[]);
+        let mut jac: Option<Matrix> = None;
         let mut normals_now = Vec::with_capacity(ne);
         let mut centres = Vec::with_capacity(ne);
         let mut events = Vec::new();
@@ -325,8 +326,17 @@ impl SpatialMonitor {
             centres.push(centre / count);
             let slip = (r.pads_m.fixed_rows::<3>(DIM3 * e) - centre / count).norm();
             readings.slip_m = readings.slip_m.max(slip);
-            if slip > p.max_slip_m && slip > p.max_slip_m + self.drift_band_m(r.q, e)? {
-                events.push(SafetyEventKind::Slip { contact: e, slip_m: slip });
+            // The band (and the Jacobian it reads, once a tick) only for a
+            // drift past the limit itself.
+            if slip > p.max_slip_m {
+                let j = match jac.take() {
+                    Some(j) => j,
+                    None => self.model.contact_jacobian(r.q)?,
+                };
+                if slip > p.max_slip_m + self.drift_band_m(&j, e) {
+                    events.push(SafetyEventKind::Slip { contact: e, slip_m: slip });
+                }
+                jac = Some(j);
             }
             let (t1, t2) = tangent_basis(&normal);
             let ratio = t1.dot(&force).hypot(t2.dot(&force)) / compressive.max(f64::MIN_POSITIVE);
