@@ -18,10 +18,11 @@ use std::path::PathBuf;
 use clap::Parser;
 use limb::sim3d::friction::{self, FRICTION_SAFETY_FACTOR, MU_CANDIDATES};
 use limb::sim3d::report::MUJOCO_RECORDS;
-use limb::sim3d::spec::ANGLE_FILTER_GAIN;
-use limb::sim3d::study::{self, Headline, SensingCounts, SpatialRecord, SpatialStudyKind, harm};
+use limb::sim3d::spec::{ANGLE_FILTER_GAIN, FRICTION_RECOVERY};
+use limb::sim3d::study::{self, Headline, SpatialRecord, SpatialStudyKind, harm};
 use limb::sim3d::trial::CONTROLLER_MU;
-use limb::sim3d::tuning;
+use limb::sim3d::twins::{self, SensingCounts};
+use limb::sim3d::{recovery, tuning};
 use limb_cli::say;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -163,9 +164,10 @@ fn report(
         ),
         String::new(),
         format!(
-            "The spatial leg (`SpatialModel::leg()`: hip flexion, abduction and rotation, the knee) in the Rapier 3D world (`crates/limb-sim3d`: capsule links with the flat underside a pad presses, a spherical hip, a hinged knee with the planar ragdoll's range, two box pads on Cartesian impedances, turning with the limb's flexion and abduction, free in pitch), lifted by `SpatialController` with exact friction cones (`mu` {mu}: `limb_sim3d::trial::CONTROLLER_MU`, chosen on the 3D tuning set by the rule of `limb_sim3d::friction`, docs/tuning_3d.md; the planar controller keeps the paper's 0.15) and step limit, each pad a two-point patch, each step built around the state the leg settles to under the present equilibrium positions (`SpatialTrialConfig::predict_settling`), the leg's joint ranges as Eq. 10 and the stability row at `limb_sim3d::trial::STABILITY_MARGIN_NM_PER_RAD`, supervised by `SpatialSupervisor` on the default `SafetyParams` (the 3D checks of `SpatialMonitor`, the stall and move time-out rules, the solver failing `SafetyParams::solver_failure_ticks` ticks in a row; an event is answered as the planar supervisor answers it: a hold, then the retreat back along the commanded path). The goal is refused when `spatial_holding` finds no pad forces holding the controller's model there. *Holdable*: the same test on the true leg (its masses as the world's). *Succeeded*: the goal reached within the follower's goal threshold, held, and the start regained, each move within {timeout} s, without harm. *Harm* (`limb_sim3d::study::harm`, the planar evaluation's `Harm`): a normal force above {limit} + {margin} N, slip above {slip} cm, both pads off the leg at once, a joint measured past its range by the supervisor's tolerance.",
+            "The spatial leg (`SpatialModel::leg()`: hip flexion, abduction and rotation, the knee) in the Rapier 3D world (`crates/limb-sim3d`: capsule links with the flat underside a pad presses, a spherical hip, a hinged knee with the planar ragdoll's range, two box pads on Cartesian impedances, turning with the limb's flexion and abduction, free in pitch), lifted by `SpatialController` with exact friction cones (`mu` {mu}: `limb_sim3d::trial::CONTROLLER_MU`, chosen on the 3D tuning set by the rule of `limb_sim3d::friction`, docs/tuning_3d.md; the planar controller keeps the paper's 0.15; a pad leaning beyond it is brought back by the share {recovery} of the excess a step, `limb_sim3d::spec::FRICTION_RECOVERY`, chosen by the rule of `limb_sim3d::recovery`) and step limit, each pad a two-point patch, each step built around the state the leg settles to under the present equilibrium positions (`SpatialTrialConfig::predict_settling`), the leg's joint ranges as Eq. 10 and the stability row at `limb_sim3d::trial::STABILITY_MARGIN_NM_PER_RAD`, supervised by `SpatialSupervisor` on the default `SafetyParams` (the 3D checks of `SpatialMonitor`, the stall and move time-out rules, the solver failing `SafetyParams::solver_failure_ticks` ticks in a row; an event is answered as the planar supervisor answers it: a hold, then the retreat back along the commanded path). The goal is refused when `spatial_holding` finds no pad forces holding the controller's model there. *Holdable*: the same test on the true leg (its masses as the world's). *Succeeded*: the goal reached within the follower's goal threshold, held, and the start regained, each move within {timeout} s, without harm. *Harm* (`limb_sim3d::study::harm`, the planar evaluation's `Harm`): a normal force above {limit} + {margin} N, slip above {slip} cm, both pads off the leg at once, a joint measured past its range by the supervisor's tolerance.",
             timeout = defaults.move_timeout_s,
             mu = listed(records.iter().map(|r| r.trial.config.qp.mu)),
+            recovery = listed(records.iter().map(|r| r.trial.config.qp.friction_recovery)),
             limit = defaults.qp.f_discomfort_n,
             margin = limb::sim::evaluation::HARM_FORCE_MARGIN_N,
             slip = 100.0 * limb::sim::trial::MAX_SLIP_M,
@@ -318,7 +320,7 @@ fn sensing_section(records: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>, 
         "| trial | readings as they are | realistic sensing | realistic: peak normal force (N) | realistic: largest slip (cm) |".to_string(),
         "| --- | --- | --- | --- | --- |".to_string(),
     ]);
-    for (perfect, noisy) in study::sensing_twins(records) {
+    for (perfect, noisy) in twins::sensing_twins(records) {
         if ending(perfect) == ending(noisy) {
             continue;
         }
@@ -485,6 +487,7 @@ fn tuning_report(
     let chosen: Vec<SpatialRecord> = all
         .iter()
         .filter(|r| r.trial.kind == SpatialStudyKind::Tuning && r.trial.config.qp.mu == CONTROLLER_MU)
+        .filter(|r| r.trial.config.qp.friction_recovery == FRICTION_RECOVERY)
         .cloned()
         .collect();
     let records = &chosen[..];
@@ -495,7 +498,7 @@ fn tuning_report(
         "# The 3D tuning set".to_string(),
         String::new(),
         format!(
-            "Generated by `cargo run --release --example study3d -- --tuning --doc docs/tuning_3d.md` from the records in `{}` ({} trials: the tuning set at each candidate friction coefficient of the controller, and at its own again with realistic sensing, `limb_sim3d::tuning::runs`); nothing here is typed in. The trials of `limb_sim3d::study::tuning_set`: goals between the 3D grid's and Table I's design on two goals of no reported study, in the setting of docs/results_3d.md. A change of the 3D controller or supervisor is judged here before the reported studies are run, and a constant chosen by measuring outcomes is chosen here. The tables below are of the trials at the controller's friction coefficient, `limb_sim3d::trial::CONTROLLER_MU` = {CONTROLLER_MU} ({} trials); the last section is how that coefficient is chosen.",
+            "Generated by `cargo run --release --example study3d -- --tuning --doc docs/tuning_3d.md` from the records in `{}` ({} trials: the tuning set at each candidate friction coefficient of the controller, at its own again with realistic sensing at each candidate observer gain, and both at each candidate friction recovery, `limb_sim3d::tuning::runs`); nothing here is typed in. The trials of `limb_sim3d::study::tuning_set`: goals between the 3D grid's and Table I's design on two goals of no reported study, in the setting of docs/results_3d.md. A change of the 3D controller or supervisor is judged here before the reported studies are run, and a constant chosen by measuring outcomes is chosen here. The tables below are of the trials at the controller's friction coefficient, `limb_sim3d::trial::CONTROLLER_MU` = {CONTROLLER_MU}, and friction recovery, `limb_sim3d::spec::FRICTION_RECOVERY` = {FRICTION_RECOVERY} ({} trials); the last sections are how the observer's gain, the recovery and the coefficient are chosen.",
             path.display(),
             all.len(),
             records.len()
@@ -529,8 +532,9 @@ fn tuning_report(
     let at_gain = |rs: &[SpatialRecord]| -> Vec<SpatialRecord> {
         rs.iter()
             .filter(|r| {
-                r.trial.kind != SpatialStudyKind::Sensing
-                    || r.trial.config.angle_filter_gain == ANGLE_FILTER_GAIN
+                r.trial.config.qp.friction_recovery == FRICTION_RECOVERY
+                    && (r.trial.kind != SpatialStudyKind::Sensing
+                        || r.trial.config.angle_filter_gain == ANGLE_FILTER_GAIN)
             })
             .cloned()
             .collect()
@@ -542,6 +546,7 @@ fn tuning_report(
         "Every trial of the tuning set at the controller's friction coefficient",
     ));
     md.extend(gain_section(all, mujoco.map(|(m, _)| m)));
+    md.extend(recovery_section(all, mujoco.map(|(m, _)| m)));
     md.extend(friction_section(all, mujoco));
     md.push(String::new());
     md.join("\n")
@@ -549,6 +554,51 @@ fn tuning_report(
 
 /// The friction rule's input and choice (`limb_sim3d::friction`): each
 /// candidate's outcome on the tuning set, and the candidate the rule takes.
+/// The worlds whose tuning records are there, by name: Rapier's, and
+/// MuJoCo's when given.
+fn worlds_of<'a>(
+    all: &'a [SpatialRecord],
+    mujoco: Option<&'a [SpatialRecord]>,
+) -> Vec<(&'static str, &'a [SpatialRecord])> {
+    [("Rapier 3D", Some(all)), ("MuJoCo", mujoco)]
+        .into_iter()
+        .filter_map(|(n, r)| r.map(|r| (n, r)))
+        .collect()
+}
+
+/// The pads' friction coefficients the worlds' records ran with, each once.
+fn pad_frictions(worlds: &[(&str, &[SpatialRecord])]) -> Vec<f64> {
+    let mut v: Vec<f64> =
+        worlds.iter().flat_map(|(_, rs)| rs.iter().map(|r| r.trial.config.world.effector.friction)).collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
+/// Push the sentence that names each world's trials harmed at every
+/// candidate alike (`limb_sim3d::candidates`, `alike` in the worlds'
+/// order), which its rule leaves out of the rows' harm; nothing when there
+/// are none.
+fn push_alike<'a>(
+    md: &mut Vec<String>,
+    worlds: &[(&str, &[SpatialRecord])],
+    alike: impl Iterator<Item = &'a [String]>,
+) {
+    let parts: Vec<String> = worlds
+        .iter()
+        .zip(alike)
+        .filter(|(_, a)| !a.is_empty())
+        .map(|((w, _), a)| format!("{w}: {}", a.join(", ")))
+        .collect();
+    if !parts.is_empty() {
+        md.push(String::new());
+        md.push(format!(
+            "Harmed at every candidate alike, so left out of the rows' harm (`limb_sim3d::candidates`: the tuning set's own harm, which no candidate avoids): {}.",
+            parts.join("; ")
+        ));
+    }
+}
+
 /// An observer gain as the pages write it.
 fn gain_name(g: Option<f64>) -> String {
     g.map_or("off".to_string(), |g| g.to_string())
@@ -557,10 +607,7 @@ fn gain_name(g: Option<f64>) -> String {
 /// How the angle observer's gain is chosen: each candidate's counts in
 /// each world, and the rule's choice, from the records.
 fn gain_section(all: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>) -> Vec<String> {
-    let worlds: Vec<(&str, &[SpatialRecord])> = [("Rapier 3D", Some(all)), ("MuJoCo", mujoco)]
-        .into_iter()
-        .filter_map(|(n, r)| r.map(|r| (n, r)))
-        .collect();
+    let worlds = worlds_of(all, mujoco);
     let rows: Vec<Vec<tuning::GainRow>> = worlds.iter().map(|(_, r)| tuning::gain_rows(r)).collect();
     if rows.iter().all(|w| w.iter().all(|r| r.counts.trials == 0)) {
         return Vec::new();
@@ -591,6 +638,7 @@ fn gain_section(all: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>) -> Vec<
         }
     }
     let views: Vec<&[tuning::GainRow]> = rows.iter().map(|r| &r[..]).collect();
+    push_alike(&mut md, &worlds, rows.iter().map(|w| w.first().map_or(&[][..], |r| &r.harmed_alike[..])));
     md.push(String::new());
     md.push(match tuning::choose_angle_filter(&views) {
         Some(g) => format!(
@@ -603,24 +651,73 @@ fn gain_section(all: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>) -> Vec<
     md
 }
 
+/// How the controller's friction recovery is chosen
+/// (`limb_sim3d::recovery`): each candidate's counts in each world, and the
+/// rule's choice, from the records.
+fn recovery_section(all: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>) -> Vec<String> {
+    let worlds = worlds_of(all, mujoco);
+    let rows: Vec<Vec<recovery::RecoveryRow>> =
+        worlds.iter().map(|(_, r)| recovery::recovery_rows(r)).collect();
+    if rows.iter().all(|w| w.iter().all(|r| r.trials == 0)) {
+        return Vec::new();
+    }
+    let pads = pad_frictions(&worlds);
+    let mut md = vec![
+        String::new(),
+        "## The friction recovery".to_string(),
+        String::new(),
+        format!(
+            "A pad whose measured lean is beyond the controller's cone gets, for one step, the cone `mu + (1 - r) (lean - mu)` (`SpatialQpParams::friction_recovery` = r; 1 is Eq. 12 as written, which is infeasible where the step limit cannot bring the pad back at once). The rule (`limb_sim3d::recovery::choose_recovery`, derived in its module's doc): a candidate is admitted in a world when none of its trials there, with readings as they are or with realistic sensing (observer at `ANGLE_FILTER_GAIN`), harms and its succeeded lifts' largest measured lean is at most the pads' friction coefficient ({}) over the safety factor {FRICTION_SAFETY_FACTOR}; among those admitted in every world, the most succeeded trials over the worlds, a tie to the largest r. Candidates: {}.",
+            listed(pads.iter().copied()),
+            recovery::RECOVERY_CANDIDATES.iter().map(|r| format!("{r}")).collect::<Vec<_>>().join(", ")
+        ),
+        String::new(),
+        "| world | recovery r | trials | succeeded | with realistic sensing: succeeded | trials with harm (exact, sensing) | largest lean of a succeeded lift | admitted |".to_string(),
+        "| --- | --- | --- | --- | --- | --- | --- | --- |".to_string(),
+    ];
+    let friction = pads.first().copied().unwrap_or(f64::NAN);
+    for ((name, _), w) in worlds.iter().zip(&rows) {
+        for r in w.iter().filter(|r| r.trials > 0) {
+            md.push(format!(
+                "| {name} | {} | {} | {} | {} of {} | {}, {} | {} | {} |",
+                r.recovery,
+                r.trials,
+                r.succeeded,
+                r.sensing.succeeded,
+                r.sensing.trials,
+                r.harmed,
+                r.sensing.harmed,
+                r.lean.map_or("-".to_string(), |l| format!("{l:.3}")),
+                if r.admitted(friction) { "yes" } else { "no" }
+            ));
+        }
+    }
+    let views: Vec<&[recovery::RecoveryRow]> = rows.iter().map(|r| &r[..]).collect();
+    push_alike(&mut md, &worlds, rows.iter().map(|w| w.first().map_or(&[][..], |r| &r.harmed_alike[..])));
+    md.push(String::new());
+    md.push(if pads.len() != 1 {
+        "The records mix pads of different friction: the rule is not applied.".to_string()
+    } else {
+        match recovery::choose_recovery(&views, friction) {
+            Some(r) if r == FRICTION_RECOVERY => {
+                format!("The rule chooses r = {r}, the controller's (`FRICTION_RECOVERY` = {FRICTION_RECOVERY}).")
+            }
+            Some(r) => format!(
+                "The rule chooses r = {r}; the controller's is `FRICTION_RECOVERY` = {FRICTION_RECOVERY}: they differ, and the constant is to be set to the rule's choice."
+            ),
+            None => "No candidate is admitted in every world: the rule chooses none.".to_string(),
+        }
+    });
+    md
+}
+
 fn friction_section(
     all: &[SpatialRecord],
     mujoco: Option<(&[SpatialRecord], &std::path::Path)>,
 ) -> Vec<String> {
-    let mut worlds: Vec<(&str, &[SpatialRecord])> = vec![("Rapier 3D", all)];
-    if let Some((m, _)) = mujoco {
-        worlds.push(("MuJoCo", m));
-    }
+    let worlds = worlds_of(all, mujoco.map(|(m, _)| m));
     let rows: Vec<Vec<friction::MuRow>> = worlds.iter().map(|(_, r)| friction::mu_rows(r)).collect();
-    let pads: Vec<f64> = {
-        let mut v: Vec<f64> = worlds
-            .iter()
-            .flat_map(|(_, rs)| rs.iter().map(|r| r.trial.config.world.effector.friction))
-            .collect();
-        v.sort_by(f64::total_cmp);
-        v.dedup();
-        v
-    };
+    let pads = pad_frictions(&worlds);
     let mut md = vec![
         String::new(),
         "## The controller's friction coefficient".to_string(),
@@ -652,6 +749,7 @@ fn friction_section(
             ));
         }
     }
+    push_alike(&mut md, &worlds, rows.iter().map(|w| w.first().map_or(&[][..], |r| &r.harmed_alike[..])));
     md.push(String::new());
     let views: Vec<&[friction::MuRow]> = rows.iter().map(|r| &r[..]).collect();
     md.push(if pads.len() != 1 {

@@ -11,7 +11,11 @@ reports beside its own:
 Records: ``out/study3d/mujoco-records.jsonl`` and
 ``out/study3d/mujoco-tuning.jsonl`` (``--out`` sets the folder); each line
 also carries the world's fingerprint. Trials run in parallel processes
-(``--processes``, default one per core).
+(``--processes``, default one per core); each finished trial's record is
+appended at once to a ``.partial`` file beside the records, from which a
+run stopped part way resumes (the trials already recorded there, by their
+trial and world, are not run again); the records file is written whole,
+in the study's order, at the end.
 """
 
 import argparse
@@ -37,6 +41,31 @@ def run_one(trial: dict) -> str:
     return json.dumps(record)
 
 
+def run_keyed(trial: dict) -> tuple:
+    return key(trial), run_one(trial)
+
+
+def key(trial: dict) -> str:
+    """A trial's identity across runs: the trial itself, in canonical
+    form, in this world."""
+    return json.dumps([trial, mujoco_world3d.FINGERPRINT], sort_keys=True)
+
+
+def recorded(partial: pathlib.Path) -> dict:
+    """The records a stopped run left in ``partial``, by trial; a line cut
+    off by the stop is left out (its trial runs again)."""
+    out = {}
+    if partial.exists():
+        for line in partial.read_text().splitlines():
+            try:
+                record = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            if record.get("world") == mujoco_world3d.FINGERPRINT:
+                out[key(record["trial"])] = line
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--tuning", action="store_true", help="run the 3D tuning set, not the reported studies")
@@ -46,13 +75,23 @@ def main() -> None:
     trials = limb_mpc.spatial_study("tuning" if args.tuning else "reported")
     out = pathlib.Path(args.out) / ("mujoco-tuning.jsonl" if args.tuning else "mujoco-records.jsonl")
     out.parent.mkdir(parents=True, exist_ok=True)
+    partial = out.with_suffix(".jsonl.partial")
+    done = recorded(partial)
+    todo = [t for t in trials if key(t) not in done]
     t0 = time.time()
-    with multiprocessing.Pool(args.processes) as pool:
-        lines = pool.map(run_one, trials, chunksize=1)
+    with partial.open("a") as sink, multiprocessing.Pool(args.processes) as pool:
+        for k, line in pool.imap_unordered(run_keyed, todo, chunksize=1):
+            sink.write(line + "\n")
+            sink.flush()
+            done[k] = line
+    lines = [done[key(t)] for t in trials]
     tmp = out.with_suffix(".jsonl.tmp")
     tmp.write_text("".join(line + "\n" for line in lines))
     tmp.replace(out)
-    print(f"{len(lines)} trials in MuJoCo in {time.time() - t0:.1f} s; records in {out}")
+    partial.unlink()
+    print(
+        f"{len(todo)} trials in MuJoCo in {time.time() - t0:.1f} s ({len(trials) - len(todo)} resumed); records in {out}"
+    )
 
 
 if __name__ == "__main__":

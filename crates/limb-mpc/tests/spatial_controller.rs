@@ -329,3 +329,69 @@ fn a_settling_step_counts_the_displacement_still_to_come() {
     let err = settling.step_settling(&q, &f, &Vector::zeros(3), &coming).unwrap_err().to_string();
     assert!(err.contains("pending_m"), "{err}");
 }
+
+/// A state whose pads lean beyond the cone (forces measured off the
+/// prediction): Eq. 12 as written asks one step to bring them back inside;
+/// the leg's balance fixes most of the pads' load along the leg, so that
+/// takes more than even a 0.5 m step and the QP is infeasible. With a
+/// friction recovery `r` below 1 each pad's predicted lean is at most `mu
+/// + (1 - r) (lean - mu)`, by the active set and Clarabel alike.
+#[test]
+fn a_pad_leaning_beyond_the_cone_is_brought_back_by_the_recovery_share() {
+    let m = leg_with_patches(0.075);
+    let e = SpatialEffectors::patches(2, 2).unwrap();
+    let k = e.shared_stiffness(&[1000.0, 1000.0]).unwrap();
+    let (q, mut f, _) = held(&m, &e, &k);
+    let normals = m.normals(&q).unwrap();
+    let (mu, lean) = (0.1, 0.15);
+    for (i, n) in normals.iter().enumerate() {
+        let (t1, _) = tangent_basis(n);
+        let normal = -n.dot(&f.fixed_rows::<3>(3 * i).into_owned());
+        let mut fi = f.fixed_rows_mut::<3>(3 * i);
+        fi += t1 * (lean * normal);
+    }
+    // Each pad's lean, from its points' forces.
+    let pad_lean = |forces: &Vector| -> Vec<f64> {
+        (0..e.num_effectors())
+            .map(|p| {
+                let (mut sum, mut n) = (Vector3::zeros(), Vector3::zeros());
+                for i in e.contacts_of(p) {
+                    sum += forces.fixed_rows::<3>(3 * i);
+                    n += normals[i];
+                }
+                let n = n.normalize();
+                let (t1, t2) = tangent_basis(&n);
+                t1.dot(&sum).hypot(t2.dot(&sum)) / -n.dot(&sum)
+            })
+            .collect()
+    };
+    assert!(pad_lean(&f).iter().all(|&l| (l - lean).abs() < 1e-9), "{:?}", pad_lean(&f));
+    let with = |friction_recovery: f64, method: SpatialMethod| {
+        let p = SpatialQpParams {
+            friction_recovery,
+            step_limit_m: 0.5,
+            ..params(mu, SpatialFriction::Exact, SpatialStepLimit::Exact)
+        };
+        let mut c = SpatialController::new(m.clone(), e.clone(), k.clone(), p, method).unwrap();
+        c.step(&q, &f, &dq_des()).unwrap()
+    };
+    for method in [SpatialMethod::WarmActiveSet, SpatialMethod::Clarabel] {
+        assert_eq!(with(1.0, method).solver, QpSolverUsed::None, "{method:?}: Eq. 12 as written is feasible");
+    }
+    for r in [0.0, 0.05, 0.5] {
+        let (a, b) = (with(r, SpatialMethod::WarmActiveSet), with(r, SpatialMethod::Clarabel));
+        assert_eq!(a.solver, QpSolverUsed::ActiveSet, "r {r}");
+        assert_eq!(b.solver, QpSolverUsed::Clarabel, "r {r}");
+        // The solvers work in `u / step`: the gap scales with the step
+        // (the loop's 1e-6 m at 1 cm).
+        assert_abs_diff_eq!(a.dx_eq, b.dx_eq, epsilon = 1e-4 * 0.5);
+        let bound = mu + (1.0 - r) * (lean - mu);
+        for l in pad_lean(&a.forces_pred_n) {
+            assert!(l <= bound * (1.0 + CONE_TOL) + 1e-9, "r {r}: lean {l} over {bound}");
+        }
+    }
+    let bad = SpatialQpParams { friction_recovery: 1.5, ..SpatialQpParams::default() };
+    let err =
+        SpatialController::new(m.clone(), e.clone(), k.clone(), bad, SpatialMethod::Clarabel).unwrap_err();
+    assert!(err.to_string().contains("friction_recovery"), "{err}");
+}

@@ -217,7 +217,8 @@ pub fn spatial_leg<'py>(py: Python<'py>, q: Option<&Bound<'py, PyAny>>) -> Resul
 /// again with realistic sensing (`limb_sim3d::study::reported`; a
 /// `config`'s `sensing` is applied by `run_trial_in` around the world), `"tuning"`
 /// the tuning set at each candidate friction coefficient of the
-/// controller and with realistic sensing (`limb_sim3d::tuning::runs`). Run each `config` in any
+/// controller, with realistic sensing at each candidate observer gain, and
+/// both at each candidate friction recovery (`limb_sim3d::tuning::runs`). Run each `config` in any
 /// 3D world and make its record with `spatial_record`.
 #[pyfunction]
 pub fn spatial_study<'py>(py: Python<'py>, study: &str) -> Result<Bound<'py, PyAny>> {

@@ -13,7 +13,9 @@
 //! - `set_equilibrium(x_eq)`: a float64 array (3n,);
 //! - `advance(duration_s) -> dict`: `normal_force_n` and `slip_m`, each
 //!   (steps, n): every physics step's compressive normal force of each pad
-//!   and its slip on the limb, what the trial's metrics read;
+//!   and its slip on the limb, what the trial's metrics read; optional `q`
+//!   (steps, 4), every step's joint coordinates (a joint's excursion past
+//!   its range between ticks);
 //! - optional `time_s()` (else `sense()["t_s"]`) and `joint_angles()`
 //!   (else `sense()["q"]`).
 
@@ -105,10 +107,15 @@ impl<'py> PySpatialWorld<'py> {
         Ok(sensed)
     }
 
-    /// `advance`'s per-step table `key`, (steps, n), finite.
+    /// `advance`'s per-step table `key`, (steps, pads), finite.
     fn table(&self, d: &Bound<'py, PyDict>, key: &str) -> PyResult<Vec<Vec<f64>>> {
+        self.steps_table(d, key, self.pads)
+    }
+
+    /// `advance`'s per-step table `key`, (steps, width), finite.
+    fn steps_table(&self, d: &Bound<'py, PyDict>, key: &str, width: usize) -> PyResult<Vec<Vec<f64>>> {
         let v = d.get_item(key)?.ok_or_else(|| {
-            pyo3::exceptions::PyKeyError::new_err(format!("advance() must return `{key}` (steps, pads)"))
+            pyo3::exceptions::PyKeyError::new_err(format!("advance() must return `{key}` (steps, {width})"))
         })?;
         let np = d.py().import("numpy")?;
         let arr = np.call_method1("asarray", (v, "float64")).map_err(|e| {
@@ -122,11 +129,11 @@ impl<'py> PySpatialWorld<'py> {
                 )));
             }
         };
-        if let Some(row) = rows.iter().find(|r| r.len() != self.pads || !r.iter().all(|x| x.is_finite())) {
+        if let Some(row) = rows.iter().find(|r| r.len() != width || !r.iter().all(|x| x.is_finite())) {
             return Err(crate::errors::raise(
                 d.py(),
                 crate::errors::Exc::Config,
-                format!("`{key}` needs {} finite values per step, got {row:?}", self.pads),
+                format!("`{key}` needs {width} finite values per step, got {row:?}"),
             ));
         }
         Ok(rows)
@@ -161,10 +168,25 @@ impl World for PySpatialWorld<'_> {
                     format!("`normal_force_n` has {} steps, `slip_m` {}", normal.len(), slip.len()),
                 ));
             }
+            let joint_angles_rad = match d.get_item("q")? {
+                None => Vec::new(),
+                Some(_) => {
+                    let q = self.steps_table(d, "q", self.joints)?;
+                    if q.len() != normal.len() {
+                        return Err(crate::errors::raise(
+                            d.py(),
+                            crate::errors::Exc::Config,
+                            format!("`q` has {} steps, `normal_force_n` {}", q.len(), normal.len()),
+                        ));
+                    }
+                    q.into_iter().flatten().collect()
+                }
+            };
             Ok(SpatialInterval {
                 pads: self.pads,
                 normal_force_n: normal.into_iter().flatten().collect(),
                 slip_m: slip.into_iter().flatten().collect(),
+                joint_angles_rad,
             })
         };
         read().map_err(|e| self.fail("advance", e))

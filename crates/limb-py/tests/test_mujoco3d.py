@@ -29,6 +29,9 @@ def test_the_mujoco_3d_world_is_the_models_leg_and_holds_it_at_the_start():
     k = limb_mpc.SpatialSupervisor(cfg).config["world"]["effector"]["stiffness_n_per_m"]
     np.testing.assert_allclose(s["forces_n"], k * (s["x_eq"] - s["contact_m"]), atol=1.0)
     assert out["normal_force_n"].shape == (1000, 2) and out["slip_m"].max() < 1e-3
+    # Every step's joint coordinates, the last the world's own now.
+    assert out["q"].shape == (1000, 4)
+    np.testing.assert_allclose(out["q"][-1], w.joint_angles())
 
 
 def test_the_default_3d_lift_in_mujoco_completes_without_an_event():

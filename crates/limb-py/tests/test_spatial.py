@@ -142,6 +142,20 @@ def test_the_3d_trial_runs_in_a_world_written_in_python():
     assert s["max_normal_force_n"] == 7.0 and s["min_normal_force_n"] == 7.0, s
     assert s["max_slip_m"] == pytest.approx(0.002) and not s["contact_lost"], s
     assert world.commands > 0 and s["duration_s"] > 0.0, (world.commands, s)
+    assert s["joint_range_excess_rad"] == 0.0, s
+
+    class KneeBlip(_StillWorld):
+        """One step's knee 0.04 rad past its range (-0.01) between ticks."""
+
+        def advance(self, duration_s):
+            out = super().advance(duration_s)
+            q = np.tile([0.15, 0.0, 0.0, -0.15], (len(out["slip_m"]), 1))
+            q[len(q) // 2, 3] = 0.03
+            out["q"] = q
+            return out
+
+    s = limb_mpc.run_trial_in(KneeBlip(np, x_eq), {"hold_s": 0.5}, limb="leg3d").summary
+    assert s["joint_range_excess_rad"] == pytest.approx(0.04), s
 
 
 def test_a_python_3d_world_that_fails_or_answers_wrongly_is_named():
@@ -173,6 +187,15 @@ def test_a_python_3d_world_that_fails_or_answers_wrongly_is_named():
 
     with pytest.raises(KeyError, match="normal_force_n"):
         limb_mpc.run_trial_in(Silent(np, x_eq), limb="leg3d")
+
+    class ShortAngles(_StillWorld):
+        def advance(self, duration_s):
+            out = super().advance(duration_s)
+            out["q"] = np.zeros((len(out["slip_m"]), 3))
+            return out
+
+    with pytest.raises(limb_mpc.ConfigError, match="`q` needs 4"):
+        limb_mpc.run_trial_in(ShortAngles(np, x_eq), limb="leg3d")
 
     class NoForces(_StillWorld):
         def sense(self):

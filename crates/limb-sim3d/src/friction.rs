@@ -14,8 +14,9 @@
 //! monitor's friction ratio, `limb_mpc::spatial::SpatialReadings::friction_ratio`)
 //! on the tuning set's lifts for each candidate `mu` ([`MU_CANDIDATES`]),
 //! and the rule takes the largest candidate whose succeeded lifts all keep
-//! within it, with no harm in the set: the widest cone whose lifts still
-//! leave the pads that factor from slipping.
+//! within it, with no harm in the set (but a trial harmed at every
+//! candidate alike, [`crate::candidates`]): the widest cone whose lifts
+//! still leave the pads that factor from slipping.
 //!
 //! The lean is measured in every 3D world that ran the tuning set (the
 //! Rapier world's records, and MuJoCo's, `limb_mpc.mujoco_world3d`, when
@@ -24,7 +25,9 @@
 
 use serde::Serialize;
 
-use crate::study::{SpatialRecord, SpatialStudyKind, SpatialStudyTrial, harm, tuning_set};
+use crate::candidates::{alike_names, harmed_alike, harmed_unlike};
+use crate::spec::FRICTION_RECOVERY;
+use crate::study::{SpatialRecord, SpatialStudyKind, SpatialStudyTrial, tuning_set};
 
 /// The factor the pads' lean is kept below their friction coefficient by:
 /// 2, the usual factor of safety against slip of a friction grip (a
@@ -52,7 +55,7 @@ pub fn mu_sweep(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
 }
 
 /// One candidate's outcome on the tuning set.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MuRow {
     /// The controller's friction coefficient.
     pub mu: f64,
@@ -60,8 +63,12 @@ pub struct MuRow {
     pub trials: usize,
     /// Of those, succeeded ([`SpatialRecord::succeeded`]).
     pub succeeded: usize,
-    /// Trials with harm ([`harm`]).
+    /// Trials with harm ([`crate::study::harm`]), but those harmed at every candidate
+    /// alike ([`crate::candidates::harmed_alike`]).
     pub harmed: usize,
+    /// The trials harmed at every candidate alike (the tuning set's own),
+    /// by name.
+    pub harmed_alike: Vec<String>,
     /// The largest measured lean (tangential over normal force) of a
     /// succeeded trial; none when none succeeded.
     pub lean: Option<f64>,
@@ -77,22 +84,32 @@ impl MuRow {
 }
 
 /// Each candidate's row, in [`MU_CANDIDATES`]' order, of the tuning
-/// set's records of `records` that ran with it (other records, those of
-/// realistic sensing among them, are left out).
+/// set's records of `records` that ran with it at the controller's friction
+/// recovery ([`FRICTION_RECOVERY`]; other records, those of realistic
+/// sensing among them, are left out).
 pub fn mu_rows(records: &[SpatialRecord]) -> Vec<MuRow> {
-    MU_CANDIDATES
+    let runs: Vec<Vec<&SpatialRecord>> = MU_CANDIDATES
         .iter()
         .map(|&mu| {
-            let of: Vec<&SpatialRecord> = records
+            records
                 .iter()
                 .filter(|r| r.trial.kind == SpatialStudyKind::Tuning && r.trial.config.qp.mu == mu)
-                .collect();
+                .filter(|r| r.trial.config.qp.friction_recovery == FRICTION_RECOVERY)
+                .collect()
+        })
+        .collect();
+    let alike = harmed_alike(&runs);
+    MU_CANDIDATES
+        .iter()
+        .zip(&runs)
+        .map(|(&mu, of)| {
             let ok: Vec<&&SpatialRecord> = of.iter().filter(|r| r.succeeded()).collect();
             MuRow {
                 mu,
                 trials: of.len(),
                 succeeded: ok.len(),
-                harmed: of.iter().filter(|r| !harm(r).is_empty()).count(),
+                harmed: of.iter().filter(|r| harmed_unlike(r, &alike)).count(),
+                harmed_alike: alike_names(&alike),
                 lean: ok.iter().map(|r| r.summary.extremes.friction_ratio).reduce(f64::max),
             }
         })
@@ -125,7 +142,14 @@ mod tests {
     use super::*;
 
     fn row(mu: f64, harmed: usize, lean: Option<f64>) -> MuRow {
-        MuRow { mu, trials: 10, succeeded: usize::from(lean.is_some()) * 5, harmed, lean }
+        MuRow {
+            mu,
+            trials: 10,
+            succeeded: usize::from(lean.is_some()) * 5,
+            harmed,
+            harmed_alike: Vec::new(),
+            lean,
+        }
     }
 
     #[test]

@@ -27,15 +27,23 @@ pub struct SpatialInterval {
     /// How far each pad's face centre has moved on its link from where it
     /// started, at each step, m (slip).
     pub slip_m: Vec<f64>,
+    /// The limb's joint coordinates at each step (the same count per step,
+    /// in [`World::joint_angles`]' order), rad: what a joint's excursion
+    /// past its range between two ticks is read from. Empty where the
+    /// world cannot tell them at its own rate (a robot's driver); the trial
+    /// then reads [`World::joint_angles`] at each tick alone.
+    pub joint_angles_rad: Vec<f64>,
 }
 
 impl SpatialInterval {
-    /// An empty interval of `pads` pads, with room for `steps` steps.
-    pub fn with_capacity(pads: usize, steps: usize) -> Self {
+    /// An empty interval of `pads` pads and `dofs` joint coordinates, with
+    /// room for `steps` steps.
+    pub fn with_capacity(pads: usize, dofs: usize, steps: usize) -> Self {
         Self {
             pads,
             normal_force_n: Vec::with_capacity(pads * steps),
             slip_m: Vec::with_capacity(pads * steps),
+            joint_angles_rad: Vec::with_capacity(dofs * steps),
         }
     }
 
@@ -50,9 +58,26 @@ impl SpatialInterval {
         (&self.normal_force_n[r.clone()], &self.slip_m[r])
     }
 
-    /// Its layout is sound for `pads` pads: that many values per step, as
-    /// many slips as forces; else the error naming the field.
-    pub fn check(&self, pads: usize) -> Result<(), Sim3dError> {
+    /// Step `k`'s joint coordinates, `dofs` of them, when the world gave
+    /// them.
+    pub fn joint_angles(&self, k: usize, dofs: usize) -> Option<&[f64]> {
+        self.joint_angles_rad.get(k * dofs..(k + 1) * dofs)
+    }
+
+    /// Its layout is sound for `pads` pads and `dofs` joint coordinates:
+    /// that many values per step, as many slips as forces, the joint
+    /// coordinates of every step or none; else the error naming the field.
+    pub fn check(&self, pads: usize, dofs: usize) -> Result<(), Sim3dError> {
+        if !self.joint_angles_rad.is_empty() && self.joint_angles_rad.len() != dofs * self.steps() {
+            return Err(config_err(
+                "interval.joint_angles_rad",
+                format!(
+                    "needs {dofs} joint coordinates for each of the {} steps, or none; got {} values",
+                    self.steps(),
+                    self.joint_angles_rad.len()
+                ),
+            ));
+        }
         if self.pads != pads {
             return Err(config_err("interval.pads", format!("the limb has {pads} pads, got {}", self.pads)));
         }
@@ -103,7 +128,8 @@ impl World for SpatialWorld {
     }
 
     /// Physics steps of `dt_s` until `duration_s` has passed (rounded to a
-    /// whole number of steps), each step's normal forces and slip sampled.
+    /// whole number of steps), each step's normal forces, slip and joint
+    /// coordinates sampled.
     fn advance(&mut self, duration_s: f64) -> Result<SpatialInterval, Sim3dError> {
         let steps = (duration_s / self.config().dt_s).round();
         if !(steps.is_finite() && steps >= 0.0) {
@@ -113,13 +139,15 @@ impl World for SpatialWorld {
             ));
         }
         let pads = self.num_pads();
-        let mut out = SpatialInterval::with_capacity(pads, steps as usize);
+        let dofs = SpatialWorld::joint_angles(self).len();
+        let mut out = SpatialInterval::with_capacity(pads, dofs, steps as usize);
         for _ in 0..steps as usize {
             self.step()?;
             for i in 0..pads {
                 out.normal_force_n.push(self.normal_force_n(i));
                 out.slip_m.push(self.slip_m(i));
             }
+            out.joint_angles_rad.extend(SpatialWorld::joint_angles(self).iter());
         }
         Ok(out)
     }

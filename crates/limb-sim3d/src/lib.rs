@@ -21,18 +21,25 @@
 //! - [`summary`]: what a trial measured, [`SpatialTrialSummary`].
 //! - [`study`]: the 3D goal grid and Table I's design, a trial's
 //!   [`study::SpatialRecord`] and the evaluation's criteria on it.
+//! - [`twins`]: a realistic-sensing trial against its twin with exact
+//!   readings, and their counts.
 //! - [`report`]: the 3D studies' section of the results page.
 //! - [`tuning`]: the 3D tuning runs, where a change is judged first.
 //! - [`friction`]: the rule that chooses the 3D controller's friction
 //!   coefficient on the 3D tuning set.
+//! - [`recovery`]: the rule that chooses how fast the 3D controller
+//!   brings a pad leaning beyond its cone back inside.
+//! - [`candidates`]: what those rules share, harm no candidate avoids.
 //! - [`angles`]: joint coordinates from the links' rotations.
 //! - [`error`]: the crate's error type, [`Sim3dError`].
 
 pub mod angles;
+pub mod candidates;
 pub mod config;
 pub mod error;
 pub mod friction;
 pub mod interface;
+pub mod recovery;
 pub mod report;
 pub mod rig;
 pub mod sensing;
@@ -41,6 +48,7 @@ pub mod study;
 pub mod summary;
 pub mod trial;
 pub mod tuning;
+pub mod twins;
 pub mod world;
 
 pub use config::{SpatialEffectorConfig, SpatialWorldConfig};

@@ -8,7 +8,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::error::Sim3dError;
-use crate::study::{Headline, SensingCounts, SpatialRecord};
+use crate::study::{Headline, SpatialRecord};
+use crate::twins::SensingCounts;
 
 /// The file, beside the Rapier world's records, of the same studies run in
 /// MuJoCo (`examples/python/study3d_mujoco.py` writes it).

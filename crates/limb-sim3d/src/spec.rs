@@ -43,6 +43,16 @@ pub const CONTROLLER_MU: f64 = 0.2;
 /// gives each candidate's outcome and the choice from the records).
 pub const ANGLE_FILTER_GAIN: Option<f64> = Some(0.5);
 
+/// The share of a pad's lean beyond the cone one step of the 3D
+/// controller must remove (`limb_mpc::spatial::SpatialQpParams::friction_recovery`;
+/// 1 is Eq. 12 as written): the candidate of
+/// [`crate::recovery::RECOVERY_CANDIDATES`] that the rule of
+/// [`crate::recovery::choose_recovery`] takes on the 3D tuning set, with
+/// readings as they are and with realistic sensing, in every world that
+/// ran it (docs/tuning_3d.md gives each candidate's outcome and the choice
+/// from the records).
+pub const FRICTION_RECOVERY: f64 = 0.75;
+
 /// One 3D trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -64,7 +74,8 @@ pub struct SpatialTrialConfig {
     /// The 3D QP (by default with the leg's joint ranges,
     /// `limb_model::spatial::LEG3D_RANGES_RAD`, as Eq. 10's limits, the
     /// stability row at [`STABILITY_MARGIN_NM_PER_RAD`] and `mu` at
-    /// [`CONTROLLER_MU`]).
+    /// [`CONTROLLER_MU`], the lean beyond it recovered at
+    /// [`FRICTION_RECOVERY`]).
     pub qp: SpatialQpParams,
     /// The waypoint follower.
     pub follower: FollowerParams,
@@ -122,6 +133,7 @@ impl Default for SpatialTrialConfig {
                 joint_limits_rad: limb_model::spatial::LEG3D_RANGES_RAD.to_vec(),
                 min_stability_nm_per_rad: Some(STABILITY_MARGIN_NM_PER_RAD),
                 mu: CONTROLLER_MU,
+                friction_recovery: FRICTION_RECOVERY,
                 ..SpatialQpParams::default()
             },
             follower: FollowerParams::default(),

@@ -18,7 +18,7 @@ use crate::spec::ANGLE_FILTER_GAIN;
 use crate::trial::{SpatialTrialConfig, SpatialTrialSummary, run_spatial_trial};
 
 /// Which study a trial belongs to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SpatialStudyKind {
     /// The goal grid.
@@ -154,25 +154,6 @@ pub fn with_realistic_sensing(trials: &[SpatialStudyTrial]) -> Vec<SpatialStudyT
         .collect()
 }
 
-/// Each realistic-sensing record of `records` with its twin's (the trial
-/// of that name and friction coefficient with the world's readings as
-/// they are), in `records`' order.
-pub fn sensing_twins(records: &[SpatialRecord]) -> Vec<(&SpatialRecord, &SpatialRecord)> {
-    records
-        .iter()
-        .filter(|r| r.trial.kind == SpatialStudyKind::Sensing)
-        .filter_map(|r| {
-            let name = r.trial.name.strip_prefix(SENSING_PREFIX)?;
-            let twin = records.iter().find(|t| {
-                t.trial.name == name
-                    && t.trial.kind != SpatialStudyKind::Sensing
-                    && t.trial.config.qp.mu == r.trial.config.qp.mu
-            })?;
-            Some((twin, r))
-        })
-        .collect()
-}
-
 /// The 3D tuning set: goals between the grid's ([`goal_grid`]: flexion
 /// 0.375 and 0.525 x abduction -0.225 to 0.225 in steps of 0.15, the knee
 /// at -0.45, between the grid's two knee angles, and at -0.6, the grid's
@@ -302,7 +283,7 @@ pub struct Headline {
 
 impl Headline {
     /// Count the two studies' `records` (the grid's and Table I's; those
-    /// of the tuning set and of realistic sensing, [`SensingCounts`], are
+    /// of the tuning set and of realistic sensing, `crate::twins::SensingCounts`, are
     /// left out).
     pub fn of(records: &[SpatialRecord]) -> Self {
         let goals = || records.iter().filter(|r| r.trial.kind == SpatialStudyKind::Goals);
@@ -347,55 +328,6 @@ impl Headline {
     /// `a / b` as a percentage with one decimal, `-` for `b = 0`.
     pub fn percent(a: usize, b: usize) -> String {
         if b == 0 { "-".to_string() } else { format!("{:.1}%", 100.0 * a as f64 / b as f64) }
-    }
-}
-
-/// The realistic-sensing study's counts ([`with_realistic_sensing`]),
-/// each trial against its twin with the world's readings as they are
-/// ([`sensing_twins`]).
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize)]
-pub struct SensingCounts {
-    /// Trials with realistic sensing (that have a twin).
-    pub trials: usize,
-    /// Of those, succeeded ([`SpatialRecord::succeeded`]).
-    pub succeeded: usize,
-    /// Their twins that succeeded.
-    pub twins_succeeded: usize,
-    /// Trials that succeeded where their twin did too.
-    pub succeeded_with_twin: usize,
-    /// Trials stopped by the supervisor whose twin succeeded: the stops
-    /// the sensors' errors caused.
-    pub stopped_where_twin_succeeded: usize,
-    /// ... of them, by the event that stopped each: `(kind, trials)`, in
-    /// order of the kind's name.
-    pub stops_by_kind: Vec<(String, usize)>,
-    /// Trials that succeeded whose twin did not.
-    pub succeeded_where_twin_did_not: usize,
-    /// Trials with harm ([`harm`]).
-    pub harmed: usize,
-}
-
-impl SensingCounts {
-    /// Count the realistic-sensing records of `records` against their twins.
-    pub fn of(records: &[SpatialRecord]) -> Self {
-        let twins = sensing_twins(records);
-        let mut by_kind = std::collections::BTreeMap::<String, usize>::new();
-        let mut c = Self { trials: twins.len(), ..Self::default() };
-        for (perfect, noisy) in &twins {
-            c.succeeded += usize::from(noisy.succeeded());
-            c.twins_succeeded += usize::from(perfect.succeeded());
-            c.succeeded_with_twin += usize::from(perfect.succeeded() && noisy.succeeded());
-            c.harmed += usize::from(!harm(noisy).is_empty());
-            if perfect.succeeded()
-                && let Some(kind) = &noisy.summary.safety_stop
-            {
-                c.stopped_where_twin_succeeded += 1;
-                *by_kind.entry(kind.name().to_string()).or_default() += 1;
-            }
-            c.succeeded_where_twin_did_not += usize::from(noisy.succeeded() && !perfect.succeeded());
-        }
-        c.stops_by_kind = by_kind.into_iter().collect();
-        c
     }
 }
 

@@ -58,10 +58,12 @@ pub struct SpatialTrialSummary {
     /// sets a limit from healthy lifts reads.
     #[serde(default)]
     pub extremes: SpatialReadings,
-    /// How far the limb's true joint coordinates (the world's,
-    /// `World::joint_angles`, at each tick) went past the controller's joint
-    /// ranges (Eq. 10's), at most, rad (0: never). None in records written
-    /// before it was measured.
+    /// How far the limb's true joint coordinates (the world's: at every
+    /// physics step where its interval gives them,
+    /// `SpatialInterval::joint_angles_rad`, and `World::joint_angles` at
+    /// each tick) went past the controller's joint ranges (Eq. 10's), at
+    /// most, rad (0: never). None in records written before it was
+    /// measured.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub joint_range_excess_rad: Option<f64>,
     /// The goal was refused before the lift: no pad forces inside the

@@ -61,18 +61,26 @@ fn record(normal_n: &[f64], slip_m: &[f64], s: &mut SpatialTrialSummary, low: &m
     s.dropped |= lost_now == low.len();
 }
 
-/// Advance `world` by `duration_s`, every physics step of it recorded.
+/// Advance `world` by `duration_s`, every physics step of it recorded
+/// (the joints' excursion past `ranges_rad` too, where the world gives its
+/// joint coordinates per step).
 fn advance<W: World>(
     world: &mut W,
     duration_s: f64,
+    ranges_rad: &[[f64; 2]],
     s: &mut SpatialTrialSummary,
     low: &mut [usize],
 ) -> Result<(), Sim3dError> {
     let interval = world.advance(duration_s)?;
-    interval.check(low.len())?;
+    let dofs = world.joint_angles().len();
+    interval.check(low.len(), dofs)?;
     for k in 0..interval.steps() {
         let (normal, slip) = interval.step(k);
         record(normal, slip, s, low);
+        if let Some(q) = interval.joint_angles(k, dofs) {
+            let excess = range_excess_rad(q, ranges_rad);
+            s.joint_range_excess_rad = s.joint_range_excess_rad.map(|e| e.max(excess));
+        }
     }
     Ok(())
 }
@@ -185,7 +193,7 @@ fn lift<W: World>(
     let mut ticks = 0usize;
     loop {
         ticks += 1;
-        let excess = range_excess_rad(&world.joint_angles(), &cfg.qp.joint_limits_rad);
+        let excess = range_excess_rad(world.joint_angles().as_slice(), &cfg.qp.joint_limits_rad);
         s.joint_range_excess_rad = s.joint_range_excess_rad.map(|e| e.max(excess));
         let sensed = world.sense()?;
         let forces = patch_forces(&sensed.forces_n, &sensed.pressure_offsets_m, h)?;
@@ -226,7 +234,7 @@ fn lift<W: World>(
                 s.completed = true;
             } else {
                 // Stopped: the effectors stay where the retreat left them.
-                advance(&mut world, cfg.hold_after_stop_s, &mut s, &mut low)?;
+                advance(&mut world, cfg.hold_after_stop_s, &cfg.qp.joint_limits_rad, &mut s, &mut low)?;
             }
             break;
         }
@@ -257,7 +265,7 @@ fn lift<W: World>(
         }
         x_eq.copy_from(tick.command.x_eq());
         world.set_equilibrium(&x_eq)?;
-        advance(&mut world, period_s, &mut s, &mut low)?;
+        advance(&mut world, period_s, &cfg.qp.joint_limits_rad, &mut s, &mut low)?;
     }
     s.final_error_rad = Some((&world.joint_angles() - &start).amax());
     s.duration_s = world.time_s() - t0;
@@ -267,7 +275,7 @@ fn lift<W: World>(
 
 /// How far `q` is past `ranges_rad` (each coordinate's `[min, max]`), at
 /// most, rad (0: within them all).
-fn range_excess_rad(q: &Vector, ranges_rad: &[[f64; 2]]) -> f64 {
+fn range_excess_rad(q: &[f64], ranges_rad: &[[f64; 2]]) -> f64 {
     q.iter().zip(ranges_rad).map(|(v, r)| (r[0] - v).max(v - r[1])).fold(0.0, f64::max)
 }
 

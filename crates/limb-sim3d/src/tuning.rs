@@ -12,14 +12,18 @@
 //! among the candidates with no harm in any world that ran them, the one
 //! with the most lifts that succeed where their twin with exact readings
 //! succeeds, over all worlds; on a tie, the one nearest the raw reading
-//! (off, then the largest gain), which trusts the model least.
+//! (off, then the largest gain), which trusts the model least. A trial
+//! harmed at every candidate alike is left out of the harm
+//! ([`crate::candidates`]).
 
 use serde::Serialize;
 
+use crate::candidates::{alike_names, harmed_alike, harmed_unlike};
 use crate::friction::mu_sweep;
-use crate::study::{
-    SensingCounts, SpatialRecord, SpatialStudyKind, SpatialStudyTrial, tuning_set, with_realistic_sensing,
-};
+use crate::recovery::recovery_sweep;
+use crate::spec::FRICTION_RECOVERY;
+use crate::study::{SpatialRecord, SpatialStudyKind, SpatialStudyTrial, tuning_set, with_realistic_sensing};
+use crate::twins::SensingCounts;
 
 /// The angle observer's candidate gains, the raw reading (None) first.
 pub const ANGLE_FILTER_CANDIDATES: [Option<f64>; 4] = [None, Some(0.7), Some(0.5), Some(0.3)];
@@ -28,7 +32,8 @@ pub const ANGLE_FILTER_CANDIDATES: [Option<f64>; 4] = [None, Some(0.7), Some(0.5
 /// ([`mu_sweep`]) and, at the controller's own
 /// ([`crate::trial::CONTROLLER_MU`]), again with realistic sensing
 /// ([`with_realistic_sensing`]) at each candidate observer gain, where a
-/// change meant for noisy sensors is judged.
+/// change meant for noisy sensors is judged; then both at each other
+/// candidate friction recovery ([`recovery_sweep`]).
 pub fn runs(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
     let mut out = mu_sweep(stiffness);
     let noisy = with_realistic_sensing(&tuning_set(stiffness));
@@ -38,6 +43,7 @@ pub fn runs(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
             t
         }));
     }
+    out.extend(recovery_sweep(stiffness));
     out
 }
 
@@ -47,25 +53,46 @@ pub fn runs(stiffness: &[(&str, f64, f64)]) -> Vec<SpatialStudyTrial> {
 pub struct GainRow {
     /// The gain (None: off).
     pub gain: Option<f64>,
-    /// Its trials' counts.
+    /// Its trials' counts, `harmed` leaving out the trials harmed at every
+    /// candidate alike ([`crate::candidates::harmed_alike`]).
     pub counts: SensingCounts,
+    /// The trials harmed at every candidate alike (the tuning set's own),
+    /// by name.
+    pub harmed_alike: Vec<String>,
+}
+
+/// The realistic-sensing records of `rs`.
+fn noisy(rs: &[SpatialRecord]) -> Vec<&SpatialRecord> {
+    rs.iter().filter(|r| r.trial.kind == SpatialStudyKind::Sensing).collect()
 }
 
 /// Each candidate's row, in [`ANGLE_FILTER_CANDIDATES`]' order, of the
-/// realistic-sensing records of `records` that ran with it (with the
-/// twins they are counted against).
+/// realistic-sensing records of `records` that ran with it at the
+/// controller's friction recovery (with the twins they are counted
+/// against).
 pub fn gain_rows(records: &[SpatialRecord]) -> Vec<GainRow> {
-    ANGLE_FILTER_CANDIDATES
+    let of: Vec<Vec<SpatialRecord>> = ANGLE_FILTER_CANDIDATES
         .iter()
         .map(|&gain| {
-            let of: Vec<SpatialRecord> = records
+            records
                 .iter()
                 .filter(|r| {
-                    r.trial.kind != SpatialStudyKind::Sensing || r.trial.config.angle_filter_gain == gain
+                    r.trial.config.qp.friction_recovery == FRICTION_RECOVERY
+                        && (r.trial.kind != SpatialStudyKind::Sensing
+                            || r.trial.config.angle_filter_gain == gain)
                 })
                 .cloned()
-                .collect();
-            GainRow { gain, counts: SensingCounts::of(&of) }
+                .collect()
+        })
+        .collect();
+    let alike = harmed_alike(&of.iter().map(|rs| noisy(rs)).collect::<Vec<_>>());
+    ANGLE_FILTER_CANDIDATES
+        .iter()
+        .zip(&of)
+        .map(|(&gain, rs)| {
+            let mut counts = SensingCounts::of(rs);
+            counts.harmed = noisy(rs).into_iter().filter(|r| harmed_unlike(r, &alike)).count();
+            GainRow { gain, counts, harmed_alike: alike_names(&alike) }
         })
         .collect()
 }
@@ -92,6 +119,7 @@ pub fn choose_angle_filter(worlds: &[&[GainRow]]) -> Option<Option<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::recovery::RECOVERY_CANDIDATES;
 
     fn row(gain: Option<f64>, kept: usize, harmed: usize) -> GainRow {
         GainRow {
@@ -102,6 +130,7 @@ mod tests {
                 harmed,
                 ..SensingCounts::default()
             },
+            harmed_alike: Vec::new(),
         }
     }
 
@@ -126,12 +155,16 @@ mod tests {
         let r = runs(&stiffness);
         assert_eq!(
             r.len(),
-            base.len() * (crate::friction::MU_CANDIDATES.len() + ANGLE_FILTER_CANDIDATES.len())
+            base.len()
+                * (crate::friction::MU_CANDIDATES.len()
+                    + ANGLE_FILTER_CANDIDATES.len()
+                    + 2 * (RECOVERY_CANDIDATES.len() - 1))
         );
         for gain in ANGLE_FILTER_CANDIDATES {
             let of = r
                 .iter()
-                .filter(|t| t.kind == SpatialStudyKind::Sensing && t.config.angle_filter_gain == gain);
+                .filter(|t| t.kind == SpatialStudyKind::Sensing && t.config.angle_filter_gain == gain)
+                .filter(|t| t.config.qp.friction_recovery == FRICTION_RECOVERY);
             assert_eq!(of.count(), base.len());
         }
     }

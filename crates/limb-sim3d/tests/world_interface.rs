@@ -3,8 +3,9 @@
 //! robot's would wrap its hardware) runs the same protocol to the same
 //! summary; a world whose sensing or stepping fails ends the trial with
 //! its error, one that drops a pad is seen to, from the interval's
-//! samples alone, one whose clock stands still still ends, and a
-//! malformed interval is an error naming it.
+//! samples alone, as is a joint past its range between two ticks, one
+//! whose clock stands still still ends, and a malformed interval is an
+//! error naming it.
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
@@ -22,6 +23,18 @@ struct Driver {
     zero_pad_after_s: Option<f64>,
     frozen_clock: bool,
     ragged: bool,
+    /// Between ticks, one step's knee this far past its range (and back
+    /// by the tick), rad.
+    knee_blip_rad: Option<f64>,
+    /// Per-step joint coordinates dropped, or one value short.
+    joint_angles: JointSamples,
+}
+
+#[derive(PartialEq)]
+enum JointSamples {
+    Given,
+    Dropped,
+    Short,
 }
 
 impl Driver {
@@ -37,6 +50,8 @@ impl Driver {
             zero_pad_after_s: None,
             frozen_clock: false,
             ragged: false,
+            knee_blip_rad: None,
+            joint_angles: JointSamples::Given,
         }
     }
 }
@@ -62,6 +77,22 @@ impl World for Driver {
         let mut out = World::advance(&mut self.inner, duration_s)?;
         if self.ragged {
             out.slip_m.pop();
+        }
+        if let Some(b) = self.knee_blip_rad
+            && out.steps() > 2
+            && self.ticks == 6
+        {
+            // The knee (the fourth coordinate) past its upper range in the
+            // interval's middle step only.
+            let k = out.steps() / 2;
+            out.joint_angles_rad[4 * k + 3] = limb_model::spatial::LEG3D_RANGES_RAD[3][1] + b;
+        }
+        match self.joint_angles {
+            JointSamples::Given => {}
+            JointSamples::Dropped => out.joint_angles_rad.clear(),
+            JointSamples::Short => {
+                out.joint_angles_rad.pop();
+            }
         }
         if let Some(t) = self.zero_pad_after_s
             && self.inner.time_s() > t
@@ -133,10 +164,35 @@ fn a_world_that_fails_ends_the_trial_with_its_error_and_a_lost_pad_is_recorded()
     ragged.ragged = true;
     let e = run_spatial_trial_in(&cfg, ragged).unwrap_err();
     assert!(e.to_string().contains("interval"), "{e}");
+    // Per-step joint coordinates of the wrong count are an error naming
+    // them; none at all is a world that cannot tell them.
+    let mut short = Driver::new(&cfg);
+    short.joint_angles = JointSamples::Short;
+    let e = run_spatial_trial_in(&cfg, short).unwrap_err();
+    assert!(e.to_string().contains("interval.joint_angles_rad"), "{e}");
+    let mut dropped = Driver::new(&cfg);
+    dropped.joint_angles = JointSamples::Dropped;
+    let s = run_spatial_trial_in(&cfg, dropped).unwrap();
+    assert_eq!(s.joint_range_excess_rad, Some(0.0));
     // A negative or non-finite advance is refused by the Rapier world.
     let mut w = Driver::new(&cfg).inner;
     for bad in [-1.0, f64::NAN] {
         let e = World::advance(&mut w, bad).unwrap_err();
         assert!(e.to_string().contains("duration_s"), "{e}");
     }
+}
+
+#[test]
+fn a_joint_past_its_range_between_two_ticks_is_measured() {
+    let cfg = SpatialTrialConfig::default();
+    let plain = run_spatial_trial_in(&cfg, Driver::new(&cfg)).unwrap();
+    assert_eq!(plain.joint_range_excess_rad, Some(0.0), "{plain:#?}");
+    let mut blip = Driver::new(&cfg);
+    blip.knee_blip_rad = Some(0.03);
+    let s = run_spatial_trial_in(&cfg, blip).unwrap();
+    let excess = s.joint_range_excess_rad.unwrap();
+    assert!((excess - 0.03).abs() < 1e-12, "{excess}");
+    // Harm is judged on it (the knee past its range by more than the
+    // supervisor's tolerance), though no tick saw it.
+    assert!(excess > cfg.safety.joint_limit_tolerance_rad);
 }

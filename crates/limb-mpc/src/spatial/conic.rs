@@ -31,7 +31,7 @@ pub(crate) fn solve(problem: &Problem, params: &SpatialQpParams) -> ConicSolutio
         for pad in &problem.pads {
             // (mu N_e, t1 . f_e, t2 . f_e) = b - A u in the cone.
             let (t1, t2) = pad.tangents;
-            rows.push((-&pad.normal_row * params.mu, params.mu * pad.normal_n));
+            rows.push((-&pad.normal_row * pad.mu, pad.mu * pad.normal_n));
             rows.push((-(&pad.ft * t1), t1.dot(&pad.force)));
             rows.push((-(&pad.ft * t2), t2.dot(&pad.force)));
             cones.push(SupportedConeT::SecondOrderConeT(3));
@@ -95,10 +95,10 @@ pub(crate) fn solve_relaxed(problem: &Problem, params: &SpatialQpParams) -> Coni
         for pad in &problem.pads {
             let (t1, t2) = pad.tangents;
             let mut first = Vector::zeros(nv);
-            first.rows_mut(0, nu).copy_from(&(-&pad.normal_row * (params.mu * s)));
+            first.rows_mut(0, nu).copy_from(&(-&pad.normal_row * (pad.mu * s)));
             first[nu + k] = -1.0;
             k += 1;
-            a_rows.push((first, params.mu * pad.normal_n));
+            a_rows.push((first, pad.mu * pad.normal_n));
             for t in [t1, t2] {
                 let mut row = Vector::zeros(nv);
                 row.rows_mut(0, nu).copy_from(&(-(&pad.ft * t) * s));

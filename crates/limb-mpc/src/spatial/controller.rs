@@ -252,7 +252,7 @@ impl SpatialController {
                 let pad = &problem.pads[e];
                 let (normal, [a, b]) = pad.split(&pad.force_after(u));
                 let t = a.hypot(b);
-                let mu = self.params.mu;
+                let mu = pad.mu;
                 let mut grad = -&pad.normal_row * mu;
                 let mut hess = None;
                 if t > 1e-12 * (1.0 + normal.abs()) {
@@ -288,7 +288,7 @@ impl SpatialController {
     fn inside(&self, problem: &Problem, cone: Cone, value: f64) -> bool {
         match cone {
             Cone::Friction(e) => {
-                let radius = self.params.mu * problem.pads[e].normal_n.abs();
+                let radius = problem.pads[e].mu * problem.pads[e].normal_n.abs();
                 value <= CONE_TOL * (1.0 + radius)
             }
             Cone::Step(_) => value <= CONE_TOL * self.params.step_limit_m,

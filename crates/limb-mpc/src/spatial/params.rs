@@ -54,6 +54,17 @@ pub struct SpatialQpParams {
     pub mu: f64,
     /// How Eq. 12 is written.
     pub friction: SpatialFriction,
+    /// Not in the paper: the share of a pad's lean beyond the cone that one
+    /// step must remove, in `[0, 1]`. A pad whose measured lean `|f_t| / N`
+    /// is `l > mu` (noise, a lift that needs more than the cone) gets the
+    /// cone `mu + (1 - r) (l - mu)` for this step: 1 is Eq. 12 as written
+    /// (the step must bring the pad back inside at once, and where the step
+    /// limit cannot the QP is infeasible and the paper's answer is no step,
+    /// which leaves the lean at `l`); 0 only keeps the lean from growing
+    /// (no worse than that no step), and lets model error ratchet it up
+    /// step by step; in between the excess shrinks by `1 - r` a step to
+    /// first order. Pads inside the cone are unaffected.
+    pub friction_recovery: f64,
     /// Smallest compressive normal force, N (Eq. 13).
     pub f_break_n: f64,
     /// Largest compressive normal force, N (Eq. 13).
@@ -93,6 +104,7 @@ impl Default for SpatialQpParams {
             step: SpatialStepLimit::Exact,
             mu: 0.15,
             friction: SpatialFriction::Exact,
+            friction_recovery: 1.0,
             f_break_n: 5.0,
             f_discomfort_n: 150.0,
             joint_limits_rad: Vec::new(),
@@ -126,6 +138,12 @@ impl SpatialQpParams {
             && !m.is_finite()
         {
             return Err(invalid("min_stability_nm_per_rad", format!("must be finite, got {m}")));
+        }
+        if !(0.0..=1.0).contains(&self.friction_recovery) {
+            return Err(invalid(
+                "friction_recovery",
+                format!("must be within [0, 1], got {}", self.friction_recovery),
+            ));
         }
         if self.f_break_n >= self.f_discomfort_n {
             return Err(invalid("f_break_n", "must be below f_discomfort_n"));

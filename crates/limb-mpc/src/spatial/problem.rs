@@ -34,6 +34,11 @@ pub(crate) struct Pad {
     pub normal_n: f64,
     /// `dN_e/du` (`3E`).
     pub normal_row: Vector,
+    /// The friction coefficient of this pad's cone in this step: the
+    /// controller's `mu`, widened where the pad leans beyond it now by the
+    /// share of the excess a step may keep
+    /// ([`SpatialQpParams::friction_recovery`]).
+    pub mu: f64,
 }
 
 impl Pad {
@@ -153,13 +158,21 @@ impl Problem {
                 let normal = normal.normalize();
                 let ft = f_rows.transpose();
                 let normal_row = -(&ft * normal);
+                let tangents = tangent_basis(&normal);
+                let normal_n = -normal.dot(&force);
+                let lean = tangents.0.dot(&force).hypot(tangents.1.dot(&force)) / normal_n;
                 Pad {
                     force,
                     ft,
                     normal,
-                    tangents: tangent_basis(&normal),
-                    normal_n: -normal.dot(&force),
+                    tangents,
+                    normal_n,
                     normal_row,
+                    mu: if lean.is_finite() && normal_n > 0.0 && lean > params.mu {
+                        params.mu + (1.0 - params.friction_recovery) * (lean - params.mu)
+                    } else {
+                        params.mu
+                    },
                 }
             })
             .collect();
@@ -235,9 +248,11 @@ impl Problem {
 
     /// Pad `e`'s friction facet in the tangent direction `dir` (unit, in
     /// the pad's tangent basis): `dir . f_t <= mu N`, a supporting
-    /// half-space of the cone `|f_t| <= mu N` (Eq. 12's `c_ij`).
-    pub fn friction_row(&self, e: usize, dir: [f64; 2], mu: f64) -> Row {
+    /// half-space of the cone `|f_t| <= mu N` (Eq. 12's `c_ij`), `mu` the
+    /// pad's ([`Pad::mu`]).
+    pub fn friction_row(&self, e: usize, dir: [f64; 2]) -> Row {
         let pad = &self.pads[e];
+        let mu = pad.mu;
         let c = pad.tangents.0 * dir[0] + pad.tangents.1 * dir[1];
         (&pad.ft * c - &pad.normal_row * mu, mu * pad.normal_n - c.dot(&pad.force))
     }
@@ -263,7 +278,7 @@ impl Problem {
     /// A pool row as `g . u <= h`.
     pub fn pool_row(&self, row: PoolRow, params: &SpatialQpParams) -> Row {
         match row {
-            PoolRow::Facet(e, j) => self.friction_row(e, self.pool.facets[j], params.mu),
+            PoolRow::Facet(e, j) => self.friction_row(e, self.pool.facets[j]),
             PoolRow::Direction(e, j) => self.step_row(e, &self.pool.directions[j], params.step_limit_m),
         }
     }
@@ -276,7 +291,7 @@ impl Problem {
         if !self.pool.facets.is_empty() {
             for (e, pad) in self.pads.iter().enumerate() {
                 let (normal, t) = pad.split(&pad.force_after(u));
-                let radius = params.mu * normal;
+                let radius = pad.mu * normal;
                 let worst =
                     self.pool.facets.iter().enumerate().map(|(j, c)| (j, c[0] * t[0] + c[1] * t[1] - radius));
                 if let Some((j, v)) = worst.max_by(|a, b| a.1.total_cmp(&b.1))

@@ -495,8 +495,9 @@ def spatial_study(study: str) -> list[dict[str, Any]]:
     Table I's design, and both again with realistic sensing (kind
     ``"sensing"``; a ``config``'s ``sensing`` is applied around the world by
     `run_trial_in`), ``"tuning"`` the tuning set at each candidate
-    friction coefficient of the controller and, at the controller's own,
-    with realistic sensing. Run each ``config`` in any 3D
+    friction coefficient of the controller, at the controller's own with
+    realistic sensing at each candidate observer gain, and both at each
+    candidate friction recovery. Run each ``config`` in any 3D
     world and make its record with `spatial_record`."""
 def spatial_record(trial: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     """A 3D study trial's record (the line ``study3d`` reads): ``trial`` one
@@ -535,7 +536,9 @@ def run_trial_in(
     pressure across and along each face), ``set_equilibrium(x_eq)``
     ((3n,) float64), ``advance(duration_s) -> dict`` with
     ``normal_force_n`` and ``slip_m`` (steps, n): every physics step's pad
-    normal forces and slip, and optional ``time_s()`` and
+    normal forces and slip, optionally ``q`` (steps, 4): its joint
+    coordinates (a joint past its range between ticks is read from them),
+    and optional ``time_s()`` and
     ``joint_angles()``; the result a `SpatialTrialResult`."""
 def evaluate_in(
     study: Union[dict[str, Any], str],

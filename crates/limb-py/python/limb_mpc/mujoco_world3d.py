@@ -398,17 +398,20 @@ class SpatialMujocoWorld:
     def advance(self, duration_s: float) -> dict:
         """Physics steps of ``dt_s`` for ``duration_s``: each pad's
         impedance ``K (x_eq - x) - D v`` plus its weight on its slides, the
-        servos' targets, MuJoCo; every step's normal forces and slip."""
+        servos' targets, MuJoCo; every step's normal forces, slip and joint
+        coordinates."""
         steps = int(round(float(duration_s) / self._dt))
         if steps < 0:
             raise ConfigError(f"duration_s must be non-negative, got {duration_s}")
         normal, slip = np.zeros((steps, self._n)), np.zeros((steps, self._n))
+        q = np.zeros((steps, len(self._q())))
         for s in range(steps):
             self._step()
             for i in range(self._n):
                 normal[s, i] = self._normal(i, self._last[i])
                 slip[s, i] = self._slip(i)
-        return {"normal_force_n": normal, "slip_m": slip}
+            q[s] = self._q()
+        return {"normal_force_n": normal, "slip_m": slip, "q": q}
 
     def time_s(self) -> float:
         """The world's time, s."""

@@ -1,0 +1,105 @@
+//! What the rules that choose a 3D constant among candidates on the tuning
+//! set share ([`harmed_alike`]): a rule rules out a candidate whose trials
+//! harm, but a trial harmed at every candidate alike (the same trial, run
+//! at each, harmed each time) tells the candidates nothing apart: its harm
+//! is the tuning set's own, shown beside the rule's rows, and each rule
+//! judges the candidates on the rest.
+
+use std::collections::BTreeSet;
+
+use crate::study::{SpatialRecord, SpatialStudyKind, harm};
+
+/// A trial across the candidates' runs: its study and its name.
+pub type TrialId = (SpatialStudyKind, String);
+
+/// The trial a record ran.
+pub fn trial_id(r: &SpatialRecord) -> TrialId {
+    (r.trial.kind, r.trial.name.clone())
+}
+
+/// The trials harmed in every one of `runs` (each candidate's records that
+/// ran): harm no candidate avoids. Empty when fewer than two candidates
+/// ran (one candidate's harm is its own).
+pub fn harmed_alike(runs: &[Vec<&SpatialRecord>]) -> BTreeSet<TrialId> {
+    let ran: Vec<&Vec<&SpatialRecord>> = runs.iter().filter(|r| !r.is_empty()).collect();
+    if ran.len() < 2 {
+        return BTreeSet::new();
+    }
+    let harmed = |run: &Vec<&SpatialRecord>| -> BTreeSet<TrialId> {
+        run.iter().filter(|r| !harm(r).is_empty()).map(|r| trial_id(r)).collect()
+    };
+    let mut alike = harmed(ran[0]);
+    for run in &ran[1..] {
+        let other = harmed(run);
+        alike.retain(|id| other.contains(id));
+    }
+    alike
+}
+
+/// Whether `r` harmed, not counting a trial of `alike`.
+pub fn harmed_unlike(r: &SpatialRecord, alike: &BTreeSet<TrialId>) -> bool {
+    !harm(r).is_empty() && !alike.contains(&trial_id(r))
+}
+
+/// The names of `alike`'s trials, in order.
+pub fn alike_names(alike: &BTreeSet<TrialId>) -> Vec<String> {
+    alike.iter().map(|(_, name)| name.clone()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::SpatialTrialConfig;
+    use crate::study::SpatialStudyTrial;
+    use crate::summary::SpatialTrialSummary;
+
+    /// A tuning trial's record, harmed (2 cm of slip) or not.
+    fn rec(name: &str, harmed: bool) -> SpatialRecord {
+        let summary = SpatialTrialSummary {
+            reached: true,
+            completed: true,
+            lift_s: Some(1.0),
+            return_s: Some(1.0),
+            goal_error_rad: Some(0.0),
+            final_error_rad: Some(0.0),
+            max_normal_force_n: 100.0,
+            min_normal_force_n: Some(50.0),
+            max_slip_m: if harmed { 0.02 } else { 0.001 },
+            contact_lost: false,
+            dropped: false,
+            control_steps: 1,
+            active_set_steps: 1,
+            failed_steps: 0,
+            duration_s: 2.0,
+            safety_stop: None,
+            events: Vec::new(),
+            extremes: Default::default(),
+            joint_range_excess_rad: Some(0.0),
+            refused: false,
+            pyramid: None,
+        };
+        let trial = SpatialStudyTrial {
+            name: name.into(),
+            kind: SpatialStudyKind::Tuning,
+            mass_error: 0.0,
+            config: SpatialTrialConfig::default(),
+        };
+        SpatialRecord { trial, summary, holdable: true, world: None }
+    }
+
+    #[test]
+    fn harm_at_every_candidate_is_alike_and_the_rest_is_each_candidates_own() {
+        let a = [rec("t1", true), rec("t2", true), rec("t3", false)];
+        let b = [rec("t1", true), rec("t2", false), rec("t3", false)];
+        let runs = vec![a.iter().collect::<Vec<_>>(), b.iter().collect()];
+        let alike = harmed_alike(&runs);
+        assert_eq!(alike_names(&alike), vec!["t1".to_string()]);
+        assert!(
+            !harmed_unlike(&a[0], &alike) && harmed_unlike(&a[1], &alike) && !harmed_unlike(&a[2], &alike)
+        );
+        // One candidate alone: its harm is its own.
+        assert!(harmed_alike(&runs[..1]).is_empty());
+        // A candidate that did not run is not a witness.
+        assert_eq!(harmed_alike(&[runs[0].clone(), Vec::new()]).len(), 0);
+    }
+}
