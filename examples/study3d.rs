@@ -617,7 +617,7 @@ fn gain_section(all: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>) -> Vec<
         "## The angle observer's gain".to_string(),
         String::new(),
         format!(
-            "The realistic-sensing trials run with the supervisor's angle observer (`SpatialSupervisor::with_angle_filter`: each measured angle blended with the controller's prediction of it). The rule (`limb_sim3d::tuning::choose_angle_filter`, derived in its module's doc): among the candidates ({}) with no harm in any world that ran them, the one with the most lifts that succeed where their twin with exact readings does, over the worlds; on a tie, the one nearest the raw reading.",
+            "The realistic-sensing trials run with the supervisor's angle observer (`SpatialSupervisor::with_angle_filter`: each measured angle blended with the controller's prediction of it). The rule (`limb_sim3d::tuning::choose_angle_filter`, derived in its module's doc): among the candidates ({}) with no harm in any world that ran them (but harm every candidate shows alike), the one with the most lifts that succeed where their twin with exact readings does, over the worlds; on a tie, the one nearest the raw reading.",
             tuning::ANGLE_FILTER_CANDIDATES.iter().map(|g| gain_name(*g)).collect::<Vec<_>>().join(", ")
         ),
         String::new(),
@@ -667,7 +667,7 @@ fn recovery_section(all: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>) -> 
         "## The friction recovery".to_string(),
         String::new(),
         format!(
-            "A pad whose measured lean is beyond the controller's cone gets, for one step, the cone `mu + (1 - r) (lean - mu)` (`SpatialQpParams::friction_recovery` = r; 1 is Eq. 12 as written, which is infeasible where the step limit cannot bring the pad back at once). The rule (`limb_sim3d::recovery::choose_recovery`, derived in its module's doc): a candidate is admitted in a world when none of its trials there, with readings as they are or with realistic sensing (observer at `ANGLE_FILTER_GAIN`), harms and its succeeded lifts' largest measured lean is at most the pads' friction coefficient ({}) over the safety factor {FRICTION_SAFETY_FACTOR}; among those admitted in every world, the most succeeded trials over the worlds, a tie to the largest r. Candidates: {}.",
+            "A pad whose measured lean is beyond the controller's cone gets, for one step, the cone `mu + (1 - r) (lean - mu)` (`SpatialQpParams::friction_recovery` = r; 1 is Eq. 12 as written, which is infeasible where the step limit cannot bring the pad back at once). The rule (`limb_sim3d::recovery::choose_recovery`, derived in its module's doc): a candidate is admitted in a world when none of its trials there, with readings as they are or with realistic sensing (observer at `ANGLE_FILTER_GAIN`), harms (but harm every candidate shows alike) and its succeeded lifts' largest measured lean is at most the pads' friction coefficient ({}) over the safety factor {FRICTION_SAFETY_FACTOR}; among those admitted in every world, the most succeeded trials over the worlds, a tie to the largest r. Candidates: {}.",
             listed(pads.iter().copied()),
             recovery::RECOVERY_CANDIDATES.iter().map(|r| format!("{r}")).collect::<Vec<_>>().join(", ")
         ),
@@ -723,7 +723,7 @@ fn friction_section(
         "## The controller's friction coefficient".to_string(),
         String::new(),
         format!(
-            "Eq. 12's cone bounds the predicted pad forces; the world's pads lean further (the measured tangential over normal force, the 3D monitor's friction ratio). The rule (`limb_sim3d::friction::choose_mu_across`, derived in its module's doc): the largest candidate `mu` at which, in every world that ran the tuning set, the set has no harm and every succeeded lift's largest measured lean is at most the pads' friction coefficient ({}) over the safety factor {FRICTION_SAFETY_FACTOR}. Candidates: {}. Worlds: {}.",
+            "Eq. 12's cone bounds the predicted pad forces; the world's pads lean further (the measured tangential over normal force, the 3D monitor's friction ratio). The rule (`limb_sim3d::friction::choose_mu_across`, derived in its module's doc): the largest candidate `mu` at which, in every world that ran the tuning set, the set has no harm (but harm every candidate shows alike) and every succeeded lift's largest measured lean is at most the pads' friction coefficient ({}) over the safety factor {FRICTION_SAFETY_FACTOR}. Candidates: {}. Worlds: {}.",
             listed(pads.iter().copied()),
             MU_CANDIDATES.iter().map(|m| format!("{m}")).collect::<Vec<_>>().join(", "),
             match mujoco {
