@@ -529,19 +529,9 @@ fn tuning_report(
     // The sensing section reads the trials at the observer gain the
     // realistic-sensing trials run with; the gain's section reads each
     // candidate's.
-    let at_gain = |rs: &[SpatialRecord]| -> Vec<SpatialRecord> {
-        rs.iter()
-            .filter(|r| {
-                r.trial.config.qp.friction_recovery == FRICTION_RECOVERY
-                    && (r.trial.kind != SpatialStudyKind::Sensing
-                        || r.trial.config.angle_filter_gain == ANGLE_FILTER_GAIN)
-            })
-            .cloned()
-            .collect()
-    };
-    let mujoco_at_gain = mujoco.map(|(m, _)| at_gain(m));
+    let mujoco_at_gain = mujoco.map(|(m, _)| tuning::at_gain(m, ANGLE_FILTER_GAIN));
     md.extend(sensing_section(
-        &at_gain(all),
+        &tuning::at_gain(all, ANGLE_FILTER_GAIN),
         mujoco_at_gain.as_deref(),
         "Every trial of the tuning set at the controller's friction coefficient",
     ));

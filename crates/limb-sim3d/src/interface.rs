@@ -139,15 +139,14 @@ impl World for SpatialWorld {
             ));
         }
         let pads = self.num_pads();
-        let dofs = SpatialWorld::joint_angles(self).len();
-        let mut out = SpatialInterval::with_capacity(pads, dofs, steps as usize);
+        let mut out = SpatialInterval::with_capacity(pads, 4, steps as usize);
         for _ in 0..steps as usize {
             self.step()?;
             for i in 0..pads {
                 out.normal_force_n.push(self.normal_force_n(i));
                 out.slip_m.push(self.slip_m(i));
             }
-            out.joint_angles_rad.extend(SpatialWorld::joint_angles(self).iter());
+            out.joint_angles_rad.extend_from_slice(&self.joint_angles_now());
         }
         Ok(out)
     }

@@ -61,6 +61,20 @@ pub struct GainRow {
     pub harmed_alike: Vec<String>,
 }
 
+/// The records of `records` at the controller's friction recovery whose
+/// realistic-sensing trials ran with the observer at `gain` (the trials with
+/// readings as they are, their twins, all kept).
+pub fn at_gain(records: &[SpatialRecord], gain: Option<f64>) -> Vec<SpatialRecord> {
+    records
+        .iter()
+        .filter(|r| {
+            r.trial.config.qp.friction_recovery == FRICTION_RECOVERY
+                && (r.trial.kind != SpatialStudyKind::Sensing || r.trial.config.angle_filter_gain == gain)
+        })
+        .cloned()
+        .collect()
+}
+
 /// The realistic-sensing records of `rs`.
 fn noisy(rs: &[SpatialRecord]) -> Vec<&SpatialRecord> {
     rs.iter().filter(|r| r.trial.kind == SpatialStudyKind::Sensing).collect()
@@ -71,20 +85,8 @@ fn noisy(rs: &[SpatialRecord]) -> Vec<&SpatialRecord> {
 /// controller's friction recovery (with the twins they are counted
 /// against).
 pub fn gain_rows(records: &[SpatialRecord]) -> Vec<GainRow> {
-    let of: Vec<Vec<SpatialRecord>> = ANGLE_FILTER_CANDIDATES
-        .iter()
-        .map(|&gain| {
-            records
-                .iter()
-                .filter(|r| {
-                    r.trial.config.qp.friction_recovery == FRICTION_RECOVERY
-                        && (r.trial.kind != SpatialStudyKind::Sensing
-                            || r.trial.config.angle_filter_gain == gain)
-                })
-                .cloned()
-                .collect()
-        })
-        .collect();
+    let of: Vec<Vec<SpatialRecord>> =
+        ANGLE_FILTER_CANDIDATES.iter().map(|&gain| at_gain(records, gain)).collect();
     let alike = harmed_alike(&of.iter().map(|rs| noisy(rs)).collect::<Vec<_>>());
     ANGLE_FILTER_CANDIDATES
         .iter()

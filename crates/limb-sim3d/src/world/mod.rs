@@ -242,10 +242,16 @@ impl SpatialWorld {
     /// The joint coordinates now: the hip's z-y-x angles of the thigh
     /// (the pelvis does not turn), the knee's of the shank relative to it.
     pub fn joint_angles(&self) -> Vector {
+        Vector::from_row_slice(&self.joint_angles_now())
+    }
+
+    /// [`Self::joint_angles`] without an allocation (read at every physics
+    /// step of an advance).
+    pub(crate) fn joint_angles_now(&self) -> [f64; 4] {
         let r0 = to_matrix(self.world.bodies[self.links[0]].rotation());
         let r1 = to_matrix(self.world.bodies[self.links[1]].rotation());
         let [a, b, c] = zyx(&r0);
-        Vector::from_row_slice(&[a, b, c, about_z(&(r0.transpose() * r1))])
+        [a, b, c, about_z(&(r0.transpose() * r1))]
     }
 
     /// Each pad's force on the limb at the last step, N (stacked `3n`).
