@@ -14,8 +14,8 @@ use limb_mpc::spatial::{
     SpatialQpParams, SpatialSupervisor, SpatialTick, spatial_holding,
 };
 use limb_mpc::{
-    Command, FollowerParams, Mode, Outcome, Response, SafetyEvent, SafetyEventKind, SafetyParams, Sensor,
-    SensorFault, Task,
+    Command, FollowerParams, Mode, Outcome, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind,
+    SafetyParams, Sensor, SensorFault, Task,
 };
 
 const DT: f64 = 1.0 / 3.0;
@@ -35,8 +35,12 @@ fn qp() -> SpatialQpParams {
 }
 
 /// The held leg's angles, forces and pad centres, and a supervisor of a
-/// lift from there whose effectors begin at the pads.
+/// lift from there whose effectors begin at the pads. The start is stable
+/// for the model's own masses but not at the heavy end of its stated band,
+/// which the supervisor would refuse (spatial_reach.rs): these tests are of
+/// what comes after the start, so that check is off.
 fn setup(safety: SafetyParams) -> (Vector, Vector, Vector, SpatialSupervisor) {
+    let safety = SafetyParams { reachability: ReachabilityPolicy::Off, ..safety };
     let (m, e, k) = leg();
     let q = Vector::from_row_slice(&[0.3, 0.0, 0.0, -0.2]);
     let SpatialHolding::Holdable { forces_n, .. } = spatial_holding(&m, &e, &k, &q, &qp()).unwrap() else {

@@ -131,7 +131,8 @@ impl PySpatialSupervisor {
         Ok(crate::convert::events_to_py(py, sup.events())?)
     }
 
-    /// `"running"`, `"completed"` or `"stopped"`.
+    /// `"running"`, `"completed"`, `"refused"` (before the first command:
+    /// `limb_mpc::spatial::first_unreachable`) or `"stopped"`.
     #[getter]
     fn outcome<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
         let sup = lock(py, "SpatialSupervisor", &self.inner)?;

@@ -64,6 +64,22 @@ def test_the_3d_supervisor_stops_on_unloaded_pads_and_retreats_to_its_start():
     np.testing.assert_allclose(last, start, atol=1e-12)
 
 
+def test_the_3d_supervisor_refuses_pads_too_soft_to_hold_the_start():
+    """At Table I's low stiffness the model's start is unstable on its
+    pads: refused before the first command, as the planar supervisor
+    refuses an unholdable goal, the reason on the first tick."""
+    np = pytest.importorskip("numpy")
+    sup = limb_mpc.SpatialSupervisor({"world": {"effector": {"stiffness_n_per_m": 500.0}}})
+    assert sup.outcome == "refused"
+    start = np.array(sup.x_eq)
+    out = sup.tick(0.0, np.array([0.15, 0.0, 0.0, -0.15]), np.zeros(6), start)
+    assert out["command"] == "done"
+    np.testing.assert_array_equal(np.asarray(out["x_eq"]), start)
+    event = next(e for e in out["events"] if e["kind"] == "unreachable")
+    assert event["response"] == "refuse" and "stability" in event["reason"], event
+    assert limb_mpc.SpatialSupervisor().outcome == "running"
+
+
 def test_the_3d_supervisors_bad_input_names_the_field():
     np = pytest.importorskip("numpy")
     with pytest.raises(limb_mpc.ConfigError, match="holds"):

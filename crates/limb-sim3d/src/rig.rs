@@ -10,7 +10,6 @@ use limb_model::{Matrix, SpatialModel, Vector};
 use limb_mpc::Task;
 use limb_mpc::spatial::{
     SpatialController, SpatialEffectors, SpatialMethod, SpatialMonitor, SpatialQpParams, SpatialSupervisor,
-    spatial_holding,
 };
 
 use crate::error::Sim3dError;
@@ -67,11 +66,6 @@ impl SpatialRig {
         let k = cfg.world.effector.stiffness_n_per_m;
         let stiffness = effectors.shared_stiffness(&vec![k; effectors.num_effectors()])?;
         Ok(Self { patches, effectors, stiffness })
-    }
-
-    /// Whether pad forces inside `qp`'s limits hold the model at `q`.
-    pub fn holdable(&self, q: &Vector, qp: &SpatialQpParams) -> Result<bool, Sim3dError> {
-        Ok(spatial_holding(&self.patches, &self.effectors, &self.stiffness, q, qp)?.is_holdable())
     }
 
     /// A controller of the rig with `qp` (the warm active set).

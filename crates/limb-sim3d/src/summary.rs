@@ -66,9 +66,9 @@ pub struct SpatialTrialSummary {
     /// measured.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub joint_range_excess_rad: Option<f64>,
-    /// The goal was refused before the lift: no pad forces inside the
-    /// controller's limits hold its model there
-    /// (`limb_mpc::spatial::spatial_holding`).
+    /// The task was refused before the lift (the limb never taken): the
+    /// supervisor found its start or its goal one the limb cannot rest at
+    /// (`limb_mpc::spatial::first_unreachable`; the reason is its event).
     pub refused: bool,
     /// The sampled pyramid against the controller's cones, step by step
     /// (when `compare_pyramid_facets` asks for it).

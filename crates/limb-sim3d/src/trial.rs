@@ -96,7 +96,9 @@ pub fn run_spatial_trial(cfg: &SpatialTrialConfig) -> Result<SpatialTrialSummary
 }
 
 /// Run one trial in `world`, its limb placed on its pads at the start:
-/// refuse a goal the controller's model cannot be held at; settle, lift to
+/// the supervisor refuses a task whose start or goal the limb cannot rest
+/// at (`limb_mpc::spatial::first_unreachable`; the trial then ends at its
+/// first tick, the limb never taken); settle, lift to
 /// the goal, hold, return, every tick through `SpatialSupervisor`; on a
 /// safety event (the monitor's, a move that stalls, the solver failing) its
 /// response (a hold, the retreat), then the effectors held and the end.
@@ -109,10 +111,8 @@ pub fn run_spatial_trial_in<W: World>(
     mut world: W,
 ) -> Result<SpatialTrialSummary, Sim3dError> {
     check(cfg)?;
-    let goal = Vector::from_column_slice(&cfg.q_goal_rad);
     let x_eq = world.sense()?.x_eq;
     let rig = SpatialRig::of(cfg)?;
-    let holdable = rig.holdable(&goal, &cfg.qp)?;
     let pyramid = match cfg.compare_pyramid_facets {
         Some(facets) => {
             let qp = SpatialQpParams { friction: SpatialFriction::Pyramid { facets }, ..cfg.qp.clone() };
@@ -121,8 +121,10 @@ pub fn run_spatial_trial_in<W: World>(
         None => None,
     };
     let supervisor = rig.supervisor(cfg, x_eq.clone())?;
-    world.advance(cfg.settle_s)?;
-    let parts = Parts { rig, supervisor, pyramid, x_eq, holdable };
+    if *supervisor.outcome() != Outcome::Refused {
+        world.advance(cfg.settle_s)?;
+    }
+    let parts = Parts { rig, supervisor, pyramid, x_eq };
     match &cfg.sensing {
         Some(sensing) => lift(cfg, WithSensorErrors::new(world, sensing)?, parts),
         None => lift(cfg, world, parts),
@@ -130,14 +132,12 @@ pub fn run_spatial_trial_in<W: World>(
 }
 
 /// What the lift starts with: the controller's side, the supervisor, the
-/// pyramid's controller when compared, the equilibrium positions, whether
-/// the goal is holdable.
+/// pyramid's controller when compared, the equilibrium positions.
 struct Parts {
     rig: SpatialRig,
     supervisor: limb_mpc::spatial::SpatialSupervisor,
     pyramid: Option<limb_mpc::spatial::SpatialController>,
     x_eq: Vector,
-    holdable: bool,
 }
 
 /// The trial from the settled start on (the goal refused, or lifted, held
@@ -147,7 +147,7 @@ fn lift<W: World>(
     mut world: W,
     parts: Parts,
 ) -> Result<SpatialTrialSummary, Sim3dError> {
-    let Parts { rig, mut supervisor, mut pyramid, mut x_eq, holdable } = parts;
+    let Parts { rig, mut supervisor, mut pyramid, mut x_eq } = parts;
     let n = SpatialModel::leg().num_contacts();
     let k = cfg.world.effector.stiffness_n_per_m;
     let start = Vector::from_column_slice(&cfg.q_start_rad);
@@ -178,10 +178,6 @@ fn lift<W: World>(
         refused: false,
         pyramid: cfg.compare_pyramid_facets.map(|_| ConeComparison::default()),
     };
-    if !holdable {
-        s.refused = true;
-        return Ok(s);
-    }
     let mut low = vec![0usize; n];
     let (mut phase, mut phase_start) = (0usize, t0);
     // A bound on the whole trial, however the supervisor's responses go:
@@ -230,11 +226,11 @@ fn lift<W: World>(
             (phase, phase_start) = (cmd.phase, sensed.t_s);
         }
         if tick.command.is_done() {
-            if *supervisor.outcome() == Outcome::Completed {
-                s.completed = true;
-            } else {
+            match supervisor.outcome() {
+                Outcome::Completed => s.completed = true,
+                Outcome::Refused => s.refused = true,
                 // Stopped: the effectors stay where the retreat left them.
-                advance(&mut world, cfg.hold_after_stop_s, &cfg.qp.joint_limits_rad, &mut s, &mut low)?;
+                _ => advance(&mut world, cfg.hold_after_stop_s, &cfg.qp.joint_limits_rad, &mut s, &mut low)?,
             }
             break;
         }

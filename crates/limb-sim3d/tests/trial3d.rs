@@ -120,6 +120,25 @@ fn bad_input_is_an_error_naming_the_field() {
 }
 
 #[test]
+fn pads_too_soft_to_hold_the_start_stably_are_refused_before_the_leg_is_taken() {
+    // Table I's low stiffness: at 500 N/m the model's start is unstable
+    // (limb_mpc's spatial_reach.rs computes it); the supervisor refuses
+    // the task before its first command and the trial ends at its first
+    // tick, the world not advanced.
+    let mut soft = SpatialTrialConfig::default();
+    soft.world.effector.stiffness_n_per_m = 500.0;
+    let s = run_spatial_trial(&soft).unwrap();
+    assert!(s.refused && !s.reached && s.control_steps == 0 && s.duration_s == 0.0, "{s:#?}");
+    let Some(limb_mpc::SafetyEventKind::Unreachable(u)) = &s.safety_stop else { panic!("{s:#?}") };
+    assert!(
+        matches!(u.reason, limb_mpc::UnreachableReason::Stability { best_tried_nm_per_rad } if best_tried_nm_per_rad < 0.0)
+            && u.pose_rad == soft.q_start_rad,
+        "{u:?}"
+    );
+    assert_eq!(s.events.len(), 1, "{:?}", s.events);
+}
+
+#[test]
 fn a_goal_no_forces_can_hold_is_refused_and_a_tripped_check_stops_the_lift() {
     // The thigh pad must carry more than 40 N anywhere near the goal.
     let mut weak = SpatialTrialConfig::default();

@@ -150,6 +150,21 @@ impl SpatialController {
         &self.params
     }
 
+    /// Its model of the limb.
+    pub fn model(&self) -> &SpatialModel {
+        &self.model
+    }
+
+    /// Which contact points each effector holds.
+    pub fn effectors(&self) -> &SpatialEffectors {
+        &self.effectors
+    }
+
+    /// The points' stiffness (`3n x 3n`, N/m).
+    pub fn stiffness(&self) -> &Matrix {
+        &self.stiffness
+    }
+
     /// How many effectors it commands.
     pub fn num_effectors(&self) -> usize {
         self.effectors.num_effectors()

@@ -34,7 +34,8 @@
 //! its external-moment check),
 //! [`supervisor`] (the responses to their events: hold, retreat),
 //! [`readings`] (what the controller reads, from a robot's measurements),
-//! [`holding`] (whether a pose can be held at all).
+//! [`holding`] (whether a pose can be held at all), [`reach`] (whether a
+//! task may begin: its start and goals held, stably).
 
 pub mod controller;
 pub mod directions;
@@ -42,6 +43,7 @@ pub mod effectors;
 pub mod holding;
 pub mod monitor;
 pub mod params;
+pub mod reach;
 pub mod readings;
 pub mod supervisor;
 
@@ -61,6 +63,7 @@ pub use effectors::SpatialEffectors;
 pub use holding::{SpatialHolding, spatial_holding};
 pub use monitor::{SpatialMonitor, SpatialReading, SpatialReadings};
 pub use params::{SpatialFriction, SpatialQpParams, SpatialStepLimit};
+pub use reach::first_unreachable;
 pub use readings::{patch_forces, pending_settling_m};
 pub use supervisor::{SpatialMeasurement, SpatialSupervisor, SpatialTick};
 

@@ -336,7 +336,9 @@ class SpatialSupervisor:
         ``limb_sim3d::spec::ANGLE_FILTER_GAIN``; ``safety.sensor_noise``
         tells the checks the sensors' spread); `x_eq` the effectors'
         equilibrium positions at the start (stacked 3 per pad, m), by
-        default those that hold the model at the start."""
+        default those that hold the model at the start. A task whose start
+        or goal the leg cannot rest at is refused here (``outcome``
+        ``"refused"``, the reason on the first tick's events)."""
         ...
     def tick(
         self,
@@ -370,7 +372,9 @@ class SpatialSupervisor:
         """Every event so far."""
     @property
     def outcome(self) -> str:
-        """``"running"``, ``"completed"`` or ``"stopped"``."""
+        """``"running"``, ``"completed"``, ``"refused"`` (before the first
+        command: a start or goal the leg cannot rest at, stably; the start
+        over the model's stated mass uncertainty) or ``"stopped"``."""
     @property
     def readings(self) -> dict[str, Any]:
         """What the checks read on the last sane tick: ``mismatch_rad``,

@@ -18,18 +18,23 @@
 //!   [`SafetyParams::sensor_recovery_ticks`] sane readings in a row, then
 //!   the retreat.
 //!
-//! With [`SafetyParams::enforce`] off the events are reported and nothing
-//! acts.
+//! Before its first command it refuses a task whose start or goals the
+//! limb cannot rest at ([`first_unreachable`], by
+//! [`SafetyParams::reachability`]: `refuse`, or `off`; the 3D check tests
+//! the poses a task rests at, not the path between them, so it has no
+//! `go_as_far_as_reachable`). With [`SafetyParams::enforce`] off the events
+//! are reported and nothing acts.
 
 use limb_model::spatial::DIM3;
 
 use super::controller::SpatialController;
 use super::monitor::{SpatialMonitor, SpatialReading, SpatialReadings};
+use super::reach::first_unreachable;
 use super::{ProgressCheck, SpatialStep};
 use crate::Vector;
 use crate::controller::QpSolverUsed;
 use crate::error::MpcError;
-use crate::safety::{Prediction, SafetyEvent, SafetyEventKind, SafetyParams};
+use crate::safety::{Prediction, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyParams};
 use crate::supervisor::{Command, Mode, Outcome};
 use crate::trajectory::{Task, TaskCommand};
 
@@ -124,12 +129,19 @@ pub struct SpatialSupervisor {
     phase: Option<(Mode, usize)>,
     /// Gain of the angle observer, when on ([`Self::with_angle_filter`]).
     angle_filter_gain: Option<f64>,
+    /// The refusal found before the first command, reported on the first
+    /// tick.
+    pending: Option<SafetyEventKind>,
 }
 
 impl SpatialSupervisor {
     /// Supervise `task` with `controller`, checked by `monitor` (whose
     /// [`SafetyParams`] the responses follow), the effectors' equilibrium
-    /// positions at `x_eq_m` (stacked `3E`, m) when it begins.
+    /// positions at `x_eq_m` (stacked `3E`, m) when it begins. A task the
+    /// limb cannot rest at is refused here ([`Outcome::Refused`], its
+    /// [`SafetyEventKind::Unreachable`] on the first tick); the policy
+    /// `go_as_far_as_reachable` is an error naming
+    /// `safety.reachability` (see the module docs).
     pub fn new(
         controller: SpatialController,
         monitor: SpatialMonitor,
@@ -148,14 +160,34 @@ impl SpatialSupervisor {
             });
         }
         let params = monitor.params().clone();
+        let pending = match params.reachability {
+            ReachabilityPolicy::Off => None,
+            ReachabilityPolicy::GoAsFarAsReachable => {
+                return Err(MpcError::InvalidParameter {
+                    field: "safety.reachability".into(),
+                    reason:
+                        "the 3D supervisor tests the poses a task rests at, not its path: use refuse or off"
+                            .into(),
+                });
+            }
+            ReachabilityPolicy::Refuse if params.enforce => {
+                first_unreachable(&controller, &task, &params)?.map(SafetyEventKind::Unreachable)
+            }
+            ReachabilityPolicy::Refuse => None,
+        };
+        let (state, outcome) = if pending.is_some() {
+            (State::Done, Outcome::Refused)
+        } else {
+            (State::Running, Outcome::Running)
+        };
         Ok(Self {
             controller,
             monitor,
             task,
             params,
             progress: ProgressCheck::default(),
-            state: State::Running,
-            outcome: Outcome::Running,
+            state,
+            outcome,
             path: vec![x_eq_m.clone()],
             commanded: x_eq_m,
             predicted_q: None,
@@ -164,6 +196,7 @@ impl SpatialSupervisor {
             events: Vec::new(),
             phase: None,
             angle_filter_gain: None,
+            pending,
         })
     }
 
@@ -230,6 +263,9 @@ impl SpatialSupervisor {
         let kinds = self.monitor.check(reading)?;
         let sane = !kinds.iter().any(|k| matches!(k, SafetyEventKind::Sensor { .. }));
         let mut events = Vec::new();
+        if let Some(kind) = self.pending.take() {
+            events.push(SafetyEvent { t_s: m.t_s, kind, response: Response::Refuse });
+        }
         for kind in kinds {
             let response = self.transition(kind.response(), m.t_s);
             events.push(SafetyEvent { t_s: m.t_s, kind, response });
