@@ -131,7 +131,22 @@ fn ending(r: &SpatialRecord) -> String {
         return format!("harm: {}", harms.iter().map(|h| h.name()).collect::<Vec<_>>().join(", "));
     }
     if s.refused {
-        return "refused".into();
+        // Which pose and why, from the supervisor's refusal.
+        return match &s.safety_stop {
+            Some(limb_mpc::SafetyEventKind::Unreachable(u)) => {
+                let pose = if u.last_reachable_rad.is_none() { "start" } else { "goal" };
+                let why = match &u.reason {
+                    limb_mpc::UnreachableReason::Stability { .. } => "unstable",
+                    limb_mpc::UnreachableReason::JointLimit { .. } => "out of range",
+                    limb_mpc::UnreachableReason::FrictionCone => "beyond the cones",
+                    limb_mpc::UnreachableReason::NormalBounds | limb_mpc::UnreachableReason::NoSupport => {
+                        "beyond the normal bounds"
+                    }
+                };
+                format!("refused: {pose} {why}")
+            }
+            _ => "refused".into(),
+        };
     }
     if let Some(e) = &s.safety_stop {
         return format!("safety stop: {}", e.name());
@@ -208,13 +223,12 @@ fn report(
     for r in &goals {
         let s = &r.summary;
         md.push(format!(
-            "| {:?} | {} | {} | {} | {:.1} | {:.2} |",
+            "| {:?} | {} | {} | {} | {} |",
             r.trial.config.q_goal_rad,
             if r.holdable { "yes" } else { "no" },
             ending(r),
             opt(s.lift_s),
-            s.max_normal_force_n,
-            100.0 * s.max_slip_m
+            measured(s)
         ));
     }
     md.extend([
@@ -234,14 +248,13 @@ fn report(
     for r in &table {
         let s = &r.summary;
         md.push(format!(
-            "| {} | {} | {} | {} | {} | {:.1} | {:.2} |",
+            "| {} | {} | {} | {} | {} | {} |",
             r.trial.name,
             if r.holdable { "yes" } else { "no" },
             ending(r),
             opt(s.lift_s),
             s.goal_error_rad.map_or("-".to_string(), |v| format!("{v:.4}")),
-            s.max_normal_force_n,
-            100.0 * s.max_slip_m
+            measured(s)
         ));
     }
     md.extend(pyramid_section(&goals));
@@ -325,12 +338,11 @@ fn sensing_section(records: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>, 
             continue;
         }
         md.push(format!(
-            "| {} | {} | {} | {:.1} | {:.2} |",
+            "| {} | {} | {} | {} |",
             perfect.trial.name,
             ending(perfect),
             ending(noisy),
-            noisy.summary.max_normal_force_n,
-            100.0 * noisy.summary.max_slip_m
+            measured(&noisy.summary)
         ));
     }
     md.push(String::new());
@@ -378,14 +390,7 @@ fn mujoco_section(rapier: &[SpatialRecord], mujoco: &[SpatialRecord], path: &std
     ]);
     for r in rapier.iter().filter(|r| r.trial.kind != SpatialStudyKind::Tuning) {
         let Some(m) = mujoco.iter().find(|m| m.trial.name == r.trial.name) else { continue };
-        md.push(format!(
-            "| {} | {} | {} | {:.1} | {:.2} |",
-            r.trial.name,
-            ending(r),
-            ending(m),
-            m.summary.max_normal_force_n,
-            100.0 * m.summary.max_slip_m
-        ));
+        md.push(format!("| {} | {} | {} | {} |", r.trial.name, ending(r), ending(m), measured(&m.summary)));
     }
     md.push(String::new());
     md
@@ -514,15 +519,14 @@ fn tuning_report(
     for r in records {
         let c = &r.trial.config;
         md.push(format!(
-            "| {} | {:?} | {} | {:.2} | {} | {} | {:.1} | {:.2} |",
+            "| {} | {:?} | {} | {:.2} | {} | {} | {} |",
             r.trial.name,
             c.q_goal_rad,
             c.world.effector.stiffness_n_per_m,
             1.0 + r.trial.mass_error,
             if r.holdable { "yes" } else { "no" },
             ending(r),
-            r.summary.max_normal_force_n,
-            100.0 * r.summary.max_slip_m
+            measured(&r.summary)
         ));
     }
     md.extend(extremes_section(records));
@@ -586,6 +590,16 @@ fn push_alike<'a>(
             "Harmed at every candidate alike, so left out of the rows' harm (`limb_sim3d::candidates`: the tuning set's own harm, which no candidate avoids): {}.",
             parts.join("; ")
         ));
+    }
+}
+
+/// A trial's peak normal force (N) and largest slip (cm) as two table
+/// cells; none for a refused trial, whose limb was never taken.
+fn measured(s: &limb_sim3d::SpatialTrialSummary) -> String {
+    if s.refused {
+        "- | -".to_string()
+    } else {
+        format!("{:.1} | {:.2}", s.max_normal_force_n, 100.0 * s.max_slip_m)
     }
 }
 

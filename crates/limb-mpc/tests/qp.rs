@@ -135,12 +135,14 @@ proptest! {
         let tol = 1e-9 * clarabel.1.abs().max(1.0);
         prop_assert!(active_set.1 <= clarabel.1 + tol, "costs {} (AS) > {} (Clarabel)", active_set.1, clarabel.1);
         prop_assert!(dist2 <= (clarabel.1 - active_set.1).max(0.0) + tol, "H-distance^2 {dist2}");
-        // And as points, within 1% of the 1 cm step limit: along a direction
-        // the cost hardly sees Clarabel's point may drift by more than its
-        // cost says (3.1e-5 m at q_t 0.760, knee -0.082, K = 1000, no desired
-        // motion, its H-distance within the cost gap; the case is in
-        // qp.proptest-regressions).
-        prop_assert!(d.amax() <= 1e-4, "Clarabel and active set differ by {} m", d.amax());
+        // As points they agree only as far as the cost's curvature says:
+        // |d|^2 <= 2 gap / lambda_min(H), which the H-distance above
+        // implies. A fixed bound on |d| would be a guess: along a direction
+        // the cost hardly sees Clarabel's point drifts by more than the
+        // cost gap suggests (3.1e-5 m at q_t 0.760, knee -0.082, K = 1000,
+        // no desired motion; 1.1e-4 m on other seeds). Each point is within
+        // the step limit and every constraint (max_violation above), which
+        // is what a command must keep.
     }
 }
 

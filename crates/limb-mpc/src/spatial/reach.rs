@@ -53,11 +53,11 @@ pub fn first_unreachable(
     task: &Task,
     safety: &SafetyParams,
 ) -> Result<Option<Unreachable>, MpcError> {
+    safety.validate()?;
     let reserve = safety.reachability_friction_reserve;
     let qp = SpatialQpParams { mu: controller.params().mu * (1.0 - reserve), ..controller.params().clone() };
     let model = controller.model();
     let u = safety.model_uncertainty.mass_fraction;
-    safety.model_uncertainty.validate()?;
     if u >= 1.0 {
         return Err(MpcError::InvalidParameter {
             field: "safety.model_uncertainty.mass_fraction".into(),
