@@ -155,10 +155,14 @@ pub(crate) fn check(cfg: &SpatialTrialConfig) -> Result<(), Sim3dError> {
     if let Some(s) = &cfg.sensing {
         s.validate()?;
     }
+    // The supervisor's own check, as a configuration error.
     if let Some(g) = cfg.angle_filter_gain
-        && !(g > 0.0 && g <= 1.0)
+        && let Err(e) = limb_mpc::spatial::SpatialSupervisor::check_angle_filter_gain(g)
     {
-        return Err(config_err("angle_filter_gain", format!("must be in (0, 1], got {g}")));
+        return Err(match e {
+            limb_mpc::MpcError::InvalidParameter { field, reason } => config_err(&field, reason),
+            other => other.into(),
+        });
     }
     for (field, v) in [
         ("hold_s", cfg.hold_s),

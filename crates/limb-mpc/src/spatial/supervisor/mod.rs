@@ -209,14 +209,23 @@ impl SpatialSupervisor {
     /// an insane reading) the raw angles are used; the safety checks always
     /// read the raw measurement.
     pub fn with_angle_filter(mut self, gain: f64) -> Result<Self, MpcError> {
-        if !(gain > 0.0 && gain <= 1.0) {
-            return Err(MpcError::InvalidParameter {
-                field: "angle_filter_gain".into(),
-                reason: format!("must be in (0, 1], got {gain}"),
-            });
-        }
+        Self::check_angle_filter_gain(gain)?;
         self.angle_filter_gain = Some(gain);
         Ok(self)
+    }
+
+    /// Whether `gain` is an angle observer's gain
+    /// ([`Self::with_angle_filter`]): in (0, 1], or the error naming
+    /// `angle_filter_gain`.
+    pub fn check_angle_filter_gain(gain: f64) -> Result<(), MpcError> {
+        if gain > 0.0 && gain <= 1.0 {
+            Ok(())
+        } else {
+            Err(MpcError::InvalidParameter {
+                field: "angle_filter_gain".into(),
+                reason: format!("must be in (0, 1], got {gain}"),
+            })
+        }
     }
 
     /// How the task ended, or that it is still running.
