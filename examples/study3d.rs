@@ -546,8 +546,6 @@ fn tuning_report(
     md.join("\n")
 }
 
-/// The friction rule's input and choice (`limb_sim3d::friction`): each
-/// candidate's outcome on the tuning set, and the candidate the rule takes.
 /// The worlds whose tuning records are there, by name: Rapier's, and
 /// MuJoCo's when given.
 fn worlds_of<'a>(
@@ -715,6 +713,8 @@ fn recovery_section(all: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>) -> 
     md
 }
 
+/// The friction rule's input and choice (`limb_sim3d::friction`): each
+/// candidate's outcome on the tuning set, and the candidate the rule takes.
 fn friction_section(
     all: &[SpatialRecord],
     mujoco: Option<(&[SpatialRecord], &std::path::Path)>,

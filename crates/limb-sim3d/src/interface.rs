@@ -12,7 +12,7 @@
 use limb_model::Vector;
 
 use crate::error::{Sim3dError, config_err};
-use crate::world::{SpatialSensed, SpatialWorld};
+use crate::world::{JOINT_COORDINATES, SpatialSensed, SpatialWorld};
 
 /// What happened between two controller ticks, step by step at the
 /// world's own rate: each physics step's truth about the pads, what the
@@ -139,7 +139,7 @@ impl World for SpatialWorld {
             ));
         }
         let pads = self.num_pads();
-        let mut out = SpatialInterval::with_capacity(pads, 4, steps as usize);
+        let mut out = SpatialInterval::with_capacity(pads, JOINT_COORDINATES, steps as usize);
         for _ in 0..steps as usize {
             self.step()?;
             for i in 0..pads {

@@ -51,6 +51,10 @@ const G_PAD: Group = Group::GROUP_3;
 /// link's radius, thick enough for the contact solver.
 pub const SLAB_THICKNESS_M: f64 = 0.01;
 
+/// The world's leg's joint coordinates (`SpatialModel::leg()`'s: the hip's
+/// three, the knee), the length of [`SpatialWorld::joint_angles`].
+pub(crate) const JOINT_COORDINATES: usize = 4;
+
 /// One pad: its body, the link it holds, its rotation relative to that
 /// link, and what the impedance and the contact did at the last step.
 #[derive(Debug, Clone)]
@@ -247,7 +251,7 @@ impl SpatialWorld {
 
     /// [`Self::joint_angles`] without an allocation (read at every physics
     /// step of an advance).
-    pub(crate) fn joint_angles_now(&self) -> [f64; 4] {
+    pub(crate) fn joint_angles_now(&self) -> [f64; JOINT_COORDINATES] {
         let r0 = to_matrix(self.world.bodies[self.links[0]].rotation());
         let r1 = to_matrix(self.world.bodies[self.links[1]].rotation());
         let [a, b, c] = zyx(&r0);
@@ -328,5 +332,15 @@ impl SpatialWorld {
             contact_m: contact,
             x_eq,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_worlds_joint_coordinates_are_the_models() {
+        assert_eq!(limb_model::SpatialModel::leg().num_dofs(), JOINT_COORDINATES);
     }
 }
