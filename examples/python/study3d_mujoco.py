@@ -12,13 +12,16 @@ Records: ``out/study3d/mujoco-records.jsonl`` and
 ``out/study3d/mujoco-tuning.jsonl`` (``--out`` sets the folder); each line
 also carries the world's fingerprint. Trials run in parallel processes
 (``--processes``, default one per core); each finished trial's record is
-appended at once to a ``.partial`` file beside the records, from which a
-run stopped part way resumes (the trials already recorded there, by their
-trial and world, are not run again); the records file is written whole,
+appended at once to a ``.partial`` file beside the records, named for
+this build of the extension (a hash of its binary), from which a run
+stopped part way resumes (the trials already recorded there, by their
+trial and world, are not run again; a partial file of another build is
+removed, its trials ran other code); the records file is written whole,
 in the study's order, at the end.
 """
 
 import argparse
+import hashlib
 import json
 import multiprocessing
 import os
@@ -32,6 +35,12 @@ try:
     from limb_mpc import mujoco_world3d
 except ImportError:  # the optional extra
     sys.exit("MuJoCo is needed: pip install './crates/limb-py[mujoco]'")
+
+
+def build() -> str:
+    """This build of the extension: a hash of its binary, which any change
+    of the controller, the supervisor or the trial changes."""
+    return hashlib.sha256(pathlib.Path(limb_mpc._core.__file__).read_bytes()).hexdigest()[:16]
 
 
 def run_one(trial: dict) -> str:
@@ -75,7 +84,10 @@ def main() -> None:
     trials = limb_mpc.spatial_study("tuning" if args.tuning else "reported")
     out = pathlib.Path(args.out) / ("mujoco-tuning.jsonl" if args.tuning else "mujoco-records.jsonl")
     out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_suffix(".jsonl.partial")
+    partial = out.with_suffix(f".jsonl.{build()}.partial")
+    for stale in out.parent.glob(out.name + ".*.partial"):
+        if stale != partial:
+            stale.unlink()
     done = recorded(partial)
     todo = [t for t in trials if key(t) not in done]
     t0 = time.time()
