@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
+use limb::sim3d::records::{read_records, records_if_any};
 use limb::sim3d::report;
-use limb::sim3d::study::{read_records, records_if_any};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 

@@ -170,7 +170,9 @@ impl From<Error> for PyErr {
                 limb_sim3d::Sim3dError::Config { .. } => (Exc::Config, e.to_string()),
                 limb_sim3d::Sim3dError::Model(m) => (model_class(m), e.to_string()),
                 limb_sim3d::Sim3dError::Controller(c) => (mpc_class(c), e.to_string()),
-                limb_sim3d::Sim3dError::Simulation(_) => (Exc::Simulation, e.to_string()),
+                limb_sim3d::Sim3dError::Simulation(_) | limb_sim3d::Sim3dError::OtherBuild { .. } => {
+                    (Exc::Simulation, e.to_string())
+                }
             },
             Error::Sim(e) => match &e {
                 S::Parse(p) if p.kind == ParseErrorKind::WrongType => {

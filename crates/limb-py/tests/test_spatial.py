@@ -280,6 +280,9 @@ def test_the_3d_studies_trials_and_records_come_from_the_extension():
     r = limb_mpc.run_trial(trial["config"], limb="leg3d")
     record = limb_mpc.spatial_record(trial, r.summary)
     assert record["trial"] == trial and record["summary"] == r.summary and record["holdable"] is True
+    # Stamped with the build of the 3D code, which a report checks.
+    version, _, source_hash = record["build"].partition("+")
+    assert version and len(source_hash) == 16
     with pytest.raises(limb_mpc.ConfigError, match="study"):
         limb_mpc.spatial_study("grid")
     with pytest.raises(limb_mpc.LimbError):

@@ -84,7 +84,7 @@ mod tests {
             mass_error: 0.0,
             config: SpatialTrialConfig::default(),
         };
-        SpatialRecord { trial, summary, holdable: true, world: None }
+        SpatialRecord { trial, summary, holdable: true, world: None, build: String::new() }
     }
 
     #[test]

@@ -18,6 +18,22 @@ pub enum Sim3dError {
     /// The world reached a state the simulator cannot continue from.
     #[error("simulation failed: {0}")]
     Simulation(String),
+    /// A records file holds a record another build ran (its code differs
+    /// from this build's), which a report must not read as this build's.
+    #[error(
+        "{path}: the record of {trial} was run by build {found:?}, this is build {build}: run the study again before reporting it"
+    )]
+    OtherBuild {
+        /// The records file.
+        path: String,
+        /// The first trial of another build.
+        trial: String,
+        /// The build that ran it (empty: a record from before records
+        /// carried their build).
+        found: String,
+        /// This build ([`crate::records::FINGERPRINT`]).
+        build: String,
+    },
     /// The limb model rejected something.
     #[error(transparent)]
     Model(#[from] ModelError),

@@ -21,6 +21,8 @@
 //! - [`summary`]: what a trial measured, [`SpatialTrialSummary`].
 //! - [`study`]: the 3D goal grid and Table I's design, a trial's
 //!   [`study::SpatialRecord`] and the evaluation's criteria on it.
+//! - [`records`]: the studies' records on disk, each stamped with the build
+//!   that ran it, read for a report only when all are of this build.
 //! - [`twins`]: a realistic-sensing trial against its twin with exact
 //!   readings, and their counts.
 //! - [`report`]: the 3D studies' section of the results page.
@@ -39,6 +41,7 @@ pub mod config;
 pub mod error;
 pub mod friction;
 pub mod interface;
+pub mod records;
 pub mod recovery;
 pub mod report;
 pub mod rig;

@@ -37,10 +37,11 @@ pub fn section(
          on the spatial leg (hip flexion, abduction and rotation, the knee) in the Rapier 3D world \
          (`crates/limb-sim3d`), each pad a two-point patch, supervised by `SpatialSupervisor` (the 3D checks of `SpatialMonitor`, \
          the stall and time-out rules, the solver's failures; a hold, then the retreat along the commanded path). Counted \
-         from the {} records in `{}` (`cargo run --release --example study3d -- --doc docs/results_3d.md`); \
+         from the {} records in `{}`, of build `{}` (`cargo run --release --example study3d -- --doc docs/results_3d.md`); \
          every trial, the setting and the criteria are on docs/results_3d.md.\n",
         records.len(),
-        records_path.display()
+        records_path.display(),
+        crate::records::FINGERPRINT
     );
     md.push_str("| study | trials | succeeded | trials with harm |\n| --- | --- | --- | --- |\n");
     let _ = writeln!(

@@ -223,6 +223,11 @@ pub struct SpatialRecord {
     /// that world's fingerprint (e.g. `limb_mpc.mujoco_world3d`'s).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub world: Option<String>,
+    /// The build that ran it ([`crate::records::FINGERPRINT`]; empty in a
+    /// record written before records carried it), by which a report
+    /// refuses records of other code.
+    #[serde(default)]
+    pub build: String,
 }
 
 /// What harmed the leg in a trial (empty: nothing), by the planar
@@ -359,7 +364,13 @@ pub fn run(trial: &SpatialStudyTrial) -> Result<SpatialRecord, Sim3dError> {
 /// `run_spatial_trial_in`) measured `summary`.
 pub fn record(trial: &SpatialStudyTrial, summary: SpatialTrialSummary) -> Result<SpatialRecord, Sim3dError> {
     let holdable = holdable_for_true_leg(&trial.config)?;
-    Ok(SpatialRecord { trial: trial.clone(), summary, holdable, world: None })
+    Ok(SpatialRecord {
+        trial: trial.clone(),
+        summary,
+        holdable,
+        world: None,
+        build: crate::records::FINGERPRINT.to_string(),
+    })
 }
 
 /// The paper's three stiffness settings as the 3D studies take them:
@@ -369,44 +380,5 @@ pub fn paper_stiffness() -> Vec<(&'static str, f64, f64)> {
     [("low", Stiffness::Low), ("medium", Stiffness::Medium), ("high", Stiffness::High)]
         .iter()
         .map(|&(n, s)| (n, s.values().0, s.values().1))
-        .collect()
-}
-
-/// Write `records` to `path`, one JSON object per line, through a
-/// temporary file renamed over it (a reader never sees half a file).
-pub fn write_records(path: &std::path::Path, records: &[SpatialRecord]) -> Result<(), Sim3dError> {
-    let io = |e: std::io::Error| Sim3dError::Simulation(format!("{}: {e}", path.display()));
-    let mut text = String::new();
-    for r in records {
-        let line = serde_json::to_string(r)
-            .map_err(|e| Sim3dError::Simulation(format!("record {}: {e}", r.trial.name)))?;
-        text.push_str(&line);
-        text.push('\n');
-    }
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(io)?;
-    }
-    let tmp = path.with_extension("jsonl.tmp");
-    std::fs::write(&tmp, text).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
-}
-
-/// The records of `path` when the file is there (a study not run yet:
-/// none), [`read_records`] otherwise.
-pub fn records_if_any(path: &std::path::Path) -> Result<Option<Vec<SpatialRecord>>, Sim3dError> {
-    path.exists().then(|| read_records(path)).transpose()
-}
-
-/// The records of `path` ([`write_records`]'s format).
-pub fn read_records(path: &std::path::Path) -> Result<Vec<SpatialRecord>, Sim3dError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Sim3dError::Simulation(format!("{}: {e}", path.display())))?;
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| {
-            serde_json::from_str(l)
-                .map_err(|e| Sim3dError::Simulation(format!("{} line {}: {e}", path.display(), i + 1)))
-        })
         .collect()
 }

@@ -506,8 +506,10 @@ def spatial_study(study: str) -> list[dict[str, Any]]:
 def spatial_record(trial: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     """A 3D study trial's record (the line ``study3d`` reads): ``trial`` one
     of `spatial_study`'s, ``summary`` what its run measured (a
-    `SpatialTrialResult`'s ``summary``), and ``holdable``: whether the
-    world's true leg can be held at its goal."""
+    `SpatialTrialResult`'s ``summary``), ``holdable``: whether the
+    world's true leg can be held at its goal, and ``build``: the build of
+    the 3D code that made it (``limb_sim3d::records::FINGERPRINT``; a
+    report refuses records of another build)."""
 def run_trial_in(
     world: Any,
     config: Union[None, dict[str, Any], str] = None,

@@ -1,0 +1,85 @@
+//! The 3D records carry the build that ran them, and a report reads only
+//! this build's.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use std::path::PathBuf;
+
+use limb_sim3d::Sim3dError;
+use limb_sim3d::records::{FINGERPRINT, read_any_build, read_records, records_if_any, write_records};
+use limb_sim3d::study;
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("limb-sim3d-records-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir.join("records.jsonl")
+}
+
+/// A record quickly made: Table I's lowest stiffness, refused at its first
+/// tick (the limb never taken).
+fn a_record() -> study::SpatialRecord {
+    let trial = study::reported().into_iter().find(|t| t.name == "g1-klow-m1.00").unwrap();
+    let r = study::run(&trial).unwrap();
+    assert!(r.summary.refused, "the fixture's trial is no longer refused: pick another quick one");
+    r
+}
+
+#[test]
+fn a_record_is_stamped_with_this_build_and_reads_back() {
+    let r = a_record();
+    assert_eq!(r.build, FINGERPRINT);
+    assert!(FINGERPRINT.starts_with(concat!(env!("CARGO_PKG_VERSION"), "+")) && FINGERPRINT.len() > 17);
+    let path = temp("back");
+    write_records(&path, std::slice::from_ref(&r)).unwrap();
+    assert_eq!(read_records(&path).unwrap(), vec![r]);
+    assert!(records_if_any(&path.with_file_name("none.jsonl")).unwrap().is_none());
+}
+
+#[test]
+fn a_report_refuses_a_file_with_a_record_of_another_build_or_of_none() {
+    let r = a_record();
+    let mut other = r.clone();
+    other.trial.name = "another".into();
+    other.build = "0.0.0+0000000000000000".into();
+    let path = temp("other");
+    write_records(&path, &[r.clone(), other]).unwrap();
+    match read_records(&path) {
+        Err(Sim3dError::OtherBuild { trial, found, build, path: p }) => {
+            assert_eq!(
+                (trial.as_str(), found.as_str(), build.as_str()),
+                ("another", "0.0.0+0000000000000000", FINGERPRINT)
+            );
+            assert!(p.ends_with("records.jsonl"));
+        }
+        got => panic!("read a file with another build's record: {got:?}"),
+    }
+    assert_eq!(read_any_build(&path).unwrap().len(), 2, "the comparison reader reads both");
+    assert!(matches!(records_if_any(&path), Err(Sim3dError::OtherBuild { .. })));
+
+    // A line written before records carried their build reads as of none.
+    let mut old = serde_json::to_value(&r).unwrap();
+    old.as_object_mut().unwrap().remove("build");
+    std::fs::write(&path, format!("{old}\n")).unwrap();
+    assert_eq!(read_any_build(&path).unwrap()[0].build, "");
+    assert!(matches!(read_records(&path), Err(Sim3dError::OtherBuild { found, .. }) if found.is_empty()));
+}
+
+/// The fingerprint helper takes the planar records' fingerprint by the same
+/// rule as limb-sim's own build script, so that script can move onto it
+/// without the planar records going stale for it.
+#[test]
+fn the_helper_gives_the_planar_fingerprint_limb_sim_computes() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let hash = limb_fingerprint::Inputs {
+        folders: &[
+            "crates/limb-model/src",
+            "crates/limb-mpc/src",
+            "crates/limb-sim/src",
+            "crates/limb-sim/limbs",
+        ],
+        excluded: &["crates/limb-model/src/spatial", "crates/limb-mpc/src/spatial"],
+        package: "limb-sim",
+    }
+    .hash(&root);
+    assert_eq!(format!("{}+{hash}", env!("CARGO_PKG_VERSION")), limb_sim::study::FINGERPRINT);
+}
