@@ -1,5 +1,5 @@
 //! The fingerprint of the code that defines a 3D trial
-//! (`limb_sim3d::records::FINGERPRINT`): `limb_fingerprint` over the
+//! (`limb_sim3d::fingerprint::FINGERPRINT`): `limb_fingerprint` over the
 //! sources of the model, the controller, the planar simulator (whose
 //! harm definitions and sensor errors the 3D trial reads) and this crate,
 //! and the lock file's entries of this crate's dependencies (the physics

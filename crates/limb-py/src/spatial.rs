@@ -243,7 +243,7 @@ pub fn spatial_study<'py>(py: Python<'py>, study: &str) -> Result<Bound<'py, PyA
 /// line `study3d` reads): `trial` one of `spatial_study`'s, `summary` what
 /// its run measured (a `SpatialTrialResult`'s `summary`), whether the
 /// world's true leg can be held at its goal, and the build of the 3D code
-/// that made it (`limb_sim3d::records::FINGERPRINT`).
+/// that made it (`limb_sim3d::fingerprint::FINGERPRINT`).
 #[pyfunction]
 pub fn spatial_record<'py>(
     py: Python<'py>,

@@ -3,11 +3,25 @@
 //! harm, but a trial harmed at every candidate alike (the same trial, run
 //! at each, harmed each time) tells the candidates nothing apart: its harm
 //! is the tuning set's own, shown beside the rule's rows, and each rule
-//! judges the candidates on the rest.
+//! judges the candidates on the rest. A rule's rows in one world come as
+//! a [`Sweep`]: one row per candidate and, once, the trials harmed alike.
 
 use std::collections::BTreeSet;
 
+use serde::Serialize;
+
 use crate::study::{SpatialRecord, SpatialStudyKind, harm};
+
+/// A rule's rows in one world: one per candidate, in the rule's order, and
+/// the trials harmed at every candidate alike (the tuning set's own harm,
+/// left out of each row's), by name.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sweep<R> {
+    /// One row per candidate.
+    pub rows: Vec<R>,
+    /// The trials harmed at every candidate alike ([`harmed_alike`]).
+    pub harmed_alike: Vec<String>,
+}
 
 /// A trial across the candidates' runs: its study and its name.
 pub type TrialId = (SpatialStudyKind, String);
@@ -47,14 +61,14 @@ pub fn alike_names(alike: &BTreeSet<TrialId>) -> Vec<String> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::spec::SpatialTrialConfig;
     use crate::study::SpatialStudyTrial;
     use crate::summary::SpatialTrialSummary;
 
     /// A tuning trial's record, harmed (2 cm of slip) or not.
-    fn rec(name: &str, harmed: bool) -> SpatialRecord {
+    pub(crate) fn rec(name: &str, harmed: bool) -> SpatialRecord {
         let summary = SpatialTrialSummary {
             reached: true,
             completed: true,

@@ -31,7 +31,7 @@ pub enum Sim3dError {
         /// The build that ran it (empty: a record from before records
         /// carried their build).
         found: String,
-        /// This build ([`crate::records::FINGERPRINT`]).
+        /// This build ([`crate::fingerprint::FINGERPRINT`]).
         build: String,
     },
     /// The limb model rejected something.

@@ -25,7 +25,7 @@
 
 use serde::Serialize;
 
-use crate::candidates::{alike_names, harmed_alike, harmed_unlike};
+use crate::candidates::{Sweep, alike_names, harmed_alike, harmed_unlike};
 use crate::spec::FRICTION_RECOVERY;
 use crate::study::{SpatialRecord, SpatialStudyKind, SpatialStudyTrial, tuning_set};
 
@@ -66,9 +66,6 @@ pub struct MuRow {
     /// Trials with harm ([`crate::study::harm`]), but those harmed at every candidate
     /// alike ([`crate::candidates::harmed_alike`]).
     pub harmed: usize,
-    /// The trials harmed at every candidate alike (the tuning set's own),
-    /// by name.
-    pub harmed_alike: Vec<String>,
     /// The largest measured lean (tangential over normal force) of a
     /// succeeded trial; none when none succeeded.
     pub lean: Option<f64>,
@@ -86,8 +83,9 @@ impl MuRow {
 /// Each candidate's row, in [`MU_CANDIDATES`]' order, of the tuning
 /// set's records of `records` that ran with it at the controller's friction
 /// recovery ([`FRICTION_RECOVERY`]; other records, those of realistic
-/// sensing among them, are left out).
-pub fn mu_rows(records: &[SpatialRecord]) -> Vec<MuRow> {
+/// sensing among them, are left out), with the trials harmed at every
+/// candidate alike.
+pub fn mu_rows(records: &[SpatialRecord]) -> Sweep<MuRow> {
     let runs: Vec<Vec<&SpatialRecord>> = MU_CANDIDATES
         .iter()
         .map(|&mu| {
@@ -99,7 +97,7 @@ pub fn mu_rows(records: &[SpatialRecord]) -> Vec<MuRow> {
         })
         .collect();
     let alike = harmed_alike(&runs);
-    MU_CANDIDATES
+    let rows = MU_CANDIDATES
         .iter()
         .zip(&runs)
         .map(|(&mu, of)| {
@@ -109,11 +107,11 @@ pub fn mu_rows(records: &[SpatialRecord]) -> Vec<MuRow> {
                 trials: of.len(),
                 succeeded: ok.len(),
                 harmed: of.iter().filter(|r| harmed_unlike(r, &alike)).count(),
-                harmed_alike: alike_names(&alike),
                 lean: ok.iter().map(|r| r.summary.extremes.friction_ratio).reduce(f64::max),
             }
         })
-        .collect()
+        .collect();
+    Sweep { rows, harmed_alike: alike_names(&alike) }
 }
 
 /// The rule's choice among `rows` for pads of friction coefficient
@@ -124,7 +122,7 @@ pub fn choose_mu(rows: &[MuRow], friction: f64) -> Option<f64> {
 }
 
 /// The rule over several worlds (each world's rows, [`mu_rows`] of its
-/// records): the largest candidate admitted in every world that ran it;
+/// records, `Sweep::rows`): the largest candidate admitted in every world that ran it;
 /// none when no candidate is.
 pub fn choose_mu_across(worlds: &[&[MuRow]], friction: f64) -> Option<f64> {
     MU_CANDIDATES
@@ -142,14 +140,7 @@ mod tests {
     use super::*;
 
     fn row(mu: f64, harmed: usize, lean: Option<f64>) -> MuRow {
-        MuRow {
-            mu,
-            trials: 10,
-            succeeded: usize::from(lean.is_some()) * 5,
-            harmed,
-            harmed_alike: Vec::new(),
-            lean,
-        }
+        MuRow { mu, trials: 10, succeeded: usize::from(lean.is_some()) * 5, harmed, lean }
     }
 
     #[test]

@@ -21,6 +21,7 @@
 //! - [`summary`]: what a trial measured, [`SpatialTrialSummary`].
 //! - [`study`]: the 3D goal grid and Table I's design, a trial's
 //!   [`study::SpatialRecord`] and the evaluation's criteria on it.
+//! - [`fingerprint`]: the build whose code defines a 3D trial.
 //! - [`records`]: the studies' records on disk, each stamped with the build
 //!   that ran it, read for a report only when all are of this build.
 //! - [`twins`]: a realistic-sensing trial against its twin with exact
@@ -39,6 +40,7 @@ pub mod angles;
 pub mod candidates;
 pub mod config;
 pub mod error;
+pub mod fingerprint;
 pub mod friction;
 pub mod interface;
 pub mod records;

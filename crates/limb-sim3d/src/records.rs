@@ -1,7 +1,7 @@
 //! The 3D studies' records on disk: one [`SpatialRecord`] per line, each
 //! stamped with the build that ran it ([`FINGERPRINT`]), written whole
 //! ([`write_records`]) and read for a report only when every record is of
-//! this build ([`read_records`]): a page's numbers are then of the code
+//! this build ([`read_records`], by [`FINGERPRINT`]): a page's numbers are then of the code
 //! beside it, and a change of the controller, the supervisor, the model or
 //! the world (in Rapier or in MuJoCo, whose records the extension stamps
 //! from the same sources) asks for the studies to be run again.
@@ -9,13 +9,8 @@
 use std::path::Path;
 
 use crate::error::Sim3dError;
+use crate::fingerprint::FINGERPRINT;
 use crate::study::SpatialRecord;
-
-/// The build whose code defines a 3D trial: the package version and a hash
-/// of the model's, the controller's, the planar simulator's and this
-/// crate's sources and the locked versions of their dependencies (the
-/// build script's inputs, `crates/limb-sim3d/build.rs`).
-pub const FINGERPRINT: &str = concat!(env!("CARGO_PKG_VERSION"), "+", env!("LIMB_SIM3D_SOURCE_HASH"));
 
 /// Write `records` to `path`, one JSON object per line, through a
 /// temporary file renamed over it (a reader never sees half a file).

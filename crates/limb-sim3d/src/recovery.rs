@@ -29,7 +29,7 @@
 
 use serde::Serialize;
 
-use crate::candidates::{alike_names, harmed_alike, harmed_unlike};
+use crate::candidates::{Sweep, alike_names, harmed_alike, harmed_unlike};
 use crate::friction::FRICTION_SAFETY_FACTOR;
 use crate::spec::{ANGLE_FILTER_GAIN, CONTROLLER_MU, FRICTION_RECOVERY};
 use crate::study::{SpatialRecord, SpatialStudyKind, SpatialStudyTrial, tuning_set, with_realistic_sensing};
@@ -70,9 +70,6 @@ pub struct RecoveryRow {
     /// Of those, with harm ([`crate::study::harm`]), but those harmed at
     /// every candidate alike ([`crate::candidates::harmed_alike`]).
     pub harmed: usize,
-    /// The trials harmed at every candidate alike, with either sensing
-    /// (the tuning set's own), by name.
-    pub harmed_alike: Vec<String>,
     /// The largest measured lean of a succeeded one; none when none did.
     pub lean: Option<f64>,
     /// The realistic-sensing trials against those twins (`harmed` as
@@ -100,8 +97,9 @@ impl RecoveryRow {
 /// Each candidate's row, in [`RECOVERY_CANDIDATES`]' order, of the records
 /// of `records` that ran the tuning set with it at the controller's
 /// friction coefficient (and their realistic-sensing twins at the
-/// observer's gain); other records are left out.
-pub fn recovery_rows(records: &[SpatialRecord]) -> Vec<RecoveryRow> {
+/// observer's gain); other records are left out. The trials harmed at
+/// every candidate alike are those harmed so with either sensing.
+pub fn recovery_rows(records: &[SpatialRecord]) -> Sweep<RecoveryRow> {
     let of: Vec<Vec<SpatialRecord>> = RECOVERY_CANDIDATES
         .iter()
         .map(|&recovery| {
@@ -122,7 +120,7 @@ pub fn recovery_rows(records: &[SpatialRecord]) -> Vec<RecoveryRow> {
         })
         .collect();
     let alike = harmed_alike(&of.iter().map(|rs| rs.iter().collect()).collect::<Vec<_>>());
-    RECOVERY_CANDIDATES
+    let rows = RECOVERY_CANDIDATES
         .iter()
         .zip(&of)
         .map(|(&recovery, rs)| {
@@ -139,12 +137,12 @@ pub fn recovery_rows(records: &[SpatialRecord]) -> Vec<RecoveryRow> {
                 trials: exact.len(),
                 succeeded: ok.len(),
                 harmed: exact.iter().filter(|r| harmed_unlike(r, &alike)).count(),
-                harmed_alike: alike_names(&alike),
                 lean: ok.iter().map(|r| r.summary.extremes.friction_ratio).reduce(f64::max),
                 sensing,
             }
         })
-        .collect()
+        .collect();
+    Sweep { rows, harmed_alike: alike_names(&alike) }
 }
 
 /// The rule (the module's doc) over each world's rows ([`recovery_rows`])
@@ -176,7 +174,6 @@ mod tests {
             trials: 10,
             succeeded,
             harmed,
-            harmed_alike: Vec::new(),
             lean,
             sensing: SensingCounts { trials: 10, succeeded, ..SensingCounts::default() },
         }

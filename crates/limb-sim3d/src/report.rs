@@ -2,7 +2,8 @@
 //! (docs/results.md): their headline counted from the records
 //! ([`Headline`]), written by the planar report when it writes the page
 //! and refreshed in place by the 3D study when its records change
-//! ([`refresh_section`]), so the page's two writers share one text.
+//! ([`refresh_section`]), so the page's two writers share one text; and
+//! how a trial ended in the pages' tables ([`ending`]).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -19,6 +20,44 @@ pub const MUJOCO_RECORDS: &str = "mujoco-records.jsonl";
 pub const SECTION_BEGIN: &str = "<!-- study3d:begin -->";
 /// The marker after it.
 pub const SECTION_END: &str = "<!-- study3d:end -->";
+
+/// How a trial ended, in one phrase, as the 3D pages' tables give it: its
+/// harm, a refusal (which pose, and why: the supervisor's
+/// [`limb_mpc::UnreachableReason`]), a safety stop (its event), or how its
+/// moves ended.
+pub fn ending(r: &SpatialRecord) -> String {
+    let s = &r.summary;
+    let harms = crate::study::harm(r);
+    if !harms.is_empty() {
+        return format!("harm: {}", harms.iter().map(|h| h.name()).collect::<Vec<_>>().join(", "));
+    }
+    if s.refused {
+        // Which pose and why, from the supervisor's refusal.
+        return match &s.safety_stop {
+            Some(limb_mpc::SafetyEventKind::Unreachable(u)) => {
+                let pose = if u.last_reachable_rad.is_none() { "start" } else { "goal" };
+                let why = match &u.reason {
+                    limb_mpc::UnreachableReason::Stability { .. } => "unstable",
+                    limb_mpc::UnreachableReason::JointLimit { .. } => "out of range",
+                    limb_mpc::UnreachableReason::FrictionCone => "beyond the cones",
+                    limb_mpc::UnreachableReason::NormalBounds | limb_mpc::UnreachableReason::NoSupport => {
+                        "beyond the normal bounds"
+                    }
+                };
+                format!("refused: {pose} {why}")
+            }
+            _ => "refused".into(),
+        };
+    }
+    if let Some(e) = &s.safety_stop {
+        return format!("safety stop: {}", e.name());
+    }
+    match (s.reached, s.completed) {
+        (true, true) => "succeeded".into(),
+        (true, false) => "reached, return timed out".into(),
+        _ => "lift timed out".into(),
+    }
+}
 
 /// The section, between its markers, for `records` read from
 /// `records_path` (named in its text), and the same studies run in another
@@ -41,7 +80,7 @@ pub fn section(
          every trial, the setting and the criteria are on docs/results_3d.md.\n",
         records.len(),
         records_path.display(),
-        crate::records::FINGERPRINT
+        crate::fingerprint::FINGERPRINT
     );
     md.push_str("| study | trials | succeeded | trials with harm |\n| --- | --- | --- | --- |\n");
     let _ = writeln!(
@@ -118,7 +157,10 @@ pub fn refresh_section(
 
 #[cfg(test)]
 mod tests {
+    use limb_mpc::{SafetyEventKind, Unreachable, UnreachableReason};
+
     use super::*;
+    use crate::candidates::tests::rec;
 
     #[test]
     fn the_section_is_replaced_between_its_markers_and_nothing_else() {
@@ -142,5 +184,24 @@ mod tests {
         assert!(!refresh_section(&page, &[], Path::new("r.jsonl"), None).unwrap());
         assert_eq!(std::fs::read_to_string(&page).unwrap(), "no markers\n");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_ending_names_harm_first_then_a_refusal_s_pose_and_reason_then_a_stop() {
+        assert_eq!(ending(&rec("a", false)), "succeeded");
+        assert_eq!(ending(&rec("a", true)), "harm: slip");
+        let mut refused = rec("a", false);
+        refused.summary.refused = true;
+        refused.summary.safety_stop = Some(SafetyEventKind::Unreachable(Unreachable {
+            pose_rad: vec![0.0; 4],
+            reason: UnreachableReason::Stability { best_tried_nm_per_rad: -1.0 },
+            last_reachable_rad: None,
+            phase: 0,
+        }));
+        assert_eq!(ending(&refused), "refused: start unstable");
+        let mut stopped = rec("a", false);
+        stopped.summary.reached = false;
+        stopped.summary.safety_stop = Some(SafetyEventKind::SolverFailure { ticks: 3, status: "x".into() });
+        assert_eq!(ending(&stopped), "safety stop: solver_failure");
     }
 }

@@ -223,7 +223,7 @@ pub struct SpatialRecord {
     /// that world's fingerprint (e.g. `limb_mpc.mujoco_world3d`'s).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub world: Option<String>,
-    /// The build that ran it ([`crate::records::FINGERPRINT`]; empty in a
+    /// The build that ran it ([`crate::fingerprint::FINGERPRINT`]; empty in a
     /// record written before records carried it), by which a report
     /// refuses records of other code.
     #[serde(default)]
@@ -369,7 +369,7 @@ pub fn record(trial: &SpatialStudyTrial, summary: SpatialTrialSummary) -> Result
         summary,
         holdable,
         world: None,
-        build: crate::records::FINGERPRINT.to_string(),
+        build: crate::fingerprint::FINGERPRINT.to_string(),
     })
 }
 

@@ -18,7 +18,7 @@
 
 use serde::Serialize;
 
-use crate::candidates::{alike_names, harmed_alike, harmed_unlike};
+use crate::candidates::{Sweep, alike_names, harmed_alike, harmed_unlike};
 use crate::friction::mu_sweep;
 use crate::recovery::recovery_sweep;
 use crate::spec::FRICTION_RECOVERY;
@@ -56,9 +56,6 @@ pub struct GainRow {
     /// Its trials' counts, `harmed` leaving out the trials harmed at every
     /// candidate alike ([`crate::candidates::harmed_alike`]).
     pub counts: SensingCounts,
-    /// The trials harmed at every candidate alike (the tuning set's own),
-    /// by name.
-    pub harmed_alike: Vec<String>,
 }
 
 /// The records of `records` at the controller's friction recovery whose
@@ -83,20 +80,22 @@ fn noisy(rs: &[SpatialRecord]) -> Vec<&SpatialRecord> {
 /// Each candidate's row, in [`ANGLE_FILTER_CANDIDATES`]' order, of the
 /// realistic-sensing records of `records` that ran with it at the
 /// controller's friction recovery (with the twins they are counted
-/// against).
-pub fn gain_rows(records: &[SpatialRecord]) -> Vec<GainRow> {
+/// against), with the realistic-sensing trials harmed at every candidate
+/// alike.
+pub fn gain_rows(records: &[SpatialRecord]) -> Sweep<GainRow> {
     let of: Vec<Vec<SpatialRecord>> =
         ANGLE_FILTER_CANDIDATES.iter().map(|&gain| at_gain(records, gain)).collect();
     let alike = harmed_alike(&of.iter().map(|rs| noisy(rs)).collect::<Vec<_>>());
-    ANGLE_FILTER_CANDIDATES
+    let rows = ANGLE_FILTER_CANDIDATES
         .iter()
         .zip(&of)
         .map(|(&gain, rs)| {
             let mut counts = SensingCounts::of(rs);
             counts.harmed = noisy(rs).into_iter().filter(|r| harmed_unlike(r, &alike)).count();
-            GainRow { gain, counts, harmed_alike: alike_names(&alike) }
+            GainRow { gain, counts }
         })
-        .collect()
+        .collect();
+    Sweep { rows, harmed_alike: alike_names(&alike) }
 }
 
 /// The rule (the module's doc) over each world's rows ([`gain_rows`]);
@@ -132,7 +131,6 @@ mod tests {
                 harmed,
                 ..SensingCounts::default()
             },
-            harmed_alike: Vec::new(),
         }
     }
 

@@ -6,7 +6,8 @@
 use std::path::PathBuf;
 
 use limb_sim3d::Sim3dError;
-use limb_sim3d::records::{FINGERPRINT, read_any_build, read_records, records_if_any, write_records};
+use limb_sim3d::fingerprint::FINGERPRINT;
+use limb_sim3d::records::{read_any_build, read_records, records_if_any, write_records};
 use limb_sim3d::study;
 
 fn temp(name: &str) -> PathBuf {

@@ -508,7 +508,7 @@ def spatial_record(trial: dict[str, Any], summary: dict[str, Any]) -> dict[str, 
     of `spatial_study`'s, ``summary`` what its run measured (a
     `SpatialTrialResult`'s ``summary``), ``holdable``: whether the
     world's true leg can be held at its goal, and ``build``: the build of
-    the 3D code that made it (``limb_sim3d::records::FINGERPRINT``; a
+    the 3D code that made it (``limb_sim3d::fingerprint::FINGERPRINT``; a
     report refuses records of another build)."""
 def run_trial_in(
     world: Any,
