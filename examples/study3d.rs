@@ -18,12 +18,13 @@ use std::path::PathBuf;
 use clap::Parser;
 use limb::sim3d::candidates::Sweep;
 use limb::sim3d::friction::{self, FRICTION_SAFETY_FACTOR, MU_CANDIDATES};
+use limb::sim3d::records::{read_records, records_if_any, write_records};
 use limb::sim3d::report::{MUJOCO_RECORDS, ending};
 use limb::sim3d::spec::{ANGLE_FILTER_GAIN, FRICTION_RECOVERY};
 use limb::sim3d::study::{self, Headline, SpatialRecord, SpatialStudyKind, harm};
 use limb::sim3d::trial::CONTROLLER_MU;
 use limb::sim3d::twins::{self, SensingCounts};
-use limb::sim3d::{records, recovery, tuning};
+use limb::sim3d::{recovery, tuning};
 use limb_cli::say;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -82,7 +83,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         PathBuf::from(if args.tuning { "out/study3d/tuning.jsonl" } else { "out/study3d/records.jsonl" })
     });
     let records = if args.report_only {
-        records::read_records(&path)?
+        read_records(&path)?
     } else {
         let stiffness = study::paper_stiffness();
         let trials: Vec<_> =
@@ -91,7 +92,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         let wall = std::time::Instant::now();
         let records: Vec<SpatialRecord> =
             pool.install(|| trials.par_iter().map(study::run).collect::<Result<_, _>>())?;
-        records::write_records(&path, &records)?;
+        write_records(&path, &records)?;
         say!(
             "{} trials in {:.1} s; records in {}",
             records.len(),
@@ -101,7 +102,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         records
     };
     if let (Some(doc), true) = (&args.doc, args.tuning) {
-        let mujoco = records::records_if_any(&args.mujoco_tuning)?;
+        let mujoco = records_if_any(&args.mujoco_tuning)?;
         let other = mujoco.as_deref().map(|r| (r, args.mujoco_tuning.as_path()));
         std::fs::write(doc, tuning_report(&records, &path, other))?;
         say!("wrote {}", doc.display());
@@ -109,7 +110,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         let plot = doc.with_file_name("fig_3d_goals.png");
         plot_goals(&records, &plot)?;
         let mujoco_path = args.mujoco_records.clone().unwrap_or_else(|| path.with_file_name(MUJOCO_RECORDS));
-        let mujoco = records::records_if_any(&mujoco_path)?;
+        let mujoco = records_if_any(&mujoco_path)?;
         let other = mujoco.as_deref().map(|r| (r, mujoco_path.as_path()));
         std::fs::write(doc, report(&records, &path, &plot, other))?;
         say!("wrote {} and {}", doc.display(), plot.display());

@@ -10,19 +10,17 @@
 //!
 //! ```no_run
 //! // build.rs
-//! let hash = limb_fingerprint::Inputs {
-//!     folders: &["crates/limb-sim3d/src"],
-//!     excluded: &[],
-//!     package: "limb-sim3d",
-//! }
-//! .hash_for_cargo();
+//! let hash = limb_fingerprint::SPATIAL.hash_for_cargo();
 //! println!("cargo:rustc-env=LIMB_SIM3D_SOURCE_HASH={hash}");
 //! ```
 //!
-//! (`limb-sim`'s build script computes the planar records' fingerprint by
-//! the same rule in its own copy: moving it here adds a dependency to that
-//! crate's lock entry, which its fingerprint hashes, so every planar record
-//! would go stale; it moves with the next change that regenerates them.)
+//! What defines each kind of trial is written here once: [`PLANAR`] and
+//! [`SPATIAL`]. (`limb-sim`'s build script still computes the planar
+//! fingerprint with its own copy of the rule and of [`PLANAR`]'s inputs; a
+//! test of limb-sim3d checks that the two agree. Moving that script onto
+//! this crate adds a dependency to limb-sim's lock entry, which its
+//! fingerprint hashes, so every planar record would go stale: it moves with
+//! the next change that regenerates them.)
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -40,6 +38,39 @@ pub struct Inputs<'a> {
     /// included, its dependencies' dependencies too).
     pub package: &'a str,
 }
+
+/// What defines a planar trial (`limb_sim::study::FINGERPRINT`): the
+/// model's, the controller's and the simulator's sources and the limb files
+/// compiled in, but not the 3D modules, which the planar world never
+/// reaches; the lock entries of limb-sim's dependencies.
+pub const PLANAR: Inputs<'static> = Inputs {
+    folders: &[
+        "crates/limb-model/src",
+        "crates/limb-mpc/src",
+        "crates/limb-sim/src",
+        "crates/limb-sim/limbs",
+    ],
+    excluded: &["crates/limb-model/src/spatial", "crates/limb-mpc/src/spatial"],
+    package: "limb-sim",
+};
+
+/// What defines a 3D trial (`limb_sim3d::fingerprint::FINGERPRINT`): the
+/// model's and the controller's sources (the 3D modules and the shared
+/// ones they use: the active set, the solver, the safety types, the
+/// follower), the planar simulator's (whose harm definitions and sensor
+/// errors the 3D trial reads) and limb-sim3d's; the lock entries of
+/// limb-sim3d's dependencies (the physics engine's version).
+pub const SPATIAL: Inputs<'static> = Inputs {
+    folders: &[
+        "crates/limb-model/src",
+        "crates/limb-mpc/src",
+        "crates/limb-sim/src",
+        "crates/limb-sim/limbs",
+        "crates/limb-sim3d/src",
+    ],
+    excluded: &[],
+    package: "limb-sim3d",
+};
 
 impl Inputs<'_> {
     /// The fingerprint, 16 hex digits (the first 8 bytes of the SHA-256),

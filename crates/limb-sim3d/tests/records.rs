@@ -65,22 +65,13 @@ fn a_report_refuses_a_file_with_a_record_of_another_build_or_of_none() {
     assert!(matches!(read_records(&path), Err(Sim3dError::OtherBuild { found, .. }) if found.is_empty()));
 }
 
-/// The fingerprint helper takes the planar records' fingerprint by the same
-/// rule as limb-sim's own build script, so that script can move onto it
-/// without the planar records going stale for it.
+/// The fingerprint helper's planar inputs and rule give the fingerprint
+/// limb-sim's own build script computes, so that script can move onto the
+/// helper (with the planar regeneration its new lock entry needs) without
+/// a change of rule.
 #[test]
 fn the_helper_gives_the_planar_fingerprint_limb_sim_computes() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let hash = limb_fingerprint::Inputs {
-        folders: &[
-            "crates/limb-model/src",
-            "crates/limb-mpc/src",
-            "crates/limb-sim/src",
-            "crates/limb-sim/limbs",
-        ],
-        excluded: &["crates/limb-model/src/spatial", "crates/limb-mpc/src/spatial"],
-        package: "limb-sim",
-    }
-    .hash(&root);
+    let hash = limb_fingerprint::PLANAR.hash(&root);
     assert_eq!(format!("{}+{hash}", env!("CARGO_PKG_VERSION")), limb_sim::study::FINGERPRINT);
 }
