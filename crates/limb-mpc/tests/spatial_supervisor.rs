@@ -266,3 +266,45 @@ fn the_angle_observer_blends_the_readings_with_the_prediction() {
     assert_eq!(blended[0], raw[0], "no prediction yet on the first tick: the raw reading");
     assert!(blended[1..].iter().zip(&raw[1..]).any(|(a, b)| largest_move(a, b) > 1e-9), "{blended:?}");
 }
+
+/// A relaxed step's linear prediction violates the constraints it relaxed,
+/// so the supervisor neither checks the next reading against it nor lets
+/// the angle observer blend with it. Here no pad can be pressed at 140 N
+/// within one step, so every step is the relaxed QP's: with the observer
+/// on, the commands are those without it (it never has a prediction),
+/// where with the bound lifted (steps solved) they differ.
+#[test]
+fn a_relaxed_steps_prediction_is_neither_checked_nor_blended() {
+    let run = |f_break_n: f64, gain: Option<f64>| {
+        let (q, f, pads, _) = setup(SafetyParams::default());
+        let (m, e, k) = leg();
+        let qp = SpatialQpParams { f_break_n, relax_on_failure: true, ..qp() };
+        let controller =
+            SpatialController::new(m.clone(), e.clone(), k.clone(), qp.clone(), SpatialMethod::WarmActiveSet)
+                .unwrap();
+        let safety =
+            SafetyParams { enforce: false, reachability: ReachabilityPolicy::Off, ..SafetyParams::default() };
+        let monitor = SpatialMonitor::new(m, e, k, qp.joint_limits_rad, 150.0, safety).unwrap();
+        let goal = Vector::from_row_slice(&[0.5, 0.1, 0.0, -0.3]);
+        let task = Task::lift_and_return(&q, &goal, 1.0, FollowerParams::default()).unwrap();
+        let sup = SpatialSupervisor::new(controller, monitor, task, pads.clone()).unwrap();
+        let mut sup = match gain {
+            Some(g) => sup.with_angle_filter(g).unwrap(),
+            None => sup,
+        };
+        (1..=4)
+            .map(|tick| {
+                let t = tick_live(&mut sup, tick, &q, &f, &pads);
+                (t.command.x_eq().clone(), t.step.map(|s| s.relaxed))
+            })
+            .collect::<Vec<_>>()
+    };
+    let relaxed = run(140.0, None);
+    assert!(relaxed.iter().all(|(_, r)| *r == Some(true)), "{relaxed:?}");
+    let filtered = run(140.0, Some(0.5));
+    assert!(filtered.iter().zip(&relaxed).all(|(a, b)| largest_move(&a.0, &b.0) < 1e-12), "{filtered:?}");
+    let solved = run(5.0, None);
+    assert!(solved.iter().all(|(_, r)| *r == Some(false)), "{solved:?}");
+    let solved_filtered = run(5.0, Some(0.5));
+    assert!(solved_filtered[1..].iter().zip(&solved[1..]).any(|(a, b)| largest_move(&a.0, &b.0) > 1e-9));
+}

@@ -26,7 +26,8 @@
 //!   that ran it, read for a report only when all are of this build.
 //! - [`twins`]: a realistic-sensing trial against its twin with exact
 //!   readings, and their counts.
-//! - [`report`]: the 3D studies' section of the results page.
+//! - [`report`]: the 3D studies' pages (results, tuning set) and their section
+//!   of the results page, from the records.
 //! - [`tuning`]: the 3D tuning runs, where a change is judged first.
 //! - [`friction`]: the rule that chooses the 3D controller's friction
 //!   coefficient on the 3D tuning set.

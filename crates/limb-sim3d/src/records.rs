@@ -1,7 +1,7 @@
 //! The 3D studies' records on disk: one [`SpatialRecord`] per line, each
 //! stamped with the build that ran it ([`FINGERPRINT`]), written whole
 //! ([`write_records`]) and read for a report only when every record is of
-//! this build ([`read_records`], by [`FINGERPRINT`]): a page's numbers are then of the code
+//! this build ([`read_records`]): a page's numbers are then of the code
 //! beside it, and a change of the controller, the supervisor, the model or
 //! the world (in Rapier or in MuJoCo, whose records the extension stamps
 //! from the same sources) asks for the studies to be run again.

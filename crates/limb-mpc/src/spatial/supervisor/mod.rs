@@ -118,7 +118,12 @@ pub struct SpatialSupervisor {
     /// began).
     path: Vec<Vector>,
     commanded: Vector,
+    /// The angles the last command was predicted to give.
     predicted_q: Option<Vector>,
+    /// The last command was a relaxed step's, whose linear prediction
+    /// violates the constraints it relaxed: not the model's to be checked
+    /// against, nor the angle observer's to blend with.
+    prediction_untrusted: bool,
     failed_steps: usize,
     /// When not enforcing: the move phase whose stall or time-out has been
     /// reported (once per phase).
@@ -191,6 +196,7 @@ impl SpatialSupervisor {
             path: vec![x_eq_m.clone()],
             commanded: x_eq_m,
             predicted_q: None,
+            prediction_untrusted: false,
             failed_steps: 0,
             progress_reported: None,
             events: Vec::new(),
@@ -260,7 +266,12 @@ impl SpatialSupervisor {
     pub fn tick(&mut self, m: SpatialMeasurement<'_>) -> Result<SpatialTick, MpcError> {
         let running = self.state == State::Running;
         let predicted = self.predicted_q.take().filter(|_| running);
-        let prediction = predicted.as_ref().map_or(Prediction::Restart, Prediction::Angles);
+        let untrusted = std::mem::take(&mut self.prediction_untrusted) && running;
+        let prediction = match (&predicted, untrusted) {
+            (Some(p), _) => Prediction::Angles(p),
+            (None, true) => Prediction::Untrusted,
+            (None, false) => Prediction::Restart,
+        };
         let reading = SpatialReading {
             t_s: m.t_s,
             prediction,
@@ -352,7 +363,11 @@ impl SpatialSupervisor {
                             continue;
                         }
                     }
-                    self.predicted_q = Some(q + &st.dq_pred);
+                    if st.relaxed {
+                        self.prediction_untrusted = true;
+                    } else {
+                        self.predicted_q = Some(q + &st.dq_pred);
+                    }
                     let next = &current + &st.dx_eq;
                     self.path.push(next.clone());
                     task_cmd = Some(cmd);

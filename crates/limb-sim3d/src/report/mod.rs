@@ -1,9 +1,22 @@
-//! The 3D studies' section of the project's results page
-//! (docs/results.md): their headline counted from the records
-//! ([`Headline`]), written by the planar report when it writes the page
-//! and refreshed in place by the 3D study when its records change
+//! The 3D studies' pages, written from their records: the results page
+//! ([`results_page`], docs/results_3d.md), the tuning set's page
+//! ([`tuning_page`], docs/tuning_3d.md), and their section of the
+//! project's results page (docs/results.md): its headline counted from the
+//! records ([`Headline`]), written by the planar report when it writes the
+//! page and refreshed in place by the 3D study when its records change
 //! ([`refresh_section`]), so the page's two writers share one text; and
 //! how a trial ended in the pages' tables ([`ending`]).
+//!
+//! Nothing here defines a trial, so this folder is left out of the 3D
+//! build's fingerprint (`limb_fingerprint::SPATIAL`): a page written
+//! differently reads the same records.
+
+mod cells;
+mod results;
+mod tuning;
+
+pub use results::results_page;
+pub use tuning::tuning_page;
 
 use std::fmt::Write as _;
 use std::path::Path;
