@@ -16,8 +16,8 @@
 use std::path::PathBuf;
 
 use clap::Parser;
+use limb::report::spatial::{self as report, MUJOCO_RECORDS};
 use limb::sim3d::records::{read_records, records_if_any, write_records};
-use limb::sim3d::report::{self, MUJOCO_RECORDS};
 use limb::sim3d::study::{self, SpatialRecord, SpatialStudyKind};
 use limb_cli::say;
 use plotters::prelude::*;
@@ -41,7 +41,7 @@ struct Args {
     #[arg(long)]
     report_only: bool,
     /// The results page whose 3D section (between its markers,
-    /// `limb_sim3d::report`) is refreshed from the reported studies'
+    /// `limb_report::spatial`) is refreshed from the reported studies'
     /// records when `--doc` writes their page.
     #[arg(long, default_value = "docs/results.md")]
     results_page: PathBuf,

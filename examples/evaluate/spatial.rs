@@ -1,11 +1,11 @@
-//! The report's section on the 3D studies: `limb_sim3d::report::section`
+//! The report's section on the 3D studies: `limb_report::spatial::section`
 //! of the records `examples/study3d` writes (the 3D study refreshes the
 //! same section in place when its records change).
 
 use std::path::Path;
 
+use limb::report::spatial as report;
 use limb::sim3d::records::{read_records, records_if_any};
-use limb::sim3d::report;
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 

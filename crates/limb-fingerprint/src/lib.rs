@@ -58,10 +58,10 @@ pub const PLANAR: Inputs<'static> = Inputs {
 /// model's and the controller's sources (the 3D modules and the shared
 /// ones they use: the active set, the solver, the safety types, the
 /// follower), the planar simulator's (whose harm definitions and sensor
-/// errors the 3D trial reads) and limb-sim3d's, but not its pages
-/// (`limb_sim3d::report`, written from the records, defining no trial);
-/// the lock entries of limb-sim3d's dependencies (the physics engine's
-/// version).
+/// errors the 3D trial reads) and limb-sim3d's; the lock entries of
+/// limb-sim3d's dependencies (the physics engine's version). The pages
+/// written from the records (`limb-report`) define no trial and are not
+/// among them.
 pub const SPATIAL: Inputs<'static> = Inputs {
     folders: &[
         "crates/limb-model/src",
@@ -70,7 +70,7 @@ pub const SPATIAL: Inputs<'static> = Inputs {
         "crates/limb-sim/limbs",
         "crates/limb-sim3d/src",
     ],
-    excluded: &["crates/limb-sim3d/src/report"],
+    excluded: &[],
     package: "limb-sim3d",
 };
 

@@ -26,8 +26,6 @@
 //!   that ran it, read for a report only when all are of this build.
 //! - [`twins`]: a realistic-sensing trial against its twin with exact
 //!   readings, and their counts.
-//! - [`report`]: the 3D studies' pages (results, tuning set) and their section
-//!   of the results page, from the records.
 //! - [`tuning`]: the 3D tuning runs, where a change is judged first.
 //! - [`friction`]: the rule that chooses the 3D controller's friction
 //!   coefficient on the 3D tuning set.
@@ -46,7 +44,6 @@ pub mod friction;
 pub mod interface;
 pub mod records;
 pub mod recovery;
-pub mod report;
 pub mod rig;
 pub mod sensing;
 pub mod spec;

@@ -6,10 +6,6 @@
 //! page and refreshed in place by the 3D study when its records change
 //! ([`refresh_section`]), so the page's two writers share one text; and
 //! how a trial ended in the pages' tables ([`ending`]).
-//!
-//! Nothing here defines a trial, so this folder is left out of the 3D
-//! build's fingerprint (`limb_fingerprint::SPATIAL`): a page written
-//! differently reads the same records.
 
 mod cells;
 mod results;
@@ -21,9 +17,10 @@ pub use tuning::tuning_page;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::error::Sim3dError;
-use crate::study::{Headline, SpatialRecord};
-use crate::twins::SensingCounts;
+use limb_sim3d::study::{Headline, SpatialRecord};
+use limb_sim3d::twins::SensingCounts;
+
+use crate::ReportError;
 
 /// The file, beside the Rapier world's records, of the same studies run in
 /// MuJoCo (`examples/python/study3d_mujoco.py` writes it).
@@ -40,7 +37,7 @@ pub const SECTION_END: &str = "<!-- study3d:end -->";
 /// moves ended.
 pub fn ending(r: &SpatialRecord) -> String {
     let s = &r.summary;
-    let harms = crate::study::harm(r);
+    let harms = limb_sim3d::study::harm(r);
     if !harms.is_empty() {
         return format!("harm: {}", harms.iter().map(|h| h.name()).collect::<Vec<_>>().join(", "));
     }
@@ -93,7 +90,7 @@ pub fn section(
          every trial, the setting and the criteria are on docs/results_3d.md.\n",
         records.len(),
         records_path.display(),
-        crate::fingerprint::FINGERPRINT
+        limb_sim3d::fingerprint::FINGERPRINT
     );
     md.push_str("| study | trials | succeeded | trials with harm |\n| --- | --- | --- | --- |\n");
     let _ = writeln!(
@@ -150,8 +147,8 @@ pub fn refresh_section(
     records: &[SpatialRecord],
     records_path: &Path,
     other: Option<(&[SpatialRecord], &Path)>,
-) -> Result<bool, Sim3dError> {
-    let io = |e: std::io::Error| Sim3dError::Simulation(format!("{}: {e}", page.display()));
+) -> Result<bool, ReportError> {
+    let io = |source: std::io::Error| ReportError::Io { path: page.display().to_string(), source };
     let text = std::fs::read_to_string(page).map_err(io)?;
     let (Some(a), Some(b)) = (text.find(SECTION_BEGIN), text.find(SECTION_END)) else {
         return Ok(false);
@@ -173,11 +170,47 @@ mod tests {
     use limb_mpc::{SafetyEventKind, Unreachable, UnreachableReason};
 
     use super::*;
-    use crate::candidates::tests::rec;
+    use limb_sim3d::spec::SpatialTrialConfig;
+    use limb_sim3d::study::{SpatialStudyKind, SpatialStudyTrial};
+    use limb_sim3d::summary::SpatialTrialSummary;
+
+    /// A tuning trial's record that succeeded, harmed (2 cm of slip) or not.
+    fn rec(name: &str, harmed: bool) -> SpatialRecord {
+        let summary = SpatialTrialSummary {
+            reached: true,
+            completed: true,
+            lift_s: Some(1.0),
+            return_s: Some(1.0),
+            goal_error_rad: Some(0.0),
+            final_error_rad: Some(0.0),
+            max_normal_force_n: 100.0,
+            min_normal_force_n: Some(50.0),
+            max_slip_m: if harmed { 0.02 } else { 0.001 },
+            contact_lost: false,
+            dropped: false,
+            control_steps: 1,
+            active_set_steps: 1,
+            failed_steps: 0,
+            duration_s: 2.0,
+            safety_stop: None,
+            events: Vec::new(),
+            extremes: Default::default(),
+            joint_range_excess_rad: Some(0.0),
+            refused: false,
+            pyramid: None,
+        };
+        let trial = SpatialStudyTrial {
+            name: name.into(),
+            kind: SpatialStudyKind::Tuning,
+            mass_error: 0.0,
+            config: SpatialTrialConfig::default(),
+        };
+        SpatialRecord { trial, summary, holdable: true, world: None, build: String::new() }
+    }
 
     #[test]
     fn the_section_is_replaced_between_its_markers_and_nothing_else() {
-        let dir = std::env::temp_dir().join(format!("limb-sim3d-report-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("limb-report-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let page = dir.join("results.md");
         std::fs::write(

@@ -1,11 +1,11 @@
 //! The pages' cells and lists: how a trial's forces, an observer gain, a
 //! set of values and Table I's goals are written.
 
-use crate::study::SpatialRecord;
+use limb_sim3d::study::SpatialRecord;
 
 /// A trial's peak normal force (N) and largest slip (cm) as two table
 /// cells; none for a refused trial, whose limb was never taken.
-pub(crate) fn measured(s: &crate::SpatialTrialSummary) -> String {
+pub(crate) fn measured(s: &limb_sim3d::SpatialTrialSummary) -> String {
     if s.refused {
         "- | -".to_string()
     } else {
