@@ -98,7 +98,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     if let (Some(doc), true) = (&args.doc, args.tuning) {
         let mujoco = records_if_any(&args.mujoco_tuning)?;
         let other = mujoco.as_deref().map(|r| (r, args.mujoco_tuning.as_path()));
-        std::fs::write(doc, report::tuning_page(&records, &path, other))?;
+        std::fs::write(doc, report::tuning_page(&records, &path, other)?)?;
         say!("wrote {}", doc.display());
     } else if let Some(doc) = &args.doc {
         let plot = doc.with_file_name("fig_3d_goals.png");
@@ -106,7 +106,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         let mujoco_path = args.mujoco_records.clone().unwrap_or_else(|| path.with_file_name(MUJOCO_RECORDS));
         let mujoco = records_if_any(&mujoco_path)?;
         let other = mujoco.as_deref().map(|r| (r, mujoco_path.as_path()));
-        std::fs::write(doc, report::results_page(&records, &path, &plot, other))?;
+        std::fs::write(doc, report::results_page(&records, &path, &plot, other)?)?;
         say!("wrote {} and {}", doc.display(), plot.display());
         if args.results_page.exists() {
             if report::refresh_section(&args.results_page, &records, &path, other)? {
