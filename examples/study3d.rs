@@ -17,7 +17,9 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use limb::report::spatial::{self as report, MUJOCO_RECORDS};
-use limb::sim3d::records::{read_records, records_if_any, write_records};
+use limb::sim3d::records::{
+    append_record, finished_records, partial_path, read_records, records_if_any, write_records,
+};
 use limb::sim3d::study::{self, SpatialRecord, SpatialStudyKind};
 use limb_cli::say;
 use plotters::prelude::*;
@@ -82,11 +84,47 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         let stiffness = study::paper_stiffness();
         let trials: Vec<_> =
             if args.tuning { limb::sim3d::tuning::runs(&stiffness) } else { study::reported() };
+        // Each record is appended to the partial file as its trial
+        // finishes; a run stopped part way is resumed from there, running
+        // only the trials it had not finished.
+        let partial = partial_path(&path);
+        let key = |t: &limb::sim3d::study::SpatialStudyTrial| serde_json::to_string(t);
+        let mut done = std::collections::HashMap::new();
+        for r in finished_records(&partial)? {
+            done.insert(key(&r.trial)?, r);
+        }
+        let todo: Vec<_> =
+            trials.iter().filter(|t| key(t).map_or(true, |k| !done.contains_key(&k))).collect();
+        if !done.is_empty() {
+            say!(
+                "{} trials finished before, in {}: {} to run",
+                trials.len() - todo.len(),
+                partial.display(),
+                todo.len()
+            );
+        }
         let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
         let wall = std::time::Instant::now();
-        let records: Vec<SpatialRecord> =
-            pool.install(|| trials.par_iter().map(study::run).collect::<Result<_, _>>())?;
+        let append = std::sync::Mutex::new(());
+        let ran: Vec<SpatialRecord> = pool.install(|| {
+            todo.par_iter()
+                .map(|t| {
+                    let r = study::run(t)?;
+                    let _one_writer = append.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                    append_record(&partial, &r)?;
+                    Ok::<_, limb::sim3d::Sim3dError>(r)
+                })
+                .collect::<Result<_, _>>()
+        })?;
+        for r in ran {
+            done.insert(key(&r.trial)?, r);
+        }
+        let mut records = Vec::with_capacity(trials.len());
+        for t in &trials {
+            records.push(done.remove(&key(t)?).ok_or_else(|| format!("{}: no record", t.name))?);
+        }
         write_records(&path, &records)?;
+        std::fs::remove_file(&partial)?;
         say!(
             "{} trials in {:.1} s; records in {}",
             records.len(),

@@ -7,7 +7,10 @@ use std::path::PathBuf;
 
 use limb_sim3d::Sim3dError;
 use limb_sim3d::fingerprint::FINGERPRINT;
-use limb_sim3d::records::{read_any_build, read_records, records_if_any, write_records};
+use limb_sim3d::records::{
+    append_record, finished_records, partial_path, read_any_build, read_records, records_if_any,
+    write_records,
+};
 use limb_sim3d::study;
 
 fn temp(name: &str) -> PathBuf {
@@ -63,6 +66,39 @@ fn a_report_refuses_a_file_with_a_record_of_another_build_or_of_none() {
     std::fs::write(&path, format!("{old}\n")).unwrap();
     assert_eq!(read_any_build(&path).unwrap()[0].build, "");
     assert!(matches!(read_records(&path), Err(Sim3dError::OtherBuild { found, .. }) if found.is_empty()));
+}
+
+/// A run stopped part way keeps every trial it finished: each record is
+/// on the disk once appended; what a kill cuts short in the middle of a
+/// line, and a record of another build, are not read back; no partial
+/// file is no finished trial.
+#[test]
+fn a_stopped_run_keeps_every_record_it_appended() {
+    let path = temp("partial");
+    let partial = partial_path(&path);
+    assert!(partial.to_string_lossy().ends_with("records.jsonl.partial"), "{}", partial.display());
+    assert!(finished_records(&partial).unwrap().is_empty());
+    let r = a_record();
+    let mut second = r.clone();
+    second.trial.name = "second".into();
+    let mut other = r.clone();
+    other.trial.name = "other build".into();
+    other.build = "0.0.0+0000000000000000".into();
+    for rec in [&r, &other, &second] {
+        append_record(&partial, rec).unwrap();
+    }
+    // Killed while writing the next: half a line.
+    let line = serde_json::to_string(&r).unwrap();
+    let mut file = std::fs::OpenOptions::new().append(true).open(&partial).unwrap();
+    std::io::Write::write_all(&mut file, &line.as_bytes()[..line.len() / 2]).unwrap();
+    drop(file);
+    assert_eq!(finished_records(&partial).unwrap(), vec![r.clone(), second.clone()]);
+    // The next record goes after the cut line, on a line of its own.
+    let mut third = r.clone();
+    third.trial.name = "third".into();
+    append_record(&partial, &third).unwrap();
+    let names: Vec<String> = finished_records(&partial).unwrap().into_iter().map(|r| r.trial.name).collect();
+    assert_eq!(names, ["g1-klow-m1.00", "second", "third"]);
 }
 
 /// The fingerprint helper's planar inputs and rule give the fingerprint
