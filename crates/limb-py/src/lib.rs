@@ -74,6 +74,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(spatial::spatial_leg, m)?)?;
     m.add_function(wrap_pyfunction!(spatial::spatial_study, m)?)?;
     m.add_function(wrap_pyfunction!(spatial::spatial_record, m)?)?;
+    m.add_function(wrap_pyfunction!(spatial::append_spatial_record, m)?)?;
+    m.add_function(wrap_pyfunction!(spatial::finished_spatial_records, m)?)?;
+    m.add_function(wrap_pyfunction!(spatial::write_spatial_records, m)?)?;
     m.add_function(wrap_pyfunction!(world::evaluate_in, m)?)?;
     m.add_class::<env::PyLiftEnv>()?;
     m.add_class::<vec_env::PyVecLiftEnv>()?;

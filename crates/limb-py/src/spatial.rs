@@ -239,6 +239,49 @@ pub fn spatial_study<'py>(py: Python<'py>, study: &str) -> Result<Bound<'py, PyA
     Ok(to_py(py, &trials)?)
 }
 
+/// Append a 3D study's record (`spatial_record`'s, its `world` set by the
+/// world that ran it) to the partial file beside the records at `records`
+/// as its trial finishes (`limb_sim3d::records::append_record`: one line,
+/// synced to the disk), so that a run stopped part way keeps it; returns
+/// the partial file's path.
+#[pyfunction]
+pub fn append_spatial_record(py: Python<'_>, records: &str, record: &Bound<'_, PyAny>) -> Result<String> {
+    let record: limb_sim3d::study::SpatialRecord =
+        crate::convert::from_value(crate::convert::to_json(py, record, "record")?)?;
+    let partial = limb_sim3d::records::partial_path(std::path::Path::new(records));
+    limb_sim3d::records::append_record(&partial, &record)?;
+    Ok(partial.display().to_string())
+}
+
+/// The records a run stopped part way left in the partial file beside the
+/// records at `records` that this build made
+/// (`limb_sim3d::records::finished_records`: records of another build and
+/// a line a kill cut short left out; no partial file, none).
+#[pyfunction]
+pub fn finished_spatial_records<'py>(py: Python<'py>, records: &str) -> Result<Bound<'py, PyAny>> {
+    let partial = limb_sim3d::records::partial_path(std::path::Path::new(records));
+    Ok(to_py(py, &limb_sim3d::records::finished_records(&partial)?)?)
+}
+
+/// Write a finished run's 3D study `records` whole to `path`, in their
+/// order (`limb_sim3d::records::write_records`: through a temporary file,
+/// so a reader never sees half of it), and remove the partial file its
+/// trials were appended to.
+#[pyfunction]
+pub fn write_spatial_records(py: Python<'_>, path: &str, records: &Bound<'_, PyAny>) -> Result<()> {
+    let records: Vec<limb_sim3d::study::SpatialRecord> =
+        crate::convert::from_value(crate::convert::to_json(py, records, "records")?)?;
+    let path = std::path::Path::new(path);
+    limb_sim3d::records::write_records(path, &records)?;
+    let partial = limb_sim3d::records::partial_path(path);
+    match std::fs::remove_file(&partial) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(limb_sim3d::Sim3dError::Simulation(format!("{}: {e}", partial.display())).into())
+        }
+        _ => Ok(()),
+    }
+}
+
 /// A 3D study trial's record (`limb_sim3d::study::SpatialRecord`, the
 /// line `study3d` reads): `trial` one of `spatial_study`'s, `summary` what
 /// its run measured (a `SpatialTrialResult`'s `summary`), whether the

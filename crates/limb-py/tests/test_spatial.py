@@ -2,6 +2,9 @@
 leg in the 3D world and returns its summary; bad input raises the
 package's errors naming the field."""
 
+import json
+import os
+
 import pytest
 
 import limb_mpc
@@ -287,3 +290,28 @@ def test_the_3d_studies_trials_and_records_come_from_the_extension():
         limb_mpc.spatial_study("grid")
     with pytest.raises(limb_mpc.LimbError):
         limb_mpc.spatial_record(trial, {"reached": True})
+
+
+def test_a_stopped_3d_run_keeps_every_record_it_appended(tmp_path):
+    """Each record appended as its trial finishes is read back after a
+    stop, but for one of another build and a line a kill cut short; the
+    run's end writes the records whole and removes the partial file."""
+    trial = next(t for t in limb_mpc.spatial_study("reported") if t["name"] == "g1-klow-m1.00")
+    r = limb_mpc.run_trial(trial["config"], limb="leg3d")  # refused at its first tick: quick
+    record = limb_mpc.spatial_record(trial, r.summary)
+    out = tmp_path / "records.jsonl"
+    assert limb_mpc.finished_spatial_records(str(out)) == []
+    partial = limb_mpc.append_spatial_record(str(out), record)
+    assert partial == str(out) + ".partial"
+    limb_mpc.append_spatial_record(str(out), dict(record, build="0.0.0+0000000000000000"))
+    with open(partial, "a") as f:
+        f.write('{"trial": {"name": "cut sh')  # killed while writing
+    second = dict(record, world="another world")
+    limb_mpc.append_spatial_record(str(out), second)
+    assert limb_mpc.finished_spatial_records(str(out)) == [record, second]
+    limb_mpc.write_spatial_records(str(out), [record, second])
+    assert not os.path.exists(partial)
+    assert limb_mpc.finished_spatial_records(str(out)) == []
+    assert [json.loads(line) for line in out.read_text().splitlines()] == [record, second]
+    with pytest.raises(TypeError, match="trial"):
+        limb_mpc.append_spatial_record(str(out), dict(record, trial=1))

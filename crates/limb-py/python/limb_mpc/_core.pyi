@@ -503,6 +503,20 @@ def spatial_study(study: str) -> list[dict[str, Any]]:
     realistic sensing at each candidate observer gain, and both at each
     candidate friction recovery. Run each ``config`` in any 3D
     world and make its record with `spatial_record`."""
+def append_spatial_record(records: str, record: dict[str, Any]) -> str:
+    """Append a 3D study's record (`spatial_record`'s, its ``world`` set by
+    the world that ran it) to the partial file beside the records at
+    ``records`` (``<records>.partial``) as its trial finishes: one line,
+    synced to the disk, so that a run stopped part way keeps it. Returns
+    the partial file's path."""
+def finished_spatial_records(records: str) -> list[dict[str, Any]]:
+    """The records a run stopped part way left in the partial file beside
+    the records at ``records`` that this build made: records of another
+    build and a line a kill cut short are left out; no partial file, none."""
+def write_spatial_records(path: str, records: list[dict[str, Any]]) -> None:
+    """Write a finished run's 3D study ``records`` whole to ``path``, in
+    their order (through a temporary file, so a reader never sees half of
+    it), and remove the partial file their trials were appended to."""
 def spatial_record(trial: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     """A 3D study trial's record (the line ``study3d`` reads): ``trial`` one
     of `spatial_study`'s, ``summary`` what its run measured (a
