@@ -23,6 +23,6 @@ pub fn spatial_section(path: &Path, md: &mut String) -> Res<()> {
         &read_records(path)?,
         path,
         other.as_deref().map(|o| (o, mujoco.as_path())),
-    ));
+    )?);
     Ok(())
 }

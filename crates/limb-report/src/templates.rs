@@ -27,6 +27,7 @@ const TEMPLATES: &[(&str, &str)] = &[
     ("spatial/gain.md", include_str!("../templates/spatial/gain.md")),
     ("spatial/recovery.md", include_str!("../templates/spatial/recovery.md")),
     ("spatial/friction.md", include_str!("../templates/spatial/friction.md")),
+    ("spatial/section.md", include_str!("../templates/spatial/section.md")),
 ];
 
 /// The environment holding every template, built once.

@@ -14,13 +14,15 @@ mod tuning;
 pub use results::results_page;
 pub use tuning::tuning_page;
 
-use std::fmt::Write as _;
 use std::path::Path;
+
+use minijinja::context;
 
 use limb_sim3d::study::{Headline, SpatialRecord};
 use limb_sim3d::twins::SensingCounts;
 
 use crate::ReportError;
+use crate::templates::render;
 
 /// The file, beside the Rapier world's records, of the same studies run in
 /// MuJoCo (`examples/python/study3d_mujoco.py` writes it).
@@ -76,67 +78,33 @@ pub fn section(
     records: &[SpatialRecord],
     records_path: &Path,
     other: Option<(&[SpatialRecord], &Path)>,
-) -> String {
+) -> Result<String, ReportError> {
     let h = Headline::of(records);
-    let mut md = format!("{SECTION_BEGIN}\n## Three dimensions: the spatial leg in the 3D world\n\n");
-    // Writing to a String cannot fail.
-    let _ = writeln!(
-        md,
-        "The paper's formulation in 3D (Eq. 11 and 12 on the sphere and the exact cones; `limb_mpc::spatial`) \
-         on the spatial leg (hip flexion, abduction and rotation, the knee) in the Rapier 3D world \
-         (`crates/limb-sim3d`), each pad a two-point patch, supervised by `SpatialSupervisor` (the 3D checks of `SpatialMonitor`, \
-         the stall and time-out rules, the solver's failures; a hold, then the retreat along the commanded path). Counted \
-         from the {} records in `{}`, of build `{}` (`cargo run --release --example study3d -- --doc docs/results_3d.md`); \
-         every trial, the setting and the criteria are on docs/results_3d.md.\n",
-        records.len(),
-        records_path.display(),
-        limb_sim3d::fingerprint::FINGERPRINT
-    );
-    md.push_str("| study | trials | succeeded | trials with harm |\n| --- | --- | --- | --- |\n");
-    let _ = writeln!(
-        md,
-        "| goal grid (flexion x abduction x knee) | {} ({} holdable by the true leg, {} refused) | {}/{} of holdable ({}) | - |",
-        h.goals,
-        h.holdable,
-        h.refused,
-        h.succeeded_of_holdable,
-        h.holdable,
-        Headline::percent(h.succeeded_of_holdable, h.holdable)
-    );
-    let _ = writeln!(
-        md,
-        "| Table I's design (2 goals x 3 stiffnesses x mass -15/0/+15%) | {} | {}/{} ({}) | - |",
-        h.table_trials,
-        h.table_succeeded,
-        h.table_trials,
-        Headline::percent(h.table_succeeded, h.table_trials)
-    );
-    let _ = writeln!(md, "| both | {} | | {} |\n", h.trials, h.harmed);
     let c = SensingCounts::of(records);
-    if c.trials > 0 {
-        let _ = writeln!(
-            md,
-            "With the population study's realistic sensing (`limb_sim::SensorErrors::realistic`: noise, biases, a tick's latency; the supervisor told the sensors' spread, its angle observer on), the same {} trials: {} succeeded (with the world's readings as they are, {}); {} stopped where the same trial succeeds without the sensors' errors; trials with harm {}.\n",
-            c.trials, c.succeeded, c.twins_succeeded, c.stopped_where_twin_succeeded, c.harmed
-        );
-    }
-    if let Some((o, path)) = other {
-        let m = Headline::of(o);
-        let _ = writeln!(
-            md,
-            "The same trials in MuJoCo (`limb_mpc.mujoco_world3d`; {} records in `{}`, `python examples/python/study3d_mujoco.py`): goal grid {} of holdable, Table I's design {}, trials with harm {} of {}; docs/results_3d.md sets the two worlds side by side.\n",
-            m.trials,
-            path.display(),
-            m.grid_cell(),
-            m.table_cell(),
-            m.harmed,
-            m.trials
-        );
-    }
-    md.push_str("![3D goal grid](fig_3d_goals.png)\n");
-    md.push_str(SECTION_END);
-    md.push('\n');
-    md
+    render(
+        "spatial/section.md",
+        context! {
+            begin => SECTION_BEGIN,
+            end => SECTION_END,
+            trials => records.len(),
+            path => records_path.display().to_string(),
+            build => limb_sim3d::fingerprint::FINGERPRINT,
+            h => h,
+            grid_percent => Headline::percent(h.succeeded_of_holdable, h.holdable),
+            table_percent => Headline::percent(h.table_succeeded, h.table_trials),
+            sensing => (c.trials > 0).then_some(&c),
+            mujoco => other.map(|(o, path)| {
+                let m = Headline::of(o);
+                context! {
+                    trials => m.trials,
+                    path => path.display().to_string(),
+                    grid => m.grid_cell(),
+                    table => m.table_cell(),
+                    harmed => m.harmed,
+                }
+            }),
+        },
+    )
 }
 
 /// Replace the section between its markers in the page at `page` with
@@ -160,7 +128,7 @@ pub fn refresh_section(
     if text[end..].starts_with('\n') {
         end += 1;
     }
-    let out = format!("{}{}{}", &text[..a], section(records, records_path, other), &text[end..]);
+    let out = format!("{}{}{}", &text[..a], section(records, records_path, other)?, &text[end..]);
     std::fs::write(page, out).map_err(io)?;
     Ok(true)
 }
