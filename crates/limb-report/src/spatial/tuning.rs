@@ -121,6 +121,29 @@ fn alike<R>(worlds: &[(&str, &[SpatialRecord])], sweeps: &[Sweep<R>]) -> String 
     parts.join("; ")
 }
 
+/// What the friction and recovery rules' sections say of their choice:
+/// the pads' friction and the safety factor the rule reads, the trials
+/// harmed alike, whether the pads' friction is mixed (the rule then not
+/// applied), the rule's `chosen` candidate and whether it is the
+/// code's `constant`.
+fn rule_choice<R>(
+    worlds: &[(&str, &[SpatialRecord])],
+    sweeps: &[Sweep<R>],
+    pads: &[f64],
+    chosen: Option<f64>,
+    constant: f64,
+) -> minijinja::Value {
+    context! {
+        pads => listed(pads.iter().copied()),
+        safety_factor => format!("{FRICTION_SAFETY_FACTOR}"),
+        alike => alike(worlds, sweeps),
+        mixed => pads.len() != 1,
+        chosen => chosen.map(|c| format!("{c}")),
+        same => chosen == Some(constant),
+        constant => format!("{constant}"),
+    }
+}
+
 /// A measured lean as the rules' tables write it.
 fn lean_cell(lean: Option<f64>) -> String {
     lean.map_or("-".to_string(), |l| format!("{l:.3}"))
@@ -194,15 +217,9 @@ fn recovery_section(all: &[SpatialRecord], mujoco: Option<&[SpatialRecord]>) -> 
     render(
         "spatial/recovery.md",
         context! {
-            pads => listed(pads.iter().copied()),
-            safety_factor => format!("{FRICTION_SAFETY_FACTOR}"),
             candidates => recovery::RECOVERY_CANDIDATES.iter().map(|r| format!("{r}")).collect::<Vec<_>>().join(", "),
             rows => rows,
-            alike => alike(&worlds, &sweeps),
-            mixed => pads.len() != 1,
-            chosen => chosen.map(|r| format!("{r}")),
-            same => chosen == Some(FRICTION_RECOVERY),
-            constant => format!("{FRICTION_RECOVERY}"),
+            ..rule_choice(&worlds, &sweeps, &pads, chosen, FRICTION_RECOVERY)
         },
     )
 }
@@ -239,16 +256,10 @@ fn friction_section(
     render(
         "spatial/friction.md",
         context! {
-            pads => listed(pads.iter().copied()),
-            safety_factor => format!("{FRICTION_SAFETY_FACTOR}"),
             candidates => MU_CANDIDATES.iter().map(|m| format!("{m}")).collect::<Vec<_>>().join(", "),
             mujoco => mujoco.map(|(m, p)| context! { trials => m.len(), path => p.display().to_string() }),
             rows => rows,
-            alike => alike(&worlds, &sweeps),
-            mixed => pads.len() != 1,
-            chosen => chosen.map(|m| format!("{m}")),
-            same => chosen == Some(CONTROLLER_MU),
-            constant => format!("{CONTROLLER_MU}"),
+            ..rule_choice(&worlds, &sweeps, &pads, chosen, CONTROLLER_MU)
         },
     )
 }
@@ -297,7 +308,7 @@ fn extremes_section(records: &[SpatialRecord]) -> Result<String, ReportError> {
                 |s| Some(s.extremes.friction_ratio),
                 true,
             ),
-            moment => row(String::new(), |s| s.extremes.external_moment_ratio, true),
+            moment => row("1".into(), |s| s.extremes.external_moment_ratio, true),
             stability => row(cell(p.min_measured_stability_nm_per_rad), |s| s.extremes.stability_nm_per_rad, false),
         },
     )
