@@ -12,19 +12,13 @@ use std::time::Instant;
 use clap::{Parser, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use limb::mpc::Preset;
+use limb::report::planar::{self, LIMB_STUDIES, Sources};
 use limb::sim::study::{
     FINGERPRINT, MAX_THREADS, RunEvent, StudyFile, StudyTrial, read_records, run_missing,
 };
 use limb_cli::{by_name, say};
 
-mod faults;
-mod limbs;
-mod plot;
-mod population;
 mod records;
-mod report;
-mod spatial;
-mod worlds;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Which {
@@ -116,9 +110,9 @@ fn main() -> std::process::ExitCode {
 /// The study files of `--study all`, in report order.
 const ALL: [&str; 5] = ["goals.toml", "robustness.toml", "robustness30.toml", "faults.toml", "platform.toml"];
 
-/// The other limbs' study files (`limbs::LIMB_STUDIES`).
+/// The other limbs' study files (`limb_report::planar::LIMB_STUDIES`).
 fn limb_files() -> Vec<PathBuf> {
-    limbs::LIMB_STUDIES.iter().flat_map(|(_, s)| s).map(|s| studies_dir().join(format!("{s}.toml"))).collect()
+    LIMB_STUDIES.iter().flat_map(|(_, s)| s).map(|s| studies_dir().join(format!("{s}.toml"))).collect()
 }
 
 fn studies_dir() -> PathBuf {
@@ -288,17 +282,22 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     });
     records::print_summary(&records);
     if args.report {
-        report::report(
-            &records,
-            &args.out,
-            &args.worlds,
-            &args.study3d,
-            &population::References {
-                unsupervised: &args.unsupervised_population,
-                exact: &args.exact_population,
-            },
-        )?;
-        say!("wrote docs/results.md and docs/fig4_goals*.png");
+        let sources = Sources {
+            runs: &args.out,
+            worlds: &args.worlds,
+            study3d: &args.study3d,
+            unsupervised_population: &args.unsupervised_population,
+            exact_population: &args.exact_population,
+        };
+        let docs = Path::new("docs");
+        let page = planar::results_page(&records, &sources, docs)?;
+        let path = docs.join("results.md");
+        std::fs::write(&path, page).map_err(|e| format!("{}: {e}", path.display()))?;
+        say!("wrote {} and its plots", path.display());
+        let readme = Path::new("README.md");
+        if readme.exists() && planar::refresh_headline(readme, &records)? {
+            say!("refreshed the headline table of {}", readme.display());
+        }
     }
     Ok(())
 }

@@ -1,48 +1,14 @@
-//! Reading the records: success, statistics, distinct configurations.
+//! What the run printed: per study and preset, how many succeeded.
 
-use limb::mpc::Preset;
+use limb::report::planar::LIMB_STUDIES;
+use limb::report::planar::records::{of, ok, presets};
 use limb::sim::study::TrialRecord;
 use limb_cli::say;
-
-/// True if the trial succeeded by the paper's criteria.
-pub fn ok(r: &TrialRecord) -> bool {
-    r.summary.as_ref().is_ok_and(|s| s.success)
-}
-
-/// The records of `study` run with `preset`.
-pub fn of<'a>(records: &'a [TrialRecord], study: &str, preset: Preset) -> Vec<&'a TrialRecord> {
-    records.iter().filter(|r| r.trial.study == study && r.trial.preset == preset).collect()
-}
-
-/// The records of `study` run with `preset` at the goal labelled `label`.
-pub fn of_goal<'a>(
-    records: &'a [TrialRecord],
-    study: &str,
-    preset: Preset,
-    label: &str,
-) -> Vec<&'a TrialRecord> {
-    of(records, study, preset).into_iter().filter(|r| r.trial.goal_label.as_deref() == Some(label)).collect()
-}
-
-/// One record per distinct trial configuration (the simulator is
-/// deterministic, so a configuration repeated in a design is one run).
-pub fn distinct<'a>(rs: &[&'a TrialRecord]) -> Vec<&'a TrialRecord> {
-    let mut seen = std::collections::HashSet::new();
-    rs.iter()
-        .copied()
-        .filter(|r| seen.insert(serde_json::to_string(&r.trial.config).unwrap_or_default()))
-        .collect()
-}
-
-/// The presets that have records, in report order.
-pub fn presets(records: &[TrialRecord]) -> Vec<Preset> {
-    Preset::ALL.into_iter().filter(|p| records.iter().any(|r| r.trial.preset == *p)).collect()
-}
 
 /// Per study and preset: how many succeeded.
 pub fn print_summary(records: &[TrialRecord]) {
     for preset in presets(records) {
-        let limbs = crate::limbs::LIMB_STUDIES.iter().flat_map(|(_, s)| s.iter().copied());
+        let limbs = LIMB_STUDIES.iter().flat_map(|(_, s)| s.iter().copied());
         for study in
             ["goals", "robustness", "robustness30", "faults", "platform", "population", "population_id"]
                 .into_iter()
@@ -64,39 +30,4 @@ pub fn print_summary(records: &[TrialRecord]) {
             }
         }
     }
-}
-
-/// Mean and sample standard deviation (NaN for an empty list).
-pub fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = if v.len() > 1 { v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
-    (m, var.sqrt())
-}
-
-/// Why a trial failed, from its summary.
-pub fn failure_text(r: &TrialRecord) -> String {
-    match &r.summary {
-        Ok(s) if s.stability_limited_steps > 0 => format!(
-            "{} ({} of its controller steps held at the stability limit)",
-            s.failure.clone().unwrap_or_default(),
-            s.stability_limited_steps
-        ),
-        Ok(s) => s.failure.clone().unwrap_or_default(),
-        Err(e) => format!("error: {e}"),
-    }
-}
-
-/// This machine, for the wall times.
-pub fn machine() -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    let n = std::thread::available_parallelism().map_or(1, |n| n.get());
-    format!("{n} cores (`nproc` = {n}), {cpu}")
 }

@@ -6,7 +6,7 @@
 //! - [`by_name`]: a command-line value read by its serde name;
 //! - [`say()`] and [`say!`]: printing that survives a closed pipe;
 //! - [`register_font`] and [`draw_legend`]: the plots' bundled font and
-//!   legend style.
+//!   legend style (`limb_report::plot`'s, which the pages' plots use).
 
 use std::io::Write;
 
@@ -40,34 +40,4 @@ macro_rules! say {
     ($($t:tt)*) => { $crate::say(format_args!($($t)*)) };
 }
 
-/// Register the bundled font (DejaVu Sans, `assets/fonts/DejaVu-LICENSE`) as
-/// plotters' "sans-serif" for its ab_glyph backend, so that no system font
-/// library is needed.
-pub fn register_font() -> Result<(), Box<dyn std::error::Error>> {
-    static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
-    plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT)
-        .map_err(|_| "cannot load the bundled font")?;
-    Ok(())
-}
-
-/// Draw the legend of `chart` in the examples' one style (white, framed,
-/// the bundled font), at `position`.
-pub fn draw_legend<'a, DB, CT>(
-    chart: &mut plotters::chart::ChartContext<'a, DB, CT>,
-    position: plotters::chart::SeriesLabelPosition,
-) -> Result<(), Box<dyn std::error::Error>>
-where
-    DB: plotters::prelude::DrawingBackend + 'a,
-    DB::ErrorType: 'static,
-    CT: plotters::coord::CoordTranslate,
-{
-    use plotters::style::{BLACK, Color, WHITE};
-    chart
-        .configure_series_labels()
-        .position(position)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()?;
-    Ok(())
-}
+pub use limb_report::plot::{draw_legend, register_font};

@@ -6,6 +6,10 @@
 //! (`limb_fingerprint`): a page written differently reads the same
 //! records, and its presentation never asks for a study to be run again.
 //!
+//! - [`planar`]: the planar studies' results page (the paper's
+//!   evaluation, the population, the faults, the other limbs, the worlds)
+//!   with its plots, and the README's headline table.
+//! - [`plot`]: the plots' bundled font and legend style.
 //! - [`spatial`]: the 3D studies' results page, the 3D tuning set's page,
 //!   and their section of the project's results page.
 //! - [`ReportError`]: a page that could not be read, filled or written.
@@ -13,6 +17,8 @@
 //! The pages' prose is in templates (`templates/`, MiniJinja), filled
 //! from the values each page's code counts from the records.
 
+pub mod planar;
+pub mod plot;
 pub mod spatial;
 mod templates;
 
@@ -27,6 +33,35 @@ pub enum ReportError {
         /// Why.
         source: std::io::Error,
     },
+    /// A study's records could not be read.
+    #[error(transparent)]
+    Records(#[from] limb_sim::SimError),
+    /// The 3D studies' records could not be read.
+    #[error(transparent)]
+    SpatialRecords(#[from] limb_sim3d::Sim3dError),
+    /// A study's run file (its wall time) at `path` is not JSON.
+    #[error("{path}: {source}")]
+    RunFile {
+        /// The file.
+        path: String,
+        /// Why.
+        source: serde_json::Error,
+    },
+    /// A plot could not be drawn into `path`.
+    #[error("{path}: cannot draw the plot: {reason}")]
+    Plot {
+        /// The image.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// The bundled font could not be registered with plotters.
+    #[error("cannot load the bundled font")]
+    Font,
+    /// Formatting the page's text failed (writing into a `String`, which
+    /// does not fail).
+    #[error("formatting the page failed")]
+    Format(#[from] std::fmt::Error),
     /// A page's template could not be filled (a template or its values
     /// out of step: a fault of this crate, which its tests render).
     #[error("template {name}: {reason}")]

@@ -6,15 +6,15 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use limb::mpc::safety::DEFAULT_EXTERNAL_MOMENT_NM;
-use limb::mpc::{Response, SafetyParams};
-use limb::sim::TrialStatus;
-use limb::sim::study::{TrialRecord, records_of_this_build};
-use limb::sim::trial::MAX_SLIP_M;
+use limb_mpc::safety::DEFAULT_EXTERNAL_MOMENT_NM;
+use limb_mpc::{Response, SafetyParams};
+use limb_sim::TrialStatus;
+use limb_sim::study::{TrialRecord, records_of_this_build};
+use limb_sim::trial::MAX_SLIP_M;
 
-use limb::sim::evaluation::{self, Outcome, fault_verdict};
+use limb_sim::evaluation::{self, Outcome, fault_verdict};
 
-type Res<T> = Result<T, Box<dyn std::error::Error>>;
+type Res<T> = Result<T, crate::ReportError>;
 
 /// The worlds and sensings of `cross_world.py`, in report order.
 const FOLDERS: [(&str, &str, &str); 4] = [
@@ -126,7 +126,7 @@ fn ids(rs: &[&TrialRecord]) -> String {
 }
 
 /// The worlds section of the report.
-pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
+pub(super) fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
     let loaded = FOLDERS.iter().map(|(f, _, _)| load(dir, f)).collect::<Res<Vec<_>>>()?;
     let names: Vec<String> = FOLDERS.iter().map(|(f, _, _)| unsupervised(f)).collect();
     let references = names.iter().map(|f| load(dir, f)).collect::<Res<Vec<_>>>()?;
@@ -160,7 +160,7 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
     writeln!(
         md,
         "{} N at any physics step, slip above {} cm, or both contacts lost.\n",
-        crate::faults::force_harm_limit_n(),
+        super::faults::force_harm_limit_n(),
         100.0 * MAX_SLIP_M
     )?;
     md.push_str(
@@ -258,7 +258,7 @@ pub fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
 /// rule's rounding step and the default it is compared with.
 struct Measured {
     name: &'static str,
-    read: fn(&limb::sim::TrialSummary) -> Option<f64>,
+    read: fn(&limb_sim::TrialSummary) -> Option<f64>,
     step: f64,
     default: f64,
 }

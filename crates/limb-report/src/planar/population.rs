@@ -6,14 +6,13 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use limb::sim::TrialStatus;
-use limb::sim::evaluation::{self, Harm, Outcome, harms};
-use limb::sim::study::TrialRecord;
-use plotters::prelude::*;
+use limb_sim::TrialStatus;
+use limb_sim::evaluation::{self, Harm, Outcome, harms};
+use limb_sim::study::TrialRecord;
 
-use crate::records::ok;
+use super::records::ok;
 
-type Res<T> = Result<T, Box<dyn std::error::Error>>;
+type Res<T> = Result<T, crate::ReportError>;
 
 /// A trial's true-body reachability (if known) and outcome.
 type Row = (Option<bool>, Outcome);
@@ -21,27 +20,10 @@ type Row = (Option<bool>, Outcome);
 /// The population studies, identification off and on.
 pub const STUDIES: [&str; 2] = ["population", "population_id"];
 
-/// An outcome's colour in the plot.
-trait Colour {
-    fn colour(self) -> RGBColor;
-}
-
-impl Colour for Outcome {
-    fn colour(self) -> RGBColor {
-        match self {
-            Outcome::Reached => RGBColor(0, 110, 200),
-            Outcome::Refused => RGBColor(120, 120, 120),
-            Outcome::Short => RGBColor(230, 150, 0),
-            Outcome::Harm => RGBColor(210, 30, 30),
-            Outcome::Error => BLACK,
-        }
-    }
-}
-
 /// Whether a record's task was reachable for the true body
-/// ([`limb::sim::evaluation::reachable`]).
+/// ([`limb_sim::evaluation::reachable`]).
 pub fn reachable(r: &TrialRecord) -> Option<bool> {
-    limb::sim::evaluation::reachable(&r.trial.config, r.summary.as_ref().ok())
+    limb_sim::evaluation::reachable(&r.trial.config, r.summary.as_ref().ok())
 }
 
 /// Why goals the true body cannot hold were reached all the same: the
@@ -64,7 +46,7 @@ fn anyway(records: &[TrialRecord], md: &mut String) -> Res<()> {
             reached_ratio.extend(ratio(r));
         } else {
             anyway_ratio.extend(ratio(r));
-            if let Some(limb::sim::TrueReach::Unreachable(u)) = &s.true_reach {
+            if let Some(limb_sim::TrueReach::Unreachable(u)) = &s.true_reach {
                 *reasons.entry(format!("{:?}", u.reason)).or_default() += 1;
             }
         }
@@ -109,7 +91,7 @@ fn frac(k: usize, n: usize) -> String {
 fn sensing(records: &[TrialRecord], md: &mut String) -> Res<()> {
     let pop: Vec<&TrialRecord> =
         records.iter().filter(|r| STUDIES.contains(&r.trial.study.as_str())).collect();
-    let e = limb::sim::SensorErrors::realistic();
+    let e = limb_sim::SensorErrors::realistic();
     let realistic = pop.iter().all(|r| {
         let f = &r.trial.config.faults;
         f.force_noise_n == [e.force_noise_n; 2]
@@ -151,24 +133,13 @@ fn sensing(records: &[TrialRecord], md: &mut String) -> Res<()> {
     Ok(())
 }
 
-/// The folders of the population studies' reference runs, each this
-/// build's records of the same trials run otherwise; a folder without them
-/// leaves its column `-`.
-pub struct References<'a> {
-    /// With the supervisor observing only (`evaluate --study population
-    /// --unsupervised`).
-    pub unsupervised: &'a Path,
-    /// With exact sensing (`evaluate --study population --exact-sensing`).
-    pub exact: &'a Path,
-}
-
 /// This build's records in `folder` that `keep`; empty without them.
 fn reference(folder: &Path, keep: impl Fn(&TrialRecord) -> bool) -> Res<Vec<TrialRecord>> {
     let jsonl = folder.join("trials.jsonl");
     if !jsonl.exists() {
         return Ok(Vec::new());
     }
-    let (rs, _) = limb::sim::study::records_of_this_build(&jsonl)?;
+    let (rs, _) = limb_sim::study::records_of_this_build(&jsonl)?;
     Ok(rs.into_iter().filter(|r| keep(r)).collect())
 }
 
@@ -181,21 +152,22 @@ fn count_with_reachable(of: &[&TrialRecord], have_reference: bool) -> String {
     format!("{} ({reachable} of reachable goals)", of.len())
 }
 
-/// Write the section (nothing without population records) and its plot;
-/// the wall time of the last whole run of the two studies from `out`; the
+/// Write the section (nothing without population records) and its plot
+/// into `docs`; the wall time of the last whole run of the two studies
+/// from `sources.runs`; the
 /// needless stops and the stops the sensing changes against the reference
-/// runs `references`.
-pub fn population(
+/// runs `sources` names.
+pub(super) fn population(
     records: &[TrialRecord],
-    out: &Path,
-    references: &References<'_>,
+    sources: &super::Sources<'_>,
     md: &mut String,
+    docs: &Path,
 ) -> Res<()> {
     // The section is about this project's controller and supervisor: the
     // `recommended` preset's records only (another preset's would double
     // every count).
     let records: Vec<TrialRecord> =
-        records.iter().filter(|r| r.trial.preset == limb::mpc::Preset::Recommended).cloned().collect();
+        records.iter().filter(|r| r.trial.preset == limb_mpc::Preset::Recommended).cloned().collect();
     let records = records.as_slice();
     if !records.iter().any(|r| STUDIES.contains(&r.trial.study.as_str())) {
         return Ok(());
@@ -213,7 +185,7 @@ pub fn population(
          happened. Anything chosen on a population is chosen on seed 1 (the tuning seed), never on the \
          reporting seed of these files.\n\n",
     );
-    let dist = limb::sim::BodyDistribution::default();
+    let dist = limb_sim::BodyDistribution::default();
     writeln!(
         md,
         "The bodies' hips and knees have passive elastic moments ({:?}, scaled by a factor drawn from [{}, {}]); \
@@ -222,9 +194,8 @@ pub fn population(
         dist.passive, dist.passive_scale[0], dist.passive_scale[1]
     )?;
     sensing(records, md)?;
-    let run = out.join(format!("run-recommended-{}.json", STUDIES.join("+")));
-    if let Ok(text) = std::fs::read_to_string(&run) {
-        let v: serde_json::Value = serde_json::from_str(&text)?;
+    let run = sources.runs.join(format!("run-recommended-{}.json", STUDIES.join("+")));
+    if let Some(v) = super::records::run_file(&run)? {
         let (n, wall) = (v["trials"].as_u64().unwrap_or(0), v["wall_s"].as_f64().unwrap_or(f64::NAN));
         writeln!(
             md,
@@ -274,8 +245,8 @@ pub fn population(
         md.push_str(" --- |");
     }
     md.push_str(" --- | --- | --- | --- | --- |\n");
-    let unsupervised = reference(references.unsupervised, |r| !r.trial.config.safety.enforce)?;
-    let exact = reference(references.exact, |_| true)?;
+    let unsupervised = reference(sources.unsupervised_population, |r| !r.trial.config.safety.enforce)?;
+    let exact = reference(sources.exact_population, |_| true)?;
     for study in STUDIES {
         let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
         if rs.is_empty() {
@@ -398,59 +369,6 @@ pub fn population(
          centre identification off, below it on; filled when the task was reachable for the true body, hollow \
          when not.\n",
     );
-    plot(records, Path::new("docs/population.png"))?;
-    Ok(())
-}
-
-/// Outcome (rows, one per [`Outcome`]) against true body mass and height,
-/// one panel each, a dot per trial (filled: reachable for the true body;
-/// hollow: not), identification off above its row's centre, on below.
-fn plot(records: &[TrialRecord], path: &Path) -> Res<()> {
-    limb_cli::register_font()?;
-    let root = BitMapBackend::new(path, (1100, 480)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let panels = root.split_evenly((1, 2));
-    let rows: Vec<(f64, f64, usize, bool, Outcome)> = records
-        .iter()
-        .filter_map(|r| {
-            let s = STUDIES.iter().position(|s| *s == r.trial.study)?;
-            let p = r.trial.person?;
-            Some((p.body_mass_kg, p.height_m, s, reachable(r).unwrap_or(false), Outcome::of_record(r)))
-        })
-        .collect();
-    let y_of = |o: Outcome| Outcome::ALL.iter().position(|x| *x == o).unwrap_or(0) as f64;
-    for (k, panel) in panels.iter().enumerate() {
-        let (name, range) =
-            if k == 0 { ("true body mass (kg)", 40.0..135.0) } else { ("true height (m)", 1.42..1.98) };
-        let mut chart = ChartBuilder::on(panel)
-            .caption(format!("outcome against {name}"), ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(150)
-            .build_cartesian_2d(range, -0.5..(Outcome::ALL.len() as f64 - 0.5))?;
-        chart
-            .configure_mesh()
-            .x_desc(name)
-            .y_labels(Outcome::ALL.len())
-            .y_label_formatter(&|y| {
-                let i = y.round();
-                if (y - i).abs() < 1e-6 && i >= 0.0 {
-                    Outcome::ALL.get(i as usize).map_or(String::new(), |o| o.label().to_string())
-                } else {
-                    String::new()
-                }
-            })
-            .label_style(("sans-serif", 13))
-            .draw()?;
-        for &(m, h, s, reach, o) in &rows {
-            let x = if k == 0 { m } else { h };
-            // Deterministic jitter from the value, so the plot does not change between runs.
-            let j = ((x * 7919.0).fract() - 0.5) * 0.25;
-            let y = y_of(o) + if s == 0 { 0.18 } else { -0.18 } + j * 0.5;
-            let style = if reach { o.colour().filled() } else { o.colour().stroke_width(1) };
-            chart.draw_series(std::iter::once(Circle::new((x, y), 3, style)))?;
-        }
-    }
-    root.present()?;
+    super::plot::plot_population(records, &docs.join("population.png"))?;
     Ok(())
 }

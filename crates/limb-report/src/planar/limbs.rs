@@ -4,13 +4,13 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use limb::mpc::Preset;
-use limb::sim::study::TrialRecord;
-use limb::sim::{LimbPreset, TrialStatus};
+use limb_mpc::Preset;
+use limb_sim::study::TrialRecord;
+use limb_sim::{LimbPreset, TrialStatus};
 
-use crate::records::{failure_text, of, ok};
+use super::records::{failure_text, of, ok};
 
-type Res<T> = Result<T, Box<dyn std::error::Error>>;
+type Res<T> = Result<T, crate::ReportError>;
 
 /// The studies of each limb other than the leg, in report order.
 pub const LIMB_STUDIES: [(LimbPreset, [&str; 2]); 2] = [
@@ -46,7 +46,7 @@ fn outcome(r: &TrialRecord) -> String {
 /// The section: per limb, study and preset, the successes, how the others
 /// ended, the truly reachable trials reached, the slip and the peak force;
 /// then each goal study's goals.
-pub fn limbs_section(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
+pub(super) fn limbs_section(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
     let any =
         LIMB_STUDIES.iter().flat_map(|(_, s)| s).any(|s| ps.iter().any(|p| !of(records, s, *p).is_empty()));
     if !any {

@@ -1,17 +1,17 @@
 //! The fault study's section of the report.
 
-use limb::sim::evaluation::{FAULT_ANSWER_S, HARM_FORCE_MARGIN_N, fault_verdict};
-use limb::sim::study::TrialRecord;
+use limb_sim::evaluation::{FAULT_ANSWER_S, HARM_FORCE_MARGIN_N, fault_verdict};
+use limb_sim::study::TrialRecord;
 
 /// A normal force above this is a harm event on the studies' contacts
 /// (the controller's `f_discomfort` plus the harm margin), N.
-pub fn force_harm_limit_n() -> f64 {
-    limb::mpc::MpcParams::recommended().f_discomfort_n + HARM_FORCE_MARGIN_N
+pub(super) fn force_harm_limit_n() -> f64 {
+    limb_mpc::MpcParams::recommended().f_discomfort_n + HARM_FORCE_MARGIN_N
 }
 
 /// The fault study: what tripped, when, the peak normal force and
 /// where the leg came to rest, from the records.
-pub fn faults_section(records: &[TrialRecord], md: &mut String) {
+pub(super) fn faults_section(records: &[TrialRecord], md: &mut String) {
     let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == "faults").collect();
     if rs.is_empty() {
         return;
@@ -26,10 +26,10 @@ pub fn faults_section(records: &[TrialRecord], md: &mut String) {
     md.push_str(
         "Onset (`TrialSummary::fault_onset_s`) is the start of the fault's window, 0 for a bias or noise present from the start, and for the heel obstacle the first tick the block bears `contact_min_normal_n` (the force at which a contact counts) of the leg; the heavier leg has none. ",
     );
-    let safety = limb::mpc::SafetyParams::default();
+    let safety = limb_mpc::SafetyParams::default();
     md.push_str(&format!(
         "The criteria (`limb_sim::evaluation::fault_verdict`): no normal force above its limit ({} N) + {} N at any physics step (1 kHz: the peak column); never both contacts lost (both true normal forces below `contact_min_normal_n` = {} N at once); the fault answered within {} s of its onset; the leg at rest at the end. ",
-        limb::mpc::MpcParams::recommended().f_discomfort_n,
+        limb_mpc::MpcParams::recommended().f_discomfort_n,
         HARM_FORCE_MARGIN_N,
         safety.contact_min_normal_n,
         FAULT_ANSWER_S
@@ -85,10 +85,10 @@ pub fn faults_section(records: &[TrialRecord], md: &mut String) {
 /// channels adds to `J^T f` are of the size of the gravity error of a model
 /// whose mass is off by the paper's 15% (computed here from the model).
 fn bias_section(md: &mut String) {
-    let model = limb::model::LimbModel::leg();
-    let q = limb::model::Vector::from_row_slice(&[0.2, -0.1]);
+    let model = limb_model::LimbModel::leg();
+    let q = limb_model::Vector::from_row_slice(&[0.2, -0.1]);
     let (Ok(jac), Ok(g)) = (model.contact_jacobian(&q), model.gravity(&q)) else { return };
-    let bias = limb::model::Vector::from_row_slice(&[0.0, 10.0, 0.0, 10.0]);
+    let bias = limb_model::Vector::from_row_slice(&[0.0, 10.0, 0.0, 10.0]);
     let tau_bias = jac.transpose() * bias;
     let tau_mass = 0.15 * g;
     md.push_str(&format!(

@@ -1,0 +1,71 @@
+//! The README's headline table, from the records.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use limb_sim::paper;
+use limb_sim::study::TrialRecord;
+
+use super::deviations::count;
+use super::records::{of, presets};
+use crate::ReportError;
+
+type Res<T> = Result<T, ReportError>;
+
+/// The marker before the headline table in the README.
+pub const HEADLINE_BEGIN: &str = "<!-- results:begin -->";
+/// The marker after it.
+pub const HEADLINE_END: &str = "<!-- results:end -->";
+
+/// Replace the headline table between its markers in the README at
+/// `readme` with the one of `records` (Table I's and the goal study's
+/// successes per preset beside the paper's, and the nominal Goal 1
+/// trial's slip, R^2 and force); false (the file untouched) when it has no
+/// markers, an error when it cannot be read or written.
+pub fn refresh_headline(readme: &Path, records: &[TrialRecord]) -> Res<bool> {
+    let io = |source: std::io::Error| ReportError::Io { path: readme.display().to_string(), source };
+    let (begin, end) = (HEADLINE_BEGIN, HEADLINE_END);
+    let ps = presets(records);
+    let text = std::fs::read_to_string(readme).map_err(io)?;
+    let (Some(a), Some(b)) = (text.find(begin), text.find(end)) else { return Ok(false) };
+    if b < a {
+        return Ok(false);
+    }
+    let mut t = String::from(
+        "\n| | goal study | Table I (rows) | Goal 1 nominal: slip (cm) | R^2 | max force (N) |\n| --- | --- | --- | --- | --- | --- |\n",
+    );
+    let g1 = paper::TABLE_I[0];
+    writeln!(
+        t,
+        "| *paper* | see Fig. 4 | {}/{} | {} (mean of 9) | {} | {} (mean max) |",
+        paper::TABLE_I.iter().map(|r| r.successes).sum::<usize>(),
+        paper::TABLE_I.len() * paper::TABLE_I_TRIALS,
+        g1.slip_cm.0,
+        g1.r2.0,
+        g1.mean_max_force_n.0
+    )?;
+    for p in &ps {
+        let nominal = of(records, "robustness", *p).into_iter().find(|r| {
+            r.trial.goal_label.as_deref() == Some(g1.label)
+                && r.trial.config.model_mass_factor == 1.0
+                && r.trial.config.model_length_factor == 1.0
+                && r.trial.stiffness == Some(limb_sim::Stiffness::Medium)
+        });
+        let cell = |f: &dyn Fn(&limb_sim::TrialSummary) -> String| {
+            nominal.and_then(|r| r.summary.as_ref().ok()).map_or("-".to_string(), f)
+        };
+        writeln!(
+            t,
+            "| `{}` | {} | {} | {} | {} | {} |",
+            p.name(),
+            count(records, "goals", *p),
+            count(records, "robustness", *p),
+            cell(&|s| format!("{:.3}", s.mean_slip_cm)),
+            cell(&|s| s.r2.map_or("-".into(), |v| format!("{v:.4}"))),
+            cell(&|s| format!("{:.1}", s.max_force_n[0].max(s.max_force_n[1])))
+        )?;
+    }
+    let out = format!("{}{begin}{t}{}", &text[..a], &text[b..]);
+    std::fs::write(readme, out).map_err(io)?;
+    Ok(true)
+}

@@ -1,0 +1,133 @@
+//! The planar studies' results page (docs/results.md), written from the
+//! records `limb_sim::study` keeps: the paper's Table I and Fig. 4 beside
+//! what the paper reports (`limb_sim::paper`), the platform heights, every
+//! failure and every deviation from the paper, the population of bodies,
+//! the fault study, the other limbs, the same studies in other worlds and
+//! the 3D studies' section ([`crate::spatial::section`]); the plots the
+//! page shows ([`results_page`] draws them beside it); and the README's
+//! headline table ([`refresh_headline`]).
+//!
+//! Every number on the page is computed from the records, read from the
+//! configuration structs, or read from `limb_sim::paper`; nothing measured
+//! is typed in.
+
+mod deviations;
+mod faults;
+mod goals;
+mod headline;
+mod limbs;
+mod plot;
+mod population;
+pub mod records;
+mod table_i;
+mod worlds;
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use limb_sim::study::TrialRecord;
+
+pub use headline::refresh_headline;
+pub use limbs::LIMB_STUDIES;
+pub use population::STUDIES as POPULATION_STUDIES;
+
+use crate::ReportError;
+
+/// Where the page reads what it reports besides the reported studies'
+/// records: each a folder or file a study writes; one that is not there
+/// leaves its section out (or its column `-`).
+#[derive(Debug, Clone, Copy)]
+pub struct Sources<'a> {
+    /// The reported studies' folder (`evaluate --out`): the wall times of
+    /// their whole runs (`run-<preset>.json`, `run-recommended-population+population_id.json`).
+    pub runs: &'a Path,
+    /// The cross-world records (`examples/python/cross_world.py`), one
+    /// folder per world and sensing: the "Worlds" section.
+    pub worlds: &'a Path,
+    /// The 3D studies' records (`examples/study3d`): the "Three
+    /// dimensions" section.
+    pub study3d: &'a Path,
+    /// The population studies run with the supervisor observing only
+    /// (`evaluate --study population --unsupervised`): their needless stops.
+    pub unsupervised_population: &'a Path,
+    /// The population studies run with exact sensing (`evaluate --study
+    /// population --exact-sensing`): the stops the sensing changes.
+    pub exact_population: &'a Path,
+}
+
+/// The results page for `records` (this build's records of the reported
+/// studies, in report order: see `limb_sim::study`), with what `sources`
+/// hold beside them; the plots it shows (`fig4_goals*.png`,
+/// `population.png`) are drawn into `docs`, the folder the page is to be
+/// written to (its images are linked relative to it).
+pub fn results_page(
+    records: &[TrialRecord],
+    sources: &Sources<'_>,
+    docs: &Path,
+) -> Result<String, ReportError> {
+    std::fs::create_dir_all(docs)
+        .map_err(|source| ReportError::Io { path: docs.display().to_string(), source })?;
+    let ps = records::presets(records);
+    let mut md = String::new();
+    md.push_str("# Results: the paper's evaluation in this simulator\n\n");
+    md.push_str("Regenerated from `out/evaluate/trials.jsonl` by\n\n");
+    for p in &ps {
+        writeln!(
+            md,
+            "    cargo run --release --example evaluate -- --study all --preset {} --report",
+            p.name()
+        )?;
+    }
+    md.push_str(
+        "\n(each command adds its preset's records; the report shows every preset that has records). \
+         Every number below is computed from the records, read from the configuration, or, where \
+         marked *paper*, read from `limb_sim::paper` (what the paper reports).\n\n",
+    );
+    writeln!(
+        md,
+        "Every record below was made by build `{}` (`limb_sim::study::FINGERPRINT`: the crate's version and a \
+         hash of the sources that define a trial); the report refuses records of two builds.\n",
+        limb_sim::study::FINGERPRINT
+    )?;
+    for p in &ps {
+        if let Some(v) = records::run_file(&sources.runs.join(format!("run-{}.json", p.name())))? {
+            writeln!(
+                md,
+                "Wall time of the whole `{}` evaluation ({} trials, {} threads): **{:.1} s** on {}.\n",
+                p.name(),
+                v["trials"],
+                v["threads"],
+                v["wall_s"].as_f64().unwrap_or(f64::NAN),
+                records::machine()
+            )?;
+        }
+    }
+    deviations::presets_section(&mut md)?;
+    table_i::table_i(records, &ps, &mut md)?;
+    table_i::table_i_30(records, &ps, &mut md)?;
+    goals::goal_study(records, &ps, &mut md, docs)?;
+    goals::platform(records, &ps, &mut md)?;
+    deviations::failures(records, &mut md)?;
+    deviations::deviations(records, &ps, &mut md)?;
+    population::population(records, sources, &mut md, docs)?;
+    faults::faults_section(records, &mut md);
+    limbs::limbs_section(records, &ps, &mut md)?;
+    worlds::worlds_section(sources.worlds, &mut md)?;
+    spatial_section(sources.study3d, &mut md)?;
+    Ok(md)
+}
+
+/// The 3D studies' section ([`crate::spatial::section`]) of the records at
+/// `path` and, beside them, the same studies run in MuJoCo when run
+/// (no records at `path`: no section).
+fn spatial_section(path: &Path, md: &mut String) -> Result<(), ReportError> {
+    if !path.exists() {
+        return Ok(());
+    }
+    let mujoco = path.with_file_name(crate::spatial::MUJOCO_RECORDS);
+    let other = limb_sim3d::records::records_if_any(&mujoco)?;
+    let ours = limb_sim3d::records::read_records(path)?;
+    md.push('\n');
+    md.push_str(&crate::spatial::section(&ours, path, other.as_deref().map(|o| (o, mujoco.as_path())))?);
+    Ok(())
+}
