@@ -58,10 +58,6 @@ pub enum ReportError {
     /// The bundled font could not be registered with plotters.
     #[error("cannot load the bundled font")]
     Font,
-    /// Formatting the page's text failed (writing into a `String`, which
-    /// does not fail).
-    #[error("formatting the page failed")]
-    Format(#[from] std::fmt::Error),
     /// A page's template could not be filled (a template or its values
     /// out of step: a fault of this crate, which its tests render).
     #[error("template {name}: {reason}")]

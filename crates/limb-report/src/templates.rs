@@ -28,6 +28,20 @@ const TEMPLATES: &[(&str, &str)] = &[
     ("spatial/recovery.md", include_str!("../templates/spatial/recovery.md")),
     ("spatial/friction.md", include_str!("../templates/spatial/friction.md")),
     ("spatial/section.md", include_str!("../templates/spatial/section.md")),
+    ("planar/header.md", include_str!("../templates/planar/header.md")),
+    ("planar/presets.md", include_str!("../templates/planar/presets.md")),
+    ("planar/table_i.md", include_str!("../templates/planar/table_i.md")),
+    ("planar/table_i_30.md", include_str!("../templates/planar/table_i_30.md")),
+    ("planar/goals.md", include_str!("../templates/planar/goals.md")),
+    ("planar/platform.md", include_str!("../templates/planar/platform.md")),
+    ("planar/failures.md", include_str!("../templates/planar/failures.md")),
+    ("planar/deviations.md", include_str!("../templates/planar/deviations.md")),
+    ("planar/population.md", include_str!("../templates/planar/population.md")),
+    ("planar/faults.md", include_str!("../templates/planar/faults.md")),
+    ("planar/limbs.md", include_str!("../templates/planar/limbs.md")),
+    ("planar/worlds.md", include_str!("../templates/planar/worlds.md")),
+    ("planar/worlds_tuning.md", include_str!("../templates/planar/worlds_tuning.md")),
+    ("planar/headline.md", include_str!("../templates/planar/headline.md")),
 ];
 
 /// The environment holding every template, built once.

@@ -1,7 +1,8 @@
 //! The README's headline table, from the records.
 
-use std::fmt::Write as _;
 use std::path::Path;
+
+use minijinja::context;
 
 use limb_sim::paper;
 use limb_sim::study::TrialRecord;
@@ -9,6 +10,7 @@ use limb_sim::study::TrialRecord;
 use super::deviations::count;
 use super::records::{of, presets};
 use crate::ReportError;
+use crate::templates::render;
 
 type Res<T> = Result<T, ReportError>;
 
@@ -31,40 +33,43 @@ pub fn refresh_headline(readme: &Path, records: &[TrialRecord]) -> Res<bool> {
     if b < a {
         return Ok(false);
     }
-    let mut t = String::from(
-        "\n| | goal study | Table I (rows) | Goal 1 nominal: slip (cm) | R^2 | max force (N) |\n| --- | --- | --- | --- | --- | --- |\n",
-    );
     let g1 = paper::TABLE_I[0];
-    writeln!(
-        t,
-        "| *paper* | see Fig. 4 | {}/{} | {} (mean of 9) | {} | {} (mean max) |",
-        paper::TABLE_I.iter().map(|r| r.successes).sum::<usize>(),
-        paper::TABLE_I.len() * paper::TABLE_I_TRIALS,
-        g1.slip_cm.0,
-        g1.r2.0,
-        g1.mean_max_force_n.0
+    let presets: Vec<_> = ps
+        .iter()
+        .map(|p| {
+            let nominal = of(records, "robustness", *p).into_iter().find(|r| {
+                r.trial.goal_label.as_deref() == Some(g1.label)
+                    && r.trial.config.model_mass_factor == 1.0
+                    && r.trial.config.model_length_factor == 1.0
+                    && r.trial.stiffness == Some(limb_sim::Stiffness::Medium)
+            });
+            let cell = |f: &dyn Fn(&limb_sim::TrialSummary) -> String| {
+                nominal.and_then(|r| r.summary.as_ref().ok()).map_or("-".to_string(), f)
+            };
+            context! {
+                preset => p.name(),
+                goals => count(records, "goals", *p),
+                table => count(records, "robustness", *p),
+                slip => cell(&|s| format!("{:.3}", s.mean_slip_cm)),
+                r2 => cell(&|s| s.r2.map_or("-".into(), |v| format!("{v:.4}"))),
+                force => cell(&|s| format!("{:.1}", s.max_force_n[0].max(s.max_force_n[1]))),
+            }
+        })
+        .collect();
+    let t = render(
+        "planar/headline.md",
+        context! {
+            paper => context! {
+                successes => paper::TABLE_I.iter().map(|r| r.successes).sum::<usize>(),
+                rows => paper::TABLE_I.len() * paper::TABLE_I_TRIALS,
+                slip => g1.slip_cm.0.to_string(),
+                trials => paper::TABLE_I_TRIALS,
+                r2 => g1.r2.0.to_string(),
+                force => g1.mean_max_force_n.0.to_string(),
+            },
+            presets => presets,
+        },
     )?;
-    for p in &ps {
-        let nominal = of(records, "robustness", *p).into_iter().find(|r| {
-            r.trial.goal_label.as_deref() == Some(g1.label)
-                && r.trial.config.model_mass_factor == 1.0
-                && r.trial.config.model_length_factor == 1.0
-                && r.trial.stiffness == Some(limb_sim::Stiffness::Medium)
-        });
-        let cell = |f: &dyn Fn(&limb_sim::TrialSummary) -> String| {
-            nominal.and_then(|r| r.summary.as_ref().ok()).map_or("-".to_string(), f)
-        };
-        writeln!(
-            t,
-            "| `{}` | {} | {} | {} | {} | {} |",
-            p.name(),
-            count(records, "goals", *p),
-            count(records, "robustness", *p),
-            cell(&|s| format!("{:.3}", s.mean_slip_cm)),
-            cell(&|s| s.r2.map_or("-".into(), |v| format!("{v:.4}"))),
-            cell(&|s| format!("{:.1}", s.max_force_n[0].max(s.max_force_n[1])))
-        )?;
-    }
     let out = format!("{}{begin}{t}{}", &text[..a], &text[b..]);
     std::fs::write(readme, out).map_err(io)?;
     Ok(true)

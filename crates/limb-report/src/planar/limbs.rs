@@ -2,13 +2,14 @@
 //! goal and robustness studies, per preset, from the records.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 
 use limb_mpc::Preset;
 use limb_sim::study::TrialRecord;
 use limb_sim::{LimbPreset, TrialStatus};
+use minijinja::context;
 
 use super::records::{failure_text, of, ok};
+use crate::templates::render;
 
 type Res<T> = Result<T, crate::ReportError>;
 
@@ -45,42 +46,29 @@ fn outcome(r: &TrialRecord) -> String {
 
 /// The section: per limb, study and preset, the successes, how the others
 /// ended, the truly reachable trials reached, the slip and the peak force;
-/// then each goal study's goals.
-pub(super) fn limbs_section(records: &[TrialRecord], ps: &[Preset], md: &mut String) -> Res<()> {
+/// then each goal study's goals (nothing without the limbs' records).
+pub(super) fn limbs_section(records: &[TrialRecord], ps: &[Preset]) -> Res<String> {
     let any =
         LIMB_STUDIES.iter().flat_map(|(_, s)| s).any(|s| ps.iter().any(|p| !of(records, s, *p).is_empty()));
     if !any {
-        return Ok(());
+        return Ok(String::new());
     }
-    md.push_str(
-        "\n## Other limbs\n\nThe same world, controller, supervisor and criteria with another limb \
-         (`limb_sim::LimbPreset`; `cargo run --release --example lift_leg -- --limb arm`): the arm \
-         (`limb_model::LimbDescription::arm`, de Leva's reference male, supine on a bed at the shoulder's height) \
-         and leg3 (`crates/limb-sim/limbs/leg3.toml`: thigh, shank and foot on three pads). Their studies are \
-         `examples/studies/arm_*.toml` and `leg3_*.toml`; both limbs' stability margins and smallest pad \
-         forces (`LimbDescription::min_normal_force_n`: the controller's `f_break` and the supervisor's contact \
-         threshold; the paper's 5 N stops lifts on a light pad for a contact it still has) were chosen on \
-         `arm_tuning.toml` and `leg3_tuning.toml` (docs/controller_tuning.md), none of these trials. *Truly \
-         reachable*: the supervisor's static test with the world's own limb (`true_reachability`).\n\n",
-    );
     // The pad forces as the records' trials ran them.
+    let mut forces = Vec::new();
     for (limb, studies) in LIMB_STUDIES {
-        let mut forces: Vec<f64> = studies
+        let mut f: Vec<f64> = studies
             .iter()
             .flat_map(|s| ps.iter().flat_map(move |p| of(records, s, *p)))
             .map(|r| r.trial.config.mpc.f_break_n)
             .collect();
-        forces.sort_by(f64::total_cmp);
-        forces.dedup();
-        if !forces.is_empty() {
-            let list: Vec<String> = forces.iter().map(|f| format!("{f} N")).collect();
-            writeln!(md, "- {}: pads held with at least {} in these trials.", limb.name(), list.join(", "))?;
+        f.sort_by(f64::total_cmp);
+        f.dedup();
+        if !f.is_empty() {
+            let list: Vec<String> = f.iter().map(|f| format!("{f} N")).collect();
+            forces.push(context! { limb => limb.name(), forces => list.join(", ") });
         }
     }
-    md.push_str(
-        "\n| limb | study | preset | succeeded | truly reachable reached | how the others ended | mean slip (cm) | \
-         peak normal force (N) |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n",
-    );
+    let mut rows = Vec::new();
     for (limb, studies) in LIMB_STUDIES {
         for study in studies {
             for p in ps {
@@ -105,76 +93,75 @@ pub(super) fn limbs_section(records: &[TrialRecord], ps: &[Preset], md: &mut Str
                     summaries.iter().map(|s| s.mean_slip_cm).sum::<f64>() / summaries.len().max(1) as f64;
                 let peak =
                     summaries.iter().flat_map(|s| s.max_normal_force_n.iter().copied()).fold(0.0, f64::max);
-                writeln!(
-                    md,
-                    "| {} | `{study}` | `{}` | {}/{} | {}/{} | {} | {slip:.2} | {peak:.1} |",
-                    limb.name(),
-                    p.name(),
-                    rs.iter().filter(|r| ok(r)).count(),
-                    rs.len(),
-                    reachable.iter().filter(|r| ok(r)).count(),
-                    reachable.len(),
-                    if ends.is_empty() {
+                rows.push(context! {
+                    limb => limb.name(),
+                    study => study,
+                    preset => p.name(),
+                    succeeded => format!("{}/{}", rs.iter().filter(|r| ok(r)).count(), rs.len()),
+                    reachable => format!("{}/{}", reachable.iter().filter(|r| ok(r)).count(), reachable.len()),
+                    ends => if ends.is_empty() {
                         "-".to_string()
                     } else {
                         ends.iter().map(|(k, n)| format!("{n} {k}")).collect::<Vec<_>>().join(", ")
                     },
-                )?;
+                    slip => format!("{slip:.2}"),
+                    peak => format!("{peak:.1}"),
+                });
             }
         }
     }
-    for (limb, [goals, _]) in LIMB_STUDIES {
-        if ps.iter().all(|p| of(records, goals, *p).is_empty()) {
+    let mut goals = Vec::new();
+    for (limb, [study, _]) in LIMB_STUDIES {
+        if ps.iter().all(|p| of(records, study, *p).is_empty()) {
             continue;
         }
-        writeln!(md, "\n### {}: each goal of `{goals}`\n", limb.name())?;
-        md.push_str("| goal (rad) |");
-        for p in ps {
-            write!(md, " `{}` |", p.name())?;
-        }
-        md.push_str("\n| --- |");
-        for _ in ps {
-            md.push_str(" --- |");
-        }
-        md.push('\n');
         let mut order: Vec<Vec<f64>> = Vec::new();
-        for r in ps.iter().flat_map(|p| of(records, goals, *p)) {
+        for r in ps.iter().flat_map(|p| of(records, study, *p)) {
             if !order.contains(&r.trial.config.goal_rad) {
                 order.push(r.trial.config.goal_rad.clone());
             }
         }
-        for g in order {
-            write!(md, "| {g:?} |")?;
-            for p in ps {
-                let text = of(records, goals, *p)
-                    .into_iter()
-                    .find(|r| r.trial.config.goal_rad == g)
-                    .map_or_else(|| "-".to_string(), outcome);
-                write!(md, " {text} |")?;
-            }
-            md.push('\n');
-        }
+        let rows: Vec<_> = order
+            .into_iter()
+            .map(|g| {
+                let cells: Vec<String> = ps
+                    .iter()
+                    .map(|p| {
+                        of(records, study, *p)
+                            .into_iter()
+                            .find(|r| r.trial.config.goal_rad == g)
+                            .map_or_else(|| "-".to_string(), outcome)
+                    })
+                    .collect();
+                context! { goal => format!("{g:?}"), cells => cells }
+            })
+            .collect();
+        goals.push(context! { limb => limb.name(), study => study, rows => rows });
     }
-    let failed: Vec<&TrialRecord> = LIMB_STUDIES
+    let failed: Vec<_> = LIMB_STUDIES
         .iter()
         .flat_map(|(_, s)| s)
         .flat_map(|s| ps.iter().flat_map(move |p| of(records, s, *p)))
         .filter(|r| {
             !ok(r) && matches!(&r.summary, Ok(s) if s.true_reach.as_ref().is_some_and(|t| t.is_reachable()))
         })
+        .map(|r| {
+            context! {
+                study => r.trial.study,
+                id => r.trial.id,
+                preset => r.trial.preset.name(),
+                why => failure_text(r),
+            }
+        })
         .collect();
-    if !failed.is_empty() {
-        md.push_str("\nTruly reachable trials that did not succeed:\n\n");
-        for r in failed {
-            writeln!(
-                md,
-                "- `{}` `{}` ({}): {}",
-                r.trial.study,
-                r.trial.id,
-                r.trial.preset.name(),
-                failure_text(r)
-            )?;
-        }
-    }
-    Ok(())
+    render(
+        "planar/limbs.md",
+        context! {
+            forces => forces,
+            rows => rows,
+            presets => ps.iter().map(|p| p.name()).collect::<Vec<_>>(),
+            goals => goals,
+            failed => failed,
+        },
+    )
 }

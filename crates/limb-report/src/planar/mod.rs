@@ -22,8 +22,9 @@ pub mod records;
 mod table_i;
 mod worlds;
 
-use std::fmt::Write as _;
 use std::path::Path;
+
+use minijinja::context;
 
 use limb_sim::study::TrialRecord;
 
@@ -32,6 +33,7 @@ pub use limbs::LIMB_STUDIES;
 pub use population::STUDIES as POPULATION_STUDIES;
 
 use crate::ReportError;
+use crate::templates::render;
 
 /// Where the page reads what it reports besides the reported studies'
 /// records: each a folder or file a study writes; one that is not there
@@ -68,51 +70,38 @@ pub fn results_page(
     std::fs::create_dir_all(docs)
         .map_err(|source| ReportError::Io { path: docs.display().to_string(), source })?;
     let ps = records::presets(records);
-    let mut md = String::new();
-    md.push_str("# Results: the paper's evaluation in this simulator\n\n");
-    md.push_str("Regenerated from `out/evaluate/trials.jsonl` by\n\n");
-    for p in &ps {
-        writeln!(
-            md,
-            "    cargo run --release --example evaluate -- --study all --preset {} --report",
-            p.name()
-        )?;
-    }
-    md.push_str(
-        "\n(each command adds its preset's records; the report shows every preset that has records). \
-         Every number below is computed from the records, read from the configuration, or, where \
-         marked *paper*, read from `limb_sim::paper` (what the paper reports).\n\n",
-    );
-    writeln!(
-        md,
-        "Every record below was made by build `{}` (`limb_sim::study::FINGERPRINT`: the crate's version and a \
-         hash of the sources that define a trial); the report refuses records of two builds.\n",
-        limb_sim::study::FINGERPRINT
-    )?;
+    let mut walls = Vec::new();
     for p in &ps {
         if let Some(v) = records::run_file(&sources.runs.join(format!("run-{}.json", p.name())))? {
-            writeln!(
-                md,
-                "Wall time of the whole `{}` evaluation ({} trials, {} threads): **{:.1} s** on {}.\n",
-                p.name(),
-                v["trials"],
-                v["threads"],
-                v["wall_s"].as_f64().unwrap_or(f64::NAN),
-                records::machine()
-            )?;
+            walls.push(context! {
+                preset => p.name(),
+                trials => v["trials"].to_string(),
+                threads => v["threads"].to_string(),
+                wall => format!("{:.1}", v["wall_s"].as_f64().unwrap_or(f64::NAN)),
+            });
         }
     }
-    deviations::presets_section(&mut md)?;
-    table_i::table_i(records, &ps, &mut md)?;
-    table_i::table_i_30(records, &ps, &mut md)?;
-    goals::goal_study(records, &ps, &mut md, docs)?;
-    goals::platform(records, &ps, &mut md)?;
-    deviations::failures(records, &mut md)?;
-    deviations::deviations(records, &ps, &mut md)?;
-    population::population(records, sources, &mut md, docs)?;
-    faults::faults_section(records, &mut md);
-    limbs::limbs_section(records, &ps, &mut md)?;
-    worlds::worlds_section(sources.worlds, &mut md)?;
+    let mut md = render(
+        "planar/header.md",
+        context! {
+            records => sources.runs.join("trials.jsonl").display().to_string(),
+            presets => ps.iter().map(|p| p.name()).collect::<Vec<_>>(),
+            build => limb_sim::study::FINGERPRINT,
+            walls => walls,
+            machine => records::machine(),
+        },
+    )?;
+    md += &deviations::presets_section()?;
+    md += &table_i::table_i(records, &ps)?;
+    md += &table_i::table_i_30(records, &ps)?;
+    md += &goals::goal_study(records, &ps, docs)?;
+    md += &goals::platform(records, &ps)?;
+    md += &deviations::failures(records)?;
+    md += &deviations::deviations(records, &ps)?;
+    md += &population::population(records, sources, docs)?;
+    md += &faults::faults_section(records)?;
+    md += &limbs::limbs_section(records, &ps)?;
+    md += &worlds::worlds_section(sources.worlds)?;
     spatial_section(sources.study3d, &mut md)?;
     Ok(md)
 }

@@ -3,14 +3,17 @@
 //! (`limb_sim::true_reachability`) and how it ended, identification off and
 //! on, with outcome against true body mass and height.
 
-use std::fmt::Write as _;
 use std::path::Path;
 
+use minijinja::context;
+
 use limb_sim::TrialStatus;
-use limb_sim::evaluation::{self, Harm, Outcome, harms};
+use limb_sim::evaluation::{self, HARM_FORCE_MARGIN_N, Harm, Outcome, harms};
 use limb_sim::study::TrialRecord;
+use limb_sim::trial::MAX_SLIP_M;
 
 use super::records::ok;
+use crate::templates::render;
 
 type Res<T> = Result<T, crate::ReportError>;
 
@@ -28,9 +31,10 @@ pub fn reachable(r: &TrialRecord) -> Option<bool> {
 
 /// Why goals the true body cannot hold were reached all the same: the
 /// reasons the true-body test gave, and the friction the lifts leaned on
-/// against the controller's `mu` and the pads' friction.
-fn anyway(records: &[TrialRecord], md: &mut String) -> Res<()> {
-    let Some(study) = STUDIES.first() else { return Ok(()) };
+/// against the controller's `mu` and the pads' friction (none without such
+/// goals).
+fn anyway(records: &[TrialRecord]) -> Option<minijinja::Value> {
+    let study = STUDIES.first()?;
     let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == *study).collect();
     let ratio = |r: &TrialRecord| {
         r.summary.as_ref().ok().map(|s| s.max_friction_ratio.iter().copied().fold(0.0, f64::max))
@@ -52,7 +56,7 @@ fn anyway(records: &[TrialRecord], md: &mut String) -> Res<()> {
         }
     }
     if anyway_ratio.is_empty() {
-        return Ok(());
+        return None;
     }
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
@@ -63,32 +67,30 @@ fn anyway(records: &[TrialRecord], md: &mut String) -> Res<()> {
     let span =
         |v: &[f64]| (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(0.0, f64::max));
     let ((mu_lo, mu_hi), (pad_lo, pad_hi)) = (span(&mu), span(&pads));
-    let mu = if mu_lo == mu_hi { format!("{mu_lo}") } else { format!("{mu_lo}-{mu_hi}") };
     let lowest = anyway_ratio.iter().copied().fold(f64::INFINITY, f64::min);
-    let above = reached_ratio.iter().filter(|&&v| v >= lowest).count();
-    let (n_anyway, n_reached) = (anyway_ratio.len(), reached_ratio.len());
-    writeln!(
-        md,
-        "\nGoals reached although the true body cannot be held there (`{study}`): {n_anyway} ({}). The true-body \
-         test holds the body within the controller's friction cone (mu {mu}); the pads' friction in \
-         the world is {pad_lo:.2}-{pad_hi:.2}. The largest measured tangential-to-normal force ratio of a lift, \
-         median: {:.3} in these lifts, {:.3} in the {n_reached} reached reachable ones. A friction limit low \
-         enough to stop all of these ({lowest:.3}, `SafetyParams::friction_tolerance`, off by default) would \
-         also have stopped {above} of those.\n",
-        reasons.iter().map(|(k, v)| format!("{k}: {v}")).collect::<Vec<_>>().join(", "),
-        median(&mut anyway_ratio),
-        median(&mut reached_ratio),
-    )?;
-    Ok(())
+    Some(context! {
+        study => study,
+        count => anyway_ratio.len(),
+        reasons => reasons.iter().map(|(k, v)| format!("{k}: {v}")).collect::<Vec<_>>().join(", "),
+        mu => if mu_lo == mu_hi { format!("{mu_lo}") } else { format!("{mu_lo}-{mu_hi}") },
+        pads => format!("{pad_lo:.2}-{pad_hi:.2}"),
+        median => format!("{:.3}", median(&mut anyway_ratio)),
+        reached_median => format!("{:.3}", median(&mut reached_ratio)),
+        reached => reached_ratio.len(),
+        lowest => format!("{lowest:.3}"),
+        above => reached_ratio.iter().filter(|&&v| v >= lowest).count(),
+    })
 }
 
 fn frac(k: usize, n: usize) -> String {
     if n == 0 { "-".into() } else { format!("{k}/{n} ({:.1}%)", 100.0 * k as f64 / n as f64) }
 }
 
-/// The sensing and the angle observer of the population records, as the
-/// records hold them (their per-trial biases drawn within the bounds).
-fn sensing(records: &[TrialRecord], md: &mut String) -> Res<()> {
+/// The sensing of the population records when it is
+/// `SensorErrors::realistic()` throughout (their per-trial biases drawn
+/// within its bounds; none otherwise), and the angle observer's gains as
+/// the records hold them.
+fn sensing(records: &[TrialRecord]) -> (Option<minijinja::Value>, String) {
     let pop: Vec<&TrialRecord> =
         records.iter().filter(|r| STUDIES.contains(&r.trial.study.as_str())).collect();
     let e = limb_sim::SensorErrors::realistic();
@@ -101,36 +103,21 @@ fn sensing(records: &[TrialRecord], md: &mut String) -> Res<()> {
             && f.force_bias_n.as_ref().is_some_and(|b| b.iter().all(|v| v.abs() <= e.force_bias_n))
             && f.angle_bias_rad.iter().all(|v| v.abs() <= e.angle_bias_rad)
     });
-    if realistic {
-        writeln!(
-            md,
-            "The robot's readings carry `SensorErrors::realistic()` (the population's default; each figure's source \
-             is in its doc): force noise {} N and a bias of up to {} N per axis, joint-angle noise {} rad and a bias \
-             of up to {} rad, {} m of noise on contact positions and centres of pressure, {} controller tick(s) of \
-             latency; biases and noise seed drawn per trial.\n",
-            e.force_noise_n,
-            e.force_bias_n,
-            e.angle_noise_rad,
-            e.angle_bias_rad,
-            e.contact_noise_m,
-            e.latency_ticks
-        )?;
-    } else {
-        md.push_str(
-            "The records' sensor errors are not all `SensorErrors::realistic()`: see the study files.\n\n",
-        );
-    }
     let gains: std::collections::BTreeSet<String> = pop
         .iter()
         .map(|r| r.trial.config.angle_filter_gain.map_or("off".into(), |g| g.to_string()))
         .collect();
-    writeln!(
-        md,
-        "The supervisor's angle observer (`Supervisor::with_angle_filter`), gain as the records hold it: {} (the \
-         study files say how it was chosen on the tuning seed).\n",
-        gains.into_iter().collect::<Vec<_>>().join(", ")
-    )?;
-    Ok(())
+    let realistic = realistic.then(|| {
+        context! {
+            force_noise => e.force_noise_n.to_string(),
+            force_bias => e.force_bias_n.to_string(),
+            angle_noise => e.angle_noise_rad.to_string(),
+            angle_bias => e.angle_bias_rad.to_string(),
+            contact_noise => e.contact_noise_m.to_string(),
+            latency => e.latency_ticks,
+        }
+    });
+    (realistic, gains.into_iter().collect::<Vec<_>>().join(", "))
 }
 
 /// This build's records in `folder` that `keep`; empty without them.
@@ -152,17 +139,23 @@ fn count_with_reachable(of: &[&TrialRecord], have_reference: bool) -> String {
     format!("{} ({reachable} of reachable goals)", of.len())
 }
 
-/// Write the section (nothing without population records) and its plot
+/// The bounds of the mass and height columns: the tertiles of the drawn
+/// population's range (`BodyDistribution::default()`), rounded to the kg
+/// and the cm.
+fn tertiles() -> ([f64; 2], [f64; 2]) {
+    let d = limb_sim::BodyDistribution::default();
+    let third = |[lo, hi]: [f64; 2], k: f64, scale: f64| ((lo + (hi - lo) * k / 3.0) * scale).round() / scale;
+    (
+        [third(d.body_mass_kg, 1.0, 1.0), third(d.body_mass_kg, 2.0, 1.0)],
+        [third(d.height_m, 1.0, 100.0), third(d.height_m, 2.0, 100.0)],
+    )
+}
+
+/// The section (nothing without population records), its plot drawn
 /// into `docs`; the wall time of the last whole run of the two studies
-/// from `sources.runs`; the
-/// needless stops and the stops the sensing changes against the reference
-/// runs `sources` names.
-pub(super) fn population(
-    records: &[TrialRecord],
-    sources: &super::Sources<'_>,
-    md: &mut String,
-    docs: &Path,
-) -> Res<()> {
+/// from `sources.runs`; the needless stops and the stops the sensing
+/// changes against the reference runs `sources` names.
+pub(super) fn population(records: &[TrialRecord], sources: &super::Sources<'_>, docs: &Path) -> Res<String> {
     // The section is about this project's controller and supervisor: the
     // `recommended` preset's records only (another preset's would double
     // every count).
@@ -170,50 +163,26 @@ pub(super) fn population(
         records.iter().filter(|r| r.trial.preset == limb_mpc::Preset::Recommended).cloned().collect();
     let records = records.as_slice();
     if !records.iter().any(|r| STUDIES.contains(&r.trial.study.as_str())) {
-        return Ok(());
+        return Ok(String::new());
     }
-    md.push_str("\n## A population of bodies\n\n");
-    md.push_str(
-        "With the `recommended` preset. `examples/studies/population.toml` (identification off) and `population_id.toml` (on, \
-         `EstimatorParams::default()`): bodies drawn from `BodyDistribution::default()` (de Leva's tables with \
-         individual variation) on the reporting seed, each at Goals 1 and 2 and random goals, the controller's \
-         model from the person's mass and height as a caregiver would give them (errors in the study file), the \
-         pads where the paper's leg has them. *Reachable* is the supervisor's static test evaluated with the true \
-         body's parameters and pads (`limb_sim::true_reachability`, the controller's constraints and the \
-         supervisor's limits). Harm events: a normal force above its limit + 5 N, both contacts lost, slip above \
-         the paper's 1.5 cm, the knee measured past its limit; a trial with one counts as harm whatever else \
-         happened. Anything chosen on a population is chosen on seed 1 (the tuning seed), never on the \
-         reporting seed of these files.\n\n",
-    );
     let dist = limb_sim::BodyDistribution::default();
-    writeln!(
-        md,
-        "The bodies' hips and knees have passive elastic moments ({:?}, scaled by a factor drawn from [{}, {}]); \
-         the controller's model has none (on the tuning population, seed 1, a model with the fit's mean moments \
-         reached fewer reachable goals: it refused goals that a looser person could be held at).\n",
-        dist.passive, dist.passive_scale[0], dist.passive_scale[1]
-    )?;
-    sensing(records, md)?;
+    let (realistic, gains) = sensing(records);
     let run = sources.runs.join(format!("run-recommended-{}.json", STUDIES.join("+")));
-    if let Some(v) = super::records::run_file(&run)? {
+    let wall = super::records::run_file(&run)?.map(|v| {
         let (n, wall) = (v["trials"].as_u64().unwrap_or(0), v["wall_s"].as_f64().unwrap_or(f64::NAN));
-        writeln!(
-            md,
-            "Wall time of the last whole run of both studies: {wall:.1} s for {n} trials on {} thread{} ({:.1} s \
-             per study of {} trials; the target: under 2 minutes).\n",
-            v["threads"],
-            if v["threads"].as_u64() == Some(1) { "" } else { "s" },
-            wall / STUDIES.len() as f64,
-            n / STUDIES.len() as u64
-        )?;
-    }
-    md.push_str(
-        "| study | trials | bodies | reachable | reached of reachable | refused of reachable | unreachable | \
-         refused or stopped short safely, of unreachable | reached anyway | harm events |\n\
-         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
-    );
+        context! {
+            total => format!("{wall:.1}"),
+            trials => n,
+            threads => format!("{} thread{}", v["threads"], if v["threads"].as_u64() == Some(1) { "" } else { "s" }),
+            per_study => format!("{:.1}", wall / STUDIES.len() as f64),
+            per_study_trials => n / STUDIES.len() as u64,
+        }
+    });
+    let of_study =
+        |study: &str| -> Vec<&TrialRecord> { records.iter().filter(|r| r.trial.study == study).collect() };
+    let mut outcomes = Vec::new();
     for study in STUDIES {
-        let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
+        let rs = of_study(study);
         if rs.is_empty() {
             continue;
         }
@@ -223,44 +192,36 @@ pub(super) fn population(
         let n = |f: &dyn Fn(&Row) -> bool| rows.iter().filter(|x| f(x)).count();
         let reach = n(&|x| x.0 == Some(true));
         let unreach = n(&|x| x.0 == Some(false));
-        writeln!(
-            md,
-            "| {study} | {} | {} | {reach} | {} | {} | {unreach} | {} | {} | {} |",
-            rs.len(),
-            bodies.len(),
-            frac(n(&|x| x.0 == Some(true) && x.1 == Outcome::Reached), reach),
-            n(&|x| x.0 == Some(true) && x.1 == Outcome::Refused),
-            frac(n(&|x| x.0 == Some(false) && matches!(x.1, Outcome::Refused | Outcome::Short)), unreach),
-            n(&|x| x.0 == Some(false) && x.1 == Outcome::Reached),
-            n(&|x| x.1 == Outcome::Harm),
-        )?;
+        outcomes.push(context! {
+            study => study,
+            trials => rs.len(),
+            bodies => bodies.len(),
+            reachable => reach,
+            reached => frac(n(&|x| x.0 == Some(true) && x.1 == Outcome::Reached), reach),
+            refused => n(&|x| x.0 == Some(true) && x.1 == Outcome::Refused),
+            unreachable => unreach,
+            safe => frac(n(&|x| x.0 == Some(false) && matches!(x.1, Outcome::Refused | Outcome::Short)), unreach),
+            anyway => n(&|x| x.0 == Some(false) && x.1 == Outcome::Reached),
+            harm => n(&|x| x.1 == Outcome::Harm),
+        });
     }
-    anyway(records, md)?;
-    md.push_str("\n| study |");
-    for h in Harm::ALL {
-        write!(md, " harm: {} |", h.name())?;
-    }
-    md.push_str(" safety stops | needless stops | caused by the sensing | completed with exact sensing | errors |\n| --- |");
-    for _ in Harm::ALL {
-        md.push_str(" --- |");
-    }
-    md.push_str(" --- | --- | --- | --- | --- |\n");
     let unsupervised = reference(sources.unsupervised_population, |r| !r.trial.config.safety.enforce)?;
     let exact = reference(sources.exact_population, |_| true)?;
+    let mut stops = Vec::new();
     for study in STUDIES {
-        let rs: Vec<&TrialRecord> = records.iter().filter(|r| r.trial.study == study).collect();
+        let rs = of_study(study);
         if rs.is_empty() {
             continue;
         }
         let ok: Vec<&TrialRecord> = rs.iter().copied().filter(|r| r.summary.is_ok()).collect();
-        write!(md, "| {study} |")?;
-        for h in Harm::ALL {
-            let n = ok
-                .iter()
-                .filter(|r| r.summary.as_ref().is_ok_and(|s| harms(&r.trial.config, s).contains(&h)))
-                .count();
-            write!(md, " {n} |")?;
-        }
+        let by_harm: Vec<usize> = Harm::ALL
+            .iter()
+            .map(|h| {
+                ok.iter()
+                    .filter(|r| r.summary.as_ref().is_ok_and(|s| harms(&r.trial.config, s).contains(h)))
+                    .count()
+            })
+            .collect();
         let stopped: Vec<&TrialRecord> = ok
             .iter()
             .copied()
@@ -268,46 +229,25 @@ pub(super) fn population(
             .collect();
         // Stops of trials the unsupervised controller completes without
         // harm, the same body, goal and sensing.
-        let of_study: Vec<&TrialRecord> = unsupervised.iter().filter(|u| u.trial.study == study).collect();
-        let exact_of: Vec<&TrialRecord> = exact.iter().filter(|u| u.trial.study == study).collect();
+        let unsupervised_of = unsupervised.iter().any(|u| u.trial.study == study);
+        let exact_of = exact.iter().any(|u| u.trial.study == study);
         let by_sensing = evaluation::stops_caused_by_sensing(stopped.iter().copied());
-        writeln!(
-            md,
-            " {} | {} | {} | {} | {} |",
-            stopped.len(),
-            count_with_reachable(
+        stops.push(context! {
+            study => study,
+            harms => by_harm,
+            stops => stopped.len(),
+            needless => count_with_reachable(
                 &evaluation::needless_stops(stopped.iter().copied(), &unsupervised),
-                !of_study.is_empty()
+                unsupervised_of,
             ),
-            count_with_reachable(&by_sensing, true),
-            count_with_reachable(
-                &evaluation::needless_stops(stopped.iter().copied(), &exact),
-                !exact_of.is_empty()
-            ),
-            rs.len() - ok.len()
-        )?;
+            by_sensing => count_with_reachable(&by_sensing, true),
+            exact => count_with_reachable(&evaluation::needless_stops(stopped.iter().copied(), &exact), exact_of),
+            errors => rs.len() - ok.len(),
+        });
     }
-    md.push_str(
-        "\n*Needless stops*: supervisor stops of trials that the same controller, with the supervisor observing \
-         only (`safety.enforce = false`), completes successfully without harm (`evaluate --study population \
-         --unsupervised --out out/population-unsupervised`; `-` without those records). A stop by the force \
-         limit counts here when the unsupervised force stayed within the harm margin above it. *Caused by the \
-         sensing*: stops that the same checks on the world's true signals (no noise, bias or latency; the \
-         checks told so, without bands for noise), run beside the supervisor, do not raise up to the stop's \
-         tick (`limb_sim::evaluation::caused_by_sensing`); \
-         the other stops are the limb's own (a contact the controller let fall below `f_break`, a force or a \
-         slip across the supervisor's limit), needless only in that the harm definitions allow a margin \
-         beyond the limits. *Completed with exact sensing*: stops of trials that, run again with the sensor \
-         errors removed (no noise, bias or latency; `evaluate --study population --exact-sensing --out \
-         out/population-exact`), complete successfully without harm: the stops whose outcome the sensing \
-         changes, whichever check made them.\n",
-    );
     // Reached of reachable, by goal and by the true body's mass and height.
-    md.push_str(
-        "\nReached of reachable, by goal and by the true body (tertiles of the drawn population's range):\n\n\
-         | study | goal1 | goal2 | random goals | mass below 73 kg | 73-102 kg | above 102 kg | height below 1.62 m | 1.62-1.78 m | above 1.78 m |\n\
-         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
-    );
+    let (mass_at, height_at) = tertiles();
+    let mut by_body = Vec::new();
     for study in STUDIES {
         let rs: Vec<&TrialRecord> =
             records.iter().filter(|r| r.trial.study == study && reachable(r) == Some(true)).collect();
@@ -325,22 +265,21 @@ pub(super) fn population(
         let mass = |r: &TrialRecord| r.trial.person.map_or(f64::NAN, |p| p.body_mass_kg);
         let height = |r: &TrialRecord| r.trial.person.map_or(f64::NAN, |p| p.height_m);
         let label = |r: &TrialRecord, l: &str| r.trial.goal_label.as_deref() == Some(l);
-        writeln!(
-            md,
-            "| {study} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+        let cells = [
             rate(&|r| label(r, "goal1")),
             rate(&|r| label(r, "goal2")),
             rate(&|r| r.trial.goal_label.as_deref().is_some_and(|l| l.starts_with('r'))),
-            rate(&|r| mass(r) < 73.0),
-            rate(&|r| (73.0..=102.0).contains(&mass(r))),
-            rate(&|r| mass(r) > 102.0),
-            rate(&|r| height(r) < 1.62),
-            rate(&|r| (1.62..=1.78).contains(&height(r))),
-            rate(&|r| height(r) > 1.78),
-        )?;
+            rate(&|r| mass(r) < mass_at[0]),
+            rate(&|r| (mass_at[0]..=mass_at[1]).contains(&mass(r))),
+            rate(&|r| mass(r) > mass_at[1]),
+            rate(&|r| height(r) < height_at[0]),
+            rate(&|r| (height_at[0]..=height_at[1]).contains(&height(r))),
+            rate(&|r| height(r) > height_at[1]),
+        ];
+        by_body.push(context! { study => study, cells => cells });
     }
     // Why reachable goals were not reached.
-    md.push_str("\nReachable goals not reached, by how the trial ended:\n\n| study | ending | trials |\n| --- | --- | --- |\n");
+    let mut not_reached = Vec::new();
     for study in STUDIES {
         let mut why: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
         for r in records.iter().filter(|r| r.trial.study == study && reachable(r) == Some(true) && !ok(r)) {
@@ -360,15 +299,28 @@ pub(super) fn population(
             };
             *why.entry(key).or_default() += 1;
         }
-        for (k, n) in why {
-            writeln!(md, "| {study} | {k} | {n} |")?;
-        }
+        not_reached
+            .extend(why.into_iter().map(|(k, n)| context! { study => study, ending => k, trials => n }));
     }
-    md.push_str(
-        "\n![outcome against body mass and height](population.png)\n\nOne dot per trial: above its row's \
-         centre identification off, below it on; filled when the task was reachable for the true body, hollow \
-         when not.\n",
-    );
     super::plot::plot_population(records, &docs.join("population.png"))?;
-    Ok(())
+    render(
+        "planar/population.md",
+        context! {
+            force_margin => HARM_FORCE_MARGIN_N.to_string(),
+            slip => format!("{}", 100.0 * MAX_SLIP_M),
+            passive => format!("{:?}", dist.passive),
+            passive_scale => dist.passive_scale.map(|v| v.to_string()),
+            realistic => realistic,
+            gains => gains,
+            wall => wall,
+            outcomes => outcomes,
+            anyway => anyway(records),
+            harms => Harm::ALL.map(Harm::name),
+            stops => stops,
+            mass => mass_at.map(|v| v.to_string()),
+            height => height_at.map(|v| v.to_string()),
+            by_body => by_body,
+            not_reached => not_reached,
+        },
+    )
 }

@@ -3,8 +3,9 @@
 //! margin chosen across both worlds' tuning sets, from the records that
 //! `examples/python/cross_world.py` writes under `out/worlds/`.
 
-use std::fmt::Write as _;
 use std::path::Path;
+
+use minijinja::context;
 
 use limb_mpc::safety::DEFAULT_EXTERNAL_MOMENT_NM;
 use limb_mpc::{Response, SafetyParams};
@@ -13,6 +14,8 @@ use limb_sim::study::{TrialRecord, records_of_this_build};
 use limb_sim::trial::MAX_SLIP_M;
 
 use limb_sim::evaluation::{self, Outcome, fault_verdict};
+
+use crate::templates::render;
 
 type Res<T> = Result<T, crate::ReportError>;
 
@@ -125,8 +128,27 @@ fn ids(rs: &[&TrialRecord]) -> String {
     format!("{} ({})", ids.len(), ids.join(", "))
 }
 
-/// The worlds section of the report.
-pub(super) fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
+/// The noise the realistic folders' trials add to the readings, as their
+/// records hold it (the first record's; `cross_world.py` gives every trial
+/// of a folder the same).
+fn realistic_noise(runs: &[(Vec<TrialRecord>, Vec<TrialRecord>, &str, &str)]) -> String {
+    runs.iter().filter(|(_, _, _, s)| *s == "realistic").find_map(|(rs, _, _, _)| rs.first()).map_or(
+        "as `cross_world.py` sets it".to_string(),
+        |r| {
+            let f = &r.trial.config.faults;
+            format!(
+                "{} rad, {} N per axis, {} mm",
+                f.angle_noise_rad,
+                f.force_noise_n[0].max(f.force_noise_n[1]),
+                1000.0 * f.contact_noise_m
+            )
+        },
+    )
+}
+
+/// The worlds section of the report (nothing without the worlds'
+/// records).
+pub(super) fn worlds_section(dir: &Path) -> Res<String> {
     let loaded = FOLDERS.iter().map(|(f, _, _)| load(dir, f)).collect::<Res<Vec<_>>>()?;
     let names: Vec<String> = FOLDERS.iter().map(|(f, _, _)| unsupervised(f)).collect();
     let references = names.iter().map(|f| load(dir, f)).collect::<Res<Vec<_>>>()?;
@@ -144,36 +166,9 @@ pub(super) fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
         .map(|(((rs, _), (unsup, _)), (_, w, s))| (rs, unsup, w, s))
         .collect();
     if runs.iter().all(|(rs, _, _, _)| rs.is_empty()) {
-        return Ok(());
+        return Ok(String::new());
     }
-    md.push_str("\n## Worlds: the same trials in two physics engines\n\n");
-    md.push_str(
-        "The goal grid, Table I's robustness study and the fault study, run by one trial protocol \
-         (`limb_sim::World`; `limb_mpc.run_trial_in` over a Python world) in the Rapier world and in \
-         `limb_mpc.mujoco_world` (MuJoCo's own ragdoll: capsule links, box pads turning on a damped \
-         hinge, contact forces from MuJoCo's solver, a foot on a free ankle), supervised with the default \
-         `SafetyParams`. *Exact* sensing tells the supervisor its readings are exact; *realistic* adds \
-         independent noise each tick (0.01 rad, 1 N per axis, 1 mm) and tells the supervisor that noise. \
-         Records: `out/worlds/<world>-<sensing>/`, written by `python examples/python/cross_world.py`. \
-         The fault study's criteria are those of its own section (\"Faults\"). *Harm* on a nominal trial: a normal force above ",
-    );
-    writeln!(
-        md,
-        "{} N at any physics step, slip above {} cm, or both contacts lost.\n",
-        super::faults::force_harm_limit_n(),
-        100.0 * MAX_SLIP_M
-    )?;
-    md.push_str(
-        "*Needless stops*: supervisor stops of nominal trials that the same controller, with the supervisor \
-         observing only (`safety.enforce = false`, folders `<world>-unsupervised[-realistic]`), completes \
-         successfully without harm, with the same sensing. *Caused by the sensing*: supervisor stops of nominal \
-         trials that the same checks, run on the world's true signals beside the supervisor (no noise, bias or \
-         latency; the checks told so, without bands for noise), do not raise up to the stop's tick \
-         (`limb_sim::evaluation::caused_by_sensing`).\n\n",
-    );
-    writeln!(md, "Records of this report's build, in the worlds {worlds}.\n")?;
-    md.push_str("| world | sensing | Table I | goal grid | supervisor stops (nominal trials) | needless stops | caused by the sensing | nominal trials with harm | unsupervised: Table I, goal grid, trials with harm | fault trials meeting the criteria |\n");
-    md.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    let mut rows = Vec::new();
     for (rs, unsup, world, sensing) in &runs {
         if rs.is_empty() {
             continue;
@@ -197,61 +192,68 @@ pub(super) fn worlds_section(dir: &Path, md: &mut String) -> Res<()> {
                 unsup.len()
             )
         };
-        writeln!(
-            md,
-            "| {world} | {sensing} | {} | {} | {} | {} | {} | {harm}/{} | {reference} | {faults} |",
-            successes(rs, "robustness"),
-            successes(rs, "goals"),
-            stops(rs),
-            needless_stops(rs, unsup),
-            ids(&evaluation::stops_caused_by_sensing(nominal_trials.iter().copied())),
-            nominal_trials.len()
-        )?;
+        rows.push(context! {
+            world => world,
+            sensing => sensing,
+            table => successes(rs, "robustness"),
+            grid => successes(rs, "goals"),
+            stops => stops(rs),
+            needless => needless_stops(rs, unsup),
+            by_sensing => ids(&evaluation::stops_caused_by_sensing(nominal_trials.iter().copied())),
+            harm => format!("{harm}/{}", nominal_trials.len()),
+            reference => reference,
+            faults => faults,
+        });
     }
-    md.push_str("\nPer fault trial, the first event that answered it and its delay after the fault's onset (s), by world (exact sensing):\n\n");
     let faults: Vec<(&str, Vec<&TrialRecord>)> = runs
         .iter()
         .filter(|(_, _, _, s)| *s == "exact")
         .map(|(rs, _, w, _)| (*w, rs.iter().filter(|r| r.trial.study == "faults").collect()))
         .collect();
-    if faults.iter().any(|(_, f)| !f.is_empty()) {
-        md.push_str("| fault |");
-        for (w, _) in &faults {
-            write!(md, " {w} |")?;
-        }
-        md.push_str("\n| --- |");
-        for _ in &faults {
-            md.push_str(" --- |");
-        }
-        md.push('\n');
-        // By id (the fault study's are lettered by family), as the records'
-        // order on file is the order the trials finished in.
-        let ids: std::collections::BTreeSet<&str> =
-            faults.iter().flat_map(|(_, f)| f.iter().map(|r| r.trial.id.as_str())).collect();
-        for id in ids {
-            write!(md, "| {id} |")?;
-            for (_, f) in &faults {
-                let cell = match f.iter().find(|r| r.trial.id == id).map(|r| (&r.trial.config, &r.summary)) {
-                    Some((cfg, Ok(s))) => {
-                        let v = fault_verdict(cfg, s);
-                        let first =
-                            s.events.iter().find(|e| e.response != Response::None).or(s.events.first());
-                        let answered = v.answered.label();
-                        match (first, v.after_s) {
-                            (Some(e), Some(a)) => format!("{} after {a:.2} ({answered})", e.kind.name()),
-                            (Some(e), None) => format!("{} ({answered})", e.kind.name()),
-                            (None, _) => answered.to_string(),
+    // By id (the fault study's are lettered by family), as the records'
+    // order on file is the order the trials finished in.
+    let fault_ids: std::collections::BTreeSet<&str> =
+        faults.iter().flat_map(|(_, f)| f.iter().map(|r| r.trial.id.as_str())).collect();
+    let fault_rows: Vec<_> = fault_ids
+        .into_iter()
+        .map(|id| {
+            let cells: Vec<String> = faults
+                .iter()
+                .map(|(_, f)| {
+                    match f.iter().find(|r| r.trial.id == id).map(|r| (&r.trial.config, &r.summary)) {
+                        Some((cfg, Ok(s))) => {
+                            let v = fault_verdict(cfg, s);
+                            let first =
+                                s.events.iter().find(|e| e.response != Response::None).or(s.events.first());
+                            let answered = v.answered.label();
+                            match (first, v.after_s) {
+                                (Some(e), Some(a)) => format!("{} after {a:.2} ({answered})", e.kind.name()),
+                                (Some(e), None) => format!("{} ({answered})", e.kind.name()),
+                                (None, _) => answered.to_string(),
+                            }
                         }
+                        Some((_, Err(e))) => format!("error: {e}"),
+                        None => "-".into(),
                     }
-                    Some((_, Err(e))) => format!("error: {e}"),
-                    None => "-".into(),
-                };
-                write!(md, " {cell} |")?;
-            }
-            md.push('\n');
-        }
-    }
-    tuning(dir, md)
+                })
+                .collect();
+            context! { id => id, cells => cells }
+        })
+        .collect();
+    let mut md = render(
+        "planar/worlds.md",
+        context! {
+            noise => realistic_noise(&runs),
+            force_limit => super::faults::force_harm_limit_n().to_string(),
+            slip => format!("{}", 100.0 * MAX_SLIP_M),
+            worlds => worlds,
+            runs => rows,
+            fault_worlds => faults.iter().map(|(w, _)| *w).collect::<Vec<_>>(),
+            faults => fault_rows,
+        },
+    )?;
+    md += &tuning(dir)?;
+    Ok(md)
 }
 
 /// One measured limit: its name, what a healthy lift read of it, the
@@ -263,13 +265,14 @@ struct Measured {
     default: f64,
 }
 
-/// The measured limits across both worlds' tuning sets.
-fn tuning(dir: &Path, md: &mut String) -> Res<()> {
+/// The measured limits across both worlds' tuning sets (nothing without
+/// their records).
+fn tuning(dir: &Path) -> Res<String> {
     let loaded = TUNING.iter().map(|(f, _)| load(dir, f)).collect::<Res<Vec<_>>>()?;
     let worlds = fingerprints(TUNING.iter().map(|(f, _)| *f).zip(&loaded));
     let sets: Vec<_> = loaded.into_iter().zip(TUNING).map(|((rs, _), (_, w))| (rs, w)).collect();
     if sets.iter().all(|(rs, _)| rs.is_empty()) {
-        return Ok(());
+        return Ok(String::new());
     }
     let d = SafetyParams::default();
     let limits = [
@@ -293,57 +296,39 @@ fn tuning(dir: &Path, md: &mut String) -> Res<()> {
             default: d.max_slip_m,
         },
     ];
-    md.push_str("\n### The measured limits, across worlds\n\n");
-    writeln!(md, "Records of this report's build, in the worlds {worlds}.\n")?;
-    md.push_str(
-        "The limits no stated quantity fixes are measured on healthy lifts of the tuning set \
-         (`examples/studies/tuning.toml`: goals between the grid's, three stiffnesses, the model's mass and \
-         lengths +/-15%; no reported goal), with every check measuring and none tripping, in Rapier and in \
-         MuJoCo with each trial's contact physics drawn (friction 0.4-0.8, contact time constant 2-10 ms, \
-         pad rotation damping 5-40 N m s/rad, joint damping x0.5-2, pad width x0.8-1.2, with or without \
-         the foot). A lift is healthy when it succeeded by the paper's criteria without harm. The \
-         external-moment check's threshold is its derived band (`limb_mpc::safety::external_moment`) plus \
-         a margin; its reading here is the largest change beyond the band, the margin a lift needed. The \
-         measured defaults are chosen by one rule over these two sets and the tuning population \
-         (`limb_mpc::safety::MEASURED_LIMITS_RULE`; docs/safety_tuning.md, \"Chosen\"); this table gives \
-         each world's part of it.\n\n",
-    );
-    md.push_str("| limit |");
-    for (rs, world) in &sets {
-        let healthy = rs.iter().filter(|r| healthy(r)).count();
-        write!(md, " {world}: largest of {healthy} healthy lifts ({} trials) |", rs.len())?;
-    }
-    md.push_str(" twice the largest, both worlds, rounded up | default | healthy lifts the default would stop |\n| --- |");
-    for _ in &sets {
-        md.push_str(" --- |");
-    }
-    md.push_str(" --- | --- | --- |\n");
-    for l in &limits {
-        write!(md, "| {} |", l.name)?;
-        let mut largest = f64::NEG_INFINITY;
-        let mut stopped = 0;
-        for (rs, _) in &sets {
-            let read: Vec<f64> = rs
-                .iter()
-                .filter(|r| healthy(r))
-                .filter_map(|r| r.summary.as_ref().ok())
-                .filter_map(l.read)
-                .collect();
-            let worst = read.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            stopped += read.iter().filter(|&&v| v > l.default).count();
-            largest = largest.max(worst);
-            if read.is_empty() {
-                md.push_str(" - |");
-            } else {
-                write!(md, " {worst:.4} |")?;
+    let set_heads: Vec<_> = sets
+        .iter()
+        .map(|(rs, world)| {
+            context! { world => world, healthy => rs.iter().filter(|r| healthy(r)).count(), trials => rs.len() }
+        })
+        .collect();
+    let rows: Vec<_> = limits
+        .iter()
+        .map(|l| {
+            let mut largest = f64::NEG_INFINITY;
+            let mut stopped = 0;
+            let mut cells = Vec::new();
+            for (rs, _) in &sets {
+                let read: Vec<f64> = rs
+                    .iter()
+                    .filter(|r| healthy(r))
+                    .filter_map(|r| r.summary.as_ref().ok())
+                    .filter_map(l.read)
+                    .collect();
+                let worst = read.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                stopped += read.iter().filter(|&&v| v > l.default).count();
+                largest = largest.max(worst);
+                cells.push(if read.is_empty() { "-".to_string() } else { format!("{worst:.4}") });
             }
-        }
-        let rule = (2.0 * largest.max(0.0) / l.step).ceil() * l.step;
-        writeln!(md, " {rule} | {} | {stopped} |", l.default)?;
-    }
-    md.push_str(
-        "\nA default above the fifth column keeps more than twice every healthy lift's reading in both worlds; \
-         one below it stops some of them (the last column counts those it would stop).\n",
-    );
-    Ok(())
+            let rule = (2.0 * largest.max(0.0) / l.step).ceil() * l.step;
+            context! {
+                name => l.name,
+                cells => cells,
+                rule => rule.to_string(),
+                default => l.default.to_string(),
+                stopped => stopped,
+            }
+        })
+        .collect();
+    render("planar/worlds_tuning.md", context! { worlds => worlds, sets => set_heads, limits => rows })
 }
