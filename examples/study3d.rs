@@ -20,9 +20,8 @@ use limb::report::spatial::{self as report, MUJOCO_RECORDS};
 use limb::sim3d::records::{
     append_record, finished_records, partial_path, read_records, records_if_any, write_records,
 };
-use limb::sim3d::study::{self, SpatialRecord, SpatialStudyKind};
+use limb::sim3d::study::{self, SpatialRecord};
 use limb_cli::say;
-use plotters::prelude::*;
 use rayon::prelude::*;
 
 /// Run the 3D studies and write their report.
@@ -140,7 +139,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         say!("wrote {}", doc.display());
     } else if let Some(doc) = &args.doc {
         let plot = doc.with_file_name("fig_3d_goals.png");
-        plot_goals(&records, &plot)?;
+        report::plot_goals(&records, &plot)?;
         let mujoco_path = args.mujoco_records.clone().unwrap_or_else(|| path.with_file_name(MUJOCO_RECORDS));
         let mujoco = records_if_any(&mujoco_path)?;
         let other = mujoco.as_deref().map(|r| (r, mujoco_path.as_path()));
@@ -154,60 +153,5 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
     }
-    Ok(())
-}
-
-/// The grid's goals over flexion (y) and abduction (x), one panel per
-/// knee angle: succeeded, not reached (holdable), refused or not holdable.
-fn plot_goals(records: &[SpatialRecord], path: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
-    limb_cli::register_font()?;
-    let root = BitMapBackend::new(path, (1000, 480)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let panels = root.split_evenly((1, 2));
-    for (panel, knee) in panels.iter().zip([-0.3, -0.6]) {
-        let mut chart = ChartBuilder::on(panel)
-            .caption(format!("3D goal grid, knee {knee} rad"), ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(-0.4..0.4, 0.2..0.7)?;
-        chart
-            .configure_mesh()
-            .x_desc("hip abduction (rad)")
-            .y_desc("hip flexion (rad)")
-            .label_style(("sans-serif", 13))
-            .draw()?;
-        let at = |f: &dyn Fn(&SpatialRecord) -> bool| {
-            records
-                .iter()
-                .filter(|r| {
-                    r.trial.kind == SpatialStudyKind::Goals
-                        && (r.trial.config.q_goal_rad[3] - knee).abs() < 1e-9
-                })
-                .filter(|r| f(r))
-                .map(|r| (r.trial.config.q_goal_rad[1], r.trial.config.q_goal_rad[0]))
-                .collect::<Vec<_>>()
-        };
-        chart
-            .draw_series(at(&|r| r.succeeded()).into_iter().map(|p| Circle::new(p, 7, BLUE.stroke_width(2))))?
-            .label("succeeded")
-            .legend(|(x, y)| Circle::new((x + 9, y), 5, BLUE.stroke_width(2)));
-        chart
-            .draw_series(
-                at(&|r| !r.succeeded() && r.holdable && !r.summary.refused)
-                    .into_iter()
-                    .map(|p| Cross::new(p, 7, RED.stroke_width(2))),
-            )?
-            .label("holdable, not succeeded")
-            .legend(|(x, y)| Cross::new((x + 9, y), 5, RED.stroke_width(2)));
-        chart
-            .draw_series(at(&|r| r.summary.refused || !r.holdable).into_iter().map(|(x, y)| {
-                Rectangle::new([(x - 0.015, y - 0.012), (x + 0.015, y + 0.012)], BLACK.stroke_width(1))
-            }))?
-            .label("refused or not holdable")
-            .legend(|(x, y)| Rectangle::new([(x + 4, y - 4), (x + 14, y + 4)], BLACK.stroke_width(1)));
-        limb_cli::draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
-    }
-    root.present()?;
     Ok(())
 }

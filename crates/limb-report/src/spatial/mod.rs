@@ -5,12 +5,15 @@
 //! records ([`Headline`]), written by the planar report when it writes the
 //! page and refreshed in place by the 3D study when its records change
 //! ([`refresh_section`]), so the page's two writers share one text; and
-//! how a trial ended in the pages' tables ([`ending`]).
+//! how a trial ended in the pages' tables ([`ending`]); the goal grid's
+//! plot ([`plot_goals`]).
 
 mod cells;
+mod plot;
 mod results;
 mod tuning;
 
+pub use plot::plot_goals;
 pub use results::results_page;
 pub use tuning::tuning_page;
 
