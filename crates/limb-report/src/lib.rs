@@ -12,6 +12,8 @@
 //! - [`plot`]: the plots' bundled font and legend style.
 //! - [`spatial`]: the 3D studies' results page, the 3D tuning set's page,
 //!   and their section of the project's results page.
+//! - [`tuning`]: the tuning pages, how the measured settings and limits
+//!   were chosen.
 //! - [`ReportError`]: a page that could not be read, filled or written.
 //!
 //! The pages' prose is in templates (`templates/`, MiniJinja), filled
@@ -21,6 +23,7 @@ pub mod planar;
 pub mod plot;
 pub mod spatial;
 mod templates;
+pub mod tuning;
 
 /// A page that could not be read, filled or written.
 #[derive(Debug, thiserror::Error)]

@@ -42,6 +42,9 @@ const TEMPLATES: &[(&str, &str)] = &[
     ("planar/worlds.md", include_str!("../templates/planar/worlds.md")),
     ("planar/worlds_tuning.md", include_str!("../templates/planar/worlds_tuning.md")),
     ("planar/headline.md", include_str!("../templates/planar/headline.md")),
+    ("tuning/controller.md", include_str!("../templates/tuning/controller.md")),
+    ("tuning/light.md", include_str!("../templates/tuning/light.md")),
+    ("tuning/rotation.md", include_str!("../templates/tuning/rotation.md")),
 ];
 
 /// The environment holding every template, built once.
