@@ -45,6 +45,7 @@ const TEMPLATES: &[(&str, &str)] = &[
     ("tuning/controller.md", include_str!("../templates/tuning/controller.md")),
     ("tuning/light.md", include_str!("../templates/tuning/light.md")),
     ("tuning/rotation.md", include_str!("../templates/tuning/rotation.md")),
+    ("tuning/safety.md", include_str!("../templates/tuning/safety.md")),
 ];
 
 /// The environment holding every template, built once.

@@ -7,6 +7,8 @@
 //!   reserve and light pads (docs/controller_tuning.md).
 //! - [`rotation`]: the effectors' rotation, passive against servoed
 //!   (docs/effector_rotation.md).
+//! - [`safety`]: the supervisor's measured limits (docs/safety_tuning.md).
 
 pub mod controller;
 pub mod rotation;
+pub mod safety;
