@@ -214,16 +214,7 @@ fn tune_light_margins(
             counts.push((m, ok));
         }
         let margins: Vec<(f64, usize)> = counts.iter().filter_map(|&(m, ok)| Some((m?, ok))).collect();
-        let best = counts.iter().map(|c| c.1).max().unwrap_or(0);
-        let rule = largest_within_one(&margins, best);
-        chosen.push(chosen_of(name, rule, now));
-        limbs.push(LimbTried {
-            limb: limb.name().to_string(),
-            tried,
-            rule: rule.map_or("none".to_string(), |v| v.to_string()),
-            best,
-            now: now.to_string(),
-        });
+        limbs.push(choose(limb, name, tried, &margins, now, chosen));
     }
     Ok(limbs)
 }
@@ -294,18 +285,32 @@ fn tune_light_pads(
             });
             counts.push((f, ok));
         }
-        let best = counts.iter().map(|c| c.1).max().unwrap_or(0);
-        let rule = largest_within_one(&counts, best);
-        chosen.push(chosen_of(name, rule, now));
-        limbs.push(LimbTried {
-            limb: limb.name().to_string(),
-            tried,
-            rule: rule.map_or("none".to_string(), |v| v.to_string()),
-            best,
-            now: now.to_string(),
-        });
+        limbs.push(choose(limb, name, tried, &counts, now, chosen));
     }
     Ok((limbs, leg3))
+}
+
+/// A light limb's settings `tried`, the rule's choice among the valued
+/// ones `values` (setting, successes) by the most successes of any, and the
+/// constant `name` (the code's value `now`) added to `chosen`.
+fn choose(
+    limb: LimbPreset,
+    name: &str,
+    tried: Vec<Tried>,
+    values: &[(f64, usize)],
+    now: f64,
+    chosen: &mut Vec<Chosen>,
+) -> LimbTried {
+    let best = tried.iter().map(|t| t.succeeded).max().unwrap_or(0);
+    let rule = largest_within_one(values, best);
+    chosen.push(chosen_of(name, rule, now));
+    LimbTried {
+        limb: limb.name().to_string(),
+        tried,
+        rule: rule.map_or("none".to_string(), |v| v.to_string()),
+        best,
+        now: now.to_string(),
+    }
 }
 
 /// The rule of every choice here: the largest setting whose successes are
