@@ -27,11 +27,13 @@ pub fn of_goal<'a>(
 /// One record per distinct trial configuration (the simulator is
 /// deterministic, so a configuration repeated in a design is one run).
 pub fn distinct<'a>(rs: &[&'a TrialRecord]) -> Vec<&'a TrialRecord> {
-    let mut seen = std::collections::HashSet::new();
-    rs.iter()
-        .copied()
-        .filter(|r| seen.insert(serde_json::to_string(&r.trial.config).unwrap_or_default()))
-        .collect()
+    let mut out: Vec<&'a TrialRecord> = Vec::new();
+    for r in rs {
+        if !out.iter().any(|o| o.trial.config == r.trial.config) {
+            out.push(r);
+        }
+    }
+    out
 }
 
 /// The presets that have records, in report order.
