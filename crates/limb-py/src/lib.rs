@@ -18,7 +18,7 @@
 //! - [`evaluation`]: `evaluate`, `read_records`, `assess`: studies and what they count.
 //! - [`world`]: `run_trial_in`, the trial protocol over a world written in Python.
 //! - [`world3d`]: the 3D trial protocol over a 3D world written in Python.
-//! - [`env`]: `LiftEnv` (the core of `limb_mpc.gym`), `study_trials`, `trial_config`.
+//! - [`env`](mod@env): `LiftEnv` (the core of `limb_mpc.gym`), `study_trials`, `trial_config`.
 //! - [`vec_env`]: `VecLiftEnv`, N of them stepped in parallel (the core of `LegLiftVectorEnv`).
 //! - [`vec_pool`]: the threads that step them.
 //! - [`store`]: `RecordStore` and `record_trial`, a sweep's records through the studies' store.
