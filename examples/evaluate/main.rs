@@ -242,44 +242,29 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     every.extend(trials.iter().cloned());
-    let current: std::collections::HashSet<String> =
-        every.iter().map(StudyTrial::key).collect::<Result<_, _>>()?;
-    let mut order: std::collections::HashMap<(String, String), usize> = std::collections::HashMap::new();
-    for (k, t) in every.iter().enumerate() {
-        order.entry((t.study.clone(), t.id.clone())).or_insert(k);
+    let reported = planar::records::reported(read_records(&jsonl)?, &every)?;
+    if reported.stale > 0 {
+        say!(
+            "{} records in {} are of trials no study file defines now: left out",
+            reported.stale,
+            jsonl.display()
+        );
     }
-    let all_records = read_records(&jsonl)?;
-    let stale = all_records.iter().filter(|r| !current.contains(&r.key)).count();
-    if stale > 0 {
-        say!("{stale} records in {} are of trials no study file defines now: left out", jsonl.display());
-    }
-    let (ours, others): (Vec<_>, Vec<_>) = all_records
-        .into_iter()
-        .filter(|r| current.contains(&r.key))
-        .partition(|r| r.fingerprint == FINGERPRINT);
-    // A trial whose only record is of another build: the report would mix
-    // two builds' numbers.
-    let covered: std::collections::HashSet<&str> = ours.iter().map(|r| r.key.as_str()).collect();
-    let old: Vec<_> = others.iter().filter(|r| !covered.contains(r.key.as_str())).collect();
-    if !old.is_empty() {
+    if let Some(first) = reported.other_build_only.first() {
         let what = format!(
             "{} trials in {} have records of another build only (e.g. {}/{} of {:?}; this build is {FINGERPRINT})",
-            old.len(),
+            reported.other_build_only.len(),
             jsonl.display(),
-            old[0].trial.study,
-            old[0].trial.id,
-            old[0].fingerprint
+            first.trial.study,
+            first.trial.id,
+            first.fingerprint
         );
         if args.report {
             return Err(format!("{what}: run their studies again (`--study all`) before --report").into());
         }
         say!("{what}: left out");
     }
-    let mut records = ours;
-    records.sort_by_key(|r| {
-        let k = order.get(&(r.trial.study.clone(), r.trial.id.clone())).copied().unwrap_or(usize::MAX);
-        (r.trial.preset != Preset::Paper, k)
-    });
+    let records = reported.records;
     records::print_summary(&records);
     if args.report {
         let sources = Sources {

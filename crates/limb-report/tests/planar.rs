@@ -109,3 +109,25 @@ fn the_headline_replaces_what_is_between_its_markers_only() {
     assert!(matches!(refresh_headline(&missing, &fixture()), Err(ReportError::Io { .. })));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_reported_records_are_this_builds_of_current_trials_in_the_studies_order() {
+    let mut all = fixture();
+    // The studies define the fixture's trials, the other way round.
+    let known: Vec<_> = all.iter().rev().map(|r| r.trial.clone()).collect();
+    // A record whose trial no study defines now, and one of another build
+    // only (the trial of which is current).
+    let mut stale = all[0].clone();
+    stale.key = "no-such-trial".into();
+    let mut old = all.pop().unwrap();
+    old.fingerprint = "0.0.0+another".into();
+    all.push(stale);
+    all.push(old.clone());
+    let reported = limb_report::planar::records::reported(all, &known).unwrap();
+    assert_eq!(reported.stale, 1);
+    assert_eq!(reported.other_build_only.len(), 1);
+    assert_eq!(reported.other_build_only[0].key, old.key);
+    let ids: Vec<&str> = reported.records.iter().map(|r| r.trial.id.as_str()).collect();
+    let expected: Vec<&str> = known.iter().skip(1).map(|t| t.id.as_str()).collect();
+    assert_eq!(ids, expected);
+}

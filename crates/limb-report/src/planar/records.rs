@@ -84,3 +84,52 @@ pub fn run_file(path: &std::path::Path) -> Result<Option<serde_json::Value>, cra
         .map(Some)
         .map_err(|source| crate::ReportError::RunFile { path: path.display().to_string(), source })
 }
+
+/// What the page reports of the records on file: this build's records of
+/// the trials the study files define now, in the studies' order.
+#[derive(Debug, Clone)]
+pub struct Reported {
+    /// This build's records of current trials, the `paper` preset's
+    /// first, each preset's in the order `known` lists its trials (the
+    /// file's order is the order the threads finished in, so the page does
+    /// not change with scheduling).
+    pub records: Vec<TrialRecord>,
+    /// Records of trials no study file defines now (their configuration
+    /// has changed since), left out.
+    pub stale: usize,
+    /// Current trials whose only records are of another build (a page of
+    /// them would mix two builds' numbers), one record each.
+    pub other_build_only: Vec<TrialRecord>,
+}
+
+/// The records of `all` the page reports ([`Reported`]), `known` being
+/// every trial the study files define now (each study for every preset
+/// its records may have, in report order).
+pub fn reported(
+    all: Vec<TrialRecord>,
+    known: &[limb_sim::study::StudyTrial],
+) -> Result<Reported, crate::ReportError> {
+    let current: std::collections::HashSet<String> =
+        known.iter().map(|t| t.key()).collect::<Result<_, _>>()?;
+    let mut order: std::collections::HashMap<(&str, &str), usize> = std::collections::HashMap::new();
+    for (k, t) in known.iter().enumerate() {
+        order.entry((t.study.as_str(), t.id.as_str())).or_insert(k);
+    }
+    let stale = all.iter().filter(|r| !current.contains(&r.key)).count();
+    let (ours, others): (Vec<_>, Vec<_>) = all
+        .into_iter()
+        .filter(|r| current.contains(&r.key))
+        .partition(|r| r.fingerprint == limb_sim::study::FINGERPRINT);
+    let covered: std::collections::HashSet<&str> = ours.iter().map(|r| r.key.as_str()).collect();
+    let mut seen = std::collections::HashSet::new();
+    let other_build_only: Vec<TrialRecord> = others
+        .into_iter()
+        .filter(|r| !covered.contains(r.key.as_str()) && seen.insert(r.key.clone()))
+        .collect();
+    let mut records = ours;
+    records.sort_by_key(|r| {
+        let k = order.get(&(r.trial.study.as_str(), r.trial.id.as_str())).copied().unwrap_or(usize::MAX);
+        (r.trial.preset != Preset::Paper, k)
+    });
+    Ok(Reported { records, stale, other_build_only })
+}
