@@ -57,9 +57,18 @@ struct Args {
     /// Output directory: trials.jsonl (appended per trial) and run.json.
     #[arg(long, default_value = "out/evaluate")]
     out: PathBuf,
-    /// Regenerate docs/results.md and docs/fig4_goals.png from the records.
+    /// Regenerate the results page (`<docs>/results.md`), its plots and
+    /// the README's headline table from the records.
     #[arg(long)]
     report: bool,
+    /// The folder the results page and its plots are written to.
+    #[arg(long, default_value = "docs")]
+    docs: PathBuf,
+    /// The README whose headline table (between its `results:begin` and
+    /// `results:end` markers) the report refreshes; left alone when it is
+    /// not there.
+    #[arg(long, default_value = "README.md")]
+    readme: PathBuf,
     /// Controller and follower preset of every trial (overrides the study
     /// files'): `paper` or `recommended`. Records of both presets share the
     /// output folder; the report shows each preset that has records.
@@ -274,14 +283,12 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             unsupervised_population: &args.unsupervised_population,
             exact_population: &args.exact_population,
         };
-        let docs = Path::new("docs");
-        let page = planar::results_page(&records, &sources, docs)?;
-        let path = docs.join("results.md");
+        let page = planar::results_page(&records, &sources, &args.docs)?;
+        let path = args.docs.join("results.md");
         std::fs::write(&path, page).map_err(|e| format!("{}: {e}", path.display()))?;
         say!("wrote {} and its plots", path.display());
-        let readme = Path::new("README.md");
-        if readme.exists() && planar::refresh_headline(readme, &records)? {
-            say!("refreshed the headline table of {}", readme.display());
+        if args.readme.exists() && planar::refresh_headline(&args.readme, &records)? {
+            say!("refreshed the headline table of {}", args.readme.display());
         }
     }
     Ok(())
