@@ -62,6 +62,25 @@ pub struct Sources<'a> {
 /// hold beside them; the plots it shows (`fig4_goals*.png`,
 /// `population.png`) are drawn into `docs`, the folder the page is to be
 /// written to (its images are linked relative to it).
+///
+/// ```
+/// use limb_report::planar::{Sources, results_page};
+///
+/// let dir = std::env::temp_dir().join("limb-report-doc-example");
+/// let none = dir.join("none");
+/// let sources = Sources {
+///     runs: &none,
+///     worlds: &none,
+///     study3d: &none,
+///     unsupervised_population: &none,
+///     exact_population: &none,
+/// };
+/// // No records: the page says what it is and what each preset sets.
+/// let page = results_page(&[], &sources, &dir)?;
+/// assert!(page.starts_with("# Results: the paper's evaluation in this simulator"));
+/// assert!(page.contains("## The presets") && !page.contains("## Table I"));
+/// # Ok::<(), limb_report::ReportError>(())
+/// ```
 pub fn results_page(
     records: &[TrialRecord],
     sources: &Sources<'_>,
