@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Parser;
 use limb::report::tuning::controller::Chosen;
-use limb::report::tuning::safety::{Counted as Set, MujocoSet, Reading, SafetyTuning, SlipRun, safety_page};
+use limb::report::tuning::safety::{MujocoSet, Reading, SafetyTuning, SlipRun, TuningSet, safety_page};
 use limb_mpc::safety::measured_limit;
 use limb_mpc::{MpcParams, SafetyParams};
 use limb_sim::study::{StudyFile, StudyTrial};
@@ -264,8 +264,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     slip.push(run(d.max_slip_m + step_m, "Rapier tuning set".into(), &set_above));
     let page = safety_page(
         &SafetyTuning {
-            set: Set { trials: set.trials, counted: set.succeeded, sensor_events: set.sensor_events },
-            population: Set { trials: pop.trials, counted: pop.succeeded, sensor_events: pop.sensor_events },
+            set: TuningSet { trials: set.trials, counted: set.succeeded, sensor_events: set.sensor_events },
+            population: TuningSet {
+                trials: pop.trials,
+                counted: pop.succeeded,
+                sensor_events: pop.sensor_events,
+            },
             readings,
             mujoco: mujoco.map(|(mismatch, stall, n, world)| MujocoSet {
                 world,

@@ -8,7 +8,7 @@ use limb_report::tuning::controller::{
     Chosen, ControllerTuning, Light, LimbTried, Tried, controller_page, light_sections,
 };
 use limb_report::tuning::rotation::{RotationComparison, Row, WorldLimits, rotation_page};
-use limb_report::tuning::safety::{Counted, MujocoSet, Reading, SafetyTuning, SlipRun, safety_page};
+use limb_report::tuning::safety::{MujocoSet, Reading, SafetyTuning, SlipRun, TuningSet, safety_page};
 
 fn tried(setting: &str, succeeded: usize) -> Tried {
     Tried { setting: setting.into(), succeeded, trials: 144, peak: "101.5".into(), contact_lost: 2 }
@@ -111,8 +111,8 @@ fn the_rotation_page_says_which_rotation_wins() {
 
 fn safety(mujoco: bool) -> SafetyTuning {
     SafetyTuning {
-        set: Counted { trials: 144, counted: 130, sensor_events: 0 },
-        population: Counted { trials: 800, counted: 600, sensor_events: 3 },
+        set: TuningSet { trials: 144, counted: 130, sensor_events: 0 },
+        population: TuningSet { trials: 800, counted: 600, sensor_events: 3 },
         readings: vec![Reading {
             what: "largest slip (m)".into(),
             set: "0.0040".into(),

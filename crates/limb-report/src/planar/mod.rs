@@ -121,21 +121,20 @@ pub fn results_page(
     md += &faults::faults_section(records)?;
     md += &limbs::limbs_section(records, &ps)?;
     md += &worlds::worlds_section(sources.worlds)?;
-    spatial_section(sources.study3d, &mut md)?;
+    md += &spatial_section(sources.study3d)?;
     Ok(md)
 }
 
 /// The 3D studies' section ([`crate::spatial::section`]) of the records at
 /// `path` and, beside them, the same studies run in MuJoCo when run
 /// (no records at `path`: no section).
-fn spatial_section(path: &Path, md: &mut String) -> Result<(), ReportError> {
+fn spatial_section(path: &Path) -> Result<String, ReportError> {
     if !path.exists() {
-        return Ok(());
+        return Ok(String::new());
     }
     let mujoco = path.with_file_name(crate::spatial::MUJOCO_RECORDS);
     let other = limb_sim3d::records::records_if_any(&mujoco)?;
     let ours = limb_sim3d::records::read_records(path)?;
-    md.push('\n');
-    md.push_str(&crate::spatial::section(&ours, path, other.as_deref().map(|o| (o, mujoco.as_path())))?);
-    Ok(())
+    let section = crate::spatial::section(&ours, path, other.as_deref().map(|o| (o, mujoco.as_path())))?;
+    Ok(format!("\n{section}"))
 }

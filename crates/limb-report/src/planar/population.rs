@@ -122,11 +122,7 @@ fn sensing(records: &[TrialRecord]) -> (Option<minijinja::Value>, String) {
 
 /// This build's records in `folder` that `keep`; empty without them.
 fn reference(folder: &Path, keep: impl Fn(&TrialRecord) -> bool) -> Res<Vec<TrialRecord>> {
-    let jsonl = folder.join("trials.jsonl");
-    if !jsonl.exists() {
-        return Ok(Vec::new());
-    }
-    let (rs, _) = limb_sim::study::records_of_this_build(&jsonl)?;
+    let (rs, _) = super::records::of_folder(folder)?;
     Ok(rs.into_iter().filter(|r| keep(r)).collect())
 }
 

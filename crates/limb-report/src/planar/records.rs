@@ -79,10 +79,25 @@ pub fn machine() -> String {
 /// The run file at `path` (a study's whole run: its trials, wall time and
 /// threads, as `evaluate` writes it), none when the file is not there.
 pub fn run_file(path: &std::path::Path) -> Result<Option<serde_json::Value>, crate::ReportError> {
-    let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
+    let text = match std::fs::read_to_string(path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => return Err(crate::ReportError::Io { path: path.display().to_string(), source }),
+    };
     serde_json::from_str(&text)
         .map(Some)
         .map_err(|source| crate::ReportError::RunFile { path: path.display().to_string(), source })
+}
+
+/// This build's records in the study folder `folder` and their world's
+/// fingerprint (`limb_sim::study::records_of_this_build`; a folder that
+/// mixes builds or worlds is an error); none when it has no records file.
+pub fn of_folder(folder: &std::path::Path) -> Result<(Vec<TrialRecord>, String), crate::ReportError> {
+    let jsonl = folder.join("trials.jsonl");
+    if !jsonl.exists() {
+        return Ok((Vec::new(), String::new()));
+    }
+    Ok(limb_sim::study::records_of_this_build(&jsonl)?)
 }
 
 /// What the page reports of the records on file: this build's records of

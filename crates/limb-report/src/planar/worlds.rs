@@ -10,7 +10,7 @@ use minijinja::context;
 use limb_mpc::safety::DEFAULT_EXTERNAL_MOMENT_NM;
 use limb_mpc::{Response, SafetyParams};
 use limb_sim::TrialStatus;
-use limb_sim::study::{TrialRecord, records_of_this_build};
+use limb_sim::study::TrialRecord;
 use limb_sim::trial::MAX_SLIP_M;
 
 use limb_sim::evaluation::{self, Outcome, fault_verdict};
@@ -44,13 +44,9 @@ const TUNING: [(&str, &str); 2] =
 
 /// A folder's records of this build and their world's fingerprint (none:
 /// the folder has no records); a folder that mixes builds or worlds is an
-/// error ([`records_of_this_build`]).
+/// error (`super::records::of_folder`).
 fn load(dir: &Path, folder: &str) -> Res<(Vec<TrialRecord>, String)> {
-    let jsonl = dir.join(folder).join("trials.jsonl");
-    if !jsonl.exists() {
-        return Ok((Vec::new(), String::new()));
-    }
-    Ok(records_of_this_build(&jsonl)?)
+    super::records::of_folder(&dir.join(folder))
 }
 
 /// The worlds' fingerprints of the folders that have records, as a list

@@ -12,7 +12,7 @@ use crate::templates::render;
 
 /// A tuning set's trials and those counted.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Counted {
+pub struct TuningSet {
     /// Trials run.
     pub trials: usize,
     /// Trials counted (succeeded, or succeeded without harm).
@@ -67,9 +67,9 @@ pub struct SlipRun {
 #[derive(Debug, Clone, PartialEq)]
 pub struct SafetyTuning {
     /// The tuning set.
-    pub set: Counted,
+    pub set: TuningSet,
     /// The tuning population.
-    pub population: Counted,
+    pub population: TuningSet,
     /// The checks' readings.
     pub readings: Vec<Reading>,
     /// The MuJoCo tuning set's (none: no records of this build).
