@@ -131,3 +131,43 @@ fn the_reported_records_are_this_builds_of_current_trials_in_the_studies_order()
     let expected: Vec<&str> = known.iter().skip(1).map(|t| t.id.as_str()).collect();
     assert_eq!(ids, expected);
 }
+
+#[test]
+fn a_needless_stop_whose_twin_lost_a_contact_is_counted_apart() {
+    use limb_mpc::{Response, SafetyEvent, SafetyEventKind};
+    let dir = scratch("twin");
+    let mut records = fixture();
+    let body = records.iter().position(|r| r.trial.study == "population").unwrap();
+    // The body's lift stopped by the supervisor ...
+    let mut twin = records[body].clone();
+    let stopped = records[body].summary.as_mut().unwrap();
+    stopped.success = false;
+    stopped.status = limb_sim::TrialStatus::SafetyStop {
+        event: SafetyEventKind::SolverFailure { ticks: 3, status: "Relaxed".into() },
+        t_s: 20.0,
+    };
+    // ... which, with the supervisor observing only, succeeded while one
+    // pad's true normal force fell below f_break.
+    twin.trial.config.safety.enforce = false;
+    twin.fingerprint = limb_sim::study::FINGERPRINT.into();
+    let lost = SafetyEvent {
+        t_s: 18.0,
+        kind: SafetyEventKind::ContactLost { contact: 0, normal_force_n: 1.0 },
+        response: Response::None,
+    };
+    twin.summary.as_mut().unwrap().events_on_true_signals = vec![lost];
+    std::fs::write(dir.join("trials.jsonl"), serde_json::to_string(&twin).unwrap() + "\n").unwrap();
+    let page = results_page(&records, &sources(&dir, &dir.join("study3d.jsonl")), &dir.join("docs")).unwrap();
+    let row = page.lines().find(|l| l.starts_with("| population | 0 |")).expect("the stops' row");
+    let cells: Vec<&str> = row.split(" | ").collect();
+    // Safety stops, needless, of those the twin lost a contact, of the
+    // succeeded (none now) the twin lost a contact.
+    assert_eq!(&cells[5..9], ["1", "1 (1 of reachable goals)", "1 of 1", "0 of 0"], "{row}");
+    // Without the contact lost, the needless stop is not counted apart.
+    twin.summary.as_mut().unwrap().events_on_true_signals.clear();
+    std::fs::write(dir.join("trials.jsonl"), serde_json::to_string(&twin).unwrap() + "\n").unwrap();
+    let page = results_page(&records, &sources(&dir, &dir.join("study3d.jsonl")), &dir.join("docs")).unwrap();
+    let row = page.lines().find(|l| l.starts_with("| population | 0 |")).expect("the stops' row");
+    assert!(row.contains("| 1 (1 of reachable goals) | 0 of 1 | 0 of 0 |"), "{row}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

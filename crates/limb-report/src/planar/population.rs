@@ -7,6 +7,7 @@ use std::path::Path;
 
 use minijinja::context;
 
+use limb_mpc::SafetyEventKind;
 use limb_sim::TrialStatus;
 use limb_sim::evaluation::{self, HARM_FORCE_MARGIN_N, Harm, Outcome, harms};
 use limb_sim::study::TrialRecord;
@@ -135,6 +136,24 @@ fn count_with_reachable(of: &[&TrialRecord], have_reference: bool) -> String {
     format!("{} ({reachable} of reachable goals)", of.len())
 }
 
+/// The runs among `reference` of the trials `of` (same study and id) whose
+/// contact check on the world's true signals fired
+/// ([`limb_sim::TrialSummary::events_on_true_signals`] holds a `ContactLost`): a pad's
+/// true normal force below `f_break` for the check's ticks, in a run that
+/// may still have completed.
+fn twin_lost_contact<'a>(of: &[&'a TrialRecord], reference: &[TrialRecord]) -> Vec<&'a TrialRecord> {
+    let lost: std::collections::HashSet<(&str, &str)> = reference
+        .iter()
+        .filter(|u| {
+            u.summary.as_ref().is_ok_and(|s| {
+                s.events_on_true_signals.iter().any(|e| matches!(e.kind, SafetyEventKind::ContactLost { .. }))
+            })
+        })
+        .map(|u| (u.trial.study.as_str(), u.trial.id.as_str()))
+        .collect();
+    of.iter().copied().filter(|r| lost.contains(&(r.trial.study.as_str(), r.trial.id.as_str()))).collect()
+}
+
 /// The bounds of the mass and height columns: the tertiles of the drawn
 /// population's range (`BodyDistribution::default()`), rounded to the kg
 /// and the cm.
@@ -228,14 +247,36 @@ pub(super) fn population(records: &[TrialRecord], sources: &super::Sources<'_>, 
         let unsupervised_of = unsupervised.iter().any(|u| u.trial.study == study);
         let exact_of = exact.iter().any(|u| u.trial.study == study);
         let by_sensing = evaluation::stops_caused_by_sensing(stopped.iter().copied());
+        let needless = evaluation::needless_stops(stopped.iter().copied(), &unsupervised);
+        // The base rate of the same fact: the lifts that succeeded under the
+        // supervisor whose unsupervised runs succeeded too.
+        let succeeded: Vec<&TrialRecord> = ok
+            .iter()
+            .copied()
+            .filter(|r| Outcome::of_record(r) == Outcome::Reached)
+            .filter(|r| {
+                unsupervised.iter().any(|u| {
+                    u.trial.study == r.trial.study
+                        && u.trial.id == r.trial.id
+                        && Outcome::of_record(u) == Outcome::Reached
+                })
+            })
+            .collect();
         stops.push(context! {
             study => study,
             harms => by_harm,
             stops => stopped.len(),
-            needless => count_with_reachable(
-                &evaluation::needless_stops(stopped.iter().copied(), &unsupervised),
-                unsupervised_of,
-            ),
+            needless => count_with_reachable(&needless, unsupervised_of),
+            twin_lost => if unsupervised_of {
+                format!("{} of {}", twin_lost_contact(&needless, &unsupervised).len(), needless.len())
+            } else {
+                "-".into()
+            },
+            succeeded_twin_lost => if unsupervised_of {
+                format!("{} of {}", twin_lost_contact(&succeeded, &unsupervised).len(), succeeded.len())
+            } else {
+                "-".into()
+            },
             by_sensing => count_with_reachable(&by_sensing, true),
             exact => count_with_reachable(&evaluation::needless_stops(stopped.iter().copied(), &exact), exact_of),
             errors => rs.len() - ok.len(),
