@@ -24,8 +24,9 @@ def runtime_doc(cls, name):
     obj = getattr(core, cls) if cls else core
     target = getattr(obj, name, None) if name else obj
     doc = inspect.getdoc(target) if target is not None else None
-    # A class's __init__ documents itself through the class's text signature.
-    if doc and name == "__init__":
+    # A class's constructor documents itself through the class's text
+    # signature (PyO3's is __new__; object's own docstring is no API's).
+    if doc and name in ("__init__", "__new__"):
         return None
     return doc
 
@@ -43,7 +44,7 @@ def main():
     i = 0
     while i < len(lines):
         line = lines[i]
-        m_cls = re.match(r"^class (\w+)", line)
+        m_cls = re.match(r"^class (\w+)[(:]", line)
         if m_cls:
             cls = m_cls.group(1)
         elif line and not line.startswith((" ", "#", "@")) and not line.startswith("class"):

@@ -5,6 +5,11 @@ scripts/stub_docs.py)."""
 import ast
 import inspect
 import pathlib
+import subprocess
+import sys
+import tempfile
+
+import pytest
 
 import limb_mpc
 import limb_mpc._core as core
@@ -53,3 +58,42 @@ def test_the_stub_covers_the_extension():
             for member in vars(obj):
                 if not member.startswith("_"):
                     assert f"{name}.{member}" in names, f"{name}.{member} is not in _core.pyi"
+
+
+# The type checks need mypy (the test extra); without it they are skipped.
+PYPROJECT = pathlib.Path(__file__).resolve().parent.parent / "pyproject.toml"
+ALLOWLIST = pathlib.Path(__file__).resolve().parent / "stubtest_allowlist.txt"
+
+
+def _mypy(*args):
+    pytest.importorskip("mypy")
+    done = subprocess.run(
+        [sys.executable, "-m", *args], capture_output=True, text=True, cwd=tempfile.gettempdir(), timeout=600
+    )
+    return done.returncode, done.stdout + done.stderr
+
+
+def test_stubtest_finds_the_stub_true_to_the_extension():
+    """Every class, function, method and parameter of `_core.pyi` as the
+    extension has it (names, kinds, defaults; classes `@final`, constructors
+    as `__new__`, as PyO3 makes them), but what stubtest_allowlist.txt lists
+    with its reason. PyO3's classes are all disjoint bases, which `@final`
+    already implies for a user: that check is off."""
+    code, out = _mypy(
+        "mypy.stubtest",
+        "limb_mpc._core",
+        "--mypy-config-file",
+        str(PYPROJECT),
+        "--allowlist",
+        str(ALLOWLIST),
+        "--ignore-disjoint-bases",
+        "--concise",
+    )
+    assert code == 0, out
+
+
+def test_the_installed_package_type_checks():
+    """mypy on the package as installed (its `py.typed` says it is typed),
+    with the options of pyproject.toml's [tool.mypy]."""
+    code, out = _mypy("mypy", "-p", "limb_mpc", "--config-file", str(PYPROJECT))
+    assert code == 0, out

@@ -6,7 +6,7 @@ class and function with a docstring (the extension's own, filled in by
 ``scripts/stub_docs.py``, where none is written here); ``tests/test_stubs.py``
 checks that it covers the extension and that every item has one."""
 
-from typing import Any, Literal, Optional, Union, overload
+from typing import Any, Literal, Optional, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -36,10 +36,11 @@ QpStatus = Literal[
 #: How a supervised task ended (``Supervisor.outcome``).
 Outcome = Literal["running", "completed", "refused", "stopped"]
 
+@final
 class LimbModel:
     """A planar serial-chain limb with its contacts (Chow & Kemp, Section III).
     Angles are absolute link angles from the horizontal, rad."""
-    def __init__(self, params: Optional[dict[str, Any]] = None, contacts: Optional[dict[str, Any]] = None) -> None: ...
+    def __new__(cls, params: Optional[dict[str, Any]] = None, contacts: Optional[dict[str, Any]] = None) -> LimbModel: ...
     @property
     def num_links(self) -> int:
         """Number of links `m`."""
@@ -97,6 +98,7 @@ def arm(**person: Union[float, str]) -> LimbModel:
 def arm_joint_limits() -> list[dict[str, Any]]:
     """The arm's shoulder (0-180 deg) and elbow (0.01 rad to 150 deg)
     limits, for `MpcParams(joint_limits=...)`."""
+@final
 class Limb:
     """A planar limb as one description (links, joints, contacts; Rust's
     ``limb_model::LimbDescription``), from which the model and the
@@ -107,7 +109,7 @@ class Limb:
     >>> arm.model.num_links, [j["name"] for j in arm.joint_limits]
     (2, ['shoulder', 'elbow'])
     """
-    def __init__(self, source: Union[str, dict[str, Any]]) -> None:
+    def __new__(cls, source: Union[str, dict[str, Any]]) -> Limb:
         """``source``: ``"leg"`` or ``"arm"`` (the presets), a ``.toml`` or
         ``.json`` limb file, or a dict of the same keys. Unknown keys and
         bad values raise ConfigError naming the field."""
@@ -144,11 +146,12 @@ def leg(**overrides: Union[float, str]) -> LimbModel:
     (`thigh_length_m`, ..., `mass_factor`, `length_factor`, `passive`, `passive_scale`)
     override it."""
 
+@final
 class MpcParams:
     """The controller's parameters (Section IV-A defaults), from keyword
     arguments (`MpcParams(mu=0.2)`) or a dict (`MpcParams.from_dict(d)`).
     `MpcParams.recommended()` adds this project's measured improvements."""
-    def __init__(self, **kwargs: Any) -> None: ...
+    def __new__(cls, **kwargs: Any) -> MpcParams: ...
     @staticmethod
     def from_dict(d: dict[str, Any]) -> MpcParams:
         """From a dict; unknown keys raise ConfigError."""
@@ -167,6 +170,7 @@ class MpcParams:
     def to_dict(self) -> dict[str, Any]:
         """As a dict."""
 
+@final
 class StepResult:
     """The result of `Controller.step`."""
     @property
@@ -201,19 +205,20 @@ class StepResult:
     balance_cost: float
     """The force-balance cost at the command (Eq. 9)."""
 
+@final
 class Controller:
     """The one-step MPC of Fig. 2, **unsupervised**: it checks only its own
     predictions. To run the controller on a robot use ``Supervisor``, which
     also watches the measured state (forces, contact, slip, joints, sensor
     faults, stalls) and holds or lowers the limb."""
-    def __init__(
-        self,
+    def __new__(
+        cls,
         model: LimbModel,
         params: Optional[MpcParams] = None,
         stiffness: float = 1000.0,
         max_iter: int = 100,
         raise_on_failure: bool = False,
-    ) -> None: ...
+    ) -> Controller: ...
     def step(self, q: ArrayLike, x: ArrayLike, f: ArrayLike, x_eq: ArrayLike, dq_des: ArrayLike) -> StepResult:
         """One step: joint angles `q`, contact positions `x`, contact forces on
         the limb `f`, equilibrium positions `x_eq`, desired change `dq_des`."""
@@ -225,15 +230,17 @@ class Controller:
         is the tuple of `step`'s arguments `(q, x, f, x_eq, dq_des)`. The
         difference to timing `step` from Python is the binding's overhead."""
 
+@final
 class WaypointFollower:
     """Waypoints from `q_start` to `q_goal` and the follower of Section IV-B."""
-    def __init__(self, q_start: ArrayLike, q_goal: ArrayLike, params: Optional[dict[str, float]] = None) -> None: ...
+    def __new__(cls, q_start: ArrayLike, q_goal: ArrayLike, params: Optional[dict[str, float]] = None) -> WaypointFollower: ...
     def update(self, q: ArrayLike) -> tuple[Array, int, bool]:
         """`(dq_des, active_waypoint, reached)` at joint angles `q`."""
     @property
     def waypoints(self) -> Array:
         """The waypoints, `(N, m)`."""
 
+@final
 class QpSolver:
     """Our Clarabel QP wrapper on its own: `minimise 1/2 x'Px + c'x` subject to
     `G x <= h`, with a fixed dense pattern, set up on the first solve and
@@ -241,9 +248,9 @@ class QpSolver:
     `method="warm_active_set"` each solve first tries the active-set solve
     warm-started from the previous solve's active set (certified by the KKT
     conditions), then Clarabel, as the controller's default does."""
-    def __init__(
-        self, n: int, m: int, max_iter: int = 100, method: Literal["clarabel", "warm_active_set"] = "clarabel"
-    ) -> None: ...
+    def __new__(
+        cls, n: int, m: int, max_iter: int = 100, method: Literal["clarabel", "warm_active_set"] = "clarabel"
+    ) -> QpSolver: ...
     @property
     def last_solver(self) -> Literal["active_set", "clarabel", "none"]:
         """Which solver produced the last solution: `"active_set"` or `"clarabel"`."""
@@ -252,17 +259,18 @@ class QpSolver:
 
 LimbSource = Union[str, dict[str, Any], "Limb"]
 
+@final
 class Simulation:
     """The physics world (Rapier 2D): platform, trunk, the limb (the ragdoll
     leg, or `limb`), one effector per contact.
     Usable from any thread; calls on one simulation are serialised."""
-    def __init__(
-        self,
+    def __new__(
+        cls,
         config: Union[None, dict[str, Any], str] = None,
         q0: Optional[ArrayLike] = None,
         contact_distances_m: Optional[ArrayLike] = None,
         limb: Optional[LimbSource] = None,
-    ) -> None:
+    ) -> Simulation:
         """The world with the limb (`limb`: `"leg"`, `"arm"`, `"leg3"`, a
         `Limb`, a path or a dict; default the ragdoll leg) at `q0` (one angle
         per link; default the limb's trial's start pose, (0.2, -0.1) rad for
@@ -284,6 +292,7 @@ class Simulation:
         """The sensed state: `t_s`, `q` (m,), `contact_m` (2n,), `force_n`
         (2n,), `x_eq` (2n,), `effector_pose` (n, 3), `trunk_displacement_m`."""
 
+@final
 class TrialResult:
     """A finished trial: `summary` (dict) and time series (arrays)."""
     @property
@@ -318,17 +327,18 @@ class TrialResult:
 
 Preset = Literal["paper", "recommended"]
 
+@final
 class SpatialSupervisor:
     """The supervised 3D controller of the spatial leg on two pads, one tick
     at a time (``limb_mpc::spatial::SpatialSupervisor`` in Rust): the 3D
     checks, the stall and time-out rules and the solver's failures, each
     event answered as ``Supervisor`` answers it (a hold, then the effectors
     lowered back along their commanded path at the step limit)."""
-    def __init__(
-        self,
+    def __new__(
+        cls,
         config: Union[None, dict[str, Any], str] = None,
         x_eq: Optional[ArrayLike] = None,
-    ) -> None:
+    ) -> SpatialSupervisor:
         """`config` a `SpatialTrialConfig` dict or TOML path, as
         `run_trial(limb="leg3d")` takes (unknown keys raise ConfigError;
         ``angle_filter_gain`` turns on the angle observer, whose gain for
@@ -388,6 +398,7 @@ class SpatialSupervisor:
     def config(self) -> dict[str, Any]:
         """Its ``SpatialTrialConfig`` as a dict, every default filled in."""
 
+@final
 class SpatialTrialResult:
     """A finished 3D trial (`run_trial(limb="leg3d")`): its `summary`."""
     @property
@@ -401,7 +412,7 @@ class SpatialTrialResult:
         safety stop."""
 
 @overload
-def run_trial(
+def run_trial(  # type: ignore[overload-overlap]  # "leg3d" is also a LimbSource string
     config: Union[None, dict[str, Any], str] = None,
     preset: None = None,
     *,
@@ -443,13 +454,14 @@ def record_trial(config: dict[str, Any], id: str, study: str = "sweep", preset: 
     A config that cannot be read raises (`TypeError`, `ConfigError`), as
     `run_trial` does; Ctrl-C interrupts it."""
 
+@final
 class RecordStore:
     """A study's record file, `trials.jsonl` in the folder `out`, open to add
     records: `RecordStore(out)`. While it is open no other run may write
     the file (a second open raises `SimulationError`); opening it sets torn and
     unreadable lines aside (to `trials.jsonl.rejected`). Use it as a
     context manager, or `close()` it."""
-    def __init__(self, out: str) -> None: ...
+    def __new__(cls, out: str) -> RecordStore: ...
     def key(self, config: dict[str, Any], id: str, study: str = "sweep", preset: Optional[str] = None) -> str:
         """The record key of a config dict as trial `id` of `study` (on top of
         `preset`): the key a study's record of that trial has."""
@@ -524,12 +536,22 @@ def spatial_record(trial: dict[str, Any], summary: dict[str, Any]) -> dict[str, 
     world's true leg can be held at its goal, and ``build``: the build of
     the 3D code that made it (``limb_sim3d::fingerprint::FINGERPRINT``; a
     report refuses records of another build)."""
+@overload
+def run_trial_in(  # type: ignore[overload-overlap]  # "leg3d" is also a LimbSource string
+    world: Any,
+    config: Union[None, dict[str, Any], str] = None,
+    preset: None = None,
+    *,
+    limb: Literal["leg3d"],
+) -> SpatialTrialResult:
+    """The 3D trial in a 3D `world` (see the overload below)."""
+@overload
 def run_trial_in(
     world: Any,
     config: Union[None, dict[str, Any], str] = None,
     preset: Optional[Preset] = None,
     limb: Optional[LimbSource] = None,
-) -> Union[TrialResult, SpatialTrialResult]:
+) -> TrialResult:
     """Run one trial (the protocol of `run_trial`: place, settle, lift,
     hold, return; the same metrics and summary) in `world`, any object
     built with the trial's limb near its start pose that has:
@@ -589,18 +611,19 @@ def measuring_safety_params() -> dict[str, Any]:
     read on top of a study's own ``safety``: the runs whose readings the
     measured limits are chosen from."""
 
+@final
 class LiftEnv:
     """A trial one controller tick at a time (1/3 s of simulated time at 1 kHz
     per step). `LiftEnv(config=None, preset=None, limb=None)` takes a
     `TrialConfig` dict (on top of the limb's trial, as `run_trial`), builds
     the world and places the limb at the start pose (releasing the GIL).
     Usable from any thread; calls on one environment are serialised."""
-    def __init__(
-        self,
+    def __new__(
+        cls,
         config: Optional[dict[str, Any]] = None,
         preset: Optional[Preset] = None,
         limb: Optional[LimbSource] = None,
-    ) -> None: ...
+    ) -> LiftEnv: ...
     def observation(self) -> Array:
         """The observation (`2 m + 6 n`, 16 for the leg): `q_rad` (m),
         `goal_rad` (m), `contact_m` (2n), `x_eq_m` (2n), `force_n` (2n)
@@ -638,6 +661,7 @@ class LiftEnv:
         (`TrialConfig::model`: the leg's or the limb's, with the episode's
         model errors)."""
 
+@final
 class VecLiftEnv:
     """N trials one controller tick at a time, stepped in parallel in Rust
     (a thread per core, the GIL released): the core of
@@ -645,9 +669,9 @@ class VecLiftEnv:
     limb=None)`` builds one environment per trial-config dict (as
     `LiftEnv`'s), in parallel; every one holds the same limb."""
 
-    def __init__(
-        self, configs: list[dict[str, Any]], preset: Optional[Preset] = None, limb: Optional[LimbSource] = None
-    ) -> None: ...
+    def __new__(
+        cls, configs: list[dict[str, Any]], preset: Optional[Preset] = None, limb: Optional[LimbSource] = None
+    ) -> VecLiftEnv: ...
     @property
     def num_envs(self) -> int:
         """Number of environments."""
@@ -692,14 +716,15 @@ def trial_config(
     """The full `TrialConfig` of a dict on top of `preset` and `limb`
     (as `run_trial`), validated."""
 
+@final
 class Supervisor:
     """The controller, a lift-and-return task and the safety checks on the
     measured state in one per-tick call (``limb_mpc::Supervisor`` in Rust).
     The task is refused before the first command when its goal or path
     cannot be held statically; on an event the limb is held, then lowered
     back along its path at the step limit."""
-    def __init__(
-        self,
+    def __new__(
+        cls,
         model: LimbModel,
         q_start: ArrayLike,
         goal: ArrayLike,
@@ -711,7 +736,7 @@ class Supervisor:
         limb: Optional[LimbSource] = None,
         angle_filter_gain: Optional[float] = None,
         identification: Union[None, bool, dict[str, Any]] = None,
-    ) -> None:
+    ) -> Supervisor:
         """`safety` is read over `safety_params(limb)` (unknown keys raise
         ConfigError); `angle_filter_gain` in (0, 1] blends the measured
         angles with the controller's prediction (the raw ones still feed

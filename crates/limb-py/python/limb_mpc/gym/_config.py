@@ -5,7 +5,7 @@ spaces."""
 from __future__ import annotations
 
 import math
-from typing import Any, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
 
@@ -16,6 +16,9 @@ except ImportError as e:  # pragma: no cover - exercised only without the extra
     raise ImportError("limb_mpc.gym needs Gymnasium: pip install 'limb_mpc[gym]'") from e
 
 from limb_mpc._core import observation_layout, stiffness_presets, study_ranges, trial_config
+
+if TYPE_CHECKING:
+    from limb_mpc._core import Preset
 
 ENV_ID = "limb_mpc/LegLift-v0"
 
@@ -127,7 +130,7 @@ def _sample(rng: np.random.Generator) -> dict:
 class _Spaces:
     """The spaces and scales of an environment of a config and limb."""
 
-    def __init__(self, config: dict, preset: Optional[str], limb: Any, normalize_obs: bool) -> None:
+    def __init__(self, config: dict, preset: Optional[Preset], limb: Any, normalize_obs: bool) -> None:
         full = trial_config(config, preset=preset, limb=limb)
         #: The step limit an action of 1 stands for, m (Eq. 11).
         self.step_limit_m = float(full["mpc"]["step_limit_m"])

@@ -3,13 +3,16 @@ and the spaces are described in :mod:`limb_mpc.gym`)."""
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import gymnasium
 import numpy as np
 
 from limb_mpc._core import LiftEnv
 from limb_mpc.gym._config import _episode_config, _real_array, _Spaces
+
+if TYPE_CHECKING:
+    from limb_mpc._core import Preset
 
 
 class LegLiftEnv(gymnasium.Env):
@@ -41,7 +44,7 @@ class LegLiftEnv(gymnasium.Env):
         randomize: bool = False,
         width: int = 480,
         height: int = 360,
-        preset: Optional[str] = None,
+        preset: Optional[Preset] = None,
         limb: Any = None,
         normalize_obs: bool = True,
     ) -> None:

@@ -3,13 +3,16 @@ GIL released), as a Gymnasium vector environment with autoreset."""
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import gymnasium
 import numpy as np
 
 from limb_mpc._core import VecLiftEnv
 from limb_mpc.gym._config import _episode_config, _real_array, _Spaces
+
+if TYPE_CHECKING:
+    from limb_mpc._core import Preset
 
 
 class LegLiftVectorEnv(gymnasium.vector.VectorEnv):
@@ -32,7 +35,7 @@ class LegLiftVectorEnv(gymnasium.vector.VectorEnv):
         num_envs: int,
         config: Optional[dict] = None,
         randomize: bool = False,
-        preset: Optional[str] = None,
+        preset: Optional[Preset] = None,
         limb: Any = None,
         normalize_obs: bool = True,
         max_episode_steps: Optional[int] = None,
