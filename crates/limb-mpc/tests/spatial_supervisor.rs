@@ -267,6 +267,27 @@ fn the_angle_observer_blends_the_readings_with_the_prediction() {
     assert!(blended[1..].iter().zip(&raw[1..]).any(|(a, b)| largest_move(a, b) > 1e-9), "{blended:?}");
 }
 
+/// The lift of `setup` by a controller with `qp`, its supervisor observing
+/// only, with the angle observer at `gain` when given.
+fn observing(qp: SpatialQpParams, gain: Option<f64>) -> (Vector, Vector, Vector, SpatialSupervisor) {
+    let (q, f, pads, _) = setup(SafetyParams::default());
+    let (m, e, k) = leg();
+    let controller =
+        SpatialController::new(m.clone(), e.clone(), k.clone(), qp.clone(), SpatialMethod::WarmActiveSet)
+            .unwrap();
+    let safety =
+        SafetyParams { enforce: false, reachability: ReachabilityPolicy::Off, ..SafetyParams::default() };
+    let monitor = SpatialMonitor::new(m, e, k, qp.joint_limits_rad, 150.0, safety).unwrap();
+    let goal = Vector::from_row_slice(&[0.5, 0.1, 0.0, -0.3]);
+    let task = Task::lift_and_return(&q, &goal, 1.0, FollowerParams::default()).unwrap();
+    let sup = SpatialSupervisor::new(controller, monitor, task, pads.clone()).unwrap();
+    let sup = match gain {
+        Some(g) => sup.with_angle_filter(g).unwrap(),
+        None => sup,
+    };
+    (q, f, pads, sup)
+}
+
 /// A relaxed step's linear prediction violates the constraints it relaxed,
 /// so the supervisor neither checks the next reading against it nor lets
 /// the angle observer blend with it. Here no pad can be pressed at 140 N
@@ -276,22 +297,8 @@ fn the_angle_observer_blends_the_readings_with_the_prediction() {
 #[test]
 fn a_relaxed_steps_prediction_is_neither_checked_nor_blended() {
     let run = |f_break_n: f64, gain: Option<f64>| {
-        let (q, f, pads, _) = setup(SafetyParams::default());
-        let (m, e, k) = leg();
         let qp = SpatialQpParams { f_break_n, relax_on_failure: true, ..qp() };
-        let controller =
-            SpatialController::new(m.clone(), e.clone(), k.clone(), qp.clone(), SpatialMethod::WarmActiveSet)
-                .unwrap();
-        let safety =
-            SafetyParams { enforce: false, reachability: ReachabilityPolicy::Off, ..SafetyParams::default() };
-        let monitor = SpatialMonitor::new(m, e, k, qp.joint_limits_rad, 150.0, safety).unwrap();
-        let goal = Vector::from_row_slice(&[0.5, 0.1, 0.0, -0.3]);
-        let task = Task::lift_and_return(&q, &goal, 1.0, FollowerParams::default()).unwrap();
-        let sup = SpatialSupervisor::new(controller, monitor, task, pads.clone()).unwrap();
-        let mut sup = match gain {
-            Some(g) => sup.with_angle_filter(g).unwrap(),
-            None => sup,
-        };
+        let (q, f, pads, mut sup) = observing(qp, gain);
         (1..=4)
             .map(|tick| {
                 let t = tick_live(&mut sup, tick, &q, &f, &pads);
@@ -307,4 +314,49 @@ fn a_relaxed_steps_prediction_is_neither_checked_nor_blended() {
     assert!(solved.iter().all(|(_, r)| *r == Some(false)), "{solved:?}");
     let solved_filtered = run(5.0, Some(0.5));
     assert!(solved_filtered[1..].iter().zip(&solved[1..]).any(|(a, b)| largest_move(&a.0, &b.0) > 1e-9));
+}
+
+/// A failed solve commands no step; the prediction beside it is the
+/// pending settling carried through the linear model, and it is checked
+/// and blended as a solved step's (near a fold of the potential it is off
+/// by radians, and the mismatch it raises is the first sign of the fold),
+/// unlike a relaxed step's.
+#[test]
+fn a_failed_steps_prediction_is_checked_and_blended() {
+    let run = |gain: Option<f64>| {
+        // Above the pads' 140 N nothing holds this leg: every step fails.
+        let qp = SpatialQpParams { f_break_n: 140.0, ..qp() };
+        let (q, f, pads, mut sup) = observing(qp, gain);
+        // The effectors still on their way to their last command: 5 mm up
+        // each, which the settling prediction carries forward.
+        let pending = Vector::from_row_slice(&[0.0, 0.0, 0.005, 0.0, 0.0, 0.005]);
+        (1..=14)
+            .map(|tick| {
+                let live = |v: &Vector| v.add_scalar(1e-9 * tick as f64);
+                let (q, f, pads) = (live(&q), live(&f), live(&pads));
+                let m = SpatialMeasurement {
+                    t_s: tick as f64 * DT,
+                    q: &q,
+                    forces_n: &f,
+                    pads_m: &pads,
+                    pending_m: Some(&pending),
+                    pressure_along_m: None,
+                };
+                let t = sup.tick(m).unwrap();
+                let step = t.step.as_ref().map(|s| (s.solver, s.dq_pred.amax()));
+                (t.task.map(|c| c.dq_des), step, sup.readings().mismatch_rad)
+            })
+            .collect::<Vec<_>>()
+    };
+    let failed = run(None);
+    for (_, step, _) in &failed {
+        let (solver, predicted) = step.unwrap();
+        assert_eq!(solver, limb_mpc::QpSolverUsed::None);
+        assert!(predicted > 1e-4, "{failed:?}");
+    }
+    // The mismatch check reads it once its window is full ...
+    assert!(failed.last().unwrap().2.is_some(), "{failed:?}");
+    // ... and the observer blends with it.
+    let filtered = run(Some(0.5));
+    assert!(filtered[1..].iter().zip(&failed[1..]).all(|(a, b)| a.0 != b.0), "{filtered:?}");
 }

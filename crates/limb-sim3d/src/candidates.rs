@@ -61,45 +61,10 @@ pub fn alike_names(alike: &BTreeSet<TrialId>) -> Vec<String> {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
-    use crate::spec::SpatialTrialConfig;
-    use crate::study::SpatialStudyTrial;
-    use crate::summary::SpatialTrialSummary;
 
-    /// A tuning trial's record, harmed (2 cm of slip) or not.
-    pub(crate) fn rec(name: &str, harmed: bool) -> SpatialRecord {
-        let summary = SpatialTrialSummary {
-            reached: true,
-            completed: true,
-            lift_s: Some(1.0),
-            return_s: Some(1.0),
-            goal_error_rad: Some(0.0),
-            final_error_rad: Some(0.0),
-            max_normal_force_n: 100.0,
-            min_normal_force_n: Some(50.0),
-            max_slip_m: if harmed { 0.02 } else { 0.001 },
-            contact_lost: false,
-            dropped: false,
-            control_steps: 1,
-            active_set_steps: 1,
-            failed_steps: 0,
-            duration_s: 2.0,
-            safety_stop: None,
-            events: Vec::new(),
-            extremes: Default::default(),
-            joint_range_excess_rad: Some(0.0),
-            refused: false,
-            pyramid: None,
-        };
-        let trial = SpatialStudyTrial {
-            name: name.into(),
-            kind: SpatialStudyKind::Tuning,
-            mass_error: 0.0,
-            config: SpatialTrialConfig::default(),
-        };
-        SpatialRecord { trial, summary, holdable: true, world: None, build: String::new() }
-    }
+    use crate::fixtures::tuning_record as rec;
 
     #[test]
     fn harm_at_every_candidate_is_alike_and_the_rest_is_each_candidates_own() {

@@ -34,12 +34,16 @@
 //! - [`candidates`]: what those rules share, harm no candidate avoids.
 //! - [`angles`]: joint coordinates from the links' rotations.
 //! - [`error`]: the crate's error type, [`Sim3dError`].
+//! - `fixtures` (tests and the `test-support` feature): records made up
+//!   for tests of what reads them.
 
 pub mod angles;
 pub mod candidates;
 pub mod config;
 pub mod error;
 pub mod fingerprint;
+#[cfg(any(test, feature = "test-support"))]
+pub mod fixtures;
 pub mod friction;
 pub mod interface;
 pub mod records;

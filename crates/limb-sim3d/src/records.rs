@@ -3,9 +3,10 @@
 //! trial finishes ([`append_record`], read back after a stop by
 //! [`finished_records`]), written whole at the end ([`write_records`]),
 //! and read for a report only when every record is of this build
-//! ([`read_records`]): a page's numbers are then of the code beside it, and a change of the controller, the supervisor, the model or
-//! the world (in Rapier or in MuJoCo, whose records the extension stamps
-//! from the same sources) asks for the studies to be run again.
+//! ([`read_records`]): a page's numbers are then of the code beside it,
+//! and a change of the controller, the supervisor, the model or the world
+//! (in Rapier or in MuJoCo, whose records the extension stamps from the
+//! same sources) asks for the studies to be run again.
 
 use std::io::{Read as _, Seek as _, Write as _};
 use std::path::{Path, PathBuf};

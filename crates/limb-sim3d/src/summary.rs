@@ -9,8 +9,10 @@ use limb_mpc::{SafetyEvent, SafetyEventKind};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-/// What a 3D trial measured.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// What a 3D trial measured. Its default is a trial that has measured
+/// nothing yet (no step, no force, nothing reached), where a trial's
+/// summary starts.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct SpatialTrialSummary {
     /// The lift reached the goal (within the follower's goal threshold)
     /// before its timeout.

@@ -156,27 +156,9 @@ fn lift<W: World>(
     let period_s = 1.0 / cfg.control_rate_hz;
     let t0 = world.time_s();
     let mut s = SpatialTrialSummary {
-        reached: false,
-        completed: false,
-        lift_s: None,
-        return_s: None,
-        goal_error_rad: None,
-        final_error_rad: None,
-        max_normal_force_n: 0.0,
-        min_normal_force_n: None,
-        max_slip_m: 0.0,
-        contact_lost: false,
-        dropped: false,
-        control_steps: 0,
-        active_set_steps: 0,
-        failed_steps: 0,
-        duration_s: 0.0,
-        safety_stop: None,
-        events: Vec::new(),
-        extremes: SpatialReadings::default(),
         joint_range_excess_rad: Some(0.0),
-        refused: false,
         pyramid: cfg.compare_pyramid_facets.map(|_| ConeComparison::default()),
+        ..SpatialTrialSummary::default()
     };
     let mut low = vec![0usize; n];
     let (mut phase, mut phase_start) = (0usize, t0);

@@ -141,44 +141,9 @@ mod tests {
     use limb_mpc::{SafetyEventKind, Unreachable, UnreachableReason};
 
     use super::*;
-    use limb_sim3d::spec::SpatialTrialConfig;
-    use limb_sim3d::study::{SpatialStudyKind, SpatialStudyTrial};
-    use limb_sim3d::summary::SpatialTrialSummary;
     use std::path::Path;
 
-    /// A tuning trial's record that succeeded, harmed (2 cm of slip) or not.
-    fn rec(name: &str, harmed: bool) -> SpatialRecord {
-        let summary = SpatialTrialSummary {
-            reached: true,
-            completed: true,
-            lift_s: Some(1.0),
-            return_s: Some(1.0),
-            goal_error_rad: Some(0.0),
-            final_error_rad: Some(0.0),
-            max_normal_force_n: 100.0,
-            min_normal_force_n: Some(50.0),
-            max_slip_m: if harmed { 0.02 } else { 0.001 },
-            contact_lost: false,
-            dropped: false,
-            control_steps: 1,
-            active_set_steps: 1,
-            failed_steps: 0,
-            duration_s: 2.0,
-            safety_stop: None,
-            events: Vec::new(),
-            extremes: Default::default(),
-            joint_range_excess_rad: Some(0.0),
-            refused: false,
-            pyramid: None,
-        };
-        let trial = SpatialStudyTrial {
-            name: name.into(),
-            kind: SpatialStudyKind::Tuning,
-            mass_error: 0.0,
-            config: SpatialTrialConfig::default(),
-        };
-        SpatialRecord { trial, summary, holdable: true, world: None, build: String::new() }
-    }
+    use limb_sim3d::fixtures::tuning_record as rec;
 
     #[test]
     fn the_tuning_page_says_which_worlds_ran_and_when_a_rule_cannot_be_applied() {

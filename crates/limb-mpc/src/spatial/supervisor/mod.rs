@@ -363,6 +363,15 @@ impl SpatialSupervisor {
                             continue;
                         }
                     }
+                    // A relaxed step's prediction violates the constraints it
+                    // relaxed: not the model's to be checked. A failed solve's
+                    // (no step) is the pending settling carried through the
+                    // linear model, and is checked as a solved step's: near a
+                    // fold of the potential, where the model's `dq/dx_eq` grows
+                    // without bound, it is off by radians, and the mismatch it
+                    // raises is the first sign that the model has lost the
+                    // limb, where a hold that runs on can end with the limb
+                    // dropped. (The planar supervisor trusts solved steps only.)
                     if st.relaxed {
                         self.prediction_untrusted = true;
                     } else {
