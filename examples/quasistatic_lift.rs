@@ -39,7 +39,11 @@ fn print_tick(t: &LoopTick) {
     );
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() -> std::process::ExitCode {
+    limb_cli::exit_code(run().map(|()| true))
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let k_n_per_m: f64 = match std::env::args().nth(1) {
         Some(a) => a.parse().map_err(|e| format!("stiffness {a:?}: {e}"))?,
         None => 1000.0,

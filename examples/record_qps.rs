@@ -19,7 +19,11 @@ struct Args {
     out: Option<PathBuf>,
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() -> std::process::ExitCode {
+    limb_cli::exit_code(run().map(|()| true))
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let mut all: Vec<QpRecord> = Vec::new();
     for goal in [GOAL_1, GOAL_2] {

@@ -63,13 +63,7 @@ struct Args {
 }
 
 fn main() -> std::process::ExitCode {
-    match run() {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::ExitCode::from(2)
-        }
-    }
+    limb_cli::exit_code(run().map(|()| true))
 }
 
 fn run() -> Result<(), Box<dyn std::error::Error>> {

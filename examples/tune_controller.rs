@@ -65,7 +65,11 @@ impl Runner {
     }
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() -> std::process::ExitCode {
+    limb_cli::exit_code(run().map(|()| true))
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let runner = Runner {
         records: args.records.clone(),

@@ -119,7 +119,11 @@ fn mujoco_enforced(
     Ok((!records.is_empty()).then_some((out, records.len(), world)))
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() -> std::process::ExitCode {
+    limb_cli::exit_code(run().map(|()| true))
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let set_trials = trials_of(TUNING_SET)?;

@@ -5,6 +5,7 @@
 //! API):
 //! - [`by_name`]: a command-line value read by its serde name;
 //! - [`say()`] and [`say!`]: printing that survives a closed pipe;
+//! - [`exit_code`]: every front end's exit status, one rule;
 //! - [`register_font`] and [`draw_legend`]: the plots' bundled font and
 //!   legend style (`limb_report::plot`'s, which the pages' plots use).
 
@@ -38,6 +39,28 @@ pub fn say(args: std::fmt::Arguments<'_>) {
 macro_rules! say {
     () => { $crate::say(format_args!("")) };
     ($($t:tt)*) => { $crate::say(format_args!($($t)*)) };
+}
+
+/// The exit status of a front end's `outcome`: 0 when it did what it was
+/// asked, 1 when it ran and its result failed (`Ok(false)`: `lift_leg`'s
+/// trial did not succeed), 2 when it could not run, the error written to
+/// stderr as `error: ...` (its `Display`, not its `Debug`).
+///
+/// ```
+/// use std::process::ExitCode;
+/// assert_eq!(limb_cli::exit_code::<String>(Ok(true)), ExitCode::SUCCESS);
+/// assert_eq!(limb_cli::exit_code::<String>(Ok(false)), ExitCode::from(1));
+/// assert_eq!(limb_cli::exit_code(Err("no records".to_string())), ExitCode::from(2));
+/// ```
+pub fn exit_code<E: std::fmt::Display>(outcome: Result<bool, E>) -> std::process::ExitCode {
+    match outcome {
+        Ok(true) => std::process::ExitCode::SUCCESS,
+        Ok(false) => std::process::ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
 }
 
 pub use limb_report::plot::{draw_legend, register_font};
