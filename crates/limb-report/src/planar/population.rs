@@ -3,6 +3,7 @@
 //! (`limb_sim::true_reachability`) and how it ended, identification off and
 //! on, with outcome against true body mass and height.
 
+use std::collections::HashSet;
 use std::path::Path;
 
 use minijinja::context;
@@ -136,22 +137,24 @@ fn count_with_reachable(of: &[&TrialRecord], have_reference: bool) -> String {
     format!("{} ({reachable} of reachable goals)", of.len())
 }
 
-/// The runs among `reference` of the trials `of` (same study and id) whose
-/// contact check on the world's true signals fired
-/// ([`limb_sim::TrialSummary::events_on_true_signals`] holds a `ContactLost`): a pad's
-/// true normal force below `f_break` for the check's ticks, in a run that
-/// may still have completed.
-fn twin_lost_contact<'a>(of: &[&'a TrialRecord], reference: &[TrialRecord]) -> Vec<&'a TrialRecord> {
-    let lost: std::collections::HashSet<(&str, &str)> = reference
-        .iter()
-        .filter(|u| {
-            u.summary.as_ref().is_ok_and(|s| {
-                s.events_on_true_signals.iter().any(|e| matches!(e.kind, SafetyEventKind::ContactLost { .. }))
-            })
-        })
-        .map(|u| (u.trial.study.as_str(), u.trial.id.as_str()))
-        .collect();
-    of.iter().copied().filter(|r| lost.contains(&(r.trial.study.as_str(), r.trial.id.as_str()))).collect()
+/// The (study, id) of the runs among `reference` that `keep`.
+fn ids_of(reference: &[TrialRecord], keep: impl Fn(&TrialRecord) -> bool) -> HashSet<(&str, &str)> {
+    reference.iter().filter(|u| keep(u)).map(|u| (u.trial.study.as_str(), u.trial.id.as_str())).collect()
+}
+
+/// The trials among `of` whose id is in `ids`.
+fn among<'a>(of: &[&'a TrialRecord], ids: &HashSet<(&str, &str)>) -> Vec<&'a TrialRecord> {
+    of.iter().copied().filter(|r| ids.contains(&(r.trial.study.as_str(), r.trial.id.as_str()))).collect()
+}
+
+/// Whether a run's contact check on the world's true signals fired
+/// ([`limb_sim::TrialSummary::events_on_true_signals`] holds a
+/// `ContactLost`): a pad's true normal force below `f_break` for the
+/// check's ticks, in a run that may still have completed.
+fn lost_contact(r: &TrialRecord) -> bool {
+    r.summary.as_ref().is_ok_and(|s| {
+        s.events_on_true_signals.iter().any(|e| matches!(e.kind, SafetyEventKind::ContactLost { .. }))
+    })
 }
 
 /// The bounds of the mass and height columns: the tertiles of the drawn
@@ -248,35 +251,28 @@ pub(super) fn population(records: &[TrialRecord], sources: &super::Sources<'_>, 
         let exact_of = exact.iter().any(|u| u.trial.study == study);
         let by_sensing = evaluation::stops_caused_by_sensing(stopped.iter().copied());
         let needless = evaluation::needless_stops(stopped.iter().copied(), &unsupervised);
-        // The base rate of the same fact: the lifts that succeeded under the
-        // supervisor whose unsupervised runs succeeded too.
-        let succeeded: Vec<&TrialRecord> = ok
-            .iter()
-            .copied()
-            .filter(|r| Outcome::of_record(r) == Outcome::Reached)
-            .filter(|r| {
-                unsupervised.iter().any(|u| {
-                    u.trial.study == r.trial.study
-                        && u.trial.id == r.trial.id
-                        && Outcome::of_record(u) == Outcome::Reached
-                })
-            })
-            .collect();
+        // Of the needless stops, and of the lifts that succeeded both with
+        // the supervisor and without it (the base rate), those whose
+        // unsupervised twin lost a contact.
+        let twin_reached = ids_of(&unsupervised, |u| Outcome::of_record(u) == Outcome::Reached);
+        let reached: Vec<&TrialRecord> =
+            ok.iter().copied().filter(|r| Outcome::of_record(r) == Outcome::Reached).collect();
+        let succeeded = among(&reached, &twin_reached);
+        let twin_lost = ids_of(&unsupervised, lost_contact);
+        let lost_of = |of: &[&TrialRecord]| {
+            if unsupervised_of {
+                format!("{} of {}", among(of, &twin_lost).len(), of.len())
+            } else {
+                "-".into()
+            }
+        };
         stops.push(context! {
             study => study,
             harms => by_harm,
             stops => stopped.len(),
             needless => count_with_reachable(&needless, unsupervised_of),
-            twin_lost => if unsupervised_of {
-                format!("{} of {}", twin_lost_contact(&needless, &unsupervised).len(), needless.len())
-            } else {
-                "-".into()
-            },
-            succeeded_twin_lost => if unsupervised_of {
-                format!("{} of {}", twin_lost_contact(&succeeded, &unsupervised).len(), succeeded.len())
-            } else {
-                "-".into()
-            },
+            twin_lost => lost_of(&needless),
+            succeeded_twin_lost => lost_of(&succeeded),
             by_sensing => count_with_reachable(&by_sensing, true),
             exact => count_with_reachable(&evaluation::needless_stops(stopped.iter().copied(), &exact), exact_of),
             errors => rs.len() - ok.len(),
