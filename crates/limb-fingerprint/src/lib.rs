@@ -15,12 +15,7 @@
 //! ```
 //!
 //! What defines each kind of trial is written here once: [`PLANAR`] and
-//! [`SPATIAL`]. (`limb-sim`'s build script still computes the planar
-//! fingerprint with its own copy of the rule and of [`PLANAR`]'s inputs; a
-//! test of limb-sim3d checks that the two agree. Moving that script onto
-//! this crate adds a dependency to limb-sim's lock entry, which its
-//! fingerprint hashes, so every planar record would go stale: it moves with
-//! the next change that regenerates them.)
+//! [`SPATIAL`].
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};

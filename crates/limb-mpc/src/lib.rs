@@ -30,6 +30,8 @@
 //!   checks in one per-tick call: the way to run the controller on a robot.
 //! - [`identification`]: the limb's gravity moments from measured forces
 //!   ([`GravityEstimator`], recursive least squares).
+//! - [`observer`]: the supervisors' fixed-gain observer of the joint
+//!   angles ([`AngleObserver`]).
 //! - [`spatial`]: the QP in three dimensions on a
 //!   [`limb_model::SpatialModel`], its step limit and friction cone sampled
 //!   as in the paper or exact second-order cones, pads as patches of
@@ -72,6 +74,7 @@ mod distance;
 pub mod error;
 pub mod identification;
 pub mod noise;
+pub mod observer;
 pub mod params;
 pub mod qp;
 pub mod quasistatic;
@@ -86,6 +89,7 @@ pub mod trajectory;
 pub use controller::{Controller, MpcState, QpSolverUsed, StepResult, StepStatus};
 pub use error::MpcError;
 pub use identification::{EstimatorParams, GravityEstimator};
+pub use observer::AngleObserver;
 pub use params::{
     JointLimit, MAX_STEP_LIMIT_M, MpcParams, Preset, QpMethod, RECOMMENDED_FRICTION_RESERVE,
     RECOMMENDED_MIN_STABILITY_NM_PER_RAD,

@@ -155,9 +155,9 @@ pub(crate) fn check(cfg: &SpatialTrialConfig) -> Result<(), Sim3dError> {
     if let Some(s) = &cfg.sensing {
         s.validate()?;
     }
-    // The supervisor's own check, as a configuration error.
+    // The observer's own check, as a configuration error.
     if let Some(g) = cfg.angle_filter_gain
-        && let Err(e) = limb_mpc::spatial::SpatialSupervisor::check_angle_filter_gain(g)
+        && let Err(e) = limb_mpc::AngleObserver::new(g)
     {
         return Err(match e {
             limb_mpc::MpcError::InvalidParameter { field, reason } => config_err(&field, reason),

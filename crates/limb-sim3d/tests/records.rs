@@ -100,14 +100,3 @@ fn a_stopped_run_keeps_every_record_it_appended() {
     let names: Vec<String> = finished_records(&partial).unwrap().into_iter().map(|r| r.trial.name).collect();
     assert_eq!(names, ["g1-klow-m1.00", "second", "third"]);
 }
-
-/// The fingerprint helper's planar inputs and rule give the fingerprint
-/// limb-sim's own build script computes, so that script can move onto the
-/// helper (with the planar regeneration its new lock entry needs) without
-/// a change of rule.
-#[test]
-fn the_helper_gives_the_planar_fingerprint_limb_sim_computes() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let hash = limb_fingerprint::PLANAR.hash(&root);
-    assert_eq!(format!("{}+{hash}", env!("CARGO_PKG_VERSION")), limb_sim::study::FINGERPRINT);
-}

@@ -33,6 +33,7 @@ use crate::Vector;
 use crate::controller::Controller;
 use crate::error::MpcError;
 use crate::identification::{EstimatorParams, GravityEstimator};
+use crate::observer::AngleObserver;
 use crate::reachability::Reachability;
 use crate::safety::{
     Prediction, ProgressCheck, Response, SafetyEvent, SafetyEventKind, SafetyMonitor, SafetyParams,
@@ -102,8 +103,8 @@ pub struct Supervisor {
     /// Online identification of the gravity moments, with the prior model's
     /// parameters it corrects (the monitor keeps the prior model).
     identification: Option<(GravityEstimator, limb_model::LimbModel)>,
-    /// Gain of the angle observer, when on ([`Supervisor::with_angle_filter`]).
-    angle_filter_gain: Option<f64>,
+    /// The angle observer, when on ([`Supervisor::with_angle_filter`]).
+    observer: Option<AngleObserver>,
     /// The mode and task phase of the last tick: a change starts a new
     /// phase of the monitor ([`SafetyMonitor::begin_phase`]).
     phase: Option<(Mode, usize)>,
@@ -112,21 +113,13 @@ pub struct Supervisor {
 impl Supervisor {
     /// Give the task and the controller the measured joint angles blended
     /// with the controller's own prediction of them, `q_hat = p + gain (q -
-    /// p)` with `p` the last step's `predicted_q` (a fixed-gain observer:
-    /// with readings as noisy as a vision pose estimate, 0.01 rad, the
-    /// controller otherwise chases noise as large as the follower's 0.01 rad
-    /// steps). `gain` in (0, 1]; 1 is the raw measurement. Without a
+    /// p)` with `p` the last step's `predicted_q` ([`AngleObserver`], whose
+    /// doc says why). `gain` in (0, 1]; 1 is the raw measurement. Without a
     /// trusted prediction (the first tick, after a relaxed step or a mode
     /// change) the raw angles are used. The safety checks and the
     /// identification always read the raw measurement.
     pub fn with_angle_filter(mut self, gain: f64) -> Result<Self, MpcError> {
-        if !(gain > 0.0 && gain <= 1.0) {
-            return Err(MpcError::InvalidParameter {
-                field: "angle_filter_gain".into(),
-                reason: format!("must be in (0, 1], got {gain}"),
-            });
-        }
-        self.angle_filter_gain = Some(gain);
+        self.observer = Some(AngleObserver::new(gain)?);
         Ok(self)
     }
 
@@ -181,7 +174,7 @@ impl Supervisor {
             pending: Vec::new(),
             events: Vec::new(),
             identification: None,
-            angle_filter_gain: None,
+            observer: None,
             phase: None,
         };
         s.check_reachability()?;

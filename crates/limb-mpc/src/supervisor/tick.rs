@@ -72,11 +72,11 @@ impl Supervisor {
         }
         // What the task and the controller are given: the raw measurement,
         // or its angles blended with the prediction (`with_angle_filter`).
-        let observed = match (self.angle_filter_gain, &predicted) {
-            (Some(g), Some(p)) if readings.sane => {
-                let mut o = m.clone();
-                o.state.q = p + (&m.state.q - p) * g;
-                std::borrow::Cow::Owned(o)
+        let observed = match (&self.observer, &predicted) {
+            (Some(o), Some(p)) if readings.sane => {
+                let mut blended = m.clone();
+                blended.state.q = o.blend(p, &m.state.q);
+                std::borrow::Cow::Owned(blended)
             }
             _ => std::borrow::Cow::Borrowed(m),
         };

@@ -34,6 +34,7 @@ use super::{ProgressCheck, SpatialStep};
 use crate::Vector;
 use crate::controller::QpSolverUsed;
 use crate::error::MpcError;
+use crate::observer::AngleObserver;
 use crate::safety::{Prediction, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyParams};
 use crate::supervisor::{Command, Mode, Outcome};
 use crate::trajectory::{Task, TaskCommand};
@@ -132,8 +133,8 @@ pub struct SpatialSupervisor {
     /// The mode and task phase of the last tick: a change starts a new
     /// phase of the monitor ([`SpatialMonitor::begin_phase`]).
     phase: Option<(Mode, usize)>,
-    /// Gain of the angle observer, when on ([`Self::with_angle_filter`]).
-    angle_filter_gain: Option<f64>,
+    /// The angle observer, when on ([`Self::with_angle_filter`]).
+    observer: Option<AngleObserver>,
     /// The refusal found before the first command, reported on the first
     /// tick.
     pending: Option<SafetyEventKind>,
@@ -201,37 +202,22 @@ impl SpatialSupervisor {
             progress_reported: None,
             events: Vec::new(),
             phase: None,
-            angle_filter_gain: None,
+            observer: None,
             pending,
         })
     }
 
     /// Give the task and the controller the measured joint coordinates
     /// blended with the controller's own prediction of them, `q_hat = p +
-    /// gain (q - p)` with `p` the last step's predicted angles: the planar
-    /// supervisor's fixed-gain observer (`crate::Supervisor::with_angle_filter`,
-    /// whose doc says why). `gain` in (0, 1]; 1 is the raw measurement.
+    /// gain (q - p)` with `p` the last step's predicted angles
+    /// ([`AngleObserver`], whose doc says why; the planar supervisor's).
+    /// `gain` in (0, 1]; 1 is the raw measurement.
     /// Without a trusted prediction (the first tick, after a mode change,
     /// an insane reading) the raw angles are used; the safety checks always
     /// read the raw measurement.
     pub fn with_angle_filter(mut self, gain: f64) -> Result<Self, MpcError> {
-        Self::check_angle_filter_gain(gain)?;
-        self.angle_filter_gain = Some(gain);
+        self.observer = Some(AngleObserver::new(gain)?);
         Ok(self)
-    }
-
-    /// Whether `gain` is an angle observer's gain
-    /// ([`Self::with_angle_filter`]): in (0, 1], or the error naming
-    /// `angle_filter_gain`.
-    pub fn check_angle_filter_gain(gain: f64) -> Result<(), MpcError> {
-        if gain > 0.0 && gain <= 1.0 {
-            Ok(())
-        } else {
-            Err(MpcError::InvalidParameter {
-                field: "angle_filter_gain".into(),
-                reason: format!("must be in (0, 1], got {gain}"),
-            })
-        }
     }
 
     /// How the task ended, or that it is still running.
@@ -292,8 +278,8 @@ impl SpatialSupervisor {
         }
         // What the task and the controller are given: the raw angles, or
         // their blend with the prediction (`with_angle_filter`).
-        let observed = match (self.angle_filter_gain, &predicted) {
-            (Some(g), Some(p)) if sane => p + (m.q - p) * g,
+        let observed = match (&self.observer, &predicted) {
+            (Some(o), Some(p)) if sane => o.blend(p, m.q),
             _ => m.q.clone(),
         };
         let q = &observed;
