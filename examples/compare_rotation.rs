@@ -58,12 +58,13 @@ fn compare(args: &Args, threads: usize) -> Result<(), Box<dyn std::error::Error 
         StudyFile::from_toml(&std::fs::read_to_string("examples/studies/tuning.toml")?)?.trials();
     let own: Vec<SafetyParams> = modes
         .iter()
-        .map(|(_, mode)| {
+        .map(|(name, mode)| {
             let mode = *mode;
-            tuning::measure(&tuning_set, &move |cfg| cfg.world.effector.rotation = mode, Counted::Succeeded)
-                .limits()
+            let jsonl = args.records.join(format!("measuring-{name}")).join("trials.jsonl");
+            let set = move |cfg: &mut limb_sim::TrialConfig| cfg.world.effector.rotation = mode;
+            Ok(tuning::measure(&tuning_set, &set, Counted::Succeeded, &jsonl, threads, |_| {})?.limits())
         })
-        .collect();
+        .collect::<Result<_, limb_sim::SimError>>()?;
     let limits = modes
         .iter()
         .zip(&own)

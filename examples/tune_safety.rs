@@ -9,8 +9,8 @@
 //! (`limb_mpc::safety::MEASURED_LIMITS_RULE`). The harm limit
 //! `DEFAULT_SLIP_M` is that rule turned inward, judged on the slip stops of
 //! the Rapier tuning set and population run here with the defaults enforcing
-//! (and one step above; their records go to `--records`, so a run that is
-//! stopped resumes), and of the MuJoCo tuning set's enforcing records
+//! (and one step above). The measuring and the enforcing runs keep their
+//! records under `--records`, so a run that is stopped resumes, and of the MuJoCo tuning set's enforcing records
 //! (`out/worlds/mujoco-tuning-enforced`). The paper's trials and the
 //! reporting population are in none. The work is `limb_sim::tuning`'s; this
 //! front end runs it and writes the page.
@@ -37,8 +37,8 @@ const TUNING_SET: &str = "examples/studies/tuning.toml";
 #[derive(Debug, Parser)]
 #[command(name = "tune_safety")]
 struct Args {
-    /// Where the enforcing runs keep their records (a folder per set and
-    /// limit), so that a stopped run resumes.
+    /// Where the measuring and the enforcing runs keep their records (a
+    /// folder per set and limit), so that a stopped run resumes.
     #[arg(long, default_value = "out/tuning")]
     records: PathBuf,
     /// The cross-world records (`examples/python/cross_world.py`): their
@@ -48,7 +48,7 @@ struct Args {
     /// The page written.
     #[arg(long, default_value = "docs/safety_tuning.md")]
     doc: PathBuf,
-    /// Worker threads of the enforcing runs (default: all cores).
+    /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
 }
@@ -128,8 +128,12 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let set_trials = trials_of(TUNING_SET)?;
     let pop_trials = trials_of(TUNING_POPULATION)?;
-    let set = tuning::measure(&set_trials, &|_| {}, Counted::Succeeded);
-    let pop = tuning::measure(&pop_trials, &|_| {}, Counted::SucceededWithoutHarm);
+    let measured = |trials: &[StudyTrial], folder: &str, counted: Counted| {
+        let jsonl = args.records.join(folder).join("trials.jsonl");
+        tuning::measure(trials, &|_| {}, counted, &jsonl, threads, |_| {})
+    };
+    let set = measured(&set_trials, "set-measuring", Counted::Succeeded)?;
+    let pop = measured(&pop_trials, "population-measuring", Counted::SucceededWithoutHarm)?;
     let mujoco = mujoco_tuning(&args.worlds)?;
     let d = SafetyParams::default();
     let num = |v: Option<f64>| v.unwrap_or(f64::NAN);

@@ -12,11 +12,10 @@ use std::path::Path;
 
 use limb_mpc::safety::measured_limit;
 use limb_mpc::{ReachabilityPolicy, SafetyEventKind, SafetyParams};
-use rayon::prelude::*;
 
 use crate::error::SimError;
 use crate::study::{RunEvent, StudyTrial, records_of_this_build, run_missing};
-use crate::trial::{TickRow, TrialConfig, TrialResult, TrialStatus, TrialSummary, run_trial};
+use crate::trial::{TrialConfig, TrialStatus, TrialSummary};
 
 /// The external-moment margin while measuring: large enough never to trip,
 /// small enough that `bound - margin` keeps the band's digits.
@@ -55,9 +54,8 @@ pub enum Counted {
 }
 
 impl Counted {
-    fn counts(self, cfg: &TrialConfig, r: &TrialResult) -> bool {
-        r.summary.success
-            && (self == Counted::Succeeded || crate::evaluation::harms(cfg, &r.summary).is_empty())
+    fn counts(self, cfg: &TrialConfig, s: &TrialSummary) -> bool {
+        s.success && (self == Counted::Succeeded || crate::evaluation::harms(cfg, s).is_empty())
     }
 }
 
@@ -93,60 +91,58 @@ pub struct Readings {
     pub sensor_events: usize,
 }
 
-/// Runs `trials` (in parallel) with the supervisor [`measuring`] and `world`
-/// applied to each configuration, and reads every tick of the trials
-/// `counted` keeps. The trials run in memory, not through a study's store:
-/// the readings are each tick's, which a record does not hold.
+/// Runs `trials` with the supervisor [`measuring`] (each trial keeps its
+/// own `sensor_noise`) and `world` applied to each configuration, through
+/// the study store at `jsonl` ([`summaries`]: resumable, on `threads`
+/// threads), and reads the extremes of every tick of the trials `counted`
+/// keeps, from each trial's summary (the largest or smallest of each
+/// reading over its ticks).
 pub fn measure(
     trials: &[StudyTrial],
     world: &(dyn Fn(&mut TrialConfig) + Sync),
     counted: Counted,
-) -> Readings {
+    jsonl: &Path,
+    threads: usize,
+    on_event: impl Fn(RunEvent<'_>) + Sync,
+) -> Result<Readings, SimError> {
     let measuring = measuring();
-    let results: Vec<(TrialConfig, Option<TrialResult>)> = trials
-        .par_iter()
-        .map(|t| {
+    let set = |cfg: &mut TrialConfig| {
+        cfg.safety = SafetyParams { sensor_noise: cfg.safety.sensor_noise, ..measuring.clone() };
+        world(cfg);
+    };
+    let ran = summaries(trials, &set, jsonl, threads, on_event)?;
+    let ok: Vec<&TrialSummary> = trials
+        .iter()
+        .zip(&ran)
+        .filter_map(|(t, s)| {
             let mut cfg = t.config.clone();
-            cfg.safety = SafetyParams { sensor_noise: cfg.safety.sensor_noise, ..measuring.clone() };
-            world(&mut cfg);
-            let run = run_trial(&cfg).ok();
-            (cfg, run)
+            set(&mut cfg);
+            s.as_ref().filter(|s| counted.counts(&cfg, s))
         })
         .collect();
-    let ok: Vec<&TrialResult> =
-        results.iter().filter_map(|(c, r)| r.as_ref().filter(|r| counted.counts(c, r))).collect();
-    let fold = |g: &dyn Fn(&TickRow) -> Option<f64>, max: bool| {
-        ok.iter().flat_map(|r| r.timeseries.iter().filter_map(g)).fold(
-            if max { f64::NEG_INFINITY } else { f64::INFINITY },
-            |a, b| if max { a.max(b) } else { a.min(b) },
-        )
+    let fold = |g: &dyn Fn(&TrialSummary) -> Option<f64>, max: bool| {
+        ok.iter().filter_map(|s| g(s)).fold(if max { f64::NEG_INFINITY } else { f64::INFINITY }, |a, b| {
+            if max { a.max(b) } else { a.min(b) }
+        })
     };
-    Readings {
-        trials: results.len(),
+    Ok(Readings {
+        trials: ran.len(),
         succeeded: ok.len(),
-        mismatch_rad: fold(&|t| t.readings.mismatch_rad, true),
-        moment_nm: fold(
-            &|t| {
-                Some(
-                    t.readings.external_moment_change_nm?
-                        - (t.readings.external_moment_bound_nm? - MEASURING_MARGIN_NM),
-                )
-            },
-            true,
-        ),
-        stall_s: fold(&|t| t.readings.stalled_s, true),
-        min_normal_n: fold(&|t| t.readings.normal_force_n.iter().copied().reduce(f64::min), false),
-        max_normal_n: fold(&|t| t.readings.normal_force_n.iter().copied().reduce(f64::max), true),
-        rate_n_per_s: fold(&|t| t.readings.force_rate_n_per_s.iter().map(|v| v.abs()).reduce(f64::max), true),
-        stability_nm_per_rad: fold(&|t| t.readings.stability_nm_per_rad, false),
-        slip_m: fold(&|t| t.readings.slip_m.iter().map(|v| v.abs()).reduce(f64::max), true),
-        friction_ratio: fold(&|t| t.readings.friction_ratio.iter().copied().reduce(f64::max), true),
-        sensor_events: results
+        mismatch_rad: fold(&|s| s.largest_mismatch_rad, true),
+        moment_nm: fold(&|s| s.external_moment_beyond_band_nm, true),
+        stall_s: fold(&|s| s.longest_stall_s, true),
+        min_normal_n: fold(&|s| s.lowest_normal_reading_n, false),
+        max_normal_n: fold(&|s| s.highest_normal_reading_n, true),
+        rate_n_per_s: fold(&|s| s.largest_force_rate_n_per_s, true),
+        stability_nm_per_rad: fold(&|s| s.lowest_measured_stability_nm_per_rad, false),
+        slip_m: fold(&|s| s.largest_slip_reading_m, true),
+        friction_ratio: fold(&|s| s.max_friction_ratio.iter().copied().reduce(f64::max), true),
+        sensor_events: ran
             .iter()
-            .filter_map(|(_, r)| r.as_ref())
-            .filter(|r| r.summary.events.iter().any(|e| e.kind.name() == "sensor"))
+            .flatten()
+            .filter(|s| s.events.iter().any(|e| e.kind.name() == "sensor"))
             .count(),
-    }
+    })
 }
 
 impl Readings {

@@ -255,6 +255,28 @@ pub struct TrialSummary {
     /// the friction the lift leaned on, against the controller's `mu`.
     #[serde(default)]
     pub max_friction_ratio: Vec<f64>,
+    /// The smallest normal force of any effector the supervisor read
+    /// (`limb_mpc::SafetyReadings::normal_force_n`) over the trial's ticks,
+    /// N: with the sensor's errors, unlike `min_normal_force_n`. `None`
+    /// without a reading (and in records made before it was kept).
+    #[serde(default)]
+    pub lowest_normal_reading_n: Option<f64>,
+    /// The largest normal force of any effector the supervisor read, N (as
+    /// `lowest_normal_reading_n`).
+    #[serde(default)]
+    pub highest_normal_reading_n: Option<f64>,
+    /// The largest force rate of any effector the supervisor read, in
+    /// magnitude, N/s (`SafetyReadings::force_rate_n_per_s`).
+    #[serde(default)]
+    pub largest_force_rate_n_per_s: Option<f64>,
+    /// The least stability of the measured state the supervisor computed,
+    /// N m/rad (`SafetyReadings::stability_nm_per_rad`).
+    #[serde(default)]
+    pub lowest_measured_stability_nm_per_rad: Option<f64>,
+    /// The largest slip of any effector the supervisor read, in magnitude, m
+    /// (`SafetyReadings::slip_m`).
+    #[serde(default)]
+    pub largest_slip_reading_m: Option<f64>,
     /// Joint angles at the end of the trial, rad.
     #[serde(default)]
     pub final_q_rad: Vec<f64>,

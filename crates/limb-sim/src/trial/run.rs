@@ -330,6 +330,15 @@ fn run_episode<W: World>(
     });
     let largest_mismatch_rad = largest(&|r| r.readings.mismatch_rad);
     let longest_stall_s = largest(&|r| r.readings.stalled_s);
+    let largest_of = |v: &[f64]| v.iter().map(|x| x.abs()).reduce(f64::max);
+    let smallest = |f: &dyn Fn(&TickRow) -> Option<f64>| {
+        rows.iter().filter_map(f).fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))))
+    };
+    let lowest_normal_reading_n = smallest(&|r| r.readings.normal_force_n.iter().copied().reduce(f64::min));
+    let highest_normal_reading_n = largest(&|r| r.readings.normal_force_n.iter().copied().reduce(f64::max));
+    let largest_force_rate_n_per_s = largest(&|r| largest_of(&r.readings.force_rate_n_per_s));
+    let lowest_measured_stability_nm_per_rad = smallest(&|r| r.readings.stability_nm_per_rad);
+    let largest_slip_reading_m = largest(&|r| largest_of(&r.readings.slip_m));
     let failure = failure(&status, lift_time_s, return_time_s, budget, max_slip_m, &rows);
     let summary = TrialSummary {
         success: failure.is_none(),
@@ -359,6 +368,11 @@ fn run_episode<W: World>(
         largest_mismatch_rad,
         longest_stall_s,
         max_friction_ratio,
+        lowest_normal_reading_n,
+        highest_normal_reading_n,
+        largest_force_rate_n_per_s,
+        lowest_measured_stability_nm_per_rad,
+        largest_slip_reading_m,
         fault_onset_s: onset,
         both_contacts_lost_s: both_lost,
         identified_moments_nm: sup.estimator().map(|e| e.moments_nm()),
