@@ -21,17 +21,28 @@ fn trials() -> Vec<StudyTrial> {
     .trials()
 }
 
-#[test]
-fn summaries_come_from_the_store_and_resume() {
-    let dir = std::env::temp_dir().join(format!("limb-tuning-store-{}", std::process::id()));
+/// A fresh folder for one test's records.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("limb-tuning-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let jsonl = dir.join("trials.jsonl");
-    let ran = AtomicUsize::new(0);
-    let count = |e: RunEvent<'_>| {
+    dir
+}
+
+/// A run's progress callback that counts the trials it ran in `ran`.
+fn counting(ran: &AtomicUsize) -> impl Fn(RunEvent<'_>) + Sync + Copy + '_ {
+    move |e| {
         if matches!(e, RunEvent::Done(_)) {
             ran.fetch_add(1, Ordering::Relaxed);
         }
-    };
+    }
+}
+
+#[test]
+fn summaries_come_from_the_store_and_resume() {
+    let dir = scratch("store");
+    let jsonl = dir.join("trials.jsonl");
+    let ran = AtomicUsize::new(0);
+    let count = counting(&ran);
     let stiffer = |cfg: &mut TrialConfig| cfg.mpc.min_stability_nm_per_rad = Some(1.0);
     let first = tuning::summaries(&trials(), &stiffer, &jsonl, 2, count).unwrap();
     assert_eq!(ran.load(Ordering::Relaxed), 2);
@@ -53,15 +64,10 @@ fn summaries_come_from_the_store_and_resume() {
 
 #[test]
 fn measuring_reads_every_tick_of_the_counted_trials_and_resumes() {
-    let dir = std::env::temp_dir().join(format!("limb-tuning-measure-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = scratch("measure");
     let jsonl = dir.join("trials.jsonl");
     let ran = AtomicUsize::new(0);
-    let count = |e: RunEvent<'_>| {
-        if matches!(e, RunEvent::Done(_)) {
-            ran.fetch_add(1, Ordering::Relaxed);
-        }
-    };
+    let count = counting(&ran);
     let r = tuning::measure(&trials(), &|_| {}, Counted::Succeeded, &jsonl, 2, count).unwrap();
     assert_eq!((r.trials, r.succeeded), (2, 2));
     // Readings of real lifts: forces held between f_break and f_discomfort,
