@@ -28,11 +28,14 @@ by the same protocol in each world: ``limb_mpc.evaluate`` in Rapier,
   itself).
 
 Records go to ``out/worlds/<folder>/trials.jsonl`` (resumable: a rerun
-runs only what is missing). The report (``evaluate --report``) reads them.
+runs only what is missing), and beside a drawn folder's records the ranges
+its contact physics were drawn from (``contact_ranges.json``). The report
+(``evaluate --report``) reads them.
 """
 
 import argparse
 import hashlib
+import json
 import pathlib
 import random
 import sys
@@ -63,6 +66,11 @@ RANGES = {
     "joint_damping_scale": (0.5, 2.0),
     "pad_width_scale": (0.8, 1.2),
 }
+#: The chance that a MuJoCo tuning trial's leg has its foot on the ankle.
+FOOT_PROBABILITY = 0.5
+#: The file beside a drawn folder's records that says what its contact
+#: physics were drawn from (the report reads it).
+CONTACT_RANGES = "contact_ranges.json"
 
 def study(name: str, **base) -> dict:
     doc = tomllib.loads((STUDIES / f"{name}.toml").read_text())
@@ -82,11 +90,20 @@ def drawn_contact(config: dict) -> "mujoco_world.Contact":
     key = repr((config["goal_rad"], config["stiffness_n_per_m"], config["model_mass_factor"], config["model_length_factor"]))
     rng = random.Random(int(hashlib.sha256(key.encode()).hexdigest()[:16], 16))
     values = {k: rng.uniform(*r) for k, r in RANGES.items()}
-    return mujoco_world.Contact(foot=rng.random() < 0.5, **values)
+    return mujoco_world.Contact(foot=rng.random() < FOOT_PROBABILITY, **values)
 
 
 def tuning_world(config: dict) -> "mujoco_world.MujocoWorld":
     return mujoco_world.MujocoWorld(config, drawn_contact(config))
+
+
+def evaluate_drawn(study: dict, folder: pathlib.Path) -> list:
+    """``study`` in MuJoCo with each trial's contact physics drawn, into
+    ``folder``, with the ranges drawn from written beside the records."""
+    folder.mkdir(parents=True, exist_ok=True)
+    ranges = {**{k: list(r) for k, r in RANGES.items()}, "foot_probability": FOOT_PROBABILITY}
+    (folder / CONTACT_RANGES).write_text(json.dumps(ranges, indent=1) + "\n")
+    return limb_mpc.evaluate_in(study, str(folder), tuning_world, world_fingerprint=drawn_fingerprint())
 
 
 def run(out: pathlib.Path, only: set) -> None:
@@ -117,14 +134,14 @@ def run(out: pathlib.Path, only: set) -> None:
             continue
         tuning = study("tuning", safety=limb_mpc.measuring_safety_params())
         if world == "mujoco":
-            records = limb_mpc.evaluate_in(tuning, str(out / folder), tuning_world, world_fingerprint=drawn_fingerprint())
+            records = evaluate_drawn(tuning, out / folder)
         else:
             records = evaluate(tuning, out / folder)
         print(f"{folder}/tuning: ran {len(records)}", flush=True)
     folder = "mujoco-tuning-enforced"
     if not only or folder in only:
         enforced = study("tuning")
-        records = limb_mpc.evaluate_in(enforced, str(out / folder), tuning_world, world_fingerprint=drawn_fingerprint())
+        records = evaluate_drawn(enforced, out / folder)
         print(f"{folder}/tuning: ran {len(records)}", flush=True)
 
 

@@ -50,6 +50,16 @@ pub enum ReportError {
         /// Why.
         source: serde_json::Error,
     },
+    /// The file of the ranges a world's contact physics were drawn from
+    /// (`contact_ranges.json`, written by `examples/python/cross_world.py`
+    /// beside its records) at `path` is not what that script writes.
+    #[error("{path}: {source}")]
+    ContactRanges {
+        /// The file.
+        path: String,
+        /// Why.
+        source: serde_json::Error,
+    },
     /// A plot could not be drawn into `path`.
     #[error("{path}: cannot draw the plot: {reason}")]
     Plot {

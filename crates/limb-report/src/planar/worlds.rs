@@ -42,6 +42,59 @@ fn unsupervised(folder: &str) -> String {
 const TUNING: [(&str, &str); 2] =
     [("rapier-tuning", "Rapier"), ("mujoco-tuning", "MuJoCo, contact physics drawn")];
 
+/// The ranges a tuning folder's contact physics were drawn from, as
+/// `examples/python/cross_world.py` writes them beside the folder's records
+/// (`contact_ranges.json`): each quantity's `[low, high]` of a uniform draw,
+/// and the chance of a foot on the ankle.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ContactRanges {
+    friction: [f64; 2],
+    time_constant_s: [f64; 2],
+    pad_rotation_damping_nms_per_rad: [f64; 2],
+    joint_damping_scale: [f64; 2],
+    pad_width_scale: [f64; 2],
+    foot_probability: f64,
+}
+
+/// The name of that file in a folder.
+const CONTACT_RANGES: &str = "contact_ranges.json";
+
+impl ContactRanges {
+    /// The ranges written in `folder`, or `None` when the file is not there.
+    fn read(folder: &Path) -> Res<Option<Self>> {
+        let path = folder.join(CONTACT_RANGES);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(source) => return Err(crate::ReportError::Io { path: path.display().to_string(), source }),
+        };
+        serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|source| crate::ReportError::ContactRanges { path: path.display().to_string(), source })
+    }
+
+    /// The ranges in the report's words.
+    fn describe(&self) -> String {
+        let span = |[a, b]: [f64; 2]| format!("{a}-{b}");
+        let ms = |[a, b]: [f64; 2]| [a * 1000.0, b * 1000.0];
+        let foot = match self.foot_probability {
+            p if p <= 0.0 => "without the foot",
+            p if p >= 1.0 => "with the foot",
+            _ => "with or without the foot",
+        };
+        format!(
+            "friction {}, contact time constant {} ms, pad rotation damping {} N m s/rad, joint damping x{}, \
+             pad width x{}, {foot}",
+            span(self.friction),
+            span(ms(self.time_constant_s)),
+            span(self.pad_rotation_damping_nms_per_rad),
+            span(self.joint_damping_scale),
+            span(self.pad_width_scale),
+        )
+    }
+}
+
 /// A folder's records of this build and their world's fingerprint (none:
 /// the folder has no records); a folder that mixes builds or worlds is an
 /// error (`super::records::of_folder`).
@@ -326,5 +379,49 @@ fn tuning(dir: &Path) -> Res<String> {
             }
         })
         .collect();
-    render("planar/worlds_tuning.md", context! { worlds => worlds, sets => set_heads, limits => rows })
+    let drawn = ContactRanges::read(&dir.join("mujoco-tuning"))?.map_or_else(
+        || format!("ranges not recorded: no `{CONTACT_RANGES}` beside the records"),
+        |r| r.describe(),
+    );
+    render(
+        "planar/worlds_tuning.md",
+        context! { worlds => worlds, sets => set_heads, limits => rows, drawn => drawn },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+    use super::*;
+
+    #[test]
+    fn the_drawn_ranges_are_read_from_beside_the_records_and_described() {
+        let dir = std::env::temp_dir().join(format!("limb-report-ranges-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        // No file: nothing to describe, and no error.
+        assert_eq!(ContactRanges::read(&dir).unwrap(), None);
+        let file = dir.join(CONTACT_RANGES);
+        std::fs::write(
+            &file,
+            r#"{"friction": [0.4, 0.8], "time_constant_s": [0.002, 0.01],
+               "pad_rotation_damping_nms_per_rad": [5.0, 40.0], "joint_damping_scale": [0.5, 2.0],
+               "pad_width_scale": [0.8, 1.2], "foot_probability": 0.5}"#,
+        )
+        .unwrap();
+        let ranges = ContactRanges::read(&dir).unwrap().unwrap();
+        assert_eq!(
+            ranges.describe(),
+            "friction 0.4-0.8, contact time constant 2-10 ms, pad rotation damping 5-40 N m s/rad, joint \
+             damping x0.5-2, pad width x0.8-1.2, with or without the foot"
+        );
+        let always = ContactRanges { foot_probability: 1.0, ..ranges };
+        assert!(always.describe().ends_with(", with the foot"));
+        // A file of another shape is an error naming it.
+        std::fs::write(&file, r#"{"friction": [0.4, 0.8], "softness": 1}"#).unwrap();
+        let err = ContactRanges::read(&dir).unwrap_err().to_string();
+        assert!(err.contains(CONTACT_RANGES), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

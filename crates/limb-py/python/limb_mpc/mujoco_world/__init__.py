@@ -153,10 +153,12 @@ class MujocoWorld:
         self._pad_q0 = [q0[p[0]] for p in pads]
         mujoco.mj_forward(m, self.data)
         self._x_eq = [self._face(i).copy() for i in range(len(pads))]
-        self._loads = (None, 0.0)
+        self._loads: tuple[Optional[tuple], float] = (None, 0.0)
         self._history: list = []
-        self._force = [np.zeros(2) for _ in pads]
-        self._cop = [f.copy() for f in self._x_eq]
+        # Each pad's smoothed force and centre of pressure (arrays; sums of
+        # them in `_read_forces`).
+        self._force: list[Any] = [np.zeros(2) for _ in pads]
+        self._cop: list[Any] = [f.copy() for f in self._x_eq]
         self._read_forces()
 
     # -- geometry -----------------------------------------------------------
@@ -320,7 +322,7 @@ class MujocoWorld:
 
 def run_trial(
     config: Any = None,
-    preset: Optional[str] = None,
+    preset: Optional[_core.Preset] = None,
     limb: Any = None,
     contact: Optional[Contact] = None,
 ) -> "_core.TrialResult":
