@@ -79,14 +79,22 @@ pub fn machine() -> String {
 /// The run file at `path` (a study's whole run: its trials, wall time and
 /// threads, as `evaluate` writes it), none when the file is not there.
 pub fn run_file(path: &std::path::Path) -> Result<Option<serde_json::Value>, crate::ReportError> {
+    optional_json(path, |path, source| crate::ReportError::RunFile { path, source })
+}
+
+/// The JSON file at `path` read as a `T`, none when the file is not there;
+/// a file that cannot be read is `ReportError::Io`, one that is not a `T`
+/// the error `not_json` makes of its path and the parser's error.
+pub(crate) fn optional_json<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+    not_json: fn(String, serde_json::Error) -> crate::ReportError,
+) -> Result<Option<T>, crate::ReportError> {
     let text = match std::fs::read_to_string(path) {
         Ok(text) => text,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(source) => return Err(crate::ReportError::Io { path: path.display().to_string(), source }),
     };
-    serde_json::from_str(&text)
-        .map(Some)
-        .map_err(|source| crate::ReportError::RunFile { path: path.display().to_string(), source })
+    serde_json::from_str(&text).map(Some).map_err(|source| not_json(path.display().to_string(), source))
 }
 
 /// This build's records in the study folder `folder` and their world's

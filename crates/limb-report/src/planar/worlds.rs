@@ -63,15 +63,9 @@ const CONTACT_RANGES: &str = "contact_ranges.json";
 impl ContactRanges {
     /// The ranges written in `folder`, or `None` when the file is not there.
     fn read(folder: &Path) -> Res<Option<Self>> {
-        let path = folder.join(CONTACT_RANGES);
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(source) => return Err(crate::ReportError::Io { path: path.display().to_string(), source }),
-        };
-        serde_json::from_str(&text)
-            .map(Some)
-            .map_err(|source| crate::ReportError::ContactRanges { path: path.display().to_string(), source })
+        super::records::optional_json(&folder.join(CONTACT_RANGES), |path, source| {
+            crate::ReportError::ContactRanges { path, source }
+        })
     }
 
     /// The ranges in the report's words.
