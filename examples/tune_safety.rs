@@ -9,11 +9,12 @@
 //! (`limb_mpc::safety::MEASURED_LIMITS_RULE`). The harm limit
 //! `DEFAULT_SLIP_M` is that rule turned inward, judged on the slip stops of
 //! the Rapier tuning set and population run here with the defaults enforcing
-//! (and one step above). The measuring and the enforcing runs keep their
-//! records under `--records`, so a run that is stopped resumes, and of the MuJoCo tuning set's enforcing records
-//! (`out/worlds/mujoco-tuning-enforced`). The paper's trials and the
-//! reporting population are in none. The work is `limb_sim::tuning`'s; this
-//! front end runs it and writes the page.
+//! (and one step above), and of the MuJoCo tuning set's enforcing records
+//! (`out/worlds/mujoco-tuning-enforced`). The runs made here, measuring and
+//! enforcing, keep their records under `--records`, so a run that is
+//! stopped resumes. The paper's trials and the reporting population are in
+//! none. The work is `limb_sim::tuning`'s; this front end runs it and
+//! writes the page.
 //!
 //! `cargo run --release --example tune_safety [-- --threads 2]`
 
