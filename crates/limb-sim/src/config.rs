@@ -41,6 +41,12 @@ pub enum EffectorRotation {
 /// so, not tuned on outcomes).
 pub const EFFECTOR_SERVO_RATE_PER_S: f64 = 30.0;
 
+/// The shortest physics step a world accepts, s (100 kHz). A trial runs at
+/// most [`crate::trial::MAX_TIMEOUT_S`] of simulated time, so this bounds it to
+/// 3.6e8 physics steps: a step short enough to be taken for zero would
+/// otherwise run for days before its time-out.
+pub const MIN_DT_S: f64 = 1e-5;
+
 /// The robot's end effectors (Section IV-C).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -93,7 +99,8 @@ pub struct WorldConfig {
     pub joints: JointKind,
     /// Gravity, m/s^2.
     pub gravity_mps2: f64,
-    /// Physics (and impedance-law) time step, s (1 kHz).
+    /// Physics (and impedance-law) time step, s (1 kHz). Within
+    /// [`MIN_DT_S`] and 0.01 s.
     pub dt_s: f64,
     /// Rapier solver iterations per step. Default 3: the fewest that leave
     /// the forces and the outcomes as with Rapier's default of 4, at less
@@ -318,6 +325,12 @@ impl WorldConfig {
             return Err(config_err(
                 "dt_s",
                 format!("must be at most 0.01 s for the 1 kHz impedance law, got {}", self.dt_s),
+            ));
+        }
+        if self.dt_s < MIN_DT_S {
+            return Err(config_err(
+                "dt_s",
+                format!("must be at least {MIN_DT_S} s (at most 100 kHz of physics), got {}", self.dt_s),
             ));
         }
         if self.solver_iterations == 0 || self.solver_iterations > 100 {

@@ -86,7 +86,7 @@ pub mod world;
 
 pub use body::{Body, BodyDistribution, Person};
 pub use config::{
-    EFFECTOR_SERVO_RATE_PER_S, EffectorConfig, EffectorRotation, JointKind, WorldBox, WorldConfig,
+    EFFECTOR_SERVO_RATE_PER_S, EffectorConfig, EffectorRotation, JointKind, MIN_DT_S, WorldBox, WorldConfig,
 };
 pub use env::{EnvStep, LiftEnv, Observation, RewardTerms, SUCCESS_BONUS, Safety};
 pub use error::{ParseError, ParseErrorKind, SimError};

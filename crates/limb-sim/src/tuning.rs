@@ -110,15 +110,12 @@ pub fn measure(
         cfg.safety = SafetyParams { sensor_noise: cfg.safety.sensor_noise, ..measuring.clone() };
         world(cfg);
     };
-    let ran = summaries(trials, &set, jsonl, threads, on_event)?;
+    let trials = configured(trials, &set);
+    let ran = summaries_as_configured(&trials, jsonl, threads, on_event)?;
     let ok: Vec<&TrialSummary> = trials
         .iter()
         .zip(&ran)
-        .filter_map(|(t, s)| {
-            let mut cfg = t.config.clone();
-            set(&mut cfg);
-            s.as_ref().filter(|s| counted.counts(&cfg, s))
-        })
+        .filter_map(|(t, s)| s.as_ref().filter(|s| counted.counts(&t.config, s)))
         .collect();
     let fold = |g: &dyn Fn(&TrialSummary) -> Option<f64>, max: bool| {
         ok.iter().filter_map(|s| g(s)).fold(if max { f64::NEG_INFINITY } else { f64::INFINITY }, |a, b| {
@@ -225,15 +222,29 @@ pub fn summaries(
     threads: usize,
     on_event: impl Fn(RunEvent<'_>) + Sync,
 ) -> Result<Vec<Option<TrialSummary>>, SimError> {
-    let trials: Vec<StudyTrial> = trials
+    summaries_as_configured(&configured(trials, set), jsonl, threads, on_event)
+}
+
+/// `trials`, each configuration changed by `set`.
+fn configured(trials: &[StudyTrial], set: &(dyn Fn(&mut TrialConfig) + Sync)) -> Vec<StudyTrial> {
+    trials
         .iter()
         .map(|t| {
             let mut t = t.clone();
             set(&mut t.config);
             t
         })
-        .collect();
-    run_missing(&trials, jsonl, threads, on_event)?;
+        .collect()
+}
+
+/// [`summaries`] of trials already configured.
+fn summaries_as_configured(
+    trials: &[StudyTrial],
+    jsonl: &Path,
+    threads: usize,
+    on_event: impl Fn(RunEvent<'_>) + Sync,
+) -> Result<Vec<Option<TrialSummary>>, SimError> {
+    run_missing(trials, jsonl, threads, on_event)?;
     let (records, _) = records_of_this_build(jsonl)?;
     let mut by_key: HashMap<String, Option<TrialSummary>> =
         records.into_iter().map(|r| (r.key, r.summary.ok())).collect();

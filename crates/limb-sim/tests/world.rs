@@ -145,6 +145,12 @@ fn bad_world_configs_are_rejected() {
     assert!(SimWorld::new(&WorldConfig::default(), &[0.2, f64::NAN], &[0.2, 0.198]).is_err());
     assert!(SimWorld::new(&WorldConfig::default(), &[0.2, -0.1], &[0.01, 0.198]).is_err());
     assert!(toml::from_str::<WorldConfig>("dt = 0.001").is_err());
+    // A physics step too short to run a trial's time-out in any time is
+    // refused by name; the shortest accepted one builds a world.
+    let tiny = bad(|c| c.dt_s = 1e-9);
+    assert!(matches!(&tiny, limb_sim::SimError::Config { field, .. } if field == "dt_s"), "{tiny:?}");
+    let shortest = WorldConfig { dt_s: limb_sim::MIN_DT_S, ..WorldConfig::default() };
+    assert!(SimWorld::new(&shortest, &[0.2, -0.1], &[0.2, 0.198]).is_ok());
 }
 
 #[test]

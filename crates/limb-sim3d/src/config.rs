@@ -134,6 +134,17 @@ impl SpatialWorldConfig {
         if self.dt_s > 0.01 {
             return Err(config_err("dt_s", format!("must be at most 0.01 s, got {}", self.dt_s)));
         }
+        // The planar world's bound on the step, and its reason.
+        if self.dt_s < limb_sim::MIN_DT_S {
+            return Err(config_err(
+                "dt_s",
+                format!(
+                    "must be at least {} s (at most 100 kHz of physics), got {}",
+                    limb_sim::MIN_DT_S,
+                    self.dt_s
+                ),
+            ));
+        }
         let [lo, hi] = self.knee_limits_rad;
         if !(lo.is_finite() && hi.is_finite() && lo < hi) {
             return Err(config_err(

@@ -107,6 +107,10 @@ fn bad_input_is_an_error_naming_the_field() {
     let mut w = d.clone();
     w.world.force_smoothing_steps = 0;
     assert!(err(w).contains("force_smoothing_steps"));
+    // A physics step too short to reach the time-out in any time.
+    let mut w = d.clone();
+    w.world.dt_s = 1e-9;
+    assert!(err(w).contains("dt_s"));
     // Configuration from TOML: unknown keys are refused by name.
     let e = toml::from_str::<SpatialTrialConfig>("hold_s = 1.0\nholds = 2.0").unwrap_err().to_string();
     assert!(e.contains("holds"), "{e}");

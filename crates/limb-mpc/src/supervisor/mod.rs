@@ -41,41 +41,14 @@ use crate::safety::{
 use crate::trajectory::Task;
 
 mod command;
+pub(crate) mod modes;
 mod reach;
 mod response;
 mod task;
 mod tick;
 
 pub use command::{Command, Mode, Outcome, SupervisorTick};
-
-/// The supervisor's state, with what each mode needs to know ([`Mode`] is
-/// its name, as reported).
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum State {
-    /// Following the task with the controller.
-    Running,
-    /// Holding at the last safe equilibrium until `until_s`, then retreating.
-    Holding { until_s: f64 },
-    /// Holding still; `sane_ticks` sane readings in a row so far.
-    SensorHold { sane_ticks: usize },
-    /// Lowering the limb back along its path; `index` the path entry aimed
-    /// at.
-    Retreating { index: usize },
-    /// Finished.
-    Done,
-}
-
-impl State {
-    fn mode(self) -> Mode {
-        match self {
-            State::Running => Mode::Running,
-            State::Holding { .. } => Mode::Holding,
-            State::SensorHold { .. } => Mode::SensorHold,
-            State::Retreating { .. } => Mode::Retreating,
-            State::Done => Mode::Done,
-        }
-    }
-}
+use modes::{Modes, State};
 
 /// The controller, a task and the safety checks (see the module docs).
 #[derive(Debug)]
@@ -84,10 +57,8 @@ pub struct Supervisor {
     task: Task,
     monitor: SafetyMonitor,
     params: SafetyParams,
-    state: State,
-    outcome: Outcome,
-    /// Equilibrium positions commanded so far (the first: where the task began).
-    path: Vec<Vector>,
+    /// The mode, the outcome and the commanded path.
+    modes: Modes,
     commanded: Option<Vector>,
     predicted_q: Option<Vector>,
     /// The last step's prediction was left out (a relaxed step).
@@ -161,9 +132,7 @@ impl Supervisor {
             task,
             monitor,
             params,
-            state: State::Running,
-            outcome: Outcome::Running,
-            path: Vec::new(),
+            modes: Modes::new(),
             commanded: None,
             predicted_q: None,
             prediction_untrusted: false,
@@ -212,7 +181,7 @@ impl Supervisor {
     /// What the next measurement's angles are checked against: the
     /// prediction of the last command while the task runs.
     pub fn prediction(&self) -> Prediction<'_> {
-        let running = self.state == State::Running;
+        let running = self.modes.state == State::Running;
         prediction_of(self.predicted_q.as_ref().filter(|_| running), self.prediction_untrusted && running)
     }
 
@@ -223,12 +192,12 @@ impl Supervisor {
 
     /// The current mode.
     pub fn mode(&self) -> Mode {
-        self.state.mode()
+        self.modes.state.mode()
     }
 
     /// How the task ended, or [`Outcome::Running`].
     pub fn outcome(&self) -> &Outcome {
-        &self.outcome
+        &self.modes.outcome
     }
 
     /// Every event so far, in order.
@@ -238,7 +207,7 @@ impl Supervisor {
 
     /// True once the supervisor has nothing more to do.
     pub fn is_done(&self) -> bool {
-        self.state == State::Done
+        self.modes.state == State::Done
     }
 }
 

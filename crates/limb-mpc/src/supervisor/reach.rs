@@ -38,8 +38,8 @@ impl Supervisor {
                 }
                 _ => {
                     self.pending.push((SafetyEventKind::Unreachable(u), Response::Refuse));
-                    self.state = State::Done;
-                    self.outcome = Outcome::Refused;
+                    self.modes.state = State::Done;
+                    self.modes.outcome = Outcome::Refused;
                     return Ok(());
                 }
             }

@@ -22,8 +22,8 @@ impl Supervisor {
         let q = &m.state.q;
         let cmd = self.task.update(q, m.t_s)?;
         if cmd.done {
-            self.state = State::Done;
-            self.outcome = Outcome::Completed;
+            self.modes.state = State::Done;
+            self.modes.outcome = Outcome::Completed;
             return Ok(Some((Command::Done { x_eq: current.clone() }, Some(cmd), None)));
         }
         // Stall and per-move timeout.
@@ -79,7 +79,7 @@ impl Supervisor {
                         self.prediction_untrusted = true;
                     }
                     let x_eq = self.toward(current, &r.x_eq);
-                    self.path.push(x_eq.clone());
+                    self.modes.path.push(x_eq.clone());
                     return Ok(Some((Command::Move { x_eq }, Some(cmd), Some(r))));
                 }
                 (self.solver_failures, format!("{:?}", r.status))

@@ -2,7 +2,7 @@
 //! command: the monitor's checks, the responses to their events, then the
 //! command of the mode the supervisor is in.
 
-use super::{Command, Outcome, State, Supervisor, SupervisorTick, prediction_of};
+use super::{State, Supervisor, SupervisorTick, prediction_of};
 use crate::error::MpcError;
 use crate::safety::{Measurement, SafetyEvent};
 
@@ -50,7 +50,7 @@ impl Supervisor {
     /// # Ok::<(), limb_mpc::MpcError>(())
     /// ```
     pub fn tick(&mut self, m: &Measurement) -> Result<SupervisorTick, MpcError> {
-        let running = self.state == State::Running;
+        let running = self.modes.state == State::Running;
         let predicted = if running { self.predicted_q.take() } else { None };
         self.predicted_q = None;
         let prediction = prediction_of(predicted.as_ref(), self.prediction_untrusted && running);
@@ -91,8 +91,8 @@ impl Supervisor {
                 });
             }
         };
-        if self.path.is_empty() {
-            self.path.push(current.clone());
+        if self.modes.path.is_empty() {
+            self.modes.path.push(current.clone());
         }
         let mut events = Vec::new();
         for (kind, response) in std::mem::take(&mut self.pending) {
@@ -105,49 +105,21 @@ impl Supervisor {
         let mut task_cmd = None;
         let mut step = None;
         let command = loop {
-            match self.state {
-                State::Done => break Command::Done { x_eq: current.clone() },
-                State::SensorHold { sane_ticks } => {
-                    let sane_ticks = if readings.sane { sane_ticks + 1 } else { 0 };
-                    self.state = State::SensorHold { sane_ticks };
-                    if sane_ticks >= self.params.sensor_recovery_ticks {
-                        self.start_retreat();
-                    }
-                    break Command::Hold { x_eq: current.clone() };
+            let limits = self.controller.params();
+            if let Some(c) = self.modes.respond(m.t_s, &current, readings.sane, &self.params, limits) {
+                break c;
+            }
+            match self.run_task(&observed, &current, &mut events)? {
+                Some((cmd, tc, st)) => {
+                    task_cmd = tc;
+                    step = st;
+                    break cmd;
                 }
-                State::Holding { until_s } => {
-                    if m.t_s >= until_s {
-                        self.start_retreat();
-                        continue;
-                    }
-                    let target = self.path.last().cloned().unwrap_or_else(|| current.clone());
-                    let next = self.toward(&current, &target);
-                    break Command::Hold { x_eq: next };
-                }
-                State::Retreating { index } => {
-                    let (next, index) = self.retreat_step(&current, index);
-                    if index == 0 && next == current {
-                        self.state = State::Done;
-                        if self.outcome == Outcome::Running {
-                            self.outcome = Outcome::Stopped;
-                        }
-                        break Command::Done { x_eq: current.clone() };
-                    }
-                    self.state = State::Retreating { index };
-                    break Command::Retreat { x_eq: next };
-                }
-                State::Running => match self.run_task(&observed, &current, &mut events)? {
-                    Some((cmd, tc, st)) => {
-                        task_cmd = tc;
-                        step = st;
-                        break cmd;
-                    }
-                    None => continue,
-                },
+                None => continue,
             }
         };
         readings.stalled_s = self.stalled_now;
-        let phase = (self.state.mode(), task_cmd.as_ref().map_or(0, |c| c.phase));
+        let phase = (self.modes.state.mode(), task_cmd.as_ref().map_or(0, |c| c.phase));
         if self.phase.is_some_and(|p| p != phase) {
             self.monitor.begin_phase();
         }
@@ -158,6 +130,6 @@ impl Supervisor {
             c => *c = Some(command.x_eq().clone()),
         }
         self.events.extend(events.iter().cloned());
-        Ok(SupervisorTick { command, events, mode: self.state.mode(), task: task_cmd, step, readings })
+        Ok(SupervisorTick { command, events, mode: self.modes.state.mode(), task: task_cmd, step, readings })
     }
 }

@@ -78,7 +78,8 @@
 //! A tick is quasi-static when every joint moves slower than
 //! [`SafetyParams::quasi_static_speed_rad_per_s`] and every normal force
 //! changes slower than [`SafetyParams::quasi_static_force_rate_n_per_s`],
-//! each widened by the noise of its rate (`sqrt(2) sigma / dt`). Other
+//! each widened by the noise of its rate (`sqrt(2) sigma / dt`; the gate,
+//! [`gate`], is the 3D check's too). Other
 //! ticks carry inertial and impact forces the quasistatic balance leaves
 //! out: they enter neither the anchor nor the window.
 //!
@@ -91,13 +92,14 @@ use std::collections::VecDeque;
 use limb_model::{LimbModel, Pose};
 
 use crate::Vector;
-use crate::distance::max_abs_diff;
 use crate::error::MpcError;
 use crate::safety::params::SafetyParams;
 
+pub(crate) mod gate;
 mod sample;
 mod terms;
 
+use gate::QuasiStaticGate;
 use sample::{Sample, term_offset};
 use terms::Scratch;
 
@@ -119,10 +121,7 @@ pub(crate) struct ExternalMomentCheck {
     /// Their mean, once there are: the anchor is fixed for the phase.
     anchor_mean: Option<Sample>,
     window: VecDeque<Sample>,
-    prev: Option<(f64, Vector, Vec<f64>)>,
-    /// The largest joint speed the latest quasi-static tick's reading allows
-    /// (its measured speed plus its noise band, within the gate), rad/s.
-    speed_bound: f64,
+    gate: QuasiStaticGate,
     /// The window's mean, the sample that last left the window, and the
     /// tick's Jacobian, gravity, passive moments and residual Jacobian
     /// (kept between ticks only for their storage).
@@ -142,14 +141,13 @@ impl ExternalMomentCheck {
     /// Forget everything (a new task).
     pub(crate) fn reset(&mut self) {
         self.re_anchor();
-        self.prev = None;
-        self.speed_bound = 0.0;
+        self.gate.reset();
     }
 
     /// Forget the last reading (an insane tick): the gate's next rate is
     /// measured from the next reading.
     pub(crate) fn forget_last(&mut self) {
-        self.prev = None;
+        self.gate.forget_last();
     }
 
     /// `J(q, p)^T f - g(q) - h(q)` (what [`Self::sample`] computes, for
@@ -175,29 +173,6 @@ impl ExternalMomentCheck {
         Ok(scratch.d)
     }
 
-    /// Whether the tick is quasi-static (see the module doc), from the last
-    /// reading; the first reading of a task counts as not.
-    fn quasi_static(&mut self, params: &SafetyParams, t_s: f64, q: &Vector, normal: &[f64]) -> bool {
-        let Some((t0, q0, n0)) = &self.prev else { return false };
-        let dt = t_s - t0;
-        if dt <= 0.0 {
-            return false;
-        }
-        let noise = &params.sensor_noise;
-        let speed_gate = params.quasi_static_speed_rad_per_s
-            + noise.sigmas * crate::SensorNoise::rate_sigma(noise.angle_rad, dt);
-        let rate_gate = params.quasi_static_force_rate_n_per_s
-            + noise.sigmas * crate::SensorNoise::rate_sigma(noise.force_n, dt);
-        let speed = max_abs_diff(q.as_slice(), q0.as_slice()) / dt;
-        let rate = max_abs_diff(normal, n0) / dt;
-        let quasi = speed <= speed_gate && rate <= rate_gate;
-        if quasi {
-            let noise_band = noise.sigmas * crate::SensorNoise::rate_sigma(noise.angle_rad, dt);
-            self.speed_bound = (speed + noise_band).min(speed_gate);
-        }
-        quasi
-    }
-
     /// Read one sane measurement: the pose of its angles, the points `p`
     /// where the forces act, the forces `f` and the contacts' normal forces.
     /// Returns the joint whose change is largest relative to its bound, once
@@ -215,17 +190,7 @@ impl ExternalMomentCheck {
         pressure_measured: bool,
     ) -> Result<Option<MomentChange>, MpcError> {
         let q = pose.q();
-        let quasi = self.quasi_static(params, t_s, q, normal);
-        match &mut self.prev {
-            Some((t0, q0, n0)) if q0.len() == q.len() => {
-                *t0 = t_s;
-                q0.copy_from(q);
-                n0.clear();
-                n0.extend_from_slice(normal);
-            }
-            _ => self.prev = Some((t_s, q.clone(), normal.to_vec())),
-        }
-        if !quasi {
+        if !self.gate.read(params, t_s, q, normal) {
             return Ok(None);
         }
         let noise = &params.sensor_noise;
@@ -280,7 +245,7 @@ impl ExternalMomentCheck {
         let u = &params.model_uncertainty;
         let noise = &params.sensor_noise;
         let (w, b) = (self.window.len().max(1) as f64, self.anchor.len().max(1) as f64);
-        let damping = params.joint_damping_nms_per_rad * 2.0 * self.speed_bound;
+        let damping = params.joint_damping_nms_per_rad * 2.0 * self.gate.speed_bound();
         let mut worst: Option<(f64, MomentChange)> = None;
         for j in 0..m {
             let change = now.tau[j] - then.tau[j];

@@ -72,7 +72,7 @@
 //! [`SafetyParams::quasi_static_speed_rad_per_s`] and every pad's normal
 //! force changes slower than
 //! [`SafetyParams::quasi_static_force_rate_n_per_s`], each widened by its
-//! rate's noise; other ticks enter neither the anchor nor the window. The
+//! rate's noise (the planar check's gate); other ticks enter neither the anchor nor the window. The
 //! event fires when the change exceeds the band plus
 //! [`SafetyParams::max_external_moment_change_nm`].
 
@@ -86,10 +86,9 @@ use limb_model::spatial::DIM3;
 use nalgebra::Vector3;
 
 use crate::Vector;
-use crate::distance::max_abs_diff;
 use crate::error::MpcError;
-use crate::noise::SensorNoise;
 use crate::safety::SafetyParams;
+use crate::safety::external_moment::gate::QuasiStaticGate;
 
 /// One coordinate's verdict: the signed change of the residual and the
 /// bound it is compared with, N m.
@@ -122,10 +121,7 @@ pub(crate) struct SpatialMomentCheck {
     anchor: Vec<Sample>,
     anchor_mean: Option<Sample>,
     window: VecDeque<Sample>,
-    prev: Option<(f64, Vector, Vec<f64>)>,
-    /// The largest joint speed the latest quasi-static tick's reading
-    /// allows, rad/s.
-    speed_bound: f64,
+    gate: QuasiStaticGate,
 }
 
 impl SpatialMomentCheck {
@@ -139,34 +135,12 @@ impl SpatialMomentCheck {
     /// Forget everything.
     pub(crate) fn reset(&mut self) {
         self.re_anchor();
-        self.prev = None;
-        self.speed_bound = 0.0;
+        self.gate.reset();
     }
 
     /// Forget the last reading (an insane tick).
     pub(crate) fn forget_last(&mut self) {
-        self.prev = None;
-    }
-
-    /// Whether the tick is quasi-static, from the last reading; the first
-    /// reading counts as not.
-    fn quasi_static(&mut self, p: &SafetyParams, t_s: f64, q: &Vector, normal: &[f64]) -> bool {
-        let Some((t0, q0, n0)) = &self.prev else { return false };
-        let dt = t_s - t0;
-        if dt <= 0.0 {
-            return false;
-        }
-        let noise = &p.sensor_noise;
-        let angle_band = noise.sigmas * SensorNoise::rate_sigma(noise.angle_rad, dt);
-        let speed_gate = p.quasi_static_speed_rad_per_s + angle_band;
-        let rate_gate =
-            p.quasi_static_force_rate_n_per_s + noise.sigmas * SensorNoise::rate_sigma(noise.force_n, dt);
-        let speed = max_abs_diff(q.as_slice(), q0.as_slice()) / dt;
-        let quasi = speed <= speed_gate && max_abs_diff(normal, n0) / dt <= rate_gate;
-        if quasi {
-            self.speed_bound = (speed + angle_band).min(speed_gate);
-        }
-        quasi
+        self.gate.forget_last();
     }
 
     /// Read one sane tick: the angles `q`, the contact points' forces `f`
@@ -183,9 +157,7 @@ impl SpatialMomentCheck {
         pads: &[PadReading],
     ) -> Result<Option<MomentChange>, MpcError> {
         let normal: Vec<f64> = pads.iter().map(|r| r.normal_n).collect();
-        let quasi = self.quasi_static(p, t_s, q, &normal);
-        self.prev = Some((t_s, q.clone(), normal));
-        if !quasi {
+        if !self.gate.read(p, t_s, q, &normal) {
             return Ok(None);
         }
         let s = sample(model, p, q, f, pads)?;
@@ -217,7 +189,7 @@ impl SpatialMomentCheck {
         let u = &p.model_uncertainty;
         let noise = &p.sensor_noise;
         let (w, b) = (self.window.len().max(1) as f64, self.anchor.len().max(1) as f64);
-        let damping = p.joint_damping_nms_per_rad * 2.0 * self.speed_bound;
+        let damping = p.joint_damping_nms_per_rad * 2.0 * self.gate.speed_bound();
         let delta = |a: &[f64], c: &[f64], r: std::ops::Range<usize>| -> f64 {
             r.map(|k| (a.get(k).unwrap_or(&0.0) - c.get(k).unwrap_or(&0.0)).abs()).sum()
         };

@@ -36,6 +36,7 @@ use crate::controller::QpSolverUsed;
 use crate::error::MpcError;
 use crate::observer::AngleObserver;
 use crate::safety::{Prediction, ReachabilityPolicy, Response, SafetyEvent, SafetyEventKind, SafetyParams};
+use crate::supervisor::modes::{Modes, State};
 use crate::supervisor::{Command, Mode, Outcome};
 use crate::trajectory::{Task, TaskCommand};
 
@@ -76,35 +77,6 @@ pub struct SpatialTick {
     pub step: Option<SpatialStep>,
 }
 
-/// The supervisor's state, with what each mode needs to know.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum State {
-    Running,
-    Holding {
-        until_s: f64,
-    },
-    SensorHold {
-        sane_ticks: usize,
-    },
-    /// `index`: the path entry aimed at.
-    Retreating {
-        index: usize,
-    },
-    Done,
-}
-
-impl State {
-    fn mode(self) -> Mode {
-        match self {
-            State::Running => Mode::Running,
-            State::Holding { .. } => Mode::Holding,
-            State::SensorHold { .. } => Mode::SensorHold,
-            State::Retreating { .. } => Mode::Retreating,
-            State::Done => Mode::Done,
-        }
-    }
-}
-
 /// The 3D controller, a task and the safety checks (see the module docs).
 #[derive(Debug)]
 pub struct SpatialSupervisor {
@@ -113,11 +85,8 @@ pub struct SpatialSupervisor {
     task: Task,
     params: SafetyParams,
     progress: ProgressCheck,
-    state: State,
-    outcome: Outcome,
-    /// Equilibrium positions commanded so far (the first: where the task
-    /// began).
-    path: Vec<Vector>,
+    /// The mode, the outcome and the commanded path.
+    modes: Modes,
     commanded: Vector,
     /// The angles the last command was predicted to give.
     predicted_q: Option<Vector>,
@@ -192,9 +161,7 @@ impl SpatialSupervisor {
             task,
             params,
             progress: ProgressCheck::default(),
-            state,
-            outcome,
-            path: vec![x_eq_m.clone()],
+            modes: Modes { state, outcome, path: vec![x_eq_m.clone()] },
             commanded: x_eq_m,
             predicted_q: None,
             prediction_untrusted: false,
@@ -222,7 +189,7 @@ impl SpatialSupervisor {
 
     /// How the task ended, or that it is still running.
     pub fn outcome(&self) -> &Outcome {
-        &self.outcome
+        &self.modes.outcome
     }
 
     /// Every event so far, with the response taken.
@@ -243,14 +210,14 @@ impl SpatialSupervisor {
 
     /// The mode it is in.
     pub fn mode(&self) -> Mode {
-        self.state.mode()
+        self.modes.state.mode()
     }
 
     /// One control tick: check `m`, respond, and return the command. Errors
     /// on vectors of the wrong length or non-finite readings (naming the
     /// field) and on the controller's errors.
     pub fn tick(&mut self, m: SpatialMeasurement<'_>) -> Result<SpatialTick, MpcError> {
-        let running = self.state == State::Running;
+        let running = self.modes.state == State::Running;
         let predicted = self.predicted_q.take().filter(|_| running);
         let untrusted = std::mem::take(&mut self.prediction_untrusted) && running;
         let prediction = match (&predicted, untrusted) {
@@ -286,99 +253,74 @@ impl SpatialSupervisor {
         let current = self.commanded.clone();
         let (mut task_cmd, mut step) = (None, None);
         let command = loop {
-            match self.state {
-                State::Done => break Command::Done { x_eq: current.clone() },
-                State::SensorHold { sane_ticks } => {
-                    let sane_ticks = if sane { sane_ticks + 1 } else { 0 };
-                    self.state = State::SensorHold { sane_ticks };
-                    if sane_ticks >= self.params.sensor_recovery_ticks {
-                        self.start_retreat();
-                    }
-                    break Command::Hold { x_eq: current.clone() };
-                }
-                State::Holding { until_s } => {
-                    if m.t_s >= until_s {
-                        self.start_retreat();
-                        continue;
-                    }
-                    let target = self.path.last().cloned().unwrap_or_else(|| current.clone());
-                    break Command::Hold { x_eq: self.toward(&current, &target) };
-                }
-                State::Retreating { index } => {
-                    let (next, index) = self.retreat_step(&current, index);
-                    if index == 0 && next == current {
-                        self.state = State::Done;
-                        break Command::Done { x_eq: current.clone() };
-                    }
-                    self.state = State::Retreating { index };
-                    break Command::Retreat { x_eq: next };
-                }
-                // Observing only (an enforcing supervisor holds until sane):
-                // a reading that cannot be trusted gets no step.
-                State::Running if !sane => break Command::Hold { x_eq: current.clone() },
-                State::Running => {
-                    let cmd = self.task.update(q, m.t_s)?;
-                    if cmd.done {
-                        self.state = State::Done;
-                        self.outcome = Outcome::Completed;
-                        task_cmd = Some(cmd);
-                        break Command::Done { x_eq: current.clone() };
-                    }
-                    if let Some(kind) = self.watch_progress(&cmd, q, m.t_s) {
-                        let response = self.transition(kind.response(), m.t_s);
-                        events.push(SafetyEvent { t_s: m.t_s, kind, response });
-                        if self.state != State::Running {
-                            continue;
-                        }
-                    }
-                    let st = match m.pending_m {
-                        Some(p) => self.controller.step_settling(q, m.forces_n, p, &cmd.dq_des)?,
-                        None => self.controller.step(q, m.forces_n, &cmd.dq_des)?,
-                    };
-                    self.failed_steps =
-                        if st.solver == QpSolverUsed::None { self.failed_steps + 1 } else { 0 };
-                    // Reported once per streak (acted on when enforcing).
-                    if self.failed_steps == self.params.solver_failure_ticks {
-                        let kind = SafetyEventKind::SolverFailure {
-                            ticks: self.failed_steps,
-                            status: format!("{:?}", st.status),
-                        };
-                        let response = self.transition(kind.response(), m.t_s);
-                        events.push(SafetyEvent { t_s: m.t_s, kind, response });
-                        if self.state != State::Running {
-                            continue;
-                        }
-                    }
-                    // A relaxed step's prediction violates the constraints it
-                    // relaxed: not the model's to be checked. A failed solve's
-                    // (no step) is the pending settling carried through the
-                    // linear model, and is checked as a solved step's: near a
-                    // fold of the potential, where the model's `dq/dx_eq` grows
-                    // without bound, it is off by radians, and the mismatch it
-                    // raises is the first sign that the model has lost the
-                    // limb, where a hold that runs on can end with the limb
-                    // dropped. (The planar supervisor trusts solved steps only.)
-                    if st.relaxed {
-                        self.prediction_untrusted = true;
-                    } else {
-                        self.predicted_q = Some(q + &st.dq_pred);
-                    }
-                    let next = &current + &st.dx_eq;
-                    self.path.push(next.clone());
-                    task_cmd = Some(cmd);
-                    step = Some(st);
-                    break Command::Move { x_eq: next };
+            let limits = BallLimit(self.controller.params().step_limit_m);
+            if let Some(c) = self.modes.respond(m.t_s, &current, sane, &self.params, &limits) {
+                break c;
+            }
+            // Running. Observing only (an enforcing supervisor holds until
+            // sane): a reading that cannot be trusted gets no step.
+            if !sane {
+                break Command::Hold { x_eq: current.clone() };
+            }
+            let cmd = self.task.update(q, m.t_s)?;
+            if cmd.done {
+                self.modes.state = State::Done;
+                self.modes.outcome = Outcome::Completed;
+                task_cmd = Some(cmd);
+                break Command::Done { x_eq: current.clone() };
+            }
+            if let Some(kind) = self.watch_progress(&cmd, q, m.t_s) {
+                let response = self.transition(kind.response(), m.t_s);
+                events.push(SafetyEvent { t_s: m.t_s, kind, response });
+                if self.modes.state != State::Running {
+                    continue;
                 }
             }
+            let st = match m.pending_m {
+                Some(p) => self.controller.step_settling(q, m.forces_n, p, &cmd.dq_des)?,
+                None => self.controller.step(q, m.forces_n, &cmd.dq_des)?,
+            };
+            self.failed_steps = if st.solver == QpSolverUsed::None { self.failed_steps + 1 } else { 0 };
+            // Reported once per streak (acted on when enforcing).
+            if self.failed_steps == self.params.solver_failure_ticks {
+                let kind = SafetyEventKind::SolverFailure {
+                    ticks: self.failed_steps,
+                    status: format!("{:?}", st.status),
+                };
+                let response = self.transition(kind.response(), m.t_s);
+                events.push(SafetyEvent { t_s: m.t_s, kind, response });
+                if self.modes.state != State::Running {
+                    continue;
+                }
+            }
+            // A relaxed step's prediction violates the constraints it
+            // relaxed: not the model's to be checked. A failed solve's
+            // (no step) is the pending settling carried through the
+            // linear model, and is checked as a solved step's: near a
+            // fold of the potential, where the model's `dq/dx_eq` grows
+            // without bound, it is off by radians, and the mismatch it
+            // raises is the first sign that the model has lost the
+            // limb, where a hold that runs on can end with the limb
+            // dropped. (The planar supervisor trusts solved steps only.)
+            if st.relaxed {
+                self.prediction_untrusted = true;
+            } else {
+                self.predicted_q = Some(q + &st.dq_pred);
+            }
+            let next = &current + &st.dx_eq;
+            self.modes.path.push(next.clone());
+            task_cmd = Some(cmd);
+            step = Some(st);
+            break Command::Move { x_eq: next };
         };
-        let phase = (self.state.mode(), task_cmd.as_ref().map_or(0, |c| c.phase));
+        let phase = (self.modes.state.mode(), task_cmd.as_ref().map_or(0, |c| c.phase));
         if self.phase.is_some_and(|p| p != phase) {
             self.monitor.begin_phase();
         }
         self.phase = Some(phase);
         self.commanded.copy_from(command.x_eq());
         self.events.extend(events.iter().cloned());
-        Ok(SpatialTick { command, events, mode: self.state.mode(), task: task_cmd, step })
+        Ok(SpatialTick { command, events, mode: self.modes.state.mode(), task: task_cmd, step })
     }
 
     /// The stall and move time-out rules on the task's request `cmd`, once
@@ -403,3 +345,5 @@ impl SpatialSupervisor {
 }
 
 mod response;
+
+use response::BallLimit;
