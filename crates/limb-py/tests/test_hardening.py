@@ -142,6 +142,12 @@ def test_wrong_types_are_type_errors_and_wrong_values_config_errors_naming_the_f
     # A control rate that could never end is refused, not run.
     with pytest.raises(ConfigError, match="control_rate_hz"):
         limb_mpc.run_trial({"control_rate_hz": 1e-9})
+    # So is a physics step too short to reach the time-out, here and in
+    # trial_config, which every Python world reads its configuration by.
+    with pytest.raises(ConfigError, match="dt_s"):
+        limb_mpc.run_trial({"world": {"dt_s": 1e-9}})
+    with pytest.raises(ConfigError, match="dt_s"):
+        limb_mpc.trial_config({"world": {"dt_s": 1e-9}})
     # Negative counts are values out of range, not OverflowError.
     with pytest.raises(ConfigError, match="max_iter"):
         limb_mpc.Controller(m, max_iter=-1)
