@@ -42,7 +42,7 @@ pub enum EffectorRotation {
 pub const EFFECTOR_SERVO_RATE_PER_S: f64 = 30.0;
 
 /// The shortest physics step a world accepts, s (100 kHz). A trial runs at
-/// most [`crate::trial::MAX_TIMEOUT_S`] of simulated time, so this bounds it to
+/// most [`crate::trial::config::MAX_TIMEOUT_S`] of simulated time, so this bounds it to
 /// 3.6e8 physics steps: a step short enough to be taken for zero would
 /// otherwise run for days before its time-out.
 pub const MIN_DT_S: f64 = 1e-5;

@@ -79,7 +79,7 @@
 //! [`SafetyParams::quasi_static_speed_rad_per_s`] and every normal force
 //! changes slower than [`SafetyParams::quasi_static_force_rate_n_per_s`],
 //! each widened by the noise of its rate (`sqrt(2) sigma / dt`; the gate,
-//! [`gate`], is the 3D check's too). Other
+//! the `gate` module, is the 3D check's too). Other
 //! ticks carry inertial and impact forces the quasistatic balance leaves
 //! out: they enter neither the anchor nor the window.
 //!
